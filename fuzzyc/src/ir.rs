@@ -1,0 +1,886 @@
+//! The checked intermediate representation: the contract between the front end and every back
+//! end (the f64 interpreter, the fixed-point code generator, the formatter).
+//!
+//! # Invariants (established by [`crate::front`], relied upon by the back ends)
+//!
+//! * Every [`Handle`] in a [`FunctionBlock`] indexes that block's own arenas and is in bounds.
+//! * Each variable's `terms` list the terms declared for it, in declaration order, and each of
+//!   those terms points back at the variable.
+//! * Shape parameters are **normalised to one order whatever the dialect**: the fields of each
+//!   [`Shape`] variant are named and documented below, and the reader of each dialect maps its
+//!   own parameter order onto them (for example jFuzzyLogic `GBELL a b m` and fuzzylite
+//!   `Bell m a b` both become [`Shape::Bell`] `{ center: m, width: a, slope: b }`).
+//! * Shapes are well formed: breakpoints are ordered (`a ≤ b ≤ c` …), widths and σ are
+//!   positive, point lists are sorted by x with degrees in `[0, 1]`. A shape parameter may be
+//!   a [`Value::Var`] (jFuzzyLogic lets a term's points name an input variable); ordering is
+//!   then checked at evaluation, not here.
+//! * A `RANGE` that is present has `min < max` (except fuzzylite's degenerate `(0 .. 0)` of
+//!   Takagi-Sugeno outputs, which is kept as written: `min ≤ max`).
+//! * Operators that the source did not give are `None`: the semantics profile chosen at
+//!   evaluation time decides their meaning (see `fcl-language.md` §4), so one IR serves
+//!   every profile.
+//! * Rule-table rules are expanded into ordinary [`Rule`]s, numbered after the block's explicit
+//!   rules, row by row; [`SpanTable`] keeps the span of each one's cell.
+//!
+//! # Spelling in each dialect
+//!
+//! | IR | iec / jFuzzyLogic | fuzzylite |
+//! |---|---|---|
+//! | [`Shape::Points`] | `(x, μ) (x, μ) …` | the same |
+//! | [`Shape::Singleton`] | a bare number | `Spike`-free singleton: n/a (use `Constant`) |
+//! | [`Shape::Triangle`] | `TRIAN a b c` | `Triangle a b c` |
+//! | [`Shape::Trapezoid`] | `TRAPE a b c d` | `Trapezoid a b c d` |
+//! | [`Shape::Gaussian`] | `GAUSS mean sigma` | `Gaussian mean sigma` |
+//! | [`Shape::GaussianProduct`] | `GAUSS2 m1 s1 m2 s2` | `GaussianProduct m1 s1 m2 s2` |
+//! | [`Shape::Bell`] | `GBELL a b m` | `Bell m a b` |
+//! | [`Shape::Sigmoid`] | `SIGM gain center` | `Sigmoid center gain` |
+//! | [`Shape::Cosine`] | `COSINE half_width center` (width = 2·w) | `Cosine center width` |
+//!
+//! The front end's module docs list the complete table.
+
+use serde::Serialize;
+use std::fmt;
+use std::marker::PhantomData;
+
+/// A typed index into an [`Arena`]. Cheap to copy; meaningless outside its block.
+#[derive(Serialize)]
+#[serde(transparent)]
+pub struct Handle<T> {
+    index: u32,
+    #[serde(skip)]
+    marker: PhantomData<fn() -> T>,
+}
+
+impl<T> Handle<T> {
+    /// The handle of the `index`-th item pushed into an arena.
+    pub const fn new(index: u32) -> Self {
+        Self {
+            index,
+            marker: PhantomData,
+        }
+    }
+    /// The position in the arena, for side tables and dense per-item buffers.
+    pub const fn index(self) -> usize {
+        self.index as usize
+    }
+}
+
+impl<T> Clone for Handle<T> {
+    fn clone(&self) -> Self {
+        *self
+    }
+}
+impl<T> Copy for Handle<T> {}
+impl<T> PartialEq for Handle<T> {
+    fn eq(&self, other: &Self) -> bool {
+        self.index == other.index
+    }
+}
+impl<T> Eq for Handle<T> {}
+impl<T> std::hash::Hash for Handle<T> {
+    fn hash<H: std::hash::Hasher>(&self, state: &mut H) {
+        self.index.hash(state);
+    }
+}
+impl<T> PartialOrd for Handle<T> {
+    fn partial_cmp(&self, other: &Self) -> Option<std::cmp::Ordering> {
+        Some(self.cmp(other))
+    }
+}
+impl<T> Ord for Handle<T> {
+    fn cmp(&self, other: &Self) -> std::cmp::Ordering {
+        self.index.cmp(&other.index)
+    }
+}
+impl<T> fmt::Debug for Handle<T> {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "#{}", self.index)
+    }
+}
+
+/// A growable store of items addressed by [`Handle`]s.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(transparent)]
+pub struct Arena<T> {
+    items: Vec<T>,
+}
+
+impl<T> Default for Arena<T> {
+    fn default() -> Self {
+        Self { items: Vec::new() }
+    }
+}
+
+impl<T> Arena<T> {
+    /// Adds an item and returns its handle.
+    pub fn push(&mut self, item: T) -> Handle<T> {
+        let index = u32::try_from(self.items.len()).expect("arena holds fewer than 2^32 items");
+        self.items.push(item);
+        Handle::new(index)
+    }
+    /// Number of items.
+    pub fn len(&self) -> usize {
+        self.items.len()
+    }
+    /// True when the arena holds nothing.
+    pub fn is_empty(&self) -> bool {
+        self.items.is_empty()
+    }
+    /// Items with their handles, in insertion order.
+    pub fn iter(&self) -> impl ExactSizeIterator<Item = (Handle<T>, &T)> + '_ {
+        self.items
+            .iter()
+            .enumerate()
+            .map(|(i, item)| (Handle::new(i as u32), item))
+    }
+    /// Handles in insertion order.
+    pub fn handles(&self) -> impl ExactSizeIterator<Item = Handle<T>> + use<T> {
+        (0..self.items.len() as u32).map(Handle::new)
+    }
+    /// Mutable access, for the front end while it lowers.
+    pub fn get_mut(&mut self, handle: Handle<T>) -> &mut T {
+        &mut self.items[handle.index()]
+    }
+    /// The items as a slice, indexed like the handles.
+    pub fn as_slice(&self) -> &[T] {
+        &self.items
+    }
+}
+
+impl<T> std::ops::Index<Handle<T>> for Arena<T> {
+    type Output = T;
+    fn index(&self, handle: Handle<T>) -> &T {
+        &self.items[handle.index()]
+    }
+}
+
+/// A byte range in the source text (`start..end`), for diagnostics.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize)]
+pub struct Span {
+    /// First byte.
+    pub start: u32,
+    /// One past the last byte.
+    pub end: u32,
+}
+
+impl Span {
+    /// A span from byte offsets.
+    pub fn new(start: usize, end: usize) -> Self {
+        Self {
+            start: start as u32,
+            end: end as u32,
+        }
+    }
+    /// The smallest span covering both.
+    pub fn to(self, other: Span) -> Span {
+        Span {
+            start: self.start.min(other.start),
+            end: self.end.max(other.end),
+        }
+    }
+    /// As a `Range<usize>`, for slicing and renderers.
+    pub fn range(self) -> std::ops::Range<usize> {
+        self.start as usize..self.end as usize
+    }
+}
+
+/// Which of the three FCL dialects a text is written in (`fcl-language.md` §1).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Dialect {
+    /// IEC 61131-7 with this project's extensions; what `fuzzyc fmt` writes.
+    #[default]
+    Iec,
+    /// jFuzzyLogic 3.3.
+    Jfuzzylogic,
+    /// fuzzylite 6–8 (its `FclExporter` layout).
+    Fuzzylite,
+}
+
+/// How numbers the standard leaves open are computed (`fcl-language.md` §4).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Semantics {
+    /// The project default.
+    #[default]
+    Iec,
+    /// As jFuzzyLogic 3.3.
+    Jfuzzylogic,
+    /// As pyfuzzylite 8.0.6.
+    Fuzzylite,
+}
+
+impl From<Dialect> for Semantics {
+    fn from(dialect: Dialect) -> Self {
+        match dialect {
+            Dialect::Iec => Semantics::Iec,
+            Dialect::Jfuzzylogic => Semantics::Jfuzzylogic,
+            Dialect::Fuzzylite => Semantics::Fuzzylite,
+        }
+    }
+}
+
+/// One FCL file, lowered: its function blocks in source order.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Module {
+    /// The dialect the text was read as.
+    pub dialect: Dialect,
+    /// `FUNCTION_BLOCK`s in source order (jFuzzyLogic allows several per file).
+    pub blocks: Vec<FunctionBlock>,
+    /// Spans of the items of each block, parallel to `blocks`.
+    #[serde(skip)]
+    pub spans: Vec<SpanTable>,
+}
+
+impl Module {
+    /// The block called `name` (case-insensitively, as FCL identifiers compare).
+    pub fn block(&self, name: &str) -> Option<(usize, &FunctionBlock)> {
+        self.blocks
+            .iter()
+            .enumerate()
+            .find(|(_, b)| b.name.eq_ignore_ascii_case(name))
+    }
+}
+
+/// Spans of one block's items, indexed by their handles' `index()` (the side table that keeps
+/// spans out of the IR values).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct SpanTable {
+    /// The `FUNCTION_BLOCK name` header.
+    pub block: Span,
+    /// Declaration of each variable (its name in `VAR_INPUT`/`VAR_OUTPUT`).
+    pub variables: Vec<Span>,
+    /// Each term's `TERM name := shape` statement.
+    pub terms: Vec<Span>,
+    /// Each rule block's header.
+    pub rule_blocks: Vec<Span>,
+    /// Each rule, per rule block: the `RULE` statement, or the cell of a table rule.
+    pub rules: Vec<Vec<Span>>,
+}
+
+/// One `FUNCTION_BLOCK`.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct FunctionBlock {
+    /// Its name, as written.
+    pub name: String,
+    /// Input and output variables, inputs first in declaration order, then outputs.
+    pub variables: Arena<Variable>,
+    /// Every term of every variable.
+    pub terms: Arena<Term>,
+    /// Rule blocks, evaluated in this order.
+    pub rule_blocks: Arena<RuleBlock>,
+    /// The `OPTION` block (§3).
+    pub options: Options,
+}
+
+impl FunctionBlock {
+    /// Input variables in declaration order.
+    pub fn inputs(&self) -> impl Iterator<Item = (Handle<Variable>, &Variable)> + '_ {
+        self.variables
+            .iter()
+            .filter(|(_, v)| v.kind == VarKind::Input)
+    }
+    /// Output variables in declaration order.
+    pub fn outputs(&self) -> impl Iterator<Item = (Handle<Variable>, &Variable)> + '_ {
+        self.variables
+            .iter()
+            .filter(|(_, v)| v.kind == VarKind::Output)
+    }
+    /// The variable called `name` (case-insensitively).
+    pub fn variable(&self, name: &str) -> Option<Handle<Variable>> {
+        self.variables
+            .iter()
+            .find(|(_, v)| v.name.eq_ignore_ascii_case(name))
+            .map(|(h, _)| h)
+    }
+}
+
+/// Manufacturer options from the `OPTION … END_OPTION` block.
+#[derive(Debug, Clone, PartialEq, Default, Serialize)]
+pub struct Options {
+    /// `RESOLUTION := n;`: samples of the output universe for integral defuzzifiers.
+    pub resolution: Option<u32>,
+}
+
+/// Whether a variable is read or computed by the block.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum VarKind {
+    /// `VAR_INPUT`.
+    Input,
+    /// `VAR_OUTPUT`.
+    Output,
+}
+
+/// An inclusive universe of discourse `[min, max]`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Range {
+    /// Lower end.
+    #[serde(serialize_with = "serialize_f64")]
+    pub min: f64,
+    /// Upper end.
+    #[serde(serialize_with = "serialize_f64")]
+    pub max: f64,
+}
+
+/// A variable with its terms (and, for outputs, how it is defuzzified).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Variable {
+    /// Its name, as written.
+    pub name: String,
+    /// Input or output.
+    pub kind: VarKind,
+    /// `RANGE := (min .. max)` from the declaration, `FUZZIFY` or `DEFUZZIFY`.
+    pub range: Option<Range>,
+    /// Its terms in declaration order.
+    pub terms: Vec<Handle<Term>>,
+    /// fuzzylite `ENABLED : FALSE` (the variable is ignored); `true` elsewhere.
+    pub enabled: bool,
+    /// For outputs: the `DEFUZZIFY` settings. `None` for inputs.
+    pub defuzz: Option<Defuzz>,
+}
+
+/// The `DEFUZZIFY` settings of an output variable.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Defuzz {
+    /// `METHOD : …`; `None` when absent (or fuzzylite's empty `METHOD :`).
+    pub method: Option<DefuzzMethod>,
+    /// `DEFAULT := …`.
+    pub default: DefaultValue,
+    /// fuzzylite puts `ACCU` in `DEFUZZIFY`; iec and jFuzzyLogic put it in the rule block.
+    pub accu: Option<SNorm>,
+    /// fuzzylite `LOCK : PREVIOUS`: keep the last value when nothing fired.
+    pub lock_previous: bool,
+    /// fuzzylite `LOCK : RANGE`: clamp the crisp value into `RANGE`.
+    pub lock_range: bool,
+}
+
+/// What an output takes when no rule fired.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum DefaultValue {
+    /// No `DEFAULT` given (the profile decides: warning + NC in iec, NaN in fuzzylite).
+    Missing,
+    /// `DEFAULT := NC`: keep the previous value.
+    Nc,
+    /// `DEFAULT := v` (may be NaN in fuzzylite, `DEFAULT := nan`).
+    Value(#[serde(serialize_with = "serialize_f64")] f64),
+}
+
+/// Defuzzification methods (`METHOD : …`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize)]
+pub enum DefuzzMethod {
+    /// `COG`: centre of gravity, integral over the sampled universe.
+    Cog,
+    /// `COGS`: centre of gravity of singletons (weighted average in fuzzylite's Takagi-Sugeno).
+    Cogs,
+    /// `COGF`: jFuzzyLogic's centre of gravity of `FUNCTION` terms (weighted average of their
+    /// crisp values).
+    Cogf,
+    /// `COA`: centre of area (median), integral.
+    Coa,
+    /// `LM`: left-most maximum, integral.
+    Lm,
+    /// `RM`: right-most maximum, integral.
+    Rm,
+    /// `MM`: mean of maximum, integral.
+    Mm,
+    /// fuzzylite `WeightedSum`: Σ w·z (not normalised).
+    WeightedSum,
+}
+
+impl DefuzzMethod {
+    /// True for the methods that sample the output universe (and so need a `RANGE`).
+    pub fn is_integral(self) -> bool {
+        matches!(self, Self::Cog | Self::Coa | Self::Lm | Self::Rm | Self::Mm)
+    }
+}
+
+/// A term (linguistic value) of a variable.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Term {
+    /// Its name, as written.
+    pub name: String,
+    /// The variable it belongs to.
+    pub variable: Handle<Variable>,
+    /// Its membership function.
+    pub shape: Shape,
+    /// Scale of the membership degree (fuzzylite's optional trailing height); 1 elsewhere.
+    #[serde(serialize_with = "serialize_f64")]
+    pub height: f64,
+}
+
+/// A shape parameter: a number, or (jFuzzyLogic) the current value of a variable.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Value {
+    /// A literal (may be ±inf in fuzzylite).
+    Const(#[serde(serialize_with = "serialize_f64")] f64),
+    /// The value of an input variable at evaluation time.
+    Var(Handle<Variable>),
+}
+
+impl Value {
+    /// The literal, when there is one.
+    pub fn as_const(self) -> Option<f64> {
+        match self {
+            Value::Const(v) => Some(v),
+            Value::Var(_) => None,
+        }
+    }
+}
+
+/// Membership functions, one variant per distinct formula, parameters in one normalised order.
+///
+/// Formulas (μ before `height` scaling) follow fuzzylite's definitions unless noted; the
+/// interpreter documents any peer-specific evaluation detail.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(tag = "shape", rename_all = "snake_case")]
+pub enum Shape {
+    /// IEC piecewise-linear points `(x, μ)`, sorted by x; constant beyond the ends.
+    Points {
+        /// The breakpoints.
+        points: Vec<(Value, Value)>,
+    },
+    /// IEC singleton: μ = 1 at `x`, 0 elsewhere (for COGS).
+    Singleton {
+        /// Its position.
+        x: Value,
+    },
+    /// jFuzzyLogic `SINGLETONS (x, μ) …`: several singletons in one term.
+    Singletons {
+        /// Positions and degrees.
+        points: Vec<(f64, f64)>,
+    },
+    /// fuzzylite `Discrete x y x y …` (linear interpolation between the pairs).
+    Discrete {
+        /// The pairs, sorted by x.
+        points: Vec<(f64, f64)>,
+    },
+    /// Triangle with feet `a`, `c` and peak `b`.
+    Triangle {
+        /// Left foot.
+        a: Value,
+        /// Peak.
+        b: Value,
+        /// Right foot.
+        c: Value,
+    },
+    /// Trapezoid with feet `a`, `d` and shoulders `b`, `c`.
+    Trapezoid {
+        /// Left foot.
+        a: Value,
+        /// Left shoulder.
+        b: Value,
+        /// Right shoulder.
+        c: Value,
+        /// Right foot.
+        d: Value,
+    },
+    /// fuzzylite `Rectangle start end`: 1 inside `[start, end]`.
+    Rectangle {
+        /// Start.
+        start: f64,
+        /// End.
+        end: f64,
+    },
+    /// exp(−(x−mean)²/(2σ²)).
+    Gaussian {
+        /// Mean.
+        mean: Value,
+        /// Standard deviation (> 0).
+        sigma: Value,
+    },
+    /// Left Gaussian below `mean1`, 1 between, right Gaussian above `mean2` (jFuzzyLogic GAUSS2,
+    /// fuzzylite GaussianProduct).
+    GaussianProduct {
+        /// Left mean.
+        mean1: f64,
+        /// Left σ.
+        sigma1: f64,
+        /// Right mean.
+        mean2: f64,
+        /// Right σ.
+        sigma2: f64,
+    },
+    /// Generalised bell 1/(1 + |(x−center)/width|^(2·slope)).
+    Bell {
+        /// Centre (jFuzzyLogic `m`).
+        center: Value,
+        /// Width (jFuzzyLogic `a`).
+        width: Value,
+        /// Slope (jFuzzyLogic `b`).
+        slope: Value,
+    },
+    /// 1/(1 + exp(−slope·(x − inflection))).
+    Sigmoid {
+        /// Inflection point (jFuzzyLogic `center`).
+        inflection: Value,
+        /// Slope (jFuzzyLogic `gain`).
+        slope: Value,
+    },
+    /// jFuzzyLogic `DSIGM gain1 center1 gain2 center2`: sigmoid(gain1, center1) − sigmoid(gain2,
+    /// center2), clamped to [0, 1] as jFuzzyLogic does.
+    SigmoidDifferenceJ {
+        /// First slope.
+        slope1: f64,
+        /// First inflection.
+        inflection1: f64,
+        /// Second slope.
+        slope2: f64,
+        /// Second inflection.
+        inflection2: f64,
+    },
+    /// fuzzylite `SigmoidDifference left rising falling right`: |s(rising, left) − s(falling, right)|.
+    SigmoidDifference {
+        /// Left inflection.
+        left: f64,
+        /// Rising slope.
+        rising: f64,
+        /// Falling slope.
+        falling: f64,
+        /// Right inflection.
+        right: f64,
+    },
+    /// fuzzylite `SigmoidProduct left rising falling right`: s(rising, left)·s(falling, right).
+    SigmoidProduct {
+        /// Left inflection.
+        left: f64,
+        /// Rising slope.
+        rising: f64,
+        /// Falling slope.
+        falling: f64,
+        /// Right inflection.
+        right: f64,
+    },
+    /// Raised cosine ½(1 + cos(2π(x−center)/width)) on `[center − width/2, center + width/2]`
+    /// (jFuzzyLogic `COSINE w c` has `width = 2w`).
+    Cosine {
+        /// Centre.
+        center: Value,
+        /// Full width of the support.
+        width: Value,
+    },
+    /// fuzzylite `PiShape bottomLeft topLeft topRight bottomRight` (S-shape up, Z-shape down).
+    PiShape {
+        /// Left foot.
+        bottom_left: f64,
+        /// Left shoulder.
+        top_left: f64,
+        /// Right shoulder.
+        top_right: f64,
+        /// Right foot.
+        bottom_right: f64,
+    },
+    /// fuzzylite `Spike center width`: exp(−|10/width·(x − center)|).
+    Spike {
+        /// Centre.
+        center: f64,
+        /// Width.
+        width: f64,
+    },
+    /// fuzzylite `Binary start direction`: 1 on the side of `start` that `direction` points to.
+    Binary {
+        /// Threshold.
+        start: f64,
+        /// Positive: x ≥ start; negative: x ≤ start.
+        direction: f64,
+    },
+    /// fuzzylite `Concave inflection end`.
+    Concave {
+        /// Inflection.
+        inflection: f64,
+        /// End.
+        end: f64,
+    },
+    /// fuzzylite `Ramp start end` (rising when start < end, falling otherwise).
+    Ramp {
+        /// Where μ = 0.
+        start: f64,
+        /// Where μ = 1.
+        end: f64,
+    },
+    /// fuzzylite `SShape start end` (smooth step up).
+    SShape {
+        /// Foot.
+        start: f64,
+        /// Shoulder.
+        end: f64,
+    },
+    /// fuzzylite `ZShape start end` (smooth step down).
+    ZShape {
+        /// Shoulder.
+        start: f64,
+        /// Foot.
+        end: f64,
+    },
+    /// fuzzylite `Arc start end` (quarter circle).
+    Arc {
+        /// Where μ = 0.
+        start: f64,
+        /// Where μ = 1.
+        end: f64,
+    },
+    /// fuzzylite `SemiEllipse start end`.
+    SemiEllipse {
+        /// Left end.
+        start: f64,
+        /// Right end.
+        end: f64,
+    },
+    /// Takagi-Sugeno constant output.
+    Constant {
+        /// The value.
+        value: f64,
+    },
+    /// Takagi-Sugeno linear output: Σ coefficients[i]·input_i + constant, over the block's
+    /// input variables in declaration order.
+    Linear {
+        /// One per input variable.
+        coefficients: Vec<f64>,
+        /// The constant term.
+        constant: f64,
+    },
+    /// A formula of the inputs (fuzzylite `Function`, jFuzzyLogic `FUNCTION`).
+    Function {
+        /// The formula.
+        expr: Expr,
+    },
+}
+
+/// A formula of fuzzylite `Function` / jFuzzyLogic `FUNCTION` terms.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(tag = "expr", rename_all = "snake_case")]
+pub enum Expr {
+    /// A literal.
+    Num {
+        /// Its value.
+        #[serde(serialize_with = "serialize_f64")]
+        value: f64,
+    },
+    /// The current value of a variable.
+    Var {
+        /// The variable.
+        var: Handle<Variable>,
+    },
+    /// `−a`.
+    Neg {
+        /// Operand.
+        arg: Box<Expr>,
+    },
+    /// `a op b`.
+    Binary {
+        /// Operator.
+        op: BinOp,
+        /// Left operand.
+        lhs: Box<Expr>,
+        /// Right operand.
+        rhs: Box<Expr>,
+    },
+    /// `f(a, …)`.
+    Call {
+        /// The function.
+        func: Func,
+        /// Arguments.
+        args: Vec<Expr>,
+    },
+}
+
+/// Binary operators of [`Expr`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum BinOp {
+    /// `+`.
+    Add,
+    /// `-`.
+    Sub,
+    /// `*`.
+    Mul,
+    /// `/`.
+    Div,
+    /// `%` (fmod).
+    Rem,
+    /// `^`.
+    Pow,
+}
+
+/// Functions callable in [`Expr`] (fuzzylite's and jFuzzyLogic's built-ins).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize)]
+#[serde(rename_all = "snake_case")]
+#[allow(missing_docs)]
+pub enum Func {
+    Sin,
+    Cos,
+    Tan,
+    Asin,
+    Acos,
+    Atan,
+    Atan2,
+    Sinh,
+    Cosh,
+    Tanh,
+    Exp,
+    Log,
+    Log10,
+    Sqrt,
+    Abs,
+    Floor,
+    Ceil,
+    Round,
+    Pow,
+    Fmod,
+    Min,
+    Max,
+}
+
+/// AND operators (t-norms): `AND : …` and `ACT : …`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize)]
+pub enum TNorm {
+    /// `MIN`.
+    Min,
+    /// `PROD`.
+    Prod,
+    /// `BDIF`: max(0, a + b − 1).
+    BoundedDiff,
+    /// `DMIN`: drastic product.
+    DrasticProd,
+    /// `NIPMIN`: nilpotent minimum.
+    NilpotentMin,
+    /// `HAMACHER`: Hamacher product.
+    HamacherProd,
+    /// `EPROD`: Einstein product.
+    EinsteinProd,
+}
+
+/// OR operators (s-norms): `OR : …` and `ACCU : …`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize)]
+pub enum SNorm {
+    /// `MAX`.
+    Max,
+    /// `ASUM` / `PROBOR`: a + b − ab.
+    ProbSum,
+    /// `BSUM`: min(1, a + b).
+    BoundedSum,
+    /// `NSUM`: (a + b)/max(1, a + b).
+    NormalizedSum,
+    /// `DMAX`: drastic sum.
+    DrasticSum,
+    /// `NIPMAX`: nilpotent maximum.
+    NilpotentMax,
+    /// `EINSTEIN` / `ESUM`: Einstein sum.
+    EinsteinSum,
+    /// `HSUM`: Hamacher sum.
+    HamacherSum,
+    /// `SUM`: unbounded a + b (jFuzzyLogic's default accumulation).
+    Sum,
+}
+
+/// Hedges, outermost first as written (`not extremely Old` is `[Not, Extremely]`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Hedge {
+    /// `IS NOT` / fuzzylite `not`: 1 − μ.
+    Not,
+    /// μ².
+    Very,
+    /// √μ.
+    Somewhat,
+    /// μ³.
+    Extremely,
+    /// fuzzylite `seldom`.
+    Seldom,
+    /// 1 whatever μ.
+    Any,
+}
+
+/// A rule block (`RULEBLOCK name … END_RULEBLOCK`).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct RuleBlock {
+    /// Its name; `None` when the source gave none (fuzzylite, cinthia.fcl).
+    pub name: Option<String>,
+    /// `AND : …` (`OR` alone sets its dual, per §4; `None` when neither was given).
+    pub and: Option<TNorm>,
+    /// `OR : …` (or the dual of `AND`).
+    pub or: Option<SNorm>,
+    /// `ACT : …` (`MIN` or `PROD`; fuzzylite also allows other t-norms).
+    pub act: Option<TNorm>,
+    /// `ACCU : …` in the rule block (iec, jFuzzyLogic).
+    pub accu: Option<SNorm>,
+    /// fuzzylite `ENABLED : FALSE` skips the block.
+    pub enabled: bool,
+    /// Rules in evaluation order: explicit rules, then expanded table rules.
+    pub rules: Vec<Rule>,
+}
+
+/// One rule.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Rule {
+    /// The number in `RULE n :` (`None` for table rules and unnumbered fuzzylite rules).
+    pub number: Option<u32>,
+    /// The `IF` part.
+    pub antecedent: Antecedent,
+    /// The `THEN` part, in order.
+    pub consequents: Vec<Consequent>,
+}
+
+/// The condition of a rule, as an expression tree.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(tag = "op", rename_all = "lowercase")]
+pub enum Antecedent {
+    /// `var IS [hedges] term`.
+    Is {
+        /// The variable (an input, or an output in a later rule block).
+        var: Handle<Variable>,
+        /// The term of `var`.
+        term: Handle<Term>,
+        /// Hedges, outermost first (`IS NOT` gives `[Not]`).
+        hedges: Vec<Hedge>,
+    },
+    /// `NOT (…)`.
+    Not {
+        /// Operand.
+        arg: Box<Antecedent>,
+    },
+    /// `a AND b` with the block's AND.
+    And {
+        /// Left.
+        lhs: Box<Antecedent>,
+        /// Right.
+        rhs: Box<Antecedent>,
+    },
+    /// `a OR b` with the block's OR.
+    Or {
+        /// Left.
+        lhs: Box<Antecedent>,
+        /// Right.
+        rhs: Box<Antecedent>,
+    },
+}
+
+/// One conclusion `var IS [hedges] term [WITH weight]`.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Consequent {
+    /// An output variable.
+    pub var: Handle<Variable>,
+    /// A term of `var`.
+    pub term: Handle<Term>,
+    /// Hedges (fuzzylite allows them in conclusions).
+    pub hedges: Vec<Hedge>,
+    /// `WITH w`: degree = w × antecedent degree, before activation; 1 when absent. A fuzzylite
+    /// rule-level `with` is copied onto each of the rule's conclusions.
+    #[serde(serialize_with = "serialize_f64")]
+    pub weight: f64,
+}
+
+/// Serialises NaN and the infinities as strings so the JSON dump stays valid JSON.
+fn serialize_f64<S: serde::Serializer>(value: &f64, serializer: S) -> Result<S::Ok, S::Error> {
+    if value.is_finite() {
+        serializer.serialize_f64(*value)
+    } else if value.is_nan() {
+        serializer.serialize_str("nan")
+    } else if *value > 0.0 {
+        serializer.serialize_str("inf")
+    } else {
+        serializer.serialize_str("-inf")
+    }
+}
