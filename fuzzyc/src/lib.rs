@@ -10,5 +10,6 @@
 #![warn(missing_docs, rust_2018_idioms, unused_qualifications)]
 
 pub mod diag;
+pub mod fmt;
 pub mod front;
 pub mod ir;

@@ -1,4 +1,7 @@
-//! The `fuzzyc` command.
+//! The `fuzzyc` command. Each subcommand lives in `cli/<name>.rs` with its clap `Args` and a
+//! `run` returning the exit code; add a variant and a match arm here to add one.
+
+mod cli;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -12,9 +15,18 @@ struct Cli {
 }
 
 #[derive(Debug, Subcommand)]
-enum Command {}
+enum Command {
+    /// Parse and check FCL files; report every error and warning.
+    Check(cli::check::Args),
+    /// Rewrite an FCL file (any dialect) as canonical IEC FCL.
+    Fmt(cli::fmt::Args),
+}
 
 fn main() -> ExitCode {
+    // clap exits 2 on usage errors and 0 for --help/--version.
     let cli = Cli::parse();
-    match cli.command {}
+    match &cli.command {
+        Command::Check(args) => cli::check::run(args),
+        Command::Fmt(args) => cli::fmt::run(args),
+    }
 }

@@ -1,0 +1,114 @@
+//! `fuzzyc check`: parse and check FCL files, print every diagnostic, optionally the IR.
+
+use super::{DialectArg, FAILURE, FormatArg, SUCCESS, error_line, exit, load, plural, report};
+use fuzzyc::front::{self, FrontOptions};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+/// What `--emit` prints.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Emit {
+    /// The checked IR as pretty JSON on stdout (only when no file has errors).
+    Ir,
+}
+
+/// Parse and check FCL files; report every error and warning.
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// Read the files as this dialect instead of detecting it.
+    #[arg(long, value_enum)]
+    pub dialect: Option<DialectArg>,
+    /// Also print this on stdout when there are no errors.
+    #[arg(long, value_enum)]
+    pub emit: Option<Emit>,
+    /// How to print diagnostics: text on stderr, or JSON Lines on stdout.
+    #[arg(long, value_enum, default_value_t = FormatArg::Text)]
+    pub format: FormatArg,
+    /// The files to check (`-` reads stdin).
+    #[arg(required = true)]
+    pub files: Vec<PathBuf>,
+}
+
+/// Runs the subcommand.
+pub fn run(args: &Args) -> ExitCode {
+    let options = FrontOptions {
+        dialect: args.dialect.map(Into::into),
+    };
+    let mut failed = false;
+    let mut modules = Vec::new();
+    for path in &args.files {
+        let decoded = match load(path) {
+            Ok(decoded) => decoded,
+            Err(message) => {
+                error_line(&message);
+                failed = true;
+                continue;
+            }
+        };
+        let source = decoded.source;
+        let diagnostics = match decoded.error {
+            Some(error) => vec![error],
+            None => match front::compile(&source, &options) {
+                Ok(checked) => {
+                    modules.push(checked.module);
+                    checked.warnings
+                }
+                Err(diagnostics) => {
+                    if !diagnostics.iter().any(|d| d.is_error()) {
+                        // The front end failed without saying why: never report success.
+                        error_line(&format!("`{}` could not be checked", source.name));
+                    }
+                    failed = true;
+                    diagnostics
+                }
+            },
+        };
+        if !report(&source, &diagnostics, args.format) {
+            return exit(FAILURE);
+        }
+        if args.format == FormatArg::Text {
+            summary(&source.name, &diagnostics);
+        }
+        if diagnostics.iter().any(|d| d.is_error()) {
+            failed = true;
+        }
+    }
+    if failed {
+        return exit(FAILURE);
+    }
+    if args.emit == Some(Emit::Ir) {
+        for module in &modules {
+            match serde_json::to_string_pretty(module) {
+                Ok(json) => {
+                    if !super::stdout(&(json + "\n")) {
+                        return exit(FAILURE);
+                    }
+                }
+                Err(e) => {
+                    error_line(&format!("cannot serialise the IR: {e}"));
+                    return exit(FAILURE);
+                }
+            }
+        }
+    }
+    exit(SUCCESS)
+}
+
+fn summary(name: &str, diagnostics: &[fuzzyc::diag::Diagnostic]) {
+    let errors = diagnostics.iter().filter(|d| d.is_error()).count();
+    let warnings = diagnostics.len() - errors;
+    let message = match (errors, warnings) {
+        (0, 0) => return,
+        (0, w) => format!("warning: `{name}`: {} emitted", plural(w, "warning")),
+        (e, 0) => format!(
+            "error: could not check `{name}` due to {}",
+            plural(e, "error")
+        ),
+        (e, w) => format!(
+            "error: could not check `{name}` due to {}; {} emitted",
+            plural(e, "error"),
+            plural(w, "warning")
+        ),
+    };
+    let _ = std::io::Write::write_all(&mut std::io::stderr().lock(), (message + "\n\n").as_bytes());
+}

@@ -1,0 +1,113 @@
+//! `fuzzyc fmt`: rewrite any dialect as canonical IEC FCL.
+
+use super::{DialectArg, FAILURE, FormatArg, SUCCESS, error_line, exit, load, report};
+use fuzzyc::front::{self, FrontOptions};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+/// The dialect `fmt` writes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum)]
+pub enum Target {
+    /// Canonical IEC 61131-7 FCL.
+    #[default]
+    Iec,
+}
+
+/// Pretty-print an FCL file (any dialect) as canonical IEC FCL.
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// Read the file as this dialect instead of detecting it.
+    #[arg(long, value_enum)]
+    pub dialect: Option<DialectArg>,
+    /// The dialect to write.
+    #[arg(long, value_enum, default_value_t = Target::Iec)]
+    pub to: Target,
+    /// Write nothing; exit 1 if the file is not already formatted.
+    #[arg(long, conflicts_with = "output")]
+    pub check: bool,
+    /// Write here (atomically) instead of stdout; may be the input file.
+    #[arg(short, long, value_name = "OUT")]
+    pub output: Option<PathBuf>,
+    /// The file to format (`-` reads stdin).
+    pub file: PathBuf,
+}
+
+/// Runs the subcommand.
+pub fn run(args: &Args) -> ExitCode {
+    let decoded = match load(&args.file) {
+        Ok(decoded) => decoded,
+        Err(message) => {
+            error_line(&message);
+            return exit(FAILURE);
+        }
+    };
+    let source = decoded.source;
+    if let Some(error) = decoded.error {
+        report(&source, &[error], FormatArg::Text);
+        return exit(FAILURE);
+    }
+    let options = FrontOptions {
+        dialect: args.dialect.map(Into::into),
+    };
+    let module = match front::compile(&source, &options) {
+        Ok(checked) => checked.module,
+        Err(diagnostics) => {
+            report(&source, &diagnostics, FormatArg::Text);
+            error_line(&format!(
+                "`{}` has errors; fix them before formatting",
+                source.name
+            ));
+            return exit(FAILURE);
+        }
+    };
+    let formatted = match args.to {
+        Target::Iec => fuzzyc::fmt::to_iec(&module),
+    };
+    if args.check {
+        // Compare with the bytes as read: a BOM or any other difference means "not formatted".
+        let raw = std::fs::read(&args.file).unwrap_or_default();
+        if args.file.as_os_str() != "-" && raw != formatted.as_bytes() {
+            let line = first_difference(&source.text, &formatted);
+            error_line(&format!(
+                "`{}` is not formatted (first difference at line {line}); run `fuzzyc fmt -o {0} {0}`",
+                source.name
+            ));
+            return exit(FAILURE);
+        }
+        if args.file.as_os_str() == "-" && source.text != formatted {
+            error_line("<stdin> is not formatted");
+            return exit(FAILURE);
+        }
+        return exit(SUCCESS);
+    }
+    match &args.output {
+        Some(out) => match super::write_atomic(out, formatted.as_bytes()) {
+            Ok(()) => exit(SUCCESS),
+            Err(e) => {
+                error_line(&format!("cannot write `{}`: {e}", out.display()));
+                exit(FAILURE)
+            }
+        },
+        None => {
+            if super::stdout(&formatted) {
+                exit(SUCCESS)
+            } else {
+                exit(FAILURE)
+            }
+        }
+    }
+}
+
+/// 1-based number of the first line where `a` and `b` differ.
+fn first_difference(a: &str, b: &str) -> usize {
+    let mut la = a.split_inclusive('\n');
+    let mut lb = b.split_inclusive('\n');
+    let mut n = 1;
+    loop {
+        match (la.next(), lb.next()) {
+            (Some(x), Some(y)) if x == y => n += 1,
+            (None, None) => return n,
+            _ => return n,
+        }
+    }
+}

@@ -1,0 +1,125 @@
+//! The subcommands of the `fuzzyc` command, one module each: a clap `Args` struct and a
+//! `run(&Args) -> ExitCode`. To add one, add its module here and its variant and match arm to
+//! `main.rs`.
+//!
+//! Exit status: 0 success (warnings allowed), 1 the input has errors (or a file could not be
+//! read or written), 2 usage errors (clap's own). Nothing here may panic: write errors on stdout
+//! (a closed pipe) are reported as failures, not unwrapped.
+
+pub mod check;
+pub mod fmt;
+
+use fuzzyc::diag::{self, Decoded, Diagnostic, RenderOptions, SourceFile};
+use fuzzyc::ir::Dialect;
+use std::io::{IsTerminal, Read, Write};
+use std::path::Path;
+use std::process::ExitCode;
+
+/// The input is fine.
+pub const SUCCESS: u8 = 0;
+/// The input has errors, or I/O failed.
+pub const FAILURE: u8 = 1;
+
+/// `--dialect` values.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum DialectArg {
+    /// IEC 61131-7 with this project's extensions.
+    Iec,
+    /// jFuzzyLogic 3.3.
+    Jfuzzylogic,
+    /// fuzzylite 6–8.
+    Fuzzylite,
+}
+
+impl From<DialectArg> for Dialect {
+    fn from(arg: DialectArg) -> Self {
+        match arg {
+            DialectArg::Iec => Dialect::Iec,
+            DialectArg::Jfuzzylogic => Dialect::Jfuzzylogic,
+            DialectArg::Fuzzylite => Dialect::Fuzzylite,
+        }
+    }
+}
+
+/// `--format` values for diagnostics.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum)]
+pub enum FormatArg {
+    /// rustc-like text on stderr.
+    #[default]
+    Text,
+    /// JSON Lines on stdout, one object per diagnostic.
+    Json,
+}
+
+/// Reads and decodes `path` (`-` is stdin). A read failure is a message for stderr.
+pub fn load(path: &Path) -> Result<Decoded, String> {
+    let name = path.display().to_string();
+    let bytes = if path.as_os_str() == "-" {
+        let mut bytes = Vec::new();
+        std::io::stdin()
+            .read_to_end(&mut bytes)
+            .map_err(|e| format!("cannot read standard input: {e}"))?;
+        return Ok(diag::decode("<stdin>", &bytes));
+    } else {
+        std::fs::read(path).map_err(|e| format!("cannot read `{name}`: {e}"))?
+    };
+    Ok(diag::decode(name, &bytes))
+}
+
+/// Prints a one-line error about the command itself (not about a file's contents).
+pub fn error_line(message: &str) {
+    let _ = writeln!(std::io::stderr().lock(), "error: {message}");
+}
+
+/// Renders diagnostics in `format`: text to stderr (coloured on a terminal), JSON to stdout.
+pub fn report(source: &SourceFile, diagnostics: &[Diagnostic], format: FormatArg) -> bool {
+    if diagnostics.is_empty() {
+        return true;
+    }
+    match format {
+        FormatArg::Text => {
+            let options = RenderOptions {
+                color: std::io::stderr().is_terminal(),
+            };
+            let text = diag::render_text(source, diagnostics, &options);
+            std::io::stderr().lock().write_all(text.as_bytes()).is_ok()
+        }
+        FormatArg::Json => stdout(&diag::render_json(source, diagnostics)),
+    }
+}
+
+/// Writes `text` to stdout; false if that failed (for example a closed pipe).
+pub fn stdout(text: &str) -> bool {
+    let mut out = std::io::stdout().lock();
+    out.write_all(text.as_bytes())
+        .and_then(|()| out.flush())
+        .is_ok()
+}
+
+/// Writes `contents` to `path` atomically: a temporary file in the same directory, renamed over
+/// the target, so a reader never sees a half-written file.
+pub fn write_atomic(path: &Path, contents: &[u8]) -> std::io::Result<()> {
+    let dir = match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => Path::new("."),
+    };
+    let mut tmp = tempfile::NamedTempFile::new_in(dir)?;
+    tmp.write_all(contents)?;
+    tmp.as_file().sync_all()?;
+    tmp.persist(path).map_err(|e| e.error)?;
+    Ok(())
+}
+
+/// `n thing` or `n things`.
+pub fn plural(n: usize, thing: &str) -> String {
+    if n == 1 {
+        format!("1 {thing}")
+    } else {
+        format!("{n} {thing}s")
+    }
+}
+
+/// Exit code helper.
+pub fn exit(code: u8) -> ExitCode {
+    ExitCode::from(code)
+}

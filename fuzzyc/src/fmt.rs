@@ -1,0 +1,738 @@
+//! The canonical writer: any [`Module`] back to IEC 61131-7 FCL (`fuzzyc fmt`).
+//!
+//! The output reads back to the same IR (spans and dialect aside), so it is the migration path
+//! from the peer dialects. The layout is fixed — one statement per line, four-space indents,
+//! upper-case keywords, lower-case hedges — so `fuzzyc fmt --check` can tell formatted files
+//! apart.
+//!
+//! Shapes are written with their jFuzzyLogic/IEC keyword and the IR's normalised parameters
+//! mapped back to that keyword's order (`Bell` → `GBELL width slope center`, `Sigmoid` →
+//! `SIGM slope inflection`, `Cosine` → `COSINE width/2 center`). Shapes that have no IEC or
+//! jFuzzyLogic keyword (fuzzylite's `Ramp`, `SShape`, `Concave` …), and terms whose height is
+//! not 1, are written with fuzzylite's class name, parameter order and trailing height, which
+//! the iec dialect accepts too. Rules without a number (expanded rule tables) are written back
+//! as `RULETABLE`s.
+
+use crate::ir::{
+    Antecedent, BinOp, Consequent, DefaultValue, Defuzz, DefuzzMethod, Expr, Func, FunctionBlock,
+    Handle, Hedge, Module, Rule, RuleBlock, SNorm, Shape, TNorm, Term, Value, VarKind, Variable,
+};
+use std::fmt::Write as _;
+
+const INDENT: &str = "    ";
+
+/// Writes `module` as canonical IEC FCL.
+pub fn to_iec(module: &Module) -> String {
+    let mut out = String::new();
+    for (i, block) in module.blocks.iter().enumerate() {
+        if i > 0 {
+            out.push('\n');
+        }
+        write_block(&mut out, block);
+    }
+    out
+}
+
+/// Formats a number so that it parses back to the same `f64`: the shortest round-trip decimal,
+/// switching to exponent form for very large or small magnitudes; `nan`, `inf`, `-inf`.
+pub fn number(value: f64) -> String {
+    if value.is_nan() {
+        return "nan".into();
+    }
+    if value.is_infinite() {
+        return if value > 0.0 { "inf" } else { "-inf" }.into();
+    }
+    let plain = format!("{value}");
+    if plain.len() > 16 {
+        format!("{value:e}")
+    } else {
+        plain
+    }
+}
+
+fn write_block(out: &mut String, block: &FunctionBlock) {
+    let _ = writeln!(out, "FUNCTION_BLOCK {}", block.name);
+    for (kind, keyword) in [
+        (VarKind::Input, "VAR_INPUT"),
+        (VarKind::Output, "VAR_OUTPUT"),
+    ] {
+        let vars: Vec<&Variable> = block
+            .variables
+            .iter()
+            .map(|(_, v)| v)
+            .filter(|v| v.kind == kind)
+            .collect();
+        if vars.is_empty() {
+            continue;
+        }
+        let _ = writeln!(out, "\n{keyword}");
+        for var in vars {
+            let _ = write!(out, "{INDENT}{} : REAL;", var.name);
+            if let Some(range) = var.range {
+                let _ = write!(
+                    out,
+                    " RANGE := ({} .. {});",
+                    number(range.min),
+                    number(range.max)
+                );
+            }
+            out.push('\n');
+        }
+        out.push_str("END_VAR\n");
+    }
+    for (_, var) in block.variables.iter() {
+        match var.kind {
+            VarKind::Input => {
+                if var.terms.is_empty() && var.enabled {
+                    continue;
+                }
+                let _ = writeln!(out, "\nFUZZIFY {}", var.name);
+                write_terms(out, block, var);
+                if !var.enabled {
+                    let _ = writeln!(out, "{INDENT}ENABLED : FALSE;");
+                }
+                out.push_str("END_FUZZIFY\n");
+            }
+            VarKind::Output => {
+                if var.terms.is_empty() && var.enabled && var.defuzz.is_none() {
+                    continue;
+                }
+                let _ = writeln!(out, "\nDEFUZZIFY {}", var.name);
+                write_terms(out, block, var);
+                if let Some(defuzz) = &var.defuzz {
+                    write_defuzz(out, defuzz);
+                }
+                if !var.enabled {
+                    let _ = writeln!(out, "{INDENT}ENABLED : FALSE;");
+                }
+                out.push_str("END_DEFUZZIFY\n");
+            }
+        }
+    }
+    for (_, rule_block) in block.rule_blocks.iter() {
+        write_rule_block(out, block, rule_block);
+    }
+    if let Some(resolution) = block.options.resolution {
+        let _ = writeln!(
+            out,
+            "\nOPTION\n{INDENT}RESOLUTION := {resolution};\nEND_OPTION"
+        );
+    }
+    out.push_str("\nEND_FUNCTION_BLOCK\n");
+}
+
+fn write_terms(out: &mut String, block: &FunctionBlock, var: &Variable) {
+    for &handle in &var.terms {
+        let term = &block.terms[handle];
+        let _ = writeln!(
+            out,
+            "{INDENT}TERM {} := {};",
+            term.name,
+            shape_text(block, term)
+        );
+    }
+}
+
+fn write_defuzz(out: &mut String, defuzz: &Defuzz) {
+    if let Some(method) = defuzz.method {
+        let _ = writeln!(out, "{INDENT}METHOD : {};", method_name(method));
+    }
+    match defuzz.default {
+        DefaultValue::Missing => {}
+        DefaultValue::Nc => {
+            let _ = writeln!(out, "{INDENT}DEFAULT := NC;");
+        }
+        DefaultValue::Value(v) => {
+            let _ = writeln!(out, "{INDENT}DEFAULT := {};", number(v));
+        }
+    }
+    if let Some(accu) = defuzz.accu {
+        let _ = writeln!(out, "{INDENT}ACCU : {};", snorm_name(accu));
+    }
+    let locks: Vec<&str> = [
+        (defuzz.lock_previous, "PREVIOUS"),
+        (defuzz.lock_range, "RANGE"),
+    ]
+    .into_iter()
+    .filter_map(|(on, name)| on.then_some(name))
+    .collect();
+    if !locks.is_empty() {
+        let _ = writeln!(out, "{INDENT}LOCK : {};", locks.join(", "));
+    }
+}
+
+fn value(block: &FunctionBlock, value: Value) -> String {
+    match value {
+        Value::Const(v) => number(v),
+        Value::Var(h) => block.variables[h].name.clone(),
+    }
+}
+
+fn nums(values: &[f64]) -> String {
+    values
+        .iter()
+        .map(|&v| number(v))
+        .collect::<Vec<_>>()
+        .join(" ")
+}
+
+fn points(pairs: impl Iterator<Item = (String, String)>) -> String {
+    pairs
+        .map(|(x, y)| format!("({x}, {y})"))
+        .collect::<Vec<_>>()
+        .join(" ")
+}
+
+/// The fuzzylite class-name spelling of a shape whose parameters are all constants
+/// (`Triangle a b c`), when fuzzylite has one.
+fn class_name_form(shape: &Shape) -> Option<String> {
+    let c = |v: &Value| v.as_const();
+    Some(match shape {
+        Shape::Triangle { a, b, c: cc } => format!("Triangle {}", nums(&[c(a)?, c(b)?, c(cc)?])),
+        Shape::Trapezoid { a, b, c: cc, d } => {
+            format!("Trapezoid {}", nums(&[c(a)?, c(b)?, c(cc)?, c(d)?]))
+        }
+        Shape::Gaussian { mean, sigma } => format!("Gaussian {}", nums(&[c(mean)?, c(sigma)?])),
+        Shape::GaussianProduct {
+            mean1,
+            sigma1,
+            mean2,
+            sigma2,
+        } => format!(
+            "GaussianProduct {}",
+            nums(&[*mean1, *sigma1, *mean2, *sigma2])
+        ),
+        Shape::Bell {
+            center,
+            width,
+            slope,
+        } => format!("Bell {}", nums(&[c(center)?, c(width)?, c(slope)?])),
+        Shape::Sigmoid { inflection, slope } => {
+            format!("Sigmoid {}", nums(&[c(inflection)?, c(slope)?]))
+        }
+        // `Cosine` would read as jFuzzyLogic's `COSINE` (keywords are case-insensitive).
+        Shape::Cosine { .. } => return None,
+        Shape::Discrete { points } => format!(
+            "Discrete {}",
+            nums(&points.iter().flat_map(|&(x, y)| [x, y]).collect::<Vec<_>>())
+        ),
+        Shape::Rectangle { start, end } => format!("Rectangle {}", nums(&[*start, *end])),
+        Shape::SigmoidDifference {
+            left,
+            rising,
+            falling,
+            right,
+        } => format!(
+            "SigmoidDifference {}",
+            nums(&[*left, *rising, *falling, *right])
+        ),
+        Shape::SigmoidProduct {
+            left,
+            rising,
+            falling,
+            right,
+        } => format!(
+            "SigmoidProduct {}",
+            nums(&[*left, *rising, *falling, *right])
+        ),
+        Shape::PiShape {
+            bottom_left,
+            top_left,
+            top_right,
+            bottom_right,
+        } => format!(
+            "PiShape {}",
+            nums(&[*bottom_left, *top_left, *top_right, *bottom_right])
+        ),
+        Shape::Spike { center, width } => format!("Spike {}", nums(&[*center, *width])),
+        Shape::Binary { start, direction } => format!("Binary {}", nums(&[*start, *direction])),
+        Shape::Concave { inflection, end } => format!("Concave {}", nums(&[*inflection, *end])),
+        Shape::Ramp { start, end } => format!("Ramp {}", nums(&[*start, *end])),
+        Shape::SShape { start, end } => format!("SShape {}", nums(&[*start, *end])),
+        Shape::ZShape { start, end } => format!("ZShape {}", nums(&[*start, *end])),
+        Shape::Arc { start, end } => format!("Arc {}", nums(&[*start, *end])),
+        Shape::SemiEllipse { start, end } => format!("SemiEllipse {}", nums(&[*start, *end])),
+        Shape::Constant { value } => format!("Constant {}", number(*value)),
+        Shape::Linear {
+            coefficients,
+            constant,
+        } => {
+            let mut all = coefficients.clone();
+            all.push(*constant);
+            format!("Linear {}", nums(&all))
+        }
+        Shape::Points { .. }
+        | Shape::Singleton { .. }
+        | Shape::Singletons { .. }
+        | Shape::SigmoidDifferenceJ { .. }
+        | Shape::Function { .. } => return None,
+    })
+}
+
+fn shape_text(block: &FunctionBlock, term: &Term) -> String {
+    let v = |x: &Value| value(block, *x);
+    let keyword_form = match &term.shape {
+        Shape::Points { points: pts } => Some(points(pts.iter().map(|(x, y)| (v(x), v(y))))),
+        Shape::Singleton { x } => Some(v(x)),
+        Shape::Singletons { points: pts } => Some(format!(
+            "SINGLETONS {}",
+            points(pts.iter().map(|&(x, y)| (number(x), number(y))))
+        )),
+        Shape::Triangle { a, b, c } => Some(format!("TRIAN {} {} {}", v(a), v(b), v(c))),
+        Shape::Trapezoid { a, b, c, d } => {
+            Some(format!("TRAPE {} {} {} {}", v(a), v(b), v(c), v(d)))
+        }
+        Shape::Gaussian { mean, sigma } => Some(format!("GAUSS {} {}", v(mean), v(sigma))),
+        Shape::GaussianProduct {
+            mean1,
+            sigma1,
+            mean2,
+            sigma2,
+        } => Some(format!(
+            "GAUSS2 {}",
+            nums(&[*mean1, *sigma1, *mean2, *sigma2])
+        )),
+        Shape::Bell {
+            center,
+            width,
+            slope,
+        } => Some(format!("GBELL {} {} {}", v(width), v(slope), v(center))),
+        Shape::Sigmoid { inflection, slope } => {
+            Some(format!("SIGM {} {}", v(slope), v(inflection)))
+        }
+        Shape::SigmoidDifferenceJ {
+            slope1,
+            inflection1,
+            slope2,
+            inflection2,
+        } => Some(format!(
+            "DSIGM {}",
+            nums(&[*slope1, *inflection1, *slope2, *inflection2])
+        )),
+        Shape::Cosine { center, width } => {
+            let half = match width {
+                Value::Const(w) => number(w / 2.0),
+                // A variable width cannot be halved in the text; the front end only produces
+                // this from jFuzzyLogic's `COSINE var c`, which is already a half width.
+                Value::Var(_) => v(width),
+            };
+            Some(format!("COSINE {half} {}", v(center)))
+        }
+        Shape::Function { expr } => Some(format!("Function {}", expr_text(block, expr))),
+        _ => None,
+    };
+    if term.height != 1.0
+        && let Some(form) = class_name_form(&term.shape)
+    {
+        return format!("{form} {}", number(term.height));
+    }
+    keyword_form
+        .or_else(|| class_name_form(&term.shape))
+        .unwrap_or_default()
+}
+
+fn expr_text(block: &FunctionBlock, expr: &Expr) -> String {
+    fn atom(block: &FunctionBlock, expr: &Expr) -> String {
+        match expr {
+            Expr::Num { value } if *value >= 0.0 || value.is_nan() => number(*value),
+            Expr::Var { .. } | Expr::Call { .. } => expr_text(block, expr),
+            _ => format!("({})", expr_text(block, expr)),
+        }
+    }
+    match expr {
+        Expr::Num { value } => number(*value),
+        Expr::Var { var } => block.variables[*var].name.clone(),
+        Expr::Neg { arg } => format!("-{}", atom(block, arg)),
+        Expr::Binary { op, lhs, rhs } => {
+            let op = match op {
+                BinOp::Add => "+",
+                BinOp::Sub => "-",
+                BinOp::Mul => "*",
+                BinOp::Div => "/",
+                BinOp::Rem => "%",
+                BinOp::Pow => "^",
+            };
+            format!("{} {op} {}", atom(block, lhs), atom(block, rhs))
+        }
+        Expr::Call { func, args } => {
+            let args: Vec<String> = args.iter().map(|a| expr_text(block, a)).collect();
+            format!("{}({})", func_name(*func), args.join(", "))
+        }
+    }
+}
+
+fn func_name(func: Func) -> &'static str {
+    match func {
+        Func::Sin => "sin",
+        Func::Cos => "cos",
+        Func::Tan => "tan",
+        Func::Asin => "asin",
+        Func::Acos => "acos",
+        Func::Atan => "atan",
+        Func::Atan2 => "atan2",
+        Func::Sinh => "sinh",
+        Func::Cosh => "cosh",
+        Func::Tanh => "tanh",
+        Func::Exp => "exp",
+        Func::Log => "log",
+        Func::Log10 => "log10",
+        Func::Sqrt => "sqrt",
+        Func::Abs => "abs",
+        Func::Floor => "floor",
+        Func::Ceil => "ceil",
+        Func::Round => "round",
+        Func::Pow => "pow",
+        Func::Fmod => "fmod",
+        Func::Min => "min",
+        Func::Max => "max",
+    }
+}
+
+/// The IEC spelling of a defuzzification method (`COGSS` is fuzzylite's `WeightedSum`).
+pub fn method_name(method: DefuzzMethod) -> &'static str {
+    match method {
+        DefuzzMethod::Cog => "COG",
+        DefuzzMethod::Cogs => "COGS",
+        DefuzzMethod::Cogf => "COGF",
+        DefuzzMethod::Coa => "COA",
+        DefuzzMethod::Lm => "LM",
+        DefuzzMethod::Rm => "RM",
+        DefuzzMethod::Mm => "MM",
+        DefuzzMethod::WeightedSum => "COGSS",
+    }
+}
+
+/// The IEC spelling of a t-norm.
+pub fn tnorm_name(norm: TNorm) -> &'static str {
+    match norm {
+        TNorm::Min => "MIN",
+        TNorm::Prod => "PROD",
+        TNorm::BoundedDiff => "BDIF",
+        TNorm::DrasticProd => "DMIN",
+        TNorm::NilpotentMin => "NIPMIN",
+        TNorm::HamacherProd => "HAMACHER",
+        TNorm::EinsteinProd => "EPROD",
+    }
+}
+
+/// The IEC spelling of an s-norm (`ASUM` for the probabilistic sum, `ESUM` for Einstein's).
+pub fn snorm_name(norm: SNorm) -> &'static str {
+    match norm {
+        SNorm::Max => "MAX",
+        SNorm::ProbSum => "ASUM",
+        SNorm::BoundedSum => "BSUM",
+        SNorm::NormalizedSum => "NSUM",
+        SNorm::DrasticSum => "DMAX",
+        SNorm::NilpotentMax => "NIPMAX",
+        SNorm::EinsteinSum => "ESUM",
+        SNorm::HamacherSum => "HSUM",
+        SNorm::Sum => "SUM",
+    }
+}
+
+fn hedge_name(hedge: Hedge) -> &'static str {
+    match hedge {
+        Hedge::Not => "NOT",
+        Hedge::Very => "very",
+        Hedge::Somewhat => "somewhat",
+        Hedge::Extremely => "extremely",
+        Hedge::Seldom => "seldom",
+        Hedge::Any => "any",
+    }
+}
+
+fn write_rule_block(out: &mut String, block: &FunctionBlock, rb: &RuleBlock) {
+    match &rb.name {
+        Some(name) => {
+            let _ = writeln!(out, "\nRULEBLOCK {name}");
+        }
+        None => out.push_str("\nRULEBLOCK\n"),
+    }
+    if let Some(and) = rb.and {
+        let _ = writeln!(out, "{INDENT}AND : {};", tnorm_name(and));
+    }
+    if let Some(or) = rb.or {
+        let _ = writeln!(out, "{INDENT}OR : {};", snorm_name(or));
+    }
+    if let Some(act) = rb.act {
+        let _ = writeln!(out, "{INDENT}ACT : {};", tnorm_name(act));
+    }
+    if let Some(accu) = rb.accu {
+        let _ = writeln!(out, "{INDENT}ACCU : {};", snorm_name(accu));
+    }
+    if !rb.enabled {
+        let _ = writeln!(out, "{INDENT}ENABLED : FALSE;");
+    }
+    let mut rest = &rb.rules[..];
+    while let Some(first) = rest.first() {
+        if first.number.is_some() {
+            let _ = writeln!(out, "{INDENT}{};", rule_text(block, first));
+            rest = &rest[1..];
+        } else if let Some((table, used)) = Table::longest_prefix(rest) {
+            table.write(out, block);
+            rest = &rest[used..];
+        } else {
+            let _ = writeln!(out, "{INDENT}{};", rule_text(block, first));
+            rest = &rest[1..];
+        }
+    }
+    out.push_str("END_RULEBLOCK\n");
+}
+
+fn rule_text(block: &FunctionBlock, rule: &Rule) -> String {
+    let mut text = String::new();
+    if let Some(n) = rule.number {
+        let _ = write!(text, "RULE {n} : ");
+    }
+    let _ = write!(
+        text,
+        "IF {} THEN ",
+        antecedent_text(block, &rule.antecedent, 0)
+    );
+    let weights_equal = rule
+        .consequents
+        .windows(2)
+        .all(|w| w[0].weight.to_bits() == w[1].weight.to_bits());
+    let parts: Vec<String> = rule
+        .consequents
+        .iter()
+        .map(|c| {
+            let mut part = consequent_text(block, c);
+            if !weights_equal && c.weight != 1.0 {
+                let _ = write!(part, " WITH {}", number(c.weight));
+            }
+            part
+        })
+        .collect();
+    text.push_str(&parts.join(", "));
+    if weights_equal && let Some(c) = rule.consequents.first().filter(|c| c.weight != 1.0) {
+        let _ = write!(text, " WITH {}", number(c.weight));
+    }
+    text
+}
+
+fn is_text(block: &FunctionBlock, var: Handle<Variable>, hedges: &[Hedge]) -> String {
+    let mut text = format!("{} IS", block.variables[var].name);
+    for &hedge in hedges {
+        text.push(' ');
+        text.push_str(hedge_name(hedge));
+    }
+    text
+}
+
+fn consequent_text(block: &FunctionBlock, c: &Consequent) -> String {
+    format!(
+        "{} {}",
+        is_text(block, c.var, &c.hedges),
+        block.terms[c.term].name
+    )
+}
+
+/// Binding strength in the iec dialect: OR < AND < atoms. `AND`/`OR` chains associate to the
+/// left, so a right operand of the same operator needs parentheses.
+fn antecedent_text(block: &FunctionBlock, a: &Antecedent, min_prec: u8) -> String {
+    let (text, prec) = match a {
+        Antecedent::Is { var, term, hedges } => (
+            format!(
+                "{} {}",
+                is_text(block, *var, hedges),
+                block.terms[*term].name
+            ),
+            3,
+        ),
+        Antecedent::Not { arg } => (format!("NOT ({})", antecedent_text(block, arg, 0)), 3),
+        Antecedent::And { lhs, rhs } => (
+            format!(
+                "{} AND {}",
+                antecedent_text(block, lhs, 2),
+                antecedent_text(block, rhs, 3)
+            ),
+            2,
+        ),
+        Antecedent::Or { lhs, rhs } => (
+            format!(
+                "{} OR {}",
+                antecedent_text(block, lhs, 1),
+                antecedent_text(block, rhs, 2)
+            ),
+            1,
+        ),
+    };
+    if prec < min_prec {
+        format!("({text})")
+    } else {
+        text
+    }
+}
+
+/// An unnumbered run of rules that is exactly the expansion of one `RULETABLE`.
+struct Table<'a> {
+    row_var: Handle<Variable>,
+    col_var: Handle<Variable>,
+    out_var: Handle<Variable>,
+    and: bool,
+    weight: f64,
+    rows: Vec<Handle<Term>>,
+    cols: Vec<Handle<Term>>,
+    rules: &'a [Rule],
+}
+
+/// The parts of a rule a table cell can express: `IF r IS a (AND|OR) c IS b THEN o IS t`.
+type Cell = (
+    Handle<Variable>,
+    Handle<Term>,
+    Handle<Variable>,
+    Handle<Term>,
+    bool,
+    Handle<Variable>,
+    Handle<Term>,
+    u64,
+);
+
+fn cell_of(rule: &Rule) -> Option<Cell> {
+    if rule.number.is_some() || rule.consequents.len() != 1 {
+        return None;
+    }
+    let c = &rule.consequents[0];
+    if !c.hedges.is_empty() {
+        return None;
+    }
+    let (lhs, rhs, and) = match &rule.antecedent {
+        Antecedent::And { lhs, rhs } => (lhs, rhs, true),
+        Antecedent::Or { lhs, rhs } => (lhs, rhs, false),
+        _ => return None,
+    };
+    match (&**lhs, &**rhs) {
+        (
+            Antecedent::Is {
+                var: rv,
+                term: rt,
+                hedges: rh,
+            },
+            Antecedent::Is {
+                var: cv,
+                term: ct,
+                hedges: ch,
+            },
+        ) if rh.is_empty() && ch.is_empty() && rv != cv => {
+            Some((*rv, *rt, *cv, *ct, and, c.var, c.term, c.weight.to_bits()))
+        }
+        _ => None,
+    }
+}
+
+impl<'a> Table<'a> {
+    /// The longest prefix of `rules` that one table expands to, with its length.
+    fn longest_prefix(rules: &'a [Rule]) -> Option<(Self, usize)> {
+        let first = cell_of(rules.first()?)?;
+        let mut best = None;
+        let mut cells = Vec::new();
+        for rule in rules {
+            match cell_of(rule) {
+                Some(cell)
+                    if (cell.0, cell.2, cell.4, cell.5, cell.7)
+                        == (first.0, first.2, first.4, first.5, first.7) =>
+                {
+                    cells.push(cell);
+                }
+                _ => break,
+            }
+            if let Some(table) = Self::from_cells(&cells, &rules[..cells.len()]) {
+                best = Some((table, cells.len()));
+            }
+        }
+        best
+    }
+
+    /// A table whose row-by-row expansion is exactly `cells`, if there is one.
+    fn from_cells(cells: &[Cell], rules: &'a [Rule]) -> Option<Self> {
+        let mut rows = Vec::new();
+        let mut cols = Vec::new();
+        for cell in cells {
+            if rows.last() != Some(&cell.1) {
+                if rows.contains(&cell.1) {
+                    return None;
+                }
+                rows.push(cell.1);
+            }
+            if !cols.contains(&cell.3) {
+                cols.push(cell.3);
+            }
+        }
+        // Within each row, cells must follow the column order, each column at most once.
+        let mut prev: Option<(usize, usize)> = None;
+        for cell in cells {
+            let r = rows.iter().position(|&t| t == cell.1)?;
+            let c = cols.iter().position(|&t| t == cell.3)?;
+            if let Some((pr, pc)) = prev
+                && pr == r
+                && pc >= c
+            {
+                return None;
+            }
+            prev = Some((r, c));
+        }
+        let first = cells.first()?;
+        Some(Self {
+            row_var: first.0,
+            col_var: first.2,
+            out_var: first.5,
+            and: first.4,
+            weight: f64::from_bits(first.7),
+            rows,
+            cols,
+            rules,
+        })
+    }
+
+    fn write(&self, out: &mut String, block: &FunctionBlock) {
+        let name = |t: Handle<Term>| block.terms[t].name.as_str();
+        let _ = write!(
+            out,
+            "{INDENT}RULETABLE IF {} {} {} THEN {}",
+            block.variables[self.row_var].name,
+            if self.and { "AND" } else { "OR" },
+            block.variables[self.col_var].name,
+            block.variables[self.out_var].name
+        );
+        if self.weight != 1.0 {
+            let _ = write!(out, " WITH {}", number(self.weight));
+        }
+        out.push('\n');
+        let mut grid: Vec<Vec<&str>> = vec![vec!["_"; self.cols.len()]; self.rows.len()];
+        for rule in self.rules {
+            if let Some(cell) = cell_of(rule) {
+                let r = self.rows.iter().position(|&t| t == cell.1);
+                let c = self.cols.iter().position(|&t| t == cell.3);
+                if let (Some(r), Some(c)) = (r, c) {
+                    grid[r][c] = name(cell.6);
+                }
+            }
+        }
+        let row_width = self.rows.iter().map(|&t| name(t).len()).max().unwrap_or(0);
+        let mut widths: Vec<usize> = self.cols.iter().map(|&t| name(t).len()).collect();
+        for row in &grid {
+            for (w, cell) in widths.iter_mut().zip(row) {
+                *w = (*w).max(cell.len());
+            }
+        }
+        let line = |lead: String, cells: Vec<&str>| {
+            let cells: Vec<String> = cells
+                .iter()
+                .zip(&widths)
+                .map(|(c, w)| format!("{c:<w$}"))
+                .collect();
+            let body = format!("{INDENT}{INDENT}{lead} {}", cells.join(" "));
+            format!("{} ;\n", body.trim_end())
+        };
+        out.push_str(&line(
+            " ".repeat(row_width + 2),
+            self.cols.iter().map(|&t| name(t)).collect(),
+        ));
+        for (r, row) in grid.iter().enumerate() {
+            let lead = format!("{:<row_width$} :", name(self.rows[r]));
+            out.push_str(&line(lead, row.clone()));
+        }
+        let _ = writeln!(out, "{INDENT}END_RULETABLE");
+    }
+}
