@@ -736,3 +736,330 @@ impl<'a> Table<'a> {
         let _ = writeln!(out, "{INDENT}END_RULETABLE");
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::ir::{Arena, Dialect, Options, Range, SpanTable};
+
+    fn is(var: u32, term: u32, hedges: Vec<Hedge>) -> Antecedent {
+        Antecedent::Is {
+            var: Handle::new(var),
+            term: Handle::new(term),
+            hedges,
+        }
+    }
+    fn then(var: u32, term: u32, weight: f64) -> Consequent {
+        Consequent {
+            var: Handle::new(var),
+            term: Handle::new(term),
+            hedges: vec![],
+            weight,
+        }
+    }
+    fn and(l: Antecedent, r: Antecedent) -> Antecedent {
+        Antecedent::And {
+            lhs: Box::new(l),
+            rhs: Box::new(r),
+        }
+    }
+    fn or(l: Antecedent, r: Antecedent) -> Antecedent {
+        Antecedent::Or {
+            lhs: Box::new(l),
+            rhs: Box::new(r),
+        }
+    }
+
+    /// Two inputs (e, de) with terms N Z P, one output u with terms N Z P.
+    fn module(rules: Vec<Rule>, shapes: Vec<(Shape, f64)>) -> Module {
+        let mut variables = Arena::default();
+        let mut terms = Arena::default();
+        let names = ["N", "Z", "P"];
+        for (v, (name, kind)) in [
+            ("e", VarKind::Input),
+            ("de", VarKind::Input),
+            ("u", VarKind::Output),
+        ]
+        .into_iter()
+        .enumerate()
+        {
+            let mut handles = Vec::new();
+            for (t, term) in names.iter().enumerate() {
+                let (shape, height) = shapes.get(v * 3 + t).cloned().unwrap_or((
+                    Shape::Triangle {
+                        a: Value::Const(t as f64 - 2.0),
+                        b: Value::Const(t as f64 - 1.0),
+                        c: Value::Const(t as f64),
+                    },
+                    1.0,
+                ));
+                handles.push(terms.push(Term {
+                    name: (*term).into(),
+                    variable: Handle::new(v as u32),
+                    shape,
+                    height,
+                }));
+            }
+            variables.push(Variable {
+                name: name.into(),
+                kind,
+                range: Some(Range {
+                    min: -1.0,
+                    max: 1.5,
+                }),
+                terms: handles,
+                enabled: true,
+                defuzz: (kind == VarKind::Output).then_some(Defuzz {
+                    method: Some(DefuzzMethod::Cog),
+                    default: DefaultValue::Value(0.0),
+                    accu: None,
+                    lock_previous: false,
+                    lock_range: false,
+                }),
+            });
+        }
+        let mut rule_blocks = Arena::default();
+        rule_blocks.push(RuleBlock {
+            name: Some("rb".into()),
+            and: Some(TNorm::Min),
+            or: Some(SNorm::Max),
+            act: Some(TNorm::Min),
+            accu: Some(SNorm::Max),
+            enabled: true,
+            rules,
+        });
+        Module {
+            dialect: Dialect::Fuzzylite,
+            blocks: vec![FunctionBlock {
+                name: "ctl".into(),
+                variables,
+                terms,
+                rule_blocks,
+                options: Options {
+                    resolution: Some(500),
+                },
+            }],
+            spans: vec![SpanTable::default()],
+        }
+    }
+
+    fn rule(number: Option<u32>, antecedent: Antecedent, consequents: Vec<Consequent>) -> Rule {
+        Rule {
+            number,
+            antecedent,
+            consequents,
+        }
+    }
+
+    #[test]
+    fn writes_the_whole_block() {
+        let rules = vec![
+            rule(
+                Some(1),
+                or(
+                    and(is(0, 0, vec![]), is(1, 3, vec![Hedge::Very])),
+                    is(0, 2, vec![]),
+                ),
+                vec![then(2, 6, 1.0)],
+            ),
+            rule(
+                Some(2),
+                and(
+                    is(0, 0, vec![Hedge::Not, Hedge::Somewhat]),
+                    or(is(1, 3, vec![]), is(1, 4, vec![])),
+                ),
+                vec![then(2, 7, 0.5), then(2, 8, 0.5)],
+            ),
+            rule(
+                Some(3),
+                Antecedent::Not {
+                    arg: Box::new(and(
+                        is(0, 1, vec![]),
+                        and(is(1, 4, vec![]), is(1, 5, vec![])),
+                    )),
+                },
+                vec![then(2, 7, 0.25), then(2, 8, 1.0)],
+            ),
+        ];
+        let out = to_iec(&module(rules, vec![]));
+        let expected = "\
+FUNCTION_BLOCK ctl
+
+VAR_INPUT
+    e : REAL; RANGE := (-1 .. 1.5);
+    de : REAL; RANGE := (-1 .. 1.5);
+END_VAR
+
+VAR_OUTPUT
+    u : REAL; RANGE := (-1 .. 1.5);
+END_VAR
+
+FUZZIFY e
+    TERM N := TRIAN -2 -1 0;
+    TERM Z := TRIAN -1 0 1;
+    TERM P := TRIAN 0 1 2;
+END_FUZZIFY
+
+FUZZIFY de
+    TERM N := TRIAN -2 -1 0;
+    TERM Z := TRIAN -1 0 1;
+    TERM P := TRIAN 0 1 2;
+END_FUZZIFY
+
+DEFUZZIFY u
+    TERM N := TRIAN -2 -1 0;
+    TERM Z := TRIAN -1 0 1;
+    TERM P := TRIAN 0 1 2;
+    METHOD : COG;
+    DEFAULT := 0;
+END_DEFUZZIFY
+
+RULEBLOCK rb
+    AND : MIN;
+    OR : MAX;
+    ACT : MIN;
+    ACCU : MAX;
+    RULE 1 : IF e IS N AND de IS very N OR e IS P THEN u IS N;
+    RULE 2 : IF e IS NOT somewhat N AND (de IS N OR de IS Z) THEN u IS Z, u IS P WITH 0.5;
+    RULE 3 : IF NOT (e IS Z AND (de IS Z AND de IS P)) THEN u IS Z WITH 0.25, u IS P;
+END_RULEBLOCK
+
+OPTION
+    RESOLUTION := 500;
+END_OPTION
+
+END_FUNCTION_BLOCK
+";
+        assert_eq!(out, expected, "\n{out}");
+    }
+
+    #[test]
+    fn unnumbered_rules_become_tables() {
+        // A 2×3 table with one empty cell, then a rule that starts a second table because its
+        // row term repeats.
+        let cells = [(0, 3, 6), (0, 4, 7), (1, 3, 7), (1, 5, 8), (0, 5, 8)];
+        let rules = cells
+            .iter()
+            .map(|&(r, c, o)| {
+                rule(
+                    None,
+                    and(is(0, r, vec![]), is(1, c, vec![])),
+                    vec![then(2, o, 1.0)],
+                )
+            })
+            .collect();
+        let out = to_iec(&module(rules, vec![]));
+        let table = &out[out.find("    RULETABLE").unwrap()..out.find("END_RULEBLOCK").unwrap()];
+        let expected = "    RULETABLE IF e AND de THEN u
+            N Z P ;
+        N : N Z _ ;
+        Z : Z _ P ;
+    END_RULETABLE
+    RULETABLE IF e AND de THEN u
+            P ;
+        N : P ;
+    END_RULETABLE
+";
+        assert_eq!(table, expected, "\n{out}");
+    }
+
+    #[test]
+    fn shapes_map_back_to_keyword_order() {
+        let c = Value::Const;
+        let shapes = vec![
+            (
+                Shape::Bell {
+                    center: c(5.0),
+                    width: c(2.0),
+                    slope: c(4.0),
+                },
+                1.0,
+            ),
+            (
+                Shape::Sigmoid {
+                    inflection: c(3.0),
+                    slope: c(-2.0),
+                },
+                1.0,
+            ),
+            (
+                Shape::Cosine {
+                    center: c(1.0),
+                    width: c(4.0),
+                },
+                1.0,
+            ),
+            (
+                Shape::Ramp {
+                    start: 0.0,
+                    end: 1.0,
+                },
+                1.0,
+            ),
+            (
+                Shape::Triangle {
+                    a: c(0.0),
+                    b: c(0.5),
+                    c: c(1.0),
+                },
+                0.75,
+            ),
+            (
+                Shape::Points {
+                    points: vec![(c(0.0), c(0.0)), (Value::Var(Handle::new(1)), c(1.0))],
+                },
+                1.0,
+            ),
+            (Shape::Singleton { x: c(1e-7) }, 1.0),
+            (
+                Shape::Linear {
+                    coefficients: vec![1.0, -2.5],
+                    constant: 0.1,
+                },
+                1.0,
+            ),
+            (
+                Shape::GaussianProduct {
+                    mean1: 1.0,
+                    sigma1: 0.5,
+                    mean2: 2.0,
+                    sigma2: 0.25,
+                },
+                1.0,
+            ),
+        ];
+        let out = to_iec(&module(vec![], shapes));
+        for line in [
+            "TERM N := GBELL 2 4 5;",
+            "TERM Z := SIGM -2 3;",
+            "TERM P := COSINE 2 1;",
+            "TERM N := Ramp 0 1;",
+            "TERM Z := Triangle 0 0.5 1 0.75;",
+            "TERM P := (0, 0) (de, 1);",
+            "TERM N := 0.0000001;",
+            "TERM Z := Linear 1 -2.5 0.1;",
+            "TERM P := GAUSS2 1 0.5 2 0.25;",
+        ] {
+            assert!(out.contains(line), "missing {line:?} in\n{out}");
+        }
+    }
+
+    #[test]
+    fn numbers_round_trip() {
+        for v in [
+            0.0,
+            -0.5,
+            1e-300,
+            1e300,
+            123456789.125,
+            f64::MIN_POSITIVE,
+            0.1 + 0.2,
+        ] {
+            let s = number(v);
+            assert_eq!(s.parse::<f64>().unwrap(), v, "{s}");
+            assert!(s.len() <= 24, "{s}");
+        }
+        assert_eq!(number(f64::NAN), "nan");
+        assert_eq!(number(f64::NEG_INFINITY), "-inf");
+    }
+}
