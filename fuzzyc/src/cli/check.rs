@@ -38,7 +38,7 @@ pub fn run(args: &Args) -> ExitCode {
     let mut modules = Vec::new();
     for path in &args.files {
         let decoded = match load(path) {
-            Ok(decoded) => decoded,
+            Ok(loaded) => loaded.decoded,
             Err(message) => {
                 error_line(&message);
                 failed = true;

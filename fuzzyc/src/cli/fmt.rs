@@ -34,8 +34,8 @@ pub struct Args {
 
 /// Runs the subcommand.
 pub fn run(args: &Args) -> ExitCode {
-    let decoded = match load(&args.file) {
-        Ok(decoded) => decoded,
+    let (bytes, decoded) = match load(&args.file) {
+        Ok(loaded) => (loaded.bytes, loaded.decoded),
         Err(message) => {
             error_line(&message);
             return exit(FAILURE);
@@ -65,17 +65,19 @@ pub fn run(args: &Args) -> ExitCode {
     };
     if args.check {
         // Compare with the bytes as read: a BOM or any other difference means "not formatted".
-        let raw = std::fs::read(&args.file).unwrap_or_default();
-        if args.file.as_os_str() != "-" && raw != formatted.as_bytes() {
-            let line = first_difference(&source.text, &formatted);
+        if bytes != formatted.as_bytes() {
+            let what = if source.text == formatted {
+                "it starts with a UTF-8 BOM".to_owned()
+            } else {
+                format!(
+                    "first difference at line {}",
+                    first_difference(&source.text, &formatted)
+                )
+            };
             error_line(&format!(
-                "`{}` is not formatted (first difference at line {line}); run `fuzzyc fmt -o {0} {0}`",
+                "`{}` is not formatted ({what}); run `fuzzyc fmt -o {0} {0}`",
                 source.name
             ));
-            return exit(FAILURE);
-        }
-        if args.file.as_os_str() == "-" && source.text != formatted {
-            error_line("<stdin> is not formatted");
             return exit(FAILURE);
         }
         return exit(SUCCESS);
@@ -106,7 +108,6 @@ fn first_difference(a: &str, b: &str) -> usize {
     loop {
         match (la.next(), lb.next()) {
             (Some(x), Some(y)) if x == y => n += 1,
-            (None, None) => return n,
             _ => return n,
         }
     }

@@ -51,19 +51,29 @@ pub enum FormatArg {
     Json,
 }
 
+/// A file as read: its bytes and their decoding.
+pub struct Loaded {
+    /// The raw bytes (for `fmt --check`, which must see a BOM as a difference).
+    pub bytes: Vec<u8>,
+    /// The decoded text, or why it is not text.
+    pub decoded: Decoded,
+}
+
 /// Reads and decodes `path` (`-` is stdin). A read failure is a message for stderr.
-pub fn load(path: &Path) -> Result<Decoded, String> {
-    let name = path.display().to_string();
-    let bytes = if path.as_os_str() == "-" {
+pub fn load(path: &Path) -> Result<Loaded, String> {
+    let (name, bytes) = if path.as_os_str() == "-" {
         let mut bytes = Vec::new();
         std::io::stdin()
             .read_to_end(&mut bytes)
             .map_err(|e| format!("cannot read standard input: {e}"))?;
-        return Ok(diag::decode("<stdin>", &bytes));
+        ("<stdin>".to_owned(), bytes)
     } else {
-        std::fs::read(path).map_err(|e| format!("cannot read `{name}`: {e}"))?
+        let name = path.display().to_string();
+        let bytes = std::fs::read(path).map_err(|e| format!("cannot read `{name}`: {e}"))?;
+        (name, bytes)
     };
-    Ok(diag::decode(name, &bytes))
+    let decoded = diag::decode(name, &bytes);
+    Ok(Loaded { bytes, decoded })
 }
 
 /// Prints a one-line error about the command itself (not about a file's contents).
