@@ -295,7 +295,8 @@ pub fn render_text(
     options: &RenderOptions,
 ) -> String {
     use codespan_reporting::term::{self, termcolor};
-    let file = SimpleFile::new(source.name.as_str(), source.text.as_str());
+    let shown = printable(&source.text);
+    let file = SimpleFile::new(source.name.as_str(), shown.as_ref());
     let config = term::Config {
         chars: term::Chars::ascii(),
         ..term::Config::default()
@@ -328,6 +329,31 @@ pub fn render_text(
         }
     }
     String::from_utf8_lossy(buffer.as_slice()).into_owned()
+}
+
+/// The text as shown in snippets: control characters (NUL, ESC, a lone CR …) become `?`, so a
+/// binary file cannot drive the terminal and every byte keeps a visible column. One byte for
+/// one byte, so spans stay valid.
+fn printable(text: &str) -> std::borrow::Cow<'_, str> {
+    let bytes = text.as_bytes();
+    let bad = |i: usize, b: u8| {
+        (b < 0x20 && b != b'\n' && b != b'\t' && !(b == b'\r' && bytes.get(i + 1) == Some(&b'\n')))
+            || b == 0x7F
+    };
+    if !bytes.iter().enumerate().any(|(i, &b)| bad(i, b)) {
+        return std::borrow::Cow::Borrowed(text);
+    }
+    let cleaned: String = text
+        .char_indices()
+        .map(|(i, c)| {
+            if c.is_ascii() && bad(i, c as u8) {
+                '?'
+            } else {
+                c
+            }
+        })
+        .collect();
+    std::borrow::Cow::Owned(cleaned)
 }
 
 /// One label of a [`JsonDiagnostic`].
@@ -505,6 +531,18 @@ error[E0002]: expected `:=`
                 }
             }
         }
+    }
+
+    #[test]
+    fn control_characters_are_shown_as_question_marks() {
+        let s = src("a\0b\x1b[31m\r\nc\rd\n");
+        let d = Diagnostic::error("E0901", "nul", Span::new(1, 2)).with_label("here");
+        let out = render_text(&s, &[d], &RenderOptions::default());
+        assert!(out.contains("1 | a?b?[31m\n"), "{out:?}");
+        assert!(out.contains("  |  ^ here"), "{out:?}");
+        let d = Diagnostic::error("E0000", "cr", Span::new(12, 13));
+        let out = render_text(&s, &[d], &RenderOptions::default());
+        assert!(out.contains("2 | c?d\n"), "{out:?}");
     }
 
     #[test]
