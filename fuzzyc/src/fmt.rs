@@ -80,7 +80,10 @@ fn write_block(out: &mut String, block: &FunctionBlock) {
         }
         out.push_str("END_VAR\n");
     }
-    for (_, var) in block.variables.iter() {
+    // Sections in the order their terms were declared, so the term arena reads back the same.
+    let mut sections: Vec<&Variable> = block.variables.iter().map(|(_, v)| v).collect();
+    sections.sort_by_key(|v| v.terms.first().map_or(usize::MAX, |t| t.index()));
+    for var in sections {
         match var.kind {
             VarKind::Input => {
                 if var.terms.is_empty() && var.enabled {
@@ -457,8 +460,19 @@ fn write_rule_block(out: &mut String, block: &FunctionBlock, rb: &RuleBlock) {
     if let Some(act) = rb.act {
         let _ = writeln!(out, "{INDENT}ACT : {};", tnorm_name(act));
     }
-    if let Some(accu) = rb.accu {
-        let _ = writeln!(out, "{INDENT}ACCU : {};", snorm_name(accu));
+    match rb.accu {
+        Some(accu) => {
+            let _ = writeln!(out, "{INDENT}ACCU : {};", snorm_name(accu));
+        }
+        // Nothing to accumulate with, here or in a DEFUZZIFY (Takagi-Sugeno files of fuzzylite,
+        // jFuzzyLogic files relying on its default): say so, since iec requires an `ACCU`.
+        None if block
+            .outputs()
+            .all(|(_, v)| v.defuzz.as_ref().is_none_or(|d| d.accu.is_none())) =>
+        {
+            let _ = writeln!(out, "{INDENT}ACCU : NONE;");
+        }
+        None => {}
     }
     if !rb.enabled {
         let _ = writeln!(out, "{INDENT}ENABLED : FALSE;");
