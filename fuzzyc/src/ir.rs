@@ -731,6 +731,18 @@ pub enum Func {
     Fmod,
     Min,
     Max,
+    /// fuzzylite `eq(a, b)`: 1 when a = b, else 0.
+    Eq,
+    /// fuzzylite `neq(a, b)`: 1 when a ≠ b, else 0.
+    Neq,
+    /// fuzzylite `lt(a, b)`: 1 when a < b, else 0.
+    Lt,
+    /// fuzzylite `le(a, b)`: 1 when a ≤ b, else 0.
+    Le,
+    /// fuzzylite `gt(a, b)`: 1 when a > b, else 0.
+    Gt,
+    /// fuzzylite `ge(a, b)`: 1 when a ≥ b, else 0.
+    Ge,
 }
 
 /// AND operators (t-norms): `AND : …` and `ACT : …`.

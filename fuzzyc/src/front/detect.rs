@@ -1,0 +1,104 @@
+//! Dialect detection from comment-free text (`fcl-language.md` §1), in one linear scan of words.
+
+use crate::ir::Dialect;
+
+/// fuzzylite's class-name shapes (case-sensitive: jFuzzyLogic's `COSINE` is not `Cosine`).
+pub(crate) const FUZZYLITE_SHAPES: &[&str] = &[
+    "Triangle",
+    "Trapezoid",
+    "Rectangle",
+    "Discrete",
+    "Bell",
+    "Cosine",
+    "Gaussian",
+    "GaussianProduct",
+    "PiShape",
+    "SigmoidDifference",
+    "SigmoidProduct",
+    "Spike",
+    "Binary",
+    "Concave",
+    "Ramp",
+    "Sigmoid",
+    "SShape",
+    "ZShape",
+    "Constant",
+    "Linear",
+    "Function",
+    "Arc",
+    "SemiEllipse",
+];
+
+/// jFuzzyLogic's shape keywords (case-insensitive).
+pub(crate) const JFL_SHAPES: &[&str] = &[
+    "TRIAN",
+    "TRAPE",
+    "GAUSS",
+    "GAUSS2",
+    "GBELL",
+    "SIGM",
+    "DSIGM",
+    "COSINE",
+    "SINGLETONS",
+    "FUNCTION",
+];
+
+/// Guesses the dialect: fuzzylite class-name shapes or `ACCU` inside `DEFUZZIFY` mean
+/// fuzzylite; jFuzzyLogic shape keywords or several `FUNCTION_BLOCK`s mean jFuzzyLogic;
+/// lower-case rule keywords (`if … then`) mean fuzzylite; anything else is iec.
+pub(crate) fn detect(text: &str) -> Dialect {
+    let bytes = text.as_bytes();
+    let mut i = 0;
+    let mut after_assign = false;
+    let mut in_defuzzify = false;
+    let mut blocks = 0usize;
+    let mut jfl_shape = false;
+    let mut lower_rules = false;
+    while i < bytes.len() {
+        let c = bytes[i];
+        if c.is_ascii_alphabetic() || c == b'_' {
+            let start = i;
+            while i < bytes.len() && (bytes[i].is_ascii_alphanumeric() || bytes[i] == b'_') {
+                i += 1;
+            }
+            let word = &text[start..i];
+            if after_assign {
+                if FUZZYLITE_SHAPES.contains(&word) {
+                    return Dialect::Fuzzylite;
+                }
+                if JFL_SHAPES.iter().any(|k| k.eq_ignore_ascii_case(word)) {
+                    jfl_shape = true;
+                }
+            }
+            after_assign = false;
+            if word.eq_ignore_ascii_case("DEFUZZIFY") {
+                in_defuzzify = true;
+            } else if word.eq_ignore_ascii_case("END_DEFUZZIFY") {
+                in_defuzzify = false;
+            } else if word.eq_ignore_ascii_case("ACCU") && in_defuzzify {
+                return Dialect::Fuzzylite;
+            } else if word.eq_ignore_ascii_case("FUNCTION_BLOCK") {
+                blocks += 1;
+            } else if word == "if" || word == "then" {
+                lower_rules = true;
+            }
+            continue;
+        }
+        if c == b':' && bytes.get(i + 1) == Some(&b'=') {
+            after_assign = true;
+            i += 2;
+            continue;
+        }
+        if !c.is_ascii_whitespace() {
+            after_assign = false;
+        }
+        i += 1;
+    }
+    if jfl_shape || blocks > 1 {
+        Dialect::Jfuzzylogic
+    } else if lower_rules {
+        Dialect::Fuzzylite
+    } else {
+        Dialect::Iec
+    }
+}
