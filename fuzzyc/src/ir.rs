@@ -450,11 +450,13 @@ pub enum Shape {
     /// jFuzzyLogic `SINGLETONS (x, μ) …`: several singletons in one term.
     Singletons {
         /// Positions and degrees.
+        #[serde(serialize_with = "serialize_pairs")]
         points: Vec<(f64, f64)>,
     },
     /// fuzzylite `Discrete x y x y …` (linear interpolation between the pairs).
     Discrete {
         /// The pairs, sorted by x.
+        #[serde(serialize_with = "serialize_pairs")]
         points: Vec<(f64, f64)>,
     },
     /// Triangle with feet `a`, `c` and peak `b`.
@@ -480,8 +482,10 @@ pub enum Shape {
     /// fuzzylite `Rectangle start end`: 1 inside `[start, end]`.
     Rectangle {
         /// Start.
+        #[serde(serialize_with = "serialize_f64")]
         start: f64,
         /// End.
+        #[serde(serialize_with = "serialize_f64")]
         end: f64,
     },
     /// exp(−(x−mean)²/(2σ²)).
@@ -495,12 +499,16 @@ pub enum Shape {
     /// fuzzylite GaussianProduct).
     GaussianProduct {
         /// Left mean.
+        #[serde(serialize_with = "serialize_f64")]
         mean1: f64,
         /// Left σ.
+        #[serde(serialize_with = "serialize_f64")]
         sigma1: f64,
         /// Right mean.
+        #[serde(serialize_with = "serialize_f64")]
         mean2: f64,
         /// Right σ.
+        #[serde(serialize_with = "serialize_f64")]
         sigma2: f64,
     },
     /// Generalised bell 1/(1 + |(x−center)/width|^(2·slope)).
@@ -523,34 +531,46 @@ pub enum Shape {
     /// center2), clamped to [0, 1] as jFuzzyLogic does.
     SigmoidDifferenceJ {
         /// First slope.
+        #[serde(serialize_with = "serialize_f64")]
         slope1: f64,
         /// First inflection.
+        #[serde(serialize_with = "serialize_f64")]
         inflection1: f64,
         /// Second slope.
+        #[serde(serialize_with = "serialize_f64")]
         slope2: f64,
         /// Second inflection.
+        #[serde(serialize_with = "serialize_f64")]
         inflection2: f64,
     },
     /// fuzzylite `SigmoidDifference left rising falling right`: |s(rising, left) − s(falling, right)|.
     SigmoidDifference {
         /// Left inflection.
+        #[serde(serialize_with = "serialize_f64")]
         left: f64,
         /// Rising slope.
+        #[serde(serialize_with = "serialize_f64")]
         rising: f64,
         /// Falling slope.
+        #[serde(serialize_with = "serialize_f64")]
         falling: f64,
         /// Right inflection.
+        #[serde(serialize_with = "serialize_f64")]
         right: f64,
     },
     /// fuzzylite `SigmoidProduct left rising falling right`: s(rising, left)·s(falling, right).
     SigmoidProduct {
         /// Left inflection.
+        #[serde(serialize_with = "serialize_f64")]
         left: f64,
         /// Rising slope.
+        #[serde(serialize_with = "serialize_f64")]
         rising: f64,
         /// Falling slope.
+        #[serde(serialize_with = "serialize_f64")]
         falling: f64,
         /// Right inflection.
+        #[serde(serialize_with = "serialize_f64")]
         right: f64,
     },
     /// Raised cosine ½(1 + cos(2π(x−center)/width)) on `[center − width/2, center + width/2]`
@@ -564,81 +584,104 @@ pub enum Shape {
     /// fuzzylite `PiShape bottomLeft topLeft topRight bottomRight` (S-shape up, Z-shape down).
     PiShape {
         /// Left foot.
+        #[serde(serialize_with = "serialize_f64")]
         bottom_left: f64,
         /// Left shoulder.
+        #[serde(serialize_with = "serialize_f64")]
         top_left: f64,
         /// Right shoulder.
+        #[serde(serialize_with = "serialize_f64")]
         top_right: f64,
         /// Right foot.
+        #[serde(serialize_with = "serialize_f64")]
         bottom_right: f64,
     },
     /// fuzzylite `Spike center width`: exp(−|10/width·(x − center)|).
     Spike {
         /// Centre.
+        #[serde(serialize_with = "serialize_f64")]
         center: f64,
         /// Width.
+        #[serde(serialize_with = "serialize_f64")]
         width: f64,
     },
     /// fuzzylite `Binary start direction`: 1 on the side of `start` that `direction` points to.
     Binary {
         /// Threshold.
+        #[serde(serialize_with = "serialize_f64")]
         start: f64,
         /// Positive: x ≥ start; negative: x ≤ start.
+        #[serde(serialize_with = "serialize_f64")]
         direction: f64,
     },
     /// fuzzylite `Concave inflection end`.
     Concave {
         /// Inflection.
+        #[serde(serialize_with = "serialize_f64")]
         inflection: f64,
         /// End.
+        #[serde(serialize_with = "serialize_f64")]
         end: f64,
     },
     /// fuzzylite `Ramp start end` (rising when start < end, falling otherwise).
     Ramp {
         /// Where μ = 0.
+        #[serde(serialize_with = "serialize_f64")]
         start: f64,
         /// Where μ = 1.
+        #[serde(serialize_with = "serialize_f64")]
         end: f64,
     },
     /// fuzzylite `SShape start end` (smooth step up).
     SShape {
         /// Foot.
+        #[serde(serialize_with = "serialize_f64")]
         start: f64,
         /// Shoulder.
+        #[serde(serialize_with = "serialize_f64")]
         end: f64,
     },
     /// fuzzylite `ZShape start end` (smooth step down).
     ZShape {
         /// Shoulder.
+        #[serde(serialize_with = "serialize_f64")]
         start: f64,
         /// Foot.
+        #[serde(serialize_with = "serialize_f64")]
         end: f64,
     },
     /// fuzzylite `Arc start end` (quarter circle).
     Arc {
         /// Where μ = 0.
+        #[serde(serialize_with = "serialize_f64")]
         start: f64,
         /// Where μ = 1.
+        #[serde(serialize_with = "serialize_f64")]
         end: f64,
     },
     /// fuzzylite `SemiEllipse start end`.
     SemiEllipse {
         /// Left end.
+        #[serde(serialize_with = "serialize_f64")]
         start: f64,
         /// Right end.
+        #[serde(serialize_with = "serialize_f64")]
         end: f64,
     },
     /// Takagi-Sugeno constant output.
     Constant {
         /// The value.
+        #[serde(serialize_with = "serialize_f64")]
         value: f64,
     },
     /// Takagi-Sugeno linear output: Σ coefficients[i]·input_i + constant, over the block's
     /// input variables in declaration order.
     Linear {
         /// One per input variable.
+        #[serde(serialize_with = "serialize_vec")]
         coefficients: Vec<f64>,
         /// The constant term.
+        #[serde(serialize_with = "serialize_f64")]
         constant: f64,
     },
     /// A formula of the inputs (fuzzylite `Function`, jFuzzyLogic `FUNCTION`).
@@ -658,7 +701,8 @@ pub enum Expr {
         #[serde(serialize_with = "serialize_f64")]
         value: f64,
     },
-    /// The current value of a variable.
+    /// The current value of a variable. In a membership `Function` term, the term's own
+    /// variable stands for the point `x` where the membership is evaluated (fuzzylite's `x`).
     Var {
         /// The variable.
         var: Handle<Variable>,
@@ -882,6 +926,41 @@ pub struct Consequent {
     /// rule-level `with` is copied onto each of the rule's conclusions.
     #[serde(serialize_with = "serialize_f64")]
     pub weight: f64,
+}
+
+/// [`serialize_f64`] for each element.
+fn serialize_vec<S: serde::Serializer>(values: &[f64], serializer: S) -> Result<S::Ok, S::Error> {
+    use serde::ser::SerializeSeq;
+    struct F(f64);
+    impl Serialize for F {
+        fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+            serialize_f64(&self.0, s)
+        }
+    }
+    let mut seq = serializer.serialize_seq(Some(values.len()))?;
+    for v in values {
+        seq.serialize_element(&F(*v))?;
+    }
+    seq.end()
+}
+
+/// [`serialize_f64`] for each coordinate of `(x, y)` pairs.
+fn serialize_pairs<S: serde::Serializer>(
+    values: &[(f64, f64)],
+    serializer: S,
+) -> Result<S::Ok, S::Error> {
+    use serde::ser::SerializeSeq;
+    struct P(f64, f64);
+    impl Serialize for P {
+        fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+            serialize_vec(&[self.0, self.1], s)
+        }
+    }
+    let mut seq = serializer.serialize_seq(Some(values.len()))?;
+    for (x, y) in values {
+        seq.serialize_element(&P(*x, *y))?;
+    }
+    seq.end()
 }
 
 /// Serialises NaN and the infinities as strings so the JSON dump stays valid JSON.

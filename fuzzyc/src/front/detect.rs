@@ -44,8 +44,9 @@ pub(crate) const JFL_SHAPES: &[&str] = &[
 ];
 
 /// Guesses the dialect: fuzzylite class-name shapes or `ACCU` inside `DEFUZZIFY` mean
-/// fuzzylite; jFuzzyLogic shape keywords or several `FUNCTION_BLOCK`s mean jFuzzyLogic;
-/// lower-case rule keywords (`if … then`) mean fuzzylite; anything else is iec.
+/// fuzzylite; this project's extensions (`RULETABLE`, `OPTION`) mean iec; jFuzzyLogic shape
+/// keywords or several `FUNCTION_BLOCK`s mean jFuzzyLogic; lower-case rule keywords
+/// (`if … then`) mean fuzzylite; anything else is iec.
 pub(crate) fn detect(text: &str) -> Dialect {
     let bytes = text.as_bytes();
     let mut i = 0;
@@ -54,6 +55,7 @@ pub(crate) fn detect(text: &str) -> Dialect {
     let mut blocks = 0usize;
     let mut jfl_shape = false;
     let mut lower_rules = false;
+    let mut extensions = false;
     while i < bytes.len() {
         let c = bytes[i];
         if c.is_ascii_alphabetic() || c == b'_' {
@@ -79,6 +81,9 @@ pub(crate) fn detect(text: &str) -> Dialect {
                 return Dialect::Fuzzylite;
             } else if word.eq_ignore_ascii_case("FUNCTION_BLOCK") {
                 blocks += 1;
+            } else if word.eq_ignore_ascii_case("RULETABLE") || word.eq_ignore_ascii_case("OPTION")
+            {
+                extensions = true;
             } else if word == "if" || word == "then" {
                 lower_rules = true;
             }
@@ -94,7 +99,9 @@ pub(crate) fn detect(text: &str) -> Dialect {
         }
         i += 1;
     }
-    if jfl_shape || blocks > 1 {
+    if extensions {
+        Dialect::Iec
+    } else if jfl_shape || blocks > 1 {
         Dialect::Jfuzzylogic
     } else if lower_rules {
         Dialect::Fuzzylite

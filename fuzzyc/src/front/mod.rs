@@ -56,6 +56,7 @@
 //! | E0006 | error | malformed number (`1.2.3`) or out of range |
 //! | E0007 | error | section never closed (`END_…` missing) |
 //! | E0008 | error | statement in the wrong section |
+//! | E0009 | error | condition or formula nested deeper than 64 levels or longer than 4096 tokens |
 //! | E0101 | error | undefined variable |
 //! | E0102 | error | undefined term |
 //! | E0103 | error | duplicate variable |
@@ -112,6 +113,7 @@ pub mod codes {
     pub const BAD_NUMBER: &str = "E0006";
     pub const MISSING_END: &str = "E0007";
     pub const MISPLACED: &str = "E0008";
+    pub const TOO_COMPLEX: &str = "E0009";
     pub const UNDEFINED_VAR: &str = "E0101";
     pub const UNDEFINED_TERM: &str = "E0102";
     pub const DUPLICATE_VAR: &str = "E0103";

@@ -97,11 +97,21 @@ struct Builder<'t, 'd> {
     diags: &'d mut Vec<Diagnostic>,
     /// Set when a whole section could not be read (later checks would only cascade).
     fatal: bool,
+    /// Current nesting of parentheses / `NOT` in a condition or formula.
+    depth: usize,
 }
 
+/// Nesting limit for conditions and formulas: deeper trees would endanger the stack of every
+/// later pass (and no controller needs them).
+const MAX_DEPTH: usize = 64;
+/// Most tokens in one condition or formula (bounds the size and depth of its tree).
+const MAX_TOKENS: usize = 4096;
+
+/// The pair's span without the whitespace pest may have skipped after its last token.
 fn span_of(pair: &Pair<'_, Rule>) -> Span {
     let s = pair.as_span();
-    Span::new(s.start(), s.end())
+    let trimmed = s.as_str().trim_end().len();
+    Span::new(s.start(), s.start() + trimmed)
 }
 
 fn ident(pair: Pair<'_, Rule>) -> Ident {
@@ -149,7 +159,7 @@ fn describe(rule: Rule) -> Option<&'static str> {
         kw_enabled | enabled_stmt => "`ENABLED`",
         kw_function | func_shape => "`FUNCTION`",
         conn => "`AND` or `OR`",
-        ident | call_shape | rt_header | rt_row => "a name",
+        ident | call_shape | rt_header | rt_row | word => "a name",
         var_decl => "a variable declaration `name : REAL;`",
         number | bad_number | unumber => "a number",
         point | points => "a point `(x, y)`",
@@ -165,6 +175,19 @@ fn describe(rule: Rule) -> Option<&'static str> {
         option_stmt => "an option `name := value;`",
         rule_num => "a rule number",
         EOI => "end of file",
+        strict_top => "`FUNCTION_BLOCK`",
+        strict_item => {
+            "a section (`VAR_INPUT`, `VAR_OUTPUT`, `FUZZIFY`, `DEFUZZIFY`, `RULEBLOCK`, `OPTION`) or `END_FUNCTION_BLOCK`"
+        }
+        strict_var => "a declaration `name : REAL;` or `END_VAR`",
+        strict_sect => {
+            "a statement (`TERM`, `RANGE`, `METHOD`, `DEFAULT`, `ACCU`, …) or the section's `END_…`"
+        }
+        strict_rb => {
+            "a rule `RULE n : IF … THEN …;`, an operator setting (`AND : MIN;` …) or `END_RULEBLOCK`"
+        }
+        strict_option => "an option `name := value;` or `END_OPTION`",
+        strict_rt_row => "a table row `term : cell cell … ;` or `END_RULETABLE`",
         _ => return None,
     })
 }
@@ -318,6 +341,20 @@ impl Builder<'_, '_> {
         if matches!(strict, Rule::strict_top | Rule::strict_item) {
             self.fatal = true;
         }
+        self.diags.push(d);
+    }
+
+    /// Reports a condition or formula that is nested too deeply or too long.
+    fn too_complex(&mut self, pair: &Pair<'_, Rule>, what: &str) {
+        let span = span_of(pair);
+        let start = span.start as usize;
+        let (first, _) = found_at(self.text, start);
+        let d = Diagnostic::error(
+            codes::TOO_COMPLEX,
+            format!("this {what} is too complex (more than {MAX_DEPTH} levels of nesting or {MAX_TOKENS} tokens)"),
+            Span::new(start, first.end as usize),
+        )
+        .with_help("split it into several rules or terms");
         self.diags.push(d);
     }
 
@@ -669,6 +706,23 @@ impl Builder<'_, '_> {
         pratt: &pest::pratt_parser::PrattParser<Rule>,
         pair: Pair<'_, Rule>,
     ) -> Option<ExprAst> {
+        if self.depth >= MAX_DEPTH
+            || (self.depth == 0 && pair.clone().into_inner().flatten().count() > MAX_TOKENS)
+        {
+            self.too_complex(&pair, "formula");
+            return None;
+        }
+        self.depth += 1;
+        let result = self.expr_inner(pratt, pair);
+        self.depth -= 1;
+        result
+    }
+
+    fn expr_inner(
+        &mut self,
+        pratt: &pest::pratt_parser::PrattParser<Rule>,
+        pair: Pair<'_, Rule>,
+    ) -> Option<ExprAst> {
         let mut failed = false;
         let result = pratt
             .map_primary(|p| match p.as_rule() {
@@ -798,6 +852,19 @@ impl Builder<'_, '_> {
     }
 
     fn condition(&mut self, pair: Pair<'_, Rule>) -> Option<CondAst> {
+        if self.depth >= MAX_DEPTH
+            || (self.depth == 0 && pair.clone().into_inner().flatten().count() > MAX_TOKENS)
+        {
+            self.too_complex(&pair, "condition");
+            return None;
+        }
+        self.depth += 1;
+        let result = self.condition_inner(pair);
+        self.depth -= 1;
+        result
+    }
+
+    fn condition_inner(&mut self, pair: Pair<'_, Rule>) -> Option<CondAst> {
         let mut operands = Vec::new();
         let mut conns = Vec::new();
         for p in pair.into_inner() {
@@ -816,8 +883,15 @@ impl Builder<'_, '_> {
     fn cond_term(&mut self, pair: Pair<'_, Rule>) -> Option<CondAst> {
         match pair.as_rule() {
             Rule::not_cond => {
+                if self.depth >= MAX_DEPTH {
+                    self.too_complex(&pair, "condition");
+                    return None;
+                }
                 let arg = pair.into_inner().nth(1)?;
-                Some(CondAst::Not(Box::new(self.cond_term(arg)?)))
+                self.depth += 1;
+                let inner = self.cond_term(arg);
+                self.depth -= 1;
+                Some(CondAst::Not(Box::new(inner?)))
             }
             Rule::paren_cond => self.condition(pair.into_inner().next()?),
             Rule::is_cond => {
@@ -925,6 +999,7 @@ pub(crate) fn parse_file(
         dialect,
         diags,
         fatal: false,
+        depth: 0,
     };
     let file = match FclParser::parse(Rule::file, text) {
         Ok(pairs) => {

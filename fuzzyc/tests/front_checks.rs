@@ -1,0 +1,386 @@
+//! Every check of the front end: its code, severity and primary span.
+
+use fuzzyc::diag::{Diagnostic, Severity, SourceFile};
+use fuzzyc::front::{self, FrontOptions};
+use fuzzyc::ir::Dialect;
+
+const GOOD: &str = r#"FUNCTION_BLOCK t
+VAR_INPUT x : REAL; END_VAR
+VAR_OUTPUT y : REAL; END_VAR
+FUZZIFY x
+  RANGE := (0 .. 10);
+  TERM lo := TRIAN 0 0 6;
+  TERM hi := (5, 0) (10, 1);
+END_FUZZIFY
+DEFUZZIFY y
+  RANGE := (0 .. 1);
+  TERM a := TRIAN 0 0 1;
+  TERM b := TRIAN 0 1 1;
+  METHOD : COG;
+  DEFAULT := 0;
+END_DEFUZZIFY
+RULEBLOCK r
+  AND : MIN;
+  ACCU : MAX;
+  RULE 1 : IF x IS lo THEN y IS a;
+  RULE 2 : IF x IS hi THEN y IS b;
+END_RULEBLOCK
+END_FUNCTION_BLOCK
+"#;
+
+/// Diagnostics of `text` read as iec (the fixture's TRIAN alone would make it jFuzzyLogic).
+fn diagnostics(text: &str) -> Vec<Diagnostic> {
+    diagnostics_in(text, Some(Dialect::Iec))
+}
+
+fn diagnostics_in(text: &str, dialect: Option<Dialect>) -> Vec<Diagnostic> {
+    let source = SourceFile {
+        name: "t.fcl".into(),
+        text: text.into(),
+    };
+    match front::compile(&source, &FrontOptions { dialect }) {
+        Ok(c) => c.warnings,
+        Err(ds) => ds,
+    }
+}
+
+/// Replaces `from` (which must occur) by `to` in the good fixture.
+fn edit(pairs: &[(&str, &str)]) -> String {
+    let mut text = GOOD.to_string();
+    for (from, to) in pairs {
+        assert!(text.contains(from), "fixture lacks {from:?}");
+        text = text.replacen(from, to, 1);
+    }
+    text
+}
+
+/// Asserts that `text` reports `code` with its primary span on `spanned`.
+#[track_caller]
+fn expect(text: &str, code: &str, severity: Severity, spanned: &str) {
+    expect_in(text, Some(Dialect::Iec), code, severity, spanned);
+}
+
+#[track_caller]
+fn expect_in(text: &str, dialect: Option<Dialect>, code: &str, severity: Severity, spanned: &str) {
+    let ds = diagnostics_in(text, dialect);
+    let found = ds
+        .iter()
+        .any(|d| d.code == code && d.severity == severity && &text[d.span().range()] == spanned);
+    assert!(
+        found,
+        "expected {code} on {spanned:?}, got:\n{}",
+        ds.iter()
+            .map(|d| format!(
+                "{} {:?} {} on {:?}",
+                d.code,
+                d.severity,
+                d.message,
+                &text[d.span().range()]
+            ))
+            .collect::<Vec<_>>()
+            .join("\n")
+    );
+}
+
+use Severity::{Error as E, Warning as W};
+
+#[test]
+fn good_fixture_is_clean() {
+    assert!(diagnostics(GOOD).is_empty(), "{:?}", diagnostics(GOOD));
+}
+
+#[test]
+fn syntax_errors() {
+    expect(&edit(&[("x IS hi", "x IZ hi")]), "E0001", E, "IZ");
+    let t = edit(&[("RULE 2", "(* RULE 2")]);
+    expect(&t, "E0002", E, "(*");
+    expect(
+        &edit(&[("TRIAN 0 0 6;", "TRIAN 0 0 6")]),
+        "E0005",
+        E,
+        "TERM lo := TRIAN 0 0 6",
+    );
+    expect(
+        &edit(&[("TRIAN 0 1 1", "TRIAN 0 1.2.3 1")]),
+        "E0006",
+        E,
+        "1.2.3",
+    );
+    expect(&edit(&[("END_RULEBLOCK\n", "")]), "E0007", E, "RULEBLOCK r");
+    expect(
+        &edit(&[("END_FUZZIFY", "END_FUZIFY")]),
+        "E0001",
+        E,
+        "END_FUZIFY",
+    );
+    expect(
+        &edit(&[("METHOD : COG;", "")])
+            .replace("RANGE := (0 .. 10);", "RANGE := (0 .. 10); METHOD : COG;"),
+        "E0008",
+        E,
+        "METHOD : COG;",
+    );
+    expect("", "E0004", E, "");
+    expect("\u{1}\u{2}\u{3}", "E0001", E, "\u{1}");
+}
+
+#[test]
+fn misspelt_keyword_gets_a_hint() {
+    let t = edit(&[("x IS hi", "x IZ hi")]);
+    let ds = diagnostics(&t);
+    let d = ds.iter().find(|d| d.code == "E0001").expect("syntax error");
+    assert_eq!(d.message, "expected `IS`, found `IZ`");
+}
+
+#[test]
+fn name_errors() {
+    expect(&edit(&[("IF x IS lo", "IF z IS lo")]), "E0101", E, "z");
+    expect(&edit(&[("y IS b", "y IS c")]), "E0102", E, "c");
+    expect(
+        &edit(&[("VAR_OUTPUT y : REAL;", "VAR_OUTPUT y : REAL; x : REAL;")]),
+        "E0103",
+        E,
+        "x",
+    );
+    expect(
+        &edit(&[("TERM b := TRIAN 0 1 1", "TERM a := TRIAN 0 1 1")]),
+        "E0104",
+        E,
+        "a",
+    );
+    expect(&edit(&[("RULE 2", "RULE 1")]), "E0105", E, "1");
+    expect(&edit(&[("DEFUZZIFY y", "DEFUZZIFY x")]), "E0106", E, "x");
+    expect(
+        &edit(&[(
+            "END_FUNCTION_BLOCK",
+            "FUZZIFY x TERM z := 1; END_FUZZIFY END_FUNCTION_BLOCK",
+        )]),
+        "E0107",
+        E,
+        "FUZZIFY x",
+    );
+    expect(&edit(&[("THEN y IS a", "THEN x IS lo")]), "E0108", E, "x");
+    expect(
+        &edit(&[("TRIAN 0 0 1", "TRIANGLE 0 0 1")]),
+        "E0109",
+        E,
+        "TRIANGLE",
+    );
+    expect(
+        &edit(&[("TRIAN 0 0 1", "TRIAN 0 1")]),
+        "E0110",
+        E,
+        "TRIAN 0 1",
+    );
+}
+
+#[test]
+fn shape_errors() {
+    expect(
+        &edit(&[("TRIAN 0 0 6", "TRIAN 6 0 1")]),
+        "E0201",
+        E,
+        "TRIAN 6 0 1",
+    );
+    expect(&edit(&[("(10, 1)", "(10, 1.5)")]), "E0202", E, "1.5");
+    expect(
+        &edit(&[("(5, 0) (10, 1)", "(5, 0) (10, 1) (9, 1)")]),
+        "E0203",
+        E,
+        "9",
+    );
+    expect(&edit(&[("TRIAN 0 0 6", "GAUSS 3 0")]), "E0204", E, "0");
+    expect(
+        &edit(&[("(0 .. 10)", "(10 .. 0)")]),
+        "E0205",
+        E,
+        "(10 .. 0)",
+    );
+    expect(
+        &edit(&[("TRIAN 0 0 6", "TRIAN 0 nan 6")]),
+        "E0206",
+        E,
+        "nan",
+    );
+    expect(&edit(&[("y IS b;", "y IS b WITH 1.5;")]), "E0207", E, "1.5");
+}
+
+#[test]
+fn method_and_operator_errors() {
+    expect(&edit(&[("COG;", "COGX;")]), "E0301", E, "COGX");
+    expect(&edit(&[("AND : MIN", "AND : MEAN")]), "E0302", E, "MEAN");
+    expect(
+        &edit(&[("METHOD : COG;", "METHOD : COGS;")]),
+        "E0303",
+        E,
+        "TERM a := TRIAN 0 0 1;",
+    );
+    let singletons = edit(&[("TRIAN 0 0 1", "0"), ("TRIAN 0 1 1", "1")]);
+    expect(&singletons, "E0304", E, "METHOD : COG;");
+    let implicit = edit(&[
+        ("TRIAN 0 0 1", "0"),
+        ("TRIAN 0 1 1", "1"),
+        ("METHOD : COG;", ""),
+    ]);
+    expect(&implicit, "E0304", E, "DEFUZZIFY y");
+    expect(&edit(&[("ACCU : MAX;", "")]), "E0305", E, "RULEBLOCK r");
+    expect(
+        &edit(&[("DEFAULT := 0", "DEFAULT := zero")]),
+        "E0306",
+        E,
+        "zero",
+    );
+}
+
+#[test]
+fn rule_table_errors() {
+    let table = |body: &str| {
+        edit(&[(
+            "RULE 2 : IF x IS hi THEN y IS b;",
+            &format!("RULETABLE IF x AND x THEN y\n lo hi ;\n{body}\nEND_RULETABLE"),
+        )])
+    };
+    expect(&table(" lo : a b ;\n hi : b ;"), "E0401", E, "hi : b ;");
+    expect(&table(" lo : a b ;\n lo : a b ;"), "E0402", E, "lo");
+    expect(&table(" lo : a b ;\n hi : b z ;"), "E0102", E, "z");
+    expect(&table(" lo : a b ;\n hi : b _ ;"), "W0007", W, "_");
+    // A table whose cells are all filled reads clean, with its rules after the explicit one.
+    assert!(diagnostics(&table(" lo : a b ;\n hi : b a ;")).is_empty());
+}
+
+#[test]
+fn option_checks() {
+    let with = |opt: &str| {
+        edit(&[(
+            "END_FUNCTION_BLOCK",
+            &format!("OPTION {opt} END_OPTION\nEND_FUNCTION_BLOCK"),
+        )])
+    };
+    expect(&with("RESOLUTION := 0.5;"), "E0501", E, "0.5");
+    expect(&with("COLOUR := 3;"), "W0006", W, "COLOUR := 3;");
+    assert!(diagnostics(&with("RESOLUTION := 500;")).is_empty());
+}
+
+#[test]
+fn warnings() {
+    expect(&edit(&[("DEFAULT := 0;", "")]), "W0001", W, "DEFUZZIFY y");
+    expect(
+        &edit(&[(
+            "TERM hi := (5, 0) (10, 1);",
+            "TERM hi := (5, 0) (10, 1); TERM far := TRIAN 20 30 40;",
+        )]),
+        "W0002",
+        W,
+        "TERM far := TRIAN 20 30 40;",
+    );
+    expect(
+        &edit(&[(
+            "TERM hi := (5, 0) (10, 1);",
+            "TERM hi := (5, 0) (10, 1); TERM far := TRIAN 20 30 40;",
+        )]),
+        "W0003",
+        W,
+        "TERM far := TRIAN 20 30 40;",
+    );
+    expect(
+        &edit(&[("TRIAN 0 0 6", "TRIAN 0 0 4")]),
+        "W0004",
+        W,
+        "(0 .. 10)",
+    );
+    expect(
+        &edit(&[(
+            "RULE 1 : IF x IS lo THEN y IS a;\n  RULE 2 : IF x IS hi THEN y IS b;",
+            "",
+        )]),
+        "W0005",
+        W,
+        "y",
+    );
+    expect(
+        &edit(&[("RULEBLOCK r", "RULEBLOCK")]),
+        "W0008",
+        W,
+        "RULEBLOCK",
+    );
+    expect(
+        &edit(&[("DEFAULT := 0;", "DEFAULT = 0")]),
+        "W0009",
+        W,
+        "DEFAULT = 0",
+    );
+    // jFuzzyLogic accepts repeated rule numbers, so its dialect only warns (detected from GAUSS).
+    let jfl = edit(&[("TRIAN 0 0 6", "GAUSS 0 2"), ("RULE 2", "RULE 1")]);
+    expect_in(&jfl, None, "W0010", W, "1");
+}
+
+#[test]
+fn every_problem_is_reported() {
+    let t = edit(&[
+        ("IF x IS lo", "IF x IZ lo"),
+        ("TRIAN 0 0 1", "TRIAN 1 0 0"),
+        ("y IS b", "y IS c"),
+        ("COG;", "CG;"),
+    ]);
+    let codes: Vec<&str> = diagnostics(&t).iter().map(|d| d.code).collect();
+    for code in ["E0001", "E0201", "E0102", "E0301"] {
+        assert!(codes.contains(&code), "{code} missing from {codes:?}");
+    }
+}
+
+#[test]
+fn invalid_utf8_names_the_byte() {
+    let mut bytes = GOOD.as_bytes().to_vec();
+    bytes.insert(20, 0xFF);
+    let d = front::decode(&bytes, "t.fcl").expect_err("invalid");
+    assert_eq!(d.code, "E0003");
+    assert_eq!(d.message, "invalid UTF-8 at byte 20");
+    assert!(d.span().end as usize <= 20);
+}
+
+#[test]
+fn bom_is_accepted() {
+    let bytes = [b"\xEF\xBB\xBF".as_slice(), GOOD.as_bytes()].concat();
+    let source = front::decode(&bytes, "t.fcl").expect("valid");
+    assert!(front::compile(&source, &FrontOptions::default()).is_ok());
+    // A BOM left in the text is blank space too.
+    let source = SourceFile {
+        name: "t.fcl".into(),
+        text: format!("\u{FEFF}{GOOD}"),
+    };
+    assert!(front::compile(&source, &FrontOptions::default()).is_ok());
+}
+
+#[test]
+fn fuzzylite_needs_no_semicolons_but_iec_does() {
+    let lite = "FUNCTION_BLOCK f\nVAR_INPUT\n x: REAL\nEND_VAR\nVAR_OUTPUT\n y: REAL\nEND_VAR\nFUZZIFY x\n RANGE := (0 .. 1)\n TERM a := Triangle 0 0.5 1\nEND_FUZZIFY\nDEFUZZIFY y\n RANGE := (0 .. 1)\n TERM b := Triangle 0 0.5 1\n METHOD : COG\n ACCU : MAX\n DEFAULT := nan\nEND_DEFUZZIFY\nRULEBLOCK\n ACT : MIN\n RULE 1 : if x is a then y is b\nEND_RULEBLOCK\nEND_FUNCTION_BLOCK\n";
+    assert!(
+        diagnostics_in(lite, None).is_empty(),
+        "{:?}",
+        diagnostics_in(lite, None)
+    );
+    let as_iec = diagnostics(lite);
+    assert!(
+        as_iec.iter().filter(|d| d.code == "E0005").count() >= 10,
+        "{as_iec:?}"
+    );
+}
+
+#[test]
+fn truncations_never_panic_and_stay_in_bounds() {
+    for end in (0..=GOOD.len()).filter(|&i| GOOD.is_char_boundary(i)) {
+        let text = &GOOD[..end];
+        for d in diagnostics(text) {
+            for l in &d.labels {
+                assert!(
+                    l.span.start <= l.span.end && l.span.end as usize <= text.len(),
+                    "{d:?} at {end}"
+                );
+                assert!(
+                    text.is_char_boundary(l.span.start as usize)
+                        && text.is_char_boundary(l.span.end as usize)
+                );
+            }
+        }
+    }
+}
