@@ -11,4 +11,5 @@
 
 pub mod diag;
 pub mod front;
+pub mod interp;
 pub mod ir;

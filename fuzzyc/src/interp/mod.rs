@@ -1,0 +1,1126 @@
+//! The f64 inference engine: evaluates a checked [`ir::FunctionBlock`] under one of the three
+//! semantics profiles of `fcl-language.md` §4.
+//!
+//! # Profiles, where they differ
+//!
+//! | | `iec` | `jfuzzylogic` | `fuzzylite` |
+//! |---|---|---|---|
+//! | samples of integral defuzzifiers | midpoints `min + (i+½)·Δ` | `x₀ = min`, `x += Δ` (accumulated) | midpoints |
+//! | membership formulas | fuzzylite's | jFuzzyLogic's | fuzzylite's |
+//! | missing `ACCU` | build error | `SUM` | build error when an integral output needs it |
+//! | missing `ACT` / `AND` / `OR` | `MIN` / `MIN` / `MAX` | same | build error when needed |
+//! | nothing fired | `DEFAULT`; `NC` or no `DEFAULT`: previous value | same | `nan` (`LOCK : PREVIOUS`: previous value) |
+//! | output in a condition | its activation so far | μ of its crisp value (previous evaluation, or `DEFAULT`) | as `iec` |
+//! | input outside `RANGE` | clamped into `RANGE` | used as is | used as is |
+//! | NaN input | its terms have μ = 0 (nothing fires on it) | propagates (Java `Math.min`…): the output keeps its value | propagates: outputs `nan` |
+//! | ±inf input | clamped into `RANGE` (evaluated as is without one) | evaluated as is | evaluated as is |
+//!
+//! In `iec` a NaN membership (only possible from an ill-formed formula) counts as 0, so an `iec`
+//! engine never outputs NaN: before any rule has fired, `NC` holds the IEC 61131-3 initial value
+//! `0.0`. In the peer profiles the first "previous value" is `nan`, as in the peers.
+//!
+//! # Speed without changing results
+//!
+//! Samples of every term with literal parameters are tabulated at construction, together with
+//! the index range where the term can be non-zero; an activation only touches that range. This is
+//! exact: outside it every t-norm gives `ACT(d, 0) = 0` and every s-norm `ACCU(y, 0) = y`
+//! (checked at run time for the degree at hand; otherwise the whole universe is sampled).
+//! Evaluation allocates nothing: every buffer is sized at construction.
+
+#![allow(clippy::needless_range_loop)] // index loops read best in numeric kernels
+
+mod norms;
+mod shapes;
+
+pub use norms::{hedge, hedges, snorm, tnorm};
+pub use shapes::{eval_expr, membership, tsukamoto};
+
+use crate::diag::Diagnostic;
+use crate::ir::{
+    self, Antecedent, DefaultValue, DefuzzMethod, Hedge, Range, SNorm, Semantics, Shape, SpanTable,
+    TNorm,
+};
+
+/// How to build an engine.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct EngineOptions {
+    /// The semantics profile (`fcl-language.md` §4).
+    pub semantics: Semantics,
+    /// Samples of the output universe for integral defuzzifiers; overrides `OPTION RESOLUTION`
+    /// and the profile default (1000).
+    pub resolution: Option<u32>,
+}
+
+/// What a [`BuildError`] is about, to find its span in a [`SpanTable`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Item {
+    /// The function block as a whole.
+    Block,
+    /// A variable (arena index).
+    Variable(usize),
+    /// A term (arena index).
+    Term(usize),
+    /// A rule block (arena index).
+    RuleBlock(usize),
+    /// A rule: rule block index, rule index within it.
+    Rule(usize, usize),
+}
+
+/// Why a block cannot be evaluated under a profile.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct BuildError {
+    /// Stable code (`E0301`…).
+    pub code: &'static str,
+    /// What is wrong.
+    pub message: String,
+    /// Where.
+    pub item: Item,
+}
+
+impl BuildError {
+    fn new(code: &'static str, message: impl Into<String>, item: Item) -> Self {
+        Self {
+            code,
+            message: message.into(),
+            item,
+        }
+    }
+
+    /// As a diagnostic, with the span of its item when `spans` is given.
+    pub fn to_diagnostic(&self, spans: Option<&SpanTable>) -> Diagnostic {
+        let span = spans
+            .and_then(|s| match self.item {
+                Item::Block => Some(s.block),
+                Item::Variable(i) => s.variables.get(i).copied(),
+                Item::Term(i) => s.terms.get(i).copied(),
+                Item::RuleBlock(i) => s.rule_blocks.get(i).copied(),
+                Item::Rule(b, r) => s.rules.get(b).and_then(|v| v.get(r)).copied(),
+            })
+            .unwrap_or_default();
+        Diagnostic::error(self.code, self.message.clone(), span)
+    }
+}
+
+impl From<BuildError> for Diagnostic {
+    fn from(e: BuildError) -> Self {
+        e.to_diagnostic(None)
+    }
+}
+
+impl std::fmt::Display for BuildError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "error[{}]: {}", self.code, self.message)
+    }
+}
+
+/// Per-evaluation detail: the degree of every rule (all rule blocks, in order) and the
+/// aggregated activation of every output term. Make one with [`Trace::new`] and reuse it.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Trace {
+    /// Antecedent degree of each rule (before `WITH`), in [`Engine::rule_names`] order.
+    pub rule_degrees: Vec<f64>,
+    /// Activation of each output term (ACCU over its activations; 0 when none), in
+    /// [`Engine::output_term_names`] order.
+    pub term_activations: Vec<f64>,
+}
+
+impl Trace {
+    /// A trace sized for `engine`.
+    pub fn new(engine: &Engine) -> Self {
+        Self {
+            rule_degrees: vec![0.0; engine.rules.len()],
+            term_activations: vec![0.0; engine.out_term_list.len()],
+        }
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Method {
+    Integral(DefuzzMethod),
+    /// Weighted average (`sum = false`) or weighted sum.
+    Weighted {
+        sum: bool,
+    },
+}
+
+#[derive(Debug, Clone)]
+struct Out {
+    var: usize,
+    method: Method,
+    range: (f64, f64),
+    xs: Vec<f64>,
+    buf: Vec<f64>,
+    default: DefaultValue,
+    lock_previous: bool,
+    lock_range: bool,
+    enabled: bool,
+    acts_start: usize,
+    acts_len: usize,
+    order_start: usize,
+    order_len: usize,
+    prev: f64,
+}
+
+#[derive(Debug, Clone)]
+struct TermC {
+    shape: Shape,
+    height: f64,
+    var: usize,
+    /// Offset of its samples in `Engine::tables`, and the non-zero index range `lo..hi`.
+    table: Option<(usize, usize, usize)>,
+}
+
+#[derive(Debug, Clone)]
+struct ConsC {
+    out: usize,
+    term: usize,
+    hedges: Vec<Hedge>,
+    weight: f64,
+}
+
+#[derive(Debug, Clone)]
+struct RuleC {
+    antecedent: Antecedent,
+    and: TNorm,
+    or: SNorm,
+    act: TNorm,
+    consequents: Vec<(ConsC, SNorm)>,
+}
+
+#[derive(Debug, Clone, Copy)]
+struct Act {
+    term: usize,
+    degree: f64,
+    act: TNorm,
+    accu: SNorm,
+}
+
+/// A compiled function block, ready to evaluate. Holds the `NC` / `LOCK : PREVIOUS` state.
+#[derive(Debug, Clone)]
+pub struct Engine {
+    sem: Semantics,
+    input_names: Vec<String>,
+    output_names: Vec<String>,
+    rule_names: Vec<String>,
+    out_term_names: Vec<String>,
+    /// Variable index of each input, declaration order.
+    inputs: Vec<usize>,
+    input_ranges: Vec<Option<Range>>,
+    input_enabled: Vec<bool>,
+    /// Variable index → output index.
+    out_of_var: Vec<Option<usize>>,
+    terms: Vec<TermC>,
+    tables: Vec<f64>,
+    rules: Vec<RuleC>,
+    outs: Vec<Out>,
+    out_term_list: Vec<usize>,
+    // Per-evaluation state, sized at construction.
+    values: Vec<f64>,
+    mu: Vec<f64>,
+    deg: Vec<f64>,
+    seen: Vec<bool>,
+    acts: Vec<Act>,
+    order: Vec<usize>,
+    rule_deg: Vec<f64>,
+}
+
+fn uses_op(a: &Antecedent, and: &mut bool, or: &mut bool) {
+    match a {
+        Antecedent::Is { .. } => {}
+        Antecedent::Not { arg } => uses_op(arg, and, or),
+        Antecedent::And { lhs, rhs } => {
+            *and = true;
+            uses_op(lhs, and, or);
+            uses_op(rhs, and, or);
+        }
+        Antecedent::Or { lhs, rhs } => {
+            *or = true;
+            uses_op(lhs, and, or);
+            uses_op(rhs, and, or);
+        }
+    }
+}
+
+fn is_weighted_term(shape: &Shape) -> bool {
+    matches!(
+        shape,
+        Shape::Singleton { .. }
+            | Shape::Singletons { .. }
+            | Shape::Constant { .. }
+            | Shape::Linear { .. }
+            | Shape::Function { .. }
+    ) || shapes::is_monotonic(shape)
+}
+
+impl Engine {
+    /// Compiles `block` for evaluation under `options`. Fails, with every problem found, when the
+    /// block needs something the profile does not supply (a missing `ACCU` in `iec`, an integral
+    /// defuzzifier without a usable `RANGE`, …).
+    pub fn new(
+        block: &ir::FunctionBlock,
+        options: &EngineOptions,
+    ) -> Result<Engine, Vec<BuildError>> {
+        let sem = options.semantics;
+        let jfl = sem == Semantics::Jfuzzylogic;
+        let fl = sem == Semantics::Fuzzylite;
+        let mut errors = Vec::new();
+        let n_samples = options
+            .resolution
+            .or(block.options.resolution)
+            .unwrap_or(1000) as usize;
+        if n_samples == 0 {
+            errors.push(BuildError::new(
+                "E0301",
+                "the resolution must be at least 1",
+                Item::Block,
+            ));
+        }
+        let nvars = block.variables.len();
+        let inputs: Vec<usize> = block.inputs().map(|(h, _)| h.index()).collect();
+        let input_names = block.inputs().map(|(_, v)| v.name.clone()).collect();
+        let input_ranges = block.inputs().map(|(_, v)| v.range).collect();
+        let input_enabled = block.inputs().map(|(_, v)| v.enabled).collect();
+        let output_names = block.outputs().map(|(_, v)| v.name.clone()).collect();
+
+        let terms: Vec<TermC> = block
+            .terms
+            .iter()
+            .map(|(_, t)| TermC {
+                shape: t.shape.clone(),
+                height: t.height,
+                var: t.variable.index(),
+                table: None,
+            })
+            .collect();
+
+        // Consequent count per output, to size activation buffers.
+        let mut out_of_var = vec![None; nvars];
+        let mut outs = Vec::new();
+        let mut out_term_list = Vec::new();
+        let mut out_term_names = Vec::new();
+        for (h, v) in block.outputs() {
+            out_of_var[h.index()] = Some(outs.len());
+            for t in &v.terms {
+                out_term_list.push(t.index());
+                out_term_names.push(format!("{}.{}", v.name, block.terms[*t].name));
+            }
+            let defuzz = v.defuzz.clone().unwrap_or(ir::Defuzz {
+                method: None,
+                default: DefaultValue::Missing,
+                accu: None,
+                lock_previous: false,
+                lock_range: false,
+            });
+            outs.push((h.index(), v, defuzz));
+        }
+        let mut n_acts = vec![0usize; outs.len()];
+        for (_, rb) in block.rule_blocks.iter() {
+            for r in &rb.rules {
+                for c in &r.consequents {
+                    if let Some(o) = out_of_var[c.var.index()] {
+                        n_acts[o] += 1;
+                    }
+                }
+            }
+        }
+
+        let mut compiled_outs = Vec::new();
+        let mut acts_start = 0;
+        let mut order_start = 0;
+        for (o, (var, v, defuzz)) in outs.iter().enumerate() {
+            let item = Item::Variable(*var);
+            let term_shapes: Vec<&Shape> = v.terms.iter().map(|t| &block.terms[*t].shape).collect();
+            let all_weighted =
+                !term_shapes.is_empty() && term_shapes.iter().all(|s| is_weighted_term(s));
+            let method = match defuzz.method {
+                Some(m) if m.is_integral() => Method::Integral(m),
+                Some(DefuzzMethod::WeightedSum) => Method::Weighted { sum: true },
+                Some(_) => Method::Weighted { sum: false },
+                None if all_weighted => Method::Weighted { sum: false },
+                None => {
+                    if n_acts[o] > 0 {
+                        errors.push(BuildError::new(
+                            "E0302",
+                            format!("output `{}` has no defuzzification METHOD", v.name),
+                            item,
+                        ));
+                    }
+                    Method::Integral(DefuzzMethod::Cog)
+                }
+            };
+            if let Method::Weighted { .. } = method {
+                for t in &v.terms {
+                    let shape = &block.terms[*t].shape;
+                    if !is_weighted_term(shape) {
+                        errors.push(BuildError::new(
+                            "E0303",
+                            format!(
+                                "term `{}` of `{}` cannot be used with a singleton/weighted defuzzifier \
+                                 (needs a singleton, constant, linear, function or monotonic term)",
+                                block.terms[*t].name, v.name
+                            ),
+                            Item::Term(t.index()),
+                        ));
+                    }
+                }
+                if fl {
+                    let tsu = v
+                        .terms
+                        .iter()
+                        .any(|t| shapes::is_monotonic(&block.terms[*t].shape));
+                    let ts = v
+                        .terms
+                        .iter()
+                        .any(|t| !shapes::is_monotonic(&block.terms[*t].shape));
+                    if tsu && ts {
+                        errors.push(BuildError::new(
+                            "E0304",
+                            format!(
+                                "output `{}` mixes Tsukamoto and Takagi-Sugeno terms",
+                                v.name
+                            ),
+                            item,
+                        ));
+                    }
+                }
+            }
+            let mut range = v.range.map(|r| (r.min, r.max));
+            let mut xs = Vec::new();
+            if let Method::Integral(_) = method {
+                if range.is_none() {
+                    match sem {
+                        Semantics::Iec => errors.push(BuildError::new(
+                            "E0305",
+                            format!(
+                                "output `{}` uses an integral defuzzifier but has no RANGE",
+                                v.name
+                            ),
+                            item,
+                        )),
+                        Semantics::Fuzzylite => range = Some((f64::NEG_INFINITY, f64::INFINITY)),
+                        Semantics::Jfuzzylogic => {
+                            let zeros = vec![0.0; nvars];
+                            let mut lo = f64::INFINITY;
+                            let mut hi = f64::NEG_INFINITY;
+                            for t in &v.terms {
+                                if let Some((a, b)) =
+                                    shapes::jfl_universe(&block.terms[*t].shape, &zeros)
+                                {
+                                    lo = lo.min(a);
+                                    hi = hi.max(b);
+                                }
+                            }
+                            if v.terms.is_empty() {
+                                lo = 0.0;
+                                hi = 0.0;
+                            }
+                            range = Some((lo, hi));
+                        }
+                    }
+                }
+                if let Some((lo, hi)) = range
+                    && lo.is_finite()
+                    && hi.is_finite()
+                    && n_samples > 0
+                {
+                    {
+                        let step = (hi - lo) / n_samples as f64;
+                        if jfl {
+                            let mut x = lo;
+                            for _ in 0..n_samples {
+                                xs.push(x);
+                                x += step;
+                            }
+                        } else {
+                            for i in 0..n_samples {
+                                xs.push(lo + (i as f64 + 0.5) * step);
+                            }
+                        }
+                    }
+                }
+            }
+            let n_terms = v.terms.len();
+            compiled_outs.push(Out {
+                var: *var,
+                method,
+                range: range.unwrap_or((f64::NEG_INFINITY, f64::INFINITY)),
+                buf: vec![0.0; xs.len()],
+                xs,
+                default: defuzz.default,
+                lock_previous: defuzz.lock_previous,
+                lock_range: defuzz.lock_range,
+                enabled: v.enabled,
+                acts_start,
+                acts_len: 0,
+                order_start,
+                order_len: 0,
+                prev: 0.0,
+            });
+            acts_start += n_acts[o];
+            order_start += n_terms;
+        }
+
+        // Rules.
+        let mut rules = Vec::new();
+        let mut rule_names = Vec::new();
+        for (bh, rb) in block.rule_blocks.iter() {
+            let bi = bh.index();
+            let bname = rb
+                .name
+                .clone()
+                .unwrap_or_else(|| format!("block{}", bi + 1));
+            for (ri, r) in rb.rules.iter().enumerate() {
+                if !rb.enabled {
+                    continue;
+                }
+                let (mut uses_and, mut uses_or) = (false, false);
+                uses_op(&r.antecedent, &mut uses_and, &mut uses_or);
+                let and = match rb.and {
+                    Some(a) => a,
+                    None if fl && uses_and => {
+                        errors.push(BuildError::new(
+                            "E0306",
+                            "rule uses `and` but the rule block has no conjunction (AND : …)",
+                            Item::Rule(bi, ri),
+                        ));
+                        TNorm::Min
+                    }
+                    None => TNorm::Min,
+                };
+                let or = match rb.or {
+                    Some(o) => o,
+                    None if fl && uses_or => {
+                        errors.push(BuildError::new(
+                            "E0307",
+                            "rule uses `or` but the rule block has no disjunction (OR : …)",
+                            Item::Rule(bi, ri),
+                        ));
+                        SNorm::Max
+                    }
+                    None => SNorm::Max,
+                };
+                let mut consequents = Vec::new();
+                let mut act = rb.act.unwrap_or(TNorm::Min);
+                for c in &r.consequents {
+                    let Some(o) = out_of_var[c.var.index()] else {
+                        errors.push(BuildError::new(
+                            "E0308",
+                            format!(
+                                "`{}` is not an output variable",
+                                block.variables[c.var].name
+                            ),
+                            Item::Rule(bi, ri),
+                        ));
+                        continue;
+                    };
+                    let (_, v, defuzz) = &outs[o];
+                    let integral = matches!(compiled_outs[o].method, Method::Integral(_));
+                    let accu = match (defuzz.accu.or(rb.accu), sem) {
+                        (Some(a), _) => a,
+                        (None, Semantics::Jfuzzylogic) => SNorm::Sum,
+                        (None, Semantics::Fuzzylite) if !integral => SNorm::Sum,
+                        (None, _) => {
+                            errors.push(BuildError::new(
+                                "E0309",
+                                format!(
+                                    "no ACCU for output `{}` in rule block `{}` (the {} profile has no default)",
+                                    v.name,
+                                    bname,
+                                    if fl { "fuzzylite" } else { "iec" }
+                                ),
+                                Item::RuleBlock(bi),
+                            ));
+                            SNorm::Max
+                        }
+                    };
+                    if fl && integral && rb.act.is_none() {
+                        errors.push(BuildError::new(
+                            "E0310",
+                            format!("rule block `{bname}` has no ACT for output `{}`", v.name),
+                            Item::RuleBlock(bi),
+                        ));
+                    }
+                    if !fl {
+                        act = rb.act.unwrap_or(TNorm::Min);
+                    }
+                    consequents.push((
+                        ConsC {
+                            out: o,
+                            term: c.term.index(),
+                            hedges: c.hedges.clone(),
+                            weight: c.weight,
+                        },
+                        accu,
+                    ));
+                }
+                rule_names.push(match r.number {
+                    Some(n) => format!("{bname}.{n}"),
+                    None => format!("{bname}.#{}", ri + 1),
+                });
+                rules.push(RuleC {
+                    antecedent: r.antecedent.clone(),
+                    and,
+                    or,
+                    act,
+                    consequents,
+                });
+            }
+        }
+        // A fuzzylite FCL names no ACCU in the rule block: it lives in DEFUZZIFY, so E0309 repeats
+        // per rule; keep one of each.
+        errors.dedup();
+        if !errors.is_empty() {
+            return Err(errors);
+        }
+
+        let mut engine = Engine {
+            sem,
+            input_names,
+            output_names,
+            rule_names,
+            out_term_names,
+            inputs,
+            input_ranges,
+            input_enabled,
+            out_of_var,
+            terms,
+            tables: Vec::new(),
+            rules,
+            outs: compiled_outs,
+            out_term_list,
+            values: vec![f64::NAN; nvars],
+            mu: vec![0.0; block.terms.len()],
+            deg: vec![0.0; block.terms.len()],
+            seen: vec![false; block.terms.len()],
+            acts: vec![
+                Act {
+                    term: 0,
+                    degree: 0.0,
+                    act: TNorm::Min,
+                    accu: SNorm::Max
+                };
+                acts_start
+            ],
+            order: vec![0; order_start],
+            rule_deg: Vec::new(),
+        };
+        engine.rule_deg = vec![0.0; engine.rules.len()];
+        engine.tabulate();
+        engine.reset();
+        Ok(engine)
+    }
+
+    /// Samples every constant-parameter output term at its output's sample points.
+    fn tabulate(&mut self) {
+        let zeros = vec![0.0; self.values.len()];
+        for ti in 0..self.terms.len() {
+            let Some(o) = self.out_of_var[self.terms[ti].var] else {
+                continue;
+            };
+            let out = &self.outs[o];
+            if !matches!(out.method, Method::Integral(_)) || out.xs.is_empty() {
+                continue;
+            }
+            let t = &self.terms[ti];
+            if !shapes::is_constant(&t.shape) {
+                continue;
+            }
+            let start = self.tables.len();
+            let (mut lo, mut hi) = (usize::MAX, 0);
+            for (i, &x) in out.xs.iter().enumerate() {
+                let m = t.height * membership(&t.shape, x, &zeros, self.sem);
+                if m != 0.0 {
+                    lo = lo.min(i);
+                    hi = i + 1;
+                }
+                self.tables.push(m);
+            }
+            if lo == usize::MAX {
+                lo = 0;
+                hi = 0;
+            }
+            self.terms[ti].table = Some((start, lo, hi));
+        }
+    }
+
+    /// Input variable names, declaration order.
+    pub fn input_names(&self) -> &[String] {
+        &self.input_names
+    }
+
+    /// Output variable names, declaration order.
+    pub fn output_names(&self) -> &[String] {
+        &self.output_names
+    }
+
+    /// One name per rule (`block.number`, or `block.#k` for unnumbered rules), in evaluation
+    /// order: the order of [`Trace::rule_degrees`].
+    pub fn rule_names(&self) -> &[String] {
+        &self.rule_names
+    }
+
+    /// `output.term` for every output term: the order of [`Trace::term_activations`].
+    pub fn output_term_names(&self) -> &[String] {
+        &self.out_term_names
+    }
+
+    /// The profile this engine evaluates.
+    pub fn semantics(&self) -> Semantics {
+        self.sem
+    }
+
+    /// Forgets the `NC` / `LOCK : PREVIOUS` state (and jFuzzyLogic's previous crisp outputs).
+    pub fn reset(&mut self) {
+        let initial = if self.sem == Semantics::Iec {
+            0.0
+        } else {
+            f64::NAN
+        };
+        for o in &mut self.outs {
+            o.prev = initial;
+            self.values[o.var] = initial;
+        }
+    }
+
+    /// Evaluates one row: `inputs` in [`Engine::input_names`] order, `outputs` in
+    /// [`Engine::output_names`] order. Allocates nothing.
+    ///
+    /// # Panics
+    /// When the slice lengths do not match the block's variables (a caller bug).
+    pub fn evaluate(&mut self, inputs: &[f64], outputs: &mut [f64]) {
+        self.run(inputs, outputs);
+    }
+
+    /// As [`Engine::evaluate`], and fills `trace` (made with [`Trace::new`] for this engine).
+    pub fn evaluate_traced(&mut self, inputs: &[f64], outputs: &mut [f64], trace: &mut Trace) {
+        self.run(inputs, outputs);
+        trace.rule_degrees.copy_from_slice(&self.rule_deg);
+        for (k, &t) in self.out_term_list.iter().enumerate() {
+            trace.term_activations[k] = if self.seen[t] { self.deg[t] } else { 0.0 };
+        }
+    }
+
+    /// Evaluates consecutive rows in order on this engine (so `NC` state carries over):
+    /// `rows` is row-major with one column per input, `out` one column per output.
+    ///
+    /// # Panics
+    /// When the lengths are not whole rows of matching count.
+    pub fn evaluate_batch(&mut self, rows: &[f64], out: &mut [f64]) {
+        let ni = self.inputs.len();
+        let no = self.outs.len();
+        assert!(
+            rows.len().is_multiple_of(ni.max(1)) && rows.len() / ni.max(1) * no == out.len(),
+            "evaluate_batch: {} inputs and {} outputs per row",
+            ni,
+            no
+        );
+        if ni == 0 {
+            for o in out.chunks_mut(no.max(1)) {
+                self.run(&[], o);
+            }
+            return;
+        }
+        for (row, o) in rows.chunks(ni).zip(out.chunks_mut(no.max(1))) {
+            self.run(row, o);
+        }
+    }
+
+    fn run(&mut self, inputs: &[f64], outputs: &mut [f64]) {
+        assert_eq!(
+            inputs.len(),
+            self.inputs.len(),
+            "one value per input variable"
+        );
+        assert_eq!(
+            outputs.len(),
+            self.outs.len(),
+            "one slot per output variable"
+        );
+        let sem = self.sem;
+        // 1. Inputs.
+        for (k, &vi) in self.inputs.iter().enumerate() {
+            let mut x = inputs[k];
+            if sem == Semantics::Iec
+                && let Some(r) = self.input_ranges[k]
+                && !x.is_nan()
+            {
+                x = x.clamp(r.min, r.max);
+            }
+            self.values[vi] = x;
+        }
+        // jFuzzyLogic resets outputs that have a DEFAULT to it before the rules run.
+        if sem == Semantics::Jfuzzylogic {
+            for o in &self.outs {
+                if let DefaultValue::Value(d) = o.default
+                    && !d.is_nan()
+                {
+                    self.values[o.var] = d;
+                }
+            }
+        }
+        // 2. Fuzzify inputs.
+        for (ti, t) in self.terms.iter().enumerate() {
+            if self.out_of_var[t.var].is_some() {
+                self.seen[ti] = false;
+                self.deg[ti] = 0.0;
+                continue;
+            }
+            let x = self.values[t.var];
+            let m = if sem == Semantics::Iec && x.is_nan() {
+                0.0
+            } else {
+                t.height * membership(&t.shape, x, &self.values, sem)
+            };
+            self.mu[ti] = if sem == Semantics::Iec && m.is_nan() {
+                0.0
+            } else {
+                m
+            };
+        }
+        for o in &mut self.outs {
+            o.acts_len = 0;
+            o.order_len = 0;
+        }
+        // 3. Rules, in block order.
+        for ri in 0..self.rules.len() {
+            let rule = &self.rules[ri];
+            let d = self.antecedent(&rule.antecedent, rule.and, rule.or);
+            self.rule_deg[ri] = d;
+            let rule = &self.rules[ri];
+            for (c, accu) in &rule.consequents {
+                let o = &mut self.outs[c.out];
+                if !o.enabled {
+                    continue;
+                }
+                let degree = hedges(&c.hedges, c.weight * d);
+                self.acts[o.acts_start + o.acts_len] = Act {
+                    term: c.term,
+                    degree,
+                    act: rule.act,
+                    accu: *accu,
+                };
+                o.acts_len += 1;
+                if self.seen[c.term] {
+                    self.deg[c.term] = snorm(*accu, self.deg[c.term], degree);
+                } else {
+                    self.seen[c.term] = true;
+                    self.deg[c.term] = degree;
+                    self.order[o.order_start + o.order_len] = c.term;
+                    o.order_len += 1;
+                }
+            }
+        }
+        // 4. Defuzzify, declaration order (a later output's formula may read an earlier one).
+        for oi in 0..self.outs.len() {
+            let y = if self.outs[oi].enabled {
+                self.defuzzify(oi)
+            } else {
+                self.values[self.outs[oi].var]
+            };
+            self.values[self.outs[oi].var] = y;
+            outputs[oi] = y;
+        }
+    }
+
+    fn antecedent(&self, a: &Antecedent, and: TNorm, or: SNorm) -> f64 {
+        match a {
+            Antecedent::Is {
+                var,
+                term,
+                hedges: hs,
+            } => {
+                let vi = var.index();
+                let t = term.index();
+                let m = if self.out_of_var[vi].is_some() {
+                    if self.sem == Semantics::Jfuzzylogic {
+                        let tc = &self.terms[t];
+                        tc.height * membership(&tc.shape, self.values[vi], &self.values, self.sem)
+                    } else if self.seen[t] {
+                        self.deg[t]
+                    } else {
+                        0.0
+                    }
+                } else {
+                    let k = self.inputs.iter().position(|&i| i == vi);
+                    if k.is_some_and(|k| !self.input_enabled[k]) {
+                        return 0.0;
+                    }
+                    self.mu[t]
+                };
+                hedges(hs, m)
+            }
+            Antecedent::Not { arg } => 1.0 - self.antecedent(arg, and, or),
+            Antecedent::And { lhs, rhs } => tnorm(
+                and,
+                self.antecedent(lhs, and, or),
+                self.antecedent(rhs, and, or),
+            ),
+            Antecedent::Or { lhs, rhs } => snorm(
+                or,
+                self.antecedent(lhs, and, or),
+                self.antecedent(rhs, and, or),
+            ),
+        }
+    }
+
+    fn defuzzify(&mut self, oi: usize) -> f64 {
+        let sem = self.sem;
+        let o = &self.outs[oi];
+        let acts = &self.acts[o.acts_start..o.acts_start + o.acts_len];
+        let fired = acts.iter().any(|a| a.degree != 0.0);
+        let raw = match o.method {
+            Method::Integral(m) => self.integral(oi, m),
+            Method::Weighted { sum } => self.weighted(oi, sum),
+        };
+        let o = &mut self.outs[oi];
+        let prev = o.prev;
+        let value = match sem {
+            Semantics::Iec => {
+                let mut v = if !fired || raw.is_nan() {
+                    match o.default {
+                        DefaultValue::Value(d) if !d.is_nan() => d,
+                        _ => prev,
+                    }
+                } else {
+                    raw
+                };
+                if o.lock_range {
+                    v = v.clamp(o.range.0, o.range.1);
+                }
+                v
+            }
+            Semantics::Fuzzylite => {
+                let mut v = raw;
+                if o.lock_previous && v.is_nan() {
+                    v = prev;
+                }
+                if v.is_nan()
+                    && let DefaultValue::Value(d) = o.default
+                {
+                    v = d;
+                }
+                if o.lock_range && !v.is_nan() {
+                    v = v.clamp(o.range.0, o.range.1);
+                }
+                v
+            }
+            Semantics::Jfuzzylogic => {
+                if raw.is_nan() {
+                    match o.default {
+                        DefaultValue::Value(d) if !d.is_nan() => d,
+                        _ => prev,
+                    }
+                } else {
+                    raw
+                }
+            }
+        };
+        o.prev = value;
+        value
+    }
+
+    fn integral(&mut self, oi: usize, method: DefuzzMethod) -> f64 {
+        let sem = self.sem;
+        let o = &self.outs[oi];
+        let n = o.xs.len();
+        if n == 0 {
+            return f64::NAN;
+        }
+        let (a0, alen) = (o.acts_start, o.acts_len);
+        let mut touched_lo = n;
+        let mut touched_hi = 0;
+        for k in 0..alen {
+            let a = self.acts[a0 + k];
+            if a.degree == 0.0 {
+                continue;
+            }
+            let t = &self.terms[a.term];
+            let exact_skip = tnorm(a.act, a.degree, 0.0) == 0.0;
+            let (lo, hi) = match t.table {
+                Some((_, lo, hi)) if exact_skip => (lo, hi),
+                _ => (0, n),
+            };
+            if lo >= hi {
+                continue;
+            }
+            touched_lo = touched_lo.min(lo);
+            touched_hi = touched_hi.max(hi);
+            let o = &mut self.outs[oi];
+            match t.table {
+                Some((start, _, _)) => {
+                    let tab = &self.tables[start..start + n];
+                    for i in lo..hi {
+                        let v = tnorm(a.act, a.degree, tab[i]);
+                        o.buf[i] = snorm(a.accu, o.buf[i], v);
+                    }
+                }
+                None => {
+                    for i in lo..hi {
+                        let m = t.height * membership(&t.shape, o.xs[i], &self.values, sem);
+                        let v = tnorm(a.act, a.degree, m);
+                        o.buf[i] = snorm(a.accu, o.buf[i], v);
+                    }
+                }
+            }
+        }
+        let o = &mut self.outs[oi];
+        if touched_lo >= touched_hi {
+            return f64::NAN;
+        }
+        let (lo, hi) = (touched_lo, touched_hi);
+        let ys = &o.buf;
+        let xs = &o.xs;
+        let jfl = sem == Semantics::Jfuzzylogic;
+        let result = match method {
+            DefuzzMethod::Cog => {
+                let (mut s, mut ws) = (0.0, 0.0);
+                for i in lo..hi {
+                    s += ys[i];
+                    ws += xs[i] * ys[i];
+                }
+                if jfl && s <= 0.0 { f64::NAN } else { ws / s }
+            }
+            DefuzzMethod::Coa if jfl => {
+                let (mut sl, mut sh) = (0.0, 0.0);
+                let (mut low, mut high) = (0usize, n - 1);
+                while low < high {
+                    if sl <= sh {
+                        low += 1;
+                        sl += ys[low];
+                    } else {
+                        high -= 1;
+                        sh += ys[high];
+                    }
+                }
+                if sl <= 0.0 {
+                    f64::NAN
+                } else {
+                    o.range.0 + (o.range.1 - o.range.0) / n as f64 * low as f64
+                }
+            }
+            DefuzzMethod::Coa => {
+                let mut total = 0.0;
+                for y in ys.iter() {
+                    if !y.is_nan() {
+                        total += y;
+                    }
+                }
+                // fuzzylite's Bisector: the samples where |cumsum/total − ½| is smallest.
+                let mut best = f64::INFINITY;
+                let mut cum = 0.0;
+                for y in ys.iter() {
+                    if !y.is_nan() {
+                        cum += y;
+                    }
+                    let d = (cum / total - 0.5).abs();
+                    if d < best {
+                        best = d;
+                    }
+                }
+                let (mut sx, mut cnt) = (0.0, 0usize);
+                cum = 0.0;
+                for i in 0..n {
+                    if !ys[i].is_nan() {
+                        cum += ys[i];
+                    }
+                    if (cum / total - 0.5).abs() == best {
+                        sx += xs[i];
+                        cnt += 1;
+                    }
+                }
+                if cnt == 0 { f64::NAN } else { sx / cnt as f64 }
+            }
+            DefuzzMethod::Lm | DefuzzMethod::Rm | DefuzzMethod::Mm => {
+                let mut max = 0.0f64;
+                let mut any_nan = false;
+                for &y in &ys[lo..hi] {
+                    if y.is_nan() {
+                        any_nan = true;
+                    } else if y > max {
+                        max = y;
+                    }
+                }
+                if any_nan && !jfl || max <= 0.0 {
+                    f64::NAN
+                } else {
+                    let (mut first, mut last, mut sx, mut cnt) = (f64::NAN, f64::NAN, 0.0, 0usize);
+                    for i in lo..hi {
+                        if ys[i] == max {
+                            if cnt == 0 {
+                                first = xs[i];
+                            }
+                            last = xs[i];
+                            sx += xs[i];
+                            cnt += 1;
+                        }
+                    }
+                    match method {
+                        DefuzzMethod::Lm => first,
+                        DefuzzMethod::Rm => last,
+                        _ => sx / cnt as f64,
+                    }
+                }
+            }
+            _ => f64::NAN,
+        };
+        for y in &mut o.buf[lo..hi] {
+            *y = 0.0;
+        }
+        result
+    }
+
+    fn weighted(&self, oi: usize, sum: bool) -> f64 {
+        let o = &self.outs[oi];
+        let order = &self.order[o.order_start..o.order_start + o.order_len];
+        let sem = self.sem;
+        let mut ws = if order.is_empty() { f64::NAN } else { 0.0 };
+        let mut w_total = 0.0;
+        for &t in order {
+            let w = self.deg[t];
+            let tc = &self.terms[t];
+            match &tc.shape {
+                Shape::Singletons { points } => {
+                    let act = self.first_act(oi, t);
+                    for &(x, y) in points {
+                        let wi = tnorm(act, w, tc.height * y);
+                        ws += wi * x;
+                        w_total += wi;
+                    }
+                    continue;
+                }
+                shape => {
+                    let z = match shape {
+                        Shape::Singleton { x } => shapes::val(*x, &self.values),
+                        s if shapes::is_monotonic(s) => tsukamoto(s, tc.height, w, &self.values),
+                        s => tc.height * membership(s, w, &self.values, sem),
+                    };
+                    ws += w * z;
+                    w_total += w;
+                }
+            }
+        }
+        match (sem, sum) {
+            (Semantics::Fuzzylite, true) => (ws / w_total) * w_total,
+            (_, true) => ws,
+            (Semantics::Jfuzzylogic, false) => {
+                if w_total != 0.0 {
+                    ws / w_total
+                } else {
+                    f64::NAN
+                }
+            }
+            (_, false) => ws / w_total,
+        }
+    }
+
+    fn first_act(&self, oi: usize, term: usize) -> TNorm {
+        let o = &self.outs[oi];
+        self.acts[o.acts_start..o.acts_start + o.acts_len]
+            .iter()
+            .find(|a| a.term == term)
+            .map_or(TNorm::Min, |a| a.act)
+    }
+}
+
+#[cfg(test)]
+mod tests;

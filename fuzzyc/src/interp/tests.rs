@@ -1,0 +1,671 @@
+//! Engine tests on hand-built IR (independent of the front end).
+
+use super::*;
+use crate::ir::{
+    Antecedent, Arena, Consequent, Defuzz, FunctionBlock, Handle, Options, Rule, RuleBlock, Term,
+    Value::Const as C, VarKind, Variable,
+};
+
+/// A tiny builder: inputs and outputs with triangle/singleton terms, one rule block.
+struct B {
+    fb: FunctionBlock,
+}
+
+impl B {
+    fn new() -> Self {
+        Self {
+            fb: FunctionBlock {
+                name: "t".into(),
+                variables: Arena::default(),
+                terms: Arena::default(),
+                rule_blocks: Arena::default(),
+                options: Options::default(),
+            },
+        }
+    }
+    fn var(
+        &mut self,
+        name: &str,
+        kind: VarKind,
+        range: (f64, f64),
+        defuzz: Option<Defuzz>,
+    ) -> Handle<Variable> {
+        self.fb.variables.push(Variable {
+            name: name.into(),
+            kind,
+            range: Some(Range {
+                min: range.0,
+                max: range.1,
+            }),
+            terms: Vec::new(),
+            enabled: true,
+            defuzz,
+        })
+    }
+    fn term(&mut self, var: Handle<Variable>, name: &str, shape: Shape) -> Handle<Term> {
+        let h = self.fb.terms.push(Term {
+            name: name.into(),
+            variable: var,
+            shape,
+            height: 1.0,
+        });
+        self.fb.variables.get_mut(var).terms.push(h);
+        h
+    }
+    fn block(&mut self, accu: Option<SNorm>, rules: Vec<Rule>) {
+        self.fb.rule_blocks.push(RuleBlock {
+            name: Some("rb".into()),
+            and: Some(TNorm::Min),
+            or: Some(SNorm::Max),
+            act: Some(TNorm::Min),
+            accu,
+            enabled: true,
+            rules,
+        });
+    }
+}
+
+fn tri(a: f64, b: f64, c: f64) -> Shape {
+    Shape::Triangle {
+        a: C(a),
+        b: C(b),
+        c: C(c),
+    }
+}
+
+fn is(var: Handle<Variable>, term: Handle<Term>) -> Antecedent {
+    Antecedent::Is {
+        var,
+        term,
+        hedges: vec![],
+    }
+}
+
+fn rule(ante: Antecedent, var: Handle<Variable>, term: Handle<Term>) -> Rule {
+    Rule {
+        number: None,
+        antecedent: ante,
+        consequents: vec![Consequent {
+            var,
+            term,
+            hedges: vec![],
+            weight: 1.0,
+        }],
+    }
+}
+
+fn defuzz(method: DefuzzMethod, default: DefaultValue) -> Option<Defuzz> {
+    Some(Defuzz {
+        method: Some(method),
+        default,
+        accu: None,
+        lock_previous: false,
+        lock_range: false,
+    })
+}
+
+/// in ∈ [0, 10] with low/high; out ∈ [0, 10] with low/high triangles; two rules.
+fn mamdani(method: DefuzzMethod, default: DefaultValue) -> FunctionBlock {
+    let mut b = B::new();
+    let i = b.var("in", VarKind::Input, (0.0, 10.0), None);
+    let o = b.var("out", VarKind::Output, (0.0, 10.0), defuzz(method, default));
+    let il = b.term(i, "low", tri(0.0, 0.0, 5.0));
+    let ih = b.term(i, "high", tri(5.0, 10.0, 10.0));
+    let ol = b.term(o, "low", tri(0.0, 2.5, 5.0));
+    let oh = b.term(o, "high", tri(5.0, 7.5, 10.0));
+    b.block(
+        Some(SNorm::Max),
+        vec![rule(is(i, il), o, ol), rule(is(i, ih), o, oh)],
+    );
+    b.fb
+}
+
+fn eval1(e: &mut Engine, x: f64) -> f64 {
+    let mut out = [0.0];
+    e.evaluate(&[x], &mut out);
+    out[0]
+}
+
+fn opts(semantics: Semantics) -> EngineOptions {
+    EngineOptions {
+        semantics,
+        resolution: None,
+    }
+}
+
+/// Straightforward reference COG: every sample, every rule, no tables or support skipping.
+fn reference_cog(fb: &FunctionBlock, x: f64, midpoints: bool, n: usize) -> f64 {
+    let out = fb.outputs().next().unwrap().1;
+    let r = out.range.unwrap();
+    let step = (r.max - r.min) / n as f64;
+    let rb = &fb.rule_blocks.as_slice()[0];
+    let degrees: Vec<(f64, &Shape)> = rb
+        .rules
+        .iter()
+        .map(|rule| {
+            let Antecedent::Is { term, .. } = &rule.antecedent else {
+                unreachable!()
+            };
+            let d = membership(&fb.terms[*term].shape, x, &[], Semantics::Fuzzylite);
+            (d, &fb.terms[rule.consequents[0].term].shape)
+        })
+        .collect();
+    let (mut s, mut ws) = (0.0, 0.0);
+    let mut xa = r.min;
+    for i in 0..n {
+        let xi = if midpoints {
+            r.min + (i as f64 + 0.5) * step
+        } else {
+            xa
+        };
+        let mut y = 0.0f64;
+        for (d, shape) in &degrees {
+            y = y.max(d.min(membership(shape, xi, &[], Semantics::Fuzzylite)));
+        }
+        s += y;
+        ws += xi * y;
+        xa += step;
+    }
+    ws / s
+}
+
+#[test]
+fn cog_equals_a_naive_reference_bit_for_bit() {
+    let fb = mamdani(DefuzzMethod::Cog, DefaultValue::Value(5.0));
+    let mut e = Engine::new(&fb, &opts(Semantics::Iec)).unwrap();
+    for k in 0..=100 {
+        let x = k as f64 / 10.0;
+        let y = eval1(&mut e, x);
+        let r = reference_cog(&fb, x, true, 1000);
+        if r.is_nan() {
+            assert_eq!(y, 5.0, "nothing fired at x = {x}: DEFAULT");
+        } else {
+            assert_eq!(y.to_bits(), r.to_bits(), "x = {x}: {y} vs {r}");
+        }
+    }
+}
+
+#[test]
+fn jfuzzylogic_samples_from_the_left_end_with_an_accumulated_step() {
+    let fb = mamdani(DefuzzMethod::Cog, DefaultValue::Value(5.0));
+    // jFuzzyLogic's triangle differs from fuzzylite's only on the falling edge; use inputs where
+    // the degrees coincide and compare the sampling scheme.
+    let mut e = Engine::new(&fb, &opts(Semantics::Jfuzzylogic)).unwrap();
+    let y = eval1(&mut e, 2.0);
+    let r = reference_cog(&fb, 2.0, false, 1000);
+    assert!((y - r).abs() < 1e-12, "{y} vs {r}");
+    let mut iec = Engine::new(&fb, &opts(Semantics::Iec)).unwrap();
+    assert_ne!(eval1(&mut iec, 2.0), y);
+}
+
+#[test]
+fn symmetric_cases_give_the_centre() {
+    for m in [DefuzzMethod::Cog, DefuzzMethod::Coa, DefuzzMethod::Mm] {
+        let fb = mamdani(m, DefaultValue::Value(5.0));
+        let mut e = Engine::new(&fb, &opts(Semantics::Iec)).unwrap();
+        // Only `low` fires fully at x = 0: centre of the low triangle.
+        let y = eval1(&mut e, 0.0);
+        assert!((y - 2.5).abs() < 0.006, "{m:?}: {y}");
+    }
+    let fb = mamdani(DefuzzMethod::Lm, DefaultValue::Value(5.0));
+    let mut e = Engine::new(&fb, &opts(Semantics::Iec)).unwrap();
+    // x = 2.5: low fires at 0.5 → plateau [1.25, 3.75] clipped; LM = its left end.
+    let y = eval1(&mut e, 2.5);
+    assert!((y - 1.25).abs() < 0.01, "{y}");
+    let fb = mamdani(DefuzzMethod::Rm, DefaultValue::Value(5.0));
+    let mut e = Engine::new(&fb, &opts(Semantics::Iec)).unwrap();
+    let y = eval1(&mut e, 2.5);
+    assert!((y - 3.75).abs() < 0.01, "{y}");
+}
+
+/// A block where nothing fires in the middle: in has terms only near the ends.
+fn gappy(default: DefaultValue) -> FunctionBlock {
+    let mut b = B::new();
+    let i = b.var("in", VarKind::Input, (0.0, 10.0), None);
+    let o = b.var(
+        "out",
+        VarKind::Output,
+        (0.0, 10.0),
+        defuzz(DefuzzMethod::Cog, default),
+    );
+    let il = b.term(i, "low", tri(0.0, 0.0, 2.0));
+    let ih = b.term(i, "high", tri(8.0, 10.0, 10.0));
+    let ol = b.term(o, "low", tri(0.0, 2.5, 5.0));
+    let oh = b.term(o, "high", tri(5.0, 7.5, 10.0));
+    b.block(
+        Some(SNorm::Max),
+        vec![rule(is(i, il), o, ol), rule(is(i, ih), o, oh)],
+    );
+    b.fb
+}
+
+#[test]
+fn default_value_when_nothing_fires() {
+    let mut e = Engine::new(&gappy(DefaultValue::Value(4.0)), &opts(Semantics::Iec)).unwrap();
+    assert_eq!(eval1(&mut e, 5.0), 4.0);
+    let mut e = Engine::new(
+        &gappy(DefaultValue::Value(4.0)),
+        &opts(Semantics::Jfuzzylogic),
+    )
+    .unwrap();
+    assert_eq!(eval1(&mut e, 5.0), 4.0);
+}
+
+#[test]
+fn nc_keeps_the_previous_value_and_reset_forgets_it() {
+    for default in [DefaultValue::Nc, DefaultValue::Missing] {
+        let mut e = Engine::new(&gappy(default), &opts(Semantics::Iec)).unwrap();
+        assert_eq!(
+            eval1(&mut e, 5.0),
+            0.0,
+            "IEC initial value before anything fired"
+        );
+        let fired = eval1(&mut e, 0.0);
+        assert!((fired - 2.5).abs() < 1e-9);
+        assert_eq!(eval1(&mut e, 5.0), fired);
+        assert_eq!(eval1(&mut e, 5.0), fired);
+        e.reset();
+        assert_eq!(eval1(&mut e, 5.0), 0.0);
+    }
+    let mut e = Engine::new(&gappy(DefaultValue::Nc), &opts(Semantics::Jfuzzylogic)).unwrap();
+    assert!(eval1(&mut e, 5.0).is_nan(), "jFuzzyLogic starts from NaN");
+    let fired = eval1(&mut e, 0.0);
+    assert_eq!(eval1(&mut e, 5.0), fired);
+}
+
+#[test]
+fn fuzzylite_gives_nan_or_locks_previous() {
+    let mut e = Engine::new(&gappy(DefaultValue::Missing), &opts(Semantics::Fuzzylite)).unwrap();
+    assert!(eval1(&mut e, 5.0).is_nan());
+    let mut fb = gappy(DefaultValue::Missing);
+    let out = fb.variable("out").unwrap();
+    fb.variables
+        .get_mut(out)
+        .defuzz
+        .as_mut()
+        .unwrap()
+        .lock_previous = true;
+    let mut e = Engine::new(&fb, &opts(Semantics::Fuzzylite)).unwrap();
+    let fired = eval1(&mut e, 0.0);
+    assert_eq!(eval1(&mut e, 5.0), fired);
+}
+
+#[test]
+fn nan_and_infinite_inputs_are_documented_not_panics() {
+    for sem in [Semantics::Iec, Semantics::Jfuzzylogic, Semantics::Fuzzylite] {
+        let mut e = Engine::new(
+            &mamdani(DefuzzMethod::Cog, DefaultValue::Value(5.0)),
+            &opts(sem),
+        )
+        .unwrap();
+        let first = eval1(&mut e, 0.0);
+        let nan = eval1(&mut e, f64::NAN);
+        match sem {
+            // iec: NaN fires nothing → DEFAULT.
+            Semantics::Iec => assert_eq!(nan, 5.0),
+            // jFuzzyLogic: the NaN result is not assigned: the output keeps DEFAULT.
+            Semantics::Jfuzzylogic => assert_eq!(nan, 5.0),
+            // fuzzylite: NaN propagates, DEFAULT replaces it.
+            Semantics::Fuzzylite => assert_eq!(nan, 5.0),
+        }
+        let _ = first;
+        let pinf = eval1(&mut e, f64::INFINITY);
+        let ninf = eval1(&mut e, f64::NEG_INFINITY);
+        if sem == Semantics::Iec {
+            // Clamped into RANGE: the same as the range ends.
+            assert_eq!(pinf, eval1(&mut e, 10.0));
+            assert_eq!(ninf, eval1(&mut e, 0.0));
+        } else {
+            assert!(!pinf.is_nan() && !ninf.is_nan());
+        }
+    }
+}
+
+#[test]
+fn iec_clamps_out_of_range_inputs_peers_do_not() {
+    let fb = mamdani(DefuzzMethod::Cog, DefaultValue::Value(5.0));
+    let mut e = Engine::new(&fb, &opts(Semantics::Iec)).unwrap();
+    assert_eq!(eval1(&mut e, 12.0), eval1(&mut e, 10.0));
+    let mut e = Engine::new(&fb, &opts(Semantics::Fuzzylite)).unwrap();
+    // Outside the input terms: nothing fires, fuzzylite gives DEFAULT (5).
+    assert_eq!(eval1(&mut e, 12.0), 5.0);
+}
+
+#[test]
+fn missing_accu_is_an_error_in_iec_and_sum_in_jfuzzylogic() {
+    let mut fb = mamdani(DefuzzMethod::Cog, DefaultValue::Value(5.0));
+    fb.rule_blocks.get_mut(Handle::new(0)).accu = None;
+    let err = Engine::new(&fb, &opts(Semantics::Iec)).unwrap_err();
+    assert_eq!(err.len(), 1, "{err:?}");
+    assert_eq!(err[0].code, "E0309");
+    assert!(err[0].message.contains("ACCU"));
+    let d: Diagnostic = err[0].clone().into();
+    assert!(d.is_error());
+    assert!(Engine::new(&fb, &opts(Semantics::Jfuzzylogic)).is_ok());
+}
+
+#[test]
+fn missing_range_is_an_error_for_integral_outputs_in_iec() {
+    let mut fb = mamdani(DefuzzMethod::Cog, DefaultValue::Value(5.0));
+    let out = fb.variable("out").unwrap();
+    fb.variables.get_mut(out).range = None;
+    let err = Engine::new(&fb, &opts(Semantics::Iec)).unwrap_err();
+    assert_eq!(err[0].code, "E0305");
+    // jFuzzyLogic estimates [0, 10] from the triangles: same as with the RANGE.
+    let mut a = Engine::new(&fb, &opts(Semantics::Jfuzzylogic)).unwrap();
+    let mut b = Engine::new(
+        &mamdani(DefuzzMethod::Cog, DefaultValue::Value(5.0)),
+        &opts(Semantics::Jfuzzylogic),
+    )
+    .unwrap();
+    assert_eq!(eval1(&mut a, 3.0), eval1(&mut b, 3.0));
+    // fuzzylite: (-inf, inf) → NaN, then DEFAULT.
+    let mut c = Engine::new(&fb, &opts(Semantics::Fuzzylite)).unwrap();
+    assert_eq!(eval1(&mut c, 3.0), 5.0);
+}
+
+/// Singletons at 0 and 10 with COGS.
+fn sugeno() -> FunctionBlock {
+    let mut b = B::new();
+    let i = b.var("in", VarKind::Input, (0.0, 10.0), None);
+    let o = b.var(
+        "out",
+        VarKind::Output,
+        (0.0, 10.0),
+        defuzz(DefuzzMethod::Cogs, DefaultValue::Value(-1.0)),
+    );
+    let il = b.term(i, "low", tri(0.0, 0.0, 10.0));
+    let ih = b.term(i, "high", tri(0.0, 10.0, 10.0));
+    let ol = b.term(o, "zero", Shape::Singleton { x: C(0.0) });
+    let oh = b.term(o, "ten", Shape::Singleton { x: C(10.0) });
+    b.block(
+        Some(SNorm::Max),
+        vec![rule(is(i, il), o, ol), rule(is(i, ih), o, oh)],
+    );
+    b.fb
+}
+
+#[test]
+fn cogs_is_the_weighted_average_of_singletons() {
+    for sem in [Semantics::Iec, Semantics::Jfuzzylogic, Semantics::Fuzzylite] {
+        let mut e = Engine::new(&sugeno(), &opts(sem)).unwrap();
+        for k in 0..=10 {
+            let x = k as f64;
+            let y = eval1(&mut e, x);
+            assert!((y - x).abs() < 1e-12, "{sem:?} {x} → {y}");
+        }
+    }
+}
+
+#[test]
+fn weights_hedges_and_not() {
+    let mut fb = sugeno();
+    {
+        let rb = fb.rule_blocks.get_mut(Handle::new(0));
+        rb.rules[1].consequents[0].weight = 0.5;
+        let Antecedent::Is { hedges, .. } = &mut rb.rules[0].antecedent else {
+            unreachable!()
+        };
+        hedges.push(Hedge::Very);
+    }
+    let mut e = Engine::new(&fb, &opts(Semantics::Iec)).unwrap();
+    // x = 5: low = 0.5 → very 0.25; high = 0.5 × 0.5 = 0.25 → average of 0 and 10.
+    assert!((eval1(&mut e, 5.0) - 5.0).abs() < 1e-12);
+    let mut t = Trace::new(&e);
+    let mut out = [0.0];
+    e.evaluate_traced(&[5.0], &mut out, &mut t);
+    assert_eq!(t.rule_degrees, vec![0.25, 0.5]);
+    assert_eq!(t.term_activations, vec![0.25, 0.25]);
+    assert_eq!(e.rule_names(), ["rb.#1", "rb.#2"]);
+    assert_eq!(e.output_term_names(), ["out.zero", "out.ten"]);
+
+    let mut fb = sugeno();
+    {
+        let rb = fb.rule_blocks.get_mut(Handle::new(0));
+        let a = rb.rules[0].antecedent.clone();
+        rb.rules[0].antecedent = Antecedent::Not { arg: Box::new(a) };
+    }
+    let mut e = Engine::new(&fb, &opts(Semantics::Iec)).unwrap();
+    // x = 2: NOT low = 0.2, high = 0.2 → 5.
+    assert!((eval1(&mut e, 2.0) - 5.0).abs() < 1e-12);
+}
+
+#[test]
+fn and_or_use_the_block_operators() {
+    let mut b = B::new();
+    let i = b.var("a", VarKind::Input, (0.0, 1.0), None);
+    let j = b.var("b", VarKind::Input, (0.0, 1.0), None);
+    let o = b.var(
+        "out",
+        VarKind::Output,
+        (0.0, 10.0),
+        defuzz(DefuzzMethod::Cogs, DefaultValue::Value(0.0)),
+    );
+    let ia = b.term(i, "hi", tri(0.0, 1.0, 1.0));
+    let jb = b.term(j, "hi", tri(0.0, 1.0, 1.0));
+    let ten = b.term(o, "ten", Shape::Singleton { x: C(10.0) });
+    let zero = b.term(o, "zero", Shape::Singleton { x: C(0.0) });
+    let and = Antecedent::And {
+        lhs: Box::new(is(i, ia)),
+        rhs: Box::new(is(j, jb)),
+    };
+    let or = Antecedent::Or {
+        lhs: Box::new(is(i, ia)),
+        rhs: Box::new(is(j, jb)),
+    };
+    b.block(Some(SNorm::Max), vec![rule(and, o, ten), rule(or, o, zero)]);
+    let fb = b.fb;
+    let mut e = Engine::new(&fb, &opts(Semantics::Iec)).unwrap();
+    let mut t = Trace::new(&e);
+    let mut out = [0.0];
+    e.evaluate_traced(&[0.25, 0.75], &mut out, &mut t);
+    assert_eq!(t.rule_degrees, vec![0.25, 0.75]);
+    let mut fb2 = fb.clone();
+    {
+        let rb = fb2.rule_blocks.get_mut(Handle::new(0));
+        rb.and = Some(TNorm::Prod);
+        rb.or = Some(SNorm::ProbSum);
+    }
+    let mut e = Engine::new(&fb2, &opts(Semantics::Iec)).unwrap();
+    e.evaluate_traced(&[0.5, 0.5], &mut out, &mut t);
+    assert_eq!(t.rule_degrees, vec![0.25, 0.75]);
+    // fuzzylite needs the operators it uses.
+    let mut fb3 = fb.clone();
+    fb3.rule_blocks.get_mut(Handle::new(0)).and = None;
+    let err = Engine::new(&fb3, &opts(Semantics::Fuzzylite)).unwrap_err();
+    assert_eq!(err[0].code, "E0306");
+    assert!(Engine::new(&fb3, &opts(Semantics::Iec)).is_ok());
+}
+
+#[test]
+fn output_used_in_a_later_rule_block() {
+    // Block 1: in → mid; block 2: mid IS high → out.
+    let mut b = B::new();
+    let i = b.var("in", VarKind::Input, (0.0, 1.0), None);
+    let m = b.var(
+        "mid",
+        VarKind::Output,
+        (0.0, 1.0),
+        defuzz(DefuzzMethod::Cogs, DefaultValue::Value(0.0)),
+    );
+    let o = b.var(
+        "out",
+        VarKind::Output,
+        (0.0, 10.0),
+        defuzz(DefuzzMethod::Cogs, DefaultValue::Value(0.0)),
+    );
+    let ih = b.term(i, "hi", tri(0.0, 1.0, 1.0));
+    let mh = b.term(m, "hi", Shape::Singleton { x: C(1.0) });
+    let ot = b.term(o, "ten", Shape::Singleton { x: C(10.0) });
+    b.block(Some(SNorm::Max), vec![rule(is(i, ih), m, mh)]);
+    b.block(Some(SNorm::Max), vec![rule(is(m, mh), o, ot)]);
+    let fb = b.fb;
+    let mut e = Engine::new(&fb, &opts(Semantics::Iec)).unwrap();
+    let mut t = Trace::new(&e);
+    let mut out = [0.0; 2];
+    e.evaluate_traced(&[0.4], &mut out, &mut t);
+    // iec: the condition sees mid's activation (0.4) in this evaluation.
+    assert_eq!(t.rule_degrees, vec![0.4, 0.4]);
+    assert_eq!(out, [1.0, 10.0]);
+}
+
+#[test]
+fn batch_equals_row_by_row() {
+    let fb = gappy(DefaultValue::Nc);
+    let rows = [0.0, 5.0, 9.0, 5.0, 1.0];
+    let mut a = Engine::new(&fb, &opts(Semantics::Iec)).unwrap();
+    let mut out = [0.0; 5];
+    a.evaluate_batch(&rows, &mut out);
+    let mut b = Engine::new(&fb, &opts(Semantics::Iec)).unwrap();
+    for (k, x) in rows.iter().enumerate() {
+        assert_eq!(eval1(&mut b, *x).to_bits(), out[k].to_bits());
+    }
+    assert_eq!(out[1], out[0], "NC carried across rows");
+}
+
+#[test]
+fn resolution_option_changes_the_sampling() {
+    let fb = mamdani(DefuzzMethod::Cog, DefaultValue::Value(5.0));
+    let mut e = Engine::new(
+        &fb,
+        &EngineOptions {
+            semantics: Semantics::Iec,
+            resolution: Some(10),
+        },
+    )
+    .unwrap();
+    let y = eval1(&mut e, 3.0);
+    assert_eq!(y.to_bits(), reference_cog(&fb, 3.0, true, 10).to_bits());
+    assert!(
+        Engine::new(
+            &fb,
+            &EngineOptions {
+                semantics: Semantics::Iec,
+                resolution: Some(0),
+            },
+        )
+        .is_err()
+    );
+}
+
+#[test]
+fn takagi_sugeno_linear_and_tsukamoto() {
+    let mut b = B::new();
+    let i = b.var("in", VarKind::Input, (0.0, 1.0), None);
+    let o = b.var(
+        "out",
+        VarKind::Output,
+        (0.0, 10.0),
+        defuzz(DefuzzMethod::Cogs, DefaultValue::Missing),
+    );
+    let ih = b.term(i, "hi", tri(0.0, 1.0, 1.0));
+    let lin = b.term(
+        o,
+        "lin",
+        Shape::Linear {
+            coefficients: vec![2.0],
+            constant: 1.0,
+        },
+    );
+    b.block(Some(SNorm::Max), vec![rule(is(i, ih), o, lin)]);
+    let mut e = Engine::new(&b.fb, &opts(Semantics::Fuzzylite)).unwrap();
+    assert_eq!(eval1(&mut e, 0.5), 2.0);
+    assert!(
+        eval1(&mut e, 0.0).is_nan(),
+        "fuzzylite: 0/0 without DEFAULT"
+    );
+
+    let mut b = B::new();
+    let i = b.var("in", VarKind::Input, (0.0, 1.0), None);
+    let o = b.var(
+        "out",
+        VarKind::Output,
+        (0.0, 10.0),
+        defuzz(DefuzzMethod::Cogs, DefaultValue::Missing),
+    );
+    let ih = b.term(i, "hi", tri(0.0, 1.0, 1.0));
+    let ramp = b.term(
+        o,
+        "ramp",
+        Shape::Ramp {
+            start: 0.0,
+            end: 10.0,
+        },
+    );
+    b.block(Some(SNorm::Max), vec![rule(is(i, ih), o, ramp)]);
+    let mut e = Engine::new(&b.fb, &opts(Semantics::Fuzzylite)).unwrap();
+    assert_eq!(eval1(&mut e, 0.3), 3.0);
+}
+
+#[test]
+fn every_operator_builds_and_evaluates_finitely() {
+    let tnorms = [
+        TNorm::Min,
+        TNorm::Prod,
+        TNorm::BoundedDiff,
+        TNorm::DrasticProd,
+        TNorm::NilpotentMin,
+        TNorm::HamacherProd,
+        TNorm::EinsteinProd,
+    ];
+    let snorms = [
+        SNorm::Max,
+        SNorm::ProbSum,
+        SNorm::BoundedSum,
+        SNorm::NormalizedSum,
+        SNorm::DrasticSum,
+        SNorm::NilpotentMax,
+        SNorm::EinsteinSum,
+        SNorm::HamacherSum,
+        SNorm::Sum,
+    ];
+    for &act in &tnorms {
+        for &accu in &snorms {
+            let mut fb = mamdani(DefuzzMethod::Cog, DefaultValue::Value(5.0));
+            let rb = fb.rule_blocks.get_mut(Handle::new(0));
+            rb.act = Some(act);
+            rb.accu = Some(accu);
+            for sem in [Semantics::Iec, Semantics::Jfuzzylogic, Semantics::Fuzzylite] {
+                let mut e = Engine::new(&fb, &opts(sem)).unwrap();
+                for k in 0..=20 {
+                    let y = eval1(&mut e, k as f64 / 2.0);
+                    assert!(
+                        y.is_finite() && (0.0..=10.0).contains(&y),
+                        "{act:?} {accu:?} {sem:?}: {y}"
+                    );
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn support_skipping_is_exact_for_every_act_accu_pair() {
+    // A reference engine without tables: Function-free but built with a Var parameter so that
+    // nothing is tabulated, versus the tabulated engine.
+    let fb = mamdani(DefuzzMethod::Cog, DefaultValue::Value(5.0));
+    for act in [
+        TNorm::Min,
+        TNorm::Prod,
+        TNorm::BoundedDiff,
+        TNorm::HamacherProd,
+    ] {
+        for accu in [SNorm::Max, SNorm::Sum, SNorm::ProbSum, SNorm::NormalizedSum] {
+            let mut fb = fb.clone();
+            {
+                let rb = fb.rule_blocks.get_mut(Handle::new(0));
+                rb.act = Some(act);
+                rb.accu = Some(accu);
+            }
+            let mut fast = Engine::new(&fb, &opts(Semantics::Iec)).unwrap();
+            let mut slow = fast.clone();
+            for t in &mut slow.terms {
+                t.table = None;
+            }
+            for k in 0..=40 {
+                let x = k as f64 / 4.0;
+                assert_eq!(eval1(&mut fast, x).to_bits(), eval1(&mut slow, x).to_bits());
+            }
+        }
+    }
+}
