@@ -20,6 +20,8 @@ enum Command {
     Check(cli::check::Args),
     /// Rewrite an FCL file (any dialect) as canonical IEC FCL.
     Fmt(cli::fmt::Args),
+    /// Evaluate a function block on CSV rows or a grid; print CSV.
+    Eval(cli::eval::Args),
 }
 
 fn main() -> ExitCode {
@@ -28,5 +30,6 @@ fn main() -> ExitCode {
     match &cli.command {
         Command::Check(args) => cli::check::run(args),
         Command::Fmt(args) => cli::fmt::run(args),
+        Command::Eval(args) => cli::eval::run(args),
     }
 }

@@ -7,6 +7,7 @@
 //! (a closed pipe) are reported as failures, not unwrapped.
 
 pub mod check;
+pub mod eval;
 pub mod fmt;
 
 use fuzzyc::diag::{self, Decoded, Diagnostic, RenderOptions, SourceFile};

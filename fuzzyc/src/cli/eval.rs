@@ -1,0 +1,444 @@
+//! `fuzzyc eval`: evaluate a function block on CSV rows or on a grid, print CSV.
+//!
+//! Everything is computed and buffered before anything is printed, so an error half-way through
+//! the input leaves stdout empty.
+
+use super::{DialectArg, FAILURE, FormatArg, SUCCESS, error_line, exit, load, report};
+use fuzzyc::diag::{Diagnostic, SourceFile};
+use fuzzyc::front::{self, FrontOptions};
+use fuzzyc::interp::{Engine, EngineOptions, Trace};
+use fuzzyc::ir::{FunctionBlock, Module, Semantics, SpanTable};
+use std::io::Read;
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+/// `--semantics` values.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum SemanticsArg {
+    /// The project default (`fcl-language.md` §4).
+    Iec,
+    /// As jFuzzyLogic 3.3.
+    Jfuzzylogic,
+    /// As pyfuzzylite 8.0.6.
+    Fuzzylite,
+}
+
+impl From<SemanticsArg> for Semantics {
+    fn from(arg: SemanticsArg) -> Self {
+        match arg {
+            SemanticsArg::Iec => Semantics::Iec,
+            SemanticsArg::Jfuzzylogic => Semantics::Jfuzzylogic,
+            SemanticsArg::Fuzzylite => Semantics::Fuzzylite,
+        }
+    }
+}
+
+/// Evaluate a function block on CSV rows (or a grid) and print CSV.
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// The FCL file.
+    pub file: PathBuf,
+    /// The FUNCTION_BLOCK to evaluate (required when the file has several).
+    #[arg(long)]
+    pub block: Option<String>,
+    /// Read the file as this dialect instead of detecting it.
+    #[arg(long, value_enum)]
+    pub dialect: Option<DialectArg>,
+    /// Semantics profile (default: the dialect's peer).
+    #[arg(long, value_enum)]
+    pub semantics: Option<SemanticsArg>,
+    /// CSV of input rows, header = input variable names in any order (`-` reads stdin).
+    #[arg(long, conflicts_with = "grid")]
+    pub input: Option<PathBuf>,
+    /// Evaluate an N-point grid over each input's RANGE (the last input varies fastest).
+    #[arg(long, value_name = "N")]
+    pub grid: Option<usize>,
+    /// Add one column per rule with its degree.
+    #[arg(long)]
+    pub trace: bool,
+    /// Samples of the output universe for integral defuzzifiers (overrides OPTION RESOLUTION).
+    #[arg(long, value_name = "N")]
+    pub resolution: Option<u32>,
+    /// How to print diagnostics: text on stderr, or JSON Lines on stdout.
+    #[arg(long, value_enum, default_value_t = FormatArg::Text)]
+    pub format: FormatArg,
+}
+
+/// Most rows `--grid` will make.
+const MAX_GRID_ROWS: usize = 10_000_000;
+
+/// Runs the subcommand.
+pub fn run(args: &Args) -> ExitCode {
+    match run_inner(args) {
+        Ok(text) => {
+            if super::stdout(&text) {
+                exit(SUCCESS)
+            } else {
+                exit(FAILURE)
+            }
+        }
+        Err(Failure::Message(m)) => {
+            error_line(&m);
+            exit(FAILURE)
+        }
+        Err(Failure::Reported) => exit(FAILURE),
+    }
+}
+
+enum Failure {
+    /// Print this line.
+    Message(String),
+    /// Already reported as diagnostics.
+    Reported,
+}
+
+impl From<String> for Failure {
+    fn from(m: String) -> Self {
+        Failure::Message(m)
+    }
+}
+
+fn diagnostics(source: &SourceFile, d: &[Diagnostic], format: FormatArg) -> Failure {
+    report(source, d, format);
+    Failure::Reported
+}
+
+fn run_inner(args: &Args) -> Result<String, Failure> {
+    if args.input.is_none() && args.grid.is_none() {
+        return Err(
+            "nothing to evaluate: give `--input FILE` (or `--input -` for stdin) or `--grid N`"
+                .to_string()
+                .into(),
+        );
+    }
+    let decoded = load(&args.file)?;
+    let source = decoded.source;
+    if let Some(e) = decoded.error {
+        return Err(diagnostics(&source, &[e], args.format));
+    }
+    let options = FrontOptions {
+        dialect: args.dialect.map(Into::into),
+    };
+    let checked = match front::compile(&source, &options) {
+        Ok(c) => c,
+        Err(d) => {
+            if !d.iter().any(|x| x.is_error()) {
+                error_line(&format!("`{}` could not be checked", source.name));
+            }
+            return Err(diagnostics(&source, &d, args.format));
+        }
+    };
+    if !checked.warnings.is_empty() && args.format == FormatArg::Text {
+        report(&source, &checked.warnings, args.format);
+    }
+    let module = checked.module;
+    let (index, block) = pick_block(&module, args.block.as_deref())?;
+    let semantics = args
+        .semantics
+        .map(Semantics::from)
+        .unwrap_or_else(|| module.dialect.into());
+    let engine_options = EngineOptions {
+        semantics,
+        resolution: args.resolution,
+    };
+    let spans: Option<&SpanTable> = module.spans.get(index);
+    let mut engine = Engine::new(block, &engine_options).map_err(|errs| {
+        let d: Vec<Diagnostic> = errs.iter().map(|e| e.to_diagnostic(spans)).collect();
+        diagnostics(&source, &d, args.format)
+    })?;
+    let (header, rows) = match (&args.input, args.grid) {
+        (Some(path), _) => read_rows(path, &engine)?,
+        (None, Some(n)) => grid_rows(block, n)?,
+        (None, None) => unreachable!("checked above"),
+    };
+    Ok(evaluate(&mut engine, &header, &rows, args.trace))
+}
+
+fn pick_block<'m>(
+    module: &'m Module,
+    name: Option<&str>,
+) -> Result<(usize, &'m FunctionBlock), String> {
+    let names = || {
+        module
+            .blocks
+            .iter()
+            .map(|b| format!("`{}`", b.name))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    match name {
+        Some(n) => module
+            .block(n)
+            .ok_or_else(|| format!("no FUNCTION_BLOCK `{n}` in the file (it has {})", names())),
+        None => match module.blocks.len() {
+            0 => Err("the file has no FUNCTION_BLOCK".into()),
+            1 => Ok((0, &module.blocks[0])),
+            _ => Err(format!(
+                "the file has several FUNCTION_BLOCKs ({}): choose one with `--block NAME`",
+                names()
+            )),
+        },
+    }
+}
+
+#[derive(Debug)]
+/// Rows as given: the header to echo, and per row the text of each column plus the engine's
+/// input vector.
+struct Rows {
+    inputs: Vec<f64>,
+    echo: Vec<String>,
+    n: usize,
+}
+
+fn read_rows(path: &PathBuf, engine: &Engine) -> Result<(Vec<String>, Rows), String> {
+    let (name, bytes) = if path.as_os_str() == "-" {
+        let mut b = Vec::new();
+        std::io::stdin()
+            .read_to_end(&mut b)
+            .map_err(|e| format!("cannot read standard input: {e}"))?;
+        ("<stdin>".to_string(), b)
+    } else {
+        let name = path.display().to_string();
+        let b = std::fs::read(path).map_err(|e| format!("cannot read `{name}`: {e}"))?;
+        (name, b)
+    };
+    parse_rows(&name, &bytes, engine.input_names())
+}
+
+/// Parses CSV `bytes` against the engine's inputs (public for the unit tests below).
+fn parse_rows(name: &str, bytes: &[u8], inputs: &[String]) -> Result<(Vec<String>, Rows), String> {
+    let mut reader = csv::ReaderBuilder::new()
+        .has_headers(true)
+        .trim(csv::Trim::All)
+        .from_reader(bytes);
+    let header: Vec<String> = match reader.headers() {
+        Ok(h) => h.iter().map(str::to_string).collect(),
+        Err(e) => return Err(format!("{name}: {e}")),
+    };
+    if header.is_empty() || header.iter().all(String::is_empty) {
+        return Err(format!(
+            "{name}: empty input: expected a header naming the input variables ({})",
+            inputs.join(", ")
+        ));
+    }
+    // Column → input index.
+    let mut column_input = Vec::with_capacity(header.len());
+    for (c, h) in header.iter().enumerate() {
+        let Some(k) = inputs.iter().position(|i| i.eq_ignore_ascii_case(h)) else {
+            return Err(format!(
+                "{name}: line 1, column {}: unknown column `{h}`: not an input variable (inputs: {})",
+                c + 1,
+                inputs.join(", ")
+            ));
+        };
+        if column_input.contains(&k) {
+            return Err(format!(
+                "{name}: line 1, column {}: input `{h}` appears twice",
+                c + 1
+            ));
+        }
+        column_input.push(k);
+    }
+    let missing: Vec<&str> = inputs
+        .iter()
+        .enumerate()
+        .filter(|(k, _)| !column_input.contains(k))
+        .map(|(_, n)| n.as_str())
+        .collect();
+    if !missing.is_empty() {
+        return Err(format!(
+            "{name}: line 1: missing input column(s): {}",
+            missing.join(", ")
+        ));
+    }
+    let ni = inputs.len();
+    let mut rows = Rows {
+        inputs: Vec::new(),
+        echo: Vec::new(),
+        n: 0,
+    };
+    for record in reader.records() {
+        let record = record.map_err(|e| match e.position() {
+            Some(p) => format!("{name}: line {}: {}", p.line(), csv_error(&e)),
+            None => format!("{name}: {e}"),
+        })?;
+        let line = record.position().map_or(0, |p| p.line());
+        let start = rows.inputs.len();
+        rows.inputs.resize(start + ni, 0.0);
+        for (c, field) in record.iter().enumerate() {
+            let x = parse_number(field).ok_or_else(|| {
+                format!(
+                    "{name}: line {line}, column {}: cannot read `{field}` as a number",
+                    c + 1
+                )
+            })?;
+            rows.inputs[start + column_input[c]] = x;
+            rows.echo.push(field.to_string());
+        }
+        rows.n += 1;
+    }
+    Ok((header, rows))
+}
+
+fn csv_error(e: &csv::Error) -> String {
+    match e.kind() {
+        csv::ErrorKind::UnequalLengths {
+            expected_len, len, ..
+        } => format!("expected {expected_len} fields like the header, found {len}"),
+        _ => e.to_string(),
+    }
+}
+
+/// A number as written in CSV: Rust's float syntax plus `nan`, `inf`, `-inf` in any case.
+fn parse_number(s: &str) -> Option<f64> {
+    if s.is_empty() {
+        return None;
+    }
+    s.parse::<f64>().ok()
+}
+
+fn grid_rows(block: &FunctionBlock, n: usize) -> Result<(Vec<String>, Rows), String> {
+    if n == 0 {
+        return Err("`--grid` needs at least 1 point per input".into());
+    }
+    let mut header = Vec::new();
+    let mut ranges = Vec::new();
+    for (_, v) in block.inputs() {
+        let Some(r) = v.range else {
+            return Err(format!(
+                "input `{}` has no RANGE, so `--grid` cannot span it",
+                v.name
+            ));
+        };
+        header.push(v.name.clone());
+        ranges.push(r);
+    }
+    let ni = ranges.len();
+    let total = (0..ni).try_fold(1usize, |acc, _| acc.checked_mul(n));
+    let total = match total {
+        Some(t) if t <= MAX_GRID_ROWS => t,
+        _ => {
+            return Err(format!(
+                "`--grid {n}` over {ni} inputs makes more than {MAX_GRID_ROWS} rows"
+            ));
+        }
+    };
+    let mut rows = Rows {
+        inputs: Vec::with_capacity(total * ni),
+        echo: Vec::with_capacity(total * ni),
+        n: total,
+    };
+    let mut idx = vec![0usize; ni];
+    for _ in 0..total {
+        for (k, r) in ranges.iter().enumerate() {
+            let x = if n == 1 {
+                r.min
+            } else {
+                r.min + idx[k] as f64 * (r.max - r.min) / (n - 1) as f64
+            };
+            rows.inputs.push(x);
+            rows.echo.push(fmt_f64(x));
+        }
+        for k in (0..ni).rev() {
+            idx[k] += 1;
+            if idx[k] < n {
+                break;
+            }
+            idx[k] = 0;
+        }
+    }
+    Ok((header, rows))
+}
+
+/// `{}` (shortest round trip), with `nan`, `inf`, `-inf`.
+pub fn fmt_f64(x: f64) -> String {
+    if x.is_nan() {
+        "nan".into()
+    } else {
+        format!("{x}")
+    }
+}
+
+fn evaluate(engine: &mut Engine, header: &[String], rows: &Rows, trace: bool) -> String {
+    let ni = engine.input_names().len();
+    let no = engine.output_names().len();
+    let mut w = csv::WriterBuilder::new().from_writer(Vec::new());
+    let mut head: Vec<String> = header.to_vec();
+    head.extend(engine.output_names().iter().cloned());
+    if trace {
+        head.extend(engine.rule_names().iter().map(|r| format!("rule:{r}")));
+    }
+    // Writing into a Vec cannot fail.
+    let _ = w.write_record(&head);
+    let mut out = vec![0.0; no];
+    let mut t = Trace::new(engine);
+    let cols = header.len();
+    let mut record: Vec<String> = Vec::with_capacity(head.len());
+    for r in 0..rows.n {
+        let inputs = &rows.inputs[r * ni..(r + 1) * ni];
+        if trace {
+            engine.evaluate_traced(inputs, &mut out, &mut t);
+        } else {
+            engine.evaluate(inputs, &mut out);
+        }
+        record.clear();
+        record.extend(rows.echo[r * cols..(r + 1) * cols].iter().cloned());
+        record.extend(out.iter().map(|&y| fmt_f64(y)));
+        if trace {
+            record.extend(t.rule_degrees.iter().map(|&y| fmt_f64(y)));
+        }
+        let _ = w.write_record(&record);
+    }
+    let bytes = w.into_inner().unwrap_or_default();
+    String::from_utf8(bytes).unwrap_or_default()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn names(v: &[&str]) -> Vec<String> {
+        v.iter().map(|s| s.to_string()).collect()
+    }
+
+    #[test]
+    fn columns_in_any_order() {
+        let (h, rows) = parse_rows("t", b"b,a\n1,2\n3, 4\n", &names(&["a", "b"])).unwrap();
+        assert_eq!(h, ["b", "a"]);
+        assert_eq!(rows.inputs, [2.0, 1.0, 4.0, 3.0]);
+        assert_eq!(rows.n, 2);
+    }
+
+    #[test]
+    fn bad_csv_is_a_located_error() {
+        let i = names(&["a", "b"]);
+        let e = parse_rows("t", b"a,b,c\n", &i).unwrap_err();
+        assert!(
+            e.contains("unknown column `c`") && e.contains("column 3"),
+            "{e}"
+        );
+        let e = parse_rows("t", b"a\n1\n", &i).unwrap_err();
+        assert!(e.contains("missing input column(s): b"), "{e}");
+        let e = parse_rows("t", b"a,b\n1,2\n3,x\n", &i).unwrap_err();
+        assert!(e.contains("line 3, column 2") && e.contains("`x`"), "{e}");
+        let e = parse_rows("t", b"", &i).unwrap_err();
+        assert!(e.contains("empty input"), "{e}");
+        let e = parse_rows("t", b"a,b\n1\n", &i).unwrap_err();
+        assert!(e.contains("line 2"), "{e}");
+        let e = parse_rows("t", b"a,a\n", &i).unwrap_err();
+        assert!(e.contains("twice"), "{e}");
+    }
+
+    #[test]
+    fn special_numbers() {
+        let (_, rows) = parse_rows("t", b"a\nnan\ninf\n-inf\n1e3\n", &names(&["a"])).unwrap();
+        assert!(rows.inputs[0].is_nan());
+        assert_eq!(
+            &rows.inputs[1..],
+            [f64::INFINITY, f64::NEG_INFINITY, 1000.0]
+        );
+        assert_eq!(fmt_f64(f64::NAN), "nan");
+        assert_eq!(fmt_f64(0.1 + 0.2), "0.30000000000000004");
+        assert_eq!(fmt_f64(f64::NEG_INFINITY), "-inf");
+    }
+}
