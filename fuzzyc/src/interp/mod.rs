@@ -628,7 +628,7 @@ impl Engine {
             let start = self.tables.len();
             let (mut lo, mut hi) = (usize::MAX, 0);
             for (i, &x) in out.xs.iter().enumerate() {
-                let m = t.height * membership(&t.shape, x, &zeros, self.sem);
+                let m = t.height * membership(&t.shape, x, &zeros, t.var, self.sem);
                 if m != 0.0 {
                     lo = lo.min(i);
                     hi = i + 1;
@@ -769,7 +769,7 @@ impl Engine {
             let m = if sem == Semantics::Iec && x.is_nan() {
                 0.0
             } else {
-                t.height * membership(&t.shape, x, &self.values, sem)
+                t.height * membership(&t.shape, x, &self.values, t.var, sem)
             };
             self.mu[ti] = if sem == Semantics::Iec && m.is_nan() {
                 0.0
@@ -787,12 +787,23 @@ impl Engine {
             let d = self.antecedent(&rule.antecedent, rule.and, rule.or);
             self.rule_deg[ri] = d;
             let rule = &self.rules[ri];
-            for (c, accu) in &rule.consequents {
+            // pyfuzzylite 8 applies each conclusion's hedges to a degree it carries on to the
+            // next conclusion (`Consequent.modify` reassigns it): the fuzzylite profile does too.
+            let mut carried = f64::NAN;
+            for (k, (c, accu)) in rule.consequents.iter().enumerate() {
                 let o = &mut self.outs[c.out];
                 if !o.enabled {
                     continue;
                 }
-                let degree = hedges(&c.hedges, c.weight * d);
+                let degree = if sem == Semantics::Fuzzylite {
+                    if k == 0 {
+                        carried = c.weight * d;
+                    }
+                    carried = hedges(&c.hedges, carried);
+                    carried
+                } else {
+                    hedges(&c.hedges, c.weight * d)
+                };
                 self.acts[o.acts_start + o.acts_len] = Act {
                     term: c.term,
                     degree,
@@ -834,7 +845,8 @@ impl Engine {
                 let m = if self.out_of_var[vi].is_some() {
                     if self.sem == Semantics::Jfuzzylogic {
                         let tc = &self.terms[t];
-                        tc.height * membership(&tc.shape, self.values[vi], &self.values, self.sem)
+                        tc.height
+                            * membership(&tc.shape, self.values[vi], &self.values, vi, self.sem)
                     } else if self.seen[t] {
                         self.deg[t]
                     } else {
@@ -956,7 +968,7 @@ impl Engine {
                 }
                 None => {
                     for i in lo..hi {
-                        let m = t.height * membership(&t.shape, o.xs[i], &self.values, sem);
+                        let m = t.height * membership(&t.shape, o.xs[i], &self.values, t.var, sem);
                         let v = tnorm(a.act, a.degree, m);
                         o.buf[i] = snorm(a.accu, o.buf[i], v);
                     }
@@ -1092,7 +1104,7 @@ impl Engine {
                     let z = match shape {
                         Shape::Singleton { x } => shapes::val(*x, &self.values),
                         s if shapes::is_monotonic(s) => tsukamoto(s, tc.height, w, &self.values),
-                        s => tc.height * membership(s, w, &self.values, sem),
+                        s => tc.height * membership(s, w, &self.values, tc.var, sem),
                     };
                     ws += w * z;
                     w_total += w;

@@ -135,8 +135,9 @@ fn points_membership(points: &[(Value, Value)], x: f64, values: &[f64]) -> f64 {
 }
 
 /// μ(x) of `shape` (before the term's height), for profile `sem`. `values` holds the current
-/// value of every variable (for parameters and formulas that name one).
-pub fn membership(shape: &Shape, x: f64, values: &[f64], sem: Semantics) -> f64 {
+/// value of every variable (for parameters and formulas that name one); a formula's own variable
+/// `own` (fuzzylite's `x`) reads `x` instead.
+pub fn membership(shape: &Shape, x: f64, values: &[f64], own: usize, sem: Semantics) -> f64 {
     let jfl = sem == Semantics::Jfuzzylogic;
     let v = |p: Value| val(p, values);
     let nan_guard = |y: f64| if x.is_nan() { f64::NAN } else { y };
@@ -375,7 +376,7 @@ pub fn membership(shape: &Shape, x: f64, values: &[f64], sem: Semantics) -> f64 
             coefficients,
             constant,
         } => linear(coefficients, *constant, values),
-        Shape::Function { expr } => eval_expr(expr, values),
+        Shape::Function { expr } => eval_expr(expr, values, Some((own, x))),
     }
 }
 
@@ -493,16 +494,20 @@ pub fn jfl_universe(shape: &Shape, values: &[f64]) -> Option<(f64, f64)> {
     })
 }
 
-/// Evaluates a `Function`/`FUNCTION` formula over the current variable values. Never panics:
-/// a wrong arity gives NaN.
-pub fn eval_expr(e: &Expr, values: &[f64]) -> f64 {
+/// Evaluates a `Function`/`FUNCTION` formula over the current variable values, with `own`
+/// = `(variable, x)` overriding one of them (the term's argument). Never panics: a wrong arity
+/// gives NaN.
+pub fn eval_expr(e: &Expr, values: &[f64], own: Option<(usize, f64)>) -> f64 {
     match e {
         Expr::Num { value } => *value,
-        Expr::Var { var } => values[var.index()],
-        Expr::Neg { arg } => -eval_expr(arg, values),
+        Expr::Var { var } => match own {
+            Some((v, x)) if v == var.index() => x,
+            _ => values[var.index()],
+        },
+        Expr::Neg { arg } => -eval_expr(arg, values, own),
         Expr::Binary { op, lhs, rhs } => {
-            let a = eval_expr(lhs, values);
-            let b = eval_expr(rhs, values);
+            let a = eval_expr(lhs, values, own);
+            let b = eval_expr(rhs, values, own);
             match op {
                 BinOp::Add => a + b,
                 BinOp::Sub => a - b,
@@ -513,7 +518,10 @@ pub fn eval_expr(e: &Expr, values: &[f64]) -> f64 {
             }
         }
         Expr::Call { func, args } => {
-            let a = |i: usize| args.get(i).map_or(f64::NAN, |x| eval_expr(x, values));
+            let a = |i: usize| args.get(i).map_or(f64::NAN, |x| eval_expr(x, values, own));
+            let b2f = |b: bool| if b { 1.0 } else { 0.0 };
+            // numpy isclose(rtol=0, atol=0, equal_nan=True), as fuzzylite compares.
+            let eq = |x: f64, y: f64| x == y || (x.is_nan() && y.is_nan());
             match func {
                 Func::Sin => a(0).sin(),
                 Func::Cos => a(0).cos(),
@@ -537,6 +545,12 @@ pub fn eval_expr(e: &Expr, values: &[f64]) -> f64 {
                 Func::Fmod => a(0) % a(1),
                 Func::Min => super::norms::nmin(a(0), a(1)),
                 Func::Max => super::norms::nmax(a(0), a(1)),
+                Func::Eq => b2f(eq(a(0), a(1))),
+                Func::Neq => b2f(!eq(a(0), a(1))),
+                Func::Lt => b2f(a(0) < a(1)),
+                Func::Le => b2f(a(0) <= a(1) || eq(a(0), a(1))),
+                Func::Gt => b2f(a(0) > a(1)),
+                Func::Ge => b2f(a(0) >= a(1) || eq(a(0), a(1))),
             }
         }
     }
@@ -557,15 +571,15 @@ mod tests {
             b: C(1.0),
             c: C(3.0),
         };
-        assert_eq!(membership(&t, 0.5, &[], FL), 0.5);
-        assert_eq!(membership(&t, 2.0, &[], FL), 0.5);
-        assert_eq!(membership(&t, 1.0, &[], JF), 1.0);
-        assert_eq!(membership(&t, 3.5, &[], JF), 0.0);
+        assert_eq!(membership(&t, 0.5, &[], 0, FL), 0.5);
+        assert_eq!(membership(&t, 2.0, &[], 0, FL), 0.5);
+        assert_eq!(membership(&t, 1.0, &[], 0, JF), 1.0);
+        assert_eq!(membership(&t, 3.5, &[], 0, JF), 0.0);
         // fuzzylite (c−x)/(c−b) vs jFuzzyLogic 1 − (x−b)/(c−b): different rounding.
         let x = 2.9;
-        assert_eq!(membership(&t, x, &[], FL), (3.0 - x) / 2.0);
-        assert_eq!(membership(&t, x, &[], JF), 1.0 - (x - 1.0) / 2.0);
-        assert!(membership(&t, f64::NAN, &[], FL).is_nan());
+        assert_eq!(membership(&t, x, &[], 0, FL), (3.0 - x) / 2.0);
+        assert_eq!(membership(&t, x, &[], 0, JF), 1.0 - (x - 1.0) / 2.0);
+        assert!(membership(&t, f64::NAN, &[], 0, FL).is_nan());
     }
 
     #[test]
@@ -576,9 +590,9 @@ mod tests {
             c: C(1.0),
             d: C(2.0),
         };
-        assert_eq!(membership(&t, -1e300, &[], FL), 1.0);
-        assert_eq!(membership(&t, 1.5, &[], FL), 0.5);
-        assert_eq!(membership(&t, f64::INFINITY, &[], FL), 0.0);
+        assert_eq!(membership(&t, -1e300, &[], 0, FL), 1.0);
+        assert_eq!(membership(&t, 1.5, &[], 0, FL), 0.5);
+        assert_eq!(membership(&t, f64::INFINITY, &[], 0, FL), 0.0);
     }
 
     #[test]
@@ -588,68 +602,68 @@ mod tests {
             width: C(2.0),
             slope: C(1.0),
         };
-        assert_eq!(membership(&b, 2.0, &[], FL), 0.5);
+        assert_eq!(membership(&b, 2.0, &[], 0, FL), 0.5);
         let g = Shape::Gaussian {
             mean: C(0.0),
             sigma: C(1.0),
         };
-        assert_eq!(membership(&g, 0.0, &[], FL), 1.0);
+        assert_eq!(membership(&g, 0.0, &[], 0, FL), 1.0);
         let c = Shape::Cosine {
             center: C(0.0),
             width: C(2.0),
         };
-        assert!((membership(&c, 0.5, &[], FL) - 0.5).abs() < 1e-15);
-        assert!((membership(&c, 0.5, &[], JF) - 0.5).abs() < 1e-15);
-        assert_eq!(membership(&c, 1.5, &[], JF), 0.0);
+        assert!((membership(&c, 0.5, &[], 0, FL) - 0.5).abs() < 1e-15);
+        assert!((membership(&c, 0.5, &[], 0, JF) - 0.5).abs() < 1e-15);
+        assert_eq!(membership(&c, 1.5, &[], 0, JF), 0.0);
         let s = Shape::SShape {
             start: 0.0,
             end: 2.0,
         };
-        assert_eq!(membership(&s, 0.5, &[], FL), 0.125);
-        assert_eq!(membership(&s, 1.5, &[], FL), 0.875);
+        assert_eq!(membership(&s, 0.5, &[], 0, FL), 0.125);
+        assert_eq!(membership(&s, 1.5, &[], 0, FL), 0.875);
         let z = Shape::ZShape {
             start: 0.0,
             end: 2.0,
         };
-        assert_eq!(membership(&z, 0.5, &[], FL), 0.875);
+        assert_eq!(membership(&z, 0.5, &[], 0, FL), 0.875);
         let spike = Shape::Spike {
             center: 0.0,
             width: 10.0,
         };
-        assert_eq!(membership(&spike, 0.0, &[], FL), 1.0);
+        assert_eq!(membership(&spike, 0.0, &[], 0, FL), 1.0);
         let r = Shape::Ramp {
             start: 1.0,
             end: 0.0,
         };
-        assert_eq!(membership(&r, 0.25, &[], FL), 0.75);
+        assert_eq!(membership(&r, 0.25, &[], 0, FL), 0.75);
         let d = Shape::Discrete {
             points: vec![(0.0, 0.0), (1.0, 1.0), (2.0, 0.0)],
         };
-        assert_eq!(membership(&d, 1.5, &[], FL), 0.5);
-        assert_eq!(membership(&d, 5.0, &[], FL), 0.0);
+        assert_eq!(membership(&d, 1.5, &[], 0, FL), 0.5);
+        assert_eq!(membership(&d, 5.0, &[], 0, FL), 0.0);
         let p = Shape::Points {
             points: vec![(C(0.0), C(0.0)), (C(1.0), C(1.0))],
         };
-        assert_eq!(membership(&p, -3.0, &[], FL), 0.0);
-        assert_eq!(membership(&p, 3.0, &[], FL), 1.0);
-        assert_eq!(membership(&p, 0.25, &[], FL), 0.25);
+        assert_eq!(membership(&p, -3.0, &[], 0, FL), 0.0);
+        assert_eq!(membership(&p, 3.0, &[], 0, FL), 1.0);
+        assert_eq!(membership(&p, 0.25, &[], 0, FL), 0.25);
         let arc = Shape::Arc {
             start: 0.0,
             end: 1.0,
         };
-        assert_eq!(membership(&arc, 1.0, &[], FL), 1.0);
-        assert_eq!(membership(&arc, 0.0, &[], FL), 0.0);
+        assert_eq!(membership(&arc, 1.0, &[], 0, FL), 1.0);
+        assert_eq!(membership(&arc, 0.0, &[], 0, FL), 0.0);
         let se = Shape::SemiEllipse {
             start: 0.0,
             end: 2.0,
         };
-        assert_eq!(membership(&se, 1.0, &[], FL), 1.0);
+        assert_eq!(membership(&se, 1.0, &[], 0, FL), 1.0);
         let cv = Shape::Concave {
             inflection: 0.5,
             end: 1.0,
         };
-        assert_eq!(membership(&cv, 0.5, &[], FL), 0.5);
-        assert_eq!(membership(&cv, 1.0, &[], FL), 1.0);
+        assert_eq!(membership(&cv, 0.5, &[], 0, FL), 0.5);
+        assert_eq!(membership(&cv, 1.0, &[], 0, FL), 1.0);
     }
 
     #[test]
@@ -679,7 +693,7 @@ mod tests {
             for y in [0.2, 0.5, 0.8] {
                 let x = tsukamoto(&shape, 1.0, y, &[]);
                 assert!(
-                    (membership(&shape, x, &[], FL) - y).abs() < 1e-12,
+                    (membership(&shape, x, &[], 0, FL) - y).abs() < 1e-12,
                     "{shape:?}"
                 );
             }

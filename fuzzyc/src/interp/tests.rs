@@ -146,7 +146,7 @@ fn reference_cog(fb: &FunctionBlock, x: f64, midpoints: bool, n: usize) -> f64 {
             let Antecedent::Is { term, .. } = &rule.antecedent else {
                 unreachable!()
             };
-            let d = membership(&fb.terms[*term].shape, x, &[], Semantics::Fuzzylite);
+            let d = membership(&fb.terms[*term].shape, x, &[], 0, Semantics::Fuzzylite);
             (d, &fb.terms[rule.consequents[0].term].shape)
         })
         .collect();
@@ -160,7 +160,7 @@ fn reference_cog(fb: &FunctionBlock, x: f64, midpoints: bool, n: usize) -> f64 {
         };
         let mut y = 0.0f64;
         for (d, shape) in &degrees {
-            y = y.max(d.min(membership(shape, xi, &[], Semantics::Fuzzylite)));
+            y = y.max(d.min(membership(shape, xi, &[], 0, Semantics::Fuzzylite)));
         }
         s += y;
         ws += xi * y;

@@ -1,0 +1,164 @@
+//! The fuzzylite corpus (`fcl-language.md` §5): every FCL example against pyfuzzylite 8.0.6's
+//! `.fld`, on the regenerated input grid, to 5e-10, rows in order on one engine; the derived
+//! one-term-type files likewise; juggler rejected as §1 says.
+
+mod conformance_support;
+
+use conformance_support::*;
+use fuzzyc::interp::{Engine, EngineOptions};
+use fuzzyc::ir::Semantics;
+use std::path::Path;
+
+const TOLERANCE: f64 = 5e-10;
+
+/// Compares one FCL with one FLD; `Err` says why it does not conform.
+fn compare(fcl: &Path, fld: &Path) -> Result<String, String> {
+    let module = compile(fcl)?;
+    let block = module.blocks.first().ok_or("no FUNCTION_BLOCK")?;
+    let mut engine = Engine::new(
+        block,
+        &EngineOptions {
+            semantics: Semantics::Fuzzylite,
+            resolution: None,
+        },
+    )
+    .map_err(|e| e[0].to_string())?;
+    let table = read_table(fld, true)?;
+    let ni = engine.input_names().len();
+    let no = engine.output_names().len();
+    // FLD columns: inputs then outputs, by name.
+    let col = |name: &str| table.header.iter().position(|h| h == name);
+    let in_cols: Vec<usize> = engine
+        .input_names()
+        .iter()
+        .map(|n| col(n).ok_or(format!("input `{n}` not in the FLD header")))
+        .collect::<Result<_, _>>()?;
+    let out_cols: Vec<usize> = engine
+        .output_names()
+        .iter()
+        .map(|n| col(n).ok_or(format!("output `{n}` not in the FLD header")))
+        .collect::<Result<_, _>>()?;
+    // The exact grid: r = floor(1024^(1/n)) − 1 steps per input, the last input fastest.
+    let ranges: Vec<(f64, f64)> = block
+        .inputs()
+        .map(|(_, v)| v.range.map(|r| (r.min, r.max)).ok_or("input without RANGE"))
+        .collect::<Result<_, _>>()?;
+    // Points per input; the small epsilon guards 1024^(1/n) computed just below an integer.
+    let r = ((1024f64).powf(1.0 / ni as f64) + 1e-9).floor() as usize;
+    let steps = r - 1;
+    let total = r.pow(ni as u32);
+    if total != table.rows.len() {
+        return Err(format!(
+            "grid of {total} rows, FLD has {}",
+            table.rows.len()
+        ));
+    }
+    let mut idx = vec![0usize; ni];
+    let mut inputs = vec![0.0; ni];
+    let mut out = vec![0.0; no];
+    let (mut max_diff, mut bad) = (0.0f64, 0usize);
+    for row in &table.rows {
+        for k in 0..ni {
+            let (lo, hi) = ranges[k];
+            inputs[k] = lo + idx[k] as f64 * (hi - lo) / steps as f64;
+            let printed = row[in_cols[k]];
+            if (inputs[k] - printed).abs() > 1e-6 * (1.0 + printed.abs()) {
+                return Err(format!("grid mismatch: {} vs printed {printed}", inputs[k]));
+            }
+        }
+        for k in (0..ni).rev() {
+            idx[k] += 1;
+            if idx[k] < r {
+                break;
+            }
+            idx[k] = 0;
+        }
+        engine.evaluate(&inputs, &mut out);
+        for (k, &c) in out_cols.iter().enumerate() {
+            let (y, e) = (out[k], row[c]);
+            let ok = (y.is_nan() && e.is_nan()) || y == e || (y - e).abs() <= TOLERANCE;
+            if !ok {
+                bad += 1;
+            }
+            if !(y.is_nan() && e.is_nan()) && y != e {
+                max_diff = max_diff.max(if y.is_nan() || e.is_nan() {
+                    f64::INFINITY
+                } else {
+                    (y - e).abs()
+                });
+            }
+        }
+    }
+    let detail = format!(
+        "{} rows, max |Δ| {max_diff:.2e}, {bad} values off",
+        table.rows.len()
+    );
+    if bad == 0 { Ok(detail) } else { Err(detail) }
+}
+
+fn outcome(name: String, r: Result<String, String>) -> Outcome {
+    match r {
+        Ok(detail) => Outcome {
+            name,
+            pass: true,
+            detail,
+        },
+        Err(detail) => Outcome {
+            name,
+            pass: false,
+            detail,
+        },
+    }
+}
+
+/// The examples that are expected not to pass, each with its reason in docs/conformance.md.
+const EXAMPLES_EXPECTED_FAIL: &[&str] = &[
+    // Nine output terms named `out1mf`: rejected by the front end (E0104), as §1 requires.
+    "takagi-sugeno/matlab/juggler",
+];
+
+#[test]
+fn fuzzylite_examples_match_pyfuzzylite() {
+    let root = corpus().join("fuzzylite");
+    let index = std::fs::read_to_string(root.join("INDEX.tsv")).unwrap();
+    let mut outcomes = Vec::new();
+    for line in index.lines().skip(1) {
+        let cols: Vec<&str> = line.split('\t').collect();
+        let (example, fcl, fld) = (cols[0], cols[1], cols[3]);
+        let r = compare(&root.join(fcl), &root.join(fld));
+        outcomes.push(outcome(example.to_string(), r));
+    }
+    assert_eq!(outcomes.len(), 39);
+    check("fuzzylite examples", &outcomes, EXAMPLES_EXPECTED_FAIL);
+}
+
+/// `discrete` is not usable (its FLD does not match its own FLL, see PROVENANCE.md).
+const TERMS_EXPECTED_FAIL: &[&str] = &["discrete"];
+
+#[test]
+fn fuzzylite_term_examples_match_pyfuzzylite() {
+    let root = corpus().join("fuzzylite");
+    let mut names: Vec<String> = std::fs::read_dir(root.join("derived/terms"))
+        .unwrap()
+        .filter_map(|e| {
+            let p = e.ok()?.path();
+            (p.extension()? == "fcl").then(|| p.file_stem()?.to_str().map(str::to_string))?
+        })
+        .collect();
+    names.sort();
+    let mut outcomes = Vec::new();
+    for name in &names {
+        let fcl = root.join(format!("derived/terms/{name}.fcl"));
+        let fld = root.join(format!("pyfuzzylite/examples/terms/{name}.fld"));
+        outcomes.push(outcome(name.clone(), compare(&fcl, &fld)));
+    }
+    assert_eq!(outcomes.len(), 22);
+    check("fuzzylite terms", &outcomes, TERMS_EXPECTED_FAIL);
+}
+
+#[test]
+fn juggler_duplicate_term_names_are_rejected() {
+    let path = corpus().join("fuzzylite/cpp/examples/takagi-sugeno/matlab/juggler.fcl");
+    let err = compile(&path).unwrap_err();
+    assert!(err.contains("E0104") && err.contains("out1mf"), "{err}");
+}
