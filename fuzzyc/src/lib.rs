@@ -12,4 +12,5 @@
 pub mod diag;
 pub mod fmt;
 pub mod front;
+pub mod interp;
 pub mod ir;
