@@ -12,3 +12,4 @@
 pub mod diag;
 pub mod front;
 pub mod ir;
+pub mod sim;

@@ -1,0 +1,314 @@
+//! Time integration between control samples.
+//!
+//! The default is ROS34PW2 (Rang & Angermann 2005): a 4-stage, order-3, L-stable, stiffly
+//! accurate Rosenbrock-W method with an embedded order-2 solution for step-size control. Why:
+//! while the carriage sticks, the tanh friction map has the eigenvalue ≈ −F_s/(m v_eps) ≈ −1e6/s
+//! (and the chambers near their dead volumes ≈ −1e4/s), so an explicit method would need
+//! µs steps; an L-stable linearly implicit method damps those modes exactly and takes steps set
+//! by the slow dynamics (pneumatic spring, spool lag) instead. Being a W-method it keeps its
+//! order with an approximate Jacobian, so a cheap finite-difference Jacobian (only the columns
+//! the right-hand side depends on) evaluated once per control period suffices; it is refreshed
+//! when a step is rejected. Each control period is integrated exactly from sample to sample
+//! (the command is constant in between), so the zero-order hold introduces no error.
+//!
+//! [`Method::Rk4`] (classical fixed-step Runge–Kutta) is the independent reference the tests
+//! compare against; it needs `dt` ≲ 2 µs to stay stable while the carriage sticks.
+
+use super::plant::{N, Plant, State};
+use nalgebra::SMatrix;
+use serde::{Deserialize, Serialize};
+
+/// Which integrator, with its accuracy knob.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub enum Method {
+    /// Adaptive ROS34PW2 with relative tolerance `rtol` (absolute tolerances are `rtol` times
+    /// a typical magnitude of each state component).
+    Ros34pw2 {
+        /// Relative tolerance.
+        rtol: f64,
+    },
+    /// Classical Runge–Kutta of order 4 with a fixed step of at most `dt` seconds.
+    Rk4 {
+        /// Step, s.
+        dt: f64,
+    },
+}
+
+/// Work counters of a run.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize)]
+pub struct Stats {
+    /// Accepted steps.
+    pub steps: u64,
+    /// Rejected steps.
+    pub rejected: u64,
+    /// Right-hand-side evaluations (Jacobian columns included).
+    pub rhs_evals: u64,
+    /// Jacobian evaluations.
+    pub jacobians: u64,
+}
+
+/// Why integration stopped.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Failure {
+    /// The step size fell below the smallest meaningful step.
+    StepUnderflow {
+        /// Time at which it happened, s.
+        t: f64,
+        /// The step, s.
+        h: f64,
+    },
+    /// The state became NaN or infinite.
+    NonFinite {
+        /// Time at which it happened, s.
+        t: f64,
+    },
+}
+
+// ROS34PW2 coefficients (Hairer–Wanner form: α_ij, γ_ij, b, b̂).
+const GAMMA: f64 = 4.358_665_215_084_590e-1;
+const ALPHA: [[f64; 3]; 4] = [
+    [0.0, 0.0, 0.0],
+    [8.717_330_430_169_180e-1, 0.0, 0.0],
+    [8.445_706_001_536_942e-1, -1.129_906_423_648_418_5e-1, 0.0],
+    [0.0, 0.0, 1.0],
+];
+const GAMMA_OFF: [[f64; 3]; 4] = [
+    [0.0, 0.0, 0.0],
+    [-8.717_330_430_169_180e-1, 0.0, 0.0],
+    [-9.033_805_701_304_408e-1, 5.418_067_238_809_533e-2, 0.0],
+    [
+        2.421_238_070_609_535e-1,
+        -1.223_250_583_904_514_7,
+        5.452_602_553_351_021e-1,
+    ],
+];
+const B: [f64; 4] = [
+    2.421_238_070_609_535e-1,
+    -1.223_250_583_904_514_7,
+    1.545_260_255_335_102,
+    4.358_665_215_084_590e-1,
+];
+const B_HAT: [f64; 4] = [
+    3.781_090_314_581_937e-1,
+    -9.604_229_221_242_318e-2,
+    0.5,
+    2.179_332_607_542_295e-1,
+];
+
+/// The coefficients, exposed for the order-condition test.
+#[doc(hidden)]
+pub fn ros34pw2_tableau() -> (f64, [[f64; 3]; 4], [[f64; 3]; 4], [f64; 4], [f64; 4]) {
+    (GAMMA, ALPHA, GAMMA_OFF, B, B_HAT)
+}
+
+type Mat = SMatrix<f64, N, N>;
+
+/// Integrates a [`Plant`] from sample to sample; keeps the step size and Jacobian between calls.
+#[derive(Debug, Clone)]
+pub struct Integrator {
+    method: Method,
+    h: f64,
+    jac: Mat,
+    /// Whether `jac` was evaluated at the current state.
+    jac_fresh: bool,
+    have_jac: bool,
+    /// Work done so far.
+    pub stats: Stats,
+}
+
+impl Integrator {
+    /// A new integrator; `h0` is the first step tried.
+    pub fn new(method: Method, h0: f64) -> Self {
+        Self {
+            method,
+            h: h0,
+            jac: Mat::zeros(),
+            jac_fresh: false,
+            have_jac: false,
+            stats: Stats::default(),
+        }
+    }
+
+    /// Advances `y` from `t0` to `t1` under the constant command `u`.
+    pub fn advance(
+        &mut self,
+        plant: &Plant,
+        y: &mut State,
+        t0: f64,
+        t1: f64,
+        u: f64,
+    ) -> Result<(), Failure> {
+        match self.method {
+            Method::Rk4 { dt } => self.advance_rk4(plant, y, t0, t1, u, dt),
+            Method::Ros34pw2 { rtol } => self.advance_ros(plant, y, t0, t1, u, rtol),
+        }
+    }
+
+    fn advance_rk4(
+        &mut self,
+        plant: &Plant,
+        y: &mut State,
+        t0: f64,
+        t1: f64,
+        u: f64,
+        dt: f64,
+    ) -> Result<(), Failure> {
+        let n = ((t1 - t0) / dt).ceil().max(1.0) as usize;
+        let h = (t1 - t0) / n as f64;
+        for i in 0..n {
+            let k1 = plant.rhs(y, u);
+            let k2 = plant.rhs(&(*y + k1 * (0.5 * h)), u);
+            let k3 = plant.rhs(&(*y + k2 * (0.5 * h)), u);
+            let k4 = plant.rhs(&(*y + k3 * h), u);
+            *y += (k1 + (k2 + k3) * 2.0 + k4) * (h / 6.0);
+            self.stats.steps += 1;
+            self.stats.rhs_evals += 4;
+            if !y.iter().all(|v| v.is_finite()) {
+                return Err(Failure::NonFinite {
+                    t: t0 + (i + 1) as f64 * h,
+                });
+            }
+        }
+        Ok(())
+    }
+
+    /// Forward-difference Jacobian over the columns the right-hand side depends on.
+    fn jacobian(&mut self, plant: &Plant, y: &State, f0: &State, u: f64) {
+        let mut jac = Mat::zeros();
+        for &j in plant.active_columns() {
+            let delta = f64::EPSILON.sqrt() * y[j].abs().max(plant.scale[j] * 1e-3);
+            let mut yp = *y;
+            yp[j] += delta;
+            let delta = yp[j] - y[j];
+            let fp = plant.rhs(&yp, u);
+            jac.set_column(j, &((fp - f0) / delta));
+            self.stats.rhs_evals += 1;
+        }
+        self.stats.jacobians += 1;
+        self.jac = jac;
+        self.jac_fresh = true;
+        self.have_jac = true;
+    }
+
+    fn advance_ros(
+        &mut self,
+        plant: &Plant,
+        y: &mut State,
+        t0: f64,
+        t1: f64,
+        u: f64,
+        rtol: f64,
+    ) -> Result<(), Failure> {
+        let span = t1 - t0;
+        let h_min = 1e-13 * t1.abs().max(1e-3);
+        let mut t = t0;
+        // A fresh Jacobian at the start of every control period.
+        let mut f0 = plant.rhs(y, u);
+        self.stats.rhs_evals += 1;
+        if !f0.iter().all(|v| v.is_finite()) {
+            return Err(Failure::NonFinite { t });
+        }
+        self.jacobian(plant, y, &f0, u);
+        let atol = plant.scale * rtol;
+        let mut h = self.h.min(span);
+        while t < t1 {
+            let last = t + h >= t1 - 1e-12 * span;
+            let h_step = if last { t1 - t } else { h };
+            let (y_new, err) = self.ros_step(plant, y, &f0, u, h_step, rtol, &atol);
+            let ok = err.is_finite() && y_new.iter().all(|v| v.is_finite());
+            let fac = if ok {
+                if err == 0.0 {
+                    5.0
+                } else {
+                    (0.9 * err.powf(-1.0 / 3.0)).clamp(0.2, 5.0)
+                }
+            } else {
+                0.1
+            };
+            if ok && err <= 1.0 {
+                t = if last { t1 } else { t + h_step };
+                *y = y_new;
+                self.stats.steps += 1;
+                self.jac_fresh = false;
+                // Do not let a short final step shrink the step proposed for the next period.
+                h = if last {
+                    (h_step * fac).max(h)
+                } else {
+                    h_step * fac
+                };
+                if t < t1 {
+                    f0 = plant.rhs(y, u);
+                    self.stats.rhs_evals += 1;
+                }
+            } else {
+                self.stats.rejected += 1;
+                h = h_step * fac.min(0.5);
+                if h < h_min {
+                    return Err(if ok {
+                        Failure::StepUnderflow { t, h }
+                    } else {
+                        Failure::NonFinite { t }
+                    });
+                }
+                if !self.jac_fresh {
+                    self.jacobian(plant, y, &f0, u);
+                }
+            }
+        }
+        self.h = h;
+        Ok(())
+    }
+
+    /// One ROS34PW2 step of size `h` from `y` (with `f0 = f(y)`); returns the new state and the
+    /// scaled RMS norm of the local error estimate.
+    #[allow(clippy::too_many_arguments)]
+    fn ros_step(
+        &mut self,
+        plant: &Plant,
+        y: &State,
+        f0: &State,
+        u: f64,
+        h: f64,
+        rtol: f64,
+        atol: &State,
+    ) -> (State, f64) {
+        let w = Mat::identity() - self.jac * (h * GAMMA);
+        let Some(lu) = w.lu().try_inverse() else {
+            return (*y, f64::NAN);
+        };
+        let mut k = [State::zeros(); 4];
+        for i in 0..4 {
+            let f = if i == 0 {
+                *f0
+            } else {
+                let mut yi = *y;
+                for (j, kj) in k.iter().enumerate().take(i) {
+                    if ALPHA[i][j] != 0.0 {
+                        yi += kj * ALPHA[i][j];
+                    }
+                }
+                self.stats.rhs_evals += 1;
+                plant.rhs(&yi, u)
+            };
+            let mut g = State::zeros();
+            for (j, kj) in k.iter().enumerate().take(i) {
+                g += kj * GAMMA_OFF[i][j];
+            }
+            let rhs = f * h + self.jac * g * h;
+            k[i] = lu * rhs;
+        }
+        let mut y1 = *y;
+        let mut e = State::zeros();
+        for i in 0..4 {
+            y1 += k[i] * B[i];
+            e += k[i] * (B[i] - B_HAT[i]);
+        }
+        let mut sum = 0.0;
+        for i in 0..N {
+            let sc = atol[i] + rtol * y[i].abs().max(y1[i].abs());
+            let q = e[i] / sc;
+            sum += q * q;
+        }
+        (y1, (sum / N as f64).sqrt())
+    }
+}

@@ -1,0 +1,88 @@
+//! Writing traces and metrics: CSV rows, JSON metrics, and files replaced atomically.
+
+use super::metrics::{Metrics, metrics};
+use super::run::Trace;
+use serde::Serialize;
+use std::io::Write;
+use std::path::Path;
+
+/// The CSV columns of spec §6 / the issue, in order.
+pub const CSV_COLUMNS: [&str; 9] = ["t", "x_ref", "x", "x_meas", "v", "p1", "p2", "spool", "u"];
+
+/// Writes the traces as CSV: one row per control period, SI units, shortest round-trip
+/// numbers. With more than one trace a first column `scenario` holds each trace's label.
+pub fn write_csv<W: Write>(traces: &[Trace], out: W) -> Result<(), csv::Error> {
+    let mut w = csv::Writer::from_writer(out);
+    let many = traces.len() > 1;
+    let mut header: Vec<&str> = Vec::new();
+    if many {
+        header.push("scenario");
+    }
+    header.extend(CSV_COLUMNS);
+    w.write_record(&header)?;
+    let mut row: Vec<String> = Vec::with_capacity(10);
+    for tr in traces {
+        for s in &tr.samples {
+            row.clear();
+            if many {
+                row.push(tr.label.clone());
+            }
+            for v in [s.t, s.x_ref, s.x, s.x_meas, s.v, s.p1, s.p2, s.spool, s.u] {
+                row.push(format!("{v}"));
+            }
+            w.write_record(&row)?;
+        }
+    }
+    w.flush()?;
+    Ok(())
+}
+
+/// The metrics of one trace, labelled.
+#[derive(Debug, Clone, Serialize)]
+pub struct LabelledMetrics {
+    /// The scenario label.
+    pub scenario: String,
+    /// Its metrics.
+    #[serde(flatten)]
+    pub metrics: Metrics,
+}
+
+/// JSON of the metrics: one object for one trace, an array of objects for several.
+pub fn metrics_json(traces: &[Trace]) -> String {
+    let all: Vec<LabelledMetrics> = traces
+        .iter()
+        .map(|t| LabelledMetrics {
+            scenario: t.label.clone(),
+            metrics: metrics(t),
+        })
+        .collect();
+    let text = if all.len() == 1 {
+        serde_json::to_string_pretty(&all[0])
+    } else {
+        serde_json::to_string_pretty(&all)
+    };
+    // Serialising plain structs of numbers, strings and options cannot fail; non-finite
+    // numbers never reach here (a run with one is an error).
+    text.unwrap_or_default() + "\n"
+}
+
+/// Writes `path` atomically: the content goes to a temporary file in the same folder, which
+/// replaces `path` only once it is complete, so no half-written file is ever left.
+pub fn write_atomic(
+    path: &Path,
+    fill: impl FnOnce(&mut dyn Write) -> std::io::Result<()>,
+) -> std::io::Result<()> {
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    };
+    let mut tmp = tempfile::NamedTempFile::new_in(dir)?;
+    {
+        let mut buf = std::io::BufWriter::new(tmp.as_file_mut());
+        fill(&mut buf)?;
+        buf.flush()?;
+    }
+    tmp.as_file().sync_all()?;
+    tmp.persist(path).map_err(|e| e.error)?;
+    Ok(())
+}
