@@ -10,6 +10,7 @@
 #![warn(missing_docs, rust_2018_idioms, unused_qualifications)]
 
 pub mod diag;
+pub mod fmt;
 pub mod front;
 pub mod ir;
 pub mod sim;

@@ -1,10 +1,9 @@
-//! Writing traces and metrics: CSV rows, JSON metrics, and files replaced atomically.
+//! Formatting traces and metrics: CSV rows and JSON metrics.
 
 use super::metrics::{Metrics, metrics};
 use super::run::Trace;
 use serde::Serialize;
 use std::io::Write;
-use std::path::Path;
 
 /// The CSV columns of spec §6 / the issue, in order.
 pub const CSV_COLUMNS: [&str; 9] = ["t", "x_ref", "x", "x_meas", "v", "p1", "p2", "spool", "u"];
@@ -64,25 +63,4 @@ pub fn metrics_json(traces: &[Trace]) -> String {
     // Serialising plain structs of numbers, strings and options cannot fail; non-finite
     // numbers never reach here (a run with one is an error).
     text.unwrap_or_default() + "\n"
-}
-
-/// Writes `path` atomically: the content goes to a temporary file in the same folder, which
-/// replaces `path` only once it is complete, so no half-written file is ever left.
-pub fn write_atomic(
-    path: &Path,
-    fill: impl FnOnce(&mut dyn Write) -> std::io::Result<()>,
-) -> std::io::Result<()> {
-    let dir = match path.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d,
-        _ => Path::new("."),
-    };
-    let mut tmp = tempfile::NamedTempFile::new_in(dir)?;
-    {
-        let mut buf = std::io::BufWriter::new(tmp.as_file_mut());
-        fill(&mut buf)?;
-        buf.flush()?;
-    }
-    tmp.as_file().sync_all()?;
-    tmp.persist(path).map_err(|e| e.error)?;
-    Ok(())
 }
