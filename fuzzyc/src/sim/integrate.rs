@@ -103,6 +103,9 @@ pub fn ros34pw2_tableau() -> (f64, [[f64; 3]; 4], [[f64; 3]; 4], [f64; 4], [f64;
 
 type Mat = SMatrix<f64, N, N>;
 
+/// Control periods a Jacobian is reused at most (when no step is rejected meanwhile).
+const JAC_MAX_AGE: u32 = 1;
+
 /// Integrates a [`Plant`] from sample to sample; keeps the step size and Jacobian between calls.
 #[derive(Debug, Clone)]
 pub struct Integrator {
@@ -112,6 +115,8 @@ pub struct Integrator {
     /// Whether `jac` was evaluated at the current state.
     jac_fresh: bool,
     have_jac: bool,
+    /// Control periods since the Jacobian was evaluated.
+    jac_age: u32,
     /// Work done so far.
     pub stats: Stats,
 }
@@ -125,6 +130,7 @@ impl Integrator {
             jac: Mat::zeros(),
             jac_fresh: false,
             have_jac: false,
+            jac_age: 0,
             stats: Stats::default(),
         }
     }
@@ -172,22 +178,32 @@ impl Integrator {
         Ok(())
     }
 
-    /// Forward-difference Jacobian over the columns the right-hand side depends on.
+    /// Forward-difference Jacobian, one right-hand-side evaluation per group of columns with
+    /// disjoint rows. The row of the supply-air quadrature is left zero: nothing depends on
+    /// it, and a W-method keeps its order with any approximate Jacobian.
     fn jacobian(&mut self, plant: &Plant, y: &State, f0: &State, u: f64) {
         let mut jac = Mat::zeros();
-        for &j in plant.active_columns() {
-            let delta = f64::EPSILON.sqrt() * y[j].abs().max(plant.scale[j] * 1e-3);
+        for group in plant.column_groups() {
             let mut yp = *y;
-            yp[j] += delta;
-            let delta = yp[j] - y[j];
+            let mut delta = [0.0; N];
+            for &j in *group {
+                let d = f64::EPSILON.sqrt() * y[j].abs().max(plant.scale[j] * 1e-3);
+                yp[j] += d;
+                delta[j] = yp[j] - y[j];
+            }
             let fp = plant.rhs(&yp, u);
-            jac.set_column(j, &((fp - f0) / delta));
             self.stats.rhs_evals += 1;
+            for &j in *group {
+                for &r in plant.column_rows(j) {
+                    jac[(r, j)] = (fp[r] - f0[r]) / delta[j];
+                }
+            }
         }
         self.stats.jacobians += 1;
         self.jac = jac;
         self.jac_fresh = true;
         self.have_jac = true;
+        self.jac_age = 0;
     }
 
     fn advance_ros(
@@ -202,13 +218,17 @@ impl Integrator {
         let span = t1 - t0;
         let h_min = 1e-13 * t1.abs().max(1e-3);
         let mut t = t0;
-        // A fresh Jacobian at the start of every control period.
         let mut f0 = plant.rhs(y, u);
         self.stats.rhs_evals += 1;
         if !f0.iter().all(|v| v.is_finite()) {
             return Err(Failure::NonFinite { t });
         }
-        self.jacobian(plant, y, &f0, u);
+        // The Jacobian is kept across steps and periods (a W-method keeps its order with any
+        // approximation) and refreshed when a step is rejected or it grows old.
+        if !self.have_jac || self.jac_age >= JAC_MAX_AGE {
+            self.jacobian(plant, y, &f0, u);
+        }
+        self.jac_age += 1;
         let atol = plant.scale * rtol;
         let mut h = self.h.min(span);
         while t < t1 {
@@ -272,8 +292,11 @@ impl Integrator {
         rtol: f64,
         atol: &State,
     ) -> (State, f64) {
-        let w = Mat::identity() - self.jac * (h * GAMMA);
-        let Some(lu) = w.lu().try_inverse() else {
+        // W = I − hγJ is block lower triangular: the active block W_aa, and identity rows
+        // for the inactive components (their Jacobian columns are zero), which are then
+        // k_i = r_i + hγ J_ia k_a.
+        let act = plant.active_columns();
+        let Some(lu) = SmallLu::new(&self.jac, act, h * GAMMA) else {
             return (*y, f64::NAN);
         };
         let mut k = [State::zeros(); 4];
@@ -294,8 +317,16 @@ impl Integrator {
             for (j, kj) in k.iter().enumerate().take(i) {
                 g += kj * GAMMA_OFF[i][j];
             }
-            let rhs = f * h + self.jac * g * h;
-            k[i] = lu * rhs;
+            let mut r = f * h;
+            if i > 0 {
+                for &c in act {
+                    let gc = g[c] * h;
+                    if gc != 0.0 {
+                        r += self.jac.column(c) * gc;
+                    }
+                }
+            }
+            k[i] = lu.solve(&self.jac, act, h * GAMMA, r);
         }
         let mut y1 = *y;
         let mut e = State::zeros();
@@ -310,5 +341,95 @@ impl Integrator {
             sum += q * q;
         }
         (y1, (sum / N as f64).sqrt())
+    }
+}
+
+/// LU factors (partial pivoting) of the active block of `I − c·J`, on the stack.
+struct SmallLu {
+    n: usize,
+    lu: [[f64; N]; N],
+    perm: [usize; N],
+    /// The components outside `act`, in order (the first `N − n`).
+    inactive: [usize; N],
+}
+
+impl SmallLu {
+    fn new(jac: &Mat, act: &[usize], c: f64) -> Option<Self> {
+        let n = act.len();
+        let mut lu = [[0.0; N]; N];
+        for (a, &ra) in act.iter().enumerate() {
+            for (b, &cb) in act.iter().enumerate() {
+                lu[a][b] = f64::from(u8::from(a == b)) - c * jac[(ra, cb)];
+            }
+        }
+        let mut perm = [0; N];
+        for (i, p) in perm.iter_mut().enumerate() {
+            *p = i;
+        }
+        for col in 0..n {
+            let piv = (col..n).max_by(|&a, &b| lu[a][col].abs().total_cmp(&lu[b][col].abs()))?;
+            if !(lu[piv][col].abs() > 0.0) || !lu[piv][col].is_finite() {
+                return None;
+            }
+            lu.swap(col, piv);
+            perm.swap(col, piv);
+            let d = 1.0 / lu[col][col];
+            for row in col + 1..n {
+                let f = lu[row][col] * d;
+                lu[row][col] = f;
+                if f != 0.0 {
+                    for j in col + 1..n {
+                        lu[row][j] -= f * lu[col][j];
+                    }
+                }
+            }
+        }
+        let mut inactive = [0; N];
+        let mut m = 0;
+        for i in 0..N {
+            if !act.contains(&i) {
+                inactive[m] = i;
+                m += 1;
+            }
+        }
+        Some(Self {
+            n,
+            lu,
+            perm,
+            inactive,
+        })
+    }
+
+    /// Solves `(I − cJ) k = r` for the full state (see [`Integrator::ros_step`]).
+    fn solve(&self, jac: &Mat, act: &[usize], c: f64, r: State) -> State {
+        let n = self.n;
+        let mut z = [0.0; N];
+        for i in 0..n {
+            let mut v = r[act[self.perm[i]]];
+            for j in 0..i {
+                v -= self.lu[i][j] * z[j];
+            }
+            z[i] = v;
+        }
+        for i in (0..n).rev() {
+            let mut v = z[i];
+            for j in i + 1..n {
+                v -= self.lu[i][j] * z[j];
+            }
+            z[i] = v / self.lu[i][i];
+        }
+        let mut k = r;
+        for (a, &ra) in act.iter().enumerate() {
+            k[ra] = z[a];
+        }
+        // Inactive rows: k_i = r_i + c Σ_a J_ia k_a.
+        for &i in &self.inactive[..N - n] {
+            let mut v = r[i];
+            for (a, &ra) in act.iter().enumerate() {
+                v += c * jac[(i, ra)] * z[a];
+            }
+            k[i] = v;
+        }
+        k
     }
 }

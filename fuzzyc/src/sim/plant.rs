@@ -222,13 +222,46 @@ impl Plant {
         )
     }
 
-    /// The state components the right-hand side depends on (columns of a non-zero Jacobian).
+    /// The state components the right-hand side depends on (the non-zero Jacobian columns).
     pub fn active_columns(&self) -> &'static [usize] {
         match (self.p.thermo, self.p.friction) {
             (Thermo::Energy, Friction::Tanh) => &[X, V, P1, P2, S, M1, M2],
             (Thermo::Energy, Friction::Lugre) => &[X, V, P1, P2, S, M1, M2, Z],
             (_, Friction::Tanh) => &[X, V, P1, P2, S],
             (_, Friction::Lugre) => &[X, V, P1, P2, S, Z],
+        }
+    }
+
+    /// The rows of column `col` of the Jacobian that can be non-zero, not counting the
+    /// supply-air quadrature `MSUP` (its row is left out of the Jacobian; see `integrate`).
+    pub fn column_rows(&self, col: usize) -> &'static [usize] {
+        let energy = self.p.thermo == Thermo::Energy;
+        let lugre = self.p.friction == Friction::Lugre;
+        match col {
+            // Volumes change the pressure rates and (energy form) the temperatures, hence
+            // the flows; the end stop acts on v.
+            X if energy => &[V, P1, P2, M1, M2],
+            X => &[V, P1, P2],
+            V if lugre => &[X, V, P1, P2, Z],
+            V => &[X, V, P1, P2],
+            P1 => &[V, P1, M1],
+            P2 => &[V, P2, M2],
+            S => &[S, P1, P2, M1, M2],
+            M1 => &[P1, M1],
+            M2 => &[P2, M2],
+            Z => &[V, Z],
+            _ => &[],
+        }
+    }
+
+    /// Groups of active columns with disjoint row sets, so one right-hand-side evaluation
+    /// perturbing all columns of a group gives all their Jacobian columns (Curtis–Powell–Reid).
+    pub fn column_groups(&self) -> &'static [&'static [usize]] {
+        match (self.p.thermo, self.p.friction) {
+            (Thermo::Energy, Friction::Tanh) => &[&[X], &[V], &[P1, M2], &[P2, M1], &[S]],
+            (Thermo::Energy, Friction::Lugre) => &[&[X], &[V], &[P1, M2], &[P2, M1], &[S, Z]],
+            (_, Friction::Tanh) => &[&[X], &[V], &[P1], &[P2], &[S]],
+            (_, Friction::Lugre) => &[&[X], &[V], &[P1], &[P2], &[S, Z]],
         }
     }
 }
