@@ -433,3 +433,72 @@ impl SmallLu {
         k
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sim::params::{Friction, PlantParams, Thermo};
+    use crate::sim::plant::{M1, MSUP, Z};
+
+    #[test]
+    fn ros34pw2_satisfies_its_order_conditions_and_is_stiffly_accurate() {
+        let (g, alpha, gam, b, bh) = ros34pw2_tableau();
+        let beta = |i: usize, j: usize| alpha[i][j] + gam[i][j];
+        let beta_row = |i: usize| (0..i).map(|j| beta(i, j)).sum::<f64>();
+        let alpha_row = |i: usize| (0..i).map(|j| alpha[i][j]).sum::<f64>();
+        let close = |a: f64, b: f64| assert!((a - b).abs() < 1e-14, "{a} vs {b}");
+        close(b.iter().sum(), 1.0);
+        close((0..4).map(|i| b[i] * beta_row(i)).sum(), 0.5 - g);
+        close((0..4).map(|i| b[i] * alpha_row(i).powi(2)).sum(), 1.0 / 3.0);
+        let s3: f64 = (0..4)
+            .map(|i| b[i] * (0..i).map(|j| beta(i, j) * beta_row(j)).sum::<f64>())
+            .sum();
+        close(s3, 1.0 / 6.0 - g + g * g);
+        // Embedded method of order 2.
+        close(bh.iter().sum(), 1.0);
+        close((0..4).map(|i| bh[i] * beta_row(i)).sum(), 0.5 - g);
+        // Stiffly accurate: b_j = α_4j + γ_4j, b_4 = γ.
+        for j in 0..3 {
+            close(b[j], beta(3, j));
+        }
+        close(b[3], g);
+    }
+
+    #[test]
+    fn grouped_jacobian_matches_column_by_column_differences() {
+        for thermo in [Thermo::Energy, Thermo::Polytropic, Thermo::Isothermal] {
+            for friction in [Friction::Tanh, Friction::Lugre] {
+                let p = PlantParams {
+                    thermo,
+                    friction,
+                    leak: 0.01,
+                    ..PlantParams::default()
+                };
+                let plant = Plant::new(&p);
+                let mut y = plant.initial_state(0.2, 3e-5, 4.5e5, 2.5e5, 0.3);
+                y[M1] *= 1.05; // chamber 1 cooler than T_s
+                y[Z] = 5e-5;
+                let u = 0.4;
+                let f0 = plant.rhs(&y, u);
+                let mut integ = Integrator::new(Method::Ros34pw2 { rtol: 1e-7 }, 1e-4);
+                integ.jacobian(&plant, &y, &f0, u);
+                for j in 0..N {
+                    let d = 1e-7 * y[j].abs().max(plant.scale[j] * 1e-3);
+                    let mut yp = y;
+                    yp[j] += d;
+                    let mut ym = y;
+                    ym[j] -= d;
+                    let col = (plant.rhs(&yp, u) - plant.rhs(&ym, u)) / (2.0 * d);
+                    for r in (0..N).filter(|&r| r != MSUP) {
+                        let (a, b) = (integ.jac[(r, j)], col[r]);
+                        let tol = 1e-4 * b.abs().max(1e-6 * col.norm());
+                        assert!(
+                            (a - b).abs() <= tol.max(1e-9),
+                            "{thermo:?}/{friction:?}: J[{r}][{j}] = {a} vs {b}"
+                        );
+                    }
+                }
+            }
+        }
+    }
+}

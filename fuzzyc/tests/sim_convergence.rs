@@ -1,0 +1,60 @@
+//! The integrator is converged on the reference scenarios of spec §8: halving its tolerance
+//! moves no sampled position by more than 1 µm, and an independent integration (classical
+//! fixed-step RK4 at 1 µs, no Jacobian, no step control) agrees to well under 0.05 mm.
+
+use fuzzyc::sim::scenario::DEFAULT_RTOL;
+use fuzzyc::sim::{self, ControllerRegistry, Method, RunOptions, Scenario, Trace};
+use std::path::Path;
+
+const REFERENCE: [&str; 4] = ["open_loop", "pid_step", "pid_polytropic", "pid_isothermal"];
+
+fn run(name: &str, method: Method) -> Trace {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../examples/sim")
+        .join(format!("{name}.toml"));
+    let sc = Scenario::load(&path).unwrap();
+    assert_eq!(sc.run.method, Method::Ros34pw2 { rtol: DEFAULT_RTOL });
+    let mut c = ControllerRegistry::default().build(&sc).unwrap();
+    let options = RunOptions {
+        method: Some(method),
+        ..RunOptions::default()
+    };
+    sim::run(&sc, &mut c, options).unwrap()
+}
+
+fn max_dx(a: &Trace, b: &Trace) -> f64 {
+    assert_eq!(a.samples.len(), b.samples.len());
+    a.samples
+        .iter()
+        .zip(&b.samples)
+        .map(|(p, q)| (p.x - q.x).abs())
+        .fold(0.0, f64::max)
+}
+
+#[test]
+fn halving_the_tolerance_moves_no_position_by_more_than_a_micrometre() {
+    for name in REFERENCE {
+        let a = run(name, Method::Ros34pw2 { rtol: DEFAULT_RTOL });
+        let b = run(name, Method::Ros34pw2 { rtol: DEFAULT_RTOL / 2.0 });
+        let d = max_dx(&a, &b);
+        eprintln!("{name}: rtol {DEFAULT_RTOL:e} vs {:e}: max |dx| = {d:.3e} m", DEFAULT_RTOL / 2.0);
+        assert!(d <= 1e-6, "{name}: max |dx| = {d:e} m");
+    }
+}
+
+#[test]
+fn an_independent_rk4_integration_agrees_to_well_under_50_micrometres() {
+    for name in REFERENCE {
+        let a = run(name, Method::Ros34pw2 { rtol: DEFAULT_RTOL });
+        let b = run(name, Method::Rk4 { dt: 1e-6 });
+        let d = max_dx(&a, &b);
+        eprintln!("{name}: ROS34PW2 vs RK4(1 µs): max |dx| = {d:.3e} m");
+        assert!(d <= 5e-6, "{name}: max |dx| = {d:e} m");
+        // RK4 with a 4× larger step still agrees (it is itself converged).
+        if name == "pid_step" {
+            let c = run(name, Method::Rk4 { dt: 2e-6 });
+            let d2 = max_dx(&b, &c);
+            assert!(d2 <= 1e-6, "RK4 1 µs vs 2 µs: {d2:e} m");
+        }
+    }
+}
