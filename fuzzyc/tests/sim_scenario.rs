@@ -1,0 +1,179 @@
+//! Scenario files: bad input gets a clear error naming the key; the controller table is
+//! extensible without touching the plant.
+
+use fuzzyc::sim::{
+    self, ControlInput, Controller, ControllerRegistry, RunOptions, Scenario, ScenarioError,
+    parse_table,
+};
+use std::path::Path;
+
+const BASE: &str = r#"
+[initial]
+x = 0.1
+p1 = 4e5
+p2 = 4e5
+[reference]
+x_ref = 0.3
+[run]
+duration = 0.01
+"#;
+
+fn parse(text: &str) -> Result<Scenario, ScenarioError> {
+    Scenario::from_toml(text, "t", Path::new("."))
+}
+
+fn err(text: &str) -> String {
+    match parse(text) {
+        Ok(_) => panic!("accepted:\n{text}"),
+        Err(e) => e.to_string(),
+    }
+}
+
+/// `BASE` with `line` added to `[section]`.
+fn with(section: &str, line: &str) -> String {
+    if BASE.contains(&format!("[{section}]")) {
+        BASE.replace(&format!("[{section}]\n"), &format!("[{section}]\n{line}\n"))
+    } else {
+        format!("{BASE}\n[{section}]\n{line}\n")
+    }
+}
+
+#[test]
+fn physically_impossible_values_name_their_key() {
+    let cases = [
+        ("plant", "m = 0", "plant.m = 0: must be > 0"),
+        ("plant", "m = -1.5", "plant.m = -1.5: must be > 0"),
+        ("plant", "L = 0", "plant.L = 0: must be > 0"),
+        ("plant", "D = -0.025", "plant.D = -0.025: must be > 0"),
+        ("plant", "p_s = 1.0e5", "plant.p_s = 100000: must be > 101300"),
+        ("plant", "Ts = 0", "plant.Ts = 0: must be > 0"),
+        ("plant", "n_avg = 0", "plant.n_avg = 0: must be >= 1"),
+        ("plant", "k = 1.0", "plant.k = 1: must be > 1"),
+        ("plant", "dz = 1.0", "plant.dz = 1: must lie in [0, 1)"),
+        ("plant", "r_lam = 1.0", "plant.r_lam = 1: must lie in (0, 1)"),
+        ("plant", "pot_resolution = 0.0", "plant.pot_resolution = 0: must be > 0"),
+        ("plant", "noise_sd = -1e-3", "plant.noise_sd = -0.001: must be >= 0"),
+        ("plant", "V01 = 0", "plant.V01 = 0: must be > 0"),
+        ("plant", "delay = -0.001", "plant.delay = -0.001: must be >= 0"),
+        ("plant", "m = nan", "plant.m = NaN: must be > 0"),
+        ("plant", "friction = \"lugre\"\nF_c = 0", "plant.F_c = 0: must be > 0"),
+        ("run", "rtol = 0.5", "run.rtol = 0.5: must lie in"),
+        ("controller", "kind = \"pid\"\ndz_eps = 0", "controller.dz_eps = 0: must be > 0"),
+    ];
+    for (section, line, expected) in cases {
+        let text = with(section, line);
+        let e = if section == "controller" {
+            // Controller keys are checked by the kind's constructor.
+            let sc = parse(&text).unwrap();
+            ControllerRegistry::default().build(&sc).err().unwrap().to_string()
+        } else {
+            err(&text)
+        };
+        assert!(e.starts_with(expected), "{line}: {e}");
+    }
+}
+
+#[test]
+fn initial_state_and_reference_outside_the_stroke_or_pressure_range_are_errors() {
+    let e = err(&BASE.replace("x = 0.1", "x = 0.6"));
+    assert_eq!(e, "initial.x = 0.6: must lie in [0, L] = [0, 0.5] m");
+    let e = err(&BASE.replace("x = 0.1", "x = -0.01"));
+    assert!(e.starts_with("initial.x = -0.01"), "{e}");
+    let e = err(&BASE.replace("p1 = 4e5", "p1 = 8e5"));
+    assert_eq!(e, "initial.p1 = 800000: must lie in [p_atm, p_s] = [101300, 701300] Pa");
+    let e = err(&BASE.replace("p2 = 4e5", "p2 = 0.5e5"));
+    assert!(e.starts_with("initial.p2 = 50000"), "{e}");
+    let e = err(&BASE.replace("x_ref = 0.3", "x_ref = 0.7"));
+    assert!(e.starts_with("reference.x_ref = 0.7"), "{e}");
+    let e = err(&BASE.replace("x_ref = 0.3", "x_ref = 0.3\nsteps = [[0.0, 0.2]]"));
+    assert!(e.contains("exactly one of `x_ref` or `steps"), "{e}");
+    let e = err(&BASE.replace("x_ref = 0.3", "steps = [[0.5, 0.2], [0.1, 0.3]]"));
+    assert!(e.starts_with("reference.steps = 0.1"), "{e}");
+    let e = err(&BASE.replace("duration = 0.01", "duration = 0"));
+    assert!(e.starts_with("run.duration = 0: must be > 0"), "{e}");
+}
+
+#[test]
+fn invalid_toml_and_unknown_keys_say_where() {
+    let e = err("[plant]\nm = \n");
+    assert!(e.contains("line 2"), "{e}");
+    let e = err(&with("plant", "mass = 2.0"));
+    assert!(e.contains("unknown field `mass`") && e.contains("line "), "{e}");
+    let e = err(&format!("{BASE}\n[plnt]\nm = 1\n"));
+    assert!(e.contains("unknown field `plnt`"), "{e}");
+    let e = err(&with("plant", "thermo = \"adiabatic\""));
+    assert!(e.contains("unknown variant `adiabatic`"), "{e}");
+    let e = err(&with("plant", "m = \"heavy\""));
+    assert!(e.contains("invalid type") && e.contains("line "), "{e}");
+    let e = err(&BASE.replace("[run]\nduration = 0.01", "[run]"));
+    assert!(e.contains("missing field `duration`"), "{e}");
+    let e = Scenario::load(Path::new("/nonexistent/scenario.toml"))
+        .err()
+        .unwrap()
+        .to_string();
+    assert!(e.starts_with("cannot read /nonexistent/scenario.toml"), "{e}");
+}
+
+#[test]
+fn controller_tables_are_checked_by_their_kind() {
+    let reg = ControllerRegistry::default();
+    let build = |line: &str| {
+        let sc = parse(&with("controller", line)).unwrap();
+        reg.build(&sc).err().map(|e| e.to_string())
+    };
+    assert_eq!(build("kind = \"pid\"\nKp = 3.0"), None);
+    let e = build("kind = \"pid\"\nKq = 3.0").unwrap();
+    assert!(e.contains("[controller]: unknown field `Kq`"), "{e}");
+    let e = build("kind = \"fuzzy\"").unwrap();
+    assert_eq!(
+        e,
+        "controller.kind = \"fuzzy\": unknown controller kind (known: open_loop, pid)"
+    );
+    let e = build("kind = \"open_loop\"").unwrap();
+    assert!(e.contains("exactly one of `u` or `steps"), "{e}");
+    let e = build("kind = \"open_loop\"\nu = 1.5").unwrap();
+    assert!(e.starts_with("controller.u = 1.5: the command must lie in [-1, 1]"), "{e}");
+    let e = err(&with("controller", "kind = 3"));
+    assert!(e.contains("`kind` must be a string"), "{e}");
+}
+
+/// A controller kind registered from outside the simulator, with its own keys.
+#[test]
+fn new_controller_kinds_plug_in_through_the_registry() {
+    #[derive(serde::Deserialize)]
+    #[serde(deny_unknown_fields)]
+    struct Keys {
+        gain: f64,
+    }
+    struct Prop(f64);
+    impl Controller for Prop {
+        fn step(&mut self, i: &ControlInput) -> f64 {
+            self.0 * (i.x_ref - i.x_meas)
+        }
+    }
+    let mut reg = ControllerRegistry::default();
+    reg.register("prop", |cfg| {
+        let k: Keys = parse_table(cfg.table, "controller")?;
+        Ok(Box::new(Prop(k.gain)))
+    });
+    let sc = parse(&with("controller", "kind = \"prop\"\ngain = 8.0")).unwrap();
+    let mut c = reg.build(&sc).unwrap();
+    let tr = sim::run(&sc, &mut c, RunOptions::default()).unwrap();
+    assert!((tr.samples[0].u - 1.0).abs() < 1e-12); // 8 × 0.2 m, clamped
+    let sc = parse(&with("controller", "kind = \"prop\"\ngian = 8.0")).unwrap();
+    let e = reg.build(&sc).err().unwrap().to_string();
+    assert!(e.contains("unknown field `gian`"), "{e}");
+}
+
+#[test]
+fn a_non_finite_command_is_an_error_not_a_nan_in_the_trace() {
+    struct Broken;
+    impl Controller for Broken {
+        fn step(&mut self, i: &ControlInput) -> f64 {
+            if i.t > 0.004 { f64::NAN } else { 0.0 }
+        }
+    }
+    let sc = parse(BASE).unwrap();
+    let e = sim::run(&sc, &mut Broken, RunOptions::default()).unwrap_err();
+    assert!(e.to_string().contains("non-finite command"), "{e}");
+}
