@@ -14,3 +14,4 @@ pub mod fmt;
 pub mod front;
 pub mod interp;
 pub mod ir;
+pub mod sim;

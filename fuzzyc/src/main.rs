@@ -22,6 +22,8 @@ enum Command {
     Fmt(cli::fmt::Args),
     /// Evaluate a function block on CSV rows or a grid; print CSV.
     Eval(cli::eval::Args),
+    /// Simulate the pneumatic drive: scenario files → CSV traces, JSON metrics, SVG plots.
+    Sim(cli::sim::Args),
 }
 
 fn main() -> ExitCode {
@@ -31,5 +33,7 @@ fn main() -> ExitCode {
         Command::Check(args) => cli::check::run(args),
         Command::Fmt(args) => cli::fmt::run(args),
         Command::Eval(args) => cli::eval::run(args),
+        // The one place where controller kinds are registered (fuzzy/hybrid go here).
+        Command::Sim(args) => cli::sim::run(args, &fuzzyc::sim::ControllerRegistry::default()),
     }
 }

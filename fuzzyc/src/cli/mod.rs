@@ -9,6 +9,7 @@
 pub mod check;
 pub mod eval;
 pub mod fmt;
+pub mod sim;
 
 use fuzzyc::diag::{self, Decoded, Diagnostic, RenderOptions, SourceFile};
 use fuzzyc::ir::Dialect;
