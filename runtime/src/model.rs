@@ -1,0 +1,583 @@
+//! The table-driven controller: the data a generated controller consists of ([`Model`]) and
+//! the one function that evaluates it ([`step`]).
+//!
+//! The tables are built by `fuzzyc::back::fixed` at build time; this module only reads them.
+//! Cost per step is bounded by the table sizes, never by the input values: every loop runs a
+//! number of times fixed by the tables (the interval search has a fixed number of halvings).
+//!
+//! Index conventions: terms are numbered by their index in the IR's term arena (`u8`, at most
+//! 255 terms; [`NONE`] marks an empty slot); crisp values are raw bits widened to `i64`.
+
+use crate::ops::{self, Mu, ONE, snorm, tnorm};
+
+/// Marks an empty slot in `u8` index tables.
+pub const NONE: u8 = u8::MAX;
+
+/// Fixed-point position scale of defuzzified results: a result is
+/// `min + span · q / 2^Q_BITS` with `0 ≤ q ≤ 2^Q_BITS`.
+pub const Q_BITS: u32 = 20;
+
+/// Largest number of samples of an integral defuzzifier (keeps `u64` accumulators exact).
+pub const MAX_SAMPLES: u16 = 4096;
+
+/// Defuzzification method codes ([`Output::method`]).
+pub mod method {
+    /// Centre of gravity over the samples.
+    pub const COG: u8 = 0;
+    /// Centre of area (median sample).
+    pub const COA: u8 = 1;
+    /// Left-most maximum.
+    pub const LM: u8 = 2;
+    /// Right-most maximum.
+    pub const RM: u8 = 3;
+    /// Mean of maximum.
+    pub const MM: u8 = 4;
+    /// Centre of gravity of singletons.
+    pub const COGS: u8 = 5;
+}
+
+/// Rule-program opcodes ([`Block::program`]); each is followed by its operand byte, if any.
+pub mod op {
+    /// `LOAD t`: push the degree of term `t`.
+    pub const LOAD: u8 = 0;
+    /// `HEDGE h`: apply hedge `h` (see [`crate::ops::hedge`]) to the top.
+    pub const HEDGE: u8 = 1;
+    /// `AND`: pop two, push their t-norm.
+    pub const AND: u8 = 2;
+    /// `OR`: pop two, push their s-norm.
+    pub const OR: u8 = 3;
+    /// `FIRE c`: conclude consequent `c` with the degree on top (the top stays).
+    pub const FIRE: u8 = 4;
+    /// `POP`: drop the top (end of a rule).
+    pub const POP: u8 = 5;
+}
+
+/// Depth of the rule-program stack (the builder rejects deeper antecedents).
+pub const STACK: usize = 16;
+
+/// Fuzzification table of one input: its terms as one piecewise-linear partition.
+///
+/// The sorted `breaks` cut the axis into `breaks.len() + 1` intervals. In each interval every
+/// term is linear; the (at most `width`) terms that are non-zero there are listed in its slots,
+/// each as `mu + slope · (x − anchor) / 2^shift`.
+#[derive(Debug, Clone, Copy)]
+pub struct Input<'a> {
+    /// Interval boundaries (raw bits), ascending, distinct.
+    pub breaks: &'a [i64],
+    /// Per interval: the x at which the slots' `mu` hold.
+    pub anchors: &'a [i64],
+    /// Slots per interval.
+    pub width: u8,
+    /// Right shift of the slopes.
+    pub shift: u8,
+    /// Per slot: the term (arena index) or [`NONE`].
+    pub slot_term: &'a [u8],
+    /// Per slot: the term's position among its variable's terms (for rule tables).
+    pub slot_local: &'a [u8],
+    /// Per slot: μ at the interval's anchor.
+    pub slot_mu: &'a [Mu],
+    /// Per slot: dμ/dx scaled by `2^shift`.
+    pub slot_slope: &'a [i32],
+}
+
+/// A dense two-input rule table (`RULETABLE`, or rules of that form): only the cells of the
+/// non-zero terms of both inputs are visited.
+#[derive(Debug, Clone, Copy)]
+pub struct Table<'a> {
+    /// Input index of the rows.
+    pub row: u8,
+    /// Input index of the columns.
+    pub col: u8,
+    /// Number of columns (terms of the column input).
+    pub cols: u8,
+    /// `rows × cols` cells: the consequent index, or [`NONE`].
+    pub cells: &'a [u8],
+}
+
+/// One rule block.
+#[derive(Debug, Clone, Copy)]
+pub struct Block<'a> {
+    /// `AND` ([`crate::ops::tnorm`]).
+    pub and: u8,
+    /// `OR` ([`crate::ops::snorm`]).
+    pub or: u8,
+    /// Rules evaluated through tables (first).
+    pub tables: &'a [Table<'a>],
+    /// The other rules, as a postfix program (see [`op`]).
+    pub program: &'a [u8],
+}
+
+/// Defuzzification of one output.
+#[derive(Debug, Clone, Copy)]
+pub struct Output<'a> {
+    /// [`method`] code.
+    pub method: u8,
+    /// `ACT` ([`crate::ops::tnorm`]: `MIN` or `PROD`).
+    pub act: u8,
+    /// `ACCU`: [`crate::ops::snorm::MAX`], or `BSUM` (also used for `NSUM`).
+    pub accu: u8,
+    /// Raw bits of `RANGE` min.
+    pub min: i64,
+    /// Raw `max − min`.
+    pub span: u64,
+    /// Samples of an integral method.
+    pub samples: u16,
+    /// Slots per sample.
+    pub width: u8,
+    /// Per sample slot: the term, or [`NONE`].
+    pub sample_term: &'a [u8],
+    /// Per sample slot: the term's μ at the sample's midpoint.
+    pub sample_mu: &'a [Mu],
+    /// `COGS`: the singleton terms.
+    pub cogs_term: &'a [u8],
+    /// `COGS`: their positions `(x − min)/span` in Q20.
+    pub cogs_pos: &'a [u32],
+    /// Raw `DEFAULT` value (used unless `hold`).
+    pub default: i64,
+    /// `DEFAULT := NC` (or missing): keep the previous value when nothing fired.
+    pub hold: bool,
+}
+
+/// Everything a controller is.
+#[derive(Debug, Clone, Copy)]
+pub struct Model<'a> {
+    /// Inputs in declaration order.
+    pub inputs: &'a [Input<'a>],
+    /// Rule blocks in evaluation order.
+    pub blocks: &'a [Block<'a>],
+    /// Outputs in declaration order.
+    pub outputs: &'a [Output<'a>],
+    /// Per consequent: its term.
+    pub cons_term: &'a [u8],
+    /// Per consequent: its `WITH` weight.
+    pub cons_weight: &'a [Mu],
+    /// Per consequent: `true` when its output accumulates by (bounded) sum, not `MAX`.
+    pub cons_sum: &'a [bool],
+}
+
+/// Working memory of one step, sized by the generated code (`deg`/`acc`: one per term,
+/// `cur`: one per input). Contents on entry do not matter.
+#[derive(Debug)]
+pub struct Scratch<'s> {
+    /// Degree of every term: fuzzified inputs, aggregated output activations.
+    pub deg: &'s mut [Mu],
+    /// Unclamped activation accumulators of output terms.
+    pub acc: &'s mut [u32],
+    /// Interval of each input.
+    pub cur: &'s mut [u16],
+}
+
+#[inline(always)]
+fn at<T: Copy + Default>(s: &[T], i: usize) -> T {
+    s.get(i).copied().unwrap_or_default()
+}
+
+/// Number of `breaks` that are `≤ x`, with a number of halvings fixed by `breaks.len()`.
+#[inline]
+pub fn interval(breaks: &[i64], x: i64) -> usize {
+    let mut size = breaks.len();
+    let mut base = 0usize;
+    while size > 1 {
+        let half = size / 2;
+        let mid = base + half;
+        if breaks.get(mid).is_some_and(|&b| b <= x) {
+            base = mid;
+        }
+        size -= half;
+    }
+    base + usize::from(breaks.get(base).is_some_and(|&b| b <= x))
+}
+
+/// μ of one slot at `x`.
+#[inline(always)]
+fn slot_mu(input: &Input<'_>, anchor: i64, slot: usize, x: i64) -> Mu {
+    let mu = at(input.slot_mu, slot) as i64;
+    let slope = at(input.slot_slope, slot) as i64;
+    if slope == 0 {
+        return mu.clamp(0, ONE as i64) as Mu;
+    }
+    let shift = u32::from(input.shift).min(62);
+    let round = (1i64 << shift) >> 1;
+    let delta = x
+        .saturating_sub(anchor)
+        .saturating_mul(slope)
+        .saturating_add(round)
+        >> shift;
+    mu.saturating_add(delta).clamp(0, ONE as i64) as Mu
+}
+
+/// Fuzzifies every input into `deg` and records each input's interval in `cur`.
+#[inline]
+fn fuzzify(model: &Model<'_>, inputs: &[i64], scratch: &mut Scratch<'_>) {
+    for (j, input) in model.inputs.iter().enumerate() {
+        let x = at(inputs, j);
+        let k = interval(input.breaks, x);
+        if let Some(c) = scratch.cur.get_mut(j) {
+            *c = k as u16;
+        }
+        let anchor = at(input.anchors, k);
+        let width = usize::from(input.width);
+        for s in 0..width {
+            let slot = k * width + s;
+            let t = at(input.slot_term, slot);
+            if let Some(d) = scratch.deg.get_mut(usize::from(t)) {
+                *d = slot_mu(input, anchor, slot, x);
+            }
+        }
+    }
+}
+
+/// Concludes consequent `c` with degree `d`.
+#[inline(always)]
+fn fire(model: &Model<'_>, scratch: &mut Scratch<'_>, c: usize, d: Mu) {
+    let t = usize::from(at(model.cons_term, c));
+    let d = ops::mul(d, model.cons_weight.get(c).copied().unwrap_or(ONE));
+    let sum = at(model.cons_sum, c);
+    if let Some(a) = scratch.acc.get_mut(t) {
+        *a = if sum {
+            a.saturating_add(u32::from(d))
+        } else {
+            (*a).max(u32::from(d))
+        };
+        if let Some(g) = scratch.deg.get_mut(t) {
+            *g = (*a).min(u32::from(ONE)) as Mu;
+        }
+    }
+}
+
+/// Evaluates a rule table from the non-zero slots of its two inputs.
+#[inline]
+fn run_table(model: &Model<'_>, and: u8, table: &Table<'_>, scratch: &mut Scratch<'_>) {
+    let (Some(ri), Some(ci)) = (
+        model.inputs.get(usize::from(table.row)),
+        model.inputs.get(usize::from(table.col)),
+    ) else {
+        return;
+    };
+    let rk = usize::from(at(scratch.cur, usize::from(table.row)));
+    let ck = usize::from(at(scratch.cur, usize::from(table.col)));
+    let (rw, cw) = (usize::from(ri.width), usize::from(ci.width));
+    for rs in rk * rw..rk * rw + rw {
+        let rt = at(ri.slot_term, rs);
+        let rmu = at(scratch.deg, usize::from(rt));
+        let rl = usize::from(at(ri.slot_local, rs));
+        for cs in ck * cw..ck * cw + cw {
+            let ct = at(ci.slot_term, cs);
+            if rt == NONE || ct == NONE {
+                continue;
+            }
+            let cl = usize::from(at(ci.slot_local, cs));
+            let cell = table
+                .cells
+                .get(rl * usize::from(table.cols) + cl)
+                .copied()
+                .unwrap_or(NONE);
+            if cell != NONE {
+                let d = ops::and(and, rmu, at(scratch.deg, usize::from(ct)));
+                fire(model, scratch, usize::from(cell), d);
+            }
+        }
+    }
+}
+
+/// Runs a block's rule program.
+#[inline]
+fn run_program(model: &Model<'_>, block: &Block<'_>, scratch: &mut Scratch<'_>) {
+    let mut stack = [0 as Mu; STACK];
+    let mut sp = 0usize;
+    let mut pc = 0usize;
+    let program = block.program;
+    while let Some(&code) = program.get(pc) {
+        let arg = at(program, pc + 1);
+        pc += 1;
+        match code {
+            op::LOAD => {
+                pc += 1;
+                if let Some(slot) = stack.get_mut(sp) {
+                    *slot = at(scratch.deg, usize::from(arg));
+                    sp += 1;
+                }
+            }
+            op::HEDGE => {
+                pc += 1;
+                if let Some(top) = sp.checked_sub(1).and_then(|i| stack.get_mut(i)) {
+                    *top = ops::apply_hedge(arg, *top);
+                }
+            }
+            op::AND | op::OR => {
+                if sp >= 2 {
+                    let b = at(&stack, sp - 1);
+                    let a = at(&stack, sp - 2);
+                    let v = if code == op::AND {
+                        ops::and(block.and, a, b)
+                    } else {
+                        ops::or(block.or, a, b)
+                    };
+                    sp -= 1;
+                    if let Some(top) = stack.get_mut(sp - 1) {
+                        *top = v;
+                    }
+                }
+            }
+            op::FIRE => {
+                pc += 1;
+                let top = sp.checked_sub(1).map_or(0, |i| at(&stack, i));
+                fire(model, scratch, usize::from(arg), top);
+            }
+            _ => sp = sp.saturating_sub(1),
+        }
+    }
+}
+
+/// Aggregated μ of the sample `i` of an output.
+#[inline(always)]
+fn sample(output: &Output<'_>, acc: &[u32], i: usize) -> u32 {
+    let width = usize::from(output.width);
+    let mut m: u32 = 0;
+    for slot in i * width..i * width + width {
+        let t = usize::from(at(output.sample_term, slot));
+        let mu = u32::from(at(output.sample_mu, slot));
+        let a = acc.get(t).copied().unwrap_or(0);
+        let v = if output.act == tnorm::PROD {
+            ((u64::from(a) * u64::from(mu) + (1 << 14)) >> 15).min(u64::from(u32::MAX)) as u32
+        } else {
+            a.min(u32::from(ONE)).min(mu)
+        };
+        m = if output.accu == snorm::MAX {
+            m.max(v)
+        } else {
+            m.saturating_add(v)
+        };
+    }
+    m.min(u32::from(ONE))
+}
+
+/// `min + span · num / den` for `0 ≤ num ≤ den`, rounded; `None` when `den == 0`.
+#[inline(always)]
+fn place(output: &Output<'_>, num: u64, den: u64) -> Option<i64> {
+    if den == 0 {
+        return None;
+    }
+    let q = ((u128::from(num) << Q_BITS) / u128::from(den)).min(1 << Q_BITS);
+    let off = (u128::from(output.span) * q + (1 << (Q_BITS - 1))) >> Q_BITS;
+    Some(
+        output
+            .min
+            .saturating_add(off.min(u128::from(output.span)) as i64),
+    )
+}
+
+/// Defuzzifies one output; `None` when nothing fired.
+#[inline]
+fn defuzzify(output: &Output<'_>, scratch: &Scratch<'_>) -> Option<i64> {
+    let n = usize::from(output.samples.min(MAX_SAMPLES));
+    let two_n = 2 * n as u64;
+    match output.method {
+        method::COGS => {
+            let (mut sw, mut swp) = (0u64, 0u64);
+            for (k, &t) in output.cogs_term.iter().enumerate() {
+                let w = u64::from(at(scratch.acc, usize::from(t)).min(u32::from(ONE)));
+                sw += w;
+                swp += w * u64::from(at(output.cogs_pos, k));
+            }
+            if sw == 0 {
+                return None;
+            }
+            let q = ((swp + sw / 2) / sw).min(1 << Q_BITS);
+            place(output, q, 1 << Q_BITS)
+        }
+        method::COA => {
+            let mut total = 0u64;
+            for i in 0..n {
+                total += u64::from(sample(output, scratch.acc, i));
+            }
+            if total == 0 {
+                return None;
+            }
+            let (mut run, mut best, mut idx, mut cnt) = (0u64, u64::MAX, 0u64, 0u64);
+            for i in 0..n {
+                run += u64::from(sample(output, scratch.acc, i));
+                let dist = (2 * run).abs_diff(total);
+                if dist < best {
+                    (best, idx, cnt) = (dist, i as u64, 1);
+                } else if dist == best {
+                    idx += i as u64;
+                    cnt += 1;
+                }
+            }
+            place(output, 2 * idx + cnt, two_n * cnt)
+        }
+        method::LM | method::RM | method::MM => {
+            let (mut best, mut first, mut last, mut idx, mut cnt) = (0u32, 0u64, 0u64, 0u64, 0u64);
+            for i in 0..n {
+                let m = sample(output, scratch.acc, i);
+                if m > best {
+                    (best, first, last, idx, cnt) = (m, i as u64, i as u64, i as u64, 1);
+                } else if m == best {
+                    last = i as u64;
+                    idx += i as u64;
+                    cnt += 1;
+                }
+            }
+            if best == 0 {
+                return None;
+            }
+            match output.method {
+                method::LM => place(output, 2 * first + 1, two_n),
+                method::RM => place(output, 2 * last + 1, two_n),
+                _ => place(output, 2 * idx + cnt, two_n * cnt),
+            }
+        }
+        _ => {
+            let (mut total, mut moment) = (0u64, 0u64);
+            for i in 0..n {
+                let m = u64::from(sample(output, scratch.acc, i));
+                total += m;
+                moment += m * i as u64;
+            }
+            place(output, 2 * moment + total, two_n * total)
+        }
+    }
+}
+
+/// Evaluates the controller once: raw `inputs` in, raw `outputs` out; `prev` holds each
+/// output's previous value (the `NC` state).
+#[inline]
+pub fn step(
+    model: &Model<'_>,
+    inputs: &[i64],
+    mut scratch: Scratch<'_>,
+    prev: &mut [i64],
+    outputs: &mut [i64],
+) {
+    scratch.deg.fill(0);
+    scratch.acc.fill(0);
+    fuzzify(model, inputs, &mut scratch);
+    for block in model.blocks {
+        for table in block.tables {
+            run_table(model, block.and, table, &mut scratch);
+        }
+        run_program(model, block, &mut scratch);
+    }
+    for (o, output) in model.outputs.iter().enumerate() {
+        let last = at(prev, o);
+        let value = match defuzzify(output, &scratch) {
+            Some(v) => v,
+            None if output.hold => last,
+            None => output.default,
+        };
+        if let Some(p) = prev.get_mut(o) {
+            *p = value;
+        }
+        if let Some(out) = outputs.get_mut(o) {
+            *out = value;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn interval_counts_breaks_at_or_below() {
+        let b = [10, 20, 30, 40, 50];
+        for (x, k) in [
+            (i64::MIN, 0),
+            (9, 0),
+            (10, 1),
+            (25, 2),
+            (40, 4),
+            (50, 5),
+            (i64::MAX, 5),
+        ] {
+            assert_eq!(interval(&b, x), k, "x = {x}");
+        }
+        assert_eq!(interval(&[], 3), 0);
+        assert_eq!(interval(&[7], 7), 1);
+        assert_eq!(interval(&[7], 6), 0);
+    }
+
+    /// One input with a triangle (0, 100, 200) and one output with two singletons:
+    /// the hand-built tables exercise fuzzify, a program rule and COGS.
+    #[test]
+    fn hand_built_singleton_controller() {
+        let input = Input {
+            breaks: &[0, 100, 200],
+            anchors: &[0, 0, 100, 200],
+            width: 1,
+            shift: 8,
+            slot_term: &[NONE, 0, 0, NONE],
+            slot_local: &[NONE, 0, 0, NONE],
+            slot_mu: &[0, 0, ONE, 0],
+            // ONE/100 per raw unit, scaled by 2^8.
+            slot_slope: &[0, (ONE as i32 * 256) / 100, -(ONE as i32 * 256) / 100, 0],
+        };
+        let output = Output {
+            method: method::COGS,
+            act: tnorm::MIN,
+            accu: snorm::MAX,
+            min: 0,
+            span: 1000,
+            samples: 0,
+            width: 0,
+            sample_term: &[],
+            sample_mu: &[],
+            cogs_term: &[1, 2],
+            cogs_pos: &[0, 1 << Q_BITS],
+            default: 123,
+            hold: false,
+        };
+        let inputs = [input];
+        // RULE 1: IF x IS tri THEN y IS right;  RULE 2: IF x IS NOT tri THEN y IS left.
+        let blocks = [Block {
+            and: tnorm::MIN,
+            or: snorm::MAX,
+            tables: &[],
+            program: &[
+                op::LOAD,
+                0,
+                op::FIRE,
+                0,
+                op::POP,
+                op::LOAD,
+                0,
+                op::HEDGE,
+                ops::hedge::NOT,
+                op::FIRE,
+                1,
+                op::POP,
+            ],
+        }];
+        let outputs = [output];
+        let model = Model {
+            inputs: &inputs,
+            blocks: &blocks,
+            outputs: &outputs,
+            cons_term: &[2, 1],
+            cons_weight: &[ONE, ONE],
+            cons_sum: &[false, false],
+        };
+        let run = |x: i64| {
+            let (mut deg, mut acc, mut cur) = ([0; 3], [0; 3], [0; 1]);
+            let (mut prev, mut out) = ([0; 1], [0; 1]);
+            step(
+                &model,
+                &[x],
+                Scratch {
+                    deg: &mut deg,
+                    acc: &mut acc,
+                    cur: &mut cur,
+                },
+                &mut prev,
+                &mut out,
+            );
+            out[0]
+        };
+        assert_eq!(run(100), 1000);
+        assert_eq!(run(-5), 0);
+        assert_eq!(run(50), 500);
+        assert_eq!(run(150), 500);
+        assert_eq!(run(25), 250);
+    }
+}
