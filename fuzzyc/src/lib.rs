@@ -9,6 +9,7 @@
 //! ```
 #![warn(missing_docs, rust_2018_idioms, unused_qualifications)]
 
+pub mod back;
 pub mod diag;
 pub mod front;
 pub mod ir;

@@ -77,7 +77,7 @@ pub struct Input<'a> {
     /// Per slot: μ at the interval's anchor.
     pub slot_mu: &'a [Mu],
     /// Per slot: dμ/dx scaled by `2^shift`.
-    pub slot_slope: &'a [i32],
+    pub slot_slope: &'a [i64],
 }
 
 /// A dense two-input rule table (`RULETABLE`, or rules of that form): only the cells of the
@@ -192,7 +192,7 @@ pub fn interval(breaks: &[i64], x: i64) -> usize {
 #[inline(always)]
 fn slot_mu(input: &Input<'_>, anchor: i64, slot: usize, x: i64) -> Mu {
     let mu = at(input.slot_mu, slot) as i64;
-    let slope = at(input.slot_slope, slot) as i64;
+    let slope = at(input.slot_slope, slot);
     if slope == 0 {
         return mu.clamp(0, ONE as i64) as Mu;
     }
@@ -511,7 +511,7 @@ mod tests {
             slot_local: &[NONE, 0, 0, NONE],
             slot_mu: &[0, 0, ONE, 0],
             // ONE/100 per raw unit, scaled by 2^8.
-            slot_slope: &[0, (ONE as i32 * 256) / 100, -(ONE as i32 * 256) / 100, 0],
+            slot_slope: &[0, (ONE as i64 * 256) / 100, -(ONE as i64 * 256) / 100, 0],
         };
         let output = Output {
             method: method::COGS,

@@ -1,0 +1,1224 @@
+//! The host-side fixed-point engine and the table builder it shares with [`super::rust`].
+//!
+//! [`build`] turns a checked [`FunctionBlock`] into [`Tables`]: the fuzzification partitions,
+//! rule tables and programs, and the sampled output terms of a [`fuzzy_runtime::Model`]. The
+//! code generator prints these tables as `static` data; [`FixedEngine`] keeps them in memory
+//! and calls the very same [`fuzzy_runtime::step`], so both are one computation, bit for bit.
+
+use super::shapes;
+use crate::diag::Diagnostic;
+use crate::ir::{
+    Antecedent, DefaultValue, DefuzzMethod, FunctionBlock, Handle, Hedge, SNorm, Shape, Span,
+    SpanTable, TNorm, Term, VarKind, Variable,
+};
+use fuzzy_runtime::model::{self as rt, NONE, method, op};
+use fuzzy_runtime::ops::{hedge, snorm, tnorm};
+use fuzzy_runtime::{Mu, ONE};
+use std::collections::HashMap;
+
+/// Samples of the output universe used when neither the file (`OPTION RESOLUTION`) nor the
+/// caller chooses: 64 keeps the 9×9 COG controller under 1 000 instructions per step and its
+/// tables well under 1 KiB, while the midpoint rule still resolves nine output terms with
+/// seven samples each.
+pub const DEFAULT_RESOLUTION: u32 = 64;
+
+/// Stable codes of the code generator's diagnostics.
+pub mod codes {
+    /// A construct the fixed-point back end cannot compile.
+    pub const UNSUPPORTED: &str = "E0401";
+    /// A bad generator option (`fixed`, `resolution`, `block`).
+    pub const BAD_OPTION: &str = "E0402";
+    /// A limit of the tables (terms, rules, samples) is exceeded.
+    pub const LIMIT: &str = "E0403";
+    /// A value does not fit the chosen fixed-point type.
+    pub const RANGE: &str = "E0404";
+}
+
+/// A `fixed` crate type such as `I16F16`: signedness, integer and fractional bits.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct FixedType {
+    /// `I…` (true) or `U…`.
+    pub signed: bool,
+    /// Integer bits (including the sign bit for signed types).
+    pub int_bits: u32,
+    /// Fractional bits.
+    pub frac_bits: u32,
+}
+
+impl Default for FixedType {
+    fn default() -> Self {
+        Self {
+            signed: true,
+            int_bits: 16,
+            frac_bits: 16,
+        }
+    }
+}
+
+impl FixedType {
+    /// Parses a `fixed` type alias (`I16F16`, `U8F8`, `I32F32` …); total width 8, 16, 32 or
+    /// (signed only) 64 bits.
+    pub fn parse(name: &str) -> Result<Self, String> {
+        let bad = || {
+            format!(
+                "`{name}` is not a supported fixed type: expected I<int>F<frac> or U<int>F<frac> \
+                 with 8, 16, 32 or (signed) 64 bits in all, e.g. I16F16"
+            )
+        };
+        let signed = match name.as_bytes().first() {
+            Some(b'I') => true,
+            Some(b'U') => false,
+            _ => return Err(bad()),
+        };
+        let (i, f) = name[1..].split_once('F').ok_or_else(bad)?;
+        let int_bits: u32 = i.parse().map_err(|_| bad())?;
+        let frac_bits: u32 = f.parse().map_err(|_| bad())?;
+        let total = int_bits + frac_bits;
+        if !matches!(total, 8 | 16 | 32) && !(signed && total == 64) {
+            return Err(bad());
+        }
+        if int_bits == 0 && signed {
+            return Err(bad());
+        }
+        Ok(Self {
+            signed,
+            int_bits,
+            frac_bits,
+        })
+    }
+
+    /// The alias name, e.g. `I16F16`.
+    pub fn name(&self) -> String {
+        format!(
+            "{}{}F{}",
+            if self.signed { 'I' } else { 'U' },
+            self.int_bits,
+            self.frac_bits
+        )
+    }
+
+    /// Total width in bits.
+    pub fn bits(&self) -> u32 {
+        self.int_bits + self.frac_bits
+    }
+
+    /// The primitive holding the raw bits, e.g. `i32`.
+    pub fn raw_type(&self) -> String {
+        format!("{}{}", if self.signed { 'i' } else { 'u' }, self.bits())
+    }
+
+    /// Smallest raw value.
+    pub fn min_raw(&self) -> i64 {
+        if self.signed {
+            i64::MIN >> (64 - self.bits())
+        } else {
+            0
+        }
+    }
+
+    /// Largest raw value.
+    pub fn max_raw(&self) -> i64 {
+        if self.signed {
+            i64::MAX >> (64 - self.bits())
+        } else {
+            ((1u64 << self.bits()) - 1) as i64
+        }
+    }
+
+    /// One raw unit in real terms.
+    pub fn lsb(&self) -> f64 {
+        (-(self.frac_bits as f64)).exp2()
+    }
+
+    /// `x` rounded to the nearest raw value, saturated (NaN gives 0).
+    pub fn to_raw(&self, x: f64) -> i64 {
+        if x.is_nan() {
+            return 0;
+        }
+        let r = (x * (self.frac_bits as f64).exp2()).round();
+        if r <= self.min_raw() as f64 {
+            self.min_raw()
+        } else if r >= self.max_raw() as f64 {
+            self.max_raw()
+        } else {
+            r as i64
+        }
+    }
+
+    /// The real value of raw bits.
+    pub fn from_raw(&self, raw: i64) -> f64 {
+        raw as f64 * self.lsb()
+    }
+
+    /// True when `x` is inside the representable range.
+    pub fn fits(&self, x: f64) -> bool {
+        let s = (self.frac_bits as f64).exp2();
+        x * s >= self.min_raw() as f64 && x * s <= self.max_raw() as f64
+    }
+}
+
+/// Options of the fixed-point back end (shared by `fuzzy!`, `fuzzyc gen` and `FixedEngine`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct GenOptions {
+    /// Samples of the output universe for integral defuzzifiers; `None`: the file's
+    /// `OPTION RESOLUTION`, else [`DEFAULT_RESOLUTION`].
+    pub resolution: Option<u32>,
+    /// The `fixed` type of inputs and outputs.
+    pub fixed: FixedType,
+    /// Which `FUNCTION_BLOCK` (by name) when a file has several; `None`: all of them.
+    pub block: Option<String>,
+    /// Path under which generated code finds the runtime crate.
+    pub runtime_path: String,
+}
+
+impl Default for GenOptions {
+    fn default() -> Self {
+        Self {
+            resolution: None,
+            fixed: FixedType::default(),
+            block: None,
+            runtime_path: "::fuzzy_runtime".to_owned(),
+        }
+    }
+}
+
+/// Owned fuzzification table of one input (see [`rt::Input`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct InputTables {
+    /// Interval boundaries.
+    pub breaks: Vec<i64>,
+    /// Per interval anchor.
+    pub anchors: Vec<i64>,
+    /// Slots per interval.
+    pub width: u8,
+    /// Slope shift.
+    pub shift: u8,
+    /// Slot terms.
+    pub slot_term: Vec<u8>,
+    /// Slot local term indices.
+    pub slot_local: Vec<u8>,
+    /// Slot μ at the anchor.
+    pub slot_mu: Vec<Mu>,
+    /// Slot slopes.
+    pub slot_slope: Vec<i64>,
+}
+
+/// Owned rule table (see [`rt::Table`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct TableTables {
+    /// Row input.
+    pub row: u8,
+    /// Column input.
+    pub col: u8,
+    /// Columns.
+    pub cols: u8,
+    /// Cells.
+    pub cells: Vec<u8>,
+}
+
+/// Owned rule block (see [`rt::Block`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct BlockTables {
+    /// AND code.
+    pub and: u8,
+    /// OR code.
+    pub or: u8,
+    /// Dense tables.
+    pub tables: Vec<TableTables>,
+    /// The program of the other rules.
+    pub program: Vec<u8>,
+}
+
+/// Owned output defuzzification (see [`rt::Output`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct OutputTables {
+    /// Method code.
+    pub method: u8,
+    /// ACT code.
+    pub act: u8,
+    /// ACCU code.
+    pub accu: u8,
+    /// Raw min.
+    pub min: i64,
+    /// Raw span.
+    pub span: u64,
+    /// Samples.
+    pub samples: u16,
+    /// Slots per sample.
+    pub width: u8,
+    /// Sample slot terms.
+    pub sample_term: Vec<u8>,
+    /// Sample slot μ.
+    pub sample_mu: Vec<Mu>,
+    /// COGS terms.
+    pub cogs_term: Vec<u8>,
+    /// COGS positions (Q20).
+    pub cogs_pos: Vec<u32>,
+    /// Raw default.
+    pub default: i64,
+    /// NC.
+    pub hold: bool,
+    /// Initial value of the `NC` state (raw).
+    pub initial: i64,
+}
+
+/// Everything [`fuzzy_runtime::Model`] borrows, owned; built once by [`build`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct Tables {
+    /// Inputs in declaration order (their IR handles in `input_vars`).
+    pub inputs: Vec<InputTables>,
+    /// Rule blocks.
+    pub blocks: Vec<BlockTables>,
+    /// Outputs in declaration order (their IR handles in `output_vars`).
+    pub outputs: Vec<OutputTables>,
+    /// Consequent terms.
+    pub cons_term: Vec<u8>,
+    /// Consequent weights.
+    pub cons_weight: Vec<Mu>,
+    /// Consequent accumulates by sum.
+    pub cons_sum: Vec<bool>,
+    /// Number of terms (length of the degree scratch).
+    pub n_terms: usize,
+    /// The input variables, in the order of `inputs`.
+    pub input_vars: Vec<Handle<Variable>>,
+    /// The output variables, in the order of `outputs`.
+    pub output_vars: Vec<Handle<Variable>>,
+    /// The resolution used.
+    pub resolution: u32,
+    /// The fixed type.
+    pub fixed: FixedType,
+}
+
+impl Tables {
+    /// The runtime view of the tables.
+    pub fn with_model<R>(&self, f: impl FnOnce(&rt::Model<'_>) -> R) -> R {
+        let inputs: Vec<rt::Input<'_>> = self
+            .inputs
+            .iter()
+            .map(|i| rt::Input {
+                breaks: &i.breaks,
+                anchors: &i.anchors,
+                width: i.width,
+                shift: i.shift,
+                slot_term: &i.slot_term,
+                slot_local: &i.slot_local,
+                slot_mu: &i.slot_mu,
+                slot_slope: &i.slot_slope,
+            })
+            .collect();
+        let tables: Vec<Vec<rt::Table<'_>>> = self
+            .blocks
+            .iter()
+            .map(|b| {
+                b.tables
+                    .iter()
+                    .map(|t| rt::Table {
+                        row: t.row,
+                        col: t.col,
+                        cols: t.cols,
+                        cells: &t.cells,
+                    })
+                    .collect()
+            })
+            .collect();
+        let blocks: Vec<rt::Block<'_>> = self
+            .blocks
+            .iter()
+            .zip(&tables)
+            .map(|(b, t)| rt::Block {
+                and: b.and,
+                or: b.or,
+                tables: t,
+                program: &b.program,
+            })
+            .collect();
+        let outputs: Vec<rt::Output<'_>> = self
+            .outputs
+            .iter()
+            .map(|o| rt::Output {
+                method: o.method,
+                act: o.act,
+                accu: o.accu,
+                min: o.min,
+                span: o.span,
+                samples: o.samples,
+                width: o.width,
+                sample_term: &o.sample_term,
+                sample_mu: &o.sample_mu,
+                cogs_term: &o.cogs_term,
+                cogs_pos: &o.cogs_pos,
+                default: o.default,
+                hold: o.hold,
+            })
+            .collect();
+        let model = rt::Model {
+            inputs: &inputs,
+            blocks: &blocks,
+            outputs: &outputs,
+            cons_term: &self.cons_term,
+            cons_weight: &self.cons_weight,
+            cons_sum: &self.cons_sum,
+        };
+        f(&model)
+    }
+
+    /// Bytes of table data (what the generated `static`s occupy).
+    pub fn table_bytes(&self) -> usize {
+        let inputs: usize = self
+            .inputs
+            .iter()
+            .map(|i| {
+                8 * (i.breaks.len() + i.anchors.len() + i.slot_slope.len())
+                    + i.slot_term.len()
+                    + i.slot_local.len()
+                    + 2 * i.slot_mu.len()
+            })
+            .sum();
+        let blocks: usize = self
+            .blocks
+            .iter()
+            .map(|b| b.program.len() + b.tables.iter().map(|t| t.cells.len()).sum::<usize>())
+            .sum();
+        let outputs: usize = self
+            .outputs
+            .iter()
+            .map(|o| o.sample_term.len() + 2 * o.sample_mu.len() + 5 * o.cogs_term.len())
+            .sum();
+        inputs + blocks + outputs + 4 * self.cons_term.len()
+    }
+}
+
+/// Collects diagnostics with the spans of one block, when known.
+struct Ctx<'a> {
+    spans: Option<&'a SpanTable>,
+    diags: Vec<Diagnostic>,
+}
+
+impl Ctx<'_> {
+    fn term_span(&self, t: Handle<Term>) -> Span {
+        self.spans
+            .and_then(|s| s.terms.get(t.index()).copied())
+            .unwrap_or_default()
+    }
+    fn var_span(&self, v: Handle<Variable>) -> Span {
+        self.spans
+            .and_then(|s| s.variables.get(v.index()).copied())
+            .unwrap_or_default()
+    }
+    fn rule_span(&self, b: usize, r: usize) -> Span {
+        self.spans
+            .and_then(|s| s.rules.get(b).and_then(|rs| rs.get(r)).copied())
+            .or_else(|| self.spans.and_then(|s| s.rule_blocks.get(b).copied()))
+            .unwrap_or_default()
+    }
+    fn block_span(&self, b: usize) -> Span {
+        self.spans
+            .and_then(|s| s.rule_blocks.get(b).copied())
+            .unwrap_or_default()
+    }
+    fn unsupported(&mut self, what: String, span: Span) {
+        self.diags.push(
+            Diagnostic::error(
+                codes::UNSUPPORTED,
+                format!("the fixed-point code generator does not support {what}"),
+                span,
+            )
+            .with_label("not supported in generated code")
+            .with_help(
+                "use the f64 interpreter (`fuzzyc eval`) for this file, or rewrite it with \
+                 tabulable shapes and IEC operators",
+            ),
+        );
+    }
+}
+
+/// Builds the tables of `block`. `spans` (from the front end) place the diagnostics.
+pub fn build(
+    block: &FunctionBlock,
+    spans: Option<&SpanTable>,
+    options: &GenOptions,
+) -> Result<Tables, Vec<Diagnostic>> {
+    let mut cx = Ctx {
+        spans,
+        diags: Vec::new(),
+    };
+    let fx = options.fixed;
+    let resolution = options
+        .resolution
+        .or(block.options.resolution)
+        .unwrap_or(DEFAULT_RESOLUTION);
+    if resolution == 0 || resolution > u32::from(rt::MAX_SAMPLES) {
+        cx.diags.push(Diagnostic::error(
+            codes::BAD_OPTION,
+            format!(
+                "resolution {resolution} is out of bounds: the generated code samples 1 to {} points",
+                rt::MAX_SAMPLES
+            ),
+            cx.spans.map(|s| s.block).unwrap_or_default(),
+        ));
+        return Err(cx.diags);
+    }
+    if block.terms.len() >= usize::from(NONE) {
+        cx.diags.push(Diagnostic::error(
+            codes::LIMIT,
+            format!(
+                "function block `{}` has {} terms; generated code supports at most {}",
+                block.name,
+                block.terms.len(),
+                NONE - 1
+            ),
+            cx.spans.map(|s| s.block).unwrap_or_default(),
+        ));
+        return Err(cx.diags);
+    }
+    let input_vars: Vec<Handle<Variable>> = block.inputs().map(|(h, _)| h).collect();
+    let output_vars: Vec<Handle<Variable>> = block.outputs().map(|(h, _)| h).collect();
+    let inputs: Vec<InputTables> = input_vars
+        .iter()
+        .filter_map(|&v| build_input(&mut cx, block, v, fx))
+        .collect();
+
+    // Consequents, rule tables and programs.
+    let mut cons: Vec<(Handle<Term>, Mu, Handle<Variable>)> = Vec::new();
+    let mut blocks = Vec::new();
+    let mut out_ops: HashMap<Handle<Variable>, (u8, u8, usize)> = HashMap::new();
+    let mut rules_per_term: HashMap<Handle<Term>, usize> = HashMap::new();
+    for (bi, (_, rb)) in block.rule_blocks.iter().enumerate() {
+        if !rb.enabled {
+            continue;
+        }
+        let and = match rb.and.unwrap_or(TNorm::Min) {
+            TNorm::Min => tnorm::MIN,
+            TNorm::Prod => tnorm::PROD,
+            TNorm::BoundedDiff => tnorm::BDIF,
+            other => {
+                cx.unsupported(format!("AND : {other:?}"), cx.block_span(bi));
+                tnorm::MIN
+            }
+        };
+        let or = match rb.or.unwrap_or(SNorm::Max) {
+            SNorm::Max => snorm::MAX,
+            SNorm::ProbSum => snorm::ASUM,
+            SNorm::BoundedSum => snorm::BSUM,
+            SNorm::NormalizedSum => snorm::NSUM,
+            other => {
+                cx.unsupported(format!("OR : {other:?}"), cx.block_span(bi));
+                snorm::MAX
+            }
+        };
+        let act = match rb.act.unwrap_or(TNorm::Min) {
+            TNorm::Min => tnorm::MIN,
+            TNorm::Prod => tnorm::PROD,
+            other => {
+                cx.unsupported(format!("ACT : {other:?}"), cx.block_span(bi));
+                tnorm::MIN
+            }
+        };
+        let reads_outputs = rb.rules.iter().any(|r| reads_output(block, &r.antecedent));
+        let mut tables: Vec<(Handle<Variable>, Handle<Variable>, Vec<u8>)> = Vec::new();
+        let mut program = Vec::new();
+        for (ri, rule) in rb.rules.iter().enumerate() {
+            let span = cx.rule_span(bi, ri);
+            let mut ids = Vec::new();
+            for c in &rule.consequents {
+                let var = &block.variables[c.var];
+                if var.kind != VarKind::Output {
+                    cx.unsupported(
+                        format!("a conclusion on input variable `{}`", var.name),
+                        span,
+                    );
+                    continue;
+                }
+                if !c.hedges.is_empty() {
+                    cx.unsupported("hedges in a conclusion".to_owned(), span);
+                }
+                if !(0.0..=1.0).contains(&c.weight) {
+                    cx.unsupported(format!("the rule weight WITH {}", c.weight), span);
+                }
+                let accu = match rb.accu.or(var.defuzz.as_ref().and_then(|d| d.accu)) {
+                    None | Some(SNorm::Max) => snorm::MAX,
+                    Some(SNorm::BoundedSum) => snorm::BSUM,
+                    Some(SNorm::NormalizedSum) => snorm::NSUM,
+                    Some(other) => {
+                        cx.unsupported(format!("ACCU : {other:?}"), cx.block_span(bi));
+                        snorm::MAX
+                    }
+                };
+                let entry = out_ops.entry(c.var).or_insert((act, accu, bi));
+                if (entry.0, entry.1) != (act, accu) {
+                    cx.unsupported(
+                        format!(
+                            "output `{}` concluded by rule blocks with different ACT/ACCU",
+                            var.name
+                        ),
+                        cx.block_span(bi),
+                    );
+                }
+                *rules_per_term.entry(c.term).or_default() += 1;
+                let w = (c.weight.clamp(0.0, 1.0) * f64::from(ONE)).round() as Mu;
+                ids.push(cons.len());
+                cons.push((c.term, w, c.var));
+            }
+            if cons.len() > usize::from(NONE) {
+                cx.diags.push(Diagnostic::error(
+                    codes::LIMIT,
+                    format!(
+                        "more than {} conclusions in function block `{}`",
+                        NONE, block.name
+                    ),
+                    span,
+                ));
+                return Err(cx.diags);
+            }
+            // A two-input conjunction with one conclusion goes into a dense table.
+            if let (false, [id], Antecedent::And { lhs, rhs }) =
+                (reads_outputs, &ids[..], &rule.antecedent)
+                && let (
+                    Antecedent::Is {
+                        var: va,
+                        term: ta,
+                        hedges: ha,
+                    },
+                    Antecedent::Is {
+                        var: vb,
+                        term: tb,
+                        hedges: hb,
+                    },
+                ) = (&**lhs, &**rhs)
+                && ha.is_empty()
+                && hb.is_empty()
+                && va != vb
+                && block.variables[*va].kind == VarKind::Input
+                && block.variables[*vb].kind == VarKind::Input
+            {
+                let (va, vb) = (*va, *vb);
+                let la = local(block, va, *ta);
+                let lb = local(block, vb, *tb);
+                let cols = block.variables[vb].terms.len();
+                let rows = block.variables[va].terms.len();
+                let idx = match tables.iter().position(|t| t.0 == va && t.1 == vb) {
+                    Some(i) => i,
+                    None => {
+                        tables.push((va, vb, vec![NONE; rows * cols]));
+                        tables.len() - 1
+                    }
+                };
+                let cell = &mut tables[idx].2[la * cols + lb];
+                if *cell == NONE {
+                    *cell = *id as u8;
+                    continue;
+                }
+            }
+            if depth(&rule.antecedent) > rt::STACK {
+                cx.diags.push(Diagnostic::error(
+                    codes::LIMIT,
+                    format!("this rule's condition nests deeper than {}", rt::STACK),
+                    span,
+                ));
+                continue;
+            }
+            compile_antecedent(&mut cx, block, &rule.antecedent, &mut program, span);
+            for id in ids {
+                program.extend([op::FIRE, id as u8]);
+            }
+            program.push(op::POP);
+        }
+        let input_index =
+            |v: Handle<Variable>| input_vars.iter().position(|&h| h == v).unwrap_or(0) as u8;
+        blocks.push(BlockTables {
+            and,
+            or,
+            tables: tables
+                .into_iter()
+                .map(|(va, vb, cells)| TableTables {
+                    row: input_index(va),
+                    col: input_index(vb),
+                    cols: block.variables[vb].terms.len() as u8,
+                    cells,
+                })
+                .collect(),
+            program,
+        });
+    }
+
+    let outputs: Vec<OutputTables> = output_vars
+        .iter()
+        .filter_map(|&v| {
+            let (act, accu, bi) = out_ops
+                .get(&v)
+                .copied()
+                .unwrap_or((tnorm::MIN, snorm::MAX, 0));
+            if accu != snorm::MAX
+                && act == tnorm::MIN
+                && block.variables[v]
+                    .terms
+                    .iter()
+                    .any(|t| rules_per_term.get(t).copied().unwrap_or(0) > 1)
+            {
+                cx.unsupported(
+                    format!(
+                        "ACCU : BSUM/NSUM with ACT : MIN when a term of `{}` is concluded by several rules",
+                        block.variables[v].name
+                    ),
+                    cx.block_span(bi),
+                );
+            }
+            build_output(&mut cx, block, v, fx, resolution, act, accu)
+        })
+        .collect();
+
+    if cx.diags.iter().any(Diagnostic::is_error) {
+        return Err(cx.diags);
+    }
+    let cons_sum = cons
+        .iter()
+        .map(|(_, _, v)| out_ops.get(v).is_some_and(|o| o.1 != snorm::MAX))
+        .collect();
+    Ok(Tables {
+        inputs,
+        blocks,
+        outputs,
+        cons_term: cons.iter().map(|c| c.0.index() as u8).collect(),
+        cons_weight: cons.iter().map(|c| c.1).collect(),
+        cons_sum,
+        n_terms: block.terms.len(),
+        input_vars,
+        output_vars,
+        resolution,
+        fixed: fx,
+    })
+}
+
+fn local(block: &FunctionBlock, v: Handle<Variable>, t: Handle<Term>) -> usize {
+    block.variables[v]
+        .terms
+        .iter()
+        .position(|&x| x == t)
+        .unwrap_or(0)
+}
+
+fn reads_output(block: &FunctionBlock, a: &Antecedent) -> bool {
+    match a {
+        Antecedent::Is { var, .. } => block.variables[*var].kind == VarKind::Output,
+        Antecedent::Not { arg } => reads_output(block, arg),
+        Antecedent::And { lhs, rhs } | Antecedent::Or { lhs, rhs } => {
+            reads_output(block, lhs) || reads_output(block, rhs)
+        }
+    }
+}
+
+fn depth(a: &Antecedent) -> usize {
+    match a {
+        Antecedent::Is { .. } => 1,
+        Antecedent::Not { arg } => depth(arg),
+        Antecedent::And { lhs, rhs } | Antecedent::Or { lhs, rhs } => {
+            depth(lhs).max(1 + depth(rhs))
+        }
+    }
+}
+
+fn compile_antecedent(
+    cx: &mut Ctx<'_>,
+    block: &FunctionBlock,
+    a: &Antecedent,
+    program: &mut Vec<u8>,
+    span: Span,
+) {
+    match a {
+        Antecedent::Is { term, hedges, .. } => {
+            program.extend([op::LOAD, term.index() as u8]);
+            for h in hedges.iter().rev() {
+                let code = match h {
+                    Hedge::Not => hedge::NOT,
+                    Hedge::Very => hedge::VERY,
+                    Hedge::Somewhat => hedge::SOMEWHAT,
+                    Hedge::Extremely => hedge::EXTREMELY,
+                    Hedge::Seldom => hedge::SELDOM,
+                    Hedge::Any => hedge::ANY,
+                };
+                program.extend([op::HEDGE, code]);
+            }
+        }
+        Antecedent::Not { arg } => {
+            compile_antecedent(cx, block, arg, program, span);
+            program.extend([op::HEDGE, hedge::NOT]);
+        }
+        Antecedent::And { lhs, rhs } | Antecedent::Or { lhs, rhs } => {
+            compile_antecedent(cx, block, lhs, program, span);
+            compile_antecedent(cx, block, rhs, program, span);
+            program.push(if matches!(a, Antecedent::And { .. }) {
+                op::AND
+            } else {
+                op::OR
+            });
+        }
+    }
+}
+
+/// μ tolerance of the piecewise-linear approximation of smooth input shapes.
+const SMOOTH_TOLERANCE: f64 = 1.0 / 8192.0;
+
+/// A term as breakpoints `(x, μ)` (height applied), constant beyond both ends.
+fn term_pwl(
+    cx: &mut Ctx<'_>,
+    block: &FunctionBlock,
+    t: Handle<Term>,
+    domain: Option<(f64, f64)>,
+) -> Option<Vec<(f64, f64)>> {
+    let term = &block.terms[t];
+    let span = cx.term_span(t);
+    if !(0.0..=1.0).contains(&term.height) {
+        cx.unsupported(
+            format!("the term height {} (outside [0, 1])", term.height),
+            span,
+        );
+        return None;
+    }
+    let scaled =
+        |pts: Vec<(f64, f64)>| pts.into_iter().map(|(x, m)| (x, m * term.height)).collect();
+    if let Some(pts) = shapes::breakpoints(&term.shape) {
+        return Some(scaled(pts));
+    }
+    if matches!(
+        term.shape,
+        Shape::Singleton { .. } | Shape::Singletons { .. }
+    ) {
+        cx.unsupported(
+            format!("the singleton term `{}` on an input variable", term.name),
+            span,
+        );
+        return None;
+    }
+    if shapes::membership(&term.shape, 0.0).is_none() {
+        cx.unsupported(
+            format!("the {} term `{}`", shapes::name(&term.shape), term.name),
+            span,
+        );
+        return None;
+    }
+    let Some((lo, hi)) = domain else {
+        cx.unsupported(
+            format!(
+                "the smooth {} term `{}` on an input without RANGE",
+                shapes::name(&term.shape),
+                term.name
+            ),
+            span,
+        );
+        return None;
+    };
+    let f = |x: f64| shapes::membership(&term.shape, x).unwrap_or(0.0) * term.height;
+    // Uniform refinement until the chords are within tolerance, then greedy simplification.
+    let mut n = 32usize;
+    let pts = loop {
+        let pts: Vec<(f64, f64)> = (0..=n)
+            .map(|i| {
+                let x = lo + (hi - lo) * i as f64 / n as f64;
+                (x, f(x))
+            })
+            .collect();
+        let worst = pts
+            .windows(2)
+            .map(|w| {
+                let xm = 0.5 * (w[0].0 + w[1].0);
+                (f(xm) - 0.5 * (w[0].1 + w[1].1)).abs()
+            })
+            .fold(0.0, f64::max);
+        if worst <= SMOOTH_TOLERANCE || n >= 4096 {
+            break pts;
+        }
+        n *= 2;
+    };
+    let mut kept = vec![pts[0]];
+    let mut i = 0;
+    while i + 1 < pts.len() {
+        let mut j = i + 1;
+        while j + 1 < pts.len() {
+            let (a, b) = (pts[i], pts[j + 1]);
+            let ok = pts[i + 1..=j].iter().all(|p| {
+                let y = a.1 + (b.1 - a.1) * (p.0 - a.0) / (b.0 - a.0);
+                (y - p.1).abs() <= SMOOTH_TOLERANCE
+            });
+            if !ok {
+                break;
+            }
+            j += 1;
+        }
+        kept.push(pts[j]);
+        i = j;
+    }
+    Some(kept)
+}
+
+/// Value of a raw-domain polyline just right of (`right`) or just left of `x`.
+fn eval_side(pts: &[(i64, f64)], x: i64, right: bool) -> f64 {
+    let (Some(first), Some(last)) = (pts.first(), pts.last()) else {
+        return 0.0;
+    };
+    if (right && x < first.0) || (!right && x <= first.0) {
+        return first.1;
+    }
+    if (right && x >= last.0) || (!right && x > last.0) {
+        return last.1;
+    }
+    let seg = if right {
+        pts.windows(2)
+            .rposition(|w| w[0].0 <= x && x < w[1].0)
+            .unwrap_or(0)
+    } else {
+        pts.windows(2)
+            .position(|w| w[0].0 < x && x <= w[1].0)
+            .unwrap_or(0)
+    };
+    let (a, b) = (pts[seg], pts[seg + 1]);
+    a.1 + (b.1 - a.1) * (x - a.0) as f64 / (b.0 - a.0) as f64
+}
+
+/// Slopes are dμ/dx in Q1.15 per raw unit, times 2^SLOPE_SHIFT.
+const SLOPE_SHIFT: u8 = 32;
+
+fn quantize(mu: f64) -> Mu {
+    (mu.clamp(0.0, 1.0) * f64::from(ONE)).round() as Mu
+}
+
+fn build_input(
+    cx: &mut Ctx<'_>,
+    block: &FunctionBlock,
+    v: Handle<Variable>,
+    fx: FixedType,
+) -> Option<InputTables> {
+    let var = &block.variables[v];
+    let domain = var.range.map(|r| (r.min, r.max));
+    let mut terms = Vec::new();
+    for &t in &var.terms {
+        let pts = term_pwl(cx, block, t, domain)?;
+        for &(x, _) in &pts {
+            if !fx.fits(x) {
+                cx.diags.push(
+                    Diagnostic::error(
+                        codes::RANGE,
+                        format!(
+                            "the breakpoint {x} of term `{}` does not fit {}",
+                            block.terms[t].name,
+                            fx.name()
+                        ),
+                        cx.term_span(t),
+                    )
+                    .with_help("choose a wider `fixed` type or rescale the variable"),
+                );
+                return None;
+            }
+        }
+        let raw: Vec<(i64, f64)> = pts.iter().map(|&(x, m)| (fx.to_raw(x), m)).collect();
+        terms.push(raw);
+    }
+    let mut breaks: Vec<i64> = terms.iter().flatten().map(|p| p.0).collect();
+    breaks.sort_unstable();
+    breaks.dedup();
+    let intervals = breaks.len() + 1;
+    let mut per_interval: Vec<Vec<(u8, u8, Mu, i64)>> = Vec::with_capacity(intervals);
+    let mut anchors = Vec::with_capacity(intervals);
+    for k in 0..intervals {
+        let anchor = if k == 0 {
+            breaks.first().copied().unwrap_or(0)
+        } else {
+            breaks[k - 1]
+        };
+        anchors.push(anchor);
+        let next = breaks.get(k).copied();
+        let mut slots = Vec::new();
+        for (l, pts) in terms.iter().enumerate() {
+            let t = var.terms[l];
+            let (m0, slope) = match (k, next) {
+                (0, _) => (eval_side(pts, anchor, false), 0),
+                (_, None) => (eval_side(pts, anchor, true), 0),
+                (_, Some(next)) => {
+                    let m0 = eval_side(pts, anchor, true);
+                    let m1 = eval_side(pts, next, false);
+                    let q0 = f64::from(quantize(m0));
+                    let per_raw = (f64::from(quantize(m1)) - q0) / (next - anchor) as f64;
+                    (m0, (per_raw * f64::from(SLOPE_SHIFT).exp2()).round() as i64)
+                }
+            };
+            let q = quantize(m0);
+            let m1 = match (k, next) {
+                (0, _) | (_, None) => q,
+                (_, Some(next)) => quantize(eval_side(pts, next, false)),
+            };
+            if q > 0 || m1 > 0 {
+                slots.push((t.index() as u8, l as u8, q, slope));
+            }
+        }
+        per_interval.push(slots);
+    }
+    let width = per_interval.iter().map(Vec::len).max().unwrap_or(0);
+    let mut it = InputTables {
+        breaks,
+        anchors,
+        width: width as u8,
+        shift: SLOPE_SHIFT,
+        slot_term: Vec::new(),
+        slot_local: Vec::new(),
+        slot_mu: Vec::new(),
+        slot_slope: Vec::new(),
+    };
+    for slots in per_interval {
+        for s in 0..width {
+            let (t, l, m, sl) = slots.get(s).copied().unwrap_or((NONE, NONE, 0, 0));
+            it.slot_term.push(t);
+            it.slot_local.push(l);
+            it.slot_mu.push(m);
+            it.slot_slope.push(sl);
+        }
+    }
+    Some(it)
+}
+
+fn build_output(
+    cx: &mut Ctx<'_>,
+    block: &FunctionBlock,
+    v: Handle<Variable>,
+    fx: FixedType,
+    resolution: u32,
+    act: u8,
+    accu: u8,
+) -> Option<OutputTables> {
+    let var = &block.variables[v];
+    let span = cx.var_span(v);
+    let defuzz = var.defuzz.as_ref()?;
+    let method = match defuzz.method {
+        Some(DefuzzMethod::Cog) => method::COG,
+        Some(DefuzzMethod::Coa) => method::COA,
+        Some(DefuzzMethod::Lm) => method::LM,
+        Some(DefuzzMethod::Rm) => method::RM,
+        Some(DefuzzMethod::Mm) => method::MM,
+        Some(DefuzzMethod::Cogs) => method::COGS,
+        Some(other) => {
+            cx.unsupported(format!("METHOD : {other:?} (output `{}`)", var.name), span);
+            return None;
+        }
+        None => {
+            cx.unsupported(format!("output `{}` without METHOD", var.name), span);
+            return None;
+        }
+    };
+    let (lo, hi) = if method == method::COGS {
+        let mut xs = Vec::new();
+        for &t in &var.terms {
+            match &block.terms[t].shape {
+                Shape::Singleton { x } if x.as_const().is_some() => {
+                    xs.push(x.as_const().unwrap_or_default())
+                }
+                other => {
+                    cx.unsupported(
+                        format!(
+                            "the {} term `{}` under METHOD : COGS",
+                            shapes::name(other),
+                            block.terms[t].name
+                        ),
+                        cx.term_span(t),
+                    );
+                    return None;
+                }
+            }
+        }
+        let r = var.range;
+        let lo = xs
+            .iter()
+            .copied()
+            .chain(r.map(|r| r.min))
+            .fold(f64::INFINITY, f64::min);
+        let hi = xs
+            .iter()
+            .copied()
+            .chain(r.map(|r| r.max))
+            .fold(f64::NEG_INFINITY, f64::max);
+        if lo.is_finite() && hi.is_finite() {
+            (lo, hi)
+        } else {
+            (0.0, 0.0)
+        }
+    } else {
+        let Some(r) = var.range else {
+            cx.unsupported(
+                format!("integral METHOD without RANGE (output `{}`)", var.name),
+                span,
+            );
+            return None;
+        };
+        (r.min, r.max)
+    };
+    if !fx.fits(lo) || !fx.fits(hi) {
+        cx.diags.push(
+            Diagnostic::error(
+                codes::RANGE,
+                format!(
+                    "the range {lo} .. {hi} of output `{}` does not fit {}",
+                    var.name,
+                    fx.name()
+                ),
+                span,
+            )
+            .with_help("choose a wider `fixed` type or rescale the variable"),
+        );
+        return None;
+    }
+    let (min, max) = (fx.to_raw(lo), fx.to_raw(hi));
+    let span_raw = max.abs_diff(min);
+    let default = match defuzz.default {
+        DefaultValue::Value(x) if x.is_finite() => Some(fx.to_raw(x)),
+        DefaultValue::Value(_) => {
+            cx.unsupported(
+                format!("a non-finite DEFAULT (output `{}`)", var.name),
+                span,
+            );
+            return None;
+        }
+        DefaultValue::Nc | DefaultValue::Missing => None,
+    };
+    let mut out = OutputTables {
+        method,
+        act,
+        accu: if accu == snorm::MAX {
+            snorm::MAX
+        } else {
+            snorm::BSUM
+        },
+        min,
+        span: span_raw,
+        samples: 0,
+        width: 0,
+        sample_term: Vec::new(),
+        sample_mu: Vec::new(),
+        cogs_term: Vec::new(),
+        cogs_pos: Vec::new(),
+        default: default.unwrap_or(0),
+        hold: default.is_none(),
+        initial: default.unwrap_or_else(|| 0.clamp(min, max)),
+    };
+    if method == method::COGS {
+        for &t in &var.terms {
+            if let Shape::Singleton { x } = &block.terms[t].shape {
+                let raw = fx.to_raw(x.as_const().unwrap_or_default());
+                let pos = if span_raw == 0 {
+                    0
+                } else {
+                    ((raw.abs_diff(min) as f64 / span_raw as f64) * f64::from(1u32 << rt::Q_BITS))
+                        .round() as u32
+                };
+                out.cogs_term.push(t.index() as u8);
+                out.cogs_pos.push(pos);
+            }
+        }
+        return Some(out);
+    }
+    let n = resolution as usize;
+    let mut rows: Vec<Vec<(u8, Mu)>> = Vec::with_capacity(n);
+    for i in 0..n {
+        let x = lo + (i as f64 + 0.5) * (hi - lo) / n as f64;
+        let mut row = Vec::new();
+        for &t in &var.terms {
+            let term = &block.terms[t];
+            let Some(mu) = shapes::membership(&term.shape, x) else {
+                cx.unsupported(
+                    format!("the {} term `{}`", shapes::name(&term.shape), term.name),
+                    cx.term_span(t),
+                );
+                return None;
+            };
+            let q = quantize(mu * term.height);
+            if q > 0 {
+                row.push((t.index() as u8, q));
+            }
+        }
+        rows.push(row);
+    }
+    let width = rows.iter().map(Vec::len).max().unwrap_or(0);
+    out.samples = n as u16;
+    out.width = width as u8;
+    for row in rows {
+        for s in 0..width {
+            let (t, m) = row.get(s).copied().unwrap_or((NONE, 0));
+            out.sample_term.push(t);
+            out.sample_mu.push(m);
+        }
+    }
+    Some(out)
+}
+
+/// The fixed-point controller on the host: the generated code's computation, bit for bit.
+#[derive(Debug, Clone)]
+pub struct FixedEngine {
+    tables: Tables,
+    prev: Vec<i64>,
+    raw_in: Vec<i64>,
+    raw_out: Vec<i64>,
+    deg: Vec<Mu>,
+    acc: Vec<u32>,
+    cur: Vec<u16>,
+}
+
+impl FixedEngine {
+    /// Builds the tables of `block` (see [`build`]).
+    pub fn new(block: &FunctionBlock, options: &GenOptions) -> Result<Self, Vec<Diagnostic>> {
+        Ok(Self::from_tables(build(block, None, options)?))
+    }
+
+    /// An engine over already built tables.
+    pub fn from_tables(tables: Tables) -> Self {
+        let n = tables.n_terms;
+        Self {
+            prev: tables.outputs.iter().map(|o| o.initial).collect(),
+            raw_in: vec![0; tables.inputs.len()],
+            raw_out: vec![0; tables.outputs.len()],
+            deg: vec![0; n],
+            acc: vec![0; n],
+            cur: vec![0; tables.inputs.len()],
+            tables,
+        }
+    }
+
+    /// The tables.
+    pub fn tables(&self) -> &Tables {
+        &self.tables
+    }
+
+    /// One step on raw bits (what the generated `step` computes from `to_bits`).
+    pub fn evaluate_raw(&mut self, inputs: &[i64], outputs: &mut [i64]) {
+        let Self {
+            tables,
+            prev,
+            deg,
+            acc,
+            cur,
+            ..
+        } = self;
+        tables.with_model(|model| {
+            fuzzy_runtime::step(model, inputs, rt::Scratch { deg, acc, cur }, prev, outputs)
+        });
+    }
+
+    /// One step on real values: inputs are rounded to the fixed type (saturating), outputs
+    /// are the exact values of the fixed-point results.
+    pub fn evaluate(&mut self, inputs: &[f64], outputs: &mut [f64]) {
+        let fx = self.tables.fixed;
+        let mut raw_in = std::mem::take(&mut self.raw_in);
+        let mut raw_out = std::mem::take(&mut self.raw_out);
+        for (r, &x) in raw_in.iter_mut().zip(inputs) {
+            *r = fx.to_raw(x);
+        }
+        self.evaluate_raw(&raw_in, &mut raw_out);
+        for (o, &r) in outputs.iter_mut().zip(&raw_out) {
+            *o = fx.from_raw(r);
+        }
+        self.raw_in = raw_in;
+        self.raw_out = raw_out;
+    }
+
+    /// Forgets the `NC` state.
+    pub fn reset(&mut self) {
+        for (p, o) in self.prev.iter_mut().zip(&self.tables.outputs) {
+            *p = o.initial;
+        }
+    }
+}
