@@ -11,5 +11,7 @@
 
 pub mod back;
 pub mod diag;
+pub mod fmt;
 pub mod front;
+pub mod interp;
 pub mod ir;
