@@ -6,7 +6,7 @@
 //! with the same builder code and calls the same function, so the two are one computation.
 //!
 //! Arithmetic conventions (the overflow policy lives here, nowhere else):
-//! * membership degrees are [`Mu`] = `u16` in Q1.15 ([`ONE`] = 1.0 = `1 << 15`);
+//! * membership degrees are [`Mu`] = `u32` in Q8.24 ([`ONE`] = 1.0 = `1 << 24`);
 //! * crisp values are the raw bits of the user's `fixed` type, widened to `i64`;
 //! * every operation is saturating or provably in range, every index goes through `get`, every
 //!   division is guarded, so `step` has no panic path (checked by a `no-panic` test).

@@ -283,7 +283,7 @@ fn run_table(model: &Model<'_>, and: u8, table: &Table<'_>, scratch: &mut Scratc
 /// Runs a block's rule program.
 #[inline]
 fn run_program(model: &Model<'_>, block: &Block<'_>, scratch: &mut Scratch<'_>) {
-    let mut stack = [0 as Mu; STACK];
+    let mut stack: [Mu; STACK] = [0; STACK];
     let mut sp = 0usize;
     let mut pc = 0usize;
     let program = block.program;
@@ -336,12 +336,12 @@ fn sample(output: &Output<'_>, acc: &[u32], i: usize) -> u32 {
     let mut m: u32 = 0;
     for slot in i * width..i * width + width {
         let t = usize::from(at(output.sample_term, slot));
-        let mu = u32::from(at(output.sample_mu, slot));
+        let mu = at(output.sample_mu, slot);
         let a = acc.get(t).copied().unwrap_or(0);
         let v = if output.act == tnorm::PROD {
-            ((u64::from(a) * u64::from(mu) + (1 << 14)) >> 15).min(u64::from(u32::MAX)) as u32
+            ((u64::from(a) * u64::from(mu) + (1 << 23)) >> 24).min(u64::from(u32::MAX)) as u32
         } else {
-            a.min(u32::from(ONE)).min(mu)
+            a.min(ONE).min(mu)
         };
         m = if output.accu == snorm::MAX {
             m.max(v)
@@ -349,7 +349,7 @@ fn sample(output: &Output<'_>, acc: &[u32], i: usize) -> u32 {
             m.saturating_add(v)
         };
     }
-    m.min(u32::from(ONE))
+    m.min(ONE)
 }
 
 /// `min + span · num / den` for `0 ≤ num ≤ den`, rounded; `None` when `den == 0`.
@@ -376,7 +376,7 @@ fn defuzzify(output: &Output<'_>, scratch: &Scratch<'_>) -> Option<i64> {
         method::COGS => {
             let (mut sw, mut swp) = (0u64, 0u64);
             for (k, &t) in output.cogs_term.iter().enumerate() {
-                let w = u64::from(at(scratch.acc, usize::from(t)).min(u32::from(ONE)));
+                let w = u64::from(at(scratch.acc, usize::from(t)).min(ONE));
                 sw += w;
                 swp += w * u64::from(at(output.cogs_pos, k));
             }

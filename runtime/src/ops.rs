@@ -1,11 +1,15 @@
-//! Degree arithmetic in Q1.15: t-norms, s-norms, hedges. Every function is total (no panic,
+//! Degree arithmetic in Q8.24: t-norms, s-norms, hedges. Every function is total (no panic,
 //! no overflow) for degrees in `0..=ONE`, and clamps anything larger to `ONE` first.
 
-/// A membership degree in Q1.15: `0` is 0.0, [`ONE`] is 1.0.
-pub type Mu = u16;
+/// A membership degree in Q8.24: `0` is 0.0, [`ONE`] is 1.0. 24 fractional bits keep the
+/// error of a ratio of small degrees (COG, COGS) and of `somewhat` (√μ) near 0 far below the
+/// 0.1 % accuracy bar; products fit `u64`.
+pub type Mu = u32;
 
 /// 1.0 as a [`Mu`].
-pub const ONE: Mu = 1 << 15;
+pub const ONE: Mu = 1 << 24;
+
+const HALF_LSB: u64 = 1 << 23;
 
 /// `AND` / `ACT` operators, as stored in the tables.
 pub mod tnorm {
@@ -30,14 +34,14 @@ pub mod snorm {
 }
 
 #[inline(always)]
-const fn clamp(a: Mu) -> u32 {
-    if a > ONE { ONE as u32 } else { a as u32 }
+const fn clamp(a: Mu) -> u64 {
+    if a > ONE { ONE as u64 } else { a as u64 }
 }
 
 /// a·b, rounded to nearest.
 #[inline(always)]
 pub const fn mul(a: Mu, b: Mu) -> Mu {
-    ((clamp(a) * clamp(b) + (1 << 14)) >> 15) as Mu
+    ((clamp(a) * clamp(b) + HALF_LSB) >> 24) as Mu
 }
 
 /// A t-norm by its code ([`tnorm`]); unknown codes act as `MIN`.
@@ -45,8 +49,8 @@ pub const fn mul(a: Mu, b: Mu) -> Mu {
 pub const fn and(op: u8, a: Mu, b: Mu) -> Mu {
     let (a, b) = (clamp(a), clamp(b));
     match op {
-        tnorm::PROD => ((a * b + (1 << 14)) >> 15) as Mu,
-        tnorm::BDIF => (a + b).saturating_sub(ONE as u32) as Mu,
+        tnorm::PROD => ((a * b + HALF_LSB) >> 24) as Mu,
+        tnorm::BDIF => (a + b).saturating_sub(ONE as u64) as Mu,
         _ => (if a < b { a } else { b }) as Mu,
     }
 }
@@ -56,10 +60,10 @@ pub const fn and(op: u8, a: Mu, b: Mu) -> Mu {
 pub const fn or(op: u8, a: Mu, b: Mu) -> Mu {
     let (a, b) = (clamp(a), clamp(b));
     match op {
-        snorm::ASUM => (a + b - ((a * b + (1 << 14)) >> 15)) as Mu,
+        snorm::ASUM => (a + b - ((a * b + HALF_LSB) >> 24)) as Mu,
         snorm::BSUM | snorm::NSUM => {
             let s = a + b;
-            (if s > ONE as u32 { ONE as u32 } else { s }) as Mu
+            (if s > ONE as u64 { ONE as u64 } else { s }) as Mu
         }
         _ => (if a > b { a } else { b }) as Mu,
     }
@@ -68,7 +72,7 @@ pub const fn or(op: u8, a: Mu, b: Mu) -> Mu {
 /// 1 − a.
 #[inline(always)]
 pub const fn not(a: Mu) -> Mu {
-    (ONE as u32 - clamp(a)) as Mu
+    (ONE as u64 - clamp(a)) as Mu
 }
 
 /// Hedge codes, as stored in the rule programs.
@@ -79,7 +83,8 @@ pub mod hedge {
     pub const VERY: u8 = 1;
     /// `somewhat`: √μ.
     pub const SOMEWHAT: u8 = 2;
-    /// `extremely`: μ³.
+    /// `extremely`: fuzzylite's contrast, 2μ² below ½ and 1 − 2(1 − μ)² above (the
+    /// interpreter's definition).
     pub const EXTREMELY: u8 = 3;
     /// `seldom`: √(μ/2) below ½, 1 − √((1−μ)/2) above.
     pub const SELDOM: u8 = 4;
@@ -94,13 +99,20 @@ pub const fn apply_hedge(h: u8, a: Mu) -> Mu {
     match h {
         hedge::NOT => not(a),
         hedge::VERY => mul(a, a),
-        hedge::SOMEWHAT => (a32 << 15).isqrt() as Mu,
-        hedge::EXTREMELY => mul(mul(a, a), a),
-        hedge::SELDOM => {
-            if a32 <= (ONE as u32) / 2 {
-                (a32 << 14).isqrt() as Mu
+        hedge::SOMEWHAT => (a32 << 24).isqrt() as Mu,
+        hedge::EXTREMELY => {
+            if a32 <= (ONE as u64) / 2 {
+                2 * mul(a, a)
             } else {
-                (ONE as u32 - ((ONE as u32 - a32) << 14).isqrt()) as Mu
+                let d = (ONE as u64 - a32) as Mu;
+                ONE - 2 * mul(d, d)
+            }
+        }
+        hedge::SELDOM => {
+            if a32 <= (ONE as u64) / 2 {
+                (a32 << 23).isqrt() as Mu
+            } else {
+                (ONE as u64 - ((ONE as u64 - a32) << 23).isqrt()) as Mu
             }
         }
         hedge::ANY => ONE,
@@ -136,7 +148,10 @@ mod tests {
         let half = ONE / 2;
         assert_eq!(apply_hedge(hedge::NOT, half / 2), ONE / 4 * 3);
         assert_eq!(apply_hedge(hedge::VERY, half), ONE / 4);
-        assert_eq!(apply_hedge(hedge::EXTREMELY, half), ONE / 8);
+        assert_eq!(apply_hedge(hedge::EXTREMELY, half), half);
+        assert_eq!(apply_hedge(hedge::EXTREMELY, ONE / 4), ONE / 8);
+        assert_eq!(apply_hedge(hedge::EXTREMELY, ONE / 4 * 3), ONE / 8 * 7);
+        assert_eq!(apply_hedge(hedge::EXTREMELY, ONE), ONE);
         assert_eq!(apply_hedge(hedge::SOMEWHAT, ONE / 4), half);
         assert_eq!(apply_hedge(hedge::SOMEWHAT, ONE), ONE);
         assert_eq!(apply_hedge(hedge::SELDOM, half), half);

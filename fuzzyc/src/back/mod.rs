@@ -11,3 +11,6 @@ pub mod rust;
 pub(crate) mod shapes;
 
 pub use fixed::{DEFAULT_RESOLUTION, FixedEngine, FixedType, GenOptions, Tables};
+
+#[cfg(test)]
+mod tests;

@@ -366,7 +366,7 @@ pub fn generate_block(
                 static MODEL: #rt::Model<'static> = #model;
                 let raw: [i64; #ni] = [#(inputs.#in_fields.to_bits() as i64),*];
                 let mut out = [0i64; #no];
-                let mut deg = [0u16; #nt];
+                let mut deg = [0u32; #nt];
                 let mut acc = [0u32; #nt];
                 let mut cur = [0u16; #ni];
                 #rt::step(

@@ -1,193 +1,52 @@
 //! f64 membership functions, used at build time to tabulate terms (never at run time).
 //!
-//! The formulas are those of `crate::ir::Shape`'s docs (fuzzylite's definitions), so the tables
-//! sample the same functions the f64 interpreter evaluates.
+//! The formulas are the interpreter's, so the tables sample the functions the oracle evaluates.
 
-use crate::ir::{Shape, Value};
+use crate::interp;
+use crate::ir::{Semantics, Shape, Value};
 
 /// A shape whose parameters are all literals, or the name of what is not.
 pub(crate) fn consts(values: &[Value]) -> Option<Vec<f64>> {
     values.iter().map(|v| v.as_const()).collect()
 }
 
-fn sigmoid(x: f64, inflection: f64, slope: f64) -> f64 {
-    1.0 / (1.0 + (-slope * (x - inflection)).exp())
-}
-
-fn gauss(x: f64, mean: f64, sigma: f64) -> f64 {
-    (-(x - mean) * (x - mean) / (2.0 * sigma * sigma)).exp()
-}
-
-fn pwl(points: &[(f64, f64)], x: f64) -> f64 {
-    let (Some(first), Some(last)) = (points.first(), points.last()) else {
-        return 0.0;
-    };
-    if x <= first.0 {
-        return first.1;
-    }
-    if x >= last.0 {
-        return last.1;
-    }
-    for w in points.windows(2) {
-        let ((x0, y0), (x1, y1)) = (w[0], w[1]);
-        if x >= x0 && x <= x1 {
-            if x1 == x0 {
-                return y1;
-            }
-            return y0 + (y1 - y0) * (x - x0) / (x1 - x0);
-        }
-    }
-    last.1
-}
-
-fn s_shape(x: f64, start: f64, end: f64) -> f64 {
-    if x <= start {
-        0.0
-    } else if x <= 0.5 * (start + end) {
-        2.0 * ((x - start) / (end - start)).powi(2)
-    } else if x < end {
-        1.0 - 2.0 * ((x - end) / (end - start)).powi(2)
-    } else {
-        1.0
-    }
-}
-
-/// μ(x) before height scaling; `None` for shapes the code generator cannot tabulate.
+/// μ(x) before height scaling — the interpreter's own formula under the `iec` profile, so the
+/// tables sample exactly what the oracle evaluates; `None` for shapes the code generator
+/// cannot tabulate (Takagi-Sugeno outputs, formulas, variable parameters).
 pub(crate) fn membership(shape: &Shape, x: f64) -> Option<f64> {
-    Some(match shape {
-        Shape::Points { points } => {
-            let pts: Option<Vec<(f64, f64)>> = points
-                .iter()
-                .map(|(a, b)| Some((a.as_const()?, b.as_const()?)))
-                .collect();
-            pwl(&pts?, x)
-        }
-        Shape::Discrete { points } => pwl(points, x),
-        Shape::Singleton { x: at } => f64::from(u8::from(x == at.as_const()?)),
-        Shape::Singletons { points } => points
-            .iter()
-            .filter(|p| p.0 == x)
-            .map(|p| p.1)
-            .fold(0.0, f64::max),
-        Shape::Triangle { a, b, c } => {
-            let [a, b, c] = consts(&[*a, *b, *c])?[..] else {
-                return None;
-            };
-            if x < a || x > c {
-                0.0
-            } else if x == b {
-                1.0
-            } else if x < b {
-                (x - a) / (b - a)
-            } else {
-                (c - x) / (c - b)
-            }
-        }
-        Shape::Trapezoid { a, b, c, d } => {
-            let [a, b, c, d] = consts(&[*a, *b, *c, *d])?[..] else {
-                return None;
-            };
-            if x < a || x > d {
-                0.0
-            } else if x < b {
-                if b == a { 1.0 } else { (x - a) / (b - a) }
-            } else if x <= c {
-                1.0
-            } else if d == c {
-                1.0
-            } else {
-                (d - x) / (d - c)
-            }
-        }
-        Shape::Rectangle { start, end } => f64::from(u8::from(x >= *start && x <= *end)),
-        Shape::Gaussian { mean, sigma } => gauss(x, mean.as_const()?, sigma.as_const()?),
-        Shape::GaussianProduct {
-            mean1,
-            sigma1,
-            mean2,
-            sigma2,
-        } => {
-            let a = if x < *mean1 {
-                gauss(x, *mean1, *sigma1)
-            } else {
-                1.0
-            };
-            let b = if x > *mean2 {
-                gauss(x, *mean2, *sigma2)
-            } else {
-                1.0
-            };
-            a * b
-        }
+    let params: Vec<Value> = match shape {
+        Shape::Points { points } => points.iter().flat_map(|&(a, b)| [a, b]).collect(),
+        Shape::Singleton { x } => vec![*x],
+        Shape::Triangle { a, b, c } => vec![*a, *b, *c],
+        Shape::Trapezoid { a, b, c, d } => vec![*a, *b, *c, *d],
+        Shape::Gaussian { mean, sigma } => vec![*mean, *sigma],
         Shape::Bell {
             center,
             width,
             slope,
-        } => {
-            let [c, w, s] = consts(&[*center, *width, *slope])?[..] else {
-                return None;
-            };
-            1.0 / (1.0 + ((x - c) / w).abs().powf(2.0 * s))
-        }
-        Shape::Sigmoid { inflection, slope } => {
-            sigmoid(x, inflection.as_const()?, slope.as_const()?)
-        }
-        Shape::SigmoidDifferenceJ {
-            slope1,
-            inflection1,
-            slope2,
-            inflection2,
-        } => {
-            (sigmoid(x, *inflection1, *slope1) - sigmoid(x, *inflection2, *slope2)).clamp(0.0, 1.0)
-        }
-        Shape::SigmoidDifference {
-            left,
-            rising,
-            falling,
-            right,
-        } => (sigmoid(x, *left, *rising) - sigmoid(x, *right, *falling)).abs(),
-        Shape::SigmoidProduct {
-            left,
-            rising,
-            falling,
-            right,
-        } => sigmoid(x, *left, *rising) * sigmoid(x, *right, *falling),
-        Shape::Cosine { center, width } => {
-            let [c, w] = consts(&[*center, *width])?[..] else {
-                return None;
-            };
-            if x < c - 0.5 * w || x > c + 0.5 * w {
-                0.0
-            } else {
-                0.5 * (1.0 + (2.0 * std::f64::consts::PI / w * (x - c)).cos())
-            }
-        }
-        Shape::Spike { center, width } => (-(10.0 / width * (x - center)).abs()).exp(),
-        Shape::Ramp { start, end } => {
-            if start == end {
-                0.0
-            } else if start < end {
-                ((x - start) / (end - start)).clamp(0.0, 1.0)
-            } else {
-                ((start - x) / (start - end)).clamp(0.0, 1.0)
-            }
-        }
-        Shape::SShape { start, end } => s_shape(x, *start, *end),
-        Shape::ZShape { start, end } => 1.0 - s_shape(x, *start, *end),
-        Shape::PiShape {
-            bottom_left,
-            top_left,
-            top_right,
-            bottom_right,
-        } => s_shape(x, *bottom_left, *top_left) * (1.0 - s_shape(x, *top_right, *bottom_right)),
-        Shape::Binary { .. }
+        } => vec![*center, *width, *slope],
+        Shape::Sigmoid { inflection, slope } => vec![*inflection, *slope],
+        Shape::Cosine { center, width } => vec![*center, *width],
+        Shape::Singletons { .. }
+        | Shape::Discrete { .. }
+        | Shape::Rectangle { .. }
+        | Shape::GaussianProduct { .. }
+        | Shape::SigmoidDifferenceJ { .. }
+        | Shape::SigmoidDifference { .. }
+        | Shape::SigmoidProduct { .. }
+        | Shape::PiShape { .. }
+        | Shape::Spike { .. }
+        | Shape::Binary { .. }
         | Shape::Concave { .. }
+        | Shape::Ramp { .. }
+        | Shape::SShape { .. }
+        | Shape::ZShape { .. }
         | Shape::Arc { .. }
-        | Shape::SemiEllipse { .. }
-        | Shape::Constant { .. }
-        | Shape::Linear { .. }
-        | Shape::Function { .. } => return None,
-    })
+        | Shape::SemiEllipse { .. } => Vec::new(),
+        Shape::Constant { .. } | Shape::Linear { .. } | Shape::Function { .. } => return None,
+    };
+    consts(&params)?;
+    Some(interp::membership(shape, x, &[], Semantics::Iec))
 }
 
 /// The exact breakpoints of a piecewise-linear shape, `None` for smooth ones.
