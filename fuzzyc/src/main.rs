@@ -20,6 +20,8 @@ enum Command {
     Check(cli::check::Args),
     /// Rewrite an FCL file (any dialect) as canonical IEC FCL.
     Fmt(cli::fmt::Args),
+    /// Generate fixed-point no_std Rust (what `fuzzy!` expands to).
+    Gen(cli::gen::Args),
 }
 
 fn main() -> ExitCode {
@@ -28,5 +30,6 @@ fn main() -> ExitCode {
     match &cli.command {
         Command::Check(args) => cli::check::run(args),
         Command::Fmt(args) => cli::fmt::run(args),
+        Command::Gen(args) => cli::gen::run(args),
     }
 }

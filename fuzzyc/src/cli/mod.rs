@@ -8,6 +8,7 @@
 
 pub mod check;
 pub mod fmt;
+pub mod gen;
 
 use fuzzyc::diag::{self, Decoded, Diagnostic, RenderOptions, SourceFile};
 use fuzzyc::ir::Dialect;
