@@ -22,6 +22,8 @@ enum Command {
     Fmt(cli::fmt::Args),
     /// Generate fixed-point no_std Rust (what `fuzzy!` expands to).
     Gen(cli::gen::Args),
+    /// Evaluate a function block on CSV rows or a grid; print CSV.
+    Eval(cli::eval::Args),
 }
 
 fn main() -> ExitCode {
@@ -31,5 +33,6 @@ fn main() -> ExitCode {
         Command::Check(args) => cli::check::run(args),
         Command::Fmt(args) => cli::fmt::run(args),
         Command::Gen(args) => cli::gen::run(args),
+        Command::Eval(args) => cli::eval::run(args),
     }
 }
