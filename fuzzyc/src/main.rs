@@ -21,7 +21,7 @@ enum Command {
     /// Rewrite an FCL file (any dialect) as canonical IEC FCL.
     Fmt(cli::fmt::Args),
     /// Generate fixed-point no_std Rust (what `fuzzy!` expands to).
-    Gen(cli::gen::Args),
+    Gen(cli::r#gen::Args),
     /// Evaluate a function block on CSV rows or a grid; print CSV.
     Eval(cli::eval::Args),
 }
@@ -32,7 +32,7 @@ fn main() -> ExitCode {
     match &cli.command {
         Command::Check(args) => cli::check::run(args),
         Command::Fmt(args) => cli::fmt::run(args),
-        Command::Gen(args) => cli::gen::run(args),
+        Command::Gen(args) => cli::r#gen::run(args),
         Command::Eval(args) => cli::eval::run(args),
     }
 }

@@ -46,7 +46,7 @@ pub(crate) fn membership(shape: &Shape, x: f64) -> Option<f64> {
         Shape::Constant { .. } | Shape::Linear { .. } | Shape::Function { .. } => return None,
     };
     consts(&params)?;
-    Some(interp::membership(shape, x, &[], Semantics::Iec))
+    Some(interp::membership(shape, x, &[], 0, Semantics::Iec))
 }
 
 /// The exact breakpoints of a piecewise-linear shape, `None` for smooth ones.

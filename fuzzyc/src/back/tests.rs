@@ -463,7 +463,7 @@ fn smooth_input_shapes_are_tabulated_within_tolerance() {
             let x = -5.0 + 10.0 * i as f64 / 2000.0;
             let mut a = [0.0];
             fixed.evaluate(&[x], &mut a);
-            let m = crate::interp::membership(&shape, x, &[], crate::ir::Semantics::Iec);
+            let m = crate::interp::membership(&shape, x, &[], 0, crate::ir::Semantics::Iec);
             worst = worst.max((a[0] - m).abs());
         }
         assert!(worst <= 2e-4, "{shape:?}: {worst}");

@@ -81,7 +81,9 @@ pub fn run(args: &Args) -> ExitCode {
         fixed.name(),
         generated
             .first()
-            .map_or(options.resolution.unwrap_or_default(), |g| g.tables.resolution)
+            .map_or(options.resolution.unwrap_or_default(), |g| g
+                .tables
+                .resolution)
     );
     let code = rust::to_source(tokens, &header);
     let written = match &args.output {
@@ -167,6 +169,8 @@ pub fn run(args: &Args) -> ExitCode {
 }
 
 fn file_name(path: &std::path::Path) -> String {
-    path.file_name()
-        .map_or_else(|| path.display().to_string(), |n| n.to_string_lossy().into_owned())
+    path.file_name().map_or_else(
+        || path.display().to_string(),
+        |n| n.to_string_lossy().into_owned(),
+    )
 }

@@ -9,7 +9,7 @@
 pub mod check;
 pub mod eval;
 pub mod fmt;
-pub mod gen;
+pub mod r#gen;
 
 use fuzzyc::diag::{self, Decoded, Diagnostic, RenderOptions, SourceFile};
 use fuzzyc::ir::Dialect;
