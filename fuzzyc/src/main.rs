@@ -20,6 +20,8 @@ enum Command {
     Check(cli::check::Args),
     /// Rewrite an FCL file (any dialect) as canonical IEC FCL.
     Fmt(cli::fmt::Args),
+    /// Generate fixed-point no_std Rust (what `fuzzy!` expands to).
+    Gen(cli::r#gen::Args),
     /// Evaluate a function block on CSV rows or a grid; print CSV.
     Eval(cli::eval::Args),
     /// Simulate the pneumatic drive: scenario files → CSV traces, JSON metrics, SVG plots.
@@ -32,6 +34,7 @@ fn main() -> ExitCode {
     match &cli.command {
         Command::Check(args) => cli::check::run(args),
         Command::Fmt(args) => cli::fmt::run(args),
+        Command::Gen(args) => cli::r#gen::run(args),
         Command::Eval(args) => cli::eval::run(args),
         // The one place where controller kinds are registered (fuzzy/hybrid go here).
         Command::Sim(args) => cli::sim::run(args, &fuzzyc::sim::ControllerRegistry::default()),

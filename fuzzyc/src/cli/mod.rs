@@ -10,6 +10,7 @@ pub mod check;
 pub mod eval;
 pub mod fmt;
 pub mod sim;
+pub mod r#gen;
 
 use fuzzyc::diag::{self, Decoded, Diagnostic, RenderOptions, SourceFile};
 use fuzzyc::ir::Dialect;
