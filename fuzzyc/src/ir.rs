@@ -14,8 +14,9 @@
 //!   positive, point lists are sorted by x with degrees in `[0, 1]`. A shape parameter may be
 //!   a [`Value::Var`] (jFuzzyLogic lets a term's points name an input variable); ordering is
 //!   then checked at evaluation, not here.
-//! * A `RANGE` that is present has `min < max` (except fuzzylite's degenerate `(0 .. 0)` of
-//!   Takagi-Sugeno outputs, which is kept as written: `min ≤ max`).
+//! * A `RANGE` that is present has `min < max`, except an output's degenerate `(v .. v)`
+//!   (fuzzylite writes `(0 .. 0)` for Takagi-Sugeno outputs), kept as written when the output's
+//!   method does not sample its range.
 //! * Operators that the source did not give are `None`: the semantics profile chosen at
 //!   evaluation time decides their meaning (see `fcl-language.md` §4), so one IR serves
 //!   every profile.

@@ -233,7 +233,7 @@ impl Lower<'_> {
                     continue;
                 }
                 first_span.insert(k.clone(), d.name.span);
-                let range = d.range.and_then(|r| self.range(r));
+                let range = d.range.and_then(|r| self.range(r, kind == VarKind::Output));
                 let h = self.vars.push(Variable {
                     name: d.name.name.clone(),
                     kind,
@@ -259,9 +259,11 @@ impl Lower<'_> {
         }
     }
 
-    fn range(&mut self, r: RangeLit) -> Option<Range> {
+    /// A degenerate `(v .. v)` is kept for outputs (fuzzylite writes `(0 .. 0)` for
+    /// Takagi-Sugeno outputs); [`Self::check_method`] rejects it for integral methods.
+    fn range(&mut self, r: RangeLit, output: bool) -> Option<Range> {
         let (min, max) = (r.min.value, r.max.value);
-        let degenerate_ok = self.dialect == Dialect::Fuzzylite && min == max;
+        let degenerate_ok = output && min == max;
         if min.is_nan() || max.is_nan() || (min >= max && !degenerate_ok) {
             self.err(
                 codes::BAD_RANGE,
@@ -400,7 +402,7 @@ impl Lower<'_> {
             match &st.kind {
                 StmtKind::Term(t) => self.term(t, var, st.span),
                 StmtKind::Range(r) => {
-                    let r2 = self.range(*r);
+                    let r2 = self.range(*r, is_out);
                     if let Some(r2) = r2 {
                         self.vars.get_mut(var).range = Some(r2);
                         self.range_spans[var.index()] = Some(r.span);
@@ -1828,6 +1830,20 @@ impl Lower<'_> {
             None => return,
         };
         // Monotonic terms are fine too: fuzzylite's weighted average reads them as Tsukamoto.
+        if method.is_integral()
+            && let Some(r) = self.vars[v].range
+            && r.min == r.max
+        {
+            let span = self.range_spans[v.index()].unwrap_or(at);
+            let diag = Diagnostic::error(
+                codes::BAD_RANGE,
+                format!("`RANGE` of `{name}` is a single point, but its method samples the range"),
+                span,
+            )
+            .with_secondary(mspan, "integral method here")
+            .with_help("give the output a RANGE with min < max");
+            self.diags.push(diag);
+        }
         let continuous = |s: &Shape| {
             !is_discrete(s)
                 && !matches!(
