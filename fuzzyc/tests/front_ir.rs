@@ -304,3 +304,40 @@ fn forced_dialect_changes_precedence() {
         matches!(&rb.rules[0].antecedent, Antecedent::And { lhs, .. } if matches!(**lhs, Antecedent::Or { .. }))
     );
 }
+
+#[test]
+fn final_with_weighs_the_rule_and_hedges_mix_with_not() {
+    let text = r#"FUNCTION_BLOCK w
+VAR_INPUT x : REAL; END_VAR
+VAR_OUTPUT a : REAL; b : REAL; c : REAL; END_VAR
+FUZZIFY x TERM t := (0, 0) (1, 1); END_FUZZIFY
+DEFUZZIFY a TERM p := 1; METHOD : COGS; DEFAULT := 0; END_DEFUZZIFY
+DEFUZZIFY b TERM p := 1; METHOD : COGS; DEFAULT := 0; END_DEFUZZIFY
+DEFUZZIFY c TERM p := 1; METHOD : COGSS; DEFAULT := 0; END_DEFUZZIFY
+RULEBLOCK r
+    ACCU : NONE;
+    RULE 1 : IF x IS very NOT t THEN a IS p, b IS p WITH 0.5;
+    RULE 2 : IF x IS NOT somewhat t THEN a IS p WITH 0.25, b IS p, c IS p WITH 0.75;
+    IF x IS t THEN c IS p;
+END_RULEBLOCK
+END_FUNCTION_BLOCK
+"#;
+    let (m, warnings) = compile(text);
+    assert!(warnings.is_empty(), "{warnings:?}");
+    let b = &m.blocks[0];
+    let rb = &b.rule_blocks.as_slice()[0];
+    assert_eq!(rb.accu, None, "ACCU : NONE is no ACCU");
+    let weights = |i: usize| rb.rules[i].consequents.iter().map(|c| c.weight).collect::<Vec<_>>();
+    assert_eq!(weights(0), [0.5, 0.5]);
+    assert_eq!(weights(1), [0.25, 0.75, 0.75]);
+    assert_eq!(rb.rules[2].number, None);
+    use fuzzyc::ir::{DefuzzMethod, Hedge};
+    let hedges = |i: usize| match &rb.rules[i].antecedent {
+        Antecedent::Is { hedges, .. } => hedges.clone(),
+        other => panic!("{other:?}"),
+    };
+    assert_eq!(hedges(0), [Hedge::Very, Hedge::Not]);
+    assert_eq!(hedges(1), [Hedge::Not, Hedge::Somewhat]);
+    let c = b.variable("c").expect("c");
+    assert_eq!(b.variables[c].defuzz.as_ref().and_then(|d| d.method), Some(DefuzzMethod::WeightedSum));
+}

@@ -27,6 +27,9 @@ struct Lower<'d> {
     /// Where each output's DEFUZZIFY header is.
     section_spans: Vec<Option<Span>>,
     method_spans: Vec<Option<Span>>,
+    /// Rule blocks (by index) that say `ACCU : NONE;`.
+    no_accu: Vec<usize>,
+    rule_block_count: usize,
 }
 
 fn key(s: &str) -> String {
@@ -56,6 +59,8 @@ pub(crate) fn lower_block(
         range_spans: Vec::new(),
         section_spans: Vec::new(),
         method_spans: Vec::new(),
+        no_accu: Vec::new(),
+        rule_block_count: 0,
     };
     l.declare(block);
     l.sections(block);
@@ -149,7 +154,7 @@ fn method(name: &str) -> Option<DefuzzMethod> {
         "LM" | "SMALLESTOFMAXIMUM" => DefuzzMethod::Lm,
         "RM" | "LARGESTOFMAXIMUM" => DefuzzMethod::Rm,
         "MM" | "MEANOFMAXIMUM" => DefuzzMethod::Mm,
-        "WS" | "WEIGHTEDSUM" => DefuzzMethod::WeightedSum,
+        "WS" | "COGSS" | "WEIGHTEDSUM" => DefuzzMethod::WeightedSum,
         _ => return None,
     })
 }
@@ -525,7 +530,9 @@ impl Lower<'_> {
     fn unknown_operator(&mut self, what: &str, id: &Ident) {
         let known = match what {
             "AND" | "ACT" => "MIN, PROD, BDIF, DMIN, NIPMIN, HAMACHER, EPROD",
-            _ => "MAX, ASUM, BSUM, NSUM, DMAX, NIPMAX, EINSTEIN, HSUM, PROBOR, SUM",
+            _ => {
+                "MAX, ASUM, BSUM, NSUM, DMAX, NIPMAX, EINSTEIN, HSUM, PROBOR, SUM (ACCU also NONE)"
+            }
         };
         let d = Diagnostic::error(
             codes::UNKNOWN_OPERATOR,
@@ -1302,6 +1309,7 @@ impl Lower<'_> {
         let mut set: HashMap<&'static str, Span> = HashMap::new();
         let mut spans = Vec::new();
         let mut numbers: HashMap<u32, Span> = HashMap::new();
+        let mut explicit_no_accu = false;
         for item in &rb.items {
             match item {
                 RbItem::Op { kind, name, span } => {
@@ -1328,6 +1336,10 @@ impl Lower<'_> {
                             Some(t) => out.act = Some(t),
                             None => self.unknown_operator(what, name),
                         },
+                        OpKind::Accu if name.name.eq_ignore_ascii_case("NONE") => {
+                            // Written by `fuzzyc fmt` for "no ACCU given" (the profile decides).
+                            explicit_no_accu = true;
+                        }
                         OpKind::Or | OpKind::Accu => match snorm(&name.name) {
                             Some(s) if *kind == OpKind::Or => out.or = Some(s),
                             Some(s) => out.accu = Some(s),
@@ -1382,6 +1394,10 @@ impl Lower<'_> {
                 self.table(t, &mut out.rules, &mut spans);
             }
         }
+        if explicit_no_accu {
+            self.no_accu.push(self.rule_block_count);
+        }
+        self.rule_block_count += 1;
         match (out.and, out.or) {
             (Some(a), None) => out.or = Some(dual_of_t(a)),
             (None, Some(o)) => out.and = dual_of_s(o),
@@ -1543,21 +1559,24 @@ impl Lower<'_> {
         let antecedent = self.cond(&r.cond);
         let mut consequents = Vec::with_capacity(r.concl.len());
         let mut ok = antecedent.is_some();
-        // fuzzylite: a `with` after the last conclusion weighs the whole rule.
-        let rule_weight = (self.dialect == Dialect::Fuzzylite
-            && r.concl.len() > 1
-            && r.concl[..r.concl.len() - 1]
-                .iter()
-                .all(|c| c.weight.is_none()))
-        .then(|| r.concl.last().and_then(|c| c.weight))
-        .flatten();
-        for cc in &r.concl {
+        // A `WITH` after the last conclusion weighs the whole rule (IEC 61131-7, jFuzzyLogic and
+        // fuzzylite all put it there): it applies to every conclusion without its own.
+        let rule_weight = r.concl.last().and_then(|c| c.weight);
+        let n_concl = r.concl.len();
+        for (i, cc) in r.concl.iter().enumerate() {
             let var = self.output_var(&cc.var);
             let term = match var {
                 Some(v) => self.find_term(v, &cc.term),
                 None => None,
             };
-            let weight = self.weight(cc.weight.or(rule_weight));
+            let weight = match (cc.weight, rule_weight) {
+                (Some(_), _) => self.weight(cc.weight),
+                // Checked (and reported) once, at the last conclusion.
+                (None, Some(w)) if i + 1 < n_concl => {
+                    (0.0..=1.0).contains(&w.value).then_some(w.value)
+                }
+                _ => Some(1.0),
+            };
             match (var, term, weight) {
                 (Some(var), Some(term), Some(weight)) => {
                     self.assigned[var.index()] = true;
@@ -1791,8 +1810,8 @@ impl Lower<'_> {
             }
         }
         if self.dialect == Dialect::Iec {
-            for ((_, rb), ast) in rbs.iter().zip(&block.rule_blocks) {
-                if rb.accu.is_some() || rb.rules.is_empty() {
+            for (i, ((_, rb), ast)) in rbs.iter().zip(&block.rule_blocks).enumerate() {
+                if rb.accu.is_some() || rb.rules.is_empty() || self.no_accu.contains(&i) {
                     continue;
                 }
                 let needs = rb.rules.iter().flat_map(|r| &r.consequents).any(|c| {

@@ -11,7 +11,12 @@
 //!   fuzzylite is line based and `;` is optional.
 //! * `AND` binds tighter than `OR` in iec and fuzzylite; jFuzzyLogic reads them with equal
 //!   precedence, left to right.
-//! * A fuzzylite rule-level `with w` (after the last conclusion) weighs every conclusion.
+//! * A `WITH w` after the last conclusion weighs the whole rule (IEC 61131-7, jFuzzyLogic and
+//!   fuzzylite all put it there): it applies to every conclusion that has no `WITH` of its own.
+//!   A `WITH` between conclusions applies to the one before it.
+//! * `ACCU : NONE;` (written by `fuzzyc fmt`) means "no ACCU given" and satisfies the iec check.
+//! * Hedges may be mixed with `NOT` in any order: `x IS very NOT cold` is `[Very, Not]`.
+//! * `METHOD : COGSS` (fuzzylite's spelling) or `WS` is the weighted sum.
 //! * A bare number is a [`Shape::Singleton`](crate::ir::Shape::Singleton) in iec/jFuzzyLogic and
 //!   a [`Shape::Constant`](crate::ir::Shape::Constant) in fuzzylite.
 //! * `x IS any` (fuzzylite, no term) becomes the hedge [`Hedge::Any`](crate::ir::Hedge::Any)
@@ -78,7 +83,7 @@
 //! | E0302 | error | unknown operator name (`AND`, `OR`, `ACT`, `ACCU`) |
 //! | E0303 | error | `COGS` with continuous terms (monotonic Tsukamoto terms are allowed) |
 //! | E0304 | error | integral method (`COG` …) with singleton-only terms |
-//! | E0305 | error | missing `ACCU` (iec) |
+//! | E0305 | error | missing `ACCU` (iec; `ACCU : NONE;` says so on purpose) |
 //! | E0306 | error | bad `DEFAULT`, `LOCK` or `ENABLED` value |
 //! | E0401 | error | rule-table row with the wrong number of cells |
 //! | E0402 | error | duplicate rule-table row or column term |
