@@ -28,7 +28,7 @@
 //! | IR | iec / jFuzzyLogic | fuzzylite |
 //! |---|---|---|
 //! | [`Shape::Points`] | `(x, μ) (x, μ) …` | the same |
-//! | [`Shape::Singleton`] | a bare number | `Spike`-free singleton: n/a (use `Constant`) |
+//! | [`Shape::Singleton`] | a bare number (or a variable name) | n/a: a bare number is [`Shape::Constant`] |
 //! | [`Shape::Triangle`] | `TRIAN a b c` | `Triangle a b c` |
 //! | [`Shape::Trapezoid`] | `TRAPE a b c d` | `Trapezoid a b c d` |
 //! | [`Shape::Gaussian`] | `GAUSS mean sigma` | `Gaussian mean sigma` |

@@ -384,3 +384,51 @@ fn truncations_never_panic_and_stay_in_bounds() {
         }
     }
 }
+
+#[test]
+fn too_deep_or_too_long_is_an_error_not_a_crash() {
+    let deep = edit(&[(
+        "IF x IS lo",
+        &format!("IF {}x IS lo{}", "(".repeat(200), ")".repeat(200)),
+    )]);
+    expect(&deep, "E0009", E, "(");
+    let long = edit(&[(
+        "IF x IS lo",
+        &format!("IF x IS lo{}", " OR x IS lo".repeat(3000)),
+    )]);
+    expect(&long, "E0009", E, "x");
+}
+
+#[test]
+fn settings_in_the_wrong_place_or_twice() {
+    expect(
+        &edit(&[("AND : MIN;", "AND : MIN; AND : PROD;")]),
+        "E0107",
+        E,
+        "AND : PROD;",
+    );
+    expect(
+        &edit(&[("METHOD : COG;", "METHOD : COG; METHOD : COA;")]),
+        "E0107",
+        E,
+        "METHOD : COA;",
+    );
+    expect(
+        &edit(&[("RANGE := (0 .. 1);", "RANGE := (0 .. 1); AND : MIN;")]),
+        "E0008",
+        E,
+        "AND : MIN;",
+    );
+    expect(
+        &edit(&[("DEFAULT := 0;", "DEFAULT := 0; LOCK : SOMETIMES;")]),
+        "E0306",
+        E,
+        "SOMETIMES",
+    );
+}
+
+#[test]
+fn a_space_after_a_sign_is_still_a_number() {
+    let t = edit(&[("TRIAN 0 0 6", "TRIAN - 1 0 6")]);
+    assert!(diagnostics(&t).is_empty(), "{:?}", diagnostics(&t));
+}

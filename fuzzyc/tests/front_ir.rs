@@ -327,7 +327,13 @@ END_FUNCTION_BLOCK
     let b = &m.blocks[0];
     let rb = &b.rule_blocks.as_slice()[0];
     assert_eq!(rb.accu, None, "ACCU : NONE is no ACCU");
-    let weights = |i: usize| rb.rules[i].consequents.iter().map(|c| c.weight).collect::<Vec<_>>();
+    let weights = |i: usize| {
+        rb.rules[i]
+            .consequents
+            .iter()
+            .map(|c| c.weight)
+            .collect::<Vec<_>>()
+    };
     assert_eq!(weights(0), [0.5, 0.5]);
     assert_eq!(weights(1), [0.25, 0.75, 0.75]);
     assert_eq!(rb.rules[2].number, None);
@@ -339,5 +345,8 @@ END_FUNCTION_BLOCK
     assert_eq!(hedges(0), [Hedge::Very, Hedge::Not]);
     assert_eq!(hedges(1), [Hedge::Not, Hedge::Somewhat]);
     let c = b.variable("c").expect("c");
-    assert_eq!(b.variables[c].defuzz.as_ref().and_then(|d| d.method), Some(DefuzzMethod::WeightedSum));
+    assert_eq!(
+        b.variables[c].defuzz.as_ref().and_then(|d| d.method),
+        Some(DefuzzMethod::WeightedSum)
+    );
 }

@@ -414,8 +414,11 @@ impl Builder<'_, '_> {
         }
         let lower = s.to_ascii_lowercase();
         let (neg, body) = match lower.strip_prefix('-') {
-            Some(b) => (true, b),
-            None => (false, lower.strip_prefix('+').unwrap_or(&lower)),
+            Some(b) => (true, b.trim_start()),
+            None => (
+                false,
+                lower.strip_prefix('+').unwrap_or(&lower).trim_start(),
+            ),
         };
         let v = match body {
             "nan" => Some(f64::NAN),
