@@ -795,18 +795,6 @@ impl Lower<'_> {
         }
     }
 
-    fn nonzero(&mut self, v: Value, arg: &ArgAst, what: &str) {
-        if let Some(x) = v.as_const()
-            && x == 0.0
-        {
-            self.err(
-                codes::NOT_POSITIVE,
-                format!("{what} must not be 0"),
-                arg.span(),
-            );
-        }
-    }
-
     fn jfl_shape(&mut self, name: &Ident, args: &[ArgAst]) -> Option<(Shape, f64)> {
         let kw = name.name.to_ascii_uppercase();
         let shape = match kw.as_str() {
@@ -865,7 +853,7 @@ impl Lower<'_> {
                     return None;
                 }
                 let v = self.values(args)?;
-                self.nonzero(v[0], &args[0], "the width `a`");
+                self.positive(v[0], &args[0], "the width `a` of `GBELL`");
                 Shape::Bell {
                     center: v[2],
                     width: v[0],
@@ -1055,7 +1043,7 @@ impl Lower<'_> {
                     }
                 }
                 "Bell" => {
-                    self.nonzero(cv[1], &main[1], "the width");
+                    self.positive(cv[1], &main[1], "the width");
                     Shape::Bell {
                         center: cv[0],
                         width: cv[1],
