@@ -432,3 +432,24 @@ fn a_space_after_a_sign_is_still_a_number() {
     let t = edit(&[("TRIAN 0 0 6", "TRIAN - 1 0 6")]);
     assert!(diagnostics(&t).is_empty(), "{:?}", diagnostics(&t));
 }
+
+#[test]
+fn punctuation_is_named_and_skipped_declarations_do_not_echo() {
+    let t = edit(&[("TERM lo :=", "TERM lo =")]);
+    let ds = diagnostics(&t);
+    assert_eq!(ds.len(), 1, "{ds:?}");
+    assert_eq!(ds[0].message, "expected `:=`, found `=`");
+    assert_eq!(&t[ds[0].span().range()], "=");
+    let t = edit(&[("(0 .. 10)", "(0 , 10)")]);
+    assert_eq!(diagnostics(&t)[0].message, "expected `..`, found `,`");
+    let t = edit(&[("AND : MIN", "AND := MIN")]);
+    assert_eq!(diagnostics(&t)[0].message, "expected `:`, found `:=`");
+    // The variable whose declaration is broken is not reported again where it is used.
+    let t = edit(&[("VAR_INPUT x : REAL;", "VAR_INPUT x REAL;")]);
+    let ds = diagnostics(&t);
+    assert_eq!(
+        ds.iter().map(|d| d.code).collect::<Vec<_>>(),
+        ["E0001"],
+        "{ds:?}"
+    );
+}

@@ -50,6 +50,8 @@ pub(crate) struct Block {
     pub sections: Vec<Section>,
     pub rule_blocks: Vec<RuleBlockAst>,
     pub options: Vec<OptionBlock>,
+    /// Lower-case names whose declaration was skipped as a syntax error (no "undefined" echo).
+    pub skipped_names: Vec<String>,
 }
 
 #[derive(Debug)]

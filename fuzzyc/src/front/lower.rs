@@ -27,6 +27,8 @@ struct Lower<'d> {
     /// Where each output's DEFUZZIFY header is.
     section_spans: Vec<Option<Span>>,
     method_spans: Vec<Option<Span>>,
+    /// Names whose declaration was a syntax error: no "undefined" echo for them.
+    skipped: Vec<String>,
     /// Rule blocks (by index) that say `ACCU : NONE;`.
     no_accu: Vec<usize>,
     rule_block_count: usize,
@@ -59,6 +61,7 @@ pub(crate) fn lower_block(
         range_spans: Vec::new(),
         section_spans: Vec::new(),
         method_spans: Vec::new(),
+        skipped: block.skipped_names.clone(),
         no_accu: Vec::new(),
         rule_block_count: 0,
     };
@@ -291,6 +294,9 @@ impl Lower<'_> {
     }
 
     fn undefined_var(&mut self, id: &Ident) {
+        if self.skipped.contains(&key(&id.name)) {
+            return;
+        }
         let d = Diagnostic::error(
             codes::UNDEFINED_VAR,
             format!("undefined variable `{}`", id.name),
@@ -1398,6 +1404,9 @@ impl Lower<'_> {
         if let Some(&t) = self.term_by_name[var.index()].get(&key(&id.name)) {
             self.term_used[t.index()] = true;
             return Some(t);
+        }
+        if self.skipped.contains(&key(&id.name)) {
+            return None;
         }
         let names: Vec<&str> = self.vars[var]
             .terms

@@ -99,6 +99,8 @@ struct Builder<'t, 'd> {
     fatal: bool,
     /// Current nesting of parentheses / `NOT` in a condition or formula.
     depth: usize,
+    /// Names declared by statements that were skipped (see [`Block::skipped_names`]).
+    skipped: Vec<String>,
 }
 
 /// Nesting limit for conditions and formulas: deeper trees would endanger the stack of every
@@ -106,6 +108,19 @@ struct Builder<'t, 'd> {
 const MAX_DEPTH: usize = 64;
 /// Most tokens in one condition or formula (bounds the size and depth of its tree).
 const MAX_TOKENS: usize = 4096;
+
+/// Punctuation rules: named so that "expected `:=`" can be said, skipped when reading children.
+fn is_punct(rule: Rule) -> bool {
+    matches!(
+        rule,
+        Rule::colon | Rule::becomes | Rule::comma | Rule::dotdot | Rule::lparen | Rule::rparen
+    )
+}
+
+/// The children of a pair, without punctuation.
+fn kids(pair: Pair<'_, Rule>) -> impl Iterator<Item = Pair<'_, Rule>> {
+    pair.into_inner().filter(|p| !is_punct(p.as_rule()))
+}
 
 /// The pair's span without the whitespace pest may have skipped after its last token.
 fn span_of(pair: &Pair<'_, Rule>) -> Span {
@@ -171,6 +186,12 @@ fn describe(rule: Rule) -> Option<&'static str> {
         conclusion | conclusions => "a conclusion `variable IS term`",
         hedge => "a hedge",
         semi => "`;`",
+        colon => "`:`",
+        becomes => "`:=`",
+        comma => "`,`",
+        dotdot => "`..`",
+        lparen => "`(`",
+        rparen => "`)`",
         assign => "`:=`",
         option_stmt => "an option `name := value;`",
         rule_num => "a rule number",
@@ -198,7 +219,9 @@ fn found_at(text: &str, pos: usize) -> (Span, String) {
     let Some(first) = rest.chars().next() else {
         return (Span::new(pos, pos), "end of file".to_string());
     };
-    let len = if first.is_ascii_alphanumeric() || first == '_' || first == '.' {
+    let len = if rest.starts_with(":=") || rest.starts_with("..") {
+        2
+    } else if first.is_ascii_alphanumeric() || first == '_' || first == '.' {
         rest.find(|c: char| !(c.is_ascii_alphanumeric() || c == '_' || c == '.'))
             .unwrap_or(rest.len())
     } else {
@@ -294,6 +317,7 @@ fn keyword_hint(found: &str, expected: &[&str]) -> Option<String> {
     let candidates = expected
         .iter()
         .filter_map(|e| e.strip_prefix('`').and_then(|e| e.strip_suffix('`')))
+        .filter(|k| k.chars().all(|c| c.is_ascii_alphabetic() || c == '_'))
         .chain(KEYWORDS.iter().copied());
     let mut best: Option<(usize, &str)> = None;
     for k in candidates {
@@ -341,6 +365,21 @@ impl Builder<'_, '_> {
         if matches!(strict, Rule::strict_top | Rule::strict_item) {
             self.fatal = true;
         }
+        // Remember what the skipped statement would have declared.
+        let mut words = self.text[start..pair.as_span().end()]
+            .split(|c: char| !(c.is_ascii_alphanumeric() || c == '_'))
+            .filter(|w| !w.is_empty());
+        let declared = match strict {
+            Rule::strict_var => words.next(),
+            Rule::strict_sect => match words.next() {
+                Some(w) if w.eq_ignore_ascii_case("TERM") => words.next(),
+                _ => None,
+            },
+            _ => None,
+        };
+        if let Some(name) = declared {
+            self.skipped.push(name.to_ascii_lowercase());
+        }
         self.diags.push(d);
     }
 
@@ -367,7 +406,7 @@ impl Builder<'_, '_> {
         if !self.needs_semi() {
             return;
         }
-        let has = pair.clone().into_inner().any(|p| p.as_rule() == Rule::semi);
+        let has = kids(pair.clone()).any(|p| p.as_rule() == Rule::semi);
         if !has {
             let span = span_of(pair);
             let end = Span::new(span.end as usize, span.end as usize);
@@ -385,7 +424,7 @@ impl Builder<'_, '_> {
     }
 
     fn check_end(&mut self, pair: &Pair<'_, Rule>, end: Rule, what: &str, header: Span) {
-        if !pair.clone().into_inner().any(|p| p.as_rule() == end) {
+        if !kids(pair.clone()).any(|p| p.as_rule() == end) {
             let span = span_of(pair);
             let at = Span::new(span.end as usize, span.end as usize);
             let kw = describe(end).unwrap_or("the end keyword");
@@ -457,7 +496,7 @@ impl Builder<'_, '_> {
 
     fn range(&mut self, pair: Pair<'_, Rule>) -> RangeLit {
         let span = span_of(&pair);
-        let mut inner = pair.into_inner();
+        let mut inner = kids(pair);
         let (Some(a), Some(b)) = (inner.next(), inner.next()) else {
             let n = Num { value: 0.0, span };
             return RangeLit {
@@ -480,10 +519,12 @@ impl Builder<'_, '_> {
             sections: Vec::new(),
             rule_blocks: Vec::new(),
             options: Vec::new(),
+            skipped_names: Vec::new(),
         };
+        let skipped_before = self.skipped.len();
         let mut header_end = full.start;
         let p2 = pair.clone();
-        for item in pair.into_inner() {
+        for item in kids(pair) {
             match item.as_rule() {
                 Rule::kw_function_block => header_end = span_of(&item).end,
                 Rule::ident => {
@@ -514,6 +555,7 @@ impl Builder<'_, '_> {
             "FUNCTION_BLOCK",
             block.header,
         );
+        block.skipped_names = self.skipped.split_off(skipped_before);
         block
     }
 
@@ -521,12 +563,12 @@ impl Builder<'_, '_> {
         let first = out.len();
         let p2 = pair.clone();
         let mut header = span_of(&pair);
-        for item in pair.into_inner() {
+        for item in kids(pair) {
             match item.as_rule() {
                 Rule::kw_var_input | Rule::kw_var_output => header = span_of(&item),
                 Rule::var_decl => {
                     self.check_semi(&item);
-                    let mut inner = item.into_inner();
+                    let mut inner = kids(item);
                     let name = inner.next().map(ident);
                     let _ty = inner.next();
                     let range = inner
@@ -568,7 +610,7 @@ impl Builder<'_, '_> {
 
     fn section(&mut self, pair: Pair<'_, Rule>, kind: SectionKind) -> Section {
         let p2 = pair.clone();
-        let mut inner = pair.into_inner();
+        let mut inner = kids(pair);
         let kw = inner.next().map_or(Span::default(), |p| span_of(&p));
         let var = inner.next().map_or(
             Ident {
@@ -617,7 +659,7 @@ impl Builder<'_, '_> {
             // `DEFAULT = v` without `;` is jFuzzyLogic's recoverable typo (W0009 says so).
             self.check_semi(&pair);
         }
-        let mut inner = pair.into_inner().filter(|p| p.as_rule() != Rule::semi);
+        let mut inner = kids(pair).filter(|p| p.as_rule() != Rule::semi);
         let kind = match rule {
             Rule::term_def => {
                 inner.next(); // TERM
@@ -653,18 +695,18 @@ impl Builder<'_, '_> {
     }
 
     fn shape(&mut self, pair: Pair<'_, Rule>) -> Option<ShapeAst> {
-        let inner = pair.into_inner().next()?;
+        let inner = kids(pair).next()?;
         Some(match inner.as_rule() {
             Rule::func_shape => {
-                let e = inner.into_inner().nth(1)?;
+                let e = kids(inner).nth(1)?;
                 ShapeAst::Function {
                     expr: self.expr(e)?,
                 }
             }
             Rule::points => {
                 let mut pts = Vec::new();
-                for p in inner.into_inner() {
-                    let mut xy = p.into_inner();
+                for p in kids(inner) {
+                    let mut xy = kids(p);
                     let x = self.value(xy.next()?);
                     let y = self.value(xy.next()?);
                     pts.push((x, y));
@@ -672,13 +714,13 @@ impl Builder<'_, '_> {
                 ShapeAst::Points(pts)
             }
             Rule::call_shape => {
-                let mut it = inner.into_inner();
+                let mut it = kids(inner);
                 let name = ident(it.next()?);
                 let mut args = Vec::new();
                 for a in it {
                     if a.as_rule() == Rule::point {
                         let s = span_of(&a);
-                        let mut xy = a.into_inner();
+                        let mut xy = kids(a);
                         let x = self.value(xy.next()?);
                         let y = self.value(xy.next()?);
                         args.push(ArgAst::Point(x, y, s));
@@ -785,7 +827,7 @@ impl Builder<'_, '_> {
             header: span_of(&pair),
             items: Vec::new(),
         };
-        for item in pair.into_inner() {
+        for item in kids(pair) {
             let span = span_of(&item);
             match item.as_rule() {
                 Rule::kw_ruleblock => rb.header = span,
@@ -795,7 +837,7 @@ impl Builder<'_, '_> {
                 }
                 Rule::op_stmt => {
                     self.check_semi(&item);
-                    let mut it = item.into_inner();
+                    let mut it = kids(item);
                     if let (Some(k), Some(n)) = (it.next(), it.next()) {
                         rb.items.push(RbItem::Op {
                             kind: op_kind(k),
@@ -806,7 +848,7 @@ impl Builder<'_, '_> {
                 }
                 Rule::enabled_stmt => {
                     self.check_semi(&item);
-                    if let Some(v) = item.into_inner().nth(1) {
+                    if let Some(v) = kids(item).nth(1) {
                         rb.items.push(RbItem::Enabled { value: ident(v) });
                     }
                 }
@@ -834,12 +876,12 @@ impl Builder<'_, '_> {
         let mut number = None;
         let mut cond = None;
         let mut concl = Vec::new();
-        for p in pair.into_inner() {
+        for p in kids(pair) {
             match p.as_rule() {
                 Rule::rule_num => number = Some((p.as_str().to_string(), span_of(&p))),
                 Rule::condition => cond = Some(self.condition(p)?),
                 Rule::conclusions => {
-                    for c in p.into_inner().filter(|c| c.as_rule() == Rule::conclusion) {
+                    for c in kids(p).filter(|c| c.as_rule() == Rule::conclusion) {
                         concl.push(self.conclusion(c)?);
                     }
                 }
@@ -870,7 +912,7 @@ impl Builder<'_, '_> {
     fn condition_inner(&mut self, pair: Pair<'_, Rule>) -> Option<CondAst> {
         let mut operands = Vec::new();
         let mut conns = Vec::new();
-        for p in pair.into_inner() {
+        for p in kids(pair) {
             match p.as_rule() {
                 Rule::conn => conns.push(conn_of(&p)),
                 _ => operands.push(self.cond_term(p)?),
@@ -890,15 +932,15 @@ impl Builder<'_, '_> {
                     self.too_complex(&pair, "condition");
                     return None;
                 }
-                let arg = pair.into_inner().nth(1)?;
+                let arg = kids(pair).nth(1)?;
                 self.depth += 1;
                 let inner = self.cond_term(arg);
                 self.depth -= 1;
                 Some(CondAst::Not(Box::new(inner?)))
             }
-            Rule::paren_cond => self.condition(pair.into_inner().next()?),
+            Rule::paren_cond => self.condition(kids(pair).next()?),
             Rule::is_cond => {
-                let mut it = pair.into_inner();
+                let mut it = kids(pair);
                 let var = ident(it.next()?);
                 it.next(); // IS
                 let hedges = hedges(it.next()?);
@@ -910,7 +952,7 @@ impl Builder<'_, '_> {
     }
 
     fn conclusion(&mut self, pair: Pair<'_, Rule>) -> Option<ConclAst> {
-        let mut it = pair.into_inner();
+        let mut it = kids(pair);
         let var = ident(it.next()?);
         it.next(); // IS
         let hedges = hedges(it.next()?);
@@ -933,19 +975,27 @@ impl Builder<'_, '_> {
         let mut weight = None;
         let mut columns = Vec::new();
         let mut rows = Vec::new();
-        for p in pair.into_inner() {
+        for p in kids(pair) {
             match p.as_rule() {
                 Rule::ident => idents.push(ident(p)),
                 Rule::conn => conn = conn_of(&p),
                 Rule::number | Rule::bad_number => weight = Some(self.num(p)),
-                Rule::rt_header => columns = p.into_inner().map(ident).collect(),
+                Rule::rt_header => {
+                    columns = kids(p)
+                        .filter(|c| c.as_rule() == Rule::ident)
+                        .map(ident)
+                        .collect();
+                }
                 Rule::rt_row => {
                     let rs = span_of(&p);
-                    let mut it = p.into_inner();
+                    let mut it = kids(p);
                     let term = ident(it.next()?);
                     rows.push(TableRow {
                         term,
-                        cells: it.map(ident).collect(),
+                        cells: it
+                            .filter(|c| c.as_rule() == Rule::ident)
+                            .map(ident)
+                            .collect(),
                         span: rs,
                     });
                 }
@@ -969,13 +1019,13 @@ impl Builder<'_, '_> {
         let p2 = pair.clone();
         let mut header = span_of(&pair);
         let mut items = Vec::new();
-        for p in pair.into_inner() {
+        for p in kids(pair) {
             match p.as_rule() {
                 Rule::kw_option => header = span_of(&p),
                 Rule::option_stmt => {
                     self.check_semi(&p);
                     let span = span_of(&p);
-                    let mut it = p.into_inner();
+                    let mut it = kids(p);
                     if let (Some(n), Some(v)) = (it.next(), it.next()) {
                         let name = ident(n);
                         let value = self.value(v);
@@ -1003,12 +1053,13 @@ pub(crate) fn parse_file(
         diags,
         fatal: false,
         depth: 0,
+        skipped: Vec::new(),
     };
     let file = match FclParser::parse(Rule::file, text) {
         Ok(pairs) => {
             let mut file = File::default();
             for pair in pairs.filter(|p| p.as_rule() == Rule::file) {
-                for item in pair.into_inner() {
+                for item in kids(pair) {
                     match item.as_rule() {
                         Rule::function_block => file.blocks.push(b.block(item)),
                         Rule::bad_top => b.bad(&item, Rule::strict_top),
@@ -1029,7 +1080,7 @@ pub(crate) fn parse_file(
 }
 
 fn op_kind(pair: Pair<'_, Rule>) -> OpKind {
-    let kw = pair.into_inner().next().map(|p| p.as_rule());
+    let kw = kids(pair).next().map(|p| p.as_rule());
     match kw {
         Some(Rule::kw_and) => OpKind::And,
         Some(Rule::kw_or) => OpKind::Or,
@@ -1047,7 +1098,7 @@ fn conn_of(pair: &Pair<'_, Rule>) -> Conn {
 }
 
 fn hedges(pair: Pair<'_, Rule>) -> Vec<(Hedge, Span)> {
-    pair.into_inner()
+    kids(pair)
         .filter_map(|h| {
             let hedge = match h.as_str().to_ascii_lowercase().as_str() {
                 "not" => Hedge::Not,
