@@ -1474,13 +1474,13 @@ impl Lower<'_> {
                 if !ok {
                     return None;
                 }
-                Some(self.combine(lowered, conns))
+                self.combine(lowered, conns)
             }
         }
     }
 
     /// Applies the dialect's precedence to `a op b op c …`.
-    fn combine(&self, ops: Vec<Antecedent>, conns: &[Conn]) -> Antecedent {
+    fn combine(&self, ops: Vec<Antecedent>, conns: &[Conn]) -> Option<Antecedent> {
         let join = |conn: Conn, lhs: Antecedent, rhs: Antecedent| match conn {
             Conn::And => Antecedent::And {
                 lhs: Box::new(lhs),
@@ -1492,13 +1492,12 @@ impl Lower<'_> {
             },
         };
         let mut it = ops.into_iter();
-        let Some(first) = it.next() else {
-            unreachable!("a chain has at least one operand")
-        };
+        let first = it.next()?;
         if self.dialect == Dialect::Jfuzzylogic {
-            return it
-                .zip(conns)
-                .fold(first, |acc, (rhs, &conn)| join(conn, acc, rhs));
+            return Some(
+                it.zip(conns)
+                    .fold(first, |acc, (rhs, &conn)| join(conn, acc, rhs)),
+            );
         }
         // AND binds tighter: fold AND runs, then join the runs with OR, left to right.
         let mut groups: Vec<Antecedent> = Vec::new();
@@ -1511,10 +1510,8 @@ impl Lower<'_> {
         }
         groups.push(cur);
         let mut g = groups.into_iter();
-        let head = g
-            .next()
-            .unwrap_or_else(|| unreachable!("one group at least"));
-        g.fold(head, |acc, rhs| join(Conn::Or, acc, rhs))
+        let head = g.next()?;
+        Some(g.fold(head, |acc, rhs| join(Conn::Or, acc, rhs)))
     }
 
     fn output_var(&mut self, id: &Ident) -> Option<Handle<Variable>> {

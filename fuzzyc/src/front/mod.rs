@@ -4,6 +4,15 @@
 //! dialect detection → one pest grammar (`fcl.pest`) with per-statement recovery → syntax tree
 //! → lowering into the IR with every check. [`compile`] runs it all.
 //!
+//! Spans are byte offsets into [`SourceFile::text`]: a caller that builds the text from other
+//! material (the `fuzzy!` macro rebuilds it from Rust tokens) maps them back with its own span
+//! map. A space after a number's sign is accepted (`- 1`) for that reason.
+//!
+//! Errors stop nothing: a statement that does not parse is skipped up to its `;` or the next
+//! statement keyword and explained by re-parsing it strictly, so every problem of the file is
+//! reported at once. Names declared by a skipped statement are not reported again as undefined.
+//! Warnings are dropped once the file has syntax errors (they would mostly be echoes).
+//!
 //! # Dialect differences handled here
 //!
 //! * Keywords are case-insensitive in every dialect; identifiers compare case-insensitively.
