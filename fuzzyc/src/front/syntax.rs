@@ -355,7 +355,14 @@ impl Builder<'_, '_> {
     /// Explains a skipped `bad_*` node by re-parsing it with the strict rule.
     fn bad(&mut self, pair: &Pair<'_, Rule>, strict: Rule) {
         let start = pair.as_span().start();
-        let d = match FclParser::parse(strict, &self.text[start..]) {
+        // The strict parse fails inside the skipped text or at the token after it; giving it
+        // only a little more than that keeps pest's error construction (which scans to the end
+        // of its input) from making many errors quadratic.
+        let mut limit = (pair.as_span().end() + 256).min(self.text.len());
+        while !self.text.is_char_boundary(limit) {
+            limit += 1;
+        }
+        let d = match FclParser::parse(strict, &self.text[start..limit]) {
             Err(e) => pest_error(self.text, start, &e),
             Ok(_) => {
                 let (span, found) = found_at(self.text, start);
