@@ -25,12 +25,19 @@ fn fcl_files(dir: &Path, out: &mut Vec<PathBuf>) {
     }
 }
 
-/// (path relative to the corpus root, code it must produce, whether that code is an error)
+/// (path relative to the corpus root, code it must produce, whether that code is an error).
+/// `jfuzzylogic/fcl/s2.fcl` (UTF-8 BOM) is not listed: it must read clean.
 const DEFECTIVE: &[(&str, &str, bool)] = &[
+    // `DEFAULT = 0` without `:=` or `;`: jFuzzyLogic recovers, so do we (read as `:= 0;`).
     ("jfuzzylogic/tests/junit_functions.fcl", "W0009", false),
+    // `RULEBLOCK` without a name: jFuzzyLogic recovers.
     ("jfuzzylogic/fcl/cinthia.fcl", "W0008", false),
+    // Singleton output terms with no METHOD, so COG: jFuzzyLogic refuses ("neither both
+    // discrete nor both continuous").
     ("jfuzzylogic/tests/junit1.fcl", "E0304", true),
+    // The same two blocks as junit1 (jFuzzyLogic stops earlier, at the second block).
     ("jfuzzylogic/tests/junit2.fcl", "E0304", true),
+    // Nine output terms all called `out1mf`.
     (
         "fuzzylite/cpp/examples/takagi-sugeno/matlab/juggler.fcl",
         "E0104",
