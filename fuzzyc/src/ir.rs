@@ -675,7 +675,7 @@ pub enum Shape {
         #[serde(serialize_with = "serialize_f64")]
         value: f64,
     },
-    /// Takagi-Sugeno linear output: Σ coefficients[i]·input_i + constant, over the block's
+    /// Takagi-Sugeno linear output: Σ `coefficients[i]·input_i` + constant, over the block's
     /// input variables in declaration order.
     Linear {
         /// One per input variable.
