@@ -27,6 +27,11 @@ struct Lower<'d> {
     /// Where each output's DEFUZZIFY header is.
     section_spans: Vec<Option<Span>>,
     method_spans: Vec<Option<Span>>,
+    /// Names whose declaration was a syntax error: no "undefined" echo for them.
+    skipped: Vec<String>,
+    /// Rule blocks (by index) that say `ACCU : NONE;`.
+    no_accu: Vec<usize>,
+    rule_block_count: usize,
 }
 
 fn key(s: &str) -> String {
@@ -56,6 +61,9 @@ pub(crate) fn lower_block(
         range_spans: Vec::new(),
         section_spans: Vec::new(),
         method_spans: Vec::new(),
+        skipped: block.skipped_names.clone(),
+        no_accu: Vec::new(),
+        rule_block_count: 0,
     };
     l.declare(block);
     l.sections(block);
@@ -149,7 +157,7 @@ fn method(name: &str) -> Option<DefuzzMethod> {
         "LM" | "SMALLESTOFMAXIMUM" => DefuzzMethod::Lm,
         "RM" | "LARGESTOFMAXIMUM" => DefuzzMethod::Rm,
         "MM" | "MEANOFMAXIMUM" => DefuzzMethod::Mm,
-        "WS" | "WEIGHTEDSUM" => DefuzzMethod::WeightedSum,
+        "WS" | "COGSS" | "WEIGHTEDSUM" => DefuzzMethod::WeightedSum,
         _ => return None,
     })
 }
@@ -233,7 +241,7 @@ impl Lower<'_> {
                     continue;
                 }
                 first_span.insert(k.clone(), d.name.span);
-                let range = d.range.and_then(|r| self.range(r));
+                let range = d.range.and_then(|r| self.range(r, kind == VarKind::Output));
                 let h = self.vars.push(Variable {
                     name: d.name.name.clone(),
                     kind,
@@ -259,9 +267,11 @@ impl Lower<'_> {
         }
     }
 
-    fn range(&mut self, r: RangeLit) -> Option<Range> {
+    /// A degenerate `(v .. v)` is kept for outputs (fuzzylite writes `(0 .. 0)` for
+    /// Takagi-Sugeno outputs); [`Self::check_method`] rejects it for integral methods.
+    fn range(&mut self, r: RangeLit, output: bool) -> Option<Range> {
         let (min, max) = (r.min.value, r.max.value);
-        let degenerate_ok = self.dialect == Dialect::Fuzzylite && min == max;
+        let degenerate_ok = output && min == max;
         if min.is_nan() || max.is_nan() || (min >= max && !degenerate_ok) {
             self.err(
                 codes::BAD_RANGE,
@@ -284,6 +294,9 @@ impl Lower<'_> {
     }
 
     fn undefined_var(&mut self, id: &Ident) {
+        if self.skipped.contains(&key(&id.name)) {
+            return;
+        }
         let d = Diagnostic::error(
             codes::UNDEFINED_VAR,
             format!("undefined variable `{}`", id.name),
@@ -400,7 +413,7 @@ impl Lower<'_> {
             match &st.kind {
                 StmtKind::Term(t) => self.term(t, var, st.span),
                 StmtKind::Range(r) => {
-                    let r2 = self.range(*r);
+                    let r2 = self.range(*r, is_out);
                     if let Some(r2) = r2 {
                         self.vars.get_mut(var).range = Some(r2);
                         self.range_spans[var.index()] = Some(r.span);
@@ -523,7 +536,9 @@ impl Lower<'_> {
     fn unknown_operator(&mut self, what: &str, id: &Ident) {
         let known = match what {
             "AND" | "ACT" => "MIN, PROD, BDIF, DMIN, NIPMIN, HAMACHER, EPROD",
-            _ => "MAX, ASUM, BSUM, NSUM, DMAX, NIPMAX, EINSTEIN, HSUM, PROBOR, SUM",
+            _ => {
+                "MAX, ASUM, BSUM, NSUM, DMAX, NIPMAX, EINSTEIN, HSUM, PROBOR, SUM (ACCU also NONE)"
+            }
         };
         let d = Diagnostic::error(
             codes::UNKNOWN_OPERATOR,
@@ -786,18 +801,6 @@ impl Lower<'_> {
         }
     }
 
-    fn nonzero(&mut self, v: Value, arg: &ArgAst, what: &str) {
-        if let Some(x) = v.as_const()
-            && x == 0.0
-        {
-            self.err(
-                codes::NOT_POSITIVE,
-                format!("{what} must not be 0"),
-                arg.span(),
-            );
-        }
-    }
-
     fn jfl_shape(&mut self, name: &Ident, args: &[ArgAst]) -> Option<(Shape, f64)> {
         let kw = name.name.to_ascii_uppercase();
         let shape = match kw.as_str() {
@@ -856,7 +859,7 @@ impl Lower<'_> {
                     return None;
                 }
                 let v = self.values(args)?;
-                self.nonzero(v[0], &args[0], "the width `a`");
+                self.positive(v[0], &args[0], "the width `a` of `GBELL`");
                 Shape::Bell {
                     center: v[2],
                     width: v[0],
@@ -1046,7 +1049,7 @@ impl Lower<'_> {
                     }
                 }
                 "Bell" => {
-                    self.nonzero(cv[1], &main[1], "the width");
+                    self.positive(cv[1], &main[1], "the width");
                     Shape::Bell {
                         center: cv[0],
                         width: cv[1],
@@ -1300,6 +1303,7 @@ impl Lower<'_> {
         let mut set: HashMap<&'static str, Span> = HashMap::new();
         let mut spans = Vec::new();
         let mut numbers: HashMap<u32, Span> = HashMap::new();
+        let mut explicit_no_accu = false;
         for item in &rb.items {
             match item {
                 RbItem::Op { kind, name, span } => {
@@ -1326,6 +1330,10 @@ impl Lower<'_> {
                             Some(t) => out.act = Some(t),
                             None => self.unknown_operator(what, name),
                         },
+                        OpKind::Accu if name.name.eq_ignore_ascii_case("NONE") => {
+                            // Written by `fuzzyc fmt` for "no ACCU given" (the profile decides).
+                            explicit_no_accu = true;
+                        }
                         OpKind::Or | OpKind::Accu => match snorm(&name.name) {
                             Some(s) if *kind == OpKind::Or => out.or = Some(s),
                             Some(s) => out.accu = Some(s),
@@ -1380,6 +1388,10 @@ impl Lower<'_> {
                 self.table(t, &mut out.rules, &mut spans);
             }
         }
+        if explicit_no_accu {
+            self.no_accu.push(self.rule_block_count);
+        }
+        self.rule_block_count += 1;
         match (out.and, out.or) {
             (Some(a), None) => out.or = Some(dual_of_t(a)),
             (None, Some(o)) => out.and = dual_of_s(o),
@@ -1392,6 +1404,9 @@ impl Lower<'_> {
         if let Some(&t) = self.term_by_name[var.index()].get(&key(&id.name)) {
             self.term_used[t.index()] = true;
             return Some(t);
+        }
+        if self.skipped.contains(&key(&id.name)) {
+            return None;
         }
         let names: Vec<&str> = self.vars[var]
             .terms
@@ -1459,13 +1474,13 @@ impl Lower<'_> {
                 if !ok {
                     return None;
                 }
-                Some(self.combine(lowered, conns))
+                self.combine(lowered, conns)
             }
         }
     }
 
     /// Applies the dialect's precedence to `a op b op c …`.
-    fn combine(&self, ops: Vec<Antecedent>, conns: &[Conn]) -> Antecedent {
+    fn combine(&self, ops: Vec<Antecedent>, conns: &[Conn]) -> Option<Antecedent> {
         let join = |conn: Conn, lhs: Antecedent, rhs: Antecedent| match conn {
             Conn::And => Antecedent::And {
                 lhs: Box::new(lhs),
@@ -1477,13 +1492,12 @@ impl Lower<'_> {
             },
         };
         let mut it = ops.into_iter();
-        let Some(first) = it.next() else {
-            unreachable!("a chain has at least one operand")
-        };
+        let first = it.next()?;
         if self.dialect == Dialect::Jfuzzylogic {
-            return it
-                .zip(conns)
-                .fold(first, |acc, (rhs, &conn)| join(conn, acc, rhs));
+            return Some(
+                it.zip(conns)
+                    .fold(first, |acc, (rhs, &conn)| join(conn, acc, rhs)),
+            );
         }
         // AND binds tighter: fold AND runs, then join the runs with OR, left to right.
         let mut groups: Vec<Antecedent> = Vec::new();
@@ -1496,10 +1510,8 @@ impl Lower<'_> {
         }
         groups.push(cur);
         let mut g = groups.into_iter();
-        let head = g
-            .next()
-            .unwrap_or_else(|| unreachable!("one group at least"));
-        g.fold(head, |acc, rhs| join(Conn::Or, acc, rhs))
+        let head = g.next()?;
+        Some(g.fold(head, |acc, rhs| join(Conn::Or, acc, rhs)))
     }
 
     fn output_var(&mut self, id: &Ident) -> Option<Handle<Variable>> {
@@ -1541,21 +1553,24 @@ impl Lower<'_> {
         let antecedent = self.cond(&r.cond);
         let mut consequents = Vec::with_capacity(r.concl.len());
         let mut ok = antecedent.is_some();
-        // fuzzylite: a `with` after the last conclusion weighs the whole rule.
-        let rule_weight = (self.dialect == Dialect::Fuzzylite
-            && r.concl.len() > 1
-            && r.concl[..r.concl.len() - 1]
-                .iter()
-                .all(|c| c.weight.is_none()))
-        .then(|| r.concl.last().and_then(|c| c.weight))
-        .flatten();
-        for cc in &r.concl {
+        // A `WITH` after the last conclusion weighs the whole rule (IEC 61131-7, jFuzzyLogic and
+        // fuzzylite all put it there): it applies to every conclusion without its own.
+        let rule_weight = r.concl.last().and_then(|c| c.weight);
+        let n_concl = r.concl.len();
+        for (i, cc) in r.concl.iter().enumerate() {
             let var = self.output_var(&cc.var);
             let term = match var {
                 Some(v) => self.find_term(v, &cc.term),
                 None => None,
             };
-            let weight = self.weight(cc.weight.or(rule_weight));
+            let weight = match (cc.weight, rule_weight) {
+                (Some(_), _) => self.weight(cc.weight),
+                // Checked (and reported) once, at the last conclusion.
+                (None, Some(w)) if i + 1 < n_concl => {
+                    (0.0..=1.0).contains(&w.value).then_some(w.value)
+                }
+                _ => Some(1.0),
+            };
             match (var, term, weight) {
                 (Some(var), Some(term), Some(weight)) => {
                     self.assigned[var.index()] = true;
@@ -1789,8 +1804,8 @@ impl Lower<'_> {
             }
         }
         if self.dialect == Dialect::Iec {
-            for ((_, rb), ast) in rbs.iter().zip(&block.rule_blocks) {
-                if rb.accu.is_some() || rb.rules.is_empty() {
+            for (i, ((_, rb), ast)) in rbs.iter().zip(&block.rule_blocks).enumerate() {
+                if rb.accu.is_some() || rb.rules.is_empty() || self.no_accu.contains(&i) {
                     continue;
                 }
                 let needs = rb.rules.iter().flat_map(|r| &r.consequents).any(|c| {
@@ -1828,6 +1843,20 @@ impl Lower<'_> {
             None => return,
         };
         // Monotonic terms are fine too: fuzzylite's weighted average reads them as Tsukamoto.
+        if method.is_integral()
+            && let Some(r) = self.vars[v].range
+            && r.min == r.max
+        {
+            let span = self.range_spans[v.index()].unwrap_or(at);
+            let diag = Diagnostic::error(
+                codes::BAD_RANGE,
+                format!("`RANGE` of `{name}` is a single point, but its method samples the range"),
+                span,
+            )
+            .with_secondary(mspan, "integral method here")
+            .with_help("give the output a RANGE with min < max");
+            self.diags.push(diag);
+        }
         let continuous = |s: &Shape| {
             !is_discrete(s)
                 && !matches!(
