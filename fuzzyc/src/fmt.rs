@@ -388,6 +388,12 @@ fn func_name(func: Func) -> &'static str {
         Func::Fmod => "fmod",
         Func::Min => "min",
         Func::Max => "max",
+        Func::Eq => "eq",
+        Func::Neq => "neq",
+        Func::Lt => "lt",
+        Func::Le => "le",
+        Func::Gt => "gt",
+        Func::Ge => "ge",
     }
 }
 

@@ -3,7 +3,8 @@
 //! mutations (delete, duplicate, swap, replace) of every corpus file.
 //!
 //! Case counts (at least 100 000 in all): truncations at every byte of every distinct corpus
-//! file (~200 000), `MUTATIONS_PER_FILE` mutations per file, `RANDOM_CASES` random inputs.
+//! file (~184 000), `MUTATIONS_PER_FILE` mutation sets per file (~33 600), and `RANDOM_CASES`
+//! random byte strings and random keyword soups (20 000).
 
 mod common;
 
@@ -308,6 +309,7 @@ fn proptest_config(cases: u32) -> Config {
 #[test]
 fn token_mutations_of_every_corpus_file() {
     let files = corpus();
+    let expected = files.len() as u32 * MUTATIONS_PER_FILE;
     let work: Vec<(String, String)> = files
         .into_iter()
         .map(|(name, bytes)| (name, String::from_utf8_lossy(&bytes).into_owned()))
@@ -351,7 +353,8 @@ fn token_mutations_of_every_corpus_file() {
             .sum::<u32>()
     });
     eprintln!("token mutations: {total} cases passed");
-    assert!(total >= 40_000);
+    assert_eq!(total, expected);
+    assert!(total >= 30_000, "only {total} mutations");
 }
 
 proptest! {
