@@ -120,8 +120,8 @@ pub struct SourceFile {
 // Decoding
 // ---------------------------------------------------------------------------------------------
 
-/// Code of the error for a file that is not UTF-8.
-pub const E_INVALID_UTF8: &str = "E0900";
+/// Code of the error for a file that is not UTF-8 (the same as `front::codes::INVALID_UTF8`).
+pub const E_INVALID_UTF8: &str = "E0003";
 /// Code of the error for a file that contains NUL bytes (a binary file).
 pub const E_BINARY: &str = "E0901";
 

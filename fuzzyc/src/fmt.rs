@@ -548,8 +548,10 @@ fn consequent_text(block: &FunctionBlock, c: &Consequent) -> String {
     )
 }
 
-/// Binding strength in the iec dialect: OR < AND < atoms. `AND`/`OR` chains associate to the
-/// left, so a right operand of the same operator needs parentheses.
+/// Writes a condition so that it reads back the same under both precedence rules in use: iec
+/// (`AND` binds tighter) and jFuzzyLogic (equal, left to right) — a plain IEC file is detected
+/// as jFuzzyLogic. So `AND` and `OR` are never mixed without parentheses; chains of one operator
+/// associate to the left, and a right operand of the same operator is parenthesised.
 fn antecedent_text(block: &FunctionBlock, a: &Antecedent, min_prec: u8) -> String {
     let (text, prec) = match a {
         Antecedent::Is { var, term, hedges } => (
@@ -569,14 +571,13 @@ fn antecedent_text(block: &FunctionBlock, a: &Antecedent, min_prec: u8) -> Strin
             ),
             2,
         ),
-        Antecedent::Or { lhs, rhs } => (
-            format!(
-                "{} OR {}",
-                antecedent_text(block, lhs, 1),
-                antecedent_text(block, rhs, 2)
-            ),
-            1,
-        ),
+        Antecedent::Or { lhs, rhs } => {
+            let side = |a: &Antecedent, min: u8| match a {
+                Antecedent::And { .. } => format!("({})", antecedent_text(block, a, 0)),
+                _ => antecedent_text(block, a, min),
+            };
+            (format!("{} OR {}", side(lhs, 1), side(rhs, 2)), 1)
+        }
     };
     if prec < min_prec {
         format!("({text})")
@@ -939,7 +940,7 @@ RULEBLOCK rb
     OR : MAX;
     ACT : MIN;
     ACCU : MAX;
-    RULE 1 : IF e IS N AND de IS very N OR e IS P THEN u IS N;
+    RULE 1 : IF (e IS N AND de IS very N) OR e IS P THEN u IS N;
     RULE 2 : IF e IS NOT somewhat N AND (de IS N OR de IS Z) THEN u IS Z, u IS P WITH 0.5;
     RULE 3 : IF NOT (e IS Z AND (de IS Z AND de IS P)) THEN u IS Z WITH 0.25, u IS P;
 END_RULEBLOCK
@@ -951,6 +952,35 @@ END_OPTION
 END_FUNCTION_BLOCK
 ";
         assert_eq!(out, expected, "\n{out}");
+    }
+
+    #[test]
+    fn and_and_or_are_never_mixed_without_parentheses() {
+        let rules = vec![
+            rule(
+                Some(1),
+                or(is(0, 0, vec![]), and(is(1, 3, vec![]), is(1, 4, vec![]))),
+                vec![then(2, 6, 1.0)],
+            ),
+            rule(
+                Some(2),
+                or(or(is(0, 0, vec![]), is(0, 1, vec![])), is(0, 2, vec![])),
+                vec![then(2, 6, 1.0)],
+            ),
+            rule(
+                Some(3),
+                and(is(0, 0, vec![]), and(is(0, 1, vec![]), is(0, 2, vec![]))),
+                vec![then(2, 6, 1.0)],
+            ),
+        ];
+        let out = to_iec(&module(rules, vec![]));
+        for line in [
+            "RULE 1 : IF e IS N OR (de IS N AND de IS Z) THEN u IS N;",
+            "RULE 2 : IF e IS N OR e IS Z OR e IS P THEN u IS N;",
+            "RULE 3 : IF e IS N AND (e IS Z AND e IS P) THEN u IS N;",
+        ] {
+            assert!(out.contains(line), "missing {line:?} in\n{out}");
+        }
     }
 
     #[test]

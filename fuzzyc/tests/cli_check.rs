@@ -209,7 +209,7 @@ fn invalid_utf8_is_located() {
     assert_eq!(code(&out), 1);
     let err = scrub(&stderr(&out), dir.0.path());
     assert!(
-        err.contains("error[E0900]: file is not valid UTF-8"),
+        err.contains("error[E0003]: file is not valid UTF-8"),
         "{err}"
     );
     assert!(err.contains("--> <dir>/latin1.fcl:13:10"), "{err}");

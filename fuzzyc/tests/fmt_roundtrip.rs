@@ -100,6 +100,19 @@ fn round_trip(name: &str, bytes: &[u8]) -> Outcome {
             .unwrap_or_else(|| "IR lengths differ".to_owned());
         return Outcome::Pending(format!("IR differs after fmt: {first}\n{formatted}"));
     }
+    // Read without forcing the dialect, as a user's `fuzzyc check` would: the same IR.
+    match front::compile(&source, &FrontOptions::default()) {
+        Ok(detected) if comparable(&detected.module) == b => {}
+        Ok(detected) => {
+            return Outcome::Pending(format!(
+                "IR differs when fmt output is read as {:?} (detected)",
+                detected.module.dialect
+            ));
+        }
+        Err(_) => {
+            return Outcome::Pending("fmt output does not compile when detected".to_owned());
+        }
+    }
     let twice = fuzzyc::fmt::to_iec(&again);
     if twice != formatted {
         return Outcome::Pending("fmt is not idempotent".to_owned());
