@@ -321,7 +321,7 @@ fn shape_text(block: &FunctionBlock, term: &Term) -> String {
             };
             Some(format!("COSINE {half} {}", v(center)))
         }
-        Shape::Function { expr } => Some(format!("Function {}", expr_text(block, expr))),
+        Shape::Function { expr } => Some(format!("FUNCTION {}", expr_text(block, expr))),
         _ => None,
     };
     if term.height != 1.0
@@ -509,25 +509,21 @@ fn rule_text(block: &FunctionBlock, rule: &Rule) -> String {
         "IF {} THEN ",
         antecedent_text(block, &rule.antecedent, 0)
     );
-    let weights_equal = rule
-        .consequents
-        .windows(2)
-        .all(|w| w[0].weight.to_bits() == w[1].weight.to_bits());
+    // `WITH` after each conclusion, as soon as one weight is not 1: readers differ on whether a
+    // final `WITH` weighs the whole rule or only its last conclusion, so never rely on either.
+    let weighted = rule.consequents.iter().any(|c| c.weight != 1.0);
     let parts: Vec<String> = rule
         .consequents
         .iter()
         .map(|c| {
             let mut part = consequent_text(block, c);
-            if !weights_equal && c.weight != 1.0 {
+            if weighted {
                 let _ = write!(part, " WITH {}", number(c.weight));
             }
             part
         })
         .collect();
     text.push_str(&parts.join(", "));
-    if weights_equal && let Some(c) = rule.consequents.first().filter(|c| c.weight != 1.0) {
-        let _ = write!(text, " WITH {}", number(c.weight));
-    }
     text
 }
 
@@ -941,8 +937,8 @@ RULEBLOCK rb
     ACT : MIN;
     ACCU : MAX;
     RULE 1 : IF (e IS N AND de IS very N) OR e IS P THEN u IS N;
-    RULE 2 : IF e IS NOT somewhat N AND (de IS N OR de IS Z) THEN u IS Z, u IS P WITH 0.5;
-    RULE 3 : IF NOT (e IS Z AND (de IS Z AND de IS P)) THEN u IS Z WITH 0.25, u IS P;
+    RULE 2 : IF e IS NOT somewhat N AND (de IS N OR de IS Z) THEN u IS Z WITH 0.5, u IS P WITH 0.5;
+    RULE 3 : IF NOT (e IS Z AND (de IS Z AND de IS P)) THEN u IS Z WITH 0.25, u IS P WITH 1;
 END_RULEBLOCK
 
 OPTION
