@@ -470,11 +470,14 @@ fn write_rule_block(out: &mut String, block: &FunctionBlock, rb: &RuleBlock) {
         Some(accu) => {
             let _ = writeln!(out, "{INDENT}ACCU : {};", snorm_name(accu));
         }
-        // Nothing to accumulate with, here or in a DEFUZZIFY (Takagi-Sugeno files of fuzzylite,
-        // jFuzzyLogic files relying on its default): say so, since iec requires an `ACCU`.
-        None if block
-            .outputs()
-            .all(|(_, v)| v.defuzz.as_ref().is_none_or(|d| d.accu.is_none())) =>
+        // An output of this block has no ACCU here or in its DEFUZZIFY (Takagi-Sugeno files of
+        // fuzzylite, jFuzzyLogic files relying on its default): say so, as iec wants an `ACCU`.
+        None if rb.rules.iter().flat_map(|r| &r.consequents).any(|c| {
+            block.variables[c.var]
+                .defuzz
+                .as_ref()
+                .is_none_or(|d| d.accu.is_none())
+        }) || rb.rules.is_empty() =>
         {
             let _ = writeln!(out, "{INDENT}ACCU : NONE;");
         }

@@ -17,36 +17,9 @@ const NOT_COMPILING: &[&str] = &[
     "jfuzzylogic/tests/junit2.fcl",
 ];
 
-/// Files whose round trip is pending a decision or grammar addition requested in
-/// `NOTES-diagfmt-to-front.md` (items 11 and 12), with the reason.
+/// Files whose round trip is pending a decision requested in `NOTES-diagfmt-to-front.md`
+/// (item 12), with the reason.
 const PENDING: &[&str] = &[
-    // No ACCU anywhere (IR `accu: None`), which iec rejects (E0305); the writer emits
-    // `ACCU : NONE;`, which the iec dialect does not accept yet.
-    "fuzzylite/cpp/examples/hybrid/tipper.fcl",
-    "fuzzylite/cpp/examples/takagi-sugeno/SimpleDimmer.fcl",
-    "fuzzylite/cpp/examples/takagi-sugeno/approximation.fcl",
-    "fuzzylite/cpp/examples/takagi-sugeno/matlab/fpeaks.fcl",
-    "fuzzylite/cpp/examples/takagi-sugeno/matlab/invkine1.fcl",
-    "fuzzylite/cpp/examples/takagi-sugeno/matlab/invkine2.fcl",
-    "fuzzylite/cpp/examples/takagi-sugeno/matlab/membrn1.fcl",
-    "fuzzylite/cpp/examples/takagi-sugeno/matlab/membrn2.fcl",
-    "fuzzylite/cpp/examples/takagi-sugeno/matlab/slbb.fcl",
-    "fuzzylite/cpp/examples/takagi-sugeno/matlab/slcp.fcl",
-    "fuzzylite/cpp/examples/takagi-sugeno/matlab/slcp1.fcl",
-    "fuzzylite/cpp/examples/takagi-sugeno/matlab/slcpp1.fcl",
-    "fuzzylite/cpp/examples/takagi-sugeno/matlab/sltbu_fl.fcl",
-    "fuzzylite/cpp/examples/takagi-sugeno/matlab/sugeno1.fcl",
-    "fuzzylite/cpp/examples/takagi-sugeno/matlab/tanksg.fcl",
-    "fuzzylite/cpp/examples/takagi-sugeno/matlab/tippersg.fcl",
-    "fuzzylite/cpp/examples/takagi-sugeno/octave/cubic_approximator.fcl",
-    "fuzzylite/cpp/examples/takagi-sugeno/octave/heart_disease_risk.fcl",
-    "fuzzylite/cpp/examples/takagi-sugeno/octave/linear_tip_calculator.fcl",
-    "fuzzylite/cpp/examples/takagi-sugeno/octave/sugeno_tip_calculator.fcl",
-    "fuzzylite/cpp/examples/tsukamoto/tsukamoto.fcl",
-    "fuzzylite/derived/terms/constant.fcl",
-    "fuzzylite/derived/terms/linear.fcl",
-    "jfuzzylogic/fcl/cinthia.fcl",
-    "jfuzzylogic/tests/junit_functions.fcl",
     // `RULE 12` twice: jFuzzyLogic accepts it, iec rejects it (E0105); renumbering would
     // change the IR.
     "jfuzzylogic/fcl/qualify.fcl",
