@@ -354,3 +354,53 @@ fn fmt_missing_file_and_unwritable_output() {
     assert_eq!(code(&out), 1);
     assert!(stderr(&out).contains("cannot write"), "{}", stderr(&out));
 }
+
+#[test]
+fn warnings_alone_exit_0() {
+    let dir = Dir::new();
+    // `lavish` is never used by a rule: a warning, not an error.
+    let text = TIPPER.replace(
+        "    TERM generous := TRIAN 10 15 20;\n",
+        "    TERM generous := TRIAN 10 15 20;\n    TERM lavish := TRIAN 15 20 20;\n",
+    );
+    let out = fuzzyc(&[&"check", &dir.file("warn.fcl", text)]);
+    assert_eq!(code(&out), 0, "{}", stderr(&out));
+    let err = stderr(&out);
+    assert!(err.contains("warning[W0002]"), "{err}");
+    assert!(err.contains("1 warning emitted"), "{err}");
+    assert!(!err.contains("error"), "{err}");
+}
+
+#[test]
+fn stdin_is_read_with_a_dash() {
+    use std::io::Write;
+    let mut child = Command::new(env!("CARGO_BIN_EXE_fuzzyc"))
+        .args(["check", "--format", "json", "-"])
+        .stdin(std::process::Stdio::piped())
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("spawn fuzzyc");
+    child
+        .stdin
+        .take()
+        .expect("stdin")
+        .write_all(BROKEN.as_bytes())
+        .expect("write stdin");
+    let out = child.wait_with_output().expect("fuzzyc output");
+    assert_eq!(code(&out), 1);
+    let first: serde_json::Value =
+        serde_json::from_str(stdout(&out).lines().next().expect("a diagnostic")).unwrap();
+    assert_eq!(first["file"], "<stdin>");
+}
+
+#[test]
+fn fmt_check_sees_a_bom() {
+    let dir = Dir::new();
+    let formatted = stdout(&fuzzyc(&[&"fmt", &dir.file("t.fcl", TIPPER)]));
+    let mut bytes = b"\xEF\xBB\xBF".to_vec();
+    bytes.extend_from_slice(formatted.as_bytes());
+    let out = fuzzyc(&[&"fmt", &"--check", &dir.file("bom.fcl", bytes)]);
+    assert_eq!(code(&out), 1);
+    assert!(stderr(&out).contains("UTF-8 BOM"), "{}", stderr(&out));
+}
