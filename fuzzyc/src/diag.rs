@@ -301,19 +301,35 @@ pub fn render_text(
         chars: term::Chars::ascii(),
         ..term::Config::default()
     };
-    let mut buffer = if options.color {
-        termcolor::Buffer::ansi()
-    } else {
-        termcolor::Buffer::no_color()
-    };
     let styles = term::Styles::default();
+    let mut out = String::new();
     for diagnostic in diagnostics {
-        let cs_diag = to_codespan(diagnostic, source);
-        let mut writer = term::StylesWriter::new(&mut buffer, &styles);
-        if let Err(e) = term::emit_to_write_style(&mut writer, &config, &file, &cs_diag) {
+        let mut buffer = if options.color {
+            termcolor::Buffer::ansi()
+        } else {
+            termcolor::Buffer::no_color()
+        };
+        // Long lines (minified files) are shown as a window around the labels.
+        let windowed = Window::new(source, diagnostic);
+        let result = {
+            let mut writer = term::StylesWriter::new(&mut buffer, &styles);
+            match &windowed {
+                Some(w) => {
+                    let file = SimpleFile::new(source.name.as_str(), w.source.text.as_str());
+                    let cs_diag = to_codespan(&w.diagnostic, &w.source);
+                    term::emit_to_write_style(&mut writer, &config, &file, &cs_diag)
+                }
+                None => {
+                    let cs_diag = to_codespan(diagnostic, source);
+                    term::emit_to_write_style(&mut writer, &config, &file, &cs_diag)
+                }
+            }
+        };
+        let mut text = String::from_utf8_lossy(buffer.as_slice()).into_owned();
+        if let Err(e) = result {
             // Only reachable if the clamping above is wrong; say so rather than lose the error.
             let loc = source.location(diagnostic.span().start as usize);
-            let fallback = format!(
+            text = format!(
                 "{}[{}]: {}\n --> {}:{}:{}\n (could not render the snippet: {e})\n\n",
                 match diagnostic.severity {
                     Severity::Error => "error",
@@ -325,10 +341,109 @@ pub fn render_text(
                 loc.line,
                 loc.column
             );
-            let _ = std::io::Write::write_all(&mut buffer, fallback.as_bytes());
+        } else if let Some(w) = &windowed {
+            // The ` --> path:line:col` header was computed on the windowed text: put the true
+            // column back.
+            let shown = w.source.location(w.diagnostic.span().start as usize);
+            let real = source.location(source.clamp(diagnostic.span()).start);
+            let from = format!("{}:{}:{}", source.name, shown.line, shown.column);
+            let to = format!("{}:{}:{}", source.name, real.line, real.column);
+            text = text.replacen(&from, &to, 1);
         }
+        out.push_str(&text);
     }
-    String::from_utf8_lossy(buffer.as_slice()).into_owned()
+    out
+}
+
+/// A diagnostic re-targeted at a copy of its source in which the long lines it points into are
+/// cut down to a window around its labels (`…` marks the cuts).
+struct Window {
+    source: SourceFile,
+    diagnostic: Diagnostic,
+}
+
+impl Window {
+    /// Lines longer than this many bytes are windowed.
+    const MAX_LINE: usize = 160;
+    /// Bytes of context kept on each side of the labels.
+    const CONTEXT: usize = 50;
+    const ELLIPSIS: &'static str = "…";
+
+    fn new(source: &SourceFile, diagnostic: &Diagnostic) -> Option<Self> {
+        let text = source.text.as_str();
+        let line_of = |at: usize| {
+            let start = text[..at].rfind('\n').map_or(0, |i| i + 1);
+            let end = text[at..].find('\n').map_or(text.len(), |i| at + i);
+            (start, end)
+        };
+        // (line start, line end, first label byte, last label byte) per long line.
+        let mut lines: Vec<(usize, usize, usize, usize)> = Vec::new();
+        for label in &diagnostic.labels {
+            let r = source.clamp(label.span);
+            let (ls, le) = line_of(r.start);
+            if r.end > le {
+                return None; // a multi-line label: show it whole
+            }
+            if le - ls <= Self::MAX_LINE {
+                continue;
+            }
+            match lines.iter_mut().find(|l| l.0 == ls) {
+                Some(l) => {
+                    l.2 = l.2.min(r.start);
+                    l.3 = l.3.max(r.end);
+                }
+                None => lines.push((ls, le, r.start, r.end)),
+            }
+        }
+        // Cuts `[a, b)` replaced by the ellipsis, in text order.
+        let mut cuts: Vec<(usize, usize)> = Vec::new();
+        for &(ls, le, lo, hi) in &lines {
+            let mut ws = lo.saturating_sub(Self::CONTEXT).max(ls);
+            while !text.is_char_boundary(ws) {
+                ws -= 1;
+            }
+            let mut we = (hi + Self::CONTEXT).min(le);
+            while !text.is_char_boundary(we) {
+                we += 1;
+            }
+            if ws > ls + Self::ELLIPSIS.len() {
+                cuts.push((ls, ws));
+            }
+            if we + Self::ELLIPSIS.len() < le {
+                cuts.push((we, le));
+            }
+        }
+        if cuts.is_empty() {
+            return None;
+        }
+        cuts.sort_unstable();
+        let mut shown = String::with_capacity(text.len());
+        let mut at = 0;
+        for &(a, b) in &cuts {
+            shown.push_str(&text[at..a]);
+            shown.push_str(Self::ELLIPSIS);
+            at = b;
+        }
+        shown.push_str(&text[at..]);
+        let map = |p: usize| {
+            let removed: usize = cuts
+                .iter()
+                .filter(|&&(_, b)| b <= p)
+                .map(|&(a, b)| b - a)
+                .sum();
+            let added = cuts.iter().filter(|&&(_, b)| b <= p).count() * Self::ELLIPSIS.len();
+            p - removed + added
+        };
+        let mut diagnostic = diagnostic.clone();
+        for label in &mut diagnostic.labels {
+            let r = source.clamp(label.span);
+            label.span = Span::new(map(r.start), map(r.end));
+        }
+        Some(Self {
+            source: SourceFile::new(source.name.clone(), printable(&shown).into_owned()),
+            diagnostic,
+        })
+    }
 }
 
 /// The text as shown in snippets: control characters (NUL, ESC, a lone CR …) become `?`, so a
@@ -386,7 +501,7 @@ pub struct JsonDiagnostic {
     pub line: usize,
     /// Column of the primary span (1-based, characters).
     pub column: usize,
-    /// Byte span start of the primary span.
+    /// Byte span start of the primary span (in the text after BOM removal).
     pub byte_start: usize,
     /// Byte span end of the primary span.
     pub byte_end: usize,
@@ -543,6 +658,65 @@ error[E0002]: expected `:=`
         let d = Diagnostic::error("E0000", "cr", Span::new(12, 13));
         let out = render_text(&s, &[d], &RenderOptions::default());
         assert!(out.contains("2 | c?d\n"), "{out:?}");
+    }
+
+    #[test]
+    fn long_lines_are_windowed_around_the_labels() {
+        let mut text = String::from("short line\n");
+        for i in 0..100 {
+            text.push_str(&format!("RULE {i} : IF x IS a THEN y IS b; "));
+        }
+        let at = text.find("RULE 50 ").unwrap() + 13;
+        assert_eq!(&text[at..at + 6], "x IS a");
+        text.push_str("\nlast");
+        let s = src(&text);
+        let d = Diagnostic::error("E0001", "bad", Span::new(at, at + 6))
+            .with_label("here")
+            .with_secondary(Span::new(0, 5), "first line");
+        let out = render_text(&s, &[d], &RenderOptions::default());
+        let loc = s.location(at);
+        assert!(
+            out.contains(&format!(" --> t.fcl:2:{}\n", loc.column)),
+            "{out}"
+        );
+        assert!(out.contains("2 | … b; RULE 49"), "{out}");
+        assert!(
+            out.contains("RULE 51 : IF x IS a THEN y IS b; RUL…\n"),
+            "{out}"
+        );
+        assert!(out.contains("RULE 50 : IF x IS a THEN"), "{out}");
+        assert!(out.len() < 900, "{} bytes:\n{out}", out.len());
+        let caret_line = out
+            .lines()
+            .find(|l| l.contains("^^^^^^ here"))
+            .expect("carets");
+        let source_line = out.lines().find(|l| l.contains("RULE 50")).expect("source");
+        let caret_col = caret_line.find('^').unwrap();
+        let under: String = source_line.chars().skip(caret_col).take(6).collect();
+        assert_eq!(under, "x IS a", "{out}");
+        assert!(out.contains("short line"), "{out}");
+    }
+
+    #[test]
+    fn wild_spans_on_long_lines_never_panic() {
+        let line = "aé∀".repeat(120);
+        let text = format!("{line}\n{line}\n");
+        let s = src(&text);
+        let len = text.len() as u32;
+        for start in (0..len + 4).step_by(13) {
+            for end in [start, start + 1, start + 5, start + 400, len, u32::MAX] {
+                let d = Diagnostic::error("E0000", "m", Span { start, end })
+                    .with_secondary(Span::new(start as usize / 2, start as usize / 2 + 2), "x");
+                let out = render_text(&s, &[d], &RenderOptions::default());
+                assert!(out.starts_with("error[E0000]"), "{start} {end}: {out}");
+                assert!(!out.contains("could not render"), "{out}");
+                let loc = s.location(s.clamp(Span { start, end }).start);
+                assert!(
+                    out.contains(&format!("t.fcl:{}:{}\n", loc.line, loc.column)),
+                    "{start} {end}: {out}"
+                );
+            }
+        }
     }
 
     #[test]

@@ -3,8 +3,9 @@
 //! mutations (delete, duplicate, swap, replace) of every corpus file.
 //!
 //! Case counts (at least 100 000 in all): truncations at every byte of every distinct corpus
-//! file (~184 000), `MUTATIONS_PER_FILE` mutation sets per file (~33 600), and `RANDOM_CASES`
-//! random byte strings and random keyword soups (20 000).
+//! file (197 702 bytes in 122 files), `MUTATIONS_PER_FILE` mutation sets per file (36 600),
+//! and `RANDOM_CASES` random byte strings and random keyword soups (20 000). About 60 CPU
+//! seconds at the test profile's opt-level 1, nearly all of it parsing.
 
 mod common;
 
