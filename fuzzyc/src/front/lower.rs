@@ -27,6 +27,8 @@ struct Lower<'d> {
     /// Where each output's DEFUZZIFY header is.
     section_spans: Vec<Option<Span>>,
     method_spans: Vec<Option<Span>>,
+    /// Names whose declaration was a syntax error: no "undefined" echo for them.
+    skipped: Vec<String>,
     /// Rule blocks (by index) that say `ACCU : NONE;`.
     no_accu: Vec<usize>,
     rule_block_count: usize,
@@ -59,6 +61,7 @@ pub(crate) fn lower_block(
         range_spans: Vec::new(),
         section_spans: Vec::new(),
         method_spans: Vec::new(),
+        skipped: block.skipped_names.clone(),
         no_accu: Vec::new(),
         rule_block_count: 0,
     };
@@ -291,6 +294,9 @@ impl Lower<'_> {
     }
 
     fn undefined_var(&mut self, id: &Ident) {
+        if self.skipped.contains(&key(&id.name)) {
+            return;
+        }
         let d = Diagnostic::error(
             codes::UNDEFINED_VAR,
             format!("undefined variable `{}`", id.name),
@@ -1399,6 +1405,9 @@ impl Lower<'_> {
             self.term_used[t.index()] = true;
             return Some(t);
         }
+        if self.skipped.contains(&key(&id.name)) {
+            return None;
+        }
         let names: Vec<&str> = self.vars[var]
             .terms
             .iter()
@@ -1465,13 +1474,13 @@ impl Lower<'_> {
                 if !ok {
                     return None;
                 }
-                Some(self.combine(lowered, conns))
+                self.combine(lowered, conns)
             }
         }
     }
 
     /// Applies the dialect's precedence to `a op b op c …`.
-    fn combine(&self, ops: Vec<Antecedent>, conns: &[Conn]) -> Antecedent {
+    fn combine(&self, ops: Vec<Antecedent>, conns: &[Conn]) -> Option<Antecedent> {
         let join = |conn: Conn, lhs: Antecedent, rhs: Antecedent| match conn {
             Conn::And => Antecedent::And {
                 lhs: Box::new(lhs),
@@ -1483,13 +1492,12 @@ impl Lower<'_> {
             },
         };
         let mut it = ops.into_iter();
-        let Some(first) = it.next() else {
-            unreachable!("a chain has at least one operand")
-        };
+        let first = it.next()?;
         if self.dialect == Dialect::Jfuzzylogic {
-            return it
-                .zip(conns)
-                .fold(first, |acc, (rhs, &conn)| join(conn, acc, rhs));
+            return Some(
+                it.zip(conns)
+                    .fold(first, |acc, (rhs, &conn)| join(conn, acc, rhs)),
+            );
         }
         // AND binds tighter: fold AND runs, then join the runs with OR, left to right.
         let mut groups: Vec<Antecedent> = Vec::new();
@@ -1502,10 +1510,8 @@ impl Lower<'_> {
         }
         groups.push(cur);
         let mut g = groups.into_iter();
-        let head = g
-            .next()
-            .unwrap_or_else(|| unreachable!("one group at least"));
-        g.fold(head, |acc, rhs| join(Conn::Or, acc, rhs))
+        let head = g.next()?;
+        Some(g.fold(head, |acc, rhs| join(Conn::Or, acc, rhs)))
     }
 
     fn output_var(&mut self, id: &Ident) -> Option<Handle<Variable>> {
