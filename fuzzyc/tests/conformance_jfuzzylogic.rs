@@ -129,17 +129,7 @@ fn outcome(name: &str, r: Result<String, String>) -> Outcome {
 
 /// Files of MANIFEST.tsv (ok or ok after error recovery) expected not to pass; each is listed
 /// with its reason in docs/conformance.md.
-const GENERATED_EXPECTED_FAIL: &[&str] = &[
-    "fcl/membershipFunctionsDemo.fcl",
-    "fcl/qualify_optimized.fcl",
-    "fcl/robot.fcl",
-    "fcl/robot_optimized.fcl",
-    "fcl/trust/TSFewRules.fcl",
-    "fcl/trust/TSManyRules.fcl",
-    "paper/caseStudy/robot.fcl",
-    "tests/junit3.fcl",
-    "tests/junit4.fcl",
-];
+const GENERATED_EXPECTED_FAIL: &[&str] = &[];
 
 #[test]
 fn jfuzzylogic_generated_tables() {

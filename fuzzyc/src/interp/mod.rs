@@ -159,6 +159,8 @@ struct Out {
     order_start: usize,
     order_len: usize,
     prev: f64,
+    /// Declared without `DEFUZZIFY` (jFuzzyLogic then reports 0).
+    bare: bool,
 }
 
 #[derive(Debug, Clone)]
@@ -222,6 +224,8 @@ pub struct Engine {
     acts: Vec<Act>,
     order: Vec<usize>,
     rule_deg: Vec<f64>,
+    /// jFuzzyLogic's discrete defuzzifier: distinct x → accumulated degree.
+    points: Vec<(f64, f64)>,
 }
 
 fn uses_op(a: &Antecedent, and: &mut bool, or: &mut bool) {
@@ -455,6 +459,7 @@ impl Engine {
                 order_start,
                 order_len: 0,
                 prev: 0.0,
+                bare: v.terms.is_empty() && defuzz.method.is_none(),
             });
             acts_start += n_acts[o];
             order_start += n_terms;
@@ -501,6 +506,15 @@ impl Engine {
                 };
                 let mut consequents = Vec::new();
                 let mut act = rb.act.unwrap_or(TNorm::Min);
+                // jFuzzyLogic's `WITH` weighs the whole rule (the last one written wins), not the
+                // conclusion it follows.
+                let rule_weight = r
+                    .consequents
+                    .iter()
+                    .rev()
+                    .map(|c| c.weight)
+                    .find(|w| *w != 1.0)
+                    .unwrap_or(1.0);
                 for c in &r.consequents {
                     let Some(o) = out_of_var[c.var.index()] else {
                         errors.push(BuildError::new(
@@ -548,7 +562,7 @@ impl Engine {
                             out: o,
                             term: c.term.index(),
                             hedges: c.hedges.clone(),
-                            weight: c.weight,
+                            weight: if jfl { rule_weight } else { c.weight },
                         },
                         accu,
                     ));
@@ -603,7 +617,21 @@ impl Engine {
             ],
             order: vec![0; order_start],
             rule_deg: Vec::new(),
+            points: Vec::new(),
         };
+        let mut cap = 0;
+        for (_, v, _) in &outs {
+            let n: usize = v
+                .terms
+                .iter()
+                .map(|t| match &block.terms[*t].shape {
+                    Shape::Singletons { points } => points.len(),
+                    _ => 1,
+                })
+                .sum();
+            cap = cap.max(n);
+        }
+        engine.points = Vec::with_capacity(cap);
         engine.rule_deg = vec![0.0; engine.rules.len()];
         engine.tabulate();
         engine.reset();
@@ -677,8 +705,12 @@ impl Engine {
             f64::NAN
         };
         for o in &mut self.outs {
-            o.prev = initial;
-            self.values[o.var] = initial;
+            o.prev = if o.bare && self.sem == Semantics::Jfuzzylogic {
+                0.0
+            } else {
+                initial
+            };
+            self.values[o.var] = o.prev;
         }
     }
 
@@ -882,6 +914,7 @@ impl Engine {
         let fired = acts.iter().any(|a| a.degree != 0.0);
         let raw = match o.method {
             Method::Integral(m) => self.integral(oi, m),
+            Method::Weighted { .. } if sem == Semantics::Jfuzzylogic => self.weighted_jfl(oi),
             Method::Weighted { sum } => self.weighted(oi, sum),
         };
         let o = &mut self.outs[oi];
@@ -1123,6 +1156,57 @@ impl Engine {
             }
             (_, false) => ws / w_total,
         }
+    }
+
+    /// jFuzzyLogic's COGS/COGF: every activation (even of degree 0) puts its points into a map
+    /// keyed by x, combining equal x with ACCU; then Σx·y / Σy over the distinct points.
+    fn weighted_jfl(&mut self, oi: usize) -> f64 {
+        let o = &self.outs[oi];
+        self.points.clear();
+        for k in 0..o.acts_len {
+            let a = self.acts[o.acts_start + k];
+            let tc = &self.terms[a.term];
+            let mut put = |x: f64, mu: f64| {
+                let y = tnorm(a.act, a.degree, mu);
+                // Java `Double.equals`: bit equality (NaN equals NaN, 0.0 ≠ −0.0).
+                match self
+                    .points
+                    .iter_mut()
+                    .find(|p| p.0.to_bits() == x.to_bits())
+                {
+                    Some(p) => p.1 = snorm(a.accu, p.1, y),
+                    None => {
+                        if self.points.len() < self.points.capacity() {
+                            self.points.push((x, snorm(a.accu, 0.0, y)));
+                        }
+                    }
+                }
+            };
+            match &tc.shape {
+                Shape::Singletons { points } => {
+                    for &(x, mu) in points {
+                        put(x, tc.height * mu);
+                    }
+                }
+                Shape::Singleton { x } => put(shapes::val(*x, &self.values), tc.height),
+                shape => put(
+                    membership(
+                        shape,
+                        f64::NAN,
+                        &self.values,
+                        tc.var,
+                        Semantics::Jfuzzylogic,
+                    ),
+                    tc.height,
+                ),
+            }
+        }
+        let (mut sum, mut sw) = (0.0, 0.0);
+        for &(x, y) in &self.points {
+            sw += x * y;
+            sum += y;
+        }
+        if sum != 0.0 { sw / sum } else { f64::NAN }
     }
 
     fn first_act(&self, oi: usize, term: usize) -> TNorm {
