@@ -1,0 +1,210 @@
+//! `fuzzyc eval` end to end: CSV in and out, grid, trace, and every bad input giving a clear
+//! error, exit 1 and nothing on stdout.
+
+use std::io::Write;
+use std::path::PathBuf;
+use std::process::{Command, Output, Stdio};
+
+const TINY: &str = r#"
+FUNCTION_BLOCK tiny
+VAR_INPUT a : REAL; b : REAL; END_VAR
+VAR_OUTPUT y : REAL; END_VAR
+FUZZIFY a RANGE := (0 .. 10); TERM lo := (0, 1) (10, 0); TERM hi := (0, 0) (10, 1); END_FUZZIFY
+FUZZIFY b RANGE := (0 .. 10); TERM lo := (0, 1) (10, 0); TERM hi := (0, 0) (10, 1); END_FUZZIFY
+DEFUZZIFY y
+    RANGE := (0 .. 100);
+    TERM zero := 0; TERM hundred := 100;
+    METHOD : COGS;
+    DEFAULT := 50;
+END_DEFUZZIFY
+RULEBLOCK r
+    AND : MIN; ACT : MIN; ACCU : MAX;
+    RULE 1 : IF a IS lo AND b IS lo THEN y IS zero;
+    RULE 2 : IF a IS hi OR b IS hi THEN y IS hundred;
+END_RULEBLOCK
+END_FUNCTION_BLOCK
+"#;
+
+const TWO_BLOCKS: &str = r#"
+FUNCTION_BLOCK one
+VAR_INPUT a : REAL; END_VAR
+VAR_OUTPUT y : REAL; END_VAR
+FUZZIFY a RANGE := (0 .. 1); TERM t := (0, 0) (1, 1); END_FUZZIFY
+DEFUZZIFY y RANGE := (0 .. 1); TERM t := 1; METHOD : COGS; DEFAULT := 0; END_DEFUZZIFY
+RULEBLOCK r AND : MIN; ACCU : MAX; RULE 1 : IF a IS t THEN y IS t; END_RULEBLOCK
+END_FUNCTION_BLOCK
+FUNCTION_BLOCK two
+VAR_INPUT a : REAL; END_VAR
+VAR_OUTPUT z : REAL; END_VAR
+FUZZIFY a RANGE := (0 .. 1); TERM t := (0, 0) (1, 1); END_FUZZIFY
+DEFUZZIFY z RANGE := (0 .. 1); TERM t := 1; METHOD : COGS; DEFAULT := 0; END_DEFUZZIFY
+RULEBLOCK r AND : MIN; ACCU : MAX; RULE 1 : IF a IS t THEN z IS t; END_RULEBLOCK
+END_FUNCTION_BLOCK
+"#;
+
+fn write(name: &str, text: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("fuzzyc-eval-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join(name);
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+fn run(args: &[&str], stdin: &str) -> Output {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_fuzzyc"))
+        .arg("eval")
+        .args(args)
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    // The command may exit before reading stdin (a closed pipe is fine here).
+    let _ = child.stdin.take().unwrap().write_all(stdin.as_bytes());
+    child.wait_with_output().unwrap()
+}
+
+fn ok(out: &Output) -> String {
+    assert!(
+        out.status.success(),
+        "stderr: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8(out.stdout.clone()).unwrap()
+}
+
+/// Exit 1, empty stdout, and stderr containing `needle`.
+fn fails(out: &Output, needle: &str) {
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "stderr: {err}");
+    assert!(
+        out.stdout.is_empty(),
+        "stdout: {}",
+        String::from_utf8_lossy(&out.stdout)
+    );
+    assert!(err.contains(needle), "expected `{needle}` in: {err}");
+}
+
+#[test]
+fn csv_rows_in_any_column_order() {
+    let fcl = write("tiny.fcl", TINY);
+    let out = run(
+        &[fcl.to_str().unwrap(), "--input", "-"],
+        "b,a\n0,0\n10,0\n5,5\n",
+    );
+    assert_eq!(ok(&out), "b,a,y\n0,0,0\n10,0,100\n5,5,50\n");
+}
+
+#[test]
+fn trace_adds_rule_degrees() {
+    let fcl = write("tiny_trace.fcl", TINY);
+    let out = run(
+        &[fcl.to_str().unwrap(), "--input", "-", "--trace"],
+        "a,b\n2,4\n",
+    );
+    assert_eq!(ok(&out), "a,b,y,rule:r.1,rule:r.2\n2,4,40,0.6,0.4\n");
+}
+
+#[test]
+fn grid_spans_each_range() {
+    let fcl = write("tiny_grid.fcl", TINY);
+    let out = ok(&run(&[fcl.to_str().unwrap(), "--grid", "3"], ""));
+    let lines: Vec<&str> = out.lines().collect();
+    assert_eq!(lines.len(), 10);
+    assert_eq!(lines[0], "a,b,y");
+    assert_eq!(lines[1], "0,0,0");
+    assert_eq!(lines[2], "0,5,50");
+    assert_eq!(lines[9], "10,10,100");
+}
+
+#[test]
+fn nan_and_infinity_in_and_out() {
+    let fcl = write("tiny_nan.fcl", TINY);
+    // iec: NaN fires nothing → DEFAULT; inf is clamped into RANGE.
+    let out = run(
+        &[fcl.to_str().unwrap(), "--input", "-"],
+        "a,b\nnan,nan\ninf,-inf\n",
+    );
+    assert_eq!(ok(&out), "a,b,y\nnan,nan,50\ninf,-inf,100\n");
+    // fuzzylite semantics: NaN propagates (DEFAULT then replaces it).
+    let out = run(
+        &[
+            fcl.to_str().unwrap(),
+            "--input",
+            "-",
+            "--semantics",
+            "fuzzylite",
+        ],
+        "a,b\nnan,0\n",
+    );
+    assert_eq!(ok(&out), "a,b,y\nnan,0,50\n");
+}
+
+#[test]
+fn several_blocks_need_block() {
+    let fcl = write("two.fcl", TWO_BLOCKS);
+    let path = fcl.to_str().unwrap();
+    fails(&run(&[path, "--input", "-"], "a\n1\n"), "--block");
+    assert_eq!(
+        ok(&run(&[path, "--block", "two", "--input", "-"], "a\n1\n")),
+        "a,z\n1,1\n"
+    );
+    fails(
+        &run(&[path, "--block", "three", "--input", "-"], "a\n1\n"),
+        "no FUNCTION_BLOCK `three`",
+    );
+}
+
+#[test]
+fn bad_csv_is_an_error_with_nothing_on_stdout() {
+    let fcl = write("tiny_bad.fcl", TINY);
+    let path = fcl.to_str().unwrap();
+    fails(
+        &run(&[path, "--input", "-"], "a,b,c\n1,2,3\n"),
+        "unknown column `c`",
+    );
+    fails(
+        &run(&[path, "--input", "-"], "a\n1\n"),
+        "missing input column(s): b",
+    );
+    // An error on the last row: the good rows before it are not printed either.
+    fails(
+        &run(&[path, "--input", "-"], "a,b\n1,2\n3,4\n5,zz\n"),
+        "line 4, column 2",
+    );
+    fails(&run(&[path, "--input", "-"], ""), "empty input");
+    fails(
+        &run(&[path, "--input", "/nonexistent/rows.csv"], ""),
+        "cannot read",
+    );
+    fails(&run(&[path], ""), "nothing to evaluate");
+}
+
+#[test]
+fn bad_fcl_is_reported() {
+    let fcl = write("broken.fcl", "FUNCTION_BLOCK x\nVAR_INPUT a : REAL;\n");
+    let out = run(&[fcl.to_str().unwrap(), "--grid", "2"], "");
+    assert_eq!(out.status.code(), Some(1));
+    assert!(out.stdout.is_empty());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("error"));
+    fails(
+        &run(&["/nonexistent.fcl", "--grid", "2"], ""),
+        "cannot read",
+    );
+}
+
+#[test]
+fn engine_build_errors_are_diagnostics() {
+    // No ACCU: an error in the iec profile, fine under jfuzzylogic (SUM).
+    let text = TINY.replace("ACCU : MAX;", "");
+    let fcl = write("noaccu.fcl", &text);
+    let path = fcl.to_str().unwrap();
+    let jfl = ["--dialect", "jfuzzylogic", "--grid", "2"];
+    let out = run(&[&[path][..], &jfl, &["--semantics", "iec"]].concat(), "");
+    fails(&out, "E0309");
+    assert!(String::from_utf8_lossy(&out.stderr).contains("ACCU"));
+    ok(&run(
+        &[&[path][..], &jfl, &["--semantics", "jfuzzylogic"]].concat(),
+        "",
+    ));
+}
