@@ -86,7 +86,15 @@ fn nine_by_nine(c: &mut Criterion) {
         let path = root().join("rules").join(file);
         match load(&path) {
             Ok((block, _)) => bench_block(c, file, &block, Semantics::Iec),
-            Err(e) => eprintln!("{file}: front end cannot read it yet ({e}); skipped"),
+            Err(e) => eprintln!("{file}: front end cannot read it ({e}); skipped"),
+        }
+    }
+    // The same tables in fuzzylite's dialect, as `benches/peer/run.sh` times fuzzylite on them.
+    for file in ["bench_9x9.fuzzylite.fcl", "bench_9x9_cogs.fuzzylite.fcl"] {
+        let path = root().join("fuzzyc/benches/peer").join(file);
+        match load(&path) {
+            Ok((block, _)) => bench_block(c, file, &block, Semantics::Fuzzylite),
+            Err(e) => eprintln!("{file}: front end cannot read it ({e}); skipped"),
         }
     }
 }
@@ -112,5 +120,17 @@ fn fuzzylite_corpus(c: &mut Criterion) {
     }
 }
 
-criterion_group!(benches, nine_by_nine, fuzzylite_corpus);
+fn config() -> Criterion {
+    // Many small benchmarks on a shared machine: short but repeatable windows.
+    Criterion::default()
+        .warm_up_time(std::time::Duration::from_millis(300))
+        .measurement_time(std::time::Duration::from_millis(1000))
+        .sample_size(20)
+}
+
+criterion_group! {
+    name = benches;
+    config = config();
+    targets = nine_by_nine, fuzzylite_corpus
+}
 criterion_main!(benches);

@@ -161,6 +161,9 @@ struct Out {
     prev: f64,
     /// Declared without `DEFUZZIFY` (jFuzzyLogic then reports 0).
     bare: bool,
+    /// jFuzzyLogic COGS with literal singletons: the distinct x in the iteration order of its
+    /// `HashMap<Double, Double>`, so the sums add up in the same order (bit-exact).
+    java_order: Vec<f64>,
 }
 
 #[derive(Debug, Clone)]
@@ -170,6 +173,8 @@ struct TermC {
     var: usize,
     /// Offset of its samples in `Engine::tables`, and the non-zero index range `lo..hi`.
     table: Option<(usize, usize, usize)>,
+    /// The table holds no NaN (so MIN/MAX need no NaN checks on it).
+    table_nan_free: bool,
 }
 
 #[derive(Debug, Clone)]
@@ -182,11 +187,75 @@ struct ConsC {
 
 #[derive(Debug, Clone)]
 struct RuleC {
-    antecedent: Antecedent,
+    antecedent: Cond,
     and: TNorm,
     or: SNorm,
     act: TNorm,
     consequents: Vec<(ConsC, SNorm)>,
+    /// A zero degree changes nothing (no hedges, weights in [0, 1], outputs whose result does
+    /// not depend on zero activations): the rule's conclusions are skipped when it is 0.
+    skip_zero: bool,
+}
+
+/// A rule condition with every name resolved (what `Antecedent` becomes at construction).
+#[derive(Debug, Clone)]
+enum Cond {
+    /// μ of an input term.
+    Input(usize),
+    /// An output term: its activation so far (iec, fuzzylite) or μ of its crisp value
+    /// (jFuzzyLogic).
+    Output {
+        term: usize,
+        var: usize,
+    },
+    /// Hedges (outermost first) over a proposition.
+    Hedged(Box<Cond>, Vec<Hedge>),
+    /// A proposition on a disabled variable (fuzzylite `ENABLED : FALSE`).
+    Zero,
+    Not(Box<Cond>),
+    And(Box<Cond>, Box<Cond>),
+    Or(Box<Cond>, Box<Cond>),
+    /// `a IS x AND b IS y` on two inputs: the rule-table cell, evaluated without recursion.
+    AndInputs(usize, usize),
+}
+
+fn compile_cond(a: &Antecedent, block: &ir::FunctionBlock, out_of_var: &[Option<usize>]) -> Cond {
+    match a {
+        Antecedent::Is { var, term, hedges } => {
+            let vi = var.index();
+            if !block.variables[*var].enabled {
+                return Cond::Zero;
+            }
+            let base = if out_of_var[vi].is_some() {
+                Cond::Output {
+                    term: term.index(),
+                    var: vi,
+                }
+            } else {
+                Cond::Input(term.index())
+            };
+            if hedges.is_empty() {
+                base
+            } else {
+                Cond::Hedged(Box::new(base), hedges.clone())
+            }
+        }
+        Antecedent::Not { arg } => Cond::Not(Box::new(compile_cond(arg, block, out_of_var))),
+        Antecedent::And { lhs, rhs } => {
+            let (l, r) = (
+                compile_cond(lhs, block, out_of_var),
+                compile_cond(rhs, block, out_of_var),
+            );
+            match (&l, &r) {
+                (Cond::Input(a), Cond::Input(b)) => Cond::AndInputs(*a, *b),
+                _ => Cond::And(Box::new(l), Box::new(r)),
+            }
+        }
+        Antecedent::Or { lhs, rhs } => Cond::Or(
+            Box::new(compile_cond(lhs, block, out_of_var)),
+            Box::new(compile_cond(rhs, block, out_of_var)),
+        ),
+    }
 }
 
 #[derive(Debug, Clone, Copy)]
@@ -208,7 +277,6 @@ pub struct Engine {
     /// Variable index of each input, declaration order.
     inputs: Vec<usize>,
     input_ranges: Vec<Option<Range>>,
-    input_enabled: Vec<bool>,
     /// Variable index → output index.
     out_of_var: Vec<Option<usize>>,
     terms: Vec<TermC>,
@@ -216,6 +284,8 @@ pub struct Engine {
     rules: Vec<RuleC>,
     outs: Vec<Out>,
     out_term_list: Vec<usize>,
+    /// Terms of input variables (fuzzified each evaluation).
+    input_terms: Vec<usize>,
     // Per-evaluation state, sized at construction.
     values: Vec<f64>,
     mu: Vec<f64>,
@@ -243,6 +313,47 @@ fn uses_op(a: &Antecedent, and: &mut bool, or: &mut bool) {
             uses_op(rhs, and, or);
         }
     }
+}
+
+/// The iteration order of the `HashMap<Double, Double>` that jFuzzyLogic fills with the
+/// singleton points of output `o`: every rule, in order, puts each point of each of its
+/// conclusions (whatever its degree), so the key set and insertion order are fixed. Java iterates
+/// buckets in index order (`hash ^ hash >>> 16` masked by the final capacity, which doubles from
+/// 16 whenever the size passes ¾ of it) and each bucket in insertion order. Empty when a point is
+/// not a literal (its key would change between evaluations).
+fn java_key_order(o: usize, rules: &[RuleC], terms: &[TermC]) -> Vec<f64> {
+    let mut keys: Vec<f64> = Vec::new();
+    for r in rules {
+        for (c, _) in &r.consequents {
+            if c.out != o {
+                continue;
+            }
+            let xs: Vec<f64> = match &terms[c.term].shape {
+                Shape::Singleton {
+                    x: ir::Value::Const(x),
+                } => vec![*x],
+                Shape::Singletons { points } => points.iter().map(|p| p.0).collect(),
+                _ => return Vec::new(),
+            };
+            for x in xs {
+                if !keys.iter().any(|k| k.to_bits() == x.to_bits()) {
+                    keys.push(x);
+                }
+            }
+        }
+    }
+    let mut cap = 16usize;
+    while keys.len() * 4 > cap * 3 {
+        cap *= 2;
+    }
+    let bucket = |x: f64| {
+        let bits = x.to_bits();
+        let h = (bits ^ (bits >> 32)) as u32;
+        ((h ^ (h >> 16)) as usize) & (cap - 1)
+    };
+    // Stable: equal buckets keep insertion order.
+    keys.sort_by_key(|x| bucket(*x));
+    keys
 }
 
 fn is_weighted_term(shape: &Shape) -> bool {
@@ -283,7 +394,6 @@ impl Engine {
         let inputs: Vec<usize> = block.inputs().map(|(h, _)| h.index()).collect();
         let input_names = block.inputs().map(|(_, v)| v.name.clone()).collect();
         let input_ranges = block.inputs().map(|(_, v)| v.range).collect();
-        let input_enabled = block.inputs().map(|(_, v)| v.enabled).collect();
         let output_names = block.outputs().map(|(_, v)| v.name.clone()).collect();
 
         let terms: Vec<TermC> = block
@@ -294,6 +404,7 @@ impl Engine {
                 height: t.height,
                 var: t.variable.index(),
                 table: None,
+                table_nan_free: false,
             })
             .collect();
 
@@ -460,6 +571,7 @@ impl Engine {
                 order_len: 0,
                 prev: 0.0,
                 bare: v.terms.is_empty() && defuzz.method.is_none(),
+                java_order: Vec::new(),
             });
             acts_start += n_acts[o];
             order_start += n_terms;
@@ -572,11 +684,12 @@ impl Engine {
                     None => format!("{bname}.#{}", ri + 1),
                 });
                 rules.push(RuleC {
-                    antecedent: r.antecedent.clone(),
+                    antecedent: compile_cond(&r.antecedent, block, &out_of_var),
                     and,
                     or,
                     act,
                     consequents,
+                    skip_zero: false,
                 });
             }
         }
@@ -586,7 +699,43 @@ impl Engine {
         if !errors.is_empty() {
             return Err(errors);
         }
+        if jfl {
+            for (o, out) in compiled_outs.iter_mut().enumerate() {
+                if matches!(out.method, Method::Weighted { .. }) {
+                    out.java_order = java_key_order(o, &rules, &terms);
+                }
+            }
+        }
+        // Weighted outputs sum their terms in the order the rules first name them (pyfuzzylite's
+        // grouping order, which includes zero activations): fixed, so computed here.
+        let mut order = vec![0usize; order_start];
+        for (o, out) in compiled_outs.iter_mut().enumerate() {
+            for r in &rules {
+                for (c, _) in &r.consequents {
+                    let seen =
+                        order[out.order_start..out.order_start + out.order_len].contains(&c.term);
+                    if c.out == o && !seen {
+                        order[out.order_start + out.order_len] = c.term;
+                        out.order_len += 1;
+                    }
+                }
+            }
+        }
+        for r in &mut rules {
+            r.skip_zero = r.consequents.iter().all(|(c, _)| {
+                let out = &compiled_outs[c.out];
+                c.hedges.is_empty()
+                    && (0.0..=1.0).contains(&c.weight)
+                    && match out.method {
+                        Method::Integral(_) => true,
+                        Method::Weighted { .. } => !jfl || !out.java_order.is_empty(),
+                    }
+            });
+        }
 
+        let input_terms = (0..block.terms.len())
+            .filter(|&t| out_of_var[block.terms.as_slice()[t].variable.index()].is_none())
+            .collect();
         let mut engine = Engine {
             sem,
             input_names,
@@ -595,13 +744,13 @@ impl Engine {
             out_term_names,
             inputs,
             input_ranges,
-            input_enabled,
             out_of_var,
             terms,
             tables: Vec::new(),
             rules,
             outs: compiled_outs,
             out_term_list,
+            input_terms,
             values: vec![f64::NAN; nvars],
             mu: vec![0.0; block.terms.len()],
             deg: vec![0.0; block.terms.len()],
@@ -615,7 +764,7 @@ impl Engine {
                 };
                 acts_start
             ],
-            order: vec![0; order_start],
+            order,
             rule_deg: Vec::new(),
             points: Vec::new(),
         };
@@ -655,14 +804,17 @@ impl Engine {
             }
             let start = self.tables.len();
             let (mut lo, mut hi) = (usize::MAX, 0);
+            let mut nan_free = true;
             for (i, &x) in out.xs.iter().enumerate() {
                 let m = t.height * membership(&t.shape, x, &zeros, t.var, self.sem);
                 if m != 0.0 {
                     lo = lo.min(i);
                     hi = i + 1;
                 }
+                nan_free &= !m.is_nan();
                 self.tables.push(m);
             }
+            self.terms[ti].table_nan_free = nan_free;
             if lo == usize::MAX {
                 lo = 0;
                 hi = 0;
@@ -790,13 +942,9 @@ impl Engine {
                 }
             }
         }
-        // 2. Fuzzify inputs.
-        for (ti, t) in self.terms.iter().enumerate() {
-            if self.out_of_var[t.var].is_some() {
-                self.seen[ti] = false;
-                self.deg[ti] = 0.0;
-                continue;
-            }
+        // 2. Fuzzify inputs; forget the output activations of the last evaluation.
+        for &ti in &self.input_terms {
+            let t = &self.terms[ti];
             let x = self.values[t.var];
             let m = if sem == Semantics::Iec && x.is_nan() {
                 0.0
@@ -809,9 +957,12 @@ impl Engine {
                 m
             };
         }
+        for &ti in &self.out_term_list {
+            self.seen[ti] = false;
+            self.deg[ti] = 0.0;
+        }
         for o in &mut self.outs {
             o.acts_len = 0;
-            o.order_len = 0;
         }
         // 3. Rules, in block order.
         for ri in 0..self.rules.len() {
@@ -819,6 +970,9 @@ impl Engine {
             let d = self.antecedent(&rule.antecedent, rule.and, rule.or);
             self.rule_deg[ri] = d;
             let rule = &self.rules[ri];
+            if d == 0.0 && rule.skip_zero {
+                continue;
+            }
             // pyfuzzylite 8 applies each conclusion's hedges to a degree it carries on to the
             // next conclusion (`Consequent.modify` reassigns it): the fuzzylite profile does too.
             let mut carried = f64::NAN;
@@ -848,8 +1002,6 @@ impl Engine {
                 } else {
                     self.seen[c.term] = true;
                     self.deg[c.term] = degree;
-                    self.order[o.order_start + o.order_len] = c.term;
-                    o.order_len += 1;
                 }
             }
         }
@@ -865,45 +1017,30 @@ impl Engine {
         }
     }
 
-    fn antecedent(&self, a: &Antecedent, and: TNorm, or: SNorm) -> f64 {
-        match a {
-            Antecedent::Is {
-                var,
-                term,
-                hedges: hs,
-            } => {
-                let vi = var.index();
-                let t = term.index();
-                let m = if self.out_of_var[vi].is_some() {
-                    if self.sem == Semantics::Jfuzzylogic {
-                        let tc = &self.terms[t];
-                        tc.height
-                            * membership(&tc.shape, self.values[vi], &self.values, vi, self.sem)
-                    } else if self.seen[t] {
-                        self.deg[t]
-                    } else {
-                        0.0
-                    }
+    fn antecedent(&self, c: &Cond, and: TNorm, or: SNorm) -> f64 {
+        match c {
+            Cond::AndInputs(a, b) => tnorm(and, self.mu[*a], self.mu[*b]),
+            Cond::Input(t) => self.mu[*t],
+            Cond::Output { term, var } => {
+                if self.sem == Semantics::Jfuzzylogic {
+                    let tc = &self.terms[*term];
+                    tc.height
+                        * membership(&tc.shape, self.values[*var], &self.values, *var, self.sem)
+                } else if self.seen[*term] {
+                    self.deg[*term]
                 } else {
-                    let k = self.inputs.iter().position(|&i| i == vi);
-                    if k.is_some_and(|k| !self.input_enabled[k]) {
-                        return 0.0;
-                    }
-                    self.mu[t]
-                };
-                hedges(hs, m)
+                    0.0
+                }
             }
-            Antecedent::Not { arg } => 1.0 - self.antecedent(arg, and, or),
-            Antecedent::And { lhs, rhs } => tnorm(
+            Cond::Hedged(inner, hs) => hedges(hs, self.antecedent(inner, and, or)),
+            Cond::Zero => 0.0,
+            Cond::Not(arg) => 1.0 - self.antecedent(arg, and, or),
+            Cond::And(l, r) => tnorm(
                 and,
-                self.antecedent(lhs, and, or),
-                self.antecedent(rhs, and, or),
+                self.antecedent(l, and, or),
+                self.antecedent(r, and, or),
             ),
-            Antecedent::Or { lhs, rhs } => snorm(
-                or,
-                self.antecedent(lhs, and, or),
-                self.antecedent(rhs, and, or),
-            ),
+            Cond::Or(l, r) => snorm(or, self.antecedent(l, and, or), self.antecedent(r, and, or)),
         }
     }
 
@@ -974,6 +1111,8 @@ impl Engine {
         let (a0, alen) = (o.acts_start, o.acts_len);
         let mut touched_lo = n;
         let mut touched_hi = 0;
+        // No NaN in the buffer yet: MIN/MAX may use the plain (branch-free) instructions.
+        let mut buf_nan_free = true;
         for k in 0..alen {
             let a = self.acts[a0 + k];
             if a.degree == 0.0 {
@@ -991,15 +1130,31 @@ impl Engine {
             touched_lo = touched_lo.min(lo);
             touched_hi = touched_hi.max(hi);
             let o = &mut self.outs[oi];
+            let plain = buf_nan_free && t.table_nan_free && !a.degree.is_nan();
             match t.table {
+                Some((start, _, _)) if plain && a.act == TNorm::Min && a.accu == SNorm::Max => {
+                    let tab = &self.tables[start + lo..start + hi];
+                    for (y, &m) in o.buf[lo..hi].iter_mut().zip(tab) {
+                        // No NaN anywhere: the same values as nmin/nmax.
+                        *y = y.max(m.min(a.degree));
+                    }
+                }
+                Some((start, _, _)) if plain && a.act == TNorm::Prod && a.accu == SNorm::Max => {
+                    let tab = &self.tables[start + lo..start + hi];
+                    for (y, &m) in o.buf[lo..hi].iter_mut().zip(tab) {
+                        *y = y.max(a.degree * m);
+                    }
+                }
                 Some((start, _, _)) => {
                     let tab = &self.tables[start..start + n];
                     for i in lo..hi {
                         let v = tnorm(a.act, a.degree, tab[i]);
                         o.buf[i] = snorm(a.accu, o.buf[i], v);
+                        buf_nan_free &= !o.buf[i].is_nan();
                     }
                 }
                 None => {
+                    buf_nan_free = false;
                     for i in lo..hi {
                         let m = t.height * membership(&t.shape, o.xs[i], &self.values, t.var, sem);
                         let v = tnorm(a.act, a.degree, m);
@@ -1121,7 +1276,7 @@ impl Engine {
         let mut ws = if order.is_empty() { f64::NAN } else { 0.0 };
         let mut w_total = 0.0;
         for &t in order {
-            let w = self.deg[t];
+            let w = if self.seen[t] { self.deg[t] } else { 0.0 };
             let tc = &self.terms[t];
             match &tc.shape {
                 Shape::Singletons { points } => {
@@ -1202,9 +1357,19 @@ impl Engine {
             }
         }
         let (mut sum, mut sw) = (0.0, 0.0);
-        for &(x, y) in &self.points {
-            sw += x * y;
-            sum += y;
+        let order = &self.outs[oi].java_order;
+        if order.is_empty() {
+            for &(x, y) in &self.points {
+                sw += x * y;
+                sum += y;
+            }
+        } else {
+            for &x in order {
+                if let Some(&(_, y)) = self.points.iter().find(|p| p.0.to_bits() == x.to_bits()) {
+                    sw += x * y;
+                    sum += y;
+                }
+            }
         }
         if sum != 0.0 { sw / sum } else { f64::NAN }
     }
