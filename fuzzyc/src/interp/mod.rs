@@ -294,8 +294,25 @@ pub struct Engine {
     acts: Vec<Act>,
     order: Vec<usize>,
     rule_deg: Vec<f64>,
-    /// jFuzzyLogic's discrete defuzzifier: distinct x → accumulated degree.
+    /// jFuzzyLogic's discrete defuzzifier: distinct x → accumulated degree (`n_points` used).
+    /// Fixed length, not capacity, so that a cloned engine keeps its room.
     points: Vec<(f64, f64)>,
+    n_points: usize,
+    blocks: Vec<BlockC>,
+    /// Per term: the slice of `sparse_rules` whose first proposition is that term.
+    sparse_start: Vec<(usize, usize)>,
+    sparse_rules: Vec<usize>,
+    /// Rules that may fire in a sparse block this evaluation (`n_candidates` used).
+    candidates: Vec<usize>,
+    n_candidates: usize,
+}
+
+/// A rule block's rules (`start..end` in `Engine::rules`).
+#[derive(Debug, Clone, Copy)]
+struct BlockC {
+    start: usize,
+    end: usize,
+    sparse: bool,
 }
 
 fn uses_op(a: &Antecedent, and: &mut bool, or: &mut bool) {
@@ -580,8 +597,10 @@ impl Engine {
         // Rules.
         let mut rules = Vec::new();
         let mut rule_names = Vec::new();
+        let mut block_ranges = Vec::new();
         for (bh, rb) in block.rule_blocks.iter() {
             let bi = bh.index();
+            let block_start = rules.len();
             let bname = rb
                 .name
                 .clone()
@@ -692,6 +711,7 @@ impl Engine {
                     skip_zero: false,
                 });
             }
+            block_ranges.push((block_start, rules.len()));
         }
         // A fuzzylite FCL names no ACCU in the rule block: it lives in DEFUZZIFY, so E0309 repeats
         // per rule; keep one of each.
@@ -732,6 +752,33 @@ impl Engine {
                     }
             });
         }
+        // Rule blocks made only of `x IS a [AND y IS b]` rules that may skip a zero degree are
+        // evaluated sparsely: only rules whose first term has μ ≠ 0 can fire.
+        let mut blocks = Vec::new();
+        let mut by_term: Vec<Vec<usize>> = vec![Vec::new(); block.terms.len()];
+        for &(start, end) in &block_ranges {
+            let sparse = end > start
+                && rules[start..end].iter().all(|r| {
+                    r.skip_zero && matches!(r.antecedent, Cond::AndInputs(..) | Cond::Input(_))
+                });
+            if sparse {
+                for (ri, r) in rules.iter().enumerate().take(end).skip(start) {
+                    let first = match r.antecedent {
+                        Cond::AndInputs(a, _) | Cond::Input(a) => a,
+                        _ => unreachable!("checked above"),
+                    };
+                    by_term[first].push(ri);
+                }
+            }
+            blocks.push(BlockC { start, end, sparse });
+        }
+        let mut sparse_start = vec![(0usize, 0usize); block.terms.len()];
+        let mut sparse_rules = Vec::new();
+        for (t, list) in by_term.iter().enumerate() {
+            sparse_start[t] = (sparse_rules.len(), list.len());
+            sparse_rules.extend_from_slice(list);
+        }
+        let max_block = block_ranges.iter().map(|(a, b)| b - a).max().unwrap_or(0);
 
         let input_terms = (0..block.terms.len())
             .filter(|&t| out_of_var[block.terms.as_slice()[t].variable.index()].is_none())
@@ -767,6 +814,12 @@ impl Engine {
             order,
             rule_deg: Vec::new(),
             points: Vec::new(),
+            n_points: 0,
+            blocks,
+            sparse_start,
+            sparse_rules,
+            candidates: vec![0; max_block],
+            n_candidates: 0,
         };
         let mut cap = 0;
         for (_, v, _) in &outs {
@@ -780,7 +833,7 @@ impl Engine {
                 .sum();
             cap = cap.max(n);
         }
-        engine.points = Vec::with_capacity(cap);
+        engine.points = vec![(0.0, 0.0); cap];
         engine.rule_deg = vec![0.0; engine.rules.len()];
         engine.tabulate();
         engine.reset();
@@ -965,43 +1018,39 @@ impl Engine {
             o.acts_len = 0;
         }
         // 3. Rules, in block order.
-        for ri in 0..self.rules.len() {
-            let rule = &self.rules[ri];
-            let d = self.antecedent(&rule.antecedent, rule.and, rule.or);
-            self.rule_deg[ri] = d;
-            let rule = &self.rules[ri];
-            if d == 0.0 && rule.skip_zero {
-                continue;
-            }
-            // pyfuzzylite 8 applies each conclusion's hedges to a degree it carries on to the
-            // next conclusion (`Consequent.modify` reassigns it): the fuzzylite profile does too.
-            let mut carried = f64::NAN;
-            for (k, (c, accu)) in rule.consequents.iter().enumerate() {
-                let o = &mut self.outs[c.out];
-                if !o.enabled {
-                    continue;
-                }
-                let degree = if sem == Semantics::Fuzzylite {
-                    if k == 0 {
-                        carried = c.weight * d;
+        let sparse_ok = self.input_terms.iter().all(|&t| {
+            let m = self.mu[t];
+            (0.0..=1.0).contains(&m)
+        });
+        for bi in 0..self.blocks.len() {
+            let b = self.blocks[bi];
+            if b.sparse && sparse_ok {
+                // Rules whose first term has μ = 0 have degree exactly 0 (every t-norm maps
+                // (0, y ∈ [0, 1]) to 0) and skip_zero says their conclusions change nothing.
+                self.rule_deg[b.start..b.end].fill(0.0);
+                let mut n_c = 0;
+                for &t in &self.input_terms {
+                    if self.mu[t] != 0.0 {
+                        let (s0, n) = self.sparse_start[t];
+                        for &ri in &self.sparse_rules[s0..s0 + n] {
+                            // Each rule is listed once (under its first term): n_c ≤ block size.
+                            if (b.start..b.end).contains(&ri) {
+                                self.candidates[n_c] = ri;
+                                n_c += 1;
+                            }
+                        }
                     }
-                    carried = hedges(&c.hedges, carried);
-                    carried
-                } else {
-                    hedges(&c.hedges, c.weight * d)
-                };
-                self.acts[o.acts_start + o.acts_len] = Act {
-                    term: c.term,
-                    degree,
-                    act: rule.act,
-                    accu: *accu,
-                };
-                o.acts_len += 1;
-                if self.seen[c.term] {
-                    self.deg[c.term] = snorm(*accu, self.deg[c.term], degree);
-                } else {
-                    self.seen[c.term] = true;
-                    self.deg[c.term] = degree;
+                }
+                self.n_candidates = n_c;
+                // Rule order (accumulation is not associative in floating point).
+                self.candidates[..n_c].sort_unstable();
+                for k in 0..n_c {
+                    let ri = self.candidates[k];
+                    self.fire(ri);
+                }
+            } else {
+                for ri in b.start..b.end {
+                    self.fire(ri);
                 }
             }
         }
@@ -1014,6 +1063,61 @@ impl Engine {
             };
             self.values[self.outs[oi].var] = y;
             outputs[oi] = y;
+        }
+    }
+
+    /// Evaluates rule `ri` and records its conclusions.
+    fn fire(&mut self, ri: usize) {
+        let sem = self.sem;
+        let rule = &self.rules[ri];
+        // The rule-table shapes inline; anything else walks the condition tree.
+        let d = match &rule.antecedent {
+            Cond::AndInputs(a, b) => {
+                let (x, y) = (self.mu[*a], self.mu[*b]);
+                if rule.and == TNorm::Min {
+                    norms::nmin(x, y)
+                } else {
+                    tnorm(rule.and, x, y)
+                }
+            }
+            Cond::Input(t) => self.mu[*t],
+            c => self.antecedent(c, rule.and, rule.or),
+        };
+        self.rule_deg[ri] = d;
+        let rule = &self.rules[ri];
+        if d == 0.0 && rule.skip_zero {
+            return;
+        }
+        // pyfuzzylite 8 applies each conclusion's hedges to a degree it carries on to the
+        // next conclusion (`Consequent.modify` reassigns it): the fuzzylite profile does too.
+        let mut carried = f64::NAN;
+        for (k, (c, accu)) in rule.consequents.iter().enumerate() {
+            let o = &mut self.outs[c.out];
+            if !o.enabled {
+                continue;
+            }
+            let degree = if sem == Semantics::Fuzzylite {
+                if k == 0 {
+                    carried = c.weight * d;
+                }
+                carried = hedges(&c.hedges, carried);
+                carried
+            } else {
+                hedges(&c.hedges, c.weight * d)
+            };
+            self.acts[o.acts_start + o.acts_len] = Act {
+                term: c.term,
+                degree,
+                act: rule.act,
+                accu: *accu,
+            };
+            o.acts_len += 1;
+            if self.seen[c.term] {
+                self.deg[c.term] = snorm(*accu, self.deg[c.term], degree);
+            } else {
+                self.seen[c.term] = true;
+                self.deg[c.term] = degree;
+            }
         }
     }
 
@@ -1317,24 +1421,25 @@ impl Engine {
     /// keyed by x, combining equal x with ACCU; then Σx·y / Σy over the distinct points.
     fn weighted_jfl(&mut self, oi: usize) -> f64 {
         let o = &self.outs[oi];
-        self.points.clear();
+        let mut n_points = 0;
+        let room = self.points.len();
         for k in 0..o.acts_len {
             let a = self.acts[o.acts_start + k];
             let tc = &self.terms[a.term];
             let mut put = |x: f64, mu: f64| {
                 let y = tnorm(a.act, a.degree, mu);
                 // Java `Double.equals`: bit equality (NaN equals NaN, 0.0 ≠ −0.0).
-                match self
-                    .points
+                match self.points[..n_points]
                     .iter_mut()
                     .find(|p| p.0.to_bits() == x.to_bits())
                 {
                     Some(p) => p.1 = snorm(a.accu, p.1, y),
-                    None => {
-                        if self.points.len() < self.points.capacity() {
-                            self.points.push((x, snorm(a.accu, 0.0, y)));
-                        }
+                    // At most one slot per point of the output's terms: always room.
+                    None if n_points < room => {
+                        self.points[n_points] = (x, snorm(a.accu, 0.0, y));
+                        n_points += 1;
                     }
+                    None => {}
                 }
             };
             match &tc.shape {
@@ -1356,16 +1461,18 @@ impl Engine {
                 ),
             }
         }
+        self.n_points = n_points;
+        let points = &self.points[..n_points];
         let (mut sum, mut sw) = (0.0, 0.0);
         let order = &self.outs[oi].java_order;
         if order.is_empty() {
-            for &(x, y) in &self.points {
+            for &(x, y) in points {
                 sw += x * y;
                 sum += y;
             }
         } else {
             for &x in order {
-                if let Some(&(_, y)) = self.points.iter().find(|p| p.0.to_bits() == x.to_bits()) {
+                if let Some(&(_, y)) = points.iter().find(|p| p.0.to_bits() == x.to_bits()) {
                     sw += x * y;
                     sum += y;
                 }

@@ -669,3 +669,76 @@ fn support_skipping_is_exact_for_every_act_accu_pair() {
         }
     }
 }
+
+#[test]
+fn sparse_rule_evaluation_equals_dense() {
+    // A 3×3 table: AND of two inputs in every rule, COG and COGS outputs.
+    for method in [DefuzzMethod::Cog, DefuzzMethod::Cogs] {
+        let mut b = B::new();
+        let x = b.var("x", VarKind::Input, (0.0, 1.0), None);
+        let y = b.var("y", VarKind::Input, (0.0, 1.0), None);
+        let o = b.var(
+            "o",
+            VarKind::Output,
+            (0.0, 1.0),
+            defuzz(method, DefaultValue::Nc),
+        );
+        let xt: Vec<_> = (0..3)
+            .map(|k| {
+                b.term(
+                    x,
+                    &format!("x{k}"),
+                    tri(k as f64 / 2.0 - 0.5, k as f64 / 2.0, k as f64 / 2.0 + 0.5),
+                )
+            })
+            .collect();
+        let yt: Vec<_> = (0..3)
+            .map(|k| {
+                b.term(
+                    y,
+                    &format!("y{k}"),
+                    tri(k as f64 / 2.0 - 0.5, k as f64 / 2.0, k as f64 / 2.0 + 0.5),
+                )
+            })
+            .collect();
+        let ot: Vec<_> = (0..5)
+            .map(|k| {
+                let c = k as f64 / 4.0;
+                let shape = if method == DefuzzMethod::Cogs {
+                    Shape::Singleton { x: C(c) }
+                } else {
+                    tri(c - 0.25, c, c + 0.25)
+                };
+                b.term(o, &format!("o{k}"), shape)
+            })
+            .collect();
+        let mut rules = Vec::new();
+        for i in 0..3 {
+            for j in 0..3 {
+                let ante = Antecedent::And {
+                    lhs: Box::new(is(x, xt[i])),
+                    rhs: Box::new(is(y, yt[j])),
+                };
+                rules.push(rule(ante, o, ot[i + j]));
+            }
+        }
+        b.block(Some(SNorm::Sum), rules);
+        for sem in [Semantics::Iec, Semantics::Jfuzzylogic, Semantics::Fuzzylite] {
+            let mut sparse = Engine::new(&b.fb, &opts(sem)).unwrap();
+            assert!(sparse.blocks[0].sparse);
+            let mut dense = sparse.clone();
+            dense.blocks[0].sparse = false;
+            let (mut ts, mut td) = (Trace::new(&sparse), Trace::new(&dense));
+            let (mut os, mut od) = ([0.0], [0.0]);
+            for i in 0..=20 {
+                for j in 0..=20 {
+                    let row = [i as f64 / 20.0, j as f64 / 20.0];
+                    sparse.evaluate_traced(&row, &mut os, &mut ts);
+                    dense.evaluate_traced(&row, &mut od, &mut td);
+                    assert_eq!(os[0].to_bits(), od[0].to_bits(), "{sem:?} {row:?}");
+                    assert_eq!(ts, td);
+                }
+            }
+        }
+    }
+}
