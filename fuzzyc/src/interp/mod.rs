@@ -332,6 +332,208 @@ fn uses_op(a: &Antecedent, and: &mut bool, or: &mut bool) {
     }
 }
 
+/// `ys[i] = ACCU(ys[i], ACT(d, tab[i]))`, with the operator pair fixed at compile time (one
+/// specialised loop per pair instead of two `match`es per sample; the same operations).
+fn accumulate(ys: &mut [f64], tab: &[f64], d: f64, act: TNorm, accu: SNorm) {
+    #[inline(always)]
+    fn go(ys: &mut [f64], tab: &[f64], f: impl Fn(f64, f64) -> f64) {
+        for (y, &m) in ys.iter_mut().zip(tab) {
+            *y = f(*y, m);
+        }
+    }
+    match (act, accu) {
+        (TNorm::Min, SNorm::Max) => go(ys, tab, |y, m| {
+            snorm(SNorm::Max, y, tnorm(TNorm::Min, d, m))
+        }),
+        (TNorm::Min, SNorm::ProbSum) => go(ys, tab, |y, m| {
+            snorm(SNorm::ProbSum, y, tnorm(TNorm::Min, d, m))
+        }),
+        (TNorm::Min, SNorm::BoundedSum) => go(ys, tab, |y, m| {
+            snorm(SNorm::BoundedSum, y, tnorm(TNorm::Min, d, m))
+        }),
+        (TNorm::Min, SNorm::NormalizedSum) => go(ys, tab, |y, m| {
+            snorm(SNorm::NormalizedSum, y, tnorm(TNorm::Min, d, m))
+        }),
+        (TNorm::Min, SNorm::DrasticSum) => go(ys, tab, |y, m| {
+            snorm(SNorm::DrasticSum, y, tnorm(TNorm::Min, d, m))
+        }),
+        (TNorm::Min, SNorm::NilpotentMax) => go(ys, tab, |y, m| {
+            snorm(SNorm::NilpotentMax, y, tnorm(TNorm::Min, d, m))
+        }),
+        (TNorm::Min, SNorm::EinsteinSum) => go(ys, tab, |y, m| {
+            snorm(SNorm::EinsteinSum, y, tnorm(TNorm::Min, d, m))
+        }),
+        (TNorm::Min, SNorm::HamacherSum) => go(ys, tab, |y, m| {
+            snorm(SNorm::HamacherSum, y, tnorm(TNorm::Min, d, m))
+        }),
+        (TNorm::Min, SNorm::Sum) => go(ys, tab, |y, m| {
+            snorm(SNorm::Sum, y, tnorm(TNorm::Min, d, m))
+        }),
+        (TNorm::Prod, SNorm::Max) => go(ys, tab, |y, m| {
+            snorm(SNorm::Max, y, tnorm(TNorm::Prod, d, m))
+        }),
+        (TNorm::Prod, SNorm::ProbSum) => go(ys, tab, |y, m| {
+            snorm(SNorm::ProbSum, y, tnorm(TNorm::Prod, d, m))
+        }),
+        (TNorm::Prod, SNorm::BoundedSum) => go(ys, tab, |y, m| {
+            snorm(SNorm::BoundedSum, y, tnorm(TNorm::Prod, d, m))
+        }),
+        (TNorm::Prod, SNorm::NormalizedSum) => go(ys, tab, |y, m| {
+            snorm(SNorm::NormalizedSum, y, tnorm(TNorm::Prod, d, m))
+        }),
+        (TNorm::Prod, SNorm::DrasticSum) => go(ys, tab, |y, m| {
+            snorm(SNorm::DrasticSum, y, tnorm(TNorm::Prod, d, m))
+        }),
+        (TNorm::Prod, SNorm::NilpotentMax) => go(ys, tab, |y, m| {
+            snorm(SNorm::NilpotentMax, y, tnorm(TNorm::Prod, d, m))
+        }),
+        (TNorm::Prod, SNorm::EinsteinSum) => go(ys, tab, |y, m| {
+            snorm(SNorm::EinsteinSum, y, tnorm(TNorm::Prod, d, m))
+        }),
+        (TNorm::Prod, SNorm::HamacherSum) => go(ys, tab, |y, m| {
+            snorm(SNorm::HamacherSum, y, tnorm(TNorm::Prod, d, m))
+        }),
+        (TNorm::Prod, SNorm::Sum) => go(ys, tab, |y, m| {
+            snorm(SNorm::Sum, y, tnorm(TNorm::Prod, d, m))
+        }),
+        (TNorm::BoundedDiff, SNorm::Max) => go(ys, tab, |y, m| {
+            snorm(SNorm::Max, y, tnorm(TNorm::BoundedDiff, d, m))
+        }),
+        (TNorm::BoundedDiff, SNorm::ProbSum) => go(ys, tab, |y, m| {
+            snorm(SNorm::ProbSum, y, tnorm(TNorm::BoundedDiff, d, m))
+        }),
+        (TNorm::BoundedDiff, SNorm::BoundedSum) => go(ys, tab, |y, m| {
+            snorm(SNorm::BoundedSum, y, tnorm(TNorm::BoundedDiff, d, m))
+        }),
+        (TNorm::BoundedDiff, SNorm::NormalizedSum) => go(ys, tab, |y, m| {
+            snorm(SNorm::NormalizedSum, y, tnorm(TNorm::BoundedDiff, d, m))
+        }),
+        (TNorm::BoundedDiff, SNorm::DrasticSum) => go(ys, tab, |y, m| {
+            snorm(SNorm::DrasticSum, y, tnorm(TNorm::BoundedDiff, d, m))
+        }),
+        (TNorm::BoundedDiff, SNorm::NilpotentMax) => go(ys, tab, |y, m| {
+            snorm(SNorm::NilpotentMax, y, tnorm(TNorm::BoundedDiff, d, m))
+        }),
+        (TNorm::BoundedDiff, SNorm::EinsteinSum) => go(ys, tab, |y, m| {
+            snorm(SNorm::EinsteinSum, y, tnorm(TNorm::BoundedDiff, d, m))
+        }),
+        (TNorm::BoundedDiff, SNorm::HamacherSum) => go(ys, tab, |y, m| {
+            snorm(SNorm::HamacherSum, y, tnorm(TNorm::BoundedDiff, d, m))
+        }),
+        (TNorm::BoundedDiff, SNorm::Sum) => go(ys, tab, |y, m| {
+            snorm(SNorm::Sum, y, tnorm(TNorm::BoundedDiff, d, m))
+        }),
+        (TNorm::DrasticProd, SNorm::Max) => go(ys, tab, |y, m| {
+            snorm(SNorm::Max, y, tnorm(TNorm::DrasticProd, d, m))
+        }),
+        (TNorm::DrasticProd, SNorm::ProbSum) => go(ys, tab, |y, m| {
+            snorm(SNorm::ProbSum, y, tnorm(TNorm::DrasticProd, d, m))
+        }),
+        (TNorm::DrasticProd, SNorm::BoundedSum) => go(ys, tab, |y, m| {
+            snorm(SNorm::BoundedSum, y, tnorm(TNorm::DrasticProd, d, m))
+        }),
+        (TNorm::DrasticProd, SNorm::NormalizedSum) => go(ys, tab, |y, m| {
+            snorm(SNorm::NormalizedSum, y, tnorm(TNorm::DrasticProd, d, m))
+        }),
+        (TNorm::DrasticProd, SNorm::DrasticSum) => go(ys, tab, |y, m| {
+            snorm(SNorm::DrasticSum, y, tnorm(TNorm::DrasticProd, d, m))
+        }),
+        (TNorm::DrasticProd, SNorm::NilpotentMax) => go(ys, tab, |y, m| {
+            snorm(SNorm::NilpotentMax, y, tnorm(TNorm::DrasticProd, d, m))
+        }),
+        (TNorm::DrasticProd, SNorm::EinsteinSum) => go(ys, tab, |y, m| {
+            snorm(SNorm::EinsteinSum, y, tnorm(TNorm::DrasticProd, d, m))
+        }),
+        (TNorm::DrasticProd, SNorm::HamacherSum) => go(ys, tab, |y, m| {
+            snorm(SNorm::HamacherSum, y, tnorm(TNorm::DrasticProd, d, m))
+        }),
+        (TNorm::DrasticProd, SNorm::Sum) => go(ys, tab, |y, m| {
+            snorm(SNorm::Sum, y, tnorm(TNorm::DrasticProd, d, m))
+        }),
+        (TNorm::NilpotentMin, SNorm::Max) => go(ys, tab, |y, m| {
+            snorm(SNorm::Max, y, tnorm(TNorm::NilpotentMin, d, m))
+        }),
+        (TNorm::NilpotentMin, SNorm::ProbSum) => go(ys, tab, |y, m| {
+            snorm(SNorm::ProbSum, y, tnorm(TNorm::NilpotentMin, d, m))
+        }),
+        (TNorm::NilpotentMin, SNorm::BoundedSum) => go(ys, tab, |y, m| {
+            snorm(SNorm::BoundedSum, y, tnorm(TNorm::NilpotentMin, d, m))
+        }),
+        (TNorm::NilpotentMin, SNorm::NormalizedSum) => go(ys, tab, |y, m| {
+            snorm(SNorm::NormalizedSum, y, tnorm(TNorm::NilpotentMin, d, m))
+        }),
+        (TNorm::NilpotentMin, SNorm::DrasticSum) => go(ys, tab, |y, m| {
+            snorm(SNorm::DrasticSum, y, tnorm(TNorm::NilpotentMin, d, m))
+        }),
+        (TNorm::NilpotentMin, SNorm::NilpotentMax) => go(ys, tab, |y, m| {
+            snorm(SNorm::NilpotentMax, y, tnorm(TNorm::NilpotentMin, d, m))
+        }),
+        (TNorm::NilpotentMin, SNorm::EinsteinSum) => go(ys, tab, |y, m| {
+            snorm(SNorm::EinsteinSum, y, tnorm(TNorm::NilpotentMin, d, m))
+        }),
+        (TNorm::NilpotentMin, SNorm::HamacherSum) => go(ys, tab, |y, m| {
+            snorm(SNorm::HamacherSum, y, tnorm(TNorm::NilpotentMin, d, m))
+        }),
+        (TNorm::NilpotentMin, SNorm::Sum) => go(ys, tab, |y, m| {
+            snorm(SNorm::Sum, y, tnorm(TNorm::NilpotentMin, d, m))
+        }),
+        (TNorm::HamacherProd, SNorm::Max) => go(ys, tab, |y, m| {
+            snorm(SNorm::Max, y, tnorm(TNorm::HamacherProd, d, m))
+        }),
+        (TNorm::HamacherProd, SNorm::ProbSum) => go(ys, tab, |y, m| {
+            snorm(SNorm::ProbSum, y, tnorm(TNorm::HamacherProd, d, m))
+        }),
+        (TNorm::HamacherProd, SNorm::BoundedSum) => go(ys, tab, |y, m| {
+            snorm(SNorm::BoundedSum, y, tnorm(TNorm::HamacherProd, d, m))
+        }),
+        (TNorm::HamacherProd, SNorm::NormalizedSum) => go(ys, tab, |y, m| {
+            snorm(SNorm::NormalizedSum, y, tnorm(TNorm::HamacherProd, d, m))
+        }),
+        (TNorm::HamacherProd, SNorm::DrasticSum) => go(ys, tab, |y, m| {
+            snorm(SNorm::DrasticSum, y, tnorm(TNorm::HamacherProd, d, m))
+        }),
+        (TNorm::HamacherProd, SNorm::NilpotentMax) => go(ys, tab, |y, m| {
+            snorm(SNorm::NilpotentMax, y, tnorm(TNorm::HamacherProd, d, m))
+        }),
+        (TNorm::HamacherProd, SNorm::EinsteinSum) => go(ys, tab, |y, m| {
+            snorm(SNorm::EinsteinSum, y, tnorm(TNorm::HamacherProd, d, m))
+        }),
+        (TNorm::HamacherProd, SNorm::HamacherSum) => go(ys, tab, |y, m| {
+            snorm(SNorm::HamacherSum, y, tnorm(TNorm::HamacherProd, d, m))
+        }),
+        (TNorm::HamacherProd, SNorm::Sum) => go(ys, tab, |y, m| {
+            snorm(SNorm::Sum, y, tnorm(TNorm::HamacherProd, d, m))
+        }),
+        (TNorm::EinsteinProd, SNorm::Max) => go(ys, tab, |y, m| {
+            snorm(SNorm::Max, y, tnorm(TNorm::EinsteinProd, d, m))
+        }),
+        (TNorm::EinsteinProd, SNorm::ProbSum) => go(ys, tab, |y, m| {
+            snorm(SNorm::ProbSum, y, tnorm(TNorm::EinsteinProd, d, m))
+        }),
+        (TNorm::EinsteinProd, SNorm::BoundedSum) => go(ys, tab, |y, m| {
+            snorm(SNorm::BoundedSum, y, tnorm(TNorm::EinsteinProd, d, m))
+        }),
+        (TNorm::EinsteinProd, SNorm::NormalizedSum) => go(ys, tab, |y, m| {
+            snorm(SNorm::NormalizedSum, y, tnorm(TNorm::EinsteinProd, d, m))
+        }),
+        (TNorm::EinsteinProd, SNorm::DrasticSum) => go(ys, tab, |y, m| {
+            snorm(SNorm::DrasticSum, y, tnorm(TNorm::EinsteinProd, d, m))
+        }),
+        (TNorm::EinsteinProd, SNorm::NilpotentMax) => go(ys, tab, |y, m| {
+            snorm(SNorm::NilpotentMax, y, tnorm(TNorm::EinsteinProd, d, m))
+        }),
+        (TNorm::EinsteinProd, SNorm::EinsteinSum) => go(ys, tab, |y, m| {
+            snorm(SNorm::EinsteinSum, y, tnorm(TNorm::EinsteinProd, d, m))
+        }),
+        (TNorm::EinsteinProd, SNorm::HamacherSum) => go(ys, tab, |y, m| {
+            snorm(SNorm::HamacherSum, y, tnorm(TNorm::EinsteinProd, d, m))
+        }),
+        (TNorm::EinsteinProd, SNorm::Sum) => go(ys, tab, |y, m| {
+            snorm(SNorm::Sum, y, tnorm(TNorm::EinsteinProd, d, m))
+        }),
+    }
+}
+
 /// The iteration order of the `HashMap<Double, Double>` that jFuzzyLogic fills with the
 /// singleton points of output `o`: every rule, in order, puts each point of each of its
 /// conclusions (whatever its degree), so the key set and insertion order are fixed. Java iterates
@@ -1034,7 +1236,12 @@ impl Engine {
                         let (s0, n) = self.sparse_start[t];
                         for &ri in &self.sparse_rules[s0..s0 + n] {
                             // Each rule is listed once (under its first term): n_c ≤ block size.
-                            if (b.start..b.end).contains(&ri) {
+                            // The second term must be non-zero too.
+                            let live = match self.rules[ri].antecedent {
+                                Cond::AndInputs(_, second) => self.mu[second] != 0.0,
+                                _ => true,
+                            };
+                            if live && (b.start..b.end).contains(&ri) {
                                 self.candidates[n_c] = ri;
                                 n_c += 1;
                             }
@@ -1238,24 +1445,25 @@ impl Engine {
             match t.table {
                 Some((start, _, _)) if plain && a.act == TNorm::Min && a.accu == SNorm::Max => {
                     let tab = &self.tables[start + lo..start + hi];
+                    let d = a.degree;
                     for (y, &m) in o.buf[lo..hi].iter_mut().zip(tab) {
-                        // No NaN anywhere: the same values as nmin/nmax.
-                        *y = y.max(m.min(a.degree));
+                        // No NaN anywhere: the same values as nmin/nmax, as single minsd/maxsd.
+                        let v = if m < d { m } else { d };
+                        *y = if v > *y { v } else { *y };
                     }
                 }
                 Some((start, _, _)) if plain && a.act == TNorm::Prod && a.accu == SNorm::Max => {
                     let tab = &self.tables[start + lo..start + hi];
+                    let d = a.degree;
                     for (y, &m) in o.buf[lo..hi].iter_mut().zip(tab) {
-                        *y = y.max(a.degree * m);
+                        let v = d * m;
+                        *y = if v > *y { v } else { *y };
                     }
                 }
                 Some((start, _, _)) => {
-                    let tab = &self.tables[start..start + n];
-                    for i in lo..hi {
-                        let v = tnorm(a.act, a.degree, tab[i]);
-                        o.buf[i] = snorm(a.accu, o.buf[i], v);
-                        buf_nan_free &= !o.buf[i].is_nan();
-                    }
+                    let tab = &self.tables[start + lo..start + hi];
+                    accumulate(&mut o.buf[lo..hi], tab, a.degree, a.act, a.accu);
+                    buf_nan_free &= o.buf[lo..hi].iter().all(|y| !y.is_nan());
                 }
                 None => {
                     buf_nan_free = false;
@@ -1278,9 +1486,9 @@ impl Engine {
         let result = match method {
             DefuzzMethod::Cog => {
                 let (mut s, mut ws) = (0.0, 0.0);
-                for i in lo..hi {
-                    s += ys[i];
-                    ws += xs[i] * ys[i];
+                for (&x, &y) in xs[lo..hi].iter().zip(&ys[lo..hi]) {
+                    s += y;
+                    ws += x * y;
                 }
                 if jfl && s <= 0.0 { f64::NAN } else { ws / s }
             }
