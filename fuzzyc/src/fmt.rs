@@ -80,7 +80,10 @@ fn write_block(out: &mut String, block: &FunctionBlock) {
         }
         out.push_str("END_VAR\n");
     }
-    for (_, var) in block.variables.iter() {
+    // Sections in the order their terms were declared, so the term arena reads back the same.
+    let mut sections: Vec<&Variable> = block.variables.iter().map(|(_, v)| v).collect();
+    sections.sort_by_key(|v| v.terms.first().map_or(usize::MAX, |t| t.index()));
+    for var in sections {
         match var.kind {
             VarKind::Input => {
                 if var.terms.is_empty() && var.enabled {
@@ -318,7 +321,7 @@ fn shape_text(block: &FunctionBlock, term: &Term) -> String {
             };
             Some(format!("COSINE {half} {}", v(center)))
         }
-        Shape::Function { expr } => Some(format!("Function {}", expr_text(block, expr))),
+        Shape::Function { expr } => Some(format!("FUNCTION {}", expr_text(block, expr))),
         _ => None,
     };
     if term.height != 1.0
@@ -463,8 +466,22 @@ fn write_rule_block(out: &mut String, block: &FunctionBlock, rb: &RuleBlock) {
     if let Some(act) = rb.act {
         let _ = writeln!(out, "{INDENT}ACT : {};", tnorm_name(act));
     }
-    if let Some(accu) = rb.accu {
-        let _ = writeln!(out, "{INDENT}ACCU : {};", snorm_name(accu));
+    match rb.accu {
+        Some(accu) => {
+            let _ = writeln!(out, "{INDENT}ACCU : {};", snorm_name(accu));
+        }
+        // An output of this block has no ACCU here or in its DEFUZZIFY (Takagi-Sugeno files of
+        // fuzzylite, jFuzzyLogic files relying on its default): say so, as iec wants an `ACCU`.
+        None if rb.rules.iter().flat_map(|r| &r.consequents).any(|c| {
+            block.variables[c.var]
+                .defuzz
+                .as_ref()
+                .is_none_or(|d| d.accu.is_none())
+        }) || rb.rules.is_empty() =>
+        {
+            let _ = writeln!(out, "{INDENT}ACCU : NONE;");
+        }
+        None => {}
     }
     if !rb.enabled {
         let _ = writeln!(out, "{INDENT}ENABLED : FALSE;");
@@ -495,25 +512,21 @@ fn rule_text(block: &FunctionBlock, rule: &Rule) -> String {
         "IF {} THEN ",
         antecedent_text(block, &rule.antecedent, 0)
     );
-    let weights_equal = rule
-        .consequents
-        .windows(2)
-        .all(|w| w[0].weight.to_bits() == w[1].weight.to_bits());
+    // `WITH` after each conclusion, as soon as one weight is not 1: readers differ on whether a
+    // final `WITH` weighs the whole rule or only its last conclusion, so never rely on either.
+    let weighted = rule.consequents.iter().any(|c| c.weight != 1.0);
     let parts: Vec<String> = rule
         .consequents
         .iter()
         .map(|c| {
             let mut part = consequent_text(block, c);
-            if !weights_equal && c.weight != 1.0 {
+            if weighted {
                 let _ = write!(part, " WITH {}", number(c.weight));
             }
             part
         })
         .collect();
     text.push_str(&parts.join(", "));
-    if weights_equal && let Some(c) = rule.consequents.first().filter(|c| c.weight != 1.0) {
-        let _ = write!(text, " WITH {}", number(c.weight));
-    }
     text
 }
 
@@ -534,8 +547,10 @@ fn consequent_text(block: &FunctionBlock, c: &Consequent) -> String {
     )
 }
 
-/// Binding strength in the iec dialect: OR < AND < atoms. `AND`/`OR` chains associate to the
-/// left, so a right operand of the same operator needs parentheses.
+/// Writes a condition so that it reads back the same under both precedence rules in use: iec
+/// (`AND` binds tighter) and jFuzzyLogic (equal, left to right) — a plain IEC file is detected
+/// as jFuzzyLogic. So `AND` and `OR` are never mixed without parentheses; chains of one operator
+/// associate to the left, and a right operand of the same operator is parenthesised.
 fn antecedent_text(block: &FunctionBlock, a: &Antecedent, min_prec: u8) -> String {
     let (text, prec) = match a {
         Antecedent::Is { var, term, hedges } => (
@@ -555,14 +570,13 @@ fn antecedent_text(block: &FunctionBlock, a: &Antecedent, min_prec: u8) -> Strin
             ),
             2,
         ),
-        Antecedent::Or { lhs, rhs } => (
-            format!(
-                "{} OR {}",
-                antecedent_text(block, lhs, 1),
-                antecedent_text(block, rhs, 2)
-            ),
-            1,
-        ),
+        Antecedent::Or { lhs, rhs } => {
+            let side = |a: &Antecedent, min: u8| match a {
+                Antecedent::And { .. } => format!("({})", antecedent_text(block, a, 0)),
+                _ => antecedent_text(block, a, min),
+            };
+            (format!("{} OR {}", side(lhs, 1), side(rhs, 2)), 1)
+        }
     };
     if prec < min_prec {
         format!("({text})")
@@ -925,9 +939,9 @@ RULEBLOCK rb
     OR : MAX;
     ACT : MIN;
     ACCU : MAX;
-    RULE 1 : IF e IS N AND de IS very N OR e IS P THEN u IS N;
-    RULE 2 : IF e IS NOT somewhat N AND (de IS N OR de IS Z) THEN u IS Z, u IS P WITH 0.5;
-    RULE 3 : IF NOT (e IS Z AND (de IS Z AND de IS P)) THEN u IS Z WITH 0.25, u IS P;
+    RULE 1 : IF (e IS N AND de IS very N) OR e IS P THEN u IS N;
+    RULE 2 : IF e IS NOT somewhat N AND (de IS N OR de IS Z) THEN u IS Z WITH 0.5, u IS P WITH 0.5;
+    RULE 3 : IF NOT (e IS Z AND (de IS Z AND de IS P)) THEN u IS Z WITH 0.25, u IS P WITH 1;
 END_RULEBLOCK
 
 OPTION
@@ -937,6 +951,35 @@ END_OPTION
 END_FUNCTION_BLOCK
 ";
         assert_eq!(out, expected, "\n{out}");
+    }
+
+    #[test]
+    fn and_and_or_are_never_mixed_without_parentheses() {
+        let rules = vec![
+            rule(
+                Some(1),
+                or(is(0, 0, vec![]), and(is(1, 3, vec![]), is(1, 4, vec![]))),
+                vec![then(2, 6, 1.0)],
+            ),
+            rule(
+                Some(2),
+                or(or(is(0, 0, vec![]), is(0, 1, vec![])), is(0, 2, vec![])),
+                vec![then(2, 6, 1.0)],
+            ),
+            rule(
+                Some(3),
+                and(is(0, 0, vec![]), and(is(0, 1, vec![]), is(0, 2, vec![]))),
+                vec![then(2, 6, 1.0)],
+            ),
+        ];
+        let out = to_iec(&module(rules, vec![]));
+        for line in [
+            "RULE 1 : IF e IS N OR (de IS N AND de IS Z) THEN u IS N;",
+            "RULE 2 : IF e IS N OR e IS Z OR e IS P THEN u IS N;",
+            "RULE 3 : IF e IS N AND (e IS Z AND e IS P) THEN u IS N;",
+        ] {
+            assert!(out.contains(line), "missing {line:?} in\n{out}");
+        }
     }
 
     #[test]
