@@ -21,8 +21,8 @@ fn bench(c: &mut Criterion) {
         group.bench_function(name, |b| {
             b.iter(|| {
                 let mut ctrl = registry.build(&scenario).expect("controller");
-                let trace = sim::run(black_box(&scenario), &mut ctrl, RunOptions::default())
-                    .expect("run");
+                let trace =
+                    sim::run(black_box(&scenario), &mut ctrl, RunOptions::default()).expect("run");
                 black_box(trace.samples.len())
             })
         });

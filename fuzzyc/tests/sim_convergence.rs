@@ -35,9 +35,17 @@ fn max_dx(a: &Trace, b: &Trace) -> f64 {
 fn halving_the_tolerance_moves_no_position_by_more_than_a_micrometre() {
     for name in REFERENCE {
         let a = run(name, Method::Ros34pw2 { rtol: DEFAULT_RTOL });
-        let b = run(name, Method::Ros34pw2 { rtol: DEFAULT_RTOL / 2.0 });
+        let b = run(
+            name,
+            Method::Ros34pw2 {
+                rtol: DEFAULT_RTOL / 2.0,
+            },
+        );
         let d = max_dx(&a, &b);
-        eprintln!("{name}: rtol {DEFAULT_RTOL:e} vs {:e}: max |dx| = {d:.3e} m", DEFAULT_RTOL / 2.0);
+        eprintln!(
+            "{name}: rtol {DEFAULT_RTOL:e} vs {:e}: max |dx| = {d:.3e} m",
+            DEFAULT_RTOL / 2.0
+        );
         assert!(d <= 1e-6, "{name}: max |dx| = {d:e} m");
     }
 }

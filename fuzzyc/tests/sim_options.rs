@@ -2,8 +2,8 @@
 
 use fuzzyc::sim::flow::FlowLaw;
 use fuzzyc::sim::{
-    self, ControllerRegistry, FlowModel, Pid, PidParams, PlantParams, RunOptions, Sample,
-    Scenario, Trace,
+    self, ControllerRegistry, FlowModel, Pid, PidParams, PlantParams, RunOptions, Sample, Scenario,
+    Trace,
 };
 use std::path::Path;
 
@@ -13,7 +13,8 @@ fn run(text: &str) -> Trace {
     sim::run(&sc, &mut c, RunOptions::default()).unwrap()
 }
 
-const PID_STEP: &str = "[initial]\nx = 0.1\np1 = 4e5\np2 = 4e5\n[reference]\nx_ref = 0.4\n[run]\nduration = 1.5\n";
+const PID_STEP: &str =
+    "[initial]\nx = 0.1\np1 = 4e5\np2 = 4e5\n[reference]\nx_ref = 0.4\n[run]\nduration = 1.5\n";
 
 fn open_loop(plant: &str, u: &str, duration: f64) -> String {
     format!(
@@ -23,14 +24,20 @@ fn open_loop(plant: &str, u: &str, duration: f64) -> String {
 
 fn within_pressure_bounds(tr: &Trace) -> bool {
     let p = PlantParams::default();
-    tr.samples
-        .iter()
-        .all(|s| [s.p1, s.p2].iter().all(|&v| v >= p.p_atm * 0.999 && v <= p.p_s * 1.001))
+    tr.samples.iter().all(|s| {
+        [s.p1, s.p2]
+            .iter()
+            .all(|&v| v >= p.p_atm * 0.999 && v <= p.p_s * 1.001)
+    })
 }
 
 #[test]
 fn lugre_and_iso6358_drive_the_same_step_to_the_target() {
-    for plant in ["friction = \"lugre\"", "flow_model = \"iso6358\"", "friction = \"lugre\"\nflow_model = \"iso6358\"\nthermo = \"polytropic\""] {
+    for plant in [
+        "friction = \"lugre\"",
+        "flow_model = \"iso6358\"",
+        "friction = \"lugre\"\nflow_model = \"iso6358\"\nthermo = \"polytropic\"",
+    ] {
         let tr = run(&format!("[plant]\n{plant}\n{PID_STEP}"));
         let m = sim::metrics(&tr);
         assert!(m.steady_state_error_m.abs() < 5e-3, "{plant}: {m:?}");
@@ -118,7 +125,10 @@ fn sensor_noise_is_seeded_and_filtered() {
     assert!((raw / 1e-3 - 1.0).abs() < 0.1, "sd {raw}");
     let f = run(&text("seed = 7\nn_avg = 8"));
     let filtered = sd(f.samples.iter().skip(8).map(|s| s.x_meas - s.x));
-    assert!((filtered * 8f64.sqrt() / 1e-3 - 1.0).abs() < 0.15, "sd {filtered}");
+    assert!(
+        (filtered * 8f64.sqrt() / 1e-3 - 1.0).abs() < 0.15,
+        "sd {filtered}"
+    );
     // Same seed, same raw samples: the filtered value is their moving average.
     let mean8: f64 = a.samples[100..108].iter().map(|s| s.x_meas).sum::<f64>() / 8.0;
     assert!((f.samples[107].x_meas - mean8).abs() < 1e-15);
@@ -146,9 +156,16 @@ fn reference_and_command_step_tables() {
     assert!(m.rise_time_s.unwrap() < 0.2);
     assert!(m.settling_time_s.band_2mm.unwrap() < 0.8);
 
-    let ol = run(&open_loop("", "steps = [[0.0, 0.0], [0.01, 0.5], [0.02, -0.5]]", 0.03));
+    let ol = run(&open_loop(
+        "",
+        "steps = [[0.0, 0.0], [0.01, 0.5], [0.02, -0.5]]",
+        0.03,
+    ));
     let u: Vec<f64> = ol.samples.iter().map(|s| s.u).collect();
-    assert_eq!((u[9], u[10], u[19], u[20], u[30]), (0.0, 0.5, 0.5, -0.5, -0.5));
+    assert_eq!(
+        (u[9], u[10], u[19], u[20], u[30]),
+        (0.0, 0.5, 0.5, -0.5, -0.5)
+    );
 }
 
 #[test]

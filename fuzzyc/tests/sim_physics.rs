@@ -42,7 +42,12 @@ fn pressures_stay_between_atmosphere_and_supply() {
 
 /// Drives a plant with a varying valve command directly through the integrator and calls
 /// `check` at every control period.
-fn drive(p: &PlantParams, y: &mut plant::State, periods: usize, mut check: impl FnMut(&Plant, &plant::State)) {
+fn drive(
+    p: &PlantParams,
+    y: &mut plant::State,
+    periods: usize,
+    mut check: impl FnMut(&Plant, &plant::State),
+) {
     let plant = Plant::new(p);
     let mut integ = Integrator::new(Method::Ros34pw2 { rtol: 1e-9 }, 1e-5);
     for k in 0..periods {
@@ -104,10 +109,15 @@ fn closed_valve_without_friction_or_heat_conserves_energy_and_adiabats() {
         x_max = x_max.max(y[plant::X]);
         worst_e = worst_e.max((energy(&y) / e0 - 1.0).abs());
         let a = adiabats(&y);
-        worst_a = worst_a.max((a[0] / a0[0] - 1.0).abs()).max((a[1] / a0[1] - 1.0).abs());
+        worst_a = worst_a
+            .max((a[0] / a0[0] - 1.0).abs())
+            .max((a[1] / a0[1] - 1.0).abs());
     }
     // It oscillated on the air springs, clear of the end stops.
-    assert!(x_max - x_min > 0.05 && x_min > 0.0 && x_max < p.l, "{x_min} … {x_max}");
+    assert!(
+        x_max - x_min > 0.05 && x_min > 0.0 && x_max < p.l,
+        "{x_min} … {x_max}"
+    );
     assert!(worst_e < 1e-6, "energy drift {worst_e:e}");
     assert!(worst_a < 1e-6, "p V^k drift {worst_a:e}");
 }

@@ -45,27 +45,59 @@ fn physically_impossible_values_name_their_key() {
         ("plant", "m = -1.5", "plant.m = -1.5: must be > 0"),
         ("plant", "L = 0", "plant.L = 0: must be > 0"),
         ("plant", "D = -0.025", "plant.D = -0.025: must be > 0"),
-        ("plant", "p_s = 1.0e5", "plant.p_s = 100000: must be > 101300"),
+        (
+            "plant",
+            "p_s = 1.0e5",
+            "plant.p_s = 100000: must be > 101300",
+        ),
         ("plant", "Ts = 0", "plant.Ts = 0: must be > 0"),
         ("plant", "n_avg = 0", "plant.n_avg = 0: must be >= 1"),
         ("plant", "k = 1.0", "plant.k = 1: must be > 1"),
         ("plant", "dz = 1.0", "plant.dz = 1: must lie in [0, 1)"),
-        ("plant", "r_lam = 1.0", "plant.r_lam = 1: must lie in (0, 1)"),
-        ("plant", "pot_resolution = 0.0", "plant.pot_resolution = 0: must be > 0"),
-        ("plant", "noise_sd = -1e-3", "plant.noise_sd = -0.001: must be >= 0"),
+        (
+            "plant",
+            "r_lam = 1.0",
+            "plant.r_lam = 1: must lie in (0, 1)",
+        ),
+        (
+            "plant",
+            "pot_resolution = 0.0",
+            "plant.pot_resolution = 0: must be > 0",
+        ),
+        (
+            "plant",
+            "noise_sd = -1e-3",
+            "plant.noise_sd = -0.001: must be >= 0",
+        ),
         ("plant", "V01 = 0", "plant.V01 = 0: must be > 0"),
-        ("plant", "delay = -0.001", "plant.delay = -0.001: must be >= 0"),
+        (
+            "plant",
+            "delay = -0.001",
+            "plant.delay = -0.001: must be >= 0",
+        ),
         ("plant", "m = nan", "plant.m = NaN: must be > 0"),
-        ("plant", "friction = \"lugre\"\nF_c = 0", "plant.F_c = 0: must be > 0"),
+        (
+            "plant",
+            "friction = \"lugre\"\nF_c = 0",
+            "plant.F_c = 0: must be > 0",
+        ),
         ("run", "rtol = 0.5", "run.rtol = 0.5: must lie in"),
-        ("controller", "kind = \"pid\"\ndz_eps = 0", "controller.dz_eps = 0: must be > 0"),
+        (
+            "controller",
+            "kind = \"pid\"\ndz_eps = 0",
+            "controller.dz_eps = 0: must be > 0",
+        ),
     ];
     for (section, line, expected) in cases {
         let text = with(section, line);
         let e = if section == "controller" {
             // Controller keys are checked by the kind's constructor.
             let sc = parse(&text).unwrap();
-            ControllerRegistry::default().build(&sc).err().unwrap().to_string()
+            ControllerRegistry::default()
+                .build(&sc)
+                .err()
+                .unwrap()
+                .to_string()
         } else {
             err(&text)
         };
@@ -80,7 +112,10 @@ fn initial_state_and_reference_outside_the_stroke_or_pressure_range_are_errors()
     let e = err(&BASE.replace("x = 0.1", "x = -0.01"));
     assert!(e.starts_with("initial.x = -0.01"), "{e}");
     let e = err(&BASE.replace("p1 = 4e5", "p1 = 8e5"));
-    assert_eq!(e, "initial.p1 = 800000: must lie in [p_atm, p_s] = [101300, 701300] Pa");
+    assert_eq!(
+        e,
+        "initial.p1 = 800000: must lie in [p_atm, p_s] = [101300, 701300] Pa"
+    );
     let e = err(&BASE.replace("p2 = 4e5", "p2 = 0.5e5"));
     assert!(e.starts_with("initial.p2 = 50000"), "{e}");
     let e = err(&BASE.replace("x_ref = 0.3", "x_ref = 0.7"));
@@ -98,7 +133,10 @@ fn invalid_toml_and_unknown_keys_say_where() {
     let e = err("[plant]\nm = \n");
     assert!(e.contains("line 2"), "{e}");
     let e = err(&with("plant", "mass = 2.0"));
-    assert!(e.contains("unknown field `mass`") && e.contains("line "), "{e}");
+    assert!(
+        e.contains("unknown field `mass`") && e.contains("line "),
+        "{e}"
+    );
     let e = err(&format!("{BASE}\n[plnt]\nm = 1\n"));
     assert!(e.contains("unknown field `plnt`"), "{e}");
     let e = err(&with("plant", "thermo = \"adiabatic\""));
@@ -111,7 +149,10 @@ fn invalid_toml_and_unknown_keys_say_where() {
         .err()
         .unwrap()
         .to_string();
-    assert!(e.starts_with("cannot read /nonexistent/scenario.toml"), "{e}");
+    assert!(
+        e.starts_with("cannot read /nonexistent/scenario.toml"),
+        "{e}"
+    );
 }
 
 #[test]
@@ -132,7 +173,10 @@ fn controller_tables_are_checked_by_their_kind() {
     let e = build("kind = \"open_loop\"").unwrap();
     assert!(e.contains("exactly one of `u` or `steps"), "{e}");
     let e = build("kind = \"open_loop\"\nu = 1.5").unwrap();
-    assert!(e.starts_with("controller.u = 1.5: the command must lie in [-1, 1]"), "{e}");
+    assert!(
+        e.starts_with("controller.u = 1.5: the command must lie in [-1, 1]"),
+        "{e}"
+    );
     let e = err(&with("controller", "kind = 3"));
     assert!(e.contains("`kind` must be a string"), "{e}");
 }

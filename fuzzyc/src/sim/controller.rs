@@ -71,9 +71,8 @@ pub struct ControllerConfig<'a> {
 }
 
 /// Builds a controller from its `[controller]` table.
-pub type Constructor = Box<
-    dyn Fn(&ControllerConfig<'_>) -> Result<Box<dyn Controller>, ScenarioError> + Send + Sync,
->;
+pub type Constructor =
+    Box<dyn Fn(&ControllerConfig<'_>) -> Result<Box<dyn Controller>, ScenarioError> + Send + Sync>;
 
 /// Controller kinds by name. [`Default`] holds `open_loop` and `pid`.
 pub struct ControllerRegistry {

@@ -65,16 +65,16 @@ pub enum Failure {
 }
 
 // ROS34PW2 coefficients (Hairer–Wanner form: α_ij, γ_ij, b, b̂).
-const GAMMA: f64 = 4.358_665_215_084_590e-1;
+const GAMMA: f64 = 4.358_665_215_084_59e-1;
 const ALPHA: [[f64; 3]; 4] = [
     [0.0, 0.0, 0.0],
-    [8.717_330_430_169_180e-1, 0.0, 0.0],
+    [8.717_330_430_169_18e-1, 0.0, 0.0],
     [8.445_706_001_536_942e-1, -1.129_906_423_648_418_5e-1, 0.0],
     [0.0, 0.0, 1.0],
 ];
 const GAMMA_OFF: [[f64; 3]; 4] = [
     [0.0, 0.0, 0.0],
-    [-8.717_330_430_169_180e-1, 0.0, 0.0],
+    [-8.717_330_430_169_18e-1, 0.0, 0.0],
     [-9.033_805_701_304_408e-1, 5.418_067_238_809_533e-2, 0.0],
     [
         2.421_238_070_609_535e-1,
@@ -86,7 +86,7 @@ const B: [f64; 4] = [
     2.421_238_070_609_535e-1,
     -1.223_250_583_904_514_7,
     1.545_260_255_335_102,
-    4.358_665_215_084_590e-1,
+    4.358_665_215_084_59e-1,
 ];
 const B_HAT: [f64; 4] = [
     3.781_090_314_581_937e-1,
@@ -94,12 +94,6 @@ const B_HAT: [f64; 4] = [
     0.5,
     2.179_332_607_542_295e-1,
 ];
-
-/// The coefficients, exposed for the order-condition test.
-#[doc(hidden)]
-pub fn ros34pw2_tableau() -> (f64, [[f64; 3]; 4], [[f64; 3]; 4], [f64; 4], [f64; 4]) {
-    (GAMMA, ALPHA, GAMMA_OFF, B, B_HAT)
-}
 
 type Mat = SMatrix<f64, N, N>;
 
@@ -368,18 +362,21 @@ impl SmallLu {
         }
         for col in 0..n {
             let piv = (col..n).max_by(|&a, &b| lu[a][col].abs().total_cmp(&lu[b][col].abs()))?;
-            if !(lu[piv][col].abs() > 0.0) || !lu[piv][col].is_finite() {
+            let pivot = lu[piv][col];
+            if pivot == 0.0 || !pivot.is_finite() {
                 return None;
             }
             lu.swap(col, piv);
             perm.swap(col, piv);
             let d = 1.0 / lu[col][col];
-            for row in col + 1..n {
-                let f = lu[row][col] * d;
-                lu[row][col] = f;
+            let (top, bottom) = lu.split_at_mut(col + 1);
+            let pivot_row = &top[col];
+            for row in bottom[..n - col - 1].iter_mut() {
+                let f = row[col] * d;
+                row[col] = f;
                 if f != 0.0 {
-                    for j in col + 1..n {
-                        lu[row][j] -= f * lu[col][j];
+                    for (a, b) in row[col + 1..n].iter_mut().zip(&pivot_row[col + 1..n]) {
+                        *a -= f * b;
                     }
                 }
             }
@@ -405,18 +402,20 @@ impl SmallLu {
         let n = self.n;
         let mut z = [0.0; N];
         for i in 0..n {
-            let mut v = r[act[self.perm[i]]];
-            for j in 0..i {
-                v -= self.lu[i][j] * z[j];
-            }
-            z[i] = v;
+            let dot: f64 = self.lu[i][..i]
+                .iter()
+                .zip(&z[..i])
+                .map(|(l, z)| l * z)
+                .sum();
+            z[i] = r[act[self.perm[i]]] - dot;
         }
         for i in (0..n).rev() {
-            let mut v = z[i];
-            for j in i + 1..n {
-                v -= self.lu[i][j] * z[j];
-            }
-            z[i] = v / self.lu[i][i];
+            let dot: f64 = self.lu[i][i + 1..n]
+                .iter()
+                .zip(&z[i + 1..n])
+                .map(|(u, z)| u * z)
+                .sum();
+            z[i] = (z[i] - dot) / self.lu[i][i];
         }
         let mut k = r;
         for (a, &ra) in act.iter().enumerate() {
@@ -442,7 +441,7 @@ mod tests {
 
     #[test]
     fn ros34pw2_satisfies_its_order_conditions_and_is_stiffly_accurate() {
-        let (g, alpha, gam, b, bh) = ros34pw2_tableau();
+        let (g, alpha, gam, b, bh) = (GAMMA, ALPHA, GAMMA_OFF, B, B_HAT);
         let beta = |i: usize, j: usize| alpha[i][j] + gam[i][j];
         let beta_row = |i: usize| (0..i).map(|j| beta(i, j)).sum::<f64>();
         let alpha_row = |i: usize| (0..i).map(|j| alpha[i][j]).sum::<f64>();
@@ -458,8 +457,8 @@ mod tests {
         close(bh.iter().sum(), 1.0);
         close((0..4).map(|i| bh[i] * beta_row(i)).sum(), 0.5 - g);
         // Stiffly accurate: b_j = α_4j + γ_4j, b_4 = γ.
-        for j in 0..3 {
-            close(b[j], beta(3, j));
+        for (j, &bj) in b.iter().enumerate().take(3) {
+            close(bj, beta(3, j));
         }
         close(b[3], g);
     }

@@ -121,7 +121,9 @@ pub fn metrics(trace: &Trace) -> Metrics {
         .fold(0.0, f64::max);
     let iae = s
         .windows(2)
-        .map(|w| 0.5 * ((w[0].x_ref - w[0].x).abs() + (w[1].x_ref - w[1].x).abs()) * (w[1].t - w[0].t))
+        .map(|w| {
+            0.5 * ((w[0].x_ref - w[0].x).abs() + (w[1].x_ref - w[1].x).abs()) * (w[1].t - w[0].t)
+        })
         .sum();
     let peak_speed_mps = s.iter().map(|r| r.v.abs()).fold(0.0, f64::max);
 

@@ -25,27 +25,25 @@ fn err<E: std::fmt::Display>(e: E) -> PlotError {
     PlotError(e.to_string())
 }
 
-struct Series<'a> {
+struct Series {
     label: String,
     color: RGBColor,
     width: u32,
     points: Vec<(f64, f64)>,
-    _trace: &'a Trace,
 }
 
-fn series<'a>(
-    tr: &'a Trace,
+fn series(
+    tr: &Trace,
     label: String,
     color: RGBColor,
     width: u32,
     f: impl Fn(&Sample) -> f64,
-) -> Series<'a> {
+) -> Series {
     Series {
         label,
         color,
         width,
         points: tr.samples.iter().map(|s| (s.t, f(s))).collect(),
-        _trace: tr,
     }
 }
 
@@ -54,7 +52,7 @@ fn panel(
     title: &str,
     y_label: &str,
     t_max: f64,
-    data: &[Series<'_>],
+    data: &[Series],
 ) -> Result<(), PlotError> {
     let (mut lo, mut hi) = data
         .iter()
@@ -126,19 +124,23 @@ pub fn svg(traces: &[Trace]) -> Result<String, PlotError> {
 
         let mut pos = Vec::new();
         for (i, tr) in traces.iter().enumerate() {
-            pos.push(series(tr, format!("{} x_ref", tr.label), light(color(i)), 2, |s| {
-                s.x_ref * 1e3
+            pos.push(series(
+                tr,
+                format!("{} x_ref", tr.label),
+                light(color(i)),
+                2,
+                |s| s.x_ref * 1e3,
+            ));
+            pos.push(series(tr, format!("{} x", tr.label), color(i), 2, |s| {
+                s.x * 1e3
             }));
-            pos.push(series(tr, format!("{} x", tr.label), color(i), 2, |s| s.x * 1e3));
         }
         panel(&panels[0], "Position and reference", "x (mm)", t_max, &pos)?;
 
         let e: Vec<_> = traces
             .iter()
             .enumerate()
-            .map(|(i, tr)| {
-                series(tr, tr.label.clone(), color(i), 2, |s| (s.x_ref - s.x) * 1e3)
-            })
+            .map(|(i, tr)| series(tr, tr.label.clone(), color(i), 2, |s| (s.x_ref - s.x) * 1e3))
             .collect();
         panel(&panels[1], "Error x_ref − x", "e (mm)", t_max, &e)?;
 
@@ -151,10 +153,16 @@ pub fn svg(traces: &[Trace]) -> Result<String, PlotError> {
 
         let mut p = Vec::new();
         for (i, tr) in traces.iter().enumerate() {
-            p.push(series(tr, format!("{} p1", tr.label), color(i), 2, |s| s.p1 / 1e5));
-            p.push(series(tr, format!("{} p2", tr.label), light(color(i)), 2, |s| {
-                s.p2 / 1e5
+            p.push(series(tr, format!("{} p1", tr.label), color(i), 2, |s| {
+                s.p1 / 1e5
             }));
+            p.push(series(
+                tr,
+                format!("{} p2", tr.label),
+                light(color(i)),
+                2,
+                |s| s.p2 / 1e5,
+            ));
         }
         panel(&panels[3], "Chamber pressures", "p (bar abs)", t_max, &p)?;
         root.present().map_err(err)?;

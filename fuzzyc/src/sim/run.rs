@@ -161,9 +161,7 @@ pub fn run(
                     break;
                 }
             }
-            let t_next = pending
-                .front()
-                .map_or(t_end, |&(ta, _)| ta.min(t_end));
+            let t_next = pending.front().map_or(t_end, |&(ta, _)| ta.min(t_end));
             let t_next = if t_end - t_next <= tol { t_end } else { t_next };
             integ
                 .advance(&plant, &mut y, t_cur, t_next, u_applied)

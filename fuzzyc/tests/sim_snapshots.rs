@@ -1,0 +1,99 @@
+//! Golden responses of the reference scenarios of spec §8 (`examples/sim/*.toml`): the
+//! metrics and a decimated trace, with limited digits so that the snapshots do not depend on
+//! the last bits of the platform's libm. CI fails on drift.
+
+use fuzzyc::sim::{self, ControllerRegistry, RunOptions, Scenario};
+use std::fmt::Write;
+use std::path::Path;
+
+/// Fixed decimals, without a sign on a rounded zero.
+fn f(v: f64, decimals: usize) -> String {
+    let s = format!("{v:.decimals$}");
+    if s.trim_start_matches('-')
+        .chars()
+        .all(|c| c == '0' || c == '.')
+    {
+        s.trim_start_matches('-').to_owned()
+    } else {
+        s
+    }
+}
+
+fn opt(v: Option<f64>, decimals: usize) -> String {
+    v.map_or_else(|| "null".into(), |v| f(v, decimals))
+}
+
+fn golden(name: &str) -> String {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../examples/sim")
+        .join(format!("{name}.toml"));
+    let sc = Scenario::load(&path).unwrap();
+    let mut c = ControllerRegistry::default().build(&sc).unwrap();
+    let tr = sim::run(&sc, &mut c, RunOptions::default()).unwrap();
+    let m = sim::metrics(&tr);
+    let mut out = String::new();
+    let w = &mut out;
+    writeln!(w, "rise_time_s            {}", opt(m.rise_time_s, 5)).unwrap();
+    writeln!(
+        w,
+        "settling_time_s.2mm    {}",
+        opt(m.settling_time_s.band_2mm, 3)
+    )
+    .unwrap();
+    writeln!(
+        w,
+        "settling_time_s.0.5mm  {}",
+        opt(m.settling_time_s.band_0_5mm, 3)
+    )
+    .unwrap();
+    writeln!(w, "overshoot_m            {}", f(m.overshoot_m, 7)).unwrap();
+    writeln!(w, "steady_state_error_m   {}", f(m.steady_state_error_m, 7)).unwrap();
+    writeln!(w, "max_tail_error_m       {}", f(m.max_tail_error_m, 7)).unwrap();
+    writeln!(w, "iae                    {}", f(m.iae, 7)).unwrap();
+    writeln!(w, "peak_speed_mps         {}", f(m.peak_speed_mps, 5)).unwrap();
+    writeln!(w, "air_mass_kg            {}", f(m.air_mass_kg, 9)).unwrap();
+    writeln!(w, "valve_reversals        {}", m.valve_reversals).unwrap();
+    writeln!(
+        w,
+        "\n    t      x_ref          x     x_meas         v        p1        p2     spool         u"
+    )
+    .unwrap();
+    let every = (tr.samples.len() / 40).max(1);
+    for s in tr.samples.iter().step_by(every).chain(tr.samples.last()) {
+        writeln!(
+            w,
+            "{:>5} {:>10} {:>10} {:>10} {:>9} {:>9} {:>9} {:>9} {:>9}",
+            f(s.t, 3),
+            f(s.x_ref, 7),
+            f(s.x, 7),
+            f(s.x_meas, 7),
+            f(s.v, 5),
+            f(s.p1, 0),
+            f(s.p2, 0),
+            f(s.spool, 5),
+            f(s.u, 5)
+        )
+        .unwrap();
+    }
+    out
+}
+
+#[test]
+fn open_loop() {
+    insta::assert_snapshot!(golden("open_loop"));
+}
+
+#[test]
+fn pid_step() {
+    insta::assert_snapshot!(golden("pid_step"));
+}
+
+#[test]
+fn pid_polytropic() {
+    insta::assert_snapshot!(golden("pid_polytropic"));
+}
+
+#[test]
+fn pid_isothermal() {
+    insta::assert_snapshot!(golden("pid_isothermal"));
+}
