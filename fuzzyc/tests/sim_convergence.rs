@@ -43,8 +43,9 @@ fn halving_the_tolerance_moves_no_position_by_more_than_a_micrometre() {
         );
         let d = max_dx(&a, &b);
         eprintln!(
-            "{name}: rtol {DEFAULT_RTOL:e} vs {:e}: max |dx| = {d:.3e} m",
-            DEFAULT_RTOL / 2.0
+            "{name}: rtol {DEFAULT_RTOL:e} vs {:e}: max |dx| = {d:.3e} m; work {:?}",
+            DEFAULT_RTOL / 2.0,
+            a.stats
         );
         assert!(d <= 1e-6, "{name}: max |dx| = {d:e} m");
     }

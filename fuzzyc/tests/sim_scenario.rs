@@ -221,3 +221,16 @@ fn a_non_finite_command_is_an_error_not_a_nan_in_the_trace() {
     let e = sim::run(&sc, &mut Broken, RunOptions::default()).unwrap_err();
     assert!(e.to_string().contains("non-finite command"), "{e}");
 }
+
+#[test]
+fn an_integration_failure_is_an_error() {
+    // A supply pressure of 1e300 Pa passes validation but overflows the flow law.
+    let text = BASE.replace("[initial]", "[plant]\np_s = 1e300\n[initial]");
+    let sc = parse(&text).unwrap();
+    let mut c = ControllerRegistry::default().build(&sc).unwrap();
+    let e = sim::run(&sc, &mut c, RunOptions::default()).unwrap_err();
+    assert!(
+        e.to_string().starts_with("integration failed at t = "),
+        "{e}"
+    );
+}
