@@ -97,3 +97,26 @@ fn pid_polytropic() {
 fn pid_isothermal() {
     insta::assert_snapshot!(golden("pid_isothermal"));
 }
+
+/// Every scenario under `examples/sim/` loads, runs and gives finite metrics.
+#[test]
+fn every_example_scenario_runs() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples/sim");
+    let mut n = 0;
+    for entry in std::fs::read_dir(&dir).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().is_some_and(|e| e == "toml") {
+            let sc = Scenario::load(&path).unwrap();
+            let mut c = ControllerRegistry::default().build(&sc).unwrap();
+            let tr = sim::run(&sc, &mut c, RunOptions::default()).unwrap();
+            let m = sim::metrics(&tr);
+            assert!(
+                m.iae.is_finite() && m.air_mass_kg.is_finite(),
+                "{}",
+                path.display()
+            );
+            n += 1;
+        }
+    }
+    assert!(n >= 7, "{n} scenarios");
+}

@@ -65,7 +65,6 @@ pub fn metrics(trace: &Trace) -> Metrics {
         .rev()
         .find(|&k| s[k].x_ref != s[k - 1].x_ref)
         .unwrap_or(0);
-    let t0 = s[k0].t;
     let x_start = s[k0].x;
     let target = last.x_ref;
     let amp = target - x_start;
@@ -102,7 +101,8 @@ pub fn metrics(trace: &Trace) -> Metrics {
             .iter()
             .rposition(|r| (r.x_ref - r.x).abs() > band)
             .map_or(0, |k| k + 1);
-        Some(after[k].t - t0)
+        // k whole periods after the step (exact multiples of Ts, not a difference of times).
+        Some(k as f64 * trace.ts)
     };
 
     let overshoot_m = if amp.abs() > 1e-12 {
