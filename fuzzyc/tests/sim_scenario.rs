@@ -234,3 +234,28 @@ fn an_integration_failure_is_an_error() {
         "{e}"
     );
 }
+
+#[test]
+fn sweeps_can_edit_a_parsed_table_and_revalidate_it() {
+    let mut table: toml::Table = toml::from_str(BASE).unwrap();
+    let plant = table
+        .entry("plant")
+        .or_insert_with(|| toml::Value::Table(toml::Table::new()));
+    plant
+        .as_table_mut()
+        .unwrap()
+        .insert("m".into(), toml::Value::Float(2.5));
+    let sc = Scenario::from_table(table.clone(), "sweep", Path::new(".")).unwrap();
+    assert_eq!((sc.plant.m, sc.label.as_str()), (2.5, "sweep"));
+    table["plant"]["m"] = toml::Value::Float(-1.0);
+    let e = Scenario::from_table(table.clone(), "sweep", Path::new("."))
+        .err()
+        .unwrap();
+    assert_eq!(e.to_string(), "plant.m = -1: must be > 0");
+    let plant = table["plant"].as_table_mut().unwrap();
+    plant.insert("mass".into(), toml::Value::Float(1.0));
+    let e = Scenario::from_table(table, "sweep", Path::new("."))
+        .err()
+        .unwrap();
+    assert!(e.to_string().contains("unknown field `mass`"), "{e}");
+}

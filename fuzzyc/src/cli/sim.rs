@@ -22,7 +22,8 @@ pub struct Args {
     /// when several are given).
     #[arg(long, value_name = "FILE")]
     pub csv: Option<PathBuf>,
-    /// Write the metrics as JSON (an object, or an array for several scenarios).
+    /// Write the metrics as JSON (an object, or an array for several scenarios); without it
+    /// they go to stdout.
     #[arg(long, value_name = "FILE")]
     pub json: Option<PathBuf>,
     /// Write an SVG figure: position, error, valve command, chamber pressures.

@@ -239,6 +239,22 @@ impl Scenario {
     pub fn from_toml(text: &str, label: &str, base_dir: &Path) -> Result<Self, ScenarioError> {
         let form: FileForm =
             toml::from_str(text).map_err(|e| ScenarioError::Toml(e.to_string()))?;
+        Self::from_form(form, label, base_dir)
+    }
+
+    /// Validates an already parsed scenario table, e.g. one a parameter sweep has edited
+    /// (`table["plant"]["m"] = 2.5`); errors name the key but, having no text, no line.
+    pub fn from_table(
+        table: toml::Table,
+        label: &str,
+        base_dir: &Path,
+    ) -> Result<Self, ScenarioError> {
+        let form = FileForm::deserialize(toml::Value::Table(table))
+            .map_err(|e| ScenarioError::Toml(e.to_string().trim_end().to_owned()))?;
+        Self::from_form(form, label, base_dir)
+    }
+
+    fn from_form(form: FileForm, label: &str, base_dir: &Path) -> Result<Self, ScenarioError> {
         let plant = form.plant;
         plant.validate()?;
 
