@@ -286,11 +286,8 @@ impl Integrator {
         rtol: f64,
         atol: &State,
     ) -> (State, f64) {
-        // W = I − hγJ is block lower triangular: the active block W_aa, and identity rows
-        // for the inactive components (their Jacobian columns are zero), which are then
-        // k_i = r_i + hγ J_ia k_a.
         let act = plant.active_columns();
-        let Some(lu) = SmallLu::new(&self.jac, act, h * GAMMA) else {
+        let Some(lu) = DenseLu::new(&self.jac, h * GAMMA) else {
             return (*y, f64::NAN);
         };
         let mut k = [State::zeros(); 4];
@@ -320,7 +317,7 @@ impl Integrator {
                     }
                 }
             }
-            k[i] = lu.solve(&self.jac, act, h * GAMMA, r);
+            k[i] = lu.solve(&r);
         }
         let mut y1 = *y;
         let mut e = State::zeros();
@@ -338,98 +335,73 @@ impl Integrator {
     }
 }
 
-/// LU factors (partial pivoting) of the active block of `I − c·J`, on the stack.
-struct SmallLu {
-    n: usize,
+/// LU factors (partial pivoting) of `I − c·J`, on the stack. The loops have constant bounds
+/// so the compiler unrolls them; the zero columns of inactive components cost little.
+struct DenseLu {
     lu: [[f64; N]; N],
     perm: [usize; N],
-    /// The components outside `act`, in order (the first `N − n`).
-    inactive: [usize; N],
 }
 
-impl SmallLu {
-    fn new(jac: &Mat, act: &[usize], c: f64) -> Option<Self> {
-        let n = act.len();
+impl DenseLu {
+    #[allow(clippy::needless_range_loop)] // index arithmetic reads like the textbook here
+    fn new(jac: &Mat, c: f64) -> Option<Self> {
         let mut lu = [[0.0; N]; N];
-        for (a, &ra) in act.iter().enumerate() {
-            for (b, &cb) in act.iter().enumerate() {
-                lu[a][b] = f64::from(u8::from(a == b)) - c * jac[(ra, cb)];
+        for i in 0..N {
+            for j in 0..N {
+                lu[i][j] = -c * jac[(i, j)];
             }
+            lu[i][i] += 1.0;
         }
         let mut perm = [0; N];
         for (i, p) in perm.iter_mut().enumerate() {
             *p = i;
         }
-        for col in 0..n {
-            let piv = (col..n).max_by(|&a, &b| lu[a][col].abs().total_cmp(&lu[b][col].abs()))?;
-            let pivot = lu[piv][col];
-            if pivot == 0.0 || !pivot.is_finite() {
+        for col in 0..N {
+            let mut piv = col;
+            let mut best = lu[col][col].abs();
+            for r in col + 1..N {
+                if lu[r][col].abs() > best {
+                    best = lu[r][col].abs();
+                    piv = r;
+                }
+            }
+            if best == 0.0 || !best.is_finite() {
                 return None;
             }
             lu.swap(col, piv);
             perm.swap(col, piv);
             let d = 1.0 / lu[col][col];
-            let (top, bottom) = lu.split_at_mut(col + 1);
-            let pivot_row = &top[col];
-            for row in bottom[..n - col - 1].iter_mut() {
-                let f = row[col] * d;
-                row[col] = f;
+            for r in col + 1..N {
+                let f = lu[r][col] * d;
+                lu[r][col] = f;
                 if f != 0.0 {
-                    for (a, b) in row[col + 1..n].iter_mut().zip(&pivot_row[col + 1..n]) {
-                        *a -= f * b;
+                    for j in col + 1..N {
+                        lu[r][j] -= f * lu[col][j];
                     }
                 }
             }
         }
-        let mut inactive = [0; N];
-        let mut m = 0;
-        for i in 0..N {
-            if !act.contains(&i) {
-                inactive[m] = i;
-                m += 1;
-            }
-        }
-        Some(Self {
-            n,
-            lu,
-            perm,
-            inactive,
-        })
+        Some(Self { lu, perm })
     }
 
-    /// Solves `(I − cJ) k = r` for the full state (see [`Integrator::ros_step`]).
-    fn solve(&self, jac: &Mat, act: &[usize], c: f64, r: State) -> State {
-        let n = self.n;
+    #[allow(clippy::needless_range_loop)]
+    fn solve(&self, r: &State) -> State {
         let mut z = [0.0; N];
-        for i in 0..n {
-            let dot: f64 = self.lu[i][..i]
-                .iter()
-                .zip(&z[..i])
-                .map(|(l, z)| l * z)
-                .sum();
-            z[i] = r[act[self.perm[i]]] - dot;
-        }
-        for i in (0..n).rev() {
-            let dot: f64 = self.lu[i][i + 1..n]
-                .iter()
-                .zip(&z[i + 1..n])
-                .map(|(u, z)| u * z)
-                .sum();
-            z[i] = (z[i] - dot) / self.lu[i][i];
-        }
-        let mut k = r;
-        for (a, &ra) in act.iter().enumerate() {
-            k[ra] = z[a];
-        }
-        // Inactive rows: k_i = r_i + c Σ_a J_ia k_a.
-        for &i in &self.inactive[..N - n] {
-            let mut v = r[i];
-            for (a, &ra) in act.iter().enumerate() {
-                v += c * jac[(i, ra)] * z[a];
+        for i in 0..N {
+            let mut v = r[self.perm[i]];
+            for j in 0..i {
+                v -= self.lu[i][j] * z[j];
             }
-            k[i] = v;
+            z[i] = v;
         }
-        k
+        for i in (0..N).rev() {
+            let mut v = z[i];
+            for j in i + 1..N {
+                v -= self.lu[i][j] * z[j];
+            }
+            z[i] = v / self.lu[i][i];
+        }
+        State::from_column_slice(&z)
     }
 }
 
