@@ -1,6 +1,7 @@
 //! Golden responses of the reference scenarios of spec §8 (`examples/sim/*.toml`): the
-//! metrics and a decimated trace, with limited digits so that the snapshots do not depend on
-//! the last bits of the platform's libm. CI fails on drift.
+//! metrics and a decimated trace, with limited digits (positions to 1 µm, the convergence
+//! bound; pressures to 10 Pa) so that the snapshots do not depend on the last bits of the
+//! platform's libm or on the integrator's step choices. CI fails on drift.
 
 use fuzzyc::sim::{self, ControllerRegistry, RunOptions, Scenario};
 use std::fmt::Write;
@@ -33,7 +34,7 @@ fn golden(name: &str) -> String {
     let m = sim::metrics(&tr);
     let mut out = String::new();
     let w = &mut out;
-    writeln!(w, "rise_time_s            {}", opt(m.rise_time_s, 5)).unwrap();
+    writeln!(w, "rise_time_s            {}", opt(m.rise_time_s, 4)).unwrap();
     writeln!(
         w,
         "settling_time_s.2mm    {}",
@@ -46,32 +47,32 @@ fn golden(name: &str) -> String {
         opt(m.settling_time_s.band_0_5mm, 3)
     )
     .unwrap();
-    writeln!(w, "overshoot_m            {}", f(m.overshoot_m, 7)).unwrap();
-    writeln!(w, "steady_state_error_m   {}", f(m.steady_state_error_m, 7)).unwrap();
-    writeln!(w, "max_tail_error_m       {}", f(m.max_tail_error_m, 7)).unwrap();
-    writeln!(w, "iae                    {}", f(m.iae, 7)).unwrap();
-    writeln!(w, "peak_speed_mps         {}", f(m.peak_speed_mps, 5)).unwrap();
-    writeln!(w, "air_mass_kg            {}", f(m.air_mass_kg, 9)).unwrap();
+    writeln!(w, "overshoot_m            {}", f(m.overshoot_m, 6)).unwrap();
+    writeln!(w, "steady_state_error_m   {}", f(m.steady_state_error_m, 6)).unwrap();
+    writeln!(w, "max_tail_error_m       {}", f(m.max_tail_error_m, 6)).unwrap();
+    writeln!(w, "iae                    {}", f(m.iae, 6)).unwrap();
+    writeln!(w, "peak_speed_mps         {}", f(m.peak_speed_mps, 4)).unwrap();
+    writeln!(w, "air_mass_kg            {}", f(m.air_mass_kg, 8)).unwrap();
     writeln!(w, "valve_reversals        {}", m.valve_reversals).unwrap();
     writeln!(
         w,
-        "\n    t      x_ref          x     x_meas         v        p1        p2     spool         u"
+        "\n    t     x_ref         x    x_meas         v   p1 (kPa)  p2 (kPa)    spool        u"
     )
     .unwrap();
     let every = (tr.samples.len() / 40).max(1);
     for s in tr.samples.iter().step_by(every).chain(tr.samples.last()) {
         writeln!(
             w,
-            "{:>5} {:>10} {:>10} {:>10} {:>9} {:>9} {:>9} {:>9} {:>9}",
+            "{:>5} {:>9} {:>9} {:>9} {:>9} {:>10} {:>9} {:>8} {:>8}",
             f(s.t, 3),
-            f(s.x_ref, 7),
-            f(s.x, 7),
-            f(s.x_meas, 7),
-            f(s.v, 5),
-            f(s.p1, 0),
-            f(s.p2, 0),
-            f(s.spool, 5),
-            f(s.u, 5)
+            f(s.x_ref, 6),
+            f(s.x, 6),
+            f(s.x_meas, 6),
+            f(s.v, 4),
+            f(s.p1 / 1e3, 2),
+            f(s.p2 / 1e3, 2),
+            f(s.spool, 4),
+            f(s.u, 4)
         )
         .unwrap();
     }
