@@ -204,3 +204,44 @@ fn usage_errors_exit_2() {
     let d = tmp();
     assert_eq!(fuzzyc(&["sim"], d.path()).status.code(), Some(2));
 }
+
+#[test]
+fn an_unwritable_output_leaves_no_other_output() {
+    let d = tmp();
+    let sc = write(d.path(), "short.toml", SHORT);
+    let out = fuzzyc(
+        &[
+            "sim",
+            sc.to_str().unwrap(),
+            "--csv",
+            "t.csv",
+            "--svg",
+            "no/such/dir/f.svg",
+        ],
+        d.path(),
+    );
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(err.contains("cannot write `no/such/dir/f.svg`"), "{err}");
+    assert!(!d.path().join("t.csv").exists());
+    let left: Vec<_> = std::fs::read_dir(d.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    assert_eq!(left.len(), 1, "{left:?}");
+}
+
+#[cfg(unix)]
+#[test]
+fn outputs_are_readable_files() {
+    use std::os::unix::fs::PermissionsExt;
+    let d = tmp();
+    let sc = write(d.path(), "short.toml", SHORT);
+    let out = fuzzyc(&["sim", sc.to_str().unwrap(), "--json", "m.json"], d.path());
+    assert!(out.status.success());
+    let mode = std::fs::metadata(d.path().join("m.json"))
+        .unwrap()
+        .permissions()
+        .mode();
+    assert_eq!(mode & 0o777, 0o644);
+}

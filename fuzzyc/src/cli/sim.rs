@@ -5,11 +5,11 @@
 //! is rendered in memory before any file is written (each atomically), so bad input or a
 //! failed run leaves no output file behind. Without `--json` the metrics go to stdout.
 
-use super::{FAILURE, SUCCESS, error_line, exit, stdout, write_atomic};
+use super::{FAILURE, SUCCESS, error_line, exit, stdout};
 use fuzzyc::sim::{self, ControllerRegistry, RunOptions, Scenario, output};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use std::io::IsTerminal;
-use std::path::PathBuf;
+use std::io::{IsTerminal, Write};
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 /// Arguments of `fuzzyc sim`.
@@ -113,11 +113,42 @@ pub fn run(args: &Args, registry: &ControllerRegistry) -> ExitCode {
             }
         }
     }
+    // Stage every file as a complete temporary file next to its target, then rename them all:
+    // a failure while staging (a missing folder, a full disk) leaves no output at all.
+    let mut staged = Vec::new();
     for (path, bytes) in &files {
-        if let Err(e) = write_atomic(path, bytes) {
-            error_line(&format!("cannot write `{}`: {e}", path.display()));
+        match stage(path, bytes) {
+            Ok(tmp) => staged.push((tmp, path)),
+            Err(e) => {
+                error_line(&format!("cannot write `{}`: {e}", path.display()));
+                return exit(FAILURE);
+            }
+        }
+    }
+    for (tmp, path) in staged {
+        if let Err(e) = tmp.persist(path) {
+            error_line(&format!("cannot write `{}`: {}", path.display(), e.error));
             return exit(FAILURE);
         }
     }
     exit(SUCCESS)
+}
+
+/// Writes `bytes` to a temporary file in the folder of `path` (readable like a normal output
+/// file, not 0600), flushed to disk, ready to be renamed over `path`.
+fn stage(path: &Path, bytes: &[u8]) -> std::io::Result<tempfile::NamedTempFile> {
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    };
+    let mut tmp = tempfile::NamedTempFile::new_in(dir)?;
+    tmp.write_all(bytes)?;
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        tmp.as_file()
+            .set_permissions(std::fs::Permissions::from_mode(0o644))?;
+    }
+    tmp.as_file().sync_all()?;
+    Ok(tmp)
 }
