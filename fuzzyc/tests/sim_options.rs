@@ -201,6 +201,9 @@ fn pid_follows_the_spec_formulas() {
     }
     let u = pid.update(0.2, 0.1999);
     assert!((u - shape(p.kp * 1e-4 + p.i_lim)).abs() < 1e-12, "{u}");
+    assert_eq!(pid.integral(), p.i_lim);
+    pid.set_integral(-1.0);
+    assert_eq!(pid.integral(), -p.i_lim);
 }
 
 #[test]

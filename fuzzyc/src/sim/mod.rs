@@ -22,6 +22,19 @@
 //! assert!(trace.samples.last().unwrap().x > 0.1 && m.peak_speed_mps > 0.0);
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
+//!
+//! * [`Scenario`] — a validated scenario file (see [`scenario`] for the keys);
+//!   [`Scenario::from_table`] revalidates a table a sweep has edited.
+//! * [`ControllerRegistry`] — controller kinds by name (`open_loop`, `pid`; more are
+//!   registered by the caller, see [`controller`]).
+//! * [`run`] — the closed loop; a [`Trace`] with one [`Sample`] per control period, or a
+//!   [`SimError`] (never NaN in a trace).
+//! * [`metrics`] — the step-response [`Metrics`] of a trace; [`output`] formats CSV and JSON,
+//!   [`plot::svg`] draws one or several traces.
+//!
+//! Physics notes: pressures stay within [p_atm, p_s] on the reference scenarios, but a heavy
+//! payload braking into a small chamber compresses it above the supply pressure (air then
+//! flows back into the supply), as in a real drive; nothing clips it.
 
 pub mod controller;
 pub mod flow;

@@ -87,6 +87,22 @@ impl Pid {
         }
     }
 
+    /// The integral term `I`.
+    pub fn integral(&self) -> f64 {
+        self.i
+    }
+
+    /// Sets the integral term (clamped to ±`i_lim`), e.g. for a bumpless switch of a hybrid
+    /// controller onto the PID.
+    pub fn set_integral(&mut self, i: f64) {
+        self.i = i.clamp(-self.p.i_lim, self.p.i_lim);
+    }
+
+    /// The gains.
+    pub fn params(&self) -> &PidParams {
+        &self.p
+    }
+
     /// One period: the command for reference `x_ref` and filtered measurement `x_meas`.
     pub fn update(&mut self, x_ref: f64, x_meas: f64) -> f64 {
         let p = &self.p;
