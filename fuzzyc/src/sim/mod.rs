@@ -27,9 +27,9 @@
 //!   [`Scenario::from_table`] revalidates a table a sweep has edited.
 //! * [`ControllerRegistry`] — controller kinds by name (`open_loop`, `pid`; more are
 //!   registered by the caller, see [`controller`]).
-//! * [`run`] — the closed loop; a [`Trace`] with one [`Sample`] per control period, or a
+//! * [`run()`] — the closed loop; a [`Trace`] with one [`Sample`] per control period, or a
 //!   [`SimError`] (never NaN in a trace).
-//! * [`metrics`] — the step-response [`Metrics`] of a trace; [`output`] formats CSV and JSON,
+//! * [`metrics()`] — the step-response [`Metrics`] of a trace; [`output`] formats CSV and JSON,
 //!   [`plot::svg`] draws one or several traces.
 //!
 //! Physics notes: pressures stay within [p_atm, p_s] on the reference scenarios, but a heavy
