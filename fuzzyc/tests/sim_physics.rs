@@ -143,3 +143,116 @@ fn the_carriage_stops_at_the_end_stop() {
     assert!(min_x < 0.0 && min_x > -2e-4, "min x = {min_x}");
     assert!(last.x.abs() < 1e-4 && last.v.abs() < 1e-3, "{last:?}");
 }
+
+/// The right-hand side against the spec's equations (§1–5) written out by hand for one state
+/// with the valve open towards chamber 1, both chamber temperatures off `T_s`.
+#[test]
+fn right_hand_side_is_the_spec_equations() {
+    for thermo in [Thermo::Energy, Thermo::Polytropic] {
+        let p = PlantParams {
+            thermo,
+            ..PlantParams::default()
+        };
+        let plant = Plant::new(&p);
+        let (x, v, p1, p2, s) = (0.2, 0.3, 4.5e5, 2.5e5, 0.5);
+        let (rg, k, ts) = (p.r_gas, p.k, p.t_s);
+        let a = std::f64::consts::PI * p.d * p.d / 4.0;
+        let (v1, v2) = (p.v01 + a * x, p.v02 + a * (p.l - x));
+        let (t1, t2) = match thermo {
+            Thermo::Energy => (280.0, 300.0),
+            _ => (ts, ts),
+        };
+        let mut y = plant.initial_state(x, v, p1, p2, s);
+        y[plant::M1] = p1 * v1 / (rg * t1);
+        y[plant::M2] = p2 * v2 / (rg * t2);
+        let u = 0.7;
+
+        let b_star = (2.0 / (k + 1.0)).powf(k / (k - 1.0));
+        let psi = |r: f64| {
+            if r <= b_star {
+                (k / rg * (2.0 / (k + 1.0)).powf((k + 1.0) / (k - 1.0))).sqrt()
+            } else {
+                (2.0 * k / (rg * (k - 1.0))).sqrt()
+                    * r.powf(1.0 / k)
+                    * (1.0 - r.powf((k - 1.0) / k)).sqrt()
+            }
+        };
+        let se = (s - p.dz) / (1.0 - p.dz);
+        let area = p.k_conn * p.a_valve * se;
+        let q_p1 = area * p.p_s / ts.sqrt() * psi(p1 / p.p_s); // supply → 1
+        let q_2r = area * p2 / t2.sqrt() * psi(p.p_atm / p2); // 2 → exhaust
+        let (dp1, dp2) = match thermo {
+            Thermo::Energy => {
+                let q = |vol: f64, t: f64| {
+                    p.h_w * (2.0 * a + std::f64::consts::PI * p.d * vol / a) * (ts - t)
+                };
+                (
+                    k * rg / v1 * q_p1 * ts - k * p1 / v1 * a * v + (k - 1.0) / v1 * q(v1, t1),
+                    -k * rg / v2 * q_2r * t2 + k * p2 / v2 * a * v + (k - 1.0) / v2 * q(v2, t2),
+                )
+            }
+            _ => (
+                rg * ts / v1 * p.alpha_in * q_p1 - p.alpha_v * p1 / v1 * a * v,
+                -rg * ts / v2 * p.alpha_out * q_2r + p.alpha_v * p2 / v2 * a * v,
+            ),
+        };
+        let g = p.f_c + (p.f_s - p.f_c) * (-(v / p.v_s).powi(2)).exp();
+        let ff = g * (v / p.v_eps).tanh() + p.b_v * v;
+        let expected = [
+            (plant::X, v),
+            (plant::V, (a * (p1 - p2) - ff) / p.m),
+            (plant::P1, dp1),
+            (plant::P2, dp2),
+            (plant::S, (u - s) / p.tau_v),
+            (plant::M1, q_p1),
+            (plant::M2, -q_2r),
+            (plant::Z, 0.0),
+            (plant::MSUP, q_p1),
+        ];
+        let dy = plant.rhs(&y, u);
+        for (i, e) in expected {
+            assert!(
+                (dy[i] - e).abs() <= 1e-12 * e.abs().max(1e-300),
+                "{thermo:?}: component {i}: {} vs {e}",
+                dy[i]
+            );
+        }
+    }
+}
+
+#[test]
+fn lugre_friction_and_end_stops_are_the_spec_equations() {
+    let p = PlantParams {
+        friction: fuzzyc::sim::Friction::Lugre,
+        ..PlantParams::default()
+    };
+    let plant = Plant::new(&p);
+    let a = plant.area;
+    for (x, v, z) in [
+        (0.2, 0.05, 1e-4),
+        (0.2, -0.02, -5e-5),
+        (-1e-5, -0.1, 0.0),
+        (p.l + 2e-5, 0.05, 1e-4),
+    ] {
+        let mut y = plant.initial_state(x, v, 3e5, 3e5, 0.0);
+        y[plant::Z] = z;
+        let dy = plant.rhs(&y, 0.0);
+        let g = p.f_c + (p.f_s - p.f_c) * (-(v / p.v_s).powi(2)).exp();
+        let dz = v - p.sigma0 * v.abs() * z / g;
+        let ff = p.sigma0 * z + p.sigma1 * dz + p.b_v * v;
+        let stop = if x < 0.0 {
+            (-p.k_stop * x - p.c_stop * v).max(0.0)
+        } else if x > p.l {
+            (-p.k_stop * (x - p.l) - p.c_stop * v).min(0.0)
+        } else {
+            0.0
+        };
+        let dv = (a * (y[plant::P1] - y[plant::P2]) - ff + stop) / p.m;
+        assert!((dy[plant::Z] - dz).abs() <= 1e-12 * dz.abs(), "{x} {v} {z}");
+        assert!(
+            (dy[plant::V] - dv).abs() <= 1e-9 * dv.abs().max(1.0),
+            "{x} {v} {z}: {} vs {dv}",
+            dy[plant::V]
+        );
+    }
+}
