@@ -16,6 +16,9 @@ const COLORS: [RGBColor; 8] = [
     RGBColor(23, 190, 207),
 ];
 
+/// Half-range of the error axis, mm.
+const ERROR_ZOOM_MM: f64 = 10.0;
+
 /// A plotting failure (only possible with degenerate data; reported, never panicked).
 #[derive(Debug, thiserror::Error)]
 #[error("cannot draw the figure: {0}")]
@@ -137,12 +140,28 @@ pub fn svg(traces: &[Trace]) -> Result<String, PlotError> {
         }
         panel(&panels[0], "Position and reference", "x (mm)", t_max, &pos)?;
 
+        // The error near the set point is what tells controllers apart, so its axis is
+        // limited to ±ERROR_ZOOM_MM; larger errors run along the border.
+        let e_max = traces
+            .iter()
+            .flat_map(|t| t.samples.iter().map(|s| (s.x_ref - s.x).abs() * 1e3))
+            .fold(0.0, f64::max);
+        let zoom = e_max > ERROR_ZOOM_MM;
         let e: Vec<_> = traces
             .iter()
             .enumerate()
-            .map(|(i, tr)| series(tr, tr.label.clone(), color(i), 2, |s| (s.x_ref - s.x) * 1e3))
+            .map(|(i, tr)| {
+                series(tr, tr.label.clone(), color(i), 2, |s| {
+                    ((s.x_ref - s.x) * 1e3).clamp(-ERROR_ZOOM_MM, ERROR_ZOOM_MM)
+                })
+            })
             .collect();
-        panel(&panels[1], "Error x_ref − x", "e (mm)", t_max, &e)?;
+        let title = if zoom {
+            format!("Error x_ref − x (clipped to ±{ERROR_ZOOM_MM} mm)")
+        } else {
+            "Error x_ref − x".to_owned()
+        };
+        panel(&panels[1], &title, "e (mm)", t_max, &e)?;
 
         let u: Vec<_> = traces
             .iter()
