@@ -67,3 +67,17 @@ fn an_independent_rk4_integration_agrees_to_well_under_50_micrometres() {
         }
     }
 }
+
+#[test]
+fn a_tight_tolerance_run_of_the_stiff_solver_agrees_to_a_micrometre() {
+    for name in REFERENCE {
+        let a = run(name, Method::Ros34pw2 { rtol: DEFAULT_RTOL });
+        let b = run(name, Method::Ros34pw2 { rtol: 1e-10 });
+        let d = max_dx(&a, &b);
+        eprintln!(
+            "{name}: rtol {DEFAULT_RTOL:e} vs 1e-10: max |dx| = {d:.3e} m; work {:?}",
+            b.stats
+        );
+        assert!(d <= 1e-6, "{name}: max |dx| = {d:e} m");
+    }
+}
