@@ -259,3 +259,16 @@ fn sweeps_can_edit_a_parsed_table_and_revalidate_it() {
         .unwrap();
     assert!(e.to_string().contains("unknown field `mass`"), "{e}");
 }
+
+#[test]
+fn a_scenario_edited_in_code_is_checked_again_before_it_runs() {
+    let mut sc = parse(BASE).unwrap();
+    sc.plant.m = 0.0;
+    let mut c = ControllerRegistry::default().build(&sc).unwrap();
+    let e = sim::run(&sc, &mut c, RunOptions::default()).unwrap_err();
+    assert_eq!(e.to_string(), "plant.m = 0: must be > 0");
+    let mut sc = parse(BASE).unwrap();
+    sc.initial.p1 = Some(1e7);
+    let e = sim::run(&sc, &mut c, RunOptions::default()).unwrap_err();
+    assert!(e.to_string().starts_with("initial.p1 = 10000000"), "{e}");
+}

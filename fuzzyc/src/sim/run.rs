@@ -59,6 +59,9 @@ pub enum SimError {
         /// What happened.
         what: String,
     },
+    /// The scenario holds an impossible value (it was edited after loading).
+    #[error("{0}")]
+    Invalid(String),
     /// The controller returned NaN or an infinity.
     #[error("the controller returned a non-finite command ({u}) at t = {t} s")]
     BadCommand {
@@ -98,6 +101,9 @@ pub fn run(
     controller: &mut dyn Controller,
     mut options: RunOptions<'_>,
 ) -> Result<Trace, SimError> {
+    scenario
+        .validate()
+        .map_err(|e| SimError::Invalid(e.to_string()))?;
     let p = &scenario.plant;
     let plant = Plant::new(p);
     let init = &scenario.initial;
@@ -110,6 +116,18 @@ pub fn run(
     );
     y[plant::Z] = init.z;
     let method = options.method.unwrap_or(scenario.run.method);
+    if let Method::Ros34pw2 { rtol } = method
+        && !(rtol > 1e-14 && rtol < 0.1)
+    {
+        return Err(SimError::Invalid(format!(
+            "rtol = {rtol}: must lie in (1e-14, 0.1)"
+        )));
+    }
+    if let Method::Rk4 { dt } = method
+        && !(dt > 0.0 && dt.is_finite())
+    {
+        return Err(SimError::Invalid(format!("rk4_dt = {dt}: must be > 0")));
+    }
     let mut integ = Integrator::new(method, p.ts.min(p.tau_v) / 4.0);
     let mut sensor = Sensor::new(p);
     let n = scenario.periods();

@@ -330,6 +330,18 @@ impl Scenario {
         })
     }
 
+    /// Checks the plant and the initial state again, for scenarios edited in code after
+    /// loading (a sweep setting `scenario.plant.m`); [`super::run()`] calls it.
+    pub fn validate(&self) -> Result<(), ScenarioError> {
+        self.plant.validate()?;
+        validate_initial(&self.initial, &self.plant)?;
+        check("run", "duration", self.run.duration, Bound::Positive)?;
+        match self.run.method {
+            Method::Ros34pw2 { rtol } => check("run", "rtol", rtol, Bound::Open(1e-14, 0.1)),
+            Method::Rk4 { dt } => check("run", "rk4_dt", dt, Bound::Positive),
+        }
+    }
+
     /// Number of control periods simulated.
     pub fn periods(&self) -> usize {
         ((self.run.duration / self.plant.ts).round() as usize).max(1)

@@ -24,7 +24,9 @@ impl Sensor {
     /// A sensor for validated parameters (`noise_sd ≥ 0`, `n_avg ≥ 1`).
     pub fn new(p: &PlantParams) -> Self {
         Self {
-            noise: (p.noise_sd > 0.0).then(|| Normal::new(0.0, p.noise_sd).expect("sd >= 0")),
+            noise: Normal::new(0.0, p.noise_sd)
+                .ok()
+                .filter(|_| p.noise_sd > 0.0),
             rng: Xoshiro256PlusPlus::seed_from_u64(p.seed),
             resolution: p.pot_resolution,
             n_avg: p.n_avg,
