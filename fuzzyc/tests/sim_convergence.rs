@@ -81,3 +81,26 @@ fn a_tight_tolerance_run_of_the_stiff_solver_agrees_to_a_micrometre() {
         assert!(d <= 1e-6, "{name}: max |dx| = {d:e} m");
     }
 }
+
+/// The same bound on a slow control card (Ts = 10 ms), where the carriage sticks and breaks
+/// away between samples.
+#[test]
+fn converged_on_a_slow_control_card_too() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples/sim/pid_step.toml");
+    let text = std::fs::read_to_string(path)
+        .unwrap()
+        .replace("[initial]", "[plant]\nTs = 0.01\n[initial]");
+    let sc = Scenario::from_toml(&text, "slow", Path::new(".")).unwrap();
+    let go = |rtol: f64| {
+        let mut c = ControllerRegistry::default().build(&sc).unwrap();
+        let options = RunOptions {
+            method: Some(Method::Ros34pw2 { rtol }),
+            ..RunOptions::default()
+        };
+        sim::run(&sc, &mut c, options).unwrap()
+    };
+    let (a, b, tight) = (go(DEFAULT_RTOL), go(DEFAULT_RTOL / 2.0), go(1e-10));
+    let (d, dt) = (max_dx(&a, &b), max_dx(&a, &tight));
+    eprintln!("Ts = 10 ms: halving {d:.3e} m, vs 1e-10 {dt:.3e} m");
+    assert!(d <= 1e-6 && dt <= 1e-6, "{d:e} {dt:e}");
+}

@@ -8,15 +8,17 @@
 //! by the slow dynamics (pneumatic spring, spool lag) instead. Being a W-method it keeps its
 //! order with an approximate Jacobian, so a cheap forward-difference Jacobian suffices: it is
 //! evaluated at the start of a control period unless the last period took a single step (at
-//! least every 8 periods, and again when a step is rejected), with columns of disjoint
-//! sparsity perturbed together (5 right-hand-side evaluations for the 7–8 active columns).
-//! `I − hγJ` (9×9) is factored by a small stack LU with constant loop bounds. Each
-//! control period is integrated from sample to sample under its constant command, so the
-//! zero-order hold introduces no error and the kinks at the samples are never stepped over.
+//! least every 8 periods), after 4 steps within a period, and when a step is rejected, with
+//! columns of disjoint sparsity perturbed together (5 right-hand-side evaluations for the 7–8
+//! active columns). `I − hγJ` (9×9) is factored by a small stack LU with constant loop
+//! bounds. Each control period is integrated from sample to sample under its constant command,
+//! so the zero-order hold introduces no error and the kinks at the samples are never stepped
+//! over.
 //!
-//! Measured on the reference scenarios at the default `rtol = 1e-7`: 2–3 steps and 10–20
-//! right-hand-side evaluations per 1 ms period (the 2 s PID step: 4075 steps, 20 669
-//! evaluations), against 8 million evaluations for RK4 at 1 µs.
+//! Measured at the default `rtol = 1e-7`: 2–4 steps and 13–27 right-hand-side evaluations
+//! per 1 ms period on the reference scenarios (the 2 s PID step: ~4600 steps, ~27 000
+//! evaluations), against 8 million evaluations for RK4 at 1 µs; converged to < 1 µm also on
+//! slow control cards (Ts = 5–20 ms).
 //!
 //! [`Method::Rk4`] (classical fixed-step Runge–Kutta) is the independent reference the tests
 //! compare against; it needs `dt` ≲ 2 µs to stay stable while the carriage sticks.
@@ -107,6 +109,9 @@ type Mat = SMatrix<f64, N, N>;
 /// Control periods a Jacobian is reused at most (while every period takes one step).
 const JAC_MAX_AGE: u32 = 8;
 
+/// Steps a Jacobian is used for at most.
+const JAC_MAX_STEPS: u32 = 4;
+
 /// Integrates a [`Plant`] from sample to sample; keeps the step size and Jacobian between calls.
 #[derive(Debug, Clone)]
 pub struct Integrator {
@@ -118,6 +123,8 @@ pub struct Integrator {
     have_jac: bool,
     /// Control periods since the Jacobian was evaluated.
     jac_age: u32,
+    /// Steps accepted since the Jacobian was evaluated.
+    jac_steps: u32,
     /// Whether the last period was done in one accepted step (the Jacobian may be reused).
     jac_reusable: bool,
     /// Work done so far.
@@ -134,6 +141,7 @@ impl Integrator {
             jac_fresh: false,
             have_jac: false,
             jac_age: 0,
+            jac_steps: 0,
             jac_reusable: false,
             stats: Stats::default(),
         }
@@ -208,6 +216,7 @@ impl Integrator {
         self.jac_fresh = true;
         self.have_jac = true;
         self.jac_age = 0;
+        self.jac_steps = 0;
     }
 
     fn advance_ros(
@@ -239,6 +248,12 @@ impl Integrator {
         let atol = plant.scale * rtol;
         let mut h = self.h.min(span);
         while t < t1 {
+            // Within a long period, a Jacobian older than a few steps is refreshed: a W-method
+            // keeps its order with a stale one, but not its step sizes or its error estimate
+            // through a stick–slip transition.
+            if self.jac_steps >= JAC_MAX_STEPS {
+                self.jacobian(plant, y, &f0, u);
+            }
             let last = t + h >= t1 - 1e-12 * span;
             let h_step = if last { t1 - t } else { h };
             let (y_new, err) = self.ros_step(plant, y, &f0, u, h_step, rtol, &atol);
@@ -256,6 +271,7 @@ impl Integrator {
                 t = if last { t1 } else { t + h_step };
                 *y = y_new;
                 self.stats.steps += 1;
+                self.jac_steps += 1;
                 self.jac_fresh = false;
                 // Do not let a short final step shrink the step proposed for the next period.
                 h = if last {

@@ -9,6 +9,10 @@ use super::friction::friction;
 use super::params::{Friction, PlantParams, Thermo};
 use nalgebra::SVector;
 
+/// Typical velocity for error control, m/s: small, because while the carriage creeps at
+/// v ~ v_eps the time of breakaway depends on the velocity to that level.
+pub const V_SCALE: f64 = 1e-3;
+
 /// Length of the integrated state vector.
 pub const N: usize = 9;
 /// The integrated state: see the index constants.
@@ -65,7 +69,7 @@ impl Plant {
         let m_typ = p.p_atm * (p.v01 + p.v02 + area * p.l) / (2.0 * p.r_gas * p.t_s);
         let z_typ = p.f_s.max(p.f_c).max(1.0) / p.sigma0;
         let scale = State::from_column_slice(&[
-            0.1, 0.1, p.p_atm, p.p_atm, 1.0, m_typ, m_typ, z_typ, m_typ,
+            0.1, V_SCALE, p.p_atm, p.p_atm, 1.0, m_typ, m_typ, z_typ, m_typ,
         ]);
         Self {
             p: p.clone(),
