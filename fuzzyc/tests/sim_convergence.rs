@@ -35,9 +35,18 @@ fn max_dx(a: &Trace, b: &Trace) -> f64 {
 fn halving_the_tolerance_moves_no_position_by_more_than_a_micrometre() {
     for name in REFERENCE {
         let a = run(name, Method::Ros34pw2 { rtol: DEFAULT_RTOL });
-        let b = run(name, Method::Ros34pw2 { rtol: DEFAULT_RTOL / 2.0 });
+        let b = run(
+            name,
+            Method::Ros34pw2 {
+                rtol: DEFAULT_RTOL / 2.0,
+            },
+        );
         let d = max_dx(&a, &b);
-        eprintln!("{name}: rtol {DEFAULT_RTOL:e} vs {:e}: max |dx| = {d:.3e} m", DEFAULT_RTOL / 2.0);
+        eprintln!(
+            "{name}: rtol {DEFAULT_RTOL:e} vs {:e}: max |dx| = {d:.3e} m; work {:?}",
+            DEFAULT_RTOL / 2.0,
+            a.stats
+        );
         assert!(d <= 1e-6, "{name}: max |dx| = {d:e} m");
     }
 }
@@ -57,4 +66,41 @@ fn an_independent_rk4_integration_agrees_to_well_under_50_micrometres() {
             assert!(d2 <= 1e-6, "RK4 1 µs vs 2 µs: {d2:e} m");
         }
     }
+}
+
+#[test]
+fn a_tight_tolerance_run_of_the_stiff_solver_agrees_to_a_micrometre() {
+    for name in REFERENCE {
+        let a = run(name, Method::Ros34pw2 { rtol: DEFAULT_RTOL });
+        let b = run(name, Method::Ros34pw2 { rtol: 1e-10 });
+        let d = max_dx(&a, &b);
+        eprintln!(
+            "{name}: rtol {DEFAULT_RTOL:e} vs 1e-10: max |dx| = {d:.3e} m; work {:?}",
+            b.stats
+        );
+        assert!(d <= 1e-6, "{name}: max |dx| = {d:e} m");
+    }
+}
+
+/// The same bound on a slow control card (Ts = 10 ms), where the carriage sticks and breaks
+/// away between samples.
+#[test]
+fn converged_on_a_slow_control_card_too() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples/sim/pid_step.toml");
+    let text = std::fs::read_to_string(path)
+        .unwrap()
+        .replace("[initial]", "[plant]\nTs = 0.01\n[initial]");
+    let sc = Scenario::from_toml(&text, "slow", Path::new(".")).unwrap();
+    let go = |rtol: f64| {
+        let mut c = ControllerRegistry::default().build(&sc).unwrap();
+        let options = RunOptions {
+            method: Some(Method::Ros34pw2 { rtol }),
+            ..RunOptions::default()
+        };
+        sim::run(&sc, &mut c, options).unwrap()
+    };
+    let (a, b, tight) = (go(DEFAULT_RTOL), go(DEFAULT_RTOL / 2.0), go(1e-10));
+    let (d, dt) = (max_dx(&a, &b), max_dx(&a, &tight));
+    eprintln!("Ts = 10 ms: halving {d:.3e} m, vs 1e-10 {dt:.3e} m");
+    assert!(d <= 1e-6 && dt <= 1e-6, "{d:e} {dt:e}");
 }

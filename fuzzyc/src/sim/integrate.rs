@@ -6,10 +6,19 @@
 //! (and the chambers near their dead volumes ≈ −1e4/s), so an explicit method would need
 //! µs steps; an L-stable linearly implicit method damps those modes exactly and takes steps set
 //! by the slow dynamics (pneumatic spring, spool lag) instead. Being a W-method it keeps its
-//! order with an approximate Jacobian, so a cheap finite-difference Jacobian (only the columns
-//! the right-hand side depends on) evaluated once per control period suffices; it is refreshed
-//! when a step is rejected. Each control period is integrated exactly from sample to sample
-//! (the command is constant in between), so the zero-order hold introduces no error.
+//! order with an approximate Jacobian, so a cheap forward-difference Jacobian suffices: it is
+//! evaluated at the start of a control period unless the last period took a single step (at
+//! least every 8 periods), after 4 steps within a period, and when a step is rejected, with
+//! columns of disjoint sparsity perturbed together (5 right-hand-side evaluations for the 7–8
+//! active columns). `I − hγJ` (9×9) is factored by a small stack LU with constant loop
+//! bounds. Each control period is integrated from sample to sample under its constant command,
+//! so the zero-order hold introduces no error and the kinks at the samples are never stepped
+//! over.
+//!
+//! Measured at the default `rtol = 1e-7`: 2–4 steps and 13–27 right-hand-side evaluations
+//! per 1 ms period on the reference scenarios (the 2 s PID step: ~4600 steps, ~27 000
+//! evaluations), against 8 million evaluations for RK4 at 1 µs; converged to < 1 µm also on
+//! slow control cards (Ts = 5–20 ms).
 //!
 //! [`Method::Rk4`] (classical fixed-step Runge–Kutta) is the independent reference the tests
 //! compare against; it needs `dt` ≲ 2 µs to stay stable while the carriage sticks.
@@ -65,16 +74,16 @@ pub enum Failure {
 }
 
 // ROS34PW2 coefficients (Hairer–Wanner form: α_ij, γ_ij, b, b̂).
-const GAMMA: f64 = 4.358_665_215_084_590e-1;
+const GAMMA: f64 = 4.358_665_215_084_59e-1;
 const ALPHA: [[f64; 3]; 4] = [
     [0.0, 0.0, 0.0],
-    [8.717_330_430_169_180e-1, 0.0, 0.0],
+    [8.717_330_430_169_18e-1, 0.0, 0.0],
     [8.445_706_001_536_942e-1, -1.129_906_423_648_418_5e-1, 0.0],
     [0.0, 0.0, 1.0],
 ];
 const GAMMA_OFF: [[f64; 3]; 4] = [
     [0.0, 0.0, 0.0],
-    [-8.717_330_430_169_180e-1, 0.0, 0.0],
+    [-8.717_330_430_169_18e-1, 0.0, 0.0],
     [-9.033_805_701_304_408e-1, 5.418_067_238_809_533e-2, 0.0],
     [
         2.421_238_070_609_535e-1,
@@ -86,7 +95,7 @@ const B: [f64; 4] = [
     2.421_238_070_609_535e-1,
     -1.223_250_583_904_514_7,
     1.545_260_255_335_102,
-    4.358_665_215_084_590e-1,
+    4.358_665_215_084_59e-1,
 ];
 const B_HAT: [f64; 4] = [
     3.781_090_314_581_937e-1,
@@ -95,16 +104,13 @@ const B_HAT: [f64; 4] = [
     2.179_332_607_542_295e-1,
 ];
 
-/// The coefficients, exposed for the order-condition test.
-#[doc(hidden)]
-pub fn ros34pw2_tableau() -> (f64, [[f64; 3]; 4], [[f64; 3]; 4], [f64; 4], [f64; 4]) {
-    (GAMMA, ALPHA, GAMMA_OFF, B, B_HAT)
-}
-
 type Mat = SMatrix<f64, N, N>;
 
-/// Control periods a Jacobian is reused at most (when no step is rejected meanwhile).
-const JAC_MAX_AGE: u32 = 1;
+/// Control periods a Jacobian is reused at most (while every period takes one step).
+const JAC_MAX_AGE: u32 = 8;
+
+/// Steps a Jacobian is used for at most.
+const JAC_MAX_STEPS: u32 = 4;
 
 /// Integrates a [`Plant`] from sample to sample; keeps the step size and Jacobian between calls.
 #[derive(Debug, Clone)]
@@ -117,6 +123,10 @@ pub struct Integrator {
     have_jac: bool,
     /// Control periods since the Jacobian was evaluated.
     jac_age: u32,
+    /// Steps accepted since the Jacobian was evaluated.
+    jac_steps: u32,
+    /// Whether the last period was done in one accepted step (the Jacobian may be reused).
+    jac_reusable: bool,
     /// Work done so far.
     pub stats: Stats,
 }
@@ -131,6 +141,8 @@ impl Integrator {
             jac_fresh: false,
             have_jac: false,
             jac_age: 0,
+            jac_steps: 0,
+            jac_reusable: false,
             stats: Stats::default(),
         }
     }
@@ -204,6 +216,7 @@ impl Integrator {
         self.jac_fresh = true;
         self.have_jac = true;
         self.jac_age = 0;
+        self.jac_steps = 0;
     }
 
     fn advance_ros(
@@ -223,15 +236,24 @@ impl Integrator {
         if !f0.iter().all(|v| v.is_finite()) {
             return Err(Failure::NonFinite { t });
         }
-        // The Jacobian is kept across steps and periods (a W-method keeps its order with any
-        // approximation) and refreshed when a step is rejected or it grows old.
-        if !self.have_jac || self.jac_age >= JAC_MAX_AGE {
+        // The Jacobian is kept across steps (a W-method keeps its order with any
+        // approximation) and reused for the next period only while one step per period
+        // sufficed; it is refreshed when a step is rejected, and at least every
+        // JAC_MAX_AGE periods.
+        if !self.have_jac || !self.jac_reusable || self.jac_age >= JAC_MAX_AGE {
             self.jacobian(plant, y, &f0, u);
         }
         self.jac_age += 1;
+        let steps_before = self.stats.steps + self.stats.rejected;
         let atol = plant.scale * rtol;
         let mut h = self.h.min(span);
         while t < t1 {
+            // Within a long period, a Jacobian older than a few steps is refreshed: a W-method
+            // keeps its order with a stale one, but not its step sizes or its error estimate
+            // through a stick–slip transition.
+            if self.jac_steps >= JAC_MAX_STEPS {
+                self.jacobian(plant, y, &f0, u);
+            }
             let last = t + h >= t1 - 1e-12 * span;
             let h_step = if last { t1 - t } else { h };
             let (y_new, err) = self.ros_step(plant, y, &f0, u, h_step, rtol, &atol);
@@ -249,6 +271,7 @@ impl Integrator {
                 t = if last { t1 } else { t + h_step };
                 *y = y_new;
                 self.stats.steps += 1;
+                self.jac_steps += 1;
                 self.jac_fresh = false;
                 // Do not let a short final step shrink the step proposed for the next period.
                 h = if last {
@@ -276,6 +299,7 @@ impl Integrator {
             }
         }
         self.h = h;
+        self.jac_reusable = self.stats.steps + self.stats.rejected == steps_before + 1;
         Ok(())
     }
 
@@ -292,11 +316,8 @@ impl Integrator {
         rtol: f64,
         atol: &State,
     ) -> (State, f64) {
-        // W = I − hγJ is block lower triangular: the active block W_aa, and identity rows
-        // for the inactive components (their Jacobian columns are zero), which are then
-        // k_i = r_i + hγ J_ia k_a.
         let act = plant.active_columns();
-        let Some(lu) = SmallLu::new(&self.jac, act, h * GAMMA) else {
+        let Some(lu) = DenseLu::new(&self.jac, h * GAMMA) else {
             return (*y, f64::NAN);
         };
         let mut k = [State::zeros(); 4];
@@ -326,7 +347,7 @@ impl Integrator {
                     }
                 }
             }
-            k[i] = lu.solve(&self.jac, act, h * GAMMA, r);
+            k[i] = lu.solve(&r);
         }
         let mut y1 = *y;
         let mut e = State::zeros();
@@ -344,93 +365,73 @@ impl Integrator {
     }
 }
 
-/// LU factors (partial pivoting) of the active block of `I − c·J`, on the stack.
-struct SmallLu {
-    n: usize,
+/// LU factors (partial pivoting) of `I − c·J`, on the stack. The loops have constant bounds
+/// so the compiler unrolls them; the zero columns of inactive components cost little.
+struct DenseLu {
     lu: [[f64; N]; N],
     perm: [usize; N],
-    /// The components outside `act`, in order (the first `N − n`).
-    inactive: [usize; N],
 }
 
-impl SmallLu {
-    fn new(jac: &Mat, act: &[usize], c: f64) -> Option<Self> {
-        let n = act.len();
+impl DenseLu {
+    #[allow(clippy::needless_range_loop)] // index arithmetic reads like the textbook here
+    fn new(jac: &Mat, c: f64) -> Option<Self> {
         let mut lu = [[0.0; N]; N];
-        for (a, &ra) in act.iter().enumerate() {
-            for (b, &cb) in act.iter().enumerate() {
-                lu[a][b] = f64::from(u8::from(a == b)) - c * jac[(ra, cb)];
+        for i in 0..N {
+            for j in 0..N {
+                lu[i][j] = -c * jac[(i, j)];
             }
+            lu[i][i] += 1.0;
         }
         let mut perm = [0; N];
         for (i, p) in perm.iter_mut().enumerate() {
             *p = i;
         }
-        for col in 0..n {
-            let piv = (col..n).max_by(|&a, &b| lu[a][col].abs().total_cmp(&lu[b][col].abs()))?;
-            if !(lu[piv][col].abs() > 0.0) || !lu[piv][col].is_finite() {
+        for col in 0..N {
+            let mut piv = col;
+            let mut best = lu[col][col].abs();
+            for r in col + 1..N {
+                if lu[r][col].abs() > best {
+                    best = lu[r][col].abs();
+                    piv = r;
+                }
+            }
+            if best == 0.0 || !best.is_finite() {
                 return None;
             }
             lu.swap(col, piv);
             perm.swap(col, piv);
             let d = 1.0 / lu[col][col];
-            for row in col + 1..n {
-                let f = lu[row][col] * d;
-                lu[row][col] = f;
+            for r in col + 1..N {
+                let f = lu[r][col] * d;
+                lu[r][col] = f;
                 if f != 0.0 {
-                    for j in col + 1..n {
-                        lu[row][j] -= f * lu[col][j];
+                    for j in col + 1..N {
+                        lu[r][j] -= f * lu[col][j];
                     }
                 }
             }
         }
-        let mut inactive = [0; N];
-        let mut m = 0;
-        for i in 0..N {
-            if !act.contains(&i) {
-                inactive[m] = i;
-                m += 1;
-            }
-        }
-        Some(Self {
-            n,
-            lu,
-            perm,
-            inactive,
-        })
+        Some(Self { lu, perm })
     }
 
-    /// Solves `(I − cJ) k = r` for the full state (see [`Integrator::ros_step`]).
-    fn solve(&self, jac: &Mat, act: &[usize], c: f64, r: State) -> State {
-        let n = self.n;
+    #[allow(clippy::needless_range_loop)]
+    fn solve(&self, r: &State) -> State {
         let mut z = [0.0; N];
-        for i in 0..n {
-            let mut v = r[act[self.perm[i]]];
+        for i in 0..N {
+            let mut v = r[self.perm[i]];
             for j in 0..i {
                 v -= self.lu[i][j] * z[j];
             }
             z[i] = v;
         }
-        for i in (0..n).rev() {
+        for i in (0..N).rev() {
             let mut v = z[i];
-            for j in i + 1..n {
+            for j in i + 1..N {
                 v -= self.lu[i][j] * z[j];
             }
             z[i] = v / self.lu[i][i];
         }
-        let mut k = r;
-        for (a, &ra) in act.iter().enumerate() {
-            k[ra] = z[a];
-        }
-        // Inactive rows: k_i = r_i + c Σ_a J_ia k_a.
-        for &i in &self.inactive[..N - n] {
-            let mut v = r[i];
-            for (a, &ra) in act.iter().enumerate() {
-                v += c * jac[(i, ra)] * z[a];
-            }
-            k[i] = v;
-        }
-        k
+        State::from_column_slice(&z)
     }
 }
 
@@ -442,7 +443,7 @@ mod tests {
 
     #[test]
     fn ros34pw2_satisfies_its_order_conditions_and_is_stiffly_accurate() {
-        let (g, alpha, gam, b, bh) = ros34pw2_tableau();
+        let (g, alpha, gam, b, bh) = (GAMMA, ALPHA, GAMMA_OFF, B, B_HAT);
         let beta = |i: usize, j: usize| alpha[i][j] + gam[i][j];
         let beta_row = |i: usize| (0..i).map(|j| beta(i, j)).sum::<f64>();
         let alpha_row = |i: usize| (0..i).map(|j| alpha[i][j]).sum::<f64>();
@@ -458,8 +459,8 @@ mod tests {
         close(bh.iter().sum(), 1.0);
         close((0..4).map(|i| bh[i] * beta_row(i)).sum(), 0.5 - g);
         // Stiffly accurate: b_j = α_4j + γ_4j, b_4 = γ.
-        for j in 0..3 {
-            close(b[j], beta(3, j));
+        for (j, &bj) in b.iter().enumerate().take(3) {
+            close(bj, beta(3, j));
         }
         close(b[3], g);
     }

@@ -65,7 +65,6 @@ pub fn metrics(trace: &Trace) -> Metrics {
         .rev()
         .find(|&k| s[k].x_ref != s[k - 1].x_ref)
         .unwrap_or(0);
-    let t0 = s[k0].t;
     let x_start = s[k0].x;
     let target = last.x_ref;
     let amp = target - x_start;
@@ -102,7 +101,8 @@ pub fn metrics(trace: &Trace) -> Metrics {
             .iter()
             .rposition(|r| (r.x_ref - r.x).abs() > band)
             .map_or(0, |k| k + 1);
-        Some(after[k].t - t0)
+        // k whole periods after the step (exact multiples of Ts, not a difference of times).
+        Some(k as f64 * trace.ts)
     };
 
     let overshoot_m = if amp.abs() > 1e-12 {
@@ -121,7 +121,9 @@ pub fn metrics(trace: &Trace) -> Metrics {
         .fold(0.0, f64::max);
     let iae = s
         .windows(2)
-        .map(|w| 0.5 * ((w[0].x_ref - w[0].x).abs() + (w[1].x_ref - w[1].x).abs()) * (w[1].t - w[0].t))
+        .map(|w| {
+            0.5 * ((w[0].x_ref - w[0].x).abs() + (w[1].x_ref - w[1].x).abs()) * (w[1].t - w[0].t)
+        })
         .sum();
     let peak_speed_mps = s.iter().map(|r| r.v.abs()).fold(0.0, f64::max);
 

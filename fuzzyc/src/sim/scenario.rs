@@ -239,6 +239,22 @@ impl Scenario {
     pub fn from_toml(text: &str, label: &str, base_dir: &Path) -> Result<Self, ScenarioError> {
         let form: FileForm =
             toml::from_str(text).map_err(|e| ScenarioError::Toml(e.to_string()))?;
+        Self::from_form(form, label, base_dir)
+    }
+
+    /// Validates an already parsed scenario table, e.g. one a parameter sweep has edited
+    /// (`table["plant"]["m"] = 2.5`); errors name the key but, having no text, no line.
+    pub fn from_table(
+        table: toml::Table,
+        label: &str,
+        base_dir: &Path,
+    ) -> Result<Self, ScenarioError> {
+        let form = FileForm::deserialize(toml::Value::Table(table))
+            .map_err(|e| ScenarioError::Toml(e.to_string().trim_end().to_owned()))?;
+        Self::from_form(form, label, base_dir)
+    }
+
+    fn from_form(form: FileForm, label: &str, base_dir: &Path) -> Result<Self, ScenarioError> {
         let plant = form.plant;
         plant.validate()?;
 
@@ -312,6 +328,18 @@ impl Scenario {
             },
             base_dir: base_dir.to_owned(),
         })
+    }
+
+    /// Checks the plant and the initial state again, for scenarios edited in code after
+    /// loading (a sweep setting `scenario.plant.m`); [`super::run()`] calls it.
+    pub fn validate(&self) -> Result<(), ScenarioError> {
+        self.plant.validate()?;
+        validate_initial(&self.initial, &self.plant)?;
+        check("run", "duration", self.run.duration, Bound::Positive)?;
+        match self.run.method {
+            Method::Ros34pw2 { rtol } => check("run", "rtol", rtol, Bound::Open(1e-14, 0.1)),
+            Method::Rk4 { dt } => check("run", "rk4_dt", dt, Bound::Positive),
+        }
     }
 
     /// Number of control periods simulated.
