@@ -1,11 +1,29 @@
-//! The `fuzzy!` macro: a thin shell over `fuzzyc`'s code generator.
+//! The `fuzzy!` macro: compiles FCL into an allocation-, panic- and float-free fixed-point
+//! `no_std` controller at build time. A thin shell: all the work is `fuzzyc::back::expand`.
+//!
+//! ```ignore
+//! fuzzy_macros::fuzzy!(file = "rules/drive.fcl");                  // relative to CARGO_MANIFEST_DIR
+//! fuzzy_macros::fuzzy!(file = "rules/drive.fcl", resolution = 64, fixed = "I16F16", block = "drive");
+//! fuzzy_macros::fuzzy! { FUNCTION_BLOCK tiny … END_FUNCTION_BLOCK }  // inline FCL tokens
+//! ```
+//!
+//! For `FUNCTION_BLOCK drive_ctl` it defines `DriveCtl` (with `const fn new`, `step` and
+//! `Default`), `DriveCtlInputs` and `DriveCtlOutputs` (one `pub` field per variable, of the
+//! chosen `fixed` type, default `I16F16`). The default `resolution` is 64 samples (see
+//! `fuzzyc::back::DEFAULT_RESOLUTION`). Inline FCL must be valid Rust tokens: `//` and `/* */`
+//! comments vanish, `(* *)` comments must hold valid tokens, and the line-based fuzzylite dialect
+//! is not available.
 #![warn(missing_docs, rust_2018_idioms, unused_qualifications)]
 
 use proc_macro::TokenStream;
 
-/// Compiles FCL into a fixed-point `no_std` controller (see the `fuzzyc` crate).
+/// Compiles FCL (a file or inline tokens) into a fixed-point controller; see the crate docs.
 #[proc_macro]
 pub fn fuzzy(input: TokenStream) -> TokenStream {
-    let _ = input;
-    quote::quote!(compile_error!("fuzzy!: the code generator is not built yet");).into()
+    let env = fuzzyc::back::expand::MacroEnv {
+        manifest_dir: std::env::var_os("CARGO_MANIFEST_DIR")
+            .map(Into::into)
+            .unwrap_or_default(),
+    };
+    fuzzyc::back::expand::expand(input.into(), &env).into()
 }

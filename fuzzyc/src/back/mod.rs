@@ -7,6 +7,7 @@
 //! Both call `fuzzy_runtime::step`, the single implementation of the arithmetic.
 
 pub mod accuracy;
+pub mod expand;
 pub mod fixed;
 pub mod rust;
 pub(crate) mod shapes;

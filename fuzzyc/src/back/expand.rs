@@ -1,0 +1,381 @@
+//! The expansion of `fuzzy!`, kept here so it is unit-tested without a compiler in the loop;
+//! `fuzzy-macros` only converts between `proc_macro` and `proc_macro2` token streams.
+//!
+//! Two forms:
+//! * `fuzzy!(file = "rules/x.fcl", resolution = 64, fixed = "I16F16", block = "x")`: the path
+//!   is relative to `CARGO_MANIFEST_DIR` (or absolute). Errors carry `path:line:col` and the
+//!   source line; the expansion always starts with an `include_str!` of the file so that
+//!   editing it rebuilds the crate, also while it has errors.
+//! * `fuzzy! { FUNCTION_BLOCK tiny … END_FUNCTION_BLOCK }`: inline FCL as Rust tokens. Errors
+//!   point at the offending token. Limits: the text must be valid Rust tokens (balanced
+//!   brackets, no stray `'` or `"`, `(* … *)` comments must hold valid tokens), `//` and
+//!   `/* */` comments are dropped by Rust's lexer, and the line-based fuzzylite dialect cannot
+//!   be written this way (token layout is not kept).
+
+use super::fixed::{FixedType, GenOptions, codes};
+use super::rust;
+use crate::diag::{self, Diagnostic, RenderOptions, SourceFile};
+use proc_macro2::{Delimiter, Spacing, Span, TokenStream, TokenTree};
+use quote::{quote, quote_spanned};
+use std::ops::Range;
+use std::path::{Path, PathBuf};
+
+/// Where the macro runs.
+#[derive(Debug, Clone, Default)]
+pub struct MacroEnv {
+    /// `CARGO_MANIFEST_DIR` of the crate being compiled.
+    pub manifest_dir: PathBuf,
+}
+
+fn error_at(span: Span, message: &str) -> TokenStream {
+    quote_spanned!(span=> ::core::compile_error!(#message);)
+}
+
+/// FCL text made of tokens, with the byte range of every token in it.
+#[derive(Debug, Default)]
+pub struct TokenText {
+    /// The text.
+    pub text: String,
+    /// Byte range and span of each token (groups contribute their delimiters).
+    pub map: Vec<(Range<usize>, Span)>,
+}
+
+impl TokenText {
+    /// The span of the token at or after byte `offset` (the last token past the end).
+    pub fn span_at(&self, offset: usize) -> Span {
+        self.map
+            .iter()
+            .find(|(r, _)| r.end > offset)
+            .or(self.map.last())
+            .map_or_else(Span::call_site, |(_, s)| *s)
+    }
+}
+
+/// Writes tokens as FCL text: tokens separated by spaces, except after a joint punctuation
+/// (`:=`, `..`) and between a sign and a number; a newline after each `;`.
+pub fn tokens_to_text(tokens: TokenStream) -> TokenText {
+    let mut out = TokenText::default();
+    write_tokens(tokens, &mut out);
+    out
+}
+
+fn write_tokens(tokens: TokenStream, out: &mut TokenText) {
+    let mut glue = false;
+    let mut iter = tokens.into_iter().peekable();
+    while let Some(tt) = iter.next() {
+        if !glue && !out.text.is_empty() && !out.text.ends_with('\n') {
+            out.text.push(' ');
+        }
+        glue = false;
+        match tt {
+            TokenTree::Group(g) => {
+                let (open, close) = match g.delimiter() {
+                    Delimiter::Parenthesis => ("(", ")"),
+                    Delimiter::Bracket => ("[", "]"),
+                    Delimiter::Brace => ("{", "}"),
+                    Delimiter::None => ("", ""),
+                };
+                let start = out.text.len();
+                out.text.push_str(open);
+                out.map.push((start..out.text.len(), g.span_open()));
+                write_tokens(g.stream(), out);
+                let start = out.text.len();
+                out.text.push_str(close);
+                out.map.push((start..out.text.len(), g.span_close()));
+            }
+            TokenTree::Punct(p) => {
+                let start = out.text.len();
+                out.text.push(p.as_char());
+                out.map.push((start..out.text.len(), p.span()));
+                let next_is_number = matches!(
+                    iter.peek(),
+                    Some(TokenTree::Literal(l)) if l.to_string().starts_with(|c: char| c.is_ascii_digit())
+                );
+                glue = p.spacing() == Spacing::Joint
+                    || (matches!(p.as_char(), '-' | '+') && next_is_number);
+                if p.as_char() == ';' {
+                    out.text.push('\n');
+                }
+            }
+            TokenTree::Ident(i) => {
+                let start = out.text.len();
+                out.text.push_str(&i.to_string());
+                out.map.push((start..out.text.len(), i.span()));
+            }
+            TokenTree::Literal(l) => {
+                let start = out.text.len();
+                out.text.push_str(&l.to_string());
+                out.map.push((start..out.text.len(), l.span()));
+            }
+        }
+    }
+}
+
+/// Options given to the macro in file form.
+struct FileArgs {
+    path: (String, Span),
+    options: GenOptions,
+}
+
+fn unquote(lit: &proc_macro2::Literal) -> Option<String> {
+    syn::parse2::<syn::LitStr>(TokenTree::Literal(lit.clone()).into())
+        .ok()
+        .map(|s| s.value())
+}
+
+fn parse_file_args(tokens: TokenStream) -> Result<FileArgs, TokenStream> {
+    let mut path = None;
+    let mut options = GenOptions::default();
+    let mut iter = tokens.into_iter().peekable();
+    loop {
+        let key = match iter.next() {
+            None => break,
+            Some(TokenTree::Ident(i)) => i,
+            Some(other) => return Err(error_at(other.span(), "fuzzy!: expected an option name")),
+        };
+        match iter.next() {
+            Some(TokenTree::Punct(p)) if p.as_char() == '=' => {}
+            _ => {
+                return Err(error_at(
+                    key.span(),
+                    "fuzzy!: expected `=` after the option name",
+                ));
+            }
+        }
+        let value = match iter.next() {
+            Some(TokenTree::Literal(l)) => l,
+            Some(other) => return Err(error_at(other.span(), "fuzzy!: expected a literal value")),
+            None => return Err(error_at(key.span(), "fuzzy!: missing value")),
+        };
+        let span = value.span();
+        match key.to_string().as_str() {
+            "file" => match unquote(&value) {
+                Some(s) => path = Some((s, span)),
+                None => return Err(error_at(span, "fuzzy!: `file` takes a string")),
+            },
+            "fixed" => {
+                let name = unquote(&value).ok_or_else(|| {
+                    error_at(span, "fuzzy!: `fixed` takes a string such as \"I16F16\"")
+                })?;
+                options.fixed =
+                    FixedType::parse(&name).map_err(|m| error_at(span, &format!("fuzzy!: {m}")))?;
+            }
+            "block" => {
+                options.block = Some(
+                    unquote(&value)
+                        .ok_or_else(|| error_at(span, "fuzzy!: `block` takes a string"))?,
+                );
+            }
+            "resolution" => {
+                let n = syn::parse2::<syn::LitInt>(TokenTree::Literal(value.clone()).into())
+                    .ok()
+                    .and_then(|l| l.base10_parse::<u32>().ok())
+                    .ok_or_else(|| {
+                        error_at(span, "fuzzy!: `resolution` takes a positive integer")
+                    })?;
+                options.resolution = Some(n);
+            }
+            other => {
+                return Err(error_at(
+                    key.span(),
+                    &format!(
+                        "fuzzy!: unknown option `{other}`; expected `file`, `resolution`, `fixed` or `block`"
+                    ),
+                ));
+            }
+        }
+        match iter.next() {
+            None => break,
+            Some(TokenTree::Punct(p)) if p.as_char() == ',' => {}
+            Some(other) => {
+                return Err(error_at(
+                    other.span(),
+                    "fuzzy!: expected `,` between options",
+                ));
+            }
+        }
+    }
+    match path {
+        Some(path) => Ok(FileArgs { path, options }),
+        None => Err(error_at(
+            Span::call_site(),
+            "fuzzy!: missing `file = \"…\"`",
+        )),
+    }
+}
+
+fn is_file_form(tokens: &TokenStream) -> bool {
+    let mut iter = tokens.clone().into_iter();
+    matches!(
+        (iter.next(), iter.next()),
+        (Some(TokenTree::Ident(i)), Some(TokenTree::Punct(p)))
+            if p.as_char() == '=' && matches!(i.to_string().as_str(), "file" | "fixed" | "resolution" | "block")
+    )
+}
+
+fn runtime_path(env: &MacroEnv) -> String {
+    // The generated code names the runtime by the dependency the user has: the runtime crate
+    // itself, or the `fuzzy` facade that re-exports it.
+    let manifest = std::fs::read_to_string(env.manifest_dir.join("Cargo.toml")).unwrap_or_default();
+    if manifest.contains("fuzzy-runtime")
+        || manifest.contains("fuzzy_runtime")
+        || manifest.is_empty()
+    {
+        "::fuzzy_runtime".to_owned()
+    } else {
+        "::fuzzy::runtime".to_owned()
+    }
+}
+
+/// Expands `fuzzy!(…)`.
+pub fn expand(input: TokenStream, env: &MacroEnv) -> TokenStream {
+    if is_file_form(&input) {
+        let args = match parse_file_args(input) {
+            Ok(a) => a,
+            Err(e) => return e,
+        };
+        expand_file(args, env)
+    } else {
+        expand_tokens(input, env)
+    }
+}
+
+fn expand_file(args: FileArgs, env: &MacroEnv) -> TokenStream {
+    let FileArgs {
+        path: (path, span),
+        mut options,
+    } = args;
+    options.runtime_path = runtime_path(env);
+    let full = if Path::new(&path).is_absolute() {
+        PathBuf::from(&path)
+    } else {
+        env.manifest_dir.join(&path)
+    };
+    let bytes = match std::fs::read(&full) {
+        Ok(b) => b,
+        Err(e) => {
+            return error_at(
+                span,
+                &format!("fuzzy!: cannot read `{}`: {e}", full.display()),
+            );
+        }
+    };
+    let full_str = full.display().to_string();
+    let track = quote_spanned!(span=> const _: &str = ::core::include_str!(#full_str););
+    let decoded = diag::decode(path.clone(), &bytes);
+    if let Some(error) = decoded.error {
+        let text = render(&decoded.source, &[error]);
+        let e = error_at(span, &text);
+        return quote!(#track #e);
+    }
+    match rust::compile(&decoded.source, &options) {
+        Ok(out) => {
+            let items = out.tokens();
+            quote!(#track #items)
+        }
+        Err(diags) => {
+            let errors: Vec<Diagnostic> = diags.into_iter().filter(Diagnostic::is_error).collect();
+            let text = render(&decoded.source, &errors);
+            let e = error_at(span, &format!("fuzzy!: `{path}` does not compile:\n{text}"));
+            quote!(#track #e)
+        }
+    }
+}
+
+fn render(source: &SourceFile, diags: &[Diagnostic]) -> String {
+    diag::render_text(source, diags, &RenderOptions::default())
+}
+
+fn expand_tokens(input: TokenStream, env: &MacroEnv) -> TokenStream {
+    let text = tokens_to_text(input);
+    if text.text.trim().is_empty() {
+        return error_at(
+            Span::call_site(),
+            "fuzzy!: expected `file = \"…\"` or inline FCL (`FUNCTION_BLOCK … END_FUNCTION_BLOCK`)",
+        );
+    }
+    let source = SourceFile::new("<fuzzy! tokens>", text.text.clone());
+    let options = GenOptions {
+        runtime_path: runtime_path(env),
+        ..GenOptions::default()
+    };
+    match rust::compile(&source, &options) {
+        Ok(out) => out.tokens(),
+        Err(diags) => diags
+            .iter()
+            .filter(|d| d.is_error())
+            .map(|d| {
+                let span = if d.code == codes::BAD_OPTION && d.span() == Default::default() {
+                    Span::call_site()
+                } else {
+                    text.span_at(d.span().start as usize)
+                };
+                let mut msg = format!("{} [{}]", d.message, d.code);
+                if let Some(label) = d.labels.first().filter(|l| !l.message.is_empty()) {
+                    msg.push_str(&format!(": {}", label.message));
+                }
+                if let Some(help) = &d.help {
+                    msg.push_str(&format!("\nhelp: {help}"));
+                }
+                error_at(span, &msg)
+            })
+            .collect(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const TINY: &str = r#"
+        FUNCTION_BLOCK tiny
+        VAR_INPUT x : REAL; RANGE := (-1 .. 1); END_VAR
+        VAR_OUTPUT y : REAL; RANGE := (0 .. 1); END_VAR
+        FUZZIFY x TERM lo := (-1, 1) (1, 0); TERM hi := (-1, 0) (1, 1); END_FUZZIFY
+        DEFUZZIFY y TERM a := 0; TERM b := 1; METHOD : COGS; DEFAULT := 0; END_DEFUZZIFY
+        RULEBLOCK r AND : MIN; ACCU : MAX;
+            RULE 1 : IF x IS lo THEN y IS a;
+            RULE 2 : IF x IS hi THEN y IS b;
+        END_RULEBLOCK
+        END_FUNCTION_BLOCK
+    "#;
+
+    #[test]
+    fn token_text_glues_signs_and_joint_punctuation() {
+        let ts: TokenStream = "RANGE := (-1 .. 1.5); x IS y;".parse().unwrap();
+        let t = tokens_to_text(ts);
+        assert_eq!(t.text, "RANGE := ( -1 .. 1.5) ;\nx IS y ;\n");
+    }
+
+    #[test]
+    fn inline_tokens_expand_to_a_controller() {
+        let ts: TokenStream = TINY.parse().unwrap();
+        let out = expand(ts, &MacroEnv::default()).to_string();
+        assert!(out.contains("pub struct Tiny"), "{out}");
+        assert!(out.contains("pub struct TinyInputs"), "{out}");
+        assert!(!out.contains("compile_error"), "{out}");
+    }
+
+    #[test]
+    fn inline_syntax_error_points_at_the_token() {
+        let ts: TokenStream = TINY.replace("x IS hi", "x IZ hi").parse().unwrap();
+        let out = expand(ts, &MacroEnv::default()).to_string();
+        assert!(out.contains("compile_error"), "{out}");
+    }
+
+    #[test]
+    fn bad_options() {
+        for (src, needle) in [
+            (r#"file = "x.fcl", speed = 3"#, "unknown option `speed`"),
+            (
+                r#"file = "x.fcl", fixed = "F3""#,
+                "not a supported fixed type",
+            ),
+            (r#"file = "x.fcl", resolution = "a""#, "positive integer"),
+            (r#"file = "does/not/exist.fcl""#, "cannot read"),
+        ] {
+            let out = expand(src.parse().unwrap(), &MacroEnv::default()).to_string();
+            assert!(out.contains(needle), "{src}: {out}");
+        }
+    }
+}
