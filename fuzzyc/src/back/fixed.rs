@@ -909,7 +909,25 @@ fn build_input(
                 return None;
             }
         }
-        let raw: Vec<(i64, f64)> = pts.iter().map(|&(x, m)| (fx.to_raw(x), m)).collect();
+        let mut raw: Vec<(i64, f64)> = pts.iter().map(|&(x, m)| (fx.to_raw(x), m)).collect();
+        // A vertical step is right-continuous in the tables; where the shape takes the left
+        // value at the step itself (a triangle's peak at its right foot, `TRIAN 5 10 10` at
+        // 10), the step moves one raw unit to the right.
+        let term = &block.terms[t];
+        for i in 1..raw.len() {
+            if raw[i].0 == raw[i - 1].0 && raw[i].1 != raw[i - 1].1 {
+                let x = fx.from_raw(raw[i].0);
+                if let Some(at) = shapes::membership(&term.shape, x) {
+                    let at = at * term.height;
+                    if (at - raw[i - 1].1).abs() < (at - raw[i].1).abs() {
+                        raw[i].0 = raw[i].0.saturating_add(1);
+                    }
+                }
+            }
+            if raw[i].0 < raw[i - 1].0 {
+                raw[i].0 = raw[i - 1].0;
+            }
+        }
         terms.push(raw);
     }
     let mut breaks: Vec<i64> = terms.iter().flatten().map(|p| p.0).collect();

@@ -1,0 +1,193 @@
+//! The generated controllers of every `rules/*.fcl` (and the code generator's own fixtures),
+//! compiled by `fuzzy!` into this test: bit-exact with the host emulation
+//! (`fuzzyc::back::FixedEngine`) on ≥ 10 000 random inputs each, and, over the whole range of
+//! the fixed type, outputs that stay inside the output RANGE (no wrap-around).
+
+use fuzzy_runtime::fixed::types::I16F16;
+use fuzzyc::back::{FixedEngine, GenOptions};
+use fuzzyc::diag::SourceFile;
+use fuzzyc::front::{self, FrontOptions};
+use proptest::prelude::*;
+
+mod bench_9x9 {
+    fuzzy::fuzzy!(file = "rules/bench_9x9.fcl");
+}
+mod bench_9x9_cogs {
+    fuzzy::fuzzy!(file = "rules/bench_9x9_cogs.fcl");
+}
+mod gen_9x9 {
+    fuzzy::fuzzy!(file = "tests/fixtures/gen_9x9.fcl");
+}
+mod gen_9x9_cogs {
+    fuzzy::fuzzy!(file = "tests/fixtures/gen_9x9_cogs.fcl");
+}
+mod gen_shapes {
+    fuzzy::fuzzy!(file = "tests/fixtures/gen_shapes.fcl");
+}
+mod gen_defuzz {
+    fuzzy::fuzzy!(file = "tests/fixtures/gen_defuzz.fcl");
+}
+
+/// Every `rules/*.fcl` must be listed here (and above), so a new file cannot go untested.
+const COVERED: &[&str] = &["bench_9x9.fcl", "bench_9x9_cogs.fcl"];
+
+#[test]
+fn every_rules_file_is_covered() {
+    let root = env!("CARGO_MANIFEST_DIR");
+    let mut files: Vec<String> = std::fs::read_dir(format!("{root}/rules"))
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .filter(|n| n.ends_with(".fcl"))
+        .collect();
+    files.sort();
+    assert_eq!(
+        files, COVERED,
+        "add the new rules file to tests/gen_controllers.rs"
+    );
+}
+
+fn engine(path: &str) -> (FixedEngine, Vec<(i64, i64)>) {
+    let root = env!("CARGO_MANIFEST_DIR");
+    let text = std::fs::read_to_string(format!("{root}/{path}")).unwrap();
+    let checked = front::compile(&SourceFile::new(path, text), &FrontOptions::default()).unwrap();
+    let block = &checked.module.blocks[0];
+    let engine = FixedEngine::new(block, &GenOptions::default()).unwrap();
+    let fx = engine.tables().fixed;
+    let ranges = block
+        .outputs()
+        .map(|(_, v)| {
+            let r = v.range.unwrap();
+            (fx.to_raw(r.min), fx.to_raw(r.max))
+        })
+        .collect();
+    (engine, ranges)
+}
+
+/// A small deterministic generator (no dependency): splitmix64.
+struct Rng(u64);
+impl Rng {
+    fn next(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+    /// Mostly inside ±2.5 (the ranges and a margin), sometimes anywhere in I16F16.
+    fn input(&mut self) -> I16F16 {
+        let r = self.next();
+        if r % 8 == 0 {
+            I16F16::from_bits(self.next() as i32)
+        } else {
+            I16F16::from_bits((self.next() % 327_680) as i32 - 163_840)
+        }
+    }
+}
+
+macro_rules! controller_tests {
+    ($module:ident, $path:literal, $ty:ident, $inputs:ident, [$($i:ident),+], [$($o:ident),+]) => {
+        mod $module {
+            use super::*;
+            use crate::$module::{$ty, $inputs};
+
+            #[test]
+            fn bit_exact_with_the_host_emulation() {
+                let (mut host, _) = engine($path);
+                let mut generated = $ty::new();
+                let mut rng = Rng(0x5EED ^ $path.len() as u64);
+                let mut raw_out = [0i64; [$(stringify!($o)),+].len()];
+                for n in 0..10_000 {
+                    let inputs = $inputs { $($i: rng.input()),+ };
+                    let raw_in = [$(inputs.$i.to_bits() as i64),+];
+                    let out = generated.step(&inputs);
+                    host.evaluate_raw(&raw_in, &mut raw_out);
+                    let got = [$(out.$o.to_bits() as i64),+];
+                    assert_eq!(got, raw_out, "step {n}, inputs {inputs:?}");
+                }
+            }
+
+            proptest! {
+                #[test]
+                fn outputs_stay_in_range($($i in any::<i32>()),+) {
+                    let (_, ranges) = engine($path);
+                    let mut c = $ty::new();
+                    let inputs = $inputs { $($i: I16F16::from_bits($i)),+ };
+                    // Twice: the second step starts from the first one's NC state.
+                    for _ in 0..2 {
+                        let out = c.step(&inputs);
+                        for (k, v) in [$(out.$o.to_bits() as i64),+].into_iter().enumerate() {
+                            let (lo, hi) = ranges[k];
+                            prop_assert!(lo <= v && v <= hi, "output {k} = {v} outside {lo}..={hi}");
+                        }
+                    }
+                }
+
+                #[test]
+                fn extremes_stay_in_range(
+                    $($i in prop_oneof![Just(i32::MIN), Just(i32::MAX), Just(0), Just(-1), Just(1)]),+
+                ) {
+                    let (_, ranges) = engine($path);
+                    let mut c = $ty::new();
+                    let out = c.step(&$inputs { $($i: I16F16::from_bits($i)),+ });
+                    for (k, v) in [$(out.$o.to_bits() as i64),+].into_iter().enumerate() {
+                        let (lo, hi) = ranges[k];
+                        prop_assert!(lo <= v && v <= hi, "output {k} = {v} outside {lo}..={hi}");
+                    }
+                }
+            }
+        }
+    };
+}
+
+mod checks {
+    use super::*;
+    controller_tests!(
+        bench_9x9,
+        "rules/bench_9x9.fcl",
+        Bench9x9,
+        Bench9x9Inputs,
+        [error, derror],
+        [valve]
+    );
+    controller_tests!(
+        bench_9x9_cogs,
+        "rules/bench_9x9_cogs.fcl",
+        Bench9x9Cogs,
+        Bench9x9CogsInputs,
+        [error, derror],
+        [valve]
+    );
+    controller_tests!(
+        gen_9x9,
+        "tests/fixtures/gen_9x9.fcl",
+        Gen9x9,
+        Gen9x9Inputs,
+        [error, derror],
+        [valve]
+    );
+    controller_tests!(
+        gen_9x9_cogs,
+        "tests/fixtures/gen_9x9_cogs.fcl",
+        Gen9x9Cogs,
+        Gen9x9CogsInputs,
+        [error, derror],
+        [valve]
+    );
+    controller_tests!(
+        gen_shapes,
+        "tests/fixtures/gen_shapes.fcl",
+        GenShapes,
+        GenShapesInputs,
+        [x, y],
+        [out, s]
+    );
+    controller_tests!(
+        gen_defuzz,
+        "tests/fixtures/gen_defuzz.fcl",
+        GenDefuzz,
+        GenDefuzzInputs,
+        [a, b],
+        [coa, lm, rm, mm]
+    );
+}
