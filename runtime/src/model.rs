@@ -358,8 +358,12 @@ fn place(output: &Output<'_>, num: u64, den: u64) -> Option<i64> {
     if den == 0 {
         return None;
     }
-    let q = ((u128::from(num) << Q_BITS) / u128::from(den)).min(1 << Q_BITS);
-    let off = (u128::from(output.span) * q + (1 << (Q_BITS - 1))) >> Q_BITS;
+    // Both scaled down until `num << Q_BITS` fits u64 (relative precision stays ≥ 2^-43), so
+    // the one division per output is a 64-bit one.
+    let shift = (64 - den.leading_zeros()).saturating_sub(43);
+    let (num, den) = (num >> shift, (den >> shift).max(1));
+    let q = ((num.min(den) << Q_BITS) / den).min(1 << Q_BITS);
+    let off = (u128::from(output.span) * u128::from(q) + (1 << (Q_BITS - 1))) >> Q_BITS;
     Some(
         output
             .min

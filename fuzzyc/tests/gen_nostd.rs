@@ -1,0 +1,324 @@
+//! The generated controllers of every `rules/*.fcl` (and the code generator's fixtures) in a
+//! nested release build: two small workspaces (the staticlibs need `panic = "abort"`, the
+//! no-panic check needs unwinding) sharing one target directory:
+//!
+//! * `nostd`: a `#![no_std]` staticlib with a `#[panic_handler]` and no `alloc` holding every
+//!   controller; its `step` functions are disassembled and must contain no floating-point
+//!   instruction;
+//! * `size9`: the 9×9 COG controller alone, whose object size (code + tables) is ≤ 4 KiB;
+//! * `nopanic`: a std binary (release, unwinding) whose `#[no_panic]` wrappers of every `step`
+//!   link only if the compiler proved that `step` cannot panic.
+//!
+//! The packages embed `fuzzyc gen` output (the tokens `fuzzy!` expands to), so the nested
+//! build compiles only the runtime and `fixed`, not the compiler, and stays fast.
+
+use fuzzyc::back::{GenOptions, rust};
+use fuzzyc::diag::SourceFile;
+use std::collections::{BTreeMap, BTreeSet};
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+struct Ctl {
+    module: String,
+    type_name: String,
+    code: String,
+}
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..")
+}
+
+fn controllers() -> Vec<Ctl> {
+    let mut files = Vec::new();
+    for dir in ["rules", "tests/fixtures"] {
+        for entry in std::fs::read_dir(root().join(dir)).unwrap() {
+            let path = entry.unwrap().path();
+            if path.extension().is_some_and(|e| e == "fcl") {
+                files.push(path);
+            }
+        }
+    }
+    files.sort();
+    let mut out = Vec::new();
+    for path in files {
+        let name = path.file_stem().unwrap().to_string_lossy().into_owned();
+        let text = std::fs::read_to_string(&path).unwrap();
+        let generated = rust::compile(&SourceFile::new(name.clone(), text), &GenOptions::default())
+            .unwrap_or_else(|d| panic!("{name}: {d:?}"));
+        for g in generated.controllers {
+            out.push(Ctl {
+                module: format!("{}_{}", name, g.block.to_lowercase()),
+                type_name: g.type_name.clone(),
+                code: rust::to_source(g.tokens, &name),
+            });
+        }
+    }
+    out
+}
+
+fn write(path: &Path, text: &str) {
+    std::fs::create_dir_all(path.parent().unwrap()).unwrap();
+    // Unchanged files keep their mtime, so cargo rebuilds nothing on a rerun.
+    if std::fs::read_to_string(path).ok().as_deref() != Some(text) {
+        std::fs::write(path, text).unwrap();
+    }
+}
+
+fn modules(ctls: &[&Ctl]) -> String {
+    let mut s = String::new();
+    for c in ctls {
+        let _ = writeln!(
+            s,
+            "#[allow(dead_code, clippy::all)]\npub mod {} {{\n{}\n}}",
+            c.module, c.code
+        );
+    }
+    s
+}
+
+fn wrappers(ctls: &[&Ctl], attr: &str) -> String {
+    let mut s = String::new();
+    for c in ctls {
+        let (m, t) = (&c.module, &c.type_name);
+        let _ = writeln!(
+            s,
+            "#[allow(improper_ctypes_definitions)]\n{attr}\n#[unsafe(no_mangle)]\n\
+             pub extern \"C\" fn fuzzy_step_{m}(ctl: &mut {m}::{t}, inputs: &{m}::{t}Inputs) -> {m}::{t}Outputs {{\n    ctl.step(inputs)\n}}"
+        );
+    }
+    s
+}
+
+fn build_workspace(ctls: &[Ctl]) -> PathBuf {
+    let dir = root().join("target/gen-nostd");
+    let runtime = root().join("runtime");
+    let runtime = runtime.display();
+    write(
+        &dir.join("Cargo.toml"),
+        "[workspace]\nmembers = [\"nostd\", \"size9\"]\nresolver = \"3\"\n\n\
+         [profile.release]\nopt-level = 3\ncodegen-units = 1\nlto = \"fat\"\ndebug = false\npanic = \"abort\"\n",
+    );
+    for (pkg, kind) in [("nostd", "staticlib"), ("size9", "staticlib")] {
+        write(
+            &dir.join(pkg).join("Cargo.toml"),
+            &format!(
+                "[package]\nname = \"{pkg}\"\nversion = \"0.0.0\"\nedition = \"2024\"\npublish = false\n\n\
+                 [lib]\ncrate-type = [\"{kind}\"]\n\n[dependencies]\nfuzzy-runtime = {{ path = \"{runtime}\" }}\n"
+            ),
+        );
+    }
+    write(
+        &dir.join("nopanic/Cargo.toml"),
+        &format!(
+            "[package]\nname = \"nopanic\"\nversion = \"0.0.0\"\nedition = \"2024\"\npublish = false\n\n\
+             [dependencies]\nfuzzy-runtime = {{ path = \"{runtime}\" }}\nno-panic = \"0.1\"\n\n\
+             [workspace]\n\n[profile.release]\nopt-level = 3\ncodegen-units = 1\ndebug = false\n"
+        ),
+    );
+    let all: Vec<&Ctl> = ctls.iter().collect();
+    let header = "#![no_std]\n\nuse core::panic::PanicInfo;\n\n#[panic_handler]\nfn panic(_: &PanicInfo<'_>) -> ! {\n    loop {}\n}\n\n";
+    write(
+        &dir.join("nostd/src/lib.rs"),
+        &format!("{header}{}\n{}", modules(&all), wrappers(&all, "")),
+    );
+    let nine: Vec<&Ctl> = ctls
+        .iter()
+        .filter(|c| c.module == "gen_9x9_gen_9x9")
+        .collect();
+    assert_eq!(nine.len(), 1);
+    write(
+        &dir.join("size9/src/lib.rs"),
+        &format!("{header}{}\n{}", modules(&nine), wrappers(&nine, "")),
+    );
+    let mut main = String::from("fn main() {\n");
+    for c in &all {
+        let (m, t) = (&c.module, &c.type_name);
+        let _ = writeln!(
+            main,
+            "    let mut c = {m}::{t}::new();\n    let i = std::hint::black_box({m}::{t}Inputs::default());\n    std::hint::black_box(fuzzy_step_{m}(&mut c, &i));"
+        );
+    }
+    main.push_str("}\n");
+    write(
+        &dir.join("nopanic/src/main.rs"),
+        &format!(
+            "{}\n{}\n{main}",
+            modules(&all),
+            wrappers(&all, "#[no_panic::no_panic]")
+        ),
+    );
+    for ws in [dir.clone(), dir.join("nopanic")] {
+        cargo_build(&ws);
+    }
+    root().join("target/gen-nostd/target/release")
+}
+
+fn cargo_build(ws: &Path) {
+    let run = |offline: bool| {
+        let mut cmd = Command::new(env!("CARGO"));
+        cmd.args(["build", "--release"]);
+        if offline {
+            cmd.arg("--offline");
+        }
+        cmd.current_dir(ws)
+            .env("CARGO_TARGET_DIR", root().join("target/gen-nostd/target"))
+            .env_remove("RUSTFLAGS")
+            .output()
+            .expect("run cargo")
+    };
+    // Offline first (the registry cache usually has everything); online if a crate is missing.
+    let out = run(true);
+    if !out.status.success() {
+        let retry = run(false);
+        assert!(
+            retry.status.success(),
+            "nested release build of {} failed:\n{}",
+            ws.display(),
+            String::from_utf8_lossy(&retry.stderr)
+        );
+    }
+}
+
+/// x86-64 floating-point arithmetic, conversions and compares (SSE/AVX scalar and packed
+/// single/double, x87). Plain SSE moves and integer SIMD (`movups`, `pxor`, `paddq` …) that the
+/// compiler uses for copies and zeroing are not floating point and are allowed, as is the
+/// register-zeroing idiom `xorps %xmm0,%xmm0` (same source and destination: no FP value is read).
+fn is_float(mnemonic: &str, operands: &str) -> bool {
+    let m = mnemonic.strip_prefix('v').unwrap_or(mnemonic);
+    if matches!(m, "xorps" | "xorpd") {
+        let regs: Vec<&str> = operands.split(',').map(str::trim).collect();
+        if regs.len() >= 2 && regs.iter().all(|r| *r == regs[0]) {
+            return false;
+        }
+    }
+    is_float_instruction(mnemonic)
+}
+
+fn is_float_instruction(mnemonic: &str) -> bool {
+    let m = mnemonic.strip_prefix('v').unwrap_or(mnemonic);
+    let arith = [
+        "add", "sub", "mul", "div", "sqrt", "min", "max", "rcp", "rsqrt", "round", "cmp", "and",
+        "andn", "or", "xor", "hadd", "hsub", "dp", "fmadd", "fmsub", "fnmadd", "fnmsub",
+    ];
+    let fp_suffix = ["ss", "sd", "ps", "pd"];
+    let typed = fp_suffix.iter().any(|s| {
+        m.strip_suffix(s).is_some_and(|stem| {
+            arith
+                .iter()
+                .any(|a| stem == *a || stem.starts_with("fm") || stem.starts_with("fnm"))
+        })
+    });
+    // `xorps`/`andps` zero or mask registers, but only FP code needs them: they count too.
+    typed
+        || m.starts_with("cvt")
+        || m.starts_with("ucomis")
+        || m.starts_with("comis")
+        || (mnemonic.starts_with('f') && !mnemonic.starts_with("fence"))
+}
+
+/// Disassembly of `lib`: function name → its instructions (mnemonic, operands).
+fn disassemble(lib: &Path) -> BTreeMap<String, Vec<(String, String)>> {
+    let out = Command::new("objdump")
+        .args(["-d", "--no-show-raw-insn", "-M", "att"])
+        .arg(lib)
+        .output()
+        .expect("objdump is installed");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8_lossy(&out.stdout);
+    let mut funcs: BTreeMap<String, Vec<(String, String)>> = BTreeMap::new();
+    let mut cur: Option<String> = None;
+    for line in text.lines() {
+        if let Some(name) = line
+            .strip_suffix(">:")
+            .and_then(|l| l.split_once(" <"))
+            .map(|(_, n)| n)
+        {
+            cur = Some(name.to_owned());
+            funcs.entry(name.to_owned()).or_default();
+        } else if let (Some(f), Some((_, insn))) = (&cur, line.split_once(":\t")) {
+            let insn = insn.trim();
+            let (mnemonic, operands) = insn.split_once(char::is_whitespace).unwrap_or((insn, ""));
+            funcs
+                .get_mut(f)
+                .unwrap()
+                .push((mnemonic.to_owned(), operands.trim().to_owned()));
+        }
+    }
+    funcs
+}
+
+/// Every function reachable by `call`/`jmp` from `start`.
+fn reachable(funcs: &BTreeMap<String, Vec<(String, String)>>, start: &str) -> BTreeSet<String> {
+    let mut seen = BTreeSet::new();
+    let mut todo = vec![start.to_owned()];
+    while let Some(f) = todo.pop() {
+        if !seen.insert(f.clone()) {
+            continue;
+        }
+        for (m, ops) in funcs.get(&f).into_iter().flatten() {
+            if m.starts_with("call") || m.starts_with("jmp") {
+                if let Some(target) = ops
+                    .split_once('<')
+                    .and_then(|(_, t)| t.split(['>', '+']).next())
+                {
+                    if funcs.contains_key(target) {
+                        todo.push(target.to_owned());
+                    }
+                }
+            }
+        }
+    }
+    seen
+}
+
+#[test]
+fn no_std_no_panic_no_float_and_size() {
+    let ctls = controllers();
+    assert!(ctls.len() >= 5);
+    let release = build_workspace(&ctls);
+
+    // No floating point in any step, nor in anything it calls.
+    let funcs = disassemble(&release.join("libnostd.a"));
+    for c in &ctls {
+        let start = format!("fuzzy_step_{}", c.module);
+        assert!(funcs.contains_key(&start), "{start} not in the staticlib");
+        let reach = reachable(&funcs, &start);
+        let count: usize = reach.iter().map(|f| funcs[f].len()).sum();
+        assert!(count > 20, "{start}: only {count} instructions");
+        for f in &reach {
+            for (m, ops) in &funcs[f] {
+                assert!(
+                    !is_float(m, ops),
+                    "{start} → {f}: floating point `{m} {ops}`"
+                );
+            }
+        }
+    }
+    assert!(is_float_instruction("mulsd") && is_float_instruction("cvtsi2sd"));
+    assert!(is_float_instruction("fld") && is_float_instruction("vaddps"));
+    assert!(!is_float_instruction("movups") && !is_float_instruction("pxor"));
+    assert!(!is_float_instruction("imul") && !is_float_instruction("movaps"));
+    assert!(!is_float("xorps", "%xmm0,%xmm0") && is_float("xorps", "%xmm1,%xmm0"));
+
+    // Code + tables of the 9×9 COG controller: the object of the size9 crate (LTO merges the
+    // runtime into it; compiler-builtins members are not counted).
+    let out = Command::new("size")
+        .arg(release.join("libsize9.a"))
+        .output()
+        .expect("size is installed");
+    let text = String::from_utf8_lossy(&out.stdout);
+    let mut total = 0u64;
+    for line in text.lines().skip(1) {
+        let cols: Vec<&str> = line.split_whitespace().collect();
+        if cols.len() >= 6 && cols[5].starts_with("size9") {
+            total += cols[0].parse::<u64>().unwrap() + cols[1].parse::<u64>().unwrap();
+        }
+    }
+    eprintln!("9x9 COG controller: {total} bytes of code + tables\n{text}");
+    assert!(total > 0 && total <= 4096, "{total} bytes:\n{text}");
+}
