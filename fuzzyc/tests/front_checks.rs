@@ -428,8 +428,13 @@ fn settings_in_the_wrong_place_or_twice() {
 }
 
 #[test]
-fn a_space_after_a_sign_is_still_a_number() {
-    let t = edit(&[("TRIAN 0 0 6", "TRIAN - 1 0 6")]);
+fn token_spacing_is_accepted() {
+    // Text rebuilt from Rust tokens (the `fuzzy!` macro) may space `- 1` and `: =`.
+    let t = edit(&[
+        ("TRIAN 0 0 6", "TRIAN - 1 0 6"),
+        ("TERM hi :=", "TERM hi : ="),
+        ("DEFAULT :=", "DEFAULT : ="),
+    ]);
     assert!(diagnostics(&t).is_empty(), "{:?}", diagnostics(&t));
 }
 
