@@ -404,3 +404,21 @@ fn fmt_check_sees_a_bom() {
     assert_eq!(code(&out), 1);
     assert!(stderr(&out).contains("UTF-8 BOM"), "{}", stderr(&out));
 }
+
+#[test]
+fn json_diagnostics_go_to_stderr_when_stdout_carries_the_ir() {
+    let dir = Dir::new();
+    let text = TIPPER.replace(
+        "    TERM generous := TRIAN 10 15 20;\n",
+        "    TERM generous := TRIAN 10 15 20;\n    TERM lavish := TRIAN 15 20 20;\n",
+    );
+    let file = dir.file("warn.fcl", text);
+    let out = fuzzyc(&[&"check", &"--format", &"json", &"--emit", &"ir", &file]);
+    assert_eq!(code(&out), 0, "{}", stderr(&out));
+    let ir: serde_json::Value =
+        serde_json::from_str(&stdout(&out)).expect("stdout is the IR alone");
+    assert!(ir.get("blocks").is_some());
+    let warning: serde_json::Value =
+        serde_json::from_str(stderr(&out).lines().next().expect("a warning")).unwrap();
+    assert_eq!(warning["code"], "W0002");
+}

@@ -1,6 +1,8 @@
 //! `fuzzyc check`: parse and check FCL files, print every diagnostic, optionally the IR.
 
-use super::{DialectArg, FAILURE, FormatArg, SUCCESS, error_line, exit, load, plural, report};
+use super::{
+    DialectArg, FAILURE, FormatArg, JsonTo, SUCCESS, error_line, exit, load, plural, report,
+};
 use fuzzyc::front::{self, FrontOptions};
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -21,7 +23,8 @@ pub struct Args {
     /// Also print this on stdout when there are no errors.
     #[arg(long, value_enum)]
     pub emit: Option<Emit>,
-    /// How to print diagnostics: text on stderr, or JSON Lines on stdout.
+    /// How to print diagnostics: text on stderr, or JSON Lines on stdout (on stderr with
+    /// `--emit`, so stdout holds only the IR).
     #[arg(long, value_enum, default_value_t = FormatArg::Text)]
     pub format: FormatArg,
     /// The files to check (`-` reads stdin).
@@ -63,7 +66,11 @@ pub fn run(args: &Args) -> ExitCode {
                 }
             },
         };
-        if !report(&source, &diagnostics, args.format) {
+        let json_to = match args.emit {
+            Some(_) => JsonTo::Stderr,
+            None => JsonTo::Stdout,
+        };
+        if !report(&source, &diagnostics, args.format, json_to) {
             return exit(FAILURE);
         }
         if args.format == FormatArg::Text {

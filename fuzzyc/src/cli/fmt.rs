@@ -1,6 +1,6 @@
 //! `fuzzyc fmt`: rewrite any dialect as canonical IEC FCL.
 
-use super::{DialectArg, FAILURE, FormatArg, SUCCESS, error_line, exit, load, report};
+use super::{DialectArg, FAILURE, FormatArg, JsonTo, SUCCESS, error_line, exit, load, report};
 use fuzzyc::front::{self, FrontOptions};
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -43,7 +43,7 @@ pub fn run(args: &Args) -> ExitCode {
     };
     let source = decoded.source;
     if let Some(error) = decoded.error {
-        report(&source, &[error], FormatArg::Text);
+        report(&source, &[error], FormatArg::Text, JsonTo::Stderr);
         return exit(FAILURE);
     }
     let options = FrontOptions {
@@ -52,7 +52,7 @@ pub fn run(args: &Args) -> ExitCode {
     let module = match front::compile(&source, &options) {
         Ok(checked) => checked.module,
         Err(diagnostics) => {
-            report(&source, &diagnostics, FormatArg::Text);
+            report(&source, &diagnostics, FormatArg::Text, JsonTo::Stderr);
             error_line(&format!(
                 "`{}` has errors; fix them before formatting",
                 source.name

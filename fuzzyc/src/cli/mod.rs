@@ -81,20 +81,39 @@ pub fn error_line(message: &str) {
     let _ = writeln!(std::io::stderr().lock(), "error: {message}");
 }
 
-/// Renders diagnostics in `format`: text to stderr (coloured on a terminal), JSON to stdout.
-pub fn report(source: &SourceFile, diagnostics: &[Diagnostic], format: FormatArg) -> bool {
+/// Where JSON diagnostics go.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum JsonTo {
+    /// The usual place, for tools.
+    Stdout,
+    /// When stdout carries something else (`--emit ir`), so each stream stays parseable.
+    Stderr,
+}
+
+/// Renders diagnostics in `format`: text to stderr (coloured on a terminal), JSON to `json_to`.
+/// False if writing failed.
+pub fn report(
+    source: &SourceFile,
+    diagnostics: &[Diagnostic],
+    format: FormatArg,
+    json_to: JsonTo,
+) -> bool {
     if diagnostics.is_empty() {
         return true;
     }
-    match format {
-        FormatArg::Text => {
+    match (format, json_to) {
+        (FormatArg::Text, _) => {
             let options = RenderOptions {
                 color: std::io::stderr().is_terminal(),
             };
             let text = diag::render_text(source, diagnostics, &options);
             std::io::stderr().lock().write_all(text.as_bytes()).is_ok()
         }
-        FormatArg::Json => stdout(&diag::render_json(source, diagnostics)),
+        (FormatArg::Json, JsonTo::Stdout) => stdout(&diag::render_json(source, diagnostics)),
+        (FormatArg::Json, JsonTo::Stderr) => std::io::stderr()
+            .lock()
+            .write_all(diag::render_json(source, diagnostics).as_bytes())
+            .is_ok(),
     }
 }
 
