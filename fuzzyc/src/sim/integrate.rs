@@ -199,7 +199,7 @@ impl Integrator {
             let mut yp = *y;
             let mut delta = [0.0; N];
             for &j in *group {
-                let d = f64::EPSILON.sqrt() * y[j].abs().max(plant.scale[j] * 1e-3);
+                let d = f64::EPSILON.sqrt() * y[j].abs().max(plant.fd_floor[j]);
                 yp[j] += d;
                 delta[j] = yp[j] - y[j];
             }
@@ -484,7 +484,7 @@ mod tests {
                 let mut integ = Integrator::new(Method::Ros34pw2 { rtol: 1e-7 }, 1e-4);
                 integ.jacobian(&plant, &y, &f0, u);
                 for j in 0..N {
-                    let d = 1e-7 * y[j].abs().max(plant.scale[j] * 1e-3);
+                    let d = 1e-7 * y[j].abs().max(plant.fd_floor[j]);
                     let mut yp = y;
                     yp[j] += d;
                     let mut ym = y;

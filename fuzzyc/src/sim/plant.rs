@@ -49,6 +49,8 @@ pub struct Plant {
     law: FlowLaw,
     /// Typical magnitude of every state component, for error control.
     pub scale: State,
+    /// Smallest magnitude a finite-difference increment is scaled from (per component).
+    pub fd_floor: State,
 }
 
 /// Auxiliary quantities of one right-hand-side evaluation (used by tests and plots).
@@ -71,7 +73,11 @@ impl Plant {
         let scale = State::from_column_slice(&[
             0.1, V_SCALE, p.p_atm, p.p_atm, 1.0, m_typ, m_typ, z_typ, m_typ,
         ]);
+        let mut fd_floor = scale * 1e-3;
+        // Large enough to keep rounding out of the pressure rows, small against v_eps.
+        fd_floor[V] = 1e-4;
         Self {
+            fd_floor,
             p: p.clone(),
             area,
             a_e: p.k_conn * p.a_valve,
