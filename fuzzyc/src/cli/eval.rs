@@ -3,7 +3,7 @@
 //! Everything is computed and buffered before anything is printed, so an error half-way through
 //! the input leaves stdout empty.
 
-use super::{DialectArg, FAILURE, FormatArg, SUCCESS, error_line, exit, load, report};
+use super::{DialectArg, FAILURE, FormatArg, JsonTo, SUCCESS, error_line, exit, load, report};
 use fuzzyc::diag::{Diagnostic, SourceFile};
 use fuzzyc::front::{self, FrontOptions};
 use fuzzyc::interp::{Engine, EngineOptions, Trace};
@@ -99,7 +99,7 @@ impl From<String> for Failure {
 }
 
 fn diagnostics(source: &SourceFile, d: &[Diagnostic], format: FormatArg) -> Failure {
-    report(source, d, format);
+    report(source, d, format, JsonTo::Stderr);
     Failure::Reported
 }
 
@@ -112,8 +112,8 @@ fn run_inner(args: &Args) -> Result<String, Failure> {
         );
     }
     let decoded = load(&args.file)?;
-    let source = decoded.source;
-    if let Some(e) = decoded.error {
+    let source = decoded.decoded.source;
+    if let Some(e) = decoded.decoded.error {
         return Err(diagnostics(&source, &[e], args.format));
     }
     let options = FrontOptions {
@@ -129,7 +129,7 @@ fn run_inner(args: &Args) -> Result<String, Failure> {
         }
     };
     if !checked.warnings.is_empty() && args.format == FormatArg::Text {
-        report(&source, &checked.warnings, args.format);
+        report(&source, &checked.warnings, args.format, JsonTo::Stderr);
     }
     let module = checked.module;
     let (index, block) = pick_block(&module, args.block.as_deref())?;

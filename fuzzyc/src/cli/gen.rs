@@ -1,7 +1,9 @@
 //! `fuzzyc gen`: write the fixed-point `no_std` Rust that `fuzzy!` expands to, for users who
 //! vendor generated sources; `--report` adds the measured error bound and the table sizes.
 
-use super::{FAILURE, FormatArg, SUCCESS, error_line, exit, load, report, stdout, write_atomic};
+use super::{
+    FAILURE, FormatArg, JsonTo, SUCCESS, error_line, exit, load, report, stdout, write_atomic,
+};
 use fuzzyc::back::{GenOptions, accuracy, fixed::FixedType, rust};
 use fuzzyc::front::{self, FrontOptions};
 use std::fmt::Write as _;
@@ -54,23 +56,23 @@ pub fn run(args: &Args) -> ExitCode {
             return exit(FAILURE);
         }
     };
-    let source = decoded.source;
-    if let Some(error) = decoded.error {
-        report(&source, &[error], FormatArg::Text);
+    let source = decoded.decoded.source;
+    if let Some(error) = decoded.decoded.error {
+        report(&source, &[error], FormatArg::Text, JsonTo::Stderr);
         return exit(FAILURE);
     }
     let checked = match front::compile(&source, &FrontOptions::default()) {
         Ok(c) => c,
         Err(diags) => {
-            report(&source, &diags, FormatArg::Text);
+            report(&source, &diags, FormatArg::Text, JsonTo::Stderr);
             return exit(FAILURE);
         }
     };
-    report(&source, &checked.warnings, FormatArg::Text);
+    report(&source, &checked.warnings, FormatArg::Text, JsonTo::Stderr);
     let generated = match rust::generate(&checked.module, &options) {
         Ok(g) => g,
         Err(diags) => {
-            report(&source, &diags, FormatArg::Text);
+            report(&source, &diags, FormatArg::Text, JsonTo::Stderr);
             return exit(FAILURE);
         }
     };
@@ -150,7 +152,7 @@ pub fn run(args: &Args) -> ExitCode {
                     }
                 }
                 Err(diags) => {
-                    report(&source, &diags, FormatArg::Text);
+                    report(&source, &diags, FormatArg::Text, JsonTo::Stderr);
                     return exit(FAILURE);
                 }
             }
