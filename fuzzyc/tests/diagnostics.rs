@@ -87,6 +87,13 @@ impl Case {
         assert_eq!(&self.source.text[self.source.clamp(d.span())], text);
         d
     }
+    /// Every diagnostic, warnings included ("a clear error and nothing else" is one).
+    fn count(&self) -> usize {
+        match &self.result {
+            Ok(checked) => checked.warnings.len(),
+            Err(d) => d.len(),
+        }
+    }
     fn line(&self, d: &Diagnostic) -> usize {
         self.source.location(d.span().start as usize).line
     }
@@ -127,6 +134,7 @@ fn empty_file() {
     let case = Case::text("");
     let loc = case.source.location(case.first().span().start as usize);
     assert_eq!((loc.line, loc.column), (1, 1));
+    assert_eq!(case.count(), 1, "{}", case.rendered());
     insta::assert_snapshot!(case.rendered());
 }
 
@@ -134,6 +142,7 @@ fn empty_file() {
 fn whitespace_and_comments_only() {
     let case = Case::text("  // nothing here\n(* nor here *)\n");
     assert!(!case.errors().is_empty());
+    assert_eq!(case.count(), 1, "{}", case.rendered());
     insta::assert_snapshot!(case.rendered());
 }
 
@@ -145,6 +154,7 @@ fn binary_garbage() {
         "{}",
         case.rendered()
     );
+    assert_eq!(case.count(), 1, "{}", case.rendered());
     insta::assert_snapshot!(case.rendered());
 }
 
@@ -152,6 +162,7 @@ fn binary_garbage() {
 fn printable_garbage() {
     let case = Case::text("@@@ ### !!! ~~~\n");
     assert_eq!(case.primary_line(), 1);
+    assert_eq!(case.count(), 1, "{}", case.rendered());
     insta::assert_snapshot!(case.rendered());
 }
 
@@ -164,6 +175,7 @@ fn invalid_utf8_says_so() {
     let d = case.error_at(at);
     assert!(words(d).contains("UTF-8"), "{}", case.rendered());
     assert_eq!(case.line(d), line_of(VALID, "cheap"));
+    assert_eq!(case.count(), 1, "{}", case.rendered());
     insta::assert_snapshot!(case.rendered());
 }
 
@@ -191,6 +203,13 @@ fn truncated_file() {
         "no label at the end (line {end}):\n{}",
         case.rendered()
     );
+    // One error for the truncation, naming every section left open.
+    assert_eq!(case.count(), 1, "{}", case.rendered());
+    let help = case.first().help.clone().unwrap_or_default();
+    assert!(
+        help.contains("END_RULEBLOCK") && help.contains("END_FUNCTION_BLOCK"),
+        "{help}"
+    );
     insta::assert_snapshot!(case.rendered());
 }
 
@@ -200,6 +219,7 @@ fn unterminated_comment_points_at_its_opening() {
     let case = Case::text(&text);
     let d = case.error_on("(*", 0);
     assert!(words(d).contains("comment"), "{}", case.rendered());
+    assert_eq!(case.count(), 1, "{}", case.rendered());
     insta::assert_snapshot!(case.rendered());
 }
 
@@ -209,6 +229,7 @@ fn unterminated_c_comment_points_at_its_opening() {
     let case = Case::text(&text);
     let d = case.error_on("/*", 0);
     assert!(words(d).contains("comment"), "{}", case.rendered());
+    assert_eq!(case.count(), 1, "{}", case.rendered());
 }
 
 #[test]
@@ -232,6 +253,7 @@ fn missing_semicolon_points_at_the_statement() {
         "labels on lines {lines:?}, statement on {statement}:\n{}",
         case.rendered()
     );
+    assert_eq!(case.count(), 1, "{}", case.rendered());
     insta::assert_snapshot!(case.rendered());
 }
 
@@ -241,6 +263,7 @@ fn misspelt_keyword_iz_expects_is() {
     let case = Case::text(&text);
     let d = case.error_on("IZ", 0);
     assert!(words(d).contains("`IS`"), "{}", case.rendered());
+    assert_eq!(case.count(), 1, "{}", case.rendered());
     insta::assert_snapshot!(case.rendered());
 }
 
@@ -250,6 +273,7 @@ fn malformed_number() {
     let case = Case::text(&text);
     let d = case.error_on("1.2.3", 0);
     assert!(words(d).contains("number"), "{}", case.rendered());
+    assert_eq!(case.count(), 1, "{}", case.rendered());
     insta::assert_snapshot!(case.rendered());
 }
 
@@ -275,6 +299,8 @@ fn multibyte_text_around_an_error() {
     let case = Case::text(&text);
     let at = text.find("servic IS").unwrap();
     case.error_on("servic", at);
+    // The broken rule's term `poor` is not reported as unused.
+    assert_eq!(case.count(), 1, "{}", case.rendered());
     let loc = case.source.location(at);
     // Columns count characters: `è` is one column although it is two bytes.
     assert_eq!(

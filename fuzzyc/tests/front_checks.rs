@@ -314,6 +314,65 @@ fn warnings() {
     expect_in(&jfl, None, "W0010", W, "1");
 }
 
+/// The codes of `text`'s diagnostics, in the order reported.
+fn codes_of(text: &str) -> Vec<&'static str> {
+    diagnostics(text).iter().map(|d| d.code).collect()
+}
+
+#[test]
+fn a_broken_rule_causes_no_warning_echoes() {
+    // `lo` and `a` are only named by rule 1; its variable is misspelt.
+    let t = edit(&[("IF x IS lo THEN", "IF xx IS lo THEN")]);
+    assert_eq!(codes_of(&t), ["E0101"]);
+    // Misspelt output: `a` of `y` is named only there, and `y` still counts as assigned.
+    let t = edit(&[
+        ("THEN y IS a;", "THEN yy IS a;"),
+        ("THEN y IS b;", "THEN yy IS b;"),
+    ]);
+    assert_eq!(codes_of(&t), ["E0101", "E0101"]);
+    // A term no rule names is still reported next to the error.
+    let t = edit(&[
+        ("IF x IS lo THEN", "IF xx IS lo THEN"),
+        (
+            "TERM b := TRIAN 0 1 1;",
+            "TERM b := TRIAN 0 1 1; TERM c := TRIAN 0 1 1;",
+        ),
+    ]);
+    assert_eq!(codes_of(&t), ["W0002", "E0101"]);
+    // A rule table on an undefined variable: its terms are not unused either.
+    let t = edit(&[(
+        "RULE 1 : IF x IS lo THEN y IS a;\n  RULE 2 : IF x IS hi THEN y IS b;",
+        "RULETABLE IF x AND z THEN y\n lo hi ;\n lo : a b ;\n hi : b a ;\nEND_RULETABLE",
+    )]);
+    assert_eq!(codes_of(&t), ["E0101"]);
+}
+
+#[test]
+fn an_unterminated_comment_is_reported_alone() {
+    for (from, opening) in [
+        ("RULEBLOCK r", "(* rules"),
+        ("RULE 2", "/* RULE 2"),
+        ("TERM b := TRIAN 0 1 1;", "TERM b := (* TRIAN 0 1 1;"),
+        ("FUNCTION_BLOCK t", "(*FUNCTION_BLOCK t"),
+    ] {
+        let t = edit(&[(from, opening)]);
+        let ds = diagnostics(&t);
+        let at = t.find("(*").or_else(|| t.find("/*")).expect("opening");
+        assert_eq!(
+            ds.iter().map(|d| d.code).collect::<Vec<_>>(),
+            ["E0002"],
+            "{opening}: {ds:#?}"
+        );
+        assert_eq!(ds[0].span().start as usize, at);
+    }
+    // A syntax error before the comment is still reported, first.
+    let t = edit(&[("IF x IS lo", "IF x IZ lo"), ("RULE 2", "(* RULE 2")]);
+    assert_eq!(codes_of(&t), ["E0001", "E0002"]);
+    // So is a section that is closed neither before the comment nor by it.
+    let t = edit(&[("END_FUZZIFY", ""), ("RULE 2", "(* RULE 2")]);
+    assert_eq!(codes_of(&t), ["E0007", "E0002"]);
+}
+
 #[test]
 fn every_problem_is_reported() {
     let t = edit(&[
@@ -332,16 +391,20 @@ fn every_problem_is_reported() {
 fn invalid_utf8_names_the_byte() {
     let mut bytes = GOOD.as_bytes().to_vec();
     bytes.insert(20, 0xFF);
-    let d = front::decode(&bytes, "t.fcl").expect_err("invalid");
+    let decoded = fuzzyc::diag::decode("t.fcl", &bytes);
+    let d = decoded.error.expect("invalid");
     assert_eq!(d.code, "E0003");
-    assert_eq!(d.message, "invalid UTF-8 at byte 20");
-    assert!(d.span().end as usize <= 20);
+    assert_eq!(d.message, "file is not valid UTF-8");
+    assert_eq!(d.span().start, 20);
+    assert!(d.labels[0].message.contains("0xFF"), "{d:?}");
 }
 
 #[test]
 fn bom_is_accepted() {
     let bytes = [b"\xEF\xBB\xBF".as_slice(), GOOD.as_bytes()].concat();
-    let source = front::decode(&bytes, "t.fcl").expect("valid");
+    let decoded = fuzzyc::diag::decode("t.fcl", &bytes);
+    assert!(decoded.error.is_none());
+    let source = decoded.source;
     assert!(front::compile(&source, &FrontOptions::default()).is_ok());
     // A BOM left in the text is blank space too.
     let source = SourceFile {

@@ -47,8 +47,11 @@ const DEFECTIVE: &[(&str, &str, bool)] = &[
 
 fn compile(path: &Path) -> Result<front::Checked, Vec<Diagnostic>> {
     let bytes = std::fs::read(path).expect("read corpus file");
-    let source = front::decode(&bytes, path.display().to_string()).map_err(|d| vec![d])?;
-    front::compile(&source, &FrontOptions::default())
+    let decoded = fuzzyc::diag::decode(path.display().to_string(), &bytes);
+    if let Some(error) = decoded.error {
+        return Err(vec![error]);
+    }
+    front::compile(&decoded.source, &FrontOptions::default())
 }
 
 fn show(ds: &[Diagnostic]) -> String {

@@ -1,6 +1,6 @@
 //! Dialect detection (`fcl-language.md` §1) and the byte-level entry point.
 
-use fuzzyc::front::{self, detect_dialect};
+use fuzzyc::front::detect_dialect;
 use fuzzyc::ir::Dialect;
 
 const POINTS: &str = "FUNCTION_BLOCK a VAR_INPUT x : REAL; END_VAR FUZZIFY x TERM t := (0, 0) (1, 1); END_FUZZIFY END_FUNCTION_BLOCK";
@@ -59,9 +59,12 @@ fn detection_follows_the_spec() {
 #[test]
 fn decode_strips_the_bom_and_keeps_the_name() {
     let bytes = [b"\xEF\xBB\xBF".as_slice(), POINTS.as_bytes()].concat();
-    let source = front::decode(&bytes, "a.fcl").expect("utf-8");
-    assert_eq!(source.name, "a.fcl");
-    assert_eq!(source.text, POINTS);
-    let bad = front::decode(b"FUNCTION_BLOCK \xC3\x28", "b.fcl").expect_err("invalid");
-    assert_eq!(bad.message, "invalid UTF-8 at byte 15");
+    let decoded = fuzzyc::diag::decode("a.fcl", &bytes);
+    assert!(decoded.error.is_none());
+    assert_eq!(decoded.source.name, "a.fcl");
+    assert_eq!(decoded.source.text, POINTS);
+    let bad = fuzzyc::diag::decode("b.fcl", b"FUNCTION_BLOCK \xC3\x28");
+    let err = bad.error.expect("invalid");
+    assert_eq!(err.span().start, 15);
+    assert!(err.labels[0].message.contains("0xC3"), "{err:?}");
 }

@@ -6,7 +6,7 @@ use super::codes;
 use super::detect::{FUZZYLITE_SHAPES, JFL_SHAPES};
 use crate::diag::{Diagnostic, Severity};
 use crate::ir::*;
-use std::collections::HashMap;
+use std::collections::{HashMap, HashSet};
 
 /// One block's lowering state.
 struct Lower<'d> {
@@ -32,6 +32,11 @@ struct Lower<'d> {
     /// Rule blocks (by index) that say `ACCU : NONE;`.
     no_accu: Vec<usize>,
     rule_block_count: usize,
+    /// Term names (lower case) mentioned by rules that had errors: such a term may be the one
+    /// the broken rule meant, so no "unused term" echo for it.
+    loose_terms: HashSet<String>,
+    /// Set when a conclusion names an undefined output: that may be the one no rule assigns.
+    loose_output: bool,
 }
 
 fn key(s: &str) -> String {
@@ -64,6 +69,8 @@ pub(crate) fn lower_block(
         skipped: block.skipped_names.clone(),
         no_accu: Vec::new(),
         rule_block_count: 0,
+        loose_terms: HashSet::new(),
+        loose_output: false,
     };
     l.declare(block);
     l.sections(block);
@@ -1559,6 +1566,11 @@ impl Lower<'_> {
         let n_concl = r.concl.len();
         for (i, cc) in r.concl.iter().enumerate() {
             let var = self.output_var(&cc.var);
+            match var {
+                // Even when the rule is broken: no "output no rule assigns" echo.
+                Some(v) => self.assigned[v.index()] = true,
+                None => self.loose_output = true,
+            }
             let term = match var {
                 Some(v) => self.find_term(v, &cc.term),
                 None => None,
@@ -1573,7 +1585,6 @@ impl Lower<'_> {
             };
             match (var, term, weight) {
                 (Some(var), Some(term), Some(weight)) => {
-                    self.assigned[var.index()] = true;
                     consequents.push(Consequent {
                         var,
                         term,
@@ -1591,7 +1602,24 @@ impl Lower<'_> {
                 antecedent,
                 consequents,
             }),
-            _ => None,
+            _ => {
+                self.loosen_cond(&r.cond);
+                for cc in &r.concl {
+                    self.loose_terms.insert(key(&cc.term.name));
+                }
+                None
+            }
+        }
+    }
+
+    /// Records the term names of a broken rule's condition (see [`Lower::loose_terms`]).
+    fn loosen_cond(&mut self, c: &CondAst) {
+        match c {
+            CondAst::Is { term, .. } => {
+                self.loose_terms.insert(key(&term.name));
+            }
+            CondAst::Not(a) => self.loosen_cond(a),
+            CondAst::Chain(ops, _) => ops.iter().for_each(|o| self.loosen_cond(o)),
         }
     }
 
@@ -1606,8 +1634,19 @@ impl Lower<'_> {
         }
         let out_var = self.output_var(&t.out_var);
         let weight = self.weight(t.weight);
+        match out_var {
+            Some(ov) => self.assigned[ov.index()] = true,
+            None => self.loose_output = true,
+        }
         let (Some(rv), Some(cv), Some(ov), Some(weight)) = (row_var, col_var, out_var, weight)
         else {
+            // The table's terms are not resolved: no "unused term" echo for them.
+            let names = t.columns.iter().chain(
+                t.rows
+                    .iter()
+                    .flat_map(|r| std::iter::once(&r.term).chain(r.cells.iter())),
+            );
+            self.loose_terms.extend(names.map(|n| key(&n.name)));
             return;
         };
         let cols = self.table_terms(cv, t.columns.iter(), "column");
@@ -1776,7 +1815,7 @@ impl Lower<'_> {
                     }
                     self.check_method(v, d, &terms, at);
                 }
-                if !self.assigned[v.index()] {
+                if !self.assigned[v.index()] && !self.loose_output {
                     self.warn(
                         codes::OUTPUT_UNASSIGNED,
                         format!("no rule assigns output `{name}`"),
@@ -1790,7 +1829,7 @@ impl Lower<'_> {
         }
         if any_rules {
             for (t, term) in self.terms.iter() {
-                if !self.term_used[t.index()] {
+                if !self.term_used[t.index()] && !self.loose_terms.contains(&key(&term.name)) {
                     let d = Diagnostic::warning(
                         codes::UNUSED_TERM,
                         format!(

@@ -1,6 +1,7 @@
 //! The front end: FCL text in any dialect → checked [`crate::ir::Module`] plus every diagnostic.
 //!
-//! Pipeline: [`decode`] (bytes → text, BOM stripped) → comment stripping (offsets kept) →
+//! Pipeline: [`crate::diag::decode`] (bytes → text, BOM stripped; invalid UTF-8 and NUL bytes
+//! are reported there) → comment stripping (offsets kept) →
 //! dialect detection → one pest grammar (`fcl.pest`) with per-statement recovery → syntax tree
 //! → lowering into the IR with every check. [`compile`] runs it all.
 //!
@@ -11,7 +12,11 @@
 //! Errors stop nothing: a statement that does not parse is skipped up to its `;` or the next
 //! statement keyword and explained by re-parsing it strictly, so every problem of the file is
 //! reported at once. Names declared by a skipped statement are not reported again as undefined.
-//! Warnings are dropped once the file has syntax errors (they would mostly be echoes).
+//! Warnings are dropped once the file has syntax errors (they would mostly be echoes). A block
+//! comment that runs to the end of the file is reported alone (with any syntax error before
+//! it): the sections it swallowed would only add "never closed" and "undefined" echoes. A rule
+//! with an error does not make the terms it names "unused" or its output "unassigned".
+//! Diagnostics come sorted by the position of their primary span.
 //!
 //! # Dialect differences handled here
 //!
@@ -64,7 +69,7 @@
 //! |---|---|---|
 //! | E0001 | error | syntax error (`expected …, found …`) |
 //! | E0002 | error | unterminated comment (points at its opening) |
-//! | E0003 | error | invalid UTF-8 |
+//! | E0003 | error | invalid UTF-8 (from [`crate::diag::decode`], naming the bad bytes) |
 //! | E0004 | error | no `FUNCTION_BLOCK` in the file (empty file) |
 //! | E0005 | error | missing `;` (iec, jFuzzyLogic) |
 //! | E0006 | error | malformed number (`1.2.3`) or out of range |
@@ -97,6 +102,7 @@
 //! | E0401 | error | rule-table row with the wrong number of cells |
 //! | E0402 | error | duplicate rule-table row or column term |
 //! | E0501 | error | bad `OPTION` value |
+//! | E0901 | error | NUL byte: a binary file, not text (from [`crate::diag::decode`]) |
 //! | W0001 | warning | output without `DEFAULT` |
 //! | W0002 | warning | term no rule uses |
 //! | W0003 | warning | input term that peaks outside its `RANGE` |
@@ -122,6 +128,7 @@ pub mod codes {
     pub const SYNTAX: &str = "E0001";
     pub const UNTERMINATED_COMMENT: &str = "E0002";
     pub const INVALID_UTF8: &str = "E0003";
+    pub const BINARY: &str = "E0901";
     pub const EMPTY: &str = "E0004";
     pub const MISSING_SEMI: &str = "E0005";
     pub const BAD_NUMBER: &str = "E0006";
@@ -182,34 +189,6 @@ pub struct Checked {
     pub warnings: Vec<Diagnostic>,
 }
 
-/// Bytes → [`SourceFile`]: checks UTF-8 (an error names the first bad byte) and strips a
-/// UTF-8 byte-order mark, so spans index the text after it.
-pub fn decode(bytes: &[u8], name: impl Into<String>) -> Result<SourceFile, Diagnostic> {
-    let bytes = bytes.strip_prefix(b"\xEF\xBB\xBF").unwrap_or(bytes);
-    match std::str::from_utf8(bytes) {
-        Ok(text) => Ok(SourceFile {
-            name: name.into(),
-            text: text.to_string(),
-        }),
-        Err(e) => {
-            let at = e.valid_up_to();
-            // Point at the valid text just before the bad byte (the span must index the text
-            // the renderer will show, which is the valid prefix).
-            let line_start = bytes[..at]
-                .iter()
-                .rposition(|&b| b == b'\n')
-                .map_or(0, |p| p + 1);
-            Err(Diagnostic::error(
-                codes::INVALID_UTF8,
-                format!("invalid UTF-8 at byte {at}"),
-                Span::new(line_start, at),
-            )
-            .with_label(format!("byte {at} (0x{:02X}) follows", bytes[at]))
-            .with_help("FCL files must be UTF-8 (or ASCII) text"))
-        }
-    }
-}
-
 /// The dialect [`compile`] would read `text` as when none is forced.
 pub fn detect_dialect(text: &str) -> Dialect {
     let mut sink = Vec::new();
@@ -221,8 +200,29 @@ pub fn detect_dialect(text: &str) -> Dialect {
 pub fn compile(source: &SourceFile, options: &FrontOptions) -> Result<Checked, Vec<Diagnostic>> {
     let mut diags = Vec::new();
     let text = syntax::strip_comments(&source.text, &mut diags);
+    // A block comment that never closes blanks out the rest of the file.
+    let open_comment = diags
+        .iter()
+        .find(|d| d.code == codes::UNTERMINATED_COMMENT)
+        .map(|d| d.span().start as usize);
     let dialect = options.dialect.unwrap_or_else(|| detect::detect(&text));
-    let (file, fatal) = syntax::parse_file(&text, dialect, &mut diags);
+    let (file, mut fatal) = syntax::parse_file(&text, dialect, &mut diags);
+    if let Some(at) = open_comment {
+        // Keep the comment's error and the syntax errors before it; drop the echoes of the
+        // swallowed text: errors at the end of the file and sections that run into the comment.
+        // Lowering is skipped, its errors would be echoes too (terms and rules lost).
+        diags.retain(|d| {
+            if d.code == codes::UNTERMINATED_COMMENT {
+                return true;
+            }
+            if d.code == codes::MISSING_END {
+                let end = d.labels.iter().map(|l| l.span.start as usize).max();
+                return end.is_some_and(|e| e <= at && !text[e..at].trim().is_empty());
+            }
+            (d.span().start as usize) < at
+        });
+        fatal = true;
+    }
     let syntax_errors = diags.iter().any(Diagnostic::is_error);
     if file.blocks.is_empty() && !syntax_errors {
         let len = text.len();

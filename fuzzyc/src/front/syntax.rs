@@ -101,6 +101,18 @@ struct Builder<'t, 'd> {
     depth: usize,
     /// Names declared by statements that were skipped (see [`Block::skipped_names`]).
     skipped: Vec<String>,
+    /// The last "never closed" error, which enclosing sections ending at the same place join.
+    open_end: Option<OpenEnd>,
+}
+
+/// See [`Builder::open_end`].
+struct OpenEnd {
+    /// Index of the error in the diagnostics.
+    index: usize,
+    /// Where the missing keywords were expected.
+    at: u32,
+    /// The missing keywords, innermost first.
+    keywords: Vec<&'static str>,
 }
 
 /// Nesting limit for conditions and formulas: deeper trees would endanger the stack of every
@@ -435,6 +447,27 @@ impl Builder<'_, '_> {
             let span = span_of(pair);
             let at = Span::new(span.end as usize, span.end as usize);
             let kw = describe(end).unwrap_or("the end keyword");
+            // Sections are checked innermost first. An enclosing section that stops at the same
+            // place (a truncated file) joins the inner one's error instead of adding its own.
+            if let Some(open) = &mut self.open_end
+                && open.at == at.start
+                && let Some(d) = self.diags.get_mut(open.index)
+                && d.code == codes::MISSING_END
+            {
+                open.keywords.push(kw);
+                d.help = Some(format!("add {}", open.keywords.join(", then ")));
+                d.labels.push(crate::diag::Label {
+                    span: header,
+                    message: format!("this {what} is not closed either"),
+                    primary: false,
+                });
+                return;
+            }
+            self.open_end = Some(OpenEnd {
+                index: self.diags.len(),
+                at: at.start,
+                keywords: vec![kw],
+            });
             self.diags.push(
                 Diagnostic::error(
                     codes::MISSING_END,
@@ -1061,6 +1094,7 @@ pub(crate) fn parse_file(
         fatal: false,
         depth: 0,
         skipped: Vec::new(),
+        open_end: None,
     };
     let file = match FclParser::parse(Rule::file, text) {
         Ok(pairs) => {
