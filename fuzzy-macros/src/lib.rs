@@ -9,7 +9,7 @@
 //!
 //! For `FUNCTION_BLOCK drive_ctl` it defines `DriveCtl` (with `const fn new`, `step` and
 //! `Default`), `DriveCtlInputs` and `DriveCtlOutputs` (one `pub` field per variable, of the
-//! chosen `fixed` type, default `I16F16`). The default `resolution` is 64 samples (see
+//! chosen `fixed` type, default `I16F16`). The default `resolution` is 32 samples (see
 //! `fuzzyc::back::DEFAULT_RESOLUTION`). Inline FCL must be valid Rust tokens: `//` and `/* */`
 //! comments vanish, `(* *)` comments must hold valid tokens, and the line-based fuzzylite dialect
 //! is not available.

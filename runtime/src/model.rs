@@ -108,6 +108,10 @@ pub struct Block<'a> {
 }
 
 /// Defuzzification of one output.
+///
+/// For the integral methods each term is stored as its μ at the samples of its support
+/// (`mu[offsets[k]..offsets[k + 1]]`, starting at sample `starts[k]`): a step visits only the
+/// supports of the terms that fired, so its cost is bounded by the tables, not the inputs.
 #[derive(Debug, Clone, Copy)]
 pub struct Output<'a> {
     /// [`method`] code.
@@ -122,12 +126,14 @@ pub struct Output<'a> {
     pub span: u64,
     /// Samples of an integral method.
     pub samples: u16,
-    /// Slots per sample.
-    pub width: u8,
-    /// Per sample slot: the term, or [`NONE`].
-    pub sample_term: &'a [u8],
-    /// Per sample slot: the term's μ at the sample's midpoint.
-    pub sample_mu: &'a [Mu],
+    /// The output's terms (arena indices).
+    pub terms: &'a [u8],
+    /// Per term: its first sample.
+    pub starts: &'a [u16],
+    /// Per term, and one past the last: where its samples begin in `mu`.
+    pub offsets: &'a [u16],
+    /// μ of every term at the samples of its support.
+    pub mu: &'a [Mu],
     /// `COGS`: the singleton terms.
     pub cogs_term: &'a [u8],
     /// `COGS`: their positions `(x − min)/span` in Q20.
@@ -165,6 +171,8 @@ pub struct Scratch<'s> {
     pub acc: &'s mut [u32],
     /// Interval of each input.
     pub cur: &'s mut [u16],
+    /// Aggregated μ of the samples of one output (at least the largest `samples`).
+    pub agg: &'s mut [Mu],
 }
 
 #[inline(always)]
@@ -172,38 +180,21 @@ fn at<T: Copy + Default>(s: &[T], i: usize) -> T {
     s.get(i).copied().unwrap_or_default()
 }
 
-/// Number of `breaks` that are `≤ x`, with a number of halvings fixed by `breaks.len()`.
+/// Number of `breaks` that are `≤ x`. `partition_point` halves a fixed number of times for a
+/// given length (a branch-free binary search), so the cost does not depend on `x`.
 #[inline]
 pub fn interval(breaks: &[i64], x: i64) -> usize {
-    let mut size = breaks.len();
-    let mut base = 0usize;
-    while size > 1 {
-        let half = size / 2;
-        let mid = base + half;
-        if breaks.get(mid).is_some_and(|&b| b <= x) {
-            base = mid;
-        }
-        size -= half;
-    }
-    base + usize::from(breaks.get(base).is_some_and(|&b| b <= x))
+    breaks.partition_point(|&b| b <= x)
 }
 
-/// μ of one slot at `x`.
+/// μ of one slot at `dx = x − anchor`. The builder guarantees `0 ≤ dx < next break − anchor`
+/// wherever the slope is not 0, and `|slope| · (next − anchor) ≤ 2^56`, so the wrapping
+/// operations cannot wrap.
 #[inline(always)]
-fn slot_mu(input: &Input<'_>, anchor: i64, slot: usize, x: i64) -> Mu {
-    let mu = at(input.slot_mu, slot) as i64;
-    let slope = at(input.slot_slope, slot);
-    if slope == 0 {
-        return mu.clamp(0, ONE as i64) as Mu;
-    }
-    let shift = u32::from(input.shift).min(62);
+fn slot_mu(mu: Mu, slope: i64, shift: u32, dx: i64) -> Mu {
     let round = (1i64 << shift) >> 1;
-    let delta = x
-        .saturating_sub(anchor)
-        .saturating_mul(slope)
-        .saturating_add(round)
-        >> shift;
-    mu.saturating_add(delta).clamp(0, ONE as i64) as Mu
+    let delta = dx.wrapping_mul(slope).wrapping_add(round) >> shift;
+    i64::from(mu).saturating_add(delta).clamp(0, i64::from(ONE)) as Mu
 }
 
 /// Fuzzifies every input into `deg` and records each input's interval in `cur`.
@@ -217,11 +208,18 @@ fn fuzzify(model: &Model<'_>, inputs: &[i64], scratch: &mut Scratch<'_>) {
         }
         let anchor = at(input.anchors, k);
         let width = usize::from(input.width);
-        for s in 0..width {
-            let slot = k * width + s;
-            let t = at(input.slot_term, slot);
+        let slots = k * width..k * width + width;
+        let (Some(terms), Some(mus), Some(slopes)) = (
+            input.slot_term.get(slots.clone()),
+            input.slot_mu.get(slots.clone()),
+            input.slot_slope.get(slots),
+        ) else {
+            continue;
+        };
+        let shift = u32::from(input.shift).min(62);
+        for ((&t, &mu), &slope) in terms.iter().zip(mus).zip(slopes) {
             if let Some(d) = scratch.deg.get_mut(usize::from(t)) {
-                *d = slot_mu(input, anchor, slot, x);
+                *d = slot_mu(mu, slope, shift, x.wrapping_sub(anchor));
             }
         }
     }
@@ -231,16 +229,17 @@ fn fuzzify(model: &Model<'_>, inputs: &[i64], scratch: &mut Scratch<'_>) {
 #[inline(always)]
 fn fire(model: &Model<'_>, scratch: &mut Scratch<'_>, c: usize, d: Mu) {
     let t = usize::from(at(model.cons_term, c));
-    let d = ops::mul(d, model.cons_weight.get(c).copied().unwrap_or(ONE));
+    let w = model.cons_weight.get(c).copied().unwrap_or(ONE);
+    let d = if w == ONE { d } else { ops::mul(d, w) };
     let sum = at(model.cons_sum, c);
     if let Some(a) = scratch.acc.get_mut(t) {
         *a = if sum {
-            a.saturating_add(u32::from(d))
+            a.saturating_add(d)
         } else {
-            (*a).max(u32::from(d))
+            (*a).max(d)
         };
         if let Some(g) = scratch.deg.get_mut(t) {
-            *g = (*a).min(u32::from(ONE)) as Mu;
+            *g = (*a).min(ONE);
         }
     }
 }
@@ -257,22 +256,29 @@ fn run_table(model: &Model<'_>, and: u8, table: &Table<'_>, scratch: &mut Scratc
     let rk = usize::from(at(scratch.cur, usize::from(table.row)));
     let ck = usize::from(at(scratch.cur, usize::from(table.col)));
     let (rw, cw) = (usize::from(ri.width), usize::from(ci.width));
-    for rs in rk * rw..rk * rw + rw {
-        let rt = at(ri.slot_term, rs);
+    let (Some(r_terms), Some(r_local), Some(c_terms), Some(c_local)) = (
+        ri.slot_term.get(rk * rw..rk * rw + rw),
+        ri.slot_local.get(rk * rw..rk * rw + rw),
+        ci.slot_term.get(ck * cw..ck * cw + cw),
+        ci.slot_local.get(ck * cw..ck * cw + cw),
+    ) else {
+        return;
+    };
+    let cols = usize::from(table.cols);
+    for (&rt, &rl) in r_terms.iter().zip(r_local) {
+        if rt == NONE {
+            continue;
+        }
         let rmu = at(scratch.deg, usize::from(rt));
-        let rl = usize::from(at(ri.slot_local, rs));
-        for cs in ck * cw..ck * cw + cw {
-            let ct = at(ci.slot_term, cs);
-            if rt == NONE || ct == NONE {
-                continue;
-            }
-            let cl = usize::from(at(ci.slot_local, cs));
-            let cell = table
-                .cells
-                .get(rl * usize::from(table.cols) + cl)
-                .copied()
-                .unwrap_or(NONE);
-            if cell != NONE {
+        let Some(row) = table
+            .cells
+            .get(usize::from(rl) * cols..usize::from(rl) * cols + cols)
+        else {
+            continue;
+        };
+        for (&ct, &cl) in c_terms.iter().zip(c_local) {
+            let cell = row.get(usize::from(cl)).copied().unwrap_or(NONE);
+            if ct != NONE && cell != NONE {
                 let d = ops::and(and, rmu, at(scratch.deg, usize::from(ct)));
                 fire(model, scratch, usize::from(cell), d);
             }
@@ -329,27 +335,45 @@ fn run_program(model: &Model<'_>, block: &Block<'_>, scratch: &mut Scratch<'_>) 
     }
 }
 
-/// Aggregated μ of the sample `i` of an output.
-#[inline(always)]
-fn sample(output: &Output<'_>, acc: &[u32], i: usize) -> u32 {
-    let width = usize::from(output.width);
-    let mut m: u32 = 0;
-    for slot in i * width..i * width + width {
-        let t = usize::from(at(output.sample_term, slot));
-        let mu = at(output.sample_mu, slot);
-        let a = acc.get(t).copied().unwrap_or(0);
-        let v = if output.act == tnorm::PROD {
-            ((u64::from(a) * u64::from(mu) + (1 << 23)) >> 24).min(u64::from(u32::MAX)) as u32
-        } else {
-            a.min(ONE).min(mu)
+/// Aggregates the activated terms of `output` into `agg` (its samples).
+#[inline]
+fn aggregate(output: &Output<'_>, acc: &[u32], agg: &mut [Mu]) {
+    agg.fill(0);
+    let sum = output.accu != snorm::MAX;
+    let prod = output.act == tnorm::PROD;
+    for (k, &t) in output.terms.iter().enumerate() {
+        let a = at(acc, usize::from(t));
+        if a == 0 {
+            continue;
+        }
+        let a = if sum { a } else { a.min(ONE) };
+        let start = usize::from(at(output.starts, k));
+        let (o0, o1) = (
+            usize::from(at(output.offsets, k)),
+            usize::from(at(output.offsets, k + 1)),
+        );
+        let (Some(mus), Some(dst)) = (
+            output.mu.get(o0..o1),
+            agg.get_mut(start..start + o1.saturating_sub(o0)),
+        ) else {
+            continue;
         };
-        m = if output.accu == snorm::MAX {
-            m.max(v)
-        } else {
-            m.saturating_add(v)
-        };
+        let pairs = dst.iter_mut().zip(mus);
+        match (prod, sum) {
+            (false, false) => pairs.for_each(|(d, &m)| *d = (*d).max(m.min(a))),
+            (false, true) => pairs.for_each(|(d, &m)| *d = d.saturating_add(m.min(a))),
+            (true, false) => pairs.for_each(|(d, &m)| {
+                *d = (*d).max(((u64::from(m) * u64::from(a) + (1 << 23)) >> 24) as Mu)
+            }),
+            (true, true) => pairs.for_each(|(d, &m)| {
+                let v = (u64::from(m) * u64::from(a) + (1 << 23)) >> 24;
+                *d = d.saturating_add(v.min(u64::from(u32::MAX)) as Mu)
+            }),
+        }
     }
-    m.min(ONE)
+    if sum {
+        agg.iter_mut().for_each(|d| *d = (*d).min(ONE));
+    }
 }
 
 /// `min + span · num / den` for `0 ≤ num ≤ den`, rounded; `None` when `den == 0`.
@@ -373,34 +397,33 @@ fn place(output: &Output<'_>, num: u64, den: u64) -> Option<i64> {
 
 /// Defuzzifies one output; `None` when nothing fired.
 #[inline]
-fn defuzzify(output: &Output<'_>, scratch: &Scratch<'_>) -> Option<i64> {
-    let n = usize::from(output.samples.min(MAX_SAMPLES));
+fn defuzzify(output: &Output<'_>, scratch: &mut Scratch<'_>) -> Option<i64> {
+    if output.method == method::COGS {
+        let (mut sw, mut swp) = (0u64, 0u64);
+        for (&t, &pos) in output.cogs_term.iter().zip(output.cogs_pos) {
+            let w = u64::from(at(scratch.acc, usize::from(t)).min(ONE));
+            sw += w;
+            swp += w * u64::from(pos);
+        }
+        if sw == 0 {
+            return None;
+        }
+        let q = ((swp + sw / 2) / sw).min(1 << Q_BITS);
+        return place(output, q, 1 << Q_BITS);
+    }
+    let n = usize::from(output.samples.min(MAX_SAMPLES)).min(scratch.agg.len());
+    let agg = scratch.agg.get_mut(..n)?;
+    aggregate(output, scratch.acc, agg);
     let two_n = 2 * n as u64;
     match output.method {
-        method::COGS => {
-            let (mut sw, mut swp) = (0u64, 0u64);
-            for (k, &t) in output.cogs_term.iter().enumerate() {
-                let w = u64::from(at(scratch.acc, usize::from(t)).min(ONE));
-                sw += w;
-                swp += w * u64::from(at(output.cogs_pos, k));
-            }
-            if sw == 0 {
-                return None;
-            }
-            let q = ((swp + sw / 2) / sw).min(1 << Q_BITS);
-            place(output, q, 1 << Q_BITS)
-        }
         method::COA => {
-            let mut total = 0u64;
-            for i in 0..n {
-                total += u64::from(sample(output, scratch.acc, i));
-            }
+            let total: u64 = agg.iter().map(|&m| u64::from(m)).sum();
             if total == 0 {
                 return None;
             }
             let (mut run, mut best, mut idx, mut cnt) = (0u64, u64::MAX, 0u64, 0u64);
-            for i in 0..n {
-                run += u64::from(sample(output, scratch.acc, i));
+            for (i, &m) in agg.iter().enumerate() {
+                run += u64::from(m);
                 let dist = (2 * run).abs_diff(total);
                 if dist < best {
                     (best, idx, cnt) = (dist, i as u64, 1);
@@ -413,8 +436,7 @@ fn defuzzify(output: &Output<'_>, scratch: &Scratch<'_>) -> Option<i64> {
         }
         method::LM | method::RM | method::MM => {
             let (mut best, mut first, mut last, mut idx, mut cnt) = (0u32, 0u64, 0u64, 0u64, 0u64);
-            for i in 0..n {
-                let m = sample(output, scratch.acc, i);
+            for (i, &m) in agg.iter().enumerate() {
                 if m > best {
                     (best, first, last, idx, cnt) = (m, i as u64, i as u64, i as u64, 1);
                 } else if m == best {
@@ -433,12 +455,13 @@ fn defuzzify(output: &Output<'_>, scratch: &Scratch<'_>) -> Option<i64> {
             }
         }
         _ => {
-            let (mut total, mut moment) = (0u64, 0u64);
-            for i in 0..n {
-                let m = u64::from(sample(output, scratch.acc, i));
-                total += m;
-                moment += m * i as u64;
+            // Σ i·m_i = n·T − Σ_i P_i with P_i the running sum: two additions per sample.
+            let (mut total, mut prefixes) = (0u64, 0u64);
+            for &m in agg.iter() {
+                total += u64::from(m);
+                prefixes += total;
             }
+            let moment = (n as u64 * total).saturating_sub(prefixes);
             place(output, 2 * moment + total, two_n * total)
         }
     }
@@ -465,7 +488,7 @@ pub fn step(
     }
     for (o, output) in model.outputs.iter().enumerate() {
         let last = at(prev, o);
-        let value = match defuzzify(output, &scratch) {
+        let value = match defuzzify(output, &mut scratch) {
             Some(v) => v,
             None if output.hold => last,
             None => output.default,
@@ -524,9 +547,10 @@ mod tests {
             min: 0,
             span: 1000,
             samples: 0,
-            width: 0,
-            sample_term: &[],
-            sample_mu: &[],
+            terms: &[1, 2],
+            starts: &[],
+            offsets: &[],
+            mu: &[],
             cogs_term: &[1, 2],
             cogs_pos: &[0, 1 << Q_BITS],
             default: 123,
@@ -563,7 +587,7 @@ mod tests {
             cons_sum: &[false, false],
         };
         let run = |x: i64| {
-            let (mut deg, mut acc, mut cur) = ([0; 3], [0; 3], [0; 1]);
+            let (mut deg, mut acc, mut cur, mut agg) = ([0; 3], [0; 3], [0; 1], [0; 1]);
             let (mut prev, mut out) = ([0; 1], [0; 1]);
             step(
                 &model,
@@ -572,6 +596,7 @@ mod tests {
                     deg: &mut deg,
                     acc: &mut acc,
                     cur: &mut cur,
+                    agg: &mut agg,
                 },
                 &mut prev,
                 &mut out,

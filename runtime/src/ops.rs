@@ -47,6 +47,9 @@ pub const fn mul(a: Mu, b: Mu) -> Mu {
 /// A t-norm by its code ([`tnorm`]); unknown codes act as `MIN`.
 #[inline(always)]
 pub const fn and(op: u8, a: Mu, b: Mu) -> Mu {
+    if op == tnorm::MIN {
+        return if a < b { a } else { b };
+    }
     let (a, b) = (clamp(a), clamp(b));
     match op {
         tnorm::PROD => ((a * b + HALF_LSB) >> 24) as Mu,
@@ -58,6 +61,9 @@ pub const fn and(op: u8, a: Mu, b: Mu) -> Mu {
 /// An s-norm by its code ([`snorm`]); unknown codes act as `MAX`.
 #[inline(always)]
 pub const fn or(op: u8, a: Mu, b: Mu) -> Mu {
+    if op == snorm::MAX {
+        return if a > b { a } else { b };
+    }
     let (a, b) = (clamp(a), clamp(b));
     match op {
         snorm::ASUM => (a + b - ((a * b + HALF_LSB) >> 24)) as Mu,

@@ -17,10 +17,11 @@ use fuzzy_runtime::{Mu, ONE};
 use std::collections::HashMap;
 
 /// Samples of the output universe used when neither the file (`OPTION RESOLUTION`) nor the
-/// caller chooses: 64 keeps the 9×9 COG controller under 1 000 instructions per step and its
-/// tables well under 1 KiB, while the midpoint rule still resolves nine output terms with
-/// seven samples each.
-pub const DEFAULT_RESOLUTION: u32 = 64;
+/// caller chooses. 32 is the MCU-cost choice: the per-step cost of an integral defuzzifier is
+/// dominated by the samples (≈ 10 instructions each), and 32 midpoint samples still give every
+/// term of a 9-term output partition 7 samples of support (COG's discretisation error there is
+/// ≈ 0.1 % of the range). Files that need more set `OPTION RESOLUTION` or `resolution = N`.
+pub const DEFAULT_RESOLUTION: u32 = 32;
 
 /// Stable codes of the code generator's diagnostics.
 pub mod codes {
@@ -244,12 +245,14 @@ pub struct OutputTables {
     pub span: u64,
     /// Samples.
     pub samples: u16,
-    /// Slots per sample.
-    pub width: u8,
-    /// Sample slot terms.
-    pub sample_term: Vec<u8>,
-    /// Sample slot μ.
-    pub sample_mu: Vec<Mu>,
+    /// The output's terms.
+    pub terms: Vec<u8>,
+    /// First sample of each term's support.
+    pub starts: Vec<u16>,
+    /// Where each term's samples begin in `mu` (one more entry than `terms`).
+    pub offsets: Vec<u16>,
+    /// μ at the samples of each support.
+    pub mu: Vec<Mu>,
     /// COGS terms.
     pub cogs_term: Vec<u8>,
     /// COGS positions (Q20).
@@ -342,9 +345,10 @@ impl Tables {
                 min: o.min,
                 span: o.span,
                 samples: o.samples,
-                width: o.width,
-                sample_term: &o.sample_term,
-                sample_mu: &o.sample_mu,
+                terms: &o.terms,
+                starts: &o.starts,
+                offsets: &o.offsets,
+                mu: &o.mu,
                 cogs_term: &o.cogs_term,
                 cogs_pos: &o.cogs_pos,
                 default: o.default,
@@ -360,6 +364,16 @@ impl Tables {
             cons_sum: &self.cons_sum,
         };
         f(&model)
+    }
+
+    /// The largest number of samples of an output (length of the aggregation scratch, ≥ 1).
+    pub fn max_samples(&self) -> usize {
+        self.outputs
+            .iter()
+            .map(|o| usize::from(o.samples))
+            .max()
+            .unwrap_or(0)
+            .max(1)
     }
 
     /// Bytes of table data (what the generated `static`s occupy).
@@ -382,7 +396,12 @@ impl Tables {
         let outputs: usize = self
             .outputs
             .iter()
-            .map(|o| o.sample_term.len() + 2 * o.sample_mu.len() + 5 * o.cogs_term.len())
+            .map(|o| {
+                o.terms.len()
+                    + 2 * (o.starts.len() + o.offsets.len())
+                    + 4 * o.mu.len()
+                    + 5 * o.cogs_term.len()
+            })
             .sum();
         inputs + blocks + outputs + 4 * self.cons_term.len()
     }
@@ -1105,9 +1124,10 @@ fn build_output(
         min,
         span: span_raw,
         samples: 0,
-        width: 0,
-        sample_term: Vec::new(),
-        sample_mu: Vec::new(),
+        terms: var.terms.iter().map(|t| t.index() as u8).collect(),
+        starts: Vec::new(),
+        offsets: Vec::new(),
+        mu: Vec::new(),
         cogs_term: Vec::new(),
         cogs_pos: Vec::new(),
         default: default.unwrap_or(0),
@@ -1131,12 +1151,13 @@ fn build_output(
         return Some(out);
     }
     let n = resolution as usize;
-    let mut rows: Vec<Vec<(u8, Mu)>> = Vec::with_capacity(n);
-    for i in 0..n {
-        let x = lo + (i as f64 + 0.5) * (hi - lo) / n as f64;
-        let mut row = Vec::new();
-        for &t in &var.terms {
-            let term = &block.terms[t];
+    out.samples = n as u16;
+    out.offsets.push(0);
+    for &t in &var.terms {
+        let term = &block.terms[t];
+        let mut column = Vec::with_capacity(n);
+        for i in 0..n {
+            let x = lo + (i as f64 + 0.5) * (hi - lo) / n as f64;
             let Some(mu) = shapes::membership(&term.shape, x) else {
                 cx.unsupported(
                     format!("the {} term `{}`", shapes::name(&term.shape), term.name),
@@ -1144,22 +1165,25 @@ fn build_output(
                 );
                 return None;
             };
-            let q = quantize(mu * term.height);
-            if q > 0 {
-                row.push((t.index() as u8, q));
-            }
+            column.push(quantize(mu * term.height));
         }
-        rows.push(row);
-    }
-    let width = rows.iter().map(Vec::len).max().unwrap_or(0);
-    out.samples = n as u16;
-    out.width = width as u8;
-    for row in rows {
-        for s in 0..width {
-            let (t, m) = row.get(s).copied().unwrap_or((NONE, 0));
-            out.sample_term.push(t);
-            out.sample_mu.push(m);
+        let first = column.iter().position(|&m| m > 0).unwrap_or(0);
+        let last = column.iter().rposition(|&m| m > 0).map_or(0, |l| l + 1);
+        let support = column.get(first..last).unwrap_or_default();
+        out.starts.push(first as u16);
+        out.mu.extend_from_slice(support);
+        if out.mu.len() > usize::from(u16::MAX) {
+            cx.diags.push(Diagnostic::error(
+                codes::LIMIT,
+                format!(
+                    "the sampled terms of output `{}` exceed 65535 samples",
+                    var.name
+                ),
+                span,
+            ));
+            return None;
         }
+        out.offsets.push(out.mu.len() as u16);
     }
     Some(out)
 }
@@ -1174,6 +1198,7 @@ pub struct FixedEngine {
     deg: Vec<Mu>,
     acc: Vec<u32>,
     cur: Vec<u16>,
+    agg: Vec<Mu>,
 }
 
 impl FixedEngine {
@@ -1192,6 +1217,7 @@ impl FixedEngine {
             deg: vec![0; n],
             acc: vec![0; n],
             cur: vec![0; tables.inputs.len()],
+            agg: vec![0; tables.max_samples()],
             tables,
         }
     }
@@ -1209,10 +1235,12 @@ impl FixedEngine {
             deg,
             acc,
             cur,
+            agg,
             ..
         } = self;
         tables.with_model(|model| {
-            fuzzy_runtime::step(model, inputs, rt::Scratch { deg, acc, cur }, prev, outputs)
+            let scratch = rt::Scratch { deg, acc, cur, agg };
+            fuzzy_runtime::step(model, inputs, scratch, prev, outputs)
         });
     }
 

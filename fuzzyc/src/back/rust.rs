@@ -249,10 +249,11 @@ fn model_tokens(t: &Tables, rt: &TokenStream) -> TokenStream {
         let min = int(o.min);
         let span = Literal::u64_unsuffixed(o.span);
         let samples = Literal::u16_unsuffixed(o.samples);
-        let width = Literal::u8_unsuffixed(o.width);
-        let (st, sm, ct, cp) = (
-            ints(&o.sample_term),
-            ints(&o.sample_mu),
+        let (terms, starts, offsets, mu, ct, cp) = (
+            ints(&o.terms),
+            ints(&o.starts),
+            ints(&o.offsets),
+            ints(&o.mu),
             ints(&o.cogs_term),
             ints(&o.cogs_pos),
         );
@@ -261,7 +262,7 @@ fn model_tokens(t: &Tables, rt: &TokenStream) -> TokenStream {
         quote! {
             #rt::Output {
                 method: #method, act: #act, accu: #accu, min: #min, span: #span,
-                samples: #samples, width: #width, sample_term: #st, sample_mu: #sm,
+                samples: #samples, terms: #terms, starts: #starts, offsets: #offsets, mu: #mu,
                 cogs_term: #ct, cogs_pos: #cp, default: #default, hold: #hold,
             }
         }
@@ -323,6 +324,7 @@ pub fn generate_block(
     let ni = Literal::usize_unsuffixed(tables.inputs.len());
     let no = Literal::usize_unsuffixed(tables.outputs.len());
     let nt = Literal::usize_unsuffixed(tables.n_terms.max(1));
+    let na = Literal::usize_unsuffixed(tables.max_samples());
     let initial = tables.outputs.iter().map(|o| int(o.initial));
     let model = model_tokens(&tables, &rt);
     let out_idx = (0..tables.outputs.len()).map(Literal::usize_unsuffixed);
@@ -369,10 +371,11 @@ pub fn generate_block(
                 let mut deg = [0u32; #nt];
                 let mut acc = [0u32; #nt];
                 let mut cur = [0u16; #ni];
+                let mut agg = [0u32; #na];
                 #rt::step(
                     &MODEL,
                     &raw,
-                    #rt::Scratch { deg: &mut deg, acc: &mut acc, cur: &mut cur },
+                    #rt::Scratch { deg: &mut deg, acc: &mut acc, cur: &mut cur, agg: &mut agg },
                     &mut self.prev,
                     &mut out,
                 );

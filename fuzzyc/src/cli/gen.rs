@@ -17,7 +17,7 @@ pub struct Args {
     #[arg(short = 'o', long = "output")]
     pub output: Option<PathBuf>,
     /// Samples of the output universe for integral defuzzifiers (default: the file's OPTION
-    /// RESOLUTION, else 64).
+    /// RESOLUTION, else 32).
     #[arg(long)]
     pub resolution: Option<u32>,
     /// The `fixed` type of inputs and outputs.
@@ -129,9 +129,9 @@ pub fn run(args: &Args) -> ExitCode {
                 let name = &block.variables[t.output_vars[k]].name;
                 let _ = writeln!(
                     text,
-                    "  output {name}: {} samples x {} slots, {} singletons",
+                    "  output {name}: {} samples, {} sampled term values, {} singletons",
                     out.samples,
-                    out.width,
+                    out.mu.len(),
                     out.cogs_term.len()
                 );
             }

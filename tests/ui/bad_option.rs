@@ -1,0 +1,5 @@
+fuzzy::fuzzy!(file = "rules/bench_9x9.fcl", fixed = "F16");
+
+fuzzy::fuzzy!(file = "rules/bench_9x9.fcl", speed = 3);
+
+fn main() {}

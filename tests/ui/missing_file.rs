@@ -1,0 +1,3 @@
+fuzzy::fuzzy!(file = "rules/does_not_exist.fcl");
+
+fn main() {}
