@@ -1,7 +1,7 @@
 //! The `fuzzy!` macro: compiles FCL into an allocation-, panic- and float-free fixed-point
 //! `no_std` controller at build time. A thin shell: all the work is `fuzzyc::back::expand`.
 //!
-//! ```ignore
+//! ```text
 //! fuzzy_macros::fuzzy!(file = "rules/drive.fcl");                  // relative to CARGO_MANIFEST_DIR
 //! fuzzy_macros::fuzzy!(file = "rules/drive.fcl", resolution = 64, fixed = "I16F16", block = "drive");
 //! fuzzy_macros::fuzzy! { FUNCTION_BLOCK tiny … END_FUNCTION_BLOCK }  // inline FCL tokens

@@ -256,7 +256,10 @@ fn expand_file(args: FileArgs, env: &MacroEnv) -> TokenStream {
         Err(e) => {
             return error_at(
                 span,
-                &format!("fuzzy!: cannot read `{}`: {e}", full.display()),
+                &format!(
+                    "fuzzy!: cannot read `{path}`: {e} (a relative path starts at the crate's \
+                     CARGO_MANIFEST_DIR)"
+                ),
             );
         }
     };
