@@ -77,7 +77,7 @@ impl Rng {
     /// Mostly inside ±2.5 (the ranges and a margin), sometimes anywhere in I16F16.
     fn input(&mut self) -> I16F16 {
         let r = self.next();
-        if r % 8 == 0 {
+        if r.is_multiple_of(8) {
             I16F16::from_bits(self.next() as i32)
         } else {
             I16F16::from_bits((self.next() % 327_680) as i32 - 163_840)

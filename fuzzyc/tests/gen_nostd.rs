@@ -261,15 +261,14 @@ fn reachable(funcs: &BTreeMap<String, Vec<(String, String)>>, start: &str) -> BT
             continue;
         }
         for (m, ops) in funcs.get(&f).into_iter().flatten() {
-            if m.starts_with("call") || m.starts_with("jmp") {
-                if let Some(target) = ops
-                    .split_once('<')
-                    .and_then(|(_, t)| t.split(['>', '+']).next())
-                {
-                    if funcs.contains_key(target) {
-                        todo.push(target.to_owned());
-                    }
-                }
+            let target = ops
+                .split_once('<')
+                .and_then(|(_, t)| t.split(['>', '+']).next());
+            if (m.starts_with("call") || m.starts_with("jmp"))
+                && let Some(target) = target
+                && funcs.contains_key(target)
+            {
+                todo.push(target.to_owned());
             }
         }
     }

@@ -75,7 +75,7 @@ impl FixedType {
         let int_bits: u32 = i.parse().map_err(|_| bad())?;
         let frac_bits: u32 = f.parse().map_err(|_| bad())?;
         let total = int_bits + frac_bits;
-        if !matches!(total, 8 | 16 | 32) && !(signed && total == 64) {
+        if !(matches!(total, 8 | 16 | 32) || (signed && total == 64)) {
             return Err(bad());
         }
         if int_bits == 0 && signed {
@@ -636,7 +636,7 @@ pub fn build(
                 ));
                 continue;
             }
-            compile_antecedent(&mut cx, block, &rule.antecedent, &mut program, span);
+            compile_antecedent(&rule.antecedent, &mut program);
             for id in ids {
                 program.extend([op::FIRE, id as u8]);
             }
@@ -736,13 +736,7 @@ fn depth(a: &Antecedent) -> usize {
     }
 }
 
-fn compile_antecedent(
-    cx: &mut Ctx<'_>,
-    block: &FunctionBlock,
-    a: &Antecedent,
-    program: &mut Vec<u8>,
-    span: Span,
-) {
+fn compile_antecedent(a: &Antecedent, program: &mut Vec<u8>) {
     match a {
         Antecedent::Is { term, hedges, .. } => {
             program.extend([op::LOAD, term.index() as u8]);
@@ -759,12 +753,12 @@ fn compile_antecedent(
             }
         }
         Antecedent::Not { arg } => {
-            compile_antecedent(cx, block, arg, program, span);
+            compile_antecedent(arg, program);
             program.extend([op::HEDGE, hedge::NOT]);
         }
         Antecedent::And { lhs, rhs } | Antecedent::Or { lhs, rhs } => {
-            compile_antecedent(cx, block, lhs, program, span);
-            compile_antecedent(cx, block, rhs, program, span);
+            compile_antecedent(lhs, program);
+            compile_antecedent(rhs, program);
             program.push(if matches!(a, Antecedent::And { .. }) {
                 op::AND
             } else {
