@@ -10,6 +10,7 @@ pub mod check;
 pub mod eval;
 pub mod fmt;
 pub mod r#gen;
+pub mod sim;
 
 use fuzzyc::diag::{self, Decoded, Diagnostic, RenderOptions, SourceFile};
 use fuzzyc::ir::Dialect;
@@ -53,19 +54,29 @@ pub enum FormatArg {
     Json,
 }
 
+/// A file as read: its bytes and their decoding.
+pub struct Loaded {
+    /// The raw bytes (for `fmt --check`, which must see a BOM as a difference).
+    pub bytes: Vec<u8>,
+    /// The decoded text, or why it is not text.
+    pub decoded: Decoded,
+}
+
 /// Reads and decodes `path` (`-` is stdin). A read failure is a message for stderr.
-pub fn load(path: &Path) -> Result<Decoded, String> {
-    let name = path.display().to_string();
-    let bytes = if path.as_os_str() == "-" {
+pub fn load(path: &Path) -> Result<Loaded, String> {
+    let (name, bytes) = if path.as_os_str() == "-" {
         let mut bytes = Vec::new();
         std::io::stdin()
             .read_to_end(&mut bytes)
             .map_err(|e| format!("cannot read standard input: {e}"))?;
-        return Ok(diag::decode("<stdin>", &bytes));
+        ("<stdin>".to_owned(), bytes)
     } else {
-        std::fs::read(path).map_err(|e| format!("cannot read `{name}`: {e}"))?
+        let name = path.display().to_string();
+        let bytes = std::fs::read(path).map_err(|e| format!("cannot read `{name}`: {e}"))?;
+        (name, bytes)
     };
-    Ok(diag::decode(name, &bytes))
+    let decoded = diag::decode(name, &bytes);
+    Ok(Loaded { bytes, decoded })
 }
 
 /// Prints a one-line error about the command itself (not about a file's contents).
@@ -73,20 +84,39 @@ pub fn error_line(message: &str) {
     let _ = writeln!(std::io::stderr().lock(), "error: {message}");
 }
 
-/// Renders diagnostics in `format`: text to stderr (coloured on a terminal), JSON to stdout.
-pub fn report(source: &SourceFile, diagnostics: &[Diagnostic], format: FormatArg) -> bool {
+/// Where JSON diagnostics go.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum JsonTo {
+    /// The usual place, for tools.
+    Stdout,
+    /// When stdout carries something else (`--emit ir`), so each stream stays parseable.
+    Stderr,
+}
+
+/// Renders diagnostics in `format`: text to stderr (coloured on a terminal), JSON to `json_to`.
+/// False if writing failed.
+pub fn report(
+    source: &SourceFile,
+    diagnostics: &[Diagnostic],
+    format: FormatArg,
+    json_to: JsonTo,
+) -> bool {
     if diagnostics.is_empty() {
         return true;
     }
-    match format {
-        FormatArg::Text => {
+    match (format, json_to) {
+        (FormatArg::Text, _) => {
             let options = RenderOptions {
                 color: std::io::stderr().is_terminal(),
             };
             let text = diag::render_text(source, diagnostics, &options);
             std::io::stderr().lock().write_all(text.as_bytes()).is_ok()
         }
-        FormatArg::Json => stdout(&diag::render_json(source, diagnostics)),
+        (FormatArg::Json, JsonTo::Stdout) => stdout(&diag::render_json(source, diagnostics)),
+        (FormatArg::Json, JsonTo::Stderr) => std::io::stderr()
+            .lock()
+            .write_all(diag::render_json(source, diagnostics).as_bytes())
+            .is_ok(),
     }
 }
 

@@ -159,6 +159,11 @@ struct Out {
     order_start: usize,
     order_len: usize,
     prev: f64,
+    /// Declared without `DEFUZZIFY` (jFuzzyLogic then reports 0).
+    bare: bool,
+    /// jFuzzyLogic COGS with literal singletons: the distinct x in the iteration order of its
+    /// `HashMap<Double, Double>`, so the sums add up in the same order (bit-exact).
+    java_order: Vec<f64>,
 }
 
 #[derive(Debug, Clone)]
@@ -168,6 +173,8 @@ struct TermC {
     var: usize,
     /// Offset of its samples in `Engine::tables`, and the non-zero index range `lo..hi`.
     table: Option<(usize, usize, usize)>,
+    /// The table holds no NaN (so MIN/MAX need no NaN checks on it).
+    table_nan_free: bool,
 }
 
 #[derive(Debug, Clone)]
@@ -180,11 +187,75 @@ struct ConsC {
 
 #[derive(Debug, Clone)]
 struct RuleC {
-    antecedent: Antecedent,
+    antecedent: Cond,
     and: TNorm,
     or: SNorm,
     act: TNorm,
     consequents: Vec<(ConsC, SNorm)>,
+    /// A zero degree changes nothing (no hedges, weights in [0, 1], outputs whose result does
+    /// not depend on zero activations): the rule's conclusions are skipped when it is 0.
+    skip_zero: bool,
+}
+
+/// A rule condition with every name resolved (what `Antecedent` becomes at construction).
+#[derive(Debug, Clone)]
+enum Cond {
+    /// μ of an input term.
+    Input(usize),
+    /// An output term: its activation so far (iec, fuzzylite) or μ of its crisp value
+    /// (jFuzzyLogic).
+    Output {
+        term: usize,
+        var: usize,
+    },
+    /// Hedges (outermost first) over a proposition.
+    Hedged(Box<Cond>, Vec<Hedge>),
+    /// A proposition on a disabled variable (fuzzylite `ENABLED : FALSE`).
+    Zero,
+    Not(Box<Cond>),
+    And(Box<Cond>, Box<Cond>),
+    Or(Box<Cond>, Box<Cond>),
+    /// `a IS x AND b IS y` on two inputs: the rule-table cell, evaluated without recursion.
+    AndInputs(usize, usize),
+}
+
+fn compile_cond(a: &Antecedent, block: &ir::FunctionBlock, out_of_var: &[Option<usize>]) -> Cond {
+    match a {
+        Antecedent::Is { var, term, hedges } => {
+            let vi = var.index();
+            if !block.variables[*var].enabled {
+                return Cond::Zero;
+            }
+            let base = if out_of_var[vi].is_some() {
+                Cond::Output {
+                    term: term.index(),
+                    var: vi,
+                }
+            } else {
+                Cond::Input(term.index())
+            };
+            if hedges.is_empty() {
+                base
+            } else {
+                Cond::Hedged(Box::new(base), hedges.clone())
+            }
+        }
+        Antecedent::Not { arg } => Cond::Not(Box::new(compile_cond(arg, block, out_of_var))),
+        Antecedent::And { lhs, rhs } => {
+            let (l, r) = (
+                compile_cond(lhs, block, out_of_var),
+                compile_cond(rhs, block, out_of_var),
+            );
+            match (&l, &r) {
+                (Cond::Input(a), Cond::Input(b)) => Cond::AndInputs(*a, *b),
+                _ => Cond::And(Box::new(l), Box::new(r)),
+            }
+        }
+        Antecedent::Or { lhs, rhs } => Cond::Or(
+            Box::new(compile_cond(lhs, block, out_of_var)),
+            Box::new(compile_cond(rhs, block, out_of_var)),
+        ),
+    }
 }
 
 #[derive(Debug, Clone, Copy)]
@@ -206,7 +277,6 @@ pub struct Engine {
     /// Variable index of each input, declaration order.
     inputs: Vec<usize>,
     input_ranges: Vec<Option<Range>>,
-    input_enabled: Vec<bool>,
     /// Variable index → output index.
     out_of_var: Vec<Option<usize>>,
     terms: Vec<TermC>,
@@ -214,6 +284,8 @@ pub struct Engine {
     rules: Vec<RuleC>,
     outs: Vec<Out>,
     out_term_list: Vec<usize>,
+    /// Terms of input variables (fuzzified each evaluation).
+    input_terms: Vec<usize>,
     // Per-evaluation state, sized at construction.
     values: Vec<f64>,
     mu: Vec<f64>,
@@ -222,6 +294,25 @@ pub struct Engine {
     acts: Vec<Act>,
     order: Vec<usize>,
     rule_deg: Vec<f64>,
+    /// jFuzzyLogic's discrete defuzzifier: distinct x → accumulated degree (`n_points` used).
+    /// Fixed length, not capacity, so that a cloned engine keeps its room.
+    points: Vec<(f64, f64)>,
+    n_points: usize,
+    blocks: Vec<BlockC>,
+    /// Per term: the slice of `sparse_rules` whose first proposition is that term.
+    sparse_start: Vec<(usize, usize)>,
+    sparse_rules: Vec<usize>,
+    /// Rules that may fire in a sparse block this evaluation (`n_candidates` used).
+    candidates: Vec<usize>,
+    n_candidates: usize,
+}
+
+/// A rule block's rules (`start..end` in `Engine::rules`).
+#[derive(Debug, Clone, Copy)]
+struct BlockC {
+    start: usize,
+    end: usize,
+    sparse: bool,
 }
 
 fn uses_op(a: &Antecedent, and: &mut bool, or: &mut bool) {
@@ -239,6 +330,249 @@ fn uses_op(a: &Antecedent, and: &mut bool, or: &mut bool) {
             uses_op(rhs, and, or);
         }
     }
+}
+
+/// `ys[i] = ACCU(ys[i], ACT(d, tab[i]))`, with the operator pair fixed at compile time (one
+/// specialised loop per pair instead of two `match`es per sample; the same operations).
+fn accumulate(ys: &mut [f64], tab: &[f64], d: f64, act: TNorm, accu: SNorm) {
+    #[inline(always)]
+    fn go(ys: &mut [f64], tab: &[f64], f: impl Fn(f64, f64) -> f64) {
+        for (y, &m) in ys.iter_mut().zip(tab) {
+            *y = f(*y, m);
+        }
+    }
+    match (act, accu) {
+        (TNorm::Min, SNorm::Max) => go(ys, tab, |y, m| {
+            snorm(SNorm::Max, y, tnorm(TNorm::Min, d, m))
+        }),
+        (TNorm::Min, SNorm::ProbSum) => go(ys, tab, |y, m| {
+            snorm(SNorm::ProbSum, y, tnorm(TNorm::Min, d, m))
+        }),
+        (TNorm::Min, SNorm::BoundedSum) => go(ys, tab, |y, m| {
+            snorm(SNorm::BoundedSum, y, tnorm(TNorm::Min, d, m))
+        }),
+        (TNorm::Min, SNorm::NormalizedSum) => go(ys, tab, |y, m| {
+            snorm(SNorm::NormalizedSum, y, tnorm(TNorm::Min, d, m))
+        }),
+        (TNorm::Min, SNorm::DrasticSum) => go(ys, tab, |y, m| {
+            snorm(SNorm::DrasticSum, y, tnorm(TNorm::Min, d, m))
+        }),
+        (TNorm::Min, SNorm::NilpotentMax) => go(ys, tab, |y, m| {
+            snorm(SNorm::NilpotentMax, y, tnorm(TNorm::Min, d, m))
+        }),
+        (TNorm::Min, SNorm::EinsteinSum) => go(ys, tab, |y, m| {
+            snorm(SNorm::EinsteinSum, y, tnorm(TNorm::Min, d, m))
+        }),
+        (TNorm::Min, SNorm::HamacherSum) => go(ys, tab, |y, m| {
+            snorm(SNorm::HamacherSum, y, tnorm(TNorm::Min, d, m))
+        }),
+        (TNorm::Min, SNorm::Sum) => go(ys, tab, |y, m| {
+            snorm(SNorm::Sum, y, tnorm(TNorm::Min, d, m))
+        }),
+        (TNorm::Prod, SNorm::Max) => go(ys, tab, |y, m| {
+            snorm(SNorm::Max, y, tnorm(TNorm::Prod, d, m))
+        }),
+        (TNorm::Prod, SNorm::ProbSum) => go(ys, tab, |y, m| {
+            snorm(SNorm::ProbSum, y, tnorm(TNorm::Prod, d, m))
+        }),
+        (TNorm::Prod, SNorm::BoundedSum) => go(ys, tab, |y, m| {
+            snorm(SNorm::BoundedSum, y, tnorm(TNorm::Prod, d, m))
+        }),
+        (TNorm::Prod, SNorm::NormalizedSum) => go(ys, tab, |y, m| {
+            snorm(SNorm::NormalizedSum, y, tnorm(TNorm::Prod, d, m))
+        }),
+        (TNorm::Prod, SNorm::DrasticSum) => go(ys, tab, |y, m| {
+            snorm(SNorm::DrasticSum, y, tnorm(TNorm::Prod, d, m))
+        }),
+        (TNorm::Prod, SNorm::NilpotentMax) => go(ys, tab, |y, m| {
+            snorm(SNorm::NilpotentMax, y, tnorm(TNorm::Prod, d, m))
+        }),
+        (TNorm::Prod, SNorm::EinsteinSum) => go(ys, tab, |y, m| {
+            snorm(SNorm::EinsteinSum, y, tnorm(TNorm::Prod, d, m))
+        }),
+        (TNorm::Prod, SNorm::HamacherSum) => go(ys, tab, |y, m| {
+            snorm(SNorm::HamacherSum, y, tnorm(TNorm::Prod, d, m))
+        }),
+        (TNorm::Prod, SNorm::Sum) => go(ys, tab, |y, m| {
+            snorm(SNorm::Sum, y, tnorm(TNorm::Prod, d, m))
+        }),
+        (TNorm::BoundedDiff, SNorm::Max) => go(ys, tab, |y, m| {
+            snorm(SNorm::Max, y, tnorm(TNorm::BoundedDiff, d, m))
+        }),
+        (TNorm::BoundedDiff, SNorm::ProbSum) => go(ys, tab, |y, m| {
+            snorm(SNorm::ProbSum, y, tnorm(TNorm::BoundedDiff, d, m))
+        }),
+        (TNorm::BoundedDiff, SNorm::BoundedSum) => go(ys, tab, |y, m| {
+            snorm(SNorm::BoundedSum, y, tnorm(TNorm::BoundedDiff, d, m))
+        }),
+        (TNorm::BoundedDiff, SNorm::NormalizedSum) => go(ys, tab, |y, m| {
+            snorm(SNorm::NormalizedSum, y, tnorm(TNorm::BoundedDiff, d, m))
+        }),
+        (TNorm::BoundedDiff, SNorm::DrasticSum) => go(ys, tab, |y, m| {
+            snorm(SNorm::DrasticSum, y, tnorm(TNorm::BoundedDiff, d, m))
+        }),
+        (TNorm::BoundedDiff, SNorm::NilpotentMax) => go(ys, tab, |y, m| {
+            snorm(SNorm::NilpotentMax, y, tnorm(TNorm::BoundedDiff, d, m))
+        }),
+        (TNorm::BoundedDiff, SNorm::EinsteinSum) => go(ys, tab, |y, m| {
+            snorm(SNorm::EinsteinSum, y, tnorm(TNorm::BoundedDiff, d, m))
+        }),
+        (TNorm::BoundedDiff, SNorm::HamacherSum) => go(ys, tab, |y, m| {
+            snorm(SNorm::HamacherSum, y, tnorm(TNorm::BoundedDiff, d, m))
+        }),
+        (TNorm::BoundedDiff, SNorm::Sum) => go(ys, tab, |y, m| {
+            snorm(SNorm::Sum, y, tnorm(TNorm::BoundedDiff, d, m))
+        }),
+        (TNorm::DrasticProd, SNorm::Max) => go(ys, tab, |y, m| {
+            snorm(SNorm::Max, y, tnorm(TNorm::DrasticProd, d, m))
+        }),
+        (TNorm::DrasticProd, SNorm::ProbSum) => go(ys, tab, |y, m| {
+            snorm(SNorm::ProbSum, y, tnorm(TNorm::DrasticProd, d, m))
+        }),
+        (TNorm::DrasticProd, SNorm::BoundedSum) => go(ys, tab, |y, m| {
+            snorm(SNorm::BoundedSum, y, tnorm(TNorm::DrasticProd, d, m))
+        }),
+        (TNorm::DrasticProd, SNorm::NormalizedSum) => go(ys, tab, |y, m| {
+            snorm(SNorm::NormalizedSum, y, tnorm(TNorm::DrasticProd, d, m))
+        }),
+        (TNorm::DrasticProd, SNorm::DrasticSum) => go(ys, tab, |y, m| {
+            snorm(SNorm::DrasticSum, y, tnorm(TNorm::DrasticProd, d, m))
+        }),
+        (TNorm::DrasticProd, SNorm::NilpotentMax) => go(ys, tab, |y, m| {
+            snorm(SNorm::NilpotentMax, y, tnorm(TNorm::DrasticProd, d, m))
+        }),
+        (TNorm::DrasticProd, SNorm::EinsteinSum) => go(ys, tab, |y, m| {
+            snorm(SNorm::EinsteinSum, y, tnorm(TNorm::DrasticProd, d, m))
+        }),
+        (TNorm::DrasticProd, SNorm::HamacherSum) => go(ys, tab, |y, m| {
+            snorm(SNorm::HamacherSum, y, tnorm(TNorm::DrasticProd, d, m))
+        }),
+        (TNorm::DrasticProd, SNorm::Sum) => go(ys, tab, |y, m| {
+            snorm(SNorm::Sum, y, tnorm(TNorm::DrasticProd, d, m))
+        }),
+        (TNorm::NilpotentMin, SNorm::Max) => go(ys, tab, |y, m| {
+            snorm(SNorm::Max, y, tnorm(TNorm::NilpotentMin, d, m))
+        }),
+        (TNorm::NilpotentMin, SNorm::ProbSum) => go(ys, tab, |y, m| {
+            snorm(SNorm::ProbSum, y, tnorm(TNorm::NilpotentMin, d, m))
+        }),
+        (TNorm::NilpotentMin, SNorm::BoundedSum) => go(ys, tab, |y, m| {
+            snorm(SNorm::BoundedSum, y, tnorm(TNorm::NilpotentMin, d, m))
+        }),
+        (TNorm::NilpotentMin, SNorm::NormalizedSum) => go(ys, tab, |y, m| {
+            snorm(SNorm::NormalizedSum, y, tnorm(TNorm::NilpotentMin, d, m))
+        }),
+        (TNorm::NilpotentMin, SNorm::DrasticSum) => go(ys, tab, |y, m| {
+            snorm(SNorm::DrasticSum, y, tnorm(TNorm::NilpotentMin, d, m))
+        }),
+        (TNorm::NilpotentMin, SNorm::NilpotentMax) => go(ys, tab, |y, m| {
+            snorm(SNorm::NilpotentMax, y, tnorm(TNorm::NilpotentMin, d, m))
+        }),
+        (TNorm::NilpotentMin, SNorm::EinsteinSum) => go(ys, tab, |y, m| {
+            snorm(SNorm::EinsteinSum, y, tnorm(TNorm::NilpotentMin, d, m))
+        }),
+        (TNorm::NilpotentMin, SNorm::HamacherSum) => go(ys, tab, |y, m| {
+            snorm(SNorm::HamacherSum, y, tnorm(TNorm::NilpotentMin, d, m))
+        }),
+        (TNorm::NilpotentMin, SNorm::Sum) => go(ys, tab, |y, m| {
+            snorm(SNorm::Sum, y, tnorm(TNorm::NilpotentMin, d, m))
+        }),
+        (TNorm::HamacherProd, SNorm::Max) => go(ys, tab, |y, m| {
+            snorm(SNorm::Max, y, tnorm(TNorm::HamacherProd, d, m))
+        }),
+        (TNorm::HamacherProd, SNorm::ProbSum) => go(ys, tab, |y, m| {
+            snorm(SNorm::ProbSum, y, tnorm(TNorm::HamacherProd, d, m))
+        }),
+        (TNorm::HamacherProd, SNorm::BoundedSum) => go(ys, tab, |y, m| {
+            snorm(SNorm::BoundedSum, y, tnorm(TNorm::HamacherProd, d, m))
+        }),
+        (TNorm::HamacherProd, SNorm::NormalizedSum) => go(ys, tab, |y, m| {
+            snorm(SNorm::NormalizedSum, y, tnorm(TNorm::HamacherProd, d, m))
+        }),
+        (TNorm::HamacherProd, SNorm::DrasticSum) => go(ys, tab, |y, m| {
+            snorm(SNorm::DrasticSum, y, tnorm(TNorm::HamacherProd, d, m))
+        }),
+        (TNorm::HamacherProd, SNorm::NilpotentMax) => go(ys, tab, |y, m| {
+            snorm(SNorm::NilpotentMax, y, tnorm(TNorm::HamacherProd, d, m))
+        }),
+        (TNorm::HamacherProd, SNorm::EinsteinSum) => go(ys, tab, |y, m| {
+            snorm(SNorm::EinsteinSum, y, tnorm(TNorm::HamacherProd, d, m))
+        }),
+        (TNorm::HamacherProd, SNorm::HamacherSum) => go(ys, tab, |y, m| {
+            snorm(SNorm::HamacherSum, y, tnorm(TNorm::HamacherProd, d, m))
+        }),
+        (TNorm::HamacherProd, SNorm::Sum) => go(ys, tab, |y, m| {
+            snorm(SNorm::Sum, y, tnorm(TNorm::HamacherProd, d, m))
+        }),
+        (TNorm::EinsteinProd, SNorm::Max) => go(ys, tab, |y, m| {
+            snorm(SNorm::Max, y, tnorm(TNorm::EinsteinProd, d, m))
+        }),
+        (TNorm::EinsteinProd, SNorm::ProbSum) => go(ys, tab, |y, m| {
+            snorm(SNorm::ProbSum, y, tnorm(TNorm::EinsteinProd, d, m))
+        }),
+        (TNorm::EinsteinProd, SNorm::BoundedSum) => go(ys, tab, |y, m| {
+            snorm(SNorm::BoundedSum, y, tnorm(TNorm::EinsteinProd, d, m))
+        }),
+        (TNorm::EinsteinProd, SNorm::NormalizedSum) => go(ys, tab, |y, m| {
+            snorm(SNorm::NormalizedSum, y, tnorm(TNorm::EinsteinProd, d, m))
+        }),
+        (TNorm::EinsteinProd, SNorm::DrasticSum) => go(ys, tab, |y, m| {
+            snorm(SNorm::DrasticSum, y, tnorm(TNorm::EinsteinProd, d, m))
+        }),
+        (TNorm::EinsteinProd, SNorm::NilpotentMax) => go(ys, tab, |y, m| {
+            snorm(SNorm::NilpotentMax, y, tnorm(TNorm::EinsteinProd, d, m))
+        }),
+        (TNorm::EinsteinProd, SNorm::EinsteinSum) => go(ys, tab, |y, m| {
+            snorm(SNorm::EinsteinSum, y, tnorm(TNorm::EinsteinProd, d, m))
+        }),
+        (TNorm::EinsteinProd, SNorm::HamacherSum) => go(ys, tab, |y, m| {
+            snorm(SNorm::HamacherSum, y, tnorm(TNorm::EinsteinProd, d, m))
+        }),
+        (TNorm::EinsteinProd, SNorm::Sum) => go(ys, tab, |y, m| {
+            snorm(SNorm::Sum, y, tnorm(TNorm::EinsteinProd, d, m))
+        }),
+    }
+}
+
+/// The iteration order of the `HashMap<Double, Double>` that jFuzzyLogic fills with the
+/// singleton points of output `o`: every rule, in order, puts each point of each of its
+/// conclusions (whatever its degree), so the key set and insertion order are fixed. Java iterates
+/// buckets in index order (`hash ^ hash >>> 16` masked by the final capacity, which doubles from
+/// 16 whenever the size passes ¾ of it) and each bucket in insertion order. Empty when a point is
+/// not a literal (its key would change between evaluations).
+fn java_key_order(o: usize, rules: &[RuleC], terms: &[TermC]) -> Vec<f64> {
+    let mut keys: Vec<f64> = Vec::new();
+    for r in rules {
+        for (c, _) in &r.consequents {
+            if c.out != o {
+                continue;
+            }
+            let xs: Vec<f64> = match &terms[c.term].shape {
+                Shape::Singleton {
+                    x: ir::Value::Const(x),
+                } => vec![*x],
+                Shape::Singletons { points } => points.iter().map(|p| p.0).collect(),
+                _ => return Vec::new(),
+            };
+            for x in xs {
+                if !keys.iter().any(|k| k.to_bits() == x.to_bits()) {
+                    keys.push(x);
+                }
+            }
+        }
+    }
+    let mut cap = 16usize;
+    while keys.len() * 4 > cap * 3 {
+        cap *= 2;
+    }
+    let bucket = |x: f64| {
+        let bits = x.to_bits();
+        let h = (bits ^ (bits >> 32)) as u32;
+        ((h ^ (h >> 16)) as usize) & (cap - 1)
+    };
+    // Stable: equal buckets keep insertion order.
+    keys.sort_by_key(|x| bucket(*x));
+    keys
 }
 
 fn is_weighted_term(shape: &Shape) -> bool {
@@ -279,7 +613,6 @@ impl Engine {
         let inputs: Vec<usize> = block.inputs().map(|(h, _)| h.index()).collect();
         let input_names = block.inputs().map(|(_, v)| v.name.clone()).collect();
         let input_ranges = block.inputs().map(|(_, v)| v.range).collect();
-        let input_enabled = block.inputs().map(|(_, v)| v.enabled).collect();
         let output_names = block.outputs().map(|(_, v)| v.name.clone()).collect();
 
         let terms: Vec<TermC> = block
@@ -290,6 +623,7 @@ impl Engine {
                 height: t.height,
                 var: t.variable.index(),
                 table: None,
+                table_nan_free: false,
             })
             .collect();
 
@@ -455,6 +789,8 @@ impl Engine {
                 order_start,
                 order_len: 0,
                 prev: 0.0,
+                bare: v.terms.is_empty() && defuzz.method.is_none(),
+                java_order: Vec::new(),
             });
             acts_start += n_acts[o];
             order_start += n_terms;
@@ -463,8 +799,10 @@ impl Engine {
         // Rules.
         let mut rules = Vec::new();
         let mut rule_names = Vec::new();
+        let mut block_ranges = Vec::new();
         for (bh, rb) in block.rule_blocks.iter() {
             let bi = bh.index();
+            let block_start = rules.len();
             let bname = rb
                 .name
                 .clone()
@@ -501,6 +839,15 @@ impl Engine {
                 };
                 let mut consequents = Vec::new();
                 let mut act = rb.act.unwrap_or(TNorm::Min);
+                // jFuzzyLogic's `WITH` weighs the whole rule (the last one written wins), not the
+                // conclusion it follows.
+                let rule_weight = r
+                    .consequents
+                    .iter()
+                    .rev()
+                    .map(|c| c.weight)
+                    .find(|w| *w != 1.0)
+                    .unwrap_or(1.0);
                 for c in &r.consequents {
                     let Some(o) = out_of_var[c.var.index()] else {
                         errors.push(BuildError::new(
@@ -548,7 +895,7 @@ impl Engine {
                             out: o,
                             term: c.term.index(),
                             hedges: c.hedges.clone(),
-                            weight: c.weight,
+                            weight: if jfl { rule_weight } else { c.weight },
                         },
                         accu,
                     ));
@@ -558,13 +905,15 @@ impl Engine {
                     None => format!("{bname}.#{}", ri + 1),
                 });
                 rules.push(RuleC {
-                    antecedent: r.antecedent.clone(),
+                    antecedent: compile_cond(&r.antecedent, block, &out_of_var),
                     and,
                     or,
                     act,
                     consequents,
+                    skip_zero: false,
                 });
             }
+            block_ranges.push((block_start, rules.len()));
         }
         // A fuzzylite FCL names no ACCU in the rule block: it lives in DEFUZZIFY, so E0309 repeats
         // per rule; keep one of each.
@@ -572,7 +921,70 @@ impl Engine {
         if !errors.is_empty() {
             return Err(errors);
         }
+        if jfl {
+            for (o, out) in compiled_outs.iter_mut().enumerate() {
+                if matches!(out.method, Method::Weighted { .. }) {
+                    out.java_order = java_key_order(o, &rules, &terms);
+                }
+            }
+        }
+        // Weighted outputs sum their terms in the order the rules first name them (pyfuzzylite's
+        // grouping order, which includes zero activations): fixed, so computed here.
+        let mut order = vec![0usize; order_start];
+        for (o, out) in compiled_outs.iter_mut().enumerate() {
+            for r in &rules {
+                for (c, _) in &r.consequents {
+                    let seen =
+                        order[out.order_start..out.order_start + out.order_len].contains(&c.term);
+                    if c.out == o && !seen {
+                        order[out.order_start + out.order_len] = c.term;
+                        out.order_len += 1;
+                    }
+                }
+            }
+        }
+        for r in &mut rules {
+            r.skip_zero = r.consequents.iter().all(|(c, _)| {
+                let out = &compiled_outs[c.out];
+                c.hedges.is_empty()
+                    && (0.0..=1.0).contains(&c.weight)
+                    && match out.method {
+                        Method::Integral(_) => true,
+                        Method::Weighted { .. } => !jfl || !out.java_order.is_empty(),
+                    }
+            });
+        }
+        // Rule blocks made only of `x IS a [AND y IS b]` rules that may skip a zero degree are
+        // evaluated sparsely: only rules whose first term has μ ≠ 0 can fire.
+        let mut blocks = Vec::new();
+        let mut by_term: Vec<Vec<usize>> = vec![Vec::new(); block.terms.len()];
+        for &(start, end) in &block_ranges {
+            let sparse = end > start
+                && rules[start..end].iter().all(|r| {
+                    r.skip_zero && matches!(r.antecedent, Cond::AndInputs(..) | Cond::Input(_))
+                });
+            if sparse {
+                for (ri, r) in rules.iter().enumerate().take(end).skip(start) {
+                    let first = match r.antecedent {
+                        Cond::AndInputs(a, _) | Cond::Input(a) => a,
+                        _ => unreachable!("checked above"),
+                    };
+                    by_term[first].push(ri);
+                }
+            }
+            blocks.push(BlockC { start, end, sparse });
+        }
+        let mut sparse_start = vec![(0usize, 0usize); block.terms.len()];
+        let mut sparse_rules = Vec::new();
+        for (t, list) in by_term.iter().enumerate() {
+            sparse_start[t] = (sparse_rules.len(), list.len());
+            sparse_rules.extend_from_slice(list);
+        }
+        let max_block = block_ranges.iter().map(|(a, b)| b - a).max().unwrap_or(0);
 
+        let input_terms = (0..block.terms.len())
+            .filter(|&t| out_of_var[block.terms.as_slice()[t].variable.index()].is_none())
+            .collect();
         let mut engine = Engine {
             sem,
             input_names,
@@ -581,13 +993,13 @@ impl Engine {
             out_term_names,
             inputs,
             input_ranges,
-            input_enabled,
             out_of_var,
             terms,
             tables: Vec::new(),
             rules,
             outs: compiled_outs,
             out_term_list,
+            input_terms,
             values: vec![f64::NAN; nvars],
             mu: vec![0.0; block.terms.len()],
             deg: vec![0.0; block.terms.len()],
@@ -601,9 +1013,29 @@ impl Engine {
                 };
                 acts_start
             ],
-            order: vec![0; order_start],
+            order,
             rule_deg: Vec::new(),
+            points: Vec::new(),
+            n_points: 0,
+            blocks,
+            sparse_start,
+            sparse_rules,
+            candidates: vec![0; max_block],
+            n_candidates: 0,
         };
+        let mut cap = 0;
+        for (_, v, _) in &outs {
+            let n: usize = v
+                .terms
+                .iter()
+                .map(|t| match &block.terms[*t].shape {
+                    Shape::Singletons { points } => points.len(),
+                    _ => 1,
+                })
+                .sum();
+            cap = cap.max(n);
+        }
+        engine.points = vec![(0.0, 0.0); cap];
         engine.rule_deg = vec![0.0; engine.rules.len()];
         engine.tabulate();
         engine.reset();
@@ -627,14 +1059,17 @@ impl Engine {
             }
             let start = self.tables.len();
             let (mut lo, mut hi) = (usize::MAX, 0);
+            let mut nan_free = true;
             for (i, &x) in out.xs.iter().enumerate() {
                 let m = t.height * membership(&t.shape, x, &zeros, t.var, self.sem);
                 if m != 0.0 {
                     lo = lo.min(i);
                     hi = i + 1;
                 }
+                nan_free &= !m.is_nan();
                 self.tables.push(m);
             }
+            self.terms[ti].table_nan_free = nan_free;
             if lo == usize::MAX {
                 lo = 0;
                 hi = 0;
@@ -677,8 +1112,12 @@ impl Engine {
             f64::NAN
         };
         for o in &mut self.outs {
-            o.prev = initial;
-            self.values[o.var] = initial;
+            o.prev = if o.bare && self.sem == Semantics::Jfuzzylogic {
+                0.0
+            } else {
+                initial
+            };
+            self.values[o.var] = o.prev;
         }
     }
 
@@ -758,13 +1197,9 @@ impl Engine {
                 }
             }
         }
-        // 2. Fuzzify inputs.
-        for (ti, t) in self.terms.iter().enumerate() {
-            if self.out_of_var[t.var].is_some() {
-                self.seen[ti] = false;
-                self.deg[ti] = 0.0;
-                continue;
-            }
+        // 2. Fuzzify inputs; forget the output activations of the last evaluation.
+        for &ti in &self.input_terms {
+            let t = &self.terms[ti];
             let x = self.values[t.var];
             let m = if sem == Semantics::Iec && x.is_nan() {
                 0.0
@@ -777,47 +1212,52 @@ impl Engine {
                 m
             };
         }
+        for &ti in &self.out_term_list {
+            self.seen[ti] = false;
+            self.deg[ti] = 0.0;
+        }
         for o in &mut self.outs {
             o.acts_len = 0;
-            o.order_len = 0;
         }
         // 3. Rules, in block order.
-        for ri in 0..self.rules.len() {
-            let rule = &self.rules[ri];
-            let d = self.antecedent(&rule.antecedent, rule.and, rule.or);
-            self.rule_deg[ri] = d;
-            let rule = &self.rules[ri];
-            // pyfuzzylite 8 applies each conclusion's hedges to a degree it carries on to the
-            // next conclusion (`Consequent.modify` reassigns it): the fuzzylite profile does too.
-            let mut carried = f64::NAN;
-            for (k, (c, accu)) in rule.consequents.iter().enumerate() {
-                let o = &mut self.outs[c.out];
-                if !o.enabled {
-                    continue;
-                }
-                let degree = if sem == Semantics::Fuzzylite {
-                    if k == 0 {
-                        carried = c.weight * d;
+        let sparse_ok = self.input_terms.iter().all(|&t| {
+            let m = self.mu[t];
+            (0.0..=1.0).contains(&m)
+        });
+        for bi in 0..self.blocks.len() {
+            let b = self.blocks[bi];
+            if b.sparse && sparse_ok {
+                // Rules whose first term has μ = 0 have degree exactly 0 (every t-norm maps
+                // (0, y ∈ [0, 1]) to 0) and skip_zero says their conclusions change nothing.
+                self.rule_deg[b.start..b.end].fill(0.0);
+                let mut n_c = 0;
+                for &t in &self.input_terms {
+                    if self.mu[t] != 0.0 {
+                        let (s0, n) = self.sparse_start[t];
+                        for &ri in &self.sparse_rules[s0..s0 + n] {
+                            // Each rule is listed once (under its first term): n_c ≤ block size.
+                            // The second term must be non-zero too.
+                            let live = match self.rules[ri].antecedent {
+                                Cond::AndInputs(_, second) => self.mu[second] != 0.0,
+                                _ => true,
+                            };
+                            if live && (b.start..b.end).contains(&ri) {
+                                self.candidates[n_c] = ri;
+                                n_c += 1;
+                            }
+                        }
                     }
-                    carried = hedges(&c.hedges, carried);
-                    carried
-                } else {
-                    hedges(&c.hedges, c.weight * d)
-                };
-                self.acts[o.acts_start + o.acts_len] = Act {
-                    term: c.term,
-                    degree,
-                    act: rule.act,
-                    accu: *accu,
-                };
-                o.acts_len += 1;
-                if self.seen[c.term] {
-                    self.deg[c.term] = snorm(*accu, self.deg[c.term], degree);
-                } else {
-                    self.seen[c.term] = true;
-                    self.deg[c.term] = degree;
-                    self.order[o.order_start + o.order_len] = c.term;
-                    o.order_len += 1;
+                }
+                self.n_candidates = n_c;
+                // Rule order (accumulation is not associative in floating point).
+                self.candidates[..n_c].sort_unstable();
+                for k in 0..n_c {
+                    let ri = self.candidates[k];
+                    self.fire(ri);
+                }
+            } else {
+                for ri in b.start..b.end {
+                    self.fire(ri);
                 }
             }
         }
@@ -833,45 +1273,85 @@ impl Engine {
         }
     }
 
-    fn antecedent(&self, a: &Antecedent, and: TNorm, or: SNorm) -> f64 {
-        match a {
-            Antecedent::Is {
-                var,
-                term,
-                hedges: hs,
-            } => {
-                let vi = var.index();
-                let t = term.index();
-                let m = if self.out_of_var[vi].is_some() {
-                    if self.sem == Semantics::Jfuzzylogic {
-                        let tc = &self.terms[t];
-                        tc.height
-                            * membership(&tc.shape, self.values[vi], &self.values, vi, self.sem)
-                    } else if self.seen[t] {
-                        self.deg[t]
-                    } else {
-                        0.0
-                    }
+    /// Evaluates rule `ri` and records its conclusions.
+    fn fire(&mut self, ri: usize) {
+        let sem = self.sem;
+        let rule = &self.rules[ri];
+        // The rule-table shapes inline; anything else walks the condition tree.
+        let d = match &rule.antecedent {
+            Cond::AndInputs(a, b) => {
+                let (x, y) = (self.mu[*a], self.mu[*b]);
+                if rule.and == TNorm::Min {
+                    norms::nmin(x, y)
                 } else {
-                    let k = self.inputs.iter().position(|&i| i == vi);
-                    if k.is_some_and(|k| !self.input_enabled[k]) {
-                        return 0.0;
-                    }
-                    self.mu[t]
-                };
-                hedges(hs, m)
+                    tnorm(rule.and, x, y)
+                }
             }
-            Antecedent::Not { arg } => 1.0 - self.antecedent(arg, and, or),
-            Antecedent::And { lhs, rhs } => tnorm(
+            Cond::Input(t) => self.mu[*t],
+            c => self.antecedent(c, rule.and, rule.or),
+        };
+        self.rule_deg[ri] = d;
+        let rule = &self.rules[ri];
+        if d == 0.0 && rule.skip_zero {
+            return;
+        }
+        // pyfuzzylite 8 applies each conclusion's hedges to a degree it carries on to the
+        // next conclusion (`Consequent.modify` reassigns it): the fuzzylite profile does too.
+        let mut carried = f64::NAN;
+        for (k, (c, accu)) in rule.consequents.iter().enumerate() {
+            let o = &mut self.outs[c.out];
+            if !o.enabled {
+                continue;
+            }
+            let degree = if sem == Semantics::Fuzzylite {
+                if k == 0 {
+                    carried = c.weight * d;
+                }
+                carried = hedges(&c.hedges, carried);
+                carried
+            } else {
+                hedges(&c.hedges, c.weight * d)
+            };
+            self.acts[o.acts_start + o.acts_len] = Act {
+                term: c.term,
+                degree,
+                act: rule.act,
+                accu: *accu,
+            };
+            o.acts_len += 1;
+            if self.seen[c.term] {
+                self.deg[c.term] = snorm(*accu, self.deg[c.term], degree);
+            } else {
+                self.seen[c.term] = true;
+                self.deg[c.term] = degree;
+            }
+        }
+    }
+
+    fn antecedent(&self, c: &Cond, and: TNorm, or: SNorm) -> f64 {
+        match c {
+            Cond::AndInputs(a, b) => tnorm(and, self.mu[*a], self.mu[*b]),
+            Cond::Input(t) => self.mu[*t],
+            Cond::Output { term, var } => {
+                if self.sem == Semantics::Jfuzzylogic {
+                    let tc = &self.terms[*term];
+                    tc.height
+                        * membership(&tc.shape, self.values[*var], &self.values, *var, self.sem)
+                } else if self.seen[*term] {
+                    self.deg[*term]
+                } else {
+                    0.0
+                }
+            }
+            Cond::Hedged(inner, hs) => hedges(hs, self.antecedent(inner, and, or)),
+            Cond::Zero => 0.0,
+            Cond::Not(arg) => 1.0 - self.antecedent(arg, and, or),
+            Cond::And(l, r) => tnorm(
                 and,
-                self.antecedent(lhs, and, or),
-                self.antecedent(rhs, and, or),
+                self.antecedent(l, and, or),
+                self.antecedent(r, and, or),
             ),
-            Antecedent::Or { lhs, rhs } => snorm(
-                or,
-                self.antecedent(lhs, and, or),
-                self.antecedent(rhs, and, or),
-            ),
+            Cond::Or(l, r) => snorm(or, self.antecedent(l, and, or), self.antecedent(r, and, or)),
         }
     }
 
@@ -882,6 +1362,7 @@ impl Engine {
         let fired = acts.iter().any(|a| a.degree != 0.0);
         let raw = match o.method {
             Method::Integral(m) => self.integral(oi, m),
+            Method::Weighted { .. } if sem == Semantics::Jfuzzylogic => self.weighted_jfl(oi),
             Method::Weighted { sum } => self.weighted(oi, sum),
         };
         let o = &mut self.outs[oi];
@@ -941,6 +1422,8 @@ impl Engine {
         let (a0, alen) = (o.acts_start, o.acts_len);
         let mut touched_lo = n;
         let mut touched_hi = 0;
+        // No NaN in the buffer yet: MIN/MAX may use the plain (branch-free) instructions.
+        let mut buf_nan_free = true;
         for k in 0..alen {
             let a = self.acts[a0 + k];
             if a.degree == 0.0 {
@@ -958,15 +1441,32 @@ impl Engine {
             touched_lo = touched_lo.min(lo);
             touched_hi = touched_hi.max(hi);
             let o = &mut self.outs[oi];
+            let plain = buf_nan_free && t.table_nan_free && !a.degree.is_nan();
             match t.table {
-                Some((start, _, _)) => {
-                    let tab = &self.tables[start..start + n];
-                    for i in lo..hi {
-                        let v = tnorm(a.act, a.degree, tab[i]);
-                        o.buf[i] = snorm(a.accu, o.buf[i], v);
+                Some((start, _, _)) if plain && a.act == TNorm::Min && a.accu == SNorm::Max => {
+                    let tab = &self.tables[start + lo..start + hi];
+                    let d = a.degree;
+                    for (y, &m) in o.buf[lo..hi].iter_mut().zip(tab) {
+                        // No NaN anywhere: the same values as nmin/nmax, as single minsd/maxsd.
+                        let v = if m < d { m } else { d };
+                        *y = if v > *y { v } else { *y };
                     }
                 }
+                Some((start, _, _)) if plain && a.act == TNorm::Prod && a.accu == SNorm::Max => {
+                    let tab = &self.tables[start + lo..start + hi];
+                    let d = a.degree;
+                    for (y, &m) in o.buf[lo..hi].iter_mut().zip(tab) {
+                        let v = d * m;
+                        *y = if v > *y { v } else { *y };
+                    }
+                }
+                Some((start, _, _)) => {
+                    let tab = &self.tables[start + lo..start + hi];
+                    accumulate(&mut o.buf[lo..hi], tab, a.degree, a.act, a.accu);
+                    buf_nan_free &= o.buf[lo..hi].iter().all(|y| !y.is_nan());
+                }
                 None => {
+                    buf_nan_free = false;
                     for i in lo..hi {
                         let m = t.height * membership(&t.shape, o.xs[i], &self.values, t.var, sem);
                         let v = tnorm(a.act, a.degree, m);
@@ -986,9 +1486,9 @@ impl Engine {
         let result = match method {
             DefuzzMethod::Cog => {
                 let (mut s, mut ws) = (0.0, 0.0);
-                for i in lo..hi {
-                    s += ys[i];
-                    ws += xs[i] * ys[i];
+                for (&x, &y) in xs[lo..hi].iter().zip(&ys[lo..hi]) {
+                    s += y;
+                    ws += x * y;
                 }
                 if jfl && s <= 0.0 { f64::NAN } else { ws / s }
             }
@@ -1088,7 +1588,7 @@ impl Engine {
         let mut ws = if order.is_empty() { f64::NAN } else { 0.0 };
         let mut w_total = 0.0;
         for &t in order {
-            let w = self.deg[t];
+            let w = if self.seen[t] { self.deg[t] } else { 0.0 };
             let tc = &self.terms[t];
             match &tc.shape {
                 Shape::Singletons { points } => {
@@ -1123,6 +1623,70 @@ impl Engine {
             }
             (_, false) => ws / w_total,
         }
+    }
+
+    /// jFuzzyLogic's COGS/COGF: every activation (even of degree 0) puts its points into a map
+    /// keyed by x, combining equal x with ACCU; then Σx·y / Σy over the distinct points.
+    fn weighted_jfl(&mut self, oi: usize) -> f64 {
+        let o = &self.outs[oi];
+        let mut n_points = 0;
+        let room = self.points.len();
+        for k in 0..o.acts_len {
+            let a = self.acts[o.acts_start + k];
+            let tc = &self.terms[a.term];
+            let mut put = |x: f64, mu: f64| {
+                let y = tnorm(a.act, a.degree, mu);
+                // Java `Double.equals`: bit equality (NaN equals NaN, 0.0 ≠ −0.0).
+                match self.points[..n_points]
+                    .iter_mut()
+                    .find(|p| p.0.to_bits() == x.to_bits())
+                {
+                    Some(p) => p.1 = snorm(a.accu, p.1, y),
+                    // At most one slot per point of the output's terms: always room.
+                    None if n_points < room => {
+                        self.points[n_points] = (x, snorm(a.accu, 0.0, y));
+                        n_points += 1;
+                    }
+                    None => {}
+                }
+            };
+            match &tc.shape {
+                Shape::Singletons { points } => {
+                    for &(x, mu) in points {
+                        put(x, tc.height * mu);
+                    }
+                }
+                Shape::Singleton { x } => put(shapes::val(*x, &self.values), tc.height),
+                shape => put(
+                    membership(
+                        shape,
+                        f64::NAN,
+                        &self.values,
+                        tc.var,
+                        Semantics::Jfuzzylogic,
+                    ),
+                    tc.height,
+                ),
+            }
+        }
+        self.n_points = n_points;
+        let points = &self.points[..n_points];
+        let (mut sum, mut sw) = (0.0, 0.0);
+        let order = &self.outs[oi].java_order;
+        if order.is_empty() {
+            for &(x, y) in points {
+                sw += x * y;
+                sum += y;
+            }
+        } else {
+            for &x in order {
+                if let Some(&(_, y)) = points.iter().find(|p| p.0.to_bits() == x.to_bits()) {
+                    sw += x * y;
+                    sum += y;
+                }
+            }
+        }
+        if sum != 0.0 { sw / sum } else { f64::NAN }
     }
 
     fn first_act(&self, oi: usize, term: usize) -> TNorm {
