@@ -16,7 +16,10 @@ fn root() -> PathBuf {
 }
 
 fn load(path: &Path) -> Result<(FunctionBlock, Semantics), String> {
-    let text = std::fs::read_to_string(path).map_err(|e| e.to_string())?;
+    // The peer's COGS table spells the unbounded sum fuzzylite 6's way (see run.sh).
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| e.to_string())?
+        .replace("UnboundedSum", "SUM");
     let source = SourceFile {
         name: path.display().to_string(),
         text,

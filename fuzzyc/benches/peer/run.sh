@@ -44,6 +44,10 @@ for f in "${files[@]}"; do
     rows=$("$out/fl_bench" "$f" --passes 0 | awk '{print $2}')
     # fuzzylite 6 spells the unbounded sum by its class name, fuzzyc by its FCL name.
     sed 's/UnboundedSum/SUM/' "$f" > "$out/us.fcl"
+    if ! "$counter" "$out/us.fcl" fuzzylite 0 >/dev/null 2>&1; then
+        printf '%-58s %s\n' "$name" "fuzzyc rejects it: $("$fuzzyc" check "$out/us.fcl" 2>&1 | grep -m1 '^error' || true)"
+        continue
+    fi
     fl=$(( ($(instructions "$out/fl_bench" "$f" --passes 1) - $(instructions "$out/fl_bench" "$f" --passes 0)) / rows ))
     us=$(( ($(instructions "$counter" "$out/us.fcl" fuzzylite 1) - $(instructions "$counter" "$out/us.fcl" fuzzylite 0)) / rows ))
     "$out/fl_bench" "$f" --dump > "$out/fl.txt"
