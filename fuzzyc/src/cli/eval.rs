@@ -6,7 +6,7 @@
 use super::{DialectArg, FAILURE, FormatArg, SUCCESS, error_line, exit, load, report};
 use fuzzyc::diag::{Diagnostic, SourceFile};
 use fuzzyc::front::{self, FrontOptions};
-use fuzzyc::interp::{Engine, EngineOptions, Trace};
+use fuzzyc::interp::{Engine, EngineOptions};
 use fuzzyc::ir::{FunctionBlock, Module, Semantics, SpanTable};
 use std::io::Read;
 use std::path::PathBuf;
@@ -151,6 +151,7 @@ fn run_inner(args: &Args) -> Result<String, Failure> {
         (None, Some(n)) => grid_rows(block, n)?,
         (None, None) => unreachable!("checked above"),
     };
+    // A later `--backend fixed` swaps in another `RowEvaluator` here.
     Ok(evaluate(&mut engine, &header, &rows, args.trace))
 }
 
@@ -359,7 +360,48 @@ pub fn fmt_f64(x: f64) -> String {
     }
 }
 
-fn evaluate(engine: &mut Engine, header: &[String], rows: &Rows, trace: bool) -> String {
+/// What `fuzzyc eval` needs from an evaluator: the f64 [`Engine`] today; the fixed-point host
+/// engine of the code generator can implement it for a later `--backend fixed`.
+pub trait RowEvaluator {
+    /// Input names, the order of `inputs`.
+    fn input_names(&self) -> &[String];
+    /// Output names, the order of `outputs`.
+    fn output_names(&self) -> &[String];
+    /// One name per rule, the order of the trace's degrees.
+    fn rule_names(&self) -> &[String];
+    /// Evaluates one row; with `rule_degrees`, also fills one degree per rule.
+    fn evaluate_row(
+        &mut self,
+        inputs: &[f64],
+        outputs: &mut [f64],
+        rule_degrees: Option<&mut [f64]>,
+    );
+}
+
+impl RowEvaluator for Engine {
+    fn input_names(&self) -> &[String] {
+        Engine::input_names(self)
+    }
+    fn output_names(&self) -> &[String] {
+        Engine::output_names(self)
+    }
+    fn rule_names(&self) -> &[String] {
+        Engine::rule_names(self)
+    }
+    fn evaluate_row(
+        &mut self,
+        inputs: &[f64],
+        outputs: &mut [f64],
+        rule_degrees: Option<&mut [f64]>,
+    ) {
+        self.evaluate(inputs, outputs);
+        if let Some(degrees) = rule_degrees {
+            degrees.copy_from_slice(self.last_rule_degrees());
+        }
+    }
+}
+
+fn evaluate(engine: &mut dyn RowEvaluator, header: &[String], rows: &Rows, trace: bool) -> String {
     let ni = engine.input_names().len();
     let no = engine.output_names().len();
     let mut w = csv::WriterBuilder::new().from_writer(Vec::new());
@@ -371,21 +413,17 @@ fn evaluate(engine: &mut Engine, header: &[String], rows: &Rows, trace: bool) ->
     // Writing into a Vec cannot fail.
     let _ = w.write_record(&head);
     let mut out = vec![0.0; no];
-    let mut t = Trace::new(engine);
+    let mut degrees = vec![0.0; engine.rule_names().len()];
     let cols = header.len();
     let mut record: Vec<String> = Vec::with_capacity(head.len());
     for r in 0..rows.n {
         let inputs = &rows.inputs[r * ni..(r + 1) * ni];
-        if trace {
-            engine.evaluate_traced(inputs, &mut out, &mut t);
-        } else {
-            engine.evaluate(inputs, &mut out);
-        }
+        engine.evaluate_row(inputs, &mut out, trace.then_some(&mut degrees[..]));
         record.clear();
         record.extend(rows.echo[r * cols..(r + 1) * cols].iter().cloned());
         record.extend(out.iter().map(|&y| fmt_f64(y)));
         if trace {
-            record.extend(t.rule_degrees.iter().map(|&y| fmt_f64(y)));
+            record.extend(degrees.iter().map(|&y| fmt_f64(y)));
         }
         let _ = w.write_record(&record);
     }

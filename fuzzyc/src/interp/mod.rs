@@ -1099,6 +1099,11 @@ impl Engine {
         &self.out_term_names
     }
 
+    /// The degree of every rule in the last evaluation ([`Engine::rule_names`] order).
+    pub fn last_rule_degrees(&self) -> &[f64] {
+        &self.rule_deg
+    }
+
     /// The profile this engine evaluates.
     pub fn semantics(&self) -> Semantics {
         self.sem
