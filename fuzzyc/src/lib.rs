@@ -9,8 +9,10 @@
 //! ```
 #![warn(missing_docs, rust_2018_idioms, unused_qualifications)]
 
+pub mod back;
 pub mod diag;
 pub mod fmt;
 pub mod front;
 pub mod interp;
 pub mod ir;
+pub mod sim;
