@@ -34,21 +34,30 @@ fn main() {
         "cogs" => {
             let mut c = cogs::Gen9x9Cogs::new();
             for _ in 0..n {
-                let i = cogs::Gen9x9CogsInputs { error: input(), derror: input() };
+                let i = cogs::Gen9x9CogsInputs {
+                    error: input(),
+                    derror: input(),
+                };
                 sum += black_box(c.step(black_box(&i))).valve.to_bits() as i64;
             }
         }
         "cog1000" => {
             let mut c = cog1000::Bench9x9::new();
             for _ in 0..n {
-                let i = cog1000::Bench9x9Inputs { error: input(), derror: input() };
+                let i = cog1000::Bench9x9Inputs {
+                    error: input(),
+                    derror: input(),
+                };
                 sum += black_box(c.step(black_box(&i))).valve.to_bits() as i64;
             }
         }
         _ => {
             let mut c = cog::Gen9x9::new();
             for _ in 0..n {
-                let i = cog::Gen9x9Inputs { error: input(), derror: input() };
+                let i = cog::Gen9x9Inputs {
+                    error: input(),
+                    derror: input(),
+                };
                 sum += black_box(c.step(black_box(&i))).valve.to_bits() as i64;
             }
         }

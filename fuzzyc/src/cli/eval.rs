@@ -3,7 +3,7 @@
 //! Everything is computed and buffered before anything is printed, so an error half-way through
 //! the input leaves stdout empty.
 
-use super::{DialectArg, FAILURE, FormatArg, SUCCESS, error_line, exit, load, report};
+use super::{DialectArg, FAILURE, FormatArg, JsonTo, SUCCESS, error_line, exit, load, report};
 use fuzzyc::diag::{Diagnostic, SourceFile};
 use fuzzyc::front::{self, FrontOptions};
 use fuzzyc::interp::{Engine, EngineOptions};
@@ -99,7 +99,8 @@ impl From<String> for Failure {
 }
 
 fn diagnostics(source: &SourceFile, d: &[Diagnostic], format: FormatArg) -> Failure {
-    report(source, d, format);
+    // stdout carries the CSV: JSON diagnostics go to stderr.
+    report(source, d, format, JsonTo::Stderr);
     Failure::Reported
 }
 
@@ -129,7 +130,7 @@ fn run_inner(args: &Args) -> Result<String, Failure> {
         }
     };
     if !checked.warnings.is_empty() && args.format == FormatArg::Text {
-        report(&source, &checked.warnings, args.format);
+        report(&source, &checked.warnings, args.format, JsonTo::Stderr);
     }
     let module = checked.module;
     let (index, block) = pick_block(&module, args.block.as_deref())?;

@@ -48,7 +48,7 @@ pub fn run(args: &Args) -> ExitCode {
         ..GenOptions::default()
     };
     let decoded = match load(&args.file) {
-        Ok(d) => d,
+        Ok(d) => d.decoded,
         Err(message) => {
             error_line(&message);
             return exit(FAILURE);
@@ -56,21 +56,26 @@ pub fn run(args: &Args) -> ExitCode {
     };
     let source = decoded.source;
     if let Some(error) = decoded.error {
-        report(&source, &[error], FormatArg::Text);
+        report(&source, &[error], FormatArg::Text, super::JsonTo::Stdout);
         return exit(FAILURE);
     }
     let checked = match front::compile(&source, &FrontOptions::default()) {
         Ok(c) => c,
         Err(diags) => {
-            report(&source, &diags, FormatArg::Text);
+            report(&source, &diags, FormatArg::Text, super::JsonTo::Stdout);
             return exit(FAILURE);
         }
     };
-    report(&source, &checked.warnings, FormatArg::Text);
+    report(
+        &source,
+        &checked.warnings,
+        FormatArg::Text,
+        super::JsonTo::Stdout,
+    );
     let generated = match rust::generate(&checked.module, &options) {
         Ok(g) => g,
         Err(diags) => {
-            report(&source, &diags, FormatArg::Text);
+            report(&source, &diags, FormatArg::Text, super::JsonTo::Stdout);
             return exit(FAILURE);
         }
     };
@@ -150,7 +155,7 @@ pub fn run(args: &Args) -> ExitCode {
                     }
                 }
                 Err(diags) => {
-                    report(&source, &diags, FormatArg::Text);
+                    report(&source, &diags, FormatArg::Text, super::JsonTo::Stdout);
                     return exit(FAILURE);
                 }
             }

@@ -9,8 +9,8 @@
 pub mod check;
 pub mod eval;
 pub mod fmt;
-pub mod sim;
 pub mod r#gen;
+pub mod sim;
 
 use fuzzyc::diag::{self, Decoded, Diagnostic, RenderOptions, SourceFile};
 use fuzzyc::ir::Dialect;
