@@ -1,7 +1,7 @@
 //! The `fuzzy!` macro: compiles FCL into an allocation-, panic- and float-free fixed-point
 //! `no_std` controller at build time. A thin shell: all the work is `fuzzyc::back::expand`.
 //!
-//! ```ignore
+//! ```text
 //! fuzzy_macros::fuzzy!(file = "rules/drive.fcl");                  // relative to CARGO_MANIFEST_DIR
 //! fuzzy_macros::fuzzy!(file = "rules/drive.fcl", resolution = 64, fixed = "I16F16", block = "drive");
 //! fuzzy_macros::fuzzy! { FUNCTION_BLOCK tiny … END_FUNCTION_BLOCK }  // inline FCL tokens
@@ -9,7 +9,7 @@
 //!
 //! For `FUNCTION_BLOCK drive_ctl` it defines `DriveCtl` (with `const fn new`, `step` and
 //! `Default`), `DriveCtlInputs` and `DriveCtlOutputs` (one `pub` field per variable, of the
-//! chosen `fixed` type, default `I16F16`). The default `resolution` is 64 samples (see
+//! chosen `fixed` type, default `I16F16`). The default `resolution` is 32 samples (see
 //! `fuzzyc::back::DEFAULT_RESOLUTION`). Inline FCL must be valid Rust tokens: `//` and `/* */`
 //! comments vanish, `(* *)` comments must hold valid tokens, and the line-based fuzzylite dialect
 //! is not available.

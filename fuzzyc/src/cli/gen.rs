@@ -1,7 +1,9 @@
 //! `fuzzyc gen`: write the fixed-point `no_std` Rust that `fuzzy!` expands to, for users who
 //! vendor generated sources; `--report` adds the measured error bound and the table sizes.
 
-use super::{FAILURE, FormatArg, SUCCESS, error_line, exit, load, report, stdout, write_atomic};
+use super::{
+    FAILURE, FormatArg, JsonTo, SUCCESS, error_line, exit, load, report, stdout, write_atomic,
+};
 use fuzzyc::back::{GenOptions, accuracy, fixed::FixedType, rust};
 use fuzzyc::front::{self, FrontOptions};
 use std::fmt::Write as _;
@@ -17,7 +19,7 @@ pub struct Args {
     #[arg(short = 'o', long = "output")]
     pub output: Option<PathBuf>,
     /// Samples of the output universe for integral defuzzifiers (default: the file's OPTION
-    /// RESOLUTION, else 64).
+    /// RESOLUTION, else 32).
     #[arg(long)]
     pub resolution: Option<u32>,
     /// The `fixed` type of inputs and outputs.
@@ -48,34 +50,29 @@ pub fn run(args: &Args) -> ExitCode {
         ..GenOptions::default()
     };
     let decoded = match load(&args.file) {
-        Ok(d) => d.decoded,
+        Ok(d) => d,
         Err(message) => {
             error_line(&message);
             return exit(FAILURE);
         }
     };
-    let source = decoded.source;
-    if let Some(error) = decoded.error {
-        report(&source, &[error], FormatArg::Text, super::JsonTo::Stdout);
+    let source = decoded.decoded.source;
+    if let Some(error) = decoded.decoded.error {
+        report(&source, &[error], FormatArg::Text, JsonTo::Stderr);
         return exit(FAILURE);
     }
     let checked = match front::compile(&source, &FrontOptions::default()) {
         Ok(c) => c,
         Err(diags) => {
-            report(&source, &diags, FormatArg::Text, super::JsonTo::Stdout);
+            report(&source, &diags, FormatArg::Text, JsonTo::Stderr);
             return exit(FAILURE);
         }
     };
-    report(
-        &source,
-        &checked.warnings,
-        FormatArg::Text,
-        super::JsonTo::Stdout,
-    );
+    report(&source, &checked.warnings, FormatArg::Text, JsonTo::Stderr);
     let generated = match rust::generate(&checked.module, &options) {
         Ok(g) => g,
         Err(diags) => {
-            report(&source, &diags, FormatArg::Text, super::JsonTo::Stdout);
+            report(&source, &diags, FormatArg::Text, JsonTo::Stderr);
             return exit(FAILURE);
         }
     };
@@ -134,9 +131,9 @@ pub fn run(args: &Args) -> ExitCode {
                 let name = &block.variables[t.output_vars[k]].name;
                 let _ = writeln!(
                     text,
-                    "  output {name}: {} samples x {} slots, {} singletons",
+                    "  output {name}: {} samples, {} sampled term values, {} singletons",
                     out.samples,
-                    out.width,
+                    out.mu.len(),
                     out.cogs_term.len()
                 );
             }
@@ -155,7 +152,7 @@ pub fn run(args: &Args) -> ExitCode {
                     }
                 }
                 Err(diags) => {
-                    report(&source, &diags, FormatArg::Text, super::JsonTo::Stdout);
+                    report(&source, &diags, FormatArg::Text, JsonTo::Stderr);
                     return exit(FAILURE);
                 }
             }
