@@ -4,6 +4,8 @@
 //! the input leaves stdout empty.
 
 use super::{DialectArg, FAILURE, FormatArg, JsonTo, SUCCESS, error_line, exit, load, report};
+use fuzzyc::back::GenOptions;
+use fuzzyc::back::fixed::{FixedEngine, FixedType};
 use fuzzyc::diag::{Diagnostic, SourceFile};
 use fuzzyc::front::{self, FrontOptions};
 use fuzzyc::interp::{Engine, EngineOptions};
@@ -62,6 +64,22 @@ pub struct Args {
     /// How to print diagnostics: text on stderr, or JSON Lines on stdout.
     #[arg(long, value_enum, default_value_t = FormatArg::Text)]
     pub format: FormatArg,
+    /// `f64`: the interpreter; `fixed`: the fixed-point computation of the generated firmware
+    /// (bit-exact with `fuzzy!`/`fuzzyc gen`, the `iec` profile only).
+    #[arg(long, value_enum, default_value_t = BackendArg::F64)]
+    pub backend: BackendArg,
+    /// The fixed-point type of `--backend fixed` (as `fuzzyc gen --fixed`).
+    #[arg(long, value_name = "TYPE", default_value = "I16F16")]
+    pub fixed: String,
+}
+
+/// `--backend` values.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum BackendArg {
+    /// The f64 interpreter.
+    F64,
+    /// The firmware's fixed-point arithmetic, emulated on the host.
+    Fixed,
 }
 
 /// Most rows `--grid` will make.
@@ -143,17 +161,75 @@ fn run_inner(args: &Args) -> Result<String, Failure> {
         resolution: args.resolution,
     };
     let spans: Option<&SpanTable> = module.spans.get(index);
-    let mut engine = Engine::new(block, &engine_options).map_err(|errs| {
-        let d: Vec<Diagnostic> = errs.iter().map(|e| e.to_diagnostic(spans)).collect();
-        diagnostics(&source, &d, args.format)
-    })?;
+    let mut engine: Box<dyn RowEvaluator> = match args.backend {
+        BackendArg::F64 => Box::new(Engine::new(block, &engine_options).map_err(|errs| {
+            let d: Vec<Diagnostic> = errs.iter().map(|e| e.to_diagnostic(spans)).collect();
+            diagnostics(&source, &d, args.format)
+        })?),
+        BackendArg::Fixed => {
+            if args.trace {
+                return Err(
+                    "`--trace` needs `--backend f64` (the fixed-point engine keeps no \
+                            per-rule degrees)"
+                        .to_string()
+                        .into(),
+                );
+            }
+            if args.semantics.is_some_and(|s| s != SemanticsArg::Iec) {
+                return Err("`--backend fixed` computes the `iec` profile only"
+                    .to_string()
+                    .into());
+            }
+            let fixed = FixedType::parse(&args.fixed).map_err(|e| format!("--fixed: {e}"))?;
+            let options = GenOptions {
+                resolution: args.resolution,
+                fixed,
+                block: Some(block.name.clone()),
+                ..GenOptions::default()
+            };
+            let engine = FixedEngine::new(block, &options)
+                .map_err(|d| diagnostics(&source, &d, args.format))?;
+            Box::new(FixedRows::new(block, engine))
+        }
+    };
     let (header, rows) = match (&args.input, args.grid) {
-        (Some(path), _) => read_rows(path, &engine)?,
+        (Some(path), _) => read_rows(path, engine.input_names())?,
         (None, Some(n)) => grid_rows(block, n)?,
         (None, None) => unreachable!("checked above"),
     };
-    // A later `--backend fixed` swaps in another `RowEvaluator` here.
-    Ok(evaluate(&mut engine, &header, &rows, args.trace))
+    Ok(evaluate(engine.as_mut(), &header, &rows, args.trace))
+}
+
+/// The fixed-point host engine with the variable names `fuzzyc eval` prints.
+struct FixedRows {
+    engine: FixedEngine,
+    inputs: Vec<String>,
+    outputs: Vec<String>,
+}
+
+impl FixedRows {
+    fn new(block: &FunctionBlock, engine: FixedEngine) -> Self {
+        Self {
+            engine,
+            inputs: block.inputs().map(|(_, v)| v.name.clone()).collect(),
+            outputs: block.outputs().map(|(_, v)| v.name.clone()).collect(),
+        }
+    }
+}
+
+impl RowEvaluator for FixedRows {
+    fn input_names(&self) -> &[String] {
+        &self.inputs
+    }
+    fn output_names(&self) -> &[String] {
+        &self.outputs
+    }
+    fn rule_names(&self) -> &[String] {
+        &[]
+    }
+    fn evaluate_row(&mut self, inputs: &[f64], outputs: &mut [f64], _: Option<&mut [f64]>) {
+        self.engine.evaluate(inputs, outputs);
+    }
 }
 
 fn pick_block<'m>(
@@ -192,7 +268,7 @@ struct Rows {
     n: usize,
 }
 
-fn read_rows(path: &PathBuf, engine: &Engine) -> Result<(Vec<String>, Rows), String> {
+fn read_rows(path: &PathBuf, inputs: &[String]) -> Result<(Vec<String>, Rows), String> {
     let (name, bytes) = if path.as_os_str() == "-" {
         let mut b = Vec::new();
         std::io::stdin()
@@ -204,7 +280,7 @@ fn read_rows(path: &PathBuf, engine: &Engine) -> Result<(Vec<String>, Rows), Str
         let b = std::fs::read(path).map_err(|e| format!("cannot read `{name}`: {e}"))?;
         (name, b)
     };
-    parse_rows(&name, &bytes, engine.input_names())
+    parse_rows(&name, &bytes, inputs)
 }
 
 /// Parses CSV `bytes` against the engine's inputs (public for the unit tests below).
