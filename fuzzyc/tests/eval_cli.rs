@@ -208,3 +208,56 @@ fn engine_build_errors_are_diagnostics() {
         "",
     ));
 }
+
+/// `--backend fixed` runs the firmware's arithmetic: the same columns, values within the
+/// fixed-point error of the interpreter's, and outputs on the I16F16 grid.
+#[test]
+fn fixed_backend_tracks_the_interpreter() {
+    let path = write("fixed.fcl", TINY);
+    let p = path.to_str().unwrap();
+    let input = "a,b\n0,0\n2.5,7\n10,10\n6,1\n";
+    let f64_out = ok(&run(&[p, "--input", "-"], input));
+    let fixed_out = ok(&run(&[p, "--input", "-", "--backend", "fixed"], input));
+    let f64_lines: Vec<&str> = f64_out.lines().collect();
+    let fixed_lines: Vec<&str> = fixed_out.lines().collect();
+    assert_eq!(f64_lines.len(), 5);
+    assert_eq!(f64_lines[0], fixed_lines[0], "same header");
+    for (a, b) in f64_lines[1..].iter().zip(&fixed_lines[1..]) {
+        let ya: f64 = a.rsplit(',').next().unwrap().parse().unwrap();
+        let yb: f64 = b.rsplit(',').next().unwrap().parse().unwrap();
+        assert!((ya - yb).abs() <= 0.1, "f64 {a} vs fixed {b}");
+        assert_eq!((yb * 65536.0).fract(), 0.0, "{yb} is not an I16F16 value");
+    }
+}
+
+#[test]
+fn fixed_backend_refuses_what_it_cannot_do() {
+    let path = write("fixed_refuse.fcl", TINY);
+    let p = path.to_str().unwrap();
+    fails(
+        &run(&[p, "--grid", "2", "--backend", "fixed", "--trace"], ""),
+        "--trace",
+    );
+    fails(
+        &run(
+            &[
+                p,
+                "--grid",
+                "2",
+                "--backend",
+                "fixed",
+                "--semantics",
+                "fuzzylite",
+            ],
+            "",
+        ),
+        "iec",
+    );
+    fails(
+        &run(
+            &[p, "--grid", "2", "--backend", "fixed", "--fixed", "F32"],
+            "",
+        ),
+        "--fixed",
+    );
+}
