@@ -11,6 +11,7 @@
 
 pub mod back;
 pub mod diag;
+pub mod drive;
 pub mod fmt;
 pub mod front;
 pub mod interp;

@@ -26,6 +26,10 @@ enum Command {
     Eval(cli::eval::Args),
     /// Simulate the pneumatic drive: scenario files → CSV traces, JSON metrics, SVG plots.
     Sim(cli::sim::Args),
+    /// Run a scenario over the Cartesian product of parameter variations; CSV of metrics.
+    Sweep(cli::sweep::Args),
+    /// Design figures (SVG): membership functions, control surface, phase plane of a run.
+    Plot(cli::plot::Args),
 }
 
 fn main() -> ExitCode {
@@ -37,6 +41,8 @@ fn main() -> ExitCode {
         Command::Gen(args) => cli::r#gen::run(args),
         Command::Eval(args) => cli::eval::run(args),
         // The one place where controller kinds are registered (fuzzy/hybrid go here).
-        Command::Sim(args) => cli::sim::run(args, &fuzzyc::sim::ControllerRegistry::default()),
+        Command::Sim(args) => cli::sim::run(args, &fuzzyc::drive::registry()),
+        Command::Sweep(args) => cli::sweep::run(args, &fuzzyc::drive::registry()),
+        Command::Plot(args) => cli::plot::run(args),
     }
 }

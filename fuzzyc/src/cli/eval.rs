@@ -111,7 +111,7 @@ fn run_inner(args: &Args) -> Result<String, Failure> {
                 .into(),
         );
     }
-    let decoded = load(&args.file)?;
+    let decoded = load(&args.file)?.decoded;
     let source = decoded.source;
     if let Some(e) = decoded.error {
         return Err(diagnostics(&source, &[e], args.format));

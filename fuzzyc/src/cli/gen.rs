@@ -48,7 +48,7 @@ pub fn run(args: &Args) -> ExitCode {
         ..GenOptions::default()
     };
     let decoded = match load(&args.file) {
-        Ok(d) => d,
+        Ok(d) => d.decoded,
         Err(message) => {
             error_line(&message);
             return exit(FAILURE);

@@ -9,8 +9,10 @@
 pub mod check;
 pub mod eval;
 pub mod fmt;
-pub mod sim;
 pub mod r#gen;
+pub mod plot;
+pub mod sim;
+pub mod sweep;
 
 use fuzzyc::diag::{self, Decoded, Diagnostic, RenderOptions, SourceFile};
 use fuzzyc::ir::Dialect;

@@ -1,0 +1,394 @@
+//! `fuzzyc plot FILE.fcl --terms | --surface [--svg OUT]` and
+//! `fuzzyc plot SCENARIO.toml --phase [--svg OUT]`: design figures as SVG.
+//!
+//! `--terms`: the membership functions of every variable. `--surface`: the control surface of
+//! a 2-input block (first output) as a heat map, with the rule grid (the peaks of the terms).
+//! `--phase`: a simulated `fuzzy`/`hybrid` run in the regulator's phase plane (normalised
+//! error vs error rate, as the controller computes them), over the same rule grid.
+
+use super::{FAILURE, SUCCESS, error_line, exit, stdout, write_atomic};
+use fuzzyc::diag::SourceFile;
+use fuzzyc::drive::{self, DriveParams};
+use fuzzyc::interp::{Engine, EngineOptions, membership};
+use fuzzyc::ir::{FunctionBlock, Semantics, VarKind};
+use fuzzyc::sim::{self, RunOptions, Scenario, parse_table};
+use plotters::prelude::*;
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+/// Arguments of `fuzzyc plot`.
+#[derive(Debug, clap::Args)]
+#[command(group(clap::ArgGroup::new("what").required(true).args(["terms", "surface", "phase"])))]
+pub struct Args {
+    /// An FCL file (`--terms`, `--surface`) or a scenario file (`--phase`).
+    #[arg(value_name = "FILE")]
+    pub file: PathBuf,
+    /// Membership functions of every variable.
+    #[arg(long)]
+    pub terms: bool,
+    /// Control surface of a 2-input block, with the rule grid.
+    #[arg(long)]
+    pub surface: bool,
+    /// Phase plane of a simulated `fuzzy`/`hybrid` run (the file is a scenario).
+    #[arg(long)]
+    pub phase: bool,
+    /// Write the SVG here instead of stdout.
+    #[arg(long, value_name = "FILE")]
+    pub svg: Option<PathBuf>,
+}
+
+const COLORS: [RGBColor; 9] = [
+    RGBColor(31, 119, 180),
+    RGBColor(214, 39, 40),
+    RGBColor(44, 160, 44),
+    RGBColor(148, 103, 189),
+    RGBColor(255, 127, 14),
+    RGBColor(140, 86, 75),
+    RGBColor(227, 119, 194),
+    RGBColor(23, 190, 207),
+    RGBColor(127, 127, 127),
+];
+
+/// Runs `fuzzyc plot`.
+pub fn run(args: &Args) -> ExitCode {
+    let result = if args.phase {
+        phase(args)
+    } else {
+        load_fcl(args).and_then(|(block, engine)| {
+            if args.terms {
+                terms(&block)
+            } else {
+                surface(&block, engine)
+            }
+        })
+    };
+    let svg = match result {
+        Ok(svg) => svg,
+        Err(message) => {
+            error_line(&message);
+            return exit(FAILURE);
+        }
+    };
+    match &args.svg {
+        Some(path) => {
+            if let Err(e) = write_atomic(path, svg.as_bytes()) {
+                error_line(&format!("cannot write `{}`: {e}", path.display()));
+                return exit(FAILURE);
+            }
+        }
+        None => {
+            if !stdout(&svg) {
+                return exit(FAILURE);
+            }
+        }
+    }
+    exit(SUCCESS)
+}
+
+fn load_fcl(args: &Args) -> Result<(FunctionBlock, Engine), String> {
+    let dir = args.file.parent().unwrap_or(std::path::Path::new("."));
+    let name = args.file.file_name().map(PathBuf::from).unwrap_or_default();
+    let (source, block): (SourceFile, FunctionBlock) =
+        drive::load_block(Some(&name.to_string_lossy()), dir).map_err(|e| e.to_string())?;
+    let engine = Engine::new(&block, &EngineOptions::default()).map_err(|errs| {
+        format!(
+            "{}: {}",
+            source.name,
+            errs.iter()
+                .map(|e| e.to_string())
+                .collect::<Vec<_>>()
+                .join("; ")
+        )
+    })?;
+    Ok((block, engine))
+}
+
+fn err<E: std::fmt::Display>(e: E) -> String {
+    format!("cannot draw the figure: {e}")
+}
+
+/// The universe of a variable: its RANGE, else the span of its terms' samples.
+fn universe(block: &FunctionBlock, var: usize) -> (f64, f64) {
+    let v = &block
+        .variables
+        .iter()
+        .nth(var)
+        .expect("index from the block")
+        .1;
+    match v.range {
+        Some(r) if r.max > r.min => (r.min, r.max),
+        _ => (-1.0, 1.0),
+    }
+}
+
+fn mu_curves(block: &FunctionBlock, var: usize) -> Vec<(String, Vec<(f64, f64)>)> {
+    let (lo, hi) = universe(block, var);
+    let values = vec![0.0; block.variables.iter().count()];
+    let v = block
+        .variables
+        .iter()
+        .nth(var)
+        .expect("index from the block")
+        .1;
+    v.terms
+        .iter()
+        .map(|&h| {
+            let t = &block.terms[h];
+            let pts = (0..=400)
+                .map(|i| {
+                    let x = lo + (hi - lo) * f64::from(i) / 400.0;
+                    let m = membership(&t.shape, x, &values, var, Semantics::Iec) * t.height;
+                    (x, if m.is_finite() { m } else { 0.0 })
+                })
+                .collect();
+            (t.name.clone(), pts)
+        })
+        .collect()
+}
+
+/// The x of each term's peak (first maximum of the sampled curve): the rule grid.
+fn peaks(block: &FunctionBlock, var: usize) -> Vec<f64> {
+    mu_curves(block, var)
+        .iter()
+        .map(|(_, pts)| {
+            pts.iter()
+                .fold(
+                    (f64::NAN, -1.0),
+                    |(bx, bm), &(x, m)| {
+                        if m > bm { (x, m) } else { (bx, bm) }
+                    },
+                )
+                .0
+        })
+        .collect()
+}
+
+fn terms(block: &FunctionBlock) -> Result<String, String> {
+    let n = block.variables.iter().count();
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, (900, 260 * n as u32)).into_drawing_area();
+        root.fill(&WHITE).map_err(err)?;
+        let areas = root.split_evenly((n, 1));
+        for (var, area) in areas.iter().enumerate() {
+            let v = block.variables.iter().nth(var).expect("index").1;
+            let (lo, hi) = universe(block, var);
+            let kind = if v.kind == VarKind::Input {
+                "input"
+            } else {
+                "output"
+            };
+            let mut chart = ChartBuilder::on(area)
+                .caption(format!("{} ({kind})", v.name), ("sans-serif", 18))
+                .margin(10)
+                .x_label_area_size(30)
+                .y_label_area_size(40)
+                .build_cartesian_2d(lo..hi, 0.0..1.05)
+                .map_err(err)?;
+            chart.configure_mesh().y_desc("μ").draw().map_err(err)?;
+            for (k, (name, pts)) in mu_curves(block, var).into_iter().enumerate() {
+                let c = COLORS[k % COLORS.len()];
+                chart
+                    .draw_series(LineSeries::new(pts, c.stroke_width(2)))
+                    .map_err(err)?
+                    .label(name)
+                    .legend(move |(x, y)| PathElement::new([(x, y), (x + 16, y)], c));
+            }
+            chart
+                .configure_series_labels()
+                .background_style(WHITE.mix(0.8))
+                .border_style(BLACK)
+                .draw()
+                .map_err(err)?;
+        }
+        root.present().map_err(err)?;
+    }
+    Ok(svg)
+}
+
+/// Blue (−1) → white (0) → red (+1).
+fn heat(u: f64, lo: f64, hi: f64) -> RGBColor {
+    let mid = 0.5 * (lo + hi);
+    let half = (0.5 * (hi - lo)).max(1e-300);
+    let s = ((u - mid) / half).clamp(-1.0, 1.0);
+    let f = |a: f64| (255.0 * (1.0 - a)).round() as u8;
+    if s >= 0.0 {
+        RGBColor(255, f(s), f(s))
+    } else {
+        RGBColor(f(-s), f(-s), 255)
+    }
+}
+
+fn grid_lines(block: &FunctionBlock) -> (Vec<f64>, Vec<f64>) {
+    (peaks(block, 0), peaks(block, 1))
+}
+
+fn check_two_inputs(block: &FunctionBlock) -> Result<(), String> {
+    let n_in = block.inputs().count();
+    if n_in != 2 || block.outputs().count() == 0 {
+        return Err(format!(
+            "block `{}`: --surface needs 2 inputs and an output, found {n_in} inputs",
+            block.name
+        ));
+    }
+    Ok(())
+}
+
+fn surface(block: &FunctionBlock, mut engine: Engine) -> Result<String, String> {
+    check_two_inputs(block)?;
+    let (x0, x1) = universe(block, 0);
+    let (y0, y1) = universe(block, 1);
+    let out_var = block.inputs().count();
+    let (u0, u1) = universe(block, out_var);
+    let names: Vec<String> = block
+        .variables
+        .iter()
+        .map(|(_, v)| v.name.clone())
+        .collect();
+    const N: usize = 80;
+    let mut out = vec![0.0; engine.output_names().len()];
+    let mut cells = Vec::with_capacity(N * N);
+    for i in 0..N {
+        for j in 0..N {
+            let x = x0 + (x1 - x0) * (i as f64 + 0.5) / N as f64;
+            let y = y0 + (y1 - y0) * (j as f64 + 0.5) / N as f64;
+            engine.evaluate(&[x, y], &mut out);
+            cells.push((i, j, out[0]));
+        }
+    }
+    let (gx, gy) = grid_lines(block);
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, (760, 700)).into_drawing_area();
+        root.fill(&WHITE).map_err(err)?;
+        let mut chart = ChartBuilder::on(&root)
+            .caption(
+                format!(
+                    "{}: {} over ({}, {})",
+                    block.name, names[out_var], names[0], names[1]
+                ),
+                ("sans-serif", 18),
+            )
+            .margin(15)
+            .x_label_area_size(40)
+            .y_label_area_size(50)
+            .build_cartesian_2d(x0..x1, y0..y1)
+            .map_err(err)?;
+        chart
+            .configure_mesh()
+            .disable_mesh()
+            .x_desc(names[0].as_str())
+            .y_desc(names[1].as_str())
+            .draw()
+            .map_err(err)?;
+        let (dx, dy) = ((x1 - x0) / N as f64, (y1 - y0) / N as f64);
+        chart
+            .draw_series(cells.iter().map(|&(i, j, u)| {
+                let (x, y) = (x0 + dx * i as f64, y0 + dy * j as f64);
+                Rectangle::new([(x, y), (x + dx, y + dy)], heat(u, u0, u1).filled())
+            }))
+            .map_err(err)?;
+        draw_grid(&mut chart, &gx, &gy, (x0, x1), (y0, y1))?;
+        root.present().map_err(err)?;
+    }
+    Ok(svg)
+}
+
+type Chart<'a, 'b> = ChartContext<
+    'a,
+    SVGBackend<'b>,
+    Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
+>;
+
+fn draw_grid(
+    chart: &mut Chart<'_, '_>,
+    gx: &[f64],
+    gy: &[f64],
+    (x0, x1): (f64, f64),
+    (y0, y1): (f64, f64),
+) -> Result<(), String> {
+    let style = BLACK.mix(0.35).stroke_width(1);
+    for &x in gx.iter().filter(|x| x.is_finite()) {
+        chart
+            .draw_series(std::iter::once(PathElement::new([(x, y0), (x, y1)], style)))
+            .map_err(err)?;
+    }
+    for &y in gy.iter().filter(|y| y.is_finite()) {
+        chart
+            .draw_series(std::iter::once(PathElement::new([(x0, y), (x1, y)], style)))
+            .map_err(err)?;
+    }
+    Ok(())
+}
+
+fn phase(args: &Args) -> Result<String, String> {
+    let name = args.file.display();
+    let scenario = Scenario::load(&args.file).map_err(|e| format!("{name}: {e}"))?;
+    let kind = scenario.controller.kind.as_str();
+    if kind != "fuzzy" && kind != "hybrid" {
+        return Err(format!(
+            "{name}: --phase needs a `fuzzy` or `hybrid` controller, found `{kind}`"
+        ));
+    }
+    let params: DriveParams =
+        parse_table(&scenario.controller.params, "controller").map_err(|e| e.to_string())?;
+    let (_, block) = drive::load_block(params.file.as_deref(), &scenario.base_dir)
+        .map_err(|e| format!("{name}: {e}"))?;
+    check_two_inputs(&block)?;
+    let mut controller = drive::registry()
+        .build(&scenario)
+        .map_err(|e| format!("{name}: {e}"))?;
+    let trace = sim::run(&scenario, &mut controller, RunOptions::default())
+        .map_err(|e| format!("{name}: {e}"))?;
+    // The regulator's inputs as the controller computes them (clamped into the universe).
+    let w = params.rate_window as usize;
+    let ts = scenario.plant.ts;
+    let en: Vec<f64> = trace
+        .samples
+        .iter()
+        .map(|s| (s.x_ref - s.x_meas) / params.e_scale)
+        .collect();
+    let (x0, x1) = universe(&block, 0);
+    let (y0, y1) = universe(&block, 1);
+    let pts: Vec<(f64, f64)> = (0..en.len())
+        .map(|k| {
+            let old = en[k.saturating_sub(w)];
+            let den = (en[k] - old) * params.e_scale / (w as f64 * ts * params.de_scale);
+            (en[k].clamp(x0, x1), den.clamp(y0, y1))
+        })
+        .collect();
+    let (gx, gy) = grid_lines(&block);
+    let names: Vec<String> = block
+        .variables
+        .iter()
+        .map(|(_, v)| v.name.clone())
+        .collect();
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, (760, 700)).into_drawing_area();
+        root.fill(&WHITE).map_err(err)?;
+        let mut chart = ChartBuilder::on(&root)
+            .caption(
+                format!("{}: phase plane of the regulator ({kind})", scenario.label),
+                ("sans-serif", 18),
+            )
+            .margin(15)
+            .x_label_area_size(40)
+            .y_label_area_size(50)
+            .build_cartesian_2d(x0..x1, y0..y1)
+            .map_err(err)?;
+        chart
+            .configure_mesh()
+            .disable_mesh()
+            .x_desc(format!("{} (1 = {} m)", names[0], params.e_scale))
+            .y_desc(format!("{} (1 = {} m/s)", names[1], params.de_scale))
+            .draw()
+            .map_err(err)?;
+        draw_grid(&mut chart, &gx, &gy, (x0, x1), (y0, y1))?;
+        chart
+            .draw_series(LineSeries::new(pts, COLORS[0].stroke_width(1)))
+            .map_err(err)?;
+        root.present().map_err(err)?;
+    }
+    Ok(svg)
+}

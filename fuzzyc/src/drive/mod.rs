@@ -1,0 +1,358 @@
+//! The drive controllers: the `fuzzy` and `hybrid` kinds of `[controller]`.
+//!
+//! ```text
+//! e = x_ref − x̄ ─► error = e/e_scale ─┬────────────────► FCL block ─► u_scale·valve ─► u_f
+//!                  derror = Δerror over rate_window     (error, derror)
+//! hybrid: |e| > threshold → PID(e), else u_f (+ a decaying transfer offset; the PID tracks)
+//! u = dz(u) = u + dz_comp·clamp(u/dz_eps, ±1), clamped to [−1, 1]
+//! ```
+//!
+//! Both backends run this one law: `backend = "f64"` with the f64 interpreter and f64 copies of
+//! the runtime's PID and switch, `backend = "fixed"` with [`crate::back::FixedEngine`] and
+//! [`fuzzy_runtime::Pid`]/[`fuzzy_runtime::HybridSwitch`] in `I16F16`, i.e. the firmware's own
+//! arithmetic. Every key has a tuned default, so `kind = "hybrid"` alone is the best controller.
+
+mod fixed;
+mod float;
+
+use crate::back::{FixedEngine, GenOptions};
+use crate::diag::{RenderOptions, SourceFile, render_text};
+use crate::front::{self, FrontOptions};
+use crate::interp::{Engine, EngineOptions};
+use crate::ir::FunctionBlock;
+use crate::sim::{Controller, ControllerConfig, ControllerRegistry, ScenarioError, parse_table};
+use serde::Deserialize;
+use std::path::Path;
+
+/// The default regulator, `rules/drive.fcl`, built in so `kind = "hybrid"` needs no file.
+pub const DRIVE_FCL: &str = include_str!("../../../rules/drive.fcl");
+
+/// Registers the `fuzzy` and `hybrid` kinds.
+pub fn register(registry: &mut ControllerRegistry) {
+    registry.register("fuzzy", |cfg| build(cfg, Mode::Fuzzy));
+    registry.register("hybrid", |cfg| build(cfg, Mode::Hybrid));
+}
+
+/// A registry with every controller kind: `open_loop`, `pid`, `fuzzy`, `hybrid`.
+pub fn registry() -> ControllerRegistry {
+    let mut r = ControllerRegistry::default();
+    register(&mut r);
+    r
+}
+
+/// Which arithmetic runs the controller.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize)]
+pub enum Backend {
+    /// The f64 interpreter.
+    #[default]
+    #[serde(rename = "f64")]
+    F64,
+    /// The firmware's fixed-point computation (`I16F16`), bit-exact with generated code.
+    #[serde(rename = "fixed")]
+    Fixed,
+}
+
+/// Fuzzy alone, or PID far from the set point and fuzzy near it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Mode {
+    /// `kind = "fuzzy"`.
+    Fuzzy,
+    /// `kind = "hybrid"`.
+    Hybrid,
+}
+
+/// The keys of `[controller] kind = "fuzzy" | "hybrid"`, with their tuned defaults.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct DriveParams {
+    /// FCL file of the regulator (relative to the scenario file); `None`: the built-in
+    /// `rules/drive.fcl`. Its first input is the error, the second the rate, its first output
+    /// the valve command, all normalised.
+    pub file: Option<String>,
+    /// Arithmetic.
+    pub backend: Backend,
+    /// Error magnitude above which the hybrid uses the PID, m.
+    pub threshold: f64,
+    /// Error at full scale of the `error` input, m.
+    pub e_scale: f64,
+    /// Rate at full scale of the `derror` input, m/s.
+    pub de_scale: f64,
+    /// Command per unit of the block's output.
+    pub u_scale: f64,
+    /// The rate is the error difference over this many periods (a noise filter).
+    pub rate_window: u32,
+    /// PID proportional gain, 1/m.
+    #[serde(rename = "Kp")]
+    pub kp: f64,
+    /// PID integral gain, 1/(m s).
+    #[serde(rename = "Ki")]
+    pub ki: f64,
+    /// PID derivative gain (on the error difference per period), s/m.
+    #[serde(rename = "Kd")]
+    pub kd: f64,
+    /// Fraction of the transfer offset removed per period after a switch to fuzzy.
+    pub decay: f64,
+    /// Amplitude of the dead-zone inverse added to the command.
+    pub dz_comp: f64,
+    /// Command over which the dead-zone inverse ramps to its full amplitude.
+    pub dz_eps: f64,
+    /// Scale the regulator's output by the pneumatic stiffness at mid stroke over that at the
+    /// measured position (from the plant's bore, stroke and dead volumes), so the loop gain
+    /// does not grow near the end stops where one chamber is small.
+    pub gain_schedule: bool,
+    /// Output samples of integral defuzzifiers for `backend = "fixed"` (`None`: the file's
+    /// `OPTION RESOLUTION`, else the code generator's default).
+    pub resolution: Option<u32>,
+}
+
+impl Default for DriveParams {
+    fn default() -> Self {
+        Self {
+            file: None,
+            backend: Backend::F64,
+            threshold: 0.010,
+            e_scale: 0.060,
+            de_scale: 0.5,
+            u_scale: 0.3,
+            rate_window: 8,
+            kp: 3.0,
+            ki: 0.0,
+            kd: 0.2,
+            decay: 0.1,
+            dz_comp: 0.039,
+            dz_eps: 0.005,
+            gain_schedule: true,
+            resolution: None,
+        }
+    }
+}
+
+/// Keys only the hybrid reads.
+const HYBRID_KEYS: [&str; 5] = ["threshold", "Kp", "Ki", "Kd", "decay"];
+
+impl DriveParams {
+    fn validate(&self, mode: Mode, table: &toml::Table) -> Result<(), ScenarioError> {
+        let s = "controller";
+        let pos = |key: &str, v: f64| {
+            if v.is_finite() && v > 0.0 {
+                Ok(())
+            } else {
+                Err(ScenarioError::invalid(
+                    s,
+                    key,
+                    v,
+                    "must be finite and > 0".into(),
+                ))
+            }
+        };
+        let nonneg = |key: &str, v: f64| {
+            if v.is_finite() && v >= 0.0 {
+                Ok(())
+            } else {
+                Err(ScenarioError::invalid(
+                    s,
+                    key,
+                    v,
+                    "must be finite and >= 0".into(),
+                ))
+            }
+        };
+        nonneg("threshold", self.threshold)?;
+        pos("e_scale", self.e_scale)?;
+        pos("de_scale", self.de_scale)?;
+        nonneg("u_scale", self.u_scale)?;
+        nonneg("Kp", self.kp)?;
+        nonneg("Ki", self.ki)?;
+        nonneg("Kd", self.kd)?;
+        nonneg("dz_comp", self.dz_comp)?;
+        pos("dz_eps", self.dz_eps)?;
+        if !(self.decay > 0.0 && self.decay <= 1.0) {
+            return Err(ScenarioError::invalid(
+                s,
+                "decay",
+                self.decay,
+                "must lie in (0, 1]".into(),
+            ));
+        }
+        if self.rate_window == 0 || self.rate_window > 1000 {
+            return Err(ScenarioError::invalid(
+                s,
+                "rate_window",
+                f64::from(self.rate_window),
+                "must lie in 1..=1000 periods".into(),
+            ));
+        }
+        if mode == Mode::Fuzzy
+            && let Some(k) = HYBRID_KEYS.iter().find(|k| table.contains_key(**k))
+        {
+            return Err(ScenarioError::section(
+                s,
+                &format!("`{k}` only applies to kind = \"hybrid\""),
+            ));
+        }
+        Ok(())
+    }
+}
+
+fn build(cfg: &ControllerConfig<'_>, mode: Mode) -> Result<Box<dyn Controller>, ScenarioError> {
+    let params: DriveParams = parse_table(cfg.table, "controller")?;
+    params.validate(mode, cfg.table)?;
+    let (source, block) = load_block(params.file.as_deref(), cfg.base_dir)?;
+    Ok(match params.backend {
+        Backend::F64 => Box::new(float::Law::new(&params, mode, cfg.plant, &source, &block)?),
+        Backend::Fixed => Box::new(fixed::Law::new(&params, mode, cfg.plant, &source, &block)?),
+    })
+}
+
+fn fcl_error(source: &SourceFile, d: &[crate::diag::Diagnostic]) -> ScenarioError {
+    ScenarioError::section(
+        "controller",
+        &format!(
+            "file `{}`:\n{}",
+            source.name,
+            render_text(source, d, &RenderOptions::default()).trim_end()
+        ),
+    )
+}
+
+/// Reads and checks a regulator (`None`: the built-in `rules/drive.fcl`, else `file` relative
+/// to `base_dir`); the first block must have two inputs and an output.
+pub fn load_block(
+    file: Option<&str>,
+    base_dir: &Path,
+) -> Result<(SourceFile, FunctionBlock), ScenarioError> {
+    let source = match file {
+        None => SourceFile::new("rules/drive.fcl (built in)", DRIVE_FCL),
+        Some(f) => {
+            let path = base_dir.join(f);
+            let bytes = std::fs::read(&path).map_err(|source| ScenarioError::Io {
+                path: path.clone(),
+                source,
+            })?;
+            front::decode(&bytes, path.display().to_string())
+                .map_err(|d| fcl_error(&SourceFile::new(path.display().to_string(), ""), &[d]))?
+        }
+    };
+    let checked =
+        front::compile(&source, &FrontOptions::default()).map_err(|d| fcl_error(&source, &d))?;
+    let Some(block) = checked.module.blocks.into_iter().next() else {
+        return Err(ScenarioError::section(
+            "controller",
+            &format!("file `{}` holds no FUNCTION_BLOCK", source.name),
+        ));
+    };
+    let n_in = block.inputs().count();
+    let n_out = block.outputs().count();
+    if n_in != 2 || n_out < 1 {
+        return Err(ScenarioError::section(
+            "controller",
+            &format!(
+                "file `{}`: block `{}` needs 2 inputs (error, rate) and an output, found {n_in} and {n_out}",
+                source.name, block.name
+            ),
+        ));
+    }
+    Ok((source, block))
+}
+
+/// Builds the f64 engine of a block (the `plot` and `backend = "f64"` path).
+pub(crate) fn f64_engine(
+    source: &SourceFile,
+    block: &FunctionBlock,
+) -> Result<Engine, ScenarioError> {
+    Engine::new(
+        block,
+        &EngineOptions {
+            semantics: crate::ir::Semantics::Iec,
+            resolution: None,
+        },
+    )
+    .map_err(|errs| {
+        let d: Vec<_> = errs.iter().map(|e| e.to_diagnostic(None)).collect();
+        fcl_error(source, &d)
+    })
+}
+
+pub(crate) fn fixed_engine(
+    source: &SourceFile,
+    block: &FunctionBlock,
+    resolution: Option<u32>,
+) -> Result<FixedEngine, ScenarioError> {
+    FixedEngine::new(
+        block,
+        &GenOptions {
+            resolution,
+            ..GenOptions::default()
+        },
+    )
+    .map_err(|d| fcl_error(source, &d))
+}
+
+/// Gain schedule on the chamber volumes: k(x) ∝ 1/V1 + 1/V2, gain = k(L/2)/k(x) ≤ 1.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Schedule {
+    on: bool,
+    a: f64,
+    l: f64,
+    v01: f64,
+    v02: f64,
+    k_mid: f64,
+}
+
+impl Schedule {
+    pub(crate) fn new(p: &DriveParams, plant: &crate::sim::PlantParams) -> Self {
+        let a = std::f64::consts::PI * plant.d * plant.d / 4.0;
+        let mut s = Self {
+            on: p.gain_schedule,
+            a,
+            l: plant.l,
+            v01: plant.v01,
+            v02: plant.v02,
+            k_mid: 0.0,
+        };
+        s.k_mid = s.stiffness(plant.l / 2.0);
+        s
+    }
+
+    fn stiffness(&self, x: f64) -> f64 {
+        let x = x.clamp(0.0, self.l);
+        1.0 / (self.v01 + self.a * x) + 1.0 / (self.v02 + self.a * (self.l - x))
+    }
+
+    pub(crate) fn gain(&self, x: f64) -> f64 {
+        if self.on {
+            (self.k_mid / self.stiffness(x)).min(1.0)
+        } else {
+            1.0
+        }
+    }
+}
+
+/// Ring buffer of the last `n` normalised errors, for the rate.
+#[derive(Debug, Clone)]
+struct History<T> {
+    buf: Vec<T>,
+    next: usize,
+    primed: bool,
+}
+
+impl<T: Copy + Default> History<T> {
+    fn new(n: u32) -> Self {
+        Self {
+            buf: vec![T::default(); n as usize],
+            next: 0,
+            primed: false,
+        }
+    }
+
+    /// Pushes `x` and returns the value `n` periods ago (`x` itself on the first call).
+    fn push(&mut self, x: T) -> T {
+        if !self.primed {
+            self.buf.fill(x);
+            self.primed = true;
+        }
+        let old = std::mem::replace(&mut self.buf[self.next], x);
+        self.next = (self.next + 1) % self.buf.len();
+        old
+    }
+}

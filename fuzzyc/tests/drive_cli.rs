@@ -1,0 +1,113 @@
+//! `fuzzyc sweep` and `fuzzyc plot` end to end.
+
+use std::path::Path;
+use std::process::Command;
+
+const SCENARIO: &str = r#"
+[initial]
+x = 0.1
+p1 = 4e5
+p2 = 4e5
+[controller]
+kind = "hybrid"
+[reference]
+x_ref = 0.2
+[run]
+duration = 0.02
+"#;
+
+fn fuzzyc(args: &[&str], dir: &Path) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_fuzzyc"))
+        .args(args)
+        .current_dir(dir)
+        .output()
+        .unwrap()
+}
+
+#[test]
+fn sweep_shards_concatenate_into_the_full_table() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("s.toml"), SCENARIO).unwrap();
+    let vary = [
+        "s.toml",
+        "--vary",
+        "m=1,4",
+        "--vary",
+        "reference.x_ref=0.15:0.25:3",
+        "--vary",
+        "controller.backend=f64,fixed",
+    ];
+    let full = fuzzyc(&[&["sweep"][..], &vary].concat(), dir.path());
+    assert!(
+        full.status.success(),
+        "{}",
+        String::from_utf8_lossy(&full.stderr)
+    );
+    let full = String::from_utf8(full.stdout).unwrap();
+    assert_eq!(full.lines().count(), 1 + 12);
+    assert!(full.starts_with("run,plant.m,reference.x_ref,controller.backend,step_m,"));
+    assert!(full.contains("\n5,1,0.25,fixed,0.15"), "{full}");
+    let mut joined = String::new();
+    for i in 1..=5 {
+        let shard = format!("{i}/5");
+        let mut args = [&["sweep"][..], &vary].concat();
+        args.extend(["--shard", &shard]);
+        let out = fuzzyc(&args, dir.path());
+        assert!(out.status.success());
+        joined.push_str(&String::from_utf8(out.stdout).unwrap());
+    }
+    assert_eq!(joined, full);
+}
+
+#[test]
+fn sweep_errors_name_the_problem() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("s.toml"), SCENARIO).unwrap();
+    let cases: [(&[&str], &str); 4] = [
+        (&["s.toml", "--shard", "0/2"], "--shard"),
+        (&["s.toml", "--vary", "m"], "KEY=VALUES"),
+        (&["s.toml", "--vary", "m=-1"], "run 0"),
+        (&["s.toml", "--vary", "controller.Kp=x"], "expected f64"),
+    ];
+    for (args, needle) in cases {
+        let out = fuzzyc(&[&["sweep"][..], args].concat(), dir.path());
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{args:?}: {err}");
+        assert!(err.contains(needle), "{args:?}: {err}");
+        assert!(out.stdout.is_empty());
+    }
+}
+
+#[test]
+fn plot_writes_terms_surface_and_phase_figures() {
+    let dir = tempfile::tempdir().unwrap();
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    let fcl = root.join("rules/drive_3x3.fcl");
+    std::fs::write(dir.path().join("s.toml"), SCENARIO).unwrap();
+    for (file, flag) in [
+        (fcl.to_str().unwrap(), "--terms"),
+        (fcl.to_str().unwrap(), "--surface"),
+        ("s.toml", "--phase"),
+    ] {
+        let out = fuzzyc(&["plot", file, flag], dir.path());
+        assert!(
+            out.status.success(),
+            "{flag}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let svg = String::from_utf8(out.stdout).unwrap();
+        assert!(
+            svg.starts_with("<svg") && svg.trim_end().ends_with("</svg>"),
+            "{flag}"
+        );
+    }
+    // A PID scenario has no regulator to draw.
+    std::fs::write(
+        dir.path().join("p.toml"),
+        SCENARIO.replace("kind = \"hybrid\"", "kind = \"pid\""),
+    )
+    .unwrap();
+    let out = fuzzyc(&["plot", "p.toml", "--phase"], dir.path());
+    assert_eq!(out.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("fuzzy"));
+}

@@ -1,0 +1,130 @@
+//! The `fuzzy` and `hybrid` controller kinds: key handling, bumpless switch, both backends.
+
+use fuzzyc::drive::{self, DRIVE_FCL};
+use fuzzyc::sim::{self, ControlInput, RunOptions, Scenario};
+use std::path::Path;
+
+fn scenario(controller: &str, extra: &str) -> Scenario {
+    let text = format!(
+        "[plant]\nnoise_sd = 0.5e-3\nn_avg = 8\n{extra}\n[initial]\nx = 0.1\np1 = 4e5\np2 = 4e5\n\
+         [controller]\n{controller}\n[reference]\nx_ref = 0.3\n[run]\nduration = 1.0\n"
+    );
+    Scenario::from_toml(&text, "t", Path::new(".")).unwrap()
+}
+
+fn build_err(controller: &str) -> String {
+    match drive::registry().build(&scenario(controller, "")) {
+        Ok(_) => panic!("`{controller}` was accepted"),
+        Err(e) => e.to_string(),
+    }
+}
+
+#[test]
+fn the_default_file_is_a_9x9_table() {
+    let source = fuzzyc::diag::SourceFile::new("drive.fcl", DRIVE_FCL);
+    let checked = fuzzyc::front::compile(&source, &Default::default()).unwrap();
+    assert!(checked.warnings.is_empty(), "{:?}", checked.warnings);
+    let block = &checked.module.blocks[0];
+    let rules: usize = block.rule_blocks.iter().map(|(_, b)| b.rules.len()).sum();
+    assert_eq!(rules, 81);
+}
+
+#[test]
+fn bad_keys_are_errors_naming_the_key() {
+    assert!(build_err("kind = \"hybrid\"\nthreshhold = 0.01").contains("threshhold"));
+    assert!(build_err("kind = \"hybrid\"\ne_scale = 0").contains("e_scale"));
+    assert!(build_err("kind = \"hybrid\"\ndecay = 1.5").contains("decay"));
+    assert!(build_err("kind = \"hybrid\"\nbackend = \"f32\"").contains("f32"));
+    assert!(build_err("kind = \"fuzzy\"\nKp = 3").contains("only applies"));
+    assert!(build_err("kind = \"hybrid\"\nfile = \"no/such.fcl\"").contains("no/such.fcl"));
+    // A fixed-point constant that does not fit I16F16.
+    assert!(
+        build_err("kind = \"hybrid\"\nbackend = \"fixed\"\nKd = 100").contains("I16F16"),
+        "Kd/Ts = 1e5 does not fit"
+    );
+}
+
+#[test]
+fn a_broken_fcl_file_is_reported_with_its_location() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(
+        dir.path().join("bad.fcl"),
+        "FUNCTION_BLOCK x\nVAR_INPUT a : REAL;\n",
+    )
+    .unwrap();
+    let mut s = scenario("kind = \"fuzzy\"\nfile = \"bad.fcl\"", "");
+    s.base_dir = dir.path().to_owned();
+    let e = drive::registry().build(&s).err().unwrap().to_string();
+    assert!(e.contains("bad.fcl") && e.contains("error"), "{e}");
+}
+
+/// The commands along a slow approach: the error falls from 30 mm to 0 over 3 s.
+fn approach(controller: &str) -> Vec<f64> {
+    let s = scenario(controller, "");
+    let mut c = drive::registry().build(&s).unwrap();
+    (0..3000)
+        .map(|k| {
+            let e = 0.030 - 1e-5 * k as f64;
+            c.step(&ControlInput {
+                t: k as f64 * 1e-3,
+                x_ref: 0.3,
+                x_meas: 0.3 - e,
+                ts: 1e-3,
+            })
+        })
+        .collect()
+}
+
+#[test]
+fn the_switch_is_bumpless() {
+    for backend in ["f64", "fixed"] {
+        let hybrid = approach(&format!("kind = \"hybrid\"\nbackend = \"{backend}\""));
+        // threshold = 0: the PID alone; and the regulator alone.
+        let pid = approach(&format!(
+            "kind = \"hybrid\"\nbackend = \"{backend}\"\nthreshold = 0.0"
+        ));
+        let fuzzy = approach(&format!("kind = \"fuzzy\"\nbackend = \"{backend}\""));
+        // The changeover is at |e| = threshold = 10 mm, k = 2000.
+        let k = 2000;
+        let naive = (pid[k] - fuzzy[k]).abs();
+        assert!(
+            naive > 0.01,
+            "{backend}: the test needs a real difference, {naive}"
+        );
+        let jump = (hybrid[k] - hybrid[k - 1]).abs();
+        assert!(
+            jump < 0.1 * naive,
+            "{backend}: jump {jump}, naive switch {naive}"
+        );
+        // Before the changeover the hybrid is the PID; long after it, the regulator.
+        assert!((hybrid[k - 5] - pid[k - 5]).abs() < 1e-9, "{backend}");
+        let late = 2600;
+        assert!(
+            (hybrid[late] - fuzzy[late]).abs() < 0.1 * naive,
+            "{backend}"
+        );
+    }
+}
+
+#[test]
+fn both_backends_reach_the_target_and_agree() {
+    let mut finals = Vec::new();
+    for backend in ["f64", "fixed"] {
+        let s = scenario(&format!("kind = \"hybrid\"\nbackend = \"{backend}\""), "");
+        let mut c = drive::registry().build(&s).unwrap();
+        let trace = sim::run(&s, &mut c, RunOptions::default()).unwrap();
+        let m = sim::metrics(&trace);
+        assert!(m.steady_state_error_m.abs() < 3e-3, "{backend}: {m:?}");
+        assert!(m.overshoot_m < 5e-3, "{backend}: {m:?}");
+        finals.push(trace.samples.last().unwrap().x);
+    }
+    assert!((finals[0] - finals[1]).abs() < 3e-3, "{finals:?}");
+}
+
+#[test]
+fn fuzzy_alone_moves_towards_the_target() {
+    let s = scenario("kind = \"fuzzy\"", "");
+    let mut c = drive::registry().build(&s).unwrap();
+    let trace = sim::run(&s, &mut c, RunOptions::default()).unwrap();
+    assert!(trace.samples.last().unwrap().x > 0.2);
+}
