@@ -71,7 +71,7 @@ pub fn parse_variation(text: &str) -> Result<Variation, String> {
             .trim()
             .parse()
             .ok()
-            .filter(|&n| n >= 1 && n <= 100_000)
+            .filter(|n| (1..=100_000).contains(n))
             .ok_or_else(|| format!("--vary `{text}`: the count must be 1..=100000"))?;
         (0..n)
             .map(|i| {
