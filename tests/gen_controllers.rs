@@ -15,6 +15,30 @@ mod bench_9x9 {
 mod bench_9x9_cogs {
     fuzzy::fuzzy!(file = "rules/bench_9x9_cogs.fcl");
 }
+mod drive {
+    fuzzy::fuzzy!(file = "rules/drive.fcl");
+}
+mod drive_3x3 {
+    fuzzy::fuzzy!(file = "rules/drive_3x3.fcl");
+}
+mod drive_5x5 {
+    fuzzy::fuzzy!(file = "rules/drive_5x5.fcl");
+}
+mod drive_7x7 {
+    fuzzy::fuzzy!(file = "rules/drive_7x7.fcl");
+}
+mod drive_coa {
+    fuzzy::fuzzy!(file = "rules/drive_coa.fcl");
+}
+mod drive_exp {
+    fuzzy::fuzzy!(file = "rules/drive_exp.fcl");
+}
+mod drive_gauss {
+    fuzzy::fuzzy!(file = "rules/drive_gauss.fcl");
+}
+mod drive_mm {
+    fuzzy::fuzzy!(file = "rules/drive_mm.fcl");
+}
 mod gen_9x9 {
     fuzzy::fuzzy!(file = "tests/fixtures/gen_9x9.fcl");
 }
@@ -29,7 +53,18 @@ mod gen_defuzz {
 }
 
 /// Every `rules/*.fcl` must be listed here (and above), so a new file cannot go untested.
-const COVERED: &[&str] = &["bench_9x9.fcl", "bench_9x9_cogs.fcl"];
+const COVERED: &[&str] = &[
+    "bench_9x9.fcl",
+    "bench_9x9_cogs.fcl",
+    "drive.fcl",
+    "drive_3x3.fcl",
+    "drive_5x5.fcl",
+    "drive_7x7.fcl",
+    "drive_coa.fcl",
+    "drive_exp.fcl",
+    "drive_gauss.fcl",
+    "drive_mm.fcl",
+];
 
 #[test]
 fn every_rules_file_is_covered() {
@@ -155,6 +190,70 @@ mod checks {
         "rules/bench_9x9_cogs.fcl",
         Bench9x9Cogs,
         Bench9x9CogsInputs,
+        [error, derror],
+        [valve]
+    );
+    controller_tests!(
+        drive,
+        "rules/drive.fcl",
+        Drive,
+        DriveInputs,
+        [error, derror],
+        [valve]
+    );
+    controller_tests!(
+        drive_3x3,
+        "rules/drive_3x3.fcl",
+        Drive3x3,
+        Drive3x3Inputs,
+        [error, derror],
+        [valve]
+    );
+    controller_tests!(
+        drive_5x5,
+        "rules/drive_5x5.fcl",
+        Drive5x5,
+        Drive5x5Inputs,
+        [error, derror],
+        [valve]
+    );
+    controller_tests!(
+        drive_7x7,
+        "rules/drive_7x7.fcl",
+        Drive7x7,
+        Drive7x7Inputs,
+        [error, derror],
+        [valve]
+    );
+    controller_tests!(
+        drive_coa,
+        "rules/drive_coa.fcl",
+        DriveCoa,
+        DriveCoaInputs,
+        [error, derror],
+        [valve]
+    );
+    controller_tests!(
+        drive_exp,
+        "rules/drive_exp.fcl",
+        DriveExp,
+        DriveExpInputs,
+        [error, derror],
+        [valve]
+    );
+    controller_tests!(
+        drive_gauss,
+        "rules/drive_gauss.fcl",
+        DriveGauss,
+        DriveGaussInputs,
+        [error, derror],
+        [valve]
+    );
+    controller_tests!(
+        drive_mm,
+        "rules/drive_mm.fcl",
+        DriveMm,
+        DriveMmInputs,
         [error, derror],
         [valve]
     );
