@@ -56,8 +56,8 @@ pub fn run(args: &Args) -> ExitCode {
             return exit(FAILURE);
         }
     };
-    let source = decoded.decoded.source;
-    if let Some(error) = decoded.decoded.error {
+    let source = decoded.source;
+    if let Some(error) = decoded.error {
         report(&source, &[error], FormatArg::Text, JsonTo::Stderr);
         return exit(FAILURE);
     }

@@ -229,8 +229,11 @@ pub fn load_block(
                 path: path.clone(),
                 source,
             })?;
-            front::decode(&bytes, path.display().to_string())
-                .map_err(|d| fcl_error(&SourceFile::new(path.display().to_string(), ""), &[d]))?
+            let decoded = crate::diag::decode(path.display().to_string(), &bytes);
+            if let Some(d) = decoded.error {
+                return Err(fcl_error(&decoded.source, &[d]));
+            }
+            decoded.source
         }
     };
     let checked =
