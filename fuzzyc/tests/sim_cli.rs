@@ -155,7 +155,7 @@ fn bad_input_exits_1_and_leaves_no_file() {
         ),
         (
             "kind.toml",
-            Some(&*SHORT.replace("[initial]", "[controller]\nkind = \"fuzzy\"\n[initial]")),
+            Some(&*SHORT.replace("[initial]", "[controller]\nkind = \"bang_bang\"\n[initial]")),
             "unknown controller kind",
         ),
     ];
