@@ -4,7 +4,9 @@
 //! integer-only and allocation-free, as it would be on the microcontroller; only `main`
 //! (a crude stand-in plant so the example runs on the host) uses `std` and floats.
 //!
-//! The drive issue replaces `rules/bench_9x9.fcl` by `rules/drive.fcl` and tunes the gains.
+//! The fuzzy regulator is `rules/drive.fcl`, the file the simulator's `kind = "hybrid"` runs;
+//! the scales below are its defaults (`e_scale` 0.06 m, `de_scale` 0.5 m/s at 1 ms, `u_scale`
+//! 0.3). The PID gains here are illustrative; the tuned ones are in `docs/drive.md`.
 //!
 //! `cargo run --example firmware`
 
@@ -12,9 +14,9 @@ use fuzzy_runtime::fixed::types::I16F16;
 use fuzzy_runtime::{HybridSwitch, Pid, PidGains};
 
 mod controller {
-    fuzzy::fuzzy!(file = "rules/bench_9x9.fcl", resolution = 64);
+    fuzzy::fuzzy!(file = "rules/drive.fcl");
 }
-use controller::{Bench9x9 as Fuzzy, Bench9x9Inputs as FuzzyInputs};
+use controller::{Drive as Fuzzy, DriveInputs as FuzzyInputs};
 
 /// What the board provides.
 trait Hal {
@@ -33,6 +35,8 @@ struct Firmware {
     /// Full-scale error and error change per period that map to ±1 at the fuzzy inputs.
     error_scale: I16F16,
     rate_scale: I16F16,
+    /// Valve command at full fuzzy output.
+    output_scale: I16F16,
 }
 
 impl Firmware {
@@ -48,8 +52,9 @@ impl Firmware {
             }),
             switch: HybridSwitch::new(I16F16::lit("0.01"), I16F16::lit("0.1")),
             last_error: I16F16::ZERO,
-            error_scale: I16F16::lit("0.02"),
-            rate_scale: I16F16::lit("0.002"),
+            error_scale: I16F16::lit("0.06"),
+            rate_scale: I16F16::lit("0.0005"),
+            output_scale: I16F16::lit("0.3"),
         }
     }
 
@@ -62,7 +67,11 @@ impl Firmware {
             error: error.saturating_div(self.error_scale),
             derror: rate.saturating_div(self.rate_scale),
         };
-        let fuzzy_u = self.fuzzy.step(&inputs).valve;
+        let fuzzy_u = self
+            .fuzzy
+            .step(&inputs)
+            .valve
+            .saturating_mul(self.output_scale);
         let u = self.switch.step(error, &mut self.pid, fuzzy_u);
         hal.write_valve(u);
     }
