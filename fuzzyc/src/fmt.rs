@@ -12,6 +12,11 @@
 //! not 1, are written with fuzzylite's class name, parameter order and trailing height, which
 //! the iec dialect accepts too. Rules without a number (expanded rule tables) are written back
 //! as `RULETABLE`s.
+//!
+//! jFuzzyLogic accepts a rule number used twice in one rule block (W0010); iec does not
+//! (E0105). The writer keeps the first use and gives each later one the next number above the
+//! block's largest, in order ([`renumberings`] lists them so `fuzzyc fmt` can say so). That is
+//! the one place where the output's IR differs from the input's.
 
 use crate::ir::{
     Antecedent, BinOp, Consequent, DefaultValue, Defuzz, DefuzzMethod, Expr, Func, FunctionBlock,
@@ -450,6 +455,58 @@ fn hedge_name(hedge: Hedge) -> &'static str {
     }
 }
 
+/// A rule whose number `fmt` changes because an earlier rule in its block already uses it.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Renumbering {
+    /// The function block.
+    pub block: String,
+    /// The rule block's name, if it has one.
+    pub rule_block: Option<String>,
+    /// The rule's index in [`RuleBlock::rules`].
+    pub index: usize,
+    /// The number in the source.
+    pub from: u32,
+    /// The number `fmt` writes.
+    pub to: u32,
+}
+
+/// Every rule number [`to_iec`] changes, in source order.
+pub fn renumberings(module: &Module) -> Vec<Renumbering> {
+    let mut all = Vec::new();
+    for block in module.blocks.iter() {
+        for (_, rb) in block.rule_blocks.iter() {
+            for (index, from, to) in duplicate_numbers(rb) {
+                all.push(Renumbering {
+                    block: block.name.clone(),
+                    rule_block: rb.name.clone(),
+                    index,
+                    from,
+                    to,
+                });
+            }
+        }
+    }
+    all
+}
+
+/// `(index, number, new number)` for each later use of a number already used in `rb`.
+fn duplicate_numbers(rb: &RuleBlock) -> Vec<(usize, u32, u32)> {
+    let mut seen = std::collections::HashSet::new();
+    let mut next = rb.rules.iter().filter_map(|r| r.number).max().unwrap_or(0);
+    let mut changes = Vec::new();
+    for (index, rule) in rb.rules.iter().enumerate() {
+        if let Some(n) = rule.number
+            && !seen.insert(n)
+        {
+            // Saturating: a block whose largest number is u32::MAX keeps the duplicate, and the
+            // output then fails to read back with E0105 rather than wrapping silently.
+            next = next.saturating_add(1);
+            changes.push((index, n, next));
+        }
+    }
+    changes
+}
+
 fn write_rule_block(out: &mut String, block: &FunctionBlock, rb: &RuleBlock) {
     match &rb.name {
         Some(name) => {
@@ -486,25 +543,33 @@ fn write_rule_block(out: &mut String, block: &FunctionBlock, rb: &RuleBlock) {
     if !rb.enabled {
         let _ = writeln!(out, "{INDENT}ENABLED : FALSE;");
     }
+    let renumbered = duplicate_numbers(rb);
     let mut rest = &rb.rules[..];
     while let Some(first) = rest.first() {
         if first.number.is_some() {
-            let _ = writeln!(out, "{INDENT}{};", rule_text(block, first));
+            let index = rb.rules.len() - rest.len();
+            let number = renumbered
+                .iter()
+                .find(|&&(i, _, _)| i == index)
+                .map_or(first.number, |&(_, _, to)| Some(to));
+            let _ = writeln!(out, "{INDENT}{};", rule_text(block, first, number));
             rest = &rest[1..];
         } else if let Some((table, used)) = Table::longest_prefix(rest) {
             table.write(out, block);
             rest = &rest[used..];
         } else {
-            let _ = writeln!(out, "{INDENT}{};", rule_text(block, first));
+            let _ = writeln!(out, "{INDENT}{};", rule_text(block, first, first.number));
             rest = &rest[1..];
         }
     }
     out.push_str("END_RULEBLOCK\n");
 }
 
-fn rule_text(block: &FunctionBlock, rule: &Rule) -> String {
+/// `rule` as one statement, numbered `written_as` (which differs from the rule's own number
+/// only when [`duplicate_numbers`] renumbers it).
+fn rule_text(block: &FunctionBlock, rule: &Rule, written_as: Option<u32>) -> String {
     let mut text = String::new();
-    if let Some(n) = rule.number {
+    if let Some(n) = written_as {
         let _ = write!(text, "RULE {n} : ");
     }
     let _ = write!(
@@ -980,6 +1045,28 @@ END_FUNCTION_BLOCK
         ] {
             assert!(out.contains(line), "missing {line:?} in\n{out}");
         }
+    }
+
+    #[test]
+    fn repeated_rule_numbers_get_new_ones_above_the_largest() {
+        let numbers = [Some(3), Some(3), Some(7), None, Some(7), Some(3)];
+        let rules = numbers
+            .iter()
+            .map(|&n| rule(n, is(0, 0, vec![]), vec![then(2, 6, 1.0)]))
+            .collect();
+        let module = module(rules, vec![]);
+        let out = to_iec(&module);
+        let written: Vec<&str> = out
+            .lines()
+            .filter_map(|l| l.trim().strip_prefix("RULE "))
+            .filter_map(|l| l.split(' ').next())
+            .collect();
+        assert_eq!(written, ["3", "8", "7", "9", "10"], "{out}");
+        let moved: Vec<(usize, u32, u32)> = renumberings(&module)
+            .iter()
+            .map(|r| (r.index, r.from, r.to))
+            .collect();
+        assert_eq!(moved, [(1, 3, 8), (4, 7, 9), (5, 3, 10)]);
     }
 
     #[test]

@@ -336,6 +336,44 @@ fn fmt_writes_canonical_iec_that_checks_clean() {
 }
 
 #[test]
+fn fmt_renumbers_a_repeated_rule_number_and_says_so() {
+    let dir = Dir::new();
+    let input = dir.file(
+        "twice.fcl",
+        r#"FUNCTION_BLOCK twice
+VAR_INPUT x : REAL; END_VAR
+VAR_OUTPUT y : REAL; END_VAR
+FUZZIFY x TERM lo := TRIAN 0 0 1; TERM hi := TRIAN 0 1 1; END_FUZZIFY
+DEFUZZIFY y TERM lo := TRIAN 0 0 1; TERM hi := TRIAN 0 1 1;
+  METHOD : COG; DEFAULT := 0; RANGE := (0 .. 1); END_DEFUZZIFY
+RULEBLOCK r AND : MIN; ACT : MIN; ACCU : MAX;
+  RULE 1 : IF x IS lo THEN y IS lo;
+  RULE 1 : IF x IS hi THEN y IS hi;
+END_RULEBLOCK
+END_FUNCTION_BLOCK
+"#,
+    );
+    // TRIAN makes this jFuzzyLogic, which accepts the repeat; iec refuses it.
+    assert_eq!(code(&fuzzyc(&[&"check", &"--dialect", &"iec", &input])), 1);
+    let out = fuzzyc(&[&"fmt", &input]);
+    assert_eq!(code(&out), 0, "{}", stderr(&out));
+    let formatted = stdout(&out);
+    assert!(formatted.contains("RULE 1 : IF x IS lo"), "{formatted}");
+    assert!(formatted.contains("RULE 2 : IF x IS hi"), "{formatted}");
+    let err = stderr(&out);
+    assert!(err.contains("warning[W0010]"), "{err}");
+    assert!(
+        err.contains(
+            "note: the repeated `RULE 1` in RULEBLOCK r of `twice` is written as `RULE 2`"
+        ),
+        "{err}"
+    );
+    let canonical = dir.file("canonical.fcl", &formatted);
+    let out = fuzzyc(&[&"check", &"--dialect", &"iec", &canonical]);
+    assert_eq!(code(&out), 0, "{}", stderr(&out));
+}
+
+#[test]
 fn fmt_refuses_files_with_errors_and_writes_nothing() {
     let dir = Dir::new();
     let target = dir.path("out.fcl");

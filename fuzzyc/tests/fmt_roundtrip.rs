@@ -1,7 +1,8 @@
 //! `compile(fmt(x))` gives the same IR as `compile(x)` (spans and dialect aside) for every
-//! corpus file, and `fmt` is idempotent. Files that do not compile, and files whose round trip
-//! is pending a grammar addition in the front end, are listed by name below: the test fails if
-//! the lists are out of date in either direction, so nothing is skipped silently.
+//! corpus file, and `fmt` is idempotent. The only IR change allowed is the renumbering of a
+//! repeated rule number (jFuzzyLogic accepts it, iec does not), which `fmt` announces. Files
+//! that do not compile and files that are renumbered are listed by name below: the test fails
+//! if the lists are out of date in either direction, so nothing is skipped silently.
 
 mod common;
 
@@ -17,14 +18,41 @@ const NOT_COMPILING: &[&str] = &[
     "jfuzzylogic/tests/junit2.fcl",
 ];
 
-/// Files whose round trip is pending a decision requested in `NOTES-diagfmt-to-front.md`
-/// (item 12), with the reason.
-const PENDING: &[&str] = &[
-    // `RULE 12` twice: jFuzzyLogic accepts it, iec rejects it (E0105); renumbering would
-    // change the IR.
+/// Files that repeat a rule number (jFuzzyLogic accepts it), which `fmt` renumbers.
+const RENUMBERED: &[&str] = &[
     "jfuzzylogic/fcl/qualify.fcl",
     "jfuzzylogic/fcl/qualify_optimized.fcl",
 ];
+
+/// `module` with the renumberings `fmt` announces applied, after checking they touch only
+/// repeated numbers and leave every number in each rule block unique.
+fn renumbered(module: &Module) -> Module {
+    let mut module = module.clone();
+    for r in fuzzyc::fmt::renumberings(&module) {
+        let block = module
+            .blocks
+            .iter_mut()
+            .find(|b| b.name == r.block)
+            .expect("renumbering names a block");
+        let handle = block
+            .rule_blocks
+            .handles()
+            .find(|&h| block.rule_blocks[h].name == r.rule_block)
+            .expect("renumbering names a rule block");
+        let rules = &mut block.rule_blocks.get_mut(handle).rules;
+        assert_eq!(rules[r.index].number, Some(r.from));
+        assert!(
+            rules[..r.index].iter().any(|x| x.number == Some(r.from)),
+            "{r:?} renumbers a first use"
+        );
+        assert!(
+            rules.iter().all(|x| x.number != Some(r.to)),
+            "{r:?} reuses a number"
+        );
+        rules[r.index].number = Some(r.to);
+    }
+    module
+}
 
 /// The IR with spans and dialect erased, as JSON (which also makes NaN comparable).
 fn comparable(module: &Module) -> serde_json::Value {
@@ -42,7 +70,7 @@ fn iec() -> FrontOptions {
 
 enum Outcome {
     NotCompiling,
-    Pending(String),
+    Failed(String),
     Ok,
 }
 
@@ -57,10 +85,19 @@ fn round_trip(name: &str, bytes: &[u8]) -> Outcome {
         Ok(checked) => checked.module,
         Err(diagnostics) => {
             let shown = diag::render_text(&source, &diagnostics, &diag::RenderOptions::default());
-            return Outcome::Pending(format!("fmt output does not compile:\n{shown}"));
+            return Outcome::Failed(format!("fmt output does not compile:\n{shown}"));
         }
     };
-    let (a, b) = (comparable(&original.module), comparable(&again));
+    let renumbering = fuzzyc::fmt::renumberings(&original.module);
+    assert_eq!(
+        !renumbering.is_empty(),
+        RENUMBERED.contains(&name),
+        "{name}: RENUMBERED is out of date ({renumbering:?})"
+    );
+    let (a, b) = (
+        comparable(&renumbered(&original.module)),
+        comparable(&again),
+    );
     if a != b {
         let a = serde_json::to_string_pretty(&a).unwrap_or_default();
         let b = serde_json::to_string_pretty(&b).unwrap_or_default();
@@ -71,24 +108,24 @@ fn round_trip(name: &str, bytes: &[u8]) -> Outcome {
             .find(|(_, (x, y))| x != y)
             .map(|(i, (x, y))| format!("IR line {}: `{}` became `{}`", i + 1, x.trim(), y.trim()))
             .unwrap_or_else(|| "IR lengths differ".to_owned());
-        return Outcome::Pending(format!("IR differs after fmt: {first}\n{formatted}"));
+        return Outcome::Failed(format!("IR differs after fmt: {first}\n{formatted}"));
     }
     // Read without forcing the dialect, as a user's `fuzzyc check` would: the same IR.
     match front::compile(&source, &FrontOptions::default()) {
         Ok(detected) if comparable(&detected.module) == b => {}
         Ok(detected) => {
-            return Outcome::Pending(format!(
+            return Outcome::Failed(format!(
                 "IR differs when fmt output is read as {:?} (detected)",
                 detected.module.dialect
             ));
         }
         Err(_) => {
-            return Outcome::Pending("fmt output does not compile when detected".to_owned());
+            return Outcome::Failed("fmt output does not compile when detected".to_owned());
         }
     }
     let twice = fuzzyc::fmt::to_iec(&again);
     if twice != formatted {
-        return Outcome::Pending("fmt is not idempotent".to_owned());
+        return Outcome::Failed("fmt is not idempotent".to_owned());
     }
     Outcome::Ok
 }
@@ -96,27 +133,20 @@ fn round_trip(name: &str, bytes: &[u8]) -> Outcome {
 #[test]
 fn every_corpus_file_round_trips_through_fmt() {
     let mut not_compiling = Vec::new();
-    let mut pending = Vec::new();
+    let mut failed = Vec::new();
     let mut ok = 0;
     for (name, bytes) in corpus() {
         match round_trip(&name, &bytes) {
             Outcome::NotCompiling => not_compiling.push(name),
-            Outcome::Pending(why) => pending.push((name, why)),
+            Outcome::Failed(why) => failed.push((name, why)),
             Outcome::Ok => ok += 1,
         }
     }
     eprintln!(
-        "fmt round trip: {ok} ok, {} pending, {} not compiling",
-        pending.len(),
+        "fmt round trip: {ok} ok, {} failed, {} not compiling",
+        failed.len(),
         not_compiling.len()
     );
-    for (name, why) in &pending {
-        let reason = why
-            .lines()
-            .find(|l| l.starts_with("error") || l.starts_with("IR") || l.starts_with("fmt is"))
-            .unwrap_or_default();
-        eprintln!("pending: {name}: {reason}");
-    }
     for name in &not_compiling {
         eprintln!("not compiling: {name}");
     }
@@ -133,15 +163,8 @@ fn every_corpus_file_round_trips_through_fmt() {
             problems.push(format!("{name} compiles now: remove it from NOT_COMPILING"));
         }
     }
-    for (name, why) in &pending {
-        if !PENDING.contains(&name.as_str()) {
-            problems.push(format!("{name}: {why}"));
-        }
-    }
-    for name in PENDING {
-        if !pending.iter().any(|(n, _)| n == name) {
-            problems.push(format!("{name} round-trips now: remove it from PENDING"));
-        }
+    for (name, why) in &failed {
+        problems.push(format!("{name}: {why}"));
     }
     assert!(
         problems.is_empty(),
@@ -189,7 +212,7 @@ fn every_construct_round_trips() {
         match round_trip(name, text.as_bytes()) {
             Outcome::Ok => {}
             Outcome::NotCompiling => panic!("{name}: the fixture does not compile"),
-            Outcome::Pending(why) => panic!("{name}: {why}"),
+            Outcome::Failed(why) => panic!("{name}: {why}"),
         }
     }
 }

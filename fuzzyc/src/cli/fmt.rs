@@ -49,8 +49,8 @@ pub fn run(args: &Args) -> ExitCode {
     let options = FrontOptions {
         dialect: args.dialect.map(Into::into),
     };
-    let module = match front::compile(&source, &options) {
-        Ok(checked) => checked.module,
+    let checked = match front::compile(&source, &options) {
+        Ok(checked) => checked,
         Err(diagnostics) => {
             report(&source, &diagnostics, FormatArg::Text, JsonTo::Stderr);
             error_line(&format!(
@@ -60,9 +60,31 @@ pub fn run(args: &Args) -> ExitCode {
             return exit(FAILURE);
         }
     };
+    let module = &checked.module;
     let formatted = match args.to {
-        Target::Iec => fuzzyc::fmt::to_iec(&module),
+        Target::Iec => fuzzyc::fmt::to_iec(module),
     };
+    // The one change fmt makes to the IR: say where, with the front end's own warnings.
+    let renumbered = fuzzyc::fmt::renumberings(module);
+    if !renumbered.is_empty() {
+        let duplicates: Vec<_> = checked
+            .warnings
+            .iter()
+            .filter(|d| d.code == front::codes::DUPLICATE_RULE_ACCEPTED)
+            .cloned()
+            .collect();
+        report(&source, &duplicates, FormatArg::Text, JsonTo::Stderr);
+        for r in &renumbered {
+            let rule_block = r.rule_block.as_deref().map_or_else(
+                || "the unnamed RULEBLOCK".to_owned(),
+                |n| format!("RULEBLOCK {n}"),
+            );
+            note_line(&format!(
+                "the repeated `RULE {}` in {rule_block} of `{}` is written as `RULE {}` (iec numbers each rule once)",
+                r.from, r.block, r.to
+            ));
+        }
+    }
     if args.check {
         // Compare with the bytes as read: a BOM or any other difference means "not formatted".
         if bytes != formatted.as_bytes() {
@@ -98,6 +120,11 @@ pub fn run(args: &Args) -> ExitCode {
             }
         }
     }
+}
+
+fn note_line(message: &str) {
+    use std::io::Write as _;
+    let _ = writeln!(std::io::stderr().lock(), "note: {message}");
 }
 
 /// 1-based number of the first line where `a` and `b` differ.

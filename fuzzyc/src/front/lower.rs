@@ -1359,10 +1359,19 @@ impl Lower<'_> {
                             Ok(n) => {
                                 if let Some(&prev) = numbers.get(&n) {
                                     // jFuzzyLogic itself accepts repeated numbers (qualify.fcl).
-                                    let (code, sev) = if self.dialect == Dialect::Jfuzzylogic {
-                                        (codes::DUPLICATE_RULE_ACCEPTED, Severity::Warning)
+                                    let (code, sev, help) = if self.dialect == Dialect::Jfuzzylogic
+                                    {
+                                        (
+                                            codes::DUPLICATE_RULE_ACCEPTED,
+                                            Severity::Warning,
+                                            "jFuzzyLogic accepts this, iec does not: number each rule once (`fuzzyc fmt` gives the later rule a new number)",
+                                        )
                                     } else {
-                                        (codes::DUPLICATE_RULE, Severity::Error)
+                                        (
+                                            codes::DUPLICATE_RULE,
+                                            Severity::Error,
+                                            "number the rules 1, 2, 3, … without repeats",
+                                        )
                                     };
                                     let mut d = Diagnostic::error(
                                         code,
@@ -1370,7 +1379,7 @@ impl Lower<'_> {
                                         *nspan,
                                     )
                                     .with_secondary(prev, "first used here")
-                                    .with_help("number the rules 1, 2, 3, … without repeats");
+                                    .with_help(help);
                                     d.severity = sev;
                                     self.diags.push(d);
                                 } else {
