@@ -748,6 +748,21 @@ impl Lower<'_> {
         false
     }
 
+    /// The `want` parameters of shape `name`, or `None` once the wrong count or a bad value
+    /// is reported.
+    fn exact_values(
+        &mut self,
+        name: &Ident,
+        args: &[ArgAst],
+        want: usize,
+        params: &str,
+    ) -> Option<Vec<Value>> {
+        if !self.arity(name, args, want, params) {
+            return None;
+        }
+        self.values(args)
+    }
+
     fn values(&mut self, args: &[ArgAst]) -> Option<Vec<Value>> {
         let mut out = Vec::with_capacity(args.len());
         let mut ok = true;
@@ -812,10 +827,7 @@ impl Lower<'_> {
         let kw = name.name.to_ascii_uppercase();
         let shape = match kw.as_str() {
             "TRIAN" => {
-                if !self.arity(name, args, 3, "a b c") {
-                    return None;
-                }
-                let v = self.values(args)?;
+                let v = self.exact_values(name, args, 3, "a b c")?;
                 self.order(name, args, &v, "a ≤ b ≤ c");
                 Shape::Triangle {
                     a: v[0],
@@ -824,10 +836,7 @@ impl Lower<'_> {
                 }
             }
             "TRAPE" => {
-                if !self.arity(name, args, 4, "a b c d") {
-                    return None;
-                }
-                let v = self.values(args)?;
+                let v = self.exact_values(name, args, 4, "a b c d")?;
                 self.order(name, args, &v, "a ≤ b ≤ c ≤ d");
                 Shape::Trapezoid {
                     a: v[0],
@@ -837,10 +846,7 @@ impl Lower<'_> {
                 }
             }
             "GAUSS" => {
-                if !self.arity(name, args, 2, "mean sigma") {
-                    return None;
-                }
-                let v = self.values(args)?;
+                let v = self.exact_values(name, args, 2, "mean sigma")?;
                 self.positive(v[1], &args[1], "σ");
                 Shape::Gaussian {
                     mean: v[0],
@@ -862,10 +868,7 @@ impl Lower<'_> {
                 }
             }
             "GBELL" => {
-                if !self.arity(name, args, 3, "a b m") {
-                    return None;
-                }
-                let v = self.values(args)?;
+                let v = self.exact_values(name, args, 3, "a b m")?;
                 self.positive(v[0], &args[0], "the width `a` of `GBELL`");
                 Shape::Bell {
                     center: v[2],
@@ -874,10 +877,7 @@ impl Lower<'_> {
                 }
             }
             "SIGM" => {
-                if !self.arity(name, args, 2, "gain center") {
-                    return None;
-                }
-                let v = self.values(args)?;
+                let v = self.exact_values(name, args, 2, "gain center")?;
                 Shape::Sigmoid {
                     inflection: v[1],
                     slope: v[0],
@@ -896,10 +896,7 @@ impl Lower<'_> {
                 }
             }
             "COSINE" => {
-                if !self.arity(name, args, 2, "half_width center") {
-                    return None;
-                }
-                let v = self.values(args)?;
+                let v = self.exact_values(name, args, 2, "half_width center")?;
                 let Some(w) = v[0].as_const() else {
                     self.err(
                         codes::SHAPE_ARITY,

@@ -1,6 +1,8 @@
 //! Shared helpers of the integration tests: the corpus, and the checks every result must pass.
 #![allow(dead_code)]
 
+pub mod constructs;
+
 use fuzzyc::diag::{self, Diagnostic, SourceFile};
 use fuzzyc::front::{self, FrontOptions};
 use std::path::{Path, PathBuf};
