@@ -2,7 +2,8 @@
 //! `scripts/step-cost.sh` counts with `valgrind --tool=callgrind` (instructions per step are
 //! the difference between two runs of different N, so start-up cost cancels out).
 //!
-//! `cargo run --release --example step_cost -- <cog|cogs|cog1000> <N>`
+//! `cargo run --release --example step_cost -- <cog|cogs|cogs_rules|cog1000|loop> <N>`; `loop`
+//! runs the same loop without `step`, so the script can subtract the loop's own cost.
 
 use fuzzy_runtime::fixed::types::I16F16;
 use std::hint::black_box;
@@ -15,6 +16,9 @@ mod cogs {
 }
 mod cog1000 {
     fuzzy::fuzzy!(file = "rules/bench_9x9.fcl");
+}
+mod cogs_rules {
+    fuzzy::fuzzy!(file = "rules/bench_9x9_cogs.fcl");
 }
 
 fn main() {
@@ -39,6 +43,24 @@ fn main() {
                     derror: input(),
                 };
                 sum += black_box(c.step(black_box(&i))).valve.to_bits() as i64;
+            }
+        }
+        "cogs_rules" => {
+            let mut c = cogs_rules::Bench9x9Cogs::new();
+            for _ in 0..n {
+                let i = cogs_rules::Bench9x9CogsInputs {
+                    error: input(),
+                    derror: input(),
+                };
+                sum += black_box(c.step(black_box(&i))).valve.to_bits() as i64;
+            }
+        }
+        "loop" => {
+            for _ in 0..n {
+                let i = cogs::Gen9x9CogsOutputs {
+                    valve: input() + input(),
+                };
+                sum += black_box(black_box(&i)).valve.to_bits() as i64;
             }
         }
         "cog1000" => {

@@ -78,6 +78,9 @@ pub struct Input<'a> {
     pub slot_mu: &'a [Mu],
     /// Per slot: dμ/dx scaled by `2^shift`.
     pub slot_slope: &'a [i64],
+    /// `false` when the builder proved that every slot stays inside `0..=ONE` on its
+    /// interval (then the clamp is skipped); `true` clamps.
+    pub clamp: bool,
 }
 
 /// A dense two-input rule table (`RULETABLE`, or rules of that form): only the cells of the
@@ -90,8 +93,14 @@ pub struct Table<'a> {
     pub col: u8,
     /// Number of columns (terms of the column input).
     pub cols: u8,
-    /// `rows × cols` cells: the consequent index, or [`NONE`].
+    /// `rows × cols` cells: the consequent index, or [`NONE`] (the output term's index
+    /// instead when `direct`).
     pub cells: &'a [u8],
+    /// Every consequent of the table concludes with weight 1, so the cells hold the output
+    /// terms themselves and a firing is one `max` (or add) into the accumulator.
+    pub direct: bool,
+    /// With `direct`: the output accumulates by (bounded) sum, not `MAX`.
+    pub sum: bool,
 }
 
 /// One rule block.
@@ -159,6 +168,8 @@ pub struct Model<'a> {
     pub cons_weight: &'a [Mu],
     /// Per consequent: `true` when its output accumulates by (bounded) sum, not `MAX`.
     pub cons_sum: &'a [bool],
+    /// Some rule reads the degree of an output term, so a firing also updates `deg`.
+    pub reads_outputs: bool,
 }
 
 /// Working memory of one step, sized by the generated code (`deg`/`acc`: one per term,
@@ -187,14 +198,25 @@ pub fn interval(breaks: &[i64], x: i64) -> usize {
     breaks.partition_point(|&b| b <= x)
 }
 
-/// μ of one slot at `dx = x − anchor`. The builder guarantees `0 ≤ dx < next break − anchor`
-/// wherever the slope is not 0, and `|slope| · (next − anchor) ≤ 2^56`, so the wrapping
-/// operations cannot wrap.
+/// μ of one slot at `dx = x − anchor`, unclamped. The builder guarantees `0 ≤ dx < next
+/// break − anchor` wherever the slope is not 0, and `|slope| · (next − anchor) ≤ 2^56`, so the
+/// wrapping operations cannot wrap.
 #[inline(always)]
-fn slot_mu(mu: Mu, slope: i64, shift: u32, dx: i64) -> Mu {
+pub fn slot_value(mu: Mu, slope: i64, shift: u32, dx: i64) -> i64 {
     let round = (1i64 << shift) >> 1;
     let delta = dx.wrapping_mul(slope).wrapping_add(round) >> shift;
-    i64::from(mu).saturating_add(delta).clamp(0, i64::from(ONE)) as Mu
+    i64::from(mu).wrapping_add(delta)
+}
+
+/// μ of one slot; `clamp: false` only where the builder proved the value in `0..=ONE`.
+#[inline(always)]
+fn slot_mu(mu: Mu, slope: i64, shift: u32, dx: i64, clamp: bool) -> Mu {
+    let v = slot_value(mu, slope, shift, dx);
+    if clamp {
+        v.clamp(0, i64::from(ONE)) as Mu
+    } else {
+        v as Mu
+    }
 }
 
 /// Fuzzifies every input into `deg` and records each input's interval in `cur`.
@@ -219,7 +241,7 @@ fn fuzzify(model: &Model<'_>, inputs: &[i64], scratch: &mut Scratch<'_>) {
         let shift = u32::from(input.shift).min(62);
         for ((&t, &mu), &slope) in terms.iter().zip(mus).zip(slopes) {
             if let Some(d) = scratch.deg.get_mut(usize::from(t)) {
-                *d = slot_mu(mu, slope, shift, x.wrapping_sub(anchor));
+                *d = slot_mu(mu, slope, shift, x.wrapping_sub(anchor), input.clamp);
             }
         }
     }
@@ -231,14 +253,22 @@ fn fire(model: &Model<'_>, scratch: &mut Scratch<'_>, c: usize, d: Mu) {
     let t = usize::from(at(model.cons_term, c));
     let w = model.cons_weight.get(c).copied().unwrap_or(ONE);
     let d = if w == ONE { d } else { ops::mul(d, w) };
-    let sum = at(model.cons_sum, c);
+    accumulate(model, scratch, t, d, at(model.cons_sum, c));
+}
+
+/// Accumulates degree `d` (`≤ ONE`) into output term `t`. Under `MAX` the accumulator stays
+/// `≤ ONE`; under a sum it is clamped where it is read.
+#[inline(always)]
+fn accumulate(model: &Model<'_>, scratch: &mut Scratch<'_>, t: usize, d: Mu, sum: bool) {
     if let Some(a) = scratch.acc.get_mut(t) {
         *a = if sum {
             a.saturating_add(d)
         } else {
             (*a).max(d)
         };
-        if let Some(g) = scratch.deg.get_mut(t) {
+        if model.reads_outputs
+            && let Some(g) = scratch.deg.get_mut(t)
+        {
             *g = (*a).min(ONE);
         }
     }
@@ -265,10 +295,8 @@ fn run_table(model: &Model<'_>, and: u8, table: &Table<'_>, scratch: &mut Scratc
         return;
     };
     let cols = usize::from(table.cols);
+    // Empty slots have local index NONE, which selects no row and no cell.
     for (&rt, &rl) in r_terms.iter().zip(r_local) {
-        if rt == NONE {
-            continue;
-        }
         let rmu = at(scratch.deg, usize::from(rt));
         let Some(row) = table
             .cells
@@ -278,9 +306,13 @@ fn run_table(model: &Model<'_>, and: u8, table: &Table<'_>, scratch: &mut Scratc
         };
         for (&ct, &cl) in c_terms.iter().zip(c_local) {
             let cell = row.get(usize::from(cl)).copied().unwrap_or(NONE);
-            if ct != NONE && cell != NONE {
+            if cell != NONE {
                 let d = ops::and(and, rmu, at(scratch.deg, usize::from(ct)));
-                fire(model, scratch, usize::from(cell), d);
+                if table.direct {
+                    accumulate(model, scratch, usize::from(cell), d, table.sum);
+                } else {
+                    fire(model, scratch, usize::from(cell), d);
+                }
             }
         }
     }
@@ -346,7 +378,6 @@ fn aggregate(output: &Output<'_>, acc: &[u32], agg: &mut [Mu]) {
         if a == 0 {
             continue;
         }
-        let a = if sum { a } else { a.min(ONE) };
         let start = usize::from(at(output.starts, k));
         let (o0, o1) = (
             usize::from(at(output.offsets, k)),
@@ -400,8 +431,11 @@ fn place(output: &Output<'_>, num: u64, den: u64) -> Option<i64> {
 fn defuzzify(output: &Output<'_>, scratch: &mut Scratch<'_>) -> Option<i64> {
     if output.method == method::COGS {
         let (mut sw, mut swp) = (0u64, 0u64);
+        // Under MAX an accumulator never exceeds ONE: only sums need the clamp.
+        let sum = output.accu != snorm::MAX;
         for (&t, &pos) in output.cogs_term.iter().zip(output.cogs_pos) {
-            let w = u64::from(at(scratch.acc, usize::from(t)).min(ONE));
+            let a = at(scratch.acc, usize::from(t));
+            let w = u64::from(if sum { a.min(ONE) } else { a });
             sw += w;
             swp += w * u64::from(pos);
         }
@@ -539,6 +573,7 @@ mod tests {
             slot_mu: &[0, 0, ONE, 0],
             // ONE/100 per raw unit, scaled by 2^8.
             slot_slope: &[0, (ONE as i64 * 256) / 100, -(ONE as i64 * 256) / 100, 0],
+            clamp: true,
         };
         let output = Output {
             method: method::COGS,
@@ -585,6 +620,7 @@ mod tests {
             cons_term: &[2, 1],
             cons_weight: &[ONE, ONE],
             cons_sum: &[false, false],
+            reads_outputs: false,
         };
         let run = |x: i64| {
             let (mut deg, mut acc, mut cur, mut agg) = ([0; 3], [0; 3], [0; 1], [0; 1]);

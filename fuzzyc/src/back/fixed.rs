@@ -202,6 +202,8 @@ pub struct InputTables {
     pub slot_mu: Vec<Mu>,
     /// Slot slopes.
     pub slot_slope: Vec<i64>,
+    /// Slots need the `0..=ONE` clamp (not proven inside by the builder).
+    pub clamp: bool,
 }
 
 /// Owned rule table (see [`rt::Table`]).
@@ -213,8 +215,12 @@ pub struct TableTables {
     pub col: u8,
     /// Columns.
     pub cols: u8,
-    /// Cells.
+    /// Cells (consequents, or output terms when `direct`).
     pub cells: Vec<u8>,
+    /// Cells are output terms concluded with weight 1.
+    pub direct: bool,
+    /// With `direct`: accumulation by sum.
+    pub sum: bool,
 }
 
 /// Owned rule block (see [`rt::Block`]).
@@ -280,6 +286,8 @@ pub struct Tables {
     pub cons_weight: Vec<Mu>,
     /// Consequent accumulates by sum.
     pub cons_sum: Vec<bool>,
+    /// Some rule reads an output term's degree.
+    pub reads_outputs: bool,
     /// Number of terms (length of the degree scratch).
     pub n_terms: usize,
     /// The input variables, in the order of `inputs`.
@@ -307,6 +315,7 @@ impl Tables {
                 slot_local: &i.slot_local,
                 slot_mu: &i.slot_mu,
                 slot_slope: &i.slot_slope,
+                clamp: i.clamp,
             })
             .collect();
         let tables: Vec<Vec<rt::Table<'_>>> = self
@@ -320,6 +329,8 @@ impl Tables {
                         col: t.col,
                         cols: t.cols,
                         cells: &t.cells,
+                        direct: t.direct,
+                        sum: t.sum,
                     })
                     .collect()
             })
@@ -362,6 +373,7 @@ impl Tables {
             cons_term: &self.cons_term,
             cons_weight: &self.cons_weight,
             cons_sum: &self.cons_sum,
+            reads_outputs: self.reads_outputs,
         };
         f(&model)
     }
@@ -502,6 +514,7 @@ pub fn build(
     let mut blocks = Vec::new();
     let mut out_ops: HashMap<Handle<Variable>, (u8, u8, usize)> = HashMap::new();
     let mut rules_per_term: HashMap<Handle<Term>, usize> = HashMap::new();
+    let mut any_reads_outputs = false;
     for (bi, (_, rb)) in block.rule_blocks.iter().enumerate() {
         if !rb.enabled {
             continue;
@@ -534,6 +547,7 @@ pub fn build(
             }
         };
         let reads_outputs = rb.rules.iter().any(|r| reads_output(block, &r.antecedent));
+        any_reads_outputs |= reads_outputs;
         let mut tables: Vec<(Handle<Variable>, Handle<Variable>, Vec<u8>)> = Vec::new();
         let mut program = Vec::new();
         for (ri, rule) in rb.rules.iter().enumerate() {
@@ -654,6 +668,8 @@ pub fn build(
                     col: input_index(vb),
                     cols: block.variables[vb].terms.len() as u8,
                     cells,
+                    direct: false,
+                    sum: false,
                 })
                 .collect(),
             program,
@@ -689,10 +705,33 @@ pub fn build(
     if cx.diags.iter().any(Diagnostic::is_error) {
         return Err(cx.diags);
     }
-    let cons_sum = cons
+    let cons_sum: Vec<bool> = cons
         .iter()
         .map(|(_, _, v)| out_ops.get(v).is_some_and(|o| o.1 != snorm::MAX))
         .collect();
+    // A table whose consequents all have weight 1 and one accumulation stores the output
+    // terms directly.
+    for table in blocks.iter_mut().flat_map(|b| b.tables.iter_mut()) {
+        let used: Vec<usize> = table
+            .cells
+            .iter()
+            .filter(|&&c| c != NONE)
+            .map(|&c| usize::from(c))
+            .collect();
+        let Some(&first) = used.first() else {
+            continue;
+        };
+        if used
+            .iter()
+            .all(|&c| cons[c].1 == ONE && cons_sum[c] == cons_sum[first])
+        {
+            for c in table.cells.iter_mut().filter(|c| **c != NONE) {
+                *c = cons[usize::from(*c)].0.index() as u8;
+            }
+            table.direct = true;
+            table.sum = cons_sum[first];
+        }
+    }
     Ok(Tables {
         inputs,
         blocks,
@@ -700,6 +739,7 @@ pub fn build(
         cons_term: cons.iter().map(|c| c.0.index() as u8).collect(),
         cons_weight: cons.iter().map(|c| c.1).collect(),
         cons_sum,
+        reads_outputs: any_reads_outputs,
         n_terms: block.terms.len(),
         input_vars,
         output_vars,
@@ -992,6 +1032,7 @@ fn build_input(
         slot_local: Vec::new(),
         slot_mu: Vec::new(),
         slot_slope: Vec::new(),
+        clamp: false,
     };
     for slots in per_interval {
         for s in 0..width {
@@ -1002,7 +1043,26 @@ fn build_input(
             it.slot_slope.push(sl);
         }
     }
+    it.clamp = needs_clamp(&it);
     Some(it)
+}
+
+/// Whether some slot of `it` can leave `0..=ONE` on its interval. The interpolation is
+/// monotone in `dx`, so μ at both ends of each interval bounds it inside.
+pub fn needs_clamp(it: &InputTables) -> bool {
+    let width = usize::from(it.width);
+    (0..=it.breaks.len()).any(|k| {
+        let len = match (k, it.breaks.get(k)) {
+            (0, _) | (_, None) => 1,
+            (_, Some(&next)) => next - it.anchors[k],
+        };
+        (k * width..(k + 1) * width).any(|s| {
+            [0, len - 1].into_iter().any(|dx| {
+                let v = rt::slot_value(it.slot_mu[s], it.slot_slope[s], u32::from(it.shift), dx);
+                !(0..=i64::from(ONE)).contains(&v)
+            })
+        })
+    })
 }
 
 fn build_output(

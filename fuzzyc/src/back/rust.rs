@@ -219,10 +219,11 @@ fn model_tokens(t: &Tables, rt: &TokenStream) -> TokenStream {
             ints(&i.slot_mu),
             ints(&i.slot_slope),
         );
+        let clamp = i.clamp;
         quote! {
             #rt::Input {
                 breaks: #breaks, anchors: #anchors, width: #width, shift: #shift,
-                slot_term: #st, slot_local: #sl, slot_mu: #sm, slot_slope: #ss,
+                slot_term: #st, slot_local: #sl, slot_mu: #sm, slot_slope: #ss, clamp: #clamp,
             }
         }
     });
@@ -235,7 +236,10 @@ fn model_tokens(t: &Tables, rt: &TokenStream) -> TokenStream {
                 Literal::u8_unsuffixed(tb.cols),
             );
             let cells = ints(&tb.cells);
-            quote!(#rt::Table { row: #row, col: #col, cols: #cols, cells: #cells })
+            let (direct, sum) = (tb.direct, tb.sum);
+            quote!(#rt::Table {
+                row: #row, col: #col, cols: #cols, cells: #cells, direct: #direct, sum: #sum,
+            })
         });
         let program = ints(&b.program);
         quote!(#rt::Block { and: #and, or: #or, tables: &[#(#tables),*], program: #program })
@@ -268,6 +272,7 @@ fn model_tokens(t: &Tables, rt: &TokenStream) -> TokenStream {
         }
     });
     let (ct, cw, cs) = (ints(&t.cons_term), ints(&t.cons_weight), bools(&t.cons_sum));
+    let reads_outputs = t.reads_outputs;
     quote! {
         #rt::Model {
             inputs: &[#(#inputs),*],
@@ -276,6 +281,7 @@ fn model_tokens(t: &Tables, rt: &TokenStream) -> TokenStream {
             cons_term: #ct,
             cons_weight: #cw,
             cons_sum: #cs,
+            reads_outputs: #reads_outputs,
         }
     }
 }

@@ -393,6 +393,54 @@ fn other_fixed_types() {
     }
 }
 
+/// Where the builder dropped the clamp of the fuzzification slots, every raw input of every
+/// interval keeps every slot inside `0..=ONE` (exhaustively), and a slot pushed out of range
+/// is detected.
+#[test]
+fn unclamped_slots_stay_in_range() {
+    use super::fixed::{build, needs_clamp};
+    use fuzzy_runtime::{ONE, model::slot_value};
+    let mut blocks = vec![table_9x9(DefuzzMethod::Cog), shapes_fixture()];
+    blocks.push(probe(
+        Shape::Gaussian {
+            mean: C(0.3),
+            sigma: C(0.2),
+        },
+        -1.0,
+        1.0,
+    ));
+    let mut checked = 0u64;
+    for fb in &blocks {
+        let tables = build(fb, None, &GenOptions::default()).unwrap();
+        for it in &tables.inputs {
+            assert!(
+                !it.clamp,
+                "{}: the proof should hold for these shapes",
+                fb.name
+            );
+            let width = usize::from(it.width);
+            for k in 1..it.breaks.len() {
+                let len = it.breaks[k] - it.anchors[k];
+                for s in k * width..(k + 1) * width {
+                    for dx in 0..len {
+                        let v =
+                            slot_value(it.slot_mu[s], it.slot_slope[s], u32::from(it.shift), dx);
+                        assert!((0..=i64::from(ONE)).contains(&v), "{}: slot {s}", fb.name);
+                        checked += 1;
+                    }
+                }
+            }
+            let mut bad = it.clone();
+            let s = (1..bad.slot_slope.len())
+                .find(|&s| bad.slot_slope[s] > 0)
+                .unwrap();
+            bad.slot_mu[s] = ONE;
+            assert!(needs_clamp(&bad));
+        }
+    }
+    assert!(checked > 100_000, "{checked}");
+}
+
 #[test]
 fn discontinuous_defuzzifiers() {
     for m in [
