@@ -5,7 +5,9 @@
 //! * `nostd`: a `#![no_std]` staticlib with a `#[panic_handler]` and no `alloc` holding every
 //!   controller; its `step` functions are disassembled and must contain no floating-point
 //!   instruction;
-//! * `size9`: the 9×9 COG controller alone, whose object size (code + tables) is ≤ 4 KiB;
+//! * `size9`: the 9×9 COG controller alone, whose code (every function its `step` reaches) plus
+//!   tables (the object's read-only data) is ≤ 4 KiB and within 5 % of
+//!   `tests/fixtures/gen_9x9.size`;
 //! * `nopanic`: a std binary (release, unwinding) whose `#[no_panic]` wrappers of every `step`
 //!   link only if the compiler proved that `step` cannot panic.
 //!
@@ -304,20 +306,91 @@ fn no_std_no_panic_no_float_and_size() {
     assert!(!is_float_instruction("imul") && !is_float_instruction("movaps"));
     assert!(!is_float("xorps", "%xmm0,%xmm0") && is_float("xorps", "%xmm1,%xmm0"));
 
-    // Code + tables of the 9×9 COG controller: the object of the size9 crate (LTO merges the
-    // runtime into it; compiler-builtins members are not counted).
-    let out = Command::new("size")
-        .arg(release.join("libsize9.a"))
-        .output()
-        .expect("size is installed");
-    let text = String::from_utf8_lossy(&out.stdout);
-    let mut total = 0u64;
-    for line in text.lines().skip(1) {
+    // Code + tables of the 9×9 COG controller, alone in the size9 staticlib: every function
+    // `step` reaches (LTO merges the runtime into it; sizes from `nm`) plus the read-only data
+    // of its object (`size -A`: the tables).
+    let lib9 = release.join("libsize9.a");
+    let funcs9 = disassemble(&lib9);
+    let start = "fuzzy_step_gen_9x9_gen_9x9";
+    let reach = reachable(&funcs9, start);
+    let nm = run(Command::new("nm").args(["-S", "--defined-only"]).arg(&lib9));
+    let mut sizes: BTreeMap<String, u64> = BTreeMap::new();
+    for line in nm.lines() {
         let cols: Vec<&str> = line.split_whitespace().collect();
-        if cols.len() >= 6 && cols[5].starts_with("size9") {
-            total += cols[0].parse::<u64>().unwrap() + cols[1].parse::<u64>().unwrap();
+        if let [_, size, kind, name] = cols[..]
+            && matches!(kind, "T" | "t")
+        {
+            sizes.insert(name.to_owned(), u64::from_str_radix(size, 16).unwrap());
         }
     }
-    eprintln!("9x9 COG controller: {total} bytes of code + tables\n{text}");
-    assert!(total > 0 && total <= 4096, "{total} bytes:\n{text}");
+    let code: u64 = reach
+        .iter()
+        .map(|f| *sizes.get(f).unwrap_or_else(|| panic!("no size for {f}")))
+        .sum();
+    let sections = run(Command::new("size").arg("-A").arg(&lib9));
+    let mut tables = 0u64;
+    let mut in_size9 = false;
+    for line in sections.lines() {
+        if line.contains("(ex ") {
+            in_size9 = line.starts_with("size9");
+        } else if in_size9 && line.starts_with(".rodata") {
+            tables += line
+                .split_whitespace()
+                .nth(1)
+                .unwrap()
+                .parse::<u64>()
+                .unwrap();
+        }
+    }
+    let total = code + tables;
+    eprintln!(
+        "9x9 COG controller: {code} bytes of code ({} functions) + {tables} bytes of tables = {total}",
+        reach.len()
+    );
+    assert!(code > 200 && tables > 200, "{code} {tables}\n{sections}");
+    assert!(
+        total <= 4096,
+        "{total} bytes: over the 4 KiB budget\n{sections}"
+    );
+
+    // The golden figures (quoted in the README) follow the code: within 5 %, or rewrite them
+    // with FUZZY_UPDATE_GOLDEN=1.
+    let golden_path = root().join("tests/fixtures/gen_9x9.size");
+    let golden = std::fs::read_to_string(&golden_path).unwrap();
+    let value = |key: &str| -> u64 {
+        golden
+            .lines()
+            .find_map(|l| l.strip_prefix(key)?.trim().parse().ok())
+            .unwrap_or_else(|| panic!("no `{key}` in {}", golden_path.display()))
+    };
+    if std::env::var_os("FUZZY_UPDATE_GOLDEN").is_some() {
+        let header: String = golden
+            .lines()
+            .filter(|l| l.starts_with('#'))
+            .map(|l| format!("{l}\n"))
+            .collect();
+        std::fs::write(
+            &golden_path,
+            format!("{header}code {code}\ntables {tables}\n"),
+        )
+        .unwrap();
+    } else {
+        let want = value("code ") + value("tables ");
+        assert!(
+            total.abs_diff(want) * 20 <= want,
+            "code + tables = {total} bytes, golden {want} ({}): update it with \
+             FUZZY_UPDATE_GOLDEN=1 cargo test -p fuzzyc --test gen_nostd, and the README",
+            golden_path.display()
+        );
+    }
+}
+
+fn run(cmd: &mut Command) -> String {
+    let out = cmd.output().expect("binutils are installed");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8_lossy(&out.stdout).into_owned()
 }
