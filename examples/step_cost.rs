@@ -2,7 +2,7 @@
 //! `scripts/step-cost.sh` counts with `valgrind --tool=callgrind` (instructions per step are
 //! the difference between two runs of different N, so start-up cost cancels out).
 //!
-//! `cargo run --release --example step_cost -- <cog|cogs|cogs_rules|cog1000|loop> <N>`; `loop`
+//! `cargo run --release --example step_cost -- <cog|cogs|cogs_rules|cog1000|coa|coa32|loop> <N>`; `loop`
 //! runs the same loop without `step`, so the script can subtract the loop's own cost.
 
 use fuzzy_runtime::fixed::types::I16F16;
@@ -16,6 +16,12 @@ mod cogs {
 }
 mod cog1000 {
     fuzzy::fuzzy!(file = "rules/bench_9x9.fcl");
+}
+mod coa {
+    fuzzy::fuzzy!(file = "rules/drive_coa.fcl");
+}
+mod coa32 {
+    fuzzy::fuzzy!(file = "rules/drive_coa.fcl", resolution = 32);
 }
 mod cogs_rules {
     fuzzy::fuzzy!(file = "rules/bench_9x9_cogs.fcl");
@@ -49,6 +55,26 @@ fn main() {
             let mut c = cogs_rules::Bench9x9Cogs::new();
             for _ in 0..n {
                 let i = cogs_rules::Bench9x9CogsInputs {
+                    error: input(),
+                    derror: input(),
+                };
+                sum += black_box(c.step(black_box(&i))).valve.to_bits() as i64;
+            }
+        }
+        "coa" => {
+            let mut c = coa::DriveCoa::new();
+            for _ in 0..n {
+                let i = coa::DriveCoaInputs {
+                    error: input(),
+                    derror: input(),
+                };
+                sum += black_box(c.step(black_box(&i))).valve.to_bits() as i64;
+            }
+        }
+        "coa32" => {
+            let mut c = coa32::DriveCoa::new();
+            for _ in 0..n {
+                let i = coa32::DriveCoaInputs {
                     error: input(),
                     derror: input(),
                 };

@@ -18,6 +18,6 @@ per_iter() {
 }
 base=$(per_iter loop)
 echo "benchmark loop alone: $base instructions per iteration (subtracted below)"
-for which in cog cogs cogs_rules cog1000; do
+for which in cog cogs cogs_rules cog1000 coa coa32; do
     echo "$which: $(( $(per_iter "$which") - base )) instructions per step"
 done

@@ -2,7 +2,7 @@
 //! ≤ 0.1 % of the output range on a grid of ≥ 10⁵ points, for every `rules/*.fcl` and every
 //! code-generator fixture.
 
-use fuzzyc::back::{DEFAULT_RESOLUTION, GenOptions, accuracy};
+use fuzzyc::back::{GenOptions, accuracy};
 use fuzzyc::diag::SourceFile;
 use fuzzyc::front::{self, FrontOptions};
 use std::path::PathBuf;
@@ -21,9 +21,6 @@ fn files() -> Vec<PathBuf> {
     files.sort();
     files
 }
-
-/// Files whose COA output can differ from the interpreter by one sample at near-ties.
-const KNOWN_COA_TIES: &[&str] = &["drive_coa.fcl"];
 
 #[test]
 fn every_controller_within_a_thousandth_of_its_range() {
@@ -48,16 +45,7 @@ fn every_controller_within_a_thousandth_of_its_range() {
                     "{name} {}.{}: {:.2e} of range over {} points\n",
                     block.name, o.name, o.max_rel, acc.points
                 ));
-                // COA picks one sample: where two samples are nearly tied, the fixed-point
-                // rounding can pick the neighbour, an error of one sample width. This is the
-                // one known exceedance of the 0.1 % bar (see the README); it is held to that
-                // one-sample bound instead, so anything worse still fails.
-                let bound = if KNOWN_COA_TIES.contains(&name.as_str()) {
-                    1.0 / f64::from(block.options.resolution.unwrap_or(DEFAULT_RESOLUTION)) + 1e-9
-                } else {
-                    1e-3
-                };
-                failed |= o.max_rel > bound;
+                failed |= o.max_rel > 1e-3;
             }
         }
     }

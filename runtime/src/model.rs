@@ -426,6 +426,52 @@ fn place(output: &Output<'_>, num: u64, den: u64) -> Option<i64> {
     )
 }
 
+/// COA over the samples `agg`: the samples whose running sum is nearest half the total, as
+/// (twice the sum of their indices, their number); `None` when the total is 0.
+///
+/// With `v_i = 2·run_i − total` non-decreasing, the nearest samples are the block of equal
+/// `v` just below 0 (ending at `c − 1`, `c` = how many `v_i < 0`), the block of equal `v` from
+/// `c` on, or both at a tie. One branch-free pass finds `c`, both values and both block
+/// lengths (a few instructions per sample; the trip count is the number of samples).
+#[inline]
+pub fn coa(agg: &[Mu]) -> Option<(u64, u64)> {
+    let total: u64 = agg.iter().map(|&m| u64::from(m)).sum();
+    if total == 0 {
+        return None;
+    }
+    // below: samples with 2·run < total; neg: the last such run and how many samples share it;
+    // pos: the first run with 2·run ≥ total and how many share it.
+    let (mut run, mut below, mut neg, mut neg_len, mut pos, mut pos_len) =
+        (0u64, 0u64, 0u64, 0u64, u64::MAX, 0u64);
+    for &m in agg {
+        run += u64::from(m);
+        let is_below = 2 * run < total;
+        below += u64::from(is_below);
+        neg_len = if is_below {
+            if run == neg { neg_len + 1 } else { 1 }
+        } else {
+            neg_len
+        };
+        neg = if is_below { run } else { neg };
+        pos = if is_below { pos } else { pos.min(run) };
+        pos_len += u64::from(!is_below && run == pos);
+    }
+    // The last sample is never below (2·total ≥ total), so the positive block is not empty.
+    let d_neg = total - 2 * neg;
+    let d_pos = 2 * pos - total;
+    let block = |first: u64, len: u64| ((2 * first + len - 1) * len, len);
+    let (ps, pc) = block(below, pos_len);
+    if below == 0 || d_pos < d_neg {
+        return Some((ps, pc));
+    }
+    let (ns, nc) = block(below - neg_len, neg_len);
+    if d_neg < d_pos {
+        Some((ns, nc))
+    } else {
+        Some((ns + ps, nc + pc))
+    }
+}
+
 /// Defuzzifies one output; `None` when nothing fired.
 #[inline]
 fn defuzzify(output: &Output<'_>, scratch: &mut Scratch<'_>) -> Option<i64> {
@@ -451,22 +497,8 @@ fn defuzzify(output: &Output<'_>, scratch: &mut Scratch<'_>) -> Option<i64> {
     let two_n = 2 * n as u64;
     match output.method {
         method::COA => {
-            let total: u64 = agg.iter().map(|&m| u64::from(m)).sum();
-            if total == 0 {
-                return None;
-            }
-            let (mut run, mut best, mut idx, mut cnt) = (0u64, u64::MAX, 0u64, 0u64);
-            for (i, &m) in agg.iter().enumerate() {
-                run += u64::from(m);
-                let dist = (2 * run).abs_diff(total);
-                if dist < best {
-                    (best, idx, cnt) = (dist, i as u64, 1);
-                } else if dist == best {
-                    idx += i as u64;
-                    cnt += 1;
-                }
-            }
-            place(output, 2 * idx + cnt, two_n * cnt)
+            let (sum2, cnt) = coa(agg)?;
+            place(output, sum2 + cnt, two_n * cnt)
         }
         method::LM | method::RM | method::MM => {
             let (mut best, mut first, mut last, mut idx, mut cnt) = (0u32, 0u64, 0u64, 0u64, 0u64);
@@ -557,6 +589,59 @@ mod tests {
         assert_eq!(interval(&[], 3), 0);
         assert_eq!(interval(&[7], 7), 1);
         assert_eq!(interval(&[7], 6), 0);
+    }
+
+    /// The straightforward COA (every sample's distance, all ties kept) that [`coa`] must
+    /// reproduce.
+    fn coa_reference(agg: &[Mu]) -> Option<(u64, u64)> {
+        let total: u64 = agg.iter().map(|&m| u64::from(m)).sum();
+        if total == 0 {
+            return None;
+        }
+        let (mut run, mut best, mut idx, mut cnt) = (0u64, u64::MAX, 0u64, 0u64);
+        for (i, &m) in agg.iter().enumerate() {
+            run += u64::from(m);
+            let dist = (2 * run).abs_diff(total);
+            if dist < best {
+                (best, idx, cnt) = (dist, i as u64, 1);
+            } else if dist == best {
+                idx += i as u64;
+                cnt += 1;
+            }
+        }
+        Some((2 * idx, cnt))
+    }
+
+    #[test]
+    fn coa_matches_the_reference_on_ties_and_plateaus() {
+        let mut seed = 0x9E37_79B9_7F4A_7C15u64;
+        let mut next = move || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            seed
+        };
+        let mut ties = 0;
+        for case in 0..20_000 {
+            let n = 1 + (next() % 12) as usize;
+            // Few distinct small values and many zeros make exact ties and plateaus common.
+            let mut buf = [0 as Mu; 12];
+            for m in &mut buf[..n] {
+                *m = match next() % 4 {
+                    0 | 1 => 0,
+                    2 => (next() % 3) as Mu,
+                    _ if case % 2 == 0 => ONE,
+                    _ => (next() % u64::from(ONE)) as Mu,
+                };
+            }
+            let agg = &buf[..n];
+            let want = coa_reference(agg);
+            assert_eq!(coa(agg), want, "{agg:?}");
+            ties += usize::from(want.is_some_and(|w| w.1 > 1));
+        }
+        assert!(ties > 1000, "{ties}");
+        assert_eq!(coa(&[0, 0]), None);
+        assert_eq!(coa(&[0, 5, 0, 0, 5, 0]), Some((2 + 4 + 6, 3)));
     }
 
     /// One input with a triangle (0, 100, 200) and one output with two singletons:

@@ -17,11 +17,36 @@ use fuzzy_runtime::{Mu, ONE};
 use std::collections::HashMap;
 
 /// Samples of the output universe used when neither the file (`OPTION RESOLUTION`) nor the
-/// caller chooses. 32 is the MCU-cost choice: the per-step cost of an integral defuzzifier is
-/// dominated by the samples (≈ 10 instructions each), and 32 midpoint samples still give every
-/// term of a 9-term output partition 7 samples of support (COG's discretisation error there is
-/// ≈ 0.1 % of the range). Files that need more set `OPTION RESOLUTION` or `resolution = N`.
+/// caller chooses (and no output uses COA). 32 is the MCU-cost choice: the per-step cost of an
+/// integral defuzzifier is dominated by the samples (≈ 10 instructions each), and 32 midpoint
+/// samples still give every term of a 9-term output partition 7 samples of support. Files that
+/// need more set `OPTION RESOLUTION` or `resolution = N`.
 pub const DEFAULT_RESOLUTION: u32 = 32;
+
+/// The default resolution of a block with a COA output. COA returns one sample, and where two
+/// samples are nearly tied (the running sum passes half the total between them) any rounding
+/// difference from the f64 interpreter picks the neighbour: an error of one sample width,
+/// `range / n`. 1024 samples keep that under 0.1 % of the range (1000 would not, by the
+/// rounding of the result).
+pub const COA_RESOLUTION: u32 = 1024;
+
+/// The resolution used for `block`: the caller's, else the file's `OPTION RESOLUTION`, else
+/// [`COA_RESOLUTION`] when an output uses COA, else [`DEFAULT_RESOLUTION`].
+pub fn resolution(block: &FunctionBlock, options: &GenOptions) -> u32 {
+    let coa = block.outputs().any(|(_, v)| {
+        v.defuzz
+            .as_ref()
+            .is_some_and(|d| d.method == Some(DefuzzMethod::Coa))
+    });
+    options
+        .resolution
+        .or(block.options.resolution)
+        .unwrap_or(if coa {
+            COA_RESOLUTION
+        } else {
+            DEFAULT_RESOLUTION
+        })
+}
 
 /// Stable codes of the code generator's diagnostics.
 pub mod codes {
@@ -162,7 +187,7 @@ impl FixedType {
 #[derive(Debug, Clone, PartialEq)]
 pub struct GenOptions {
     /// Samples of the output universe for integral defuzzifiers; `None`: the file's
-    /// `OPTION RESOLUTION`, else [`DEFAULT_RESOLUTION`].
+    /// `OPTION RESOLUTION`, else the default ([`resolution`]).
     pub resolution: Option<u32>,
     /// The `fixed` type of inputs and outputs.
     pub fixed: FixedType,
@@ -474,10 +499,7 @@ pub fn build(
         diags: Vec::new(),
     };
     let fx = options.fixed;
-    let resolution = options
-        .resolution
-        .or(block.options.resolution)
-        .unwrap_or(DEFAULT_RESOLUTION);
+    let resolution = resolution(block, options);
     if resolution == 0 || resolution > u32::from(rt::MAX_SAMPLES) {
         cx.diags.push(Diagnostic::error(
             codes::BAD_OPTION,

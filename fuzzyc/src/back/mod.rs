@@ -12,7 +12,7 @@ pub mod fixed;
 pub mod rust;
 pub(crate) mod shapes;
 
-pub use fixed::{DEFAULT_RESOLUTION, FixedEngine, FixedType, GenOptions, Tables};
+pub use fixed::{COA_RESOLUTION, DEFAULT_RESOLUTION, FixedEngine, FixedType, GenOptions, Tables};
 
 #[cfg(test)]
 mod tests;

@@ -19,7 +19,7 @@ pub struct Args {
     #[arg(short = 'o', long = "output")]
     pub output: Option<PathBuf>,
     /// Samples of the output universe for integral defuzzifiers (default: the file's OPTION
-    /// RESOLUTION, else 32).
+    /// RESOLUTION, else 1024 for a block with a COA output and 32 otherwise).
     #[arg(long)]
     pub resolution: Option<u32>,
     /// The `fixed` type of inputs and outputs.
