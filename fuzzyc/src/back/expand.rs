@@ -366,6 +366,30 @@ mod tests {
         assert!(out.contains("compile_error"), "{out}");
     }
 
+    /// The expansion embeds the file with `include_str!` whether it compiles, has an FCL error
+    /// or is not valid UTF-8, so that editing it always rebuilds the crate.
+    #[test]
+    fn file_form_tracks_the_file_also_on_errors() {
+        let dir = tempfile::tempdir().unwrap();
+        let env = MacroEnv {
+            manifest_dir: dir.path().to_owned(),
+        };
+        let broken = TINY.replace("x IS hi", "x IZ hi");
+        for (name, bytes, ok) in [
+            ("good.fcl", TINY.as_bytes(), true),
+            ("broken.fcl", broken.as_bytes(), false),
+            ("binary.fcl", &[0xff, 0xfe, 0x00][..], false),
+        ] {
+            std::fs::write(dir.path().join(name), bytes).unwrap();
+            let input: TokenStream = format!("file = \"{name}\"").parse().unwrap();
+            let out = expand(input, &env).to_string();
+            let path = dir.path().join(name).display().to_string();
+            assert!(out.contains("include_str"), "{name}: {out}");
+            assert!(out.contains(&format!("{path:?}")), "{name}: {out}");
+            assert_eq!(out.contains("compile_error"), !ok, "{name}: {out}");
+        }
+    }
+
     #[test]
     fn bad_options() {
         for (src, needle) in [
