@@ -10,9 +10,9 @@
 //! For `FUNCTION_BLOCK drive_ctl` it defines `DriveCtl` (with `const fn new`, `step` and
 //! `Default`), `DriveCtlInputs` and `DriveCtlOutputs` (one `pub` field per variable, of the
 //! chosen `fixed` type, default `I16F16`). The default `resolution` is 32 samples, 1024 for a
-//! block with a COA output (see `fuzzyc::back::fixed::resolution`). Inline FCL must be valid Rust tokens: `//` and `/* */`
-//! comments vanish, `(* *)` comments must hold valid tokens, and the line-based fuzzylite dialect
-//! is not available.
+//! block with a COA output (see `fuzzyc::back::fixed::resolution`). Inline FCL must be valid
+//! Rust tokens: `//` and `/* */` comments vanish, `(* *)` comments must hold valid tokens, and
+//! the line-based fuzzylite dialect is not available.
 #![warn(missing_docs, rust_2018_idioms, unused_qualifications)]
 
 use proc_macro::TokenStream;
