@@ -393,6 +393,51 @@ fn other_fixed_types() {
     }
 }
 
+/// A second rule block reads the activation of the first block's output terms (iec: "its
+/// activation so far"), through rule tables and programs alike.
+#[test]
+fn rules_reading_outputs() {
+    let mut b = B::new("reads");
+    let x = b.input("x", -1.0, 1.0);
+    let y = b.input("y", -1.0, 1.0);
+    let a = b.output("a", -1.0, 1.0, DefuzzMethod::Cog, DefaultValue::Value(0.0));
+    let c = b.output("c", 0.0, 1.0, DefuzzMethod::Cogs, DefaultValue::Value(0.0));
+    let tx = b.partition(x, 3, false);
+    let ty = b.partition(y, 3, false);
+    let ta = b.partition(a, 3, false);
+    let tc = b.partition(c, 3, true);
+    let mut first = Vec::new();
+    for (i, &ti) in tx.iter().enumerate() {
+        for (j, &tj) in ty.iter().enumerate() {
+            first.push(Rule {
+                number: None,
+                antecedent: and(is(&b.fb, x, ti), is(&b.fb, y, tj)),
+                consequents: vec![then(a, ta[(i + j) / 2], 1.0)],
+            });
+        }
+    }
+    b.block(TNorm::Min, SNorm::Max, TNorm::Min, SNorm::Max, first);
+    let second = (0..3)
+        .map(|k| Rule {
+            number: None,
+            antecedent: and(is(&b.fb, a, ta[k]), is(&b.fb, x, tx[k])),
+            consequents: vec![then(c, tc[k], 1.0)],
+        })
+        .collect();
+    b.block(TNorm::Min, SNorm::Max, TNorm::Min, SNorm::Max, second);
+    let tables = super::fixed::build(&b.fb, None, &GenOptions::default()).unwrap();
+    assert!(tables.reads_outputs);
+    let err = max_error(&b.fb, &GenOptions::default(), 317);
+    assert!(err.iter().all(|&e| e <= 1e-3), "{err:?}");
+    // The second output depends on what the first block concluded.
+    let mut engine = FixedEngine::new(&b.fb, &GenOptions::default()).unwrap();
+    let mut out = [0.0; 2];
+    engine.evaluate(&[-1.0, -1.0], &mut out);
+    let low = out[1];
+    engine.evaluate(&[1.0, 1.0], &mut out);
+    assert!(out[1] > low + 0.4, "{low} {}", out[1]);
+}
+
 /// Where the builder dropped the clamp of the fuzzification slots, every raw input of every
 /// interval keeps every slot inside `0..=ONE` (exhaustively), and a slot pushed out of range
 /// is detected.
