@@ -184,6 +184,9 @@ pub struct Scratch<'s> {
     pub cur: &'s mut [u16],
     /// Aggregated μ of the samples of one output (at least the largest `samples`).
     pub agg: &'s mut [Mu],
+    /// `agg` is all zeros on entry (the generated code's fresh array), so the first integral
+    /// output need not clear it again (at 1024 samples that is a 4 KiB `memset`).
+    pub agg_zeroed: bool,
 }
 
 #[inline(always)]
@@ -369,8 +372,10 @@ fn run_program(model: &Model<'_>, block: &Block<'_>, scratch: &mut Scratch<'_>) 
 
 /// Aggregates the activated terms of `output` into `agg` (its samples).
 #[inline]
-fn aggregate(output: &Output<'_>, acc: &[u32], agg: &mut [Mu]) {
-    agg.fill(0);
+fn aggregate(output: &Output<'_>, acc: &[u32], agg: &mut [Mu], zeroed: bool) {
+    if !zeroed {
+        agg.fill(0);
+    }
     let sum = output.accu != snorm::MAX;
     let prod = output.act == tnorm::PROD;
     for (k, &t) in output.terms.iter().enumerate() {
@@ -493,7 +498,8 @@ fn defuzzify(output: &Output<'_>, scratch: &mut Scratch<'_>) -> Option<i64> {
     }
     let n = usize::from(output.samples.min(MAX_SAMPLES)).min(scratch.agg.len());
     let agg = scratch.agg.get_mut(..n)?;
-    aggregate(output, scratch.acc, agg);
+    aggregate(output, scratch.acc, agg, scratch.agg_zeroed);
+    scratch.agg_zeroed = false;
     let two_n = 2 * n as u64;
     match output.method {
         method::COA => {
@@ -718,6 +724,7 @@ mod tests {
                     acc: &mut acc,
                     cur: &mut cur,
                     agg: &mut agg,
+                    agg_zeroed: true,
                 },
                 &mut prev,
                 &mut out,

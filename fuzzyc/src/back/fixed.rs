@@ -1315,7 +1315,13 @@ impl FixedEngine {
             ..
         } = self;
         tables.with_model(|model| {
-            let scratch = rt::Scratch { deg, acc, cur, agg };
+            let scratch = rt::Scratch {
+                deg,
+                acc,
+                cur,
+                agg,
+                agg_zeroed: false,
+            };
             fuzzy_runtime::step(model, inputs, scratch, prev, outputs)
         });
     }

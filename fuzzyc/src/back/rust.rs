@@ -381,7 +381,9 @@ pub fn generate_block(
                 #rt::step(
                     &MODEL,
                     &raw,
-                    #rt::Scratch { deg: &mut deg, acc: &mut acc, cur: &mut cur, agg: &mut agg },
+                    #rt::Scratch {
+                        deg: &mut deg, acc: &mut acc, cur: &mut cur, agg: &mut agg, agg_zeroed: true,
+                    },
                     &mut self.prev,
                     &mut out,
                 );
