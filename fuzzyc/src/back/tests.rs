@@ -486,6 +486,33 @@ fn unclamped_slots_stay_in_range() {
     assert!(checked > 100_000, "{checked}");
 }
 
+/// COA blocks default to [`COA_RESOLUTION`](super::COA_RESOLUTION) samples, the others to
+/// [`DEFAULT_RESOLUTION`](super::DEFAULT_RESOLUTION); the file's option and the caller's win.
+#[test]
+fn default_resolution_by_method() {
+    use super::fixed::resolution;
+    use super::{COA_RESOLUTION, DEFAULT_RESOLUTION};
+    let defaults = GenOptions::default();
+    let mut coa = table_9x9(DefuzzMethod::Coa);
+    assert_eq!(
+        resolution(&table_9x9(DefuzzMethod::Cog), &defaults),
+        DEFAULT_RESOLUTION
+    );
+    assert_eq!(resolution(&coa, &defaults), COA_RESOLUTION);
+    // One sample of COA is under 0.1 % of the range only from 1000 samples on.
+    assert!(COA_RESOLUTION >= 1000 && DEFAULT_RESOLUTION < 1000);
+    coa.options.resolution = Some(64);
+    assert_eq!(resolution(&coa, &defaults), 64);
+    let caller = GenOptions {
+        resolution: Some(48),
+        ..Default::default()
+    };
+    assert_eq!(resolution(&coa, &caller), 48);
+    let tables = super::fixed::build(&table_9x9(DefuzzMethod::Coa), None, &defaults).unwrap();
+    assert_eq!(tables.resolution, COA_RESOLUTION);
+    assert_eq!(tables.outputs[0].samples, COA_RESOLUTION as u16);
+}
+
 #[test]
 fn discontinuous_defuzzifiers() {
     for m in [
