@@ -500,7 +500,7 @@ fn default_resolution_by_method() {
     );
     assert_eq!(resolution(&coa, &defaults), COA_RESOLUTION);
     // One sample of COA is under 0.1 % of the range only from 1000 samples on.
-    assert!(COA_RESOLUTION >= 1000 && DEFAULT_RESOLUTION < 1000);
+    const { assert!(COA_RESOLUTION >= 1000 && DEFAULT_RESOLUTION < 1000) };
     coa.options.resolution = Some(64);
     assert_eq!(resolution(&coa, &defaults), 64);
     let caller = GenOptions {
