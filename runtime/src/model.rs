@@ -431,50 +431,99 @@ fn place(output: &Output<'_>, num: u64, den: u64) -> Option<i64> {
     )
 }
 
-/// COA over the samples `agg`: the samples whose running sum is nearest half the total, as
-/// (twice the sum of their indices, their number); `None` when the total is 0.
+/// Samples per block of the COA search.
+const COA_BLOCK: usize = 32;
+
+/// COA over the samples `agg` (at most [`MAX_SAMPLES`]): the samples whose running sum is
+/// nearest half the total, as (twice the sum of their indices, their number); `None` when the
+/// total is 0.
 ///
-/// With `v_i = 2·run_i − total` non-decreasing, the nearest samples are the block of equal
-/// `v` just below 0 (ending at `c − 1`, `c` = how many `v_i < 0`), the block of equal `v` from
-/// `c` on, or both at a tie. One branch-free pass finds `c`, both values and both block
-/// lengths (a few instructions per sample; the trip count is the number of samples).
+/// With `v_i = 2·run_i − total` non-decreasing, the nearest samples are the block of equal `v`
+/// just below 0 (ending at `c − 1`, `c` = the first sample with `v ≥ 0`), the block of equal `v`
+/// from `c` on, or both at a tie; equal `v` means the samples between are 0. So: block sums
+/// (one vectorisable pass over the samples) locate the block holding `c`, one block-long scan
+/// finds `c` and the non-zero samples next to it, and at most two more block-long scans find
+/// the nearest non-zero samples beyond that block. Every trip count is fixed by `agg.len()`.
 #[inline]
 pub fn coa(agg: &[Mu]) -> Option<(u64, u64)> {
-    let total: u64 = agg.iter().map(|&m| u64::from(m)).sum();
+    const BLOCKS: usize = MAX_SAMPLES as usize / COA_BLOCK;
+    let agg = agg.get(..agg.len().min(usize::from(MAX_SAMPLES)))?;
+    let n = agg.len();
+    let at = |i: usize| u64::from(agg.get(i).copied().unwrap_or(0));
+    let mut sums = [0u64; BLOCKS];
+    for (s, chunk) in sums.iter_mut().zip(agg.chunks(COA_BLOCK)) {
+        *s = chunk.iter().map(|&m| u64::from(m)).sum();
+    }
+    let sums = sums.get(..n.div_ceil(COA_BLOCK)).unwrap_or_default();
+    let total: u64 = sums.iter().sum();
     if total == 0 {
         return None;
     }
-    // below: samples with 2·run < total; neg: the last such run and how many samples share it;
-    // pos: the first run with 2·run ≥ total and how many share it.
-    let (mut run, mut below, mut neg, mut neg_len, mut pos, mut pos_len) =
-        (0u64, 0u64, 0u64, 0u64, u64::MAX, 0u64);
-    for &m in agg {
-        run += u64::from(m);
-        let is_below = 2 * run < total;
-        below += u64::from(is_below);
-        neg_len = if is_below {
-            if run == neg { neg_len + 1 } else { 1 }
-        } else {
-            neg_len
-        };
-        neg = if is_below { run } else { neg };
-        pos = if is_below { pos } else { pos.min(run) };
-        pos_len += u64::from(!is_below && run == pos);
+    // The block holding c, the run before it, and the nearest non-zero blocks on either side.
+    let (mut run, mut cb, mut before) = (0u64, None, 0u64);
+    let (mut nz_left, mut nz_right) = (None, None);
+    for (b, &sum) in sums.iter().enumerate() {
+        match cb {
+            None if 2 * (run + sum) >= total => (cb, before) = (Some(b), run),
+            None if sum > 0 => nz_left = Some(b),
+            Some(_) if nz_right.is_none() && sum > 0 => nz_right = Some(b),
+            _ => {}
+        }
+        run += sum;
     }
-    // The last sample is never below (2·total ≥ total), so the positive block is not empty.
-    let d_neg = total - 2 * neg;
-    let d_pos = 2 * pos - total;
+    // The last sample has 2·total ≥ total, so some block holds c.
+    let cb = cb?;
+    let base = cb * COA_BLOCK;
+    let (mut run, mut c, mut neg, mut pos) = (before, None, before, 0u64);
+    let (mut left, mut right) = (None, None);
+    for i in base..base + COA_BLOCK {
+        let m = at(i);
+        run += m;
+        match c {
+            None if 2 * run >= total => (c, pos) = (Some(i), run),
+            None => {
+                neg = run;
+                if m > 0 {
+                    left = Some(i);
+                }
+            }
+            Some(_) if right.is_none() && m > 0 => right = Some(i),
+            _ => {}
+        }
+    }
+    let c = c?;
+    // Beyond the block: the last non-zero sample of the nearest non-zero block on the left,
+    // the first of the one on the right (`max`/`min` visit the whole block: a fixed count).
+    let last_nonzero = |b: usize| {
+        (b * COA_BLOCK..(b + 1) * COA_BLOCK)
+            .filter(|&i| at(i) > 0)
+            .max()
+    };
+    let first_nonzero = |b: usize| {
+        (b * COA_BLOCK..(b + 1) * COA_BLOCK)
+            .filter(|&i| at(i) > 0)
+            .min()
+    };
+    let left = left.or_else(|| nz_left.and_then(last_nonzero));
+    let right = right.or_else(|| nz_right.and_then(first_nonzero));
+    let c = c as u64;
+    // Below c: the samples from the last non-zero one (or 0) share `neg`; from c: up to the
+    // next non-zero one (or the end) share `pos`.
+    let neg_first = left.map_or(0, |l| l as u64);
+    let pos_end = right.map_or(n as u64, |r| r as u64);
     let block = |first: u64, len: u64| ((2 * first + len - 1) * len, len);
-    let (ps, pc) = block(below, pos_len);
-    if below == 0 || d_pos < d_neg {
+    let (ps, pc) = block(c, pos_end - c);
+    let d_pos = 2 * pos - total;
+    if c == 0 {
         return Some((ps, pc));
     }
-    let (ns, nc) = block(below - neg_len, neg_len);
-    if d_neg < d_pos {
-        Some((ns, nc))
-    } else {
-        Some((ns + ps, nc + pc))
-    }
+    let d_neg = total - 2 * neg;
+    let (ns, nc) = block(neg_first, c - neg_first);
+    Some(match d_neg.cmp(&d_pos) {
+        core::cmp::Ordering::Less => (ns, nc),
+        core::cmp::Ordering::Greater => (ps, pc),
+        core::cmp::Ordering::Equal => (ns + ps, nc + pc),
+    })
 }
 
 /// Defuzzifies one output; `None` when nothing fired.
@@ -629,11 +678,18 @@ mod tests {
         };
         let mut ties = 0;
         for case in 0..20_000 {
-            let n = 1 + (next() % 12) as usize;
+            // Short sequences, and long ones whose zero runs cross block boundaries.
+            let n = if case % 4 == 0 {
+                1 + (next() % 300) as usize
+            } else {
+                1 + (next() % 12) as usize
+            };
             // Few distinct small values and many zeros make exact ties and plateaus common.
-            let mut buf = [0 as Mu; 12];
+            let mut buf = [0 as Mu; 300];
+            let sparse = n > 12;
             for m in &mut buf[..n] {
                 *m = match next() % 4 {
+                    _ if sparse && next() % 16 != 0 => 0,
                     0 | 1 => 0,
                     2 => (next() % 3) as Mu,
                     _ if case % 2 == 0 => ONE,
