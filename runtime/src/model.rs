@@ -450,12 +450,15 @@ pub fn coa(agg: &[Mu]) -> Option<(u64, u64)> {
     let agg = agg.get(..agg.len().min(usize::from(MAX_SAMPLES)))?;
     let n = agg.len();
     let at = |i: usize| u64::from(agg.get(i).copied().unwrap_or(0));
-    let mut sums = [0u64; BLOCKS];
+    // Block sums in u32 (512 bytes of stack): exact for samples ≤ ONE, all that aggregation
+    // produces (32 · ONE < 2^32); larger samples saturate and give some sample, not a panic.
+    let mut sums = [0u32; BLOCKS];
     for (s, chunk) in sums.iter_mut().zip(agg.chunks(COA_BLOCK)) {
-        *s = chunk.iter().map(|&m| u64::from(m)).sum();
+        let sum: u64 = chunk.iter().map(|&m| u64::from(m)).sum();
+        *s = sum.min(u64::from(u32::MAX)) as u32;
     }
     let sums = sums.get(..n.div_ceil(COA_BLOCK)).unwrap_or_default();
-    let total: u64 = sums.iter().sum();
+    let total: u64 = sums.iter().map(|&s| u64::from(s)).sum();
     if total == 0 {
         return None;
     }
@@ -463,6 +466,7 @@ pub fn coa(agg: &[Mu]) -> Option<(u64, u64)> {
     let (mut run, mut cb, mut before) = (0u64, None, 0u64);
     let (mut nz_left, mut nz_right) = (None, None);
     for (b, &sum) in sums.iter().enumerate() {
+        let sum = u64::from(sum);
         match cb {
             None if 2 * (run + sum) >= total => (cb, before) = (Some(b), run),
             None if sum > 0 => nz_left = Some(b),
