@@ -173,7 +173,8 @@ pub struct Model<'a> {
 }
 
 /// Working memory of one step, sized by the generated code (`deg`/`acc`: one per term,
-/// `cur`: one per input). Contents on entry do not matter.
+/// `cur`: one per input). Contents on entry do not matter, except that
+/// `agg_zeroed` may be `true` only for an all-zero `agg`.
 #[derive(Debug)]
 pub struct Scratch<'s> {
     /// Degree of every term: fuzzified inputs, aggregated output activations.
