@@ -78,6 +78,9 @@ pub struct Input<'a> {
     pub slot_mu: &'a [Mu],
     /// Per slot: dμ/dx scaled by `2^shift`.
     pub slot_slope: &'a [i64],
+    /// `false` when the builder proved that every slot stays inside `0..=ONE` on its
+    /// interval (then the clamp is skipped); `true` clamps.
+    pub clamp: bool,
 }
 
 /// A dense two-input rule table (`RULETABLE`, or rules of that form): only the cells of the
@@ -90,8 +93,14 @@ pub struct Table<'a> {
     pub col: u8,
     /// Number of columns (terms of the column input).
     pub cols: u8,
-    /// `rows × cols` cells: the consequent index, or [`NONE`].
+    /// `rows × cols` cells: the consequent index, or [`NONE`] (the output term's index
+    /// instead when `direct`).
     pub cells: &'a [u8],
+    /// Every consequent of the table concludes with weight 1, so the cells hold the output
+    /// terms themselves and a firing is one `max` (or add) into the accumulator.
+    pub direct: bool,
+    /// With `direct`: the output accumulates by (bounded) sum, not `MAX`.
+    pub sum: bool,
 }
 
 /// One rule block.
@@ -159,10 +168,13 @@ pub struct Model<'a> {
     pub cons_weight: &'a [Mu],
     /// Per consequent: `true` when its output accumulates by (bounded) sum, not `MAX`.
     pub cons_sum: &'a [bool],
+    /// Some rule reads the degree of an output term, so a firing also updates `deg`.
+    pub reads_outputs: bool,
 }
 
 /// Working memory of one step, sized by the generated code (`deg`/`acc`: one per term,
-/// `cur`: one per input). Contents on entry do not matter.
+/// `cur`: one per input). Contents on entry do not matter, except that
+/// `agg_zeroed` may be `true` only for an all-zero `agg`.
 #[derive(Debug)]
 pub struct Scratch<'s> {
     /// Degree of every term: fuzzified inputs, aggregated output activations.
@@ -173,6 +185,9 @@ pub struct Scratch<'s> {
     pub cur: &'s mut [u16],
     /// Aggregated μ of the samples of one output (at least the largest `samples`).
     pub agg: &'s mut [Mu],
+    /// `agg` is all zeros on entry (the generated code's fresh array), so the first integral
+    /// output need not clear it again (at 1024 samples that is a 4 KiB `memset`).
+    pub agg_zeroed: bool,
 }
 
 #[inline(always)]
@@ -187,14 +202,25 @@ pub fn interval(breaks: &[i64], x: i64) -> usize {
     breaks.partition_point(|&b| b <= x)
 }
 
-/// μ of one slot at `dx = x − anchor`. The builder guarantees `0 ≤ dx < next break − anchor`
-/// wherever the slope is not 0, and `|slope| · (next − anchor) ≤ 2^56`, so the wrapping
-/// operations cannot wrap.
+/// μ of one slot at `dx = x − anchor`, unclamped. The builder guarantees `0 ≤ dx < next
+/// break − anchor` wherever the slope is not 0, and `|slope| · (next − anchor) ≤ 2^56`, so the
+/// wrapping operations cannot wrap.
 #[inline(always)]
-fn slot_mu(mu: Mu, slope: i64, shift: u32, dx: i64) -> Mu {
+pub fn slot_value(mu: Mu, slope: i64, shift: u32, dx: i64) -> i64 {
     let round = (1i64 << shift) >> 1;
     let delta = dx.wrapping_mul(slope).wrapping_add(round) >> shift;
-    i64::from(mu).saturating_add(delta).clamp(0, i64::from(ONE)) as Mu
+    i64::from(mu).wrapping_add(delta)
+}
+
+/// μ of one slot; `clamp: false` only where the builder proved the value in `0..=ONE`.
+#[inline(always)]
+fn slot_mu(mu: Mu, slope: i64, shift: u32, dx: i64, clamp: bool) -> Mu {
+    let v = slot_value(mu, slope, shift, dx);
+    if clamp {
+        v.clamp(0, i64::from(ONE)) as Mu
+    } else {
+        v as Mu
+    }
 }
 
 /// Fuzzifies every input into `deg` and records each input's interval in `cur`.
@@ -219,7 +245,7 @@ fn fuzzify(model: &Model<'_>, inputs: &[i64], scratch: &mut Scratch<'_>) {
         let shift = u32::from(input.shift).min(62);
         for ((&t, &mu), &slope) in terms.iter().zip(mus).zip(slopes) {
             if let Some(d) = scratch.deg.get_mut(usize::from(t)) {
-                *d = slot_mu(mu, slope, shift, x.wrapping_sub(anchor));
+                *d = slot_mu(mu, slope, shift, x.wrapping_sub(anchor), input.clamp);
             }
         }
     }
@@ -231,14 +257,22 @@ fn fire(model: &Model<'_>, scratch: &mut Scratch<'_>, c: usize, d: Mu) {
     let t = usize::from(at(model.cons_term, c));
     let w = model.cons_weight.get(c).copied().unwrap_or(ONE);
     let d = if w == ONE { d } else { ops::mul(d, w) };
-    let sum = at(model.cons_sum, c);
+    accumulate(model, scratch, t, d, at(model.cons_sum, c));
+}
+
+/// Accumulates degree `d` (`≤ ONE`) into output term `t`. Under `MAX` the accumulator stays
+/// `≤ ONE`; under a sum it is clamped where it is read.
+#[inline(always)]
+fn accumulate(model: &Model<'_>, scratch: &mut Scratch<'_>, t: usize, d: Mu, sum: bool) {
     if let Some(a) = scratch.acc.get_mut(t) {
         *a = if sum {
             a.saturating_add(d)
         } else {
             (*a).max(d)
         };
-        if let Some(g) = scratch.deg.get_mut(t) {
+        if model.reads_outputs
+            && let Some(g) = scratch.deg.get_mut(t)
+        {
             *g = (*a).min(ONE);
         }
     }
@@ -265,10 +299,8 @@ fn run_table(model: &Model<'_>, and: u8, table: &Table<'_>, scratch: &mut Scratc
         return;
     };
     let cols = usize::from(table.cols);
+    // Empty slots have local index NONE, which selects no row and no cell.
     for (&rt, &rl) in r_terms.iter().zip(r_local) {
-        if rt == NONE {
-            continue;
-        }
         let rmu = at(scratch.deg, usize::from(rt));
         let Some(row) = table
             .cells
@@ -278,9 +310,13 @@ fn run_table(model: &Model<'_>, and: u8, table: &Table<'_>, scratch: &mut Scratc
         };
         for (&ct, &cl) in c_terms.iter().zip(c_local) {
             let cell = row.get(usize::from(cl)).copied().unwrap_or(NONE);
-            if ct != NONE && cell != NONE {
+            if cell != NONE {
                 let d = ops::and(and, rmu, at(scratch.deg, usize::from(ct)));
-                fire(model, scratch, usize::from(cell), d);
+                if table.direct {
+                    accumulate(model, scratch, usize::from(cell), d, table.sum);
+                } else {
+                    fire(model, scratch, usize::from(cell), d);
+                }
             }
         }
     }
@@ -337,8 +373,10 @@ fn run_program(model: &Model<'_>, block: &Block<'_>, scratch: &mut Scratch<'_>) 
 
 /// Aggregates the activated terms of `output` into `agg` (its samples).
 #[inline]
-fn aggregate(output: &Output<'_>, acc: &[u32], agg: &mut [Mu]) {
-    agg.fill(0);
+fn aggregate(output: &Output<'_>, acc: &[u32], agg: &mut [Mu], zeroed: bool) {
+    if !zeroed {
+        agg.fill(0);
+    }
     let sum = output.accu != snorm::MAX;
     let prod = output.act == tnorm::PROD;
     for (k, &t) in output.terms.iter().enumerate() {
@@ -346,7 +384,6 @@ fn aggregate(output: &Output<'_>, acc: &[u32], agg: &mut [Mu]) {
         if a == 0 {
             continue;
         }
-        let a = if sum { a } else { a.min(ONE) };
         let start = usize::from(at(output.starts, k));
         let (o0, o1) = (
             usize::from(at(output.offsets, k)),
@@ -395,13 +432,115 @@ fn place(output: &Output<'_>, num: u64, den: u64) -> Option<i64> {
     )
 }
 
+/// Samples per block of the COA search.
+const COA_BLOCK: usize = 32;
+
+/// COA over the samples `agg` (at most [`MAX_SAMPLES`]): the samples whose running sum is
+/// nearest half the total, as (twice the sum of their indices, their number); `None` when the
+/// total is 0.
+///
+/// With `v_i = 2·run_i − total` non-decreasing, the nearest samples are the block of equal `v`
+/// just below 0 (ending at `c − 1`, `c` = the first sample with `v ≥ 0`), the block of equal `v`
+/// from `c` on, or both at a tie; equal `v` means the samples between are 0. So: block sums
+/// (one vectorisable pass over the samples) locate the block holding `c`, one block-long scan
+/// finds `c` and the non-zero samples next to it, and at most two more block-long scans find
+/// the nearest non-zero samples beyond that block. Every trip count is fixed by `agg.len()`.
+#[inline]
+pub fn coa(agg: &[Mu]) -> Option<(u64, u64)> {
+    const BLOCKS: usize = MAX_SAMPLES as usize / COA_BLOCK;
+    let agg = agg.get(..agg.len().min(usize::from(MAX_SAMPLES)))?;
+    let n = agg.len();
+    let at = |i: usize| u64::from(agg.get(i).copied().unwrap_or(0));
+    // Block sums in u32 (512 bytes of stack): exact for samples ≤ ONE, all that aggregation
+    // produces (32 · ONE < 2^32); larger samples saturate and give some sample, not a panic.
+    let mut sums = [0u32; BLOCKS];
+    for (s, chunk) in sums.iter_mut().zip(agg.chunks(COA_BLOCK)) {
+        let sum: u64 = chunk.iter().map(|&m| u64::from(m)).sum();
+        *s = sum.min(u64::from(u32::MAX)) as u32;
+    }
+    let sums = sums.get(..n.div_ceil(COA_BLOCK)).unwrap_or_default();
+    let total: u64 = sums.iter().map(|&s| u64::from(s)).sum();
+    if total == 0 {
+        return None;
+    }
+    // The block holding c, the run before it, and the nearest non-zero blocks on either side.
+    let (mut run, mut cb, mut before) = (0u64, None, 0u64);
+    let (mut nz_left, mut nz_right) = (None, None);
+    for (b, &sum) in sums.iter().enumerate() {
+        let sum = u64::from(sum);
+        match cb {
+            None if 2 * (run + sum) >= total => (cb, before) = (Some(b), run),
+            None if sum > 0 => nz_left = Some(b),
+            Some(_) if nz_right.is_none() && sum > 0 => nz_right = Some(b),
+            _ => {}
+        }
+        run += sum;
+    }
+    // The last sample has 2·total ≥ total, so some block holds c.
+    let cb = cb?;
+    let base = cb * COA_BLOCK;
+    let (mut run, mut c, mut neg, mut pos) = (before, None, before, 0u64);
+    let (mut left, mut right) = (None, None);
+    for i in base..base + COA_BLOCK {
+        let m = at(i);
+        run += m;
+        match c {
+            None if 2 * run >= total => (c, pos) = (Some(i), run),
+            None => {
+                neg = run;
+                if m > 0 {
+                    left = Some(i);
+                }
+            }
+            Some(_) if right.is_none() && m > 0 => right = Some(i),
+            _ => {}
+        }
+    }
+    let c = c?;
+    // Beyond the block: the last non-zero sample of the nearest non-zero block on the left,
+    // the first of the one on the right (`max`/`min` visit the whole block: a fixed count).
+    let last_nonzero = |b: usize| {
+        (b * COA_BLOCK..(b + 1) * COA_BLOCK)
+            .filter(|&i| at(i) > 0)
+            .max()
+    };
+    let first_nonzero = |b: usize| {
+        (b * COA_BLOCK..(b + 1) * COA_BLOCK)
+            .filter(|&i| at(i) > 0)
+            .min()
+    };
+    let left = left.or_else(|| nz_left.and_then(last_nonzero));
+    let right = right.or_else(|| nz_right.and_then(first_nonzero));
+    let c = c as u64;
+    // Below c: the samples from the last non-zero one (or 0) share `neg`; from c: up to the
+    // next non-zero one (or the end) share `pos`.
+    let neg_first = left.map_or(0, |l| l as u64);
+    let pos_end = right.map_or(n as u64, |r| r as u64);
+    let block = |first: u64, len: u64| ((2 * first + len - 1) * len, len);
+    let (ps, pc) = block(c, pos_end - c);
+    let d_pos = 2 * pos - total;
+    if c == 0 {
+        return Some((ps, pc));
+    }
+    let d_neg = total - 2 * neg;
+    let (ns, nc) = block(neg_first, c - neg_first);
+    Some(match d_neg.cmp(&d_pos) {
+        core::cmp::Ordering::Less => (ns, nc),
+        core::cmp::Ordering::Greater => (ps, pc),
+        core::cmp::Ordering::Equal => (ns + ps, nc + pc),
+    })
+}
+
 /// Defuzzifies one output; `None` when nothing fired.
 #[inline]
 fn defuzzify(output: &Output<'_>, scratch: &mut Scratch<'_>) -> Option<i64> {
     if output.method == method::COGS {
         let (mut sw, mut swp) = (0u64, 0u64);
+        // Under MAX an accumulator never exceeds ONE: only sums need the clamp.
+        let sum = output.accu != snorm::MAX;
         for (&t, &pos) in output.cogs_term.iter().zip(output.cogs_pos) {
-            let w = u64::from(at(scratch.acc, usize::from(t)).min(ONE));
+            let a = at(scratch.acc, usize::from(t));
+            let w = u64::from(if sum { a.min(ONE) } else { a });
             sw += w;
             swp += w * u64::from(pos);
         }
@@ -413,26 +552,13 @@ fn defuzzify(output: &Output<'_>, scratch: &mut Scratch<'_>) -> Option<i64> {
     }
     let n = usize::from(output.samples.min(MAX_SAMPLES)).min(scratch.agg.len());
     let agg = scratch.agg.get_mut(..n)?;
-    aggregate(output, scratch.acc, agg);
+    aggregate(output, scratch.acc, agg, scratch.agg_zeroed);
+    scratch.agg_zeroed = false;
     let two_n = 2 * n as u64;
     match output.method {
         method::COA => {
-            let total: u64 = agg.iter().map(|&m| u64::from(m)).sum();
-            if total == 0 {
-                return None;
-            }
-            let (mut run, mut best, mut idx, mut cnt) = (0u64, u64::MAX, 0u64, 0u64);
-            for (i, &m) in agg.iter().enumerate() {
-                run += u64::from(m);
-                let dist = (2 * run).abs_diff(total);
-                if dist < best {
-                    (best, idx, cnt) = (dist, i as u64, 1);
-                } else if dist == best {
-                    idx += i as u64;
-                    cnt += 1;
-                }
-            }
-            place(output, 2 * idx + cnt, two_n * cnt)
+            let (sum2, cnt) = coa(agg)?;
+            place(output, sum2 + cnt, two_n * cnt)
         }
         method::LM | method::RM | method::MM => {
             let (mut best, mut first, mut last, mut idx, mut cnt) = (0u32, 0u64, 0u64, 0u64, 0u64);
@@ -525,6 +651,66 @@ mod tests {
         assert_eq!(interval(&[7], 6), 0);
     }
 
+    /// The straightforward COA (every sample's distance, all ties kept) that [`coa`] must
+    /// reproduce.
+    fn coa_reference(agg: &[Mu]) -> Option<(u64, u64)> {
+        let total: u64 = agg.iter().map(|&m| u64::from(m)).sum();
+        if total == 0 {
+            return None;
+        }
+        let (mut run, mut best, mut idx, mut cnt) = (0u64, u64::MAX, 0u64, 0u64);
+        for (i, &m) in agg.iter().enumerate() {
+            run += u64::from(m);
+            let dist = (2 * run).abs_diff(total);
+            if dist < best {
+                (best, idx, cnt) = (dist, i as u64, 1);
+            } else if dist == best {
+                idx += i as u64;
+                cnt += 1;
+            }
+        }
+        Some((2 * idx, cnt))
+    }
+
+    #[test]
+    fn coa_matches_the_reference_on_ties_and_plateaus() {
+        let mut seed = 0x9E37_79B9_7F4A_7C15u64;
+        let mut next = move || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            seed
+        };
+        let mut ties = 0;
+        for case in 0..20_000 {
+            // Short sequences, and long ones whose zero runs cross block boundaries.
+            let n = if case % 4 == 0 {
+                1 + (next() % 300) as usize
+            } else {
+                1 + (next() % 12) as usize
+            };
+            // Few distinct small values and many zeros make exact ties and plateaus common.
+            let mut buf = [0 as Mu; 300];
+            let sparse = n > 12;
+            for m in &mut buf[..n] {
+                *m = match next() % 4 {
+                    _ if sparse && next() % 16 != 0 => 0,
+                    0 | 1 => 0,
+                    2 => (next() % 3) as Mu,
+                    _ if case % 2 == 0 => ONE,
+                    _ => (next() % u64::from(ONE)) as Mu,
+                };
+            }
+            let agg = &buf[..n];
+            let want = coa_reference(agg);
+            assert_eq!(coa(agg), want, "{agg:?}");
+            ties += usize::from(want.is_some_and(|w| w.1 > 1));
+        }
+        assert!(ties > 1000, "{ties}");
+        assert_eq!(coa(&[0, 0]), None);
+        assert_eq!(coa(&[0, 5, 0, 0, 5, 0]), Some((2 + 4 + 6, 3)));
+    }
+
     /// One input with a triangle (0, 100, 200) and one output with two singletons:
     /// the hand-built tables exercise fuzzify, a program rule and COGS.
     #[test]
@@ -539,6 +725,7 @@ mod tests {
             slot_mu: &[0, 0, ONE, 0],
             // ONE/100 per raw unit, scaled by 2^8.
             slot_slope: &[0, (ONE as i64 * 256) / 100, -(ONE as i64 * 256) / 100, 0],
+            clamp: true,
         };
         let output = Output {
             method: method::COGS,
@@ -585,6 +772,7 @@ mod tests {
             cons_term: &[2, 1],
             cons_weight: &[ONE, ONE],
             cons_sum: &[false, false],
+            reads_outputs: false,
         };
         let run = |x: i64| {
             let (mut deg, mut acc, mut cur, mut agg) = ([0; 3], [0; 3], [0; 1], [0; 1]);
@@ -597,6 +785,7 @@ mod tests {
                     acc: &mut acc,
                     cur: &mut cur,
                     agg: &mut agg,
+                    agg_zeroed: true,
                 },
                 &mut prev,
                 &mut out,

@@ -17,11 +17,36 @@ use fuzzy_runtime::{Mu, ONE};
 use std::collections::HashMap;
 
 /// Samples of the output universe used when neither the file (`OPTION RESOLUTION`) nor the
-/// caller chooses. 32 is the MCU-cost choice: the per-step cost of an integral defuzzifier is
-/// dominated by the samples (≈ 10 instructions each), and 32 midpoint samples still give every
-/// term of a 9-term output partition 7 samples of support (COG's discretisation error there is
-/// ≈ 0.1 % of the range). Files that need more set `OPTION RESOLUTION` or `resolution = N`.
+/// caller chooses (and no output uses COA). 32 is the MCU-cost choice: the per-step cost of an
+/// integral defuzzifier is dominated by the samples (≈ 10 instructions each), and 32 midpoint
+/// samples still give every term of a 9-term output partition 7 samples of support. Files that
+/// need more set `OPTION RESOLUTION` or `resolution = N`.
 pub const DEFAULT_RESOLUTION: u32 = 32;
+
+/// The default resolution of a block with a COA output. COA returns one sample, and where two
+/// samples are nearly tied (the running sum passes half the total between them) any rounding
+/// difference from the f64 interpreter picks the neighbour: an error of one sample width,
+/// `range / n`. 1024 samples keep that under 0.1 % of the range (1000 would not, by the
+/// rounding of the result).
+pub const COA_RESOLUTION: u32 = 1024;
+
+/// The resolution used for `block`: the caller's, else the file's `OPTION RESOLUTION`, else
+/// [`COA_RESOLUTION`] when an output uses COA, else [`DEFAULT_RESOLUTION`].
+pub fn resolution(block: &FunctionBlock, options: &GenOptions) -> u32 {
+    let coa = block.outputs().any(|(_, v)| {
+        v.defuzz
+            .as_ref()
+            .is_some_and(|d| d.method == Some(DefuzzMethod::Coa))
+    });
+    options
+        .resolution
+        .or(block.options.resolution)
+        .unwrap_or(if coa {
+            COA_RESOLUTION
+        } else {
+            DEFAULT_RESOLUTION
+        })
+}
 
 /// Stable codes of the code generator's diagnostics.
 pub mod codes {
@@ -162,7 +187,7 @@ impl FixedType {
 #[derive(Debug, Clone, PartialEq)]
 pub struct GenOptions {
     /// Samples of the output universe for integral defuzzifiers; `None`: the file's
-    /// `OPTION RESOLUTION`, else [`DEFAULT_RESOLUTION`].
+    /// `OPTION RESOLUTION`, else the default ([`resolution`]).
     pub resolution: Option<u32>,
     /// The `fixed` type of inputs and outputs.
     pub fixed: FixedType,
@@ -202,6 +227,8 @@ pub struct InputTables {
     pub slot_mu: Vec<Mu>,
     /// Slot slopes.
     pub slot_slope: Vec<i64>,
+    /// Slots need the `0..=ONE` clamp (not proven inside by the builder).
+    pub clamp: bool,
 }
 
 /// Owned rule table (see [`rt::Table`]).
@@ -213,8 +240,12 @@ pub struct TableTables {
     pub col: u8,
     /// Columns.
     pub cols: u8,
-    /// Cells.
+    /// Cells (consequents, or output terms when `direct`).
     pub cells: Vec<u8>,
+    /// Cells are output terms concluded with weight 1.
+    pub direct: bool,
+    /// With `direct`: accumulation by sum.
+    pub sum: bool,
 }
 
 /// Owned rule block (see [`rt::Block`]).
@@ -280,6 +311,8 @@ pub struct Tables {
     pub cons_weight: Vec<Mu>,
     /// Consequent accumulates by sum.
     pub cons_sum: Vec<bool>,
+    /// Some rule reads an output term's degree.
+    pub reads_outputs: bool,
     /// Number of terms (length of the degree scratch).
     pub n_terms: usize,
     /// The input variables, in the order of `inputs`.
@@ -307,6 +340,7 @@ impl Tables {
                 slot_local: &i.slot_local,
                 slot_mu: &i.slot_mu,
                 slot_slope: &i.slot_slope,
+                clamp: i.clamp,
             })
             .collect();
         let tables: Vec<Vec<rt::Table<'_>>> = self
@@ -320,6 +354,8 @@ impl Tables {
                         col: t.col,
                         cols: t.cols,
                         cells: &t.cells,
+                        direct: t.direct,
+                        sum: t.sum,
                     })
                     .collect()
             })
@@ -362,6 +398,7 @@ impl Tables {
             cons_term: &self.cons_term,
             cons_weight: &self.cons_weight,
             cons_sum: &self.cons_sum,
+            reads_outputs: self.reads_outputs,
         };
         f(&model)
     }
@@ -462,10 +499,7 @@ pub fn build(
         diags: Vec::new(),
     };
     let fx = options.fixed;
-    let resolution = options
-        .resolution
-        .or(block.options.resolution)
-        .unwrap_or(DEFAULT_RESOLUTION);
+    let resolution = resolution(block, options);
     if resolution == 0 || resolution > u32::from(rt::MAX_SAMPLES) {
         cx.diags.push(Diagnostic::error(
             codes::BAD_OPTION,
@@ -502,6 +536,7 @@ pub fn build(
     let mut blocks = Vec::new();
     let mut out_ops: HashMap<Handle<Variable>, (u8, u8, usize)> = HashMap::new();
     let mut rules_per_term: HashMap<Handle<Term>, usize> = HashMap::new();
+    let mut any_reads_outputs = false;
     for (bi, (_, rb)) in block.rule_blocks.iter().enumerate() {
         if !rb.enabled {
             continue;
@@ -534,6 +569,7 @@ pub fn build(
             }
         };
         let reads_outputs = rb.rules.iter().any(|r| reads_output(block, &r.antecedent));
+        any_reads_outputs |= reads_outputs;
         let mut tables: Vec<(Handle<Variable>, Handle<Variable>, Vec<u8>)> = Vec::new();
         let mut program = Vec::new();
         for (ri, rule) in rb.rules.iter().enumerate() {
@@ -654,6 +690,8 @@ pub fn build(
                     col: input_index(vb),
                     cols: block.variables[vb].terms.len() as u8,
                     cells,
+                    direct: false,
+                    sum: false,
                 })
                 .collect(),
             program,
@@ -689,10 +727,33 @@ pub fn build(
     if cx.diags.iter().any(Diagnostic::is_error) {
         return Err(cx.diags);
     }
-    let cons_sum = cons
+    let cons_sum: Vec<bool> = cons
         .iter()
         .map(|(_, _, v)| out_ops.get(v).is_some_and(|o| o.1 != snorm::MAX))
         .collect();
+    // A table whose consequents all have weight 1 and one accumulation stores the output
+    // terms directly.
+    for table in blocks.iter_mut().flat_map(|b| b.tables.iter_mut()) {
+        let used: Vec<usize> = table
+            .cells
+            .iter()
+            .filter(|&&c| c != NONE)
+            .map(|&c| usize::from(c))
+            .collect();
+        let Some(&first) = used.first() else {
+            continue;
+        };
+        if used
+            .iter()
+            .all(|&c| cons[c].1 == ONE && cons_sum[c] == cons_sum[first])
+        {
+            for c in table.cells.iter_mut().filter(|c| **c != NONE) {
+                *c = cons[usize::from(*c)].0.index() as u8;
+            }
+            table.direct = true;
+            table.sum = cons_sum[first];
+        }
+    }
     Ok(Tables {
         inputs,
         blocks,
@@ -700,6 +761,7 @@ pub fn build(
         cons_term: cons.iter().map(|c| c.0.index() as u8).collect(),
         cons_weight: cons.iter().map(|c| c.1).collect(),
         cons_sum,
+        reads_outputs: any_reads_outputs,
         n_terms: block.terms.len(),
         input_vars,
         output_vars,
@@ -992,6 +1054,7 @@ fn build_input(
         slot_local: Vec::new(),
         slot_mu: Vec::new(),
         slot_slope: Vec::new(),
+        clamp: false,
     };
     for slots in per_interval {
         for s in 0..width {
@@ -1002,7 +1065,26 @@ fn build_input(
             it.slot_slope.push(sl);
         }
     }
+    it.clamp = needs_clamp(&it);
     Some(it)
+}
+
+/// Whether some slot of `it` can leave `0..=ONE` on its interval. The interpolation is
+/// monotone in `dx`, so μ at both ends of each interval bounds it inside.
+pub fn needs_clamp(it: &InputTables) -> bool {
+    let width = usize::from(it.width);
+    (0..=it.breaks.len()).any(|k| {
+        let len = match (k, it.breaks.get(k)) {
+            (0, _) | (_, None) => 1,
+            (_, Some(&next)) => next - it.anchors[k],
+        };
+        (k * width..(k + 1) * width).any(|s| {
+            [0, len - 1].into_iter().any(|dx| {
+                let v = rt::slot_value(it.slot_mu[s], it.slot_slope[s], u32::from(it.shift), dx);
+                !(0..=i64::from(ONE)).contains(&v)
+            })
+        })
+    })
 }
 
 fn build_output(
@@ -1233,7 +1315,13 @@ impl FixedEngine {
             ..
         } = self;
         tables.with_model(|model| {
-            let scratch = rt::Scratch { deg, acc, cur, agg };
+            let scratch = rt::Scratch {
+                deg,
+                acc,
+                cur,
+                agg,
+                agg_zeroed: false,
+            };
             fuzzy_runtime::step(model, inputs, scratch, prev, outputs)
         });
     }

@@ -393,6 +393,126 @@ fn other_fixed_types() {
     }
 }
 
+/// A second rule block reads the activation of the first block's output terms (iec: "its
+/// activation so far"), through rule tables and programs alike.
+#[test]
+fn rules_reading_outputs() {
+    let mut b = B::new("reads");
+    let x = b.input("x", -1.0, 1.0);
+    let y = b.input("y", -1.0, 1.0);
+    let a = b.output("a", -1.0, 1.0, DefuzzMethod::Cog, DefaultValue::Value(0.0));
+    let c = b.output("c", 0.0, 1.0, DefuzzMethod::Cogs, DefaultValue::Value(0.0));
+    let tx = b.partition(x, 3, false);
+    let ty = b.partition(y, 3, false);
+    let ta = b.partition(a, 3, false);
+    let tc = b.partition(c, 3, true);
+    let mut first = Vec::new();
+    for (i, &ti) in tx.iter().enumerate() {
+        for (j, &tj) in ty.iter().enumerate() {
+            first.push(Rule {
+                number: None,
+                antecedent: and(is(&b.fb, x, ti), is(&b.fb, y, tj)),
+                consequents: vec![then(a, ta[(i + j) / 2], 1.0)],
+            });
+        }
+    }
+    b.block(TNorm::Min, SNorm::Max, TNorm::Min, SNorm::Max, first);
+    let second = (0..3)
+        .map(|k| Rule {
+            number: None,
+            antecedent: and(is(&b.fb, a, ta[k]), is(&b.fb, x, tx[k])),
+            consequents: vec![then(c, tc[k], 1.0)],
+        })
+        .collect();
+    b.block(TNorm::Min, SNorm::Max, TNorm::Min, SNorm::Max, second);
+    let tables = super::fixed::build(&b.fb, None, &GenOptions::default()).unwrap();
+    assert!(tables.reads_outputs);
+    let err = max_error(&b.fb, &GenOptions::default(), 317);
+    assert!(err.iter().all(|&e| e <= 1e-3), "{err:?}");
+    // The second output depends on what the first block concluded.
+    let mut engine = FixedEngine::new(&b.fb, &GenOptions::default()).unwrap();
+    let mut out = [0.0; 2];
+    engine.evaluate(&[-1.0, -1.0], &mut out);
+    let low = out[1];
+    engine.evaluate(&[1.0, 1.0], &mut out);
+    assert!(out[1] > low + 0.4, "{low} {}", out[1]);
+}
+
+/// Where the builder dropped the clamp of the fuzzification slots, every raw input of every
+/// interval keeps every slot inside `0..=ONE` (exhaustively), and a slot pushed out of range
+/// is detected.
+#[test]
+fn unclamped_slots_stay_in_range() {
+    use super::fixed::{build, needs_clamp};
+    use fuzzy_runtime::{ONE, model::slot_value};
+    let mut blocks = vec![table_9x9(DefuzzMethod::Cog), shapes_fixture()];
+    blocks.push(probe(
+        Shape::Gaussian {
+            mean: C(0.3),
+            sigma: C(0.2),
+        },
+        -1.0,
+        1.0,
+    ));
+    let mut checked = 0u64;
+    for fb in &blocks {
+        let tables = build(fb, None, &GenOptions::default()).unwrap();
+        for it in &tables.inputs {
+            assert!(
+                !it.clamp,
+                "{}: the proof should hold for these shapes",
+                fb.name
+            );
+            let width = usize::from(it.width);
+            for k in 1..it.breaks.len() {
+                let len = it.breaks[k] - it.anchors[k];
+                for s in k * width..(k + 1) * width {
+                    for dx in 0..len {
+                        let v =
+                            slot_value(it.slot_mu[s], it.slot_slope[s], u32::from(it.shift), dx);
+                        assert!((0..=i64::from(ONE)).contains(&v), "{}: slot {s}", fb.name);
+                        checked += 1;
+                    }
+                }
+            }
+            let mut bad = it.clone();
+            let s = (1..bad.slot_slope.len())
+                .find(|&s| bad.slot_slope[s] > 0)
+                .unwrap();
+            bad.slot_mu[s] = ONE;
+            assert!(needs_clamp(&bad));
+        }
+    }
+    assert!(checked > 100_000, "{checked}");
+}
+
+/// COA blocks default to [`COA_RESOLUTION`](super::COA_RESOLUTION) samples, the others to
+/// [`DEFAULT_RESOLUTION`](super::DEFAULT_RESOLUTION); the file's option and the caller's win.
+#[test]
+fn default_resolution_by_method() {
+    use super::fixed::resolution;
+    use super::{COA_RESOLUTION, DEFAULT_RESOLUTION};
+    let defaults = GenOptions::default();
+    let mut coa = table_9x9(DefuzzMethod::Coa);
+    assert_eq!(
+        resolution(&table_9x9(DefuzzMethod::Cog), &defaults),
+        DEFAULT_RESOLUTION
+    );
+    assert_eq!(resolution(&coa, &defaults), COA_RESOLUTION);
+    // One sample of COA is under 0.1 % of the range only from 1000 samples on.
+    const { assert!(COA_RESOLUTION >= 1000 && DEFAULT_RESOLUTION < 1000) };
+    coa.options.resolution = Some(64);
+    assert_eq!(resolution(&coa, &defaults), 64);
+    let caller = GenOptions {
+        resolution: Some(48),
+        ..Default::default()
+    };
+    assert_eq!(resolution(&coa, &caller), 48);
+    let tables = super::fixed::build(&table_9x9(DefuzzMethod::Coa), None, &defaults).unwrap();
+    assert_eq!(tables.resolution, COA_RESOLUTION);
+    assert_eq!(tables.outputs[0].samples, COA_RESOLUTION as u16);
+}
+
 #[test]
 fn discontinuous_defuzzifiers() {
     for m in [
