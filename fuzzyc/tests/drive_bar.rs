@@ -1,10 +1,15 @@
-//! The hybrid controller with its defaults against the bar, on a representative subset
-//! (both directions, short and long steps, light and heavy payloads).
+//! The hybrid controller with its defaults against the bar (seed 1, as in
+//! docs/drive.md).
 //!
-//! The bar itself (0.5 mm final and tail error, 0.5 mm overshoot, settle 0.5 s / 0.8 s) is not
-//! met everywhere yet: docs/drive.md has the full table and why. This test pins what the
-//! defaults achieve today, so a regression fails it: 2 mm final and tail error, 2 mm
-//! overshoot, settling into ±2 mm within 1 s.
+//! `meets_the_bar`: a subset of the runs that meet it in docs/bar.csv, chosen among those that
+//! meet it in at least 8 of the 10 runs over seeds 1–5 and both backends (so the test does not
+//! hinge on one noise sequence): both
+//! directions, short, medium and long steps, light and heavy payloads, both backends. The
+//! bar: final and tail (last 0.5 s) error ≤ 0.5 mm, overshoot ≤ 0.5 mm, into ±2 mm within
+//! 0.5 s (steps ≤ 300 mm with m ≤ 2.5 kg) or 0.8 s.
+//!
+//! `known_misses_stay_bounded`: heavy payloads on short steps miss the bar by overshooting
+//! (docs/drive.md says why); this pins how far, so a regression there fails too.
 
 use fuzzyc::drive;
 use fuzzyc::sim::{self, RunOptions, Scenario};
@@ -22,20 +27,41 @@ fn run(x0: f64, x_ref: f64, m: f64, backend: &str) -> sim::Metrics {
 }
 
 #[test]
-fn hybrid_defaults_on_a_subset_of_the_bar() {
+fn meets_the_bar() {
     for (x0, x_ref, m, backend) in [
-        (0.025, 0.075, 1.0, "f64"),
-        (0.475, 0.325, 2.5, "f64"),
-        (0.025, 0.325, 4.0, "fixed"),
+        (0.025, 0.325, 2.5, "f64"),
         (0.475, 0.075, 1.0, "fixed"),
+        (0.475, 0.175, 2.5, "f64"),
+        (0.475, 0.175, 2.5, "fixed"),
+        (0.475, 0.075, 4.0, "f64"),
     ] {
         let r = run(x0, x_ref, m, backend);
         let what = format!("{x0} -> {x_ref} m, m = {m} kg, {backend}: {r:?}");
-        assert!(r.steady_state_error_m.abs() <= 2e-3, "{what}");
-        assert!(r.max_tail_error_m <= 2e-3, "{what}");
-        assert!(r.overshoot_m <= 2e-3, "{what}");
+        let step = (x_ref - x0).abs();
+        let settle = if step <= 0.3 + 1e-9 && m <= 2.5 {
+            0.5
+        } else {
+            0.8
+        };
+        assert!(r.steady_state_error_m.abs() <= 0.5e-3, "{what}");
+        assert!(r.max_tail_error_m <= 0.5e-3, "{what}");
+        assert!(r.overshoot_m <= 0.5e-3, "{what}");
         assert!(
-            r.settling_time_s.band_2mm.is_some_and(|t| t <= 1.0),
+            r.settling_time_s.band_2mm.is_some_and(|t| t <= settle),
+            "{what}"
+        );
+    }
+}
+
+#[test]
+fn known_misses_stay_bounded() {
+    for (x0, x_ref, m, backend) in [(0.025, 0.075, 4.0, "f64"), (0.475, 0.425, 2.5, "fixed")] {
+        let r = run(x0, x_ref, m, backend);
+        let what = format!("{x0} -> {x_ref} m, m = {m} kg, {backend}: {r:?}");
+        assert!(r.max_tail_error_m <= 3e-3, "{what}");
+        assert!(r.overshoot_m <= 10e-3, "{what}");
+        assert!(
+            r.settling_time_s.band_2mm.is_some_and(|t| t <= 0.8),
             "{what}"
         );
     }

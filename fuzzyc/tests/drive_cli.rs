@@ -67,7 +67,7 @@ fn sweep_errors_name_the_problem() {
         (&["s.toml", "--shard", "0/2"], "--shard"),
         (&["s.toml", "--vary", "m"], "KEY=VALUES"),
         (&["s.toml", "--vary", "m=-1"], "run 0"),
-        (&["s.toml", "--vary", "controller.Kp=x"], "expected f64"),
+        (&["s.toml", "--vary", "controller.Kv=x"], "expected f64"),
     ];
     for (args, needle) in cases {
         let out = fuzzyc(&[&["sweep"][..], args].concat(), dir.path());

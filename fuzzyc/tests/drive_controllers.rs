@@ -35,12 +35,17 @@ fn bad_keys_are_errors_naming_the_key() {
     assert!(build_err("kind = \"hybrid\"\ne_scale = 0").contains("e_scale"));
     assert!(build_err("kind = \"hybrid\"\ndecay = 1.5").contains("decay"));
     assert!(build_err("kind = \"hybrid\"\nbackend = \"f32\"").contains("f32"));
-    assert!(build_err("kind = \"fuzzy\"\nKp = 3").contains("only applies"));
+    assert!(build_err("kind = \"fuzzy\"\nKv = 3").contains("only applies"));
+    assert!(build_err("kind = \"hybrid\"\nKp = 3").contains("Kp"));
+    assert!(build_err("kind = \"hybrid\"\navg_window = 0").contains("avg_window"));
+    assert!(build_err("kind = \"hybrid\"\nhold = -1e-3").contains("hold"));
+    assert!(build_err("kind = \"hybrid\"\nhold = 1e-3\nrelease = 5e-4").contains("release"));
+    assert!(build_err("kind = \"hybrid\"\na_brake = 0").contains("a_brake"));
     assert!(build_err("kind = \"hybrid\"\nfile = \"no/such.fcl\"").contains("no/such.fcl"));
     // A fixed-point constant that does not fit I16F16.
     assert!(
-        build_err("kind = \"hybrid\"\nbackend = \"fixed\"\nKd = 100").contains("I16F16"),
-        "Kd/Ts = 1e5 does not fit"
+        build_err("kind = \"hybrid\"\nbackend = \"fixed\"\nKv = 40000").contains("I16F16"),
+        "Kv = 40000 does not fit"
     );
 }
 
@@ -79,13 +84,13 @@ fn approach(controller: &str) -> Vec<f64> {
 fn the_switch_is_bumpless() {
     for backend in ["f64", "fixed"] {
         let hybrid = approach(&format!("kind = \"hybrid\"\nbackend = \"{backend}\""));
-        // threshold = 0: the PID alone; and the regulator alone.
+        // threshold = 0: the far field (braking curve) alone; and the regulator alone.
         let pid = approach(&format!(
             "kind = \"hybrid\"\nbackend = \"{backend}\"\nthreshold = 0.0"
         ));
         let fuzzy = approach(&format!("kind = \"fuzzy\"\nbackend = \"{backend}\""));
-        // The changeover is at |e| = threshold = 10 mm, k = 2000.
-        let k = 2000;
+        // The changeover is at |e| = threshold = 5 mm, k = 2500.
+        let k = 2500;
         let naive = (pid[k] - fuzzy[k]).abs();
         assert!(
             naive > 0.01,
@@ -96,9 +101,9 @@ fn the_switch_is_bumpless() {
             jump < 0.1 * naive,
             "{backend}: jump {jump}, naive switch {naive}"
         );
-        // Before the changeover the hybrid is the PID; long after it, the regulator.
+        // Before the changeover the hybrid is the far field; long after it, the regulator.
         assert!((hybrid[k - 5] - pid[k - 5]).abs() < 1e-9, "{backend}");
-        let late = 2600;
+        let late = 2650;
         assert!(
             (hybrid[late] - fuzzy[late]).abs() < 0.1 * naive,
             "{backend}"

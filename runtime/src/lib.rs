@@ -16,6 +16,7 @@
 /// The `fixed` crate, re-exported so firmware users need no second dependency.
 pub use fixed;
 
+pub mod drive;
 pub mod model;
 pub mod ops;
 pub mod pid;

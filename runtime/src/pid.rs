@@ -20,13 +20,14 @@ pub struct PidGains {
 }
 
 /// A discrete PID: `u = kp·e + Σ ki·Ts·e + kd·(e − e_prev)/Ts`, clamped, with a clamped
-/// integrator (anti-windup).
+/// integrator (anti-windup). The first sample sets `e_prev`, so there is no derivative kick.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Pid {
     /// The gains.
     pub gains: PidGains,
     integral: I16F16,
     prev_error: I16F16,
+    primed: bool,
 }
 
 impl Pid {
@@ -36,14 +37,25 @@ impl Pid {
             gains,
             integral: I16F16::ZERO,
             prev_error: I16F16::ZERO,
+            primed: false,
         }
+    }
+
+    /// Back to rest: zero integral, and the next sample sets `e_prev` again.
+    pub fn reset(&mut self) {
+        self.integral = I16F16::ZERO;
+        self.primed = false;
     }
 
     fn clamp(&self, v: I16F16) -> I16F16 {
         v.max(self.gains.out_min).min(self.gains.out_max)
     }
 
-    fn p_and_d(&self, error: I16F16) -> I16F16 {
+    fn p_and_d(&mut self, error: I16F16) -> I16F16 {
+        if !self.primed {
+            self.prev_error = error;
+            self.primed = true;
+        }
         let g = &self.gains;
         let p = g.kp.saturating_mul(error);
         let d = g
@@ -104,9 +116,23 @@ impl HybridSwitch {
         self.fuzzy_active
     }
 
-    /// One control period: `fuzzy_u` is the fuzzy controller's command for this period.
+    /// One control period: `fuzzy_u` is the fuzzy controller's command for this period; the
+    /// PID acts on `error` while `|error| > threshold`.
     pub fn step(&mut self, error: I16F16, pid: &mut Pid, fuzzy_u: I16F16) -> I16F16 {
         let near = error.saturating_abs() <= self.threshold;
+        self.step_on(near, error, pid, fuzzy_u)
+    }
+
+    /// One control period with the choice made by the caller: the fuzzy command while `near`,
+    /// else the PID on `pid_input` (e.g. a velocity error, for a braking-curve far field).
+    pub fn step_on(
+        &mut self,
+        near: bool,
+        pid_input: I16F16,
+        pid: &mut Pid,
+        fuzzy_u: I16F16,
+    ) -> I16F16 {
+        let error = pid_input;
         let u = if near {
             if !self.fuzzy_active {
                 self.offset = self.last.saturating_sub(fuzzy_u);
@@ -124,6 +150,13 @@ impl HybridSwitch {
         self.fuzzy_active = near;
         self.last = u;
         u
+    }
+
+    /// Overrides this period's command (e.g. a hold band's closed valve): the decaying offset
+    /// is dropped and the next changeover starts from `u`.
+    pub fn set_last(&mut self, u: I16F16) {
+        self.offset = I16F16::ZERO;
+        self.last = u;
     }
 }
 
@@ -144,9 +177,12 @@ mod tests {
     #[test]
     fn pid_terms_and_saturation() {
         let mut pid = Pid::new(gains());
-        // p = 0.2, i = 0.05, d = 0.1.
+        // The first sample sets e_prev: p = 0.2, i = 0.05, no derivative kick.
         let u = pid.step(I16F16::from_num(0.1));
-        assert!((u.to_num::<f64>() - 0.35).abs() < 1e-4, "{u}");
+        assert!((u.to_num::<f64>() - 0.25).abs() < 1e-4, "{u}");
+        // p = 0.4, i = 0.15, d = 0.1.
+        let u = pid.step(I16F16::from_num(0.2));
+        assert!((u.to_num::<f64>() - 0.65).abs() < 1e-4, "{u}");
         assert_eq!(pid.step(I16F16::MAX), I16F16::from_num(1));
         assert_eq!(pid.step(I16F16::MIN), I16F16::from_num(-1));
     }

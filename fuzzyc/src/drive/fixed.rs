@@ -1,6 +1,6 @@
 //! `backend = "fixed"`: the drive law in `I16F16`, as firmware runs it. The regulator is
-//! [`FixedEngine`] (the generated code's computation, bit for bit), the PID and switch are
-//! [`fuzzy_runtime::Pid`] and [`fuzzy_runtime::HybridSwitch`]; the scaling, rate and dead-zone
+//! [`FixedEngine`] (the generated code's computation, bit for bit), the PID, switch and near/far
+//! fields are [`fuzzy_runtime::Pid`], [`fuzzy_runtime::HybridSwitch`] and [`fuzzy_runtime::drive`]; the scaling, rate and dead-zone
 //! inverse use the same saturating `I16F16` operations a firmware loop would.
 
 use super::{DriveParams, History, Mode};
@@ -8,7 +8,8 @@ use crate::back::FixedEngine;
 use crate::diag::SourceFile;
 use crate::ir::FunctionBlock;
 use crate::sim::{ControlInput, Controller, ScenarioError};
-use fuzzy_runtime::fixed::types::I16F16;
+use fuzzy_runtime::drive::{BrakingCurve, NearCommand, NearField, SlowAverage};
+use fuzzy_runtime::fixed::types::{I16F16, I32F32};
 use fuzzy_runtime::{HybridSwitch, Pid, PidGains};
 
 /// A constant for the firmware: the key's value in `I16F16`, or an error naming it.
@@ -23,16 +24,39 @@ pub(crate) fn constant(key: &str, v: f64) -> Result<I16F16, ScenarioError> {
     })
 }
 
+/// A constant for the firmware's wide accumulators (`I32F32`), or an error naming the key.
+fn wide_constant(key: &str, v: f64) -> Result<I32F32, ScenarioError> {
+    I32F32::checked_from_num(v).ok_or_else(|| {
+        ScenarioError::invalid(
+            "controller",
+            key,
+            v,
+            "does not fit I32F32 for backend = \"fixed\"".into(),
+        )
+    })
+}
+
+/// The far field of the hybrid: braking curve, velocity PI, switch.
+struct Far {
+    curve: BrakingCurve,
+    pid: Pid,
+    switch: HybridSwitch,
+    threshold: I16F16,
+}
+
 /// The drive law on `I16F16`.
 pub(crate) struct Law {
     engine: FixedEngine,
     inv_e_scale: I16F16,
     rate_gain: I16F16,
+    inv_window_ts: I16F16,
     u_scale: I16F16,
     dz_comp: I16F16,
     inv_dz_eps: I16F16,
     history: History<I16F16>,
-    hybrid: Option<(Pid, HybridSwitch)>,
+    average: SlowAverage,
+    near: NearField,
+    far: Option<Far>,
     schedule: super::Schedule,
     out: Vec<i64>,
 }
@@ -49,34 +73,46 @@ impl Law {
         let engine = super::fixed_engine(source, block, p.resolution)?;
         let n_out = engine.tables().outputs.len();
         let one = I16F16::ONE;
-        let hybrid = match mode {
+        let far = match mode {
             Mode::Fuzzy => None,
-            Mode::Hybrid => Some((
-                Pid::new(PidGains {
-                    kp: constant("Kp", p.kp)?,
-                    ki_ts: constant("Ki", p.ki * ts)?,
-                    kd_over_ts: constant("Kd", p.kd / ts)?,
+            Mode::Hybrid => Some(Far {
+                curve: BrakingCurve {
+                    v_max: constant("v_max", p.v_max)?,
+                    two_a: constant("a_brake", 2.0 * p.a_brake)?,
+                    k_pos: constant("k_pos", p.k_pos)?,
+                },
+                pid: Pid::new(PidGains {
+                    kp: constant("Kv", p.kv)?,
+                    ki_ts: constant("Kiv", p.kiv * ts)?,
+                    kd_over_ts: I16F16::ZERO,
                     out_min: -one,
                     out_max: one,
                 }),
-                HybridSwitch::new(
+                switch: HybridSwitch::new(
                     constant("threshold", p.threshold)?,
                     constant("decay", p.decay)?,
                 ),
-            )),
+                threshold: constant("threshold", p.threshold)?,
+            }),
         };
+        let window_ts = f64::from(p.rate_window) * ts;
         Ok(Self {
             engine,
             inv_e_scale: constant("e_scale", 1.0 / p.e_scale)?,
-            rate_gain: constant(
-                "de_scale",
-                p.e_scale / (f64::from(p.rate_window) * ts * p.de_scale),
-            )?,
+            rate_gain: constant("de_scale", 1.0 / (window_ts * p.de_scale))?,
+            inv_window_ts: constant("rate_window", 1.0 / window_ts)?,
             u_scale: constant("u_scale", p.u_scale)?,
             dz_comp: constant("dz_comp", p.dz_comp)?,
             inv_dz_eps: constant("dz_eps", 1.0 / p.dz_eps)?,
             history: History::new(p.rate_window),
-            hybrid,
+            average: SlowAverage::new(p.avg_window, constant("snap", p.snap)?),
+            near: NearField::new(
+                wide_constant("Ki", p.ki * ts)?,
+                wide_constant("i_lim", p.i_lim)?,
+                constant("hold", p.hold)?,
+                constant("release", p.release)?,
+            ),
+            far,
             out: vec![0; n_out],
             schedule: super::Schedule::new(p, plant),
         })
@@ -88,18 +124,43 @@ impl Law {
     pub fn command(&mut self, e: f64, x: f64) -> f64 {
         let one = I16F16::ONE;
         let e = I16F16::saturating_from_num(e);
-        let en = e.saturating_mul(self.inv_e_scale);
-        let old = self.history.push(en);
-        let den = en.saturating_sub(old).saturating_mul(self.rate_gain);
-        let inputs = [i64::from(en.to_bits()), i64::from(den.to_bits())];
+        let de = e.saturating_sub(self.history.push(e));
+        let inputs = [
+            i64::from(e.saturating_mul(self.inv_e_scale).to_bits()),
+            i64::from(de.saturating_mul(self.rate_gain).to_bits()),
+        ];
         self.engine.evaluate_raw(&inputs, &mut self.out);
         // The engine's outputs are I16F16 bits (GenOptions::default()).
         let valve = I16F16::from_bits(self.out[0] as i32);
         let gain = I16F16::saturating_from_num(self.schedule.gain(x));
         let uf = self.u_scale.saturating_mul(gain).saturating_mul(valve);
-        let u = match &mut self.hybrid {
-            Some((pid, switch)) => switch.step(e, pid, uf),
-            None => uf.clamp(-one, one),
+        let avg = self.average.update(e);
+        let u = match &mut self.far {
+            Some(far) => {
+                let near = e.saturating_abs() <= far.threshold;
+                let cmd = if near {
+                    self.near.step(avg, uf)
+                } else {
+                    self.near.reset();
+                    NearCommand {
+                        u: I16F16::ZERO,
+                        hold: false,
+                    }
+                };
+                // Speed error: v_ref − v̂ with v̂ = −ė.
+                let ve = far
+                    .curve
+                    .v_ref(e)
+                    .saturating_add(de.saturating_mul(self.inv_window_ts));
+                let u = far.switch.step_on(near, ve, &mut far.pid, cmd.u);
+                if cmd.hold {
+                    far.switch.set_last(I16F16::ZERO);
+                    I16F16::ZERO
+                } else {
+                    u
+                }
+            }
+            None => self.near.step(avg, uf).u.clamp(-one, one),
         };
         let ramp = u.saturating_mul(self.inv_dz_eps).clamp(-one, one);
         let u = u

@@ -1,6 +1,6 @@
 //! `backend = "f64"`: the drive law with the f64 interpreter, and f64 copies of
-//! `fuzzy_runtime::{Pid, HybridSwitch}` (same structure, so the two backends differ only in
-//! arithmetic).
+//! `fuzzy_runtime::{Pid, HybridSwitch}` and `fuzzy_runtime::drive` (same structure, so the two
+//! backends differ only in arithmetic).
 
 use super::{DriveParams, History, Mode};
 use crate::diag::SourceFile;
@@ -9,7 +9,8 @@ use crate::ir::FunctionBlock;
 use crate::sim::{ControlInput, Controller, ScenarioError};
 
 /// `fuzzy_runtime::Pid` in f64: `u = kp·e + Σ ki·Ts·e + kd·(e − e_prev)/Ts`, clamped to ±1,
-/// with a clamped integrator and integrator tracking for bumpless transfer.
+/// with a clamped integrator and integrator tracking for bumpless transfer; the first sample
+/// sets `e_prev` (no derivative kick).
 #[derive(Debug, Clone, Default)]
 pub(crate) struct Pid {
     pub kp: f64,
@@ -17,10 +18,15 @@ pub(crate) struct Pid {
     pub kd_over_ts: f64,
     integral: f64,
     prev_error: f64,
+    primed: bool,
 }
 
 impl Pid {
-    fn p_and_d(&self, e: f64) -> f64 {
+    fn p_and_d(&mut self, e: f64) -> f64 {
+        if !self.primed {
+            self.prev_error = e;
+            self.primed = true;
+        }
         self.kp * e + self.kd_over_ts * (e - self.prev_error)
     }
 
@@ -41,7 +47,6 @@ impl Pid {
 /// `fuzzy_runtime::HybridSwitch` in f64.
 #[derive(Debug, Clone, Default)]
 pub(crate) struct Switch {
-    pub threshold: f64,
     pub decay: f64,
     fuzzy_active: bool,
     offset: f64,
@@ -49,8 +54,7 @@ pub(crate) struct Switch {
 }
 
 impl Switch {
-    pub fn step(&mut self, e: f64, pid: &mut Pid, fuzzy_u: f64) -> f64 {
-        let near = e.abs() <= self.threshold;
+    pub fn step_on(&mut self, near: bool, pid_input: f64, pid: &mut Pid, fuzzy_u: f64) -> f64 {
         let u = if near {
             if self.fuzzy_active {
                 self.offset -= self.offset * self.decay;
@@ -58,15 +62,109 @@ impl Switch {
                 self.offset = self.last - fuzzy_u;
             }
             let u = (fuzzy_u + self.offset).clamp(-1.0, 1.0);
-            pid.track(e, u);
+            pid.track(pid_input, u);
             u
         } else {
-            pid.step(e)
+            pid.step(pid_input)
         };
         self.fuzzy_active = near;
         self.last = u;
         u
     }
+
+    pub fn set_last(&mut self, u: f64) {
+        self.offset = 0.0;
+        self.last = u;
+    }
+}
+
+/// `fuzzy_runtime::drive::BrakingCurve` in f64.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct BrakingCurve {
+    pub v_max: f64,
+    pub two_a: f64,
+    pub k_pos: f64,
+}
+
+impl BrakingCurve {
+    pub fn v_ref(&self, e: f64) -> f64 {
+        let v = (self.two_a * e.abs())
+            .sqrt()
+            .min(self.v_max)
+            .min(self.k_pos * e.abs());
+        if e < 0.0 { -v } else { v }
+    }
+}
+
+/// `fuzzy_runtime::drive::SlowAverage` in f64.
+#[derive(Debug, Clone)]
+pub(crate) struct SlowAverage {
+    alpha: f64,
+    snap: f64,
+    state: f64,
+    primed: bool,
+}
+
+impl SlowAverage {
+    pub fn new(window: u32, snap: f64) -> Self {
+        Self {
+            alpha: 1.0 / f64::from(window.max(1)),
+            snap,
+            state: 0.0,
+            primed: false,
+        }
+    }
+
+    pub fn update(&mut self, x: f64) -> f64 {
+        let d = x - self.state;
+        if !self.primed || d.abs() > self.snap {
+            self.state = x;
+            self.primed = true;
+        } else {
+            self.state += d * self.alpha;
+        }
+        self.state
+    }
+}
+
+/// `fuzzy_runtime::drive::NearField` in f64: returns the command and whether it holds.
+#[derive(Debug, Clone)]
+pub(crate) struct NearField {
+    pub ki_ts: f64,
+    pub i_lim: f64,
+    pub hold: f64,
+    pub release: f64,
+    holding: bool,
+    integral: f64,
+}
+
+impl NearField {
+    pub fn reset(&mut self) {
+        self.integral = 0.0;
+        self.holding = false;
+    }
+
+    pub fn step(&mut self, avg_error: f64, fuzzy_u: f64) -> (f64, bool) {
+        let a = avg_error.abs();
+        self.holding = if self.holding {
+            a <= self.release.max(self.hold)
+        } else {
+            a <= self.hold
+        };
+        if self.holding {
+            return (0.0, true);
+        }
+        self.integral = (self.integral + self.ki_ts * avg_error).clamp(-self.i_lim, self.i_lim);
+        (fuzzy_u + self.integral, false)
+    }
+}
+
+/// The far field of the hybrid: braking curve, velocity PI, switch.
+struct Far {
+    curve: BrakingCurve,
+    pid: Pid,
+    switch: Switch,
+    threshold: f64,
 }
 
 /// The drive law on f64.
@@ -74,11 +172,14 @@ pub(crate) struct Law {
     engine: Engine,
     inv_e_scale: f64,
     rate_gain: f64,
+    inv_window_ts: f64,
     u_scale: f64,
     dz_comp: f64,
     inv_dz_eps: f64,
     history: History<f64>,
-    hybrid: Option<(Pid, Switch)>,
+    average: SlowAverage,
+    near: NearField,
+    far: Option<Far>,
     schedule: super::Schedule,
     io: ([f64; 2], Vec<f64>),
 }
@@ -97,25 +198,38 @@ impl Law {
         Ok(Self {
             engine,
             inv_e_scale: 1.0 / p.e_scale,
-            rate_gain: p.e_scale / (f64::from(p.rate_window) * ts * p.de_scale),
+            rate_gain: 1.0 / (f64::from(p.rate_window) * ts * p.de_scale),
+            inv_window_ts: 1.0 / (f64::from(p.rate_window) * ts),
             u_scale: p.u_scale,
             dz_comp: p.dz_comp,
             inv_dz_eps: 1.0 / p.dz_eps,
             history: History::new(p.rate_window),
-            hybrid: (mode == Mode::Hybrid).then(|| {
-                (
-                    Pid {
-                        kp: p.kp,
-                        ki_ts: p.ki * ts,
-                        kd_over_ts: p.kd / ts,
-                        ..Pid::default()
-                    },
-                    Switch {
-                        threshold: p.threshold,
-                        decay: p.decay,
-                        ..Switch::default()
-                    },
-                )
+            average: SlowAverage::new(p.avg_window, p.snap),
+            near: NearField {
+                ki_ts: p.ki * ts,
+                i_lim: p.i_lim,
+                hold: p.hold,
+                release: p.release,
+                holding: false,
+                integral: 0.0,
+            },
+            far: (mode == Mode::Hybrid).then(|| Far {
+                curve: BrakingCurve {
+                    v_max: p.v_max,
+                    two_a: 2.0 * p.a_brake,
+                    k_pos: p.k_pos,
+                },
+                pid: Pid {
+                    kp: p.kv,
+                    ki_ts: p.kiv * ts,
+                    kd_over_ts: 0.0,
+                    ..Pid::default()
+                },
+                switch: Switch {
+                    decay: p.decay,
+                    ..Switch::default()
+                },
+                threshold: p.threshold,
             }),
             io: ([0.0; 2], vec![0.0; n_out]),
             schedule: super::Schedule::new(p, plant),
@@ -124,14 +238,31 @@ impl Law {
 
     /// The command for error `e` (m) at filtered position `x` (m).
     pub fn command(&mut self, e: f64, x: f64) -> f64 {
-        let en = e * self.inv_e_scale;
-        let old = self.history.push(en);
-        self.io.0 = [en, (en - old) * self.rate_gain];
+        let de = e - self.history.push(e);
+        self.io.0 = [e * self.inv_e_scale, de * self.rate_gain];
         self.engine.evaluate(&self.io.0, &mut self.io.1);
         let uf = self.u_scale * self.schedule.gain(x) * self.io.1[0];
-        let u = match &mut self.hybrid {
-            Some((pid, switch)) => switch.step(e, pid, uf),
-            None => uf.clamp(-1.0, 1.0),
+        let avg = self.average.update(e);
+        let u = match &mut self.far {
+            Some(far) => {
+                let near = e.abs() <= far.threshold;
+                let (u_near, hold) = if near {
+                    self.near.step(avg, uf)
+                } else {
+                    self.near.reset();
+                    (0.0, false)
+                };
+                // Speed error: v_ref − v̂ with v̂ = −ė.
+                let ve = far.curve.v_ref(e) + de * self.inv_window_ts;
+                let u = far.switch.step_on(near, ve, &mut far.pid, u_near);
+                if hold {
+                    far.switch.set_last(0.0);
+                    0.0
+                } else {
+                    u
+                }
+            }
+            None => self.near.step(avg, uf).0.clamp(-1.0, 1.0),
         };
         (u + self.dz_comp * (u * self.inv_dz_eps).clamp(-1.0, 1.0)).clamp(-1.0, 1.0)
     }

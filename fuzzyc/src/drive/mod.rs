@@ -3,7 +3,10 @@
 //! ```text
 //! e = x_ref − x̄ ─► error = e/e_scale ─┬────────────────► FCL block ─► u_scale·valve ─► u_f
 //!                  derror = Δerror over rate_window     (error, derror)
-//! hybrid: |e| > threshold → PID(e), else u_f (+ a decaying transfer offset; the PID tracks)
+//! ē = slow average of e (avg_window periods, snaps beyond `snap`)
+//! near field: |ē| ≤ hold → u = 0 (valve closed, stiction holds), else u_f + Σ Ki·Ts·ē
+//! hybrid: |e| > threshold → far field: PI on v_ref(e) − v̂, v_ref = sign(e)·min(v_max, √(2·a_brake·|e|), k_pos·|e|),
+//!         v̂ = −Δe/(rate_window·Ts); else the near field (a decaying transfer offset; the PI tracks)
 //! u = dz(u) = u + dz_comp·clamp(u/dz_eps, ±1), clamped to [−1, 1]
 //! ```
 //!
@@ -71,7 +74,7 @@ pub struct DriveParams {
     pub file: Option<String>,
     /// Arithmetic.
     pub backend: Backend,
-    /// Error magnitude above which the hybrid uses the PID, m.
+    /// Error magnitude above which the hybrid uses the far field (braking curve), m.
     pub threshold: f64,
     /// Error at full scale of the `error` input, m.
     pub e_scale: f64,
@@ -81,17 +84,33 @@ pub struct DriveParams {
     pub u_scale: f64,
     /// The rate is the error difference over this many periods (a noise filter).
     pub rate_window: u32,
-    /// PID proportional gain, 1/m.
-    #[serde(rename = "Kp")]
-    pub kp: f64,
-    /// PID integral gain, 1/(m s).
-    #[serde(rename = "Ki")]
-    pub ki: f64,
-    /// PID derivative gain (on the error difference per period), s/m.
-    #[serde(rename = "Kd")]
-    pub kd: f64,
+    /// Far field: top speed of the braking curve, m/s.
+    pub v_max: f64,
+    /// Far field: deceleration of the braking curve `v_ref = √(2·a_brake·|e|)`, m/s².
+    pub a_brake: f64,
+    /// Far field: slope of the braking curve's linear part near the target, 1/s.
+    pub k_pos: f64,
+    /// Far field: velocity-loop proportional gain, command per m/s.
+    #[serde(rename = "Kv")]
+    pub kv: f64,
+    /// Far field: velocity-loop integral gain, command per m (of integrated speed error).
+    #[serde(rename = "Kiv")]
+    pub kiv: f64,
     /// Fraction of the transfer offset removed per period after a switch to fuzzy.
     pub decay: f64,
+    /// Near field: integral gain on the averaged error, 1/(m s).
+    #[serde(rename = "Ki")]
+    pub ki: f64,
+    /// Near field: bound of the integral term (command).
+    pub i_lim: f64,
+    /// Near field: the averaged error is a first-order average over this many periods...
+    pub avg_window: u32,
+    /// ...that snaps to the measurement when they differ by more than this, m.
+    pub snap: f64,
+    /// Near field: inside ±hold (m, averaged error) the valve is closed and stiction holds.
+    pub hold: f64,
+    /// Near field: the hold ends when the averaged error leaves ±release, m (≥ hold).
+    pub release: f64,
     /// Amplitude of the dead-zone inverse added to the command.
     pub dz_comp: f64,
     /// Command over which the dead-zone inverse ramps to its full amplitude.
@@ -110,15 +129,23 @@ impl Default for DriveParams {
         Self {
             file: None,
             backend: Backend::F64,
-            threshold: 0.010,
+            threshold: 0.005,
             e_scale: 0.060,
-            de_scale: 0.5,
-            u_scale: 0.3,
+            de_scale: 0.6,
+            u_scale: 0.2,
             rate_window: 8,
-            kp: 3.0,
-            ki: 0.0,
-            kd: 0.2,
+            v_max: 3.0,
+            a_brake: 12.0,
+            k_pos: 100.0,
+            kv: 0.2,
+            kiv: 0.0,
             decay: 0.1,
+            ki: 0.0,
+            i_lim: 0.05,
+            avg_window: 64,
+            snap: 0.001,
+            hold: 0.0003,
+            release: 0.0008,
             dz_comp: 0.039,
             dz_eps: 0.005,
             gain_schedule: true,
@@ -128,7 +155,15 @@ impl Default for DriveParams {
 }
 
 /// Keys only the hybrid reads.
-const HYBRID_KEYS: [&str; 5] = ["threshold", "Kp", "Ki", "Kd", "decay"];
+const HYBRID_KEYS: [&str; 7] = [
+    "threshold",
+    "v_max",
+    "a_brake",
+    "k_pos",
+    "Kv",
+    "Kiv",
+    "decay",
+];
 
 impl DriveParams {
     fn validate(&self, mode: Mode, table: &toml::Table) -> Result<(), ScenarioError> {
@@ -161,9 +196,24 @@ impl DriveParams {
         pos("e_scale", self.e_scale)?;
         pos("de_scale", self.de_scale)?;
         nonneg("u_scale", self.u_scale)?;
-        nonneg("Kp", self.kp)?;
+        pos("v_max", self.v_max)?;
+        pos("a_brake", self.a_brake)?;
+        pos("k_pos", self.k_pos)?;
+        nonneg("Kv", self.kv)?;
+        nonneg("Kiv", self.kiv)?;
         nonneg("Ki", self.ki)?;
-        nonneg("Kd", self.kd)?;
+        nonneg("i_lim", self.i_lim)?;
+        pos("snap", self.snap)?;
+        nonneg("hold", self.hold)?;
+        nonneg("release", self.release)?;
+        if self.release < self.hold {
+            return Err(ScenarioError::invalid(
+                s,
+                "release",
+                self.release,
+                format!("must be >= hold ({})", self.hold),
+            ));
+        }
         nonneg("dz_comp", self.dz_comp)?;
         pos("dz_eps", self.dz_eps)?;
         if !(self.decay > 0.0 && self.decay <= 1.0) {
@@ -174,13 +224,18 @@ impl DriveParams {
                 "must lie in (0, 1]".into(),
             ));
         }
-        if self.rate_window == 0 || self.rate_window > 1000 {
-            return Err(ScenarioError::invalid(
-                s,
-                "rate_window",
-                f64::from(self.rate_window),
-                "must lie in 1..=1000 periods".into(),
-            ));
+        for (key, v) in [
+            ("rate_window", self.rate_window),
+            ("avg_window", self.avg_window),
+        ] {
+            if v == 0 || v > 1000 {
+                return Err(ScenarioError::invalid(
+                    s,
+                    key,
+                    f64::from(v),
+                    "must lie in 1..=1000 periods".into(),
+                ));
+            }
         }
         if mode == Mode::Fuzzy
             && let Some(k) = HYBRID_KEYS.iter().find(|k| table.contains_key(**k))
@@ -331,7 +386,7 @@ impl Schedule {
     }
 }
 
-/// Ring buffer of the last `n` normalised errors, for the rate.
+/// Ring buffer of the last `n` errors, for the rate.
 #[derive(Debug, Clone)]
 struct History<T> {
     buf: Vec<T>,

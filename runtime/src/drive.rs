@@ -1,0 +1,278 @@
+//! The rest of the hybrid drive law beside the PID and the switch: the far field's braking
+//! curve, the slow position average used at rest, and the near field's integrator with its
+//! hold band. Integer-only, saturating, no panic path; the simulator's `backend = "fixed"`
+//! runs exactly these.
+
+use fixed::types::{I16F16, I32F32};
+
+/// `floor(sqrt(n))`, bit by bit (32 iterations, no division, no overflow).
+pub const fn isqrt(n: u64) -> u64 {
+    let mut rem = n;
+    let mut root = 0u64;
+    let mut bit = 1u64 << 62;
+    while bit > rem {
+        bit >>= 2;
+    }
+    while bit != 0 {
+        if rem >= root + bit {
+            rem -= root + bit;
+            root = (root >> 1) + bit;
+        } else {
+            root >>= 1;
+        }
+        bit >>= 2;
+    }
+    root
+}
+
+/// Widens losslessly to the 32-fraction-bit accumulator type.
+fn wide(x: I16F16) -> I32F32 {
+    I32F32::from_bits(i64::from(x.to_bits()) << 16)
+}
+
+/// Rounds back to `I16F16`, saturating.
+fn narrow(x: I32F32) -> I16F16 {
+    let bits = x.to_bits().saturating_add(1 << 15) >> 16;
+    I16F16::from_bits(bits.clamp(i64::from(i32::MIN), i64::from(i32::MAX)) as i32)
+}
+
+/// The speed at which the carriage can still stop in the remaining distance:
+/// `v_ref = sign(e)·min(v_max, √(2·a_brake·|e|), k_pos·|e|)` (m/s, for an error `e` in m).
+/// The linear part keeps the loop gain finite near the target, where the root's is not.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BrakingCurve {
+    /// Top speed, m/s.
+    pub v_max: I16F16,
+    /// Twice the braking deceleration, m/s².
+    pub two_a: I16F16,
+    /// Slope of the linear part near the target, 1/s.
+    pub k_pos: I16F16,
+}
+
+impl BrakingCurve {
+    /// The reference speed for error `e`.
+    pub fn v_ref(&self, e: I16F16) -> I16F16 {
+        let q = self.two_a.saturating_mul(e.saturating_abs());
+        // √(b/2¹⁶) = √(b·2¹⁶)/2¹⁶; b < 2³¹ so b·2¹⁶ < 2⁴⁷ and the root < 2²⁴.
+        let bits = u64::try_from(q.to_bits()).unwrap_or(0) << 16;
+        let root = i32::try_from(isqrt(bits)).unwrap_or(i32::MAX);
+        let lin = self.k_pos.saturating_mul(e.saturating_abs());
+        let v = I16F16::from_bits(root).min(self.v_max).min(lin);
+        if e.is_negative() {
+            v.saturating_neg()
+        } else {
+            v
+        }
+    }
+}
+
+/// A first-order average of a measurement over about `window` periods that snaps to the
+/// sample when the two differ by more than `snap`: while the carriage moves it follows the
+/// measurement, once stiction holds it the noise averages out far below the sensor's.
+/// The state keeps 32 fraction bits so that slow averages do not stall on rounding.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SlowAverage {
+    alpha: I32F32,
+    snap: I16F16,
+    state: I32F32,
+    primed: bool,
+}
+
+impl SlowAverage {
+    /// An average over `window` (≥ 1) periods that snaps beyond `snap`.
+    pub const fn new(window: u32, snap: I16F16) -> Self {
+        let window = if window == 0 { 1 } else { window };
+        Self {
+            alpha: I32F32::from_bits((1i64 << 32) / window as i64),
+            snap,
+            state: I32F32::ZERO,
+            primed: false,
+        }
+    }
+
+    /// Takes a sample, returns the average.
+    pub fn update(&mut self, x: I16F16) -> I16F16 {
+        let x = wide(x);
+        let d = x.saturating_sub(self.state);
+        if !self.primed || d.saturating_abs() > wide(self.snap) {
+            self.state = x;
+            self.primed = true;
+        } else {
+            self.state = self.state.saturating_add(d.saturating_mul(self.alpha));
+        }
+        narrow(self.state)
+    }
+}
+
+/// Near the set point: the fuzzy command plus an integral of the slowly averaged error (to
+/// break stiction and push the last fraction of a millimetre), and a hold band: once the
+/// averaged error is inside ±`hold` the valve stays closed, so that stiction keeps the
+/// carriage where it is, until the averaged error leaves ±`release` (hysteresis, so the
+/// noise cannot open the valve).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct NearField {
+    ki_ts: I32F32,
+    i_lim: I32F32,
+    hold: I16F16,
+    release: I16F16,
+    holding: bool,
+    integral: I32F32,
+}
+
+/// One period of [`NearField`]: the command, and whether the hold band closed the valve.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct NearCommand {
+    /// The command.
+    pub u: I16F16,
+    /// True when the averaged error is inside the hold band (`u` is then 0).
+    pub hold: bool,
+}
+
+impl NearField {
+    /// `ki_ts`: integral gain times the period (1/m), `i_lim`: bound of the integral term,
+    /// `hold`, `release`: half-widths of the hold band (m), entered inside `hold`, left
+    /// outside `release` (≥ `hold`).
+    pub const fn new(ki_ts: I32F32, i_lim: I32F32, hold: I16F16, release: I16F16) -> Self {
+        Self {
+            ki_ts,
+            i_lim,
+            hold,
+            release,
+            holding: false,
+            integral: I32F32::ZERO,
+        }
+    }
+
+    /// Drops the integral and the hold (on leaving the near field).
+    pub fn reset(&mut self) {
+        self.integral = I32F32::ZERO;
+        self.holding = false;
+    }
+
+    /// One period: `avg_error` is the slowly averaged error (m), `fuzzy_u` the regulator's
+    /// command.
+    pub fn step(&mut self, avg_error: I16F16, fuzzy_u: I16F16) -> NearCommand {
+        let a = avg_error.saturating_abs();
+        self.holding = if self.holding {
+            a <= self.release.max(self.hold)
+        } else {
+            a <= self.hold
+        };
+        if self.holding {
+            return NearCommand {
+                u: I16F16::ZERO,
+                hold: true,
+            };
+        }
+        let lim = self.i_lim.saturating_abs();
+        self.integral = self
+            .integral
+            .saturating_add(self.ki_ts.saturating_mul(wide(avg_error)))
+            .clamp(-lim, lim);
+        NearCommand {
+            u: fuzzy_u.saturating_add(narrow(self.integral)),
+            hold: false,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn isqrt_is_the_floor_root() {
+        for n in [
+            0u64,
+            1,
+            2,
+            3,
+            4,
+            15,
+            16,
+            17,
+            1 << 40,
+            (1 << 47) - 1,
+            u64::MAX,
+        ] {
+            let r = isqrt(n);
+            assert!(r * r <= n, "{n}");
+            assert!((r + 1).checked_mul(r + 1).is_none_or(|s| s > n), "{n}");
+        }
+    }
+
+    #[test]
+    fn braking_curve_limits_and_signs() {
+        let c = BrakingCurve {
+            v_max: I16F16::from_num(1.5),
+            two_a: I16F16::from_num(20),
+            k_pos: I16F16::from_num(50),
+        };
+        // Linear near the target: 50·0.001 = 0.05 < √(20·0.001) = 0.14.
+        let v = c.v_ref(I16F16::from_num(0.001)).to_num::<f64>();
+        assert!((v - 0.05).abs() < 5e-4, "{v}");
+        // √(20·0.05) = 1.
+        let v = c.v_ref(I16F16::from_num(0.05)).to_num::<f64>();
+        assert!((v - 1.0).abs() < 1e-4, "{v}");
+        // √(20·0.02) = 0.632 < 50·0.02 = 1.
+        let v = c.v_ref(I16F16::from_num(-0.02)).to_num::<f64>();
+        assert!((v + 0.4f64.sqrt()).abs() < 1e-3, "{v}");
+        assert_eq!(c.v_ref(I16F16::from_num(0.4)), I16F16::from_num(1.5));
+        assert_eq!(c.v_ref(I16F16::MIN), I16F16::from_num(-1.5));
+        assert_eq!(c.v_ref(I16F16::ZERO), I16F16::ZERO);
+    }
+
+    #[test]
+    fn slow_average_averages_at_rest_and_snaps_on_motion() {
+        let mut a = SlowAverage::new(64, I16F16::from_num(0.001));
+        assert_eq!(a.update(I16F16::from_num(0.2)), I16F16::from_num(0.2));
+        // ±0.3 mm alternating around 0.2 m: the average stays near 0.2 m.
+        let mut y = I16F16::ZERO;
+        for k in 0..500 {
+            let n = if k % 2 == 0 { 0.0003 } else { -0.0003 };
+            y = a.update(I16F16::from_num(0.2 + n));
+        }
+        assert!((y.to_num::<f64>() - 0.2).abs() < 2e-5, "{y}");
+        // A step of 0.2 mm is followed slowly but without stalling on rounding.
+        for _ in 0..1000 {
+            y = a.update(I16F16::from_num(0.2002));
+        }
+        assert!((y.to_num::<f64>() - 0.2002).abs() < 2e-5, "{y}");
+        // Beyond the snap band it jumps.
+        assert_eq!(
+            a.update(I16F16::from_num(0.21)),
+            I16F16::from_num(0.21),
+            "snap"
+        );
+    }
+
+    #[test]
+    fn near_field_holds_integrates_and_saturates() {
+        let mut n = NearField::new(
+            I32F32::from_num(0.4),
+            I32F32::from_num(0.05),
+            I16F16::from_num(0.0002),
+            I16F16::from_num(0.0004),
+        );
+        let held = n.step(I16F16::from_num(0.0001), I16F16::from_num(0.3));
+        assert!(held.hold && held.u == I16F16::ZERO);
+        // Hysteresis: 0.3 mm stays held, 0.5 mm releases.
+        assert!(n.step(I16F16::from_num(0.0003), I16F16::ONE).hold);
+        assert!(!n.step(I16F16::from_num(0.0005), I16F16::ZERO).hold);
+        assert!(!n.step(I16F16::from_num(0.0003), I16F16::ZERO).hold);
+        n.reset();
+        // 0.5 mm error: the integral grows by 0.4·0.0005 = 2e-4 per period.
+        let mut u = I16F16::ZERO;
+        for _ in 0..10 {
+            u = n.step(I16F16::from_num(0.0005), I16F16::ZERO).u;
+        }
+        assert!((u.to_num::<f64>() - 0.002).abs() < 1e-4, "{u}");
+        for _ in 0..1000 {
+            u = n.step(I16F16::from_num(0.0005), I16F16::ZERO).u;
+        }
+        assert!((u.to_num::<f64>() - 0.05).abs() < 1e-4, "{u}");
+        n.reset();
+        let u = n.step(I16F16::from_num(-0.0005), I16F16::ZERO).u;
+        assert!(u.is_negative() && u > I16F16::from_num(-0.001), "{u}");
+    }
+}
