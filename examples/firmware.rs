@@ -1,16 +1,19 @@
 //! A firmware-style control loop: read the carriage position, compute the valve command with
-//! the hybrid controller (fixed-point PID far from the set point, the generated fuzzy
-//! controller near it, bumpless switch), write the command. Everything in `Firmware` is
-//! integer-only and allocation-free, as it would be on the microcontroller; only `main`
-//! (a crude stand-in plant so the example runs on the host) uses `std` and floats.
+//! the hybrid drive law, write the command. Everything in `Firmware` is integer-only and
+//! allocation-free, as it would be on the microcontroller; only `main` (a crude stand-in plant
+//! so the example runs on the host) uses `std` and floats.
 //!
-//! The fuzzy regulator is `rules/drive.fcl`, the file the simulator's `kind = "hybrid"` runs;
-//! the scales below are its defaults (`e_scale` 0.06 m, `de_scale` 0.5 m/s at 1 ms, `u_scale`
-//! 0.3). The PID gains here are illustrative; the tuned ones are in `docs/drive.md`.
+//! The law is the simulator's `kind = "hybrid"`, `backend = "fixed"` with its defaults
+//! (docs/drive.md): far from the set point a braking-curve speed reference and a velocity
+//! loop (`fuzzy_runtime::drive::BrakingCurve` and `Pid`), near it the generated fuzzy
+//! regulator `rules/drive.fcl` with the hold band (`SlowAverage`, `NearField`), a bumpless
+//! `HybridSwitch`, then the valve dead-zone inverse. Only the gain schedule (a table of the
+//! pneumatic stiffness over the position) is left out here.
 //!
 //! `cargo run --example firmware`
 
-use fuzzy_runtime::fixed::types::I16F16;
+use fuzzy_runtime::drive::{BrakingCurve, NearField, SlowAverage};
+use fuzzy_runtime::fixed::types::{I16F16, I32F32};
 use fuzzy_runtime::{HybridSwitch, Pid, PidGains};
 
 mod controller {
@@ -26,58 +29,113 @@ trait Hal {
     fn write_valve(&mut self, command: I16F16);
 }
 
+/// Periods over which the rate is taken (`rate_window`).
+const RATE_WINDOW: usize = 8;
+
 /// The controller state: lives in a `static` on the MCU.
 struct Firmware {
     fuzzy: Fuzzy,
+    curve: BrakingCurve,
     pid: Pid,
     switch: HybridSwitch,
-    last_error: I16F16,
-    /// Full-scale error and error change per period that map to ±1 at the fuzzy inputs.
-    error_scale: I16F16,
-    rate_scale: I16F16,
-    /// Valve command at full fuzzy output.
-    output_scale: I16F16,
+    average: SlowAverage,
+    near: NearField,
+    history: [I16F16; RATE_WINDOW],
+    next: usize,
+    primed: bool,
 }
+
+/// `threshold` (m), the changeover to the fuzzy regulator.
+const THRESHOLD: I16F16 = I16F16::lit("0.015");
+/// 1/`e_scale`, 1/(`rate_window`·Ts·`de_scale`), 1/(`rate_window`·Ts), `u_scale`.
+const INV_E_SCALE: I16F16 = I16F16::lit("33.333333");
+const RATE_GAIN: I16F16 = I16F16::lit("625");
+const INV_WINDOW_TS: I16F16 = I16F16::lit("125");
+const U_SCALE: I16F16 = I16F16::lit("0.2");
+/// The dead-zone inverse: `dz_comp` and 1/`dz_eps`.
+const DZ_COMP: I16F16 = I16F16::lit("0.039");
+const INV_DZ_EPS: I16F16 = I16F16::lit("200");
 
 impl Firmware {
     const fn new() -> Self {
+        let one = I16F16::lit("1");
         Self {
             fuzzy: Fuzzy::new(),
+            curve: BrakingCurve {
+                v_max: I16F16::lit("3"),
+                two_a: I16F16::lit("24"),
+                k_pos: I16F16::lit("100"),
+            },
             pid: Pid::new(PidGains {
-                kp: I16F16::lit("8"),
-                ki_ts: I16F16::lit("0.002"),
-                kd_over_ts: I16F16::lit("20"),
+                kp: I16F16::lit("0.2"),
+                ki_ts: I16F16::ZERO,
+                kd_over_ts: I16F16::ZERO,
                 out_min: I16F16::lit("-1"),
-                out_max: I16F16::lit("1"),
+                out_max: one,
             }),
-            switch: HybridSwitch::new(I16F16::lit("0.01"), I16F16::lit("0.1")),
-            last_error: I16F16::ZERO,
-            error_scale: I16F16::lit("0.06"),
-            rate_scale: I16F16::lit("0.0005"),
-            output_scale: I16F16::lit("0.3"),
+            switch: HybridSwitch::new(THRESHOLD, I16F16::lit("0.1")),
+            average: SlowAverage::new(32, I16F16::lit("0.001")),
+            near: NearField::new(
+                I32F32::ZERO,
+                I32F32::lit("0.05"),
+                I16F16::lit("0.0003"),
+                I16F16::lit("0.0006"),
+            ),
+            history: [I16F16::ZERO; RATE_WINDOW],
+            next: 0,
+            primed: false,
         }
     }
 
     /// One control period.
     fn step(&mut self, hal: &mut impl Hal, reference: I16F16) {
-        let error = reference.saturating_sub(hal.read_position());
-        let rate = error.saturating_sub(self.last_error);
-        self.last_error = error;
+        let one = I16F16::ONE;
+        let e = reference.saturating_sub(hal.read_position());
+        if !self.primed {
+            self.history = [e; RATE_WINDOW];
+            self.primed = true;
+        }
+        let slot = self.next % RATE_WINDOW;
+        let de = e.saturating_sub(self.history[slot]);
+        self.history[slot] = e;
+        self.next = (slot + 1) % RATE_WINDOW;
+
         let inputs = FuzzyInputs {
-            error: error.saturating_div(self.error_scale),
-            derror: rate.saturating_div(self.rate_scale),
+            error: e.saturating_mul(INV_E_SCALE),
+            derror: de.saturating_mul(RATE_GAIN),
         };
-        let fuzzy_u = self
-            .fuzzy
-            .step(&inputs)
-            .valve
-            .saturating_mul(self.output_scale);
-        let u = self.switch.step(error, &mut self.pid, fuzzy_u);
+        let uf = U_SCALE.saturating_mul(self.fuzzy.step(&inputs).valve);
+        let avg = self.average.update(e);
+        let near = e.saturating_abs() <= THRESHOLD;
+        let cmd = if near {
+            self.near.step(avg, uf)
+        } else {
+            self.near.reset();
+            fuzzy_runtime::drive::NearCommand {
+                u: I16F16::ZERO,
+                hold: false,
+            }
+        };
+        // Speed error v_ref − v̂, with v̂ = −Δe/(rate_window·Ts).
+        let ve = self
+            .curve
+            .v_ref(e)
+            .saturating_add(de.saturating_mul(INV_WINDOW_TS));
+        let mut u = self.switch.step_on(near, ve, &mut self.pid, cmd.u);
+        if cmd.hold {
+            self.switch.set_last(I16F16::ZERO);
+            u = I16F16::ZERO;
+        }
+        let ramp = u.saturating_mul(INV_DZ_EPS).clamp(-one, one);
+        let u = u
+            .saturating_add(DZ_COMP.saturating_mul(ramp))
+            .clamp(-one, one);
         hal.write_valve(u);
     }
 }
 
-/// A first-order stand-in for the drive: speed proportional to the valve command.
+/// A first-order stand-in for the drive: speed proportional to the valve command (3 m/s at
+/// full opening, about what the simulated drive reaches).
 struct SimBoard {
     x: f64,
     u: f64,
@@ -89,7 +147,7 @@ impl Hal for SimBoard {
     }
     fn write_valve(&mut self, command: I16F16) {
         self.u = command.to_num();
-        self.x += 0.001 * 0.5 * self.u;
+        self.x += 0.001 * 3.0 * self.u;
     }
 }
 

@@ -101,6 +101,30 @@ fn plot_writes_terms_surface_and_phase_figures() {
             "{flag}"
         );
     }
+    // Several scenarios are overlaid, with a legend; different scales cannot be.
+    std::fs::write(
+        dir.path().join("t.toml"),
+        SCENARIO.replace("[run]", "[run]\nlabel = \"second run\""),
+    )
+    .unwrap();
+    let out = fuzzyc(&["plot", "s.toml", "t.toml", "--phase"], dir.path());
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(String::from_utf8_lossy(&out.stdout).contains("second run"));
+    std::fs::write(
+        dir.path().join("u.toml"),
+        SCENARIO.replace("kind = \"hybrid\"", "kind = \"hybrid\"\ne_scale = 0.05"),
+    )
+    .unwrap();
+    let out = fuzzyc(&["plot", "s.toml", "u.toml", "--phase"], dir.path());
+    assert_eq!(out.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("e_scale"));
+    let out = fuzzyc(&["plot", "s.toml", "t.toml", "--terms"], dir.path());
+    assert_eq!(out.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("one FCL file"));
     // A PID scenario has no regulator to draw.
     std::fs::write(
         dir.path().join("p.toml"),

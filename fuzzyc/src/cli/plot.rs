@@ -1,10 +1,11 @@
 //! `fuzzyc plot FILE.fcl --terms | --surface [--svg OUT]` and
-//! `fuzzyc plot SCENARIO.toml --phase [--svg OUT]`: design figures as SVG.
+//! `fuzzyc plot SCENARIO.toml… --phase [--svg OUT]`: design figures as SVG.
 //!
 //! `--terms`: the membership functions of every variable. `--surface`: the control surface of
 //! a 2-input block (first output) as a heat map, with the rule grid (the peaks of the terms).
-//! `--phase`: a simulated `fuzzy`/`hybrid` run in the regulator's phase plane (normalised
-//! error vs error rate, as the controller computes them), over the same rule grid.
+//! `--phase`: simulated `fuzzy`/`hybrid` runs in the regulator's phase plane (normalised
+//! error vs error rate, as the controller computes them), over the same rule grid; several
+//! scenarios are overlaid (they must share the regulator's scales, so the axes mean the same).
 
 use super::{FAILURE, SUCCESS, error_line, exit, stdout, write_atomic};
 use fuzzyc::diag::SourceFile;
@@ -20,16 +21,16 @@ use std::process::ExitCode;
 #[derive(Debug, clap::Args)]
 #[command(group(clap::ArgGroup::new("what").required(true).args(["terms", "surface", "phase"])))]
 pub struct Args {
-    /// An FCL file (`--terms`, `--surface`) or a scenario file (`--phase`).
-    #[arg(value_name = "FILE")]
-    pub file: PathBuf,
+    /// An FCL file (`--terms`, `--surface`) or scenario files (`--phase`, overlaid).
+    #[arg(value_name = "FILE", required = true, num_args = 1..)]
+    pub files: Vec<PathBuf>,
     /// Membership functions of every variable.
     #[arg(long)]
     pub terms: bool,
     /// Control surface of a 2-input block, with the rule grid.
     #[arg(long)]
     pub surface: bool,
-    /// Phase plane of a simulated `fuzzy`/`hybrid` run (the file is a scenario).
+    /// Phase plane of simulated `fuzzy`/`hybrid` runs (the files are scenarios).
     #[arg(long)]
     pub phase: bool,
     /// Write the SVG here instead of stdout.
@@ -86,8 +87,14 @@ pub fn run(args: &Args) -> ExitCode {
 }
 
 fn load_fcl(args: &Args) -> Result<(FunctionBlock, Engine), String> {
-    let dir = args.file.parent().unwrap_or(std::path::Path::new("."));
-    let name = args.file.file_name().map(PathBuf::from).unwrap_or_default();
+    let [file] = args.files.as_slice() else {
+        return Err(format!(
+            "--terms and --surface take one FCL file, got {}",
+            args.files.len()
+        ));
+    };
+    let dir = file.parent().unwrap_or(std::path::Path::new("."));
+    let name = file.file_name().map(PathBuf::from).unwrap_or_default();
     let (source, block): (SourceFile, FunctionBlock) =
         drive::load_block(Some(&name.to_string_lossy()), dir).map_err(|e| e.to_string())?;
     let engine = Engine::new(&block, &EngineOptions::default()).map_err(|errs| {
@@ -321,10 +328,19 @@ fn draw_grid(
     Ok(())
 }
 
-fn phase(args: &Args) -> Result<String, String> {
-    let name = args.file.display();
-    let scenario = Scenario::load(&args.file).map_err(|e| format!("{name}: {e}"))?;
-    let kind = scenario.controller.kind.as_str();
+/// One scenario's run in the phase plane.
+struct PhaseRun {
+    label: String,
+    kind: String,
+    params: DriveParams,
+    block: FunctionBlock,
+    points: Vec<(f64, f64)>,
+}
+
+fn phase_run(file: &std::path::Path) -> Result<PhaseRun, String> {
+    let name = file.display();
+    let scenario = Scenario::load(file).map_err(|e| format!("{name}: {e}"))?;
+    let kind = scenario.controller.kind.clone();
     if kind != "fuzzy" && kind != "hybrid" {
         return Err(format!(
             "{name}: --phase needs a `fuzzy` or `hybrid` controller, found `{kind}`"
@@ -350,28 +366,67 @@ fn phase(args: &Args) -> Result<String, String> {
         .collect();
     let (x0, x1) = universe(&block, 0);
     let (y0, y1) = universe(&block, 1);
-    let pts: Vec<(f64, f64)> = (0..en.len())
+    let points = (0..en.len())
         .map(|k| {
             let old = en[k.saturating_sub(w)];
             let den = (en[k] - old) * params.e_scale / (w as f64 * ts * params.de_scale);
             (en[k].clamp(x0, x1), den.clamp(y0, y1))
         })
         .collect();
-    let (gx, gy) = grid_lines(&block);
+    Ok(PhaseRun {
+        label: scenario.label,
+        kind,
+        params,
+        block,
+        points,
+    })
+}
+
+fn phase(args: &Args) -> Result<String, String> {
+    let runs = args
+        .files
+        .iter()
+        .map(|f| phase_run(f))
+        .collect::<Result<Vec<_>, _>>()?;
+    let Some(first) = runs.first() else {
+        return Err("--phase needs a scenario file".into());
+    };
+    for (run, file) in runs.iter().zip(&args.files).skip(1) {
+        if run.params.e_scale != first.params.e_scale
+            || run.params.de_scale != first.params.de_scale
+        {
+            return Err(format!(
+                "{}: e_scale/de_scale differ from the first scenario's ({} m, {} m/s), so the \
+                 phase planes cannot be overlaid",
+                file.display(),
+                first.params.e_scale,
+                first.params.de_scale
+            ));
+        }
+    }
+    let block = &first.block;
+    let (x0, x1) = universe(block, 0);
+    let (y0, y1) = universe(block, 1);
+    let (gx, gy) = grid_lines(block);
     let names: Vec<String> = block
         .variables
         .iter()
         .map(|(_, v)| v.name.clone())
         .collect();
+    let caption = if runs.len() == 1 {
+        format!(
+            "{}: phase plane of the regulator ({})",
+            first.label, first.kind
+        )
+    } else {
+        format!("phase plane of the regulator, {} runs", runs.len())
+    };
     let mut svg = String::new();
     {
         let root = SVGBackend::with_string(&mut svg, (760, 700)).into_drawing_area();
         root.fill(&WHITE).map_err(err)?;
         let mut chart = ChartBuilder::on(&root)
-            .caption(
-                format!("{}: phase plane of the regulator ({kind})", scenario.label),
-                ("sans-serif", 18),
-            )
+            .caption(caption, ("sans-serif", 18))
             .margin(15)
             .x_label_area_size(40)
             .y_label_area_size(50)
@@ -380,14 +435,30 @@ fn phase(args: &Args) -> Result<String, String> {
         chart
             .configure_mesh()
             .disable_mesh()
-            .x_desc(format!("{} (1 = {} m)", names[0], params.e_scale))
-            .y_desc(format!("{} (1 = {} m/s)", names[1], params.de_scale))
+            .x_desc(format!("{} (1 = {} m)", names[0], first.params.e_scale))
+            .y_desc(format!("{} (1 = {} m/s)", names[1], first.params.de_scale))
             .draw()
             .map_err(err)?;
         draw_grid(&mut chart, &gx, &gy, (x0, x1), (y0, y1))?;
-        chart
-            .draw_series(LineSeries::new(pts, COLORS[0].stroke_width(1)))
-            .map_err(err)?;
+        for (i, run) in runs.iter().enumerate() {
+            let color = COLORS[i % COLORS.len()];
+            chart
+                .draw_series(LineSeries::new(
+                    run.points.iter().copied(),
+                    color.stroke_width(1),
+                ))
+                .map_err(err)?
+                .label(run.label.clone())
+                .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], color));
+        }
+        if runs.len() > 1 {
+            chart
+                .configure_series_labels()
+                .background_style(WHITE.mix(0.85))
+                .border_style(BLACK)
+                .draw()
+                .map_err(err)?;
+        }
         root.present().map_err(err)?;
     }
     Ok(svg)
