@@ -4,15 +4,16 @@
 //! so the example runs on the host) uses `std` and floats.
 //!
 //! The law is the simulator's `kind = "hybrid"`, `backend = "fixed"` with its defaults
-//! (docs/drive.md): far from the set point a braking-curve speed reference and a velocity
-//! loop (`fuzzy_runtime::drive::BrakingCurve` and `Pid`), near it the generated fuzzy
+//! (docs/drive.md): far from the set point a braking-curve speed reference, its deceleration
+//! adapted to the payload, and a velocity loop (`fuzzy_runtime::drive::BrakingCurve`,
+//! `BrakeAdapt` and `Pid`), near it the generated fuzzy
 //! regulator `rules/drive.fcl` with the hold band (`SlowAverage`, `NearField`), a bumpless
 //! `HybridSwitch`, then the valve dead-zone inverse. Only the gain schedule (a table of the
 //! pneumatic stiffness over the position) is left out here.
 //!
 //! `cargo run --example firmware`
 
-use fuzzy_runtime::drive::{BrakingCurve, NearField, SlowAverage};
+use fuzzy_runtime::drive::{BrakeAdapt, BrakingCurve, NearField, SlowAverage};
 use fuzzy_runtime::fixed::types::{I16F16, I32F32};
 use fuzzy_runtime::{HybridSwitch, Pid, PidGains};
 
@@ -36,13 +37,16 @@ const RATE_WINDOW: usize = 8;
 struct Firmware {
     fuzzy: Fuzzy,
     curve: BrakingCurve,
+    adapt: BrakeAdapt,
     pid: Pid,
     switch: HybridSwitch,
     average: SlowAverage,
     near: NearField,
     history: [I16F16; RATE_WINDOW],
+    speeds: [I16F16; RATE_WINDOW],
     next: usize,
     primed: bool,
+    was_near: bool,
 }
 
 /// `threshold` (m), the changeover to the fuzzy regulator.
@@ -62,10 +66,11 @@ impl Firmware {
         Self {
             fuzzy: Fuzzy::new(),
             curve: BrakingCurve {
-                v_max: I16F16::lit("3"),
-                two_a: I16F16::lit("24"),
+                v_max: I16F16::lit("4"),
+                two_a: I16F16::lit("60"),
                 k_pos: I16F16::lit("100"),
             },
+            adapt: BrakeAdapt::new(I16F16::lit("0.5"), I16F16::lit("5"), I16F16::lit("30")),
             pid: Pid::new(PidGains {
                 kp: I16F16::lit("0.2"),
                 ki_ts: I16F16::ZERO,
@@ -82,8 +87,10 @@ impl Firmware {
                 I16F16::lit("0.0006"),
             ),
             history: [I16F16::ZERO; RATE_WINDOW],
+            speeds: [I16F16::ZERO; RATE_WINDOW],
             next: 0,
             primed: false,
+            was_near: true,
         }
     }
 
@@ -98,6 +105,12 @@ impl Firmware {
         let slot = self.next % RATE_WINDOW;
         let de = e.saturating_sub(self.history[slot]);
         self.history[slot] = e;
+        // Speed v̂ = −Δe/(rate_window·Ts) and acceleration over the same window.
+        let v = de.saturating_mul(INV_WINDOW_TS).saturating_neg();
+        let a = v
+            .saturating_sub(self.speeds[slot])
+            .saturating_mul(INV_WINDOW_TS);
+        self.speeds[slot] = v;
         self.next = (slot + 1) % RATE_WINDOW;
 
         let inputs = FuzzyInputs {
@@ -107,6 +120,10 @@ impl Firmware {
         let uf = U_SCALE.saturating_mul(self.fuzzy.step(&inputs).valve);
         let avg = self.average.update(e);
         let near = e.saturating_abs() <= THRESHOLD;
+        // A move starts on leaving the near field: the braking deceleration is re-learnt.
+        let a_brake = self.adapt.update(a, !near && self.was_near);
+        self.curve.two_a = a_brake.saturating_add(a_brake);
+        self.was_near = near;
         let cmd = if near {
             self.near.step(avg, uf)
         } else {
@@ -116,11 +133,7 @@ impl Firmware {
                 hold: false,
             }
         };
-        // Speed error v_ref − v̂, with v̂ = −Δe/(rate_window·Ts).
-        let ve = self
-            .curve
-            .v_ref(e)
-            .saturating_add(de.saturating_mul(INV_WINDOW_TS));
+        let ve = self.curve.v_ref(e).saturating_sub(v);
         let mut u = self.switch.step_on(near, ve, &mut self.pid, cmd.u);
         if cmd.hold {
             self.switch.set_last(I16F16::ZERO);

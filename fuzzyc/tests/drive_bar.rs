@@ -2,14 +2,15 @@
 //! docs/drive.md).
 //!
 //! `meets_the_bar`: a subset of the runs that meet it in docs/bar.csv, chosen among those that
-//! meet it in at least 7 of the 10 runs over seeds 1–5 and both backends (so the test does not
+//! meet it in at least 6 of the 10 runs over seeds 1–5 and both backends (so the test does not
 //! hinge on one noise sequence): both
 //! directions, short, medium and long steps, light and heavy payloads, both backends. The
 //! bar: final and tail (last 0.5 s) error ≤ 0.5 mm, overshoot ≤ 0.5 mm, into ±2 mm within
 //! 0.5 s (steps ≤ 300 mm with m ≤ 2.5 kg) or 0.8 s.
 //!
-//! `known_misses_stay_bounded`: the long steps settle late and mid-length steps with 2.5 kg
-//! overshoot (docs/drive.md says why); this pins by how much, so a regression there fails too.
+//! `known_misses_stay_bounded`: the 450 mm steps with 4 kg settle late and short steps with
+//! 2.5 kg overshoot (docs/drive.md says why); this pins by how much, so a regression there
+//! fails too.
 
 use fuzzyc::drive;
 use fuzzyc::sim::{self, RunOptions, Scenario};
@@ -29,11 +30,12 @@ fn run(x0: f64, x_ref: f64, m: f64, backend: &str) -> sim::Metrics {
 #[test]
 fn meets_the_bar() {
     for (x0, x_ref, m, backend) in [
-        (0.025, 0.075, 1.0, "f64"),
-        (0.475, 0.325, 2.5, "fixed"),
-        (0.475, 0.425, 2.5, "f64"),
-        (0.025, 0.325, 4.0, "fixed"),
-        (0.475, 0.175, 4.0, "fixed"),
+        (0.025, 0.475, 1.0, "f64"),
+        (0.025, 0.475, 2.5, "fixed"),
+        (0.475, 0.025, 2.5, "fixed"),
+        (0.025, 0.075, 1.0, "fixed"),
+        (0.475, 0.325, 1.0, "f64"),
+        (0.475, 0.425, 4.0, "f64"),
     ] {
         let r = run(x0, x_ref, m, backend);
         let what = format!("{x0} -> {x_ref} m, m = {m} kg, {backend}: {r:?}");
@@ -55,13 +57,13 @@ fn meets_the_bar() {
 
 #[test]
 fn known_misses_stay_bounded() {
-    for (x0, x_ref, m, backend) in [(0.025, 0.475, 1.0, "f64"), (0.025, 0.175, 2.5, "fixed")] {
+    for (x0, x_ref, m, backend) in [(0.025, 0.475, 4.0, "f64"), (0.475, 0.425, 2.5, "fixed")] {
         let r = run(x0, x_ref, m, backend);
         let what = format!("{x0} -> {x_ref} m, m = {m} kg, {backend}: {r:?}");
-        assert!(r.max_tail_error_m <= 2e-3, "{what}");
-        assert!(r.overshoot_m <= 3.5e-3, "{what}");
+        assert!(r.max_tail_error_m <= 1.5e-3, "{what}");
+        assert!(r.overshoot_m <= 3e-3, "{what}");
         assert!(
-            r.settling_time_s.band_2mm.is_some_and(|t| t <= 1.4),
+            r.settling_time_s.band_2mm.is_some_and(|t| t <= 1.2),
             "{what}"
         );
     }

@@ -66,6 +66,49 @@ impl BrakingCurve {
     }
 }
 
+/// Payload adaptation of the braking curve: the carriage's acceleration (from the speed
+/// estimate, averaged over about 8 periods) peaks early in a move at a value that falls with
+/// the payload, so the braking deceleration is set to `ratio` × that peak, within
+/// `[a_min, a_max]`. A heavy carriage then brakes earlier and does not overshoot, a light one
+/// later and settles sooner.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BrakeAdapt {
+    ratio: I16F16,
+    a_min: I16F16,
+    a_max: I16F16,
+    accel: I32F32,
+    peak: I16F16,
+}
+
+impl BrakeAdapt {
+    /// `ratio` 0 turns the adaptation off (`a_max` always).
+    pub const fn new(ratio: I16F16, a_min: I16F16, a_max: I16F16) -> Self {
+        Self {
+            ratio,
+            a_min,
+            a_max,
+            accel: I32F32::ZERO,
+            peak: I16F16::ZERO,
+        }
+    }
+
+    /// One period: `accel` is this period's acceleration estimate (m/s²), `restart` true on
+    /// the first period of a move. Returns the braking deceleration to use (m/s²).
+    pub fn update(&mut self, accel: I16F16, restart: bool) -> I16F16 {
+        if restart {
+            self.peak = I16F16::ZERO;
+        }
+        let d = wide(accel).saturating_sub(self.accel);
+        self.accel = self.accel.saturating_add(d >> 3);
+        self.peak = self.peak.max(narrow(self.accel).saturating_abs());
+        if self.ratio == I16F16::ZERO {
+            return self.a_max;
+        }
+        let lo = self.a_min.min(self.a_max);
+        self.ratio.saturating_mul(self.peak).clamp(lo, self.a_max)
+    }
+}
+
 /// A first-order average of a measurement over about `window` periods that snaps to the
 /// sample when the two differ by more than `snap`: while the carriage moves it follows the
 /// measurement, once stiction holds it the noise averages out far below the sensor's.
@@ -220,6 +263,40 @@ mod tests {
         assert_eq!(c.v_ref(I16F16::from_num(0.4)), I16F16::from_num(1.5));
         assert_eq!(c.v_ref(I16F16::MIN), I16F16::from_num(-1.5));
         assert_eq!(c.v_ref(I16F16::ZERO), I16F16::ZERO);
+    }
+
+    #[test]
+    fn brake_adapt_follows_the_peak_acceleration() {
+        let mut b = BrakeAdapt::new(
+            I16F16::from_num(0.5),
+            I16F16::from_num(5),
+            I16F16::from_num(30),
+        );
+        // Before anything is measured: the floor.
+        assert_eq!(b.update(I16F16::ZERO, true), I16F16::from_num(5));
+        // 40 m/s² held: the average approaches 40, the result 0.5·40 = 20.
+        let mut a = I16F16::ZERO;
+        for _ in 0..100 {
+            a = b.update(I16F16::from_num(40), false);
+        }
+        assert!((a.to_num::<f64>() - 20.0).abs() < 0.01, "{a}");
+        // The peak is kept while the acceleration falls, and dropped on a new move.
+        for _ in 0..100 {
+            a = b.update(I16F16::from_num(-5), false);
+        }
+        assert!((a.to_num::<f64>() - 20.0).abs() < 0.01, "{a}");
+        let a = b.update(I16F16::from_num(-5), true);
+        assert!(a < I16F16::from_num(6), "{a}");
+        // A light carriage's 200 m/s² is capped at a_max; ratio 0 is off.
+        for _ in 0..100 {
+            b.update(I16F16::from_num(200), false);
+        }
+        assert_eq!(b.update(I16F16::from_num(200), false), I16F16::from_num(30));
+        let mut off = BrakeAdapt::new(I16F16::ZERO, I16F16::from_num(5), I16F16::from_num(30));
+        assert_eq!(off.update(I16F16::from_num(1), true), I16F16::from_num(30));
+        // Saturation instead of overflow.
+        assert_eq!(b.update(I16F16::MAX, false), I16F16::from_num(30));
+        assert_eq!(b.update(I16F16::MIN, false), I16F16::from_num(30));
     }
 
     #[test]

@@ -8,7 +8,7 @@ use crate::back::FixedEngine;
 use crate::diag::SourceFile;
 use crate::ir::FunctionBlock;
 use crate::sim::{ControlInput, Controller, ScenarioError};
-use fuzzy_runtime::drive::{BrakingCurve, NearCommand, NearField, SlowAverage};
+use fuzzy_runtime::drive::{BrakeAdapt, BrakingCurve, NearCommand, NearField, SlowAverage};
 use fuzzy_runtime::fixed::types::{I16F16, I32F32};
 use fuzzy_runtime::{HybridSwitch, Pid, PidGains};
 
@@ -39,6 +39,9 @@ fn wide_constant(key: &str, v: f64) -> Result<I32F32, ScenarioError> {
 /// The far field of the hybrid: braking curve, velocity PI, switch.
 struct Far {
     curve: BrakingCurve,
+    adapt: BrakeAdapt,
+    speeds: History<I16F16>,
+    was_near: bool,
     pid: Pid,
     switch: HybridSwitch,
     threshold: I16F16,
@@ -81,6 +84,13 @@ impl Law {
                     two_a: constant("a_brake", 2.0 * p.a_brake)?,
                     k_pos: constant("k_pos", p.k_pos)?,
                 },
+                adapt: BrakeAdapt::new(
+                    constant("brake_ratio", p.brake_ratio)?,
+                    constant("a_min", p.a_min)?,
+                    constant("a_brake", p.a_brake)?,
+                ),
+                speeds: History::new(p.rate_window),
+                was_near: true,
                 pid: Pid::new(PidGains {
                     kp: constant("Kv", p.kv)?,
                     ki_ts: constant("Kiv", p.kiv * ts)?,
@@ -138,6 +148,14 @@ impl Law {
         let u = match &mut self.far {
             Some(far) => {
                 let near = e.saturating_abs() <= far.threshold;
+                // Speed and acceleration estimates; a move starts on leaving the near field.
+                let v = de.saturating_mul(self.inv_window_ts).saturating_neg();
+                let a = v
+                    .saturating_sub(far.speeds.push(v))
+                    .saturating_mul(self.inv_window_ts);
+                let a_brake = far.adapt.update(a, !near && far.was_near);
+                far.curve.two_a = a_brake.saturating_add(a_brake);
+                far.was_near = near;
                 let cmd = if near {
                     self.near.step(avg, uf)
                 } else {
@@ -147,11 +165,7 @@ impl Law {
                         hold: false,
                     }
                 };
-                // Speed error: v_ref − v̂ with v̂ = −ė.
-                let ve = far
-                    .curve
-                    .v_ref(e)
-                    .saturating_add(de.saturating_mul(self.inv_window_ts));
+                let ve = far.curve.v_ref(e).saturating_sub(v);
                 let u = far.switch.step_on(near, ve, &mut far.pid, cmd.u);
                 if cmd.hold {
                     far.switch.set_last(I16F16::ZERO);

@@ -96,6 +96,30 @@ impl BrakingCurve {
     }
 }
 
+/// `fuzzy_runtime::drive::BrakeAdapt` in f64.
+#[derive(Debug, Clone)]
+pub(crate) struct BrakeAdapt {
+    pub ratio: f64,
+    pub a_min: f64,
+    pub a_max: f64,
+    accel: f64,
+    peak: f64,
+}
+
+impl BrakeAdapt {
+    pub fn update(&mut self, accel: f64, restart: bool) -> f64 {
+        if restart {
+            self.peak = 0.0;
+        }
+        self.accel += (accel - self.accel) * 0.125;
+        self.peak = self.peak.max(self.accel.abs());
+        if self.ratio == 0.0 {
+            return self.a_max;
+        }
+        (self.ratio * self.peak).clamp(self.a_min.min(self.a_max), self.a_max)
+    }
+}
+
 /// `fuzzy_runtime::drive::SlowAverage` in f64.
 #[derive(Debug, Clone)]
 pub(crate) struct SlowAverage {
@@ -162,6 +186,9 @@ impl NearField {
 /// The far field of the hybrid: braking curve, velocity PI, switch.
 struct Far {
     curve: BrakingCurve,
+    adapt: BrakeAdapt,
+    speeds: History<f64>,
+    was_near: bool,
     pid: Pid,
     switch: Switch,
     threshold: f64,
@@ -219,6 +246,15 @@ impl Law {
                     two_a: 2.0 * p.a_brake,
                     k_pos: p.k_pos,
                 },
+                adapt: BrakeAdapt {
+                    ratio: p.brake_ratio,
+                    a_min: p.a_min,
+                    a_max: p.a_brake,
+                    accel: 0.0,
+                    peak: 0.0,
+                },
+                speeds: History::new(p.rate_window),
+                was_near: true,
                 pid: Pid {
                     kp: p.kv,
                     ki_ts: p.kiv * ts,
@@ -246,14 +282,18 @@ impl Law {
         let u = match &mut self.far {
             Some(far) => {
                 let near = e.abs() <= far.threshold;
+                // Speed and acceleration estimates; a move starts on leaving the near field.
+                let v = -de * self.inv_window_ts;
+                let a = (v - far.speeds.push(v)) * self.inv_window_ts;
+                far.curve.two_a = 2.0 * far.adapt.update(a, !near && far.was_near);
+                far.was_near = near;
                 let (u_near, hold) = if near {
                     self.near.step(avg, uf)
                 } else {
                     self.near.reset();
                     (0.0, false)
                 };
-                // Speed error: v_ref − v̂ with v̂ = −ė.
-                let ve = far.curve.v_ref(e) + de * self.inv_window_ts;
+                let ve = far.curve.v_ref(e) - v;
                 let u = far.switch.step_on(near, ve, &mut far.pid, u_near);
                 if hold {
                     far.switch.set_last(0.0);

@@ -6,7 +6,8 @@
 //! ē = slow average of e (avg_window periods, snaps beyond `snap`)
 //! near field: |ē| ≤ hold → u = 0 (valve closed, stiction holds), else u_f + Σ Ki·Ts·ē
 //! hybrid: |e| > threshold → far field: PI on v_ref(e) − v̂, v_ref = sign(e)·min(v_max, √(2·a_brake·|e|), k_pos·|e|),
-//!         v̂ = −Δe/(rate_window·Ts); else the near field (a decaying transfer offset; the PI tracks)
+//!         v̂ = −Δe/(rate_window·Ts), a_brake adapted to brake_ratio × the move's peak
+//!         acceleration (within [a_min, a_brake]); else the near field (a decaying transfer offset; the PI tracks)
 //! u = dz(u) = u + dz_comp·clamp(u/dz_eps, ±1), clamped to [−1, 1]
 //! ```
 //!
@@ -86,10 +87,16 @@ pub struct DriveParams {
     pub rate_window: u32,
     /// Far field: top speed of the braking curve, m/s.
     pub v_max: f64,
-    /// Far field: deceleration of the braking curve `v_ref = √(2·a_brake·|e|)`, m/s².
+    /// Far field: deceleration of the braking curve `v_ref = √(2·a_brake·|e|)`, m/s² (the
+    /// highest one, with the payload adaptation).
     pub a_brake: f64,
     /// Far field: slope of the braking curve's linear part near the target, 1/s.
     pub k_pos: f64,
+    /// Far field: payload adaptation, `a_brake` is lowered to `brake_ratio` × the peak
+    /// acceleration measured since the move began (0: off), but not below `a_min`.
+    pub brake_ratio: f64,
+    /// Far field: the lowest adapted braking deceleration, m/s².
+    pub a_min: f64,
     /// Far field: velocity-loop proportional gain, command per m/s.
     #[serde(rename = "Kv")]
     pub kv: f64,
@@ -134,9 +141,11 @@ impl Default for DriveParams {
             de_scale: 0.2,
             u_scale: 0.2,
             rate_window: 8,
-            v_max: 3.0,
-            a_brake: 12.0,
+            v_max: 4.0,
+            a_brake: 30.0,
             k_pos: 100.0,
+            brake_ratio: 0.5,
+            a_min: 5.0,
             kv: 0.2,
             kiv: 0.0,
             decay: 0.1,
@@ -155,11 +164,13 @@ impl Default for DriveParams {
 }
 
 /// Keys only the hybrid reads.
-const HYBRID_KEYS: [&str; 7] = [
+const HYBRID_KEYS: [&str; 9] = [
     "threshold",
     "v_max",
     "a_brake",
     "k_pos",
+    "brake_ratio",
+    "a_min",
     "Kv",
     "Kiv",
     "decay",
@@ -199,6 +210,8 @@ impl DriveParams {
         pos("v_max", self.v_max)?;
         pos("a_brake", self.a_brake)?;
         pos("k_pos", self.k_pos)?;
+        nonneg("brake_ratio", self.brake_ratio)?;
+        pos("a_min", self.a_min)?;
         nonneg("Kv", self.kv)?;
         nonneg("Kiv", self.kiv)?;
         nonneg("Ki", self.ki)?;
