@@ -188,6 +188,17 @@ mod tests {
     }
 
     #[test]
+    fn reset_drops_the_integral_and_re_primes_the_derivative() {
+        let mut pid = Pid::new(gains());
+        pid.step(I16F16::from_num(0.1));
+        pid.step(I16F16::from_num(0.2));
+        pid.reset();
+        // As on the first sample: p = 0.6, i = 0.15, no derivative from the old error.
+        let u = pid.step(I16F16::from_num(0.3));
+        assert!((u.to_num::<f64>() - 0.75).abs() < 1e-4, "{u}");
+    }
+
+    #[test]
     fn switch_is_bumpless_both_ways() {
         let mut pid = Pid::new(gains());
         let mut sw = HybridSwitch::new(I16F16::from_num(0.05), I16F16::from_num(0.25));
