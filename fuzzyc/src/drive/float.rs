@@ -313,3 +313,126 @@ impl Controller for Law {
         self.command(input.x_ref - input.x_meas, input.x_meas)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    //! The f64 copies against the runtime's fixed-point originals on the same inputs: they
+    //! must agree to the rounding of `I16F16`, so the two backends run one law.
+    use super::*;
+    use fuzzy_runtime::drive as rt;
+    use fuzzy_runtime::fixed::types::{I16F16, I32F32};
+
+    fn fx(v: f64) -> I16F16 {
+        I16F16::from_num(v)
+    }
+
+    /// A deterministic sequence in [-1, 1) (an LCG; no test dependency needed).
+    fn sequence(n: usize) -> Vec<f64> {
+        let mut s: u64 = 0x2545_f491_4f6c_dd1d;
+        (0..n)
+            .map(|_| {
+                s = s
+                    .wrapping_mul(6_364_136_223_846_793_005)
+                    .wrapping_add(1_442_695_040_888_963_407);
+                (s >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+            })
+            .collect()
+    }
+
+    #[test]
+    fn braking_curve_and_adaptation_match_the_runtime() {
+        let mut adapt = BrakeAdapt {
+            ratio: 0.5,
+            a_min: 5.0,
+            a_max: 30.0,
+            accel: 0.0,
+            peak: 0.0,
+        };
+        let mut adapt_rt = rt::BrakeAdapt::new(fx(0.5), fx(5.0), fx(30.0));
+        for (k, r) in sequence(2000).into_iter().enumerate() {
+            let accel = 80.0 * r;
+            let restart = k % 500 == 0;
+            let a = adapt.update(accel, restart);
+            let a_rt = adapt_rt.update(fx(accel), restart).to_num::<f64>();
+            assert!((a - a_rt).abs() < 1e-3, "{k}: {a} vs {a_rt}");
+            let curve = BrakingCurve {
+                v_max: 4.0,
+                two_a: 2.0 * a,
+                k_pos: 100.0,
+            };
+            let curve_rt = rt::BrakingCurve {
+                v_max: fx(4.0),
+                two_a: fx(2.0 * a),
+                k_pos: fx(100.0),
+            };
+            let e = 0.5 * r;
+            let v = curve.v_ref(e);
+            let v_rt = curve_rt.v_ref(fx(e)).to_num::<f64>();
+            assert!((v - v_rt).abs() < 2e-3, "{k}: e = {e}: {v} vs {v_rt}");
+        }
+    }
+
+    #[test]
+    fn slow_average_and_near_field_match_the_runtime() {
+        let mut avg = SlowAverage::new(32, 0.001);
+        let mut avg_rt = rt::SlowAverage::new(32, fx(0.001));
+        let mut near = NearField {
+            ki_ts: 0.05,
+            i_lim: 0.05,
+            hold: 0.0003,
+            release: 0.0006,
+            holding: false,
+            integral: 0.0,
+        };
+        let mut near_rt = rt::NearField::new(
+            I32F32::from_num(0.05),
+            I32F32::from_num(0.05),
+            fx(0.0003),
+            fx(0.0006),
+        );
+        for (k, r) in sequence(3000).into_iter().enumerate() {
+            // A carriage at rest near 0.3 mm, with 0.2 mm of noise and a jump every 1000.
+            let x = 0.0003 + 0.001 * (k / 1000) as f64 + 0.0002 * r;
+            let a = avg.update(x);
+            let a_rt = avg_rt.update(fx(x)).to_num::<f64>();
+            assert!((a - a_rt).abs() < 5e-5, "{k}: {a} vs {a_rt}");
+            // The near field on the runtime's average (a hold decision on the boundary
+            // could otherwise differ by the rounding alone).
+            let (u, hold) = near.step(a_rt, 0.1 * r);
+            let cmd = near_rt.step(fx(a_rt), fx(0.1 * r));
+            assert_eq!(hold, cmd.hold, "{k}");
+            assert!((u - cmd.u.to_num::<f64>()).abs() < 1e-3, "{k}");
+        }
+    }
+
+    #[test]
+    fn pid_and_switch_match_the_runtime() {
+        let mut pid = Pid {
+            kp: 0.2,
+            ki_ts: 0.001,
+            kd_over_ts: 2.0,
+            ..Pid::default()
+        };
+        let mut switch = Switch {
+            decay: 0.1,
+            ..Switch::default()
+        };
+        let mut pid_rt = fuzzy_runtime::Pid::new(fuzzy_runtime::PidGains {
+            kp: fx(0.2),
+            ki_ts: fx(0.001),
+            kd_over_ts: fx(2.0),
+            out_min: fx(-1.0),
+            out_max: fx(1.0),
+        });
+        let mut switch_rt = fuzzy_runtime::HybridSwitch::new(fx(0.0), fx(0.1));
+        for (k, r) in sequence(2000).into_iter().enumerate() {
+            let near = (k / 100) % 2 == 1;
+            let (input, fuzzy_u) = (r, 0.3 * r);
+            let u = switch.step_on(near, input, &mut pid, fuzzy_u);
+            let u_rt = switch_rt
+                .step_on(near, fx(input), &mut pid_rt, fx(fuzzy_u))
+                .to_num::<f64>();
+            assert!((u - u_rt).abs() < 2e-3, "{k}: {u} vs {u_rt}");
+        }
+    }
+}
