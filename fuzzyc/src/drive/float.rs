@@ -1,6 +1,6 @@
 //! `backend = "f64"`: the drive law with the f64 interpreter, and f64 copies of
-//! `fuzzy_runtime::{Pid, HybridSwitch}` (same structure, so the two backends differ only in
-//! arithmetic).
+//! `fuzzy_runtime::{Pid, HybridSwitch}` and `fuzzy_runtime::drive` (same structure, so the two
+//! backends differ only in arithmetic).
 
 use super::{DriveParams, History, Mode};
 use crate::diag::SourceFile;
@@ -9,7 +9,8 @@ use crate::ir::FunctionBlock;
 use crate::sim::{ControlInput, Controller, ScenarioError};
 
 /// `fuzzy_runtime::Pid` in f64: `u = kp·e + Σ ki·Ts·e + kd·(e − e_prev)/Ts`, clamped to ±1,
-/// with a clamped integrator and integrator tracking for bumpless transfer.
+/// with a clamped integrator and integrator tracking for bumpless transfer; the first sample
+/// sets `e_prev` (no derivative kick).
 #[derive(Debug, Clone, Default)]
 pub(crate) struct Pid {
     pub kp: f64,
@@ -17,10 +18,15 @@ pub(crate) struct Pid {
     pub kd_over_ts: f64,
     integral: f64,
     prev_error: f64,
+    primed: bool,
 }
 
 impl Pid {
-    fn p_and_d(&self, e: f64) -> f64 {
+    fn p_and_d(&mut self, e: f64) -> f64 {
+        if !self.primed {
+            self.prev_error = e;
+            self.primed = true;
+        }
         self.kp * e + self.kd_over_ts * (e - self.prev_error)
     }
 
@@ -41,7 +47,6 @@ impl Pid {
 /// `fuzzy_runtime::HybridSwitch` in f64.
 #[derive(Debug, Clone, Default)]
 pub(crate) struct Switch {
-    pub threshold: f64,
     pub decay: f64,
     fuzzy_active: bool,
     offset: f64,
@@ -49,8 +54,7 @@ pub(crate) struct Switch {
 }
 
 impl Switch {
-    pub fn step(&mut self, e: f64, pid: &mut Pid, fuzzy_u: f64) -> f64 {
-        let near = e.abs() <= self.threshold;
+    pub fn step_on(&mut self, near: bool, pid_input: f64, pid: &mut Pid, fuzzy_u: f64) -> f64 {
         let u = if near {
             if self.fuzzy_active {
                 self.offset -= self.offset * self.decay;
@@ -58,15 +62,136 @@ impl Switch {
                 self.offset = self.last - fuzzy_u;
             }
             let u = (fuzzy_u + self.offset).clamp(-1.0, 1.0);
-            pid.track(e, u);
+            pid.track(pid_input, u);
             u
         } else {
-            pid.step(e)
+            pid.step(pid_input)
         };
         self.fuzzy_active = near;
         self.last = u;
         u
     }
+
+    pub fn set_last(&mut self, u: f64) {
+        self.offset = 0.0;
+        self.last = u;
+    }
+}
+
+/// `fuzzy_runtime::drive::BrakingCurve` in f64.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct BrakingCurve {
+    pub v_max: f64,
+    pub two_a: f64,
+    pub k_pos: f64,
+}
+
+impl BrakingCurve {
+    pub fn v_ref(&self, e: f64) -> f64 {
+        let v = (self.two_a * e.abs())
+            .sqrt()
+            .min(self.v_max)
+            .min(self.k_pos * e.abs());
+        if e < 0.0 { -v } else { v }
+    }
+}
+
+/// `fuzzy_runtime::drive::BrakeAdapt` in f64.
+#[derive(Debug, Clone)]
+pub(crate) struct BrakeAdapt {
+    pub ratio: f64,
+    pub a_min: f64,
+    pub a_max: f64,
+    accel: f64,
+    peak: f64,
+}
+
+impl BrakeAdapt {
+    pub fn update(&mut self, accel: f64, restart: bool) -> f64 {
+        if restart {
+            self.peak = 0.0;
+        }
+        self.accel += (accel - self.accel) * 0.125;
+        self.peak = self.peak.max(self.accel.abs());
+        if self.ratio == 0.0 {
+            return self.a_max;
+        }
+        (self.ratio * self.peak).clamp(self.a_min.min(self.a_max), self.a_max)
+    }
+}
+
+/// `fuzzy_runtime::drive::SlowAverage` in f64.
+#[derive(Debug, Clone)]
+pub(crate) struct SlowAverage {
+    alpha: f64,
+    snap: f64,
+    state: f64,
+    primed: bool,
+}
+
+impl SlowAverage {
+    pub fn new(window: u32, snap: f64) -> Self {
+        Self {
+            alpha: 1.0 / f64::from(window.max(1)),
+            snap,
+            state: 0.0,
+            primed: false,
+        }
+    }
+
+    pub fn update(&mut self, x: f64) -> f64 {
+        let d = x - self.state;
+        if !self.primed || d.abs() > self.snap {
+            self.state = x;
+            self.primed = true;
+        } else {
+            self.state += d * self.alpha;
+        }
+        self.state
+    }
+}
+
+/// `fuzzy_runtime::drive::NearField` in f64: returns the command and whether it holds.
+#[derive(Debug, Clone)]
+pub(crate) struct NearField {
+    pub ki_ts: f64,
+    pub i_lim: f64,
+    pub hold: f64,
+    pub release: f64,
+    holding: bool,
+    integral: f64,
+}
+
+impl NearField {
+    pub fn reset(&mut self) {
+        self.integral = 0.0;
+        self.holding = false;
+    }
+
+    pub fn step(&mut self, avg_error: f64, fuzzy_u: f64) -> (f64, bool) {
+        let a = avg_error.abs();
+        self.holding = if self.holding {
+            a <= self.release.max(self.hold)
+        } else {
+            a <= self.hold
+        };
+        if self.holding {
+            return (0.0, true);
+        }
+        self.integral = (self.integral + self.ki_ts * avg_error).clamp(-self.i_lim, self.i_lim);
+        (fuzzy_u + self.integral, false)
+    }
+}
+
+/// The far field of the hybrid: braking curve, velocity PI, switch.
+struct Far {
+    curve: BrakingCurve,
+    adapt: BrakeAdapt,
+    speeds: History<f64>,
+    was_near: bool,
+    pid: Pid,
+    switch: Switch,
+    threshold: f64,
 }
 
 /// The drive law on f64.
@@ -74,11 +199,14 @@ pub(crate) struct Law {
     engine: Engine,
     inv_e_scale: f64,
     rate_gain: f64,
+    inv_window_ts: f64,
     u_scale: f64,
     dz_comp: f64,
     inv_dz_eps: f64,
     history: History<f64>,
-    hybrid: Option<(Pid, Switch)>,
+    average: SlowAverage,
+    near: NearField,
+    far: Option<Far>,
     schedule: super::Schedule,
     io: ([f64; 2], Vec<f64>),
 }
@@ -97,25 +225,47 @@ impl Law {
         Ok(Self {
             engine,
             inv_e_scale: 1.0 / p.e_scale,
-            rate_gain: p.e_scale / (f64::from(p.rate_window) * ts * p.de_scale),
+            rate_gain: 1.0 / (f64::from(p.rate_window) * ts * p.de_scale),
+            inv_window_ts: 1.0 / (f64::from(p.rate_window) * ts),
             u_scale: p.u_scale,
             dz_comp: p.dz_comp,
             inv_dz_eps: 1.0 / p.dz_eps,
             history: History::new(p.rate_window),
-            hybrid: (mode == Mode::Hybrid).then(|| {
-                (
-                    Pid {
-                        kp: p.kp,
-                        ki_ts: p.ki * ts,
-                        kd_over_ts: p.kd / ts,
-                        ..Pid::default()
-                    },
-                    Switch {
-                        threshold: p.threshold,
-                        decay: p.decay,
-                        ..Switch::default()
-                    },
-                )
+            average: SlowAverage::new(p.avg_window, p.snap),
+            near: NearField {
+                ki_ts: p.ki * ts,
+                i_lim: p.i_lim,
+                hold: p.hold,
+                release: p.release,
+                holding: false,
+                integral: 0.0,
+            },
+            far: (mode == Mode::Hybrid).then(|| Far {
+                curve: BrakingCurve {
+                    v_max: p.v_max,
+                    two_a: 2.0 * p.a_brake,
+                    k_pos: p.k_pos,
+                },
+                adapt: BrakeAdapt {
+                    ratio: p.brake_ratio,
+                    a_min: p.a_min,
+                    a_max: p.a_brake,
+                    accel: 0.0,
+                    peak: 0.0,
+                },
+                speeds: History::new(p.rate_window),
+                was_near: true,
+                pid: Pid {
+                    kp: p.kv,
+                    ki_ts: p.kiv * ts,
+                    kd_over_ts: 0.0,
+                    ..Pid::default()
+                },
+                switch: Switch {
+                    decay: p.decay,
+                    ..Switch::default()
+                },
+                threshold: p.threshold,
             }),
             io: ([0.0; 2], vec![0.0; n_out]),
             schedule: super::Schedule::new(p, plant),
@@ -124,14 +274,35 @@ impl Law {
 
     /// The command for error `e` (m) at filtered position `x` (m).
     pub fn command(&mut self, e: f64, x: f64) -> f64 {
-        let en = e * self.inv_e_scale;
-        let old = self.history.push(en);
-        self.io.0 = [en, (en - old) * self.rate_gain];
+        let de = e - self.history.push(e);
+        self.io.0 = [e * self.inv_e_scale, de * self.rate_gain];
         self.engine.evaluate(&self.io.0, &mut self.io.1);
         let uf = self.u_scale * self.schedule.gain(x) * self.io.1[0];
-        let u = match &mut self.hybrid {
-            Some((pid, switch)) => switch.step(e, pid, uf),
-            None => uf.clamp(-1.0, 1.0),
+        let avg = self.average.update(e);
+        let u = match &mut self.far {
+            Some(far) => {
+                let near = e.abs() <= far.threshold;
+                // Speed and acceleration estimates; a move starts on leaving the near field.
+                let v = -de * self.inv_window_ts;
+                let a = (v - far.speeds.push(v)) * self.inv_window_ts;
+                far.curve.two_a = 2.0 * far.adapt.update(a, !near && far.was_near);
+                far.was_near = near;
+                let (u_near, hold) = if near {
+                    self.near.step(avg, uf)
+                } else {
+                    self.near.reset();
+                    (0.0, false)
+                };
+                let ve = far.curve.v_ref(e) - v;
+                let u = far.switch.step_on(near, ve, &mut far.pid, u_near);
+                if hold {
+                    far.switch.set_last(0.0);
+                    0.0
+                } else {
+                    u
+                }
+            }
+            None => self.near.step(avg, uf).0.clamp(-1.0, 1.0),
         };
         (u + self.dz_comp * (u * self.inv_dz_eps).clamp(-1.0, 1.0)).clamp(-1.0, 1.0)
     }
@@ -140,5 +311,128 @@ impl Law {
 impl Controller for Law {
     fn step(&mut self, input: &ControlInput) -> f64 {
         self.command(input.x_ref - input.x_meas, input.x_meas)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    //! The f64 copies against the runtime's fixed-point originals on the same inputs: they
+    //! must agree to the rounding of `I16F16`, so the two backends run one law.
+    use super::*;
+    use fuzzy_runtime::drive as rt;
+    use fuzzy_runtime::fixed::types::{I16F16, I32F32};
+
+    fn fx(v: f64) -> I16F16 {
+        I16F16::from_num(v)
+    }
+
+    /// A deterministic sequence in [-1, 1) (an LCG; no test dependency needed).
+    fn sequence(n: usize) -> Vec<f64> {
+        let mut s: u64 = 0x2545_f491_4f6c_dd1d;
+        (0..n)
+            .map(|_| {
+                s = s
+                    .wrapping_mul(6_364_136_223_846_793_005)
+                    .wrapping_add(1_442_695_040_888_963_407);
+                (s >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+            })
+            .collect()
+    }
+
+    #[test]
+    fn braking_curve_and_adaptation_match_the_runtime() {
+        let mut adapt = BrakeAdapt {
+            ratio: 0.5,
+            a_min: 5.0,
+            a_max: 30.0,
+            accel: 0.0,
+            peak: 0.0,
+        };
+        let mut adapt_rt = rt::BrakeAdapt::new(fx(0.5), fx(5.0), fx(30.0));
+        for (k, r) in sequence(2000).into_iter().enumerate() {
+            let accel = 80.0 * r;
+            let restart = k % 500 == 0;
+            let a = adapt.update(accel, restart);
+            let a_rt = adapt_rt.update(fx(accel), restart).to_num::<f64>();
+            assert!((a - a_rt).abs() < 1e-3, "{k}: {a} vs {a_rt}");
+            let curve = BrakingCurve {
+                v_max: 4.0,
+                two_a: 2.0 * a,
+                k_pos: 100.0,
+            };
+            let curve_rt = rt::BrakingCurve {
+                v_max: fx(4.0),
+                two_a: fx(2.0 * a),
+                k_pos: fx(100.0),
+            };
+            let e = 0.5 * r;
+            let v = curve.v_ref(e);
+            let v_rt = curve_rt.v_ref(fx(e)).to_num::<f64>();
+            assert!((v - v_rt).abs() < 2e-3, "{k}: e = {e}: {v} vs {v_rt}");
+        }
+    }
+
+    #[test]
+    fn slow_average_and_near_field_match_the_runtime() {
+        let mut avg = SlowAverage::new(32, 0.001);
+        let mut avg_rt = rt::SlowAverage::new(32, fx(0.001));
+        let mut near = NearField {
+            ki_ts: 0.05,
+            i_lim: 0.05,
+            hold: 0.0003,
+            release: 0.0006,
+            holding: false,
+            integral: 0.0,
+        };
+        let mut near_rt = rt::NearField::new(
+            I32F32::from_num(0.05),
+            I32F32::from_num(0.05),
+            fx(0.0003),
+            fx(0.0006),
+        );
+        for (k, r) in sequence(3000).into_iter().enumerate() {
+            // A carriage at rest near 0.3 mm, with 0.2 mm of noise and a jump every 1000.
+            let x = 0.0003 + 0.001 * (k / 1000) as f64 + 0.0002 * r;
+            let a = avg.update(x);
+            let a_rt = avg_rt.update(fx(x)).to_num::<f64>();
+            assert!((a - a_rt).abs() < 5e-5, "{k}: {a} vs {a_rt}");
+            // The near field on the runtime's average (a hold decision on the boundary
+            // could otherwise differ by the rounding alone).
+            let (u, hold) = near.step(a_rt, 0.1 * r);
+            let cmd = near_rt.step(fx(a_rt), fx(0.1 * r));
+            assert_eq!(hold, cmd.hold, "{k}");
+            assert!((u - cmd.u.to_num::<f64>()).abs() < 1e-3, "{k}");
+        }
+    }
+
+    #[test]
+    fn pid_and_switch_match_the_runtime() {
+        let mut pid = Pid {
+            kp: 0.2,
+            ki_ts: 0.001,
+            kd_over_ts: 2.0,
+            ..Pid::default()
+        };
+        let mut switch = Switch {
+            decay: 0.1,
+            ..Switch::default()
+        };
+        let mut pid_rt = fuzzy_runtime::Pid::new(fuzzy_runtime::PidGains {
+            kp: fx(0.2),
+            ki_ts: fx(0.001),
+            kd_over_ts: fx(2.0),
+            out_min: fx(-1.0),
+            out_max: fx(1.0),
+        });
+        let mut switch_rt = fuzzy_runtime::HybridSwitch::new(fx(0.0), fx(0.1));
+        for (k, r) in sequence(2000).into_iter().enumerate() {
+            let near = (k / 100) % 2 == 1;
+            let (input, fuzzy_u) = (r, 0.3 * r);
+            let u = switch.step_on(near, input, &mut pid, fuzzy_u);
+            let u_rt = switch_rt
+                .step_on(near, fx(input), &mut pid_rt, fx(fuzzy_u))
+                .to_num::<f64>();
+            assert!((u - u_rt).abs() < 2e-3, "{k}: {u} vs {u_rt}");
+        }
     }
 }
