@@ -29,8 +29,11 @@
 
 #![allow(clippy::needless_range_loop)] // index loops read best in numeric kernels
 
+mod kern;
 mod norms;
 mod shapes;
+
+use kern::Kern;
 
 pub use norms::{hedge, hedges, snorm, tnorm};
 pub use shapes::{eval_expr, membership, tsukamoto};
@@ -161,6 +164,11 @@ struct Out {
     prev: f64,
     /// Declared without `DEFUZZIFY` (jFuzzyLogic then reports 0).
     bare: bool,
+    /// Some activation of this evaluation has a degree ≠ 0.
+    fired: bool,
+    /// Its defuzzifier reads `Engine::acts` (integral, jFuzzyLogic's, or a `Singletons` term);
+    /// otherwise only the per-term degrees are kept.
+    need_acts: bool,
     /// jFuzzyLogic COGS with literal singletons: the distinct x in the iteration order of its
     /// `HashMap<Double, Double>`, so the sums add up in the same order (bit-exact).
     java_order: Vec<f64>,
@@ -195,6 +203,19 @@ struct RuleC {
     /// A zero degree changes nothing (no hedges, weights in [0, 1], outputs whose result does
     /// not depend on zero activations): the rule's conclusions are skipped when it is 0.
     skip_zero: bool,
+    /// No hedges and every weight 1: each conclusion's degree is the rule's (`1·d = d`).
+    plain: bool,
+    /// Its conclusions in `Engine::cons`.
+    cons_start: usize,
+    cons_end: usize,
+}
+
+/// A conclusion, flattened for the evaluation loop.
+#[derive(Debug, Clone, Copy)]
+struct ConsF {
+    out: usize,
+    term: usize,
+    accu: SNorm,
 }
 
 /// A rule condition with every name resolved (what `Antecedent` becomes at construction).
@@ -258,6 +279,42 @@ fn compile_cond(a: &Antecedent, block: &ir::FunctionBlock, out_of_var: &[Option<
     }
 }
 
+/// One input term to fuzzify: its compiled kernel.
+#[derive(Debug, Clone, Copy)]
+struct Fz {
+    term: usize,
+    var: usize,
+    height: f64,
+    kern: Kern,
+}
+
+/// What a weighted defuzzifier multiplies a term's weight by, compiled at construction.
+#[derive(Debug, Clone, Copy)]
+enum Z {
+    /// A finite value known at construction (a constant or a literal singleton): a zero weight
+    /// adds exactly nothing (`w·z = ±0`, and the sums are never −0).
+    Const(f64),
+    /// `height · (Σ cᵢ·xᵢ + constant)`, coefficients `lin[start..start + len]` over the inputs.
+    /// `bounded`: finite whenever every input is within ±[`INPUT_BOUND`], so a zero weight may
+    /// be skipped then.
+    Linear {
+        start: usize,
+        len: usize,
+        constant: f64,
+        height: f64,
+        bounded: bool,
+    },
+    /// Anything else: evaluated by the general path, whatever its weight.
+    Other,
+}
+
+/// Inputs within ± this bound keep a bounded linear term finite (see [`Z::Linear`]).
+const INPUT_BOUND: f64 = 1e100;
+
+/// Rule blocks with fewer rules are evaluated densely: collecting and sorting the candidates
+/// costs more than it saves there.
+const SPARSE_MIN_RULES: usize = 24;
+
 #[derive(Debug, Clone, Copy)]
 struct Act {
     term: usize,
@@ -286,6 +343,16 @@ pub struct Engine {
     out_term_list: Vec<usize>,
     /// Terms of input variables (fuzzified each evaluation).
     input_terms: Vec<usize>,
+    /// The same terms with their compiled kernels.
+    fuzz: Vec<Fz>,
+    /// Every rule's conclusions, flattened (`RuleC::cons_start..cons_end`).
+    cons: Vec<ConsF>,
+    /// Per entry of `order`: how its weighted value is computed.
+    wz: Vec<Z>,
+    /// Linear coefficients of the [`Z::Linear`] entries.
+    lin: Vec<f64>,
+    /// Every input of this evaluation is within ±[`INPUT_BOUND`].
+    inputs_bounded: bool,
     // Per-evaluation state, sized at construction.
     values: Vec<f64>,
     mu: Vec<f64>,
@@ -790,6 +857,8 @@ impl Engine {
                 order_len: 0,
                 prev: 0.0,
                 bare: v.terms.is_empty() && defuzz.method.is_none(),
+                fired: false,
+                need_acts: true,
                 java_order: Vec::new(),
             });
             acts_start += n_acts[o];
@@ -911,6 +980,9 @@ impl Engine {
                     act,
                     consequents,
                     skip_zero: false,
+                    plain: false,
+                    cons_start: 0,
+                    cons_end: 0,
                 });
             }
             block_ranges.push((block_start, rules.len()));
@@ -954,12 +1026,37 @@ impl Engine {
                     }
             });
         }
+        let mut cons = Vec::new();
+        for r in &mut rules {
+            r.plain = r
+                .consequents
+                .iter()
+                .all(|(c, _)| c.hedges.is_empty() && c.weight == 1.0);
+            r.cons_start = cons.len();
+            cons.extend(r.consequents.iter().map(|(c, accu)| ConsF {
+                out: c.out,
+                term: c.term,
+                accu: *accu,
+            }));
+            r.cons_end = cons.len();
+        }
+        for (o, out) in compiled_outs.iter_mut().enumerate() {
+            out.need_acts = match out.method {
+                Method::Integral(_) => true,
+                Method::Weighted { .. } => {
+                    jfl || block.terms.iter().any(|(_, t)| {
+                        out_of_var[t.variable.index()] == Some(o)
+                            && matches!(t.shape, Shape::Singletons { .. })
+                    })
+                }
+            };
+        }
         // Rule blocks made only of `x IS a [AND y IS b]` rules that may skip a zero degree are
         // evaluated sparsely: only rules whose first term has μ ≠ 0 can fire.
         let mut blocks = Vec::new();
         let mut by_term: Vec<Vec<usize>> = vec![Vec::new(); block.terms.len()];
         for &(start, end) in &block_ranges {
-            let sparse = end > start
+            let sparse = end - start >= SPARSE_MIN_RULES
                 && rules[start..end].iter().all(|r| {
                     r.skip_zero && matches!(r.antecedent, Cond::AndInputs(..) | Cond::Input(_))
                 });
@@ -982,8 +1079,51 @@ impl Engine {
         }
         let max_block = block_ranges.iter().map(|(a, b)| b - a).max().unwrap_or(0);
 
-        let input_terms = (0..block.terms.len())
+        let input_terms: Vec<usize> = (0..block.terms.len())
             .filter(|&t| out_of_var[block.terms.as_slice()[t].variable.index()].is_none())
+            .collect();
+        let fuzz = input_terms
+            .iter()
+            .map(|&t| Fz {
+                term: t,
+                var: terms[t].var,
+                height: terms[t].height,
+                kern: Kern::compile(&terms[t].shape, sem),
+            })
+            .collect();
+        // The inputs are the first variables (what `shapes::linear` reads).
+        let inputs_first = inputs.iter().enumerate().all(|(k, &v)| k == v);
+        let mut lin = Vec::new();
+        let wz = order
+            .iter()
+            .map(|&t| {
+                let tc = &terms[t];
+                match &tc.shape {
+                    Shape::Singleton {
+                        x: ir::Value::Const(x),
+                    } if x.is_finite() => Z::Const(*x),
+                    Shape::Constant { value } if (tc.height * value).is_finite() => {
+                        Z::Const(tc.height * value)
+                    }
+                    Shape::Linear {
+                        coefficients,
+                        constant,
+                    } if inputs_first && coefficients.len() <= inputs.len() => {
+                        let start = lin.len();
+                        lin.extend_from_slice(coefficients);
+                        let sum: f64 = coefficients.iter().map(|c| c.abs()).sum();
+                        let bound = (sum + constant.abs() + 1.0) * tc.height.abs().max(1.0);
+                        Z::Linear {
+                            start,
+                            len: coefficients.len(),
+                            constant: *constant,
+                            height: tc.height,
+                            bounded: bound.is_finite() && bound * INPUT_BOUND < 1e300,
+                        }
+                    }
+                    _ => Z::Other,
+                }
+            })
             .collect();
         let mut engine = Engine {
             sem,
@@ -1000,6 +1140,11 @@ impl Engine {
             outs: compiled_outs,
             out_term_list,
             input_terms,
+            cons,
+            fuzz,
+            wz,
+            lin,
+            inputs_bounded: false,
             values: vec![f64::NAN; nvars],
             mu: vec![0.0; block.terms.len()],
             deg: vec![0.0; block.terms.len()],
@@ -1182,6 +1327,7 @@ impl Engine {
         );
         let sem = self.sem;
         // 1. Inputs.
+        let mut bounded = true;
         for (k, &vi) in self.inputs.iter().enumerate() {
             let mut x = inputs[k];
             if sem == Semantics::Iec
@@ -1190,8 +1336,10 @@ impl Engine {
             {
                 x = x.clamp(r.min, r.max);
             }
+            bounded &= x.abs() <= INPUT_BOUND;
             self.values[vi] = x;
         }
+        self.inputs_bounded = bounded;
         // jFuzzyLogic resets outputs that have a DEFAULT to it before the rules run.
         if sem == Semantics::Jfuzzylogic {
             for o in &self.outs {
@@ -1203,19 +1351,21 @@ impl Engine {
             }
         }
         // 2. Fuzzify inputs; forget the output activations of the last evaluation.
-        for &ti in &self.input_terms {
-            let t = &self.terms[ti];
-            let x = self.values[t.var];
-            let m = if sem == Semantics::Iec && x.is_nan() {
+        let iec = sem == Semantics::Iec;
+        let mut sparse_ok = true;
+        for f in &self.fuzz {
+            let x = self.values[f.var];
+            let m = if iec && x.is_nan() {
                 0.0
+            } else if let Kern::Generic = f.kern {
+                let t = &self.terms[f.term];
+                f.height * membership(&t.shape, x, &self.values, f.var, sem)
             } else {
-                t.height * membership(&t.shape, x, &self.values, t.var, sem)
+                f.height * f.kern.eval(x)
             };
-            self.mu[ti] = if sem == Semantics::Iec && m.is_nan() {
-                0.0
-            } else {
-                m
-            };
+            let m = if iec && m.is_nan() { 0.0 } else { m };
+            sparse_ok &= (0.0..=1.0).contains(&m);
+            self.mu[f.term] = m;
         }
         for &ti in &self.out_term_list {
             self.seen[ti] = false;
@@ -1223,12 +1373,9 @@ impl Engine {
         }
         for o in &mut self.outs {
             o.acts_len = 0;
+            o.fired = false;
         }
         // 3. Rules, in block order.
-        let sparse_ok = self.input_terms.iter().all(|&t| {
-            let m = self.mu[t];
-            (0.0..=1.0).contains(&m)
-        });
         for bi in 0..self.blocks.len() {
             let b = self.blocks[bi];
             if b.sparse && sparse_ok {
@@ -1279,6 +1426,7 @@ impl Engine {
     }
 
     /// Evaluates rule `ri` and records its conclusions.
+    #[inline(always)]
     fn fire(&mut self, ri: usize) {
         let sem = self.sem;
         let rule = &self.rules[ri];
@@ -1298,6 +1446,31 @@ impl Engine {
         self.rule_deg[ri] = d;
         let rule = &self.rules[ri];
         if d == 0.0 && rule.skip_zero {
+            return;
+        }
+        if rule.plain {
+            let act = rule.act;
+            for k in rule.cons_start..rule.cons_end {
+                let c = self.cons[k];
+                let o = &mut self.outs[c.out];
+                if !o.enabled {
+                    continue;
+                }
+                if o.need_acts {
+                    self.acts[o.acts_start + o.acts_len] = Act {
+                        term: c.term,
+                        degree: d,
+                        act,
+                        accu: c.accu,
+                    };
+                    o.acts_len += 1;
+                }
+                o.fired |= d != 0.0;
+                let seen = &mut self.seen[c.term];
+                let deg = &mut self.deg[c.term];
+                *deg = if *seen { snorm(c.accu, *deg, d) } else { d };
+                *seen = true;
+            }
             return;
         }
         // pyfuzzylite 8 applies each conclusion's hedges to a degree it carries on to the
@@ -1324,6 +1497,7 @@ impl Engine {
                 accu: *accu,
             };
             o.acts_len += 1;
+            o.fired |= degree != 0.0;
             if self.seen[c.term] {
                 self.deg[c.term] = snorm(*accu, self.deg[c.term], degree);
             } else {
@@ -1362,10 +1536,8 @@ impl Engine {
 
     fn defuzzify(&mut self, oi: usize) -> f64 {
         let sem = self.sem;
-        let o = &self.outs[oi];
-        let acts = &self.acts[o.acts_start..o.acts_start + o.acts_len];
-        let fired = acts.iter().any(|a| a.degree != 0.0);
-        let raw = match o.method {
+        let fired = self.outs[oi].fired;
+        let raw = match self.outs[oi].method {
             Method::Integral(m) => self.integral(oi, m),
             Method::Weighted { .. } if sem == Semantics::Jfuzzylogic => self.weighted_jfl(oi),
             Method::Weighted { sum } => self.weighted(oi, sum),
@@ -1592,8 +1764,34 @@ impl Engine {
         let sem = self.sem;
         let mut ws = if order.is_empty() { f64::NAN } else { 0.0 };
         let mut w_total = 0.0;
-        for &t in order {
+        let wz = &self.wz[o.order_start..o.order_start + o.order_len];
+        for (&t, &zk) in order.iter().zip(wz) {
             let w = if self.seen[t] { self.deg[t] } else { 0.0 };
+            match zk {
+                Z::Const(z) => {
+                    if w != 0.0 {
+                        ws += w * z;
+                        w_total += w;
+                    }
+                    continue;
+                }
+                Z::Linear {
+                    start,
+                    len,
+                    constant,
+                    height,
+                    bounded,
+                } => {
+                    if w != 0.0 || !(bounded && self.inputs_bounded) {
+                        let z = height
+                            * shapes::linear(&self.lin[start..start + len], constant, &self.values);
+                        ws += w * z;
+                        w_total += w;
+                    }
+                    continue;
+                }
+                Z::Other => {}
+            }
             let tc = &self.terms[t];
             match &tc.shape {
                 Shape::Singletons { points } => {

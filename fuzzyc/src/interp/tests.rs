@@ -683,38 +683,39 @@ fn sparse_rule_evaluation_equals_dense() {
             (0.0, 1.0),
             defuzz(method, DefaultValue::Nc),
         );
-        let xt: Vec<_> = (0..3)
+        // 5×5: large enough for sparse evaluation (SPARSE_MIN_RULES).
+        let xt: Vec<_> = (0..5)
             .map(|k| {
                 b.term(
                     x,
                     &format!("x{k}"),
-                    tri(k as f64 / 2.0 - 0.5, k as f64 / 2.0, k as f64 / 2.0 + 0.5),
+                    tri(k as f64 / 4.0 - 0.25, k as f64 / 4.0, k as f64 / 4.0 + 0.25),
                 )
             })
             .collect();
-        let yt: Vec<_> = (0..3)
+        let yt: Vec<_> = (0..5)
             .map(|k| {
                 b.term(
                     y,
                     &format!("y{k}"),
-                    tri(k as f64 / 2.0 - 0.5, k as f64 / 2.0, k as f64 / 2.0 + 0.5),
+                    tri(k as f64 / 4.0 - 0.25, k as f64 / 4.0, k as f64 / 4.0 + 0.25),
                 )
             })
             .collect();
-        let ot: Vec<_> = (0..5)
+        let ot: Vec<_> = (0..9)
             .map(|k| {
-                let c = k as f64 / 4.0;
+                let c = k as f64 / 8.0;
                 let shape = if method == DefuzzMethod::Cogs {
                     Shape::Singleton { x: C(c) }
                 } else {
-                    tri(c - 0.25, c, c + 0.25)
+                    tri(c - 0.125, c, c + 0.125)
                 };
                 b.term(o, &format!("o{k}"), shape)
             })
             .collect();
         let mut rules = Vec::new();
-        for i in 0..3 {
-            for j in 0..3 {
+        for i in 0..5 {
+            for j in 0..5 {
                 let ante = Antecedent::And {
                     lhs: Box::new(is(x, xt[i])),
                     rhs: Box::new(is(y, yt[j])),
@@ -740,5 +741,58 @@ fn sparse_rule_evaluation_equals_dense() {
                 }
             }
         }
+    }
+}
+
+#[test]
+fn kern_matches_membership() {
+    use super::kern::Kern;
+    let inf = f64::INFINITY;
+    let shapes = [
+        tri(0.1, 0.4, 0.7),
+        tri(-inf, 0.2, 0.6),
+        tri(0.3, 0.5, inf),
+        tri(0.5, 0.5, 0.5),
+        Shape::Trapezoid {
+            a: C(0.1),
+            b: C(0.3),
+            c: C(0.6),
+            d: C(0.9),
+        },
+        Shape::Trapezoid {
+            a: C(-inf),
+            b: C(0.2),
+            c: C(0.4),
+            d: C(inf),
+        },
+        Shape::Gaussian {
+            mean: C(0.37),
+            sigma: C(0.11),
+        },
+        Shape::Bell {
+            center: C(0.4),
+            width: C(0.2),
+            slope: C(2.7),
+        },
+        Shape::Sigmoid {
+            inflection: C(0.5),
+            slope: C(-13.0),
+        },
+    ];
+    let mut xs: Vec<f64> = (0..=2000).map(|i| -0.5 + i as f64 / 1000.0).collect();
+    xs.extend([0.1, 0.4, 0.7, 0.3, 0.6, 0.9, inf, -inf, f64::NAN, 0.0, -0.0]);
+    for shape in &shapes {
+        for sem in [Semantics::Iec, Semantics::Fuzzylite] {
+            let k = Kern::compile(shape, sem);
+            assert_ne!(k, Kern::Generic, "{shape:?}");
+            for &x in &xs {
+                let (a, b) = (k.eval(x), membership(shape, x, &[], 0, sem));
+                assert!(
+                    a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan()),
+                    "{shape:?} at {x}: {a} vs {b}"
+                );
+            }
+        }
+        assert_eq!(Kern::compile(shape, Semantics::Jfuzzylogic), Kern::Generic);
     }
 }

@@ -1,0 +1,177 @@
+//! Membership kernels compiled at engine construction: the shape's literal parameters unpacked
+//! (and the differences the formula divides by computed once), so that fuzzifying a term costs
+//! a few instructions instead of a walk through [`super::membership`]'s `match` on `Value`s.
+//!
+//! Every kernel evaluates the same floating-point operations, in the same order, as
+//! `membership` does for the `iec` and `fuzzylite` profiles (pyfuzzylite's expressions):
+//! `b − a` computed at construction is the same `f64` as `b − a` computed per call. The
+//! `jfuzzylogic` profile, shapes with variable parameters and rare shapes use
+//! [`Kern::Generic`] (the full `membership`). `kern_matches_membership` in `tests.rs` checks the
+//! equality bit for bit on dense grids.
+
+use crate::ir::{Semantics, Shape, Value};
+
+/// A compiled membership function (without the term's height).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(super) enum Kern {
+    /// Evaluate with [`super::membership`].
+    Generic,
+    Triangle {
+        a: f64,
+        b: f64,
+        c: f64,
+        /// `b − a`, `c − b`.
+        ba: f64,
+        cb: f64,
+        /// `a == −inf && x < b` / `c == +inf && x > b` give 1.
+        inf_a: bool,
+        inf_c: bool,
+    },
+    Trapezoid {
+        a: f64,
+        b: f64,
+        c: f64,
+        d: f64,
+        ba: f64,
+        dc: f64,
+        inf_a: bool,
+        inf_d: bool,
+    },
+    Gaussian {
+        m: f64,
+        /// `2·(σ·σ)`.
+        den: f64,
+    },
+    Bell {
+        c: f64,
+        w: f64,
+        /// `2·slope`.
+        p: f64,
+    },
+    Sigmoid {
+        i: f64,
+        s: f64,
+    },
+}
+
+impl Kern {
+    /// The kernel for `shape` under `sem`, or [`Kern::Generic`].
+    pub(super) fn compile(shape: &Shape, sem: Semantics) -> Kern {
+        if sem == Semantics::Jfuzzylogic {
+            return Kern::Generic;
+        }
+        let k = |v: &Value| v.as_const();
+        match shape {
+            Shape::Triangle { a, b, c } => match (k(a), k(b), k(c)) {
+                (Some(a), Some(b), Some(c)) => Kern::Triangle {
+                    a,
+                    b,
+                    c,
+                    ba: b - a,
+                    cb: c - b,
+                    inf_a: a == f64::NEG_INFINITY,
+                    inf_c: c == f64::INFINITY,
+                },
+                _ => Kern::Generic,
+            },
+            Shape::Trapezoid { a, b, c, d } => match (k(a), k(b), k(c), k(d)) {
+                (Some(a), Some(b), Some(c), Some(d)) => Kern::Trapezoid {
+                    a,
+                    b,
+                    c,
+                    d,
+                    ba: b - a,
+                    dc: d - c,
+                    inf_a: a == f64::NEG_INFINITY,
+                    inf_d: d == f64::INFINITY,
+                },
+                _ => Kern::Generic,
+            },
+            Shape::Gaussian { mean, sigma } => match (k(mean), k(sigma)) {
+                (Some(m), Some(sd)) => Kern::Gaussian {
+                    m,
+                    den: 2.0 * (sd * sd),
+                },
+                _ => Kern::Generic,
+            },
+            Shape::Bell {
+                center,
+                width,
+                slope,
+            } => match (k(center), k(width), k(slope)) {
+                (Some(c), Some(w), Some(s)) => Kern::Bell { c, w, p: 2.0 * s },
+                _ => Kern::Generic,
+            },
+            Shape::Sigmoid { inflection, slope } => match (k(inflection), k(slope)) {
+                (Some(i), Some(s)) => Kern::Sigmoid { i, s },
+                _ => Kern::Generic,
+            },
+            _ => Kern::Generic,
+        }
+    }
+
+    /// μ(x); must not be called on [`Kern::Generic`] (returns NaN there).
+    #[inline]
+    pub(super) fn eval(&self, x: f64) -> f64 {
+        match *self {
+            Kern::Generic => f64::NAN,
+            Kern::Triangle {
+                a,
+                b,
+                c,
+                ba,
+                cb,
+                inf_a,
+                inf_c,
+            } => {
+                if x.is_nan() {
+                    f64::NAN
+                } else if x < a || x > c {
+                    0.0
+                } else if x == b || (inf_a && x < b) || (inf_c && x > b) {
+                    1.0
+                } else if x < b {
+                    (x - a) / ba
+                } else {
+                    (c - x) / cb
+                }
+            }
+            Kern::Trapezoid {
+                a,
+                b,
+                c,
+                d,
+                ba,
+                dc,
+                inf_a,
+                inf_d,
+            } => {
+                if x.is_nan() {
+                    f64::NAN
+                } else if x < a || x > d {
+                    0.0
+                } else if (b <= x && x <= c) || (inf_a && x < b) || (inf_d && x > c) {
+                    1.0
+                } else if x < b {
+                    (x - a) / ba
+                } else if x > c {
+                    (d - x) / dc
+                } else {
+                    f64::NAN
+                }
+            }
+            Kern::Gaussian { m, den } => {
+                let d = x - m;
+                (-(d * d) / den).exp()
+            }
+            Kern::Bell { c, w, p } => {
+                if x.is_nan() {
+                    f64::NAN
+                } else {
+                    1.0 / (1.0 + ((x - c) / w).abs().powf(p))
+                }
+            }
+            Kern::Sigmoid { i, s } => 1.0 / (1.0 + (-s * (x - i)).exp()),
+        }
+    }
+}
