@@ -183,6 +183,8 @@ struct TermC {
     table: Option<(usize, usize, usize)>,
     /// The table holds no NaN (so MIN/MAX need no NaN checks on it).
     table_nan_free: bool,
+    /// Every tabulated value is in [0, 1] (see [`unit_preserving`]).
+    table_unit: bool,
 }
 
 #[derive(Debug, Clone)]
@@ -206,6 +208,33 @@ struct RuleC {
     /// No hedges and every weight 1: each conclusion's degree is the rule's (`1·d = d`).
     plain: bool,
     /// Its conclusions in `Engine::cons`.
+    cons_start: usize,
+    cons_end: usize,
+}
+
+/// How a rule's degree is computed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum RuleKind {
+    /// μ of input term `a`.
+    Input,
+    /// `MIN(μa, μb)` of two input terms.
+    AndMin,
+    /// `AND(μa, μb)` of two input terms.
+    And,
+    /// Walk the condition tree.
+    Tree,
+}
+
+/// What the evaluation loop needs of a rule, flattened (no pointers to chase).
+#[derive(Debug, Clone, Copy)]
+struct RuleF {
+    kind: RuleKind,
+    a: usize,
+    b: usize,
+    and: TNorm,
+    act: TNorm,
+    skip_zero: bool,
+    plain: bool,
     cons_start: usize,
     cons_end: usize,
 }
@@ -279,6 +308,14 @@ fn compile_cond(a: &Antecedent, block: &ir::FunctionBlock, out_of_var: &[Option<
     }
 }
 
+/// Evaluation state of one term (one bounds check for all three).
+#[derive(Debug, Clone, Copy, Default)]
+struct TermState {
+    mu: f64,
+    deg: f64,
+    seen: bool,
+}
+
 /// One input term to fuzzify: its compiled kernel.
 #[derive(Debug, Clone, Copy)]
 struct Fz {
@@ -347,6 +384,8 @@ pub struct Engine {
     fuzz: Vec<Fz>,
     /// Every rule's conclusions, flattened (`RuleC::cons_start..cons_end`).
     cons: Vec<ConsF>,
+    /// Every rule, flattened (same order as `rules`).
+    rf: Vec<RuleF>,
     /// Per entry of `order`: how its weighted value is computed.
     wz: Vec<Z>,
     /// Linear coefficients of the [`Z::Linear`] entries.
@@ -355,9 +394,9 @@ pub struct Engine {
     inputs_bounded: bool,
     // Per-evaluation state, sized at construction.
     values: Vec<f64>,
-    mu: Vec<f64>,
-    deg: Vec<f64>,
-    seen: Vec<bool>,
+    /// Per term: μ (input terms), accumulated degree and whether any rule concluded it (output
+    /// terms).
+    ts: Vec<TermState>,
     acts: Vec<Act>,
     order: Vec<usize>,
     rule_deg: Vec<f64>,
@@ -601,6 +640,14 @@ fn accumulate(ys: &mut [f64], tab: &[f64], d: f64, act: TNorm, accu: SNorm) {
     }
 }
 
+/// ACCU operators that keep values in [0, 1 + 1e-9] when both operands are: the bound grows by
+/// a few ulps per operation at most (a + b − a·b, (a + b)/(1 + a·b) …), so no NaN or inf can
+/// appear. Not `SUM` (unbounded) and not `HSUM` ((a + b − 2ab)/(1 − ab) is unbounded when
+/// a·b is within rounding of 1).
+fn unit_preserving(accu: SNorm) -> bool {
+    !matches!(accu, SNorm::Sum | SNorm::HamacherSum)
+}
+
 /// The iteration order of the `HashMap<Double, Double>` that jFuzzyLogic fills with the
 /// singleton points of output `o`: every rule, in order, puts each point of each of its
 /// conclusions (whatever its degree), so the key set and insertion order are fixed. Java iterates
@@ -653,6 +700,46 @@ fn is_weighted_term(shape: &Shape) -> bool {
     ) || shapes::is_monotonic(shape)
 }
 
+/// Evaluates a plain rule on input terms (not [`RuleKind::Tree`]) and records its conclusions;
+/// returns its degree. The hot loop of small systems: every buffer is a local slice.
+#[inline(always)]
+fn fire_plain(
+    r: &RuleF,
+    cons: &[ConsF],
+    ts: &mut [TermState],
+    outs: &mut [Out],
+    acts: &mut [Act],
+) -> f64 {
+    let d = match r.kind {
+        RuleKind::AndMin => norms::nmin(ts[r.a].mu, ts[r.b].mu),
+        RuleKind::And => tnorm(r.and, ts[r.a].mu, ts[r.b].mu),
+        _ => ts[r.a].mu,
+    };
+    if d == 0.0 && r.skip_zero {
+        return d;
+    }
+    for c in &cons[r.cons_start..r.cons_end] {
+        let o = &mut outs[c.out];
+        if !o.enabled {
+            continue;
+        }
+        if o.need_acts {
+            acts[o.acts_start + o.acts_len] = Act {
+                term: c.term,
+                degree: d,
+                act: r.act,
+                accu: c.accu,
+            };
+            o.acts_len += 1;
+        }
+        o.fired |= d != 0.0;
+        let st = &mut ts[c.term];
+        st.deg = if st.seen { snorm(c.accu, st.deg, d) } else { d };
+        st.seen = true;
+    }
+    d
+}
+
 impl Engine {
     /// Compiles `block` for evaluation under `options`. Fails, with every problem found, when the
     /// block needs something the profile does not supply (a missing `ACCU` in `iec`, an integral
@@ -691,6 +778,7 @@ impl Engine {
                 var: t.variable.index(),
                 table: None,
                 table_nan_free: false,
+                table_unit: false,
             })
             .collect();
 
@@ -1125,6 +1213,28 @@ impl Engine {
                 }
             })
             .collect();
+        let rf: Vec<RuleF> = rules
+            .iter()
+            .map(|r| {
+                let (kind, a, b) = match r.antecedent {
+                    Cond::Input(a) => (RuleKind::Input, a, 0),
+                    Cond::AndInputs(a, b) if r.and == TNorm::Min => (RuleKind::AndMin, a, b),
+                    Cond::AndInputs(a, b) => (RuleKind::And, a, b),
+                    _ => (RuleKind::Tree, 0, 0),
+                };
+                RuleF {
+                    kind,
+                    a,
+                    b,
+                    and: r.and,
+                    act: r.act,
+                    skip_zero: r.skip_zero,
+                    plain: r.plain,
+                    cons_start: r.cons_start,
+                    cons_end: r.cons_end,
+                }
+            })
+            .collect();
         let mut engine = Engine {
             sem,
             input_names,
@@ -1140,15 +1250,14 @@ impl Engine {
             outs: compiled_outs,
             out_term_list,
             input_terms,
+            rf,
             cons,
             fuzz,
             wz,
             lin,
             inputs_bounded: false,
             values: vec![f64::NAN; nvars],
-            mu: vec![0.0; block.terms.len()],
-            deg: vec![0.0; block.terms.len()],
-            seen: vec![false; block.terms.len()],
+            ts: vec![TermState::default(); block.terms.len()],
             acts: vec![
                 Act {
                     term: 0,
@@ -1215,6 +1324,8 @@ impl Engine {
                 self.tables.push(m);
             }
             self.terms[ti].table_nan_free = nan_free;
+            self.terms[ti].table_unit =
+                self.tables[start..].iter().all(|m| (0.0..=1.0).contains(m));
             if lo == usize::MAX {
                 lo = 0;
                 hi = 0;
@@ -1285,7 +1396,7 @@ impl Engine {
         self.run(inputs, outputs);
         trace.rule_degrees.copy_from_slice(&self.rule_deg);
         for (k, &t) in self.out_term_list.iter().enumerate() {
-            trace.term_activations[k] = if self.seen[t] { self.deg[t] } else { 0.0 };
+            trace.term_activations[k] = if self.ts[t].seen { self.ts[t].deg } else { 0.0 };
         }
     }
 
@@ -1353,23 +1464,25 @@ impl Engine {
         // 2. Fuzzify inputs; forget the output activations of the last evaluation.
         let iec = sem == Semantics::Iec;
         let mut sparse_ok = true;
-        for f in &self.fuzz {
-            let x = self.values[f.var];
-            let m = if iec && x.is_nan() {
-                0.0
-            } else if let Kern::Generic = f.kern {
-                let t = &self.terms[f.term];
-                f.height * membership(&t.shape, x, &self.values, f.var, sem)
-            } else {
-                f.height * f.kern.eval(x)
-            };
-            let m = if iec && m.is_nan() { 0.0 } else { m };
-            sparse_ok &= (0.0..=1.0).contains(&m);
-            self.mu[f.term] = m;
-        }
-        for &ti in &self.out_term_list {
-            self.seen[ti] = false;
-            self.deg[ti] = 0.0;
+        {
+            let (values, ts, terms) = (&self.values[..], &mut self.ts[..], &self.terms[..]);
+            for f in &self.fuzz {
+                let x = values[f.var];
+                let m = if iec && x.is_nan() {
+                    0.0
+                } else if let Kern::Generic = f.kern {
+                    f.height * membership(&terms[f.term].shape, x, values, f.var, sem)
+                } else {
+                    f.height * f.kern.eval(x)
+                };
+                let m = if iec && m.is_nan() { 0.0 } else { m };
+                sparse_ok &= (0.0..=1.0).contains(&m);
+                ts[f.term].mu = m;
+            }
+            for &ti in &self.out_term_list {
+                ts[ti].seen = false;
+                ts[ti].deg = 0.0;
+            }
         }
         for o in &mut self.outs {
             o.acts_len = 0;
@@ -1384,13 +1497,13 @@ impl Engine {
                 self.rule_deg[b.start..b.end].fill(0.0);
                 let mut n_c = 0;
                 for &t in &self.input_terms {
-                    if self.mu[t] != 0.0 {
+                    if self.ts[t].mu != 0.0 {
                         let (s0, n) = self.sparse_start[t];
                         for &ri in &self.sparse_rules[s0..s0 + n] {
                             // Each rule is listed once (under its first term): n_c ≤ block size.
                             // The second term must be non-zero too.
                             let live = match self.rules[ri].antecedent {
-                                Cond::AndInputs(_, second) => self.mu[second] != 0.0,
+                                Cond::AndInputs(_, second) => self.ts[second].mu != 0.0,
                                 _ => true,
                             };
                             if live && (b.start..b.end).contains(&ri) {
@@ -1409,7 +1522,18 @@ impl Engine {
                 }
             } else {
                 for ri in b.start..b.end {
-                    self.fire(ri);
+                    let r = self.rf[ri];
+                    if r.plain && r.kind != RuleKind::Tree {
+                        self.rule_deg[ri] = fire_plain(
+                            &r,
+                            &self.cons,
+                            &mut self.ts,
+                            &mut self.outs,
+                            &mut self.acts,
+                        );
+                    } else {
+                        self.fire(ri);
+                    }
                 }
             }
         }
@@ -1426,32 +1550,26 @@ impl Engine {
     }
 
     /// Evaluates rule `ri` and records its conclusions.
-    #[inline(always)]
     fn fire(&mut self, ri: usize) {
         let sem = self.sem;
-        let rule = &self.rules[ri];
+        let r = self.rf[ri];
         // The rule-table shapes inline; anything else walks the condition tree.
-        let d = match &rule.antecedent {
-            Cond::AndInputs(a, b) => {
-                let (x, y) = (self.mu[*a], self.mu[*b]);
-                if rule.and == TNorm::Min {
-                    norms::nmin(x, y)
-                } else {
-                    tnorm(rule.and, x, y)
-                }
+        let d = match r.kind {
+            RuleKind::Input => self.ts[r.a].mu,
+            RuleKind::AndMin => norms::nmin(self.ts[r.a].mu, self.ts[r.b].mu),
+            RuleKind::And => tnorm(r.and, self.ts[r.a].mu, self.ts[r.b].mu),
+            RuleKind::Tree => {
+                let rule = &self.rules[ri];
+                self.antecedent(&rule.antecedent, rule.and, rule.or)
             }
-            Cond::Input(t) => self.mu[*t],
-            c => self.antecedent(c, rule.and, rule.or),
         };
         self.rule_deg[ri] = d;
-        let rule = &self.rules[ri];
-        if d == 0.0 && rule.skip_zero {
+        if d == 0.0 && r.skip_zero {
             return;
         }
-        if rule.plain {
-            let act = rule.act;
-            for k in rule.cons_start..rule.cons_end {
-                let c = self.cons[k];
+        if r.plain {
+            let act = r.act;
+            for c in &self.cons[r.cons_start..r.cons_end] {
                 let o = &mut self.outs[c.out];
                 if !o.enabled {
                     continue;
@@ -1466,15 +1584,15 @@ impl Engine {
                     o.acts_len += 1;
                 }
                 o.fired |= d != 0.0;
-                let seen = &mut self.seen[c.term];
-                let deg = &mut self.deg[c.term];
-                *deg = if *seen { snorm(c.accu, *deg, d) } else { d };
-                *seen = true;
+                let st = &mut self.ts[c.term];
+                st.deg = if st.seen { snorm(c.accu, st.deg, d) } else { d };
+                st.seen = true;
             }
             return;
         }
         // pyfuzzylite 8 applies each conclusion's hedges to a degree it carries on to the
         // next conclusion (`Consequent.modify` reassigns it): the fuzzylite profile does too.
+        let rule = &self.rules[ri];
         let mut carried = f64::NAN;
         for (k, (c, accu)) in rule.consequents.iter().enumerate() {
             let o = &mut self.outs[c.out];
@@ -1498,26 +1616,26 @@ impl Engine {
             };
             o.acts_len += 1;
             o.fired |= degree != 0.0;
-            if self.seen[c.term] {
-                self.deg[c.term] = snorm(*accu, self.deg[c.term], degree);
+            if self.ts[c.term].seen {
+                self.ts[c.term].deg = snorm(*accu, self.ts[c.term].deg, degree);
             } else {
-                self.seen[c.term] = true;
-                self.deg[c.term] = degree;
+                self.ts[c.term].seen = true;
+                self.ts[c.term].deg = degree;
             }
         }
     }
 
     fn antecedent(&self, c: &Cond, and: TNorm, or: SNorm) -> f64 {
         match c {
-            Cond::AndInputs(a, b) => tnorm(and, self.mu[*a], self.mu[*b]),
-            Cond::Input(t) => self.mu[*t],
+            Cond::AndInputs(a, b) => tnorm(and, self.ts[*a].mu, self.ts[*b].mu),
+            Cond::Input(t) => self.ts[*t].mu,
             Cond::Output { term, var } => {
                 if self.sem == Semantics::Jfuzzylogic {
                     let tc = &self.terms[*term];
                     tc.height
                         * membership(&tc.shape, self.values[*var], &self.values, *var, self.sem)
-                } else if self.seen[*term] {
-                    self.deg[*term]
+                } else if self.ts[*term].seen {
+                    self.ts[*term].deg
                 } else {
                     0.0
                 }
@@ -1601,6 +1719,10 @@ impl Engine {
         let mut touched_hi = 0;
         // No NaN in the buffer yet: MIN/MAX may use the plain (branch-free) instructions.
         let mut buf_nan_free = true;
+        // Every buffer value is in [0, 1 + 1e-9] (see `unit_preserving`): then so is the result
+        // of the next activation whose degree and table are in [0, 1], and it is NaN-free
+        // without looking.
+        let mut buf_unit = true;
         for k in 0..alen {
             let a = self.acts[a0 + k];
             if a.degree == 0.0 {
@@ -1619,6 +1741,11 @@ impl Engine {
             touched_hi = touched_hi.max(hi);
             let o = &mut self.outs[oi];
             let plain = buf_nan_free && t.table_nan_free && !a.degree.is_nan();
+            let unit = buf_unit
+                && t.table_unit
+                && (0.0..=1.0).contains(&a.degree)
+                && unit_preserving(a.accu);
+            buf_unit = unit;
             match t.table {
                 Some((start, _, _)) if plain && a.act == TNorm::Min && a.accu == SNorm::Max => {
                     let tab = &self.tables[start + lo..start + hi];
@@ -1640,7 +1767,9 @@ impl Engine {
                 Some((start, _, _)) => {
                     let tab = &self.tables[start + lo..start + hi];
                     accumulate(&mut o.buf[lo..hi], tab, a.degree, a.act, a.accu);
-                    buf_nan_free &= o.buf[lo..hi].iter().all(|y| !y.is_nan());
+                    if !unit {
+                        buf_nan_free &= o.buf[lo..hi].iter().all(|y| !y.is_nan());
+                    }
                 }
                 None => {
                     buf_nan_free = false;
@@ -1657,18 +1786,22 @@ impl Engine {
             return f64::NAN;
         }
         let (lo, hi) = (touched_lo, touched_hi);
-        let ys = &o.buf;
         let xs = &o.xs;
+        if method == DefuzzMethod::Cog {
+            // The buffer is zeroed in the same pass (a separate one costs a memset).
+            let (mut s, mut ws) = (0.0, 0.0);
+            for (&x, y) in xs[lo..hi].iter().zip(&mut o.buf[lo..hi]) {
+                let v = *y;
+                *y = 0.0;
+                s += v;
+                ws += x * v;
+            }
+            let jfl = sem == Semantics::Jfuzzylogic;
+            return if jfl && s <= 0.0 { f64::NAN } else { ws / s };
+        }
+        let ys = &o.buf;
         let jfl = sem == Semantics::Jfuzzylogic;
         let result = match method {
-            DefuzzMethod::Cog => {
-                let (mut s, mut ws) = (0.0, 0.0);
-                for (&x, &y) in xs[lo..hi].iter().zip(&ys[lo..hi]) {
-                    s += y;
-                    ws += x * y;
-                }
-                if jfl && s <= 0.0 { f64::NAN } else { ws / s }
-            }
             DefuzzMethod::Coa if jfl => {
                 let (mut sl, mut sh) = (0.0, 0.0);
                 let (mut low, mut high) = (0usize, n - 1);
@@ -1765,8 +1898,11 @@ impl Engine {
         let mut ws = if order.is_empty() { f64::NAN } else { 0.0 };
         let mut w_total = 0.0;
         let wz = &self.wz[o.order_start..o.order_start + o.order_len];
+        let (ts, lin, values) = (&self.ts[..], &self.lin[..], &self.values[..]);
+        let skip_linear = self.inputs_bounded;
         for (&t, &zk) in order.iter().zip(wz) {
-            let w = if self.seen[t] { self.deg[t] } else { 0.0 };
+            let st = ts[t];
+            let w = if st.seen { st.deg } else { 0.0 };
             match zk {
                 Z::Const(z) => {
                     if w != 0.0 {
@@ -1782,9 +1918,9 @@ impl Engine {
                     height,
                     bounded,
                 } => {
-                    if w != 0.0 || !(bounded && self.inputs_bounded) {
+                    if w != 0.0 || !(bounded && skip_linear) {
                         let z = height
-                            * shapes::linear(&self.lin[start..start + len], constant, &self.values);
+                            * shapes::linear(&lin[start..start + len], constant, &values[..len]);
                         ws += w * z;
                         w_total += w;
                     }
