@@ -9,6 +9,7 @@
 //! [`Kern::Generic`] (the full `membership`). `kern_matches_membership` in `tests.rs` checks the
 //! equality bit for bit on dense grids.
 
+use super::shapes::{gaussian, s_shape, z_shape};
 use crate::ir::{Semantics, Shape, Value};
 
 /// A compiled membership function (without the term's height).
@@ -51,6 +52,26 @@ pub(super) enum Kern {
     Sigmoid {
         i: f64,
         s: f64,
+    },
+    PiShape {
+        bl: f64,
+        tl: f64,
+        tr: f64,
+        br: f64,
+    },
+    SShape {
+        s: f64,
+        e: f64,
+    },
+    ZShape {
+        s: f64,
+        e: f64,
+    },
+    GaussianProduct {
+        m1: f64,
+        s1: f64,
+        m2: f64,
+        s2: f64,
     },
 }
 
@@ -105,6 +126,30 @@ impl Kern {
             Shape::Sigmoid { inflection, slope } => match (k(inflection), k(slope)) {
                 (Some(i), Some(s)) => Kern::Sigmoid { i, s },
                 _ => Kern::Generic,
+            },
+            Shape::PiShape {
+                bottom_left,
+                top_left,
+                top_right,
+                bottom_right,
+            } => Kern::PiShape {
+                bl: *bottom_left,
+                tl: *top_left,
+                tr: *top_right,
+                br: *bottom_right,
+            },
+            Shape::SShape { start, end } => Kern::SShape { s: *start, e: *end },
+            Shape::ZShape { start, end } => Kern::ZShape { s: *start, e: *end },
+            Shape::GaussianProduct {
+                mean1,
+                sigma1,
+                mean2,
+                sigma2,
+            } => Kern::GaussianProduct {
+                m1: *mean1,
+                s1: *sigma1,
+                m2: *mean2,
+                s2: *sigma2,
             },
             _ => Kern::Generic,
         }
@@ -172,6 +217,32 @@ impl Kern {
                 }
             }
             Kern::Sigmoid { i, s } => 1.0 / (1.0 + (-s * (x - i)).exp()),
+            Kern::PiShape { bl, tl, tr, br } => {
+                if x.is_nan() {
+                    f64::NAN
+                } else {
+                    s_shape(bl, tl, x) * z_shape(tr, br, x)
+                }
+            }
+            Kern::SShape { s, e } => {
+                if x.is_nan() {
+                    f64::NAN
+                } else {
+                    s_shape(s, e, x)
+                }
+            }
+            Kern::ZShape { s, e } => {
+                if x.is_nan() {
+                    f64::NAN
+                } else {
+                    z_shape(s, e, x)
+                }
+            }
+            Kern::GaussianProduct { m1, s1, m2, s2 } => {
+                let a = if x < m1 { gaussian(m1, s1, x) } else { 1.0 };
+                let b = if x > m2 { gaussian(m2, s2, x) } else { 1.0 };
+                if x.is_nan() { f64::NAN } else { a * b }
+            }
         }
     }
 }

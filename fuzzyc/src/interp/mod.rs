@@ -1862,26 +1862,36 @@ impl Engine {
                         max = y;
                     }
                 }
-                if any_nan && !jfl || max <= 0.0 {
+                let fail = any_nan && !jfl || max <= 0.0;
+                // jFuzzyLogic's LeftMostMax / RightMostMax / MeanMax place sample i at
+                // `min + stepSize * i` (not at the accumulated x its sampling used); the first /
+                // last sample equal to the maximum, or the mean of all of them summed left to
+                // right (`DefuzzifierLeftMostMax.java` etc.).
+                let (r0, step) = (o.range.0, (o.range.1 - o.range.0) / n as f64);
+                let (mut first, mut last, mut sx, mut cnt) = (f64::NAN, f64::NAN, 0.0, 0usize);
+                // This pass also zeroes the buffer (a separate one costs a memset).
+                for i in lo..hi {
+                    let y = o.buf[i];
+                    o.buf[i] = 0.0;
+                    if y == max {
+                        let x = if jfl { r0 + step * i as f64 } else { o.xs[i] };
+                        if cnt == 0 {
+                            first = x;
+                        }
+                        last = x;
+                        sx += x;
+                        cnt += 1;
+                    }
+                }
+                return if fail {
                     f64::NAN
                 } else {
-                    let (mut first, mut last, mut sx, mut cnt) = (f64::NAN, f64::NAN, 0.0, 0usize);
-                    for i in lo..hi {
-                        if ys[i] == max {
-                            if cnt == 0 {
-                                first = xs[i];
-                            }
-                            last = xs[i];
-                            sx += xs[i];
-                            cnt += 1;
-                        }
-                    }
                     match method {
                         DefuzzMethod::Lm => first,
                         DefuzzMethod::Rm => last,
                         _ => sx / cnt as f64,
                     }
-                }
+                };
             }
             _ => f64::NAN,
         };

@@ -39,7 +39,7 @@ pub fn is_constant(shape: &Shape) -> bool {
 }
 
 /// fuzzylite's `SShape` (without height).
-fn s_shape(s: f64, e: f64, x: f64) -> f64 {
+pub(super) fn s_shape(s: f64, e: f64, x: f64) -> f64 {
     if x <= s {
         0.0
     } else if x <= 0.5 * (s + e) {
@@ -54,7 +54,7 @@ fn s_shape(s: f64, e: f64, x: f64) -> f64 {
 }
 
 /// fuzzylite's `ZShape` (without height).
-fn z_shape(s: f64, e: f64, x: f64) -> f64 {
+pub(super) fn z_shape(s: f64, e: f64, x: f64) -> f64 {
     if x <= s {
         1.0
     } else if x < 0.5 * (s + e) {
@@ -74,7 +74,7 @@ fn sigmoid(i: f64, s: f64, x: f64) -> f64 {
 }
 
 #[inline]
-fn gaussian(m: f64, sd: f64, x: f64) -> f64 {
+pub(super) fn gaussian(m: f64, sd: f64, x: f64) -> f64 {
     let d = x - m;
     (-(d * d) / (2.0 * (sd * sd))).exp()
 }

@@ -778,6 +778,26 @@ fn kern_matches_membership() {
             inflection: C(0.5),
             slope: C(-13.0),
         },
+        Shape::PiShape {
+            bottom_left: 0.1,
+            top_left: 0.3,
+            top_right: 0.3,
+            bottom_right: 0.7,
+        },
+        Shape::SShape {
+            start: 0.2,
+            end: 0.6,
+        },
+        Shape::ZShape {
+            start: 0.2,
+            end: 0.6,
+        },
+        Shape::GaussianProduct {
+            mean1: 0.3,
+            sigma1: 0.1,
+            mean2: 0.6,
+            sigma2: 0.05,
+        },
     ];
     let mut xs: Vec<f64> = (0..=2000).map(|i| -0.5 + i as f64 / 1000.0).collect();
     xs.extend([0.1, 0.4, 0.7, 0.3, 0.6, 0.9, inf, -inf, f64::NAN, 0.0, -0.0]);
