@@ -219,6 +219,8 @@ enum RuleKind {
     Input,
     /// `MIN(μa, μb)` of two input terms.
     AndMin,
+    /// `PROD(μa, μb)` of two input terms.
+    AndProd,
     /// `AND(μa, μb)` of two input terms.
     And,
     /// Walk the condition tree.
@@ -245,6 +247,9 @@ struct ConsF {
     out: usize,
     term: usize,
     accu: SNorm,
+    /// The output reads `Engine::acts` ([`Out::need_acts`]) / its `fired` flag (`iec`).
+    acts: bool,
+    fired: bool,
 }
 
 /// A rule condition with every name resolved (what `Antecedent` becomes at construction).
@@ -712,6 +717,7 @@ fn fire_plain(
 ) -> f64 {
     let d = match r.kind {
         RuleKind::AndMin => norms::nmin(ts[r.a].mu, ts[r.b].mu),
+        RuleKind::AndProd => ts[r.a].mu * ts[r.b].mu,
         RuleKind::And => tnorm(r.and, ts[r.a].mu, ts[r.b].mu),
         _ => ts[r.a].mu,
     };
@@ -719,20 +725,19 @@ fn fire_plain(
         return d;
     }
     for c in &cons[r.cons_start..r.cons_end] {
-        let o = &mut outs[c.out];
-        if !o.enabled {
-            continue;
+        if c.acts || c.fired {
+            let o = &mut outs[c.out];
+            if c.acts {
+                acts[o.acts_start + o.acts_len] = Act {
+                    term: c.term,
+                    degree: d,
+                    act: r.act,
+                    accu: c.accu,
+                };
+                o.acts_len += 1;
+            }
+            o.fired |= d != 0.0;
         }
-        if o.need_acts {
-            acts[o.acts_start + o.acts_len] = Act {
-                term: c.term,
-                degree: d,
-                act: r.act,
-                accu: c.accu,
-            };
-            o.acts_len += 1;
-        }
-        o.fired |= d != 0.0;
         let st = &mut ts[c.term];
         st.deg = if st.seen { snorm(c.accu, st.deg, d) } else { d };
         st.seen = true;
@@ -1114,20 +1119,6 @@ impl Engine {
                     }
             });
         }
-        let mut cons = Vec::new();
-        for r in &mut rules {
-            r.plain = r
-                .consequents
-                .iter()
-                .all(|(c, _)| c.hedges.is_empty() && c.weight == 1.0);
-            r.cons_start = cons.len();
-            cons.extend(r.consequents.iter().map(|(c, accu)| ConsF {
-                out: c.out,
-                term: c.term,
-                accu: *accu,
-            }));
-            r.cons_end = cons.len();
-        }
         for (o, out) in compiled_outs.iter_mut().enumerate() {
             out.need_acts = match out.method {
                 Method::Integral(_) => true,
@@ -1138,6 +1129,28 @@ impl Engine {
                     })
                 }
             };
+        }
+        let mut cons = Vec::new();
+        for r in &mut rules {
+            r.plain = r
+                .consequents
+                .iter()
+                .all(|(c, _)| c.hedges.is_empty() && c.weight == 1.0);
+            r.cons_start = cons.len();
+            // Conclusions on disabled outputs change nothing: left out.
+            cons.extend(
+                r.consequents
+                    .iter()
+                    .filter(|(c, _)| compiled_outs[c.out].enabled)
+                    .map(|(c, accu)| ConsF {
+                        out: c.out,
+                        term: c.term,
+                        accu: *accu,
+                        acts: compiled_outs[c.out].need_acts,
+                        fired: sem == Semantics::Iec,
+                    }),
+            );
+            r.cons_end = cons.len();
         }
         // Rule blocks made only of `x IS a [AND y IS b]` rules that may skip a zero degree are
         // evaluated sparsely: only rules whose first term has μ ≠ 0 can fire.
@@ -1219,6 +1232,7 @@ impl Engine {
                 let (kind, a, b) = match r.antecedent {
                     Cond::Input(a) => (RuleKind::Input, a, 0),
                     Cond::AndInputs(a, b) if r.and == TNorm::Min => (RuleKind::AndMin, a, b),
+                    Cond::AndInputs(a, b) if r.and == TNorm::Prod => (RuleKind::AndProd, a, b),
                     Cond::AndInputs(a, b) => (RuleKind::And, a, b),
                     _ => (RuleKind::Tree, 0, 0),
                 };
@@ -1557,6 +1571,7 @@ impl Engine {
         let d = match r.kind {
             RuleKind::Input => self.ts[r.a].mu,
             RuleKind::AndMin => norms::nmin(self.ts[r.a].mu, self.ts[r.b].mu),
+            RuleKind::AndProd => self.ts[r.a].mu * self.ts[r.b].mu,
             RuleKind::And => tnorm(r.and, self.ts[r.a].mu, self.ts[r.b].mu),
             RuleKind::Tree => {
                 let rule = &self.rules[ri];
@@ -1929,8 +1944,13 @@ impl Engine {
                     bounded,
                 } => {
                     if w != 0.0 || !(bounded && skip_linear) {
-                        let z = height
-                            * shapes::linear(&lin[start..start + len], constant, &values[..len]);
+                        // `shapes::linear`'s sum, in its order, over equal-length slices.
+                        let (cs, xs) = (&lin[start..start + len], &values[..len]);
+                        let mut acc = 0.0;
+                        for i in 0..cs.len() {
+                            acc += cs[i] * xs[i];
+                        }
+                        let z = height * (acc + constant);
                         ws += w * z;
                         w_total += w;
                     }
