@@ -26,6 +26,13 @@
 //! exact: outside it every t-norm gives `ACT(d, 0) = 0` and every s-norm `ACCU(y, 0) = y`
 //! (checked at run time for the degree at hand; otherwise the whole universe is sampled).
 //! Evaluation allocates nothing: every buffer is sized at construction.
+//!
+//! Construction also compiles a flat plan: membership kernels with unpacked literal parameters
+//! for input terms (`kern.rs`), pointer-free rule and conclusion records for `x IS a [AND y IS
+//! b]` rules, and per weighted-output term the way its value is computed (so that zero weights
+//! of provably finite terms are skipped: `w·z = ±0` changes no sum). Each of these performs the
+//! same floating-point operations as the general path. Measured against fuzzylite's C++ engine
+//! in `docs/speed.md`.
 
 #![allow(clippy::needless_range_loop)] // index loops read best in numeric kernels
 
