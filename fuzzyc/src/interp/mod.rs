@@ -26,11 +26,21 @@
 //! exact: outside it every t-norm gives `ACT(d, 0) = 0` and every s-norm `ACCU(y, 0) = y`
 //! (checked at run time for the degree at hand; otherwise the whole universe is sampled).
 //! Evaluation allocates nothing: every buffer is sized at construction.
+//!
+//! Construction also compiles a flat plan: membership kernels with unpacked literal parameters
+//! for input terms (`kern.rs`), pointer-free rule and conclusion records for `x IS a [AND y IS
+//! b]` rules, and per weighted-output term the way its value is computed (so that zero weights
+//! of provably finite terms are skipped: `w·z = ±0` changes no sum). Each of these performs the
+//! same floating-point operations as the general path. Measured against fuzzylite's C++ engine
+//! in `docs/speed.md`.
 
 #![allow(clippy::needless_range_loop)] // index loops read best in numeric kernels
 
+mod kern;
 mod norms;
 mod shapes;
+
+use kern::Kern;
 
 pub use norms::{hedge, hedges, snorm, tnorm};
 pub use shapes::{eval_expr, membership, tsukamoto};
@@ -161,6 +171,11 @@ struct Out {
     prev: f64,
     /// Declared without `DEFUZZIFY` (jFuzzyLogic then reports 0).
     bare: bool,
+    /// Some activation of this evaluation has a degree ≠ 0.
+    fired: bool,
+    /// Its defuzzifier reads `Engine::acts` (integral, jFuzzyLogic's, or a `Singletons` term);
+    /// otherwise only the per-term degrees are kept.
+    need_acts: bool,
     /// jFuzzyLogic COGS with literal singletons: the distinct x in the iteration order of its
     /// `HashMap<Double, Double>`, so the sums add up in the same order (bit-exact).
     java_order: Vec<f64>,
@@ -175,6 +190,8 @@ struct TermC {
     table: Option<(usize, usize, usize)>,
     /// The table holds no NaN (so MIN/MAX need no NaN checks on it).
     table_nan_free: bool,
+    /// Every tabulated value is in [0, 1] (see [`unit_preserving`]).
+    table_unit: bool,
 }
 
 #[derive(Debug, Clone)]
@@ -195,6 +212,51 @@ struct RuleC {
     /// A zero degree changes nothing (no hedges, weights in [0, 1], outputs whose result does
     /// not depend on zero activations): the rule's conclusions are skipped when it is 0.
     skip_zero: bool,
+    /// No hedges and every weight 1: each conclusion's degree is the rule's (`1·d = d`).
+    plain: bool,
+    /// Its conclusions in `Engine::cons`.
+    cons_start: usize,
+    cons_end: usize,
+}
+
+/// How a rule's degree is computed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum RuleKind {
+    /// μ of input term `a`.
+    Input,
+    /// `MIN(μa, μb)` of two input terms.
+    AndMin,
+    /// `PROD(μa, μb)` of two input terms.
+    AndProd,
+    /// `AND(μa, μb)` of two input terms.
+    And,
+    /// Walk the condition tree.
+    Tree,
+}
+
+/// What the evaluation loop needs of a rule, flattened (no pointers to chase).
+#[derive(Debug, Clone, Copy)]
+struct RuleF {
+    kind: RuleKind,
+    a: usize,
+    b: usize,
+    and: TNorm,
+    act: TNorm,
+    skip_zero: bool,
+    plain: bool,
+    cons_start: usize,
+    cons_end: usize,
+}
+
+/// A conclusion, flattened for the evaluation loop.
+#[derive(Debug, Clone, Copy)]
+struct ConsF {
+    out: usize,
+    term: usize,
+    accu: SNorm,
+    /// The output reads `Engine::acts` ([`Out::need_acts`]) / its `fired` flag (`iec`).
+    acts: bool,
+    fired: bool,
 }
 
 /// A rule condition with every name resolved (what `Antecedent` becomes at construction).
@@ -258,6 +320,50 @@ fn compile_cond(a: &Antecedent, block: &ir::FunctionBlock, out_of_var: &[Option<
     }
 }
 
+/// Evaluation state of one term (one bounds check for all three).
+#[derive(Debug, Clone, Copy, Default)]
+struct TermState {
+    mu: f64,
+    deg: f64,
+    seen: bool,
+}
+
+/// One input term to fuzzify: its compiled kernel.
+#[derive(Debug, Clone, Copy)]
+struct Fz {
+    term: usize,
+    var: usize,
+    height: f64,
+    kern: Kern,
+}
+
+/// What a weighted defuzzifier multiplies a term's weight by, compiled at construction.
+#[derive(Debug, Clone, Copy)]
+enum Z {
+    /// A finite value known at construction (a constant or a literal singleton): a zero weight
+    /// adds exactly nothing (`w·z = ±0`, and the sums are never −0).
+    Const(f64),
+    /// `height · (Σ cᵢ·xᵢ + constant)`, coefficients `lin[start..start + len]` over the inputs.
+    /// `bounded`: finite whenever every input is within ±[`INPUT_BOUND`], so a zero weight may
+    /// be skipped then.
+    Linear {
+        start: usize,
+        len: usize,
+        constant: f64,
+        height: f64,
+        bounded: bool,
+    },
+    /// Anything else: evaluated by the general path, whatever its weight.
+    Other,
+}
+
+/// Inputs within ± this bound keep a bounded linear term finite (see [`Z::Linear`]).
+const INPUT_BOUND: f64 = 1e100;
+
+/// Rule blocks with fewer rules are evaluated densely: collecting and sorting the candidates
+/// costs more than it saves there.
+const SPARSE_MIN_RULES: usize = 24;
+
 #[derive(Debug, Clone, Copy)]
 struct Act {
     term: usize,
@@ -286,11 +392,23 @@ pub struct Engine {
     out_term_list: Vec<usize>,
     /// Terms of input variables (fuzzified each evaluation).
     input_terms: Vec<usize>,
+    /// The same terms with their compiled kernels.
+    fuzz: Vec<Fz>,
+    /// Every rule's conclusions, flattened (`RuleC::cons_start..cons_end`).
+    cons: Vec<ConsF>,
+    /// Every rule, flattened (same order as `rules`).
+    rf: Vec<RuleF>,
+    /// Per entry of `order`: how its weighted value is computed.
+    wz: Vec<Z>,
+    /// Linear coefficients of the [`Z::Linear`] entries.
+    lin: Vec<f64>,
+    /// Every input of this evaluation is within ±[`INPUT_BOUND`].
+    inputs_bounded: bool,
     // Per-evaluation state, sized at construction.
     values: Vec<f64>,
-    mu: Vec<f64>,
-    deg: Vec<f64>,
-    seen: Vec<bool>,
+    /// Per term: μ (input terms), accumulated degree and whether any rule concluded it (output
+    /// terms).
+    ts: Vec<TermState>,
     acts: Vec<Act>,
     order: Vec<usize>,
     rule_deg: Vec<f64>,
@@ -534,6 +652,14 @@ fn accumulate(ys: &mut [f64], tab: &[f64], d: f64, act: TNorm, accu: SNorm) {
     }
 }
 
+/// ACCU operators that keep values in [0, 1 + 1e-9] when both operands are: the bound grows by
+/// a few ulps per operation at most (a + b − a·b, (a + b)/(1 + a·b) …), so no NaN or inf can
+/// appear. Not `SUM` (unbounded) and not `HSUM` ((a + b − 2ab)/(1 − ab) is unbounded when
+/// a·b is within rounding of 1).
+fn unit_preserving(accu: SNorm) -> bool {
+    !matches!(accu, SNorm::Sum | SNorm::HamacherSum)
+}
+
 /// The iteration order of the `HashMap<Double, Double>` that jFuzzyLogic fills with the
 /// singleton points of output `o`: every rule, in order, puts each point of each of its
 /// conclusions (whatever its degree), so the key set and insertion order are fixed. Java iterates
@@ -586,6 +712,46 @@ fn is_weighted_term(shape: &Shape) -> bool {
     ) || shapes::is_monotonic(shape)
 }
 
+/// Evaluates a plain rule on input terms (not [`RuleKind::Tree`]) and records its conclusions;
+/// returns its degree. The hot loop of small systems: every buffer is a local slice.
+#[inline(always)]
+fn fire_plain(
+    r: &RuleF,
+    cons: &[ConsF],
+    ts: &mut [TermState],
+    outs: &mut [Out],
+    acts: &mut [Act],
+) -> f64 {
+    let d = match r.kind {
+        RuleKind::AndMin => norms::nmin(ts[r.a].mu, ts[r.b].mu),
+        RuleKind::AndProd => ts[r.a].mu * ts[r.b].mu,
+        RuleKind::And => tnorm(r.and, ts[r.a].mu, ts[r.b].mu),
+        _ => ts[r.a].mu,
+    };
+    if d == 0.0 && r.skip_zero {
+        return d;
+    }
+    for c in &cons[r.cons_start..r.cons_end] {
+        if c.acts || c.fired {
+            let o = &mut outs[c.out];
+            if c.acts {
+                acts[o.acts_start + o.acts_len] = Act {
+                    term: c.term,
+                    degree: d,
+                    act: r.act,
+                    accu: c.accu,
+                };
+                o.acts_len += 1;
+            }
+            o.fired |= d != 0.0;
+        }
+        let st = &mut ts[c.term];
+        st.deg = if st.seen { snorm(c.accu, st.deg, d) } else { d };
+        st.seen = true;
+    }
+    d
+}
+
 impl Engine {
     /// Compiles `block` for evaluation under `options`. Fails, with every problem found, when the
     /// block needs something the profile does not supply (a missing `ACCU` in `iec`, an integral
@@ -624,6 +790,7 @@ impl Engine {
                 var: t.variable.index(),
                 table: None,
                 table_nan_free: false,
+                table_unit: false,
             })
             .collect();
 
@@ -790,6 +957,8 @@ impl Engine {
                 order_len: 0,
                 prev: 0.0,
                 bare: v.terms.is_empty() && defuzz.method.is_none(),
+                fired: false,
+                need_acts: true,
                 java_order: Vec::new(),
             });
             acts_start += n_acts[o];
@@ -911,6 +1080,9 @@ impl Engine {
                     act,
                     consequents,
                     skip_zero: false,
+                    plain: false,
+                    cons_start: 0,
+                    cons_end: 0,
                 });
             }
             block_ranges.push((block_start, rules.len()));
@@ -954,12 +1126,45 @@ impl Engine {
                     }
             });
         }
+        for (o, out) in compiled_outs.iter_mut().enumerate() {
+            out.need_acts = match out.method {
+                Method::Integral(_) => true,
+                Method::Weighted { .. } => {
+                    jfl || block.terms.iter().any(|(_, t)| {
+                        out_of_var[t.variable.index()] == Some(o)
+                            && matches!(t.shape, Shape::Singletons { .. })
+                    })
+                }
+            };
+        }
+        let mut cons = Vec::new();
+        for r in &mut rules {
+            r.plain = r
+                .consequents
+                .iter()
+                .all(|(c, _)| c.hedges.is_empty() && c.weight == 1.0);
+            r.cons_start = cons.len();
+            // Conclusions on disabled outputs change nothing: left out.
+            cons.extend(
+                r.consequents
+                    .iter()
+                    .filter(|(c, _)| compiled_outs[c.out].enabled)
+                    .map(|(c, accu)| ConsF {
+                        out: c.out,
+                        term: c.term,
+                        accu: *accu,
+                        acts: compiled_outs[c.out].need_acts,
+                        fired: sem == Semantics::Iec,
+                    }),
+            );
+            r.cons_end = cons.len();
+        }
         // Rule blocks made only of `x IS a [AND y IS b]` rules that may skip a zero degree are
         // evaluated sparsely: only rules whose first term has μ ≠ 0 can fire.
         let mut blocks = Vec::new();
         let mut by_term: Vec<Vec<usize>> = vec![Vec::new(); block.terms.len()];
         for &(start, end) in &block_ranges {
-            let sparse = end > start
+            let sparse = end - start >= SPARSE_MIN_RULES
                 && rules[start..end].iter().all(|r| {
                     r.skip_zero && matches!(r.antecedent, Cond::AndInputs(..) | Cond::Input(_))
                 });
@@ -982,8 +1187,74 @@ impl Engine {
         }
         let max_block = block_ranges.iter().map(|(a, b)| b - a).max().unwrap_or(0);
 
-        let input_terms = (0..block.terms.len())
+        let input_terms: Vec<usize> = (0..block.terms.len())
             .filter(|&t| out_of_var[block.terms.as_slice()[t].variable.index()].is_none())
+            .collect();
+        let fuzz = input_terms
+            .iter()
+            .map(|&t| Fz {
+                term: t,
+                var: terms[t].var,
+                height: terms[t].height,
+                kern: Kern::compile(&terms[t].shape, sem),
+            })
+            .collect();
+        // The inputs are the first variables (what `shapes::linear` reads).
+        let inputs_first = inputs.iter().enumerate().all(|(k, &v)| k == v);
+        let mut lin = Vec::new();
+        let wz = order
+            .iter()
+            .map(|&t| {
+                let tc = &terms[t];
+                match &tc.shape {
+                    Shape::Singleton {
+                        x: ir::Value::Const(x),
+                    } if x.is_finite() => Z::Const(*x),
+                    Shape::Constant { value } if (tc.height * value).is_finite() => {
+                        Z::Const(tc.height * value)
+                    }
+                    Shape::Linear {
+                        coefficients,
+                        constant,
+                    } if inputs_first && coefficients.len() <= inputs.len() => {
+                        let start = lin.len();
+                        lin.extend_from_slice(coefficients);
+                        let sum: f64 = coefficients.iter().map(|c| c.abs()).sum();
+                        let bound = (sum + constant.abs() + 1.0) * tc.height.abs().max(1.0);
+                        Z::Linear {
+                            start,
+                            len: coefficients.len(),
+                            constant: *constant,
+                            height: tc.height,
+                            bounded: bound.is_finite() && bound * INPUT_BOUND < 1e300,
+                        }
+                    }
+                    _ => Z::Other,
+                }
+            })
+            .collect();
+        let rf: Vec<RuleF> = rules
+            .iter()
+            .map(|r| {
+                let (kind, a, b) = match r.antecedent {
+                    Cond::Input(a) => (RuleKind::Input, a, 0),
+                    Cond::AndInputs(a, b) if r.and == TNorm::Min => (RuleKind::AndMin, a, b),
+                    Cond::AndInputs(a, b) if r.and == TNorm::Prod => (RuleKind::AndProd, a, b),
+                    Cond::AndInputs(a, b) => (RuleKind::And, a, b),
+                    _ => (RuleKind::Tree, 0, 0),
+                };
+                RuleF {
+                    kind,
+                    a,
+                    b,
+                    and: r.and,
+                    act: r.act,
+                    skip_zero: r.skip_zero,
+                    plain: r.plain,
+                    cons_start: r.cons_start,
+                    cons_end: r.cons_end,
+                }
+            })
             .collect();
         let mut engine = Engine {
             sem,
@@ -1000,10 +1271,14 @@ impl Engine {
             outs: compiled_outs,
             out_term_list,
             input_terms,
+            rf,
+            cons,
+            fuzz,
+            wz,
+            lin,
+            inputs_bounded: false,
             values: vec![f64::NAN; nvars],
-            mu: vec![0.0; block.terms.len()],
-            deg: vec![0.0; block.terms.len()],
-            seen: vec![false; block.terms.len()],
+            ts: vec![TermState::default(); block.terms.len()],
             acts: vec![
                 Act {
                     term: 0,
@@ -1070,6 +1345,8 @@ impl Engine {
                 self.tables.push(m);
             }
             self.terms[ti].table_nan_free = nan_free;
+            self.terms[ti].table_unit =
+                self.tables[start..].iter().all(|m| (0.0..=1.0).contains(m));
             if lo == usize::MAX {
                 lo = 0;
                 hi = 0;
@@ -1140,7 +1417,7 @@ impl Engine {
         self.run(inputs, outputs);
         trace.rule_degrees.copy_from_slice(&self.rule_deg);
         for (k, &t) in self.out_term_list.iter().enumerate() {
-            trace.term_activations[k] = if self.seen[t] { self.deg[t] } else { 0.0 };
+            trace.term_activations[k] = if self.ts[t].seen { self.ts[t].deg } else { 0.0 };
         }
     }
 
@@ -1182,6 +1459,7 @@ impl Engine {
         );
         let sem = self.sem;
         // 1. Inputs.
+        let mut bounded = true;
         for (k, &vi) in self.inputs.iter().enumerate() {
             let mut x = inputs[k];
             if sem == Semantics::Iec
@@ -1190,8 +1468,10 @@ impl Engine {
             {
                 x = x.clamp(r.min, r.max);
             }
+            bounded &= x.abs() <= INPUT_BOUND;
             self.values[vi] = x;
         }
+        self.inputs_bounded = bounded;
         // jFuzzyLogic resets outputs that have a DEFAULT to it before the rules run.
         if sem == Semantics::Jfuzzylogic {
             for o in &self.outs {
@@ -1203,32 +1483,33 @@ impl Engine {
             }
         }
         // 2. Fuzzify inputs; forget the output activations of the last evaluation.
-        for &ti in &self.input_terms {
-            let t = &self.terms[ti];
-            let x = self.values[t.var];
-            let m = if sem == Semantics::Iec && x.is_nan() {
-                0.0
-            } else {
-                t.height * membership(&t.shape, x, &self.values, t.var, sem)
-            };
-            self.mu[ti] = if sem == Semantics::Iec && m.is_nan() {
-                0.0
-            } else {
-                m
-            };
-        }
-        for &ti in &self.out_term_list {
-            self.seen[ti] = false;
-            self.deg[ti] = 0.0;
+        let iec = sem == Semantics::Iec;
+        let mut sparse_ok = true;
+        {
+            let (values, ts, terms) = (&self.values[..], &mut self.ts[..], &self.terms[..]);
+            for f in &self.fuzz {
+                let x = values[f.var];
+                let m = if iec && x.is_nan() {
+                    0.0
+                } else if let Kern::Generic = f.kern {
+                    f.height * membership(&terms[f.term].shape, x, values, f.var, sem)
+                } else {
+                    f.height * f.kern.eval(x)
+                };
+                let m = if iec && m.is_nan() { 0.0 } else { m };
+                sparse_ok &= (0.0..=1.0).contains(&m);
+                ts[f.term].mu = m;
+            }
+            for &ti in &self.out_term_list {
+                ts[ti].seen = false;
+                ts[ti].deg = 0.0;
+            }
         }
         for o in &mut self.outs {
             o.acts_len = 0;
+            o.fired = false;
         }
         // 3. Rules, in block order.
-        let sparse_ok = self.input_terms.iter().all(|&t| {
-            let m = self.mu[t];
-            (0.0..=1.0).contains(&m)
-        });
         for bi in 0..self.blocks.len() {
             let b = self.blocks[bi];
             if b.sparse && sparse_ok {
@@ -1237,13 +1518,13 @@ impl Engine {
                 self.rule_deg[b.start..b.end].fill(0.0);
                 let mut n_c = 0;
                 for &t in &self.input_terms {
-                    if self.mu[t] != 0.0 {
+                    if self.ts[t].mu != 0.0 {
                         let (s0, n) = self.sparse_start[t];
                         for &ri in &self.sparse_rules[s0..s0 + n] {
                             // Each rule is listed once (under its first term): n_c ≤ block size.
                             // The second term must be non-zero too.
                             let live = match self.rules[ri].antecedent {
-                                Cond::AndInputs(_, second) => self.mu[second] != 0.0,
+                                Cond::AndInputs(_, second) => self.ts[second].mu != 0.0,
                                 _ => true,
                             };
                             if live && (b.start..b.end).contains(&ri) {
@@ -1262,7 +1543,18 @@ impl Engine {
                 }
             } else {
                 for ri in b.start..b.end {
-                    self.fire(ri);
+                    let r = self.rf[ri];
+                    if r.plain && r.kind != RuleKind::Tree {
+                        self.rule_deg[ri] = fire_plain(
+                            &r,
+                            &self.cons,
+                            &mut self.ts,
+                            &mut self.outs,
+                            &mut self.acts,
+                        );
+                    } else {
+                        self.fire(ri);
+                    }
                 }
             }
         }
@@ -1281,27 +1573,48 @@ impl Engine {
     /// Evaluates rule `ri` and records its conclusions.
     fn fire(&mut self, ri: usize) {
         let sem = self.sem;
-        let rule = &self.rules[ri];
+        let r = self.rf[ri];
         // The rule-table shapes inline; anything else walks the condition tree.
-        let d = match &rule.antecedent {
-            Cond::AndInputs(a, b) => {
-                let (x, y) = (self.mu[*a], self.mu[*b]);
-                if rule.and == TNorm::Min {
-                    norms::nmin(x, y)
-                } else {
-                    tnorm(rule.and, x, y)
-                }
+        let d = match r.kind {
+            RuleKind::Input => self.ts[r.a].mu,
+            RuleKind::AndMin => norms::nmin(self.ts[r.a].mu, self.ts[r.b].mu),
+            RuleKind::AndProd => self.ts[r.a].mu * self.ts[r.b].mu,
+            RuleKind::And => tnorm(r.and, self.ts[r.a].mu, self.ts[r.b].mu),
+            RuleKind::Tree => {
+                let rule = &self.rules[ri];
+                self.antecedent(&rule.antecedent, rule.and, rule.or)
             }
-            Cond::Input(t) => self.mu[*t],
-            c => self.antecedent(c, rule.and, rule.or),
         };
         self.rule_deg[ri] = d;
-        let rule = &self.rules[ri];
-        if d == 0.0 && rule.skip_zero {
+        if d == 0.0 && r.skip_zero {
+            return;
+        }
+        if r.plain {
+            let act = r.act;
+            for c in &self.cons[r.cons_start..r.cons_end] {
+                let o = &mut self.outs[c.out];
+                if !o.enabled {
+                    continue;
+                }
+                if o.need_acts {
+                    self.acts[o.acts_start + o.acts_len] = Act {
+                        term: c.term,
+                        degree: d,
+                        act,
+                        accu: c.accu,
+                    };
+                    o.acts_len += 1;
+                }
+                o.fired |= d != 0.0;
+                let st = &mut self.ts[c.term];
+                st.deg = if st.seen { snorm(c.accu, st.deg, d) } else { d };
+                st.seen = true;
+            }
             return;
         }
         // pyfuzzylite 8 applies each conclusion's hedges to a degree it carries on to the
         // next conclusion (`Consequent.modify` reassigns it): the fuzzylite profile does too.
+        let rule = &self.rules[ri];
         let mut carried = f64::NAN;
         for (k, (c, accu)) in rule.consequents.iter().enumerate() {
             let o = &mut self.outs[c.out];
@@ -1324,26 +1637,27 @@ impl Engine {
                 accu: *accu,
             };
             o.acts_len += 1;
-            if self.seen[c.term] {
-                self.deg[c.term] = snorm(*accu, self.deg[c.term], degree);
+            o.fired |= degree != 0.0;
+            if self.ts[c.term].seen {
+                self.ts[c.term].deg = snorm(*accu, self.ts[c.term].deg, degree);
             } else {
-                self.seen[c.term] = true;
-                self.deg[c.term] = degree;
+                self.ts[c.term].seen = true;
+                self.ts[c.term].deg = degree;
             }
         }
     }
 
     fn antecedent(&self, c: &Cond, and: TNorm, or: SNorm) -> f64 {
         match c {
-            Cond::AndInputs(a, b) => tnorm(and, self.mu[*a], self.mu[*b]),
-            Cond::Input(t) => self.mu[*t],
+            Cond::AndInputs(a, b) => tnorm(and, self.ts[*a].mu, self.ts[*b].mu),
+            Cond::Input(t) => self.ts[*t].mu,
             Cond::Output { term, var } => {
                 if self.sem == Semantics::Jfuzzylogic {
                     let tc = &self.terms[*term];
                     tc.height
                         * membership(&tc.shape, self.values[*var], &self.values, *var, self.sem)
-                } else if self.seen[*term] {
-                    self.deg[*term]
+                } else if self.ts[*term].seen {
+                    self.ts[*term].deg
                 } else {
                     0.0
                 }
@@ -1362,10 +1676,8 @@ impl Engine {
 
     fn defuzzify(&mut self, oi: usize) -> f64 {
         let sem = self.sem;
-        let o = &self.outs[oi];
-        let acts = &self.acts[o.acts_start..o.acts_start + o.acts_len];
-        let fired = acts.iter().any(|a| a.degree != 0.0);
-        let raw = match o.method {
+        let fired = self.outs[oi].fired;
+        let raw = match self.outs[oi].method {
             Method::Integral(m) => self.integral(oi, m),
             Method::Weighted { .. } if sem == Semantics::Jfuzzylogic => self.weighted_jfl(oi),
             Method::Weighted { sum } => self.weighted(oi, sum),
@@ -1429,6 +1741,10 @@ impl Engine {
         let mut touched_hi = 0;
         // No NaN in the buffer yet: MIN/MAX may use the plain (branch-free) instructions.
         let mut buf_nan_free = true;
+        // Every buffer value is in [0, 1 + 1e-9] (see `unit_preserving`): then so is the result
+        // of the next activation whose degree and table are in [0, 1], and it is NaN-free
+        // without looking.
+        let mut buf_unit = true;
         for k in 0..alen {
             let a = self.acts[a0 + k];
             if a.degree == 0.0 {
@@ -1447,6 +1763,11 @@ impl Engine {
             touched_hi = touched_hi.max(hi);
             let o = &mut self.outs[oi];
             let plain = buf_nan_free && t.table_nan_free && !a.degree.is_nan();
+            let unit = buf_unit
+                && t.table_unit
+                && (0.0..=1.0).contains(&a.degree)
+                && unit_preserving(a.accu);
+            buf_unit = unit;
             match t.table {
                 Some((start, _, _)) if plain && a.act == TNorm::Min && a.accu == SNorm::Max => {
                     let tab = &self.tables[start + lo..start + hi];
@@ -1468,7 +1789,9 @@ impl Engine {
                 Some((start, _, _)) => {
                     let tab = &self.tables[start + lo..start + hi];
                     accumulate(&mut o.buf[lo..hi], tab, a.degree, a.act, a.accu);
-                    buf_nan_free &= o.buf[lo..hi].iter().all(|y| !y.is_nan());
+                    if !unit {
+                        buf_nan_free &= o.buf[lo..hi].iter().all(|y| !y.is_nan());
+                    }
                 }
                 None => {
                     buf_nan_free = false;
@@ -1485,18 +1808,22 @@ impl Engine {
             return f64::NAN;
         }
         let (lo, hi) = (touched_lo, touched_hi);
-        let ys = &o.buf;
         let xs = &o.xs;
+        if method == DefuzzMethod::Cog {
+            // The buffer is zeroed in the same pass (a separate one costs a memset).
+            let (mut s, mut ws) = (0.0, 0.0);
+            for (&x, y) in xs[lo..hi].iter().zip(&mut o.buf[lo..hi]) {
+                let v = *y;
+                *y = 0.0;
+                s += v;
+                ws += x * v;
+            }
+            let jfl = sem == Semantics::Jfuzzylogic;
+            return if jfl && s <= 0.0 { f64::NAN } else { ws / s };
+        }
+        let ys = &o.buf;
         let jfl = sem == Semantics::Jfuzzylogic;
         let result = match method {
-            DefuzzMethod::Cog => {
-                let (mut s, mut ws) = (0.0, 0.0);
-                for (&x, &y) in xs[lo..hi].iter().zip(&ys[lo..hi]) {
-                    s += y;
-                    ws += x * y;
-                }
-                if jfl && s <= 0.0 { f64::NAN } else { ws / s }
-            }
             DefuzzMethod::Coa if jfl => {
                 let (mut sl, mut sh) = (0.0, 0.0);
                 let (mut low, mut high) = (0usize, n - 1);
@@ -1557,26 +1884,36 @@ impl Engine {
                         max = y;
                     }
                 }
-                if any_nan && !jfl || max <= 0.0 {
+                let fail = any_nan && !jfl || max <= 0.0;
+                // jFuzzyLogic's LeftMostMax / RightMostMax / MeanMax place sample i at
+                // `min + stepSize * i` (not at the accumulated x its sampling used); the first /
+                // last sample equal to the maximum, or the mean of all of them summed left to
+                // right (`DefuzzifierLeftMostMax.java` etc.).
+                let (r0, step) = (o.range.0, (o.range.1 - o.range.0) / n as f64);
+                let (mut first, mut last, mut sx, mut cnt) = (f64::NAN, f64::NAN, 0.0, 0usize);
+                // This pass also zeroes the buffer (a separate one costs a memset).
+                for i in lo..hi {
+                    let y = o.buf[i];
+                    o.buf[i] = 0.0;
+                    if y == max {
+                        let x = if jfl { r0 + step * i as f64 } else { o.xs[i] };
+                        if cnt == 0 {
+                            first = x;
+                        }
+                        last = x;
+                        sx += x;
+                        cnt += 1;
+                    }
+                }
+                return if fail {
                     f64::NAN
                 } else {
-                    let (mut first, mut last, mut sx, mut cnt) = (f64::NAN, f64::NAN, 0.0, 0usize);
-                    for i in lo..hi {
-                        if ys[i] == max {
-                            if cnt == 0 {
-                                first = xs[i];
-                            }
-                            last = xs[i];
-                            sx += xs[i];
-                            cnt += 1;
-                        }
-                    }
                     match method {
                         DefuzzMethod::Lm => first,
                         DefuzzMethod::Rm => last,
                         _ => sx / cnt as f64,
                     }
-                }
+                };
             }
             _ => f64::NAN,
         };
@@ -1592,8 +1929,42 @@ impl Engine {
         let sem = self.sem;
         let mut ws = if order.is_empty() { f64::NAN } else { 0.0 };
         let mut w_total = 0.0;
-        for &t in order {
-            let w = if self.seen[t] { self.deg[t] } else { 0.0 };
+        let wz = &self.wz[o.order_start..o.order_start + o.order_len];
+        let (ts, lin, values) = (&self.ts[..], &self.lin[..], &self.values[..]);
+        let skip_linear = self.inputs_bounded;
+        for (&t, &zk) in order.iter().zip(wz) {
+            let st = ts[t];
+            let w = if st.seen { st.deg } else { 0.0 };
+            match zk {
+                Z::Const(z) => {
+                    if w != 0.0 {
+                        ws += w * z;
+                        w_total += w;
+                    }
+                    continue;
+                }
+                Z::Linear {
+                    start,
+                    len,
+                    constant,
+                    height,
+                    bounded,
+                } => {
+                    if w != 0.0 || !(bounded && skip_linear) {
+                        // `shapes::linear`'s sum, in its order, over equal-length slices.
+                        let (cs, xs) = (&lin[start..start + len], &values[..len]);
+                        let mut acc = 0.0;
+                        for i in 0..cs.len() {
+                            acc += cs[i] * xs[i];
+                        }
+                        let z = height * (acc + constant);
+                        ws += w * z;
+                        w_total += w;
+                    }
+                    continue;
+                }
+                Z::Other => {}
+            }
             let tc = &self.terms[t];
             match &tc.shape {
                 Shape::Singletons { points } => {
