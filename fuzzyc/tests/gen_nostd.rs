@@ -3,13 +3,14 @@
 //! no-panic check needs unwinding) sharing one target directory:
 //!
 //! * `nostd`: a `#![no_std]` staticlib with a `#[panic_handler]` and no `alloc` holding every
-//!   controller; its `step` functions are disassembled and must contain no floating-point
-//!   instruction;
+//!   controller and wrappers of the firmware's drive law (`fuzzy_runtime::{Pid, HybridSwitch}`,
+//!   `fuzzy_runtime::drive`); their step functions are disassembled and must contain no
+//!   floating-point instruction;
 //! * `size9`: the 9×9 COG controller alone, whose code (every function its `step` reaches) plus
 //!   tables (the object's read-only data) is ≤ 4 KiB and within 5 % of
 //!   `tests/fixtures/gen_9x9.size`;
 //! * `nopanic`: a std binary (release, unwinding) whose `#[no_panic]` wrappers of every `step`
-//!   link only if the compiler proved that `step` cannot panic.
+//!   (and of the drive law's) link only if the compiler proved that it cannot panic.
 //!
 //! The packages embed `fuzzyc gen` output (the tokens `fuzzy!` expands to), so the nested
 //! build compiles only the runtime and `fixed`, not the compiler, and stays fast.
@@ -92,6 +93,67 @@ fn wrappers(ctls: &[&Ctl], attr: &str) -> String {
     s
 }
 
+/// The firmware's drive law besides the generated regulator (`runtime::{pid, drive}`): one
+/// exported wrapper per step function, so the same float and panic checks cover them.
+const DRIVE_FNS: [&str; 7] = [
+    "fuzzy_drive_v_ref",
+    "fuzzy_drive_brake_adapt",
+    "fuzzy_drive_slow_average",
+    "fuzzy_drive_near_field",
+    "fuzzy_drive_pid_step",
+    "fuzzy_drive_pid_track",
+    "fuzzy_drive_switch",
+];
+
+fn drive_wrappers(attr: &str) -> String {
+    let head = "#[allow(improper_ctypes_definitions)]";
+    format!(
+        "pub mod drive_law {{\n\
+         use fuzzy_runtime::drive::{{BrakeAdapt, BrakingCurve, NearCommand, NearField, SlowAverage}};\n\
+         use fuzzy_runtime::fixed::types::I16F16;\n\
+         use fuzzy_runtime::{{HybridSwitch, Pid}};\n\
+         {head}\n{attr}\n#[unsafe(no_mangle)]\n\
+         pub extern \"C\" fn fuzzy_drive_v_ref(c: &BrakingCurve, e: I16F16) -> I16F16 {{ c.v_ref(e) }}\n\
+         {head}\n{attr}\n#[unsafe(no_mangle)]\n\
+         pub extern \"C\" fn fuzzy_drive_brake_adapt(b: &mut BrakeAdapt, a: I16F16, restart: bool) -> I16F16 {{ b.update(a, restart) }}\n\
+         {head}\n{attr}\n#[unsafe(no_mangle)]\n\
+         pub extern \"C\" fn fuzzy_drive_slow_average(s: &mut SlowAverage, x: I16F16) -> I16F16 {{ s.update(x) }}\n\
+         {head}\n{attr}\n#[unsafe(no_mangle)]\n\
+         pub extern \"C\" fn fuzzy_drive_near_field(n: &mut NearField, e: I16F16, u: I16F16) -> NearCommand {{ n.step(e, u) }}\n\
+         {head}\n{attr}\n#[unsafe(no_mangle)]\n\
+         pub extern \"C\" fn fuzzy_drive_pid_step(p: &mut Pid, e: I16F16) -> I16F16 {{ p.step(e) }}\n\
+         {head}\n{attr}\n#[unsafe(no_mangle)]\n\
+         pub extern \"C\" fn fuzzy_drive_pid_track(p: &mut Pid, e: I16F16, u: I16F16) {{ p.track(e, u) }}\n\
+         {head}\n{attr}\n#[unsafe(no_mangle)]\n\
+         pub extern \"C\" fn fuzzy_drive_switch(s: &mut HybridSwitch, near: bool, e: I16F16, p: &mut Pid, u: I16F16) -> I16F16 {{ s.step_on(near, e, p, u) }}\n\
+         }}\n"
+    )
+}
+
+/// Calls every drive wrapper on opaque values (so `no_panic` sees them linked).
+const DRIVE_MAIN: &str = "    {
+        use fuzzy_runtime::drive::{BrakeAdapt, BrakingCurve, NearField, SlowAverage};
+        use fuzzy_runtime::fixed::types::{I16F16, I32F32};
+        use fuzzy_runtime::{HybridSwitch, Pid, PidGains};
+        use std::hint::black_box as bb;
+        let x = bb(I16F16::from_bits(12345));
+        let c = bb(BrakingCurve { v_max: x, two_a: x, k_pos: x });
+        bb(drive_law::fuzzy_drive_v_ref(&c, x));
+        let mut b = bb(BrakeAdapt::new(x, x, x));
+        bb(drive_law::fuzzy_drive_brake_adapt(&mut b, x, bb(true)));
+        let mut s = bb(SlowAverage::new(bb(32), x));
+        bb(drive_law::fuzzy_drive_slow_average(&mut s, x));
+        let w = bb(I32F32::from_bits(1 << 20));
+        let mut n = bb(NearField::new(w, w, x, x));
+        bb(drive_law::fuzzy_drive_near_field(&mut n, x, x));
+        let mut p = bb(Pid::new(PidGains { kp: x, ki_ts: x, kd_over_ts: x, out_min: -x, out_max: x }));
+        bb(drive_law::fuzzy_drive_pid_step(&mut p, x));
+        drive_law::fuzzy_drive_pid_track(&mut p, x, x);
+        let mut h = bb(HybridSwitch::new(x, x));
+        bb(drive_law::fuzzy_drive_switch(&mut h, bb(false), x, &mut p, x));
+    }
+";
+
 fn build_workspace(ctls: &[Ctl]) -> PathBuf {
     let dir = root().join("target/gen-nostd");
     let runtime = root().join("runtime");
@@ -122,7 +184,12 @@ fn build_workspace(ctls: &[Ctl]) -> PathBuf {
     let header = "#![no_std]\n\nuse core::panic::PanicInfo;\n\n#[panic_handler]\nfn panic(_: &PanicInfo<'_>) -> ! {\n    loop {}\n}\n\n";
     write(
         &dir.join("nostd/src/lib.rs"),
-        &format!("{header}{}\n{}", modules(&all), wrappers(&all, "")),
+        &format!(
+            "{header}{}\n{}\n{}",
+            modules(&all),
+            wrappers(&all, ""),
+            drive_wrappers("")
+        ),
     );
     let nine: Vec<&Ctl> = ctls
         .iter()
@@ -141,13 +208,15 @@ fn build_workspace(ctls: &[Ctl]) -> PathBuf {
             "    let mut c = {m}::{t}::new();\n    let i = std::hint::black_box({m}::{t}Inputs::default());\n    std::hint::black_box(fuzzy_step_{m}(&mut c, &i));"
         );
     }
+    main.push_str(DRIVE_MAIN);
     main.push_str("}\n");
     write(
         &dir.join("nopanic/src/main.rs"),
         &format!(
-            "{}\n{}\n{main}",
+            "{}\n{}\n{}\n{main}",
             modules(&all),
-            wrappers(&all, "#[no_panic::no_panic]")
+            wrappers(&all, "#[no_panic::no_panic]"),
+            drive_wrappers("#[no_panic::no_panic]")
         ),
     );
     for ws in [dir.clone(), dir.join("nopanic")] {
@@ -291,6 +360,21 @@ fn no_std_no_panic_no_float_and_size() {
         let reach = reachable(&funcs, &start);
         let count: usize = reach.iter().map(|f| funcs[f].len()).sum();
         assert!(count > 20, "{start}: only {count} instructions");
+        for f in &reach {
+            for (m, ops) in &funcs[f] {
+                assert!(
+                    !is_float(m, ops),
+                    "{start} → {f}: floating point `{m} {ops}`"
+                );
+            }
+        }
+    }
+    // Nor in the firmware's drive law.
+    for start in DRIVE_FNS {
+        assert!(funcs.contains_key(start), "{start} not in the staticlib");
+        let reach = reachable(&funcs, start);
+        let count: usize = reach.iter().map(|f| funcs[f].len()).sum();
+        assert!(count > 5, "{start}: only {count} instructions");
         for f in &reach {
             for (m, ops) in &funcs[f] {
                 assert!(

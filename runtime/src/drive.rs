@@ -6,6 +6,7 @@
 use fixed::types::{I16F16, I32F32};
 
 /// `floor(sqrt(n))`, bit by bit (32 iterations, no division, no overflow).
+#[inline]
 pub const fn isqrt(n: u64) -> u64 {
     let mut rem = n;
     let mut root = 0u64;
@@ -26,11 +27,13 @@ pub const fn isqrt(n: u64) -> u64 {
 }
 
 /// Widens losslessly to the 32-fraction-bit accumulator type.
+#[inline]
 fn wide(x: I16F16) -> I32F32 {
     I32F32::from_bits(i64::from(x.to_bits()) << 16)
 }
 
 /// Rounds back to `I16F16`, saturating.
+#[inline]
 fn narrow(x: I32F32) -> I16F16 {
     let bits = x.to_bits().saturating_add(1 << 15) >> 16;
     I16F16::from_bits(bits.clamp(i64::from(i32::MIN), i64::from(i32::MAX)) as i32)
@@ -51,6 +54,7 @@ pub struct BrakingCurve {
 
 impl BrakingCurve {
     /// The reference speed for error `e`.
+    #[inline]
     pub fn v_ref(&self, e: I16F16) -> I16F16 {
         let q = self.two_a.saturating_mul(e.saturating_abs());
         // √(b/2¹⁶) = √(b·2¹⁶)/2¹⁶; b < 2³¹ so b·2¹⁶ < 2⁴⁷ and the root < 2²⁴.
@@ -94,6 +98,7 @@ impl BrakeAdapt {
 
     /// One period: `accel` is this period's acceleration estimate (m/s²), `restart` true on
     /// the first period of a move. Returns the braking deceleration to use (m/s²).
+    #[inline]
     pub fn update(&mut self, accel: I16F16, restart: bool) -> I16F16 {
         if restart {
             self.peak = I16F16::ZERO;
@@ -134,6 +139,7 @@ impl SlowAverage {
     }
 
     /// Takes a sample, returns the average.
+    #[inline]
     pub fn update(&mut self, x: I16F16) -> I16F16 {
         let x = wide(x);
         let d = x.saturating_sub(self.state);
@@ -187,6 +193,7 @@ impl NearField {
     }
 
     /// Drops the integral and the hold (on leaving the near field).
+    #[inline]
     pub fn reset(&mut self) {
         self.integral = I32F32::ZERO;
         self.holding = false;
@@ -194,6 +201,7 @@ impl NearField {
 
     /// One period: `avg_error` is the slowly averaged error (m), `fuzzy_u` the regulator's
     /// command.
+    #[inline]
     pub fn step(&mut self, avg_error: I16F16, fuzzy_u: I16F16) -> NearCommand {
         let a = avg_error.saturating_abs();
         self.holding = if self.holding {

@@ -42,15 +42,18 @@ impl Pid {
     }
 
     /// Back to rest: zero integral, and the next sample sets `e_prev` again.
+    #[inline]
     pub fn reset(&mut self) {
         self.integral = I16F16::ZERO;
         self.primed = false;
     }
 
+    #[inline]
     fn clamp(&self, v: I16F16) -> I16F16 {
         v.max(self.gains.out_min).min(self.gains.out_max)
     }
 
+    #[inline]
     fn p_and_d(&mut self, error: I16F16) -> I16F16 {
         if !self.primed {
             self.prev_error = error;
@@ -65,6 +68,7 @@ impl Pid {
     }
 
     /// One control period: the command for `error`.
+    #[inline]
     pub fn step(&mut self, error: I16F16) -> I16F16 {
         let pd = self.p_and_d(error);
         self.integral = self.clamp(
@@ -77,6 +81,7 @@ impl Pid {
 
     /// Follows a command `u` applied by another controller, so that a later `step` continues
     /// from `u` without a jump (bumpless transfer by integrator tracking).
+    #[inline]
     pub fn track(&mut self, error: I16F16, u: I16F16) {
         let pd = self.p_and_d(error);
         self.integral = self.clamp(u.saturating_sub(pd));
@@ -112,12 +117,14 @@ impl HybridSwitch {
     }
 
     /// True while the fuzzy controller acts.
+    #[inline]
     pub fn fuzzy_active(&self) -> bool {
         self.fuzzy_active
     }
 
     /// One control period: `fuzzy_u` is the fuzzy controller's command for this period; the
     /// PID acts on `error` while `|error| > threshold`.
+    #[inline]
     pub fn step(&mut self, error: I16F16, pid: &mut Pid, fuzzy_u: I16F16) -> I16F16 {
         let near = error.saturating_abs() <= self.threshold;
         self.step_on(near, error, pid, fuzzy_u)
@@ -125,6 +132,7 @@ impl HybridSwitch {
 
     /// One control period with the choice made by the caller: the fuzzy command while `near`,
     /// else the PID on `pid_input` (e.g. a velocity error, for a braking-curve far field).
+    #[inline]
     pub fn step_on(
         &mut self,
         near: bool,
@@ -154,6 +162,7 @@ impl HybridSwitch {
 
     /// Overrides this period's command (e.g. a hold band's closed valve): the decaying offset
     /// is dropped and the next changeover starts from `u`.
+    #[inline]
     pub fn set_last(&mut self, u: I16F16) {
         self.offset = I16F16::ZERO;
         self.last = u;
