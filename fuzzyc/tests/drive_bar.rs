@@ -2,7 +2,7 @@
 //! docs/drive.md).
 //!
 //! `meets_the_bar`: a subset of the runs that meet it in docs/bar.csv, chosen among those that
-//! meet it in at least 8 of the 10 runs over seeds 1–5 and both backends (so the test does not
+//! meet it in at least 6 of the 10 runs over seeds 1–5 and both backends (so the test does not
 //! hinge on one noise sequence): both
 //! directions, short, medium and long steps, light and heavy payloads, both backends. The
 //! bar: final and tail (last 0.5 s) error ≤ 0.5 mm, overshoot ≤ 0.5 mm, into ±2 mm within
