@@ -50,12 +50,12 @@ struct Firmware {
 }
 
 /// `threshold` (m), the changeover to the fuzzy regulator.
-const THRESHOLD: I16F16 = I16F16::lit("0.0125");
+const THRESHOLD: I16F16 = I16F16::lit("0.015");
 /// 1/`e_scale`, 1/(`rate_window`·Ts·`de_scale`), 1/(`rate_window`·Ts), `u_scale`.
 const INV_E_SCALE: I16F16 = I16F16::lit("33.333333");
 const RATE_GAIN: I16F16 = I16F16::lit("625");
 const INV_WINDOW_TS: I16F16 = I16F16::lit("125");
-const U_SCALE: I16F16 = I16F16::lit("0.25");
+const U_SCALE: I16F16 = I16F16::lit("0.2");
 /// The dead-zone inverse: `dz_comp` and 1/`dz_eps`.
 const DZ_COMP: I16F16 = I16F16::lit("0.039");
 const INV_DZ_EPS: I16F16 = I16F16::lit("200");
@@ -70,7 +70,7 @@ impl Firmware {
                 two_a: I16F16::lit("60"),
                 k_pos: I16F16::lit("100"),
             },
-            adapt: BrakeAdapt::new(I16F16::lit("0.6"), I16F16::lit("5"), I16F16::lit("30")),
+            adapt: BrakeAdapt::new(I16F16::lit("0.5"), I16F16::lit("5"), I16F16::lit("30")),
             pid: Pid::new(PidGains {
                 kp: I16F16::lit("0.2"),
                 ki_ts: I16F16::ZERO,

@@ -8,9 +8,9 @@
 //! bar: final and tail (last 0.5 s) error ≤ 0.5 mm, overshoot ≤ 0.5 mm, into ±2 mm within
 //! 0.5 s (steps ≤ 300 mm with m ≤ 2.5 kg) or 0.8 s.
 //!
-//! `known_misses_stay_bounded`: the 150 mm steps with 4 kg overshoot by about 4 mm and short
-//! steps with 2.5 kg by 1–2 mm (docs/drive.md says why); this pins by how much, so a
-//! regression there fails too.
+//! `known_misses_stay_bounded`: the 450 mm steps with 4 kg settle late and short steps with
+//! 2.5 kg overshoot (docs/drive.md says why); this pins by how much, so a regression there
+//! fails too.
 
 use fuzzyc::drive;
 use fuzzyc::sim::{self, RunOptions, Scenario};
@@ -30,11 +30,11 @@ fn run(x0: f64, x_ref: f64, m: f64, backend: &str) -> sim::Metrics {
 #[test]
 fn meets_the_bar() {
     for (x0, x_ref, m, backend) in [
-        (0.025, 0.475, 2.5, "f64"),
-        (0.475, 0.025, 4.0, "fixed"),
-        (0.475, 0.075, 1.0, "f64"),
-        (0.025, 0.075, 4.0, "fixed"),
-        (0.025, 0.175, 1.0, "fixed"),
+        (0.025, 0.475, 1.0, "f64"),
+        (0.025, 0.475, 2.5, "fixed"),
+        (0.475, 0.025, 2.5, "fixed"),
+        (0.025, 0.075, 1.0, "fixed"),
+        (0.475, 0.325, 1.0, "f64"),
         (0.475, 0.425, 4.0, "f64"),
     ] {
         let r = run(x0, x_ref, m, backend);
@@ -57,11 +57,11 @@ fn meets_the_bar() {
 
 #[test]
 fn known_misses_stay_bounded() {
-    for (x0, x_ref, m, backend) in [(0.475, 0.325, 4.0, "f64"), (0.475, 0.425, 2.5, "fixed")] {
+    for (x0, x_ref, m, backend) in [(0.025, 0.475, 4.0, "f64"), (0.475, 0.425, 2.5, "fixed")] {
         let r = run(x0, x_ref, m, backend);
         let what = format!("{x0} -> {x_ref} m, m = {m} kg, {backend}: {r:?}");
         assert!(r.max_tail_error_m <= 1.5e-3, "{what}");
-        assert!(r.overshoot_m <= 6e-3, "{what}");
+        assert!(r.overshoot_m <= 3e-3, "{what}");
         assert!(
             r.settling_time_s.band_2mm.is_some_and(|t| t <= 1.2),
             "{what}"

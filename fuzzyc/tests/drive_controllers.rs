@@ -89,8 +89,8 @@ fn the_switch_is_bumpless() {
             "kind = \"hybrid\"\nbackend = \"{backend}\"\nthreshold = 0.0"
         ));
         let fuzzy = approach(&format!("kind = \"fuzzy\"\nbackend = \"{backend}\""));
-        // The changeover is at |e| = threshold = 12.5 mm, k = 1750.
-        let k = 1750;
+        // The changeover is at |e| = threshold = 15 mm, k = 1500.
+        let k = 1500;
         let naive = (pid[k] - fuzzy[k]).abs();
         assert!(
             naive > 0.01,
@@ -103,7 +103,7 @@ fn the_switch_is_bumpless() {
         );
         // Before the changeover the hybrid is the far field; long after it, the regulator.
         assert!((hybrid[k - 5] - pid[k - 5]).abs() < 1e-9, "{backend}");
-        let late = 1900;
+        let late = 1650;
         assert!(
             (hybrid[late] - fuzzy[late]).abs() < 0.1 * naive,
             "{backend}"
