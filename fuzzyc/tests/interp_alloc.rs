@@ -5,22 +5,36 @@
 use fuzzyc::interp::{Engine, EngineOptions, Trace};
 use fuzzyc::ir::*;
 use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 struct Counting;
 
 static ALLOCS: AtomicUsize = AtomicUsize::new(0);
 
+thread_local! {
+    /// Set only on the thread being measured: the test harness's own threads allocate at
+    /// times of their choosing (a slow-test notice under load), which must not count.
+    static MEASURED: Cell<bool> = const { Cell::new(false) };
+}
+
+fn count() {
+    // `try_with`: no panic inside the allocator while a thread is being torn down.
+    if MEASURED.try_with(Cell::get).unwrap_or(false) {
+        ALLOCS.fetch_add(1, Ordering::SeqCst);
+    }
+}
+
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCS.fetch_add(1, Ordering::SeqCst);
+        count();
         unsafe { System.alloc(layout) }
     }
     unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
         unsafe { System.dealloc(ptr, layout) }
     }
     unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        ALLOCS.fetch_add(1, Ordering::SeqCst);
+        count();
         unsafe { System.realloc(ptr, layout, new_size) }
     }
 }
@@ -153,12 +167,14 @@ fn evaluation_allocates_nothing() {
             let mut batch_out = vec![0.0; 100];
             let mut out = [0.0];
             let before = ALLOCS.load(Ordering::SeqCst);
+            MEASURED.with(|m| m.set(true));
             for row in rows.chunks(2) {
                 engine.evaluate(row, &mut out);
                 engine.evaluate_traced(row, &mut out, &mut trace);
             }
             engine.evaluate_batch(&rows, &mut batch_out);
             engine.evaluate(&[f64::NAN, f64::INFINITY], &mut out);
+            MEASURED.with(|m| m.set(false));
             let after = ALLOCS.load(Ordering::SeqCst);
             assert_eq!(after - before, 0, "{semantics:?} singletons={singletons}");
             assert!(batch_out.iter().all(|y| y.is_finite()));
