@@ -372,6 +372,63 @@ struct Act {
     accu: SNorm,
 }
 
+/// The weighted fast path: a plan for blocks whose outputs are all weighted (Takagi-Sugeno,
+/// Tsukamoto) under the `fuzzylite` profile, every rule a plain `x IS a [AND y IS b]`.
+///
+/// Why: there the general loop's bookkeeping (activation lists, `seen`/`fired` flags, resets of
+/// every output term, sparse-block checks, the defuzzifier dispatch) costs more than the fuzzy
+/// arithmetic itself. Here every rule is evaluated (dense) and writes its degree straight into
+/// its conclusions' term weights: the first conclusion on a term (in rule order) assigns, later
+/// ones accumulate — what the general path computes when no rule is skipped, and skipping only
+/// happens there when it changes nothing ([`RuleC::skip_zero`]). The weighted sums then run over
+/// the same terms in the same order with the same operations, so results are bit-identical
+/// (`fast_path_matches_general` checks every corpus weighted file on a grid).
+#[derive(Debug, Clone)]
+struct Fast {
+    rules: Vec<FastRule>,
+    cons: Vec<FastCons>,
+    outs: Vec<FastOut>,
+    /// Per output (`FastOut::z_start..z_end`): a term of its `order` and its [`Z`].
+    z: Vec<(usize, Z)>,
+    /// Per term: μ (input terms) / accumulated weight (output terms).
+    mu: Vec<f64>,
+    w: Vec<TermW>,
+}
+
+/// A weighted term's accumulated degree; `seen`: some conclusion on it was not skipped (a term
+/// not seen weighs 0, as in [`TermState`]).
+#[derive(Debug, Clone, Copy, Default)]
+struct TermW {
+    w: f64,
+    seen: bool,
+}
+
+#[derive(Debug, Clone, Copy)]
+struct FastRule {
+    kind: RuleKind,
+    a: usize,
+    b: usize,
+    and: TNorm,
+    skip_zero: bool,
+    cons_start: usize,
+    cons_end: usize,
+}
+
+#[derive(Debug, Clone, Copy)]
+struct FastCons {
+    term: usize,
+    accu: SNorm,
+    /// The first conclusion on its term in rule order: assigns instead of accumulating.
+    first: bool,
+}
+
+#[derive(Debug, Clone, Copy)]
+struct FastOut {
+    sum: bool,
+    z_start: usize,
+    z_end: usize,
+}
+
 /// A compiled function block, ready to evaluate. Holds the `NC` / `LOCK : PREVIOUS` state.
 #[derive(Debug, Clone)]
 pub struct Engine {
@@ -423,6 +480,8 @@ pub struct Engine {
     /// Rules that may fire in a sparse block this evaluation (`n_candidates` used).
     candidates: Vec<usize>,
     n_candidates: usize,
+    /// The weighted fast path, when the block qualifies (see [`Fast`]).
+    fast: Option<Fast>,
 }
 
 /// A rule block's rules (`start..end` in `Engine::rules`).
@@ -699,6 +758,66 @@ fn java_key_order(o: usize, rules: &[RuleC], terms: &[TermC]) -> Vec<f64> {
     // Stable: equal buckets keep insertion order.
     keys.sort_by_key(|x| bucket(*x));
     keys
+}
+
+/// The profile's handling of a defuzzified value: `NC` / `DEFAULT`, `LOCK : PREVIOUS`,
+/// `LOCK : RANGE` (`fired`: some activation had a degree ≠ 0, read by `iec` only). Remembers the
+/// result as the output's previous value.
+fn settle(sem: Semantics, o: &mut Out, raw: f64, fired: bool) -> f64 {
+    let prev = o.prev;
+    let value = match sem {
+        Semantics::Iec => {
+            let mut v = if !fired || raw.is_nan() {
+                match o.default {
+                    DefaultValue::Value(d) if !d.is_nan() => d,
+                    _ => prev,
+                }
+            } else {
+                raw
+            };
+            if o.lock_range {
+                v = v.clamp(o.range.0, o.range.1);
+            }
+            v
+        }
+        Semantics::Fuzzylite => {
+            let mut v = raw;
+            if o.lock_previous && v.is_nan() {
+                v = prev;
+            }
+            if v.is_nan()
+                && let DefaultValue::Value(d) = o.default
+            {
+                v = d;
+            }
+            if o.lock_range && !v.is_nan() {
+                v = v.clamp(o.range.0, o.range.1);
+            }
+            v
+        }
+        Semantics::Jfuzzylogic => {
+            if raw.is_nan() {
+                match o.default {
+                    DefaultValue::Value(d) if !d.is_nan() => d,
+                    _ => prev,
+                }
+            } else {
+                raw
+            }
+        }
+    };
+    o.prev = value;
+    value
+}
+
+/// A weighted term's value `z` when it is not a [`Z::Const`] / [`Z::Linear`] (a singleton at a
+/// variable, a Tsukamoto term, a function): what the weighted defuzzifiers multiply `w` by.
+fn z_other(tc: &TermC, w: f64, values: &[f64], sem: Semantics) -> f64 {
+    match &tc.shape {
+        Shape::Singleton { x } => shapes::val(*x, values),
+        s if shapes::is_monotonic(s) => tsukamoto(s, tc.height, w, values),
+        s => tc.height * membership(s, w, values, tc.var, sem),
+    }
 }
 
 fn is_weighted_term(shape: &Shape) -> bool {
@@ -1297,6 +1416,7 @@ impl Engine {
             sparse_rules,
             candidates: vec![0; max_block],
             n_candidates: 0,
+            fast: None,
         };
         let mut cap = 0;
         for (_, v, _) in &outs {
@@ -1313,6 +1433,7 @@ impl Engine {
         engine.points = vec![(0.0, 0.0); cap];
         engine.rule_deg = vec![0.0; engine.rules.len()];
         engine.tabulate();
+        engine.fast = engine.fast_plan();
         engine.reset();
         Ok(engine)
     }
@@ -1457,6 +1578,10 @@ impl Engine {
             self.outs.len(),
             "one slot per output variable"
         );
+        if self.fast.is_some() {
+            self.run_fast(inputs, outputs);
+            return;
+        }
         let sem = self.sem;
         // 1. Inputs.
         let mut bounded = true;
@@ -1567,6 +1692,182 @@ impl Engine {
             };
             self.values[self.outs[oi].var] = y;
             outputs[oi] = y;
+        }
+    }
+
+    /// The [`Fast`] plan, when this block qualifies: the `fuzzylite` profile, every output
+    /// enabled and weighted without activation lists ([`Out::need_acts`]), every rule plain on
+    /// input terms (not [`RuleKind::Tree`]).
+    fn fast_plan(&self) -> Option<Fast> {
+        let qualifies = self.sem == Semantics::Fuzzylite
+            && self
+                .outs
+                .iter()
+                .all(|o| o.enabled && !o.need_acts && matches!(o.method, Method::Weighted { .. }))
+            && self.rf.iter().all(|r| r.plain && r.kind != RuleKind::Tree);
+        if !qualifies {
+            return None;
+        }
+        let mut concluded = vec![false; self.terms.len()];
+        let mut cons = Vec::with_capacity(self.cons.len());
+        let rules = self
+            .rf
+            .iter()
+            .map(|r| {
+                let cons_start = cons.len();
+                for c in &self.cons[r.cons_start..r.cons_end] {
+                    cons.push(FastCons {
+                        term: c.term,
+                        accu: c.accu,
+                        first: !concluded[c.term],
+                    });
+                    concluded[c.term] = true;
+                }
+                FastRule {
+                    kind: r.kind,
+                    a: r.a,
+                    b: r.b,
+                    and: r.and,
+                    skip_zero: r.skip_zero,
+                    cons_start,
+                    cons_end: cons.len(),
+                }
+            })
+            .collect();
+        let mut z = Vec::new();
+        let outs = self
+            .outs
+            .iter()
+            .map(|o| {
+                let z_start = z.len();
+                let range = o.order_start..o.order_start + o.order_len;
+                // Every term of `order` is concluded by some rule: its weight is always written.
+                z.extend(
+                    self.order[range.clone()]
+                        .iter()
+                        .copied()
+                        .zip(self.wz[range].iter().copied()),
+                );
+                FastOut {
+                    sum: matches!(o.method, Method::Weighted { sum: true }),
+                    z_start,
+                    z_end: z.len(),
+                }
+            })
+            .collect();
+        Some(Fast {
+            rules,
+            cons,
+            outs,
+            z,
+            mu: vec![0.0; self.terms.len()],
+            w: vec![TermW::default(); self.terms.len()],
+        })
+    }
+
+    /// Evaluates one row on the [`Fast`] plan (the caller checked the slice lengths).
+    fn run_fast(&mut self, inputs: &[f64], outputs: &mut [f64]) {
+        let sem = self.sem;
+        let Some(f) = self.fast.as_mut() else {
+            return;
+        };
+        let values = &mut self.values[..];
+        let mut bounded = true;
+        for (&vi, &x) in self.inputs.iter().zip(inputs) {
+            bounded &= x.abs() <= INPUT_BOUND;
+            values[vi] = x;
+        }
+        let skip_linear = bounded;
+        self.inputs_bounded = bounded;
+        for fz in &self.fuzz {
+            let x = values[fz.var];
+            f.mu[fz.term] = if let Kern::Generic = fz.kern {
+                fz.height * membership(&self.terms[fz.term].shape, x, values, fz.var, sem)
+            } else {
+                fz.height * fz.kern.eval(x)
+            };
+        }
+        let (mu, w) = (&f.mu[..], &mut f.w[..]);
+        for (r, deg) in f.rules.iter().zip(self.rule_deg.iter_mut()) {
+            let d = match r.kind {
+                RuleKind::AndMin => norms::nmin(mu[r.a], mu[r.b]),
+                RuleKind::AndProd => mu[r.a] * mu[r.b],
+                RuleKind::And => tnorm(r.and, mu[r.a], mu[r.b]),
+                _ => mu[r.a],
+            };
+            *deg = d;
+            // The general path's `seen` / skip logic, without resetting every term first: the
+            // first conclusion on a term (always reached, rules being dense) initialises it.
+            let skip = d == 0.0 && r.skip_zero;
+            for c in &f.cons[r.cons_start..r.cons_end] {
+                let t = &mut w[c.term];
+                if skip {
+                    if c.first {
+                        *t = TermW {
+                            w: 0.0,
+                            seen: false,
+                        };
+                    }
+                } else if t.seen && !c.first {
+                    t.w = snorm(c.accu, t.w, d);
+                } else {
+                    *t = TermW { w: d, seen: true };
+                }
+            }
+        }
+        let lin = &self.lin[..];
+        for ((fo, o), y_out) in f
+            .outs
+            .iter()
+            .zip(self.outs.iter_mut())
+            .zip(outputs.iter_mut())
+        {
+            // `Engine::weighted`'s sums, in its order, with its operations.
+            let zs = &f.z[fo.z_start..fo.z_end];
+            let mut ws = if zs.is_empty() { f64::NAN } else { 0.0 };
+            let mut w_total = 0.0;
+            for &(t, zk) in zs {
+                let wt = w[t].w;
+                match zk {
+                    Z::Const(z) => {
+                        if wt != 0.0 {
+                            ws += wt * z;
+                            w_total += wt;
+                        }
+                    }
+                    Z::Linear {
+                        start,
+                        len,
+                        constant,
+                        height,
+                        bounded,
+                    } => {
+                        if wt != 0.0 || !(bounded && skip_linear) {
+                            let (cs, xs) = (&lin[start..start + len], &values[..len]);
+                            let mut acc = 0.0;
+                            for (c, x) in cs.iter().zip(xs) {
+                                acc += c * x;
+                            }
+                            let z = height * (acc + constant);
+                            ws += wt * z;
+                            w_total += wt;
+                        }
+                    }
+                    Z::Other => {
+                        let z = z_other(&self.terms[t], wt, values, sem);
+                        ws += wt * z;
+                        w_total += wt;
+                    }
+                }
+            }
+            let raw = if fo.sum {
+                (ws / w_total) * w_total
+            } else {
+                ws / w_total
+            };
+            let y = settle(sem, o, raw, false);
+            values[o.var] = y;
+            *y_out = y;
         }
     }
 
@@ -1682,51 +1983,7 @@ impl Engine {
             Method::Weighted { .. } if sem == Semantics::Jfuzzylogic => self.weighted_jfl(oi),
             Method::Weighted { sum } => self.weighted(oi, sum),
         };
-        let o = &mut self.outs[oi];
-        let prev = o.prev;
-        let value = match sem {
-            Semantics::Iec => {
-                let mut v = if !fired || raw.is_nan() {
-                    match o.default {
-                        DefaultValue::Value(d) if !d.is_nan() => d,
-                        _ => prev,
-                    }
-                } else {
-                    raw
-                };
-                if o.lock_range {
-                    v = v.clamp(o.range.0, o.range.1);
-                }
-                v
-            }
-            Semantics::Fuzzylite => {
-                let mut v = raw;
-                if o.lock_previous && v.is_nan() {
-                    v = prev;
-                }
-                if v.is_nan()
-                    && let DefaultValue::Value(d) = o.default
-                {
-                    v = d;
-                }
-                if o.lock_range && !v.is_nan() {
-                    v = v.clamp(o.range.0, o.range.1);
-                }
-                v
-            }
-            Semantics::Jfuzzylogic => {
-                if raw.is_nan() {
-                    match o.default {
-                        DefaultValue::Value(d) if !d.is_nan() => d,
-                        _ => prev,
-                    }
-                } else {
-                    raw
-                }
-            }
-        };
-        o.prev = value;
-        value
+        settle(sem, &mut self.outs[oi], raw, fired)
     }
 
     fn integral(&mut self, oi: usize, method: DefuzzMethod) -> f64 {
@@ -1976,12 +2233,8 @@ impl Engine {
                     }
                     continue;
                 }
-                shape => {
-                    let z = match shape {
-                        Shape::Singleton { x } => shapes::val(*x, &self.values),
-                        s if shapes::is_monotonic(s) => tsukamoto(s, tc.height, w, &self.values),
-                        s => tc.height * membership(s, w, &self.values, tc.var, sem),
-                    };
+                _ => {
+                    let z = z_other(tc, w, &self.values, sem);
                     ws += w * z;
                     w_total += w;
                 }

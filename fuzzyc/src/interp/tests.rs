@@ -816,3 +816,92 @@ fn kern_matches_membership() {
         assert_eq!(Kern::compile(shape, Semantics::Jfuzzylogic), Kern::Generic);
     }
 }
+
+#[test]
+fn fast_path_matches_general() {
+    // Every corpus file the weighted fast path takes, against the general path on the same
+    // rows (in sequence, so LOCK / previous-value state is compared too), bit for bit.
+    use crate::diag::SourceFile;
+    use crate::front::{self, FrontOptions};
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../tests/conformance");
+    let mut files = Vec::new();
+    let mut dirs = vec![root];
+    while let Some(d) = dirs.pop() {
+        for e in std::fs::read_dir(&d).unwrap() {
+            let p = e.unwrap().path();
+            if p.is_dir() {
+                dirs.push(p);
+            } else if p.extension().is_some_and(|x| x == "fcl") {
+                files.push(p);
+            }
+        }
+    }
+    files.sort();
+    let mut fast_files = 0;
+    for path in &files {
+        let source = SourceFile {
+            name: path.display().to_string(),
+            text: std::fs::read_to_string(path).unwrap(),
+        };
+        let Ok(checked) = front::compile(&source, &FrontOptions::default()) else {
+            continue;
+        };
+        for block in &checked.module.blocks {
+            let Ok(mut fast) = Engine::new(block, &opts(Semantics::Fuzzylite)) else {
+                continue;
+            };
+            if fast.fast.is_none() {
+                continue;
+            }
+            fast_files += 1;
+            let mut general = fast.clone();
+            general.fast = None;
+            let ranges: Vec<(f64, f64)> = block
+                .inputs()
+                .map(|(_, v)| v.range.map_or((0.0, 1.0), |r| (r.min, r.max)))
+                .collect();
+            let n = ranges.len();
+            let points = ((400f64).powf(1.0 / n.max(1) as f64) + 1e-9)
+                .floor()
+                .max(2.0) as usize;
+            let rows = points.pow(n as u32);
+            let no = fast.output_names().len();
+            let (mut of, mut og) = (vec![0.0; no], vec![0.0; no]);
+            let mut row = vec![0.0; n];
+            for r in 0..=rows {
+                let mut idx = r;
+                for (k, &(lo, hi)) in ranges.iter().enumerate() {
+                    // 10 % beyond the range on both sides; the last row is all NaN.
+                    let i = idx % points;
+                    idx /= points;
+                    let span = hi - lo;
+                    row[k] = if r == rows {
+                        f64::NAN
+                    } else {
+                        lo - 0.1 * span + i as f64 * 1.2 * span / (points - 1) as f64
+                    };
+                }
+                fast.evaluate(&row, &mut of);
+                general.evaluate(&row, &mut og);
+                for (a, b) in of.iter().zip(&og) {
+                    assert_eq!(a.to_bits(), b.to_bits(), "{} {row:?}", path.display());
+                }
+                assert_eq!(
+                    fast.last_rule_degrees()
+                        .iter()
+                        .map(|d| d.to_bits())
+                        .collect::<Vec<_>>(),
+                    general
+                        .last_rule_degrees()
+                        .iter()
+                        .map(|d| d.to_bits())
+                        .collect::<Vec<_>>(),
+                    "{} {row:?}",
+                    path.display()
+                );
+            }
+        }
+    }
+    // The 20 fuzzylite Takagi-Sugeno / Tsukamoto examples at least (and their copies).
+    assert!(fast_files >= 20, "{fast_files} blocks took the fast path");
+}
