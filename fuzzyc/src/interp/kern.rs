@@ -156,7 +156,7 @@ impl Kern {
     }
 
     /// μ(x); must not be called on [`Kern::Generic`] (returns NaN there).
-    #[inline]
+    #[inline(always)]
     pub(super) fn eval(&self, x: f64) -> f64 {
         match *self {
             Kern::Generic => f64::NAN,

@@ -390,8 +390,8 @@ struct Fast {
     outs: Vec<FastOut>,
     /// Per output (`FastOut::z_start..z_end`): a term of its `order` and its [`Z`].
     z: Vec<(usize, Z)>,
-    /// Per term: μ (input terms) / accumulated weight (output terms).
-    mu: Vec<f64>,
+    zc: Vec<(usize, f64)>,
+    /// Per term: accumulated weight (output terms; μ stays in `Engine::ts`).
     w: Vec<TermW>,
 }
 
@@ -409,6 +409,7 @@ struct FastRule {
     a: usize,
     b: usize,
     and: TNorm,
+    or: SNorm,
     skip_zero: bool,
     cons_start: usize,
     cons_end: usize,
@@ -425,8 +426,15 @@ struct FastCons {
 #[derive(Debug, Clone, Copy)]
 struct FastOut {
     sum: bool,
+    /// Every term is a [`Z::Const`]: its `(term, z)` pairs are `Fast::zc[z_start..z_end]`
+    /// (compact), otherwise `Fast::z[z_start..z_end]`.
+    all_const: bool,
     z_start: usize,
     z_end: usize,
+    /// Neither `LOCK : PREVIOUS` nor `LOCK : RANGE`: [`settle`] reduces to replacing NaN by
+    /// `on_nan` (the `DEFAULT`, when it is a value).
+    simple: bool,
+    on_nan: Option<f64>,
 }
 
 /// A compiled function block, ready to evaluate. Holds the `NC` / `LOCK : PREVIOUS` state.
@@ -763,6 +771,7 @@ fn java_key_order(o: usize, rules: &[RuleC], terms: &[TermC]) -> Vec<f64> {
 /// The profile's handling of a defuzzified value: `NC` / `DEFAULT`, `LOCK : PREVIOUS`,
 /// `LOCK : RANGE` (`fired`: some activation had a degree ≠ 0, read by `iec` only). Remembers the
 /// result as the output's previous value.
+#[inline]
 fn settle(sem: Semantics, o: &mut Out, raw: f64, fired: bool) -> f64 {
     let prev = o.prev;
     let value = match sem {
@@ -817,6 +826,38 @@ fn z_other(tc: &TermC, w: f64, values: &[f64], sem: Semantics) -> f64 {
         Shape::Singleton { x } => shapes::val(*x, values),
         s if shapes::is_monotonic(s) => tsukamoto(s, tc.height, w, values),
         s => tc.height * membership(s, w, values, tc.var, sem),
+    }
+}
+
+/// A rule condition's degree over the fuzzified inputs `ts`; `output(term, var)` is the degree
+/// of a proposition on an output variable ([`Cond::Output`]).
+fn degree<F: Fn(usize, usize) -> f64>(
+    c: &Cond,
+    and: TNorm,
+    or: SNorm,
+    ts: &[TermState],
+    output: &F,
+) -> f64 {
+    let sub = |c: &Cond| degree(c, and, or, ts, output);
+    match c {
+        Cond::AndInputs(a, b) => tnorm(and, ts[*a].mu, ts[*b].mu),
+        Cond::Input(t) => ts[*t].mu,
+        Cond::Output { term, var } => output(*term, *var),
+        Cond::Hedged(inner, hs) => hedges(hs, sub(inner)),
+        Cond::Zero => 0.0,
+        Cond::Not(arg) => 1.0 - sub(arg),
+        Cond::And(l, r) => tnorm(and, sub(l), sub(r)),
+        Cond::Or(l, r) => snorm(or, sub(l), sub(r)),
+    }
+}
+
+/// The condition reads an output variable.
+fn reads_output(c: &Cond) -> bool {
+    match c {
+        Cond::Output { .. } => true,
+        Cond::Hedged(inner, _) | Cond::Not(inner) => reads_output(inner),
+        Cond::And(l, r) | Cond::Or(l, r) => reads_output(l) || reads_output(r),
+        Cond::AndInputs(..) | Cond::Input(_) | Cond::Zero => false,
     }
 }
 
@@ -1697,14 +1738,20 @@ impl Engine {
 
     /// The [`Fast`] plan, when this block qualifies: the `fuzzylite` profile, every output
     /// enabled and weighted without activation lists ([`Out::need_acts`]), every rule plain on
-    /// input terms (not [`RuleKind::Tree`]).
+    /// input propositions, no sparse rule block.
     fn fast_plan(&self) -> Option<Fast> {
         let qualifies = self.sem == Semantics::Fuzzylite
             && self
                 .outs
                 .iter()
                 .all(|o| o.enabled && !o.need_acts && matches!(o.method, Method::Weighted { .. }))
-            && self.rf.iter().all(|r| r.plain && r.kind != RuleKind::Tree);
+            && self
+                .rf
+                .iter()
+                .zip(&self.rules)
+                .all(|(r, rule)| r.plain && !reads_output(&rule.antecedent))
+            // Large tables keep their sparse evaluation (it skips most rules).
+            && self.blocks.iter().all(|b| !b.sparse);
         if !qualifies {
             return None;
         }
@@ -1713,7 +1760,8 @@ impl Engine {
         let rules = self
             .rf
             .iter()
-            .map(|r| {
+            .zip(&self.rules)
+            .map(|(r, rule)| {
                 let cons_start = cons.len();
                 for c in &self.cons[r.cons_start..r.cons_end] {
                     cons.push(FastCons {
@@ -1728,30 +1776,49 @@ impl Engine {
                     a: r.a,
                     b: r.b,
                     and: r.and,
+                    or: rule.or,
                     skip_zero: r.skip_zero,
                     cons_start,
                     cons_end: cons.len(),
                 }
             })
             .collect();
-        let mut z = Vec::new();
+        let (mut z, mut zc) = (Vec::new(), Vec::new());
         let outs = self
             .outs
             .iter()
             .map(|o| {
-                let z_start = z.len();
                 let range = o.order_start..o.order_start + o.order_len;
                 // Every term of `order` is concluded by some rule: its weight is always written.
-                z.extend(
-                    self.order[range.clone()]
-                        .iter()
-                        .copied()
-                        .zip(self.wz[range].iter().copied()),
-                );
+                let pairs = self.order[range.clone()]
+                    .iter()
+                    .copied()
+                    .zip(self.wz[range].iter().copied());
+                let all_const = self.wz[o.order_start..o.order_start + o.order_len]
+                    .iter()
+                    .all(|z| matches!(z, Z::Const(_)));
+                let (z_start, z_end) = if all_const {
+                    let start = zc.len();
+                    zc.extend(pairs.map(|(t, z)| match z {
+                        Z::Const(z) => (t, z),
+                        _ => unreachable!("all constant"),
+                    }));
+                    (start, zc.len())
+                } else {
+                    let start = z.len();
+                    z.extend(pairs);
+                    (start, z.len())
+                };
                 FastOut {
                     sum: matches!(o.method, Method::Weighted { sum: true }),
+                    all_const,
                     z_start,
-                    z_end: z.len(),
+                    z_end,
+                    simple: !o.lock_previous && !o.lock_range,
+                    on_nan: match o.default {
+                        DefaultValue::Value(d) => Some(d),
+                        _ => None,
+                    },
                 }
             })
             .collect();
@@ -1760,7 +1827,7 @@ impl Engine {
             cons,
             outs,
             z,
-            mu: vec![0.0; self.terms.len()],
+            zc,
             w: vec![TermW::default(); self.terms.len()],
         })
     }
@@ -1779,21 +1846,29 @@ impl Engine {
         }
         let skip_linear = bounded;
         self.inputs_bounded = bounded;
+        let ts = &mut self.ts[..];
         for fz in &self.fuzz {
             let x = values[fz.var];
-            f.mu[fz.term] = if let Kern::Generic = fz.kern {
+            ts[fz.term].mu = if let Kern::Generic = fz.kern {
                 fz.height * membership(&self.terms[fz.term].shape, x, values, fz.var, sem)
             } else {
                 fz.height * fz.kern.eval(x)
             };
         }
-        let (mu, w) = (&f.mu[..], &mut f.w[..]);
-        for (r, deg) in f.rules.iter().zip(self.rule_deg.iter_mut()) {
+        let (ts, w) = (&*ts, &mut f.w[..]);
+        let rules = f
+            .rules
+            .iter()
+            .zip(&self.rules)
+            .zip(self.rule_deg.iter_mut());
+        for ((r, rule), deg) in rules {
             let d = match r.kind {
-                RuleKind::AndMin => norms::nmin(mu[r.a], mu[r.b]),
-                RuleKind::AndProd => mu[r.a] * mu[r.b],
-                RuleKind::And => tnorm(r.and, mu[r.a], mu[r.b]),
-                _ => mu[r.a],
+                RuleKind::AndMin => norms::nmin(ts[r.a].mu, ts[r.b].mu),
+                RuleKind::AndProd => ts[r.a].mu * ts[r.b].mu,
+                RuleKind::And => tnorm(r.and, ts[r.a].mu, ts[r.b].mu),
+                RuleKind::Input => ts[r.a].mu,
+                // No output propositions here (`fast_plan`): `output` is never called.
+                RuleKind::Tree => degree(&rule.antecedent, r.and, r.or, ts, &|_, _| f64::NAN),
             };
             *deg = d;
             // The general path's `seen` / skip logic, without resetting every term first: the
@@ -1823,9 +1898,24 @@ impl Engine {
             .zip(outputs.iter_mut())
         {
             // `Engine::weighted`'s sums, in its order, with its operations.
-            let zs = &f.z[fo.z_start..fo.z_end];
-            let mut ws = if zs.is_empty() { f64::NAN } else { 0.0 };
+            let mut ws = if fo.z_start == fo.z_end {
+                f64::NAN
+            } else {
+                0.0
+            };
             let mut w_total = 0.0;
+            let zs = if fo.all_const {
+                for &(t, z) in &f.zc[fo.z_start..fo.z_end] {
+                    let wt = w[t].w;
+                    if wt != 0.0 {
+                        ws += wt * z;
+                        w_total += wt;
+                    }
+                }
+                &[][..]
+            } else {
+                &f.z[fo.z_start..fo.z_end]
+            };
             for &(t, zk) in zs {
                 let wt = w[t].w;
                 match zk {
@@ -1865,7 +1955,16 @@ impl Engine {
             } else {
                 ws / w_total
             };
-            let y = settle(sem, o, raw, false);
+            let y = if fo.simple {
+                let y = match fo.on_nan {
+                    Some(d) if raw.is_nan() => d,
+                    _ => raw,
+                };
+                o.prev = y;
+                y
+            } else {
+                settle(sem, o, raw, false)
+            };
             values[o.var] = y;
             *y_out = y;
         }
@@ -1949,30 +2048,16 @@ impl Engine {
     }
 
     fn antecedent(&self, c: &Cond, and: TNorm, or: SNorm) -> f64 {
-        match c {
-            Cond::AndInputs(a, b) => tnorm(and, self.ts[*a].mu, self.ts[*b].mu),
-            Cond::Input(t) => self.ts[*t].mu,
-            Cond::Output { term, var } => {
-                if self.sem == Semantics::Jfuzzylogic {
-                    let tc = &self.terms[*term];
-                    tc.height
-                        * membership(&tc.shape, self.values[*var], &self.values, *var, self.sem)
-                } else if self.ts[*term].seen {
-                    self.ts[*term].deg
-                } else {
-                    0.0
-                }
+        degree(c, and, or, &self.ts, &|term, var| {
+            if self.sem == Semantics::Jfuzzylogic {
+                let tc = &self.terms[term];
+                tc.height * membership(&tc.shape, self.values[var], &self.values, var, self.sem)
+            } else if self.ts[term].seen {
+                self.ts[term].deg
+            } else {
+                0.0
             }
-            Cond::Hedged(inner, hs) => hedges(hs, self.antecedent(inner, and, or)),
-            Cond::Zero => 0.0,
-            Cond::Not(arg) => 1.0 - self.antecedent(arg, and, or),
-            Cond::And(l, r) => tnorm(
-                and,
-                self.antecedent(l, and, or),
-                self.antecedent(r, and, or),
-            ),
-            Cond::Or(l, r) => snorm(or, self.antecedent(l, and, or), self.antecedent(r, and, or)),
-        }
+        })
     }
 
     fn defuzzify(&mut self, oi: usize) -> f64 {
