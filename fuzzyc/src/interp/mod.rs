@@ -1738,7 +1738,7 @@ impl Engine {
 
     /// The [`Fast`] plan, when this block qualifies: the `fuzzylite` profile, every output
     /// enabled and weighted without activation lists ([`Out::need_acts`]), every rule plain on
-    /// input propositions, no sparse rule block.
+    /// input propositions, no sparse rule block that could skip rules.
     fn fast_plan(&self) -> Option<Fast> {
         let qualifies = self.sem == Semantics::Fuzzylite
             && self
@@ -1750,8 +1750,13 @@ impl Engine {
                 .iter()
                 .zip(&self.rules)
                 .all(|(r, rule)| r.plain && !reads_output(&rule.antecedent))
-            // Large tables keep their sparse evaluation (it skips most rules).
-            && self.blocks.iter().all(|b| !b.sparse);
+            // Large tables keep their sparse evaluation (it skips most rules), unless every
+            // input term is nowhere zero (Gaussian / Bell): then it skips nothing.
+            && (self.blocks.iter().all(|b| !b.sparse)
+                || self
+                    .fuzz
+                    .iter()
+                    .all(|f| matches!(f.kern, Kern::Gaussian { .. } | Kern::Bell { .. })));
         if !qualifies {
             return None;
         }
