@@ -373,7 +373,7 @@ struct Act {
 }
 
 /// The weighted fast path: a plan for blocks whose outputs are all weighted (Takagi-Sugeno,
-/// Tsukamoto) under the `fuzzylite` profile, every rule a plain `x IS a [AND y IS b]`.
+/// Tsukamoto) under the `fuzzylite` profile, every rule's condition on inputs only.
 ///
 /// Why: there the general loop's bookkeeping (activation lists, `seen`/`fired` flags, resets of
 /// every output term, sparse-block checks, the defuzzifier dispatch) costs more than the fuzzy
@@ -411,6 +411,8 @@ struct FastRule {
     and: TNorm,
     or: SNorm,
     skip_zero: bool,
+    /// [`RuleF::plain`]; otherwise the conclusions' weights and hedges apply.
+    plain: bool,
     cons_start: usize,
     cons_end: usize,
 }
@@ -858,6 +860,24 @@ fn reads_output(c: &Cond) -> bool {
         Cond::Hedged(inner, _) | Cond::Not(inner) => reads_output(inner),
         Cond::And(l, r) | Cond::Or(l, r) => reads_output(l) || reads_output(r),
         Cond::AndInputs(..) | Cond::Input(_) | Cond::Zero => false,
+    }
+}
+
+/// Records a conclusion of degree `d` on its term's weight (the general path's `seen` / skip
+/// logic, see [`Fast`]): a skipped first conclusion leaves the term unseen (weight 0).
+#[inline(always)]
+fn conclude(t: &mut TermW, c: &FastCons, skip: bool, d: f64) {
+    if skip {
+        if c.first {
+            *t = TermW {
+                w: 0.0,
+                seen: false,
+            };
+        }
+    } else if t.seen && !c.first {
+        t.w = snorm(c.accu, t.w, d);
+    } else {
+        *t = TermW { w: d, seen: true };
     }
 }
 
@@ -1737,8 +1757,8 @@ impl Engine {
     }
 
     /// The [`Fast`] plan, when this block qualifies: the `fuzzylite` profile, every output
-    /// enabled and weighted without activation lists ([`Out::need_acts`]), every rule plain on
-    /// input propositions, no sparse rule block that could skip rules.
+    /// enabled and weighted without activation lists ([`Out::need_acts`]), every rule's
+    /// condition on input propositions only, no sparse rule block that could skip rules.
     fn fast_plan(&self) -> Option<Fast> {
         let qualifies = self.sem == Semantics::Fuzzylite
             && self
@@ -1749,7 +1769,7 @@ impl Engine {
                 .rf
                 .iter()
                 .zip(&self.rules)
-                .all(|(r, rule)| r.plain && !reads_output(&rule.antecedent))
+                .all(|(_, rule)| !reads_output(&rule.antecedent))
             // Large tables keep their sparse evaluation (it skips most rules), unless every
             // input term is nowhere zero (Gaussian / Bell): then it skips nothing.
             && (self.blocks.iter().all(|b| !b.sparse)
@@ -1783,6 +1803,7 @@ impl Engine {
                     and: r.and,
                     or: rule.or,
                     skip_zero: r.skip_zero,
+                    plain: r.plain,
                     cons_start,
                     cons_end: cons.len(),
                 }
@@ -1879,19 +1900,21 @@ impl Engine {
             // The general path's `seen` / skip logic, without resetting every term first: the
             // first conclusion on a term (always reached, rules being dense) initialises it.
             let skip = d == 0.0 && r.skip_zero;
-            for c in &f.cons[r.cons_start..r.cons_end] {
-                let t = &mut w[c.term];
-                if skip {
-                    if c.first {
-                        *t = TermW {
-                            w: 0.0,
-                            seen: false,
-                        };
+            let cons = &f.cons[r.cons_start..r.cons_end];
+            if r.plain {
+                for c in cons {
+                    conclude(&mut w[c.term], c, skip, d);
+                }
+            } else {
+                // `Engine::fire`'s fuzzylite rule: the first conclusion's weight, then each
+                // conclusion's hedges applied to the degree carried on from the previous one.
+                let mut carried = f64::NAN;
+                for (k, ((cc, _), c)) in rule.consequents.iter().zip(cons).enumerate() {
+                    if k == 0 {
+                        carried = cc.weight * d;
                     }
-                } else if t.seen && !c.first {
-                    t.w = snorm(c.accu, t.w, d);
-                } else {
-                    *t = TermW { w: d, seen: true };
+                    carried = hedges(&cc.hedges, carried);
+                    conclude(&mut w[c.term], c, skip, carried);
                 }
             }
         }
