@@ -391,6 +391,8 @@ struct Fast {
     /// Per output (`FastOut::z_start..z_end`): a term of its `order` and its [`Z`].
     z: Vec<(usize, Z)>,
     zc: Vec<(usize, f64)>,
+    /// Every rule is [`RuleF::plain`].
+    all_plain: bool,
     /// Per term: accumulated weight (output terms; μ stays in `Engine::ts`).
     w: Vec<TermW>,
 }
@@ -860,6 +862,50 @@ fn reads_output(c: &Cond) -> bool {
         Cond::Hedged(inner, _) | Cond::Not(inner) => reads_output(inner),
         Cond::And(l, r) | Cond::Or(l, r) => reads_output(l) || reads_output(r),
         Cond::AndInputs(..) | Cond::Input(_) | Cond::Zero => false,
+    }
+}
+
+/// The [`Fast`] plan's rules, in order: each rule's degree, then its conclusions' weights.
+/// `ALL_PLAIN`: no rule has hedged or weighted conclusions.
+fn fast_rules<const ALL_PLAIN: bool>(
+    rules: &[FastRule],
+    rule_c: &[RuleC],
+    rule_deg: &mut [f64],
+    ts: &[TermState],
+    cons: &[FastCons],
+    w: &mut [TermW],
+) {
+    let rules = rules.iter().zip(rule_c).zip(rule_deg.iter_mut());
+    for ((r, rule), deg) in rules {
+        let d = match r.kind {
+            RuleKind::AndMin => norms::nmin(ts[r.a].mu, ts[r.b].mu),
+            RuleKind::AndProd => ts[r.a].mu * ts[r.b].mu,
+            RuleKind::And => tnorm(r.and, ts[r.a].mu, ts[r.b].mu),
+            RuleKind::Input => ts[r.a].mu,
+            // No output propositions here (`fast_plan`): `output` is never called.
+            RuleKind::Tree => degree(&rule.antecedent, r.and, r.or, ts, &|_, _| f64::NAN),
+        };
+        *deg = d;
+        // The general path's `seen` / skip logic, without resetting every term first: the
+        // first conclusion on a term (always reached, rules being dense) initialises it.
+        let skip = d == 0.0 && r.skip_zero;
+        let cons = &cons[r.cons_start..r.cons_end];
+        if ALL_PLAIN || r.plain {
+            for c in cons {
+                conclude(&mut w[c.term], c, skip, d);
+            }
+        } else {
+            // `Engine::fire`'s fuzzylite rule: the first conclusion's weight, then each
+            // conclusion's hedges applied to the degree carried on from the previous one.
+            let mut carried = f64::NAN;
+            for (k, ((cc, _), c)) in rule.consequents.iter().zip(cons).enumerate() {
+                if k == 0 {
+                    carried = cc.weight * d;
+                }
+                carried = hedges(&cc.hedges, carried);
+                conclude(&mut w[c.term], c, skip, carried);
+            }
+        }
     }
 }
 
@@ -1849,6 +1895,7 @@ impl Engine {
             })
             .collect();
         Some(Fast {
+            all_plain: self.rf.iter().all(|r| r.plain),
             rules,
             cons,
             outs,
@@ -1881,43 +1928,14 @@ impl Engine {
                 fz.height * fz.kern.eval(x)
             };
         }
-        let (ts, w) = (&*ts, &mut f.w[..]);
-        let rules = f
-            .rules
-            .iter()
-            .zip(&self.rules)
-            .zip(self.rule_deg.iter_mut());
-        for ((r, rule), deg) in rules {
-            let d = match r.kind {
-                RuleKind::AndMin => norms::nmin(ts[r.a].mu, ts[r.b].mu),
-                RuleKind::AndProd => ts[r.a].mu * ts[r.b].mu,
-                RuleKind::And => tnorm(r.and, ts[r.a].mu, ts[r.b].mu),
-                RuleKind::Input => ts[r.a].mu,
-                // No output propositions here (`fast_plan`): `output` is never called.
-                RuleKind::Tree => degree(&rule.antecedent, r.and, r.or, ts, &|_, _| f64::NAN),
-            };
-            *deg = d;
-            // The general path's `seen` / skip logic, without resetting every term first: the
-            // first conclusion on a term (always reached, rules being dense) initialises it.
-            let skip = d == 0.0 && r.skip_zero;
-            let cons = &f.cons[r.cons_start..r.cons_end];
-            if r.plain {
-                for c in cons {
-                    conclude(&mut w[c.term], c, skip, d);
-                }
-            } else {
-                // `Engine::fire`'s fuzzylite rule: the first conclusion's weight, then each
-                // conclusion's hedges applied to the degree carried on from the previous one.
-                let mut carried = f64::NAN;
-                for (k, ((cc, _), c)) in rule.consequents.iter().zip(cons).enumerate() {
-                    if k == 0 {
-                        carried = cc.weight * d;
-                    }
-                    carried = hedges(&cc.hedges, carried);
-                    conclude(&mut w[c.term], c, skip, carried);
-                }
-            }
+        let w = &mut f.w[..];
+        // One loop per case, so that all-plain blocks (the usual) test nothing per rule.
+        if f.all_plain {
+            fast_rules::<true>(&f.rules, &self.rules, &mut self.rule_deg, ts, &f.cons, w);
+        } else {
+            fast_rules::<false>(&f.rules, &self.rules, &mut self.rule_deg, ts, &f.cons, w);
         }
+        let w = &f.w[..];
         let lin = &self.lin[..];
         for ((fo, o), y_out) in f
             .outs
