@@ -12,6 +12,7 @@ use fuzzyc::diag::SourceFile;
 use fuzzyc::drive::{self, DriveParams};
 use fuzzyc::interp::{Engine, EngineOptions, membership};
 use fuzzyc::ir::{FunctionBlock, Semantics, VarKind};
+use fuzzyc::sim::plot::PALETTE;
 use fuzzyc::sim::{self, RunOptions, Scenario, parse_table};
 use plotters::prelude::*;
 use std::path::PathBuf;
@@ -37,18 +38,6 @@ pub struct Args {
     #[arg(long, value_name = "FILE")]
     pub svg: Option<PathBuf>,
 }
-
-const COLORS: [RGBColor; 9] = [
-    RGBColor(31, 119, 180),
-    RGBColor(214, 39, 40),
-    RGBColor(44, 160, 44),
-    RGBColor(148, 103, 189),
-    RGBColor(255, 127, 14),
-    RGBColor(140, 86, 75),
-    RGBColor(227, 119, 194),
-    RGBColor(23, 190, 207),
-    RGBColor(127, 127, 127),
-];
 
 /// Runs `fuzzyc plot`.
 pub fn run(args: &Args) -> ExitCode {
@@ -194,7 +183,7 @@ fn terms(block: &FunctionBlock) -> Result<String, String> {
                 .map_err(err)?;
             chart.configure_mesh().y_desc("μ").draw().map_err(err)?;
             for (k, (name, pts)) in mu_curves(block, var).into_iter().enumerate() {
-                let c = COLORS[k % COLORS.len()];
+                let c = PALETTE[k % PALETTE.len()];
                 chart
                     .draw_series(LineSeries::new(pts, c.stroke_width(2)))
                     .map_err(err)?
@@ -441,7 +430,7 @@ fn phase(args: &Args) -> Result<String, String> {
             .map_err(err)?;
         draw_grid(&mut chart, &gx, &gy, (x0, x1), (y0, y1))?;
         for (i, run) in runs.iter().enumerate() {
-            let color = COLORS[i % COLORS.len()];
+            let color = PALETTE[i % PALETTE.len()];
             chart
                 .draw_series(LineSeries::new(
                     run.points.iter().copied(),

@@ -5,7 +5,8 @@
 use super::run::{Sample, Trace};
 use plotters::prelude::*;
 
-const COLORS: [RGBColor; 8] = [
+/// The line colours of every overlaid figure (`fuzzyc sim --svg` and `fuzzyc plot`), in order.
+pub const PALETTE: [RGBColor; 9] = [
     RGBColor(31, 119, 180),
     RGBColor(214, 39, 40),
     RGBColor(44, 160, 44),
@@ -14,6 +15,7 @@ const COLORS: [RGBColor; 8] = [
     RGBColor(140, 86, 75),
     RGBColor(227, 119, 194),
     RGBColor(23, 190, 207),
+    RGBColor(127, 127, 127),
 ];
 
 /// Half-range of the error axis, mm.
@@ -123,7 +125,7 @@ pub fn svg(traces: &[Trace]) -> Result<String, PlotError> {
         let root = SVGBackend::with_string(&mut out, (1000, 1300)).into_drawing_area();
         root.fill(&WHITE).map_err(err)?;
         let panels = root.split_evenly((4, 1));
-        let color = |i: usize| COLORS[i % COLORS.len()];
+        let color = |i: usize| PALETTE[i % PALETTE.len()];
 
         let mut pos = Vec::new();
         for (i, tr) in traces.iter().enumerate() {
