@@ -36,10 +36,12 @@
 
 #![allow(clippy::needless_range_loop)] // index loops read best in numeric kernels
 
+mod fast;
 mod kern;
 mod norms;
 mod shapes;
 
+use fast::Fast;
 use kern::Kern;
 
 pub use norms::{hedge, hedges, snorm, tnorm};
@@ -370,75 +372,6 @@ struct Act {
     degree: f64,
     act: TNorm,
     accu: SNorm,
-}
-
-/// The weighted fast path: a plan for blocks whose outputs are all weighted (Takagi-Sugeno,
-/// Tsukamoto) under the `fuzzylite` profile, every rule's condition on inputs only.
-///
-/// Why: there the general loop's bookkeeping (activation lists, `seen`/`fired` flags, resets of
-/// every output term, sparse-block checks, the defuzzifier dispatch) costs more than the fuzzy
-/// arithmetic itself. Here every rule is evaluated (dense) and writes its degree straight into
-/// its conclusions' term weights: the first conclusion on a term (in rule order) assigns, later
-/// ones accumulate — what the general path computes when no rule is skipped, and skipping only
-/// happens there when it changes nothing ([`RuleC::skip_zero`]). The weighted sums then run over
-/// the same terms in the same order with the same operations, so results are bit-identical
-/// (`fast_path_matches_general` checks every corpus weighted file on a grid).
-#[derive(Debug, Clone)]
-struct Fast {
-    rules: Vec<FastRule>,
-    cons: Vec<FastCons>,
-    outs: Vec<FastOut>,
-    /// Per output (`FastOut::z_start..z_end`): a term of its `order` and its [`Z`].
-    z: Vec<(usize, Z)>,
-    zc: Vec<(usize, f64)>,
-    /// Every rule is [`RuleF::plain`].
-    all_plain: bool,
-    /// Per term: accumulated weight (output terms; μ stays in `Engine::ts`).
-    w: Vec<TermW>,
-}
-
-/// A weighted term's accumulated degree; `seen`: some conclusion on it was not skipped (a term
-/// not seen weighs 0, as in [`TermState`]).
-#[derive(Debug, Clone, Copy, Default)]
-struct TermW {
-    w: f64,
-    seen: bool,
-}
-
-#[derive(Debug, Clone, Copy)]
-struct FastRule {
-    kind: RuleKind,
-    a: usize,
-    b: usize,
-    and: TNorm,
-    or: SNorm,
-    skip_zero: bool,
-    /// [`RuleF::plain`]; otherwise the conclusions' weights and hedges apply.
-    plain: bool,
-    cons_start: usize,
-    cons_end: usize,
-}
-
-#[derive(Debug, Clone, Copy)]
-struct FastCons {
-    term: usize,
-    accu: SNorm,
-    /// The first conclusion on its term in rule order: assigns instead of accumulating.
-    first: bool,
-}
-
-#[derive(Debug, Clone, Copy)]
-struct FastOut {
-    sum: bool,
-    /// Every term is a [`Z::Const`]: its `(term, z)` pairs are `Fast::zc[z_start..z_end]`
-    /// (compact), otherwise `Fast::z[z_start..z_end]`.
-    all_const: bool,
-    z_start: usize,
-    z_end: usize,
-    /// Neither `LOCK : PREVIOUS` nor `LOCK : RANGE`: [`settle`] reduces to replacing NaN by
-    /// `on_nan` (the `DEFAULT`, when it is a value).
-    simple: bool,
-    on_nan: Option<f64>,
 }
 
 /// A compiled function block, ready to evaluate. Holds the `NC` / `LOCK : PREVIOUS` state.
@@ -862,68 +795,6 @@ fn reads_output(c: &Cond) -> bool {
         Cond::Hedged(inner, _) | Cond::Not(inner) => reads_output(inner),
         Cond::And(l, r) | Cond::Or(l, r) => reads_output(l) || reads_output(r),
         Cond::AndInputs(..) | Cond::Input(_) | Cond::Zero => false,
-    }
-}
-
-/// The [`Fast`] plan's rules, in order: each rule's degree, then its conclusions' weights.
-/// `ALL_PLAIN`: no rule has hedged or weighted conclusions.
-fn fast_rules<const ALL_PLAIN: bool>(
-    rules: &[FastRule],
-    rule_c: &[RuleC],
-    rule_deg: &mut [f64],
-    ts: &[TermState],
-    cons: &[FastCons],
-    w: &mut [TermW],
-) {
-    let rules = rules.iter().zip(rule_c).zip(rule_deg.iter_mut());
-    for ((r, rule), deg) in rules {
-        let d = match r.kind {
-            RuleKind::AndMin => norms::nmin(ts[r.a].mu, ts[r.b].mu),
-            RuleKind::AndProd => ts[r.a].mu * ts[r.b].mu,
-            RuleKind::And => tnorm(r.and, ts[r.a].mu, ts[r.b].mu),
-            RuleKind::Input => ts[r.a].mu,
-            // No output propositions here (`fast_plan`): `output` is never called.
-            RuleKind::Tree => degree(&rule.antecedent, r.and, r.or, ts, &|_, _| f64::NAN),
-        };
-        *deg = d;
-        // The general path's `seen` / skip logic, without resetting every term first: the
-        // first conclusion on a term (always reached, rules being dense) initialises it.
-        let skip = d == 0.0 && r.skip_zero;
-        let cons = &cons[r.cons_start..r.cons_end];
-        if ALL_PLAIN || r.plain {
-            for c in cons {
-                conclude(&mut w[c.term], c, skip, d);
-            }
-        } else {
-            // `Engine::fire`'s fuzzylite rule: the first conclusion's weight, then each
-            // conclusion's hedges applied to the degree carried on from the previous one.
-            let mut carried = f64::NAN;
-            for (k, ((cc, _), c)) in rule.consequents.iter().zip(cons).enumerate() {
-                if k == 0 {
-                    carried = cc.weight * d;
-                }
-                carried = hedges(&cc.hedges, carried);
-                conclude(&mut w[c.term], c, skip, carried);
-            }
-        }
-    }
-}
-
-/// Records a conclusion of degree `d` on its term's weight (the general path's `seen` / skip
-/// logic, see [`Fast`]): a skipped first conclusion leaves the term unseen (weight 0).
-#[inline(always)]
-fn conclude(t: &mut TermW, c: &FastCons, skip: bool, d: f64) {
-    if skip {
-        if c.first {
-            *t = TermW {
-                w: 0.0,
-                seen: false,
-            };
-        }
-    } else if t.seen && !c.first {
-        t.w = snorm(c.accu, t.w, d);
-    } else {
-        *t = TermW { w: d, seen: true };
     }
 }
 
@@ -1540,7 +1411,7 @@ impl Engine {
         engine.points = vec![(0.0, 0.0); cap];
         engine.rule_deg = vec![0.0; engine.rules.len()];
         engine.tabulate();
-        engine.fast = engine.fast_plan();
+        engine.fast = Fast::plan(&engine);
         engine.reset();
         Ok(engine)
     }
@@ -1628,6 +1499,9 @@ impl Engine {
                 initial
             };
             self.values[o.var] = o.prev;
+            if let Some(f) = &mut self.fast {
+                f.set_value(o.var, o.prev);
+            }
         }
     }
 
@@ -1645,7 +1519,11 @@ impl Engine {
         self.run(inputs, outputs);
         trace.rule_degrees.copy_from_slice(&self.rule_deg);
         for (k, &t) in self.out_term_list.iter().enumerate() {
-            trace.term_activations[k] = if self.ts[t].seen { self.ts[t].deg } else { 0.0 };
+            trace.term_activations[k] = match &self.fast {
+                Some(f) => f.activation(t),
+                None if self.ts[t].seen => self.ts[t].deg,
+                None => 0.0,
+            };
         }
     }
 
@@ -1687,8 +1565,15 @@ impl Engine {
         );
         if self.fast.is_some() {
             self.run_fast(inputs, outputs);
-            return;
+        } else {
+            self.run_general(inputs, outputs);
         }
+    }
+
+    /// Evaluates one row on the general path (the caller checked the slice lengths). Not
+    /// inlined into `run`, so that the fast path does not pay for its stack frame.
+    #[inline(never)]
+    fn run_general(&mut self, inputs: &[f64], outputs: &mut [f64]) {
         let sem = self.sem;
         // 1. Inputs.
         let mut bounded = true;
@@ -1799,220 +1684,6 @@ impl Engine {
             };
             self.values[self.outs[oi].var] = y;
             outputs[oi] = y;
-        }
-    }
-
-    /// The [`Fast`] plan, when this block qualifies: the `fuzzylite` profile, every output
-    /// enabled and weighted without activation lists ([`Out::need_acts`]), every rule's
-    /// condition on input propositions only, no sparse rule block that could skip rules.
-    fn fast_plan(&self) -> Option<Fast> {
-        let qualifies = self.sem == Semantics::Fuzzylite
-            && self
-                .outs
-                .iter()
-                .all(|o| o.enabled && !o.need_acts && matches!(o.method, Method::Weighted { .. }))
-            && self
-                .rf
-                .iter()
-                .zip(&self.rules)
-                .all(|(_, rule)| !reads_output(&rule.antecedent))
-            // Large tables keep their sparse evaluation (it skips most rules), unless every
-            // input term is nowhere zero (Gaussian / Bell): then it skips nothing.
-            && (self.blocks.iter().all(|b| !b.sparse)
-                || self
-                    .fuzz
-                    .iter()
-                    .all(|f| matches!(f.kern, Kern::Gaussian { .. } | Kern::Bell { .. })));
-        if !qualifies {
-            return None;
-        }
-        let mut concluded = vec![false; self.terms.len()];
-        let mut cons = Vec::with_capacity(self.cons.len());
-        let rules = self
-            .rf
-            .iter()
-            .zip(&self.rules)
-            .map(|(r, rule)| {
-                let cons_start = cons.len();
-                for c in &self.cons[r.cons_start..r.cons_end] {
-                    cons.push(FastCons {
-                        term: c.term,
-                        accu: c.accu,
-                        first: !concluded[c.term],
-                    });
-                    concluded[c.term] = true;
-                }
-                FastRule {
-                    kind: r.kind,
-                    a: r.a,
-                    b: r.b,
-                    and: r.and,
-                    or: rule.or,
-                    skip_zero: r.skip_zero,
-                    plain: r.plain,
-                    cons_start,
-                    cons_end: cons.len(),
-                }
-            })
-            .collect();
-        let (mut z, mut zc) = (Vec::new(), Vec::new());
-        let outs = self
-            .outs
-            .iter()
-            .map(|o| {
-                let range = o.order_start..o.order_start + o.order_len;
-                // Every term of `order` is concluded by some rule: its weight is always written.
-                let pairs = self.order[range.clone()]
-                    .iter()
-                    .copied()
-                    .zip(self.wz[range].iter().copied());
-                let all_const = self.wz[o.order_start..o.order_start + o.order_len]
-                    .iter()
-                    .all(|z| matches!(z, Z::Const(_)));
-                let (z_start, z_end) = if all_const {
-                    let start = zc.len();
-                    zc.extend(pairs.map(|(t, z)| match z {
-                        Z::Const(z) => (t, z),
-                        _ => unreachable!("all constant"),
-                    }));
-                    (start, zc.len())
-                } else {
-                    let start = z.len();
-                    z.extend(pairs);
-                    (start, z.len())
-                };
-                FastOut {
-                    sum: matches!(o.method, Method::Weighted { sum: true }),
-                    all_const,
-                    z_start,
-                    z_end,
-                    simple: !o.lock_previous && !o.lock_range,
-                    on_nan: match o.default {
-                        DefaultValue::Value(d) => Some(d),
-                        _ => None,
-                    },
-                }
-            })
-            .collect();
-        Some(Fast {
-            all_plain: self.rf.iter().all(|r| r.plain),
-            rules,
-            cons,
-            outs,
-            z,
-            zc,
-            w: vec![TermW::default(); self.terms.len()],
-        })
-    }
-
-    /// Evaluates one row on the [`Fast`] plan (the caller checked the slice lengths).
-    fn run_fast(&mut self, inputs: &[f64], outputs: &mut [f64]) {
-        let sem = self.sem;
-        let Some(f) = self.fast.as_mut() else {
-            return;
-        };
-        let values = &mut self.values[..];
-        let mut bounded = true;
-        for (&vi, &x) in self.inputs.iter().zip(inputs) {
-            bounded &= x.abs() <= INPUT_BOUND;
-            values[vi] = x;
-        }
-        let skip_linear = bounded;
-        self.inputs_bounded = bounded;
-        let ts = &mut self.ts[..];
-        for fz in &self.fuzz {
-            let x = values[fz.var];
-            ts[fz.term].mu = if let Kern::Generic = fz.kern {
-                fz.height * membership(&self.terms[fz.term].shape, x, values, fz.var, sem)
-            } else {
-                fz.height * fz.kern.eval(x)
-            };
-        }
-        let w = &mut f.w[..];
-        // One loop per case, so that all-plain blocks (the usual) test nothing per rule.
-        if f.all_plain {
-            fast_rules::<true>(&f.rules, &self.rules, &mut self.rule_deg, ts, &f.cons, w);
-        } else {
-            fast_rules::<false>(&f.rules, &self.rules, &mut self.rule_deg, ts, &f.cons, w);
-        }
-        let w = &f.w[..];
-        let lin = &self.lin[..];
-        for ((fo, o), y_out) in f
-            .outs
-            .iter()
-            .zip(self.outs.iter_mut())
-            .zip(outputs.iter_mut())
-        {
-            // `Engine::weighted`'s sums, in its order, with its operations.
-            let mut ws = if fo.z_start == fo.z_end {
-                f64::NAN
-            } else {
-                0.0
-            };
-            let mut w_total = 0.0;
-            let zs = if fo.all_const {
-                for &(t, z) in &f.zc[fo.z_start..fo.z_end] {
-                    let wt = w[t].w;
-                    if wt != 0.0 {
-                        ws += wt * z;
-                        w_total += wt;
-                    }
-                }
-                &[][..]
-            } else {
-                &f.z[fo.z_start..fo.z_end]
-            };
-            for &(t, zk) in zs {
-                let wt = w[t].w;
-                match zk {
-                    Z::Const(z) => {
-                        if wt != 0.0 {
-                            ws += wt * z;
-                            w_total += wt;
-                        }
-                    }
-                    Z::Linear {
-                        start,
-                        len,
-                        constant,
-                        height,
-                        bounded,
-                    } => {
-                        if wt != 0.0 || !(bounded && skip_linear) {
-                            let (cs, xs) = (&lin[start..start + len], &values[..len]);
-                            let mut acc = 0.0;
-                            for (c, x) in cs.iter().zip(xs) {
-                                acc += c * x;
-                            }
-                            let z = height * (acc + constant);
-                            ws += wt * z;
-                            w_total += wt;
-                        }
-                    }
-                    Z::Other => {
-                        let z = z_other(&self.terms[t], wt, values, sem);
-                        ws += wt * z;
-                        w_total += wt;
-                    }
-                }
-            }
-            let raw = if fo.sum {
-                (ws / w_total) * w_total
-            } else {
-                ws / w_total
-            };
-            let y = if fo.simple {
-                let y = match fo.on_nan {
-                    Some(d) if raw.is_nan() => d,
-                    _ => raw,
-                };
-                o.prev = y;
-                y
-            } else {
-                settle(sem, o, raw, false)
-            };
-            values[o.var] = y;
-            *y_out = y;
         }
     }
 
