@@ -34,8 +34,10 @@ pub(super) struct Fast {
     seen: Vec<bool>,
     /// Fuzzification, one per input term.
     mu: Vec<MuOp>,
-    /// Direct rules (any order: each writes its own register), then the shared ones in rule
-    /// order.
+    /// Direct rules on one input term: `(μ register, weight register, rule)`.
+    input_rules: Vec<(usize, usize, usize)>,
+    /// The other direct rules (any order: each writes its own register), then the shared ones
+    /// in rule order.
     rules: Vec<RuleOp>,
     shared: Vec<SharedRule>,
     cons: Vec<FastCons>,
@@ -68,14 +70,48 @@ struct MuOp {
 /// weight register `dst`.
 #[derive(Debug, Clone, Copy)]
 enum RuleOp {
-    Input { a: usize, dst: usize, rule: usize },
-    AndMin { a: usize, b: usize, dst: usize, rule: usize },
-    AndProd { a: usize, b: usize, dst: usize, rule: usize },
-    And { a: usize, b: usize, dst: usize, rule: usize, and: TNorm },
-    OrMax { a: usize, b: usize, dst: usize, rule: usize },
-    Or { a: usize, b: usize, dst: usize, rule: usize, or: SNorm },
+    Input {
+        a: usize,
+        dst: usize,
+        rule: usize,
+    },
+    AndMin {
+        a: usize,
+        b: usize,
+        dst: usize,
+        rule: usize,
+    },
+    AndProd {
+        a: usize,
+        b: usize,
+        dst: usize,
+        rule: usize,
+    },
+    And {
+        a: usize,
+        b: usize,
+        dst: usize,
+        rule: usize,
+        and: TNorm,
+    },
+    OrMax {
+        a: usize,
+        b: usize,
+        dst: usize,
+        rule: usize,
+    },
+    Or {
+        a: usize,
+        b: usize,
+        dst: usize,
+        rule: usize,
+        or: SNorm,
+    },
     /// `Engine::rules[rule].antecedent`, walked by [`degree`].
-    Tree { dst: usize, rule: usize },
+    Tree {
+        dst: usize,
+        rule: usize,
+    },
     /// `Fast::shared[0]`.
     Shared(usize),
 }
@@ -210,9 +246,21 @@ impl Fast {
                     Degree::Input => RuleOp::Input { a, dst, rule },
                     Degree::AndMin => RuleOp::AndMin { a, b, dst, rule },
                     Degree::AndProd => RuleOp::AndProd { a, b, dst, rule },
-                    Degree::And => RuleOp::And { a, b, dst, rule, and: r.and },
+                    Degree::And => RuleOp::And {
+                        a,
+                        b,
+                        dst,
+                        rule,
+                        and: r.and,
+                    },
                     Degree::OrMax => RuleOp::OrMax { a, b, dst, rule },
-                    Degree::Or => RuleOp::Or { a, b, dst, rule, or: rc.or },
+                    Degree::Or => RuleOp::Or {
+                        a,
+                        b,
+                        dst,
+                        rule,
+                        or: rc.or,
+                    },
                     Degree::Tree => RuleOp::Tree { dst, rule },
                 });
                 continue;
@@ -239,7 +287,17 @@ impl Fast {
                 cons_end: cons.len(),
             });
         }
-        let mut rules = direct;
+        // The direct rules on one input term (the usual Takagi-Sugeno rule) need no dispatch.
+        let (input_rules, mut rules): (Vec<RuleOp>, Vec<RuleOp>) = direct
+            .into_iter()
+            .partition(|op| matches!(op, RuleOp::Input { .. }));
+        let input_rules = input_rules
+            .into_iter()
+            .filter_map(|op| match op {
+                RuleOp::Input { a, dst, rule } => Some((a, dst, rule)),
+                _ => None,
+            })
+            .collect();
         rules.extend((0..shared.len()).map(RuleOp::Shared));
         let (mut z, mut zc) = (Vec::new(), Vec::new());
         let outs = engine
@@ -284,6 +342,7 @@ impl Fast {
             reg,
             seen: vec![false; n_reg],
             mu,
+            input_rules,
             rules,
             shared_plain: shared.iter().all(|r| r.plain),
             shared,
@@ -377,14 +436,31 @@ impl Engine {
             let r = &rules[rule];
             degree(&r.antecedent, r.and, r.or, ts, &|_, _| f64::NAN)
         };
+        for &(a, dst, rule) in &f.input_rules {
+            let d = reg[a];
+            rule_deg[rule] = d;
+            reg[dst] = d;
+        }
         for op in &f.rules {
             let (d, dst, rule) = match *op {
                 RuleOp::Input { a, dst, rule } => (reg[a], dst, rule),
                 RuleOp::AndMin { a, b, dst, rule } => (norms::nmin(reg[a], reg[b]), dst, rule),
                 RuleOp::AndProd { a, b, dst, rule } => (reg[a] * reg[b], dst, rule),
-                RuleOp::And { a, b, dst, rule, and } => (tnorm(and, reg[a], reg[b]), dst, rule),
+                RuleOp::And {
+                    a,
+                    b,
+                    dst,
+                    rule,
+                    and,
+                } => (tnorm(and, reg[a], reg[b]), dst, rule),
                 RuleOp::OrMax { a, b, dst, rule } => (norms::nmax(reg[a], reg[b]), dst, rule),
-                RuleOp::Or { a, b, dst, rule, or } => (snorm(or, reg[a], reg[b]), dst, rule),
+                RuleOp::Or {
+                    a,
+                    b,
+                    dst,
+                    rule,
+                    or,
+                } => (snorm(or, reg[a], reg[b]), dst, rule),
                 RuleOp::Tree { dst, rule } => (tree(rule), dst, rule),
                 RuleOp::Shared(k) => {
                     let r = &f.shared[k];
@@ -504,5 +580,8 @@ impl Engine {
 /// How many rules the plan evaluates directly and how many as shared (for the tests).
 #[cfg(test)]
 pub(super) fn rule_split(f: &Fast) -> (usize, usize) {
-    (f.rules.len() - f.shared.len(), f.shared.len())
+    (
+        f.input_rules.len() + f.rules.len() - f.shared.len(),
+        f.shared.len(),
+    )
 }

@@ -169,9 +169,8 @@ impl Kern {
                 inf_a,
                 inf_c,
             } => {
-                if x.is_nan() {
-                    f64::NAN
-                } else if x < a || x > c {
+                // NaN fails every comparison and ends in `(c − x) / cb` = NaN.
+                if x < a || x > c {
                     0.0
                 } else if x == b || (inf_a && x < b) || (inf_c && x > b) {
                     1.0
@@ -221,7 +220,13 @@ impl Kern {
                 if x.is_nan() {
                     f64::NAN
                 } else {
-                    s_shape(bl, tl, x) * z_shape(tr, br, x)
+                    // Both factors are finite and ≥ 0, so a zero S-part makes the product +0.
+                    let s = s_shape(bl, tl, x);
+                    if s == 0.0 {
+                        0.0
+                    } else {
+                        s * z_shape(tr, br, x)
+                    }
                 }
             }
             Kern::SShape { s, e } => {
