@@ -817,10 +817,60 @@ fn kern_matches_membership() {
     }
 }
 
+/// Evaluates `fast` (on the weighted fast path) and the same engine on the general path over
+/// a grid 10 % beyond every input's range, then ±inf and NaN rows, in sequence (so LOCK /
+/// previous-value state is compared too), and asserts bit equality of outputs, rule degrees
+/// and output-term activations.
+fn assert_fast_matches_general(block: &ir::FunctionBlock, mut fast: Engine, name: &str) {
+    assert!(fast.fast.is_some(), "{name}: not on the fast path");
+    let mut general = fast.clone();
+    general.fast = None;
+    let ranges: Vec<(f64, f64)> = block
+        .inputs()
+        .map(|(_, v)| v.range.map_or((0.0, 1.0), |r| (r.min, r.max)))
+        .collect();
+    let n = ranges.len();
+    let points = ((400f64).powf(1.0 / n.max(1) as f64) + 1e-9)
+        .floor()
+        .max(2.0) as usize;
+    let rows = points.pow(n as u32);
+    let no = fast.output_names().len();
+    let (mut of, mut og) = (vec![0.0; no], vec![0.0; no]);
+    let (mut tf, mut tg) = (Trace::new(&fast), Trace::new(&general));
+    let mut row = vec![0.0; n];
+    let bits = |v: &[f64]| v.iter().map(|d| d.to_bits()).collect::<Vec<_>>();
+    for r in 0..rows + 3 {
+        let mut idx = r;
+        for (k, &(lo, hi)) in ranges.iter().enumerate() {
+            let i = idx % points;
+            idx /= points;
+            let span = hi - lo;
+            row[k] = match r - rows.min(r) {
+                0 if r < rows => lo - 0.1 * span + i as f64 * 1.2 * span / (points - 1) as f64,
+                0 => f64::INFINITY,
+                1 => f64::NEG_INFINITY,
+                _ => f64::NAN,
+            };
+        }
+        fast.evaluate_traced(&row, &mut of, &mut tf);
+        general.evaluate_traced(&row, &mut og, &mut tg);
+        assert_eq!(bits(&of), bits(&og), "{name} outputs at {row:?}");
+        assert_eq!(
+            bits(&tf.rule_degrees),
+            bits(&tg.rule_degrees),
+            "{name} rule degrees at {row:?}"
+        );
+        assert_eq!(
+            bits(&tf.term_activations),
+            bits(&tg.term_activations),
+            "{name} term activations at {row:?}"
+        );
+    }
+}
+
 #[test]
 fn fast_path_matches_general() {
-    // Every corpus file the weighted fast path takes, against the general path on the same
-    // rows (in sequence, so LOCK / previous-value state is compared too), bit for bit.
+    // Every corpus file the weighted fast path takes, against the general path.
     use crate::diag::SourceFile;
     use crate::front::{self, FrontOptions};
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../tests/conformance");
@@ -847,61 +897,111 @@ fn fast_path_matches_general() {
             continue;
         };
         for block in &checked.module.blocks {
-            let Ok(mut fast) = Engine::new(block, &opts(Semantics::Fuzzylite)) else {
+            let Ok(fast) = Engine::new(block, &opts(Semantics::Fuzzylite)) else {
                 continue;
             };
             if fast.fast.is_none() {
                 continue;
             }
             fast_files += 1;
-            let mut general = fast.clone();
-            general.fast = None;
-            let ranges: Vec<(f64, f64)> = block
-                .inputs()
-                .map(|(_, v)| v.range.map_or((0.0, 1.0), |r| (r.min, r.max)))
-                .collect();
-            let n = ranges.len();
-            let points = ((400f64).powf(1.0 / n.max(1) as f64) + 1e-9)
-                .floor()
-                .max(2.0) as usize;
-            let rows = points.pow(n as u32);
-            let no = fast.output_names().len();
-            let (mut of, mut og) = (vec![0.0; no], vec![0.0; no]);
-            let mut row = vec![0.0; n];
-            for r in 0..=rows {
-                let mut idx = r;
-                for (k, &(lo, hi)) in ranges.iter().enumerate() {
-                    // 10 % beyond the range on both sides; the last row is all NaN.
-                    let i = idx % points;
-                    idx /= points;
-                    let span = hi - lo;
-                    row[k] = if r == rows {
-                        f64::NAN
-                    } else {
-                        lo - 0.1 * span + i as f64 * 1.2 * span / (points - 1) as f64
-                    };
-                }
-                fast.evaluate(&row, &mut of);
-                general.evaluate(&row, &mut og);
-                for (a, b) in of.iter().zip(&og) {
-                    assert_eq!(a.to_bits(), b.to_bits(), "{} {row:?}", path.display());
-                }
-                assert_eq!(
-                    fast.last_rule_degrees()
-                        .iter()
-                        .map(|d| d.to_bits())
-                        .collect::<Vec<_>>(),
-                    general
-                        .last_rule_degrees()
-                        .iter()
-                        .map(|d| d.to_bits())
-                        .collect::<Vec<_>>(),
-                    "{} {row:?}",
-                    path.display()
-                );
-            }
+            assert_fast_matches_general(block, fast, &path.display().to_string());
         }
     }
     // The 20 fuzzylite Takagi-Sugeno / Tsukamoto examples at least (and their copies).
     assert!(fast_files >= 20, "{fast_files} blocks took the fast path");
+}
+
+#[test]
+fn fast_path_matches_general_on_every_rule_form() {
+    // What the corpus has little of: terms concluded by several rules (shared weights, with
+    // ACCU), weighted and hedged conclusions, OR under MAX and under another S-norm, NOT and
+    // hedged conditions (tree walks), shapes without a compiled kernel, linear, constant and
+    // Tsukamoto terms, and LOCK.
+    use crate::diag::SourceFile;
+    use crate::front::{self, FrontOptions};
+    let text = r#"
+FUNCTION_BLOCK forms
+VAR_INPUT
+  x: REAL;
+  y: REAL;
+END_VAR
+VAR_OUTPUT
+  u: REAL;
+  v: REAL;
+  w: REAL;
+END_VAR
+FUZZIFY x
+  RANGE := (-1.000 .. 1.000);
+  TERM neg := Triangle -inf -1.000 0.000;
+  TERM zero := PiShape -0.600 -0.100 0.100 0.600;
+  TERM pos := Trapezoid 0.000 0.500 1.000 inf;
+  TERM wave := Cosine 0.000 1.000;
+END_FUZZIFY
+FUZZIFY y
+  RANGE := (0.000 .. 10.000);
+  TERM low := Gaussian 0.000 2.000;
+  TERM mid := Bell 5.000 2.000 3.000;
+  TERM high := SShape 5.000 10.000;
+END_FUZZIFY
+DEFUZZIFY u
+  RANGE := (-10.000 .. 10.000);
+  TERM a := Constant -5.000;
+  TERM b := Linear 2.000 0.500 1.000;
+  TERM c := Constant 7.500;
+  METHOD : COGS;
+  DEFAULT := nan;
+END_DEFUZZIFY
+DEFUZZIFY v
+  RANGE := (0.000 .. 1.000);
+  TERM lo := Ramp 1.000 0.000;
+  TERM hi := Ramp 0.000 1.000;
+  METHOD : COGS;
+  DEFAULT := 0.500;
+  LOCK : PREVIOUS, RANGE;
+END_DEFUZZIFY
+DEFUZZIFY w
+  RANGE := (-1.000 .. 1.000);
+  TERM n := Constant -1.000;
+  TERM p := Constant 1.000;
+  METHOD : WS;
+  DEFAULT := nan;
+END_DEFUZZIFY
+RULEBLOCK first
+  AND : MIN;
+  OR : MAX;
+  ACCU : ASUM;
+  RULE 1 : if x is neg or y is low then u is a
+  RULE 2 : if x is zero and y is mid then u is b
+  RULE 3 : if x is pos then u is c
+  RULE 4 : if x is not wave then u is a with 0.5
+  RULE 5 : if x is very zero then u is b and v is hi
+  RULE 6 : if y is somewhat high then v is lo
+  RULE 7 : if x is pos then w is p
+  RULE 8 : if x is neg then w is n
+END_RULEBLOCK
+RULEBLOCK second
+  AND : PROD;
+  OR : ASUM;
+  RULE 1 : if x is neg or y is high then v is hi
+  RULE 2 : if x is zero and y is low then w is n
+END_RULEBLOCK
+END_FUNCTION_BLOCK
+"#;
+    let source = SourceFile {
+        name: "forms.fcl".into(),
+        text: text.into(),
+    };
+    let checked = match front::compile(&source, &FrontOptions::default()) {
+        Ok(c) => c,
+        Err(d) => panic!("{d:?}"),
+    };
+    let block = &checked.module.blocks[0];
+    let fast = Engine::new(block, &opts(Semantics::Fuzzylite)).unwrap();
+    let plan = fast.fast.as_ref().expect("on the fast path");
+    let (direct, shared) = fast::rule_split(plan);
+    assert!(
+        direct >= 3 && shared >= 4,
+        "{direct} direct, {shared} shared"
+    );
+    assert_fast_matches_general(block, fast, "forms.fcl");
 }
