@@ -821,7 +821,7 @@ fn kern_matches_membership() {
 /// a grid 10 % beyond every input's range, then ±inf and NaN rows, in sequence (so LOCK /
 /// previous-value state is compared too), and asserts bit equality of outputs, rule degrees
 /// and output-term activations.
-fn assert_fast_matches_general(block: &ir::FunctionBlock, mut fast: Engine, name: &str) {
+fn assert_fast_matches_general(block: &FunctionBlock, mut fast: Engine, name: &str) {
     assert!(fast.fast.is_some(), "{name}: not on the fast path");
     let mut general = fast.clone();
     general.fast = None;
