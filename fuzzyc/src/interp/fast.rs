@@ -11,11 +11,16 @@
 //! (`fast_path_matches_general` checks every corpus weighted file, and a fixture with every
 //! case this plan distinguishes, on a grid).
 //!
-//! Layout: one register file `reg` holds μ of every input term (fuzzification order) and then
-//! the weight of every output term, so a rule is a few indices into one slice. Rules whose
-//! single plain conclusion is the only one on its term (almost every Takagi-Sugeno rule) are
-//! *direct*: the weight is the degree, whatever the skip rule says (a skipped rule's term weighs
-//! 0, and its degree is ±0 then), so they need no `seen` flag and no per-conclusion loop.
+//! Layout: one register file `reg` holds the variables' values, μ of every input term and the
+//! weight of every concluded output term, so a rule is a few indices into one slice. Rules
+//! whose single plain conclusion is the only one on its term (almost every Takagi-Sugeno rule)
+//! are *direct*: the weight is the degree, whatever the skip rule says (a skipped rule's term
+//! weighs 0, and its degree is ±0 then), so they need no `seen` flag and no per-conclusion
+//! loop. The common work (finite triangles, one-term and two-term direct rules, outputs of
+//! constant terms) runs in dispatch-free loops; everything else (shared weights, condition
+//! trees, linear / Tsukamoto terms, LOCK) in out-of-line functions, so that the hot loops do
+//! not pay for it in registers.
+
 
 use super::kern::Kern;
 use super::norms::{self, snorm, tnorm};
@@ -30,30 +35,62 @@ pub(super) struct Fast {
     /// The registers: the block's variable values (laid out as `Engine::values`), then μ of
     /// every input term, then the weight of every concluded output term.
     reg: Vec<f64>,
-    /// Per register: some conclusion on that weight was not skipped (shared weights only).
-    seen: Vec<bool>,
-    /// Fuzzification, one per input term.
+    /// Input terms that are triangles with finite feet.
+    tri: Vec<TriOp>,
+    /// The other input terms.
     mu: Vec<MuOp>,
     /// Direct rules on one input term: `(μ register, weight register, rule)`.
     input_rules: Vec<(usize, usize, usize)>,
-    /// The other direct rules (any order: each writes its own register), then the shared ones
-    /// in rule order.
-    rules: Vec<RuleOp>,
-    shared: Vec<SharedRule>,
-    cons: Vec<FastCons>,
-    /// Every rule of `shared` is plain.
-    shared_plain: bool,
+    /// Direct rules on two input terms.
+    pair_rules: Vec<PairOp>,
+    /// Some rule is shared or walks its condition tree ([`Fast::cold`]).
+    cold_rules: bool,
+    /// Every output is a [`ConstOut`] (otherwise every output is evaluated by
+    /// [`Engine::fast_outputs_cold`], in order).
+    const_outs: Vec<ConstOut>,
+    all_const: bool,
+    /// Per [`ConstOut`]: a term's weight register and its value.
+    zc: Vec<(usize, f64)>,
+    cold: Cold,
+}
+
+/// What the rare cases need, kept out of the hot loops.
+#[derive(Debug, Clone)]
+struct Cold {
+    /// Per register: some conclusion on that weight was not skipped (shared weights only).
+    seen: Vec<bool>,
     /// Some rule walks its condition tree, which reads μ from `Engine::ts`.
     trees: bool,
+    /// `(register, term)` of every input term (to copy μ into `Engine::ts` for the trees).
+    mu_terms: Vec<(usize, usize)>,
+    /// Direct rules walked by [`degree`]: `(weight register, rule)`.
+    tree_rules: Vec<(usize, usize)>,
+    /// The shared rules, in rule order, and their conclusions.
+    shared: Vec<SharedRule>,
+    cons: Vec<FastCons>,
+    /// Every output, in order (used when not every one is a [`ConstOut`]).
     outs: Vec<FastOut>,
-    /// Per output (`FastOut::z_start..z_end`): a term's register, the term and its [`Z`].
+    /// Per output of `outs` (`FastOut::z_start..z_end`): a term's register, the term and its
+    /// [`Z`].
     z: Vec<(usize, usize, Z)>,
-    /// The same for outputs whose terms are all [`Z::Const`]: register and value.
-    zc: Vec<(usize, f64)>,
     /// Per term: its register (`usize::MAX`: none), for the trace.
     slot: Vec<usize>,
     /// Per register: written by a direct rule, and whether that rule may skip a zero degree.
     direct_skip_zero: Vec<Option<bool>>,
+}
+
+/// A triangle with finite feet: `reg[dst] = height · μ(reg[var])`, [`Kern::Triangle`]'s
+/// operations.
+#[derive(Debug, Clone, Copy)]
+struct TriOp {
+    var: usize,
+    dst: usize,
+    a: f64,
+    b: f64,
+    c: f64,
+    ba: f64,
+    cb: f64,
+    height: f64,
 }
 
 /// One input term to fuzzify: `reg[dst] = height · kern(reg[var])`.
@@ -66,57 +103,19 @@ struct MuOp {
     kern: Kern,
 }
 
-/// A rule: its degree from μ registers, into `rule_deg[rule]` and (direct rules) into the
-/// weight register `dst`.
+/// A direct rule on two input terms: `and` / `or` of `reg[a]`, `reg[b]`.
 #[derive(Debug, Clone, Copy)]
-enum RuleOp {
-    Input {
-        a: usize,
-        dst: usize,
-        rule: usize,
-    },
-    AndMin {
-        a: usize,
-        b: usize,
-        dst: usize,
-        rule: usize,
-    },
-    AndProd {
-        a: usize,
-        b: usize,
-        dst: usize,
-        rule: usize,
-    },
-    And {
-        a: usize,
-        b: usize,
-        dst: usize,
-        rule: usize,
-        and: TNorm,
-    },
-    OrMax {
-        a: usize,
-        b: usize,
-        dst: usize,
-        rule: usize,
-    },
-    Or {
-        a: usize,
-        b: usize,
-        dst: usize,
-        rule: usize,
-        or: SNorm,
-    },
-    /// `Engine::rules[rule].antecedent`, walked by [`degree`].
-    Tree {
-        dst: usize,
-        rule: usize,
-    },
-    /// `Fast::shared[0]`.
-    Shared(usize),
+struct PairOp {
+    degree: Degree,
+    a: usize,
+    b: usize,
+    dst: usize,
+    rule: usize,
+    and: TNorm,
+    or: SNorm,
 }
 
-/// How a shared rule's degree is computed from registers `a`, `b`.
+/// How a rule's degree is computed from registers `a`, `b`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum Degree {
     Input,
@@ -151,20 +150,44 @@ struct FastCons {
     first: bool,
 }
 
+/// An output whose terms are all [`Z::Const`] and whose value needs no [`settle`] (no LOCK):
+/// the weighted sums over `Fast::zc[start..end]`, then NaN → `on_nan`.
+#[derive(Debug, Clone, Copy)]
+struct ConstOut {
+    out: usize,
+    var: usize,
+    start: usize,
+    end: usize,
+    sum: bool,
+    on_nan: Option<f64>,
+}
+
 #[derive(Debug, Clone, Copy)]
 struct FastOut {
+    /// Its index among the block's outputs.
+    out: usize,
     /// The output variable's register.
     var: usize,
     sum: bool,
-    /// Every term is a [`Z::Const`]: its pairs are `Fast::zc[z_start..z_end]`, otherwise
-    /// `Fast::z[z_start..z_end]`.
-    all_const: bool,
     z_start: usize,
     z_end: usize,
     /// Neither `LOCK : PREVIOUS` nor `LOCK : RANGE`: [`settle`] reduces to replacing NaN by
     /// `on_nan` (the `DEFAULT`, when it is a value).
     simple: bool,
     on_nan: Option<f64>,
+}
+
+/// A degree from two registers.
+#[inline(always)]
+fn pair_degree(degree: Degree, and: TNorm, or: SNorm, a: f64, b: f64) -> f64 {
+    match degree {
+        Degree::AndMin => norms::nmin(a, b),
+        Degree::AndProd => a * b,
+        Degree::And => tnorm(and, a, b),
+        Degree::OrMax => norms::nmax(a, b),
+        Degree::Or => snorm(or, a, b),
+        Degree::Input | Degree::Tree => a,
+    }
 }
 
 impl Fast {
@@ -190,22 +213,40 @@ impl Fast {
         }
         let n_vars = engine.values.len();
         let mut slot = vec![usize::MAX; engine.terms.len()];
-        let mu: Vec<MuOp> = engine
-            .fuzz
-            .iter()
-            .enumerate()
-            .map(|(k, fz)| {
-                slot[fz.term] = n_vars + k;
-                MuOp {
+        let (mut tri, mut mu, mut mu_terms) = (Vec::new(), Vec::new(), Vec::new());
+        for (k, fz) in engine.fuzz.iter().enumerate() {
+            let dst = n_vars + k;
+            slot[fz.term] = dst;
+            mu_terms.push((dst, fz.term));
+            match fz.kern {
+                Kern::Triangle {
+                    a,
+                    b,
+                    c,
+                    ba,
+                    cb,
+                    inf_a: false,
+                    inf_c: false,
+                } => tri.push(TriOp {
                     var: fz.var,
-                    dst: n_vars + k,
+                    dst,
+                    a,
+                    b,
+                    c,
+                    ba,
+                    cb,
+                    height: fz.height,
+                }),
+                kern => mu.push(MuOp {
+                    var: fz.var,
+                    dst,
                     term: fz.term,
                     height: fz.height,
-                    kern: fz.kern,
-                }
-            })
-            .collect();
-        let mut n_reg = n_vars + mu.len();
+                    kern,
+                }),
+            }
+        }
+        let mut n_reg = n_vars + engine.fuzz.len();
         let mut conclusions = vec![0usize; engine.terms.len()];
         for c in &engine.cons {
             conclusions[c.term] += 1;
@@ -215,7 +256,8 @@ impl Fast {
             }
         }
         let reg_of = |t: usize| slot[t];
-        let (mut direct, mut shared, mut cons) = (Vec::new(), Vec::new(), Vec::new());
+        let (mut input_rules, mut pair_rules, mut tree_rules) = (Vec::new(), Vec::new(), Vec::new());
+        let (mut shared, mut cons) = (Vec::new(), Vec::new());
         let mut concluded = vec![false; engine.terms.len()];
         let mut direct_skip_zero = vec![None; n_reg];
         let mut trees = false;
@@ -242,27 +284,19 @@ impl Fast {
                 let dst = reg_of(own[0].term);
                 concluded[own[0].term] = true;
                 direct_skip_zero[dst] = Some(r.skip_zero);
-                direct.push(match degree {
-                    Degree::Input => RuleOp::Input { a, dst, rule },
-                    Degree::AndMin => RuleOp::AndMin { a, b, dst, rule },
-                    Degree::AndProd => RuleOp::AndProd { a, b, dst, rule },
-                    Degree::And => RuleOp::And {
+                match degree {
+                    Degree::Input => input_rules.push((a, dst, rule)),
+                    Degree::Tree => tree_rules.push((dst, rule)),
+                    _ => pair_rules.push(PairOp {
+                        degree,
                         a,
                         b,
                         dst,
                         rule,
                         and: r.and,
-                    },
-                    Degree::OrMax => RuleOp::OrMax { a, b, dst, rule },
-                    Degree::Or => RuleOp::Or {
-                        a,
-                        b,
-                        dst,
-                        rule,
                         or: rc.or,
-                    },
-                    Degree::Tree => RuleOp::Tree { dst, rule },
-                });
+                    }),
+                }
                 continue;
             }
             let cons_start = cons.len();
@@ -287,84 +321,90 @@ impl Fast {
                 cons_end: cons.len(),
             });
         }
-        // The direct rules on one input term (the usual Takagi-Sugeno rule) need no dispatch.
-        let (input_rules, mut rules): (Vec<RuleOp>, Vec<RuleOp>) = direct
-            .into_iter()
-            .partition(|op| matches!(op, RuleOp::Input { .. }));
-        let input_rules = input_rules
-            .into_iter()
-            .filter_map(|op| match op {
-                RuleOp::Input { a, dst, rule } => Some((a, dst, rule)),
-                _ => None,
-            })
-            .collect();
-        rules.extend((0..shared.len()).map(RuleOp::Shared));
-        let (mut z, mut zc) = (Vec::new(), Vec::new());
-        let outs = engine
-            .outs
-            .iter()
-            .map(|o| {
-                let range = o.order_start..o.order_start + o.order_len;
-                let pairs = engine.order[range.clone()]
+        let (mut z, mut zc, mut outs, mut const_outs) =
+            (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+        for (out, o) in engine.outs.iter().enumerate() {
+            let range = o.order_start..o.order_start + o.order_len;
+            let pairs = || {
+                engine.order[range.clone()]
                     .iter()
                     .copied()
-                    .zip(engine.wz[range.clone()].iter().copied());
-                let all_const = engine.wz[range].iter().all(|z| matches!(z, Z::Const(_)));
-                let z_start = if all_const { zc.len() } else { z.len() };
-                for (t, zk) in pairs {
-                    match zk {
-                        Z::Const(v) if all_const => zc.push((reg_of(t), v)),
-                        _ => z.push((reg_of(t), t, zk)),
-                    }
-                }
-                FastOut {
+                    .zip(engine.wz[range.clone()].iter().copied())
+            };
+            let sum = matches!(o.method, Method::Weighted { sum: true });
+            let on_nan = match o.default {
+                DefaultValue::Value(d) => Some(d),
+                _ => None,
+            };
+            let simple = !o.lock_previous && !o.lock_range;
+            if simple && pairs().all(|(_, z)| matches!(z, Z::Const(_))) {
+                let start = zc.len();
+                zc.extend(pairs().map(|(t, zk)| match zk {
+                    Z::Const(v) => (reg_of(t), v),
+                    _ => (usize::MAX, f64::NAN),
+                }));
+                const_outs.push(ConstOut {
+                    out,
                     var: o.var,
-                    sum: matches!(o.method, Method::Weighted { sum: true }),
-                    all_const,
-                    z_start,
-                    z_end: if all_const { zc.len() } else { z.len() },
-                    simple: !o.lock_previous && !o.lock_range,
-                    on_nan: match o.default {
-                        DefaultValue::Value(d) => Some(d),
-                        _ => None,
-                    },
-                }
-            })
-            .collect();
+                    start,
+                    end: zc.len(),
+                    sum,
+                    on_nan,
+                });
+            }
+            let z_start = z.len();
+            z.extend(pairs().map(|(t, zk)| (reg_of(t), t, zk)));
+            outs.push(FastOut {
+                out,
+                var: o.var,
+                sum,
+                z_start,
+                z_end: z.len(),
+                simple,
+                on_nan,
+            });
+        }
         // Every term of `order` is concluded by some rule (so it has a register); if one were
         // not, the general path evaluates the block rather than read an unwritten register.
-        if z.iter().any(|&(s, ..)| s == usize::MAX) || zc.iter().any(|&(s, _)| s == usize::MAX) {
+        if z.iter().any(|&(s, ..)| s == usize::MAX) {
             return None;
         }
         let mut reg = vec![0.0; n_reg];
         reg[..n_vars].copy_from_slice(&engine.values);
         Some(Fast {
             reg,
-            seen: vec![false; n_reg],
+            tri,
             mu,
             input_rules,
-            rules,
-            shared_plain: shared.iter().all(|r| r.plain),
-            shared,
-            cons,
-            trees,
-            outs,
-            z,
+            pair_rules,
+            cold_rules: trees || !shared.is_empty(),
+            all_const: const_outs.len() == outs.len(),
+            const_outs,
             zc,
-            slot,
-            direct_skip_zero,
+            cold: Cold {
+                seen: vec![false; n_reg],
+                trees,
+                mu_terms,
+                tree_rules,
+                shared,
+                cons,
+                outs,
+                z,
+                slot,
+                direct_skip_zero,
+            },
         })
     }
 
     /// The activation of output term `t` after the last evaluation (what the general path
     /// reports: the accumulated degree of a concluded term, 0 otherwise).
     pub(super) fn activation(&self, t: usize) -> f64 {
-        let s = self.slot[t];
+        let s = self.cold.slot[t];
         if s == usize::MAX {
             return 0.0;
         }
         let w = self.reg[s];
-        match self.direct_skip_zero[s] {
+        match self.cold.direct_skip_zero[s] {
             Some(skip_zero) => {
                 if skip_zero && w == 0.0 {
                     0.0
@@ -372,7 +412,7 @@ impl Fast {
                     w
                 }
             }
-            None if self.seen[s] => w,
+            None if self.cold.seen[s] => w,
             None => 0.0,
         }
     }
@@ -404,11 +444,9 @@ impl Engine {
     /// Evaluates one row on the [`Fast`] plan (the caller checked the slice lengths).
     #[inline(never)]
     pub(super) fn run_fast(&mut self, inputs: &[f64], outputs: &mut [f64]) {
-        let sem = self.sem;
         let Some(f) = self.fast.as_mut() else {
             return;
         };
-        let n_vars = self.values.len();
         let reg = &mut f.reg[..];
         let mut bounded = true;
         for (&vi, &x) in self.inputs.iter().zip(inputs) {
@@ -416,97 +454,135 @@ impl Engine {
             reg[vi] = x;
         }
         self.inputs_bounded = bounded;
-        for op in &f.mu {
+        for op in &f.tri {
             let x = reg[op.var];
-            reg[op.dst] = if let Kern::Generic = op.kern {
-                let shape = &self.terms[op.term].shape;
-                op.height * membership(shape, x, &reg[..n_vars], op.var, sem)
+            // `Kern::Triangle` without infinite feet.
+            let m = if x < op.a || x > op.c {
+                0.0
+            } else if x == op.b {
+                1.0
+            } else if x < op.b {
+                (x - op.a) / op.ba
             } else {
-                op.height * op.kern.eval(x)
+                (op.c - x) / op.cb
             };
+            reg[op.dst] = op.height * m;
         }
-        if f.trees {
-            for op in &f.mu {
-                self.ts[op.term].mu = reg[op.dst];
-            }
+        if !f.mu.is_empty() {
+            fuzzify_other(&f.mu, reg, &self.terms, self.sem, self.values.len());
         }
-        let (rules, ts, rule_deg) = (&self.rules[..], &self.ts[..], &mut self.rule_deg[..]);
-        // No output propositions here (`plan`): the tree's `output` is never called.
-        let tree = |rule: usize| {
-            let r = &rules[rule];
-            degree(&r.antecedent, r.and, r.or, ts, &|_, _| f64::NAN)
-        };
+        let rule_deg = &mut self.rule_deg[..];
         for &(a, dst, rule) in &f.input_rules {
             let d = reg[a];
             rule_deg[rule] = d;
             reg[dst] = d;
         }
-        for op in &f.rules {
-            let (d, dst, rule) = match *op {
-                RuleOp::Input { a, dst, rule } => (reg[a], dst, rule),
-                RuleOp::AndMin { a, b, dst, rule } => (norms::nmin(reg[a], reg[b]), dst, rule),
-                RuleOp::AndProd { a, b, dst, rule } => (reg[a] * reg[b], dst, rule),
-                RuleOp::And {
-                    a,
-                    b,
-                    dst,
-                    rule,
-                    and,
-                } => (tnorm(and, reg[a], reg[b]), dst, rule),
-                RuleOp::OrMax { a, b, dst, rule } => (norms::nmax(reg[a], reg[b]), dst, rule),
-                RuleOp::Or {
-                    a,
-                    b,
-                    dst,
-                    rule,
-                    or,
-                } => (snorm(or, reg[a], reg[b]), dst, rule),
-                RuleOp::Tree { dst, rule } => (tree(rule), dst, rule),
-                RuleOp::Shared(k) => {
-                    let r = &f.shared[k];
-                    let d = match r.degree {
-                        Degree::Input => reg[r.a],
-                        Degree::AndMin => norms::nmin(reg[r.a], reg[r.b]),
-                        Degree::AndProd => reg[r.a] * reg[r.b],
-                        Degree::And => tnorm(r.and, reg[r.a], reg[r.b]),
-                        Degree::OrMax => norms::nmax(reg[r.a], reg[r.b]),
-                        Degree::Or => snorm(r.or, reg[r.a], reg[r.b]),
-                        Degree::Tree => tree(r.rule),
-                    };
-                    rule_deg[r.rule] = d;
-                    let skip = d == 0.0 && r.skip_zero;
-                    let cons = &f.cons[r.cons_start..r.cons_end];
-                    if f.shared_plain || r.plain {
-                        for c in cons {
-                            conclude(&mut reg[c.dst], &mut f.seen[c.dst], c, skip, d);
-                        }
-                    } else {
-                        // `Engine::fire`'s fuzzylite rule: the first conclusion's weight, then
-                        // each conclusion's hedges applied to the degree carried on from the
-                        // previous one.
-                        let mut carried = f64::NAN;
-                        let consequents = &rules[r.rule].consequents;
-                        for (k, ((cc, _), c)) in consequents.iter().zip(cons).enumerate() {
-                            if k == 0 {
-                                carried = cc.weight * d;
-                            }
-                            carried = hedges(&cc.hedges, carried);
-                            conclude(&mut reg[c.dst], &mut f.seen[c.dst], c, skip, carried);
-                        }
-                    }
-                    continue;
-                }
+        for r in &f.pair_rules {
+            let d = pair_degree(r.degree, r.and, r.or, reg[r.a], reg[r.b]);
+            rule_deg[r.rule] = d;
+            reg[r.dst] = d;
+        }
+        if f.cold_rules {
+            self.fast_rules_cold();
+        }
+        let Some(f) = self.fast.as_mut() else {
+            return;
+        };
+        if !f.all_const {
+            self.fast_outputs_cold(outputs);
+            return;
+        }
+        let reg = &mut f.reg[..];
+        for o in &f.const_outs {
+            // `Engine::weighted`'s sums, in its order, with its operations. It skips zero
+            // weights; adding them changes nothing, as `w·z = ±0` for a finite `z` and neither
+            // sum is ever −0.
+            let mut ws = if o.start == o.end { f64::NAN } else { 0.0 };
+            let mut w_total = 0.0;
+            for &(s, z) in &f.zc[o.start..o.end] {
+                let wt = reg[s];
+                ws += wt * z;
+                w_total += wt;
+            }
+            let raw = if o.sum {
+                (ws / w_total) * w_total
+            } else {
+                ws / w_total
             };
+            // No `settle`: without LOCK the previous value is never read.
+            let y = match o.on_nan {
+                Some(d) if raw.is_nan() => d,
+                _ => raw,
+            };
+            reg[o.var] = y;
+            outputs[o.out] = y;
+        }
+    }
+
+    /// The shared rules (in rule order) and the condition trees.
+    #[cold]
+    #[inline(never)]
+    fn fast_rules_cold(&mut self) {
+        let Some(f) = self.fast.as_mut() else {
+            return;
+        };
+        let (c, reg) = (&mut f.cold, &mut f.reg[..]);
+        let (rules, rule_deg) = (&self.rules[..], &mut self.rule_deg[..]);
+        if c.trees {
+            for &(s, t) in &c.mu_terms {
+                self.ts[t].mu = reg[s];
+            }
+        }
+        let ts = &self.ts[..];
+        // No output propositions here (`plan`): the tree's `output` is never called.
+        let tree = |rule: usize| {
+            let r = &rules[rule];
+            degree(&r.antecedent, r.and, r.or, ts, &|_, _| f64::NAN)
+        };
+        for &(dst, rule) in &c.tree_rules {
+            let d = tree(rule);
             rule_deg[rule] = d;
             reg[dst] = d;
         }
-        let lin = &self.lin[..];
-        for ((fo, o), y_out) in f
-            .outs
-            .iter()
-            .zip(self.outs.iter_mut())
-            .zip(outputs.iter_mut())
-        {
+        for r in &c.shared {
+            let d = match r.degree {
+                Degree::Tree => tree(r.rule),
+                Degree::Input => reg[r.a],
+                _ => pair_degree(r.degree, r.and, r.or, reg[r.a], reg[r.b]),
+            };
+            rule_deg[r.rule] = d;
+            let skip = d == 0.0 && r.skip_zero;
+            let cons = &c.cons[r.cons_start..r.cons_end];
+            if r.plain {
+                for k in cons {
+                    conclude(&mut reg[k.dst], &mut c.seen[k.dst], k, skip, d);
+                }
+            } else {
+                // `Engine::fire`'s fuzzylite rule: the first conclusion's weight, then each
+                // conclusion's hedges applied to the degree carried on from the previous one.
+                let mut carried = f64::NAN;
+                let consequents = &rules[r.rule].consequents;
+                for (i, ((cc, _), k)) in consequents.iter().zip(cons).enumerate() {
+                    if i == 0 {
+                        carried = cc.weight * d;
+                    }
+                    carried = hedges(&cc.hedges, carried);
+                    conclude(&mut reg[k.dst], &mut c.seen[k.dst], k, skip, carried);
+                }
+            }
+        }
+    }
+
+    /// Every output, in order, when some has linear / Tsukamoto / other terms or a LOCK.
+    #[cold]
+    #[inline(never)]
+    fn fast_outputs_cold(&mut self, outputs: &mut [f64]) {
+        let Some(f) = self.fast.as_mut() else {
+            return;
+        };
+        let (c, reg) = (&f.cold, &mut f.reg[..]);
+        let (sem, n_vars, bounded) = (self.sem, self.values.len(), self.inputs_bounded);
+        for fo in &c.outs {
             // `Engine::weighted`'s sums, in its order, with its operations.
             let mut ws = if fo.z_start == fo.z_end {
                 f64::NAN
@@ -514,45 +590,36 @@ impl Engine {
                 0.0
             };
             let mut w_total = 0.0;
-            if fo.all_const {
-                // The general path skips zero weights; adding them changes nothing here, as
-                // `w·z = ±0` for a finite `z` and neither sum is ever −0.
-                for &(s, z) in &f.zc[fo.z_start..fo.z_end] {
-                    let wt = reg[s];
-                    ws += wt * z;
-                    w_total += wt;
-                }
-            } else {
-                for &(s, t, zk) in &f.z[fo.z_start..fo.z_end] {
-                    let wt = reg[s];
-                    match zk {
-                        Z::Const(z) => {
-                            ws += wt * z;
-                            w_total += wt;
-                        }
-                        Z::Linear {
-                            start,
-                            len,
-                            constant,
-                            height,
-                            bounded: finite,
-                        } => {
-                            if wt != 0.0 || !(finite && bounded) {
-                                let (cs, xs) = (&lin[start..start + len], &reg[..len]);
-                                let mut acc = 0.0;
-                                for (c, x) in cs.iter().zip(xs) {
-                                    acc += c * x;
-                                }
-                                let z = height * (acc + constant);
-                                ws += wt * z;
-                                w_total += wt;
+            for &(s, t, zk) in &c.z[fo.z_start..fo.z_end] {
+                let wt = reg[s];
+                match zk {
+                    // Zero weights are added: see `run_fast`'s constant outputs.
+                    Z::Const(z) => {
+                        ws += wt * z;
+                        w_total += wt;
+                    }
+                    Z::Linear {
+                        start,
+                        len,
+                        constant,
+                        height,
+                        bounded: finite,
+                    } => {
+                        if wt != 0.0 || !(finite && bounded) {
+                            let (cs, xs) = (&self.lin[start..start + len], &reg[..len]);
+                            let mut acc = 0.0;
+                            for (c, x) in cs.iter().zip(xs) {
+                                acc += c * x;
                             }
-                        }
-                        Z::Other => {
-                            let z = z_other(&self.terms[t], wt, &reg[..n_vars], sem);
+                            let z = height * (acc + constant);
                             ws += wt * z;
                             w_total += wt;
                         }
+                    }
+                    Z::Other => {
+                        let z = z_other(&self.terms[t], wt, &reg[..n_vars], sem);
+                        ws += wt * z;
+                        w_total += wt;
                     }
                 }
             }
@@ -561,19 +628,38 @@ impl Engine {
             } else {
                 ws / w_total
             };
+            let o = &mut self.outs[fo.out];
             let y = if fo.simple {
-                let y = match fo.on_nan {
+                match fo.on_nan {
                     Some(d) if raw.is_nan() => d,
                     _ => raw,
-                };
-                o.prev = y;
-                y
+                }
             } else {
                 settle(sem, o, raw, false)
             };
             reg[fo.var] = y;
-            *y_out = y;
+            outputs[fo.out] = y;
         }
+    }
+}
+
+/// Fuzzifies the input terms other than finite triangles.
+#[inline(never)]
+fn fuzzify_other(
+    mu: &[MuOp],
+    reg: &mut [f64],
+    terms: &[super::TermC],
+    sem: Semantics,
+    n_vars: usize,
+) {
+    for op in mu {
+        let x = reg[op.var];
+        reg[op.dst] = if let Kern::Generic = op.kern {
+            let shape = &terms[op.term].shape;
+            op.height * membership(shape, x, &reg[..n_vars], op.var, sem)
+        } else {
+            op.height * op.kern.eval(x)
+        };
     }
 }
 
@@ -581,7 +667,7 @@ impl Engine {
 #[cfg(test)]
 pub(super) fn rule_split(f: &Fast) -> (usize, usize) {
     (
-        f.input_rules.len() + f.rules.len() - f.shared.len(),
-        f.shared.len(),
+        f.input_rules.len() + f.pair_rules.len() + f.cold.tree_rules.len(),
+        f.cold.shared.len(),
     )
 }
