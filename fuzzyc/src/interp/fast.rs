@@ -37,8 +37,15 @@ pub(super) struct Fast {
     reg: Vec<f64>,
     /// Input terms that are triangles with finite feet.
     tri: Vec<TriOp>,
-    /// The other input terms.
+    /// The same, each read by one direct rule on that term alone and by nothing else: μ is
+    /// that rule's degree and goes straight to its weight register.
+    tri_fused: Vec<TriOp>,
+    /// The other input terms (with compiled kernels; `Fast::cold` has the generic ones), and
+    /// those fused as `tri_fused`.
     mu: Vec<MuOp>,
+    mu_fused: Vec<MuOp>,
+    /// Input terms evaluated by [`membership`] (no compiled kernel).
+    mu_generic: Vec<MuOp>,
     /// Direct rules on one input term: `(μ register, weight register, rule)`.
     input_rules: Vec<(usize, usize, usize)>,
     /// Direct rules on two input terms.
@@ -85,6 +92,9 @@ struct Cold {
 struct TriOp {
     var: usize,
     dst: usize,
+    /// Fused ([`Fast::tri_fused`]): the one direct rule that reads this μ, whose degree it is;
+    /// `dst` is then that rule's weight register.
+    rule: usize,
     a: f64,
     b: f64,
     c: f64,
@@ -98,6 +108,8 @@ struct TriOp {
 struct MuOp {
     var: usize,
     dst: usize,
+    /// As [`TriOp::rule`].
+    rule: usize,
     term: usize,
     height: f64,
     kern: Kern,
@@ -213,38 +225,10 @@ impl Fast {
         }
         let n_vars = engine.values.len();
         let mut slot = vec![usize::MAX; engine.terms.len()];
-        let (mut tri, mut mu, mut mu_terms) = (Vec::new(), Vec::new(), Vec::new());
+        let mut mu_terms = Vec::new();
         for (k, fz) in engine.fuzz.iter().enumerate() {
-            let dst = n_vars + k;
-            slot[fz.term] = dst;
-            mu_terms.push((dst, fz.term));
-            match fz.kern {
-                Kern::Triangle {
-                    a,
-                    b,
-                    c,
-                    ba,
-                    cb,
-                    inf_a: false,
-                    inf_c: false,
-                } => tri.push(TriOp {
-                    var: fz.var,
-                    dst,
-                    a,
-                    b,
-                    c,
-                    ba,
-                    cb,
-                    height: fz.height,
-                }),
-                kern => mu.push(MuOp {
-                    var: fz.var,
-                    dst,
-                    term: fz.term,
-                    height: fz.height,
-                    kern,
-                }),
-            }
+            slot[fz.term] = n_vars + k;
+            mu_terms.push((n_vars + k, fz.term));
         }
         let mut n_reg = n_vars + engine.fuzz.len();
         let mut conclusions = vec![0usize; engine.terms.len()];
@@ -321,6 +305,79 @@ impl Fast {
                 cons_end: cons.len(),
             });
         }
+        // A μ read by exactly one rule, a direct one on that term alone, is fused into it
+        // (not when trees read μ from `Engine::ts`).
+        let mut readers = vec![0usize; n_reg];
+        for &(a, ..) in &input_rules {
+            readers[a] += 1;
+        }
+        for r in &pair_rules {
+            readers[r.a] += 1;
+            readers[r.b] += 1;
+        }
+        for r in &shared {
+            readers[r.a] += 1;
+            readers[r.b] += 1;
+        }
+        let mut fused_into = vec![None; n_reg];
+        if !trees {
+            input_rules.retain(|&(a, dst, rule)| {
+                let kern = engine.fuzz[a - n_vars].kern;
+                let fuse = readers[a] == 1 && !matches!(kern, Kern::Generic);
+                if fuse {
+                    fused_into[a] = Some((dst, rule));
+                }
+                !fuse
+            });
+        }
+        let (mut tri, mut tri_fused) = (Vec::new(), Vec::new());
+        let (mut mu, mut mu_fused, mut mu_generic) = (Vec::new(), Vec::new(), Vec::new());
+        for (k, fz) in engine.fuzz.iter().enumerate() {
+            let own = n_vars + k;
+            let (dst, rule, fused) = match fused_into[own] {
+                Some((dst, rule)) => (dst, rule, true),
+                None => (own, usize::MAX, false),
+            };
+            match fz.kern {
+                Kern::Triangle {
+                    a,
+                    b,
+                    c,
+                    ba,
+                    cb,
+                    inf_a: false,
+                    inf_c: false,
+                } => {
+                    let op = TriOp {
+                        var: fz.var,
+                        dst,
+                        rule,
+                        a,
+                        b,
+                        c,
+                        ba,
+                        cb,
+                        height: fz.height,
+                    };
+                    if fused { tri_fused.push(op) } else { tri.push(op) }
+                }
+                kern => {
+                    let op = MuOp {
+                        var: fz.var,
+                        dst,
+                        rule,
+                        term: fz.term,
+                        height: fz.height,
+                        kern,
+                    };
+                    match (kern, fused) {
+                        (Kern::Generic, _) => mu_generic.push(op),
+                        (_, true) => mu_fused.push(op),
+                        (_, false) => mu.push(op),
+                    }
+                }
+            }
+        }
         let (mut z, mut zc, mut outs, mut const_outs) =
             (Vec::new(), Vec::new(), Vec::new(), Vec::new());
         for (out, o) in engine.outs.iter().enumerate() {
@@ -374,7 +431,10 @@ impl Fast {
         Some(Fast {
             reg,
             tri,
+            tri_fused,
             mu,
+            mu_fused,
+            mu_generic,
             input_rules,
             pair_rules,
             cold_rules: trees || !shared.is_empty(),
@@ -455,23 +515,19 @@ impl Engine {
         }
         self.inputs_bounded = bounded;
         for op in &f.tri {
-            let x = reg[op.var];
-            // `Kern::Triangle` without infinite feet.
-            let m = if x < op.a || x > op.c {
-                0.0
-            } else if x == op.b {
-                1.0
-            } else if x < op.b {
-                (x - op.a) / op.ba
-            } else {
-                (op.c - x) / op.cb
-            };
-            reg[op.dst] = op.height * m;
-        }
-        if !f.mu.is_empty() {
-            fuzzify_other(&f.mu, reg, &self.terms, self.sem, self.values.len());
+            reg[op.dst] = op.height * triangle(op, reg[op.var]);
         }
         let rule_deg = &mut self.rule_deg[..];
+        for op in &f.tri_fused {
+            let d = op.height * triangle(op, reg[op.var]);
+            rule_deg[op.rule] = d;
+            reg[op.dst] = d;
+        }
+        if !(f.mu.is_empty() && f.mu_fused.is_empty() && f.mu_generic.is_empty()) {
+            let n_vars = self.values.len();
+            fuzzify_other(f, rule_deg, &self.terms, self.sem, n_vars);
+        }
+        let reg = &mut f.reg[..];
         for &(a, dst, rule) in &f.input_rules {
             let d = reg[a];
             rule_deg[rule] = d;
@@ -643,23 +699,42 @@ impl Engine {
     }
 }
 
+/// [`Kern::Triangle`] with finite feet (NaN fails every comparison and ends in NaN).
+#[inline(always)]
+fn triangle(op: &TriOp, x: f64) -> f64 {
+    if x < op.a || x > op.c {
+        0.0
+    } else if x == op.b {
+        1.0
+    } else if x < op.b {
+        (x - op.a) / op.ba
+    } else {
+        (op.c - x) / op.cb
+    }
+}
+
 /// Fuzzifies the input terms other than finite triangles.
 #[inline(never)]
 fn fuzzify_other(
-    mu: &[MuOp],
-    reg: &mut [f64],
+    f: &mut Fast,
+    rule_deg: &mut [f64],
     terms: &[super::TermC],
     sem: Semantics,
     n_vars: usize,
 ) {
-    for op in mu {
+    let reg = &mut f.reg[..];
+    for op in &f.mu {
+        reg[op.dst] = op.height * op.kern.eval(reg[op.var]);
+    }
+    for op in &f.mu_fused {
+        let d = op.height * op.kern.eval(reg[op.var]);
+        rule_deg[op.rule] = d;
+        reg[op.dst] = d;
+    }
+    for op in &f.mu_generic {
         let x = reg[op.var];
-        reg[op.dst] = if let Kern::Generic = op.kern {
-            let shape = &terms[op.term].shape;
-            op.height * membership(shape, x, &reg[..n_vars], op.var, sem)
-        } else {
-            op.height * op.kern.eval(x)
-        };
+        let shape = &terms[op.term].shape;
+        reg[op.dst] = op.height * membership(shape, x, &reg[..n_vars], op.var, sem);
     }
 }
 
@@ -667,7 +742,11 @@ fn fuzzify_other(
 #[cfg(test)]
 pub(super) fn rule_split(f: &Fast) -> (usize, usize) {
     (
-        f.input_rules.len() + f.pair_rules.len() + f.cold.tree_rules.len(),
+        f.input_rules.len()
+            + f.tri_fused.len()
+            + f.mu_fused.len()
+            + f.pair_rules.len()
+            + f.cold.tree_rules.len(),
         f.cold.shared.len(),
     )
 }
