@@ -21,7 +21,6 @@
 //! trees, linear / Tsukamoto terms, LOCK) in out-of-line functions, so that the hot loops do
 //! not pay for it in registers.
 
-
 use super::kern::Kern;
 use super::norms::{self, snorm, tnorm};
 use super::{
@@ -56,7 +55,11 @@ pub(super) struct Fast {
     /// [`Engine::fast_outputs_cold`], in order).
     const_outs: Vec<ConstOut>,
     all_const: bool,
-    /// Per [`ConstOut`]: a term's weight register and its value.
+    /// Some [`ConstOut`] has linear terms (which read whether the inputs are bounded).
+    has_linear: bool,
+    /// Per [`ConstOut`] with linear terms: a term's weight register and its [`Z`].
+    zl: Vec<(usize, Z)>,
+    /// Per other [`ConstOut`]: a term's weight register and its value.
     zc: Vec<(usize, f64)>,
     cold: Cold,
 }
@@ -162,8 +165,9 @@ struct FastCons {
     first: bool,
 }
 
-/// An output whose terms are all [`Z::Const`] and whose value needs no [`settle`] (no LOCK):
-/// the weighted sums over `Fast::zc[start..end]`, then NaN → `on_nan`.
+/// An output whose terms are all [`Z::Const`] or [`Z::Linear`] and whose value needs no
+/// [`settle`] (no LOCK): the weighted sums over `Fast::zc[start..end]` (all constant) or
+/// `Fast::zl[start..end]`, then NaN → `on_nan`.
 #[derive(Debug, Clone, Copy)]
 struct ConstOut {
     out: usize,
@@ -172,6 +176,8 @@ struct ConstOut {
     end: usize,
     sum: bool,
     on_nan: Option<f64>,
+    /// Some term is linear: the pairs are in `Fast::zl`.
+    linear: bool,
 }
 
 #[derive(Debug, Clone, Copy)]
@@ -240,7 +246,8 @@ impl Fast {
             }
         }
         let reg_of = |t: usize| slot[t];
-        let (mut input_rules, mut pair_rules, mut tree_rules) = (Vec::new(), Vec::new(), Vec::new());
+        let (mut input_rules, mut pair_rules, mut tree_rules) =
+            (Vec::new(), Vec::new(), Vec::new());
         let (mut shared, mut cons) = (Vec::new(), Vec::new());
         let mut concluded = vec![false; engine.terms.len()];
         let mut direct_skip_zero = vec![None; n_reg];
@@ -359,7 +366,11 @@ impl Fast {
                         cb,
                         height: fz.height,
                     };
-                    if fused { tri_fused.push(op) } else { tri.push(op) }
+                    if fused {
+                        tri_fused.push(op)
+                    } else {
+                        tri.push(op)
+                    }
                 }
                 kern => {
                     let op = MuOp {
@@ -378,8 +389,8 @@ impl Fast {
                 }
             }
         }
-        let (mut z, mut zc, mut outs, mut const_outs) =
-            (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+        let (mut z, mut zc, mut zl, mut outs, mut const_outs) =
+            (Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new());
         for (out, o) in engine.outs.iter().enumerate() {
             let range = o.order_start..o.order_start + o.order_len;
             let pairs = || {
@@ -394,19 +405,23 @@ impl Fast {
                 _ => None,
             };
             let simple = !o.lock_previous && !o.lock_range;
-            if simple && pairs().all(|(_, z)| matches!(z, Z::Const(_))) {
-                let start = zc.len();
-                zc.extend(pairs().map(|(t, zk)| match zk {
-                    Z::Const(v) => (reg_of(t), v),
-                    _ => (usize::MAX, f64::NAN),
-                }));
+            let linear = pairs().any(|(_, z)| matches!(z, Z::Linear { .. }));
+            if simple && pairs().all(|(_, z)| matches!(z, Z::Const(_) | Z::Linear { .. })) {
+                let start = if linear { zl.len() } else { zc.len() };
+                for (t, zk) in pairs() {
+                    match zk {
+                        Z::Const(v) if !linear => zc.push((reg_of(t), v)),
+                        _ => zl.push((reg_of(t), zk)),
+                    }
+                }
                 const_outs.push(ConstOut {
                     out,
                     var: o.var,
                     start,
-                    end: zc.len(),
+                    end: if linear { zl.len() } else { zc.len() },
                     sum,
                     on_nan,
+                    linear,
                 });
             }
             let z_start = z.len();
@@ -423,7 +438,10 @@ impl Fast {
         }
         // Every term of `order` is concluded by some rule (so it has a register); if one were
         // not, the general path evaluates the block rather than read an unwritten register.
-        if z.iter().any(|&(s, ..)| s == usize::MAX) {
+        if z.iter().any(|&(s, ..)| s == usize::MAX)
+            || zl.iter().any(|&(s, _)| s == usize::MAX)
+            || zc.iter().any(|&(s, _)| s == usize::MAX)
+        {
             return None;
         }
         let mut reg = vec![0.0; n_reg];
@@ -439,7 +457,9 @@ impl Fast {
             pair_rules,
             cold_rules: trees || !shared.is_empty(),
             all_const: const_outs.len() == outs.len(),
+            has_linear: const_outs.iter().any(|o| o.linear),
             const_outs,
+            zl,
             zc,
             cold: Cold {
                 seen: vec![false; n_reg],
@@ -508,11 +528,12 @@ impl Engine {
             return;
         };
         let reg = &mut f.reg[..];
-        let mut bounded = true;
         for (&vi, &x) in self.inputs.iter().zip(inputs) {
-            bounded &= x.abs() <= INPUT_BOUND;
             reg[vi] = x;
         }
+        // Only linear terms read it.
+        let bounded = f.has_linear || !f.all_const;
+        let bounded = bounded && inputs.iter().all(|x| x.abs() <= INPUT_BOUND);
         self.inputs_bounded = bounded;
         for op in &f.tri {
             reg[op.dst] = op.height * triangle(op, reg[op.var]);
@@ -555,10 +576,37 @@ impl Engine {
             // sum is ever −0.
             let mut ws = if o.start == o.end { f64::NAN } else { 0.0 };
             let mut w_total = 0.0;
-            for &(s, z) in &f.zc[o.start..o.end] {
-                let wt = reg[s];
-                ws += wt * z;
-                w_total += wt;
+            if o.linear {
+                for &(s, zk) in &f.zl[o.start..o.end] {
+                    let wt = reg[s];
+                    match zk {
+                        Z::Linear {
+                            start,
+                            len,
+                            constant,
+                            height,
+                            bounded: finite,
+                        } => {
+                            if wt != 0.0 || !(finite && bounded) {
+                                let z = height
+                                    * (linear_sum(&self.lin[start..start + len], reg) + constant);
+                                ws += wt * z;
+                                w_total += wt;
+                            }
+                        }
+                        Z::Const(z) => {
+                            ws += wt * z;
+                            w_total += wt;
+                        }
+                        Z::Other => {}
+                    }
+                }
+            } else {
+                for &(s, z) in &f.zc[o.start..o.end] {
+                    let wt = reg[s];
+                    ws += wt * z;
+                    w_total += wt;
+                }
             }
             let raw = if o.sum {
                 (ws / w_total) * w_total
@@ -662,12 +710,8 @@ impl Engine {
                         bounded: finite,
                     } => {
                         if wt != 0.0 || !(finite && bounded) {
-                            let (cs, xs) = (&self.lin[start..start + len], &reg[..len]);
-                            let mut acc = 0.0;
-                            for (c, x) in cs.iter().zip(xs) {
-                                acc += c * x;
-                            }
-                            let z = height * (acc + constant);
+                            let z = height
+                                * (linear_sum(&self.lin[start..start + len], reg) + constant);
                             ws += wt * z;
                             w_total += wt;
                         }
@@ -697,6 +741,16 @@ impl Engine {
             outputs[fo.out] = y;
         }
     }
+}
+
+/// `Σ cᵢ·xᵢ` over the first inputs' registers, `shapes::linear`'s sum in its order.
+#[inline(always)]
+fn linear_sum(coefficients: &[f64], reg: &[f64]) -> f64 {
+    let mut acc = 0.0;
+    for (c, x) in coefficients.iter().zip(reg) {
+        acc += c * x;
+    }
+    acc
 }
 
 /// [`Kern::Triangle`] with finite feet (NaN fails every comparison and ends in NaN).
