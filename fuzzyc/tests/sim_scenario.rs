@@ -145,6 +145,12 @@ fn invalid_toml_and_unknown_keys_say_where() {
     assert!(e.contains("invalid type") && e.contains("line "), "{e}");
     let e = err(&BASE.replace("[run]\nduration = 0.01", "[run]"));
     assert!(e.contains("missing field `duration`"), "{e}");
+    // A missing `[run]` names the section (TOML alone would point at line 1 for it).
+    let e = err("[plant]\nm = 2.0\n");
+    assert!(
+        e.starts_with("[run]: missing") && e.contains("duration"),
+        "{e}"
+    );
     let e = Scenario::load(Path::new("/nonexistent/scenario.toml"))
         .err()
         .unwrap()

@@ -192,7 +192,9 @@ struct FileForm {
     initial: Initial,
     controller: Option<toml::Table>,
     reference: Option<RefForm>,
-    run: RunForm,
+    /// Required; an `Option` so that its absence is reported as a missing section rather
+    /// than as TOML's "missing field" at line 1.
+    run: Option<RunForm>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -278,7 +280,14 @@ impl Scenario {
             Some(r) => parse_reference(r, &plant, initial.x)?,
         };
 
-        let run = form.run;
+        let Some(run) = form.run else {
+            return Err(ScenarioError::Section {
+                section: "run".into(),
+                message: "missing: every scenario needs a `[run]` section with `duration = …` \
+                          (seconds)"
+                    .into(),
+            });
+        };
         check("run", "duration", run.duration, Bound::Positive)?;
         if run.duration / plant.ts > 1e9 {
             return Err(ScenarioError::invalid(
