@@ -579,26 +579,9 @@ impl Engine {
             if o.linear {
                 for &(s, zk) in &f.zl[o.start..o.end] {
                     let wt = reg[s];
-                    match zk {
-                        Z::Linear {
-                            start,
-                            len,
-                            constant,
-                            height,
-                            bounded: finite,
-                        } => {
-                            if wt != 0.0 || !(finite && bounded) {
-                                let z = height
-                                    * (linear_sum(&self.lin[start..start + len], reg) + constant);
-                                ws += wt * z;
-                                w_total += wt;
-                            }
-                        }
-                        Z::Const(z) => {
-                            ws += wt * z;
-                            w_total += wt;
-                        }
-                        Z::Other => {}
+                    if let Some(z) = known_z(zk, wt, &self.lin, reg, bounded) {
+                        ws += wt * z;
+                        w_total += wt;
                     }
                 }
             } else {
@@ -696,31 +679,13 @@ impl Engine {
             let mut w_total = 0.0;
             for &(s, t, zk) in &c.z[fo.z_start..fo.z_end] {
                 let wt = reg[s];
-                match zk {
-                    // Zero weights are added: see `run_fast`'s constant outputs.
-                    Z::Const(z) => {
-                        ws += wt * z;
-                        w_total += wt;
-                    }
-                    Z::Linear {
-                        start,
-                        len,
-                        constant,
-                        height,
-                        bounded: finite,
-                    } => {
-                        if wt != 0.0 || !(finite && bounded) {
-                            let z = height
-                                * (linear_sum(&self.lin[start..start + len], reg) + constant);
-                            ws += wt * z;
-                            w_total += wt;
-                        }
-                    }
-                    Z::Other => {
-                        let z = z_other(&self.terms[t], wt, &reg[..n_vars], sem);
-                        ws += wt * z;
-                        w_total += wt;
-                    }
+                let z = match zk {
+                    Z::Other => Some(z_other(&self.terms[t], wt, &reg[..n_vars], sem)),
+                    _ => known_z(zk, wt, &self.lin, reg, bounded),
+                };
+                if let Some(z) = z {
+                    ws += wt * z;
+                    w_total += wt;
                 }
             }
             let raw = if fo.sum {
@@ -740,6 +705,26 @@ impl Engine {
             reg[fo.var] = y;
             outputs[fo.out] = y;
         }
+    }
+}
+
+/// What a constant or linear term of weight `wt` adds to the weighted sums (`None`: nothing,
+/// as the general path skips it): zero weights of constants are added, which changes nothing
+/// (`w·z = ±0` for a finite `z`, and neither sum is ever −0); a linear term is skipped at
+/// weight 0 only while it is provably finite. [`Z::Other`] is the caller's.
+#[inline(always)]
+fn known_z(zk: Z, wt: f64, lin: &[f64], reg: &[f64], bounded: bool) -> Option<f64> {
+    match zk {
+        Z::Const(z) => Some(z),
+        Z::Linear {
+            start,
+            len,
+            constant,
+            height,
+            bounded: finite,
+        } => (wt != 0.0 || !(finite && bounded))
+            .then(|| height * (linear_sum(&lin[start..start + len], reg) + constant)),
+        Z::Other => None,
     }
 }
 
