@@ -521,8 +521,9 @@ fn conclude(w: &mut f64, seen: &mut bool, c: &FastCons, skip: bool, d: f64) {
 }
 
 impl Engine {
-    /// Evaluates one row on the [`Fast`] plan (the caller checked the slice lengths).
-    #[inline(never)]
+    /// Evaluates one row on the [`Fast`] plan (the caller checked the slice lengths). Inlined
+    /// into `Engine::run`: the call is a measurable part of a small block's evaluation.
+    #[inline(always)]
     pub(super) fn run_fast(&mut self, inputs: &[f64], outputs: &mut [f64]) {
         let Some(f) = self.fast.as_mut() else {
             return;
