@@ -7,6 +7,9 @@
 //! ```
 //! The difference of the two totals is the cost of one pass over the grid
 //! (`floor(1024^(1/n))` points per input); `benches/peer/run.sh` does this for both engines.
+//! With `time` for the passes it prints the wall time per evaluation instead, timed as
+//! `fl_bench` times fuzzylite (a warm-up pass, then doubling pass counts until ≥ 0.5 s), for
+//! `benches/peer/walltime.sh`.
 //! Without arguments (as `cargo bench` runs it) it does nothing.
 
 use fuzzyc::diag::SourceFile;
@@ -28,6 +31,7 @@ fn main() {
         "jfuzzylogic" => Semantics::Jfuzzylogic,
         _ => Semantics::Fuzzylite,
     };
+    let timed = passes == "time";
     let passes: usize = passes.parse().unwrap_or(1);
     let text = std::fs::read_to_string(file).unwrap_or_default();
     let source = SourceFile {
@@ -71,12 +75,38 @@ fn main() {
         }
     }
     let mut out = vec![0.0; engine.output_names().len()];
-    let mut sink = 0.0;
-    for _ in 0..passes {
+    let mut pass = || {
+        let mut sink = 0.0;
         for r in 0..rows {
             engine.evaluate(black_box(&grid[r * n..(r + 1) * n]), &mut out);
             sink += out[0];
         }
+        sink
+    };
+    if timed {
+        let mut sink = pass();
+        let mut reps = 1u32;
+        loop {
+            let t0 = std::time::Instant::now();
+            for _ in 0..reps {
+                sink += pass();
+            }
+            let s = t0.elapsed().as_secs_f64();
+            if s > 0.5 || reps > 1000 {
+                println!(
+                    "ns_per_eval {:.1}",
+                    s * 1e9 / (f64::from(reps) * rows as f64)
+                );
+                break;
+            }
+            reps *= 2;
+        }
+        eprintln!("(sink {})", black_box(sink));
+        return;
+    }
+    let mut sink = 0.0;
+    for _ in 0..passes {
+        sink += pass();
     }
     println!("rows {rows} sink {}", black_box(sink));
 }
