@@ -17,9 +17,9 @@
 //! are *direct*: the weight is the degree, whatever the skip rule says (a skipped rule's term
 //! weighs 0, and its degree is ±0 then), so they need no `seen` flag and no per-conclusion
 //! loop. The common work (finite triangles, one-term and two-term direct rules, outputs of
-//! constant terms) runs in dispatch-free loops; everything else (shared weights, condition
-//! trees, linear / Tsukamoto terms, LOCK) in out-of-line functions, so that the hot loops do
-//! not pay for it in registers.
+//! constant and linear terms) runs in dispatch-free loops; everything else (shared weights,
+//! condition trees, Tsukamoto and other terms, LOCK) in out-of-line functions, so that the hot
+//! loops do not pay for it in registers.
 
 use super::kern::Kern;
 use super::norms::{self, snorm, tnorm};
@@ -39,8 +39,7 @@ pub(super) struct Fast {
     /// The same, each read by one direct rule on that term alone and by nothing else: μ is
     /// that rule's degree and goes straight to its weight register.
     tri_fused: Vec<TriOp>,
-    /// The other input terms (with compiled kernels; `Fast::cold` has the generic ones), and
-    /// those fused as `tri_fused`.
+    /// The other input terms with a compiled kernel, and those of them fused as `tri_fused`.
     mu: Vec<MuOp>,
     mu_fused: Vec<MuOp>,
     /// Input terms evaluated by [`membership`] (no compiled kernel).
@@ -51,15 +50,15 @@ pub(super) struct Fast {
     pair_rules: Vec<PairOp>,
     /// Some rule is shared or walks its condition tree ([`Fast::cold`]).
     cold_rules: bool,
-    /// Every output is a [`ConstOut`] (otherwise every output is evaluated by
+    /// Every output is a [`HotOut`] (otherwise every output is evaluated by
     /// [`Engine::fast_outputs_cold`], in order).
-    const_outs: Vec<ConstOut>,
-    all_const: bool,
-    /// Some [`ConstOut`] has linear terms (which read whether the inputs are bounded).
+    hot_outs: Vec<HotOut>,
+    all_hot: bool,
+    /// Some [`HotOut`] has linear terms (which read whether the inputs are bounded).
     has_linear: bool,
-    /// Per [`ConstOut`] with linear terms: a term's weight register and its [`Z`].
+    /// Per [`HotOut`] with linear terms: a term's weight register and its [`Z`].
     zl: Vec<(usize, Z)>,
-    /// Per other [`ConstOut`]: a term's weight register and its value.
+    /// Per other [`HotOut`]: a term's weight register and its value.
     zc: Vec<(usize, f64)>,
     cold: Cold,
 }
@@ -78,7 +77,7 @@ struct Cold {
     /// The shared rules, in rule order, and their conclusions.
     shared: Vec<SharedRule>,
     cons: Vec<FastCons>,
-    /// Every output, in order (used when not every one is a [`ConstOut`]).
+    /// Every output, in order (used when not every one is a [`HotOut`]).
     outs: Vec<FastOut>,
     /// Per output of `outs` (`FastOut::z_start..z_end`): a term's register, the term and its
     /// [`Z`].
@@ -169,7 +168,7 @@ struct FastCons {
 /// [`settle`] (no LOCK): the weighted sums over `Fast::zc[start..end]` (all constant) or
 /// `Fast::zl[start..end]`, then NaN → `on_nan`.
 #[derive(Debug, Clone, Copy)]
-struct ConstOut {
+struct HotOut {
     out: usize,
     var: usize,
     start: usize,
@@ -389,7 +388,7 @@ impl Fast {
                 }
             }
         }
-        let (mut z, mut zc, mut zl, mut outs, mut const_outs) =
+        let (mut z, mut zc, mut zl, mut outs, mut hot_outs) =
             (Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new());
         for (out, o) in engine.outs.iter().enumerate() {
             let range = o.order_start..o.order_start + o.order_len;
@@ -414,7 +413,7 @@ impl Fast {
                         _ => zl.push((reg_of(t), zk)),
                     }
                 }
-                const_outs.push(ConstOut {
+                hot_outs.push(HotOut {
                     out,
                     var: o.var,
                     start,
@@ -456,9 +455,9 @@ impl Fast {
             input_rules,
             pair_rules,
             cold_rules: trees || !shared.is_empty(),
-            all_const: const_outs.len() == outs.len(),
-            has_linear: const_outs.iter().any(|o| o.linear),
-            const_outs,
+            all_hot: hot_outs.len() == outs.len(),
+            has_linear: hot_outs.iter().any(|o| o.linear),
+            hot_outs,
             zl,
             zc,
             cold: Cold {
@@ -532,9 +531,9 @@ impl Engine {
         for (&vi, &x) in self.inputs.iter().zip(inputs) {
             reg[vi] = x;
         }
-        // Only linear terms read it.
-        let bounded = f.has_linear || !f.all_const;
-        let bounded = bounded && inputs.iter().all(|x| x.abs() <= INPUT_BOUND);
+        // Every input within ±INPUT_BOUND; only linear terms read it (false when none can).
+        let read = f.has_linear || !f.all_hot;
+        let bounded = read && inputs.iter().all(|x| x.abs() <= INPUT_BOUND);
         self.inputs_bounded = bounded;
         for op in &f.tri {
             reg[op.dst] = op.height * triangle(op, reg[op.var]);
@@ -566,12 +565,12 @@ impl Engine {
         let Some(f) = self.fast.as_mut() else {
             return;
         };
-        if !f.all_const {
+        if !f.all_hot {
             self.fast_outputs_cold(outputs);
             return;
         }
         let reg = &mut f.reg[..];
-        for o in &f.const_outs {
+        for o in &f.hot_outs {
             // `Engine::weighted`'s sums, in its order, with its operations. It skips zero
             // weights; adding them changes nothing, as `w·z = ±0` for a finite `z` and neither
             // sum is ever −0.
@@ -661,7 +660,7 @@ impl Engine {
         }
     }
 
-    /// Every output, in order, when some has linear / Tsukamoto / other terms or a LOCK.
+    /// Every output, in order, when some has Tsukamoto or other terms, or a LOCK.
     #[cold]
     #[inline(never)]
     fn fast_outputs_cold(&mut self, outputs: &mut [f64]) {
