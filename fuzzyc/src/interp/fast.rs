@@ -48,7 +48,14 @@ pub(super) struct Fast {
     input_rules: Vec<(usize, usize, usize)>,
     /// Direct rules on two input terms.
     pair_rules: Vec<PairOp>,
-    /// Some rule is shared or walks its condition tree ([`Fast::cold`]).
+    /// Direct rules on AND / OR chains of three or more input terms ([`Degree::AndChain`]).
+    chain_rules: Vec<PairOp>,
+    /// The registers of every chain.
+    chains: Vec<usize>,
+    /// Shared rules on input terms with one plain conclusion each, when every shared rule is
+    /// one (else they are all in `Cold::shared`), in rule order.
+    shared_simple: Vec<SimpleShared>,
+    /// Some rule is in `Cold::shared` or walks its condition tree.
     cold_rules: bool,
     /// Every output is a [`HotOut`] (otherwise every output is evaluated by
     /// [`Engine::fast_outputs_cold`], in order).
@@ -129,7 +136,8 @@ struct PairOp {
     or: SNorm,
 }
 
-/// How a rule's degree is computed from registers `a`, `b`.
+/// How a rule's degree is computed from registers `a`, `b` (chains: from the registers
+/// `Fast::chains[a..b]`, folded left to right as the condition tree nests them).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum Degree {
     Input,
@@ -138,7 +146,26 @@ enum Degree {
     And,
     OrMax,
     Or,
+    /// `((μ₁ AND μ₂) AND μ₃) …` over three or more input terms.
+    AndChain,
+    /// `((μ₁ OR μ₂) OR μ₃) …`.
+    OrChain,
     Tree,
+}
+
+impl SharedRule {
+    /// Its degree's operands, as a direct rule's (without a weight register).
+    fn op(&self) -> PairOp {
+        PairOp {
+            degree: self.degree,
+            a: self.a,
+            b: self.b,
+            dst: usize::MAX,
+            rule: self.rule,
+            and: self.and,
+            or: self.or,
+        }
+    }
 }
 
 #[derive(Debug, Clone, Copy)]
@@ -154,6 +181,15 @@ struct SharedRule {
     plain: bool,
     cons_start: usize,
     cons_end: usize,
+}
+
+/// A shared rule with one plain conclusion: its degree (as a [`PairOp`]'s), then
+/// [`conclude`] on its weight register `dst`.
+#[derive(Debug, Clone, Copy)]
+struct SimpleShared {
+    degree: PairOp,
+    skip_zero: bool,
+    cons: FastCons,
 }
 
 #[derive(Debug, Clone, Copy)]
@@ -203,7 +239,55 @@ fn pair_degree(degree: Degree, and: TNorm, or: SNorm, a: f64, b: f64) -> f64 {
         Degree::And => tnorm(and, a, b),
         Degree::OrMax => norms::nmax(a, b),
         Degree::Or => snorm(or, a, b),
-        Degree::Input | Degree::Tree => a,
+        Degree::Input | Degree::AndChain | Degree::OrChain | Degree::Tree => a,
+    }
+}
+
+/// A rule's degree on input terms (not [`Degree::Tree`]).
+#[inline(always)]
+fn rule_degree(r: &PairOp, chains: &[usize], reg: &[f64]) -> f64 {
+    match r.degree {
+        Degree::Input => reg[r.a],
+        Degree::AndChain | Degree::OrChain => chain_degree(r, chains, reg),
+        _ => pair_degree(r.degree, r.and, r.or, reg[r.a], reg[r.b]),
+    }
+}
+
+/// A chain's degree: [`degree`]'s left-nested `tnorm` / `snorm` calls, in the same order.
+#[inline(always)]
+fn chain_degree(r: &PairOp, chains: &[usize], reg: &[f64]) -> f64 {
+    let regs = &chains[r.a..r.b];
+    let mut d = regs.first().map_or(f64::NAN, |&k| reg[k]);
+    for &k in regs.iter().skip(1) {
+        d = if r.degree == Degree::AndChain {
+            tnorm(r.and, d, reg[k])
+        } else {
+            snorm(r.or, d, reg[k])
+        };
+    }
+    d
+}
+
+/// Collects the input terms of a left-nested chain of one connective (`AND`: `and`), innermost
+/// first — `((a ∘ b) ∘ c) ∘ d` gives `[a, b, c, d]` — and says whether `c` is such a chain.
+fn chain_terms(c: &Cond, and: bool, out: &mut Vec<usize>) -> bool {
+    match (c, and) {
+        (Cond::Input(t), _) => {
+            out.push(*t);
+            true
+        }
+        (Cond::AndInputs(a, b), true) => {
+            out.extend([*a, *b]);
+            true
+        }
+        (Cond::And(l, r), true) | (Cond::Or(l, r), false) => match &**r {
+            Cond::Input(t) if chain_terms(l, and, out) => {
+                out.push(*t);
+                true
+            }
+            _ => false,
+        },
+        _ => false,
     }
 }
 
@@ -247,6 +331,7 @@ impl Fast {
         let reg_of = |t: usize| slot[t];
         let (mut input_rules, mut pair_rules, mut tree_rules) =
             (Vec::new(), Vec::new(), Vec::new());
+        let (mut chain_rules, mut chains) = (Vec::new(), Vec::new());
         let (mut shared, mut cons) = (Vec::new(), Vec::new());
         let mut concluded = vec![false; engine.terms.len()];
         let mut direct_skip_zero = vec![None; n_reg];
@@ -257,16 +342,32 @@ impl Fast {
                 RuleKind::AndMin => (Degree::AndMin, reg_of(r.a), reg_of(r.b)),
                 RuleKind::AndProd => (Degree::AndProd, reg_of(r.a), reg_of(r.b)),
                 RuleKind::And => (Degree::And, reg_of(r.a), reg_of(r.b)),
-                RuleKind::Tree => match &rc.antecedent {
-                    Cond::Or(l, rr) => match (&**l, &**rr) {
-                        (Cond::Input(a), Cond::Input(b)) if rc.or == SNorm::Max => {
-                            (Degree::OrMax, reg_of(*a), reg_of(*b))
+                RuleKind::Tree => {
+                    let c = &rc.antecedent;
+                    let mut terms = Vec::new();
+                    let or_chain = chain_terms(c, false, &mut terms);
+                    if !or_chain {
+                        terms.clear();
+                    }
+                    let and_chain = !or_chain && chain_terms(c, true, &mut terms);
+                    match (or_chain, and_chain, terms.len()) {
+                        (true, _, 2) if rc.or == SNorm::Max => {
+                            (Degree::OrMax, reg_of(terms[0]), reg_of(terms[1]))
                         }
-                        (Cond::Input(a), Cond::Input(b)) => (Degree::Or, reg_of(*a), reg_of(*b)),
+                        (true, _, 2) => (Degree::Or, reg_of(terms[0]), reg_of(terms[1])),
+                        (true, _, n) | (_, true, n) if n > 2 => {
+                            let start = chains.len();
+                            chains.extend(terms.iter().map(|&t| reg_of(t)));
+                            let d = if or_chain {
+                                Degree::OrChain
+                            } else {
+                                Degree::AndChain
+                            };
+                            (d, start, chains.len())
+                        }
                         _ => (Degree::Tree, 0, 0),
-                    },
-                    _ => (Degree::Tree, 0, 0),
-                },
+                    }
+                }
             };
             trees |= degree == Degree::Tree;
             let own = &engine.cons[r.cons_start..r.cons_end];
@@ -274,18 +375,20 @@ impl Fast {
                 let dst = reg_of(own[0].term);
                 concluded[own[0].term] = true;
                 direct_skip_zero[dst] = Some(r.skip_zero);
+                let op = PairOp {
+                    degree,
+                    a,
+                    b,
+                    dst,
+                    rule,
+                    and: r.and,
+                    or: rc.or,
+                };
                 match degree {
                     Degree::Input => input_rules.push((a, dst, rule)),
                     Degree::Tree => tree_rules.push((dst, rule)),
-                    _ => pair_rules.push(PairOp {
-                        degree,
-                        a,
-                        b,
-                        dst,
-                        rule,
-                        and: r.and,
-                        or: rc.or,
-                    }),
+                    Degree::AndChain | Degree::OrChain => chain_rules.push(op),
+                    _ => pair_rules.push(op),
                 }
                 continue;
             }
@@ -321,9 +424,14 @@ impl Fast {
             readers[r.a] += 1;
             readers[r.b] += 1;
         }
+        for &k in &chains {
+            readers[k] += 1;
+        }
         for r in &shared {
-            readers[r.a] += 1;
-            readers[r.b] += 1;
+            if !matches!(r.degree, Degree::AndChain | Degree::OrChain) {
+                readers[r.a] += 1;
+                readers[r.b] += 1;
+            }
         }
         let mut fused_into = vec![None; n_reg];
         if !trees {
@@ -443,6 +551,20 @@ impl Fast {
         {
             return None;
         }
+        let simple =
+            |r: &SharedRule| r.plain && r.cons_end - r.cons_start == 1 && r.degree != Degree::Tree;
+        let shared_simple = if !trees && shared.iter().all(simple) {
+            std::mem::take(&mut shared)
+                .into_iter()
+                .map(|r| SimpleShared {
+                    degree: r.op(),
+                    skip_zero: r.skip_zero,
+                    cons: cons[r.cons_start],
+                })
+                .collect()
+        } else {
+            Vec::new()
+        };
         let mut reg = vec![0.0; n_reg];
         reg[..n_vars].copy_from_slice(&engine.values);
         Some(Fast {
@@ -454,7 +576,10 @@ impl Fast {
             mu_generic,
             input_rules,
             pair_rules,
+            chain_rules,
+            chains,
             cold_rules: trees || !shared.is_empty(),
+            shared_simple,
             all_hot: hot_outs.len() == outs.len(),
             has_linear: hot_outs.iter().any(|o| o.linear),
             hot_outs,
@@ -559,6 +684,18 @@ impl Engine {
             rule_deg[r.rule] = d;
             reg[r.dst] = d;
         }
+        for r in &f.chain_rules {
+            let d = chain_degree(r, &f.chains, reg);
+            rule_deg[r.rule] = d;
+            reg[r.dst] = d;
+        }
+        for r in &f.shared_simple {
+            let d = rule_degree(&r.degree, &f.chains, reg);
+            rule_deg[r.degree.rule] = d;
+            let skip = d == 0.0 && r.skip_zero;
+            let k = &r.cons;
+            conclude(&mut reg[k.dst], &mut f.cold.seen[k.dst], k, skip, d);
+        }
         if f.cold_rules {
             self.fast_rules_cold();
         }
@@ -634,8 +771,7 @@ impl Engine {
         for r in &c.shared {
             let d = match r.degree {
                 Degree::Tree => tree(r.rule),
-                Degree::Input => reg[r.a],
-                _ => pair_degree(r.degree, r.and, r.or, reg[r.a], reg[r.b]),
+                _ => rule_degree(&r.op(), &f.chains, reg),
             };
             rule_deg[r.rule] = d;
             let skip = d == 0.0 && r.skip_zero;
@@ -785,7 +921,8 @@ pub(super) fn rule_split(f: &Fast) -> (usize, usize) {
             + f.tri_fused.len()
             + f.mu_fused.len()
             + f.pair_rules.len()
+            + f.chain_rules.len()
             + f.cold.tree_rules.len(),
-        f.cold.shared.len(),
+        f.cold.shared.len() + f.shared_simple.len(),
     )
 }

@@ -914,9 +914,9 @@ fn fast_path_matches_general() {
 #[test]
 fn fast_path_matches_general_on_every_rule_form() {
     // What the corpus has little of: terms concluded by several rules (shared weights, with
-    // ACCU), weighted and hedged conclusions, OR under MAX and under another S-norm, NOT and
-    // hedged conditions (tree walks), shapes without a compiled kernel, linear, constant and
-    // Tsukamoto terms, and LOCK.
+    // ACCU), weighted and hedged conclusions, OR under MAX and under another S-norm, AND / OR
+    // chains of three terms, NOT and hedged conditions (tree walks), shapes without a compiled
+    // kernel, linear, constant and Tsukamoto terms, and LOCK.
     use crate::diag::SourceFile;
     use crate::front::{self, FrontOptions};
     let text = r#"
@@ -929,6 +929,7 @@ VAR_OUTPUT
   u: REAL;
   v: REAL;
   w: REAL;
+  z: REAL;
 END_VAR
 FUZZIFY x
   RANGE := (-1.000 .. 1.000);
@@ -966,6 +967,13 @@ DEFUZZIFY w
   METHOD : WS;
   DEFAULT := nan;
 END_DEFUZZIFY
+DEFUZZIFY z
+  RANGE := (-5.000 .. 5.000);
+  TERM q := Constant 2.000;
+  TERM r := Linear 0.500 -0.250 -3.000;
+  METHOD : COGS;
+  DEFAULT := nan;
+END_DEFUZZIFY
 RULEBLOCK first
   AND : MIN;
   OR : MAX;
@@ -978,12 +986,15 @@ RULEBLOCK first
   RULE 6 : if y is somewhat high then v is lo
   RULE 7 : if x is pos then w is p
   RULE 8 : if x is neg then w is n
+  RULE 9 : if x is neg and y is low and x is wave then z is q
+  RULE 10 : if x is pos or y is mid or y is high then z is r
 END_RULEBLOCK
 RULEBLOCK second
   AND : PROD;
   OR : ASUM;
   RULE 1 : if x is neg or y is high then v is hi
   RULE 2 : if x is zero and y is low then w is n
+  RULE 3 : if x is zero and y is mid and x is wave then u is c
 END_RULEBLOCK
 END_FUNCTION_BLOCK
 "#;
