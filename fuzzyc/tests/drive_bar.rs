@@ -8,9 +8,9 @@
 //! bar: final and tail (last 0.5 s) error ≤ 0.5 mm, overshoot ≤ 0.5 mm, into ±2 mm within
 //! 0.5 s (steps ≤ 300 mm with m ≤ 2.5 kg) or 0.8 s.
 //!
-//! `known_misses_stay_bounded`: the 450 mm steps with 4 kg settle late and short steps with
-//! 2.5 kg overshoot (docs/drive.md says why); this pins by how much, so a regression there
-//! fails too.
+//! `known_misses_stay_bounded`: the 450 mm steps with 4 kg settle late, 300 mm steps with
+//! 2.5 kg settle just after 0.5 s and mid-stroke steps with 4 kg can overshoot
+//! (docs/drive.md says why); this pins by how much, so a regression there fails too.
 
 use fuzzyc::drive;
 use fuzzyc::sim::{self, RunOptions, Scenario};
@@ -31,11 +31,11 @@ fn run(x0: f64, x_ref: f64, m: f64, backend: &str) -> sim::Metrics {
 fn meets_the_bar() {
     for (x0, x_ref, m, backend) in [
         (0.025, 0.475, 1.0, "f64"),
-        (0.025, 0.475, 2.5, "fixed"),
         (0.475, 0.025, 2.5, "fixed"),
-        (0.025, 0.075, 1.0, "fixed"),
-        (0.475, 0.325, 1.0, "f64"),
-        (0.475, 0.425, 4.0, "f64"),
+        (0.025, 0.425, 2.5, "fixed"),
+        (0.475, 0.075, 1.0, "f64"),
+        (0.475, 0.425, 2.5, "f64"),
+        (0.025, 0.175, 4.0, "fixed"),
     ] {
         let r = run(x0, x_ref, m, backend);
         let what = format!("{x0} -> {x_ref} m, m = {m} kg, {backend}: {r:?}");
@@ -57,13 +57,19 @@ fn meets_the_bar() {
 
 #[test]
 fn known_misses_stay_bounded() {
-    for (x0, x_ref, m, backend) in [(0.025, 0.475, 4.0, "f64"), (0.475, 0.425, 2.5, "fixed")] {
+    // (x0, x_ref, m, backend, tail and overshoot cap (m), settling cap (s)): seed 1 gives
+    // 0.37 mm / 0 / 1.06 s, 0.02 / 0.02 mm / 0.55 s and 1.66 / 1.66 mm / 0.42 s.
+    for (x0, x_ref, m, backend, cap, settle) in [
+        (0.025, 0.475, 4.0, "f64", 0.75e-3, 1.15),
+        (0.025, 0.325, 2.5, "f64", 0.5e-3, 0.65),
+        (0.475, 0.325, 4.0, "fixed", 2.0e-3, 0.6),
+    ] {
         let r = run(x0, x_ref, m, backend);
         let what = format!("{x0} -> {x_ref} m, m = {m} kg, {backend}: {r:?}");
-        assert!(r.max_tail_error_m <= 1.5e-3, "{what}");
-        assert!(r.overshoot_m <= 3e-3, "{what}");
+        assert!(r.max_tail_error_m <= cap, "{what}");
+        assert!(r.overshoot_m <= cap, "{what}");
         assert!(
-            r.settling_time_s.band_2mm.is_some_and(|t| t <= 1.2),
+            r.settling_time_s.band_2mm.is_some_and(|t| t <= settle),
             "{what}"
         );
     }

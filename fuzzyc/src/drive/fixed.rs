@@ -45,6 +45,7 @@ struct Far {
     pid: Pid,
     switch: HybridSwitch,
     threshold: I16F16,
+    restart_speed: I16F16,
 }
 
 /// The drive law on `I16F16`.
@@ -103,6 +104,7 @@ impl Law {
                     constant("decay", p.decay)?,
                 ),
                 threshold: constant("threshold", p.threshold)?,
+                restart_speed: constant("restart_speed", p.restart_speed)?,
             }),
         };
         let window_ts = f64::from(p.rate_window) * ts;
@@ -148,12 +150,14 @@ impl Law {
         let u = match &mut self.far {
             Some(far) => {
                 let near = e.saturating_abs() <= far.threshold;
-                // Speed and acceleration estimates; a move starts on leaving the near field.
+                // Speed and acceleration estimates; a move starts on leaving the near field, and
+                // again while the carriage is (nearly) at rest outside it.
                 let v = de.saturating_mul(self.inv_window_ts).saturating_neg();
                 let a = v
                     .saturating_sub(far.speeds.push(v))
                     .saturating_mul(self.inv_window_ts);
-                let a_brake = far.adapt.update(a, !near && far.was_near);
+                let restart = !near && (far.was_near || v.saturating_abs() < far.restart_speed);
+                let a_brake = far.adapt.update(a, restart);
                 far.curve.two_a = a_brake.saturating_add(a_brake);
                 far.was_near = near;
                 let cmd = if near {

@@ -192,6 +192,7 @@ struct Far {
     pid: Pid,
     switch: Switch,
     threshold: f64,
+    restart_speed: f64,
 }
 
 /// The drive law on f64.
@@ -266,6 +267,7 @@ impl Law {
                     ..Switch::default()
                 },
                 threshold: p.threshold,
+                restart_speed: p.restart_speed,
             }),
             io: ([0.0; 2], vec![0.0; n_out]),
             schedule: super::Schedule::new(p, plant),
@@ -282,10 +284,12 @@ impl Law {
         let u = match &mut self.far {
             Some(far) => {
                 let near = e.abs() <= far.threshold;
-                // Speed and acceleration estimates; a move starts on leaving the near field.
+                // Speed and acceleration estimates; a move starts on leaving the near field, and
+                // again while the carriage is (nearly) at rest outside it.
                 let v = -de * self.inv_window_ts;
                 let a = (v - far.speeds.push(v)) * self.inv_window_ts;
-                far.curve.two_a = 2.0 * far.adapt.update(a, !near && far.was_near);
+                let restart = !near && (far.was_near || v.abs() < far.restart_speed);
+                far.curve.two_a = 2.0 * far.adapt.update(a, restart);
                 far.was_near = near;
                 let (u_near, hold) = if near {
                     self.near.step(avg, uf)

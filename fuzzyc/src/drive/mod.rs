@@ -7,7 +7,8 @@
 //! near field: |ē| ≤ hold → u = 0 (valve closed, stiction holds), else u_f + Σ Ki·Ts·ē
 //! hybrid: |e| > threshold → far field: PI on v_ref(e) − v̂, v_ref = sign(e)·min(v_max, √(2·a_brake·|e|), k_pos·|e|),
 //!         v̂ = −Δe/(rate_window·Ts), a_brake adapted to brake_ratio × the move's peak
-//!         acceleration (within [a_min, a_brake]); else the near field (a decaying transfer offset; the PI tracks)
+//!         acceleration (within [a_min, a_brake]; a move restarts on leaving the near field
+//!         and while |v̂| < restart_speed); else the near field (a decaying transfer offset; the PI tracks)
 //! u = dz(u) = u + dz_comp·clamp(u/dz_eps, ±1), clamped to [−1, 1]
 //! ```
 //!
@@ -97,6 +98,11 @@ pub struct DriveParams {
     pub brake_ratio: f64,
     /// Far field: the lowest adapted braking deceleration, m/s².
     pub a_min: f64,
+    /// Far field: the payload adaptation also restarts while the speed estimate is below this
+    /// (m/s; 0: only on leaving the near field), so a carriage that stalled short of the
+    /// threshold re-learns the peak from its slow re-approach instead of re-using the fast
+    /// move's, and does not come in too fast.
+    pub restart_speed: f64,
     /// Far field: velocity-loop proportional gain, command per m/s.
     #[serde(rename = "Kv")]
     pub kv: f64,
@@ -138,7 +144,7 @@ impl Default for DriveParams {
             backend: Backend::F64,
             threshold: 0.015,
             e_scale: 0.030,
-            de_scale: 0.2,
+            de_scale: 0.16,
             u_scale: 0.2,
             rate_window: 8,
             v_max: 4.0,
@@ -146,6 +152,7 @@ impl Default for DriveParams {
             k_pos: 100.0,
             brake_ratio: 0.5,
             a_min: 5.0,
+            restart_speed: 0.05,
             kv: 0.2,
             kiv: 0.0,
             decay: 0.1,
@@ -154,7 +161,7 @@ impl Default for DriveParams {
             avg_window: 32,
             snap: 0.001,
             hold: 0.0003,
-            release: 0.0006,
+            release: 0.0008,
             dz_comp: 0.039,
             dz_eps: 0.005,
             gain_schedule: true,
@@ -164,13 +171,14 @@ impl Default for DriveParams {
 }
 
 /// Keys only the hybrid reads.
-const HYBRID_KEYS: [&str; 9] = [
+const HYBRID_KEYS: [&str; 10] = [
     "threshold",
     "v_max",
     "a_brake",
     "k_pos",
     "brake_ratio",
     "a_min",
+    "restart_speed",
     "Kv",
     "Kiv",
     "decay",
@@ -212,6 +220,7 @@ impl DriveParams {
         pos("k_pos", self.k_pos)?;
         nonneg("brake_ratio", self.brake_ratio)?;
         pos("a_min", self.a_min)?;
+        nonneg("restart_speed", self.restart_speed)?;
         nonneg("Kv", self.kv)?;
         nonneg("Kiv", self.kiv)?;
         nonneg("Ki", self.ki)?;
