@@ -53,9 +53,11 @@ struct Firmware {
 const THRESHOLD: I16F16 = I16F16::lit("0.015");
 /// 1/`e_scale`, 1/(`rate_window`·Ts·`de_scale`), 1/(`rate_window`·Ts), `u_scale`.
 const INV_E_SCALE: I16F16 = I16F16::lit("33.333333");
-const RATE_GAIN: I16F16 = I16F16::lit("625");
+const RATE_GAIN: I16F16 = I16F16::lit("781.25");
 const INV_WINDOW_TS: I16F16 = I16F16::lit("125");
 const U_SCALE: I16F16 = I16F16::lit("0.2");
+/// `restart_speed` (m/s): below it outside the near field a move (the adaptation) restarts.
+const RESTART_SPEED: I16F16 = I16F16::lit("0.05");
 /// The dead-zone inverse: `dz_comp` and 1/`dz_eps`.
 const DZ_COMP: I16F16 = I16F16::lit("0.039");
 const INV_DZ_EPS: I16F16 = I16F16::lit("200");
@@ -84,7 +86,7 @@ impl Firmware {
                 I32F32::ZERO,
                 I32F32::lit("0.05"),
                 I16F16::lit("0.0003"),
-                I16F16::lit("0.0006"),
+                I16F16::lit("0.0008"),
             ),
             history: [I16F16::ZERO; RATE_WINDOW],
             speeds: [I16F16::ZERO; RATE_WINDOW],
@@ -120,8 +122,10 @@ impl Firmware {
         let uf = U_SCALE.saturating_mul(self.fuzzy.step(&inputs).valve);
         let avg = self.average.update(e);
         let near = e.saturating_abs() <= THRESHOLD;
-        // A move starts on leaving the near field: the braking deceleration is re-learnt.
-        let a_brake = self.adapt.update(a, !near && self.was_near);
+        // A move starts on leaving the near field, and again while the carriage is (nearly)
+        // at rest outside it: the braking deceleration is re-learnt.
+        let restart = !near && (self.was_near || v.saturating_abs() < RESTART_SPEED);
+        let a_brake = self.adapt.update(a, restart);
         self.curve.two_a = a_brake.saturating_add(a_brake);
         self.was_near = near;
         let cmd = if near {
