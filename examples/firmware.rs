@@ -87,7 +87,9 @@ impl Firmware {
                 I32F32::lit("0.05"),
                 I16F16::lit("0.0003"),
                 I16F16::lit("0.0008"),
-            ),
+            )
+            // `hold_speed` (m/s): the hold is only entered below it.
+            .with_hold_speed(I16F16::lit("0.06")),
             history: [I16F16::ZERO; RATE_WINDOW],
             speeds: [I16F16::ZERO; RATE_WINDOW],
             next: 0,
@@ -129,7 +131,7 @@ impl Firmware {
         self.curve.two_a = a_brake.saturating_add(a_brake);
         self.was_near = near;
         let cmd = if near {
-            self.near.step(avg, uf)
+            self.near.step_at(avg, uf, v)
         } else {
             self.near.reset();
             fuzzy_runtime::drive::NearCommand {

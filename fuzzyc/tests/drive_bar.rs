@@ -58,11 +58,11 @@ fn meets_the_bar() {
 #[test]
 fn known_misses_stay_bounded() {
     // (x0, x_ref, m, backend, tail and overshoot cap (m), settling cap (s)): seed 1 gives
-    // 0.37 mm / 0 / 1.06 s, 0.02 / 0.02 mm / 0.55 s and 1.66 / 1.66 mm / 0.42 s.
+    // 0.37 mm / 0 / 1.06 s, 0.02 / 0.02 mm / 0.55 s and 0.70 / 0.70 mm / 0.42 s.
     for (x0, x_ref, m, backend, cap, settle) in [
         (0.025, 0.475, 4.0, "f64", 0.75e-3, 1.15),
         (0.025, 0.325, 2.5, "f64", 0.5e-3, 0.65),
-        (0.475, 0.325, 4.0, "fixed", 2.0e-3, 0.6),
+        (0.475, 0.325, 4.0, "fixed", 1.0e-3, 0.6),
     ] {
         let r = run(x0, x_ref, m, backend);
         let what = format!("{x0} -> {x_ref} m, m = {m} kg, {backend}: {r:?}");

@@ -157,13 +157,15 @@ impl SlowAverage {
 /// break stiction and push the last fraction of a millimetre), and a hold band: once the
 /// averaged error is inside ±`hold` the valve stays closed, so that stiction keeps the
 /// carriage where it is, until the averaged error leaves ±`release` (hysteresis, so the
-/// noise cannot open the valve).
+/// noise cannot open the valve). With [`NearField::with_hold_speed`] the hold is only entered
+/// while the carriage is (nearly) at rest.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct NearField {
     ki_ts: I32F32,
     i_lim: I32F32,
     hold: I16F16,
     release: I16F16,
+    hold_speed: I16F16,
     holding: bool,
     integral: I32F32,
 }
@@ -187,9 +189,18 @@ impl NearField {
             i_lim,
             hold,
             release,
+            hold_speed: I16F16::MAX,
             holding: false,
             integral: I32F32::ZERO,
         }
+    }
+
+    /// The hold is only entered while the speed given to [`NearField::step_at`] is within
+    /// ±`hold_speed` (m/s): an average that lags a slowly moving carriage must not close the
+    /// valve as the carriage passes the target. Default: no limit.
+    pub const fn with_hold_speed(mut self, hold_speed: I16F16) -> Self {
+        self.hold_speed = hold_speed;
+        self
     }
 
     /// Drops the integral and the hold (on leaving the near field).
@@ -203,11 +214,17 @@ impl NearField {
     /// command.
     #[inline]
     pub fn step(&mut self, avg_error: I16F16, fuzzy_u: I16F16) -> NearCommand {
+        self.step_at(avg_error, fuzzy_u, I16F16::ZERO)
+    }
+
+    /// [`NearField::step`] for a carriage moving at `speed` (m/s, the speed estimate).
+    #[inline]
+    pub fn step_at(&mut self, avg_error: I16F16, fuzzy_u: I16F16, speed: I16F16) -> NearCommand {
         let a = avg_error.saturating_abs();
         self.holding = if self.holding {
             a <= self.release.max(self.hold)
         } else {
-            a <= self.hold
+            a <= self.hold && speed.saturating_abs() <= self.hold_speed
         };
         if self.holding {
             return NearCommand {
@@ -359,5 +376,18 @@ mod tests {
         n.reset();
         let u = n.step(I16F16::from_num(-0.0005), I16F16::ZERO).u;
         assert!(u.is_negative() && u > I16F16::from_num(-0.001), "{u}");
+        // With a speed limit the hold is not entered while the carriage moves, but once
+        // entered it is kept whatever the speed estimate says.
+        let mut n = n.with_hold_speed(I16F16::from_num(0.06));
+        n.reset();
+        let fast = I16F16::from_num(0.1);
+        assert!(!n.step_at(I16F16::ZERO, I16F16::ZERO, fast).hold);
+        assert!(!n.step_at(I16F16::ZERO, I16F16::ZERO, -fast).hold);
+        assert!(
+            n.step_at(I16F16::ZERO, I16F16::ZERO, I16F16::from_num(0.05))
+                .hold
+        );
+        assert!(n.step_at(I16F16::ZERO, I16F16::ZERO, fast).hold);
+        assert!(n.step_at(I16F16::ZERO, I16F16::ZERO, I16F16::MIN).hold);
     }
 }

@@ -123,7 +123,13 @@ impl Law {
                 wide_constant("i_lim", p.i_lim)?,
                 constant("hold", p.hold)?,
                 constant("release", p.release)?,
-            ),
+            )
+            // The speed limit on entering the hold is a hybrid key (see float.rs).
+            .with_hold_speed(if mode == Mode::Hybrid {
+                constant("hold_speed", p.hold_speed)?
+            } else {
+                I16F16::MAX
+            }),
             far,
             out: vec![0; n_out],
             schedule: super::Schedule::new(p, plant),
@@ -161,7 +167,7 @@ impl Law {
                 far.curve.two_a = a_brake.saturating_add(a_brake);
                 far.was_near = near;
                 let cmd = if near {
-                    self.near.step(avg, uf)
+                    self.near.step_at(avg, uf, v)
                 } else {
                     self.near.reset();
                     NearCommand {

@@ -158,6 +158,7 @@ pub(crate) struct NearField {
     pub i_lim: f64,
     pub hold: f64,
     pub release: f64,
+    pub hold_speed: f64,
     holding: bool,
     integral: f64,
 }
@@ -169,11 +170,15 @@ impl NearField {
     }
 
     pub fn step(&mut self, avg_error: f64, fuzzy_u: f64) -> (f64, bool) {
+        self.step_at(avg_error, fuzzy_u, 0.0)
+    }
+
+    pub fn step_at(&mut self, avg_error: f64, fuzzy_u: f64, speed: f64) -> (f64, bool) {
         let a = avg_error.abs();
         self.holding = if self.holding {
             a <= self.release.max(self.hold)
         } else {
-            a <= self.hold
+            a <= self.hold && speed.abs() <= self.hold_speed
         };
         if self.holding {
             return (0.0, true);
@@ -238,6 +243,13 @@ impl Law {
                 i_lim: p.i_lim,
                 hold: p.hold,
                 release: p.release,
+                // The speed limit on entering the hold is a hybrid key (the fuzzy kind keeps
+                // the plain hold band).
+                hold_speed: if mode == Mode::Hybrid {
+                    p.hold_speed
+                } else {
+                    f64::MAX
+                },
                 holding: false,
                 integral: 0.0,
             },
@@ -292,7 +304,7 @@ impl Law {
                 far.curve.two_a = 2.0 * far.adapt.update(a, restart);
                 far.was_near = near;
                 let (u_near, hold) = if near {
-                    self.near.step(avg, uf)
+                    self.near.step_at(avg, uf, v)
                 } else {
                     self.near.reset();
                     (0.0, false)
@@ -385,6 +397,7 @@ mod tests {
             i_lim: 0.05,
             hold: 0.0003,
             release: 0.0006,
+            hold_speed: 0.06,
             holding: false,
             integral: 0.0,
         };
@@ -393,7 +406,8 @@ mod tests {
             I32F32::from_num(0.05),
             fx(0.0003),
             fx(0.0006),
-        );
+        )
+        .with_hold_speed(fx(0.06));
         for (k, r) in sequence(3000).into_iter().enumerate() {
             // A carriage at rest near 0.3 mm, with 0.2 mm of noise and a jump every 1000.
             let x = 0.0003 + 0.001 * (k / 1000) as f64 + 0.0002 * r;
@@ -402,8 +416,14 @@ mod tests {
             assert!((a - a_rt).abs() < 5e-5, "{k}: {a} vs {a_rt}");
             // The near field on the runtime's average (a hold decision on the boundary
             // could otherwise differ by the rounding alone).
-            let (u, hold) = near.step(a_rt, 0.1 * r);
-            let cmd = near_rt.step(fx(a_rt), fx(0.1 * r));
+            // A speed estimate that crosses the limit now and then (away from the boundary).
+            let speed = if k % 7 < 3 {
+                0.1 * r.signum()
+            } else {
+                0.03 * r
+            };
+            let (u, hold) = near.step_at(a_rt, 0.1 * r, speed);
+            let cmd = near_rt.step_at(fx(a_rt), fx(0.1 * r), fx(speed));
             assert_eq!(hold, cmd.hold, "{k}");
             assert!((u - cmd.u.to_num::<f64>()).abs() < 1e-3, "{k}");
         }

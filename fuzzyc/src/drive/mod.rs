@@ -4,7 +4,8 @@
 //! e = x_ref − x̄ ─► error = e/e_scale ─┬────────────────► FCL block ─► u_scale·valve ─► u_f
 //!                  derror = Δerror over rate_window     (error, derror)
 //! ē = slow average of e (avg_window periods, snaps beyond `snap`)
-//! near field: |ē| ≤ hold → u = 0 (valve closed, stiction holds), else u_f + Σ Ki·Ts·ē
+//! near field: |ē| ≤ hold → u = 0 (valve closed, stiction holds; the hybrid enters this only
+//!             while |v̂| ≤ hold_speed), else u_f + Σ Ki·Ts·ē
 //! hybrid: |e| > threshold → far field: PI on v_ref(e) − v̂, v_ref = sign(e)·min(v_max, √(2·a_brake·|e|), k_pos·|e|),
 //!         v̂ = −Δe/(rate_window·Ts), a_brake adapted to brake_ratio × the move's peak
 //!         acceleration (within [a_min, a_brake]; a move restarts on leaving the near field
@@ -124,6 +125,10 @@ pub struct DriveParams {
     pub hold: f64,
     /// Near field: the hold ends when the averaged error leaves ±release, m (≥ hold).
     pub release: f64,
+    /// Hybrid near field: the hold is only entered while the speed estimate is within
+    /// ±hold_speed (m/s), so an average lagging a slowly moving carriage does not close the
+    /// valve as it passes the target.
+    pub hold_speed: f64,
     /// Amplitude of the dead-zone inverse added to the command.
     pub dz_comp: f64,
     /// Command over which the dead-zone inverse ramps to its full amplitude.
@@ -162,6 +167,7 @@ impl Default for DriveParams {
             snap: 0.001,
             hold: 0.0003,
             release: 0.0008,
+            hold_speed: 0.06,
             dz_comp: 0.039,
             dz_eps: 0.005,
             gain_schedule: true,
@@ -171,7 +177,7 @@ impl Default for DriveParams {
 }
 
 /// Keys only the hybrid reads.
-const HYBRID_KEYS: [&str; 10] = [
+const HYBRID_KEYS: [&str; 11] = [
     "threshold",
     "v_max",
     "a_brake",
@@ -182,6 +188,7 @@ const HYBRID_KEYS: [&str; 10] = [
     "Kv",
     "Kiv",
     "decay",
+    "hold_speed",
 ];
 
 impl DriveParams {
@@ -228,6 +235,7 @@ impl DriveParams {
         pos("snap", self.snap)?;
         nonneg("hold", self.hold)?;
         nonneg("release", self.release)?;
+        pos("hold_speed", self.hold_speed)?;
         if self.release < self.hold {
             return Err(ScenarioError::invalid(
                 s,
