@@ -4,10 +4,12 @@
 //! e = x_ref − x̄ ─► error = e/e_scale ─┬────────────────► FCL block ─► u_scale·valve ─► u_f
 //!                  derror = Δerror over rate_window     (error, derror)
 //! ē = slow average of e (avg_window periods, snaps beyond `snap`)
-//! near field: |ē| ≤ hold → u = 0 (valve closed, stiction holds), else u_f + Σ Ki·Ts·ē
+//! near field: |ē| ≤ hold → u = 0 (valve closed, stiction holds; the hybrid enters this only
+//!             while |v̂| ≤ hold_speed), else u_f + Σ Ki·Ts·ē
 //! hybrid: |e| > threshold → far field: PI on v_ref(e) − v̂, v_ref = sign(e)·min(v_max, √(2·a_brake·|e|), k_pos·|e|),
 //!         v̂ = −Δe/(rate_window·Ts), a_brake adapted to brake_ratio × the move's peak
-//!         acceleration (within [a_min, a_brake]); else the near field (a decaying transfer offset; the PI tracks)
+//!         acceleration (within [a_min, a_brake]; a move restarts on leaving the near field
+//!         and while |v̂| < restart_speed); else the near field (a decaying transfer offset; the PI tracks)
 //! u = dz(u) = u + dz_comp·clamp(u/dz_eps, ±1), clamped to [−1, 1]
 //! ```
 //!
@@ -97,6 +99,11 @@ pub struct DriveParams {
     pub brake_ratio: f64,
     /// Far field: the lowest adapted braking deceleration, m/s².
     pub a_min: f64,
+    /// Far field: the payload adaptation also restarts while the speed estimate is below this
+    /// (m/s; 0: only on leaving the near field), so a carriage that stalled short of the
+    /// threshold re-learns the peak from its slow re-approach instead of re-using the fast
+    /// move's, and does not come in too fast.
+    pub restart_speed: f64,
     /// Far field: velocity-loop proportional gain, command per m/s.
     #[serde(rename = "Kv")]
     pub kv: f64,
@@ -118,6 +125,10 @@ pub struct DriveParams {
     pub hold: f64,
     /// Near field: the hold ends when the averaged error leaves ±release, m (≥ hold).
     pub release: f64,
+    /// Hybrid near field: the hold is only entered while the speed estimate is within
+    /// ±hold_speed (m/s), so an average lagging a slowly moving carriage does not close the
+    /// valve as it passes the target.
+    pub hold_speed: f64,
     /// Amplitude of the dead-zone inverse added to the command.
     pub dz_comp: f64,
     /// Command over which the dead-zone inverse ramps to its full amplitude.
@@ -138,7 +149,7 @@ impl Default for DriveParams {
             backend: Backend::F64,
             threshold: 0.015,
             e_scale: 0.030,
-            de_scale: 0.2,
+            de_scale: 0.16,
             u_scale: 0.2,
             rate_window: 8,
             v_max: 4.0,
@@ -146,6 +157,7 @@ impl Default for DriveParams {
             k_pos: 100.0,
             brake_ratio: 0.5,
             a_min: 5.0,
+            restart_speed: 0.05,
             kv: 0.2,
             kiv: 0.0,
             decay: 0.1,
@@ -154,7 +166,8 @@ impl Default for DriveParams {
             avg_window: 32,
             snap: 0.001,
             hold: 0.0003,
-            release: 0.0006,
+            release: 0.0008,
+            hold_speed: 0.06,
             dz_comp: 0.039,
             dz_eps: 0.005,
             gain_schedule: true,
@@ -164,16 +177,18 @@ impl Default for DriveParams {
 }
 
 /// Keys only the hybrid reads.
-const HYBRID_KEYS: [&str; 9] = [
+const HYBRID_KEYS: [&str; 11] = [
     "threshold",
     "v_max",
     "a_brake",
     "k_pos",
     "brake_ratio",
     "a_min",
+    "restart_speed",
     "Kv",
     "Kiv",
     "decay",
+    "hold_speed",
 ];
 
 impl DriveParams {
@@ -212,6 +227,7 @@ impl DriveParams {
         pos("k_pos", self.k_pos)?;
         nonneg("brake_ratio", self.brake_ratio)?;
         pos("a_min", self.a_min)?;
+        nonneg("restart_speed", self.restart_speed)?;
         nonneg("Kv", self.kv)?;
         nonneg("Kiv", self.kiv)?;
         nonneg("Ki", self.ki)?;
@@ -219,6 +235,7 @@ impl DriveParams {
         pos("snap", self.snap)?;
         nonneg("hold", self.hold)?;
         nonneg("release", self.release)?;
+        pos("hold_speed", self.hold_speed)?;
         if self.release < self.hold {
             return Err(ScenarioError::invalid(
                 s,
