@@ -838,7 +838,13 @@ fn assert_fast_matches_general(block: &FunctionBlock, mut fast: Engine, name: &s
     let (mut of, mut og) = (vec![0.0; no], vec![0.0; no]);
     let (mut tf, mut tg) = (Trace::new(&fast), Trace::new(&general));
     let mut row = vec![0.0; n];
-    let bits = |v: &[f64]| v.iter().map(|d| d.to_bits()).collect::<Vec<_>>();
+    // Bit for bit, except that every NaN is one value: LLVM may commute an addition of two
+    // NaNs, so which one's sign and payload survives is not part of the result.
+    let bits = |v: &[f64]| {
+        v.iter()
+            .map(|d| if d.is_nan() { u64::MAX } else { d.to_bits() })
+            .collect::<Vec<_>>()
+    };
     for r in 0..rows + 3 {
         let mut idx = r;
         for (k, &(lo, hi)) in ranges.iter().enumerate() {
@@ -1015,4 +1021,135 @@ END_FUNCTION_BLOCK
         "{direct} direct, {shared} shared"
     );
     assert_fast_matches_general(block, fast, "forms.fcl");
+}
+
+/// A random weighted block in the fuzzylite dialect, drawn from `draws` (consumed in order,
+/// wrapping): 1–3 inputs of 2–4 terms of every compiled kernel and a generic one, 1–2 outputs
+/// of constant and linear terms, 1–8 rules of 1–3 propositions (AND / OR chains, NOT, hedges),
+/// 1–2 conclusions each (shared terms, weights, hedges), one of three operator sets.
+fn random_weighted_block(draws: &[u32]) -> String {
+    let mut k = 0;
+    let mut next = |n: u32| {
+        let v = draws[k % draws.len()] % n;
+        k += 1;
+        v
+    };
+    let n_in = 1 + next(3) as usize;
+    let mut text = String::from("FUNCTION_BLOCK random\nVAR_INPUT\n");
+    for i in 0..n_in {
+        text += &format!("  x{i}: REAL;\n");
+    }
+    let n_out = 1 + next(2) as usize;
+    text += "END_VAR\nVAR_OUTPUT\n";
+    for o in 0..n_out {
+        text += &format!("  y{o}: REAL;\n");
+    }
+    text += "END_VAR\n";
+    let mut in_terms = Vec::new();
+    for i in 0..n_in {
+        let n = 2 + next(3);
+        text += &format!("FUZZIFY x{i}\n  RANGE := (0.000 .. 10.000);\n");
+        for j in 0..n {
+            let c = 10.0 * f64::from(j) / f64::from(n - 1);
+            let w = 10.0 / f64::from(n - 1) * (0.75 + 0.25 * f64::from(next(3)));
+            let shape = match next(9) {
+                0 => format!("Triangle {} {c} {}", c - w, c + w),
+                1 => format!(
+                    "Trapezoid {} {} {} {}",
+                    c - w,
+                    c - w / 3.0,
+                    c + w / 3.0,
+                    c + w
+                ),
+                2 => format!("Gaussian {c} {}", w / 2.0),
+                3 => format!("Bell {c} {} {}", w / 2.0, 1 + next(3)),
+                4 => format!(
+                    "PiShape {} {} {} {}",
+                    c - w,
+                    c - w / 4.0,
+                    c + w / 4.0,
+                    c + w
+                ),
+                5 => format!("SShape {} {}", c - w, c + w),
+                6 => format!("ZShape {} {}", c - w, c + w),
+                7 => format!("Sigmoid {c} {}", if next(2) == 0 { 2.0 } else { -2.0 }),
+                _ => format!("Cosine {c} {}", 2.0 * w),
+            };
+            text += &format!("  TERM t{j} := {shape};\n");
+        }
+        text += "END_FUZZIFY\n";
+        in_terms.push(n);
+    }
+    let mut out_terms = Vec::new();
+    for o in 0..n_out {
+        let n = 2 + next(3);
+        text += &format!("DEFUZZIFY y{o}\n  RANGE := (-50.000 .. 50.000);\n");
+        for j in 0..n {
+            let shape = if next(2) == 0 {
+                format!("Constant {}", f64::from(next(21)) - 10.0)
+            } else {
+                let coefficients: Vec<String> = (0..=n_in)
+                    .map(|_| format!("{}", (f64::from(next(9)) - 4.0) / 2.0))
+                    .collect();
+                format!("Linear {}", coefficients.join(" "))
+            };
+            text += &format!("  TERM z{j} := {shape};\n");
+        }
+        let method = if next(2) == 0 { "COGS" } else { "WS" };
+        text += &format!("  METHOD : {method};\n  DEFAULT := nan;\nEND_DEFUZZIFY\n");
+        out_terms.push(n);
+    }
+    let (and, or, accu) = [
+        ("MIN", "MAX", "MAX"),
+        ("PROD", "ASUM", "SUM"),
+        ("EPROD", "NSUM", "ASUM"),
+    ][next(3) as usize];
+    text += &format!("RULEBLOCK rules\n  AND : {and};\n  OR : {or};\n  ACCU : {accu};\n");
+    for r in 0..1 + next(8) {
+        let join = if next(2) == 0 { " and " } else { " or " };
+        let props: Vec<String> = (0..1 + next(3))
+            .map(|_| {
+                let i = next(n_in as u32) as usize;
+                let hedge = ["", "", "", "not ", "very ", "somewhat "][next(6) as usize];
+                format!("x{i} is {hedge}t{}", next(in_terms[i]))
+            })
+            .collect();
+        let cons: Vec<String> = (0..1 + next(2))
+            .map(|_| {
+                let o = next(n_out as u32) as usize;
+                let hedge = ["", "", "", "very "][next(4) as usize];
+                format!("y{o} is {hedge}z{}", next(out_terms[o]))
+            })
+            .collect();
+        let weight = if next(4) == 0 { " with 0.5" } else { "" };
+        text += &format!(
+            "  RULE {} : if {} then {}{weight}\n",
+            r + 1,
+            props.join(join),
+            cons.join(" and ")
+        );
+    }
+    text + "END_RULEBLOCK\nEND_FUNCTION_BLOCK\n"
+}
+
+proptest::proptest! {
+    #![proptest_config(proptest::prelude::ProptestConfig::with_cases(96))]
+    /// The fast path and the general path agree bit for bit on random weighted blocks, not only
+    /// on the corpus and the fixture.
+    #[test]
+    fn fast_path_matches_general_on_random_blocks(
+        draws in proptest::collection::vec(proptest::prelude::any::<u32>(), 64..256)
+    ) {
+        use crate::diag::SourceFile;
+        use crate::front::{self, FrontOptions};
+        let text = random_weighted_block(&draws);
+        let source = SourceFile { name: "random.fcl".into(), text: text.clone() };
+        let checked = front::compile(&source, &FrontOptions::default())
+            .unwrap_or_else(|d| panic!("{text}\n{d:?}"));
+        let block = &checked.module.blocks[0];
+        let engine = Engine::new(block, &opts(Semantics::Fuzzylite))
+            .unwrap_or_else(|e| panic!("{text}\n{e:?}"));
+        proptest::prop_assume!(engine.fast.is_some());
+        assert_fast_matches_general(block, engine, &text);
+    }
 }
