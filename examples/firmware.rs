@@ -6,14 +6,17 @@
 //! The law is the simulator's `kind = "hybrid"`, `backend = "fixed"` with its defaults
 //! (docs/drive.md): far from the set point a braking-curve speed reference, its deceleration
 //! adapted to the payload, and a velocity loop (`fuzzy_runtime::drive::BrakingCurve`,
-//! `BrakeAdapt` and `Pid`), near it the generated fuzzy
+//! `BrakeAdapt` and `Pid`) on the speed and acceleration of a model-based observer that knows
+//! the valve command (`SpeedObserver`), near it the generated fuzzy
 //! regulator `rules/drive.fcl` with the hold band (`SlowAverage`, `NearField`), a bumpless
 //! `HybridSwitch`, then the valve dead-zone inverse. Only the gain schedule (a table of the
 //! pneumatic stiffness over the position) is left out here.
 //!
 //! `cargo run --example firmware`
 
-use fuzzy_runtime::drive::{BrakeAdapt, BrakingCurve, NearField, SlowAverage};
+use fuzzy_runtime::drive::{
+    BrakeAdapt, BrakingCurve, NearField, ObserverGains, SlowAverage, SpeedObserver,
+};
 use fuzzy_runtime::fixed::types::{I16F16, I32F32};
 use fuzzy_runtime::{HybridSwitch, Pid, PidGains};
 
@@ -42,6 +45,8 @@ struct Firmware {
     switch: HybridSwitch,
     average: SlowAverage,
     near: NearField,
+    observer: SpeedObserver,
+    last_u: I16F16,
     history: [I16F16; RATE_WINDOW],
     speeds: [I16F16; RATE_WINDOW],
     next: usize,
@@ -51,13 +56,29 @@ struct Firmware {
 
 /// `threshold` (m), the changeover to the fuzzy regulator.
 const THRESHOLD: I16F16 = I16F16::lit("0.015");
-/// 1/`e_scale`, 1/(`rate_window`·Ts·`de_scale`), 1/(`rate_window`·Ts), `u_scale`.
+/// 1/`e_scale`, 1/(`rate_window`·Ts), `u_scale`.
 const INV_E_SCALE: I16F16 = I16F16::lit("33.333333");
-const RATE_GAIN: I16F16 = I16F16::lit("781.25");
 const INV_WINDOW_TS: I16F16 = I16F16::lit("125");
 const U_SCALE: I16F16 = I16F16::lit("0.2");
 /// `restart_speed` (m/s): below it outside the near field a move (the adaptation) restarts.
 const RESTART_SPEED: I16F16 = I16F16::lit("0.05");
+/// 1/`de_scale`: the regulator's rate input from the observer's speed.
+const INV_DE_SCALE: I16F16 = I16F16::lit("6.25");
+/// `Ka`/`Kv`: the velocity loop's feedback of the observer's acceleration.
+const KA_OVER_KV: I16F16 = I16F16::lit("0.0114286");
+/// The observer's constants: what `fuzzyc`'s `ObserverDesign` computes for the default plant
+/// (1 ms, 8-sample filter, 0.5 mm noise) with `obs_q = 1500`, `obs_mass = 2.5`.
+const OBSERVER: ObserverGains = ObserverGains {
+    t: I32F32::lit("0.001"),
+    t2h: I32F32::lit("0.0000005"),
+    f_av: I32F32::lit("-0.816010"),
+    f_aa: I32F32::lit("-0.016"),
+    g_u: I32F32::lit("3.165058"),
+    d: I32F32::lit("0.0035"),
+    l_x: I32F32::lit("0.5735355"),
+    l_v: I32F32::lit("73.908583"),
+    l_a: I32F32::lit("4114.3204"),
+};
 /// The dead-zone inverse: `dz_comp` and 1/`dz_eps`.
 const DZ_COMP: I16F16 = I16F16::lit("0.039");
 const INV_DZ_EPS: I16F16 = I16F16::lit("200");
@@ -74,7 +95,7 @@ impl Firmware {
             },
             adapt: BrakeAdapt::new(I16F16::lit("0.5"), I16F16::lit("5"), I16F16::lit("30")),
             pid: Pid::new(PidGains {
-                kp: I16F16::lit("0.2"),
+                kp: I16F16::lit("0.35"),
                 ki_ts: I16F16::ZERO,
                 kd_over_ts: I16F16::ZERO,
                 out_min: I16F16::lit("-1"),
@@ -90,6 +111,8 @@ impl Firmware {
             )
             // `hold_speed` (m/s): the hold is only entered below it.
             .with_hold_speed(I16F16::lit("0.06")),
+            observer: SpeedObserver::new(OBSERVER),
+            last_u: I16F16::ZERO,
             history: [I16F16::ZERO; RATE_WINDOW],
             speeds: [I16F16::ZERO; RATE_WINDOW],
             next: 0,
@@ -101,7 +124,10 @@ impl Firmware {
     /// One control period.
     fn step(&mut self, hal: &mut impl Hal, reference: I16F16) {
         let one = I16F16::ONE;
-        let e = reference.saturating_sub(hal.read_position());
+        let x = hal.read_position();
+        let e = reference.saturating_sub(x);
+        // Speed and acceleration from the model that knows the last command.
+        let motion = self.observer.update(x, self.last_u);
         if !self.primed {
             self.history = [e; RATE_WINDOW];
             self.primed = true;
@@ -119,7 +145,7 @@ impl Firmware {
 
         let inputs = FuzzyInputs {
             error: e.saturating_mul(INV_E_SCALE),
-            derror: de.saturating_mul(RATE_GAIN),
+            derror: motion.v.saturating_mul(INV_DE_SCALE).saturating_neg(),
         };
         let uf = U_SCALE.saturating_mul(self.fuzzy.step(&inputs).valve);
         let avg = self.average.update(e);
@@ -131,7 +157,7 @@ impl Firmware {
         self.curve.two_a = a_brake.saturating_add(a_brake);
         self.was_near = near;
         let cmd = if near {
-            self.near.step_at(avg, uf, v)
+            self.near.step_at(avg, uf, motion.v)
         } else {
             self.near.reset();
             fuzzy_runtime::drive::NearCommand {
@@ -139,12 +165,17 @@ impl Firmware {
                 hold: false,
             }
         };
-        let ve = self.curve.v_ref(e).saturating_sub(v);
+        let ve = self
+            .curve
+            .v_ref(e)
+            .saturating_sub(motion.v)
+            .saturating_sub(KA_OVER_KV.saturating_mul(motion.a));
         let mut u = self.switch.step_on(near, ve, &mut self.pid, cmd.u);
         if cmd.hold {
             self.switch.set_last(I16F16::ZERO);
             u = I16F16::ZERO;
         }
+        self.last_u = u;
         let ramp = u.saturating_mul(INV_DZ_EPS).clamp(-one, one);
         let u = u
             .saturating_add(DZ_COMP.saturating_mul(ramp))

@@ -41,6 +41,10 @@ fn bad_keys_are_errors_naming_the_key() {
     assert!(build_err("kind = \"hybrid\"\nhold = -1e-3").contains("hold"));
     assert!(build_err("kind = \"hybrid\"\nhold = 1e-3\nrelease = 5e-4").contains("release"));
     assert!(build_err("kind = \"hybrid\"\na_brake = 0").contains("a_brake"));
+    assert!(build_err("kind = \"hybrid\"\nobs_mass = 0").contains("obs_mass"));
+    assert!(build_err("kind = \"hybrid\"\nobs_q = -1").contains("obs_q"));
+    assert!(build_err("kind = \"hybrid\"\nKv = 0").contains("Ka"));
+    assert!(build_err("kind = \"fuzzy\"\nobs_near = false").contains("only applies"));
     assert!(build_err("kind = \"hybrid\"\nfile = \"no/such.fcl\"").contains("no/such.fcl"));
     // A fixed-point constant that does not fit I16F16.
     assert!(
@@ -83,17 +87,21 @@ fn approach(controller: &str) -> Vec<f64> {
 #[test]
 fn the_switch_is_bumpless() {
     for backend in ["f64", "fixed"] {
-        let hybrid = approach(&format!("kind = \"hybrid\"\nbackend = \"{backend}\""));
+        // The regulator's rate from the window difference in both kinds (`obs_near = false`),
+        // so that long after the changeover the hybrid's command is the fuzzy kind's.
+        let hybrid = approach(&format!(
+            "kind = \"hybrid\"\nbackend = \"{backend}\"\nobs_near = false"
+        ));
         // threshold = 0: the far field (braking curve) alone; and the regulator alone.
         let pid = approach(&format!(
-            "kind = \"hybrid\"\nbackend = \"{backend}\"\nthreshold = 0.0"
+            "kind = \"hybrid\"\nbackend = \"{backend}\"\nthreshold = 0.0\nobs_near = false"
         ));
         let fuzzy = approach(&format!("kind = \"fuzzy\"\nbackend = \"{backend}\""));
         // The changeover is at |e| = threshold = 15 mm, k = 1500.
         let k = 1500;
         let naive = (pid[k] - fuzzy[k]).abs();
         assert!(
-            naive > 0.01,
+            naive > 0.005,
             "{backend}: the test needs a real difference, {naive}"
         );
         let jump = (hybrid[k] - hybrid[k - 1]).abs();

@@ -95,11 +95,12 @@ fn wrappers(ctls: &[&Ctl], attr: &str) -> String {
 
 /// The firmware's drive law besides the generated regulator (`runtime::{pid, drive}`): one
 /// exported wrapper per step function, so the same float and panic checks cover them.
-const DRIVE_FNS: [&str; 7] = [
+const DRIVE_FNS: [&str; 8] = [
     "fuzzy_drive_v_ref",
     "fuzzy_drive_brake_adapt",
     "fuzzy_drive_slow_average",
     "fuzzy_drive_near_field",
+    "fuzzy_drive_observer",
     "fuzzy_drive_pid_step",
     "fuzzy_drive_pid_track",
     "fuzzy_drive_switch",
@@ -109,7 +110,7 @@ fn drive_wrappers(attr: &str) -> String {
     let head = "#[allow(improper_ctypes_definitions)]";
     format!(
         "pub mod drive_law {{\n\
-         use fuzzy_runtime::drive::{{BrakeAdapt, BrakingCurve, NearCommand, NearField, SlowAverage}};\n\
+         use fuzzy_runtime::drive::{{BrakeAdapt, BrakingCurve, Motion, NearCommand, NearField, SlowAverage, SpeedObserver}};\n\
          use fuzzy_runtime::fixed::types::I16F16;\n\
          use fuzzy_runtime::{{HybridSwitch, Pid}};\n\
          {head}\n{attr}\n#[unsafe(no_mangle)]\n\
@@ -120,6 +121,8 @@ fn drive_wrappers(attr: &str) -> String {
          pub extern \"C\" fn fuzzy_drive_slow_average(s: &mut SlowAverage, x: I16F16) -> I16F16 {{ s.update(x) }}\n\
          {head}\n{attr}\n#[unsafe(no_mangle)]\n\
          pub extern \"C\" fn fuzzy_drive_near_field(n: &mut NearField, e: I16F16, u: I16F16) -> NearCommand {{ n.step(e, u) }}\n\
+         {head}\n{attr}\n#[unsafe(no_mangle)]\n\
+         pub extern \"C\" fn fuzzy_drive_observer(o: &mut SpeedObserver, z: I16F16, u: I16F16) -> Motion {{ o.update(z, u) }}\n\
          {head}\n{attr}\n#[unsafe(no_mangle)]\n\
          pub extern \"C\" fn fuzzy_drive_pid_step(p: &mut Pid, e: I16F16) -> I16F16 {{ p.step(e) }}\n\
          {head}\n{attr}\n#[unsafe(no_mangle)]\n\
@@ -132,7 +135,7 @@ fn drive_wrappers(attr: &str) -> String {
 
 /// Calls every drive wrapper on opaque values (so `no_panic` sees them linked).
 const DRIVE_MAIN: &str = "    {
-        use fuzzy_runtime::drive::{BrakeAdapt, BrakingCurve, NearField, SlowAverage};
+        use fuzzy_runtime::drive::{BrakeAdapt, BrakingCurve, NearField, ObserverGains, SlowAverage, SpeedObserver};
         use fuzzy_runtime::fixed::types::{I16F16, I32F32};
         use fuzzy_runtime::{HybridSwitch, Pid, PidGains};
         use std::hint::black_box as bb;
@@ -146,6 +149,9 @@ const DRIVE_MAIN: &str = "    {
         let w = bb(I32F32::from_bits(1 << 20));
         let mut n = bb(NearField::new(w, w, x, x));
         bb(drive_law::fuzzy_drive_near_field(&mut n, x, x));
+        let g = bb(ObserverGains { t: w, t2h: w, f_av: w, f_aa: w, g_u: w, d: w, l_x: w, l_v: w, l_a: w });
+        let mut o = bb(SpeedObserver::new(g));
+        bb(drive_law::fuzzy_drive_observer(&mut o, x, x));
         let mut p = bb(Pid::new(PidGains { kp: x, ki_ts: x, kd_over_ts: x, out_min: -x, out_max: x }));
         bb(drive_law::fuzzy_drive_pid_step(&mut p, x));
         drive_law::fuzzy_drive_pid_track(&mut p, x, x);

@@ -244,6 +244,101 @@ impl NearField {
     }
 }
 
+/// The constants of [`SpeedObserver`], computed off line from a model of the drive (the
+/// simulator's `ObserverDesign`): period `t`, `t2h` = t²/2, the acceleration's response to
+/// speed `f_av`, to itself `f_aa` and to the command `g_u` (per period), the filter's lag `d`
+/// (s) and the correction gains `l_x`, `l_v`, `l_a`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ObserverGains {
+    /// Control period, s.
+    pub t: I32F32,
+    /// t²/2, s².
+    pub t2h: I32F32,
+    /// Change of the acceleration per period per m/s of speed (the air spring), 1/s.
+    pub f_av: I32F32,
+    /// Change of the acceleration per period per m/s² of itself (viscous friction).
+    pub f_aa: I32F32,
+    /// Change of the acceleration per period per unit command (the valve's flow), m/s².
+    pub g_u: I32F32,
+    /// Lag of the filtered position behind the position, s.
+    pub d: I32F32,
+    /// Correction of the position per m of innovation.
+    pub l_x: I32F32,
+    /// Correction of the speed per m of innovation, 1/s.
+    pub l_v: I32F32,
+    /// Correction of the acceleration per m of innovation, 1/s².
+    pub l_a: I32F32,
+}
+
+/// A speed and acceleration estimate from the filtered position and the controller's own valve
+/// command: a steady-state Kalman filter on the state `[x, v, a]` whose model knows that the
+/// command drives the pneumatic force. Its speed lags the carriage far less than a difference
+/// of the filtered position (about the same noise), and its acceleration, feedback of the
+/// pneumatic force, lets the far field's velocity loop damp the air spring.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SpeedObserver {
+    k: ObserverGains,
+    x: I32F32,
+    v: I32F32,
+    a: I32F32,
+    primed: bool,
+}
+
+/// One period of [`SpeedObserver`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Motion {
+    /// Speed estimate, m/s.
+    pub v: I16F16,
+    /// Acceleration estimate, m/s².
+    pub a: I16F16,
+}
+
+impl SpeedObserver {
+    /// At rest at the first sample.
+    pub const fn new(k: ObserverGains) -> Self {
+        Self {
+            k,
+            x: I32F32::ZERO,
+            v: I32F32::ZERO,
+            a: I32F32::ZERO,
+            primed: false,
+        }
+    }
+
+    /// One period: `z` the filtered position (m), `u` the command applied since the last
+    /// sample (before the dead-zone inverse).
+    #[inline]
+    pub fn update(&mut self, z: I16F16, u: I16F16) -> Motion {
+        let k = &self.k;
+        if self.primed {
+            let x = self
+                .x
+                .saturating_add(k.t.saturating_mul(self.v))
+                .saturating_add(k.t2h.saturating_mul(self.a));
+            let v = self.v.saturating_add(k.t.saturating_mul(self.a));
+            let a = self
+                .a
+                .saturating_add(k.f_av.saturating_mul(self.v))
+                .saturating_add(k.f_aa.saturating_mul(self.a))
+                .saturating_add(k.g_u.saturating_mul(wide(u)));
+            (self.x, self.v, self.a) = (x, v, a);
+        } else {
+            self.x = wide(z);
+            self.primed = true;
+        }
+        let r = wide(z)
+            .saturating_sub(self.x)
+            .saturating_add(k.d.saturating_mul(self.v));
+        self.x = self.x.saturating_add(k.l_x.saturating_mul(r));
+        self.v = self.v.saturating_add(k.l_v.saturating_mul(r));
+        self.a = self.a.saturating_add(k.l_a.saturating_mul(r));
+        Motion {
+            v: narrow(self.v),
+            a: narrow(self.a),
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -346,6 +441,38 @@ mod tests {
             I16F16::from_num(0.21),
             "snap"
         );
+    }
+
+    #[test]
+    fn speed_observer_follows_a_ramp_and_saturates() {
+        let t = 1e-3;
+        let g = |v: f64| I32F32::from_num(v);
+        let gains = ObserverGains {
+            t: g(t),
+            t2h: g(t * t / 2.0),
+            f_av: g(-0.8),
+            f_aa: g(-0.016),
+            g_u: g(3.0),
+            d: g(3.5 * t),
+            l_x: g(0.05),
+            l_v: g(2.0),
+            l_a: g(40.0),
+        };
+        // A position ramp at 0.5 m/s with the command that holds that speed in the model
+        // (f_av·v + g_u·u = 0): the estimate converges to 0.5 m/s.
+        let mut o = SpeedObserver::new(gains);
+        let u = I16F16::from_num(0.8 * 0.5 / 3.0);
+        let mut m = o.update(I16F16::from_num(0.1), u);
+        for k in 1..3000 {
+            m = o.update(I16F16::from_num(0.1 + 0.5 * t * f64::from(k)), u);
+        }
+        assert!((m.v.to_num::<f64>() - 0.5).abs() < 0.01, "{m:?}");
+        // Extreme inputs saturate instead of overflowing: an unchecked operation would panic
+        // here (tests run with overflow checks).
+        for k in 0..200 {
+            let big = if k < 100 { I16F16::MAX } else { I16F16::MIN };
+            o.update(big, big);
+        }
     }
 
     #[test]

@@ -8,7 +8,10 @@ use crate::back::FixedEngine;
 use crate::diag::SourceFile;
 use crate::ir::FunctionBlock;
 use crate::sim::{ControlInput, Controller, ScenarioError};
-use fuzzy_runtime::drive::{BrakeAdapt, BrakingCurve, NearCommand, NearField, SlowAverage};
+use fuzzy_runtime::drive::{
+    BrakeAdapt, BrakingCurve, Motion, NearCommand, NearField, ObserverGains, SlowAverage,
+    SpeedObserver,
+};
 use fuzzy_runtime::fixed::types::{I16F16, I32F32};
 use fuzzy_runtime::{HybridSwitch, Pid, PidGains};
 
@@ -46,6 +49,23 @@ struct Far {
     switch: HybridSwitch,
     threshold: I16F16,
     restart_speed: I16F16,
+    ka_over_kv: I16F16,
+}
+
+/// The observer's constants for the firmware, from the f64 design.
+pub(crate) fn observer_gains(k: &super::ObserverDesign) -> Result<ObserverGains, ScenarioError> {
+    let w = |v: f64| wide_constant("obs_q", v);
+    Ok(ObserverGains {
+        t: w(k.t)?,
+        t2h: w(k.t2h)?,
+        f_av: w(k.f_av)?,
+        f_aa: w(k.f_aa)?,
+        g_u: w(k.g_u)?,
+        d: w(k.d)?,
+        l_x: w(k.l[0])?,
+        l_v: w(k.l[1])?,
+        l_a: w(k.l[2])?,
+    })
 }
 
 /// The drive law on `I16F16`.
@@ -63,6 +83,10 @@ pub(crate) struct Law {
     far: Option<Far>,
     schedule: super::Schedule,
     out: Vec<i64>,
+    observer: Option<SpeedObserver>,
+    obs_near: bool,
+    inv_de_scale: I16F16,
+    last_u: I16F16,
 }
 
 impl Law {
@@ -105,7 +129,15 @@ impl Law {
                 ),
                 threshold: constant("threshold", p.threshold)?,
                 restart_speed: constant("restart_speed", p.restart_speed)?,
+                ka_over_kv: constant("Ka", if p.kv > 0.0 { p.ka / p.kv } else { 0.0 })?,
             }),
+        };
+        let observer = if mode == Mode::Hybrid && p.obs_q > 0.0 {
+            Some(SpeedObserver::new(observer_gains(
+                &super::ObserverDesign::new(p, plant),
+            )?))
+        } else {
+            None
         };
         let window_ts = f64::from(p.rate_window) * ts;
         Ok(Self {
@@ -133,6 +165,10 @@ impl Law {
             far,
             out: vec![0; n_out],
             schedule: super::Schedule::new(p, plant),
+            observer,
+            obs_near: p.obs_near,
+            inv_de_scale: constant("de_scale", 1.0 / p.de_scale)?,
+            last_u: I16F16::ZERO,
         })
     }
 
@@ -143,9 +179,17 @@ impl Law {
         let one = I16F16::ONE;
         let e = I16F16::saturating_from_num(e);
         let de = e.saturating_sub(self.history.push(e));
+        let obs = self
+            .observer
+            .as_mut()
+            .map(|o| o.update(I16F16::saturating_from_num(x), self.last_u));
+        let rate = match obs {
+            Some(m) if self.obs_near => m.v.saturating_mul(self.inv_de_scale).saturating_neg(),
+            _ => de.saturating_mul(self.rate_gain),
+        };
         let inputs = [
             i64::from(e.saturating_mul(self.inv_e_scale).to_bits()),
-            i64::from(de.saturating_mul(self.rate_gain).to_bits()),
+            i64::from(rate.to_bits()),
         ];
         self.engine.evaluate_raw(&inputs, &mut self.out);
         // The engine's outputs are I16F16 bits (GenOptions::default()).
@@ -166,8 +210,10 @@ impl Law {
                 let a_brake = far.adapt.update(a, restart);
                 far.curve.two_a = a_brake.saturating_add(a_brake);
                 far.was_near = near;
+                let m = obs.unwrap_or(Motion { v, a: I16F16::ZERO });
+                let v_hold = if self.obs_near { m.v } else { v };
                 let cmd = if near {
-                    self.near.step_at(avg, uf, v)
+                    self.near.step_at(avg, uf, v_hold)
                 } else {
                     self.near.reset();
                     NearCommand {
@@ -175,7 +221,11 @@ impl Law {
                         hold: false,
                     }
                 };
-                let ve = far.curve.v_ref(e).saturating_sub(v);
+                let ve = far
+                    .curve
+                    .v_ref(e)
+                    .saturating_sub(m.v)
+                    .saturating_sub(far.ka_over_kv.saturating_mul(m.a));
                 let u = far.switch.step_on(near, ve, &mut far.pid, cmd.u);
                 if cmd.hold {
                     far.switch.set_last(I16F16::ZERO);
@@ -186,6 +236,7 @@ impl Law {
             }
             None => self.near.step(avg, uf).u.clamp(-one, one),
         };
+        self.last_u = u;
         let ramp = u.saturating_mul(self.inv_dz_eps).clamp(-one, one);
         let u = u
             .saturating_add(self.dz_comp.saturating_mul(ramp))

@@ -188,6 +188,48 @@ impl NearField {
     }
 }
 
+/// `fuzzy_runtime::drive::SpeedObserver` in f64 (see [`super::ObserverDesign`]).
+#[derive(Debug, Clone)]
+pub(crate) struct Observer {
+    pub k: super::ObserverDesign,
+    x: f64,
+    v: f64,
+    a: f64,
+    primed: bool,
+}
+
+impl Observer {
+    pub fn new(k: super::ObserverDesign) -> Self {
+        Self {
+            k,
+            x: 0.0,
+            v: 0.0,
+            a: 0.0,
+            primed: false,
+        }
+    }
+
+    /// One period: `u` the command applied since the last sample, `z` the filtered position.
+    /// Returns the speed and acceleration estimates.
+    pub fn update(&mut self, z: f64, u: f64) -> (f64, f64) {
+        let k = &self.k;
+        if !self.primed {
+            self.x = z;
+            self.primed = true;
+        } else {
+            let x = self.x + k.t * self.v + k.t2h * self.a;
+            let v = self.v + k.t * self.a;
+            let a = self.a + k.f_av * self.v + k.f_aa * self.a + k.g_u * u;
+            (self.x, self.v, self.a) = (x, v, a);
+        }
+        let r = z - (self.x - k.d * self.v);
+        self.x += k.l[0] * r;
+        self.v += k.l[1] * r;
+        self.a += k.l[2] * r;
+        (self.v, self.a)
+    }
+}
+
 /// The far field of the hybrid: braking curve, velocity PI, switch.
 struct Far {
     curve: BrakingCurve,
@@ -198,6 +240,7 @@ struct Far {
     switch: Switch,
     threshold: f64,
     restart_speed: f64,
+    ka_over_kv: f64,
 }
 
 /// The drive law on f64.
@@ -215,6 +258,10 @@ pub(crate) struct Law {
     far: Option<Far>,
     schedule: super::Schedule,
     io: ([f64; 2], Vec<f64>),
+    observer: Option<Observer>,
+    obs_near: bool,
+    inv_de_scale: f64,
+    last_u: f64,
 }
 
 impl Law {
@@ -280,7 +327,13 @@ impl Law {
                 },
                 threshold: p.threshold,
                 restart_speed: p.restart_speed,
+                ka_over_kv: if p.kv > 0.0 { p.ka / p.kv } else { 0.0 },
             }),
+            observer: (mode == Mode::Hybrid && p.obs_q > 0.0)
+                .then(|| Observer::new(super::ObserverDesign::new(p, plant))),
+            obs_near: p.obs_near,
+            inv_de_scale: 1.0 / p.de_scale,
+            last_u: 0.0,
             io: ([0.0; 2], vec![0.0; n_out]),
             schedule: super::Schedule::new(p, plant),
         })
@@ -289,7 +342,12 @@ impl Law {
     /// The command for error `e` (m) at filtered position `x` (m).
     pub fn command(&mut self, e: f64, x: f64) -> f64 {
         let de = e - self.history.push(e);
-        self.io.0 = [e * self.inv_e_scale, de * self.rate_gain];
+        let obs = self.observer.as_mut().map(|o| o.update(x, self.last_u));
+        let rate = match obs {
+            Some((v, _)) if self.obs_near => -v * self.inv_de_scale,
+            _ => de * self.rate_gain,
+        };
+        self.io.0 = [e * self.inv_e_scale, rate];
         self.engine.evaluate(&self.io.0, &mut self.io.1);
         let uf = self.u_scale * self.schedule.gain(x) * self.io.1[0];
         let avg = self.average.update(e);
@@ -303,13 +361,15 @@ impl Law {
                 let restart = !near && (far.was_near || v.abs() < far.restart_speed);
                 far.curve.two_a = 2.0 * far.adapt.update(a, restart);
                 far.was_near = near;
+                let (v_loop, acc) = obs.unwrap_or((v, 0.0));
+                let v_hold = if self.obs_near { v_loop } else { v };
                 let (u_near, hold) = if near {
-                    self.near.step_at(avg, uf, v)
+                    self.near.step_at(avg, uf, v_hold)
                 } else {
                     self.near.reset();
                     (0.0, false)
                 };
-                let ve = far.curve.v_ref(e) - v;
+                let ve = far.curve.v_ref(e) - v_loop - far.ka_over_kv * acc;
                 let u = far.switch.step_on(near, ve, &mut far.pid, u_near);
                 if hold {
                     far.switch.set_last(0.0);
@@ -320,6 +380,7 @@ impl Law {
             }
             None => self.near.step(avg, uf).0.clamp(-1.0, 1.0),
         };
+        self.last_u = u;
         (u + self.dz_comp * (u * self.inv_dz_eps).clamp(-1.0, 1.0)).clamp(-1.0, 1.0)
     }
 }
@@ -427,6 +488,66 @@ mod tests {
             assert_eq!(hold, cmd.hold, "{k}");
             assert!((u - cmd.u.to_num::<f64>()).abs() < 1e-3, "{k}");
         }
+    }
+
+    #[test]
+    fn speed_observer_matches_the_runtime_and_tracks_a_move() {
+        let plant = crate::sim::PlantParams {
+            noise_sd: 0.5e-3,
+            n_avg: 8,
+            ..crate::sim::PlantParams::default()
+        };
+        let design = super::super::ObserverDesign::new(&DriveParams::default(), &plant);
+        assert!(design.l.iter().all(|l| *l > 0.0), "{design:?}");
+        let mut obs = Observer::new(design);
+        let mut obs_rt =
+            rt::SpeedObserver::new(super::super::fixed::observer_gains(&design).unwrap());
+        // A carriage accelerating at 20 m/s² for 50 ms, then coasting at 1 m/s, seen through
+        // the 8-sample average with 0.5 mm (sd) of noise; the command is about what holds 1 m/s in
+        // the model (the air spring against the flow) with a random part.
+        let (mut x, mut v) = (0.1, 0.0);
+        let mut window = [x; 8];
+        let noise = sequence(400);
+        let (mut lag, mut lag_window, mut ms, mut ms_window): (f64, f64, f64, f64) =
+            (0.0, 0.0, 0.0, 0.0);
+        let mut zs = Vec::new();
+        for k in 0..400 {
+            let a = if k < 50 { 20.0 } else { 0.0 };
+            x += v * 1e-3 + a * 5e-7;
+            v += a * 1e-3;
+            window[k % 8] = x + 8.66e-4 * noise[k];
+            let z = window.iter().sum::<f64>() / 8.0;
+            zs.push(z);
+            let u = 0.26 + 0.01 * noise[(k + 7) % 400];
+            let (ve, _) = obs.update(z, u);
+            let m = obs_rt.update(fx(z), fx(u));
+            let ve_rt = m.v.to_num::<f64>();
+            // The I16F16 position (15 µm steps) against the f64 one.
+            assert!((ve - ve_rt).abs() < 0.02, "{k}: {ve} vs {ve_rt}");
+            // The speed error while accelerating (lag) and its mean square while coasting.
+            let window_error = if k >= 8 {
+                (z - zs[k - 8]) / 8e-3 - v
+            } else {
+                v
+            };
+            if k < 60 {
+                lag = lag.max((ve - v).abs());
+                lag_window = lag_window.max(window_error.abs());
+            } else if k > 200 {
+                ms += (ve - v).powi(2) / 199.0;
+                ms_window += window_error.powi(2) / 199.0;
+            }
+        }
+        // Against the difference of x̄ over 8 periods: less lag while accelerating (0.12 against
+        // 0.21 m/s here, though the command does not announce the acceleration), about the
+        // same noise while coasting (0.040 against 0.033 m/s rms).
+        assert!(lag < 0.7 * lag_window, "lag {lag} vs {lag_window}");
+        assert!(
+            ms < 1.5 * 1.5 * ms_window,
+            "rms {} vs {}",
+            ms.sqrt(),
+            ms_window.sqrt()
+        );
     }
 
     #[test]

@@ -3,13 +3,15 @@
 //! ```text
 //! e = x_ref − x̄ ─► error = e/e_scale ─┬────────────────► FCL block ─► u_scale·valve ─► u_f
 //!                  derror = Δerror over rate_window     (error, derror)
+//!                  (hybrid: derror = −v̂/de_scale, v̂ and â from the speed observer on x̄ and
+//!                  the last command, see [`ObserverDesign`])
 //! ē = slow average of e (avg_window periods, snaps beyond `snap`)
 //! near field: |ē| ≤ hold → u = 0 (valve closed, stiction holds; the hybrid enters this only
 //!             while |v̂| ≤ hold_speed), else u_f + Σ Ki·Ts·ē
-//! hybrid: |e| > threshold → far field: PI on v_ref(e) − v̂, v_ref = sign(e)·min(v_max, √(2·a_brake·|e|), k_pos·|e|),
-//!         v̂ = −Δe/(rate_window·Ts), a_brake adapted to brake_ratio × the move's peak
-//!         acceleration (within [a_min, a_brake]; a move restarts on leaving the near field
-//!         and while |v̂| < restart_speed); else the near field (a decaying transfer offset; the PI tracks)
+//! hybrid: |e| > threshold → far field: PI on v_ref(e) − v̂ − (Ka/Kv)·â, v_ref = sign(e)·min(v_max, √(2·a_brake·|e|), k_pos·|e|),
+//!         a_brake adapted to brake_ratio × the move's peak
+//!         acceleration (of −Δe/(rate_window·Ts), within [a_min, a_brake]; a move restarts on leaving the near field
+//!         and while that speed is below restart_speed); else the near field (a decaying transfer offset; the PI tracks)
 //! u = dz(u) = u + dz_comp·clamp(u/dz_eps, ±1), clamped to [−1, 1]
 //! ```
 //!
@@ -137,6 +139,16 @@ pub struct DriveParams {
     /// measured position (from the plant's bore, stroke and dead volumes), so the loop gain
     /// does not grow near the end stops where one chamber is small.
     pub gain_schedule: bool,
+    /// Speed observer: process noise on the rate of the acceleration (m²/s⁵; 0: no observer,
+    /// the speed is the difference of x̄ over `rate_window`).
+    pub obs_q: f64,
+    /// Speed observer: the nominal payload of its model, kg.
+    pub obs_mass: f64,
+    /// Speed observer: use its speed for the near field's rate and the hold decision too.
+    pub obs_near: bool,
+    /// Far field: feedback of the observer's acceleration, command per m/s².
+    #[serde(rename = "Ka")]
+    pub ka: f64,
     /// Output samples of integral defuzzifiers for `backend = "fixed"` (`None`: the file's
     /// `OPTION RESOLUTION`, else the code generator's default).
     pub resolution: Option<u32>,
@@ -158,7 +170,7 @@ impl Default for DriveParams {
             brake_ratio: 0.5,
             a_min: 5.0,
             restart_speed: 0.05,
-            kv: 0.2,
+            kv: 0.35,
             kiv: 0.0,
             decay: 0.1,
             ki: 0.0,
@@ -171,13 +183,17 @@ impl Default for DriveParams {
             dz_comp: 0.039,
             dz_eps: 0.005,
             gain_schedule: true,
+            obs_q: 1500.0,
+            obs_mass: 2.5,
+            obs_near: true,
+            ka: 0.004,
             resolution: None,
         }
     }
 }
 
 /// Keys only the hybrid reads.
-const HYBRID_KEYS: [&str; 11] = [
+const HYBRID_KEYS: [&str; 15] = [
     "threshold",
     "v_max",
     "a_brake",
@@ -189,6 +205,10 @@ const HYBRID_KEYS: [&str; 11] = [
     "Kiv",
     "decay",
     "hold_speed",
+    "obs_q",
+    "obs_mass",
+    "obs_near",
+    "Ka",
 ];
 
 impl DriveParams {
@@ -245,6 +265,17 @@ impl DriveParams {
             ));
         }
         nonneg("dz_comp", self.dz_comp)?;
+        nonneg("obs_q", self.obs_q)?;
+        pos("obs_mass", self.obs_mass)?;
+        nonneg("Ka", self.ka)?;
+        if self.ka > 0.0 && self.kv == 0.0 {
+            return Err(ScenarioError::invalid(
+                s,
+                "Ka",
+                self.ka,
+                "needs Kv > 0 (it acts through the velocity loop)".into(),
+            ));
+        }
         pos("dz_eps", self.dz_eps)?;
         if !(self.decay > 0.0 && self.decay <= 1.0) {
             return Err(ScenarioError::invalid(
@@ -442,5 +473,103 @@ impl<T: Copy + Default> History<T> {
         let old = std::mem::replace(&mut self.buf[self.next], x);
         self.next = (self.next + 1) % self.buf.len();
         old
+    }
+}
+
+/// The speed observer's constants: a steady-state Kalman filter on a linear model of the drive
+/// at mid stroke, state `[x, v, a]` (position, speed, net acceleration), input the valve
+/// command `u` (before the dead-zone inverse, i.e. the spool opening past the dead zone):
+///
+/// ```text
+/// predict: x += T·v + T²/2·a;  v += T·a;  a += f_av·v + f_aa·a + g_u·u
+///          (ȧ = (b·u − k_air·v − b_v·a)/m, the pneumatic force's rate: flow gain b, air spring
+///          k_air = k·p0·A²·(1/V1 + 1/V2), viscous friction b_v, nominal payload m)
+/// correct: r = x̄ − (x − d·v)  (the moving average lags the position by d = (n_avg − 1)/2·T)
+///          [x, v, a] += [l_x, l_v, l_a]·r
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct ObserverDesign {
+    pub t: f64,
+    pub t2h: f64,
+    pub f_av: f64,
+    pub f_aa: f64,
+    pub g_u: f64,
+    pub d: f64,
+    pub l: [f64; 3],
+}
+
+impl ObserverDesign {
+    /// The model from the plant's geometry, supply and valve (the hardware the firmware is
+    /// built for) and the nominal payload `obs_mass`; the gains from the sensor noise over the
+    /// filter length and the process noise `obs_q` (m²/s⁵, on the acceleration's rate).
+    pub(crate) fn new(p: &DriveParams, plant: &crate::sim::PlantParams) -> Self {
+        let t = plant.ts;
+        let area = std::f64::consts::PI * plant.d * plant.d / 4.0;
+        let vol = plant.v01.max(plant.v02) + area * plant.l / 2.0;
+        let p0 = 0.5 * (plant.p_s + plant.p_atm);
+        let kk = plant.k;
+        // Choked flow per unit opening, supply into one chamber and the other to exhaust.
+        let c1 = (kk / plant.r_gas * (2.0 / (kk + 1.0)).powf((kk + 1.0) / (kk - 1.0))).sqrt();
+        let a_e = plant.k_conn * plant.a_valve;
+        let mdot = |pu: f64| a_e * pu / plant.t_s.sqrt() * c1;
+        let dp = |pu: f64| kk * plant.r_gas * plant.t_s * mdot(pu) / vol;
+        let b = area * (dp(plant.p_s) + dp(p0));
+        let k_air = kk * p0 * area * area * 2.0 / vol;
+        let m = p.obs_mass;
+        let f_av = -t * k_air / m;
+        let f_aa = -t * plant.b_v / m;
+        let g_u = t * b / m;
+        let d = (plant.n_avg.max(1) as f64 - 1.0) / 2.0 * t;
+        // Steady-state Kalman gain: iterate the Riccati recursion.
+        let f = [
+            [1.0, t, t * t / 2.0],
+            [0.0, 1.0, t],
+            [0.0, f_av, 1.0 + f_aa],
+        ];
+        let h = [1.0, -d, 0.0];
+        let sd = plant.noise_sd.max(1e-5);
+        let r = sd * sd / plant.n_avg.max(1) as f64;
+        let q = p.obs_q * t;
+        let mut pm = [[0.0; 3]; 3];
+        pm[0][0] = 1e-6;
+        pm[1][1] = 1.0;
+        pm[2][2] = 1e4;
+        let mut l = [0.0; 3];
+        for _ in 0..20_000 {
+            // Predict: P = F P Fᵀ + Q.
+            let mut fp = [[0.0; 3]; 3];
+            for i in 0..3 {
+                for j in 0..3 {
+                    fp[i][j] = (0..3).map(|k| f[i][k] * pm[k][j]).sum();
+                }
+            }
+            let mut pp = [[0.0; 3]; 3];
+            for i in 0..3 {
+                for j in 0..3 {
+                    pp[i][j] = (0..3).map(|k| fp[i][k] * f[j][k]).sum();
+                }
+            }
+            pp[2][2] += q;
+            // Correct: L = P Hᵀ / (H P Hᵀ + R), P = (I − L H) P.
+            let ph: [f64; 3] = std::array::from_fn(|i| (0..3).map(|k| pp[i][k] * h[k]).sum());
+            let s: f64 = (0..3).map(|k| h[k] * ph[k]).sum::<f64>() + r;
+            for i in 0..3 {
+                l[i] = ph[i] / s;
+            }
+            for i in 0..3 {
+                for j in 0..3 {
+                    pm[i][j] = pp[i][j] - l[i] * ph[j];
+                }
+            }
+        }
+        Self {
+            t,
+            t2h: t * t / 2.0,
+            f_av,
+            f_aa,
+            g_u,
+            d,
+            l,
+        }
     }
 }
