@@ -573,3 +573,42 @@ impl ObserverDesign {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The firmware example writes the observer's constants out; they must be what the design
+    /// gives for the defaults on the bar's plant (1 ms, 8-sample filter, 0.5 mm noise).
+    #[test]
+    fn firmware_example_has_the_default_observer() {
+        let plant = crate::sim::PlantParams {
+            noise_sd: 0.5e-3,
+            n_avg: 8,
+            ..crate::sim::PlantParams::default()
+        };
+        let k = ObserverDesign::new(&DriveParams::default(), &plant);
+        let text = include_str!("../../../examples/firmware.rs");
+        let value = |name: &str| -> f64 {
+            let key = format!("{name}: I32F32::lit(\"");
+            let at = text.find(&key).unwrap_or_else(|| panic!("{name} missing")) + key.len();
+            let end = at + text[at..].find('"').unwrap();
+            text[at..end].parse().unwrap()
+        };
+        for (name, v) in [
+            ("f_av", k.f_av),
+            ("f_aa", k.f_aa),
+            ("g_u", k.g_u),
+            ("d", k.d),
+            ("l_x", k.l[0]),
+            ("l_v", k.l[1]),
+            ("l_a", k.l[2]),
+        ] {
+            let w = value(name);
+            assert!(
+                (w - v).abs() <= 1e-5 * v.abs().max(1.0),
+                "{name}: {w} vs {v}"
+            );
+        }
+    }
+}
