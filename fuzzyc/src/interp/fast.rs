@@ -46,15 +46,13 @@ pub(super) struct Fast {
     mu_generic: Vec<MuOp>,
     /// Direct rules on one input term: `(μ register, weight register, rule)`.
     input_rules: Vec<(usize, usize, usize)>,
-    /// Direct rules on two input terms.
+    /// Direct rules on two input terms or on AND / OR chains of more ([`Degree::AndChain`]).
     pair_rules: Vec<PairOp>,
-    /// Direct rules on AND / OR chains of three or more input terms ([`Degree::AndChain`]).
-    chain_rules: Vec<PairOp>,
     /// The registers of every chain.
     chains: Vec<usize>,
     /// Shared rules on input terms with one plain conclusion each, when every shared rule is
     /// one (else they are all in `Cold::shared`), in rule order.
-    shared_simple: Vec<SimpleShared>,
+    shared_simple: Vec<SharedRule>,
     /// Some rule is in `Cold::shared` or walks its condition tree.
     cold_rules: bool,
     /// Every output is a [`HotOut`] (otherwise every output is evaluated by
@@ -153,43 +151,16 @@ enum Degree {
     Tree,
 }
 
-impl SharedRule {
-    /// Its degree's operands, as a direct rule's (without a weight register).
-    fn op(&self) -> PairOp {
-        PairOp {
-            degree: self.degree,
-            a: self.a,
-            b: self.b,
-            dst: usize::MAX,
-            rule: self.rule,
-            and: self.and,
-            or: self.or,
-        }
-    }
-}
-
+/// A rule whose conclusions share their terms with other rules: its degree's operands (as a
+/// direct rule's, without a weight register), then [`conclude`] on each conclusion.
 #[derive(Debug, Clone, Copy)]
 struct SharedRule {
-    degree: Degree,
-    a: usize,
-    b: usize,
-    rule: usize,
-    and: TNorm,
-    or: SNorm,
+    op: PairOp,
     skip_zero: bool,
     /// [`super::RuleF::plain`]; otherwise the conclusions' weights and hedges apply.
     plain: bool,
     cons_start: usize,
     cons_end: usize,
-}
-
-/// A shared rule with one plain conclusion: its degree (as a [`PairOp`]'s), then
-/// [`conclude`] on its weight register `dst`.
-#[derive(Debug, Clone, Copy)]
-struct SimpleShared {
-    degree: PairOp,
-    skip_zero: bool,
-    cons: FastCons,
 }
 
 #[derive(Debug, Clone, Copy)]
@@ -230,26 +201,18 @@ struct FastOut {
     on_nan: Option<f64>,
 }
 
-/// A degree from two registers.
-#[inline(always)]
-fn pair_degree(degree: Degree, and: TNorm, or: SNorm, a: f64, b: f64) -> f64 {
-    match degree {
-        Degree::AndMin => norms::nmin(a, b),
-        Degree::AndProd => a * b,
-        Degree::And => tnorm(and, a, b),
-        Degree::OrMax => norms::nmax(a, b),
-        Degree::Or => snorm(or, a, b),
-        Degree::Input | Degree::AndChain | Degree::OrChain | Degree::Tree => a,
-    }
-}
-
-/// A rule's degree on input terms (not [`Degree::Tree`]).
+/// A rule's degree from its registers. [`Degree::Tree`] is the caller's (it walks the tree).
 #[inline(always)]
 fn rule_degree(r: &PairOp, chains: &[usize], reg: &[f64]) -> f64 {
     match r.degree {
         Degree::Input => reg[r.a],
+        Degree::AndMin => norms::nmin(reg[r.a], reg[r.b]),
+        Degree::AndProd => reg[r.a] * reg[r.b],
+        Degree::And => tnorm(r.and, reg[r.a], reg[r.b]),
+        Degree::OrMax => norms::nmax(reg[r.a], reg[r.b]),
+        Degree::Or => snorm(r.or, reg[r.a], reg[r.b]),
         Degree::AndChain | Degree::OrChain => chain_degree(r, chains, reg),
-        _ => pair_degree(r.degree, r.and, r.or, reg[r.a], reg[r.b]),
+        Degree::Tree => f64::NAN,
     }
 }
 
@@ -331,7 +294,7 @@ impl Fast {
         let reg_of = |t: usize| slot[t];
         let (mut input_rules, mut pair_rules, mut tree_rules) =
             (Vec::new(), Vec::new(), Vec::new());
-        let (mut chain_rules, mut chains) = (Vec::new(), Vec::new());
+        let mut chains = Vec::new();
         let (mut shared, mut cons) = (Vec::new(), Vec::new());
         let mut concluded = vec![false; engine.terms.len()];
         let mut direct_skip_zero = vec![None; n_reg];
@@ -387,7 +350,6 @@ impl Fast {
                 match degree {
                     Degree::Input => input_rules.push((a, dst, rule)),
                     Degree::Tree => tree_rules.push((dst, rule)),
-                    Degree::AndChain | Degree::OrChain => chain_rules.push(op),
                     _ => pair_rules.push(op),
                 }
                 continue;
@@ -402,12 +364,15 @@ impl Fast {
                 concluded[c.term] = true;
             }
             shared.push(SharedRule {
-                degree,
-                a,
-                b,
-                rule,
-                and: r.and,
-                or: rc.or,
+                op: PairOp {
+                    degree,
+                    a,
+                    b,
+                    dst: usize::MAX,
+                    rule,
+                    and: r.and,
+                    or: rc.or,
+                },
                 skip_zero: r.skip_zero,
                 plain: r.plain,
                 cons_start,
@@ -421,16 +386,18 @@ impl Fast {
             readers[a] += 1;
         }
         for r in &pair_rules {
-            readers[r.a] += 1;
-            readers[r.b] += 1;
+            if !matches!(r.degree, Degree::AndChain | Degree::OrChain) {
+                readers[r.a] += 1;
+                readers[r.b] += 1;
+            }
         }
         for &k in &chains {
             readers[k] += 1;
         }
         for r in &shared {
-            if !matches!(r.degree, Degree::AndChain | Degree::OrChain) {
-                readers[r.a] += 1;
-                readers[r.b] += 1;
+            if !matches!(r.op.degree, Degree::AndChain | Degree::OrChain) {
+                readers[r.op.a] += 1;
+                readers[r.op.b] += 1;
             }
         }
         let mut fused_into = vec![None; n_reg];
@@ -551,17 +518,11 @@ impl Fast {
         {
             return None;
         }
-        let simple =
-            |r: &SharedRule| r.plain && r.cons_end - r.cons_start == 1 && r.degree != Degree::Tree;
+        let simple = |r: &SharedRule| {
+            r.plain && r.cons_end - r.cons_start == 1 && r.op.degree != Degree::Tree
+        };
         let shared_simple = if !trees && shared.iter().all(simple) {
             std::mem::take(&mut shared)
-                .into_iter()
-                .map(|r| SimpleShared {
-                    degree: r.op(),
-                    skip_zero: r.skip_zero,
-                    cons: cons[r.cons_start],
-                })
-                .collect()
         } else {
             Vec::new()
         };
@@ -576,7 +537,6 @@ impl Fast {
             mu_generic,
             input_rules,
             pair_rules,
-            chain_rules,
             chains,
             cold_rules: trees || !shared.is_empty(),
             shared_simple,
@@ -680,20 +640,15 @@ impl Engine {
             reg[dst] = d;
         }
         for r in &f.pair_rules {
-            let d = pair_degree(r.degree, r.and, r.or, reg[r.a], reg[r.b]);
-            rule_deg[r.rule] = d;
-            reg[r.dst] = d;
-        }
-        for r in &f.chain_rules {
-            let d = chain_degree(r, &f.chains, reg);
+            let d = rule_degree(r, &f.chains, reg);
             rule_deg[r.rule] = d;
             reg[r.dst] = d;
         }
         for r in &f.shared_simple {
-            let d = rule_degree(&r.degree, &f.chains, reg);
-            rule_deg[r.degree.rule] = d;
+            let d = rule_degree(&r.op, &f.chains, reg);
+            rule_deg[r.op.rule] = d;
             let skip = d == 0.0 && r.skip_zero;
-            let k = &r.cons;
+            let k = &f.cold.cons[r.cons_start];
             conclude(&mut reg[k.dst], &mut f.cold.seen[k.dst], k, skip, d);
         }
         if f.cold_rules {
@@ -769,11 +724,11 @@ impl Engine {
             reg[dst] = d;
         }
         for r in &c.shared {
-            let d = match r.degree {
-                Degree::Tree => tree(r.rule),
-                _ => rule_degree(&r.op(), &f.chains, reg),
+            let d = match r.op.degree {
+                Degree::Tree => tree(r.op.rule),
+                _ => rule_degree(&r.op, &f.chains, reg),
             };
-            rule_deg[r.rule] = d;
+            rule_deg[r.op.rule] = d;
             let skip = d == 0.0 && r.skip_zero;
             let cons = &c.cons[r.cons_start..r.cons_end];
             if r.plain {
@@ -784,7 +739,7 @@ impl Engine {
                 // `Engine::fire`'s fuzzylite rule: the first conclusion's weight, then each
                 // conclusion's hedges applied to the degree carried on from the previous one.
                 let mut carried = f64::NAN;
-                let consequents = &rules[r.rule].consequents;
+                let consequents = &rules[r.op.rule].consequents;
                 for (i, ((cc, _), k)) in consequents.iter().zip(cons).enumerate() {
                     if i == 0 {
                         carried = cc.weight * d;
@@ -921,7 +876,6 @@ pub(super) fn rule_split(f: &Fast) -> (usize, usize) {
             + f.tri_fused.len()
             + f.mu_fused.len()
             + f.pair_rules.len()
-            + f.chain_rules.len()
             + f.cold.tree_rules.len(),
         f.cold.shared.len() + f.shared_simple.len(),
     )
