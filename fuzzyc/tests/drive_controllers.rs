@@ -141,3 +141,38 @@ fn fuzzy_alone_moves_towards_the_target() {
     let trace = sim::run(&s, &mut c, RunOptions::default()).unwrap();
     assert!(trace.samples.last().unwrap().x > 0.2);
 }
+
+/// Near an end stop the small chamber stiffens the air spring about threefold. Without the
+/// far field's schedule (`far_schedule`) a light carriage leaving the stop, or a 2 ms control
+/// period, excited the spring and the velocity loop drove the carriage into the stop, where
+/// it stayed 50–75 mm from the target.
+#[test]
+fn a_light_carriage_leaving_an_end_stop_is_not_driven_into_it() {
+    for backend in ["f64", "fixed"] {
+        for (x0, x_ref, plant) in [
+            (0.025, 0.075, "m = 0.5"),
+            (0.475, 0.425, "m = 0.5"),
+            (0.025, 0.075, "m = 0.75\nTs = 0.002"),
+            (0.475, 0.425, "m = 1.0\nTs = 0.002"),
+        ] {
+            let text = format!(
+                "[plant]\nnoise_sd = 0.5e-3\nn_avg = 8\n{plant}\n[initial]\nx = {x0}\np1 = 4e5\n\
+                 p2 = 4e5\n[controller]\nkind = \"hybrid\"\nbackend = \"{backend}\"\n\
+                 [reference]\nx_ref = {x_ref}\n[run]\nduration = 2.0\n"
+            );
+            let s = Scenario::from_toml(&text, "t", Path::new(".")).unwrap();
+            let mut c = drive::registry().build(&s).unwrap();
+            let trace = sim::run(&s, &mut c, RunOptions::default()).unwrap();
+            let m = sim::metrics(&trace);
+            let case = format!("{backend}, {x0} -> {x_ref}, {plant}");
+            assert!(m.steady_state_error_m.abs() < 2e-3, "{case}: {m:?}");
+            let (lo, hi) = trace
+                .samples
+                .iter()
+                .fold((f64::MAX, f64::MIN), |(lo, hi), s| {
+                    (lo.min(s.x), hi.max(s.x))
+                });
+            assert!(lo > 0.005 && hi < 0.495, "{case}: reached {lo} .. {hi}");
+        }
+    }
+}

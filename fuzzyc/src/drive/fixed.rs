@@ -173,8 +173,8 @@ impl Law {
     }
 
     /// The command for error `e` (m, rounded to `I16F16` as an ADC reading would be) at
-    /// filtered position `x` (m). The schedule gain is the f64 value rounded to `I16F16`, as a
-    /// firmware table of the gain over the position would hold it.
+    /// filtered position `x` (m). The schedule gains are the f64 values rounded to `I16F16`, as
+    /// a firmware table of the gain over the position would hold them.
     pub fn command(&mut self, e: f64, x: f64) -> f64 {
         let one = I16F16::ONE;
         let e = I16F16::saturating_from_num(e);
@@ -221,11 +221,13 @@ impl Law {
                         hold: false,
                     }
                 };
+                let far_gain = I16F16::saturating_from_num(self.schedule.far_gain(x));
                 let ve = far
                     .curve
                     .v_ref(e)
                     .saturating_sub(m.v)
-                    .saturating_sub(far.ka_over_kv.saturating_mul(m.a));
+                    .saturating_sub(far.ka_over_kv.saturating_mul(m.a))
+                    .saturating_mul(far_gain);
                 let u = far.switch.step_on(near, ve, &mut far.pid, cmd.u);
                 if cmd.hold {
                     far.switch.set_last(I16F16::ZERO);

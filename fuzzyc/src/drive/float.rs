@@ -369,7 +369,8 @@ impl Law {
                     self.near.reset();
                     (0.0, false)
                 };
-                let ve = far.curve.v_ref(e) - v_loop - far.ka_over_kv * acc;
+                let ve = (far.curve.v_ref(e) - v_loop - far.ka_over_kv * acc)
+                    * self.schedule.far_gain(x);
                 let u = far.switch.step_on(near, ve, &mut far.pid, u_near);
                 if hold {
                     far.switch.set_last(0.0);

@@ -139,6 +139,11 @@ pub struct DriveParams {
     /// measured position (from the plant's bore, stroke and dead volumes), so the loop gain
     /// does not grow near the end stops where one chamber is small.
     pub gain_schedule: bool,
+    /// Far field: the velocity loop's error is scaled by (stiffness at mid stroke / stiffness
+    /// at x̄) to this power (0: off). Near an end stop the small chamber makes the air spring
+    /// up to 3× stiffer; without this a light carriage (0.5–1 kg) starting there, or a slower
+    /// control period (2 ms), excites the air spring and oscillates into the stop.
+    pub far_schedule: f64,
     /// Speed observer: process noise on the rate of the acceleration (m²/s⁵; 0: no observer,
     /// the speed is the difference of x̄ over `rate_window`).
     pub obs_q: f64,
@@ -183,6 +188,7 @@ impl Default for DriveParams {
             dz_comp: 0.039,
             dz_eps: 0.005,
             gain_schedule: true,
+            far_schedule: 0.4,
             obs_q: 1500.0,
             obs_mass: 2.5,
             obs_near: true,
@@ -193,7 +199,7 @@ impl Default for DriveParams {
 }
 
 /// Keys only the hybrid reads.
-const HYBRID_KEYS: [&str; 15] = [
+const HYBRID_KEYS: [&str; 16] = [
     "threshold",
     "v_max",
     "a_brake",
@@ -209,6 +215,7 @@ const HYBRID_KEYS: [&str; 15] = [
     "obs_mass",
     "obs_near",
     "Ka",
+    "far_schedule",
 ];
 
 impl DriveParams {
@@ -268,6 +275,7 @@ impl DriveParams {
         nonneg("obs_q", self.obs_q)?;
         pos("obs_mass", self.obs_mass)?;
         nonneg("Ka", self.ka)?;
+        nonneg("far_schedule", self.far_schedule)?;
         if self.ka > 0.0 && self.kv == 0.0 {
             return Err(ScenarioError::invalid(
                 s,
@@ -411,6 +419,7 @@ pub(crate) fn fixed_engine(
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct Schedule {
     on: bool,
+    far_power: f64,
     a: f64,
     l: f64,
     v01: f64,
@@ -423,6 +432,7 @@ impl Schedule {
         let a = std::f64::consts::PI * plant.d * plant.d / 4.0;
         let mut s = Self {
             on: p.gain_schedule,
+            far_power: p.far_schedule,
             a,
             l: plant.l,
             v01: plant.v01,
@@ -436,6 +446,17 @@ impl Schedule {
     fn stiffness(&self, x: f64) -> f64 {
         let x = x.clamp(0.0, self.l);
         1.0 / (self.v01 + self.a * x) + 1.0 / (self.v02 + self.a * (self.l - x))
+    }
+
+    /// The far field's velocity-loop scale (`far_schedule`), independent of `gain_schedule`.
+    pub(crate) fn far_gain(&self, x: f64) -> f64 {
+        if self.far_power > 0.0 {
+            (self.k_mid / self.stiffness(x))
+                .min(1.0)
+                .powf(self.far_power)
+        } else {
+            1.0
+        }
     }
 
     pub(crate) fn gain(&self, x: f64) -> f64 {
