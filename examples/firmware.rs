@@ -9,8 +9,9 @@
 //! `BrakeAdapt` and `Pid`) on the speed and acceleration of a model-based observer that knows
 //! the valve command (`SpeedObserver`), near it the generated fuzzy
 //! regulator `rules/drive.fcl` with the hold band (`SlowAverage`, `NearField`), a bumpless
-//! `HybridSwitch`, then the valve dead-zone inverse. Only the gain schedule (a table of the
-//! pneumatic stiffness over the position) is left out here.
+//! `HybridSwitch`, then the valve dead-zone inverse. Only the two gain schedules (tables over
+//! the position of the pneumatic stiffness, for the regulator's output and the far field's
+//! velocity loop) are left out here.
 //!
 //! `cargo run --example firmware`
 

@@ -8,7 +8,8 @@
 //! ē = slow average of e (avg_window periods, snaps beyond `snap`)
 //! near field: |ē| ≤ hold → u = 0 (valve closed, stiction holds; the hybrid enters this only
 //!             while |v̂| ≤ hold_speed), else u_f + Σ Ki·Ts·ē
-//! hybrid: |e| > threshold → far field: PI on v_ref(e) − v̂ − (Ka/Kv)·â, v_ref = sign(e)·min(v_max, √(2·a_brake·|e|), k_pos·|e|),
+//! hybrid: |e| > threshold → far field: PI on (v_ref(e) − v̂ − (Ka/Kv)·â)·(k_mid/k(x̄))^far_schedule,
+//!         v_ref = sign(e)·min(v_max, √(2·a_brake·|e|), k_pos·|e|),
 //!         a_brake adapted to brake_ratio × the move's peak
 //!         acceleration (of −Δe/(rate_window·Ts), within [a_min, a_brake]; a move restarts on leaving the near field
 //!         and while that speed is below restart_speed); else the near field (a decaying transfer offset; the PI tracks)
