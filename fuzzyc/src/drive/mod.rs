@@ -276,7 +276,14 @@ impl DriveParams {
         nonneg("obs_q", self.obs_q)?;
         pos("obs_mass", self.obs_mass)?;
         nonneg("Ka", self.ka)?;
-        nonneg("far_schedule", self.far_schedule)?;
+        if !(0.0..=2.0).contains(&self.far_schedule) {
+            return Err(ScenarioError::invalid(
+                s,
+                "far_schedule",
+                self.far_schedule,
+                "must lie in [0, 2] (an exponent; 0 turns the schedule off)".into(),
+            ));
+        }
         if self.ka > 0.0 && self.kv == 0.0 {
             return Err(ScenarioError::invalid(
                 s,
