@@ -111,7 +111,9 @@ impl Firmware {
                 I16F16::lit("0.0008"),
             )
             // `hold_speed` (m/s): the hold is only entered below it.
-            .with_hold_speed(I16F16::lit("0.06")),
+            .with_hold_speed(I16F16::lit("0.06"))
+            // `release_guard` (periods): no push away from the target just after a release.
+            .with_release_guard(30),
             observer: SpeedObserver::new(OBSERVER),
             last_u: I16F16::ZERO,
             history: [I16F16::ZERO; RATE_WINDOW],

@@ -158,7 +158,8 @@ impl SlowAverage {
 /// averaged error is inside ±`hold` the valve stays closed, so that stiction keeps the
 /// carriage where it is, until the averaged error leaves ±`release` (hysteresis, so the
 /// noise cannot open the valve). With [`NearField::with_hold_speed`] the hold is only entered
-/// while the carriage is (nearly) at rest.
+/// while the carriage is (nearly) at rest; with [`NearField::with_release_guard`] the command
+/// may not push away from the target for a while after a release.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct NearField {
     ki_ts: I32F32,
@@ -166,6 +167,8 @@ pub struct NearField {
     hold: I16F16,
     release: I16F16,
     hold_speed: I16F16,
+    release_guard: u16,
+    since_release: u16,
     holding: bool,
     integral: I32F32,
 }
@@ -190,9 +193,21 @@ impl NearField {
             hold,
             release,
             hold_speed: I16F16::MAX,
+            release_guard: 0,
+            since_release: u16::MAX,
             holding: false,
             integral: I32F32::ZERO,
         }
+    }
+
+    /// For `periods` after the hold releases, a command that pushes away from the target is
+    /// dropped. The hold releases because the carriage moved with the valve closed (it crept
+    /// as the trapped air cooled, or was pushed), so it rests at breakaway in that direction,
+    /// and a push that way, which can only come from the noise on the speed, hops it.
+    /// Default: 0 (no guard).
+    pub const fn with_release_guard(mut self, periods: u16) -> Self {
+        self.release_guard = periods;
+        self
     }
 
     /// The hold is only entered while the speed given to [`NearField::step_at`] is within
@@ -227,11 +242,21 @@ impl NearField {
             a <= self.hold && speed.saturating_abs() <= self.hold_speed
         };
         if self.holding {
+            self.since_release = 0;
             return NearCommand {
                 u: I16F16::ZERO,
                 hold: true,
             };
         }
+        self.since_release = self.since_release.saturating_add(1);
+        let away = (fuzzy_u < I16F16::ZERO) != (avg_error < I16F16::ZERO)
+            && fuzzy_u != I16F16::ZERO
+            && avg_error != I16F16::ZERO;
+        let fuzzy_u = if self.since_release <= self.release_guard && away {
+            I16F16::ZERO
+        } else {
+            fuzzy_u
+        };
         let lim = self.i_lim.saturating_abs();
         self.integral = self
             .integral
@@ -516,5 +541,30 @@ mod tests {
         );
         assert!(n.step_at(I16F16::ZERO, I16F16::ZERO, fast).hold);
         assert!(n.step_at(I16F16::ZERO, I16F16::ZERO, I16F16::MIN).hold);
+    }
+
+    #[test]
+    fn after_a_release_the_guard_drops_pushes_away_from_the_target() {
+        let mut n = NearField::new(
+            I32F32::ZERO,
+            I32F32::ZERO,
+            I16F16::from_num(0.0003),
+            I16F16::from_num(0.0008),
+        )
+        .with_release_guard(6);
+        let (away, toward) = (I16F16::from_num(-0.05), I16F16::from_num(0.05));
+        // Held, then the carriage creeps out past the release band (error +0.9 mm).
+        assert!(n.step(I16F16::ZERO, away).hold);
+        let e = I16F16::from_num(0.0009);
+        for _ in 0..3 {
+            assert_eq!(n.step(e, away).u, I16F16::ZERO);
+            assert_eq!(n.step(e, toward).u, toward);
+        }
+        // Six periods on, the guard is over.
+        assert_eq!(n.step(e, away).u, away);
+        // Without a hold first there is nothing to guard.
+        let mut fresh = NearField::new(I32F32::ZERO, I32F32::ZERO, I16F16::ZERO, I16F16::ZERO)
+            .with_release_guard(3);
+        assert_eq!(fresh.step(e, away).u, away);
     }
 }

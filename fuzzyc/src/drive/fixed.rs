@@ -161,7 +161,8 @@ impl Law {
                 constant("hold_speed", p.hold_speed)?
             } else {
                 I16F16::MAX
-            }),
+            })
+            .with_release_guard(p.release_guard),
             far,
             out: vec![0; n_out],
             schedule: super::Schedule::new(p, plant),

@@ -159,6 +159,8 @@ pub(crate) struct NearField {
     pub hold: f64,
     pub release: f64,
     pub hold_speed: f64,
+    pub release_guard: u16,
+    since_release: u16,
     holding: bool,
     integral: f64,
 }
@@ -181,8 +183,16 @@ impl NearField {
             a <= self.hold && speed.abs() <= self.hold_speed
         };
         if self.holding {
+            self.since_release = 0;
             return (0.0, true);
         }
+        self.since_release = self.since_release.saturating_add(1);
+        let away = fuzzy_u * avg_error < 0.0;
+        let fuzzy_u = if self.since_release <= self.release_guard && away {
+            0.0
+        } else {
+            fuzzy_u
+        };
         self.integral = (self.integral + self.ki_ts * avg_error).clamp(-self.i_lim, self.i_lim);
         (fuzzy_u + self.integral, false)
     }
@@ -297,6 +307,8 @@ impl Law {
                 } else {
                     f64::MAX
                 },
+                release_guard: p.release_guard,
+                since_release: u16::MAX,
                 holding: false,
                 integral: 0.0,
             },
@@ -460,6 +472,8 @@ mod tests {
             hold: 0.0003,
             release: 0.0006,
             hold_speed: 0.06,
+            release_guard: 30,
+            since_release: u16::MAX,
             holding: false,
             integral: 0.0,
         };
@@ -469,7 +483,8 @@ mod tests {
             fx(0.0003),
             fx(0.0006),
         )
-        .with_hold_speed(fx(0.06));
+        .with_hold_speed(fx(0.06))
+        .with_release_guard(30);
         for (k, r) in sequence(3000).into_iter().enumerate() {
             // A carriage at rest near 0.3 mm, with 0.2 mm of noise and a jump every 1000.
             let x = 0.0003 + 0.001 * (k / 1000) as f64 + 0.0002 * r;

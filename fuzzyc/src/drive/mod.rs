@@ -132,6 +132,10 @@ pub struct DriveParams {
     /// ±hold_speed (m/s), so an average lagging a slowly moving carriage does not close the
     /// valve as it passes the target.
     pub hold_speed: f64,
+    /// Near field: for this many periods after the hold releases, a regulator command that
+    /// pushes away from the target is dropped (the carriage moved with the valve closed, so it
+    /// rests at breakaway that way; 0: off).
+    pub release_guard: u16,
     /// Amplitude of the dead-zone inverse added to the command.
     pub dz_comp: f64,
     /// Command over which the dead-zone inverse ramps to its full amplitude.
@@ -186,6 +190,7 @@ impl Default for DriveParams {
             hold: 0.0003,
             release: 0.0008,
             hold_speed: 0.06,
+            release_guard: 30,
             dz_comp: 0.039,
             dz_eps: 0.005,
             gain_schedule: true,
