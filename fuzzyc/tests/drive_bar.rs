@@ -58,7 +58,7 @@ fn meets_the_bar() {
 #[test]
 fn known_misses_stay_bounded() {
     // (x0, x_ref, m, backend, tail and overshoot cap (m), settling cap (s)): seed 1 gives
-    // 0.19 / 1.99 mm / 0.27 s, 0.36 / 1.11 mm / 0.27 s, 0.67 / 0.67 mm / 0.40 s and
+    // 0.39 / 1.98 mm / 0.27 s, 0.36 / 1.11 mm / 0.27 s, 0.67 / 0.67 mm / 0.40 s and
     // 0.10 / 0.10 mm / 0.60 s.
     for (x0, x_ref, m, backend, cap, settle) in [
         (0.475, 0.325, 4.0, "f64", 2.2e-3, 0.3),
