@@ -4,7 +4,7 @@
 //! For each `FUNCTION_BLOCK drive_ctl` it emits `DriveCtl`, `DriveCtlInputs` and
 //! `DriveCtlOutputs`; `DriveCtl::step` converts the fields to raw bits and calls
 //! `fuzzy_runtime::step` on a `static` [`fuzzy_runtime::Model`] printed from the
-//! [`Tables`](super::fixed::Tables) that [`super::fixed::build`] computed. No arithmetic is
+//! [`Tables`] that [`super::fixed::build`] computed. No arithmetic is
 //! generated here: it all lives in the runtime, shared with [`super::fixed::FixedEngine`].
 
 use super::fixed::{self, GenOptions, Tables, codes};
