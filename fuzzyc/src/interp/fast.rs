@@ -11,12 +11,15 @@
 //! (`fast_path_matches_general` checks every corpus weighted file, and a fixture with every
 //! case this plan distinguishes, on a grid).
 //!
-//! Layout: one register file `reg` holds the variables' values, μ of every input term and the
-//! weight of every concluded output term, so a rule is a few indices into one slice. Rules
+//! Layout: one register file `reg` holds the variables' values, μ of every input term, every
+//! rule's degree (in rule order, so that it is also [`Engine::last_rule_degrees`]) and the
+//! weight of every concluded output term, so a rule is a few indices into one array. Register
+//! indices are `u8` into a `[f64; 256]`, so indexing needs no bounds check (blocks with more
+//! registers stay on the general path). Rules
 //! whose single plain conclusion is the only one on its term (almost every Takagi-Sugeno rule)
 //! are *direct*: the weight is the degree, whatever the skip rule says (a skipped rule's term
 //! weighs 0, and its degree is ±0 then), so they need no `seen` flag and no per-conclusion
-//! loop. The common work (finite triangles, one-term and two-term direct rules, outputs of
+//! loop, and their weight register is their degree register. The common work (finite triangles, one-term and two-term direct rules, outputs of
 //! constant and linear terms) runs in dispatch-free loops; everything else (shared weights,
 //! condition trees, Tsukamoto and other terms, LOCK) in out-of-line functions, so that the hot
 //! loops do not pay for it in registers.
@@ -29,11 +32,28 @@ use super::{
 };
 use crate::ir::{SNorm, TNorm};
 
+/// A register index: below [`REGS`] by its type.
+type R = u8;
+
+/// The size of the register file.
+const REGS: usize = 256;
+
+/// `s` as a register index, if it is one.
+fn reg(s: usize) -> Option<R> {
+    R::try_from(s).ok()
+}
+
 #[derive(Debug, Clone)]
 pub(super) struct Fast {
     /// The registers: the block's variable values (laid out as `Engine::values`), then μ of
-    /// every input term, then the weight of every concluded output term.
-    reg: Vec<f64>,
+    /// every input term, then every rule's degree (`deg..deg + rules`, the weight of a direct
+    /// rule's term), then the other concluded output terms' weights.
+    reg: Box<[f64; REGS]>,
+    /// The first rule's degree register, and the number of rules.
+    deg: usize,
+    n_rules: usize,
+    /// The input variables' registers, in input order.
+    inputs: Vec<R>,
     /// Input terms that are triangles with finite feet.
     tri: Vec<TriOp>,
     /// The same, each read by one direct rule on that term alone and by nothing else: μ is
@@ -44,12 +64,12 @@ pub(super) struct Fast {
     mu_fused: Vec<MuOp>,
     /// Input terms evaluated by [`membership`] (no compiled kernel).
     mu_generic: Vec<MuOp>,
-    /// Direct rules on one input term: `(μ register, weight register, rule)`.
-    input_rules: Vec<(usize, usize, usize)>,
+    /// Direct rules on one input term: `(μ register, weight register)`.
+    input_rules: Vec<(R, R)>,
     /// Direct rules on two input terms or on AND / OR chains of more ([`Degree::AndChain`]).
     pair_rules: Vec<PairOp>,
     /// The registers of every chain.
-    chains: Vec<usize>,
+    chains: Vec<R>,
     /// Shared rules on input terms with one plain conclusion each, when every shared rule is
     /// one (else they are all in `Cold::shared`), in rule order.
     shared_simple: Vec<SharedRule>,
@@ -62,9 +82,9 @@ pub(super) struct Fast {
     /// Some [`HotOut`] has linear terms (which read whether the inputs are bounded).
     has_linear: bool,
     /// Per [`HotOut`] with linear terms: a term's weight register and its [`Z`].
-    zl: Vec<(usize, Z)>,
+    zl: Vec<(R, Z)>,
     /// Per other [`HotOut`]: a term's weight register and its value.
-    zc: Vec<(usize, f64)>,
+    zc: Vec<(R, f64)>,
     cold: Cold,
 }
 
@@ -76,9 +96,9 @@ struct Cold {
     /// Some rule walks its condition tree, which reads μ from `Engine::ts`.
     trees: bool,
     /// `(register, term)` of every input term (to copy μ into `Engine::ts` for the trees).
-    mu_terms: Vec<(usize, usize)>,
+    mu_terms: Vec<(R, usize)>,
     /// Direct rules walked by [`degree`]: `(weight register, rule)`.
-    tree_rules: Vec<(usize, usize)>,
+    tree_rules: Vec<(R, usize)>,
     /// The shared rules, in rule order, and their conclusions.
     shared: Vec<SharedRule>,
     cons: Vec<FastCons>,
@@ -86,7 +106,7 @@ struct Cold {
     outs: Vec<FastOut>,
     /// Per output of `outs` (`FastOut::z_start..z_end`): a term's register, the term and its
     /// [`Z`].
-    z: Vec<(usize, usize, Z)>,
+    z: Vec<(R, usize, Z)>,
     /// Per term: its register (`usize::MAX`: none), for the trace.
     slot: Vec<usize>,
     /// Per register: written by a direct rule, and whether that rule may skip a zero degree.
@@ -97,11 +117,10 @@ struct Cold {
 /// operations.
 #[derive(Debug, Clone, Copy)]
 struct TriOp {
-    var: usize,
-    dst: usize,
-    /// Fused ([`Fast::tri_fused`]): the one direct rule that reads this μ, whose degree it is;
-    /// `dst` is then that rule's weight register.
-    rule: usize,
+    var: R,
+    /// Fused ([`Fast::tri_fused`]): the degree (and weight) register of the one direct rule
+    /// that reads this μ.
+    dst: R,
     a: f64,
     b: f64,
     c: f64,
@@ -113,29 +132,30 @@ struct TriOp {
 /// One input term to fuzzify: `reg[dst] = height · kern(reg[var])`.
 #[derive(Debug, Clone, Copy)]
 struct MuOp {
-    var: usize,
-    dst: usize,
-    /// As [`TriOp::rule`].
-    rule: usize,
+    /// As [`TriOp`]'s.
+    var: R,
+    dst: R,
     term: usize,
     height: f64,
     kern: Kern,
 }
 
-/// A direct rule on two input terms: `and` / `or` of `reg[a]`, `reg[b]`.
+/// A rule on input terms: `and` / `or` of `reg[a]`, `reg[b]` (or a chain) into its degree
+/// register `dst`.
 #[derive(Debug, Clone, Copy)]
 struct PairOp {
     degree: Degree,
-    a: usize,
-    b: usize,
-    dst: usize,
-    rule: usize,
+    a: R,
+    b: R,
+    /// A chain's registers: `Fast::chains[chain.0..chain.1]`.
+    chain: (u32, u32),
+    dst: R,
     and: TNorm,
     or: SNorm,
 }
 
-/// How a rule's degree is computed from registers `a`, `b` (chains: from the registers
-/// `Fast::chains[a..b]`, folded left to right as the condition tree nests them).
+/// How a rule's degree is computed from registers `a`, `b` (chains: from their registers,
+/// folded left to right as the condition tree nests them).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum Degree {
     Input,
@@ -156,6 +176,7 @@ enum Degree {
 #[derive(Debug, Clone, Copy)]
 struct SharedRule {
     op: PairOp,
+    rule: usize,
     skip_zero: bool,
     /// [`super::RuleF::plain`]; otherwise the conclusions' weights and hedges apply.
     plain: bool,
@@ -165,7 +186,7 @@ struct SharedRule {
 
 #[derive(Debug, Clone, Copy)]
 struct FastCons {
-    dst: usize,
+    dst: R,
     accu: SNorm,
     /// The first conclusion on its term in rule order: assigns instead of accumulating.
     first: bool,
@@ -173,11 +194,10 @@ struct FastCons {
 
 /// An output whose terms are all [`Z::Const`] or [`Z::Linear`] and whose value needs no
 /// [`settle`] (no LOCK): the weighted sums over `Fast::zc[start..end]` (all constant) or
-/// `Fast::zl[start..end]`, then NaN → `on_nan`.
+/// `Fast::zl[start..end]`, then NaN → `on_nan`. `Fast::hot_outs` is in output order.
 #[derive(Debug, Clone, Copy)]
 struct HotOut {
-    out: usize,
-    var: usize,
+    var: R,
     start: usize,
     end: usize,
     sum: bool,
@@ -191,7 +211,7 @@ struct FastOut {
     /// Its index among the block's outputs.
     out: usize,
     /// The output variable's register.
-    var: usize,
+    var: R,
     sum: bool,
     z_start: usize,
     z_end: usize,
@@ -203,14 +223,15 @@ struct FastOut {
 
 /// A rule's degree from its registers. [`Degree::Tree`] is the caller's (it walks the tree).
 #[inline(always)]
-fn rule_degree(r: &PairOp, chains: &[usize], reg: &[f64]) -> f64 {
+fn rule_degree(r: &PairOp, chains: &[R], reg: &[f64; REGS]) -> f64 {
+    let (a, b) = (usize::from(r.a), usize::from(r.b));
     match r.degree {
-        Degree::Input => reg[r.a],
-        Degree::AndMin => norms::nmin(reg[r.a], reg[r.b]),
-        Degree::AndProd => reg[r.a] * reg[r.b],
-        Degree::And => tnorm(r.and, reg[r.a], reg[r.b]),
-        Degree::OrMax => norms::nmax(reg[r.a], reg[r.b]),
-        Degree::Or => snorm(r.or, reg[r.a], reg[r.b]),
+        Degree::Input => reg[a],
+        Degree::AndMin => norms::nmin(reg[a], reg[b]),
+        Degree::AndProd => reg[a] * reg[b],
+        Degree::And => tnorm(r.and, reg[a], reg[b]),
+        Degree::OrMax => norms::nmax(reg[a], reg[b]),
+        Degree::Or => snorm(r.or, reg[a], reg[b]),
         Degree::AndChain | Degree::OrChain => chain_degree(r, chains, reg),
         Degree::Tree => f64::NAN,
     }
@@ -218,14 +239,15 @@ fn rule_degree(r: &PairOp, chains: &[usize], reg: &[f64]) -> f64 {
 
 /// A chain's degree: [`degree`]'s left-nested `tnorm` / `snorm` calls, in the same order.
 #[inline(always)]
-fn chain_degree(r: &PairOp, chains: &[usize], reg: &[f64]) -> f64 {
-    let regs = &chains[r.a..r.b];
-    let mut d = regs.first().map_or(f64::NAN, |&k| reg[k]);
+fn chain_degree(r: &PairOp, chains: &[R], reg: &[f64; REGS]) -> f64 {
+    let regs = &chains[r.chain.0 as usize..r.chain.1 as usize];
+    let mut d = regs.first().map_or(f64::NAN, |&k| reg[usize::from(k)]);
     for &k in regs.iter().skip(1) {
+        let x = reg[usize::from(k)];
         d = if r.degree == Degree::AndChain {
-            tnorm(r.and, d, reg[k])
+            tnorm(r.and, d, x)
         } else {
-            snorm(r.or, d, reg[k])
+            snorm(r.or, d, x)
         };
     }
     d
@@ -280,18 +302,36 @@ impl Fast {
         let mut mu_terms = Vec::new();
         for (k, fz) in engine.fuzz.iter().enumerate() {
             slot[fz.term] = n_vars + k;
-            mu_terms.push((n_vars + k, fz.term));
+            mu_terms.push((reg(n_vars + k)?, fz.term));
         }
-        let mut n_reg = n_vars + engine.fuzz.len();
+        let deg = n_vars + engine.fuzz.len();
+        let n_rules = engine.rules.len();
         let mut conclusions = vec![0usize; engine.terms.len()];
         for c in &engine.cons {
             conclusions[c.term] += 1;
+        }
+        // A direct rule (see the module doc) weighs its term with its degree register.
+        let direct = |r: &super::RuleF| {
+            let own = &engine.cons[r.cons_start..r.cons_end];
+            r.plain && own.len() == 1 && conclusions[own[0].term] == 1
+        };
+        for (rule, r) in engine.rf.iter().enumerate() {
+            if direct(r) {
+                slot[engine.cons[r.cons_start].term] = deg + rule;
+            }
+        }
+        let mut n_reg = deg + n_rules;
+        for c in &engine.cons {
             if slot[c.term] == usize::MAX {
                 slot[c.term] = n_reg;
                 n_reg += 1;
             }
         }
-        let reg_of = |t: usize| slot[t];
+        if n_reg > REGS {
+            return None;
+        }
+        // Every register below `n_reg` is an `R`; `usize::MAX` (no register) is not.
+        let reg_of = |t: usize| reg(slot[t]);
         let (mut input_rules, mut pair_rules, mut tree_rules) =
             (Vec::new(), Vec::new(), Vec::new());
         let mut chains = Vec::new();
@@ -300,11 +340,11 @@ impl Fast {
         let mut direct_skip_zero = vec![None; n_reg];
         let mut trees = false;
         for (rule, (r, rc)) in engine.rf.iter().zip(&engine.rules).enumerate() {
-            let (degree, a, b) = match r.kind {
-                RuleKind::Input => (Degree::Input, reg_of(r.a), 0),
-                RuleKind::AndMin => (Degree::AndMin, reg_of(r.a), reg_of(r.b)),
-                RuleKind::AndProd => (Degree::AndProd, reg_of(r.a), reg_of(r.b)),
-                RuleKind::And => (Degree::And, reg_of(r.a), reg_of(r.b)),
+            let (degree, a, b, chain) = match r.kind {
+                RuleKind::Input => (Degree::Input, reg_of(r.a)?, 0, (0, 0)),
+                RuleKind::AndMin => (Degree::AndMin, reg_of(r.a)?, reg_of(r.b)?, (0, 0)),
+                RuleKind::AndProd => (Degree::AndProd, reg_of(r.a)?, reg_of(r.b)?, (0, 0)),
+                RuleKind::And => (Degree::And, reg_of(r.a)?, reg_of(r.b)?, (0, 0)),
                 RuleKind::Tree => {
                     let c = &rc.antecedent;
                     let mut terms = Vec::new();
@@ -315,41 +355,42 @@ impl Fast {
                     let and_chain = !or_chain && chain_terms(c, true, &mut terms);
                     match (or_chain, and_chain, terms.len()) {
                         (true, _, 2) if rc.or == SNorm::Max => {
-                            (Degree::OrMax, reg_of(terms[0]), reg_of(terms[1]))
+                            (Degree::OrMax, reg_of(terms[0])?, reg_of(terms[1])?, (0, 0))
                         }
-                        (true, _, 2) => (Degree::Or, reg_of(terms[0]), reg_of(terms[1])),
+                        (true, _, 2) => (Degree::Or, reg_of(terms[0])?, reg_of(terms[1])?, (0, 0)),
                         (true, _, n) | (_, true, n) if n > 2 => {
-                            let start = chains.len();
-                            chains.extend(terms.iter().map(|&t| reg_of(t)));
+                            let start = u32::try_from(chains.len()).ok()?;
+                            for &t in &terms {
+                                chains.push(reg_of(t)?);
+                            }
                             let d = if or_chain {
                                 Degree::OrChain
                             } else {
                                 Degree::AndChain
                             };
-                            (d, start, chains.len())
+                            (d, 0, 0, (start, u32::try_from(chains.len()).ok()?))
                         }
-                        _ => (Degree::Tree, 0, 0),
+                        _ => (Degree::Tree, 0, 0, (0, 0)),
                     }
                 }
             };
             trees |= degree == Degree::Tree;
+            let op = PairOp {
+                degree,
+                a,
+                b,
+                chain,
+                dst: reg(deg + rule)?,
+                and: r.and,
+                or: rc.or,
+            };
             let own = &engine.cons[r.cons_start..r.cons_end];
-            if r.plain && own.len() == 1 && conclusions[own[0].term] == 1 {
-                let dst = reg_of(own[0].term);
+            if direct(r) {
                 concluded[own[0].term] = true;
-                direct_skip_zero[dst] = Some(r.skip_zero);
-                let op = PairOp {
-                    degree,
-                    a,
-                    b,
-                    dst,
-                    rule,
-                    and: r.and,
-                    or: rc.or,
-                };
+                direct_skip_zero[deg + rule] = Some(r.skip_zero);
                 match degree {
-                    Degree::Input => input_rules.push((a, dst, rule)),
-                    Degree::Tree => tree_rules.push((dst, rule)),
+                    Degree::Input => input_rules.push((a, op.dst)),
+                    Degree::Tree => tree_rules.push((op.dst, rule)),
                     _ => pair_rules.push(op),
                 }
                 continue;
@@ -357,22 +398,15 @@ impl Fast {
             let cons_start = cons.len();
             for c in own {
                 cons.push(FastCons {
-                    dst: reg_of(c.term),
+                    dst: reg_of(c.term)?,
                     accu: c.accu,
                     first: !concluded[c.term],
                 });
                 concluded[c.term] = true;
             }
             shared.push(SharedRule {
-                op: PairOp {
-                    degree,
-                    a,
-                    b,
-                    dst: usize::MAX,
-                    rule,
-                    and: r.and,
-                    or: rc.or,
-                },
+                op,
+                rule,
                 skip_zero: r.skip_zero,
                 plain: r.plain,
                 cons_start,
@@ -382,31 +416,27 @@ impl Fast {
         // A μ read by exactly one rule, a direct one on that term alone, is fused into it
         // (not when trees read μ from `Engine::ts`).
         let mut readers = vec![0usize; n_reg];
-        for &(a, ..) in &input_rules {
-            readers[a] += 1;
+        let two = |op: &PairOp| !matches!(op.degree, Degree::AndChain | Degree::OrChain);
+        for &(a, _) in &input_rules {
+            readers[usize::from(a)] += 1;
         }
-        for r in &pair_rules {
-            if !matches!(r.degree, Degree::AndChain | Degree::OrChain) {
-                readers[r.a] += 1;
-                readers[r.b] += 1;
+        for op in pair_rules.iter().chain(shared.iter().map(|r| &r.op)) {
+            if two(op) {
+                readers[usize::from(op.a)] += 1;
+                readers[usize::from(op.b)] += 1;
             }
         }
         for &k in &chains {
-            readers[k] += 1;
-        }
-        for r in &shared {
-            if !matches!(r.op.degree, Degree::AndChain | Degree::OrChain) {
-                readers[r.op.a] += 1;
-                readers[r.op.b] += 1;
-            }
+            readers[usize::from(k)] += 1;
         }
         let mut fused_into = vec![None; n_reg];
         if !trees {
-            input_rules.retain(|&(a, dst, rule)| {
+            input_rules.retain(|&(a, dst)| {
+                let a = usize::from(a);
                 let kern = engine.fuzz[a - n_vars].kern;
                 let fuse = readers[a] == 1 && !matches!(kern, Kern::Generic);
                 if fuse {
-                    fused_into[a] = Some((dst, rule));
+                    fused_into[a] = Some(dst);
                 }
                 !fuse
             });
@@ -414,11 +444,11 @@ impl Fast {
         let (mut tri, mut tri_fused) = (Vec::new(), Vec::new());
         let (mut mu, mut mu_fused, mut mu_generic) = (Vec::new(), Vec::new(), Vec::new());
         for (k, fz) in engine.fuzz.iter().enumerate() {
-            let own = n_vars + k;
-            let (dst, rule, fused) = match fused_into[own] {
-                Some((dst, rule)) => (dst, rule, true),
-                None => (own, usize::MAX, false),
+            let (dst, fused) = match fused_into[n_vars + k] {
+                Some(dst) => (dst, true),
+                None => (reg(n_vars + k)?, false),
             };
+            let var = reg(fz.var)?;
             match fz.kern {
                 Kern::Triangle {
                     a,
@@ -430,9 +460,8 @@ impl Fast {
                     inf_c: false,
                 } => {
                     let op = TriOp {
-                        var: fz.var,
+                        var,
                         dst,
-                        rule,
                         a,
                         b,
                         c,
@@ -448,9 +477,8 @@ impl Fast {
                 }
                 kern => {
                     let op = MuOp {
-                        var: fz.var,
+                        var,
                         dst,
-                        rule,
                         term: fz.term,
                         height: fz.height,
                         kern,
@@ -467,30 +495,35 @@ impl Fast {
             (Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new());
         for (out, o) in engine.outs.iter().enumerate() {
             let range = o.order_start..o.order_start + o.order_len;
-            let pairs = || {
-                engine.order[range.clone()]
-                    .iter()
-                    .copied()
-                    .zip(engine.wz[range.clone()].iter().copied())
-            };
+            // Every term of `order` is concluded by some rule (so it has a register); if one
+            // were not, the general path evaluates the block rather than read an unwritten
+            // register.
+            let mut pairs = Vec::new();
+            for (&t, &zk) in engine.order[range.clone()].iter().zip(&engine.wz[range]) {
+                pairs.push((reg_of(t)?, t, zk));
+            }
             let sum = matches!(o.method, Method::Weighted { sum: true });
             let on_nan = match o.default {
                 DefaultValue::Value(d) => Some(d),
                 _ => None,
             };
             let simple = !o.lock_previous && !o.lock_range;
-            let linear = pairs().any(|(_, z)| matches!(z, Z::Linear { .. }));
-            if simple && pairs().all(|(_, z)| matches!(z, Z::Const(_) | Z::Linear { .. })) {
+            let var = reg(o.var)?;
+            let linear = pairs.iter().any(|(.., z)| matches!(z, Z::Linear { .. }));
+            if simple
+                && pairs
+                    .iter()
+                    .all(|(.., z)| matches!(z, Z::Const(_) | Z::Linear { .. }))
+            {
                 let start = if linear { zl.len() } else { zc.len() };
-                for (t, zk) in pairs() {
+                for &(s, _, zk) in &pairs {
                     match zk {
-                        Z::Const(v) if !linear => zc.push((reg_of(t), v)),
-                        _ => zl.push((reg_of(t), zk)),
+                        Z::Const(v) if !linear => zc.push((s, v)),
+                        _ => zl.push((s, zk)),
                     }
                 }
                 hot_outs.push(HotOut {
-                    out,
-                    var: o.var,
+                    var,
                     start,
                     end: if linear { zl.len() } else { zc.len() },
                     sum,
@@ -499,24 +532,16 @@ impl Fast {
                 });
             }
             let z_start = z.len();
-            z.extend(pairs().map(|(t, zk)| (reg_of(t), t, zk)));
+            z.extend(pairs);
             outs.push(FastOut {
                 out,
-                var: o.var,
+                var,
                 sum,
                 z_start,
                 z_end: z.len(),
                 simple,
                 on_nan,
             });
-        }
-        // Every term of `order` is concluded by some rule (so it has a register); if one were
-        // not, the general path evaluates the block rather than read an unwritten register.
-        if z.iter().any(|&(s, ..)| s == usize::MAX)
-            || zl.iter().any(|&(s, _)| s == usize::MAX)
-            || zc.iter().any(|&(s, _)| s == usize::MAX)
-        {
-            return None;
         }
         let simple = |r: &SharedRule| {
             r.plain && r.cons_end - r.cons_start == 1 && r.op.degree != Degree::Tree
@@ -526,10 +551,17 @@ impl Fast {
         } else {
             Vec::new()
         };
-        let mut reg = vec![0.0; n_reg];
-        reg[..n_vars].copy_from_slice(&engine.values);
+        let mut regs = Box::new([0.0; REGS]);
+        regs[..n_vars].copy_from_slice(&engine.values);
+        let mut inputs = Vec::new();
+        for &v in &engine.inputs {
+            inputs.push(reg(v)?);
+        }
         Some(Fast {
-            reg,
+            reg: regs,
+            deg,
+            n_rules,
+            inputs,
             tri,
             tri_fused,
             mu,
@@ -558,6 +590,11 @@ impl Fast {
                 direct_skip_zero,
             },
         })
+    }
+
+    /// Every rule's degree in the last evaluation, in rule order.
+    pub(super) fn rule_degrees(&self) -> &[f64] {
+        &self.reg[self.deg..self.deg + self.n_rules]
     }
 
     /// The activation of output term `t` after the last evaluation (what the general path
@@ -612,44 +649,37 @@ impl Engine {
         let Some(f) = self.fast.as_mut() else {
             return;
         };
-        let reg = &mut f.reg[..];
-        for (&vi, &x) in self.inputs.iter().zip(inputs) {
-            reg[vi] = x;
+        let reg = &mut *f.reg;
+        for (&vi, &x) in f.inputs.iter().zip(inputs) {
+            reg[usize::from(vi)] = x;
         }
         // Every input within ±INPUT_BOUND; only linear terms read it (false when none can).
         let read = f.has_linear || !f.all_hot;
         let bounded = read && inputs.iter().all(|x| x.abs() <= INPUT_BOUND);
         self.inputs_bounded = bounded;
         for op in &f.tri {
-            reg[op.dst] = op.height * triangle(op, reg[op.var]);
+            reg[usize::from(op.dst)] = op.height * triangle(op, reg[usize::from(op.var)]);
         }
-        let rule_deg = &mut self.rule_deg[..];
         for op in &f.tri_fused {
-            let d = op.height * triangle(op, reg[op.var]);
-            rule_deg[op.rule] = d;
-            reg[op.dst] = d;
+            reg[usize::from(op.dst)] = op.height * triangle(op, reg[usize::from(op.var)]);
         }
         if !(f.mu.is_empty() && f.mu_fused.is_empty() && f.mu_generic.is_empty()) {
-            let n_vars = self.values.len();
-            fuzzify_other(f, rule_deg, &self.terms, self.sem, n_vars);
+            fuzzify_other(f, &self.terms, self.sem, self.values.len());
         }
-        let reg = &mut f.reg[..];
-        for &(a, dst, rule) in &f.input_rules {
-            let d = reg[a];
-            rule_deg[rule] = d;
-            reg[dst] = d;
+        let reg = &mut *f.reg;
+        for &(a, dst) in &f.input_rules {
+            reg[usize::from(dst)] = reg[usize::from(a)];
         }
         for r in &f.pair_rules {
-            let d = rule_degree(r, &f.chains, reg);
-            rule_deg[r.rule] = d;
-            reg[r.dst] = d;
+            reg[usize::from(r.dst)] = rule_degree(r, &f.chains, reg);
         }
         for r in &f.shared_simple {
             let d = rule_degree(&r.op, &f.chains, reg);
-            rule_deg[r.op.rule] = d;
+            reg[usize::from(r.op.dst)] = d;
             let skip = d == 0.0 && r.skip_zero;
             let k = &f.cold.cons[r.cons_start];
-            conclude(&mut reg[k.dst], &mut f.cold.seen[k.dst], k, skip, d);
+            let dst = usize::from(k.dst);
+            conclude(&mut reg[dst], &mut f.cold.seen[dst], k, skip, d);
         }
         if f.cold_rules {
             self.fast_rules_cold();
@@ -661,8 +691,8 @@ impl Engine {
             self.fast_outputs_cold(outputs);
             return;
         }
-        let reg = &mut f.reg[..];
-        for o in &f.hot_outs {
+        let reg = &mut *f.reg;
+        for (o, y_out) in f.hot_outs.iter().zip(outputs) {
             // `Engine::weighted`'s sums, in its order, with its operations. It skips zero
             // weights; adding them changes nothing, as `w·z = ±0` for a finite `z` and neither
             // sum is ever −0.
@@ -670,7 +700,7 @@ impl Engine {
             let mut w_total = 0.0;
             if o.linear {
                 for &(s, zk) in &f.zl[o.start..o.end] {
-                    let wt = reg[s];
+                    let wt = reg[usize::from(s)];
                     if let Some(z) = known_z(zk, wt, &self.lin, reg, bounded) {
                         ws += wt * z;
                         w_total += wt;
@@ -678,7 +708,7 @@ impl Engine {
                 }
             } else {
                 for &(s, z) in &f.zc[o.start..o.end] {
-                    let wt = reg[s];
+                    let wt = reg[usize::from(s)];
                     ws += wt * z;
                     w_total += wt;
                 }
@@ -693,8 +723,8 @@ impl Engine {
                 Some(d) if raw.is_nan() => d,
                 _ => raw,
             };
-            reg[o.var] = y;
-            outputs[o.out] = y;
+            reg[usize::from(o.var)] = y;
+            *y_out = y;
         }
     }
 
@@ -705,11 +735,11 @@ impl Engine {
         let Some(f) = self.fast.as_mut() else {
             return;
         };
-        let (c, reg) = (&mut f.cold, &mut f.reg[..]);
-        let (rules, rule_deg) = (&self.rules[..], &mut self.rule_deg[..]);
+        let (c, reg) = (&mut f.cold, &mut *f.reg);
+        let rules = &self.rules[..];
         if c.trees {
             for &(s, t) in &c.mu_terms {
-                self.ts[t].mu = reg[s];
+                self.ts[t].mu = reg[usize::from(s)];
             }
         }
         let ts = &self.ts[..];
@@ -719,33 +749,33 @@ impl Engine {
             degree(&r.antecedent, r.and, r.or, ts, &|_, _| f64::NAN)
         };
         for &(dst, rule) in &c.tree_rules {
-            let d = tree(rule);
-            rule_deg[rule] = d;
-            reg[dst] = d;
+            reg[usize::from(dst)] = tree(rule);
         }
         for r in &c.shared {
             let d = match r.op.degree {
-                Degree::Tree => tree(r.op.rule),
+                Degree::Tree => tree(r.rule),
                 _ => rule_degree(&r.op, &f.chains, reg),
             };
-            rule_deg[r.op.rule] = d;
+            reg[usize::from(r.op.dst)] = d;
             let skip = d == 0.0 && r.skip_zero;
             let cons = &c.cons[r.cons_start..r.cons_end];
             if r.plain {
                 for k in cons {
-                    conclude(&mut reg[k.dst], &mut c.seen[k.dst], k, skip, d);
+                    let dst = usize::from(k.dst);
+                    conclude(&mut reg[dst], &mut c.seen[dst], k, skip, d);
                 }
             } else {
                 // `Engine::fire`'s fuzzylite rule: the first conclusion's weight, then each
                 // conclusion's hedges applied to the degree carried on from the previous one.
                 let mut carried = f64::NAN;
-                let consequents = &rules[r.op.rule].consequents;
+                let consequents = &rules[r.rule].consequents;
                 for (i, ((cc, _), k)) in consequents.iter().zip(cons).enumerate() {
                     if i == 0 {
                         carried = cc.weight * d;
                     }
                     carried = hedges(&cc.hedges, carried);
-                    conclude(&mut reg[k.dst], &mut c.seen[k.dst], k, skip, carried);
+                    let dst = usize::from(k.dst);
+                    conclude(&mut reg[dst], &mut c.seen[dst], k, skip, carried);
                 }
             }
         }
@@ -758,7 +788,7 @@ impl Engine {
         let Some(f) = self.fast.as_mut() else {
             return;
         };
-        let (c, reg) = (&f.cold, &mut f.reg[..]);
+        let (c, reg) = (&f.cold, &mut *f.reg);
         let (sem, n_vars, bounded) = (self.sem, self.values.len(), self.inputs_bounded);
         for fo in &c.outs {
             // `Engine::weighted`'s sums, in its order, with its operations.
@@ -769,7 +799,7 @@ impl Engine {
             };
             let mut w_total = 0.0;
             for &(s, t, zk) in &c.z[fo.z_start..fo.z_end] {
-                let wt = reg[s];
+                let wt = reg[usize::from(s)];
                 let z = match zk {
                     Z::Other => Some(z_other(&self.terms[t], wt, &reg[..n_vars], sem)),
                     _ => known_z(zk, wt, &self.lin, reg, bounded),
@@ -793,7 +823,7 @@ impl Engine {
             } else {
                 settle(sem, o, raw, false)
             };
-            reg[fo.var] = y;
+            reg[usize::from(fo.var)] = y;
             outputs[fo.out] = y;
         }
     }
@@ -845,26 +875,15 @@ fn triangle(op: &TriOp, x: f64) -> f64 {
 
 /// Fuzzifies the input terms other than finite triangles.
 #[inline(never)]
-fn fuzzify_other(
-    f: &mut Fast,
-    rule_deg: &mut [f64],
-    terms: &[super::TermC],
-    sem: Semantics,
-    n_vars: usize,
-) {
-    let reg = &mut f.reg[..];
-    for op in &f.mu {
-        reg[op.dst] = op.height * op.kern.eval(reg[op.var]);
-    }
-    for op in &f.mu_fused {
-        let d = op.height * op.kern.eval(reg[op.var]);
-        rule_deg[op.rule] = d;
-        reg[op.dst] = d;
+fn fuzzify_other(f: &mut Fast, terms: &[super::TermC], sem: Semantics, n_vars: usize) {
+    let reg = &mut *f.reg;
+    for op in f.mu.iter().chain(&f.mu_fused) {
+        reg[usize::from(op.dst)] = op.height * op.kern.eval(reg[usize::from(op.var)]);
     }
     for op in &f.mu_generic {
-        let x = reg[op.var];
+        let var = usize::from(op.var);
         let shape = &terms[op.term].shape;
-        reg[op.dst] = op.height * membership(shape, x, &reg[..n_vars], op.var, sem);
+        reg[usize::from(op.dst)] = op.height * membership(shape, reg[var], &reg[..n_vars], var, sem);
     }
 }
 

@@ -73,6 +73,18 @@ pub(super) enum Kern {
         m2: f64,
         s2: f64,
     },
+    /// A rising ramp (`s < e`), with `e − s`.
+    RampUp {
+        s: f64,
+        e: f64,
+        es: f64,
+    },
+    /// A falling ramp (`s > e`), with `s − e`.
+    RampDown {
+        s: f64,
+        e: f64,
+        se: f64,
+    },
 }
 
 impl Kern {
@@ -151,6 +163,9 @@ impl Kern {
                 m2: *mean2,
                 s2: *sigma2,
             },
+            // `s == e` (or a NaN end) is NaN everywhere: left to `membership`.
+            &Shape::Ramp { start: s, end: e } if s < e => Kern::RampUp { s, e, es: e - s },
+            &Shape::Ramp { start: s, end: e } if s > e => Kern::RampDown { s, e, se: s - e },
             _ => Kern::Generic,
         }
     }
@@ -247,6 +262,29 @@ impl Kern {
                 let a = if x < m1 { gaussian(m1, s1, x) } else { 1.0 };
                 let b = if x > m2 { gaussian(m2, s2, x) } else { 1.0 };
                 if x.is_nan() { f64::NAN } else { a * b }
+            }
+            // `membership`'s tests reordered: every branch but the last excludes NaN.
+            Kern::RampUp { s, e, es } => {
+                if x >= e {
+                    1.0
+                } else if x > s {
+                    (x - s) / es
+                } else if x <= s {
+                    0.0
+                } else {
+                    f64::NAN
+                }
+            }
+            Kern::RampDown { s, e, se } => {
+                if x <= e {
+                    1.0
+                } else if x < s {
+                    (s - x) / se
+                } else if x >= s {
+                    0.0
+                } else {
+                    f64::NAN
+                }
             }
         }
     }

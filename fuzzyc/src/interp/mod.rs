@@ -1477,7 +1477,10 @@ impl Engine {
 
     /// The degree of every rule in the last evaluation ([`Engine::rule_names`] order).
     pub fn last_rule_degrees(&self) -> &[f64] {
-        &self.rule_deg
+        match &self.fast {
+            Some(f) => f.rule_degrees(),
+            None => &self.rule_deg,
+        }
     }
 
     /// The profile this engine evaluates.
@@ -1517,7 +1520,9 @@ impl Engine {
     /// As [`Engine::evaluate`], and fills `trace` (made with [`Trace::new`] for this engine).
     pub fn evaluate_traced(&mut self, inputs: &[f64], outputs: &mut [f64], trace: &mut Trace) {
         self.run(inputs, outputs);
-        trace.rule_degrees.copy_from_slice(&self.rule_deg);
+        trace
+            .rule_degrees
+            .copy_from_slice(self.last_rule_degrees());
         for (k, &t) in self.out_term_list.iter().enumerate() {
             trace.term_activations[k] = match &self.fast {
                 Some(f) => f.activation(t),

@@ -798,6 +798,22 @@ fn kern_matches_membership() {
             mean2: 0.6,
             sigma2: 0.05,
         },
+        Shape::Ramp {
+            start: 0.2,
+            end: 0.7,
+        },
+        Shape::Ramp {
+            start: 0.7,
+            end: 0.2,
+        },
+        Shape::Ramp {
+            start: -inf,
+            end: 0.4,
+        },
+        Shape::Ramp {
+            start: 0.4,
+            end: inf,
+        },
     ];
     let mut xs: Vec<f64> = (0..=2000).map(|i| -0.5 + i as f64 / 1000.0).collect();
     xs.extend([0.1, 0.4, 0.7, 0.3, 0.6, 0.9, inf, -inf, f64::NAN, 0.0, -0.0]);
@@ -1052,7 +1068,7 @@ fn random_weighted_block(draws: &[u32]) -> String {
         for j in 0..n {
             let c = 10.0 * f64::from(j) / f64::from(n - 1);
             let w = 10.0 / f64::from(n - 1) * (0.75 + 0.25 * f64::from(next(3)));
-            let shape = match next(9) {
+            let shape = match next(10) {
                 0 => format!("Triangle {} {c} {}", c - w, c + w),
                 1 => format!(
                     "Trapezoid {} {} {} {}",
@@ -1073,6 +1089,10 @@ fn random_weighted_block(draws: &[u32]) -> String {
                 5 => format!("SShape {} {}", c - w, c + w),
                 6 => format!("ZShape {} {}", c - w, c + w),
                 7 => format!("Sigmoid {c} {}", if next(2) == 0 { 2.0 } else { -2.0 }),
+                8 => match next(2) {
+                    0 => format!("Ramp {} {}", c - w, c + w),
+                    _ => format!("Ramp {} {}", c + w, c - w),
+                },
                 _ => format!("Cosine {c} {}", 2.0 * w),
             };
             text += &format!("  TERM t{j} := {shape};\n");
