@@ -77,8 +77,9 @@ fn main() {
     let mut out = vec![0.0; engine.output_names().len()];
     let mut pass = || {
         let mut sink = 0.0;
-        for r in 0..rows {
-            engine.evaluate(black_box(&grid[r * n..(r + 1) * n]), &mut out);
+        // The same rows as `&grid[r * n..(r + 1) * n]`, without a bounds check each.
+        for row in grid.chunks_exact(n.max(1)) {
+            engine.evaluate(black_box(row), &mut out);
             sink += out[0];
         }
         sink

@@ -54,16 +54,17 @@ pub(super) struct Fast {
     n_rules: usize,
     /// The input variables' registers, in input order.
     inputs: Vec<R>,
-    /// Input terms that are triangles with finite feet.
+    /// Input terms that are triangles with finite feet. A term read by one direct rule on that
+    /// term alone and by nothing else is *fused*: μ is that rule's degree and goes straight to
+    /// its degree register.
     tri: Vec<TriOp>,
-    /// The same, each read by one direct rule on that term alone and by nothing else: μ is
-    /// that rule's degree and goes straight to its weight register.
-    tri_fused: Vec<TriOp>,
-    /// The other input terms with a compiled kernel, and those of them fused as `tri_fused`.
+    /// The other input terms with a compiled kernel (fused likewise).
     mu: Vec<MuOp>,
-    mu_fused: Vec<MuOp>,
-    /// Input terms evaluated by [`membership`] (no compiled kernel).
+    /// Input terms evaluated by [`membership`] (no compiled kernel; never fused).
     mu_generic: Vec<MuOp>,
+    /// How many terms are fused (for the tests).
+    #[cfg(test)]
+    fused: usize,
     /// Direct rules on one input term: `(μ register, weight register)`.
     input_rules: Vec<(R, R)>,
     /// Direct rules on two input terms or on AND / OR chains of more ([`Degree::AndChain`]).
@@ -118,8 +119,8 @@ struct Cold {
 #[derive(Debug, Clone, Copy)]
 struct TriOp {
     var: R,
-    /// Fused ([`Fast::tri_fused`]): the degree (and weight) register of the one direct rule
-    /// that reads this μ.
+    /// Its μ register, or when fused ([`Fast::tri`]) the degree (and weight) register of the
+    /// one direct rule that reads it.
     dst: R,
     a: f64,
     b: f64,
@@ -441,12 +442,11 @@ impl Fast {
                 !fuse
             });
         }
-        let (mut tri, mut tri_fused) = (Vec::new(), Vec::new());
-        let (mut mu, mut mu_fused, mut mu_generic) = (Vec::new(), Vec::new(), Vec::new());
+        let (mut tri, mut mu, mut mu_generic) = (Vec::new(), Vec::new(), Vec::new());
         for (k, fz) in engine.fuzz.iter().enumerate() {
-            let (dst, fused) = match fused_into[n_vars + k] {
-                Some(dst) => (dst, true),
-                None => (reg(n_vars + k)?, false),
+            let dst = match fused_into[n_vars + k] {
+                Some(dst) => dst,
+                None => reg(n_vars + k)?,
             };
             let var = reg(fz.var)?;
             match fz.kern {
@@ -469,11 +469,7 @@ impl Fast {
                         cb,
                         height: fz.height,
                     };
-                    if fused {
-                        tri_fused.push(op)
-                    } else {
-                        tri.push(op)
-                    }
+                    tri.push(op)
                 }
                 kern => {
                     let op = MuOp {
@@ -483,10 +479,9 @@ impl Fast {
                         height: fz.height,
                         kern,
                     };
-                    match (kern, fused) {
-                        (Kern::Generic, _) => mu_generic.push(op),
-                        (_, true) => mu_fused.push(op),
-                        (_, false) => mu.push(op),
+                    match kern {
+                        Kern::Generic => mu_generic.push(op),
+                        _ => mu.push(op),
                     }
                 }
             }
@@ -562,10 +557,10 @@ impl Fast {
             deg,
             n_rules,
             inputs,
+            #[cfg(test)]
+            fused: fused_into.iter().flatten().count(),
             tri,
-            tri_fused,
             mu,
-            mu_fused,
             mu_generic,
             input_rules,
             pair_rules,
@@ -660,11 +655,11 @@ impl Engine {
         for op in &f.tri {
             reg[usize::from(op.dst)] = op.height * triangle(op, reg[usize::from(op.var)]);
         }
-        for op in &f.tri_fused {
-            reg[usize::from(op.dst)] = op.height * triangle(op, reg[usize::from(op.var)]);
+        for op in &f.mu {
+            reg[usize::from(op.dst)] = op.height * op.kern.eval(reg[usize::from(op.var)]);
         }
-        if !(f.mu.is_empty() && f.mu_fused.is_empty() && f.mu_generic.is_empty()) {
-            fuzzify_other(f, &self.terms, self.sem, self.values.len());
+        if !f.mu_generic.is_empty() {
+            fuzzify_generic(f, &self.terms, self.sem, self.values.len());
         }
         let reg = &mut *f.reg;
         for &(a, dst) in &f.input_rules {
@@ -873,13 +868,10 @@ fn triangle(op: &TriOp, x: f64) -> f64 {
     }
 }
 
-/// Fuzzifies the input terms other than finite triangles.
+/// Fuzzifies the input terms without a compiled kernel (out of line: `membership` is large).
 #[inline(never)]
-fn fuzzify_other(f: &mut Fast, terms: &[super::TermC], sem: Semantics, n_vars: usize) {
+fn fuzzify_generic(f: &mut Fast, terms: &[super::TermC], sem: Semantics, n_vars: usize) {
     let reg = &mut *f.reg;
-    for op in f.mu.iter().chain(&f.mu_fused) {
-        reg[usize::from(op.dst)] = op.height * op.kern.eval(reg[usize::from(op.var)]);
-    }
     for op in &f.mu_generic {
         let var = usize::from(op.var);
         let shape = &terms[op.term].shape;
@@ -892,8 +884,7 @@ fn fuzzify_other(f: &mut Fast, terms: &[super::TermC], sem: Semantics, n_vars: u
 pub(super) fn rule_split(f: &Fast) -> (usize, usize) {
     (
         f.input_rules.len()
-            + f.tri_fused.len()
-            + f.mu_fused.len()
+            + f.fused
             + f.pair_rules.len()
             + f.cold.tree_rules.len(),
         f.cold.shared.len() + f.shared_simple.len(),
