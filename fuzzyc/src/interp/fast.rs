@@ -30,7 +30,7 @@ use super::{
     Cond, DefaultValue, Engine, INPUT_BOUND, Method, RuleKind, Semantics, Z, degree, hedges,
     membership, reads_output, settle, z_other,
 };
-use crate::ir::{SNorm, TNorm};
+use crate::ir::{Hedge, SNorm, TNorm};
 
 /// A register index: below [`REGS`] by its type.
 type R = u8;
@@ -62,6 +62,8 @@ pub(super) struct Fast {
     mu: Vec<MuOp>,
     /// Input terms evaluated by [`membership`] (no compiled kernel; never fused).
     mu_generic: Vec<MuOp>,
+    /// Hedged and negated propositions, in dependency order.
+    hedged: Vec<HedgeOp>,
     /// How many terms are fused (for the tests).
     #[cfg(test)]
     fused: usize,
@@ -254,27 +256,72 @@ fn chain_degree(r: &PairOp, chains: &[R], reg: &[f64; REGS]) -> f64 {
     d
 }
 
-/// Collects the input terms of a left-nested chain of one connective (`AND`: `and`), innermost
-/// first — `((a ∘ b) ∘ c) ∘ d` gives `[a, b, c, d]` — and says whether `c` is such a chain.
-fn chain_terms(c: &Cond, and: bool, out: &mut Vec<usize>) -> bool {
-    match (c, and) {
-        (Cond::Input(t), _) => {
-            out.push(*t);
-            true
-        }
-        (Cond::AndInputs(a, b), true) => {
-            out.extend([*a, *b]);
-            true
-        }
-        (Cond::And(l, r), true) | (Cond::Or(l, r), false) => match &**r {
-            Cond::Input(t) if chain_terms(l, and, out) => {
-                out.push(*t);
-                true
-            }
-            _ => false,
-        },
+/// An operand of a chain: an input term, or a proposition on one ([`is_prop`]).
+enum Leaf<'c> {
+    Term(usize),
+    Prop(&'c Cond),
+}
+
+/// `c` is a proposition on one input term, hedged or negated any number of times.
+fn is_prop(c: &Cond) -> bool {
+    match c {
+        Cond::Input(_) => true,
+        Cond::Hedged(inner, _) | Cond::Not(inner) => is_prop(inner),
         _ => false,
     }
+}
+
+/// Collects the operands of a left-nested chain of one connective (`AND`: `and`), innermost
+/// first — `((a ∘ b) ∘ c) ∘ d` gives `[a, b, c, d]` — and says whether `c` is such a chain (a
+/// single proposition is a chain of one).
+fn chain_leaves<'c>(c: &'c Cond, and: bool, out: &mut Vec<Leaf<'c>>) -> bool {
+    match (c, and) {
+        (Cond::AndInputs(a, b), true) => {
+            out.extend([Leaf::Term(*a), Leaf::Term(*b)]);
+            true
+        }
+        (Cond::And(l, r), true) | (Cond::Or(l, r), false) => {
+            let ok = is_prop(r) && chain_leaves(l, and, out);
+            if ok {
+                out.push(Leaf::Prop(r));
+            }
+            ok
+        }
+        _ if is_prop(c) => {
+            out.push(Leaf::Prop(c));
+            true
+        }
+        _ => false,
+    }
+}
+
+/// Hedges (or `NOT`, as [`Hedge::Not`]: the same `1 − x`) applied to a register:
+/// `reg[dst] = hedges(hedges, reg[src])`, [`degree`]'s operations on a hedged proposition.
+#[derive(Debug, Clone)]
+struct HedgeOp {
+    src: R,
+    dst: R,
+    hedges: Vec<Hedge>,
+}
+
+/// The register of proposition `c` (see [`is_prop`]): an input term's μ, or a derived
+/// register of [`HedgeOp`]s (one per distinct source and hedges, allocated from `n_reg`).
+/// `None` when `c` is not a proposition or the registers run out.
+fn prop_reg(c: &Cond, slot: &[usize], derived: &mut Vec<HedgeOp>, n_reg: &mut usize) -> Option<R> {
+    let (inner, hs) = match c {
+        Cond::Input(t) => return reg(slot[*t]),
+        Cond::Hedged(inner, hs) => (inner, hs.clone()),
+        Cond::Not(inner) => (inner, vec![Hedge::Not]),
+        _ => return None,
+    };
+    let src = prop_reg(inner, slot, derived, n_reg)?;
+    if let Some(op) = derived.iter().find(|op| op.src == src && op.hedges == hs) {
+        return Some(op.dst);
+    }
+    let dst = reg(*n_reg)?;
+    *n_reg += 1;
+    derived.push(HedgeOp { src, dst, hedges: hs });
+    Some(dst)
 }
 
 impl Fast {
@@ -340,6 +387,7 @@ impl Fast {
         let mut concluded = vec![false; engine.terms.len()];
         let mut direct_skip_zero = vec![None; n_reg];
         let mut trees = false;
+        let mut hedged = Vec::new();
         for (rule, (r, rc)) in engine.rf.iter().zip(&engine.rules).enumerate() {
             let (degree, a, b, chain) = match r.kind {
                 RuleKind::Input => (Degree::Input, reg_of(r.a)?, 0, (0, 0)),
@@ -348,22 +396,27 @@ impl Fast {
                 RuleKind::And => (Degree::And, reg_of(r.a)?, reg_of(r.b)?, (0, 0)),
                 RuleKind::Tree => {
                     let c = &rc.antecedent;
-                    let mut terms = Vec::new();
-                    let or_chain = chain_terms(c, false, &mut terms);
+                    let mut leaves = Vec::new();
+                    let or_chain = chain_leaves(c, false, &mut leaves);
                     if !or_chain {
-                        terms.clear();
+                        leaves.clear();
                     }
-                    let and_chain = !or_chain && chain_terms(c, true, &mut terms);
-                    match (or_chain, and_chain, terms.len()) {
-                        (true, _, 2) if rc.or == SNorm::Max => {
-                            (Degree::OrMax, reg_of(terms[0])?, reg_of(terms[1])?, (0, 0))
-                        }
-                        (true, _, 2) => (Degree::Or, reg_of(terms[0])?, reg_of(terms[1])?, (0, 0)),
-                        (true, _, n) | (_, true, n) if n > 2 => {
+                    let and_chain = !or_chain && chain_leaves(c, true, &mut leaves);
+                    let mut regs = Vec::new();
+                    for leaf in &leaves {
+                        regs.push(match leaf {
+                            Leaf::Term(t) => reg_of(*t)?,
+                            Leaf::Prop(p) => prop_reg(p, &slot, &mut hedged, &mut n_reg)?,
+                        });
+                    }
+                    match (or_chain, and_chain, &regs[..]) {
+                        (true, _, &[a]) => (Degree::Input, a, 0, (0, 0)),
+                        (true, _, &[a, b]) if rc.or == SNorm::Max => (Degree::OrMax, a, b, (0, 0)),
+                        (true, _, &[a, b]) => (Degree::Or, a, b, (0, 0)),
+                        (_, true, &[a, b]) => (Degree::And, a, b, (0, 0)),
+                        (true, _, [_, _, ..]) | (_, true, [_, _, ..]) => {
                             let start = u32::try_from(chains.len()).ok()?;
-                            for &t in &terms {
-                                chains.push(reg_of(t)?);
-                            }
+                            chains.extend(&regs);
                             let d = if or_chain {
                                 Degree::OrChain
                             } else {
@@ -416,6 +469,7 @@ impl Fast {
         }
         // A μ read by exactly one rule, a direct one on that term alone, is fused into it
         // (not when trees read μ from `Engine::ts`).
+        direct_skip_zero.resize(n_reg, None);
         let mut readers = vec![0usize; n_reg];
         let two = |op: &PairOp| !matches!(op.degree, Degree::AndChain | Degree::OrChain);
         for &(a, _) in &input_rules {
@@ -427,15 +481,17 @@ impl Fast {
                 readers[usize::from(op.b)] += 1;
             }
         }
-        for &k in &chains {
+        for &k in chains.iter().chain(hedged.iter().map(|op| &op.src)) {
             readers[usize::from(k)] += 1;
         }
         let mut fused_into = vec![None; n_reg];
         if !trees {
             input_rules.retain(|&(a, dst)| {
                 let a = usize::from(a);
-                let kern = engine.fuzz[a - n_vars].kern;
-                let fuse = readers[a] == 1 && !matches!(kern, Kern::Generic);
+                // Only μ registers (not derived ones) are fused.
+                let fuse = (n_vars..deg).contains(&a)
+                    && readers[a] == 1
+                    && !matches!(engine.fuzz[a - n_vars].kern, Kern::Generic);
                 if fuse {
                     fused_into[a] = Some(dst);
                 }
@@ -562,6 +618,7 @@ impl Fast {
             tri,
             mu,
             mu_generic,
+            hedged,
             input_rules,
             pair_rules,
             chains,
@@ -662,6 +719,9 @@ impl Engine {
             fuzzify_generic(f, &self.terms, self.sem, self.values.len());
         }
         let reg = &mut *f.reg;
+        for op in &f.hedged {
+            reg[usize::from(op.dst)] = hedges(&op.hedges, reg[usize::from(op.src)]);
+        }
         for &(a, dst) in &f.input_rules {
             reg[usize::from(dst)] = reg[usize::from(a)];
         }
