@@ -95,7 +95,9 @@ pub(super) struct Fast {
 #[derive(Debug, Clone)]
 struct Cold {
     /// Per register: some conclusion on that weight was not skipped (shared weights only).
-    seen: Vec<bool>,
+    seen: Box<[bool; REGS]>,
+    /// The conclusions' hedges (`FastCons::hedges`).
+    hedges: Vec<Hedge>,
     /// Some rule walks its condition tree, which reads μ from `Engine::ts`.
     trees: bool,
     /// `(register, term)` of every input term (to copy μ into `Engine::ts` for the trees).
@@ -180,6 +182,8 @@ enum Degree {
 struct SharedRule {
     op: PairOp,
     rule: usize,
+    /// The first conclusion's weight (1 when `plain`).
+    weight: f64,
     skip_zero: bool,
     /// [`super::RuleF::plain`]; otherwise the conclusions' weights and hedges apply.
     plain: bool,
@@ -190,6 +194,8 @@ struct SharedRule {
 #[derive(Debug, Clone, Copy)]
 struct FastCons {
     dst: R,
+    /// Its hedges: `Cold::hedges[hedges.0..hedges.1]`.
+    hedges: (u32, u32),
     accu: SNorm,
     /// The first conclusion on its term in rule order: assigns instead of accumulating.
     first: bool,
@@ -387,7 +393,7 @@ impl Fast {
         let mut concluded = vec![false; engine.terms.len()];
         let mut direct_skip_zero = vec![None; n_reg];
         let mut trees = false;
-        let mut hedged = Vec::new();
+        let (mut hedged, mut cons_hedges) = (Vec::new(), Vec::new());
         for (rule, (r, rc)) in engine.rf.iter().zip(&engine.rules).enumerate() {
             let (degree, a, b, chain) = match r.kind {
                 RuleKind::Input => (Degree::Input, reg_of(r.a)?, 0, (0, 0)),
@@ -449,10 +455,17 @@ impl Fast {
                 }
                 continue;
             }
+            // Every output is enabled (`qualifies`): one `ConsF` per consequent.
+            if own.len() != rc.consequents.len() {
+                return None;
+            }
             let cons_start = cons.len();
-            for c in own {
+            for (c, (cc, _)) in own.iter().zip(&rc.consequents) {
+                let h0 = u32::try_from(cons_hedges.len()).ok()?;
+                cons_hedges.extend(&cc.hedges);
                 cons.push(FastCons {
                     dst: reg_of(c.term)?,
+                    hedges: (h0, u32::try_from(cons_hedges.len()).ok()?),
                     accu: c.accu,
                     first: !concluded[c.term],
                 });
@@ -461,6 +474,7 @@ impl Fast {
             shared.push(SharedRule {
                 op,
                 rule,
+                weight: rc.consequents.first().map_or(1.0, |(cc, _)| cc.weight),
                 skip_zero: r.skip_zero,
                 plain: r.plain,
                 cons_start,
@@ -630,7 +644,8 @@ impl Fast {
             zl,
             zc,
             cold: Cold {
-                seen: vec![false; n_reg],
+                seen: Box::new([false; REGS]),
+                hedges: cons_hedges,
                 trees,
                 mu_terms,
                 tree_rules,
@@ -822,13 +837,10 @@ impl Engine {
             } else {
                 // `Engine::fire`'s fuzzylite rule: the first conclusion's weight, then each
                 // conclusion's hedges applied to the degree carried on from the previous one.
-                let mut carried = f64::NAN;
-                let consequents = &rules[r.rule].consequents;
-                for (i, ((cc, _), k)) in consequents.iter().zip(cons).enumerate() {
-                    if i == 0 {
-                        carried = cc.weight * d;
-                    }
-                    carried = hedges(&cc.hedges, carried);
+                let mut carried = r.weight * d;
+                for k in cons {
+                    let hs = &c.hedges[k.hedges.0 as usize..k.hedges.1 as usize];
+                    carried = hedges(hs, carried);
                     let dst = usize::from(k.dst);
                     conclude(&mut reg[dst], &mut c.seen[dst], k, skip, carried);
                 }
