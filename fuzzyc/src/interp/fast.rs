@@ -58,6 +58,8 @@ pub(super) struct Fast {
     /// term alone and by nothing else is *fused*: μ is that rule's degree and goes straight to
     /// its degree register.
     tri: Vec<TriOp>,
+    /// Input terms that are trapezoids with finite feet (fused likewise).
+    trap: Vec<TrapOp>,
     /// The other input terms with a compiled kernel (fused likewise).
     mu: Vec<MuOp>,
     /// Input terms evaluated by [`membership`] (no compiled kernel; never fused).
@@ -69,7 +71,11 @@ pub(super) struct Fast {
     fused: usize,
     /// Direct rules on one input term: `(μ register, weight register)`.
     input_rules: Vec<(R, R)>,
-    /// Direct rules on two input terms or on AND / OR chains of more ([`Degree::AndChain`]).
+    /// Direct rules `a AND b` under MIN and PROD: `(a, b, degree register)`.
+    and_min: Vec<(R, R, R)>,
+    and_prod: Vec<(R, R, R)>,
+    /// The other direct rules on two input terms or on AND / OR chains of more
+    /// ([`Degree::AndChain`]).
     pair_rules: Vec<PairOp>,
     /// The registers of every chain.
     chains: Vec<R>,
@@ -131,6 +137,21 @@ struct TriOp {
     c: f64,
     ba: f64,
     cb: f64,
+    height: f64,
+}
+
+/// A trapezoid with finite feet: `reg[dst] = height · μ(reg[var])`, [`Kern::Trapezoid`]'s
+/// operations (as [`TriOp`]).
+#[derive(Debug, Clone, Copy)]
+struct TrapOp {
+    var: R,
+    dst: R,
+    a: f64,
+    b: f64,
+    c: f64,
+    d: f64,
+    ba: f64,
+    dc: f64,
     height: f64,
 }
 
@@ -388,6 +409,7 @@ impl Fast {
         let reg_of = |t: usize| reg(slot[t]);
         let (mut input_rules, mut pair_rules, mut tree_rules) =
             (Vec::new(), Vec::new(), Vec::new());
+        let (mut and_min, mut and_prod) = (Vec::new(), Vec::new());
         let mut chains = Vec::new();
         let (mut shared, mut cons) = (Vec::new(), Vec::new());
         let mut concluded = vec![false; engine.terms.len()];
@@ -451,6 +473,8 @@ impl Fast {
                 match degree {
                     Degree::Input => input_rules.push((a, op.dst)),
                     Degree::Tree => tree_rules.push((op.dst, rule)),
+                    Degree::AndMin => and_min.push((a, b, op.dst)),
+                    Degree::AndProd => and_prod.push((a, b, op.dst)),
                     _ => pair_rules.push(op),
                 }
                 continue;
@@ -495,6 +519,10 @@ impl Fast {
                 readers[usize::from(op.b)] += 1;
             }
         }
+        for &(a, b, _) in and_min.iter().chain(&and_prod) {
+            readers[usize::from(a)] += 1;
+            readers[usize::from(b)] += 1;
+        }
         for &k in chains.iter().chain(hedged.iter().map(|op| &op.src)) {
             readers[usize::from(k)] += 1;
         }
@@ -512,7 +540,8 @@ impl Fast {
                 !fuse
             });
         }
-        let (mut tri, mut mu, mut mu_generic) = (Vec::new(), Vec::new(), Vec::new());
+        let (mut tri, mut trap) = (Vec::new(), Vec::new());
+        let (mut mu, mut mu_generic) = (Vec::new(), Vec::new());
         for (k, fz) in engine.fuzz.iter().enumerate() {
             let dst = match fused_into[n_vars + k] {
                 Some(dst) => dst,
@@ -541,6 +570,26 @@ impl Fast {
                     };
                     tri.push(op)
                 }
+                Kern::Trapezoid {
+                    a,
+                    b,
+                    c,
+                    d,
+                    ba,
+                    dc,
+                    inf_a: false,
+                    inf_d: false,
+                } => trap.push(TrapOp {
+                    var,
+                    dst,
+                    a,
+                    b,
+                    c,
+                    d,
+                    ba,
+                    dc,
+                    height: fz.height,
+                }),
                 kern => {
                     let op = MuOp {
                         var,
@@ -630,10 +679,13 @@ impl Fast {
             #[cfg(test)]
             fused: fused_into.iter().flatten().count(),
             tri,
+            trap,
             mu,
             mu_generic,
             hedged,
             input_rules,
+            and_min,
+            and_prod,
             pair_rules,
             chains,
             cold_rules: trees || !shared.is_empty(),
@@ -727,6 +779,9 @@ impl Engine {
         for op in &f.tri {
             reg[usize::from(op.dst)] = op.height * triangle(op, reg[usize::from(op.var)]);
         }
+        for op in &f.trap {
+            reg[usize::from(op.dst)] = op.height * trapezoid(op, reg[usize::from(op.var)]);
+        }
         for op in &f.mu {
             reg[usize::from(op.dst)] = op.height * op.kern.eval(reg[usize::from(op.var)]);
         }
@@ -739,6 +794,12 @@ impl Engine {
         }
         for &(a, dst) in &f.input_rules {
             reg[usize::from(dst)] = reg[usize::from(a)];
+        }
+        for &(a, b, dst) in &f.and_min {
+            reg[usize::from(dst)] = norms::nmin(reg[usize::from(a)], reg[usize::from(b)]);
+        }
+        for &(a, b, dst) in &f.and_prod {
+            reg[usize::from(dst)] = reg[usize::from(a)] * reg[usize::from(b)];
         }
         for r in &f.pair_rules {
             reg[usize::from(r.dst)] = rule_degree(r, &f.chains, reg);
@@ -940,6 +1001,22 @@ fn triangle(op: &TriOp, x: f64) -> f64 {
     }
 }
 
+/// [`Kern::Trapezoid`] with finite feet (NaN fails every comparison and ends in NaN).
+#[inline(always)]
+fn trapezoid(op: &TrapOp, x: f64) -> f64 {
+    if x < op.a || x > op.d {
+        0.0
+    } else if op.b <= x && x <= op.c {
+        1.0
+    } else if x < op.b {
+        (x - op.a) / op.ba
+    } else if x > op.c {
+        (op.d - x) / op.dc
+    } else {
+        f64::NAN
+    }
+}
+
 /// Fuzzifies the input terms without a compiled kernel (out of line: `membership` is large).
 #[inline(never)]
 fn fuzzify_generic(f: &mut Fast, terms: &[super::TermC], sem: Semantics, n_vars: usize) {
@@ -957,6 +1034,8 @@ pub(super) fn rule_split(f: &Fast) -> (usize, usize) {
     (
         f.input_rules.len()
             + f.fused
+            + f.and_min.len()
+            + f.and_prod.len()
             + f.pair_rules.len()
             + f.cold.tree_rules.len(),
         f.cold.shared.len() + f.shared_simple.len(),
