@@ -90,8 +90,11 @@ pub(super) struct Fast {
     all_hot: bool,
     /// Some [`HotOut`] has linear terms (which read whether the inputs are bounded).
     has_linear: bool,
-    /// Per [`HotOut`] with linear terms: a term's weight register and its [`Z`].
-    zl: Vec<(R, Z)>,
+    /// Per [`HotOut`] with linear terms: its terms.
+    zl: Vec<LinZ>,
+    /// The linear terms' nonzero coefficients on inputs and their input registers
+    /// ([`LinZ::sparse`]).
+    sparse: Vec<(f64, R)>,
     /// Per other [`HotOut`]: a term's weight register and its value.
     zc: Vec<(R, f64)>,
     cold: Cold,
@@ -220,6 +223,19 @@ struct FastCons {
     accu: SNorm,
     /// The first conclusion on its term in rule order: assigns instead of accumulating.
     first: bool,
+}
+
+/// A term of a [`HotOut`] with linear terms: its weight register and its [`Z`].
+///
+/// A linear term's sum needs only its nonzero coefficients on inputs while every input is
+/// within ±[`INPUT_BOUND`]: then every `0·x` is ±0, the sum starts at +0 and is never −0
+/// (`a + b` is −0 only when both are), so adding ±0 leaves it unchanged bit for bit.
+#[derive(Debug, Clone, Copy)]
+struct LinZ {
+    w: R,
+    z: Z,
+    /// `Fast::sparse[sparse.0..sparse.1]`: the nonzero coefficients, in order.
+    sparse: (u32, u32),
 }
 
 /// An output whose terms are all [`Z::Const`] or [`Z::Linear`] and whose value needs no
@@ -607,6 +623,7 @@ impl Fast {
         }
         let (mut z, mut zc, mut zl, mut outs, mut hot_outs) =
             (Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new());
+        let mut sparse = Vec::new();
         for (out, o) in engine.outs.iter().enumerate() {
             let range = o.order_start..o.order_start + o.order_len;
             // Every term of `order` is concluded by some rule (so it has a register); if one
@@ -633,7 +650,23 @@ impl Fast {
                 for &(s, _, zk) in &pairs {
                     match zk {
                         Z::Const(v) if !linear => zc.push((s, v)),
-                        _ => zl.push((s, zk)),
+                        _ => {
+                            let s0 = u32::try_from(sparse.len()).ok()?;
+                            if let Z::Linear { start, len, .. } = zk {
+                                for (i, &c) in engine.lin[start..start + len].iter().enumerate() {
+                                    // Only inputs are known finite (`INPUT_BOUND`).
+                                    if c != 0.0 || !engine.inputs.contains(&i) {
+                                        sparse.push((c, reg(i)?));
+                                    }
+                                }
+                            }
+                            let s1 = u32::try_from(sparse.len()).ok()?;
+                            zl.push(LinZ {
+                                w: s,
+                                z: zk,
+                                sparse: (s0, s1),
+                            });
+                        }
                     }
                 }
                 hot_outs.push(HotOut {
@@ -694,6 +727,7 @@ impl Fast {
             has_linear: hot_outs.iter().any(|o| o.linear),
             hot_outs,
             zl,
+            sparse,
             zc,
             cold: Cold {
                 seen: Box::new([false; REGS]),
@@ -830,12 +864,32 @@ impl Engine {
             let mut ws = if o.start == o.end { f64::NAN } else { 0.0 };
             let mut w_total = 0.0;
             if o.linear {
-                for &(s, zk) in &f.zl[o.start..o.end] {
-                    let wt = reg[usize::from(s)];
-                    if let Some(z) = known_z(zk, wt, &self.lin, reg, bounded) {
-                        ws += wt * z;
-                        w_total += wt;
-                    }
+                for t in &f.zl[o.start..o.end] {
+                    let wt = reg[usize::from(t.w)];
+                    let z = match t.z {
+                        Z::Linear {
+                            constant,
+                            height,
+                            bounded: finite,
+                            ..
+                        } if bounded => {
+                            if wt == 0.0 && finite {
+                                continue;
+                            }
+                            let cs = &f.sparse[t.sparse.0 as usize..t.sparse.1 as usize];
+                            let mut acc = 0.0;
+                            for &(c, x) in cs {
+                                acc += c * reg[usize::from(x)];
+                            }
+                            height * (acc + constant)
+                        }
+                        zk => match known_z(zk, wt, &self.lin, reg, bounded) {
+                            Some(z) => z,
+                            None => continue,
+                        },
+                    };
+                    ws += wt * z;
+                    w_total += wt;
                 }
             } else {
                 for &(s, z) in &f.zc[o.start..o.end] {
