@@ -66,6 +66,10 @@ pub(super) struct Fast {
     mu_generic: Vec<MuOp>,
     /// Hedged and negated propositions, in dependency order.
     hedged: Vec<HedgeOp>,
+    /// `mu_generic` or `hedged` is not empty.
+    rare_terms: bool,
+    /// Some list of rules below is not empty.
+    rules: bool,
     /// How many terms are fused (for the tests).
     #[cfg(test)]
     fused: usize,
@@ -82,8 +86,8 @@ pub(super) struct Fast {
     /// Shared rules on input terms with one plain conclusion each, when every shared rule is
     /// one (else they are all in `Cold::shared`), in rule order.
     shared_simple: Vec<SharedRule>,
-    /// Some rule is in `Cold::shared` or walks its condition tree.
-    cold_rules: bool,
+    /// Some rule walks its condition tree (`Cold::tree_rules`).
+    trees: bool,
     /// Every output is a [`HotOut`] (otherwise every output is evaluated by
     /// [`Engine::fast_outputs_cold`], in order).
     hot_outs: Vec<HotOut>,
@@ -107,11 +111,10 @@ struct Cold {
     seen: Box<[bool; REGS]>,
     /// The conclusions' hedges (`FastCons::hedges`).
     hedges: Vec<Hedge>,
-    /// Some rule walks its condition tree, which reads μ from `Engine::ts`.
-    trees: bool,
     /// `(register, term)` of every input term (to copy μ into `Engine::ts` for the trees).
     mu_terms: Vec<(R, usize)>,
-    /// Direct rules walked by [`degree`]: `(weight register, rule)`.
+    /// Rules walked by [`degree`]: `(degree register, rule)` (first, so that the shared ones
+    /// among them read their degree from it).
     tree_rules: Vec<(R, usize)>,
     /// The shared rules, in rule order, and their conclusions.
     shared: Vec<SharedRule>,
@@ -205,7 +208,6 @@ enum Degree {
 #[derive(Debug, Clone, Copy)]
 struct SharedRule {
     op: PairOp,
-    rule: usize,
     /// The first conclusion's weight (1 when `plain`).
     weight: f64,
     skip_zero: bool,
@@ -495,6 +497,9 @@ impl Fast {
                 }
                 continue;
             }
+            if degree == Degree::Tree {
+                tree_rules.push((op.dst, rule));
+            }
             // Every output is enabled (`qualifies`): one `ConsF` per consequent.
             if own.len() != rc.consequents.len() {
                 return None;
@@ -513,7 +518,6 @@ impl Fast {
             }
             shared.push(SharedRule {
                 op,
-                rule,
                 weight: rc.consequents.first().map_or(1.0, |(cc, _)| cc.weight),
                 skip_zero: r.skip_zero,
                 plain: r.plain,
@@ -698,6 +702,12 @@ impl Fast {
         } else {
             Vec::new()
         };
+        let rare_terms = !(mu_generic.is_empty() && hedged.is_empty());
+        let rules = !(input_rules.is_empty()
+            && and_min.is_empty()
+            && and_prod.is_empty()
+            && pair_rules.is_empty()
+            && shared_simple.is_empty());
         let mut regs = Box::new([0.0; REGS]);
         regs[..n_vars].copy_from_slice(&engine.values);
         let mut inputs = Vec::new();
@@ -715,13 +725,15 @@ impl Fast {
             trap,
             mu,
             mu_generic,
+            rare_terms,
+            rules,
             hedged,
             input_rules,
             and_min,
             and_prod,
             pair_rules,
             chains,
-            cold_rules: trees || !shared.is_empty(),
+            trees,
             shared_simple,
             all_hot: hot_outs.len() == outs.len(),
             has_linear: hot_outs.iter().any(|o| o.linear),
@@ -732,7 +744,6 @@ impl Fast {
             cold: Cold {
                 seen: Box::new([false; REGS]),
                 hedges: cons_hedges,
-                trees,
                 mu_terms,
                 tree_rules,
                 shared,
@@ -774,6 +785,38 @@ impl Fast {
     /// Sets a variable's value (the `NC` / previous-value state after a reset).
     pub(super) fn set_value(&mut self, var: usize, v: f64) {
         self.reg[var] = v;
+    }
+}
+
+/// The shared rules, in rule order (after [`Engine::fast_trees`], which leaves the degree of
+/// those that walk a tree in their degree register).
+#[inline(never)]
+fn shared_rules(f: &mut Fast) {
+    let (c, reg) = (&mut f.cold, &mut *f.reg);
+    for r in &c.shared {
+        let d = match r.op.degree {
+            Degree::Tree => reg[usize::from(r.op.dst)],
+            _ => rule_degree(&r.op, &f.chains, reg),
+        };
+        reg[usize::from(r.op.dst)] = d;
+        let skip = d == 0.0 && r.skip_zero;
+        let cons = &c.cons[r.cons_start..r.cons_end];
+        if r.plain {
+            for k in cons {
+                let dst = usize::from(k.dst);
+                conclude(&mut reg[dst], &mut c.seen[dst], k, skip, d);
+            }
+        } else {
+            // `Engine::fire`'s fuzzylite rule: the first conclusion's weight, then each
+            // conclusion's hedges applied to the degree carried on from the previous one.
+            let mut carried = r.weight * d;
+            for k in cons {
+                let hs = &c.hedges[k.hedges.0 as usize..k.hedges.1 as usize];
+                carried = hedges(hs, carried);
+                let dst = usize::from(k.dst);
+                conclude(&mut reg[dst], &mut c.seen[dst], k, skip, carried);
+            }
+        }
     }
 }
 
@@ -819,39 +862,46 @@ impl Engine {
         for op in &f.mu {
             reg[usize::from(op.dst)] = op.height * op.kern.eval(reg[usize::from(op.var)]);
         }
-        if !f.mu_generic.is_empty() {
-            fuzzify_generic(f, &self.terms, self.sem, self.values.len());
+        // Rarer lists behind one test each, so that a block that has none (a one-input
+        // Takagi-Sugeno block whose terms are all fused into their rules) skips them at once.
+        if f.rare_terms {
+            let (terms, sem, n_vars) = (&self.terms[..], self.sem, self.values.len());
+            fuzzify_generic(&f.mu_generic, reg, terms, sem, n_vars);
+            for op in &f.hedged {
+                reg[usize::from(op.dst)] = hedges(&op.hedges, reg[usize::from(op.src)]);
+            }
         }
-        let reg = &mut *f.reg;
-        for op in &f.hedged {
-            reg[usize::from(op.dst)] = hedges(&op.hedges, reg[usize::from(op.src)]);
+        if f.rules {
+            for &(a, dst) in &f.input_rules {
+                reg[usize::from(dst)] = reg[usize::from(a)];
+            }
+            for &(a, b, dst) in &f.and_min {
+                reg[usize::from(dst)] = norms::nmin(reg[usize::from(a)], reg[usize::from(b)]);
+            }
+            for &(a, b, dst) in &f.and_prod {
+                reg[usize::from(dst)] = reg[usize::from(a)] * reg[usize::from(b)];
+            }
+            for r in &f.pair_rules {
+                reg[usize::from(r.dst)] = rule_degree(r, &f.chains, reg);
+            }
+            for r in &f.shared_simple {
+                let d = rule_degree(&r.op, &f.chains, reg);
+                reg[usize::from(r.op.dst)] = d;
+                let skip = d == 0.0 && r.skip_zero;
+                let k = &f.cold.cons[r.cons_start];
+                let dst = usize::from(k.dst);
+                conclude(&mut reg[dst], &mut f.cold.seen[dst], k, skip, d);
+            }
         }
-        for &(a, dst) in &f.input_rules {
-            reg[usize::from(dst)] = reg[usize::from(a)];
-        }
-        for &(a, b, dst) in &f.and_min {
-            reg[usize::from(dst)] = norms::nmin(reg[usize::from(a)], reg[usize::from(b)]);
-        }
-        for &(a, b, dst) in &f.and_prod {
-            reg[usize::from(dst)] = reg[usize::from(a)] * reg[usize::from(b)];
-        }
-        for r in &f.pair_rules {
-            reg[usize::from(r.dst)] = rule_degree(r, &f.chains, reg);
-        }
-        for r in &f.shared_simple {
-            let d = rule_degree(&r.op, &f.chains, reg);
-            reg[usize::from(r.op.dst)] = d;
-            let skip = d == 0.0 && r.skip_zero;
-            let k = &f.cold.cons[r.cons_start];
-            let dst = usize::from(k.dst);
-            conclude(&mut reg[dst], &mut f.cold.seen[dst], k, skip, d);
-        }
-        if f.cold_rules {
-            self.fast_rules_cold();
+        if f.trees {
+            self.fast_trees();
         }
         let Some(f) = self.fast.as_mut() else {
             return;
         };
+        if !f.cold.shared.is_empty() {
+            shared_rules(f);
+        }
         if !f.all_hot {
             self.fast_outputs_cold(outputs);
             return;
@@ -913,53 +963,21 @@ impl Engine {
         }
     }
 
-    /// The shared rules (in rule order) and the condition trees.
+    /// The rules that walk their condition trees (which read μ from `Engine::ts`).
     #[cold]
     #[inline(never)]
-    fn fast_rules_cold(&mut self) {
+    fn fast_trees(&mut self) {
         let Some(f) = self.fast.as_mut() else {
             return;
         };
-        let (c, reg) = (&mut f.cold, &mut *f.reg);
-        let rules = &self.rules[..];
-        if c.trees {
-            for &(s, t) in &c.mu_terms {
-                self.ts[t].mu = reg[usize::from(s)];
-            }
+        let (c, reg) = (&f.cold, &mut *f.reg);
+        for &(s, t) in &c.mu_terms {
+            self.ts[t].mu = reg[usize::from(s)];
         }
-        let ts = &self.ts[..];
-        // No output propositions here (`plan`): the tree's `output` is never called.
-        let tree = |rule: usize| {
-            let r = &rules[rule];
-            degree(&r.antecedent, r.and, r.or, ts, &|_, _| f64::NAN)
-        };
         for &(dst, rule) in &c.tree_rules {
-            reg[usize::from(dst)] = tree(rule);
-        }
-        for r in &c.shared {
-            let d = match r.op.degree {
-                Degree::Tree => tree(r.rule),
-                _ => rule_degree(&r.op, &f.chains, reg),
-            };
-            reg[usize::from(r.op.dst)] = d;
-            let skip = d == 0.0 && r.skip_zero;
-            let cons = &c.cons[r.cons_start..r.cons_end];
-            if r.plain {
-                for k in cons {
-                    let dst = usize::from(k.dst);
-                    conclude(&mut reg[dst], &mut c.seen[dst], k, skip, d);
-                }
-            } else {
-                // `Engine::fire`'s fuzzylite rule: the first conclusion's weight, then each
-                // conclusion's hedges applied to the degree carried on from the previous one.
-                let mut carried = r.weight * d;
-                for k in cons {
-                    let hs = &c.hedges[k.hedges.0 as usize..k.hedges.1 as usize];
-                    carried = hedges(hs, carried);
-                    let dst = usize::from(k.dst);
-                    conclude(&mut reg[dst], &mut c.seen[dst], k, skip, carried);
-                }
-            }
+            let r = &self.rules[rule];
+            // No output propositions here (`plan`): the tree's `output` is never called.
+            reg[usize::from(dst)] = degree(&r.antecedent, r.and, r.or, &self.ts, &|_, _| f64::NAN);
         }
     }
 
@@ -1073,9 +1091,14 @@ fn trapezoid(op: &TrapOp, x: f64) -> f64 {
 
 /// Fuzzifies the input terms without a compiled kernel (out of line: `membership` is large).
 #[inline(never)]
-fn fuzzify_generic(f: &mut Fast, terms: &[super::TermC], sem: Semantics, n_vars: usize) {
-    let reg = &mut *f.reg;
-    for op in &f.mu_generic {
+fn fuzzify_generic(
+    ops: &[MuOp],
+    reg: &mut [f64; REGS],
+    terms: &[super::TermC],
+    sem: Semantics,
+    n_vars: usize,
+) {
+    for op in ops {
         let var = usize::from(op.var);
         let shape = &terms[op.term].shape;
         reg[usize::from(op.dst)] = op.height * membership(shape, reg[var], &reg[..n_vars], var, sem);
@@ -1091,7 +1114,8 @@ pub(super) fn rule_split(f: &Fast) -> (usize, usize) {
             + f.and_min.len()
             + f.and_prod.len()
             + f.pair_rules.len()
-            + f.cold.tree_rules.len(),
+            + f.cold.tree_rules.len()
+            - f.cold.shared.iter().filter(|r| r.op.degree == Degree::Tree).count(),
         f.cold.shared.len() + f.shared_simple.len(),
     )
 }
