@@ -340,33 +340,39 @@ fn chain_leaves<'c>(c: &'c Cond, and: bool, out: &mut Vec<Leaf<'c>>) -> bool {
     }
 }
 
-/// Hedges (or `NOT`, as [`Hedge::Not`]: the same `1 − x`) applied to a register:
-/// `reg[dst] = hedges(hedges, reg[src])`, [`degree`]'s operations on a hedged proposition.
-#[derive(Debug, Clone)]
+/// A hedge (or `NOT`, as [`Hedge::Not`]: the same `1 − x`) applied to a register:
+/// `reg[dst] = hedge(hedge, reg[src])`. A list of hedges is a chain of these, innermost
+/// first: [`hedges`]' operations in its order.
+#[derive(Debug, Clone, Copy)]
 struct HedgeOp {
     src: R,
     dst: R,
-    hedges: Vec<Hedge>,
+    hedge: Hedge,
 }
 
 /// The register of proposition `c` (see [`is_prop`]): an input term's μ, or a derived
-/// register of [`HedgeOp`]s (one per distinct source and hedges, allocated from `n_reg`).
+/// register of a [`HedgeOp`] (one per distinct source and hedge, allocated from `n_reg`).
 /// `None` when `c` is not a proposition or the registers run out.
 fn prop_reg(c: &Cond, slot: &[usize], derived: &mut Vec<HedgeOp>, n_reg: &mut usize) -> Option<R> {
     let (inner, hs) = match c {
         Cond::Input(t) => return reg(slot[*t]),
-        Cond::Hedged(inner, hs) => (inner, hs.clone()),
-        Cond::Not(inner) => (inner, vec![Hedge::Not]),
+        Cond::Hedged(inner, hs) => (inner, &hs[..]),
+        Cond::Not(inner) => (inner, &[Hedge::Not][..]),
         _ => return None,
     };
-    let src = prop_reg(inner, slot, derived, n_reg)?;
-    if let Some(op) = derived.iter().find(|op| op.src == src && op.hedges == hs) {
-        return Some(op.dst);
+    let mut src = prop_reg(inner, slot, derived, n_reg)?;
+    for &hedge in hs.iter().rev() {
+        src = match derived.iter().find(|op| op.src == src && op.hedge == hedge) {
+            Some(op) => op.dst,
+            None => {
+                let dst = reg(*n_reg)?;
+                *n_reg += 1;
+                derived.push(HedgeOp { src, dst, hedge });
+                dst
+            }
+        };
     }
-    let dst = reg(*n_reg)?;
-    *n_reg += 1;
-    derived.push(HedgeOp { src, dst, hedges: hs });
-    Some(dst)
+    Some(src)
 }
 
 impl Fast {
@@ -868,7 +874,7 @@ impl Engine {
             let (terms, sem, n_vars) = (&self.terms[..], self.sem, self.values.len());
             fuzzify_generic(&f.mu_generic, reg, terms, sem, n_vars);
             for op in &f.hedged {
-                reg[usize::from(op.dst)] = hedges(&op.hedges, reg[usize::from(op.src)]);
+                reg[usize::from(op.dst)] = norms::hedge(op.hedge, reg[usize::from(op.src)]);
             }
         }
         if f.rules {

@@ -1513,6 +1513,7 @@ impl Engine {
     ///
     /// # Panics
     /// When the slice lengths do not match the block's variables (a caller bug).
+    #[inline]
     pub fn evaluate(&mut self, inputs: &[f64], outputs: &mut [f64]) {
         self.run(inputs, outputs);
     }
