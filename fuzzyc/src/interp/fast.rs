@@ -236,6 +236,9 @@ struct FastCons {
 struct LinZ {
     w: R,
     z: Z,
+    /// A zero weight adds nothing while the inputs are bounded (a constant, or a bounded
+    /// linear term): it is skipped.
+    skip_zero: bool,
     /// `Fast::sparse[sparse.0..sparse.1]`: the nonzero coefficients, in order.
     sparse: (u32, u32),
 }
@@ -674,6 +677,10 @@ impl Fast {
                             zl.push(LinZ {
                                 w: s,
                                 z: zk,
+                                skip_zero: matches!(
+                                    zk,
+                                    Z::Const(_) | Z::Linear { bounded: true, .. }
+                                ),
                                 sparse: (s0, s1),
                             });
                         }
@@ -920,32 +927,38 @@ impl Engine {
             let mut ws = if o.start == o.end { f64::NAN } else { 0.0 };
             let mut w_total = 0.0;
             if o.linear {
-                for t in &f.zl[o.start..o.end] {
-                    let wt = reg[usize::from(t.w)];
-                    let z = match t.z {
-                        Z::Linear {
-                            constant,
-                            height,
-                            bounded: finite,
-                            ..
-                        } if bounded => {
-                            if wt == 0.0 && finite {
-                                continue;
-                            }
-                            let cs = &f.sparse[t.sparse.0 as usize..t.sparse.1 as usize];
-                            let mut acc = 0.0;
-                            for &(c, x) in cs {
-                                acc += c * reg[usize::from(x)];
-                            }
-                            height * (acc + constant)
+                let zl = &f.zl[o.start..o.end];
+                if bounded {
+                    for t in zl {
+                        let wt = reg[usize::from(t.w)];
+                        if wt == 0.0 && t.skip_zero {
+                            continue;
                         }
-                        zk => match known_z(zk, wt, &self.lin, reg, bounded) {
-                            Some(z) => z,
-                            None => continue,
-                        },
-                    };
-                    ws += wt * z;
-                    w_total += wt;
+                        let z = match t.z {
+                            Z::Const(z) => z,
+                            Z::Linear {
+                                constant, height, ..
+                            } => {
+                                let cs = &f.sparse[t.sparse.0 as usize..t.sparse.1 as usize];
+                                let mut acc = 0.0;
+                                for &(c, x) in cs {
+                                    acc += c * reg[usize::from(x)];
+                                }
+                                height * (acc + constant)
+                            }
+                            Z::Other => continue,
+                        };
+                        ws += wt * z;
+                        w_total += wt;
+                    }
+                } else {
+                    for t in zl {
+                        let wt = reg[usize::from(t.w)];
+                        if let Some(z) = known_z(t.z, wt, &self.lin, reg, false) {
+                            ws += wt * z;
+                            w_total += wt;
+                        }
+                    }
                 }
             } else {
                 for &(s, z) in &f.zc[o.start..o.end] {
