@@ -75,25 +75,23 @@ pub(super) struct Fast {
     fused: usize,
     /// Direct rules on one input term: `(μ register, weight register)`.
     input_rules: Vec<(R, R)>,
-    /// Direct rules `a AND b` under MIN and PROD: `(a, b, degree register)`.
-    and_min: Vec<(R, R, R)>,
-    and_prod: Vec<(R, R, R)>,
+    /// Direct rules `a AND b` under MIN and PROD.
+    and_min: Vec<Pair>,
+    and_prod: Vec<Pair>,
     /// The other direct rules on two input terms or on AND / OR chains of more
     /// ([`Degree::AndChain`]).
     pair_rules: Vec<PairOp>,
     /// The registers of every chain.
     chains: Vec<R>,
     /// Shared rules on input terms with one plain conclusion each, when every shared rule is
-    /// one (else they are all in `Cold::shared`), in rule order.
-    shared_simple: Vec<SharedRule>,
+    /// one (else they are all in `Cold::shared`), in rule order, each with its conclusion.
+    shared_simple: Vec<(SharedRule, FastCons)>,
     /// Some rule walks its condition tree (`Cold::tree_rules`).
     trees: bool,
     /// Every output is a [`HotOut`] (otherwise every output is evaluated by
     /// [`Engine::fast_outputs_cold`], in order).
     hot_outs: Vec<HotOut>,
     all_hot: bool,
-    /// Some [`HotOut`] has linear terms (which read whether the inputs are bounded).
-    has_linear: bool,
     /// Per [`HotOut`] with linear terms: its terms.
     zl: Vec<LinZ>,
     /// The linear terms' nonzero coefficients on inputs and their input registers
@@ -144,6 +142,16 @@ struct TriOp {
     ba: f64,
     cb: f64,
     height: f64,
+}
+
+/// A direct rule `a AND b` on registers into its degree register. Four bytes apart, so that a
+/// list's length is a shift rather than a division by three.
+#[derive(Debug, Clone, Copy)]
+#[repr(align(4))]
+struct Pair {
+    a: R,
+    b: R,
+    dst: R,
 }
 
 /// A trapezoid with finite feet: `reg[dst] = height · μ(reg[var])`, [`Kern::Trapezoid`]'s
@@ -500,8 +508,8 @@ impl Fast {
                 match degree {
                     Degree::Input => input_rules.push((a, op.dst)),
                     Degree::Tree => tree_rules.push((op.dst, rule)),
-                    Degree::AndMin => and_min.push((a, b, op.dst)),
-                    Degree::AndProd => and_prod.push((a, b, op.dst)),
+                    Degree::AndMin => and_min.push(Pair { a, b, dst: op.dst }),
+                    Degree::AndProd => and_prod.push(Pair { a, b, dst: op.dst }),
                     _ => pair_rules.push(op),
                 }
                 continue;
@@ -548,7 +556,7 @@ impl Fast {
                 readers[usize::from(op.b)] += 1;
             }
         }
-        for &(a, b, _) in and_min.iter().chain(&and_prod) {
+        for &Pair { a, b, .. } in and_min.iter().chain(&and_prod) {
             readers[usize::from(a)] += 1;
             readers[usize::from(b)] += 1;
         }
@@ -711,7 +719,8 @@ impl Fast {
             r.plain && r.cons_end - r.cons_start == 1 && r.op.degree != Degree::Tree
         };
         let shared_simple = if !trees && shared.iter().all(simple) {
-            std::mem::take(&mut shared)
+            let rules = std::mem::take(&mut shared);
+            rules.into_iter().map(|r| (r, cons[r.cons_start])).collect()
         } else {
             Vec::new()
         };
@@ -749,7 +758,6 @@ impl Fast {
             trees,
             shared_simple,
             all_hot: hot_outs.len() == outs.len(),
-            has_linear: hot_outs.iter().any(|o| o.linear),
             hot_outs,
             zl,
             sparse,
@@ -859,12 +867,13 @@ impl Engine {
             return;
         };
         let reg = &mut *f.reg;
+        // Every input within ±INPUT_BOUND (read by linear terms), in the same pass (branch-free:
+        // cheaper than a second loop, and than testing whether a block reads it).
+        let mut bounded = true;
         for (&vi, &x) in f.inputs.iter().zip(inputs) {
             reg[usize::from(vi)] = x;
+            bounded &= x.abs() <= INPUT_BOUND;
         }
-        // Every input within ±INPUT_BOUND; only linear terms read it (false when none can).
-        let read = f.has_linear || !f.all_hot;
-        let bounded = read && inputs.iter().all(|x| x.abs() <= INPUT_BOUND);
         self.inputs_bounded = bounded;
         for op in &f.tri {
             reg[usize::from(op.dst)] = op.height * triangle(op, reg[usize::from(op.var)]);
@@ -888,20 +897,19 @@ impl Engine {
             for &(a, dst) in &f.input_rules {
                 reg[usize::from(dst)] = reg[usize::from(a)];
             }
-            for &(a, b, dst) in &f.and_min {
+            for &Pair { a, b, dst } in &f.and_min {
                 reg[usize::from(dst)] = norms::nmin(reg[usize::from(a)], reg[usize::from(b)]);
             }
-            for &(a, b, dst) in &f.and_prod {
+            for &Pair { a, b, dst } in &f.and_prod {
                 reg[usize::from(dst)] = reg[usize::from(a)] * reg[usize::from(b)];
             }
             for r in &f.pair_rules {
                 reg[usize::from(r.dst)] = rule_degree(r, &f.chains, reg);
             }
-            for r in &f.shared_simple {
+            for (r, k) in &f.shared_simple {
                 let d = rule_degree(&r.op, &f.chains, reg);
                 reg[usize::from(r.op.dst)] = d;
                 let skip = d == 0.0 && r.skip_zero;
-                let k = &f.cold.cons[r.cons_start];
                 let dst = usize::from(k.dst);
                 conclude(&mut reg[dst], &mut f.cold.seen[dst], k, skip, d);
             }
