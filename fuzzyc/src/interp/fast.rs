@@ -300,16 +300,15 @@ fn rule_degree(r: &PairOp, chains: &[R], reg: &[f64; REGS]) -> f64 {
 #[inline(always)]
 fn chain_degree(r: &PairOp, chains: &[R], reg: &[f64; REGS]) -> f64 {
     let regs = &chains[r.chain.0 as usize..r.chain.1 as usize];
-    let mut d = regs.first().map_or(f64::NAN, |&k| reg[usize::from(k)]);
-    for &k in regs.iter().skip(1) {
-        let x = reg[usize::from(k)];
-        d = if r.degree == Degree::AndChain {
-            tnorm(r.and, d, x)
-        } else {
-            snorm(r.or, d, x)
-        };
+    let d = regs.first().map_or(f64::NAN, |&k| reg[usize::from(k)]);
+    let rest = regs.iter().skip(1).map(|&k| reg[usize::from(k)]);
+    // The connective chosen once per chain, not per operand (`tnorm(Prod, a, b)` is `a · b`).
+    match (r.degree, r.and) {
+        (Degree::AndChain, TNorm::Prod) => rest.fold(d, |d, x| d * x),
+        (Degree::AndChain, TNorm::Min) => rest.fold(d, norms::nmin),
+        (Degree::AndChain, and) => rest.fold(d, |d, x| tnorm(and, d, x)),
+        _ => rest.fold(d, |d, x| snorm(r.or, d, x)),
     }
-    d
 }
 
 /// An operand of a chain: an input term, or a proposition on one ([`is_prop`]).
