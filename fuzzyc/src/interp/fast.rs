@@ -1127,7 +1127,8 @@ fn fuzzify_generic(
     for op in ops {
         let var = usize::from(op.var);
         let shape = &terms[op.term].shape;
-        reg[usize::from(op.dst)] = op.height * membership(shape, reg[var], &reg[..n_vars], var, sem);
+        reg[usize::from(op.dst)] =
+            op.height * membership(shape, reg[var], &reg[..n_vars], var, sem);
     }
 }
 
@@ -1141,7 +1142,11 @@ pub(super) fn rule_split(f: &Fast) -> (usize, usize) {
             + f.and_prod.len()
             + f.pair_rules.len()
             + f.cold.tree_rules.len()
-            - f.cold.shared.iter().filter(|r| r.op.degree == Degree::Tree).count(),
+            - f.cold
+                .shared
+                .iter()
+                .filter(|r| r.op.degree == Degree::Tree)
+                .count(),
         f.cold.shared.len() + f.shared_simple.len(),
     )
 }

@@ -1521,9 +1521,7 @@ impl Engine {
     /// As [`Engine::evaluate`], and fills `trace` (made with [`Trace::new`] for this engine).
     pub fn evaluate_traced(&mut self, inputs: &[f64], outputs: &mut [f64], trace: &mut Trace) {
         self.run(inputs, outputs);
-        trace
-            .rule_degrees
-            .copy_from_slice(self.last_rule_degrees());
+        trace.rule_degrees.copy_from_slice(self.last_rule_degrees());
         for (k, &t) in self.out_term_list.iter().enumerate() {
             trace.term_activations[k] = match &self.fast {
                 Some(f) => f.activation(t),
