@@ -12,17 +12,21 @@
 //! case this plan distinguishes, on a grid).
 //!
 //! Layout: one register file `reg` holds the variables' values, μ of every input term, every
-//! rule's degree (in rule order, so that it is also [`Engine::last_rule_degrees`]) and the
-//! weight of every concluded output term, so a rule is a few indices into one array. Register
-//! indices are `u8` into a `[f64; 256]`, so indexing needs no bounds check (blocks with more
-//! registers stay on the general path). Rules
-//! whose single plain conclusion is the only one on its term (almost every Takagi-Sugeno rule)
-//! are *direct*: the weight is the degree, whatever the skip rule says (a skipped rule's term
-//! weighs 0, and its degree is ±0 then), so they need no `seen` flag and no per-conclusion
-//! loop, and their weight register is their degree register. The common work (finite triangles, one-term and two-term direct rules, outputs of
-//! constant and linear terms) runs in dispatch-free loops; everything else (shared weights,
-//! condition trees, Tsukamoto and other terms, LOCK) in out-of-line functions, so that the hot
-//! loops do not pay for it in registers.
+//! rule's degree (in rule order, so that it is also [`Engine::last_rule_degrees`]), the weight
+//! of every concluded output term and the derived registers of hedged / negated propositions,
+//! so a rule is a few indices into one array. Register indices are `u8` into a `[f64; 256]`,
+//! so indexing needs no bounds check (blocks with more registers stay on the general path).
+//! Rules whose single plain conclusion is the only one on its term (almost every Takagi-Sugeno
+//! rule) are *direct*: the weight is the degree, whatever the skip rule says (a skipped rule's
+//! term weighs 0, and its degree is ±0 then), so they need no `seen` flag and no
+//! per-conclusion loop, and their weight register is their degree register; a term read by
+//! nothing but one direct rule on it alone is fuzzified straight into that register.
+//!
+//! The common work (finite triangles and trapezoids, compiled kernels, one-term, AND / OR and
+//! chain rules on propositions, simple shared rules, outputs of constant and linear terms) runs
+//! in dispatch-free loops, the rarer lists behind one test per group; the rest (other shared
+//! rules, condition trees, Tsukamoto and other terms, LOCK) in out-of-line functions, so that
+//! the hot loops do not pay for it in registers.
 
 use super::kern::Kern;
 use super::norms::{self, snorm, tnorm};
