@@ -103,6 +103,8 @@ pub(super) struct Fast {
     sparse: Vec<(f64, R)>,
     /// Per other [`HotOut`]: a term's weight register and its value.
     zc: Vec<(R, f64)>,
+    /// Per [`HotOut`] with Tsukamoto terms: a term's weight register and its [`Tsu`].
+    zt: Vec<(R, Tsu)>,
     cold: Cold,
 }
 
@@ -267,6 +269,129 @@ struct HotOut {
     on_nan: Option<f64>,
     /// Some term is linear: the pairs are in `Fast::zl`.
     linear: bool,
+    /// Some term is a Tsukamoto term (and none is linear): the pairs are in `Fast::zt`.
+    tsu: bool,
+}
+
+/// A term of a [`HotOut`] with Tsukamoto terms, as [`z_other`] evaluates it at weight `y`:
+/// `shapes::tsukamoto`'s operations in its order, with the subexpressions that do not read
+/// `y` (`end − start`, `h·(i − e)`, `2·e`, `h / 2`, `2·h`, `−slope`) computed once. (An
+/// output does not mix them with other terms: `Engine::new` rejects that.)
+#[derive(Debug, Clone, Copy)]
+enum Tsu {
+    Ramp {
+        s: f64,
+        es: f64,
+        h: f64,
+    },
+    Concave {
+        i: f64,
+        hie: f64,
+        e2: f64,
+    },
+    Sigmoid {
+        i: f64,
+        ns: f64,
+        h: f64,
+    },
+    SShape {
+        s: f64,
+        e: f64,
+        es: f64,
+        h: f64,
+        h_2: f64,
+        h2: f64,
+    },
+    ZShape {
+        s: f64,
+        e: f64,
+        es: f64,
+        h: f64,
+        h_2: f64,
+        h2: f64,
+    },
+}
+
+impl Tsu {
+    /// The compiled form of `term`, if it is a monotonic term with literal parameters.
+    fn new(term: &super::TermC, zk: Z) -> Option<Tsu> {
+        use crate::ir::{Shape, Value};
+        let h = term.height;
+        Some(match (zk, &term.shape) {
+            (Z::Other, &Shape::Ramp { start, end }) => Tsu::Ramp {
+                s: start,
+                es: end - start,
+                h,
+            },
+            (Z::Other, &Shape::Concave { inflection, end }) => Tsu::Concave {
+                i: inflection,
+                hie: h * (inflection - end),
+                e2: 2.0 * end,
+            },
+            (
+                Z::Other,
+                &Shape::Sigmoid {
+                    inflection: Value::Const(i),
+                    slope: Value::Const(s),
+                },
+            ) => Tsu::Sigmoid { i, ns: -s, h },
+            (Z::Other, &Shape::SShape { start, end }) => Tsu::SShape {
+                s: start,
+                e: end,
+                es: end - start,
+                h,
+                h_2: h / 2.0,
+                h2: 2.0 * h,
+            },
+            (Z::Other, &Shape::ZShape { start, end }) => Tsu::ZShape {
+                s: start,
+                e: end,
+                es: end - start,
+                h,
+                h_2: h / 2.0,
+                h2: 2.0 * h,
+            },
+            _ => return None,
+        })
+    }
+
+    /// The term's value at weight `y` (`shapes::tsukamoto`).
+    #[inline(always)]
+    fn eval(self, y: f64) -> f64 {
+        match self {
+            Tsu::Ramp { s, es, h } => s + es * y / h,
+            Tsu::Concave { i, hie, e2 } => hie / y + e2 - i,
+            Tsu::Sigmoid { i, ns, h } => i + (h / y - 1.0).ln() / ns,
+            Tsu::SShape {
+                s,
+                e,
+                es,
+                h,
+                h_2,
+                h2,
+            } => {
+                if y <= h_2 {
+                    s + es * (y / h2).sqrt()
+                } else {
+                    e - es * ((h - y) / h2).sqrt()
+                }
+            }
+            Tsu::ZShape {
+                s,
+                e,
+                es,
+                h,
+                h_2,
+                h2,
+            } => {
+                if y <= h_2 {
+                    e - es * (y / h2).sqrt()
+                } else {
+                    s + es * ((h - y) / h2).sqrt()
+                }
+            }
+        }
+    }
 }
 
 #[derive(Debug, Clone, Copy)]
@@ -647,6 +772,7 @@ impl Fast {
         }
         let (mut z, mut zc, mut zl, mut outs, mut hot_outs) =
             (Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new());
+        let mut zt = Vec::new();
         let mut sparse = Vec::new();
         for (out, o) in engine.outs.iter().enumerate() {
             let range = o.order_start..o.order_start + o.order_len;
@@ -704,7 +830,26 @@ impl Fast {
                     sum,
                     on_nan,
                     linear,
+                    tsu: false,
                 });
+            } else if simple && !linear {
+                let tsu: Option<Vec<_>> = pairs
+                    .iter()
+                    .map(|&(s, t, zk)| Some((s, Tsu::new(&engine.terms[t], zk)?)))
+                    .collect();
+                if let Some(tsu) = tsu {
+                    let start = zt.len();
+                    zt.extend(tsu);
+                    hot_outs.push(HotOut {
+                        var,
+                        start,
+                        end: zt.len(),
+                        sum,
+                        on_nan,
+                        linear: false,
+                        tsu: true,
+                    });
+                }
             }
             let z_start = z.len();
             z.extend(pairs);
@@ -765,6 +910,7 @@ impl Fast {
             zl,
             sparse,
             zc,
+            zt,
             cold: Cold {
                 seen: Box::new([false; REGS]),
                 hedges: cons_hedges,
@@ -971,6 +1117,14 @@ impl Engine {
                         }
                     }
                 }
+            } else if o.tsu {
+                // `fast_outputs_cold`'s sums: every term is added, whatever its weight.
+                for &(s, k) in &f.zt[o.start..o.end] {
+                    let wt = reg[usize::from(s)];
+                    let z = k.eval(wt);
+                    ws += wt * z;
+                    w_total += wt;
+                }
             } else {
                 for &(s, z) in &f.zc[o.start..o.end] {
                     let wt = reg[usize::from(s)];
@@ -1134,6 +1288,12 @@ fn fuzzify_generic(
         reg[usize::from(op.dst)] =
             op.height * membership(shape, reg[var], &reg[..n_vars], var, sem);
     }
+}
+
+/// How many outputs are hot Tsukamoto outputs, and whether every output is hot (for the tests).
+#[cfg(test)]
+pub(super) fn tsukamoto_split(f: &Fast) -> (usize, bool) {
+    (f.hot_outs.iter().filter(|o| o.tsu).count(), f.all_hot)
 }
 
 /// How many rules the plan evaluates directly and how many as shared (for the tests).

@@ -1039,9 +1039,80 @@ END_FUNCTION_BLOCK
     assert_fast_matches_general(block, fast, "forms.fcl");
 }
 
+/// Tsukamoto outputs (every monotonic shape with literal parameters, shared and weighted
+/// conclusions) are evaluated by the fast path's hot loop, bit for bit as the general path.
+#[test]
+fn fast_path_matches_general_on_tsukamoto_outputs() {
+    use crate::diag::SourceFile;
+    use crate::front::{self, FrontOptions};
+    let text = r#"
+FUNCTION_BLOCK tsu
+VAR_INPUT
+  x: REAL;
+END_VAR
+VAR_OUTPUT
+  ramps: REAL;
+  shapes: REAL;
+  rest: REAL;
+END_VAR
+FUZZIFY x
+  RANGE := (-10.000 .. 10.000);
+  TERM small := Triangle -20.000 -10.000 2.000;
+  TERM medium := Gaussian 0.000 4.000;
+  TERM large := Bell 10.000 5.000 3.000;
+END_FUZZIFY
+DEFUZZIFY ramps
+  RANGE := (0.000 .. 1.000);
+  TERM a := Ramp 0.000 0.250;
+  TERM b := Ramp 0.600 0.400;
+  TERM c := Concave 0.900 1.000;
+  METHOD : COGS;
+  DEFAULT := nan;
+END_DEFUZZIFY
+DEFUZZIFY shapes
+  RANGE := (0.000 .. 1.000);
+  TERM a := SShape 0.000 0.250;
+  TERM b := ZShape 0.300 0.600;
+  TERM c := Sigmoid 0.830 30.000;
+  METHOD : WS;
+  DEFAULT := 0.5;
+END_DEFUZZIFY
+DEFUZZIFY rest
+  RANGE := (0.000 .. 1.000);
+  TERM a := Concave 0.240 0.250;
+  TERM b := Concave 0.500 0.400;
+  TERM c := Sigmoid 0.500 -30.000;
+  METHOD : COGS;
+  DEFAULT := nan;
+END_DEFUZZIFY
+RULEBLOCK rules
+  AND : PROD;
+  ACCU : SUM;
+  RULE 1 : if x is small then ramps is a and shapes is a and rest is a
+  RULE 2 : if x is medium then ramps is b and shapes is b and rest is b with 0.5
+  RULE 3 : if x is large or x is medium then ramps is c and shapes is c and rest is c
+  RULE 4 : if x is large then ramps is a and rest is very c
+END_RULEBLOCK
+END_FUNCTION_BLOCK
+"#;
+    let source = SourceFile {
+        name: "tsu.fcl".into(),
+        text: text.into(),
+    };
+    let checked = match front::compile(&source, &FrontOptions::default()) {
+        Ok(c) => c,
+        Err(d) => panic!("{d:?}"),
+    };
+    let block = &checked.module.blocks[0];
+    let fast = Engine::new(block, &opts(Semantics::Fuzzylite)).unwrap();
+    let plan = fast.fast.as_ref().expect("on the fast path");
+    assert_eq!(fast::tsukamoto_split(plan), (3, true));
+    assert_fast_matches_general(block, fast, "tsu.fcl");
+}
+
 /// A random weighted block in the fuzzylite dialect, drawn from `draws` (consumed in order,
 /// wrapping): 1–3 inputs of 2–4 terms of every compiled kernel and a generic one, 1–2 outputs
-/// of constant and linear terms, 1–8 rules of 1–3 propositions (AND / OR chains, NOT, hedges),
+/// of constant and linear terms or of Tsukamoto terms, 1–8 rules of 1–3 propositions (AND / OR chains, NOT, hedges),
 /// 1–2 conclusions each (shared terms, weights, hedges), one of three operator sets.
 fn random_weighted_block(draws: &[u32]) -> String {
     let mut k = 0;
@@ -1104,8 +1175,20 @@ fn random_weighted_block(draws: &[u32]) -> String {
     for o in 0..n_out {
         let n = 2 + next(3);
         text += &format!("DEFUZZIFY y{o}\n  RANGE := (-50.000 .. 50.000);\n");
+        // A Tsukamoto output: monotonic terms, inverted at their weight.
+        let tsukamoto = next(3) == 0;
         for j in 0..n {
-            let shape = if next(2) == 0 {
+            let shape = if tsukamoto {
+                let (lo, hi) = (f64::from(next(21)) - 10.0, f64::from(next(21)) + 15.0);
+                match next(6) {
+                    0 => format!("Ramp {lo} {hi}"),
+                    1 => format!("Ramp {hi} {lo}"),
+                    2 => format!("Sigmoid {lo} {}", if next(2) == 0 { 0.5 } else { -0.5 }),
+                    3 => format!("SShape {lo} {hi}"),
+                    4 => format!("ZShape {lo} {hi}"),
+                    _ => format!("Concave {lo} {hi}"),
+                }
+            } else if next(2) == 0 {
                 format!("Constant {}", f64::from(next(21)) - 10.0)
             } else {
                 let coefficients: Vec<String> = (0..=n_in)
