@@ -16,11 +16,12 @@
 //! of every concluded output term and the derived registers of hedged / negated propositions,
 //! so a rule is a few indices into one array. Register indices are `u8` into a `[f64; 256]`,
 //! so indexing needs no bounds check (blocks with more registers stay on the general path).
-//! Rules whose single plain conclusion is the only one on its term (almost every Takagi-Sugeno
+//! Plain rules whose every conclusion is the only one on its term (almost every Takagi-Sugeno
 //! rule) are *direct*: the weight is the degree, whatever the skip rule says (a skipped rule's
 //! term weighs 0, and its degree is ±0 then), so they need no `seen` flag and no
-//! per-conclusion loop, and their weight register is their degree register; a term read by
-//! nothing but one direct rule on it alone is fuzzified straight into that register.
+//! per-conclusion loop; the first conclusion's weight register is the degree register, the
+//! others are the same rule evaluated again into theirs; a term read by nothing but one direct
+//! rule on it alone is fuzzified straight into that register.
 //!
 //! The common work (finite triangles and trapezoids, compiled kernels, one-term, AND / OR and
 //! chain rules on propositions, simple shared rules, outputs of constant and linear terms) runs
@@ -103,8 +104,6 @@ pub(super) struct Fast {
     sparse: Vec<(f64, R)>,
     /// Per other [`HotOut`]: a term's weight register and its value.
     zc: Vec<(R, f64)>,
-    /// Per [`HotOut`] with Tsukamoto terms: a term's weight register and its [`Tsu`].
-    zt: Vec<(R, Tsu)>,
     cold: Cold,
 }
 
@@ -120,11 +119,16 @@ struct Cold {
     /// Rules walked by [`degree`]: `(degree register, rule)` (first, so that the shared ones
     /// among them read their degree from it).
     tree_rules: Vec<(R, usize)>,
+    /// `(degree, weight)`: the other conclusions of direct rules in `tree_rules` (copies of
+    /// their degree).
+    tree_copies: Vec<(R, R)>,
     /// The shared rules, in rule order, and their conclusions.
     shared: Vec<SharedRule>,
     cons: Vec<FastCons>,
     /// Every output, in order (used when not every one is a [`HotOut`]).
     outs: Vec<FastOut>,
+    /// The Tsukamoto terms of `outs` (`FastOut::tsu`) and their weight registers.
+    zt: Vec<(R, Tsu)>,
     /// Per output of `outs` (`FastOut::z_start..z_end`): a term's register, the term and its
     /// [`Z`].
     z: Vec<(R, usize, Z)>,
@@ -269,8 +273,6 @@ struct HotOut {
     on_nan: Option<f64>,
     /// Some term is linear: the pairs are in `Fast::zl`.
     linear: bool,
-    /// Some term is a Tsukamoto term (and none is linear): the pairs are in `Fast::zt`.
-    tsu: bool,
 }
 
 /// A term of a [`HotOut`] with Tsukamoto terms, as [`z_other`] evaluates it at weight `y`:
@@ -407,6 +409,9 @@ struct FastOut {
     /// `on_nan` (the `DEFAULT`, when it is a value).
     simple: bool,
     on_nan: Option<f64>,
+    /// Every term is a Tsukamoto term with a [`Tsu`]: `Cold::zt[tsu.0..tsu.1]`, the same
+    /// terms as `z_start..z_end`.
+    tsu: Option<(usize, usize)>,
 }
 
 /// A rule's degree from its registers. [`Degree::Tree`] is the caller's (it walks the tree).
@@ -549,9 +554,11 @@ impl Fast {
             conclusions[c.term] += 1;
         }
         // A direct rule (see the module doc) weighs its term with its degree register.
+        // A plain rule whose every conclusion is the only one on its term is direct too: its
+        // other terms' weights are the same rule evaluated again (or, for a tree, copied).
         let direct = |r: &super::RuleF| {
             let own = &engine.cons[r.cons_start..r.cons_end];
-            r.plain && own.len() == 1 && conclusions[own[0].term] == 1
+            r.plain && !own.is_empty() && own.iter().all(|c| conclusions[c.term] == 1)
         };
         for (rule, r) in engine.rf.iter().enumerate() {
             if direct(r) {
@@ -578,6 +585,7 @@ impl Fast {
         let mut concluded = vec![false; engine.terms.len()];
         let mut direct_skip_zero = vec![None; n_reg];
         let mut trees = false;
+        let mut tree_copies = Vec::new();
         let (mut hedged, mut cons_hedges) = (Vec::new(), Vec::new());
         for (rule, (r, rc)) in engine.rf.iter().zip(&engine.rules).enumerate() {
             let (degree, a, b, chain) = match r.kind {
@@ -633,6 +641,20 @@ impl Fast {
             if direct(r) {
                 concluded[own[0].term] = true;
                 direct_skip_zero[deg + rule] = Some(r.skip_zero);
+                // The other conclusions: the same rule again into their weights (the same
+                // operations on the same registers), a copy after the trees for a tree.
+                for c in &own[1..] {
+                    concluded[c.term] = true;
+                    direct_skip_zero[slot[c.term]] = Some(r.skip_zero);
+                    let w = reg_of(c.term)?;
+                    match degree {
+                        Degree::Input => input_rules.push((a, w)),
+                        Degree::Tree => tree_copies.push((op.dst, w)),
+                        Degree::AndMin => and_min.push(Pair { a, b, dst: w }),
+                        Degree::AndProd => and_prod.push(Pair { a, b, dst: w }),
+                        _ => pair_rules.push(PairOp { dst: w, ..op }),
+                    }
+                }
                 match degree {
                     Degree::Input => input_rules.push((a, op.dst)),
                     Degree::Tree => tree_rules.push((op.dst, rule)),
@@ -830,27 +852,23 @@ impl Fast {
                     sum,
                     on_nan,
                     linear,
-                    tsu: false,
                 });
-            } else if simple && !linear {
-                let tsu: Option<Vec<_>> = pairs
-                    .iter()
-                    .map(|&(s, t, zk)| Some((s, Tsu::new(&engine.terms[t], zk)?)))
-                    .collect();
-                if let Some(tsu) = tsu {
-                    let start = zt.len();
-                    zt.extend(tsu);
-                    hot_outs.push(HotOut {
-                        var,
-                        start,
-                        end: zt.len(),
-                        sum,
-                        on_nan,
-                        linear: false,
-                        tsu: true,
-                    });
-                }
             }
+            // An output of Tsukamoto terms: `fast_outputs_cold` inverts them with their [`Tsu`]
+            // (there rather than among the hot outputs, whose loop the calls of `ln` / `sqrt`
+            // would cost registers on every block).
+            let tsu_start = zt.len();
+            let tsu: Option<Vec<_>> = pairs
+                .iter()
+                .map(|&(s, t, zk)| Some((s, Tsu::new(&engine.terms[t], zk)?)))
+                .collect();
+            let tsu = match tsu {
+                Some(ks) if !linear && !ks.is_empty() => {
+                    zt.extend(ks);
+                    Some((tsu_start, zt.len()))
+                }
+                _ => None,
+            };
             let z_start = z.len();
             z.extend(pairs);
             outs.push(FastOut {
@@ -861,6 +879,7 @@ impl Fast {
                 z_end: z.len(),
                 simple,
                 on_nan,
+                tsu,
             });
         }
         let simple = |r: &SharedRule| {
@@ -910,12 +929,13 @@ impl Fast {
             zl,
             sparse,
             zc,
-            zt,
             cold: Cold {
+                zt,
                 seen: Box::new([false; REGS]),
                 hedges: cons_hedges,
                 mu_terms,
                 tree_rules,
+                tree_copies,
                 shared,
                 cons,
                 outs,
@@ -1117,14 +1137,6 @@ impl Engine {
                         }
                     }
                 }
-            } else if o.tsu {
-                // `fast_outputs_cold`'s sums: every term is added, whatever its weight.
-                for &(s, k) in &f.zt[o.start..o.end] {
-                    let wt = reg[usize::from(s)];
-                    let z = k.eval(wt);
-                    ws += wt * z;
-                    w_total += wt;
-                }
             } else {
                 for &(s, z) in &f.zc[o.start..o.end] {
                     let wt = reg[usize::from(s)];
@@ -1163,6 +1175,9 @@ impl Engine {
             // No output propositions here (`plan`): the tree's `output` is never called.
             reg[usize::from(dst)] = degree(&r.antecedent, r.and, r.or, &self.ts, &|_, _| f64::NAN);
         }
+        for &(d, w) in &c.tree_copies {
+            reg[usize::from(w)] = reg[usize::from(d)];
+        }
     }
 
     /// Every output, in order, when some has Tsukamoto or other terms, or a LOCK.
@@ -1182,7 +1197,20 @@ impl Engine {
                 0.0
             };
             let mut w_total = 0.0;
-            for &(s, t, zk) in &c.z[fo.z_start..fo.z_end] {
+            if let Some((a, b)) = fo.tsu {
+                // `z_other`'s `tsukamoto`, compiled: every term is added, whatever its weight.
+                for &(s, k) in &c.zt[a..b] {
+                    let wt = reg[usize::from(s)];
+                    ws += wt * k.eval(wt);
+                    w_total += wt;
+                }
+            }
+            let zs = if fo.tsu.is_some() {
+                &[][..]
+            } else {
+                &c.z[fo.z_start..fo.z_end]
+            };
+            for &(s, t, zk) in zs {
                 let wt = reg[usize::from(s)];
                 let z = match zk {
                     Z::Other => Some(z_other(&self.terms[t], wt, &reg[..n_vars], sem)),
@@ -1290,10 +1318,14 @@ fn fuzzify_generic(
     }
 }
 
-/// How many outputs are hot Tsukamoto outputs, and whether every output is hot (for the tests).
+/// How many outputs have compiled Tsukamoto terms, and whether every output is hot (for the
+/// tests).
 #[cfg(test)]
 pub(super) fn tsukamoto_split(f: &Fast) -> (usize, bool) {
-    (f.hot_outs.iter().filter(|o| o.tsu).count(), f.all_hot)
+    (
+        f.cold.outs.iter().filter(|o| o.tsu.is_some()).count(),
+        f.all_hot,
+    )
 }
 
 /// How many rules the plan evaluates directly and how many as shared (for the tests).

@@ -1040,7 +1040,8 @@ END_FUNCTION_BLOCK
 }
 
 /// Tsukamoto outputs (every monotonic shape with literal parameters, shared and weighted
-/// conclusions) are evaluated by the fast path's hot loop, bit for bit as the general path.
+/// conclusions, direct rules with several conclusions, one of them on a condition tree) are
+/// inverted by the fast path's compiled terms, bit for bit as the general path.
 #[test]
 fn fast_path_matches_general_on_tsukamoto_outputs() {
     use crate::diag::SourceFile;
@@ -1054,6 +1055,8 @@ VAR_OUTPUT
   ramps: REAL;
   shapes: REAL;
   rest: REAL;
+  t1: REAL;
+  t2: REAL;
 END_VAR
 FUZZIFY x
   RANGE := (-10.000 .. 10.000);
@@ -1085,6 +1088,20 @@ DEFUZZIFY rest
   METHOD : COGS;
   DEFAULT := nan;
 END_DEFUZZIFY
+DEFUZZIFY t1
+  RANGE := (0.000 .. 1.000);
+  TERM p := Ramp 0.000 1.000;
+  TERM q := ZShape 0.200 0.800;
+  METHOD : COGS;
+  DEFAULT := nan;
+END_DEFUZZIFY
+DEFUZZIFY t2
+  RANGE := (0.000 .. 1.000);
+  TERM p := SShape 0.100 0.900;
+  TERM q := Concave 0.500 0.900;
+  METHOD : WS;
+  DEFAULT := nan;
+END_DEFUZZIFY
 RULEBLOCK rules
   AND : PROD;
   ACCU : SUM;
@@ -1092,6 +1109,8 @@ RULEBLOCK rules
   RULE 2 : if x is medium then ramps is b and shapes is b and rest is b with 0.5
   RULE 3 : if x is large or x is medium then ramps is c and shapes is c and rest is c
   RULE 4 : if x is large then ramps is a and rest is very c
+  RULE 5 : if (x is small or x is medium) and x is large then t1 is p and t2 is p
+  RULE 6 : if x is medium then t1 is q and t2 is q
 END_RULEBLOCK
 END_FUNCTION_BLOCK
 "#;
@@ -1106,7 +1125,7 @@ END_FUNCTION_BLOCK
     let block = &checked.module.blocks[0];
     let fast = Engine::new(block, &opts(Semantics::Fuzzylite)).unwrap();
     let plan = fast.fast.as_ref().expect("on the fast path");
-    assert_eq!(fast::tsukamoto_split(plan), (3, true));
+    assert_eq!(fast::tsukamoto_split(plan), (5, false));
     assert_fast_matches_general(block, fast, "tsu.fcl");
 }
 
