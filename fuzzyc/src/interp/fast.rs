@@ -11,15 +11,23 @@
 //! (`fast_path_matches_general` checks every corpus weighted file, and a fixture with every
 //! case this plan distinguishes, on a grid).
 //!
-//! Layout: one register file `reg` holds the variables' values, μ of every input term and the
-//! weight of every concluded output term, so a rule is a few indices into one slice. Rules
-//! whose single plain conclusion is the only one on its term (almost every Takagi-Sugeno rule)
-//! are *direct*: the weight is the degree, whatever the skip rule says (a skipped rule's term
-//! weighs 0, and its degree is ±0 then), so they need no `seen` flag and no per-conclusion
-//! loop. The common work (finite triangles, one-term and two-term direct rules, outputs of
-//! constant and linear terms) runs in dispatch-free loops; everything else (shared weights,
-//! condition trees, Tsukamoto and other terms, LOCK) in out-of-line functions, so that the hot
-//! loops do not pay for it in registers.
+//! Layout: one register file `reg` holds the variables' values, μ of every input term, every
+//! rule's degree (in rule order, so that it is also [`Engine::last_rule_degrees`]), the weight
+//! of every concluded output term and the derived registers of hedged / negated propositions,
+//! so a rule is a few indices into one array. Register indices are `u8` into a `[f64; 256]`,
+//! so indexing needs no bounds check (blocks with more registers stay on the general path).
+//! Plain rules whose every conclusion is the only one on its term (almost every Takagi-Sugeno
+//! rule) are *direct*: the weight is the degree, whatever the skip rule says (a skipped rule's
+//! term weighs 0, and its degree is ±0 then), so they need no `seen` flag and no
+//! per-conclusion loop; the first conclusion's weight register is the degree register, the
+//! others are the same rule evaluated again into theirs; a term read by nothing but one direct
+//! rule on it alone is fuzzified straight into that register.
+//!
+//! The common work (finite triangles and trapezoids, compiled kernels, one-term, AND / OR and
+//! chain rules on propositions, simple shared rules, outputs of constant and linear terms) runs
+//! in dispatch-free loops, the rarer lists behind one test per group; the rest (other shared
+//! rules, condition trees, Tsukamoto and other terms, LOCK) in out-of-line functions, so that
+//! the hot loops do not pay for it in registers.
 
 use super::kern::Kern;
 use super::norms::{self, snorm, tnorm};
@@ -27,44 +35,75 @@ use super::{
     Cond, DefaultValue, Engine, INPUT_BOUND, Method, RuleKind, Semantics, Z, degree, hedges,
     membership, reads_output, settle, z_other,
 };
-use crate::ir::{SNorm, TNorm};
+use crate::ir::{Hedge, SNorm, TNorm};
+
+/// A register index: below [`REGS`] by its type.
+type R = u8;
+
+/// The size of the register file.
+const REGS: usize = 256;
+
+/// `s` as a register index, if it is one.
+fn reg(s: usize) -> Option<R> {
+    R::try_from(s).ok()
+}
 
 #[derive(Debug, Clone)]
 pub(super) struct Fast {
     /// The registers: the block's variable values (laid out as `Engine::values`), then μ of
-    /// every input term, then the weight of every concluded output term.
-    reg: Vec<f64>,
-    /// Input terms that are triangles with finite feet.
+    /// every input term, then every rule's degree (`deg..deg + rules`, the weight of a direct
+    /// rule's term), then the other concluded output terms' weights.
+    reg: Box<[f64; REGS]>,
+    /// The first rule's degree register, and the number of rules.
+    deg: usize,
+    n_rules: usize,
+    /// The input variables' registers, in input order.
+    inputs: Vec<R>,
+    /// Input terms that are triangles with finite feet. A term read by one direct rule on that
+    /// term alone and by nothing else is *fused*: μ is that rule's degree and goes straight to
+    /// its degree register.
     tri: Vec<TriOp>,
-    /// The same, each read by one direct rule on that term alone and by nothing else: μ is
-    /// that rule's degree and goes straight to its weight register.
-    tri_fused: Vec<TriOp>,
-    /// The other input terms with a compiled kernel, and those of them fused as `tri_fused`.
+    /// Input terms that are trapezoids with finite feet (fused likewise).
+    trap: Vec<TrapOp>,
+    /// The other input terms with a compiled kernel (fused likewise).
     mu: Vec<MuOp>,
-    mu_fused: Vec<MuOp>,
-    /// Input terms evaluated by [`membership`] (no compiled kernel).
+    /// Input terms evaluated by [`membership`] (no compiled kernel; never fused).
     mu_generic: Vec<MuOp>,
-    /// Direct rules on one input term: `(μ register, weight register, rule)`.
-    input_rules: Vec<(usize, usize, usize)>,
-    /// Direct rules on two input terms or on AND / OR chains of more ([`Degree::AndChain`]).
+    /// Hedged and negated propositions, in dependency order.
+    hedged: Vec<HedgeOp>,
+    /// `mu_generic` or `hedged` is not empty.
+    rare_terms: bool,
+    /// Some list of rules below is not empty.
+    rules: bool,
+    /// How many terms are fused (for the tests).
+    #[cfg(test)]
+    fused: usize,
+    /// Direct rules on one input term: `(μ register, weight register)`.
+    input_rules: Vec<(R, R)>,
+    /// Direct rules `a AND b` under MIN and PROD.
+    and_min: Vec<Pair>,
+    and_prod: Vec<Pair>,
+    /// The other direct rules on two input terms or on AND / OR chains of more
+    /// ([`Degree::AndChain`]).
     pair_rules: Vec<PairOp>,
     /// The registers of every chain.
-    chains: Vec<usize>,
+    chains: Vec<R>,
     /// Shared rules on input terms with one plain conclusion each, when every shared rule is
-    /// one (else they are all in `Cold::shared`), in rule order.
-    shared_simple: Vec<SharedRule>,
-    /// Some rule is in `Cold::shared` or walks its condition tree.
-    cold_rules: bool,
+    /// one (else they are all in `Cold::shared`), in rule order, each with its conclusion.
+    shared_simple: Vec<(SharedRule, FastCons)>,
+    /// Some rule walks its condition tree (`Cold::tree_rules`).
+    trees: bool,
     /// Every output is a [`HotOut`] (otherwise every output is evaluated by
     /// [`Engine::fast_outputs_cold`], in order).
     hot_outs: Vec<HotOut>,
     all_hot: bool,
-    /// Some [`HotOut`] has linear terms (which read whether the inputs are bounded).
-    has_linear: bool,
-    /// Per [`HotOut`] with linear terms: a term's weight register and its [`Z`].
-    zl: Vec<(usize, Z)>,
+    /// Per [`HotOut`] with linear terms: its terms.
+    zl: Vec<LinZ>,
+    /// The linear terms' nonzero coefficients on inputs and their input registers
+    /// ([`LinZ::sparse`]).
+    sparse: Vec<(f64, R)>,
     /// Per other [`HotOut`]: a term's weight register and its value.
-    zc: Vec<(usize, f64)>,
+    zc: Vec<(R, f64)>,
     cold: Cold,
 }
 
@@ -72,21 +111,27 @@ pub(super) struct Fast {
 #[derive(Debug, Clone)]
 struct Cold {
     /// Per register: some conclusion on that weight was not skipped (shared weights only).
-    seen: Vec<bool>,
-    /// Some rule walks its condition tree, which reads μ from `Engine::ts`.
-    trees: bool,
+    seen: Box<[bool; REGS]>,
+    /// The conclusions' hedges (`FastCons::hedges`).
+    hedges: Vec<Hedge>,
     /// `(register, term)` of every input term (to copy μ into `Engine::ts` for the trees).
-    mu_terms: Vec<(usize, usize)>,
-    /// Direct rules walked by [`degree`]: `(weight register, rule)`.
-    tree_rules: Vec<(usize, usize)>,
+    mu_terms: Vec<(R, usize)>,
+    /// Rules walked by [`degree`]: `(degree register, rule)` (first, so that the shared ones
+    /// among them read their degree from it).
+    tree_rules: Vec<(R, usize)>,
+    /// `(degree, weight)`: the other conclusions of direct rules in `tree_rules` (copies of
+    /// their degree).
+    tree_copies: Vec<(R, R)>,
     /// The shared rules, in rule order, and their conclusions.
     shared: Vec<SharedRule>,
     cons: Vec<FastCons>,
     /// Every output, in order (used when not every one is a [`HotOut`]).
     outs: Vec<FastOut>,
+    /// The Tsukamoto terms of `outs` (`FastOut::tsu`) and their weight registers.
+    zt: Vec<(R, Tsu)>,
     /// Per output of `outs` (`FastOut::z_start..z_end`): a term's register, the term and its
     /// [`Z`].
-    z: Vec<(usize, usize, Z)>,
+    z: Vec<(R, usize, Z)>,
     /// Per term: its register (`usize::MAX`: none), for the trace.
     slot: Vec<usize>,
     /// Per register: written by a direct rule, and whether that rule may skip a zero degree.
@@ -97,11 +142,10 @@ struct Cold {
 /// operations.
 #[derive(Debug, Clone, Copy)]
 struct TriOp {
-    var: usize,
-    dst: usize,
-    /// Fused ([`Fast::tri_fused`]): the one direct rule that reads this μ, whose degree it is;
-    /// `dst` is then that rule's weight register.
-    rule: usize,
+    var: R,
+    /// Its μ register, or when fused ([`Fast::tri`]) the degree (and weight) register of the
+    /// one direct rule that reads it.
+    dst: R,
     a: f64,
     b: f64,
     c: f64,
@@ -110,32 +154,58 @@ struct TriOp {
     height: f64,
 }
 
+/// A direct rule `a AND b` on registers into its degree register. Four bytes apart, so that a
+/// list's length is a shift rather than a division by three.
+#[derive(Debug, Clone, Copy)]
+#[repr(align(4))]
+struct Pair {
+    a: R,
+    b: R,
+    dst: R,
+}
+
+/// A trapezoid with finite feet: `reg[dst] = height · μ(reg[var])`, [`Kern::Trapezoid`]'s
+/// operations (as [`TriOp`]).
+#[derive(Debug, Clone, Copy)]
+struct TrapOp {
+    var: R,
+    dst: R,
+    a: f64,
+    b: f64,
+    c: f64,
+    d: f64,
+    ba: f64,
+    dc: f64,
+    height: f64,
+}
+
 /// One input term to fuzzify: `reg[dst] = height · kern(reg[var])`.
 #[derive(Debug, Clone, Copy)]
 struct MuOp {
-    var: usize,
-    dst: usize,
-    /// As [`TriOp::rule`].
-    rule: usize,
+    /// As [`TriOp`]'s.
+    var: R,
+    dst: R,
     term: usize,
     height: f64,
     kern: Kern,
 }
 
-/// A direct rule on two input terms: `and` / `or` of `reg[a]`, `reg[b]`.
+/// A rule on input terms: `and` / `or` of `reg[a]`, `reg[b]` (or a chain) into its degree
+/// register `dst`.
 #[derive(Debug, Clone, Copy)]
 struct PairOp {
     degree: Degree,
-    a: usize,
-    b: usize,
-    dst: usize,
-    rule: usize,
+    a: R,
+    b: R,
+    /// A chain's registers: `Fast::chains[chain.0..chain.1]`.
+    chain: (u32, u32),
+    dst: R,
     and: TNorm,
     or: SNorm,
 }
 
-/// How a rule's degree is computed from registers `a`, `b` (chains: from the registers
-/// `Fast::chains[a..b]`, folded left to right as the condition tree nests them).
+/// How a rule's degree is computed from registers `a`, `b` (chains: from their registers,
+/// folded left to right as the condition tree nests them).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum Degree {
     Input,
@@ -156,6 +226,8 @@ enum Degree {
 #[derive(Debug, Clone, Copy)]
 struct SharedRule {
     op: PairOp,
+    /// The first conclusion's weight (1 when `plain`).
+    weight: f64,
     skip_zero: bool,
     /// [`super::RuleF::plain`]; otherwise the conclusions' weights and hedges apply.
     plain: bool,
@@ -165,19 +237,36 @@ struct SharedRule {
 
 #[derive(Debug, Clone, Copy)]
 struct FastCons {
-    dst: usize,
+    dst: R,
+    /// Its hedges: `Cold::hedges[hedges.0..hedges.1]`.
+    hedges: (u32, u32),
     accu: SNorm,
     /// The first conclusion on its term in rule order: assigns instead of accumulating.
     first: bool,
 }
 
+/// A term of a [`HotOut`] with linear terms: its weight register and its [`Z`].
+///
+/// A linear term's sum needs only its nonzero coefficients on inputs while every input is
+/// within ±[`INPUT_BOUND`]: then every `0·x` is ±0, the sum starts at +0 and is never −0
+/// (`a + b` is −0 only when both are), so adding ±0 leaves it unchanged bit for bit.
+#[derive(Debug, Clone, Copy)]
+struct LinZ {
+    w: R,
+    z: Z,
+    /// A zero weight adds nothing while the inputs are bounded (a constant, or a bounded
+    /// linear term): it is skipped.
+    skip_zero: bool,
+    /// `Fast::sparse[sparse.0..sparse.1]`: the nonzero coefficients, in order.
+    sparse: (u32, u32),
+}
+
 /// An output whose terms are all [`Z::Const`] or [`Z::Linear`] and whose value needs no
 /// [`settle`] (no LOCK): the weighted sums over `Fast::zc[start..end]` (all constant) or
-/// `Fast::zl[start..end]`, then NaN → `on_nan`.
+/// `Fast::zl[start..end]`, then NaN → `on_nan`. `Fast::hot_outs` is in output order.
 #[derive(Debug, Clone, Copy)]
 struct HotOut {
-    out: usize,
-    var: usize,
+    var: R,
     start: usize,
     end: usize,
     sum: bool,
@@ -186,12 +275,133 @@ struct HotOut {
     linear: bool,
 }
 
+/// A term of a [`HotOut`] with Tsukamoto terms, as [`z_other`] evaluates it at weight `y`:
+/// `shapes::tsukamoto`'s operations in its order, with the subexpressions that do not read
+/// `y` (`end − start`, `h·(i − e)`, `2·e`, `h / 2`, `2·h`, `−slope`) computed once. (An
+/// output does not mix them with other terms: `Engine::new` rejects that.)
+#[derive(Debug, Clone, Copy)]
+enum Tsu {
+    Ramp {
+        s: f64,
+        es: f64,
+        h: f64,
+    },
+    Concave {
+        i: f64,
+        hie: f64,
+        e2: f64,
+    },
+    Sigmoid {
+        i: f64,
+        ns: f64,
+        h: f64,
+    },
+    SShape {
+        s: f64,
+        e: f64,
+        es: f64,
+        h: f64,
+        h_2: f64,
+        h2: f64,
+    },
+    ZShape {
+        s: f64,
+        e: f64,
+        es: f64,
+        h: f64,
+        h_2: f64,
+        h2: f64,
+    },
+}
+
+impl Tsu {
+    /// The compiled form of `term`, if it is a monotonic term with literal parameters.
+    fn new(term: &super::TermC, zk: Z) -> Option<Tsu> {
+        use crate::ir::{Shape, Value};
+        let h = term.height;
+        Some(match (zk, &term.shape) {
+            (Z::Other, &Shape::Ramp { start, end }) => Tsu::Ramp {
+                s: start,
+                es: end - start,
+                h,
+            },
+            (Z::Other, &Shape::Concave { inflection, end }) => Tsu::Concave {
+                i: inflection,
+                hie: h * (inflection - end),
+                e2: 2.0 * end,
+            },
+            (
+                Z::Other,
+                &Shape::Sigmoid {
+                    inflection: Value::Const(i),
+                    slope: Value::Const(s),
+                },
+            ) => Tsu::Sigmoid { i, ns: -s, h },
+            (Z::Other, &Shape::SShape { start, end }) => Tsu::SShape {
+                s: start,
+                e: end,
+                es: end - start,
+                h,
+                h_2: h / 2.0,
+                h2: 2.0 * h,
+            },
+            (Z::Other, &Shape::ZShape { start, end }) => Tsu::ZShape {
+                s: start,
+                e: end,
+                es: end - start,
+                h,
+                h_2: h / 2.0,
+                h2: 2.0 * h,
+            },
+            _ => return None,
+        })
+    }
+
+    /// The term's value at weight `y` (`shapes::tsukamoto`).
+    #[inline(always)]
+    fn eval(self, y: f64) -> f64 {
+        match self {
+            Tsu::Ramp { s, es, h } => s + es * y / h,
+            Tsu::Concave { i, hie, e2 } => hie / y + e2 - i,
+            Tsu::Sigmoid { i, ns, h } => i + (h / y - 1.0).ln() / ns,
+            Tsu::SShape {
+                s,
+                e,
+                es,
+                h,
+                h_2,
+                h2,
+            } => {
+                if y <= h_2 {
+                    s + es * (y / h2).sqrt()
+                } else {
+                    e - es * ((h - y) / h2).sqrt()
+                }
+            }
+            Tsu::ZShape {
+                s,
+                e,
+                es,
+                h,
+                h_2,
+                h2,
+            } => {
+                if y <= h_2 {
+                    e - es * (y / h2).sqrt()
+                } else {
+                    s + es * ((h - y) / h2).sqrt()
+                }
+            }
+        }
+    }
+}
+
 #[derive(Debug, Clone, Copy)]
 struct FastOut {
     /// Its index among the block's outputs.
     out: usize,
     /// The output variable's register.
-    var: usize,
+    var: R,
     sum: bool,
     z_start: usize,
     z_end: usize,
@@ -199,18 +409,22 @@ struct FastOut {
     /// `on_nan` (the `DEFAULT`, when it is a value).
     simple: bool,
     on_nan: Option<f64>,
+    /// Every term is a Tsukamoto term with a [`Tsu`]: `Cold::zt[tsu.0..tsu.1]`, the same
+    /// terms as `z_start..z_end`.
+    tsu: Option<(usize, usize)>,
 }
 
 /// A rule's degree from its registers. [`Degree::Tree`] is the caller's (it walks the tree).
 #[inline(always)]
-fn rule_degree(r: &PairOp, chains: &[usize], reg: &[f64]) -> f64 {
+fn rule_degree(r: &PairOp, chains: &[R], reg: &[f64; REGS]) -> f64 {
+    let (a, b) = (usize::from(r.a), usize::from(r.b));
     match r.degree {
-        Degree::Input => reg[r.a],
-        Degree::AndMin => norms::nmin(reg[r.a], reg[r.b]),
-        Degree::AndProd => reg[r.a] * reg[r.b],
-        Degree::And => tnorm(r.and, reg[r.a], reg[r.b]),
-        Degree::OrMax => norms::nmax(reg[r.a], reg[r.b]),
-        Degree::Or => snorm(r.or, reg[r.a], reg[r.b]),
+        Degree::Input => reg[a],
+        Degree::AndMin => norms::nmin(reg[a], reg[b]),
+        Degree::AndProd => reg[a] * reg[b],
+        Degree::And => tnorm(r.and, reg[a], reg[b]),
+        Degree::OrMax => norms::nmax(reg[a], reg[b]),
+        Degree::Or => snorm(r.or, reg[a], reg[b]),
         Degree::AndChain | Degree::OrChain => chain_degree(r, chains, reg),
         Degree::Tree => f64::NAN,
     }
@@ -218,40 +432,91 @@ fn rule_degree(r: &PairOp, chains: &[usize], reg: &[f64]) -> f64 {
 
 /// A chain's degree: [`degree`]'s left-nested `tnorm` / `snorm` calls, in the same order.
 #[inline(always)]
-fn chain_degree(r: &PairOp, chains: &[usize], reg: &[f64]) -> f64 {
-    let regs = &chains[r.a..r.b];
-    let mut d = regs.first().map_or(f64::NAN, |&k| reg[k]);
-    for &k in regs.iter().skip(1) {
-        d = if r.degree == Degree::AndChain {
-            tnorm(r.and, d, reg[k])
-        } else {
-            snorm(r.or, d, reg[k])
-        };
+fn chain_degree(r: &PairOp, chains: &[R], reg: &[f64; REGS]) -> f64 {
+    let regs = &chains[r.chain.0 as usize..r.chain.1 as usize];
+    let d = regs.first().map_or(f64::NAN, |&k| reg[usize::from(k)]);
+    let rest = regs.iter().skip(1).map(|&k| reg[usize::from(k)]);
+    // The connective chosen once per chain, not per operand (`tnorm(Prod, a, b)` is `a · b`).
+    match (r.degree, r.and) {
+        (Degree::AndChain, TNorm::Prod) => rest.fold(d, |d, x| d * x),
+        (Degree::AndChain, TNorm::Min) => rest.fold(d, norms::nmin),
+        (Degree::AndChain, and) => rest.fold(d, |d, x| tnorm(and, d, x)),
+        _ => rest.fold(d, |d, x| snorm(r.or, d, x)),
     }
-    d
 }
 
-/// Collects the input terms of a left-nested chain of one connective (`AND`: `and`), innermost
-/// first — `((a ∘ b) ∘ c) ∘ d` gives `[a, b, c, d]` — and says whether `c` is such a chain.
-fn chain_terms(c: &Cond, and: bool, out: &mut Vec<usize>) -> bool {
-    match (c, and) {
-        (Cond::Input(t), _) => {
-            out.push(*t);
-            true
-        }
-        (Cond::AndInputs(a, b), true) => {
-            out.extend([*a, *b]);
-            true
-        }
-        (Cond::And(l, r), true) | (Cond::Or(l, r), false) => match &**r {
-            Cond::Input(t) if chain_terms(l, and, out) => {
-                out.push(*t);
-                true
-            }
-            _ => false,
-        },
+/// An operand of a chain: an input term, or a proposition on one ([`is_prop`]).
+enum Leaf<'c> {
+    Term(usize),
+    Prop(&'c Cond),
+}
+
+/// `c` is a proposition on one input term, hedged or negated any number of times.
+fn is_prop(c: &Cond) -> bool {
+    match c {
+        Cond::Input(_) => true,
+        Cond::Hedged(inner, _) | Cond::Not(inner) => is_prop(inner),
         _ => false,
     }
+}
+
+/// Collects the operands of a left-nested chain of one connective (`AND`: `and`), innermost
+/// first — `((a ∘ b) ∘ c) ∘ d` gives `[a, b, c, d]` — and says whether `c` is such a chain (a
+/// single proposition is a chain of one).
+fn chain_leaves<'c>(c: &'c Cond, and: bool, out: &mut Vec<Leaf<'c>>) -> bool {
+    match (c, and) {
+        (Cond::AndInputs(a, b), true) => {
+            out.extend([Leaf::Term(*a), Leaf::Term(*b)]);
+            true
+        }
+        (Cond::And(l, r), true) | (Cond::Or(l, r), false) => {
+            let ok = is_prop(r) && chain_leaves(l, and, out);
+            if ok {
+                out.push(Leaf::Prop(r));
+            }
+            ok
+        }
+        _ if is_prop(c) => {
+            out.push(Leaf::Prop(c));
+            true
+        }
+        _ => false,
+    }
+}
+
+/// A hedge (or `NOT`, as [`Hedge::Not`]: the same `1 − x`) applied to a register:
+/// `reg[dst] = hedge(hedge, reg[src])`. A list of hedges is a chain of these, innermost
+/// first: [`hedges`]' operations in its order.
+#[derive(Debug, Clone, Copy)]
+struct HedgeOp {
+    src: R,
+    dst: R,
+    hedge: Hedge,
+}
+
+/// The register of proposition `c` (see [`is_prop`]): an input term's μ, or a derived
+/// register of a [`HedgeOp`] (one per distinct source and hedge, allocated from `n_reg`).
+/// `None` when `c` is not a proposition or the registers run out.
+fn prop_reg(c: &Cond, slot: &[usize], derived: &mut Vec<HedgeOp>, n_reg: &mut usize) -> Option<R> {
+    let (inner, hs) = match c {
+        Cond::Input(t) => return reg(slot[*t]),
+        Cond::Hedged(inner, hs) => (inner, &hs[..]),
+        Cond::Not(inner) => (inner, &[Hedge::Not][..]),
+        _ => return None,
+    };
+    let mut src = prop_reg(inner, slot, derived, n_reg)?;
+    for &hedge in hs.iter().rev() {
+        src = match derived.iter().find(|op| op.src == src && op.hedge == hedge) {
+            Some(op) => op.dst,
+            None => {
+                let dst = reg(*n_reg)?;
+                *n_reg += 1;
+                derived.push(HedgeOp { src, dst, hedge });
+                dst
+            }
+        };
+    }
+    Some(src)
 }
 
 impl Fast {
@@ -280,99 +545,147 @@ impl Fast {
         let mut mu_terms = Vec::new();
         for (k, fz) in engine.fuzz.iter().enumerate() {
             slot[fz.term] = n_vars + k;
-            mu_terms.push((n_vars + k, fz.term));
+            mu_terms.push((reg(n_vars + k)?, fz.term));
         }
-        let mut n_reg = n_vars + engine.fuzz.len();
+        let deg = n_vars + engine.fuzz.len();
+        let n_rules = engine.rules.len();
         let mut conclusions = vec![0usize; engine.terms.len()];
         for c in &engine.cons {
             conclusions[c.term] += 1;
+        }
+        // A direct rule (see the module doc) weighs its term with its degree register.
+        // A plain rule whose every conclusion is the only one on its term is direct too: its
+        // other terms' weights are the same rule evaluated again (or, for a tree, copied).
+        let direct = |r: &super::RuleF| {
+            let own = &engine.cons[r.cons_start..r.cons_end];
+            r.plain && !own.is_empty() && own.iter().all(|c| conclusions[c.term] == 1)
+        };
+        for (rule, r) in engine.rf.iter().enumerate() {
+            if direct(r) {
+                slot[engine.cons[r.cons_start].term] = deg + rule;
+            }
+        }
+        let mut n_reg = deg + n_rules;
+        for c in &engine.cons {
             if slot[c.term] == usize::MAX {
                 slot[c.term] = n_reg;
                 n_reg += 1;
             }
         }
-        let reg_of = |t: usize| slot[t];
+        if n_reg > REGS {
+            return None;
+        }
+        // Every register below `n_reg` is an `R`; `usize::MAX` (no register) is not.
+        let reg_of = |t: usize| reg(slot[t]);
         let (mut input_rules, mut pair_rules, mut tree_rules) =
             (Vec::new(), Vec::new(), Vec::new());
+        let (mut and_min, mut and_prod) = (Vec::new(), Vec::new());
         let mut chains = Vec::new();
         let (mut shared, mut cons) = (Vec::new(), Vec::new());
         let mut concluded = vec![false; engine.terms.len()];
         let mut direct_skip_zero = vec![None; n_reg];
         let mut trees = false;
+        let mut tree_copies = Vec::new();
+        let (mut hedged, mut cons_hedges) = (Vec::new(), Vec::new());
         for (rule, (r, rc)) in engine.rf.iter().zip(&engine.rules).enumerate() {
-            let (degree, a, b) = match r.kind {
-                RuleKind::Input => (Degree::Input, reg_of(r.a), 0),
-                RuleKind::AndMin => (Degree::AndMin, reg_of(r.a), reg_of(r.b)),
-                RuleKind::AndProd => (Degree::AndProd, reg_of(r.a), reg_of(r.b)),
-                RuleKind::And => (Degree::And, reg_of(r.a), reg_of(r.b)),
+            let (degree, a, b, chain) = match r.kind {
+                RuleKind::Input => (Degree::Input, reg_of(r.a)?, 0, (0, 0)),
+                RuleKind::AndMin => (Degree::AndMin, reg_of(r.a)?, reg_of(r.b)?, (0, 0)),
+                RuleKind::AndProd => (Degree::AndProd, reg_of(r.a)?, reg_of(r.b)?, (0, 0)),
+                RuleKind::And => (Degree::And, reg_of(r.a)?, reg_of(r.b)?, (0, 0)),
                 RuleKind::Tree => {
                     let c = &rc.antecedent;
-                    let mut terms = Vec::new();
-                    let or_chain = chain_terms(c, false, &mut terms);
+                    let mut leaves = Vec::new();
+                    let or_chain = chain_leaves(c, false, &mut leaves);
                     if !or_chain {
-                        terms.clear();
+                        leaves.clear();
                     }
-                    let and_chain = !or_chain && chain_terms(c, true, &mut terms);
-                    match (or_chain, and_chain, terms.len()) {
-                        (true, _, 2) if rc.or == SNorm::Max => {
-                            (Degree::OrMax, reg_of(terms[0]), reg_of(terms[1]))
-                        }
-                        (true, _, 2) => (Degree::Or, reg_of(terms[0]), reg_of(terms[1])),
-                        (true, _, n) | (_, true, n) if n > 2 => {
-                            let start = chains.len();
-                            chains.extend(terms.iter().map(|&t| reg_of(t)));
+                    let and_chain = !or_chain && chain_leaves(c, true, &mut leaves);
+                    let mut regs = Vec::new();
+                    for leaf in &leaves {
+                        regs.push(match leaf {
+                            Leaf::Term(t) => reg_of(*t)?,
+                            Leaf::Prop(p) => prop_reg(p, &slot, &mut hedged, &mut n_reg)?,
+                        });
+                    }
+                    match (or_chain, and_chain, &regs[..]) {
+                        (true, _, &[a]) => (Degree::Input, a, 0, (0, 0)),
+                        (true, _, &[a, b]) if rc.or == SNorm::Max => (Degree::OrMax, a, b, (0, 0)),
+                        (true, _, &[a, b]) => (Degree::Or, a, b, (0, 0)),
+                        (_, true, &[a, b]) => (Degree::And, a, b, (0, 0)),
+                        (true, _, [_, _, ..]) | (_, true, [_, _, ..]) => {
+                            let start = u32::try_from(chains.len()).ok()?;
+                            chains.extend(&regs);
                             let d = if or_chain {
                                 Degree::OrChain
                             } else {
                                 Degree::AndChain
                             };
-                            (d, start, chains.len())
+                            (d, 0, 0, (start, u32::try_from(chains.len()).ok()?))
                         }
-                        _ => (Degree::Tree, 0, 0),
+                        _ => (Degree::Tree, 0, 0, (0, 0)),
                     }
                 }
             };
             trees |= degree == Degree::Tree;
+            let op = PairOp {
+                degree,
+                a,
+                b,
+                chain,
+                dst: reg(deg + rule)?,
+                and: r.and,
+                or: rc.or,
+            };
             let own = &engine.cons[r.cons_start..r.cons_end];
-            if r.plain && own.len() == 1 && conclusions[own[0].term] == 1 {
-                let dst = reg_of(own[0].term);
+            if direct(r) {
                 concluded[own[0].term] = true;
-                direct_skip_zero[dst] = Some(r.skip_zero);
-                let op = PairOp {
-                    degree,
-                    a,
-                    b,
-                    dst,
-                    rule,
-                    and: r.and,
-                    or: rc.or,
-                };
+                direct_skip_zero[deg + rule] = Some(r.skip_zero);
+                // The other conclusions: the same rule again into their weights (the same
+                // operations on the same registers), a copy after the trees for a tree.
+                for c in &own[1..] {
+                    concluded[c.term] = true;
+                    direct_skip_zero[slot[c.term]] = Some(r.skip_zero);
+                    let w = reg_of(c.term)?;
+                    match degree {
+                        Degree::Input => input_rules.push((a, w)),
+                        Degree::Tree => tree_copies.push((op.dst, w)),
+                        Degree::AndMin => and_min.push(Pair { a, b, dst: w }),
+                        Degree::AndProd => and_prod.push(Pair { a, b, dst: w }),
+                        _ => pair_rules.push(PairOp { dst: w, ..op }),
+                    }
+                }
                 match degree {
-                    Degree::Input => input_rules.push((a, dst, rule)),
-                    Degree::Tree => tree_rules.push((dst, rule)),
+                    Degree::Input => input_rules.push((a, op.dst)),
+                    Degree::Tree => tree_rules.push((op.dst, rule)),
+                    Degree::AndMin => and_min.push(Pair { a, b, dst: op.dst }),
+                    Degree::AndProd => and_prod.push(Pair { a, b, dst: op.dst }),
                     _ => pair_rules.push(op),
                 }
                 continue;
             }
+            if degree == Degree::Tree {
+                tree_rules.push((op.dst, rule));
+            }
+            // Every output is enabled (`qualifies`): one `ConsF` per consequent.
+            if own.len() != rc.consequents.len() {
+                return None;
+            }
             let cons_start = cons.len();
-            for c in own {
+            for (c, (cc, _)) in own.iter().zip(&rc.consequents) {
+                let h0 = u32::try_from(cons_hedges.len()).ok()?;
+                cons_hedges.extend(&cc.hedges);
                 cons.push(FastCons {
-                    dst: reg_of(c.term),
+                    dst: reg_of(c.term)?,
+                    hedges: (h0, u32::try_from(cons_hedges.len()).ok()?),
                     accu: c.accu,
                     first: !concluded[c.term],
                 });
                 concluded[c.term] = true;
             }
             shared.push(SharedRule {
-                op: PairOp {
-                    degree,
-                    a,
-                    b,
-                    dst: usize::MAX,
-                    rule,
-                    and: r.and,
-                    or: rc.or,
-                },
+                op,
+                weight: rc.consequents.first().map_or(1.0, |(cc, _)| cc.weight),
                 skip_zero: r.skip_zero,
                 plain: r.plain,
                 cons_start,
@@ -381,44 +694,47 @@ impl Fast {
         }
         // A μ read by exactly one rule, a direct one on that term alone, is fused into it
         // (not when trees read μ from `Engine::ts`).
+        direct_skip_zero.resize(n_reg, None);
         let mut readers = vec![0usize; n_reg];
-        for &(a, ..) in &input_rules {
-            readers[a] += 1;
+        let two = |op: &PairOp| !matches!(op.degree, Degree::AndChain | Degree::OrChain);
+        for &(a, _) in &input_rules {
+            readers[usize::from(a)] += 1;
         }
-        for r in &pair_rules {
-            if !matches!(r.degree, Degree::AndChain | Degree::OrChain) {
-                readers[r.a] += 1;
-                readers[r.b] += 1;
+        for op in pair_rules.iter().chain(shared.iter().map(|r| &r.op)) {
+            if two(op) {
+                readers[usize::from(op.a)] += 1;
+                readers[usize::from(op.b)] += 1;
             }
         }
-        for &k in &chains {
-            readers[k] += 1;
+        for &Pair { a, b, .. } in and_min.iter().chain(&and_prod) {
+            readers[usize::from(a)] += 1;
+            readers[usize::from(b)] += 1;
         }
-        for r in &shared {
-            if !matches!(r.op.degree, Degree::AndChain | Degree::OrChain) {
-                readers[r.op.a] += 1;
-                readers[r.op.b] += 1;
-            }
+        for &k in chains.iter().chain(hedged.iter().map(|op| &op.src)) {
+            readers[usize::from(k)] += 1;
         }
         let mut fused_into = vec![None; n_reg];
         if !trees {
-            input_rules.retain(|&(a, dst, rule)| {
-                let kern = engine.fuzz[a - n_vars].kern;
-                let fuse = readers[a] == 1 && !matches!(kern, Kern::Generic);
+            input_rules.retain(|&(a, dst)| {
+                let a = usize::from(a);
+                // Only μ registers (not derived ones) are fused.
+                let fuse = (n_vars..deg).contains(&a)
+                    && readers[a] == 1
+                    && !matches!(engine.fuzz[a - n_vars].kern, Kern::Generic);
                 if fuse {
-                    fused_into[a] = Some((dst, rule));
+                    fused_into[a] = Some(dst);
                 }
                 !fuse
             });
         }
-        let (mut tri, mut tri_fused) = (Vec::new(), Vec::new());
-        let (mut mu, mut mu_fused, mut mu_generic) = (Vec::new(), Vec::new(), Vec::new());
+        let (mut tri, mut trap) = (Vec::new(), Vec::new());
+        let (mut mu, mut mu_generic) = (Vec::new(), Vec::new());
         for (k, fz) in engine.fuzz.iter().enumerate() {
-            let own = n_vars + k;
-            let (dst, rule, fused) = match fused_into[own] {
-                Some((dst, rule)) => (dst, rule, true),
-                None => (own, usize::MAX, false),
+            let dst = match fused_into[n_vars + k] {
+                Some(dst) => dst,
+                None => reg(n_vars + k)?,
             };
+            let var = reg(fz.var)?;
             match fz.kern {
                 Kern::Triangle {
                     a,
@@ -430,9 +746,8 @@ impl Fast {
                     inf_c: false,
                 } => {
                     let op = TriOp {
-                        var: fz.var,
+                        var,
                         dst,
-                        rule,
                         a,
                         b,
                         c,
@@ -440,57 +755,98 @@ impl Fast {
                         cb,
                         height: fz.height,
                     };
-                    if fused {
-                        tri_fused.push(op)
-                    } else {
-                        tri.push(op)
-                    }
+                    tri.push(op)
                 }
+                Kern::Trapezoid {
+                    a,
+                    b,
+                    c,
+                    d,
+                    ba,
+                    dc,
+                    inf_a: false,
+                    inf_d: false,
+                } => trap.push(TrapOp {
+                    var,
+                    dst,
+                    a,
+                    b,
+                    c,
+                    d,
+                    ba,
+                    dc,
+                    height: fz.height,
+                }),
                 kern => {
                     let op = MuOp {
-                        var: fz.var,
+                        var,
                         dst,
-                        rule,
                         term: fz.term,
                         height: fz.height,
                         kern,
                     };
-                    match (kern, fused) {
-                        (Kern::Generic, _) => mu_generic.push(op),
-                        (_, true) => mu_fused.push(op),
-                        (_, false) => mu.push(op),
+                    match kern {
+                        Kern::Generic => mu_generic.push(op),
+                        _ => mu.push(op),
                     }
                 }
             }
         }
         let (mut z, mut zc, mut zl, mut outs, mut hot_outs) =
             (Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new());
+        let mut zt = Vec::new();
+        let mut sparse = Vec::new();
         for (out, o) in engine.outs.iter().enumerate() {
             let range = o.order_start..o.order_start + o.order_len;
-            let pairs = || {
-                engine.order[range.clone()]
-                    .iter()
-                    .copied()
-                    .zip(engine.wz[range.clone()].iter().copied())
-            };
+            // Every term of `order` is concluded by some rule (so it has a register); if one
+            // were not, the general path evaluates the block rather than read an unwritten
+            // register.
+            let mut pairs = Vec::new();
+            for (&t, &zk) in engine.order[range.clone()].iter().zip(&engine.wz[range]) {
+                pairs.push((reg_of(t)?, t, zk));
+            }
             let sum = matches!(o.method, Method::Weighted { sum: true });
             let on_nan = match o.default {
                 DefaultValue::Value(d) => Some(d),
                 _ => None,
             };
             let simple = !o.lock_previous && !o.lock_range;
-            let linear = pairs().any(|(_, z)| matches!(z, Z::Linear { .. }));
-            if simple && pairs().all(|(_, z)| matches!(z, Z::Const(_) | Z::Linear { .. })) {
+            let var = reg(o.var)?;
+            let linear = pairs.iter().any(|(.., z)| matches!(z, Z::Linear { .. }));
+            if simple
+                && pairs
+                    .iter()
+                    .all(|(.., z)| matches!(z, Z::Const(_) | Z::Linear { .. }))
+            {
                 let start = if linear { zl.len() } else { zc.len() };
-                for (t, zk) in pairs() {
+                for &(s, _, zk) in &pairs {
                     match zk {
-                        Z::Const(v) if !linear => zc.push((reg_of(t), v)),
-                        _ => zl.push((reg_of(t), zk)),
+                        Z::Const(v) if !linear => zc.push((s, v)),
+                        _ => {
+                            let s0 = u32::try_from(sparse.len()).ok()?;
+                            if let Z::Linear { start, len, .. } = zk {
+                                for (i, &c) in engine.lin[start..start + len].iter().enumerate() {
+                                    // Only inputs are known finite (`INPUT_BOUND`).
+                                    if c != 0.0 || !engine.inputs.contains(&i) {
+                                        sparse.push((c, reg(i)?));
+                                    }
+                                }
+                            }
+                            let s1 = u32::try_from(sparse.len()).ok()?;
+                            zl.push(LinZ {
+                                w: s,
+                                z: zk,
+                                skip_zero: matches!(
+                                    zk,
+                                    Z::Const(_) | Z::Linear { bounded: true, .. }
+                                ),
+                                sparse: (s0, s1),
+                            });
+                        }
                     }
                 }
                 hot_outs.push(HotOut {
-                    out,
-                    var: o.var,
+                    var,
                     start,
                     end: if linear { zl.len() } else { zc.len() },
                     sum,
@@ -498,58 +854,88 @@ impl Fast {
                     linear,
                 });
             }
+            // An output of Tsukamoto terms: `fast_outputs_cold` inverts them with their [`Tsu`]
+            // (there rather than among the hot outputs, whose loop the calls of `ln` / `sqrt`
+            // would cost registers on every block).
+            let tsu_start = zt.len();
+            let tsu: Option<Vec<_>> = pairs
+                .iter()
+                .map(|&(s, t, zk)| Some((s, Tsu::new(&engine.terms[t], zk)?)))
+                .collect();
+            let tsu = match tsu {
+                Some(ks) if !linear && !ks.is_empty() => {
+                    zt.extend(ks);
+                    Some((tsu_start, zt.len()))
+                }
+                _ => None,
+            };
             let z_start = z.len();
-            z.extend(pairs().map(|(t, zk)| (reg_of(t), t, zk)));
+            z.extend(pairs);
             outs.push(FastOut {
                 out,
-                var: o.var,
+                var,
                 sum,
                 z_start,
                 z_end: z.len(),
                 simple,
                 on_nan,
+                tsu,
             });
-        }
-        // Every term of `order` is concluded by some rule (so it has a register); if one were
-        // not, the general path evaluates the block rather than read an unwritten register.
-        if z.iter().any(|&(s, ..)| s == usize::MAX)
-            || zl.iter().any(|&(s, _)| s == usize::MAX)
-            || zc.iter().any(|&(s, _)| s == usize::MAX)
-        {
-            return None;
         }
         let simple = |r: &SharedRule| {
             r.plain && r.cons_end - r.cons_start == 1 && r.op.degree != Degree::Tree
         };
         let shared_simple = if !trees && shared.iter().all(simple) {
-            std::mem::take(&mut shared)
+            let rules = std::mem::take(&mut shared);
+            rules.into_iter().map(|r| (r, cons[r.cons_start])).collect()
         } else {
             Vec::new()
         };
-        let mut reg = vec![0.0; n_reg];
-        reg[..n_vars].copy_from_slice(&engine.values);
+        let rare_terms = !(mu_generic.is_empty() && hedged.is_empty());
+        let rules = !(input_rules.is_empty()
+            && and_min.is_empty()
+            && and_prod.is_empty()
+            && pair_rules.is_empty()
+            && shared_simple.is_empty());
+        let mut regs = Box::new([0.0; REGS]);
+        regs[..n_vars].copy_from_slice(&engine.values);
+        let mut inputs = Vec::new();
+        for &v in &engine.inputs {
+            inputs.push(reg(v)?);
+        }
         Some(Fast {
-            reg,
+            reg: regs,
+            deg,
+            n_rules,
+            inputs,
+            #[cfg(test)]
+            fused: fused_into.iter().flatten().count(),
             tri,
-            tri_fused,
+            trap,
             mu,
-            mu_fused,
             mu_generic,
+            rare_terms,
+            rules,
+            hedged,
             input_rules,
+            and_min,
+            and_prod,
             pair_rules,
             chains,
-            cold_rules: trees || !shared.is_empty(),
+            trees,
             shared_simple,
             all_hot: hot_outs.len() == outs.len(),
-            has_linear: hot_outs.iter().any(|o| o.linear),
             hot_outs,
             zl,
+            sparse,
             zc,
             cold: Cold {
-                seen: vec![false; n_reg],
-                trees,
+                zt,
+                seen: Box::new([false; REGS]),
+                hedges: cons_hedges,
                 mu_terms,
                 tree_rules,
+                tree_copies,
                 shared,
                 cons,
                 outs,
@@ -558,6 +944,11 @@ impl Fast {
                 direct_skip_zero,
             },
         })
+    }
+
+    /// Every rule's degree in the last evaluation, in rule order.
+    pub(super) fn rule_degrees(&self) -> &[f64] {
+        &self.reg[self.deg..self.deg + self.n_rules]
     }
 
     /// The activation of output term `t` after the last evaluation (what the general path
@@ -587,6 +978,38 @@ impl Fast {
     }
 }
 
+/// The shared rules, in rule order (after [`Engine::fast_trees`], which leaves the degree of
+/// those that walk a tree in their degree register).
+#[inline(never)]
+fn shared_rules(f: &mut Fast) {
+    let (c, reg) = (&mut f.cold, &mut *f.reg);
+    for r in &c.shared {
+        let d = match r.op.degree {
+            Degree::Tree => reg[usize::from(r.op.dst)],
+            _ => rule_degree(&r.op, &f.chains, reg),
+        };
+        reg[usize::from(r.op.dst)] = d;
+        let skip = d == 0.0 && r.skip_zero;
+        let cons = &c.cons[r.cons_start..r.cons_end];
+        if r.plain {
+            for k in cons {
+                let dst = usize::from(k.dst);
+                conclude(&mut reg[dst], &mut c.seen[dst], k, skip, d);
+            }
+        } else {
+            // `Engine::fire`'s fuzzylite rule: the first conclusion's weight, then each
+            // conclusion's hedges applied to the degree carried on from the previous one.
+            let mut carried = r.weight * d;
+            for k in cons {
+                let hs = &c.hedges[k.hedges.0 as usize..k.hedges.1 as usize];
+                carried = hedges(hs, carried);
+                let dst = usize::from(k.dst);
+                conclude(&mut reg[dst], &mut c.seen[dst], k, skip, carried);
+            }
+        }
+    }
+}
+
 /// Records a conclusion of degree `d` on a shared weight (the general path's `seen` / skip
 /// logic, see the module doc): a skipped first conclusion leaves the term unseen (weight 0).
 #[inline(always)]
@@ -612,73 +1035,111 @@ impl Engine {
         let Some(f) = self.fast.as_mut() else {
             return;
         };
-        let reg = &mut f.reg[..];
-        for (&vi, &x) in self.inputs.iter().zip(inputs) {
-            reg[vi] = x;
+        let reg = &mut *f.reg;
+        // Every input within ±INPUT_BOUND (read by linear terms), in the same pass (branch-free:
+        // cheaper than a second loop, and than testing whether a block reads it).
+        let mut bounded = true;
+        for (&vi, &x) in f.inputs.iter().zip(inputs) {
+            reg[usize::from(vi)] = x;
+            bounded &= x.abs() <= INPUT_BOUND;
         }
-        // Every input within ±INPUT_BOUND; only linear terms read it (false when none can).
-        let read = f.has_linear || !f.all_hot;
-        let bounded = read && inputs.iter().all(|x| x.abs() <= INPUT_BOUND);
         self.inputs_bounded = bounded;
         for op in &f.tri {
-            reg[op.dst] = op.height * triangle(op, reg[op.var]);
+            reg[usize::from(op.dst)] = op.height * triangle(op, reg[usize::from(op.var)]);
         }
-        let rule_deg = &mut self.rule_deg[..];
-        for op in &f.tri_fused {
-            let d = op.height * triangle(op, reg[op.var]);
-            rule_deg[op.rule] = d;
-            reg[op.dst] = d;
+        for op in &f.trap {
+            reg[usize::from(op.dst)] = op.height * trapezoid(op, reg[usize::from(op.var)]);
         }
-        if !(f.mu.is_empty() && f.mu_fused.is_empty() && f.mu_generic.is_empty()) {
-            let n_vars = self.values.len();
-            fuzzify_other(f, rule_deg, &self.terms, self.sem, n_vars);
+        for op in &f.mu {
+            reg[usize::from(op.dst)] = op.height * op.kern.eval(reg[usize::from(op.var)]);
         }
-        let reg = &mut f.reg[..];
-        for &(a, dst, rule) in &f.input_rules {
-            let d = reg[a];
-            rule_deg[rule] = d;
-            reg[dst] = d;
+        // Rarer lists behind one test each, so that a block that has none (a one-input
+        // Takagi-Sugeno block whose terms are all fused into their rules) skips them at once.
+        if f.rare_terms {
+            let (terms, sem, n_vars) = (&self.terms[..], self.sem, self.values.len());
+            fuzzify_generic(&f.mu_generic, reg, terms, sem, n_vars);
+            for op in &f.hedged {
+                reg[usize::from(op.dst)] = norms::hedge(op.hedge, reg[usize::from(op.src)]);
+            }
         }
-        for r in &f.pair_rules {
-            let d = rule_degree(r, &f.chains, reg);
-            rule_deg[r.rule] = d;
-            reg[r.dst] = d;
+        if f.rules {
+            for &(a, dst) in &f.input_rules {
+                reg[usize::from(dst)] = reg[usize::from(a)];
+            }
+            for &Pair { a, b, dst } in &f.and_min {
+                reg[usize::from(dst)] = norms::nmin(reg[usize::from(a)], reg[usize::from(b)]);
+            }
+            for &Pair { a, b, dst } in &f.and_prod {
+                reg[usize::from(dst)] = reg[usize::from(a)] * reg[usize::from(b)];
+            }
+            for r in &f.pair_rules {
+                reg[usize::from(r.dst)] = rule_degree(r, &f.chains, reg);
+            }
+            for (r, k) in &f.shared_simple {
+                let d = rule_degree(&r.op, &f.chains, reg);
+                reg[usize::from(r.op.dst)] = d;
+                let skip = d == 0.0 && r.skip_zero;
+                let dst = usize::from(k.dst);
+                conclude(&mut reg[dst], &mut f.cold.seen[dst], k, skip, d);
+            }
         }
-        for r in &f.shared_simple {
-            let d = rule_degree(&r.op, &f.chains, reg);
-            rule_deg[r.op.rule] = d;
-            let skip = d == 0.0 && r.skip_zero;
-            let k = &f.cold.cons[r.cons_start];
-            conclude(&mut reg[k.dst], &mut f.cold.seen[k.dst], k, skip, d);
-        }
-        if f.cold_rules {
-            self.fast_rules_cold();
+        if f.trees {
+            self.fast_trees();
         }
         let Some(f) = self.fast.as_mut() else {
             return;
         };
+        if !f.cold.shared.is_empty() {
+            shared_rules(f);
+        }
         if !f.all_hot {
             self.fast_outputs_cold(outputs);
             return;
         }
-        let reg = &mut f.reg[..];
-        for o in &f.hot_outs {
+        let reg = &mut *f.reg;
+        for (o, y_out) in f.hot_outs.iter().zip(outputs) {
             // `Engine::weighted`'s sums, in its order, with its operations. It skips zero
             // weights; adding them changes nothing, as `w·z = ±0` for a finite `z` and neither
             // sum is ever −0.
             let mut ws = if o.start == o.end { f64::NAN } else { 0.0 };
             let mut w_total = 0.0;
             if o.linear {
-                for &(s, zk) in &f.zl[o.start..o.end] {
-                    let wt = reg[s];
-                    if let Some(z) = known_z(zk, wt, &self.lin, reg, bounded) {
+                let zl = &f.zl[o.start..o.end];
+                if bounded {
+                    for t in zl {
+                        let wt = reg[usize::from(t.w)];
+                        if wt == 0.0 && t.skip_zero {
+                            continue;
+                        }
+                        let z = match t.z {
+                            Z::Const(z) => z,
+                            Z::Linear {
+                                constant, height, ..
+                            } => {
+                                let cs = &f.sparse[t.sparse.0 as usize..t.sparse.1 as usize];
+                                let mut acc = 0.0;
+                                for &(c, x) in cs {
+                                    acc += c * reg[usize::from(x)];
+                                }
+                                height * (acc + constant)
+                            }
+                            Z::Other => continue,
+                        };
                         ws += wt * z;
                         w_total += wt;
+                    }
+                } else {
+                    for t in zl {
+                        let wt = reg[usize::from(t.w)];
+                        if let Some(z) = known_z(t.z, wt, &self.lin, reg, false) {
+                            ws += wt * z;
+                            w_total += wt;
+                        }
                     }
                 }
             } else {
                 for &(s, z) in &f.zc[o.start..o.end] {
-                    let wt = reg[s];
+                    let wt = reg[usize::from(s)];
                     ws += wt * z;
                     w_total += wt;
                 }
@@ -693,61 +1154,29 @@ impl Engine {
                 Some(d) if raw.is_nan() => d,
                 _ => raw,
             };
-            reg[o.var] = y;
-            outputs[o.out] = y;
+            reg[usize::from(o.var)] = y;
+            *y_out = y;
         }
     }
 
-    /// The shared rules (in rule order) and the condition trees.
+    /// The rules that walk their condition trees (which read μ from `Engine::ts`).
     #[cold]
     #[inline(never)]
-    fn fast_rules_cold(&mut self) {
+    fn fast_trees(&mut self) {
         let Some(f) = self.fast.as_mut() else {
             return;
         };
-        let (c, reg) = (&mut f.cold, &mut f.reg[..]);
-        let (rules, rule_deg) = (&self.rules[..], &mut self.rule_deg[..]);
-        if c.trees {
-            for &(s, t) in &c.mu_terms {
-                self.ts[t].mu = reg[s];
-            }
+        let (c, reg) = (&f.cold, &mut *f.reg);
+        for &(s, t) in &c.mu_terms {
+            self.ts[t].mu = reg[usize::from(s)];
         }
-        let ts = &self.ts[..];
-        // No output propositions here (`plan`): the tree's `output` is never called.
-        let tree = |rule: usize| {
-            let r = &rules[rule];
-            degree(&r.antecedent, r.and, r.or, ts, &|_, _| f64::NAN)
-        };
         for &(dst, rule) in &c.tree_rules {
-            let d = tree(rule);
-            rule_deg[rule] = d;
-            reg[dst] = d;
+            let r = &self.rules[rule];
+            // No output propositions here (`plan`): the tree's `output` is never called.
+            reg[usize::from(dst)] = degree(&r.antecedent, r.and, r.or, &self.ts, &|_, _| f64::NAN);
         }
-        for r in &c.shared {
-            let d = match r.op.degree {
-                Degree::Tree => tree(r.op.rule),
-                _ => rule_degree(&r.op, &f.chains, reg),
-            };
-            rule_deg[r.op.rule] = d;
-            let skip = d == 0.0 && r.skip_zero;
-            let cons = &c.cons[r.cons_start..r.cons_end];
-            if r.plain {
-                for k in cons {
-                    conclude(&mut reg[k.dst], &mut c.seen[k.dst], k, skip, d);
-                }
-            } else {
-                // `Engine::fire`'s fuzzylite rule: the first conclusion's weight, then each
-                // conclusion's hedges applied to the degree carried on from the previous one.
-                let mut carried = f64::NAN;
-                let consequents = &rules[r.op.rule].consequents;
-                for (i, ((cc, _), k)) in consequents.iter().zip(cons).enumerate() {
-                    if i == 0 {
-                        carried = cc.weight * d;
-                    }
-                    carried = hedges(&cc.hedges, carried);
-                    conclude(&mut reg[k.dst], &mut c.seen[k.dst], k, skip, carried);
-                }
-            }
+        for &(d, w) in &c.tree_copies {
+            reg[usize::from(w)] = reg[usize::from(d)];
         }
     }
 
@@ -758,7 +1187,7 @@ impl Engine {
         let Some(f) = self.fast.as_mut() else {
             return;
         };
-        let (c, reg) = (&f.cold, &mut f.reg[..]);
+        let (c, reg) = (&f.cold, &mut *f.reg);
         let (sem, n_vars, bounded) = (self.sem, self.values.len(), self.inputs_bounded);
         for fo in &c.outs {
             // `Engine::weighted`'s sums, in its order, with its operations.
@@ -768,8 +1197,21 @@ impl Engine {
                 0.0
             };
             let mut w_total = 0.0;
-            for &(s, t, zk) in &c.z[fo.z_start..fo.z_end] {
-                let wt = reg[s];
+            if let Some((a, b)) = fo.tsu {
+                // `z_other`'s `tsukamoto`, compiled: every term is added, whatever its weight.
+                for &(s, k) in &c.zt[a..b] {
+                    let wt = reg[usize::from(s)];
+                    ws += wt * k.eval(wt);
+                    w_total += wt;
+                }
+            }
+            let zs = if fo.tsu.is_some() {
+                &[][..]
+            } else {
+                &c.z[fo.z_start..fo.z_end]
+            };
+            for &(s, t, zk) in zs {
+                let wt = reg[usize::from(s)];
                 let z = match zk {
                     Z::Other => Some(z_other(&self.terms[t], wt, &reg[..n_vars], sem)),
                     _ => known_z(zk, wt, &self.lin, reg, bounded),
@@ -793,7 +1235,7 @@ impl Engine {
             } else {
                 settle(sem, o, raw, false)
             };
-            reg[fo.var] = y;
+            reg[usize::from(fo.var)] = y;
             outputs[fo.out] = y;
         }
     }
@@ -843,29 +1285,47 @@ fn triangle(op: &TriOp, x: f64) -> f64 {
     }
 }
 
-/// Fuzzifies the input terms other than finite triangles.
+/// [`Kern::Trapezoid`] with finite feet (NaN fails every comparison and ends in NaN).
+#[inline(always)]
+fn trapezoid(op: &TrapOp, x: f64) -> f64 {
+    if x < op.a || x > op.d {
+        0.0
+    } else if op.b <= x && x <= op.c {
+        1.0
+    } else if x < op.b {
+        (x - op.a) / op.ba
+    } else if x > op.c {
+        (op.d - x) / op.dc
+    } else {
+        f64::NAN
+    }
+}
+
+/// Fuzzifies the input terms without a compiled kernel (out of line: `membership` is large).
 #[inline(never)]
-fn fuzzify_other(
-    f: &mut Fast,
-    rule_deg: &mut [f64],
+fn fuzzify_generic(
+    ops: &[MuOp],
+    reg: &mut [f64; REGS],
     terms: &[super::TermC],
     sem: Semantics,
     n_vars: usize,
 ) {
-    let reg = &mut f.reg[..];
-    for op in &f.mu {
-        reg[op.dst] = op.height * op.kern.eval(reg[op.var]);
-    }
-    for op in &f.mu_fused {
-        let d = op.height * op.kern.eval(reg[op.var]);
-        rule_deg[op.rule] = d;
-        reg[op.dst] = d;
-    }
-    for op in &f.mu_generic {
-        let x = reg[op.var];
+    for op in ops {
+        let var = usize::from(op.var);
         let shape = &terms[op.term].shape;
-        reg[op.dst] = op.height * membership(shape, x, &reg[..n_vars], op.var, sem);
+        reg[usize::from(op.dst)] =
+            op.height * membership(shape, reg[var], &reg[..n_vars], var, sem);
     }
+}
+
+/// How many outputs have compiled Tsukamoto terms, and whether every output is hot (for the
+/// tests).
+#[cfg(test)]
+pub(super) fn tsukamoto_split(f: &Fast) -> (usize, bool) {
+    (
+        f.cold.outs.iter().filter(|o| o.tsu.is_some()).count(),
+        f.all_hot,
+    )
 }
 
 /// How many rules the plan evaluates directly and how many as shared (for the tests).
@@ -873,10 +1333,16 @@ fn fuzzify_other(
 pub(super) fn rule_split(f: &Fast) -> (usize, usize) {
     (
         f.input_rules.len()
-            + f.tri_fused.len()
-            + f.mu_fused.len()
+            + f.fused
+            + f.and_min.len()
+            + f.and_prod.len()
             + f.pair_rules.len()
-            + f.cold.tree_rules.len(),
+            + f.cold.tree_rules.len()
+            - f.cold
+                .shared
+                .iter()
+                .filter(|r| r.op.degree == Degree::Tree)
+                .count(),
         f.cold.shared.len() + f.shared_simple.len(),
     )
 }

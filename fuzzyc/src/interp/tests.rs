@@ -798,6 +798,22 @@ fn kern_matches_membership() {
             mean2: 0.6,
             sigma2: 0.05,
         },
+        Shape::Ramp {
+            start: 0.2,
+            end: 0.7,
+        },
+        Shape::Ramp {
+            start: 0.7,
+            end: 0.2,
+        },
+        Shape::Ramp {
+            start: -inf,
+            end: 0.4,
+        },
+        Shape::Ramp {
+            start: 0.4,
+            end: inf,
+        },
     ];
     let mut xs: Vec<f64> = (0..=2000).map(|i| -0.5 + i as f64 / 1000.0).collect();
     xs.extend([0.1, 0.4, 0.7, 0.3, 0.6, 0.9, inf, -inf, f64::NAN, 0.0, -0.0]);
@@ -1023,9 +1039,99 @@ END_FUNCTION_BLOCK
     assert_fast_matches_general(block, fast, "forms.fcl");
 }
 
+/// Tsukamoto outputs (every monotonic shape with literal parameters, shared and weighted
+/// conclusions, direct rules with several conclusions, one of them on a condition tree) are
+/// inverted by the fast path's compiled terms, bit for bit as the general path.
+#[test]
+fn fast_path_matches_general_on_tsukamoto_outputs() {
+    use crate::diag::SourceFile;
+    use crate::front::{self, FrontOptions};
+    let text = r#"
+FUNCTION_BLOCK tsu
+VAR_INPUT
+  x: REAL;
+END_VAR
+VAR_OUTPUT
+  ramps: REAL;
+  shapes: REAL;
+  rest: REAL;
+  t1: REAL;
+  t2: REAL;
+END_VAR
+FUZZIFY x
+  RANGE := (-10.000 .. 10.000);
+  TERM small := Triangle -20.000 -10.000 2.000;
+  TERM medium := Gaussian 0.000 4.000;
+  TERM large := Bell 10.000 5.000 3.000;
+END_FUZZIFY
+DEFUZZIFY ramps
+  RANGE := (0.000 .. 1.000);
+  TERM a := Ramp 0.000 0.250;
+  TERM b := Ramp 0.600 0.400;
+  TERM c := Concave 0.900 1.000;
+  METHOD : COGS;
+  DEFAULT := nan;
+END_DEFUZZIFY
+DEFUZZIFY shapes
+  RANGE := (0.000 .. 1.000);
+  TERM a := SShape 0.000 0.250;
+  TERM b := ZShape 0.300 0.600;
+  TERM c := Sigmoid 0.830 30.000;
+  METHOD : WS;
+  DEFAULT := 0.5;
+END_DEFUZZIFY
+DEFUZZIFY rest
+  RANGE := (0.000 .. 1.000);
+  TERM a := Concave 0.240 0.250;
+  TERM b := Concave 0.500 0.400;
+  TERM c := Sigmoid 0.500 -30.000;
+  METHOD : COGS;
+  DEFAULT := nan;
+END_DEFUZZIFY
+DEFUZZIFY t1
+  RANGE := (0.000 .. 1.000);
+  TERM p := Ramp 0.000 1.000;
+  TERM q := ZShape 0.200 0.800;
+  METHOD : COGS;
+  DEFAULT := nan;
+END_DEFUZZIFY
+DEFUZZIFY t2
+  RANGE := (0.000 .. 1.000);
+  TERM p := SShape 0.100 0.900;
+  TERM q := Concave 0.500 0.900;
+  METHOD : WS;
+  DEFAULT := nan;
+END_DEFUZZIFY
+RULEBLOCK rules
+  AND : PROD;
+  ACCU : SUM;
+  RULE 1 : if x is small then ramps is a and shapes is a and rest is a
+  RULE 2 : if x is medium then ramps is b and shapes is b and rest is b with 0.5
+  RULE 3 : if x is large or x is medium then ramps is c and shapes is c and rest is c
+  RULE 4 : if x is large then ramps is a and rest is very c
+  RULE 5 : if (x is small or x is medium) and x is large then t1 is p and t2 is p
+  RULE 6 : if x is medium then t1 is q and t2 is q
+END_RULEBLOCK
+END_FUNCTION_BLOCK
+"#;
+    let source = SourceFile {
+        name: "tsu.fcl".into(),
+        text: text.into(),
+    };
+    let checked = match front::compile(&source, &FrontOptions::default()) {
+        Ok(c) => c,
+        Err(d) => panic!("{d:?}"),
+    };
+    let block = &checked.module.blocks[0];
+    let fast = Engine::new(block, &opts(Semantics::Fuzzylite)).unwrap();
+    let plan = fast.fast.as_ref().expect("on the fast path");
+    assert_eq!(fast::tsukamoto_split(plan), (5, false));
+    assert_fast_matches_general(block, fast, "tsu.fcl");
+}
+
 /// A random weighted block in the fuzzylite dialect, drawn from `draws` (consumed in order,
 /// wrapping): 1–3 inputs of 2–4 terms of every compiled kernel and a generic one, 1–2 outputs
-/// of constant and linear terms, 1–8 rules of 1–3 propositions (AND / OR chains, NOT, hedges),
+/// of constant and linear terms or of Tsukamoto terms, 1–8 rules of 1–3 propositions (AND / OR chains, NOT, hedges),
 /// 1–2 conclusions each (shared terms, weights, hedges), one of three operator sets.
 fn random_weighted_block(draws: &[u32]) -> String {
     let mut k = 0;
@@ -1052,7 +1158,7 @@ fn random_weighted_block(draws: &[u32]) -> String {
         for j in 0..n {
             let c = 10.0 * f64::from(j) / f64::from(n - 1);
             let w = 10.0 / f64::from(n - 1) * (0.75 + 0.25 * f64::from(next(3)));
-            let shape = match next(9) {
+            let shape = match next(10) {
                 0 => format!("Triangle {} {c} {}", c - w, c + w),
                 1 => format!(
                     "Trapezoid {} {} {} {}",
@@ -1073,6 +1179,10 @@ fn random_weighted_block(draws: &[u32]) -> String {
                 5 => format!("SShape {} {}", c - w, c + w),
                 6 => format!("ZShape {} {}", c - w, c + w),
                 7 => format!("Sigmoid {c} {}", if next(2) == 0 { 2.0 } else { -2.0 }),
+                8 => match next(2) {
+                    0 => format!("Ramp {} {}", c - w, c + w),
+                    _ => format!("Ramp {} {}", c + w, c - w),
+                },
                 _ => format!("Cosine {c} {}", 2.0 * w),
             };
             text += &format!("  TERM t{j} := {shape};\n");
@@ -1084,8 +1194,20 @@ fn random_weighted_block(draws: &[u32]) -> String {
     for o in 0..n_out {
         let n = 2 + next(3);
         text += &format!("DEFUZZIFY y{o}\n  RANGE := (-50.000 .. 50.000);\n");
+        // A Tsukamoto output: monotonic terms, inverted at their weight.
+        let tsukamoto = next(3) == 0;
         for j in 0..n {
-            let shape = if next(2) == 0 {
+            let shape = if tsukamoto {
+                let (lo, hi) = (f64::from(next(21)) - 10.0, f64::from(next(21)) + 15.0);
+                match next(6) {
+                    0 => format!("Ramp {lo} {hi}"),
+                    1 => format!("Ramp {hi} {lo}"),
+                    2 => format!("Sigmoid {lo} {}", if next(2) == 0 { 0.5 } else { -0.5 }),
+                    3 => format!("SShape {lo} {hi}"),
+                    4 => format!("ZShape {lo} {hi}"),
+                    _ => format!("Concave {lo} {hi}"),
+                }
+            } else if next(2) == 0 {
                 format!("Constant {}", f64::from(next(21)) - 10.0)
             } else {
                 let coefficients: Vec<String> = (0..=n_in)
