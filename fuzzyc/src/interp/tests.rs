@@ -1185,7 +1185,9 @@ fn random_weighted_block(draws: &[u32]) -> String {
                 },
                 _ => format!("Cosine {c} {}", 2.0 * w),
             };
-            text += &format!("  TERM t{j} := {shape};\n");
+            // A term height below 1 now and then (fuzzylite's optional last parameter).
+            let height = if next(3) == 0 { " 0.75" } else { "" };
+            text += &format!("  TERM t{j} := {shape}{height};\n");
         }
         text += "END_FUZZIFY\n";
         in_terms.push(n);
@@ -1199,14 +1201,16 @@ fn random_weighted_block(draws: &[u32]) -> String {
         for j in 0..n {
             let shape = if tsukamoto {
                 let (lo, hi) = (f64::from(next(21)) - 10.0, f64::from(next(21)) + 15.0);
-                match next(6) {
+                let shape = match next(6) {
                     0 => format!("Ramp {lo} {hi}"),
                     1 => format!("Ramp {hi} {lo}"),
                     2 => format!("Sigmoid {lo} {}", if next(2) == 0 { 0.5 } else { -0.5 }),
                     3 => format!("SShape {lo} {hi}"),
                     4 => format!("ZShape {lo} {hi}"),
                     _ => format!("Concave {lo} {hi}"),
-                }
+                };
+                let height = if next(3) == 0 { " 0.6" } else { "" };
+                format!("{shape}{height}")
             } else if next(2) == 0 {
                 format!("Constant {}", f64::from(next(21)) - 10.0)
             } else {
