@@ -508,11 +508,7 @@ mod tests {
 
     #[test]
     fn speed_observer_matches_the_runtime_and_tracks_a_move() {
-        let plant = crate::sim::PlantParams {
-            noise_sd: 0.5e-3,
-            n_avg: 8,
-            ..crate::sim::PlantParams::default()
-        };
+        let plant = super::super::tests::bar_plant();
         let design = super::super::ObserverDesign::new(&DriveParams::default(), &plant);
         assert!(design.l.iter().all(|l| *l > 0.0), "{design:?}");
         let mut obs = Observer::new(design);

@@ -612,15 +612,20 @@ impl ObserverDesign {
 mod tests {
     use super::*;
 
+    /// The bar's plant: the spec's defaults with 0.5 mm of sensor noise over an 8-sample filter.
+    pub(crate) fn bar_plant() -> crate::sim::PlantParams {
+        crate::sim::PlantParams {
+            noise_sd: 0.5e-3,
+            n_avg: 8,
+            ..crate::sim::PlantParams::default()
+        }
+    }
+
     /// The firmware example writes the observer's constants out; they must be what the design
     /// gives for the defaults on the bar's plant (1 ms, 8-sample filter, 0.5 mm noise).
     #[test]
     fn firmware_example_has_the_default_observer() {
-        let plant = crate::sim::PlantParams {
-            noise_sd: 0.5e-3,
-            n_avg: 8,
-            ..crate::sim::PlantParams::default()
-        };
+        let plant = bar_plant();
         let k = ObserverDesign::new(&DriveParams::default(), &plant);
         let text = include_str!("../../../examples/firmware.rs");
         let value = |name: &str| -> f64 {

@@ -281,37 +281,36 @@ struct HotOut {
 /// output does not mix them with other terms: `Engine::new` rejects that.)
 #[derive(Debug, Clone, Copy)]
 enum Tsu {
-    Ramp {
-        s: f64,
-        es: f64,
-        h: f64,
-    },
-    Concave {
-        i: f64,
-        hie: f64,
-        e2: f64,
-    },
-    Sigmoid {
-        i: f64,
-        ns: f64,
-        h: f64,
-    },
-    SShape {
-        s: f64,
-        e: f64,
-        es: f64,
-        h: f64,
-        h_2: f64,
-        h2: f64,
-    },
-    ZShape {
-        s: f64,
-        e: f64,
-        es: f64,
-        h: f64,
-        h_2: f64,
-        h2: f64,
-    },
+    Ramp { s: f64, es: f64, h: f64 },
+    Concave { i: f64, hie: f64, e2: f64 },
+    Sigmoid { i: f64, ns: f64, h: f64 },
+    SShape(SCurve),
+    ZShape(SCurve),
+}
+
+/// The constants an S- or Z-shape's inversion shares: its ends, their distance, and the
+/// height with its half and double.
+#[derive(Debug, Clone, Copy)]
+struct SCurve {
+    s: f64,
+    e: f64,
+    es: f64,
+    h: f64,
+    h_2: f64,
+    h2: f64,
+}
+
+impl SCurve {
+    fn new(start: f64, end: f64, h: f64) -> Self {
+        Self {
+            s: start,
+            e: end,
+            es: end - start,
+            h,
+            h_2: h / 2.0,
+            h2: 2.0 * h,
+        }
+    }
 }
 
 impl Tsu {
@@ -337,22 +336,8 @@ impl Tsu {
                     slope: Value::Const(s),
                 },
             ) => Tsu::Sigmoid { i, ns: -s, h },
-            (Z::Other, &Shape::SShape { start, end }) => Tsu::SShape {
-                s: start,
-                e: end,
-                es: end - start,
-                h,
-                h_2: h / 2.0,
-                h2: 2.0 * h,
-            },
-            (Z::Other, &Shape::ZShape { start, end }) => Tsu::ZShape {
-                s: start,
-                e: end,
-                es: end - start,
-                h,
-                h_2: h / 2.0,
-                h2: 2.0 * h,
-            },
+            (Z::Other, &Shape::SShape { start, end }) => Tsu::SShape(SCurve::new(start, end, h)),
+            (Z::Other, &Shape::ZShape { start, end }) => Tsu::ZShape(SCurve::new(start, end, h)),
             _ => return None,
         })
     }
@@ -364,32 +349,18 @@ impl Tsu {
             Tsu::Ramp { s, es, h } => s + es * y / h,
             Tsu::Concave { i, hie, e2 } => hie / y + e2 - i,
             Tsu::Sigmoid { i, ns, h } => i + (h / y - 1.0).ln() / ns,
-            Tsu::SShape {
-                s,
-                e,
-                es,
-                h,
-                h_2,
-                h2,
-            } => {
-                if y <= h_2 {
-                    s + es * (y / h2).sqrt()
+            Tsu::SShape(c) => {
+                if y <= c.h_2 {
+                    c.s + c.es * (y / c.h2).sqrt()
                 } else {
-                    e - es * ((h - y) / h2).sqrt()
+                    c.e - c.es * ((c.h - y) / c.h2).sqrt()
                 }
             }
-            Tsu::ZShape {
-                s,
-                e,
-                es,
-                h,
-                h_2,
-                h2,
-            } => {
-                if y <= h_2 {
-                    e - es * (y / h2).sqrt()
+            Tsu::ZShape(c) => {
+                if y <= c.h_2 {
+                    c.e - c.es * (y / c.h2).sqrt()
                 } else {
-                    s + es * ((h - y) / h2).sqrt()
+                    c.s + c.es * ((c.h - y) / c.h2).sqrt()
                 }
             }
         }

@@ -833,6 +833,16 @@ fn kern_matches_membership() {
     }
 }
 
+/// An FCL fixture through the front end; a fixture that does not compile is a test bug.
+fn compile_fixture(name: &str, text: &str) -> crate::front::Checked {
+    let source = crate::diag::SourceFile {
+        name: name.into(),
+        text: text.into(),
+    };
+    crate::front::compile(&source, &crate::front::FrontOptions::default())
+        .unwrap_or_else(|d| panic!("{text}\n{d:?}"))
+}
+
 /// Evaluates `fast` (on the weighted fast path) and the same engine on the general path over
 /// a grid 10 % beyond every input's range, then ±inf and NaN rows, in sequence (so LOCK /
 /// previous-value state is compared too), and asserts bit equality of outputs, rule degrees
@@ -939,8 +949,6 @@ fn fast_path_matches_general_on_every_rule_form() {
     // ACCU), weighted and hedged conclusions, OR under MAX and under another S-norm, AND / OR
     // chains of three terms, NOT and hedged conditions (tree walks), shapes without a compiled
     // kernel, linear, constant and Tsukamoto terms, and LOCK.
-    use crate::diag::SourceFile;
-    use crate::front::{self, FrontOptions};
     let text = r#"
 FUNCTION_BLOCK forms
 VAR_INPUT
@@ -1020,14 +1028,7 @@ RULEBLOCK second
 END_RULEBLOCK
 END_FUNCTION_BLOCK
 "#;
-    let source = SourceFile {
-        name: "forms.fcl".into(),
-        text: text.into(),
-    };
-    let checked = match front::compile(&source, &FrontOptions::default()) {
-        Ok(c) => c,
-        Err(d) => panic!("{d:?}"),
-    };
+    let checked = compile_fixture("forms.fcl", text);
     let block = &checked.module.blocks[0];
     let fast = Engine::new(block, &opts(Semantics::Fuzzylite)).unwrap();
     let plan = fast.fast.as_ref().expect("on the fast path");
@@ -1044,8 +1045,6 @@ END_FUNCTION_BLOCK
 /// inverted by the fast path's compiled terms, bit for bit as the general path.
 #[test]
 fn fast_path_matches_general_on_tsukamoto_outputs() {
-    use crate::diag::SourceFile;
-    use crate::front::{self, FrontOptions};
     let text = r#"
 FUNCTION_BLOCK tsu
 VAR_INPUT
@@ -1114,14 +1113,7 @@ RULEBLOCK rules
 END_RULEBLOCK
 END_FUNCTION_BLOCK
 "#;
-    let source = SourceFile {
-        name: "tsu.fcl".into(),
-        text: text.into(),
-    };
-    let checked = match front::compile(&source, &FrontOptions::default()) {
-        Ok(c) => c,
-        Err(d) => panic!("{d:?}"),
-    };
+    let checked = compile_fixture("tsu.fcl", text);
     let block = &checked.module.blocks[0];
     let fast = Engine::new(block, &opts(Semantics::Fuzzylite)).unwrap();
     let plan = fast.fast.as_ref().expect("on the fast path");
@@ -1266,12 +1258,8 @@ proptest::proptest! {
     fn fast_path_matches_general_on_random_blocks(
         draws in proptest::collection::vec(proptest::prelude::any::<u32>(), 64..256)
     ) {
-        use crate::diag::SourceFile;
-        use crate::front::{self, FrontOptions};
         let text = random_weighted_block(&draws);
-        let source = SourceFile { name: "random.fcl".into(), text: text.clone() };
-        let checked = front::compile(&source, &FrontOptions::default())
-            .unwrap_or_else(|d| panic!("{text}\n{d:?}"));
+        let checked = compile_fixture("random.fcl", &text);
         let block = &checked.module.blocks[0];
         let engine = Engine::new(block, &opts(Semantics::Fuzzylite))
             .unwrap_or_else(|e| panic!("{text}\n{e:?}"));
