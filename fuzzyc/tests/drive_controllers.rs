@@ -41,6 +41,7 @@ fn bad_keys_are_errors_naming_the_key() {
     assert!(build_err("kind = \"hybrid\"\nKv = \"fast\"").contains("`Kv`: invalid type"));
     assert!(build_err("kind = \"hybrid\"\nfar_schedule = -1").contains("far_schedule"));
     assert!(build_err("kind = \"hybrid\"\nfar_schedule = 5").contains("[0, 2]"));
+    assert!(build_err("kind = \"fuzzy\"\nschedule_floor = -0.01").contains("schedule_floor"));
     assert!(build_err("kind = \"hybrid\"\navg_window = 0").contains("avg_window"));
     assert!(build_err("kind = \"hybrid\"\nhold = -1e-3").contains("hold"));
     assert!(build_err("kind = \"hybrid\"\nhold = 1e-3\nrelease = 5e-4").contains("release"));
@@ -177,6 +178,31 @@ fn a_light_carriage_leaving_an_end_stop_is_not_driven_into_it() {
                     (lo.min(s.x), hi.max(s.x))
                 });
             assert!(lo > 0.005 && hi < 0.495, "{case}: reached {lo} .. {hi}");
+        }
+    }
+}
+
+/// With a quiet sensor (the plant's default: no noise) nothing chatters the last small
+/// commands out of the valve's dead band. Near the end stops the gain schedule used to scale
+/// those commands into it, and carriages stopped short (on these three 1.4 mm in f64, 0.9–1.1 mm
+/// in fixed point);
+/// `schedule_floor` leaves the small commands unscaled and `dz_eps = 0.002` lifts them over
+/// the dead band sooner.
+#[test]
+fn with_a_quiet_sensor_the_carriage_still_reaches_a_target_near_an_end_stop() {
+    for backend in ["f64", "fixed"] {
+        for (x_ref, m) in [(0.47, 1.0), (0.47, 2.5), (0.03, 4.0)] {
+            let text = format!(
+                "[plant]\nm = {m}\n[initial]\nx = 0.25\np1 = 4e5\np2 = 4e5\n[controller]\n\
+                 kind = \"hybrid\"\nbackend = \"{backend}\"\n[reference]\nx_ref = {x_ref}\n\
+                 [run]\nduration = 2.0\n"
+            );
+            let s = Scenario::from_toml(&text, "t", Path::new(".")).unwrap();
+            let mut c = drive::registry().build(&s).unwrap();
+            let m = sim::metrics(&sim::run(&s, &mut c, RunOptions::default()).unwrap());
+            let case = format!("{backend}, 0.25 -> {x_ref}, {m:?}");
+            assert!(m.steady_state_error_m.abs() <= 0.5e-3, "{case}");
+            assert!(m.max_tail_error_m <= 0.5e-3, "{case}");
         }
     }
 }

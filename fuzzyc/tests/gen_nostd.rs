@@ -95,12 +95,13 @@ fn wrappers(ctls: &[&Ctl], attr: &str) -> String {
 
 /// The firmware's drive law besides the generated regulator (`runtime::{pid, drive}`): one
 /// exported wrapper per step function, so the same float and panic checks cover them.
-const DRIVE_FNS: [&str; 8] = [
+const DRIVE_FNS: [&str; 9] = [
     "fuzzy_drive_v_ref",
     "fuzzy_drive_brake_adapt",
     "fuzzy_drive_slow_average",
     "fuzzy_drive_near_field",
     "fuzzy_drive_observer",
+    "fuzzy_drive_scheduled",
     "fuzzy_drive_pid_step",
     "fuzzy_drive_pid_track",
     "fuzzy_drive_switch",
@@ -110,7 +111,7 @@ fn drive_wrappers(attr: &str) -> String {
     let head = "#[allow(improper_ctypes_definitions)]";
     format!(
         "pub mod drive_law {{\n\
-         use fuzzy_runtime::drive::{{BrakeAdapt, BrakingCurve, Motion, NearCommand, NearField, SlowAverage, SpeedObserver}};\n\
+         use fuzzy_runtime::drive::{{BrakeAdapt, BrakingCurve, Motion, NearCommand, NearField, SlowAverage, SpeedObserver, scheduled}};\n\
          use fuzzy_runtime::fixed::types::I16F16;\n\
          use fuzzy_runtime::{{HybridSwitch, Pid}};\n\
          {head}\n{attr}\n#[unsafe(no_mangle)]\n\
@@ -123,6 +124,8 @@ fn drive_wrappers(attr: &str) -> String {
          pub extern \"C\" fn fuzzy_drive_near_field(n: &mut NearField, e: I16F16, u: I16F16) -> NearCommand {{ n.step(e, u) }}\n\
          {head}\n{attr}\n#[unsafe(no_mangle)]\n\
          pub extern \"C\" fn fuzzy_drive_observer(o: &mut SpeedObserver, z: I16F16, u: I16F16) -> Motion {{ o.update(z, u) }}\n\
+         {head}\n{attr}\n#[unsafe(no_mangle)]\n\
+         pub extern \"C\" fn fuzzy_drive_scheduled(u: I16F16, gain: I16F16, floor: I16F16) -> I16F16 {{ scheduled(u, gain, floor) }}\n\
          {head}\n{attr}\n#[unsafe(no_mangle)]\n\
          pub extern \"C\" fn fuzzy_drive_pid_step(p: &mut Pid, e: I16F16) -> I16F16 {{ p.step(e) }}\n\
          {head}\n{attr}\n#[unsafe(no_mangle)]\n\
@@ -152,6 +155,7 @@ const DRIVE_MAIN: &str = "    {
         let g = bb(ObserverGains { t: w, t2h: w, f_av: w, f_aa: w, g_u: w, d: w, l_x: w, l_v: w, l_a: w });
         let mut o = bb(SpeedObserver::new(g));
         bb(drive_law::fuzzy_drive_observer(&mut o, x, x));
+        bb(drive_law::fuzzy_drive_scheduled(x, x, x));
         let mut p = bb(Pid::new(PidGains { kp: x, ki_ts: x, kd_over_ts: x, out_min: -x, out_max: x }));
         bb(drive_law::fuzzy_drive_pid_step(&mut p, x));
         drive_law::fuzzy_drive_pid_track(&mut p, x, x);

@@ -39,6 +39,22 @@ fn narrow(x: I32F32) -> I16F16 {
     I16F16::from_bits(bits.clamp(i64::from(i32::MIN), i64::from(i32::MAX)) as i32)
 }
 
+/// A regulator command `u` through a gain schedule: `gain` scales only the part beyond `floor`,
+/// `sign(u)·(min(|u|, floor) + gain·max(|u| − floor, 0))`. The schedule lowers the loop gain
+/// where the air spring is stiff (near the end stops); scaling the whole command pushed the
+/// small commands that move the carriage the last millimetre into the valve's dead band.
+#[inline]
+pub fn scheduled(u: I16F16, gain: I16F16, floor: I16F16) -> I16F16 {
+    let m = u.saturating_abs();
+    let beyond = m.saturating_sub(floor).max(I16F16::ZERO);
+    let s = m.min(floor).saturating_add(beyond.saturating_mul(gain));
+    if u.is_negative() {
+        s.saturating_neg()
+    } else {
+        s
+    }
+}
+
 /// The speed at which the carriage can still stop in the remaining distance:
 /// `v_ref = sign(e)·min(v_max, √(2·a_brake·|e|), k_pos·|e|)` (m/s, for an error `e` in m).
 /// The linear part keeps the loop gain finite near the target, where the root's is not.
@@ -498,6 +514,23 @@ mod tests {
             let big = if k < 100 { I16F16::MAX } else { I16F16::MIN };
             o.update(big, big);
         }
+    }
+
+    #[test]
+    fn the_schedule_scales_only_beyond_its_floor() {
+        let f = |v: f64| I16F16::from_num(v);
+        // Within two LSBs of the exact value (the constants are rounded to I16F16).
+        let near = |a: I16F16, b: f64| (a - f(b)).abs() <= 2 * I16F16::DELTA;
+        let (half, floor) = (f(0.5), f(0.01));
+        assert_eq!(scheduled(f(0.008), half, floor), f(0.008));
+        assert_eq!(scheduled(f(-0.008), half, floor), f(-0.008));
+        assert!(near(scheduled(f(0.03), half, floor), 0.02));
+        assert!(near(scheduled(f(-0.03), half, floor), -0.02));
+        assert_eq!(scheduled(f(0.03), I16F16::ONE, floor), f(0.03));
+        assert!(near(scheduled(f(0.03), half, I16F16::ZERO), 0.015));
+        // Saturating at the ends of the range, never wrapping.
+        assert_eq!(scheduled(I16F16::MIN, I16F16::ONE, floor), -I16F16::MAX);
+        assert!(scheduled(I16F16::MAX, half, floor) > f(16000.0));
     }
 
     #[test]

@@ -10,7 +10,7 @@ use crate::ir::FunctionBlock;
 use crate::sim::{ControlInput, Controller, ScenarioError};
 use fuzzy_runtime::drive::{
     BrakeAdapt, BrakingCurve, Motion, NearCommand, NearField, ObserverGains, SlowAverage,
-    SpeedObserver,
+    SpeedObserver, scheduled,
 };
 use fuzzy_runtime::fixed::types::{I16F16, I32F32};
 use fuzzy_runtime::{HybridSwitch, Pid, PidGains};
@@ -82,6 +82,7 @@ pub(crate) struct Law {
     near: NearField,
     far: Option<Far>,
     schedule: super::Schedule,
+    schedule_floor: I16F16,
     out: Vec<i64>,
     observer: Option<SpeedObserver>,
     obs_near: bool,
@@ -165,6 +166,7 @@ impl Law {
             .with_release_guard(p.release_guard),
             far,
             out: vec![0; n_out],
+            schedule_floor: constant("schedule_floor", p.schedule_floor)?,
             schedule: super::Schedule::new(p, plant),
             observer,
             obs_near: p.obs_near,
@@ -196,7 +198,11 @@ impl Law {
         // The engine's outputs are I16F16 bits (GenOptions::default()).
         let valve = I16F16::from_bits(self.out[0] as i32);
         let gain = I16F16::saturating_from_num(self.schedule.gain(x));
-        let uf = self.u_scale.saturating_mul(gain).saturating_mul(valve);
+        let uf = scheduled(
+            self.u_scale.saturating_mul(valve),
+            gain,
+            self.schedule_floor,
+        );
         let avg = self.average.update(e);
         let u = match &mut self.far {
             Some(far) => {

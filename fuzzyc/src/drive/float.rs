@@ -361,7 +361,7 @@ impl Law {
         };
         self.io.0 = [e * self.inv_e_scale, rate];
         self.engine.evaluate(&self.io.0, &mut self.io.1);
-        let uf = self.u_scale * self.schedule.gain(x) * self.io.1[0];
+        let uf = self.schedule.scale(x, self.u_scale * self.io.1[0]);
         let avg = self.average.update(e);
         let u = match &mut self.far {
             Some(far) => {
@@ -560,6 +560,25 @@ mod tests {
             ms.sqrt(),
             ms_window.sqrt()
         );
+    }
+
+    #[test]
+    fn gain_schedule_matches_the_runtime() {
+        let p = super::super::DriveParams::default();
+        let schedule = super::super::Schedule::new(&p, &crate::sim::PlantParams::default());
+        for (k, r) in sequence(400).into_iter().enumerate() {
+            let x = 0.5 * k as f64 / 400.0;
+            let u = 0.05 * r;
+            let gain = schedule.gain(x);
+            let u_rt = rt::scheduled(fx(u), fx(gain), fx(p.schedule_floor)).to_num::<f64>();
+            let scaled = schedule.scale(x, u);
+            assert!((scaled - u_rt).abs() < 1e-4, "{k}: {scaled} vs {u_rt}");
+            // Commands within the floor pass unscaled; the schedule only ever lowers them.
+            if u.abs() <= p.schedule_floor {
+                assert_eq!(scaled, u);
+            }
+            assert!(scaled.abs() <= u.abs() && scaled * u >= 0.0);
+        }
     }
 
     #[test]

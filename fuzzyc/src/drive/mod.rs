@@ -144,6 +144,11 @@ pub struct DriveParams {
     /// measured position (from the plant's bore, stroke and dead volumes), so the loop gain
     /// does not grow near the end stops where one chamber is small.
     pub gain_schedule: bool,
+    /// The gain schedule scales only the part of the regulator's command beyond this (command
+    /// units); smaller commands pass unscaled. Scaled whole, the small commands that move the
+    /// carriage the last millimetre fell into the valve's dead band near the end stops, and a
+    /// quiet sensor (no noise to chatter them out) left the carriage 1–1.5 mm off.
+    pub schedule_floor: f64,
     /// Far field: the velocity loop's error is scaled by (stiffness at mid stroke / stiffness
     /// at x̄) to this power (0: off). Near an end stop the small chamber makes the air spring
     /// up to 3× stiffer; without this a light carriage (0.5–1 kg) starting there, or a slower
@@ -192,8 +197,9 @@ impl Default for DriveParams {
             hold_speed: 0.06,
             release_guard: 30,
             dz_comp: 0.039,
-            dz_eps: 0.005,
+            dz_eps: 0.002,
             gain_schedule: true,
+            schedule_floor: 0.01,
             far_schedule: 0.4,
             obs_q: 1500.0,
             obs_mass: 2.5,
@@ -278,6 +284,7 @@ impl DriveParams {
             ));
         }
         nonneg("dz_comp", self.dz_comp)?;
+        nonneg("schedule_floor", self.schedule_floor)?;
         nonneg("obs_q", self.obs_q)?;
         pos("obs_mass", self.obs_mass)?;
         nonneg("Ka", self.ka)?;
@@ -432,6 +439,7 @@ pub(crate) fn fixed_engine(
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct Schedule {
     on: bool,
+    floor: f64,
     far_power: f64,
     a: f64,
     l: f64,
@@ -445,6 +453,7 @@ impl Schedule {
         let a = std::f64::consts::PI * plant.d * plant.d / 4.0;
         let mut s = Self {
             on: p.gain_schedule,
+            floor: p.schedule_floor,
             far_power: p.far_schedule,
             a,
             l: plant.l,
@@ -470,6 +479,13 @@ impl Schedule {
         } else {
             1.0
         }
+    }
+
+    /// The regulator's command `u` at `x` through the schedule: `gain(x)` applies beyond
+    /// `schedule_floor` only (the f64 twin of `fuzzy_runtime::drive::scheduled`).
+    pub(crate) fn scale(&self, x: f64, u: f64) -> f64 {
+        let m = u.abs();
+        (m.min(self.floor) + self.gain(x) * (m - self.floor).max(0.0)).copysign(u)
     }
 
     pub(crate) fn gain(&self, x: f64) -> f64 {
