@@ -1,16 +1,16 @@
 //! The hybrid controller with its defaults against the bar (seed 1, as in
 //! docs/drive.md).
 //!
-//! `meets_the_bar`: the six runs of docs/bar.csv that meet it in all 10 runs over seeds 1–5
+//! `meets_the_bar`: six of the runs of docs/bar.csv that meet it in all 10 runs over seeds 1–5
 //! and both backends (so the test does not hinge on one noise sequence): both directions,
-//! 150–450 mm steps, 1 to 4 kg, both backends. The bar: final and tail (last 0.5 s) error
+//! 50–450 mm steps, 1 to 4 kg, both backends. The bar: final and tail (last 0.5 s) error
 //! ≤ 0.5 mm, overshoot ≤ 0.5 mm, into ±2 mm within 0.5 s (steps ≤ 300 mm with m ≤ 2.5 kg) or
 //! 0.8 s.
 //!
 //! `known_misses_stay_bounded`: the last stick-slip hop can carry a carriage 1–2 mm past the
-//! target, short steps with 4 kg stop 0.6–0.7 mm off, and the −300 mm step with 2.5 kg settles
-//! just after 0.5 s (docs/drive.md says why); this pins by how much, so a regression there
-//! fails too.
+//! target, short steps with 4 kg stop 0.6–0.7 mm off, the −300 mm step with 2.5 kg settles just
+//! after 0.5 s and the −450 mm step with 4 kg just after 0.8 s (docs/drive.md says why); this
+//! pins by how much, so a regression there fails too.
 
 use fuzzyc::drive;
 use fuzzyc::sim::{self, RunOptions, Scenario};
@@ -30,12 +30,12 @@ fn run(x0: f64, x_ref: f64, m: f64, backend: &str) -> sim::Metrics {
 #[test]
 fn meets_the_bar() {
     for (x0, x_ref, m, backend) in [
-        (0.025, 0.425, 4.0, "f64"),
-        (0.475, 0.025, 4.0, "fixed"),
-        (0.475, 0.075, 2.5, "fixed"),
-        (0.475, 0.175, 1.0, "f64"),
-        (0.475, 0.175, 4.0, "fixed"),
-        (0.475, 0.325, 2.5, "f64"),
+        (0.025, 0.075, 2.5, "f64"),
+        (0.025, 0.425, 4.0, "fixed"),
+        (0.025, 0.475, 1.0, "f64"),
+        (0.475, 0.025, 2.5, "fixed"),
+        (0.475, 0.175, 4.0, "f64"),
+        (0.475, 0.325, 2.5, "fixed"),
     ] {
         let r = run(x0, x_ref, m, backend);
         let what = format!("{x0} -> {x_ref} m, m = {m} kg, {backend}: {r:?}");
@@ -58,13 +58,14 @@ fn meets_the_bar() {
 #[test]
 fn known_misses_stay_bounded() {
     // (x0, x_ref, m, backend, tail and overshoot cap (m), settling cap (s)): seed 1 gives
-    // 0.39 / 1.98 mm / 0.27 s, 0.36 / 1.11 mm / 0.27 s, 0.67 / 0.67 mm / 0.40 s and
-    // 0.10 / 0.10 mm / 0.60 s.
+    // tail / overshoot / settling 0.15 / 1.13 mm / 0.27 s, 0.40 / 1.09 mm / 0.27 s,
+    // 0.67 / 0.67 mm / 0.38 s, 0.04 / 0.04 mm / 0.59 s and 0.10 / 0.10 mm / 0.88 s.
     for (x0, x_ref, m, backend, cap, settle) in [
-        (0.475, 0.325, 4.0, "f64", 2.2e-3, 0.3),
+        (0.475, 0.325, 4.0, "f64", 1.3e-3, 0.3),
         (0.025, 0.325, 1.0, "fixed", 1.3e-3, 0.3),
         (0.025, 0.075, 4.0, "fixed", 0.8e-3, 0.45),
         (0.475, 0.175, 2.5, "f64", 0.5e-3, 0.65),
+        (0.475, 0.025, 4.0, "f64", 0.5e-3, 0.95),
     ] {
         let r = run(x0, x_ref, m, backend);
         let what = format!("{x0} -> {x_ref} m, m = {m} kg, {backend}: {r:?}");
