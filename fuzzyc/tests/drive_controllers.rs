@@ -185,9 +185,8 @@ fn a_light_carriage_leaving_an_end_stop_is_not_driven_into_it() {
 /// With a quiet sensor (the plant's default: no noise) nothing chatters the last small
 /// commands out of the valve's dead band. Near the end stops the gain schedule used to scale
 /// those commands into it, and carriages stopped short (on these three 1.4 mm in f64, 0.9–1.1 mm
-/// in fixed point);
-/// `schedule_floor` leaves the small commands unscaled and `dz_eps = 0.002` lifts them over
-/// the dead band sooner.
+/// in fixed point); `schedule_floor` leaves the small commands unscaled and `dz_eps = 0.002`
+/// lifts them over the dead band sooner.
 #[test]
 fn with_a_quiet_sensor_the_carriage_still_reaches_a_target_near_an_end_stop() {
     for backend in ["f64", "fixed"] {
