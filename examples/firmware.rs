@@ -10,8 +10,9 @@
 //! the valve command (`SpeedObserver`), near it the generated fuzzy
 //! regulator `rules/drive.fcl` with the hold band (`SlowAverage`, `NearField`), a bumpless
 //! `HybridSwitch`, then the valve dead-zone inverse. Only the two gain schedules (tables over
-//! the position of the pneumatic stiffness, for the regulator's output and the far field's
-//! velocity loop) are left out here.
+//! the position of the pneumatic stiffness, for the regulator's output, applied through
+//! `fuzzy_runtime::drive::scheduled`, and for the far field's velocity loop) are left out
+//! here.
 //!
 //! `cargo run --example firmware`
 
@@ -82,7 +83,7 @@ const OBSERVER: ObserverGains = ObserverGains {
 };
 /// The dead-zone inverse: `dz_comp` and 1/`dz_eps`.
 const DZ_COMP: I16F16 = I16F16::lit("0.039");
-const INV_DZ_EPS: I16F16 = I16F16::lit("200");
+const INV_DZ_EPS: I16F16 = I16F16::lit("500");
 
 impl Firmware {
     const fn new() -> Self {
