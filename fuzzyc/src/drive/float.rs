@@ -564,7 +564,7 @@ mod tests {
 
     #[test]
     fn gain_schedule_matches_the_runtime() {
-        let p = super::super::DriveParams::default();
+        let p = DriveParams::default();
         let schedule = super::super::Schedule::new(&p, &crate::sim::PlantParams::default());
         for (k, r) in sequence(400).into_iter().enumerate() {
             let x = 0.5 * k as f64 / 400.0;
