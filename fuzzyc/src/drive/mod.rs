@@ -147,7 +147,7 @@ pub struct DriveParams {
     /// The gain schedule scales only the part of the regulator's command beyond this (command
     /// units); smaller commands pass unscaled. Scaled whole, the small commands that move the
     /// carriage the last millimetre fell into the valve's dead band near the end stops, and a
-    /// quiet sensor (no noise to chatter them out) left the carriage 1–1.5 mm off.
+    /// quiet sensor (no noise to chatter them out) left the carriage 1–1.6 mm off.
     pub schedule_floor: f64,
     /// Far field: the velocity loop's error is scaled by (stiffness at mid stroke / stiffness
     /// at x̄) to this power (0: off). Near an end stop the small chamber makes the air spring
