@@ -29,7 +29,7 @@
 //! rules, condition trees, Tsukamoto and other terms, LOCK) in out-of-line functions, so that
 //! the hot loops do not pay for it in registers.
 
-use super::kern::Kern;
+use super::kern::{Curve, Kern};
 use super::norms::{self, snorm, tnorm};
 use super::{
     Cond, DefaultValue, Engine, INPUT_BOUND, Method, RuleKind, Semantics, Z, degree, hedges,
@@ -65,6 +65,12 @@ pub(super) struct Fast {
     tri: Vec<TriOp>,
     /// Input terms that are trapezoids with finite feet (fused likewise).
     trap: Vec<TrapOp>,
+    /// S-shape, Z-shape and Pi-shape input terms (fused likewise), one list per kind (no
+    /// dispatch per term), behind one test.
+    s_curves: Vec<CurveOp>,
+    z_curves: Vec<CurveOp>,
+    pi_curves: Vec<PiOp>,
+    curves: bool,
     /// The other input terms with a compiled kernel (fused likewise).
     mu: Vec<MuOp>,
     /// Input terms evaluated by [`membership`] (no compiled kernel; never fused).
@@ -93,17 +99,12 @@ pub(super) struct Fast {
     shared_simple: Vec<(SharedRule, FastCons)>,
     /// Some rule walks its condition tree (`Cold::tree_rules`).
     trees: bool,
+    /// `trees`, or some rule is in `Cold::shared`: [`cold_rules`] runs.
+    cold_rules: bool,
     /// Every output is a [`HotOut`] (otherwise every output is evaluated by
     /// [`Engine::fast_outputs_cold`], in order).
     hot_outs: Vec<HotOut>,
     all_hot: bool,
-    /// Per [`HotOut`] with linear terms: its terms.
-    zl: Vec<LinZ>,
-    /// The linear terms' nonzero coefficients on inputs and their input registers
-    /// ([`LinZ::sparse`]).
-    sparse: Vec<(f64, R)>,
-    /// Per other [`HotOut`]: a term's weight register and its value.
-    zc: Vec<(R, f64)>,
     cold: Cold,
 }
 
@@ -179,6 +180,25 @@ struct TrapOp {
     height: f64,
 }
 
+/// An S- or Z-shape input term: `reg[dst] = height · curve(reg[var])` (as [`MuOp`]).
+#[derive(Debug, Clone, Copy)]
+struct CurveOp {
+    var: R,
+    dst: R,
+    height: f64,
+    c: Curve,
+}
+
+/// A Pi-shape input term: `reg[dst] = height · (s · z)(reg[var])` ([`Curve::pi`]).
+#[derive(Debug, Clone, Copy)]
+struct PiOp {
+    var: R,
+    dst: R,
+    height: f64,
+    s: Curve,
+    z: Curve,
+}
+
 /// One input term to fuzzify: `reg[dst] = height · kern(reg[var])`.
 #[derive(Debug, Clone, Copy)]
 struct MuOp {
@@ -245,34 +265,45 @@ struct FastCons {
     first: bool,
 }
 
-/// A term of a [`HotOut`] with linear terms: its weight register and its [`Z`].
+/// A term of a [`HotOut`] with linear terms: its weight register and `height · (Σ cᵢ·xᵢ +
+/// constant)` over its nonzero coefficients on inputs (a constant `z` is `1 · (+0 + z)`, the
+/// same `z` but for the sign of a zero, which changes no sum: see below).
 ///
 /// A linear term's sum needs only its nonzero coefficients on inputs while every input is
 /// within ±[`INPUT_BOUND`]: then every `0·x` is ±0, the sum starts at +0 and is never −0
-/// (`a + b` is −0 only when both are), so adding ±0 leaves it unchanged bit for bit.
-#[derive(Debug, Clone, Copy)]
+/// (`a + b` is −0 only when both are), so adding ±0 leaves it unchanged bit for bit. The
+/// hot loop runs only then (else [`Engine::fast_outputs_cold`] evaluates the outputs).
+#[derive(Debug, Clone)]
 struct LinZ {
     w: R,
-    z: Z,
     /// A zero weight adds nothing while the inputs are bounded (a constant, or a bounded
     /// linear term): it is skipped.
     skip_zero: bool,
-    /// `Fast::sparse[sparse.0..sparse.1]`: the nonzero coefficients, in order.
-    sparse: (u32, u32),
+    constant: f64,
+    height: f64,
+    /// The nonzero coefficients and their input registers, in order.
+    coef: Box<[(f64, R)]>,
+}
+
+/// An output's terms in the hot loop: all constant (a weight register and its value), or
+/// some linear.
+#[derive(Debug, Clone)]
+enum HotTerms {
+    Const(Box<[(R, f64)]>),
+    Linear(Box<[LinZ]>),
 }
 
 /// An output whose terms are all [`Z::Const`] or [`Z::Linear`] and whose value needs no
-/// [`settle`] (no LOCK): the weighted sums over `Fast::zc[start..end]` (all constant) or
-/// `Fast::zl[start..end]`, then NaN → `on_nan`. `Fast::hot_outs` is in output order.
-#[derive(Debug, Clone, Copy)]
+/// [`settle`] (no LOCK): the weighted sums over its terms, then NaN → `on_nan` (NaN when
+/// there is no `DEFAULT` value: a NaN stays NaN). `Fast::hot_outs` is in output order.
+#[derive(Debug, Clone)]
 struct HotOut {
     var: R,
-    start: usize,
-    end: usize,
+    /// The weighted sum's start: +0, or NaN for an output without terms.
+    ws0: f64,
     sum: bool,
-    on_nan: Option<f64>,
-    /// Some term is linear: the pairs are in `Fast::zl`.
-    linear: bool,
+    on_nan: f64,
+    terms: HotTerms,
 }
 
 /// A term of a [`HotOut`] with Tsukamoto terms, as [`z_other`] evaluates it at weight `y`:
@@ -700,6 +731,7 @@ impl Fast {
         }
         let (mut tri, mut trap) = (Vec::new(), Vec::new());
         let (mut mu, mut mu_generic) = (Vec::new(), Vec::new());
+        let (mut s_curves, mut z_curves, mut pi_curves) = (Vec::new(), Vec::new(), Vec::new());
         for (k, fz) in engine.fuzz.iter().enumerate() {
             let dst = match fused_into[n_vars + k] {
                 Some(dst) => dst,
@@ -748,6 +780,25 @@ impl Fast {
                     dc,
                     height: fz.height,
                 }),
+                Kern::SShape(c) => s_curves.push(CurveOp {
+                    var,
+                    dst,
+                    height: fz.height,
+                    c,
+                }),
+                Kern::ZShape(c) => z_curves.push(CurveOp {
+                    var,
+                    dst,
+                    height: fz.height,
+                    c,
+                }),
+                Kern::PiShape { s, z } => pi_curves.push(PiOp {
+                    var,
+                    dst,
+                    height: fz.height,
+                    s,
+                    z,
+                }),
                 kern => {
                     let op = MuOp {
                         var,
@@ -763,10 +814,8 @@ impl Fast {
                 }
             }
         }
-        let (mut z, mut zc, mut zl, mut outs, mut hot_outs) =
-            (Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new());
+        let (mut z, mut outs, mut hot_outs) = (Vec::new(), Vec::new(), Vec::new());
         let mut zt = Vec::new();
-        let mut sparse = Vec::new();
         for (out, o) in engine.outs.iter().enumerate() {
             let range = o.order_start..o.order_start + o.order_len;
             // Every term of `order` is concluded by some rule (so it has a register); if one
@@ -789,40 +838,53 @@ impl Fast {
                     .iter()
                     .all(|(.., z)| matches!(z, Z::Const(_) | Z::Linear { .. }))
             {
-                let start = if linear { zl.len() } else { zc.len() };
+                let mut zc = Vec::new();
+                let mut zl = Vec::new();
                 for &(s, _, zk) in &pairs {
                     match zk {
                         Z::Const(v) if !linear => zc.push((s, v)),
-                        _ => {
-                            let s0 = u32::try_from(sparse.len()).ok()?;
-                            if let Z::Linear { start, len, .. } = zk {
-                                for (i, &c) in engine.lin[start..start + len].iter().enumerate() {
-                                    // Only inputs are known finite (`INPUT_BOUND`).
-                                    if c != 0.0 || !engine.inputs.contains(&i) {
-                                        sparse.push((c, reg(i)?));
-                                    }
+                        Z::Const(v) => zl.push(LinZ {
+                            w: s,
+                            skip_zero: true,
+                            constant: v,
+                            height: 1.0,
+                            coef: Box::new([]),
+                        }),
+                        Z::Linear {
+                            start,
+                            len,
+                            constant,
+                            height,
+                            bounded,
+                        } => {
+                            let mut coef = Vec::new();
+                            for (i, &c) in engine.lin[start..start + len].iter().enumerate() {
+                                // Only inputs are known finite (`INPUT_BOUND`).
+                                if c != 0.0 || !engine.inputs.contains(&i) {
+                                    coef.push((c, reg(i)?));
                                 }
                             }
-                            let s1 = u32::try_from(sparse.len()).ok()?;
                             zl.push(LinZ {
                                 w: s,
-                                z: zk,
-                                skip_zero: matches!(
-                                    zk,
-                                    Z::Const(_) | Z::Linear { bounded: true, .. }
-                                ),
-                                sparse: (s0, s1),
+                                skip_zero: bounded,
+                                constant,
+                                height,
+                                coef: coef.into(),
                             });
                         }
+                        Z::Other => return None,
                     }
                 }
                 hot_outs.push(HotOut {
                     var,
-                    start,
-                    end: if linear { zl.len() } else { zc.len() },
+                    ws0: if pairs.is_empty() { f64::NAN } else { 0.0 },
                     sum,
-                    on_nan,
-                    linear,
+                    on_nan: on_nan.unwrap_or(f64::NAN),
+                    terms: if linear {
+                        HotTerms::Linear(zl.into())
+                    } else {
+                        HotTerms::Const(zc.into())
+                    },
                 });
             }
             // An output of Tsukamoto terms: `fast_outputs_cold` inverts them with their [`Tsu`]
@@ -879,10 +941,15 @@ impl Fast {
             deg,
             n_rules,
             inputs,
+            cold_rules: trees || !shared.is_empty(),
             #[cfg(test)]
             fused: fused_into.iter().flatten().count(),
             tri,
             trap,
+            curves: !(s_curves.is_empty() && z_curves.is_empty() && pi_curves.is_empty()),
+            s_curves,
+            z_curves,
+            pi_curves,
             mu,
             mu_generic,
             rare_terms,
@@ -897,9 +964,6 @@ impl Fast {
             shared_simple,
             all_hot: hot_outs.len() == outs.len(),
             hot_outs,
-            zl,
-            sparse,
-            zc,
             cold: Cold {
                 zt,
                 seen: Box::new([false; REGS]),
@@ -949,8 +1013,32 @@ impl Fast {
     }
 }
 
-/// The shared rules, in rule order (after [`Engine::fast_trees`], which leaves the degree of
-/// those that walk a tree in their degree register).
+/// The rules that walk their condition trees (which read μ from `Engine::ts`), then the
+/// shared rules.
+#[cold]
+#[inline(never)]
+fn cold_rules(f: &mut Fast, rules: &[super::RuleC], ts: &mut [super::TermState]) {
+    if f.trees {
+        let (c, reg) = (&f.cold, &mut *f.reg);
+        for &(s, t) in &c.mu_terms {
+            ts[t].mu = reg[usize::from(s)];
+        }
+        for &(dst, rule) in &c.tree_rules {
+            let r = &rules[rule];
+            // No output propositions here (`plan`): the tree's `output` is never called.
+            reg[usize::from(dst)] = degree(&r.antecedent, r.and, r.or, ts, &|_, _| f64::NAN);
+        }
+        for &(d, w) in &c.tree_copies {
+            reg[usize::from(w)] = reg[usize::from(d)];
+        }
+    }
+    if !f.cold.shared.is_empty() {
+        shared_rules(f);
+    }
+}
+
+/// The shared rules, in rule order (after the trees, which leave the degree of those that
+/// walk one in their degree register).
 #[inline(never)]
 fn shared_rules(f: &mut Fast) {
     let (c, reg) = (&mut f.cold, &mut *f.reg);
@@ -1021,6 +1109,17 @@ impl Engine {
         for op in &f.trap {
             reg[usize::from(op.dst)] = op.height * trapezoid(op, reg[usize::from(op.var)]);
         }
+        if f.curves {
+            for op in &f.s_curves {
+                reg[usize::from(op.dst)] = op.height * op.c.s(reg[usize::from(op.var)]);
+            }
+            for op in &f.z_curves {
+                reg[usize::from(op.dst)] = op.height * op.c.z(reg[usize::from(op.var)]);
+            }
+            for op in &f.pi_curves {
+                reg[usize::from(op.dst)] = op.height * op.s.pi(op.z, reg[usize::from(op.var)]);
+            }
+        }
         for op in &f.mu {
             reg[usize::from(op.dst)] = op.height * op.kern.eval(reg[usize::from(op.var)]);
         }
@@ -1054,16 +1153,11 @@ impl Engine {
                 conclude(&mut reg[dst], &mut f.cold.seen[dst], k, skip, d);
             }
         }
-        if f.trees {
-            self.fast_trees();
+        if f.cold_rules {
+            cold_rules(f, &self.rules, &mut self.ts);
         }
-        let Some(f) = self.fast.as_mut() else {
-            return;
-        };
-        if !f.cold.shared.is_empty() {
-            shared_rules(f);
-        }
-        if !f.all_hot {
+        // Unbounded inputs (rare) take the general sums, which test every zero weight.
+        if !(f.all_hot && bounded) {
             self.fast_outputs_cold(outputs);
             return;
         }
@@ -1072,47 +1166,29 @@ impl Engine {
             // `Engine::weighted`'s sums, in its order, with its operations. It skips zero
             // weights; adding them changes nothing, as `w·z = ±0` for a finite `z` and neither
             // sum is ever −0.
-            let mut ws = if o.start == o.end { f64::NAN } else { 0.0 };
+            let mut ws = o.ws0;
             let mut w_total = 0.0;
-            if o.linear {
-                let zl = &f.zl[o.start..o.end];
-                if bounded {
-                    for t in zl {
+            match &o.terms {
+                HotTerms::Linear(zl) => {
+                    for t in zl.iter() {
                         let wt = reg[usize::from(t.w)];
                         if wt == 0.0 && t.skip_zero {
                             continue;
                         }
-                        let z = match t.z {
-                            Z::Const(z) => z,
-                            Z::Linear {
-                                constant, height, ..
-                            } => {
-                                let cs = &f.sparse[t.sparse.0 as usize..t.sparse.1 as usize];
-                                let mut acc = 0.0;
-                                for &(c, x) in cs {
-                                    acc += c * reg[usize::from(x)];
-                                }
-                                height * (acc + constant)
-                            }
-                            Z::Other => continue,
-                        };
+                        let acc = t
+                            .coef
+                            .iter()
+                            .fold(0.0, |acc, &(c, x)| acc + c * reg[usize::from(x)]);
+                        ws += wt * (t.height * (acc + t.constant));
+                        w_total += wt;
+                    }
+                }
+                HotTerms::Const(zc) => {
+                    for &(s, z) in zc.iter() {
+                        let wt = reg[usize::from(s)];
                         ws += wt * z;
                         w_total += wt;
                     }
-                } else {
-                    for t in zl {
-                        let wt = reg[usize::from(t.w)];
-                        if let Some(z) = known_z(t.z, wt, &self.lin, reg, false) {
-                            ws += wt * z;
-                            w_total += wt;
-                        }
-                    }
-                }
-            } else {
-                for &(s, z) in &f.zc[o.start..o.end] {
-                    let wt = reg[usize::from(s)];
-                    ws += wt * z;
-                    w_total += wt;
                 }
             }
             let raw = if o.sum {
@@ -1121,33 +1197,9 @@ impl Engine {
                 ws / w_total
             };
             // No `settle`: without LOCK the previous value is never read.
-            let y = match o.on_nan {
-                Some(d) if raw.is_nan() => d,
-                _ => raw,
-            };
+            let y = if raw.is_nan() { o.on_nan } else { raw };
             reg[usize::from(o.var)] = y;
             *y_out = y;
-        }
-    }
-
-    /// The rules that walk their condition trees (which read μ from `Engine::ts`).
-    #[cold]
-    #[inline(never)]
-    fn fast_trees(&mut self) {
-        let Some(f) = self.fast.as_mut() else {
-            return;
-        };
-        let (c, reg) = (&f.cold, &mut *f.reg);
-        for &(s, t) in &c.mu_terms {
-            self.ts[t].mu = reg[usize::from(s)];
-        }
-        for &(dst, rule) in &c.tree_rules {
-            let r = &self.rules[rule];
-            // No output propositions here (`plan`): the tree's `output` is never called.
-            reg[usize::from(dst)] = degree(&r.antecedent, r.and, r.or, &self.ts, &|_, _| f64::NAN);
-        }
-        for &(d, w) in &c.tree_copies {
-            reg[usize::from(w)] = reg[usize::from(d)];
         }
     }
 

@@ -9,7 +9,7 @@
 //! [`Kern::Generic`] (the full `membership`). `kern_matches_membership` in `tests.rs` checks the
 //! equality bit for bit on dense grids.
 
-use super::shapes::{gaussian, s_shape, z_shape};
+use super::shapes::gaussian;
 use crate::ir::{Semantics, Shape, Value};
 
 /// A compiled membership function (without the term's height).
@@ -53,20 +53,13 @@ pub(super) enum Kern {
         i: f64,
         s: f64,
     },
+    /// The S-curve rising over `bl..tl` times the Z-curve falling over `tr..br`.
     PiShape {
-        bl: f64,
-        tl: f64,
-        tr: f64,
-        br: f64,
+        s: Curve,
+        z: Curve,
     },
-    SShape {
-        s: f64,
-        e: f64,
-    },
-    ZShape {
-        s: f64,
-        e: f64,
-    },
+    SShape(Curve),
+    ZShape(Curve),
     GaussianProduct {
         m1: f64,
         s1: f64,
@@ -145,13 +138,11 @@ impl Kern {
                 top_right,
                 bottom_right,
             } => Kern::PiShape {
-                bl: *bottom_left,
-                tl: *top_left,
-                tr: *top_right,
-                br: *bottom_right,
+                s: Curve::new(*bottom_left, *top_left),
+                z: Curve::new(*top_right, *bottom_right),
             },
-            Shape::SShape { start, end } => Kern::SShape { s: *start, e: *end },
-            Shape::ZShape { start, end } => Kern::ZShape { s: *start, e: *end },
+            &Shape::SShape { start, end } => Kern::SShape(Curve::new(start, end)),
+            &Shape::ZShape { start, end } => Kern::ZShape(Curve::new(start, end)),
             Shape::GaussianProduct {
                 mean1,
                 sigma1,
@@ -231,33 +222,9 @@ impl Kern {
                 }
             }
             Kern::Sigmoid { i, s } => 1.0 / (1.0 + (-s * (x - i)).exp()),
-            Kern::PiShape { bl, tl, tr, br } => {
-                if x.is_nan() {
-                    f64::NAN
-                } else {
-                    // Both factors are finite and ≥ 0, so a zero S-part makes the product +0.
-                    let s = s_shape(bl, tl, x);
-                    if s == 0.0 {
-                        0.0
-                    } else {
-                        s * z_shape(tr, br, x)
-                    }
-                }
-            }
-            Kern::SShape { s, e } => {
-                if x.is_nan() {
-                    f64::NAN
-                } else {
-                    s_shape(s, e, x)
-                }
-            }
-            Kern::ZShape { s, e } => {
-                if x.is_nan() {
-                    f64::NAN
-                } else {
-                    z_shape(s, e, x)
-                }
-            }
+            Kern::PiShape { s, z } => s.pi(z, x),
+            Kern::SShape(c) => c.s(x),
+            Kern::ZShape(c) => c.z(x),
             Kern::GaussianProduct { m1, s1, m2, s2 } => {
                 let a = if x < m1 { gaussian(m1, s1, x) } else { 1.0 };
                 let b = if x > m2 { gaussian(m2, s2, x) } else { 1.0 };
@@ -287,5 +254,71 @@ impl Kern {
                 }
             }
         }
+    }
+}
+
+/// An S- or Z-curve over `s..e` (fuzzylite's `SShape` / `ZShape`, without height), with what
+/// `shapes::s_shape` / `z_shape` compute per call from its ends computed once: the midpoint
+/// `0.5·(s + e)` and the span `e − s` (the same `f64`s).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(super) struct Curve {
+    s: f64,
+    e: f64,
+    mid: f64,
+    es: f64,
+}
+
+impl Curve {
+    pub(super) fn new(s: f64, e: f64) -> Curve {
+        Curve {
+            s,
+            e,
+            mid: 0.5 * (s + e),
+            es: e - s,
+        }
+    }
+
+    /// `s_shape(s, e, x)`, and NaN at NaN (its tests in order: NaN fails them all).
+    #[inline(always)]
+    pub(super) fn s(&self, x: f64) -> f64 {
+        if x <= self.s {
+            0.0
+        } else if x <= self.mid {
+            let t = (x - self.s) / self.es;
+            2.0 * (t * t)
+        } else if x < self.e {
+            let t = (x - self.e) / self.es;
+            1.0 - 2.0 * (t * t)
+        } else if x.is_nan() {
+            f64::NAN
+        } else {
+            1.0
+        }
+    }
+
+    /// `z_shape(s, e, x)`, and NaN at NaN.
+    #[inline(always)]
+    pub(super) fn z(&self, x: f64) -> f64 {
+        if x <= self.s {
+            1.0
+        } else if x < self.mid {
+            let t = (x - self.s) / self.es;
+            1.0 - 2.0 * (t * t)
+        } else if x < self.e {
+            let t = (x - self.e) / self.es;
+            2.0 * (t * t)
+        } else if x.is_nan() {
+            f64::NAN
+        } else {
+            0.0
+        }
+    }
+
+    /// A Pi-shape, this S-curve times the Z-curve `z`: both factors are finite and ≥ 0 (or
+    /// NaN at NaN, which the S-part passes on), so a zero S-part makes the product +0.
+    #[inline(always)]
+    pub(super) fn pi(&self, z: Curve, x: f64) -> f64 {
+        let s = self.s(x);
+        if s == 0.0 { 0.0 } else { s * z.z(x) }
     }
 }
