@@ -29,13 +29,13 @@
 //! rules, condition trees, Tsukamoto and other terms, LOCK) in out-of-line functions, so that
 //! the hot loops do not pay for it in registers.
 
-use super::kern::{Curve, Kern};
+use super::kern::{Curve, Kern, Prog, ProgRegs};
 use super::norms::{self, snorm, tnorm};
 use super::{
     Cond, DefaultValue, Engine, INPUT_BOUND, Method, RuleKind, Semantics, Z, degree, hedges,
     membership, reads_output, settle, z_other,
 };
-use crate::ir::{Hedge, SNorm, TNorm};
+use crate::ir::{Hedge, SNorm, Shape, TNorm};
 
 /// A register index: below [`REGS`] by its type.
 type R = u8;
@@ -133,6 +133,8 @@ struct Cold {
     /// Per output of `outs` (`FastOut::z_start..z_end`): a term's register, the term and its
     /// [`Z`].
     z: Vec<(R, usize, Z)>,
+    /// Per entry of `z`: a `Function` term's height and compiled formula.
+    funcs: Vec<Option<(f64, Prog)>>,
     /// Per term: its register (`usize::MAX`: none), for the trace.
     slot: Vec<usize>,
     /// Per register: written by a direct rule, and whether that rule may skip a zero degree.
@@ -347,7 +349,7 @@ impl SCurve {
 impl Tsu {
     /// The compiled form of `term`, if it is a monotonic term with literal parameters.
     fn new(term: &super::TermC, zk: Z) -> Option<Tsu> {
-        use crate::ir::{Shape, Value};
+        use crate::ir::Value;
         let h = term.height;
         Some(match (zk, &term.shape) {
             (Z::Other, &Shape::Ramp { start, end }) => Tsu::Ramp {
@@ -815,6 +817,7 @@ impl Fast {
             }
         }
         let (mut z, mut outs, mut hot_outs) = (Vec::new(), Vec::new(), Vec::new());
+        let (mut funcs, mut consts) = (Vec::new(), Vec::new());
         let mut zt = Vec::new();
         for (out, o) in engine.outs.iter().enumerate() {
             let range = o.order_start..o.order_start + o.order_len;
@@ -903,6 +906,21 @@ impl Fast {
                 _ => None,
             };
             let z_start = z.len();
+            for &(_, t, zk) in &pairs {
+                let tc = &engine.terms[t];
+                funcs.push(match (zk, &tc.shape) {
+                    (Z::Other, Shape::Function { expr }) => {
+                        let mut regs = ProgRegs {
+                            vars: n_vars,
+                            next: &mut n_reg,
+                            size: REGS,
+                            consts: &mut consts,
+                        };
+                        Prog::compile(expr, tc.var, &mut regs).map(|p| (tc.height, p))
+                    }
+                    _ => None,
+                });
+            }
             z.extend(pairs);
             outs.push(FastOut {
                 out,
@@ -932,6 +950,9 @@ impl Fast {
             && shared_simple.is_empty());
         let mut regs = Box::new([0.0; REGS]);
         regs[..n_vars].copy_from_slice(&engine.values);
+        for &(r, v) in &consts {
+            regs[usize::from(r)] = v;
+        }
         let mut inputs = Vec::new();
         for &v in &engine.inputs {
             inputs.push(reg(v)?);
@@ -975,6 +996,7 @@ impl Fast {
                 cons,
                 outs,
                 z,
+                funcs,
                 slot,
                 direct_skip_zero,
             },
@@ -1233,10 +1255,13 @@ impl Engine {
             } else {
                 &c.z[fo.z_start..fo.z_end]
             };
-            for &(s, t, zk) in zs {
+            let funcs = &c.funcs[fo.z_start..fo.z_start + zs.len()];
+            for (&(s, t, zk), func) in zs.iter().zip(funcs) {
                 let wt = reg[usize::from(s)];
-                let z = match zk {
-                    Z::Other => Some(z_other(&self.terms[t], wt, &reg[..n_vars], sem)),
+                let z = match (zk, func) {
+                    // `z_other`'s `height · membership(…)` of a `Function` term, compiled.
+                    (Z::Other, Some((height, prog))) => Some(height * prog.eval(reg, wt)),
+                    (Z::Other, None) => Some(z_other(&self.terms[t], wt, &reg[..n_vars], sem)),
                     _ => known_z(zk, wt, &self.lin, reg, bounded),
                 };
                 if let Some(z) = z {

@@ -10,7 +10,7 @@
 //! equality bit for bit on dense grids.
 
 use super::shapes::gaussian;
-use crate::ir::{Semantics, Shape, Value};
+use crate::ir::{BinOp, Expr, Func, Semantics, Shape, Value};
 
 /// A compiled membership function (without the term's height).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -320,5 +320,194 @@ impl Curve {
     pub(super) fn pi(&self, z: Curve, x: f64) -> f64 {
         let s = self.s(x);
         if s == 0.0 { 0.0 } else { s * z.z(x) }
+    }
+}
+
+/// An operation of a [`Step`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Op {
+    Neg,
+    Bin(BinOp),
+    /// A built-in (the unary ones ignore `b`).
+    Call(Func),
+}
+
+/// `reg[dst] = op(reg[a], reg[b])`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Step {
+    op: Op,
+    a: u8,
+    b: u8,
+    dst: u8,
+}
+
+/// A `Function` formula compiled to three-address steps on the fast path's register file:
+/// `shapes::eval_expr`'s operations in its order (left operand, right operand, operator),
+/// without its recursion and `match` on boxed nodes. Variables are their registers, the term's
+/// own variable (the point where the formula is evaluated) is a register set on each
+/// evaluation, literals (and a missing argument's NaN) are registers set once, and every
+/// step writes a register of its own. Checked bit for bit against `eval_expr` by
+/// `prog_matches_eval_expr`.
+#[derive(Debug, Clone, PartialEq)]
+pub(super) struct Prog {
+    own: u8,
+    steps: Box<[Step]>,
+    result: u8,
+}
+
+/// What [`Prog::compile`] needs from the register file.
+pub(super) struct ProgRegs<'a> {
+    /// The registers of the variables (`< vars`, a variable's index is its register).
+    pub(super) vars: usize,
+    /// The next free register, and the register file's size.
+    pub(super) next: &'a mut usize,
+    pub(super) size: usize,
+    /// The literals' registers and values, to set once.
+    pub(super) consts: &'a mut Vec<(u8, f64)>,
+}
+
+impl ProgRegs<'_> {
+    fn alloc(&mut self) -> Option<u8> {
+        let r = u8::try_from(*self.next)
+            .ok()
+            .filter(|_| *self.next < self.size)?;
+        *self.next += 1;
+        Some(r)
+    }
+}
+
+impl Prog {
+    /// `e` compiled, with `own` the term's variable; `None` when it reads a variable without
+    /// a register or the registers run out.
+    pub(super) fn compile(e: &Expr, own: usize, regs: &mut ProgRegs<'_>) -> Option<Prog> {
+        let own_reg = regs.alloc()?;
+        let mut steps = Vec::new();
+        let result = Self::push(e, own, own_reg, regs, &mut steps)?;
+        Some(Prog {
+            own: own_reg,
+            steps: steps.into(),
+            result,
+        })
+    }
+
+    /// Appends `reg[dst] = op(reg[a], reg[b])` with a new `dst`, and returns it.
+    fn emit(steps: &mut Vec<Step>, regs: &mut ProgRegs<'_>, op: Op, a: u8, b: u8) -> Option<u8> {
+        let dst = regs.alloc()?;
+        steps.push(Step { op, a, b, dst });
+        Some(dst)
+    }
+
+    /// Appends `e`'s steps; returns the register of its value.
+    fn push(
+        e: &Expr,
+        own: usize,
+        own_reg: u8,
+        regs: &mut ProgRegs<'_>,
+        steps: &mut Vec<Step>,
+    ) -> Option<u8> {
+        match e {
+            Expr::Num { value } => {
+                let r = regs.alloc()?;
+                regs.consts.push((r, *value));
+                Some(r)
+            }
+            Expr::Var { var } if var.index() == own => Some(own_reg),
+            Expr::Var { var } if var.index() < regs.vars => u8::try_from(var.index()).ok(),
+            Expr::Var { .. } => None,
+            Expr::Neg { arg } => {
+                let a = Self::push(arg, own, own_reg, regs, steps)?;
+                Self::emit(steps, regs, Op::Neg, a, a)
+            }
+            Expr::Binary { op, lhs, rhs } => {
+                let a = Self::push(lhs, own, own_reg, regs, steps)?;
+                let b = Self::push(rhs, own, own_reg, regs, steps)?;
+                Self::emit(steps, regs, Op::Bin(*op), a, b)
+            }
+            Expr::Call { func, args } => {
+                let two = matches!(
+                    func,
+                    Func::Atan2
+                        | Func::Pow
+                        | Func::Fmod
+                        | Func::Min
+                        | Func::Max
+                        | Func::Eq
+                        | Func::Neq
+                        | Func::Lt
+                        | Func::Le
+                        | Func::Gt
+                        | Func::Ge
+                );
+                let mut arg = |i: usize, regs: &mut ProgRegs<'_>| match args.get(i) {
+                    Some(x) => Self::push(x, own, own_reg, regs, steps),
+                    None => {
+                        let r = regs.alloc()?;
+                        regs.consts.push((r, f64::NAN));
+                        Some(r)
+                    }
+                };
+                let a = arg(0, regs)?;
+                let b = if two { arg(1, regs)? } else { a };
+                Self::emit(steps, regs, Op::Call(*func), a, b)
+            }
+        }
+    }
+
+    /// The formula's value at `x` for the term's own variable, over the registers `reg` (the
+    /// variables' values, and the literals set at construction).
+    pub(super) fn eval(&self, reg: &mut [f64; 256], x: f64) -> f64 {
+        reg[usize::from(self.own)] = x;
+        for s in &self.steps {
+            let (a, b) = (reg[usize::from(s.a)], reg[usize::from(s.b)]);
+            reg[usize::from(s.dst)] = match s.op {
+                Op::Neg => -a,
+                Op::Bin(BinOp::Add) => a + b,
+                Op::Bin(BinOp::Sub) => a - b,
+                Op::Bin(BinOp::Mul) => a * b,
+                Op::Bin(BinOp::Div) => a / b,
+                Op::Bin(BinOp::Rem) => a % b,
+                Op::Bin(BinOp::Pow) => a.powf(b),
+                Op::Call(func) => call(func, a, b),
+            };
+        }
+        reg[usize::from(self.result)]
+    }
+}
+
+/// `eval_expr`'s built-ins on their arguments `a`, `b` (`b` unused by the unary ones).
+#[inline(always)]
+fn call(func: Func, a: f64, b: f64) -> f64 {
+    let b2f = |t: bool| if t { 1.0 } else { 0.0 };
+    // numpy isclose(rtol=0, atol=0, equal_nan=True), as fuzzylite compares.
+    let eq = |x: f64, y: f64| x == y || (x.is_nan() && y.is_nan());
+    match func {
+        Func::Sin => a.sin(),
+        Func::Cos => a.cos(),
+        Func::Tan => a.tan(),
+        Func::Asin => a.asin(),
+        Func::Acos => a.acos(),
+        Func::Atan => a.atan(),
+        Func::Atan2 => a.atan2(b),
+        Func::Sinh => a.sinh(),
+        Func::Cosh => a.cosh(),
+        Func::Tanh => a.tanh(),
+        Func::Exp => a.exp(),
+        Func::Log => a.ln(),
+        Func::Log10 => a.log10(),
+        Func::Sqrt => a.sqrt(),
+        Func::Abs => a.abs(),
+        Func::Floor => a.floor(),
+        Func::Ceil => a.ceil(),
+        Func::Round => a.round(),
+        Func::Pow => a.powf(b),
+        Func::Fmod => a % b,
+        Func::Min => super::norms::nmin(a, b),
+        Func::Max => super::norms::nmax(a, b),
+        Func::Eq => b2f(eq(a, b)),
+        Func::Neq => b2f(!eq(a, b)),
+        Func::Lt => b2f(a < b),
+        Func::Le => b2f(a <= b || eq(a, b)),
+        Func::Gt => b2f(a > b),
+        Func::Ge => b2f(a >= b || eq(a, b)),
     }
 }

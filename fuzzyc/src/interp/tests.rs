@@ -1267,3 +1267,128 @@ proptest::proptest! {
         assert_fast_matches_general(block, engine, &text);
     }
 }
+
+#[test]
+fn prog_matches_eval_expr() {
+    use super::kern::{Prog, ProgRegs};
+    use crate::ir::{BinOp, Expr, Func};
+    let var = |i: u32| Expr::Var {
+        var: Handle::new(i),
+    };
+    let num = |value: f64| Expr::Num { value };
+    let bin = |op, l: Expr, r: Expr| Expr::Binary {
+        op,
+        lhs: Box::new(l),
+        rhs: Box::new(r),
+    };
+    let call = |func, args: Vec<Expr>| Expr::Call { func, args };
+    let funcs = [
+        Func::Sin,
+        Func::Cos,
+        Func::Tan,
+        Func::Asin,
+        Func::Acos,
+        Func::Atan,
+        Func::Atan2,
+        Func::Sinh,
+        Func::Cosh,
+        Func::Tanh,
+        Func::Exp,
+        Func::Log,
+        Func::Log10,
+        Func::Sqrt,
+        Func::Abs,
+        Func::Floor,
+        Func::Ceil,
+        Func::Round,
+        Func::Pow,
+        Func::Fmod,
+        Func::Min,
+        Func::Max,
+        Func::Eq,
+        Func::Neq,
+        Func::Lt,
+        Func::Le,
+        Func::Gt,
+        Func::Ge,
+    ];
+    let ops = [
+        BinOp::Add,
+        BinOp::Sub,
+        BinOp::Mul,
+        BinOp::Div,
+        BinOp::Rem,
+        BinOp::Pow,
+    ];
+    // Variable 2 is the term's own (its point x); 0 and 1 are other variables.
+    let mut exprs = vec![
+        var(2),
+        num(0.25),
+        bin(BinOp::Div, call(Func::Sin, vec![var(2)]), var(2)),
+        call(Func::Abs, vec![bin(BinOp::Sub, var(0), var(1))]),
+        Expr::Neg {
+            arg: Box::new(bin(BinOp::Sub, var(2), num(0.5))),
+        },
+        // A missing argument is NaN; an extra one is ignored.
+        call(Func::Pow, vec![var(2)]),
+        call(Func::Sin, vec![var(2), var(0)]),
+        call(Func::Max, vec![]),
+    ];
+    for &f in &funcs {
+        exprs.push(call(f, vec![var(2), bin(BinOp::Mul, var(0), num(1.5))]));
+        exprs.push(call(f, vec![var(1), var(2)]));
+    }
+    for &op in &ops {
+        exprs.push(bin(op, var(2), var(0)));
+        exprs.push(bin(
+            op,
+            bin(op, num(-0.75), var(2)),
+            bin(op, var(1), var(2)),
+        ));
+    }
+    let mut xs: Vec<f64> = (0..=40).map(|i| -2.0 + f64::from(i) / 10.0).collect();
+    xs.extend([f64::INFINITY, f64::NEG_INFINITY, f64::NAN, 0.0, -0.0, 1e300]);
+    for e in &exprs {
+        let (mut next, mut consts) = (3, Vec::new());
+        let mut regs = ProgRegs {
+            vars: 3,
+            next: &mut next,
+            size: 256,
+            consts: &mut consts,
+        };
+        let prog = Prog::compile(e, 2, &mut regs).expect("compiles");
+        let mut reg = Box::new([0.0; 256]);
+        for &(r, v) in &consts {
+            reg[usize::from(r)] = v;
+        }
+        for &a in &xs {
+            for &x in &xs {
+                let values = [a, 0.5 - a, 7.0];
+                reg[..3].copy_from_slice(&values);
+                let (p, q) = (prog.eval(&mut reg, x), eval_expr(e, &values, Some((2, x))));
+                assert!(
+                    p.to_bits() == q.to_bits() || (p.is_nan() && q.is_nan()),
+                    "{e:?} at a = {a}, x = {x}: {p} vs {q}"
+                );
+            }
+        }
+    }
+    // A variable without a register, or too few registers, keeps `eval_expr`.
+    let (mut next, mut consts) = (3, Vec::new());
+    let mut regs = ProgRegs {
+        vars: 3,
+        next: &mut next,
+        size: 256,
+        consts: &mut consts,
+    };
+    assert!(Prog::compile(&var(5), 2, &mut regs).is_none());
+    let (mut next, mut consts) = (250, Vec::new());
+    let mut regs = ProgRegs {
+        vars: 3,
+        next: &mut next,
+        size: 256,
+        consts: &mut consts,
+    };
+    assert!(Prog::compile(&exprs[4], 2, &mut regs).is_some());
+    assert!(Prog::compile(&exprs[exprs.len() - 1], 2, &mut regs).is_none());
+}
