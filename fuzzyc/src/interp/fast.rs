@@ -65,12 +65,11 @@ pub(super) struct Fast {
     tri: Vec<TriOp>,
     /// Input terms that are trapezoids with finite feet (fused likewise).
     trap: Vec<TrapOp>,
-    /// S-shape, Z-shape and Pi-shape input terms (fused likewise), one list per kind (no
-    /// dispatch per term), behind one test.
-    s_curves: Vec<CurveOp>,
-    z_curves: Vec<CurveOp>,
+    /// S-shape and Z-shape input terms, then Pi-shape ones (fused likewise), one list per
+    /// kind (no dispatch per term), behind one test.
+    curves: Vec<CurveOp>,
     pi_curves: Vec<PiOp>,
-    curves: bool,
+    some_curves: bool,
     /// The other input terms with a compiled kernel (fused likewise).
     mu: Vec<MuOp>,
     /// Input terms evaluated by [`membership`] (no compiled kernel; never fused).
@@ -182,11 +181,20 @@ struct TrapOp {
     height: f64,
 }
 
-/// An S- or Z-shape input term: `reg[dst] = height · curve(reg[var])` (as [`MuOp`]).
+/// An S- or Z-shape input term: `reg[dst] = height · c.s(sign · reg[var])` (as [`MuOp`]).
+///
+/// A Z-shape over `s..e` is the S-shape over `−e..−s` at `−x`, operation for operation:
+/// negation is exact, `(−x) − (−e)` is `e − x`, `(−s) − (−e)` is `e − s`, `0.5·((−e) + (−s))`
+/// is `−0.5·(s + e)`, and the squares of `x − s` and `s − x` are the same; every test
+/// `x' ≤ s'`, `x' ≤ mid'`, `x' < e'` is `x ≥ e`, `x ≥ mid`, `x > s`, which picks the same
+/// branch of `z_shape` when `s < mid` (and NaN stays NaN; [`Curve::mirrored`]). So both kinds
+/// are one list (a degenerate Z-shape keeps its kernel in `Fast::mu`).
 #[derive(Debug, Clone, Copy)]
 struct CurveOp {
     var: R,
     dst: R,
+    /// 1 for an S-shape, −1 for a Z-shape.
+    sign: f64,
     height: f64,
     c: Curve,
 }
@@ -733,7 +741,7 @@ impl Fast {
         }
         let (mut tri, mut trap) = (Vec::new(), Vec::new());
         let (mut mu, mut mu_generic) = (Vec::new(), Vec::new());
-        let (mut s_curves, mut z_curves, mut pi_curves) = (Vec::new(), Vec::new(), Vec::new());
+        let (mut curves, mut pi_curves) = (Vec::new(), Vec::new());
         for (k, fz) in engine.fuzz.iter().enumerate() {
             let dst = match fused_into[n_vars + k] {
                 Some(dst) => dst,
@@ -782,17 +790,19 @@ impl Fast {
                     dc,
                     height: fz.height,
                 }),
-                Kern::SShape(c) => s_curves.push(CurveOp {
+                Kern::SShape(c) => curves.push(CurveOp {
                     var,
                     dst,
+                    sign: 1.0,
                     height: fz.height,
                     c,
                 }),
-                Kern::ZShape(c) => z_curves.push(CurveOp {
+                Kern::ZShape(z) if z.mirrored().is_some() => curves.push(CurveOp {
                     var,
                     dst,
+                    sign: -1.0,
                     height: fz.height,
-                    c,
+                    c: z.mirrored()?,
                 }),
                 Kern::PiShape { s, z } => pi_curves.push(PiOp {
                     var,
@@ -967,9 +977,8 @@ impl Fast {
             fused: fused_into.iter().flatten().count(),
             tri,
             trap,
-            curves: !(s_curves.is_empty() && z_curves.is_empty() && pi_curves.is_empty()),
-            s_curves,
-            z_curves,
+            some_curves: !(curves.is_empty() && pi_curves.is_empty()),
+            curves,
             pi_curves,
             mu,
             mu_generic,
@@ -1131,12 +1140,9 @@ impl Engine {
         for op in &f.trap {
             reg[usize::from(op.dst)] = op.height * trapezoid(op, reg[usize::from(op.var)]);
         }
-        if f.curves {
-            for op in &f.s_curves {
-                reg[usize::from(op.dst)] = op.height * op.c.s(reg[usize::from(op.var)]);
-            }
-            for op in &f.z_curves {
-                reg[usize::from(op.dst)] = op.height * op.c.z(reg[usize::from(op.var)]);
+        if f.some_curves {
+            for op in &f.curves {
+                reg[usize::from(op.dst)] = op.height * op.c.s(op.sign * reg[usize::from(op.var)]);
             }
             for op in &f.pi_curves {
                 reg[usize::from(op.dst)] = op.height * op.s.pi(op.z, reg[usize::from(op.var)]);

@@ -278,6 +278,13 @@ impl Curve {
         }
     }
 
+    /// The curve over `−e..−s`, whose S-shape at `−x` is this Z-shape at `x` (see
+    /// `fast::CurveOp`) when `s < mid` (so that `x ≤ s` and `x ≥ mid` never both hold; not
+    /// for degenerate or NaN ends).
+    pub(super) fn mirrored(self) -> Option<Curve> {
+        (self.s < self.mid).then(|| Curve::new(-self.e, -self.s))
+    }
+
     /// `s_shape(s, e, x)`, and NaN at NaN (its tests in order: NaN fails them all).
     #[inline(always)]
     pub(super) fn s(&self, x: f64) -> f64 {

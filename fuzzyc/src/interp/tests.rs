@@ -1392,3 +1392,49 @@ fn prog_matches_eval_expr() {
     assert!(Prog::compile(&exprs[4], 2, &mut regs).is_some());
     assert!(Prog::compile(&exprs[exprs.len() - 1], 2, &mut regs).is_none());
 }
+
+#[test]
+fn mirrored_s_curve_is_the_z_curve() {
+    use super::kern::Curve;
+    let next = |x: f64| f64::from_bits(x.to_bits() + 1);
+    let ends = [
+        (0.2, 0.6),
+        (-3.0, 1.5),
+        (1.4, 1.5),
+        (0.0, 1e-300),
+        (1.0, next(1.0)),
+        (1.0, next(next(1.0))),
+        (0.6, 0.2),
+        (0.5, 0.5),
+        (f64::NAN, 1.0),
+        (f64::NEG_INFINITY, 0.0),
+    ];
+    let mut mirrored = 0;
+    for (s, e) in ends {
+        let c = Curve::new(s, e);
+        let Some(m) = c.mirrored() else {
+            // Only degenerate ends (or NaN) keep the Z-shape's own kernel.
+            let mid = 0.5 * (s + e);
+            assert!(
+                s >= mid || s.is_nan() || mid.is_nan(),
+                "{s}..{e} not mirrored"
+            );
+            continue;
+        };
+        mirrored += 1;
+        let mut xs: Vec<f64> = (0..=400)
+            .map(|i| s + (e - s) * (f64::from(i) / 200.0 - 0.5))
+            .collect();
+        xs.extend([s, e, 0.5 * (s + e), next(s), next(e), 0.0, -0.0]);
+        xs.extend([f64::INFINITY, f64::NEG_INFINITY, f64::NAN]);
+        for x in xs {
+            let z = Shape::ZShape { start: s, end: e };
+            let (a, b) = (m.s(-x), membership(&z, x, &[], 0, Semantics::Fuzzylite));
+            assert!(
+                a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan()),
+                "{s}..{e} at {x}: {a} vs {b}"
+            );
+        }
+    }
+    assert_eq!(mirrored, 5);
+}
