@@ -1070,7 +1070,7 @@ fn cold_rules(f: &mut Fast, rules: &[super::RuleC], ts: &mut [super::TermState])
 
 /// The shared rules, in rule order (after the trees, which leave the degree of those that
 /// walk one in their degree register).
-#[inline(never)]
+#[inline(always)]
 fn shared_rules(f: &mut Fast) {
     let (c, reg) = (&mut f.cold, &mut *f.reg);
     for r in &c.shared {
@@ -1255,24 +1255,21 @@ impl Engine {
                     ws += wt * k.eval(wt);
                     w_total += wt;
                 }
-            }
-            let zs = if fo.tsu.is_some() {
-                &[][..]
             } else {
-                &c.z[fo.z_start..fo.z_end]
-            };
-            let funcs = &c.funcs[fo.z_start..fo.z_start + zs.len()];
-            for (&(s, t, zk), func) in zs.iter().zip(funcs) {
-                let wt = reg[usize::from(s)];
-                let z = match (zk, func) {
-                    // `z_other`'s `height · membership(…)` of a `Function` term, compiled.
-                    (Z::Other, Some((height, prog))) => Some(height * prog.eval(reg, wt)),
-                    (Z::Other, None) => Some(z_other(&self.terms[t], wt, &reg[..n_vars], sem)),
-                    _ => known_z(zk, wt, &self.lin, reg, bounded),
-                };
-                if let Some(z) = z {
-                    ws += wt * z;
-                    w_total += wt;
+                for (k, &(s, t, zk)) in c.z[fo.z_start..fo.z_end].iter().enumerate() {
+                    let wt = reg[usize::from(s)];
+                    let z = match zk {
+                        // `z_other`'s `height · membership(…)` of a `Function` term, compiled.
+                        Z::Other => Some(match c.funcs.get(fo.z_start + k) {
+                            Some(Some((height, prog))) => height * prog.eval(reg, wt),
+                            _ => z_other(&self.terms[t], wt, &reg[..n_vars], sem),
+                        }),
+                        _ => known_z(zk, wt, &self.lin, reg, bounded),
+                    };
+                    if let Some(z) = z {
+                        ws += wt * z;
+                        w_total += wt;
+                    }
                 }
             }
             let raw = if fo.sum {
