@@ -70,8 +70,12 @@ pub(super) struct Fast {
     curves: Vec<CurveOp>,
     pi_curves: Vec<PiOp>,
     some_curves: bool,
-    /// The other input terms with a compiled kernel (fused likewise).
+    /// Gaussian and Bell input terms (fused likewise), one list per kind, then the other
+    /// input terms with a compiled kernel; the three behind one test.
+    gauss: Vec<GaussOp>,
+    bell: Vec<BellOp>,
     mu: Vec<MuOp>,
+    kernels: bool,
     /// Input terms evaluated by [`membership`] (no compiled kernel; never fused).
     mu_generic: Vec<MuOp>,
     /// Hedged and negated propositions, in dependency order.
@@ -207,6 +211,27 @@ struct PiOp {
     height: f64,
     s: Curve,
     z: Curve,
+}
+
+/// A Gaussian input term: [`Kern::Gaussian`]'s operations (as [`MuOp`]).
+#[derive(Debug, Clone, Copy)]
+struct GaussOp {
+    var: R,
+    dst: R,
+    height: f64,
+    m: f64,
+    den: f64,
+}
+
+/// A Bell input term: [`Kern::Bell`]'s operations (as [`MuOp`]).
+#[derive(Debug, Clone, Copy)]
+struct BellOp {
+    var: R,
+    dst: R,
+    height: f64,
+    c: f64,
+    w: f64,
+    p: f64,
 }
 
 /// One input term to fuzzify: `reg[dst] = height · kern(reg[var])`.
@@ -742,6 +767,7 @@ impl Fast {
         let (mut tri, mut trap) = (Vec::new(), Vec::new());
         let (mut mu, mut mu_generic) = (Vec::new(), Vec::new());
         let (mut curves, mut pi_curves) = (Vec::new(), Vec::new());
+        let (mut gauss, mut bell) = (Vec::new(), Vec::new());
         for (k, fz) in engine.fuzz.iter().enumerate() {
             let dst = match fused_into[n_vars + k] {
                 Some(dst) => dst,
@@ -803,6 +829,21 @@ impl Fast {
                     sign: -1.0,
                     height: fz.height,
                     c: z.mirrored()?,
+                }),
+                Kern::Gaussian { m, den } => gauss.push(GaussOp {
+                    var,
+                    dst,
+                    height: fz.height,
+                    m,
+                    den,
+                }),
+                Kern::Bell { c, w, p } => bell.push(BellOp {
+                    var,
+                    dst,
+                    height: fz.height,
+                    c,
+                    w,
+                    p,
                 }),
                 Kern::PiShape { s, z } => pi_curves.push(PiOp {
                     var,
@@ -980,6 +1021,9 @@ impl Fast {
             some_curves: !(curves.is_empty() && pi_curves.is_empty()),
             curves,
             pi_curves,
+            kernels: !(gauss.is_empty() && bell.is_empty() && mu.is_empty()),
+            gauss,
+            bell,
             mu,
             mu_generic,
             rare_terms,
@@ -1148,8 +1192,23 @@ impl Engine {
                 reg[usize::from(op.dst)] = op.height * op.s.pi(op.z, reg[usize::from(op.var)]);
             }
         }
-        for op in &f.mu {
-            reg[usize::from(op.dst)] = op.height * op.kern.eval(reg[usize::from(op.var)]);
+        if f.kernels {
+            for op in &f.gauss {
+                let d = reg[usize::from(op.var)] - op.m;
+                reg[usize::from(op.dst)] = op.height * (-(d * d) / op.den).exp();
+            }
+            for op in &f.bell {
+                let x = reg[usize::from(op.var)];
+                reg[usize::from(op.dst)] = op.height
+                    * if x.is_nan() {
+                        f64::NAN
+                    } else {
+                        1.0 / (1.0 + ((x - op.c) / op.w).abs().powf(op.p))
+                    };
+            }
+            for op in &f.mu {
+                reg[usize::from(op.dst)] = op.height * op.kern.eval(reg[usize::from(op.var)]);
+            }
         }
         // Rarer lists behind one test each, so that a block that has none (a one-input
         // Takagi-Sugeno block whose terms are all fused into their rules) skips them at once.
