@@ -65,6 +65,8 @@ pub(super) struct Fast {
     tri: Vec<TriOp>,
     /// Input terms that are trapezoids with finite feet (fused likewise).
     trap: Vec<TrapOp>,
+    /// `tri` or `trap` is not empty.
+    pieces: bool,
     /// S-shape and Z-shape input terms, then Pi-shape ones (fused likewise), one list per
     /// kind (no dispatch per term), behind one test.
     curves: Vec<CurveOp>,
@@ -1016,6 +1018,7 @@ impl Fast {
             cold_rules: trees || !shared.is_empty(),
             #[cfg(test)]
             fused: fused_into.iter().flatten().count(),
+            pieces: !(tri.is_empty() && trap.is_empty()),
             tri,
             trap,
             some_curves: !(curves.is_empty() && pi_curves.is_empty()),
@@ -1178,11 +1181,13 @@ impl Engine {
             bounded &= x.abs() <= INPUT_BOUND;
         }
         self.inputs_bounded = bounded;
-        for op in &f.tri {
-            reg[usize::from(op.dst)] = op.height * triangle(op, reg[usize::from(op.var)]);
-        }
-        for op in &f.trap {
-            reg[usize::from(op.dst)] = op.height * trapezoid(op, reg[usize::from(op.var)]);
+        if f.pieces {
+            for op in &f.tri {
+                reg[usize::from(op.dst)] = op.height * triangle(op, reg[usize::from(op.var)]);
+            }
+            for op in &f.trap {
+                reg[usize::from(op.dst)] = op.height * trapezoid(op, reg[usize::from(op.var)]);
+            }
         }
         if f.some_curves {
             for op in &f.curves {
