@@ -341,6 +341,8 @@ struct HotOut {
     sum: bool,
     on_nan: f64,
     terms: HotTerms,
+    /// Every linear term (and constant) skips a zero weight.
+    all_skip: bool,
 }
 
 /// A term of a [`HotOut`] with Tsukamoto terms, as [`z_other`] evaluates it at weight `y`:
@@ -936,6 +938,7 @@ impl Fast {
                     ws0: if pairs.is_empty() { f64::NAN } else { 0.0 },
                     sum,
                     on_nan: on_nan.unwrap_or(f64::NAN),
+                    all_skip: zl.iter().all(|t| t.skip_zero),
                     terms: if linear {
                         HotTerms::Linear(zl.into())
                     } else {
@@ -1261,20 +1264,11 @@ impl Engine {
             let mut ws = o.ws0;
             let mut w_total = 0.0;
             match &o.terms {
-                HotTerms::Linear(zl) => {
-                    for t in zl.iter() {
-                        let wt = reg[usize::from(t.w)];
-                        if wt == 0.0 && t.skip_zero {
-                            continue;
-                        }
-                        let acc = t
-                            .coef
-                            .iter()
-                            .fold(0.0, |acc, &(c, x)| acc + c * reg[usize::from(x)]);
-                        ws += wt * (t.height * (acc + t.constant));
-                        w_total += wt;
-                    }
+                // Without the per-term flag when every term skips a zero weight.
+                HotTerms::Linear(zl) if o.all_skip => {
+                    linear_sums::<true>(zl, reg, &mut ws, &mut w_total)
                 }
+                HotTerms::Linear(zl) => linear_sums::<false>(zl, reg, &mut ws, &mut w_total),
                 HotTerms::Const(zc) => {
                     for &(s, z) in zc.iter() {
                         let wt = reg[usize::from(s)];
@@ -1353,6 +1347,29 @@ impl Engine {
             reg[usize::from(fo.var)] = y;
             outputs[fo.out] = y;
         }
+    }
+}
+
+/// The weighted sums over the terms of a [`HotOut`] with linear terms (the inputs bounded):
+/// a zero weight is skipped when the term says so, or when `ALL_SKIP` says every term does.
+#[inline(always)]
+fn linear_sums<const ALL_SKIP: bool>(
+    zl: &[LinZ],
+    reg: &[f64; REGS],
+    ws: &mut f64,
+    w_total: &mut f64,
+) {
+    for t in zl {
+        let wt = reg[usize::from(t.w)];
+        if wt == 0.0 && (ALL_SKIP || t.skip_zero) {
+            continue;
+        }
+        let acc = t
+            .coef
+            .iter()
+            .fold(0.0, |acc, &(c, x)| acc + c * reg[usize::from(x)]);
+        *ws += wt * (t.height * (acc + t.constant));
+        *w_total += wt;
     }
 }
 
