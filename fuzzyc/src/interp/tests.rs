@@ -1438,3 +1438,50 @@ fn mirrored_s_curve_is_the_z_curve() {
     }
     assert_eq!(mirrored, 5);
 }
+
+#[test]
+fn fast_path_adds_zero_weights_of_linear_terms_that_may_overflow() {
+    // `a` overflows to inf above x = 1.8: where its weight is 0 the general path adds
+    // 0 · inf = NaN, so the fast path must not skip it (the other output's terms it may).
+    let text = r#"
+FUNCTION_BLOCK big
+VAR_INPUT
+  x: REAL;
+END_VAR
+VAR_OUTPUT
+  y: REAL;
+  z: REAL;
+END_VAR
+FUZZIFY x
+  RANGE := (0.000 .. 10.000);
+  TERM lo := Triangle 0.000 1.000 2.000;
+  TERM hi := Triangle 1.000 5.000 10.000;
+END_FUZZIFY
+DEFUZZIFY y
+  RANGE := (-1.000 .. 1.000);
+  TERM a := Linear 1e308 0.000;
+  TERM b := 1.000;
+  METHOD : COGS;
+  DEFAULT := nan;
+END_DEFUZZIFY
+DEFUZZIFY z
+  RANGE := (-1.000 .. 1.000);
+  TERM c := Linear 2.000 1.000;
+  TERM d := 1.000;
+  METHOD : COGS;
+  DEFAULT := nan;
+END_DEFUZZIFY
+RULEBLOCK rules
+  RULE 1 : if x is lo then y is a and z is c
+  RULE 2 : if x is hi then y is b and z is d
+END_RULEBLOCK
+END_FUNCTION_BLOCK
+"#;
+    let checked = compile_fixture("big.fcl", text);
+    let block = &checked.module.blocks[0];
+    let mut fast = Engine::new(block, &opts(Semantics::Fuzzylite)).unwrap();
+    let mut out = [0.0; 2];
+    fast.evaluate(&[5.0], &mut out);
+    assert!(out[0].is_nan() && out[1] == 1.0, "{out:?}");
+    assert_fast_matches_general(block, fast, "big.fcl");
+}
