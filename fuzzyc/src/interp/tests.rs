@@ -1485,3 +1485,55 @@ END_FUNCTION_BLOCK
     assert!(out[0].is_nan() && out[1] == 1.0, "{out:?}");
     assert_fast_matches_general(block, fast, "big.fcl");
 }
+
+#[test]
+fn fast_path_matches_general_on_function_outputs() {
+    // Function terms read their own variable (the weight), inputs, earlier outputs and
+    // literals; `p` reads a later output (its previous value).
+    let text = r#"
+FUNCTION_BLOCK fun
+VAR_INPUT
+  x: REAL;
+END_VAR
+VAR_OUTPUT
+  y: REAL;
+  z: REAL;
+  v: REAL;
+END_VAR
+FUZZIFY x
+  RANGE := (0.000 .. 10.000);
+  TERM lo := Triangle 0.000 2.000 6.000;
+  TERM hi := Triangle 3.000 8.000 10.000;
+END_FUZZIFY
+DEFUZZIFY y
+  RANGE := (-10.000 .. 10.000);
+  TERM f := Function 3 * y - x / (y + 0.25);
+  TERM g := 0.500;
+  METHOD : COGS;
+  DEFAULT := nan;
+END_DEFUZZIFY
+DEFUZZIFY z
+  RANGE := (-10.000 .. 10.000);
+  TERM p := Function fabs(y - v) ^ 1.5 + z;
+  TERM q := Function atan2(z, x) * 2;
+  METHOD : COGS;
+  DEFAULT := nan | NC;
+END_DEFUZZIFY
+DEFUZZIFY v
+  RANGE := (-10.000 .. 10.000);
+  TERM r := Function -v + max(x, 4);
+  METHOD : COGS;
+  DEFAULT := 0.000;
+END_DEFUZZIFY
+RULEBLOCK rules
+  RULE 1 : if x is lo then y is f and z is p and v is r
+  RULE 2 : if x is hi then y is g and z is q
+END_RULEBLOCK
+END_FUNCTION_BLOCK
+"#;
+    let checked = compile_fixture("fun.fcl", text);
+    let block = &checked.module.blocks[0];
+    let fast = Engine::new(block, &opts(Semantics::Fuzzylite)).unwrap();
+    assert!(fast.fast.is_some());
+    assert_fast_matches_general(block, fast, "fun.fcl");
+}
