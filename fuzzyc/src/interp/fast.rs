@@ -318,8 +318,9 @@ struct LinZ {
     skip_zero: bool,
     constant: f64,
     height: f64,
-    /// The nonzero coefficients and their input registers, in order.
-    coef: Box<[(f64, R)]>,
+    /// The nonzero coefficients and their input registers, in order, in pairs (an odd one
+    /// out paired with `0 · x` of the same input, which adds ±0: nothing, as above).
+    coef: Box<[[(f64, R); 2]]>,
 }
 
 /// An output's terms in the hot loop: all constant (a weight register and its value), or
@@ -922,12 +923,17 @@ impl Fast {
                                     coef.push((c, reg(i)?));
                                 }
                             }
+                            if let Some(&(_, x)) = coef.last()
+                                && coef.len() % 2 == 1
+                            {
+                                coef.push((0.0, x));
+                            }
                             zl.push(LinZ {
                                 w: s,
                                 skip_zero: bounded,
                                 constant,
                                 height,
-                                coef: coef.into(),
+                                coef: coef.chunks_exact(2).map(|p| [p[0], p[1]]).collect(),
                             });
                         }
                         Z::Other => return None,
@@ -1364,10 +1370,9 @@ fn linear_sums<const ALL_SKIP: bool>(
         if wt == 0.0 && (ALL_SKIP || t.skip_zero) {
             continue;
         }
-        let acc = t
-            .coef
-            .iter()
-            .fold(0.0, |acc, &(c, x)| acc + c * reg[usize::from(x)]);
+        let acc = t.coef.iter().fold(0.0, |acc, &[(c0, x0), (c1, x1)]| {
+            (acc + c0 * reg[usize::from(x0)]) + c1 * reg[usize::from(x1)]
+        });
         *ws += wt * (t.height * (acc + t.constant));
         *w_total += wt;
     }
