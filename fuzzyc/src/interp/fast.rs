@@ -225,7 +225,8 @@ struct GaussOp {
     den: f64,
 }
 
-/// A Bell input term: [`Kern::Bell`]'s operations (as [`MuOp`]).
+/// A Bell input term with `p ≠ 0`: [`Kern::Bell`]'s operations (as [`MuOp`]), without its NaN
+/// test (a NaN `x` gives `pow(NaN, p) = NaN`, so NaN).
 #[derive(Debug, Clone, Copy)]
 struct BellOp {
     var: R,
@@ -842,7 +843,8 @@ impl Fast {
                     m,
                     den,
                 }),
-                Kern::Bell { c, w, p } => bell.push(BellOp {
+                // `pow(NaN, p)` is NaN but for `p = 0`: the list needs no NaN test.
+                Kern::Bell { c, w, p } if p != 0.0 => bell.push(BellOp {
                     var,
                     dst,
                     height: fz.height,
@@ -1213,12 +1215,8 @@ impl Engine {
             }
             for op in &f.bell {
                 let x = reg[usize::from(op.var)];
-                reg[usize::from(op.dst)] = op.height
-                    * if x.is_nan() {
-                        f64::NAN
-                    } else {
-                        1.0 / (1.0 + ((x - op.c) / op.w).abs().powf(op.p))
-                    };
+                reg[usize::from(op.dst)] =
+                    op.height * (1.0 / (1.0 + ((x - op.c) / op.w).abs().powf(op.p)));
             }
             for op in &f.mu {
                 reg[usize::from(op.dst)] = op.height * op.kern.eval(reg[usize::from(op.var)]);

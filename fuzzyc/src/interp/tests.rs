@@ -1537,3 +1537,38 @@ END_FUNCTION_BLOCK
     assert!(fast.fast.is_some());
     assert_fast_matches_general(block, fast, "fun.fcl");
 }
+
+#[test]
+fn fast_path_keeps_nan_through_a_flat_bell() {
+    // A Bell of slope 0 is 1/2 everywhere but NaN at NaN (`pow(NaN, 0)` is 1): it keeps the
+    // kernel's NaN test, the other Bell's list needs none.
+    let text = r#"
+FUNCTION_BLOCK bells
+VAR_INPUT
+  x: REAL;
+END_VAR
+VAR_OUTPUT
+  y: REAL;
+END_VAR
+FUZZIFY x
+  RANGE := (0.000 .. 10.000);
+  TERM flat := Bell 5.000 2.000 0.000;
+  TERM round := Bell 5.000 2.000 1.500 0.750;
+END_FUZZIFY
+DEFUZZIFY y
+  RANGE := (0.000 .. 10.000);
+  TERM a := 2.000;
+  TERM b := 8.000;
+  METHOD : COGS;
+END_DEFUZZIFY
+RULEBLOCK rules
+  RULE 1 : if x is flat then y is a
+  RULE 2 : if x is round then y is b
+END_RULEBLOCK
+END_FUNCTION_BLOCK
+"#;
+    let checked = compile_fixture("bells.fcl", text);
+    let block = &checked.module.blocks[0];
+    let fast = Engine::new(block, &opts(Semantics::Fuzzylite)).unwrap();
+    assert_fast_matches_general(block, fast, "bells.fcl");
+}
