@@ -319,9 +319,12 @@ struct LinZ {
     skip_zero: bool,
     constant: f64,
     height: f64,
-    /// The nonzero coefficients and their input registers, in order, in pairs (an odd one
-    /// out paired with `0 · x` of the same input, which adds ±0: nothing, as above).
-    coef: Box<[[(f64, R); 2]]>,
+    /// The nonzero coefficients and their input registers, in order, in pairs: the first
+    /// pair, then the rest. Missing ones are `0 · z` of a register `z` that holds +0, which
+    /// adds +0: nothing, as above. (A loop over single coefficients costs LLVM's unrolled
+    /// set-up on every term.)
+    first: [(f64, R); 2],
+    rest: Box<[[(f64, R); 2]]>,
 }
 
 /// An output's terms in the hot loop: all constant (a weight register and its value), or
@@ -876,6 +879,16 @@ impl Fast {
         }
         let (mut z, mut outs, mut hot_outs) = (Vec::new(), Vec::new(), Vec::new());
         let (mut funcs, mut consts) = (Vec::new(), Vec::new());
+        // The register of +0 that pads linear terms' coefficients (allocated when needed; no
+        // step writes it).
+        let mut zero = None;
+        let zero_reg = |zero: &mut Option<R>, n_reg: &mut usize| {
+            if zero.is_none() && *n_reg < REGS {
+                *zero = reg(*n_reg);
+                *n_reg += 1;
+            }
+            *zero
+        };
         let mut zt = Vec::new();
         for (out, o) in engine.outs.iter().enumerate() {
             let range = o.order_start..o.order_start + o.order_len;
@@ -894,6 +907,23 @@ impl Fast {
             let simple = !o.lock_previous && !o.lock_range;
             let var = reg(o.var)?;
             let linear = pairs.iter().any(|(.., z)| matches!(z, Z::Linear { .. }));
+            // In the hot loop (inputs bounded), a bounded linear term without a nonzero
+            // coefficient is the constant `height · (+0 + constant)`: each `0 · x` is ±0.
+            let hot_z = |zk: Z| match zk {
+                Z::Linear {
+                    start,
+                    len,
+                    constant,
+                    height,
+                    bounded: true,
+                } if engine.lin[start..start + len].iter().all(|&c| c == 0.0) => {
+                    Z::Const(height * (0.0 + constant))
+                }
+                _ => zk,
+            };
+            let hot_linear = pairs
+                .iter()
+                .any(|&(.., z)| matches!(hot_z(z), Z::Linear { .. }));
             if simple
                 && pairs
                     .iter()
@@ -901,16 +931,21 @@ impl Fast {
             {
                 let mut zc = Vec::new();
                 let mut zl = Vec::new();
+                let linear = hot_linear;
                 for &(s, _, zk) in &pairs {
-                    match zk {
+                    match hot_z(zk) {
                         Z::Const(v) if !linear => zc.push((s, v)),
-                        Z::Const(v) => zl.push(LinZ {
-                            w: s,
-                            skip_zero: true,
-                            constant: v,
-                            height: 1.0,
-                            coef: Box::new([]),
-                        }),
+                        Z::Const(v) => {
+                            let z = zero_reg(&mut zero, &mut n_reg)?;
+                            zl.push(LinZ {
+                                w: s,
+                                skip_zero: true,
+                                constant: v,
+                                height: 1.0,
+                                first: [(0.0, z); 2],
+                                rest: Box::new([]),
+                            });
+                        }
                         Z::Linear {
                             start,
                             len,
@@ -925,17 +960,18 @@ impl Fast {
                                     coef.push((c, reg(i)?));
                                 }
                             }
-                            if let Some(&(_, x)) = coef.last()
-                                && coef.len() % 2 == 1
-                            {
-                                coef.push((0.0, x));
+                            let z = zero_reg(&mut zero, &mut n_reg)?;
+                            while coef.len() < 2 || coef.len() % 2 == 1 {
+                                coef.push((0.0, z));
                             }
+                            let rest = coef[2..].chunks_exact(2).map(|p| [p[0], p[1]]);
                             zl.push(LinZ {
                                 w: s,
                                 skip_zero: bounded,
                                 constant,
                                 height,
-                                coef: coef.chunks_exact(2).map(|p| [p[0], p[1]]).collect(),
+                                first: [coef[0], coef[1]],
+                                rest: rest.collect(),
                             });
                         }
                         Z::Other => return None,
@@ -1368,9 +1404,10 @@ fn linear_sums<const ALL_SKIP: bool>(
         if wt == 0.0 && (ALL_SKIP || t.skip_zero) {
             continue;
         }
-        let acc = t.coef.iter().fold(0.0, |acc, &[(c0, x0), (c1, x1)]| {
+        let pair = |acc: f64, &[(c0, x0), (c1, x1)]: &[(f64, R); 2]| {
             (acc + c0 * reg[usize::from(x0)]) + c1 * reg[usize::from(x1)]
-        });
+        };
+        let acc = t.rest.iter().fold(pair(0.0, &t.first), pair);
         *ws += wt * (t.height * (acc + t.constant));
         *w_total += wt;
     }
