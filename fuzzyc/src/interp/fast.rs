@@ -29,13 +29,13 @@
 //! rules, condition trees, Tsukamoto and other terms, LOCK) in out-of-line functions, so that
 //! the hot loops do not pay for it in registers.
 
-use super::kern::Kern;
+use super::kern::{Curve, Kern, Prog, ProgRegs};
 use super::norms::{self, snorm, tnorm};
 use super::{
     Cond, DefaultValue, Engine, INPUT_BOUND, Method, RuleKind, Semantics, Z, degree, hedges,
     membership, reads_output, settle, z_other,
 };
-use crate::ir::{Hedge, SNorm, TNorm};
+use crate::ir::{Hedge, SNorm, Shape, TNorm};
 
 /// A register index: below [`REGS`] by its type.
 type R = u8;
@@ -65,8 +65,19 @@ pub(super) struct Fast {
     tri: Vec<TriOp>,
     /// Input terms that are trapezoids with finite feet (fused likewise).
     trap: Vec<TrapOp>,
-    /// The other input terms with a compiled kernel (fused likewise).
+    /// `tri` or `trap` is not empty.
+    pieces: bool,
+    /// S-shape and Z-shape input terms, then Pi-shape ones (fused likewise), one list per
+    /// kind (no dispatch per term), behind one test.
+    curves: Vec<CurveOp>,
+    pi_curves: Vec<PiOp>,
+    some_curves: bool,
+    /// Gaussian and Bell input terms (fused likewise), one list per kind, then the other
+    /// input terms with a compiled kernel; the three behind one test.
+    gauss: Vec<GaussOp>,
+    bell: Vec<BellOp>,
     mu: Vec<MuOp>,
+    kernels: bool,
     /// Input terms evaluated by [`membership`] (no compiled kernel; never fused).
     mu_generic: Vec<MuOp>,
     /// Hedged and negated propositions, in dependency order.
@@ -93,17 +104,12 @@ pub(super) struct Fast {
     shared_simple: Vec<(SharedRule, FastCons)>,
     /// Some rule walks its condition tree (`Cold::tree_rules`).
     trees: bool,
+    /// `trees`, or some rule is in `Cold::shared`: [`cold_rules`] runs.
+    cold_rules: bool,
     /// Every output is a [`HotOut`] (otherwise every output is evaluated by
     /// [`Engine::fast_outputs_cold`], in order).
     hot_outs: Vec<HotOut>,
     all_hot: bool,
-    /// Per [`HotOut`] with linear terms: its terms.
-    zl: Vec<LinZ>,
-    /// The linear terms' nonzero coefficients on inputs and their input registers
-    /// ([`LinZ::sparse`]).
-    sparse: Vec<(f64, R)>,
-    /// Per other [`HotOut`]: a term's weight register and its value.
-    zc: Vec<(R, f64)>,
     cold: Cold,
 }
 
@@ -132,6 +138,8 @@ struct Cold {
     /// Per output of `outs` (`FastOut::z_start..z_end`): a term's register, the term and its
     /// [`Z`].
     z: Vec<(R, usize, Z)>,
+    /// Per entry of `z`: a `Function` term's height and compiled formula.
+    funcs: Vec<Option<(f64, Prog)>>,
     /// Per term: its register (`usize::MAX`: none), for the trace.
     slot: Vec<usize>,
     /// Per register: written by a direct rule, and whether that rule may skip a zero degree.
@@ -177,6 +185,56 @@ struct TrapOp {
     ba: f64,
     dc: f64,
     height: f64,
+}
+
+/// An S- or Z-shape input term: `reg[dst] = height · c.s(sign · reg[var])` (as [`MuOp`]).
+///
+/// A Z-shape over `s..e` is the S-shape over `−e..−s` at `−x`, operation for operation:
+/// negation is exact, `(−x) − (−e)` is `e − x`, `(−s) − (−e)` is `e − s`, `0.5·((−e) + (−s))`
+/// is `−0.5·(s + e)`, and the squares of `x − s` and `s − x` are the same; every test
+/// `x' ≤ s'`, `x' ≤ mid'`, `x' < e'` is `x ≥ e`, `x ≥ mid`, `x > s`, which picks the same
+/// branch of `z_shape` when `s < mid` (and NaN stays NaN; [`Curve::mirrored`]). So both kinds
+/// are one list (a degenerate Z-shape keeps its kernel in `Fast::mu`).
+#[derive(Debug, Clone, Copy)]
+struct CurveOp {
+    var: R,
+    dst: R,
+    /// 1 for an S-shape, −1 for a Z-shape.
+    sign: f64,
+    height: f64,
+    c: Curve,
+}
+
+/// A Pi-shape input term: `reg[dst] = height · (s · z)(reg[var])` ([`Curve::pi`]).
+#[derive(Debug, Clone, Copy)]
+struct PiOp {
+    var: R,
+    dst: R,
+    height: f64,
+    s: Curve,
+    z: Curve,
+}
+
+/// A Gaussian input term: [`Kern::Gaussian`]'s operations (as [`MuOp`]).
+#[derive(Debug, Clone, Copy)]
+struct GaussOp {
+    var: R,
+    dst: R,
+    height: f64,
+    m: f64,
+    den: f64,
+}
+
+/// A Bell input term with `p ≠ 0`: [`Kern::Bell`]'s operations (as [`MuOp`]), without its NaN
+/// test (a NaN `x` gives `pow(NaN, p) = NaN`, so NaN).
+#[derive(Debug, Clone, Copy)]
+struct BellOp {
+    var: R,
+    dst: R,
+    height: f64,
+    c: f64,
+    w: f64,
+    p: f64,
 }
 
 /// One input term to fuzzify: `reg[dst] = height · kern(reg[var])`.
@@ -245,34 +303,51 @@ struct FastCons {
     first: bool,
 }
 
-/// A term of a [`HotOut`] with linear terms: its weight register and its [`Z`].
+/// A term of a [`HotOut`] with linear terms: its weight register and `height · (Σ cᵢ·xᵢ +
+/// constant)` over its nonzero coefficients on inputs (a constant `z` is `1 · (+0 + z)`, the
+/// same `z` but for the sign of a zero, which changes no sum: see below).
 ///
 /// A linear term's sum needs only its nonzero coefficients on inputs while every input is
 /// within ±[`INPUT_BOUND`]: then every `0·x` is ±0, the sum starts at +0 and is never −0
-/// (`a + b` is −0 only when both are), so adding ±0 leaves it unchanged bit for bit.
-#[derive(Debug, Clone, Copy)]
+/// (`a + b` is −0 only when both are), so adding ±0 leaves it unchanged bit for bit. The
+/// hot loop runs only then (else [`Engine::fast_outputs_cold`] evaluates the outputs).
+#[derive(Debug, Clone)]
 struct LinZ {
     w: R,
-    z: Z,
     /// A zero weight adds nothing while the inputs are bounded (a constant, or a bounded
     /// linear term): it is skipped.
     skip_zero: bool,
-    /// `Fast::sparse[sparse.0..sparse.1]`: the nonzero coefficients, in order.
-    sparse: (u32, u32),
+    constant: f64,
+    height: f64,
+    /// The nonzero coefficients and their input registers, in order, in pairs: the first
+    /// pair, then the rest. Missing ones are `0 · z` of a register `z` that holds +0, which
+    /// adds +0: nothing, as above. (A loop over single coefficients costs LLVM's unrolled
+    /// set-up on every term.)
+    first: [(f64, R); 2],
+    rest: Box<[[(f64, R); 2]]>,
+}
+
+/// An output's terms in the hot loop: all constant (a weight register and its value), or
+/// some linear.
+#[derive(Debug, Clone)]
+enum HotTerms {
+    Const(Box<[(R, f64)]>),
+    Linear(Box<[LinZ]>),
 }
 
 /// An output whose terms are all [`Z::Const`] or [`Z::Linear`] and whose value needs no
-/// [`settle`] (no LOCK): the weighted sums over `Fast::zc[start..end]` (all constant) or
-/// `Fast::zl[start..end]`, then NaN → `on_nan`. `Fast::hot_outs` is in output order.
-#[derive(Debug, Clone, Copy)]
+/// [`settle`] (no LOCK): the weighted sums over its terms, then NaN → `on_nan` (NaN when
+/// there is no `DEFAULT` value: a NaN stays NaN). `Fast::hot_outs` is in output order.
+#[derive(Debug, Clone)]
 struct HotOut {
     var: R,
-    start: usize,
-    end: usize,
+    /// The weighted sum's start: +0, or NaN for an output without terms.
+    ws0: f64,
     sum: bool,
-    on_nan: Option<f64>,
-    /// Some term is linear: the pairs are in `Fast::zl`.
-    linear: bool,
+    on_nan: f64,
+    terms: HotTerms,
+    /// Every linear term (and constant) skips a zero weight.
+    all_skip: bool,
 }
 
 /// A term of a [`HotOut`] with Tsukamoto terms, as [`z_other`] evaluates it at weight `y`:
@@ -316,7 +391,7 @@ impl SCurve {
 impl Tsu {
     /// The compiled form of `term`, if it is a monotonic term with literal parameters.
     fn new(term: &super::TermC, zk: Z) -> Option<Tsu> {
-        use crate::ir::{Shape, Value};
+        use crate::ir::Value;
         let h = term.height;
         Some(match (zk, &term.shape) {
             (Z::Other, &Shape::Ramp { start, end }) => Tsu::Ramp {
@@ -700,6 +775,8 @@ impl Fast {
         }
         let (mut tri, mut trap) = (Vec::new(), Vec::new());
         let (mut mu, mut mu_generic) = (Vec::new(), Vec::new());
+        let (mut curves, mut pi_curves) = (Vec::new(), Vec::new());
+        let (mut gauss, mut bell) = (Vec::new(), Vec::new());
         for (k, fz) in engine.fuzz.iter().enumerate() {
             let dst = match fused_into[n_vars + k] {
                 Some(dst) => dst,
@@ -748,6 +825,43 @@ impl Fast {
                     dc,
                     height: fz.height,
                 }),
+                Kern::SShape(c) => curves.push(CurveOp {
+                    var,
+                    dst,
+                    sign: 1.0,
+                    height: fz.height,
+                    c,
+                }),
+                Kern::ZShape(z) if z.mirrored().is_some() => curves.push(CurveOp {
+                    var,
+                    dst,
+                    sign: -1.0,
+                    height: fz.height,
+                    c: z.mirrored()?,
+                }),
+                Kern::Gaussian { m, den } => gauss.push(GaussOp {
+                    var,
+                    dst,
+                    height: fz.height,
+                    m,
+                    den,
+                }),
+                // `pow(NaN, p)` is NaN but for `p = 0`: the list needs no NaN test.
+                Kern::Bell { c, w, p } if p != 0.0 => bell.push(BellOp {
+                    var,
+                    dst,
+                    height: fz.height,
+                    c,
+                    w,
+                    p,
+                }),
+                Kern::PiShape { s, z } => pi_curves.push(PiOp {
+                    var,
+                    dst,
+                    height: fz.height,
+                    s,
+                    z,
+                }),
                 kern => {
                     let op = MuOp {
                         var,
@@ -763,10 +877,19 @@ impl Fast {
                 }
             }
         }
-        let (mut z, mut zc, mut zl, mut outs, mut hot_outs) =
-            (Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new());
+        let (mut z, mut outs, mut hot_outs) = (Vec::new(), Vec::new(), Vec::new());
+        let (mut funcs, mut consts) = (Vec::new(), Vec::new());
+        // The register of +0 that pads linear terms' coefficients (allocated when needed; no
+        // step writes it).
+        let mut zero = None;
+        let zero_reg = |zero: &mut Option<R>, n_reg: &mut usize| {
+            if zero.is_none() && *n_reg < REGS {
+                *zero = reg(*n_reg);
+                *n_reg += 1;
+            }
+            *zero
+        };
         let mut zt = Vec::new();
-        let mut sparse = Vec::new();
         for (out, o) in engine.outs.iter().enumerate() {
             let range = o.order_start..o.order_start + o.order_len;
             // Every term of `order` is concluded by some rule (so it has a register); if one
@@ -784,45 +907,87 @@ impl Fast {
             let simple = !o.lock_previous && !o.lock_range;
             let var = reg(o.var)?;
             let linear = pairs.iter().any(|(.., z)| matches!(z, Z::Linear { .. }));
+            // In the hot loop (inputs bounded), a bounded linear term without a nonzero
+            // coefficient is the constant `height · (+0 + constant)`: each `0 · x` is ±0.
+            let hot_z = |zk: Z| match zk {
+                Z::Linear {
+                    start,
+                    len,
+                    constant,
+                    height,
+                    bounded: true,
+                } if engine.lin[start..start + len].iter().all(|&c| c == 0.0) => {
+                    Z::Const(height * (0.0 + constant))
+                }
+                _ => zk,
+            };
+            let hot_linear = pairs
+                .iter()
+                .any(|&(.., z)| matches!(hot_z(z), Z::Linear { .. }));
             if simple
                 && pairs
                     .iter()
                     .all(|(.., z)| matches!(z, Z::Const(_) | Z::Linear { .. }))
             {
-                let start = if linear { zl.len() } else { zc.len() };
+                let mut zc = Vec::new();
+                let mut zl = Vec::new();
+                let linear = hot_linear;
                 for &(s, _, zk) in &pairs {
-                    match zk {
+                    match hot_z(zk) {
                         Z::Const(v) if !linear => zc.push((s, v)),
-                        _ => {
-                            let s0 = u32::try_from(sparse.len()).ok()?;
-                            if let Z::Linear { start, len, .. } = zk {
-                                for (i, &c) in engine.lin[start..start + len].iter().enumerate() {
-                                    // Only inputs are known finite (`INPUT_BOUND`).
-                                    if c != 0.0 || !engine.inputs.contains(&i) {
-                                        sparse.push((c, reg(i)?));
-                                    }
-                                }
-                            }
-                            let s1 = u32::try_from(sparse.len()).ok()?;
+                        Z::Const(v) => {
+                            let z = zero_reg(&mut zero, &mut n_reg)?;
                             zl.push(LinZ {
                                 w: s,
-                                z: zk,
-                                skip_zero: matches!(
-                                    zk,
-                                    Z::Const(_) | Z::Linear { bounded: true, .. }
-                                ),
-                                sparse: (s0, s1),
+                                skip_zero: true,
+                                constant: v,
+                                height: 1.0,
+                                first: [(0.0, z); 2],
+                                rest: Box::new([]),
                             });
                         }
+                        Z::Linear {
+                            start,
+                            len,
+                            constant,
+                            height,
+                            bounded,
+                        } => {
+                            let mut coef = Vec::new();
+                            for (i, &c) in engine.lin[start..start + len].iter().enumerate() {
+                                // Only inputs are known finite (`INPUT_BOUND`).
+                                if c != 0.0 || !engine.inputs.contains(&i) {
+                                    coef.push((c, reg(i)?));
+                                }
+                            }
+                            let z = zero_reg(&mut zero, &mut n_reg)?;
+                            while coef.len() < 2 || coef.len() % 2 == 1 {
+                                coef.push((0.0, z));
+                            }
+                            let rest = coef[2..].chunks_exact(2).map(|p| [p[0], p[1]]);
+                            zl.push(LinZ {
+                                w: s,
+                                skip_zero: bounded,
+                                constant,
+                                height,
+                                first: [coef[0], coef[1]],
+                                rest: rest.collect(),
+                            });
+                        }
+                        Z::Other => return None,
                     }
                 }
                 hot_outs.push(HotOut {
                     var,
-                    start,
-                    end: if linear { zl.len() } else { zc.len() },
+                    ws0: if pairs.is_empty() { f64::NAN } else { 0.0 },
                     sum,
-                    on_nan,
-                    linear,
+                    on_nan: on_nan.unwrap_or(f64::NAN),
+                    all_skip: zl.iter().all(|t| t.skip_zero),
+                    terms: if linear {
+                        HotTerms::Linear(zl.into())
+                    } else {
+                        HotTerms::Const(zc.into())
+                    },
                 });
             }
             // An output of Tsukamoto terms: `fast_outputs_cold` inverts them with their [`Tsu`]
@@ -841,6 +1006,21 @@ impl Fast {
                 _ => None,
             };
             let z_start = z.len();
+            for &(_, t, zk) in &pairs {
+                let tc = &engine.terms[t];
+                funcs.push(match (zk, &tc.shape) {
+                    (Z::Other, Shape::Function { expr }) => {
+                        let mut regs = ProgRegs {
+                            vars: n_vars,
+                            next: &mut n_reg,
+                            size: REGS,
+                            consts: &mut consts,
+                        };
+                        Prog::compile(expr, tc.var, &mut regs).map(|p| (tc.height, p))
+                    }
+                    _ => None,
+                });
+            }
             z.extend(pairs);
             outs.push(FastOut {
                 out,
@@ -870,6 +1050,9 @@ impl Fast {
             && shared_simple.is_empty());
         let mut regs = Box::new([0.0; REGS]);
         regs[..n_vars].copy_from_slice(&engine.values);
+        for &(r, v) in &consts {
+            regs[usize::from(r)] = v;
+        }
         let mut inputs = Vec::new();
         for &v in &engine.inputs {
             inputs.push(reg(v)?);
@@ -879,10 +1062,18 @@ impl Fast {
             deg,
             n_rules,
             inputs,
+            cold_rules: trees || !shared.is_empty(),
             #[cfg(test)]
             fused: fused_into.iter().flatten().count(),
+            pieces: !(tri.is_empty() && trap.is_empty()),
             tri,
             trap,
+            some_curves: !(curves.is_empty() && pi_curves.is_empty()),
+            curves,
+            pi_curves,
+            kernels: !(gauss.is_empty() && bell.is_empty() && mu.is_empty()),
+            gauss,
+            bell,
             mu,
             mu_generic,
             rare_terms,
@@ -897,9 +1088,6 @@ impl Fast {
             shared_simple,
             all_hot: hot_outs.len() == outs.len(),
             hot_outs,
-            zl,
-            sparse,
-            zc,
             cold: Cold {
                 zt,
                 seen: Box::new([false; REGS]),
@@ -911,6 +1099,7 @@ impl Fast {
                 cons,
                 outs,
                 z,
+                funcs,
                 slot,
                 direct_skip_zero,
             },
@@ -949,9 +1138,33 @@ impl Fast {
     }
 }
 
-/// The shared rules, in rule order (after [`Engine::fast_trees`], which leaves the degree of
-/// those that walk a tree in their degree register).
+/// The rules that walk their condition trees (which read μ from `Engine::ts`), then the
+/// shared rules.
+#[cold]
 #[inline(never)]
+fn cold_rules(f: &mut Fast, rules: &[super::RuleC], ts: &mut [super::TermState]) {
+    if f.trees {
+        let (c, reg) = (&f.cold, &mut *f.reg);
+        for &(s, t) in &c.mu_terms {
+            ts[t].mu = reg[usize::from(s)];
+        }
+        for &(dst, rule) in &c.tree_rules {
+            let r = &rules[rule];
+            // No output propositions here (`plan`): the tree's `output` is never called.
+            reg[usize::from(dst)] = degree(&r.antecedent, r.and, r.or, ts, &|_, _| f64::NAN);
+        }
+        for &(d, w) in &c.tree_copies {
+            reg[usize::from(w)] = reg[usize::from(d)];
+        }
+    }
+    if !f.cold.shared.is_empty() {
+        shared_rules(f);
+    }
+}
+
+/// The shared rules, in rule order (after the trees, which leave the degree of those that
+/// walk one in their degree register).
+#[inline(always)]
 fn shared_rules(f: &mut Fast) {
     let (c, reg) = (&mut f.cold, &mut *f.reg);
     for r in &c.shared {
@@ -1015,14 +1228,35 @@ impl Engine {
             bounded &= x.abs() <= INPUT_BOUND;
         }
         self.inputs_bounded = bounded;
-        for op in &f.tri {
-            reg[usize::from(op.dst)] = op.height * triangle(op, reg[usize::from(op.var)]);
+        if f.pieces {
+            for op in &f.tri {
+                reg[usize::from(op.dst)] = op.height * triangle(op, reg[usize::from(op.var)]);
+            }
+            for op in &f.trap {
+                reg[usize::from(op.dst)] = op.height * trapezoid(op, reg[usize::from(op.var)]);
+            }
         }
-        for op in &f.trap {
-            reg[usize::from(op.dst)] = op.height * trapezoid(op, reg[usize::from(op.var)]);
+        if f.some_curves {
+            for op in &f.curves {
+                reg[usize::from(op.dst)] = op.height * op.c.s(op.sign * reg[usize::from(op.var)]);
+            }
+            for op in &f.pi_curves {
+                reg[usize::from(op.dst)] = op.height * op.s.pi(op.z, reg[usize::from(op.var)]);
+            }
         }
-        for op in &f.mu {
-            reg[usize::from(op.dst)] = op.height * op.kern.eval(reg[usize::from(op.var)]);
+        if f.kernels {
+            for op in &f.gauss {
+                let d = reg[usize::from(op.var)] - op.m;
+                reg[usize::from(op.dst)] = op.height * (-(d * d) / op.den).exp();
+            }
+            for op in &f.bell {
+                let x = reg[usize::from(op.var)];
+                reg[usize::from(op.dst)] =
+                    op.height * (1.0 / (1.0 + ((x - op.c) / op.w).abs().powf(op.p)));
+            }
+            for op in &f.mu {
+                reg[usize::from(op.dst)] = op.height * op.kern.eval(reg[usize::from(op.var)]);
+            }
         }
         // Rarer lists behind one test each, so that a block that has none (a one-input
         // Takagi-Sugeno block whose terms are all fused into their rules) skips them at once.
@@ -1054,16 +1288,11 @@ impl Engine {
                 conclude(&mut reg[dst], &mut f.cold.seen[dst], k, skip, d);
             }
         }
-        if f.trees {
-            self.fast_trees();
+        if f.cold_rules {
+            cold_rules(f, &self.rules, &mut self.ts);
         }
-        let Some(f) = self.fast.as_mut() else {
-            return;
-        };
-        if !f.cold.shared.is_empty() {
-            shared_rules(f);
-        }
-        if !f.all_hot {
+        // Unbounded inputs (rare) take the general sums, which test every zero weight.
+        if !(f.all_hot && bounded) {
             self.fast_outputs_cold(outputs);
             return;
         }
@@ -1072,47 +1301,20 @@ impl Engine {
             // `Engine::weighted`'s sums, in its order, with its operations. It skips zero
             // weights; adding them changes nothing, as `w·z = ±0` for a finite `z` and neither
             // sum is ever −0.
-            let mut ws = if o.start == o.end { f64::NAN } else { 0.0 };
+            let mut ws = o.ws0;
             let mut w_total = 0.0;
-            if o.linear {
-                let zl = &f.zl[o.start..o.end];
-                if bounded {
-                    for t in zl {
-                        let wt = reg[usize::from(t.w)];
-                        if wt == 0.0 && t.skip_zero {
-                            continue;
-                        }
-                        let z = match t.z {
-                            Z::Const(z) => z,
-                            Z::Linear {
-                                constant, height, ..
-                            } => {
-                                let cs = &f.sparse[t.sparse.0 as usize..t.sparse.1 as usize];
-                                let mut acc = 0.0;
-                                for &(c, x) in cs {
-                                    acc += c * reg[usize::from(x)];
-                                }
-                                height * (acc + constant)
-                            }
-                            Z::Other => continue,
-                        };
+            match &o.terms {
+                // Without the per-term flag when every term skips a zero weight.
+                HotTerms::Linear(zl) if o.all_skip => {
+                    linear_sums::<true>(zl, reg, &mut ws, &mut w_total)
+                }
+                HotTerms::Linear(zl) => linear_sums::<false>(zl, reg, &mut ws, &mut w_total),
+                HotTerms::Const(zc) => {
+                    for &(s, z) in zc.iter() {
+                        let wt = reg[usize::from(s)];
                         ws += wt * z;
                         w_total += wt;
                     }
-                } else {
-                    for t in zl {
-                        let wt = reg[usize::from(t.w)];
-                        if let Some(z) = known_z(t.z, wt, &self.lin, reg, false) {
-                            ws += wt * z;
-                            w_total += wt;
-                        }
-                    }
-                }
-            } else {
-                for &(s, z) in &f.zc[o.start..o.end] {
-                    let wt = reg[usize::from(s)];
-                    ws += wt * z;
-                    w_total += wt;
                 }
             }
             let raw = if o.sum {
@@ -1121,33 +1323,9 @@ impl Engine {
                 ws / w_total
             };
             // No `settle`: without LOCK the previous value is never read.
-            let y = match o.on_nan {
-                Some(d) if raw.is_nan() => d,
-                _ => raw,
-            };
+            let y = if raw.is_nan() { o.on_nan } else { raw };
             reg[usize::from(o.var)] = y;
             *y_out = y;
-        }
-    }
-
-    /// The rules that walk their condition trees (which read μ from `Engine::ts`).
-    #[cold]
-    #[inline(never)]
-    fn fast_trees(&mut self) {
-        let Some(f) = self.fast.as_mut() else {
-            return;
-        };
-        let (c, reg) = (&f.cold, &mut *f.reg);
-        for &(s, t) in &c.mu_terms {
-            self.ts[t].mu = reg[usize::from(s)];
-        }
-        for &(dst, rule) in &c.tree_rules {
-            let r = &self.rules[rule];
-            // No output propositions here (`plan`): the tree's `output` is never called.
-            reg[usize::from(dst)] = degree(&r.antecedent, r.and, r.or, &self.ts, &|_, _| f64::NAN);
-        }
-        for &(d, w) in &c.tree_copies {
-            reg[usize::from(w)] = reg[usize::from(d)];
         }
     }
 
@@ -1175,21 +1353,21 @@ impl Engine {
                     ws += wt * k.eval(wt);
                     w_total += wt;
                 }
-            }
-            let zs = if fo.tsu.is_some() {
-                &[][..]
             } else {
-                &c.z[fo.z_start..fo.z_end]
-            };
-            for &(s, t, zk) in zs {
-                let wt = reg[usize::from(s)];
-                let z = match zk {
-                    Z::Other => Some(z_other(&self.terms[t], wt, &reg[..n_vars], sem)),
-                    _ => known_z(zk, wt, &self.lin, reg, bounded),
-                };
-                if let Some(z) = z {
-                    ws += wt * z;
-                    w_total += wt;
+                for (k, &(s, t, zk)) in c.z[fo.z_start..fo.z_end].iter().enumerate() {
+                    let wt = reg[usize::from(s)];
+                    let z = match zk {
+                        // `z_other`'s `height · membership(…)` of a `Function` term, compiled.
+                        Z::Other => Some(match c.funcs.get(fo.z_start + k) {
+                            Some(Some((height, prog))) => height * prog.eval(reg, wt),
+                            _ => z_other(&self.terms[t], wt, &reg[..n_vars], sem),
+                        }),
+                        _ => known_z(zk, wt, &self.lin, reg, bounded),
+                    };
+                    if let Some(z) = z {
+                        ws += wt * z;
+                        w_total += wt;
+                    }
                 }
             }
             let raw = if fo.sum {
@@ -1209,6 +1387,29 @@ impl Engine {
             reg[usize::from(fo.var)] = y;
             outputs[fo.out] = y;
         }
+    }
+}
+
+/// The weighted sums over the terms of a [`HotOut`] with linear terms (the inputs bounded):
+/// a zero weight is skipped when the term says so, or when `ALL_SKIP` says every term does.
+#[inline(always)]
+fn linear_sums<const ALL_SKIP: bool>(
+    zl: &[LinZ],
+    reg: &[f64; REGS],
+    ws: &mut f64,
+    w_total: &mut f64,
+) {
+    for t in zl {
+        let wt = reg[usize::from(t.w)];
+        if wt == 0.0 && (ALL_SKIP || t.skip_zero) {
+            continue;
+        }
+        let pair = |acc: f64, &[(c0, x0), (c1, x1)]: &[(f64, R); 2]| {
+            (acc + c0 * reg[usize::from(x0)]) + c1 * reg[usize::from(x1)]
+        };
+        let acc = t.rest.iter().fold(pair(0.0, &t.first), pair);
+        *ws += wt * (t.height * (acc + t.constant));
+        *w_total += wt;
     }
 }
 

@@ -9,8 +9,8 @@
 //! [`Kern::Generic`] (the full `membership`). `kern_matches_membership` in `tests.rs` checks the
 //! equality bit for bit on dense grids.
 
-use super::shapes::{gaussian, s_shape, z_shape};
-use crate::ir::{Semantics, Shape, Value};
+use super::shapes::gaussian;
+use crate::ir::{BinOp, Expr, Func, Semantics, Shape, Value};
 
 /// A compiled membership function (without the term's height).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -53,20 +53,13 @@ pub(super) enum Kern {
         i: f64,
         s: f64,
     },
+    /// The S-curve rising over `bl..tl` times the Z-curve falling over `tr..br`.
     PiShape {
-        bl: f64,
-        tl: f64,
-        tr: f64,
-        br: f64,
+        s: Curve,
+        z: Curve,
     },
-    SShape {
-        s: f64,
-        e: f64,
-    },
-    ZShape {
-        s: f64,
-        e: f64,
-    },
+    SShape(Curve),
+    ZShape(Curve),
     GaussianProduct {
         m1: f64,
         s1: f64,
@@ -145,13 +138,11 @@ impl Kern {
                 top_right,
                 bottom_right,
             } => Kern::PiShape {
-                bl: *bottom_left,
-                tl: *top_left,
-                tr: *top_right,
-                br: *bottom_right,
+                s: Curve::new(*bottom_left, *top_left),
+                z: Curve::new(*top_right, *bottom_right),
             },
-            Shape::SShape { start, end } => Kern::SShape { s: *start, e: *end },
-            Shape::ZShape { start, end } => Kern::ZShape { s: *start, e: *end },
+            &Shape::SShape { start, end } => Kern::SShape(Curve::new(start, end)),
+            &Shape::ZShape { start, end } => Kern::ZShape(Curve::new(start, end)),
             Shape::GaussianProduct {
                 mean1,
                 sigma1,
@@ -231,33 +222,9 @@ impl Kern {
                 }
             }
             Kern::Sigmoid { i, s } => 1.0 / (1.0 + (-s * (x - i)).exp()),
-            Kern::PiShape { bl, tl, tr, br } => {
-                if x.is_nan() {
-                    f64::NAN
-                } else {
-                    // Both factors are finite and ≥ 0, so a zero S-part makes the product +0.
-                    let s = s_shape(bl, tl, x);
-                    if s == 0.0 {
-                        0.0
-                    } else {
-                        s * z_shape(tr, br, x)
-                    }
-                }
-            }
-            Kern::SShape { s, e } => {
-                if x.is_nan() {
-                    f64::NAN
-                } else {
-                    s_shape(s, e, x)
-                }
-            }
-            Kern::ZShape { s, e } => {
-                if x.is_nan() {
-                    f64::NAN
-                } else {
-                    z_shape(s, e, x)
-                }
-            }
+            Kern::PiShape { s, z } => s.pi(z, x),
+            Kern::SShape(c) => c.s(x),
+            Kern::ZShape(c) => c.z(x),
             Kern::GaussianProduct { m1, s1, m2, s2 } => {
                 let a = if x < m1 { gaussian(m1, s1, x) } else { 1.0 };
                 let b = if x > m2 { gaussian(m2, s2, x) } else { 1.0 };
@@ -287,5 +254,267 @@ impl Kern {
                 }
             }
         }
+    }
+}
+
+/// An S- or Z-curve over `s..e` (fuzzylite's `SShape` / `ZShape`, without height), with what
+/// `shapes::s_shape` / `z_shape` compute per call from its ends computed once: the midpoint
+/// `0.5·(s + e)` and the span `e − s` (the same `f64`s).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(super) struct Curve {
+    s: f64,
+    e: f64,
+    mid: f64,
+    es: f64,
+}
+
+impl Curve {
+    pub(super) fn new(s: f64, e: f64) -> Curve {
+        Curve {
+            s,
+            e,
+            mid: 0.5 * (s + e),
+            es: e - s,
+        }
+    }
+
+    /// The curve over `−e..−s`, whose S-shape at `−x` is this Z-shape at `x` (see
+    /// `fast::CurveOp`) when `s < mid` (so that `x ≤ s` and `x ≥ mid` never both hold; not
+    /// for degenerate or NaN ends).
+    pub(super) fn mirrored(self) -> Option<Curve> {
+        (self.s < self.mid).then(|| Curve::new(-self.e, -self.s))
+    }
+
+    /// `s_shape(s, e, x)`, and NaN at NaN (its tests in order: NaN fails them all).
+    #[inline(always)]
+    pub(super) fn s(&self, x: f64) -> f64 {
+        if x <= self.s {
+            0.0
+        } else if x <= self.mid {
+            let t = (x - self.s) / self.es;
+            2.0 * (t * t)
+        } else if x < self.e {
+            let t = (x - self.e) / self.es;
+            1.0 - 2.0 * (t * t)
+        } else if x.is_nan() {
+            f64::NAN
+        } else {
+            1.0
+        }
+    }
+
+    /// `z_shape(s, e, x)`, and NaN at NaN.
+    #[inline(always)]
+    pub(super) fn z(&self, x: f64) -> f64 {
+        if x <= self.s {
+            1.0
+        } else if x < self.mid {
+            let t = (x - self.s) / self.es;
+            1.0 - 2.0 * (t * t)
+        } else if x < self.e {
+            let t = (x - self.e) / self.es;
+            2.0 * (t * t)
+        } else if x.is_nan() {
+            f64::NAN
+        } else {
+            0.0
+        }
+    }
+
+    /// A Pi-shape, this S-curve times the Z-curve `z`: both factors are finite and ≥ 0 (or
+    /// NaN at NaN, which the S-part passes on), so a zero S-part makes the product +0.
+    #[inline(always)]
+    pub(super) fn pi(&self, z: Curve, x: f64) -> f64 {
+        let s = self.s(x);
+        if s == 0.0 { 0.0 } else { s * z.z(x) }
+    }
+}
+
+/// An operation of a [`Step`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Op {
+    Neg,
+    Bin(BinOp),
+    /// A built-in (the unary ones ignore `b`).
+    Call(Func),
+}
+
+/// `reg[dst] = op(reg[a], reg[b])`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Step {
+    op: Op,
+    a: u8,
+    b: u8,
+    dst: u8,
+}
+
+/// A `Function` formula compiled to three-address steps on the fast path's register file:
+/// `shapes::eval_expr`'s operations in its order (left operand, right operand, operator),
+/// without its recursion and `match` on boxed nodes. Variables are their registers, the term's
+/// own variable (the point where the formula is evaluated) is a register set on each
+/// evaluation, literals (and a missing argument's NaN) are registers set once, and every
+/// step writes a register of its own. Checked bit for bit against `eval_expr` by
+/// `prog_matches_eval_expr`.
+#[derive(Debug, Clone, PartialEq)]
+pub(super) struct Prog {
+    own: u8,
+    steps: Box<[Step]>,
+    result: u8,
+}
+
+/// What [`Prog::compile`] needs from the register file.
+pub(super) struct ProgRegs<'a> {
+    /// The registers of the variables (`< vars`, a variable's index is its register).
+    pub(super) vars: usize,
+    /// The next free register, and the register file's size.
+    pub(super) next: &'a mut usize,
+    pub(super) size: usize,
+    /// The literals' registers and values, to set once.
+    pub(super) consts: &'a mut Vec<(u8, f64)>,
+}
+
+impl ProgRegs<'_> {
+    fn alloc(&mut self) -> Option<u8> {
+        let r = u8::try_from(*self.next)
+            .ok()
+            .filter(|_| *self.next < self.size)?;
+        *self.next += 1;
+        Some(r)
+    }
+}
+
+impl Prog {
+    /// `e` compiled, with `own` the term's variable; `None` when it reads a variable without
+    /// a register or the registers run out.
+    pub(super) fn compile(e: &Expr, own: usize, regs: &mut ProgRegs<'_>) -> Option<Prog> {
+        let own_reg = regs.alloc()?;
+        let mut steps = Vec::new();
+        let result = Self::push(e, own, own_reg, regs, &mut steps)?;
+        Some(Prog {
+            own: own_reg,
+            steps: steps.into(),
+            result,
+        })
+    }
+
+    /// Appends `reg[dst] = op(reg[a], reg[b])` with a new `dst`, and returns it.
+    fn emit(steps: &mut Vec<Step>, regs: &mut ProgRegs<'_>, op: Op, a: u8, b: u8) -> Option<u8> {
+        let dst = regs.alloc()?;
+        steps.push(Step { op, a, b, dst });
+        Some(dst)
+    }
+
+    /// Appends `e`'s steps; returns the register of its value.
+    fn push(
+        e: &Expr,
+        own: usize,
+        own_reg: u8,
+        regs: &mut ProgRegs<'_>,
+        steps: &mut Vec<Step>,
+    ) -> Option<u8> {
+        match e {
+            Expr::Num { value } => {
+                let r = regs.alloc()?;
+                regs.consts.push((r, *value));
+                Some(r)
+            }
+            Expr::Var { var } if var.index() == own => Some(own_reg),
+            Expr::Var { var } if var.index() < regs.vars => u8::try_from(var.index()).ok(),
+            Expr::Var { .. } => None,
+            Expr::Neg { arg } => {
+                let a = Self::push(arg, own, own_reg, regs, steps)?;
+                Self::emit(steps, regs, Op::Neg, a, a)
+            }
+            Expr::Binary { op, lhs, rhs } => {
+                let a = Self::push(lhs, own, own_reg, regs, steps)?;
+                let b = Self::push(rhs, own, own_reg, regs, steps)?;
+                Self::emit(steps, regs, Op::Bin(*op), a, b)
+            }
+            Expr::Call { func, args } => {
+                let two = matches!(
+                    func,
+                    Func::Atan2
+                        | Func::Pow
+                        | Func::Fmod
+                        | Func::Min
+                        | Func::Max
+                        | Func::Eq
+                        | Func::Neq
+                        | Func::Lt
+                        | Func::Le
+                        | Func::Gt
+                        | Func::Ge
+                );
+                let mut arg = |i: usize, regs: &mut ProgRegs<'_>| match args.get(i) {
+                    Some(x) => Self::push(x, own, own_reg, regs, steps),
+                    None => {
+                        let r = regs.alloc()?;
+                        regs.consts.push((r, f64::NAN));
+                        Some(r)
+                    }
+                };
+                let a = arg(0, regs)?;
+                let b = if two { arg(1, regs)? } else { a };
+                Self::emit(steps, regs, Op::Call(*func), a, b)
+            }
+        }
+    }
+
+    /// The formula's value at `x` for the term's own variable, over the registers `reg` (the
+    /// variables' values, and the literals set at construction).
+    pub(super) fn eval(&self, reg: &mut [f64; 256], x: f64) -> f64 {
+        reg[usize::from(self.own)] = x;
+        for s in &self.steps {
+            let (a, b) = (reg[usize::from(s.a)], reg[usize::from(s.b)]);
+            reg[usize::from(s.dst)] = match s.op {
+                Op::Neg => -a,
+                Op::Bin(BinOp::Add) => a + b,
+                Op::Bin(BinOp::Sub) => a - b,
+                Op::Bin(BinOp::Mul) => a * b,
+                Op::Bin(BinOp::Div) => a / b,
+                Op::Bin(BinOp::Rem) => a % b,
+                Op::Bin(BinOp::Pow) => a.powf(b),
+                Op::Call(func) => call(func, a, b),
+            };
+        }
+        reg[usize::from(self.result)]
+    }
+}
+
+/// `eval_expr`'s built-ins on their arguments `a`, `b` (`b` unused by the unary ones).
+#[inline(always)]
+fn call(func: Func, a: f64, b: f64) -> f64 {
+    let b2f = |t: bool| if t { 1.0 } else { 0.0 };
+    // numpy isclose(rtol=0, atol=0, equal_nan=True), as fuzzylite compares.
+    let eq = |x: f64, y: f64| x == y || (x.is_nan() && y.is_nan());
+    match func {
+        Func::Sin => a.sin(),
+        Func::Cos => a.cos(),
+        Func::Tan => a.tan(),
+        Func::Asin => a.asin(),
+        Func::Acos => a.acos(),
+        Func::Atan => a.atan(),
+        Func::Atan2 => a.atan2(b),
+        Func::Sinh => a.sinh(),
+        Func::Cosh => a.cosh(),
+        Func::Tanh => a.tanh(),
+        Func::Exp => a.exp(),
+        Func::Log => a.ln(),
+        Func::Log10 => a.log10(),
+        Func::Sqrt => a.sqrt(),
+        Func::Abs => a.abs(),
+        Func::Floor => a.floor(),
+        Func::Ceil => a.ceil(),
+        Func::Round => a.round(),
+        Func::Pow => a.powf(b),
+        Func::Fmod => a % b,
+        Func::Min => super::norms::nmin(a, b),
+        Func::Max => super::norms::nmax(a, b),
+        Func::Eq => b2f(eq(a, b)),
+        Func::Neq => b2f(!eq(a, b)),
+        Func::Lt => b2f(a < b),
+        Func::Le => b2f(a <= b || eq(a, b)),
+        Func::Gt => b2f(a > b),
+        Func::Ge => b2f(a >= b || eq(a, b)),
     }
 }

@@ -1267,3 +1267,308 @@ proptest::proptest! {
         assert_fast_matches_general(block, engine, &text);
     }
 }
+
+#[test]
+fn prog_matches_eval_expr() {
+    use super::kern::{Prog, ProgRegs};
+    use crate::ir::{BinOp, Expr, Func};
+    let var = |i: u32| Expr::Var {
+        var: Handle::new(i),
+    };
+    let num = |value: f64| Expr::Num { value };
+    let bin = |op, l: Expr, r: Expr| Expr::Binary {
+        op,
+        lhs: Box::new(l),
+        rhs: Box::new(r),
+    };
+    let call = |func, args: Vec<Expr>| Expr::Call { func, args };
+    let funcs = [
+        Func::Sin,
+        Func::Cos,
+        Func::Tan,
+        Func::Asin,
+        Func::Acos,
+        Func::Atan,
+        Func::Atan2,
+        Func::Sinh,
+        Func::Cosh,
+        Func::Tanh,
+        Func::Exp,
+        Func::Log,
+        Func::Log10,
+        Func::Sqrt,
+        Func::Abs,
+        Func::Floor,
+        Func::Ceil,
+        Func::Round,
+        Func::Pow,
+        Func::Fmod,
+        Func::Min,
+        Func::Max,
+        Func::Eq,
+        Func::Neq,
+        Func::Lt,
+        Func::Le,
+        Func::Gt,
+        Func::Ge,
+    ];
+    let ops = [
+        BinOp::Add,
+        BinOp::Sub,
+        BinOp::Mul,
+        BinOp::Div,
+        BinOp::Rem,
+        BinOp::Pow,
+    ];
+    // Variable 2 is the term's own (its point x); 0 and 1 are other variables.
+    let mut exprs = vec![
+        var(2),
+        num(0.25),
+        bin(BinOp::Div, call(Func::Sin, vec![var(2)]), var(2)),
+        call(Func::Abs, vec![bin(BinOp::Sub, var(0), var(1))]),
+        Expr::Neg {
+            arg: Box::new(bin(BinOp::Sub, var(2), num(0.5))),
+        },
+        // A missing argument is NaN; an extra one is ignored.
+        call(Func::Pow, vec![var(2)]),
+        call(Func::Sin, vec![var(2), var(0)]),
+        call(Func::Max, vec![]),
+    ];
+    for &f in &funcs {
+        exprs.push(call(f, vec![var(2), bin(BinOp::Mul, var(0), num(1.5))]));
+        exprs.push(call(f, vec![var(1), var(2)]));
+    }
+    for &op in &ops {
+        exprs.push(bin(op, var(2), var(0)));
+        exprs.push(bin(
+            op,
+            bin(op, num(-0.75), var(2)),
+            bin(op, var(1), var(2)),
+        ));
+    }
+    let mut xs: Vec<f64> = (0..=40).map(|i| -2.0 + f64::from(i) / 10.0).collect();
+    xs.extend([f64::INFINITY, f64::NEG_INFINITY, f64::NAN, 0.0, -0.0, 1e300]);
+    for e in &exprs {
+        let (mut next, mut consts) = (3, Vec::new());
+        let mut regs = ProgRegs {
+            vars: 3,
+            next: &mut next,
+            size: 256,
+            consts: &mut consts,
+        };
+        let prog = Prog::compile(e, 2, &mut regs).expect("compiles");
+        let mut reg = Box::new([0.0; 256]);
+        for &(r, v) in &consts {
+            reg[usize::from(r)] = v;
+        }
+        for &a in &xs {
+            for &x in &xs {
+                let values = [a, 0.5 - a, 7.0];
+                reg[..3].copy_from_slice(&values);
+                let (p, q) = (prog.eval(&mut reg, x), eval_expr(e, &values, Some((2, x))));
+                assert!(
+                    p.to_bits() == q.to_bits() || (p.is_nan() && q.is_nan()),
+                    "{e:?} at a = {a}, x = {x}: {p} vs {q}"
+                );
+            }
+        }
+    }
+    // A variable without a register, or too few registers, keeps `eval_expr`.
+    let (mut next, mut consts) = (3, Vec::new());
+    let mut regs = ProgRegs {
+        vars: 3,
+        next: &mut next,
+        size: 256,
+        consts: &mut consts,
+    };
+    assert!(Prog::compile(&var(5), 2, &mut regs).is_none());
+    let (mut next, mut consts) = (250, Vec::new());
+    let mut regs = ProgRegs {
+        vars: 3,
+        next: &mut next,
+        size: 256,
+        consts: &mut consts,
+    };
+    assert!(Prog::compile(&exprs[4], 2, &mut regs).is_some());
+    assert!(Prog::compile(&exprs[exprs.len() - 1], 2, &mut regs).is_none());
+}
+
+#[test]
+fn mirrored_s_curve_is_the_z_curve() {
+    use super::kern::Curve;
+    let next = |x: f64| f64::from_bits(x.to_bits() + 1);
+    let ends = [
+        (0.2, 0.6),
+        (-3.0, 1.5),
+        (1.4, 1.5),
+        (0.0, 1e-300),
+        (1.0, next(1.0)),
+        (1.0, next(next(1.0))),
+        (0.6, 0.2),
+        (0.5, 0.5),
+        (f64::NAN, 1.0),
+        (f64::NEG_INFINITY, 0.0),
+    ];
+    let mut mirrored = 0;
+    for (s, e) in ends {
+        let c = Curve::new(s, e);
+        let Some(m) = c.mirrored() else {
+            // Only degenerate ends (or NaN) keep the Z-shape's own kernel.
+            let mid = 0.5 * (s + e);
+            assert!(
+                s >= mid || s.is_nan() || mid.is_nan(),
+                "{s}..{e} not mirrored"
+            );
+            continue;
+        };
+        mirrored += 1;
+        let mut xs: Vec<f64> = (0..=400)
+            .map(|i| s + (e - s) * (f64::from(i) / 200.0 - 0.5))
+            .collect();
+        xs.extend([s, e, 0.5 * (s + e), next(s), next(e), 0.0, -0.0]);
+        xs.extend([f64::INFINITY, f64::NEG_INFINITY, f64::NAN]);
+        for x in xs {
+            let z = Shape::ZShape { start: s, end: e };
+            let (a, b) = (m.s(-x), membership(&z, x, &[], 0, Semantics::Fuzzylite));
+            assert!(
+                a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan()),
+                "{s}..{e} at {x}: {a} vs {b}"
+            );
+        }
+    }
+    assert_eq!(mirrored, 5);
+}
+
+#[test]
+fn fast_path_adds_zero_weights_of_linear_terms_that_may_overflow() {
+    // `a` overflows to inf above x = 1.8: where its weight is 0 the general path adds
+    // 0 · inf = NaN, so the fast path must not skip it (the other output's terms it may).
+    let text = r#"
+FUNCTION_BLOCK big
+VAR_INPUT
+  x: REAL;
+END_VAR
+VAR_OUTPUT
+  y: REAL;
+  z: REAL;
+END_VAR
+FUZZIFY x
+  RANGE := (0.000 .. 10.000);
+  TERM lo := Triangle 0.000 1.000 2.000;
+  TERM hi := Triangle 1.000 5.000 10.000;
+END_FUZZIFY
+DEFUZZIFY y
+  RANGE := (-1.000 .. 1.000);
+  TERM a := Linear 1e308 0.000;
+  TERM b := 1.000;
+  METHOD : COGS;
+  DEFAULT := nan;
+END_DEFUZZIFY
+DEFUZZIFY z
+  RANGE := (-1.000 .. 1.000);
+  TERM c := Linear 2.000 1.000;
+  TERM d := 1.000;
+  METHOD : COGS;
+  DEFAULT := nan;
+END_DEFUZZIFY
+RULEBLOCK rules
+  RULE 1 : if x is lo then y is a and z is c
+  RULE 2 : if x is hi then y is b and z is d
+END_RULEBLOCK
+END_FUNCTION_BLOCK
+"#;
+    let checked = compile_fixture("big.fcl", text);
+    let block = &checked.module.blocks[0];
+    let mut fast = Engine::new(block, &opts(Semantics::Fuzzylite)).unwrap();
+    let mut out = [0.0; 2];
+    fast.evaluate(&[5.0], &mut out);
+    assert!(out[0].is_nan() && out[1] == 1.0, "{out:?}");
+    assert_fast_matches_general(block, fast, "big.fcl");
+}
+
+#[test]
+fn fast_path_matches_general_on_function_outputs() {
+    // Function terms read their own variable (the weight), inputs, earlier outputs and
+    // literals; `p` reads a later output (its previous value).
+    let text = r#"
+FUNCTION_BLOCK fun
+VAR_INPUT
+  x: REAL;
+END_VAR
+VAR_OUTPUT
+  y: REAL;
+  z: REAL;
+  v: REAL;
+END_VAR
+FUZZIFY x
+  RANGE := (0.000 .. 10.000);
+  TERM lo := Triangle 0.000 2.000 6.000;
+  TERM hi := Triangle 3.000 8.000 10.000;
+END_FUZZIFY
+DEFUZZIFY y
+  RANGE := (-10.000 .. 10.000);
+  TERM f := Function 3 * y - x / (y + 0.25);
+  TERM g := 0.500;
+  METHOD : COGS;
+  DEFAULT := nan;
+END_DEFUZZIFY
+DEFUZZIFY z
+  RANGE := (-10.000 .. 10.000);
+  TERM p := Function fabs(y - v) ^ 1.5 + z;
+  TERM q := Function atan2(z, x) * 2;
+  METHOD : COGS;
+  DEFAULT := nan | NC;
+END_DEFUZZIFY
+DEFUZZIFY v
+  RANGE := (-10.000 .. 10.000);
+  TERM r := Function -v + max(x, 4);
+  METHOD : COGS;
+  DEFAULT := 0.000;
+END_DEFUZZIFY
+RULEBLOCK rules
+  RULE 1 : if x is lo then y is f and z is p and v is r
+  RULE 2 : if x is hi then y is g and z is q
+END_RULEBLOCK
+END_FUNCTION_BLOCK
+"#;
+    let checked = compile_fixture("fun.fcl", text);
+    let block = &checked.module.blocks[0];
+    let fast = Engine::new(block, &opts(Semantics::Fuzzylite)).unwrap();
+    assert!(fast.fast.is_some());
+    assert_fast_matches_general(block, fast, "fun.fcl");
+}
+
+#[test]
+fn fast_path_keeps_nan_through_a_flat_bell() {
+    // A Bell of slope 0 is 1/2 everywhere but NaN at NaN (`pow(NaN, 0)` is 1): it keeps the
+    // kernel's NaN test, the other Bell's list needs none.
+    let text = r#"
+FUNCTION_BLOCK bells
+VAR_INPUT
+  x: REAL;
+END_VAR
+VAR_OUTPUT
+  y: REAL;
+END_VAR
+FUZZIFY x
+  RANGE := (0.000 .. 10.000);
+  TERM flat := Bell 5.000 2.000 0.000;
+  TERM round := Bell 5.000 2.000 1.500 0.750;
+END_FUZZIFY
+DEFUZZIFY y
+  RANGE := (0.000 .. 10.000);
+  TERM a := 2.000;
+  TERM b := 8.000;
+  METHOD : COGS;
+END_DEFUZZIFY
+RULEBLOCK rules
+  RULE 1 : if x is flat then y is a
+  RULE 2 : if x is round then y is b
+END_RULEBLOCK
+END_FUNCTION_BLOCK
+"#;
+    let checked = compile_fixture("bells.fcl", text);
+    let block = &checked.module.blocks[0];
+    let fast = Engine::new(block, &opts(Semantics::Fuzzylite)).unwrap();
+    assert_fast_matches_general(block, fast, "bells.fcl");
+}
