@@ -205,3 +205,27 @@ fn with_a_quiet_sensor_the_carriage_still_reaches_a_target_near_an_end_stop() {
         }
     }
 }
+
+/// A raw noisy sensor (`n_avg = 1`) gets the 8-sample average the defaults were tuned behind,
+/// in front of the controller: the same run, bit for bit, as the plant's own 8-sample filter
+/// (without it, 5 of 42 such runs met the bar against 30; `sensor_window = 1` turns it off).
+#[test]
+fn a_raw_noisy_sensor_is_averaged_like_the_tuned_filter() {
+    let run = |backend: &str, n_avg: u32, extra: &str| {
+        let text = format!(
+            "[plant]\nnoise_sd = 0.5e-3\nn_avg = {n_avg}\nm = 2.5\nseed = 3\n[initial]\nx = 0.025\n\
+             p1 = 4e5\np2 = 4e5\n[controller]\nkind = \"hybrid\"\nbackend = \"{backend}\"\n\
+             {extra}\n[reference]\nx_ref = 0.325\n[run]\nduration = 1.0\n"
+        );
+        let s = Scenario::from_toml(&text, "t", Path::new(".")).unwrap();
+        let mut c = drive::registry().build(&s).unwrap();
+        let trace = sim::run(&s, &mut c, RunOptions::default()).unwrap();
+        trace.samples.iter().map(|s| s.x).collect::<Vec<f64>>()
+    };
+    for backend in ["f64", "fixed"] {
+        let filtered = run(backend, 8, "");
+        assert_eq!(run(backend, 1, ""), filtered, "{backend}");
+        assert_ne!(run(backend, 1, "sensor_window = 1"), filtered, "{backend}");
+    }
+    assert!(build_err("kind = \"hybrid\"\nsensor_window = 0").contains("sensor_window"));
+}

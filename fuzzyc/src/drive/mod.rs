@@ -29,7 +29,9 @@ use crate::diag::{RenderOptions, SourceFile, render_text};
 use crate::front::{self, FrontOptions};
 use crate::interp::{Engine, EngineOptions};
 use crate::ir::FunctionBlock;
-use crate::sim::{Controller, ControllerConfig, ControllerRegistry, ScenarioError, parse_table};
+use crate::sim::{
+    ControlInput, Controller, ControllerConfig, ControllerRegistry, ScenarioError, parse_table,
+};
 use serde::Deserialize;
 use std::path::Path;
 
@@ -122,6 +124,10 @@ pub struct DriveParams {
     pub i_lim: f64,
     /// Near field: the averaged error is a first-order average over this many periods...
     pub avg_window: u32,
+    /// The defaults are tuned for a measurement averaged over 8 samples (the bar's `n_avg`).
+    /// Given a raw noisy sensor (`n_avg = 1`, `noise_sd > 0`) the controller averages the
+    /// last `sensor_window` samples itself, exactly as the plant's filter would (1: off).
+    pub sensor_window: u32,
     /// ...that snaps to the measurement when they differ by more than this, m.
     pub snap: f64,
     /// Near field: inside ±hold (m, averaged error) the valve is closed and stiction holds.
@@ -191,6 +197,7 @@ impl Default for DriveParams {
             ki: 0.0,
             i_lim: 0.05,
             avg_window: 32,
+            sensor_window: 8,
             snap: 0.001,
             hold: 0.0003,
             release: 0.0008,
@@ -316,6 +323,7 @@ impl DriveParams {
         for (key, v) in [
             ("rate_window", self.rate_window),
             ("avg_window", self.avg_window),
+            ("sensor_window", self.sensor_window),
         ] {
             if v == 0 || v > 1000 {
                 return Err(ScenarioError::invalid(
@@ -342,10 +350,49 @@ fn build(cfg: &ControllerConfig<'_>, mode: Mode) -> Result<Box<dyn Controller>, 
     let params: DriveParams = parse_table(cfg.table, "controller")?;
     params.validate(mode, cfg.table)?;
     let (source, block) = load_block(params.file.as_deref(), cfg.base_dir)?;
-    Ok(match params.backend {
-        Backend::F64 => Box::new(float::Law::new(&params, mode, cfg.plant, &source, &block)?),
-        Backend::Fixed => Box::new(fixed::Law::new(&params, mode, cfg.plant, &source, &block)?),
+    // A raw noisy sensor gets the moving average the defaults were tuned behind, and the
+    // observer is built for the filtered measurement it then sees.
+    let window = (cfg.plant.n_avg == 1 && cfg.plant.noise_sd > 0.0 && params.sensor_window > 1)
+        .then_some(params.sensor_window as usize);
+    let plant = crate::sim::PlantParams {
+        n_avg: window.unwrap_or(cfg.plant.n_avg),
+        ..cfg.plant.clone()
+    };
+    let law: Box<dyn Controller> = match params.backend {
+        Backend::F64 => Box::new(float::Law::new(&params, mode, &plant, &source, &block)?),
+        Backend::Fixed => Box::new(fixed::Law::new(&params, mode, &plant, &source, &block)?),
+    };
+    Ok(match window {
+        Some(n) => Box::new(Averaged {
+            law,
+            window: std::collections::VecDeque::with_capacity(n),
+            n,
+        }),
+        None => law,
     })
+}
+
+/// A controller behind a moving average of the measurement over the last `n` samples: the
+/// plant's sensor filter (`sim::sensor`) in front of the law, the same operations in the same
+/// order (the first sample fills the window; the sum afresh, over `n`).
+struct Averaged {
+    law: Box<dyn Controller>,
+    window: std::collections::VecDeque<f64>,
+    n: usize,
+}
+
+impl Controller for Averaged {
+    fn step(&mut self, input: &ControlInput) -> f64 {
+        if self.window.is_empty() {
+            self.window
+                .extend(std::iter::repeat_n(input.x_meas, self.n));
+        } else {
+            self.window.pop_front();
+            self.window.push_back(input.x_meas);
+        }
+        let x_meas = self.window.iter().sum::<f64>() / self.n as f64;
+        self.law.step(&ControlInput { x_meas, ..*input })
+    }
 }
 
 fn fcl_error(source: &SourceFile, d: &[crate::diag::Diagnostic]) -> ScenarioError {
