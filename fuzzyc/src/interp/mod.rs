@@ -705,6 +705,18 @@ fn java_key_order(o: usize, rules: &[RuleC], terms: &[TermC]) -> Vec<f64> {
     keys
 }
 
+/// The panic of [`Engine::evaluate`] on slices of the wrong lengths (a caller bug), kept out
+/// of the evaluation's code.
+#[cold]
+#[inline(never)]
+fn wrong_lengths(inputs: usize, outputs: usize, n_inputs: usize, n_outputs: usize) -> ! {
+    panic!(
+        "evaluate: {inputs} inputs and {outputs} outputs given, the block has \
+         {n_inputs} input and {n_outputs} output variables (one value per input variable, \
+         one slot per output variable)"
+    )
+}
+
 /// The profile's handling of a defuzzified value: `NC` / `DEFAULT`, `LOCK : PREVIOUS`,
 /// `LOCK : RANGE` (`fired`: some activation had a degree ≠ 0, read by `iec` only). Remembers the
 /// result as the output's previous value.
@@ -1557,16 +1569,12 @@ impl Engine {
     }
 
     fn run(&mut self, inputs: &[f64], outputs: &mut [f64]) {
-        assert_eq!(
-            inputs.len(),
-            self.inputs.len(),
-            "one value per input variable"
-        );
-        assert_eq!(
-            outputs.len(),
-            self.outs.len(),
-            "one slot per output variable"
-        );
+        // One test for both lengths, the message out of line: `assert_eq!` spills both sides
+        // of each comparison to the stack on every call, for the message.
+        let (ni, no) = (self.inputs.len(), self.outs.len());
+        if (inputs.len() ^ ni) | (outputs.len() ^ no) != 0 {
+            wrong_lengths(inputs.len(), outputs.len(), ni, no);
+        }
         if self.fast.is_some() {
             self.run_fast(inputs, outputs);
         } else {

@@ -1572,3 +1572,60 @@ END_FUNCTION_BLOCK
     let fast = Engine::new(block, &opts(Semantics::Fuzzylite)).unwrap();
     assert_fast_matches_general(block, fast, "bells.fcl");
 }
+
+#[test]
+fn wrong_slice_lengths_are_rejected_with_the_block_s_counts() {
+    // `evaluate`'s contract: a caller bug panics with both counts, on either path, and the
+    // engine still evaluates afterwards.
+    let text = r#"
+FUNCTION_BLOCK lin
+VAR_INPUT
+  x: REAL;
+END_VAR
+VAR_OUTPUT
+  y: REAL;
+END_VAR
+FUZZIFY x
+  RANGE := (0.000 .. 10.000);
+  TERM lo := Triangle 0.000 0.000 10.000;
+END_FUZZIFY
+DEFUZZIFY y
+  RANGE := (0.000 .. 10.000);
+  TERM a := Linear 2.000 1.000;
+  METHOD : COGS;
+END_DEFUZZIFY
+RULEBLOCK rules
+  RULE 1 : if x is lo then y is a
+END_RULEBLOCK
+END_FUNCTION_BLOCK
+"#;
+    let checked = compile_fixture("lin.fcl", text);
+    let fast = Engine::new(&checked.module.blocks[0], &opts(Semantics::Fuzzylite)).unwrap();
+    assert!(fast.fast.is_some());
+    let general = Engine::new(
+        &mamdani(DefuzzMethod::Cog, DefaultValue::Value(5.0)),
+        &opts(Semantics::Iec),
+    )
+    .unwrap();
+    assert!(general.fast.is_none());
+    for mut e in [fast, general] {
+        for (n_in, n_out) in [(0, 1), (2, 1), (1, 0), (1, 2)] {
+            let (inputs, mut outputs) = (vec![1.0; n_in], vec![0.0; n_out]);
+            let err = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+                e.evaluate(&inputs, &mut outputs)
+            }))
+            .expect_err("wrong lengths must be rejected");
+            let msg = err.downcast_ref::<String>().expect("a formatted message");
+            assert_eq!(
+                msg,
+                &format!(
+                    "evaluate: {n_in} inputs and {n_out} outputs given, the block has 1 input \
+                     and 1 output variables (one value per input variable, one slot per output \
+                     variable)"
+                )
+            );
+        }
+        let y = eval1(&mut e, 1.0);
+        assert!(y.is_finite(), "{y}");
+    }
+}
