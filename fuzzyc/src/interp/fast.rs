@@ -1221,13 +1221,15 @@ impl Engine {
         };
         let reg = &mut *f.reg;
         // Every input within ±INPUT_BOUND (read by linear terms), in the same pass (branch-free:
-        // cheaper than a second loop, and than testing whether a block reads it).
-        let mut bounded = true;
+        // cheaper than a second loop, and than testing whether a block reads it). A sum of
+        // |x| is at least every |x| (NaN fails the test): a large sum of bounded inputs only
+        // takes the general sums, which give the same result.
+        let mut size = 0.0;
         for (&vi, &x) in f.inputs.iter().zip(inputs) {
             reg[usize::from(vi)] = x;
-            bounded &= x.abs() <= INPUT_BOUND;
+            size += x.abs();
         }
-        self.inputs_bounded = bounded;
+        let bounded = size <= INPUT_BOUND;
         if f.pieces {
             for op in &f.tri {
                 reg[usize::from(op.dst)] = op.height * triangle(op, reg[usize::from(op.var)]);
@@ -1293,7 +1295,7 @@ impl Engine {
         }
         // Unbounded inputs (rare) take the general sums, which test every zero weight.
         if !(f.all_hot && bounded) {
-            self.fast_outputs_cold(outputs);
+            self.fast_outputs_cold(outputs, bounded);
             return;
         }
         let reg = &mut *f.reg;
@@ -1329,15 +1331,16 @@ impl Engine {
         }
     }
 
-    /// Every output, in order, when some has Tsukamoto or other terms, or a LOCK.
+    /// Every output, in order, when some has Tsukamoto or other terms, or a LOCK, or an input
+    /// may be beyond ±[`INPUT_BOUND`] (`bounded` false).
     #[cold]
     #[inline(never)]
-    fn fast_outputs_cold(&mut self, outputs: &mut [f64]) {
+    fn fast_outputs_cold(&mut self, outputs: &mut [f64], bounded: bool) {
         let Some(f) = self.fast.as_mut() else {
             return;
         };
         let (c, reg) = (&f.cold, &mut *f.reg);
-        let (sem, n_vars, bounded) = (self.sem, self.values.len(), self.inputs_bounded);
+        let (sem, n_vars) = (self.sem, self.values.len());
         for fo in &c.outs {
             // `Engine::weighted`'s sums, in its order, with its operations.
             let mut ws = if fo.z_start == fo.z_end {

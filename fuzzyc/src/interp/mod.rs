@@ -404,7 +404,7 @@ pub struct Engine {
     wz: Vec<Z>,
     /// Linear coefficients of the [`Z::Linear`] entries.
     lin: Vec<f64>,
-    /// Every input of this evaluation is within ±[`INPUT_BOUND`].
+    /// Every input of this evaluation is within ±[`INPUT_BOUND`] (general path only).
     inputs_bounded: bool,
     // Per-evaluation state, sized at construction.
     values: Vec<f64>,

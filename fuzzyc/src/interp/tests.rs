@@ -871,7 +871,9 @@ fn assert_fast_matches_general(block: &FunctionBlock, mut fast: Engine, name: &s
             .map(|d| if d.is_nan() { u64::MAX } else { d.to_bits() })
             .collect::<Vec<_>>()
     };
-    for r in 0..rows + 3 {
+    // After the grid: ±∞, NaN, then inputs at and around `INPUT_BOUND` (each within it, but
+    // not their sum, which the fast path tests).
+    for r in 0..rows + 6 {
         let mut idx = r;
         for (k, &(lo, hi)) in ranges.iter().enumerate() {
             let i = idx % points;
@@ -881,7 +883,11 @@ fn assert_fast_matches_general(block: &FunctionBlock, mut fast: Engine, name: &s
                 0 if r < rows => lo - 0.1 * span + i as f64 * 1.2 * span / (points - 1) as f64,
                 0 => f64::INFINITY,
                 1 => f64::NEG_INFINITY,
-                _ => f64::NAN,
+                2 => f64::NAN,
+                3 => INPUT_BOUND,
+                4 if k % 2 == 0 => -INPUT_BOUND,
+                4 => 0.75 * INPUT_BOUND,
+                _ => 1.5 * INPUT_BOUND,
             };
         }
         fast.evaluate_traced(&row, &mut of, &mut tf);
