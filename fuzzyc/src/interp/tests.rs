@@ -872,8 +872,8 @@ fn assert_fast_matches_general(block: &FunctionBlock, mut fast: Engine, name: &s
             .collect::<Vec<_>>()
     };
     // After the grid: ±∞, NaN, then inputs at and around `INPUT_BOUND` (each within it, but
-    // not their sum, which the fast path tests).
-    for r in 0..rows + 6 {
+    // not their sum, which the fast path tests), and far beyond it (finite).
+    for r in 0..rows + 7 {
         let mut idx = r;
         for (k, &(lo, hi)) in ranges.iter().enumerate() {
             let i = idx % points;
@@ -887,7 +887,8 @@ fn assert_fast_matches_general(block: &FunctionBlock, mut fast: Engine, name: &s
                 3 => INPUT_BOUND,
                 4 if k % 2 == 0 => -INPUT_BOUND,
                 4 => 0.75 * INPUT_BOUND,
-                _ => 1.5 * INPUT_BOUND,
+                5 => 1.5 * INPUT_BOUND,
+                _ => f64::MAX,
             };
         }
         fast.evaluate_traced(&row, &mut of, &mut tf);
