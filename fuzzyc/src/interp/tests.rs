@@ -871,7 +871,9 @@ fn assert_fast_matches_general(block: &FunctionBlock, mut fast: Engine, name: &s
             .map(|d| if d.is_nan() { u64::MAX } else { d.to_bits() })
             .collect::<Vec<_>>()
     };
-    for r in 0..rows + 3 {
+    // After the grid: ±∞, NaN, then inputs at and around `INPUT_BOUND` (each within it, but
+    // not their sum, which the fast path tests), and far beyond it (finite).
+    for r in 0..rows + 7 {
         let mut idx = r;
         for (k, &(lo, hi)) in ranges.iter().enumerate() {
             let i = idx % points;
@@ -881,7 +883,12 @@ fn assert_fast_matches_general(block: &FunctionBlock, mut fast: Engine, name: &s
                 0 if r < rows => lo - 0.1 * span + i as f64 * 1.2 * span / (points - 1) as f64,
                 0 => f64::INFINITY,
                 1 => f64::NEG_INFINITY,
-                _ => f64::NAN,
+                2 => f64::NAN,
+                3 => INPUT_BOUND,
+                4 if k % 2 == 0 => -INPUT_BOUND,
+                4 => 0.75 * INPUT_BOUND,
+                5 => 1.5 * INPUT_BOUND,
+                _ => f64::MAX,
             };
         }
         fast.evaluate_traced(&row, &mut of, &mut tf);
@@ -1571,4 +1578,61 @@ END_FUNCTION_BLOCK
     let block = &checked.module.blocks[0];
     let fast = Engine::new(block, &opts(Semantics::Fuzzylite)).unwrap();
     assert_fast_matches_general(block, fast, "bells.fcl");
+}
+
+#[test]
+fn wrong_slice_lengths_are_rejected_with_the_block_s_counts() {
+    // `evaluate`'s contract: a caller bug panics with both counts, on either path, and the
+    // engine still evaluates afterwards.
+    let text = r#"
+FUNCTION_BLOCK lin
+VAR_INPUT
+  x: REAL;
+END_VAR
+VAR_OUTPUT
+  y: REAL;
+END_VAR
+FUZZIFY x
+  RANGE := (0.000 .. 10.000);
+  TERM lo := Triangle 0.000 0.000 10.000;
+END_FUZZIFY
+DEFUZZIFY y
+  RANGE := (0.000 .. 10.000);
+  TERM a := Linear 2.000 1.000;
+  METHOD : COGS;
+END_DEFUZZIFY
+RULEBLOCK rules
+  RULE 1 : if x is lo then y is a
+END_RULEBLOCK
+END_FUNCTION_BLOCK
+"#;
+    let checked = compile_fixture("lin.fcl", text);
+    let fast = Engine::new(&checked.module.blocks[0], &opts(Semantics::Fuzzylite)).unwrap();
+    assert!(fast.fast.is_some());
+    let general = Engine::new(
+        &mamdani(DefuzzMethod::Cog, DefaultValue::Value(5.0)),
+        &opts(Semantics::Iec),
+    )
+    .unwrap();
+    assert!(general.fast.is_none());
+    for mut e in [fast, general] {
+        for (n_in, n_out) in [(0, 1), (2, 1), (1, 0), (1, 2)] {
+            let (inputs, mut outputs) = (vec![1.0; n_in], vec![0.0; n_out]);
+            let err = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+                e.evaluate(&inputs, &mut outputs)
+            }))
+            .expect_err("wrong lengths must be rejected");
+            let msg = err.downcast_ref::<String>().expect("a formatted message");
+            assert_eq!(
+                msg,
+                &format!(
+                    "evaluate: {n_in} inputs and {n_out} outputs given, the block has 1 input \
+                     and 1 output variables (one value per input variable, one slot per output \
+                     variable)"
+                )
+            );
+        }
+        let y = eval1(&mut e, 1.0);
+        assert!(y.is_finite(), "{y}");
+    }
 }
