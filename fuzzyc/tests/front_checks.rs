@@ -455,6 +455,12 @@ fn too_deep_or_too_long_is_an_error_not_a_crash() {
         &format!("IF {}x IS lo{}", "(".repeat(200), ")".repeat(200)),
     )]);
     expect(&deep, "E0009", E, "(");
+    // So deep that the parser gives up inside the parentheses: still E0009, not "unexpected".
+    let deeper = edit(&[(
+        "IF x IS lo",
+        &format!("IF {}x IS lo{}", "(".repeat(100_000), ")".repeat(100_000)),
+    )]);
+    expect(&deeper, "E0009", E, "(");
     let long = edit(&[(
         "IF x IS lo",
         &format!("IF x IS lo{}", " OR x IS lo".repeat(3000)),

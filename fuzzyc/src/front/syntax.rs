@@ -249,6 +249,15 @@ fn found_at(text: &str, pos: usize) -> (Span, String) {
 }
 
 /// Turns a pest error (positions relative to `offset`) into a diagnostic.
+/// How many parentheses are open at the end of `text`.
+fn paren_depth(text: &str) -> usize {
+    text.bytes().fold(0usize, |d, b| match b {
+        b'(' => d + 1,
+        b')' => d.saturating_sub(1),
+        _ => d,
+    })
+}
+
 fn pest_error(text: &str, offset: usize, e: &pest::error::Error<Rule>) -> Diagnostic {
     let pos = match e.location {
         pest::error::InputLocation::Pos(p) => p,
@@ -256,6 +265,16 @@ fn pest_error(text: &str, offset: usize, e: &pest::error::Error<Rule>) -> Diagno
     };
     let pos = (offset + pos).min(text.len());
     let (span, found) = found_at(text, pos);
+    // Parentheses nested far beyond the limit make the parser give up inside them: say why
+    // rather than only where (the depth counted from where this parse started).
+    if paren_depth(&text[offset.min(pos)..pos]) > MAX_DEPTH {
+        return Diagnostic::error(
+            codes::TOO_COMPLEX,
+            format!("parentheses nested more than {MAX_DEPTH} levels deep"),
+            span,
+        )
+        .with_help("split it into several rules or terms");
+    }
     let mut expected: Vec<&'static str> = Vec::new();
     if let pest::error::ErrorVariant::ParsingError { positives, .. } = &e.variant {
         for r in positives {
