@@ -30,6 +30,7 @@
 //! the hot loops do not pay for it in registers.
 
 use super::kern::{Curve, Kern, Prog, ProgRegs};
+use super::libm;
 use super::norms::{self, snorm, tnorm};
 use super::{
     Cond, DefaultValue, Engine, INPUT_BOUND, Method, RuleKind, Semantics, Z, degree, hedges,
@@ -78,6 +79,8 @@ pub(super) struct Fast {
     bell: Vec<BellOp>,
     mu: Vec<MuOp>,
     kernels: bool,
+    /// `gauss` is not empty and the host's `exp` is [`libm::exp`] ([`gauss_ported`]).
+    ported_exp: bool,
     /// Input terms evaluated by [`membership`] (no compiled kernel; never fused).
     mu_generic: Vec<MuOp>,
     /// Hedged and negated propositions, in dependency order.
@@ -1072,6 +1075,7 @@ impl Fast {
             curves,
             pi_curves,
             kernels: !(gauss.is_empty() && bell.is_empty() && mu.is_empty()),
+            ported_exp: !gauss.is_empty() && libm::ported_matches_host(),
             gauss,
             bell,
             mu,
@@ -1211,6 +1215,53 @@ fn conclude(w: &mut f64, seen: &mut bool, c: &FastCons, skip: bool, d: f64) {
     }
 }
 
+/// The Gaussian terms on [`libm::exp`] (where `ported_exp` is set), in a loop compiled with
+/// FMA: each of the port's fused operations is then one instruction, where a call into libm
+/// costs a term ~50 (the call, glibc's errno wrapper, the registers spilled around it).
+#[inline(always)]
+fn gauss_ported(ops: &[GaussOp], reg: &mut [f64; REGS]) {
+    #[cfg(target_arch = "x86_64")]
+    // SAFETY: `ported_exp` is set only where the CPU has FMA (`libm::ported_matches_host`).
+    unsafe {
+        gauss_fma(ops, reg);
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    gauss_loop(ops, reg);
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "fma")]
+fn gauss_fma(ops: &[GaussOp], reg: &mut [f64; REGS]) {
+    gauss_loop(ops, reg);
+}
+
+/// `Kern::Gaussian`'s operations on [`libm::exp`]. Without a call in the loop (which would
+/// cost the loop its registers): an argument outside the port's range (x beyond 32 standard
+/// deviations, NaN) has the whole list redone on libm.
+#[inline(always)]
+fn gauss_loop(ops: &[GaussOp], reg: &mut [f64; REGS]) {
+    let mut all_in_range = true;
+    for op in ops {
+        let d = reg[usize::from(op.var)] - op.m;
+        let a = -(d * d) / op.den;
+        all_in_range &= libm::exp::in_range(a);
+        reg[usize::from(op.dst)] = op.height * libm::exp::exp_in_range(a);
+    }
+    if !all_in_range {
+        gauss_libm(ops, reg);
+    }
+}
+
+/// The Gaussian terms on libm's `exp`.
+#[cold]
+#[inline(never)]
+fn gauss_libm(ops: &[GaussOp], reg: &mut [f64; REGS]) {
+    for op in ops {
+        let d = reg[usize::from(op.var)] - op.m;
+        reg[usize::from(op.dst)] = op.height * (-(d * d) / op.den).exp();
+    }
+}
+
 impl Engine {
     /// Evaluates one row on the [`Fast`] plan (the caller checked the slice lengths). Inlined
     /// into `Engine::run`: the call is a measurable part of a small block's evaluation.
@@ -1247,9 +1298,13 @@ impl Engine {
             }
         }
         if f.kernels {
-            for op in &f.gauss {
-                let d = reg[usize::from(op.var)] - op.m;
-                reg[usize::from(op.dst)] = op.height * (-(d * d) / op.den).exp();
+            if f.ported_exp {
+                gauss_ported(&f.gauss, reg);
+            } else {
+                for op in &f.gauss {
+                    let d = reg[usize::from(op.var)] - op.m;
+                    reg[usize::from(op.dst)] = op.height * (-(d * d) / op.den).exp();
+                }
             }
             for op in &f.bell {
                 let x = reg[usize::from(op.var)];

@@ -38,6 +38,7 @@
 
 mod fast;
 mod kern;
+mod libm;
 mod norms;
 mod shapes;
 

@@ -1,0 +1,124 @@
+//! Ports of the glibc functions that the fast path calls for every Gaussian term (`exp`).
+//!
+//! Identical results need the host's own function, and a call into libm costs a small block
+//! ~50 instructions per term (the call, glibc's errno wrapper, the registers spilled around
+//! it): a third of `sugeno1`'s evaluation. Inlined into code built with FMA, the port costs
+//! ~30. It is used only where it reproduces this host's libm ([`ported_matches_host`]);
+//! elsewhere the fast path calls libm as before, and the general path always does.
+
+pub(crate) mod exp;
+
+pub(crate) use exp::exp;
+
+use std::sync::OnceLock;
+
+/// Inputs where glibc's FMA build of `exp` is neither correctly rounded nor equal to its build
+/// without FMA: a host with any other `exp` (glibc without FMA, a correctly rounded libm,
+/// another algorithm) gives a different result on some of them.
+const PROBES: [(u64, u64); 24] = [
+    (0x3fcce93bec84f83b, 0x3ff40df783f8589d),
+    (0x401287285c196718, 0x4059adf7f7990593),
+    (0x4030fd939175598c, 0x4176d1a3bee7207f),
+    (0xbfca0eb491337730, 0x3fea1b1d9cbe2f85),
+    (0xbfb50bb15370cdc0, 0x3fed797a49ce246f),
+    (0x3fe48f9188e2299c, 0x3ffe6ba0cde5de5f),
+    (0xbfc956a03aa16f10, 0x3fea40c3c924a0b5),
+    (0xbfa15519d45e1ad8, 0x3feeef529787d937),
+    (0x4032a1a1d0a6ef30, 0x419d6f015ffa2511),
+    (0xc0321188b7142daa, 0x3e4e8a7f5e8aab51),
+    (0xbfea6a9e3ae598fc, 0x3fdc085896397837),
+    (0x40022dbf4b148fa0, 0x402367737fceca23),
+    (0x3fe6f66c642d33e8, 0x4000655044a3ebdf),
+    (0xbfeafbe1f8866700, 0x3fdb8a36906a02bd),
+    (0xbfe71e7e49234a58, 0x3fdf1341b2a745e1),
+    (0x3fd226cf9f2453f0, 0x3ff53f300b34d2cb),
+    (0x40298f01c14bd698, 0x4115a7c10b463be5),
+    (0x3fd0dc6f99500818, 0x3ff4d29b8c2c4ceb),
+    (0xc038c8d9922d3244, 0x3db2f0d70f92b78f),
+    (0xc01202504f70972b, 0x3f86b32b21f3518b),
+    (0xbfd0ce42b8cfcda0, 0x3fe89c1f1a645f35),
+    (0x4024b0f70263a20c, 0x40de6438deb643c1),
+    (0xc022ab359ee72460, 0x3f1727f26e758595),
+    (0x3fee5fae8b5b6650, 0x4004ab313d62236f),
+];
+
+/// Whether the fast path uses the ports: on x86-64 with FMA (each fused operation is then one
+/// instruction), and when the port reproduces this host's `exp` on [`PROBES`]. Checked once
+/// per process.
+pub(crate) fn ported_matches_host() -> bool {
+    static MATCHES: OnceLock<bool> = OnceLock::new();
+    *MATCHES.get_or_init(|| {
+        fma_available()
+            && PROBES.iter().all(|&(x, _)| {
+                let x = f64::from_bits(x);
+                exp(x).to_bits() == x.exp().to_bits()
+            })
+    })
+}
+
+#[cfg(target_arch = "x86_64")]
+fn fma_available() -> bool {
+    std::arch::is_x86_feature_detected!("fma")
+}
+
+#[cfg(not(target_arch = "x86_64"))]
+fn fma_available() -> bool {
+    false
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Everywhere (`mul_add` is exactly rounded on every target): the port gives glibc's
+    /// results on the probes, recorded from glibc 2.36's FMA build.
+    #[test]
+    fn exp_port_gives_glibc_fma_results_on_the_probes() {
+        for &(x, want) in &PROBES {
+            let x = f64::from_bits(x);
+            assert_eq!(exp(x).to_bits(), want, "exp({x:e})");
+        }
+    }
+
+    /// The ports are in use on the machine the conformance and speed figures come from, so
+    /// this test cannot pass there by skipping the comparison below.
+    #[test]
+    #[cfg(all(target_arch = "x86_64", target_os = "linux", target_env = "gnu"))]
+    fn ports_are_used_on_x86_64_glibc_with_fma() {
+        if fma_available() {
+            assert!(ported_matches_host());
+        }
+    }
+
+    /// Against the host's libm on a million inputs, both in the ported range and out of it
+    /// (where the port calls libm), wherever the fast path uses the port.
+    #[test]
+    fn exp_port_matches_the_host_libm() {
+        if !ported_matches_host() {
+            return;
+        }
+        let mut state = 0x9e37_79b9_7f4a_7c15_u64;
+        let mut next = || {
+            // xorshift64*: reproducible, no dependency.
+            state ^= state >> 12;
+            state ^= state << 25;
+            state ^= state >> 27;
+            state.wrapping_mul(0x2545_f491_4f6c_dd1d)
+        };
+        let unit = |b: u64| (b >> 11) as f64 / (1u64 << 53) as f64;
+        for i in 0..1_000_000 {
+            let b = next();
+            let x = match i % 4 {
+                0 => 100.0 * unit(b) - 50.0,
+                1 => 2.0 * unit(b) - 1.0,
+                2 => (70.0 * unit(b) - 60.0).exp2() * if b & 1 == 0 { 1.0 } else { -1.0 },
+                _ => f64::from_bits(b),
+            };
+            let (got, want) = (exp(x), x.exp());
+            assert!(
+                got.to_bits() == want.to_bits() || (got.is_nan() && want.is_nan()),
+                "exp({x:e}) = {got:e}, libm {want:e}"
+            );
+        }
+    }
+}
