@@ -79,8 +79,12 @@ pub(super) struct Fast {
     bell: Vec<BellOp>,
     mu: Vec<MuOp>,
     kernels: bool,
-    /// `gauss` is not empty and the host's `exp` is [`libm::exp`] ([`gauss_ported`]).
+    /// `gauss` is not empty and the host's `exp` is [`libm::exp`]: the terms run two by two
+    /// from `gauss_pairs` ([`gauss_ported`]).
     ported_exp: bool,
+    gauss_pairs: Vec<GaussPair>,
+    /// `bell` is not empty and the host's `pow` is [`libm::pow`] ([`bell_ported`]).
+    ported_pow: bool,
     /// Input terms evaluated by [`membership`] (no compiled kernel; never fused).
     mu_generic: Vec<MuOp>,
     /// Hedged and negated propositions, in dependency order.
@@ -1075,7 +1079,9 @@ impl Fast {
             curves,
             pi_curves,
             kernels: !(gauss.is_empty() && bell.is_empty() && mu.is_empty()),
-            ported_exp: !gauss.is_empty() && libm::ported_matches_host(),
+            ported_exp: !gauss.is_empty() && libm::exp_matches_host(),
+            gauss_pairs: GaussPair::pairs(&gauss),
+            ported_pow: !bell.is_empty() && libm::pow_matches_host(),
             gauss,
             bell,
             mu,
@@ -1215,40 +1221,127 @@ fn conclude(w: &mut f64, seen: &mut bool, c: &FastCons, skip: bool, d: f64) {
     }
 }
 
-/// The Gaussian terms on [`libm::exp`] (where `ported_exp` is set), in a loop compiled with
-/// FMA: each of the port's fused operations is then one instruction, where a call into libm
-/// costs a term ~50 (the call, glibc's errno wrapper, the registers spilled around it).
+/// Two Gaussian terms, for [`gauss_pairs_fma`]: the lanes of one packed computation.
+#[derive(Debug, Clone, Copy)]
+struct GaussPair {
+    var: [R; 2],
+    dst: [R; 2],
+    height: [f64; 2],
+    m: [f64; 2],
+    den: [f64; 2],
+}
+
+#[cfg(test)]
+impl Fast {
+    /// Whether the Gaussian terms run on the port of glibc's `exp`.
+    pub(super) fn ported_exp(&self) -> bool {
+        self.ported_exp
+    }
+}
+
+impl GaussPair {
+    /// `ops` two by two; an odd last term is paired with itself (it writes the same value
+    /// twice).
+    fn pairs(ops: &[GaussOp]) -> Vec<GaussPair> {
+        ops.chunks(2)
+            .map(|c| {
+                let (a, b) = (c[0], c[c.len() - 1]);
+                GaussPair {
+                    var: [a.var, b.var],
+                    dst: [a.dst, b.dst],
+                    height: [a.height, b.height],
+                    m: [a.m, b.m],
+                    den: [a.den, b.den],
+                }
+            })
+            .collect()
+    }
+}
+
+/// The Gaussian terms on the port of glibc's `exp` (where `ported_exp` is set), two at a time
+/// in a loop compiled with FMA: a call into libm costs a term ~50 instructions (the call,
+/// glibc's errno wrapper, the registers spilled around it), a pair of terms costs ~40 here.
 #[inline(always)]
-fn gauss_ported(ops: &[GaussOp], reg: &mut [f64; REGS]) {
+fn gauss_ported(pairs: &[GaussPair], ops: &[GaussOp], reg: &mut [f64; REGS]) {
     #[cfg(target_arch = "x86_64")]
-    // SAFETY: `ported_exp` is set only where the CPU has FMA (`libm::ported_matches_host`).
+    // SAFETY: `ported_exp` is set only where the CPU has FMA (`libm::exp_matches_host`).
     unsafe {
-        gauss_fma(ops, reg);
+        gauss_pairs_fma(pairs, ops, reg);
     }
     #[cfg(not(target_arch = "x86_64"))]
-    gauss_loop(ops, reg);
+    {
+        let _ = pairs;
+        for op in ops {
+            let d = reg[usize::from(op.var)] - op.m;
+            reg[usize::from(op.dst)] = op.height * libm::exp(-(d * d) / op.den);
+        }
+    }
 }
 
+/// `Kern::Gaussian`'s operations lane by lane, on [`libm::exp::exp_in_range_x2`]. Without a
+/// call in the loop (which would cost the loop its registers): an argument outside the port's
+/// range (x beyond 32 standard deviations, NaN) has the whole list redone on libm.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "fma")]
-fn gauss_fma(ops: &[GaussOp], reg: &mut [f64; REGS]) {
-    gauss_loop(ops, reg);
+fn gauss_pairs_fma(pairs: &[GaussPair], ops: &[GaussOp], reg: &mut [f64; REGS]) {
+    use std::arch::x86_64::*;
+    let mut out_of_range = _mm_setzero_pd();
+    for p in pairs {
+        let [v0, v1] = p.var.map(usize::from);
+        let x = _mm_set_pd(reg[v1], reg[v0]);
+        let d = _mm_sub_pd(x, _mm_set_pd(p.m[1], p.m[0]));
+        let neg_d2 = _mm_xor_pd(_mm_mul_pd(d, d), _mm_set1_pd(-0.0));
+        let a = _mm_div_pd(neg_d2, _mm_set_pd(p.den[1], p.den[0]));
+        let (e, out) = libm::exp::exp_in_range_x2(a);
+        out_of_range = _mm_or_pd(out_of_range, out);
+        let mu = _mm_mul_pd(_mm_set_pd(p.height[1], p.height[0]), e);
+        let [d0, d1] = p.dst.map(usize::from);
+        reg[d0] = _mm_cvtsd_f64(mu);
+        reg[d1] = _mm_cvtsd_f64(_mm_unpackhi_pd(mu, mu));
+    }
+    if _mm_movemask_pd(out_of_range) != 0 {
+        gauss_libm(ops, reg);
+    }
 }
 
-/// `Kern::Gaussian`'s operations on [`libm::exp`]. Without a call in the loop (which would
-/// cost the loop its registers): an argument outside the port's range (x beyond 32 standard
-/// deviations, NaN) has the whole list redone on libm.
+/// The Bell terms on the port of glibc's `pow` (where `ported_pow` is set), in a loop
+/// compiled with FMA: a call into libm costs a term ~130 instructions, the port ~90.
 #[inline(always)]
-fn gauss_loop(ops: &[GaussOp], reg: &mut [f64; REGS]) {
+fn bell_ported(ops: &[BellOp], reg: &mut [f64; REGS]) {
+    #[cfg(target_arch = "x86_64")]
+    // SAFETY: `ported_pow` is set only where the CPU has FMA (`libm::pow_matches_host`).
+    unsafe {
+        bell_fma(ops, reg);
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    bell_libm(ops, reg);
+}
+
+/// `Kern::Bell`'s operations on [`libm::pow`]. Without a call in the loop (which would cost
+/// the loop its registers): an argument outside the port's range (x at the centre, NaN, …)
+/// has the whole list redone on libm.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "fma")]
+fn bell_fma(ops: &[BellOp], reg: &mut [f64; REGS]) {
     let mut all_in_range = true;
     for op in ops {
-        let d = reg[usize::from(op.var)] - op.m;
-        let a = -(d * d) / op.den;
-        all_in_range &= libm::exp::in_range(a);
-        reg[usize::from(op.dst)] = op.height * libm::exp::exp_in_range(a);
+        let x = reg[usize::from(op.var)];
+        let u = ((x - op.c) / op.w).abs();
+        let pow = libm::pow::pow_in_common_range(u, op.p);
+        all_in_range &= pow.is_some();
+        reg[usize::from(op.dst)] = op.height * (1.0 / (1.0 + pow.unwrap_or(0.0)));
     }
     if !all_in_range {
-        gauss_libm(ops, reg);
+        bell_libm(ops, reg);
+    }
+}
+
+/// The Bell terms on libm's `pow`.
+#[inline(never)]
+fn bell_libm(ops: &[BellOp], reg: &mut [f64; REGS]) {
+    for op in ops {
+        let x = reg[usize::from(op.var)];
+        reg[usize::from(op.dst)] = op.height * (1.0 / (1.0 + ((x - op.c) / op.w).abs().powf(op.p)));
     }
 }
 
@@ -1299,17 +1392,17 @@ impl Engine {
         }
         if f.kernels {
             if f.ported_exp {
-                gauss_ported(&f.gauss, reg);
+                gauss_ported(&f.gauss_pairs, &f.gauss, reg);
             } else {
                 for op in &f.gauss {
                     let d = reg[usize::from(op.var)] - op.m;
                     reg[usize::from(op.dst)] = op.height * (-(d * d) / op.den).exp();
                 }
             }
-            for op in &f.bell {
-                let x = reg[usize::from(op.var)];
-                reg[usize::from(op.dst)] =
-                    op.height * (1.0 / (1.0 + ((x - op.c) / op.w).abs().powf(op.p)));
+            if f.ported_pow {
+                bell_ported(&f.bell, reg);
+            } else {
+                bell_libm(&f.bell, reg);
             }
             for op in &f.mu {
                 reg[usize::from(op.dst)] = op.height * op.kern.eval(reg[usize::from(op.var)]);

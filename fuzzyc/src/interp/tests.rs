@@ -1546,6 +1546,63 @@ END_FUNCTION_BLOCK
 }
 
 #[test]
+fn gaussians_on_the_ported_exp_match_libm() {
+    // Five Gaussian terms over two inputs (two pairs, one reading both variables, and one
+    // padded), two of them centred on grid points of `assert_fast_matches_general` (x = −1,
+    // z = 0: exp(−0)); then the same with two terms so narrow that most rows are beyond the
+    // port's range (|x − m|²/2σ² ≥ 512: the list is redone on libm).
+    let block_text = |narrow: f64, needle: f64| {
+        format!(
+            r#"
+FUNCTION_BLOCK gaussians
+VAR_INPUT
+  x: REAL;
+  z: REAL;
+END_VAR
+VAR_OUTPUT
+  y: REAL;
+END_VAR
+FUZZIFY x
+  RANGE := (0.000 .. 10.000);
+  TERM at_grid := Gaussian -1.000 0.700;
+  TERM narrow := Gaussian 5.000 {narrow};
+  TERM wide := Gaussian 3.000 4.000;
+END_FUZZIFY
+FUZZIFY z
+  RANGE := (-2.000 .. 2.000);
+  TERM at_zero := Gaussian 0.000 0.300;
+  TERM needle := Gaussian 1.000 {needle};
+END_FUZZIFY
+DEFUZZIFY y
+  RANGE := (0.000 .. 10.000);
+  TERM a := 2.000;
+  TERM b := 8.000;
+  TERM c := 5.000;
+  METHOD : COGS;
+END_DEFUZZIFY
+RULEBLOCK rules
+  AND : PROD;
+  OR : MAX;
+  RULE 1 : if x is at_grid and z is at_zero then y is a
+  RULE 2 : if x is narrow or z is needle then y is b
+  RULE 3 : if x is wide then y is c
+  RULE 4 : if z is at_zero then y is b
+END_RULEBLOCK
+END_FUNCTION_BLOCK
+"#
+        )
+    };
+    for (narrow, needle) in [(1.5, 0.8), (0.05, 0.001)] {
+        let checked = compile_fixture("gaussians.fcl", &block_text(narrow, needle));
+        let block = &checked.module.blocks[0];
+        let fast = Engine::new(block, &opts(Semantics::Fuzzylite)).unwrap();
+        let plan = fast.fast.as_ref().unwrap();
+        assert_eq!(plan.ported_exp(), libm::exp_matches_host());
+        assert_fast_matches_general(block, fast, &format!("σ = {narrow}, {needle}"));
+    }
+}
+
+#[test]
 fn fast_path_keeps_nan_through_a_flat_bell() {
     // A Bell of slope 0 is 1/2 everywhere but NaN at NaN (`pow(NaN, 0)` is 1): it keeps the
     // kernel's NaN test, the other Bell's list needs none.

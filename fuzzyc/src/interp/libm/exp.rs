@@ -10,7 +10,7 @@
 //! special-case path.
 
 /// 2^(k/128) as (tail, scale bits − k·2⁴⁵): `__exp_data.tab`, the same 128 pairs as
-/// optimized-routines' `exp_data.c` (checked against the host's `exp` at run time by [`super::ported_matches_host`]).
+/// optimized-routines' `exp_data.c` (checked against the host's `exp` at run time by [`super::exp_matches_host`]).
 pub(super) const TAB: [[u64; 2]; 128] = [
     [0x0000000000000000, 0x3ff0000000000000],
     [0x3c9b3b4f1a88bf6e, 0x3feff63da9fb3335],
@@ -196,4 +196,38 @@ pub(crate) fn exp_in_range(x: f64) -> f64 {
 #[inline(never)]
 fn libm_exp(x: f64) -> f64 {
     x.exp()
+}
+
+/// [`exp_in_range`] on two lanes at once: the same operations lane by lane (packed IEEE
+/// operations round each lane as the scalar ones do), so each lane is glibc's result when it
+/// is [`in_range`]. Also returns, per lane, all ones where it is not (|x| ≥ 512 or NaN).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "fma")]
+#[inline]
+pub(crate) fn exp_in_range_x2(
+    x: std::arch::x86_64::__m128d,
+) -> (std::arch::x86_64::__m128d, std::arch::x86_64::__m128d) {
+    use std::arch::x86_64::*;
+    let magnitude = _mm_andnot_pd(_mm_set1_pd(-0.0), x);
+    let out_of_range = _mm_cmp_pd::<_CMP_NLT_UQ>(magnitude, _mm_set1_pd(512.0));
+    let shift = _mm_set1_pd(SHIFT);
+    let z = _mm_fmadd_pd(x, _mm_set1_pd(INV_LN2_N), shift);
+    let ki = _mm_castpd_si128(z);
+    let kd = _mm_sub_pd(z, shift);
+    let r = _mm_fmadd_pd(kd, _mm_set1_pd(NEG_LN2_HI_N), x);
+    let r = _mm_fmadd_pd(kd, _mm_set1_pd(NEG_LN2_LO_N), r);
+    let [t0, s0] = TAB[(_mm_cvtsi128_si64(ki) & 127) as usize];
+    let [t1, s1] = TAB[(_mm_extract_epi64::<1>(ki) & 127) as usize];
+    let tail = _mm_castsi128_pd(_mm_set_epi64x(t1 as i64, t0 as i64));
+    let scale = _mm_add_epi64(
+        _mm_set_epi64x(s1 as i64, s0 as i64),
+        _mm_slli_epi64::<45>(ki),
+    );
+    let scale = _mm_castsi128_pd(scale);
+    let r2 = _mm_mul_pd(r, r);
+    let c32 = _mm_fmadd_pd(r, _mm_set1_pd(C3), _mm_set1_pd(C2));
+    let low = _mm_fmadd_pd(r2, c32, _mm_add_pd(r, tail));
+    let c54 = _mm_fmadd_pd(r, _mm_set1_pd(C5), _mm_set1_pd(C4));
+    let tmp = _mm_fmadd_pd(_mm_mul_pd(r2, r2), c54, low);
+    (_mm_fmadd_pd(scale, tmp, scale), out_of_range)
 }

@@ -1,21 +1,25 @@
-//! Ports of the glibc functions that the fast path calls for every Gaussian term (`exp`).
+//! Ports of the glibc functions that the fast path calls for every Gaussian term (`exp`) and
+//! every Bell term (`pow`).
 //!
 //! Identical results need the host's own function, and a call into libm costs a small block
-//! ~50 instructions per term (the call, glibc's errno wrapper, the registers spilled around
-//! it): a third of `sugeno1`'s evaluation. Inlined into code built with FMA, the port costs
-//! ~30. It is used only where it reproduces this host's libm ([`ported_matches_host`]);
+//! ~50 instructions per Gaussian term and ~130 per Bell term (the call, glibc's errno wrapper,
+//! the registers spilled around it): a third of `sugeno1`'s evaluation, more than half of
+//! `membrn1`'s. Inlined into code built with FMA, the ports cost ~30 and ~90. They are used
+//! only where they reproduce this host's libm ([`exp_matches_host`], [`pow_matches_host`]);
 //! elsewhere the fast path calls libm as before, and the general path always does.
 
 pub(crate) mod exp;
+pub(crate) mod pow;
 
 pub(crate) use exp::exp;
+pub(crate) use pow::pow;
 
 use std::sync::OnceLock;
 
 /// Inputs where glibc's FMA build of `exp` is neither correctly rounded nor equal to its build
 /// without FMA: a host with any other `exp` (glibc without FMA, a correctly rounded libm,
 /// another algorithm) gives a different result on some of them.
-const PROBES: [(u64, u64); 24] = [
+const EXP_PROBES: [(u64, u64); 24] = [
     (0x3fcce93bec84f83b, 0x3ff40df783f8589d),
     (0x401287285c196718, 0x4059adf7f7990593),
     (0x4030fd939175598c, 0x4176d1a3bee7207f),
@@ -42,16 +46,49 @@ const PROBES: [(u64, u64); 24] = [
     (0x3fee5fae8b5b6650, 0x4004ab313d62236f),
 ];
 
-/// Whether the fast path uses the ports: on x86-64 with FMA (each fused operation is then one
-/// instruction), and when the port reproduces this host's `exp` on [`PROBES`]. Checked once
-/// per process.
-pub(crate) fn ported_matches_host() -> bool {
+/// `(x, y, glibc's xʸ)` where glibc's FMA build of `pow` is not correctly rounded, or differs
+/// from its build without FMA (the first three, Bell terms' `pow(u, 2)`).
+const POW_PROBES: [(u64, u64, u64); 16] = [
+    (0x3ff79ab6418fc9a2, 0x4000000000000000, 0x40016951fc83c417),
+    (0x3fdfe0a72650e5e0, 0x4000000000000000, 0x3fcfc16d01be420f),
+    (0x401368a3e587005c, 0x4000000000000000, 0x40378b319a575d5b),
+    (0x401386ab567b4a15, 0x4000000000000000, 0x4037d4446a782b69),
+    (0x400c212b6d764eff, 0x4008000000000000, 0x4045bc8a23c8992a),
+    (0x3fe6a8682ea511fd, 0x4004000000000000, 0x3fdaffcd205e2a5e),
+    (0x400d486fde589da0, 0x4018000000000000, 0x40a2ca62082be88a),
+    (0x3ffd2edfa8a93d2d, 0x4004000000000000, 0x4011f8bfd1ad003e),
+    (0x400aa41529729552, 0x4004000000000000, 0x40343cb5734228de),
+    (0x3ffd1efd1eb80e16, 0x4010000000000000, 0x4025f2788f5f9a3f),
+    (0x3fc12be368b6a3ec, 0x4018000000000000, 0x3ed872a4899844b3),
+    (0x40016c80e2dbb846, 0x4000000000000000, 0x4012f971b217b818),
+    (0x400f5d415f6141f4, 0x4000000000000000, 0x402ebdbe6d4c61af),
+    (0x3fef0129ea132e04, 0x4004000000000000, 0x3fed91b225c0ba61),
+    (0x3ff29fc948b2a707, 0x3ffb333333333333, 0x3ff4b69262c20186),
+    (0x3fd24c3f2ec9a0d0, 0x4008000000000000, 0x3f97ee50f63e58d5),
+];
+
+/// Whether the fast path uses the port of `exp`: on x86-64 with FMA (each fused operation is
+/// then one instruction), and when it reproduces this host's `exp` on [`EXP_PROBES`]. Checked
+/// once per process.
+pub(crate) fn exp_matches_host() -> bool {
     static MATCHES: OnceLock<bool> = OnceLock::new();
     *MATCHES.get_or_init(|| {
         fma_available()
-            && PROBES.iter().all(|&(x, _)| {
+            && EXP_PROBES.iter().all(|&(x, _)| {
                 let x = f64::from_bits(x);
                 exp(x).to_bits() == x.exp().to_bits()
+            })
+    })
+}
+
+/// [`exp_matches_host`] for `pow`, on [`POW_PROBES`].
+pub(crate) fn pow_matches_host() -> bool {
+    static MATCHES: OnceLock<bool> = OnceLock::new();
+    *MATCHES.get_or_init(|| {
+        fma_available()
+            && POW_PROBES.iter().all(|&(x, y, _)| {
+                let (x, y) = (f64::from_bits(x), f64::from_bits(y));
+                pow(x, y).to_bits() == x.powf(y).to_bits()
             })
     })
 }
@@ -73,10 +110,14 @@ mod tests {
     /// Everywhere (`mul_add` is exactly rounded on every target): the port gives glibc's
     /// results on the probes, recorded from glibc 2.36's FMA build.
     #[test]
-    fn exp_port_gives_glibc_fma_results_on_the_probes() {
-        for &(x, want) in &PROBES {
+    fn ports_give_glibc_fma_results_on_the_probes() {
+        for &(x, want) in &EXP_PROBES {
             let x = f64::from_bits(x);
             assert_eq!(exp(x).to_bits(), want, "exp({x:e})");
+        }
+        for &(x, y, want) in &POW_PROBES {
+            let (x, y) = (f64::from_bits(x), f64::from_bits(y));
+            assert_eq!(pow(x, y).to_bits(), want, "pow({x:e}, {y})");
         }
     }
 
@@ -86,26 +127,32 @@ mod tests {
     #[cfg(all(target_arch = "x86_64", target_os = "linux", target_env = "gnu"))]
     fn ports_are_used_on_x86_64_glibc_with_fma() {
         if fma_available() {
-            assert!(ported_matches_host());
+            assert!(exp_matches_host());
+            assert!(pow_matches_host());
         }
     }
 
     /// Against the host's libm on a million inputs, both in the ported range and out of it
     /// (where the port calls libm), wherever the fast path uses the port.
+    /// xorshift64*: reproducible, no dependency.
+    fn random_bits(state: &mut u64) -> u64 {
+        *state ^= *state >> 12;
+        *state ^= *state << 25;
+        *state ^= *state >> 27;
+        state.wrapping_mul(0x2545_f491_4f6c_dd1d)
+    }
+
+    fn unit(b: u64) -> f64 {
+        (b >> 11) as f64 / (1u64 << 53) as f64
+    }
+
     #[test]
     fn exp_port_matches_the_host_libm() {
-        if !ported_matches_host() {
+        if !exp_matches_host() {
             return;
         }
         let mut state = 0x9e37_79b9_7f4a_7c15_u64;
-        let mut next = || {
-            // xorshift64*: reproducible, no dependency.
-            state ^= state >> 12;
-            state ^= state << 25;
-            state ^= state >> 27;
-            state.wrapping_mul(0x2545_f491_4f6c_dd1d)
-        };
-        let unit = |b: u64| (b >> 11) as f64 / (1u64 << 53) as f64;
+        let mut next = || random_bits(&mut state);
         for i in 0..1_000_000 {
             let b = next();
             let x = match i % 4 {
@@ -118,6 +165,34 @@ mod tests {
             assert!(
                 got.to_bits() == want.to_bits() || (got.is_nan() && want.is_nan()),
                 "exp({x:e}) = {got:e}, libm {want:e}"
+            );
+        }
+    }
+
+    /// Against the host's `pow` on a million inputs: Bell terms' `pow(|t|, 2b)`, x near 1,
+    /// wide magnitudes, and random bits (mostly outside the ported range, calling libm).
+    #[test]
+    fn pow_port_matches_the_host_libm() {
+        if !pow_matches_host() {
+            return;
+        }
+        let mut state = 0x2545_f491_4f6c_dd1d_u64;
+        let mut next = || random_bits(&mut state);
+        for i in 0..1_000_000 {
+            let (a, b) = (next(), next());
+            let (x, y) = match i % 5 {
+                0 | 1 => (
+                    (10.0 * unit(a) - 5.0).abs(),
+                    f64::from(2 * (1 + (b % 4) as u32)),
+                ),
+                2 => (1.0 + (unit(a) - 0.5) * 1e-6, 40.0 * unit(b) - 20.0),
+                3 => ((1200.0 * unit(a) - 600.0).exp2(), 8.0 * unit(b) - 4.0),
+                _ => (f64::from_bits(a), f64::from_bits(b)),
+            };
+            let (got, want) = (pow(x, y), x.powf(y));
+            assert!(
+                got.to_bits() == want.to_bits() || (got.is_nan() && want.is_nan()),
+                "pow({x:e}, {y:e}) = {got:e}, libm {want:e}"
             );
         }
     }
