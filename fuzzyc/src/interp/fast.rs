@@ -83,8 +83,10 @@ pub(super) struct Fast {
     /// from `gauss_pairs` ([`gauss_ported`]).
     ported_exp: bool,
     gauss_pairs: Vec<GaussPair>,
-    /// `bell` is not empty and the host's `pow` is [`libm::pow`] ([`bell_ported`]).
+    /// `bell` is not empty, every exponent is in the port's range and the host's `pow` is
+    /// [`libm::pow`]: the terms run two by two from `bell_pairs` ([`bell_ported`]).
     ported_pow: bool,
+    bell_pairs: Vec<BellPair>,
     /// Input terms evaluated by [`membership`] (no compiled kernel; never fused).
     mu_generic: Vec<MuOp>,
     /// Hedged and negated propositions, in dependency order.
@@ -1081,7 +1083,10 @@ impl Fast {
             kernels: !(gauss.is_empty() && bell.is_empty() && mu.is_empty()),
             ported_exp: !gauss.is_empty() && libm::exp_matches_host(),
             gauss_pairs: GaussPair::pairs(&gauss),
-            ported_pow: !bell.is_empty() && libm::pow_matches_host(),
+            ported_pow: !bell.is_empty()
+                && bell.iter().all(|b| libm::pow::exponent_in_range(b.p))
+                && libm::pow_matches_host(),
+            bell_pairs: BellPair::pairs(&bell),
             gauss,
             bell,
             mu,
@@ -1237,6 +1242,11 @@ impl Fast {
     pub(super) fn ported_exp(&self) -> bool {
         self.ported_exp
     }
+
+    /// Whether the Bell terms run on the port of glibc's `pow`.
+    pub(super) fn ported_pow(&self) -> bool {
+        self.ported_pow
+    }
 }
 
 impl GaussPair {
@@ -1304,34 +1314,77 @@ fn gauss_pairs_fma(pairs: &[GaussPair], ops: &[GaussOp], reg: &mut [f64; REGS]) 
     }
 }
 
-/// The Bell terms on the port of glibc's `pow` (where `ported_pow` is set), in a loop
-/// compiled with FMA: a call into libm costs a term ~130 instructions, the port ~90.
+/// Two Bell terms, for [`bell_pairs_fma`]: the lanes of one packed computation.
+#[derive(Debug, Clone, Copy)]
+struct BellPair {
+    var: [R; 2],
+    dst: [R; 2],
+    height: [f64; 2],
+    c: [f64; 2],
+    w: [f64; 2],
+    p: [f64; 2],
+}
+
+impl BellPair {
+    /// `ops` two by two; an odd last term is paired with itself (it writes the same value
+    /// twice).
+    fn pairs(ops: &[BellOp]) -> Vec<BellPair> {
+        ops.chunks(2)
+            .map(|t| {
+                let (a, b) = (t[0], t[t.len() - 1]);
+                BellPair {
+                    var: [a.var, b.var],
+                    dst: [a.dst, b.dst],
+                    height: [a.height, b.height],
+                    c: [a.c, b.c],
+                    w: [a.w, b.w],
+                    p: [a.p, b.p],
+                }
+            })
+            .collect()
+    }
+}
+
+/// The Bell terms on the port of glibc's `pow` (where `ported_pow` is set), two at a time in
+/// a loop compiled with FMA: a call into libm costs a term ~130 instructions, a pair of terms
+/// costs ~110 here.
 #[inline(always)]
-fn bell_ported(ops: &[BellOp], reg: &mut [f64; REGS]) {
+fn bell_ported(pairs: &[BellPair], ops: &[BellOp], reg: &mut [f64; REGS]) {
     #[cfg(target_arch = "x86_64")]
     // SAFETY: `ported_pow` is set only where the CPU has FMA (`libm::pow_matches_host`).
     unsafe {
-        bell_fma(ops, reg);
+        bell_pairs_fma(pairs, ops, reg);
     }
     #[cfg(not(target_arch = "x86_64"))]
-    bell_libm(ops, reg);
+    {
+        let _ = pairs;
+        bell_libm(ops, reg);
+    }
 }
 
-/// `Kern::Bell`'s operations on [`libm::pow`]. Without a call in the loop (which would cost
-/// the loop its registers): an argument outside the port's range (x at the centre, NaN, …)
-/// has the whole list redone on libm.
+/// `Kern::Bell`'s operations lane by lane, on [`libm::pow::pow_in_common_range_x2`]. Without a
+/// call in the loop (which would cost the loop its registers): an argument outside the port's
+/// range (x at the centre, NaN, …) has the whole list redone on libm.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "fma")]
-fn bell_fma(ops: &[BellOp], reg: &mut [f64; REGS]) {
-    let mut all_in_range = true;
-    for op in ops {
-        let x = reg[usize::from(op.var)];
-        let u = ((x - op.c) / op.w).abs();
-        let pow = libm::pow::pow_in_common_range(u, op.p);
-        all_in_range &= pow.is_some();
-        reg[usize::from(op.dst)] = op.height * (1.0 / (1.0 + pow.unwrap_or(0.0)));
+fn bell_pairs_fma(pairs: &[BellPair], ops: &[BellOp], reg: &mut [f64; REGS]) {
+    use std::arch::x86_64::*;
+    let mut out_of_range = _mm_setzero_pd();
+    let pair = |v: [f64; 2]| _mm_set_pd(v[1], v[0]);
+    for p in pairs {
+        let [v0, v1] = p.var.map(usize::from);
+        let x = _mm_set_pd(reg[v1], reg[v0]);
+        let t = _mm_div_pd(_mm_sub_pd(x, pair(p.c)), pair(p.w));
+        let u = _mm_andnot_pd(_mm_set1_pd(-0.0), t);
+        let (pow, out) = libm::pow::pow_in_common_range_x2(u, pair(p.p));
+        out_of_range = _mm_or_pd(out_of_range, out);
+        let mu = _mm_div_pd(_mm_set1_pd(1.0), _mm_add_pd(_mm_set1_pd(1.0), pow));
+        let mu = _mm_mul_pd(pair(p.height), mu);
+        let [d0, d1] = p.dst.map(usize::from);
+        reg[d0] = _mm_cvtsd_f64(mu);
+        reg[d1] = _mm_cvtsd_f64(_mm_unpackhi_pd(mu, mu));
     }
-    if !all_in_range {
+    if _mm_movemask_pd(out_of_range) != 0 {
         bell_libm(ops, reg);
     }
 }
@@ -1400,7 +1453,7 @@ impl Engine {
                 }
             }
             if f.ported_pow {
-                bell_ported(&f.bell, reg);
+                bell_ported(&f.bell_pairs, &f.bell, reg);
             } else {
                 bell_libm(&f.bell, reg);
             }

@@ -1603,6 +1603,64 @@ END_FUNCTION_BLOCK
 }
 
 #[test]
+fn bells_on_the_ported_pow_match_libm() {
+    // Five Bell terms over two inputs (two pairs, one reading both variables, and one padded):
+    // one centred on a grid point of `assert_fast_matches_general` (x = −1: pow(0, p), redone
+    // on libm), slopes 1.5 to 3, and one steep enough that far rows leave the port's range
+    // (pow ≥ 2⁷³⁸); then slopes so steep that most rows do. A block with an exponent outside
+    // the port's range (2b < 2⁻⁶⁵) stays on libm.
+    let block_text = |steep: f64| {
+        format!(
+            r#"
+FUNCTION_BLOCK bells
+VAR_INPUT
+  x: REAL;
+  z: REAL;
+END_VAR
+VAR_OUTPUT
+  y: REAL;
+END_VAR
+FUZZIFY x
+  RANGE := (0.000 .. 10.000);
+  TERM at_grid := Bell -1.000 2.000 1.500;
+  TERM steep := Bell 5.000 0.500 {steep};
+  TERM wide := Bell 3.000 4.000 3.000;
+END_FUZZIFY
+FUZZIFY z
+  RANGE := (-2.000 .. 2.000);
+  TERM round := Bell 0.300 0.700 2.000;
+  TERM flat := Bell 1.000 1.300 1.750 0.500;
+END_FUZZIFY
+DEFUZZIFY y
+  RANGE := (0.000 .. 10.000);
+  TERM a := 2.000;
+  TERM b := 8.000;
+  TERM c := 5.000;
+  METHOD : COGS;
+END_DEFUZZIFY
+RULEBLOCK rules
+  AND : PROD;
+  OR : MAX;
+  RULE 1 : if x is at_grid and z is round then y is a
+  RULE 2 : if x is steep or z is flat then y is b
+  RULE 3 : if x is wide then y is c
+  RULE 4 : if z is round then y is b
+END_RULEBLOCK
+END_FUNCTION_BLOCK
+"#
+        )
+    };
+    for (steep, ported) in [(40.0, true), (400.0, true), (1e-21, false)] {
+        let checked = compile_fixture("bells.fcl", &block_text(steep));
+        let block = &checked.module.blocks[0];
+        let fast = Engine::new(block, &opts(Semantics::Fuzzylite)).unwrap();
+        let plan = fast.fast.as_ref().unwrap();
+        assert_eq!(plan.ported_pow(), ported && libm::pow_matches_host());
+        assert_fast_matches_general(block, fast, &format!("slope {steep}"));
+    }
+}
+
+#[test]
 fn fast_path_keeps_nan_through_a_flat_bell() {
     // A Bell of slope 0 is 1/2 everywhere but NaN at NaN (`pow(NaN, 0)` is 1): it keeps the
     // kernel's NaN test, the other Bell's list needs none.

@@ -196,4 +196,71 @@ mod tests {
             );
         }
     }
+
+    /// The packed ports (two lanes) against the host's libm, lane by lane, on a million pairs
+    /// of the inputs above: each lane in range is libm's result, and the lanes flagged out of
+    /// range are exactly those where the scalar port calls libm.
+    #[test]
+    #[cfg(target_arch = "x86_64")]
+    fn packed_ports_match_the_host_libm() {
+        if exp_matches_host() && pow_matches_host() {
+            // SAFETY: both checked that the CPU has FMA.
+            unsafe { check_packed_ports() }
+        }
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "fma")]
+    fn check_packed_ports() {
+        use std::arch::x86_64::*;
+        let lanes = |v: __m128d| [_mm_cvtsd_f64(v), _mm_cvtsd_f64(_mm_unpackhi_pd(v, v))];
+        let flags = |v: __m128d| [_mm_movemask_pd(v) & 1 != 0, _mm_movemask_pd(v) & 2 != 0];
+        let mut state = 0x6a09_e667_f3bc_c909_u64;
+        let mut next = || random_bits(&mut state);
+        for i in 0..1_000_000 {
+            let (a, b, c) = (next(), next(), next());
+            let x = match i % 4 {
+                0 => [-0.5 * (50.0 * unit(a)).powi(2), 50.0 * unit(b) - 25.0],
+                1 => [2.0 * unit(a) - 1.0, -(1200.0 * unit(b)).sqrt()],
+                2 => [
+                    (70.0 * unit(a) - 60.0).exp2(),
+                    -(20.0 * unit(b) - 10.0).exp2(),
+                ],
+                _ => [f64::from_bits(a), f64::from_bits(b)],
+            };
+            let (e, out) = exp::exp_in_range_x2(_mm_set_pd(x[1], x[0]));
+            for ((e, out), x) in lanes(e).into_iter().zip(flags(out)).zip(x) {
+                assert_eq!(out, !exp::in_range(x), "exp range of {x:e}");
+                assert!(
+                    out || e.to_bits() == x.exp().to_bits(),
+                    "exp({x:e}) = {e:e}"
+                );
+            }
+            let u = match i % 4 {
+                0 | 1 => [(10.0 * unit(a) - 5.0).abs(), (10.0 * unit(b) - 5.0).abs()],
+                2 => [
+                    1.0 + (unit(a) - 0.5) * 1e-6,
+                    (1200.0 * unit(b) - 600.0).exp2(),
+                ],
+                _ => [f64::from_bits(a), f64::from_bits(b)],
+            };
+            let y = [f64::from(2 * (1 + (c % 4) as u32)), 40.0 * unit(c) - 20.0];
+            if !y.iter().all(|&y| pow::exponent_in_range(y)) {
+                continue;
+            }
+            let (p, out) =
+                pow::pow_in_common_range_x2(_mm_set_pd(u[1], u[0]), _mm_set_pd(y[1], y[0]));
+            for (((p, out), u), y) in lanes(p).into_iter().zip(flags(out)).zip(u).zip(y) {
+                assert_eq!(
+                    out,
+                    pow::pow_in_common_range(u, y).is_none(),
+                    "pow range of {u:e}, {y}"
+                );
+                assert!(
+                    out || p.to_bits() == u.powf(y).to_bits(),
+                    "pow({u:e}, {y}) = {p:e}"
+                );
+            }
+        }
+    }
 }

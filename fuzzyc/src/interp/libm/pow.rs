@@ -269,3 +269,124 @@ fn exp_with_tail(x: f64, tail: f64) -> Option<f64> {
 fn libm_pow(x: f64, y: f64) -> f64 {
     x.powf(y)
 }
+
+/// [`pow_in_common_range`] on two lanes at once, for y in its range (checked by the caller,
+/// e.g. once for a constant exponent: [`exponent_in_range`]): the same operations lane by lane
+/// (packed IEEE operations round each lane as the scalar ones do). Also returns, per lane, all
+/// ones where x or the result is outside the ported range; those lanes hold garbage.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "fma")]
+#[inline]
+pub(crate) fn pow_in_common_range_x2(
+    x: std::arch::x86_64::__m128d,
+    y: std::arch::x86_64::__m128d,
+) -> (std::arch::x86_64::__m128d, std::arch::x86_64::__m128d) {
+    use std::arch::x86_64::*;
+    // x positive, normal and finite (NaN fails both tests).
+    let x_out = _mm_or_pd(
+        _mm_cmp_pd::<_CMP_NGE_UQ>(x, _mm_set1_pd(f64::MIN_POSITIVE)),
+        _mm_cmp_pd::<_CMP_NLE_UQ>(x, _mm_set1_pd(f64::MAX)),
+    );
+    let (log_hi, log_lo) = log_double_double_x2(_mm_castpd_si128(x));
+    let exp_hi = _mm_mul_pd(y, log_hi);
+    let exp_lo = _mm_fmadd_pd(y, log_lo, _mm_fmsub_pd(y, log_hi, exp_hi));
+    let (result, exp_out) = exp_with_tail_x2(exp_hi, exp_lo);
+    (result, _mm_or_pd(x_out, exp_out))
+}
+
+/// Whether glibc's first test lets y through to its hot path: 2⁻⁶⁵ ≤ |y| < 2⁶³.
+pub(crate) fn exponent_in_range(y: f64) -> bool {
+    let y_top = ((y.to_bits() >> 52) & 0x7ff) as u32;
+    y_top.wrapping_sub(0x3be) < 0x43e - 0x3be
+}
+
+/// [`log_double_double`] on two lanes.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "fma")]
+#[inline]
+fn log_double_double_x2(
+    x_bits: std::arch::x86_64::__m128i,
+) -> (std::arch::x86_64::__m128d, std::arch::x86_64::__m128d) {
+    use std::arch::x86_64::*;
+    let tmp = _mm_sub_epi64(x_bits, _mm_set1_epi64x(OFF as i64));
+    let (tmp0, tmp1) = (_mm_cvtsi128_si64(tmp), _mm_extract_epi64::<1>(tmp));
+    let [inv_c0, log_c0, tail0] = LOG_TAB[((tmp0 >> 45) & 127) as usize];
+    let [inv_c1, log_c1, tail1] = LOG_TAB[((tmp1 >> 45) & 127) as usize];
+    let pair = |a: u64, b: u64| _mm_castsi128_pd(_mm_set_epi64x(b as i64, a as i64));
+    let (inv_c, log_c, log_c_tail) = (
+        pair(inv_c0, inv_c1),
+        pair(log_c0, log_c1),
+        pair(tail0, tail1),
+    );
+    let k = _mm_set_pd(
+        f64::from((tmp1 >> 52) as i32),
+        f64::from((tmp0 >> 52) as i32),
+    );
+    let top_bits = _mm_and_si128(tmp, _mm_set1_epi64x((0xfff_u64 << 52) as i64));
+    let z = _mm_castsi128_pd(_mm_sub_epi64(x_bits, top_bits));
+    let r = _mm_fmsub_pd(z, inv_c, _mm_set1_pd(1.0));
+    let t1 = _mm_fmadd_pd(k, _mm_set1_pd(LN2_HI), log_c);
+    let t2 = _mm_add_pd(t1, r);
+    let lo1 = _mm_fmadd_pd(k, _mm_set1_pd(LN2_LO), log_c_tail);
+    let lo2 = _mm_add_pd(_mm_sub_pd(t1, t2), r);
+    let ar = _mm_mul_pd(_mm_set1_pd(A0), r);
+    let ar2 = _mm_mul_pd(r, ar);
+    let ar3 = _mm_mul_pd(r, ar2);
+    let hi = _mm_add_pd(t2, ar2);
+    let lo3 = _mm_fmsub_pd(ar, r, ar2);
+    let lo4 = _mm_add_pd(_mm_sub_pd(t2, hi), ar2);
+    let c = |a: f64| _mm_set1_pd(a);
+    let poly = _mm_fmadd_pd(
+        ar2,
+        _mm_fmadd_pd(
+            ar2,
+            _mm_fmadd_pd(r, c(A6), c(A5)),
+            _mm_fmadd_pd(r, c(A4), c(A3)),
+        ),
+        _mm_fmadd_pd(r, c(A2), c(A1)),
+    );
+    let lo_sum = _mm_add_pd(_mm_add_pd(_mm_add_pd(lo1, lo2), lo3), lo4);
+    let lo = _mm_fmadd_pd(ar3, poly, lo_sum);
+    let log_hi = _mm_add_pd(hi, lo);
+    (log_hi, _mm_add_pd(_mm_sub_pd(hi, log_hi), lo))
+}
+
+/// [`exp_with_tail`] on two lanes; all ones in the second value where a lane is outside |x|
+/// in [2⁻⁵⁴, 512) (or NaN).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "fma")]
+#[inline]
+fn exp_with_tail_x2(
+    x: std::arch::x86_64::__m128d,
+    tail: std::arch::x86_64::__m128d,
+) -> (std::arch::x86_64::__m128d, std::arch::x86_64::__m128d) {
+    use std::arch::x86_64::*;
+    let magnitude = _mm_andnot_pd(_mm_set1_pd(-0.0), x);
+    let out = _mm_or_pd(
+        _mm_cmp_pd::<_CMP_NGE_UQ>(
+            magnitude,
+            _mm_set1_pd(f64::from_bits(0x3c90_0000_0000_0000)),
+        ),
+        _mm_cmp_pd::<_CMP_NLT_UQ>(magnitude, _mm_set1_pd(512.0)),
+    );
+    let shift = _mm_set1_pd(SHIFT);
+    let z = _mm_fmadd_pd(x, _mm_set1_pd(INV_LN2_N), shift);
+    let ki = _mm_castpd_si128(z);
+    let kd = _mm_sub_pd(z, shift);
+    let r = _mm_fmadd_pd(kd, _mm_set1_pd(NEG_LN2_HI_N), x);
+    let r = _mm_add_pd(_mm_fmadd_pd(kd, _mm_set1_pd(NEG_LN2_LO_N), r), tail);
+    let [t0, s0] = TAB[(_mm_cvtsi128_si64(ki) & 127) as usize];
+    let [t1, s1] = TAB[(_mm_extract_epi64::<1>(ki) & 127) as usize];
+    let scale_tail = _mm_castsi128_pd(_mm_set_epi64x(t1 as i64, t0 as i64));
+    let scale = _mm_add_epi64(
+        _mm_set_epi64x(s1 as i64, s0 as i64),
+        _mm_slli_epi64::<45>(ki),
+    );
+    let scale = _mm_castsi128_pd(scale);
+    let r2 = _mm_mul_pd(r, r);
+    let c32 = _mm_fmadd_pd(r, _mm_set1_pd(C3), _mm_set1_pd(C2));
+    let low = _mm_fmadd_pd(r2, c32, _mm_add_pd(r, scale_tail));
+    let c54 = _mm_fmadd_pd(r, _mm_set1_pd(C5), _mm_set1_pd(C4));
+    let tmp = _mm_fmadd_pd(_mm_mul_pd(r2, r2), c54, low);
+    (_mm_fmadd_pd(scale, tmp, scale), out)
+}
