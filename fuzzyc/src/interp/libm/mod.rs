@@ -181,6 +181,9 @@ mod tests {
         for i in 0..1_000_000 {
             let (a, b) = (next(), next());
             let (x, y) = match i % 5 {
+                // A Bell term at its centre, and pow(1, y).
+                0 if i % 500 == 0 => (0.0, 20.0 * unit(b) - 10.0),
+                1 if i % 500 == 1 => (1.0, 20.0 * unit(b) - 10.0),
                 0 | 1 => (
                     (10.0 * unit(a) - 5.0).abs(),
                     f64::from(2 * (1 + (b % 4) as u32)),
@@ -237,6 +240,9 @@ mod tests {
                 );
             }
             let u = match i % 4 {
+                // A Bell term at its centre, and pow(1, y).
+                0 if i % 400 == 0 => [0.0, 1.0],
+                1 if i % 400 == 1 => [1.0, 0.0],
                 0 | 1 => [(10.0 * unit(a) - 5.0).abs(), (10.0 * unit(b) - 5.0).abs()],
                 2 => [
                     1.0 + (unit(a) - 0.5) * 1e-6,

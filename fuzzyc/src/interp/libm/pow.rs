@@ -9,13 +9,13 @@
 //! degree-7 polynomial) and the exp of [`exp`](mod@super::exp) taking the low part as a
 //! correction.
 //! Only the common range is ported: x positive, normal and finite, 2⁻⁶⁵ ≤ |y| < 2⁶³, and
-//! 2⁻⁵⁴ ≤ |y·log x| < 512 (y·log x as rounded in glibc's double-double), so that the result
-//! lies in about [2⁻⁷³⁸, 2⁷³⁸]. Everything else calls libm: x zero, negative, infinite or NaN,
+//! |y·log x| < 512 (y·log x as rounded in glibc's double-double), so that the result
+//! lies in about [2⁻⁷³⁸, 2⁷³⁸]. Everything else calls libm: x −0, negative, infinite or NaN,
 //! y tiny, huge, infinite or NaN, and results that may overflow or underflow, where glibc
-//! takes its special-case paths; and two cases glibc handles with a short detour, subnormal x
-//! (scaled, then the same path) and |y·log x| < 2⁻⁵⁴ (1 + y·log x), rare enough to leave to it.
-//! In the Bell term's pow(u, 2b), u = |(x − c)/w|, that leaves to libm only u = 0 (x = c),
-//! u subnormal or beyond e^(±256/b), and u within about 2⁻⁵⁴/2b of 1.
+//! takes its special-case paths; and subnormal x, which glibc scales first, rare enough to
+//! leave to it. Two short detours of glibc's are ported: x = +0 (a Bell term at its centre:
+//! +0 for y > 0, +∞ for y < 0) and |y·log x| < 2⁻⁵⁴ (x = 1: 1 + y·log x). In the Bell term's
+//! pow(u, 2b), u = |(x − c)/w|, that leaves to libm only u subnormal or beyond e^(±256/b).
 //!
 //! Checked bit for bit against this glibc's `pow` on 10⁹ inputs, half of them in this range.
 
@@ -196,7 +196,9 @@ pub(crate) fn pow_in_common_range(x: f64, y: f64) -> Option<f64> {
     let x_top = (x_bits >> 52) as u32;
     let y_top = ((y.to_bits() >> 52) & 0x7ff) as u32;
     if x_top.wrapping_sub(0x001) >= 0x7ff - 0x001 || y_top.wrapping_sub(0x3be) >= 0x43e - 0x3be {
-        return None;
+        // +0 (a Bell term at its centre): glibc's +0 for y > 0, +∞ for y < 0.
+        let of_zero = if y > 0.0 { 0.0 } else { f64::INFINITY };
+        return (x_bits == 0 && y_top.wrapping_sub(0x3be) < 0x43e - 0x3be).then_some(of_zero);
     }
     let (log_hi, log_lo) = log_double_double(x_bits);
     // y·log x as ehi + elo: the rounding error of ehi is `__builtin_fma` in glibc's source,
@@ -242,12 +244,17 @@ fn log_double_double(x_bits: u64) -> (f64, f64) {
 }
 
 /// e^(x + tail), |tail| tiny: glibc's `exp_inline` in `pow` for positive results, the exp of
-/// [`exp`](mod@super::exp) with `tail` added to the reduced argument. `None` outside |x| in
-/// [2⁻⁵⁴, 512), where glibc returns 1 + x or takes its overflow/underflow path (`specialcase`).
+/// [`exp`](mod@super::exp) with `tail` added to the reduced argument, and glibc's 1 + x for
+/// |x| < 2⁻⁵⁴. `None` for |x| ≥ 512 (or NaN), where glibc takes its overflow/underflow path
+/// (`specialcase`).
 #[inline(always)]
 fn exp_with_tail(x: f64, tail: f64) -> Option<f64> {
     let abstop = ((x.to_bits() >> 52) & 0x7ff) as u32;
-    if abstop.wrapping_sub(0x3c9) >= 0x408 - 0x3c9 {
+    if abstop < 0x3c9 {
+        // |x| < 2⁻⁵⁴ (pow(1, y)): glibc's 1 + x, without the tail.
+        return Some(1.0 + x);
+    }
+    if abstop >= 0x408 {
         return None;
     }
     // The same contractions as in `__ieee754_exp_fma` (`super::exp`); sign_bias is 0.
@@ -282,16 +289,27 @@ pub(crate) fn pow_in_common_range_x2(
     y: std::arch::x86_64::__m128d,
 ) -> (std::arch::x86_64::__m128d, std::arch::x86_64::__m128d) {
     use std::arch::x86_64::*;
-    // x positive, normal and finite (NaN fails both tests).
+    // x positive, normal and finite (NaN fails both tests), or +0.
+    let x_bits = _mm_castpd_si128(x);
+    let zero = _mm_castsi128_pd(_mm_cmpeq_epi64(x_bits, _mm_setzero_si128()));
     let x_out = _mm_or_pd(
         _mm_cmp_pd::<_CMP_NGE_UQ>(x, _mm_set1_pd(f64::MIN_POSITIVE)),
         _mm_cmp_pd::<_CMP_NLE_UQ>(x, _mm_set1_pd(f64::MAX)),
     );
-    let (log_hi, log_lo) = log_double_double_x2(_mm_castpd_si128(x));
+    let (log_hi, log_lo) = log_double_double_x2(x_bits);
     let exp_hi = _mm_mul_pd(y, log_hi);
     let exp_lo = _mm_fmadd_pd(y, log_lo, _mm_fmsub_pd(y, log_hi, exp_hi));
     let (result, exp_out) = exp_with_tail_x2(exp_hi, exp_lo);
-    (result, _mm_or_pd(x_out, exp_out))
+    // pow(+0, y) as in the scalar port.
+    let of_zero = _mm_blendv_pd(
+        _mm_set1_pd(f64::INFINITY),
+        _mm_setzero_pd(),
+        _mm_cmp_pd::<_CMP_GT_OQ>(y, _mm_setzero_pd()),
+    );
+    (
+        _mm_blendv_pd(result, of_zero, zero),
+        _mm_andnot_pd(zero, _mm_or_pd(x_out, exp_out)),
+    )
 }
 
 /// Whether glibc's first test lets y through to its hot path: 2⁻⁶⁵ ≤ |y| < 2⁶³.
@@ -351,8 +369,8 @@ fn log_double_double_x2(
     (log_hi, _mm_add_pd(_mm_sub_pd(hi, log_hi), lo))
 }
 
-/// [`exp_with_tail`] on two lanes; all ones in the second value where a lane is outside |x|
-/// in [2⁻⁵⁴, 512) (or NaN).
+/// [`exp_with_tail`] on two lanes; all ones in the second value where a lane is |x| ≥ 512 or
+/// NaN.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "fma")]
 #[inline]
@@ -362,13 +380,9 @@ fn exp_with_tail_x2(
 ) -> (std::arch::x86_64::__m128d, std::arch::x86_64::__m128d) {
     use std::arch::x86_64::*;
     let magnitude = _mm_andnot_pd(_mm_set1_pd(-0.0), x);
-    let out = _mm_or_pd(
-        _mm_cmp_pd::<_CMP_NGE_UQ>(
-            magnitude,
-            _mm_set1_pd(f64::from_bits(0x3c90_0000_0000_0000)),
-        ),
-        _mm_cmp_pd::<_CMP_NLT_UQ>(magnitude, _mm_set1_pd(512.0)),
-    );
+    let out = _mm_cmp_pd::<_CMP_NLT_UQ>(magnitude, _mm_set1_pd(512.0));
+    let two_to_minus_54 = _mm_set1_pd(f64::from_bits(0x3c90_0000_0000_0000));
+    let tiny = _mm_cmp_pd::<_CMP_LT_OQ>(magnitude, two_to_minus_54);
     let shift = _mm_set1_pd(SHIFT);
     let z = _mm_fmadd_pd(x, _mm_set1_pd(INV_LN2_N), shift);
     let ki = _mm_castpd_si128(z);
@@ -388,5 +402,10 @@ fn exp_with_tail_x2(
     let low = _mm_fmadd_pd(r2, c32, _mm_add_pd(r, scale_tail));
     let c54 = _mm_fmadd_pd(r, _mm_set1_pd(C5), _mm_set1_pd(C4));
     let tmp = _mm_fmadd_pd(_mm_mul_pd(r2, r2), c54, low);
-    (_mm_fmadd_pd(scale, tmp, scale), out)
+    let result = _mm_fmadd_pd(scale, tmp, scale);
+    // |x| < 2⁻⁵⁴: glibc's 1 + x, as in the scalar port.
+    (
+        _mm_blendv_pd(result, _mm_add_pd(_mm_set1_pd(1.0), x), tiny),
+        out,
+    )
 }
