@@ -28,6 +28,10 @@
 //! in dispatch-free loops, the rarer lists behind one test per group; the rest (other shared
 //! rules, condition trees, Tsukamoto and other terms, LOCK) in out-of-line functions, so that
 //! the hot loops do not pay for it in registers.
+//!
+//! Gaussian and Bell terms, where the host's libm is glibc's (on x86-64 with FMA), run two at a
+//! time on packed ports of its `exp` and `pow` ([`super::libm`]): the same operations lane by
+//! lane, so the same bits, for a third to a half of the instructions of the calls.
 
 use super::kern::{Curve, Kern, Prog, ProgRegs};
 use super::libm;
@@ -1066,6 +1070,10 @@ impl Fast {
         for &v in &engine.inputs {
             inputs.push(reg(v)?);
         }
+        let ported_exp = !gauss.is_empty() && libm::exp_matches_host();
+        let ported_pow = !bell.is_empty()
+            && bell.iter().all(|b| libm::pow::exponent_in_range(b.p))
+            && libm::pow_matches_host();
         Some(Fast {
             reg: regs,
             deg,
@@ -1081,12 +1089,18 @@ impl Fast {
             curves,
             pi_curves,
             kernels: !(gauss.is_empty() && bell.is_empty() && mu.is_empty()),
-            ported_exp: !gauss.is_empty() && libm::exp_matches_host(),
-            gauss_pairs: GaussPair::pairs(&gauss),
-            ported_pow: !bell.is_empty()
-                && bell.iter().all(|b| libm::pow::exponent_in_range(b.p))
-                && libm::pow_matches_host(),
-            bell_pairs: BellPair::pairs(&bell),
+            ported_exp,
+            gauss_pairs: if ported_exp {
+                in_pairs(&gauss, GaussPair::new)
+            } else {
+                Vec::new()
+            },
+            ported_pow,
+            bell_pairs: if ported_pow {
+                in_pairs(&bell, BellPair::new)
+            } else {
+                Vec::new()
+            },
             gauss,
             bell,
             mu,
@@ -1236,6 +1250,24 @@ struct GaussPair {
     den: [f64; 2],
 }
 
+impl GaussPair {
+    fn new(a: GaussOp, b: GaussOp) -> Self {
+        GaussPair {
+            var: [a.var, b.var],
+            dst: [a.dst, b.dst],
+            height: [a.height, b.height],
+            m: [a.m, b.m],
+            den: [a.den, b.den],
+        }
+    }
+}
+
+/// `ops` two by two, for the packed loops; an odd last term is paired with itself (it writes
+/// the same value twice).
+fn in_pairs<T: Copy, P>(ops: &[T], pair: impl Fn(T, T) -> P) -> Vec<P> {
+    ops.chunks(2).map(|c| pair(c[0], c[c.len() - 1])).collect()
+}
+
 #[cfg(test)]
 impl Fast {
     /// Whether the Gaussian terms run on the port of glibc's `exp`.
@@ -1249,28 +1281,9 @@ impl Fast {
     }
 }
 
-impl GaussPair {
-    /// `ops` two by two; an odd last term is paired with itself (it writes the same value
-    /// twice).
-    fn pairs(ops: &[GaussOp]) -> Vec<GaussPair> {
-        ops.chunks(2)
-            .map(|c| {
-                let (a, b) = (c[0], c[c.len() - 1]);
-                GaussPair {
-                    var: [a.var, b.var],
-                    dst: [a.dst, b.dst],
-                    height: [a.height, b.height],
-                    m: [a.m, b.m],
-                    den: [a.den, b.den],
-                }
-            })
-            .collect()
-    }
-}
-
 /// The Gaussian terms on the port of glibc's `exp` (where `ported_exp` is set), two at a time
 /// in a loop compiled with FMA: a call into libm costs a term ~50 instructions (the call,
-/// glibc's errno wrapper, the registers spilled around it), a pair of terms costs ~40 here.
+/// glibc's errno wrapper, the registers spilled around it), a pair of terms costs ~45 here.
 #[inline(always)]
 fn gauss_ported(pairs: &[GaussPair], ops: &[GaussOp], reg: &mut [f64; REGS]) {
     #[cfg(target_arch = "x86_64")]
@@ -1326,22 +1339,15 @@ struct BellPair {
 }
 
 impl BellPair {
-    /// `ops` two by two; an odd last term is paired with itself (it writes the same value
-    /// twice).
-    fn pairs(ops: &[BellOp]) -> Vec<BellPair> {
-        ops.chunks(2)
-            .map(|t| {
-                let (a, b) = (t[0], t[t.len() - 1]);
-                BellPair {
-                    var: [a.var, b.var],
-                    dst: [a.dst, b.dst],
-                    height: [a.height, b.height],
-                    c: [a.c, b.c],
-                    w: [a.w, b.w],
-                    p: [a.p, b.p],
-                }
-            })
-            .collect()
+    fn new(a: BellOp, b: BellOp) -> Self {
+        BellPair {
+            var: [a.var, b.var],
+            dst: [a.dst, b.dst],
+            height: [a.height, b.height],
+            c: [a.c, b.c],
+            w: [a.w, b.w],
+            p: [a.p, b.p],
+        }
     }
 }
 
