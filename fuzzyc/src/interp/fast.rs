@@ -83,12 +83,12 @@ pub(super) struct Fast {
     bell: Vec<BellOp>,
     mu: Vec<MuOp>,
     kernels: bool,
-    /// `gauss` is not empty and the host's `exp` is [`libm::exp`]: the terms run two by two
+    /// `gauss` is not empty and the host's `exp` is [`libm::exp()`]: the terms run two by two
     /// from `gauss_pairs` ([`gauss_ported`]).
     ported_exp: bool,
     gauss_pairs: Vec<GaussPair>,
     /// `bell` is not empty, every exponent is in the port's range and the host's `pow` is
-    /// [`libm::pow`]: the terms run two by two from `bell_pairs` ([`bell_ported`]).
+    /// [`libm::pow()`]: the terms run two by two from `bell_pairs` ([`bell_ported`]).
     ported_pow: bool,
     bell_pairs: Vec<BellPair>,
     /// Input terms evaluated by [`membership`] (no compiled kernel; never fused).
