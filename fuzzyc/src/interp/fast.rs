@@ -129,6 +129,9 @@ pub(super) struct Fast {
 /// What the rare cases need, kept out of the hot loops.
 #[derive(Debug, Clone)]
 struct Cold {
+    /// Some output has Tsukamoto Sigmoid terms and the host's `log` is [`libm::log()`]: the
+    /// outputs run on [`Engine::fast_outputs_fma`].
+    ported_log: bool,
     /// Per register: some conclusion on that weight was not skipped (shared weights only).
     seen: Box<[bool; REGS]>,
     /// The conclusions' hedges (`FastCons::hedges`).
@@ -430,12 +433,14 @@ impl Tsu {
         })
     }
 
-    /// The term's value at weight `y` (`shapes::tsukamoto`).
+    /// The term's value at weight `y` (`shapes::tsukamoto`), on the port of glibc's `log` if
+    /// `PORTED_LOG`.
     #[inline(always)]
-    fn eval(self, y: f64) -> f64 {
-        match self {
+    fn eval<const PORTED_LOG: bool>(&self, y: f64) -> f64 {
+        match *self {
             Tsu::Ramp { s, es, h } => s + es * y / h,
             Tsu::Concave { i, hie, e2 } => hie / y + e2 - i,
+            Tsu::Sigmoid { i, ns, h } if PORTED_LOG => i + libm::log(h / y - 1.0) / ns,
             Tsu::Sigmoid { i, ns, h } => i + (h / y - 1.0).ln() / ns,
             Tsu::SShape(c) => {
                 if y <= c.h_2 {
@@ -1118,6 +1123,8 @@ impl Fast {
             all_hot: hot_outs.len() == outs.len(),
             hot_outs,
             cold: Cold {
+                ported_log: zt.iter().any(|(_, k)| matches!(k, Tsu::Sigmoid { .. }))
+                    && libm::log_matches_host(),
                 zt,
                 seen: Box::new([false; REGS]),
                 hedges: cons_hedges,
@@ -1502,6 +1509,13 @@ impl Engine {
         }
         // Unbounded inputs (rare) take the general sums, which test every zero weight.
         if !(f.all_hot && bounded) {
+            #[cfg(target_arch = "x86_64")]
+            if f.cold.ported_log {
+                // SAFETY: `ported_log` is set only where the CPU has FMA
+                // (`libm::log_matches_host`).
+                unsafe { self.fast_outputs_fma(outputs, bounded) };
+                return;
+            }
             self.fast_outputs_cold(outputs, bounded);
             return;
         }
@@ -1543,6 +1557,23 @@ impl Engine {
     #[cold]
     #[inline(never)]
     fn fast_outputs_cold(&mut self, outputs: &mut [f64], bounded: bool) {
+        self.fast_outputs::<false>(outputs, bounded);
+    }
+
+    /// [`Engine::fast_outputs`] with the Tsukamoto inversions of Sigmoid terms on the port of
+    /// glibc's `log`, compiled with FMA (where `Cold::ported_log` is set; inlined, it saves ~9
+    /// of glibc's ~50 instructions per call).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "fma")]
+    #[cold]
+    #[inline(never)]
+    fn fast_outputs_fma(&mut self, outputs: &mut [f64], bounded: bool) {
+        self.fast_outputs::<true>(outputs, bounded);
+    }
+
+    /// The body of [`Engine::fast_outputs_cold`] and [`Engine::fast_outputs_fma`].
+    #[inline(always)]
+    fn fast_outputs<const PORTED_LOG: bool>(&mut self, outputs: &mut [f64], bounded: bool) {
         let Some(f) = self.fast.as_mut() else {
             return;
         };
@@ -1557,12 +1588,7 @@ impl Engine {
             };
             let mut w_total = 0.0;
             if let Some((a, b)) = fo.tsu {
-                // `z_other`'s `tsukamoto`, compiled: every term is added, whatever its weight.
-                for &(s, k) in &c.zt[a..b] {
-                    let wt = reg[usize::from(s)];
-                    ws += wt * k.eval(wt);
-                    w_total += wt;
-                }
+                (ws, w_total) = tsukamoto_sums::<PORTED_LOG>(&c.zt[a..b], reg, ws, w_total);
             } else {
                 for (k, &(s, t, zk)) in c.z[fo.z_start..fo.z_end].iter().enumerate() {
                     let wt = reg[usize::from(s)];
@@ -1598,6 +1624,24 @@ impl Engine {
             outputs[fo.out] = y;
         }
     }
+}
+
+/// `z_other`'s `tsukamoto` over an output's [`Tsu`] terms, compiled, from the sums so far:
+/// every term is added, whatever its weight.
+#[inline(always)]
+fn tsukamoto_sums<const PORTED_LOG: bool>(
+    terms: &[(R, Tsu)],
+    reg: &[f64; REGS],
+    mut ws: f64,
+    mut w_total: f64,
+) -> (f64, f64) {
+    // By reference: copying each 64-byte term out of the slice cost 8 instructions a term.
+    for (s, k) in terms {
+        let wt = reg[usize::from(*s)];
+        ws += wt * k.eval::<PORTED_LOG>(wt);
+        w_total += wt;
+    }
+    (ws, w_total)
 }
 
 /// The weighted sums over the terms of a [`HotOut`] with linear terms (the inputs bounded):

@@ -1,17 +1,20 @@
-//! Ports of the glibc functions that the fast path calls for every Gaussian term (`exp`) and
-//! every Bell term (`pow`).
+//! Ports of the glibc functions that the fast path calls for every Gaussian term (`exp`),
+//! every Bell term (`pow`) and every Tsukamoto inversion of a Sigmoid term (`log`).
 //!
 //! Identical results need the host's own function, and a call into libm costs a small block
 //! ~50 instructions per Gaussian term and ~130 per Bell term (the call, glibc's errno wrapper,
 //! the registers spilled around it): a third of `sugeno1`'s evaluation, more than half of
 //! `membrn1`'s. Inlined into code built with FMA, the ports cost ~30 and ~90. They are used
-//! only where they reproduce this host's libm ([`exp_matches_host`], [`pow_matches_host`]);
+//! only where they reproduce this host's libm ([`exp_matches_host`], [`pow_matches_host`],
+//! [`log_matches_host`]; `log` saves less, ~9 of ~50, glibc's being lean);
 //! elsewhere the fast path calls libm as before, and the general path always does.
 
 pub(crate) mod exp;
+pub(crate) mod log;
 pub(crate) mod pow;
 
 pub(crate) use exp::exp;
+pub(crate) use log::log;
 pub(crate) use pow::pow;
 
 use std::sync::OnceLock;
@@ -81,6 +84,47 @@ pub(crate) fn exp_matches_host() -> bool {
     })
 }
 
+/// `(x, glibc's log x)` where glibc's FMA build of `log` is not correctly rounded and its
+/// build without FMA is: the near-1 path, then the table path.
+const LOG_PROBES: [(u64, u64); 24] = [
+    (0x3ff05785bcc75b26, 0x3f95a66da6e57153),
+    (0x3feeec6cf8f2b024, 0xbfa1850e8d725fdc),
+    (0x3ff0ec0d5649c133, 0x3facb006840913f8),
+    (0x3fee3378478f7e8d, 0xbfad9fb46ecc0782),
+    (0x3fee98d5b8d0962a, 0xbfa6f46d1ad90f33),
+    (0x3ff0eccccd77e247, 0x3facc6a70f85c7a0),
+    (0x3ff0deb173148d3b, 0x3fab1b3565ad1207),
+    (0x3feedd6bb8cf5f79, 0xbfa27dba5c87aa69),
+    (0x3ff05cf31cb2e845, 0x3f96fa48f001a81e),
+    (0x3ff0d3a24667c7c3, 0x3fa9cb2143bc0b44),
+    (0x3fee25d639e7ad24, 0xbfae8707b5dffa43),
+    (0x3ff0aa32ebf09b26, 0x3fa4d8401203534d),
+    (0x3ff83ad1ab8b812c, 0x3fda8f3eb9b232cc),
+    (0x3ff5d6058afb1afe, 0x3fd3e6f83f5c8533),
+    (0x3ff25fb881a52d60, 0x3fc1b538cb7231a9),
+    (0x3ff8fb1f5f41b425, 0x3fdc837a12d91db2),
+    (0x3fdff39e7d993300, 0xbfe63aa6e724d2b0),
+    (0x3fe8ff3a8f32bdda, 0xbfcf9d0f61ae76bd),
+    (0x4002d1da14704309, 0x3feb5ff6fcb449b7),
+    (0x3ff20c48bd1f4c15, 0x3fbed58118400838),
+    (0x3ff22bd214941425, 0x3fc049a7cf934489),
+    (0x3fecd592b154fc0a, 0xbfbaaaf881a38c19),
+    (0x3fd77305ca47b2e0, 0xbff0108e7cd8e5cb),
+    (0x400db6f14ce42e80, 0x3ff4fec2ee9a8b03),
+];
+
+/// [`exp_matches_host`] for `log`, on [`LOG_PROBES`].
+pub(crate) fn log_matches_host() -> bool {
+    static MATCHES: OnceLock<bool> = OnceLock::new();
+    *MATCHES.get_or_init(|| {
+        fma_available()
+            && LOG_PROBES.iter().all(|&(x, _)| {
+                let x = f64::from_bits(x);
+                log(x).to_bits() == x.ln().to_bits()
+            })
+    })
+}
+
 /// [`exp_matches_host`] for `pow`, on [`POW_PROBES`].
 pub(crate) fn pow_matches_host() -> bool {
     static MATCHES: OnceLock<bool> = OnceLock::new();
@@ -115,6 +159,10 @@ mod tests {
             let x = f64::from_bits(x);
             assert_eq!(exp(x).to_bits(), want, "exp({x:e})");
         }
+        for &(x, want) in &LOG_PROBES {
+            let x = f64::from_bits(x);
+            assert_eq!(log(x).to_bits(), want, "log({x:e})");
+        }
         for &(x, y, want) in &POW_PROBES {
             let (x, y) = (f64::from_bits(x), f64::from_bits(y));
             assert_eq!(pow(x, y).to_bits(), want, "pow({x:e}, {y})");
@@ -128,6 +176,7 @@ mod tests {
     fn ports_are_used_on_x86_64_glibc_with_fma() {
         if fma_available() {
             assert!(exp_matches_host());
+            assert!(log_matches_host());
             assert!(pow_matches_host());
         }
     }
@@ -165,6 +214,33 @@ mod tests {
             assert!(
                 got.to_bits() == want.to_bits() || (got.is_nan() && want.is_nan()),
                 "exp({x:e}) = {got:e}, libm {want:e}"
+            );
+        }
+    }
+
+    /// Against the host's `log` on a million inputs: a Sigmoid term's inverse arguments
+    /// 1/μ − 1, both paths' windows, wide magnitudes, 1, and random bits (libm's part).
+    #[test]
+    fn log_port_matches_the_host_libm() {
+        if !log_matches_host() {
+            return;
+        }
+        let mut state = 0xbb67_ae85_84ca_a73b_u64;
+        let mut next = || random_bits(&mut state);
+        for i in 0..1_000_000 {
+            let a = next();
+            let x = match i % 5 {
+                0 if i % 500 == 0 => 1.0,
+                0 => 1.0 / unit(a) - 1.0,
+                1 => 0.9 + 0.2 * unit(a),
+                2 => 10.0 * unit(a),
+                3 => (1200.0 * unit(a) - 600.0).exp2(),
+                _ => f64::from_bits(a),
+            };
+            let (got, want) = (log(x), x.ln());
+            assert!(
+                got.to_bits() == want.to_bits() || (got.is_nan() && want.is_nan()),
+                "log({x:e}) = {got:e}, libm {want:e}"
             );
         }
     }
