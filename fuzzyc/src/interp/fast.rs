@@ -72,6 +72,9 @@ pub(super) struct Fast {
     trap: Vec<TrapOp>,
     /// `tri` or `trap` is not empty.
     pieces: bool,
+    /// The S-, Z- and Pi-shapes of a variable with many, whose supports form a chain,
+    /// evaluated only where they can be non-zero.
+    partitions: Vec<Partition>,
     /// S-shape and Z-shape input terms, then Pi-shape ones (fused likewise), one list per
     /// kind (no dispatch per term), behind one test.
     curves: Vec<CurveOp>,
@@ -229,6 +232,161 @@ struct PiOp {
     height: f64,
     s: Curve,
     z: Curve,
+}
+
+/// A term of a [`Partition`]: its list's operation.
+#[derive(Debug, Clone, Copy)]
+enum PartTerm {
+    Curve(CurveOp),
+    Pi(PiOp),
+}
+
+impl PartTerm {
+    fn dst(&self) -> R {
+        match self {
+            PartTerm::Curve(op) => op.dst,
+            PartTerm::Pi(op) => op.dst,
+        }
+    }
+
+    /// The closed interval outside which μ is `height · 0` (for any x but NaN), from each
+    /// kernel's first tests: an S-shape's start (a Z-shape's end), a Pi-shape's S start and Z
+    /// end (beyond `max(start, end)` of its Z part the Z factor is 0, and the S factor is never
+    /// negative).
+    fn support(&self) -> (f64, f64) {
+        match self {
+            // A Z-shape is the S-shape of its mirror at −x.
+            PartTerm::Curve(op) if op.sign > 0.0 => (op.c.start(), f64::INFINITY),
+            PartTerm::Curve(op) => (f64::NEG_INFINITY, -op.c.start()),
+            PartTerm::Pi(op) => (op.s.start(), op.z.start().max(op.z.end())),
+        }
+    }
+
+    /// μ at `x`: the operations of the term's own list.
+    #[inline(always)]
+    fn eval(&self, x: f64) -> f64 {
+        match self {
+            PartTerm::Curve(op) => op.height * op.c.s(op.sign * x),
+            PartTerm::Pi(op) => op.height * op.s.pi(op.z, x),
+        }
+    }
+}
+
+/// The bounded input terms of one variable, when it has at least [`Partition::MIN_TERMS`] and
+/// their supports form a chain (sorted by start, the ends rise too, as in a fuzzy partition):
+/// then the terms whose support holds x are a run found by a binary search and a short scan
+/// back, and only they are evaluated. Every other μ register holds its `height · 0`, which is what its kernel
+/// gives there: the registers of the run evaluated last time are reset to it first.
+#[derive(Debug, Clone)]
+struct Partition {
+    var: R,
+    /// Sorted by `starts`; `ends` is non-decreasing in the same order.
+    terms: Vec<PartTerm>,
+    starts: Vec<f64>,
+    ends: Vec<f64>,
+    /// Each term's μ outside its support: `height · 0` (−0 for a negative height).
+    zeros: Vec<f64>,
+    /// The run evaluated last (the only registers that may not hold their zero).
+    active: (usize, usize),
+}
+
+impl Partition {
+    /// Below this, the searches cost more than the kernels' own first tests.
+    const MIN_TERMS: usize = 6;
+
+    /// The terms of `var` as a partition, if their supports form a chain (finite and NaN-free
+    /// bounds apart from a Z- or S-shape's open side).
+    fn new(var: R, mut terms: Vec<PartTerm>) -> Option<Partition> {
+        if terms.len() < Self::MIN_TERMS {
+            return None;
+        }
+        let supports: Vec<(f64, f64)> = terms.iter().map(PartTerm::support).collect();
+        if supports
+            .iter()
+            .any(|&(a, b)| a.is_nan() || b.is_nan() || a > b)
+        {
+            return None;
+        }
+        let mut order: Vec<usize> = (0..terms.len()).collect();
+        order.sort_by(|&i, &j| supports[i].0.total_cmp(&supports[j].0));
+        let ends: Vec<f64> = order.iter().map(|&i| supports[i].1).collect();
+        if ends.windows(2).any(|w| w[0] > w[1]) {
+            return None;
+        }
+        let starts = order.iter().map(|&i| supports[i].0).collect();
+        let sorted: Vec<PartTerm> = order.iter().map(|&i| terms[i]).collect();
+        terms = sorted;
+        let zeros = terms
+            .iter()
+            .map(|t| match t {
+                PartTerm::Curve(op) => op.height * 0.0,
+                PartTerm::Pi(op) => op.height * 0.0,
+            })
+            .collect();
+        Some(Partition {
+            var,
+            terms,
+            starts,
+            ends,
+            zeros,
+            active: (0, 0),
+        })
+    }
+
+    /// Moves the S-, Z- and Pi-shapes of every variable whose terms of those kinds form a
+    /// partition out of their lists. (Not triangles or trapezoids: their kernels' first test
+    /// costs less than the searches.)
+    fn extract(curves: &mut Vec<CurveOp>, pi_curves: &mut Vec<PiOp>) -> Vec<Partition> {
+        let mut vars: Vec<R> = (curves.iter().map(|op| op.var))
+            .chain(pi_curves.iter().map(|op| op.var))
+            .collect();
+        vars.sort_unstable();
+        vars.dedup();
+        let mut partitions = Vec::new();
+        for var in vars {
+            let terms: Vec<PartTerm> = (curves.iter().filter(|op| op.var == var))
+                .map(|&op| PartTerm::Curve(op))
+                .chain(
+                    pi_curves
+                        .iter()
+                        .filter(|op| op.var == var)
+                        .map(|&op| PartTerm::Pi(op)),
+                )
+                .collect();
+            if let Some(p) = Partition::new(var, terms) {
+                curves.retain(|op| op.var != var);
+                pi_curves.retain(|op| op.var != var);
+                partitions.push(p);
+            }
+        }
+        partitions
+    }
+
+    /// Sets every term's μ register (in `reg`, where the others hold their zeros).
+    #[inline(always)]
+    fn fuzzify(&mut self, reg: &mut [f64; REGS]) {
+        let x = reg[usize::from(self.var)];
+        let (a, b) = self.active;
+        for (t, &zero) in self.terms[a..b].iter().zip(&self.zeros[a..b]) {
+            reg[usize::from(t.dst())] = zero;
+        }
+        let run = if x.is_nan() {
+            (0, self.terms.len())
+        } else {
+            // Every term starting after x is last (starts rise), and of the others those ending
+            // before x come first (ends rise): the run between, found backwards, holds x.
+            let end = self.starts.partition_point(|&s| s <= x);
+            let mut first = end;
+            while first > 0 && self.ends[first - 1] >= x {
+                first -= 1;
+            }
+            (first, end)
+        };
+        for t in &self.terms[run.0..run.1] {
+            reg[usize::from(t.dst())] = t.eval(x);
+        }
+        self.active = run;
+    }
 }
 
 /// A Gaussian input term: [`Kern::Gaussian`]'s operations (as [`MuOp`]).
@@ -895,6 +1053,7 @@ impl Fast {
                 }
             }
         }
+        let partitions = Partition::extract(&mut curves, &mut pi_curves);
         let (mut z, mut outs, mut hot_outs) = (Vec::new(), Vec::new(), Vec::new());
         let (mut funcs, mut consts) = (Vec::new(), Vec::new());
         // The register of +0 that pads linear terms' coefficients (allocated when needed; no
@@ -1068,6 +1227,11 @@ impl Fast {
             && shared_simple.is_empty());
         let mut regs = Box::new([0.0; REGS]);
         regs[..n_vars].copy_from_slice(&engine.values);
+        for p in &partitions {
+            for (t, &zero) in p.terms.iter().zip(&p.zeros) {
+                regs[usize::from(t.dst())] = zero;
+            }
+        }
         for &(r, v) in &consts {
             regs[usize::from(r)] = v;
         }
@@ -1090,7 +1254,8 @@ impl Fast {
             pieces: !(tri.is_empty() && trap.is_empty()),
             tri,
             trap,
-            some_curves: !(curves.is_empty() && pi_curves.is_empty()),
+            some_curves: !(curves.is_empty() && pi_curves.is_empty() && partitions.is_empty()),
+            partitions,
             curves,
             pi_curves,
             kernels: !(gauss.is_empty() && bell.is_empty() && mu.is_empty()),
@@ -1286,6 +1451,11 @@ impl Fast {
     pub(super) fn ported_pow(&self) -> bool {
         self.ported_pow
     }
+
+    /// How many terms each [`Partition`] has.
+    pub(super) fn partition_sizes(&self) -> Vec<usize> {
+        self.partitions.iter().map(|p| p.terms.len()).collect()
+    }
 }
 
 /// The Gaussian terms on the port of glibc's `exp` (where `ported_exp` is set), two at a time
@@ -1449,6 +1619,9 @@ impl Engine {
             }
         }
         if f.some_curves {
+            for p in &mut f.partitions {
+                p.fuzzify(reg);
+            }
             for op in &f.curves {
                 reg[usize::from(op.dst)] = op.height * op.c.s(op.sign * reg[usize::from(op.var)]);
             }

@@ -285,6 +285,15 @@ impl Curve {
         (self.s < self.mid).then(|| Curve::new(-self.e, -self.s))
     }
 
+    /// The start and the end it was made with.
+    pub(super) fn start(&self) -> f64 {
+        self.s
+    }
+
+    pub(super) fn end(&self) -> f64 {
+        self.e
+    }
+
     /// `s_shape(s, e, x)`, and NaN at NaN (its tests in order: NaN fails them all).
     #[inline(always)]
     pub(super) fn s(&self, x: f64) -> f64 {

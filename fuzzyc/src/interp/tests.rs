@@ -1661,6 +1661,76 @@ END_FUNCTION_BLOCK
 }
 
 #[test]
+fn partitions_evaluate_only_the_terms_around_x_and_match_the_general_path() {
+    // `x`: a chain of eight S-, Z- and Pi-shapes (one with a negative height, whose μ outside
+    // its support is −0; neighbours meeting at their feet), a partition; `z`: six Pi-shapes
+    // whose supports nest (no chain), which stay on their list.
+    // `x` is the first input, so the grid of `assert_fast_matches_general` jumps back from its
+    // top to its bottom every few rows, and the registers of the run evaluated last must be
+    // reset.
+    let text = r#"
+FUNCTION_BLOCK partition
+VAR_INPUT
+  x: REAL;
+  z: REAL;
+END_VAR
+VAR_OUTPUT
+  y: REAL;
+END_VAR
+FUZZIFY x
+  RANGE := (0.000 .. 10.000);
+  TERM low := ZShape 0.000 1.500;
+  TERM p1 := PiShape 0.500 1.500 1.500 3.000;
+  TERM p2 := PiShape 1.500 3.000 3.000 4.500 -0.500;
+  TERM p3 := PiShape 3.000 4.500 4.500 6.000;
+  TERM p4 := PiShape 4.500 6.000 6.500 7.000;
+  TERM p5 := PiShape 6.000 7.000 7.000 8.000;
+  TERM p6 := PiShape 7.000 8.000 8.000 9.500;
+  TERM high := SShape 8.000 9.500;
+END_FUZZIFY
+FUZZIFY z
+  RANGE := (-2.000 .. 2.000);
+  TERM n1 := PiShape -2.000 -1.000 1.000 2.000;
+  TERM n2 := PiShape -1.500 -0.500 0.500 1.500;
+  TERM n3 := PiShape -1.000 -0.200 0.200 1.000;
+  TERM n4 := PiShape -0.500 0.000 0.000 0.500;
+  TERM n5 := PiShape -0.200 0.000 0.000 0.200;
+  TERM n6 := PiShape -0.100 0.000 0.000 0.100;
+END_FUZZIFY
+DEFUZZIFY y
+  RANGE := (0.000 .. 10.000);
+  TERM a := 1.000;
+  TERM b := 3.000;
+  TERM c := 5.000;
+  TERM d := 7.000;
+  TERM e := 9.000;
+  METHOD : COGS;
+  DEFAULT := 0.000;
+END_DEFUZZIFY
+RULEBLOCK rules
+  AND : MIN;
+  RULE 1 : if x is low then y is a
+  RULE 2 : if x is p1 then y is b
+  RULE 3 : if x is p2 and z is n1 then y is c
+  RULE 4 : if x is p3 then y is d
+  RULE 5 : if x is p4 and z is n2 then y is e
+  RULE 6 : if x is p5 then y is a
+  RULE 7 : if x is p6 and z is n3 then y is b
+  RULE 8 : if x is high then y is c
+  RULE 9 : if z is n4 then y is d
+  RULE 10 : if z is n5 then y is e
+  RULE 11 : if z is n6 then y is a
+END_RULEBLOCK
+END_FUNCTION_BLOCK
+"#;
+    let checked = compile_fixture("partition.fcl", text);
+    let block = &checked.module.blocks[0];
+    let fast = Engine::new(block, &opts(Semantics::Fuzzylite)).unwrap();
+    assert_eq!(fast.fast.as_ref().unwrap().partition_sizes(), vec![8]);
+    assert_fast_matches_general(block, fast, "partition.fcl");
+}
+
+#[test]
 fn fast_path_keeps_nan_through_a_flat_bell() {
     // A Bell of slope 0 is 1/2 everywhere but NaN at NaN (`pow(NaN, 0)` is 1): it keeps the
     // kernel's NaN test, the other Bell's list needs none.
