@@ -91,9 +91,9 @@ pub(super) struct Fast {
     ported_exp: bool,
     gauss_pairs: Vec<GaussPair>,
     /// `bell` is not empty, every exponent is in the port's range and the host's `pow` is
-    /// [`libm::pow()`]: the terms run two by two from `bell_pairs` ([`bell_ported`]).
+    /// [`libm::pow()`]: the terms run four by four from `bell_quads` ([`bell_ported`]).
     ported_pow: bool,
-    bell_pairs: Vec<BellPair>,
+    bell_quads: Vec<BellQuad>,
     /// Input terms evaluated by [`membership`] (no compiled kernel; never fused).
     mu_generic: Vec<MuOp>,
     /// Hedged and negated propositions, in dependency order.
@@ -1261,13 +1261,13 @@ impl Fast {
             kernels: !(gauss.is_empty() && bell.is_empty() && mu.is_empty()),
             ported_exp,
             gauss_pairs: if ported_exp {
-                in_pairs(&gauss, GaussPair::new)
+                in_lanes(&gauss, GaussPair::new)
             } else {
                 Vec::new()
             },
             ported_pow,
-            bell_pairs: if ported_pow {
-                in_pairs(&bell, BellPair::new)
+            bell_quads: if ported_pow {
+                in_lanes(&bell, BellQuad::new)
             } else {
                 Vec::new()
             },
@@ -1423,7 +1423,7 @@ struct GaussPair {
 }
 
 impl GaussPair {
-    fn new(a: GaussOp, b: GaussOp) -> Self {
+    fn new([a, b]: [GaussOp; 2]) -> Self {
         GaussPair {
             var: [a.var, b.var],
             dst: [a.dst, b.dst],
@@ -1434,10 +1434,12 @@ impl GaussPair {
     }
 }
 
-/// `ops` two by two, for the packed loops; an odd last term is paired with itself (it writes
-/// the same value twice).
-fn in_pairs<T: Copy, P>(ops: &[T], pair: impl Fn(T, T) -> P) -> Vec<P> {
-    ops.chunks(2).map(|c| pair(c[0], c[c.len() - 1])).collect()
+/// `ops` `N` at a time, for the packed loops; the last group is padded with copies of its last
+/// term (which write the same value again).
+fn in_lanes<T: Copy, P, const N: usize>(ops: &[T], group: impl Fn([T; N]) -> P) -> Vec<P> {
+    ops.chunks(N)
+        .map(|c| group(std::array::from_fn(|i| c[i.min(c.len() - 1)])))
+        .collect()
 }
 
 #[cfg(test)]
@@ -1504,70 +1506,74 @@ fn gauss_pairs_fma(pairs: &[GaussPair], ops: &[GaussOp], reg: &mut [f64; REGS]) 
     }
 }
 
-/// Two Bell terms, for [`bell_pairs_fma`]: the lanes of one packed computation.
+/// Four Bell terms, for [`bell_quads_fma`]: the lanes of one packed computation.
 #[derive(Debug, Clone, Copy)]
-struct BellPair {
-    var: [R; 2],
-    dst: [R; 2],
-    height: [f64; 2],
-    c: [f64; 2],
-    w: [f64; 2],
-    p: [f64; 2],
+struct BellQuad {
+    var: [R; 4],
+    dst: [R; 4],
+    height: [f64; 4],
+    c: [f64; 4],
+    w: [f64; 4],
+    p: [f64; 4],
 }
 
-impl BellPair {
-    fn new(a: BellOp, b: BellOp) -> Self {
-        BellPair {
-            var: [a.var, b.var],
-            dst: [a.dst, b.dst],
-            height: [a.height, b.height],
-            c: [a.c, b.c],
-            w: [a.w, b.w],
-            p: [a.p, b.p],
+impl BellQuad {
+    fn new(t: [BellOp; 4]) -> Self {
+        BellQuad {
+            var: t.map(|op| op.var),
+            dst: t.map(|op| op.dst),
+            height: t.map(|op| op.height),
+            c: t.map(|op| op.c),
+            w: t.map(|op| op.w),
+            p: t.map(|op| op.p),
         }
     }
 }
 
-/// The Bell terms on the port of glibc's `pow` (where `ported_pow` is set), two at a time in
-/// a loop compiled with FMA: a call into libm costs a term ~130 instructions, a pair of terms
-/// costs ~110 here.
+/// The Bell terms on the port of glibc's `pow` (where `ported_pow` is set), four at a time
+/// in a loop compiled with AVX2 and FMA: a call into libm costs a term ~130 instructions, four
+/// terms cost ~150 here, and one chain of dependent operations instead of four (two pairs
+/// took 25 % longer in wall time).
 #[inline(always)]
-fn bell_ported(pairs: &[BellPair], ops: &[BellOp], reg: &mut [f64; REGS]) {
+fn bell_ported(quads: &[BellQuad], ops: &[BellOp], reg: &mut [f64; REGS]) {
     #[cfg(target_arch = "x86_64")]
-    // SAFETY: `ported_pow` is set only where the CPU has FMA (`libm::pow_matches_host`).
+    // SAFETY: `ported_pow` is set only where the CPU has AVX2 and FMA
+    // (`libm::pow_matches_host`).
     unsafe {
-        bell_pairs_fma(pairs, ops, reg);
+        bell_quads_fma(quads, ops, reg);
     }
     #[cfg(not(target_arch = "x86_64"))]
     {
-        let _ = pairs;
+        let _ = quads;
         bell_libm(ops, reg);
     }
 }
 
-/// `Kern::Bell`'s operations lane by lane, on [`libm::pow::pow_in_common_range_x2`]. Without a
+/// `Kern::Bell`'s operations lane by lane, on [`libm::pow::pow_in_common_range_x4`]. Without a
 /// call in the loop (which would cost the loop its registers): an argument outside the port's
-/// range (x at the centre, NaN, …) has the whole list redone on libm.
+/// range (x subnormal, NaN, …) has the whole list redone on libm.
 #[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "fma")]
-fn bell_pairs_fma(pairs: &[BellPair], ops: &[BellOp], reg: &mut [f64; REGS]) {
+#[target_feature(enable = "avx2,fma")]
+fn bell_quads_fma(quads: &[BellQuad], ops: &[BellOp], reg: &mut [f64; REGS]) {
     use std::arch::x86_64::*;
-    let mut out_of_range = _mm_setzero_pd();
-    let pair = |v: [f64; 2]| _mm_set_pd(v[1], v[0]);
-    for p in pairs {
-        let [v0, v1] = p.var.map(usize::from);
-        let x = _mm_set_pd(reg[v1], reg[v0]);
-        let t = _mm_div_pd(_mm_sub_pd(x, pair(p.c)), pair(p.w));
-        let u = _mm_andnot_pd(_mm_set1_pd(-0.0), t);
-        let (pow, out) = libm::pow::pow_in_common_range_x2(u, pair(p.p));
-        out_of_range = _mm_or_pd(out_of_range, out);
-        let mu = _mm_div_pd(_mm_set1_pd(1.0), _mm_add_pd(_mm_set1_pd(1.0), pow));
-        let mu = _mm_mul_pd(pair(p.height), mu);
-        let [d0, d1] = p.dst.map(usize::from);
-        reg[d0] = _mm_cvtsd_f64(mu);
-        reg[d1] = _mm_cvtsd_f64(_mm_unpackhi_pd(mu, mu));
+    let mut out_of_range = _mm256_setzero_pd();
+    let lanes = |v: [f64; 4]| _mm256_set_pd(v[3], v[2], v[1], v[0]);
+    for q in quads {
+        let x = lanes(q.var.map(|v| reg[usize::from(v)]));
+        let t = _mm256_div_pd(_mm256_sub_pd(x, lanes(q.c)), lanes(q.w));
+        let u = _mm256_andnot_pd(_mm256_set1_pd(-0.0), t);
+        let (pow, out) = libm::pow::pow_in_common_range_x4(u, lanes(q.p));
+        out_of_range = _mm256_or_pd(out_of_range, out);
+        let one = _mm256_set1_pd(1.0);
+        let mu = _mm256_mul_pd(lanes(q.height), _mm256_div_pd(one, _mm256_add_pd(one, pow)));
+        let [d0, d1, d2, d3] = q.dst.map(usize::from);
+        let (low, high) = (_mm256_castpd256_pd128(mu), _mm256_extractf128_pd::<1>(mu));
+        reg[d0] = _mm_cvtsd_f64(low);
+        reg[d1] = _mm_cvtsd_f64(_mm_unpackhi_pd(low, low));
+        reg[d2] = _mm_cvtsd_f64(high);
+        reg[d3] = _mm_cvtsd_f64(_mm_unpackhi_pd(high, high));
     }
-    if _mm_movemask_pd(out_of_range) != 0 {
+    if _mm256_movemask_pd(out_of_range) != 0 {
         bell_libm(ops, reg);
     }
 }
@@ -1639,7 +1645,7 @@ impl Engine {
                 }
             }
             if f.ported_pow {
-                bell_ported(&f.bell_pairs, &f.bell, reg);
+                bell_ported(&f.bell_quads, &f.bell, reg);
             } else {
                 bell_libm(&f.bell, reg);
             }

@@ -125,11 +125,13 @@ pub(crate) fn log_matches_host() -> bool {
     })
 }
 
-/// [`exp_matches_host`] for `pow`, on [`POW_PROBES`].
+/// [`exp_matches_host`] for `pow`, on [`POW_PROBES`], where the CPU also has AVX2 (the fast
+/// path runs it four lanes at a time).
 pub(crate) fn pow_matches_host() -> bool {
     static MATCHES: OnceLock<bool> = OnceLock::new();
     *MATCHES.get_or_init(|| {
         fma_available()
+            && avx2_available()
             && POW_PROBES.iter().all(|&(x, y, _)| {
                 let (x, y) = (f64::from_bits(x), f64::from_bits(y));
                 pow(x, y).to_bits() == x.powf(y).to_bits()
@@ -144,6 +146,16 @@ fn fma_available() -> bool {
 
 #[cfg(not(target_arch = "x86_64"))]
 fn fma_available() -> bool {
+    false
+}
+
+#[cfg(target_arch = "x86_64")]
+fn avx2_available() -> bool {
+    std::arch::is_x86_feature_detected!("avx2")
+}
+
+#[cfg(not(target_arch = "x86_64"))]
+fn avx2_available() -> bool {
     false
 }
 
@@ -174,7 +186,7 @@ mod tests {
     #[test]
     #[cfg(all(target_arch = "x86_64", target_os = "linux", target_env = "gnu"))]
     fn ports_are_used_on_x86_64_glibc_with_fma() {
-        if fma_available() {
+        if fma_available() && avx2_available() {
             assert!(exp_matches_host());
             assert!(log_matches_host());
             assert!(pow_matches_host());
@@ -283,13 +295,13 @@ mod tests {
     #[cfg(target_arch = "x86_64")]
     fn packed_ports_match_the_host_libm() {
         if exp_matches_host() && pow_matches_host() {
-            // SAFETY: both checked that the CPU has FMA.
+            // SAFETY: both checked that the CPU has FMA, and the second AVX2.
             unsafe { check_packed_ports() }
         }
     }
 
     #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "fma")]
+    #[target_feature(enable = "avx2,fma")]
     fn check_packed_ports() {
         use std::arch::x86_64::*;
         let lanes = |v: __m128d| [_mm_cvtsd_f64(v), _mm_cvtsd_f64(_mm_unpackhi_pd(v, v))];
@@ -326,21 +338,32 @@ mod tests {
                 ],
                 _ => [f64::from_bits(a), f64::from_bits(b)],
             };
-            let y = [f64::from(2 * (1 + (c % 4) as u32)), 40.0 * unit(c) - 20.0];
+            let y = [
+                f64::from(2 * (1 + (c % 4) as u32)),
+                40.0 * unit(c) - 20.0,
+                f64::from(1 + ((c >> 8) % 7) as u32) + 0.5,
+                8.0 * unit(a ^ c) - 4.0,
+            ];
             if !y.iter().all(|&y| pow::exponent_in_range(y)) {
                 continue;
             }
-            let (p, out) =
-                pow::pow_in_common_range_x2(_mm_set_pd(u[1], u[0]), _mm_set_pd(y[1], y[0]));
-            for (((p, out), u), y) in lanes(p).into_iter().zip(flags(out)).zip(u).zip(y) {
+            let u = [u[0], u[1], u[1], u[0]];
+            let set = |v: [f64; 4]| _mm256_set_pd(v[3], v[2], v[1], v[0]);
+            let (p, out) = pow::pow_in_common_range_x4(set(u), set(y));
+            let (low, high) = (_mm256_castpd256_pd128(p), _mm256_extractf128_pd::<1>(p));
+            let p = [lanes(low), lanes(high)].concat();
+            let out = _mm256_movemask_pd(out);
+            for (k, (u, y)) in u.into_iter().zip(y).enumerate() {
+                let out = out & (1 << k) != 0;
                 assert_eq!(
                     out,
                     pow::pow_in_common_range(u, y).is_none(),
                     "pow range of {u:e}, {y}"
                 );
                 assert!(
-                    out || p.to_bits() == u.powf(y).to_bits(),
-                    "pow({u:e}, {y}) = {p:e}"
+                    out || p[k].to_bits() == u.powf(y).to_bits(),
+                    "pow({u:e}, {y}) = {:e}",
+                    p[k]
                 );
             }
         }

@@ -277,38 +277,38 @@ fn libm_pow(x: f64, y: f64) -> f64 {
     x.powf(y)
 }
 
-/// [`pow_in_common_range`] on two lanes at once, for y in its range (checked by the caller,
+/// [`pow_in_common_range`] on four lanes at once, for y in its range (checked by the caller,
 /// e.g. once for a constant exponent: [`exponent_in_range`]): the same operations lane by lane
 /// (packed IEEE operations round each lane as the scalar ones do). Also returns, per lane, all
 /// ones where x or the result is outside the ported range; those lanes hold garbage.
 #[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "fma")]
+#[target_feature(enable = "avx2,fma")]
 #[inline]
-pub(crate) fn pow_in_common_range_x2(
-    x: std::arch::x86_64::__m128d,
-    y: std::arch::x86_64::__m128d,
-) -> (std::arch::x86_64::__m128d, std::arch::x86_64::__m128d) {
+pub(crate) fn pow_in_common_range_x4(
+    x: std::arch::x86_64::__m256d,
+    y: std::arch::x86_64::__m256d,
+) -> (std::arch::x86_64::__m256d, std::arch::x86_64::__m256d) {
     use std::arch::x86_64::*;
     // x positive, normal and finite (NaN fails both tests), or +0.
-    let x_bits = _mm_castpd_si128(x);
-    let zero = _mm_castsi128_pd(_mm_cmpeq_epi64(x_bits, _mm_setzero_si128()));
-    let x_out = _mm_or_pd(
-        _mm_cmp_pd::<_CMP_NGE_UQ>(x, _mm_set1_pd(f64::MIN_POSITIVE)),
-        _mm_cmp_pd::<_CMP_NLE_UQ>(x, _mm_set1_pd(f64::MAX)),
+    let x_bits = _mm256_castpd_si256(x);
+    let zero = _mm256_castsi256_pd(_mm256_cmpeq_epi64(x_bits, _mm256_setzero_si256()));
+    let x_out = _mm256_or_pd(
+        _mm256_cmp_pd::<_CMP_NGE_UQ>(x, _mm256_set1_pd(f64::MIN_POSITIVE)),
+        _mm256_cmp_pd::<_CMP_NLE_UQ>(x, _mm256_set1_pd(f64::MAX)),
     );
-    let (log_hi, log_lo) = log_double_double_x2(x_bits);
-    let exp_hi = _mm_mul_pd(y, log_hi);
-    let exp_lo = _mm_fmadd_pd(y, log_lo, _mm_fmsub_pd(y, log_hi, exp_hi));
-    let (result, exp_out) = exp_with_tail_x2(exp_hi, exp_lo);
+    let (log_hi, log_lo) = log_double_double_x4(x_bits);
+    let exp_hi = _mm256_mul_pd(y, log_hi);
+    let exp_lo = _mm256_fmadd_pd(y, log_lo, _mm256_fmsub_pd(y, log_hi, exp_hi));
+    let (result, exp_out) = exp_with_tail_x4(exp_hi, exp_lo);
     // pow(+0, y) as in the scalar port.
-    let of_zero = _mm_blendv_pd(
-        _mm_set1_pd(f64::INFINITY),
-        _mm_setzero_pd(),
-        _mm_cmp_pd::<_CMP_GT_OQ>(y, _mm_setzero_pd()),
+    let of_zero = _mm256_blendv_pd(
+        _mm256_set1_pd(f64::INFINITY),
+        _mm256_setzero_pd(),
+        _mm256_cmp_pd::<_CMP_GT_OQ>(y, _mm256_setzero_pd()),
     );
     (
-        _mm_blendv_pd(result, of_zero, zero),
-        _mm_andnot_pd(zero, _mm_or_pd(x_out, exp_out)),
+        _mm256_blendv_pd(result, of_zero, zero),
+        _mm256_andnot_pd(zero, _mm256_or_pd(x_out, exp_out)),
     )
 }
 
@@ -318,94 +318,120 @@ pub(crate) fn exponent_in_range(y: f64) -> bool {
     y_top.wrapping_sub(0x3be) < 0x43e - 0x3be
 }
 
-/// [`log_double_double`] on two lanes.
+/// [`log_double_double`] on four lanes.
 #[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "fma")]
+#[target_feature(enable = "avx2,fma")]
 #[inline]
-fn log_double_double_x2(
-    x_bits: std::arch::x86_64::__m128i,
-) -> (std::arch::x86_64::__m128d, std::arch::x86_64::__m128d) {
+fn log_double_double_x4(
+    x_bits: std::arch::x86_64::__m256i,
+) -> (std::arch::x86_64::__m256d, std::arch::x86_64::__m256d) {
     use std::arch::x86_64::*;
-    let tmp = _mm_sub_epi64(x_bits, _mm_set1_epi64x(OFF as i64));
-    let (tmp0, tmp1) = (_mm_cvtsi128_si64(tmp), _mm_extract_epi64::<1>(tmp));
-    let [inv_c0, log_c0, tail0] = LOG_TAB[((tmp0 >> 45) & 127) as usize];
-    let [inv_c1, log_c1, tail1] = LOG_TAB[((tmp1 >> 45) & 127) as usize];
-    let pair = |a: u64, b: u64| _mm_castsi128_pd(_mm_set_epi64x(b as i64, a as i64));
-    let (inv_c, log_c, log_c_tail) = (
-        pair(inv_c0, inv_c1),
-        pair(log_c0, log_c1),
-        pair(tail0, tail1),
-    );
-    let k = _mm_set_pd(
-        f64::from((tmp1 >> 52) as i32),
-        f64::from((tmp0 >> 52) as i32),
-    );
-    let top_bits = _mm_and_si128(tmp, _mm_set1_epi64x((0xfff_u64 << 52) as i64));
-    let z = _mm_castsi128_pd(_mm_sub_epi64(x_bits, top_bits));
-    let r = _mm_fmsub_pd(z, inv_c, _mm_set1_pd(1.0));
-    let t1 = _mm_fmadd_pd(k, _mm_set1_pd(LN2_HI), log_c);
-    let t2 = _mm_add_pd(t1, r);
-    let lo1 = _mm_fmadd_pd(k, _mm_set1_pd(LN2_LO), log_c_tail);
-    let lo2 = _mm_add_pd(_mm_sub_pd(t1, t2), r);
-    let ar = _mm_mul_pd(_mm_set1_pd(A0), r);
-    let ar2 = _mm_mul_pd(r, ar);
-    let ar3 = _mm_mul_pd(r, ar2);
-    let hi = _mm_add_pd(t2, ar2);
-    let lo3 = _mm_fmsub_pd(ar, r, ar2);
-    let lo4 = _mm_add_pd(_mm_sub_pd(t2, hi), ar2);
-    let c = |a: f64| _mm_set1_pd(a);
-    let poly = _mm_fmadd_pd(
+    let tmp = _mm256_sub_epi64(x_bits, _mm256_set1_epi64x(OFF as i64));
+    let tmps = lanes_i64(tmp);
+    let entries = tmps.map(|t| LOG_TAB[((t >> 45) & 127) as usize]);
+    let column = |j: usize| from_lanes_u64(entries.map(|e| e[j]));
+    let (inv_c, log_c, log_c_tail) = (column(0), column(1), column(2));
+    let k = from_lanes_f64(tmps.map(|t| f64::from((t >> 52) as i32)));
+    let top_bits = _mm256_and_si256(tmp, _mm256_set1_epi64x((0xfff_u64 << 52) as i64));
+    let z = _mm256_castsi256_pd(_mm256_sub_epi64(x_bits, top_bits));
+    let r = _mm256_fmsub_pd(z, inv_c, _mm256_set1_pd(1.0));
+    let t1 = _mm256_fmadd_pd(k, _mm256_set1_pd(LN2_HI), log_c);
+    let t2 = _mm256_add_pd(t1, r);
+    let lo1 = _mm256_fmadd_pd(k, _mm256_set1_pd(LN2_LO), log_c_tail);
+    let lo2 = _mm256_add_pd(_mm256_sub_pd(t1, t2), r);
+    let ar = _mm256_mul_pd(_mm256_set1_pd(A0), r);
+    let ar2 = _mm256_mul_pd(r, ar);
+    let ar3 = _mm256_mul_pd(r, ar2);
+    let hi = _mm256_add_pd(t2, ar2);
+    let lo3 = _mm256_fmsub_pd(ar, r, ar2);
+    let lo4 = _mm256_add_pd(_mm256_sub_pd(t2, hi), ar2);
+    let c = |a: f64| _mm256_set1_pd(a);
+    let poly = _mm256_fmadd_pd(
         ar2,
-        _mm_fmadd_pd(
+        _mm256_fmadd_pd(
             ar2,
-            _mm_fmadd_pd(r, c(A6), c(A5)),
-            _mm_fmadd_pd(r, c(A4), c(A3)),
+            _mm256_fmadd_pd(r, c(A6), c(A5)),
+            _mm256_fmadd_pd(r, c(A4), c(A3)),
         ),
-        _mm_fmadd_pd(r, c(A2), c(A1)),
+        _mm256_fmadd_pd(r, c(A2), c(A1)),
     );
-    let lo_sum = _mm_add_pd(_mm_add_pd(_mm_add_pd(lo1, lo2), lo3), lo4);
-    let lo = _mm_fmadd_pd(ar3, poly, lo_sum);
-    let log_hi = _mm_add_pd(hi, lo);
-    (log_hi, _mm_add_pd(_mm_sub_pd(hi, log_hi), lo))
+    let lo_sum = _mm256_add_pd(_mm256_add_pd(_mm256_add_pd(lo1, lo2), lo3), lo4);
+    let lo = _mm256_fmadd_pd(ar3, poly, lo_sum);
+    let log_hi = _mm256_add_pd(hi, lo);
+    (log_hi, _mm256_add_pd(_mm256_sub_pd(hi, log_hi), lo))
 }
 
-/// [`exp_with_tail`] on two lanes; all ones in the second value where a lane is |x| ≥ 512 or
+/// [`exp_with_tail`] on four lanes; all ones in the second value where a lane is |x| ≥ 512 or
 /// NaN.
 #[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "fma")]
+#[target_feature(enable = "avx2,fma")]
 #[inline]
-fn exp_with_tail_x2(
-    x: std::arch::x86_64::__m128d,
-    tail: std::arch::x86_64::__m128d,
-) -> (std::arch::x86_64::__m128d, std::arch::x86_64::__m128d) {
+fn exp_with_tail_x4(
+    x: std::arch::x86_64::__m256d,
+    tail: std::arch::x86_64::__m256d,
+) -> (std::arch::x86_64::__m256d, std::arch::x86_64::__m256d) {
     use std::arch::x86_64::*;
-    let magnitude = _mm_andnot_pd(_mm_set1_pd(-0.0), x);
-    let out = _mm_cmp_pd::<_CMP_NLT_UQ>(magnitude, _mm_set1_pd(512.0));
-    let two_to_minus_54 = _mm_set1_pd(f64::from_bits(0x3c90_0000_0000_0000));
-    let tiny = _mm_cmp_pd::<_CMP_LT_OQ>(magnitude, two_to_minus_54);
-    let shift = _mm_set1_pd(SHIFT);
-    let z = _mm_fmadd_pd(x, _mm_set1_pd(INV_LN2_N), shift);
-    let ki = _mm_castpd_si128(z);
-    let kd = _mm_sub_pd(z, shift);
-    let r = _mm_fmadd_pd(kd, _mm_set1_pd(NEG_LN2_HI_N), x);
-    let r = _mm_add_pd(_mm_fmadd_pd(kd, _mm_set1_pd(NEG_LN2_LO_N), r), tail);
-    let [t0, s0] = TAB[(_mm_cvtsi128_si64(ki) & 127) as usize];
-    let [t1, s1] = TAB[(_mm_extract_epi64::<1>(ki) & 127) as usize];
-    let scale_tail = _mm_castsi128_pd(_mm_set_epi64x(t1 as i64, t0 as i64));
-    let scale = _mm_add_epi64(
-        _mm_set_epi64x(s1 as i64, s0 as i64),
-        _mm_slli_epi64::<45>(ki),
-    );
-    let scale = _mm_castsi128_pd(scale);
-    let r2 = _mm_mul_pd(r, r);
-    let c32 = _mm_fmadd_pd(r, _mm_set1_pd(C3), _mm_set1_pd(C2));
-    let low = _mm_fmadd_pd(r2, c32, _mm_add_pd(r, scale_tail));
-    let c54 = _mm_fmadd_pd(r, _mm_set1_pd(C5), _mm_set1_pd(C4));
-    let tmp = _mm_fmadd_pd(_mm_mul_pd(r2, r2), c54, low);
-    let result = _mm_fmadd_pd(scale, tmp, scale);
+    let magnitude = _mm256_andnot_pd(_mm256_set1_pd(-0.0), x);
+    let out = _mm256_cmp_pd::<_CMP_NLT_UQ>(magnitude, _mm256_set1_pd(512.0));
+    let two_to_minus_54 = _mm256_set1_pd(f64::from_bits(0x3c90_0000_0000_0000));
+    let tiny = _mm256_cmp_pd::<_CMP_LT_OQ>(magnitude, two_to_minus_54);
+    let shift = _mm256_set1_pd(SHIFT);
+    let z = _mm256_fmadd_pd(x, _mm256_set1_pd(INV_LN2_N), shift);
+    let ki = _mm256_castpd_si256(z);
+    let kd = _mm256_sub_pd(z, shift);
+    let r = _mm256_fmadd_pd(kd, _mm256_set1_pd(NEG_LN2_HI_N), x);
+    let r = _mm256_add_pd(_mm256_fmadd_pd(kd, _mm256_set1_pd(NEG_LN2_LO_N), r), tail);
+    let entries = lanes_i64(ki).map(|k| TAB[(k & 127) as usize]);
+    let scale_tail = from_lanes_u64(entries.map(|e| e[0]));
+    let scale_bits = _mm256_castpd_si256(from_lanes_u64(entries.map(|e| e[1])));
+    let scale = _mm256_add_epi64(scale_bits, _mm256_slli_epi64::<45>(ki));
+    let scale = _mm256_castsi256_pd(scale);
+    let r2 = _mm256_mul_pd(r, r);
+    let c32 = _mm256_fmadd_pd(r, _mm256_set1_pd(C3), _mm256_set1_pd(C2));
+    let low = _mm256_fmadd_pd(r2, c32, _mm256_add_pd(r, scale_tail));
+    let c54 = _mm256_fmadd_pd(r, _mm256_set1_pd(C5), _mm256_set1_pd(C4));
+    let tmp = _mm256_fmadd_pd(_mm256_mul_pd(r2, r2), c54, low);
+    let result = _mm256_fmadd_pd(scale, tmp, scale);
     // |x| < 2⁻⁵⁴: glibc's 1 + x, as in the scalar port.
     (
-        _mm_blendv_pd(result, _mm_add_pd(_mm_set1_pd(1.0), x), tiny),
+        _mm256_blendv_pd(result, _mm256_add_pd(_mm256_set1_pd(1.0), x), tiny),
         out,
     )
+}
+
+/// The four 64-bit lanes of `v`, lowest first.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+#[inline]
+fn lanes_i64(v: std::arch::x86_64::__m256i) -> [i64; 4] {
+    use std::arch::x86_64::*;
+    [
+        _mm256_extract_epi64::<0>(v),
+        _mm256_extract_epi64::<1>(v),
+        _mm256_extract_epi64::<2>(v),
+        _mm256_extract_epi64::<3>(v),
+    ]
+}
+
+/// Four bit patterns as the lanes of a vector of doubles, lowest first.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+#[inline]
+fn from_lanes_u64(v: [u64; 4]) -> std::arch::x86_64::__m256d {
+    use std::arch::x86_64::*;
+    _mm256_castsi256_pd(_mm256_set_epi64x(
+        v[3] as i64,
+        v[2] as i64,
+        v[1] as i64,
+        v[0] as i64,
+    ))
+}
+
+/// Four doubles as the lanes of a vector, lowest first.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+#[inline]
+fn from_lanes_f64(v: [f64; 4]) -> std::arch::x86_64::__m256d {
+    use std::arch::x86_64::*;
+    _mm256_set_pd(v[3], v[2], v[1], v[0])
 }
