@@ -1545,16 +1545,13 @@ END_FUNCTION_BLOCK
     assert_fast_matches_general(block, fast, "fun.fcl");
 }
 
-#[test]
-fn gaussians_on_the_ported_exp_match_libm() {
-    // Five Gaussian terms over two inputs (two pairs, one reading both variables, and one
-    // padded), two of them centred on grid points of `assert_fast_matches_general` (x = −1,
-    // z = 0: exp(−0)); then the same with two terms so narrow that most rows are beyond the
-    // port's range (|x − m|²/2σ² ≥ 512: the list is redone on libm).
-    let block_text = |narrow: f64, needle: f64| {
-        format!(
-            r#"
-FUNCTION_BLOCK gaussians
+/// A block of two inputs with three terms on `x` (`x1`–`x3`) and two on `z` (`z1`, `z2`),
+/// given as the text after `TERM name :=`, and four rules that read each term once, two of
+/// them `x AND z` / `x OR z` (so that a packed group reads both variables).
+fn five_term_block(x: [&str; 3], z: [&str; 2]) -> String {
+    format!(
+        r#"
+FUNCTION_BLOCK five
 VAR_INPUT
   x: REAL;
   z: REAL;
@@ -1564,14 +1561,14 @@ VAR_OUTPUT
 END_VAR
 FUZZIFY x
   RANGE := (0.000 .. 10.000);
-  TERM at_grid := Gaussian -1.000 0.700;
-  TERM narrow := Gaussian 5.000 {narrow};
-  TERM wide := Gaussian 3.000 4.000;
+  TERM x1 := {};
+  TERM x2 := {};
+  TERM x3 := {};
 END_FUZZIFY
 FUZZIFY z
   RANGE := (-2.000 .. 2.000);
-  TERM at_zero := Gaussian 0.000 0.300;
-  TERM needle := Gaussian 1.000 {needle};
+  TERM z1 := {};
+  TERM z2 := {};
 END_FUZZIFY
 DEFUZZIFY y
   RANGE := (0.000 .. 10.000);
@@ -1583,17 +1580,33 @@ END_DEFUZZIFY
 RULEBLOCK rules
   AND : PROD;
   OR : MAX;
-  RULE 1 : if x is at_grid and z is at_zero then y is a
-  RULE 2 : if x is narrow or z is needle then y is b
-  RULE 3 : if x is wide then y is c
-  RULE 4 : if z is at_zero then y is b
+  RULE 1 : if x is x1 and z is z1 then y is a
+  RULE 2 : if x is x2 or z is z2 then y is b
+  RULE 3 : if x is x3 then y is c
+  RULE 4 : if z is z1 then y is b
 END_RULEBLOCK
 END_FUNCTION_BLOCK
-"#
-        )
-    };
+"#,
+        x[0], x[1], x[2], z[0], z[1]
+    )
+}
+
+#[test]
+fn gaussians_on_the_ported_exp_match_libm() {
+    // Five Gaussian terms (two pairs, one reading both variables, and one padded), two of
+    // them centred on grid points of `assert_fast_matches_general` (x = −1, z = 0: exp(−0));
+    // then the same with two terms so narrow that most rows are beyond the port's range
+    // (|x − m|²/2σ² ≥ 512: the list is redone on libm).
     for (narrow, needle) in [(1.5, 0.8), (0.05, 0.001)] {
-        let checked = compile_fixture("gaussians.fcl", &block_text(narrow, needle));
+        let text = five_term_block(
+            [
+                "Gaussian -1.000 0.700",
+                &format!("Gaussian 5.000 {narrow}"),
+                "Gaussian 3.000 4.000",
+            ],
+            ["Gaussian 0.000 0.300", &format!("Gaussian 1.000 {needle}")],
+        );
+        let checked = compile_fixture("gaussians.fcl", &text);
         let block = &checked.module.blocks[0];
         let fast = Engine::new(block, &opts(Semantics::Fuzzylite)).unwrap();
         let plan = fast.fast.as_ref().unwrap();
@@ -1604,54 +1617,21 @@ END_FUNCTION_BLOCK
 
 #[test]
 fn bells_on_the_ported_pow_match_libm() {
-    // Five Bell terms over two inputs (two pairs, one reading both variables, and one padded):
-    // one centred on a grid point of `assert_fast_matches_general` (x = −1: pow(0, p), redone
-    // on libm), slopes 1.5 to 3, and one steep enough that far rows leave the port's range
-    // (pow ≥ 2⁷³⁸); then slopes so steep that most rows do. A block with an exponent outside
-    // the port's range (2b < 2⁻⁶⁵) stays on libm.
-    let block_text = |steep: f64| {
-        format!(
-            r#"
-FUNCTION_BLOCK bells
-VAR_INPUT
-  x: REAL;
-  z: REAL;
-END_VAR
-VAR_OUTPUT
-  y: REAL;
-END_VAR
-FUZZIFY x
-  RANGE := (0.000 .. 10.000);
-  TERM at_grid := Bell -1.000 2.000 1.500;
-  TERM steep := Bell 5.000 0.500 {steep};
-  TERM wide := Bell 3.000 4.000 3.000;
-END_FUZZIFY
-FUZZIFY z
-  RANGE := (-2.000 .. 2.000);
-  TERM round := Bell 0.300 0.700 2.000;
-  TERM flat := Bell 1.000 1.300 1.750 0.500;
-END_FUZZIFY
-DEFUZZIFY y
-  RANGE := (0.000 .. 10.000);
-  TERM a := 2.000;
-  TERM b := 8.000;
-  TERM c := 5.000;
-  METHOD : COGS;
-END_DEFUZZIFY
-RULEBLOCK rules
-  AND : PROD;
-  OR : MAX;
-  RULE 1 : if x is at_grid and z is round then y is a
-  RULE 2 : if x is steep or z is flat then y is b
-  RULE 3 : if x is wide then y is c
-  RULE 4 : if z is round then y is b
-END_RULEBLOCK
-END_FUNCTION_BLOCK
-"#
-        )
-    };
+    // Five Bell terms (a quad reading both variables, and one padded with copies): one
+    // centred on a grid point of `assert_fast_matches_general` (x = −1: pow(+0, p)), slopes
+    // 1.5 to 3, and one steep enough that far rows leave the port's range (pow ≥ 2⁷³⁸); then
+    // slopes so steep that most rows do. A block with an exponent outside the port's range
+    // (2b < 2⁻⁶⁵) stays on libm.
     for (steep, ported) in [(40.0, true), (400.0, true), (1e-21, false)] {
-        let checked = compile_fixture("bells.fcl", &block_text(steep));
+        let text = five_term_block(
+            [
+                "Bell -1.000 2.000 1.500",
+                &format!("Bell 5.000 0.500 {steep}"),
+                "Bell 3.000 4.000 3.000",
+            ],
+            ["Bell 0.300 0.700 2.000", "Bell 1.000 1.300 1.750 0.500"],
+        );
+        let checked = compile_fixture("bells.fcl", &text);
         let block = &checked.module.blocks[0];
         let fast = Engine::new(block, &opts(Semantics::Fuzzylite)).unwrap();
         let plan = fast.fast.as_ref().unwrap();

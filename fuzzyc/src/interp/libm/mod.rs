@@ -207,6 +207,12 @@ mod tests {
         (b >> 11) as f64 / (1u64 << 53) as f64
     }
 
+    /// The same bits, or both NaN (libm's NaN payloads are not part of the result).
+    fn assert_same(got: f64, want: f64, what: impl Fn() -> String) {
+        let same = got.to_bits() == want.to_bits() || (got.is_nan() && want.is_nan());
+        assert!(same, "{} = {got:e}, libm {want:e}", what());
+    }
+
     #[test]
     fn exp_port_matches_the_host_libm() {
         if !exp_matches_host() {
@@ -222,11 +228,7 @@ mod tests {
                 2 => (70.0 * unit(b) - 60.0).exp2() * if b & 1 == 0 { 1.0 } else { -1.0 },
                 _ => f64::from_bits(b),
             };
-            let (got, want) = (exp(x), x.exp());
-            assert!(
-                got.to_bits() == want.to_bits() || (got.is_nan() && want.is_nan()),
-                "exp({x:e}) = {got:e}, libm {want:e}"
-            );
+            assert_same(exp(x), x.exp(), || format!("exp({x:e})"));
         }
     }
 
@@ -249,11 +251,7 @@ mod tests {
                 3 => (1200.0 * unit(a) - 600.0).exp2(),
                 _ => f64::from_bits(a),
             };
-            let (got, want) = (log(x), x.ln());
-            assert!(
-                got.to_bits() == want.to_bits() || (got.is_nan() && want.is_nan()),
-                "log({x:e}) = {got:e}, libm {want:e}"
-            );
+            assert_same(log(x), x.ln(), || format!("log({x:e})"));
         }
     }
 
@@ -280,11 +278,7 @@ mod tests {
                 3 => ((1200.0 * unit(a) - 600.0).exp2(), 8.0 * unit(b) - 4.0),
                 _ => (f64::from_bits(a), f64::from_bits(b)),
             };
-            let (got, want) = (pow(x, y), x.powf(y));
-            assert!(
-                got.to_bits() == want.to_bits() || (got.is_nan() && want.is_nan()),
-                "pow({x:e}, {y:e}) = {got:e}, libm {want:e}"
-            );
+            assert_same(pow(x, y), x.powf(y), || format!("pow({x:e}, {y:e})"));
         }
     }
 
