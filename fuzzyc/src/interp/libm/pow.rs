@@ -17,7 +17,9 @@
 //! +0 for y > 0, +∞ for y < 0) and |y·log x| < 2⁻⁵⁴ (x = 1: 1 + y·log x). In the Bell term's
 //! pow(u, 2b), u = |(x − c)/w|, that leaves to libm only u subnormal or beyond e^(±256/b).
 //!
-//! Checked bit for bit against this glibc's `pow` on 10⁹ inputs, half of them in this range.
+//! Checked bit for bit against this glibc's `pow` on 5·10⁹ random inputs, about half of them in
+//! this range (the last 10⁹ with the two detours): Bell terms' pow(|t|, 2b), x in (0, 10],
+//! log-uniform and near 1, random bits, the range's edges, zeros and negatives.
 
 use super::exp::{C2, C3, C4, C5, INV_LN2_N, NEG_LN2_HI_N, NEG_LN2_LO_N, SHIFT, TAB};
 
