@@ -184,6 +184,7 @@ fn bad_input_exits_1_and_leaves_no_file() {
             err.starts_with("error: ") && err.contains(name) && err.contains(expected),
             "{name}: {err}"
         );
+        assert_eq!(err.matches(name).count(), 1, "the file named once: {err}");
         for f in ["o.csv", "o.json", "o.svg"] {
             assert!(!d.path().join(f).exists(), "{name}: {f} written");
         }

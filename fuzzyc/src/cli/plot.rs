@@ -328,7 +328,7 @@ struct PhaseRun {
 
 fn phase_run(file: &std::path::Path) -> Result<PhaseRun, String> {
     let name = file.display();
-    let scenario = Scenario::load(file).map_err(|e| format!("{name}: {e}"))?;
+    let scenario = Scenario::load(file).map_err(|e| e.in_file(file))?;
     let kind = scenario.controller.kind.clone();
     if kind != "fuzzy" && kind != "hybrid" {
         return Err(format!(

@@ -40,7 +40,7 @@ pub fn run(args: &Args, registry: &ControllerRegistry) -> ExitCode {
         match built {
             Ok(job) => jobs.push(job),
             Err(e) => {
-                error_line(&format!("{}: {e}", path.display()));
+                error_line(&e.in_file(path));
                 failed = true;
             }
         }

@@ -60,6 +60,15 @@ pub enum ScenarioError {
 }
 
 impl ScenarioError {
+    /// The message for a user, prefixed with the scenario `file` unless it already names it
+    /// (the file itself could not be read).
+    pub fn in_file(&self, file: &Path) -> String {
+        match self {
+            Self::Io { path, .. } if path == file => self.to_string(),
+            _ => format!("{}: {self}", file.display()),
+        }
+    }
+
     pub(crate) fn invalid(section: &str, key: &str, value: f64, reason: String) -> Self {
         Self::Invalid {
             section: section.to_owned(),
