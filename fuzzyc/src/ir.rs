@@ -692,6 +692,34 @@ pub enum Shape {
     },
 }
 
+impl Shape {
+    /// A monotonic term (fuzzylite's Tsukamoto terms): its degree determines x.
+    pub fn is_monotonic(&self) -> bool {
+        matches!(
+            self,
+            Self::Arc { .. }
+                | Self::Concave { .. }
+                | Self::Ramp { .. }
+                | Self::Sigmoid { .. }
+                | Self::SShape { .. }
+                | Self::ZShape { .. }
+        )
+    }
+
+    /// A term a weighted defuzzifier (COGS, weighted average or sum) can use: one crisp value
+    /// per activation (singletons, Takagi-Sugeno terms, Tsukamoto terms).
+    pub fn is_weighted(&self) -> bool {
+        matches!(
+            self,
+            Self::Singleton { .. }
+                | Self::Singletons { .. }
+                | Self::Constant { .. }
+                | Self::Linear { .. }
+                | Self::Function { .. }
+        ) || self.is_monotonic()
+    }
+}
+
 /// A formula of fuzzylite `Function` / jFuzzyLogic `FUNCTION` terms.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 #[serde(tag = "expr", rename_all = "snake_case")]

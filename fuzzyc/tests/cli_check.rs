@@ -301,6 +301,32 @@ fn dialect_can_be_forced() {
 }
 
 #[test]
+fn check_reports_what_the_semantics_profile_cannot_evaluate() {
+    let dir = Dir::new();
+    // jFuzzyLogic syntax (TRIAN), no RANGE on the COG output: jFuzzyLogic estimates it.
+    let file = dir.file(
+        "tipper.fcl",
+        TIPPER.replace("    RANGE := (0 .. 20);\n", ""),
+    );
+    let out = fuzzyc(&[&"check", &file]);
+    assert_eq!(code(&out), 0, "{}", stderr(&out));
+    // The iec profile cannot: `check` says so as `eval` would (before, only `eval` did).
+    for forced in [["--semantics", "iec"], ["--dialect", "iec"]] {
+        let out = fuzzyc(&[&"check", &forced[0], &forced[1], &file]);
+        let err = stderr(&out);
+        assert_eq!(code(&out), 1, "{forced:?}: {err}");
+        assert!(
+            err.contains(
+                "error[E0605]: output `tip` uses an integral defuzzifier but has no RANGE"
+            ) && err.contains("tipper.fcl:6:5"),
+            "{forced:?}: {err}"
+        );
+        let eval = fuzzyc(&[&"eval", &forced[0], &forced[1], &"--grid", &"2", &file]);
+        assert!(stderr(&eval).contains("E0605"), "{}", stderr(&eval));
+    }
+}
+
+#[test]
 fn fmt_writes_canonical_iec_that_checks_clean() {
     let dir = Dir::new();
     let input = dir.file("dimmer.fcl", DIMMER);

@@ -118,6 +118,31 @@ fn grid_spans_each_range() {
 }
 
 #[test]
+fn grid_spans_the_estimated_universe_under_jfuzzylogic() {
+    // Inputs without RANGE: jFuzzyLogic's universe of `a` is its terms' points, [2, 8].
+    let text = TINY.replace(
+        "FUZZIFY a RANGE := (0 .. 10); TERM lo := (0, 1) (10, 0); TERM hi := (0, 0) (10, 1);",
+        "FUZZIFY a TERM lo := (2, 1) (8, 0); TERM hi := (2, 0) (8, 1);",
+    );
+    let fcl = write("tiny_no_range.fcl", &text);
+    let path = fcl.to_str().unwrap();
+    let out = ok(&run(
+        &[path, "--grid", "3", "--semantics", "jfuzzylogic"],
+        "",
+    ));
+    let a: Vec<&str> = out
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').next().unwrap())
+        .collect();
+    assert_eq!(a, ["2", "2", "2", "5", "5", "5", "8", "8", "8"], "{out}");
+    fails(
+        &run(&[path, "--grid", "3", "--semantics", "iec"], ""),
+        "input `a` has no RANGE, so `--grid` cannot span it",
+    );
+}
+
+#[test]
 fn nan_and_infinity_in_and_out() {
     let fcl = write("tiny_nan.fcl", TINY);
     // iec: NaN fires nothing → DEFAULT; inf is clamped into RANGE.
@@ -201,7 +226,7 @@ fn engine_build_errors_are_diagnostics() {
     let path = fcl.to_str().unwrap();
     let jfl = ["--dialect", "jfuzzylogic", "--grid", "2"];
     let out = run(&[&[path][..], &jfl, &["--semantics", "iec"]].concat(), "");
-    fails(&out, "E0309");
+    fails(&out, "E0609");
     assert!(String::from_utf8_lossy(&out.stderr).contains("ACCU"));
     ok(&run(
         &[&[path][..], &jfl, &["--semantics", "jfuzzylogic"]].concat(),

@@ -48,16 +48,17 @@ pub fn resolution(block: &FunctionBlock, options: &GenOptions) -> u32 {
         })
 }
 
-/// Stable codes of the code generator's diagnostics.
+/// Stable codes of the code generator's diagnostics (E07xx; listed with the front end's codes in
+/// [`crate::front`]).
 pub mod codes {
     /// A construct the fixed-point back end cannot compile.
-    pub const UNSUPPORTED: &str = "E0401";
+    pub const UNSUPPORTED: &str = "E0701";
     /// A bad generator option (`fixed`, `resolution`, `block`).
-    pub const BAD_OPTION: &str = "E0402";
+    pub const BAD_OPTION: &str = "E0702";
     /// A limit of the tables (terms, rules, samples) is exceeded.
-    pub const LIMIT: &str = "E0403";
+    pub const LIMIT: &str = "E0703";
     /// A value does not fit the chosen fixed-point type.
-    pub const RANGE: &str = "E0404";
+    pub const RANGE: &str = "E0704";
 }
 
 /// A `fixed` crate type such as `I16F16`: signedness, integer and fractional bits.
@@ -591,7 +592,15 @@ pub fn build(
                     cx.unsupported(format!("the rule weight WITH {}", c.weight), span);
                 }
                 let accu = match rb.accu.or(var.defuzz.as_ref().and_then(|d| d.accu)) {
-                    None | Some(SNorm::Max) => snorm::MAX,
+                    Some(SNorm::Max) => snorm::MAX,
+                    None => {
+                        // The generated code computes the iec profile, which has no default.
+                        cx.unsupported(
+                            "a rule block without ACCU (jFuzzyLogic would take SUM)".to_owned(),
+                            cx.block_span(bi),
+                        );
+                        snorm::MAX
+                    }
                     Some(SNorm::BoundedSum) => snorm::BSUM,
                     Some(SNorm::NormalizedSum) => snorm::NSUM,
                     Some(other) => {

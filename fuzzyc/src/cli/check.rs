@@ -1,9 +1,12 @@
 //! `fuzzyc check`: parse and check FCL files, print every diagnostic, optionally the IR.
 
+use super::eval::SemanticsArg;
 use super::{
     DialectArg, FAILURE, FormatArg, JsonTo, SUCCESS, error_line, exit, load, plural, report,
 };
-use fuzzyc::front::{self, FrontOptions};
+use fuzzyc::front::{self, Checked, FrontOptions};
+use fuzzyc::interp::{Engine, EngineOptions};
+use fuzzyc::ir::Semantics;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -20,6 +23,10 @@ pub struct Args {
     /// Read the files as this dialect instead of detecting it.
     #[arg(long, value_enum)]
     pub dialect: Option<DialectArg>,
+    /// Also check that every block can be evaluated under this semantics profile (default: the
+    /// dialect's), as `fuzzyc eval` would.
+    #[arg(long, value_enum)]
+    pub semantics: Option<SemanticsArg>,
     /// Also print this on stdout when there are no errors.
     #[arg(long, value_enum)]
     pub emit: Option<Emit>,
@@ -53,8 +60,10 @@ pub fn run(args: &Args) -> ExitCode {
             Some(error) => vec![error],
             None => match front::compile(&source, &options) {
                 Ok(checked) => {
+                    let mut diagnostics = checked.warnings.clone();
+                    diagnostics.extend(evaluation_errors(&checked, args.semantics));
                     modules.push(checked.module);
-                    checked.warnings
+                    diagnostics
                 }
                 Err(diagnostics) => {
                     if !diagnostics.iter().any(|d| d.is_error()) {
@@ -99,6 +108,28 @@ pub fn run(args: &Args) -> ExitCode {
         }
     }
     exit(SUCCESS)
+}
+
+/// What keeps the blocks of `checked` from being evaluated under `semantics` (or the dialect's
+/// profile): the errors `fuzzyc eval` would stop on (E06xx).
+fn evaluation_errors(
+    checked: &Checked,
+    semantics: Option<SemanticsArg>,
+) -> Vec<fuzzyc::diag::Diagnostic> {
+    let module = &checked.module;
+    let options = EngineOptions {
+        semantics: semantics.map_or_else(|| Semantics::from(module.dialect), Into::into),
+        resolution: None,
+    };
+    let mut errors = Vec::new();
+    for (index, block) in module.blocks.iter().enumerate() {
+        if let Err(e) = Engine::new(block, &options) {
+            let spans = module.spans.get(index);
+            errors.extend(e.iter().map(|e| e.to_diagnostic(spans)));
+        }
+    }
+    errors.sort_by_key(|d| (d.span().start, d.span().end));
+    errors
 }
 
 fn summary(name: &str, diagnostics: &[fuzzyc::diag::Diagnostic]) {

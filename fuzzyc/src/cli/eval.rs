@@ -8,8 +8,8 @@ use fuzzyc::back::GenOptions;
 use fuzzyc::back::fixed::{FixedEngine, FixedType};
 use fuzzyc::diag::{Diagnostic, SourceFile};
 use fuzzyc::front::{self, FrontOptions};
-use fuzzyc::interp::{Engine, EngineOptions};
-use fuzzyc::ir::{FunctionBlock, Module, Semantics, SpanTable};
+use fuzzyc::interp::{Engine, EngineOptions, estimated_universe};
+use fuzzyc::ir::{FunctionBlock, Module, Range, Semantics, SpanTable};
 use std::io::Read;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -194,7 +194,7 @@ fn run_inner(args: &Args) -> Result<String, Failure> {
     };
     let (header, rows) = match (&args.input, args.grid) {
         (Some(path), _) => read_rows(path, engine.input_names())?,
-        (None, Some(n)) => grid_rows(block, n)?,
+        (None, Some(n)) => grid_rows(block, n, semantics)?,
         (None, None) => unreachable!("checked above"),
     };
     Ok(evaluate(engine.as_mut(), &header, &rows, args.trace))
@@ -375,18 +375,39 @@ fn parse_number(s: &str) -> Option<f64> {
     s.parse::<f64>().ok()
 }
 
-fn grid_rows(block: &FunctionBlock, n: usize) -> Result<(Vec<String>, Rows), String> {
+/// An `n`-point grid over each input's RANGE; under the jFuzzyLogic profile an input without
+/// one spans the universe jFuzzyLogic estimates from its terms.
+fn grid_rows(
+    block: &FunctionBlock,
+    n: usize,
+    semantics: Semantics,
+) -> Result<(Vec<String>, Rows), String> {
     if n == 0 {
         return Err("`--grid` needs at least 1 point per input".into());
     }
     let mut header = Vec::new();
     let mut ranges = Vec::new();
     for (_, v) in block.inputs() {
-        let Some(r) = v.range else {
-            return Err(format!(
-                "input `{}` has no RANGE, so `--grid` cannot span it",
-                v.name
-            ));
+        let r = match v.range {
+            Some(r) => r,
+            None if semantics == Semantics::Jfuzzylogic => {
+                let (min, max) = estimated_universe(block, v);
+                if !(min.is_finite() && max.is_finite()) {
+                    return Err(format!(
+                        "input `{}` has no RANGE and its terms give no universe to span with \
+                         `--grid`",
+                        v.name
+                    ));
+                }
+                Range { min, max }
+            }
+            None => {
+                return Err(format!(
+                    "input `{}` has no RANGE, so `--grid` cannot span it (the jfuzzylogic \
+                     profile estimates one from the terms)",
+                    v.name
+                ));
+            }
         };
         header.push(v.name.clone());
         ranges.push(r);

@@ -46,8 +46,8 @@ pub(crate) const JFL_SHAPES: &[&str] = &[
 /// Guesses the dialect: fuzzylite class-name shapes or `ACCU` inside `DEFUZZIFY` mean
 /// fuzzylite; this project's extensions (`RULETABLE`, `OPTION`) mean iec; jFuzzyLogic shape
 /// keywords or several `FUNCTION_BLOCK`s mean jFuzzyLogic; lower-case rule keywords
-/// (`if … then`) mean fuzzylite; anything else is iec.
-pub(crate) fn detect(text: &str) -> Dialect {
+/// (`if … then`) mean fuzzylite; anything else is iec, and [`Guess::by_default`] says so.
+pub(crate) fn detect(text: &str) -> Guess {
     let bytes = text.as_bytes();
     let mut i = 0;
     let mut after_assign = false;
@@ -66,7 +66,7 @@ pub(crate) fn detect(text: &str) -> Dialect {
             let word = &text[start..i];
             if after_assign {
                 if FUZZYLITE_SHAPES.contains(&word) {
-                    return Dialect::Fuzzylite;
+                    return Guess::found(Dialect::Fuzzylite);
                 }
                 if JFL_SHAPES.iter().any(|k| k.eq_ignore_ascii_case(word)) {
                     jfl_shape = true;
@@ -78,7 +78,7 @@ pub(crate) fn detect(text: &str) -> Dialect {
             } else if word.eq_ignore_ascii_case("END_DEFUZZIFY") {
                 in_defuzzify = false;
             } else if word.eq_ignore_ascii_case("ACCU") && in_defuzzify {
-                return Dialect::Fuzzylite;
+                return Guess::found(Dialect::Fuzzylite);
             } else if word.eq_ignore_ascii_case("FUNCTION_BLOCK") {
                 blocks += 1;
             } else if word.eq_ignore_ascii_case("RULETABLE") || word.eq_ignore_ascii_case("OPTION")
@@ -100,12 +100,32 @@ pub(crate) fn detect(text: &str) -> Dialect {
         i += 1;
     }
     if extensions {
-        Dialect::Iec
+        Guess::found(Dialect::Iec)
     } else if jfl_shape || blocks > 1 {
-        Dialect::Jfuzzylogic
+        Guess::found(Dialect::Jfuzzylogic)
     } else if lower_rules {
-        Dialect::Fuzzylite
+        Guess::found(Dialect::Fuzzylite)
     } else {
-        Dialect::Iec
+        Guess {
+            dialect: Dialect::Iec,
+            by_default: true,
+        }
+    }
+}
+
+/// What [`detect`] found.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) struct Guess {
+    pub dialect: Dialect,
+    /// Nothing in the text points at a dialect (plain IEC syntax, which jFuzzyLogic reads too).
+    pub by_default: bool,
+}
+
+impl Guess {
+    fn found(dialect: Dialect) -> Self {
+        Self {
+            dialect,
+            by_default: false,
+        }
     }
 }

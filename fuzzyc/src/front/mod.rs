@@ -102,6 +102,20 @@
 //! | E0401 | error | rule-table row with the wrong number of cells |
 //! | E0402 | error | duplicate rule-table row or column term |
 //! | E0501 | error | bad `OPTION` value |
+//! | E0601 | error | the resolution is 0 (E06xx: what the semantics profile needs and the block does not give, from [`crate::interp::Engine::new`]; `check` and `eval` report them) |
+//! | E0602 | error | an output with rules but no `METHOD` (iec, fuzzylite; jFuzzyLogic takes `COG`) |
+//! | E0603 | error | a continuous term on a weighted (COGS, weighted sum) output |
+//! | E0604 | error | Tsukamoto and Takagi-Sugeno terms on one output (fuzzylite) |
+//! | E0605 | error | an integral defuzzifier without `RANGE` (iec; jFuzzyLogic estimates it from the terms) |
+//! | E0606 | error | `and` in a rule whose block has no `AND` (fuzzylite) |
+//! | E0607 | error | `or` in a rule whose block has no `OR` (fuzzylite) |
+//! | E0608 | error | a conclusion about a variable that is not an output |
+//! | E0609 | error | no `ACCU` for an output (iec; fuzzylite with an integral defuzzifier; jFuzzyLogic takes `SUM`) |
+//! | E0610 | error | no `ACT` for an integral output (fuzzylite) |
+//! | E0701 | error | a construct the fixed-point code generator cannot compile (E07xx: `fuzzyc gen`, `fuzzy!`, `eval --backend fixed`) |
+//! | E0702 | error | a bad generator option (`fixed`, `resolution`, `block`) |
+//! | E0703 | error | a limit of the generated tables (terms, rules, samples) exceeded |
+//! | E0704 | error | a value that does not fit the chosen fixed-point type |
 //! | E0901 | error | NUL byte: a binary file, not text (from [`crate::diag::decode`]) |
 //! | W0001 | warning | output without `DEFAULT` |
 //! | W0002 | warning | term no rule uses |
@@ -113,6 +127,7 @@
 //! | W0008 | warning | `RULEBLOCK` without a name (iec, jFuzzyLogic) |
 //! | W0009 | warning | `DEFAULT = v` instead of `DEFAULT := v` (jFuzzyLogic recovers; `;` may be missing) |
 //! | W0010 | warning | duplicate rule number in the jFuzzyLogic dialect (jFuzzyLogic accepts it) |
+//! | W0011 | warning | a file in plain IEC syntax read as jFuzzyLogic, because only jFuzzyLogic can use it (no `ACCU`, a rule number twice, an integral output without `RANGE`) |
 
 use crate::diag::{Diagnostic, SourceFile};
 use crate::ir::{Dialect, Module, Span};
@@ -171,6 +186,7 @@ pub mod codes {
     pub const UNNAMED_RULEBLOCK: &str = "W0008";
     pub const DEFAULT_PLAIN_EQ: &str = "W0009";
     pub const DUPLICATE_RULE_ACCEPTED: &str = "W0010";
+    pub const READ_AS_JFUZZYLOGIC: &str = "W0011";
 }
 
 /// How to read a file.
@@ -189,15 +205,114 @@ pub struct Checked {
     pub warnings: Vec<Diagnostic>,
 }
 
-/// The dialect [`compile`] would read `text` as when none is forced.
+/// The dialect the text points at when none is forced (§1). [`compile`] reads a file that points
+/// at none (plain IEC syntax) as jFuzzyLogic instead when only jFuzzyLogic can use it (W0011).
 pub fn detect_dialect(text: &str) -> Dialect {
     let mut sink = Vec::new();
-    detect::detect(&syntax::strip_comments(text, &mut sink))
+    detect::detect(&syntax::strip_comments(text, &mut sink)).dialect
 }
 
 /// Parses, lowers and checks `source`. On failure returns every diagnostic found (errors and
 /// warnings, in source order).
+///
+/// Without a forced dialect, a file in plain IEC syntax is read as iec, unless iec rejects it
+/// for what jFuzzyLogic supplies (a missing `ACCU`, a rule number used twice, an integral
+/// output without `RANGE`) and jFuzzyLogic reads it clean: most such files in the wild were
+/// written for jFuzzyLogic. Then it is read as jFuzzyLogic, with warning W0011 saying why.
 pub fn compile(source: &SourceFile, options: &FrontOptions) -> Result<Checked, Vec<Diagnostic>> {
+    if let Some(dialect) = options.dialect {
+        return compile_as(source, dialect);
+    }
+    let mut sink = Vec::new();
+    let guess = detect::detect(&syntax::strip_comments(&source.text, &mut sink));
+    let iec = compile_as(source, guess.dialect);
+    if !guess.by_default {
+        return iec;
+    }
+    let Some((why, fix, span)) = only_jfuzzylogic_reads(&iec) else {
+        return iec;
+    };
+    match compile_as(source, Dialect::Jfuzzylogic) {
+        Ok(mut checked) => {
+            checked.warnings.push(
+                Diagnostic::warning(
+                    codes::READ_AS_JFUZZYLOGIC,
+                    format!("read as jFuzzyLogic: {why}"),
+                    span,
+                )
+                .with_help(format!(
+                    "nothing in the file is specific to one dialect; {fix} to read it as IEC, \
+                     or pass `--dialect jfuzzylogic`"
+                )),
+            );
+            checked
+                .warnings
+                .sort_by_key(|d| (d.span().start, d.span().end));
+            Ok(checked)
+        }
+        Err(_) => iec,
+    }
+}
+
+/// Why the iec reading fails where jFuzzyLogic would not, what would make it IEC, and where:
+/// errors only of the kinds jFuzzyLogic accepts, or an integral output without `RANGE` (which
+/// the iec profile cannot evaluate and jFuzzyLogic estimates from the terms).
+fn only_jfuzzylogic_reads(
+    iec: &Result<Checked, Vec<Diagnostic>>,
+) -> Option<(String, String, Span)> {
+    match iec {
+        Err(diags) => {
+            let mut errors = diags.iter().filter(|d| d.is_error());
+            let first = errors.clone().next()?;
+            if !errors.all(|d| [codes::MISSING_ACCU, codes::DUPLICATE_RULE].contains(&d.code)) {
+                return None;
+            }
+            let (why, fix) = if first.code == codes::MISSING_ACCU {
+                (
+                    "a rule block has no `ACCU` (jFuzzyLogic takes `SUM`)",
+                    "give every rule block an `ACCU`",
+                )
+            } else {
+                (
+                    "a rule number is used twice in one rule block (jFuzzyLogic accepts it)",
+                    "number each rule once",
+                )
+            };
+            Some((why.to_owned(), fix.to_owned(), first.span()))
+        }
+        Ok(checked) => checked
+            .module
+            .blocks
+            .iter()
+            .zip(&checked.module.spans)
+            .find_map(|(block, spans)| {
+                let (h, v) = block.outputs().find(|(h, v)| {
+                    let method = v.defuzz.as_ref().and_then(|d| d.method);
+                    let integral = match method {
+                        Some(m) => m.is_integral(),
+                        None => !v.terms.iter().all(|t| block.terms[*t].shape.is_weighted()),
+                    };
+                    let concluded = block.rule_blocks.iter().any(|(_, rb)| {
+                        rb.rules
+                            .iter()
+                            .any(|r| r.consequents.iter().any(|c| c.var == *h))
+                    });
+                    v.range.is_none() && integral && concluded
+                })?;
+                Some((
+                    format!(
+                        "output `{}` has no RANGE (jFuzzyLogic estimates it from the terms)",
+                        v.name
+                    ),
+                    format!("give `{}` a `RANGE := (min .. max);`", v.name),
+                    spans.variables.get(h.index()).copied()?,
+                ))
+            }),
+    }
+}
+
+/// [`compile`] in a given dialect.
+fn compile_as(source: &SourceFile, dialect: Dialect) -> Result<Checked, Vec<Diagnostic>> {
     let mut diags = Vec::new();
     let text = syntax::strip_comments(&source.text, &mut diags);
     // A block comment that never closes blanks out the rest of the file.
@@ -205,7 +320,6 @@ pub fn compile(source: &SourceFile, options: &FrontOptions) -> Result<Checked, V
         .iter()
         .find(|d| d.code == codes::UNTERMINATED_COMMENT)
         .map(|d| d.span().start as usize);
-    let dialect = options.dialect.unwrap_or_else(|| detect::detect(&text));
     let (file, mut fatal) = syntax::parse_file(&text, dialect, &mut diags);
     if let Some(at) = open_comment {
         // Keep the comment's error and the syntax errors before it; drop the echoes of the

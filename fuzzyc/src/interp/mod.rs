@@ -79,10 +79,35 @@ pub enum Item {
     Rule(usize, usize),
 }
 
+/// The stable codes of [`BuildError`]s: what a semantics profile needs and the block does not
+/// give (listed with the front end's codes in [`crate::front`]).
+pub mod codes {
+    /// The resolution is 0.
+    pub const RESOLUTION: &str = "E0601";
+    /// An output with rules but no `METHOD` (iec, fuzzylite).
+    pub const NO_METHOD: &str = "E0602";
+    /// A continuous term on a weighted (COGS, weighted sum) output.
+    pub const NOT_WEIGHTED: &str = "E0603";
+    /// Tsukamoto and Takagi-Sugeno terms on one output (fuzzylite).
+    pub const TSUKAMOTO_MIX: &str = "E0604";
+    /// An integral defuzzifier without `RANGE` (iec).
+    pub const NO_RANGE: &str = "E0605";
+    /// `and` in a rule without `AND` in its block (fuzzylite).
+    pub const NO_AND: &str = "E0606";
+    /// `or` in a rule without `OR` in its block (fuzzylite).
+    pub const NO_OR: &str = "E0607";
+    /// A conclusion about a variable that is not an output.
+    pub const NOT_AN_OUTPUT: &str = "E0608";
+    /// No `ACCU` for an output (iec; fuzzylite with an integral defuzzifier).
+    pub const NO_ACCU: &str = "E0609";
+    /// No `ACT` for an integral output (fuzzylite).
+    pub const NO_ACT: &str = "E0610";
+}
+
 /// Why a block cannot be evaluated under a profile.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct BuildError {
-    /// Stable code (`E0301`…).
+    /// Stable code (`E0601`…, see [`codes`]).
     pub code: &'static str,
     /// What is wrong.
     pub message: String,
@@ -774,7 +799,7 @@ fn settle(sem: Semantics, o: &mut Out, raw: f64, fired: bool) -> f64 {
 fn z_other(tc: &TermC, w: f64, values: &[f64], sem: Semantics) -> f64 {
     match &tc.shape {
         Shape::Singleton { x } => shapes::val(*x, values),
-        s if shapes::is_monotonic(s) => tsukamoto(s, tc.height, w, values),
+        s if s.is_monotonic() => tsukamoto(s, tc.height, w, values),
         s => tc.height * membership(s, w, values, tc.var, sem),
     }
 }
@@ -809,17 +834,6 @@ fn reads_output(c: &Cond) -> bool {
         Cond::And(l, r) | Cond::Or(l, r) => reads_output(l) || reads_output(r),
         Cond::AndInputs(..) | Cond::Input(_) | Cond::Zero => false,
     }
-}
-
-fn is_weighted_term(shape: &Shape) -> bool {
-    matches!(
-        shape,
-        Shape::Singleton { .. }
-            | Shape::Singletons { .. }
-            | Shape::Constant { .. }
-            | Shape::Linear { .. }
-            | Shape::Function { .. }
-    ) || shapes::is_monotonic(shape)
 }
 
 /// Evaluates a plain rule on input terms (not [`RuleKind::Tree`]) and records its conclusions;
@@ -862,6 +876,22 @@ fn fire_plain(
     d
 }
 
+/// jFuzzyLogic's estimate of a variable's universe when it has no `RANGE`
+/// (`Variable.estimateUniverse`): the hull of its terms' estimates (GAUSS m ± 4σ, GBELL where
+/// μ = 0.001, SIGM c ± 9/|g|, the points' x …); (0, 0) without terms.
+pub fn estimated_universe(block: &ir::FunctionBlock, v: &ir::Variable) -> (f64, f64) {
+    if v.terms.is_empty() {
+        return (0.0, 0.0);
+    }
+    let zeros = vec![0.0; block.variables.len()];
+    v.terms
+        .iter()
+        .filter_map(|t| shapes::jfl_universe(&block.terms[*t].shape, &zeros))
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), (a, b)| {
+            (lo.min(a), hi.max(b))
+        })
+}
+
 impl Engine {
     /// Compiles `block` for evaluation under `options`. Fails, with every problem found, when the
     /// block needs something the profile does not supply (a missing `ACCU` in `iec`, an integral
@@ -880,7 +910,7 @@ impl Engine {
             .unwrap_or(1000) as usize;
         if n_samples == 0 {
             errors.push(BuildError::new(
-                "E0301",
+                codes::RESOLUTION,
                 "the resolution must be at least 1",
                 Item::Block,
             ));
@@ -942,16 +972,17 @@ impl Engine {
             let item = Item::Variable(*var);
             let term_shapes: Vec<&Shape> = v.terms.iter().map(|t| &block.terms[*t].shape).collect();
             let all_weighted =
-                !term_shapes.is_empty() && term_shapes.iter().all(|s| is_weighted_term(s));
+                !term_shapes.is_empty() && term_shapes.iter().all(|s| s.is_weighted());
             let method = match defuzz.method {
                 Some(m) if m.is_integral() => Method::Integral(m),
                 Some(DefuzzMethod::WeightedSum) => Method::Weighted { sum: true },
                 Some(_) => Method::Weighted { sum: false },
                 None if all_weighted => Method::Weighted { sum: false },
                 None => {
-                    if n_acts[o] > 0 {
+                    // jFuzzyLogic defaults to COG (`FunctionBlock.fclTreeDefuzzify`).
+                    if n_acts[o] > 0 && !jfl {
                         errors.push(BuildError::new(
-                            "E0302",
+                            codes::NO_METHOD,
                             format!("output `{}` has no defuzzification METHOD", v.name),
                             item,
                         ));
@@ -962,9 +993,9 @@ impl Engine {
             if let Method::Weighted { .. } = method {
                 for t in &v.terms {
                     let shape = &block.terms[*t].shape;
-                    if !is_weighted_term(shape) {
+                    if !shape.is_weighted() {
                         errors.push(BuildError::new(
-                            "E0303",
+                            codes::NOT_WEIGHTED,
                             format!(
                                 "term `{}` of `{}` cannot be used with a singleton/weighted defuzzifier \
                                  (needs a singleton, constant, linear, function or monotonic term)",
@@ -975,17 +1006,14 @@ impl Engine {
                     }
                 }
                 if fl {
-                    let tsu = v
-                        .terms
-                        .iter()
-                        .any(|t| shapes::is_monotonic(&block.terms[*t].shape));
+                    let tsu = v.terms.iter().any(|t| block.terms[*t].shape.is_monotonic());
                     let ts = v
                         .terms
                         .iter()
-                        .any(|t| !shapes::is_monotonic(&block.terms[*t].shape));
+                        .any(|t| !block.terms[*t].shape.is_monotonic());
                     if tsu && ts {
                         errors.push(BuildError::new(
-                            "E0304",
+                            codes::TSUKAMOTO_MIX,
                             format!(
                                 "output `{}` mixes Tsukamoto and Takagi-Sugeno terms",
                                 v.name
@@ -1001,7 +1029,7 @@ impl Engine {
                 if range.is_none() {
                     match sem {
                         Semantics::Iec => errors.push(BuildError::new(
-                            "E0305",
+                            codes::NO_RANGE,
                             format!(
                                 "output `{}` uses an integral defuzzifier but has no RANGE",
                                 v.name
@@ -1009,24 +1037,7 @@ impl Engine {
                             item,
                         )),
                         Semantics::Fuzzylite => range = Some((f64::NEG_INFINITY, f64::INFINITY)),
-                        Semantics::Jfuzzylogic => {
-                            let zeros = vec![0.0; nvars];
-                            let mut lo = f64::INFINITY;
-                            let mut hi = f64::NEG_INFINITY;
-                            for t in &v.terms {
-                                if let Some((a, b)) =
-                                    shapes::jfl_universe(&block.terms[*t].shape, &zeros)
-                                {
-                                    lo = lo.min(a);
-                                    hi = hi.max(b);
-                                }
-                            }
-                            if v.terms.is_empty() {
-                                lo = 0.0;
-                                hi = 0.0;
-                            }
-                            range = Some((lo, hi));
-                        }
+                        Semantics::Jfuzzylogic => range = Some(estimated_universe(block, v)),
                     }
                 }
                 if let Some((lo, hi)) = range
@@ -1096,7 +1107,7 @@ impl Engine {
                     Some(a) => a,
                     None if fl && uses_and => {
                         errors.push(BuildError::new(
-                            "E0306",
+                            codes::NO_AND,
                             "rule uses `and` but the rule block has no conjunction (AND : …)",
                             Item::Rule(bi, ri),
                         ));
@@ -1108,7 +1119,7 @@ impl Engine {
                     Some(o) => o,
                     None if fl && uses_or => {
                         errors.push(BuildError::new(
-                            "E0307",
+                            codes::NO_OR,
                             "rule uses `or` but the rule block has no disjunction (OR : …)",
                             Item::Rule(bi, ri),
                         ));
@@ -1130,7 +1141,7 @@ impl Engine {
                 for c in &r.consequents {
                     let Some(o) = out_of_var[c.var.index()] else {
                         errors.push(BuildError::new(
-                            "E0308",
+                            codes::NOT_AN_OUTPUT,
                             format!(
                                 "`{}` is not an output variable",
                                 block.variables[c.var].name
@@ -1147,7 +1158,7 @@ impl Engine {
                         (None, Semantics::Fuzzylite) if !integral => SNorm::Sum,
                         (None, _) => {
                             errors.push(BuildError::new(
-                                "E0309",
+                                codes::NO_ACCU,
                                 format!(
                                     "no ACCU for output `{}` in rule block `{}` (the {} profile has no default)",
                                     v.name,
@@ -1161,7 +1172,7 @@ impl Engine {
                     };
                     if fl && integral && rb.act.is_none() {
                         errors.push(BuildError::new(
-                            "E0310",
+                            codes::NO_ACT,
                             format!("rule block `{bname}` has no ACT for output `{}`", v.name),
                             Item::RuleBlock(bi),
                         ));

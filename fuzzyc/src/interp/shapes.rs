@@ -390,19 +390,6 @@ pub fn linear(coefficients: &[f64], constant: f64, values: &[f64]) -> f64 {
     s + constant
 }
 
-/// True for the shapes fuzzylite calls monotonic (usable in Tsukamoto systems).
-pub fn is_monotonic(shape: &Shape) -> bool {
-    matches!(
-        shape,
-        Shape::Arc { .. }
-            | Shape::Concave { .. }
-            | Shape::Ramp { .. }
-            | Shape::Sigmoid { .. }
-            | Shape::SShape { .. }
-            | Shape::ZShape { .. }
-    )
-}
-
 /// fuzzylite's `tsukamoto(y)`: the x where the monotonic term reaches degree `y`.
 pub fn tsukamoto(shape: &Shape, h: f64, y: f64, values: &[f64]) -> f64 {
     match shape {

@@ -337,7 +337,7 @@ fn missing_accu_is_an_error_in_iec_and_sum_in_jfuzzylogic() {
     fb.rule_blocks.get_mut(Handle::new(0)).accu = None;
     let err = Engine::new(&fb, &opts(Semantics::Iec)).unwrap_err();
     assert_eq!(err.len(), 1, "{err:?}");
-    assert_eq!(err[0].code, "E0309");
+    assert_eq!(err[0].code, "E0609");
     assert!(err[0].message.contains("ACCU"));
     let d: Diagnostic = err[0].clone().into();
     assert!(d.is_error());
@@ -350,7 +350,7 @@ fn missing_range_is_an_error_for_integral_outputs_in_iec() {
     let out = fb.variable("out").unwrap();
     fb.variables.get_mut(out).range = None;
     let err = Engine::new(&fb, &opts(Semantics::Iec)).unwrap_err();
-    assert_eq!(err[0].code, "E0305");
+    assert_eq!(err[0].code, "E0605");
     // jFuzzyLogic estimates [0, 10] from the triangles: same as with the RANGE.
     let mut a = Engine::new(&fb, &opts(Semantics::Jfuzzylogic)).unwrap();
     let mut b = Engine::new(
@@ -362,6 +362,26 @@ fn missing_range_is_an_error_for_integral_outputs_in_iec() {
     // fuzzylite: (-inf, inf) → NaN, then DEFAULT.
     let mut c = Engine::new(&fb, &opts(Semantics::Fuzzylite)).unwrap();
     assert_eq!(eval1(&mut c, 3.0), 5.0);
+}
+
+#[test]
+fn missing_method_is_cog_in_jfuzzylogic_and_an_error_elsewhere() {
+    let mut fb = mamdani(DefuzzMethod::Cog, DefaultValue::Value(5.0));
+    let out = fb.variable("out").unwrap();
+    fb.variables.get_mut(out).defuzz.as_mut().unwrap().method = None;
+    for sem in [Semantics::Iec, Semantics::Fuzzylite] {
+        let err = Engine::new(&fb, &opts(sem)).unwrap_err();
+        assert_eq!(err[0].code, "E0602", "{sem:?}");
+    }
+    let mut a = Engine::new(&fb, &opts(Semantics::Jfuzzylogic)).unwrap();
+    let mut b = Engine::new(
+        &mamdani(DefuzzMethod::Cog, DefaultValue::Value(5.0)),
+        &opts(Semantics::Jfuzzylogic),
+    )
+    .unwrap();
+    for x in [0.0, 3.0, 7.5] {
+        assert_eq!(eval1(&mut a, x).to_bits(), eval1(&mut b, x).to_bits());
+    }
 }
 
 /// Singletons at 0 and 10 with COGS.
@@ -473,7 +493,7 @@ fn and_or_use_the_block_operators() {
     let mut fb3 = fb.clone();
     fb3.rule_blocks.get_mut(Handle::new(0)).and = None;
     let err = Engine::new(&fb3, &opts(Semantics::Fuzzylite)).unwrap_err();
-    assert_eq!(err[0].code, "E0306");
+    assert_eq!(err[0].code, "E0606");
     assert!(Engine::new(&fb3, &opts(Semantics::Iec)).is_ok());
 }
 
