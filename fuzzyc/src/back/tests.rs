@@ -594,6 +594,8 @@ fn smooth_input_shapes_are_tabulated_within_tolerance() {
 fn unsupported_constructs_are_diagnosed() {
     let mut fb = table_9x9(DefuzzMethod::Cog);
     fb.rule_blocks.get_mut(Handle::new(0)).and = Some(TNorm::EinsteinProd);
+    // No ACCU (a jFuzzyLogic file: SUM there); the generated code computes iec, which has none.
+    fb.rule_blocks.get_mut(Handle::new(0)).accu = None;
     let t = fb.terms.get_mut(Handle::new(0));
     t.shape = Shape::Linear {
         coefficients: vec![1.0],
@@ -608,6 +610,10 @@ fn unsupported_constructs_are_diagnosed() {
     assert!(
         msgs.iter()
             .any(|m| m.contains("Linear (Takagi-Sugeno) term `t0`")),
+        "{msgs:?}"
+    );
+    assert!(
+        msgs.iter().any(|m| m.contains("a rule block without ACCU")),
         "{msgs:?}"
     );
     assert!(
