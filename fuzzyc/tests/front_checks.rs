@@ -100,6 +100,25 @@ fn syntax_errors() {
         E,
         "TERM lo := TRIAN 0 0 6",
     );
+    // jFuzzyLogic's parser inserts the `;` and reads on: a warning, and the same IR.
+    expect_in(
+        &edit(&[("TRIAN 0 0 6;", "TRIAN 0 0 6")]),
+        Some(Dialect::Jfuzzylogic),
+        "W0012",
+        W,
+        "TERM lo := TRIAN 0 0 6",
+    );
+    let jfl = |text: &str| {
+        let source = SourceFile {
+            name: "t.fcl".into(),
+            text: text.into(),
+        };
+        let options = FrontOptions {
+            dialect: Some(Dialect::Jfuzzylogic),
+        };
+        front::compile(&source, &options).unwrap().module.blocks
+    };
+    assert_eq!(jfl(&edit(&[("TRIAN 0 0 6;", "TRIAN 0 0 6")])), jfl(GOOD));
     expect(
         &edit(&[("TRIAN 0 1 1", "TRIAN 0 1.2.3 1")]),
         "E0006",

@@ -21,7 +21,8 @@
 //! # Dialect differences handled here
 //!
 //! * Keywords are case-insensitive in every dialect; identifiers compare case-insensitively.
-//! * `;` ends statements in iec and jFuzzyLogic (a missing one is [`codes::MISSING_SEMI`]);
+//! * `;` ends statements in iec and jFuzzyLogic (a missing one is [`codes::MISSING_SEMI`]; a
+//!   warning, [`codes::MISSING_SEMI_INSERTED`], in jFuzzyLogic, whose parser inserts it);
 //!   fuzzylite is line based and `;` is optional.
 //! * `AND` binds tighter than `OR` in iec and fuzzylite; jFuzzyLogic reads them with equal
 //!   precedence, left to right.
@@ -71,7 +72,7 @@
 //! | E0002 | error | unterminated comment (points at its opening) |
 //! | E0003 | error | invalid UTF-8 (from [`crate::diag::decode`], naming the bad bytes) |
 //! | E0004 | error | no `FUNCTION_BLOCK` in the file (empty file) |
-//! | E0005 | error | missing `;` (iec, jFuzzyLogic) |
+//! | E0005 | error | missing `;` (iec; W0012 in jFuzzyLogic) |
 //! | E0006 | error | malformed number (`1.2.3`) or out of range |
 //! | E0007 | error | section never closed (`END_…` missing) |
 //! | E0008 | error | statement in the wrong section |
@@ -128,6 +129,7 @@
 //! | W0009 | warning | `DEFAULT = v` instead of `DEFAULT := v` (jFuzzyLogic recovers; `;` may be missing) |
 //! | W0010 | warning | duplicate rule number in the jFuzzyLogic dialect (jFuzzyLogic accepts it) |
 //! | W0011 | warning | a file in plain IEC syntax read as jFuzzyLogic, because only jFuzzyLogic can use it (no `ACCU`, a rule number twice, an integral output without `RANGE`) |
+//! | W0012 | warning | missing `;` in the jFuzzyLogic dialect (its parser inserts it and reads on) |
 
 use crate::diag::{Diagnostic, SourceFile};
 use crate::ir::{Dialect, Module, Span};
@@ -187,6 +189,7 @@ pub mod codes {
     pub const DEFAULT_PLAIN_EQ: &str = "W0009";
     pub const DUPLICATE_RULE_ACCEPTED: &str = "W0010";
     pub const READ_AS_JFUZZYLOGIC: &str = "W0011";
+    pub const MISSING_SEMI_INSERTED: &str = "W0012";
 }
 
 /// How to read a file.

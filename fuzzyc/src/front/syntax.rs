@@ -448,15 +448,25 @@ impl Builder<'_, '_> {
         if !has {
             let span = span_of(pair);
             let end = Span::new(span.end as usize, span.end as usize);
-            self.diags.push(
+            // jFuzzyLogic's parser (ANTLR 3) inserts a missing `;`, says so and reads on.
+            let d = if self.dialect == Dialect::Jfuzzylogic {
+                Diagnostic::warning(
+                    codes::MISSING_SEMI_INSERTED,
+                    "missing `;` after this statement",
+                    span,
+                )
+                .with_help("jFuzzyLogic inserts it and reads on; iec requires it")
+            } else {
                 Diagnostic::error(
                     codes::MISSING_SEMI,
                     "missing `;` after this statement",
                     span,
                 )
-                .with_label("this statement is not ended by `;`")
-                .with_secondary(end, "add `;` here")
-                .with_help("statements end with `;`"),
+                .with_help("statements end with `;`")
+            };
+            self.diags.push(
+                d.with_label("this statement is not ended by `;`")
+                    .with_secondary(end, "add `;` here"),
             );
         }
     }
