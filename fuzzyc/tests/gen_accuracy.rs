@@ -52,3 +52,30 @@ fn every_controller_within_a_thousandth_of_its_range() {
     eprintln!("{report}");
     assert!(!failed, "{report}");
 }
+
+/// 24 inputs: 2^24 grid points would take hours, so the measure samples (and finishes).
+#[test]
+fn many_inputs_are_sampled_not_gridded() {
+    let n = 24;
+    let mut text = String::from("FUNCTION_BLOCK wide\nVAR_INPUT\n");
+    for i in 0..n {
+        text += &format!("  x{i} : REAL;\n");
+    }
+    text += "END_VAR\nVAR_OUTPUT y : REAL; END_VAR\n";
+    for i in 0..n {
+        text += &format!(
+            "FUZZIFY x{i} RANGE := (0 .. 1); TERM lo := (0, 1) (1, 0); TERM hi := (0, 0) (1, 1); END_FUZZIFY\n"
+        );
+    }
+    text += "DEFUZZIFY y RANGE := (0 .. 10); TERM a := (0, 0) (2, 1) (4, 0); TERM b := (6, 0) (8, 1) (10, 0);\n    METHOD : COG; DEFAULT := 0; END_DEFUZZIFY\nRULEBLOCK r AND : MIN; ACT : MIN; ACCU : MAX;\n";
+    for i in 0..n {
+        text += &format!("  RULE {} : IF x{i} IS lo THEN y IS a;\n", 2 * i + 1);
+        text += &format!("  RULE {} : IF x{i} IS hi THEN y IS b;\n", 2 * i + 2);
+    }
+    text += "END_RULEBLOCK\nEND_FUNCTION_BLOCK\n";
+    let checked = front::compile(&SourceFile::new("wide.fcl", text), &FrontOptions::default())
+        .unwrap_or_else(|d| panic!("{d:?}"));
+    let acc = accuracy::measure(&checked.module.blocks[0], &GenOptions::default()).unwrap();
+    assert_eq!((acc.points, acc.per_axis), (accuracy::GRID_POINTS, 0));
+    assert!(acc.outputs[0].max_rel <= 1e-3, "{:?}", acc.outputs);
+}

@@ -5,6 +5,8 @@ use super::fixed::{FixedEngine, GenOptions};
 use crate::diag::Diagnostic;
 use crate::interp::{Engine, EngineOptions};
 use crate::ir::FunctionBlock;
+use rand::rngs::Xoshiro256PlusPlus;
+use rand::{RngExt, SeedableRng};
 
 /// Grid points per measurement: at least this many.
 pub const GRID_POINTS: usize = 100_000;
@@ -27,7 +29,8 @@ pub struct OutputError {
 pub struct Accuracy {
     /// Points evaluated.
     pub points: usize,
-    /// Points per input axis.
+    /// Points per input axis of the grid; 0 when the inputs were too many for a grid of at
+    /// least two points per axis and the points are a seeded random sample instead.
     pub per_axis: usize,
     /// Per output.
     pub outputs: Vec<OutputError>,
@@ -35,7 +38,9 @@ pub struct Accuracy {
 
 /// Evaluates both engines on a grid of ≥ [`GRID_POINTS`] points spanning every input's
 /// RANGE (inputs rounded to the fixed type first, so both see the same values), rows in
-/// order on one engine each.
+/// order on one engine each. With more inputs than a grid of two points per axis can cover
+/// in [`GRID_POINTS`] (17 or more), the points are the grid's two corners and a seeded
+/// uniform sample of the ranges instead (2^n points would never finish).
 pub fn measure(block: &FunctionBlock, options: &GenOptions) -> Result<Accuracy, Vec<Diagnostic>> {
     let mut fixed = FixedEngine::new(block, options)?;
     let tables = fixed.tables().clone();
@@ -63,16 +68,26 @@ pub fn measure(block: &FunctionBlock, options: &GenOptions) -> Result<Accuracy, 
         .map(|o| (o.span as f64 * fx.lsb()).max(f64::MIN_POSITIVE))
         .collect();
     let n_in = ranges.len();
+    let grid = (2usize)
+        .checked_pow(n_in as u32)
+        .is_some_and(|p| p <= GRID_POINTS);
     let per_axis = if n_in == 0 {
         1
-    } else {
+    } else if grid {
         let mut k = (GRID_POINTS as f64).powf(1.0 / n_in as f64).floor() as usize;
         while k.checked_pow(n_in as u32).is_some_and(|p| p < GRID_POINTS) {
             k += 1;
         }
         k.max(2)
+    } else {
+        0
     };
-    let points = per_axis.pow(n_in as u32);
+    let points = if grid {
+        per_axis.pow(n_in as u32)
+    } else {
+        GRID_POINTS
+    };
+    let mut sample = Xoshiro256PlusPlus::seed_from_u64(1);
     let mut outputs: Vec<OutputError> = tables
         .output_vars
         .iter()
@@ -88,10 +103,17 @@ pub fn measure(block: &FunctionBlock, options: &GenOptions) -> Result<Accuracy, 
     for p in 0..points {
         let mut rest = p;
         for (d, xd) in x.iter_mut().enumerate().rev() {
-            let i = rest % per_axis;
-            rest /= per_axis;
             let (lo, hi) = ranges[d];
-            *xd = fx.from_raw(fx.to_raw(lo + (hi - lo) * i as f64 / (per_axis - 1) as f64));
+            let t = if grid {
+                let i = rest % per_axis;
+                rest /= per_axis;
+                i as f64 / (per_axis - 1) as f64
+            } else if p < 2 {
+                p as f64
+            } else {
+                sample.random::<f64>()
+            };
+            *xd = fx.from_raw(fx.to_raw(lo + (hi - lo) * t));
         }
         fixed.evaluate(&x, &mut a);
         oracle.evaluate(&x, &mut b);

@@ -139,10 +139,15 @@ pub fn run(args: &Args) -> ExitCode {
             }
             match accuracy::measure(block, &options) {
                 Ok(acc) => {
+                    let kind = if acc.per_axis == 0 {
+                        "sampled points"
+                    } else {
+                        "grid points"
+                    };
                     for o in &acc.outputs {
                         let _ = writeln!(
                             text,
-                            "  max |fixed - f64| of {}: {:.3e} ({:.4} % of its range) over {} grid points, worst at {:?}",
+                            "  max |fixed - f64| of {}: {:.3e} ({:.4} % of its range) over {} {kind}, worst at {:?}",
                             o.name,
                             o.max_abs,
                             100.0 * o.max_rel,
