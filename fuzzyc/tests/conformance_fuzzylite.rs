@@ -162,3 +162,55 @@ fn juggler_duplicate_term_names_are_rejected() {
     let err = compile(&path).unwrap_err();
     assert!(err.contains("E0104") && err.contains("out1mf"), "{err}");
 }
+
+/// fuzzylite's FCL importer makes `(x, y)` points a `Discrete` term, which pyfuzzylite
+/// evaluates with numpy's `interp`: at a vertical edge (two points with one x) it takes the
+/// later point's degree. The expected values were computed with pyfuzzylite 8.0.6 on the same
+/// engine written as FLL (`Discrete 0 0 0 1 50 0`, `Discrete 50 0 100 1 100 0`).
+#[test]
+fn points_are_fuzzylite_discrete_terms_with_vertical_edges() {
+    let fcl = "FUNCTION_BLOCK dummy
+VAR_INPUT
+    h : REAL;
+END_VAR
+VAR_OUTPUT
+    agg : REAL;
+END_VAR
+FUZZIFY h
+    RANGE := (0 .. 100);
+    TERM near_death := (0, 0) (0, 1) (50, 0);
+    TERM excellent := (50, 0) (100, 1) (100, 0);
+END_FUZZIFY
+DEFUZZIFY agg
+    RANGE := (0 .. 4);
+    TERM run := 1;
+    TERM attack := 3;
+    ACCU : MAX;
+    METHOD : COGS;
+    DEFAULT := 0;
+END_DEFUZZIFY
+RULEBLOCK first
+    AND : MIN;
+    ACT : MIN;
+    RULE 1 : if h is near_death then agg is run
+    RULE 2 : if h is excellent then agg is attack
+END_RULEBLOCK
+END_FUNCTION_BLOCK
+";
+    let checked = fuzzyc::front::compile(
+        &fuzzyc::diag::SourceFile::new("edges.fcl", fcl),
+        &fuzzyc::front::FrontOptions::default(),
+    )
+    .unwrap();
+    assert_eq!(checked.module.dialect, fuzzyc::ir::Dialect::Fuzzylite);
+    let options = EngineOptions {
+        semantics: Semantics::Fuzzylite,
+        resolution: None,
+    };
+    let mut engine = Engine::new(&checked.module.blocks[0], &options).unwrap();
+    let mut out = [0.0];
+    for (h, pyfuzzylite) in [(0.0, 1.0), (0.001, 1.0), (99.999, 3.0), (100.0, 0.0)] {
+        engine.evaluate(&[h], &mut out);
+        assert_eq!(out[0], pyfuzzylite, "h = {h}");
+    }
+}

@@ -653,7 +653,18 @@ impl Lower<'_> {
                     return None;
                 }
                 self.check_points(pts, &out);
-                Some((Shape::Points { points: out }, 1.0))
+                // fuzzylite's FCL importer makes points a `Discrete` term (numpy's `interp`:
+                // at a vertical edge, the later point's degree).
+                let constants: Option<Vec<(f64, f64)>> = out
+                    .iter()
+                    .map(|(x, y)| Some((x.as_const()?, y.as_const()?)))
+                    .collect();
+                match constants {
+                    Some(points) if self.dialect == Dialect::Fuzzylite => {
+                        Some((Shape::Discrete { points }, 1.0))
+                    }
+                    _ => Some((Shape::Points { points: out }, 1.0)),
+                }
             }
             ShapeAst::Function { expr } => {
                 let e = self.expr(expr, var)?;

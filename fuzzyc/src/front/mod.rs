@@ -59,6 +59,7 @@
 //! | `Cosine c w [h]` | `Cosine { center: c, width: w }` |
 //! | `SINGLETONS (x, μ) …` | `Singletons` |
 //! | `Discrete x y x y … [h]` | `Discrete` |
+//! | `(x, μ) …` points | `Points` (iec, jFuzzyLogic); `Discrete` in fuzzylite (its FCL importer's reading: numpy's `interp`, the later point at a vertical edge) |
 //! | `FUNCTION expr`, `Function expr` | `Function { expr }` |
 //! | `Rectangle`, `PiShape`, `SigmoidDifference`, `SigmoidProduct`, `Spike`, `Binary`, `Concave`, `Ramp`, `SShape`, `ZShape`, `Arc`, `SemiEllipse` | same name, fuzzylite order |
 //! | `Constant v`, fuzzylite bare number | `Constant { value }` |
