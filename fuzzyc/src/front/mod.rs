@@ -221,8 +221,8 @@ pub fn detect_dialect(text: &str) -> Dialect {
 ///
 /// Without a forced dialect, a file in plain IEC syntax is read as iec, unless iec rejects it
 /// for what jFuzzyLogic supplies (a missing `ACCU`, a rule number used twice, an integral
-/// output without `RANGE`) and jFuzzyLogic reads it clean: most such files in the wild were
-/// written for jFuzzyLogic. Then it is read as jFuzzyLogic, with warning W0011 saying why.
+/// output without `RANGE`) and jFuzzyLogic reads it without errors: most such files in the
+/// wild were written for jFuzzyLogic. Then it is read as jFuzzyLogic, with warning W0011.
 pub fn compile(source: &SourceFile, options: &FrontOptions) -> Result<Checked, Vec<Diagnostic>> {
     if let Some(dialect) = options.dialect {
         return compile_as(source, dialect);
