@@ -214,3 +214,85 @@ END_FUNCTION_BLOCK
         assert_eq!(out[0], pyfuzzylite, "h = {h}");
     }
 }
+
+/// Edge cases found by differential testing against pyfuzzylite 8.0.6 on random engines (the
+/// expected values are pyfuzzylite's, from the same engines written as FLL): a disabled output
+/// as a rule's first conclusion, NaN activation degrees (a NaN input, `seldom` of a degree above
+/// 1), which pyfuzzylite's `Activated.degree` sets to 0, a zero-degree activation that changes a
+/// bounded sum, `extremely` below the square root of the smallest double, an operator's class
+/// name, and an Arc term under COGS.
+/// Inputs and pyfuzzylite's outputs.
+type Row = (&'static [f64], &'static [f64]);
+
+#[test]
+fn pyfuzzylite_edge_cases() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../tests/fixtures/pyfuzzylite_edges");
+    const NAN: f64 = f64::NAN;
+    let cases: &[(&str, &[Row])] = &[
+        (
+            "a_disabled_first_conclusion.fcl",
+            &[
+                (&[0.2], &[0.4541666666666666, NAN]),
+                (&[0.8], &[0.4877192982456139, NAN]),
+            ],
+        ),
+        (
+            "a_disabled_first_conclusion_hedge.fcl",
+            &[
+                (&[0.2], &[0.4222222222222222, NAN]),
+                (&[0.8], &[0.4759259259259258, NAN]),
+            ],
+        ),
+        ("b_nan_input.fcl", &[(&[0.5], &[0.9995]), (&[NAN], &[NAN])]),
+        (
+            "b_nonfinite_degree.fcl",
+            &[(&[0.25], &[0.5000000000000001]), (&[0.5], &[0.166667])],
+        ),
+        (
+            "c_zero_degree_rule_skipped.fcl",
+            &[(&[0.5], &[15.0]), (&[0.75], &[15.0]), (&[0.4], &[15.0])],
+        ),
+        (
+            "e_extremely_underflow.fcl",
+            &[(&[0.273], &[-1.0]), (&[0.2728], &[5e-323])],
+        ),
+        // `ACCU : UnboundedSum`, as fuzzylite's FclExporter writes it.
+        (
+            "r1_unboundedsum_name.fcl",
+            &[(&[0.25], &[0.5]), (&[0.5], &[0.6666666666666666])],
+        ),
+        // An Arc (monotonic) term under COGS: a Tsukamoto output.
+        (
+            "r3_arc_tsukamoto_cogs.fcl",
+            &[
+                (&[0.25], &[0.33931639747704095]),
+                (&[0.5], &[0.8333333333333334]),
+                (&[0.75], &[0.20358983848622456]),
+            ],
+        ),
+    ];
+    let options = EngineOptions {
+        semantics: Semantics::Fuzzylite,
+        resolution: None,
+    };
+    let close = |a: f64, b: f64| (a.is_nan() && b.is_nan()) || (a - b).abs() <= 5e-10;
+    for (file, rows) in cases {
+        let path = dir.join(file);
+        let module = compile(&path).unwrap_or_else(|e| panic!("{file}: {e}"));
+        let mut engine = Engine::new(&module.blocks[0], &options).unwrap();
+        let mut out = vec![0.0; engine.output_names().len()];
+        for (inputs, expected) in rows.iter() {
+            engine.evaluate(inputs, &mut out);
+            assert!(
+                out.iter().zip(expected.iter()).all(|(&a, &b)| close(a, b)),
+                "{file} at {inputs:?}: {out:?}, pyfuzzylite {expected:?}"
+            );
+        }
+    }
+    // A corpus file with one input missing: pyfuzzylite gives 15 (rule 2 alone).
+    let tipper = corpus().join("fuzzylite/cpp/examples/mamdani/matlab/tipper.fcl");
+    let mut engine = Engine::new(&compile(&tipper).unwrap().blocks[0], &options).unwrap();
+    let mut out = [0.0];
+    engine.evaluate(&[5.0, NAN], &mut out);
+    assert!(close(out[0], 14.999999999999998), "{out:?}");
+}

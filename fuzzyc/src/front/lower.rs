@@ -102,30 +102,32 @@ pub(crate) fn lower_block(
     (fb, spans)
 }
 
+/// An operator's FCL name, or its fuzzylite class name (fuzzylite's FclExporter writes the class
+/// name of an operator FCL has no name for, e.g. `ACCU : UnboundedSum`; its importer reads both).
 fn tnorm(name: &str) -> Option<TNorm> {
     Some(match name.to_ascii_uppercase().as_str() {
-        "MIN" => TNorm::Min,
-        "PROD" => TNorm::Prod,
-        "BDIF" => TNorm::BoundedDiff,
-        "DMIN" | "DPROD" => TNorm::DrasticProd,
-        "NIPMIN" | "NMIN" => TNorm::NilpotentMin,
-        "HAMACHER" | "HPROD" => TNorm::HamacherProd,
-        "EPROD" => TNorm::EinsteinProd,
+        "MIN" | "MINIMUM" => TNorm::Min,
+        "PROD" | "ALGEBRAICPRODUCT" => TNorm::Prod,
+        "BDIF" | "BOUNDEDDIFFERENCE" => TNorm::BoundedDiff,
+        "DMIN" | "DPROD" | "DRASTICPRODUCT" => TNorm::DrasticProd,
+        "NIPMIN" | "NMIN" | "NILPOTENTMINIMUM" => TNorm::NilpotentMin,
+        "HAMACHER" | "HPROD" | "HAMACHERPRODUCT" => TNorm::HamacherProd,
+        "EPROD" | "EINSTEINPRODUCT" => TNorm::EinsteinProd,
         _ => return None,
     })
 }
 
 fn snorm(name: &str) -> Option<SNorm> {
     Some(match name.to_ascii_uppercase().as_str() {
-        "MAX" => SNorm::Max,
-        "ASUM" | "PROBOR" => SNorm::ProbSum,
-        "BSUM" => SNorm::BoundedSum,
-        "NSUM" => SNorm::NormalizedSum,
-        "DMAX" | "DSUM" => SNorm::DrasticSum,
-        "NIPMAX" | "NMAX" => SNorm::NilpotentMax,
-        "EINSTEIN" | "ESUM" => SNorm::EinsteinSum,
-        "HSUM" => SNorm::HamacherSum,
-        "SUM" => SNorm::Sum,
+        "MAX" | "MAXIMUM" => SNorm::Max,
+        "ASUM" | "PROBOR" | "ALGEBRAICSUM" => SNorm::ProbSum,
+        "BSUM" | "BOUNDEDSUM" => SNorm::BoundedSum,
+        "NSUM" | "NORMALIZEDSUM" => SNorm::NormalizedSum,
+        "DMAX" | "DSUM" | "DRASTICSUM" => SNorm::DrasticSum,
+        "NIPMAX" | "NMAX" | "NILPOTENTMAXIMUM" => SNorm::NilpotentMax,
+        "EINSTEIN" | "ESUM" | "EINSTEINSUM" => SNorm::EinsteinSum,
+        "HSUM" | "HAMACHERSUM" => SNorm::HamacherSum,
+        "SUM" | "UNBOUNDEDSUM" => SNorm::Sum,
         _ => return None,
     })
 }
@@ -1923,6 +1925,7 @@ impl Lower<'_> {
                         | Shape::SShape { .. }
                         | Shape::ZShape { .. }
                         | Shape::Concave { .. }
+                        | Shape::Arc { .. }
                 )
         };
         if method == DefuzzMethod::Cogs

@@ -636,6 +636,27 @@ struct FastOut {
     tsu: Option<(usize, usize)>,
 }
 
+impl FastOut {
+    /// Every weight of this output is finite (the terms `z_start..z_end` list all of them).
+    #[cold]
+    fn weights_finite(&self, c: &Cold, reg: &[f64; REGS]) -> bool {
+        c.z[self.z_start..self.z_end]
+            .iter()
+            .all(|&(s, _, _)| reg[usize::from(s)].is_finite())
+    }
+}
+
+impl HotOut {
+    /// Every weight of this output is finite.
+    #[cold]
+    fn weights_finite(&self, reg: &[f64; REGS]) -> bool {
+        match &self.terms {
+            HotTerms::Const(zc) => zc.iter().all(|&(s, _)| reg[usize::from(s)].is_finite()),
+            HotTerms::Linear(zl) => zl.iter().all(|t| reg[usize::from(t.w)].is_finite()),
+        }
+    }
+}
+
 /// A rule's degree from its registers. [`Degree::Tree`] is the caller's (it walks the tree).
 #[inline(always)]
 fn rule_degree(r: &PairOp, chains: &[R], reg: &[f64; REGS]) -> f64 {
@@ -1337,6 +1358,17 @@ impl Fast {
     pub(super) fn set_value(&mut self, var: usize, v: f64) {
         self.reg[var] = v;
     }
+
+    pub(super) fn value(&self, var: usize) -> f64 {
+        self.reg[var]
+    }
+
+    /// The current row's inputs, in input order, from their registers.
+    pub(super) fn inputs_into(&self, inputs: &mut [f64]) {
+        for (x, &vi) in inputs.iter_mut().zip(&self.inputs) {
+            *x = self.reg[usize::from(vi)];
+        }
+    }
 }
 
 /// The rules that walk their condition trees (which read μ from `Engine::ts`), then the
@@ -1600,6 +1632,11 @@ fn gauss_libm(ops: &[GaussOp], reg: &mut [f64; REGS]) {
 impl Engine {
     /// Evaluates one row on the [`Fast`] plan (the caller checked the slice lengths). Inlined
     /// into `Engine::run`: the call is a measurable part of a small block's evaluation.
+    ///
+    /// A row with a weight that is not finite (a NaN input, `seldom` of a degree above 1) is
+    /// handed to the general path before anything is settled: pyfuzzylite sets such an
+    /// activation to 0, 1 for +∞ (`activation_degree`), which the general path does for every
+    /// activation.
     #[inline(always)]
     pub(super) fn run_fast(&mut self, inputs: &[f64], outputs: &mut [f64]) {
         let Some(f) = self.fast.as_mut() else {
@@ -1688,18 +1725,16 @@ impl Engine {
         }
         // Unbounded inputs (rare) take the general sums, which test every zero weight.
         if !(f.all_hot && bounded) {
-            #[cfg(target_arch = "x86_64")]
-            if f.cold.ported_log {
-                // SAFETY: `ported_log` is set only where the CPU has FMA
-                // (`libm::log_matches_host`).
-                unsafe { self.fast_outputs_fma(outputs, bounded) };
-                return;
+            let ported_log = f.cold.ported_log;
+            let done = !size.is_nan() && self.fast_outputs_any(outputs, bounded, ported_log);
+            if !done {
+                self.redo_on_general(outputs);
             }
-            self.fast_outputs_cold(outputs, bounded);
             return;
         }
         let reg = &mut *f.reg;
-        for (o, y_out) in f.hot_outs.iter().zip(outputs) {
+        let mut handed_back = false;
+        for (o, y_out) in f.hot_outs.iter().zip(outputs.iter_mut()) {
             // `Engine::weighted`'s sums, in its order, with its operations. It skips zero
             // weights; adding them changes nothing, as `w·z = ±0` for a finite `z` and neither
             // sum is ever −0.
@@ -1725,18 +1760,42 @@ impl Engine {
                 ws / w_total
             };
             // No `settle`: without LOCK the previous value is never read.
-            let y = if raw.is_nan() { o.on_nan } else { raw };
+            let y = if raw.is_nan() {
+                if !o.weights_finite(reg) {
+                    handed_back = true;
+                    break;
+                }
+                o.on_nan
+            } else {
+                raw
+            };
             reg[usize::from(o.var)] = y;
             *y_out = y;
         }
+        if handed_back {
+            self.redo_on_general(outputs);
+        }
+    }
+
+    /// The cold outputs, on the ported `log` where it is used; false when a row is handed back.
+    #[inline(always)]
+    fn fast_outputs_any(&mut self, outputs: &mut [f64], bounded: bool, ported_log: bool) -> bool {
+        #[cfg(target_arch = "x86_64")]
+        if ported_log {
+            // SAFETY: `ported_log` is set only where the CPU has FMA
+            // (`libm::log_matches_host`).
+            return unsafe { self.fast_outputs_fma(outputs, bounded) };
+        }
+        let _ = ported_log;
+        self.fast_outputs_cold(outputs, bounded)
     }
 
     /// Every output, in order, when some has Tsukamoto or other terms, or a LOCK, or an input
     /// may be beyond ±[`INPUT_BOUND`] (`bounded` false).
     #[cold]
     #[inline(never)]
-    fn fast_outputs_cold(&mut self, outputs: &mut [f64], bounded: bool) {
-        self.fast_outputs::<false>(outputs, bounded);
+    fn fast_outputs_cold(&mut self, outputs: &mut [f64], bounded: bool) -> bool {
+        self.fast_outputs::<false>(outputs, bounded)
     }
 
     /// [`Engine::fast_outputs`] with the Tsukamoto inversions of Sigmoid terms on the port of
@@ -1746,15 +1805,15 @@ impl Engine {
     #[target_feature(enable = "fma")]
     #[cold]
     #[inline(never)]
-    fn fast_outputs_fma(&mut self, outputs: &mut [f64], bounded: bool) {
-        self.fast_outputs::<true>(outputs, bounded);
+    fn fast_outputs_fma(&mut self, outputs: &mut [f64], bounded: bool) -> bool {
+        self.fast_outputs::<true>(outputs, bounded)
     }
 
     /// The body of [`Engine::fast_outputs_cold`] and [`Engine::fast_outputs_fma`].
     #[inline(always)]
-    fn fast_outputs<const PORTED_LOG: bool>(&mut self, outputs: &mut [f64], bounded: bool) {
+    fn fast_outputs<const PORTED_LOG: bool>(&mut self, outputs: &mut [f64], bounded: bool) -> bool {
         let Some(f) = self.fast.as_mut() else {
-            return;
+            return false;
         };
         let (c, reg) = (&f.cold, &mut *f.reg);
         let (sem, n_vars) = (self.sem, self.values.len());
@@ -1790,6 +1849,9 @@ impl Engine {
             } else {
                 ws / w_total
             };
+            if raw.is_nan() && !fo.weights_finite(c, reg) {
+                return false;
+            }
             let o = &mut self.outs[fo.out];
             let y = if fo.simple {
                 match fo.on_nan {
@@ -1802,6 +1864,7 @@ impl Engine {
             reg[usize::from(fo.var)] = y;
             outputs[fo.out] = y;
         }
+        true
     }
 }
 

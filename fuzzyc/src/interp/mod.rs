@@ -272,6 +272,9 @@ struct RuleF {
     act: TNorm,
     skip_zero: bool,
     plain: bool,
+    /// Activation degrees as pyfuzzylite sets them ([`activation_degree`]): the fuzzylite
+    /// profile.
+    sanitize: bool,
     cons_start: usize,
     cons_end: usize,
 }
@@ -453,6 +456,10 @@ pub struct Engine {
     n_candidates: usize,
     /// The weighted fast path, when the block qualifies (see [`Fast`]).
     fast: Option<Fast>,
+    /// The last row was handed from the fast path to the general one (read by the trace).
+    redone: bool,
+    /// That row's inputs (one per input variable, made at construction).
+    redo_inputs: Vec<f64>,
 }
 
 /// A rule block's rules (`start..end` in `Engine::rules`).
@@ -855,6 +862,8 @@ fn fire_plain(
     if d == 0.0 && r.skip_zero {
         return d;
     }
+    let rule_degree = d;
+    let d = if r.sanitize { activation_degree(d) } else { d };
     for c in &cons[r.cons_start..r.cons_end] {
         if c.acts || c.fired {
             let o = &mut outs[c.out];
@@ -873,7 +882,21 @@ fn fire_plain(
         st.deg = if st.seen { snorm(c.accu, st.deg, d) } else { d };
         st.seen = true;
     }
-    d
+    rule_degree
+}
+
+/// pyfuzzylite's `Activated.degree` setter (`np.nan_to_num(nan=0, neginf=0, posinf=1)`): a rule
+/// whose degree is NaN (a NaN input, `seldom` of a degree above 1) activates nothing, in the
+/// fuzzylite profile.
+#[inline]
+fn activation_degree(d: f64) -> f64 {
+    if d.is_finite() {
+        d
+    } else if d == f64::INFINITY {
+        1.0
+    } else {
+        0.0
+    }
 }
 
 /// jFuzzyLogic's estimate of a variable's universe when it has no `RANGE`
@@ -1237,9 +1260,17 @@ impl Engine {
             }
         }
         for r in &mut rules {
-            r.skip_zero = r.consequents.iter().all(|(c, _)| {
+            r.skip_zero = r.consequents.iter().all(|(c, accu)| {
                 let out = &compiled_outs[c.out];
+                // pyfuzzylite adds every activation, even of degree 0; these accumulations
+                // change a degree above 1 (a term height > 1, an unbounded OR) when adding 0.
+                let zero_changes = fl
+                    && matches!(
+                        accu,
+                        SNorm::BoundedSum | SNorm::NormalizedSum | SNorm::NilpotentMax
+                    );
                 c.hedges.is_empty()
+                    && !zero_changes
                     && (0.0..=1.0).contains(&c.weight)
                     && match out.method {
                         Method::Integral(_) => true,
@@ -1372,11 +1403,13 @@ impl Engine {
                     act: r.act,
                     skip_zero: r.skip_zero,
                     plain: r.plain,
+                    sanitize: fl,
                     cons_start: r.cons_start,
                     cons_end: r.cons_end,
                 }
             })
             .collect();
+        let n_inputs_for_redo = inputs.len();
         let mut engine = Engine {
             sem,
             input_names,
@@ -1419,6 +1452,8 @@ impl Engine {
             candidates: vec![0; max_block],
             n_candidates: 0,
             fast: None,
+            redone: false,
+            redo_inputs: vec![0.0; n_inputs_for_redo],
         };
         let mut cap = 0;
         for (_, v, _) in &outs {
@@ -1544,13 +1579,15 @@ impl Engine {
 
     /// As [`Engine::evaluate`], and fills `trace` (made with [`Trace::new`] for this engine).
     pub fn evaluate_traced(&mut self, inputs: &[f64], outputs: &mut [f64], trace: &mut Trace) {
+        self.redone = false;
         self.run(inputs, outputs);
+        let on_fast = !self.redone;
         trace.rule_degrees.copy_from_slice(self.last_rule_degrees());
         for (k, &t) in self.out_term_list.iter().enumerate() {
             trace.term_activations[k] = match &self.fast {
-                Some(f) => f.activation(t),
-                None if self.ts[t].seen => self.ts[t].deg,
-                None => 0.0,
+                Some(f) if on_fast => f.activation(t),
+                _ if self.ts[t].seen => self.ts[t].deg,
+                _ => 0.0,
             };
         }
     }
@@ -1591,6 +1628,31 @@ impl Engine {
             self.run_fast(inputs, outputs);
         } else {
             self.run_general(inputs, outputs);
+        }
+    }
+
+    /// A row the fast path handed back (a weight that is not finite): evaluated on the general
+    /// path, with the output values the fast path keeps in its registers (a formula may read
+    /// them) synchronised both ways.
+    #[cold]
+    #[inline(never)]
+    pub(super) fn redo_on_general(&mut self, outputs: &mut [f64]) {
+        self.redone = true;
+        // The row's inputs from the fast path's registers (keeping the caller's slice alive
+        // through the fast path for this cold call cost its registers).
+        let mut inputs = std::mem::take(&mut self.redo_inputs);
+        if let Some(f) = &self.fast {
+            f.inputs_into(&mut inputs);
+            for o in &self.outs {
+                self.values[o.var] = f.value(o.var);
+            }
+        }
+        self.run_general(&inputs, outputs);
+        self.redo_inputs = inputs;
+        if let Some(f) = &mut self.fast {
+            for (o, &y) in self.outs.iter().zip(outputs.iter()) {
+                f.set_value(o.var, y);
+            }
         }
     }
 
@@ -1732,6 +1794,7 @@ impl Engine {
         }
         if r.plain {
             let act = r.act;
+            let d = if r.sanitize { activation_degree(d) } else { d };
             for c in &self.cons[r.cons_start..r.cons_end] {
                 let o = &mut self.outs[c.out];
                 if !o.enabled {
@@ -1755,19 +1818,17 @@ impl Engine {
         }
         // pyfuzzylite 8 applies each conclusion's hedges to a degree it carries on to the
         // next conclusion (`Consequent.modify` reassigns it): the fuzzylite profile does too.
+        // A disabled output's conclusion is skipped and leaves the carried degree alone.
         let rule = &self.rules[ri];
-        let mut carried = f64::NAN;
-        for (k, (c, accu)) in rule.consequents.iter().enumerate() {
+        let mut carried = rule.consequents.first().map_or(d, |(c, _)| c.weight * d);
+        for (c, accu) in &rule.consequents {
             let o = &mut self.outs[c.out];
             if !o.enabled {
                 continue;
             }
             let degree = if sem == Semantics::Fuzzylite {
-                if k == 0 {
-                    carried = c.weight * d;
-                }
                 carried = hedges(&c.hedges, carried);
-                carried
+                activation_degree(carried)
             } else {
                 hedges(&c.hedges, c.weight * d)
             };

@@ -103,12 +103,13 @@ pub fn hedge(h: Hedge, x: f64) -> f64 {
         Hedge::Not => 1.0 - x,
         Hedge::Very => x * x,
         Hedge::Somewhat => x.sqrt(),
+        // `2 * x**2` as pyfuzzylite writes it: the square first (2x·x differs when x² underflows).
         Hedge::Extremely => {
             if x <= 0.5 {
-                2.0 * x * x
+                2.0 * (x * x)
             } else {
                 let d = 1.0 - x;
-                1.0 - 2.0 * d * d
+                1.0 - 2.0 * (d * d)
             }
         }
         Hedge::Seldom => {

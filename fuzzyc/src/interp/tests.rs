@@ -1821,3 +1821,64 @@ END_FUNCTION_BLOCK
         assert!(y.is_finite(), "{y}");
     }
 }
+
+/// pyfuzzylite sets a NaN activation degree to 0: with one input missing (NaN), the rules on
+/// the other still decide, on the fast path (which hands such a row to the general path) as on
+/// the general one; a hedge that makes a degree NaN (`seldom` of 2) activates nothing either.
+#[test]
+fn nan_activations_are_zero_in_the_fuzzylite_profile() {
+    let text = "FUNCTION_BLOCK ts
+VAR_INPUT
+  a: REAL;
+  b: REAL;
+END_VAR
+VAR_OUTPUT
+  y: REAL;
+END_VAR
+FUZZIFY a
+  RANGE := (0.000 .. 1.000);
+  TERM lo := Ramp 1.000 0.000;
+END_FUZZIFY
+FUZZIFY b
+  RANGE := (0.000 .. 1.000);
+  TERM hi := Ramp 0.000 1.000;
+  TERM two := Triangle 0.000 0.500 1.000 2.000;
+END_FUZZIFY
+DEFUZZIFY y
+  RANGE := (0.000 .. 100.000);
+  TERM c1 := Constant 10.000;
+  TERM c2 := Constant 20.000;
+  TERM c3 := Constant 90.000;
+  METHOD : COGS;
+  DEFAULT := nan;
+END_DEFUZZIFY
+RULEBLOCK rb
+  AND : MIN;
+  RULE 1 : if a is lo then y is c1
+  RULE 2 : if b is hi then y is c2
+  RULE 3 : if b is seldom two then y is c3
+END_RULEBLOCK
+END_FUNCTION_BLOCK
+";
+    let checked = compile_fixture("nan.fcl", text);
+    let block = &checked.module.blocks[0];
+    let mut fast = Engine::new(block, &opts(Semantics::Fuzzylite)).unwrap();
+    assert!(fast.fast.is_some());
+    let mut general = Engine::new(block, &opts(Semantics::Fuzzylite)).unwrap();
+    general.fast = None;
+    for e in [&mut fast, &mut general] {
+        let mut out = [0.0];
+        // a missing: rule 2 alone (b = 1: μ(two) = 0, seldom(0) = 0).
+        e.evaluate(&[f64::NAN, 1.0], &mut out);
+        assert_eq!(out[0], 20.0);
+        // b missing: rule 1 alone.
+        e.evaluate(&[0.0, f64::NAN], &mut out);
+        assert_eq!(out[0], 10.0);
+        // both missing: nothing fires.
+        e.evaluate(&[f64::NAN, f64::NAN], &mut out);
+        assert!(out[0].is_nan());
+        // b = 0.5: μ(two) = 2, seldom(2) = 1 − √(−0.5) = NaN → 0; rules 1 (a = 1: 0) and 2.
+        e.evaluate(&[1.0, 0.5], &mut out);
+        assert_eq!(out[0], 20.0);
+    }
+}
