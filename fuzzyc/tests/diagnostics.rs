@@ -234,14 +234,19 @@ fn unterminated_c_comment_points_at_its_opening() {
 
 #[test]
 fn missing_semicolon_points_at_the_statement() {
+    // The fixture is jFuzzyLogic (TRIAN), whose parser inserts the `;`: a warning (W0012);
+    // iec's error E0005 has the same labels.
     let text = VALID.replace("TERM cheap := TRIAN 0 5 10;", "TERM cheap := TRIAN 0 5 10");
     let case = Case::text(&text);
     let statement = line_of(&text, "TERM cheap");
-    let d = case
-        .errors()
+    let all: Vec<&Diagnostic> = match &case.result {
+        Ok(checked) => checked.warnings.iter().collect(),
+        Err(d) => d.iter().collect(),
+    };
+    let d = all
         .into_iter()
-        .find(|d| words(d).contains(';'))
-        .unwrap_or_else(|| panic!("no error about `;`:\n{}", case.rendered()));
+        .find(|d| d.code == "W0012" && words(d).contains(';'))
+        .unwrap_or_else(|| panic!("no warning about `;`:\n{}", case.rendered()));
     // The primary span is the statement (or its end); at least a label is on its line.
     let lines: Vec<usize> = d
         .labels

@@ -1915,19 +1915,8 @@ impl Lower<'_> {
             .with_help("give the output a RANGE with min < max");
             self.diags.push(diag);
         }
-        let continuous = |s: &Shape| {
-            !is_discrete(s)
-                && !matches!(
-                    s,
-                    Shape::Function { .. }
-                        | Shape::Ramp { .. }
-                        | Shape::Sigmoid { .. }
-                        | Shape::SShape { .. }
-                        | Shape::ZShape { .. }
-                        | Shape::Concave { .. }
-                        | Shape::Arc { .. }
-                )
-        };
+        // What COGS cannot use: the interpreter's own test (a copy of its list missed Arc).
+        let continuous = |s: &Shape| !s.is_weighted();
         if method == DefuzzMethod::Cogs
             && let Some(i) = terms.iter().position(continuous)
         {
