@@ -1634,9 +1634,10 @@ impl Engine {
     /// into `Engine::run`: the call is a measurable part of a small block's evaluation.
     ///
     /// A row with a weight that is not finite (a NaN input, `seldom` of a degree above 1) is
-    /// handed to the general path before anything is settled: pyfuzzylite sets such an
-    /// activation to 0, 1 for +∞ (`activation_degree`), which the general path does for every
-    /// activation.
+    /// handed to the general path, which sets such an activation to 0 (1 for +∞) as
+    /// pyfuzzylite does (`activation_degree`). An output settled before the hand-over is
+    /// settled again from the same sums, which gives the same value (`settle` of a value it
+    /// already settled changes nothing).
     #[inline(always)]
     pub(super) fn run_fast(&mut self, inputs: &[f64], outputs: &mut [f64]) {
         let Some(f) = self.fast.as_mut() else {
