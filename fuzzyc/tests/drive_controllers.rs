@@ -95,8 +95,11 @@ fn the_switch_is_bumpless() {
         // The regulator's rate from the window difference in both kinds (`obs_near = false`),
         // so that long after the changeover the hybrid's command is the fuzzy kind's.
         let hybrid = approach(&format!(
-            "kind = \"hybrid\"\nbackend = \"{backend}\"\nobs_near = false"
+            "kind = \"hybrid\"\nbackend = \"{backend}\"\nobs_near = false\nnear = \"valve\""
         ));
+        // The force near field's command differs from the fuzzy kind's, but changes over
+        // without a jump as well.
+        let force = approach(&format!("kind = \"hybrid\"\nbackend = \"{backend}\""));
         // threshold = 0: the far field (braking curve) alone; and the regulator alone.
         let pid = approach(&format!(
             "kind = \"hybrid\"\nbackend = \"{backend}\"\nthreshold = 0.0\nobs_near = false"
@@ -109,11 +112,13 @@ fn the_switch_is_bumpless() {
             naive > 0.005,
             "{backend}: the test needs a real difference, {naive}"
         );
-        let jump = (hybrid[k] - hybrid[k - 1]).abs();
-        assert!(
-            jump < 0.1 * naive,
-            "{backend}: jump {jump}, naive switch {naive}"
-        );
+        for (near, u) in [("valve", &hybrid), ("force", &force)] {
+            let jump = (u[k] - u[k - 1]).abs();
+            assert!(
+                jump < 0.1 * naive,
+                "{backend}, near = {near}: jump {jump}, naive switch {naive}"
+            );
+        }
         // Before the changeover the hybrid is the far field; long after it, the regulator.
         assert!((hybrid[k - 5] - pid[k - 5]).abs() < 1e-9, "{backend}");
         let late = 1650;

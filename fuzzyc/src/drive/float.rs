@@ -272,6 +272,17 @@ pub(crate) struct Law {
     obs_near: bool,
     inv_de_scale: f64,
     last_u: f64,
+    /// The command applied over the last period (after the dead-zone inverse).
+    last_applied: f64,
+    /// `near = "force"`: the chamber and motion models and the force law.
+    force: Option<ForceNearField>,
+}
+
+/// The force near field with the regulator's scales for it.
+struct ForceNearField {
+    field: super::force::ForceField,
+    inv_e_scale: f64,
+    inv_de_scale: f64,
 }
 
 impl Law {
@@ -279,10 +290,12 @@ impl Law {
         p: &DriveParams,
         mode: Mode,
         plant: &crate::sim::PlantParams,
+        chambers: [f64; 2],
         source: &SourceFile,
         block: &FunctionBlock,
     ) -> Result<Self, ScenarioError> {
         let ts = plant.ts;
+        let design = super::ObserverDesign::new(p, plant);
         let engine = super::f64_engine(source, block)?;
         let n_out = engine.output_names().len();
         Ok(Self {
@@ -341,8 +354,13 @@ impl Law {
                 restart_speed: p.restart_speed,
                 ka_over_kv: if p.kv > 0.0 { p.ka / p.kv } else { 0.0 },
             }),
-            observer: (mode == Mode::Hybrid && p.obs_q > 0.0)
-                .then(|| Observer::new(super::ObserverDesign::new(p, plant))),
+            observer: (mode == Mode::Hybrid && p.obs_q > 0.0).then(|| Observer::new(design)),
+            force: super::force_params(p, mode, plant, chambers, &design).map(|k| ForceNearField {
+                field: super::force::ForceField::new(k, plant),
+                inv_e_scale: 1.0 / p.force_e_scale,
+                inv_de_scale: 1.0 / p.force_de_scale,
+            }),
+            last_applied: 0.0,
             obs_near: p.obs_near,
             inv_de_scale: 1.0 / p.de_scale,
             last_u: 0.0,
@@ -359,9 +377,13 @@ impl Law {
             Some((v, _)) if self.obs_near => -v * self.inv_de_scale,
             _ => de * self.rate_gain,
         };
-        self.io.0 = [e * self.inv_e_scale, rate];
-        self.engine.evaluate(&self.io.0, &mut self.io.1);
-        let uf = self.schedule.scale(x, self.u_scale * self.io.1[0]);
+        let uf = if self.force.is_none() {
+            self.io.0 = [e * self.inv_e_scale, rate];
+            self.engine.evaluate(&self.io.0, &mut self.io.1);
+            self.schedule.scale(x, self.u_scale * self.io.1[0])
+        } else {
+            0.0
+        };
         let avg = self.average.update(e);
         let u = match &mut self.far {
             Some(far) => {
@@ -370,16 +392,31 @@ impl Law {
                 // again while the carriage is (nearly) at rest outside it.
                 let v = -de * self.inv_window_ts;
                 let a = (v - far.speeds.push(v)) * self.inv_window_ts;
-                let restart = !near && (far.was_near || v.abs() < far.restart_speed);
+                let move_start = !near && far.was_near;
+                let restart = move_start || (!near && v.abs() < far.restart_speed);
                 far.curve.two_a = 2.0 * far.adapt.update(a, restart);
                 far.was_near = near;
                 let (v_loop, acc) = obs.unwrap_or((v, 0.0));
                 let v_hold = if self.obs_near { v_loop } else { v };
-                let (u_near, hold) = if near {
-                    self.near.step_at(avg, uf, v_hold)
-                } else {
-                    self.near.reset();
-                    (0.0, false)
+                let (u_near, hold) = match &mut self.force {
+                    Some(force) => {
+                        let speed = force
+                            .field
+                            .observe(self.last_applied, x, v_loop, move_start);
+                        if near {
+                            self.io.0 = [e * force.inv_e_scale, -speed * force.inv_de_scale];
+                            self.engine.evaluate(&self.io.0, &mut self.io.1);
+                            force.field.command(e, avg, self.io.1[0])
+                        } else {
+                            force.field.leave();
+                            (0.0, false)
+                        }
+                    }
+                    None if near => self.near.step_at(avg, uf, v_hold),
+                    None => {
+                        self.near.reset();
+                        (0.0, false)
+                    }
                 };
                 let ve = (far.curve.v_ref(e) - v_loop - far.ka_over_kv * acc)
                     * self.schedule.far_gain(x);
@@ -394,7 +431,9 @@ impl Law {
             None => self.near.step(avg, uf).0.clamp(-1.0, 1.0),
         };
         self.last_u = u;
-        (u + self.dz_comp * (u * self.inv_dz_eps).clamp(-1.0, 1.0)).clamp(-1.0, 1.0)
+        self.last_applied =
+            (u + self.dz_comp * (u * self.inv_dz_eps).clamp(-1.0, 1.0)).clamp(-1.0, 1.0);
+        self.last_applied
     }
 }
 

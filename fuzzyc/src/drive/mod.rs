@@ -23,6 +23,7 @@
 
 mod fixed;
 mod float;
+mod force;
 
 use crate::back::{FixedEngine, GenOptions};
 use crate::diag::{RenderOptions, SourceFile, render_text};
@@ -173,6 +174,53 @@ pub struct DriveParams {
     /// Output samples of integral defuzzifiers for `backend = "fixed"` (`None`: the file's
     /// `OPTION RESOLUTION`, else the code generator's default).
     pub resolution: Option<u32>,
+    /// Hybrid near field: `"force"` (the regulator's output is a force demand, tracked with a
+    /// model of the chambers; see `force.rs`) or `"valve"` (the regulator's output is the valve
+    /// command, with the hold band and the gain schedule).
+    pub near: NearMode,
+    /// Force near field: error at full scale of the regulator's `error` input, m.
+    pub force_e_scale: f64,
+    /// Force near field: speed at full scale of the regulator's `derror` input, m/s.
+    pub force_de_scale: f64,
+    /// Force near field: force demand per unit of the regulator's output, N.
+    pub f_scale: f64,
+    /// Force near field: valve command per newton of force error (the inner force loop).
+    pub force_gain: f64,
+    /// Force near field: rate at which the force demand rises while the carriage sticks, N/s.
+    pub force_rate: f64,
+    /// Force near field: inside ±this averaged error a sticking carriage is left alone, m.
+    pub force_hold: f64,
+    /// Friction model of the force near field (the drive's identified friction): breakaway
+    /// force, N.
+    pub f_static: f64,
+    /// Friction model: Coulomb force, N.
+    pub f_coulomb: f64,
+    /// Friction model: Stribeck speed, m/s.
+    pub v_stribeck: f64,
+    /// Friction model: viscous coefficient, N s/m.
+    pub b_viscous: f64,
+    /// Motion model: correction of the position by the measurement residual (fraction per
+    /// period).
+    pub motion_lx: f64,
+    /// Motion model: correction of the speed by the measurement residual, 1/s.
+    pub motion_lv: f64,
+    /// Payload estimate: fitted over this many periods from the start of each move.
+    pub mass_window: u32,
+    /// Payload estimate: bounds, kg.
+    pub mass_min: f64,
+    /// Payload estimate: upper bound, kg.
+    pub mass_max: f64,
+}
+
+/// The hybrid's near field.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum NearMode {
+    /// A force demand tracked with a chamber model.
+    #[default]
+    Force,
+    /// The valve command.
+    Valve,
 }
 
 impl Default for DriveParams {
@@ -213,12 +261,44 @@ impl Default for DriveParams {
             obs_near: true,
             ka: 0.004,
             resolution: None,
+            near: NearMode::Force,
+            force_e_scale: 0.021875,
+            force_de_scale: 0.875,
+            f_scale: 350.0,
+            force_gain: 0.06,
+            force_rate: 500.0,
+            force_hold: 0.0002,
+            f_static: 20.0,
+            f_coulomb: 14.0,
+            v_stribeck: 0.02,
+            b_viscous: 40.0,
+            motion_lx: 0.1,
+            motion_lv: 10.0,
+            mass_window: 150,
+            mass_min: 0.5,
+            mass_max: 10.0,
         }
     }
 }
 
 /// Keys only the hybrid reads.
-const HYBRID_KEYS: [&str; 16] = [
+const HYBRID_KEYS: [&str; 32] = [
+    "near",
+    "force_e_scale",
+    "force_de_scale",
+    "f_scale",
+    "force_gain",
+    "force_rate",
+    "force_hold",
+    "f_static",
+    "f_coulomb",
+    "v_stribeck",
+    "b_viscous",
+    "motion_lx",
+    "motion_lv",
+    "mass_window",
+    "mass_min",
+    "mass_max",
     "threshold",
     "v_max",
     "a_brake",
@@ -312,6 +392,60 @@ impl DriveParams {
             ));
         }
         pos("dz_eps", self.dz_eps)?;
+        pos("force_e_scale", self.force_e_scale)?;
+        pos("force_de_scale", self.force_de_scale)?;
+        nonneg("f_scale", self.f_scale)?;
+        pos("force_gain", self.force_gain)?;
+        nonneg("force_rate", self.force_rate)?;
+        nonneg("force_hold", self.force_hold)?;
+        nonneg("f_coulomb", self.f_coulomb)?;
+        pos("v_stribeck", self.v_stribeck)?;
+        nonneg("b_viscous", self.b_viscous)?;
+        if !(self.f_static.is_finite() && self.f_static >= self.f_coulomb) {
+            return Err(ScenarioError::invalid(
+                s,
+                "f_static",
+                self.f_static,
+                format!("must be finite and >= f_coulomb ({})", self.f_coulomb),
+            ));
+        }
+        if !(0.0..=1.0).contains(&self.motion_lx) {
+            return Err(ScenarioError::invalid(
+                s,
+                "motion_lx",
+                self.motion_lx,
+                "must lie in [0, 1]".into(),
+            ));
+        }
+        nonneg("motion_lv", self.motion_lv)?;
+        pos("mass_min", self.mass_min)?;
+        if !(self.mass_max.is_finite() && self.mass_max >= self.mass_min) {
+            return Err(ScenarioError::invalid(
+                s,
+                "mass_max",
+                self.mass_max,
+                format!("must be finite and >= mass_min ({})", self.mass_min),
+            ));
+        }
+        if !(self.obs_mass >= self.mass_min && self.obs_mass <= self.mass_max) {
+            return Err(ScenarioError::invalid(
+                s,
+                "obs_mass",
+                self.obs_mass,
+                format!(
+                    "must lie in [mass_min, mass_max] = [{}, {}]",
+                    self.mass_min, self.mass_max
+                ),
+            ));
+        }
+        if mode == Mode::Hybrid && self.near == NearMode::Force && self.obs_q == 0.0 {
+            return Err(ScenarioError::invalid(
+                s,
+                "obs_q",
+                0.0,
+                "near = \"force\" needs the speed observer (obs_q > 0)".into(),
+            ));
+        }
         if !(self.decay > 0.0 && self.decay <= 1.0) {
             return Err(ScenarioError::invalid(
                 s,
@@ -324,6 +458,7 @@ impl DriveParams {
             ("rate_window", self.rate_window),
             ("avg_window", self.avg_window),
             ("sensor_window", self.sensor_window),
+            ("mass_window", self.mass_window),
         ] {
             if v == 0 || v > 1000 {
                 return Err(ScenarioError::invalid(
@@ -359,7 +494,14 @@ fn build(cfg: &ControllerConfig<'_>, mode: Mode) -> Result<Box<dyn Controller>, 
         ..cfg.plant.clone()
     };
     let law: Box<dyn Controller> = match params.backend {
-        Backend::F64 => Box::new(float::Law::new(&params, mode, &plant, &source, &block)?),
+        Backend::F64 => Box::new(float::Law::new(
+            &params,
+            mode,
+            &plant,
+            cfg.chambers,
+            &source,
+            &block,
+        )?),
         Backend::Fixed => Box::new(fixed::Law::new(&params, mode, &plant, &source, &block)?),
     };
     Ok(match window {
@@ -571,6 +713,39 @@ impl<T: Copy + Default> History<T> {
         self.next = (self.next + 1) % self.buf.len();
         old
     }
+}
+
+/// The force near field's constants, when the hybrid uses it (`near = "force"`).
+pub(crate) fn force_params(
+    p: &DriveParams,
+    mode: Mode,
+    plant: &crate::sim::PlantParams,
+    chambers: [f64; 2],
+    design: &ObserverDesign,
+) -> Option<force::ForceParams> {
+    (mode == Mode::Hybrid && p.near == NearMode::Force && p.obs_q > 0.0).then(|| {
+        force::ForceParams {
+            p_start: chambers,
+            f_scale: p.f_scale,
+            force_gain: p.force_gain,
+            force_rate: p.force_rate,
+            f_static: p.f_static,
+            f_coulomb: p.f_coulomb,
+            v_stribeck: p.v_stribeck,
+            b_viscous: p.b_viscous,
+            l_x: p.motion_lx,
+            l_v: p.motion_lv,
+            mass: p.obs_mass,
+            mass_min: p.mass_min,
+            mass_max: p.mass_max,
+            mass_window: p.mass_window,
+            hold: p.force_hold,
+            stick_speed: 1e-3,
+            n_avg: plant.n_avg.max(1),
+            lag: design.d,
+            ts: plant.ts,
+        }
+    })
 }
 
 /// The speed observer's constants: a steady-state Kalman filter on a linear model of the drive

@@ -68,6 +68,9 @@ pub struct ControllerConfig<'a> {
     pub plant: &'a PlantParams,
     /// Folder of the scenario file, to resolve relative paths.
     pub base_dir: &'a Path,
+    /// Chamber pressures at the start of the run, Pa: the state a controller that models the
+    /// chambers starts from (firmware knows it from its pre-charge).
+    pub chambers: [f64; 2],
 }
 
 /// Builds a controller from its `[controller]` table.
@@ -139,6 +142,10 @@ impl ControllerRegistry {
             table: &spec.params,
             plant: &scenario.plant,
             base_dir: &scenario.base_dir,
+            chambers: [
+                scenario.initial.p1.unwrap_or(scenario.plant.p_atm),
+                scenario.initial.p2.unwrap_or(scenario.plant.p_atm),
+            ],
         })
     }
 }

@@ -1,0 +1,378 @@
+//! The hybrid's force near field in f64 (`near = "force"`): a model of the chambers gives the
+//! pneumatic force, a friction model on it gives the speed and whether the carriage sticks, and
+//! the regulator's output is a force demand that an inner loop tracks with the valve.
+//!
+//! Why: the carriage's last millimetre is decided at breakaway (20 N static against 14 N
+//! Coulomb friction). A valve command cannot say how close the force is to breakaway; a force
+//! estimate can, so the law raises the force slowly while the carriage sticks and drops it to
+//! the regulator's demand the moment the model says it moves.
+//!
+//! The chamber model is the plant's own (`sim::plant`, energy form, nominal physics: no leak,
+//! Sanville flow), driven by the controller's applied commands and the lag-compensated
+//! measurement; it starts from the chamber pressures the controller is built with
+//! ([`ForceParams::p_start`]). Nothing here reads the simulated state.
+
+use crate::sim::PlantParams;
+use crate::sim::params::{FlowModel, Friction, Thermo};
+use crate::sim::plant::{self, Plant, State};
+
+/// Euler substeps per control period of the chamber model.
+pub(crate) const CHAMBER_STEPS: usize = 8;
+/// Euler substeps per control period of the motion model.
+pub(crate) const MOTION_STEPS: usize = 4;
+
+/// The constants of the force near field (from `DriveParams` and the plant's hardware).
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct ForceParams {
+    /// Chamber pressures when the controller starts, Pa.
+    pub p_start: [f64; 2],
+    /// Force per unit of the regulator's output, N.
+    pub f_scale: f64,
+    /// Inner loop: valve command per newton of force error.
+    pub force_gain: f64,
+    /// While the carriage sticks the force demand rises at this rate toward the target, N/s.
+    pub force_rate: f64,
+    /// Friction model: static (breakaway) and Coulomb force, N; Stribeck speed, m/s; viscous
+    /// coefficient, N s/m.
+    pub f_static: f64,
+    pub f_coulomb: f64,
+    pub v_stribeck: f64,
+    pub b_viscous: f64,
+    /// Motion model's correction gains on the measurement residual (position: fraction,
+    /// speed: 1/s).
+    pub l_x: f64,
+    pub l_v: f64,
+    /// Payload estimate: assumed mass before the first estimate, kg, and its bounds.
+    pub mass: f64,
+    pub mass_min: f64,
+    pub mass_max: f64,
+    /// Payload estimate: periods of each move it is fitted over.
+    pub mass_window: u32,
+    /// Inside ±hold (averaged error, m) a sticking carriage is left alone (valve closed).
+    pub hold: f64,
+    /// Below this model speed the carriage counts as sticking, m/s.
+    pub stick_speed: f64,
+    /// Length of the measurement's moving average (periods).
+    pub n_avg: usize,
+    /// Lag of that average, s.
+    pub lag: f64,
+    /// Control period, s.
+    pub ts: f64,
+}
+
+impl ForceParams {
+    /// The Stribeck curve of the controller's friction model.
+    pub fn stribeck(&self, v: f64) -> f64 {
+        let q = v / self.v_stribeck;
+        self.f_coulomb + (self.f_static - self.f_coulomb) * (-q * q).exp()
+    }
+}
+
+/// The chambers of the plant model, integrated from the applied command and the position.
+#[derive(Debug, Clone)]
+pub(crate) struct ChamberModel {
+    plant: Plant,
+    y: State,
+    primed: bool,
+    p_start: [f64; 2],
+}
+
+impl ChamberModel {
+    /// The nominal model of the plant's hardware: its geometry, valve, supply and gas, with
+    /// the energy equation, Sanville flow and no leak (what the controller can know).
+    pub fn new(hardware: &PlantParams, p_start: [f64; 2]) -> Self {
+        let nominal = PlantParams {
+            thermo: Thermo::Energy,
+            flow_model: FlowModel::Sanville,
+            friction: Friction::Tanh,
+            leak: 0.0,
+            f_load: 0.0,
+            ..hardware.clone()
+        };
+        let plant = Plant::new(&nominal);
+        Self {
+            y: State::zeros(),
+            plant,
+            primed: false,
+            p_start,
+        }
+    }
+
+    /// One period: `u` the command applied over it, `x` the position at its end. The volume
+    /// change comes from the position change (not from a speed), so a correction of the
+    /// position estimate compresses the model's air as a real move would. Returns the force
+    /// `A·(p1 − p2)`, N.
+    pub fn update(&mut self, u: f64, x: f64) -> f64 {
+        use plant::{M1, M2, P1, P2, S, V, X};
+        if !self.primed {
+            self.y = self
+                .plant
+                .initial_state(x, 0.0, self.p_start[0], self.p_start[1], 0.0);
+            self.primed = true;
+        }
+        let p = &self.plant.p;
+        let (lo, hi) = (p.p_atm, p.p_s);
+        let x0 = self.y[X];
+        let h = p.ts / CHAMBER_STEPS as f64;
+        self.y[V] = (x - x0) / p.ts;
+        for k in 0..CHAMBER_STEPS {
+            self.y[X] = x0 + (x - x0) * (k as f64 + 0.5) / CHAMBER_STEPS as f64;
+            let dy = self.plant.rhs(&self.y, u);
+            for i in [S, P1, P2, M1, M2] {
+                self.y[i] += h * dy[i];
+            }
+            self.y[P1] = self.y[P1].clamp(lo, hi);
+            self.y[P2] = self.y[P2].clamp(lo, hi);
+        }
+        self.y[X] = x;
+        self.force()
+    }
+
+    /// The model's pneumatic force, N.
+    pub fn force(&self) -> f64 {
+        self.plant.area * (self.y[plant::P1] - self.y[plant::P2])
+    }
+}
+
+/// The carriage under the estimated force and the friction model, corrected by the filtered
+/// measurement: speed, and exactly 0 while the model says the carriage sticks.
+#[derive(Debug, Clone)]
+pub(crate) struct MotionModel {
+    x: f64,
+    v: f64,
+    ring: Vec<f64>,
+    next: usize,
+    primed: bool,
+}
+
+impl MotionModel {
+    pub fn new(n_avg: usize) -> Self {
+        Self {
+            x: 0.0,
+            v: 0.0,
+            ring: vec![0.0; n_avg.max(1)],
+            next: 0,
+            primed: false,
+        }
+    }
+
+    /// One period under force `f` with payload `m`, then the correction by `z` (the moving
+    /// average of the measurement, compared with the same average of the model's positions).
+    pub fn update(&mut self, k: &ForceParams, z: f64, f: f64, m: f64) -> f64 {
+        if !self.primed {
+            self.x = z;
+            self.ring.fill(z);
+            self.primed = true;
+            return 0.0;
+        }
+        let h = k.ts / MOTION_STEPS as f64;
+        for _ in 0..MOTION_STEPS {
+            if self.v == 0.0 {
+                if f.abs() > k.f_static {
+                    // Breakaway: the model starts moving the way the force pushes.
+                    self.v = 1e-9 * f.signum();
+                }
+            } else {
+                let a = (f - self.v.signum() * k.stribeck(self.v) - k.b_viscous * self.v) / m;
+                let v = self.v + a * h;
+                self.x += 0.5 * (self.v + v) * h;
+                // Friction stops the carriage where the speed would change sign, unless the
+                // force breaks it away at once.
+                self.v = if v * self.v <= 0.0 && f.abs() <= k.f_static {
+                    0.0
+                } else {
+                    v
+                };
+            }
+        }
+        self.ring[self.next] = self.x;
+        self.next = (self.next + 1) % self.ring.len();
+        let mean = self.ring.iter().sum::<f64>() / self.ring.len() as f64;
+        let r = z - mean;
+        self.x += k.l_x * r;
+        for x in &mut self.ring {
+            *x += k.l_x * r;
+        }
+        if self.v != 0.0 {
+            self.v += k.l_v * r;
+        }
+        self.v
+    }
+}
+
+/// The payload, fitted over the first `mass_window` periods of a move: the position change
+/// against the double integral of the net force (`m·Δx = ∬(F − F_f) dt²`), least squares.
+#[derive(Debug, Clone)]
+pub(crate) struct MassEstimate {
+    i1: f64,
+    i2: f64,
+    ring: Vec<f64>,
+    next: usize,
+    x0: f64,
+    sxy: f64,
+    sxx: f64,
+    moving: bool,
+    periods: u32,
+    mass: f64,
+}
+
+impl MassEstimate {
+    pub fn new(k: &ForceParams) -> Self {
+        Self {
+            i1: 0.0,
+            i2: 0.0,
+            ring: vec![0.0; k.n_avg.max(1)],
+            next: 0,
+            x0: 0.0,
+            sxy: 0.0,
+            sxx: 0.0,
+            moving: false,
+            periods: u32::MAX,
+            mass: k.mass,
+        }
+    }
+
+    /// A move starts at filtered position `z`.
+    pub fn restart(&mut self, z: f64) {
+        self.i1 = 0.0;
+        self.i2 = 0.0;
+        self.ring.fill(0.0);
+        self.x0 = z;
+        self.sxy = 0.0;
+        self.sxx = 0.0;
+        self.moving = false;
+        self.periods = 0;
+    }
+
+    /// One period: the force over it, a speed estimate (for the friction), the filtered
+    /// position. Returns the current estimate.
+    pub fn update(&mut self, k: &ForceParams, f: f64, v: f64, z: f64) -> f64 {
+        if self.periods >= k.mass_window {
+            return self.mass;
+        }
+        self.periods += 1;
+        self.moving |= f.abs() > k.f_static;
+        if self.moving {
+            // Until the speed estimate is clear of its noise, the carriage moves the way the
+            // force pushes.
+            let dir = if v.abs() > 0.05 {
+                v.signum()
+            } else {
+                f.signum()
+            };
+            let net = f - k.f_coulomb * dir - k.b_viscous * v;
+            let i1 = self.i1 + net * k.ts;
+            self.i2 += 0.5 * (self.i1 + i1) * k.ts;
+            self.i1 = i1;
+        }
+        self.ring[self.next] = self.i2;
+        self.next = (self.next + 1) % self.ring.len();
+        let y = self.ring.iter().sum::<f64>() / self.ring.len() as f64;
+        let dx = z - self.x0;
+        self.sxy += dx * y;
+        self.sxx += dx * dx;
+        // Fit only once the carriage has moved a few millimetres (above the sensor's noise).
+        if self.sxx > 1e-5 {
+            self.mass = (self.sxy / self.sxx).clamp(k.mass_min, k.mass_max);
+        }
+        self.mass
+    }
+}
+
+/// The near field's force law: returns the valve command (before the dead-zone inverse) and
+/// whether it holds.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct ForceNear {
+    sticking: bool,
+    demand: f64,
+}
+
+impl ForceNear {
+    pub fn reset(&mut self) {
+        self.sticking = false;
+        self.demand = 0.0;
+    }
+
+    /// `e` the error, `avg` its slow average, `v` the motion model's speed, `f` the force
+    /// estimate, `regulator` the regulator's output for (e, −v) (a force demand per `f_scale`).
+    pub fn step(
+        &mut self,
+        k: &ForceParams,
+        e: f64,
+        avg: f64,
+        v: f64,
+        f: f64,
+        regulator: f64,
+    ) -> (f64, bool) {
+        if v.abs() < k.stick_speed {
+            if !self.sticking {
+                self.demand = f;
+                self.sticking = true;
+            }
+            if avg.abs() < k.hold {
+                return (0.0, true);
+            }
+            self.demand += e.signum() * k.force_rate * k.ts;
+            (k.force_gain * (self.demand - f), false)
+        } else {
+            self.sticking = false;
+            let demand = k.f_coulomb * v.signum() + k.f_scale * regulator;
+            (k.force_gain * (demand - f), false)
+        }
+    }
+}
+
+/// The three models and the law together, as the hybrid uses them.
+#[derive(Debug, Clone)]
+pub(crate) struct ForceField {
+    pub k: ForceParams,
+    chambers: ChamberModel,
+    motion: MotionModel,
+    mass: MassEstimate,
+    near: ForceNear,
+    force: f64,
+    speed: f64,
+}
+
+impl ForceField {
+    pub fn new(k: ForceParams, hardware: &PlantParams) -> Self {
+        Self {
+            chambers: ChamberModel::new(hardware, k.p_start),
+            motion: MotionModel::new(k.n_avg),
+            mass: MassEstimate::new(&k),
+            near: ForceNear::default(),
+            force: 0.0,
+            speed: 0.0,
+            k,
+        }
+    }
+
+    /// Every period, before the law: `u` the command applied over the last period, `z` the
+    /// filtered measurement, `v_obs` the speed observer's estimate, `move_start` whether a
+    /// move begins now. Returns the motion model's speed.
+    pub fn observe(&mut self, u: f64, z: f64, v_obs: f64, move_start: bool) -> f64 {
+        let k = &self.k;
+        self.force = self.chambers.update(u, z + k.lag * v_obs);
+        if move_start {
+            self.mass.restart(z);
+        }
+        let m = self.mass.update(k, self.force, v_obs, z);
+        self.speed = self.motion.update(k, z, self.force, m);
+        self.speed
+    }
+
+    /// The near field's command for error `e` (slow average `avg`) and the regulator's output.
+    pub fn command(&mut self, e: f64, avg: f64, regulator: f64) -> (f64, bool) {
+        self.near
+            .step(&self.k, e, avg, self.speed, self.force, regulator)
+    }
+
+    pub fn leave(&mut self) {
+        self.near.reset();
+    }
+
+    /// The estimated pneumatic force, N.
+    pub fn force(&self) -> f64 {
+        self.force
+    }
+}
