@@ -16,10 +16,15 @@ use crate::sim::PlantParams;
 use crate::sim::params::{FlowModel, Friction, Thermo};
 use crate::sim::plant::{self, Plant, State};
 
-/// Euler substeps per control period of the chamber model.
-pub(crate) const CHAMBER_STEPS: usize = 8;
-/// Euler substeps per control period of the motion model.
-pub(crate) const MOTION_STEPS: usize = 4;
+/// Longest Euler substep of the chamber model, s.
+pub(crate) const CHAMBER_STEP: f64 = 125e-6;
+/// Longest Euler substep of the motion model, s.
+pub(crate) const MOTION_STEP: f64 = 250e-6;
+
+/// Substeps of at most `longest` seconds per period `ts`.
+pub(crate) fn substeps(ts: f64, longest: f64) -> usize {
+    ((ts / longest - 1e-9).ceil() as usize).max(1)
+}
 
 /// The constants of the force near field (from `DriveParams` and the plant's hardware).
 #[derive(Debug, Clone, PartialEq)]
@@ -48,6 +53,9 @@ pub(crate) struct ForceParams {
     pub mass_max: f64,
     /// Payload estimate: periods of each move it is fitted over.
     pub mass_window: u32,
+    /// Load estimate: the part of the fitted load within ±this is dropped, N; and its bound, N.
+    pub load_band: f64,
+    pub load_max: f64,
     /// Inside ±hold (averaged error, m) a sticking carriage is left alone (valve closed).
     pub hold: f64,
     /// Below this model speed the carriage counts as sticking, m/s.
@@ -113,10 +121,11 @@ impl ChamberModel {
         let p = &self.plant.p;
         let (lo, hi) = (p.p_atm, p.p_s);
         let x0 = self.y[X];
-        let h = p.ts / CHAMBER_STEPS as f64;
+        let n = substeps(p.ts, CHAMBER_STEP);
+        let h = p.ts / n as f64;
         self.y[V] = (x - x0) / p.ts;
-        for k in 0..CHAMBER_STEPS {
-            self.y[X] = x0 + (x - x0) * (k as f64 + 0.5) / CHAMBER_STEPS as f64;
+        for k in 0..n {
+            self.y[X] = x0 + (x - x0) * (k as f64 + 0.5) / n as f64;
             let dy = self.plant.rhs(&self.y, u);
             for i in [S, P1, P2, M1, M2] {
                 self.y[i] += h * dy[i];
@@ -165,8 +174,9 @@ impl MotionModel {
             self.primed = true;
             return 0.0;
         }
-        let h = k.ts / MOTION_STEPS as f64;
-        for _ in 0..MOTION_STEPS {
+        let n = substeps(k.ts, MOTION_STEP);
+        let h = k.ts / n as f64;
+        for _ in 0..n {
             if self.v == 0.0 {
                 if f.abs() > k.f_static {
                     // Breakaway: the model starts moving the way the force pushes.
@@ -200,20 +210,24 @@ impl MotionModel {
     }
 }
 
-/// The payload, fitted over the first `mass_window` periods of a move: the position change
-/// against the double integral of the net force (`m·Δx = ∬(F − F_f) dt²`), least squares.
+/// The payload and a constant load force, fitted over the first `mass_window` periods of a
+/// move: from `m·ẍ = F − F_f + F_load`, the position change since breakaway against the double
+/// integral of the net force and the time (`∬(F − F_f) dt² = m·Δx − F_load·t²/2`), least
+/// squares on both.
 #[derive(Debug, Clone)]
 pub(crate) struct MassEstimate {
     i1: f64,
     i2: f64,
-    ring: Vec<f64>,
+    t: f64,
+    ring: Vec<(f64, f64)>,
     next: usize,
     x0: f64,
-    sxy: f64,
-    sxx: f64,
+    /// Normal equations: Σ[Δx², Δx·τ, τ²] and Σ[Δx·y, τ·y] with τ = −t²/2.
+    sums: [f64; 5],
     moving: bool,
     periods: u32,
     mass: f64,
+    load: f64,
 }
 
 impl MassEstimate {
@@ -221,14 +235,15 @@ impl MassEstimate {
         Self {
             i1: 0.0,
             i2: 0.0,
-            ring: vec![0.0; k.n_avg.max(1)],
+            t: 0.0,
+            ring: vec![(0.0, 0.0); k.n_avg.max(1)],
             next: 0,
             x0: 0.0,
-            sxy: 0.0,
-            sxx: 0.0,
+            sums: [0.0; 5],
             moving: false,
             periods: u32::MAX,
             mass: k.mass,
+            load: 0.0,
         }
     }
 
@@ -236,22 +251,22 @@ impl MassEstimate {
     pub fn restart(&mut self, z: f64) {
         self.i1 = 0.0;
         self.i2 = 0.0;
-        self.ring.fill(0.0);
+        self.t = 0.0;
+        self.ring.fill((0.0, 0.0));
         self.x0 = z;
-        self.sxy = 0.0;
-        self.sxx = 0.0;
+        self.sums = [0.0; 5];
         self.moving = false;
         self.periods = 0;
     }
 
     /// One period: the force over it, a speed estimate (for the friction), the filtered
-    /// position. Returns the current estimate.
-    pub fn update(&mut self, k: &ForceParams, f: f64, v: f64, z: f64) -> f64 {
+    /// position. Returns the current estimates (mass, load).
+    pub fn update(&mut self, k: &ForceParams, f: f64, v: f64, z: f64) -> (f64, f64) {
         if self.periods >= k.mass_window {
-            return self.mass;
+            return (self.mass, self.load);
         }
         self.periods += 1;
-        self.moving |= f.abs() > k.f_static;
+        self.moving |= (f + self.load).abs() > k.f_static;
         if self.moving {
             // Until the speed estimate is clear of its noise, the carriage moves the way the
             // force pushes.
@@ -264,18 +279,37 @@ impl MassEstimate {
             let i1 = self.i1 + net * k.ts;
             self.i2 += 0.5 * (self.i1 + i1) * k.ts;
             self.i1 = i1;
+            self.t += k.ts;
         }
-        self.ring[self.next] = self.i2;
+        self.ring[self.next] = (self.i2, -0.5 * self.t * self.t);
         self.next = (self.next + 1) % self.ring.len();
-        let y = self.ring.iter().sum::<f64>() / self.ring.len() as f64;
+        let n = self.ring.len() as f64;
+        let (y, tau) = self
+            .ring
+            .iter()
+            .fold((0.0, 0.0), |(a, b), (y, t)| (a + y / n, b + t / n));
         let dx = z - self.x0;
-        self.sxy += dx * y;
-        self.sxx += dx * dx;
+        let s = &mut self.sums;
+        s[0] += dx * dx;
+        s[1] += dx * tau;
+        s[2] += tau * tau;
+        s[3] += dx * y;
+        s[4] += tau * y;
         // Fit only once the carriage has moved a few millimetres (above the sensor's noise).
-        if self.sxx > 1e-5 {
-            self.mass = (self.sxy / self.sxx).clamp(k.mass_min, k.mass_max);
+        if s[0] > 1e-5 {
+            let det = s[0] * s[2] - s[1] * s[1];
+            if det > 1e-12 * s[0] * s[2] {
+                self.mass = ((s[3] * s[2] - s[4] * s[1]) / det).clamp(k.mass_min, k.mass_max);
+                // Without a load the fit scatters by a few newtons (the friction model's
+                // error); only what lies beyond that counts as a load.
+                let load = (s[0] * s[4] - s[1] * s[3]) / det;
+                self.load = (load.signum() * (load.abs() - k.load_band).max(0.0))
+                    .clamp(-k.load_max, k.load_max);
+            } else {
+                self.mass = (s[3] / s[0]).clamp(k.mass_min, k.mass_max);
+            }
         }
-        self.mass
+        (self.mass, self.load)
     }
 }
 
@@ -332,6 +366,7 @@ pub(crate) struct ForceField {
     near: ForceNear,
     force: f64,
     speed: f64,
+    load: f64,
 }
 
 impl ForceField {
@@ -343,6 +378,7 @@ impl ForceField {
             near: ForceNear::default(),
             force: 0.0,
             speed: 0.0,
+            load: 0.0,
             k,
         }
     }
@@ -356,23 +392,25 @@ impl ForceField {
         if move_start {
             self.mass.restart(z);
         }
-        let m = self.mass.update(k, self.force, v_obs, z);
-        self.speed = self.motion.update(k, z, self.force, m);
+        let (m, load) = self.mass.update(k, self.force, v_obs, z);
+        self.load = load;
+        self.speed = self.motion.update(k, z, self.force + load, m);
         self.speed
     }
 
     /// The near field's command for error `e` (slow average `avg`) and the regulator's output.
     pub fn command(&mut self, e: f64, avg: f64, regulator: f64) -> (f64, bool) {
-        self.near
-            .step(&self.k, e, avg, self.speed, self.force, regulator)
+        self.near.step(
+            &self.k,
+            e,
+            avg,
+            self.speed,
+            self.force + self.load,
+            regulator,
+        )
     }
 
     pub fn leave(&mut self) {
         self.near.reset();
-    }
-
-    /// The estimated pneumatic force, N.
-    pub fn force(&self) -> f64 {
-        self.force
     }
 }

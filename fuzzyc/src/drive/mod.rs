@@ -184,7 +184,8 @@ pub struct DriveParams {
     pub force_de_scale: f64,
     /// Force near field: force demand per unit of the regulator's output, N.
     pub f_scale: f64,
-    /// Force near field: valve command per newton of force error (the inner force loop).
+    /// Force near field: valve command per newton of force error (the inner force loop), at a
+    /// 1 ms control period (scaled by 1 ms / `Ts`).
     pub force_gain: f64,
     /// Force near field: rate at which the force demand rises while the carriage sticks, N/s.
     pub force_rate: f64,
@@ -210,6 +211,9 @@ pub struct DriveParams {
     pub mass_min: f64,
     /// Payload estimate: upper bound, kg.
     pub mass_max: f64,
+    /// Load estimate (a constant external force, fitted with the payload): the part within
+    /// ±this is taken for the friction model's error and dropped, N.
+    pub load_band: f64,
 }
 
 /// The hybrid's near field.
@@ -277,12 +281,14 @@ impl Default for DriveParams {
             mass_window: 150,
             mass_min: 0.5,
             mass_max: 10.0,
+            load_band: 4.0,
         }
     }
 }
 
 /// Keys only the hybrid reads.
-const HYBRID_KEYS: [&str; 32] = [
+const HYBRID_KEYS: [&str; 33] = [
+    "load_band",
     "near",
     "force_e_scale",
     "force_de_scale",
@@ -418,6 +424,7 @@ impl DriveParams {
             ));
         }
         nonneg("motion_lv", self.motion_lv)?;
+        nonneg("load_band", self.load_band)?;
         pos("mass_min", self.mass_min)?;
         if !(self.mass_max.is_finite() && self.mass_max >= self.mass_min) {
             return Err(ScenarioError::invalid(
@@ -727,7 +734,8 @@ pub(crate) fn force_params(
         force::ForceParams {
             p_start: chambers,
             f_scale: p.f_scale,
-            force_gain: p.force_gain,
+            // The gain is per newton at a 1 ms period: the force moves b·u·Ts per period.
+            force_gain: p.force_gain * 1e-3 / plant.ts,
             force_rate: p.force_rate,
             f_static: p.f_static,
             f_coulomb: p.f_coulomb,
@@ -739,6 +747,8 @@ pub(crate) fn force_params(
             mass_min: p.mass_min,
             mass_max: p.mass_max,
             mass_window: p.mass_window,
+            load_band: p.load_band,
+            load_max: 100.0,
             hold: p.force_hold,
             stick_speed: 1e-3,
             n_avg: plant.n_avg.max(1),
