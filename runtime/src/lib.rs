@@ -17,6 +17,7 @@
 pub use fixed;
 
 pub mod drive;
+pub mod force;
 pub mod model;
 pub mod ops;
 pub mod pid;

@@ -3,6 +3,7 @@
 //! fields are [`fuzzy_runtime::Pid`], [`fuzzy_runtime::HybridSwitch`] and [`fuzzy_runtime::drive`]; the scaling, rate and dead-zone
 //! inverse use the same saturating `I16F16` operations a firmware loop would.
 
+use super::force::ForceParams;
 use super::{DriveParams, History, Mode};
 use crate::back::FixedEngine;
 use crate::diag::SourceFile;
@@ -13,6 +14,10 @@ use fuzzy_runtime::drive::{
     SpeedObserver, scheduled,
 };
 use fuzzy_runtime::fixed::types::{I16F16, I32F32};
+use fuzzy_runtime::force::{
+    ChamberConstants, FLOW_POINTS, ForceConstants, ForceField, MAX_AVG, STRIBECK_POINTS,
+    STRIBECK_SPAN,
+};
 use fuzzy_runtime::{HybridSwitch, Pid, PidGains};
 
 /// A constant for the firmware: the key's value in `I16F16`, or an error naming it.
@@ -68,6 +73,127 @@ pub(crate) fn observer_gains(k: &super::ObserverDesign) -> Result<ObserverGains,
     })
 }
 
+/// The force near field's constants for the firmware, from the f64 design and the plant's
+/// hardware (the flow function and the Stribeck curve as tables), and the chambers' starting
+/// pressures in bar.
+pub(crate) fn force_constants(
+    k: &ForceParams,
+    hardware: &crate::sim::PlantParams,
+) -> Result<(ForceConstants, ChamberConstants, [I32F32; 2]), ScenarioError> {
+    let key = "near";
+    let w = |v: f64| wide_constant(key, v);
+    let nominal = super::force::nominal_plant(hardware);
+    let law = crate::sim::flow::FlowLaw::new(&nominal);
+    let kk = nominal.k;
+    let c1 = law.psi(0.0);
+    let b_crit = (2.0 / (kk + 1.0)).powf(kk / (kk - 1.0));
+    let s_crit = (1.0 - b_crit).sqrt();
+    let last = (FLOW_POINTS - 1) as f64;
+    let mut flow = [I32F32::ZERO; FLOW_POINTS];
+    for (j, g) in flow.iter_mut().enumerate() {
+        let s = j as f64 * s_crit / last;
+        *g = w(law.psi(1.0 - s * s) / c1)?;
+    }
+    let r_lam = nominal.r_lam;
+    let area = nominal.area();
+    let steps = super::force::substeps(nominal.ts, super::force::CHAMBER_STEP);
+    let h = nominal.ts / steps as f64;
+    let chambers = ChamberConstants {
+        steps: u8::try_from(steps).map_err(|_| {
+            ScenarioError::invalid(
+                "plant",
+                "Ts",
+                nominal.ts,
+                "too long for the fixed-point chamber model (at most 255 substeps)".into(),
+            )
+        })?,
+        inv_steps: w(1.0 / steps as f64)?,
+        h: w(h)?,
+        h_over_tau: w(h / nominal.tau_v)?,
+        dz: w(nominal.dz)?,
+        inv_open: w(1.0 / (1.0 - nominal.dz))?,
+        area: w(area * 1e6)?,
+        v0: [w(nominal.v01 * 1e6)?, w(nominal.v02 * 1e6)?],
+        stroke: w(nominal.l)?,
+        p_supply: w(nominal.p_s * 1e-5)?,
+        p_exhaust: w(nominal.p_atm * 1e-5)?,
+        t_supply: w(nominal.t_s)?,
+        inv_sqrt_t_supply: w(1.0 / nominal.t_s.sqrt())?,
+        flow_gain: w(nominal.k_conn * nominal.a_valve * 1e11 * c1)?,
+        flow,
+        flow_scale: w(last / s_crit)?,
+        one_minus_r_lam: w(1.0 - r_lam)?,
+        lam_slope: w(law.psi(r_lam) / (1.0 - r_lam) / c1)?,
+        c_flow: w(kk * nominal.r_gas * 1e-5)?,
+        k: w(kk)?,
+        c_heat: w((kk - 1.0) * 10.0)?,
+        heat: [
+            w(nominal.h_w * 2.0 * area)?,
+            w(nominal.h_w * std::f64::consts::PI * nominal.d * 1e-6 / area)?,
+        ],
+        c_temp: w(1e5 / nominal.r_gas)?,
+        force_per_bar: w(area * 1e5)?,
+    };
+    let span = f64::from(STRIBECK_SPAN);
+    let last = (STRIBECK_POINTS - 1) as f64;
+    let mut stribeck = [I32F32::ZERO; STRIBECK_POINTS];
+    for (j, e) in stribeck.iter_mut().enumerate() {
+        let q = j as f64 * span / last;
+        *e = w((-q * q).exp())?;
+    }
+    let motion_steps = super::force::substeps(k.ts, super::force::MOTION_STEP);
+    let n_avg = u8::try_from(k.n_avg)
+        .ok()
+        .filter(|n| usize::from(*n) <= MAX_AVG)
+        .ok_or_else(|| {
+            ScenarioError::invalid(
+                "plant",
+                "n_avg",
+                k.n_avg as f64,
+                format!(
+                    "near = \"force\" with backend = \"fixed\" mirrors at most {MAX_AVG} samples"
+                ),
+            )
+        })?;
+    let force = ForceConstants {
+        ts: w(k.ts)?,
+        steps: u8::try_from(motion_steps).unwrap_or(u8::MAX),
+        h: w(k.ts / motion_steps as f64)?,
+        f_static: w(k.f_static)?,
+        f_coulomb: w(k.f_coulomb)?,
+        f_stribeck: w(k.f_static - k.f_coulomb)?,
+        stribeck_scale: w(last / (span * k.v_stribeck))?,
+        stribeck,
+        b_viscous: w(k.b_viscous)?,
+        l_x: w(k.l_x)?,
+        l_v: w(k.l_v)?,
+        n_avg,
+        inv_n_avg: w(1.0 / f64::from(n_avg))?,
+        lag: w(k.lag)?,
+        mass: w(k.mass)?,
+        mass_min: w(k.mass_min)?,
+        mass_max: w(k.mass_max)?,
+        mass_window: u16::try_from(k.mass_window).unwrap_or(u16::MAX),
+        load_band: w(k.load_band)?,
+        load_max: w(k.load_max)?,
+        f_scale: w(k.f_scale)?,
+        force_gain: w(k.force_gain)?,
+        force_step: w(k.force_rate * k.ts)?,
+        hold: constant("force_hold", k.hold)?,
+        stick_speed: w(k.stick_speed)?,
+        sure_speed: w(super::force::SURE_SPEED)?,
+    };
+    let p_start = [w(k.p_start[0] * 1e-5)?, w(k.p_start[1] * 1e-5)?];
+    Ok((force, chambers, p_start))
+}
+
+/// The force near field with the regulator's scales for it.
+struct ForceNearField {
+    field: ForceField,
+    inv_e_scale: I16F16,
+    inv_de_scale: I32F32,
+}
+
 /// The drive law on `I16F16`.
 pub(crate) struct Law {
     engine: FixedEngine,
@@ -88,6 +214,10 @@ pub(crate) struct Law {
     obs_near: bool,
     inv_de_scale: I16F16,
     last_u: I16F16,
+    /// The command applied over the last period (after the dead-zone inverse).
+    last_applied: I16F16,
+    /// `near = "force"`.
+    force: Option<ForceNearField>,
 }
 
 impl Law {
@@ -95,11 +225,24 @@ impl Law {
         p: &DriveParams,
         mode: Mode,
         plant: &crate::sim::PlantParams,
+        chambers: [f64; 2],
         source: &SourceFile,
         block: &FunctionBlock,
     ) -> Result<Self, ScenarioError> {
         let ts = plant.ts;
         let engine = super::fixed_engine(source, block, p.resolution)?;
+        let design = super::ObserverDesign::new(p, plant);
+        let force = match super::force_params(p, mode, plant, chambers, &design) {
+            Some(k) => {
+                let (constants, chambers, p_start) = force_constants(&k, plant)?;
+                Some(ForceNearField {
+                    field: ForceField::new(constants, chambers, p_start),
+                    inv_e_scale: constant("force_e_scale", 1.0 / p.force_e_scale)?,
+                    inv_de_scale: wide_constant("force_de_scale", 1.0 / p.force_de_scale)?,
+                })
+            }
+            None => None,
+        };
         let n_out = engine.tables().outputs.len();
         let one = I16F16::ONE;
         let far = match mode {
@@ -134,9 +277,7 @@ impl Law {
             }),
         };
         let observer = if mode == Mode::Hybrid && p.obs_q > 0.0 {
-            Some(SpeedObserver::new(observer_gains(
-                &super::ObserverDesign::new(p, plant),
-            )?))
+            Some(SpeedObserver::new(observer_gains(&design)?))
         } else {
             None
         };
@@ -172,6 +313,8 @@ impl Law {
             obs_near: p.obs_near,
             inv_de_scale: constant("de_scale", 1.0 / p.de_scale)?,
             last_u: I16F16::ZERO,
+            last_applied: I16F16::ZERO,
+            force,
         })
     }
 
@@ -190,19 +333,23 @@ impl Law {
             Some(m) if self.obs_near => m.v.saturating_mul(self.inv_de_scale).saturating_neg(),
             _ => de.saturating_mul(self.rate_gain),
         };
-        let inputs = [
-            i64::from(e.saturating_mul(self.inv_e_scale).to_bits()),
-            i64::from(rate.to_bits()),
-        ];
-        self.engine.evaluate_raw(&inputs, &mut self.out);
-        // The engine's outputs are I16F16 bits (GenOptions::default()).
-        let valve = I16F16::from_bits(self.out[0] as i32);
-        let gain = I16F16::saturating_from_num(self.schedule.gain(x));
-        let uf = scheduled(
-            self.u_scale.saturating_mul(valve),
-            gain,
-            self.schedule_floor,
-        );
+        let uf = if self.force.is_none() {
+            let inputs = [
+                i64::from(e.saturating_mul(self.inv_e_scale).to_bits()),
+                i64::from(rate.to_bits()),
+            ];
+            self.engine.evaluate_raw(&inputs, &mut self.out);
+            // The engine's outputs are I16F16 bits (GenOptions::default()).
+            let valve = I16F16::from_bits(self.out[0] as i32);
+            let gain = I16F16::saturating_from_num(self.schedule.gain(x));
+            scheduled(
+                self.u_scale.saturating_mul(valve),
+                gain,
+                self.schedule_floor,
+            )
+        } else {
+            I16F16::ZERO
+        };
         let avg = self.average.update(e);
         let u = match &mut self.far {
             Some(far) => {
@@ -213,19 +360,43 @@ impl Law {
                 let a = v
                     .saturating_sub(far.speeds.push(v))
                     .saturating_mul(self.inv_window_ts);
-                let restart = !near && (far.was_near || v.saturating_abs() < far.restart_speed);
+                let move_start = !near && far.was_near;
+                let restart = move_start || (!near && v.saturating_abs() < far.restart_speed);
                 let a_brake = far.adapt.update(a, restart);
                 far.curve.two_a = a_brake.saturating_add(a_brake);
                 far.was_near = near;
                 let m = obs.unwrap_or(Motion { v, a: I16F16::ZERO });
                 let v_hold = if self.obs_near { m.v } else { v };
-                let cmd = if near {
-                    self.near.step_at(avg, uf, v_hold)
-                } else {
-                    self.near.reset();
-                    NearCommand {
-                        u: I16F16::ZERO,
-                        hold: false,
+                let idle = NearCommand {
+                    u: I16F16::ZERO,
+                    hold: false,
+                };
+                let cmd = match &mut self.force {
+                    Some(force) => {
+                        let z = I16F16::saturating_from_num(x);
+                        let speed = force.field.observe(self.last_applied, z, m.v, move_start);
+                        if near {
+                            let rate = speed.saturating_mul(force.inv_de_scale).saturating_neg();
+                            let inputs = [
+                                i64::from(e.saturating_mul(force.inv_e_scale).to_bits()),
+                                i64::from(I16F16::saturating_from_num(rate).to_bits()),
+                            ];
+                            self.engine.evaluate_raw(&inputs, &mut self.out);
+                            let regulator = I16F16::from_bits(self.out[0] as i32);
+                            let c = force.field.command(e, avg, regulator);
+                            NearCommand {
+                                u: c.u,
+                                hold: c.hold,
+                            }
+                        } else {
+                            force.field.leave();
+                            idle
+                        }
+                    }
+                    None if near => self.near.step_at(avg, uf, v_hold),
+                    None => {
+                        self.near.reset();
+                        idle
                     }
                 };
                 let far_gain = I16F16::saturating_from_num(self.schedule.far_gain(x));
@@ -250,6 +421,7 @@ impl Law {
         let u = u
             .saturating_add(self.dz_comp.saturating_mul(ramp))
             .clamp(-one, one);
+        self.last_applied = u;
         u.to_num::<f64>()
     }
 }

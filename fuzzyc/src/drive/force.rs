@@ -76,6 +76,23 @@ impl ForceParams {
     }
 }
 
+/// The speed estimate beyond which its sign is the direction of motion in the payload fit
+/// (below it, the force's sign is), m/s.
+pub(crate) const SURE_SPEED: f64 = 0.05;
+
+/// The model of the drive the controller holds: the plant's hardware (geometry, valve, supply,
+/// gas) with the energy equation, Sanville flow and no leak (what the controller can know).
+pub(crate) fn nominal_plant(hardware: &PlantParams) -> PlantParams {
+    PlantParams {
+        thermo: Thermo::Energy,
+        flow_model: FlowModel::Sanville,
+        friction: Friction::Tanh,
+        leak: 0.0,
+        f_load: 0.0,
+        ..hardware.clone()
+    }
+}
+
 /// The chambers of the plant model, integrated from the applied command and the position.
 #[derive(Debug, Clone)]
 pub(crate) struct ChamberModel {
@@ -86,18 +103,9 @@ pub(crate) struct ChamberModel {
 }
 
 impl ChamberModel {
-    /// The nominal model of the plant's hardware: its geometry, valve, supply and gas, with
-    /// the energy equation, Sanville flow and no leak (what the controller can know).
+    /// The nominal model of the plant's hardware (see [`nominal_plant`]).
     pub fn new(hardware: &PlantParams, p_start: [f64; 2]) -> Self {
-        let nominal = PlantParams {
-            thermo: Thermo::Energy,
-            flow_model: FlowModel::Sanville,
-            friction: Friction::Tanh,
-            leak: 0.0,
-            f_load: 0.0,
-            ..hardware.clone()
-        };
-        let plant = Plant::new(&nominal);
+        let plant = Plant::new(&nominal_plant(hardware));
         Self {
             y: State::zeros(),
             plant,
@@ -132,6 +140,8 @@ impl ChamberModel {
             }
             self.y[P1] = self.y[P1].clamp(lo, hi);
             self.y[P2] = self.y[P2].clamp(lo, hi);
+            self.y[M1] = self.y[M1].max(1e-12);
+            self.y[M2] = self.y[M2].max(1e-12);
         }
         self.y[X] = x;
         self.force()
@@ -298,7 +308,8 @@ impl MassEstimate {
         // Fit only once the carriage has moved a few millimetres (above the sensor's noise).
         if s[0] > 1e-5 {
             let det = s[0] * s[2] - s[1] * s[1];
-            if det > 1e-12 * s[0] * s[2] {
+            // As in the firmware: a determinant above 2⁻²⁰ of its scale.
+            if det > s[0] * s[2] / 1_048_576.0 && det > 0.0 {
                 self.mass = ((s[3] * s[2] - s[4] * s[1]) / det).clamp(k.mass_min, k.mass_max);
                 // Without a load the fit scatters by a few newtons (the friction model's
                 // error); only what lies beyond that counts as a load.

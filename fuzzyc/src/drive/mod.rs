@@ -509,7 +509,14 @@ fn build(cfg: &ControllerConfig<'_>, mode: Mode) -> Result<Box<dyn Controller>, 
             &source,
             &block,
         )?),
-        Backend::Fixed => Box::new(fixed::Law::new(&params, mode, &plant, &source, &block)?),
+        Backend::Fixed => Box::new(fixed::Law::new(
+            &params,
+            mode,
+            &plant,
+            cfg.chambers,
+            &source,
+            &block,
+        )?),
     };
     Ok(match window {
         Some(n) => Box::new(Averaged {

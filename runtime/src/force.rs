@@ -1,0 +1,763 @@
+//! The hybrid's force near field in fixed point (the simulator's `near = "force"`): a model of
+//! the two chambers driven by the applied valve command and the measured position gives the
+//! pneumatic force; a friction model on that force gives the carriage's speed and whether it
+//! sticks; a payload and load fit per move; and the law that turns the regulator's force demand
+//! into a valve command. Integer-only, saturating, no panic path, like the rest of the runtime.
+//!
+//! Units: pressures in bar, volumes in cm³, air masses in mg, temperatures in K, forces in N,
+//! positions in m, all `I32F32`. The constants (including the flow function's and the Stribeck
+//! curve's tables) are computed off line by `fuzzyc` from the drive's hardware.
+
+use crate::drive::isqrt;
+use fixed::types::{I16F16, I32F32};
+
+/// Points of the flow-function table (over `√(1 − p_d/p_u)` up to the critical ratio).
+pub const FLOW_POINTS: usize = 33;
+/// Points of the Stribeck table (`exp(−q²)` for `q = v/v_s` in `[0, STRIBECK_SPAN]`).
+pub const STRIBECK_POINTS: usize = 33;
+/// The Stribeck table's span in units of the Stribeck speed (beyond it the term is 0).
+pub const STRIBECK_SPAN: i32 = 3;
+/// Longest measurement filter the motion model can mirror (samples).
+pub const MAX_AVG: usize = 32;
+
+/// Widens losslessly to `I32F32`.
+#[inline]
+fn wide(x: I16F16) -> I32F32 {
+    I32F32::from_bits(i64::from(x.to_bits()) << 16)
+}
+
+/// Rounds to `I16F16`, saturating.
+#[inline]
+fn narrow(x: I32F32) -> I16F16 {
+    let bits = x.to_bits().saturating_add(1 << 15) >> 16;
+    I16F16::from_bits(bits.clamp(i64::from(i32::MIN), i64::from(i32::MAX)) as i32)
+}
+
+/// `a / b`, or `fallback` when `b` is zero or the quotient overflows.
+#[inline]
+fn div_or(a: I32F32, b: I32F32, fallback: I32F32) -> I32F32 {
+    a.checked_div(b).unwrap_or(fallback)
+}
+
+/// `√x` for `x ≥ 0` (0 for negative `x`).
+#[inline]
+fn sqrt(x: I32F32) -> I32F32 {
+    let bits = x.to_bits();
+    if bits <= 0 {
+        return I32F32::ZERO;
+    }
+    // √(X·2⁻³²) = √X·2⁻¹⁶, i.e. I32F32 bits isqrt(X)·2¹⁶ (X < 2⁶³, so the root < 2³²).
+    I32F32::from_bits((isqrt(bits as u64) as i64) << 16)
+}
+
+/// `√x` for `0 ≤ x ≤ 1` at full precision (`isqrt(X·2³²)`).
+#[inline]
+fn sqrt_unit(x: I32F32) -> I32F32 {
+    let bits = x.to_bits().clamp(0, (1i64 << 32) - 1) as u64;
+    I32F32::from_bits(isqrt(bits << 32) as i64)
+}
+
+/// Linear interpolation in a table over `[0, (N − 1)/scale]`: `table[i] + frac·(table[i+1] −
+/// table[i])` at `t = x·scale`; the last entry beyond it.
+#[inline]
+fn lookup<const N: usize>(table: &[I32F32; N], scale: I32F32, x: I32F32) -> I32F32 {
+    let t = x.saturating_mul(scale).max(I32F32::ZERO);
+    let i = t.to_bits() >> 32;
+    let last = table.last().copied().unwrap_or(I32F32::ZERO);
+    if i >= (N as i64) - 1 {
+        return last;
+    }
+    let frac = t.frac();
+    let i = i as usize;
+    match (table.get(i), table.get(i + 1)) {
+        (Some(&a), Some(&b)) => a.saturating_add(frac.saturating_mul(b.saturating_sub(a))),
+        _ => last,
+    }
+}
+
+/// The chamber model's constants (see the module's units).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ChamberConstants {
+    /// Euler substeps per control period (at least 1).
+    pub steps: u8,
+    /// 1/`steps`.
+    pub inv_steps: I32F32,
+    /// Substep, s.
+    pub h: I32F32,
+    /// Substep over the spool's time constant.
+    pub h_over_tau: I32F32,
+    /// Spool dead zone (fraction of full travel) and 1/(1 − dead zone).
+    pub dz: I32F32,
+    /// 1/(1 − `dz`).
+    pub inv_open: I32F32,
+    /// Piston area as cm³ of chamber volume per m of travel.
+    pub area: I32F32,
+    /// Dead volumes, cm³.
+    pub v0: [I32F32; 2],
+    /// Stroke, m.
+    pub stroke: I32F32,
+    /// Supply and exhaust pressure, bar.
+    pub p_supply: I32F32,
+    /// Exhaust (ambient) pressure, bar.
+    pub p_exhaust: I32F32,
+    /// Supply (and wall) temperature, K, and 1/√ of it.
+    pub t_supply: I32F32,
+    /// 1/√`t_supply`.
+    pub inv_sqrt_t_supply: I32F32,
+    /// Mass flow at full opening and choked flow per bar/√K of upstream state, mg/s.
+    pub flow_gain: I32F32,
+    /// The flow function over its choked value at `s = √(1 − r)`, `s = j·s_crit/(N − 1)`.
+    pub flow: [I32F32; FLOW_POINTS],
+    /// `(FLOW_POINTS − 1)/s_crit`.
+    pub flow_scale: I32F32,
+    /// Below `1 − r_lam` (of `1 − r`) the flow function is the laminar patch
+    /// `lam_slope·(1 − r)`.
+    pub one_minus_r_lam: I32F32,
+    /// Slope of the laminar patch.
+    pub lam_slope: I32F32,
+    /// `k·R·1e-5`: bar per (mg·K/cm³).
+    pub c_flow: I32F32,
+    /// Heat-capacity ratio `k`.
+    pub k: I32F32,
+    /// `(k − 1)·10`: bar per (J/cm³).
+    pub c_heat: I32F32,
+    /// Wall heat transfer, W/K: `heat[0] + heat[1]·V` (V in cm³).
+    pub heat: [I32F32; 2],
+    /// `1e5/R`: T = `c_temp`·p·V/m.
+    pub c_temp: I32F32,
+    /// Force per bar of pressure difference, N.
+    pub force_per_bar: I32F32,
+}
+
+/// The two chambers of the drive, integrated from the applied command and the position (the
+/// volume change comes from the position change, so a corrected position compresses the
+/// model's air as a real move would).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ChamberModel {
+    k: ChamberConstants,
+    p: [I32F32; 2],
+    m: [I32F32; 2],
+    s: I32F32,
+    x: I32F32,
+    primed: bool,
+}
+
+impl ChamberModel {
+    /// Chambers at pressures `p_start` (bar), at the supply temperature, at the first call's
+    /// position.
+    pub const fn new(k: ChamberConstants, p_start: [I32F32; 2]) -> Self {
+        Self {
+            k,
+            p: p_start,
+            m: [I32F32::ZERO; 2],
+            s: I32F32::ZERO,
+            x: I32F32::ZERO,
+            primed: false,
+        }
+    }
+
+    fn volumes(&self, x: I32F32) -> [I32F32; 2] {
+        let k = &self.k;
+        [
+            k.v0[0].saturating_add(k.area.saturating_mul(x)),
+            k.v0[1].saturating_add(k.area.saturating_mul(k.stroke.saturating_sub(x))),
+        ]
+    }
+
+    /// Mass flow through an edge opened `open` (0…1) from upstream `(p_u, 1/√T_u)` to `p_d`,
+    /// mg/s.
+    fn flow(&self, open: I32F32, p_u: I32F32, inv_sqrt_t: I32F32, p_d: I32F32) -> I32F32 {
+        let k = &self.k;
+        if open <= I32F32::ZERO {
+            return I32F32::ZERO;
+        }
+        let r = div_or(p_d, p_u, I32F32::ONE);
+        let one_minus_r = I32F32::ONE
+            .saturating_sub(r)
+            .clamp(I32F32::ZERO, I32F32::ONE);
+        let g = if one_minus_r < k.one_minus_r_lam {
+            k.lam_slope.saturating_mul(one_minus_r)
+        } else {
+            lookup(&k.flow, k.flow_scale, sqrt_unit(one_minus_r))
+        };
+        k.flow_gain
+            .saturating_mul(open)
+            .saturating_mul(p_u)
+            .saturating_mul(g)
+            .saturating_mul(inv_sqrt_t)
+    }
+
+    /// One period: `u` the command applied over it, `x` the position at its end (m). Returns
+    /// the pneumatic force `A·(p1 − p2)`, N.
+    pub fn update(&mut self, u: I16F16, x: I32F32) -> I32F32 {
+        let k = self.k;
+        if !self.primed {
+            let vol = self.volumes(x);
+            let p = self.p;
+            self.m = core::array::from_fn(|i| {
+                div_or(
+                    k.c_temp.saturating_mul(p[i]).saturating_mul(vol[i]),
+                    k.t_supply,
+                    I32F32::ZERO,
+                )
+            });
+            self.x = x;
+            self.primed = true;
+        }
+        let u = wide(u);
+        let x0 = self.x;
+        let dx = x.saturating_sub(x0).saturating_mul(k.inv_steps);
+        let dvol = k.area.saturating_mul(dx);
+        let half = I32F32::from_bits(1 << 31);
+        let tiny = I32F32::from_bits(1 << 12);
+        for j in 0..k.steps {
+            let xj = x0.saturating_add(
+                dx.saturating_mul(I32F32::from_bits(i64::from(j) << 32).saturating_add(half)),
+            );
+            let vol = self.volumes(xj);
+            let (p, m) = (self.p, self.m);
+            let temp: [I32F32; 2] = core::array::from_fn(|i| {
+                div_or(
+                    k.c_temp.saturating_mul(p[i]).saturating_mul(vol[i]),
+                    m[i],
+                    k.t_supply,
+                )
+            });
+            let inv_sqrt_t: [I32F32; 2] =
+                core::array::from_fn(|i| div_or(I32F32::ONE, sqrt(temp[i]), k.inv_sqrt_t_supply));
+            // The spool past its dead zone: positive fills chamber 1 and exhausts chamber 2.
+            let past = self
+                .s
+                .saturating_abs()
+                .saturating_sub(k.dz)
+                .max(I32F32::ZERO);
+            let open = past.saturating_mul(k.inv_open);
+            let (fill, drain) = if self.s.is_negative() { (1, 0) } else { (0, 1) };
+            let mut inflow = [I32F32::ZERO; 2];
+            let mut outflow = [I32F32::ZERO; 2];
+            inflow[fill] = self.flow(open, k.p_supply, k.inv_sqrt_t_supply, self.p[fill]);
+            outflow[drain] = self.flow(open, self.p[drain], inv_sqrt_t[drain], k.p_exhaust);
+            let dvols = [dvol, dvol.saturating_neg()];
+            let next: [(I32F32, I32F32); 2] = core::array::from_fn(|i| {
+                let heat = k.heat[0]
+                    .saturating_add(k.heat[1].saturating_mul(vol[i]))
+                    .saturating_mul(k.t_supply.saturating_sub(temp[i]));
+                let rate = k
+                    .c_flow
+                    .saturating_mul(
+                        inflow[i]
+                            .saturating_mul(k.t_supply)
+                            .saturating_sub(outflow[i].saturating_mul(temp[i])),
+                    )
+                    .saturating_add(k.c_heat.saturating_mul(heat));
+                let compression = div_or(
+                    k.k.saturating_mul(p[i]).saturating_mul(dvols[i]),
+                    vol[i],
+                    I32F32::ZERO,
+                );
+                let dp = div_or(rate.saturating_mul(k.h), vol[i], I32F32::ZERO)
+                    .saturating_sub(compression);
+                let dm = inflow[i].saturating_sub(outflow[i]).saturating_mul(k.h);
+                (
+                    p[i].saturating_add(dp).clamp(k.p_exhaust, k.p_supply),
+                    m[i].saturating_add(dm).max(tiny),
+                )
+            });
+            self.p = next.map(|(p, _)| p);
+            self.m = next.map(|(_, m)| m);
+            self.s = self
+                .s
+                .saturating_add(k.h_over_tau.saturating_mul(u.saturating_sub(self.s)));
+        }
+        self.x = x;
+        self.force()
+    }
+
+    /// The model's pneumatic force, N.
+    pub fn force(&self) -> I32F32 {
+        self.k
+            .force_per_bar
+            .saturating_mul(self.p[0].saturating_sub(self.p[1]))
+    }
+
+    /// The chamber pressures, bar.
+    pub fn pressures(&self) -> [I32F32; 2] {
+        self.p
+    }
+}
+
+/// The motion model's and force law's constants.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ForceConstants {
+    /// Control period, s.
+    pub ts: I32F32,
+    /// Motion model: substeps per period and the substep, s.
+    pub steps: u8,
+    /// Motion model substep, s.
+    pub h: I32F32,
+    /// Friction: breakaway and Coulomb force, N.
+    pub f_static: I32F32,
+    /// Coulomb friction, N.
+    pub f_coulomb: I32F32,
+    /// `f_static − f_coulomb`, N.
+    pub f_stribeck: I32F32,
+    /// `STRIBECK_POINTS − 1` over `STRIBECK_SPAN` Stribeck speeds: table index per m/s.
+    pub stribeck_scale: I32F32,
+    /// `exp(−q²)` at `q = j·STRIBECK_SPAN/(STRIBECK_POINTS − 1)`.
+    pub stribeck: [I32F32; STRIBECK_POINTS],
+    /// Viscous friction, N s/m.
+    pub b_viscous: I32F32,
+    /// Correction gains: position (fraction), speed (1/s).
+    pub l_x: I32F32,
+    /// Speed correction, 1/s.
+    pub l_v: I32F32,
+    /// Length of the measurement's moving average (1…`MAX_AVG`) and 1/length.
+    pub n_avg: u8,
+    /// 1/`n_avg`.
+    pub inv_n_avg: I32F32,
+    /// Lag of that average, s.
+    pub lag: I32F32,
+    /// Payload: initial guess and bounds, kg.
+    pub mass: I32F32,
+    /// Lower bound, kg.
+    pub mass_min: I32F32,
+    /// Upper bound, kg.
+    pub mass_max: I32F32,
+    /// Periods of each move the payload and load are fitted over.
+    pub mass_window: u16,
+    /// The fitted load within ±`load_band` is dropped; bound `load_max`, N.
+    pub load_band: I32F32,
+    /// Bound of the load, N.
+    pub load_max: I32F32,
+    /// Force demand per unit regulator output, N.
+    pub f_scale: I32F32,
+    /// Valve command per newton of force error.
+    pub force_gain: I32F32,
+    /// Rise of the force demand per period while sticking, N.
+    pub force_step: I32F32,
+    /// Hold band on the averaged error, m.
+    pub hold: I16F16,
+    /// Below this model speed the carriage counts as sticking, m/s.
+    pub stick_speed: I32F32,
+    /// The speed estimate beyond which its sign is the direction of motion in the fit, m/s.
+    pub sure_speed: I32F32,
+}
+
+impl ForceConstants {
+    fn stribeck(&self, v: I32F32) -> I32F32 {
+        let e = lookup(&self.stribeck, self.stribeck_scale, v.saturating_abs());
+        self.f_coulomb
+            .saturating_add(self.f_stribeck.saturating_mul(e))
+    }
+}
+
+/// Sign of `x` as ±1 (+1 for 0), `I32F32`.
+#[inline]
+fn sign(x: I32F32) -> I32F32 {
+    if x.is_negative() {
+        I32F32::NEG_ONE
+    } else {
+        I32F32::ONE
+    }
+}
+
+/// The carriage under a force and the friction model, corrected by the filtered measurement
+/// (against the same moving average of the model's positions). Its speed is exactly 0 while
+/// the model says the carriage sticks.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MotionModel {
+    x: I32F32,
+    v: I32F32,
+    ring: [I32F32; MAX_AVG],
+    next: u8,
+    primed: bool,
+}
+
+impl Default for MotionModel {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl MotionModel {
+    /// At rest at the first sample.
+    pub const fn new() -> Self {
+        Self {
+            x: I32F32::ZERO,
+            v: I32F32::ZERO,
+            ring: [I32F32::ZERO; MAX_AVG],
+            next: 0,
+            primed: false,
+        }
+    }
+
+    /// One period under force `f` (N) with 1/payload `inv_m` (1/kg), then the correction by
+    /// `z` (the filtered measurement, m). Returns the speed, m/s.
+    pub fn update(&mut self, k: &ForceConstants, z: I32F32, f: I32F32, inv_m: I32F32) -> I32F32 {
+        let n = usize::from(k.n_avg).clamp(1, MAX_AVG);
+        if !self.primed {
+            self.x = z;
+            self.ring = [z; MAX_AVG];
+            self.primed = true;
+            return I32F32::ZERO;
+        }
+        let half_h = I32F32::from_bits(k.h.to_bits() >> 1);
+        let nudge = I32F32::from_bits(4);
+        for _ in 0..k.steps {
+            if self.v == I32F32::ZERO {
+                if f.saturating_abs() > k.f_static {
+                    self.v = if f.is_negative() { -nudge } else { nudge };
+                }
+            } else {
+                let a = f
+                    .saturating_sub(sign(self.v).saturating_mul(k.stribeck(self.v)))
+                    .saturating_sub(k.b_viscous.saturating_mul(self.v))
+                    .saturating_mul(inv_m);
+                let v = self.v.saturating_add(a.saturating_mul(k.h));
+                self.x = self
+                    .x
+                    .saturating_add(half_h.saturating_mul(self.v.saturating_add(v)));
+                let reversed = v.is_negative() != self.v.is_negative() || v == I32F32::ZERO;
+                self.v = if reversed && f.saturating_abs() <= k.f_static {
+                    I32F32::ZERO
+                } else {
+                    v
+                };
+            }
+        }
+        let slot = usize::from(self.next) % n;
+        if let Some(x) = self.ring.get_mut(slot) {
+            *x = self.x;
+        }
+        self.next = ((slot + 1) % n) as u8;
+        let mean = self
+            .ring
+            .iter()
+            .take(n)
+            .fold(I32F32::ZERO, |s, x| s.saturating_add(*x))
+            .saturating_mul(k.inv_n_avg);
+        let corr = k.l_x.saturating_mul(z.saturating_sub(mean));
+        self.x = self.x.saturating_add(corr);
+        for x in self.ring.iter_mut().take(n) {
+            *x = x.saturating_add(corr);
+        }
+        if self.v != I32F32::ZERO {
+            self.v = self
+                .v
+                .saturating_add(k.l_v.saturating_mul(z.saturating_sub(mean)));
+        }
+        self.v
+    }
+}
+
+/// The payload and a constant load force, fitted over the first `mass_window` periods of a
+/// move by least squares on `∬(F − F_f) dt² = m·Δx − F_load·t²/2` (time from breakaway; the
+/// double integral and `t²/2` averaged like the measurement).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MassEstimate {
+    i1: I32F32,
+    i2: I32F32,
+    t: I32F32,
+    ring: [(I32F32, I32F32); MAX_AVG],
+    next: u8,
+    x0: I32F32,
+    sums: [I32F32; 5],
+    moving: bool,
+    periods: u16,
+    mass: I32F32,
+    load: I32F32,
+}
+
+/// The fit's current values.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Payload {
+    /// Payload, kg.
+    pub mass: I32F32,
+    /// 1/payload, 1/kg.
+    pub inv_mass: I32F32,
+    /// Load along +x, N.
+    pub load: I32F32,
+}
+
+impl MassEstimate {
+    /// No move yet: the initial guess and no load.
+    pub const fn new(k: &ForceConstants) -> Self {
+        Self {
+            i1: I32F32::ZERO,
+            i2: I32F32::ZERO,
+            t: I32F32::ZERO,
+            ring: [(I32F32::ZERO, I32F32::ZERO); MAX_AVG],
+            next: 0,
+            x0: I32F32::ZERO,
+            sums: [I32F32::ZERO; 5],
+            moving: false,
+            periods: u16::MAX,
+            mass: k.mass,
+            load: I32F32::ZERO,
+        }
+    }
+
+    /// A move starts at filtered position `z` (m).
+    pub fn restart(&mut self, z: I32F32) {
+        self.i1 = I32F32::ZERO;
+        self.i2 = I32F32::ZERO;
+        self.t = I32F32::ZERO;
+        self.ring = [(I32F32::ZERO, I32F32::ZERO); MAX_AVG];
+        self.next = 0;
+        self.x0 = z;
+        self.sums = [I32F32::ZERO; 5];
+        self.moving = false;
+        self.periods = 0;
+    }
+
+    /// One period: the force over it (N), a speed estimate (m/s, for the friction), the
+    /// filtered position (m).
+    pub fn update(&mut self, k: &ForceConstants, f: I32F32, v: I32F32, z: I32F32) -> Payload {
+        if self.periods < k.mass_window {
+            self.fit(k, f, v, z);
+        }
+        Payload {
+            mass: self.mass,
+            inv_mass: div_or(I32F32::ONE, self.mass, I32F32::ONE),
+            load: self.load,
+        }
+    }
+
+    fn fit(&mut self, k: &ForceConstants, f: I32F32, v: I32F32, z: I32F32) {
+        let n = usize::from(k.n_avg).clamp(1, MAX_AVG);
+        self.periods = self.periods.saturating_add(1);
+        self.moving |= f.saturating_add(self.load).saturating_abs() > k.f_static;
+        if self.moving {
+            let dir = if v.saturating_abs() > k.sure_speed {
+                sign(v)
+            } else {
+                sign(f)
+            };
+            let net = f
+                .saturating_sub(k.f_coulomb.saturating_mul(dir))
+                .saturating_sub(k.b_viscous.saturating_mul(v));
+            let i1 = self.i1.saturating_add(net.saturating_mul(k.ts));
+            let half_ts = I32F32::from_bits(k.ts.to_bits() >> 1);
+            self.i2 = self
+                .i2
+                .saturating_add(half_ts.saturating_mul(self.i1.saturating_add(i1)));
+            self.i1 = i1;
+            self.t = self.t.saturating_add(k.ts);
+        }
+        let tau = I32F32::from_bits(self.t.saturating_mul(self.t).to_bits() >> 1).saturating_neg();
+        let slot = usize::from(self.next) % n;
+        if let Some(e) = self.ring.get_mut(slot) {
+            *e = (self.i2, tau);
+        }
+        self.next = ((slot + 1) % n) as u8;
+        let (y, tau) = self
+            .ring
+            .iter()
+            .take(n)
+            .fold((I32F32::ZERO, I32F32::ZERO), |(a, b), (y, t)| {
+                (a.saturating_add(*y), b.saturating_add(*t))
+            });
+        let (y, tau) = (
+            y.saturating_mul(k.inv_n_avg),
+            tau.saturating_mul(k.inv_n_avg),
+        );
+        let dx = z.saturating_sub(self.x0);
+        let s = &mut self.sums;
+        s[0] = s[0].saturating_add(dx.saturating_mul(dx));
+        s[1] = s[1].saturating_add(dx.saturating_mul(tau));
+        s[2] = s[2].saturating_add(tau.saturating_mul(tau));
+        s[3] = s[3].saturating_add(dx.saturating_mul(y));
+        s[4] = s[4].saturating_add(tau.saturating_mul(y));
+        // Fit once the carriage has moved a few millimetres (10 mm² summed).
+        if s[0] > I32F32::from_bits(42_950) {
+            let scale = s[0].saturating_mul(s[2]);
+            let det = scale.saturating_sub(s[1].saturating_mul(s[1]));
+            if det > I32F32::from_bits(scale.to_bits() >> 20) && det > I32F32::ZERO {
+                let mass = div_or(
+                    s[3].saturating_mul(s[2])
+                        .saturating_sub(s[4].saturating_mul(s[1])),
+                    det,
+                    self.mass,
+                );
+                self.mass = mass.clamp(k.mass_min, k.mass_max);
+                let load = div_or(
+                    s[0].saturating_mul(s[4])
+                        .saturating_sub(s[1].saturating_mul(s[3])),
+                    det,
+                    I32F32::ZERO,
+                );
+                let beyond = load
+                    .saturating_abs()
+                    .saturating_sub(k.load_band)
+                    .max(I32F32::ZERO);
+                self.load = sign(load)
+                    .saturating_mul(beyond)
+                    .clamp(k.load_max.saturating_neg(), k.load_max);
+            } else {
+                self.mass = div_or(s[3], s[0], self.mass).clamp(k.mass_min, k.mass_max);
+            }
+        }
+    }
+}
+
+/// The near field's command: the valve command before the dead-zone inverse, and whether it
+/// holds (valve closed).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ForceCommand {
+    /// Valve command.
+    pub u: I16F16,
+    /// Holding (the carriage sticks inside the hold band).
+    pub hold: bool,
+}
+
+/// The force law: while the carriage sticks, the force demand rises from the present force
+/// toward the target until it breaks away; while it moves, the demand is Coulomb friction plus
+/// the regulator's output; an inner loop tracks the demand with the valve.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct ForceNear {
+    sticking: bool,
+    demand: I32F32,
+}
+
+impl ForceNear {
+    /// Leaves the near field.
+    pub fn reset(&mut self) {
+        self.sticking = false;
+        self.demand = I32F32::ZERO;
+    }
+
+    /// `e` the error, `avg` its slow average (m), `v` the motion model's speed (m/s), `f` the
+    /// force (N), `regulator` the regulator's output for (e, −v).
+    pub fn step(
+        &mut self,
+        k: &ForceConstants,
+        e: I16F16,
+        avg: I16F16,
+        v: I32F32,
+        f: I32F32,
+        regulator: I16F16,
+    ) -> ForceCommand {
+        let demand = if v.saturating_abs() < k.stick_speed {
+            if !self.sticking {
+                self.demand = f;
+                self.sticking = true;
+            }
+            if avg.saturating_abs() < k.hold {
+                return ForceCommand {
+                    u: I16F16::ZERO,
+                    hold: true,
+                };
+            }
+            let step = if e.is_negative() {
+                k.force_step.saturating_neg()
+            } else {
+                k.force_step
+            };
+            self.demand = self.demand.saturating_add(step);
+            self.demand
+        } else {
+            self.sticking = false;
+            sign(v)
+                .saturating_mul(k.f_coulomb)
+                .saturating_add(k.f_scale.saturating_mul(wide(regulator)))
+        };
+        ForceCommand {
+            u: narrow(k.force_gain.saturating_mul(demand.saturating_sub(f))),
+            hold: false,
+        }
+    }
+}
+
+/// The chamber model, the motion model, the fit and the law together, as the hybrid uses
+/// them.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ForceField {
+    k: ForceConstants,
+    chambers: ChamberModel,
+    motion: MotionModel,
+    mass: MassEstimate,
+    near: ForceNear,
+    force: I32F32,
+    speed: I32F32,
+    load: I32F32,
+}
+
+impl ForceField {
+    /// Chambers at `p_start` (bar) when the controller starts.
+    pub const fn new(k: ForceConstants, chambers: ChamberConstants, p_start: [I32F32; 2]) -> Self {
+        Self {
+            chambers: ChamberModel::new(chambers, p_start),
+            motion: MotionModel::new(),
+            mass: MassEstimate::new(&k),
+            near: ForceNear {
+                sticking: false,
+                demand: I32F32::ZERO,
+            },
+            force: I32F32::ZERO,
+            speed: I32F32::ZERO,
+            load: I32F32::ZERO,
+            k,
+        }
+    }
+
+    /// Every period, before the law: `u` the command applied over the last period, `z` the
+    /// filtered measurement (m), `v_obs` the speed observer's estimate (m/s), `move_start`
+    /// whether a move begins now. Returns the motion model's speed (m/s).
+    pub fn observe(&mut self, u: I16F16, z: I16F16, v_obs: I16F16, move_start: bool) -> I32F32 {
+        let k = self.k;
+        let (z, v_obs) = (wide(z), wide(v_obs));
+        self.force = self
+            .chambers
+            .update(u, z.saturating_add(k.lag.saturating_mul(v_obs)));
+        if move_start {
+            self.mass.restart(z);
+        }
+        let fit = self.mass.update(&k, self.force, v_obs, z);
+        self.load = fit.load;
+        self.speed = self
+            .motion
+            .update(&k, z, self.force.saturating_add(fit.load), fit.inv_mass);
+        self.speed
+    }
+
+    /// The near field's command for error `e`, its slow average `avg` (m) and the regulator's
+    /// output.
+    pub fn command(&mut self, e: I16F16, avg: I16F16, regulator: I16F16) -> ForceCommand {
+        let f = self.force.saturating_add(self.load);
+        self.near.step(&self.k, e, avg, self.speed, f, regulator)
+    }
+
+    /// Leaves the near field.
+    pub fn leave(&mut self) {
+        self.near.reset();
+    }
+
+    /// The estimated pneumatic force (N) and load (N).
+    pub fn force(&self) -> (I32F32, I32F32) {
+        (self.force, self.load)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn roots_and_lookup() {
+        for x in [0.0, 1e-6, 0.25, 0.5, 0.999_999] {
+            let s = sqrt_unit(I32F32::from_num(x)).to_num::<f64>();
+            assert!((s - f64::sqrt(x)).abs() < 1e-9, "{x}: {s}");
+        }
+        for t in [200.0, 293.15, 450.0] {
+            let s = sqrt(I32F32::from_num(t)).to_num::<f64>();
+            assert!((s - f64::sqrt(t)).abs() < 1e-4, "{t}: {s}");
+        }
+        let table: [I32F32; 3] = [0.0, 1.0, 4.0].map(I32F32::from_num);
+        let at =
+            |x: f64| lookup(&table, I32F32::from_num(2.0), I32F32::from_num(x)).to_num::<f64>();
+        assert_eq!(at(-1.0), 0.0);
+        assert!((at(0.25) - 0.5).abs() < 1e-9);
+        assert!((at(0.75) - 2.5).abs() < 1e-9);
+        assert_eq!(at(5.0), 4.0);
+    }
+}
