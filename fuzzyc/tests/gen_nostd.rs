@@ -95,7 +95,9 @@ fn wrappers(ctls: &[&Ctl], attr: &str) -> String {
 
 /// The firmware's drive law besides the generated regulator (`runtime::{pid, drive}`): one
 /// exported wrapper per step function, so the same float and panic checks cover them.
-const DRIVE_FNS: [&str; 9] = [
+const DRIVE_FNS: [&str; 11] = [
+    "fuzzy_force_observe",
+    "fuzzy_force_command",
     "fuzzy_drive_v_ref",
     "fuzzy_drive_brake_adapt",
     "fuzzy_drive_slow_average",
@@ -132,6 +134,10 @@ fn drive_wrappers(attr: &str) -> String {
          pub extern \"C\" fn fuzzy_drive_pid_track(p: &mut Pid, e: I16F16, u: I16F16) {{ p.track(e, u) }}\n\
          {head}\n{attr}\n#[unsafe(no_mangle)]\n\
          pub extern \"C\" fn fuzzy_drive_switch(s: &mut HybridSwitch, near: bool, e: I16F16, p: &mut Pid, u: I16F16) -> I16F16 {{ s.step_on(near, e, p, u) }}\n\
+         {head}\n{attr}\n#[unsafe(no_mangle)]\n\
+         pub extern \"C\" fn fuzzy_force_observe(f: &mut fuzzy_runtime::force::ForceField, u: I16F16, z: I16F16, v: I16F16, start: bool) -> fuzzy_runtime::fixed::types::I32F32 {{ f.observe(u, z, v, start) }}\n\
+         {head}\n{attr}\n#[unsafe(no_mangle)]\n\
+         pub extern \"C\" fn fuzzy_force_command(f: &mut fuzzy_runtime::force::ForceField, e: I16F16, avg: I16F16, r: I16F16) -> fuzzy_runtime::force::ForceCommand {{ f.command(e, avg, r) }}\n\
          }}\n"
     )
 }
@@ -161,6 +167,12 @@ const DRIVE_MAIN: &str = "    {
         drive_law::fuzzy_drive_pid_track(&mut p, x, x);
         let mut h = bb(HybridSwitch::new(x, x));
         bb(drive_law::fuzzy_drive_switch(&mut h, bb(false), x, &mut p, x));
+        use fuzzy_runtime::force::{ChamberConstants, ForceConstants, ForceField};
+        let c = bb(ChamberConstants { steps: 8, inv_steps: w, h: w, h_over_tau: w, dz: w, inv_open: w, area: w, v0: [w; 2], stroke: w, p_supply: w, p_exhaust: w, t_supply: w, inv_sqrt_t_supply: w, flow_gain: w, flow: [w; 33], flow_scale: w, one_minus_r_lam: w, lam_slope: w, c_flow: w, k: w, c_heat: w, heat: [w; 2], c_temp: w, force_per_bar: w });
+        let k = bb(ForceConstants { ts: w, steps: 4, h: w, f_static: w, f_coulomb: w, f_stribeck: w, stribeck_scale: w, stribeck: [w; 33], b_viscous: w, l_x: w, l_v: w, n_avg: 8, inv_n_avg: w, lag: w, mass: w, mass_min: w, mass_max: w, mass_window: 150, load_band: w, load_max: w, f_scale: w, force_gain: w, force_step: w, hold: x, stick_speed: w, sure_speed: w });
+        let mut f = bb(ForceField::new(k, c, [w; 2]));
+        bb(drive_law::fuzzy_force_observe(&mut f, x, x, x, bb(true)));
+        bb(drive_law::fuzzy_force_command(&mut f, x, x, x));
     }
 ";
 

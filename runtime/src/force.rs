@@ -33,6 +33,12 @@ fn narrow(x: I32F32) -> I16F16 {
     I16F16::from_bits(bits.clamp(i64::from(i32::MIN), i64::from(i32::MAX)) as i32)
 }
 
+/// `x` limited to `[lo, hi]` (`hi` wins if the bounds cross; `Ord::clamp` would panic).
+#[inline]
+fn within(x: I32F32, lo: I32F32, hi: I32F32) -> I32F32 {
+    x.max(lo).min(hi)
+}
+
 /// `a / b`, or `fallback` when `b` is zero or the quotient overflows.
 #[inline]
 fn div_or(a: I32F32, b: I32F32, fallback: I32F32) -> I32F32 {
@@ -145,6 +151,7 @@ pub struct ChamberModel {
 impl ChamberModel {
     /// Chambers at pressures `p_start` (bar), at the supply temperature, at the first call's
     /// position.
+    #[inline]
     pub const fn new(k: ChamberConstants, p_start: [I32F32; 2]) -> Self {
         Self {
             k,
@@ -156,6 +163,7 @@ impl ChamberModel {
         }
     }
 
+    #[inline]
     fn volumes(&self, x: I32F32) -> [I32F32; 2] {
         let k = &self.k;
         [
@@ -166,6 +174,7 @@ impl ChamberModel {
 
     /// Mass flow through an edge opened `open` (0…1) from upstream `(p_u, 1/√T_u)` to `p_d`,
     /// mg/s.
+    #[inline]
     fn flow(&self, open: I32F32, p_u: I32F32, inv_sqrt_t: I32F32, p_d: I32F32) -> I32F32 {
         let k = &self.k;
         if open <= I32F32::ZERO {
@@ -189,6 +198,7 @@ impl ChamberModel {
 
     /// One period: `u` the command applied over it, `x` the position at its end (m). Returns
     /// the pneumatic force `A·(p1 − p2)`, N.
+    #[inline]
     pub fn update(&mut self, u: I16F16, x: I32F32) -> I32F32 {
         let k = self.k;
         if !self.primed {
@@ -259,7 +269,7 @@ impl ChamberModel {
                     .saturating_sub(compression);
                 let dm = inflow[i].saturating_sub(outflow[i]).saturating_mul(k.h);
                 (
-                    p[i].saturating_add(dp).clamp(k.p_exhaust, k.p_supply),
+                    within(p[i].saturating_add(dp), k.p_exhaust, k.p_supply),
                     m[i].saturating_add(dm).max(tiny),
                 )
             });
@@ -274,6 +284,7 @@ impl ChamberModel {
     }
 
     /// The model's pneumatic force, N.
+    #[inline]
     pub fn force(&self) -> I32F32 {
         self.k
             .force_per_bar
@@ -281,6 +292,7 @@ impl ChamberModel {
     }
 
     /// The chamber pressures, bar.
+    #[inline]
     pub fn pressures(&self) -> [I32F32; 2] {
         self.p
     }
@@ -344,6 +356,7 @@ pub struct ForceConstants {
 }
 
 impl ForceConstants {
+    #[inline]
     fn stribeck(&self, v: I32F32) -> I32F32 {
         let e = lookup(&self.stribeck, self.stribeck_scale, v.saturating_abs());
         self.f_coulomb
@@ -374,6 +387,7 @@ pub struct MotionModel {
 }
 
 impl Default for MotionModel {
+    #[inline]
     fn default() -> Self {
         Self::new()
     }
@@ -381,6 +395,7 @@ impl Default for MotionModel {
 
 impl MotionModel {
     /// At rest at the first sample.
+    #[inline]
     pub const fn new() -> Self {
         Self {
             x: I32F32::ZERO,
@@ -393,6 +408,7 @@ impl MotionModel {
 
     /// One period under force `f` (N) with 1/payload `inv_m` (1/kg), then the correction by
     /// `z` (the filtered measurement, m). Returns the speed, m/s.
+    #[inline]
     pub fn update(&mut self, k: &ForceConstants, z: I32F32, f: I32F32, inv_m: I32F32) -> I32F32 {
         let n = usize::from(k.n_avg).clamp(1, MAX_AVG);
         if !self.primed {
@@ -481,6 +497,7 @@ pub struct Payload {
 
 impl MassEstimate {
     /// No move yet: the initial guess and no load.
+    #[inline]
     pub const fn new(k: &ForceConstants) -> Self {
         Self {
             i1: I32F32::ZERO,
@@ -498,6 +515,7 @@ impl MassEstimate {
     }
 
     /// A move starts at filtered position `z` (m).
+    #[inline]
     pub fn restart(&mut self, z: I32F32) {
         self.i1 = I32F32::ZERO;
         self.i2 = I32F32::ZERO;
@@ -512,6 +530,7 @@ impl MassEstimate {
 
     /// One period: the force over it (N), a speed estimate (m/s, for the friction), the
     /// filtered position (m).
+    #[inline]
     pub fn update(&mut self, k: &ForceConstants, f: I32F32, v: I32F32, z: I32F32) -> Payload {
         if self.periods < k.mass_window {
             self.fit(k, f, v, z);
@@ -523,6 +542,7 @@ impl MassEstimate {
         }
     }
 
+    #[inline]
     fn fit(&mut self, k: &ForceConstants, f: I32F32, v: I32F32, z: I32F32) {
         let n = usize::from(k.n_avg).clamp(1, MAX_AVG);
         self.periods = self.periods.saturating_add(1);
@@ -579,7 +599,7 @@ impl MassEstimate {
                     det,
                     self.mass,
                 );
-                self.mass = mass.clamp(k.mass_min, k.mass_max);
+                self.mass = within(mass, k.mass_min, k.mass_max);
                 let load = div_or(
                     s[0].saturating_mul(s[4])
                         .saturating_sub(s[1].saturating_mul(s[3])),
@@ -590,11 +610,10 @@ impl MassEstimate {
                     .saturating_abs()
                     .saturating_sub(k.load_band)
                     .max(I32F32::ZERO);
-                self.load = sign(load)
-                    .saturating_mul(beyond)
-                    .clamp(k.load_max.saturating_neg(), k.load_max);
+                self.load = sign(load).saturating_mul(beyond);
+                self.load = within(self.load, k.load_max.saturating_neg(), k.load_max);
             } else {
-                self.mass = div_or(s[3], s[0], self.mass).clamp(k.mass_min, k.mass_max);
+                self.mass = within(div_or(s[3], s[0], self.mass), k.mass_min, k.mass_max);
             }
         }
     }
@@ -621,6 +640,7 @@ pub struct ForceNear {
 
 impl ForceNear {
     /// Leaves the near field.
+    #[inline]
     pub fn reset(&mut self) {
         self.sticking = false;
         self.demand = I32F32::ZERO;
@@ -628,6 +648,7 @@ impl ForceNear {
 
     /// `e` the error, `avg` its slow average (m), `v` the motion model's speed (m/s), `f` the
     /// force (N), `regulator` the regulator's output for (e, −v).
+    #[inline]
     pub fn step(
         &mut self,
         k: &ForceConstants,
@@ -684,6 +705,7 @@ pub struct ForceField {
 
 impl ForceField {
     /// Chambers at `p_start` (bar) when the controller starts.
+    #[inline]
     pub const fn new(k: ForceConstants, chambers: ChamberConstants, p_start: [I32F32; 2]) -> Self {
         Self {
             chambers: ChamberModel::new(chambers, p_start),
@@ -703,6 +725,7 @@ impl ForceField {
     /// Every period, before the law: `u` the command applied over the last period, `z` the
     /// filtered measurement (m), `v_obs` the speed observer's estimate (m/s), `move_start`
     /// whether a move begins now. Returns the motion model's speed (m/s).
+    #[inline]
     pub fn observe(&mut self, u: I16F16, z: I16F16, v_obs: I16F16, move_start: bool) -> I32F32 {
         let k = self.k;
         let (z, v_obs) = (wide(z), wide(v_obs));
@@ -722,17 +745,20 @@ impl ForceField {
 
     /// The near field's command for error `e`, its slow average `avg` (m) and the regulator's
     /// output.
+    #[inline]
     pub fn command(&mut self, e: I16F16, avg: I16F16, regulator: I16F16) -> ForceCommand {
         let f = self.force.saturating_add(self.load);
         self.near.step(&self.k, e, avg, self.speed, f, regulator)
     }
 
     /// Leaves the near field.
+    #[inline]
     pub fn leave(&mut self) {
         self.near.reset();
     }
 
     /// The estimated pneumatic force (N) and load (N).
+    #[inline]
     pub fn force(&self) -> (I32F32, I32F32) {
         (self.force, self.load)
     }
