@@ -425,3 +425,206 @@ impl ForceField {
         self.near.reset();
     }
 }
+
+#[cfg(test)]
+mod tests {
+    //! The chamber model against the simulated plant, the payload fit against a known
+    //! carriage, and each f64 part against the firmware's fixed-point original on the same
+    //! inputs.
+    use super::*;
+    use crate::drive::{DriveParams, Mode, ObserverDesign};
+    use fuzzy_runtime::fixed::types::{I16F16, I32F32};
+    use fuzzy_runtime::force as rt;
+
+    fn bar_plant() -> PlantParams {
+        super::super::tests::bar_plant()
+    }
+
+    fn params(plant: &PlantParams) -> ForceParams {
+        let p = DriveParams::default();
+        let design = ObserverDesign::new(&p, plant);
+        super::super::force_params(&p, Mode::Hybrid, plant, [4e5, 4e5], &design).unwrap()
+    }
+
+    fn fixed(k: &ForceParams, plant: &PlantParams) -> (rt::ForceConstants, rt::ChamberConstants) {
+        let (f, c, _) = super::super::fixed::force_constants(k, plant).unwrap();
+        (f, c)
+    }
+
+    fn w(x: f64) -> I32F32 {
+        I32F32::from_num(x)
+    }
+
+    /// A deterministic sequence in [-1, 1) (an LCG).
+    fn sequence(n: usize, seed: u64) -> Vec<f64> {
+        let mut s = seed;
+        (0..n)
+            .map(|_| {
+                s = s
+                    .wrapping_mul(6_364_136_223_846_793_005)
+                    .wrapping_add(1_442_695_040_888_963_407);
+                (s >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+            })
+            .collect()
+    }
+
+    /// A hybrid run on the bar's plant: the model, fed the commands the valve got and the true
+    /// position, follows the simulated chambers' force.
+    #[test]
+    fn the_chamber_model_follows_the_simulated_plant() {
+        use crate::sim::{self, RunOptions, Scenario};
+        for (x0, x_ref, m) in [(0.025, 0.425, 2.5), (0.475, 0.175, 1.0), (0.3, 0.05, 4.0)] {
+            let text = format!(
+                "[plant]\nnoise_sd = 0.5e-3\nn_avg = 8\nm = {m}\n[initial]\nx = {x0}\np1 = 4e5\n\
+                 p2 = 4e5\n[controller]\nkind = \"hybrid\"\n[reference]\nx_ref = {x_ref}\n\
+                 [run]\nduration = 1.0\n"
+            );
+            let s = Scenario::from_toml(&text, "t", std::path::Path::new(".")).unwrap();
+            let mut c = crate::drive::registry().build(&s).unwrap();
+            let trace = sim::run(&s, &mut c, RunOptions::default()).unwrap();
+            let plant = &s.plant;
+            let mut model = ChamberModel::new(plant, [4e5, 4e5]);
+            let area = plant.area();
+            let (mut worst, mut sum) = (0.0f64, 0.0);
+            let mut fx = rt::ChamberModel::new(fixed(&params(plant), plant).1, [w(4.0), w(4.0)]);
+            let mut worst_fixed = 0.0f64;
+            for pair in trace.samples.windows(2) {
+                // The command of sample k acts until sample k + 1.
+                let f = model.update(pair[0].u, pair[1].x);
+                let truth = area * (pair[1].p1 - pair[1].p2);
+                worst = worst.max((f - truth).abs());
+                sum += (f - truth).abs();
+                let ff = fx
+                    .update(I16F16::from_num(pair[0].u), w(pair[1].x))
+                    .to_num::<f64>();
+                worst_fixed = worst_fixed.max((ff - f).abs());
+            }
+            let mean = sum / (trace.samples.len() - 1) as f64;
+            assert!(
+                mean < 1.0 && worst < 5.0,
+                "{x0} -> {x_ref}: mean {mean} N, worst {worst} N"
+            );
+            // The firmware's tables and rounding against the f64 model.
+            assert!(
+                worst_fixed < 0.5,
+                "{x0} -> {x_ref}: fixed vs f64 {worst_fixed} N"
+            );
+        }
+    }
+
+    /// A carriage of known payload under a known load, seen through the bar's filter with
+    /// noise: the fit finds both.
+    #[test]
+    fn the_payload_fit_finds_mass_and_load() {
+        let plant = bar_plant();
+        let k = params(&plant);
+        let (kf, _) = fixed(&k, &plant);
+        for (m, load) in [(1.0, 0.0f64), (2.5, 15.0), (4.0, -12.0)] {
+            let mut fit = MassEstimate::new(&k);
+            let mut fit_rt = rt::MassEstimate::new(&kf);
+            fit.restart(0.1);
+            fit_rt.restart(w(0.1));
+            let (mut x, mut v): (f64, f64) = (0.1, 0.0);
+            let mut window = [x; 8];
+            let noise = sequence(400, 7);
+            let mut est = (0.0, 0.0);
+            for (i, n) in noise.iter().enumerate() {
+                // A force that rises, holds and reverses (a move and its braking).
+                let t = i as f64 * 1e-3;
+                let f: f64 = if t < 0.08 { 80.0 } else { -40.0 };
+                for _ in 0..10 {
+                    let fr = 14.0 * v.signum() + 40.0 * v;
+                    let a = if v == 0.0 && (f + load).abs() <= 20.0 {
+                        0.0
+                    } else if v == 0.0 {
+                        (f + load - 14.0 * (f + load).signum()) / m
+                    } else {
+                        (f + load - fr) / m
+                    };
+                    x += v * 1e-4 + 0.5 * a * 1e-8;
+                    v += a * 1e-4;
+                }
+                window[i % 8] = x + 8.66e-4 * n;
+                let z = window.iter().sum::<f64>() / 8.0;
+                // The fit sees the true speed (the observer's would be noisier).
+                est = fit.update(&k, f, v, z);
+                let p = fit_rt.update(&kf, w(f), w(v), w(z));
+                // Early in the move the two regressors are nearly collinear and the fits jump
+                // about with the rounding; what the near field uses is the final one.
+                if i >= 150 {
+                    let (pm, pl) = (p.mass.to_num::<f64>(), p.load.to_num::<f64>());
+                    assert!((pm - est.0).abs() < 0.02 * m, "{i}: {p:?} {est:?}");
+                    assert!((pl - est.1).abs() < 0.5, "{i}: {p:?} {est:?}");
+                }
+            }
+            assert!((est.0 - m).abs() < 0.1 * m, "m = {m}: {est:?}");
+            let expected = load.signum() * (load.abs() - k.load_band).max(0.0);
+            assert!((est.1 - expected).abs() < 2.0, "load = {load}: {est:?}");
+        }
+    }
+
+    /// The motion model and the force law in f64 and in fixed point on the same sequence of
+    /// forces and measurements: the same sticking decisions, speeds and commands.
+    #[test]
+    fn motion_model_and_force_law_match_the_runtime() {
+        let plant = bar_plant();
+        let k = params(&plant);
+        let (kf, _) = fixed(&k, &plant);
+        let mut motion = MotionModel::new(k.n_avg);
+        let mut motion_rt = rt::MotionModel::new();
+        let mut near = ForceNear::default();
+        let mut near_rt = rt::ForceNear::default();
+        let r = sequence(3000, 11);
+        let (mut sticking, mut agree) = (0, 0);
+        // A 2.5 kg carriage with the model's friction, seen through the bar's filter.
+        let (mut x, mut xv): (f64, f64) = (0.2, 0.0);
+        let mut window = [x; 8];
+        for (i, q) in r.iter().enumerate() {
+            // A force that sweeps through breakaway both ways.
+            let f = 26.0 * (i as f64 * 0.004).sin() + 2.0 * q;
+            for _ in 0..20 {
+                let a = if xv == 0.0 && f.abs() <= k.f_static {
+                    0.0
+                } else {
+                    let dir = if xv == 0.0 { f.signum() } else { xv.signum() };
+                    (f - dir * k.stribeck(xv) - k.b_viscous * xv) / 2.5
+                };
+                let nv = xv + a * 5e-5;
+                x += 0.5 * (xv + nv) * 5e-5;
+                xv = if nv * xv < 0.0 && f.abs() <= k.f_static {
+                    0.0
+                } else {
+                    nv
+                };
+            }
+            window[i % 8] = x + 8.66e-4 * r[(i * 7 + 3) % r.len()];
+            let z = window.iter().sum::<f64>() / 8.0;
+            let v = motion.update(&k, z, f, 2.5);
+            let v_rt = motion_rt
+                .update(&kf, w(z), w(f), w(1.0 / 2.5))
+                .to_num::<f64>();
+            sticking += usize::from(v == 0.0);
+            // A breakaway a period apart puts the speeds apart for a few periods.
+            agree += usize::from((v - v_rt).abs() < 2e-3 + 0.02 * v.abs());
+            let e = 0.003 * q;
+            let (u, hold) = near.step(&k, e, e, v, f, 0.5 * q);
+            let c = near_rt.step(
+                &kf,
+                I16F16::from_num(e),
+                I16F16::from_num(e),
+                w(v),
+                w(f),
+                I16F16::from_num(0.5 * q),
+            );
+            assert_eq!(hold, c.hold, "{i}");
+            assert!(
+                (u - c.u.to_num::<f64>()).abs() < 1e-3,
+                "{i}: {u} vs {:?}",
+                c.u
+            );
+        }
+        // The sequence exercises both states, and the two agree on nearly every period.
+        assert!(sticking > 300 && sticking < 2700, "{sticking}");
+        assert!(agree > 2900, "{agree} of 3000");
+    }
+}
