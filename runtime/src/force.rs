@@ -772,7 +772,8 @@ mod tests {
     fn roots_and_lookup() {
         for x in [0.0, 1e-6, 0.25, 0.5, 0.999_999] {
             let s = sqrt_unit(I32F32::from_num(x)).to_num::<f64>();
-            assert!((s - f64::sqrt(x)).abs() < 1e-9, "{x}: {s}");
+            // The input itself rounds to 2⁻³²: 1e-6 is 1.0000037e-6.
+            assert!((s - f64::sqrt(x)).abs() < 1e-8, "{x}: {s}");
         }
         for t in [200.0, 293.15, 450.0] {
             let s = sqrt(I32F32::from_num(t)).to_num::<f64>();
