@@ -192,6 +192,10 @@ struct ForceNearField {
     field: ForceField,
     inv_e_scale: I16F16,
     inv_de_scale: I32F32,
+    /// Near-field periods without a hold after which the valve near field takes over.
+    patience: u32,
+    waited: u32,
+    fallen_back: bool,
 }
 
 /// The drive law on `I16F16`.
@@ -239,6 +243,9 @@ impl Law {
                     field: ForceField::new(constants, chambers, p_start),
                     inv_e_scale: constant("force_e_scale", 1.0 / p.force_e_scale)?,
                     inv_de_scale: wide_constant("force_de_scale", 1.0 / p.force_de_scale)?,
+                    patience: super::patience_periods(p, plant),
+                    waited: 0,
+                    fallen_back: false,
                 })
             }
             None => None,
@@ -333,7 +340,8 @@ impl Law {
             Some(m) if self.obs_near => m.v.saturating_mul(self.inv_de_scale).saturating_neg(),
             _ => de.saturating_mul(self.rate_gain),
         };
-        let uf = if self.force.is_none() {
+        let valve_near = self.force.as_ref().is_none_or(|f| f.fallen_back);
+        let uf = if valve_near {
             let inputs = [
                 i64::from(e.saturating_mul(self.inv_e_scale).to_bits()),
                 i64::from(rate.to_bits()),
@@ -375,7 +383,9 @@ impl Law {
                     Some(force) => {
                         let z = I16F16::saturating_from_num(x);
                         let speed = force.field.observe(self.last_applied, z, m.v, move_start);
-                        if near {
+                        if near && force.fallen_back {
+                            self.near.step_at(avg, uf, v_hold)
+                        } else if near {
                             let rate = speed.saturating_mul(force.inv_de_scale).saturating_neg();
                             let inputs = [
                                 i64::from(e.saturating_mul(force.inv_e_scale).to_bits()),
@@ -384,12 +394,20 @@ impl Law {
                             self.engine.evaluate_raw(&inputs, &mut self.out);
                             let regulator = I16F16::from_bits(self.out[0] as i32);
                             let c = force.field.command(e, avg, regulator);
+                            force.waited = if c.hold { 0 } else { force.waited + 1 };
+                            if force.waited > force.patience {
+                                force.fallen_back = true;
+                                self.near.reset();
+                            }
                             NearCommand {
                                 u: c.u,
                                 hold: c.hold,
                             }
                         } else {
                             force.field.leave();
+                            force.waited = 0;
+                            force.fallen_back = false;
+                            self.near.reset();
                             idle
                         }
                     }

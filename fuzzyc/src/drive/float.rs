@@ -283,6 +283,10 @@ struct ForceNearField {
     field: super::force::ForceField,
     inv_e_scale: f64,
     inv_de_scale: f64,
+    /// Near-field periods without a hold after which the valve near field takes over.
+    patience: u32,
+    waited: u32,
+    fallen_back: bool,
 }
 
 impl Law {
@@ -359,6 +363,9 @@ impl Law {
                 field: super::force::ForceField::new(k, plant),
                 inv_e_scale: 1.0 / p.force_e_scale,
                 inv_de_scale: 1.0 / p.force_de_scale,
+                patience: super::patience_periods(p, plant),
+                waited: 0,
+                fallen_back: false,
             }),
             last_applied: 0.0,
             obs_near: p.obs_near,
@@ -377,7 +384,8 @@ impl Law {
             Some((v, _)) if self.obs_near => -v * self.inv_de_scale,
             _ => de * self.rate_gain,
         };
-        let uf = if self.force.is_none() {
+        let valve_near = self.force.as_ref().is_none_or(|f| f.fallen_back);
+        let uf = if valve_near {
             self.io.0 = [e * self.inv_e_scale, rate];
             self.engine.evaluate(&self.io.0, &mut self.io.1);
             self.schedule.scale(x, self.u_scale * self.io.1[0])
@@ -403,12 +411,25 @@ impl Law {
                         let speed = force
                             .field
                             .observe(self.last_applied, x, v_loop, move_start);
-                        if near {
+                        if near && force.fallen_back {
+                            self.near.step_at(avg, uf, v_hold)
+                        } else if near {
                             self.io.0 = [e * force.inv_e_scale, -speed * force.inv_de_scale];
                             self.engine.evaluate(&self.io.0, &mut self.io.1);
-                            force.field.command(e, avg, self.io.1[0])
+                            let (u, hold) = force.field.command(e, avg, self.io.1[0]);
+                            // A carriage the force law has not brought to rest in time: the
+                            // drive differs from the model (see `force_patience`).
+                            force.waited = if hold { 0 } else { force.waited + 1 };
+                            if force.waited > force.patience {
+                                force.fallen_back = true;
+                                self.near.reset();
+                            }
+                            (u, hold)
                         } else {
                             force.field.leave();
+                            force.waited = 0;
+                            force.fallen_back = false;
+                            self.near.reset();
                             (0.0, false)
                         }
                     }

@@ -214,6 +214,11 @@ pub struct DriveParams {
     /// Load estimate (a constant external force, fitted with the payload): the part within
     /// ±this is taken for the friction model's error and dropped, N.
     pub load_band: f64,
+    /// Force near field: if it has not brought the carriage to rest (a hold) within this many
+    /// seconds in the near field, the valve near field takes over until the next move. A drive
+    /// that differs from the controller's model (other chamber thermodynamics, friction with
+    /// presliding, an unknown load) can leave the force law chattering millimetres off.
+    pub force_patience: f64,
 }
 
 /// The hybrid's near field.
@@ -282,13 +287,15 @@ impl Default for DriveParams {
             mass_min: 0.5,
             mass_max: 10.0,
             load_band: 4.0,
+            force_patience: 0.4,
         }
     }
 }
 
 /// Keys only the hybrid reads.
-const HYBRID_KEYS: [&str; 33] = [
+const HYBRID_KEYS: [&str; 34] = [
     "load_band",
+    "force_patience",
     "near",
     "force_e_scale",
     "force_de_scale",
@@ -425,6 +432,7 @@ impl DriveParams {
         }
         nonneg("motion_lv", self.motion_lv)?;
         nonneg("load_band", self.load_band)?;
+        nonneg("force_patience", self.force_patience)?;
         pos("mass_min", self.mass_min)?;
         if !(self.mass_max.is_finite() && self.mass_max >= self.mass_min) {
             return Err(ScenarioError::invalid(
@@ -727,6 +735,13 @@ impl<T: Copy + Default> History<T> {
         self.next = (self.next + 1) % self.buf.len();
         old
     }
+}
+
+/// `force_patience` in control periods.
+pub(crate) fn patience_periods(p: &DriveParams, plant: &crate::sim::PlantParams) -> u32 {
+    (p.force_patience / plant.ts)
+        .round()
+        .clamp(0.0, f64::from(u32::MAX)) as u32
 }
 
 /// The force near field's constants, when the hybrid uses it (`near = "force"`).
