@@ -348,17 +348,18 @@ fn phase_run(file: &std::path::Path) -> Result<PhaseRun, String> {
     // The regulator's inputs as the controller computes them (clamped into the universe).
     let w = params.rate_window as usize;
     let ts = scenario.plant.ts;
+    let (e_scale, de_scale) = params.regulator_scales(&kind);
     let en: Vec<f64> = trace
         .samples
         .iter()
-        .map(|s| (s.x_ref - s.x_meas) / params.e_scale)
+        .map(|s| (s.x_ref - s.x_meas) / e_scale)
         .collect();
     let (x0, x1) = universe(&block, 0);
     let (y0, y1) = universe(&block, 1);
     let points = (0..en.len())
         .map(|k| {
             let old = en[k.saturating_sub(w)];
-            let den = (en[k] - old) * params.e_scale / (w as f64 * ts * params.de_scale);
+            let den = (en[k] - old) * e_scale / (w as f64 * ts * de_scale);
             (en[k].clamp(x0, x1), den.clamp(y0, y1))
         })
         .collect();
@@ -381,18 +382,19 @@ fn phase(args: &Args) -> Result<String, String> {
         return Err("--phase needs a scenario file".into());
     };
     for (run, file) in runs.iter().zip(&args.files).skip(1) {
-        if run.params.e_scale != first.params.e_scale
-            || run.params.de_scale != first.params.de_scale
-        {
+        let scales = run.params.regulator_scales(&run.kind);
+        let first_scales = first.params.regulator_scales(&first.kind);
+        if scales != first_scales {
             return Err(format!(
-                "{}: e_scale/de_scale differ from the first scenario's ({} m, {} m/s), so the \
-                 phase planes cannot be overlaid",
+                "{}: the regulator's scales differ from the first scenario's ({} m, {} m/s), so \
+                 the phase planes cannot be overlaid",
                 file.display(),
-                first.params.e_scale,
-                first.params.de_scale
+                first_scales.0,
+                first_scales.1
             ));
         }
     }
+    let first_scales = first.params.regulator_scales(&first.kind);
     let block = &first.block;
     let (x0, x1) = universe(block, 0);
     let (y0, y1) = universe(block, 1);
@@ -424,8 +426,8 @@ fn phase(args: &Args) -> Result<String, String> {
         chart
             .configure_mesh()
             .disable_mesh()
-            .x_desc(format!("{} (1 = {} m)", names[0], first.params.e_scale))
-            .y_desc(format!("{} (1 = {} m/s)", names[1], first.params.de_scale))
+            .x_desc(format!("{} (1 = {} m)", names[0], first_scales.0))
+            .y_desc(format!("{} (1 = {} m/s)", names[1], first_scales.1))
             .draw()
             .map_err(err)?;
         draw_grid(&mut chart, &gx, &gy, (x0, x1), (y0, y1))?;

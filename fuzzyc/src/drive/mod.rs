@@ -175,8 +175,9 @@ pub struct DriveParams {
     /// `OPTION RESOLUTION`, else the code generator's default).
     pub resolution: Option<u32>,
     /// Hybrid near field: `"force"` (the regulator's output is a force demand, tracked with a
-    /// model of the chambers; see `force.rs`) or `"valve"` (the regulator's output is the valve
-    /// command, with the hold band and the gain schedule).
+    /// model of the chambers; see `force.rs`; at control periods up to [`FORCE_MAX_TS`], the
+    /// valve near field beyond) or `"valve"` (the regulator's output is the valve command, with
+    /// the hold band and the gain schedule).
     pub near: NearMode,
     /// Force near field: error at full scale of the regulator's `error` input, m.
     pub force_e_scale: f64,
@@ -331,6 +332,16 @@ const HYBRID_KEYS: [&str; 34] = [
 ];
 
 impl DriveParams {
+    /// The regulator's input scales (error at full scale, m; rate at full scale, m/s) for a
+    /// controller of `kind`: the force near field's for a hybrid with `near = "force"`.
+    pub fn regulator_scales(&self, kind: &str) -> (f64, f64) {
+        if kind == "hybrid" && self.near == NearMode::Force {
+            (self.force_e_scale, self.force_de_scale)
+        } else {
+            (self.e_scale, self.de_scale)
+        }
+    }
+
     fn validate(&self, mode: Mode, table: &toml::Table) -> Result<(), ScenarioError> {
         let s = "controller";
         let pos = |key: &str, v: f64| {
@@ -744,7 +755,13 @@ pub(crate) fn patience_periods(p: &DriveParams, plant: &crate::sim::PlantParams)
         .clamp(0.0, f64::from(u32::MAX)) as u32
 }
 
-/// The force near field's constants, when the hybrid uses it (`near = "force"`).
+/// The longest control period the force near field runs at, s: its chamber model and inner
+/// force loop run at the control rate, and at 3 ms (with the 8-sample filter's 10 ms of lag)
+/// heavy carriages overshoot by centimetres. Slower cards get the valve near field.
+pub const FORCE_MAX_TS: f64 = 2e-3;
+
+/// The force near field's constants, when the hybrid uses it (`near = "force"` and
+/// `Ts ≤ FORCE_MAX_TS`).
 pub(crate) fn force_params(
     p: &DriveParams,
     mode: Mode,
@@ -752,7 +769,8 @@ pub(crate) fn force_params(
     chambers: [f64; 2],
     design: &ObserverDesign,
 ) -> Option<force::ForceParams> {
-    (mode == Mode::Hybrid && p.near == NearMode::Force && p.obs_q > 0.0).then(|| {
+    let fast_enough = plant.ts <= FORCE_MAX_TS * (1.0 + 1e-9);
+    (mode == Mode::Hybrid && p.near == NearMode::Force && p.obs_q > 0.0 && fast_enough).then(|| {
         force::ForceParams {
             p_start: chambers,
             f_scale: p.f_scale,
