@@ -234,3 +234,57 @@ fn a_raw_noisy_sensor_is_averaged_like_the_tuned_filter() {
     }
     assert!(build_err("kind = \"hybrid\"\nsensor_window = 0").contains("sensor_window"));
 }
+
+/// A drive whose chambers are not the controller's model (polytropic, not the energy
+/// equation): the force near field alone stopped 4.6–5.4 mm off and never settled (bias in its
+/// force estimate); after `force_patience` the valve near field takes over and brings it in.
+#[test]
+fn a_drive_unlike_the_model_is_handed_to_the_valve_near_field() {
+    for (backend, x0, x_ref, m) in [("f64", 0.025, 0.45, 2.5), ("fixed", 0.475, 0.2, 1.0)] {
+        let run = |patience: f64| {
+            let text = format!(
+                "[plant]\nnoise_sd = 0.5e-3\nn_avg = 8\nm = {m}\nthermo = \"polytropic\"\n\
+                 [initial]\nx = {x0}\np1 = 4e5\np2 = 4e5\n[controller]\nkind = \"hybrid\"\n\
+                 backend = \"{backend}\"\nforce_patience = {patience}\n[reference]\n\
+                 x_ref = {x_ref}\n[run]\nduration = 2.0\n"
+            );
+            let s = Scenario::from_toml(&text, "t", Path::new(".")).unwrap();
+            let mut c = drive::registry().build(&s).unwrap();
+            sim::metrics(&sim::run(&s, &mut c, RunOptions::default()).unwrap())
+        };
+        let alone = run(100.0);
+        let handed = run(0.4);
+        assert!(
+            alone.steady_state_error_m.abs() > 1.5e-3,
+            "{backend}: {alone:?}"
+        );
+        assert!(
+            handed.steady_state_error_m.abs() < 0.6e-3,
+            "{backend}: {handed:?}"
+        );
+        assert!(
+            handed.settling_time_s.band_2mm.is_some(),
+            "{backend}: {handed:?}"
+        );
+    }
+}
+
+/// At a 3 ms control period the hybrid uses the valve near field (the force near field's
+/// inner loop and chamber model need 2 ms or less): `near = "force"` and `"valve"` are then
+/// the same controller.
+#[test]
+fn a_slow_card_gets_the_valve_near_field() {
+    let traces: Vec<Vec<f64>> = ["force", "valve"]
+        .iter()
+        .map(|near| {
+            let s = scenario(
+                &format!("kind = \"hybrid\"\nbackend = \"fixed\"\nnear = \"{near}\""),
+                "Ts = 3e-3",
+            );
+            let mut c = drive::registry().build(&s).unwrap();
+            let trace = sim::run(&s, &mut c, RunOptions::default()).unwrap();
+            trace.samples.iter().map(|x| x.u).collect()
+        })
+        .collect();
+    assert_eq!(traces[0], traces[1]);
+}
