@@ -3,8 +3,10 @@
 //! allocation-free, as it would be on the microcontroller; only `main` (a crude stand-in plant
 //! so the example runs on the host) uses `std` and floats.
 //!
-//! The law is the simulator's `kind = "hybrid"`, `backend = "fixed"` with its defaults
-//! (docs/drive.md): far from the set point a braking-curve speed reference, its deceleration
+//! The law is the simulator's `kind = "hybrid"`, `backend = "fixed"` with its defaults but
+//! `near = "valve"` (docs/drive.md; the default force near field, `fuzzy_runtime::force`, needs
+//! some 90 constants from `fuzzyc`'s builder, which no command writes out yet): far from the
+//! set point a braking-curve speed reference, its deceleration
 //! adapted to the payload, and a velocity loop (`fuzzy_runtime::drive::BrakingCurve`,
 //! `BrakeAdapt` and `Pid`) on the speed and acceleration of a model-based observer that knows
 //! the valve command (`SpeedObserver`), near it the generated fuzzy

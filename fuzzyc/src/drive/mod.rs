@@ -16,6 +16,14 @@
 //! u = dz(u) = u + dz_comp·clamp(u/dz_eps, ±1), clamped to [−1, 1]
 //! ```
 //!
+//! The hybrid's default near field is `near = "force"` instead (`force.rs`'s module doc): the
+//! block's inputs are `e/force_e_scale` and `−v/force_de_scale` (v the motion model's speed),
+//! its output a force demand `F_c·sign(v) + f_scale·valve`, and an inner loop
+//! `u = force_gain·(demand − F̂)` tracks it on a chamber model's force estimate; while the
+//! model says the carriage sticks, the demand ramps to breakaway. The valve near field above
+//! takes over after `force_patience` without a hold, and at control periods above
+//! [`FORCE_MAX_TS`].
+//!
 //! Both backends run this one law: `backend = "f64"` with the f64 interpreter and f64 copies of
 //! the runtime's PID and switch, `backend = "fixed"` with [`crate::back::FixedEngine`] and
 //! [`fuzzy_runtime::Pid`]/[`fuzzy_runtime::HybridSwitch`] in `I16F16`, i.e. the firmware's own
