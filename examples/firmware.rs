@@ -1,32 +1,38 @@
 //! A firmware-style control loop: read the carriage position, compute the valve command with
 //! the hybrid drive law, write the command. Everything in `Firmware` is integer-only and
-//! allocation-free, as it would be on the microcontroller; only `main` (a crude stand-in plant
-//! so the example runs on the host) uses `std` and floats.
+//! allocation-free, as it would be on the microcontroller; only `main` (which runs it on
+//! `fuzzyc`'s simulated drive, the bar's scenario, so the example runs on the host) uses `std`
+//! and floats.
 //!
-//! The law is the simulator's `kind = "hybrid"`, `backend = "fixed"` with its defaults but
-//! `near = "valve"` (docs/drive.md; the default force near field, `fuzzy_runtime::force`, needs
-//! some 90 constants from `fuzzyc`'s builder, which no command writes out yet): far from the
-//! set point a braking-curve speed reference, its deceleration
+//! The law is the simulator's `kind = "hybrid"`, `backend = "fixed"` with its defaults
+//! (docs/drive.md): far from the set point a braking-curve speed reference, its deceleration
 //! adapted to the payload, and a velocity loop (`fuzzy_runtime::drive::BrakingCurve`,
 //! `BrakeAdapt` and `Pid`) on the speed and acceleration of a model-based observer that knows
-//! the valve command (`SpeedObserver`), near it the generated fuzzy
-//! regulator `rules/drive.fcl` with the hold band (`SlowAverage`, `NearField`), a bumpless
-//! `HybridSwitch`, then the valve dead-zone inverse. Only the two gain schedules (tables over
+//! the valve command (`SpeedObserver`), near it the generated fuzzy regulator `rules/drive.fcl`
+//! on a force demand tracked with a model of the chambers (`fuzzy_runtime::force::ForceField`;
+//! after 0.4 s without a hold, the valve-command near field with its hold band, `SlowAverage`
+//! and `NearField`), a bumpless `HybridSwitch`, then the valve dead-zone inverse. The observer's
+//! and the force near field's constants are `firmware/drive_constants.rs`, written by
+//! `fuzzyc firmware examples/drive/bar.toml -o examples/firmware/drive_constants.rs` (exact
+//! bits of what the simulator's fixed backend runs). Only the two gain schedules (tables over
 //! the position of the pneumatic stiffness, for the regulator's output, applied through
 //! `fuzzy_runtime::drive::scheduled`, and for the far field's velocity loop) are left out
 //! here.
 //!
 //! `cargo run --example firmware`
 
-use fuzzy_runtime::drive::{
-    BrakeAdapt, BrakingCurve, NearField, ObserverGains, SlowAverage, SpeedObserver,
-};
+use fuzzy_runtime::drive::{BrakeAdapt, BrakingCurve, NearField, SlowAverage, SpeedObserver};
 use fuzzy_runtime::fixed::types::{I16F16, I32F32};
+use fuzzy_runtime::force::ForceField;
 use fuzzy_runtime::{HybridSwitch, Pid, PidGains};
 
 mod controller {
     fuzzy::fuzzy!(file = "rules/drive.fcl");
 }
+mod constants {
+    include!("firmware/drive_constants.rs");
+}
+use constants::{CHAMBERS, FORCE, OBSERVER, P_START};
 use controller::{Drive as Fuzzy, DriveInputs as FuzzyInputs};
 
 /// What the board provides.
@@ -50,7 +56,11 @@ struct Firmware {
     average: SlowAverage,
     near: NearField,
     observer: SpeedObserver,
+    force: ForceField,
+    /// Periods in the near field without a hold; beyond `PATIENCE` the valve near field.
+    waited: u32,
     last_u: I16F16,
+    last_applied: I16F16,
     history: [I16F16; RATE_WINDOW],
     speeds: [I16F16; RATE_WINDOW],
     next: usize,
@@ -70,19 +80,10 @@ const RESTART_SPEED: I16F16 = I16F16::lit("0.05");
 const INV_DE_SCALE: I16F16 = I16F16::lit("6.25");
 /// `Ka`/`Kv`: the velocity loop's feedback of the observer's acceleration.
 const KA_OVER_KV: I16F16 = I16F16::lit("0.0114286");
-/// The observer's constants: what `fuzzyc`'s `ObserverDesign` computes for the default plant
-/// (1 ms, 8-sample filter, 0.5 mm noise) with `obs_q = 1500`, `obs_mass = 2.5`.
-const OBSERVER: ObserverGains = ObserverGains {
-    t: I32F32::lit("0.001"),
-    t2h: I32F32::lit("0.0000005"),
-    f_av: I32F32::lit("-0.816010"),
-    f_aa: I32F32::lit("-0.016"),
-    g_u: I32F32::lit("3.165058"),
-    d: I32F32::lit("0.0035"),
-    l_x: I32F32::lit("0.5735355"),
-    l_v: I32F32::lit("73.908583"),
-    l_a: I32F32::lit("4114.3204"),
-};
+/// The force near field: 1/`force_e_scale`, 1/`force_de_scale`, `force_patience` (periods).
+const INV_FORCE_E_SCALE: I16F16 = I16F16::lit("45.714286");
+const INV_FORCE_DE_SCALE: I32F32 = I32F32::lit("1.1428571");
+const PATIENCE: u32 = 400;
 /// The dead-zone inverse: `dz_comp` and 1/`dz_eps`.
 const DZ_COMP: I16F16 = I16F16::lit("0.039");
 const INV_DZ_EPS: I16F16 = I16F16::lit("500");
@@ -118,7 +119,10 @@ impl Firmware {
             // `release_guard` (periods): no push away from the target just after a release.
             .with_release_guard(30),
             observer: SpeedObserver::new(OBSERVER),
+            force: ForceField::new(FORCE, CHAMBERS, P_START),
+            waited: 0,
             last_u: I16F16::ZERO,
+            last_applied: I16F16::ZERO,
             history: [I16F16::ZERO; RATE_WINDOW],
             speeds: [I16F16::ZERO; RATE_WINDOW],
             next: 0,
@@ -158,13 +162,33 @@ impl Firmware {
         let near = e.saturating_abs() <= THRESHOLD;
         // A move starts on leaving the near field, and again while the carriage is (nearly)
         // at rest outside it: the braking deceleration is re-learnt.
-        let restart = !near && (self.was_near || v.saturating_abs() < RESTART_SPEED);
+        let move_start = !near && self.was_near;
+        let restart = move_start || (!near && v.saturating_abs() < RESTART_SPEED);
         let a_brake = self.adapt.update(a, restart);
         self.curve.two_a = a_brake.saturating_add(a_brake);
         self.was_near = near;
-        let cmd = if near {
+        // The chamber and motion models follow every period.
+        let speed = self
+            .force
+            .observe(self.last_applied, x, motion.v, move_start);
+        let cmd = if near && self.waited <= PATIENCE {
+            let inputs = FuzzyInputs {
+                error: e.saturating_mul(INV_FORCE_E_SCALE),
+                derror: I16F16::saturating_from_num(
+                    speed.saturating_mul(INV_FORCE_DE_SCALE).saturating_neg(),
+                ),
+            };
+            let c = self.force.command(e, avg, self.fuzzy.step(&inputs).valve);
+            self.waited = if c.hold { 0 } else { self.waited + 1 };
+            fuzzy_runtime::drive::NearCommand {
+                u: c.u,
+                hold: c.hold,
+            }
+        } else if near {
             self.near.step_at(avg, uf, motion.v)
         } else {
+            self.force.leave();
+            self.waited = 0;
             self.near.reset();
             fuzzy_runtime::drive::NearCommand {
                 u: I16F16::ZERO,
@@ -186,41 +210,57 @@ impl Firmware {
         let u = u
             .saturating_add(DZ_COMP.saturating_mul(ramp))
             .clamp(-one, one);
+        self.last_applied = u;
         hal.write_valve(u);
     }
 }
 
-/// A first-order stand-in for the drive: speed proportional to the valve command (3 m/s at
-/// full opening, about what the simulated drive reaches).
-struct SimBoard {
-    x: f64,
+/// The board for one period of the simulated drive: the filtered position the simulator
+/// measured, and the command the firmware wrote.
+struct Board {
+    x_meas: f64,
     u: f64,
 }
 
-impl Hal for SimBoard {
+impl Hal for Board {
     fn read_position(&mut self) -> I16F16 {
-        I16F16::from_num(self.x)
+        I16F16::saturating_from_num(self.x_meas)
     }
     fn write_valve(&mut self, command: I16F16) {
         self.u = command.to_num();
-        self.x += 0.001 * 3.0 * self.u;
+    }
+}
+
+/// The firmware as a controller of `fuzzyc`'s simulated drive (the host side only).
+struct OnTheBench(Firmware);
+
+impl fuzzyc::sim::Controller for OnTheBench {
+    fn step(&mut self, input: &fuzzyc::sim::ControlInput) -> f64 {
+        let mut board = Board {
+            x_meas: input.x_meas,
+            u: 0.0,
+        };
+        self.0
+            .step(&mut board, I16F16::saturating_from_num(input.x_ref));
+        board.u
     }
 }
 
 fn main() {
-    let mut fw = Firmware::new();
-    let mut board = SimBoard { x: 0.10, u: 0.0 };
-    let reference = I16F16::from_num(0.30);
-    for k in 0..2000 {
-        fw.step(&mut board, reference);
-        if k % 200 == 0 {
-            println!(
-                "t = {:.3} s  x = {:.4} m  u = {:+.3}  fuzzy = {}",
-                k as f64 * 1e-3,
-                board.x,
-                board.u,
-                fw.switch.fuzzy_active()
-            );
-        }
+    // The bar's scenario (0.5 mm of sensor noise over an 8-sample filter), 25 → 475 mm.
+    let file = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/drive/bar.toml");
+    let scenario = fuzzyc::sim::Scenario::load(&file).expect("examples/drive/bar.toml");
+    let mut firmware = OnTheBench(Firmware::new());
+    let trace = fuzzyc::sim::run(&scenario, &mut firmware, fuzzyc::sim::RunOptions::default())
+        .expect("the simulated run");
+    for s in trace.samples.iter().step_by(200) {
+        println!("t = {:.3} s  x = {:.4} m  u = {:+.3}", s.t, s.x, s.u);
     }
+    let m = fuzzyc::sim::metrics(&trace);
+    println!(
+        "final error {:.2} mm, overshoot {:.2} mm, into ±2 mm at {:?} s",
+        m.steady_state_error_m.abs() * 1e3,
+        m.overshoot_m * 1e3,
+        m.settling_time_s.band_2mm
+    );
 }

@@ -30,6 +30,8 @@ enum Command {
     Sweep(cli::sweep::Args),
     /// Design figures (SVG): membership functions, control surface, phase plane of a run.
     Plot(cli::plot::Args),
+    /// Write the hybrid drive law's constants for a scenario as Rust, for firmware.
+    Firmware(cli::firmware::Args),
 }
 
 fn main() -> ExitCode {
@@ -44,5 +46,6 @@ fn main() -> ExitCode {
         Command::Sim(args) => cli::sim::run(args, &fuzzyc::drive::registry()),
         Command::Sweep(args) => cli::sweep::run(args, &fuzzyc::drive::registry()),
         Command::Plot(args) => cli::plot::run(args),
+        Command::Firmware(args) => cli::firmware::run(args),
     }
 }

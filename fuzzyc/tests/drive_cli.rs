@@ -135,3 +135,57 @@ fn plot_writes_terms_surface_and_phase_figures() {
     assert_eq!(out.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&out.stderr).contains("fuzzy"));
 }
+
+/// `fuzzyc firmware` writes the hybrid's constants as Rust; another kind, a broken key and a
+/// missing file are errors that say what, with nothing on stdout and nothing written.
+#[test]
+fn firmware_writes_the_constants_or_says_why_not() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("s.toml"), SCENARIO).unwrap();
+    let ok = fuzzyc(&["firmware", "s.toml", "-o", "c.rs"], dir.path());
+    assert!(ok.status.success(), "{ok:?}");
+    let code = std::fs::read_to_string(dir.path().join("c.rs")).unwrap();
+    for name in ["OBSERVER", "P_START", "CHAMBERS", "FORCE"] {
+        assert!(
+            code.contains(&format!("pub const {name}")),
+            "{name}\n{code}"
+        );
+    }
+    // P_START is the scenario's 4 bar.
+    assert!(code.contains("[I32F32::from_bits(17179869184), I32F32::from_bits(17179869184)]"));
+
+    let valve = SCENARIO.replace("kind = \"hybrid\"", "kind = \"hybrid\"\nnear = \"valve\"");
+    std::fs::write(dir.path().join("v.toml"), valve).unwrap();
+    let out = fuzzyc(&["firmware", "v.toml"], dir.path());
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(
+        out.status.success() && text.contains("No force near field"),
+        "{text}"
+    );
+    assert!(!text.contains("pub const FORCE"));
+
+    for (text, what) in [
+        (
+            SCENARIO.replace("\"hybrid\"", "\"pid\""),
+            "kind = \"hybrid\"",
+        ),
+        (
+            SCENARIO.replace("kind = \"hybrid\"", "kind = \"hybrid\"\nf_static = 5.0"),
+            "f_static",
+        ),
+    ] {
+        std::fs::write(dir.path().join("bad.toml"), text).unwrap();
+        let out = fuzzyc(&["firmware", "bad.toml", "-o", "bad.rs"], dir.path());
+        let err = String::from_utf8(out.stderr).unwrap();
+        assert_eq!(out.status.code(), Some(1), "{err}");
+        assert!(err.contains("bad.toml") && err.contains(what), "{err}");
+        assert!(out.stdout.is_empty() && !dir.path().join("bad.rs").exists());
+    }
+    let out = fuzzyc(&["firmware", "missing.toml"], dir.path());
+    assert_eq!(out.status.code(), Some(1));
+    assert!(
+        String::from_utf8(out.stderr)
+            .unwrap()
+            .contains("missing.toml")
+    );
+}

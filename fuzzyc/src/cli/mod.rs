@@ -8,6 +8,7 @@
 
 pub mod check;
 pub mod eval;
+pub mod firmware;
 pub mod fmt;
 pub mod r#gen;
 pub mod plot;

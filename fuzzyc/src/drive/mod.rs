@@ -29,6 +29,7 @@
 //! [`fuzzy_runtime::Pid`]/[`fuzzy_runtime::HybridSwitch`] in `I16F16`, i.e. the firmware's own
 //! arithmetic. Every key has a tuned default, so `kind = "hybrid"` alone is the best controller.
 
+pub mod firmware;
 mod fixed;
 mod float;
 mod force;
@@ -519,14 +520,8 @@ fn build(cfg: &ControllerConfig<'_>, mode: Mode) -> Result<Box<dyn Controller>, 
     let params: DriveParams = parse_table(cfg.table, "controller")?;
     params.validate(mode, cfg.table)?;
     let (source, block) = load_block(params.file.as_deref(), cfg.base_dir)?;
-    // A raw noisy sensor gets the moving average the defaults were tuned behind, and the
-    // observer is built for the filtered measurement it then sees.
-    let window = (cfg.plant.n_avg == 1 && cfg.plant.noise_sd > 0.0 && params.sensor_window > 1)
-        .then_some(params.sensor_window as usize);
-    let plant = crate::sim::PlantParams {
-        n_avg: window.unwrap_or(cfg.plant.n_avg),
-        ..cfg.plant.clone()
-    };
+    let window = sensor_window(&params, cfg.plant);
+    let plant = controller_plant(&params, cfg.plant);
     let law: Box<dyn Controller> = match params.backend {
         Backend::F64 => Box::new(float::Law::new(
             &params,
@@ -553,6 +548,21 @@ fn build(cfg: &ControllerConfig<'_>, mode: Mode) -> Result<Box<dyn Controller>, 
         }),
         None => law,
     })
+}
+
+/// A raw noisy sensor gets the moving average the defaults were tuned behind (`Some(n)`).
+fn sensor_window(p: &DriveParams, plant: &crate::sim::PlantParams) -> Option<usize> {
+    (plant.n_avg == 1 && plant.noise_sd > 0.0 && p.sensor_window > 1)
+        .then_some(p.sensor_window as usize)
+}
+
+/// The plant as the controller sees it: behind its own moving average when it adds one, so
+/// the observers are built for the filtered measurement.
+fn controller_plant(p: &DriveParams, plant: &crate::sim::PlantParams) -> crate::sim::PlantParams {
+    crate::sim::PlantParams {
+        n_avg: sensor_window(p, plant).unwrap_or(plant.n_avg),
+        ..plant.clone()
+    }
 }
 
 /// A controller behind a moving average of the measurement over the last `n` samples: the
@@ -917,33 +927,24 @@ mod tests {
         }
     }
 
-    /// The firmware example writes the observer's constants out; they must be what the design
-    /// gives for the defaults on the bar's plant (1 ms, 8-sample filter, 0.5 mm noise).
+    /// The firmware example includes the constants `fuzzyc firmware` writes for the bar's
+    /// scenario; the checked-in file must be what the tool writes now, so the example runs the
+    /// simulated controller's arithmetic.
     #[test]
-    fn firmware_example_has_the_default_observer() {
-        let plant = bar_plant();
-        let k = ObserverDesign::new(&DriveParams::default(), &plant);
-        let text = include_str!("../../../examples/firmware.rs");
-        let value = |name: &str| -> f64 {
-            let key = format!("{name}: I32F32::lit(\"");
-            let at = text.find(&key).unwrap_or_else(|| panic!("{name} missing")) + key.len();
-            let end = at + text[at..].find('"').unwrap();
-            text[at..end].parse().unwrap()
-        };
-        for (name, v) in [
-            ("f_av", k.f_av),
-            ("f_aa", k.f_aa),
-            ("g_u", k.g_u),
-            ("d", k.d),
-            ("l_x", k.l[0]),
-            ("l_v", k.l[1]),
-            ("l_a", k.l[2]),
-        ] {
-            let w = value(name);
-            assert!(
-                (w - v).abs() <= 1e-5 * v.abs().max(1.0),
-                "{name}: {w} vs {v}"
-            );
-        }
+    fn firmware_example_has_the_tools_constants() {
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+        let scenario = crate::sim::Scenario::load(&dir.join("examples/drive/bar.toml")).unwrap();
+        let written = firmware::constants(&scenario).unwrap();
+        let checked_in =
+            std::fs::read_to_string(dir.join("examples/firmware/drive_constants.rs")).unwrap();
+        assert!(
+            written == checked_in,
+            "examples/firmware/drive_constants.rs is stale: run `fuzzyc firmware \
+             examples/drive/bar.toml -o examples/firmware/drive_constants.rs`"
+        );
+        // And the observer in it is the design's for the defaults on the bar's plant.
+        let k = ObserverDesign::new(&DriveParams::default(), &bar_plant());
+        let gains = fixed::observer_gains(&k).unwrap();
+        assert!(written.contains(&format!("l_v: I32F32::from_bits({})", gains.l_v.to_bits())));
     }
 }
