@@ -76,6 +76,7 @@ pub const FORCE: ForceConstants = ForceConstants {
     force_gain: I32F32::from_bits(257698038) /* 0.06 */,
     force_step: I32F32::from_bits(2147483648) /* 0.5 */,
     hold: fuzzy_runtime::fixed::types::I16F16::from_bits(13),
+    hold_force: I32F32::from_bits(51539607552) /* 12 */,
     stick_speed: I32F32::from_bits(4294967) /* 0.001 */,
     sure_speed: I32F32::from_bits(214748365) /* 0.05 */,
 };

@@ -7,8 +7,8 @@
 //! ≤ 0.5 mm, into ±2 mm within 0.5 s (steps ≤ 300 mm with m ≤ 2.5 kg) or 0.8 s.
 //!
 //! `known_misses_stay_bounded`: the misses of seeds 1–5 (docs/drive.md says why) are all
-//! overshoots, a light carriage's arrival carrying it 0.5–2 mm past the target; this pins by
-//! how much, and that it still ends on the target, so a regression there fails too.
+//! overshoots, a carriage's arrival carrying it 0.65–0.93 mm past the target; this pins by how
+//! much, and that it still ends on the target, so a regression there fails too.
 
 use fuzzyc::drive;
 use fuzzyc::sim::{self, RunOptions, Scenario};
@@ -62,13 +62,12 @@ fn meets_the_bar() {
 #[test]
 fn known_misses_stay_bounded() {
     // (x0, x_ref, m, backend, seed, tail cap (m), overshoot cap (m)): tail / overshoot
-    // 0.04 / 2.00, 0.02 / 1.94, 0.27 / 1.35, 0.07 / 0.65 and 0.23 / 0.93 mm.
+    // 0.08 / 0.65, 0.24 / 0.79, 0.26 / 0.79 and 0.23 / 0.93 mm.
     for (x0, x_ref, m, backend, seed, tail, over) in [
-        (0.025, 0.175, 1.0, "f64", 3, 0.5e-3, 2.5e-3),
-        (0.025, 0.175, 1.0, "fixed", 3, 0.5e-3, 2.5e-3),
-        (0.475, 0.425, 1.0, "fixed", 1, 0.5e-3, 1.8e-3),
-        (0.475, 0.325, 2.5, "f64", 2, 0.5e-3, 1.0e-3),
-        (0.025, 0.475, 2.5, "fixed", 2, 0.5e-3, 1.3e-3),
+        (0.475, 0.325, 2.5, "f64", 2, 0.5e-3, 1.2e-3),
+        (0.025, 0.075, 1.0, "fixed", 3, 0.5e-3, 1.2e-3),
+        (0.025, 0.475, 1.0, "fixed", 3, 0.5e-3, 1.2e-3),
+        (0.025, 0.475, 2.5, "fixed", 2, 0.5e-3, 1.2e-3),
     ] {
         let r = run_seed(x0, x_ref, m, backend, seed);
         let what = format!("{x0} -> {x_ref} m, m = {m} kg, {backend}, seed {seed}: {r:?}");

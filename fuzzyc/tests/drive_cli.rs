@@ -116,12 +116,27 @@ fn plot_writes_terms_surface_and_phase_figures() {
     assert!(String::from_utf8_lossy(&out.stdout).contains("second run"));
     std::fs::write(
         dir.path().join("u.toml"),
-        SCENARIO.replace("kind = \"hybrid\"", "kind = \"hybrid\"\ne_scale = 0.05"),
+        SCENARIO.replace(
+            "kind = \"hybrid\"",
+            "kind = \"hybrid\"\nforce_e_scale = 0.05",
+        ),
     )
     .unwrap();
     let out = fuzzyc(&["plot", "s.toml", "u.toml", "--phase"], dir.path());
     assert_eq!(out.status.code(), Some(1));
-    assert!(String::from_utf8_lossy(&out.stderr).contains("e_scale"));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("scales differ"));
+    // The valve near field's scales are not the ones the default hybrid's regulator reads.
+    std::fs::write(
+        dir.path().join("w.toml"),
+        SCENARIO.replace("kind = \"hybrid\"", "kind = \"hybrid\"\ne_scale = 0.05"),
+    )
+    .unwrap();
+    let out = fuzzyc(&["plot", "s.toml", "w.toml", "--phase"], dir.path());
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let out = fuzzyc(&["plot", "s.toml", "t.toml", "--terms"], dir.path());
     assert_eq!(out.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&out.stderr).contains("one FCL file"));

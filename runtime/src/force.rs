@@ -349,6 +349,8 @@ pub struct ForceConstants {
     pub force_step: I32F32,
     /// Hold band on the averaged error, m.
     pub hold: I16F16,
+    /// In the hold the force is brought within ±this before the valve closes, N.
+    pub hold_force: I32F32,
     /// Below this model speed the carriage counts as sticking, m/s.
     pub stick_speed: I32F32,
     /// The speed estimate beyond which its sign is the direction of motion in the fit, m/s.
@@ -664,6 +666,17 @@ impl ForceNear {
                 self.sticking = true;
             }
             if avg.saturating_abs() < k.hold {
+                // After the hold the demand starts from the force then; and the force is first
+                // brought within ±hold_force (well inside static friction) before the valve
+                // closes, or the air's thermal drift breaks the carriage away.
+                self.demand = f;
+                if f.saturating_abs() > k.hold_force {
+                    let target = sign(f).saturating_mul(k.hold_force);
+                    return ForceCommand {
+                        u: narrow(k.force_gain.saturating_mul(target.saturating_sub(f))),
+                        hold: false,
+                    };
+                }
                 return ForceCommand {
                     u: I16F16::ZERO,
                     hold: true,

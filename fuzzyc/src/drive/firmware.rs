@@ -176,7 +176,11 @@ pub fn constants(scenario: &Scenario) -> Result<String, ScenarioError> {
         "    hold: fuzzy_runtime::fixed::types::I16F16::from_bits({}),",
         f.hold.to_bits()
     );
-    for (name, v) in [("stick_speed", f.stick_speed), ("sure_speed", f.sure_speed)] {
+    for (name, v) in [
+        ("hold_force", f.hold_force),
+        ("stick_speed", f.stick_speed),
+        ("sure_speed", f.sure_speed),
+    ] {
         let _ = writeln!(w, "    {name}: {},", bits(v));
     }
     let _ = writeln!(w, "}};");

@@ -180,6 +180,7 @@ pub(crate) fn force_constants(
         force_gain: w(k.force_gain)?,
         force_step: w(k.force_rate * k.ts)?,
         hold: constant("force_hold", k.hold)?,
+        hold_force: w(k.hold_force)?,
         stick_speed: w(k.stick_speed)?,
         sure_speed: w(super::force::SURE_SPEED)?,
     };

@@ -56,8 +56,10 @@ pub(crate) struct ForceParams {
     /// Load estimate: the part of the fitted load within ±this is dropped, N; and its bound, N.
     pub load_band: f64,
     pub load_max: f64,
-    /// Inside ±hold (averaged error, m) a sticking carriage is left alone (valve closed).
+    /// Inside ±hold (averaged error, m) a sticking carriage is held: its force brought within
+    /// ±`hold_force` (N), then the valve closed.
     pub hold: f64,
+    pub hold_force: f64,
     /// Below this model speed the carriage counts as sticking, m/s.
     pub stick_speed: f64,
     /// Length of the measurement's moving average (periods).
@@ -355,6 +357,14 @@ impl ForceNear {
                 self.sticking = true;
             }
             if avg.abs() < k.hold {
+                // After the hold the demand starts from the force then, not from before it.
+                self.demand = f;
+                // The carriage stopped near breakaway: bring the force well inside static
+                // friction first, or the air's drift (it relaxes to the wall temperature)
+                // breaks it away with the valve closed.
+                if f.abs() > k.hold_force {
+                    return (k.force_gain * (f.signum() * k.hold_force - f), false);
+                }
                 return (0.0, true);
             }
             self.demand += e.signum() * k.force_rate * k.ts;

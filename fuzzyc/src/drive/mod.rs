@@ -199,8 +199,12 @@ pub struct DriveParams {
     pub force_gain: f64,
     /// Force near field: rate at which the force demand rises while the carriage sticks, N/s.
     pub force_rate: f64,
-    /// Force near field: inside ±this averaged error a sticking carriage is left alone, m.
+    /// Force near field: inside ±this averaged error a sticking carriage is held, m.
     pub force_hold: f64,
+    /// Force near field: in the hold the force is brought within ±this (N, well inside static
+    /// friction) before the valve closes; a carriage left at breakaway force hopped 2 mm when
+    /// the trapped air's drift broke it away.
+    pub hold_force: f64,
     /// Friction model of the force near field (the drive's identified friction): breakaway
     /// force, N.
     pub f_static: f64,
@@ -287,6 +291,7 @@ impl Default for DriveParams {
             force_gain: 0.06,
             force_rate: 500.0,
             force_hold: 0.0002,
+            hold_force: 12.0,
             f_static: 20.0,
             f_coulomb: 14.0,
             v_stribeck: 0.02,
@@ -303,7 +308,8 @@ impl Default for DriveParams {
 }
 
 /// Keys only the hybrid reads.
-const HYBRID_KEYS: [&str; 34] = [
+const HYBRID_KEYS: [&str; 35] = [
+    "hold_force",
     "load_band",
     "force_patience",
     "near",
@@ -431,6 +437,7 @@ impl DriveParams {
         pos("force_gain", self.force_gain)?;
         nonneg("force_rate", self.force_rate)?;
         nonneg("force_hold", self.force_hold)?;
+        nonneg("hold_force", self.hold_force)?;
         nonneg("f_coulomb", self.f_coulomb)?;
         pos("v_stribeck", self.v_stribeck)?;
         nonneg("b_viscous", self.b_viscous)?;
@@ -808,6 +815,7 @@ pub(crate) fn force_params(
             load_band: p.load_band,
             load_max: 100.0,
             hold: p.force_hold,
+            hold_force: p.hold_force,
             stick_speed: 1e-3,
             n_avg: plant.n_avg.max(1),
             lag: design.d,
