@@ -28,13 +28,13 @@ pub const fn isqrt(n: u64) -> u64 {
 
 /// Widens losslessly to the 32-fraction-bit accumulator type.
 #[inline]
-fn wide(x: I16F16) -> I32F32 {
+pub(crate) fn wide(x: I16F16) -> I32F32 {
     I32F32::from_bits(i64::from(x.to_bits()) << 16)
 }
 
 /// Rounds back to `I16F16`, saturating.
 #[inline]
-fn narrow(x: I32F32) -> I16F16 {
+pub(crate) fn narrow(x: I32F32) -> I16F16 {
     let bits = x.to_bits().saturating_add(1 << 15) >> 16;
     I16F16::from_bits(bits.clamp(i64::from(i32::MIN), i64::from(i32::MAX)) as i32)
 }

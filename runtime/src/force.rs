@@ -8,7 +8,7 @@
 //! positions in m, all `I32F32`. The constants (including the flow function's and the Stribeck
 //! curve's tables) are computed off line by `fuzzyc` from the drive's hardware.
 
-use crate::drive::isqrt;
+use crate::drive::{isqrt, narrow, wide};
 use fixed::types::{I16F16, I32F32};
 
 /// Points of the flow-function table (over `√(1 − p_d/p_u)` up to the critical ratio).
@@ -19,19 +19,6 @@ pub const STRIBECK_POINTS: usize = 33;
 pub const STRIBECK_SPAN: i32 = 3;
 /// Longest measurement filter the motion model can mirror (samples).
 pub const MAX_AVG: usize = 32;
-
-/// Widens losslessly to `I32F32`.
-#[inline]
-fn wide(x: I16F16) -> I32F32 {
-    I32F32::from_bits(i64::from(x.to_bits()) << 16)
-}
-
-/// Rounds to `I16F16`, saturating.
-#[inline]
-fn narrow(x: I32F32) -> I16F16 {
-    let bits = x.to_bits().saturating_add(1 << 15) >> 16;
-    I16F16::from_bits(bits.clamp(i64::from(i32::MIN), i64::from(i32::MAX)) as i32)
-}
 
 /// `x` limited to `[lo, hi]` (`hi` wins if the bounds cross; `Ord::clamp` would panic).
 #[inline]

@@ -185,8 +185,8 @@ pub struct DriveParams {
     pub resolution: Option<u32>,
     /// Hybrid near field: `"force"` (the regulator's output is a force demand, tracked with a
     /// model of the chambers; see `force.rs`; at control periods up to [`FORCE_MAX_TS`], the
-    /// valve near field beyond) or `"valve"` (the regulator's output is the valve command, with
-    /// the hold band and the gain schedule).
+    /// valve near field beyond, and without the speed observer, `obs_q = 0`) or `"valve"` (the
+    /// regulator's output is the valve command, with the hold band and the gain schedule).
     pub near: NearMode,
     /// Force near field: error at full scale of the regulator's `error` input, m.
     pub force_e_scale: f64,
@@ -480,7 +480,13 @@ impl DriveParams {
                 ),
             ));
         }
-        if mode == Mode::Hybrid && self.near == NearMode::Force && self.obs_q == 0.0 {
+        // Without the observer the hybrid has no force near field: an error if asked for by
+        // name, else (a scenario from before `near`) the valve near field.
+        if mode == Mode::Hybrid
+            && table.contains_key("near")
+            && self.near == NearMode::Force
+            && self.obs_q == 0.0
+        {
             return Err(ScenarioError::invalid(
                 s,
                 "obs_q",
