@@ -57,8 +57,6 @@ struct Firmware {
     near: NearField,
     observer: SpeedObserver,
     force: ForceField,
-    /// Periods in the near field without a hold; beyond `PATIENCE` the valve near field.
-    waited: u32,
     last_u: I16F16,
     last_applied: I16F16,
     history: [I16F16; RATE_WINDOW],
@@ -80,10 +78,9 @@ const RESTART_SPEED: I16F16 = I16F16::lit("0.05");
 const INV_DE_SCALE: I16F16 = I16F16::lit("6.25");
 /// `Ka`/`Kv`: the velocity loop's feedback of the observer's acceleration.
 const KA_OVER_KV: I16F16 = I16F16::lit("0.0114286");
-/// The force near field: 1/`force_e_scale`, 1/`force_de_scale`, `force_patience` (periods).
+/// The force near field: 1/`force_e_scale`, 1/`force_de_scale`.
 const INV_FORCE_E_SCALE: I16F16 = I16F16::lit("45.714286");
 const INV_FORCE_DE_SCALE: I32F32 = I32F32::lit("1.1428571");
-const PATIENCE: u32 = 400;
 /// The dead-zone inverse: `dz_comp` and 1/`dz_eps`.
 const DZ_COMP: I16F16 = I16F16::lit("0.039");
 const INV_DZ_EPS: I16F16 = I16F16::lit("500");
@@ -120,7 +117,6 @@ impl Firmware {
             .with_release_guard(30),
             observer: SpeedObserver::new(OBSERVER),
             force: ForceField::new(FORCE, CHAMBERS, P_START),
-            waited: 0,
             last_u: I16F16::ZERO,
             last_applied: I16F16::ZERO,
             history: [I16F16::ZERO; RATE_WINDOW],
@@ -153,11 +149,6 @@ impl Firmware {
         self.speeds[slot] = v;
         self.next = (slot + 1) % RATE_WINDOW;
 
-        let inputs = FuzzyInputs {
-            error: e.saturating_mul(INV_E_SCALE),
-            derror: motion.v.saturating_mul(INV_DE_SCALE).saturating_neg(),
-        };
-        let uf = U_SCALE.saturating_mul(self.fuzzy.step(&inputs).valve);
         let avg = self.average.update(e);
         let near = e.saturating_abs() <= THRESHOLD;
         // A move starts on leaving the near field, and again while the carriage is (nearly)
@@ -171,7 +162,7 @@ impl Firmware {
         let speed = self
             .force
             .observe(self.last_applied, x, motion.v, move_start);
-        let cmd = if near && self.waited <= PATIENCE {
+        let cmd = if near && !self.force.valve_turn() {
             let inputs = FuzzyInputs {
                 error: e.saturating_mul(INV_FORCE_E_SCALE),
                 derror: I16F16::saturating_from_num(
@@ -179,16 +170,20 @@ impl Firmware {
                 ),
             };
             let c = self.force.command(e, avg, self.fuzzy.step(&inputs).valve);
-            self.waited = if c.hold { 0 } else { self.waited + 1 };
             fuzzy_runtime::drive::NearCommand {
                 u: c.u,
                 hold: c.hold,
             }
         } else if near {
+            // The valve near field: the regulator on the valve command's scales.
+            let inputs = FuzzyInputs {
+                error: e.saturating_mul(INV_E_SCALE),
+                derror: motion.v.saturating_mul(INV_DE_SCALE).saturating_neg(),
+            };
+            let uf = U_SCALE.saturating_mul(self.fuzzy.step(&inputs).valve);
             self.near.step_at(avg, uf, motion.v)
         } else {
             self.force.leave();
-            self.waited = 0;
             self.near.reset();
             fuzzy_runtime::drive::NearCommand {
                 u: I16F16::ZERO,

@@ -79,4 +79,5 @@ pub const FORCE: ForceConstants = ForceConstants {
     hold_force: I32F32::from_bits(51539607552) /* 12 */,
     stick_speed: I32F32::from_bits(4294967) /* 0.001 */,
     sure_speed: I32F32::from_bits(214748365) /* 0.05 */,
+    patience: 400,
 };

@@ -340,6 +340,9 @@ pub struct ForceConstants {
     pub hold_force: I32F32,
     /// Below this model speed the carriage counts as sticking, m/s.
     pub stick_speed: I32F32,
+    /// Near-field periods without a hold after which the valve near field takes over until
+    /// the carriage leaves the near field (`force_patience`).
+    pub patience: u32,
     /// The speed estimate beyond which its sign is the direction of motion in the fit, m/s.
     pub sure_speed: I32F32,
 }
@@ -701,6 +704,8 @@ pub struct ForceField {
     force: I32F32,
     speed: I32F32,
     load: I32F32,
+    /// Near-field periods since the last hold.
+    waited: u32,
 }
 
 impl ForceField {
@@ -718,6 +723,7 @@ impl ForceField {
             force: I32F32::ZERO,
             speed: I32F32::ZERO,
             load: I32F32::ZERO,
+            waited: 0,
             k,
         }
     }
@@ -748,13 +754,28 @@ impl ForceField {
     #[inline]
     pub fn command(&mut self, e: I16F16, avg: I16F16, regulator: I16F16) -> ForceCommand {
         let f = self.force.saturating_add(self.load);
-        self.near.step(&self.k, e, avg, self.speed, f, regulator)
+        let c = self.near.step(&self.k, e, avg, self.speed, f, regulator);
+        self.waited = if c.hold {
+            0
+        } else {
+            self.waited.saturating_add(1)
+        };
+        c
+    }
+
+    /// Whether the force law has had its `patience` without bringing the carriage to a hold:
+    /// the drive differs from the model, and the valve near field takes over until
+    /// [`ForceField::leave`].
+    #[inline]
+    pub fn valve_turn(&self) -> bool {
+        self.waited > self.k.patience
     }
 
     /// Leaves the near field.
     #[inline]
     pub fn leave(&mut self) {
         self.near.reset();
+        self.waited = 0;
     }
 
     /// The estimated pneumatic force (N) and load (N).

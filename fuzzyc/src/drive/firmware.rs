@@ -183,6 +183,7 @@ pub fn constants(scenario: &Scenario) -> Result<String, ScenarioError> {
     ] {
         let _ = writeln!(w, "    {name}: {},", bits(v));
     }
+    let _ = writeln!(w, "    patience: {},", f.patience);
     let _ = writeln!(w, "}};");
     Ok(out)
 }

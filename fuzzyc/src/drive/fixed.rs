@@ -182,6 +182,7 @@ pub(crate) fn force_constants(
         hold: constant("force_hold", k.hold)?,
         hold_force: w(k.hold_force)?,
         stick_speed: w(k.stick_speed)?,
+        patience: k.patience,
         sure_speed: w(super::force::SURE_SPEED)?,
     };
     let p_start = [w(k.p_start[0] * 1e-5)?, w(k.p_start[1] * 1e-5)?];
@@ -193,10 +194,6 @@ struct ForceNearField {
     field: ForceField,
     inv_e_scale: I16F16,
     inv_de_scale: I32F32,
-    /// Near-field periods without a hold after which the valve near field takes over.
-    patience: u32,
-    waited: u32,
-    fallen_back: bool,
 }
 
 /// The drive law on `I16F16`.
@@ -244,9 +241,6 @@ impl Law {
                     field: ForceField::new(constants, chambers, p_start),
                     inv_e_scale: constant("force_e_scale", 1.0 / p.force_e_scale)?,
                     inv_de_scale: wide_constant("force_de_scale", 1.0 / p.force_de_scale)?,
-                    patience: super::patience_periods(p, plant),
-                    waited: 0,
-                    fallen_back: false,
                 })
             }
             None => None,
@@ -341,7 +335,7 @@ impl Law {
             Some(m) if self.obs_near => m.v.saturating_mul(self.inv_de_scale).saturating_neg(),
             _ => de.saturating_mul(self.rate_gain),
         };
-        let valve_near = self.force.as_ref().is_none_or(|f| f.fallen_back);
+        let valve_near = self.force.as_ref().is_none_or(|f| f.field.valve_turn());
         let uf = if valve_near {
             let inputs = [
                 i64::from(e.saturating_mul(self.inv_e_scale).to_bits()),
@@ -384,7 +378,7 @@ impl Law {
                     Some(force) => {
                         let z = I16F16::saturating_from_num(x);
                         let speed = force.field.observe(self.last_applied, z, m.v, move_start);
-                        if near && force.fallen_back {
+                        if near && force.field.valve_turn() {
                             self.near.step_at(avg, uf, v_hold)
                         } else if near {
                             let rate = speed.saturating_mul(force.inv_de_scale).saturating_neg();
@@ -395,19 +389,12 @@ impl Law {
                             self.engine.evaluate_raw(&inputs, &mut self.out);
                             let regulator = I16F16::from_bits(self.out[0] as i32);
                             let c = force.field.command(e, avg, regulator);
-                            force.waited = if c.hold { 0 } else { force.waited + 1 };
-                            if force.waited > force.patience {
-                                force.fallen_back = true;
-                                self.near.reset();
-                            }
                             NearCommand {
                                 u: c.u,
                                 hold: c.hold,
                             }
                         } else {
                             force.field.leave();
-                            force.waited = 0;
-                            force.fallen_back = false;
                             self.near.reset();
                             idle
                         }

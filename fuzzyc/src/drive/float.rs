@@ -283,10 +283,6 @@ struct ForceNearField {
     field: super::force::ForceField,
     inv_e_scale: f64,
     inv_de_scale: f64,
-    /// Near-field periods without a hold after which the valve near field takes over.
-    patience: u32,
-    waited: u32,
-    fallen_back: bool,
 }
 
 impl Law {
@@ -363,9 +359,6 @@ impl Law {
                 field: super::force::ForceField::new(k, plant),
                 inv_e_scale: 1.0 / p.force_e_scale,
                 inv_de_scale: 1.0 / p.force_de_scale,
-                patience: super::patience_periods(p, plant),
-                waited: 0,
-                fallen_back: false,
             }),
             last_applied: 0.0,
             obs_near: p.obs_near,
@@ -384,7 +377,7 @@ impl Law {
             Some((v, _)) if self.obs_near => -v * self.inv_de_scale,
             _ => de * self.rate_gain,
         };
-        let valve_near = self.force.as_ref().is_none_or(|f| f.fallen_back);
+        let valve_near = self.force.as_ref().is_none_or(|f| f.field.valve_turn());
         let uf = if valve_near {
             self.io.0 = [e * self.inv_e_scale, rate];
             self.engine.evaluate(&self.io.0, &mut self.io.1);
@@ -411,24 +404,16 @@ impl Law {
                         let speed = force
                             .field
                             .observe(self.last_applied, x, v_loop, move_start);
-                        if near && force.fallen_back {
+                        // After `force_patience` without a hold the drive differs from the
+                        // model: the valve near field's turn.
+                        if near && force.field.valve_turn() {
                             self.near.step_at(avg, uf, v_hold)
                         } else if near {
                             self.io.0 = [e * force.inv_e_scale, -speed * force.inv_de_scale];
                             self.engine.evaluate(&self.io.0, &mut self.io.1);
-                            let (u, hold) = force.field.command(e, avg, self.io.1[0]);
-                            // A carriage the force law has not brought to rest in time: the
-                            // drive differs from the model (see `force_patience`).
-                            force.waited = if hold { 0 } else { force.waited + 1 };
-                            if force.waited > force.patience {
-                                force.fallen_back = true;
-                                self.near.reset();
-                            }
-                            (u, hold)
+                            force.field.command(e, avg, self.io.1[0])
                         } else {
                             force.field.leave();
-                            force.waited = 0;
-                            force.fallen_back = false;
                             self.near.reset();
                             (0.0, false)
                         }
@@ -476,17 +461,9 @@ mod tests {
         I16F16::from_num(v)
     }
 
-    /// A deterministic sequence in [-1, 1) (an LCG; no test dependency needed).
+    /// A deterministic sequence in [-1, 1).
     fn sequence(n: usize) -> Vec<f64> {
-        let mut s: u64 = 0x2545_f491_4f6c_dd1d;
-        (0..n)
-            .map(|_| {
-                s = s
-                    .wrapping_mul(6_364_136_223_846_793_005)
-                    .wrapping_add(1_442_695_040_888_963_407);
-                (s >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-            })
-            .collect()
+        super::super::tests::sequence(n, 0x2545_f491_4f6c_dd1d)
     }
 
     #[test]

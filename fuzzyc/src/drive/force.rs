@@ -62,6 +62,9 @@ pub(crate) struct ForceParams {
     pub hold_force: f64,
     /// Below this model speed the carriage counts as sticking, m/s.
     pub stick_speed: f64,
+    /// Near-field periods without a hold after which the valve near field takes over until
+    /// the carriage leaves the near field (`force_patience`).
+    pub patience: u32,
     /// Length of the measurement's moving average (periods).
     pub n_avg: usize,
     /// Lag of that average, s.
@@ -388,6 +391,8 @@ pub(crate) struct ForceField {
     force: f64,
     speed: f64,
     load: f64,
+    /// Near-field periods since the last hold.
+    waited: u32,
 }
 
 impl ForceField {
@@ -400,6 +405,7 @@ impl ForceField {
             force: 0.0,
             speed: 0.0,
             load: 0.0,
+            waited: 0,
             k,
         }
     }
@@ -421,18 +427,30 @@ impl ForceField {
 
     /// The near field's command for error `e` (slow average `avg`) and the regulator's output.
     pub fn command(&mut self, e: f64, avg: f64, regulator: f64) -> (f64, bool) {
-        self.near.step(
+        let (u, hold) = self.near.step(
             &self.k,
             e,
             avg,
             self.speed,
             self.force + self.load,
             regulator,
-        )
+        );
+        self.waited = if hold {
+            0
+        } else {
+            self.waited.saturating_add(1)
+        };
+        (u, hold)
+    }
+
+    /// `fuzzy_runtime::force::ForceField::valve_turn`: the force law has had its patience.
+    pub fn valve_turn(&self) -> bool {
+        self.waited > self.k.patience
     }
 
     pub fn leave(&mut self) {
         self.near.reset();
+        self.waited = 0;
     }
 }
 
@@ -465,18 +483,7 @@ mod tests {
         I32F32::from_num(x)
     }
 
-    /// A deterministic sequence in [-1, 1) (an LCG).
-    fn sequence(n: usize, seed: u64) -> Vec<f64> {
-        let mut s = seed;
-        (0..n)
-            .map(|_| {
-                s = s
-                    .wrapping_mul(6_364_136_223_846_793_005)
-                    .wrapping_add(1_442_695_040_888_963_407);
-                (s >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-            })
-            .collect()
-    }
+    use super::super::tests::sequence;
 
     /// A hybrid run on the bar's plant: the model, fed the commands the valve got and the true
     /// position, follows the simulated chambers' force.

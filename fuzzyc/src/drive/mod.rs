@@ -823,6 +823,7 @@ pub(crate) fn force_params(
             hold: p.force_hold,
             hold_force: p.hold_force,
             stick_speed: 1e-3,
+            patience: patience_periods(p, plant),
             n_avg: plant.n_avg.max(1),
             lag: design.d,
             ts: plant.ts,
@@ -931,6 +932,19 @@ impl ObserverDesign {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A deterministic sequence in [-1, 1) from `seed` (an LCG; no test dependency needed).
+    pub(crate) fn sequence(n: usize, seed: u64) -> Vec<f64> {
+        let mut s = seed;
+        (0..n)
+            .map(|_| {
+                s = s
+                    .wrapping_mul(6_364_136_223_846_793_005)
+                    .wrapping_add(1_442_695_040_888_963_407);
+                (s >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+            })
+            .collect()
+    }
 
     /// The bar's plant: the spec's defaults with 0.5 mm of sensor noise over an 8-sample filter.
     pub(crate) fn bar_plant() -> crate::sim::PlantParams {
