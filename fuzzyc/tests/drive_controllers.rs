@@ -288,3 +288,24 @@ fn a_slow_card_gets_the_valve_near_field() {
         .collect();
     assert_eq!(traces[0], traces[1]);
 }
+
+/// A control period in the wrong unit (`Ts = 1`, meant as 1 ms) leaves the hybrid's speed
+/// observer without a finite design: an error naming `Ts`, in both backends, never a
+/// controller running on NaN gains.
+#[test]
+fn a_control_period_in_the_wrong_unit_is_an_error() {
+    for backend in ["f64", "fixed"] {
+        let s = scenario(
+            &format!("kind = \"hybrid\"\nbackend = \"{backend}\""),
+            "Ts = 1.0",
+        );
+        let err = match drive::registry().build(&s) {
+            Ok(_) => panic!("{backend}: Ts = 1 s was accepted"),
+            Err(e) => e.to_string(),
+        };
+        assert!(
+            err.contains("Ts") && err.contains("finite"),
+            "{backend}: {err}"
+        );
+    }
+}

@@ -36,6 +36,9 @@ pub fn constants(scenario: &Scenario) -> Result<String, ScenarioError> {
     p.validate(Mode::Hybrid, &spec.params)?;
     let plant = super::controller_plant(&p, &scenario.plant);
     let design = ObserverDesign::new(&p, &plant);
+    if p.obs_q > 0.0 {
+        design.check(&plant)?;
+    }
     let chambers = [
         scenario.initial.p1.unwrap_or(plant.p_atm),
         scenario.initial.p2.unwrap_or(plant.p_atm),

@@ -535,6 +535,9 @@ fn build(cfg: &ControllerConfig<'_>, mode: Mode) -> Result<Box<dyn Controller>, 
     let (source, block) = load_block(params.file.as_deref(), cfg.base_dir)?;
     let window = sensor_window(&params, cfg.plant);
     let plant = controller_plant(&params, cfg.plant);
+    if mode == Mode::Hybrid && params.obs_q > 0.0 {
+        ObserverDesign::new(&params, &plant).check(&plant)?;
+    }
     let law: Box<dyn Controller> = match params.backend {
         Backend::F64 => Box::new(float::Law::new(
             &params,
@@ -854,6 +857,27 @@ pub(crate) struct ObserverDesign {
 }
 
 impl ObserverDesign {
+    /// An error naming the control period when the design is not finite (a period far from
+    /// the drive's, e.g. `Ts = 1` meant as milliseconds, makes the Riccati iteration diverge),
+    /// so no controller runs on NaN gains.
+    pub(crate) fn check(&self, plant: &crate::sim::PlantParams) -> Result<(), ScenarioError> {
+        let values = [
+            self.f_av, self.f_aa, self.g_u, self.d, self.l[0], self.l[1], self.l[2],
+        ];
+        if values.iter().all(|v| v.is_finite()) {
+            Ok(())
+        } else {
+            Err(ScenarioError::invalid(
+                "plant",
+                "Ts",
+                plant.ts,
+                "the hybrid's speed observer has no finite design at this control period \
+                 (seconds; the drive is tuned for 1–3 ms)"
+                    .into(),
+            ))
+        }
+    }
+
     /// The model from the plant's geometry, supply and valve (the hardware the firmware is
     /// built for) and the nominal payload `obs_mass`; the gains from the sensor noise over the
     /// filter length and the process noise `obs_q` (m²/s⁵, on the acceleration's rate).
