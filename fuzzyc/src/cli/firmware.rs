@@ -1,7 +1,8 @@
 //! `fuzzyc firmware`: the hybrid drive law's constants for a scenario, as Rust source that
 //! firmware includes next to the `fuzzy!` regulator (see `examples/firmware.rs`).
 
-use super::{FAILURE, SUCCESS, error_line, exit, stdout, write_atomic};
+use super::outputs::Outputs;
+use super::{FAILURE, SUCCESS, error_line, exit};
 use fuzzyc::sim::Scenario;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -32,15 +33,10 @@ pub fn run(args: &Args) -> ExitCode {
             return exit(FAILURE);
         }
     };
-    match &args.output {
-        Some(path) => match write_atomic(path, code.as_bytes()) {
-            Ok(()) => exit(SUCCESS),
-            Err(e) => {
-                error_line(&format!("cannot write `{}`: {e}", path.display()));
-                exit(FAILURE)
-            }
-        },
-        None if stdout(&code) => exit(SUCCESS),
-        None => exit(FAILURE),
+    let mut outputs = Outputs::default();
+    outputs.add("-o", args.output.as_deref(), code);
+    match outputs.commit() {
+        Ok(()) => exit(SUCCESS),
+        Err(e) => e.report(),
     }
 }

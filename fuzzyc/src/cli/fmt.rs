@@ -104,21 +104,11 @@ pub fn run(args: &Args) -> ExitCode {
         }
         return exit(SUCCESS);
     }
-    match &args.output {
-        Some(out) => match super::write_atomic(out, formatted.as_bytes()) {
-            Ok(()) => exit(SUCCESS),
-            Err(e) => {
-                error_line(&format!("cannot write `{}`: {e}", out.display()));
-                exit(FAILURE)
-            }
-        },
-        None => {
-            if super::stdout(&formatted) {
-                exit(SUCCESS)
-            } else {
-                exit(FAILURE)
-            }
-        }
+    let mut outputs = super::outputs::Outputs::default();
+    outputs.add("-o", args.output.as_deref(), formatted);
+    match outputs.commit() {
+        Ok(()) => exit(SUCCESS),
+        Err(e) => e.report(),
     }
 }
 

@@ -1,9 +1,8 @@
 //! `fuzzyc gen`: write the fixed-point `no_std` Rust that `fuzzy!` expands to, for users who
 //! vendor generated sources; `--report` adds the measured error bound and the table sizes.
 
-use super::{
-    FAILURE, FormatArg, JsonTo, SUCCESS, error_line, exit, load, report, stdout, write_atomic,
-};
+use super::outputs::Outputs;
+use super::{FAILURE, FormatArg, JsonTo, SUCCESS, USAGE, error_line, exit, load, report};
 use fuzzyc::back::{GenOptions, accuracy, fixed::FixedType, rust};
 use fuzzyc::front::{self, FrontOptions};
 use std::fmt::Write as _;
@@ -40,7 +39,7 @@ pub fn run(args: &Args) -> ExitCode {
         Ok(f) => f,
         Err(message) => {
             error_line(&message);
-            return exit(2);
+            return exit(USAGE);
         }
     };
     let options = GenOptions {
@@ -88,19 +87,7 @@ pub fn run(args: &Args) -> ExitCode {
                 .resolution)
     );
     let code = rust::to_source(tokens, &header);
-    let written = match &args.output {
-        Some(path) => match write_atomic(path, code.as_bytes()) {
-            Ok(()) => true,
-            Err(e) => {
-                error_line(&format!("cannot write `{}`: {e}", path.display()));
-                return exit(FAILURE);
-            }
-        },
-        None => stdout(&code),
-    };
-    if !written {
-        return exit(FAILURE);
-    }
+    let mut report_text = None;
     if args.report {
         let mut text = String::new();
         for g in &generated {
@@ -162,13 +149,19 @@ pub fn run(args: &Args) -> ExitCode {
                 }
             }
         }
-        let ok = if args.output.is_some() {
-            stdout(&text)
-        } else {
-            use std::io::Write;
-            std::io::stderr().lock().write_all(text.as_bytes()).is_ok()
-        };
-        if !ok {
+        report_text = Some(text);
+    }
+    let mut outputs = Outputs::default();
+    outputs.add("-o", args.output.as_deref(), code);
+    if let (Some(text), Some(_)) = (&report_text, &args.output) {
+        outputs.add("--report", None, text.as_bytes());
+    }
+    if let Err(e) = outputs.commit() {
+        return e.report();
+    }
+    if let (Some(text), None) = (&report_text, &args.output) {
+        use std::io::Write;
+        if std::io::stderr().lock().write_all(text.as_bytes()).is_err() {
             return exit(FAILURE);
         }
     }

@@ -11,6 +11,7 @@ pub mod eval;
 pub mod firmware;
 pub mod fmt;
 pub mod r#gen;
+pub mod outputs;
 pub mod plot;
 pub mod sim;
 pub mod sweep;
@@ -25,6 +26,8 @@ use std::process::ExitCode;
 pub const SUCCESS: u8 = 0;
 /// The input has errors, or I/O failed.
 pub const FAILURE: u8 = 1;
+/// The command line itself is wrong (clap's own code for usage errors).
+pub const USAGE: u8 = 2;
 
 /// `--dialect` values.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -131,34 +134,6 @@ pub fn stdout(text: &str) -> bool {
         .is_ok()
 }
 
-/// Writes `contents` to `path` atomically: a temporary file in the same directory, renamed over
-/// the target, so a reader never sees a half-written file.
-///
-/// The file gets the permissions a plain write would give it: those of the file it replaces,
-/// or for a new file 0666 less the umask (a temporary file alone would be 0600).
-pub fn write_atomic(path: &Path, contents: &[u8]) -> std::io::Result<()> {
-    let dir = match path.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p,
-        _ => Path::new("."),
-    };
-    let existing = std::fs::metadata(path).ok().map(|m| m.permissions());
-    let mut builder = tempfile::Builder::new();
-    #[cfg(unix)]
-    if existing.is_none() {
-        use std::os::unix::fs::PermissionsExt;
-        // The mode is passed to open(2), so the umask applies as for any new file.
-        builder.permissions(std::fs::Permissions::from_mode(0o666));
-    }
-    let mut tmp = builder.tempfile_in(dir)?;
-    tmp.write_all(contents)?;
-    if let Some(permissions) = existing {
-        tmp.as_file().set_permissions(permissions)?;
-    }
-    tmp.as_file().sync_all()?;
-    tmp.persist(path).map_err(|e| e.error)?;
-    Ok(())
-}
-
 /// `n thing` or `n things`.
 pub fn plural(n: usize, thing: &str) -> String {
     if n == 1 {
@@ -171,51 +146,4 @@ pub fn plural(n: usize, thing: &str) -> String {
 /// Exit code helper.
 pub fn exit(code: u8) -> ExitCode {
     ExitCode::from(code)
-}
-
-#[cfg(all(test, target_os = "linux"))]
-mod tests {
-    use super::write_atomic;
-    use std::os::unix::fs::PermissionsExt;
-
-    /// The process umask, read without changing it (tests run in parallel).
-    fn umask() -> u32 {
-        let status = std::fs::read_to_string("/proc/self/status").expect("/proc/self/status");
-        let line = status
-            .lines()
-            .find_map(|l| l.strip_prefix("Umask:"))
-            .expect("Umask line");
-        u32::from_str_radix(line.trim(), 8).expect("octal umask")
-    }
-
-    fn mode(path: &std::path::Path) -> u32 {
-        std::fs::metadata(path)
-            .expect("written")
-            .permissions()
-            .mode()
-            & 0o7777
-    }
-
-    #[test]
-    fn new_files_get_the_umask_permissions() {
-        let dir = tempfile::tempdir().expect("temp dir");
-        let path = dir.path().join("out.fcl");
-        write_atomic(&path, b"new").expect("write");
-        assert_eq!(std::fs::read(&path).expect("read"), b"new");
-        assert_eq!(mode(&path), 0o666 & !umask(), "mode {:o}", mode(&path));
-    }
-
-    #[test]
-    fn overwriting_keeps_the_permissions() {
-        let dir = tempfile::tempdir().expect("temp dir");
-        let path = dir.path().join("out.fcl");
-        for wanted in [0o640, 0o755] {
-            std::fs::write(&path, b"old").expect("write");
-            std::fs::set_permissions(&path, std::fs::Permissions::from_mode(wanted))
-                .expect("chmod");
-            write_atomic(&path, b"replaced").expect("write");
-            assert_eq!(std::fs::read(&path).expect("read"), b"replaced");
-            assert_eq!(mode(&path), wanted, "mode {:o}", mode(&path));
-        }
-    }
 }

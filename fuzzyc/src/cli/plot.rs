@@ -7,7 +7,8 @@
 //! error vs error rate, as the controller computes them), over the same rule grid; several
 //! scenarios are overlaid (they must share the regulator's scales, so the axes mean the same).
 
-use super::{FAILURE, SUCCESS, error_line, exit, stdout, write_atomic};
+use super::outputs::Outputs;
+use super::{FAILURE, SUCCESS, error_line, exit};
 use fuzzyc::diag::SourceFile;
 use fuzzyc::drive::{self, DriveParams};
 use fuzzyc::interp::{Engine, EngineOptions, membership};
@@ -59,20 +60,12 @@ pub fn run(args: &Args) -> ExitCode {
             return exit(FAILURE);
         }
     };
-    match &args.svg {
-        Some(path) => {
-            if let Err(e) = write_atomic(path, svg.as_bytes()) {
-                error_line(&format!("cannot write `{}`: {e}", path.display()));
-                return exit(FAILURE);
-            }
-        }
-        None => {
-            if !stdout(&svg) {
-                return exit(FAILURE);
-            }
-        }
+    let mut outputs = Outputs::default();
+    outputs.add("--svg", args.svg.as_deref(), svg);
+    match outputs.commit() {
+        Ok(()) => exit(SUCCESS),
+        Err(e) => e.report(),
     }
-    exit(SUCCESS)
 }
 
 fn load_fcl(args: &Args) -> Result<(FunctionBlock, Engine), String> {

@@ -2,14 +2,15 @@
 //! pneumatic drive and writes their traces, metrics and an overlaid figure.
 //!
 //! Every scenario is loaded and every controller built before anything runs, and every output
-//! is rendered in memory before any file is written (each atomically), so bad input or a
-//! failed run leaves no output file behind. Without `--json` the metrics go to stdout.
+//! is rendered in memory and committed together (`cli::outputs`), so bad input or a failed run
+//! leaves no output file behind. Without `--json` the metrics go to stdout.
 
-use super::{FAILURE, SUCCESS, error_line, exit, stdout};
+use super::outputs::Outputs;
+use super::{FAILURE, SUCCESS, error_line, exit};
 use fuzzyc::sim::{self, ControllerRegistry, RunOptions, Scenario, output};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use std::io::{IsTerminal, Write};
-use std::path::{Path, PathBuf};
+use std::io::IsTerminal;
+use std::path::PathBuf;
 use std::process::ExitCode;
 
 /// Arguments of `fuzzyc sim`.
@@ -33,6 +34,18 @@ pub struct Args {
 
 /// Runs `fuzzyc sim` with the controller kinds of `registry`.
 pub fn run(args: &Args, registry: &ControllerRegistry) -> ExitCode {
+    // The metrics always go somewhere (stdout without --json); the CSV and SVG only if asked.
+    let named = [
+        ("--csv", args.csv.as_deref()),
+        ("--json", args.json.as_deref()),
+        ("--svg", args.svg.as_deref()),
+    ];
+    let written = named
+        .into_iter()
+        .filter(|(flag, path)| path.is_some() || *flag == "--json");
+    if let Err(e) = Outputs::distinct(written) {
+        return e.report();
+    }
     let mut jobs = Vec::new();
     let mut failed = false;
     for path in &args.scenarios {
@@ -86,69 +99,31 @@ pub fn run(args: &Args, registry: &ControllerRegistry) -> ExitCode {
     bar.finish_and_clear();
 
     // Render everything first, then write.
-    let mut files: Vec<(PathBuf, Vec<u8>)> = Vec::new();
+    let mut outputs = Outputs::default();
     if let Some(path) = &args.csv {
         let mut buf = Vec::new();
         if let Err(e) = output::write_csv(&traces, &mut buf) {
             error_line(&format!("cannot format the CSV: {e}"));
             return exit(FAILURE);
         }
-        files.push((path.clone(), buf));
+        outputs.add("--csv", Some(path), buf);
     }
-    let json = output::metrics_json(&traces);
     if let Some(path) = &args.svg {
         match sim::plot::svg(&traces) {
-            Ok(svg) => files.push((path.clone(), svg.into_bytes())),
+            Ok(svg) => outputs.add("--svg", Some(path), svg),
             Err(e) => {
                 error_line(&e.to_string());
                 return exit(FAILURE);
             }
         }
     }
-    match &args.json {
-        Some(path) => files.push((path.clone(), json.into_bytes())),
-        None => {
-            if !stdout(&json) {
-                return exit(FAILURE);
-            }
-        }
+    outputs.add(
+        "--json",
+        args.json.as_deref(),
+        output::metrics_json(&traces),
+    );
+    match outputs.commit() {
+        Ok(()) => exit(SUCCESS),
+        Err(e) => e.report(),
     }
-    // Stage every file as a complete temporary file next to its target, then rename them all:
-    // a failure while staging (a missing folder, a full disk) leaves no output at all.
-    let mut staged = Vec::new();
-    for (path, bytes) in &files {
-        match stage(path, bytes) {
-            Ok(tmp) => staged.push((tmp, path)),
-            Err(e) => {
-                error_line(&format!("cannot write `{}`: {e}", path.display()));
-                return exit(FAILURE);
-            }
-        }
-    }
-    for (tmp, path) in staged {
-        if let Err(e) = tmp.persist(path) {
-            error_line(&format!("cannot write `{}`: {}", path.display(), e.error));
-            return exit(FAILURE);
-        }
-    }
-    exit(SUCCESS)
-}
-
-/// Writes `bytes` to a temporary file in the folder of `path` (readable like a normal output
-/// file, not 0600), flushed to disk, ready to be renamed over `path`.
-fn stage(path: &Path, bytes: &[u8]) -> std::io::Result<tempfile::NamedTempFile> {
-    let dir = match path.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d,
-        _ => Path::new("."),
-    };
-    let mut tmp = tempfile::NamedTempFile::new_in(dir)?;
-    tmp.write_all(bytes)?;
-    #[cfg(unix)]
-    {
-        use std::os::unix::fs::PermissionsExt;
-        tmp.as_file()
-            .set_permissions(std::fs::Permissions::from_mode(0o644))?;
-    }
-    tmp.as_file().sync_all()?;
-    Ok(tmp)
 }

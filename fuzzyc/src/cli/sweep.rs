@@ -9,7 +9,8 @@
 //! the I-th of N contiguous slices and writes the header only for shard 1, so the shards' CSVs
 //! concatenate into the full table in order. Every scenario is built before any runs.
 
-use super::{FAILURE, SUCCESS, error_line, exit, stdout, write_atomic};
+use super::outputs::Outputs;
+use super::{FAILURE, SUCCESS, error_line, exit};
 use fuzzyc::sim::{self, ControllerRegistry, RunOptions, Scenario};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use rayon::prelude::*;
@@ -260,16 +261,12 @@ fn sweep(args: &Args, registry: &ControllerRegistry) -> Result<ExitCode, String>
         w.write_record(row?).map_err(io)?;
     }
     let bytes = w.into_inner().map_err(|e| e.to_string())?;
-    match &args.csv {
-        Some(path) => write_atomic(path, &bytes)
-            .map_err(|e| format!("cannot write `{}`: {e}", path.display()))?,
-        None => {
-            if !stdout(&String::from_utf8_lossy(&bytes)) {
-                return Ok(exit(FAILURE));
-            }
-        }
-    }
-    Ok(exit(SUCCESS))
+    let mut outputs = Outputs::default();
+    outputs.add("--csv", args.csv.as_deref(), bytes);
+    Ok(match outputs.commit() {
+        Ok(()) => exit(SUCCESS),
+        Err(e) => e.report(),
+    })
 }
 
 fn run_one(registry: &ControllerRegistry, scenario: &Scenario) -> Result<Vec<String>, String> {
