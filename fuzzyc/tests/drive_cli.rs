@@ -63,19 +63,68 @@ fn sweep_shards_concatenate_into_the_full_table() {
 fn sweep_errors_name_the_problem() {
     let dir = tempfile::tempdir().unwrap();
     std::fs::write(dir.path().join("s.toml"), SCENARIO).unwrap();
-    let cases: [(&[&str], &str); 4] = [
-        (&["s.toml", "--shard", "0/2"], "--shard"),
-        (&["s.toml", "--vary", "m"], "KEY=VALUES"),
-        (&["s.toml", "--vary", "m=-1"], "run 0"),
-        (&["s.toml", "--vary", "controller.Kv=x"], "expected f64"),
+    // The command line's own mistakes are usage errors (exit 2); a value the scenario
+    // rejects names the --vary argument it came from (exit 1).
+    let cases: [(&[&str], i32, &str); 9] = [
+        (&["s.toml", "--shard", "0/2"], 2, "--shard"),
+        (&["s.toml", "--vary", "m"], 2, "KEY=VALUES"),
+        (&["s.toml", "--vary", "m=1:2"], 2, "a range is from:to:n"),
+        (
+            &["s.toml", "--vary", "m=1:2:0"],
+            2,
+            "the count `0` must be 1..=100000",
+        ),
+        (
+            &["s.toml", "--vary", "m=1,2", "--vary", "plant.m=3"],
+            2,
+            "--vary `plant.m=3`: plant.m is already varied by --vary `m=1,2`",
+        ),
+        (
+            &[
+                "s.toml",
+                "--vary",
+                "m=1:2:1000",
+                "--vary",
+                "D=0.02:0.03:1000",
+            ],
+            2,
+            "1000 x 1000 runs; a sweep has at most 100000",
+        ),
+        (
+            &["s.toml", "--vary", "m=-1"],
+            1,
+            "--vary `m=-1`: the value -1 (run 0): plant.m = -1: must lie in [0.001, 10000]",
+        ),
+        (
+            &["s.toml", "--vary", "controller.Kv=x"],
+            1,
+            "--vary `controller.Kv=x`: the value x (run 0): controller.Kv: invalid type: string \"x\", expected f64",
+        ),
+        (
+            &["s.toml", "--vary", "m=-1e308:1e308:3"],
+            1,
+            "the value -1e308 (run 0): plant.m = -1e308: must lie in",
+        ),
     ];
-    for (args, needle) in cases {
+    for (args, code, needle) in cases {
         let out = fuzzyc(&[&["sweep"][..], args].concat(), dir.path());
         let err = String::from_utf8_lossy(&out.stderr);
-        assert_eq!(out.status.code(), Some(1), "{args:?}: {err}");
+        assert_eq!(out.status.code(), Some(code), "{args:?}: {err}");
         assert!(err.contains(needle), "{args:?}: {err}");
         assert!(out.stdout.is_empty());
     }
+    // A value range is spaced in decimal, as written.
+    let out = fuzzyc(
+        &["sweep", "s.toml", "--vary", "noise_sd=1e-14:4e-13:3"],
+        dir.path(),
+    );
+    let csv = String::from_utf8_lossy(&out.stdout);
+    let values: Vec<&str> = csv
+        .lines()
+        .skip(1)
+        .filter_map(|l| l.split(',').nth(1))
+        .collect();
+    assert_eq!(values, ["1e-14", "2.05e-13", "4e-13"], "{csv}");
 }
 
 #[test]

@@ -38,7 +38,7 @@ fn bad_keys_are_errors_naming_the_key() {
     assert!(build_err("kind = \"fuzzy\"\nKv = 3").contains("only applies"));
     assert!(build_err("kind = \"hybrid\"\nKp = 3").contains("Kp"));
     // A value of the wrong type names its key, though the table has left the file.
-    assert!(build_err("kind = \"hybrid\"\nKv = \"fast\"").contains("`Kv`: invalid type"));
+    assert!(build_err("kind = \"hybrid\"\nKv = \"fast\"").contains("controller.Kv: invalid type"));
     assert!(build_err("kind = \"hybrid\"\nfar_schedule = -1").contains("far_schedule"));
     assert!(build_err("kind = \"hybrid\"\nfar_schedule = 5").contains("[0, 2]"));
     assert!(build_err("kind = \"fuzzy\"\nschedule_floor = -0.01").contains("schedule_floor"));

@@ -142,7 +142,11 @@ fn bad_input_exits_1_and_leaves_no_file() {
     let good = write(d.path(), "good.toml", SHORT);
     let cases = [
         ("missing.toml", None, "cannot read"),
-        ("syntax.toml", Some("[plant]\nm = = 2\n"), "line 2"),
+        (
+            "syntax.toml",
+            Some("[plant]\nm = = 2\n"),
+            "syntax.toml:2:5: ",
+        ),
         (
             "unknown.toml",
             Some(&*SHORT.replace("[run]", "[run]\nspeed = 2")),
@@ -151,7 +155,7 @@ fn bad_input_exits_1_and_leaves_no_file() {
         (
             "heavy.toml",
             Some(&*SHORT.replace("[initial]", "[plant]\nm = -1\n[initial]")),
-            "plant.m = -1: must be > 0",
+            "heavy.toml:2:5: plant.m = -1: must lie in [0.001, 10000]",
         ),
         (
             "kind.toml",

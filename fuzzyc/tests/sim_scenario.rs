@@ -22,10 +22,11 @@ fn parse(text: &str) -> Result<Scenario, ScenarioError> {
     Scenario::from_toml(text, "t", Path::new("."))
 }
 
+/// The error's message without its place in the text (the places have their own test).
 fn err(text: &str) -> String {
     match parse(text) {
         Ok(_) => panic!("accepted:\n{text}"),
-        Err(e) => e.to_string(),
+        Err(e) => e.without_place().to_string(),
     }
 }
 
@@ -41,45 +42,61 @@ fn with(section: &str, line: &str) -> String {
 #[test]
 fn physically_impossible_values_name_their_key() {
     let cases = [
-        ("plant", "m = 0", "plant.m = 0: must be > 0"),
-        ("plant", "m = -1.5", "plant.m = -1.5: must be > 0"),
-        ("plant", "L = 0", "plant.L = 0: must be > 0"),
-        ("plant", "D = -0.025", "plant.D = -0.025: must be > 0"),
+        ("plant", "m = 0", "plant.m = 0: must lie in [0.001, 10000]"),
+        (
+            "plant",
+            "m = -1.5",
+            "plant.m = -1.5: must lie in [0.001, 10000]",
+        ),
+        ("plant", "L = 0", "plant.L = 0: must lie in [0.001, 10]"),
+        (
+            "plant",
+            "D = -0.025",
+            "plant.D = -0.025: must lie in [0.001, 1]",
+        ),
         (
             "plant",
             "p_s = 1.0e5",
-            "plant.p_s = 100000: must be > 101300",
+            "plant.p_s = 100000: must lie in (101300, 1e7]",
         ),
-        ("plant", "Ts = 0", "plant.Ts = 0: must be > 0"),
-        ("plant", "n_avg = 0", "plant.n_avg = 0: must be >= 1"),
-        ("plant", "k = 1.0", "plant.k = 1: must be > 1"),
+        ("plant", "Ts = 0", "plant.Ts = 0: must lie in [1e-5, 1]"),
+        (
+            "plant",
+            "n_avg = 0",
+            "plant.n_avg = 0: must lie in [1, 1000] samples",
+        ),
+        ("plant", "k = 1.0", "plant.k = 1: must lie in (1, 2]"),
         ("plant", "dz = 1.0", "plant.dz = 1: must lie in [0, 1)"),
         (
             "plant",
             "r_lam = 1.0",
-            "plant.r_lam = 1: must lie in (0, 1)",
+            "plant.r_lam = 1: must lie in [0.9, 0.999999]",
         ),
         (
             "plant",
             "pot_resolution = 0.0",
-            "plant.pot_resolution = 0: must be > 0",
+            "plant.pot_resolution = 0: must lie in [1e-9, 0.5]",
         ),
         (
             "plant",
             "noise_sd = -1e-3",
-            "plant.noise_sd = -0.001: must be >= 0",
+            "plant.noise_sd = -0.001: must lie in [0, 0.5]",
         ),
-        ("plant", "V01 = 0", "plant.V01 = 0: must be > 0"),
+        ("plant", "V01 = 0", "plant.V01 = 0: must lie in [1e-9, 1]"),
         (
             "plant",
             "delay = -0.001",
-            "plant.delay = -0.001: must be >= 0",
+            "plant.delay = -0.001: must lie in [0, 1]",
         ),
-        ("plant", "m = nan", "plant.m = NaN: must be > 0"),
+        (
+            "plant",
+            "m = nan",
+            "plant.m = NaN: must lie in [0.001, 10000]",
+        ),
         (
             "plant",
             "friction = \"lugre\"\nF_c = 0",
-            "plant.F_c = 0: must be > 0",
+            "plant.F_c = 0: must lie in (0, 100000]",
         ),
         ("run", "rtol = 0.5", "run.rtol = 0.5: must lie in"),
         (
@@ -97,6 +114,7 @@ fn physically_impossible_values_name_their_key() {
                 .build(&sc)
                 .err()
                 .unwrap()
+                .without_place()
                 .to_string()
         } else {
             err(&text)
@@ -123,16 +141,20 @@ fn initial_state_and_reference_outside_the_stroke_or_pressure_range_are_errors()
     let e = err(&BASE.replace("x_ref = 0.3", "x_ref = 0.3\nsteps = [[0.0, 0.2]]"));
     assert!(e.contains("exactly one of `x_ref` or `steps"), "{e}");
     let e = err(&BASE.replace("x_ref = 0.3", "steps = [[0.5, 0.2], [0.1, 0.3]]"));
-    assert!(e.starts_with("reference.steps = 0.1"), "{e}");
+    assert!(
+        e.starts_with("reference.steps: step 2: t = 0.1: step times must be finite"),
+        "{e}"
+    );
     let e = err(&BASE.replace("duration = 0.01", "duration = 0"));
     assert!(e.starts_with("run.duration = 0: must be > 0"), "{e}");
 }
 
 #[test]
 fn invalid_toml_and_unknown_keys_say_where() {
-    let e = err("[plant]\nm = \n");
+    let placed = |text: &str| parse(text).err().unwrap().to_string();
+    let e = placed("[plant]\nm = \n");
     assert!(e.contains("line 2"), "{e}");
-    let e = err(&with("plant", "mass = 2.0"));
+    let e = placed(&with("plant", "mass = 2.0"));
     assert!(
         e.contains("unknown field `mass`") && e.contains("line "),
         "{e}"
@@ -141,7 +163,7 @@ fn invalid_toml_and_unknown_keys_say_where() {
     assert!(e.contains("unknown field `plnt`"), "{e}");
     let e = err(&with("plant", "thermo = \"adiabatic\""));
     assert!(e.contains("unknown variant `adiabatic`"), "{e}");
-    let e = err(&with("plant", "m = \"heavy\""));
+    let e = placed(&with("plant", "m = \"heavy\""));
     assert!(e.contains("invalid type") && e.contains("line "), "{e}");
     let e = err(&BASE.replace("[run]\nduration = 0.01", "[run]"));
     assert!(e.contains("missing field `duration`"), "{e}");
@@ -166,11 +188,11 @@ fn controller_tables_are_checked_by_their_kind() {
     let reg = ControllerRegistry::default();
     let build = |line: &str| {
         let sc = parse(&with("controller", line)).unwrap();
-        reg.build(&sc).err().map(|e| e.to_string())
+        reg.build(&sc).err().map(|e| e.without_place().to_string())
     };
     assert_eq!(build("kind = \"pid\"\nKp = 3.0"), None);
     let e = build("kind = \"pid\"\nKq = 3.0").unwrap();
-    assert!(e.contains("[controller]: unknown field `Kq`"), "{e}");
+    assert!(e.starts_with("controller.Kq: unknown field `Kq`"), "{e}");
     let e = build("kind = \"fuzzy\"").unwrap();
     assert_eq!(
         e,
@@ -229,15 +251,99 @@ fn a_non_finite_command_is_an_error_not_a_nan_in_the_trace() {
 }
 
 #[test]
-fn an_integration_failure_is_an_error() {
-    // A supply pressure of 1e300 Pa passes validation but overflows the flow law.
-    let text = BASE.replace("[initial]", "[plant]\np_s = 1e300\n[initial]");
-    let sc = parse(&text).unwrap();
-    let mut c = ControllerRegistry::default().build(&sc).unwrap();
-    let e = sim::run(&sc, &mut c, RunOptions::default()).unwrap_err();
+fn every_error_names_its_line_and_column() {
+    let file = Path::new("case.toml");
+    let located = |text: &str| parse(text).err().unwrap().in_file(file);
+    // The value of a key: line 12 is `m = 0` in `[plant]` after BASE's lines.
+    let text = with("plant", "m = 0");
+    let line = text.lines().position(|l| l == "m = 0").unwrap() + 1;
+    assert_eq!(
+        located(&text),
+        format!("case.toml:{line}:5: plant.m = 0: must lie in [0.001, 10000]")
+    );
+    // A TOML syntax error, a wrong type and an unknown key.
+    assert!(located("[plant]\nm = \n").starts_with("case.toml:2:5: "));
+    assert!(located(&with("plant", "m = \"heavy\"")).contains(":5: invalid type: string"));
+    assert!(located(&with("plant", "mass = 2.0")).contains(":1: unknown field `mass`"));
+    // Extra numbers in a step, at the steps' value.
+    let e = located(&BASE.replace("x_ref = 0.3", "steps = [[0.1, 0.2, 0.3]]"));
+    assert_eq!(
+        e,
+        "case.toml:7:9: reference.steps: step 1 has 3 numbers; each step is one [t, value] pair"
+    );
+    // A section's own problem at its header.
+    let e = located(&BASE.replace("x_ref = 0.3", "x_ref = 0.3\nsteps = [[0.0, 0.2]]"));
     assert!(
-        e.to_string().starts_with("integration failed at t = "),
+        e.starts_with("case.toml:6:2: [reference]: give exactly one"),
         "{e}"
+    );
+    // Errors found when the controller is built are located too.
+    let sc = parse(&with(
+        "controller",
+        "kind = \"open_loop\"\nsteps = [[0.0, 0.3, 0.9]]",
+    ))
+    .unwrap();
+    let e = ControllerRegistry::default()
+        .build(&sc)
+        .err()
+        .unwrap()
+        .in_file(file);
+    assert!(
+        e.starts_with("case.toml:") && e.contains(": controller.steps: step 1 has 3"),
+        "{e}"
+    );
+    // Text that is not UTF-8, at the first byte that is not.
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("bad.toml");
+    std::fs::write(&path, b"[run]\nduration = 1\nlabel = \"\xff\"\n").unwrap();
+    let e = Scenario::load(&path)
+        .err()
+        .unwrap()
+        .in_file(Path::new("bad.toml"));
+    assert_eq!(
+        e,
+        "bad.toml:3:10: not UTF-8 text (byte 29 of the file is 0xff)"
+    );
+}
+
+#[test]
+fn run_lengths_and_integrator_steps_are_bounded_before_anything_is_allocated() {
+    let e = err(&BASE.replace("duration = 0.01", "duration = 1e6"));
+    assert_eq!(
+        e,
+        "run.duration = 1000000: 1.000e9 control periods of Ts = 0.001 s (a 80.0 GB trace); at most 1e7"
+    );
+    let rk4 = |dt: &str| {
+        BASE.replace(
+            "duration = 0.01",
+            &format!("duration = 0.01\nintegrator = \"rk4\"\nrk4_dt = {dt}"),
+        )
+    };
+    assert_eq!(
+        err(&rk4("1e-300")),
+        "run.rk4_dt = 1e-300: must lie in [1e-8, 1e-5]"
+    );
+    assert_eq!(
+        err(&rk4("1e-4")),
+        "run.rk4_dt = 0.0001: must lie in [1e-8, 1e-5]"
+    );
+    let long = rk4("1e-8").replace("duration = 0.01", "duration = 5");
+    assert_eq!(
+        err(&long),
+        "run.rk4_dt = 1e-8: 5.000e8 RK4 steps over the 5 s run; at most 2e8"
+    );
+    assert!(err(&with("plant", "v_eps = 1e-300")).starts_with("plant.v_eps = 1e-300: must lie in"));
+    assert!(
+        err(&with("plant", "n_avg = 9223372036854775807"))
+            .starts_with("plant.n_avg = 9223372036854775807: must lie in [1, 1000]")
+    );
+    assert!(err(&with("plant", "noise_sd = 1e308")).starts_with("plant.noise_sd = 1e308"));
+    assert!(
+        err(&with("plant", "pot_resolution = 5e-324")).starts_with("plant.pot_resolution = 5e-324")
+    );
+    assert!(
+        err(&BASE.replace("[initial]", "[initial]\nv = 1e300"))
+            .starts_with("initial.v = 1e300: must lie in [-10, 10]")
     );
 }
 
@@ -257,7 +363,7 @@ fn sweeps_can_edit_a_parsed_table_and_revalidate_it() {
     let e = Scenario::from_table(table.clone(), "sweep", Path::new("."))
         .err()
         .unwrap();
-    assert_eq!(e.to_string(), "plant.m = -1: must be > 0");
+    assert_eq!(e.to_string(), "plant.m = -1: must lie in [0.001, 10000]");
     let plant = table["plant"].as_table_mut().unwrap();
     plant.insert("mass".into(), toml::Value::Float(1.0));
     let e = Scenario::from_table(table, "sweep", Path::new("."))
@@ -272,9 +378,9 @@ fn a_scenario_edited_in_code_is_checked_again_before_it_runs() {
     sc.plant.m = 0.0;
     let mut c = ControllerRegistry::default().build(&sc).unwrap();
     let e = sim::run(&sc, &mut c, RunOptions::default()).unwrap_err();
-    assert_eq!(e.to_string(), "plant.m = 0: must be > 0");
+    assert_eq!(e.to_string(), "plant.m = 0: must lie in [0.001, 10000]");
     let mut sc = parse(BASE).unwrap();
     sc.initial.p1 = Some(1e7);
     let e = sim::run(&sc, &mut c, RunOptions::default()).unwrap_err();
-    assert!(e.to_string().starts_with("initial.p1 = 10000000"), "{e}");
+    assert!(e.to_string().starts_with("initial.p1 = 1e7"), "{e}");
 }

@@ -183,11 +183,14 @@ impl ChamberModel {
             .saturating_mul(inv_sqrt_t)
     }
 
-    /// One period: `u` the command applied over it, `x` the position at its end (m). Returns
-    /// the pneumatic force `A·(p1 − p2)`, N.
+    /// One period: `u` the command applied over it, `x` the position at its end (m, limited to
+    /// the stroke). Returns the pneumatic force `A·(p1 − p2)`, N.
     #[inline]
     pub fn update(&mut self, u: I16F16, x: I32F32) -> I32F32 {
         let k = self.k;
+        // A measurement beyond the stroke is noise (the carriage cannot be there); outside it
+        // a chamber's volume would be negative.
+        let x = within(x, I32F32::ZERO, k.stroke);
         if !self.primed {
             let vol = self.volumes(x);
             let p = self.p;

@@ -9,9 +9,9 @@
 //! the I-th of N contiguous slices and writes the header only for shard 1, so the shards' CSVs
 //! concatenate into the full table in order. Every scenario is built before any runs.
 
-use super::outputs::Outputs;
-use super::{FAILURE, SUCCESS, error_line, exit};
-use fuzzyc::sim::{self, ControllerRegistry, RunOptions, Scenario};
+use super::outputs::{OutputError, Outputs};
+use super::{FAILURE, SUCCESS, USAGE, error_line, exit};
+use fuzzyc::sim::{self, ControllerRegistry, RunOptions, Scenario, ScenarioError};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use rayon::prelude::*;
 use std::io::IsTerminal;
@@ -44,6 +44,12 @@ pub struct Variation {
     pub values: Vec<toml::Value>,
 }
 
+/// Most values one `--vary` may list or space.
+pub const MAX_VALUES: usize = 100_000;
+/// Most runs one sweep may have (the product of the variations' counts; every run's
+/// scenario is built before any runs).
+pub const MAX_RUNS: usize = 100_000;
+
 /// Parses `KEY=VALUES`.
 pub fn parse_variation(text: &str) -> Result<Variation, String> {
     let (key, values) = text
@@ -58,33 +64,8 @@ pub fn parse_variation(text: &str) -> Result<Variation, String> {
         _ => return Err(format!("--vary `{text}`: bad key `{key}`")),
     };
     let values = values.trim();
-    let parts: Vec<&str> = values.split(':').collect();
-    let values = if parts.len() == 3 {
-        let num = |s: &str| {
-            s.trim()
-                .parse::<f64>()
-                .ok()
-                .filter(|x| x.is_finite())
-                .ok_or_else(|| format!("--vary `{text}`: `{s}` is not a finite number"))
-        };
-        let (a, b) = (num(parts[0])?, num(parts[1])?);
-        let n: usize = parts[2]
-            .trim()
-            .parse()
-            .ok()
-            .filter(|n| (1..=100_000).contains(n))
-            .ok_or_else(|| format!("--vary `{text}`: the count must be 1..=100000"))?;
-        (0..n)
-            .map(|i| {
-                let x = if n == 1 {
-                    a
-                } else {
-                    a + (b - a) * i as f64 / (n - 1) as f64
-                };
-                // Rounded to 12 digits so 0.05:0.45:9 gives 0.1, not 0.10000000000000002.
-                toml::Value::Float((x * 1e12).round() / 1e12)
-            })
-            .collect()
+    let values = if values.contains(':') {
+        spaced(values).map_err(|e| format!("--vary `{text}`: {e}"))?
     } else {
         values
             .split(',')
@@ -95,7 +76,124 @@ pub fn parse_variation(text: &str) -> Result<Variation, String> {
     if values.is_empty() {
         return Err(format!("--vary `{text}`: no values"));
     }
+    if values.len() > MAX_VALUES {
+        return Err(format!(
+            "--vary `{text}`: {} values; at most {MAX_VALUES}",
+            values.len()
+        ));
+    }
     Ok(Variation { path, values })
+}
+
+/// `from:to:n`: n evenly spaced numbers from `from` to `to`, both included, computed from the
+/// decimals as written: exact wherever the spacing is a finite decimal (`0.05:0.45:9` gives
+/// 0.1, `1e-14:4e-13:3` gives 2.05e-13), otherwise the nearest f64. Integers stay integers
+/// when every value is one (`n_avg=1:8:8`).
+fn spaced(values: &str) -> Result<Vec<toml::Value>, String> {
+    let parts: Vec<&str> = values.split(':').map(str::trim).collect();
+    let [from, to, n] = parts.as_slice() else {
+        return Err("a range is from:to:n (n evenly spaced numbers, both ends included)".into());
+    };
+    let number = |s: &str| {
+        s.parse::<f64>()
+            .ok()
+            .filter(|x| x.is_finite())
+            .map(|x| (x, Decimal::parse(s)))
+            .ok_or_else(|| format!("`{s}` is not a finite number"))
+    };
+    let ((a, da), (b, db)) = (number(from)?, number(to)?);
+    let n: usize = n
+        .parse()
+        .ok()
+        .filter(|n| (1..=MAX_VALUES).contains(n))
+        .ok_or_else(|| format!("the count `{n}` must be 1..={MAX_VALUES}"))?;
+    let integers = [from, to].iter().all(|s| s.parse::<i64>().is_ok());
+    let exact = da.zip(db).and_then(|(da, db)| Decimal::align(da, db));
+    Ok((0..n)
+        .map(|i| {
+            let (i, last) = (i as i128, (n - 1) as i128);
+            let decimal = exact.and_then(|(ma, mb, exp)| {
+                let num = ma
+                    .checked_mul(last.checked_sub(i)?)?
+                    .checked_add(mb.checked_mul(i)?)?;
+                Some((num, exp))
+            });
+            let x = match decimal {
+                _ if last == 0 => Some(a),
+                Some((num, exp)) if num % last == 0 => Decimal::to_f64(num / last, exp),
+                Some((num, exp)) => Decimal::to_f64(num, exp).map(|x| x / last as f64),
+                None => None,
+            }
+            // Weights instead of a + (b − a)·t, which overflows for ±1e308.
+            .unwrap_or_else(|| {
+                a * ((last - i) as f64 / last as f64) + b * (i as f64 / last as f64)
+            });
+            if integers && x.fract() == 0.0 && x.abs() < 9e15 {
+                toml::Value::Integer(x as i64)
+            } else {
+                toml::Value::Float(x)
+            }
+        })
+        .collect())
+}
+
+/// A number as written in decimal: `mantissa · 10^exp`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Decimal {
+    mantissa: i128,
+    exp: i32,
+}
+
+impl Decimal {
+    /// `[+-]digits[.digits][e[+-]digits]`; `None` for anything else or past i128.
+    fn parse(s: &str) -> Option<Self> {
+        let (body, exp) = match s.find(['e', 'E']) {
+            Some(i) => (&s[..i], s[i + 1..].parse::<i32>().ok()?),
+            None => (s, 0),
+        };
+        let (negative, body) = match body.strip_prefix('-') {
+            Some(rest) => (true, rest),
+            None => (false, body.strip_prefix('+').unwrap_or(body)),
+        };
+        let (int, frac) = body.split_once('.').unwrap_or((body, ""));
+        if int.is_empty() && frac.is_empty()
+            || !int.chars().chain(frac.chars()).all(|c| c.is_ascii_digit())
+        {
+            return None;
+        }
+        let mut mantissa: i128 = 0;
+        for c in int.chars().chain(frac.chars()) {
+            mantissa = mantissa
+                .checked_mul(10)?
+                .checked_add(i128::from(c as u8 - b'0'))?;
+        }
+        let exp = exp.checked_sub(i32::try_from(frac.len()).ok()?)?;
+        Some(Self {
+            mantissa: if negative { -mantissa } else { mantissa },
+            exp,
+        })
+    }
+
+    /// Both mantissas at the smaller exponent, with room left for the spacing's products
+    /// (`None` when that does not fit in i128).
+    fn align(a: Self, b: Self) -> Option<(i128, i128, i32)> {
+        let exp = a.exp.min(b.exp);
+        let scale = |d: Self| -> Option<i128> {
+            let shift = u32::try_from(d.exp - exp).ok()?;
+            let m = d.mantissa.checked_mul(10i128.checked_pow(shift)?)?;
+            // |m| · MAX_VALUES must fit too.
+            (m.unsigned_abs() < i128::MAX as u128 / (2 * MAX_VALUES as u128)).then_some(m)
+        };
+        Some((scale(a)?, scale(b)?, exp))
+    }
+
+    /// The f64 nearest `mantissa · 10^exp` (Rust's parser rounds correctly).
+    fn to_f64(mantissa: i128, exp: i32) -> Option<f64> {
+        format!("{mantissa}e{exp}")
+            .parse()
+            .ok()
+            .filter(|x: &f64| x.is_finite())
+    }
 }
 
 fn parse_value(v: &str) -> Result<toml::Value, String> {
@@ -140,6 +238,7 @@ fn combination(vars: &[Variation], mut k: usize) -> Vec<&toml::Value> {
 fn show(v: &toml::Value) -> String {
     match v {
         toml::Value::String(s) => s.clone(),
+        toml::Value::Float(x) => fuzzyc::sim::number(*x),
         other => other.to_string(),
     }
 }
@@ -149,7 +248,7 @@ fn scenario_for(
     vars: &[Variation],
     values: &[&toml::Value],
     dir: &Path,
-) -> Result<Scenario, String> {
+) -> Result<Scenario, ScenarioError> {
     let mut table = base.clone();
     let mut label = Vec::new();
     for (var, value) in vars.iter().zip(values) {
@@ -158,13 +257,49 @@ fn scenario_for(
             .entry(s.clone())
             .or_insert_with(|| toml::Value::Table(toml::Table::new()));
         let toml::Value::Table(section) = section else {
-            return Err(format!("`{s}` is not a section of the scenario"));
+            return Err(ScenarioError::Section {
+                section: s.clone(),
+                message: "is not a section of the scenario".into(),
+            });
         };
         section.insert(k.clone(), (*value).clone());
         label.push(format!("{s}.{k}={}", show(value)));
     }
-    let text = toml::to_string(&table).map_err(|e| e.to_string())?;
-    Scenario::from_toml(&text, &label.join(" "), dir).map_err(|e| e.to_string())
+    Scenario::from_table(table, &label.join(" "), dir)
+}
+
+/// The message for run `k`'s scenario error: it names the `--vary` argument whose value the
+/// error is about (the scenario file itself was checked before), or every value of the run.
+fn blame(
+    args: &Args,
+    vars: &[Variation],
+    values: &[&toml::Value],
+    k: usize,
+    e: &ScenarioError,
+) -> String {
+    let culprit = e.subject().and_then(|(section, key)| {
+        vars.iter()
+            .position(|v| v.path.0 == section && key.is_none_or(|key| v.path.1 == key))
+    });
+    match culprit {
+        Some(i) => format!(
+            "--vary `{}`: the value {} (run {k}): {e}",
+            args.vary[i],
+            show(values[i])
+        ),
+        None => {
+            let run: Vec<String> = vars
+                .iter()
+                .zip(values)
+                .map(|(v, x)| format!("{}.{}={}", v.path.0, v.path.1, show(x)))
+                .collect();
+            format!(
+                "{}: run {k} ({}): {e}",
+                args.scenario.display(),
+                run.join(" ")
+            )
+        }
+    }
 }
 
 const METRICS: [&str; 10] = [
@@ -184,31 +319,87 @@ fn opt(x: Option<f64>) -> String {
     x.map_or_else(String::new, |x| format!("{x:.6}"))
 }
 
+/// Why a sweep stopped: the command line (exit 2) or its scenarios and runs (exit 1).
+enum Stop {
+    Usage(String),
+    Failure(String),
+}
+
+impl From<String> for Stop {
+    fn from(message: String) -> Self {
+        Stop::Failure(message)
+    }
+}
+
 /// Runs `fuzzyc sweep` with the controller kinds of `registry`.
 pub fn run(args: &Args, registry: &ControllerRegistry) -> ExitCode {
     match sweep(args, registry) {
         Ok(code) => code,
-        Err(message) => {
+        Err(Stop::Usage(message)) => {
+            error_line(&message);
+            exit(USAGE)
+        }
+        Err(Stop::Failure(message)) => {
             error_line(&message);
             exit(FAILURE)
         }
     }
 }
 
-fn sweep(args: &Args, registry: &ControllerRegistry) -> Result<ExitCode, String> {
-    let vars = args
+/// The variations of the command line: parsed, no key twice, at most [`MAX_RUNS`] runs.
+fn variations(args: &Args) -> Result<(Vec<Variation>, usize), String> {
+    let mut vars: Vec<Variation> = Vec::new();
+    for (text, var) in args
         .vary
         .iter()
-        .map(|v| parse_variation(v))
-        .collect::<Result<Vec<_>, _>>()?;
-    let shard = args.shard.as_deref().map(parse_shard).transpose()?;
-    let name = args.scenario.display();
-    let text = std::fs::read_to_string(&args.scenario)
-        .map_err(|e| format!("cannot read `{name}`: {e}"))?;
-    let base: toml::Table = toml::from_str(&text).map_err(|e| format!("{name}: {e}"))?;
-    let dir = args.scenario.parent().unwrap_or(Path::new(".")).to_owned();
+        .zip(args.vary.iter().map(|v| parse_variation(v)))
+    {
+        let var = var?;
+        if let Some(k) = vars.iter().position(|v| v.path == var.path) {
+            return Err(format!(
+                "--vary `{text}`: {}.{} is already varied by --vary `{}`; give each key one --vary",
+                var.path.0, var.path.1, args.vary[k]
+            ));
+        }
+        vars.push(var);
+    }
+    let total = vars
+        .iter()
+        .try_fold(1usize, |n, v| n.checked_mul(v.values.len()))
+        .filter(|&n| n <= MAX_RUNS)
+        .ok_or_else(|| {
+            let counts: Vec<String> = vars.iter().map(|v| v.values.len().to_string()).collect();
+            format!(
+                "{} runs; a sweep has at most {MAX_RUNS} (split it with --shard or vary fewer values)",
+                counts.join(" x ")
+            )
+        })?;
+    Ok((vars, total))
+}
 
-    let total = vars.iter().map(|v| v.values.len()).product::<usize>();
+fn sweep(args: &Args, registry: &ControllerRegistry) -> Result<ExitCode, Stop> {
+    let (vars, total) = variations(args).map_err(Stop::Usage)?;
+    let shard = args
+        .shard
+        .as_deref()
+        .map(parse_shard)
+        .transpose()
+        .map_err(Stop::Usage)?;
+    Outputs::distinct([("--csv", args.csv.as_deref())]).map_err(|e| match e {
+        OutputError::Usage(m) => Stop::Usage(m),
+        OutputError::Io(m) => Stop::Failure(m),
+    })?;
+    let file = &args.scenario;
+    let name = file.display();
+    // The scenario as written is checked first, so its errors point into the file.
+    let base_scenario = Scenario::load(file).map_err(|e| e.in_file(file))?;
+    registry
+        .build(&base_scenario)
+        .map_err(|e| e.in_file(file))?;
+    let text = base_scenario.source.as_deref().unwrap_or_default();
+    let base: toml::Table = toml::from_str(text).map_err(|e| format!("{name}: {e}"))?;
+    let dir = base_scenario.base_dir.clone();
+
     let range = shard.map_or(0..total, |s| shard_range(total, s));
     let mut jobs = Vec::with_capacity(range.len());
     for k in range {
@@ -218,13 +409,10 @@ fn sweep(args: &Args, registry: &ControllerRegistry) -> Result<ExitCode, String>
             combination(&vars, k)
         };
         let scenario = scenario_for(&base, &vars, &values, &dir)
-            .map_err(|e| format!("{name}: run {k}: {e}"))?;
-        registry
-            .build(&scenario)
-            .map_err(|e| format!("{name}: run {k}: {e}"))?;
+            .and_then(|s| registry.build(&s).map(|_| s))
+            .map_err(|e| blame(args, &vars, &values, k, &e))?;
         jobs.push((k, values, scenario));
     }
-
     let target = if std::io::stderr().is_terminal() {
         ProgressDrawTarget::stderr()
     } else {

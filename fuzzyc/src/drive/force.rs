@@ -119,12 +119,16 @@ impl ChamberModel {
         }
     }
 
-    /// One period: `u` the command applied over it, `x` the position at its end. The volume
+    /// One period: `u` the command applied over it, `x` the position at its end (limited to
+    /// the stroke). The volume
     /// change comes from the position change (not from a speed), so a correction of the
     /// position estimate compresses the model's air as a real move would. Returns the force
     /// `A·(p1 − p2)`, N.
     pub fn update(&mut self, u: f64, x: f64) -> f64 {
         use plant::{M1, M2, P1, P2, S, V, X};
+        // A measurement beyond the stroke is noise (the carriage cannot be there); outside it
+        // a chamber's volume would be negative and the model's pressures NaN.
+        let x = x.clamp(0.0, self.plant.p.l);
         if !self.primed {
             self.y = self
                 .plant

@@ -25,7 +25,7 @@
 
 use super::params::PlantParams;
 use super::pid::{Pid, PidParams};
-use super::scenario::{Scenario, ScenarioError};
+use super::scenario::{Scenario, ScenarioError, held, parse_steps};
 use serde::Deserialize;
 use serde::de::DeserializeOwned;
 use std::collections::BTreeMap;
@@ -127,8 +127,17 @@ impl ControllerRegistry {
         self.kinds.keys().map(String::as_str)
     }
 
-    /// Builds the controller a scenario asks for.
+    /// Builds the controller a scenario asks for; an error is located in the scenario's text
+    /// where it has one.
     pub fn build(&self, scenario: &Scenario) -> Result<Box<dyn Controller>, ScenarioError> {
+        self.build_unlocated(scenario)
+            .map_err(|e| match &scenario.source {
+                Some(text) => e.located(text),
+                None => e,
+            })
+    }
+
+    fn build_unlocated(&self, scenario: &Scenario) -> Result<Box<dyn Controller>, ScenarioError> {
         let spec = &scenario.controller;
         let ctor = self
             .kinds
@@ -169,14 +178,16 @@ pub fn parse_table<T: DeserializeOwned>(
                 let key = line.split('=').next()?.trim();
                 (!key.is_empty() && !key.starts_with('[')).then(|| key.to_owned())
             });
-        let message = e.message().trim_end();
-        ScenarioError::Section {
-            section: section.to_owned(),
-            message: match key {
-                Some(key) if !message.contains(&format!("`{key}`")) => {
-                    format!("`{key}`: {message}")
-                }
-                _ => message.to_owned(),
+        let message = e.message().trim_end().to_owned();
+        match key {
+            Some(key) => ScenarioError::Key {
+                section: section.to_owned(),
+                key,
+                message,
+            },
+            None => ScenarioError::Section {
+                section: section.to_owned(),
+                message,
             },
         }
     })
@@ -193,7 +204,7 @@ pub struct OpenLoop {
 #[serde(deny_unknown_fields)]
 struct OpenLoopKeys {
     u: Option<f64>,
-    steps: Option<Vec<[f64; 2]>>,
+    steps: Option<Vec<Vec<f64>>>,
 }
 
 impl OpenLoop {
@@ -206,15 +217,26 @@ impl OpenLoop {
 
     fn from_config(cfg: &ControllerConfig<'_>) -> Result<Self, ScenarioError> {
         let keys: OpenLoopKeys = parse_table(cfg.table, "controller")?;
-        let steps = match (keys.u, keys.steps) {
-            (Some(u), None) => vec![[0.0, u]],
-            (None, Some(steps)) if !steps.is_empty() => steps,
-            (None, Some(_)) => {
-                return Err(ScenarioError::section(
-                    "controller",
-                    "steps must hold at least one [t, u] pair",
-                ));
+        let command = |key: &'static str| {
+            move |u: f64| {
+                if u.is_finite() && (-1.0..=1.0).contains(&u) {
+                    Ok(())
+                } else {
+                    Err(ScenarioError::invalid(
+                        "controller",
+                        key,
+                        u,
+                        "the command must lie in [-1, 1]".into(),
+                    ))
+                }
             }
+        };
+        let steps = match (keys.u, keys.steps) {
+            (Some(u), None) => {
+                command("u")(u)?;
+                vec![(0.0, u)]
+            }
+            (None, Some(rows)) => parse_steps("controller", "steps", rows, command("steps"))?,
             _ => {
                 return Err(ScenarioError::section(
                     "controller",
@@ -222,39 +244,12 @@ impl OpenLoop {
                 ));
             }
         };
-        let mut prev = f64::NEG_INFINITY;
-        for [t, u] in &steps {
-            if !(t.is_finite() && *t >= prev && *t >= 0.0) {
-                return Err(ScenarioError::invalid(
-                    "controller",
-                    "steps",
-                    *t,
-                    "step times must be finite, >= 0 and non-decreasing".into(),
-                ));
-            }
-            prev = *t;
-            if !(u.is_finite() && (-1.0..=1.0).contains(u)) {
-                return Err(ScenarioError::invalid(
-                    "controller",
-                    if keys.u.is_some() { "u" } else { "steps" },
-                    *u,
-                    "the command must lie in [-1, 1]".into(),
-                ));
-            }
-        }
-        Ok(Self {
-            steps: steps.into_iter().map(|[t, u]| (t, u)).collect(),
-        })
+        Ok(Self { steps })
     }
 }
 
 impl Controller for OpenLoop {
     fn step(&mut self, input: &ControlInput) -> f64 {
-        let eps = 1e-9 * input.ts;
-        self.steps
-            .iter()
-            .take_while(|(t, _)| *t <= input.t + eps)
-            .last()
-            .map_or(0.0, |&(_, u)| u)
+        held(&self.steps, input.t, 1e-9 * input.ts).unwrap_or(0.0)
     }
 }

@@ -58,4 +58,4 @@ pub use metrics::{Metrics, Settling, metrics};
 pub use params::{FlowModel, Friction, PlantParams, Thermo};
 pub use pid::{Pid, PidParams};
 pub use run::{RunOptions, Sample, SimError, Trace, run};
-pub use scenario::{Initial, Reference, Scenario, ScenarioError};
+pub use scenario::{Initial, Reference, Scenario, ScenarioError, number};

@@ -1,7 +1,7 @@
 //! The plant parameters of `pneumatic-model.md` §7, by their names, in SI units, with the
 //! spec's defaults, plus the sensor and loop-timing keys the simulator owns.
 
-use super::scenario::ScenarioError;
+use super::scenario::{ScenarioError, number};
 use serde::{Deserialize, Serialize};
 
 /// How the chamber gas is modelled (spec §4).
@@ -205,8 +205,10 @@ pub(crate) enum Bound {
     Open(f64, f64),
     /// Half-open interval [lo, hi).
     ClosedOpen(f64, f64),
-    /// Greater than a value.
-    Above(f64),
+    /// Half-open interval (lo, hi].
+    OpenClosed(f64, f64),
+    /// Closed interval [lo, hi].
+    Within(f64, f64),
 }
 
 impl Bound {
@@ -218,7 +220,8 @@ impl Bound {
                 Bound::Finite => true,
                 Bound::Open(lo, hi) => v > lo && v < hi,
                 Bound::ClosedOpen(lo, hi) => v >= lo && v < hi,
-                Bound::Above(lo) => v > lo,
+                Bound::OpenClosed(lo, hi) => v > lo && v <= hi,
+                Bound::Within(lo, hi) => v >= lo && v <= hi,
             }
     }
 
@@ -227,12 +230,16 @@ impl Bound {
             Bound::Positive => "must be > 0".into(),
             Bound::NonNegative => "must be >= 0".into(),
             Bound::Finite => "must be a finite number".into(),
-            Bound::Open(lo, hi) => format!("must lie in ({lo}, {hi})"),
-            Bound::ClosedOpen(lo, hi) => format!("must lie in [{lo}, {hi})"),
-            Bound::Above(lo) => format!("must be > {lo}"),
+            Bound::Open(lo, hi) => format!("must lie in ({}, {})", number(lo), number(hi)),
+            Bound::ClosedOpen(lo, hi) => format!("must lie in [{}, {})", number(lo), number(hi)),
+            Bound::OpenClosed(lo, hi) => format!("must lie in ({}, {}]", number(lo), number(hi)),
+            Bound::Within(lo, hi) => format!("must lie in [{}, {}]", number(lo), number(hi)),
         }
     }
 }
+
+/// Longest moving-average filter of the position sensor, samples (the window is allocated).
+pub const MAX_N_AVG: usize = 1000;
 
 /// Checks one value; the error names `section.key`.
 pub(crate) fn check(section: &str, key: &str, v: f64, bound: Bound) -> Result<(), ScenarioError> {
@@ -244,63 +251,67 @@ pub(crate) fn check(section: &str, key: &str, v: f64, bound: Bound) -> Result<()
 }
 
 impl PlantParams {
-    /// Rejects physically impossible values, naming the key (`plant.m = -1: must be > 0`).
+    /// Rejects values outside the documented ranges, naming the key (`plant.m = -1: must lie
+    /// in (0, 10000]`). The ranges are physical (a gas, a cylinder, a valve and a sensor that
+    /// can exist) with room on both sides, and narrow enough that every accepted drive
+    /// integrates to finite numbers: the regularisations `v_eps` and `r_lam` and the spool lag
+    /// `tau_v` have lower bounds below which the integrator's steps stall.
     pub fn validate(&self) -> Result<(), ScenarioError> {
         use Bound::*;
         let s = "plant";
-        check(s, "R", self.r_gas, Positive)?;
-        check(s, "k", self.k, Above(1.0))?;
-        check(s, "T_s", self.t_s, Positive)?;
-        check(s, "p_atm", self.p_atm, Positive)?;
-        check(s, "p_s", self.p_s, Above(self.p_atm))?;
-        check(s, "h_w", self.h_w, NonNegative)?;
-        check(s, "alpha_in", self.alpha_in, Positive)?;
-        check(s, "alpha_out", self.alpha_out, Positive)?;
-        check(s, "alpha_v", self.alpha_v, Positive)?;
-        check(s, "D", self.d, Positive)?;
-        check(s, "L", self.l, Positive)?;
-        check(s, "V01", self.v01, Positive)?;
-        check(s, "V02", self.v02, Positive)?;
-        check(s, "m", self.m, Positive)?;
-        check(s, "F_load", self.f_load, Finite)?;
-        check(s, "F_s", self.f_s, NonNegative)?;
-        check(s, "F_c", self.f_c, NonNegative)?;
-        check(s, "v_s", self.v_s, Positive)?;
-        check(s, "b_v", self.b_v, NonNegative)?;
-        check(s, "v_eps", self.v_eps, Positive)?;
-        check(s, "sigma0", self.sigma0, Positive)?;
-        check(s, "sigma1", self.sigma1, NonNegative)?;
+        check(s, "R", self.r_gas, Within(10.0, 1e4))?;
+        check(s, "k", self.k, OpenClosed(1.0, 2.0))?;
+        check(s, "T_s", self.t_s, Within(100.0, 1000.0))?;
+        check(s, "p_atm", self.p_atm, Within(1e3, 1e6))?;
+        check(s, "p_s", self.p_s, OpenClosed(self.p_atm, 1e7))?;
+        check(s, "h_w", self.h_w, Within(0.0, 1e4))?;
+        check(s, "alpha_in", self.alpha_in, OpenClosed(0.0, 3.0))?;
+        check(s, "alpha_out", self.alpha_out, OpenClosed(0.0, 3.0))?;
+        check(s, "alpha_v", self.alpha_v, OpenClosed(0.0, 3.0))?;
+        check(s, "D", self.d, Within(1e-3, 1.0))?;
+        check(s, "L", self.l, Within(1e-3, 10.0))?;
+        check(s, "V01", self.v01, Within(1e-9, 1.0))?;
+        check(s, "V02", self.v02, Within(1e-9, 1.0))?;
+        check(s, "m", self.m, Within(1e-3, 1e4))?;
+        check(s, "F_load", self.f_load, Within(-1e5, 1e5))?;
+        check(s, "F_s", self.f_s, Within(0.0, 1e5))?;
+        check(s, "F_c", self.f_c, Within(0.0, 1e5))?;
+        check(s, "v_s", self.v_s, Within(1e-6, 10.0))?;
+        check(s, "b_v", self.b_v, Within(0.0, 1e6))?;
+        check(s, "v_eps", self.v_eps, Within(1e-8, 1e-2))?;
+        check(s, "sigma0", self.sigma0, OpenClosed(0.0, 1e9))?;
+        check(s, "sigma1", self.sigma1, Within(0.0, 1e6))?;
         if self.friction == Friction::Lugre {
             // The bristle law divides by g(v) ≥ min(F_c, F_s).
-            check(s, "F_c", self.f_c, Positive)?;
-            check(s, "F_s", self.f_s, Positive)?;
+            check(s, "F_c", self.f_c, OpenClosed(0.0, 1e5))?;
+            check(s, "F_s", self.f_s, OpenClosed(0.0, 1e5))?;
         }
-        check(s, "k_stop", self.k_stop, Positive)?;
-        check(s, "c_stop", self.c_stop, NonNegative)?;
-        check(s, "A_valve", self.a_valve, Positive)?;
-        check(s, "k_conn", self.k_conn, Positive)?;
-        check(s, "C_iso", self.c_iso, Positive)?;
+        check(s, "k_stop", self.k_stop, OpenClosed(0.0, 1e10))?;
+        check(s, "c_stop", self.c_stop, Within(0.0, 1e8))?;
+        check(s, "A_valve", self.a_valve, Within(1e-9, 1e-2))?;
+        check(s, "k_conn", self.k_conn, OpenClosed(0.0, 1.0))?;
+        check(s, "C_iso", self.c_iso, OpenClosed(0.0, 1e-5))?;
         check(s, "b_iso", self.b_iso, ClosedOpen(0.0, 1.0))?;
-        check(s, "rho0", self.rho0, Positive)?;
-        check(s, "T0", self.t0, Positive)?;
-        check(s, "r_lam", self.r_lam, Open(0.0, 1.0))?;
-        check(s, "tau_v", self.tau_v, Positive)?;
+        check(s, "rho0", self.rho0, Within(0.1, 10.0))?;
+        check(s, "T0", self.t0, Within(100.0, 1000.0))?;
+        check(s, "r_lam", self.r_lam, Within(0.9, 0.999_999))?;
+        check(s, "tau_v", self.tau_v, Within(1e-5, 1.0))?;
         check(s, "dz", self.dz, ClosedOpen(0.0, 1.0))?;
-        check(s, "leak", self.leak, NonNegative)?;
-        check(s, "Ts", self.ts, Positive)?;
-        check(s, "noise_sd", self.noise_sd, NonNegative)?;
-        if self.n_avg == 0 {
-            return Err(ScenarioError::invalid(
-                s,
-                "n_avg",
-                0.0,
-                "must be >= 1 (1 = no filter)".into(),
-            ));
+        check(s, "leak", self.leak, Within(0.0, 1.0))?;
+        check(s, "Ts", self.ts, Within(1e-5, 1.0))?;
+        check(s, "noise_sd", self.noise_sd, Within(0.0, self.l))?;
+        if !(1..=MAX_N_AVG).contains(&self.n_avg) {
+            return Err(ScenarioError::Invalid {
+                section: s.into(),
+                key: "n_avg".into(),
+                value: self.n_avg.to_string(),
+                reason: format!("must lie in [1, {MAX_N_AVG}] samples (1 = no filter)"),
+            });
         }
         if let Some(q) = self.pot_resolution {
-            check(s, "pot_resolution", q, Positive)?;
+            check(s, "pot_resolution", q, Within(1e-9, self.l))?;
         }
-        check(s, "delay", self.delay, NonNegative)?;
+        check(s, "delay", self.delay, Within(0.0, 1.0))?;
         Ok(())
     }
 

@@ -49,6 +49,16 @@ pub enum ScenarioError {
         /// What is wrong.
         message: String,
     },
+    /// A key of a section that cannot be read (a wrong type, a malformed value).
+    #[error("{section}.{key}: {message}")]
+    Key {
+        /// The section.
+        section: String,
+        /// The key.
+        key: String,
+        /// What is wrong.
+        message: String,
+    },
     /// `[controller] kind` names no registered controller.
     #[error("controller.kind = \"{kind}\": unknown controller kind (known: {known})")]
     UnknownKind {
@@ -56,6 +66,16 @@ pub enum ScenarioError {
         kind: String,
         /// The kinds registered.
         known: String,
+    },
+    /// An error at a place in the scenario's text (1-based line and column).
+    #[error("line {line}, column {column}: {error}")]
+    At {
+        /// Line of the value (or key, or section header) the error is about.
+        line: usize,
+        /// Column, in characters.
+        column: usize,
+        /// The error.
+        error: Box<ScenarioError>,
     },
 }
 
@@ -65,7 +85,48 @@ impl ScenarioError {
     pub fn in_file(&self, file: &Path) -> String {
         match self {
             Self::Io { path, .. } if path == file => self.to_string(),
+            Self::At {
+                line,
+                column,
+                error,
+            } => format!("{}:{line}:{column}: {error}", file.display()),
             _ => format!("{}: {self}", file.display()),
+        }
+    }
+
+    /// The error without its place in the text.
+    pub fn without_place(&self) -> &ScenarioError {
+        match self {
+            Self::At { error, .. } => error,
+            other => other,
+        }
+    }
+
+    /// The section and key the error is about, where it names them.
+    pub fn subject(&self) -> Option<(&str, Option<&str>)> {
+        match self {
+            Self::Invalid { section, key, .. } | Self::Key { section, key, .. } => {
+                Some((section, Some(key)))
+            }
+            Self::Section { section, .. } => Some((section, None)),
+            Self::UnknownKind { .. } => Some(("controller", Some("kind"))),
+            Self::Io { .. } | Self::Toml(_) | Self::At { .. } => None,
+        }
+    }
+
+    /// This error with its place in `text` (the scenario it came from), where the text holds
+    /// the key it names (or else its section's header).
+    pub fn located(self, text: &str) -> ScenarioError {
+        let Some((section, key)) = self.subject() else {
+            return self;
+        };
+        match locate(text, section, key) {
+            Some((line, column)) => ScenarioError::At {
+                line,
+                column,
+                error: Box::new(self),
+            },
+            None => self,
         }
     }
 
@@ -73,7 +134,7 @@ impl ScenarioError {
         Self::Invalid {
             section: section.to_owned(),
             key: key.to_owned(),
-            value: format!("{value}"),
+            value: number(value),
             reason,
         }
     }
@@ -83,6 +144,16 @@ impl ScenarioError {
             section: section.to_owned(),
             message: message.to_owned(),
         }
+    }
+}
+
+/// `x` as a person writes it: plain for everyday magnitudes, in exponent form otherwise
+/// (`1e300`, not three hundred digits).
+pub fn number(x: f64) -> String {
+    if x == 0.0 || !x.is_finite() || (1e-4..1e7).contains(&x.abs()) {
+        format!("{x}")
+    } else {
+        format!("{x:e}")
     }
 }
 
@@ -140,11 +211,7 @@ impl Reference {
     pub fn at(&self, t: f64, tol: f64) -> f64 {
         match self {
             Reference::Constant(x) => *x,
-            Reference::Steps { before, steps } => steps
-                .iter()
-                .take_while(|(ti, _)| *ti <= t + tol)
-                .last()
-                .map_or(*before, |&(_, x)| x),
+            Reference::Steps { before, steps } => held(steps, t, tol).unwrap_or(*before),
         }
     }
 }
@@ -190,6 +257,9 @@ pub struct Scenario {
     pub run: RunParams,
     /// Folder the scenario was read from (relative paths in controller keys resolve here).
     pub base_dir: PathBuf,
+    /// The text it was read from, which locates errors found later (building its
+    /// controller); `None` for a scenario made from a table.
+    pub source: Option<std::sync::Arc<str>>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -210,7 +280,71 @@ struct FileForm {
 #[serde(deny_unknown_fields)]
 struct RefForm {
     x_ref: Option<f64>,
-    steps: Option<Vec<[f64; 2]>>,
+    steps: Option<Vec<Vec<f64>>>,
+}
+
+/// Most `[t, value]` steps a table of steps may hold.
+pub const MAX_STEPS: usize = 100_000;
+/// Most control periods a run may have (`duration / Ts`): its trace is kept in memory, 80
+/// bytes a period.
+pub const MAX_PERIODS: f64 = 1e7;
+/// Shortest step of the RK4 reference integrator, s, and the most steps of a run.
+pub const MIN_RK4_DT: f64 = 1e-8;
+/// Longest step of the RK4 reference integrator, s (beyond it the friction map's stiffness
+/// makes the explicit method unstable).
+pub const MAX_RK4_DT: f64 = 1e-5;
+/// Most RK4 steps of one run (`duration / rk4_dt`).
+pub const MAX_RK4_STEPS: f64 = 2e8;
+/// Largest initial speed, m/s (pneumatic drives move at up to a few m/s).
+pub const MAX_INITIAL_SPEED: f64 = 10.0;
+
+/// Checks a table of `[t, value]` steps (`section.key`): pairs, finite times from 0 on in
+/// order, at most [`MAX_STEPS`]; `value` checks each value.
+pub(crate) fn parse_steps(
+    section: &str,
+    key: &str,
+    rows: Vec<Vec<f64>>,
+    value: impl Fn(f64) -> Result<(), ScenarioError>,
+) -> Result<Vec<(f64, f64)>, ScenarioError> {
+    let bad = |message: String| ScenarioError::Key {
+        section: section.to_owned(),
+        key: key.to_owned(),
+        message,
+    };
+    if rows.is_empty() {
+        return Err(bad("must hold at least one [t, value] pair".into()));
+    }
+    if rows.len() > MAX_STEPS {
+        return Err(bad(format!("{} steps; at most {MAX_STEPS}", rows.len())));
+    }
+    let mut prev = 0.0;
+    let mut steps = Vec::with_capacity(rows.len());
+    for (i, row) in rows.iter().enumerate() {
+        let &[t, v] = row.as_slice() else {
+            return Err(bad(format!(
+                "step {} has {} numbers; each step is one [t, value] pair",
+                i + 1,
+                row.len()
+            )));
+        };
+        if !(t.is_finite() && t >= prev) {
+            return Err(bad(format!(
+                "step {}: t = {t}: step times must be finite, >= 0 and non-decreasing",
+                i + 1
+            )));
+        }
+        prev = t;
+        value(v)?;
+        steps.push((t, v));
+    }
+    Ok(steps)
+}
+
+/// The value of the last step at or before `t` (a step at `t_i` counts from `t_i − tol` on),
+/// in time order as [`parse_steps`] checked them.
+pub(crate) fn held(steps: &[(f64, f64)], t: f64, tol: f64) -> Option<f64> {
+    let n = steps.partition_point(|(ti, _)| *ti <= t + tol);
+    n.checked_sub(1).map(|i| steps[i].1)
 }
 
 #[derive(Debug, Deserialize, Default, Clone, Copy, PartialEq, Eq)]
@@ -235,9 +369,24 @@ struct RunForm {
 impl Scenario {
     /// Reads and validates a scenario file; its label defaults to the file stem.
     pub fn load(path: &Path) -> Result<Self, ScenarioError> {
-        let text = std::fs::read_to_string(path).map_err(|source| ScenarioError::Io {
+        let bytes = std::fs::read(path).map_err(|source| ScenarioError::Io {
             path: path.to_owned(),
             source,
+        })?;
+        let text = String::from_utf8(bytes).map_err(|e| {
+            let bytes = e.as_bytes();
+            let valid = e.utf8_error().valid_up_to();
+            // The valid prefix is text, so the place can be given as line and column.
+            let (line, column) = line_column(&String::from_utf8_lossy(&bytes[..valid]), valid);
+            ScenarioError::At {
+                line,
+                column,
+                error: Box::new(ScenarioError::Toml(format!(
+                    "not UTF-8 text (byte {} of the file is 0x{:02x})",
+                    valid + 1,
+                    bytes[valid]
+                ))),
+            }
         })?;
         let stem = path
             .file_stem()
@@ -248,9 +397,23 @@ impl Scenario {
 
     /// Parses and validates scenario text; `label` is used unless `[run] label` is set.
     pub fn from_toml(text: &str, label: &str, base_dir: &Path) -> Result<Self, ScenarioError> {
-        let form: FileForm =
-            toml::from_str(text).map_err(|e| ScenarioError::Toml(e.to_string()))?;
-        Self::from_form(form, label, base_dir)
+        let form: FileForm = toml::from_str(text).map_err(|e| {
+            let error = Box::new(ScenarioError::Toml(e.message().trim_end().to_owned()));
+            match e.span() {
+                Some(span) => {
+                    let (line, column) = line_column(text, span.start);
+                    ScenarioError::At {
+                        line,
+                        column,
+                        error,
+                    }
+                }
+                None => *error,
+            }
+        })?;
+        let mut scenario = Self::from_form(form, label, base_dir).map_err(|e| e.located(text))?;
+        scenario.source = Some(text.into());
+        Ok(scenario)
     }
 
     /// Validates an already parsed scenario table, e.g. one a parameter sweep has edited
@@ -260,8 +423,7 @@ impl Scenario {
         label: &str,
         base_dir: &Path,
     ) -> Result<Self, ScenarioError> {
-        let form = FileForm::deserialize(toml::Value::Table(table))
-            .map_err(|e| ScenarioError::Toml(e.to_string().trim_end().to_owned()))?;
+        let form = FileForm::deserialize(toml::Value::Table(table)).map_err(|e| table_error(&e))?;
         Self::from_form(form, label, base_dir)
     }
 
@@ -298,14 +460,7 @@ impl Scenario {
             });
         };
         check("run", "duration", run.duration, Bound::Positive)?;
-        if run.duration / plant.ts > 1e9 {
-            return Err(ScenarioError::invalid(
-                "run",
-                "duration",
-                run.duration,
-                "more than 1e9 control periods".into(),
-            ));
-        }
+        check_periods(run.duration, plant.ts)?;
         if run.integrator == IntegratorName::Ros34pw2 && run.rk4_dt.is_some() {
             return Err(ScenarioError::section(
                 "run",
@@ -326,7 +481,7 @@ impl Scenario {
             }
             IntegratorName::Rk4 => {
                 let dt = run.rk4_dt.unwrap_or(DEFAULT_RK4_DT);
-                check("run", "rk4_dt", dt, Bound::Positive)?;
+                check_rk4(dt, run.duration)?;
                 Method::Rk4 { dt }
             }
         };
@@ -345,6 +500,7 @@ impl Scenario {
                 method,
             },
             base_dir: base_dir.to_owned(),
+            source: None,
         })
     }
 
@@ -354,9 +510,10 @@ impl Scenario {
         self.plant.validate()?;
         validate_initial(&self.initial, &self.plant)?;
         check("run", "duration", self.run.duration, Bound::Positive)?;
+        check_periods(self.run.duration, self.plant.ts)?;
         match self.run.method {
             Method::Ros34pw2 { rtol } => check("run", "rtol", rtol, Bound::Open(1e-14, 0.1)),
-            Method::Rk4 { dt } => check("run", "rk4_dt", dt, Bound::Positive),
+            Method::Rk4 { dt } => check_rk4(dt, self.run.duration),
         }
     }
 
@@ -364,6 +521,102 @@ impl Scenario {
     pub fn periods(&self) -> usize {
         ((self.run.duration / self.plant.ts).round() as usize).max(1)
     }
+}
+
+/// An error of a table without text, with the section and key it names: serde's message
+/// ends in "in `section.key`", and an unknown key is the one it quotes.
+fn table_error(e: &toml::de::Error) -> ScenarioError {
+    // The key path is only in the error's rendering, not in its message.
+    let rendered = e.to_string();
+    let text = rendered.trim_end();
+    let (message, path) = match text.rsplit_once("\nin `") {
+        Some((message, path)) => (message.trim_end(), path.trim_end_matches('`')),
+        None => return ScenarioError::Toml(text.to_owned()),
+    };
+    let unknown = message
+        .strip_prefix("unknown field `")
+        .and_then(|rest| rest.split_once('`'))
+        .map(|(key, _)| key);
+    let (section, key) = match path.split_once('.') {
+        Some((section, key)) => (section, Some(key)),
+        None => (path, unknown),
+    };
+    match key {
+        Some(key) if !key.contains('.') => ScenarioError::Key {
+            section: section.to_owned(),
+            key: key.to_owned(),
+            message: message.to_owned(),
+        },
+        _ => ScenarioError::Section {
+            section: path.to_owned(),
+            message: message.to_owned(),
+        },
+    }
+}
+
+/// The run's period count within [`MAX_PERIODS`] (checked before its trace is allocated).
+fn check_periods(duration: f64, ts: f64) -> Result<(), ScenarioError> {
+    let periods = duration / ts;
+    if periods > MAX_PERIODS {
+        return Err(ScenarioError::invalid(
+            "run",
+            "duration",
+            duration,
+            format!(
+                "{periods:.3e} control periods of Ts = {ts} s (a {:.1} GB trace); at most {MAX_PERIODS:e}",
+                periods * size_of::<super::Sample>() as f64 / 1e9
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// The RK4 step within [[`MIN_RK4_DT`], [`MAX_RK4_DT`]] and the run within
+/// [`MAX_RK4_STEPS`] of them.
+fn check_rk4(dt: f64, duration: f64) -> Result<(), ScenarioError> {
+    check("run", "rk4_dt", dt, Bound::Within(MIN_RK4_DT, MAX_RK4_DT))?;
+    if duration / dt > MAX_RK4_STEPS {
+        return Err(ScenarioError::invalid(
+            "run",
+            "rk4_dt",
+            dt,
+            format!(
+                "{:.3e} RK4 steps over the {duration} s run; at most {MAX_RK4_STEPS:e}",
+                duration / dt
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// Line and column (1-based) in `text` of the value of `section.key`, or of the `[section]`
+/// header when there is no key or the text does not set it.
+fn locate(text: &str, section: &str, key: Option<&str>) -> Option<(usize, usize)> {
+    let root = toml::de::DeTable::parse(text).ok()?;
+    let (header, value) = root
+        .get_ref()
+        .iter()
+        .find(|(k, _)| k.get_ref().as_ref() == section)?;
+    let span = key
+        .and_then(|key| match value.get_ref() {
+            toml::de::DeValue::Table(t) => t
+                .iter()
+                .find(|(k, _)| k.get_ref().as_ref() == key)
+                .map(|(_, v)| v.span()),
+            _ => None,
+        })
+        .unwrap_or_else(|| header.span());
+    Some(line_column(text, span.start))
+}
+
+/// Line and column (1-based, in characters) of byte `offset` of `text`.
+pub(crate) fn line_column(text: &str, offset: usize) -> (usize, usize) {
+    let before = text.get(..offset).unwrap_or(text);
+    let line_start = before.rfind('\n').map_or(0, |i| i + 1);
+    (
+        before.matches('\n').count() + 1,
+        before[line_start..].chars().count() + 1,
+    )
 }
 
 fn validate_initial(i: &Initial, p: &PlantParams) -> Result<(), ScenarioError> {
@@ -377,7 +630,12 @@ fn validate_initial(i: &Initial, p: &PlantParams) -> Result<(), ScenarioError> {
             format!("must lie in [0, L] = [0, {}] m", p.l),
         ));
     }
-    check(s, "v", i.v, Bound::Finite)?;
+    check(
+        s,
+        "v",
+        i.v,
+        Bound::Within(-MAX_INITIAL_SPEED, MAX_INITIAL_SPEED),
+    )?;
     for (key, v) in [("p1", i.p1), ("p2", i.p2)] {
         if let Some(v) = v
             && !(v.is_finite() && v >= p.p_atm && v <= p.p_s)
@@ -398,7 +656,8 @@ fn validate_initial(i: &Initial, p: &PlantParams) -> Result<(), ScenarioError> {
             "must lie in [-1, 1]".into(),
         ));
     }
-    check(s, "z", i.z, Bound::Finite)?;
+    // LuGre's bristles deflect by about F_s / sigma0 (0.2 mm with the defaults).
+    check(s, "z", i.z, Bound::Within(-1e-2, 1e-2))?;
     Ok(())
 }
 
@@ -420,31 +679,10 @@ fn parse_reference(r: RefForm, p: &PlantParams, x0: f64) -> Result<Reference, Sc
             in_stroke("x_ref", x)?;
             Ok(Reference::Constant(x))
         }
-        (None, Some(steps)) => {
-            if steps.is_empty() {
-                return Err(ScenarioError::section(
-                    "reference",
-                    "steps must hold at least one [t, x] pair",
-                ));
-            }
-            let mut prev = 0.0;
-            for [t, x] in &steps {
-                if !(t.is_finite() && *t >= prev) {
-                    return Err(ScenarioError::invalid(
-                        "reference",
-                        "steps",
-                        *t,
-                        "step times must be finite, >= 0 and non-decreasing".into(),
-                    ));
-                }
-                prev = *t;
-                in_stroke("steps", *x)?;
-            }
-            Ok(Reference::Steps {
-                before: x0,
-                steps: steps.into_iter().map(|[t, x]| (t, x)).collect(),
-            })
-        }
+        (None, Some(rows)) => Ok(Reference::Steps {
+            before: x0,
+            steps: parse_steps("reference", "steps", rows, |x| in_stroke("steps", x))?,
+        }),
         _ => Err(ScenarioError::section(
             "reference",
             "give exactly one of `x_ref` or `steps = [[t, x], …]`",
