@@ -309,3 +309,27 @@ fn a_control_period_in_the_wrong_unit_is_an_error() {
         );
     }
 }
+
+/// A measurement noise of 50 mm (sd), unfiltered, puts the measured position beyond the
+/// stroke; the force near field's chamber model limited it there in fixed point only, and
+/// the f64 law returned NaN (seeds 2–8 stopped at 0.27–0.54 s). Both backends now run on.
+#[test]
+fn a_measurement_beyond_the_stroke_gives_a_finite_command_in_both_backends() {
+    for backend in ["f64", "fixed"] {
+        for seed in [2, 4, 7] {
+            let mut sc = scenario(
+                &format!("kind = \"hybrid\"\nbackend = \"{backend}\""),
+                &format!("seed = {seed}"),
+            );
+            sc.plant.noise_sd = 0.05;
+            sc.plant.n_avg = 1;
+            sc.initial.x = 0.025;
+            sc.reference = sim::Reference::Constant(0.475);
+            sc.run.duration = 0.7;
+            let mut c = drive::registry().build(&sc).unwrap();
+            let trace = sim::run(&sc, &mut c, RunOptions::default())
+                .unwrap_or_else(|e| panic!("{backend}, seed {seed}: {e}"));
+            assert!(trace.samples.iter().all(|s| s.u.is_finite()));
+        }
+    }
+}
