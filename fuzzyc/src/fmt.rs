@@ -22,6 +22,7 @@ use crate::ir::{
     Antecedent, BinOp, Consequent, DefaultValue, Defuzz, DefuzzMethod, Expr, Func, FunctionBlock,
     Handle, Hedge, Module, Rule, RuleBlock, SNorm, Shape, TNorm, Term, Value, VarKind, Variable,
 };
+use std::collections::{HashMap, HashSet};
 use std::fmt::Write as _;
 
 const INDENT: &str = "    ";
@@ -491,7 +492,7 @@ pub fn renumberings(module: &Module) -> Vec<Renumbering> {
 
 /// `(index, number, new number)` for each later use of a number already used in `rb`.
 fn duplicate_numbers(rb: &RuleBlock) -> Vec<(usize, u32, u32)> {
-    let mut seen = std::collections::HashSet::new();
+    let mut seen = HashSet::new();
     let mut next = rb.rules.iter().filter_map(|r| r.number).max().unwrap_or(0);
     let mut changes = Vec::new();
     for (index, rule) in rb.rules.iter().enumerate() {
@@ -543,15 +544,15 @@ fn write_rule_block(out: &mut String, block: &FunctionBlock, rb: &RuleBlock) {
     if !rb.enabled {
         let _ = writeln!(out, "{INDENT}ENABLED : FALSE;");
     }
-    let renumbered = duplicate_numbers(rb);
+    let renumbered: HashMap<usize, u32> = duplicate_numbers(rb)
+        .into_iter()
+        .map(|(index, _, to)| (index, to))
+        .collect();
     let mut rest = &rb.rules[..];
     while let Some(first) = rest.first() {
         if first.number.is_some() {
             let index = rb.rules.len() - rest.len();
-            let number = renumbered
-                .iter()
-                .find(|&&(i, _, _)| i == index)
-                .map_or(first.number, |&(_, _, to)| Some(to));
+            let number = renumbered.get(&index).copied().or(first.number);
             let _ = writeln!(out, "{INDENT}{};", rule_text(block, first, number));
             rest = &rest[1..];
         } else if let Some((table, used)) = Table::longest_prefix(rest) {
@@ -708,57 +709,53 @@ fn cell_of(rule: &Rule) -> Option<Cell> {
 
 impl<'a> Table<'a> {
     /// The longest prefix of `rules` that one table expands to, with its length.
+    ///
+    /// One pass, constant work per rule: a prefix is a table's row-by-row expansion when each
+    /// row term occupies one contiguous run of cells and, within a row, the cells follow the
+    /// column order (the order in which column terms first appear), each column at most once.
+    /// A column's position is fixed when it first appears, so once a cell breaks either rule
+    /// every longer prefix breaks it too: the longest table ends just before that cell.
     fn longest_prefix(rules: &'a [Rule]) -> Option<(Self, usize)> {
         let first = cell_of(rules.first()?)?;
-        let mut best = None;
-        let mut cells = Vec::new();
-        for rule in rules {
-            match cell_of(rule) {
-                Some(cell)
-                    if (cell.0, cell.2, cell.4, cell.5, cell.7)
-                        == (first.0, first.2, first.4, first.5, first.7) =>
-                {
-                    cells.push(cell);
-                }
-                _ => break,
-            }
-            if let Some(table) = Self::from_cells(&cells, &rules[..cells.len()]) {
-                best = Some((table, cells.len()));
-            }
-        }
-        best
-    }
-
-    /// A table whose row-by-row expansion is exactly `cells`, if there is one.
-    fn from_cells(cells: &[Cell], rules: &'a [Rule]) -> Option<Self> {
         let mut rows = Vec::new();
         let mut cols = Vec::new();
-        for cell in cells {
-            if rows.last() != Some(&cell.1) {
-                if rows.contains(&cell.1) {
-                    return None;
-                }
+        let mut col_index: HashMap<Handle<Term>, usize> = HashMap::new();
+        let mut seen_rows: HashSet<Handle<Term>> = HashSet::new();
+        let mut prev_col: Option<usize> = None;
+        let mut used = 0;
+        for rule in rules {
+            let Some(cell) = cell_of(rule) else { break };
+            if (cell.0, cell.2, cell.4, cell.5, cell.7)
+                != (first.0, first.2, first.4, first.5, first.7)
+            {
+                break;
+            }
+            let new_row = rows.last() != Some(&cell.1);
+            if new_row && seen_rows.contains(&cell.1) {
+                break;
+            }
+            let col = match col_index.get(&cell.3) {
+                Some(&c) => c,
+                None => cols.len(),
+            };
+            if !new_row && prev_col.is_some_and(|p| p >= col) {
+                break;
+            }
+            if new_row {
+                seen_rows.insert(cell.1);
                 rows.push(cell.1);
             }
-            if !cols.contains(&cell.3) {
+            if col == cols.len() {
+                col_index.insert(cell.3, col);
                 cols.push(cell.3);
             }
+            prev_col = Some(col);
+            used += 1;
         }
-        // Within each row, cells must follow the column order, each column at most once.
-        let mut prev: Option<(usize, usize)> = None;
-        for cell in cells {
-            let r = rows.iter().position(|&t| t == cell.1)?;
-            let c = cols.iter().position(|&t| t == cell.3)?;
-            if let Some((pr, pc)) = prev
-                && pr == r
-                && pc >= c
-            {
-                return None;
-            }
-            prev = Some((r, c));
+        if used == 0 {
+            return None;
         }
-        let first = cells.first()?;
-        Some(Self {
+        let table = Self {
             row_var: first.0,
             col_var: first.2,
             out_var: first.5,
@@ -766,8 +763,9 @@ impl<'a> Table<'a> {
             weight: f64::from_bits(first.7),
             rows,
             cols,
-            rules,
-        })
+            rules: &rules[..used],
+        };
+        Some((table, used))
     }
 
     fn write(&self, out: &mut String, block: &FunctionBlock) {
@@ -784,14 +782,16 @@ impl<'a> Table<'a> {
             let _ = write!(out, " WITH {}", number(self.weight));
         }
         out.push('\n');
+        let row_index: HashMap<Handle<Term>, usize> =
+            self.rows.iter().enumerate().map(|(i, &t)| (t, i)).collect();
+        let col_index: HashMap<Handle<Term>, usize> =
+            self.cols.iter().enumerate().map(|(i, &t)| (t, i)).collect();
         let mut grid: Vec<Vec<&str>> = vec![vec!["_"; self.cols.len()]; self.rows.len()];
         for rule in self.rules {
-            if let Some(cell) = cell_of(rule) {
-                let r = self.rows.iter().position(|&t| t == cell.1);
-                let c = self.cols.iter().position(|&t| t == cell.3);
-                if let (Some(r), Some(c)) = (r, c) {
-                    grid[r][c] = name(cell.6);
-                }
+            if let Some(cell) = cell_of(rule)
+                && let (Some(&r), Some(&c)) = (row_index.get(&cell.1), col_index.get(&cell.3))
+            {
+                grid[r][c] = name(cell.6);
             }
         }
         let row_width = self.rows.iter().map(|&t| name(t).len()).max().unwrap_or(0);

@@ -224,3 +224,71 @@ fn every_construct_round_trips() {
         }
     }
 }
+
+/// A `RULETABLE` of `n` × `n` cells (every cell filled, a rotation of the output terms), with
+/// `n` triangles per input and `n` singletons on the output.
+fn square_rule_table(n: usize) -> String {
+    use std::fmt::Write as _;
+    let mut text = String::from(
+        "FUNCTION_BLOCK big\nVAR_INPUT e : REAL; d : REAL; END_VAR\nVAR_OUTPUT u : REAL; END_VAR\n",
+    );
+    for var in ["e", "d"] {
+        let _ = writeln!(text, "FUZZIFY {var} RANGE := (0 .. {});", n - 1);
+        for i in 0..n {
+            let _ = writeln!(
+                text,
+                "TERM {var}{i} := TRIAN {} {i} {};",
+                i as i64 - 1,
+                i + 1
+            );
+        }
+        text.push_str("END_FUZZIFY\n");
+    }
+    let _ = writeln!(text, "DEFUZZIFY u RANGE := (0 .. {});", n - 1);
+    for i in 0..n {
+        let _ = writeln!(text, "TERM u{i} := {i};");
+    }
+    text.push_str("METHOD : COGS; DEFAULT := 0; END_DEFUZZIFY\n");
+    text.push_str("RULEBLOCK r AND : MIN; ACT : MIN; ACCU : MAX;\nRULETABLE IF e AND d THEN u\n");
+    for j in 0..n {
+        let _ = write!(text, " d{j}");
+    }
+    text.push_str(" ;\n");
+    for i in 0..n {
+        let _ = write!(text, "e{i} :");
+        for j in 0..n {
+            let _ = write!(text, " u{}", (i + j) % n);
+        }
+        text.push_str(" ;\n");
+    }
+    text.push_str("END_RULETABLE\nEND_RULEBLOCK\nEND_FUNCTION_BLOCK\n");
+    text
+}
+
+/// A 200 × 200 table (40 000 rules) is written back as one `RULETABLE` that reads back to the
+/// same IR. `fmt` finds the table in one pass over the rules (`Table::longest_prefix`, constant
+/// work per rule), so this costs about what `check` does.
+#[test]
+fn a_200_by_200_rule_table_round_trips() {
+    let text = square_rule_table(200);
+    let checked = front::compile(&SourceFile::new("big.fcl", text), &iec())
+        .unwrap_or_else(|d| panic!("{d:?}"));
+    assert_eq!(
+        checked.module.blocks[0]
+            .rule_blocks
+            .iter()
+            .next()
+            .map(|(_, rb)| rb.rules.len()),
+        Some(40_000)
+    );
+    let formatted = fuzzyc::fmt::to_iec(&checked.module);
+    assert_eq!(
+        formatted.matches("RULETABLE IF e AND d THEN u").count(),
+        1,
+        "{formatted}"
+    );
+    let again = front::compile(&SourceFile::new("fmt(big.fcl)", formatted.as_str()), &iec())
+        .unwrap_or_else(|d| panic!("{d:?}"));
+    assert_eq!(comparable(&checked.module), comparable(&again.module));
+    assert_eq!(fuzzyc::fmt::to_iec(&again.module), formatted);
+}
