@@ -296,6 +296,28 @@ impl FunctionBlock {
     }
 }
 
+/// The resolutions (samples of an output universe for integral defuzzifiers) a user may ask
+/// for, wherever it is given: `OPTION RESOLUTION`, `--resolution` of `eval`, `gen` and `plot`,
+/// [`crate::interp::EngineOptions::resolution`], the code generator's options and a scenario's
+/// `[controller] resolution`. An integral needs 2 samples; 10⁷ keeps the sample buffers of one
+/// output under 100 MB (the interpreter allocates them up front). The fixed-point generator
+/// allows fewer ([`crate::back::fixed::check_resolution`]).
+pub const RESOLUTION_LIMITS: std::ops::RangeInclusive<u32> = 2..=10_000_000;
+
+/// `Err` with what a resolution must be when `n` is outside [`RESOLUTION_LIMITS`]: the one check
+/// of every place a resolution enters.
+pub fn check_resolution(n: u32) -> Result<u32, String> {
+    if RESOLUTION_LIMITS.contains(&n) {
+        Ok(n)
+    } else {
+        Err(format!(
+            "the resolution must be a whole number from {} to {}, found {n}",
+            RESOLUTION_LIMITS.start(),
+            RESOLUTION_LIMITS.end()
+        ))
+    }
+}
+
 /// Manufacturer options from the `OPTION … END_OPTION` block.
 #[derive(Debug, Clone, PartialEq, Default, Serialize)]
 pub struct Options {

@@ -184,6 +184,20 @@ impl FixedType {
     }
 }
 
+/// `Err` with what a resolution must be when the generated code cannot sample `n` points: the
+/// general [`crate::ir::RESOLUTION_LIMITS`], and at most [`rt::MAX_SAMPLES`] (the runtime's
+/// sample buffer and its `u16` counts).
+pub fn check_resolution(n: u32) -> Result<u32, String> {
+    crate::ir::check_resolution(n)?;
+    if n > u32::from(rt::MAX_SAMPLES) {
+        return Err(format!(
+            "the generated code samples at most {} points, found resolution {n}",
+            rt::MAX_SAMPLES
+        ));
+    }
+    Ok(n)
+}
+
 /// Options of the fixed-point back end (shared by `fuzzy!`, `fuzzyc gen` and `FixedEngine`).
 #[derive(Debug, Clone, PartialEq)]
 pub struct GenOptions {
@@ -501,13 +515,10 @@ pub fn build(
     };
     let fx = options.fixed;
     let resolution = resolution(block, options);
-    if resolution == 0 || resolution > u32::from(rt::MAX_SAMPLES) {
+    if let Err(message) = check_resolution(resolution) {
         cx.diags.push(Diagnostic::error(
             codes::BAD_OPTION,
-            format!(
-                "resolution {resolution} is out of bounds: the generated code samples 1 to {} points",
-                rt::MAX_SAMPLES
-            ),
+            message,
             cx.spans.map(|s| s.block).unwrap_or_default(),
         ));
         return Err(cx.diags);
@@ -1287,9 +1298,20 @@ pub struct FixedEngine {
 }
 
 impl FixedEngine {
-    /// Builds the tables of `block` (see [`build`]).
+    /// Builds the tables of `block` (see [`build`]); diagnostics have no place (`1:1`): callers
+    /// holding the front end's spans use [`Self::with_spans`].
     pub fn new(block: &FunctionBlock, options: &GenOptions) -> Result<Self, Vec<Diagnostic>> {
-        Ok(Self::from_tables(build(block, None, options)?))
+        Self::with_spans(block, None, options)
+    }
+
+    /// [`Self::new`] with the block's spans from the front end, which place the diagnostics
+    /// on what the file wrote (as `fuzzyc gen` does).
+    pub fn with_spans(
+        block: &FunctionBlock,
+        spans: Option<&SpanTable>,
+        options: &GenOptions,
+    ) -> Result<Self, Vec<Diagnostic>> {
+        Ok(Self::from_tables(build(block, spans, options)?))
     }
 
     /// An engine over already built tables.

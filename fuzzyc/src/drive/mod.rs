@@ -359,6 +359,17 @@ impl DriveParams {
 
     fn validate(&self, mode: Mode, table: &toml::Table) -> Result<(), ScenarioError> {
         let s = "controller";
+        // The generator's own check, here so that the error names this key, not the FCL file.
+        if let Some(r) = self.resolution
+            && let Err(reason) = crate::back::fixed::check_resolution(r)
+        {
+            return Err(ScenarioError::invalid(
+                s,
+                "resolution",
+                f64::from(r),
+                reason,
+            ));
+        }
         let pos = |key: &str, v: f64| {
             if v.is_finite() && v > 0.0 {
                 Ok(())
@@ -671,7 +682,11 @@ pub(crate) fn f64_engine(
         },
     )
     .map_err(|errs| {
-        let d: Vec<_> = errs.iter().map(|e| e.to_diagnostic(None)).collect();
+        let spans = block_spans(source);
+        let d: Vec<_> = errs
+            .iter()
+            .map(|e| e.to_diagnostic(spans.as_ref()))
+            .collect();
         fcl_error(source, &d)
     })
 }
@@ -681,14 +696,23 @@ pub(crate) fn fixed_engine(
     block: &FunctionBlock,
     resolution: Option<u32>,
 ) -> Result<FixedEngine, ScenarioError> {
-    FixedEngine::new(
-        block,
-        &GenOptions {
-            resolution,
-            ..GenOptions::default()
-        },
-    )
-    .map_err(|d| fcl_error(source, &d))
+    let options = GenOptions {
+        resolution,
+        ..GenOptions::default()
+    };
+    FixedEngine::new(block, &options).map_err(|unplaced| {
+        let spans = block_spans(source);
+        let placed = FixedEngine::with_spans(block, spans.as_ref(), &options).err();
+        fcl_error(source, &placed.unwrap_or(unplaced))
+    })
+}
+
+/// The spans of the first block of `source` (the one [`load_block`] returns), to place an
+/// engine's errors on what the file wrote. Only the error paths call it: it reads the file
+/// again rather than carrying the spans through every controller.
+fn block_spans(source: &SourceFile) -> Option<crate::ir::SpanTable> {
+    let checked = front::compile(source, &FrontOptions::default()).ok()?;
+    checked.module.spans.into_iter().next()
 }
 
 /// Gain schedule on the chamber volumes: k(x) ∝ 1/V1 + 1/V2, gain = k(L/2)/k(x) ≤ 1.

@@ -8,6 +8,10 @@ use crate::diag::{Diagnostic, Severity};
 use crate::ir::*;
 use std::collections::{HashMap, HashSet};
 
+/// The largest |end| of a `RANGE` (E0208): up to 10^7 samples of x·μ (COG's numerator) then
+/// stay below 1e307, and the width below 2e300, both finite in f64.
+pub const MAX_RANGE_MAGNITUDE: f64 = 1e300;
+
 /// One block's lowering state.
 struct Lower<'d> {
     dialect: Dialect,
@@ -293,6 +297,24 @@ impl Lower<'_> {
             )
             .labels[0]
                 .message = "empty or reversed range".into();
+            return None;
+        }
+        // Every sampler (integral defuzzifiers, `eval --grid`, `plot`) steps by a fraction of
+        // the width, and COG sums up to 10^7 samples x·μ: within ±MAX_RANGE_MAGNITUDE neither
+        // the width nor those sums overflow.
+        if !(min.abs() <= MAX_RANGE_MAGNITUDE && max.abs() <= MAX_RANGE_MAGNITUDE) {
+            let d = self.err(
+                codes::TOO_WIDE,
+                format!(
+                    "`RANGE` reaches beyond ±{MAX_RANGE_MAGNITUDE:e}: its width and the sums \
+                     over its samples would overflow an f64"
+                ),
+                r.span,
+            );
+            d.help = Some(format!(
+                "keep both ends within ±{MAX_RANGE_MAGNITUDE:e}; scale the variable"
+            ));
+            d.labels[0].message = "too wide for f64 sampling".into();
             return None;
         }
         Some(Range { min, max })
@@ -676,7 +698,29 @@ impl Lower<'_> {
         }
     }
 
+    /// E0208 for a shape whose first and last breakpoints are farther apart than an f64 holds:
+    /// its slopes and the samples between them would be NaN.
+    fn too_wide(&mut self, what: &str, span: Span) {
+        let d = self.err(
+            codes::TOO_WIDE,
+            format!(
+                "the points of {what} are farther apart than an f64 can hold: last - first \
+                 overflows to infinity"
+            ),
+            span,
+        );
+        d.help = Some("the distance between the first and last point must be below 1.7e308".into());
+        d.labels[0].message = "last - first is infinite".into();
+    }
+
     fn check_points(&mut self, pts: &[(ValueAst, ValueAst)], vals: &[(Value, Value)]) {
+        let xs = || vals.iter().filter_map(|(x, _)| x.as_const());
+        if let (Some(first), Some(last)) = (xs().next(), xs().next_back())
+            && !(last - first).is_finite()
+            && let (Some((a, _)), Some((b, _))) = (pts.first(), pts.last())
+        {
+            self.too_wide("the term", a.span().to(b.span()));
+        }
         let mut prev_x: Option<f64> = None;
         for ((xa, ya), (x, y)) in pts.iter().zip(vals) {
             if let Some(y) = y.as_const()
@@ -809,8 +853,15 @@ impl Lower<'_> {
     fn order(&mut self, name: &Ident, args: &[ArgAst], vals: &[Value], rule: &str) {
         let consts: Option<Vec<f64>> = vals.iter().map(|v| v.as_const()).collect();
         let Some(cs) = consts else { return };
+        let span = || args.iter().fold(name.span, |s, a| s.to(a.span()));
+        if let (Some(first), Some(last)) = (cs.first(), cs.last())
+            && !(last - first).is_finite()
+        {
+            let span = span();
+            self.too_wide(&format!("`{}`", name.name), span);
+        }
         if cs.windows(2).any(|w| w[0] > w[1]) {
-            let span = args.iter().fold(name.span, |s, a| s.to(a.span()));
+            let span = span();
             let shown: Vec<String> = cs.iter().map(|v| fmt_num(*v)).collect();
             self.err(
                 codes::SHAPE_ORDER,
@@ -1781,21 +1832,29 @@ impl Lower<'_> {
         for ob in &block.options {
             for (name, value, span) in &ob.items {
                 if name.name.eq_ignore_ascii_case("RESOLUTION") {
-                    let ok = match value {
+                    // A whole number that fits a u32 (the cast is then exact), in the limits.
+                    let resolution = match value {
                         ValueAst::Num(n)
-                            if n.value.fract() == 0.0 && n.value >= 2.0 && n.value <= 1e7 =>
+                            if n.value.fract() == 0.0
+                                && (0.0..=f64::from(u32::MAX)).contains(&n.value) =>
                         {
-                            o.resolution = Some(n.value as u32);
-                            true
+                            check_resolution(n.value as u32).ok()
                         }
-                        _ => false,
+                        _ => None,
                     };
-                    if !ok {
-                        self.err(
-                            codes::BAD_OPTION,
-                            "`RESOLUTION` must be a whole number from 2 to 10000000",
-                            value.span(),
-                        );
+                    match resolution {
+                        Some(r) => o.resolution = Some(r),
+                        None => {
+                            self.err(
+                                codes::BAD_OPTION,
+                                format!(
+                                    "`RESOLUTION` must be a whole number from {} to {}",
+                                    RESOLUTION_LIMITS.start(),
+                                    RESOLUTION_LIMITS.end()
+                                ),
+                                value.span(),
+                            );
+                        }
                     }
                 } else {
                     self.warn(

@@ -95,6 +95,7 @@
 //! | E0205 | error | `RANGE` with min ≥ max |
 //! | E0206 | error | NaN where a number is required |
 //! | E0207 | error | `WITH` weight outside [0, 1] |
+//! | E0208 | error | a `RANGE` end beyond ±1e300 (its width or COG's sums would overflow f64), or the breakpoints of a shape (`TRIAN`, `TRAPE`, points …) farther apart than an f64 holds (`last − first` overflows to ∞; sampling would give NaN) |
 //! | E0301 | error | unknown `METHOD` |
 //! | E0302 | error | unknown operator name (`AND`, `OR`, `ACT`, `ACCU`) |
 //! | E0303 | error | `COGS` with continuous terms (monotonic Tsukamoto terms are allowed) |
@@ -104,7 +105,7 @@
 //! | E0401 | error | rule-table row with the wrong number of cells |
 //! | E0402 | error | duplicate rule-table row or column term |
 //! | E0501 | error | bad `OPTION` value |
-//! | E0601 | error | the resolution is 0 (E06xx: what the semantics profile needs and the block does not give, from [`crate::interp::Engine::new`]; `check` and `eval` report them) |
+//! | E0601 | error | the resolution is outside 2..=10⁷ ([`crate::ir::RESOLUTION_LIMITS`]; E06xx: what the semantics profile needs and the block does not give, from [`crate::interp::Engine::new`]; `check` and `eval` report them) |
 //! | E0602 | error | an output with rules but no `METHOD` (iec, fuzzylite; jFuzzyLogic takes `COG`) |
 //! | E0603 | error | a continuous term on a weighted (COGS, weighted sum) output |
 //! | E0604 | error | Tsukamoto and Takagi-Sugeno terms on one output (fuzzylite) |
@@ -115,7 +116,7 @@
 //! | E0609 | error | no `ACCU` for an output (iec; fuzzylite with an integral defuzzifier; jFuzzyLogic takes `SUM`) |
 //! | E0610 | error | no `ACT` for an integral output (fuzzylite) |
 //! | E0701 | error | a construct the fixed-point code generator cannot compile (E07xx: `fuzzyc gen`, `fuzzy!`, `eval --backend fixed`) |
-//! | E0702 | error | a bad generator option (`fixed`, `resolution`, `block`) |
+//! | E0702 | error | a bad generator option (`fixed`, `resolution` outside 2..=4096, `block`) |
 //! | E0703 | error | a limit of the generated tables (terms, rules, samples) exceeded |
 //! | E0704 | error | a value that does not fit the chosen fixed-point type |
 //! | E0901 | error | NUL byte: a binary file, not text (from [`crate::diag::decode`]) |
@@ -138,6 +139,7 @@ use crate::ir::{Dialect, Module, Span};
 mod ast;
 mod detect;
 mod lower;
+pub use lower::MAX_RANGE_MAGNITUDE;
 mod syntax;
 
 /// The stable diagnostic codes of the front end (table in the module docs).
@@ -170,6 +172,7 @@ pub mod codes {
     pub const BAD_RANGE: &str = "E0205";
     pub const NAN_PARAM: &str = "E0206";
     pub const BAD_WEIGHT: &str = "E0207";
+    pub const TOO_WIDE: &str = "E0208";
     pub const UNKNOWN_METHOD: &str = "E0301";
     pub const UNKNOWN_OPERATOR: &str = "E0302";
     pub const COGS_CONTINUOUS: &str = "E0303";

@@ -60,7 +60,7 @@ pub struct EngineOptions {
     /// The semantics profile (`fcl-language.md` §4).
     pub semantics: Semantics,
     /// Samples of the output universe for integral defuzzifiers; overrides `OPTION RESOLUTION`
-    /// and the profile default (1000).
+    /// and the profile default (1000). Outside [`crate::ir::RESOLUTION_LIMITS`] it is E0601.
     pub resolution: Option<u32>,
 }
 
@@ -82,7 +82,7 @@ pub enum Item {
 /// The stable codes of [`BuildError`]s: what a semantics profile needs and the block does not
 /// give (listed with the front end's codes in [`crate::front`]).
 pub mod codes {
-    /// The resolution is 0.
+    /// The resolution is outside [`crate::ir::RESOLUTION_LIMITS`].
     pub const RESOLUTION: &str = "E0601";
     /// An output with rules but no `METHOD` (iec, fuzzylite).
     pub const NO_METHOD: &str = "E0602";
@@ -927,17 +927,14 @@ impl Engine {
         let jfl = sem == Semantics::Jfuzzylogic;
         let fl = sem == Semantics::Fuzzylite;
         let mut errors = Vec::new();
-        let n_samples = options
+        let resolution = options
             .resolution
             .or(block.options.resolution)
-            .unwrap_or(1000) as usize;
-        if n_samples == 0 {
-            errors.push(BuildError::new(
-                codes::RESOLUTION,
-                "the resolution must be at least 1",
-                Item::Block,
-            ));
+            .unwrap_or(1000);
+        if let Err(message) = ir::check_resolution(resolution) {
+            errors.push(BuildError::new(codes::RESOLUTION, message, Item::Block));
         }
+        let n_samples = resolution as usize;
         let nvars = block.variables.len();
         let inputs: Vec<usize> = block.inputs().map(|(h, _)| h.index()).collect();
         let input_names = block.inputs().map(|(_, v)| v.name.clone()).collect();
