@@ -143,29 +143,6 @@ fn grid_spans_the_estimated_universe_under_jfuzzylogic() {
 }
 
 #[test]
-fn nan_and_infinity_in_and_out() {
-    let fcl = write("tiny_nan.fcl", TINY);
-    // iec: NaN fires nothing → DEFAULT; inf is clamped into RANGE.
-    let out = run(
-        &[fcl.to_str().unwrap(), "--input", "-"],
-        "a,b\nnan,nan\ninf,-inf\n",
-    );
-    assert_eq!(ok(&out), "a,b,y\nnan,nan,50\ninf,-inf,100\n");
-    // fuzzylite semantics: NaN propagates (DEFAULT then replaces it).
-    let out = run(
-        &[
-            fcl.to_str().unwrap(),
-            "--input",
-            "-",
-            "--semantics",
-            "fuzzylite",
-        ],
-        "a,b\nnan,0\n",
-    );
-    assert_eq!(ok(&out), "a,b,y\nnan,0,50\n");
-}
-
-#[test]
 fn several_blocks_need_block() {
     let fcl = write("two.fcl", TWO_BLOCKS);
     let path = fcl.to_str().unwrap();

@@ -3,13 +3,17 @@
 //! Everything is computed and buffered before anything is printed, so an error half-way through
 //! the input leaves stdout empty.
 
-use super::{DialectArg, FAILURE, FormatArg, JsonTo, SUCCESS, error_line, exit, load, report};
+use super::{
+    DialectArg, FAILURE, FormatArg, JsonTo, SUCCESS, USAGE, error_line, exit, load, report,
+};
 use fuzzyc::back::GenOptions;
 use fuzzyc::back::fixed::{FixedEngine, FixedType};
 use fuzzyc::diag::{Diagnostic, SourceFile};
 use fuzzyc::front::{self, FrontOptions};
 use fuzzyc::interp::{Engine, EngineOptions, estimated_universe};
-use fuzzyc::ir::{FunctionBlock, Module, Range, Semantics, SpanTable};
+use fuzzyc::ir::{
+    FunctionBlock, Module, RESOLUTION_LIMITS, Range, Semantics, SpanTable, check_resolution,
+};
 use std::io::Read;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -49,17 +53,22 @@ pub struct Args {
     /// Semantics profile (default: the dialect's peer).
     #[arg(long, value_enum)]
     pub semantics: Option<SemanticsArg>,
-    /// CSV of input rows, header = input variable names in any order (`-` reads stdin).
+    /// CSV of input rows, header = input variable names in any order (`-` reads stdin). Every
+    /// cell must be a finite number: an empty cell, `nan`, `inf` or text is an error naming its
+    /// line and column (a missing measurement has no single meaning across the profiles, so
+    /// it is not guessed).
     #[arg(long, conflicts_with = "grid")]
     pub input: Option<PathBuf>,
-    /// Evaluate an N-point grid over each input's RANGE (the last input varies fastest).
+    /// Evaluate an N-point grid over each input's RANGE (the last input varies fastest; at most
+    /// 10000000 rows in all, N^inputs).
     #[arg(long, value_name = "N")]
     pub grid: Option<usize>,
     /// Add one column per rule with its degree.
     #[arg(long)]
     pub trace: bool,
-    /// Samples of the output universe for integral defuzzifiers (overrides OPTION RESOLUTION).
-    #[arg(long, value_name = "N")]
+    /// Samples of the output universe for integral defuzzifiers (overrides OPTION RESOLUTION;
+    /// 2 to 10000000).
+    #[arg(long, value_name = "N", value_parser = resolution_arg)]
     pub resolution: Option<u32>,
     /// How to print diagnostics: text on stderr, or JSON Lines on stdout.
     #[arg(long, value_enum, default_value_t = FormatArg::Text)]
@@ -82,8 +91,23 @@ pub enum BackendArg {
     Fixed,
 }
 
-/// Most rows `--grid` will make.
+/// Most rows `--grid` will make (N^inputs, computed with checked arithmetic): the rows, their
+/// echoed text and the CSV are all held in memory before printing.
 const MAX_GRID_ROWS: usize = 10_000_000;
+
+/// The value parser of every `--resolution` flag (`eval`, `gen`, `plot`): a whole number in
+/// [`RESOLUTION_LIMITS`], else a usage error naming the flag (clap adds the flag's name).
+pub fn resolution_arg(text: &str) -> Result<u32, String> {
+    let limits = || {
+        format!(
+            "the resolution must be a whole number from {} to {}",
+            RESOLUTION_LIMITS.start(),
+            RESOLUTION_LIMITS.end()
+        )
+    };
+    let n: u32 = text.trim().parse().map_err(|_| limits())?;
+    check_resolution(n)
+}
 
 /// Runs the subcommand.
 pub fn run(args: &Args) -> ExitCode {
@@ -99,6 +123,10 @@ pub fn run(args: &Args) -> ExitCode {
             error_line(&m);
             exit(FAILURE)
         }
+        Err(Failure::Usage(m)) => {
+            error_line(&m);
+            exit(USAGE)
+        }
         Err(Failure::Reported) => exit(FAILURE),
     }
 }
@@ -106,6 +134,8 @@ pub fn run(args: &Args) -> ExitCode {
 enum Failure {
     /// Print this line.
     Message(String),
+    /// Print this line: a flag's value the command cannot use (exit 2).
+    Usage(String),
     /// Already reported as diagnostics.
     Reported,
 }
@@ -187,14 +217,17 @@ fn run_inner(args: &Args) -> Result<String, Failure> {
                 block: Some(block.name.clone()),
                 ..GenOptions::default()
             };
-            let engine = FixedEngine::new(block, &options)
+            let engine = FixedEngine::with_spans(block, spans, &options)
                 .map_err(|d| diagnostics(&source, &d, args.format))?;
             Box::new(FixedRows::new(block, engine))
         }
     };
     let (header, rows) = match (&args.input, args.grid) {
         (Some(path), _) => read_rows(path, engine.input_names())?,
-        (None, Some(n)) => grid_rows(block, n, semantics)?,
+        (None, Some(n)) => grid_rows(block, n, semantics).map_err(|e| match e {
+            GridError::Usage(m) => Failure::Usage(m),
+            GridError::Block(m) => Failure::Message(m),
+        })?,
         (None, None) => unreachable!("checked above"),
     };
     Ok(evaluate(engine.as_mut(), &header, &rows, args.trace))
@@ -232,7 +265,7 @@ impl RowEvaluator for FixedRows {
     }
 }
 
-fn pick_block<'m>(
+pub(super) fn pick_block<'m>(
     module: &'m Module,
     name: Option<&str>,
 ) -> Result<(usize, &'m FunctionBlock), String> {
@@ -345,9 +378,17 @@ fn parse_rows(name: &str, bytes: &[u8], inputs: &[String]) -> Result<(Vec<String
         rows.inputs.resize(start + ni, 0.0);
         for (c, field) in record.iter().enumerate() {
             let x = parse_number(field).ok_or_else(|| {
+                let why = if field.is_empty() {
+                    "empty cell: every input needs a finite number".to_string()
+                } else if field.parse::<f64>().is_ok() {
+                    format!("`{field}` is not a finite number")
+                } else {
+                    format!("cannot read `{field}` as a number")
+                };
                 format!(
-                    "{name}: line {line}, column {}: cannot read `{field}` as a number",
-                    c + 1
+                    "{name}: line {line}, column {} (`{}`): {why}",
+                    c + 1,
+                    header[c]
                 )
             })?;
             rows.inputs[start + column_input[c]] = x;
@@ -367,12 +408,19 @@ fn csv_error(e: &csv::Error) -> String {
     }
 }
 
-/// A number as written in CSV: Rust's float syntax plus `nan`, `inf`, `-inf` in any case.
+/// A cell as an input value: a finite number in Rust's float syntax. `nan`, `inf` and empty
+/// cells are refused here, at the CLI's boundary, so both backends see the same rows (the
+/// library keeps its own NaN handling, pyfuzzylite's under the fuzzylite profile).
 fn parse_number(s: &str) -> Option<f64> {
-    if s.is_empty() {
-        return None;
-    }
-    s.parse::<f64>().ok()
+    s.parse::<f64>().ok().filter(|x| x.is_finite())
+}
+
+/// Why [`grid_rows`] makes no grid.
+enum GridError {
+    /// `--grid N` itself is unusable (0, or too many rows).
+    Usage(String),
+    /// The block gives an input nothing to span.
+    Block(String),
 }
 
 /// An `n`-point grid over each input's RANGE; under the jFuzzyLogic profile an input without
@@ -381,9 +429,11 @@ fn grid_rows(
     block: &FunctionBlock,
     n: usize,
     semantics: Semantics,
-) -> Result<(Vec<String>, Rows), String> {
+) -> Result<(Vec<String>, Rows), GridError> {
     if n == 0 {
-        return Err("`--grid` needs at least 1 point per input".into());
+        return Err(GridError::Usage(
+            "`--grid` needs at least 1 point per input".into(),
+        ));
     }
     let mut header = Vec::new();
     let mut ranges = Vec::new();
@@ -392,21 +442,21 @@ fn grid_rows(
             Some(r) => r,
             None if semantics == Semantics::Jfuzzylogic => {
                 let (min, max) = estimated_universe(block, v);
-                if !(min.is_finite() && max.is_finite()) {
-                    return Err(format!(
+                if !(max - min).is_finite() {
+                    return Err(GridError::Block(format!(
                         "input `{}` has no RANGE and its terms give no universe to span with \
                          `--grid`",
                         v.name
-                    ));
+                    )));
                 }
                 Range { min, max }
             }
             None => {
-                return Err(format!(
+                return Err(GridError::Block(format!(
                     "input `{}` has no RANGE, so `--grid` cannot span it (the jfuzzylogic \
                      profile estimates one from the terms)",
                     v.name
-                ));
+                )));
             }
         };
         header.push(v.name.clone());
@@ -417,9 +467,10 @@ fn grid_rows(
     let total = match total {
         Some(t) if t <= MAX_GRID_ROWS => t,
         _ => {
-            return Err(format!(
-                "`--grid {n}` over {ni} inputs makes more than {MAX_GRID_ROWS} rows"
-            ));
+            return Err(GridError::Usage(format!(
+                "`--grid {n}` over {ni} inputs makes more than {MAX_GRID_ROWS} rows \
+                 (N^inputs may be at most {MAX_GRID_ROWS})"
+            )));
         }
     };
     let mut rows = Rows {
@@ -430,10 +481,14 @@ fn grid_rows(
     let mut idx = vec![0usize; ni];
     for _ in 0..total {
         for (k, r) in ranges.iter().enumerate() {
+            // The width times a fraction ≤ 1, so no intermediate exceeds the width; the last
+            // point is the RANGE's end exactly.
             let x = if n == 1 {
                 r.min
+            } else if idx[k] == n - 1 {
+                r.max
             } else {
-                r.min + idx[k] as f64 * (r.max - r.min) / (n - 1) as f64
+                r.min + (r.max - r.min) * (idx[k] as f64 / (n - 1) as f64)
             };
             rows.inputs.push(x);
             rows.echo.push(fmt_f64(x));
@@ -566,13 +621,19 @@ mod tests {
     }
 
     #[test]
-    fn special_numbers() {
-        let (_, rows) = parse_rows("t", b"a\nnan\ninf\n-inf\n1e3\n", &names(&["a"])).unwrap();
-        assert!(rows.inputs[0].is_nan());
-        assert_eq!(
-            &rows.inputs[1..],
-            [f64::INFINITY, f64::NEG_INFINITY, 1000.0]
-        );
+    fn only_finite_numbers_are_inputs() {
+        let (_, rows) = parse_rows("t", b"a\n1e3\n-0.5\n", &names(&["a"])).unwrap();
+        assert_eq!(rows.inputs, [1000.0, -0.5]);
+        for cell in ["nan", "NaN", "inf", "-inf", "infinity"] {
+            let text = format!("a\n1\n{cell}\n");
+            let e = parse_rows("t", text.as_bytes(), &names(&["a"])).unwrap_err();
+            assert!(
+                e.contains("line 3, column 1 (`a`)") && e.contains("not a finite number"),
+                "{e}"
+            );
+        }
+        let e = parse_rows("t", b"a,b\n1,\n", &names(&["a", "b"])).unwrap_err();
+        assert!(e.contains("line 2, column 2 (`b`): empty cell"), "{e}");
         assert_eq!(fmt_f64(f64::NAN), "nan");
         assert_eq!(fmt_f64(0.1 + 0.2), "0.30000000000000004");
         assert_eq!(fmt_f64(f64::NEG_INFINITY), "-inf");

@@ -18,8 +18,9 @@ pub struct Args {
     #[arg(short = 'o', long = "output")]
     pub output: Option<PathBuf>,
     /// Samples of the output universe for integral defuzzifiers (default: the file's OPTION
-    /// RESOLUTION, else 1024 for a block with a COA output and 32 otherwise).
-    #[arg(long)]
+    /// RESOLUTION, else 1024 for a block with a COA output and 32 otherwise; 2 to 10000000, and
+    /// the generated code samples at most 4096).
+    #[arg(long, value_name = "N", value_parser = super::eval::resolution_arg)]
     pub resolution: Option<u32>,
     /// The `fixed` type of inputs and outputs.
     #[arg(long, default_value = "I16F16")]

@@ -7,12 +7,14 @@
 //! error vs error rate, as the controller computes them), over the same rule grid; several
 //! scenarios are overlaid (they must share the regulator's scales, so the axes mean the same).
 
+use super::eval::{SemanticsArg, pick_block, resolution_arg};
 use super::outputs::Outputs;
-use super::{FAILURE, SUCCESS, error_line, exit};
-use fuzzyc::diag::SourceFile;
+use super::{DialectArg, FAILURE, FormatArg, JsonTo, SUCCESS, error_line, exit, load, report};
+use fuzzyc::diag::Diagnostic;
 use fuzzyc::drive::{self, DriveParams};
-use fuzzyc::interp::{Engine, EngineOptions, membership};
-use fuzzyc::ir::{FunctionBlock, Semantics, VarKind};
+use fuzzyc::front::{self, FrontOptions};
+use fuzzyc::interp::{Engine, EngineOptions, estimated_universe, membership};
+use fuzzyc::ir::{FunctionBlock, Handle, Semantics, VarKind, Variable};
 use fuzzyc::sim::plot::PALETTE;
 use fuzzyc::sim::{self, RunOptions, Scenario, parse_table};
 use plotters::prelude::*;
@@ -38,27 +40,49 @@ pub struct Args {
     /// Write the SVG here instead of stdout.
     #[arg(long, value_name = "FILE")]
     pub svg: Option<PathBuf>,
+    /// The FUNCTION_BLOCK to plot (`--terms`, `--surface`; required when the file has several).
+    #[arg(long)]
+    pub block: Option<String>,
+    /// Read the FCL file as this dialect instead of detecting it.
+    #[arg(long, value_enum)]
+    pub dialect: Option<DialectArg>,
+    /// Semantics profile of `--terms` and `--surface` (default: the dialect's peer, as `eval`).
+    #[arg(long, value_enum)]
+    pub semantics: Option<SemanticsArg>,
+    /// Samples of the output universe for integral defuzzifiers of `--surface` (overrides
+    /// OPTION RESOLUTION; 2 to 10000000).
+    #[arg(long, value_name = "N", value_parser = resolution_arg)]
+    pub resolution: Option<u32>,
+}
+
+/// Why an FCL figure is not drawn.
+enum Failure {
+    /// Print this line.
+    Message(String),
+    /// Already reported as diagnostics.
+    Reported,
+}
+
+impl From<String> for Failure {
+    fn from(m: String) -> Self {
+        Failure::Message(m)
+    }
 }
 
 /// Runs `fuzzyc plot`.
 pub fn run(args: &Args) -> ExitCode {
     let result = if args.phase {
-        phase(args)
+        phase(args).map_err(Failure::Message)
     } else {
-        load_fcl(args).and_then(|(block, engine)| {
-            if args.terms {
-                terms(&block)
-            } else {
-                surface(&block, engine)
-            }
-        })
+        fcl_figure(args)
     };
     let svg = match result {
         Ok(svg) => svg,
-        Err(message) => {
+        Err(Failure::Message(message)) => {
             error_line(&message);
             return exit(FAILURE);
         }
+        Err(Failure::Reported) => return exit(FAILURE),
     };
     let mut outputs = Outputs::default();
     outputs.add("--svg", args.svg.as_deref(), svg);
@@ -68,65 +92,102 @@ pub fn run(args: &Args) -> ExitCode {
     }
 }
 
-fn load_fcl(args: &Args) -> Result<(FunctionBlock, Engine), String> {
+/// `--terms` or `--surface` of one block of an FCL file, read as `eval` reads it: its
+/// diagnostics rendered with their place, the block's own semantics profile unless
+/// `--semantics` says otherwise.
+fn fcl_figure(args: &Args) -> Result<String, Failure> {
     let [file] = args.files.as_slice() else {
         return Err(format!(
             "--terms and --surface take one FCL file, got {}",
             args.files.len()
-        ));
-    };
-    let dir = file.parent().unwrap_or(std::path::Path::new("."));
-    let name = file.file_name().map(PathBuf::from).unwrap_or_default();
-    let (source, block): (SourceFile, FunctionBlock) =
-        drive::load_block(Some(&name.to_string_lossy()), dir).map_err(|e| e.to_string())?;
-    let engine = Engine::new(&block, &EngineOptions::default()).map_err(|errs| {
-        format!(
-            "{}: {}",
-            source.name,
-            errs.iter()
-                .map(|e| e.to_string())
-                .collect::<Vec<_>>()
-                .join("; ")
         )
+        .into());
+    };
+    let decoded = load(file)?.decoded;
+    let source = decoded.source;
+    let reported = |d: &[Diagnostic]| {
+        report(&source, d, FormatArg::Text, JsonTo::Stderr);
+        Failure::Reported
+    };
+    if let Some(e) = decoded.error {
+        return Err(reported(&[e]));
+    }
+    let options = FrontOptions {
+        dialect: args.dialect.map(Into::into),
+    };
+    let checked = front::compile(&source, &options).map_err(|d| reported(&d))?;
+    report(&source, &checked.warnings, FormatArg::Text, JsonTo::Stderr);
+    let module = checked.module;
+    let (index, block) = pick_block(&module, args.block.as_deref())?;
+    let semantics = args
+        .semantics
+        .map(Semantics::from)
+        .unwrap_or_else(|| module.dialect.into());
+    if args.terms {
+        return Ok(terms(block, semantics)?);
+    }
+    check_surface(block)?;
+    let engine_options = EngineOptions {
+        semantics,
+        resolution: args.resolution,
+    };
+    let engine = Engine::new(block, &engine_options).map_err(|errs| {
+        let spans = module.spans.get(index);
+        let d: Vec<Diagnostic> = errs.iter().map(|e| e.to_diagnostic(spans)).collect();
+        reported(&d)
     })?;
-    Ok((block, engine))
+    Ok(surface(block, engine, semantics)?)
 }
 
 fn err<E: std::fmt::Display>(e: E) -> String {
     format!("cannot draw the figure: {e}")
 }
 
-/// The universe of a variable: its RANGE, else the span of its terms' samples.
+/// The `var`-th variable of `block` (an index below `block.variables.len()`, which the arena's
+/// `u32` handles hold).
+fn variable(block: &FunctionBlock, var: usize) -> &Variable {
+    &block.variables[Handle::new(var as u32)]
+}
+
+/// Samples of each membership curve: a figure costs the same per term whatever the file says.
+const CURVE_SAMPLES: u32 = 400;
+
+/// The universe of a variable: its RANGE, else the hull jFuzzyLogic estimates from its terms,
+/// else (−1, 1). The front end rejects a RANGE whose width is not finite in f64, so the
+/// sampling steps are finite.
 fn universe(block: &FunctionBlock, var: usize) -> (f64, f64) {
-    let v = &block
-        .variables
-        .iter()
-        .nth(var)
-        .expect("index from the block")
-        .1;
+    let v = variable(block, var);
     match v.range {
         Some(r) if r.max > r.min => (r.min, r.max),
-        _ => (-1.0, 1.0),
+        _ => {
+            let (lo, hi) = estimated_universe(block, v);
+            if lo.is_finite() && hi.is_finite() && (hi - lo).is_finite() && hi > lo {
+                (lo, hi)
+            } else {
+                (-1.0, 1.0)
+            }
+        }
     }
 }
 
-fn mu_curves(block: &FunctionBlock, var: usize) -> Vec<(String, Vec<(f64, f64)>)> {
+/// The sampled membership functions of variable `var`, evaluated under `semantics` with every
+/// other variable at 0 (`values`, one per variable).
+fn mu_curves(
+    block: &FunctionBlock,
+    var: usize,
+    values: &[f64],
+    semantics: Semantics,
+) -> Vec<(String, Vec<(f64, f64)>)> {
     let (lo, hi) = universe(block, var);
-    let values = vec![0.0; block.variables.iter().count()];
-    let v = block
-        .variables
-        .iter()
-        .nth(var)
-        .expect("index from the block")
-        .1;
+    let v = variable(block, var);
     v.terms
         .iter()
         .map(|&h| {
             let t = &block.terms[h];
-            let pts = (0..=400)
+            let pts = (0..=CURVE_SAMPLES)
                 .map(|i| {
-                    let x = lo + (hi - lo) * f64::from(i) / 400.0;
-                    let m = membership(&t.shape, x, &values, var, Semantics::Iec) * t.height;
+                    let x = lo + (hi - lo) * (f64::from(i) / f64::from(CURVE_SAMPLES));
+                    let m = membership(&t.shape, x, values, var, semantics) * t.height;
                     (x, if m.is_finite() { m } else { 0.0 })
                 })
                 .collect();
@@ -136,8 +197,9 @@ fn mu_curves(block: &FunctionBlock, var: usize) -> Vec<(String, Vec<(f64, f64)>)
 }
 
 /// The x of each term's peak (first maximum of the sampled curve): the rule grid.
-fn peaks(block: &FunctionBlock, var: usize) -> Vec<f64> {
-    mu_curves(block, var)
+fn peaks(block: &FunctionBlock, var: usize, semantics: Semantics) -> Vec<f64> {
+    let values = vec![0.0; block.variables.len()];
+    mu_curves(block, var, &values, semantics)
         .iter()
         .map(|(_, pts)| {
             pts.iter()
@@ -152,15 +214,23 @@ fn peaks(block: &FunctionBlock, var: usize) -> Vec<f64> {
         .collect()
 }
 
-fn terms(block: &FunctionBlock) -> Result<String, String> {
-    let n = block.variables.iter().count();
+fn terms(block: &FunctionBlock, semantics: Semantics) -> Result<String, String> {
+    let n = block.variables.len();
+    if n == 0 {
+        return Err(format!("block `{}` has no variables to plot", block.name));
+    }
+    let height = u32::try_from(n)
+        .ok()
+        .and_then(|n| n.checked_mul(260))
+        .ok_or_else(|| format!("block `{}` has too many variables to plot", block.name))?;
+    let values = vec![0.0; n];
     let mut svg = String::new();
     {
-        let root = SVGBackend::with_string(&mut svg, (900, 260 * n as u32)).into_drawing_area();
+        let root = SVGBackend::with_string(&mut svg, (900, height)).into_drawing_area();
         root.fill(&WHITE).map_err(err)?;
         let areas = root.split_evenly((n, 1));
         for (var, area) in areas.iter().enumerate() {
-            let v = block.variables.iter().nth(var).expect("index").1;
+            let v = variable(block, var);
             let (lo, hi) = universe(block, var);
             let kind = if v.kind == VarKind::Input {
                 "input"
@@ -175,7 +245,10 @@ fn terms(block: &FunctionBlock) -> Result<String, String> {
                 .build_cartesian_2d(lo..hi, 0.0..1.05)
                 .map_err(err)?;
             chart.configure_mesh().y_desc("μ").draw().map_err(err)?;
-            for (k, (name, pts)) in mu_curves(block, var).into_iter().enumerate() {
+            for (k, (name, pts)) in mu_curves(block, var, &values, semantics)
+                .into_iter()
+                .enumerate()
+            {
                 let c = PALETTE[k % PALETTE.len()];
                 chart
                     .draw_series(LineSeries::new(pts, c.stroke_width(2)))
@@ -208,23 +281,33 @@ fn heat(u: f64, lo: f64, hi: f64) -> RGBColor {
     }
 }
 
-fn grid_lines(block: &FunctionBlock) -> (Vec<f64>, Vec<f64>) {
-    (peaks(block, 0), peaks(block, 1))
+fn grid_lines(block: &FunctionBlock, semantics: Semantics) -> (Vec<f64>, Vec<f64>) {
+    (peaks(block, 0, semantics), peaks(block, 1, semantics))
 }
 
-fn check_two_inputs(block: &FunctionBlock) -> Result<(), String> {
+/// A surface is drawn over two inputs (the block's first two variables) for its first output.
+fn check_surface(block: &FunctionBlock) -> Result<(), String> {
     let n_in = block.inputs().count();
-    if n_in != 2 || block.outputs().count() == 0 {
+    if n_in != 2 {
         return Err(format!(
-            "block `{}`: --surface needs 2 inputs and an output, found {n_in} inputs",
+            "plot --surface needs a block with exactly 2 inputs; `{}` has {n_in}",
+            block.name
+        ));
+    }
+    if block.outputs().count() == 0 {
+        return Err(format!(
+            "plot --surface needs a block with an output; `{}` has none",
             block.name
         ));
     }
     Ok(())
 }
 
-fn surface(block: &FunctionBlock, mut engine: Engine) -> Result<String, String> {
-    check_two_inputs(block)?;
+fn surface(
+    block: &FunctionBlock,
+    mut engine: Engine,
+    semantics: Semantics,
+) -> Result<String, String> {
     let (x0, x1) = universe(block, 0);
     let (y0, y1) = universe(block, 1);
     let out_var = block.inputs().count();
@@ -239,13 +322,13 @@ fn surface(block: &FunctionBlock, mut engine: Engine) -> Result<String, String> 
     let mut cells = Vec::with_capacity(N * N);
     for i in 0..N {
         for j in 0..N {
-            let x = x0 + (x1 - x0) * (i as f64 + 0.5) / N as f64;
-            let y = y0 + (y1 - y0) * (j as f64 + 0.5) / N as f64;
+            let x = x0 + (x1 - x0) * ((i as f64 + 0.5) / N as f64);
+            let y = y0 + (y1 - y0) * ((j as f64 + 0.5) / N as f64);
             engine.evaluate(&[x, y], &mut out);
             cells.push((i, j, out[0]));
         }
     }
-    let (gx, gy) = grid_lines(block);
+    let (gx, gy) = grid_lines(block, semantics);
     let mut svg = String::new();
     {
         let root = SVGBackend::with_string(&mut svg, (760, 700)).into_drawing_area();
@@ -330,9 +413,9 @@ fn phase_run(file: &std::path::Path) -> Result<PhaseRun, String> {
     }
     let params: DriveParams =
         parse_table(&scenario.controller.params, "controller").map_err(|e| e.to_string())?;
+    // The controller's loader checks the block: two inputs (error, rate) and an output.
     let (_, block) = drive::load_block(params.file.as_deref(), &scenario.base_dir)
         .map_err(|e| format!("{name}: {e}"))?;
-    check_two_inputs(&block)?;
     let mut controller = drive::registry()
         .build(&scenario)
         .map_err(|e| format!("{name}: {e}"))?;
@@ -391,7 +474,7 @@ fn phase(args: &Args) -> Result<String, String> {
     let block = &first.block;
     let (x0, x1) = universe(block, 0);
     let (y0, y1) = universe(block, 1);
-    let (gx, gy) = grid_lines(block);
+    let (gx, gy) = grid_lines(block, Semantics::Iec);
     let names: Vec<String> = block
         .variables
         .iter()
