@@ -135,6 +135,26 @@ pub struct Decoded {
     pub error: Option<Diagnostic>,
 }
 
+/// Largest source file read, bytes: beyond it a path is not an FCL file (`/dev/zero`, a disk
+/// image) and reading on would only exhaust memory.
+pub const MAX_SOURCE_BYTES: u64 = 16 << 20;
+
+/// Reads a source file of at most [`MAX_SOURCE_BYTES`].
+pub fn read_source(path: &std::path::Path) -> std::io::Result<Vec<u8>> {
+    use std::io::Read;
+    let mut bytes = Vec::new();
+    std::fs::File::open(path)?
+        .take(MAX_SOURCE_BYTES + 1)
+        .read_to_end(&mut bytes)?;
+    if bytes.len() as u64 > MAX_SOURCE_BYTES {
+        return Err(std::io::Error::other(format!(
+            "larger than {} MiB; not a source file",
+            MAX_SOURCE_BYTES >> 20
+        )));
+    }
+    Ok(bytes)
+}
+
 /// Turns the bytes of a file into a [`SourceFile`]: strips a UTF-8 BOM, and reports invalid
 /// UTF-8 or NUL bytes with the line and column where they first occur.
 pub fn decode(name: impl Into<String>, bytes: &[u8]) -> Decoded {

@@ -17,9 +17,11 @@
 //! `target/tmp/campaign/failures.txt`; the assertion message lists up to [`SHOWN`] of them,
 //! grouped by kind, one reproducer per group.
 //!
-//! Case counts and cost: [`SCENARIO_CASES`] load/build cases and up to [`MAX_SIMS`] simulated
-//! ones, [`CSV_CASES`] + 1 CSV files (one of 10^5 rows), about 330 option cases; about one
-//! to two minutes of wall time on two cores at the test profile.
+//! Case counts and cost: [`SCENARIO_CASES`] (20 000) mutated + 26 unmutated load/build cases,
+//! of which about 2 500 are accepted and up to [`MAX_SIMS`] simulated (about 780: the first
+//! accepted case of each key × mutation × controller kind, and every original), [`CSV_CASES`]
+//! CSV files plus one of 10^5 rows, and 370 command cases; about 25–35 s of wall time on two
+//! cores at the test profile (the commands spawn the test-profile binary).
 
 use rand::rngs::SmallRng;
 use rand::{RngExt, SeedableRng};
@@ -1138,6 +1140,18 @@ fn check_status(
             format!("killed by signal {sig}; stderr: {}", short(&o.stderr, 200)),
         ));
         return false;
+    }
+    if o.stderr.contains("memory allocation of") || o.stderr.contains("out of memory") {
+        out.push(fail(
+            "memory",
+            group,
+            input,
+            format!(
+                "ran into the {} GiB address-space limit: {}",
+                CHILD_MEMORY >> 30,
+                short(&o.stderr, 200)
+            ),
+        ));
     }
     match o.code {
         Some(0..=2) => true,

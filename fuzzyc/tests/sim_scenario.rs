@@ -206,7 +206,7 @@ fn controller_tables_are_checked_by_their_kind() {
         "{e}"
     );
     let e = err(&with("controller", "kind = 3"));
-    assert!(e.contains("`kind` must be a string"), "{e}");
+    assert!(e.contains("controller.kind: must be a string"), "{e}");
 }
 
 /// A controller kind registered from outside the simulator, with its own keys.

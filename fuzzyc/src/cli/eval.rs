@@ -328,7 +328,7 @@ fn parse_rows(name: &str, bytes: &[u8], inputs: &[String]) -> Result<(Vec<String
     };
     if header.is_empty() || header.iter().all(String::is_empty) {
         return Err(format!(
-            "{name}: empty input: expected a header naming the input variables ({})",
+            "{name}: line 1: empty input: expected a header naming the input variables ({})",
             inputs.join(", ")
         ));
     }

@@ -78,7 +78,7 @@ pub fn load(path: &Path) -> Result<Loaded, String> {
         ("<stdin>".to_owned(), bytes)
     } else {
         let name = path.display().to_string();
-        let bytes = std::fs::read(path).map_err(|e| format!("cannot read `{name}`: {e}"))?;
+        let bytes = diag::read_source(path).map_err(|e| format!("cannot read `{name}`: {e}"))?;
         (name, bytes)
     };
     let decoded = diag::decode(name, &bytes);

@@ -222,7 +222,9 @@ pub fn parse_shard(text: &str) -> Result<(usize, usize), String> {
 
 /// The runs `[lo, hi)` of shard `i` of `n` over `total` runs.
 pub fn shard_range(total: usize, (i, n): (usize, usize)) -> std::ops::Range<usize> {
-    (i - 1) * total / n..i * total / n
+    // In u128: `i · total` overflows usize for shard counts near usize::MAX.
+    let at = |i: usize| (i as u128 * total as u128 / n as u128) as usize;
+    at(i - 1)..at(i)
 }
 
 /// The values of run `k` (the last variation varies fastest).

@@ -405,6 +405,15 @@ impl DriveParams {
         pos("a_min", self.a_min)?;
         nonneg("restart_speed", self.restart_speed)?;
         nonneg("Kv", self.kv)?;
+        if self.kv > 0.0 && self.kv < 1e-6 {
+            // `Ka / Kv` and the loop's own terms overflow below it; 0 turns the loop off.
+            return Err(ScenarioError::invalid(
+                s,
+                "Kv",
+                self.kv,
+                "must be 0 (no velocity loop) or >= 1e-6".into(),
+            ));
+        }
         nonneg("Kiv", self.kiv)?;
         nonneg("Ki", self.ki)?;
         nonneg("i_lim", self.i_lim)?;
@@ -636,9 +645,10 @@ pub fn load_block(
         None => SourceFile::new("rules/drive.fcl (built in)", DRIVE_FCL),
         Some(f) => {
             let path = base_dir.join(f);
-            let bytes = std::fs::read(&path).map_err(|source| ScenarioError::Io {
-                path: path.clone(),
-                source,
+            let bytes = crate::diag::read_source(&path).map_err(|source| ScenarioError::Key {
+                section: "controller".into(),
+                key: "file".into(),
+                message: format!("cannot read `{}`: {source}", path.display()),
             })?;
             let decoded = crate::diag::decode(path.display().to_string(), &bytes);
             if let Some(d) = decoded.error {

@@ -12,6 +12,12 @@ use std::collections::{HashMap, HashSet};
 /// stay below 1e307, and the width below 2e300, both finite in f64.
 pub const MAX_RANGE_MAGNITUDE: f64 = 1e300;
 
+/// Finite breakpoints whose distance is not finite in f64 (E0208); an infinite end is a
+/// shoulder that extends for ever (fuzzylite's `Triangle -inf -1 0`), not an overflow.
+fn overflows(first: f64, last: f64) -> bool {
+    first.is_finite() && last.is_finite() && !(last - first).is_finite()
+}
+
 /// One block's lowering state.
 struct Lower<'d> {
     dialect: Dialect,
@@ -301,8 +307,10 @@ impl Lower<'_> {
         }
         // Every sampler (integral defuzzifiers, `eval --grid`, `plot`) steps by a fraction of
         // the width, and COG sums up to 10^7 samples x·μ: within ±MAX_RANGE_MAGNITUDE neither
-        // the width nor those sums overflow.
-        if !(min.abs() <= MAX_RANGE_MAGNITUDE && max.abs() <= MAX_RANGE_MAGNITUDE) {
+        // the width nor those sums overflow. An infinite end is fuzzylite's unbounded variable
+        // (`-inf .. inf`), which nothing samples.
+        let sampled_end_ok = |x: f64| x.is_infinite() || x.abs() <= MAX_RANGE_MAGNITUDE;
+        if !(sampled_end_ok(min) && sampled_end_ok(max)) {
             let d = self.err(
                 codes::TOO_WIDE,
                 format!(
@@ -716,7 +724,7 @@ impl Lower<'_> {
     fn check_points(&mut self, pts: &[(ValueAst, ValueAst)], vals: &[(Value, Value)]) {
         let xs = || vals.iter().filter_map(|(x, _)| x.as_const());
         if let (Some(first), Some(last)) = (xs().next(), xs().next_back())
-            && !(last - first).is_finite()
+            && overflows(first, last)
             && let (Some((a, _)), Some((b, _))) = (pts.first(), pts.last())
         {
             self.too_wide("the term", a.span().to(b.span()));
@@ -855,7 +863,7 @@ impl Lower<'_> {
         let Some(cs) = consts else { return };
         let span = || args.iter().fold(name.span, |s, a| s.to(a.span()));
         if let (Some(first), Some(last)) = (cs.first(), cs.last())
-            && !(last - first).is_finite()
+            && overflows(*first, *last)
         {
             let span = span();
             self.too_wide(&format!("`{}`", name.name), span);

@@ -95,7 +95,7 @@
 //! | E0205 | error | `RANGE` with min ≥ max |
 //! | E0206 | error | NaN where a number is required |
 //! | E0207 | error | `WITH` weight outside [0, 1] |
-//! | E0208 | error | a `RANGE` end beyond ±1e300 (its width or COG's sums would overflow f64), or the breakpoints of a shape (`TRIAN`, `TRAPE`, points …) farther apart than an f64 holds (`last − first` overflows to ∞; sampling would give NaN) |
+//! | E0208 | error | a finite `RANGE` end beyond ±1e300 (±inf is an unbounded variable; its width or COG's sums would overflow f64), or the breakpoints of a shape (`TRIAN`, `TRAPE`, points …) farther apart than an f64 holds (`last − first` overflows to ∞; sampling would give NaN) |
 //! | E0301 | error | unknown `METHOD` |
 //! | E0302 | error | unknown operator name (`AND`, `OR`, `ACT`, `ACCU`) |
 //! | E0303 | error | `COGS` with continuous terms (monotonic Tsukamoto terms are allowed) |

@@ -25,7 +25,7 @@
 
 use super::params::PlantParams;
 use super::pid::{Pid, PidParams};
-use super::scenario::{Scenario, ScenarioError, held, parse_steps};
+use super::scenario::{Scenario, ScenarioError, held, parse_steps, table_error};
 use serde::Deserialize;
 use serde::de::DeserializeOwned;
 use std::collections::BTreeMap;
@@ -165,32 +165,7 @@ pub fn parse_table<T: DeserializeOwned>(
     table: &toml::Table,
     section: &str,
 ) -> Result<T, ScenarioError> {
-    T::deserialize(toml::Value::Table(table.clone())).map_err(|e| {
-        // The table has lost its place in the file; parsing it again as text locates the
-        // error, so the message can name the key.
-        let text = toml::to_string(table).unwrap_or_default();
-        let key = toml::from_str::<T>(&text)
-            .err()
-            .and_then(|e| e.span())
-            .and_then(|span| {
-                let start = text.get(..span.start)?.rfind('\n').map_or(0, |i| i + 1);
-                let line = text.get(start..)?.lines().next()?;
-                let key = line.split('=').next()?.trim();
-                (!key.is_empty() && !key.starts_with('[')).then(|| key.to_owned())
-            });
-        let message = e.message().trim_end().to_owned();
-        match key {
-            Some(key) => ScenarioError::Key {
-                section: section.to_owned(),
-                key,
-                message,
-            },
-            None => ScenarioError::Section {
-                section: section.to_owned(),
-                message,
-            },
-        }
-    })
+    T::deserialize(toml::Value::Table(table.clone())).map_err(|e| table_error(&e, Some(section)))
 }
 
 /// `kind = "open_loop"`: a constant command `u`, or a table of `[t, u]` steps (each command

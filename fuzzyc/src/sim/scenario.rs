@@ -423,7 +423,8 @@ impl Scenario {
         label: &str,
         base_dir: &Path,
     ) -> Result<Self, ScenarioError> {
-        let form = FileForm::deserialize(toml::Value::Table(table)).map_err(|e| table_error(&e))?;
+        let form =
+            FileForm::deserialize(toml::Value::Table(table)).map_err(|e| table_error(&e, None))?;
         Self::from_form(form, label, base_dir)
     }
 
@@ -439,9 +440,10 @@ impl Scenario {
             None => "pid".to_owned(),
             Some(toml::Value::String(s)) => s,
             Some(other) => {
-                return Err(ScenarioError::Section {
+                return Err(ScenarioError::Key {
                     section: "controller".into(),
-                    message: format!("`kind` must be a string, found {}", other.type_str()),
+                    key: "kind".into(),
+                    message: format!("must be a string, found {}", other.type_str()),
                 });
             }
         };
@@ -523,34 +525,37 @@ impl Scenario {
     }
 }
 
-/// An error of a table without text, with the section and key it names: serde's message
-/// ends in "in `section.key`", and an unknown key is the one it quotes.
-fn table_error(e: &toml::de::Error) -> ScenarioError {
+/// An error of a table without text, with the section and key it names: serde's rendering
+/// ends in "in `a.b`" (the path below `section`, or from the scenario's root when `section`
+/// is `None`), and an unknown key is the one the message quotes.
+pub(crate) fn table_error(e: &toml::de::Error, section: Option<&str>) -> ScenarioError {
     // The key path is only in the error's rendering, not in its message.
     let rendered = e.to_string();
     let text = rendered.trim_end();
     let (message, path) = match text.rsplit_once("\nin `") {
-        Some((message, path)) => (message.trim_end(), path.trim_end_matches('`')),
-        None => return ScenarioError::Toml(text.to_owned()),
+        Some((message, path)) => (message.trim_end(), Some(path.trim_end_matches('`'))),
+        None => (text, None),
     };
     let unknown = message
         .strip_prefix("unknown field `")
         .and_then(|rest| rest.split_once('`'))
         .map(|(key, _)| key);
-    let (section, key) = match path.split_once('.') {
-        Some((section, key)) => (section, Some(key)),
-        None => (path, unknown),
-    };
-    match key {
-        Some(key) if !key.contains('.') => ScenarioError::Key {
-            section: section.to_owned(),
-            key: key.to_owned(),
+    let mut names: Vec<&str> = section.into_iter().collect();
+    names.extend(path.into_iter().flat_map(|p| p.split('.')));
+    if names.len() == 1 {
+        names.extend(unknown);
+    }
+    match names.as_slice() {
+        [section, key, ..] => ScenarioError::Key {
+            section: (*section).to_owned(),
+            key: (*key).to_owned(),
             message: message.to_owned(),
         },
-        _ => ScenarioError::Section {
-            section: path.to_owned(),
+        [section] => ScenarioError::Section {
+            section: (*section).to_owned(),
             message: message.to_owned(),
         },
+        [] => ScenarioError::Toml(message.to_owned()),
     }
 }
 
