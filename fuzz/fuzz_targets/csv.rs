@@ -1,9 +1,7 @@
-//! CSV bytes → the input path of `fuzzyc eval`, as far as the library reaches it: the `csv`
-//! reader with eval's settings (header, `Trim::All`), header → input mapping (case-insensitive,
-//! each once, all present), cells parsed as f64, then `interp::Engine::evaluate` of
-//! `rules/drive.fcl` per row. The row parser itself (`parse_rows`) lives in the binary
-//! (`fuzzyc/src/cli/eval.rs`) and is private, so this is a faithful copy of its steps, not the
-//! function itself. Asserts: no panic; finite inputs give finite outputs.
+//! CSV bytes → `fuzzyc::rows::parse_rows` (the reader of `fuzzyc eval --input`) against the
+//! inputs of `rules/drive.fcl`, then `interp::Engine::evaluate` on every row it accepts.
+//! Asserts: no panic; an error names a line; the rows hold exactly n × inputs finite numbers;
+//! finite inputs give finite outputs.
 #![no_main]
 
 use fuzzyc::diag;
@@ -25,44 +23,19 @@ fn engine() -> Engine {
 fuzz_target!(|data: &[u8]| {
     let mut engine = engine();
     let inputs: Vec<String> = engine.input_names().to_vec();
-    let mut reader = csv::ReaderBuilder::new()
-        .has_headers(true)
-        .trim(csv::Trim::All)
-        .from_reader(data);
-    let Ok(header) = reader.headers().cloned() else {
-        return;
+    let rows = match fuzzyc::rows::parse_rows("case.csv", data, &inputs) {
+        Ok((_, rows)) => rows,
+        Err(message) => {
+            assert!(message.contains("line "), "an error without a line: {message}");
+            return;
+        }
     };
-    let mut map = Vec::new();
-    for h in header.iter() {
-        let Some(k) = inputs.iter().position(|i| i.eq_ignore_ascii_case(h)) else {
-            return;
-        };
-        if map.contains(&k) {
-            return;
-        }
-        map.push(k);
-    }
-    if map.len() != inputs.len() {
-        return;
-    }
-    let mut row = vec![0.0; inputs.len()];
+    let ni = inputs.len();
+    assert_eq!(rows.inputs.len(), rows.n * ni);
+    assert!(rows.inputs.iter().all(|x| x.is_finite()));
     let mut out = vec![0.0; engine.output_names().len()];
-    for record in reader.records() {
-        let Ok(record) = record else {
-            return;
-        };
-        for (c, field) in record.iter().enumerate() {
-            let Ok(x) = field.parse::<f64>() else {
-                return;
-            };
-            row[map[c]] = x;
-        }
-        engine.evaluate(&row, &mut out);
-        if row.iter().all(|x| x.is_finite()) {
-            assert!(
-                out.iter().all(|y| y.is_finite()),
-                "inputs {row:?} gave {out:?}"
-            );
-        }
+    for row in rows.inputs.chunks(ni) {
+        engine.evaluate(row, &mut out);
+        assert!(out.iter().all(|y| y.is_finite()), "inputs {row:?} gave {out:?}");
     }
 });

@@ -141,15 +141,18 @@ pub const MAX_SOURCE_BYTES: u64 = 16 << 20;
 
 /// Reads a source file of at most [`MAX_SOURCE_BYTES`].
 pub fn read_source(path: &std::path::Path) -> std::io::Result<Vec<u8>> {
+    read_limited(std::fs::File::open(path)?, MAX_SOURCE_BYTES)
+}
+
+/// Reads `reader` to its end, or fails once it gives more than `limit` bytes.
+pub fn read_limited(reader: impl std::io::Read, limit: u64) -> std::io::Result<Vec<u8>> {
     use std::io::Read;
     let mut bytes = Vec::new();
-    std::fs::File::open(path)?
-        .take(MAX_SOURCE_BYTES + 1)
-        .read_to_end(&mut bytes)?;
-    if bytes.len() as u64 > MAX_SOURCE_BYTES {
+    reader.take(limit + 1).read_to_end(&mut bytes)?;
+    if bytes.len() as u64 > limit {
         return Err(std::io::Error::other(format!(
-            "larger than {} MiB; not a source file",
-            MAX_SOURCE_BYTES >> 20
+            "larger than {} MiB",
+            limit >> 20
         )));
     }
     Ok(bytes)

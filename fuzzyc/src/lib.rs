@@ -16,4 +16,5 @@ pub mod fmt;
 pub mod front;
 pub mod interp;
 pub mod ir;
+pub mod rows;
 pub mod sim;

@@ -8,13 +8,13 @@ use super::{
 };
 use fuzzyc::back::GenOptions;
 use fuzzyc::back::fixed::{FixedEngine, FixedType};
-use fuzzyc::diag::{Diagnostic, SourceFile};
+use fuzzyc::diag::{self, Diagnostic, SourceFile};
 use fuzzyc::front::{self, FrontOptions};
 use fuzzyc::interp::{Engine, EngineOptions, estimated_universe};
 use fuzzyc::ir::{
     FunctionBlock, Module, RESOLUTION_LIMITS, Range, Semantics, SpanTable, check_resolution,
 };
-use std::io::Read;
+use fuzzyc::rows::{self, Rows, parse_rows};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -292,127 +292,21 @@ pub(super) fn pick_block<'m>(
     }
 }
 
-#[derive(Debug)]
-/// Rows as given: the header to echo, and per row the text of each column plus the engine's
-/// input vector.
-struct Rows {
-    inputs: Vec<f64>,
-    echo: Vec<String>,
-    n: usize,
-}
-
+/// Reads the rows of `--input` (`-` is stdin), at most [`rows::MAX_INPUT_BYTES`].
 fn read_rows(path: &PathBuf, inputs: &[String]) -> Result<(Vec<String>, Rows), String> {
+    let limit = rows::MAX_INPUT_BYTES;
     let (name, bytes) = if path.as_os_str() == "-" {
-        let mut b = Vec::new();
-        std::io::stdin()
-            .read_to_end(&mut b)
+        let b = diag::read_limited(std::io::stdin(), limit)
             .map_err(|e| format!("cannot read standard input: {e}"))?;
         ("<stdin>".to_string(), b)
     } else {
         let name = path.display().to_string();
-        let b = std::fs::read(path).map_err(|e| format!("cannot read `{name}`: {e}"))?;
+        let b = std::fs::File::open(path)
+            .and_then(|f| diag::read_limited(f, limit))
+            .map_err(|e| format!("cannot read `{name}`: {e}"))?;
         (name, b)
     };
     parse_rows(&name, &bytes, inputs)
-}
-
-/// Parses CSV `bytes` against the engine's inputs (public for the unit tests below).
-fn parse_rows(name: &str, bytes: &[u8], inputs: &[String]) -> Result<(Vec<String>, Rows), String> {
-    let mut reader = csv::ReaderBuilder::new()
-        .has_headers(true)
-        .trim(csv::Trim::All)
-        .from_reader(bytes);
-    let header: Vec<String> = match reader.headers() {
-        Ok(h) => h.iter().map(str::to_string).collect(),
-        Err(e) => return Err(format!("{name}: {e}")),
-    };
-    if header.is_empty() || header.iter().all(String::is_empty) {
-        return Err(format!(
-            "{name}: line 1: empty input: expected a header naming the input variables ({})",
-            inputs.join(", ")
-        ));
-    }
-    // Column → input index.
-    let mut column_input = Vec::with_capacity(header.len());
-    for (c, h) in header.iter().enumerate() {
-        let Some(k) = inputs.iter().position(|i| i.eq_ignore_ascii_case(h)) else {
-            return Err(format!(
-                "{name}: line 1, column {}: unknown column `{h}`: not an input variable (inputs: {})",
-                c + 1,
-                inputs.join(", ")
-            ));
-        };
-        if column_input.contains(&k) {
-            return Err(format!(
-                "{name}: line 1, column {}: input `{h}` appears twice",
-                c + 1
-            ));
-        }
-        column_input.push(k);
-    }
-    let missing: Vec<&str> = inputs
-        .iter()
-        .enumerate()
-        .filter(|(k, _)| !column_input.contains(k))
-        .map(|(_, n)| n.as_str())
-        .collect();
-    if !missing.is_empty() {
-        return Err(format!(
-            "{name}: line 1: missing input column(s): {}",
-            missing.join(", ")
-        ));
-    }
-    let ni = inputs.len();
-    let mut rows = Rows {
-        inputs: Vec::new(),
-        echo: Vec::new(),
-        n: 0,
-    };
-    for record in reader.records() {
-        let record = record.map_err(|e| match e.position() {
-            Some(p) => format!("{name}: line {}: {}", p.line(), csv_error(&e)),
-            None => format!("{name}: {e}"),
-        })?;
-        let line = record.position().map_or(0, |p| p.line());
-        let start = rows.inputs.len();
-        rows.inputs.resize(start + ni, 0.0);
-        for (c, field) in record.iter().enumerate() {
-            let x = parse_number(field).ok_or_else(|| {
-                let why = if field.is_empty() {
-                    "empty cell: every input needs a finite number".to_string()
-                } else if field.parse::<f64>().is_ok() {
-                    format!("`{field}` is not a finite number")
-                } else {
-                    format!("cannot read `{field}` as a number")
-                };
-                format!(
-                    "{name}: line {line}, column {} (`{}`): {why}",
-                    c + 1,
-                    header[c]
-                )
-            })?;
-            rows.inputs[start + column_input[c]] = x;
-            rows.echo.push(field.to_string());
-        }
-        rows.n += 1;
-    }
-    Ok((header, rows))
-}
-
-fn csv_error(e: &csv::Error) -> String {
-    match e.kind() {
-        csv::ErrorKind::UnequalLengths {
-            expected_len, len, ..
-        } => format!("expected {expected_len} fields like the header, found {len}"),
-        _ => e.to_string(),
-    }
-}
-
-/// A cell as an input value: a finite number in Rust's float syntax. `nan`, `inf` and empty
-/// cells are refused here, at the CLI's boundary, so both backends see the same rows (the
-/// library keeps its own NaN handling, pyfuzzylite's under the fuzzylite profile).
-fn parse_number(s: &str) -> Option<f64> {
-    s.parse::<f64>().ok().filter(|x| x.is_finite())
 }
 
 /// Why [`grid_rows`] makes no grid.
@@ -593,47 +487,7 @@ mod tests {
     }
 
     #[test]
-    fn columns_in_any_order() {
-        let (h, rows) = parse_rows("t", b"b,a\n1,2\n3, 4\n", &names(&["a", "b"])).unwrap();
-        assert_eq!(h, ["b", "a"]);
-        assert_eq!(rows.inputs, [2.0, 1.0, 4.0, 3.0]);
-        assert_eq!(rows.n, 2);
-    }
-
-    #[test]
-    fn bad_csv_is_a_located_error() {
-        let i = names(&["a", "b"]);
-        let e = parse_rows("t", b"a,b,c\n", &i).unwrap_err();
-        assert!(
-            e.contains("unknown column `c`") && e.contains("column 3"),
-            "{e}"
-        );
-        let e = parse_rows("t", b"a\n1\n", &i).unwrap_err();
-        assert!(e.contains("missing input column(s): b"), "{e}");
-        let e = parse_rows("t", b"a,b\n1,2\n3,x\n", &i).unwrap_err();
-        assert!(e.contains("line 3, column 2") && e.contains("`x`"), "{e}");
-        let e = parse_rows("t", b"", &i).unwrap_err();
-        assert!(e.contains("empty input"), "{e}");
-        let e = parse_rows("t", b"a,b\n1\n", &i).unwrap_err();
-        assert!(e.contains("line 2"), "{e}");
-        let e = parse_rows("t", b"a,a\n", &i).unwrap_err();
-        assert!(e.contains("twice"), "{e}");
-    }
-
-    #[test]
-    fn only_finite_numbers_are_inputs() {
-        let (_, rows) = parse_rows("t", b"a\n1e3\n-0.5\n", &names(&["a"])).unwrap();
-        assert_eq!(rows.inputs, [1000.0, -0.5]);
-        for cell in ["nan", "NaN", "inf", "-inf", "infinity"] {
-            let text = format!("a\n1\n{cell}\n");
-            let e = parse_rows("t", text.as_bytes(), &names(&["a"])).unwrap_err();
-            assert!(
-                e.contains("line 3, column 1 (`a`)") && e.contains("not a finite number"),
-                "{e}"
-            );
-        }
-        let e = parse_rows("t", b"a,b\n1,\n", &names(&["a", "b"])).unwrap_err();
-        assert!(e.contains("line 2, column 2 (`b`): empty cell"), "{e}");
+    fn numbers_print_as_rust_writes_them() {
         assert_eq!(fmt_f64(f64::NAN), "nan");
         assert_eq!(fmt_f64(0.1 + 0.2), "0.30000000000000004");
         assert_eq!(fmt_f64(f64::NEG_INFINITY), "-inf");

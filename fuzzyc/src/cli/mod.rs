@@ -18,7 +18,7 @@ pub mod sweep;
 
 use fuzzyc::diag::{self, Decoded, Diagnostic, RenderOptions, SourceFile};
 use fuzzyc::ir::Dialect;
-use std::io::{IsTerminal, Read, Write};
+use std::io::{IsTerminal, Write};
 use std::path::Path;
 use std::process::ExitCode;
 
@@ -71,9 +71,7 @@ pub struct Loaded {
 /// Reads and decodes `path` (`-` is stdin). A read failure is a message for stderr.
 pub fn load(path: &Path) -> Result<Loaded, String> {
     let (name, bytes) = if path.as_os_str() == "-" {
-        let mut bytes = Vec::new();
-        std::io::stdin()
-            .read_to_end(&mut bytes)
+        let bytes = diag::read_limited(std::io::stdin(), diag::MAX_SOURCE_BYTES)
             .map_err(|e| format!("cannot read standard input: {e}"))?;
         ("<stdin>".to_owned(), bytes)
     } else {

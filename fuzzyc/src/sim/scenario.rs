@@ -114,19 +114,19 @@ impl ScenarioError {
         }
     }
 
-    /// This error with its place in `text` (the scenario it came from), where the text holds
-    /// the key it names (or else its section's header).
+    /// This error with its place in `text` (the scenario it came from): the value of the key
+    /// it names, else its section's header, else (a section the text lacks, such as a
+    /// missing `[run]`) the end of the text, where it would be added.
     pub fn located(self, text: &str) -> ScenarioError {
         let Some((section, key)) = self.subject() else {
             return self;
         };
-        match locate(text, section, key) {
-            Some((line, column)) => ScenarioError::At {
-                line,
-                column,
-                error: Box::new(self),
-            },
-            None => self,
+        let (line, column) =
+            locate(text, section, key).unwrap_or_else(|| line_column(text, text.len()));
+        ScenarioError::At {
+            line,
+            column,
+            error: Box::new(self),
         }
     }
 
