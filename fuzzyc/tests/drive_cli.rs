@@ -65,7 +65,7 @@ fn sweep_errors_name_the_problem() {
     std::fs::write(dir.path().join("s.toml"), SCENARIO).unwrap();
     // The command line's own mistakes are usage errors (exit 2); a value the scenario
     // rejects names the --vary argument it came from (exit 1).
-    let cases: [(&[&str], i32, &str); 9] = [
+    let cases: [(&[&str], i32, &str); 11] = [
         (&["s.toml", "--shard", "0/2"], 2, "--shard"),
         (&["s.toml", "--vary", "m"], 2, "KEY=VALUES"),
         (&["s.toml", "--vary", "m=1:2"], 2, "a range is from:to:n"),
@@ -89,6 +89,26 @@ fn sweep_errors_name_the_problem() {
             ],
             2,
             "1000 x 1000 runs; a sweep has at most 100000",
+        ),
+        (
+            &[
+                "s.toml",
+                "--vary",
+                "m=1:2:65536",
+                "--vary",
+                "k=1.1:1.3:65536",
+                "--vary",
+                "D=0.01:0.03:65536",
+                "--vary",
+                "L=0.3:0.6:65536",
+            ],
+            2,
+            "65536 x 65536 x 65536 x 65536 runs; a sweep has at most 100000",
+        ),
+        (
+            &["s.toml", "--vary", "run.duration=1e6"],
+            1,
+            "--vary `run.duration=1e6`: the value 1000000 (run 0): run.duration = 1000000: 1.000e9 control periods",
         ),
         (
             &["s.toml", "--vary", "m=-1"],

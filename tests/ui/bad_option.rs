@@ -2,4 +2,6 @@ fuzzy::fuzzy!(file = "rules/bench_9x9.fcl", fixed = "F16");
 
 fuzzy::fuzzy!(file = "rules/bench_9x9.fcl", speed = 3);
 
+fuzzy::fuzzy!(file = "rules/bench_9x9.fcl", resolution = 0);
+
 fn main() {}

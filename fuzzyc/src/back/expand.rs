@@ -173,6 +173,9 @@ fn parse_file_args(tokens: TokenStream) -> Result<FileArgs, TokenStream> {
                     .ok_or_else(|| {
                         error_at(span, "fuzzy!: `resolution` takes a positive integer")
                     })?;
+                // Checked here, so the error points at the argument rather than the block.
+                let n = super::fixed::check_resolution(n)
+                    .map_err(|m| error_at(span, &format!("fuzzy!: `resolution`: {m}")))?;
                 options.resolution = Some(n);
             }
             other => {
@@ -399,6 +402,14 @@ mod tests {
                 "not a supported fixed type",
             ),
             (r#"file = "x.fcl", resolution = "a""#, "positive integer"),
+            (
+                r#"file = "x.fcl", resolution = 0"#,
+                "`resolution`: the resolution must be a whole number from 2 to 10000000, found 0",
+            ),
+            (
+                r#"file = "x.fcl", resolution = 5000"#,
+                "the generated code samples at most 4096 points",
+            ),
             (r#"file = "does/not/exist.fcl""#, "cannot read"),
         ] {
             let out = expand(src.parse().unwrap(), &MacroEnv::default()).to_string();
