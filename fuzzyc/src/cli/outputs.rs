@@ -327,56 +327,9 @@ fn keep_owner(file: &fs::File, meta: &fs::Metadata) {
 
 #[cfg(all(test, target_os = "linux"))]
 mod tests {
+    //! Each kind of target is tested end to end, as root and as `nobody`, in
+    //! `fuzzyc/tests/output_files.rs`; here what a command line cannot reach.
     use super::Outputs;
-    use std::os::unix::fs::PermissionsExt;
-    use std::path::Path;
-
-    /// The process umask, read without changing it (tests run in parallel).
-    fn umask() -> u32 {
-        let status = std::fs::read_to_string("/proc/self/status").expect("/proc/self/status");
-        let line = status
-            .lines()
-            .find_map(|l| l.strip_prefix("Umask:"))
-            .expect("Umask line");
-        u32::from_str_radix(line.trim(), 8).expect("octal umask")
-    }
-
-    fn mode(path: &Path) -> u32 {
-        std::fs::metadata(path)
-            .expect("written")
-            .permissions()
-            .mode()
-            & 0o7777
-    }
-
-    fn write(path: &Path, bytes: &[u8]) {
-        let mut out = Outputs::default();
-        out.add("-o", Some(path), bytes);
-        out.commit().expect("committed");
-    }
-
-    #[test]
-    fn new_files_get_the_umask_permissions() {
-        let dir = tempfile::tempdir().expect("temp dir");
-        let path = dir.path().join("out.fcl");
-        write(&path, b"new");
-        assert_eq!(std::fs::read(&path).expect("read"), b"new");
-        assert_eq!(mode(&path), 0o666 & !umask(), "mode {:o}", mode(&path));
-    }
-
-    #[test]
-    fn overwriting_keeps_the_permissions() {
-        let dir = tempfile::tempdir().expect("temp dir");
-        let path = dir.path().join("out.fcl");
-        for wanted in [0o640, 0o755] {
-            std::fs::write(&path, b"old").expect("write");
-            std::fs::set_permissions(&path, std::fs::Permissions::from_mode(wanted))
-                .expect("chmod");
-            write(&path, b"replaced");
-            assert_eq!(std::fs::read(&path).expect("read"), b"replaced");
-            assert_eq!(mode(&path), wanted, "mode {:o}", mode(&path));
-        }
-    }
 
     #[test]
     fn a_link_loop_is_an_error_and_writes_nothing() {
