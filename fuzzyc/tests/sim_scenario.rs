@@ -384,3 +384,35 @@ fn a_scenario_edited_in_code_is_checked_again_before_it_runs() {
     let e = sim::run(&sc, &mut c, RunOptions::default()).unwrap_err();
     assert!(e.to_string().starts_with("initial.p1 = 1e7"), "{e}");
 }
+
+/// The ranges table of `examples/sim/README.md` is the loader's: every `[plant]` row with
+/// numeric bounds is what the error for a value far beyond them says.
+#[test]
+fn the_documented_plant_ranges_are_the_checked_ones() {
+    let readme = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples/sim/README.md"),
+    )
+    .unwrap();
+    let table = readme.split("## Ranges").nth(1).expect("a Ranges section");
+    let mut checked = 0;
+    for row in table.lines().filter(|l| l.starts_with("| `")) {
+        let cells: Vec<&str> = row.split('|').map(str::trim).collect();
+        let (keys, range) = (cells[1], cells[2]);
+        let numeric =
+            range.starts_with(['[', '(']) && range.ends_with([']', ')']) && !range.contains('`');
+        if keys.starts_with("`[") || !numeric {
+            continue;
+        }
+        for key in keys.split(", ").map(|k| k.trim_matches('`')) {
+            let value = if key == "n_avg" { "100000" } else { "1e300" };
+            let e = err(&with("plant", &format!("{key} = {value}")));
+            assert!(
+                e.starts_with(&format!("plant.{key} = "))
+                    && e.contains(&format!("must lie in {range}")),
+                "{key}: the README says {range}, the loader: {e}"
+            );
+            checked += 1;
+        }
+    }
+    assert!(checked >= 35, "only {checked} keys checked");
+}
