@@ -252,10 +252,13 @@ fn main() {
         println!("t = {:.3} s  x = {:.4} m  u = {:+.3}", s.t, s.x, s.u);
     }
     let m = fuzzyc::sim::metrics(&trace);
+    let settled = m
+        .settling_time_s
+        .band_2mm
+        .map_or_else(|| "never".to_owned(), |t| format!("at {t:.3} s"));
     println!(
-        "final error {:.2} mm, overshoot {:.2} mm, into ±2 mm at {:?} s",
+        "final error {:.2} mm, overshoot {:.2} mm, into ±2 mm {settled}",
         m.steady_state_error_m.abs() * 1e3,
         m.overshoot_m * 1e3,
-        m.settling_time_s.band_2mm
     );
 }

@@ -15,8 +15,10 @@
 //!
 //! jFuzzyLogic accepts a rule number used twice in one rule block (W0010); iec does not
 //! (E0105). The writer keeps the first use and gives each later one the next number above the
-//! block's largest, in order ([`renumberings`] lists them so `fuzzyc fmt` can say so). That is
-//! the one place where the output's IR differs from the input's.
+//! block's largest, in order ([`renumberings`] lists them so `fuzzyc fmt` can say so). A rule
+//! block without a name (fuzzylite writes them; iec warns, W0008) is given one, `rules`, or
+//! `rules2`, `rules3` … where that is taken ([`namings`] lists them). Those are the two places
+//! where the output's IR differs from the input's.
 
 use crate::ir::{
     Antecedent, BinOp, Consequent, DefaultValue, Defuzz, DefuzzMethod, Expr, Func, FunctionBlock,
@@ -118,8 +120,14 @@ fn write_block(out: &mut String, block: &FunctionBlock) {
             }
         }
     }
-    for (_, rule_block) in block.rule_blocks.iter() {
-        write_rule_block(out, block, rule_block);
+    let given: HashMap<usize, String> = block_namings(block).into_iter().collect();
+    for (index, (_, rule_block)) in block.rule_blocks.iter().enumerate() {
+        let name = rule_block
+            .name
+            .as_deref()
+            .or_else(|| given.get(&index).map(String::as_str))
+            .unwrap_or_default();
+        write_rule_block(out, block, rule_block, name);
     }
     if let Some(resolution) = block.options.resolution {
         let _ = writeln!(
@@ -456,6 +464,64 @@ fn hedge_name(hedge: Hedge) -> &'static str {
     }
 }
 
+/// A rule block without a name, and the name `fmt` writes for it.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Naming {
+    /// The function block.
+    pub block: String,
+    /// The rule block's index in [`FunctionBlock::rule_blocks`].
+    pub index: usize,
+    /// The name written.
+    pub name: String,
+}
+
+/// Every unnamed rule block [`to_iec`] names, in source order.
+pub fn namings(module: &Module) -> Vec<Naming> {
+    module
+        .blocks
+        .iter()
+        .flat_map(|block| {
+            block_namings(block)
+                .into_iter()
+                .map(|(index, name)| Naming {
+                    block: block.name.clone(),
+                    index,
+                    name,
+                })
+        })
+        .collect()
+}
+
+/// `(index, name)` for each unnamed rule block of `block`: `rules`, then `rules2`, `rules3` …,
+/// skipping the names its other rule blocks have (case-insensitively, as FCL compares them).
+fn block_namings(block: &FunctionBlock) -> Vec<(usize, String)> {
+    let mut taken: HashSet<String> = block
+        .rule_blocks
+        .iter()
+        .filter_map(|(_, rb)| rb.name.as_ref().map(|n| n.to_ascii_lowercase()))
+        .collect();
+    let mut next = 1;
+    let mut out = Vec::new();
+    for (index, (_, rb)) in block.rule_blocks.iter().enumerate() {
+        if rb.name.is_some() {
+            continue;
+        }
+        let name = loop {
+            let candidate = if next == 1 {
+                "rules".to_owned()
+            } else {
+                format!("rules{next}")
+            };
+            next += 1;
+            if taken.insert(candidate.clone()) {
+                break candidate;
+            }
+        };
+        out.push((index, name));
+    }
+    out
+}
+
 /// A rule whose number `fmt` changes because an earlier rule in its block already uses it.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Renumbering {
@@ -508,13 +574,8 @@ fn duplicate_numbers(rb: &RuleBlock) -> Vec<(usize, u32, u32)> {
     changes
 }
 
-fn write_rule_block(out: &mut String, block: &FunctionBlock, rb: &RuleBlock) {
-    match &rb.name {
-        Some(name) => {
-            let _ = writeln!(out, "\nRULEBLOCK {name}");
-        }
-        None => out.push_str("\nRULEBLOCK\n"),
-    }
+fn write_rule_block(out: &mut String, block: &FunctionBlock, rb: &RuleBlock, name: &str) {
+    let _ = writeln!(out, "\nRULEBLOCK {name}");
     if let Some(and) = rb.and {
         let _ = writeln!(out, "{INDENT}AND : {};", tnorm_name(and));
     }

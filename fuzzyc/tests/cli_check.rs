@@ -150,7 +150,52 @@ fn clean_file_exits_0_and_prints_nothing_on_stdout() {
     let out = fuzzyc(&[&"check", &dir.file("tipper.fcl", TIPPER)]);
     assert_eq!(code(&out), 0, "{}", stderr(&out));
     assert_eq!(stdout(&out), "");
-    assert!(!stderr(&out).contains("error"), "{}", stderr(&out));
+    // One line on stderr says it was checked.
+    assert_eq!(
+        scrub(&stderr(&out), dir.0.path()),
+        "checked `<dir>/tipper.fcl`: 1 function block (jfuzzylogic dialect), no errors or warnings\n"
+    );
+}
+
+#[test]
+fn an_empty_function_block_is_a_warning() {
+    let dir = Dir::new();
+    let file = dir.file("empty.fcl", "FUNCTION_BLOCK empty\nEND_FUNCTION_BLOCK\n");
+    let out = fuzzyc(&[&"check", &file]);
+    assert_eq!(code(&out), 0);
+    let err = stderr(&out);
+    assert!(
+        err.starts_with(
+            "warning[W0013]: `FUNCTION_BLOCK empty` is empty: it declares no variables and no rules"
+        ),
+        "{err}"
+    );
+    assert!(err.contains("empty.fcl:1:1"), "{err}");
+}
+
+/// fuzzylite writes unnamed rule blocks; `fmt` names them, so its output is clean for iec.
+#[test]
+fn fmt_output_of_an_unnamed_rule_block_checks_clean_as_iec() {
+    let dir = Dir::new();
+    let dimmer = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../tests/conformance/fuzzylite/cpp/examples/mamdani/SimpleDimmer.fcl");
+    let out = fuzzyc(&[&"fmt", &dimmer]);
+    assert_eq!(code(&out), 0, "{}", stderr(&out));
+    assert!(
+        stderr(&out).contains(
+            "note: the unnamed RULEBLOCK 1 of `SimpleDimmer` is written as `RULEBLOCK rules`"
+        ),
+        "{}",
+        stderr(&out)
+    );
+    let formatted = dir.file("dimmer.fcl", &stdout(&out));
+    let out = fuzzyc(&[&"check", &"--dialect", &"iec", &formatted]);
+    assert_eq!(code(&out), 0, "{}", stderr(&out));
+    assert!(
+        stderr(&out).contains("no errors or warnings"),
+        "{}",
+        stderr(&out)
+    );
 }
 
 #[test]

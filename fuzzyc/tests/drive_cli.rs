@@ -133,6 +133,23 @@ fn sweep_errors_name_the_problem() {
         assert!(err.contains(needle), "{args:?}: {err}");
         assert!(out.stdout.is_empty());
     }
+    // A key of another section is suggested.
+    let out = fuzzyc(&["sweep", "s.toml", "--vary", "Kv=3"], dir.path());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(
+        err.starts_with("error: --vary `Kv=3`: the value 3 (run 0): plant.Kv: unknown field `Kv`")
+            && err.trim_end().ends_with("(did you mean `controller.Kv`?)"),
+        "{err}"
+    );
+    // --help says how keys are written and how shards merge.
+    let out = fuzzyc(&["sweep", "--help"], dir.path());
+    let help = String::from_utf8_lossy(&out.stdout);
+    assert!(help.contains("a bare key is a `[plant]` key"), "{help}");
+    assert!(
+        help.contains("Only shard 1 writes the CSV header"),
+        "{help}"
+    );
     // A value range is spaced in decimal, as written.
     let out = fuzzyc(
         &["sweep", "s.toml", "--vary", "noise_sd=1e-14:4e-13:3"],

@@ -1,6 +1,7 @@
 //! `compile(fmt(x))` gives the same IR as `compile(x)` (spans and dialect aside) for every
-//! corpus file, and `fmt` is idempotent. The only IR change allowed is the renumbering of a
-//! repeated rule number (jFuzzyLogic accepts it, iec does not), which `fmt` announces. Files
+//! corpus file, with no warning `x` did not have, and `fmt` is idempotent. The only IR changes
+//! allowed are the renumbering of a repeated rule number (jFuzzyLogic accepts it, iec does
+//! not) and a name for an unnamed rule block, which `fmt` announces. Files
 //! that do not compile and files that are renumbered are listed by name below: the test fails
 //! if the lists are out of date in either direction, so nothing is skipped silently.
 
@@ -28,6 +29,9 @@ const RENUMBERED: &[&str] = &[
 /// repeated numbers and leave every number in each rule block unique.
 fn renumbered(module: &Module) -> Module {
     let mut module = module.clone();
+    // The names fmt gives unnamed rule blocks (after the renumberings, which name them as
+    // the source does).
+    let namings = fuzzyc::fmt::namings(&module);
     for r in fuzzyc::fmt::renumberings(&module) {
         let block = module
             .blocks
@@ -50,6 +54,21 @@ fn renumbered(module: &Module) -> Module {
             "{r:?} reuses a number"
         );
         rules[r.index].number = Some(r.to);
+    }
+    for n in namings {
+        let block = module
+            .blocks
+            .iter_mut()
+            .find(|b| b.name == n.block)
+            .expect("naming names a block");
+        let handle = block
+            .rule_blocks
+            .handles()
+            .nth(n.index)
+            .expect("naming names a rule block");
+        let rule_block = block.rule_blocks.get_mut(handle);
+        assert_eq!(rule_block.name, None, "{n:?} renames a named block");
+        rule_block.name = Some(n.name);
     }
     module
 }
@@ -81,8 +100,8 @@ fn round_trip(name: &str, bytes: &[u8]) -> Outcome {
     };
     let formatted = fuzzyc::fmt::to_iec(&original.module);
     let source = SourceFile::new(format!("fmt({name})"), formatted.clone());
-    let again = match front::compile(&source, &iec()) {
-        Ok(checked) => checked.module,
+    let (again, iec_warnings) = match front::compile(&source, &iec()) {
+        Ok(checked) => (checked.module, checked.warnings),
         Err(diagnostics) => {
             let shown = diag::render_text(&source, &diagnostics, &diag::RenderOptions::default());
             return Outcome::Failed(format!("fmt output does not compile:\n{shown}"));
@@ -110,9 +129,22 @@ fn round_trip(name: &str, bytes: &[u8]) -> Outcome {
             .unwrap_or_else(|| "IR lengths differ".to_owned());
         return Outcome::Failed(format!("IR differs after fmt: {first}\n{formatted}"));
     }
-    // Read without forcing the dialect, as a user's `fuzzyc check` would: the same IR.
+    // Read without forcing the dialect, as a user's `fuzzyc check` would: the same IR, and no
+    // warning the original did not have (read as iec or as detected).
     match front::compile(&source, &FrontOptions::default()) {
-        Ok(detected) if comparable(&detected.module) == b => {}
+        Ok(detected) if comparable(&detected.module) == b => {
+            let had: std::collections::BTreeSet<&str> =
+                original.warnings.iter().map(|d| d.code).collect();
+            let new: Vec<&str> = iec_warnings
+                .iter()
+                .chain(&detected.warnings)
+                .map(|d| d.code)
+                .filter(|c| !had.contains(c))
+                .collect();
+            if !new.is_empty() {
+                return Outcome::Failed(format!("fmt output has new warnings {new:?}"));
+            }
+        }
         Ok(detected) => {
             return Outcome::Failed(format!(
                 "IR differs when fmt output is read as {:?} (detected)",

@@ -83,7 +83,8 @@ pub fn run(args: &Args) -> ExitCode {
             return exit(FAILURE);
         }
         if args.format == FormatArg::Text {
-            summary(&source.name, &diagnostics);
+            let clean = diagnostics.is_empty().then(|| modules.last()).flatten();
+            summary(&source.name, &diagnostics, clean);
         }
         if diagnostics.iter().any(|d| d.is_error()) {
             failed = true;
@@ -132,11 +133,22 @@ fn evaluation_errors(
     errors
 }
 
-fn summary(name: &str, diagnostics: &[fuzzyc::diag::Diagnostic]) {
+fn summary(
+    name: &str,
+    diagnostics: &[fuzzyc::diag::Diagnostic],
+    clean: Option<&fuzzyc::ir::Module>,
+) {
     let errors = diagnostics.iter().filter(|d| d.is_error()).count();
     let warnings = diagnostics.len() - errors;
     let message = match (errors, warnings) {
-        (0, 0) => return,
+        (0, 0) => match clean {
+            Some(module) => format!(
+                "checked `{name}`: {} ({} dialect), no errors or warnings",
+                plural(module.blocks.len(), "function block"),
+                dialect_name(module.dialect)
+            ),
+            None => return,
+        },
         (0, w) => format!("warning: `{name}`: {} emitted", plural(w, "warning")),
         (e, 0) => format!(
             "error: could not check `{name}` due to {}",
@@ -148,5 +160,15 @@ fn summary(name: &str, diagnostics: &[fuzzyc::diag::Diagnostic]) {
             plural(w, "warning")
         ),
     };
-    let _ = std::io::Write::write_all(&mut std::io::stderr().lock(), (message + "\n\n").as_bytes());
+    let end = if errors + warnings == 0 { "\n" } else { "\n\n" };
+    let _ = std::io::Write::write_all(&mut std::io::stderr().lock(), (message + end).as_bytes());
+}
+
+/// The dialect as `--dialect` spells it.
+fn dialect_name(dialect: fuzzyc::ir::Dialect) -> &'static str {
+    match dialect {
+        fuzzyc::ir::Dialect::Iec => "iec",
+        fuzzyc::ir::Dialect::Jfuzzylogic => "jfuzzylogic",
+        fuzzyc::ir::Dialect::Fuzzylite => "fuzzylite",
+    }
 }

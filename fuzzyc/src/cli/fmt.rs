@@ -64,7 +64,15 @@ pub fn run(args: &Args) -> ExitCode {
     let formatted = match args.to {
         Target::Iec => fuzzyc::fmt::to_iec(module),
     };
-    // The one change fmt makes to the IR: say where, with the front end's own warnings.
+    // The two changes fmt makes to the IR: say where, with the front end's own warnings.
+    for n in fuzzyc::fmt::namings(module) {
+        note_line(&format!(
+            "the unnamed RULEBLOCK {} of `{}` is written as `RULEBLOCK {}` (iec names every rule block)",
+            n.index + 1,
+            n.block,
+            n.name
+        ));
+    }
     let renumbered = fuzzyc::fmt::renumberings(module);
     if !renumbered.is_empty() {
         let duplicates: Vec<_> = checked

@@ -24,13 +24,21 @@ pub struct Args {
     /// The base scenario (TOML).
     #[arg(value_name = "SCENARIO.toml")]
     pub scenario: PathBuf,
-    /// A variation `KEY=a,b,c` or `KEY=from:to:n`; repeat for a Cartesian product.
+    /// A variation `KEY=a,b,c` or `KEY=from:to:n`; repeat for a Cartesian product (the last
+    /// varies fastest; at most 100000 runs).
+    ///
+    /// KEY is `section.key` (`controller.Kp`, `initial.x`, `reference.x_ref`, `run.duration`);
+    /// a bare key is a `[plant]` key (`m`, `Ts`, `noise_sd`). `a,b,c` are TOML values (numbers,
+    /// or strings such as `fixed` without quotes); `from:to:n` is n evenly spaced numbers, both
+    /// ends included, in exact decimals (`0.05:0.45:9`). A key may be varied once.
     #[arg(long, value_name = "KEY=VALUES")]
     pub vary: Vec<String>,
     /// Write the CSV here instead of stdout.
     #[arg(long, value_name = "FILE")]
     pub csv: Option<PathBuf>,
-    /// Run only slice I of N (1-based), e.g. `--shard 2/8`.
+    /// Run only slice I of N (1-based), e.g. `--shard 2/8`. Only shard 1 writes the CSV
+    /// header, so the shards' outputs concatenated in order (`cat s1.csv s2.csv … > all.csv`)
+    /// are the full table.
     #[arg(long, value_name = "I/N")]
     pub shard: Option<String>,
 }
@@ -270,10 +278,21 @@ fn scenario_for(
     Scenario::from_table(table, &label.join(" "), dir)
 }
 
+/// Where a run's scenario came from, for [`blame`]: the base table, its folder, the
+/// controller kinds.
+struct Base<'a> {
+    table: &'a toml::Table,
+    dir: &'a Path,
+    registry: &'a ControllerRegistry,
+}
+
 /// The message for run `k`'s scenario error: it names the `--vary` argument whose value the
 /// error is about (the scenario file itself was checked before), or every value of the run.
+/// A key unknown in its section but known in another gets a suggestion
+/// (`Kp=3`: did you mean `controller.Kp`?).
 fn blame(
     args: &Args,
+    base: &Base<'_>,
     vars: &[Variation],
     values: &[&toml::Value],
     k: usize,
@@ -284,11 +303,19 @@ fn blame(
             .position(|v| v.path.0 == section && key.is_none_or(|key| v.path.1 == key))
     });
     match culprit {
-        Some(i) => format!(
-            "--vary `{}`: the value {} (run {k}): {e}",
-            args.vary[i],
-            show(values[i])
-        ),
+        Some(i) => {
+            let unknown = matches!(e.without_place(), ScenarioError::Key { message, .. }
+                if message.starts_with("unknown field"));
+            let hint = unknown
+                .then(|| elsewhere(base, &vars[i], values[i]))
+                .flatten()
+                .map_or_else(String::new, |path| format!(" (did you mean `{path}`?)"));
+            format!(
+                "--vary `{}`: the value {} (run {k}): {e}{hint}",
+                args.vary[i],
+                show(values[i])
+            )
+        }
         None => {
             let run: Vec<String> = vars
                 .iter()
@@ -302,6 +329,24 @@ fn blame(
             )
         }
     }
+}
+
+/// The first other section in which `var`'s key with `value` makes a scenario that builds.
+fn elsewhere(base: &Base<'_>, var: &Variation, value: &toml::Value) -> Option<String> {
+    const SECTIONS: [&str; 5] = ["plant", "controller", "initial", "reference", "run"];
+    let key = &var.path.1;
+    SECTIONS
+        .iter()
+        .filter(|s| **s != var.path.0)
+        .find(|s| {
+            let moved = Variation {
+                path: ((*s).to_string(), key.clone()),
+                values: vec![value.clone()],
+            };
+            scenario_for(base.table, &[moved], &[value], base.dir)
+                .is_ok_and(|sc| base.registry.build(&sc).is_ok())
+        })
+        .map(|s| format!("{s}.{key}"))
 }
 
 const METRICS: [&str; 10] = [
@@ -412,7 +457,14 @@ fn sweep(args: &Args, registry: &ControllerRegistry) -> Result<ExitCode, Stop> {
         };
         let scenario = scenario_for(&base, &vars, &values, &dir)
             .and_then(|s| registry.build(&s).map(|_| s))
-            .map_err(|e| blame(args, &vars, &values, k, &e))?;
+            .map_err(|e| {
+                let from = Base {
+                    table: &base,
+                    dir: &dir,
+                    registry,
+                };
+                blame(args, &from, &vars, &values, k, &e)
+            })?;
         jobs.push((k, values, scenario));
     }
     let target = if std::io::stderr().is_terminal() {

@@ -97,6 +97,18 @@ pub(crate) fn lower_block(
     }
     let options = l.options(block);
     l.check_block(&rule_blocks, block);
+    if l.vars.is_empty() && block.rule_blocks.is_empty() {
+        let name = block.name.as_ref().map_or("", |n| n.name.as_str());
+        l.warn(
+            codes::EMPTY_BLOCK,
+            format!("`FUNCTION_BLOCK {name}` is empty: it declares no variables and no rules"),
+            block.header,
+        )
+        .help = Some(
+            "declare its inputs and outputs (VAR_INPUT, VAR_OUTPUT) and a RULEBLOCK, or remove it"
+                .into(),
+        );
+    }
     spans.variables = l.var_spans.clone();
     spans.terms = l.term_spans.clone();
     let fb = FunctionBlock {

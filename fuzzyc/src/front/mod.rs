@@ -132,6 +132,7 @@
 //! | W0010 | warning | duplicate rule number in the jFuzzyLogic dialect (jFuzzyLogic accepts it) |
 //! | W0011 | warning | a file in plain IEC syntax read as jFuzzyLogic, because only jFuzzyLogic can use it (no `ACCU`, a rule number twice, an integral output without `RANGE`) |
 //! | W0012 | warning | missing `;` in the jFuzzyLogic dialect (its parser inserts it and reads on) |
+//! | W0013 | warning | a `FUNCTION_BLOCK` that declares no variables and no rules |
 
 use crate::diag::{Diagnostic, SourceFile};
 use crate::ir::{Dialect, Module, Span};
@@ -194,6 +195,8 @@ pub mod codes {
     pub const DUPLICATE_RULE_ACCEPTED: &str = "W0010";
     pub const READ_AS_JFUZZYLOGIC: &str = "W0011";
     pub const MISSING_SEMI_INSERTED: &str = "W0012";
+    /// A `FUNCTION_BLOCK` with nothing in it.
+    pub const EMPTY_BLOCK: &str = "W0013";
 }
 
 /// How to read a file.
