@@ -263,3 +263,23 @@ fn fixed_backend_refuses_what_it_cannot_do() {
         "--fixed",
     );
 }
+
+/// An input outside its RANGE is evaluated, with one warning per column (not per row).
+#[test]
+fn inputs_outside_their_range_are_counted_once_per_column() {
+    let f = write("range.fcl", TINY);
+    let out = run(
+        &["--input", "-", f.to_str().unwrap()],
+        "a,b\n5,5\n-1,5\n20,12\n3,4\n",
+    );
+    ok(&out);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(
+        err,
+        "warning: input `a`: 2 of 4 rows lie outside its RANGE (0 .. 10)\n\
+         warning: input `b`: 1 of 4 rows lie outside its RANGE (0 .. 10)\n"
+    );
+    let out = run(&["--input", "-", f.to_str().unwrap()], "a,b\n5,5\n");
+    ok(&out);
+    assert!(out.stderr.is_empty());
+}

@@ -250,3 +250,27 @@ fn outputs_are_readable_files() {
         .mode();
     assert_eq!(mode & 0o777, 0o644);
 }
+
+/// A valid but implausible control period runs, with a warning at its key.
+#[test]
+fn a_control_period_far_from_the_design_is_a_warning() {
+    let d = tmp();
+    let sc = write(
+        d.path(),
+        "slow.toml",
+        &SHORT.replace("[initial]", "[plant]\nTs = 1\n[initial]"),
+    );
+    let out = fuzzyc(&["sim", sc.to_str().unwrap()], d.path());
+    assert!(out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.starts_with(&format!(
+            "warning: {}:2:6: plant.Ts = 1: 1000 times the 0.001 s control period",
+            sc.display()
+        )),
+        "{err}"
+    );
+    let sc = write(d.path(), "fine.toml", SHORT);
+    let out = fuzzyc(&["sim", sc.to_str().unwrap()], d.path());
+    assert!(out.status.success() && out.stderr.is_empty());
+}

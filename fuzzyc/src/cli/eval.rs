@@ -223,7 +223,13 @@ fn run_inner(args: &Args) -> Result<String, Failure> {
         }
     };
     let (header, rows) = match (&args.input, args.grid) {
-        (Some(path), _) => read_rows(path, engine.input_names())?,
+        (Some(path), _) => {
+            let (header, rows) = read_rows(path, engine.input_names())?;
+            for warning in outside_range(block, engine.input_names(), &rows) {
+                super::warning_line(&warning);
+            }
+            (header, rows)
+        }
         (None, Some(n)) => grid_rows(block, n, semantics).map_err(|e| match e {
             GridError::Usage(m) => Failure::Usage(m),
             GridError::Block(m) => Failure::Message(m),
@@ -231,6 +237,35 @@ fn run_inner(args: &Args) -> Result<String, Failure> {
         (None, None) => unreachable!("checked above"),
     };
     Ok(evaluate(engine.as_mut(), &header, &rows, args.trace))
+}
+
+/// One warning per input column with values outside the input's `RANGE` (the terms are still
+/// evaluated there, but the file says the input never goes there: a unit or scaling slip).
+fn outside_range(block: &FunctionBlock, inputs: &[String], rows: &Rows) -> Vec<String> {
+    let n = inputs.len();
+    let mut warnings = Vec::new();
+    for (k, name) in inputs.iter().enumerate() {
+        let Some(range) = block
+            .inputs()
+            .find(|(_, v)| v.name.eq_ignore_ascii_case(name))
+            .and_then(|(_, v)| v.range)
+        else {
+            continue;
+        };
+        let outside = (0..rows.n)
+            .map(|r| rows.inputs[r * n + k])
+            .filter(|x| *x < range.min || *x > range.max)
+            .count();
+        if outside > 0 {
+            warnings.push(format!(
+                "input `{name}`: {outside} of {} rows lie outside its RANGE ({} .. {})",
+                rows.n,
+                fuzzyc::fmt::number(range.min),
+                fuzzyc::fmt::number(range.max)
+            ));
+        }
+    }
+    warnings
 }
 
 /// The fixed-point host engine with the variable names `fuzzyc eval` prints.

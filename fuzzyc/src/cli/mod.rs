@@ -88,6 +88,11 @@ pub fn error_line(message: &str) {
     let _ = writeln!(std::io::stderr().lock(), "error: {message}");
 }
 
+/// Prints a one-line warning about the command's input (it still succeeds).
+pub fn warning_line(message: &str) {
+    let _ = writeln!(std::io::stderr().lock(), "warning: {message}");
+}
+
 /// Where JSON diagnostics go.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum JsonTo {

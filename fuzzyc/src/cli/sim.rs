@@ -51,7 +51,12 @@ pub fn run(args: &Args, registry: &ControllerRegistry) -> ExitCode {
     for path in &args.scenarios {
         let built = Scenario::load(path).and_then(|s| registry.build(&s).map(|c| (s, c)));
         match built {
-            Ok(job) => jobs.push(job),
+            Ok(job) => {
+                for w in job.0.implausible() {
+                    super::warning_line(&w.in_file(path));
+                }
+                jobs.push(job);
+            }
             Err(e) => {
                 error_line(&e.in_file(path));
                 failed = true;

@@ -443,6 +443,9 @@ fn sweep(args: &Args, registry: &ControllerRegistry) -> Result<ExitCode, Stop> {
     registry
         .build(&base_scenario)
         .map_err(|e| e.in_file(file))?;
+    for w in base_scenario.implausible() {
+        super::warning_line(&w.in_file(file));
+    }
     let text = base_scenario.source.as_deref().unwrap_or_default();
     let base: toml::Table = toml::from_str(text).map_err(|e| format!("{name}: {e}"))?;
     let dir = base_scenario.base_dir.clone();

@@ -295,6 +295,8 @@ pub const MIN_RK4_DT: f64 = 1e-8;
 pub const MAX_RK4_DT: f64 = 1e-5;
 /// Most RK4 steps of one run (`duration / rk4_dt`).
 pub const MAX_RK4_STEPS: f64 = 2e8;
+/// The control period the controllers' default gains and scales are designed for, s.
+pub const DESIGN_TS: f64 = 1e-3;
 /// Largest initial speed, m/s (pneumatic drives move at up to a few m/s).
 pub const MAX_INITIAL_SPEED: f64 = 10.0;
 
@@ -516,6 +518,37 @@ impl Scenario {
         match self.run.method {
             Method::Ros34pw2 { rtol } => check("run", "rtol", rtol, Bound::Open(1e-14, 0.1)),
             Method::Rk4 { dt } => check_rk4(dt, self.run.duration),
+        }
+    }
+
+    /// Values that are valid but make the result implausible, as errors to print as warnings
+    /// (located like load errors): a control period far from the 1 ms the controllers'
+    /// default gains and scales are designed for (a PID at `Ts = 1` s runs, and ends 0.4 m
+    /// off).
+    pub fn implausible(&self) -> Vec<ScenarioError> {
+        let mut found = Vec::new();
+        let ts = self.plant.ts;
+        let ratio = ts / DESIGN_TS;
+        if self.controller.kind != "open_loop" && !(0.1..=10.0).contains(&ratio) {
+            found.push(ScenarioError::invalid(
+                "plant",
+                "Ts",
+                ts,
+                format!(
+                    "{} the {} s control period the `{}` controller's defaults are designed for; expect a poor response unless its gains were tuned for this period",
+                    if ratio > 1.0 {
+                        format!("{ratio:.0} times")
+                    } else {
+                        format!("1/{:.0} of", 1.0 / ratio)
+                    },
+                    number(DESIGN_TS),
+                    self.controller.kind
+                ),
+            ));
+        }
+        match &self.source {
+            Some(text) => found.into_iter().map(|e| e.located(text)).collect(),
+            None => found,
         }
     }
 
