@@ -16,6 +16,9 @@ struct Cli {
 
 #[derive(Debug, Subcommand)]
 enum Command {
+    /// The main job on its defaults: the drive's rule table checked, compiled to fixed point
+    /// and measured, and the hybrid drive controller simulated in both backends.
+    Demo(cli::demo::Args),
     /// Parse and check FCL files; report every error and warning.
     Check(cli::check::Args),
     /// Rewrite an FCL file (any dialect) as canonical IEC FCL.
@@ -38,6 +41,7 @@ fn main() -> ExitCode {
     // clap exits 2 on usage errors and 0 for --help/--version.
     let cli = Cli::parse();
     match &cli.command {
+        Command::Demo(args) => cli::demo::run(args),
         Command::Check(args) => cli::check::run(args),
         Command::Fmt(args) => cli::fmt::run(args),
         Command::Gen(args) => cli::r#gen::run(args),

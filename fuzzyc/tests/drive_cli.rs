@@ -290,3 +290,44 @@ fn firmware_writes_the_constants_or_says_why_not() {
             .contains("missing.toml")
     );
 }
+
+/// The README's first command: the rule table checked and measured, the hybrid in both
+/// backends as a table; a figure only when asked.
+#[test]
+fn demo_shows_the_main_job_as_a_table() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = fuzzyc(&["demo"], dir.path());
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(
+        text.starts_with("rules/drive.fcl: block `drive`, 2 inputs, 1 output, 81 rules: checked\n"),
+        "{text}"
+    );
+    assert!(text.contains("fixed point (I16F16) against f64"), "{text}");
+    let rows: Vec<&str> = text
+        .lines()
+        .filter(|l| l.starts_with("| f64 |") || l.starts_with("| fixed |"))
+        .collect();
+    assert_eq!(rows.len(), 6, "{text}");
+    // Every move of the default drive meets the bar's 0.5 mm.
+    for row in rows {
+        let cells: Vec<&str> = row.split('|').map(str::trim).collect();
+        for cell in [cells[4], cells[5]] {
+            let mm: f64 = cell.trim_end_matches(" mm").parse().unwrap();
+            assert!(mm <= 0.5, "{row}");
+        }
+    }
+    assert_eq!(
+        std::fs::read_dir(dir.path()).unwrap().count(),
+        0,
+        "no file unless asked"
+    );
+    let out = fuzzyc(&["demo", "--svg", "demo.svg"], dir.path());
+    assert!(out.status.success());
+    let svg = std::fs::read_to_string(dir.path().join("demo.svg")).unwrap();
+    assert!(svg.starts_with("<svg"));
+}

@@ -7,6 +7,7 @@
 //! (a closed pipe) are reported as failures, not unwrapped.
 
 pub mod check;
+pub mod demo;
 pub mod eval;
 pub mod firmware;
 pub mod fmt;
