@@ -7,14 +7,22 @@
 //!                                                                            └─► fmt     (canonical IEC FCL)
 //! sim: plant (ODE) + valve + sensor/filter + controller (PID | fuzzy | hybrid) ─► traces, metrics, plots
 //! ```
+//!
+//! Without the default feature `toolchain` the crate is the compiler alone (front end, IR,
+//! interpreter, fixed-point generator), which is all `fuzzy!` needs; `toolchain` adds the
+//! simulator (`sim`), the drive controllers (`drive`), the CSV row reader (`rows`), the
+//! accuracy measurement (`back::accuracy`) and the `fuzzyc` command.
 #![warn(missing_docs, rust_2018_idioms, unused_qualifications)]
 
 pub mod back;
 pub mod diag;
+#[cfg(feature = "toolchain")]
 pub mod drive;
 pub mod fmt;
 pub mod front;
 pub mod interp;
 pub mod ir;
+#[cfg(feature = "toolchain")]
 pub mod rows;
+#[cfg(feature = "toolchain")]
 pub mod sim;

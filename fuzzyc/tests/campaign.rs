@@ -1944,19 +1944,21 @@ fn check_success(case: &OptionCase, o: &Outcome, input: &str, out: &mut Vec<Fail
 
 // ---------------------------------------------------------------------------------------------
 
+/// A group of failures: its key, how many, one reproducer.
+type Group<'a> = (&'a str, usize, &'a Failure);
+
 fn report(failures: &[Failure]) -> String {
     let mut by_kind: BTreeMap<&str, Vec<&Failure>> = BTreeMap::new();
     for f in failures {
         by_kind.entry(f.kind).or_default().push(f);
     }
-    let mut groups_by_kind: Vec<(&str, usize, Vec<(&str, usize, &Failure)>)> = Vec::new();
+    let mut groups_by_kind: Vec<(&str, usize, Vec<Group<'_>>)> = Vec::new();
     for (kind, fs) in &by_kind {
         let mut groups: BTreeMap<&str, (usize, &Failure)> = BTreeMap::new();
         for f in fs {
             groups.entry(f.group.as_str()).or_insert((0, f)).0 += 1;
         }
-        let mut groups: Vec<(&str, usize, &Failure)> =
-            groups.into_iter().map(|(g, (n, f))| (g, n, f)).collect();
+        let mut groups: Vec<Group<'_>> = groups.into_iter().map(|(g, (n, f))| (g, n, f)).collect();
         groups.sort_by(|a, b| b.1.cmp(&a.1).then(a.0.cmp(b.0)));
         groups_by_kind.push((kind, fs.len(), groups));
     }

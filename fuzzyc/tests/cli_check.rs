@@ -188,7 +188,7 @@ fn fmt_output_of_an_unnamed_rule_block_checks_clean_as_iec() {
         "{}",
         stderr(&out)
     );
-    let formatted = dir.file("dimmer.fcl", &stdout(&out));
+    let formatted = dir.file("dimmer.fcl", stdout(&out));
     let out = fuzzyc(&[&"check", &"--dialect", &"iec", &formatted]);
     assert_eq!(code(&out), 0, "{}", stderr(&out));
     assert!(

@@ -6,6 +6,7 @@
 //!
 //! Both call `fuzzy_runtime::step`, the single implementation of the arithmetic.
 
+#[cfg(feature = "toolchain")]
 pub mod accuracy;
 pub mod expand;
 pub mod fixed;

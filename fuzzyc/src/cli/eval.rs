@@ -517,10 +517,6 @@ fn evaluate(engine: &mut dyn RowEvaluator, header: &[String], rows: &Rows, trace
 mod tests {
     use super::*;
 
-    fn names(v: &[&str]) -> Vec<String> {
-        v.iter().map(|s| s.to_string()).collect()
-    }
-
     #[test]
     fn numbers_print_as_rust_writes_them() {
         assert_eq!(fmt_f64(f64::NAN), "nan");
