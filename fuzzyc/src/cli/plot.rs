@@ -16,6 +16,9 @@ use fuzzyc::front::{self, FrontOptions};
 use fuzzyc::interp::{Engine, EngineOptions, estimated_universe, membership};
 use fuzzyc::ir::{FunctionBlock, Handle, Semantics, VarKind, Variable};
 use fuzzyc::sim::plot::PALETTE;
+use fuzzyc::sim::plot::figure::{
+    Chart, Frame, Key, Legend, Marker, Overlay, Stroke, clip_polyline,
+};
 use fuzzyc::sim::{self, RunOptions, Scenario, parse_table};
 use plotters::prelude::*;
 use std::path::PathBuf;
@@ -214,57 +217,86 @@ fn peaks(block: &FunctionBlock, var: usize, semantics: Semantics) -> Vec<f64> {
         .collect()
 }
 
+/// Width of a terms or surface chart (axes and plotting area), pixels; legends and the colour
+/// bar come on top.
+const CHART_WIDTH: u32 = 760;
+/// Height of one variable's panel of `--terms` when its legend fits, pixels.
+const TERMS_PANEL_HEIGHT: u32 = 260;
+
+/// `--terms`: one panel per variable, its terms' membership functions over its universe
+/// (x labelled with the variable's name: FCL gives no unit), the legend in a margin right of
+/// the plotting area.
 fn terms(block: &FunctionBlock, semantics: Semantics) -> Result<String, String> {
     let n = block.variables.len();
     if n == 0 {
         return Err(format!("block `{}` has no variables to plot", block.name));
     }
+    let values = vec![0.0; n];
+    let panels: Vec<_> = (0..n)
+        .map(|var| {
+            let curves = mu_curves(block, var, &values, semantics);
+            let mut legend = Legend::default();
+            let strokes: Vec<Stroke> = (0..curves.len())
+                .map(|k| Stroke::solid(PALETTE[k % PALETTE.len()], 2.0))
+                .collect();
+            for ((name, _), stroke) in curves.iter().zip(&strokes) {
+                legend.add(name.clone(), Key::Line(*stroke));
+            }
+            (var, curves, strokes, legend)
+        })
+        .collect();
+    let legend_width = panels.iter().map(|p| p.3.width()).max().unwrap_or(0);
+    let panel_height = panels
+        .iter()
+        .map(|p| p.3.height().saturating_add(80))
+        .fold(TERMS_PANEL_HEIGHT, u32::max);
     let height = u32::try_from(n)
         .ok()
-        .and_then(|n| n.checked_mul(260))
+        .and_then(|n| n.checked_mul(panel_height))
+        .filter(|&h| h <= 1_000_000)
         .ok_or_else(|| format!("block `{}` has too many variables to plot", block.name))?;
-    let values = vec![0.0; n];
     let mut svg = String::new();
+    let mut overlay = Overlay::default();
     {
-        let root = SVGBackend::with_string(&mut svg, (900, height)).into_drawing_area();
+        let root = SVGBackend::with_string(&mut svg, (CHART_WIDTH + legend_width, height))
+            .into_drawing_area();
         root.fill(&WHITE).map_err(err)?;
         let areas = root.split_evenly((n, 1));
-        for (var, area) in areas.iter().enumerate() {
-            let v = variable(block, var);
-            let (lo, hi) = universe(block, var);
+        for ((var, curves, strokes, legend), area) in panels.iter().zip(&areas) {
+            let (plot_area, legend_area) = area.split_horizontally(CHART_WIDTH);
+            let v = variable(block, *var);
+            let (lo, hi) = universe(block, *var);
             let kind = if v.kind == VarKind::Input {
                 "input"
             } else {
                 "output"
             };
-            let mut chart = ChartBuilder::on(area)
+            let mut chart = ChartBuilder::on(&plot_area)
                 .caption(format!("{} ({kind})", v.name), ("sans-serif", 18))
                 .margin(10)
-                .x_label_area_size(30)
-                .y_label_area_size(40)
+                .x_label_area_size(40)
+                .y_label_area_size(50)
                 .build_cartesian_2d(lo..hi, 0.0..1.05)
                 .map_err(err)?;
-            chart.configure_mesh().y_desc("μ").draw().map_err(err)?;
-            for (k, (name, pts)) in mu_curves(block, var, &values, semantics)
-                .into_iter()
-                .enumerate()
-            {
-                let c = PALETTE[k % PALETTE.len()];
-                chart
-                    .draw_series(LineSeries::new(pts, c.stroke_width(2)))
-                    .map_err(err)?
-                    .label(name)
-                    .legend(move |(x, y)| PathElement::new([(x, y), (x + 16, y)], c));
-            }
             chart
-                .configure_series_labels()
-                .background_style(WHITE.mix(0.8))
-                .border_style(BLACK)
+                .configure_mesh()
+                .x_desc(v.name.as_str())
+                .y_desc("μ (membership degree)")
+                .light_line_style(RGBColor(235, 235, 235))
                 .draw()
+                .map_err(err)?;
+            let frame = Frame::of(&chart, (lo, hi), (0.0, 1.05));
+            overlay.plot_area(&frame);
+            for ((name, pts), stroke) in curves.iter().zip(strokes) {
+                overlay.line(&frame, name, *stroke, pts);
+            }
+            legend
+                .draw(&legend_area, frame.pixel_box().1, &mut overlay)
                 .map_err(err)?;
         }
         root.present().map_err(err)?;
     }
+    overlay.write_into(&mut svg).map_err(err)?;
     Ok(svg)
 }
 
@@ -303,6 +335,14 @@ fn check_surface(block: &FunctionBlock) -> Result<(), String> {
     Ok(())
 }
 
+/// Width of the surface's colour bar column (bar, tick labels and the output's name), pixels.
+const COLOUR_BAR_WIDTH: u32 = 150;
+/// Steps of the colour bar (each a band of [`heat`] colour).
+const COLOUR_BAR_STEPS: usize = 100;
+
+/// `--surface`: the first output over the two inputs as a heat map, the rule grid over it and
+/// a colour bar right of it, its ticks the output's values and its axis the output's name
+/// (the heat map's colours are the bar's, over the output's universe).
 fn surface(
     block: &FunctionBlock,
     mut engine: Engine,
@@ -330,10 +370,13 @@ fn surface(
     }
     let (gx, gy) = grid_lines(block, semantics);
     let mut svg = String::new();
+    let mut overlay = Overlay::default();
     {
-        let root = SVGBackend::with_string(&mut svg, (760, 700)).into_drawing_area();
+        let root = SVGBackend::with_string(&mut svg, (CHART_WIDTH + COLOUR_BAR_WIDTH, 700))
+            .into_drawing_area();
         root.fill(&WHITE).map_err(err)?;
-        let mut chart = ChartBuilder::on(&root)
+        let (map_area, bar_area) = root.split_horizontally(CHART_WIDTH);
+        let mut chart = ChartBuilder::on(&map_area)
             .caption(
                 format!(
                     "{}: {} over ({}, {})",
@@ -361,16 +404,62 @@ fn surface(
             }))
             .map_err(err)?;
         draw_grid(&mut chart, &gx, &gy, (x0, x1), (y0, y1))?;
+        let frame = Frame::of(&chart, (x0, x1), (y0, y1));
+        overlay.plot_area(&frame);
+        colour_bar(&bar_area, &frame, &names[out_var], (u0, u1), &mut overlay)?;
         root.present().map_err(err)?;
     }
+    overlay.write_into(&mut svg).map_err(err)?;
     Ok(svg)
 }
 
-type Chart<'a, 'b> = ChartContext<
-    'a,
-    SVGBackend<'b>,
-    Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
->;
+/// The colour bar of the surface in `area`, as tall as the heat map's plotting area (`map`):
+/// [`COLOUR_BAR_STEPS`] bands of the output's universe `(u0, u1)`, value ticks on its right
+/// and the output's name along them.
+fn colour_bar(
+    area: &DrawingArea<SVGBackend<'_>, plotters::coord::Shift>,
+    map: &Frame,
+    output: &str,
+    (u0, u1): (f64, f64),
+    overlay: &mut Overlay,
+) -> Result<(), String> {
+    let (_, top, _, bottom) = map.pixel_box();
+    let (_, base_y) = area.get_base_pixel();
+    let (_, area_height) = area.dim_in_pixel();
+    let margin_top = (top - f64::from(base_y)).max(0.0).round() as u32;
+    let margin_bottom = (f64::from(base_y) + f64::from(area_height) - bottom)
+        .max(0.0)
+        .round() as u32;
+    let mut bar = ChartBuilder::on(area)
+        .margin_top(margin_top)
+        .margin_bottom(margin_bottom)
+        .margin_left(20)
+        .margin_right(30)
+        .right_y_label_area_size(70)
+        .build_cartesian_2d(0.0..1.0, u0..u1)
+        .map_err(err)?;
+    // Sizes in pixels: plotters scales its default text to the (narrow) area.
+    bar.configure_mesh()
+        .disable_mesh()
+        .disable_x_axis()
+        .y_labels(11)
+        .y_label_style(("sans-serif", 12))
+        .axis_desc_style(("sans-serif", 14))
+        .y_desc(output)
+        .draw()
+        .map_err(err)?;
+    let step = (u1 - u0) / COLOUR_BAR_STEPS as f64;
+    bar.draw_series((0..COLOUR_BAR_STEPS).map(|k| {
+        let lo = u0 + step * k as f64;
+        Rectangle::new(
+            [(0.0, lo), (1.0, lo + step)],
+            heat(lo + 0.5 * step, u0, u1).filled(),
+        )
+    }))
+    .map_err(err)?;
+    overlay.colour_bar(&Frame::of(&bar, (0.0, 1.0), (u0, u1)));
+    Ok(())
+}
 
 fn draw_grid(
     chart: &mut Chart<'_, '_>,
@@ -421,7 +510,8 @@ fn phase_run(file: &std::path::Path) -> Result<PhaseRun, String> {
         .map_err(|e| format!("{name}: {e}"))?;
     let trace = sim::run(&scenario, &mut controller, RunOptions::default())
         .map_err(|e| format!("{name}: {e}"))?;
-    // The regulator's inputs as the controller computes them (clamped into the universe).
+    // The regulator's inputs as the controller computes them, before it clamps them into the
+    // universe: the figure cuts what lies outside at the border of the plotting area.
     let w = params.rate_window as usize;
     let ts = scenario.plant.ts;
     let (e_scale, de_scale) = params.regulator_scales(&kind);
@@ -430,13 +520,11 @@ fn phase_run(file: &std::path::Path) -> Result<PhaseRun, String> {
         .iter()
         .map(|s| (s.x_ref - s.x_meas) / e_scale)
         .collect();
-    let (x0, x1) = universe(&block, 0);
-    let (y0, y1) = universe(&block, 1);
     let points = (0..en.len())
         .map(|k| {
             let old = en[k.saturating_sub(w)];
             let den = (en[k] - old) * e_scale / (w as f64 * ts * de_scale);
-            (en[k].clamp(x0, x1), den.clamp(y0, y1))
+            (en[k], den)
         })
         .collect();
     Ok(PhaseRun {
@@ -488,11 +576,23 @@ fn phase(args: &Args) -> Result<String, String> {
     } else {
         format!("phase plane of the regulator, {} runs", runs.len())
     };
+    let mut legend = Legend::default();
+    for (i, run) in runs.iter().enumerate() {
+        legend.add(
+            run.label.clone(),
+            Key::Line(Stroke::solid(PALETTE[i % PALETTE.len()], 1.5)),
+        );
+    }
+    legend.add("start (or entry)", Key::Marker(Marker::Start, BLACK));
+    legend.add("end (or exit)", Key::Marker(Marker::End, BLACK));
     let mut svg = String::new();
+    let mut overlay = Overlay::default();
     {
-        let root = SVGBackend::with_string(&mut svg, (760, 700)).into_drawing_area();
+        let root = SVGBackend::with_string(&mut svg, (CHART_WIDTH + legend.width(), 700))
+            .into_drawing_area();
         root.fill(&WHITE).map_err(err)?;
-        let mut chart = ChartBuilder::on(&root)
+        let (plot_area, legend_area) = root.split_horizontally(CHART_WIDTH);
+        let mut chart = ChartBuilder::on(&plot_area)
             .caption(caption, ("sans-serif", 18))
             .margin(15)
             .x_label_area_size(40)
@@ -507,26 +607,26 @@ fn phase(args: &Args) -> Result<String, String> {
             .draw()
             .map_err(err)?;
         draw_grid(&mut chart, &gx, &gy, (x0, x1), (y0, y1))?;
+        let frame = Frame::of(&chart, (x0, x1), (y0, y1));
+        overlay.plot_area(&frame);
         for (i, run) in runs.iter().enumerate() {
             let color = PALETTE[i % PALETTE.len()];
-            chart
-                .draw_series(LineSeries::new(
-                    run.points.iter().copied(),
-                    color.stroke_width(1),
-                ))
-                .map_err(err)?
-                .label(run.label.clone())
-                .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], color));
+            overlay.line(&frame, &run.label, Stroke::solid(color, 1.5), &run.points);
+            // Where the trajectory starts and ends in the plotting area: its first and last
+            // points, or where it first enters and last leaves the area when they lie outside.
+            let parts = clip_polyline(&run.points, frame.x, frame.y);
+            let first = parts.first().and_then(|p| p.first());
+            let last = parts.last().and_then(|p| p.last());
+            if let (Some(&first), Some(&last)) = (first, last) {
+                overlay.marker(Marker::Start, frame.pixel(first), color);
+                overlay.marker(Marker::End, frame.pixel(last), color);
+            }
         }
-        if runs.len() > 1 {
-            chart
-                .configure_series_labels()
-                .background_style(WHITE.mix(0.85))
-                .border_style(BLACK)
-                .draw()
-                .map_err(err)?;
-        }
+        legend
+            .draw(&legend_area, frame.pixel_box().1, &mut overlay)
+            .map_err(err)?;
         root.present().map_err(err)?;
     }
+    overlay.write_into(&mut svg).map_err(err)?;
     Ok(svg)
 }
