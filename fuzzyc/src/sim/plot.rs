@@ -133,24 +133,62 @@ impl Panel {
     }
 }
 
-/// The traces grouped by reference: each distinct x_ref signal (same times, same values) with
-/// the indices of the traces that follow it, in order of first appearance.
+/// A reference as the instants its value changes at: (time, value) at the first sample and at
+/// every sample where the value differs from the previous one.
+fn reference_steps(tr: &Trace) -> Vec<(f64, f64)> {
+    let mut steps: Vec<(f64, f64)> = Vec::new();
+    for s in &tr.samples {
+        if steps.last().is_none_or(|&(_, v)| v != s.x_ref) {
+            steps.push((s.t, s.x_ref));
+        }
+    }
+    steps
+}
+
+/// The longest interval between two samples of a trace, s.
+fn sample_period(tr: &Trace) -> f64 {
+    tr.samples
+        .windows(2)
+        .map(|w| w[1].t - w[0].t)
+        .fold(0.0, f64::max)
+}
+
+/// The traces grouped by reference, in order of first appearance, each group the indices of
+/// the traces that follow it. Two traces follow the same reference when it takes the same
+/// values in the same order, each change and the end of the run at the same time up to the
+/// longer of the two sample periods (scenarios sampled at different periods see a step at
+/// slightly different instants).
 fn references(traces: &[Trace]) -> Vec<Vec<usize>> {
-    let same = |a: &Trace, b: &Trace| {
-        a.samples.len() == b.samples.len()
-            && a.samples
+    let steps: Vec<_> = traces.iter().map(reference_steps).collect();
+    let periods: Vec<_> = traces.iter().map(sample_period).collect();
+    let end = |i: usize| traces[i].samples.last().map_or(0.0, |s| s.t);
+    let same = |i: usize, j: usize| {
+        let tolerance = periods[i].max(periods[j]);
+        steps[i].len() == steps[j].len()
+            && (end(i) - end(j)).abs() <= tolerance
+            && steps[i]
                 .iter()
-                .zip(&b.samples)
-                .all(|(p, q)| p.t == q.t && p.x_ref == q.x_ref)
+                .zip(&steps[j])
+                .all(|(a, b)| a.1 == b.1 && (a.0 - b.0).abs() <= tolerance)
     };
     let mut groups: Vec<Vec<usize>> = Vec::new();
-    for (i, tr) in traces.iter().enumerate() {
-        match groups.iter_mut().find(|g| same(&traces[g[0]], tr)) {
+    for i in 0..traces.len() {
+        match groups.iter_mut().find(|g| same(g[0], i)) {
             Some(g) => g.push(i),
             None => groups.push(vec![i]),
         }
     }
     groups
+}
+
+/// The legend label of a reference followed by the traces `group`: their labels, the first
+/// and a count beyond two (a legend line, not a list).
+fn reference_label(traces: &[Trace], group: &[usize]) -> String {
+    let names: Vec<&str> = group.iter().map(|&i| traces[i].label.as_str()).collect();
+    match names.as_slice() {
+        [first, _, _, ..] => format!("{first} +{} more x_ref", names.len() - 1),
+        _ => format!("{} x_ref", names.join(", ")),
+    }
 }
 
 /// Renders the traces into one SVG document.
@@ -179,8 +217,7 @@ pub fn svg(traces: &[Trace]) -> Result<String, PlotError> {
         let (label, stroke_color) = if group.len() > 1 && groups.len() == 1 {
             ("x_ref (all runs)".to_owned(), SHARED_REFERENCE)
         } else {
-            let names: Vec<&str> = group.iter().map(|&i| traces[i].label.as_str()).collect();
-            (format!("{} x_ref", names.join(", ")), darker(color(first)))
+            (reference_label(traces, group), darker(color(first)))
         };
         pos.push(series(
             &traces[first],

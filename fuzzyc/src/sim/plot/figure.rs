@@ -420,7 +420,8 @@ impl Legend {
         let (base_x, base_y) = area.get_base_pixel();
         let (base_x, base_y) = (f64::from(base_x), f64::from(base_y));
         let left = base_x + 10.0;
-        let width = f64::from(self.width()) - 16.0;
+        // As wide as the margin, so the legends of one figure line up.
+        let width = f64::from(area.dim_in_pixel().0) - 16.0;
         overlay.raw(&format!(
             "<rect class=\"legend\" x=\"{left}\" y=\"{top}\" width=\"{width}\" height=\"{}\" \
              fill=\"none\" stroke=\"#000000\" stroke-width=\"1\"/>",
