@@ -310,6 +310,12 @@ fn sim_figure_dashes_references_and_second_signals_and_draws_a_shared_reference_
     std::fs::write(dir.path().join("a.toml"), short("0.3", "a")).unwrap();
     std::fs::write(dir.path().join("b.toml"), short("0.2", "b")).unwrap();
     std::fs::write(dir.path().join("c.toml"), short("0.3", "c")).unwrap();
+    // The same reference seen at a 15 ms period instead of 1 ms is still the same.
+    std::fs::write(
+        dir.path().join("d.toml"),
+        format!("[plant]\nTs = 0.015\n{}", short("0.3", "d")),
+    )
+    .unwrap();
     figure(
         &["sim", "a.toml", "b.toml", "c.toml", "--svg", "abc.svg"],
         dir.path(),
@@ -321,6 +327,19 @@ fn sim_figure_dashes_references_and_second_signals_and_draws_a_shared_reference_
         .map(|(t, _)| t)
         .collect();
     assert_eq!(refs, ["a, c x_ref", "b x_ref"]);
+    figure(
+        &[
+            "sim", "a.toml", "b.toml", "c.toml", "d.toml", "--svg", "abcd.svg",
+        ],
+        dir.path(),
+    );
+    let svg = std::fs::read_to_string(dir.path().join("abcd.svg")).unwrap();
+    let refs: Vec<String> = series(&svg)
+        .into_iter()
+        .filter(|(t, _)| t.contains("x_ref"))
+        .map(|(t, _)| t)
+        .collect();
+    assert_eq!(refs, ["a +2 more x_ref", "b x_ref"]);
 }
 
 #[test]
