@@ -288,7 +288,7 @@ pub const MAX_STEPS: usize = 100_000;
 /// Most control periods a run may have (`duration / Ts`): its trace is kept in memory, 80
 /// bytes a period.
 pub const MAX_PERIODS: f64 = 1e7;
-/// Shortest step of the RK4 reference integrator, s, and the most steps of a run.
+/// Shortest step of the RK4 reference integrator, s.
 pub const MIN_RK4_DT: f64 = 1e-8;
 /// Longest step of the RK4 reference integrator, s (beyond it the friction map's stiffness
 /// makes the explicit method unstable).
@@ -371,7 +371,7 @@ struct RunForm {
 impl Scenario {
     /// Reads and validates a scenario file; its label defaults to the file stem.
     pub fn load(path: &Path) -> Result<Self, ScenarioError> {
-        let bytes = std::fs::read(path).map_err(|source| ScenarioError::Io {
+        let bytes = crate::diag::read_source(path).map_err(|source| ScenarioError::Io {
             path: path.to_owned(),
             source,
         })?;
