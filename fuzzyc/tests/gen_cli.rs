@@ -1,5 +1,6 @@
 //! `fuzzyc gen`: the code written is what the macro expands to (formatted), `--report` prints
-//! the measured bound, and bad input or options fail cleanly.
+//! the measured bound, bad input or options fail cleanly, and `--runtime` output builds in a
+//! firmware crate beside the two macros.
 
 use fuzzyc::back::{GenOptions, rust};
 use fuzzyc::diag::SourceFile;
@@ -62,10 +63,210 @@ fn bad_options_and_unsupported_files_fail() {
     assert_eq!(out.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&out.stderr).contains("no FUNCTION_BLOCK named `nope`"));
     assert!(out.stdout.is_empty());
+    let out = fuzzyc(&[
+        "gen",
+        "tests/fixtures/gen_9x9.fcl",
+        "--runtime",
+        "fuzzy-runtime",
+    ]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("must be named by a Rust path"));
+    assert!(out.stdout.is_empty());
     let out = fuzzyc(&["gen", "tests/fixtures/does_not_exist.fcl"]);
     assert_eq!(out.status.code(), Some(1));
     let out = fuzzyc(&["gen", "tests/ui/file_error.fcl"]);
     assert_eq!(out.status.code(), Some(1));
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("file_error.fcl:6:16"), "{err}");
+}
+
+/// The inputs `(error, derror)` every firmware crate below steps `drive_5x5` on, in order:
+/// inside the ranges, on their ends and beyond them.
+const FIRMWARE_INPUTS: [(f64, f64); 8] = [
+    (0.0, 0.0),
+    (0.01, -0.02),
+    (-0.4, 0.1),
+    (0.1234, -0.77),
+    (0.6, 0.6),
+    (-1.0, 1.0),
+    (1.0, -1.0),
+    (2.5, -3.0),
+];
+
+/// A firmware crate's `main`: step the controller `$ty` of module `ctl` on
+/// [`FIRMWARE_INPUTS`] and print each output's `to_bits()`, one a line.
+fn firmware_main(fixed_types: &str) -> String {
+    let inputs: Vec<String> = FIRMWARE_INPUTS
+        .iter()
+        .map(|(e, d)| format!("({e:?}, {d:?})"))
+        .collect();
+    format!(
+        "use {fixed_types}::I16F16;\n\n\
+         fn main() {{\n\
+         \x20   let mut ctl = ctl::Drive5x5::new();\n\
+         \x20   for (error, derror) in [{}] {{\n\
+         \x20       let inputs = ctl::Drive5x5Inputs {{\n\
+         \x20           error: I16F16::from_num(error),\n\
+         \x20           derror: I16F16::from_num(derror),\n\
+         \x20       }};\n\
+         \x20       let out: ctl::Drive5x5Outputs = ctl.step(&inputs);\n\
+         \x20       println!(\"{{}}\", out.valve.to_bits());\n\
+         \x20   }}\n\
+         }}\n",
+        inputs.join(", ")
+    )
+}
+
+/// Writes `text` unless the file already holds it, so a rerun rebuilds nothing.
+fn write_if_changed(path: &std::path::Path, text: &str) {
+    std::fs::create_dir_all(path.parent().unwrap()).unwrap();
+    if std::fs::read_to_string(path).ok().as_deref() != Some(text) {
+        std::fs::write(path, text).unwrap();
+    }
+}
+
+/// The firmware user's three ways to a controller, each a crate of a nested workspace built
+/// with `cargo build --offline` against this repository's crates by path (one shared target
+/// directory, `target/firmware-crates/target`): `fuzzy::fuzzy!` in a crate depending only on
+/// `fuzzy` (whose `Cargo.toml` mentions fuzzy-runtime in a comment), `fuzzy_macros::fuzzy!`
+/// in one depending on `fuzzy-macros` + `fuzzy-runtime`, and `fuzzyc gen --runtime
+/// ::fuzzy::runtime` output vendored into one depending only on `fuzzy`. All three build, and
+/// their `step` outputs agree bit for bit with each other and with the host emulation.
+#[test]
+fn firmware_crates_build_and_agree_bit_for_bit() {
+    let root = std::path::PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/.."));
+    let ws = root.join("target/firmware-crates");
+    let fcl = std::fs::read_to_string(root.join("rules/drive_5x5.fcl")).unwrap();
+    let package = |name: &str, comment: &str, deps: &str| {
+        format!(
+            "[package]\nname = \"{name}\"\nversion = \"0.0.0\"\nedition = \"2024\"\npublish = false\n\n\
+             {comment}[dependencies]\n{deps}"
+        )
+    };
+    let dep = |name: &str, dir: &str| {
+        format!(
+            "{name} = {{ path = {:?} }}\n",
+            root.join(dir).display().to_string()
+        )
+    };
+    write_if_changed(
+        &ws.join("Cargo.toml"),
+        "[workspace]\nmembers = [\"facade\", \"direct\", \"vendored\"]\nresolver = \"3\"\n\n\
+         [profile.dev]\ndebug = false\n",
+    );
+    // The same versions as this workspace, so that the offline build finds them all.
+    if !ws.join("Cargo.lock").exists() {
+        std::fs::copy(root.join("Cargo.lock"), ws.join("Cargo.lock")).unwrap();
+    }
+    write_if_changed(
+        &ws.join("facade/Cargo.toml"),
+        &package(
+            "facade",
+            "# the facade re-exports fuzzy-runtime (fuzzy_runtime), so it is the only dependency\n",
+            &dep("fuzzy", "."),
+        ),
+    );
+    write_if_changed(&ws.join("facade/rules/mine.fcl"), &fcl);
+    write_if_changed(
+        &ws.join("facade/src/main.rs"),
+        &format!(
+            "mod ctl {{\n    fuzzy::fuzzy!(file = \"rules/mine.fcl\");\n}}\n\n{}",
+            firmware_main("fuzzy::runtime::fixed::types")
+        ),
+    );
+    write_if_changed(
+        &ws.join("direct/Cargo.toml"),
+        &package(
+            "direct",
+            "",
+            &(dep("fuzzy-macros", "fuzzy-macros") + &dep("fuzzy-runtime", "runtime")),
+        ),
+    );
+    write_if_changed(&ws.join("direct/rules/mine.fcl"), &fcl);
+    write_if_changed(
+        &ws.join("direct/src/main.rs"),
+        &format!(
+            "mod ctl {{\n    fuzzy_macros::fuzzy!(file = \"rules/mine.fcl\");\n}}\n\n{}",
+            firmware_main("fuzzy_runtime::fixed::types")
+        ),
+    );
+    let out = fuzzyc(&[
+        "gen",
+        "rules/drive_5x5.fcl",
+        "--runtime",
+        "::fuzzy::runtime",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let vendored = String::from_utf8(out.stdout).unwrap();
+    assert!(
+        vendored.contains("::fuzzy::runtime::step") && !vendored.contains("fuzzy_runtime"),
+        "{vendored}"
+    );
+    write_if_changed(
+        &ws.join("vendored/Cargo.toml"),
+        &package("vendored", "", &dep("fuzzy", ".")),
+    );
+    write_if_changed(&ws.join("vendored/src/ctl.rs"), &vendored);
+    write_if_changed(
+        &ws.join("vendored/src/main.rs"),
+        &format!(
+            "mod ctl;\n\n{}",
+            firmware_main("fuzzy::runtime::fixed::types")
+        ),
+    );
+
+    let target = ws.join("target");
+    let build = Command::new(env!("CARGO"))
+        .args(["build", "--offline", "--workspace"])
+        .current_dir(&ws)
+        .env("CARGO_TARGET_DIR", &target)
+        .env_remove("RUSTFLAGS")
+        .output()
+        .unwrap();
+    assert!(
+        build.status.success(),
+        "nested build of {} failed:\n{}",
+        ws.display(),
+        String::from_utf8_lossy(&build.stderr)
+    );
+
+    use fuzzy_runtime::fixed::types::I16F16;
+    use fuzzyc::front::{self, FrontOptions};
+    let checked = front::compile(
+        &SourceFile::new("drive_5x5.fcl", fcl.clone()),
+        &FrontOptions::default(),
+    )
+    .unwrap();
+    let mut host =
+        fuzzyc::back::FixedEngine::new(&checked.module.blocks[0], &GenOptions::default()).unwrap();
+    let mut expected = Vec::new();
+    for (e, d) in FIRMWARE_INPUTS {
+        let raw = [e, d].map(|x| i64::from(I16F16::from_num(x).to_bits()));
+        let mut out = [0i64; 1];
+        host.evaluate_raw(&raw, &mut out);
+        expected.push(out[0].to_string());
+    }
+    assert!(
+        expected.iter().any(|v| v != &expected[0]),
+        "the inputs should give different outputs: {expected:?}"
+    );
+    for crate_name in ["facade", "direct", "vendored"] {
+        let run = Command::new(target.join("debug").join(crate_name))
+            .output()
+            .unwrap();
+        assert!(run.status.success(), "{crate_name}: {run:?}");
+        let got: Vec<String> = String::from_utf8_lossy(&run.stdout)
+            .lines()
+            .map(str::to_owned)
+            .collect();
+        eprintln!("{crate_name}: {got:?}");
+        assert_eq!(
+            got, expected,
+            "{crate_name} differs from the host emulation"
+        );
+    }
 }

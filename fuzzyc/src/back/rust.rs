@@ -2,10 +2,12 @@
 //! `fuzzyc gen` writes).
 //!
 //! For each `FUNCTION_BLOCK drive_ctl` it emits `DriveCtl`, `DriveCtlInputs` and
-//! `DriveCtlOutputs`; `DriveCtl::step` converts the fields to raw bits and calls
-//! `fuzzy_runtime::step` on a `static` [`fuzzy_runtime::Model`] printed from the
-//! [`Tables`] that [`super::fixed::build`] computed. No arithmetic is
-//! generated here: it all lives in the runtime, shared with [`super::fixed::FixedEngine`].
+//! `DriveCtlOutputs`; `DriveCtl::step` converts the fields to raw bits and calls the runtime's
+//! `step` ([`fuzzy_runtime::step`]) on a `static` [`fuzzy_runtime::Model`] printed from the
+//! [`Tables`] that [`super::fixed::build`] computed. No arithmetic is generated here: it all
+//! lives in the runtime, shared with [`super::fixed::FixedEngine`]. Generated code names the
+//! runtime by a path the caller chooses (`::fuzzy_runtime`, `::fuzzy::runtime`, or the facade's
+//! `$crate::runtime`), so it builds with whichever of the two crates the user depends on.
 
 use super::fixed::{self, GenOptions, Tables, codes};
 use crate::diag::{Diagnostic, SourceFile};
@@ -43,18 +45,73 @@ impl GenOutput {
     }
 }
 
-/// Compiles FCL text into controllers (front end, table builder, emitter).
+/// The runtime path of [`GenOptions::runtime_path`] as tokens, or why it is not a Rust path
+/// (`::fuzzy_runtime` for the runtime crate, `::fuzzy::runtime` for the `fuzzy` facade).
+pub fn parse_runtime_path(text: &str) -> Result<TokenStream, String> {
+    let tokens: TokenStream = text.parse().map_err(|_| runtime_path_error(text.trim()))?;
+    check_runtime_path(tokens).map_err(|_| runtime_path_error(text.trim()))
+}
+
+/// `tokens` when they form a Rust path (`$crate::runtime` included), else why not.
+pub fn check_runtime_path(tokens: TokenStream) -> Result<TokenStream, String> {
+    match syn::parse2::<syn::Path>(tokens.clone()) {
+        Ok(_) => Ok(tokens),
+        Err(_) => Err(runtime_path_error(&tokens.to_string())),
+    }
+}
+
+fn runtime_path_error(found: &str) -> String {
+    format!(
+        "the runtime must be named by a Rust path such as `::fuzzy_runtime` or \
+         `::fuzzy::runtime`, found `{found}`"
+    )
+}
+
+/// Compiles FCL text into controllers (front end, table builder, emitter) that name the runtime
+/// by `options.runtime_path`.
 pub fn compile(source: &SourceFile, options: &GenOptions) -> Result<GenOutput, Vec<Diagnostic>> {
+    let runtime = runtime_tokens(options)?;
+    compile_with_runtime(source, options, &runtime)
+}
+
+/// [`compile`] with the runtime path given as tokens, in place of `options.runtime_path`: the
+/// `fuzzy` facade passes `$crate::runtime`, which keeps its meaning only as a token.
+pub fn compile_with_runtime(
+    source: &SourceFile,
+    options: &GenOptions,
+    runtime: &TokenStream,
+) -> Result<GenOutput, Vec<Diagnostic>> {
     let checked = front::compile(source, &FrontOptions::default())?;
-    let controllers = generate(&checked.module, options)?;
+    let controllers = generate_with_runtime(&checked.module, options, runtime)?;
     Ok(GenOutput {
         controllers,
         warnings: checked.warnings,
     })
 }
 
-/// Generates the controllers of a checked module (all blocks, or `options.block`).
+fn runtime_tokens(options: &GenOptions) -> Result<TokenStream, Vec<Diagnostic>> {
+    parse_runtime_path(&options.runtime_path).map_err(|message| {
+        vec![Diagnostic::error(
+            codes::BAD_OPTION,
+            message,
+            Default::default(),
+        )]
+    })
+}
+
+/// Generates the controllers of a checked module (all blocks, or `options.block`) that name
+/// the runtime by `options.runtime_path`.
 pub fn generate(module: &Module, options: &GenOptions) -> Result<Vec<Generated>, Vec<Diagnostic>> {
+    let runtime = runtime_tokens(options)?;
+    generate_with_runtime(module, options, &runtime)
+}
+
+/// [`generate`] with the runtime path given as tokens (see [`compile_with_runtime`]).
+pub fn generate_with_runtime(
+    module: &Module,
+    options: &GenOptions,
+    runtime: &TokenStream,
+) -> Result<Vec<Generated>, Vec<Diagnostic>> {
     let selected: Vec<usize> = match &options.block {
         Some(name) => match module.block(name) {
             Some((i, _)) => vec![i],
@@ -76,7 +133,7 @@ pub fn generate(module: &Module, options: &GenOptions) -> Result<Vec<Generated>,
     let mut diags = Vec::new();
     for i in selected {
         let block = &module.blocks[i];
-        match generate_block(block, module.spans.get(i), options) {
+        match generate_block(block, module.spans.get(i), options, runtime) {
             Ok(g) => out.push(g),
             Err(d) => diags.extend(d),
         }
@@ -294,17 +351,15 @@ fn range_doc(block: &FunctionBlock, v: crate::ir::Handle<crate::ir::Variable>) -
     }
 }
 
-/// Generates one block's controller.
+/// Generates one block's controller, naming the runtime by the path `runtime`.
 pub fn generate_block(
     block: &FunctionBlock,
     spans: Option<&SpanTable>,
     options: &GenOptions,
+    runtime: &TokenStream,
 ) -> Result<Generated, Vec<Diagnostic>> {
     let tables = fixed::build(block, spans, options)?;
-    let rt: TokenStream = options
-        .runtime_path
-        .parse()
-        .unwrap_or_else(|_| quote!(::fuzzy_runtime));
+    let rt = runtime;
     let fx = tables.fixed;
     let fixed_ty: TokenStream = {
         let name = format_ident!("{}", fx.name());
@@ -332,7 +387,7 @@ pub fn generate_block(
     let nt = Literal::usize_unsuffixed(tables.n_terms.max(1));
     let na = Literal::usize_unsuffixed(tables.max_samples());
     let initial = tables.outputs.iter().map(|o| int(o.initial));
-    let model = model_tokens(&tables, &rt);
+    let model = model_tokens(&tables, rt);
     let out_idx = (0..tables.outputs.len()).map(Literal::usize_unsuffixed);
     let doc = format!(
         " Fuzzy controller `{}`, generated by fuzzyc: `{}` fixed point, {} samples per \
@@ -421,5 +476,44 @@ mod tests {
         assert_eq!(snake("type").to_string(), "r#type");
         assert_eq!(snake("self").to_string(), "self_");
         assert_eq!(snake("Valve").to_string(), "valve");
+    }
+
+    #[test]
+    fn runtime_paths() {
+        for ok in [
+            "::fuzzy_runtime",
+            "::fuzzy::runtime",
+            "crate::rt",
+            " fuzzy_runtime ",
+        ] {
+            assert!(parse_runtime_path(ok).is_ok(), "{ok}");
+        }
+        for bad in ["", "fuzzy-runtime", "::", "\"x\"", "a::b,", "(::a)"] {
+            let e = parse_runtime_path(bad).unwrap_err();
+            assert!(e.contains("must be named by a Rust path"), "{bad}: {e}");
+        }
+    }
+
+    /// A runtime path that is not a path is an error, never a silent fallback.
+    #[test]
+    fn generate_refuses_a_bad_runtime_path() {
+        let options = GenOptions {
+            runtime_path: "fuzzy-runtime".to_owned(),
+            ..GenOptions::default()
+        };
+        let source = SourceFile::new(
+            "t",
+            "FUNCTION_BLOCK t VAR_INPUT x : REAL; END_VAR VAR_OUTPUT y : REAL; END_VAR \
+             FUZZIFY x RANGE := (0 .. 1); TERM a := (0, 1) (1, 0); END_FUZZIFY \
+             DEFUZZIFY y RANGE := (0 .. 1); TERM b := 1; METHOD : COGS; DEFAULT := 0; END_DEFUZZIFY \
+             RULEBLOCK r RULE 1 : IF x IS a THEN y IS b; END_RULEBLOCK END_FUNCTION_BLOCK",
+        );
+        let diags = compile(&source, &options).unwrap_err();
+        assert_eq!(diags[0].code, codes::BAD_OPTION);
+        assert!(
+            diags[0].message.contains("`fuzzy-runtime`"),
+            "{}",
+            diags[0].message
+        );
     }
 }
