@@ -1,5 +1,5 @@
 //! Fuzzy controllers for firmware: [`fuzzy!`] compiles FCL (IEC 61131-7) at build time into a
-//! fixed-point `no_std` controller, and [`runtime`](crate::runtime) is the arithmetic it runs
+//! fixed-point `no_std` controller, and [`runtime`] is the arithmetic it runs
 //! on. One dependency is enough (`fuzzy` re-exports the runtime and its `fixed` crate):
 //!
 //! ```toml
@@ -35,7 +35,7 @@
 //! [`fuzzy!`] lists its arguments (`file`, `resolution`, `fixed`, `block`, `runtime`) and the
 //! items it defines. The generated code is `no_std`, allocation-, panic- and float-free, and a
 //! `step` costs a number of instructions bounded by the tables (no loop depends on the input
-//! values). Its arithmetic is all in [`runtime`](crate::runtime) (the `fuzzy-runtime` crate),
+//! values). Its arithmetic is all in [`runtime`] (the `fuzzy-runtime` crate),
 //! shared bit for bit with `fuzzyc eval --backend fixed` on the host.
 //!
 //! For vendoring, `fuzzyc gen FILE --runtime ::fuzzy::runtime -o src/ctl.rs` writes the same
@@ -79,7 +79,7 @@ pub use fuzzy_runtime as runtime;
 ///   `U<int>F<frac>` of 8, 16, 32 or (signed only) 64 bits in all. Default `I16F16`.
 /// * `block = "name"`: only this `FUNCTION_BLOCK` of the file. Default: every block.
 /// * `runtime = path`: where the generated code finds the runtime. Default: this crate's
-///   [`runtime`](crate::runtime), so only `fuzzy` is needed; `runtime = ::fuzzy_runtime` for
+///   [`runtime`], so only `fuzzy` is needed; `runtime = ::fuzzy_runtime` for
 ///   a crate that depends on `fuzzy-runtime` itself.
 ///
 /// Inline FCL must be valid Rust tokens: `//` and `/* */` comments vanish, `(* *)` comments
