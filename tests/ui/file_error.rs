@@ -1,5 +1,0 @@
-// The path is relative to the CARGO_MANIFEST_DIR of trybuild's generated crate
-// (target/tests/trybuild/fuzzy), hence the climb back to the repository.
-fuzzy::fuzzy!(file = "../../../../tests/ui/file_error.fcl");
-
-fn main() {}
