@@ -74,7 +74,7 @@ fn bad_options_and_unsupported_files_fail() {
     assert!(out.stdout.is_empty());
     let out = fuzzyc(&["gen", "tests/fixtures/does_not_exist.fcl"]);
     assert_eq!(out.status.code(), Some(1));
-    let out = fuzzyc(&["gen", "tests/ui/file_error.fcl"]);
+    let out = fuzzyc(&["gen", "fuzzy-macros/tests/ui/file_error.fcl"]);
     assert_eq!(out.status.code(), Some(1));
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("file_error.fcl:6:16"), "{err}");
