@@ -30,25 +30,58 @@ fn users() -> Vec<User> {
     }
 }
 
+/// The binary and the input files the cases read, hard-linked (or copied) into a folder any
+/// user may read: the checkout itself may be private to its owner (a clone in a 0700 temp
+/// folder), which `nobody` could not enter. Shared by the test process's cases.
+struct Stage {
+    dir: PathBuf,
+}
+
+fn stage() -> &'static Stage {
+    static STAGE: std::sync::OnceLock<Stage> = std::sync::OnceLock::new();
+    STAGE.get_or_init(|| {
+        let dir = std::env::temp_dir().join(format!("fuzzyc-output-files-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).expect("stage folder");
+        std::fs::set_permissions(&dir, std::fs::Permissions::from_mode(0o755)).expect("chmod");
+        let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+        let files = [
+            (PathBuf::from(env!("CARGO_BIN_EXE_fuzzyc")), "fuzzyc", 0o755),
+            (root.join("rules/drive.fcl"), "drive.fcl", 0o644),
+            (
+                root.join("examples/sim/pid_step.toml"),
+                "pid_step.toml",
+                0o644,
+            ),
+        ];
+        for (from, name, mode) in files {
+            let to = dir.join(name);
+            let _ = std::fs::remove_file(&to);
+            if std::fs::hard_link(&from, &to).is_err() {
+                std::fs::copy(&from, &to).expect("stage a file");
+            }
+            std::fs::set_permissions(&to, std::fs::Permissions::from_mode(mode)).expect("chmod");
+        }
+        Stage { dir }
+    })
+}
+
+/// A staged input by its repository path (`rules/drive.fcl`, `examples/sim/pid_step.toml`).
 fn repo(path: &str) -> String {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("..")
-        .join(path)
-        .display()
-        .to_string()
+    let name = Path::new(path).file_name().expect("a file");
+    stage().dir.join(name).display().to_string()
 }
 
 fn command(user: User, dir: &Path, args: &[&str]) -> Command {
-    let bin = env!("CARGO_BIN_EXE_fuzzyc");
+    let bin = stage().dir.join("fuzzyc").display().to_string();
     let mut c = match user {
-        User::Me => Command::new(bin),
+        User::Me => Command::new(&bin),
         User::Nobody => {
             let mut c = Command::new("setpriv");
             c.args([
                 format!("--reuid={NOBODY}"),
                 format!("--regid={NOBODY}"),
                 "--clear-groups".to_owned(),
-                bin.to_owned(),
+                bin,
             ]);
             c
         }
