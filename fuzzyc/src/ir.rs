@@ -257,6 +257,10 @@ pub struct SpanTable {
     pub rule_blocks: Vec<Span>,
     /// Each rule, per rule block: the `RULE` statement, or the cell of a table rule.
     pub rules: Vec<Vec<Span>>,
+    /// The `ACCU` setting in each variable's `DEFUZZIFY`, where one is given.
+    pub defuzz_accu: Vec<Option<Span>>,
+    /// The `ACCU` setting of each rule block, where one is given.
+    pub rule_block_accu: Vec<Option<Span>>,
 }
 
 /// One `FUNCTION_BLOCK`.

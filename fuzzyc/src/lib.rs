@@ -22,6 +22,7 @@ pub mod fmt;
 pub mod front;
 pub mod interp;
 pub mod ir;
+pub mod resolve;
 #[cfg(feature = "toolchain")]
 pub mod rows;
 #[cfg(feature = "toolchain")]

@@ -37,6 +37,7 @@ struct Lower<'d> {
     /// Where each output's DEFUZZIFY header is.
     section_spans: Vec<Option<Span>>,
     method_spans: Vec<Option<Span>>,
+    accu_spans: Vec<Option<Span>>,
     /// Names whose declaration was a syntax error: no "undefined" echo for them.
     skipped: Vec<String>,
     /// Rule blocks (by index) that say `ACCU : NONE;`.
@@ -76,6 +77,7 @@ pub(crate) fn lower_block(
         range_spans: Vec::new(),
         section_spans: Vec::new(),
         method_spans: Vec::new(),
+        accu_spans: Vec::new(),
         skipped: block.skipped_names.clone(),
         no_accu: Vec::new(),
         rule_block_count: 0,
@@ -90,10 +92,11 @@ pub(crate) fn lower_block(
     };
     let mut rule_blocks = Arena::default();
     for rb in &block.rule_blocks {
-        let (r, rule_spans) = l.rule_block(rb);
+        let (r, rule_spans, accu_span) = l.rule_block(rb);
         rule_blocks.push(r);
         spans.rule_blocks.push(rb.header);
         spans.rules.push(rule_spans);
+        spans.rule_block_accu.push(accu_span);
     }
     let options = l.options(block);
     l.check_block(&rule_blocks, block);
@@ -111,6 +114,7 @@ pub(crate) fn lower_block(
     }
     spans.variables = l.var_spans.clone();
     spans.terms = l.term_spans.clone();
+    spans.defuzz_accu = l.accu_spans.clone();
     let fb = FunctionBlock {
         name: block
             .name
@@ -294,6 +298,7 @@ impl Lower<'_> {
                 self.range_spans.push(d.range.map(|r| r.span));
                 self.section_spans.push(None);
                 self.method_spans.push(None);
+                self.accu_spans.push(None);
             }
         }
     }
@@ -529,7 +534,10 @@ impl Lower<'_> {
                     }
                 }
                 StmtKind::Accu(a) => match snorm(&a.name) {
-                    Some(s) => self.defuzz(var).accu = Some(s),
+                    Some(s) => {
+                        self.defuzz(var).accu = Some(s);
+                        self.accu_spans[var.index()] = Some(st.span);
+                    }
                     None => self.unknown_operator("ACCU", a),
                 },
                 StmtKind::Lock(items) => {
@@ -1370,7 +1378,8 @@ impl Lower<'_> {
 
     // ---------- rule blocks ----------
 
-    fn rule_block(&mut self, rb: &RuleBlockAst) -> (RuleBlock, Vec<Span>) {
+    /// Lowers a rule block: the block, each rule's span, and the span of its `ACCU` setting.
+    fn rule_block(&mut self, rb: &RuleBlockAst) -> (RuleBlock, Vec<Span>, Option<Span>) {
         if rb.name.is_none() && self.dialect != Dialect::Fuzzylite {
             self.warn(
                 codes::UNNAMED_RULEBLOCK,
@@ -1494,7 +1503,8 @@ impl Lower<'_> {
             (None, Some(o)) => out.and = dual_of_s(o),
             _ => {}
         }
-        (out, spans)
+        let accu_span = out.accu.and(set.get("ACCU").copied());
+        (out, spans, accu_span)
     }
 
     fn find_term(&mut self, var: Handle<Variable>, id: &Ident) -> Option<Handle<Term>> {

@@ -40,7 +40,7 @@ mod fast;
 mod kern;
 mod libm;
 mod norms;
-mod shapes;
+pub(crate) mod shapes;
 
 use fast::Fast;
 use kern::Kern;
@@ -48,108 +48,14 @@ use kern::Kern;
 pub use norms::{hedge, hedges, snorm, tnorm};
 pub use shapes::{eval_expr, membership, tsukamoto};
 
-use crate::diag::Diagnostic;
 use crate::ir::{
-    self, Antecedent, DefaultValue, DefuzzMethod, Hedge, Range, SNorm, Semantics, Shape, SpanTable,
-    TNorm,
+    self, Antecedent, DefaultValue, DefuzzMethod, Hedge, Range, SNorm, Semantics, Shape, TNorm,
 };
 
-/// How to build an engine.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
-pub struct EngineOptions {
-    /// The semantics profile (`fcl-language.md` §4).
-    pub semantics: Semantics,
-    /// Samples of the output universe for integral defuzzifiers; overrides `OPTION RESOLUTION`
-    /// and the profile default (1000). Outside [`crate::ir::RESOLUTION_LIMITS`] it is E0601.
-    pub resolution: Option<u32>,
-}
+/// How to build an engine: the profile and resolution [`resolve()`] reads the block under.
+pub type EngineOptions = crate::resolve::Options;
 
-/// What a [`BuildError`] is about, to find its span in a [`SpanTable`].
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Item {
-    /// The function block as a whole.
-    Block,
-    /// A variable (arena index).
-    Variable(usize),
-    /// A term (arena index).
-    Term(usize),
-    /// A rule block (arena index).
-    RuleBlock(usize),
-    /// A rule: rule block index, rule index within it.
-    Rule(usize, usize),
-}
-
-/// The stable codes of [`BuildError`]s: what a semantics profile needs and the block does not
-/// give (listed with the front end's codes in [`crate::front`]).
-pub mod codes {
-    /// The resolution is outside [`crate::ir::RESOLUTION_LIMITS`].
-    pub const RESOLUTION: &str = "E0601";
-    /// An output with rules but no `METHOD` (iec, fuzzylite).
-    pub const NO_METHOD: &str = "E0602";
-    /// A continuous term on a weighted (COGS, weighted sum) output.
-    pub const NOT_WEIGHTED: &str = "E0603";
-    /// Tsukamoto and Takagi-Sugeno terms on one output (fuzzylite).
-    pub const TSUKAMOTO_MIX: &str = "E0604";
-    /// An integral defuzzifier without `RANGE` (iec).
-    pub const NO_RANGE: &str = "E0605";
-    /// `and` in a rule without `AND` in its block (fuzzylite).
-    pub const NO_AND: &str = "E0606";
-    /// `or` in a rule without `OR` in its block (fuzzylite).
-    pub const NO_OR: &str = "E0607";
-    /// A conclusion about a variable that is not an output.
-    pub const NOT_AN_OUTPUT: &str = "E0608";
-    /// No `ACCU` for an output (iec; fuzzylite with an integral defuzzifier).
-    pub const NO_ACCU: &str = "E0609";
-    /// No `ACT` for an integral output (fuzzylite).
-    pub const NO_ACT: &str = "E0610";
-}
-
-/// Why a block cannot be evaluated under a profile.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub struct BuildError {
-    /// Stable code (`E0601`…, see [`codes`]).
-    pub code: &'static str,
-    /// What is wrong.
-    pub message: String,
-    /// Where.
-    pub item: Item,
-}
-
-impl BuildError {
-    fn new(code: &'static str, message: impl Into<String>, item: Item) -> Self {
-        Self {
-            code,
-            message: message.into(),
-            item,
-        }
-    }
-
-    /// As a diagnostic, with the span of its item when `spans` is given.
-    pub fn to_diagnostic(&self, spans: Option<&SpanTable>) -> Diagnostic {
-        let span = spans
-            .and_then(|s| match self.item {
-                Item::Block => Some(s.block),
-                Item::Variable(i) => s.variables.get(i).copied(),
-                Item::Term(i) => s.terms.get(i).copied(),
-                Item::RuleBlock(i) => s.rule_blocks.get(i).copied(),
-                Item::Rule(b, r) => s.rules.get(b).and_then(|v| v.get(r)).copied(),
-            })
-            .unwrap_or_default();
-        Diagnostic::error(self.code, self.message.clone(), span)
-    }
-}
-
-impl From<BuildError> for Diagnostic {
-    fn from(e: BuildError) -> Self {
-        e.to_diagnostic(None)
-    }
-}
-
-impl std::fmt::Display for BuildError {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "error[{}]: {}", self.code, self.message)
-    }
-}
+pub use crate::resolve::{Finding, Item, Method, Resolved, codes, estimated_universe, resolve};
 
 /// Per-evaluation detail: the degree of every rule (all rule blocks, in order) and the
 /// aggregated activation of every output term. Make one with [`Trace::new`] and reuse it.
@@ -170,15 +76,6 @@ impl Trace {
             term_activations: vec![0.0; engine.out_term_list.len()],
         }
     }
-}
-
-#[derive(Debug, Clone, Copy, PartialEq)]
-enum Method {
-    Integral(DefuzzMethod),
-    /// Weighted average (`sum = false`) or weighted sum.
-    Weighted {
-        sum: bool,
-    },
 }
 
 #[derive(Debug, Clone)]
@@ -468,23 +365,6 @@ struct BlockC {
     start: usize,
     end: usize,
     sparse: bool,
-}
-
-fn uses_op(a: &Antecedent, and: &mut bool, or: &mut bool) {
-    match a {
-        Antecedent::Is { .. } => {}
-        Antecedent::Not { arg } => uses_op(arg, and, or),
-        Antecedent::And { lhs, rhs } => {
-            *and = true;
-            uses_op(lhs, and, or);
-            uses_op(rhs, and, or);
-        }
-        Antecedent::Or { lhs, rhs } => {
-            *or = true;
-            uses_op(lhs, and, or);
-            uses_op(rhs, and, or);
-        }
-    }
 }
 
 /// `ys[i] = ACCU(ys[i], ACT(d, tab[i]))`, with the operator pair fixed at compile time (one
@@ -899,42 +779,145 @@ fn activation_degree(d: f64) -> f64 {
     }
 }
 
-/// jFuzzyLogic's estimate of a variable's universe when it has no `RANGE`
-/// (`Variable.estimateUniverse`): the hull of its terms' estimates (GAUSS m ± 4σ, GBELL where
-/// μ = 0.001, SIGM c ± 9/|g|, the points' x …); (0, 0) without terms.
-pub fn estimated_universe(block: &ir::FunctionBlock, v: &ir::Variable) -> (f64, f64) {
-    if v.terms.is_empty() {
-        return (0.0, 0.0);
-    }
-    let zeros = vec![0.0; block.variables.len()];
-    v.terms
+/// The interpreter's samples of an integral output when neither the caller nor the file sets a
+/// resolution.
+pub const DEFAULT_RESOLUTION: u32 = 1000;
+
+/// The outputs as the evaluation loop keeps them, with their sample points; and the sizes of
+/// the activation and term-order buffers they index.
+fn compile_outputs(
+    block: &ir::FunctionBlock,
+    resolved: &Resolved,
+    n_samples: usize,
+) -> (Vec<Out>, usize, usize) {
+    let jfl = resolved.semantics == Semantics::Jfuzzylogic;
+    // Conclusions per output, to size the activation buffers.
+    let mut n_acts = vec![0usize; resolved.outputs.len()];
+    for c in block
+        .rule_blocks
         .iter()
-        .filter_map(|t| shapes::jfl_universe(&block.terms[*t].shape, &zeros))
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), (a, b)| {
-            (lo.min(a), hi.max(b))
-        })
+        .flat_map(|(_, rb)| &rb.rules)
+        .flat_map(|r| &r.consequents)
+    {
+        if let Some(o) = resolved.output_of_var[c.var.index()] {
+            n_acts[o] += 1;
+        }
+    }
+    let mut outs = Vec::new();
+    let (mut acts_start, mut order_start) = (0, 0);
+    for (o, out) in resolved.outputs.iter().enumerate() {
+        let v = &block.variables[out.var];
+        let mut xs = Vec::new();
+        if let (Method::Integral(_), Some((lo, hi))) = (out.method, out.universe)
+            && lo.is_finite()
+            && hi.is_finite()
+        {
+            let step = (hi - lo) / n_samples as f64;
+            if jfl {
+                let mut x = lo;
+                for _ in 0..n_samples {
+                    xs.push(x);
+                    x += step;
+                }
+            } else {
+                xs.extend((0..n_samples).map(|i| lo + (i as f64 + 0.5) * step));
+            }
+        }
+        outs.push(Out {
+            var: out.var.index(),
+            method: out.method,
+            range: out.universe.unwrap_or((f64::NEG_INFINITY, f64::INFINITY)),
+            buf: vec![0.0; xs.len()],
+            xs,
+            default: out.default,
+            lock_previous: out.lock_previous,
+            lock_range: out.lock_range,
+            enabled: v.enabled,
+            acts_start,
+            acts_len: 0,
+            order_start,
+            order_len: 0,
+            prev: 0.0,
+            bare: out.bare,
+            fired: false,
+            need_acts: true,
+            java_order: Vec::new(),
+        });
+        acts_start += n_acts[o];
+        order_start += v.terms.len();
+    }
+    (outs, acts_start, order_start)
+}
+
+/// The enabled rules, in evaluation order, with the operators `resolved` gives them; their
+/// names; and each rule block's range of them.
+fn compile_rules(
+    block: &ir::FunctionBlock,
+    resolved: &Resolved,
+) -> (Vec<RuleC>, Vec<String>, Vec<(usize, usize)>) {
+    let mut rules = Vec::new();
+    let mut rule_names = Vec::new();
+    let mut block_ranges = Vec::new();
+    for (bh, rb) in block.rule_blocks.iter() {
+        let bi = bh.index();
+        let ops = &resolved.rule_blocks[bi];
+        let block_start = rules.len();
+        let bname = rb
+            .name
+            .clone()
+            .unwrap_or_else(|| format!("block{}", bi + 1));
+        for (ri, r) in rb.rules.iter().enumerate().filter(|_| rb.enabled) {
+            let consequents = r
+                .consequents
+                .iter()
+                .enumerate()
+                .filter_map(|(ci, c)| {
+                    let o = resolved.output_of_var[c.var.index()]?;
+                    let cons = ConsC {
+                        out: o,
+                        term: c.term.index(),
+                        hedges: c.hedges.clone(),
+                        weight: resolved.weight(r, ci),
+                    };
+                    Some((cons, resolved.accu(bi, o)))
+                })
+                .collect();
+            rule_names.push(match r.number {
+                Some(n) => format!("{bname}.{n}"),
+                None => format!("{bname}.#{}", ri + 1),
+            });
+            rules.push(RuleC {
+                antecedent: compile_cond(&r.antecedent, block, &resolved.output_of_var),
+                and: ops.and,
+                or: ops.or,
+                act: ops.act,
+                consequents,
+                skip_zero: false,
+                plain: false,
+                cons_start: 0,
+                cons_end: 0,
+            });
+        }
+        block_ranges.push((block_start, rules.len()));
+    }
+    (rules, rule_names, block_ranges)
 }
 
 impl Engine {
     /// Compiles `block` for evaluation under `options`. Fails, with every problem found, when the
     /// block needs something the profile does not supply (a missing `ACCU` in `iec`, an integral
-    /// defuzzifier without a usable `RANGE`, …).
-    pub fn new(
-        block: &ir::FunctionBlock,
-        options: &EngineOptions,
-    ) -> Result<Engine, Vec<BuildError>> {
-        let sem = options.semantics;
+    /// defuzzifier without a usable `RANGE`, …): [`resolve()`]'s errors.
+    pub fn new(block: &ir::FunctionBlock, options: &EngineOptions) -> Result<Engine, Vec<Finding>> {
+        let resolved = resolve(block, options)?;
+        Ok(Engine::from_resolved(block, &resolved))
+    }
+
+    /// Compiles `block` as `resolved` reads it (which must have been resolved from `block`).
+    pub fn from_resolved(block: &ir::FunctionBlock, resolved: &Resolved) -> Engine {
+        let sem = resolved.semantics;
         let jfl = sem == Semantics::Jfuzzylogic;
         let fl = sem == Semantics::Fuzzylite;
-        let mut errors = Vec::new();
-        let resolution = options
-            .resolution
-            .or(block.options.resolution)
-            .unwrap_or(1000);
-        if let Err(message) = ir::check_resolution(resolution) {
-            errors.push(BuildError::new(codes::RESOLUTION, message, Item::Block));
-        }
-        let n_samples = resolution as usize;
+        let n_samples = resolved.resolution.unwrap_or(DEFAULT_RESOLUTION) as usize;
         let nvars = block.variables.len();
         let inputs: Vec<usize> = block.inputs().map(|(h, _)| h.index()).collect();
         let input_names = block.inputs().map(|(_, v)| v.name.clone()).collect();
@@ -954,286 +937,18 @@ impl Engine {
             })
             .collect();
 
-        // Consequent count per output, to size activation buffers.
-        let mut out_of_var = vec![None; nvars];
-        let mut outs = Vec::new();
+        let out_of_var = resolved.output_of_var.clone();
         let mut out_term_list = Vec::new();
         let mut out_term_names = Vec::new();
-        for (h, v) in block.outputs() {
-            out_of_var[h.index()] = Some(outs.len());
+        for (_, v) in block.outputs() {
             for t in &v.terms {
                 out_term_list.push(t.index());
                 out_term_names.push(format!("{}.{}", v.name, block.terms[*t].name));
             }
-            let defuzz = v.defuzz.clone().unwrap_or(ir::Defuzz {
-                method: None,
-                default: DefaultValue::Missing,
-                accu: None,
-                lock_previous: false,
-                lock_range: false,
-            });
-            outs.push((h.index(), v, defuzz));
         }
-        let mut n_acts = vec![0usize; outs.len()];
-        for (_, rb) in block.rule_blocks.iter() {
-            for r in &rb.rules {
-                for c in &r.consequents {
-                    if let Some(o) = out_of_var[c.var.index()] {
-                        n_acts[o] += 1;
-                    }
-                }
-            }
-        }
-
-        let mut compiled_outs = Vec::new();
-        let mut acts_start = 0;
-        let mut order_start = 0;
-        for (o, (var, v, defuzz)) in outs.iter().enumerate() {
-            let item = Item::Variable(*var);
-            let term_shapes: Vec<&Shape> = v.terms.iter().map(|t| &block.terms[*t].shape).collect();
-            let all_weighted =
-                !term_shapes.is_empty() && term_shapes.iter().all(|s| s.is_weighted());
-            let method = match defuzz.method {
-                Some(m) if m.is_integral() => Method::Integral(m),
-                Some(DefuzzMethod::WeightedSum) => Method::Weighted { sum: true },
-                Some(_) => Method::Weighted { sum: false },
-                None if all_weighted => Method::Weighted { sum: false },
-                None => {
-                    // jFuzzyLogic defaults to COG (`FunctionBlock.fclTreeDefuzzify`).
-                    if n_acts[o] > 0 && !jfl {
-                        errors.push(BuildError::new(
-                            codes::NO_METHOD,
-                            format!("output `{}` has no defuzzification METHOD", v.name),
-                            item,
-                        ));
-                    }
-                    Method::Integral(DefuzzMethod::Cog)
-                }
-            };
-            if let Method::Weighted { .. } = method {
-                for t in &v.terms {
-                    let shape = &block.terms[*t].shape;
-                    if !shape.is_weighted() {
-                        errors.push(BuildError::new(
-                            codes::NOT_WEIGHTED,
-                            format!(
-                                "term `{}` of `{}` cannot be used with a singleton/weighted defuzzifier \
-                                 (needs a singleton, constant, linear, function or monotonic term)",
-                                block.terms[*t].name, v.name
-                            ),
-                            Item::Term(t.index()),
-                        ));
-                    }
-                }
-                if fl {
-                    let tsu = v.terms.iter().any(|t| block.terms[*t].shape.is_monotonic());
-                    let ts = v
-                        .terms
-                        .iter()
-                        .any(|t| !block.terms[*t].shape.is_monotonic());
-                    if tsu && ts {
-                        errors.push(BuildError::new(
-                            codes::TSUKAMOTO_MIX,
-                            format!(
-                                "output `{}` mixes Tsukamoto and Takagi-Sugeno terms",
-                                v.name
-                            ),
-                            item,
-                        ));
-                    }
-                }
-            }
-            let mut range = v.range.map(|r| (r.min, r.max));
-            let mut xs = Vec::new();
-            if let Method::Integral(_) = method {
-                if range.is_none() {
-                    match sem {
-                        Semantics::Iec => errors.push(BuildError::new(
-                            codes::NO_RANGE,
-                            format!(
-                                "output `{}` uses an integral defuzzifier but has no RANGE",
-                                v.name
-                            ),
-                            item,
-                        )),
-                        Semantics::Fuzzylite => range = Some((f64::NEG_INFINITY, f64::INFINITY)),
-                        Semantics::Jfuzzylogic => range = Some(estimated_universe(block, v)),
-                    }
-                }
-                if let Some((lo, hi)) = range
-                    && lo.is_finite()
-                    && hi.is_finite()
-                    && n_samples > 0
-                {
-                    {
-                        let step = (hi - lo) / n_samples as f64;
-                        if jfl {
-                            let mut x = lo;
-                            for _ in 0..n_samples {
-                                xs.push(x);
-                                x += step;
-                            }
-                        } else {
-                            for i in 0..n_samples {
-                                xs.push(lo + (i as f64 + 0.5) * step);
-                            }
-                        }
-                    }
-                }
-            }
-            let n_terms = v.terms.len();
-            compiled_outs.push(Out {
-                var: *var,
-                method,
-                range: range.unwrap_or((f64::NEG_INFINITY, f64::INFINITY)),
-                buf: vec![0.0; xs.len()],
-                xs,
-                default: defuzz.default,
-                lock_previous: defuzz.lock_previous,
-                lock_range: defuzz.lock_range,
-                enabled: v.enabled,
-                acts_start,
-                acts_len: 0,
-                order_start,
-                order_len: 0,
-                prev: 0.0,
-                bare: v.terms.is_empty() && defuzz.method.is_none(),
-                fired: false,
-                need_acts: true,
-                java_order: Vec::new(),
-            });
-            acts_start += n_acts[o];
-            order_start += n_terms;
-        }
-
-        // Rules.
-        let mut rules = Vec::new();
-        let mut rule_names = Vec::new();
-        let mut block_ranges = Vec::new();
-        for (bh, rb) in block.rule_blocks.iter() {
-            let bi = bh.index();
-            let block_start = rules.len();
-            let bname = rb
-                .name
-                .clone()
-                .unwrap_or_else(|| format!("block{}", bi + 1));
-            for (ri, r) in rb.rules.iter().enumerate() {
-                if !rb.enabled {
-                    continue;
-                }
-                let (mut uses_and, mut uses_or) = (false, false);
-                uses_op(&r.antecedent, &mut uses_and, &mut uses_or);
-                let and = match rb.and {
-                    Some(a) => a,
-                    None if fl && uses_and => {
-                        errors.push(BuildError::new(
-                            codes::NO_AND,
-                            "rule uses `and` but the rule block has no conjunction (AND : …)",
-                            Item::Rule(bi, ri),
-                        ));
-                        TNorm::Min
-                    }
-                    None => TNorm::Min,
-                };
-                let or = match rb.or {
-                    Some(o) => o,
-                    None if fl && uses_or => {
-                        errors.push(BuildError::new(
-                            codes::NO_OR,
-                            "rule uses `or` but the rule block has no disjunction (OR : …)",
-                            Item::Rule(bi, ri),
-                        ));
-                        SNorm::Max
-                    }
-                    None => SNorm::Max,
-                };
-                let mut consequents = Vec::new();
-                let mut act = rb.act.unwrap_or(TNorm::Min);
-                // jFuzzyLogic's `WITH` weighs the whole rule (the last one written wins), not the
-                // conclusion it follows.
-                let rule_weight = r
-                    .consequents
-                    .iter()
-                    .rev()
-                    .map(|c| c.weight)
-                    .find(|w| *w != 1.0)
-                    .unwrap_or(1.0);
-                for c in &r.consequents {
-                    let Some(o) = out_of_var[c.var.index()] else {
-                        errors.push(BuildError::new(
-                            codes::NOT_AN_OUTPUT,
-                            format!(
-                                "`{}` is not an output variable",
-                                block.variables[c.var].name
-                            ),
-                            Item::Rule(bi, ri),
-                        ));
-                        continue;
-                    };
-                    let (_, v, defuzz) = &outs[o];
-                    let integral = matches!(compiled_outs[o].method, Method::Integral(_));
-                    let accu = match (defuzz.accu.or(rb.accu), sem) {
-                        (Some(a), _) => a,
-                        (None, Semantics::Jfuzzylogic) => SNorm::Sum,
-                        (None, Semantics::Fuzzylite) if !integral => SNorm::Sum,
-                        (None, _) => {
-                            errors.push(BuildError::new(
-                                codes::NO_ACCU,
-                                format!(
-                                    "no ACCU for output `{}` in rule block `{}` (the {} profile has no default)",
-                                    v.name,
-                                    bname,
-                                    if fl { "fuzzylite" } else { "iec" }
-                                ),
-                                Item::RuleBlock(bi),
-                            ));
-                            SNorm::Max
-                        }
-                    };
-                    if fl && integral && rb.act.is_none() {
-                        errors.push(BuildError::new(
-                            codes::NO_ACT,
-                            format!("rule block `{bname}` has no ACT for output `{}`", v.name),
-                            Item::RuleBlock(bi),
-                        ));
-                    }
-                    if !fl {
-                        act = rb.act.unwrap_or(TNorm::Min);
-                    }
-                    consequents.push((
-                        ConsC {
-                            out: o,
-                            term: c.term.index(),
-                            hedges: c.hedges.clone(),
-                            weight: if jfl { rule_weight } else { c.weight },
-                        },
-                        accu,
-                    ));
-                }
-                rule_names.push(match r.number {
-                    Some(n) => format!("{bname}.{n}"),
-                    None => format!("{bname}.#{}", ri + 1),
-                });
-                rules.push(RuleC {
-                    antecedent: compile_cond(&r.antecedent, block, &out_of_var),
-                    and,
-                    or,
-                    act,
-                    consequents,
-                    skip_zero: false,
-                    plain: false,
-                    cons_start: 0,
-                    cons_end: 0,
-                });
-            }
-            block_ranges.push((block_start, rules.len()));
-        }
-        // A fuzzylite FCL names no ACCU in the rule block: it lives in DEFUZZIFY, so E0309 repeats
-        // per rule; keep one of each.
-        errors.dedup();
-        if !errors.is_empty() {
-            return Err(errors);
-        }
+        let (mut compiled_outs, acts_start, order_start) =
+            compile_outputs(block, resolved, n_samples);
+        let (mut rules, rule_names, block_ranges) = compile_rules(block, resolved);
         if jfl {
             for (o, out) in compiled_outs.iter_mut().enumerate() {
                 if matches!(out.method, Method::Weighted { .. }) {
@@ -1452,24 +1167,26 @@ impl Engine {
             redone: false,
             redo_inputs: vec![0.0; n_inputs_for_redo],
         };
-        let mut cap = 0;
-        for (_, v, _) in &outs {
-            let n: usize = v
-                .terms
-                .iter()
-                .map(|t| match &block.terms[*t].shape {
-                    Shape::Singletons { points } => points.len(),
-                    _ => 1,
-                })
-                .sum();
-            cap = cap.max(n);
-        }
+        // jFuzzyLogic's discrete defuzzifier keeps one point per singleton of an output.
+        let cap = block
+            .outputs()
+            .map(|(_, v)| {
+                v.terms
+                    .iter()
+                    .map(|t| match &block.terms[*t].shape {
+                        Shape::Singletons { points } => points.len(),
+                        _ => 1,
+                    })
+                    .sum::<usize>()
+            })
+            .max()
+            .unwrap_or(0);
         engine.points = vec![(0.0, 0.0); cap];
         engine.rule_deg = vec![0.0; engine.rules.len()];
         engine.tabulate();
         engine.fast = Fast::plan(&engine);
         engine.reset();
-        Ok(engine)
+        engine
     }
 
     /// Samples every constant-parameter output term at its output's sample points.

@@ -339,7 +339,7 @@ fn missing_accu_is_an_error_in_iec_and_sum_in_jfuzzylogic() {
     assert_eq!(err.len(), 1, "{err:?}");
     assert_eq!(err[0].code, "E0609");
     assert!(err[0].message.contains("ACCU"));
-    let d: Diagnostic = err[0].clone().into();
+    let d: crate::diag::Diagnostic = err[0].clone().into();
     assert!(d.is_error());
     assert!(Engine::new(&fb, &opts(Semantics::Jfuzzylogic)).is_ok());
 }
