@@ -11,6 +11,8 @@ use serde::Serialize;
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Severity {
+    /// How the file was read (its dialect, when guessed); nothing is wrong.
+    Note,
     /// Worth knowing; the file is still usable.
     Warning,
     /// The file cannot be used.
@@ -53,6 +55,10 @@ impl Diagnostic {
     /// A warning with its primary span.
     pub fn warning(code: &'static str, message: impl Into<String>, span: Span) -> Self {
         Self::new(Severity::Warning, code, message, span)
+    }
+    /// A note with its primary span.
+    pub fn note(code: &'static str, message: impl Into<String>, span: Span) -> Self {
+        Self::new(Severity::Note, code, message, span)
     }
     fn new(severity: Severity, code: &'static str, message: impl Into<String>, span: Span) -> Self {
         Self {
@@ -279,6 +285,7 @@ fn to_codespan(diagnostic: &Diagnostic, source: &SourceFile) -> cs::Diagnostic<(
     let base = match diagnostic.severity {
         Severity::Error => cs::Diagnostic::error(),
         Severity::Warning => cs::Diagnostic::warning(),
+        Severity::Note => cs::Diagnostic::note(),
     };
     // Primary label first so that ` --> path:line:col` names it.
     let mut labels: Vec<&Label> = diagnostic.labels.iter().filter(|l| l.primary).collect();
@@ -357,6 +364,7 @@ pub fn render_text(
                 match diagnostic.severity {
                     Severity::Error => "error",
                     Severity::Warning => "warning",
+                    Severity::Note => "note",
                 },
                 diagnostic.code,
                 diagnostic.message,

@@ -229,8 +229,6 @@ pub struct Resolved {
     pub output_of_var: Vec<Option<usize>>,
     /// Per rule block, in order (disabled ones too).
     pub rule_blocks: Vec<RuleBlock>,
-    /// Warnings about how the block is read.
-    pub warnings: Vec<Finding>,
 }
 
 impl Resolved {
@@ -267,6 +265,18 @@ impl Resolved {
 /// Resolves `block` under `options`: every decision of the module docs, or every reason the
 /// profile cannot evaluate the block.
 pub fn resolve(block: &FunctionBlock, options: &Options) -> Result<Resolved, Vec<Finding>> {
+    let (resolved, errors) = resolve_all(block, options);
+    if errors.is_empty() {
+        Ok(resolved)
+    } else {
+        Err(errors)
+    }
+}
+
+/// [`resolve`] that also returns the decisions when there are errors, each missing one
+/// replaced by the iec choice (`MIN`, `MAX`, COG, no universe), so that a back end can go on
+/// and report its own problems with the profile's, all at once.
+pub fn resolve_all(block: &FunctionBlock, options: &Options) -> (Resolved, Vec<Finding>) {
     let mut errors = Vec::new();
     let resolution = options.resolution.or(block.options.resolution);
     if let Some(n) = resolution
@@ -285,7 +295,6 @@ pub fn resolve(block: &FunctionBlock, options: &Options) -> Result<Resolved, Vec
         .enumerate()
         .map(|(o, (h, v))| output(block, sem, h, v, concluded[o], &mut errors))
         .collect();
-    let mut warnings = Vec::new();
     let rule_blocks = block
         .rule_blocks
         .iter()
@@ -296,22 +305,19 @@ pub fn resolve(block: &FunctionBlock, options: &Options) -> Result<Resolved, Vec
                 outputs: &outputs,
                 output_of_var: &output_of_var,
             };
-            ops.rule_block(bh.index(), rb, &mut errors, &mut warnings)
+            ops.rule_block(bh.index(), rb, &mut errors)
         })
         .collect();
     // fuzzylite names no ACCU in the rule block: a missing one repeats per rule; keep one.
     errors.dedup();
-    if !errors.is_empty() {
-        return Err(errors);
-    }
-    Ok(Resolved {
+    let resolved = Resolved {
         semantics: sem,
         resolution,
         outputs,
         output_of_var,
         rule_blocks,
-        warnings,
-    })
+    };
+    (resolved, errors)
 }
 
 /// Per output: whether an enabled rule concludes it.
@@ -440,13 +446,7 @@ struct Operators<'a> {
 }
 
 impl Operators<'_> {
-    fn rule_block(
-        &self,
-        bi: usize,
-        rb: &ir::RuleBlock,
-        errors: &mut Vec<Finding>,
-        warnings: &mut Vec<Finding>,
-    ) -> RuleBlock {
+    fn rule_block(&self, bi: usize, rb: &ir::RuleBlock, errors: &mut Vec<Finding>) -> RuleBlock {
         let fl = self.sem == Semantics::Fuzzylite;
         let mut accu = vec![None; self.outputs.len()];
         let bname = rb
@@ -483,7 +483,7 @@ impl Operators<'_> {
                     continue;
                 };
                 if accu[o].is_none() {
-                    accu[o] = Some(self.accu(bi, &bname, rb, o, errors, warnings));
+                    accu[o] = Some(self.accu(bi, &bname, rb, o, errors));
                 }
             }
         }
@@ -504,28 +504,11 @@ impl Operators<'_> {
         rb: &ir::RuleBlock,
         o: usize,
         errors: &mut Vec<Finding>,
-        warnings: &mut Vec<Finding>,
     ) -> SNorm {
         let out = &self.outputs[o];
         let var = &self.block.variables[out.var];
         let integral = matches!(out.method, Method::Integral(_));
         let own = var.defuzz.as_ref().and_then(|d| d.accu);
-        if let (Some(own), Some(block)) = (own, rb.accu)
-            && own != block
-        {
-            warnings.push(Finding {
-                code: codes::ACCU_OVERRIDDEN,
-                severity: Severity::Warning,
-                message: format!(
-                    "`{}` accumulates by its own `ACCU : {}`, not rule block `{bname}`'s `ACCU : {}`",
-                    var.name,
-                    snorm_name(own),
-                    snorm_name(block)
-                ),
-                item: Item::DefuzzAccu(out.var.index()),
-                secondary: Some((Item::RuleBlockAccu(bi), "not used for this output")),
-            });
-        }
         let fl = self.sem == Semantics::Fuzzylite;
         if fl && integral && rb.act.is_none() {
             errors.push(Finding::error(
@@ -552,6 +535,42 @@ impl Operators<'_> {
             }
         }
     }
+}
+
+/// Warnings about how `block` is read under every profile: each output whose `DEFUZZIFY` gives
+/// an `ACCU` that a rule block concluding it contradicts (the output's own wins, module docs).
+/// The front end reports them with its own warnings, so every command shows them.
+pub fn reading_warnings(block: &FunctionBlock) -> Vec<Finding> {
+    let mut warnings = Vec::new();
+    for (bh, rb) in block.rule_blocks.iter() {
+        let Some(theirs) = rb.accu else { continue };
+        let mut seen = Vec::new();
+        for c in rb.rules.iter().flat_map(|r| &r.consequents) {
+            let var = &block.variables[c.var];
+            let own = var.defuzz.as_ref().and_then(|d| d.accu);
+            if seen.contains(&c.var) || own.is_none_or(|own| own == theirs) {
+                continue;
+            }
+            seen.push(c.var);
+            let bname = rb
+                .name
+                .clone()
+                .unwrap_or_else(|| format!("block{}", bh.index() + 1));
+            warnings.push(Finding {
+                code: codes::ACCU_OVERRIDDEN,
+                severity: Severity::Warning,
+                message: format!(
+                    "`{}` accumulates by its own `ACCU : {}`, not by rule block `{bname}`'s `ACCU : {}`",
+                    var.name,
+                    own.map_or("", snorm_name),
+                    snorm_name(theirs)
+                ),
+                item: Item::DefuzzAccu(c.var.index()),
+                secondary: Some((Item::RuleBlockAccu(bh.index()), "not used for this output")),
+            });
+        }
+    }
+    warnings
 }
 
 fn uses_ops(a: &ir::Antecedent, and: &mut bool, or: &mut bool) {

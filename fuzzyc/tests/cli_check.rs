@@ -153,7 +153,7 @@ fn clean_file_exits_0_and_prints_nothing_on_stdout() {
     // One line on stderr says it was checked.
     assert_eq!(
         scrub(&stderr(&out), dir.0.path()),
-        "checked `<dir>/tipper.fcl`: 1 function block (jfuzzylogic dialect), no errors or warnings\n"
+        "checked `<dir>/tipper.fcl`: 1 function block (iec dialect), no errors or warnings\n"
     );
 }
 

@@ -234,8 +234,8 @@ fn unterminated_c_comment_points_at_its_opening() {
 
 #[test]
 fn missing_semicolon_points_at_the_statement() {
-    // The fixture is jFuzzyLogic (TRIAN), whose parser inserts the `;`: a warning (W0012);
-    // iec's error E0005 has the same labels.
+    // The fixture reads as iec (TRIAN is iec too): error E0005; jFuzzyLogic's parser inserts
+    // the `;`, and its warning W0012 has the same labels.
     let text = VALID.replace("TERM cheap := TRIAN 0 5 10;", "TERM cheap := TRIAN 0 5 10");
     let case = Case::text(&text);
     let statement = line_of(&text, "TERM cheap");
@@ -245,7 +245,7 @@ fn missing_semicolon_points_at_the_statement() {
     };
     let d = all
         .into_iter()
-        .find(|d| d.code == "W0012" && words(d).contains(';'))
+        .find(|d| ["E0005", "W0012"].contains(&d.code) && words(d).contains(';'))
         .unwrap_or_else(|| panic!("no warning about `;`:\n{}", case.rendered()));
     // The primary span is the statement (or its end); at least a label is on its line.
     let lines: Vec<usize> = d

@@ -249,11 +249,11 @@ fn fixed_backend_refuses_what_it_cannot_do() {
                 "--backend",
                 "fixed",
                 "--semantics",
-                "fuzzylite",
+                "jfuzzylogic",
             ],
             "",
         ),
-        "iec",
+        "the jfuzzylogic semantics profile",
     );
     fails(
         &run(

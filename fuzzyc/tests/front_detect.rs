@@ -11,11 +11,11 @@ fn detection_follows_the_spec() {
     assert_eq!(detect_dialect(POINTS), Dialect::Iec);
     assert_eq!(
         detect_dialect(&POINTS.replace("(0, 0) (1, 1)", "TRIAN 0 1 2")),
-        Dialect::Jfuzzylogic
+        Dialect::Iec
     );
     assert_eq!(
         detect_dialect(&POINTS.replace("(0, 0) (1, 1)", "trian 0 1 2")),
-        Dialect::Jfuzzylogic
+        Dialect::Iec
     );
     assert_eq!(
         detect_dialect(&POINTS.replace("(0, 0) (1, 1)", "Triangle 0 1 2")),
@@ -23,7 +23,7 @@ fn detection_follows_the_spec() {
     );
     assert_eq!(
         detect_dialect(&POINTS.replace("(0, 0) (1, 1)", "COSINE 1 2")),
-        Dialect::Jfuzzylogic
+        Dialect::Iec
     );
     assert_eq!(
         detect_dialect(&POINTS.replace("(0, 0) (1, 1)", "Cosine 1 2")),

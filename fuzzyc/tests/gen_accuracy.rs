@@ -5,7 +5,8 @@
 use fuzzyc::back::{GenOptions, accuracy};
 use fuzzyc::diag::SourceFile;
 use fuzzyc::front::{self, FrontOptions};
-use std::path::PathBuf;
+use fuzzyc::ir::DefuzzMethod;
+use std::path::{Path, PathBuf};
 
 fn files() -> Vec<PathBuf> {
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..");
@@ -36,9 +37,13 @@ fn every_controller_within_a_thousandth_of_its_range() {
             &FrontOptions::default(),
         )
         .unwrap_or_else(|d| panic!("{name}: {d:?}"));
+        let options = GenOptions {
+            semantics: Some(checked.module.dialect.into()),
+            ..GenOptions::default()
+        };
         for block in &checked.module.blocks {
-            let acc = accuracy::measure(block, &GenOptions::default())
-                .unwrap_or_else(|d| panic!("{name}: {d:?}"));
+            let acc =
+                accuracy::measure(block, &options).unwrap_or_else(|d| panic!("{name}: {d:?}"));
             assert!(acc.points >= 100_000);
             for o in &acc.outputs {
                 report.push_str(&format!(
@@ -78,4 +83,102 @@ fn many_inputs_are_sampled_not_gridded() {
     let acc = accuracy::measure(&checked.module.blocks[0], &GenOptions::default()).unwrap();
     assert_eq!((acc.points, acc.per_axis), (accuracy::GRID_POINTS, 0));
     assert!(acc.outputs[0].max_rel <= 1e-3, "{:?}", acc.outputs);
+}
+
+fn fcl_files_under(dir: &Path, out: &mut Vec<PathBuf>) {
+    let mut entries: Vec<PathBuf> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .collect();
+    entries.sort();
+    for path in entries {
+        if path.is_dir() {
+            fcl_files_under(&path, out);
+        } else if path.extension().is_some_and(|e| e == "fcl") {
+            out.push(path);
+        }
+    }
+}
+
+/// One file, one meaning: every corpus and `rules/` file the fixed-point back end builds gives
+/// what the f64 interpreter gives under the same profile, at resolution 1000, within 0.1 % of
+/// the output's range (one sample, range / 1000, for the defuzzifiers that pick a sample: COA
+/// and the maxima). What it cannot build it refuses with a diagnostic, never silently.
+#[test]
+fn every_corpus_file_means_the_same_in_both_backends() {
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..");
+    let mut paths = Vec::new();
+    for dir in ["rules", "tests/conformance", "tests/fixtures"] {
+        fcl_files_under(&root.join(dir), &mut paths);
+    }
+    let (mut built, mut refused) = (0, 0);
+    let mut report = String::new();
+    let mut failed = false;
+    for path in &paths {
+        let text = std::fs::read_to_string(path).unwrap();
+        let name = path.strip_prefix(&root).unwrap().display().to_string();
+        let Ok(checked) = front::compile(
+            &SourceFile::new(name.clone(), text),
+            &FrontOptions::default(),
+        ) else {
+            continue; // known-defective peer files: front_corpus checks their diagnostics
+        };
+        let options = GenOptions {
+            resolution: Some(1000),
+            semantics: Some(checked.module.dialect.into()),
+            ..GenOptions::default()
+        };
+        for block in &checked.module.blocks {
+            let acc = match accuracy::measure_on(block, &options, 2000) {
+                Ok(acc) => acc,
+                Err(diags) => {
+                    assert!(
+                        diags
+                            .iter()
+                            .any(|d| d.is_error() && d.code.starts_with("E0")),
+                        "{name}: refused without an error: {diags:?}"
+                    );
+                    refused += 1;
+                    report.push_str(&format!(
+                        "refused {name} {}: {}\n",
+                        block.name, diags[0].message
+                    ));
+                    continue;
+                }
+            };
+            built += 1;
+            for o in &acc.outputs {
+                let var = block
+                    .variables
+                    .iter()
+                    .find(|(_, v)| v.name == o.name)
+                    .unwrap()
+                    .1;
+                let picks_a_sample = var.defuzz.as_ref().and_then(|d| d.method).is_some_and(|m| {
+                    matches!(
+                        m,
+                        DefuzzMethod::Coa | DefuzzMethod::Mm | DefuzzMethod::Lm | DefuzzMethod::Rm
+                    )
+                });
+                let bound = if picks_a_sample {
+                    1e-3 + 1.0 / 1000.0
+                } else {
+                    1e-3
+                };
+                let bad = o.max_rel.is_nan() || o.max_rel > bound;
+                failed |= bad;
+                report.push_str(&format!(
+                    "{}{name} {}.{}: {:.2e} of range\n",
+                    if bad { "FAIL " } else { "" },
+                    block.name,
+                    o.name,
+                    o.max_rel
+                ));
+            }
+        }
+    }
+    eprintln!("{built} blocks built, {refused} refused\n{report}");
+    assert!(!failed, "{report}");
+    // The back end must build most of what the project ships, not refuse its way to green.
+    assert!(built >= 20, "only {built} blocks built ({refused} refused)");
 }

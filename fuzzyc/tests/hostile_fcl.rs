@@ -205,16 +205,24 @@ fn plot_reads_a_jfuzzylogic_file_with_its_semantics() {
 
 #[test]
 fn generator_errors_carry_their_place_in_eval_and_sim() {
-    // As `gen` places it: the output without RANGE.
+    // The file reads as jFuzzyLogic only (W0011: its output has no RANGE), whose profile the
+    // generator does not compute: refused at the block; read as IEC, the missing RANGE is
+    // placed at the output.
     let gen_out = fuzzyc(&["gen", JFL_TIPPER], "");
-    fails(&gen_out, 1, &["error[E0701]", "tipper.fcl:21:2"]);
+    fails(
+        &gen_out,
+        1,
+        &["error[E0701]", "jfuzzylogic", "tipper.fcl:13:1"],
+    );
+    let gen_iec = fuzzyc(&["gen", JFL_TIPPER, "--dialect", "iec"], "");
+    fails(&gen_iec, 1, &["error[E0605]", "tipper.fcl:21:2"]);
     fails(
         &fuzzyc(
             &["eval", JFL_TIPPER, "--grid", "2", "--backend", "fixed"],
             "",
         ),
         1,
-        &["error[E0701]", "tipper.fcl:21:2"],
+        &["error[E0701]", "tipper.fcl:13:1"],
     );
     let dir = tempfile::tempdir().unwrap();
     let tipper = std::fs::read_to_string(repo_root().join(JFL_TIPPER)).unwrap();
@@ -228,7 +236,7 @@ fn generator_errors_carry_their_place_in_eval_and_sim() {
     fails(
         &fuzzyc(&["sim", scenario.to_str().unwrap()], ""),
         1,
-        &["error[E0701]", "tipper.fcl:21:2"],
+        &["error[E0605]", "tipper.fcl:21:2"],
     );
 }
 

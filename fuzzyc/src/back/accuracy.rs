@@ -42,13 +42,22 @@ pub struct Accuracy {
 /// in [`GRID_POINTS`] (17 or more), the points are the grid's two corners and a seeded
 /// uniform sample of the ranges instead (2^n points would never finish).
 pub fn measure(block: &FunctionBlock, options: &GenOptions) -> Result<Accuracy, Vec<Diagnostic>> {
+    measure_on(block, options, GRID_POINTS)
+}
+
+/// [`measure`] on at least `min_points` points (a grid, or the sample beyond 2^inputs).
+pub fn measure_on(
+    block: &FunctionBlock,
+    options: &GenOptions,
+    min_points: usize,
+) -> Result<Accuracy, Vec<Diagnostic>> {
     let mut fixed = FixedEngine::new(block, options)?;
     let tables = fixed.tables().clone();
     let mut oracle = Engine::new(
         block,
         &EngineOptions {
+            semantics: options.semantics.unwrap_or_default(),
             resolution: Some(tables.resolution),
-            ..Default::default()
         },
     )
     .map_err(|errs| errs.into_iter().map(Diagnostic::from).collect::<Vec<_>>())?;
@@ -70,12 +79,12 @@ pub fn measure(block: &FunctionBlock, options: &GenOptions) -> Result<Accuracy, 
     let n_in = ranges.len();
     let grid = (2usize)
         .checked_pow(n_in as u32)
-        .is_some_and(|p| p <= GRID_POINTS);
+        .is_some_and(|p| p <= min_points);
     let per_axis = if n_in == 0 {
         1
     } else if grid {
-        let mut k = (GRID_POINTS as f64).powf(1.0 / n_in as f64).floor() as usize;
-        while k.checked_pow(n_in as u32).is_some_and(|p| p < GRID_POINTS) {
+        let mut k = (min_points as f64).powf(1.0 / n_in as f64).floor() as usize;
+        while k.checked_pow(n_in as u32).is_some_and(|p| p < min_points) {
             k += 1;
         }
         k.max(2)
@@ -85,7 +94,7 @@ pub fn measure(block: &FunctionBlock, options: &GenOptions) -> Result<Accuracy, 
     let points = if grid {
         per_axis.pow(n_in as u32)
     } else {
-        GRID_POINTS
+        min_points
     };
     let mut sample = Xoshiro256PlusPlus::seed_from_u64(1);
     let mut outputs: Vec<OutputError> = tables

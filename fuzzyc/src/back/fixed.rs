@@ -7,10 +7,12 @@
 
 use super::shapes;
 use crate::diag::Diagnostic;
+use crate::ir;
 use crate::ir::{
-    Antecedent, DefaultValue, DefuzzMethod, FunctionBlock, Handle, Hedge, SNorm, Shape, Span,
-    SpanTable, TNorm, Term, VarKind, Variable,
+    Antecedent, DefaultValue, DefuzzMethod, FunctionBlock, Handle, Hedge, SNorm, Semantics, Shape,
+    Span, SpanTable, TNorm, Term, VarKind, Variable,
 };
+use crate::resolve::{self, Method, Resolved};
 use fuzzy_runtime::model::{self as rt, NONE, method, op};
 use fuzzy_runtime::ops::{hedge, snorm, tnorm};
 use fuzzy_runtime::{Mu, ONE};
@@ -30,22 +32,18 @@ pub const DEFAULT_RESOLUTION: u32 = 32;
 /// rounding of the result).
 pub const COA_RESOLUTION: u32 = 1024;
 
-/// The resolution used for `block`: the caller's, else the file's `OPTION RESOLUTION`, else
+/// The resolution used for `resolved`: the caller's, else the file's `OPTION RESOLUTION`, else
 /// [`COA_RESOLUTION`] when an output uses COA, else [`DEFAULT_RESOLUTION`].
-pub fn resolution(block: &FunctionBlock, options: &GenOptions) -> u32 {
-    let coa = block.outputs().any(|(_, v)| {
-        v.defuzz
-            .as_ref()
-            .is_some_and(|d| d.method == Some(DefuzzMethod::Coa))
-    });
-    options
-        .resolution
-        .or(block.options.resolution)
-        .unwrap_or(if coa {
-            COA_RESOLUTION
-        } else {
-            DEFAULT_RESOLUTION
-        })
+pub fn resolution(resolved: &Resolved) -> u32 {
+    let coa = resolved
+        .outputs
+        .iter()
+        .any(|o| o.method == Method::Integral(DefuzzMethod::Coa));
+    resolved.resolution.unwrap_or(if coa {
+        COA_RESOLUTION
+    } else {
+        DEFAULT_RESOLUTION
+    })
 }
 
 /// Stable codes of the code generator's diagnostics (E07xx; listed with the front end's codes in
@@ -188,7 +186,7 @@ impl FixedType {
 /// general [`crate::ir::RESOLUTION_LIMITS`], and at most [`rt::MAX_SAMPLES`] (the runtime's
 /// sample buffer and its `u16` counts).
 pub fn check_resolution(n: u32) -> Result<u32, String> {
-    crate::ir::check_resolution(n)?;
+    ir::check_resolution(n)?;
     if n > u32::from(rt::MAX_SAMPLES) {
         return Err(format!(
             "the generated code samples at most {} points, found resolution {n}",
@@ -210,6 +208,10 @@ pub struct GenOptions {
     pub block: Option<String>,
     /// Path under which generated code finds the runtime crate.
     pub runtime_path: String,
+    /// The semantics profile the block is read under; the tables compute what the interpreter
+    /// computes under it, or the build says what they cannot. `None`: the module's dialect's
+    /// profile where a module is compiled ([`super::rust::generate`]), else `iec`.
+    pub semantics: Option<Semantics>,
 }
 
 impl Default for GenOptions {
@@ -219,6 +221,7 @@ impl Default for GenOptions {
             fixed: FixedType::default(),
             block: None,
             runtime_path: "::fuzzy_runtime".to_owned(),
+            semantics: None,
         }
     }
 }
@@ -514,7 +517,32 @@ pub fn build(
         diags: Vec::new(),
     };
     let fx = options.fixed;
-    let resolution = resolution(block, options);
+    let (resolved, errors) = resolve::resolve_all(
+        block,
+        &resolve::Options {
+            semantics: options.semantics.unwrap_or_default(),
+            resolution: options.resolution,
+        },
+    );
+    cx.diags
+        .extend(errors.iter().map(|e| e.to_diagnostic(spans)));
+    if resolved.semantics == Semantics::Jfuzzylogic {
+        cx.unsupported(
+            "the jfuzzylogic semantics profile (its samples start at the range's minimum and \
+             its defaults differ); read the file as IEC (`--dialect iec`)"
+                .to_owned(),
+            cx.spans.map(|s| s.block).unwrap_or_default(),
+        );
+        return Err(cx.diags);
+    }
+    let resolution = resolution(&resolved);
+    if resolved
+        .resolution
+        .is_some_and(|n| ir::check_resolution(n).is_err())
+    {
+        // Resolve has said so.
+        return Err(cx.diags);
+    }
     if let Err(message) = check_resolution(resolution) {
         cx.diags.push(Diagnostic::error(
             codes::BAD_OPTION,
@@ -553,7 +581,8 @@ pub fn build(
         if !rb.enabled {
             continue;
         }
-        let and = match rb.and.unwrap_or(TNorm::Min) {
+        let ops = &resolved.rule_blocks[bi];
+        let and = match ops.and {
             TNorm::Min => tnorm::MIN,
             TNorm::Prod => tnorm::PROD,
             TNorm::BoundedDiff => tnorm::BDIF,
@@ -562,7 +591,7 @@ pub fn build(
                 tnorm::MIN
             }
         };
-        let or = match rb.or.unwrap_or(SNorm::Max) {
+        let or = match ops.or {
             SNorm::Max => snorm::MAX,
             SNorm::ProbSum => snorm::ASUM,
             SNorm::BoundedSum => snorm::BSUM,
@@ -572,7 +601,7 @@ pub fn build(
                 snorm::MAX
             }
         };
-        let act = match rb.act.unwrap_or(TNorm::Min) {
+        let act = match ops.act {
             TNorm::Min => tnorm::MIN,
             TNorm::Prod => tnorm::PROD,
             other => {
@@ -587,34 +616,24 @@ pub fn build(
         for (ri, rule) in rb.rules.iter().enumerate() {
             let span = cx.rule_span(bi, ri);
             let mut ids = Vec::new();
-            for c in &rule.consequents {
+            for (ci, c) in rule.consequents.iter().enumerate() {
                 let var = &block.variables[c.var];
-                if var.kind != VarKind::Output {
-                    cx.unsupported(
-                        format!("a conclusion on input variable `{}`", var.name),
-                        span,
-                    );
+                // Resolve has refused conclusions on inputs.
+                let Some(o) = resolved.output_of_var[c.var.index()] else {
                     continue;
-                }
+                };
                 if !c.hedges.is_empty() {
                     cx.unsupported("hedges in a conclusion".to_owned(), span);
                 }
-                if !(0.0..=1.0).contains(&c.weight) {
-                    cx.unsupported(format!("the rule weight WITH {}", c.weight), span);
+                let weight = resolved.weight(rule, ci);
+                if !(0.0..=1.0).contains(&weight) {
+                    cx.unsupported(format!("the rule weight WITH {weight}"), span);
                 }
-                let accu = match rb.accu.or(var.defuzz.as_ref().and_then(|d| d.accu)) {
-                    Some(SNorm::Max) => snorm::MAX,
-                    None => {
-                        // The generated code computes the iec profile, which has no default.
-                        cx.unsupported(
-                            "a rule block without ACCU (jFuzzyLogic would take SUM)".to_owned(),
-                            cx.block_span(bi),
-                        );
-                        snorm::MAX
-                    }
-                    Some(SNorm::BoundedSum) => snorm::BSUM,
-                    Some(SNorm::NormalizedSum) => snorm::NSUM,
-                    Some(other) => {
+                let accu = match resolved.accu(bi, o) {
+                    SNorm::Max => snorm::MAX,
+                    SNorm::BoundedSum => snorm::BSUM,
+                    SNorm::NormalizedSum => snorm::NSUM,
+                    other => {
                         cx.unsupported(format!("ACCU : {other:?}"), cx.block_span(bi));
                         snorm::MAX
                     }
@@ -630,7 +649,7 @@ pub fn build(
                     );
                 }
                 *rules_per_term.entry(c.term).or_default() += 1;
-                let w = (c.weight.clamp(0.0, 1.0) * f64::from(ONE)).round() as Mu;
+                let w = (weight.clamp(0.0, 1.0) * f64::from(ONE)).round() as Mu;
                 ids.push(cons.len());
                 cons.push((c.term, w, c.var));
             }
@@ -740,7 +759,8 @@ pub fn build(
                     cx.block_span(bi),
                 );
             }
-            build_output(&mut cx, block, v, fx, resolution, act, accu)
+            let out = resolved.output(v)?;
+            build_output(&mut cx, block, out, resolved.semantics, fx, resolution, act, accu)
         })
         .collect();
 
@@ -1107,31 +1127,74 @@ pub fn needs_clamp(it: &InputTables) -> bool {
     })
 }
 
+/// What the fuzzylite profile computes for an output that the tables cannot: the NaN of an
+/// output without `DEFAULT`, `LOCK : RANGE` clamping a value outside `RANGE`.
+fn fuzzylite_output(
+    cx: &mut Ctx<'_>,
+    block: &FunctionBlock,
+    out: &resolve::Output,
+    span: Span,
+) -> Option<()> {
+    let var = &block.variables[out.var];
+    if out.default == DefaultValue::Missing && !out.lock_previous {
+        cx.unsupported(
+            format!(
+                "output `{}` without DEFAULT (the fuzzylite profile gives NaN when no rule fires)",
+                var.name
+            ),
+            span,
+        );
+        return None;
+    }
+    let outside = |x: f64| var.range.is_some_and(|r| x < r.min || x > r.max);
+    let singleton_outside = var.terms.iter().any(|t| {
+        matches!(&block.terms[*t].shape, Shape::Singleton { x } if x.as_const().is_none_or(outside))
+    });
+    let default_outside = matches!(out.default, DefaultValue::Value(x) if outside(x));
+    if out.lock_range && (singleton_outside || default_outside) {
+        cx.unsupported(
+            format!(
+                "`LOCK : RANGE` on a value outside the RANGE of `{}`",
+                var.name
+            ),
+            span,
+        );
+        return None;
+    }
+    Some(())
+}
+
+#[allow(clippy::too_many_arguments)]
 fn build_output(
     cx: &mut Ctx<'_>,
     block: &FunctionBlock,
-    v: Handle<Variable>,
+    out: &resolve::Output,
+    semantics: Semantics,
     fx: FixedType,
     resolution: u32,
     act: u8,
     accu: u8,
 ) -> Option<OutputTables> {
+    let v = out.var;
     let var = &block.variables[v];
     let span = cx.var_span(v);
-    let defuzz = var.defuzz.as_ref()?;
-    let method = match defuzz.method {
-        Some(DefuzzMethod::Cog) => method::COG,
-        Some(DefuzzMethod::Coa) => method::COA,
-        Some(DefuzzMethod::Lm) => method::LM,
-        Some(DefuzzMethod::Rm) => method::RM,
-        Some(DefuzzMethod::Mm) => method::MM,
-        Some(DefuzzMethod::Cogs) => method::COGS,
-        Some(other) => {
+    if var.defuzz.is_none() {
+        cx.unsupported(format!("output `{}` without DEFUZZIFY", var.name), span);
+        return None;
+    }
+    let method = match out.method {
+        Method::Integral(DefuzzMethod::Cog) => method::COG,
+        Method::Integral(DefuzzMethod::Coa) => method::COA,
+        Method::Integral(DefuzzMethod::Lm) => method::LM,
+        Method::Integral(DefuzzMethod::Rm) => method::RM,
+        Method::Integral(DefuzzMethod::Mm) => method::MM,
+        Method::Weighted { sum: false } => method::COGS,
+        Method::Integral(other) => {
             cx.unsupported(format!("METHOD : {other:?} (output `{}`)", var.name), span);
             return None;
         }
-        None => {
-            cx.unsupported(format!("output `{}` without METHOD", var.name), span);
+        Method::Weighted { sum: true } => {
+            cx.unsupported(format!("the weighted sum (output `{}`)", var.name), span);
             return None;
         }
     };
@@ -1172,15 +1235,23 @@ fn build_output(
             (0.0, 0.0)
         }
     } else {
-        let Some(r) = var.range else {
-            cx.unsupported(
-                format!("integral METHOD without RANGE (output `{}`)", var.name),
-                span,
-            );
-            return None;
-        };
-        (r.min, r.max)
+        match out.universe {
+            Some((lo, hi)) if lo.is_finite() && hi.is_finite() => (lo, hi),
+            _ => {
+                // Under iec, resolve has reported it for a concluded output (E0605).
+                if semantics != Semantics::Iec || !out.concluded {
+                    cx.unsupported(
+                        format!("integral METHOD without RANGE (output `{}`)", var.name),
+                        span,
+                    );
+                }
+                return None;
+            }
+        }
     };
+    if semantics == Semantics::Fuzzylite {
+        fuzzylite_output(cx, block, out, span)?;
+    }
     if !fx.fits(lo) || !fx.fits(hi) {
         cx.diags.push(
             Diagnostic::error(
@@ -1198,7 +1269,7 @@ fn build_output(
     }
     let (min, max) = (fx.to_raw(lo), fx.to_raw(hi));
     let span_raw = max.abs_diff(min);
-    let default = match defuzz.default {
+    let default = match out.default {
         DefaultValue::Value(x) if x.is_finite() => Some(fx.to_raw(x)),
         DefaultValue::Value(_) => {
             cx.unsupported(

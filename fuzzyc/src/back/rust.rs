@@ -129,6 +129,10 @@ pub fn generate_with_runtime(
         },
         None => (0..module.blocks.len()).collect(),
     };
+    let options = &GenOptions {
+        semantics: options.semantics.or(Some(module.dialect.into())),
+        ..options.clone()
+    };
     let mut out = Vec::new();
     let mut diags = Vec::new();
     for i in selected {

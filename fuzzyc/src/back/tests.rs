@@ -490,24 +490,27 @@ fn unclamped_slots_stay_in_range() {
 /// [`DEFAULT_RESOLUTION`](super::DEFAULT_RESOLUTION); the file's option and the caller's win.
 #[test]
 fn default_resolution_by_method() {
-    use super::fixed::resolution;
     use super::{COA_RESOLUTION, DEFAULT_RESOLUTION};
+    use crate::resolve::{Options, resolve};
+    let resolution = |block: &FunctionBlock, caller: Option<u32>| {
+        let options = Options {
+            resolution: caller,
+            ..Options::default()
+        };
+        super::fixed::resolution(&resolve(block, &options).unwrap())
+    };
     let defaults = GenOptions::default();
     let mut coa = table_9x9(DefuzzMethod::Coa);
     assert_eq!(
-        resolution(&table_9x9(DefuzzMethod::Cog), &defaults),
+        resolution(&table_9x9(DefuzzMethod::Cog), None),
         DEFAULT_RESOLUTION
     );
-    assert_eq!(resolution(&coa, &defaults), COA_RESOLUTION);
+    assert_eq!(resolution(&coa, None), COA_RESOLUTION);
     // One sample of COA is under 0.1 % of the range only from 1000 samples on.
     const { assert!(COA_RESOLUTION >= 1000 && DEFAULT_RESOLUTION < 1000) };
     coa.options.resolution = Some(64);
-    assert_eq!(resolution(&coa, &defaults), 64);
-    let caller = GenOptions {
-        resolution: Some(48),
-        ..Default::default()
-    };
-    assert_eq!(resolution(&coa, &caller), 48);
+    assert_eq!(resolution(&coa, None), 64);
+    assert_eq!(resolution(&coa, Some(48)), 48);
     let tables = super::fixed::build(&table_9x9(DefuzzMethod::Coa), None, &defaults).unwrap();
     assert_eq!(tables.resolution, COA_RESOLUTION);
     assert_eq!(tables.outputs[0].samples, COA_RESOLUTION as u16);
@@ -594,7 +597,7 @@ fn smooth_input_shapes_are_tabulated_within_tolerance() {
 fn unsupported_constructs_are_diagnosed() {
     let mut fb = table_9x9(DefuzzMethod::Cog);
     fb.rule_blocks.get_mut(Handle::new(0)).and = Some(TNorm::EinsteinProd);
-    // No ACCU (a jFuzzyLogic file: SUM there); the generated code computes iec, which has none.
+    // No ACCU (a jFuzzyLogic file: SUM there); the iec profile has none.
     fb.rule_blocks.get_mut(Handle::new(0)).accu = None;
     let t = fb.terms.get_mut(Handle::new(0));
     t.shape = Shape::Linear {
@@ -612,14 +615,18 @@ fn unsupported_constructs_are_diagnosed() {
             .any(|m| m.contains("Linear (Takagi-Sugeno) term `t0`")),
         "{msgs:?}"
     );
+    // The profile's own error, with the generator's, at once.
     assert!(
-        msgs.iter().any(|m| m.contains("a rule block without ACCU")),
+        err.iter().any(|d| d.code == crate::resolve::codes::NO_ACCU),
         "{msgs:?}"
     );
-    assert!(
-        err.iter()
-            .all(|d| d.code == super::fixed::codes::UNSUPPORTED)
-    );
+    assert!(err.iter().all(|d| {
+        [
+            super::fixed::codes::UNSUPPORTED,
+            crate::resolve::codes::NO_ACCU,
+        ]
+        .contains(&d.code)
+    }));
 }
 
 #[test]
@@ -631,6 +638,12 @@ fn bad_options_are_diagnosed() {
     let fb = table_9x9(DefuzzMethod::Cog);
     let options = GenOptions {
         resolution: Some(0),
+        ..Default::default()
+    };
+    let err = FixedEngine::new(&fb, &options).unwrap_err();
+    assert_eq!(err[0].code, crate::resolve::codes::RESOLUTION);
+    let options = GenOptions {
+        resolution: Some(5000),
         ..Default::default()
     };
     let err = FixedEngine::new(&fb, &options).unwrap_err();

@@ -4,9 +4,10 @@ use super::eval::SemanticsArg;
 use super::{
     DialectArg, FAILURE, FormatArg, JsonTo, SUCCESS, error_line, exit, load, plural, report,
 };
+use fuzzyc::diag::Severity;
 use fuzzyc::front::{self, Checked, FrontOptions};
-use fuzzyc::interp::{Engine, EngineOptions};
 use fuzzyc::ir::Semantics;
+use fuzzyc::resolve::{Options, resolve};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -60,7 +61,7 @@ pub fn run(args: &Args) -> ExitCode {
             Some(error) => vec![error],
             None => match front::compile(&source, &options) {
                 Ok(checked) => {
-                    let mut diagnostics = checked.warnings.clone();
+                    let mut diagnostics = checked.reported();
                     diagnostics.extend(evaluation_errors(&checked, args.semantics));
                     modules.push(checked.module);
                     diagnostics
@@ -118,13 +119,13 @@ fn evaluation_errors(
     semantics: Option<SemanticsArg>,
 ) -> Vec<fuzzyc::diag::Diagnostic> {
     let module = &checked.module;
-    let options = EngineOptions {
+    let options = Options {
         semantics: semantics.map_or_else(|| Semantics::from(module.dialect), Into::into),
         resolution: None,
     };
     let mut errors = Vec::new();
     for (index, block) in module.blocks.iter().enumerate() {
-        if let Err(e) = Engine::new(block, &options) {
+        if let Err(e) = resolve(block, &options) {
             let spans = module.spans.get(index);
             errors.extend(e.iter().map(|e| e.to_diagnostic(spans)));
         }
@@ -138,8 +139,13 @@ fn summary(
     diagnostics: &[fuzzyc::diag::Diagnostic],
     clean: Option<&fuzzyc::ir::Module>,
 ) {
-    let errors = diagnostics.iter().filter(|d| d.is_error()).count();
-    let warnings = diagnostics.len() - errors;
+    let count = |severity| {
+        diagnostics
+            .iter()
+            .filter(|d| d.severity == severity)
+            .count()
+    };
+    let (errors, warnings) = (count(Severity::Error), count(Severity::Warning));
     let message = match (errors, warnings) {
         (0, 0) => match clean {
             Some(module) => format!(
@@ -160,7 +166,7 @@ fn summary(
             plural(w, "warning")
         ),
     };
-    let end = if errors + warnings == 0 { "\n" } else { "\n\n" };
+    let end = if diagnostics.is_empty() { "\n" } else { "\n\n" };
     let _ = std::io::Write::write_all(&mut std::io::stderr().lock(), (message + end).as_bytes());
 }
 

@@ -177,8 +177,8 @@ fn run_inner(args: &Args) -> Result<String, Failure> {
             return Err(diagnostics(&source, &d, args.format));
         }
     };
-    if !checked.warnings.is_empty() && args.format == FormatArg::Text {
-        report(&source, &checked.warnings, args.format, JsonTo::Stderr);
+    if !checked.reported().is_empty() && args.format == FormatArg::Text {
+        report(&source, &checked.reported(), args.format, JsonTo::Stderr);
     }
     let module = checked.module;
     let (index, block) = pick_block(&module, args.block.as_deref())?;
@@ -205,16 +205,12 @@ fn run_inner(args: &Args) -> Result<String, Failure> {
                         .into(),
                 );
             }
-            if args.semantics.is_some_and(|s| s != SemanticsArg::Iec) {
-                return Err("`--backend fixed` computes the `iec` profile only"
-                    .to_string()
-                    .into());
-            }
             let fixed = FixedType::parse(&args.fixed).map_err(|e| format!("--fixed: {e}"))?;
             let options = GenOptions {
                 resolution: args.resolution,
                 fixed,
                 block: Some(block.name.clone()),
+                semantics: Some(semantics),
                 ..GenOptions::default()
             };
             let engine = FixedEngine::with_spans(block, spans, &options)

@@ -28,6 +28,10 @@ pub struct Args {
     /// Only this FUNCTION_BLOCK.
     #[arg(long)]
     pub block: Option<String>,
+    /// Read the file as this dialect instead of detecting it (the generated code computes that
+    /// dialect's semantics profile).
+    #[arg(long, value_enum)]
+    pub dialect: Option<super::DialectArg>,
     /// The path the code names the runtime by: `::fuzzy_runtime` for a crate that depends on
     /// fuzzy-runtime, `::fuzzy::runtime` for one that depends on the fuzzy facade.
     #[arg(long, value_name = "PATH", default_value = "::fuzzy_runtime", value_parser = runtime_arg)]
@@ -47,11 +51,12 @@ pub fn run(args: &Args) -> ExitCode {
             return exit(USAGE);
         }
     };
-    let options = GenOptions {
+    let mut options = GenOptions {
         resolution: args.resolution,
         fixed,
         block: args.block.clone(),
         runtime_path: args.runtime.clone(),
+        semantics: None,
     };
     let decoded = match load(&args.file) {
         Ok(d) => d.decoded,
@@ -65,14 +70,23 @@ pub fn run(args: &Args) -> ExitCode {
         report(&source, &[error], FormatArg::Text, JsonTo::Stderr);
         return exit(FAILURE);
     }
-    let checked = match front::compile(&source, &FrontOptions::default()) {
+    let front_options = FrontOptions {
+        dialect: args.dialect.map(Into::into),
+    };
+    let checked = match front::compile(&source, &front_options) {
         Ok(c) => c,
         Err(diags) => {
             report(&source, &diags, FormatArg::Text, JsonTo::Stderr);
             return exit(FAILURE);
         }
     };
-    report(&source, &checked.warnings, FormatArg::Text, JsonTo::Stderr);
+    report(
+        &source,
+        &checked.reported(),
+        FormatArg::Text,
+        JsonTo::Stderr,
+    );
+    options.semantics = Some(checked.module.dialect.into());
     let generated = match rust::generate(&checked.module, &options) {
         Ok(g) => g,
         Err(diags) => {

@@ -119,7 +119,12 @@ fn fcl_figure(args: &Args) -> Result<String, Failure> {
         dialect: args.dialect.map(Into::into),
     };
     let checked = front::compile(&source, &options).map_err(|d| reported(&d))?;
-    report(&source, &checked.warnings, FormatArg::Text, JsonTo::Stderr);
+    report(
+        &source,
+        &checked.reported(),
+        FormatArg::Text,
+        JsonTo::Stderr,
+    );
     let module = checked.module;
     let (index, block) = pick_block(&module, args.block.as_deref())?;
     let semantics = args

@@ -133,6 +133,7 @@
 //! | W0011 | warning | a file in plain IEC syntax read as jFuzzyLogic, because only jFuzzyLogic can use it (no `ACCU`, a rule number twice, an integral output without `RANGE`) |
 //! | W0012 | warning | missing `;` in the jFuzzyLogic dialect (its parser inserts it and reads on) |
 //! | W0013 | warning | a `FUNCTION_BLOCK` that declares no variables and no rules |
+//! | W0014 | warning | `ACCU` given in `DEFUZZIFY` and, differently, in a rule block concluding that output: the output's own is used ([`crate::resolve`]) |
 
 use crate::diag::{Diagnostic, SourceFile};
 use crate::ir::{Dialect, Module, Span};
@@ -197,6 +198,11 @@ pub mod codes {
     pub const MISSING_SEMI_INSERTED: &str = "W0012";
     /// A `FUNCTION_BLOCK` with nothing in it.
     pub const EMPTY_BLOCK: &str = "W0013";
+    /// The dialect was detected from something only it writes (a note, not a warning).
+    pub const DIALECT_DETECTED: &str = "N0001";
+    /// A condition read as IEC that jFuzzyLogic, whose shape keywords the file uses, groups
+    /// differently.
+    pub const GROUPED_OTHERWISE: &str = "W0015";
 }
 
 /// How to read a file.
@@ -213,6 +219,19 @@ pub struct Checked {
     pub module: Module,
     /// Warnings (never errors).
     pub warnings: Vec<Diagnostic>,
+    /// Which dialect, and so which profile, the text was read as and why, when something in it
+    /// chose a dialect other than iec (a note, N0001).
+    pub dialect_note: Option<Diagnostic>,
+}
+
+impl Checked {
+    /// What a command shows of the reading: the warnings and the dialect note, in source order.
+    pub fn reported(&self) -> Vec<Diagnostic> {
+        let mut all = self.warnings.clone();
+        all.extend(self.dialect_note.clone());
+        all.sort_by_key(|d| (d.span().start, d.span().end));
+        all
+    }
 }
 
 /// The dialect the text points at when none is forced (§1). [`compile`] reads a file that points
@@ -236,11 +255,23 @@ pub fn compile(source: &SourceFile, options: &FrontOptions) -> Result<Checked, V
     let mut sink = Vec::new();
     let guess = detect::detect(&syntax::strip_comments(&source.text, &mut sink));
     let iec = compile_as(source, guess.dialect);
+    if let Some((reason, at)) = guess.reason {
+        return iec.map(|mut checked| {
+            checked.dialect_note = Some(dialect_note(guess.dialect, reason, at));
+            checked
+        });
+    }
     if !guess.by_default {
         return iec;
     }
     let Some((why, fix, span)) = only_jfuzzylogic_reads(&iec) else {
-        return iec;
+        return match iec {
+            Ok(mut checked) if guess.jfl_shapes => {
+                checked.warnings.extend(grouped_otherwise(&checked, source));
+                Ok(checked)
+            }
+            other => other,
+        };
     };
     match compile_as(source, Dialect::Jfuzzylogic) {
         Ok(mut checked) => {
@@ -262,6 +293,59 @@ pub fn compile(source: &SourceFile, options: &FrontOptions) -> Result<Checked, V
         }
         Err(_) => iec,
     }
+}
+
+/// The first rule of a file read as iec that jFuzzyLogic, whose shape keywords the file uses,
+/// would group differently (it gives `AND` and `OR` one precedence): a warning, since the two
+/// readings mean different things.
+fn grouped_otherwise(iec: &Checked, source: &SourceFile) -> Option<Diagnostic> {
+    let jfl = compile_as(source, Dialect::Jfuzzylogic).ok()?;
+    for ((a, b), spans) in iec
+        .module
+        .blocks
+        .iter()
+        .zip(&jfl.module.blocks)
+        .zip(&iec.module.spans)
+    {
+        for ((bi, (_, ra)), (_, rb)) in a.rule_blocks.iter().enumerate().zip(b.rule_blocks.iter()) {
+            for (ri, (x, y)) in ra.rules.iter().zip(&rb.rules).enumerate() {
+                if x.antecedent != y.antecedent {
+                    let at = spans.rules.get(bi).and_then(|r| r.get(ri)).copied()?;
+                    return Some(
+                        Diagnostic::warning(
+                            codes::GROUPED_OTHERWISE,
+                            "jFuzzyLogic groups this condition differently: read as IEC, `AND` \
+                             binds tighter than `OR`",
+                            at,
+                        )
+                        .with_help(
+                            "add parentheses to say which is meant, or pass `--dialect \
+                             jfuzzylogic` if the file was written for jFuzzyLogic",
+                        ),
+                    );
+                }
+            }
+        }
+    }
+    None
+}
+
+/// Says which dialect, and so which semantics profile, a file is read under and why.
+fn dialect_note(dialect: Dialect, reason: detect::Reason, at: Span) -> Diagnostic {
+    let name = match dialect {
+        Dialect::Iec => "iec",
+        Dialect::Jfuzzylogic => "jfuzzylogic",
+        Dialect::Fuzzylite => "fuzzylite",
+    };
+    Diagnostic::note(
+        codes::DIALECT_DETECTED,
+        format!("read as the {name} dialect and evaluated under its profile"),
+        at,
+    )
+    .with_label(reason.explain())
+    .with_help(format!(
+        "`--dialect` chooses the dialect, `--semantics` the profile (here `{name}`)"
+    ))
 }
 
 /// Why the iec reading fails where jFuzzyLogic would not, what would make it IEC, and where:
@@ -382,10 +466,18 @@ fn compile_as(source: &SourceFile, dialect: Dialect) -> Result<Checked, Vec<Diag
         diags.sort_by_key(|d| (d.span().start, d.span().end));
         Err(diags)
     } else {
+        for (block, spans) in module.blocks.iter().zip(&module.spans) {
+            diags.extend(
+                crate::resolve::reading_warnings(block)
+                    .iter()
+                    .map(|w| w.to_diagnostic(Some(spans))),
+            );
+        }
         diags.sort_by_key(|d| (d.span().start, d.span().end));
         Ok(Checked {
             module,
             warnings: diags,
+            dialect_note: None,
         })
     }
 }
