@@ -120,10 +120,10 @@ pub struct SourceFile {
 // Decoding
 // ---------------------------------------------------------------------------------------------
 
-/// Code of the error for a file that is not UTF-8 (the front end's table lists it).
-pub const E_INVALID_UTF8: &str = crate::front::codes::INVALID_UTF8;
+/// Code of the error for a file that is not UTF-8 (from the registry [`crate::codes`]).
+pub const E_INVALID_UTF8: &str = crate::codes::INVALID_UTF8;
 /// Code of the error for a file that contains NUL bytes (a binary file).
-pub const E_BINARY: &str = crate::front::codes::BINARY;
+pub const E_BINARY: &str = crate::codes::BINARY;
 
 /// The outcome of [`decode`]: always a [`SourceFile`] to render against, plus the error that
 /// makes it unusable, if any.

@@ -15,6 +15,7 @@
 #![warn(missing_docs, rust_2018_idioms, unused_qualifications)]
 
 pub mod back;
+pub mod codes;
 pub mod diag;
 #[cfg(feature = "toolchain")]
 pub mod drive;

@@ -48,17 +48,13 @@ pub fn resolution(block: &FunctionBlock, options: &GenOptions) -> u32 {
         })
 }
 
-/// Stable codes of the code generator's diagnostics (E07xx; listed with the front end's codes in
-/// [`crate::front`]).
+/// Stable codes of the code generator's diagnostics (E07xx; defined in the registry
+/// [`crate::codes`]).
 pub mod codes {
-    /// A construct the fixed-point back end cannot compile.
-    pub const UNSUPPORTED: &str = "E0701";
-    /// A bad generator option (`fixed`, `resolution`, `block`).
-    pub const BAD_OPTION: &str = "E0702";
-    /// A limit of the tables (terms, rules, samples) is exceeded.
-    pub const LIMIT: &str = "E0703";
-    /// A value does not fit the chosen fixed-point type.
-    pub const RANGE: &str = "E0704";
+    pub use crate::codes::{
+        GEN_BAD_OPTION as BAD_OPTION, GEN_LIMIT as LIMIT, GEN_RANGE as RANGE,
+        GEN_UNSUPPORTED as UNSUPPORTED,
+    };
 }
 
 /// A `fixed` crate type such as `I16F16`: signedness, integer and fractional bits.

@@ -67,72 +67,8 @@
 //!
 //! # Diagnostic codes
 //!
-//! | code | severity | meaning |
-//! |---|---|---|
-//! | E0001 | error | syntax error (`expected …, found …`) |
-//! | E0002 | error | unterminated comment (points at its opening) |
-//! | E0003 | error | invalid UTF-8 (from [`crate::diag::decode`], naming the bad bytes) |
-//! | E0004 | error | no `FUNCTION_BLOCK` in the file (empty file) |
-//! | E0005 | error | missing `;` (iec; W0012 in jFuzzyLogic) |
-//! | E0006 | error | malformed number (`1.2.3`) or out of range |
-//! | E0007 | error | section never closed (`END_…` missing) |
-//! | E0008 | error | statement in the wrong section |
-//! | E0009 | error | condition or formula nested deeper than 64 levels or longer than 4096 tokens |
-//! | E0101 | error | undefined variable |
-//! | E0102 | error | undefined term |
-//! | E0103 | error | duplicate variable |
-//! | E0104 | error | duplicate term |
-//! | E0105 | error | duplicate rule number |
-//! | E0106 | error | `FUZZIFY` of an output / `DEFUZZIFY` of an input |
-//! | E0107 | error | a section or setting given twice |
-//! | E0108 | error | conclusion about an input variable |
-//! | E0109 | error | unknown shape or function name |
-//! | E0110 | error | wrong number or kind of shape parameters |
-//! | E0201 | error | shape parameters out of order |
-//! | E0202 | error | point degree outside [0, 1] |
-//! | E0203 | error | points not sorted by x |
-//! | E0204 | error | σ, width or slope must be positive |
-//! | E0205 | error | `RANGE` with min ≥ max |
-//! | E0206 | error | NaN where a number is required |
-//! | E0207 | error | `WITH` weight outside [0, 1] |
-//! | E0208 | error | a finite `RANGE` end beyond ±1e300 (±inf is an unbounded variable; its width or COG's sums would overflow f64), or the breakpoints of a shape (`TRIAN`, `TRAPE`, points …) farther apart than an f64 holds (`last − first` overflows to ∞; sampling would give NaN) |
-//! | E0301 | error | unknown `METHOD` |
-//! | E0302 | error | unknown operator name (`AND`, `OR`, `ACT`, `ACCU`) |
-//! | E0303 | error | `COGS` with continuous terms (monotonic Tsukamoto terms are allowed) |
-//! | E0304 | error | integral method (`COG` …) with singleton-only terms |
-//! | E0305 | error | missing `ACCU` (iec; `ACCU : NONE;` says so on purpose) |
-//! | E0306 | error | bad `DEFAULT`, `LOCK` or `ENABLED` value |
-//! | E0401 | error | rule-table row with the wrong number of cells |
-//! | E0402 | error | duplicate rule-table row or column term |
-//! | E0501 | error | bad `OPTION` value |
-//! | E0601 | error | the resolution is outside 2..=10⁷ ([`crate::ir::RESOLUTION_LIMITS`]; E06xx: what the semantics profile needs and the block does not give, from [`crate::interp::Engine::new`]; `check` and `eval` report them) |
-//! | E0602 | error | an output with rules but no `METHOD` (iec, fuzzylite; jFuzzyLogic takes `COG`) |
-//! | E0603 | error | a continuous term on a weighted (COGS, weighted sum) output |
-//! | E0604 | error | Tsukamoto and Takagi-Sugeno terms on one output (fuzzylite) |
-//! | E0605 | error | an integral defuzzifier without `RANGE` (iec; jFuzzyLogic estimates it from the terms) |
-//! | E0606 | error | `and` in a rule whose block has no `AND` (fuzzylite) |
-//! | E0607 | error | `or` in a rule whose block has no `OR` (fuzzylite) |
-//! | E0608 | error | a conclusion about a variable that is not an output |
-//! | E0609 | error | no `ACCU` for an output (iec; fuzzylite with an integral defuzzifier; jFuzzyLogic takes `SUM`) |
-//! | E0610 | error | no `ACT` for an integral output (fuzzylite) |
-//! | E0701 | error | a construct the fixed-point code generator cannot compile (E07xx: `fuzzyc gen`, `fuzzy!`, `eval --backend fixed`) |
-//! | E0702 | error | a bad generator option (`fixed`, `resolution` outside 2..=4096, `block`) |
-//! | E0703 | error | a limit of the generated tables (terms, rules, samples) exceeded |
-//! | E0704 | error | a value that does not fit the chosen fixed-point type |
-//! | E0901 | error | NUL byte: a binary file, not text (from [`crate::diag::decode`]) |
-//! | W0001 | warning | output without `DEFAULT` |
-//! | W0002 | warning | term no rule uses |
-//! | W0003 | warning | input term that peaks outside its `RANGE` |
-//! | W0004 | warning | part of an input's `RANGE` where every term is 0 |
-//! | W0005 | warning | output no rule assigns |
-//! | W0006 | warning | unknown `OPTION` name |
-//! | W0007 | warning | the only empty cell of a rule table |
-//! | W0008 | warning | `RULEBLOCK` without a name (iec, jFuzzyLogic) |
-//! | W0009 | warning | `DEFAULT = v` instead of `DEFAULT := v` (jFuzzyLogic recovers; `;` may be missing) |
-//! | W0010 | warning | duplicate rule number in the jFuzzyLogic dialect (jFuzzyLogic accepts it) |
-//! | W0011 | warning | a file in plain IEC syntax read as jFuzzyLogic, because only jFuzzyLogic can use it (no `ACCU`, a rule number twice, an integral output without `RANGE`) |
-//! | W0012 | warning | missing `;` in the jFuzzyLogic dialect (its parser inserts it and reads on) |
-//! | W0013 | warning | a `FUNCTION_BLOCK` that declares no variables and no rules |
+//! Every code, with its meaning, is in the registry [`crate::codes`] (and in `docs/language.md`
+//! §8); [`codes`] re-exports the front end's.
 
 use crate::diag::{Diagnostic, SourceFile};
 use crate::ir::{Dialect, Module, Span};
@@ -143,60 +79,19 @@ mod lower;
 pub use lower::MAX_RANGE_MAGNITUDE;
 mod syntax;
 
-/// The stable diagnostic codes of the front end (table in the module docs).
+/// The stable diagnostic codes of the front end, re-exported from the registry [`crate::codes`].
 pub mod codes {
-    #![allow(missing_docs)]
-    pub const SYNTAX: &str = "E0001";
-    pub const UNTERMINATED_COMMENT: &str = "E0002";
-    pub const INVALID_UTF8: &str = "E0003";
-    pub const BINARY: &str = "E0901";
-    pub const EMPTY: &str = "E0004";
-    pub const MISSING_SEMI: &str = "E0005";
-    pub const BAD_NUMBER: &str = "E0006";
-    pub const MISSING_END: &str = "E0007";
-    pub const MISPLACED: &str = "E0008";
-    pub const TOO_COMPLEX: &str = "E0009";
-    pub const UNDEFINED_VAR: &str = "E0101";
-    pub const UNDEFINED_TERM: &str = "E0102";
-    pub const DUPLICATE_VAR: &str = "E0103";
-    pub const DUPLICATE_TERM: &str = "E0104";
-    pub const DUPLICATE_RULE: &str = "E0105";
-    pub const WRONG_KIND: &str = "E0106";
-    pub const DUPLICATE_SETTING: &str = "E0107";
-    pub const CONCLUDES_INPUT: &str = "E0108";
-    pub const UNKNOWN_SHAPE: &str = "E0109";
-    pub const SHAPE_ARITY: &str = "E0110";
-    pub const SHAPE_ORDER: &str = "E0201";
-    pub const DEGREE_RANGE: &str = "E0202";
-    pub const POINTS_UNSORTED: &str = "E0203";
-    pub const NOT_POSITIVE: &str = "E0204";
-    pub const BAD_RANGE: &str = "E0205";
-    pub const NAN_PARAM: &str = "E0206";
-    pub const BAD_WEIGHT: &str = "E0207";
-    pub const TOO_WIDE: &str = "E0208";
-    pub const UNKNOWN_METHOD: &str = "E0301";
-    pub const UNKNOWN_OPERATOR: &str = "E0302";
-    pub const COGS_CONTINUOUS: &str = "E0303";
-    pub const INTEGRAL_SINGLETONS: &str = "E0304";
-    pub const MISSING_ACCU: &str = "E0305";
-    pub const BAD_SETTING: &str = "E0306";
-    pub const TABLE_ROW_LEN: &str = "E0401";
-    pub const TABLE_DUPLICATE: &str = "E0402";
-    pub const BAD_OPTION: &str = "E0501";
-    pub const MISSING_DEFAULT: &str = "W0001";
-    pub const UNUSED_TERM: &str = "W0002";
-    pub const TERM_OUTSIDE_RANGE: &str = "W0003";
-    pub const RANGE_GAP: &str = "W0004";
-    pub const OUTPUT_UNASSIGNED: &str = "W0005";
-    pub const UNKNOWN_OPTION: &str = "W0006";
-    pub const TABLE_EMPTY_CELL: &str = "W0007";
-    pub const UNNAMED_RULEBLOCK: &str = "W0008";
-    pub const DEFAULT_PLAIN_EQ: &str = "W0009";
-    pub const DUPLICATE_RULE_ACCEPTED: &str = "W0010";
-    pub const READ_AS_JFUZZYLOGIC: &str = "W0011";
-    pub const MISSING_SEMI_INSERTED: &str = "W0012";
-    /// A `FUNCTION_BLOCK` with nothing in it.
-    pub const EMPTY_BLOCK: &str = "W0013";
+    pub use crate::codes::{
+        BAD_NUMBER, BAD_OPTION, BAD_RANGE, BAD_SETTING, BAD_WEIGHT, BINARY, COGS_CONTINUOUS,
+        CONCLUDES_INPUT, DEFAULT_PLAIN_EQ, DEGREE_RANGE, DUPLICATE_RULE, DUPLICATE_RULE_ACCEPTED,
+        DUPLICATE_SETTING, DUPLICATE_TERM, DUPLICATE_VAR, EMPTY, EMPTY_BLOCK, INTEGRAL_SINGLETONS,
+        INVALID_UTF8, MISPLACED, MISSING_ACCU, MISSING_DEFAULT, MISSING_END, MISSING_SEMI,
+        MISSING_SEMI_INSERTED, NAN_PARAM, NOT_POSITIVE, OUTPUT_UNASSIGNED, POINTS_UNSORTED,
+        RANGE_GAP, READ_AS_JFUZZYLOGIC, SHAPE_ARITY, SHAPE_ORDER, SYNTAX, TABLE_DUPLICATE,
+        TABLE_EMPTY_CELL, TABLE_ROW_LEN, TERM_OUTSIDE_RANGE, TOO_COMPLEX, TOO_WIDE, UNDEFINED_TERM,
+        UNDEFINED_VAR, UNKNOWN_METHOD, UNKNOWN_OPERATOR, UNKNOWN_OPTION, UNKNOWN_SHAPE,
+        UNNAMED_RULEBLOCK, UNTERMINATED_COMMENT, UNUSED_TERM, WRONG_KIND,
+    };
 }
 
 /// How to read a file.

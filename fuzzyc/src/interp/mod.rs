@@ -80,28 +80,12 @@ pub enum Item {
 }
 
 /// The stable codes of [`BuildError`]s: what a semantics profile needs and the block does not
-/// give (listed with the front end's codes in [`crate::front`]).
+/// give (defined in the registry [`crate::codes`]).
 pub mod codes {
-    /// The resolution is outside [`crate::ir::RESOLUTION_LIMITS`].
-    pub const RESOLUTION: &str = "E0601";
-    /// An output with rules but no `METHOD` (iec, fuzzylite).
-    pub const NO_METHOD: &str = "E0602";
-    /// A continuous term on a weighted (COGS, weighted sum) output.
-    pub const NOT_WEIGHTED: &str = "E0603";
-    /// Tsukamoto and Takagi-Sugeno terms on one output (fuzzylite).
-    pub const TSUKAMOTO_MIX: &str = "E0604";
-    /// An integral defuzzifier without `RANGE` (iec).
-    pub const NO_RANGE: &str = "E0605";
-    /// `and` in a rule without `AND` in its block (fuzzylite).
-    pub const NO_AND: &str = "E0606";
-    /// `or` in a rule without `OR` in its block (fuzzylite).
-    pub const NO_OR: &str = "E0607";
-    /// A conclusion about a variable that is not an output.
-    pub const NOT_AN_OUTPUT: &str = "E0608";
-    /// No `ACCU` for an output (iec; fuzzylite with an integral defuzzifier).
-    pub const NO_ACCU: &str = "E0609";
-    /// No `ACT` for an integral output (fuzzylite).
-    pub const NO_ACT: &str = "E0610";
+    pub use crate::codes::{
+        NO_ACCU, NO_ACT, NO_AND, NO_METHOD, NO_OR, NO_RANGE, NOT_AN_OUTPUT, NOT_WEIGHTED,
+        RESOLUTION, TSUKAMOTO_MIX,
+    };
 }
 
 /// Why a block cannot be evaluated under a profile.
