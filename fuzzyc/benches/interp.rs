@@ -31,7 +31,7 @@ fn load(path: &Path) -> Result<(FunctionBlock, Semantics), String> {
     Ok((block, sem))
 }
 
-/// The conformance grid of `fcl-language.md` §5: 1024 values in all.
+/// The conformance grid of `docs/language.md` §9: 1024 values in all.
 fn grid(block: &FunctionBlock) -> Vec<f64> {
     let ranges: Vec<(f64, f64)> = block
         .inputs()

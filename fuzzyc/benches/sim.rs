@@ -1,4 +1,4 @@
-//! The reference scenarios of spec §8; the bar is ≤ 20 ms per 2 s PID run on one core.
+//! The reference scenarios of `docs/drive-model.md` §9; the bar is ≤ 20 ms per 2 s PID run on one core.
 //!
 //! Two measurements: wall time (criterion's default) and the CPU time of the benchmark
 //! thread, which does not grow when other processes share the machine's cores.

@@ -18,7 +18,7 @@
 //!   (fuzzylite writes `(0 .. 0)` for Takagi-Sugeno outputs), kept as written when the output's
 //!   method does not sample its range.
 //! * Operators that the source did not give are `None`: the semantics profile chosen at
-//!   evaluation time decides their meaning (see `fcl-language.md` §4), so one IR serves
+//!   evaluation time decides their meaning (see `docs/language.md` §6), so one IR serves
 //!   every profile.
 //! * Rule-table rules are expanded into ordinary [`Rule`]s, numbered after the block's explicit
 //!   rules, row by row; [`SpanTable`] keeps the span of each one's cell.
@@ -185,7 +185,7 @@ impl Span {
     }
 }
 
-/// Which of the three FCL dialects a text is written in (`fcl-language.md` §1).
+/// Which of the three FCL dialects a text is written in (`docs/language.md` §1).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Dialect {
@@ -198,7 +198,7 @@ pub enum Dialect {
     Fuzzylite,
 }
 
-/// How numbers the standard leaves open are computed (`fcl-language.md` §4).
+/// How numbers the standard leaves open are computed (`docs/language.md` §6).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Semantics {
@@ -270,7 +270,7 @@ pub struct FunctionBlock {
     pub terms: Arena<Term>,
     /// Rule blocks, evaluated in this order.
     pub rule_blocks: Arena<RuleBlock>,
-    /// The `OPTION` block (§3).
+    /// The `OPTION` block (`docs/language.md` §5).
     pub options: Options,
 }
 
@@ -905,7 +905,7 @@ pub enum Hedge {
 pub struct RuleBlock {
     /// Its name; `None` when the source gave none (fuzzylite, cinthia.fcl).
     pub name: Option<String>,
-    /// `AND : …` (`OR` alone sets its dual, per §4; `None` when neither was given).
+    /// `AND : …` (`OR` alone sets its dual, per `docs/language.md` §1; `None` when neither was given).
     pub and: Option<TNorm>,
     /// `OR : …` (or the dual of `AND`).
     pub or: Option<SNorm>,

@@ -1,6 +1,6 @@
-//! The fuzzylite corpus (`fcl-language.md` §5): every FCL example against pyfuzzylite 8.0.6's
+//! The fuzzylite corpus (`docs/language.md` §9): every FCL example against pyfuzzylite 8.0.6's
 //! `.fld`, on the regenerated input grid, to 5e-10, rows in order on one engine; the derived
-//! one-term-type files likewise; juggler rejected as §1 says.
+//! one-term-type files likewise; juggler rejected as `docs/language.md` §9 says.
 
 mod conformance_support;
 
@@ -113,7 +113,7 @@ fn outcome(name: String, r: Result<String, String>) -> Outcome {
 
 /// The examples that are expected not to pass, each with its reason in docs/conformance.md.
 const EXAMPLES_EXPECTED_FAIL: &[&str] = &[
-    // Nine output terms named `out1mf`: rejected by the front end (E0104), as §1 requires.
+    // Nine output terms named `out1mf`: rejected by the front end (E0104), as `docs/language.md` §9 requires.
     "takagi-sugeno/matlab/juggler",
 ];
 

@@ -1,4 +1,4 @@
-//! The jFuzzyLogic corpus (`fcl-language.md` §5) under the `jfuzzylogic` profile:
+//! The jFuzzyLogic corpus (`docs/language.md` §9) under the `jfuzzylogic` profile:
 //! `generated/**/<file>.fcl.tsv` (outputs and input memberships, 1e-12 relative), `tipper.txt`
 //! bit-exact, and the ×100 JUnit tables by round(100·v). Rows in order on one engine.
 

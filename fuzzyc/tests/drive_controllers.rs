@@ -188,10 +188,10 @@ fn a_light_carriage_leaving_an_end_stop_is_not_driven_into_it() {
 }
 
 /// With a quiet sensor (the plant's default: no noise) nothing chatters the last small
-/// commands out of the valve's dead band. Near the end stops the gain schedule used to scale
-/// those commands into it, and carriages stopped short (on these three 1.4 mm in f64, 0.9–1.1 mm
-/// in fixed point); `schedule_floor` leaves the small commands unscaled and `dz_eps = 0.002`
-/// lifts them over the dead band sooner.
+/// commands out of the valve's dead band. Near the end stops a gain schedule that scaled those
+/// commands too would push them into it, and carriages would stop short (on these three by
+/// 0.9–1.4 mm); `schedule_floor` leaves the small commands unscaled and `dz_eps = 0.002` lifts
+/// them over the dead band sooner.
 #[test]
 fn with_a_quiet_sensor_the_carriage_still_reaches_a_target_near_an_end_stop() {
     for backend in ["f64", "fixed"] {
@@ -311,8 +311,8 @@ fn a_control_period_in_the_wrong_unit_is_an_error() {
 }
 
 /// A measurement noise of 50 mm (sd), unfiltered, puts the measured position beyond the
-/// stroke; the force near field's chamber model limited it there in fixed point only, and
-/// the f64 law returned NaN (seeds 2–8 stopped at 0.27–0.54 s). Both backends now run on.
+/// stroke; the force near field's chamber model limits it there in both backends, so neither
+/// returns NaN (seeds 2–8 would stop at 0.27–0.54 s).
 #[test]
 fn a_measurement_beyond_the_stroke_gives_a_finite_command_in_both_backends() {
     for backend in ["f64", "fixed"] {

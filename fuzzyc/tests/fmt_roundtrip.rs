@@ -12,7 +12,7 @@ use fuzzyc::diag::{self, SourceFile};
 use fuzzyc::front::{self, FrontOptions};
 use fuzzyc::ir::{Dialect, Module};
 
-/// Corpus files that do not compile (known-defective peer files, `fcl-language.md` §1).
+/// Corpus files that do not compile (known-defective peer files, `docs/language.md` §9).
 const NOT_COMPILING: &[&str] = &[
     "fuzzylite/cpp/examples/takagi-sugeno/matlab/juggler.fcl",
     "jfuzzylogic/tests/junit1.fcl",

@@ -1,5 +1,5 @@
 //! Every file of the peers' corpus reads under its detected dialect; the known-defective ones
-//! give their precise diagnostic (`fcl-language.md` §1).
+//! give their precise diagnostic (`docs/language.md` §9).
 
 use fuzzyc::diag::Diagnostic;
 use fuzzyc::front::{self, FrontOptions};

@@ -1,4 +1,4 @@
-//! Dialect detection (`fcl-language.md` §1) and the byte-level entry point.
+//! Dialect detection (`docs/language.md` §3) and the byte-level entry point.
 
 use fuzzyc::diag::{Diagnostic, SourceFile};
 use fuzzyc::front::{Checked, FrontOptions, detect_dialect};

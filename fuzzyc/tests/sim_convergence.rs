@@ -1,4 +1,4 @@
-//! The integrator is converged on the reference scenarios of spec §8: halving its tolerance
+//! The integrator is converged on the reference scenarios of `docs/drive-model.md` §9: halving its tolerance
 //! moves no sampled position by more than 1 µm, and an independent integration (classical
 //! fixed-step RK4 at 1 µs, no Jacobian, no step control) agrees to well under 0.05 mm.
 

@@ -1,4 +1,4 @@
-//! Every option of the model, sensor and controllers does what the spec says.
+//! Every option of the model, sensor and controllers does what `docs/drive-model.md` says.
 
 use fuzzyc::sim::flow::FlowLaw;
 use fuzzyc::sim::{

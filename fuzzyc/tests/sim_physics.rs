@@ -144,7 +144,7 @@ fn the_carriage_stops_at_the_end_stop() {
     assert!(last.x.abs() < 1e-4 && last.v.abs() < 1e-3, "{last:?}");
 }
 
-/// The right-hand side against the spec's equations (§1–5) written out by hand for one state
+/// The right-hand side against the equations of `docs/drive-model.md` §1–5 written out by hand for one state
 /// with the valve open towards chamber 1, both chamber temperatures off `T_s`.
 #[test]
 fn right_hand_side_is_the_spec_equations() {

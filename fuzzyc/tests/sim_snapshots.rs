@@ -1,4 +1,4 @@
-//! Golden responses of the reference scenarios of spec §8 (`examples/sim/*.toml`): the
+//! Golden responses of the reference scenarios of `docs/drive-model.md` §9 (`examples/sim/*.toml`): the
 //! metrics and a decimated trace, with limited digits (positions to 1 µm, the convergence
 //! bound; pressures to 10 Pa) so that the snapshots do not depend on the last bits of the
 //! platform's libm or on the integrator's step choices. CI fails on drift.

@@ -1,5 +1,5 @@
 // Times fuzzylite's C++ engine (Debian libfuzzylite 6.0) on an FCL file over the conformance
-// grid of fcl-language.md §5 (floor(1024^(1/n)) points per input, last input fastest), with every
+// grid of docs/language.md §9 (floor(1024^(1/n)) points per input, last input fastest), with every
 // integral defuzzifier at resolution 1000 like fuzzyc.
 //
 //   fl_bench FILE.fcl [--dump]     prints "ns_per_eval <n>" (or the outputs, one row per line)

@@ -1,7 +1,7 @@
 //! `fuzzyc demo [--svg FILE]`: the project's main job on its defaults, in one command. The
 //! drive's 9×9 rule table (`rules/drive.fcl`, built in) is checked, compiled to fixed point
 //! and measured against the f64 interpreter, then the hybrid drive controller runs on the
-//! simulated default drive (the spec's DGPL-25-500, 0.5 mm sensor noise over 8 samples) in
+//! simulated default drive (the default DGPL-25-500, 0.5 mm sensor noise over 8 samples) in
 //! both backends, and the metrics are printed as a table. A figure is written only with
 //! `--svg`.
 

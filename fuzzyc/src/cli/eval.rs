@@ -21,7 +21,7 @@ use std::process::ExitCode;
 /// `--semantics` values.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum SemanticsArg {
-    /// The project default (`fcl-language.md` §4).
+    /// The project default (`docs/language.md` §6).
     Iec,
     /// As jFuzzyLogic 3.3.
     Jfuzzylogic,

@@ -162,8 +162,9 @@ pub struct DriveParams {
     pub gain_schedule: bool,
     /// The gain schedule scales only the part of the regulator's command beyond this (command
     /// units); smaller commands pass unscaled. Scaled whole, the small commands that move the
-    /// carriage the last millimetre fell into the valve's dead band near the end stops, and a
-    /// quiet sensor (no noise to chatter them out) left the carriage 1–1.6 mm off.
+    /// carriage the last millimetre would fall into the valve's dead band near the end stops,
+    /// and with a quiet sensor (no noise to chatter them out) the carriage would stop 1–1.6 mm
+    /// off.
     pub schedule_floor: f64,
     /// Far field: the velocity loop's error is scaled by (stiffness at mid stroke / stiffness
     /// at x̄) to this power (0: off). Near an end stop the small chamber makes the air spring
@@ -1004,7 +1005,7 @@ mod tests {
             .collect()
     }
 
-    /// The bar's plant: the spec's defaults with 0.5 mm of sensor noise over an 8-sample filter.
+    /// The bar's plant: the default `[plant]` with 0.5 mm of sensor noise over an 8-sample filter.
     pub(crate) fn bar_plant() -> crate::sim::PlantParams {
         crate::sim::PlantParams {
             noise_sd: 0.5e-3,

@@ -1,4 +1,4 @@
-//! Dialect detection from comment-free text (`fcl-language.md` §1), in one linear scan of words.
+//! Dialect detection from comment-free text (`docs/language.md` §3), in one linear scan of words.
 
 use crate::ir::Dialect;
 

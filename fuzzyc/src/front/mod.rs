@@ -110,7 +110,7 @@ pub struct Checked {
     pub warnings: Vec<Diagnostic>,
 }
 
-/// The dialect the text points at when none is forced (§1). [`compile`] reads a file that points
+/// The dialect the text points at when none is forced (`docs/language.md` §3). [`compile`] reads a file that points
 /// at none (plain IEC syntax) as jFuzzyLogic instead when only jFuzzyLogic can use it (W0011).
 pub fn detect_dialect(text: &str) -> Dialect {
     let mut sink = Vec::new();

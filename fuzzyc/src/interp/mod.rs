@@ -1,5 +1,5 @@
 //! The f64 inference engine: evaluates a checked [`ir::FunctionBlock`] under one of the three
-//! semantics profiles of `fcl-language.md` §4.
+//! semantics profiles of `docs/language.md` §6.
 //!
 //! # Profiles, where they differ
 //!
@@ -57,7 +57,7 @@ use crate::ir::{
 /// How to build an engine.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct EngineOptions {
-    /// The semantics profile (`fcl-language.md` §4).
+    /// The semantics profile (`docs/language.md` §6).
     pub semantics: Semantics,
     /// Samples of the output universe for integral defuzzifiers; overrides `OPTION RESOLUTION`
     /// and the profile default (1000). Outside [`crate::ir::RESOLUTION_LIMITS`] it is E0601.

@@ -1,4 +1,4 @@
-//! Friction maps (spec §5): the Stribeck curve `g(v)` shared by the regularised Coulomb map
+//! Friction maps (`docs/drive-model.md` §5): the Stribeck curve `g(v)` shared by the regularised Coulomb map
 //! and the LuGre bristle model.
 
 use super::params::{Friction, PlantParams};

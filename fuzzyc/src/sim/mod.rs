@@ -1,4 +1,4 @@
-//! Simulator of the pneumatic drive of `pneumatic-model.md`: a rodless cylinder moved by one
+//! Simulator of the pneumatic drive of `docs/drive-model.md`: a rodless cylinder moved by one
 //! proportional 5/3 valve, a noisy potentiometer with a moving-average filter, and any
 //! [`Controller`].
 //!

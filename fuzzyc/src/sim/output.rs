@@ -5,7 +5,7 @@ use super::run::Trace;
 use serde::Serialize;
 use std::io::Write;
 
-/// The CSV columns of spec §6 / the issue, in order.
+/// The CSV columns, in order.
 pub const CSV_COLUMNS: [&str; 9] = ["t", "x_ref", "x", "x_meas", "v", "p1", "p2", "spool", "u"];
 
 /// Writes the traces as CSV: one row per control period, SI units, shortest round-trip

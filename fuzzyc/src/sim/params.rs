@@ -1,10 +1,10 @@
-//! The plant parameters of `pneumatic-model.md` §7, by their names, in SI units, with the
-//! spec's defaults, plus the sensor and loop-timing keys the simulator owns.
+//! The plant parameters of `docs/drive-model.md` §8, by their names, in SI units, with their
+//! defaults, plus the sensor and loop-timing keys the simulator owns.
 
 use super::scenario::{ScenarioError, number};
 use serde::{Deserialize, Serialize};
 
-/// How the chamber gas is modelled (spec §4).
+/// How the chamber gas is modelled (`docs/drive-model.md` §4).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Thermo {
@@ -17,7 +17,7 @@ pub enum Thermo {
     Isothermal,
 }
 
-/// Friction map (spec §5).
+/// Friction map (`docs/drive-model.md` §5).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Friction {
@@ -28,7 +28,7 @@ pub enum Friction {
     Lugre,
 }
 
-/// Mass-flow law of a metering edge (spec §3).
+/// Mass-flow law of a metering edge (`docs/drive-model.md` §3).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum FlowModel {
@@ -39,8 +39,8 @@ pub enum FlowModel {
     Iso6358,
 }
 
-/// Every parameter of spec §7 except the PID gains (those live in `[controller]`), plus the
-/// optional sensor keys `pot_resolution` and `delay` of spec §6. Names are the scenario keys.
+/// Every `[plant]` parameter of `docs/drive-model.md` §8: the plant's, and the sensor and timing keys of §6
+/// (the PID gains live in `[controller]`). Names are the scenario keys.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct PlantParams {

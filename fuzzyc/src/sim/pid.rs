@@ -1,4 +1,4 @@
-//! The reference PID of spec §6, the baseline every other controller is compared with.
+//! The reference PID of `docs/drive-model.md` §6, the baseline every other controller is compared with.
 
 use super::controller::{ControlInput, Controller};
 use super::params::{Bound, check};

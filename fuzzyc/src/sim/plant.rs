@@ -1,6 +1,6 @@
-//! The plant ODE of `pneumatic-model.md` §1–5: carriage, valve spool, two chambers.
+//! The plant ODE of `docs/drive-model.md` §1–5: carriage, valve spool, two chambers.
 //!
-//! The state is the spec's `[x, v, p1, p2, s, m1, m2, z]` followed by one quadrature, the net
+//! The state is `[x, v, p1, p2, s, m1, m2, z]` followed by one quadrature, the net
 //! air mass drawn from the supply (for the `air_mass_kg` metric), so that it is integrated with
 //! the same accuracy as the rest.
 

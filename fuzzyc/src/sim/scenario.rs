@@ -4,9 +4,9 @@
 //!
 //! | section | keys |
 //! |---|---|
-//! | `[plant]` | every parameter of spec §7 except the PID gains, by name, SI units, omitted = default; this includes the sensor and timing keys `Ts`, `noise_sd`, `n_avg`, `seed`, and the optional `pot_resolution` (m) and `delay` (s, default 0) |
+//! | `[plant]` | every parameter of `docs/drive-model.md` §8 except the PID gains, by name, SI units, omitted = default; this includes the sensor and timing keys `Ts`, `noise_sd`, `n_avg`, `seed`, and the optional `pot_resolution` (m) and `delay` (s, default 0) |
 //! | `[initial]` | `x` (m, default 0), `v` (default 0), `p1`, `p2` (Pa, default `p_atm`), `spool` (default 0), `z` (LuGre, default 0); chamber temperatures start at `T_s` |
-//! | `[controller]` | `kind` (default `"pid"`) and that kind's keys: `pid` takes the gains of spec §7 (`Kp Ki Kd tau_d dz_comp dz_eps i_lim i_zone`), `open_loop` takes `u` or `steps = [[t, u], …]`; other kinds are registered (see [`super::controller`]) |
+//! | `[controller]` | `kind` (default `"pid"`) and that kind's keys: `pid` takes the gains of `docs/drive-model.md` §8 (`Kp Ki Kd tau_d dz_comp dz_eps i_lim i_zone`), `open_loop` takes `u` or `steps = [[t, u], …]`; other kinds are registered (see [`super::controller`]) |
 //! | `[reference]` | `x_ref` (m) or `steps = [[t, x], …]` (each held from its time on; before the first step the reference is the initial `x`); omitted = the initial `x` |
 //! | `[run]` | `duration` (s, required), `label` (legend/CSV name, default the file stem), `integrator` (`"ros34pw2"` default, or `"rk4"`), `rtol` (default 1e-7), `rk4_dt` (s, default 1e-6) |
 

@@ -1,4 +1,4 @@
-//! The position sensor of spec §6: additive Gaussian noise from a seeded generator, optional
+//! The position sensor of `docs/drive-model.md` §6: additive Gaussian noise from a seeded generator, optional
 //! quantisation to `pot_resolution`, and a moving average over the last `n_avg` samples.
 
 use super::params::PlantParams;
