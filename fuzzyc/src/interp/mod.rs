@@ -1,5 +1,5 @@
 //! The f64 inference engine: evaluates a checked [`ir::FunctionBlock`] under one of the three
-//! semantics profiles of `fcl-language.md` §4.
+//! semantics profiles of `docs/language.md` §6.
 //!
 //! # Profiles, where they differ
 //!
