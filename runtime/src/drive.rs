@@ -191,9 +191,9 @@ pub struct NearField {
 
 /// One period of [`NearField`]: the command, and whether the hold band closed the valve.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct NearCommand {
+pub struct NearCommand<S = I16F16> {
     /// The command.
-    pub u: I16F16,
+    pub u: S,
     /// True when the averaged error is inside the hold band (`u` is then 0).
     pub hold: bool,
 }
@@ -327,11 +327,11 @@ pub struct SpeedObserver {
 
 /// One period of [`SpeedObserver`].
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Motion {
+pub struct Motion<S = I16F16> {
     /// Speed estimate, m/s.
-    pub v: I16F16,
+    pub v: S,
     /// Acceleration estimate, m/s².
-    pub a: I16F16,
+    pub a: S,
 }
 
 impl SpeedObserver {

@@ -18,6 +18,7 @@ pub use fixed;
 
 pub mod drive;
 pub mod force;
+pub mod law;
 pub mod model;
 pub mod ops;
 pub mod pid;

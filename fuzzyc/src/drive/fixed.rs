@@ -1,24 +1,22 @@
-//! `backend = "fixed"`: the drive law in `I16F16`, as firmware runs it. The regulator is
-//! [`FixedEngine`] (the generated code's computation, bit for bit), the PID, switch and near/far
-//! fields are [`fuzzy_runtime::Pid`], [`fuzzy_runtime::HybridSwitch`] and [`fuzzy_runtime::drive`]; the scaling, rate and dead-zone
-//! inverse use the same saturating `I16F16` operations a firmware loop would.
+//! `backend = "fixed"`: the drive law in `I16F16`, as firmware runs it: the runtime's
+//! [`FixedLaw`] on the constants [`drive_constants`] derives (those `fuzzyc firmware` writes),
+//! with [`FixedEngine`] as the regulator (the generated code's computation, bit for bit).
 
 use super::force::ForceParams;
-use super::{DriveParams, History, Mode};
+use super::{DriveParams, Mode};
 use crate::back::FixedEngine;
 use crate::diag::SourceFile;
 use crate::ir::FunctionBlock;
 use crate::sim::{ControlInput, Controller, ScenarioError};
-use fuzzy_runtime::drive::{
-    BrakeAdapt, BrakingCurve, Motion, NearCommand, NearField, ObserverGains, SlowAverage,
-    SpeedObserver, scheduled,
-};
+use fuzzy_runtime::PidGains;
+use fuzzy_runtime::drive::{BrakingCurve, ObserverGains};
 use fuzzy_runtime::fixed::types::{I16F16, I32F32};
 use fuzzy_runtime::force::{
-    ChamberConstants, FLOW_POINTS, ForceConstants, ForceField, MAX_AVG, STRIBECK_POINTS,
-    STRIBECK_SPAN,
+    ChamberConstants, FLOW_POINTS, ForceConstants, MAX_AVG, STRIBECK_POINTS, STRIBECK_SPAN,
 };
-use fuzzy_runtime::{HybridSwitch, Pid, PidGains};
+use fuzzy_runtime::law::{
+    DriveConstants, FixedLaw, ForceSetup, Gains, LawConstants, NearConstants, Regulator,
+};
 
 /// A constant for the firmware: the key's value in `I16F16`, or an error naming it.
 pub(crate) fn constant(key: &str, v: f64) -> Result<I16F16, ScenarioError> {
@@ -42,19 +40,6 @@ fn wide_constant(key: &str, v: f64) -> Result<I32F32, ScenarioError> {
             "does not fit I32F32 for backend = \"fixed\"".into(),
         )
     })
-}
-
-/// The far field of the hybrid: braking curve, velocity PI, switch.
-struct Far {
-    curve: BrakingCurve,
-    adapt: BrakeAdapt,
-    speeds: History<I16F16>,
-    was_near: bool,
-    pid: Pid,
-    switch: HybridSwitch,
-    threshold: I16F16,
-    restart_speed: I16F16,
-    ka_over_kv: I16F16,
 }
 
 /// The observer's constants for the firmware, from the f64 design.
@@ -189,37 +174,122 @@ pub(crate) fn force_constants(
     Ok((force, chambers, p_start))
 }
 
-/// The force near field with the regulator's scales for it.
-struct ForceNearField {
-    field: ForceField,
-    inv_e_scale: I16F16,
-    inv_de_scale: I32F32,
+/// The rate window's capacity: `rate_window` is at most 1000 periods.
+pub(crate) const WINDOW: usize = 1024;
+
+/// Every constant of the law for firmware, from the keys, the plant the controller is built
+/// for and the chambers' starting pressures: the one place the period-dependent constants are
+/// derived, for the simulator's fixed backend and for `fuzzyc firmware`.
+pub(crate) fn drive_constants(
+    p: &DriveParams,
+    mode: Mode,
+    plant: &crate::sim::PlantParams,
+    chambers: [f64; 2],
+) -> Result<DriveConstants, ScenarioError> {
+    let ts = plant.ts;
+    let hybrid = mode == Mode::Hybrid;
+    let design = super::ObserverDesign::new(p, plant);
+    let force = match super::force_params(p, mode, plant, chambers, &design) {
+        Some(k) => {
+            let (force, chambers, p_start) = force_constants(&k, plant)?;
+            Some(ForceSetup {
+                force,
+                chambers,
+                p_start,
+                inv_de_scale: wide_constant("force_de_scale", 1.0 / p.force_de_scale)?,
+            })
+        }
+        None => None,
+    };
+    let observer = if hybrid && p.obs_q > 0.0 {
+        Some(observer_gains(&design)?)
+    } else {
+        None
+    };
+    let window_ts = f64::from(p.rate_window) * ts;
+    let law = LawConstants {
+        hybrid,
+        obs_near: p.obs_near,
+        rate_window: u16::try_from(p.rate_window).unwrap_or(u16::MAX),
+        inv_e_scale: constant("e_scale", 1.0 / p.e_scale)?,
+        rate_gain: constant("de_scale", 1.0 / (window_ts * p.de_scale))?,
+        inv_window_ts: constant("rate_window", 1.0 / window_ts)?,
+        inv_de_scale: constant("de_scale", 1.0 / p.de_scale)?,
+        force_inv_e_scale: if force.is_some() {
+            constant("force_e_scale", 1.0 / p.force_e_scale)?
+        } else {
+            I16F16::ZERO
+        },
+        u_scale: constant("u_scale", p.u_scale)?,
+        schedule_floor: constant("schedule_floor", p.schedule_floor)?,
+        threshold: constant("threshold", p.threshold)?,
+        restart_speed: constant("restart_speed", p.restart_speed)?,
+        ka_over_kv: constant("Ka", if p.kv > 0.0 { p.ka / p.kv } else { 0.0 })?,
+        dz_comp: constant("dz_comp", p.dz_comp)?,
+        inv_dz_eps: constant("dz_eps", 1.0 / p.dz_eps)?,
+    };
+    let one = I16F16::ONE;
+    Ok(DriveConstants {
+        law,
+        observer,
+        force,
+        near: NearConstants {
+            ki_ts: wide_constant("Ki", p.ki * ts)?,
+            i_lim: wide_constant("i_lim", p.i_lim)?,
+            hold: constant("hold", p.hold)?,
+            release: constant("release", p.release)?,
+            // The speed limit on entering the hold is a hybrid key (the fuzzy kind keeps the
+            // plain hold band).
+            hold_speed: if hybrid {
+                constant("hold_speed", p.hold_speed)?
+            } else {
+                I16F16::MAX
+            },
+            release_guard: p.release_guard,
+        },
+        avg_window: p.avg_window,
+        snap: constant("snap", p.snap)?,
+        curve: BrakingCurve {
+            v_max: constant("v_max", p.v_max)?,
+            two_a: constant("a_brake", 2.0 * p.a_brake)?,
+            k_pos: constant("k_pos", p.k_pos)?,
+        },
+        brake: [
+            constant("brake_ratio", p.brake_ratio)?,
+            constant("a_min", p.a_min)?,
+            constant("a_brake", p.a_brake)?,
+        ],
+        pid: PidGains {
+            kp: constant("Kv", p.kv)?,
+            ki_ts: constant("Kiv", p.kiv * ts)?,
+            kd_over_ts: I16F16::ZERO,
+            out_min: -one,
+            out_max: one,
+        },
+        decay: constant("decay", p.decay)?,
+    })
 }
 
-/// The drive law on `I16F16`.
-pub(crate) struct Law {
+/// The generated regulator's computation on `I16F16` bits.
+struct Engine {
     engine: FixedEngine,
-    inv_e_scale: I16F16,
-    rate_gain: I16F16,
-    inv_window_ts: I16F16,
-    u_scale: I16F16,
-    dz_comp: I16F16,
-    inv_dz_eps: I16F16,
-    history: History<I16F16>,
-    average: SlowAverage,
-    near: NearField,
-    far: Option<Far>,
-    schedule: super::Schedule,
-    schedule_floor: I16F16,
     out: Vec<i64>,
-    observer: Option<SpeedObserver>,
-    obs_near: bool,
-    inv_de_scale: I16F16,
-    last_u: I16F16,
-    /// The command applied over the last period (after the dead-zone inverse).
-    last_applied: I16F16,
-    /// `near = "force"`.
-    force: Option<ForceNearField>,
+}
+
+impl Regulator<I16F16> for Engine {
+    fn regulate(&mut self, error: I16F16, rate: I16F16) -> I16F16 {
+        let inputs = [i64::from(error.to_bits()), i64::from(rate.to_bits())];
+        self.engine.evaluate_raw(&inputs, &mut self.out);
+        // The engine's outputs are I16F16 bits (GenOptions::default()).
+        I16F16::from_bits(self.out[0] as i32)
+    }
+}
+
+/// The drive law on `I16F16`: the runtime's [`FixedLaw`], the firmware's own.
+pub(crate) struct Law {
+    engine: Engine,
+    law: Box<FixedLaw<WINDOW>>,
+    schedule: super::Schedule,
 }
 
 impl Law {
@@ -231,92 +301,16 @@ impl Law {
         source: &SourceFile,
         block: &FunctionBlock,
     ) -> Result<Self, ScenarioError> {
-        let ts = plant.ts;
         let engine = super::fixed_engine(source, block, p.resolution)?;
-        let design = super::ObserverDesign::new(p, plant);
-        let force = match super::force_params(p, mode, plant, chambers, &design) {
-            Some(k) => {
-                let (constants, chambers, p_start) = force_constants(&k, plant)?;
-                Some(ForceNearField {
-                    field: ForceField::new(constants, chambers, p_start),
-                    inv_e_scale: constant("force_e_scale", 1.0 / p.force_e_scale)?,
-                    inv_de_scale: wide_constant("force_de_scale", 1.0 / p.force_de_scale)?,
-                })
-            }
-            None => None,
-        };
+        let k = drive_constants(p, mode, plant, chambers)?;
         let n_out = engine.tables().outputs.len();
-        let one = I16F16::ONE;
-        let far = match mode {
-            Mode::Fuzzy => None,
-            Mode::Hybrid => Some(Far {
-                curve: BrakingCurve {
-                    v_max: constant("v_max", p.v_max)?,
-                    two_a: constant("a_brake", 2.0 * p.a_brake)?,
-                    k_pos: constant("k_pos", p.k_pos)?,
-                },
-                adapt: BrakeAdapt::new(
-                    constant("brake_ratio", p.brake_ratio)?,
-                    constant("a_min", p.a_min)?,
-                    constant("a_brake", p.a_brake)?,
-                ),
-                speeds: History::new(p.rate_window),
-                was_near: true,
-                pid: Pid::new(PidGains {
-                    kp: constant("Kv", p.kv)?,
-                    ki_ts: constant("Kiv", p.kiv * ts)?,
-                    kd_over_ts: I16F16::ZERO,
-                    out_min: -one,
-                    out_max: one,
-                }),
-                switch: HybridSwitch::new(
-                    constant("threshold", p.threshold)?,
-                    constant("decay", p.decay)?,
-                ),
-                threshold: constant("threshold", p.threshold)?,
-                restart_speed: constant("restart_speed", p.restart_speed)?,
-                ka_over_kv: constant("Ka", if p.kv > 0.0 { p.ka / p.kv } else { 0.0 })?,
-            }),
-        };
-        let observer = if mode == Mode::Hybrid && p.obs_q > 0.0 {
-            Some(SpeedObserver::new(observer_gains(&design)?))
-        } else {
-            None
-        };
-        let window_ts = f64::from(p.rate_window) * ts;
         Ok(Self {
-            engine,
-            inv_e_scale: constant("e_scale", 1.0 / p.e_scale)?,
-            rate_gain: constant("de_scale", 1.0 / (window_ts * p.de_scale))?,
-            inv_window_ts: constant("rate_window", 1.0 / window_ts)?,
-            u_scale: constant("u_scale", p.u_scale)?,
-            dz_comp: constant("dz_comp", p.dz_comp)?,
-            inv_dz_eps: constant("dz_eps", 1.0 / p.dz_eps)?,
-            history: History::new(p.rate_window),
-            average: SlowAverage::new(p.avg_window, constant("snap", p.snap)?),
-            near: NearField::new(
-                wide_constant("Ki", p.ki * ts)?,
-                wide_constant("i_lim", p.i_lim)?,
-                constant("hold", p.hold)?,
-                constant("release", p.release)?,
-            )
-            // The speed limit on entering the hold is a hybrid key (see float.rs).
-            .with_hold_speed(if mode == Mode::Hybrid {
-                constant("hold_speed", p.hold_speed)?
-            } else {
-                I16F16::MAX
-            })
-            .with_release_guard(p.release_guard),
-            far,
-            out: vec![0; n_out],
-            schedule_floor: constant("schedule_floor", p.schedule_floor)?,
+            engine: Engine {
+                engine,
+                out: vec![0; n_out],
+            },
+            law: Box::new(FixedLaw::fixed(&k)),
             schedule: super::Schedule::new(p, plant),
-            observer,
-            obs_near: p.obs_near,
-            inv_de_scale: constant("de_scale", 1.0 / p.de_scale)?,
-            last_u: I16F16::ZERO,
-            last_applied: I16F16::ZERO,
-            force,
         })
     }
 
@@ -324,116 +318,22 @@ impl Law {
     /// filtered position `x` (m). The schedule gains are the f64 values rounded to `I16F16`, as
     /// a firmware table of the gain over the position would hold them.
     pub fn command(&mut self, e: f64, x: f64) -> f64 {
-        let one = I16F16::ONE;
+        let gains = Gains {
+            near: I16F16::saturating_from_num(self.schedule.gain(x)),
+            far: I16F16::saturating_from_num(self.schedule.far_gain(x)),
+        };
         let e = I16F16::saturating_from_num(e);
-        let de = e.saturating_sub(self.history.push(e));
-        let obs = self
-            .observer
-            .as_mut()
-            .map(|o| o.update(I16F16::saturating_from_num(x), self.last_u));
-        let rate = match obs {
-            Some(m) if self.obs_near => m.v.saturating_mul(self.inv_de_scale).saturating_neg(),
-            _ => de.saturating_mul(self.rate_gain),
-        };
-        let valve_near = self.force.as_ref().is_none_or(|f| f.field.valve_turn());
-        let uf = if valve_near {
-            let inputs = [
-                i64::from(e.saturating_mul(self.inv_e_scale).to_bits()),
-                i64::from(rate.to_bits()),
-            ];
-            self.engine.evaluate_raw(&inputs, &mut self.out);
-            // The engine's outputs are I16F16 bits (GenOptions::default()).
-            let valve = I16F16::from_bits(self.out[0] as i32);
-            let gain = I16F16::saturating_from_num(self.schedule.gain(x));
-            scheduled(
-                self.u_scale.saturating_mul(valve),
-                gain,
-                self.schedule_floor,
-            )
-        } else {
-            I16F16::ZERO
-        };
-        let avg = self.average.update(e);
-        let u = match &mut self.far {
-            Some(far) => {
-                let near = e.saturating_abs() <= far.threshold;
-                // Speed and acceleration estimates; a move starts on leaving the near field, and
-                // again while the carriage is (nearly) at rest outside it.
-                let v = de.saturating_mul(self.inv_window_ts).saturating_neg();
-                let a = v
-                    .saturating_sub(far.speeds.push(v))
-                    .saturating_mul(self.inv_window_ts);
-                let move_start = !near && far.was_near;
-                let restart = move_start || (!near && v.saturating_abs() < far.restart_speed);
-                let a_brake = far.adapt.update(a, restart);
-                far.curve.two_a = a_brake.saturating_add(a_brake);
-                far.was_near = near;
-                let m = obs.unwrap_or(Motion { v, a: I16F16::ZERO });
-                let v_hold = if self.obs_near { m.v } else { v };
-                let idle = NearCommand {
-                    u: I16F16::ZERO,
-                    hold: false,
-                };
-                let cmd = match &mut self.force {
-                    Some(force) => {
-                        let z = I16F16::saturating_from_num(x);
-                        let speed = force.field.observe(self.last_applied, z, m.v, move_start);
-                        if near && force.field.valve_turn() {
-                            self.near.step_at(avg, uf, v_hold)
-                        } else if near {
-                            let rate = speed.saturating_mul(force.inv_de_scale).saturating_neg();
-                            let inputs = [
-                                i64::from(e.saturating_mul(force.inv_e_scale).to_bits()),
-                                i64::from(I16F16::saturating_from_num(rate).to_bits()),
-                            ];
-                            self.engine.evaluate_raw(&inputs, &mut self.out);
-                            let regulator = I16F16::from_bits(self.out[0] as i32);
-                            let c = force.field.command(e, avg, regulator);
-                            NearCommand {
-                                u: c.u,
-                                hold: c.hold,
-                            }
-                        } else {
-                            force.field.leave();
-                            self.near.reset();
-                            idle
-                        }
-                    }
-                    None if near => self.near.step_at(avg, uf, v_hold),
-                    None => {
-                        self.near.reset();
-                        idle
-                    }
-                };
-                let far_gain = I16F16::saturating_from_num(self.schedule.far_gain(x));
-                let ve = far
-                    .curve
-                    .v_ref(e)
-                    .saturating_sub(m.v)
-                    .saturating_sub(far.ka_over_kv.saturating_mul(m.a))
-                    .saturating_mul(far_gain);
-                let u = far.switch.step_on(near, ve, &mut far.pid, cmd.u);
-                if cmd.hold {
-                    far.switch.set_last(I16F16::ZERO);
-                    I16F16::ZERO
-                } else {
-                    u
-                }
-            }
-            None => self.near.step(avg, uf).u.clamp(-one, one),
-        };
-        self.last_u = u;
-        let ramp = u.saturating_mul(self.inv_dz_eps).clamp(-one, one);
-        let u = u
-            .saturating_add(self.dz_comp.saturating_mul(ramp))
-            .clamp(-one, one);
-        self.last_applied = u;
-        u.to_num::<f64>()
+        let x = I16F16::saturating_from_num(x);
+        self.law.step(e, x, gains, &mut self.engine).to_num::<f64>()
     }
 }
 
 impl Controller for Law {
     fn step(&mut self, input: &ControlInput) -> f64 {
         self.command(input.x_ref - input.x_meas, input.x_meas)
+    }
+
+    fn regulator_inputs(&self) -> Option<[f64; 2]> {
+        Some(self.law.regulator_inputs().map(|v| v.to_num::<f64>()))
     }
 }

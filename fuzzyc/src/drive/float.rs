@@ -1,12 +1,17 @@
-//! `backend = "f64"`: the drive law with the f64 interpreter, and f64 copies of
-//! `fuzzy_runtime::{Pid, HybridSwitch}` and `fuzzy_runtime::drive` (same structure, so the two
-//! backends differ only in arithmetic).
+//! `backend = "f64"`: the runtime's drive law ([`fuzzy_runtime::law::DriveLaw`]) on f64 parts,
+//! with the f64 interpreter as its regulator. The parts are twins of the runtime's
+//! fixed-point ones (`fuzzy_runtime::{Pid, HybridSwitch}`, `fuzzy_runtime::drive`; the force
+//! near field in `force.rs`), tested against them below, so the two backends differ only in
+//! the arithmetic of the parts.
 
-use super::{DriveParams, History, Mode};
+use super::fixed::WINDOW;
+use super::{DriveParams, Mode};
 use crate::diag::SourceFile;
 use crate::interp::Engine;
 use crate::ir::FunctionBlock;
 use crate::sim::{ControlInput, Controller, ScenarioError};
+use fuzzy_runtime::drive::{Motion, NearCommand};
+use fuzzy_runtime::law::{DriveLaw, Gains, LawConstants, Parts, Regulator};
 
 /// `fuzzy_runtime::Pid` in f64: `u = kp·e + Σ ki·Ts·e + kd·(e − e_prev)/Ts`, clamped to ±1,
 /// with a clamped integrator and integrator tracking for bumpless transfer; the first sample
@@ -171,10 +176,6 @@ impl NearField {
         self.holding = false;
     }
 
-    pub fn step(&mut self, avg_error: f64, fuzzy_u: f64) -> (f64, bool) {
-        self.step_at(avg_error, fuzzy_u, 0.0)
-    }
-
     pub fn step_at(&mut self, avg_error: f64, fuzzy_u: f64, speed: f64) -> (f64, bool) {
         let a = avg_error.abs();
         self.holding = if self.holding {
@@ -240,49 +241,166 @@ impl Observer {
     }
 }
 
-/// The far field of the hybrid: braking curve, velocity PI, switch.
-struct Far {
+/// The regulator's f64 scale through the gain schedule: the f64 twin of
+/// `fuzzy_runtime::drive::scheduled`.
+pub(crate) fn scheduled(u: f64, gain: f64, floor: f64) -> f64 {
+    let m = u.abs();
+    (m.min(floor) + gain * (m - floor).max(0.0)).copysign(u)
+}
+
+/// The parts of the law in f64: the twins above and the f64 force near field.
+pub(crate) struct FloatParts {
+    observer: Option<Observer>,
+    force: Option<(super::force::ForceField, f64)>,
+    near: NearField,
+    average: SlowAverage,
     curve: BrakingCurve,
     adapt: BrakeAdapt,
-    speeds: History<f64>,
-    was_near: bool,
     pid: Pid,
     switch: Switch,
-    threshold: f64,
-    restart_speed: f64,
-    ka_over_kv: f64,
 }
 
-/// The drive law on f64.
-pub(crate) struct Law {
+impl FloatParts {
+    fn new(
+        p: &DriveParams,
+        mode: Mode,
+        plant: &crate::sim::PlantParams,
+        chambers: [f64; 2],
+    ) -> Self {
+        let ts = plant.ts;
+        let hybrid = mode == Mode::Hybrid;
+        let design = super::ObserverDesign::new(p, plant);
+        Self {
+            observer: (hybrid && p.obs_q > 0.0).then(|| Observer::new(design)),
+            force: super::force_params(p, mode, plant, chambers, &design)
+                .map(|k| (super::force::ForceField::new(k, plant), 1.0 / p.force_de_scale)),
+            near: NearField {
+                ki_ts: p.ki * ts,
+                i_lim: p.i_lim,
+                hold: p.hold,
+                release: p.release,
+                // The speed limit on entering the hold is a hybrid key (the fuzzy kind keeps
+                // the plain hold band).
+                hold_speed: if hybrid { p.hold_speed } else { f64::MAX },
+                release_guard: p.release_guard,
+                since_release: u16::MAX,
+                holding: false,
+                integral: 0.0,
+            },
+            average: SlowAverage::new(p.avg_window, p.snap),
+            curve: BrakingCurve {
+                v_max: p.v_max,
+                two_a: 2.0 * p.a_brake,
+                k_pos: p.k_pos,
+            },
+            adapt: BrakeAdapt {
+                ratio: p.brake_ratio,
+                a_min: p.a_min,
+                a_max: p.a_brake,
+                accel: 0.0,
+                peak: 0.0,
+            },
+            pid: Pid {
+                kp: p.kv,
+                ki_ts: p.kiv * ts,
+                kd_over_ts: 0.0,
+                ..Pid::default()
+            },
+            switch: Switch {
+                decay: p.decay,
+                ..Switch::default()
+            },
+        }
+    }
+}
+
+impl Parts for FloatParts {
+    type S = f64;
+
+    fn observe(&mut self, z: f64, u: f64) -> Option<Motion<f64>> {
+        self.observer.as_mut().map(|o| {
+            let (v, a) = o.update(z, u);
+            Motion { v, a }
+        })
+    }
+
+    fn average(&mut self, e: f64) -> f64 {
+        self.average.update(e)
+    }
+
+    fn near_step(&mut self, avg: f64, u: f64, speed: f64) -> NearCommand<f64> {
+        let (u, hold) = self.near.step_at(avg, u, speed);
+        NearCommand { u, hold }
+    }
+
+    fn near_reset(&mut self) {
+        self.near.reset();
+    }
+
+    fn scheduled(u: f64, gain: f64, floor: f64) -> f64 {
+        scheduled(u, gain, floor)
+    }
+
+    fn v_ref(&mut self, e: f64, accel: f64, restart: bool) -> f64 {
+        self.curve.two_a = 2.0 * self.adapt.update(accel, restart);
+        self.curve.v_ref(e)
+    }
+
+    fn switch(&mut self, near: bool, ve: f64, u: f64) -> f64 {
+        self.switch.step_on(near, ve, &mut self.pid, u)
+    }
+
+    fn switch_hold(&mut self) {
+        self.switch.set_last(0.0);
+    }
+
+    fn has_force(&self) -> bool {
+        self.force.is_some()
+    }
+
+    fn force_observe(&mut self, applied: f64, z: f64, v: f64, move_start: bool) -> f64 {
+        self.force.as_mut().map_or(0.0, |(f, inv_de_scale)| {
+            -f.observe(applied, z, v, move_start) * *inv_de_scale
+        })
+    }
+
+    fn force_valve_turn(&self) -> bool {
+        self.force.as_ref().is_some_and(|(f, _)| f.valve_turn())
+    }
+
+    fn force_command(&mut self, e: f64, avg: f64, regulator: f64) -> NearCommand<f64> {
+        let (u, hold) = self
+            .force
+            .as_mut()
+            .map_or((0.0, false), |(f, _)| f.command(e, avg, regulator));
+        NearCommand { u, hold }
+    }
+
+    fn force_leave(&mut self) {
+        if let Some((f, _)) = &mut self.force {
+            f.leave();
+        }
+    }
+}
+
+/// The f64 interpreter as the law's regulator.
+struct F64Engine {
     engine: Engine,
-    inv_e_scale: f64,
-    rate_gain: f64,
-    inv_window_ts: f64,
-    u_scale: f64,
-    dz_comp: f64,
-    inv_dz_eps: f64,
-    history: History<f64>,
-    average: SlowAverage,
-    near: NearField,
-    far: Option<Far>,
-    schedule: super::Schedule,
-    io: ([f64; 2], Vec<f64>),
-    observer: Option<Observer>,
-    obs_near: bool,
-    inv_de_scale: f64,
-    last_u: f64,
-    /// The command applied over the last period (after the dead-zone inverse).
-    last_applied: f64,
-    /// `near = "force"`: the chamber and motion models and the force law.
-    force: Option<ForceNearField>,
+    out: Vec<f64>,
 }
 
-/// The force near field with the regulator's scales for it.
-struct ForceNearField {
-    field: super::force::ForceField,
-    inv_e_scale: f64,
-    inv_de_scale: f64,
+impl Regulator<f64> for F64Engine {
+    fn regulate(&mut self, error: f64, rate: f64) -> f64 {
+        self.engine.evaluate(&[error, rate], &mut self.out);
+        self.out[0]
+    }
+}
+
+/// The drive law on f64: the runtime's [`DriveLaw`] on the f64 parts.
+pub(crate) struct Law {
+    engine: F64Engine,
+    law: Box<DriveLaw<FloatParts, WINDOW>>,
+    schedule: super::Schedule,
 }
 
 impl Law {
@@ -294,158 +412,54 @@ impl Law {
         source: &SourceFile,
         block: &FunctionBlock,
     ) -> Result<Self, ScenarioError> {
-        let ts = plant.ts;
-        let design = super::ObserverDesign::new(p, plant);
         let engine = super::f64_engine(source, block)?;
         let n_out = engine.output_names().len();
-        Ok(Self {
-            engine,
+        let ts = plant.ts;
+        let window_ts = f64::from(p.rate_window) * ts;
+        let k = LawConstants {
+            hybrid: mode == Mode::Hybrid,
+            obs_near: p.obs_near,
+            rate_window: u16::try_from(p.rate_window).unwrap_or(u16::MAX),
             inv_e_scale: 1.0 / p.e_scale,
-            rate_gain: 1.0 / (f64::from(p.rate_window) * ts * p.de_scale),
-            inv_window_ts: 1.0 / (f64::from(p.rate_window) * ts),
+            rate_gain: 1.0 / (window_ts * p.de_scale),
+            inv_window_ts: 1.0 / window_ts,
+            inv_de_scale: 1.0 / p.de_scale,
+            force_inv_e_scale: 1.0 / p.force_e_scale,
             u_scale: p.u_scale,
+            schedule_floor: p.schedule_floor,
+            threshold: p.threshold,
+            restart_speed: p.restart_speed,
+            ka_over_kv: if p.kv > 0.0 { p.ka / p.kv } else { 0.0 },
             dz_comp: p.dz_comp,
             inv_dz_eps: 1.0 / p.dz_eps,
-            history: History::new(p.rate_window),
-            average: SlowAverage::new(p.avg_window, p.snap),
-            near: NearField {
-                ki_ts: p.ki * ts,
-                i_lim: p.i_lim,
-                hold: p.hold,
-                release: p.release,
-                // The speed limit on entering the hold is a hybrid key (the fuzzy kind keeps
-                // the plain hold band).
-                hold_speed: if mode == Mode::Hybrid {
-                    p.hold_speed
-                } else {
-                    f64::MAX
-                },
-                release_guard: p.release_guard,
-                since_release: u16::MAX,
-                holding: false,
-                integral: 0.0,
+        };
+        Ok(Self {
+            engine: F64Engine {
+                engine,
+                out: vec![0.0; n_out],
             },
-            far: (mode == Mode::Hybrid).then(|| Far {
-                curve: BrakingCurve {
-                    v_max: p.v_max,
-                    two_a: 2.0 * p.a_brake,
-                    k_pos: p.k_pos,
-                },
-                adapt: BrakeAdapt {
-                    ratio: p.brake_ratio,
-                    a_min: p.a_min,
-                    a_max: p.a_brake,
-                    accel: 0.0,
-                    peak: 0.0,
-                },
-                speeds: History::new(p.rate_window),
-                was_near: true,
-                pid: Pid {
-                    kp: p.kv,
-                    ki_ts: p.kiv * ts,
-                    kd_over_ts: 0.0,
-                    ..Pid::default()
-                },
-                switch: Switch {
-                    decay: p.decay,
-                    ..Switch::default()
-                },
-                threshold: p.threshold,
-                restart_speed: p.restart_speed,
-                ka_over_kv: if p.kv > 0.0 { p.ka / p.kv } else { 0.0 },
-            }),
-            observer: (mode == Mode::Hybrid && p.obs_q > 0.0).then(|| Observer::new(design)),
-            force: super::force_params(p, mode, plant, chambers, &design).map(|k| ForceNearField {
-                field: super::force::ForceField::new(k, plant),
-                inv_e_scale: 1.0 / p.force_e_scale,
-                inv_de_scale: 1.0 / p.force_de_scale,
-            }),
-            last_applied: 0.0,
-            obs_near: p.obs_near,
-            inv_de_scale: 1.0 / p.de_scale,
-            last_u: 0.0,
-            io: ([0.0; 2], vec![0.0; n_out]),
+            law: Box::new(DriveLaw::new(FloatParts::new(p, mode, plant, chambers), k)),
             schedule: super::Schedule::new(p, plant),
         })
     }
 
     /// The command for error `e` (m) at filtered position `x` (m).
     pub fn command(&mut self, e: f64, x: f64) -> f64 {
-        let de = e - self.history.push(e);
-        let obs = self.observer.as_mut().map(|o| o.update(x, self.last_u));
-        let rate = match obs {
-            Some((v, _)) if self.obs_near => -v * self.inv_de_scale,
-            _ => de * self.rate_gain,
+        let gains = Gains {
+            near: self.schedule.gain(x),
+            far: self.schedule.far_gain(x),
         };
-        let valve_near = self.force.as_ref().is_none_or(|f| f.field.valve_turn());
-        let uf = if valve_near {
-            self.io.0 = [e * self.inv_e_scale, rate];
-            self.engine.evaluate(&self.io.0, &mut self.io.1);
-            self.schedule.scale(x, self.u_scale * self.io.1[0])
-        } else {
-            0.0
-        };
-        let avg = self.average.update(e);
-        let u = match &mut self.far {
-            Some(far) => {
-                let near = e.abs() <= far.threshold;
-                // Speed and acceleration estimates; a move starts on leaving the near field, and
-                // again while the carriage is (nearly) at rest outside it.
-                let v = -de * self.inv_window_ts;
-                let a = (v - far.speeds.push(v)) * self.inv_window_ts;
-                let move_start = !near && far.was_near;
-                let restart = move_start || (!near && v.abs() < far.restart_speed);
-                far.curve.two_a = 2.0 * far.adapt.update(a, restart);
-                far.was_near = near;
-                let (v_loop, acc) = obs.unwrap_or((v, 0.0));
-                let v_hold = if self.obs_near { v_loop } else { v };
-                let (u_near, hold) = match &mut self.force {
-                    Some(force) => {
-                        let speed = force
-                            .field
-                            .observe(self.last_applied, x, v_loop, move_start);
-                        // After `force_patience` without a hold the drive differs from the
-                        // model: the valve near field's turn.
-                        if near && force.field.valve_turn() {
-                            self.near.step_at(avg, uf, v_hold)
-                        } else if near {
-                            self.io.0 = [e * force.inv_e_scale, -speed * force.inv_de_scale];
-                            self.engine.evaluate(&self.io.0, &mut self.io.1);
-                            force.field.command(e, avg, self.io.1[0])
-                        } else {
-                            force.field.leave();
-                            self.near.reset();
-                            (0.0, false)
-                        }
-                    }
-                    None if near => self.near.step_at(avg, uf, v_hold),
-                    None => {
-                        self.near.reset();
-                        (0.0, false)
-                    }
-                };
-                let ve = (far.curve.v_ref(e) - v_loop - far.ka_over_kv * acc)
-                    * self.schedule.far_gain(x);
-                let u = far.switch.step_on(near, ve, &mut far.pid, u_near);
-                if hold {
-                    far.switch.set_last(0.0);
-                    0.0
-                } else {
-                    u
-                }
-            }
-            None => self.near.step(avg, uf).0.clamp(-1.0, 1.0),
-        };
-        self.last_u = u;
-        self.last_applied =
-            (u + self.dz_comp * (u * self.inv_dz_eps).clamp(-1.0, 1.0)).clamp(-1.0, 1.0);
-        self.last_applied
+        self.law.step(e, x, gains, &mut self.engine)
     }
 }
 
 impl Controller for Law {
     fn step(&mut self, input: &ControlInput) -> f64 {
         self.command(input.x_ref - input.x_meas, input.x_meas)
+    }
+
+    fn regulator_inputs(&self) -> Option<[f64; 2]> {
+        Some(self.law.regulator_inputs())
     }
 }
 
@@ -608,7 +622,7 @@ mod tests {
             let u = 0.05 * r;
             let gain = schedule.gain(x);
             let u_rt = rt::scheduled(fx(u), fx(gain), fx(p.schedule_floor)).to_num::<f64>();
-            let scaled = schedule.scale(x, u);
+            let scaled = scheduled(u, gain, p.schedule_floor);
             assert!((scaled - u_rt).abs() < 1e-4, "{k}: {scaled} vs {u_rt}");
             // Commands within the floor pass unscaled; the schedule only ever lowers them.
             if u.abs() <= p.schedule_floor {

@@ -24,10 +24,10 @@
 //! takes over after `force_patience` without a hold, and at control periods above
 //! [`FORCE_MAX_TS`].
 //!
-//! Both backends run this one law: `backend = "f64"` with the f64 interpreter and f64 copies of
-//! the runtime's PID and switch, `backend = "fixed"` with [`crate::back::FixedEngine`] and
-//! [`fuzzy_runtime::Pid`]/[`fuzzy_runtime::HybridSwitch`] in `I16F16`, i.e. the firmware's own
-//! arithmetic. Every key has a tuned default, so `kind = "hybrid"` alone is the best controller.
+//! Both backends run this one law, [`fuzzy_runtime::law::DriveLaw`]: `backend = "fixed"` on
+//! the runtime's [`fuzzy_runtime::law::FixedParts`] with [`crate::back::FixedEngine`], i.e.
+//! the firmware's own arithmetic (`I16F16`), `backend = "f64"` on f64 twins of those parts
+//! with the f64 interpreter. Every key has a tuned default, so `kind = "hybrid"` alone is the best controller.
 
 pub mod firmware;
 mod fixed;
@@ -622,6 +622,10 @@ impl Controller for Averaged {
         let x_meas = self.window.iter().sum::<f64>() / self.n as f64;
         self.law.step(&ControlInput { x_meas, ..*input })
     }
+
+    fn regulator_inputs(&self) -> Option<[f64; 2]> {
+        self.law.regulator_inputs()
+    }
 }
 
 fn fcl_error(source: &SourceFile, d: &[crate::diag::Diagnostic]) -> ScenarioError {
@@ -729,7 +733,6 @@ fn block_spans(source: &SourceFile) -> Option<crate::ir::SpanTable> {
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct Schedule {
     on: bool,
-    floor: f64,
     far_power: f64,
     a: f64,
     l: f64,
@@ -743,7 +746,6 @@ impl Schedule {
         let a = std::f64::consts::PI * plant.d * plant.d / 4.0;
         let mut s = Self {
             on: p.gain_schedule,
-            floor: p.schedule_floor,
             far_power: p.far_schedule,
             a,
             l: plant.l,
@@ -771,48 +773,14 @@ impl Schedule {
         }
     }
 
-    /// The regulator's command `u` at `x` through the schedule: `gain(x)` applies beyond
-    /// `schedule_floor` only (the f64 twin of `fuzzy_runtime::drive::scheduled`).
-    pub(crate) fn scale(&self, x: f64, u: f64) -> f64 {
-        let m = u.abs();
-        (m.min(self.floor) + self.gain(x) * (m - self.floor).max(0.0)).copysign(u)
-    }
-
+    /// The regulator's gain at `x` (`gain_schedule`), applied beyond `schedule_floor` only
+    /// (`fuzzy_runtime::drive::scheduled`).
     pub(crate) fn gain(&self, x: f64) -> f64 {
         if self.on {
             (self.k_mid / self.stiffness(x)).min(1.0)
         } else {
             1.0
         }
-    }
-}
-
-/// Ring buffer of the last `n` errors, for the rate.
-#[derive(Debug, Clone)]
-struct History<T> {
-    buf: Vec<T>,
-    next: usize,
-    primed: bool,
-}
-
-impl<T: Copy + Default> History<T> {
-    fn new(n: u32) -> Self {
-        Self {
-            buf: vec![T::default(); n as usize],
-            next: 0,
-            primed: false,
-        }
-    }
-
-    /// Pushes `x` and returns the value `n` periods ago (`x` itself on the first call).
-    fn push(&mut self, x: T) -> T {
-        if !self.primed {
-            self.buf.fill(x);
-            self.primed = true;
-        }
-        let old = std::mem::replace(&mut self.buf[self.next], x);
-        self.next = (self.next + 1) % self.buf.len();
-        old
     }
 }
 

@@ -49,11 +49,21 @@ pub trait Controller {
     /// The valve command for this sample, nominally in [−1, 1] (the simulator clamps it and
     /// rejects a non-finite command with an error).
     fn step(&mut self, input: &ControlInput) -> f64;
+
+    /// The inputs of the controller's fuzzy regulator in the last `step` (normalised error and
+    /// rate, as the controller computed them), for the trace; `None`: no regulator.
+    fn regulator_inputs(&self) -> Option<[f64; 2]> {
+        None
+    }
 }
 
 impl<C: Controller + ?Sized> Controller for Box<C> {
     fn step(&mut self, input: &ControlInput) -> f64 {
         (**self).step(input)
+    }
+
+    fn regulator_inputs(&self) -> Option<[f64; 2]> {
+        (**self).regulator_inputs()
     }
 }
 

@@ -1,0 +1,604 @@
+//! The hybrid drive law, once: the composition of the parts in [`crate::drive`],
+//! [`crate::force`] and [`crate::pid`] into a controller, generic over its arithmetic.
+//!
+//! The law decides, each period, which field acts (far: a braking-curve speed reference and a
+//! velocity loop; near: the regulator, on a force demand or on the valve command), when a move
+//! starts, when the valve holds, how the command passes from one field to the other
+//! (bumpless), and applies the valve's dead-zone inverse. The arithmetic of each part lives in
+//! its [`Parts`]: [`FixedParts`] is the firmware's (saturating `I16F16`/`I32F32`, no float);
+//! the simulator's f64 backend implements [`Parts`] with f64 twins of the same parts, so both
+//! backends and the firmware run this one [`DriveLaw::step`].
+//!
+//! ```text
+//! e, x ─► Δe over rate_window ─► rate ─┬─► regulator(e/e_scale, rate) ─► u_f (valve near field)
+//!          observer(x, u) ─► v̂, â      │
+//! far  (|e| > threshold): PI on (v_ref(e) − v̂ − Ka/Kv·â)·far_gain, through the switch
+//! near (|e| ≤ threshold): force near field (regulator on e/force_e_scale, −v_model) or the
+//!       valve near field (u_f + integral, hold band), through the switch
+//! u ─► dead-zone inverse ─► valve
+//! ```
+
+use crate::drive::{
+    BrakeAdapt, BrakingCurve, Motion, NearCommand, NearField, ObserverGains, SlowAverage,
+    SpeedObserver, scheduled,
+};
+use crate::force::{ChamberConstants, ForceConstants, ForceField};
+use crate::pid::{HybridSwitch, Pid, PidGains};
+use fixed::types::{I16F16, I32F32};
+
+/// The scalar operations of the law's own arithmetic: saturating in fixed point, plain in f64.
+pub trait Scalar: Copy + PartialOrd {
+    /// 0.
+    const ZERO: Self;
+    /// 1.
+    const ONE: Self;
+    /// `self + o`.
+    fn add(self, o: Self) -> Self;
+    /// `self − o`.
+    fn sub(self, o: Self) -> Self;
+    /// `self · o`.
+    fn mul(self, o: Self) -> Self;
+    /// `−self`.
+    fn neg(self) -> Self;
+    /// `|self|`.
+    fn abs(self) -> Self;
+    /// `self` limited to `[lo, hi]`.
+    fn within(self, lo: Self, hi: Self) -> Self;
+}
+
+impl Scalar for I16F16 {
+    const ZERO: Self = I16F16::ZERO;
+    const ONE: Self = I16F16::ONE;
+    #[inline]
+    fn add(self, o: Self) -> Self {
+        self.saturating_add(o)
+    }
+    #[inline]
+    fn sub(self, o: Self) -> Self {
+        self.saturating_sub(o)
+    }
+    #[inline]
+    fn mul(self, o: Self) -> Self {
+        self.saturating_mul(o)
+    }
+    #[inline]
+    fn neg(self) -> Self {
+        self.saturating_neg()
+    }
+    #[inline]
+    fn abs(self) -> Self {
+        self.saturating_abs()
+    }
+    #[inline]
+    fn within(self, lo: Self, hi: Self) -> Self {
+        self.clamp(lo, hi)
+    }
+}
+
+/// The simulator's f64 backend (host only; no firmware path instantiates it).
+impl Scalar for f64 {
+    const ZERO: Self = 0.0;
+    const ONE: Self = 1.0;
+    #[inline]
+    fn add(self, o: Self) -> Self {
+        self + o
+    }
+    #[inline]
+    fn sub(self, o: Self) -> Self {
+        self - o
+    }
+    #[inline]
+    fn mul(self, o: Self) -> Self {
+        self * o
+    }
+    #[inline]
+    fn neg(self) -> Self {
+        -self
+    }
+    #[inline]
+    fn abs(self) -> Self {
+        f64::abs(self)
+    }
+    #[inline]
+    fn within(self, lo: Self, hi: Self) -> Self {
+        self.clamp(lo, hi)
+    }
+}
+
+/// The parts of the law in one arithmetic: the stateful estimators and sub-laws the law
+/// composes. A part that a configuration lacks (no observer, no force near field) reports so
+/// (`observe` returns `None`, `has_force` false) and its other methods are not called.
+pub trait Parts {
+    /// The law's scalar.
+    type S: Scalar;
+    /// Speed observer on the filtered position `z` and the last command `u` (before the
+    /// dead-zone inverse); `None` without one.
+    fn observe(&mut self, z: Self::S, u: Self::S) -> Option<Motion<Self::S>>;
+    /// The slow average of the error.
+    fn average(&mut self, e: Self::S) -> Self::S;
+    /// The valve near field: integral, hold band, release guard.
+    fn near_step(&mut self, avg: Self::S, u: Self::S, speed: Self::S) -> NearCommand<Self::S>;
+    /// Leaves the valve near field.
+    fn near_reset(&mut self);
+    /// The regulator's command `u` through the gain schedule `gain` beyond `floor`.
+    fn scheduled(u: Self::S, gain: Self::S, floor: Self::S) -> Self::S;
+    /// Adapts the braking deceleration to the acceleration `accel` (`restart`: a move begins)
+    /// and returns the braking curve's speed reference for the error `e`.
+    fn v_ref(&mut self, e: Self::S, accel: Self::S, restart: bool) -> Self::S;
+    /// The bumpless switch: the near field's `u` while `near`, else the velocity loop on `ve`.
+    fn switch(&mut self, near: bool, ve: Self::S, u: Self::S) -> Self::S;
+    /// The hold closed the valve this period: the switch starts over from 0.
+    fn switch_hold(&mut self);
+    /// Whether the force near field is built.
+    fn has_force(&self) -> bool;
+    /// The force near field's models, every hybrid period: `applied` the command of the last
+    /// period (after the dead-zone inverse), `z` the filtered position, `v` the speed estimate.
+    /// Returns the regulator's rate input (the motion model's speed, normalised, negated).
+    fn force_observe(&mut self, applied: Self::S, z: Self::S, v: Self::S, move_start: bool)
+    -> Self::S;
+    /// Whether the force law has had its patience (the valve near field's turn).
+    fn force_valve_turn(&self) -> bool;
+    /// The force law's command for the error, its average and the regulator's output.
+    fn force_command(&mut self, e: Self::S, avg: Self::S, regulator: Self::S)
+    -> NearCommand<Self::S>;
+    /// Leaves the force near field.
+    fn force_leave(&mut self);
+}
+
+/// The fuzzy regulator: normalised error and rate in, its first output (normalised) out.
+pub trait Regulator<S> {
+    /// One evaluation.
+    fn regulate(&mut self, error: S, rate: S) -> S;
+}
+
+/// The two gain schedules at this period's position (tables over the position of the
+/// pneumatic stiffness at mid stroke over that at `x`; [`Gains::UNITY`] without them).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Gains<S> {
+    /// Scale of the regulator's valve command beyond `schedule_floor`.
+    pub near: S,
+    /// Scale of the far field's velocity error.
+    pub far: S,
+}
+
+impl<S: Scalar> Gains<S> {
+    /// No schedule.
+    pub const UNITY: Self = Self {
+        near: S::ONE,
+        far: S::ONE,
+    };
+}
+
+/// The law's own constants, derived from the controller's keys and the control period by
+/// `fuzzyc` (in one place, for the simulator and for `fuzzyc firmware`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LawConstants<S> {
+    /// `kind = "hybrid"` (far field, observer, force near field); false: the fuzzy kind.
+    pub hybrid: bool,
+    /// The observer's speed is the valve near field's rate and hold speed.
+    pub obs_near: bool,
+    /// The rate is the error difference over this many periods.
+    pub rate_window: u16,
+    /// 1/`e_scale`.
+    pub inv_e_scale: S,
+    /// 1/(`rate_window`·Ts·`de_scale`).
+    pub rate_gain: S,
+    /// 1/(`rate_window`·Ts).
+    pub inv_window_ts: S,
+    /// 1/`de_scale`.
+    pub inv_de_scale: S,
+    /// 1/`force_e_scale`.
+    pub force_inv_e_scale: S,
+    /// Command per unit of the regulator's output.
+    pub u_scale: S,
+    /// Commands up to this pass the gain schedule unscaled.
+    pub schedule_floor: S,
+    /// Error magnitude above which the far field acts, m.
+    pub threshold: S,
+    /// Below this speed outside the near field the payload adaptation restarts, m/s.
+    pub restart_speed: S,
+    /// `Ka`/`Kv`.
+    pub ka_over_kv: S,
+    /// Amplitude of the dead-zone inverse.
+    pub dz_comp: S,
+    /// 1/`dz_eps`.
+    pub inv_dz_eps: S,
+}
+
+/// The last `len ≤ W` values, for a difference over a window.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Ring<S, const W: usize> {
+    buf: [S; W],
+    len: usize,
+    next: usize,
+    primed: bool,
+}
+
+impl<S: Scalar, const W: usize> Ring<S, W> {
+    const fn new(len: u16) -> Self {
+        let len = len as usize;
+        Self {
+            buf: [S::ZERO; W],
+            len: if len == 0 {
+                1
+            } else if len > W {
+                W
+            } else {
+                len
+            },
+            next: 0,
+            primed: false,
+        }
+    }
+
+    /// Pushes `x` and returns the value `len` periods ago (`x` itself on the first call).
+    #[inline]
+    fn push(&mut self, x: S) -> S {
+        if !self.primed {
+            for slot in self.buf.iter_mut().take(self.len) {
+                *slot = x;
+            }
+            self.primed = true;
+        }
+        let i = self.next.min(self.len - 1);
+        let old = core::mem::replace(&mut self.buf[i], x);
+        self.next = if i + 1 >= self.len { 0 } else { i + 1 };
+        old
+    }
+}
+
+/// The hybrid (or fuzzy) drive law on its [`Parts`], with a rate window of at most `W`
+/// periods.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DriveLaw<P: Parts, const W: usize> {
+    parts: P,
+    k: LawConstants<P::S>,
+    errors: Ring<P::S, W>,
+    speeds: Ring<P::S, W>,
+    was_near: bool,
+    last_u: P::S,
+    last_applied: P::S,
+    inputs: [P::S; 2],
+}
+
+impl<P: Parts, const W: usize> DriveLaw<P, W> {
+    /// At rest before the first sample.
+    pub const fn new(parts: P, k: LawConstants<P::S>) -> Self {
+        Self {
+            errors: Ring::new(k.rate_window),
+            speeds: Ring::new(k.rate_window),
+            parts,
+            k,
+            was_near: true,
+            last_u: <P::S as Scalar>::ZERO,
+            last_applied: <P::S as Scalar>::ZERO,
+            inputs: [<P::S as Scalar>::ZERO; 2],
+        }
+    }
+
+    /// The regulator's inputs (normalised error, rate) of the last period, as the law computed
+    /// them for the field the regulator serves: the force near field's scales while it is
+    /// built and has not run out of patience, else the valve command's. Computed every period,
+    /// also while the far field acts and the regulator is not evaluated.
+    pub fn regulator_inputs(&self) -> [P::S; 2] {
+        self.inputs
+    }
+
+    /// One period: `e` the error and `x` the filtered position (m), `gains` the gain schedules
+    /// at `x`. Returns the valve command (after the dead-zone inverse).
+    pub fn step(
+        &mut self,
+        e: P::S,
+        x: P::S,
+        gains: Gains<P::S>,
+        regulator: &mut impl Regulator<P::S>,
+    ) -> P::S {
+        let k = self.k;
+        let one = <P::S as Scalar>::ONE;
+        let de = e.sub(self.errors.push(e));
+        let obs = if k.hybrid {
+            self.parts.observe(x, self.last_u)
+        } else {
+            None
+        };
+        let rate = match obs {
+            Some(m) if k.obs_near => m.v.mul(k.inv_de_scale).neg(),
+            _ => de.mul(k.rate_gain),
+        };
+        let valve_near = !self.parts.has_force() || self.parts.force_valve_turn();
+        let uf = if valve_near {
+            self.inputs = [e.mul(k.inv_e_scale), rate];
+            let valve = regulator.regulate(self.inputs[0], rate);
+            P::scheduled(k.u_scale.mul(valve), gains.near, k.schedule_floor)
+        } else {
+            <P::S as Scalar>::ZERO
+        };
+        let avg = self.parts.average(e);
+        let u = if k.hybrid {
+            self.hybrid(e, x, de, obs, uf, avg, gains.far, regulator)
+        } else {
+            let c = self.parts.near_step(avg, uf, <P::S as Scalar>::ZERO);
+            c.u.within(one.neg(), one)
+        };
+        self.last_u = u;
+        let ramp = u.mul(k.inv_dz_eps).within(one.neg(), one);
+        self.last_applied = u.add(k.dz_comp.mul(ramp)).within(one.neg(), one);
+        self.last_applied
+    }
+
+    /// The hybrid's fields and switch: the command before the dead-zone inverse.
+    #[allow(clippy::too_many_arguments)]
+    fn hybrid(
+        &mut self,
+        e: P::S,
+        x: P::S,
+        de: P::S,
+        obs: Option<Motion<P::S>>,
+        uf: P::S,
+        avg: P::S,
+        far_gain: P::S,
+        regulator: &mut impl Regulator<P::S>,
+    ) -> P::S {
+        let k = self.k;
+        let zero = <P::S as Scalar>::ZERO;
+        let near = e.abs() <= k.threshold;
+        // Speed and acceleration over the rate window; a move starts on leaving the near
+        // field, and again while the carriage is (nearly) at rest outside it.
+        let v = de.mul(k.inv_window_ts).neg();
+        let a = v.sub(self.speeds.push(v)).mul(k.inv_window_ts);
+        let move_start = !near && self.was_near;
+        let restart = move_start || (!near && v.abs() < k.restart_speed);
+        let v_ref = self.parts.v_ref(e, a, restart);
+        self.was_near = near;
+        let m = obs.unwrap_or(Motion { v, a: zero });
+        let v_hold = if k.obs_near { m.v } else { v };
+        let idle = NearCommand {
+            u: zero,
+            hold: false,
+        };
+        let cmd = if self.parts.has_force() {
+            let rate = self
+                .parts
+                .force_observe(self.last_applied, x, m.v, move_start);
+            let valve_turn = self.parts.force_valve_turn();
+            if !valve_turn {
+                self.inputs = [e.mul(k.force_inv_e_scale), rate];
+            }
+            if near && valve_turn {
+                // The drive differs from the force law's model: the valve near field's turn.
+                self.parts.near_step(avg, uf, v_hold)
+            } else if near {
+                let out = regulator.regulate(self.inputs[0], rate);
+                self.parts.force_command(e, avg, out)
+            } else {
+                self.parts.force_leave();
+                self.parts.near_reset();
+                idle
+            }
+        } else if near {
+            self.parts.near_step(avg, uf, v_hold)
+        } else {
+            self.parts.near_reset();
+            idle
+        };
+        let ve = v_ref
+            .sub(m.v)
+            .sub(k.ka_over_kv.mul(m.a))
+            .mul(far_gain);
+        let u = self.parts.switch(near, ve, cmd.u);
+        if cmd.hold {
+            self.parts.switch_hold();
+            zero
+        } else {
+            u
+        }
+    }
+}
+
+/// The valve near field's constants (see [`NearField`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct NearConstants {
+    /// Integral gain times the period, 1/m.
+    pub ki_ts: I32F32,
+    /// Bound of the integral term.
+    pub i_lim: I32F32,
+    /// Hold band: entered inside ±hold, m.
+    pub hold: I16F16,
+    /// Left outside ±release, m.
+    pub release: I16F16,
+    /// The hold is only entered below this speed, m/s.
+    pub hold_speed: I16F16,
+    /// Periods after a release without pushes away from the target.
+    pub release_guard: u16,
+}
+
+/// The force near field's constants.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ForceSetup {
+    /// Motion model, payload fit, force law.
+    pub force: ForceConstants,
+    /// Chamber model.
+    pub chambers: ChamberConstants,
+    /// Chamber pressures when the controller starts, bar.
+    pub p_start: [I32F32; 2],
+    /// 1/`force_de_scale`: the regulator's rate per m/s of the motion model's speed.
+    pub inv_de_scale: I32F32,
+}
+
+/// Every constant of the fixed-point law: what `fuzzyc firmware` writes for a scenario and
+/// what the simulator's `backend = "fixed"` builds, so both instantiate one law.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DriveConstants {
+    /// The law's own.
+    pub law: LawConstants<I16F16>,
+    /// Speed observer (`None`: the speed is the difference over the rate window).
+    pub observer: Option<ObserverGains>,
+    /// Force near field (`None`: the valve near field only).
+    pub force: Option<ForceSetup>,
+    /// Valve near field.
+    pub near: NearConstants,
+    /// Slow average of the error: periods and snap band (m).
+    pub avg_window: u32,
+    /// Snap band of the slow average, m.
+    pub snap: I16F16,
+    /// Braking curve (its `two_a` is the highest deceleration's, before adaptation).
+    pub curve: BrakingCurve,
+    /// Payload adaptation: ratio, lowest and highest braking deceleration, m/s².
+    pub brake: [I16F16; 3],
+    /// The far field's velocity loop.
+    pub pid: PidGains,
+    /// Fraction of the transfer offset removed per period.
+    pub decay: I16F16,
+}
+
+/// The parts in the firmware's arithmetic.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FixedParts {
+    observer: Option<SpeedObserver>,
+    force: Option<(ForceField, I32F32)>,
+    near: NearField,
+    average: SlowAverage,
+    curve: BrakingCurve,
+    adapt: BrakeAdapt,
+    pid: Pid,
+    switch: HybridSwitch,
+}
+
+impl FixedParts {
+    /// The parts at rest.
+    pub const fn new(k: &DriveConstants) -> Self {
+        let n = k.near;
+        Self {
+            observer: match k.observer {
+                Some(g) => Some(SpeedObserver::new(g)),
+                None => None,
+            },
+            force: match k.force {
+                Some(f) => Some((
+                    ForceField::new(f.force, f.chambers, f.p_start),
+                    f.inv_de_scale,
+                )),
+                None => None,
+            },
+            near: NearField::new(n.ki_ts, n.i_lim, n.hold, n.release)
+                .with_hold_speed(n.hold_speed)
+                .with_release_guard(n.release_guard),
+            average: SlowAverage::new(k.avg_window, k.snap),
+            curve: k.curve,
+            adapt: BrakeAdapt::new(k.brake[0], k.brake[1], k.brake[2]),
+            pid: Pid::new(k.pid),
+            switch: HybridSwitch::new(k.law.threshold, k.decay),
+        }
+    }
+
+    /// The force near field's estimated pneumatic force and load (N), when it is built.
+    pub fn force(&self) -> Option<(I32F32, I32F32)> {
+        self.force.as_ref().map(|(f, _)| f.force())
+    }
+}
+
+/// The firmware's law with a rate window of at most `W` periods.
+pub type FixedLaw<const W: usize> = DriveLaw<FixedParts, W>;
+
+impl<const W: usize> DriveLaw<FixedParts, W> {
+    /// The law of `k`, at rest.
+    pub const fn fixed(k: &DriveConstants) -> Self {
+        Self::new(FixedParts::new(k), k.law)
+    }
+
+    /// The parts (for their estimates).
+    pub fn parts(&self) -> &FixedParts {
+        &self.parts
+    }
+}
+
+impl Parts for FixedParts {
+    type S = I16F16;
+
+    #[inline]
+    fn observe(&mut self, z: I16F16, u: I16F16) -> Option<Motion> {
+        self.observer.as_mut().map(|o| o.update(z, u))
+    }
+
+    #[inline]
+    fn average(&mut self, e: I16F16) -> I16F16 {
+        self.average.update(e)
+    }
+
+    #[inline]
+    fn near_step(&mut self, avg: I16F16, u: I16F16, speed: I16F16) -> NearCommand {
+        self.near.step_at(avg, u, speed)
+    }
+
+    #[inline]
+    fn near_reset(&mut self) {
+        self.near.reset();
+    }
+
+    #[inline]
+    fn scheduled(u: I16F16, gain: I16F16, floor: I16F16) -> I16F16 {
+        scheduled(u, gain, floor)
+    }
+
+    #[inline]
+    fn v_ref(&mut self, e: I16F16, accel: I16F16, restart: bool) -> I16F16 {
+        let a_brake = self.adapt.update(accel, restart);
+        self.curve.two_a = a_brake.saturating_add(a_brake);
+        self.curve.v_ref(e)
+    }
+
+    #[inline]
+    fn switch(&mut self, near: bool, ve: I16F16, u: I16F16) -> I16F16 {
+        self.switch.step_on(near, ve, &mut self.pid, u)
+    }
+
+    #[inline]
+    fn switch_hold(&mut self) {
+        self.switch.set_last(I16F16::ZERO);
+    }
+
+    #[inline]
+    fn has_force(&self) -> bool {
+        self.force.is_some()
+    }
+
+    #[inline]
+    fn force_observe(&mut self, applied: I16F16, z: I16F16, v: I16F16, start: bool) -> I16F16 {
+        match &mut self.force {
+            Some((f, inv_de_scale)) => {
+                let speed = f.observe(applied, z, v, start);
+                I16F16::saturating_from_num(speed.saturating_mul(*inv_de_scale).saturating_neg())
+            }
+            None => I16F16::ZERO,
+        }
+    }
+
+    #[inline]
+    fn force_valve_turn(&self) -> bool {
+        self.force.as_ref().is_some_and(|(f, _)| f.valve_turn())
+    }
+
+    #[inline]
+    fn force_command(&mut self, e: I16F16, avg: I16F16, regulator: I16F16) -> NearCommand {
+        match &mut self.force {
+            Some((f, _)) => {
+                let c = f.command(e, avg, regulator);
+                NearCommand {
+                    u: c.u,
+                    hold: c.hold,
+                }
+            }
+            None => NearCommand {
+                u: I16F16::ZERO,
+                hold: false,
+            },
+        }
+    }
+
+    #[inline]
+    fn force_leave(&mut self) {
+        if let Some((f, _)) = &mut self.force {
+            f.leave();
+        }
+    }
+}
