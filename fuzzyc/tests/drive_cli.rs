@@ -246,14 +246,16 @@ fn firmware_writes_the_constants_or_says_why_not() {
     let ok = fuzzyc(&["firmware", "s.toml", "-o", "c.rs"], dir.path());
     assert!(ok.status.success(), "{ok:?}");
     let code = std::fs::read_to_string(dir.path().join("c.rs")).unwrap();
-    for name in ["OBSERVER", "P_START", "CHAMBERS", "FORCE"] {
+    for name in ["OBSERVER", "P_START", "CHAMBERS", "FORCE", "RATE_WINDOW"] {
         assert!(
             code.contains(&format!("pub const {name}")),
             "{name}\n{code}"
         );
     }
     // P_START is the scenario's 4 bar.
-    assert!(code.contains("[I32F32::from_bits(17179869184), I32F32::from_bits(17179869184)]"));
+    let flat: String = code.split_whitespace().collect();
+    assert!(flat.contains("[I32F32::from_bits(17179869184),I32F32::from_bits(17179869184),]"));
+    assert!(code.contains("pub const DRIVE: DriveConstants"), "{code}");
 
     let valve = SCENARIO.replace("kind = \"hybrid\"", "kind = \"hybrid\"\nnear = \"valve\"");
     std::fs::write(dir.path().join("v.toml"), valve).unwrap();

@@ -1,27 +1,131 @@
-//! `fuzzyc firmware`: the hybrid's constants for firmware, as Rust source. The speed observer's
-//! gains and the force near field's constants (its flow-function and Stribeck tables included)
-//! are what `backend = "fixed"` builds for the scenario, written as exact `from_bits` values,
-//! so firmware that includes the file runs the simulated controller's arithmetic.
+//! `fuzzyc firmware`: the hybrid's constants for firmware, as Rust source. One
+//! [`DriveConstants`] (the law's own constants, the speed observer's gains, the force near
+//! field's constants with its flow-function and Stribeck tables, the near and far fields')
+//! that [`super::fixed::drive_constants`] derives for the scenario, written as exact
+//! `from_bits` values, so firmware that instantiates `fuzzy_runtime::law::FixedLaw` with it
+//! runs the simulated `backend = "fixed"` controller's arithmetic.
 
-use super::{DriveParams, Mode, ObserverDesign, fixed, force_params};
+use super::{DriveParams, Mode, ObserverDesign, fixed};
 use crate::sim::{Scenario, ScenarioError, parse_table};
-use fuzzy_runtime::fixed::types::I32F32;
-use std::fmt::Write as _;
+use fuzzy_runtime::PidGains;
+use fuzzy_runtime::drive::{BrakingCurve, ObserverGains};
+use fuzzy_runtime::fixed::types::{I16F16, I32F32};
+use fuzzy_runtime::force::{ChamberConstants, ForceConstants};
+use fuzzy_runtime::law::{DriveConstants, LawConstants, NearConstants};
+use proc_macro2::{Literal, TokenStream};
+use quote::quote;
 
-fn bits(x: I32F32) -> String {
-    format!("I32F32::from_bits({}) /* {x} */", x.to_bits())
+/// A constant as the tokens of its Rust expression.
+trait Emit {
+    fn emit(&self) -> TokenStream;
 }
 
-fn list(xs: &[I32F32]) -> String {
-    let items: Vec<String> = xs
-        .iter()
-        .map(|x| format!("I32F32::from_bits({})", x.to_bits()))
-        .collect();
-    format!("[{}]", items.join(", "))
+/// A signed integer literal (a negative one as a negation, the form Rust source writes).
+fn signed(v: i64) -> TokenStream {
+    let abs = Literal::u64_unsuffixed(v.unsigned_abs());
+    if v < 0 { quote!(-#abs) } else { quote!(#abs) }
 }
 
-/// The Rust source of the constants of `scenario`'s `kind = "hybrid"` controller.
-pub fn constants(scenario: &Scenario) -> Result<String, ScenarioError> {
+impl Emit for I32F32 {
+    fn emit(&self) -> TokenStream {
+        let bits = signed(self.to_bits());
+        quote!(I32F32::from_bits(#bits))
+    }
+}
+
+impl Emit for I16F16 {
+    fn emit(&self) -> TokenStream {
+        let bits = signed(i64::from(self.to_bits()));
+        quote!(I16F16::from_bits(#bits))
+    }
+}
+
+macro_rules! emit_unsigned {
+    ($($t:ty),*) => {$(
+        impl Emit for $t {
+            fn emit(&self) -> TokenStream {
+                let v = Literal::u64_unsuffixed(u64::from(*self));
+                quote!(#v)
+            }
+        }
+    )*};
+}
+emit_unsigned!(u8, u16, u32);
+
+impl Emit for bool {
+    fn emit(&self) -> TokenStream {
+        quote!(#self)
+    }
+}
+
+impl<T: Emit, const N: usize> Emit for [T; N] {
+    fn emit(&self) -> TokenStream {
+        let items = self.iter().map(Emit::emit);
+        quote!([#(#items),*])
+    }
+}
+
+/// `Name { field: value, … }` of the listed fields of `$s`.
+macro_rules! emit_struct {
+    ($name:ident, $s:expr; $($f:ident),* $(,)?) => {{
+        let s = $s;
+        $(let $f = s.$f.emit();)*
+        quote!($name { $($f: #$f),* })
+    }};
+}
+
+impl Emit for ObserverGains {
+    fn emit(&self) -> TokenStream {
+        emit_struct!(ObserverGains, self; t, t2h, f_av, f_aa, g_u, d, l_x, l_v, l_a)
+    }
+}
+
+impl Emit for ChamberConstants {
+    fn emit(&self) -> TokenStream {
+        emit_struct!(ChamberConstants, self; steps, inv_steps, h, h_over_tau, dz, inv_open, area,
+            v0, stroke, p_supply, p_exhaust, t_supply, inv_sqrt_t_supply, flow_gain, flow,
+            flow_scale, one_minus_r_lam, lam_slope, c_flow, k, c_heat, heat, c_temp,
+            force_per_bar)
+    }
+}
+
+impl Emit for ForceConstants {
+    fn emit(&self) -> TokenStream {
+        emit_struct!(ForceConstants, self; ts, steps, h, f_static, f_coulomb, f_stribeck,
+            stribeck_scale, stribeck, b_viscous, l_x, l_v, n_avg, inv_n_avg, lag, mass, mass_min,
+            mass_max, mass_window, load_band, load_max, f_scale, force_gain, force_step, hold,
+            hold_force, stick_speed, patience, sure_speed)
+    }
+}
+
+impl Emit for LawConstants<I16F16> {
+    fn emit(&self) -> TokenStream {
+        emit_struct!(LawConstants, self; hybrid, obs_near, rate_window, inv_e_scale, rate_gain,
+            inv_window_ts, inv_de_scale, force_inv_e_scale, u_scale, schedule_floor, threshold,
+            restart_speed, ka_over_kv, dz_comp, inv_dz_eps)
+    }
+}
+
+impl Emit for NearConstants {
+    fn emit(&self) -> TokenStream {
+        emit_struct!(NearConstants, self; ki_ts, i_lim, hold, release, hold_speed, release_guard)
+    }
+}
+
+impl Emit for BrakingCurve {
+    fn emit(&self) -> TokenStream {
+        emit_struct!(BrakingCurve, self; v_max, two_a, k_pos)
+    }
+}
+
+impl Emit for PidGains {
+    fn emit(&self) -> TokenStream {
+        emit_struct!(PidGains, self; kp, ki_ts, kd_over_ts, out_min, out_max)
+    }
+}
+
+/// The constants of `scenario`'s `kind = "hybrid"` controller, checked like the simulator's.
+fn scenario_constants(scenario: &Scenario) -> Result<(DriveParams, DriveConstants), ScenarioError> {
     let spec = &scenario.controller;
     if spec.kind != "hybrid" {
         return Err(ScenarioError::section(
@@ -35,158 +139,92 @@ pub fn constants(scenario: &Scenario) -> Result<String, ScenarioError> {
     let p: DriveParams = parse_table(&spec.params, "controller")?;
     p.validate(Mode::Hybrid, &spec.params)?;
     let plant = super::controller_plant(&p, &scenario.plant);
-    let design = ObserverDesign::new(&p, &plant);
     if p.obs_q > 0.0 {
-        design.check(&plant)?;
+        ObserverDesign::new(&p, &plant).check(&plant)?;
     }
     let chambers = [
         scenario.initial.p1.unwrap_or(plant.p_atm),
         scenario.initial.p2.unwrap_or(plant.p_atm),
     ];
-    let mut out = String::new();
-    let w = &mut out;
-    let _ = writeln!(
-        w,
-        "// The hybrid drive law's constants for `{}` (written by `fuzzyc firmware`; do not edit).\n\
-         // Exact bits of what `backend = \"fixed\"` runs; the comments give the values.\n",
+    let k = fixed::drive_constants(&p, Mode::Hybrid, &plant, chambers)?;
+    Ok((p, k))
+}
+
+/// The Rust source of the constants of `scenario`'s `kind = "hybrid"` controller.
+pub fn constants(scenario: &Scenario) -> Result<String, ScenarioError> {
+    let (p, k) = scenario_constants(scenario)?;
+    let window = Literal::usize_unsuffixed(p.rate_window as usize);
+    let mut items = vec![quote! {
+        #[allow(unused_imports)]
+        use fuzzy_runtime::drive::{BrakingCurve, ObserverGains};
+        use fuzzy_runtime::fixed::types::{I16F16, I32F32};
+        #[allow(unused_imports)]
+        use fuzzy_runtime::force::{ChamberConstants, ForceConstants};
+        use fuzzy_runtime::law::{DriveConstants, ForceSetup, LawConstants, NearConstants};
+        use fuzzy_runtime::PidGains;
+        /// The rate window (`rate_window`, periods): the capacity to give `FixedLaw`.
+        pub const RATE_WINDOW: usize = #window;
+    }];
+    let observer = match &k.observer {
+        Some(g) => {
+            let g = g.emit();
+            items.push(quote! {
+                /// The speed observer (`obs_q`, `obs_mass`).
+                pub const OBSERVER: ObserverGains = #g;
+            });
+            quote!(Some(OBSERVER))
+        }
+        None => quote!(None),
+    };
+    let force = match &k.force {
+        Some(f) => {
+            let (p_start, chambers, force) = (f.p_start.emit(), f.chambers.emit(), f.force.emit());
+            let inv_de_scale = f.inv_de_scale.emit();
+            items.push(quote! {
+                /// The chambers' pressures when the controller starts, bar (the pre-charge).
+                pub const P_START: [I32F32; 2] = #p_start;
+                /// The chamber model (`fuzzy_runtime::force::ChamberModel`).
+                pub const CHAMBERS: ChamberConstants = #chambers;
+                /// The motion model, payload fit and force law (`fuzzy_runtime::force::ForceField`).
+                pub const FORCE: ForceConstants = #force;
+            });
+            quote!(Some(ForceSetup {
+                force: FORCE,
+                chambers: CHAMBERS,
+                p_start: P_START,
+                inv_de_scale: #inv_de_scale,
+            }))
+        }
+        None => quote!(None),
+    };
+    let force_doc = if k.force.is_some() {
+        " The force near field is the regulator's."
+    } else {
+        " No force near field: `near = \"valve\"` or a control period above 2 ms."
+    };
+    let (law, near, curve, pid) = (k.law.emit(), k.near.emit(), k.curve.emit(), k.pid.emit());
+    let (avg_window, snap, brake, decay) =
+        (k.avg_window.emit(), k.snap.emit(), k.brake.emit(), k.decay.emit());
+    items.push(quote! {
+        /// The whole law's constants (`fuzzy_runtime::law::FixedLaw::fixed`).
+        #[doc = #force_doc]
+        pub const DRIVE: DriveConstants = DriveConstants {
+            law: #law,
+            observer: #observer,
+            force: #force,
+            near: #near,
+            avg_window: #avg_window,
+            snap: #snap,
+            curve: #curve,
+            brake: #brake,
+            pid: #pid,
+            decay: #decay,
+        };
+    });
+    let header = format!(
+        "The hybrid drive law's constants for `{}` (written by `fuzzyc firmware`; do not edit).\n\
+         Exact bits of what `backend = \"fixed\"` runs.",
         scenario.label
     );
-    let _ = writeln!(
-        w,
-        "use fuzzy_runtime::drive::ObserverGains;\nuse fuzzy_runtime::fixed::types::I32F32;\n\
-         #[allow(unused_imports)]\nuse fuzzy_runtime::force::{{ChamberConstants, ForceConstants}};\n"
-    );
-    if p.obs_q > 0.0 {
-        let g = fixed::observer_gains(&design)?;
-        let _ = writeln!(w, "/// The speed observer (`obs_q`, `obs_mass`).");
-        let _ = writeln!(w, "pub const OBSERVER: ObserverGains = ObserverGains {{");
-        for (name, v) in [
-            ("t", g.t),
-            ("t2h", g.t2h),
-            ("f_av", g.f_av),
-            ("f_aa", g.f_aa),
-            ("g_u", g.g_u),
-            ("d", g.d),
-            ("l_x", g.l_x),
-            ("l_v", g.l_v),
-            ("l_a", g.l_a),
-        ] {
-            let _ = writeln!(w, "    {name}: {},", bits(v));
-        }
-        let _ = writeln!(w, "}};\n");
-    }
-    let Some(k) = force_params(&p, Mode::Hybrid, &plant, chambers, &design) else {
-        let _ = writeln!(
-            w,
-            "// No force near field: `near = \"valve\"` or a control period above 2 ms."
-        );
-        return Ok(out);
-    };
-    let (f, c, p_start) = fixed::force_constants(&k, &plant)?;
-    let _ = writeln!(
-        w,
-        "/// The chambers' pressures when the controller starts, bar (the pre-charge)."
-    );
-    let _ = writeln!(w, "pub const P_START: [I32F32; 2] = {};\n", list(&p_start));
-    let _ = writeln!(
-        w,
-        "/// The chamber model (`fuzzy_runtime::force::ChamberModel`)."
-    );
-    let _ = writeln!(
-        w,
-        "pub const CHAMBERS: ChamberConstants = ChamberConstants {{"
-    );
-    let _ = writeln!(w, "    steps: {},", c.steps);
-    for (name, v) in [
-        ("inv_steps", c.inv_steps),
-        ("h", c.h),
-        ("h_over_tau", c.h_over_tau),
-        ("dz", c.dz),
-        ("inv_open", c.inv_open),
-        ("area", c.area),
-    ] {
-        let _ = writeln!(w, "    {name}: {},", bits(v));
-    }
-    let _ = writeln!(w, "    v0: {},", list(&c.v0));
-    for (name, v) in [
-        ("stroke", c.stroke),
-        ("p_supply", c.p_supply),
-        ("p_exhaust", c.p_exhaust),
-        ("t_supply", c.t_supply),
-        ("inv_sqrt_t_supply", c.inv_sqrt_t_supply),
-        ("flow_gain", c.flow_gain),
-    ] {
-        let _ = writeln!(w, "    {name}: {},", bits(v));
-    }
-    let _ = writeln!(w, "    flow: {},", list(&c.flow));
-    for (name, v) in [
-        ("flow_scale", c.flow_scale),
-        ("one_minus_r_lam", c.one_minus_r_lam),
-        ("lam_slope", c.lam_slope),
-        ("c_flow", c.c_flow),
-        ("k", c.k),
-        ("c_heat", c.c_heat),
-    ] {
-        let _ = writeln!(w, "    {name}: {},", bits(v));
-    }
-    let _ = writeln!(w, "    heat: {},", list(&c.heat));
-    for (name, v) in [("c_temp", c.c_temp), ("force_per_bar", c.force_per_bar)] {
-        let _ = writeln!(w, "    {name}: {},", bits(v));
-    }
-    let _ = writeln!(w, "}};\n");
-    let _ = writeln!(
-        w,
-        "/// The motion model, payload fit and force law (`fuzzy_runtime::force::ForceField`)."
-    );
-    let _ = writeln!(w, "pub const FORCE: ForceConstants = ForceConstants {{");
-    let _ = writeln!(w, "    ts: {},", bits(f.ts));
-    let _ = writeln!(w, "    steps: {},", f.steps);
-    for (name, v) in [
-        ("h", f.h),
-        ("f_static", f.f_static),
-        ("f_coulomb", f.f_coulomb),
-        ("f_stribeck", f.f_stribeck),
-        ("stribeck_scale", f.stribeck_scale),
-    ] {
-        let _ = writeln!(w, "    {name}: {},", bits(v));
-    }
-    let _ = writeln!(w, "    stribeck: {},", list(&f.stribeck));
-    for (name, v) in [("b_viscous", f.b_viscous), ("l_x", f.l_x), ("l_v", f.l_v)] {
-        let _ = writeln!(w, "    {name}: {},", bits(v));
-    }
-    let _ = writeln!(w, "    n_avg: {},", f.n_avg);
-    for (name, v) in [
-        ("inv_n_avg", f.inv_n_avg),
-        ("lag", f.lag),
-        ("mass", f.mass),
-        ("mass_min", f.mass_min),
-        ("mass_max", f.mass_max),
-    ] {
-        let _ = writeln!(w, "    {name}: {},", bits(v));
-    }
-    let _ = writeln!(w, "    mass_window: {},", f.mass_window);
-    for (name, v) in [
-        ("load_band", f.load_band),
-        ("load_max", f.load_max),
-        ("f_scale", f.f_scale),
-        ("force_gain", f.force_gain),
-        ("force_step", f.force_step),
-    ] {
-        let _ = writeln!(w, "    {name}: {},", bits(v));
-    }
-    let _ = writeln!(
-        w,
-        "    hold: fuzzy_runtime::fixed::types::I16F16::from_bits({}),",
-        f.hold.to_bits()
-    );
-    for (name, v) in [
-        ("hold_force", f.hold_force),
-        ("stick_speed", f.stick_speed),
-        ("sure_speed", f.sure_speed),
-    ] {
-        let _ = writeln!(w, "    {name}: {},", bits(v));
-    }
-    let _ = writeln!(w, "    patience: {},", f.patience);
-    let _ = writeln!(w, "}};");
-    Ok(out)
+    Ok(crate::back::rust::to_source(quote!(#(#items)*), &header))
 }
