@@ -602,3 +602,96 @@ impl Parts for FixedParts {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A regulator that returns its error input.
+    struct Echo;
+
+    impl Regulator<I16F16> for Echo {
+        fn regulate(&mut self, error: I16F16, _rate: I16F16) -> I16F16 {
+            error
+        }
+    }
+
+    fn constants() -> DriveConstants {
+        let f = |v: f64| I16F16::from_num(v);
+        DriveConstants {
+            law: LawConstants {
+                hybrid: true,
+                obs_near: false,
+                rate_window: 8,
+                inv_e_scale: f(33.3),
+                rate_gain: f(781.25),
+                inv_window_ts: f(125.0),
+                inv_de_scale: f(6.25),
+                force_inv_e_scale: f(45.7),
+                u_scale: f(0.2),
+                schedule_floor: f(0.01),
+                threshold: f(0.015),
+                restart_speed: f(0.05),
+                ka_over_kv: f(0.0114),
+                dz_comp: f(0.039),
+                inv_dz_eps: f(500.0),
+            },
+            observer: None,
+            force: None,
+            near: NearConstants {
+                ki_ts: I32F32::ZERO,
+                i_lim: I32F32::from_num(0.05),
+                hold: f(0.0003),
+                release: f(0.0008),
+                hold_speed: f(0.06),
+                release_guard: 30,
+            },
+            avg_window: 32,
+            snap: f(0.001),
+            curve: BrakingCurve {
+                v_max: f(4.0),
+                two_a: f(60.0),
+                k_pos: f(100.0),
+            },
+            brake: [f(0.5), f(5.0), f(30.0)],
+            pid: PidGains {
+                kp: f(0.35),
+                ki_ts: I16F16::ZERO,
+                kd_over_ts: I16F16::ZERO,
+                out_min: -I16F16::ONE,
+                out_max: I16F16::ONE,
+            },
+            decay: f(0.1),
+        }
+    }
+
+    #[test]
+    fn far_away_the_velocity_loop_drives_and_the_hold_closes_the_valve() {
+        let mut law = FixedLaw::<8>::fixed(&constants());
+        let x = I16F16::from_num(0.1);
+        // 0.2 m short, at rest, a move starts: the braking curve at the lowest deceleration
+        // (nothing measured yet) asks for √(2·5·0.2) = 1.41 m/s, the loop for 0.35 of it, the
+        // dead-zone inverse adds its 0.039.
+        let u = law.step(I16F16::from_num(0.2), x, Gains::UNITY, &mut Echo);
+        let expected = 0.35 * 2f64.sqrt() + 0.039;
+        assert!((u.to_num::<f64>() - expected).abs() < 1e-3, "{u}");
+        // On the target at rest: the hold band closes the valve.
+        for _ in 0..40 {
+            law.step(I16F16::ZERO, x, Gains::UNITY, &mut Echo);
+        }
+        assert_eq!(law.step(I16F16::ZERO, x, Gains::UNITY, &mut Echo), I16F16::ZERO);
+        let [e, de] = law.regulator_inputs();
+        assert_eq!((e, de), (I16F16::ZERO, I16F16::ZERO));
+    }
+
+    #[test]
+    fn extreme_inputs_saturate() {
+        // Tests run with overflow checks: an unchecked operation would panic here.
+        let mut law = FixedLaw::<8>::fixed(&constants());
+        for k in 0..400 {
+            let big = if k % 3 == 0 { I16F16::MAX } else { I16F16::MIN };
+            let u = law.step(big, big.saturating_neg(), Gains::UNITY, &mut Echo);
+            assert!(u.abs() <= I16F16::ONE);
+        }
+    }
+}

@@ -4,7 +4,8 @@
 //! `--terms`: the membership functions of every variable. `--surface`: the control surface of
 //! a 2-input block (first output) as a heat map, with the rule grid (the peaks of the terms).
 //! `--phase`: simulated `fuzzy`/`hybrid` runs in the regulator's phase plane (normalised
-//! error vs error rate, as the controller computes them), over the same rule grid; several
+//! error vs error rate, as the law computed them: the trace's `regulator` inputs), over the
+//! same rule grid; several
 //! scenarios are overlaid (they must share the regulator's scales, so the axes mean the same).
 
 use super::eval::{SemanticsArg, pick_block, resolution_arg};
@@ -510,22 +511,13 @@ fn phase_run(file: &std::path::Path) -> Result<PhaseRun, String> {
         .map_err(|e| format!("{name}: {e}"))?;
     let trace = sim::run(&scenario, &mut controller, RunOptions::default())
         .map_err(|e| format!("{name}: {e}"))?;
-    // The regulator's inputs as the controller computes them, before it clamps them into the
-    // universe: the figure cuts what lies outside at the border of the plotting area.
-    let w = params.rate_window as usize;
-    let ts = scenario.plant.ts;
-    let (e_scale, de_scale) = params.regulator_scales(&kind);
-    let en: Vec<f64> = trace
+    // The regulator's inputs as the law computed them (the trace records them), before the
+    // regulator clamps them into the universe: the figure cuts what lies outside at the border
+    // of the plotting area.
+    let points = trace
         .samples
         .iter()
-        .map(|s| (s.x_ref - s.x_meas) / e_scale)
-        .collect();
-    let points = (0..en.len())
-        .map(|k| {
-            let old = en[k.saturating_sub(w)];
-            let den = (en[k] - old) * e_scale / (w as f64 * ts * de_scale);
-            (en[k], den)
-        })
+        .filter_map(|s| s.regulator.map(|[e, de]| (e, de)))
         .collect();
     Ok(PhaseRun {
         label: scenario.label,

@@ -19,8 +19,9 @@ pub struct Args {
     /// Scenario files (TOML); several are overlaid in the figure.
     #[arg(required = true, value_name = "SCENARIO.toml")]
     pub scenarios: Vec<PathBuf>,
-    /// Write the traces as CSV (t,x_ref,x,x_meas,v,p1,p2,spool,u; a leading `scenario` column
-    /// when several are given).
+    /// Write the traces as CSV (t,x_ref,x,x_meas,v,p1,p2,spool,u, then reg_error,reg_rate for a
+    /// fuzzy or hybrid controller: its regulator's inputs; a leading `scenario` column when
+    /// several are given).
     #[arg(long, value_name = "FILE")]
     pub csv: Option<PathBuf>,
     /// Write the metrics as JSON (an object, or an array for several scenarios); without it

@@ -981,6 +981,36 @@ mod tests {
         }
     }
 
+    /// The trace records the regulator's inputs as the law computed them: for the fuzzy kind
+    /// the normalised error of the filtered measurement, for the hybrid the force near
+    /// field's scales (its error, and a rate that is 0 while the motion model sticks).
+    #[test]
+    fn the_trace_holds_the_regulators_inputs() {
+        use crate::sim::{self, RunOptions, Scenario};
+        for (kind, backend) in [("fuzzy", "f64"), ("fuzzy", "fixed"), ("hybrid", "f64")] {
+            let text = format!(
+                "[plant]\nnoise_sd = 0.5e-3\nn_avg = 8\n[initial]\nx = 0.1\n[controller]\n\
+                 kind = \"{kind}\"\nbackend = \"{backend}\"\n[reference]\nx_ref = 0.2\n\
+                 [run]\nduration = 0.6\n"
+            );
+            let s = Scenario::from_toml(&text, "t", Path::new(".")).unwrap();
+            let mut c = registry().build(&s).unwrap();
+            let trace = sim::run(&s, &mut c, RunOptions::default()).unwrap();
+            let p = DriveParams::default();
+            let (e_scale, _) = p.regulator_scales(kind);
+            let mut at_rest = 0;
+            for sample in &trace.samples {
+                let [e, de] = sample.regulator.expect("a regulator's inputs");
+                let expected = (sample.x_ref - sample.x_meas) / e_scale;
+                assert!((e - expected).abs() < 1e-3, "{kind} {backend}: {e} vs {expected}");
+                at_rest += usize::from(de == 0.0);
+            }
+            if kind == "hybrid" {
+                assert!(at_rest > 100, "{at_rest}");
+            }
+        }
+    }
+
     /// The firmware example includes the constants `fuzzyc firmware` writes for the bar's
     /// scenario; the checked-in file must be what the tool writes now, so the example runs the
     /// simulated controller's arithmetic.

@@ -8,16 +8,27 @@ use std::io::Write;
 /// The CSV columns of spec §6 / the issue, in order.
 pub const CSV_COLUMNS: [&str; 9] = ["t", "x_ref", "x", "x_meas", "v", "p1", "p2", "spool", "u"];
 
+/// The columns after [`CSV_COLUMNS`] when a controller reports its fuzzy regulator's inputs
+/// (`fuzzy`, `hybrid`): the normalised error and rate the law fed it (empty in the rows of a
+/// trace without them).
+pub const REGULATOR_COLUMNS: [&str; 2] = ["reg_error", "reg_rate"];
+
 /// Writes the traces as CSV: one row per control period, SI units, shortest round-trip
 /// numbers. With more than one trace a first column `scenario` holds each trace's label.
 pub fn write_csv<W: Write>(traces: &[Trace], out: W) -> Result<(), csv::Error> {
     let mut w = csv::Writer::from_writer(out);
     let many = traces.len() > 1;
+    let regulator = traces
+        .iter()
+        .any(|t| t.samples.iter().any(|s| s.regulator.is_some()));
     let mut header: Vec<&str> = Vec::new();
     if many {
         header.push("scenario");
     }
     header.extend(CSV_COLUMNS);
+    if regulator {
+        header.extend(REGULATOR_COLUMNS);
+    }
     w.write_record(&header)?;
     let mut row: Vec<String> = Vec::with_capacity(10);
     for tr in traces {
@@ -28,6 +39,12 @@ pub fn write_csv<W: Write>(traces: &[Trace], out: W) -> Result<(), csv::Error> {
             }
             for v in [s.t, s.x_ref, s.x, s.x_meas, s.v, s.p1, s.p2, s.spool, s.u] {
                 row.push(format!("{v}"));
+            }
+            if regulator {
+                match s.regulator {
+                    Some(inputs) => row.extend(inputs.map(|v| format!("{v}"))),
+                    None => row.extend([String::new(), String::new()]),
+                }
             }
             w.write_record(&row)?;
         }

@@ -31,6 +31,10 @@ pub struct Sample {
     pub u: f64,
     /// Net air mass drawn from the supply since t = 0, kg.
     pub air_mass_kg: f64,
+    /// The inputs of the controller's fuzzy regulator for this sample (normalised error and
+    /// rate, as the controller computed them; see [`Controller::regulator_inputs`]).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub regulator: Option<[f64; 2]>,
 }
 
 /// The result of a run.
@@ -163,6 +167,7 @@ pub fn run(
             spool: y[plant::S],
             u,
             air_mass_kg: y[plant::MSUP],
+            regulator: controller.regulator_inputs(),
         });
         if k == n {
             break;
