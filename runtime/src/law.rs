@@ -134,13 +134,22 @@ pub trait Parts {
     /// The force near field's models, every hybrid period: `applied` the command of the last
     /// period (after the dead-zone inverse), `z` the filtered position, `v` the speed estimate.
     /// Returns the regulator's rate input (the motion model's speed, normalised, negated).
-    fn force_observe(&mut self, applied: Self::S, z: Self::S, v: Self::S, move_start: bool)
-    -> Self::S;
+    fn force_observe(
+        &mut self,
+        applied: Self::S,
+        z: Self::S,
+        v: Self::S,
+        move_start: bool,
+    ) -> Self::S;
     /// Whether the force law has had its patience (the valve near field's turn).
     fn force_valve_turn(&self) -> bool;
     /// The force law's command for the error, its average and the regulator's output.
-    fn force_command(&mut self, e: Self::S, avg: Self::S, regulator: Self::S)
-    -> NearCommand<Self::S>;
+    fn force_command(
+        &mut self,
+        e: Self::S,
+        avg: Self::S,
+        regulator: Self::S,
+    ) -> NearCommand<Self::S>;
     /// Leaves the force near field.
     fn force_leave(&mut self);
 }
@@ -381,10 +390,7 @@ impl<P: Parts, const W: usize> DriveLaw<P, W> {
             self.parts.near_reset();
             idle
         };
-        let ve = v_ref
-            .sub(m.v)
-            .sub(k.ka_over_kv.mul(m.a))
-            .mul(far_gain);
+        let ve = v_ref.sub(m.v).sub(k.ka_over_kv.mul(m.a)).mul(far_gain);
         let u = self.parts.switch(near, ve, cmd.u);
         if cmd.hold {
             self.parts.switch_hold();
@@ -679,7 +685,10 @@ mod tests {
         for _ in 0..40 {
             law.step(I16F16::ZERO, x, Gains::UNITY, &mut Echo);
         }
-        assert_eq!(law.step(I16F16::ZERO, x, Gains::UNITY, &mut Echo), I16F16::ZERO);
+        assert_eq!(
+            law.step(I16F16::ZERO, x, Gains::UNITY, &mut Echo),
+            I16F16::ZERO
+        );
         let [e, de] = law.regulator_inputs();
         assert_eq!((e, de), (I16F16::ZERO, I16F16::ZERO));
     }

@@ -203,8 +203,12 @@ pub fn constants(scenario: &Scenario) -> Result<String, ScenarioError> {
         " No force near field: `near = \"valve\"` or a control period above 2 ms."
     };
     let (law, near, curve, pid) = (k.law.emit(), k.near.emit(), k.curve.emit(), k.pid.emit());
-    let (avg_window, snap, brake, decay) =
-        (k.avg_window.emit(), k.snap.emit(), k.brake.emit(), k.decay.emit());
+    let (avg_window, snap, brake, decay) = (
+        k.avg_window.emit(),
+        k.snap.emit(),
+        k.brake.emit(),
+        k.decay.emit(),
+    );
     items.push(quote! {
         /// The whole law's constants (`fuzzy_runtime::law::FixedLaw::fixed`).
         #[doc = #force_doc]

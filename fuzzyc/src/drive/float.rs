@@ -272,8 +272,12 @@ impl FloatParts {
         let design = super::ObserverDesign::new(p, plant);
         Self {
             observer: (hybrid && p.obs_q > 0.0).then(|| Observer::new(design)),
-            force: super::force_params(p, mode, plant, chambers, &design)
-                .map(|k| (super::force::ForceField::new(k, plant), 1.0 / p.force_de_scale)),
+            force: super::force_params(p, mode, plant, chambers, &design).map(|k| {
+                (
+                    super::force::ForceField::new(k, plant),
+                    1.0 / p.force_de_scale,
+                )
+            }),
             near: NearField {
                 ki_ts: p.ki * ts,
                 i_lim: p.i_lim,

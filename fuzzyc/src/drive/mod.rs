@@ -1002,7 +1002,10 @@ mod tests {
             for sample in &trace.samples {
                 let [e, de] = sample.regulator.expect("a regulator's inputs");
                 let expected = (sample.x_ref - sample.x_meas) / e_scale;
-                assert!((e - expected).abs() < 1e-3, "{kind} {backend}: {e} vs {expected}");
+                assert!(
+                    (e - expected).abs() < 1e-3,
+                    "{kind} {backend}: {e} vs {expected}"
+                );
                 at_rest += usize::from(de == 0.0);
             }
             if kind == "hybrid" {
