@@ -249,9 +249,16 @@ impl<S: Scalar, const W: usize> Ring<S, W> {
             }
             self.primed = true;
         }
-        let i = self.next.min(self.len - 1);
-        let old = core::mem::replace(&mut self.buf[i], x);
-        self.next = if i + 1 >= self.len { 0 } else { i + 1 };
+        // `next < len ≤ W` always; `get_mut` keeps the firmware path free of a panic branch.
+        let old = match self.buf.get_mut(self.next) {
+            Some(slot) => core::mem::replace(slot, x),
+            None => x,
+        };
+        self.next = if self.next + 1 >= self.len {
+            0
+        } else {
+            self.next + 1
+        };
         old
     }
 }
