@@ -95,8 +95,7 @@ fn wrappers(ctls: &[&Ctl], attr: &str) -> String {
 
 /// The firmware's drive law besides the generated regulator (`runtime::{pid, drive}`): one
 /// exported wrapper per step function, so the same float and panic checks cover them.
-const DRIVE_FNS: [&str; 12] = [
-    "fuzzy_drive_law",
+const DRIVE_FNS: [&str; 11] = [
     "fuzzy_force_observe",
     "fuzzy_force_command",
     "fuzzy_drive_v_ref",
@@ -139,10 +138,6 @@ fn drive_wrappers(attr: &str) -> String {
          pub extern \"C\" fn fuzzy_force_observe(f: &mut fuzzy_runtime::force::ForceField, u: I16F16, z: I16F16, v: I16F16, start: bool) -> fuzzy_runtime::fixed::types::I32F32 {{ f.observe(u, z, v, start) }}\n\
          {head}\n{attr}\n#[unsafe(no_mangle)]\n\
          pub extern \"C\" fn fuzzy_force_command(f: &mut fuzzy_runtime::force::ForceField, e: I16F16, avg: I16F16, r: I16F16) -> fuzzy_runtime::force::ForceCommand {{ f.command(e, avg, r) }}\n\
-         pub struct Echo;\n\
-         impl fuzzy_runtime::law::Regulator<I16F16> for Echo {{ fn regulate(&mut self, e: I16F16, r: I16F16) -> I16F16 {{ e.saturating_add(r) }} }}\n\
-         {head}\n{attr}\n#[unsafe(no_mangle)]\n\
-         pub extern \"C\" fn fuzzy_drive_law(l: &mut fuzzy_runtime::law::FixedLaw<8>, e: I16F16, x: I16F16, g: fuzzy_runtime::law::Gains<I16F16>) -> I16F16 {{ l.step(e, x, g, &mut Echo) }}\n\
          }}\n"
     )
 }
@@ -178,13 +173,6 @@ const DRIVE_MAIN: &str = "    {
         let mut f = bb(ForceField::new(k, c, [w; 2]));
         bb(drive_law::fuzzy_force_observe(&mut f, x, x, x, bb(true)));
         bb(drive_law::fuzzy_force_command(&mut f, x, x, x));
-        use fuzzy_runtime::law::{DriveConstants, FixedLaw, ForceSetup, Gains, LawConstants, NearConstants};
-        let law = LawConstants { hybrid: bb(true), obs_near: bb(true), rate_window: 8, inv_e_scale: x, rate_gain: x, inv_window_ts: x, inv_de_scale: x, force_inv_e_scale: x, u_scale: x, schedule_floor: x, threshold: x, restart_speed: x, ka_over_kv: x, dz_comp: x, inv_dz_eps: x };
-        let near = NearConstants { ki_ts: w, i_lim: w, hold: x, release: x, hold_speed: x, release_guard: 30 };
-        let force = ForceSetup { force: k, chambers: c, p_start: [w; 2], inv_de_scale: w };
-        let d = bb(DriveConstants { law, observer: Some(g), force: Some(force), near, avg_window: 32, snap: x, curve: BrakingCurve { v_max: x, two_a: x, k_pos: x }, brake: [x; 3], pid: PidGains { kp: x, ki_ts: x, kd_over_ts: x, out_min: -x, out_max: x }, decay: x });
-        let mut l = bb(FixedLaw::<8>::fixed(&d));
-        bb(drive_law::fuzzy_drive_law(&mut l, x, x, Gains { near: x, far: x }));
     }
 ";
 
