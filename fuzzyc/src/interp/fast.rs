@@ -62,15 +62,22 @@ pub(super) struct Fast {
     /// The first rule's degree register, and the number of rules.
     deg: usize,
     n_rules: usize,
+    /// The `iec` profile (else `fuzzylite`): inputs clamped to their `RANGE`, NaN μ read as 0,
+    /// an output that no rule fired settles to its `DEFAULT` (or `NC`: its previous value).
+    iec: bool,
     /// The input variables' registers, in input order.
     inputs: Vec<R>,
+    /// Per input: its `RANGE` (±∞ without one), which the `iec` profile clamps it to.
+    clamp: Vec<(f64, f64)>,
     /// Input terms that are triangles with finite feet. A term read by one direct rule on that
     /// term alone and by nothing else is *fused*: μ is that rule's degree and goes straight to
     /// its degree register.
     tri: Vec<TriOp>,
     /// Input terms that are trapezoids with finite feet (fused likewise).
     trap: Vec<TrapOp>,
-    /// `tri` or `trap` is not empty.
+    /// Input terms given by one to four literal points (`(x, μ) …`, fused likewise).
+    pts: Vec<PtsOp>,
+    /// `tri`, `trap` or `pts` is not empty.
     pieces: bool,
     /// The S-, Z- and Pi-shapes of a variable with many, whose supports form a chain,
     /// evaluated only where they can be non-zero.
@@ -98,7 +105,11 @@ pub(super) struct Fast {
     mu_generic: Vec<MuOp>,
     /// Hedged and negated propositions, in dependency order.
     hedged: Vec<HedgeOp>,
-    /// `mu_generic` or `hedged` is not empty.
+    /// `iec`: the μ registers of the kernels that may give NaN on a number (every kind but
+    /// `tri`, `trap` and `pts` with parameters within ±[`PIECE_BOUND`]), which the profile reads
+    /// as 0 (`Engine::run_general`'s fuzzification).
+    nan_to_zero: Vec<R>,
+    /// `mu_generic`, `hedged` or (`iec`) `nan_to_zero` is not empty.
     rare_terms: bool,
     /// Some list of rules below is not empty.
     rules: bool,
@@ -115,8 +126,9 @@ pub(super) struct Fast {
     pair_rules: Vec<PairOp>,
     /// The registers of every chain.
     chains: Vec<R>,
-    /// Shared rules on input terms with one plain conclusion each, when every shared rule is
-    /// one (else they are all in `Cold::shared`), in rule order, each with its conclusion.
+    /// Shared rules on input terms with one conclusion each, without hedges (plain, or
+    /// `WITH` a weight), when every shared rule is one (else they are all in `Cold::shared`),
+    /// in rule order, each with its conclusion.
     shared_simple: Vec<(SharedRule, FastCons)>,
     /// Some rule walks its condition tree (`Cold::tree_rules`).
     trees: bool,
@@ -204,6 +216,70 @@ struct TrapOp {
     ba: f64,
     dc: f64,
     height: f64,
+}
+
+/// The most points a [`PtsOp`] holds.
+const PTS: usize = 4;
+
+/// Parameters of [`TriOp`], [`TrapOp`] and [`PtsOp`] within this bound keep every difference
+/// and quotient of their kernels finite for every number `x`, so they never give NaN but for a
+/// NaN `x` (which the `iec` profile hands to the general path): they need no NaN test.
+const PIECE_BOUND: f64 = 1e300;
+
+/// A term of one to [`PTS`] literal points: `reg[dst] = height · μ(reg[var])`, with
+/// `shapes::points_membership`'s operations in its order; the differences `yᵢ − yᵢ₋₁` and
+/// `xᵢ − xᵢ₋₁` of its constants computed once. Fewer points are padded with copies of the
+/// last one: the scan reaches a padded point only when `x > xₙ₋₁`, which returned `yₙ₋₁`
+/// before, so the loop has a fixed length.
+#[derive(Debug, Clone, Copy)]
+struct PtsOp {
+    var: R,
+    dst: R,
+    height: f64,
+    x: [f64; PTS],
+    y: [f64; PTS],
+    dy: [f64; PTS],
+    dx: [f64; PTS],
+}
+
+impl PtsOp {
+    /// The op of a `Points` shape of literal points, 1 to [`PTS`] of them.
+    fn new(shape: &Shape, var: R, dst: R, height: f64) -> Option<PtsOp> {
+        use crate::ir::Value;
+        let Shape::Points { points } = shape else {
+            return None;
+        };
+        if points.is_empty() || points.len() > PTS {
+            return None;
+        }
+        let mut op = PtsOp {
+            var,
+            dst,
+            height,
+            x: [0.0; PTS],
+            y: [0.0; PTS],
+            dy: [0.0; PTS],
+            dx: [0.0; PTS],
+        };
+        for i in 0..PTS {
+            let (Value::Const(x), Value::Const(y)) = points[i.min(points.len() - 1)] else {
+                return None;
+            };
+            op.x[i] = x;
+            op.y[i] = y;
+            if i > 0 {
+                op.dy[i] = op.y[i] - op.y[i - 1];
+                op.dx[i] = op.x[i] - op.x[i - 1];
+            }
+        }
+        Some(op)
+    }
+
+    /// Every parameter is within ±[`PIECE_BOUND`] (see there).
+    fn bounded(&self) -> bool {
+        let ok = |v: &f64| v.abs() <= PIECE_BOUND;
+        self.x.iter().all(ok) && self.y.iter().all(ok) && ok(&self.height)
+    }
 }
 
 /// An S- or Z-shape input term: `reg[dst] = height · c.s(sign · reg[var])` (as [`MuOp`]).
@@ -475,6 +551,8 @@ struct FastCons {
     accu: SNorm,
     /// The first conclusion on its term in rule order: assigns instead of accumulating.
     first: bool,
+    /// Its `WITH` weight (the `iec` profile weighs each conclusion by its own).
+    weight: f64,
 }
 
 /// A term of a [`HotOut`] with linear terms: its weight register and `height · (Σ cᵢ·xᵢ +
@@ -514,6 +592,8 @@ enum HotTerms {
 /// there is no `DEFAULT` value: a NaN stays NaN). `Fast::hot_outs` is in output order.
 #[derive(Debug, Clone)]
 struct HotOut {
+    /// Its index among the block's outputs.
+    out: usize,
     var: R,
     /// The weighted sum's start: +0, or NaN for an output without terms.
     ws0: f64,
@@ -767,7 +847,7 @@ impl Fast {
     /// enabled and weighted without activation lists ([`super::Out::need_acts`]), every
     /// rule's condition on input propositions only, no sparse rule block that could skip rules.
     pub(super) fn plan(engine: &Engine) -> Option<Fast> {
-        let qualifies = engine.sem == Semantics::Fuzzylite
+        let qualifies = matches!(engine.sem, Semantics::Fuzzylite | Semantics::Iec)
             && engine
                 .outs
                 .iter()
@@ -923,6 +1003,7 @@ impl Fast {
                     hedges: (h0, u32::try_from(cons_hedges.len()).ok()?),
                     accu: c.accu,
                     first: !concluded[c.term],
+                    weight: cc.weight,
                 });
                 concluded[c.term] = true;
             }
@@ -961,16 +1042,18 @@ impl Fast {
             input_rules.retain(|&(a, dst)| {
                 let a = usize::from(a);
                 // Only μ registers (not derived ones) are fused.
-                let fuse = (n_vars..deg).contains(&a)
-                    && readers[a] == 1
-                    && !matches!(engine.fuzz[a - n_vars].kern, Kern::Generic);
+                let fuse = (n_vars..deg).contains(&a) && readers[a] == 1 && {
+                    let fz = &engine.fuzz[a - n_vars];
+                    !matches!(fz.kern, Kern::Generic)
+                        || PtsOp::new(&engine.terms[fz.term].shape, 0, 0, fz.height).is_some()
+                };
                 if fuse {
                     fused_into[a] = Some(dst);
                 }
                 !fuse
             });
         }
-        let (mut tri, mut trap) = (Vec::new(), Vec::new());
+        let (mut tri, mut trap, mut pts) = (Vec::new(), Vec::new(), Vec::new());
         let (mut mu, mut mu_generic) = (Vec::new(), Vec::new());
         let (mut curves, mut pi_curves) = (Vec::new(), Vec::new());
         let (mut gauss, mut bell) = (Vec::new(), Vec::new());
@@ -1022,6 +1105,12 @@ impl Fast {
                     dc,
                     height: fz.height,
                 }),
+                Kern::Generic
+                    if let Some(op) =
+                        PtsOp::new(&engine.terms[fz.term].shape, var, dst, fz.height) =>
+                {
+                    pts.push(op)
+                }
                 Kern::SShape(c) => curves.push(CurveOp {
                     var,
                     dst,
@@ -1074,6 +1163,26 @@ impl Fast {
                 }
             }
         }
+        // What the `iec` profile reads as 0 when NaN: every μ but those of the pieces.
+        let piece_ok = |p: [f64; 5]| p.iter().all(|v| v.abs() <= PIECE_BOUND);
+        let nan_to_zero: Vec<R> = tri
+            .iter()
+            .filter(|o: &&TriOp| !piece_ok([o.a, o.b, o.c, o.height, 0.0]))
+            .map(|o| o.dst)
+            .chain(
+                trap.iter()
+                    .filter(|o| !piece_ok([o.a, o.b, o.c, o.d, o.height]))
+                    .map(|o| o.dst),
+            )
+            .chain(pts.iter().filter(|o| !o.bounded()).map(|o| o.dst))
+            .chain(curves.iter().map(|o| o.dst))
+            .chain(pi_curves.iter().map(|o| o.dst))
+            .chain(gauss.iter().map(|o| o.dst))
+            .chain(bell.iter().map(|o| o.dst))
+            .chain(mu.iter().chain(&mu_generic).map(|o| o.dst))
+            .collect();
+        let iec = engine.sem == Semantics::Iec;
+        let nan_to_zero = if iec { nan_to_zero } else { Vec::new() };
         let partitions = Partition::extract(&mut curves, &mut pi_curves);
         let (mut z, mut outs, mut hot_outs) = (Vec::new(), Vec::new(), Vec::new());
         let (mut funcs, mut consts) = (Vec::new(), Vec::new());
@@ -1099,7 +1208,8 @@ impl Fast {
             }
             let sum = matches!(o.method, Method::Weighted { sum: true });
             let on_nan = match o.default {
-                DefaultValue::Value(d) => Some(d),
+                // The `iec` profile reads a NaN `DEFAULT` as `NC` (the previous value).
+                DefaultValue::Value(d) if !(iec && d.is_nan()) => Some(d),
                 _ => None,
             };
             let simple = !o.lock_previous && !o.lock_range;
@@ -1176,6 +1286,7 @@ impl Fast {
                     }
                 }
                 hot_outs.push(HotOut {
+                    out,
                     var,
                     ws0: if pairs.is_empty() { f64::NAN } else { 0.0 },
                     sum,
@@ -1232,7 +1343,9 @@ impl Fast {
             });
         }
         let simple = |r: &SharedRule| {
-            r.plain && r.cons_end - r.cons_start == 1 && r.op.degree != Degree::Tree
+            r.cons_end - r.cons_start == 1
+                && cons[r.cons_start].hedges.0 == cons[r.cons_start].hedges.1
+                && r.op.degree != Degree::Tree
         };
         let shared_simple = if !trees && shared.iter().all(simple) {
             let rules = std::mem::take(&mut shared);
@@ -1240,7 +1353,7 @@ impl Fast {
         } else {
             Vec::new()
         };
-        let rare_terms = !(mu_generic.is_empty() && hedged.is_empty());
+        let rare_terms = !(mu_generic.is_empty() && hedged.is_empty() && nan_to_zero.is_empty());
         let rules = !(input_rules.is_empty()
             && and_min.is_empty()
             && and_prod.is_empty()
@@ -1260,6 +1373,11 @@ impl Fast {
         for &v in &engine.inputs {
             inputs.push(reg(v)?);
         }
+        let clamp = engine
+            .input_ranges
+            .iter()
+            .map(|r| r.map_or((f64::NEG_INFINITY, f64::INFINITY), |r| (r.min, r.max)))
+            .collect();
         let ported_exp = !gauss.is_empty() && libm::exp_matches_host();
         let ported_pow = !bell.is_empty()
             && bell.iter().all(|b| libm::pow::exponent_in_range(b.p))
@@ -1268,13 +1386,16 @@ impl Fast {
             reg: regs,
             deg,
             n_rules,
+            iec,
             inputs,
+            clamp,
             cold_rules: trees || !shared.is_empty(),
             #[cfg(test)]
             fused: fused_into.iter().flatten().count(),
-            pieces: !(tri.is_empty() && trap.is_empty()),
+            pieces: !(tri.is_empty() && trap.is_empty() && pts.is_empty()),
             tri,
             trap,
+            pts,
             some_curves: !(curves.is_empty() && pi_curves.is_empty() && partitions.is_empty()),
             partitions,
             curves,
@@ -1299,6 +1420,7 @@ impl Fast {
             rare_terms,
             rules,
             hedged,
+            nan_to_zero,
             input_rules,
             and_min,
             and_prod,
@@ -1359,6 +1481,11 @@ impl Fast {
         self.reg[var] = v;
     }
 
+    /// Sets every rule's degree (after a row the general path evaluated).
+    pub(super) fn set_rule_degrees(&mut self, degrees: &[f64]) {
+        self.reg[self.deg..self.deg + self.n_rules].copy_from_slice(degrees);
+    }
+
     pub(super) fn value(&self, var: usize) -> f64 {
         self.reg[var]
     }
@@ -1412,6 +1539,13 @@ fn shared_rules(f: &mut Fast) {
             for k in cons {
                 let dst = usize::from(k.dst);
                 conclude(&mut reg[dst], &mut c.seen[dst], k, skip, d);
+            }
+        } else if f.iec {
+            // `Engine::fire`'s `iec` rule: each conclusion's hedges over its weight times d.
+            for k in cons {
+                let hs = &c.hedges[k.hedges.0 as usize..k.hedges.1 as usize];
+                let dst = usize::from(k.dst);
+                conclude(&mut reg[dst], &mut c.seen[dst], k, skip, hedges(hs, k.weight * d));
             }
         } else {
             // `Engine::fire`'s fuzzylite rule: the first conclusion's weight, then each
@@ -1640,6 +1774,23 @@ impl Engine {
     /// already settled changes nothing).
     #[inline(always)]
     pub(super) fn run_fast(&mut self, inputs: &[f64], outputs: &mut [f64]) {
+        match &self.fast {
+            Some(f) if f.iec => self.run_plan::<true>(inputs, outputs),
+            _ => self.run_plan::<false>(inputs, outputs),
+        }
+    }
+
+    /// [`Engine::run_fast`] under the `iec` profile (`IEC`) or the `fuzzylite` one.
+    ///
+    /// `iec` differs in four places: the inputs are clamped to their `RANGE` (a NaN input is
+    /// handed to the general path, which reads its terms as 0); a NaN μ is 0
+    /// (`Fast::nan_to_zero`); the weighted sum is `ws` itself; and an output settles to its
+    /// `DEFAULT` (or, for `NC`, its previous value, which its register holds) when its value
+    /// is NaN or no rule fired. Some activation ≠ 0 is what "fired" means on the general path:
+    /// a sum of weights ≠ 0 says so (each weight is 0 when its activations are); a sum of 0
+    /// asks [`iec_fired`], which reads the rules' degrees as the general path does.
+    #[inline(always)]
+    fn run_plan<const IEC: bool>(&mut self, inputs: &[f64], outputs: &mut [f64]) {
         let Some(f) = self.fast.as_mut() else {
             return;
         };
@@ -1649,17 +1800,39 @@ impl Engine {
         // |x| is at least every |x| (NaN fails the test): a large sum of bounded inputs only
         // takes the general sums, which give the same result.
         let mut size = 0.0;
-        for (&vi, &x) in f.inputs.iter().zip(inputs) {
-            reg[usize::from(vi)] = x;
-            size += x.abs();
+        if IEC {
+            for ((&vi, &x), &(lo, hi)) in f.inputs.iter().zip(inputs).zip(&f.clamp) {
+                // `f64::clamp` (NaN stays NaN), without its test of the bounds.
+                let x = if x < lo {
+                    lo
+                } else if x > hi {
+                    hi
+                } else {
+                    x
+                };
+                reg[usize::from(vi)] = x;
+                size += x.abs();
+            }
+        } else {
+            for (&vi, &x) in f.inputs.iter().zip(inputs) {
+                reg[usize::from(vi)] = x;
+                size += x.abs();
+            }
         }
         let bounded = size <= INPUT_BOUND;
+        if IEC && size.is_nan() {
+            self.redo_on_general(outputs);
+            return;
+        }
         if f.pieces {
             for op in &f.tri {
                 reg[usize::from(op.dst)] = op.height * triangle(op, reg[usize::from(op.var)]);
             }
             for op in &f.trap {
                 reg[usize::from(op.dst)] = op.height * trapezoid(op, reg[usize::from(op.var)]);
+            }
+            for op in &f.pts {
+                reg[usize::from(op.dst)] = op.height * points(op, reg[usize::from(op.var)]);
             }
         }
         if f.some_curves {
@@ -1696,6 +1869,14 @@ impl Engine {
         if f.rare_terms {
             let (terms, sem, n_vars) = (&self.terms[..], self.sem, self.values.len());
             fuzzify_generic(&f.mu_generic, reg, terms, sem, n_vars);
+            if IEC {
+                for &r in &f.nan_to_zero {
+                    let m = &mut reg[usize::from(r)];
+                    if m.is_nan() {
+                        *m = 0.0;
+                    }
+                }
+            }
             for op in &f.hedged {
                 reg[usize::from(op.dst)] = norms::hedge(op.hedge, reg[usize::from(op.src)]);
             }
@@ -1718,7 +1899,9 @@ impl Engine {
                 reg[usize::from(r.op.dst)] = d;
                 let skip = d == 0.0 && r.skip_zero;
                 let dst = usize::from(k.dst);
-                conclude(&mut reg[dst], &mut f.cold.seen[dst], k, skip, d);
+                // `Engine::fire`: `WITH w` makes the activation `w · d` (no hedges here).
+                let a = if r.plain { d } else { r.weight * d };
+                conclude(&mut reg[dst], &mut f.cold.seen[dst], k, skip, a);
             }
         }
         if f.cold_rules {
@@ -1727,7 +1910,7 @@ impl Engine {
         // Unbounded inputs (rare) take the general sums, which test every zero weight.
         if !(f.all_hot && bounded) {
             let ported_log = f.cold.ported_log;
-            let done = !size.is_nan() && self.fast_outputs_any(outputs, bounded, ported_log);
+            let done = !size.is_nan() && self.fast_outputs_any::<IEC>(outputs, bounded, ported_log);
             if !done {
                 self.redo_on_general(outputs);
             }
@@ -1755,18 +1938,32 @@ impl Engine {
                     }
                 }
             }
-            let raw = if o.sum {
-                (ws / w_total) * w_total
-            } else {
-                ws / w_total
+            let raw = match (IEC, o.sum) {
+                (true, true) => ws,
+                (false, true) => (ws / w_total) * w_total,
+                (_, false) => ws / w_total,
             };
-            // No `settle`: without LOCK the previous value is never read.
+            // No `settle`: without LOCK the previous value is read only by `iec`'s `NC`, and
+            // the output's register holds it.
             let y = if raw.is_nan() {
                 if !o.weights_finite(reg) {
                     handed_back = true;
                     break;
                 }
-                o.on_nan
+                if IEC && o.on_nan.is_nan() {
+                    reg[usize::from(o.var)]
+                } else {
+                    o.on_nan
+                }
+            } else if IEC
+                && w_total == 0.0
+                && !iec_fired(&self.rules, &reg[f.deg..f.deg + f.n_rules], o.out)
+            {
+                if o.on_nan.is_nan() {
+                    reg[usize::from(o.var)]
+                } else {
+                    o.on_nan
+                }
             } else {
                 raw
             };
@@ -1780,7 +1977,15 @@ impl Engine {
 
     /// The cold outputs, on the ported `log` where it is used; false when a row is handed back.
     #[inline(always)]
-    fn fast_outputs_any(&mut self, outputs: &mut [f64], bounded: bool, ported_log: bool) -> bool {
+    fn fast_outputs_any<const IEC: bool>(
+        &mut self,
+        outputs: &mut [f64],
+        bounded: bool,
+        ported_log: bool,
+    ) -> bool {
+        if IEC {
+            return self.fast_outputs_iec(outputs, bounded);
+        }
         #[cfg(target_arch = "x86_64")]
         if ported_log {
             // SAFETY: `ported_log` is set only where the CPU has FMA
@@ -1791,12 +1996,19 @@ impl Engine {
         self.fast_outputs_cold(outputs, bounded)
     }
 
+    /// [`Engine::fast_outputs_cold`] under the `iec` profile (`log` from libm).
+    #[cold]
+    #[inline(never)]
+    fn fast_outputs_iec(&mut self, outputs: &mut [f64], bounded: bool) -> bool {
+        self.fast_outputs::<false, true>(outputs, bounded)
+    }
+
     /// Every output, in order, when some has Tsukamoto or other terms, or a LOCK, or an input
     /// may be beyond ±[`INPUT_BOUND`] (`bounded` false).
     #[cold]
     #[inline(never)]
     fn fast_outputs_cold(&mut self, outputs: &mut [f64], bounded: bool) -> bool {
-        self.fast_outputs::<false>(outputs, bounded)
+        self.fast_outputs::<false, false>(outputs, bounded)
     }
 
     /// [`Engine::fast_outputs`] with the Tsukamoto inversions of Sigmoid terms on the port of
@@ -1807,12 +2019,16 @@ impl Engine {
     #[cold]
     #[inline(never)]
     fn fast_outputs_fma(&mut self, outputs: &mut [f64], bounded: bool) -> bool {
-        self.fast_outputs::<true>(outputs, bounded)
+        self.fast_outputs::<true, false>(outputs, bounded)
     }
 
     /// The body of [`Engine::fast_outputs_cold`] and [`Engine::fast_outputs_fma`].
     #[inline(always)]
-    fn fast_outputs<const PORTED_LOG: bool>(&mut self, outputs: &mut [f64], bounded: bool) -> bool {
+    fn fast_outputs<const PORTED_LOG: bool, const IEC: bool>(
+        &mut self,
+        outputs: &mut [f64],
+        bounded: bool,
+    ) -> bool {
         let Some(f) = self.fast.as_mut() else {
             return false;
         };
@@ -1845,16 +2061,22 @@ impl Engine {
                     }
                 }
             }
-            let raw = if fo.sum {
-                (ws / w_total) * w_total
-            } else {
-                ws / w_total
+            let raw = match (IEC, fo.sum) {
+                (true, true) => ws,
+                (false, true) => (ws / w_total) * w_total,
+                (_, false) => ws / w_total,
             };
             if raw.is_nan() && !fo.weights_finite(c, reg) {
                 return false;
             }
             let o = &mut self.outs[fo.out];
-            let y = if fo.simple {
+            let y = if IEC {
+                // The previous value is the output's register (the hot loop keeps no other).
+                o.prev = reg[usize::from(fo.var)];
+                let fired = w_total != 0.0
+                    || iec_fired(&self.rules, &reg[f.deg..f.deg + f.n_rules], fo.out);
+                settle(sem, o, raw, fired)
+            } else if fo.simple {
                 match fo.on_nan {
                     Some(d) if raw.is_nan() => d,
                     _ => raw,
@@ -1867,6 +2089,20 @@ impl Engine {
         }
         true
     }
+}
+
+/// Whether some activation of output `out` is ≠ 0 (`Out::fired`, read by the `iec` profile's
+/// [`settle`]), from every rule's degree as [`Engine::fire`] computes the activations: `w · d`
+/// with the conclusion's hedges, nothing for a rule skipped at degree 0.
+#[cold]
+#[inline(never)]
+fn iec_fired(rules: &[super::RuleC], degrees: &[f64], out: usize) -> bool {
+    rules.iter().zip(degrees).any(|(r, &d)| {
+        !(d == 0.0 && r.skip_zero)
+            && r.consequents
+                .iter()
+                .any(|(c, _)| c.out == out && hedges(&c.hedges, c.weight * d) != 0.0)
+    })
 }
 
 /// `z_other`'s `tsukamoto` over an output's [`Tsu`] terms, compiled, from the sums so far:
@@ -1952,6 +2188,24 @@ fn triangle(op: &TriOp, x: f64) -> f64 {
     } else {
         (op.c - x) / op.cb
     }
+}
+
+/// `shapes::points_membership` over a [`PtsOp`]'s points (NaN fails every comparison and ends
+/// in NaN, as there).
+#[inline(always)]
+fn points(op: &PtsOp, x: f64) -> f64 {
+    if x <= op.x[0] {
+        return op.y[0];
+    }
+    if x > op.x[PTS - 1] {
+        return op.y[PTS - 1];
+    }
+    for i in 1..PTS {
+        if x <= op.x[i] {
+            return op.y[i - 1] + op.dy[i] * ((x - op.x[i - 1]) / op.dx[i]);
+        }
+    }
+    f64::NAN
 }
 
 /// [`Kern::Trapezoid`] with finite feet (NaN fails every comparison and ends in NaN).

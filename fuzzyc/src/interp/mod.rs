@@ -1640,8 +1640,10 @@ impl Engine {
         let mut inputs = std::mem::take(&mut self.redo_inputs);
         if let Some(f) = &self.fast {
             f.inputs_into(&mut inputs);
-            for o in &self.outs {
+            // The previous value too (`NC`, `LOCK : PREVIOUS`): the hot loop keeps it there.
+            for o in &mut self.outs {
                 self.values[o.var] = f.value(o.var);
+                o.prev = f.value(o.var);
             }
         }
         self.run_general(&inputs, outputs);
@@ -1650,6 +1652,8 @@ impl Engine {
             for (o, &y) in self.outs.iter().zip(outputs.iter()) {
                 f.set_value(o.var, y);
             }
+            // `last_rule_degrees` reads them there (`iec` gives a NaN input's terms 0).
+            f.set_rule_degrees(&self.rule_deg);
         }
     }
 

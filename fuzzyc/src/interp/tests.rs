@@ -956,18 +956,23 @@ fn fast_path_matches_general() {
             continue;
         };
         for block in &checked.module.blocks {
-            let Ok(fast) = Engine::new(block, &opts(Semantics::Fuzzylite)) else {
-                continue;
-            };
-            if fast.fast.is_none() {
-                continue;
+            // Under the file's peer profile and under `iec` (inputs clamped, NaN μ read as
+            // 0, `fired`, `NC`).
+            for sem in [Semantics::Fuzzylite, Semantics::Iec] {
+                let Ok(fast) = Engine::new(block, &opts(sem)) else {
+                    continue;
+                };
+                if fast.fast.is_none() {
+                    continue;
+                }
+                fast_files += 1;
+                assert_fast_matches_general(block, fast, &format!("{} ({sem:?})", path.display()));
             }
-            fast_files += 1;
-            assert_fast_matches_general(block, fast, &path.display().to_string());
         }
     }
-    // The 20 fuzzylite Takagi-Sugeno / Tsukamoto examples at least (and their copies).
-    assert!(fast_files >= 20, "{fast_files} blocks took the fast path");
+    // The 20 fuzzylite Takagi-Sugeno / Tsukamoto examples at least (and their copies), under
+    // both profiles.
+    assert!(fast_files >= 40, "{fast_files} blocks took the fast path");
 }
 
 #[test]
@@ -1065,6 +1070,31 @@ END_FUNCTION_BLOCK
         "{direct} direct, {shared} shared"
     );
     assert_fast_matches_general(block, fast, "forms.fcl");
+    // Under `iec` (where the Tsukamoto outputs are not weighted, so the block keeps the
+    // general path) without them.
+    let (u, w, z) = (
+        text.find("DEFUZZIFY u").unwrap(),
+        text.find("DEFUZZIFY w").unwrap(),
+        text.find("RULEBLOCK first").unwrap(),
+    );
+    let v = text.find("DEFUZZIFY v").unwrap();
+    let iec_text = format!(
+        "{}{}{}",
+        &text[..v].replace("  v: REAL;\n", ""),
+        &text[w..z],
+        text[z..]
+            .lines()
+            .filter(|l| !l.contains("v is"))
+            .map(|l| format!("{l}\n"))
+            .collect::<String>()
+            .replace("  OR : ASUM;\n  RULE", "  OR : ASUM;\n  ACCU : SUM;\n  RULE")
+    );
+    let _ = u;
+    let checked = compile_fixture("forms_iec.fcl", &iec_text);
+    let block = &checked.module.blocks[0];
+    let fast = Engine::new(block, &opts(Semantics::Iec)).unwrap();
+    assert!(fast.fast.is_some(), "{iec_text}: not on the fast path");
+    assert_fast_matches_general(block, fast, "forms.fcl (Iec)");
 }
 
 /// Tsukamoto outputs (every monotonic shape with literal parameters, shared and weighted
@@ -1277,6 +1307,98 @@ fn random_weighted_block(draws: &[u32]) -> String {
     text + "END_RULEBLOCK\nEND_FUNCTION_BLOCK\n"
 }
 
+/// A random IEC 61131-7 block of the kind `random_iec_block`'s test needs (see there).
+fn random_iec_block(draws: &[u32]) -> String {
+    let mut k = 0;
+    let mut next = |n: u32| {
+        let v = draws[k % draws.len()] % n;
+        k += 1;
+        v
+    };
+    let n_in = 1 + next(3) as usize;
+    let mut text = String::from("FUNCTION_BLOCK random\nVAR_INPUT\n");
+    for i in 0..n_in {
+        text += &format!("  x{i} : REAL;\n");
+    }
+    let n_out = 1 + next(2) as usize;
+    text += "END_VAR\nVAR_OUTPUT\n";
+    for o in 0..n_out {
+        text += &format!("  y{o} : REAL;\n");
+    }
+    text += "END_VAR\n";
+    let mut in_terms = Vec::new();
+    for i in 0..n_in {
+        let n = 2 + next(3);
+        text += &format!("FUZZIFY x{i}\n  RANGE := (0 .. 10);\n");
+        for j in 0..n {
+            let n_points = 1 + next(5);
+            let mut x = f64::from(next(4));
+            let points: Vec<String> = (0..n_points)
+                .map(|_| {
+                    let y = [0.0, 1.0, 0.0, 1.0, 0.5, 0.25][next(6) as usize];
+                    let p = format!("({x}, {y})");
+                    // Equal x now and then (a step).
+                    x += f64::from(next(4));
+                    p
+                })
+                .collect();
+            text += &format!("  TERM t{j} := {};\n", points.join(" "));
+        }
+        text += "END_FUZZIFY\n";
+        in_terms.push(n);
+    }
+    let mut out_terms = Vec::new();
+    for o in 0..n_out {
+        let n = 2 + next(3);
+        text += &format!("DEFUZZIFY y{o}\n  RANGE := (-50 .. 50);\n");
+        for j in 0..n {
+            text += &format!("  TERM z{j} := {};\n", f64::from(next(21)) - 10.0);
+        }
+        let default = if next(2) == 0 { "NC" } else { "7" };
+        text += &format!("  METHOD : COGS;\n  DEFAULT := {default};\nEND_DEFUZZIFY\n");
+        out_terms.push(n);
+    }
+    let (and, or, accu) = [("MIN", "MAX", "MAX"), ("PROD", "ASUM", "SUM"), ("MIN", "MAX", "BSUM")]
+        [next(3) as usize];
+    text += &format!("RULEBLOCK rules\n  AND : {and};\n  OR : {or};\n  ACT : MIN;\n  ACCU : {accu};\n");
+    for r in 0..1 + next(9) {
+        let join = if next(2) == 0 { " AND " } else { " OR " };
+        let props: Vec<String> = (0..1 + next(3))
+            .map(|_| {
+                let i = next(n_in as u32) as usize;
+                let not = ["", "", "", "NOT "][next(4) as usize];
+                format!("{not}x{i} IS t{}", next(in_terms[i]))
+            })
+            .collect();
+        let o = next(n_out as u32) as usize;
+        let weight = ["", "", " WITH 0.5", " WITH 0"][next(4) as usize];
+        text += &format!(
+            "  RULE {} : IF {} THEN y{o} IS z{}{weight};\n",
+            r + 1,
+            props.join(join),
+            next(out_terms[o])
+        );
+    }
+    text + "END_RULEBLOCK\nEND_FUNCTION_BLOCK\n"
+}
+
+/// The small IEC systems of `docs/speed.md` (`rules/`), on the fast path under both profiles,
+/// bit for bit as the general path.
+#[test]
+fn fast_path_matches_general_on_the_small_iec_systems() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../rules");
+    for name in ["tipper_basic", "tipper_classic", "tipper_3in", "table_3x3"] {
+        let path = root.join(format!("{name}.fcl"));
+        let text = std::fs::read_to_string(&path).unwrap();
+        let checked = compile_fixture(name, &text);
+        let block = &checked.module.blocks[0];
+        for sem in [Semantics::Iec, Semantics::Fuzzylite] {
+            let engine = Engine::new(block, &opts(sem)).unwrap();
+            assert_fast_matches_general(block, engine, &format!("{name} ({sem:?})"));
+        }
+    }
+}
+
 proptest::proptest! {
     #![proptest_config(proptest::prelude::ProptestConfig::with_cases(96))]
     /// The fast path and the general path agree bit for bit on random weighted blocks, not only
@@ -1288,10 +1410,30 @@ proptest::proptest! {
         let text = random_weighted_block(&draws);
         let checked = compile_fixture("random.fcl", &text);
         let block = &checked.module.blocks[0];
-        let engine = Engine::new(block, &opts(Semantics::Fuzzylite))
-            .unwrap_or_else(|e| panic!("{text}\n{e:?}"));
-        proptest::prop_assume!(engine.fast.is_some());
-        assert_fast_matches_general(block, engine, &text);
+        for sem in [Semantics::Fuzzylite, Semantics::Iec] {
+            let engine = Engine::new(block, &opts(sem))
+                .unwrap_or_else(|e| panic!("{text}\n{e:?}"));
+            proptest::prop_assume!(engine.fast.is_some());
+            assert_fast_matches_general(block, engine, &format!("{text} ({sem:?})"));
+        }
+    }
+
+    /// The same on random IEC blocks: point terms of one to five points (steps now and then),
+    /// singleton outputs, `WITH` weights, `DEFAULT` values and
+    /// `NC`, under the `iec` profile and the `fuzzylite` one.
+    #[test]
+    fn fast_path_matches_general_on_random_iec_blocks(
+        draws in proptest::collection::vec(proptest::prelude::any::<u32>(), 64..256)
+    ) {
+        let text = random_iec_block(&draws);
+        let checked = compile_fixture("random_iec.fcl", &text);
+        let block = &checked.module.blocks[0];
+        for sem in [Semantics::Iec, Semantics::Fuzzylite] {
+            let engine = Engine::new(block, &opts(sem))
+                .unwrap_or_else(|e| panic!("{text}\n{e:?}"));
+            proptest::prop_assert!(engine.fast.is_some(), "{text}: not on the fast path");
+            assert_fast_matches_general(block, engine, &format!("{text} ({sem:?})"));
+        }
     }
 }
 
