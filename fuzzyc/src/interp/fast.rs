@@ -69,6 +69,8 @@ pub(super) struct Fast {
     inputs: Vec<R>,
     /// Per input: its `RANGE` (±∞ without one), which the `iec` profile clamps it to.
     clamp: Vec<(f64, f64)>,
+    /// `iec`: some input needs the clamp ([`Fast::clamp_changes_nothing`] is false for it).
+    clamps: bool,
     /// Input terms that are triangles with finite feet. A term read by one direct rule on that
     /// term alone and by nothing else is *fused*: μ is that rule's degree and goes straight to
     /// its degree register.
@@ -118,9 +120,10 @@ pub(super) struct Fast {
     fused: usize,
     /// Direct rules on one input term: `(μ register, weight register)`.
     input_rules: Vec<(R, R)>,
-    /// Direct rules `a AND b` under MIN and PROD.
+    /// Direct rules `a AND b` under MIN and PROD, `a OR b` under MAX.
     and_min: Vec<Pair>,
     and_prod: Vec<Pair>,
+    or_max: Vec<Pair>,
     /// The other direct rules on two input terms or on AND / OR chains of more
     /// ([`Degree::AndChain`]).
     pair_rules: Vec<PairOp>,
@@ -128,8 +131,11 @@ pub(super) struct Fast {
     chains: Vec<R>,
     /// Shared rules on input terms with one conclusion each, without hedges (plain, or
     /// `WITH` a weight), when every shared rule is one (else they are all in `Cold::shared`),
-    /// in rule order, each with its conclusion.
-    shared_simple: Vec<(SharedRule, FastCons)>,
+    /// in rule order, each with its conclusion. Their degrees are computed by the lists
+    /// above, into their degree registers (no rule reads another's degree), so this loop
+    /// only concludes (and copies the μ of a rule on one term).
+    /// The register the degree is read from: μ for a rule on one term, else its own.
+    shared_simple: Vec<(SharedRule, FastCons, R)>,
     /// Some rule walks its condition tree (`Cold::tree_rules`).
     trees: bool,
     /// `trees`, or some rule is in `Cold::shared`: [`cold_rules`] runs.
@@ -902,7 +908,7 @@ impl Fast {
         let reg_of = |t: usize| reg(slot[t]);
         let (mut input_rules, mut pair_rules, mut tree_rules) =
             (Vec::new(), Vec::new(), Vec::new());
-        let (mut and_min, mut and_prod) = (Vec::new(), Vec::new());
+        let (mut and_min, mut and_prod, mut or_max) = (Vec::new(), Vec::new(), Vec::new());
         let mut chains = Vec::new();
         let (mut shared, mut cons) = (Vec::new(), Vec::new());
         let mut concluded = vec![false; engine.terms.len()];
@@ -975,6 +981,7 @@ impl Fast {
                         Degree::Tree => tree_copies.push((op.dst, w)),
                         Degree::AndMin => and_min.push(Pair { a, b, dst: w }),
                         Degree::AndProd => and_prod.push(Pair { a, b, dst: w }),
+                        Degree::OrMax => or_max.push(Pair { a, b, dst: w }),
                         _ => pair_rules.push(PairOp { dst: w, ..op }),
                     }
                 }
@@ -983,6 +990,7 @@ impl Fast {
                     Degree::Tree => tree_rules.push((op.dst, rule)),
                     Degree::AndMin => and_min.push(Pair { a, b, dst: op.dst }),
                     Degree::AndProd => and_prod.push(Pair { a, b, dst: op.dst }),
+                    Degree::OrMax => or_max.push(Pair { a, b, dst: op.dst }),
                     _ => pair_rules.push(op),
                 }
                 continue;
@@ -1016,6 +1024,38 @@ impl Fast {
                 cons_end: cons.len(),
             });
         }
+        // Shared rules with one conclusion without hedges, when every shared rule is one:
+        // their degrees join the lists of the direct ones (into their degree registers).
+        let simple = |r: &SharedRule| {
+            r.cons_end - r.cons_start == 1
+                && cons[r.cons_start].hedges.0 == cons[r.cons_start].hedges.1
+                && r.op.degree != Degree::Tree
+        };
+        let shared_simple: Vec<(SharedRule, FastCons, R)> =
+            if !trees && !shared.is_empty() && shared.iter().all(simple) {
+                let rules = std::mem::take(&mut shared);
+                for r in &rules {
+                    let (a, b, dst) = (r.op.a, r.op.b, r.op.dst);
+                    match r.op.degree {
+                        // Read by the loop itself (`SharedRule::op.a`).
+                        Degree::Input => {}
+                        Degree::AndMin => and_min.push(Pair { a, b, dst }),
+                        Degree::AndProd => and_prod.push(Pair { a, b, dst }),
+                        Degree::OrMax => or_max.push(Pair { a, b, dst }),
+                        _ => pair_rules.push(r.op),
+                    }
+                }
+                let src = |r: &SharedRule| match r.op.degree {
+                    Degree::Input => r.op.a,
+                    _ => r.op.dst,
+                };
+                rules
+                    .into_iter()
+                    .map(|r| (r, cons[r.cons_start], src(&r)))
+                    .collect()
+            } else {
+                Vec::new()
+            };
         // A μ read by exactly one rule, a direct one on that term alone, is fused into it
         // (not when trees read μ from `Engine::ts`).
         direct_skip_zero.resize(n_reg, None);
@@ -1030,7 +1070,7 @@ impl Fast {
                 readers[usize::from(op.b)] += 1;
             }
         }
-        for &Pair { a, b, .. } in and_min.iter().chain(&and_prod) {
+        for &Pair { a, b, .. } in and_min.iter().chain(&and_prod).chain(&or_max) {
             readers[usize::from(a)] += 1;
             readers[usize::from(b)] += 1;
         }
@@ -1342,21 +1382,11 @@ impl Fast {
                 tsu,
             });
         }
-        let simple = |r: &SharedRule| {
-            r.cons_end - r.cons_start == 1
-                && cons[r.cons_start].hedges.0 == cons[r.cons_start].hedges.1
-                && r.op.degree != Degree::Tree
-        };
-        let shared_simple = if !trees && shared.iter().all(simple) {
-            let rules = std::mem::take(&mut shared);
-            rules.into_iter().map(|r| (r, cons[r.cons_start])).collect()
-        } else {
-            Vec::new()
-        };
         let rare_terms = !(mu_generic.is_empty() && hedged.is_empty() && nan_to_zero.is_empty());
         let rules = !(input_rules.is_empty()
             && and_min.is_empty()
             && and_prod.is_empty()
+            && or_max.is_empty()
             && pair_rules.is_empty()
             && shared_simple.is_empty());
         let mut regs = Box::new([0.0; REGS]);
@@ -1373,11 +1403,19 @@ impl Fast {
         for &v in &engine.inputs {
             inputs.push(reg(v)?);
         }
-        let clamp = engine
+        let clamp: Vec<(f64, f64)> = engine
             .input_ranges
             .iter()
             .map(|r| r.map_or((f64::NEG_INFINITY, f64::INFINITY), |r| (r.min, r.max)))
             .collect();
+        let clamps = iec
+            && !(mu_generic.is_empty()
+                && outs
+                    .iter()
+                    .all(|o: &FastOut| c_z_known(&z[o.z_start..o.z_end]))
+                && inputs.iter().zip(&clamp).all(|(&v, &(lo, hi))| {
+                    clamp_changes_nothing(v, lo, hi, &engine.fuzz, &tri, &trap, &pts)
+                }));
         let ported_exp = !gauss.is_empty() && libm::exp_matches_host();
         let ported_pow = !bell.is_empty()
             && bell.iter().all(|b| libm::pow::exponent_in_range(b.p))
@@ -1389,6 +1427,7 @@ impl Fast {
             iec,
             inputs,
             clamp,
+            clamps,
             cold_rules: trees || !shared.is_empty(),
             #[cfg(test)]
             fused: fused_into.iter().flatten().count(),
@@ -1424,6 +1463,7 @@ impl Fast {
             input_rules,
             and_min,
             and_prod,
+            or_max,
             pair_rules,
             chains,
             trees,
@@ -1620,6 +1660,11 @@ impl Fast {
         self.ported_pow
     }
 
+    /// Whether the `iec` profile clamps the inputs (see [`clamp_changes_nothing`]).
+    pub(super) fn clamps(&self) -> bool {
+        self.clamps
+    }
+
     /// How many terms each [`Partition`] has.
     pub(super) fn partition_sizes(&self) -> Vec<usize> {
         self.partitions.iter().map(|p| p.terms.len()).collect()
@@ -1800,16 +1845,9 @@ impl Engine {
         // |x| is at least every |x| (NaN fails the test): a large sum of bounded inputs only
         // takes the general sums, which give the same result.
         let mut size = 0.0;
-        if IEC {
+        if IEC && f.clamps {
             for ((&vi, &x), &(lo, hi)) in f.inputs.iter().zip(inputs).zip(&f.clamp) {
-                // `f64::clamp` (NaN stays NaN), without its test of the bounds.
-                let x = if x < lo {
-                    lo
-                } else if x > hi {
-                    hi
-                } else {
-                    x
-                };
+                let x = clamp(x, lo, hi);
                 reg[usize::from(vi)] = x;
                 size += x.abs();
             }
@@ -1891,11 +1929,15 @@ impl Engine {
             for &Pair { a, b, dst } in &f.and_prod {
                 reg[usize::from(dst)] = reg[usize::from(a)] * reg[usize::from(b)];
             }
+            for &Pair { a, b, dst } in &f.or_max {
+                reg[usize::from(dst)] = norms::nmax(reg[usize::from(a)], reg[usize::from(b)]);
+            }
             for r in &f.pair_rules {
                 reg[usize::from(r.dst)] = rule_degree(r, &f.chains, reg);
             }
-            for (r, k) in &f.shared_simple {
-                let d = rule_degree(&r.op, &f.chains, reg);
+            for (r, k, src) in &f.shared_simple {
+                // Its degree: μ for a rule on one term, else from the lists above.
+                let d = reg[usize::from(*src)];
                 reg[usize::from(r.op.dst)] = d;
                 let skip = d == 0.0 && r.skip_zero;
                 let dst = usize::from(k.dst);
@@ -2190,6 +2232,74 @@ fn triangle(op: &TriOp, x: f64) -> f64 {
     }
 }
 
+/// The output terms read no variable (constants): a linear or other term may read an input.
+fn c_z_known(z: &[(R, usize, Z)]) -> bool {
+    z.iter().all(|&(.., zk)| matches!(zk, Z::Const(_)))
+}
+
+/// Clamping input register `var` to `lo..hi` changes no μ of its terms (so `iec` may skip it
+/// when nothing else reads the register: no generic membership, only constant outputs): every
+/// term of the variable is a triangle, trapezoid or points op that is constant below its first
+/// breakpoint and above its last, with `lo` at or below the first and `hi` at or above the
+/// last, and μ(lo), μ(hi) bit for bit μ(−∞), μ(+∞). Then for `x < lo`, μ(x) = μ(−∞) = μ(lo),
+/// and likewise above `hi`; NaN is not clamped anyway.
+fn clamp_changes_nothing(
+    var: R,
+    lo: f64,
+    hi: f64,
+    fuzz: &[super::Fz],
+    tri: &[TriOp],
+    trap: &[TrapOp],
+    pts: &[PtsOp],
+) -> bool {
+    let (ninf, inf) = (f64::NEG_INFINITY, f64::INFINITY);
+    let same = |a: f64, b: f64| a.to_bits() == b.to_bits();
+    let n_ops = tri.iter().filter(|o| o.var == var).count()
+        + trap.iter().filter(|o| o.var == var).count()
+        + pts.iter().filter(|o| o.var == var).count();
+    let n_terms = fuzz.iter().filter(|f| usize::from(var) == f.var).count();
+    n_ops == n_terms
+        && tri.iter().filter(|o| o.var == var).all(|o| {
+            let mu = |x| o.height * triangle(o, x);
+            lo <= o.a && hi >= o.c && same(mu(lo), mu(ninf)) && same(mu(hi), mu(inf))
+        })
+        && trap.iter().filter(|o| o.var == var).all(|o| {
+            let mu = |x| o.height * trapezoid(o, x);
+            lo <= o.a && hi >= o.d && same(mu(lo), mu(ninf)) && same(mu(hi), mu(inf))
+        })
+        && pts.iter().filter(|o| o.var == var).all(|o| {
+            let mu = |x| o.height * points(o, x);
+            lo <= o.x[0] && hi >= o.x[PTS - 1] && same(mu(lo), mu(ninf)) && same(mu(hi), mu(inf))
+        })
+}
+
+/// `f64::clamp(x, lo, hi)` for `lo ≤ hi` (NaN stays NaN; `x` itself unless strictly beyond
+/// a bound), without its test of the bounds: on x86-64 SSE2's `minsd` / `maxsd`, which return
+/// their second operand when the first is not strictly smaller / greater (so a NaN `x`, and
+/// an `x` equal to a bound, whatever the sign of a zero).
+#[inline(always)]
+fn clamp(x: f64, lo: f64, hi: f64) -> f64 {
+    #[cfg(target_arch = "x86_64")]
+    {
+        use std::arch::x86_64::*;
+        // SAFETY: SSE2 is part of x86-64.
+        unsafe {
+            let t = _mm_min_sd(_mm_set_sd(hi), _mm_set_sd(x));
+            _mm_cvtsd_f64(_mm_max_sd(_mm_set_sd(lo), t))
+        }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        if x < lo {
+            lo
+        } else if x > hi {
+            hi
+        } else {
+            x
+        }
+    }
+}
+
 /// `shapes::points_membership` over a [`PtsOp`]'s points (NaN fails every comparison and ends
 /// in NaN, as there).
 #[inline(always)]
@@ -2259,13 +2369,15 @@ pub(super) fn rule_split(f: &Fast) -> (usize, usize) {
             + f.fused
             + f.and_min.len()
             + f.and_prod.len()
+            + f.or_max.len()
             + f.pair_rules.len()
             + f.cold.tree_rules.len()
             - f.cold
                 .shared
                 .iter()
                 .filter(|r| r.op.degree == Degree::Tree)
-                .count(),
+                .count()
+            - f.shared_simple.len(),
         f.cold.shared.len() + f.shared_simple.len(),
     )
 }

@@ -1394,8 +1394,20 @@ fn fast_path_matches_general_on_the_small_iec_systems() {
         let block = &checked.module.blocks[0];
         for sem in [Semantics::Iec, Semantics::Fuzzylite] {
             let engine = Engine::new(block, &opts(sem)).unwrap();
+            // Every term is flat beyond its RANGE's ends: `iec` need not clamp the inputs.
+            let plan = engine.fast.as_ref().expect("on the fast path");
+            assert!(!plan.clamps(), "{name} ({sem:?}) clamps");
             assert_fast_matches_general(block, engine, &format!("{name} ({sem:?})"));
         }
+        // With a term that changes beyond the RANGE, `iec` clamps.
+        let text = text.replace("TERM poor := (0, 1) (4, 0);", "TERM poor := (-1, 1) (4, 0);");
+        let checked = compile_fixture(name, &text);
+        let block = &checked.module.blocks[0];
+        let engine = Engine::new(block, &opts(Semantics::Iec)).unwrap();
+        if name.starts_with("tipper") {
+            assert!(engine.fast.as_ref().unwrap().clamps(), "{name}");
+        }
+        assert_fast_matches_general(block, engine, &format!("{name} (iec, clamped)"));
     }
 }
 
