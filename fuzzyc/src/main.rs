@@ -27,6 +27,9 @@ enum Command {
     Gen(cli::r#gen::Args),
     /// Evaluate a function block on CSV rows or a grid; print CSV.
     Eval(cli::eval::Args),
+    /// Measure a function block's evaluation speed on CSV rows or a grid (evaluations per
+    /// second, ns per evaluation; `--passes K` for instruction counters).
+    Bench(cli::bench::Args),
     /// Simulate the pneumatic drive: scenario files → CSV traces, JSON metrics, SVG plots.
     Sim(cli::sim::Args),
     /// Run a scenario over the Cartesian product of parameter variations; CSV of metrics.
@@ -46,6 +49,7 @@ fn main() -> ExitCode {
         Command::Fmt(args) => cli::fmt::run(args),
         Command::Gen(args) => cli::r#gen::run(args),
         Command::Eval(args) => cli::eval::run(args),
+        Command::Bench(args) => cli::bench::run(args),
         // The one place where controller kinds are registered (fuzzy/hybrid go here).
         Command::Sim(args) => cli::sim::run(args, &fuzzyc::drive::registry()),
         Command::Sweep(args) => cli::sweep::run(args, &fuzzyc::drive::registry()),

@@ -42,6 +42,17 @@ impl From<SemanticsArg> for Semantics {
 /// Evaluate a function block on CSV rows (or a grid) and print CSV.
 #[derive(Debug, clap::Args)]
 pub struct Args {
+    #[command(flatten)]
+    pub source: Source,
+    /// Add one column per rule with its degree.
+    #[arg(long)]
+    pub trace: bool,
+}
+
+/// What `fuzzyc eval` and `fuzzyc bench` evaluate: a block of a file, on CSV rows or a grid,
+/// under a profile, on a backend.
+#[derive(Debug, clap::Args)]
+pub struct Source {
     /// The FCL file.
     pub file: PathBuf,
     /// The FUNCTION_BLOCK to evaluate (required when the file has several).
@@ -63,9 +74,6 @@ pub struct Args {
     /// 10000000 rows in all, N^inputs).
     #[arg(long, value_name = "N")]
     pub grid: Option<usize>,
-    /// Add one column per rule with its degree.
-    #[arg(long)]
-    pub trace: bool,
     /// Samples of the output universe for integral defuzzifiers (overrides OPTION RESOLUTION;
     /// 2 to 10000000).
     #[arg(long, value_name = "N", value_parser = resolution_arg)]
@@ -111,7 +119,12 @@ pub fn resolution_arg(text: &str) -> Result<u32, String> {
 
 /// Runs the subcommand.
 pub fn run(args: &Args) -> ExitCode {
-    match run_inner(args) {
+    finish(run_inner(args))
+}
+
+/// Prints `result` (the text on stdout, or the error) and gives the exit code.
+pub(super) fn finish(result: Result<String, Failure>) -> ExitCode {
+    match result {
         Ok(text) => {
             if super::stdout(&text) {
                 exit(SUCCESS)
@@ -131,7 +144,7 @@ pub fn run(args: &Args) -> ExitCode {
     }
 }
 
-enum Failure {
+pub(super) enum Failure {
     /// Print this line.
     Message(String),
     /// Print this line: a flag's value the command cannot use (exit 2).
@@ -153,6 +166,29 @@ fn diagnostics(source: &SourceFile, d: &[Diagnostic], format: FormatArg) -> Fail
 }
 
 fn run_inner(args: &Args) -> Result<String, Failure> {
+    let (mut engine, header, rows) = prepare(&args.source, args.trace)?;
+    Ok(evaluate(engine.as_dyn(), &header, &rows, args.trace))
+}
+
+/// The evaluator of a [`Source`]: the f64 interpreter or the fixed-point host engine.
+pub(super) enum Built {
+    F64(Box<Engine>),
+    Fixed(Box<FixedRows>),
+}
+
+impl Built {
+    fn as_dyn(&mut self) -> &mut dyn RowEvaluator {
+        match self {
+            Built::F64(e) => e.as_mut(),
+            Built::Fixed(e) => e.as_mut(),
+        }
+    }
+}
+
+/// Loads, checks and compiles the source's block, then makes its rows (`--input` or `--grid`;
+/// a warning per input column outside its RANGE): everything `eval` and `bench` do before
+/// evaluating. `trace`: `--trace` was given (the fixed-point engine has no rule degrees).
+pub(super) fn prepare(args: &Source, trace: bool) -> Result<(Built, Vec<String>, Rows), Failure> {
     if args.input.is_none() && args.grid.is_none() {
         return Err(
             "nothing to evaluate: give `--input FILE` (or `--input -` for stdin) or `--grid N`"
@@ -191,13 +227,15 @@ fn run_inner(args: &Args) -> Result<String, Failure> {
         resolution: args.resolution,
     };
     let spans: Option<&SpanTable> = module.spans.get(index);
-    let mut engine: Box<dyn RowEvaluator> = match args.backend {
-        BackendArg::F64 => Box::new(Engine::new(block, &engine_options).map_err(|errs| {
-            let d: Vec<Diagnostic> = errs.iter().map(|e| e.to_diagnostic(spans)).collect();
-            diagnostics(&source, &d, args.format)
-        })?),
+    let engine = match args.backend {
+        BackendArg::F64 => Built::F64(Box::new(Engine::new(block, &engine_options).map_err(
+            |errs| {
+                let d: Vec<Diagnostic> = errs.iter().map(|e| e.to_diagnostic(spans)).collect();
+                diagnostics(&source, &d, args.format)
+            },
+        )?)),
         BackendArg::Fixed => {
-            if args.trace {
+            if trace {
                 return Err(
                     "`--trace` needs `--backend f64` (the fixed-point engine keeps no \
                             per-rule degrees)"
@@ -219,13 +257,15 @@ fn run_inner(args: &Args) -> Result<String, Failure> {
             };
             let engine = FixedEngine::with_spans(block, spans, &options)
                 .map_err(|d| diagnostics(&source, &d, args.format))?;
-            Box::new(FixedRows::new(block, engine))
+            Built::Fixed(Box::new(FixedRows::new(block, engine)))
         }
     };
+    let mut engine = engine;
+    let inputs = engine.as_dyn().input_names().to_vec();
     let (header, rows) = match (&args.input, args.grid) {
         (Some(path), _) => {
-            let (header, rows) = read_rows(path, engine.input_names())?;
-            for warning in outside_range(block, engine.input_names(), &rows) {
+            let (header, rows) = read_rows(path, &inputs)?;
+            for warning in outside_range(block, &inputs, &rows) {
                 super::warning_line(&warning);
             }
             (header, rows)
@@ -236,7 +276,7 @@ fn run_inner(args: &Args) -> Result<String, Failure> {
         })?,
         (None, None) => unreachable!("checked above"),
     };
-    Ok(evaluate(engine.as_mut(), &header, &rows, args.trace))
+    Ok((engine, header, rows))
 }
 
 /// One warning per input column with values outside the input's `RANGE` (the terms are still
@@ -269,10 +309,10 @@ fn outside_range(block: &FunctionBlock, inputs: &[String], rows: &Rows) -> Vec<S
 }
 
 /// The fixed-point host engine with the variable names `fuzzyc eval` prints.
-struct FixedRows {
-    engine: FixedEngine,
+pub(super) struct FixedRows {
+    pub(super) engine: FixedEngine,
     inputs: Vec<String>,
-    outputs: Vec<String>,
+    pub(super) outputs: Vec<String>,
 }
 
 impl FixedRows {

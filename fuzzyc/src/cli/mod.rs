@@ -6,6 +6,7 @@
 //! read or written), 2 usage errors (clap's own). Nothing here may panic: write errors on stdout
 //! (a closed pipe) are reported as failures, not unwrapped.
 
+pub mod bench;
 pub mod check;
 pub mod demo;
 pub mod eval;
