@@ -117,11 +117,27 @@ fn reads_csv_rows_and_takes_the_profile_and_backend() {
     let rows = "food,service\n1,2\n9,9\n5,5\n";
     let f64_iec = ok(&bench(&[&classic(), "--input", "-", "--passes", "1"], rows));
     let fl = ok(&bench(
-        &[&classic(), "--input", "-", "--passes", "1", "--semantics", "fuzzylite"],
+        &[
+            &classic(),
+            "--input",
+            "-",
+            "--passes",
+            "1",
+            "--semantics",
+            "fuzzylite",
+        ],
         rows,
     ));
     let fixed = ok(&bench(
-        &[&classic(), "--input", "-", "--passes", "1", "--backend", "fixed"],
+        &[
+            &classic(),
+            "--input",
+            "-",
+            "--passes",
+            "1",
+            "--backend",
+            "fixed",
+        ],
         rows,
     ));
     let eval = ok(&run_in("eval", &[&classic(), "--input", "-"], rows));
@@ -168,7 +184,15 @@ fn input_errors_exit_1_like_eval() {
     );
     fails(
         &bench(
-            &[&tipper(), "--grid", "2", "--backend", "fixed", "--semantics", "fuzzylite"],
+            &[
+                &tipper(),
+                "--grid",
+                "2",
+                "--backend",
+                "fixed",
+                "--semantics",
+                "fuzzylite",
+            ],
             "",
         ),
         1,
@@ -183,7 +207,11 @@ fn input_errors_exit_1_like_eval() {
 
 #[test]
 fn usage_errors_exit_2() {
-    fails(&bench(&[&tipper(), "--grid", "0"], ""), 2, "at least 1 point");
+    fails(
+        &bench(&[&tipper(), "--grid", "0"], ""),
+        2,
+        "at least 1 point",
+    );
     fails(
         &bench(&[&tipper(), "--grid", "2", "--input", "-"], ""),
         2,

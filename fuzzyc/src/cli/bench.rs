@@ -104,7 +104,12 @@ fn pass(engine: &mut Built, rows: &Rows, out: &mut [f64]) -> f64 {
 
 /// `eval` over every row (`ni` inputs each), summing the outputs.
 #[inline(always)]
-fn each_row(rows: &Rows, ni: usize, out: &mut [f64], mut eval: impl FnMut(&[f64], &mut [f64])) -> f64 {
+fn each_row(
+    rows: &Rows,
+    ni: usize,
+    out: &mut [f64],
+    mut eval: impl FnMut(&[f64], &mut [f64]),
+) -> f64 {
     let mut sum = 0.0;
     if ni == 0 {
         for _ in 0..rows.n {

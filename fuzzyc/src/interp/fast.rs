@@ -1585,7 +1585,13 @@ fn shared_rules(f: &mut Fast) {
             for k in cons {
                 let hs = &c.hedges[k.hedges.0 as usize..k.hedges.1 as usize];
                 let dst = usize::from(k.dst);
-                conclude(&mut reg[dst], &mut c.seen[dst], k, skip, hedges(hs, k.weight * d));
+                conclude(
+                    &mut reg[dst],
+                    &mut c.seen[dst],
+                    k,
+                    skip,
+                    hedges(hs, k.weight * d),
+                );
             }
         } else {
             // `Engine::fire`'s fuzzylite rule: the first conclusion's weight, then each

@@ -1087,7 +1087,10 @@ END_FUNCTION_BLOCK
             .filter(|l| !l.contains("v is"))
             .map(|l| format!("{l}\n"))
             .collect::<String>()
-            .replace("  OR : ASUM;\n  RULE", "  OR : ASUM;\n  ACCU : SUM;\n  RULE")
+            .replace(
+                "  OR : ASUM;\n  RULE",
+                "  OR : ASUM;\n  ACCU : SUM;\n  RULE"
+            )
     );
     let _ = u;
     let checked = compile_fixture("forms_iec.fcl", &iec_text);
@@ -1358,9 +1361,13 @@ fn random_iec_block(draws: &[u32]) -> String {
         text += &format!("  METHOD : COGS;\n  DEFAULT := {default};\nEND_DEFUZZIFY\n");
         out_terms.push(n);
     }
-    let (and, or, accu) = [("MIN", "MAX", "MAX"), ("PROD", "ASUM", "SUM"), ("MIN", "MAX", "BSUM")]
-        [next(3) as usize];
-    text += &format!("RULEBLOCK rules\n  AND : {and};\n  OR : {or};\n  ACT : MIN;\n  ACCU : {accu};\n");
+    let (and, or, accu) = [
+        ("MIN", "MAX", "MAX"),
+        ("PROD", "ASUM", "SUM"),
+        ("MIN", "MAX", "BSUM"),
+    ][next(3) as usize];
+    text +=
+        &format!("RULEBLOCK rules\n  AND : {and};\n  OR : {or};\n  ACT : MIN;\n  ACCU : {accu};\n");
     for r in 0..1 + next(9) {
         let join = if next(2) == 0 { " AND " } else { " OR " };
         let props: Vec<String> = (0..1 + next(3))
@@ -1400,7 +1407,10 @@ fn fast_path_matches_general_on_the_small_iec_systems() {
             assert_fast_matches_general(block, engine, &format!("{name} ({sem:?})"));
         }
         // With a term that changes beyond the RANGE, `iec` clamps.
-        let text = text.replace("TERM poor := (0, 1) (4, 0);", "TERM poor := (-1, 1) (4, 0);");
+        let text = text.replace(
+            "TERM poor := (0, 1) (4, 0);",
+            "TERM poor := (-1, 1) (4, 0);",
+        );
         let checked = compile_fixture(name, &text);
         let block = &checked.module.blocks[0];
         let engine = Engine::new(block, &opts(Semantics::Iec)).unwrap();
