@@ -62,15 +62,24 @@ pub(super) struct Fast {
     /// The first rule's degree register, and the number of rules.
     deg: usize,
     n_rules: usize,
+    /// The `iec` profile (else `fuzzylite`): inputs clamped to their `RANGE`, NaN μ read as 0,
+    /// an output that no rule fired settles to its `DEFAULT` (or `NC`: its previous value).
+    iec: bool,
     /// The input variables' registers, in input order.
     inputs: Vec<R>,
+    /// Per input: its `RANGE` (±∞ without one), which the `iec` profile clamps it to.
+    clamp: Vec<(f64, f64)>,
+    /// `iec`: some input needs the clamp ([`Fast::clamp_changes_nothing`] is false for it).
+    clamps: bool,
     /// Input terms that are triangles with finite feet. A term read by one direct rule on that
     /// term alone and by nothing else is *fused*: μ is that rule's degree and goes straight to
     /// its degree register.
     tri: Vec<TriOp>,
     /// Input terms that are trapezoids with finite feet (fused likewise).
     trap: Vec<TrapOp>,
-    /// `tri` or `trap` is not empty.
+    /// Input terms given by one to four literal points (`(x, μ) …`, fused likewise).
+    pts: Vec<PtsOp>,
+    /// `tri`, `trap` or `pts` is not empty.
     pieces: bool,
     /// The S-, Z- and Pi-shapes of a variable with many, whose supports form a chain,
     /// evaluated only where they can be non-zero.
@@ -98,7 +107,11 @@ pub(super) struct Fast {
     mu_generic: Vec<MuOp>,
     /// Hedged and negated propositions, in dependency order.
     hedged: Vec<HedgeOp>,
-    /// `mu_generic` or `hedged` is not empty.
+    /// `iec`: the μ registers of the kernels that may give NaN on a number (every kind but
+    /// `tri`, `trap` and `pts` with parameters within ±[`PIECE_BOUND`]), which the profile reads
+    /// as 0 (`Engine::run_general`'s fuzzification).
+    nan_to_zero: Vec<R>,
+    /// `mu_generic`, `hedged` or (`iec`) `nan_to_zero` is not empty.
     rare_terms: bool,
     /// Some list of rules below is not empty.
     rules: bool,
@@ -107,17 +120,22 @@ pub(super) struct Fast {
     fused: usize,
     /// Direct rules on one input term: `(μ register, weight register)`.
     input_rules: Vec<(R, R)>,
-    /// Direct rules `a AND b` under MIN and PROD.
+    /// Direct rules `a AND b` under MIN and PROD, `a OR b` under MAX.
     and_min: Vec<Pair>,
     and_prod: Vec<Pair>,
+    or_max: Vec<Pair>,
     /// The other direct rules on two input terms or on AND / OR chains of more
     /// ([`Degree::AndChain`]).
     pair_rules: Vec<PairOp>,
     /// The registers of every chain.
     chains: Vec<R>,
-    /// Shared rules on input terms with one plain conclusion each, when every shared rule is
-    /// one (else they are all in `Cold::shared`), in rule order, each with its conclusion.
-    shared_simple: Vec<(SharedRule, FastCons)>,
+    /// Shared rules on input terms with one conclusion each, without hedges (plain, or
+    /// `WITH` a weight), when every shared rule is one (else they are all in `Cold::shared`),
+    /// in rule order, each with its conclusion. Their degrees are computed by the lists
+    /// above, into their degree registers (no rule reads another's degree), so this loop
+    /// only concludes (and copies the μ of a rule on one term).
+    /// The register the degree is read from: μ for a rule on one term, else its own.
+    shared_simple: Vec<(SharedRule, FastCons, R)>,
     /// Some rule walks its condition tree (`Cold::tree_rules`).
     trees: bool,
     /// `trees`, or some rule is in `Cold::shared`: [`cold_rules`] runs.
@@ -204,6 +222,70 @@ struct TrapOp {
     ba: f64,
     dc: f64,
     height: f64,
+}
+
+/// The most points a [`PtsOp`] holds.
+const PTS: usize = 4;
+
+/// Parameters of [`TriOp`], [`TrapOp`] and [`PtsOp`] within this bound keep every difference
+/// and quotient of their kernels finite for every number `x`, so they never give NaN but for a
+/// NaN `x` (which the `iec` profile hands to the general path): they need no NaN test.
+const PIECE_BOUND: f64 = 1e300;
+
+/// A term of one to [`PTS`] literal points: `reg[dst] = height · μ(reg[var])`, with
+/// `shapes::points_membership`'s operations in its order; the differences `yᵢ − yᵢ₋₁` and
+/// `xᵢ − xᵢ₋₁` of its constants computed once. Fewer points are padded with copies of the
+/// last one: the scan reaches a padded point only when `x > xₙ₋₁`, which returned `yₙ₋₁`
+/// before, so the loop has a fixed length.
+#[derive(Debug, Clone, Copy)]
+struct PtsOp {
+    var: R,
+    dst: R,
+    height: f64,
+    x: [f64; PTS],
+    y: [f64; PTS],
+    dy: [f64; PTS],
+    dx: [f64; PTS],
+}
+
+impl PtsOp {
+    /// The op of a `Points` shape of literal points, 1 to [`PTS`] of them.
+    fn new(shape: &Shape, var: R, dst: R, height: f64) -> Option<PtsOp> {
+        use crate::ir::Value;
+        let Shape::Points { points } = shape else {
+            return None;
+        };
+        if points.is_empty() || points.len() > PTS {
+            return None;
+        }
+        let mut op = PtsOp {
+            var,
+            dst,
+            height,
+            x: [0.0; PTS],
+            y: [0.0; PTS],
+            dy: [0.0; PTS],
+            dx: [0.0; PTS],
+        };
+        for i in 0..PTS {
+            let (Value::Const(x), Value::Const(y)) = points[i.min(points.len() - 1)] else {
+                return None;
+            };
+            op.x[i] = x;
+            op.y[i] = y;
+            if i > 0 {
+                op.dy[i] = op.y[i] - op.y[i - 1];
+                op.dx[i] = op.x[i] - op.x[i - 1];
+            }
+        }
+        Some(op)
+    }
+
+    /// Every parameter is within ±[`PIECE_BOUND`] (see there).
+    fn bounded(&self) -> bool {
+        let ok = |v: &f64| v.abs() <= PIECE_BOUND;
+        self.x.iter().all(ok) && self.y.iter().all(ok) && ok(&self.height)
+    }
 }
 
 /// An S- or Z-shape input term: `reg[dst] = height · c.s(sign · reg[var])` (as [`MuOp`]).
@@ -475,6 +557,8 @@ struct FastCons {
     accu: SNorm,
     /// The first conclusion on its term in rule order: assigns instead of accumulating.
     first: bool,
+    /// Its `WITH` weight (the `iec` profile weighs each conclusion by its own).
+    weight: f64,
 }
 
 /// A term of a [`HotOut`] with linear terms: its weight register and `height · (Σ cᵢ·xᵢ +
@@ -514,6 +598,8 @@ enum HotTerms {
 /// there is no `DEFAULT` value: a NaN stays NaN). `Fast::hot_outs` is in output order.
 #[derive(Debug, Clone)]
 struct HotOut {
+    /// Its index among the block's outputs.
+    out: usize,
     var: R,
     /// The weighted sum's start: +0, or NaN for an output without terms.
     ws0: f64,
@@ -767,7 +853,7 @@ impl Fast {
     /// enabled and weighted without activation lists ([`super::Out::need_acts`]), every
     /// rule's condition on input propositions only, no sparse rule block that could skip rules.
     pub(super) fn plan(engine: &Engine) -> Option<Fast> {
-        let qualifies = engine.sem == Semantics::Fuzzylite
+        let qualifies = matches!(engine.sem, Semantics::Fuzzylite | Semantics::Iec)
             && engine
                 .outs
                 .iter()
@@ -822,7 +908,7 @@ impl Fast {
         let reg_of = |t: usize| reg(slot[t]);
         let (mut input_rules, mut pair_rules, mut tree_rules) =
             (Vec::new(), Vec::new(), Vec::new());
-        let (mut and_min, mut and_prod) = (Vec::new(), Vec::new());
+        let (mut and_min, mut and_prod, mut or_max) = (Vec::new(), Vec::new(), Vec::new());
         let mut chains = Vec::new();
         let (mut shared, mut cons) = (Vec::new(), Vec::new());
         let mut concluded = vec![false; engine.terms.len()];
@@ -895,6 +981,7 @@ impl Fast {
                         Degree::Tree => tree_copies.push((op.dst, w)),
                         Degree::AndMin => and_min.push(Pair { a, b, dst: w }),
                         Degree::AndProd => and_prod.push(Pair { a, b, dst: w }),
+                        Degree::OrMax => or_max.push(Pair { a, b, dst: w }),
                         _ => pair_rules.push(PairOp { dst: w, ..op }),
                     }
                 }
@@ -903,6 +990,7 @@ impl Fast {
                     Degree::Tree => tree_rules.push((op.dst, rule)),
                     Degree::AndMin => and_min.push(Pair { a, b, dst: op.dst }),
                     Degree::AndProd => and_prod.push(Pair { a, b, dst: op.dst }),
+                    Degree::OrMax => or_max.push(Pair { a, b, dst: op.dst }),
                     _ => pair_rules.push(op),
                 }
                 continue;
@@ -923,6 +1011,7 @@ impl Fast {
                     hedges: (h0, u32::try_from(cons_hedges.len()).ok()?),
                     accu: c.accu,
                     first: !concluded[c.term],
+                    weight: cc.weight,
                 });
                 concluded[c.term] = true;
             }
@@ -935,6 +1024,38 @@ impl Fast {
                 cons_end: cons.len(),
             });
         }
+        // Shared rules with one conclusion without hedges, when every shared rule is one:
+        // their degrees join the lists of the direct ones (into their degree registers).
+        let simple = |r: &SharedRule| {
+            r.cons_end - r.cons_start == 1
+                && cons[r.cons_start].hedges.0 == cons[r.cons_start].hedges.1
+                && r.op.degree != Degree::Tree
+        };
+        let shared_simple: Vec<(SharedRule, FastCons, R)> =
+            if !trees && !shared.is_empty() && shared.iter().all(simple) {
+                let rules = std::mem::take(&mut shared);
+                for r in &rules {
+                    let (a, b, dst) = (r.op.a, r.op.b, r.op.dst);
+                    match r.op.degree {
+                        // Read by the loop itself (`SharedRule::op.a`).
+                        Degree::Input => {}
+                        Degree::AndMin => and_min.push(Pair { a, b, dst }),
+                        Degree::AndProd => and_prod.push(Pair { a, b, dst }),
+                        Degree::OrMax => or_max.push(Pair { a, b, dst }),
+                        _ => pair_rules.push(r.op),
+                    }
+                }
+                let src = |r: &SharedRule| match r.op.degree {
+                    Degree::Input => r.op.a,
+                    _ => r.op.dst,
+                };
+                rules
+                    .into_iter()
+                    .map(|r| (r, cons[r.cons_start], src(&r)))
+                    .collect()
+            } else {
+                Vec::new()
+            };
         // A μ read by exactly one rule, a direct one on that term alone, is fused into it
         // (not when trees read μ from `Engine::ts`).
         direct_skip_zero.resize(n_reg, None);
@@ -949,7 +1070,7 @@ impl Fast {
                 readers[usize::from(op.b)] += 1;
             }
         }
-        for &Pair { a, b, .. } in and_min.iter().chain(&and_prod) {
+        for &Pair { a, b, .. } in and_min.iter().chain(&and_prod).chain(&or_max) {
             readers[usize::from(a)] += 1;
             readers[usize::from(b)] += 1;
         }
@@ -961,16 +1082,18 @@ impl Fast {
             input_rules.retain(|&(a, dst)| {
                 let a = usize::from(a);
                 // Only μ registers (not derived ones) are fused.
-                let fuse = (n_vars..deg).contains(&a)
-                    && readers[a] == 1
-                    && !matches!(engine.fuzz[a - n_vars].kern, Kern::Generic);
+                let fuse = (n_vars..deg).contains(&a) && readers[a] == 1 && {
+                    let fz = &engine.fuzz[a - n_vars];
+                    !matches!(fz.kern, Kern::Generic)
+                        || PtsOp::new(&engine.terms[fz.term].shape, 0, 0, fz.height).is_some()
+                };
                 if fuse {
                     fused_into[a] = Some(dst);
                 }
                 !fuse
             });
         }
-        let (mut tri, mut trap) = (Vec::new(), Vec::new());
+        let (mut tri, mut trap, mut pts) = (Vec::new(), Vec::new(), Vec::new());
         let (mut mu, mut mu_generic) = (Vec::new(), Vec::new());
         let (mut curves, mut pi_curves) = (Vec::new(), Vec::new());
         let (mut gauss, mut bell) = (Vec::new(), Vec::new());
@@ -1022,6 +1145,12 @@ impl Fast {
                     dc,
                     height: fz.height,
                 }),
+                Kern::Generic
+                    if let Some(op) =
+                        PtsOp::new(&engine.terms[fz.term].shape, var, dst, fz.height) =>
+                {
+                    pts.push(op)
+                }
                 Kern::SShape(c) => curves.push(CurveOp {
                     var,
                     dst,
@@ -1074,6 +1203,26 @@ impl Fast {
                 }
             }
         }
+        // What the `iec` profile reads as 0 when NaN: every μ but those of the pieces.
+        let piece_ok = |p: [f64; 5]| p.iter().all(|v| v.abs() <= PIECE_BOUND);
+        let nan_to_zero: Vec<R> = tri
+            .iter()
+            .filter(|o: &&TriOp| !piece_ok([o.a, o.b, o.c, o.height, 0.0]))
+            .map(|o| o.dst)
+            .chain(
+                trap.iter()
+                    .filter(|o| !piece_ok([o.a, o.b, o.c, o.d, o.height]))
+                    .map(|o| o.dst),
+            )
+            .chain(pts.iter().filter(|o| !o.bounded()).map(|o| o.dst))
+            .chain(curves.iter().map(|o| o.dst))
+            .chain(pi_curves.iter().map(|o| o.dst))
+            .chain(gauss.iter().map(|o| o.dst))
+            .chain(bell.iter().map(|o| o.dst))
+            .chain(mu.iter().chain(&mu_generic).map(|o| o.dst))
+            .collect();
+        let iec = engine.sem == Semantics::Iec;
+        let nan_to_zero = if iec { nan_to_zero } else { Vec::new() };
         let partitions = Partition::extract(&mut curves, &mut pi_curves);
         let (mut z, mut outs, mut hot_outs) = (Vec::new(), Vec::new(), Vec::new());
         let (mut funcs, mut consts) = (Vec::new(), Vec::new());
@@ -1099,7 +1248,8 @@ impl Fast {
             }
             let sum = matches!(o.method, Method::Weighted { sum: true });
             let on_nan = match o.default {
-                DefaultValue::Value(d) => Some(d),
+                // The `iec` profile reads a NaN `DEFAULT` as `NC` (the previous value).
+                DefaultValue::Value(d) if !(iec && d.is_nan()) => Some(d),
                 _ => None,
             };
             let simple = !o.lock_previous && !o.lock_range;
@@ -1176,6 +1326,7 @@ impl Fast {
                     }
                 }
                 hot_outs.push(HotOut {
+                    out,
                     var,
                     ws0: if pairs.is_empty() { f64::NAN } else { 0.0 },
                     sum,
@@ -1231,19 +1382,11 @@ impl Fast {
                 tsu,
             });
         }
-        let simple = |r: &SharedRule| {
-            r.plain && r.cons_end - r.cons_start == 1 && r.op.degree != Degree::Tree
-        };
-        let shared_simple = if !trees && shared.iter().all(simple) {
-            let rules = std::mem::take(&mut shared);
-            rules.into_iter().map(|r| (r, cons[r.cons_start])).collect()
-        } else {
-            Vec::new()
-        };
-        let rare_terms = !(mu_generic.is_empty() && hedged.is_empty());
+        let rare_terms = !(mu_generic.is_empty() && hedged.is_empty() && nan_to_zero.is_empty());
         let rules = !(input_rules.is_empty()
             && and_min.is_empty()
             && and_prod.is_empty()
+            && or_max.is_empty()
             && pair_rules.is_empty()
             && shared_simple.is_empty());
         let mut regs = Box::new([0.0; REGS]);
@@ -1260,6 +1403,19 @@ impl Fast {
         for &v in &engine.inputs {
             inputs.push(reg(v)?);
         }
+        let clamp: Vec<(f64, f64)> = engine
+            .input_ranges
+            .iter()
+            .map(|r| r.map_or((f64::NEG_INFINITY, f64::INFINITY), |r| (r.min, r.max)))
+            .collect();
+        let clamps = iec
+            && !(mu_generic.is_empty()
+                && outs
+                    .iter()
+                    .all(|o: &FastOut| c_z_known(&z[o.z_start..o.z_end]))
+                && inputs.iter().zip(&clamp).all(|(&v, &(lo, hi))| {
+                    clamp_changes_nothing(v, lo, hi, &engine.fuzz, &tri, &trap, &pts)
+                }));
         let ported_exp = !gauss.is_empty() && libm::exp_matches_host();
         let ported_pow = !bell.is_empty()
             && bell.iter().all(|b| libm::pow::exponent_in_range(b.p))
@@ -1268,13 +1424,17 @@ impl Fast {
             reg: regs,
             deg,
             n_rules,
+            iec,
             inputs,
+            clamp,
+            clamps,
             cold_rules: trees || !shared.is_empty(),
             #[cfg(test)]
             fused: fused_into.iter().flatten().count(),
-            pieces: !(tri.is_empty() && trap.is_empty()),
+            pieces: !(tri.is_empty() && trap.is_empty() && pts.is_empty()),
             tri,
             trap,
+            pts,
             some_curves: !(curves.is_empty() && pi_curves.is_empty() && partitions.is_empty()),
             partitions,
             curves,
@@ -1299,9 +1459,11 @@ impl Fast {
             rare_terms,
             rules,
             hedged,
+            nan_to_zero,
             input_rules,
             and_min,
             and_prod,
+            or_max,
             pair_rules,
             chains,
             trees,
@@ -1359,6 +1521,11 @@ impl Fast {
         self.reg[var] = v;
     }
 
+    /// Sets every rule's degree (after a row the general path evaluated).
+    pub(super) fn set_rule_degrees(&mut self, degrees: &[f64]) {
+        self.reg[self.deg..self.deg + self.n_rules].copy_from_slice(degrees);
+    }
+
     pub(super) fn value(&self, var: usize) -> f64 {
         self.reg[var]
     }
@@ -1412,6 +1579,19 @@ fn shared_rules(f: &mut Fast) {
             for k in cons {
                 let dst = usize::from(k.dst);
                 conclude(&mut reg[dst], &mut c.seen[dst], k, skip, d);
+            }
+        } else if f.iec {
+            // `Engine::fire`'s `iec` rule: each conclusion's hedges over its weight times d.
+            for k in cons {
+                let hs = &c.hedges[k.hedges.0 as usize..k.hedges.1 as usize];
+                let dst = usize::from(k.dst);
+                conclude(
+                    &mut reg[dst],
+                    &mut c.seen[dst],
+                    k,
+                    skip,
+                    hedges(hs, k.weight * d),
+                );
             }
         } else {
             // `Engine::fire`'s fuzzylite rule: the first conclusion's weight, then each
@@ -1484,6 +1664,11 @@ impl Fast {
     /// Whether the Bell terms run on the port of glibc's `pow`.
     pub(super) fn ported_pow(&self) -> bool {
         self.ported_pow
+    }
+
+    /// Whether the `iec` profile clamps the inputs (see [`clamp_changes_nothing`]).
+    pub(super) fn clamps(&self) -> bool {
+        self.clamps
     }
 
     /// How many terms each [`Partition`] has.
@@ -1640,6 +1825,23 @@ impl Engine {
     /// already settled changes nothing).
     #[inline(always)]
     pub(super) fn run_fast(&mut self, inputs: &[f64], outputs: &mut [f64]) {
+        match &self.fast {
+            Some(f) if f.iec => self.run_plan::<true>(inputs, outputs),
+            _ => self.run_plan::<false>(inputs, outputs),
+        }
+    }
+
+    /// [`Engine::run_fast`] under the `iec` profile (`IEC`) or the `fuzzylite` one.
+    ///
+    /// `iec` differs in four places: the inputs are clamped to their `RANGE` (a NaN input is
+    /// handed to the general path, which reads its terms as 0); a NaN μ is 0
+    /// (`Fast::nan_to_zero`); the weighted sum is `ws` itself; and an output settles to its
+    /// `DEFAULT` (or, for `NC`, its previous value, which its register holds) when its value
+    /// is NaN or no rule fired. Some activation ≠ 0 is what "fired" means on the general path:
+    /// a sum of weights ≠ 0 says so (each weight is 0 when its activations are); a sum of 0
+    /// asks [`iec_fired`], which reads the rules' degrees as the general path does.
+    #[inline(always)]
+    fn run_plan<const IEC: bool>(&mut self, inputs: &[f64], outputs: &mut [f64]) {
         let Some(f) = self.fast.as_mut() else {
             return;
         };
@@ -1649,17 +1851,32 @@ impl Engine {
         // |x| is at least every |x| (NaN fails the test): a large sum of bounded inputs only
         // takes the general sums, which give the same result.
         let mut size = 0.0;
-        for (&vi, &x) in f.inputs.iter().zip(inputs) {
-            reg[usize::from(vi)] = x;
-            size += x.abs();
+        if IEC && f.clamps {
+            for ((&vi, &x), &(lo, hi)) in f.inputs.iter().zip(inputs).zip(&f.clamp) {
+                let x = clamp(x, lo, hi);
+                reg[usize::from(vi)] = x;
+                size += x.abs();
+            }
+        } else {
+            for (&vi, &x) in f.inputs.iter().zip(inputs) {
+                reg[usize::from(vi)] = x;
+                size += x.abs();
+            }
         }
         let bounded = size <= INPUT_BOUND;
+        if IEC && size.is_nan() {
+            self.redo_on_general(outputs);
+            return;
+        }
         if f.pieces {
             for op in &f.tri {
                 reg[usize::from(op.dst)] = op.height * triangle(op, reg[usize::from(op.var)]);
             }
             for op in &f.trap {
                 reg[usize::from(op.dst)] = op.height * trapezoid(op, reg[usize::from(op.var)]);
+            }
+            for op in &f.pts {
+                reg[usize::from(op.dst)] = op.height * points(op, reg[usize::from(op.var)]);
             }
         }
         if f.some_curves {
@@ -1696,6 +1913,14 @@ impl Engine {
         if f.rare_terms {
             let (terms, sem, n_vars) = (&self.terms[..], self.sem, self.values.len());
             fuzzify_generic(&f.mu_generic, reg, terms, sem, n_vars);
+            if IEC {
+                for &r in &f.nan_to_zero {
+                    let m = &mut reg[usize::from(r)];
+                    if m.is_nan() {
+                        *m = 0.0;
+                    }
+                }
+            }
             for op in &f.hedged {
                 reg[usize::from(op.dst)] = norms::hedge(op.hedge, reg[usize::from(op.src)]);
             }
@@ -1710,15 +1935,21 @@ impl Engine {
             for &Pair { a, b, dst } in &f.and_prod {
                 reg[usize::from(dst)] = reg[usize::from(a)] * reg[usize::from(b)];
             }
+            for &Pair { a, b, dst } in &f.or_max {
+                reg[usize::from(dst)] = norms::nmax(reg[usize::from(a)], reg[usize::from(b)]);
+            }
             for r in &f.pair_rules {
                 reg[usize::from(r.dst)] = rule_degree(r, &f.chains, reg);
             }
-            for (r, k) in &f.shared_simple {
-                let d = rule_degree(&r.op, &f.chains, reg);
+            for (r, k, src) in &f.shared_simple {
+                // Its degree: μ for a rule on one term, else from the lists above.
+                let d = reg[usize::from(*src)];
                 reg[usize::from(r.op.dst)] = d;
                 let skip = d == 0.0 && r.skip_zero;
                 let dst = usize::from(k.dst);
-                conclude(&mut reg[dst], &mut f.cold.seen[dst], k, skip, d);
+                // `Engine::fire`: `WITH w` makes the activation `w · d` (no hedges here).
+                let a = if r.plain { d } else { r.weight * d };
+                conclude(&mut reg[dst], &mut f.cold.seen[dst], k, skip, a);
             }
         }
         if f.cold_rules {
@@ -1727,7 +1958,7 @@ impl Engine {
         // Unbounded inputs (rare) take the general sums, which test every zero weight.
         if !(f.all_hot && bounded) {
             let ported_log = f.cold.ported_log;
-            let done = !size.is_nan() && self.fast_outputs_any(outputs, bounded, ported_log);
+            let done = !size.is_nan() && self.fast_outputs_any::<IEC>(outputs, bounded, ported_log);
             if !done {
                 self.redo_on_general(outputs);
             }
@@ -1755,18 +1986,32 @@ impl Engine {
                     }
                 }
             }
-            let raw = if o.sum {
-                (ws / w_total) * w_total
-            } else {
-                ws / w_total
+            let raw = match (IEC, o.sum) {
+                (true, true) => ws,
+                (false, true) => (ws / w_total) * w_total,
+                (_, false) => ws / w_total,
             };
-            // No `settle`: without LOCK the previous value is never read.
+            // No `settle`: without LOCK the previous value is read only by `iec`'s `NC`, and
+            // the output's register holds it.
             let y = if raw.is_nan() {
                 if !o.weights_finite(reg) {
                     handed_back = true;
                     break;
                 }
-                o.on_nan
+                if IEC && o.on_nan.is_nan() {
+                    reg[usize::from(o.var)]
+                } else {
+                    o.on_nan
+                }
+            } else if IEC
+                && w_total == 0.0
+                && !iec_fired(&self.rules, &reg[f.deg..f.deg + f.n_rules], o.out)
+            {
+                if o.on_nan.is_nan() {
+                    reg[usize::from(o.var)]
+                } else {
+                    o.on_nan
+                }
             } else {
                 raw
             };
@@ -1780,7 +2025,15 @@ impl Engine {
 
     /// The cold outputs, on the ported `log` where it is used; false when a row is handed back.
     #[inline(always)]
-    fn fast_outputs_any(&mut self, outputs: &mut [f64], bounded: bool, ported_log: bool) -> bool {
+    fn fast_outputs_any<const IEC: bool>(
+        &mut self,
+        outputs: &mut [f64],
+        bounded: bool,
+        ported_log: bool,
+    ) -> bool {
+        if IEC {
+            return self.fast_outputs_iec(outputs, bounded);
+        }
         #[cfg(target_arch = "x86_64")]
         if ported_log {
             // SAFETY: `ported_log` is set only where the CPU has FMA
@@ -1791,12 +2044,19 @@ impl Engine {
         self.fast_outputs_cold(outputs, bounded)
     }
 
+    /// [`Engine::fast_outputs_cold`] under the `iec` profile (`log` from libm).
+    #[cold]
+    #[inline(never)]
+    fn fast_outputs_iec(&mut self, outputs: &mut [f64], bounded: bool) -> bool {
+        self.fast_outputs::<false, true>(outputs, bounded)
+    }
+
     /// Every output, in order, when some has Tsukamoto or other terms, or a LOCK, or an input
     /// may be beyond ±[`INPUT_BOUND`] (`bounded` false).
     #[cold]
     #[inline(never)]
     fn fast_outputs_cold(&mut self, outputs: &mut [f64], bounded: bool) -> bool {
-        self.fast_outputs::<false>(outputs, bounded)
+        self.fast_outputs::<false, false>(outputs, bounded)
     }
 
     /// [`Engine::fast_outputs`] with the Tsukamoto inversions of Sigmoid terms on the port of
@@ -1807,12 +2067,16 @@ impl Engine {
     #[cold]
     #[inline(never)]
     fn fast_outputs_fma(&mut self, outputs: &mut [f64], bounded: bool) -> bool {
-        self.fast_outputs::<true>(outputs, bounded)
+        self.fast_outputs::<true, false>(outputs, bounded)
     }
 
     /// The body of [`Engine::fast_outputs_cold`] and [`Engine::fast_outputs_fma`].
     #[inline(always)]
-    fn fast_outputs<const PORTED_LOG: bool>(&mut self, outputs: &mut [f64], bounded: bool) -> bool {
+    fn fast_outputs<const PORTED_LOG: bool, const IEC: bool>(
+        &mut self,
+        outputs: &mut [f64],
+        bounded: bool,
+    ) -> bool {
         let Some(f) = self.fast.as_mut() else {
             return false;
         };
@@ -1845,16 +2109,22 @@ impl Engine {
                     }
                 }
             }
-            let raw = if fo.sum {
-                (ws / w_total) * w_total
-            } else {
-                ws / w_total
+            let raw = match (IEC, fo.sum) {
+                (true, true) => ws,
+                (false, true) => (ws / w_total) * w_total,
+                (_, false) => ws / w_total,
             };
             if raw.is_nan() && !fo.weights_finite(c, reg) {
                 return false;
             }
             let o = &mut self.outs[fo.out];
-            let y = if fo.simple {
+            let y = if IEC {
+                // The previous value is the output's register (the hot loop keeps no other).
+                o.prev = reg[usize::from(fo.var)];
+                let fired = w_total != 0.0
+                    || iec_fired(&self.rules, &reg[f.deg..f.deg + f.n_rules], fo.out);
+                settle(sem, o, raw, fired)
+            } else if fo.simple {
                 match fo.on_nan {
                     Some(d) if raw.is_nan() => d,
                     _ => raw,
@@ -1867,6 +2137,20 @@ impl Engine {
         }
         true
     }
+}
+
+/// Whether some activation of output `out` is ≠ 0 (`Out::fired`, read by the `iec` profile's
+/// [`settle`]), from every rule's degree as [`Engine::fire`] computes the activations: `w · d`
+/// with the conclusion's hedges, nothing for a rule skipped at degree 0.
+#[cold]
+#[inline(never)]
+fn iec_fired(rules: &[super::RuleC], degrees: &[f64], out: usize) -> bool {
+    rules.iter().zip(degrees).any(|(r, &d)| {
+        !(d == 0.0 && r.skip_zero)
+            && r.consequents
+                .iter()
+                .any(|(c, _)| c.out == out && hedges(&c.hedges, c.weight * d) != 0.0)
+    })
 }
 
 /// `z_other`'s `tsukamoto` over an output's [`Tsu`] terms, compiled, from the sums so far:
@@ -1954,6 +2238,92 @@ fn triangle(op: &TriOp, x: f64) -> f64 {
     }
 }
 
+/// The output terms read no variable (constants): a linear or other term may read an input.
+fn c_z_known(z: &[(R, usize, Z)]) -> bool {
+    z.iter().all(|&(.., zk)| matches!(zk, Z::Const(_)))
+}
+
+/// Clamping input register `var` to `lo..hi` changes no μ of its terms (so `iec` may skip it
+/// when nothing else reads the register: no generic membership, only constant outputs): every
+/// term of the variable is a triangle, trapezoid or points op that is constant below its first
+/// breakpoint and above its last, with `lo` at or below the first and `hi` at or above the
+/// last, and μ(lo), μ(hi) bit for bit μ(−∞), μ(+∞). Then for `x < lo`, μ(x) = μ(−∞) = μ(lo),
+/// and likewise above `hi`; NaN is not clamped anyway.
+fn clamp_changes_nothing(
+    var: R,
+    lo: f64,
+    hi: f64,
+    fuzz: &[super::Fz],
+    tri: &[TriOp],
+    trap: &[TrapOp],
+    pts: &[PtsOp],
+) -> bool {
+    let (ninf, inf) = (f64::NEG_INFINITY, f64::INFINITY);
+    let same = |a: f64, b: f64| a.to_bits() == b.to_bits();
+    let n_ops = tri.iter().filter(|o| o.var == var).count()
+        + trap.iter().filter(|o| o.var == var).count()
+        + pts.iter().filter(|o| o.var == var).count();
+    let n_terms = fuzz.iter().filter(|f| usize::from(var) == f.var).count();
+    n_ops == n_terms
+        && tri.iter().filter(|o| o.var == var).all(|o| {
+            let mu = |x| o.height * triangle(o, x);
+            lo <= o.a && hi >= o.c && same(mu(lo), mu(ninf)) && same(mu(hi), mu(inf))
+        })
+        && trap.iter().filter(|o| o.var == var).all(|o| {
+            let mu = |x| o.height * trapezoid(o, x);
+            lo <= o.a && hi >= o.d && same(mu(lo), mu(ninf)) && same(mu(hi), mu(inf))
+        })
+        && pts.iter().filter(|o| o.var == var).all(|o| {
+            let mu = |x| o.height * points(o, x);
+            lo <= o.x[0] && hi >= o.x[PTS - 1] && same(mu(lo), mu(ninf)) && same(mu(hi), mu(inf))
+        })
+}
+
+/// `f64::clamp(x, lo, hi)` for `lo ≤ hi` (NaN stays NaN; `x` itself unless strictly beyond
+/// a bound), without its test of the bounds: on x86-64 SSE2's `minsd` / `maxsd`, which return
+/// their second operand when the first is not strictly smaller / greater (so a NaN `x`, and
+/// an `x` equal to a bound, whatever the sign of a zero).
+#[inline(always)]
+fn clamp(x: f64, lo: f64, hi: f64) -> f64 {
+    #[cfg(target_arch = "x86_64")]
+    {
+        use std::arch::x86_64::*;
+        // SAFETY: SSE2 is part of x86-64.
+        unsafe {
+            let t = _mm_min_sd(_mm_set_sd(hi), _mm_set_sd(x));
+            _mm_cvtsd_f64(_mm_max_sd(_mm_set_sd(lo), t))
+        }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        if x < lo {
+            lo
+        } else if x > hi {
+            hi
+        } else {
+            x
+        }
+    }
+}
+
+/// `shapes::points_membership` over a [`PtsOp`]'s points (NaN fails every comparison and ends
+/// in NaN, as there).
+#[inline(always)]
+fn points(op: &PtsOp, x: f64) -> f64 {
+    if x <= op.x[0] {
+        return op.y[0];
+    }
+    if x > op.x[PTS - 1] {
+        return op.y[PTS - 1];
+    }
+    for i in 1..PTS {
+        if x <= op.x[i] {
+            return op.y[i - 1] + op.dy[i] * ((x - op.x[i - 1]) / op.dx[i]);
+        }
+    }
+    f64::NAN
+}
+
 /// [`Kern::Trapezoid`] with finite feet (NaN fails every comparison and ends in NaN).
 #[inline(always)]
 fn trapezoid(op: &TrapOp, x: f64) -> f64 {
@@ -2005,13 +2375,15 @@ pub(super) fn rule_split(f: &Fast) -> (usize, usize) {
             + f.fused
             + f.and_min.len()
             + f.and_prod.len()
+            + f.or_max.len()
             + f.pair_rules.len()
             + f.cold.tree_rules.len()
             - f.cold
                 .shared
                 .iter()
                 .filter(|r| r.op.degree == Degree::Tree)
-                .count(),
+                .count()
+            - f.shared_simple.len(),
         f.cold.shared.len() + f.shared_simple.len(),
     )
 }
