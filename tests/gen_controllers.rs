@@ -39,6 +39,18 @@ mod drive_gauss {
 mod drive_mm {
     fuzzy::fuzzy!(file = "rules/drive_mm.fcl");
 }
+mod table_3x3 {
+    fuzzy::fuzzy!(file = "rules/table_3x3.fcl");
+}
+mod tipper_3in {
+    fuzzy::fuzzy!(file = "rules/tipper_3in.fcl");
+}
+mod tipper_basic {
+    fuzzy::fuzzy!(file = "rules/tipper_basic.fcl");
+}
+mod tipper_classic {
+    fuzzy::fuzzy!(file = "rules/tipper_classic.fcl");
+}
 mod gen_9x9 {
     fuzzy::fuzzy!(file = "tests/fixtures/gen_9x9.fcl");
 }
@@ -64,6 +76,10 @@ const COVERED: &[&str] = &[
     "drive_exp.fcl",
     "drive_gauss.fcl",
     "drive_mm.fcl",
+    "table_3x3.fcl",
+    "tipper_3in.fcl",
+    "tipper_basic.fcl",
+    "tipper_classic.fcl",
 ];
 
 #[test]
@@ -256,6 +272,38 @@ mod checks {
         DriveMmInputs,
         [error, derror],
         [valve]
+    );
+    controller_tests!(
+        table_3x3,
+        "rules/table_3x3.fcl",
+        Table3x3,
+        Table3x3Inputs,
+        [error, derror],
+        [valve]
+    );
+    controller_tests!(
+        tipper_3in,
+        "rules/tipper_3in.fcl",
+        Tipper3in,
+        Tipper3inInputs,
+        [service, food, ambience],
+        [tip]
+    );
+    controller_tests!(
+        tipper_basic,
+        "rules/tipper_basic.fcl",
+        TipperBasic,
+        TipperBasicInputs,
+        [service, food],
+        [tip]
+    );
+    controller_tests!(
+        tipper_classic,
+        "rules/tipper_classic.fcl",
+        TipperClassic,
+        TipperClassicInputs,
+        [service, food],
+        [tip]
     );
     controller_tests!(
         gen_9x9,

@@ -191,12 +191,12 @@ fn input_errors_exit_1_like_eval() {
                 "--backend",
                 "fixed",
                 "--semantics",
-                "fuzzylite",
+                "jfuzzylogic",
             ],
             "",
         ),
         1,
-        "`iec` profile only",
+        "the jfuzzylogic semantics profile",
     );
     fails(
         &bench(&[&tipper(), "--grid", "2", "--block", "nope"], ""),

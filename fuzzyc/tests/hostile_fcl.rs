@@ -236,7 +236,7 @@ fn generator_errors_carry_their_place_in_eval_and_sim() {
     fails(
         &fuzzyc(&["sim", scenario.to_str().unwrap()], ""),
         1,
-        &["error[E0605]", "tipper.fcl:21:2"],
+        &["error[E0701]", "jfuzzylogic", "tipper.fcl:13:1"],
     );
 }
 

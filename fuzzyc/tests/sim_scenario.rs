@@ -311,7 +311,7 @@ fn run_lengths_and_integrator_steps_are_bounded_before_anything_is_allocated() {
     let e = err(&BASE.replace("duration = 0.01", "duration = 1e6"));
     assert_eq!(
         e,
-        "run.duration = 1000000: 1.000e9 control periods of Ts = 0.001 s (a 80.0 GB trace); at most 1e7"
+        "run.duration = 1000000: 1.000e9 control periods of Ts = 0.001 s (a 104.0 GB trace); at most 1e7"
     );
     let rk4 = |dt: &str| {
         BASE.replace(

@@ -536,8 +536,9 @@ pub fn coa(agg: &[Mu]) -> Option<(u64, u64)> {
 fn defuzzify(output: &Output<'_>, scratch: &mut Scratch<'_>) -> Option<i64> {
     if output.method == method::COGS {
         let (mut sw, mut swp) = (0u64, 0u64);
-        // Under MAX an accumulator never exceeds ONE: only sums need the clamp.
-        let sum = output.accu != snorm::MAX;
+        // Under MAX an accumulator never exceeds ONE; a bounded sum is clamped, a plain SUM is
+        // the degree itself.
+        let sum = output.accu != snorm::MAX && output.accu != snorm::SUM;
         for (&t, &pos) in output.cogs_term.iter().zip(output.cogs_pos) {
             let a = at(scratch.acc, usize::from(t));
             let w = u64::from(if sum { a.min(ONE) } else { a });

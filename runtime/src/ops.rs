@@ -31,6 +31,8 @@ pub mod snorm {
     pub const BSUM: u8 = 2;
     /// `NSUM`: (a + b) / max(1, a + b), which for degrees in [0, 1] equals `BSUM`.
     pub const NSUM: u8 = 3;
+    /// `SUM`: a + b, unbounded; only for a weighted (COGS) output, which reads the sum as is.
+    pub const SUM: u8 = 4;
 }
 
 #[inline(always)]

@@ -522,6 +522,73 @@ pub fn build(
     );
     cx.diags
         .extend(errors.iter().map(|e| e.to_diagnostic(spans)));
+    let Some(resolution) = buildable(&mut cx, block, &resolved) else {
+        return Err(cx.diags);
+    };
+    let input_vars: Vec<Handle<Variable>> = block.inputs().map(|(h, _)| h).collect();
+    let output_vars: Vec<Handle<Variable>> = block.outputs().map(|(h, _)| h).collect();
+    let inputs: Vec<InputTables> = input_vars
+        .iter()
+        .filter_map(|&v| build_input(&mut cx, block, v, fx))
+        .collect();
+    let mut rules = Rules::default();
+    let mut blocks = Vec::new();
+    for (bi, (_, rb)) in block.rule_blocks.iter().enumerate() {
+        if rb.enabled {
+            blocks.push(rules.block(&mut cx, block, &resolved, bi, rb, &input_vars)?);
+        }
+    }
+    let outputs: Vec<OutputTables> = output_vars
+        .iter()
+        .filter_map(|&v| {
+            let (act, accu, bi) =
+                rules
+                    .out_ops
+                    .get(&v)
+                    .copied()
+                    .unwrap_or((tnorm::MIN, snorm::MAX, 0));
+            rules.check_sum_of_min(&mut cx, block, &resolved, v, (act, accu, bi));
+            let out = resolved.output(v)?;
+            build_output(
+                &mut cx,
+                block,
+                out,
+                resolved.semantics,
+                fx,
+                resolution,
+                act,
+                accu,
+            )
+        })
+        .collect();
+    if cx.diags.iter().any(Diagnostic::is_error) {
+        return Err(cx.diags);
+    }
+    let cons = &rules.cons;
+    let cons_sum: Vec<bool> = cons
+        .iter()
+        .map(|(_, _, v)| rules.out_ops.get(v).is_some_and(|o| o.1 != snorm::MAX))
+        .collect();
+    store_direct(&mut blocks, cons, &cons_sum);
+    Ok(Tables {
+        inputs,
+        blocks,
+        outputs,
+        cons_term: cons.iter().map(|c| c.0.index() as u8).collect(),
+        cons_weight: cons.iter().map(|c| c.1).collect(),
+        cons_sum,
+        reads_outputs: rules.any_reads_outputs,
+        n_terms: block.terms.len(),
+        input_vars,
+        output_vars,
+        resolution,
+        fixed: fx,
+    })
+}
+
+/// The resolution to build at, or `None` when the block cannot be built at all (the profile,
+/// the resolution or the number of terms; the reason is in `cx`).
+fn buildable(cx: &mut Ctx<'_>, block: &FunctionBlock, resolved: &Resolved) -> Option<u32> {
     if resolved.semantics == Semantics::Jfuzzylogic {
         cx.unsupported(
             "the jfuzzylogic semantics profile (its samples start at the range's minimum and \
@@ -529,23 +596,23 @@ pub fn build(
                 .to_owned(),
             cx.spans.map(|s| s.block).unwrap_or_default(),
         );
-        return Err(cx.diags);
+        return None;
     }
-    let resolution = resolution(&resolved);
     if resolved
         .resolution
         .is_some_and(|n| ir::check_resolution(n).is_err())
     {
         // Resolve has said so.
-        return Err(cx.diags);
+        return None;
     }
+    let resolution = resolution(resolved);
     if let Err(message) = check_resolution(resolution) {
         cx.diags.push(Diagnostic::error(
             codes::BAD_OPTION,
             message,
             cx.spans.map(|s| s.block).unwrap_or_default(),
         ));
-        return Err(cx.diags);
+        return None;
     }
     if block.terms.len() >= usize::from(NONE) {
         cx.diags.push(Diagnostic::error(
@@ -558,98 +625,44 @@ pub fn build(
             ),
             cx.spans.map(|s| s.block).unwrap_or_default(),
         ));
-        return Err(cx.diags);
+        return None;
     }
-    let input_vars: Vec<Handle<Variable>> = block.inputs().map(|(h, _)| h).collect();
-    let output_vars: Vec<Handle<Variable>> = block.outputs().map(|(h, _)| h).collect();
-    let inputs: Vec<InputTables> = input_vars
-        .iter()
-        .filter_map(|&v| build_input(&mut cx, block, v, fx))
-        .collect();
+    Some(resolution)
+}
 
-    // Consequents, rule tables and programs.
-    let mut cons: Vec<(Handle<Term>, Mu, Handle<Variable>)> = Vec::new();
-    let mut blocks = Vec::new();
-    let mut out_ops: HashMap<Handle<Variable>, (u8, u8, usize)> = HashMap::new();
-    let mut rules_per_term: HashMap<Handle<Term>, usize> = HashMap::new();
-    let mut any_reads_outputs = false;
-    for (bi, (_, rb)) in block.rule_blocks.iter().enumerate() {
-        if !rb.enabled {
-            continue;
-        }
-        let ops = &resolved.rule_blocks[bi];
-        let and = match ops.and {
-            TNorm::Min => tnorm::MIN,
-            TNorm::Prod => tnorm::PROD,
-            TNorm::BoundedDiff => tnorm::BDIF,
-            other => {
-                cx.unsupported(format!("AND : {other:?}"), cx.block_span(bi));
-                tnorm::MIN
-            }
-        };
-        let or = match ops.or {
-            SNorm::Max => snorm::MAX,
-            SNorm::ProbSum => snorm::ASUM,
-            SNorm::BoundedSum => snorm::BSUM,
-            SNorm::NormalizedSum => snorm::NSUM,
-            other => {
-                cx.unsupported(format!("OR : {other:?}"), cx.block_span(bi));
-                snorm::MAX
-            }
-        };
-        let act = match ops.act {
-            TNorm::Min => tnorm::MIN,
-            TNorm::Prod => tnorm::PROD,
-            other => {
-                cx.unsupported(format!("ACT : {other:?}"), cx.block_span(bi));
-                tnorm::MIN
-            }
-        };
+/// The conclusions, rule tables and programs of the rule blocks, as they are compiled.
+#[derive(Default)]
+struct Rules {
+    /// Per conclusion: its term, its weight and its output.
+    cons: Vec<(Handle<Term>, Mu, Handle<Variable>)>,
+    /// Per output: its ACT, its ACCU and the first rule block concluding it.
+    out_ops: HashMap<Handle<Variable>, (u8, u8, usize)>,
+    /// How many conclusions name each term.
+    rules_per_term: HashMap<Handle<Term>, usize>,
+    any_reads_outputs: bool,
+}
+
+impl Rules {
+    /// Compiles rule block `bi`: its operators, its two-input conjunctions into dense tables,
+    /// every other rule into the program. `Err` when a limit of the tables is exceeded.
+    fn block(
+        &mut self,
+        cx: &mut Ctx<'_>,
+        block: &FunctionBlock,
+        resolved: &Resolved,
+        bi: usize,
+        rb: &ir::RuleBlock,
+        input_vars: &[Handle<Variable>],
+    ) -> Result<BlockTables, Vec<Diagnostic>> {
+        let (and, or, act) = operators(cx, &resolved.rule_blocks[bi], bi);
         let reads_outputs = rb.rules.iter().any(|r| reads_output(block, &r.antecedent));
-        any_reads_outputs |= reads_outputs;
+        self.any_reads_outputs |= reads_outputs;
         let mut tables: Vec<(Handle<Variable>, Handle<Variable>, Vec<u8>)> = Vec::new();
         let mut program = Vec::new();
         for (ri, rule) in rb.rules.iter().enumerate() {
             let span = cx.rule_span(bi, ri);
-            let mut ids = Vec::new();
-            for (ci, c) in rule.consequents.iter().enumerate() {
-                let var = &block.variables[c.var];
-                // Resolve has refused conclusions on inputs.
-                let Some(o) = resolved.output_of_var[c.var.index()] else {
-                    continue;
-                };
-                if !c.hedges.is_empty() {
-                    cx.unsupported("hedges in a conclusion".to_owned(), span);
-                }
-                let weight = resolved.weight(rule, ci);
-                if !(0.0..=1.0).contains(&weight) {
-                    cx.unsupported(format!("the rule weight WITH {weight}"), span);
-                }
-                let accu = match resolved.accu(bi, o) {
-                    SNorm::Max => snorm::MAX,
-                    SNorm::BoundedSum => snorm::BSUM,
-                    SNorm::NormalizedSum => snorm::NSUM,
-                    other => {
-                        cx.unsupported(format!("ACCU : {other:?}"), cx.block_span(bi));
-                        snorm::MAX
-                    }
-                };
-                let entry = out_ops.entry(c.var).or_insert((act, accu, bi));
-                if (entry.0, entry.1) != (act, accu) {
-                    cx.unsupported(
-                        format!(
-                            "output `{}` concluded by rule blocks with different ACT/ACCU",
-                            var.name
-                        ),
-                        cx.block_span(bi),
-                    );
-                }
-                *rules_per_term.entry(c.term).or_default() += 1;
-                let w = (weight.clamp(0.0, 1.0) * f64::from(ONE)).round() as Mu;
-                ids.push(cons.len());
-                cons.push((c.term, w, c.var));
-            }
-            if cons.len() > usize::from(NONE) {
+            let ids = self.conclusions(cx, block, resolved, bi, rule, act, reads_outputs, span);
+            if self.cons.len() > usize::from(NONE) {
                 cx.diags.push(Diagnostic::error(
                     codes::LIMIT,
                     format!(
@@ -658,46 +671,10 @@ pub fn build(
                     ),
                     span,
                 ));
-                return Err(cx.diags);
+                return Err(std::mem::take(&mut cx.diags));
             }
-            // A two-input conjunction with one conclusion goes into a dense table.
-            if let (false, [id], Antecedent::And { lhs, rhs }) =
-                (reads_outputs, &ids[..], &rule.antecedent)
-                && let (
-                    Antecedent::Is {
-                        var: va,
-                        term: ta,
-                        hedges: ha,
-                    },
-                    Antecedent::Is {
-                        var: vb,
-                        term: tb,
-                        hedges: hb,
-                    },
-                ) = (&**lhs, &**rhs)
-                && ha.is_empty()
-                && hb.is_empty()
-                && va != vb
-                && block.variables[*va].kind == VarKind::Input
-                && block.variables[*vb].kind == VarKind::Input
-            {
-                let (va, vb) = (*va, *vb);
-                let la = local(block, va, *ta);
-                let lb = local(block, vb, *tb);
-                let cols = block.variables[vb].terms.len();
-                let rows = block.variables[va].terms.len();
-                let idx = match tables.iter().position(|t| t.0 == va && t.1 == vb) {
-                    Some(i) => i,
-                    None => {
-                        tables.push((va, vb, vec![NONE; rows * cols]));
-                        tables.len() - 1
-                    }
-                };
-                let cell = &mut tables[idx].2[la * cols + lb];
-                if *cell == NONE {
-                    *cell = *id as u8;
-                    continue;
-                }
+            if !reads_outputs && in_dense_table(block, rule, &ids, &mut tables) {
+                continue;
             }
             if depth(&rule.antecedent) > rt::STACK {
                 cx.diags.push(Diagnostic::error(
@@ -715,7 +692,7 @@ pub fn build(
         }
         let input_index =
             |v: Handle<Variable>| input_vars.iter().position(|&h| h == v).unwrap_or(0) as u8;
-        blocks.push(BlockTables {
+        Ok(BlockTables {
             and,
             or,
             tables: tables
@@ -730,45 +707,198 @@ pub fn build(
                 })
                 .collect(),
             program,
-        });
+        })
     }
 
-    let outputs: Vec<OutputTables> = output_vars
-        .iter()
-        .filter_map(|&v| {
-            let (act, accu, bi) = out_ops
-                .get(&v)
-                .copied()
-                .unwrap_or((tnorm::MIN, snorm::MAX, 0));
-            if accu != snorm::MAX
-                && act == tnorm::MIN
-                && block.variables[v]
-                    .terms
-                    .iter()
-                    .any(|t| rules_per_term.get(t).copied().unwrap_or(0) > 1)
-            {
+    /// Adds `rule`'s conclusions, with the ACCU resolve gives each; their indices.
+    #[allow(clippy::too_many_arguments)]
+    fn conclusions(
+        &mut self,
+        cx: &mut Ctx<'_>,
+        block: &FunctionBlock,
+        resolved: &Resolved,
+        bi: usize,
+        rule: &ir::Rule,
+        act: u8,
+        reads_outputs: bool,
+        span: Span,
+    ) -> Vec<usize> {
+        let (cons, out_ops, rules_per_term) =
+            (&mut self.cons, &mut self.out_ops, &mut self.rules_per_term);
+        let mut ids = Vec::new();
+        for (ci, c) in rule.consequents.iter().enumerate() {
+            let var = &block.variables[c.var];
+            // Resolve has refused conclusions on inputs.
+            let Some(o) = resolved.output_of_var[c.var.index()] else {
+                continue;
+            };
+            if !c.hedges.is_empty() {
+                cx.unsupported("hedges in a conclusion".to_owned(), span);
+            }
+            let weight = resolved.weight(rule, ci);
+            if !(0.0..=1.0).contains(&weight) {
+                cx.unsupported(format!("the rule weight WITH {weight}"), span);
+            }
+            let weighted = matches!(resolved.outputs[o].method, Method::Weighted { .. });
+            let accu = match resolved.accu(bi, o) {
+                SNorm::Max => snorm::MAX,
+                SNorm::BoundedSum => snorm::BSUM,
+                SNorm::NormalizedSum => snorm::NSUM,
+                // A weighted output adds its terms' degrees as they are.
+                SNorm::Sum if weighted && !reads_outputs => snorm::SUM,
+                other => {
+                    cx.unsupported(format!("ACCU : {other:?}"), cx.block_span(bi));
+                    snorm::MAX
+                }
+            };
+            let entry = out_ops.entry(c.var).or_insert((act, accu, bi));
+            if (entry.0, entry.1) != (act, accu) {
                 cx.unsupported(
                     format!(
-                        "ACCU : BSUM/NSUM with ACT : MIN when a term of `{}` is concluded by several rules",
-                        block.variables[v].name
+                        "output `{}` concluded by rule blocks with different ACT/ACCU",
+                        var.name
                     ),
                     cx.block_span(bi),
                 );
             }
-            let out = resolved.output(v)?;
-            build_output(&mut cx, block, out, resolved.semantics, fx, resolution, act, accu)
-        })
-        .collect();
-
-    if cx.diags.iter().any(Diagnostic::is_error) {
-        return Err(cx.diags);
+            *rules_per_term.entry(c.term).or_default() += 1;
+            let w = (weight.clamp(0.0, 1.0) * f64::from(ONE)).round() as Mu;
+            ids.push(cons.len());
+            cons.push((c.term, w, c.var));
+        }
+        ids
     }
-    let cons_sum: Vec<bool> = cons
-        .iter()
-        .map(|(_, _, v)| out_ops.get(v).is_some_and(|o| o.1 != snorm::MAX))
-        .collect();
-    // A table whose consequents all have weight 1 and one accumulation stores the output
-    // terms directly.
+
+    /// ACCU : BSUM/NSUM over ACT : MIN sums an integral output's clipped terms sample by
+    /// sample, which the tables cannot when one term is concluded by several rules; a SUM
+    /// adds at most 255 conclusions per term before its accumulator saturates.
+    fn check_sum_of_min(
+        &self,
+        cx: &mut Ctx<'_>,
+        block: &FunctionBlock,
+        resolved: &Resolved,
+        v: Handle<Variable>,
+        (act, accu, bi): (u8, u8, usize),
+    ) {
+        let concluding = |t: &Handle<Term>| self.rules_per_term.get(t).copied().unwrap_or(0);
+        if accu == snorm::SUM && block.variables[v].terms.iter().any(|t| concluding(t) > 255) {
+            cx.unsupported(
+                format!(
+                    "ACCU : SUM over more than 255 conclusions on one term of `{}`",
+                    block.variables[v].name
+                ),
+                cx.block_span(bi),
+            );
+        }
+        let integral = resolved
+            .output(v)
+            .is_some_and(|o| matches!(o.method, Method::Integral(_)));
+        if integral
+            && accu != snorm::MAX
+            && act == tnorm::MIN
+            && block.variables[v]
+                .terms
+                .iter()
+                .any(|t| self.rules_per_term.get(t).copied().unwrap_or(0) > 1)
+        {
+            cx.unsupported(
+                format!(
+                    "ACCU : BSUM/NSUM with ACT : MIN when a term of `{}` is concluded by several rules",
+                    block.variables[v].name
+                ),
+                cx.block_span(bi),
+            );
+        }
+    }
+}
+
+/// A rule block's AND, OR and ACT as the runtime's operator codes.
+fn operators(cx: &mut Ctx<'_>, ops: &resolve::RuleBlock, bi: usize) -> (u8, u8, u8) {
+    let and = match ops.and {
+        TNorm::Min => tnorm::MIN,
+        TNorm::Prod => tnorm::PROD,
+        TNorm::BoundedDiff => tnorm::BDIF,
+        other => {
+            cx.unsupported(format!("AND : {other:?}"), cx.block_span(bi));
+            tnorm::MIN
+        }
+    };
+    let or = match ops.or {
+        SNorm::Max => snorm::MAX,
+        SNorm::ProbSum => snorm::ASUM,
+        SNorm::BoundedSum => snorm::BSUM,
+        SNorm::NormalizedSum => snorm::NSUM,
+        other => {
+            cx.unsupported(format!("OR : {other:?}"), cx.block_span(bi));
+            snorm::MAX
+        }
+    };
+    let act = match ops.act {
+        TNorm::Min => tnorm::MIN,
+        TNorm::Prod => tnorm::PROD,
+        other => {
+            cx.unsupported(format!("ACT : {other:?}"), cx.block_span(bi));
+            tnorm::MIN
+        }
+    };
+    (and, or, act)
+}
+
+/// Puts a two-input conjunction with one conclusion into the dense table of its two inputs,
+/// unless its cell is taken; whether it did.
+fn in_dense_table(
+    block: &FunctionBlock,
+    rule: &ir::Rule,
+    ids: &[usize],
+    tables: &mut Vec<(Handle<Variable>, Handle<Variable>, Vec<u8>)>,
+) -> bool {
+    if let ([id], Antecedent::And { lhs, rhs }) = (ids, &rule.antecedent)
+        && let (
+            Antecedent::Is {
+                var: va,
+                term: ta,
+                hedges: ha,
+            },
+            Antecedent::Is {
+                var: vb,
+                term: tb,
+                hedges: hb,
+            },
+        ) = (&**lhs, &**rhs)
+        && ha.is_empty()
+        && hb.is_empty()
+        && va != vb
+        && block.variables[*va].kind == VarKind::Input
+        && block.variables[*vb].kind == VarKind::Input
+    {
+        let (va, vb) = (*va, *vb);
+        let la = local(block, va, *ta);
+        let lb = local(block, vb, *tb);
+        let cols = block.variables[vb].terms.len();
+        let rows = block.variables[va].terms.len();
+        let idx = match tables.iter().position(|t| t.0 == va && t.1 == vb) {
+            Some(i) => i,
+            None => {
+                tables.push((va, vb, vec![NONE; rows * cols]));
+                tables.len() - 1
+            }
+        };
+        let cell = &mut tables[idx].2[la * cols + lb];
+        if *cell == NONE {
+            *cell = *id as u8;
+            return true;
+        }
+    }
+    false
+}
+
+/// A table whose consequents all have weight 1 and one accumulation stores the output terms
+/// directly.
+fn store_direct(
+    blocks: &mut [BlockTables],
+    cons: &[(Handle<Term>, Mu, Handle<Variable>)],
+    cons_sum: &[bool],
+) {
     for table in blocks.iter_mut().flat_map(|b| b.tables.iter_mut()) {
         let used: Vec<usize> = table
             .cells
@@ -790,20 +920,6 @@ pub fn build(
             table.sum = cons_sum[first];
         }
     }
-    Ok(Tables {
-        inputs,
-        blocks,
-        outputs,
-        cons_term: cons.iter().map(|c| c.0.index() as u8).collect(),
-        cons_weight: cons.iter().map(|c| c.1).collect(),
-        cons_sum,
-        reads_outputs: any_reads_outputs,
-        n_terms: block.terms.len(),
-        input_vars,
-        output_vars,
-        resolution,
-        fixed: fx,
-    })
 }
 
 fn local(block: &FunctionBlock, v: Handle<Variable>, t: Handle<Term>) -> usize {
@@ -1279,10 +1395,9 @@ fn build_output(
     let mut out = OutputTables {
         method,
         act,
-        accu: if accu == snorm::MAX {
-            snorm::MAX
-        } else {
-            snorm::BSUM
+        accu: match accu {
+            snorm::MAX | snorm::SUM => accu,
+            _ => snorm::BSUM,
         },
         min,
         span: span_raw,

@@ -692,7 +692,7 @@ pub(crate) fn f64_engine(
     Engine::new(
         block,
         &EngineOptions {
-            semantics: crate::ir::Semantics::Iec,
+            semantics: regulator_semantics(source),
             resolution: None,
         },
     )
@@ -713,6 +713,7 @@ pub(crate) fn fixed_engine(
 ) -> Result<FixedEngine, ScenarioError> {
     let options = GenOptions {
         resolution,
+        semantics: Some(regulator_semantics(source)),
         ..GenOptions::default()
     };
     FixedEngine::new(block, &options).map_err(|unplaced| {
@@ -720,6 +721,13 @@ pub(crate) fn fixed_engine(
         let placed = FixedEngine::with_spans(block, spans.as_ref(), &options).err();
         fcl_error(source, &placed.unwrap_or(unplaced))
     })
+}
+
+/// The profile the regulator is read under: its dialect's, as `fuzzyc eval` reads the file, so
+/// the drive evaluates it as every other command does. [`load_block`] has checked the file.
+fn regulator_semantics(source: &SourceFile) -> crate::ir::Semantics {
+    front::compile(source, &FrontOptions::default())
+        .map_or(crate::ir::Semantics::Iec, |c| c.module.dialect.into())
 }
 
 /// The spans of the first block of `source` (the one [`load_block`] returns), to place an
