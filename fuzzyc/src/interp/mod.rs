@@ -903,6 +903,203 @@ fn compile_rules(
     (rules, rule_names, block_ranges)
 }
 
+/// The order in which each weighted output sums its terms: the order the rules first name
+/// them (pyfuzzylite's grouping order, which includes zero activations); fixed, so computed
+/// here.
+fn weighted_order(outs: &mut [Out], rules: &[RuleC], len: usize) -> Vec<usize> {
+    let mut order = vec![0usize; len];
+    for (o, out) in outs.iter_mut().enumerate() {
+        for r in rules {
+            for (c, _) in &r.consequents {
+                let seen =
+                    order[out.order_start..out.order_start + out.order_len].contains(&c.term);
+                if c.out == o && !seen {
+                    order[out.order_start + out.order_len] = c.term;
+                    out.order_len += 1;
+                }
+            }
+        }
+    }
+    order
+}
+
+/// Marks the rules whose zero degree changes nothing ([`RuleC::skip_zero`]).
+fn mark_skips(rules: &mut [RuleC], outs: &[Out], sem: Semantics) {
+    let (fl, jfl) = (sem == Semantics::Fuzzylite, sem == Semantics::Jfuzzylogic);
+    for r in rules.iter_mut() {
+        r.skip_zero = r.consequents.iter().all(|(c, accu)| {
+            let out = &outs[c.out];
+            // pyfuzzylite adds every activation, even of degree 0; these accumulations
+            // change a degree above 1 (a term height > 1, an unbounded OR) when adding 0.
+            let zero_changes = fl
+                && matches!(
+                    accu,
+                    SNorm::BoundedSum | SNorm::NormalizedSum | SNorm::NilpotentMax
+                );
+            c.hedges.is_empty()
+                && !zero_changes
+                && (0.0..=1.0).contains(&c.weight)
+                && match out.method {
+                    Method::Integral(_) => true,
+                    Method::Weighted { .. } => !jfl || !out.java_order.is_empty(),
+                }
+        });
+    }
+}
+
+/// Marks the outputs whose defuzzifier reads the activations ([`Out::need_acts`]).
+fn mark_need_acts(
+    outs: &mut [Out],
+    block: &ir::FunctionBlock,
+    out_of_var: &[Option<usize>],
+    jfl: bool,
+) {
+    for (o, out) in outs.iter_mut().enumerate() {
+        out.need_acts = match out.method {
+            Method::Integral(_) => true,
+            Method::Weighted { .. } => {
+                jfl || block.terms.iter().any(|(_, t)| {
+                    out_of_var[t.variable.index()] == Some(o)
+                        && matches!(t.shape, Shape::Singletons { .. })
+                })
+            }
+        };
+    }
+}
+
+/// Every rule's conclusions on enabled outputs, flattened for the evaluation loop (rules
+/// record their range of them and whether they are plain).
+fn flatten_conclusions(rules: &mut [RuleC], outs: &[Out], sem: Semantics) -> Vec<ConsF> {
+    let mut cons = Vec::new();
+    for r in rules.iter_mut() {
+        r.plain = r
+            .consequents
+            .iter()
+            .all(|(c, _)| c.hedges.is_empty() && c.weight == 1.0);
+        r.cons_start = cons.len();
+        // Conclusions on disabled outputs change nothing: left out.
+        cons.extend(
+            r.consequents
+                .iter()
+                .filter(|(c, _)| outs[c.out].enabled)
+                .map(|(c, accu)| ConsF {
+                    out: c.out,
+                    term: c.term,
+                    accu: *accu,
+                    acts: outs[c.out].need_acts,
+                    fired: sem == Semantics::Iec,
+                }),
+        );
+        r.cons_end = cons.len();
+    }
+    cons
+}
+
+/// The sparse index: rule blocks made only of `x IS a [AND y IS b]` rules that may skip a zero
+/// degree are evaluated sparsely, only the rules whose first term has μ ≠ 0. Returns the
+/// blocks, each term's range in the list of rules it starts, that list, and the largest block.
+#[allow(clippy::type_complexity)]
+fn sparse_index(
+    n_terms: usize,
+    rules: &[RuleC],
+    block_ranges: &[(usize, usize)],
+) -> (Vec<BlockC>, Vec<(usize, usize)>, Vec<usize>, usize) {
+    let mut blocks = Vec::new();
+    let mut by_term: Vec<Vec<usize>> = vec![Vec::new(); n_terms];
+    for &(start, end) in block_ranges {
+        let sparse = end - start >= SPARSE_MIN_RULES
+            && rules[start..end].iter().all(|r| {
+                r.skip_zero && matches!(r.antecedent, Cond::AndInputs(..) | Cond::Input(_))
+            });
+        if sparse {
+            for (ri, r) in rules.iter().enumerate().take(end).skip(start) {
+                let first = match r.antecedent {
+                    Cond::AndInputs(a, _) | Cond::Input(a) => a,
+                    _ => unreachable!("checked above"),
+                };
+                by_term[first].push(ri);
+            }
+        }
+        blocks.push(BlockC { start, end, sparse });
+    }
+    let mut sparse_start = vec![(0usize, 0usize); n_terms];
+    let mut sparse_rules = Vec::new();
+    for (t, list) in by_term.iter().enumerate() {
+        sparse_start[t] = (sparse_rules.len(), list.len());
+        sparse_rules.extend_from_slice(list);
+    }
+    let max_block = block_ranges.iter().map(|(a, b)| b - a).max().unwrap_or(0);
+    (blocks, sparse_start, sparse_rules, max_block)
+}
+
+/// The value of each weighted term, in `order`: a constant, a linear function of the inputs
+/// (its coefficients in the returned list), or computed per evaluation.
+fn weighted_values(terms: &[TermC], order: &[usize], inputs: &[usize]) -> (Vec<Z>, Vec<f64>) {
+    // The inputs are the first variables (what `shapes::linear` reads).
+    let inputs_first = inputs.iter().enumerate().all(|(k, &v)| k == v);
+    let mut lin = Vec::new();
+    let wz: Vec<Z> = order
+        .iter()
+        .map(|&t| {
+            let tc = &terms[t];
+            match &tc.shape {
+                Shape::Singleton {
+                    x: ir::Value::Const(x),
+                } if x.is_finite() => Z::Const(*x),
+                Shape::Constant { value } if (tc.height * value).is_finite() => {
+                    Z::Const(tc.height * value)
+                }
+                Shape::Linear {
+                    coefficients,
+                    constant,
+                } if inputs_first && coefficients.len() <= inputs.len() => {
+                    let start = lin.len();
+                    lin.extend_from_slice(coefficients);
+                    let sum: f64 = coefficients.iter().map(|c| c.abs()).sum();
+                    let bound = (sum + constant.abs() + 1.0) * tc.height.abs().max(1.0);
+                    Z::Linear {
+                        start,
+                        len: coefficients.len(),
+                        constant: *constant,
+                        height: tc.height,
+                        bounded: bound.is_finite() && bound * INPUT_BOUND < 1e300,
+                    }
+                }
+                _ => Z::Other,
+            }
+        })
+        .collect();
+    (wz, lin)
+}
+
+/// The rules as the evaluation loop reads them.
+fn flat_rules(rules: &[RuleC], fl: bool) -> Vec<RuleF> {
+    rules
+        .iter()
+        .map(|r| {
+            let (kind, a, b) = match r.antecedent {
+                Cond::Input(a) => (RuleKind::Input, a, 0),
+                Cond::AndInputs(a, b) if r.and == TNorm::Min => (RuleKind::AndMin, a, b),
+                Cond::AndInputs(a, b) if r.and == TNorm::Prod => (RuleKind::AndProd, a, b),
+                Cond::AndInputs(a, b) => (RuleKind::And, a, b),
+                _ => (RuleKind::Tree, 0, 0),
+            };
+            RuleF {
+                kind,
+                a,
+                b,
+                and: r.and,
+                act: r.act,
+                skip_zero: r.skip_zero,
+                plain: r.plain,
+                sanitize: fl,
+                cons_start: r.cons_start,
+                cons_end: r.cons_end,
+            }
+        })
+        .collect()
+}
+
 impl Engine {
     /// Compiles `block` for evaluation under `options`. Fails, with every problem found, when the
     /// block needs something the profile does not supply (a missing `ACCU` in `iec`, an integral
@@ -956,100 +1153,12 @@ impl Engine {
                 }
             }
         }
-        // Weighted outputs sum their terms in the order the rules first name them (pyfuzzylite's
-        // grouping order, which includes zero activations): fixed, so computed here.
-        let mut order = vec![0usize; order_start];
-        for (o, out) in compiled_outs.iter_mut().enumerate() {
-            for r in &rules {
-                for (c, _) in &r.consequents {
-                    let seen =
-                        order[out.order_start..out.order_start + out.order_len].contains(&c.term);
-                    if c.out == o && !seen {
-                        order[out.order_start + out.order_len] = c.term;
-                        out.order_len += 1;
-                    }
-                }
-            }
-        }
-        for r in &mut rules {
-            r.skip_zero = r.consequents.iter().all(|(c, accu)| {
-                let out = &compiled_outs[c.out];
-                // pyfuzzylite adds every activation, even of degree 0; these accumulations
-                // change a degree above 1 (a term height > 1, an unbounded OR) when adding 0.
-                let zero_changes = fl
-                    && matches!(
-                        accu,
-                        SNorm::BoundedSum | SNorm::NormalizedSum | SNorm::NilpotentMax
-                    );
-                c.hedges.is_empty()
-                    && !zero_changes
-                    && (0.0..=1.0).contains(&c.weight)
-                    && match out.method {
-                        Method::Integral(_) => true,
-                        Method::Weighted { .. } => !jfl || !out.java_order.is_empty(),
-                    }
-            });
-        }
-        for (o, out) in compiled_outs.iter_mut().enumerate() {
-            out.need_acts = match out.method {
-                Method::Integral(_) => true,
-                Method::Weighted { .. } => {
-                    jfl || block.terms.iter().any(|(_, t)| {
-                        out_of_var[t.variable.index()] == Some(o)
-                            && matches!(t.shape, Shape::Singletons { .. })
-                    })
-                }
-            };
-        }
-        let mut cons = Vec::new();
-        for r in &mut rules {
-            r.plain = r
-                .consequents
-                .iter()
-                .all(|(c, _)| c.hedges.is_empty() && c.weight == 1.0);
-            r.cons_start = cons.len();
-            // Conclusions on disabled outputs change nothing: left out.
-            cons.extend(
-                r.consequents
-                    .iter()
-                    .filter(|(c, _)| compiled_outs[c.out].enabled)
-                    .map(|(c, accu)| ConsF {
-                        out: c.out,
-                        term: c.term,
-                        accu: *accu,
-                        acts: compiled_outs[c.out].need_acts,
-                        fired: sem == Semantics::Iec,
-                    }),
-            );
-            r.cons_end = cons.len();
-        }
-        // Rule blocks made only of `x IS a [AND y IS b]` rules that may skip a zero degree are
-        // evaluated sparsely: only rules whose first term has μ ≠ 0 can fire.
-        let mut blocks = Vec::new();
-        let mut by_term: Vec<Vec<usize>> = vec![Vec::new(); block.terms.len()];
-        for &(start, end) in &block_ranges {
-            let sparse = end - start >= SPARSE_MIN_RULES
-                && rules[start..end].iter().all(|r| {
-                    r.skip_zero && matches!(r.antecedent, Cond::AndInputs(..) | Cond::Input(_))
-                });
-            if sparse {
-                for (ri, r) in rules.iter().enumerate().take(end).skip(start) {
-                    let first = match r.antecedent {
-                        Cond::AndInputs(a, _) | Cond::Input(a) => a,
-                        _ => unreachable!("checked above"),
-                    };
-                    by_term[first].push(ri);
-                }
-            }
-            blocks.push(BlockC { start, end, sparse });
-        }
-        let mut sparse_start = vec![(0usize, 0usize); block.terms.len()];
-        let mut sparse_rules = Vec::new();
-        for (t, list) in by_term.iter().enumerate() {
-            sparse_start[t] = (sparse_rules.len(), list.len());
-            sparse_rules.extend_from_slice(list);
-        }
-        let max_block = block_ranges.iter().map(|(a, b)| b - a).max().unwrap_or(0);
+        let order = weighted_order(&mut compiled_outs, &rules, order_start);
+        mark_skips(&mut rules, &compiled_outs, sem);
+        mark_need_acts(&mut compiled_outs, block, &out_of_var, jfl);
+        let cons = flatten_conclusions(&mut rules, &compiled_outs, sem);
+        let (blocks, sparse_start, sparse_rules, max_block) =
+            sparse_index(block.terms.len(), &rules, &block_ranges);
 
         let input_terms: Vec<usize> = (0..block.terms.len())
             .filter(|&t| out_of_var[block.terms.as_slice()[t].variable.index()].is_none())
@@ -1063,64 +1172,8 @@ impl Engine {
                 kern: Kern::compile(&terms[t].shape, sem),
             })
             .collect();
-        // The inputs are the first variables (what `shapes::linear` reads).
-        let inputs_first = inputs.iter().enumerate().all(|(k, &v)| k == v);
-        let mut lin = Vec::new();
-        let wz = order
-            .iter()
-            .map(|&t| {
-                let tc = &terms[t];
-                match &tc.shape {
-                    Shape::Singleton {
-                        x: ir::Value::Const(x),
-                    } if x.is_finite() => Z::Const(*x),
-                    Shape::Constant { value } if (tc.height * value).is_finite() => {
-                        Z::Const(tc.height * value)
-                    }
-                    Shape::Linear {
-                        coefficients,
-                        constant,
-                    } if inputs_first && coefficients.len() <= inputs.len() => {
-                        let start = lin.len();
-                        lin.extend_from_slice(coefficients);
-                        let sum: f64 = coefficients.iter().map(|c| c.abs()).sum();
-                        let bound = (sum + constant.abs() + 1.0) * tc.height.abs().max(1.0);
-                        Z::Linear {
-                            start,
-                            len: coefficients.len(),
-                            constant: *constant,
-                            height: tc.height,
-                            bounded: bound.is_finite() && bound * INPUT_BOUND < 1e300,
-                        }
-                    }
-                    _ => Z::Other,
-                }
-            })
-            .collect();
-        let rf: Vec<RuleF> = rules
-            .iter()
-            .map(|r| {
-                let (kind, a, b) = match r.antecedent {
-                    Cond::Input(a) => (RuleKind::Input, a, 0),
-                    Cond::AndInputs(a, b) if r.and == TNorm::Min => (RuleKind::AndMin, a, b),
-                    Cond::AndInputs(a, b) if r.and == TNorm::Prod => (RuleKind::AndProd, a, b),
-                    Cond::AndInputs(a, b) => (RuleKind::And, a, b),
-                    _ => (RuleKind::Tree, 0, 0),
-                };
-                RuleF {
-                    kind,
-                    a,
-                    b,
-                    and: r.and,
-                    act: r.act,
-                    skip_zero: r.skip_zero,
-                    plain: r.plain,
-                    sanitize: fl,
-                    cons_start: r.cons_start,
-                    cons_end: r.cons_end,
-                }
-            })
-            .collect();
+        let (wz, lin) = weighted_values(&terms, &order, &inputs);
+        let rf = flat_rules(&rules, fl);
         let n_inputs_for_redo = inputs.len();
         let mut engine = Engine {
             sem,
