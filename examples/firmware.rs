@@ -1,8 +1,9 @@
 //! A firmware-style control loop: read the carriage position, compute the valve command with
 //! the hybrid drive law, write the command. Everything in `Firmware` is integer-only and
-//! allocation-free, as it would be on the microcontroller; only `main` (which runs it on
-//! `fuzzyc`'s simulated drive, the bar's scenario, so the example runs on the host) uses `std`
-//! and floats.
+//! allocation-free, as it would be on the microcontroller (`firmware/control.rs`, which
+//! `fuzzyc/tests/gen_nostd.rs` builds `#![no_std]` and proves free of floating-point arithmetic
+//! and of panics); only `main` (which runs it on `fuzzyc`'s simulated drive, the bar's scenario,
+//! so the example runs on the host) uses `std` and floats.
 //!
 //! The law is the runtime's `fuzzy_runtime::law::FixedLaw`, the one the simulator's
 //! `kind = "hybrid"`, `backend = "fixed"` runs (docs/drive.md): far from the set point a
@@ -20,7 +21,6 @@
 //! `cargo run --example firmware`
 
 use fuzzy_runtime::fixed::types::I16F16;
-use fuzzy_runtime::law::{FixedLaw, Gains, Regulator};
 
 mod controller {
     fuzzy::fuzzy!(file = "rules/drive.fcl");
@@ -28,48 +28,12 @@ mod controller {
 mod constants {
     include!("firmware/drive_constants.rs");
 }
-use constants::{DRIVE, RATE_WINDOW};
-use controller::{Drive as Fuzzy, DriveInputs as FuzzyInputs};
-
-/// What the board provides.
-trait Hal {
-    /// Carriage position in metres.
-    fn read_position(&mut self) -> I16F16;
-    /// Valve command in [-1, 1].
-    fn write_valve(&mut self, command: I16F16);
+/// The loop itself (`Hal`, `Firmware`): `firmware/control.rs`, which `fuzzyc/tests/gen_nostd.rs`
+/// also builds `#![no_std]` and proves float-free and panic-free.
+mod firmware {
+    include!("firmware/control.rs");
 }
-
-/// The generated regulator as the law's.
-struct Generated(Fuzzy);
-
-impl Regulator<I16F16> for Generated {
-    fn regulate(&mut self, error: I16F16, derror: I16F16) -> I16F16 {
-        self.0.step(&FuzzyInputs { error, derror }).valve
-    }
-}
-
-/// The controller state: lives in a `static` on the MCU.
-struct Firmware {
-    fuzzy: Generated,
-    law: FixedLaw<RATE_WINDOW>,
-}
-
-impl Firmware {
-    const fn new() -> Self {
-        Self {
-            fuzzy: Generated(Fuzzy::new()),
-            law: FixedLaw::fixed(&DRIVE),
-        }
-    }
-
-    /// One control period.
-    fn step(&mut self, hal: &mut impl Hal, reference: I16F16) {
-        let x = hal.read_position();
-        let e = reference.saturating_sub(x);
-        let u = self.law.step(e, x, Gains::UNITY, &mut self.fuzzy);
-        hal.write_valve(u);
-    }
-}
+use firmware::{Firmware, Hal};
 
 /// The board for one period of the simulated drive: the filtered position the simulator
 /// measured, and the command the firmware wrote.
