@@ -187,7 +187,7 @@ fn plot_writes_terms_surface_and_phase_figures() {
             "{flag}"
         );
     }
-    // Several scenarios are overlaid, with a legend; different scales cannot be.
+    // Several scenarios are overlaid, with a legend.
     std::fs::write(
         dir.path().join("t.toml"),
         SCENARIO.replace("[run]", "[run]\nlabel = \"second run\""),
@@ -208,9 +208,18 @@ fn plot_writes_terms_surface_and_phase_figures() {
         ),
     )
     .unwrap();
+    // Runs on different scales are overlaid too; the error axis says which run used which.
     let out = fuzzyc(&["plot", "s.toml", "u.toml", "--phase"], dir.path());
-    assert_eq!(out.status.code(), Some(1));
-    assert!(String::from_utf8_lossy(&out.stderr).contains("scales differ"));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let svg = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        svg.contains("(1 = 0.021875 m in ") && svg.contains("; 1 = 0.05 m in "),
+        "{svg}"
+    );
     // The valve near field's scales are not the ones the default hybrid's regulator reads.
     std::fs::write(
         dir.path().join("w.toml"),

@@ -399,3 +399,71 @@ fn phase_plot_marks_start_and_end_and_cuts_lines_at_the_border() {
         assert_legends_clear_of_data(&svg, &["start (or entry)", "end (or exit)"]);
     }
 }
+
+/// The phase plot's axes say the scales the law normalised the regulator's inputs by (the
+/// trace records them): the valve near field's for a hybrid with `near = "force"` whose
+/// control period is too long for the force near field, both in turn when the force near
+/// field runs out of patience, and in an overlay which run used which.
+#[test]
+fn phase_plot_axes_follow_the_scales_the_law_used() {
+    let dir = tempfile::tempdir().unwrap();
+    let scenario = |plant: &str, controller: &str, label: &str| {
+        format!(
+            "[plant]\n{plant}[initial]\nx = 0.1\np1 = 4e5\np2 = 4e5\n[controller]\nkind = \"hybrid\"\n\
+             near = \"force\"\n{controller}[reference]\nx_ref = 0.2\n[run]\nduration = 0.3\n\
+             label = \"{label}\"\n"
+        )
+    };
+    let files = [
+        ("force.toml", scenario("", "", "force")),
+        ("slow.toml", scenario("Ts = 3e-3\n", "", "slow")),
+        (
+            "impatient.toml",
+            scenario("", "force_patience = 0.01\n", "impatient"),
+        ),
+    ];
+    for (name, text) in &files {
+        std::fs::write(dir.path().join(name), text).unwrap();
+    }
+    // The axis titles, sorted (`derror` before `error`).
+    let labels = |files: &[&str]| -> Vec<String> {
+        let args = [&["plot", "--phase"][..], files].concat();
+        let mut l: Vec<String> = texts(&figure(&args, dir.path()))
+            .into_iter()
+            .map(|(_, t)| t)
+            .filter(|t| t.contains("(1 = "))
+            .collect();
+        l.sort();
+        l
+    };
+    // The defaults: e_scale 0.03 m, de_scale 0.16 m/s; force_e_scale 0.021875 m,
+    // force_de_scale 0.875 m/s.
+    assert_eq!(
+        labels(&["force.toml"]),
+        ["derror (1 = 0.875 m/s)", "error (1 = 0.021875 m)"]
+    );
+    assert_eq!(
+        labels(&["slow.toml"]),
+        ["derror (1 = 0.16 m/s)", "error (1 = 0.03 m)"]
+    );
+    let impatient = labels(&["impatient.toml"]);
+    assert_eq!(impatient.len(), 2, "{impatient:?}");
+    for (label, (force, valve)) in impatient
+        .iter()
+        .zip([("0.875 m/s", "0.16 m/s"), ("0.021875 m", "0.03 m")])
+    {
+        let (first, then) = label
+            .split_once("; ")
+            .unwrap_or_else(|| panic!("{label}: one scale"));
+        assert!(first.ends_with(&format!("(1 = {force}")), "{label}");
+        assert!(then.starts_with(&format!("1 = {valve} from ")), "{label}");
+        assert!(then.ends_with(" s)"), "{label}");
+    }
+    assert_eq!(
+        labels(&["force.toml", "slow.toml"]),
+        [
+            "derror (1 = 0.875 m/s in force; 1 = 0.16 m/s in slow)",
+            "error (1 = 0.021875 m in force; 1 = 0.03 m in slow)"
+        ]
+    );
+}

@@ -220,6 +220,7 @@ fn metrics_of_a_known_trace() {
         u,
         air_mass_kg: t * 1e-3,
         regulator: None,
+        regulator_scales: None,
     };
     // 0.1 → 0.3 m: linear rise over 1 s, overshoot 1 mm, then 0.4 mm off at the end.
     let mut samples = Vec::new();

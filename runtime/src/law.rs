@@ -154,6 +154,16 @@ pub trait Parts {
     fn force_leave(&mut self);
 }
 
+/// The field whose scales normalise the regulator's inputs of a period.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RegulatorField {
+    /// The valve command near field (`e_scale`, `de_scale`): the fuzzy kind, a hybrid without
+    /// the force near field, and the hybrid's force law once it has run out of patience.
+    Valve,
+    /// The force near field (`force_e_scale`, `force_de_scale`).
+    Force,
+}
+
 /// The fuzzy regulator: normalised error and rate in, its first output (normalised) out.
 pub trait Regulator<S> {
     /// One evaluation.
@@ -275,6 +285,7 @@ pub struct DriveLaw<P: Parts, const W: usize> {
     last_u: P::S,
     last_applied: P::S,
     inputs: [P::S; 2],
+    field: RegulatorField,
 }
 
 impl<P: Parts, const W: usize> DriveLaw<P, W> {
@@ -289,6 +300,7 @@ impl<P: Parts, const W: usize> DriveLaw<P, W> {
             last_u: <P::S as Scalar>::ZERO,
             last_applied: <P::S as Scalar>::ZERO,
             inputs: [<P::S as Scalar>::ZERO; 2],
+            field: RegulatorField::Valve,
         }
     }
 
@@ -298,6 +310,12 @@ impl<P: Parts, const W: usize> DriveLaw<P, W> {
     /// also while the far field acts and the regulator is not evaluated.
     pub fn regulator_inputs(&self) -> [P::S; 2] {
         self.inputs
+    }
+
+    /// The field whose scales [`Self::regulator_inputs`] are on: the law's own decision,
+    /// recorded with the inputs.
+    pub fn regulator_field(&self) -> RegulatorField {
+        self.field
     }
 
     /// One period: `e` the error and `x` the filtered position (m), `gains` the gain schedules
@@ -324,6 +342,7 @@ impl<P: Parts, const W: usize> DriveLaw<P, W> {
         let valve_near = !self.parts.has_force() || self.parts.force_valve_turn();
         let uf = if valve_near {
             self.inputs = [e.mul(k.inv_e_scale), rate];
+            self.field = RegulatorField::Valve;
             let valve = regulator.regulate(self.inputs[0], rate);
             P::scheduled(k.u_scale.mul(valve), gains.near, k.schedule_floor)
         } else {
@@ -379,6 +398,7 @@ impl<P: Parts, const W: usize> DriveLaw<P, W> {
             let valve_turn = self.parts.force_valve_turn();
             if !valve_turn {
                 self.inputs = [e.mul(k.force_inv_e_scale), rate];
+                self.field = RegulatorField::Force;
             }
             if near && valve_turn {
                 // The drive differs from the force law's model: the valve near field's turn.

@@ -492,9 +492,11 @@ fn draw_grid(
 struct PhaseRun {
     label: String,
     kind: String,
-    params: DriveParams,
     block: FunctionBlock,
     points: Vec<(f64, f64)>,
+    /// The regulator's input scales (error, m; rate, m/s) as the law used them, and the time
+    /// from which each held: a hybrid's force near field hands over to the valve near field.
+    scales: Vec<(f64, [f64; 2])>,
 }
 
 fn phase_run(file: &std::path::Path) -> Result<PhaseRun, String> {
@@ -524,13 +526,74 @@ fn phase_run(file: &std::path::Path) -> Result<PhaseRun, String> {
         .iter()
         .filter_map(|s| s.regulator.map(|[e, de]| (e, de)))
         .collect();
+    let mut scales: Vec<(f64, [f64; 2])> = Vec::new();
+    for s in trace.samples.iter().filter(|s| s.regulator.is_some()) {
+        let Some(k) = s.regulator_scales else {
+            return Err(format!(
+                "{name}: the controller does not say its regulator's scales"
+            ));
+        };
+        if scales.last().is_none_or(|(_, last)| *last != k) {
+            scales.push((s.t, k));
+        }
+    }
     Ok(PhaseRun {
         label: scenario.label,
         kind,
-        params,
         block,
         points,
+        scales,
     })
+}
+
+/// An axis title: the variable and what 1 is (`axis` 0: the error, m; 1: the rate, m/s), for
+/// each scale the law used: plain when every run used it from its start, else with the runs
+/// (when several) and the time from which they did.
+fn scale_desc(name: &str, runs: &[PhaseRun], axis: usize, unit: &str) -> String {
+    let mut distinct: Vec<[f64; 2]> = Vec::new();
+    for (_, k) in runs.iter().flat_map(|r| &r.scales) {
+        if !distinct.contains(k) {
+            distinct.push(*k);
+        }
+    }
+    let parts: Vec<String> = distinct
+        .iter()
+        .map(|k| {
+            // Each run that used `k`: its label, since when, and whether from its start.
+            let users: Vec<(&str, f64, bool)> = runs
+                .iter()
+                .filter_map(|r| {
+                    let i = r.scales.iter().position(|(_, s)| s == k)?;
+                    Some((r.label.as_str(), r.scales[i].0, i == 0))
+                })
+                .collect();
+            let mut text = format!("1 = {} {unit}", k[axis]);
+            if users.len() < runs.len() || users.iter().any(|u| !u.2) {
+                let whom: Vec<String> = users
+                    .iter()
+                    .map(|&(label, t, start)| {
+                        let who = if runs.len() > 1 {
+                            format!(" in {label}")
+                        } else {
+                            String::new()
+                        };
+                        let when = if start {
+                            String::new()
+                        } else {
+                            format!(" from {} s", (t * 1e6).round() / 1e6)
+                        };
+                        format!("{who}{when}")
+                    })
+                    .collect();
+                text.push_str(&whom.join(","));
+            }
+            text
+        })
+        .collect();
+    if parts.is_empty() {
+        return name.to_owned();
+    }
+    format!("{name} ({})", parts.join("; "))
 }
 
 fn phase(args: &Args) -> Result<String, String> {
@@ -542,20 +605,6 @@ fn phase(args: &Args) -> Result<String, String> {
     let Some(first) = runs.first() else {
         return Err("--phase needs a scenario file".into());
     };
-    for (run, file) in runs.iter().zip(&args.files).skip(1) {
-        let scales = run.params.regulator_scales(&run.kind);
-        let first_scales = first.params.regulator_scales(&first.kind);
-        if scales != first_scales {
-            return Err(format!(
-                "{}: the regulator's scales differ from the first scenario's ({} m, {} m/s), so \
-                 the phase planes cannot be overlaid",
-                file.display(),
-                first_scales.0,
-                first_scales.1
-            ));
-        }
-    }
-    let first_scales = first.params.regulator_scales(&first.kind);
     let block = &first.block;
     let (x0, x1) = universe(block, 0);
     let (y0, y1) = universe(block, 1);
@@ -599,8 +648,8 @@ fn phase(args: &Args) -> Result<String, String> {
         chart
             .configure_mesh()
             .disable_mesh()
-            .x_desc(format!("{} (1 = {} m)", names[0], first_scales.0))
-            .y_desc(format!("{} (1 = {} m/s)", names[1], first_scales.1))
+            .x_desc(scale_desc(&names[0], &runs, 0, "m"))
+            .y_desc(scale_desc(&names[1], &runs, 1, "m/s"))
             .draw()
             .map_err(err)?;
         draw_grid(&mut chart, &gx, &gy, (x0, x1), (y0, y1))?;

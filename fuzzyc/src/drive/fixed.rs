@@ -290,6 +290,7 @@ pub(crate) struct Law {
     engine: Engine,
     law: Box<FixedLaw<WINDOW>>,
     schedule: super::Schedule,
+    params: DriveParams,
 }
 
 impl Law {
@@ -311,6 +312,7 @@ impl Law {
             },
             law: Box::new(FixedLaw::fixed(&k)),
             schedule: super::Schedule::new(p, plant),
+            params: p.clone(),
         })
     }
 
@@ -335,5 +337,9 @@ impl Controller for Law {
 
     fn regulator_inputs(&self) -> Option<[f64; 2]> {
         Some(self.law.regulator_inputs().map(|v| v.to_num::<f64>()))
+    }
+
+    fn regulator_scales(&self) -> Option<[f64; 2]> {
+        Some(self.params.regulator_scales(self.law.regulator_field()))
     }
 }

@@ -405,6 +405,7 @@ pub(crate) struct Law {
     engine: F64Engine,
     law: Box<DriveLaw<FloatParts, WINDOW>>,
     schedule: super::Schedule,
+    params: DriveParams,
 }
 
 impl Law {
@@ -444,6 +445,7 @@ impl Law {
             },
             law: Box::new(DriveLaw::new(FloatParts::new(p, mode, plant, chambers), k)),
             schedule: super::Schedule::new(p, plant),
+            params: p.clone(),
         })
     }
 
@@ -464,6 +466,10 @@ impl Controller for Law {
 
     fn regulator_inputs(&self) -> Option<[f64; 2]> {
         Some(self.law.regulator_inputs())
+    }
+
+    fn regulator_scales(&self) -> Option<[f64; 2]> {
+        Some(self.params.regulator_scales(self.law.regulator_field()))
     }
 }
 

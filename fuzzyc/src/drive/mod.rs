@@ -42,6 +42,7 @@ use crate::ir::FunctionBlock;
 use crate::sim::{
     ControlInput, Controller, ControllerConfig, ControllerRegistry, ScenarioError, parse_table,
 };
+use fuzzy_runtime::law::RegulatorField;
 use serde::Deserialize;
 use std::path::Path;
 
@@ -348,13 +349,12 @@ const HYBRID_KEYS: [&str; 35] = [
 ];
 
 impl DriveParams {
-    /// The regulator's input scales (error at full scale, m; rate at full scale, m/s) for a
-    /// controller of `kind`: the force near field's for a hybrid with `near = "force"`.
-    pub fn regulator_scales(&self, kind: &str) -> (f64, f64) {
-        if kind == "hybrid" && self.near == NearMode::Force {
-            (self.force_e_scale, self.force_de_scale)
-        } else {
-            (self.e_scale, self.de_scale)
+    /// The regulator's input scales (error at full scale, m; rate at full scale, m/s) in the
+    /// field the law chose ([`DriveLaw::regulator_field`](fuzzy_runtime::law::DriveLaw)).
+    pub fn regulator_scales(&self, field: RegulatorField) -> [f64; 2] {
+        match field {
+            RegulatorField::Valve => [self.e_scale, self.de_scale],
+            RegulatorField::Force => [self.force_e_scale, self.force_de_scale],
         }
     }
 
@@ -626,6 +626,10 @@ impl Controller for Averaged {
 
     fn regulator_inputs(&self) -> Option<[f64; 2]> {
         self.law.regulator_inputs()
+    }
+
+    fn regulator_scales(&self) -> Option<[f64; 2]> {
+        self.law.regulator_scales()
     }
 }
 
@@ -982,34 +986,62 @@ mod tests {
         }
     }
 
-    /// The trace records the regulator's inputs as the law computed them: for the fuzzy kind
-    /// the normalised error of the filtered measurement, for the hybrid the force near
-    /// field's scales (its error, and a rate that is 0 while the motion model sticks).
+    /// The trace records the regulator's inputs as the law computed them, with the scales of
+    /// the field the law served: for the fuzzy kind the normalised error of the filtered
+    /// measurement, for the hybrid the force near field's scales (its error, and a rate that
+    /// is 0 while the motion model sticks) until it runs out of patience, then the valve near
+    /// field's; the valve near field's throughout above 2 ms, where the force near field is
+    /// not built.
     #[test]
     fn the_trace_holds_the_regulators_inputs() {
         use crate::sim::{self, RunOptions, Scenario};
-        for (kind, backend) in [("fuzzy", "f64"), ("fuzzy", "fixed"), ("hybrid", "f64")] {
+        let p = DriveParams::default();
+        let valve = p.regulator_scales(RegulatorField::Valve);
+        let force = p.regulator_scales(RegulatorField::Force);
+        assert_ne!(valve, force);
+        // kind, backend, [plant] and [controller] lines, the scales in the order used.
+        type Case<'a> = (&'a str, &'a str, &'a str, &'a str, &'a [[f64; 2]]);
+        let cases: [Case<'_>; 6] = [
+            ("fuzzy", "f64", "", "", &[valve]),
+            ("fuzzy", "fixed", "", "", &[valve]),
+            ("hybrid", "f64", "", "", &[force]),
+            ("hybrid", "fixed", "Ts = 3e-3\n", "", &[valve]),
+            ("hybrid", "f64", "Ts = 3e-3\n", "", &[valve]),
+            // No patience: the valve near field takes over on entering the near field.
+            (
+                "hybrid",
+                "fixed",
+                "",
+                "force_patience = 0.01\n",
+                &[force, valve],
+            ),
+        ];
+        for (kind, backend, plant, controller, want) in cases {
             let text = format!(
-                "[plant]\nnoise_sd = 0.5e-3\nn_avg = 8\n[initial]\nx = 0.1\n[controller]\n\
-                 kind = \"{kind}\"\nbackend = \"{backend}\"\n[reference]\nx_ref = 0.2\n\
+                "[plant]\nnoise_sd = 0.5e-3\nn_avg = 8\n{plant}[initial]\nx = 0.1\n[controller]\n\
+                 kind = \"{kind}\"\nbackend = \"{backend}\"\n{controller}[reference]\nx_ref = 0.2\n\
                  [run]\nduration = 0.6\n"
             );
             let s = Scenario::from_toml(&text, "t", Path::new(".")).unwrap();
             let mut c = registry().build(&s).unwrap();
             let trace = sim::run(&s, &mut c, RunOptions::default()).unwrap();
-            let p = DriveParams::default();
-            let (e_scale, _) = p.regulator_scales(kind);
+            let mut used: Vec<[f64; 2]> = Vec::new();
             let mut at_rest = 0;
             for sample in &trace.samples {
                 let [e, de] = sample.regulator.expect("a regulator's inputs");
-                let expected = (sample.x_ref - sample.x_meas) / e_scale;
+                let scales = sample.regulator_scales.expect("the regulator's scales");
+                if used.last() != Some(&scales) {
+                    used.push(scales);
+                }
+                let expected = (sample.x_ref - sample.x_meas) / scales[0];
                 assert!(
                     (e - expected).abs() < 1e-3,
                     "{kind} {backend}: {e} vs {expected}"
                 );
                 at_rest += usize::from(de == 0.0);
             }
-            if kind == "hybrid" {
+            assert_eq!(used, want, "{kind} {backend} {plant}{controller}");
+            if want == [force] {
                 assert!(at_rest > 100, "{at_rest}");
             }
         }

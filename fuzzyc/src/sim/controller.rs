@@ -55,6 +55,14 @@ pub trait Controller {
     fn regulator_inputs(&self) -> Option<[f64; 2]> {
         None
     }
+
+    /// What the last [`Self::regulator_inputs`] are normalised by: the error (m) and the rate
+    /// (m/s) at full scale of the field the law served (they can change during a run, e.g.
+    /// when a hybrid's force near field hands over to the valve near field); `None`: no
+    /// regulator.
+    fn regulator_scales(&self) -> Option<[f64; 2]> {
+        None
+    }
 }
 
 impl<C: Controller + ?Sized> Controller for Box<C> {
@@ -64,6 +72,10 @@ impl<C: Controller + ?Sized> Controller for Box<C> {
 
     fn regulator_inputs(&self) -> Option<[f64; 2]> {
         (**self).regulator_inputs()
+    }
+
+    fn regulator_scales(&self) -> Option<[f64; 2]> {
+        (**self).regulator_scales()
     }
 }
 

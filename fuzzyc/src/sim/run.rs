@@ -35,6 +35,10 @@ pub struct Sample {
     /// rate, as the controller computed them; see [`Controller::regulator_inputs`]).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub regulator: Option<[f64; 2]>,
+    /// The error (m) and rate (m/s) at full scale that `regulator` is normalised by, as the
+    /// law chose them for this sample (see [`Controller::regulator_scales`]).
+    #[serde(skip)]
+    pub regulator_scales: Option<[f64; 2]>,
 }
 
 /// The result of a run.
@@ -168,6 +172,7 @@ pub fn run(
             u,
             air_mass_kg: y[plant::MSUP],
             regulator: controller.regulator_inputs(),
+            regulator_scales: controller.regulator_scales(),
         });
         if k == n {
             break;
