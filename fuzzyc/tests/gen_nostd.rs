@@ -19,11 +19,10 @@
 //!   it cannot panic.
 //!
 //! The packages embed `fuzzyc gen` output (the tokens `fuzzy!` expands to), so the nested
-//! build compiles only the runtime and `fixed`, not the compiler, and stays fast. Files the
-//! generator refuses (`E0701`, e.g. `ACCU : SUM`) are skipped and listed on stderr.
+//! build compiles only the runtime and `fixed`, not the compiler, and stays fast. Every
+//! `rules/` and fixture file must generate.
 
 use fuzzyc::back::{GenOptions, rust};
-use fuzzyc::codes;
 use fuzzyc::diag::SourceFile;
 use std::collections::{BTreeMap, BTreeSet};
 use std::fmt::Write as _;
@@ -55,16 +54,9 @@ fn controllers() -> Vec<Ctl> {
     for path in files {
         let name = path.file_stem().unwrap().to_string_lossy().into_owned();
         let text = std::fs::read_to_string(&path).unwrap();
-        let generated =
-            match rust::compile(&SourceFile::new(name.clone(), text), &GenOptions::default()) {
-                Ok(g) => g,
-                // A file the generator refuses (e.g. `ACCU : SUM`) has no controller to check.
-                Err(d) if d.iter().all(|d| d.code == codes::GEN_UNSUPPORTED) => {
-                    eprintln!("{name}: not generated ({})", d[0].message);
-                    continue;
-                }
-                Err(d) => panic!("{name}: {d:?}"),
-            };
+        // Every controller the project ships generates: none may be skipped.
+        let generated = rust::compile(&SourceFile::new(name.clone(), text), &GenOptions::default())
+            .unwrap_or_else(|d| panic!("{name}: {d:?}"));
         for g in generated.controllers {
             out.push(Ctl {
                 module: format!("{}_{}", name, g.block.to_lowercase()),
