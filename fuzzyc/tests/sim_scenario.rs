@@ -309,9 +309,13 @@ fn every_error_names_its_line_and_column() {
 #[test]
 fn run_lengths_and_integrator_steps_are_bounded_before_anything_is_allocated() {
     let e = err(&BASE.replace("duration = 0.01", "duration = 1e6"));
+    // The trace holds one `Sample` per period: 10⁹ of them.
+    let gb = std::mem::size_of::<fuzzyc::sim::Sample>() as f64;
     assert_eq!(
         e,
-        "run.duration = 1000000: 1.000e9 control periods of Ts = 0.001 s (a 104.0 GB trace); at most 1e7"
+        format!(
+            "run.duration = 1000000: 1.000e9 control periods of Ts = 0.001 s (a {gb:.1} GB trace); at most 1e7"
+        )
     );
     let rk4 = |dt: &str| {
         BASE.replace(
