@@ -848,27 +848,45 @@ fn prop_reg(c: &Cond, slot: &[usize], derived: &mut Vec<HedgeOp>, n_reg: &mut us
     Some(src)
 }
 
-impl Fast {
-    /// The plan for `engine`, when its block qualifies: the `fuzzylite` profile, every output
-    /// enabled and weighted without activation lists ([`super::Out::need_acts`]), every
-    /// rule's condition on input propositions only, no sparse rule block that could skip rules.
-    pub(super) fn plan(engine: &Engine) -> Option<Fast> {
-        let qualifies = matches!(engine.sem, Semantics::Fuzzylite | Semantics::Iec)
-            && engine
-                .outs
+/// The block qualifies for a plan: the `fuzzylite` or `iec` profile, every output enabled and
+/// weighted without activation lists ([`super::Out::need_acts`]), every rule's condition on
+/// input propositions only, no sparse rule block that could skip rules.
+fn qualifies(engine: &Engine) -> bool {
+    matches!(engine.sem, Semantics::Fuzzylite | Semantics::Iec)
+        && engine
+            .outs
+            .iter()
+            .all(|o| o.enabled && !o.need_acts && matches!(o.method, Method::Weighted { .. }))
+        && engine.rules.iter().all(|rule| !reads_output(&rule.antecedent))
+        // Large tables keep their sparse evaluation (it skips most rules), unless every
+        // input term is nowhere zero (Gaussian / Bell): then it skips nothing.
+        && (engine.blocks.iter().all(|b| !b.sparse)
+            || engine
+                .fuzz
                 .iter()
-                .all(|o| o.enabled && !o.need_acts && matches!(o.method, Method::Weighted { .. }))
-            && engine.rules.iter().all(|rule| !reads_output(&rule.antecedent))
-            // Large tables keep their sparse evaluation (it skips most rules), unless every
-            // input term is nowhere zero (Gaussian / Bell): then it skips nothing.
-            && (engine.blocks.iter().all(|b| !b.sparse)
-                || engine
-                    .fuzz
-                    .iter()
-                    .all(|f| matches!(f.kern, Kern::Gaussian { .. } | Kern::Bell { .. })));
-        if !qualifies {
-            return None;
-        }
+                .all(|f| matches!(f.kern, Kern::Gaussian { .. } | Kern::Bell { .. })))
+}
+
+/// The plan's register layout ([`Fast::reg`]) as far as the block fixes it: the variables,
+/// μ of every input term, every rule's degree, the other concluded terms' weights; the
+/// registers allocated later (derived propositions, the zero pad, formulas) start at `n_reg`.
+struct Layout {
+    n_vars: usize,
+    /// Per term: its register (`usize::MAX`: none).
+    slot: Vec<usize>,
+    /// `(register, term)` of every input term.
+    mu_terms: Vec<(R, usize)>,
+    /// The first rule's degree register, and the number of rules.
+    deg: usize,
+    n_rules: usize,
+    /// Per rule: it is direct (see the module doc).
+    direct: Vec<bool>,
+    /// The next free register.
+    n_reg: usize,
+}
+
+impl Layout {
+    fn new(engine: &Engine) -> Option<Layout> {
         let n_vars = engine.values.len();
         let mut slot = vec![usize::MAX; engine.terms.len()];
         let mut mu_terms = Vec::new();
@@ -885,12 +903,16 @@ impl Fast {
         // A direct rule (see the module doc) weighs its term with its degree register.
         // A plain rule whose every conclusion is the only one on its term is direct too: its
         // other terms' weights are the same rule evaluated again (or, for a tree, copied).
-        let direct = |r: &super::RuleF| {
-            let own = &engine.cons[r.cons_start..r.cons_end];
-            r.plain && !own.is_empty() && own.iter().all(|c| conclusions[c.term] == 1)
-        };
+        let direct: Vec<bool> = engine
+            .rf
+            .iter()
+            .map(|r| {
+                let own = &engine.cons[r.cons_start..r.cons_end];
+                r.plain && !own.is_empty() && own.iter().all(|c| conclusions[c.term] == 1)
+            })
+            .collect();
         for (rule, r) in engine.rf.iter().enumerate() {
-            if direct(r) {
+            if direct[rule] {
                 slot[engine.cons[r.cons_start].term] = deg + rule;
             }
         }
@@ -904,182 +926,286 @@ impl Fast {
         if n_reg > REGS {
             return None;
         }
-        // Every register below `n_reg` is an `R`; `usize::MAX` (no register) is not.
-        let reg_of = |t: usize| reg(slot[t]);
-        let (mut input_rules, mut pair_rules, mut tree_rules) =
-            (Vec::new(), Vec::new(), Vec::new());
-        let (mut and_min, mut and_prod, mut or_max) = (Vec::new(), Vec::new(), Vec::new());
-        let mut chains = Vec::new();
-        let (mut shared, mut cons) = (Vec::new(), Vec::new());
+        Some(Layout {
+            n_vars,
+            slot,
+            mu_terms,
+            deg,
+            n_rules,
+            direct,
+            n_reg,
+        })
+    }
+
+    /// Term `t`'s register. Every register below `n_reg` is an `R`; `usize::MAX` (no
+    /// register) is not.
+    fn reg_of(&self, t: usize) -> Option<R> {
+        reg(self.slot[t])
+    }
+}
+
+/// The rules of a plan in its lists (the fields of [`Fast`] and [`Cold`] of the same names).
+#[derive(Default)]
+struct RuleLists {
+    input_rules: Vec<(R, R)>,
+    and_min: Vec<Pair>,
+    and_prod: Vec<Pair>,
+    or_max: Vec<Pair>,
+    pair_rules: Vec<PairOp>,
+    chains: Vec<R>,
+    tree_rules: Vec<(R, usize)>,
+    tree_copies: Vec<(R, R)>,
+    trees: bool,
+    shared: Vec<SharedRule>,
+    cons: Vec<FastCons>,
+    cons_hedges: Vec<Hedge>,
+    shared_simple: Vec<(SharedRule, FastCons, R)>,
+    hedged: Vec<HedgeOp>,
+    direct_skip_zero: Vec<Option<bool>>,
+}
+
+impl RuleLists {
+    /// Every rule of `engine` in the lists, in rule order; `None` when the registers run out
+    /// or a rule does not fit the plan.
+    fn new(engine: &Engine, lay: &mut Layout) -> Option<RuleLists> {
+        let mut lists = RuleLists {
+            direct_skip_zero: vec![None; lay.n_reg],
+            ..RuleLists::default()
+        };
         let mut concluded = vec![false; engine.terms.len()];
-        let mut direct_skip_zero = vec![None; n_reg];
-        let mut trees = false;
-        let mut tree_copies = Vec::new();
-        let (mut hedged, mut cons_hedges) = (Vec::new(), Vec::new());
-        for (rule, (r, rc)) in engine.rf.iter().zip(&engine.rules).enumerate() {
-            let (degree, a, b, chain) = match r.kind {
-                RuleKind::Input => (Degree::Input, reg_of(r.a)?, 0, (0, 0)),
-                RuleKind::AndMin => (Degree::AndMin, reg_of(r.a)?, reg_of(r.b)?, (0, 0)),
-                RuleKind::AndProd => (Degree::AndProd, reg_of(r.a)?, reg_of(r.b)?, (0, 0)),
-                RuleKind::And => (Degree::And, reg_of(r.a)?, reg_of(r.b)?, (0, 0)),
-                RuleKind::Tree => {
-                    let c = &rc.antecedent;
-                    let mut leaves = Vec::new();
-                    let or_chain = chain_leaves(c, false, &mut leaves);
-                    if !or_chain {
-                        leaves.clear();
-                    }
-                    let and_chain = !or_chain && chain_leaves(c, true, &mut leaves);
-                    let mut regs = Vec::new();
-                    for leaf in &leaves {
-                        regs.push(match leaf {
-                            Leaf::Term(t) => reg_of(*t)?,
-                            Leaf::Prop(p) => prop_reg(p, &slot, &mut hedged, &mut n_reg)?,
-                        });
-                    }
-                    match (or_chain, and_chain, &regs[..]) {
-                        (true, _, &[a]) => (Degree::Input, a, 0, (0, 0)),
-                        (true, _, &[a, b]) if rc.or == SNorm::Max => (Degree::OrMax, a, b, (0, 0)),
-                        (true, _, &[a, b]) => (Degree::Or, a, b, (0, 0)),
-                        (_, true, &[a, b]) => (Degree::And, a, b, (0, 0)),
-                        (true, _, [_, _, ..]) | (_, true, [_, _, ..]) => {
-                            let start = u32::try_from(chains.len()).ok()?;
-                            chains.extend(&regs);
-                            let d = if or_chain {
-                                Degree::OrChain
-                            } else {
-                                Degree::AndChain
-                            };
-                            (d, 0, 0, (start, u32::try_from(chains.len()).ok()?))
-                        }
-                        _ => (Degree::Tree, 0, 0, (0, 0)),
-                    }
-                }
-            };
-            trees |= degree == Degree::Tree;
-            let op = PairOp {
-                degree,
-                a,
-                b,
-                chain,
-                dst: reg(deg + rule)?,
-                and: r.and,
-                or: rc.or,
-            };
-            let own = &engine.cons[r.cons_start..r.cons_end];
-            if direct(r) {
-                concluded[own[0].term] = true;
-                direct_skip_zero[deg + rule] = Some(r.skip_zero);
-                // The other conclusions: the same rule again into their weights (the same
-                // operations on the same registers), a copy after the trees for a tree.
-                for c in &own[1..] {
-                    concluded[c.term] = true;
-                    direct_skip_zero[slot[c.term]] = Some(r.skip_zero);
-                    let w = reg_of(c.term)?;
-                    match degree {
-                        Degree::Input => input_rules.push((a, w)),
-                        Degree::Tree => tree_copies.push((op.dst, w)),
-                        Degree::AndMin => and_min.push(Pair { a, b, dst: w }),
-                        Degree::AndProd => and_prod.push(Pair { a, b, dst: w }),
-                        Degree::OrMax => or_max.push(Pair { a, b, dst: w }),
-                        _ => pair_rules.push(PairOp { dst: w, ..op }),
-                    }
-                }
-                match degree {
-                    Degree::Input => input_rules.push((a, op.dst)),
-                    Degree::Tree => tree_rules.push((op.dst, rule)),
-                    Degree::AndMin => and_min.push(Pair { a, b, dst: op.dst }),
-                    Degree::AndProd => and_prod.push(Pair { a, b, dst: op.dst }),
-                    Degree::OrMax => or_max.push(Pair { a, b, dst: op.dst }),
-                    _ => pair_rules.push(op),
-                }
-                continue;
+        for rule in 0..engine.rf.len().min(engine.rules.len()) {
+            let op = lists.op(engine, lay, rule)?;
+            lists.trees |= op.degree == Degree::Tree;
+            if lay.direct[rule] {
+                lists.push_direct(engine, lay, rule, op, &mut concluded)?;
+            } else {
+                lists.push_shared(engine, lay, rule, op, &mut concluded)?;
             }
-            if degree == Degree::Tree {
-                tree_rules.push((op.dst, rule));
-            }
-            // Every output is enabled (`qualifies`): one `ConsF` per consequent.
-            if own.len() != rc.consequents.len() {
-                return None;
-            }
-            let cons_start = cons.len();
-            for (c, (cc, _)) in own.iter().zip(&rc.consequents) {
-                let h0 = u32::try_from(cons_hedges.len()).ok()?;
-                cons_hedges.extend(&cc.hedges);
-                cons.push(FastCons {
-                    dst: reg_of(c.term)?,
-                    hedges: (h0, u32::try_from(cons_hedges.len()).ok()?),
-                    accu: c.accu,
-                    first: !concluded[c.term],
-                    weight: cc.weight,
-                });
-                concluded[c.term] = true;
-            }
-            shared.push(SharedRule {
-                op,
-                weight: rc.consequents.first().map_or(1.0, |(cc, _)| cc.weight),
-                skip_zero: r.skip_zero,
-                plain: r.plain,
-                cons_start,
-                cons_end: cons.len(),
+        }
+        lists.take_simple_shared();
+        lists.direct_skip_zero.resize(lay.n_reg, None);
+        Some(lists)
+    }
+
+    /// How rule `rule`'s degree is computed, from which registers, into its degree register.
+    fn op(&mut self, engine: &Engine, lay: &mut Layout, rule: usize) -> Option<PairOp> {
+        let (r, rc) = (&engine.rf[rule], &engine.rules[rule]);
+        let (degree, a, b, chain) = match r.kind {
+            RuleKind::Input => (Degree::Input, lay.reg_of(r.a)?, 0, (0, 0)),
+            RuleKind::AndMin => (Degree::AndMin, lay.reg_of(r.a)?, lay.reg_of(r.b)?, (0, 0)),
+            RuleKind::AndProd => (Degree::AndProd, lay.reg_of(r.a)?, lay.reg_of(r.b)?, (0, 0)),
+            RuleKind::And => (Degree::And, lay.reg_of(r.a)?, lay.reg_of(r.b)?, (0, 0)),
+            RuleKind::Tree => self.tree_degree(lay, rc)?,
+        };
+        Some(PairOp {
+            degree,
+            a,
+            b,
+            chain,
+            dst: reg(lay.deg + rule)?,
+            and: r.and,
+            or: rc.or,
+        })
+    }
+
+    /// A condition tree's degree: one proposition, an OR or AND of two, a chain of more (its
+    /// registers onto `chains`), else [`Degree::Tree`] (walked by [`degree`]). Hedged and
+    /// negated propositions get derived registers ([`prop_reg`]).
+    fn tree_degree(
+        &mut self,
+        lay: &mut Layout,
+        rc: &super::RuleC,
+    ) -> Option<(Degree, R, R, (u32, u32))> {
+        let c = &rc.antecedent;
+        let mut leaves = Vec::new();
+        let or_chain = chain_leaves(c, false, &mut leaves);
+        if !or_chain {
+            leaves.clear();
+        }
+        let and_chain = !or_chain && chain_leaves(c, true, &mut leaves);
+        let mut regs = Vec::new();
+        for leaf in &leaves {
+            regs.push(match leaf {
+                Leaf::Term(t) => lay.reg_of(*t)?,
+                Leaf::Prop(p) => prop_reg(p, &lay.slot, &mut self.hedged, &mut lay.n_reg)?,
             });
         }
-        // Shared rules with one conclusion without hedges, when every shared rule is one:
-        // their degrees join the lists of the direct ones (into their degree registers).
+        Some(match (or_chain, and_chain, &regs[..]) {
+            (true, _, &[a]) => (Degree::Input, a, 0, (0, 0)),
+            (true, _, &[a, b]) if rc.or == SNorm::Max => (Degree::OrMax, a, b, (0, 0)),
+            (true, _, &[a, b]) => (Degree::Or, a, b, (0, 0)),
+            (_, true, &[a, b]) => (Degree::And, a, b, (0, 0)),
+            (true, _, [_, _, ..]) | (_, true, [_, _, ..]) => {
+                let start = u32::try_from(self.chains.len()).ok()?;
+                self.chains.extend(&regs);
+                let d = if or_chain {
+                    Degree::OrChain
+                } else {
+                    Degree::AndChain
+                };
+                (d, 0, 0, (start, u32::try_from(self.chains.len()).ok()?))
+            }
+            _ => (Degree::Tree, 0, 0, (0, 0)),
+        })
+    }
+
+    /// A rule's degree on two registers or a chain (not [`Degree::Input`] nor
+    /// [`Degree::Tree`]) into `op.dst`: onto the list of its kind.
+    fn push_two(&mut self, op: PairOp) {
+        let (a, b, dst) = (op.a, op.b, op.dst);
+        match op.degree {
+            Degree::AndMin => self.and_min.push(Pair { a, b, dst }),
+            Degree::AndProd => self.and_prod.push(Pair { a, b, dst }),
+            Degree::OrMax => self.or_max.push(Pair { a, b, dst }),
+            _ => self.pair_rules.push(op),
+        }
+    }
+
+    /// A direct rule: its degree into its degree register (the first conclusion's weight);
+    /// its other conclusions the same rule again into their weights (the same operations on
+    /// the same registers), a copy after the trees for a tree.
+    fn push_direct(
+        &mut self,
+        engine: &Engine,
+        lay: &Layout,
+        rule: usize,
+        op: PairOp,
+        concluded: &mut [bool],
+    ) -> Option<()> {
+        let r = &engine.rf[rule];
+        let own = &engine.cons[r.cons_start..r.cons_end];
+        concluded[own[0].term] = true;
+        self.direct_skip_zero[lay.deg + rule] = Some(r.skip_zero);
+        for c in &own[1..] {
+            concluded[c.term] = true;
+            self.direct_skip_zero[lay.slot[c.term]] = Some(r.skip_zero);
+            let w = lay.reg_of(c.term)?;
+            match op.degree {
+                Degree::Input => self.input_rules.push((op.a, w)),
+                Degree::Tree => self.tree_copies.push((op.dst, w)),
+                _ => self.push_two(PairOp { dst: w, ..op }),
+            }
+        }
+        match op.degree {
+            Degree::Input => self.input_rules.push((op.a, op.dst)),
+            Degree::Tree => self.tree_rules.push((op.dst, rule)),
+            _ => self.push_two(op),
+        }
+        Some(())
+    }
+
+    /// A shared rule (some conclusion's term is another rule's too): onto `shared`, its
+    /// conclusions onto `cons` (the first on its term in rule order assigns).
+    fn push_shared(
+        &mut self,
+        engine: &Engine,
+        lay: &Layout,
+        rule: usize,
+        op: PairOp,
+        concluded: &mut [bool],
+    ) -> Option<()> {
+        let (r, rc) = (&engine.rf[rule], &engine.rules[rule]);
+        if op.degree == Degree::Tree {
+            self.tree_rules.push((op.dst, rule));
+        }
+        let own = &engine.cons[r.cons_start..r.cons_end];
+        // Every output is enabled (`qualifies`): one `ConsF` per consequent.
+        if own.len() != rc.consequents.len() {
+            return None;
+        }
+        let cons_start = self.cons.len();
+        for (c, (cc, _)) in own.iter().zip(&rc.consequents) {
+            let h0 = u32::try_from(self.cons_hedges.len()).ok()?;
+            self.cons_hedges.extend(&cc.hedges);
+            self.cons.push(FastCons {
+                dst: lay.reg_of(c.term)?,
+                hedges: (h0, u32::try_from(self.cons_hedges.len()).ok()?),
+                accu: c.accu,
+                first: !concluded[c.term],
+                weight: cc.weight,
+            });
+            concluded[c.term] = true;
+        }
+        self.shared.push(SharedRule {
+            op,
+            weight: rc.consequents.first().map_or(1.0, |(cc, _)| cc.weight),
+            skip_zero: r.skip_zero,
+            plain: r.plain,
+            cons_start,
+            cons_end: self.cons.len(),
+        });
+        Some(())
+    }
+
+    /// Shared rules with one conclusion without hedges, when every shared rule is one, move
+    /// to `shared_simple`: their degrees join the lists of the direct ones (into their degree
+    /// registers).
+    fn take_simple_shared(&mut self) {
+        let cons = &self.cons;
         let simple = |r: &SharedRule| {
             r.cons_end - r.cons_start == 1
                 && cons[r.cons_start].hedges.0 == cons[r.cons_start].hedges.1
                 && r.op.degree != Degree::Tree
         };
-        let shared_simple: Vec<(SharedRule, FastCons, R)> =
-            if !trees && !shared.is_empty() && shared.iter().all(simple) {
-                let rules = std::mem::take(&mut shared);
-                for r in &rules {
-                    let (a, b, dst) = (r.op.a, r.op.b, r.op.dst);
-                    match r.op.degree {
-                        // Read by the loop itself (`SharedRule::op.a`).
-                        Degree::Input => {}
-                        Degree::AndMin => and_min.push(Pair { a, b, dst }),
-                        Degree::AndProd => and_prod.push(Pair { a, b, dst }),
-                        Degree::OrMax => or_max.push(Pair { a, b, dst }),
-                        _ => pair_rules.push(r.op),
-                    }
-                }
-                let src = |r: &SharedRule| match r.op.degree {
-                    Degree::Input => r.op.a,
-                    _ => r.op.dst,
-                };
-                rules
-                    .into_iter()
-                    .map(|r| (r, cons[r.cons_start], src(&r)))
-                    .collect()
-            } else {
-                Vec::new()
-            };
-        // A μ read by exactly one rule, a direct one on that term alone, is fused into it
-        // (not when trees read μ from `Engine::ts`).
-        direct_skip_zero.resize(n_reg, None);
-        let mut readers = vec![0usize; n_reg];
+        if self.trees || self.shared.is_empty() || !self.shared.iter().all(simple) {
+            return;
+        }
+        let rules = std::mem::take(&mut self.shared);
+        for r in &rules {
+            // A rule on one term is read by the loop itself (`SharedRule::op.a`).
+            if r.op.degree != Degree::Input {
+                self.push_two(r.op);
+            }
+        }
+        let src = |r: &SharedRule| match r.op.degree {
+            Degree::Input => r.op.a,
+            _ => r.op.dst,
+        };
+        self.shared_simple = rules
+            .into_iter()
+            .map(|r| (r, self.cons[r.cons_start], src(&r)))
+            .collect();
+    }
+
+    /// Fuses a μ read by exactly one rule, a direct one on that term alone, into it (not when
+    /// trees read μ from `Engine::ts`): that rule leaves `input_rules`. Per register, the
+    /// degree register its μ is fused into.
+    fn fuse(&mut self, engine: &Engine, lay: &Layout) -> Vec<Option<R>> {
+        let (n_vars, deg) = (lay.n_vars, lay.deg);
+        let mut readers = vec![0usize; lay.n_reg];
         let two = |op: &PairOp| !matches!(op.degree, Degree::AndChain | Degree::OrChain);
-        for &(a, _) in &input_rules {
+        for &(a, _) in &self.input_rules {
             readers[usize::from(a)] += 1;
         }
-        for op in pair_rules.iter().chain(shared.iter().map(|r| &r.op)) {
+        for op in self
+            .pair_rules
+            .iter()
+            .chain(self.shared.iter().map(|r| &r.op))
+        {
             if two(op) {
                 readers[usize::from(op.a)] += 1;
                 readers[usize::from(op.b)] += 1;
             }
         }
-        for &Pair { a, b, .. } in and_min.iter().chain(&and_prod).chain(&or_max) {
+        let pairs = self
+            .and_min
+            .iter()
+            .chain(&self.and_prod)
+            .chain(&self.or_max);
+        for &Pair { a, b, .. } in pairs {
             readers[usize::from(a)] += 1;
             readers[usize::from(b)] += 1;
         }
-        for &k in chains.iter().chain(hedged.iter().map(|op| &op.src)) {
+        for &k in self
+            .chains
+            .iter()
+            .chain(self.hedged.iter().map(|op| &op.src))
+        {
             readers[usize::from(k)] += 1;
         }
-        let mut fused_into = vec![None; n_reg];
-        if !trees {
-            input_rules.retain(|&(a, dst)| {
+        let mut fused_into = vec![None; lay.n_reg];
+        if !self.trees {
+            self.input_rules.retain(|&(a, dst)| {
                 let a = usize::from(a);
                 // Only μ registers (not derived ones) are fused.
                 let fuse = (n_vars..deg).contains(&a) && readers[a] == 1 && {
@@ -1093,312 +1219,446 @@ impl Fast {
                 !fuse
             });
         }
-        let (mut tri, mut trap, mut pts) = (Vec::new(), Vec::new(), Vec::new());
-        let (mut mu, mut mu_generic) = (Vec::new(), Vec::new());
-        let (mut curves, mut pi_curves) = (Vec::new(), Vec::new());
-        let (mut gauss, mut bell) = (Vec::new(), Vec::new());
+        fused_into
+    }
+}
+
+/// The input terms of a plan in its lists, one per kind (the fields of [`Fast`] of the same
+/// names).
+#[derive(Default)]
+struct TermLists {
+    tri: Vec<TriOp>,
+    trap: Vec<TrapOp>,
+    pts: Vec<PtsOp>,
+    curves: Vec<CurveOp>,
+    pi_curves: Vec<PiOp>,
+    gauss: Vec<GaussOp>,
+    bell: Vec<BellOp>,
+    mu: Vec<MuOp>,
+    mu_generic: Vec<MuOp>,
+    partitions: Vec<Partition>,
+    nan_to_zero: Vec<R>,
+    /// How many terms are fused.
+    #[cfg(test)]
+    fused: usize,
+}
+
+impl TermLists {
+    /// Every input term of `engine`, in order, into its μ register or the degree register
+    /// it is fused into (`fused_into`, per register); then (`iec`) the μ registers read as 0
+    /// when NaN, and the partitions taken out of the curves.
+    fn new(engine: &Engine, lay: &Layout, fused_into: &[Option<R>]) -> Option<TermLists> {
+        let mut lists = TermLists::default();
         for (k, fz) in engine.fuzz.iter().enumerate() {
-            let dst = match fused_into[n_vars + k] {
+            let dst = match fused_into[lay.n_vars + k] {
                 Some(dst) => dst,
-                None => reg(n_vars + k)?,
+                None => reg(lay.n_vars + k)?,
             };
             let var = reg(fz.var)?;
-            match fz.kern {
-                Kern::Triangle {
-                    a,
-                    b,
-                    c,
-                    ba,
-                    cb,
-                    inf_a: false,
-                    inf_c: false,
-                } => {
-                    let op = TriOp {
-                        var,
-                        dst,
-                        a,
-                        b,
-                        c,
-                        ba,
-                        cb,
-                        height: fz.height,
-                    };
-                    tri.push(op)
-                }
-                Kern::Trapezoid {
-                    a,
-                    b,
-                    c,
-                    d,
-                    ba,
-                    dc,
-                    inf_a: false,
-                    inf_d: false,
-                } => trap.push(TrapOp {
+            if !lists.push_piece(engine, fz, var, dst) {
+                lists.push_other(fz, var, dst)?;
+            }
+        }
+        if engine.sem == Semantics::Iec {
+            lists.nan_to_zero = lists.nan_prone();
+        }
+        lists.partitions = Partition::extract(&mut lists.curves, &mut lists.pi_curves);
+        #[cfg(test)]
+        {
+            lists.fused = fused_into.iter().flatten().count();
+        }
+        Some(lists)
+    }
+
+    /// A triangle or trapezoid with finite feet, or a term of literal points: onto its list
+    /// (else false).
+    fn push_piece(&mut self, engine: &Engine, fz: &super::Fz, var: R, dst: R) -> bool {
+        let height = fz.height;
+        match fz.kern {
+            Kern::Triangle {
+                a,
+                b,
+                c,
+                ba,
+                cb,
+                inf_a: false,
+                inf_c: false,
+            } => self.tri.push(TriOp {
+                var,
+                dst,
+                a,
+                b,
+                c,
+                ba,
+                cb,
+                height,
+            }),
+            Kern::Trapezoid {
+                a,
+                b,
+                c,
+                d,
+                ba,
+                dc,
+                inf_a: false,
+                inf_d: false,
+            } => self.trap.push(TrapOp {
+                var,
+                dst,
+                a,
+                b,
+                c,
+                d,
+                ba,
+                dc,
+                height,
+            }),
+            Kern::Generic
+                if let Some(op) = PtsOp::new(&engine.terms[fz.term].shape, var, dst, height) =>
+            {
+                self.pts.push(op)
+            }
+            _ => return false,
+        }
+        true
+    }
+
+    /// Any other input term: onto the list of its curve or kernel, else `mu` (a compiled
+    /// kernel) or `mu_generic` ([`membership`]).
+    fn push_other(&mut self, fz: &super::Fz, var: R, dst: R) -> Option<()> {
+        let height = fz.height;
+        match fz.kern {
+            Kern::SShape(c) => self.curves.push(CurveOp {
+                var,
+                dst,
+                sign: 1.0,
+                height,
+                c,
+            }),
+            Kern::ZShape(z) if z.mirrored().is_some() => self.curves.push(CurveOp {
+                var,
+                dst,
+                sign: -1.0,
+                height,
+                c: z.mirrored()?,
+            }),
+            Kern::Gaussian { m, den } => self.gauss.push(GaussOp {
+                var,
+                dst,
+                height,
+                m,
+                den,
+            }),
+            // `pow(NaN, p)` is NaN but for `p = 0`: the list needs no NaN test.
+            Kern::Bell { c, w, p } if p != 0.0 => self.bell.push(BellOp {
+                var,
+                dst,
+                height,
+                c,
+                w,
+                p,
+            }),
+            Kern::PiShape { s, z } => self.pi_curves.push(PiOp {
+                var,
+                dst,
+                height,
+                s,
+                z,
+            }),
+            kern => {
+                let op = MuOp {
                     var,
                     dst,
-                    a,
-                    b,
-                    c,
-                    d,
-                    ba,
-                    dc,
-                    height: fz.height,
-                }),
-                Kern::Generic
-                    if let Some(op) =
-                        PtsOp::new(&engine.terms[fz.term].shape, var, dst, fz.height) =>
-                {
-                    pts.push(op)
-                }
-                Kern::SShape(c) => curves.push(CurveOp {
-                    var,
-                    dst,
-                    sign: 1.0,
-                    height: fz.height,
-                    c,
-                }),
-                Kern::ZShape(z) if z.mirrored().is_some() => curves.push(CurveOp {
-                    var,
-                    dst,
-                    sign: -1.0,
-                    height: fz.height,
-                    c: z.mirrored()?,
-                }),
-                Kern::Gaussian { m, den } => gauss.push(GaussOp {
-                    var,
-                    dst,
-                    height: fz.height,
-                    m,
-                    den,
-                }),
-                // `pow(NaN, p)` is NaN but for `p = 0`: the list needs no NaN test.
-                Kern::Bell { c, w, p } if p != 0.0 => bell.push(BellOp {
-                    var,
-                    dst,
-                    height: fz.height,
-                    c,
-                    w,
-                    p,
-                }),
-                Kern::PiShape { s, z } => pi_curves.push(PiOp {
-                    var,
-                    dst,
-                    height: fz.height,
-                    s,
-                    z,
-                }),
-                kern => {
-                    let op = MuOp {
-                        var,
-                        dst,
-                        term: fz.term,
-                        height: fz.height,
-                        kern,
-                    };
-                    match kern {
-                        Kern::Generic => mu_generic.push(op),
-                        _ => mu.push(op),
-                    }
+                    term: fz.term,
+                    height,
+                    kern,
+                };
+                match kern {
+                    Kern::Generic => self.mu_generic.push(op),
+                    _ => self.mu.push(op),
                 }
             }
         }
-        // What the `iec` profile reads as 0 when NaN: every μ but those of the pieces.
+        Some(())
+    }
+
+    /// The μ registers that the `iec` profile reads as 0 when NaN: every μ but those of the
+    /// pieces with parameters within ±[`PIECE_BOUND`].
+    fn nan_prone(&self) -> Vec<R> {
         let piece_ok = |p: [f64; 5]| p.iter().all(|v| v.abs() <= PIECE_BOUND);
-        let nan_to_zero: Vec<R> = tri
+        self.tri
             .iter()
             .filter(|o: &&TriOp| !piece_ok([o.a, o.b, o.c, o.height, 0.0]))
             .map(|o| o.dst)
             .chain(
-                trap.iter()
+                self.trap
+                    .iter()
                     .filter(|o| !piece_ok([o.a, o.b, o.c, o.d, o.height]))
                     .map(|o| o.dst),
             )
-            .chain(pts.iter().filter(|o| !o.bounded()).map(|o| o.dst))
-            .chain(curves.iter().map(|o| o.dst))
-            .chain(pi_curves.iter().map(|o| o.dst))
-            .chain(gauss.iter().map(|o| o.dst))
-            .chain(bell.iter().map(|o| o.dst))
-            .chain(mu.iter().chain(&mu_generic).map(|o| o.dst))
-            .collect();
-        let iec = engine.sem == Semantics::Iec;
-        let nan_to_zero = if iec { nan_to_zero } else { Vec::new() };
-        let partitions = Partition::extract(&mut curves, &mut pi_curves);
-        let (mut z, mut outs, mut hot_outs) = (Vec::new(), Vec::new(), Vec::new());
-        let (mut funcs, mut consts) = (Vec::new(), Vec::new());
-        // The register of +0 that pads linear terms' coefficients (allocated when needed; no
-        // step writes it).
-        let mut zero = None;
-        let zero_reg = |zero: &mut Option<R>, n_reg: &mut usize| {
-            if zero.is_none() && *n_reg < REGS {
-                *zero = reg(*n_reg);
-                *n_reg += 1;
-            }
-            *zero
+            .chain(self.pts.iter().filter(|o| !o.bounded()).map(|o| o.dst))
+            .chain(self.curves.iter().map(|o| o.dst))
+            .chain(self.pi_curves.iter().map(|o| o.dst))
+            .chain(self.gauss.iter().map(|o| o.dst))
+            .chain(self.bell.iter().map(|o| o.dst))
+            .chain(self.mu.iter().chain(&self.mu_generic).map(|o| o.dst))
+            .collect()
+    }
+}
+
+/// The outputs of a plan: every one as a [`FastOut`], the simple constant / linear ones as
+/// [`HotOut`]s too (the fields of [`Fast`] and [`Cold`] of the same names).
+#[derive(Default)]
+struct OutLists {
+    z: Vec<(R, usize, Z)>,
+    outs: Vec<FastOut>,
+    hot_outs: Vec<HotOut>,
+    funcs: Vec<Option<(f64, Prog)>>,
+    /// The registers of the formulas' constants and their values.
+    consts: Vec<(R, f64)>,
+    zt: Vec<(R, Tsu)>,
+    /// The register of +0 that pads linear terms' coefficients (allocated when first
+    /// needed; no step writes it).
+    zero: Option<R>,
+}
+
+/// A term's [`Z`] in the hot loop (inputs bounded): a bounded linear term without a nonzero
+/// coefficient is the constant `height · (+0 + constant)`, as each `0 · x` is ±0.
+fn hot_z(engine: &Engine, zk: Z) -> Z {
+    match zk {
+        Z::Linear {
+            start,
+            len,
+            constant,
+            height,
+            bounded: true,
+        } if engine.lin[start..start + len].iter().all(|&c| c == 0.0) => {
+            Z::Const(height * (0.0 + constant))
+        }
+        _ => zk,
+    }
+}
+
+impl OutLists {
+    fn new(engine: &Engine, lay: &mut Layout, iec: bool) -> Option<OutLists> {
+        let mut lists = OutLists::default();
+        for out in 0..engine.outs.len() {
+            lists.push(engine, lay, iec, out)?;
+        }
+        Some(lists)
+    }
+
+    /// Output `out`: its [`FastOut`] and, when its terms allow, its [`HotOut`].
+    fn push(&mut self, engine: &Engine, lay: &mut Layout, iec: bool, out: usize) -> Option<()> {
+        let o = &engine.outs[out];
+        let range = o.order_start..o.order_start + o.order_len;
+        // Every term of `order` is concluded by some rule (so it has a register); if one
+        // were not, the general path evaluates the block rather than read an unwritten
+        // register.
+        let mut pairs = Vec::new();
+        for (&t, &zk) in engine.order[range.clone()].iter().zip(&engine.wz[range]) {
+            pairs.push((lay.reg_of(t)?, t, zk));
+        }
+        let sum = matches!(o.method, Method::Weighted { sum: true });
+        let on_nan = match o.default {
+            // The `iec` profile reads a NaN `DEFAULT` as `NC` (the previous value).
+            DefaultValue::Value(d) if !(iec && d.is_nan()) => Some(d),
+            _ => None,
         };
-        let mut zt = Vec::new();
-        for (out, o) in engine.outs.iter().enumerate() {
-            let range = o.order_start..o.order_start + o.order_len;
-            // Every term of `order` is concluded by some rule (so it has a register); if one
-            // were not, the general path evaluates the block rather than read an unwritten
-            // register.
-            let mut pairs = Vec::new();
-            for (&t, &zk) in engine.order[range.clone()].iter().zip(&engine.wz[range]) {
-                pairs.push((reg_of(t)?, t, zk));
-            }
-            let sum = matches!(o.method, Method::Weighted { sum: true });
-            let on_nan = match o.default {
-                // The `iec` profile reads a NaN `DEFAULT` as `NC` (the previous value).
-                DefaultValue::Value(d) if !(iec && d.is_nan()) => Some(d),
-                _ => None,
-            };
-            let simple = !o.lock_previous && !o.lock_range;
-            let var = reg(o.var)?;
-            let linear = pairs.iter().any(|(.., z)| matches!(z, Z::Linear { .. }));
-            // In the hot loop (inputs bounded), a bounded linear term without a nonzero
-            // coefficient is the constant `height · (+0 + constant)`: each `0 · x` is ±0.
-            let hot_z = |zk: Z| match zk {
-                Z::Linear {
-                    start,
-                    len,
-                    constant,
-                    height,
-                    bounded: true,
-                } if engine.lin[start..start + len].iter().all(|&c| c == 0.0) => {
-                    Z::Const(height * (0.0 + constant))
-                }
-                _ => zk,
-            };
-            let hot_linear = pairs
+        let simple = !o.lock_previous && !o.lock_range;
+        let var = reg(o.var)?;
+        let linear = pairs.iter().any(|(.., z)| matches!(z, Z::Linear { .. }));
+        if simple
+            && pairs
                 .iter()
-                .any(|&(.., z)| matches!(hot_z(z), Z::Linear { .. }));
-            if simple
-                && pairs
-                    .iter()
-                    .all(|(.., z)| matches!(z, Z::Const(_) | Z::Linear { .. }))
-            {
-                let mut zc = Vec::new();
-                let mut zl = Vec::new();
-                let linear = hot_linear;
-                for &(s, _, zk) in &pairs {
-                    match hot_z(zk) {
-                        Z::Const(v) if !linear => zc.push((s, v)),
-                        Z::Const(v) => {
-                            let z = zero_reg(&mut zero, &mut n_reg)?;
-                            zl.push(LinZ {
-                                w: s,
-                                skip_zero: true,
-                                constant: v,
-                                height: 1.0,
-                                first: [(0.0, z); 2],
-                                rest: Box::new([]),
-                            });
-                        }
-                        Z::Linear {
-                            start,
-                            len,
-                            constant,
-                            height,
-                            bounded,
-                        } => {
-                            let mut coef = Vec::new();
-                            for (i, &c) in engine.lin[start..start + len].iter().enumerate() {
-                                // Only inputs are known finite (`INPUT_BOUND`).
-                                if c != 0.0 || !engine.inputs.contains(&i) {
-                                    coef.push((c, reg(i)?));
-                                }
-                            }
-                            let z = zero_reg(&mut zero, &mut n_reg)?;
-                            while coef.len() < 2 || coef.len() % 2 == 1 {
-                                coef.push((0.0, z));
-                            }
-                            let rest = coef[2..].chunks_exact(2).map(|p| [p[0], p[1]]);
-                            zl.push(LinZ {
-                                w: s,
-                                skip_zero: bounded,
-                                constant,
-                                height,
-                                first: [coef[0], coef[1]],
-                                rest: rest.collect(),
-                            });
-                        }
-                        Z::Other => return None,
-                    }
-                }
-                hot_outs.push(HotOut {
-                    out,
-                    var,
-                    ws0: if pairs.is_empty() { f64::NAN } else { 0.0 },
-                    sum,
-                    on_nan: on_nan.unwrap_or(f64::NAN),
-                    all_skip: zl.iter().all(|t| t.skip_zero),
-                    terms: if linear {
-                        HotTerms::Linear(zl.into())
-                    } else {
-                        HotTerms::Const(zc.into())
-                    },
-                });
-            }
-            // An output of Tsukamoto terms: `fast_outputs_cold` inverts them with their [`Tsu`]
-            // (there rather than among the hot outputs, whose loop the calls of `ln` / `sqrt`
-            // would cost registers on every block).
-            let tsu_start = zt.len();
-            let tsu: Option<Vec<_>> = pairs
-                .iter()
-                .map(|&(s, t, zk)| Some((s, Tsu::new(&engine.terms[t], zk)?)))
-                .collect();
-            let tsu = match tsu {
-                Some(ks) if !linear && !ks.is_empty() => {
-                    zt.extend(ks);
-                    Some((tsu_start, zt.len()))
-                }
-                _ => None,
-            };
-            let z_start = z.len();
-            for &(_, t, zk) in &pairs {
-                let tc = &engine.terms[t];
-                funcs.push(match (zk, &tc.shape) {
-                    (Z::Other, Shape::Function { expr }) => {
-                        let mut regs = ProgRegs {
-                            vars: n_vars,
-                            next: &mut n_reg,
-                            size: REGS,
-                            consts: &mut consts,
-                        };
-                        Prog::compile(expr, tc.var, &mut regs).map(|p| (tc.height, p))
-                    }
-                    _ => None,
-                });
-            }
-            z.extend(pairs);
-            outs.push(FastOut {
+                .all(|(.., z)| matches!(z, Z::Const(_) | Z::Linear { .. }))
+        {
+            let terms = self.hot_terms(engine, &mut lay.n_reg, &pairs)?;
+            self.hot_outs.push(HotOut {
                 out,
                 var,
+                ws0: if pairs.is_empty() { f64::NAN } else { 0.0 },
                 sum,
-                z_start,
-                z_end: z.len(),
-                simple,
-                on_nan,
-                tsu,
+                on_nan: on_nan.unwrap_or(f64::NAN),
+                all_skip: match &terms {
+                    HotTerms::Linear(zl) => zl.iter().all(|t| t.skip_zero),
+                    HotTerms::Const(_) => true,
+                },
+                terms,
             });
         }
-        let rare_terms = !(mu_generic.is_empty() && hedged.is_empty() && nan_to_zero.is_empty());
-        let rules = !(input_rules.is_empty()
-            && and_min.is_empty()
-            && and_prod.is_empty()
-            && or_max.is_empty()
-            && pair_rules.is_empty()
-            && shared_simple.is_empty());
-        let mut regs = Box::new([0.0; REGS]);
-        regs[..n_vars].copy_from_slice(&engine.values);
-        for p in &partitions {
-            for (t, &zero) in p.terms.iter().zip(&p.zeros) {
-                regs[usize::from(t.dst())] = zero;
+        let tsu = self.tsu_terms(engine, &pairs, linear);
+        let z_start = self.z.len();
+        self.compile_funcs(engine, lay, &pairs);
+        self.z.extend(pairs);
+        self.outs.push(FastOut {
+            out,
+            var,
+            sum,
+            z_start,
+            z_end: self.z.len(),
+            simple,
+            on_nan,
+            tsu,
+        });
+        Some(())
+    }
+
+    /// The hot loop's form of an output's terms `(weight register, term, Z)`, all constant or
+    /// linear: constants, or (if some term is linear after [`hot_z`]) linear terms.
+    fn hot_terms(
+        &mut self,
+        engine: &Engine,
+        n_reg: &mut usize,
+        pairs: &[(R, usize, Z)],
+    ) -> Option<HotTerms> {
+        let linear = pairs
+            .iter()
+            .any(|&(.., z)| matches!(hot_z(engine, z), Z::Linear { .. }));
+        if !linear {
+            let mut zc = Vec::new();
+            for &(s, _, zk) in pairs {
+                let Z::Const(v) = hot_z(engine, zk) else {
+                    return None;
+                };
+                zc.push((s, v));
             }
+            return Some(HotTerms::Const(zc.into()));
         }
-        for &(r, v) in &consts {
-            regs[usize::from(r)] = v;
+        let mut zl = Vec::new();
+        for &(s, _, zk) in pairs {
+            zl.push(self.lin_z(engine, n_reg, s, hot_z(engine, zk))?);
         }
+        Some(HotTerms::Linear(zl.into()))
+    }
+
+    /// The zero pad's register, allocated from `n_reg` the first time.
+    fn zero_reg(&mut self, n_reg: &mut usize) -> Option<R> {
+        if self.zero.is_none() && *n_reg < REGS {
+            self.zero = reg(*n_reg);
+            *n_reg += 1;
+        }
+        self.zero
+    }
+
+    /// A constant or linear term of weight register `w` as a [`LinZ`].
+    fn lin_z(&mut self, engine: &Engine, n_reg: &mut usize, w: R, zk: Z) -> Option<LinZ> {
+        match zk {
+            Z::Const(v) => {
+                let z = self.zero_reg(n_reg)?;
+                Some(LinZ {
+                    w,
+                    skip_zero: true,
+                    constant: v,
+                    height: 1.0,
+                    first: [(0.0, z); 2],
+                    rest: Box::new([]),
+                })
+            }
+            Z::Linear {
+                start,
+                len,
+                constant,
+                height,
+                bounded,
+            } => {
+                let mut coef = Vec::new();
+                for (i, &c) in engine.lin[start..start + len].iter().enumerate() {
+                    // Only inputs are known finite (`INPUT_BOUND`).
+                    if c != 0.0 || !engine.inputs.contains(&i) {
+                        coef.push((c, reg(i)?));
+                    }
+                }
+                let z = self.zero_reg(n_reg)?;
+                while coef.len() < 2 || coef.len() % 2 == 1 {
+                    coef.push((0.0, z));
+                }
+                let rest = coef[2..].chunks_exact(2).map(|p| [p[0], p[1]]);
+                Some(LinZ {
+                    w,
+                    skip_zero: bounded,
+                    constant,
+                    height,
+                    first: [coef[0], coef[1]],
+                    rest: rest.collect(),
+                })
+            }
+            Z::Other => None,
+        }
+    }
+
+    /// An output of Tsukamoto terms: their [`Tsu`]s onto `zt`, and where they are.
+    /// `fast_outputs_cold` inverts them (there rather than among the hot outputs, whose loop
+    /// the calls of `ln` / `sqrt` would cost registers on every block).
+    fn tsu_terms(
+        &mut self,
+        engine: &Engine,
+        pairs: &[(R, usize, Z)],
+        linear: bool,
+    ) -> Option<(usize, usize)> {
+        let tsu_start = self.zt.len();
+        let tsu: Option<Vec<_>> = pairs
+            .iter()
+            .map(|&(s, t, zk)| Some((s, Tsu::new(&engine.terms[t], zk)?)))
+            .collect();
+        match tsu {
+            Some(ks) if !linear && !ks.is_empty() => {
+                self.zt.extend(ks);
+                Some((tsu_start, self.zt.len()))
+            }
+            _ => None,
+        }
+    }
+
+    /// Per term of an output: its compiled formula, if it is a `Function` term (its
+    /// registers allocated from `lay.n_reg`).
+    fn compile_funcs(&mut self, engine: &Engine, lay: &mut Layout, pairs: &[(R, usize, Z)]) {
+        for &(_, t, zk) in pairs {
+            let tc = &engine.terms[t];
+            let func = match (zk, &tc.shape) {
+                (Z::Other, Shape::Function { expr }) => {
+                    let mut regs = ProgRegs {
+                        vars: lay.n_vars,
+                        next: &mut lay.n_reg,
+                        size: REGS,
+                        consts: &mut self.consts,
+                    };
+                    Prog::compile(expr, tc.var, &mut regs).map(|p| (tc.height, p))
+                }
+                _ => None,
+            };
+            self.funcs.push(func);
+        }
+    }
+}
+
+impl Fast {
+    /// The plan for `engine`, when its block qualifies ([`qualifies`]): the register layout,
+    /// the rules in their lists, the fusions of μ into rules, the input terms in their lists,
+    /// the outputs, then the plan itself.
+    pub(super) fn plan(engine: &Engine) -> Option<Fast> {
+        if !qualifies(engine) {
+            return None;
+        }
+        let mut lay = Layout::new(engine)?;
+        let mut rules = RuleLists::new(engine, &mut lay)?;
+        let fused_into = rules.fuse(engine, &lay);
+        let terms = TermLists::new(engine, &lay, &fused_into)?;
+        let outs = OutLists::new(engine, &mut lay, engine.sem == Semantics::Iec)?;
+        Fast::assemble(engine, lay, rules, terms, outs)
+    }
+
+    /// The plan from its parts: the registers' initial values, the inputs' registers and
+    /// clamps, the flags of the groups of lists, the packed Gaussian and Bell lanes when the
+    /// host's `exp` / `pow` are the ported ones.
+    fn assemble(
+        engine: &Engine,
+        lay: Layout,
+        r: RuleLists,
+        t: TermLists,
+        o: OutLists,
+    ) -> Option<Fast> {
+        let iec = engine.sem == Semantics::Iec;
         let mut inputs = Vec::new();
         for &v in &engine.inputs {
             inputs.push(reg(v)?);
@@ -1409,87 +1669,117 @@ impl Fast {
             .map(|r| r.map_or((f64::NEG_INFINITY, f64::INFINITY), |r| (r.min, r.max)))
             .collect();
         let clamps = iec
-            && !(mu_generic.is_empty()
-                && outs
-                    .iter()
-                    .all(|o: &FastOut| c_z_known(&z[o.z_start..o.z_end]))
+            && !(t.mu_generic.is_empty()
+                && o.outs.iter().all(|f| c_z_known(&o.z[f.z_start..f.z_end]))
                 && inputs.iter().zip(&clamp).all(|(&v, &(lo, hi))| {
-                    clamp_changes_nothing(v, lo, hi, &engine.fuzz, &tri, &trap, &pts)
+                    clamp_changes_nothing(v, lo, hi, &engine.fuzz, &t.tri, &t.trap, &t.pts)
                 }));
-        let ported_exp = !gauss.is_empty() && libm::exp_matches_host();
-        let ported_pow = !bell.is_empty()
-            && bell.iter().all(|b| libm::pow::exponent_in_range(b.p))
+        let ported_exp = !t.gauss.is_empty() && libm::exp_matches_host();
+        let ported_pow = !t.bell.is_empty()
+            && t.bell.iter().all(|b| libm::pow::exponent_in_range(b.p))
             && libm::pow_matches_host();
         Some(Fast {
-            reg: regs,
-            deg,
-            n_rules,
+            reg: initial_registers(engine, &t.partitions, &o.consts),
+            deg: lay.deg,
+            n_rules: lay.n_rules,
             iec,
             inputs,
             clamp,
             clamps,
-            cold_rules: trees || !shared.is_empty(),
+            cold_rules: r.trees || !r.shared.is_empty(),
             #[cfg(test)]
-            fused: fused_into.iter().flatten().count(),
-            pieces: !(tri.is_empty() && trap.is_empty() && pts.is_empty()),
-            tri,
-            trap,
-            pts,
-            some_curves: !(curves.is_empty() && pi_curves.is_empty() && partitions.is_empty()),
-            partitions,
-            curves,
-            pi_curves,
-            kernels: !(gauss.is_empty() && bell.is_empty() && mu.is_empty()),
+            fused: t.fused,
+            pieces: !(t.tri.is_empty() && t.trap.is_empty() && t.pts.is_empty()),
+            some_curves: !(t.curves.is_empty()
+                && t.pi_curves.is_empty()
+                && t.partitions.is_empty()),
+            kernels: !(t.gauss.is_empty() && t.bell.is_empty() && t.mu.is_empty()),
             ported_exp,
             gauss_pairs: if ported_exp {
-                in_lanes(&gauss, GaussPair::new)
+                in_lanes(&t.gauss, GaussPair::new)
             } else {
                 Vec::new()
             },
             ported_pow,
             bell_quads: if ported_pow {
-                in_lanes(&bell, BellQuad::new)
+                in_lanes(&t.bell, BellQuad::new)
             } else {
                 Vec::new()
             },
-            gauss,
-            bell,
-            mu,
-            mu_generic,
-            rare_terms,
-            rules,
-            hedged,
-            nan_to_zero,
-            input_rules,
-            and_min,
-            and_prod,
-            or_max,
-            pair_rules,
-            chains,
-            trees,
-            shared_simple,
-            all_hot: hot_outs.len() == outs.len(),
-            hot_outs,
+            rare_terms: !(t.mu_generic.is_empty()
+                && r.hedged.is_empty()
+                && t.nan_to_zero.is_empty()),
+            rules: !(r.input_rules.is_empty()
+                && r.and_min.is_empty()
+                && r.and_prod.is_empty()
+                && r.or_max.is_empty()
+                && r.pair_rules.is_empty()
+                && r.shared_simple.is_empty()),
+            all_hot: o.hot_outs.len() == o.outs.len(),
+            tri: t.tri,
+            trap: t.trap,
+            pts: t.pts,
+            partitions: t.partitions,
+            curves: t.curves,
+            pi_curves: t.pi_curves,
+            gauss: t.gauss,
+            bell: t.bell,
+            mu: t.mu,
+            mu_generic: t.mu_generic,
+            hedged: r.hedged,
+            nan_to_zero: t.nan_to_zero,
+            input_rules: r.input_rules,
+            and_min: r.and_min,
+            and_prod: r.and_prod,
+            or_max: r.or_max,
+            pair_rules: r.pair_rules,
+            chains: r.chains,
+            trees: r.trees,
+            shared_simple: r.shared_simple,
+            hot_outs: o.hot_outs,
             cold: Cold {
-                ported_log: zt.iter().any(|(_, k)| matches!(k, Tsu::Sigmoid { .. }))
+                ported_log: o.zt.iter().any(|(_, k)| matches!(k, Tsu::Sigmoid { .. }))
                     && libm::log_matches_host(),
-                zt,
+                zt: o.zt,
                 seen: Box::new([false; REGS]),
-                hedges: cons_hedges,
-                mu_terms,
-                tree_rules,
-                tree_copies,
-                shared,
-                cons,
-                outs,
-                z,
-                funcs,
-                slot,
-                direct_skip_zero,
+                hedges: r.cons_hedges,
+                mu_terms: lay.mu_terms,
+                tree_rules: r.tree_rules,
+                tree_copies: r.tree_copies,
+                shared: r.shared,
+                cons: r.cons,
+                outs: o.outs,
+                z: o.z,
+                funcs: o.funcs,
+                slot: lay.slot,
+                direct_skip_zero: r.direct_skip_zero,
             },
         })
     }
+}
 
+/// The registers' values before the first evaluation: the variables' (as `Engine::values`),
+/// the zero of every partition term (which the partition does not write where it is zero),
+/// the formulas' constants; 0 elsewhere.
+fn initial_registers(
+    engine: &Engine,
+    partitions: &[Partition],
+    consts: &[(R, f64)],
+) -> Box<[f64; REGS]> {
+    let mut regs = Box::new([0.0; REGS]);
+    regs[..engine.values.len()].copy_from_slice(&engine.values);
+    for p in partitions {
+        for (t, &zero) in p.terms.iter().zip(&p.zeros) {
+            regs[usize::from(t.dst())] = zero;
+        }
+    }
+    for &(r, v) in consts {
+        regs[usize::from(r)] = v;
+    }
+    regs
+}
+
+impl Fast {
     /// Every rule's degree in the last evaluation, in rule order.
     pub(super) fn rule_degrees(&self) -> &[f64] {
         &self.reg[self.deg..self.deg + self.n_rules]
