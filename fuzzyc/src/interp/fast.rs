@@ -1203,6 +1203,12 @@ impl RuleLists {
         {
             readers[usize::from(k)] += 1;
         }
+        // A simple shared rule on one term reads its μ in its own loop (on no list above).
+        for (r, _, src) in &self.shared_simple {
+            if r.op.degree == Degree::Input {
+                readers[usize::from(*src)] += 1;
+            }
+        }
         let mut fused_into = vec![None; lay.n_reg];
         if !self.trees {
             self.input_rules.retain(|&(a, dst)| {
