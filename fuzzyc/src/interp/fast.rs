@@ -120,7 +120,8 @@ pub(super) struct Fast {
     fused: usize,
     /// Direct rules on one input term: `(μ register, weight register)`.
     input_rules: Vec<(R, R)>,
-    /// Direct rules `a AND b` under MIN and PROD, `a OR b` under MAX.
+    /// Direct rules `a AND b` under MIN and PROD, `a OR b` under MAX (`iec`: MIN and MAX on
+    /// two μ registers, [`RuleLists::push_two`]).
     and_min: Vec<Pair>,
     and_prod: Vec<Pair>,
     or_max: Vec<Pair>,
@@ -962,6 +963,10 @@ struct RuleLists {
     shared_simple: Vec<(SharedRule, FastCons, R)>,
     hedged: Vec<HedgeOp>,
     direct_skip_zero: Vec<Option<bool>>,
+    /// The `iec` profile, and its μ registers (`Layout::n_vars..Layout::deg`), which it
+    /// never leaves NaN ([`RuleLists::push_two`]).
+    iec: bool,
+    mu: std::ops::Range<usize>,
 }
 
 impl RuleLists {
@@ -970,6 +975,8 @@ impl RuleLists {
     fn new(engine: &Engine, lay: &mut Layout) -> Option<RuleLists> {
         let mut lists = RuleLists {
             direct_skip_zero: vec![None; lay.n_reg],
+            iec: engine.sem == Semantics::Iec,
+            mu: lay.n_vars..lay.deg,
             ..RuleLists::default()
         };
         let mut concluded = vec![false; engine.terms.len()];
@@ -1051,12 +1058,19 @@ impl RuleLists {
 
     /// A rule's degree on two registers or a chain (not [`Degree::Input`] nor
     /// [`Degree::Tree`]) into `op.dst`: onto the list of its kind.
+    ///
+    /// Under `iec`, `and_min` and `or_max` hold only rules on two μ registers: the profile
+    /// hands a NaN input to the general path and reads a NaN μ as 0 (`Fast::nan_to_zero`), so
+    /// μ is never NaN there and `nmin` / `nmax` reduce to their last test (a derived
+    /// register, a hedge of μ, may be NaN: such a rule is in `pair_rules`, which tests).
     fn push_two(&mut self, op: PairOp) {
         let (a, b, dst) = (op.a, op.b, op.dst);
+        let mu = |r: R| self.mu.contains(&usize::from(r));
+        let num = !self.iec || (mu(a) && mu(b));
         match op.degree {
-            Degree::AndMin => self.and_min.push(Pair { a, b, dst }),
+            Degree::AndMin if num => self.and_min.push(Pair { a, b, dst }),
             Degree::AndProd => self.and_prod.push(Pair { a, b, dst }),
-            Degree::OrMax => self.or_max.push(Pair { a, b, dst }),
+            Degree::OrMax if num => self.or_max.push(Pair { a, b, dst }),
             _ => self.pair_rules.push(op),
         }
     }
@@ -2225,14 +2239,26 @@ impl Engine {
             for &(a, dst) in &f.input_rules {
                 reg[usize::from(dst)] = reg[usize::from(a)];
             }
+            // `iec`: no NaN operand (`RuleLists::push_two`), so `nmin` / `nmax` are their last
+            // test (`minsd` / `maxsd`).
             for &Pair { a, b, dst } in &f.and_min {
-                reg[usize::from(dst)] = norms::nmin(reg[usize::from(a)], reg[usize::from(b)]);
+                let (a, b) = (reg[usize::from(a)], reg[usize::from(b)]);
+                reg[usize::from(dst)] = match IEC {
+                    true if a < b => a,
+                    true => b,
+                    false => norms::nmin(a, b),
+                };
             }
             for &Pair { a, b, dst } in &f.and_prod {
                 reg[usize::from(dst)] = reg[usize::from(a)] * reg[usize::from(b)];
             }
             for &Pair { a, b, dst } in &f.or_max {
-                reg[usize::from(dst)] = norms::nmax(reg[usize::from(a)], reg[usize::from(b)]);
+                let (a, b) = (reg[usize::from(a)], reg[usize::from(b)]);
+                reg[usize::from(dst)] = match IEC {
+                    true if a > b => a,
+                    true => b,
+                    false => norms::nmax(a, b),
+                };
             }
             for r in &f.pair_rules {
                 reg[usize::from(r.dst)] = rule_degree(r, &f.chains, reg);
