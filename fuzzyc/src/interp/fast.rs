@@ -1,5 +1,5 @@
 //! The weighted fast path: a plan for blocks whose outputs are all weighted (Takagi-Sugeno,
-//! Tsukamoto) under the `fuzzylite` profile, every rule's condition on inputs only.
+//! Tsukamoto) under the `fuzzylite` and `iec` profiles, every rule's condition on inputs only.
 //!
 //! Why: there the general loop's bookkeeping (activation lists, `seen`/`fired` flags, resets of
 //! every output term, sparse-block checks, the defuzzifier dispatch) costs more than the fuzzy
