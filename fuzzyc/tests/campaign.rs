@@ -389,7 +389,7 @@ const FUZZY_KEYS: [&str; 17] = [
     "gain_schedule",
     "resolution",
 ];
-const HYBRID_KEYS: [&str; 40] = [
+const HYBRID_KEYS: [&str; 36] = [
     "threshold",
     "v_max",
     "a_brake",
@@ -413,10 +413,6 @@ const HYBRID_KEYS: [&str; 40] = [
     "force_rate",
     "force_hold",
     "hold_force",
-    "f_static",
-    "f_coulomb",
-    "v_stribeck",
-    "b_viscous",
     "motion_lx",
     "motion_lv",
     "mass_window",
@@ -547,7 +543,10 @@ fn examples() -> Vec<Example> {
         for p in entries {
             if p.is_dir() {
                 walk(&p, out);
-            } else if p.extension().is_some_and(|e| e == "toml") {
+            } else if p.extension().is_some_and(|e| e == "toml")
+                // A drive model (`*_model.toml`) is a controller's input, not a scenario.
+                && !p.to_string_lossy().ends_with("_model.toml")
+            {
                 out.push(p);
             }
         }

@@ -283,7 +283,7 @@ fn firmware_writes_the_constants_or_says_why_not() {
         ),
         (
             SCENARIO.replace("kind = \"hybrid\"", "kind = \"hybrid\"\nf_static = 5.0"),
-            "f_static",
+            "set `F_s` in `[controller.model]`",
         ),
     ] {
         std::fs::write(dir.path().join("bad.toml"), text).unwrap();

@@ -20,7 +20,7 @@ use fuzzyc::sim::plot::PALETTE;
 use fuzzyc::sim::plot::figure::{
     Chart, Frame, Key, Legend, Marker, Overlay, Stroke, clip_polyline,
 };
-use fuzzyc::sim::{self, RunOptions, Scenario, parse_table};
+use fuzzyc::sim::{self, RunOptions, Scenario};
 use plotters::prelude::*;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -508,8 +508,7 @@ fn phase_run(file: &std::path::Path) -> Result<PhaseRun, String> {
             "{name}: --phase needs a `fuzzy` or `hybrid` controller, found `{kind}`"
         ));
     }
-    let params: DriveParams =
-        parse_table(&scenario.controller.params, "controller").map_err(|e| e.to_string())?;
+    let params = DriveParams::of_table(&scenario.controller.params).map_err(|e| e.to_string())?;
     // The controller's loader checks the block: two inputs (error, rate) and an output.
     let (_, block) = drive::load_block(params.file.as_deref(), &scenario.base_dir)
         .map_err(|e| format!("{name}: {e}"))?;

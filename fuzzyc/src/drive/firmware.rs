@@ -6,7 +6,7 @@
 //! runs the simulated `backend = "fixed"` controller's arithmetic.
 
 use super::{DriveParams, Mode, ObserverDesign, fixed};
-use crate::sim::{Scenario, ScenarioError, parse_table};
+use crate::sim::{Card, Scenario, ScenarioError};
 use fuzzy_runtime::PidGains;
 use fuzzy_runtime::drive::{BrakingCurve, ObserverGains};
 use fuzzy_runtime::fixed::types::{I16F16, I32F32};
@@ -136,16 +136,14 @@ fn scenario_constants(scenario: &Scenario) -> Result<(DriveParams, DriveConstant
             ),
         ));
     }
-    let p: DriveParams = parse_table(&spec.params, "controller")?;
+    let p = DriveParams::of_table(&spec.params)?;
     p.validate(Mode::Hybrid, &spec.params)?;
-    let plant = super::controller_plant(&p, &scenario.plant);
+    let model = super::model::DriveModel::of_controller(&spec.params, &scenario.base_dir)?;
+    let plant = super::controller_plant(&p, &model, Card::of(&scenario.plant));
     if p.obs_q > 0.0 {
         ObserverDesign::new(&p, &plant).check(&plant)?;
     }
-    let chambers = [
-        scenario.initial.p1.unwrap_or(plant.p_atm),
-        scenario.initial.p2.unwrap_or(plant.p_atm),
-    ];
+    let chambers = [scenario.initial.p1, scenario.initial.p2].map(|p| p.unwrap_or(plant.p_atm));
     let k = fixed::drive_constants(&p, Mode::Hybrid, &plant, chambers)?;
     Ok((p, k))
 }

@@ -33,6 +33,7 @@ pub mod firmware;
 mod fixed;
 mod float;
 mod force;
+pub mod model;
 
 use crate::back::{FixedEngine, GenOptions};
 use crate::diag::{RenderOptions, SourceFile, render_text};
@@ -40,7 +41,8 @@ use crate::front::{self, FrontOptions};
 use crate::interp::{Engine, EngineOptions};
 use crate::ir::FunctionBlock;
 use crate::sim::{
-    ControlInput, Controller, ControllerConfig, ControllerRegistry, ScenarioError, parse_table,
+    Card, ControlInput, Controller, ControllerConfig, ControllerRegistry, ScenarioError,
+    parse_table,
 };
 use fuzzy_runtime::law::RegulatorField;
 use serde::Deserialize;
@@ -207,15 +209,9 @@ pub struct DriveParams {
     /// friction) before the valve closes; a carriage left at breakaway force hopped 2 mm when
     /// the trapped air's drift broke it away.
     pub hold_force: f64,
-    /// Friction model of the force near field (the drive's identified friction): breakaway
-    /// force, N.
-    pub f_static: f64,
-    /// Friction model: Coulomb force, N.
-    pub f_coulomb: f64,
-    /// Friction model: Stribeck speed, m/s.
-    pub v_stribeck: f64,
-    /// Friction model: viscous coefficient, N s/m.
-    pub b_viscous: f64,
+    /// The controller's model of the drive ([`model::DriveModel`]): a file name relative to the
+    /// scenario, or an inline table; read by [`model::DriveModel::of_controller`].
+    pub model: Option<toml::Value>,
     /// Motion model: correction of the position by the measurement residual (fraction per
     /// period).
     pub motion_lx: f64,
@@ -294,10 +290,7 @@ impl Default for DriveParams {
             force_rate: 500.0,
             force_hold: 0.0002,
             hold_force: 12.0,
-            f_static: 20.0,
-            f_coulomb: 14.0,
-            v_stribeck: 0.02,
-            b_viscous: 40.0,
+            model: None,
             motion_lx: 0.1,
             motion_lv: 10.0,
             mass_window: 150,
@@ -310,7 +303,7 @@ impl Default for DriveParams {
 }
 
 /// Keys only the hybrid reads.
-const HYBRID_KEYS: [&str; 35] = [
+const HYBRID_KEYS: [&str; 31] = [
     "hold_force",
     "load_band",
     "force_patience",
@@ -321,10 +314,6 @@ const HYBRID_KEYS: [&str; 35] = [
     "force_gain",
     "force_rate",
     "force_hold",
-    "f_static",
-    "f_coulomb",
-    "v_stribeck",
-    "b_viscous",
     "motion_lx",
     "motion_lv",
     "mass_window",
@@ -459,17 +448,6 @@ impl DriveParams {
         nonneg("force_rate", self.force_rate)?;
         nonneg("force_hold", self.force_hold)?;
         nonneg("hold_force", self.hold_force)?;
-        nonneg("f_coulomb", self.f_coulomb)?;
-        pos("v_stribeck", self.v_stribeck)?;
-        nonneg("b_viscous", self.b_viscous)?;
-        if !(self.f_static.is_finite() && self.f_static >= self.f_coulomb) {
-            return Err(ScenarioError::invalid(
-                s,
-                "f_static",
-                self.f_static,
-                format!("must be finite and >= f_coulomb ({})", self.f_coulomb),
-            ));
-        }
         if !(0.0..=1.0).contains(&self.motion_lx) {
             return Err(ScenarioError::invalid(
                 s,
@@ -550,31 +528,34 @@ impl DriveParams {
     }
 }
 
+impl DriveParams {
+    /// The keys of a `[controller]` table (an old friction key gets an error naming the model
+    /// key that replaced it).
+    pub fn of_table(table: &toml::Table) -> Result<Self, ScenarioError> {
+        if let Some(e) = model::renamed_key_error(table) {
+            return Err(e);
+        }
+        parse_table(table, "controller")
+    }
+}
+
 fn build(cfg: &ControllerConfig<'_>, mode: Mode) -> Result<Box<dyn Controller>, ScenarioError> {
-    let params: DriveParams = parse_table(cfg.table, "controller")?;
+    let params = DriveParams::of_table(cfg.table)?;
     params.validate(mode, cfg.table)?;
+    let model = model::DriveModel::of_controller(cfg.table, cfg.base_dir)?;
     let (source, block) = load_block(params.file.as_deref(), cfg.base_dir)?;
-    let window = sensor_window(&params, cfg.plant);
-    let plant = controller_plant(&params, cfg.plant);
+    let window = sensor_window(&params, &model, cfg.card);
+    let plant = controller_plant(&params, &model, cfg.card);
+    let chambers = cfg.initial.map(|p| p.unwrap_or(plant.p_atm));
     if mode == Mode::Hybrid && params.obs_q > 0.0 {
         ObserverDesign::new(&params, &plant).check(&plant)?;
     }
     let law: Box<dyn Controller> = match params.backend {
         Backend::F64 => Box::new(float::Law::new(
-            &params,
-            mode,
-            &plant,
-            cfg.chambers,
-            &source,
-            &block,
+            &params, mode, &plant, chambers, &source, &block,
         )?),
         Backend::Fixed => Box::new(fixed::Law::new(
-            &params,
-            mode,
-            &plant,
-            cfg.chambers,
-            &source,
-            &block,
+            &params, mode, &plant, chambers, &source, &block,
         )?),
     };
     Ok(match window {
@@ -587,19 +568,23 @@ fn build(cfg: &ControllerConfig<'_>, mode: Mode) -> Result<Box<dyn Controller>, 
     })
 }
 
-/// A raw noisy sensor gets the moving average the defaults were tuned behind (`Some(n)`).
-fn sensor_window(p: &DriveParams, plant: &crate::sim::PlantParams) -> Option<usize> {
-    (plant.n_avg == 1 && plant.noise_sd > 0.0 && p.sensor_window > 1)
+/// A card without a sensor filter, on a sensor the model says is noisy, gets the moving
+/// average the defaults were tuned behind (`Some(n)`).
+fn sensor_window(p: &DriveParams, model: &model::DriveModel, card: Card) -> Option<usize> {
+    (card.n_avg == 1 && model.params().noise_sd > 0.0 && p.sensor_window > 1)
         .then_some(p.sensor_window as usize)
 }
 
-/// The plant as the controller sees it: behind its own moving average when it adds one, so
-/// the observers are built for the filtered measurement.
-fn controller_plant(p: &DriveParams, plant: &crate::sim::PlantParams) -> crate::sim::PlantParams {
-    crate::sim::PlantParams {
-        n_avg: sensor_window(p, plant).unwrap_or(plant.n_avg),
-        ..plant.clone()
-    }
+/// The drive as the controller knows it: its model, at the card's period and behind the
+/// card's filter (or its own moving average when it adds one), so the observers are built for
+/// the filtered measurement.
+pub(crate) fn controller_plant(
+    p: &DriveParams,
+    model: &model::DriveModel,
+    card: Card,
+) -> crate::sim::PlantParams {
+    let n_avg = sensor_window(p, model, card).unwrap_or(card.n_avg);
+    model.for_card(card.ts, n_avg)
 }
 
 /// A controller behind a moving average of the measurement over the last `n` samples: the
@@ -826,10 +811,10 @@ pub(crate) fn force_params(
             // The gain is per newton at a 1 ms period: the force moves b·u·Ts per period.
             force_gain: p.force_gain * 1e-3 / plant.ts,
             force_rate: p.force_rate,
-            f_static: p.f_static,
-            f_coulomb: p.f_coulomb,
-            v_stribeck: p.v_stribeck,
-            b_viscous: p.b_viscous,
+            f_static: plant.f_s,
+            f_coulomb: plant.f_c,
+            v_stribeck: plant.v_s,
+            b_viscous: plant.b_v,
             l_x: p.motion_lx,
             l_v: p.motion_lv,
             mass: p.obs_mass,

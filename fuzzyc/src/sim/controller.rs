@@ -86,13 +86,33 @@ pub struct ControllerConfig<'a> {
     pub kind: &'a str,
     /// The other keys of `[controller]`.
     pub table: &'a toml::Table,
-    /// The plant (for `Ts`, `dz`, `L` …).
-    pub plant: &'a PlantParams,
+    /// The control card's settings; a controller never sees the simulated plant's physics.
+    pub card: Card,
     /// Folder of the scenario file, to resolve relative paths.
     pub base_dir: &'a Path,
-    /// Chamber pressures at the start of the run, Pa: the state a controller that models the
-    /// chambers starts from (firmware knows it from its pre-charge).
-    pub chambers: [f64; 2],
+    /// Chamber pressures at the start of the run (`[initial]`), Pa, where given: the state a
+    /// controller that models the chambers starts from (firmware knows it from its pre-charge);
+    /// otherwise the model's atmosphere.
+    pub initial: [Option<f64>; 2],
+}
+
+/// What a controller knows of the scenario's `[plant]`: the settings of its own card.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Card {
+    /// Control period, s.
+    pub ts: f64,
+    /// Length of the sensor's moving-average filter, samples.
+    pub n_avg: usize,
+}
+
+impl Card {
+    /// The card of a plant's timing keys.
+    pub fn of(plant: &PlantParams) -> Self {
+        Self {
+            ts: plant.ts,
+            n_avg: plant.n_avg,
+        }
+    }
 }
 
 /// Builds a controller from its `[controller]` table.
@@ -119,7 +139,7 @@ impl Default for ControllerRegistry {
         r.register("pid", |cfg| {
             let params: PidParams = parse_table(cfg.table, "controller")?;
             params.validate()?;
-            Ok(Box::new(Pid::new(params, cfg.plant.ts)) as Box<dyn Controller>)
+            Ok(Box::new(Pid::new(params, cfg.card.ts)) as Box<dyn Controller>)
         });
         r
     }
@@ -171,12 +191,9 @@ impl ControllerRegistry {
         ctor(&ControllerConfig {
             kind: &spec.kind,
             table: &spec.params,
-            plant: &scenario.plant,
+            card: Card::of(&scenario.plant),
             base_dir: &scenario.base_dir,
-            chambers: [
-                scenario.initial.p1.unwrap_or(scenario.plant.p_atm),
-                scenario.initial.p2.unwrap_or(scenario.plant.p_atm),
-            ],
+            initial: [scenario.initial.p1, scenario.initial.p2],
         })
     }
 }

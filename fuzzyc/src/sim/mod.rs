@@ -51,7 +51,7 @@ pub mod scenario;
 pub mod sensor;
 
 pub use controller::{
-    ControlInput, Controller, ControllerConfig, ControllerRegistry, OpenLoop, parse_table,
+    Card, ControlInput, Controller, ControllerConfig, ControllerRegistry, OpenLoop, parse_table,
 };
 pub use integrate::{Method, Stats};
 pub use metrics::{Metrics, Settling, metrics};

@@ -257,8 +257,14 @@ impl PlantParams {
     /// integrates to finite numbers: the regularisations `v_eps` and `r_lam` and the spool lag
     /// `tau_v` have lower bounds below which the integrator's steps stall.
     pub fn validate(&self) -> Result<(), ScenarioError> {
+        self.validate_in("plant")
+    }
+
+    /// [`PlantParams::validate`], naming `section` in the errors (a drive model's table or
+    /// file).
+    pub fn validate_in(&self, section: &str) -> Result<(), ScenarioError> {
         use Bound::*;
-        let s = "plant";
+        let s = section;
         check(s, "R", self.r_gas, Within(10.0, 1e4))?;
         check(s, "k", self.k, OpenClosed(1.0, 2.0))?;
         check(s, "T_s", self.t_s, Within(100.0, 1000.0))?;
