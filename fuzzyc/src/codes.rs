@@ -28,6 +28,8 @@ pub const MISSING_END: &str = "E0007";
 pub const MISPLACED: &str = "E0008";
 /// Condition or formula nested deeper than 64 levels or longer than 4096 tokens.
 pub const TOO_COMPLEX: &str = "E0009";
+/// A `.fis` file's structure: a section or key missing or unknown, or a count that disagrees.
+pub const FIS_STRUCTURE: &str = "E0020";
 /// Undefined variable.
 pub const UNDEFINED_VAR: &str = "E0101";
 /// Undefined term.
@@ -48,6 +50,8 @@ pub const CONCLUDES_INPUT: &str = "E0108";
 pub const UNKNOWN_SHAPE: &str = "E0109";
 /// Wrong number or kind of shape parameters.
 pub const SHAPE_ARITY: &str = "E0110";
+/// A `.fis` rule the toolbox rejects or fuzzyc cannot read.
+pub const FIS_RULE: &str = "E0121";
 /// Shape parameters out of order.
 pub const SHAPE_ORDER: &str = "E0201";
 /// Point degree outside [0, 1].
@@ -172,6 +176,10 @@ pub const ALL: &[(&str, &str)] = &[
         TOO_COMPLEX,
         "condition or formula nested deeper than 64 levels or longer than 4096 tokens",
     ),
+    (
+        FIS_STRUCTURE,
+        "`.fis`: a section or key missing or unknown, or a count (`NumInputs`, `NumMFs`, `NumRules` …) that disagrees with the file",
+    ),
     (UNDEFINED_VAR, "undefined variable"),
     (UNDEFINED_TERM, "undefined term"),
     (DUPLICATE_VAR, "duplicate variable"),
@@ -185,6 +193,10 @@ pub const ALL: &[(&str, &str)] = &[
     (CONCLUDES_INPUT, "conclusion about an input variable"),
     (UNKNOWN_SHAPE, "unknown shape or function name"),
     (SHAPE_ARITY, "wrong number or kind of shape parameters"),
+    (
+        FIS_RULE,
+        "`.fis` rule with no condition, a connection other than 1 or 2, a fractional index, or a negated conclusion",
+    ),
     (SHAPE_ORDER, "shape parameters out of order"),
     (DEGREE_RANGE, "point degree outside [0, 1]"),
     (POINTS_UNSORTED, "points not sorted by x"),

@@ -196,6 +196,8 @@ pub enum Dialect {
     Jfuzzylogic,
     /// fuzzylite 6–8 (its `FclExporter` layout).
     Fuzzylite,
+    /// MATLAB Fuzzy Logic Toolbox `.fis` (not FCL; read by `front::fis`).
+    Fis,
 }
 
 /// How numbers the standard leaves open are computed (`docs/language.md` §6).
@@ -209,6 +211,17 @@ pub enum Semantics {
     Jfuzzylogic,
     /// As pyfuzzylite 8.0.6.
     Fuzzylite,
+    /// As MATLAB's classic `evalfis` (its C implementation `fis.c`).
+    Matlab,
+    /// As Octave's fuzzy-logic-toolkit 0.4.6 `evalfis`.
+    Octave,
+}
+
+impl Semantics {
+    /// `matlab` or `octave`: the Fuzzy Logic Toolbox family (samples at both ends of the range).
+    pub fn is_toolbox(self) -> bool {
+        matches!(self, Semantics::Matlab | Semantics::Octave)
+    }
 }
 
 impl From<Dialect> for Semantics {
@@ -217,6 +230,7 @@ impl From<Dialect> for Semantics {
             Dialect::Iec => Semantics::Iec,
             Dialect::Jfuzzylogic => Semantics::Jfuzzylogic,
             Dialect::Fuzzylite => Semantics::Fuzzylite,
+            Dialect::Fis => Semantics::Matlab,
         }
     }
 }

@@ -38,6 +38,11 @@ pub mod codes {
     };
 }
 
+/// The samples of an output universe under the `matlab` and `octave` profiles when neither the
+/// caller nor the file gives a resolution: `evalfis`'s default `NumSamplePoints` (fis.c's
+/// `MF_POINT_N`), from the range's minimum to its maximum inclusive.
+pub const TOOLBOX_RESOLUTION: u32 = 101;
+
 /// How to resolve a block.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct Options {
@@ -260,7 +265,11 @@ pub fn resolve(block: &FunctionBlock, options: &Options) -> Result<Resolved, Vec
 /// and report its own problems with the profile's, all at once.
 pub fn resolve_all(block: &FunctionBlock, options: &Options) -> (Resolved, Vec<Finding>) {
     let mut errors = Vec::new();
-    let resolution = options.resolution.or(block.options.resolution);
+    // The toolbox's `evalfis` samples 101 points (`NumSamplePoints`, fis.c's `MF_POINT_N`).
+    let resolution = options
+        .resolution
+        .or(block.options.resolution)
+        .or(options.semantics.is_toolbox().then_some(TOOLBOX_RESOLUTION));
     if let Some(n) = resolution
         && let Err(message) = ir::check_resolution(n)
     {
@@ -355,7 +364,7 @@ fn output(
         Method::Integral(_) if !concluded => range,
         Method::Integral(_) => match (range, sem) {
             (Some(r), _) => Some(r),
-            (None, Semantics::Iec) => {
+            (None, Semantics::Iec | Semantics::Matlab | Semantics::Octave) => {
                 errors.push(Finding::error(
                     codes::NO_RANGE,
                     format!(
@@ -500,6 +509,8 @@ impl Operators<'_> {
             ));
         }
         match (own.or(rb.accu), self.sem) {
+            // fis.c sums every rule's w·z for a Sugeno output whatever `AggMethod` says.
+            (_, Semantics::Matlab) if !integral => SNorm::Sum,
             (Some(a), _) => a,
             (None, Semantics::Jfuzzylogic) => SNorm::Sum,
             (None, Semantics::Fuzzylite) if !integral => SNorm::Sum,
@@ -509,7 +520,12 @@ impl Operators<'_> {
                     format!(
                         "no ACCU for output `{}` in rule block `{bname}` (the {} profile has no default)",
                         var.name,
-                        if fl { "fuzzylite" } else { "iec" }
+                        match self.sem {
+                            Semantics::Fuzzylite => "fuzzylite",
+                            Semantics::Matlab => "matlab",
+                            Semantics::Octave => "octave",
+                            _ => "iec",
+                        }
                     ),
                     Item::RuleBlock(bi),
                 ));

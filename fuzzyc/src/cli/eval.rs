@@ -27,6 +27,10 @@ pub enum SemanticsArg {
     Jfuzzylogic,
     /// As pyfuzzylite 8.0.6.
     Fuzzylite,
+    /// As MATLAB's classic `evalfis` (`fis.c`).
+    Matlab,
+    /// As Octave's fuzzy-logic-toolkit 0.4.6.
+    Octave,
 }
 
 impl From<SemanticsArg> for Semantics {
@@ -35,6 +39,8 @@ impl From<SemanticsArg> for Semantics {
             SemanticsArg::Iec => Semantics::Iec,
             SemanticsArg::Jfuzzylogic => Semantics::Jfuzzylogic,
             SemanticsArg::Fuzzylite => Semantics::Fuzzylite,
+            SemanticsArg::Matlab => Semantics::Matlab,
+            SemanticsArg::Octave => Semantics::Octave,
         }
     }
 }

@@ -40,6 +40,8 @@ pub enum DialectArg {
     Jfuzzylogic,
     /// fuzzylite 6–8.
     Fuzzylite,
+    /// MATLAB Fuzzy Logic Toolbox `.fis`.
+    Fis,
 }
 
 impl From<DialectArg> for Dialect {
@@ -48,6 +50,7 @@ impl From<DialectArg> for Dialect {
             DialectArg::Iec => Dialect::Iec,
             DialectArg::Jfuzzylogic => Dialect::Jfuzzylogic,
             DialectArg::Fuzzylite => Dialect::Fuzzylite,
+            DialectArg::Fis => Dialect::Fis,
         }
     }
 }

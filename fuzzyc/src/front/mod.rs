@@ -75,6 +75,7 @@ use crate::ir::{Dialect, Module, Span};
 
 mod ast;
 mod detect;
+pub mod fis;
 mod lower;
 pub use lower::MAX_RANGE_MAGNITUDE;
 mod syntax;
@@ -93,6 +94,7 @@ pub mod codes {
         UNNAMED_RULEBLOCK, UNTERMINATED_COMMENT, UNUSED_TERM, WRONG_KIND,
     };
     pub use crate::codes::{DIALECT_DETECTED, GROUPED_OTHERWISE};
+    pub use crate::codes::{FIS_RULE, FIS_STRUCTURE};
 }
 
 /// How to read a file.
@@ -127,6 +129,9 @@ impl Checked {
 /// The dialect the text points at when none is forced (`docs/language.md` §3). [`compile`] reads a file that points
 /// at none (plain IEC syntax) as jFuzzyLogic instead when only jFuzzyLogic can use it (W0011).
 pub fn detect_dialect(text: &str) -> Dialect {
+    if fis::looks_like_fis("", text) {
+        return Dialect::Fis;
+    }
     let mut sink = Vec::new();
     detect::detect(&syntax::strip_comments(text, &mut sink)).dialect
 }
@@ -139,6 +144,13 @@ pub fn detect_dialect(text: &str) -> Dialect {
 /// output without `RANGE`) and jFuzzyLogic reads it without errors: most such files in the
 /// wild were written for jFuzzyLogic. Then it is read as jFuzzyLogic, with warning W0011.
 pub fn compile(source: &SourceFile, options: &FrontOptions) -> Result<Checked, Vec<Diagnostic>> {
+    let fis = match options.dialect {
+        Some(d) => d == Dialect::Fis,
+        None => fis::looks_like_fis(&source.name, &source.text),
+    };
+    if fis {
+        return fis::compile(source);
+    }
     if let Some(dialect) = options.dialect {
         return compile_as(source, dialect);
     }
@@ -226,6 +238,7 @@ fn dialect_note(dialect: Dialect, reason: detect::Reason, at: Span) -> Diagnosti
         Dialect::Iec => "iec",
         Dialect::Jfuzzylogic => "jfuzzylogic",
         Dialect::Fuzzylite => "fuzzylite",
+        Dialect::Fis => "fis",
     };
     Diagnostic::note(
         codes::DIALECT_DETECTED,

@@ -676,6 +676,23 @@ fn settle(sem: Semantics, o: &mut Out, raw: f64, fired: bool) -> f64 {
                 raw
             }
         }
+        // fis.c `fisEvaluate` / `defuzzCentroid`: "Average of the range of this output
+        // variable is used as the output value" (a `DEFAULT` the file gives still wins).
+        Semantics::Matlab => {
+            if !fired || raw.is_nan() {
+                match o.default {
+                    DefaultValue::Value(d) if !d.is_nan() => d,
+                    _ => 0.5 * (o.range.0 + o.range.1),
+                }
+            } else {
+                raw
+            }
+        }
+        // The toolkit returns what its defuzzifier computes (0/0 = NaN when nothing fired).
+        Semantics::Octave => match o.default {
+            DefaultValue::Value(d) if raw.is_nan() && !d.is_nan() => d,
+            _ => raw,
+        },
     };
     o.prev = value;
     value
@@ -813,7 +830,11 @@ fn compile_outputs(
             && hi.is_finite()
         {
             let step = (hi - lo) / n_samples as f64;
-            if jfl {
+            if resolved.semantics.is_toolbox() {
+                // fis.c `fisEvaluate`: `X[j] = min + step*j`, step = (max − min)/(n − 1).
+                let step = (hi - lo) / (n_samples - 1) as f64;
+                xs.extend((0..n_samples).map(|i| lo + step * i as f64));
+            } else if jfl {
                 let mut x = lo;
                 for _ in 0..n_samples {
                     xs.push(x);
@@ -987,7 +1008,7 @@ fn flatten_conclusions(rules: &mut [RuleC], outs: &[Out], sem: Semantics) -> Vec
                     term: c.term,
                     accu: *accu,
                     acts: outs[c.out].need_acts,
-                    fired: sem == Semantics::Iec,
+                    fired: sem == Semantics::Iec || sem == Semantics::Matlab,
                 }),
         );
         r.cons_end = cons.len();
@@ -1718,6 +1739,9 @@ impl Engine {
                 }
             }
         }
+        if sem.is_toolbox() {
+            return self.integral_toolbox(oi, method);
+        }
         let o = &mut self.outs[oi];
         if touched_lo >= touched_hi {
             return f64::NAN;
@@ -1835,6 +1859,94 @@ impl Engine {
         for y in &mut o.buf[lo..hi] {
             *y = 0.0;
         }
+        result
+    }
+
+    /// The integral defuzzifiers of the `matlab` and `octave` profiles over the aggregated
+    /// samples `x_i = min + i·(max − min)/(n − 1)`, i = 0 … n − 1 (the buffer is zeroed here).
+    ///
+    /// * centroid: `matlab` Σ x·μ / Σ μ (fis.c `defuzzCentroid`); `octave` the trapezoid rule,
+    ///   `trapz(x, x.*μ) / trapz(x, μ)` (the toolkit's `defuzz`), half weight at both ends.
+    /// * bisector: the first sample where the running Σ μ reaches half the total (fis.c
+    ///   `defuzzBisector`), under both profiles (the toolkit's own returns a sample index).
+    /// * mom: the mean of the samples at the maximum.
+    /// * som / lom (`LM` / `RM`): `matlab` the maximising sample smallest / largest in
+    ///   magnitude, the first such (fis.c `defuzzSmallestOfMax`, `defuzzLargestOfMax`);
+    ///   `octave` the leftmost / rightmost (the toolkit's `min` / `max` of them).
+    ///
+    /// An all-zero aggregate gives NaN for centroid and bisector (`matlab` then takes the middle
+    /// of the range in `settle`); the maximum methods read it as every sample at the maximum 0.
+    fn integral_toolbox(&mut self, oi: usize, method: DefuzzMethod) -> f64 {
+        let matlab = self.sem == Semantics::Matlab;
+        let o = &mut self.outs[oi];
+        let n = o.xs.len();
+        let (xs, ys) = (&o.xs, &mut o.buf);
+        let result = match method {
+            DefuzzMethod::Cog => {
+                let (mut s, mut ws) = (0.0, 0.0);
+                for (&x, &y) in xs.iter().zip(ys.iter()) {
+                    s += y;
+                    ws += x * y;
+                }
+                if !matlab {
+                    s -= 0.5 * (ys[0] + ys[n - 1]);
+                    ws -= 0.5 * (xs[0] * ys[0] + xs[n - 1] * ys[n - 1]);
+                }
+                if s == 0.0 { f64::NAN } else { ws / s }
+            }
+            DefuzzMethod::Coa => {
+                let total: f64 = ys.iter().sum();
+                if total == 0.0 || total.is_nan() {
+                    f64::NAN
+                } else {
+                    let mut run = 0.0;
+                    let mut at = n - 1;
+                    for (i, &y) in ys.iter().enumerate() {
+                        run += y;
+                        if run >= total / 2.0 {
+                            at = i;
+                            break;
+                        }
+                    }
+                    xs[at]
+                }
+            }
+            _ => {
+                let max = ys
+                    .iter()
+                    .fold(f64::NEG_INFINITY, |m, &y| if y > m { y } else { m });
+                let (mut sx, mut cnt) = (0.0, 0usize);
+                let (mut first, mut last) = (f64::NAN, f64::NAN);
+                let (mut small, mut large) = (f64::NAN, f64::NAN);
+                for (&x, &y) in xs.iter().zip(ys.iter()) {
+                    if y == max {
+                        if cnt == 0 {
+                            first = x;
+                            small = x;
+                            large = x;
+                        }
+                        if x.abs() < small.abs() {
+                            small = x;
+                        }
+                        if x.abs() > large.abs() {
+                            large = x;
+                        }
+                        last = x;
+                        sx += x;
+                        cnt += 1;
+                    }
+                }
+                match (method, matlab) {
+                    _ if cnt == 0 => f64::NAN,
+                    (DefuzzMethod::Lm, true) => small,
+                    (DefuzzMethod::Rm, true) => large,
+                    (DefuzzMethod::Lm, false) => first,
+                    (DefuzzMethod::Rm, false) => last,
+                    _ => sx / cnt as f64,
+                }
+            }
+        };
+        ys.fill(0.0);
         result
     }
 
