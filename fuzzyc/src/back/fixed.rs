@@ -598,6 +598,16 @@ fn buildable(cx: &mut Ctx<'_>, block: &FunctionBlock, resolved: &Resolved) -> Op
         );
         return None;
     }
+    if resolved.semantics.is_toolbox() {
+        cx.unsupported(
+            "the matlab and octave semantics profiles (their integrals sample both ends of the \
+             range, 101 points by default, and the middle of the range stands for nothing \
+             fired; the fixed-point code integrates at midpoints of its own resolution)"
+                .to_owned(),
+            cx.spans.map(|s| s.block).unwrap_or_default(),
+        );
+        return None;
+    }
     if resolved
         .resolution
         .is_some_and(|n| ir::check_resolution(n).is_err())

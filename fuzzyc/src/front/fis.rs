@@ -1193,56 +1193,54 @@ fn read_rule(
     }
     let mut ok = true;
     // The toolkit's hedges: index `k.h` is MF k with hedge `round(100·0.h)/10` (`1.2`: μ²).
-    let mut index =
-        |(v, s): (f64, Span), var: &VarSec, output: bool, sink: &mut Sink| {
-            let what = if output { "output" } else { "input" };
-            let n = var.mfs.len() as f64;
-            if v.abs().trunc() > n {
-                sink.err(
-                    codes::UNDEFINED_TERM,
-                    format!(
-                        "MF index {v} out of range: {what} `{}` has {} MF{}",
-                        var.name,
-                        var.mfs.len(),
-                        if var.mfs.len() == 1 { "" } else { "s" }
-                    ),
-                    s,
-                );
-                ok = false;
-                return (0, None);
-            }
-            let k = v.trunc() as i64;
-            let h = (100.0 * (v.abs() - v.abs().trunc())).round() / 10.0;
-            let hedge =
-                match (h, output && fis_type != FisType::Mamdani) {
-                    (0.0 | 1.0, _) => None,
-                    // In a condition μ^h; in a Sugeno conclusion the toolkit takes degree^(1/h).
-                    (2.0, false) | (0.5, true) => Some(Hedge::Very),
-                    (3.0, false) => Some(Hedge::Extremely),
-                    (0.5, false) | (2.0, true) => Some(Hedge::Somewhat),
-                    _ => {
-                        sink.err_help(
+    let mut index = |(v, s): (f64, Span), var: &VarSec, output: bool, sink: &mut Sink| {
+        let what = if output { "output" } else { "input" };
+        let n = var.mfs.len() as f64;
+        if v.abs().trunc() > n {
+            sink.err(
+                codes::UNDEFINED_TERM,
+                format!(
+                    "MF index {v} out of range: {what} `{}` has {} MF{}",
+                    var.name,
+                    var.mfs.len(),
+                    if var.mfs.len() == 1 { "" } else { "s" }
+                ),
+                s,
+            );
+            ok = false;
+            return (0, None);
+        }
+        let k = v.trunc() as i64;
+        let h = (100.0 * (v.abs() - v.abs().trunc())).round() / 10.0;
+        let hedge =
+            match (h, output && fis_type != FisType::Mamdani) {
+                (0.0 | 1.0, _) => None,
+                // In a condition μ^h; in a Sugeno conclusion the toolkit takes degree^(1/h).
+                (2.0, false) | (0.5, true) => Some(Hedge::Very),
+                (0.5, false) | (2.0, true) => Some(Hedge::Somewhat),
+                _ => {
+                    sink.err_help(
                     reg::FIS_RULE,
                     format!("MF index `{v}` of {what} `{}`: hedge {h} is not read", var.name),
                     s,
                     if output {
-                        "fuzzyc reads the toolkit's hedges `.05`, `.2` and `.3` in conditions, \
-                         and `.05` and `.2` in Sugeno conclusions"
+                        "fuzzyc reads the toolkit's hedges `.05` and `.2` in conditions and in \
+                         Sugeno conclusions (μ³ and the cube root have no IR hedge)"
                     } else {
-                        "fuzzyc reads the toolkit's hedges `.05` (somewhat), `.2` (very) and \
-                         `.3` (extremely) in conditions"
+                        "fuzzyc reads the toolkit's hedges `.05` (somewhat, √μ) and `.2` (very, \
+                         μ²) in conditions; `.3` is μ³, which no IR hedge computes"
                     },
                 );
-                        ok = false;
-                        None
-                    }
-                };
-            if k == 0 && hedge.is_some() {
-                sink.err(reg::FIS_RULE, format!("a hedge on index 0 (`{v}`)"), s);
-                ok = false;
-            }
-            (k, hedge)
-        };
+                    ok = false;
+                    None
+                }
+            };
+        if k == 0 && hedge.is_some() {
+            sink.err(reg::FIS_RULE, format!("a hedge on index 0 (`{v}`)"), s);
+            ok = false;
+        }
+        (k, hedge)
+    };
     let ins: Vec<(i64, Option<Hedge>)> = (0..n_in)
         .map(|j| index(nums[j], &inputs[j].0, false, sink))
         .collect();
