@@ -601,14 +601,12 @@ pub fn compile(source: &SourceFile) -> Result<Checked, Vec<Diagnostic>> {
                 rules.push(r);
             }
         }
-    } else if num_rules.is_some_and(|(n, _)| n > 0) || !sink.0.iter().any(Diagnostic::is_error) {
-        if num_rules.is_some_and(|(n, _)| n > 0) {
-            sink.err(
-                reg::FIS_STRUCTURE,
-                "no [Rules] section (the file may be truncated)",
-                end,
-            );
-        }
+    } else if num_rules.is_some_and(|(n, _)| n > 0) {
+        sink.err(
+            reg::FIS_STRUCTURE,
+            "no [Rules] section (the file may be truncated)",
+            end,
+        );
     }
 
     if sink.0.iter().any(Diagnostic::is_error) {
@@ -1096,7 +1094,7 @@ fn read_mf(
             })?
         }
         "discretemf" => {
-            if p.len() < 2 || p.len() % 2 != 0 {
+            if p.len() < 2 || !p.len().is_multiple_of(2) {
                 sink.err(
                     codes::SHAPE_ARITY,
                     format!(

@@ -307,6 +307,7 @@ fn nan_and_infinite_inputs_are_documented_not_panics() {
             Semantics::Jfuzzylogic => assert_eq!(nan, 5.0),
             // fuzzylite: NaN propagates, DEFAULT replaces it.
             Semantics::Fuzzylite => assert_eq!(nan, 5.0),
+            Semantics::Matlab | Semantics::Octave => unreachable!("not in this loop"),
         }
         let _ = first;
         let pinf = eval1(&mut e, f64::INFINITY);
