@@ -28,6 +28,8 @@ pub const MISSING_END: &str = "E0007";
 pub const MISPLACED: &str = "E0008";
 /// Condition or formula nested deeper than 64 levels or longer than 4096 tokens.
 pub const TOO_COMPLEX: &str = "E0009";
+/// An `.fll` key fuzzylite does not have (`docs/language.md` §10).
+pub const FLL_KEY: &str = "E0010";
 /// Undefined variable.
 pub const UNDEFINED_VAR: &str = "E0101";
 /// Undefined term.
@@ -78,6 +80,8 @@ pub const INTEGRAL_SINGLETONS: &str = "E0304";
 pub const MISSING_ACCU: &str = "E0305";
 /// Bad `DEFAULT`, `LOCK` or `ENABLED` value.
 pub const BAD_SETTING: &str = "E0306";
+/// Unknown fuzzylite activation method, or bad parameters of one (`.fll` `activation:`).
+pub const UNKNOWN_ACTIVATION: &str = "E0307";
 /// Rule-table row with the wrong number of cells.
 pub const TABLE_ROW_LEN: &str = "E0401";
 /// Duplicate rule-table row or column term.
@@ -172,6 +176,7 @@ pub const ALL: &[(&str, &str)] = &[
         TOO_COMPLEX,
         "condition or formula nested deeper than 64 levels or longer than 4096 tokens",
     ),
+    (FLL_KEY, "an `.fll` key fuzzylite does not have"),
     (UNDEFINED_VAR, "undefined variable"),
     (UNDEFINED_TERM, "undefined term"),
     (DUPLICATE_VAR, "duplicate variable"),
@@ -214,6 +219,10 @@ pub const ALL: &[(&str, &str)] = &[
         "missing `ACCU` (iec; `ACCU : NONE;` says so on purpose)",
     ),
     (BAD_SETTING, "bad `DEFAULT`, `LOCK` or `ENABLED` value"),
+    (
+        UNKNOWN_ACTIVATION,
+        "unknown fuzzylite activation method, or bad parameters of one (`.fll` `activation:`)",
+    ),
     (
         TABLE_ROW_LEN,
         "rule-table row with the wrong number of cells",

@@ -961,6 +961,7 @@ mod tests {
                     accu: None,
                     lock_previous: false,
                     lock_range: false,
+                    resolution: None,
                 }),
             });
         }

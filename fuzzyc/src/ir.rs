@@ -142,6 +142,13 @@ impl<T> Arena<T> {
     pub fn get_mut(&mut self, handle: Handle<T>) -> &mut T {
         &mut self.items[handle.index()]
     }
+    /// Mutable items with their handles, in insertion order.
+    pub fn iter_mut(&mut self) -> impl ExactSizeIterator<Item = (Handle<T>, &mut T)> + '_ {
+        self.items
+            .iter_mut()
+            .enumerate()
+            .map(|(i, item)| (Handle::new(i as u32), item))
+    }
     /// The items as a slice, indexed like the handles.
     pub fn as_slice(&self) -> &[T] {
         &self.items
@@ -196,6 +203,9 @@ pub enum Dialect {
     Jfuzzylogic,
     /// fuzzylite 6–8 (its `FclExporter` layout).
     Fuzzylite,
+    /// fuzzylite's own FuzzyLite Language (`.fll`, `docs/language.md` §10): read with the
+    /// fuzzylite dialect's meanings, evaluated under the fuzzylite profile.
+    Fll,
 }
 
 /// How numbers the standard leaves open are computed (`docs/language.md` §6).
@@ -216,7 +226,7 @@ impl From<Dialect> for Semantics {
         match dialect {
             Dialect::Iec => Semantics::Iec,
             Dialect::Jfuzzylogic => Semantics::Jfuzzylogic,
-            Dialect::Fuzzylite => Semantics::Fuzzylite,
+            Dialect::Fuzzylite | Dialect::Fll => Semantics::Fuzzylite,
         }
     }
 }
@@ -365,6 +375,11 @@ pub struct Variable {
     pub enabled: bool,
     /// For outputs: the `DEFUZZIFY` settings. `None` for inputs.
     pub defuzz: Option<Defuzz>,
+    /// For inputs: fuzzylite's `lock-range: true` (`.fll`): the fuzzylite profile clamps the
+    /// input into `RANGE` before fuzzifying it (the iec profile always does). FCL has no
+    /// syntax for it.
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    pub lock_range: bool,
 }
 
 /// The `DEFUZZIFY` settings of an output variable.
@@ -380,6 +395,11 @@ pub struct Defuzz {
     pub lock_previous: bool,
     /// fuzzylite `LOCK : RANGE`: clamp the crisp value into `RANGE`.
     pub lock_range: bool,
+    /// The resolution of this output's integral defuzzifier when it differs from the block's
+    /// (`.fll` `defuzzifier: Centroid 200` on one output and another resolution on another);
+    /// `None`: the block's. FCL has no syntax for it.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub resolution: Option<u32>,
 }
 
 /// What an output takes when no rule fired.
@@ -919,8 +939,118 @@ pub struct RuleBlock {
     pub accu: Option<SNorm>,
     /// fuzzylite `ENABLED : FALSE` skips the block.
     pub enabled: bool,
+    /// fuzzylite's activation method (`.fll` `activation:`): which rules fire, and with what
+    /// degree. FCL has no syntax for it: always [`Activation::General`] there.
+    #[serde(skip_serializing_if = "Activation::is_general")]
+    pub activation: Activation,
     /// Rules in evaluation order: explicit rules, then expanded table rules.
     pub rules: Vec<Rule>,
+}
+
+/// fuzzylite's activation methods (its `Activation` classes): after the rules' activation
+/// degrees (weight × antecedent) are computed, which rules fire and with what degree.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
+pub enum Activation {
+    /// Every rule fires with its degree.
+    #[default]
+    General,
+    /// Each rule's degree divided by the sum of the block's degrees.
+    Proportional,
+    /// The first `n` rules (in order) whose degree is at least `threshold` (and above 0).
+    First {
+        /// How many rules.
+        n: u32,
+        /// The smallest degree that fires.
+        #[serde(serialize_with = "serialize_f64")]
+        threshold: f64,
+    },
+    /// The last `n` rules whose degree is at least `threshold` (and above 0).
+    Last {
+        /// How many rules.
+        n: u32,
+        /// The smallest degree that fires.
+        #[serde(serialize_with = "serialize_f64")]
+        threshold: f64,
+    },
+    /// The `n` rules of highest degree above 0 (ties: the earlier rule first).
+    Highest {
+        /// How many rules.
+        n: u32,
+    },
+    /// The `n` rules of lowest degree above 0 (ties: the earlier rule first).
+    Lowest {
+        /// How many rules.
+        n: u32,
+    },
+    /// The rules whose degree compares to `value` as `comparison` says.
+    Threshold {
+        /// How the degree is compared.
+        comparison: Comparison,
+        /// With what.
+        #[serde(serialize_with = "serialize_f64")]
+        value: f64,
+    },
+}
+
+impl Activation {
+    /// The default: every rule fires with its own degree.
+    pub fn is_general(&self) -> bool {
+        *self == Activation::General
+    }
+}
+
+/// The comparison of fuzzylite's `Threshold` activation.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize)]
+pub enum Comparison {
+    /// `<`
+    Lt,
+    /// `<=`
+    Le,
+    /// `==`
+    Eq,
+    /// `!=`
+    Ne,
+    /// `>=`
+    Ge,
+    /// `>`
+    Gt,
+}
+
+impl Comparison {
+    /// From fuzzylite's operator text.
+    pub fn parse(s: &str) -> Option<Comparison> {
+        Some(match s {
+            "<" => Comparison::Lt,
+            "<=" => Comparison::Le,
+            "==" => Comparison::Eq,
+            "!=" => Comparison::Ne,
+            ">=" => Comparison::Ge,
+            ">" => Comparison::Gt,
+            _ => return None,
+        })
+    }
+    /// fuzzylite's operator text.
+    pub fn symbol(self) -> &'static str {
+        match self {
+            Comparison::Lt => "<",
+            Comparison::Le => "<=",
+            Comparison::Eq => "==",
+            Comparison::Ne => "!=",
+            Comparison::Ge => ">=",
+            Comparison::Gt => ">",
+        }
+    }
+    /// `degree (self) value`.
+    pub fn holds(self, degree: f64, value: f64) -> bool {
+        match self {
+            Comparison::Lt => degree < value,
+            Comparison::Le => degree <= value,
+            Comparison::Eq => degree == value,
+            Comparison::Ne => degree != value,
+            Comparison::Ge => degree >= value,
+            Comparison::Gt => degree > value,
+        }
+    }
 }
 
 /// One rule.

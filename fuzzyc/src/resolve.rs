@@ -182,6 +182,9 @@ pub struct Output {
     pub lock_range: bool,
     /// Neither terms nor `METHOD`: a declared output nothing defines (jFuzzyLogic's `noRules`).
     pub bare: bool,
+    /// This output's own resolution (an `.fll` output whose `defuzzifier:` gives another
+    /// resolution than the block's), unless the caller set one; `None`: [`Resolved::resolution`].
+    pub resolution: Option<u32>,
 }
 
 /// One rule block's operators, resolved.
@@ -272,11 +275,20 @@ pub fn resolve_all(block: &FunctionBlock, options: &Options) -> (Resolved, Vec<F
         output_of_var[h.index()] = Some(o);
     }
     let concluded = concluded_outputs(block, &output_of_var);
-    let outputs: Vec<Output> = block
+    let mut outputs: Vec<Output> = block
         .outputs()
         .enumerate()
         .map(|(o, (h, v))| output(block, sem, h, v, concluded[o], &mut errors))
         .collect();
+    for out in &mut outputs {
+        if options.resolution.is_some() {
+            out.resolution = None;
+        } else if let Some(n) = out.resolution
+            && let Err(message) = ir::check_resolution(n)
+        {
+            errors.push(Finding::error(codes::RESOLUTION, message, Item::Block));
+        }
+    }
     let rule_blocks = block
         .rule_blocks
         .iter()
@@ -379,6 +391,7 @@ fn output(
         lock_previous: defuzz.is_some_and(|d| d.lock_previous),
         lock_range: defuzz.is_some_and(|d| d.lock_range),
         bare: v.terms.is_empty() && method_given.is_none(),
+        resolution: defuzz.and_then(|d| d.resolution),
     }
 }
 

@@ -74,6 +74,7 @@ fn nine_by_nine(singletons: bool) -> FunctionBlock {
             accu: None,
             lock_previous: false,
             lock_range: false,
+            resolution: None,
         }),
     );
     let mut handles = [vec![], vec![], vec![]];

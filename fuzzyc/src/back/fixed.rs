@@ -605,6 +605,43 @@ fn buildable(cx: &mut Ctx<'_>, block: &FunctionBlock, resolved: &Resolved) -> Op
         // Resolve has said so.
         return None;
     }
+    // What only an `.fll` can say: fuzzylite's activation methods and an output's own
+    // resolution (the generated code samples every output at one resolution).
+    let mut refused = false;
+    for (bh, rb) in block.rule_blocks.iter() {
+        if !rb.activation.is_general() {
+            cx.unsupported(
+                format!(
+                    "fuzzylite's `{:?}` activation of rule block {} (the generated code fires \
+                     every rule, as `General` does)",
+                    rb.activation,
+                    rb.name.clone().unwrap_or_else(|| format!("{}", bh.index() + 1))
+                ),
+                cx.spans
+                    .and_then(|s| s.rule_blocks.get(bh.index()).copied())
+                    .unwrap_or_default(),
+            );
+            refused = true;
+        }
+    }
+    for out in &resolved.outputs {
+        if let Some(n) = out.resolution {
+            cx.unsupported(
+                format!(
+                    "output `{}` has its own resolution {n} (the generated code samples every \
+                     output at one resolution; pass `--resolution`)",
+                    block.variables[out.var].name
+                ),
+                cx.spans
+                    .and_then(|s| s.variables.get(out.var.index()).copied())
+                    .unwrap_or_default(),
+            );
+            refused = true;
+        }
+    }
+    if refused {
+        return None;
+    }
     let resolution = resolution(resolved);
     if let Err(message) = check_resolution(resolution) {
         cx.diags.push(Diagnostic::error(

@@ -56,6 +56,7 @@ impl B {
                 accu: None,
                 lock_previous: false,
                 lock_range: false,
+                resolution: None,
             }),
         })
     }

@@ -176,5 +176,6 @@ fn dialect_name(dialect: fuzzyc::ir::Dialect) -> &'static str {
         fuzzyc::ir::Dialect::Iec => "iec",
         fuzzyc::ir::Dialect::Jfuzzylogic => "jfuzzylogic",
         fuzzyc::ir::Dialect::Fuzzylite => "fuzzylite",
+        fuzzyc::ir::Dialect::Fll => "fll",
     }
 }

@@ -40,6 +40,8 @@ pub enum DialectArg {
     Jfuzzylogic,
     /// fuzzylite 6–8.
     Fuzzylite,
+    /// fuzzylite's FuzzyLite Language (`.fll`).
+    Fll,
 }
 
 impl From<DialectArg> for Dialect {
@@ -48,6 +50,7 @@ impl From<DialectArg> for Dialect {
             DialectArg::Iec => Dialect::Iec,
             DialectArg::Jfuzzylogic => Dialect::Jfuzzylogic,
             DialectArg::Fuzzylite => Dialect::Fuzzylite,
+            DialectArg::Fll => Dialect::Fll,
         }
     }
 }

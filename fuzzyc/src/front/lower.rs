@@ -289,7 +289,9 @@ impl Lower<'_> {
                         accu: None,
                         lock_previous: false,
                         lock_range: false,
+                        resolution: None,
                     }),
+                    lock_range: false,
                 });
                 self.var_spans.push(d.name.span);
                 self.var_by_name.insert(k, h);
@@ -589,6 +591,7 @@ impl Lower<'_> {
             accu: None,
             lock_previous: false,
             lock_range: false,
+            resolution: None,
         })
     }
 
@@ -1395,6 +1398,7 @@ impl Lower<'_> {
             act: None,
             accu: None,
             enabled: true,
+            activation: Activation::General,
             rules: Vec::new(),
         };
         let mut set: HashMap<&'static str, Span> = HashMap::new();

@@ -75,6 +75,7 @@ use crate::ir::{Dialect, Module, Span};
 
 mod ast;
 mod detect;
+pub(crate) mod fll;
 mod lower;
 pub use lower::MAX_RANGE_MAGNITUDE;
 mod syntax;
@@ -84,12 +85,12 @@ pub mod codes {
     pub use crate::codes::{
         BAD_NUMBER, BAD_OPTION, BAD_RANGE, BAD_SETTING, BAD_WEIGHT, BINARY, COGS_CONTINUOUS,
         CONCLUDES_INPUT, DEFAULT_PLAIN_EQ, DEGREE_RANGE, DUPLICATE_RULE, DUPLICATE_RULE_ACCEPTED,
-        DUPLICATE_SETTING, DUPLICATE_TERM, DUPLICATE_VAR, EMPTY, EMPTY_BLOCK, INTEGRAL_SINGLETONS,
+        DUPLICATE_SETTING, DUPLICATE_TERM, DUPLICATE_VAR, EMPTY, EMPTY_BLOCK, FLL_KEY, INTEGRAL_SINGLETONS,
         INVALID_UTF8, MISPLACED, MISSING_ACCU, MISSING_DEFAULT, MISSING_END, MISSING_SEMI,
         MISSING_SEMI_INSERTED, NAN_PARAM, NOT_POSITIVE, OUTPUT_UNASSIGNED, POINTS_UNSORTED,
         RANGE_GAP, READ_AS_JFUZZYLOGIC, SHAPE_ARITY, SHAPE_ORDER, SYNTAX, TABLE_DUPLICATE,
         TABLE_EMPTY_CELL, TABLE_ROW_LEN, TERM_OUTSIDE_RANGE, TOO_COMPLEX, TOO_WIDE, UNDEFINED_TERM,
-        UNDEFINED_VAR, UNKNOWN_METHOD, UNKNOWN_OPERATOR, UNKNOWN_OPTION, UNKNOWN_SHAPE,
+        UNDEFINED_VAR, UNKNOWN_METHOD, UNKNOWN_ACTIVATION, UNKNOWN_OPERATOR, UNKNOWN_OPTION, UNKNOWN_SHAPE,
         UNNAMED_RULEBLOCK, UNTERMINATED_COMMENT, UNUSED_TERM, WRONG_KIND,
     };
     pub use crate::codes::{DIALECT_DETECTED, GROUPED_OTHERWISE};
@@ -139,6 +140,9 @@ pub fn detect_dialect(text: &str) -> Dialect {
 /// output without `RANGE`) and jFuzzyLogic reads it without errors: most such files in the
 /// wild were written for jFuzzyLogic. Then it is read as jFuzzyLogic, with warning W0011.
 pub fn compile(source: &SourceFile, options: &FrontOptions) -> Result<Checked, Vec<Diagnostic>> {
+    if is_fll(source, options) {
+        return compile_fll(source);
+    }
     if let Some(dialect) = options.dialect {
         return compile_as(source, dialect);
     }
@@ -226,6 +230,7 @@ fn dialect_note(dialect: Dialect, reason: detect::Reason, at: Span) -> Diagnosti
         Dialect::Iec => "iec",
         Dialect::Jfuzzylogic => "jfuzzylogic",
         Dialect::Fuzzylite => "fuzzylite",
+        Dialect::Fll => "fll",
     };
     Diagnostic::note(
         codes::DIALECT_DETECTED,
@@ -295,6 +300,109 @@ fn only_jfuzzylogic_reads(
     }
 }
 
+/// Whether `source` is read as FLL: forced with `--dialect fll`, or (no dialect forced) named
+/// `*.fll` or starting with an FLL section header (`docs/language.md` §10).
+pub fn is_fll(source: &SourceFile, options: &FrontOptions) -> bool {
+    match options.dialect {
+        Some(d) => d == Dialect::Fll,
+        None => {
+            let name = source.name.to_ascii_lowercase();
+            name.ends_with(".fll") || fll::looks_like_fll(&source.text)
+        }
+    }
+}
+
+/// [`compile`] of an `.fll` file: its lines into the syntax tree, lowered with the fuzzylite
+/// dialect's meanings, then what only FLL says (activation, per-output resolution, input
+/// `lock-range`) set on the IR.
+fn compile_fll(source: &SourceFile) -> Result<Checked, Vec<Diagnostic>> {
+    let mut diags = Vec::new();
+    let (file, extras) = fll::parse(&source.text, &mut diags);
+    let syntax_errors = diags.iter().any(Diagnostic::is_error);
+    if file.blocks.is_empty() && !syntax_errors {
+        let len = source.text.len();
+        let first = source
+            .text
+            .find(|c: char| !c.is_whitespace())
+            .unwrap_or(len);
+        diags.push(
+            Diagnostic::error(
+                codes::EMPTY,
+                "no `Engine:`, variable or rule block in this `.fll` file",
+                Span::new(first, first),
+            )
+            .with_help("an FLL file holds `Engine: name`, `InputVariable: name` … sections"),
+        );
+    }
+    let mut module = Module {
+        dialect: Dialect::Fll,
+        blocks: Vec::new(),
+        spans: Vec::new(),
+    };
+    let mut sem = Vec::new();
+    for block in &file.blocks {
+        let (mut b, spans) = lower::lower_block(block, Dialect::Fuzzylite, &mut sem);
+        fll_extras(&mut b, &extras);
+        module.blocks.push(b);
+        module.spans.push(spans);
+    }
+    if syntax_errors {
+        sem.retain(Diagnostic::is_error);
+    }
+    diags.extend(sem);
+    finish(module, diags)
+}
+
+/// Sets on the lowered block what the syntax tree of an `.fll` could not hold.
+fn fll_extras(b: &mut crate::ir::FunctionBlock, extras: &fll::Extras) {
+    for ((_, rb), a) in b.rule_blocks.iter_mut().zip(&extras.activations) {
+        if let Some((a, _)) = a {
+            rb.activation = *a;
+        }
+    }
+    for (_, v) in b.variables.iter_mut() {
+        if v.kind == crate::ir::VarKind::Input
+            && extras
+                .locked_inputs
+                .iter()
+                .any(|n| n.eq_ignore_ascii_case(&v.name))
+        {
+            v.lock_range = true;
+        }
+    }
+    // One resolution for every integral output becomes the block's; otherwise each output that
+    // gives one keeps its own.
+    let given = |name: &str| {
+        extras
+            .resolutions
+            .iter()
+            .find(|(n, _, _)| n.eq_ignore_ascii_case(name))
+            .map(|(_, r, _)| *r)
+    };
+    let integral: Vec<Option<u32>> = b
+        .variables
+        .iter()
+        .filter(|(_, v)| {
+            v.defuzz
+                .as_ref()
+                .and_then(|d| d.method)
+                .is_some_and(|m| m.is_integral())
+        })
+        .map(|(_, v)| given(&v.name))
+        .collect();
+    if let Some(&Some(first)) = integral.first()
+        && integral.iter().all(|r| *r == Some(first))
+    {
+        b.options.resolution = Some(first);
+        return;
+    }
+    for (_, v) in b.variables.iter_mut() {
+        if let (Some(r), Some(d)) = (given(&v.name), v.defuzz.as_mut()) {
+            d.resolution = Some(r);
+        }
+    }
+}
+
 /// [`compile`] in a given dialect.
 fn compile_as(source: &SourceFile, dialect: Dialect) -> Result<Checked, Vec<Diagnostic>> {
     let mut diags = Vec::new();
@@ -352,6 +460,11 @@ fn compile_as(source: &SourceFile, dialect: Dialect) -> Result<Checked, Vec<Diag
         }
         diags.extend(sem);
     }
+    finish(module, diags)
+}
+
+/// The end of every reading: errors, or the module with its reading warnings, sorted.
+fn finish(module: Module, mut diags: Vec<Diagnostic>) -> Result<Checked, Vec<Diagnostic>> {
     if diags.iter().any(Diagnostic::is_error) {
         diags.sort_by_key(|d| (d.span().start, d.span().end));
         Err(diags)

@@ -854,6 +854,8 @@ impl Fast {
     /// rule's condition on input propositions only, no sparse rule block that could skip rules.
     pub(super) fn plan(engine: &Engine) -> Option<Fast> {
         let qualifies = matches!(engine.sem, Semantics::Fuzzylite | Semantics::Iec)
+            && engine.blocks.iter().all(|b| b.activation.is_general())
+            && !engine.input_locked.iter().any(|&l| l)
             && engine
                 .outs
                 .iter()

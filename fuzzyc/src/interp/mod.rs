@@ -340,6 +340,12 @@ pub struct Engine {
     acts: Vec<Act>,
     order: Vec<usize>,
     rule_deg: Vec<f64>,
+    /// Activation degrees (weight × antecedent) of the rules of a block with a fuzzylite
+    /// activation method other than `General`, and the order it fires them in.
+    act_deg: Vec<f64>,
+    act_order: Vec<usize>,
+    /// Inputs with fuzzylite's `lock-range: true`: clamped into `RANGE` under every profile.
+    input_locked: Vec<bool>,
     /// jFuzzyLogic's discrete defuzzifier: distinct x → accumulated degree (`n_points` used).
     /// Fixed length, not capacity, so that a cloned engine keeps its room.
     points: Vec<(f64, f64)>,
@@ -365,6 +371,8 @@ struct BlockC {
     start: usize,
     end: usize,
     sparse: bool,
+    /// fuzzylite's activation method (`.fll`); not `General`: [`Engine::run_activation`].
+    activation: ir::Activation,
 }
 
 /// `ys[i] = ACCU(ys[i], ACT(d, tab[i]))`, with the operator pair fixed at compile time (one
@@ -812,6 +820,7 @@ fn compile_outputs(
             && lo.is_finite()
             && hi.is_finite()
         {
+            let n_samples = out.resolution.map_or(n_samples, |n| n as usize);
             let step = (hi - lo) / n_samples as f64;
             if jfl {
                 let mut x = lo;
@@ -1020,7 +1029,12 @@ fn sparse_index(
                 by_term[first].push(ri);
             }
         }
-        blocks.push(BlockC { start, end, sparse });
+        blocks.push(BlockC {
+            start,
+            end,
+            sparse,
+            activation: ir::Activation::General,
+        });
     }
     let mut sparse_start = vec![(0usize, 0usize); n_terms];
     let mut sparse_rules = Vec::new();
@@ -1157,8 +1171,14 @@ impl Engine {
         mark_skips(&mut rules, &compiled_outs, sem);
         mark_need_acts(&mut compiled_outs, block, &out_of_var, jfl);
         let cons = flatten_conclusions(&mut rules, &compiled_outs, sem);
-        let (blocks, sparse_start, sparse_rules, max_block) =
+        let (mut blocks, sparse_start, sparse_rules, max_block) =
             sparse_index(block.terms.len(), &rules, &block_ranges);
+        for (b, (_, rb)) in blocks.iter_mut().zip(block.rule_blocks.iter()) {
+            if !rb.activation.is_general() {
+                b.activation = rb.activation;
+                b.sparse = false;
+            }
+        }
 
         let input_terms: Vec<usize> = (0..block.terms.len())
             .filter(|&t| out_of_var[block.terms.as_slice()[t].variable.index()].is_none())
@@ -1209,6 +1229,9 @@ impl Engine {
             ],
             order,
             rule_deg: Vec::new(),
+            act_deg: Vec::new(),
+            act_order: Vec::new(),
+            input_locked: block.inputs().map(|(_, v)| v.lock_range).collect(),
             points: Vec::new(),
             n_points: 0,
             blocks,
@@ -1236,6 +1259,8 @@ impl Engine {
             .unwrap_or(0);
         engine.points = vec![(0.0, 0.0); cap];
         engine.rule_deg = vec![0.0; engine.rules.len()];
+        engine.act_deg = vec![0.0; engine.rules.len()];
+        engine.act_order = vec![0; engine.rules.len()];
         engine.tabulate();
         engine.fast = Fast::plan(&engine);
         engine.reset();
@@ -1436,7 +1461,7 @@ impl Engine {
         let mut bounded = true;
         for (k, &vi) in self.inputs.iter().enumerate() {
             let mut x = inputs[k];
-            if sem == Semantics::Iec
+            if (sem == Semantics::Iec || self.input_locked[k])
                 && let Some(r) = self.input_ranges[k]
                 && !x.is_nan()
             {
@@ -1486,7 +1511,9 @@ impl Engine {
         // 3. Rules, in block order.
         for bi in 0..self.blocks.len() {
             let b = self.blocks[bi];
-            if b.sparse && sparse_ok {
+            if !b.activation.is_general() {
+                self.run_activation(b);
+            } else if b.sparse && sparse_ok {
                 // Rules whose first term has μ = 0 have degree exactly 0 (every t-norm maps
                 // (0, y ∈ [0, 1]) to 0) and skip_zero says their conclusions change nothing.
                 self.rule_deg[b.start..b.end].fill(0.0);
@@ -1541,6 +1568,124 @@ impl Engine {
             };
             self.values[self.outs[oi].var] = y;
             outputs[oi] = y;
+        }
+    }
+
+    /// The rules of a block with a fuzzylite activation method other than `General`
+    /// (pyfuzzylite's `Activation` classes): every rule's activation degree (its weight × its
+    /// antecedent), then the rules the method picks fire with the degree it gives.
+    fn run_activation(&mut self, b: BlockC) {
+        use ir::Activation as A;
+        let mut n_sel = 0;
+        for ri in b.start..b.end {
+            let d = self.rule_degree(ri);
+            self.rule_deg[ri] = d;
+            let w = self.rules[ri].consequents.first().map_or(1.0, |(c, _)| c.weight);
+            self.act_deg[ri] = w * d;
+        }
+        let mut pick = |this: &mut Self, ri: usize| {
+            this.act_order[n_sel] = ri;
+            n_sel += 1;
+        };
+        match b.activation {
+            A::General => (b.start..b.end).for_each(|ri| pick(self, ri)),
+            A::Proportional => {
+                let sum: f64 = self.act_deg[b.start..b.end].iter().sum();
+                if sum > 0.0 {
+                    for ri in b.start..b.end {
+                        self.act_deg[ri] /= sum;
+                        pick(self, ri);
+                    }
+                }
+            }
+            A::First { n, threshold } | A::Last { n, threshold } => {
+                let first = matches!(b.activation, A::First { .. });
+                let mut count = 0u32;
+                for k in 0..b.end - b.start {
+                    let ri = if first { b.start + k } else { b.end - 1 - k };
+                    let a = self.act_deg[ri];
+                    if count < n && a > 0.0 && a >= threshold {
+                        pick(self, ri);
+                        count += 1;
+                    }
+                }
+            }
+            A::Highest { n } | A::Lowest { n } => {
+                for ri in b.start..b.end {
+                    if self.act_deg[ri] > 0.0 {
+                        pick(self, ri);
+                    }
+                }
+                let high = matches!(b.activation, A::Highest { .. });
+                let deg = &self.act_deg;
+                // Stable: of equal degrees, the earlier rule first.
+                self.act_order[..n_sel].sort_by(|&x, &y| {
+                    let o = deg[x].total_cmp(&deg[y]);
+                    if high { o.reverse() } else { o }
+                });
+                n_sel = n_sel.min(n as usize);
+            }
+            A::Threshold { comparison, value } => {
+                for ri in b.start..b.end {
+                    if comparison.holds(self.act_deg[ri], value) {
+                        pick(self, ri);
+                    }
+                }
+            }
+        }
+        for k in 0..n_sel {
+            let ri = self.act_order[k];
+            let a = self.act_deg[ri];
+            self.conclude(ri, a);
+        }
+    }
+
+    /// Rule `ri`'s antecedent degree.
+    fn rule_degree(&self, ri: usize) -> f64 {
+        let r = self.rf[ri];
+        match r.kind {
+            RuleKind::Input => self.ts[r.a].mu,
+            RuleKind::AndMin => norms::nmin(self.ts[r.a].mu, self.ts[r.b].mu),
+            RuleKind::AndProd => self.ts[r.a].mu * self.ts[r.b].mu,
+            RuleKind::And => tnorm(r.and, self.ts[r.a].mu, self.ts[r.b].mu),
+            RuleKind::Tree => {
+                let rule = &self.rules[ri];
+                self.antecedent(&rule.antecedent, rule.and, rule.or)
+            }
+        }
+    }
+
+    /// Records the conclusions of rule `ri` fired with activation degree `a` (its weight
+    /// already applied), as pyfuzzylite's `Consequent.modify` does.
+    fn conclude(&mut self, ri: usize, a: f64) {
+        let sem = self.sem;
+        let rule = &self.rules[ri];
+        let mut carried = a;
+        for (c, accu) in &rule.consequents {
+            let o = &mut self.outs[c.out];
+            if !o.enabled {
+                continue;
+            }
+            let degree = if sem == Semantics::Fuzzylite {
+                carried = hedges(&c.hedges, carried);
+                activation_degree(carried)
+            } else {
+                hedges(&c.hedges, a)
+            };
+            self.acts[o.acts_start + o.acts_len] = Act {
+                term: c.term,
+                degree,
+                act: rule.act,
+                accu: *accu,
+            };
+            o.acts_len += 1;
+            o.fired |= degree != 0.0;
+            if self.ts[c.term].seen {
+                self.ts[c.term].deg = snorm(*accu, self.ts[c.term].deg, degree);
+            } else {
+                self.ts[c.term].seen = true;
+                self.ts[c.term].deg = degree;
+            }
         }
     }
 

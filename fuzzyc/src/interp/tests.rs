@@ -101,6 +101,7 @@ fn defuzz(method: DefuzzMethod, default: DefaultValue) -> Option<Defuzz> {
         accu: None,
         lock_previous: false,
         lock_range: false,
+        resolution: None,
     })
 }
 
