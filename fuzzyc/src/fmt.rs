@@ -963,6 +963,7 @@ mod tests {
                     lock_range: false,
                     resolution: None,
                 }),
+                lock_range: false,
             });
         }
         let mut rule_blocks = Arena::default();
@@ -973,6 +974,7 @@ mod tests {
             act: Some(TNorm::Min),
             accu: Some(SNorm::Max),
             enabled: true,
+            activation: crate::ir::Activation::General,
             rules,
         });
         Module {

@@ -57,6 +57,7 @@ fn nine_by_nine(singletons: bool) -> FunctionBlock {
             terms: vec![],
             enabled: true,
             defuzz,
+            lock_range: false,
         })
     };
     let e = var("error", VarKind::Input, None);
@@ -137,6 +138,7 @@ fn nine_by_nine(singletons: bool) -> FunctionBlock {
         act: Some(TNorm::Min),
         accu: Some(SNorm::Max),
         enabled: true,
+        activation: fuzzyc::ir::Activation::General,
         rules,
     });
     FunctionBlock {

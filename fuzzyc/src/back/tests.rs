@@ -34,6 +34,7 @@ impl B {
             terms: Vec::new(),
             enabled: true,
             defuzz: None,
+            lock_range: false,
         })
     }
     pub fn output(
@@ -58,6 +59,7 @@ impl B {
                 lock_range: false,
                 resolution: None,
             }),
+            lock_range: false,
         })
     }
     pub fn term(&mut self, var: Handle<Variable>, name: &str, shape: Shape) -> Handle<Term> {
@@ -103,6 +105,7 @@ impl B {
             act: Some(act),
             accu: Some(accu),
             enabled: true,
+            activation: crate::ir::Activation::General,
             rules,
         });
     }

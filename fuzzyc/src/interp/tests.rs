@@ -40,6 +40,7 @@ impl B {
             terms: Vec::new(),
             enabled: true,
             defuzz,
+            lock_range: false,
         })
     }
     fn term(&mut self, var: Handle<Variable>, name: &str, shape: Shape) -> Handle<Term> {
@@ -60,6 +61,7 @@ impl B {
             act: Some(TNorm::Min),
             accu,
             enabled: true,
+            activation: crate::ir::Activation::General,
             rules,
         });
     }
