@@ -202,7 +202,7 @@ fn points(pairs: impl Iterator<Item = (String, String)>) -> String {
 
 /// The fuzzylite class-name spelling of a shape whose parameters are all constants
 /// (`Triangle a b c`), when fuzzylite has one.
-fn class_name_form(shape: &Shape) -> Option<String> {
+pub(crate) fn class_name_form(shape: &Shape) -> Option<String> {
     let c = |v: &Value| v.as_const();
     Some(match shape {
         Shape::Triangle { a, b, c: cc } => format!("Triangle {}", nums(&[c(a)?, c(b)?, c(cc)?])),
@@ -348,7 +348,7 @@ fn shape_text(block: &FunctionBlock, term: &Term) -> String {
         .unwrap_or_default()
 }
 
-fn expr_text(block: &FunctionBlock, expr: &Expr) -> String {
+pub(crate) fn expr_text(block: &FunctionBlock, expr: &Expr) -> String {
     fn atom(block: &FunctionBlock, expr: &Expr) -> String {
         match expr {
             Expr::Num { value } if *value >= 0.0 || value.is_nan() => number(*value),
@@ -453,7 +453,7 @@ pub fn snorm_name(norm: SNorm) -> &'static str {
     }
 }
 
-fn hedge_name(hedge: Hedge) -> &'static str {
+pub(crate) fn hedge_name(hedge: Hedge) -> &'static str {
     match hedge {
         Hedge::Not => "NOT",
         Hedge::Very => "very",

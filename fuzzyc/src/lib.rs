@@ -19,6 +19,7 @@ pub mod codes;
 pub mod diag;
 #[cfg(feature = "toolchain")]
 pub mod drive;
+pub mod export;
 pub mod fmt;
 pub mod front;
 pub mod interp;

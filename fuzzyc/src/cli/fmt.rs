@@ -1,4 +1,5 @@
-//! `fuzzyc fmt`: rewrite any dialect as canonical IEC FCL.
+//! `fuzzyc fmt`: rewrite any input (FCL in any dialect, `.fll`) as canonical IEC FCL, fuzzylite
+//! FLL or MATLAB FIS; a construct the target cannot express is named and nothing is written.
 
 use super::{DialectArg, FAILURE, FormatArg, JsonTo, SUCCESS, error_line, exit, load, report};
 use fuzzyc::front::{self, FrontOptions};
@@ -10,7 +11,12 @@ use std::process::ExitCode;
 pub enum Target {
     /// Canonical IEC 61131-7 FCL.
     #[default]
+    #[value(alias = "fcl")]
     Iec,
+    /// fuzzylite's FuzzyLite Language (`.fll`).
+    Fll,
+    /// MATLAB Fuzzy Logic Toolbox `.fis` (Version 2.0).
+    Fis,
 }
 
 /// Pretty-print an FCL file (any dialect) as canonical IEC FCL.
@@ -61,9 +67,44 @@ pub fn run(args: &Args) -> ExitCode {
         }
     };
     let module = &checked.module;
-    let formatted = match args.to {
-        Target::Iec => fuzzyc::fmt::to_iec(module),
+    let written = match args.to {
+        Target::Iec => {
+            let refusals = fuzzyc::export::fcl_refusals(module);
+            if refusals.is_empty() {
+                Ok(fuzzyc::fmt::to_iec(module))
+            } else {
+                Err(refusals)
+            }
+        }
+        Target::Fll => fuzzyc::export::to_fll(module),
+        Target::Fis => fuzzyc::export::to_fis(module),
     };
+    let formatted = match written {
+        Ok(text) => text,
+        Err(refusals) => {
+            let target = match args.to {
+                Target::Iec => "FCL",
+                Target::Fll => "FLL",
+                Target::Fis => "FIS",
+            };
+            for r in &refusals {
+                error_line(&format!("cannot write as {target}: {r}"));
+            }
+            error_line(&format!(
+                "`{}` not written: {target} would mean less than the input",
+                source.name
+            ));
+            return exit(FAILURE);
+        }
+    };
+    if args.to != Target::Iec {
+        let mut outputs = super::outputs::Outputs::default();
+        outputs.add("-o", args.output.as_deref(), formatted);
+        return match outputs.commit() {
+            Ok(()) => exit(SUCCESS),
+            Err(e) => e.report(),
+        };
+    }
     // The two changes fmt makes to the IR: say where, with the front end's own warnings.
     for n in fuzzyc::fmt::namings(module) {
         note_line(&format!(
