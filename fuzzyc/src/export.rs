@@ -9,6 +9,23 @@ use crate::fmt::{class_name_form, expr_text, hedge_name, number};
 use crate::ir::*;
 use std::fmt::Write as _;
 
+/// `module` with every rule of an `.fll` numbered in order (FLL rules have no numbers; FCL
+/// would write a run of unnumbered rules that forms a table as a `RULETABLE`, which reads back
+/// after the numbered rules, so in another order).
+pub fn numbered_for_fcl(module: &Module) -> Module {
+    let mut m = module.clone();
+    if m.dialect == Dialect::Fll {
+        for b in &mut m.blocks {
+            for (_, rb) in b.rule_blocks.iter_mut() {
+                for (i, r) in rb.rules.iter_mut().enumerate() {
+                    r.number = Some(i as u32 + 1);
+                }
+            }
+        }
+    }
+    m
+}
+
 /// What canonical FCL cannot express: what only an `.fll` says.
 pub fn fcl_refusals(module: &Module) -> Vec<String> {
     let mut out = Vec::new();
@@ -82,7 +99,11 @@ fn snorm_class(s: SNorm) -> &'static str {
 
 /// The `ACCU` an output is aggregated with: its own, else the one of the rule blocks that
 /// conclude it (`Err` when they differ).
-fn output_accu(b: &FunctionBlock, h: Handle<Variable>, v: &Variable) -> Result<Option<SNorm>, String> {
+fn output_accu(
+    b: &FunctionBlock,
+    h: Handle<Variable>,
+    v: &Variable,
+) -> Result<Option<SNorm>, String> {
     if let Some(a) = v.defuzz.as_ref().and_then(|d| d.accu) {
         return Ok(Some(a));
     }
@@ -105,7 +126,11 @@ fn output_accu(b: &FunctionBlock, h: Handle<Variable>, v: &Variable) -> Result<O
     Ok(found)
 }
 
-fn one_block<'m>(module: &'m Module, what: &str, refuse: &mut Vec<String>) -> Option<&'m FunctionBlock> {
+fn one_block<'m>(
+    module: &'m Module,
+    what: &str,
+    refuse: &mut Vec<String>,
+) -> Option<&'m FunctionBlock> {
     match module.blocks.as_slice() {
         [b] => Some(b),
         [] => {
@@ -188,11 +213,18 @@ fn fll_cond(b: &FunctionBlock, a: &Antecedent, top: bool, refuse: &mut Vec<Strin
             s
         }
         Antecedent::Not { .. } => {
-            refuse.push("a rule with `NOT (condition)`: FLL negates only propositions (`x is not t`)".into());
+            refuse.push(
+                "a rule with `NOT (condition)`: FLL negates only propositions (`x is not t`)"
+                    .into(),
+            );
             String::new()
         }
         Antecedent::And { lhs, rhs } | Antecedent::Or { lhs, rhs } => {
-            let op = if matches!(a, Antecedent::And { .. }) { "and" } else { "or" };
+            let op = if matches!(a, Antecedent::And { .. }) {
+                "and"
+            } else {
+                "or"
+            };
             // Parentheses around every compound operand: the reading is then the same
             // whatever the precedence.
             let side = |x: &Antecedent, r: &mut Vec<String>| match x {
@@ -220,7 +252,11 @@ pub fn to_fll(module: &Module) -> Result<String, Vec<String>> {
         let _ = writeln!(
             out,
             "{}: {}",
-            if input { "InputVariable" } else { "OutputVariable" },
+            if input {
+                "InputVariable"
+            } else {
+                "OutputVariable"
+            },
             v.name
         );
         let _ = writeln!(out, "  enabled: {}", v.enabled);
@@ -247,11 +283,7 @@ pub fn to_fll(module: &Module) -> Result<String, Vec<String>> {
             let _ = writeln!(out, "  lock-range: {}", d.lock_range);
             match output_accu(b, h, v) {
                 Ok(a) => {
-                    let _ = writeln!(
-                        out,
-                        "  aggregation: {}",
-                        a.map_or("none", snorm_class)
-                    );
+                    let _ = writeln!(out, "  aggregation: {}", a.map_or("none", snorm_class));
                 }
                 Err(e) => refuse.push(e),
             }
@@ -303,7 +335,10 @@ pub fn to_fll(module: &Module) -> Result<String, Vec<String>> {
         let _ = writeln!(out, "  implication: {}", rb.act.map_or("none", tnorm_class));
         let _ = writeln!(out, "  activation: {}", activation_text(&rb.activation));
         for r in &rb.rules {
-            let mut text = format!("  rule: if {} then ", fll_cond(b, &r.antecedent, true, &mut refuse));
+            let mut text = format!(
+                "  rule: if {} then ",
+                fll_cond(b, &r.antecedent, true, &mut refuse)
+            );
             let parts: Vec<String> = r
                 .consequents
                 .iter()
@@ -332,7 +367,11 @@ pub fn to_fll(module: &Module) -> Result<String, Vec<String>> {
             out.push('\n');
         }
     }
-    if refuse.is_empty() { Ok(out) } else { Err(dedup(refuse)) }
+    if refuse.is_empty() {
+        Ok(out)
+    } else {
+        Err(dedup(refuse))
+    }
 }
 
 fn dedup(mut v: Vec<String>) -> Vec<String> {
@@ -344,7 +383,12 @@ fn dedup(mut v: Vec<String>) -> Vec<String> {
 /// The MATLAB membership function of a shape, `(name, params)`, or why `.fis` has none.
 fn fis_mf(t: &Term, sugeno: bool) -> Result<(&'static str, Vec<f64>), String> {
     let c = |v: &Value| v.as_const();
-    let none = |what: &str| format!("term `{}` is {what}, which `.fis` has no membership function for", t.name);
+    let none = |what: &str| {
+        format!(
+            "term `{}` is {what}, which `.fis` has no membership function for",
+            t.name
+        )
+    };
     if t.height != 1.0 {
         return Err(format!(
             "term `{}` has height {}, which a `.fis` membership function cannot carry",
@@ -356,7 +400,11 @@ fn fis_mf(t: &Term, sugeno: bool) -> Result<(&'static str, Vec<f64>), String> {
     Ok(match &t.shape {
         Shape::Triangle { a, b, c: cc } => (
             "trimf",
-            vec![c(a).ok_or_else(var)?, c(b).ok_or_else(var)?, c(cc).ok_or_else(var)?],
+            vec![
+                c(a).ok_or_else(var)?,
+                c(b).ok_or_else(var)?,
+                c(cc).ok_or_else(var)?,
+            ],
         ),
         Shape::Trapezoid { a, b, c: cc, d } => (
             "trapmf",
@@ -367,9 +415,10 @@ fn fis_mf(t: &Term, sugeno: bool) -> Result<(&'static str, Vec<f64>), String> {
                 c(d).ok_or_else(var)?,
             ],
         ),
-        Shape::Gaussian { mean, sigma } => {
-            ("gaussmf", vec![c(sigma).ok_or_else(var)?, c(mean).ok_or_else(var)?])
-        }
+        Shape::Gaussian { mean, sigma } => (
+            "gaussmf",
+            vec![c(sigma).ok_or_else(var)?, c(mean).ok_or_else(var)?],
+        ),
         Shape::GaussianProduct {
             mean1,
             sigma1,
@@ -403,7 +452,10 @@ fn fis_mf(t: &Term, sugeno: bool) -> Result<(&'static str, Vec<f64>), String> {
             top_left,
             top_right,
             bottom_right,
-        } => ("pimf", vec![*bottom_left, *top_left, *top_right, *bottom_right]),
+        } => (
+            "pimf",
+            vec![*bottom_left, *top_left, *top_right, *bottom_right],
+        ),
         Shape::SShape { start, end } => ("smf", vec![*start, *end]),
         Shape::ZShape { start, end } => ("zmf", vec![*start, *end]),
         Shape::Constant { value } if sugeno => ("constant", vec![*value]),
@@ -416,11 +468,15 @@ fn fis_mf(t: &Term, sugeno: bool) -> Result<(&'static str, Vec<f64>), String> {
             ("linear", all)
         }
         Shape::SigmoidDifference { .. } => {
-            return Err(none("a fuzzylite `SigmoidDifference` (|difference|, not `dsigmf`)"));
+            return Err(none(
+                "a fuzzylite `SigmoidDifference` (|difference|, not `dsigmf`)",
+            ));
         }
         Shape::Cosine { .. } => return Err(none("a `Cosine`")),
         Shape::Rectangle { .. } => return Err(none("a `Rectangle`")),
-        Shape::Discrete { .. } | Shape::Points { .. } => return Err(none("a points / `Discrete` term")),
+        Shape::Discrete { .. } | Shape::Points { .. } => {
+            return Err(none("a points / `Discrete` term"));
+        }
         Shape::Singleton { .. } | Shape::Singletons { .. } => return Err(none("a singleton")),
         Shape::Spike { .. } => return Err(none("a `Spike`")),
         Shape::Binary { .. } => return Err(none("a `Binary`")),
@@ -487,7 +543,9 @@ pub fn to_fis(module: &Module) -> Result<String, Vec<String>> {
     };
     let sugeno = outputs.first().is_some_and(|(_, v)| weighted(v));
     if outputs.iter().any(|(_, v)| weighted(v) != sugeno) {
-        refuse.push("weighted and integral outputs in one system: a `.fis` is Mamdani or Sugeno".into());
+        refuse.push(
+            "weighted and integral outputs in one system: a `.fis` is Mamdani or Sugeno".into(),
+        );
     }
     if b.options.resolution.is_some() {
         refuse.push(
@@ -501,7 +559,8 @@ pub fn to_fis(module: &Module) -> Result<String, Vec<String>> {
         match output_accu(b, h, v) {
             Ok(a) => {
                 if agg.is_some_and(|x| x != a) {
-                    refuse.push("outputs aggregated differently: a `.fis` has one AggMethod".into());
+                    refuse
+                        .push("outputs aggregated differently: a `.fis` has one AggMethod".into());
                 }
                 agg = Some(a);
             }
@@ -510,7 +569,8 @@ pub fn to_fis(module: &Module) -> Result<String, Vec<String>> {
         let m = d.and_then(|d| d.method);
         if let Some(m) = m {
             if defuzz.is_some_and(|x| x != m) {
-                refuse.push("outputs defuzzified differently: a `.fis` has one DefuzzMethod".into());
+                refuse
+                    .push("outputs defuzzified differently: a `.fis` has one DefuzzMethod".into());
             }
             defuzz = Some(m);
         }
@@ -531,19 +591,31 @@ pub fn to_fis(module: &Module) -> Result<String, Vec<String>> {
                 ));
             }
             if d.lock_range {
-                refuse.push(format!("output `{}` has `LOCK : RANGE`: a `.fis` cannot say so", v.name));
+                refuse.push(format!(
+                    "output `{}` has `LOCK : RANGE`: a `.fis` cannot say so",
+                    v.name
+                ));
             }
             if d.resolution.is_some() {
-                refuse.push(format!("output `{}` has its own resolution: a `.fis` has none", v.name));
+                refuse.push(format!(
+                    "output `{}` has its own resolution: a `.fis` has none",
+                    v.name
+                ));
             }
         }
     }
     for (_, v) in b.variables.iter() {
         if !v.enabled {
-            refuse.push(format!("variable `{}` is disabled: a `.fis` cannot say so", v.name));
+            refuse.push(format!(
+                "variable `{}` is disabled: a `.fis` cannot say so",
+                v.name
+            ));
         }
         if v.lock_range {
-            refuse.push(format!("input `{}` has `lock-range: true`: a `.fis` cannot say so", v.name));
+            refuse.push(format!(
+                "input `{}` has `lock-range: true`: a `.fis` cannot say so",
+                v.name
+            ));
         }
     }
     let and_name = |t: Option<TNorm>, r: &mut Vec<String>, what: &str| match t {
@@ -565,7 +637,11 @@ pub fn to_fis(module: &Module) -> Result<String, Vec<String>> {
             r.push(format!(
                 "the {what} `{}`: a `.fis` has `max`, `probor`{}",
                 crate::fmt::snorm_name(other),
-                if what == "aggregation" { " and `sum`" } else { "" }
+                if what == "aggregation" {
+                    " and `sum`"
+                } else {
+                    ""
+                }
             ));
             "max"
         }
@@ -620,7 +696,10 @@ pub fn to_fis(module: &Module) -> Result<String, Vec<String>> {
                 Some(r) => {
                     let _ = writeln!(out, "Range=[{} {}]", number(r.min), number(r.max));
                 }
-                None => refuse.push(format!("variable `{}` has no RANGE: a `.fis` needs one", v.name)),
+                None => refuse.push(format!(
+                    "variable `{}` has no RANGE: a `.fis` needs one",
+                    v.name
+                )),
             }
             let _ = writeln!(out, "NumMFs={}", v.terms.len());
             for (i, &t) in v.terms.iter().enumerate() {
@@ -659,7 +738,9 @@ pub fn to_fis(module: &Module) -> Result<String, Vec<String>> {
                 continue;
             };
             let Some(k) = inputs.iter().position(|(h, _)| h == var) else {
-                refuse.push("a condition on an output variable: a `.fis` rule reads inputs only".into());
+                refuse.push(
+                    "a condition on an output variable: a `.fis` rule reads inputs only".into(),
+                );
                 ok = false;
                 continue;
             };
@@ -719,13 +800,20 @@ pub fn to_fis(module: &Module) -> Result<String, Vec<String>> {
         }
         let w = r.consequents.first().map_or(1.0, |c| c.weight);
         if r.consequents.iter().any(|c| c.weight != w) {
-            refuse.push("a rule whose conclusions have different weights: a `.fis` rule has one".into());
+            refuse.push(
+                "a rule whose conclusions have different weights: a `.fis` rule has one".into(),
+            );
             ok = false;
         }
         if !ok {
             continue;
         }
-        let join = |v: &[i64]| v.iter().map(|x| x.to_string()).collect::<Vec<_>>().join(" ");
+        let join = |v: &[i64]| {
+            v.iter()
+                .map(|x| x.to_string())
+                .collect::<Vec<_>>()
+                .join(" ")
+        };
         let _ = writeln!(
             out,
             "{}, {} ({}) : {}",
@@ -735,5 +823,9 @@ pub fn to_fis(module: &Module) -> Result<String, Vec<String>> {
             if conn == Some(false) { 2 } else { 1 }
         );
     }
-    if refuse.is_empty() { Ok(out) } else { Err(dedup(refuse)) }
+    if refuse.is_empty() {
+        Ok(out)
+    } else {
+        Err(dedup(refuse))
+    }
 }

@@ -615,7 +615,9 @@ fn buildable(cx: &mut Ctx<'_>, block: &FunctionBlock, resolved: &Resolved) -> Op
                     "fuzzylite's `{:?}` activation of rule block {} (the generated code fires \
                      every rule, as `General` does)",
                     rb.activation,
-                    rb.name.clone().unwrap_or_else(|| format!("{}", bh.index() + 1))
+                    rb.name
+                        .clone()
+                        .unwrap_or_else(|| format!("{}", bh.index() + 1))
                 ),
                 cx.spans
                     .and_then(|s| s.rule_blocks.get(bh.index()).copied())

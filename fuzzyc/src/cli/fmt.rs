@@ -71,7 +71,9 @@ pub fn run(args: &Args) -> ExitCode {
         Target::Iec => {
             let refusals = fuzzyc::export::fcl_refusals(module);
             if refusals.is_empty() {
-                Ok(fuzzyc::fmt::to_iec(module))
+                Ok(fuzzyc::fmt::to_iec(&fuzzyc::export::numbered_for_fcl(
+                    module,
+                )))
             } else {
                 Err(refusals)
             }

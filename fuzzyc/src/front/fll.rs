@@ -261,7 +261,10 @@ impl Reader<'_> {
                 format!("expected `key: value`, found `{}`", trimmed.trim_end()),
                 Span::new(start, end),
             )
-            .help = Some("every FLL line is `key: value` or a section header such as `InputVariable: name`".into());
+            .help = Some(
+                "every FLL line is `key: value` or a section header such as `InputVariable: name`"
+                    .into(),
+            );
             return;
         };
         let key = trimmed[..colon].trim_end();
@@ -292,11 +295,8 @@ impl Reader<'_> {
                 );
                 d.help = Some(format!("`{key}:` belongs in {}", owners(key)));
             } else {
-                let mut d = Diagnostic::error(
-                    codes::FLL_KEY,
-                    format!("unknown FLL key `{key}`"),
-                    key_span,
-                );
+                let mut d =
+                    Diagnostic::error(codes::FLL_KEY, format!("unknown FLL key `{key}`"), key_span);
                 if self.sect != Sect::None {
                     d = d.with_help(format!(
                         "{} takes {}",
@@ -359,7 +359,11 @@ impl Reader<'_> {
                     self.err(
                         codes::SYNTAX,
                         format!("`range:` takes two numbers, found {}", toks.len()),
-                        if toks.is_empty() { line_span } else { span_of(&toks) },
+                        if toks.is_empty() {
+                            line_span
+                        } else {
+                            span_of(&toks)
+                        },
                     )
                     .help = Some("write `range: min max`".into());
                     return;
@@ -430,7 +434,11 @@ impl Reader<'_> {
                     self.err(
                         codes::BAD_SETTING,
                         "`default:` takes one number (`nan` for none)",
-                        if toks.is_empty() { line_span } else { span_of(&toks) },
+                        if toks.is_empty() {
+                            line_span
+                        } else {
+                            span_of(&toks)
+                        },
                     );
                     return;
                 }
@@ -557,7 +565,11 @@ impl Reader<'_> {
             self.err(
                 codes::BAD_SETTING,
                 format!("`{key}:` takes one value, found {}", toks.len()),
-                if toks.is_empty() { line } else { span_of(&toks) },
+                if toks.is_empty() {
+                    line
+                } else {
+                    span_of(&toks)
+                },
             );
             return None;
         }
@@ -613,7 +625,11 @@ impl Reader<'_> {
     fn defuzzifier(&mut self, value: &str, at: usize, line: Span) {
         let toks = words(value, at, false);
         let Some(class) = toks.first() else {
-            self.err(codes::UNKNOWN_METHOD, "`defuzzifier:` needs a class name or `none`", line);
+            self.err(
+                codes::UNKNOWN_METHOD,
+                "`defuzzifier:` needs a class name or `none`",
+                line,
+            );
             return;
         };
         if class.text == "none" && toks.len() == 1 {
@@ -681,7 +697,11 @@ impl Reader<'_> {
     fn activation(&mut self, value: &str, at: usize, line: Span) {
         let toks = words(value, at, false);
         let Some(class) = toks.first() else {
-            self.err(codes::UNKNOWN_ACTIVATION, "`activation:` needs a class name", line);
+            self.err(
+                codes::UNKNOWN_ACTIVATION,
+                "`activation:` needs a class name",
+                line,
+            );
             return;
         };
         // fuzzylite 5 called the implication `activation:`.
@@ -786,7 +806,11 @@ impl Reader<'_> {
                     _ => unreachable!("at most two arguments"),
                 };
                 if val.is_nan() {
-                    self.err(codes::NAN_PARAM, "the threshold cannot be NaN", span_of(&toks));
+                    self.err(
+                        codes::NAN_PARAM,
+                        "the threshold cannot be NaN",
+                        span_of(&toks),
+                    );
                     return;
                 }
                 Activation::Threshold {
@@ -816,7 +840,11 @@ impl Reader<'_> {
             self.err(
                 codes::SYNTAX,
                 "expected `term: name Class parameters…`",
-                if toks.is_empty() { line } else { span_of(&toks) },
+                if toks.is_empty() {
+                    line
+                } else {
+                    span_of(&toks)
+                },
             );
             return;
         }
@@ -840,7 +868,11 @@ impl Reader<'_> {
             let formula = &value[from..];
             let ftoks = formula_tokens(formula, at + from);
             if ftoks.is_empty() {
-                self.err(codes::SYNTAX, "a `Function` term needs a formula", class.span);
+                self.err(
+                    codes::SYNTAX,
+                    "a `Function` term needs a formula",
+                    class.span,
+                );
                 return;
             }
             let mut p = FormulaParser {
@@ -1069,7 +1101,9 @@ impl<'a> RuleParser<'a> {
         let hedges = self.hedges();
         // `x is any`: no term.
         let term = if hedges.last().is_some_and(|(h, _)| *h == Hedge::Any)
-            && !self.peek().is_some_and(|t| is_name(t.text) && !KEYWORDS.contains(&t.text))
+            && !self
+                .peek()
+                .is_some_and(|t| is_name(t.text) && !KEYWORDS.contains(&t.text))
         {
             let (_, span) = hedges.last().copied().expect("checked");
             let mut hedges = hedges;
@@ -1105,7 +1139,10 @@ impl<'a> RuleParser<'a> {
             let next = self.toks.get(self.pos + 1).map(|t| t.text);
             let more = next.is_some_and(|n| {
                 (is_name(n) && !matches!(n, "and" | "or" | "then" | "with" | "is"))
-                    || matches!(n, "not" | "very" | "somewhat" | "extremely" | "seldom" | "any")
+                    || matches!(
+                        n,
+                        "not" | "very" | "somewhat" | "extremely" | "seldom" | "any"
+                    )
             });
             if !more && h != Hedge::Any {
                 break;
@@ -1136,7 +1173,8 @@ fn is_name(s: &str) -> bool {
     s.chars()
         .next()
         .is_some_and(|c| c.is_alphabetic() || c == '_')
-        && s.chars().all(|c| c.is_alphanumeric() || c == '_' || c == '.')
+        && s.chars()
+            .all(|c| c.is_alphanumeric() || c == '_' || c == '.')
 }
 
 // ---------- formulas (`Function` terms) ----------

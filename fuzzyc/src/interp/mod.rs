@@ -1580,7 +1580,10 @@ impl Engine {
         for ri in b.start..b.end {
             let d = self.rule_degree(ri);
             self.rule_deg[ri] = d;
-            let w = self.rules[ri].consequents.first().map_or(1.0, |(c, _)| c.weight);
+            let w = self.rules[ri]
+                .consequents
+                .first()
+                .map_or(1.0, |(c, _)| c.weight);
             self.act_deg[ri] = w * d;
         }
         let mut pick = |this: &mut Self, ri: usize| {

@@ -61,7 +61,7 @@ impl B {
             act: Some(TNorm::Min),
             accu,
             enabled: true,
-            activation: crate::ir::Activation::General,
+            activation: ir::Activation::General,
             rules,
         });
     }
