@@ -28,6 +28,8 @@ pub const MISSING_END: &str = "E0007";
 pub const MISPLACED: &str = "E0008";
 /// Condition or formula nested deeper than 64 levels or longer than 4096 tokens.
 pub const TOO_COMPLEX: &str = "E0009";
+/// An `.fll` key fuzzylite does not have (`docs/language.md` §10).
+pub const FLL_KEY: &str = "E0010";
 /// A `.fis` file's structure: a section or key missing or unknown, or a count that disagrees.
 pub const FIS_STRUCTURE: &str = "E0020";
 /// Undefined variable.
@@ -82,6 +84,8 @@ pub const INTEGRAL_SINGLETONS: &str = "E0304";
 pub const MISSING_ACCU: &str = "E0305";
 /// Bad `DEFAULT`, `LOCK` or `ENABLED` value.
 pub const BAD_SETTING: &str = "E0306";
+/// Unknown fuzzylite activation method, or bad parameters of one (`.fll` `activation:`).
+pub const UNKNOWN_ACTIVATION: &str = "E0307";
 /// Rule-table row with the wrong number of cells.
 pub const TABLE_ROW_LEN: &str = "E0401";
 /// Duplicate rule-table row or column term.
@@ -176,6 +180,7 @@ pub const ALL: &[(&str, &str)] = &[
         TOO_COMPLEX,
         "condition or formula nested deeper than 64 levels or longer than 4096 tokens",
     ),
+    (FLL_KEY, "an `.fll` key fuzzylite does not have"),
     (
         FIS_STRUCTURE,
         "`.fis`: a section or key missing or unknown, or a count (`NumInputs`, `NumMFs`, `NumRules` …) that disagrees with the file",
@@ -226,6 +231,10 @@ pub const ALL: &[(&str, &str)] = &[
         "missing `ACCU` (iec; `ACCU : NONE;` says so on purpose)",
     ),
     (BAD_SETTING, "bad `DEFAULT`, `LOCK` or `ENABLED` value"),
+    (
+        UNKNOWN_ACTIVATION,
+        "unknown fuzzylite activation method, or bad parameters of one (`.fll` `activation:`)",
+    ),
     (
         TABLE_ROW_LEN,
         "rule-table row with the wrong number of cells",

@@ -57,6 +57,7 @@ fn nine_by_nine(singletons: bool) -> FunctionBlock {
             terms: vec![],
             enabled: true,
             defuzz,
+            lock_range: false,
         })
     };
     let e = var("error", VarKind::Input, None);
@@ -74,6 +75,7 @@ fn nine_by_nine(singletons: bool) -> FunctionBlock {
             accu: None,
             lock_previous: false,
             lock_range: false,
+            resolution: None,
         }),
     );
     let mut handles = [vec![], vec![], vec![]];
@@ -136,6 +138,7 @@ fn nine_by_nine(singletons: bool) -> FunctionBlock {
         act: Some(TNorm::Min),
         accu: Some(SNorm::Max),
         enabled: true,
+        activation: fuzzyc::ir::Activation::General,
         rules,
     });
     FunctionBlock {

@@ -177,5 +177,6 @@ fn dialect_name(dialect: fuzzyc::ir::Dialect) -> &'static str {
         fuzzyc::ir::Dialect::Jfuzzylogic => "jfuzzylogic",
         fuzzyc::ir::Dialect::Fuzzylite => "fuzzylite",
         fuzzyc::ir::Dialect::Fis => "fis",
+        fuzzyc::ir::Dialect::Fll => "fll",
     }
 }

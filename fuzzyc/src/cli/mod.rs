@@ -42,6 +42,8 @@ pub enum DialectArg {
     Fuzzylite,
     /// MATLAB Fuzzy Logic Toolbox `.fis`.
     Fis,
+    /// fuzzylite's FuzzyLite Language (`.fll`).
+    Fll,
 }
 
 impl From<DialectArg> for Dialect {
@@ -51,6 +53,7 @@ impl From<DialectArg> for Dialect {
             DialectArg::Jfuzzylogic => Dialect::Jfuzzylogic,
             DialectArg::Fuzzylite => Dialect::Fuzzylite,
             DialectArg::Fis => Dialect::Fis,
+            DialectArg::Fll => Dialect::Fll,
         }
     }
 }

@@ -635,6 +635,7 @@ pub fn compile(source: &SourceFile) -> Result<Checked, Vec<Diagnostic>> {
             terms: Vec::new(),
             enabled: true,
             defuzz: None,
+            lock_range: false,
         });
         spans.variables.push(v.name_span);
         for (label, shape, span) in &v.mfs {
@@ -662,6 +663,7 @@ pub fn compile(source: &SourceFile) -> Result<Checked, Vec<Diagnostic>> {
                 accu: None,
                 lock_previous: false,
                 lock_range: false,
+                resolution: None,
             });
         }
     }
@@ -724,6 +726,7 @@ pub fn compile(source: &SourceFile) -> Result<Checked, Vec<Diagnostic>> {
         accu: agg,
         enabled: true,
         rules: ir_rules,
+        activation: ir::Activation::General,
     });
     spans
         .rule_blocks

@@ -854,6 +854,8 @@ fn prop_reg(c: &Cond, slot: &[usize], derived: &mut Vec<HedgeOp>, n_reg: &mut us
 /// input propositions only, no sparse rule block that could skip rules.
 fn qualifies(engine: &Engine) -> bool {
     matches!(engine.sem, Semantics::Fuzzylite | Semantics::Iec)
+        && engine.blocks.iter().all(|b| b.activation.is_general())
+        && !engine.input_locked.iter().any(|&l| l)
         && engine
             .outs
             .iter()
