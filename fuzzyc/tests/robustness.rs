@@ -62,6 +62,11 @@ fn watchdog() -> &'static Arc<Watchdog> {
 
 /// Compiles one input under the watchdog and returns what is wrong with the result.
 fn check_case(label: &dyn Fn() -> String, bytes: &[u8]) -> Result<(), String> {
+    check_named(label, "case.fcl", bytes)
+}
+
+/// [`check_case`] for a file called `file_name` (its extension chooses `.fll` or `.fis`).
+fn check_named(label: &dyn Fn() -> String, file_name: &str, bytes: &[u8]) -> Result<(), String> {
     let dog = watchdog();
     if let Ok(mut current) = dog.current.lock() {
         current.clear();
@@ -70,7 +75,7 @@ fn check_case(label: &dyn Fn() -> String, bytes: &[u8]) -> Result<(), String> {
     dog.started_ms
         .store(dog.epoch.elapsed().as_millis() as u64, Ordering::SeqCst);
     let outcome = catch_unwind(AssertUnwindSafe(|| {
-        let (source, result) = compile_bytes("case.fcl", bytes, &FrontOptions::default());
+        let (source, result) = compile_bytes(file_name, bytes, &FrontOptions::default());
         let mut problems = result_problems(&source, &result);
         let rendered = render_all(&source, &result);
         if result.is_err() && !rendered.contains("error[") {
@@ -356,6 +361,66 @@ fn token_mutations_of_every_corpus_file() {
     eprintln!("token mutations: {total} cases passed");
     assert_eq!(total, expected);
     assert!(total >= 30_000, "only {total} mutations");
+}
+
+/// The `.fll` and `.fis` corpus files, mutated as the FCL ones and read under their own names
+/// (and so their own readers, while a mutation leaves them recognisable): at least 10⁵ cases,
+/// no panic, no hang, every diagnostic inside the file.
+#[test]
+fn token_mutations_of_every_fll_and_fis_file() {
+    const PER_FILE: u32 = 500;
+    let files = common::corpus_of(&["fll", "fis"]);
+    assert!(files.len() >= 150, "only {} .fll/.fis files", files.len());
+    let work: Vec<(String, String)> = files
+        .into_iter()
+        .map(|(name, bytes)| (name, String::from_utf8_lossy(&bytes).into_owned()))
+        .collect();
+    let total = std::thread::scope(|scope| {
+        let handles: Vec<_> = work
+            .chunks(work.len().div_ceil(2))
+            .map(|chunk| {
+                scope.spawn(move || {
+                    let mut done = 0u32;
+                    for (name, text) in chunk {
+                        let file_name = if name.ends_with(".fis") {
+                            "case.fis"
+                        } else {
+                            "case.fll"
+                        };
+                        let mut runner = TestRunner::new_with_rng(
+                            proptest_config(PER_FILE),
+                            proptest::test_runner::TestRng::deterministic_rng(
+                                proptest::test_runner::RngAlgorithm::ChaCha,
+                            ),
+                        );
+                        let result = runner.run(&mutation(), |ms| {
+                            let mut text: String = text.clone();
+                            for m in &ms {
+                                text = mutate(&tokens(&text), m);
+                            }
+                            check_named(
+                                &|| format!("{name} mutated by {ms:?}"),
+                                file_name,
+                                text.as_bytes(),
+                            )
+                            .map_err(TestCaseError::fail)
+                        });
+                        if let Err(e) = result {
+                            panic!("{name}: {e}");
+                        }
+                        done += PER_FILE;
+                    }
+                    done
+                })
+            })
+            .collect();
+        handles
+            .into_iter()
+            .map(|h| h.join().expect("worker thread"))
+            .sum::<u32>()
+    });
+    eprintln!("fll/fis token mutations: {total} cases passed");
+    assert!(total >= 100_000, "only {total} mutations");
 }
 
 proptest! {

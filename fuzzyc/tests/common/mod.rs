@@ -15,7 +15,14 @@ pub fn corpus_dir() -> PathBuf {
 /// Every `.fcl` file of the corpus, sorted, as (path relative to the corpus, bytes). Identical
 /// copies (the corpus has a few) are kept once.
 pub fn corpus() -> Vec<(String, Vec<u8>)> {
-    fn walk(dir: &Path, out: &mut Vec<PathBuf>) {
+    let files = corpus_of(&["fcl"]);
+    assert!(files.len() >= 100, "corpus has only {} files", files.len());
+    files
+}
+
+/// Every corpus file with one of the `extensions`, as [`corpus`] gives the `.fcl` ones.
+pub fn corpus_of(extensions: &[&str]) -> Vec<(String, Vec<u8>)> {
+    fn walk(dir: &Path, extensions: &[&str], out: &mut Vec<PathBuf>) {
         let mut entries: Vec<_> = std::fs::read_dir(dir)
             .unwrap_or_else(|e| panic!("cannot read {}: {e}", dir.display()))
             .map(|e| e.expect("directory entry").path())
@@ -23,15 +30,18 @@ pub fn corpus() -> Vec<(String, Vec<u8>)> {
         entries.sort();
         for path in entries {
             if path.is_dir() {
-                walk(&path, out);
-            } else if path.extension().is_some_and(|e| e == "fcl") {
+                walk(&path, extensions, out);
+            } else if path
+                .extension()
+                .is_some_and(|e| extensions.iter().any(|x| e == *x))
+            {
                 out.push(path);
             }
         }
     }
     let root = corpus_dir();
     let mut paths = Vec::new();
-    walk(&root, &mut paths);
+    walk(&root, extensions, &mut paths);
     let mut files: Vec<(String, Vec<u8>)> = Vec::new();
     for path in paths {
         let bytes = std::fs::read(&path).expect("corpus file");
@@ -45,7 +55,6 @@ pub fn corpus() -> Vec<(String, Vec<u8>)> {
             .replace('\\', "/");
         files.push((rel, bytes));
     }
-    assert!(files.len() >= 100, "corpus has only {} files", files.len());
     files
 }
 
