@@ -1,12 +1,18 @@
 //! The fixed-point controller against the f64 interpreter at the same resolution: max |error|
 //! ≤ 0.1 % of the output range on a grid of ≥ 10⁵ points, for every `rules/*.fcl` and every
-//! code-generator fixture.
+//! code-generator fixture (`.fcl` and MATLAB `.fis`, the latter under the `matlab` profile).
 
-use fuzzyc::back::{GenOptions, accuracy};
+use fuzzyc::back::{FixedEngine, GenOptions, accuracy};
 use fuzzyc::diag::SourceFile;
 use fuzzyc::front::{self, FrontOptions};
-use fuzzyc::ir::DefuzzMethod;
+use fuzzyc::interp::{Engine, EngineOptions};
+use fuzzyc::ir::{DefaultValue, DefuzzMethod, Semantics};
 use std::path::{Path, PathBuf};
+
+/// The files the controllers are read from: FCL and MATLAB `.fis`.
+fn is_controller(path: &Path) -> bool {
+    path.extension().is_some_and(|e| e == "fcl" || e == "fis")
+}
 
 fn files() -> Vec<PathBuf> {
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..");
@@ -14,7 +20,7 @@ fn files() -> Vec<PathBuf> {
     for dir in ["rules", "tests/fixtures"] {
         for entry in std::fs::read_dir(root.join(dir)).unwrap() {
             let path = entry.unwrap().path();
-            if path.extension().is_some_and(|e| e == "fcl") {
+            if is_controller(&path) {
                 files.push(path);
             }
         }
@@ -94,16 +100,17 @@ fn fcl_files_under(dir: &Path, out: &mut Vec<PathBuf>) {
     for path in entries {
         if path.is_dir() {
             fcl_files_under(&path, out);
-        } else if path.extension().is_some_and(|e| e == "fcl") {
+        } else if is_controller(&path) {
             out.push(path);
         }
     }
 }
 
-/// One file, one meaning: every corpus and `rules/` file the fixed-point back end builds gives
-/// what the f64 interpreter gives under the same profile, at resolution 1000, within 0.1 % of
-/// the output's range (one sample, range / 1000, for the defuzzifiers that pick a sample: COA
-/// and the maxima). What it cannot build it refuses with a diagnostic, never silently.
+/// One file, one meaning: every corpus and `rules/` file (`.fcl` and `.fis`) the fixed-point
+/// back end builds gives what the f64 interpreter gives under the same profile, at resolution
+/// 1000, within 0.1 % of the output's range (plus one sample, range / 1000, or range / 999 on
+/// the toolbox's grid with both ends, for the defuzzifiers that pick a sample: COA and the
+/// maxima). What it cannot build it refuses with a diagnostic, never silently.
 #[test]
 fn every_corpus_file_means_the_same_in_both_backends() {
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..");
@@ -160,12 +167,25 @@ fn every_corpus_file_means_the_same_in_both_backends() {
                         DefuzzMethod::Coa | DefuzzMethod::Mm | DefuzzMethod::Lm | DefuzzMethod::Rm
                     )
                 });
+                let toolbox = checked.module.dialect == fuzzyc::ir::Dialect::Fis;
                 let bound = if picks_a_sample {
-                    1e-3 + 1.0 / 1000.0
+                    1e-3 + 1.0 / if toolbox { 999.0 } else { 1000.0 }
                 } else {
                     1e-3
                 };
-                let bad = o.max_rel.is_nan() || o.max_rel > bound;
+                let mut bad = o.max_rel.is_nan() || o.max_rel > bound;
+                if bad && toolbox && picks_a_sample {
+                    // A near tie between two maxima (or at the half-area point) picks the other
+                    // sample: allowed at no more than 0.1 % of the points (see
+                    // `every_fis_design_matches_the_matlab_profile_at_the_default_resolution`).
+                    let k = acc.outputs.iter().position(|x| x.name == o.name).unwrap();
+                    let (errors, points) = grid_errors(block, &options, 2000, |_| bound);
+                    bad = errors[k].2 * 1000 > points;
+                    report.push_str(&format!(
+                        "  near ties: {} of {points} points beyond {bound:.1e}\n",
+                        errors[k].2
+                    ));
+                }
                 failed |= bad;
                 report.push_str(&format!(
                     "{}{name} {}.{}: {:.2e} of range\n",
@@ -181,4 +201,238 @@ fn every_corpus_file_means_the_same_in_both_backends() {
     assert!(!failed, "{report}");
     // The back end must build most of what the project ships, not refuse its way to green.
     assert!(built >= 20, "only {built} blocks built ({refused} refused)");
+}
+
+/// Worst errors of the fixed-point engine against the interpreter on a grid of at least
+/// `min_points` over the inputs' ranges (inputs rounded to the fixed type first), per output:
+/// (name, max |error| / range, points beyond `sample_bound(output)` of the range, points).
+fn grid_errors(
+    block: &fuzzyc::ir::FunctionBlock,
+    options: &GenOptions,
+    min_points: usize,
+    bound: impl Fn(usize) -> f64,
+) -> (Vec<(String, f64, usize)>, usize) {
+    let mut fixed = FixedEngine::new(block, options).unwrap_or_else(|d| panic!("{d:?}"));
+    let tables = fixed.tables().clone();
+    let mut oracle = Engine::new(
+        block,
+        &EngineOptions {
+            semantics: options.semantics.unwrap_or_default(),
+            resolution: Some(tables.resolution),
+        },
+    )
+    .unwrap();
+    let fx = tables.fixed;
+    let ranges: Vec<(f64, f64)> = tables
+        .input_vars
+        .iter()
+        .map(|&v| {
+            let r = block.variables[v].range.unwrap();
+            (r.min, r.max)
+        })
+        .collect();
+    let spans: Vec<f64> = tables
+        .output_vars
+        .iter()
+        .map(|&v| {
+            let r = block.variables[v].range.unwrap();
+            r.max - r.min
+        })
+        .collect();
+    let n = ranges.len() as u32;
+    let mut per_axis = 2usize;
+    while per_axis.pow(n) < min_points {
+        per_axis += 1;
+    }
+    let points = per_axis.pow(n);
+    let mut worst: Vec<(String, f64, usize)> = tables
+        .output_vars
+        .iter()
+        .map(|&v| (block.variables[v].name.clone(), 0.0, 0))
+        .collect();
+    let (mut x, mut a, mut b) = (
+        vec![0.0; ranges.len()],
+        vec![0.0; worst.len()],
+        vec![0.0; worst.len()],
+    );
+    for p in 0..points {
+        let mut rest = p;
+        for (d, xd) in x.iter_mut().enumerate().rev() {
+            let (lo, hi) = ranges[d];
+            let t = (rest % per_axis) as f64 / (per_axis - 1) as f64;
+            rest /= per_axis;
+            *xd = fx.from_raw(fx.to_raw(lo + (hi - lo) * t));
+        }
+        fixed.evaluate(&x, &mut a);
+        oracle.evaluate(&x, &mut b);
+        for (k, w) in worst.iter_mut().enumerate() {
+            let rel = (a[k] - b[k]).abs() / spans[k];
+            let rel = if rel.is_nan() { f64::INFINITY } else { rel };
+            w.1 = w.1.max(rel);
+            w.2 += usize::from(rel > bound(k));
+        }
+    }
+    (worst, points)
+}
+
+/// The `.fis` designs the fixed-point back end builds: the conformance set's and the fixture.
+fn fis_designs() -> Vec<PathBuf> {
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..");
+    let mut paths = Vec::new();
+    fcl_files_under(&root.join("tests/conformance/octave/fis"), &mut paths);
+    paths.push(root.join("tests/fixtures/gen_tipper.fis"));
+    paths.retain(|p| p.extension().is_some_and(|e| e == "fis"));
+    paths
+}
+
+/// Firmware from a MATLAB design: every conformance `.fis` under the `matlab` profile at its
+/// default resolution (101 samples, both ends included), on ≥ 10⁵ grid points. Centroid and
+/// wtaver outputs stay within 0.1 % of the range everywhere. The defuzzifiers that pick a
+/// sample (bisector, mom, som, lom) stay within 0.1 % plus one sample (1 % of the range at 101
+/// samples) except at near ties between two maxima or across the half-area point, where the
+/// μ quantization (2^-24) and the piecewise-linear input tables (μ within 2^-13) pick the other
+/// plateau: at most 0.1 % of the points. The files it cannot build are listed with the
+/// construct it names.
+#[test]
+fn every_fis_design_matches_the_matlab_profile_at_the_default_resolution() {
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..");
+    let mut report = String::new();
+    let (mut failed, mut built, mut refused) = (false, Vec::new(), Vec::new());
+    for path in fis_designs() {
+        let name = path.file_stem().unwrap().to_string_lossy().into_owned();
+        let text = std::fs::read_to_string(&path).unwrap();
+        let shown = path.strip_prefix(&root).unwrap().display().to_string();
+        let checked = match front::compile(&SourceFile::new(shown, text), &FrontOptions::default())
+        {
+            Ok(c) => c,
+            Err(d) => {
+                let code = d.iter().find(|d| d.is_error()).unwrap().code;
+                refused.push(format!("{name}: {code}"));
+                continue;
+            }
+        };
+        assert_eq!(checked.module.dialect, fuzzyc::ir::Dialect::Fis);
+        let options = GenOptions {
+            semantics: Some(Semantics::Matlab),
+            ..GenOptions::default()
+        };
+        let block = &checked.module.blocks[0];
+        if let Err(d) = FixedEngine::new(block, &options) {
+            let e = d.iter().find(|d| d.is_error()).unwrap();
+            assert_eq!(e.code, "E0701", "{name}: {d:?}");
+            refused.push(format!("{name}: {}", e.code));
+            report.push_str(&format!("refused {name}: {}\n", e.message));
+            continue;
+        }
+        assert_eq!(
+            FixedEngine::new(block, &options)
+                .unwrap()
+                .tables()
+                .resolution,
+            101
+        );
+        let pickers: Vec<bool> = block
+            .outputs()
+            .map(|(_, v)| {
+                v.defuzz.as_ref().and_then(|d| d.method).is_some_and(|m| {
+                    matches!(
+                        m,
+                        DefuzzMethod::Coa | DefuzzMethod::Mm | DefuzzMethod::Lm | DefuzzMethod::Rm
+                    )
+                })
+            })
+            .collect();
+        let bound = |k: usize| {
+            if pickers[k] { 1e-3 + 1.0 / 100.0 } else { 1e-3 }
+        };
+        let (errors, points) = grid_errors(block, &options, 100_000, bound);
+        built.push(name.clone());
+        for (k, (out, max_rel, over)) in errors.iter().enumerate() {
+            let bad = if pickers[k] {
+                *over * 1000 > points
+            } else {
+                *over > 0
+            };
+            failed |= bad;
+            report.push_str(&format!(
+                "{}{name}.{out}: max {max_rel:.2e} of range, {over} of {points} points beyond {:.1e}\n",
+                if bad { "FAIL " } else { "" },
+                bound(k)
+            ));
+        }
+    }
+    eprintln!("{report}");
+    assert!(!failed, "{report}");
+    built.sort();
+    refused.sort();
+    assert_eq!(
+        built,
+        [
+            "defuzz_lom",
+            "defuzz_mom",
+            "defuzz_som",
+            "gen_tipper",
+            "heart_disease_risk",
+            "mamdani_tip_calculator",
+            "mf_all",
+            "ops_prod",
+            "sugeno_const",
+        ],
+        "{report}"
+    );
+    assert_eq!(
+        refused,
+        [
+            "cubic_approximator: E0701",
+            "investment_portfolio: E0121",
+            "linear_tip_calculator: E0701",
+            "multi_out: E0701",
+            "sugeno_linear: E0701",
+            "sugeno_tip_calculator: E0121",
+        ],
+        "{report}"
+    );
+}
+
+/// The `octave` profile's own defuzzifiers in the tables: the trapezoid-rule centroid (with a
+/// `DEFAULT`, since the toolkit's nothing-fired NaN has no fixed-point value and is refused
+/// without one) and the leftmost / rightmost maximum.
+#[test]
+fn the_octave_profile_is_tabulated_where_it_has_a_value() {
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..");
+    let options = GenOptions {
+        semantics: Some(Semantics::Octave),
+        ..GenOptions::default()
+    };
+    let read = |file: &str| {
+        let text = std::fs::read_to_string(root.join(file)).unwrap();
+        front::compile(&SourceFile::new(file, text), &FrontOptions::default()).unwrap()
+    };
+    let mut tip = read("tests/conformance/octave/fis/toolkit/mamdani_tip_calculator.fis");
+    let block = &mut tip.module.blocks[0];
+    let diags = FixedEngine::new(block, &options).unwrap_err();
+    assert!(
+        diags[0]
+            .message
+            .contains("without DEFAULT under the octave profile"),
+        "{diags:?}"
+    );
+    let outputs: Vec<_> = block.outputs().map(|(h, _)| h).collect();
+    for h in outputs {
+        block.variables.get_mut(h).defuzz.as_mut().unwrap().default = DefaultValue::Value(0.0);
+    }
+    let (errors, _) = grid_errors(block, &options, 20_000, |_| 1e-3);
+    for (out, max_rel, over) in &errors {
+        assert_eq!(*over, 0, "{out}: {max_rel:e}");
+    }
+    for file in ["defuzz_som", "defuzz_lom", "defuzz_mom"] {
+        let c = read(&format!("tests/conformance/octave/fis/own/{file}.fis"));
+        let (errors, points) = grid_errors(&c.module.blocks[0], &options, 20_000, |_| 1e-3 + 0.01);
+        for (out, max_rel, over) in &errors {
+            assert!(
+                over * 1000 <= points,
+                "{file}.{out}: {over} points, max {max_rel:e}"
+            );
+        }
+    }
 }

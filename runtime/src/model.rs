@@ -34,6 +34,35 @@ pub mod method {
     pub const MM: u8 = 4;
     /// Centre of gravity of singletons.
     pub const COGS: u8 = 5;
+    /// The MATLAB toolbox's (fis.c) centroid: `Σ x·μ / Σ μ` over the samples
+    /// `x_i = min + span · i/(n − 1)`, i = 0 … n − 1, both ends included. Every `TB_*` method
+    /// samples that grid (the others sample midpoints `min + span · (i + ½)/n`).
+    pub const TB_COG: u8 = 6;
+    /// Octave's fuzzy-logic-toolkit centroid: the trapezoid rule over the same grid (half
+    /// weight at both ends).
+    pub const TB_TRAPZ: u8 = 7;
+    /// fis.c's bisector: the first sample where the running sum reaches half the total.
+    pub const TB_BISECTOR: u8 = 8;
+    /// Mean of the samples at the maximum (for an all-zero aggregate see [`TB_ZERO_MAX`]).
+    pub const TB_MOM: u8 = 9;
+    /// fis.c's smallest of maximum: the maximising sample smallest in magnitude (the first
+    /// such).
+    pub const TB_SOM: u8 = 10;
+    /// fis.c's largest of maximum: the maximising sample largest in magnitude (the first
+    /// such).
+    pub const TB_LOM: u8 = 11;
+    /// The toolkit's smallest of maximum: the leftmost maximising sample.
+    pub const TB_LEFT: u8 = 12;
+    /// The toolkit's largest of maximum: the rightmost maximising sample.
+    pub const TB_RIGHT: u8 = 13;
+    /// Weighted sum of singletons (`wtsum`): `Σ w·z`, no division (the builder proves the sum
+    /// fits the output's fixed type).
+    pub const WTSUM: u8 = 14;
+    /// Flag added to `TB_MOM`, `TB_SOM`, `TB_LOM`, `TB_LEFT`, `TB_RIGHT`: an all-zero
+    /// aggregate has every sample at its maximum 0 even when no term fired (the toolkit's
+    /// `defuzz`); without it an all-zero aggregate is "nothing fired" unless some term of the
+    /// output has a non-zero degree (fis.c: then every sample is at the maximum).
+    pub const TB_ZERO_MAX: u8 = 0x80;
 }
 
 /// Rule-program opcodes ([`Block::program`]); each is followed by its operand byte, if any.
@@ -127,7 +156,8 @@ pub struct Output<'a> {
     pub method: u8,
     /// `ACT` ([`crate::ops::tnorm`]: `MIN` or `PROD`).
     pub act: u8,
-    /// `ACCU`: [`crate::ops::snorm::MAX`], or `BSUM` (also used for `NSUM`).
+    /// `ACCU`: [`crate::ops::snorm::MAX`], `BSUM` (also used for `NSUM`), `ASUM` (sample by
+    /// sample across terms) or `SUM` (unbounded: the samples are not clamped to 1).
     pub accu: u8,
     /// Raw bits of `RANGE` min.
     pub min: i64,
@@ -145,7 +175,8 @@ pub struct Output<'a> {
     pub mu: &'a [Mu],
     /// `COGS`: the singleton terms.
     pub cogs_term: &'a [u8],
-    /// `COGS`: their positions `(x − min)/span` in Q20.
+    /// `COGS`, `WTSUM`: their positions `(x − min)/span` in Q20. `TB_SOM`, `TB_LOM`: per
+    /// sample, the rank of `|x_i|` among the samples' magnitudes (equal magnitudes, equal rank).
     pub cogs_pos: &'a [u32],
     /// Raw `DEFAULT` value (used unless `hold`).
     pub default: i64,
@@ -378,6 +409,7 @@ fn aggregate(output: &Output<'_>, acc: &[u32], agg: &mut [Mu], zeroed: bool) {
         agg.fill(0);
     }
     let sum = output.accu != snorm::MAX;
+    let prob = output.accu == snorm::ASUM;
     let prod = output.act == tnorm::PROD;
     for (k, &t) in output.terms.iter().enumerate() {
         let a = at(acc, usize::from(t));
@@ -396,6 +428,20 @@ fn aggregate(output: &Output<'_>, acc: &[u32], agg: &mut [Mu], zeroed: bool) {
             continue;
         };
         let pairs = dst.iter_mut().zip(mus);
+        if prob {
+            // `d + v − d·v` with both ≤ ONE: stays ≤ ONE.
+            pairs.for_each(|(d, &m)| {
+                let v = if prod {
+                    (u64::from(m) * u64::from(a.min(ONE)) + (1 << 23)) >> 24
+                } else {
+                    u64::from(m.min(a))
+                };
+                let dv = u64::from(*d);
+                let p = (dv * v + (1 << 23)) >> 24;
+                *d = (dv + v).saturating_sub(p).min(u64::from(ONE)) as Mu;
+            });
+            continue;
+        }
         match (prod, sum) {
             (false, false) => pairs.for_each(|(d, &m)| *d = (*d).max(m.min(a))),
             (false, true) => pairs.for_each(|(d, &m)| *d = d.saturating_add(m.min(a))),
@@ -408,7 +454,7 @@ fn aggregate(output: &Output<'_>, acc: &[u32], agg: &mut [Mu], zeroed: bool) {
             }),
         }
     }
-    if sum {
+    if sum && output.accu != snorm::SUM {
         agg.iter_mut().for_each(|d| *d = (*d).min(ONE));
     }
 }
@@ -551,10 +597,20 @@ fn defuzzify(output: &Output<'_>, scratch: &mut Scratch<'_>) -> Option<i64> {
         let q = ((swp + sw / 2) / sw).min(1 << Q_BITS);
         return place(output, q, 1 << Q_BITS);
     }
+    if output.method == method::WTSUM {
+        return weighted_sum(output, scratch.acc);
+    }
     let n = usize::from(output.samples.min(MAX_SAMPLES)).min(scratch.agg.len());
     let agg = scratch.agg.get_mut(..n)?;
     aggregate(output, scratch.acc, agg, scratch.agg_zeroed);
     scratch.agg_zeroed = false;
+    if output.method & !method::TB_ZERO_MAX >= method::TB_COG {
+        let fired = output
+            .terms
+            .iter()
+            .any(|&t| at(scratch.acc, usize::from(t)) > 0);
+        return toolbox(output, agg, fired);
+    }
     let two_n = 2 * n as u64;
     match output.method {
         method::COA => {
@@ -590,6 +646,112 @@ fn defuzzify(output: &Output<'_>, scratch: &mut Scratch<'_>) -> Option<i64> {
             }
             let moment = (n as u64 * total).saturating_sub(prefixes);
             place(output, 2 * moment + total, two_n * total)
+        }
+    }
+}
+
+/// `wtsum`: `Σ_t acc_t · z_t` with `z_t = min + span · cogs_pos_t / 2^Q_BITS`, rounded once;
+/// `None` when no term fired. The builder proves the sum inside the output's fixed type.
+#[inline]
+fn weighted_sum(output: &Output<'_>, acc: &[u32]) -> Option<i64> {
+    let (mut sw, mut swp) = (0u64, 0u128);
+    for (&t, &pos) in output.cogs_term.iter().zip(output.cogs_pos) {
+        let w = u64::from(at(acc, usize::from(t)));
+        sw += w;
+        swp += u128::from(w) * u128::from(pos);
+    }
+    if sw == 0 {
+        return None;
+    }
+    // Σ w·z · ONE · 2^Q = Σw · min · 2^Q + span · Σ w·pos; |·| < 2^(32 + 8 + 63 + 20).
+    let num = i128::from(sw) * (i128::from(output.min) << Q_BITS)
+        + (i128::from(output.span) * (swp as i128));
+    let shift = 24 + Q_BITS;
+    let v = (num + (1i128 << (shift - 1))) >> shift;
+    Some(v.clamp(i128::from(i64::MIN), i128::from(i64::MAX)) as i64)
+}
+
+/// The integral defuzzifiers of the MATLAB toolbox and Octave's toolkit (`method::TB_*`) over
+/// the samples `agg`, at `x_i = min + span · i/(n − 1)`; `fired`: some term of the output has
+/// a non-zero degree. `None`: nothing to report (the output takes its `default`).
+#[inline]
+fn toolbox(output: &Output<'_>, agg: &[Mu], fired: bool) -> Option<i64> {
+    let n = agg.len() as u64;
+    let last = n.checked_sub(1).filter(|&l| l > 0)?;
+    let code = output.method & !method::TB_ZERO_MAX;
+    match code {
+        method::TB_COG | method::TB_TRAPZ => {
+            // Σ i·m_i = n·T − Σ_i P_i with P_i the running sum.
+            let (mut total, mut prefixes) = (0u64, 0u64);
+            for &m in agg {
+                total += u64::from(m);
+                prefixes += total;
+            }
+            let moment = (n * total).saturating_sub(prefixes);
+            if code == method::TB_COG {
+                return place(output, moment, last * total);
+            }
+            // Doubled: interior samples weigh 2, the two ends 1.
+            let (m0, ml) = (
+                u64::from(agg.first().copied().unwrap_or(0)),
+                u64::from(agg.last().copied().unwrap_or(0)),
+            );
+            let total2 = (2 * total).saturating_sub(m0 + ml);
+            let moment2 = (2 * moment).saturating_sub(last * ml);
+            place(output, moment2, last * total2)
+        }
+        method::TB_BISECTOR => {
+            let total: u64 = agg.iter().map(|&m| u64::from(m)).sum();
+            if total == 0 {
+                return None;
+            }
+            let (mut run, mut c) = (0u64, last);
+            let mut found = false;
+            for (i, &m) in agg.iter().enumerate() {
+                run += u64::from(m);
+                if !found && 2 * run >= total {
+                    (c, found) = (i as u64, true);
+                }
+            }
+            place(output, c, last)
+        }
+        _ => {
+            let mut best = 0u32;
+            for &m in agg {
+                best = best.max(m);
+            }
+            if best == 0 && !fired && output.method & method::TB_ZERO_MAX == 0 {
+                return None;
+            }
+            // `cogs_pos` holds the rank of |x_i| among the samples' magnitudes as the toolbox
+            // computes them (in f64, where mirrored samples may differ in the last bit).
+            let rank = |i: u64| at(output.cogs_pos, i as usize);
+            let (mut first, mut end, mut idx, mut cnt) = (None, 0u64, 0u64, 0u64);
+            let (mut small, mut large) = (0u64, 0u64);
+            for (i, &m) in agg.iter().enumerate() {
+                if m != best {
+                    continue;
+                }
+                let i = i as u64;
+                if first.is_none() {
+                    (first, small, large) = (Some(i), i, i);
+                } else if code == method::TB_SOM && rank(i) < rank(small) {
+                    small = i;
+                } else if code == method::TB_LOM && rank(i) > rank(large) {
+                    large = i;
+                }
+                end = i;
+                idx += i;
+                cnt += 1;
+            }
+            let first = first?;
+            match code {
+                method::TB_SOM => place(output, small, last),
+                method::TB_LOM => place(output, large, last),
+                method::TB_LEFT => place(output, first, last),
+                method::TB_RIGHT => place(output, end, last),
+                _ => place(output, idx, last * cnt),
+            }
         }
     }
 }

@@ -451,7 +451,8 @@ impl Tables {
                 o.terms.len()
                     + 2 * (o.starts.len() + o.offsets.len())
                     + 4 * o.mu.len()
-                    + 5 * o.cogs_term.len()
+                    + o.cogs_term.len()
+                    + 4 * o.cogs_pos.len()
             })
             .sum();
         inputs + blocks + outputs + 4 * self.cons_term.len()
@@ -558,6 +559,7 @@ pub fn build(
                 resolution,
                 act,
                 accu,
+                &rules.rules_per_term,
             )
         })
         .collect();
@@ -593,16 +595,6 @@ fn buildable(cx: &mut Ctx<'_>, block: &FunctionBlock, resolved: &Resolved) -> Op
         cx.unsupported(
             "the jfuzzylogic semantics profile (its samples start at the range's minimum and \
              its defaults differ); read the file as IEC (`--dialect iec`)"
-                .to_owned(),
-            cx.spans.map(|s| s.block).unwrap_or_default(),
-        );
-        return None;
-    }
-    if resolved.semantics.is_toolbox() {
-        cx.unsupported(
-            "the matlab and octave semantics profiles (their integrals sample both ends of the \
-             range, 101 points by default, and the middle of the range stands for nothing \
-             fired; the fixed-point code integrates at midpoints of its own resolution)"
                 .to_owned(),
             cx.spans.map(|s| s.block).unwrap_or_default(),
         );
@@ -750,12 +742,17 @@ impl Rules {
                 cx.unsupported(format!("the rule weight WITH {weight}"), span);
             }
             let weighted = matches!(resolved.outputs[o].method, Method::Weighted { .. });
+            let toolbox = resolved.semantics.is_toolbox();
             let accu = match resolved.accu(bi, o) {
                 SNorm::Max => snorm::MAX,
                 SNorm::BoundedSum => snorm::BSUM,
                 SNorm::NormalizedSum => snorm::NSUM,
                 // A weighted output adds its terms' degrees as they are.
                 SNorm::Sum if weighted && !reads_outputs => snorm::SUM,
+                // The toolbox's `sum` and `probor` aggregations of an integral output, sample
+                // by sample (`check_sum_of_min` refuses what that cannot compute).
+                SNorm::Sum if toolbox && !reads_outputs => snorm::SUM,
+                SNorm::ProbSum if toolbox && !weighted && !reads_outputs => snorm::ASUM,
                 other => {
                     cx.unsupported(format!("ACCU : {other:?}"), cx.block_span(bi));
                     snorm::MAX
@@ -803,6 +800,24 @@ impl Rules {
         let integral = resolved
             .output(v)
             .is_some_and(|o| matches!(o.method, Method::Integral(_)));
+        // `probor` combines each rule's clipped or scaled term sample by sample: one rule per
+        // term is what the tables can do, whatever the ACT.
+        if integral
+            && accu == snorm::ASUM
+            && block.variables[v]
+                .terms
+                .iter()
+                .any(|t| self.rules_per_term.get(t).copied().unwrap_or(0) > 1)
+        {
+            cx.unsupported(
+                format!(
+                    "AggMethod probor (ACCU : ASUM) when a term of `{}` is concluded by several rules",
+                    block.variables[v].name
+                ),
+                cx.block_span(bi),
+            );
+            return;
+        }
         if integral
             && accu != snorm::MAX
             && act == tnorm::MIN
@@ -813,7 +828,12 @@ impl Rules {
         {
             cx.unsupported(
                 format!(
-                    "ACCU : BSUM/NSUM with ACT : MIN when a term of `{}` is concluded by several rules",
+                    "ACCU : {} with ACT : MIN when a term of `{}` is concluded by several rules",
+                    if accu == snorm::SUM {
+                        "SUM"
+                    } else {
+                        "BSUM/NSUM"
+                    },
                     block.variables[v].name
                 ),
                 cx.block_span(bi),
@@ -1296,6 +1316,7 @@ fn build_output(
     resolution: u32,
     act: u8,
     accu: u8,
+    rules_per_term: &HashMap<Handle<Term>, usize>,
 ) -> Option<OutputTables> {
     let v = out.var;
     let var = &block.variables[v];
@@ -1304,7 +1325,19 @@ fn build_output(
         cx.unsupported(format!("output `{}` without DEFUZZIFY", var.name), span);
         return None;
     }
+    let toolbox = semantics.is_toolbox();
+    let matlab = semantics == Semantics::Matlab;
     let method = match out.method {
+        Method::Integral(DefuzzMethod::Cog) if matlab => method::TB_COG,
+        Method::Integral(DefuzzMethod::Cog) if toolbox => method::TB_TRAPZ,
+        Method::Integral(DefuzzMethod::Coa) if toolbox => method::TB_BISECTOR,
+        Method::Integral(DefuzzMethod::Mm) if matlab => method::TB_MOM,
+        Method::Integral(DefuzzMethod::Lm) if matlab => method::TB_SOM,
+        Method::Integral(DefuzzMethod::Rm) if matlab => method::TB_LOM,
+        Method::Integral(DefuzzMethod::Mm) if toolbox => method::TB_MOM | method::TB_ZERO_MAX,
+        Method::Integral(DefuzzMethod::Lm) if toolbox => method::TB_LEFT | method::TB_ZERO_MAX,
+        Method::Integral(DefuzzMethod::Rm) if toolbox => method::TB_RIGHT | method::TB_ZERO_MAX,
+        Method::Weighted { sum: true } if toolbox => method::WTSUM,
         Method::Integral(DefuzzMethod::Cog) => method::COG,
         Method::Integral(DefuzzMethod::Coa) => method::COA,
         Method::Integral(DefuzzMethod::Lm) => method::LM,
@@ -1320,12 +1353,26 @@ fn build_output(
             return None;
         }
     };
-    let (lo, hi) = if method == method::COGS {
+    let weighted = matches!(method, method::COGS | method::WTSUM);
+    let (lo, hi) = if weighted {
         let mut xs = Vec::new();
         for &t in &var.terms {
             match &block.terms[t].shape {
                 Shape::Singleton { x } if x.as_const().is_some() => {
                     xs.push(x.as_const().unwrap_or_default())
+                }
+                // A Sugeno `constant` term is a singleton at its value.
+                Shape::Constant { value } if toolbox => xs.push(*value),
+                Shape::Linear { .. } if toolbox => {
+                    cx.unsupported(
+                        format!(
+                            "the Sugeno `linear` term `{}` of output `{}` (its value depends on \
+                             the inputs; the tables hold constant conclusions only)",
+                            block.terms[t].name, var.name
+                        ),
+                        cx.term_span(t),
+                    );
+                    return None;
                 }
                 other => {
                     cx.unsupported(
@@ -1400,13 +1447,74 @@ fn build_output(
             );
             return None;
         }
+        // fis.c: the middle of the output's range when nothing fired (or the total is 0).
+        DefaultValue::Nc | DefaultValue::Missing if matlab => match out.universe {
+            Some((a, b)) if a.is_finite() && b.is_finite() && fx.fits(0.5 * (a + b)) => {
+                Some(fx.to_raw(0.5 * (a + b)))
+            }
+            _ => {
+                cx.unsupported(
+                    format!(
+                        "output `{}` without a finite range under the matlab profile (nothing \
+                         fired gives the middle of the range)",
+                        var.name
+                    ),
+                    span,
+                );
+                return None;
+            }
+        },
+        // The toolkit's 0/0 when nothing fired (the maxima always find a sample).
+        DefaultValue::Nc | DefaultValue::Missing
+            if semantics == Semantics::Octave && method & method::TB_ZERO_MAX == 0 =>
+        {
+            cx.unsupported(
+                format!(
+                    "output `{}` without DEFAULT under the octave profile (the toolkit gives NaN \
+                     when nothing fired; generate under the matlab profile, or give a DEFAULT)",
+                    var.name
+                ),
+                span,
+            );
+            return None;
+        }
         DefaultValue::Nc | DefaultValue::Missing => None,
     };
+    if method == method::WTSUM {
+        // |Σ w·z| ≤ Σ over the conclusions of |z| (every degree and weight is ≤ 1).
+        let (mut bound_lo, mut bound_hi) = (0.0f64, 0.0f64);
+        for &t in &var.terms {
+            let z = match &block.terms[t].shape {
+                Shape::Singleton { x } => x.as_const().unwrap_or_default(),
+                Shape::Constant { value } => *value,
+                _ => 0.0,
+            };
+            let k = rules_per_term.get(&t).copied().unwrap_or(0) as f64;
+            bound_lo += k * z.min(0.0);
+            bound_hi += k * z.max(0.0);
+        }
+        if !fx.fits(bound_lo) || !fx.fits(bound_hi) {
+            cx.diags.push(
+                Diagnostic::error(
+                    codes::RANGE,
+                    format!(
+                        "the weighted sum (wtsum) of output `{}` can reach {bound_lo} .. \
+                         {bound_hi}, which does not fit {}",
+                        var.name,
+                        fx.name()
+                    ),
+                    span,
+                )
+                .with_help("choose a wider `fixed` type or rescale the variable"),
+            );
+            return None;
+        }
+    }
     let mut out = OutputTables {
         method,
         act,
         accu: match accu {
-            snorm::MAX | snorm::SUM => accu,
+            snorm::MAX | snorm::SUM | snorm::ASUM => accu,
             _ => snorm::BSUM,
         },
         min,
@@ -1422,10 +1530,15 @@ fn build_output(
         hold: default.is_none(),
         initial: default.unwrap_or_else(|| 0.clamp(min, max)),
     };
-    if method == method::COGS {
+    if weighted {
         for &t in &var.terms {
-            if let Shape::Singleton { x } = &block.terms[t].shape {
-                let raw = fx.to_raw(x.as_const().unwrap_or_default());
+            let z = match &block.terms[t].shape {
+                Shape::Singleton { x } => x.as_const(),
+                Shape::Constant { value } => Some(*value),
+                _ => None,
+            };
+            if let Some(z) = z {
+                let raw = fx.to_raw(z);
                 let pos = if span_raw == 0 {
                     0
                 } else {
@@ -1441,11 +1554,29 @@ fn build_output(
     let n = resolution as usize;
     out.samples = n as u16;
     out.offsets.push(0);
+    if matches!(method, method::TB_SOM | method::TB_LOM) {
+        // fis.c compares |x| of the samples as computed in f64: their ranks.
+        let mags: Vec<f64> = (0..n)
+            .map(|i| (lo + (hi - lo) / (n - 1) as f64 * i as f64).abs())
+            .collect();
+        let mut sorted = mags.clone();
+        sorted.sort_by(f64::total_cmp);
+        sorted.dedup();
+        out.cogs_pos = mags
+            .iter()
+            .map(|m| sorted.partition_point(|s| s < m) as u32)
+            .collect();
+    }
     for &t in &var.terms {
         let term = &block.terms[t];
         let mut column = Vec::with_capacity(n);
         for i in 0..n {
-            let x = lo + (i as f64 + 0.5) * (hi - lo) / n as f64;
+            let x = if toolbox {
+                // fis.c `fisEvaluate`: `min + step·i`, step = (max − min)/(n − 1).
+                lo + (hi - lo) / (n - 1) as f64 * i as f64
+            } else {
+                lo + (i as f64 + 0.5) * (hi - lo) / n as f64
+            };
             let Some(mu) = shapes::membership(&term.shape, x) else {
                 cx.unsupported(
                     format!("the {} term `{}`", shapes::name(&term.shape), term.name),
