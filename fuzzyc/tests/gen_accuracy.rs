@@ -436,3 +436,98 @@ fn the_octave_profile_is_tabulated_where_it_has_a_value() {
         }
     }
 }
+
+/// A `.fis` of two inputs, `rules` and the given `[System]` methods and output MFs.
+fn fis_text(kind: &str, methods: &str, output: &str, rules: &str) -> String {
+    format!(
+        "[System]\nName='t'\nType='{kind}'\nNumInputs=2\nNumOutputs=1\nNumRules={}\n{methods}\n\n\
+         [Input1]\nName='a'\nRange=[0 10]\nNumMFs=3\nMF1='lo':'trimf',[-5 0 5]\n\
+         MF2='mid':'gaussmf',[2 5]\nMF3='hi':'trapmf',[5 8 10 12]\n\n\
+         [Input2]\nName='b'\nRange=[-1 1]\nNumMFs=2\nMF1='neg':'zmf',[-1 0.5]\n\
+         MF2='pos':'smf',[-0.5 1]\n\n[Output1]\nName='y'\nRange=[-20 40]\n{output}\n\n\
+         [Rules]\n{rules}\n",
+        rules.lines().count()
+    )
+}
+
+/// What no conformance file the back end builds uses: `wtsum` over constants (the sum may
+/// leave the range), `probor` aggregation (one rule per term), `sum` aggregation under `prod`,
+/// and a rule weight; all within 0.1 % of the range at the default resolution.
+#[test]
+fn toolbox_methods_beyond_the_conformance_files() {
+    let sugeno =
+        "NumMFs=3\nMF1='n':'constant',[-20]\nMF2='z':'constant',[5]\nMF3='p':'constant',[40]";
+    let mamdani = "NumMFs=3\nMF1='n':'trimf',[-20 -10 5]\nMF2='z':'gaussmf',[6 10]\n\
+                   MF3='p':'trapmf',[20 30 40 45]";
+    let rules = "1 1, 1 (1) : 1\n2 0, 2 (0.6) : 1\n3 2, 3 (1) : 2\n-1 2, 2 (1) : 1";
+    let one_rule_per_term = "1 1, 1 (1) : 1\n2 0, 2 (0.6) : 1\n3 2, 3 (1) : 2";
+    let cases = [
+        (
+            "wtsum",
+            fis_text(
+                "sugeno",
+                "AndMethod='prod'\nOrMethod='probor'\nImpMethod='prod'\nAggMethod='sum'\nDefuzzMethod='wtsum'",
+                sugeno,
+                rules,
+            ),
+        ),
+        (
+            "probor",
+            fis_text(
+                "mamdani",
+                "AndMethod='min'\nOrMethod='max'\nImpMethod='prod'\nAggMethod='probor'\nDefuzzMethod='centroid'",
+                mamdani,
+                one_rule_per_term,
+            ),
+        ),
+        (
+            "sum",
+            fis_text(
+                "mamdani",
+                "AndMethod='min'\nOrMethod='max'\nImpMethod='prod'\nAggMethod='sum'\nDefuzzMethod='centroid'",
+                mamdani,
+                rules,
+            ),
+        ),
+    ];
+    let options = GenOptions {
+        semantics: Some(Semantics::Matlab),
+        ..GenOptions::default()
+    };
+    for (name, text) in cases {
+        let checked = front::compile(
+            &SourceFile::new(format!("{name}.fis"), text),
+            &FrontOptions::default(),
+        )
+        .unwrap_or_else(|d| panic!("{name}: {d:?}"));
+        let block = &checked.module.blocks[0];
+        let (errors, points) = grid_errors(block, &options, 100_000, |_| 1e-3);
+        eprintln!("{name}: {errors:?} over {points} points");
+        assert_eq!(errors[0].2, 0, "{name}: {errors:?}");
+    }
+    // wtsum leaves the range: two rules on `p` can give 80 (inside I16F16, outside [-20, 40]).
+    let text = fis_text(
+        "sugeno",
+        "AndMethod='prod'\nOrMethod='probor'\nImpMethod='prod'\nAggMethod='sum'\nDefuzzMethod='wtsum'",
+        sugeno,
+        "3 0, 3 (1) : 1\n0 2, 3 (1) : 1",
+    );
+    let checked =
+        front::compile(&SourceFile::new("wide.fis", text), &FrontOptions::default()).unwrap();
+    let mut fixed = FixedEngine::new(&checked.module.blocks[0], &options).unwrap();
+    let mut y = [0.0];
+    fixed.evaluate(&[10.0, 1.0], &mut y);
+    assert!((y[0] - 80.0).abs() < 1e-3, "{y:?}");
+    // ... and beyond the fixed type it is refused, naming the sum.
+    let text = fis_text(
+        "sugeno",
+        "AndMethod='prod'\nOrMethod='probor'\nImpMethod='prod'\nAggMethod='sum'\nDefuzzMethod='wtsum'",
+        "NumMFs=1\nMF1='big':'constant',[20000]",
+        "1 0, 1 (1) : 1\n2 0, 1 (1) : 1",
+    );
+    let text = text.replace("Range=[-20 40]", "Range=[0 30000]");
+    let checked =
+        front::compile(&SourceFile::new("huge.fis", text), &FrontOptions::default()).unwrap();
+    let diags = FixedEngine::new(&checked.module.blocks[0], &options).unwrap_err();
+    assert!(diags[0].message.contains("wtsum"), "{diags:?}");
+}
