@@ -1,5 +1,5 @@
-//! The generated controllers of every `rules/*.fcl` (and the code generator's own fixtures),
-//! compiled by `fuzzy!` into this test: bit-exact with the host emulation
+//! The generated controllers of every `rules/*.fcl` (and the code generator's own fixtures, a
+//! MATLAB `.fis` among them, read under the `matlab` profile), compiled by `fuzzy!` into this test: bit-exact with the host emulation
 //! (`fuzzyc::back::FixedEngine`) on ≥ 10 000 random inputs each, and, over the whole range of
 //! the fixed type, outputs that stay inside the output RANGE (no wrap-around).
 
@@ -63,6 +63,9 @@ mod gen_shapes {
 mod gen_defuzz {
     fuzzy::fuzzy!(file = "tests/fixtures/gen_defuzz.fcl");
 }
+mod gen_tipper {
+    fuzzy::fuzzy!(file = "tests/fixtures/gen_tipper.fis");
+}
 
 /// Every `rules/*.fcl` must be listed here (and above), so a new file cannot go untested.
 const COVERED: &[&str] = &[
@@ -103,7 +106,12 @@ fn engine(path: &str) -> (FixedEngine, Vec<(i64, i64)>) {
     let text = std::fs::read_to_string(format!("{root}/{path}")).unwrap();
     let checked = front::compile(&SourceFile::new(path, text), &FrontOptions::default()).unwrap();
     let block = &checked.module.blocks[0];
-    let engine = FixedEngine::new(block, &GenOptions::default()).unwrap();
+    // The file's own profile, as `fuzzy!` compiles it (`matlab` for a `.fis`).
+    let options = GenOptions {
+        semantics: Some(checked.module.dialect.into()),
+        ..GenOptions::default()
+    };
+    let engine = FixedEngine::new(block, &options).unwrap();
     let fx = engine.tables().fixed;
     let ranges = block
         .outputs()
@@ -336,5 +344,13 @@ mod checks {
         GenDefuzzInputs,
         [a, b],
         [coa, lm, rm, mm]
+    );
+    controller_tests!(
+        gen_tipper,
+        "tests/fixtures/gen_tipper.fis",
+        Tipper,
+        TipperInputs,
+        [service, food],
+        [tip]
     );
 }

@@ -1,4 +1,5 @@
-//! The generated controllers of every `rules/*.fcl` (and the code generator's fixtures) in a
+//! The generated controllers of every `rules/*.fcl` (and the code generator's fixtures, `.fcl`
+//! and MATLAB `.fis`) in a
 //! nested release build: two small workspaces (the staticlibs need `panic = "abort"`, the
 //! no-panic check needs unwinding) sharing one target directory:
 //!
@@ -44,7 +45,7 @@ fn controllers() -> Vec<Ctl> {
     for dir in ["rules", "tests/fixtures"] {
         for entry in std::fs::read_dir(root().join(dir)).unwrap() {
             let path = entry.unwrap().path();
-            if path.extension().is_some_and(|e| e == "fcl") {
+            if path.extension().is_some_and(|e| e == "fcl" || e == "fis") {
                 files.push(path);
             }
         }
