@@ -874,6 +874,93 @@ mod tests {
         assert_eq!(coa(&[0, 5, 0, 0, 5, 0]), Some((2 + 4 + 6, 3)));
     }
 
+    /// An integral output over raw `[-200, 200]` (5 samples at −200, −100, 0, 100, 200).
+    fn toolbox_output(method: u8, ranks: &'static [u32]) -> Output<'static> {
+        Output {
+            method,
+            act: tnorm::MIN,
+            accu: snorm::MAX,
+            min: -200,
+            span: 400,
+            samples: 5,
+            terms: &[0],
+            starts: &[0],
+            offsets: &[0, 5],
+            mu: &[ONE; 5],
+            cogs_term: &[],
+            cogs_pos: ranks,
+            default: 7,
+            hold: false,
+        }
+    }
+
+    #[test]
+    fn toolbox_defuzzifiers_on_the_grid_with_both_ends() {
+        let h = ONE / 2;
+        let run = |method: u8, agg: &[Mu], fired: bool| {
+            // |x| ranks of −200, −100, 0, 100, 200.
+            toolbox(&toolbox_output(method, &[2, 1, 0, 1, 2]), agg, fired)
+        };
+        // Centroid: plain sums at x_i = −200 + 100 i; the trapezoid rule halves the ends.
+        assert_eq!(
+            run(method::TB_COG, &[ONE, 0, 0, 0, h], true),
+            Some(-200 + 400 / 3)
+        );
+        assert_eq!(
+            run(method::TB_TRAPZ, &[ONE, 0, 0, 0, h], true),
+            Some(-200 + 400 / 3)
+        );
+        assert_eq!(run(method::TB_COG, &[ONE, ONE, 0, 0, 0], true), Some(-150));
+        // Trapezoid: weights ½, 1 → (−200·½ − 100) / 1.5.
+        assert_eq!(
+            run(method::TB_TRAPZ, &[ONE, ONE, 0, 0, 0], true),
+            Some(-133)
+        );
+        assert_eq!(run(method::TB_COG, &[0; 5], true), None);
+        // Bisector: the first sample whose running sum reaches half the total.
+        assert_eq!(
+            run(method::TB_BISECTOR, &[0, ONE, 0, ONE, 0], true),
+            Some(-100)
+        );
+        assert_eq!(
+            run(method::TB_BISECTOR, &[0, h, 0, ONE, 0], true),
+            Some(100)
+        );
+        // Maxima: mom the mean; som / lom by magnitude (ties: the first); left / right.
+        let agg = [ONE, h, ONE, ONE, h];
+        assert_eq!(run(method::TB_MOM, &agg, true), Some(-33));
+        assert_eq!(run(method::TB_SOM, &agg, true), Some(0));
+        assert_eq!(run(method::TB_LOM, &agg, true), Some(-200));
+        assert_eq!(run(method::TB_LEFT, &agg, true), Some(-200));
+        assert_eq!(run(method::TB_RIGHT, &agg, true), Some(100));
+        let agg = [0, ONE, 0, ONE, 0];
+        assert_eq!(run(method::TB_SOM, &agg, true), Some(-100));
+        assert_eq!(run(method::TB_LOM, &agg, true), Some(-100));
+        // An all-zero aggregate: nothing fired gives no value (the default), a fired term
+        // whose samples are all 0 has every sample at the maximum (fis.c), and so does the
+        // toolkit's always.
+        assert_eq!(run(method::TB_MOM, &[0; 5], false), None);
+        assert_eq!(run(method::TB_MOM, &[0; 5], true), Some(0));
+        assert_eq!(run(method::TB_LOM, &[0; 5], true), Some(-200));
+        let zero_max = method::TB_RIGHT | method::TB_ZERO_MAX;
+        assert_eq!(run(zero_max, &[0; 5], false), Some(200));
+    }
+
+    #[test]
+    fn weighted_sum_is_not_divided() {
+        let output = Output {
+            method: method::WTSUM,
+            cogs_term: &[0, 1],
+            // z = −200 and 200.
+            cogs_pos: &[0, 1 << Q_BITS],
+            ..toolbox_output(method::WTSUM, &[])
+        };
+        assert_eq!(weighted_sum(&output, &[ONE, ONE]), Some(0));
+        assert_eq!(weighted_sum(&output, &[0, ONE + ONE / 2]), Some(300));
+        assert_eq!(weighted_sum(&output, &[ONE / 4, 0]), Some(-50));
+        assert_eq!(weighted_sum(&output, &[0, 0]), None);
+    }
+
     /// One input with a triangle (0, 100, 200) and one output with two singletons:
     /// the hand-built tables exercise fuzzify, a program rule and COGS.
     #[test]

@@ -152,10 +152,13 @@ pub fn run(args: &Args) -> ExitCode {
                     } else {
                         "grid points"
                     };
+                    let profile = options.semantics.unwrap_or_default();
+                    let profile = format!("{profile:?}").to_lowercase();
                     for o in &acc.outputs {
                         let _ = writeln!(
                             text,
-                            "  max |fixed - f64| of {}: {:.3e} ({:.4} % of its range) over {} {kind}, worst at {:?}",
+                            "  max |fixed - f64| of {}: {:.3e} ({:.4} % of its range) over {} {kind} \
+                             (the f64 interpreter under the {profile} profile), worst at {:?}",
                             o.name,
                             o.max_abs,
                             100.0 * o.max_rel,
