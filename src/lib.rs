@@ -70,11 +70,13 @@ pub use fuzzy_runtime as runtime;
 /// Options are `name = value`, separated by commas; without `file`, the FCL follows them.
 ///
 /// * `file = "path"`: the FCL file, relative to the crate's `CARGO_MANIFEST_DIR` (or
-///   absolute). The crate rebuilds when the file changes. Errors show `path:line:col` and the
-///   source line.
+///   absolute), or a MATLAB Fuzzy Logic Toolbox `.fis` (`fuzzy!(file = "tipper.fis")`), which
+///   compiles what MATLAB's `evalfis` computes (the `matlab` profile). The crate rebuilds when
+///   the file changes. Errors show `path:line:col` and the source line.
 /// * `resolution = N`: samples of the output universe for the integral defuzzifiers (COG,
-///   COA, LM, RM, MM), 2 to 4096. Default: the file's `OPTION RESOLUTION`, else 1024 for a
-///   block with a COA output and 32 otherwise.
+///   COA, LM, RM, MM), 2 to 4096. Default: the file's `OPTION RESOLUTION`, else 101 for a
+///   `.fis` (MATLAB's default, both ends of the range included), 1024 for a block with a COA
+///   output and 32 otherwise.
 /// * `fixed = "I16F16"`: the `fixed` type of inputs and outputs, `I<int>F<frac>` or
 ///   `U<int>F<frac>` of 8, 16, 32 or (signed only) 64 bits in all. Default `I16F16`.
 /// * `block = "name"`: only this `FUNCTION_BLOCK` of the file. Default: every block.

@@ -8,6 +8,7 @@
 //!
 //! ```text
 //! fuzzy_macros::fuzzy!(file = "rules/drive.fcl");                  // relative to CARGO_MANIFEST_DIR
+//! fuzzy_macros::fuzzy!(file = "designs/tipper.fis");               // a MATLAB .fis: the matlab profile
 //! fuzzy_macros::fuzzy!(file = "rules/drive.fcl", resolution = 64, fixed = "I16F16", block = "drive");
 //! fuzzy_macros::fuzzy!(file = "rules/drive.fcl", runtime = ::my_hal::fuzzy_runtime);
 //! fuzzy_macros::fuzzy! { FUNCTION_BLOCK tiny … END_FUNCTION_BLOCK }  // inline FCL tokens
@@ -16,7 +17,7 @@
 //! For `FUNCTION_BLOCK drive_ctl` it defines `DriveCtl` (with `const fn new`, `step` and
 //! `Default`), `DriveCtlInputs` and `DriveCtlOutputs` (one `pub` field per variable, of the
 //! chosen `fixed` type, default `I16F16`). The default `resolution` is 32 samples, 1024 for a
-//! block with a COA output (see `fuzzyc::back::fixed::resolution`). `runtime = path` names the
+//! block with a COA output, 101 for a `.fis` (see `fuzzyc::back::fixed::resolution`). `runtime = path` names the
 //! runtime crate or a re-export of it (the last one given wins). Inline FCL must be valid
 //! Rust tokens: `//` and `/* */` comments vanish, `(* *)` comments must hold valid tokens, and
 //! the line-based fuzzylite dialect is not available.

@@ -33,7 +33,9 @@ pub const DEFAULT_RESOLUTION: u32 = 32;
 pub const COA_RESOLUTION: u32 = 1024;
 
 /// The resolution used for `resolved`: the caller's, else the file's `OPTION RESOLUTION`, else
-/// [`COA_RESOLUTION`] when an output uses COA, else [`DEFAULT_RESOLUTION`].
+/// under the `matlab` and `octave` profiles the toolbox's 101 samples (which resolve supplies,
+/// [`resolve::TOOLBOX_RESOLUTION`]), else [`COA_RESOLUTION`] when an output uses COA, else
+/// [`DEFAULT_RESOLUTION`].
 pub fn resolution(resolved: &Resolved) -> u32 {
     let coa = resolved
         .outputs

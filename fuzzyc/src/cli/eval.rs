@@ -88,8 +88,9 @@ pub struct Source {
     #[arg(long, value_enum, default_value_t = FormatArg::Text)]
     pub format: FormatArg,
     /// `f64`: the interpreter; `fixed`: the fixed-point computation of the generated firmware
-    /// (bit-exact with `fuzzy!`/`fuzzyc gen`; it computes the `iec` and `fuzzylite` profiles
-    /// where its tables can, and refuses, naming the construct, where they cannot).
+    /// (bit-exact with `fuzzy!`/`fuzzyc gen`; it computes the `iec`, `fuzzylite`, `matlab` and
+    /// `octave` profiles where its tables can, and refuses, naming the construct, where they
+    /// cannot).
     #[arg(long, value_enum, default_value_t = BackendArg::F64)]
     pub backend: BackendArg,
     /// The fixed-point type of `--backend fixed` (as `fuzzyc gen --fixed`).
