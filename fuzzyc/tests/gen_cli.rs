@@ -314,11 +314,16 @@ fn a_fis_design_generates_under_the_matlab_profile() {
     );
     std::fs::remove_dir_all(&dir).unwrap();
 
-    let out = fuzzyc(&["gen", "tests/conformance/octave/fis/own/sugeno_linear.fis"]);
+    let out = fuzzyc(&["gen", "tests/conformance/octave/fis/own/multi_out.fis"]);
     assert_eq!(out.status.code(), Some(1));
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("error[E0701]"), "{err}");
-    assert!(err.contains("Sugeno `linear` term `f1`"), "{err}");
-    assert!(err.contains("sugeno_linear.fis:33:1"), "{err}");
+    assert!(
+        err.contains(
+            "AggMethod probor (ACCU : ASUM) when a term of `heat` is concluded by several rules"
+        ),
+        "{err}"
+    );
+    assert!(err.contains("multi_out.fis:45:1"), "{err}");
     assert!(out.stdout.is_empty());
 }

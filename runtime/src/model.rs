@@ -58,6 +58,12 @@ pub mod method {
     /// Weighted sum of singletons (`wtsum`): `Σ w·z`, no division (the builder proves the sum
     /// fits the output's fixed type).
     pub const WTSUM: u8 = 14;
+    /// Weighted average of Sugeno `linear` (and constant) terms, `z = Σ c_j·x_j + k` of the
+    /// raw inputs ([`Output::lin_coef`], [`Output::lin_const`]), saturated into
+    /// [`Output::sat_min`]`..=`[`Output::sat_max`].
+    pub const LIN_WTAVER: u8 = 15;
+    /// Weighted sum of Sugeno `linear` terms, saturated likewise.
+    pub const LIN_WTSUM: u8 = 16;
     /// Flag added to `TB_MOM`, `TB_SOM`, `TB_LOM`, `TB_LEFT`, `TB_RIGHT`: an all-zero
     /// aggregate has every sample at its maximum 0 even when no term fired (the toolkit's
     /// `defuzz`); without it an all-zero aggregate is "nothing fired" unless some term of the
@@ -178,6 +184,15 @@ pub struct Output<'a> {
     /// `COGS`, `WTSUM`: their positions `(x − min)/span` in Q20. `TB_SOM`, `TB_LOM`: per
     /// sample, the rank of `|x_i|` among the samples' magnitudes (equal magnitudes, equal rank).
     pub cogs_pos: &'a [u32],
+    /// `LIN_*`: per term of `cogs_term`, one coefficient per input in Q32 (`c · 2^32`): the
+    /// term's value in raw output units is `Σ_j c_j · x_j / 2^32 + k` for raw inputs `x_j`.
+    pub lin_coef: &'a [i64],
+    /// `LIN_*`: per term of `cogs_term`, the constant `k` in raw output units × 2^16.
+    pub lin_const: &'a [i64],
+    /// `LIN_*`: smallest raw result (the fixed type's minimum).
+    pub sat_min: i64,
+    /// `LIN_*`: largest raw result (the fixed type's maximum).
+    pub sat_max: i64,
     /// Raw `DEFAULT` value (used unless `hold`).
     pub default: i64,
     /// `DEFAULT := NC` (or missing): keep the previous value when nothing fired.
@@ -579,7 +594,7 @@ pub fn coa(agg: &[Mu]) -> Option<(u64, u64)> {
 
 /// Defuzzifies one output; `None` when nothing fired.
 #[inline]
-fn defuzzify(output: &Output<'_>, scratch: &mut Scratch<'_>) -> Option<i64> {
+fn defuzzify(output: &Output<'_>, scratch: &mut Scratch<'_>, inputs: &[i64]) -> Option<i64> {
     if output.method == method::COGS {
         let (mut sw, mut swp) = (0u64, 0u64);
         // Under MAX an accumulator never exceeds ONE; a bounded sum is clamped, a plain SUM is
@@ -599,6 +614,9 @@ fn defuzzify(output: &Output<'_>, scratch: &mut Scratch<'_>) -> Option<i64> {
     }
     if output.method == method::WTSUM {
         return weighted_sum(output, scratch.acc);
+    }
+    if matches!(output.method, method::LIN_WTAVER | method::LIN_WTSUM) {
+        return linear(output, scratch.acc, inputs);
     }
     let n = usize::from(output.samples.min(MAX_SAMPLES)).min(scratch.agg.len());
     let agg = scratch.agg.get_mut(..n)?;
@@ -669,6 +687,51 @@ fn weighted_sum(output: &Output<'_>, acc: &[u32]) -> Option<i64> {
     let shift = 24 + Q_BITS;
     let v = (num + (1i128 << (shift - 1))) >> shift;
     Some(v.clamp(i128::from(i64::MIN), i128::from(i64::MAX)) as i64)
+}
+
+/// `LIN_WTAVER` / `LIN_WTSUM`: `Σ w·z / Σ w` or `Σ w·z` over the fired terms, `z` linear in
+/// the raw `inputs`; saturating arithmetic, so no input can wrap it; `None` when no term fired.
+#[inline]
+fn linear(output: &Output<'_>, acc: &[u32], inputs: &[i64]) -> Option<i64> {
+    let n_in = output
+        .lin_coef
+        .len()
+        .checked_div(output.cogs_term.len())
+        .unwrap_or(0);
+    let (mut sw, mut num) = (0u64, 0i128);
+    for (k, &t) in output.cogs_term.iter().enumerate() {
+        let w = at(acc, usize::from(t));
+        if w == 0 {
+            continue;
+        }
+        // z · 2^32 in raw units.
+        let mut z = i128::from(at(output.lin_const, k)) << 16;
+        for j in 0..n_in {
+            let c = i128::from(at(output.lin_coef, k * n_in + j));
+            z = z.saturating_add(c.saturating_mul(i128::from(at(inputs, j))));
+        }
+        // z · 2^16, times w (ONE = 2^24).
+        sw += u64::from(w);
+        num = num.saturating_add((z >> 16).saturating_mul(i128::from(w)));
+    }
+    if sw == 0 {
+        return None;
+    }
+    let den = if output.method == method::LIN_WTSUM {
+        1i128 << 40
+    } else {
+        i128::from(sw) << 16
+    };
+    // Rounded to the nearest (floor of num/den + ½).
+    let v = num
+        .saturating_add(den / 2)
+        .checked_div_euclid(den)
+        .unwrap_or(0);
+    // `max` then `min`, not `clamp` (which asserts its bounds are ordered).
+    Some(
+        v.max(i128::from(output.sat_min))
+            .min(i128::from(output.sat_max)) as i64,
+    )
 }
 
 /// The integral defuzzifiers of the MATLAB toolbox and Octave's toolkit (`method::TB_*`) over
@@ -777,7 +840,7 @@ pub fn step(
     }
     for (o, output) in model.outputs.iter().enumerate() {
         let last = at(prev, o);
-        let value = match defuzzify(output, &mut scratch) {
+        let value = match defuzzify(output, &mut scratch, inputs) {
             Some(v) => v,
             None if output.hold => last,
             None => output.default,
@@ -889,6 +952,10 @@ mod tests {
             mu: &[ONE; 5],
             cogs_term: &[],
             cogs_pos: ranks,
+            lin_coef: &[],
+            lin_const: &[],
+            sat_min: 0,
+            sat_max: 0,
             default: 7,
             hold: false,
         }
@@ -961,6 +1028,35 @@ mod tests {
         assert_eq!(weighted_sum(&output, &[0, 0]), None);
     }
 
+    #[test]
+    fn linear_terms_of_the_raw_inputs() {
+        // z0 = 0.5·x0 − 2·x1 + 10, z1 = x1 (raw units); saturated into −1000..=1000.
+        let output = Output {
+            method: method::LIN_WTAVER,
+            cogs_term: &[0, 1],
+            lin_coef: &[1 << 31, -(2i64 << 32), 0, 1 << 32],
+            lin_const: &[10 << 16, 0],
+            sat_min: -1000,
+            sat_max: 1000,
+            ..toolbox_output(method::LIN_WTAVER, &[])
+        };
+        assert_eq!(linear(&output, &[ONE, 0], &[40, 3]), Some(24));
+        assert_eq!(linear(&output, &[ONE, ONE], &[40, 3]), Some(14)); // (24 + 3) / 2 = 13.5
+        assert_eq!(linear(&output, &[ONE / 4, 0], &[40, 3]), Some(24));
+        assert_eq!(linear(&output, &[0, ONE], &[i64::MAX, -5_000]), Some(-1000));
+        assert_eq!(
+            linear(&output, &[ONE, 0], &[i64::MAX, i64::MIN]),
+            Some(1000)
+        );
+        assert_eq!(linear(&output, &[0, 0], &[1, 1]), None);
+        let sum = Output {
+            method: method::LIN_WTSUM,
+            ..output
+        };
+        assert_eq!(linear(&sum, &[ONE, ONE], &[40, 3]), Some(27));
+        assert_eq!(linear(&sum, &[ONE / 2, 0], &[40, 3]), Some(12));
+    }
+
     /// One input with a triangle (0, 100, 200) and one output with two singletons:
     /// the hand-built tables exercise fuzzify, a program rule and COGS.
     #[test]
@@ -990,6 +1086,10 @@ mod tests {
             mu: &[],
             cogs_term: &[1, 2],
             cogs_pos: &[0, 1 << Q_BITS],
+            lin_coef: &[],
+            lin_const: &[],
+            sat_min: 0,
+            sat_max: 0,
             default: 123,
             hold: false,
         };

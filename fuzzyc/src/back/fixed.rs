@@ -302,8 +302,16 @@ pub struct OutputTables {
     pub mu: Vec<Mu>,
     /// COGS terms.
     pub cogs_term: Vec<u8>,
-    /// COGS positions (Q20).
+    /// COGS positions (Q20); `TB_SOM`/`TB_LOM`: per sample, the rank of its magnitude.
     pub cogs_pos: Vec<u32>,
+    /// `LIN_*`: per term, one Q32 coefficient per input.
+    pub lin_coef: Vec<i64>,
+    /// `LIN_*`: per term, the constant in raw units × 2^16.
+    pub lin_const: Vec<i64>,
+    /// `LIN_*`: the raw range results saturate into.
+    pub sat_min: i64,
+    /// `LIN_*`: see `sat_min`.
+    pub sat_max: i64,
     /// Raw default.
     pub default: i64,
     /// NC.
@@ -403,6 +411,10 @@ impl Tables {
                 mu: &o.mu,
                 cogs_term: &o.cogs_term,
                 cogs_pos: &o.cogs_pos,
+                lin_coef: &o.lin_coef,
+                lin_const: &o.lin_const,
+                sat_min: o.sat_min,
+                sat_max: o.sat_max,
                 default: o.default,
                 hold: o.hold,
             })
@@ -455,6 +467,7 @@ impl Tables {
                     + 4 * o.mu.len()
                     + o.cogs_term.len()
                     + 4 * o.cogs_pos.len()
+                    + 8 * (o.lin_coef.len() + o.lin_const.len())
             })
             .sum();
         inputs + blocks + outputs + 4 * self.cons_term.len()
@@ -1355,7 +1368,19 @@ fn build_output(
             return None;
         }
     };
-    let weighted = matches!(method, method::COGS | method::WTSUM);
+    let linear = var
+        .terms
+        .iter()
+        .any(|&t| matches!(block.terms[t].shape, Shape::Linear { .. }));
+    let method = match method {
+        method::COGS if linear && toolbox => method::LIN_WTAVER,
+        method::WTSUM if linear => method::LIN_WTSUM,
+        m => m,
+    };
+    let weighted = matches!(
+        method,
+        method::COGS | method::WTSUM | method::LIN_WTAVER | method::LIN_WTSUM
+    );
     let (lo, hi) = if weighted {
         let mut xs = Vec::new();
         for &t in &var.terms {
@@ -1365,17 +1390,8 @@ fn build_output(
                 }
                 // A Sugeno `constant` term is a singleton at its value.
                 Shape::Constant { value } if toolbox => xs.push(*value),
-                Shape::Linear { .. } if toolbox => {
-                    cx.unsupported(
-                        format!(
-                            "the Sugeno `linear` term `{}` of output `{}` (its value depends on \
-                             the inputs; the tables hold constant conclusions only)",
-                            block.terms[t].name, var.name
-                        ),
-                        cx.term_span(t),
-                    );
-                    return None;
-                }
+                // Evaluated from the inputs at run time (`method::LIN_*`).
+                Shape::Linear { .. } if toolbox => {}
                 other => {
                     cx.unsupported(
                         format!(
@@ -1528,10 +1544,56 @@ fn build_output(
         mu: Vec::new(),
         cogs_term: Vec::new(),
         cogs_pos: Vec::new(),
+        lin_coef: Vec::new(),
+        lin_const: Vec::new(),
+        sat_min: 0,
+        sat_max: 0,
         default: default.unwrap_or(0),
         hold: default.is_none(),
         initial: default.unwrap_or_else(|| 0.clamp(min, max)),
     };
+    if matches!(method, method::LIN_WTAVER | method::LIN_WTSUM) {
+        let n_in = block.inputs().count();
+        let q32 = 2f64.powi(32);
+        let k_scale = 2f64.powi(fx.frac_bits as i32 + 16);
+        let fits = |v: f64| v.is_finite() && v.abs() < 2f64.powi(62);
+        (out.sat_min, out.sat_max) = (fx.min_raw(), fx.max_raw());
+        for &t in &var.terms {
+            let term = &block.terms[t];
+            let h = term.height;
+            let (coefs, k): (Vec<f64>, f64) = match &term.shape {
+                Shape::Linear {
+                    coefficients,
+                    constant,
+                } => (coefficients.clone(), *constant),
+                Shape::Constant { value } => (Vec::new(), *value),
+                Shape::Singleton { x } => (Vec::new(), x.as_const().unwrap_or_default()),
+                _ => continue,
+            };
+            let row: Vec<f64> = (0..n_in)
+                .map(|j| h * coefs.get(j).copied().unwrap_or(0.0) * q32)
+                .collect();
+            let k = h * k * k_scale;
+            if !row.iter().all(|&c| fits(c)) || !fits(k) {
+                cx.diags.push(Diagnostic::error(
+                    codes::RANGE,
+                    format!(
+                        "the coefficients of the linear term `{}` (output `{}`) do not fit the \
+                         generated code's Q32 coefficients and {} constants",
+                        term.name,
+                        var.name,
+                        fx.name()
+                    ),
+                    cx.term_span(t),
+                ));
+                return None;
+            }
+            out.cogs_term.push(t.index() as u8);
+            out.lin_coef.extend(row.iter().map(|&c| c.round() as i64));
+            out.lin_const.push(k.round() as i64);
+        }
+        return Some(out);
+    }
     if weighted {
         for &t in &var.terms {
             let z = match &block.terms[t].shape {

@@ -324,11 +324,14 @@ fn model_tokens(t: &Tables, rt: &TokenStream) -> TokenStream {
         );
         let default = int(o.default);
         let hold = o.hold;
+        let (lc, lk) = (ints(&o.lin_coef), ints(&o.lin_const));
+        let (smin, smax) = (int(o.sat_min), int(o.sat_max));
         quote! {
             #rt::Output {
                 method: #method, act: #act, accu: #accu, min: #min, span: #span,
                 samples: #samples, terms: #terms, starts: #starts, offsets: #offsets, mu: #mu,
-                cogs_term: #ct, cogs_pos: #cp, default: #default, hold: #hold,
+                cogs_term: #ct, cogs_pos: #cp, lin_coef: #lc, lin_const: #lk,
+                sat_min: #smin, sat_max: #smax, default: #default, hold: #hold,
             }
         }
     });
