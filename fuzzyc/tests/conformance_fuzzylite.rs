@@ -1,6 +1,7 @@
 //! The fuzzylite corpus (`docs/language.md` §9): every FCL example against pyfuzzylite 8.0.6's
 //! `.fld`, on the regenerated input grid, to 5e-10, rows in order on one engine; the derived
-//! one-term-type files likewise; juggler rejected as `docs/language.md` §9 says.
+//! one-term-type files likewise; juggler rejected as `docs/language.md` §9 says; fuzzylite's
+//! own `.fis` exports of the same examples under `--semantics fuzzylite`.
 
 mod conformance_support;
 
@@ -296,3 +297,48 @@ fn pyfuzzylite_edge_cases() {
     engine.evaluate(&[5.0, NAN], &mut out);
     assert!(close(out[0], 14.999999999999998), "{out:?}");
 }
+
+/// fuzzylite's own `.fis` exports of the examples (`cpp/examples/**/*.fis`, next to each `.fcl`
+/// of `INDEX.tsv`), read by the `.fis` front end and evaluated under `--semantics fuzzylite`
+/// against the same pyfuzzylite `.fld` as the `.fcl`.
+#[test]
+fn fuzzylite_fis_exports_match_pyfuzzylite() {
+    let root = corpus().join("fuzzylite");
+    let index = std::fs::read_to_string(root.join("INDEX.tsv")).unwrap();
+    let mut outcomes = Vec::new();
+    for line in index.lines().skip(1) {
+        let cols: Vec<&str> = line.split('\t').collect();
+        let (example, fcl, fld) = (cols[0], cols[1], cols[3]);
+        let fis = root.join(fcl).with_extension("fis");
+        if !fis.exists() {
+            continue;
+        }
+        let r = compare(&fis, &root.join(fld));
+        outcomes.push(outcome(example.to_string(), r));
+    }
+    assert_eq!(outcomes.len(), 39);
+    check("fuzzylite .fis exports", &outcomes, FIS_EXPECTED_FAIL);
+}
+
+/// The `.fis` exports expected not to pass, each with its reason (docs/conformance.md): what the
+/// `.fis` format cannot say, so that fuzzylite's exporter writes something that means less.
+const FIS_EXPECTED_FAIL: &[&str] = &[
+    // `AggMethod='max'` written for a Sugeno output whose engine has `aggregation: none`: the
+    // activations of one term are merged by max instead of summed (with 'sum': within 5e-10).
+    "hybrid/tipper",
+    "takagi-sugeno/octave/heart_disease_risk",
+    "takagi-sugeno/octave/linear_tip_calculator",
+    // Rules on an output variable (chained systems): `.fis` rules index inputs only, so the
+    // export writes conditions of all zeros, a rule without a condition (E0121).
+    "mamdani/Laundry",
+    "mamdani/SimpleDimmerChained",
+    "mamdani/SimpleDimmerInverse",
+    // The toolkit's hedge `.3` (μ³), which no IR hedge computes (E0121), as for the toolkit's
+    // own files.
+    "mamdani/octave/investment_portfolio",
+    "takagi-sugeno/octave/sugeno_tip_calculator",
+    // A `Function` term the exporter cannot write: `NumMFs=1` and no MF line (E0020).
+    "takagi-sugeno/approximation",
+    // `Range=[0 0]` written for the output (E0205).
+    "takagi-sugeno/matlab/juggler",
+];

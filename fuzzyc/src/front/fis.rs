@@ -648,7 +648,15 @@ pub fn compile(source: &SourceFile) -> Result<Checked, Vec<Diagnostic>> {
             variables.get_mut(h).terms.push(t);
         }
         if *kind == VarKind::Output {
-            let all_weighted = !v.mfs.is_empty() && v.mfs.iter().all(|(_, s, _)| s.is_weighted());
+            // Sugeno conclusions (fuzzylite's exporter writes `constant`, `linear`; a monotonic
+            // `rampmf` output of a hybrid export is a Mamdani one: its `.fll` says Centroid).
+            let all_weighted = !v.mfs.is_empty()
+                && v.mfs.iter().all(|(_, s, _)| {
+                    matches!(
+                        s,
+                        Shape::Constant { .. } | Shape::Linear { .. } | Shape::Singleton { .. }
+                    )
+                });
             let method = match defuzz {
                 // fuzzylite's hybrid exports give one method for every output.
                 Some(m) if fis_type == FisType::Hybrid && m.is_integral() && all_weighted => {
