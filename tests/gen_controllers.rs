@@ -66,6 +66,9 @@ mod gen_defuzz {
 mod gen_tipper {
     fuzzy::fuzzy!(file = "tests/fixtures/gen_tipper.fis");
 }
+mod gen_sugeno {
+    fuzzy::fuzzy!(file = "tests/fixtures/gen_sugeno.fis");
+}
 
 /// Every `rules/*.fcl` must be listed here (and above), so a new file cannot go untested.
 const COVERED: &[&str] = &[
@@ -353,4 +356,64 @@ mod checks {
         [service, food],
         [tip]
     );
+}
+
+/// A first-order Sugeno `.fis` (`linear` conclusions evaluated from the raw inputs): bit-exact
+/// with the host emulation, on random inputs and at the extremes of the type. Its output is not
+/// bounded by its RANGE (inputs are not clamped under the `matlab` profile and `z = Σ c·x + k`
+/// follows them, as in MATLAB), so the in-range checks of the other controllers do not apply;
+/// the runtime saturates it into the fixed type (`fuzzy-runtime`'s
+/// `linear_terms_of_the_raw_inputs`).
+mod linear_sugeno {
+    use super::*;
+    use crate::gen_sugeno::{SugenoLevel, SugenoLevelInputs};
+
+    #[test]
+    fn bit_exact_with_the_host_emulation() {
+        let (mut host, _) = engine("tests/fixtures/gen_sugeno.fis");
+        let mut generated = SugenoLevel::new();
+        let mut rng = Rng(0x5EED_5E6E);
+        let mut raw_out = [0i64; 1];
+        for n in 0..10_000 {
+            let inputs = SugenoLevelInputs {
+                level: rng.input(),
+                rate: rng.input(),
+            };
+            let raw_in = [inputs.level.to_bits() as i64, inputs.rate.to_bits() as i64];
+            let out = generated.step(&inputs);
+            host.evaluate_raw(&raw_in, &mut raw_out);
+            assert_eq!(
+                [out.valve.to_bits() as i64],
+                raw_out,
+                "step {n}, inputs {inputs:?}"
+            );
+        }
+    }
+
+    #[test]
+    fn extreme_inputs_are_bit_exact_too() {
+        let (mut host, _) = engine("tests/fixtures/gen_sugeno.fis");
+        let mut raw_out = [0i64; 1];
+        let values = [
+            i32::MIN,
+            -(100 << 16),
+            -(3 << 16),
+            0,
+            3 << 16,
+            100 << 16,
+            i32::MAX,
+        ];
+        for &a in &values {
+            for &b in &values {
+                let mut generated = SugenoLevel::new();
+                let inputs = SugenoLevelInputs {
+                    level: I16F16::from_bits(a),
+                    rate: I16F16::from_bits(b),
+                };
+                let out = generated.step(&inputs);
+                host.evaluate_raw(&[i64::from(a), i64::from(b)], &mut raw_out);
+                assert_eq!(i64::from(out.valve.to_bits()), raw_out[0], "{inputs:?}");
+            }
+        }
+    }
 }

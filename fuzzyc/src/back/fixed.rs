@@ -545,7 +545,7 @@ pub fn build(
     let output_vars: Vec<Handle<Variable>> = block.outputs().map(|(h, _)| h).collect();
     let inputs: Vec<InputTables> = input_vars
         .iter()
-        .filter_map(|&v| build_input(&mut cx, block, v, fx))
+        .filter_map(|&v| build_input(&mut cx, block, v, fx, resolved.semantics))
         .collect();
     let mut rules = Rules::default();
     let mut blocks = Vec::new();
@@ -1036,6 +1036,7 @@ fn term_pwl(
     block: &FunctionBlock,
     t: Handle<Term>,
     domain: Option<(f64, f64)>,
+    outer: Option<(f64, f64)>,
 ) -> Option<Vec<(f64, f64)>> {
     let term = &block.terms[t];
     let span = cx.term_span(t);
@@ -1080,7 +1081,26 @@ fn term_pwl(
         return None;
     };
     let f = |x: f64| shapes::membership(&term.shape, x).unwrap_or(0.0) * term.height;
-    // Uniform refinement until the chords are within tolerance, then greedy simplification.
+    let inner = smooth_pwl(&f, lo, hi);
+    // Beyond the range (toolbox profiles: inputs are not clamped), each side on its own.
+    let Some((olo, ohi)) = outer else {
+        return Some(inner);
+    };
+    let mut pts = Vec::new();
+    if olo < lo {
+        let left = smooth_pwl(&f, olo, lo);
+        pts.extend_from_slice(&left[..left.len() - 1]);
+    }
+    pts.extend_from_slice(&inner);
+    if ohi > hi {
+        pts.extend_from_slice(&smooth_pwl(&f, hi, ohi)[1..]);
+    }
+    Some(pts)
+}
+
+/// Breakpoints of `f` on `[lo, hi]`, chords within [`SMOOTH_TOLERANCE`]: uniform refinement
+/// until the chords are within tolerance, then greedy simplification.
+fn smooth_pwl(f: &dyn Fn(f64) -> f64, lo: f64, hi: f64) -> Vec<(f64, f64)> {
     let mut n = 32usize;
     let pts = loop {
         let pts: Vec<(f64, f64)> = (0..=n)
@@ -1119,7 +1139,7 @@ fn term_pwl(
         kept.push(pts[j]);
         i = j;
     }
-    Some(kept)
+    kept
 }
 
 /// Value of a raw-domain polyline just right of (`right`) or just left of `x`.
@@ -1158,12 +1178,25 @@ fn build_input(
     block: &FunctionBlock,
     v: Handle<Variable>,
     fx: FixedType,
+    semantics: Semantics,
 ) -> Option<InputTables> {
     let var = &block.variables[v];
     let domain = var.range.map(|r| (r.min, r.max));
+    // The toolbox profiles do not clamp inputs into the range: smooth shapes are tabulated
+    // over four ranges' widths on either side (where a bump has decayed to nothing and a
+    // sigmoid reached its asymptote), within what the fixed type holds, and held constant
+    // beyond.
+    let outer = match domain {
+        Some((lo, hi)) if semantics.is_toolbox() => {
+            let w = hi - lo;
+            let (min, max) = (fx.from_raw(fx.min_raw()), fx.from_raw(fx.max_raw()));
+            Some(((lo - 4.0 * w).max(min), (hi + 4.0 * w).min(max)))
+        }
+        _ => None,
+    };
     let mut terms = Vec::new();
     for &t in &var.terms {
-        let pts = term_pwl(cx, block, t, domain)?;
+        let pts = term_pwl(cx, block, t, domain, outer)?;
         for &(x, _) in &pts {
             if !fx.fits(x) {
                 cx.diags.push(
