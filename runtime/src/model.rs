@@ -34,6 +34,41 @@ pub mod method {
     pub const MM: u8 = 4;
     /// Centre of gravity of singletons.
     pub const COGS: u8 = 5;
+    /// The MATLAB toolbox's (fis.c) centroid: `Σ x·μ / Σ μ` over the samples
+    /// `x_i = min + span · i/(n − 1)`, i = 0 … n − 1, both ends included. Every `TB_*` method
+    /// samples that grid (the others sample midpoints `min + span · (i + ½)/n`).
+    pub const TB_COG: u8 = 6;
+    /// Octave's fuzzy-logic-toolkit centroid: the trapezoid rule over the same grid (half
+    /// weight at both ends).
+    pub const TB_TRAPZ: u8 = 7;
+    /// fis.c's bisector: the first sample where the running sum reaches half the total.
+    pub const TB_BISECTOR: u8 = 8;
+    /// Mean of the samples at the maximum (for an all-zero aggregate see [`TB_ZERO_MAX`]).
+    pub const TB_MOM: u8 = 9;
+    /// fis.c's smallest of maximum: the maximising sample smallest in magnitude (the first
+    /// such).
+    pub const TB_SOM: u8 = 10;
+    /// fis.c's largest of maximum: the maximising sample largest in magnitude (the first
+    /// such).
+    pub const TB_LOM: u8 = 11;
+    /// The toolkit's smallest of maximum: the leftmost maximising sample.
+    pub const TB_LEFT: u8 = 12;
+    /// The toolkit's largest of maximum: the rightmost maximising sample.
+    pub const TB_RIGHT: u8 = 13;
+    /// Weighted sum of singletons (`wtsum`): `Σ w·z`, no division (the builder proves the sum
+    /// fits the output's fixed type).
+    pub const WTSUM: u8 = 14;
+    /// Weighted average of Sugeno `linear` (and constant) terms, `z = Σ c_j·x_j + k` of the
+    /// raw inputs ([`Output::lin_coef`], [`Output::lin_const`]), saturated into
+    /// [`Output::sat_min`]`..=`[`Output::sat_max`].
+    pub const LIN_WTAVER: u8 = 15;
+    /// Weighted sum of Sugeno `linear` terms, saturated likewise.
+    pub const LIN_WTSUM: u8 = 16;
+    /// Flag added to `TB_MOM`, `TB_SOM`, `TB_LOM`, `TB_LEFT`, `TB_RIGHT`: an all-zero
+    /// aggregate has every sample at its maximum 0 even when no term fired (the toolkit's
+    /// `defuzz`); without it an all-zero aggregate is "nothing fired" unless some term of the
+    /// output has a non-zero degree (fis.c: then every sample is at the maximum).
+    pub const TB_ZERO_MAX: u8 = 0x80;
 }
 
 /// Rule-program opcodes ([`Block::program`]); each is followed by its operand byte, if any.
@@ -127,7 +162,8 @@ pub struct Output<'a> {
     pub method: u8,
     /// `ACT` ([`crate::ops::tnorm`]: `MIN` or `PROD`).
     pub act: u8,
-    /// `ACCU`: [`crate::ops::snorm::MAX`], or `BSUM` (also used for `NSUM`).
+    /// `ACCU`: [`crate::ops::snorm::MAX`], `BSUM` (also used for `NSUM`), `ASUM` (sample by
+    /// sample across terms) or `SUM` (unbounded: the samples are not clamped to 1).
     pub accu: u8,
     /// Raw bits of `RANGE` min.
     pub min: i64,
@@ -145,8 +181,18 @@ pub struct Output<'a> {
     pub mu: &'a [Mu],
     /// `COGS`: the singleton terms.
     pub cogs_term: &'a [u8],
-    /// `COGS`: their positions `(x − min)/span` in Q20.
+    /// `COGS`, `WTSUM`: their positions `(x − min)/span` in Q20. `TB_SOM`, `TB_LOM`: per
+    /// sample, the rank of `|x_i|` among the samples' magnitudes (equal magnitudes, equal rank).
     pub cogs_pos: &'a [u32],
+    /// `LIN_*`: per term of `cogs_term`, one coefficient per input in Q32 (`c · 2^32`): the
+    /// term's value in raw output units is `Σ_j c_j · x_j / 2^32 + k` for raw inputs `x_j`.
+    pub lin_coef: &'a [i64],
+    /// `LIN_*`: per term of `cogs_term`, the constant `k` in raw output units × 2^16.
+    pub lin_const: &'a [i64],
+    /// `LIN_*`: smallest raw result (the fixed type's minimum).
+    pub sat_min: i64,
+    /// `LIN_*`: largest raw result (the fixed type's maximum).
+    pub sat_max: i64,
     /// Raw `DEFAULT` value (used unless `hold`).
     pub default: i64,
     /// `DEFAULT := NC` (or missing): keep the previous value when nothing fired.
@@ -378,6 +424,7 @@ fn aggregate(output: &Output<'_>, acc: &[u32], agg: &mut [Mu], zeroed: bool) {
         agg.fill(0);
     }
     let sum = output.accu != snorm::MAX;
+    let prob = output.accu == snorm::ASUM;
     let prod = output.act == tnorm::PROD;
     for (k, &t) in output.terms.iter().enumerate() {
         let a = at(acc, usize::from(t));
@@ -396,6 +443,20 @@ fn aggregate(output: &Output<'_>, acc: &[u32], agg: &mut [Mu], zeroed: bool) {
             continue;
         };
         let pairs = dst.iter_mut().zip(mus);
+        if prob {
+            // `d + v − d·v` with both ≤ ONE: stays ≤ ONE.
+            pairs.for_each(|(d, &m)| {
+                let v = if prod {
+                    (u64::from(m) * u64::from(a.min(ONE)) + (1 << 23)) >> 24
+                } else {
+                    u64::from(m.min(a))
+                };
+                let dv = u64::from(*d);
+                let p = (dv * v + (1 << 23)) >> 24;
+                *d = (dv + v).saturating_sub(p).min(u64::from(ONE)) as Mu;
+            });
+            continue;
+        }
         match (prod, sum) {
             (false, false) => pairs.for_each(|(d, &m)| *d = (*d).max(m.min(a))),
             (false, true) => pairs.for_each(|(d, &m)| *d = d.saturating_add(m.min(a))),
@@ -408,7 +469,7 @@ fn aggregate(output: &Output<'_>, acc: &[u32], agg: &mut [Mu], zeroed: bool) {
             }),
         }
     }
-    if sum {
+    if sum && output.accu != snorm::SUM {
         agg.iter_mut().for_each(|d| *d = (*d).min(ONE));
     }
 }
@@ -533,7 +594,7 @@ pub fn coa(agg: &[Mu]) -> Option<(u64, u64)> {
 
 /// Defuzzifies one output; `None` when nothing fired.
 #[inline]
-fn defuzzify(output: &Output<'_>, scratch: &mut Scratch<'_>) -> Option<i64> {
+fn defuzzify(output: &Output<'_>, scratch: &mut Scratch<'_>, inputs: &[i64]) -> Option<i64> {
     if output.method == method::COGS {
         let (mut sw, mut swp) = (0u64, 0u64);
         // Under MAX an accumulator never exceeds ONE; a bounded sum is clamped, a plain SUM is
@@ -551,10 +612,23 @@ fn defuzzify(output: &Output<'_>, scratch: &mut Scratch<'_>) -> Option<i64> {
         let q = ((swp + sw / 2) / sw).min(1 << Q_BITS);
         return place(output, q, 1 << Q_BITS);
     }
+    if output.method == method::WTSUM {
+        return weighted_sum(output, scratch.acc);
+    }
+    if matches!(output.method, method::LIN_WTAVER | method::LIN_WTSUM) {
+        return linear(output, scratch.acc, inputs);
+    }
     let n = usize::from(output.samples.min(MAX_SAMPLES)).min(scratch.agg.len());
     let agg = scratch.agg.get_mut(..n)?;
     aggregate(output, scratch.acc, agg, scratch.agg_zeroed);
     scratch.agg_zeroed = false;
+    if output.method & !method::TB_ZERO_MAX >= method::TB_COG {
+        let fired = output
+            .terms
+            .iter()
+            .any(|&t| at(scratch.acc, usize::from(t)) > 0);
+        return toolbox(output, agg, fired);
+    }
     let two_n = 2 * n as u64;
     match output.method {
         method::COA => {
@@ -594,6 +668,157 @@ fn defuzzify(output: &Output<'_>, scratch: &mut Scratch<'_>) -> Option<i64> {
     }
 }
 
+/// `wtsum`: `Σ_t acc_t · z_t` with `z_t = min + span · cogs_pos_t / 2^Q_BITS`, rounded once;
+/// `None` when no term fired. The builder proves the sum inside the output's fixed type.
+#[inline]
+fn weighted_sum(output: &Output<'_>, acc: &[u32]) -> Option<i64> {
+    let (mut sw, mut swp) = (0u64, 0u128);
+    for (&t, &pos) in output.cogs_term.iter().zip(output.cogs_pos) {
+        let w = u64::from(at(acc, usize::from(t)));
+        sw += w;
+        swp += u128::from(w) * u128::from(pos);
+    }
+    if sw == 0 {
+        return None;
+    }
+    // Σ w·z · ONE · 2^Q = Σw · min · 2^Q + span · Σ w·pos; |·| < 2^(32 + 8 + 63 + 20).
+    let num = i128::from(sw) * (i128::from(output.min) << Q_BITS)
+        + (i128::from(output.span) * (swp as i128));
+    let shift = 24 + Q_BITS;
+    let v = (num + (1i128 << (shift - 1))) >> shift;
+    Some(v.clamp(i128::from(i64::MIN), i128::from(i64::MAX)) as i64)
+}
+
+/// `LIN_WTAVER` / `LIN_WTSUM`: `Σ w·z / Σ w` or `Σ w·z` over the fired terms, `z` linear in
+/// the raw `inputs`; saturating arithmetic, so no input can wrap it; `None` when no term fired.
+#[inline]
+fn linear(output: &Output<'_>, acc: &[u32], inputs: &[i64]) -> Option<i64> {
+    let n_in = output
+        .lin_coef
+        .len()
+        .checked_div(output.cogs_term.len())
+        .unwrap_or(0);
+    let (mut sw, mut num) = (0u64, 0i128);
+    for (k, &t) in output.cogs_term.iter().enumerate() {
+        let w = at(acc, usize::from(t));
+        if w == 0 {
+            continue;
+        }
+        // z · 2^32 in raw units.
+        let mut z = i128::from(at(output.lin_const, k)) << 16;
+        for j in 0..n_in {
+            let c = i128::from(at(output.lin_coef, k * n_in + j));
+            z = z.saturating_add(c.saturating_mul(i128::from(at(inputs, j))));
+        }
+        // z · 2^16, times w (ONE = 2^24).
+        sw += u64::from(w);
+        num = num.saturating_add((z >> 16).saturating_mul(i128::from(w)));
+    }
+    if sw == 0 {
+        return None;
+    }
+    let den = if output.method == method::LIN_WTSUM {
+        1i128 << 40
+    } else {
+        i128::from(sw) << 16
+    };
+    // Rounded to the nearest (floor of num/den + ½).
+    let v = num
+        .saturating_add(den / 2)
+        .checked_div_euclid(den)
+        .unwrap_or(0);
+    // `max` then `min`, not `clamp` (which asserts its bounds are ordered).
+    Some(
+        v.max(i128::from(output.sat_min))
+            .min(i128::from(output.sat_max)) as i64,
+    )
+}
+
+/// The integral defuzzifiers of the MATLAB toolbox and Octave's toolkit (`method::TB_*`) over
+/// the samples `agg`, at `x_i = min + span · i/(n − 1)`; `fired`: some term of the output has
+/// a non-zero degree. `None`: nothing to report (the output takes its `default`).
+#[inline]
+fn toolbox(output: &Output<'_>, agg: &[Mu], fired: bool) -> Option<i64> {
+    let n = agg.len() as u64;
+    let last = n.checked_sub(1).filter(|&l| l > 0)?;
+    let code = output.method & !method::TB_ZERO_MAX;
+    match code {
+        method::TB_COG | method::TB_TRAPZ => {
+            // Σ i·m_i = n·T − Σ_i P_i with P_i the running sum.
+            let (mut total, mut prefixes) = (0u64, 0u64);
+            for &m in agg {
+                total += u64::from(m);
+                prefixes += total;
+            }
+            let moment = (n * total).saturating_sub(prefixes);
+            if code == method::TB_COG {
+                return place(output, moment, last * total);
+            }
+            // Doubled: interior samples weigh 2, the two ends 1.
+            let (m0, ml) = (
+                u64::from(agg.first().copied().unwrap_or(0)),
+                u64::from(agg.last().copied().unwrap_or(0)),
+            );
+            let total2 = (2 * total).saturating_sub(m0 + ml);
+            let moment2 = (2 * moment).saturating_sub(last * ml);
+            place(output, moment2, last * total2)
+        }
+        method::TB_BISECTOR => {
+            let total: u64 = agg.iter().map(|&m| u64::from(m)).sum();
+            if total == 0 {
+                return None;
+            }
+            let (mut run, mut c) = (0u64, last);
+            let mut found = false;
+            for (i, &m) in agg.iter().enumerate() {
+                run += u64::from(m);
+                if !found && 2 * run >= total {
+                    (c, found) = (i as u64, true);
+                }
+            }
+            place(output, c, last)
+        }
+        _ => {
+            let mut best = 0u32;
+            for &m in agg {
+                best = best.max(m);
+            }
+            if best == 0 && !fired && output.method & method::TB_ZERO_MAX == 0 {
+                return None;
+            }
+            // `cogs_pos` holds the rank of |x_i| among the samples' magnitudes as the toolbox
+            // computes them (in f64, where mirrored samples may differ in the last bit).
+            let rank = |i: u64| at(output.cogs_pos, i as usize);
+            let (mut first, mut end, mut idx, mut cnt) = (None, 0u64, 0u64, 0u64);
+            let (mut small, mut large) = (0u64, 0u64);
+            for (i, &m) in agg.iter().enumerate() {
+                if m != best {
+                    continue;
+                }
+                let i = i as u64;
+                if first.is_none() {
+                    (first, small, large) = (Some(i), i, i);
+                } else if code == method::TB_SOM && rank(i) < rank(small) {
+                    small = i;
+                } else if code == method::TB_LOM && rank(i) > rank(large) {
+                    large = i;
+                }
+                end = i;
+                idx += i;
+                cnt += 1;
+            }
+            let first = first?;
+            match code {
+                method::TB_SOM => place(output, small, last),
+                method::TB_LOM => place(output, large, last),
+                method::TB_LEFT => place(output, first, last),
+                method::TB_RIGHT => place(output, end, last),
+                _ => place(output, idx, last * cnt),
+            }
+        }
+    }
+}
+
 /// Evaluates the controller once: raw `inputs` in, raw `outputs` out; `prev` holds each
 /// output's previous value (the `NC` state).
 #[inline]
@@ -615,7 +840,7 @@ pub fn step(
     }
     for (o, output) in model.outputs.iter().enumerate() {
         let last = at(prev, o);
-        let value = match defuzzify(output, &mut scratch) {
+        let value = match defuzzify(output, &mut scratch, inputs) {
             Some(v) => v,
             None if output.hold => last,
             None => output.default,
@@ -712,6 +937,126 @@ mod tests {
         assert_eq!(coa(&[0, 5, 0, 0, 5, 0]), Some((2 + 4 + 6, 3)));
     }
 
+    /// An integral output over raw `[-200, 200]` (5 samples at −200, −100, 0, 100, 200).
+    fn toolbox_output(method: u8, ranks: &'static [u32]) -> Output<'static> {
+        Output {
+            method,
+            act: tnorm::MIN,
+            accu: snorm::MAX,
+            min: -200,
+            span: 400,
+            samples: 5,
+            terms: &[0],
+            starts: &[0],
+            offsets: &[0, 5],
+            mu: &[ONE; 5],
+            cogs_term: &[],
+            cogs_pos: ranks,
+            lin_coef: &[],
+            lin_const: &[],
+            sat_min: 0,
+            sat_max: 0,
+            default: 7,
+            hold: false,
+        }
+    }
+
+    #[test]
+    fn toolbox_defuzzifiers_on_the_grid_with_both_ends() {
+        let h = ONE / 2;
+        let run = |method: u8, agg: &[Mu], fired: bool| {
+            // |x| ranks of −200, −100, 0, 100, 200.
+            toolbox(&toolbox_output(method, &[2, 1, 0, 1, 2]), agg, fired)
+        };
+        // Centroid: plain sums at x_i = −200 + 100 i; the trapezoid rule halves the ends.
+        assert_eq!(
+            run(method::TB_COG, &[ONE, 0, 0, 0, h], true),
+            Some(-200 + 400 / 3)
+        );
+        assert_eq!(
+            run(method::TB_TRAPZ, &[ONE, 0, 0, 0, h], true),
+            Some(-200 + 400 / 3)
+        );
+        assert_eq!(run(method::TB_COG, &[ONE, ONE, 0, 0, 0], true), Some(-150));
+        // Trapezoid: weights ½, 1 → (−200·½ − 100) / 1.5.
+        assert_eq!(
+            run(method::TB_TRAPZ, &[ONE, ONE, 0, 0, 0], true),
+            Some(-133)
+        );
+        assert_eq!(run(method::TB_COG, &[0; 5], true), None);
+        // Bisector: the first sample whose running sum reaches half the total.
+        assert_eq!(
+            run(method::TB_BISECTOR, &[0, ONE, 0, ONE, 0], true),
+            Some(-100)
+        );
+        assert_eq!(
+            run(method::TB_BISECTOR, &[0, h, 0, ONE, 0], true),
+            Some(100)
+        );
+        // Maxima: mom the mean; som / lom by magnitude (ties: the first); left / right.
+        let agg = [ONE, h, ONE, ONE, h];
+        assert_eq!(run(method::TB_MOM, &agg, true), Some(-33));
+        assert_eq!(run(method::TB_SOM, &agg, true), Some(0));
+        assert_eq!(run(method::TB_LOM, &agg, true), Some(-200));
+        assert_eq!(run(method::TB_LEFT, &agg, true), Some(-200));
+        assert_eq!(run(method::TB_RIGHT, &agg, true), Some(100));
+        let agg = [0, ONE, 0, ONE, 0];
+        assert_eq!(run(method::TB_SOM, &agg, true), Some(-100));
+        assert_eq!(run(method::TB_LOM, &agg, true), Some(-100));
+        // An all-zero aggregate: nothing fired gives no value (the default), a fired term
+        // whose samples are all 0 has every sample at the maximum (fis.c), and so does the
+        // toolkit's always.
+        assert_eq!(run(method::TB_MOM, &[0; 5], false), None);
+        assert_eq!(run(method::TB_MOM, &[0; 5], true), Some(0));
+        assert_eq!(run(method::TB_LOM, &[0; 5], true), Some(-200));
+        let zero_max = method::TB_RIGHT | method::TB_ZERO_MAX;
+        assert_eq!(run(zero_max, &[0; 5], false), Some(200));
+    }
+
+    #[test]
+    fn weighted_sum_is_not_divided() {
+        let output = Output {
+            method: method::WTSUM,
+            cogs_term: &[0, 1],
+            // z = −200 and 200.
+            cogs_pos: &[0, 1 << Q_BITS],
+            ..toolbox_output(method::WTSUM, &[])
+        };
+        assert_eq!(weighted_sum(&output, &[ONE, ONE]), Some(0));
+        assert_eq!(weighted_sum(&output, &[0, ONE + ONE / 2]), Some(300));
+        assert_eq!(weighted_sum(&output, &[ONE / 4, 0]), Some(-50));
+        assert_eq!(weighted_sum(&output, &[0, 0]), None);
+    }
+
+    #[test]
+    fn linear_terms_of_the_raw_inputs() {
+        // z0 = 0.5·x0 − 2·x1 + 10, z1 = x1 (raw units); saturated into −1000..=1000.
+        let output = Output {
+            method: method::LIN_WTAVER,
+            cogs_term: &[0, 1],
+            lin_coef: &[1 << 31, -(2i64 << 32), 0, 1 << 32],
+            lin_const: &[10 << 16, 0],
+            sat_min: -1000,
+            sat_max: 1000,
+            ..toolbox_output(method::LIN_WTAVER, &[])
+        };
+        assert_eq!(linear(&output, &[ONE, 0], &[40, 3]), Some(24));
+        assert_eq!(linear(&output, &[ONE, ONE], &[40, 3]), Some(14)); // (24 + 3) / 2 = 13.5
+        assert_eq!(linear(&output, &[ONE / 4, 0], &[40, 3]), Some(24));
+        assert_eq!(linear(&output, &[0, ONE], &[i64::MAX, -5_000]), Some(-1000));
+        assert_eq!(
+            linear(&output, &[ONE, 0], &[i64::MAX, i64::MIN]),
+            Some(1000)
+        );
+        assert_eq!(linear(&output, &[0, 0], &[1, 1]), None);
+        let sum = Output {
+            method: method::LIN_WTSUM,
+            ..output
+        };
+        assert_eq!(linear(&sum, &[ONE, ONE], &[40, 3]), Some(27));
+        assert_eq!(linear(&sum, &[ONE / 2, 0], &[40, 3]), Some(12));
+    }
+
     /// One input with a triangle (0, 100, 200) and one output with two singletons:
     /// the hand-built tables exercise fuzzify, a program rule and COGS.
     #[test]
@@ -741,6 +1086,10 @@ mod tests {
             mu: &[],
             cogs_term: &[1, 2],
             cogs_pos: &[0, 1 << Q_BITS],
+            lin_coef: &[],
+            lin_const: &[],
+            sat_min: 0,
+            sat_max: 0,
             default: 123,
             hold: false,
         };

@@ -33,7 +33,9 @@ pub const DEFAULT_RESOLUTION: u32 = 32;
 pub const COA_RESOLUTION: u32 = 1024;
 
 /// The resolution used for `resolved`: the caller's, else the file's `OPTION RESOLUTION`, else
-/// [`COA_RESOLUTION`] when an output uses COA, else [`DEFAULT_RESOLUTION`].
+/// under the `matlab` and `octave` profiles the toolbox's 101 samples (which resolve supplies,
+/// [`resolve::TOOLBOX_RESOLUTION`]), else [`COA_RESOLUTION`] when an output uses COA, else
+/// [`DEFAULT_RESOLUTION`].
 pub fn resolution(resolved: &Resolved) -> u32 {
     let coa = resolved
         .outputs
@@ -300,8 +302,16 @@ pub struct OutputTables {
     pub mu: Vec<Mu>,
     /// COGS terms.
     pub cogs_term: Vec<u8>,
-    /// COGS positions (Q20).
+    /// COGS positions (Q20); `TB_SOM`/`TB_LOM`: per sample, the rank of its magnitude.
     pub cogs_pos: Vec<u32>,
+    /// `LIN_*`: per term, one Q32 coefficient per input.
+    pub lin_coef: Vec<i64>,
+    /// `LIN_*`: per term, the constant in raw units × 2^16.
+    pub lin_const: Vec<i64>,
+    /// `LIN_*`: the raw range results saturate into.
+    pub sat_min: i64,
+    /// `LIN_*`: see `sat_min`.
+    pub sat_max: i64,
     /// Raw default.
     pub default: i64,
     /// NC.
@@ -401,6 +411,10 @@ impl Tables {
                 mu: &o.mu,
                 cogs_term: &o.cogs_term,
                 cogs_pos: &o.cogs_pos,
+                lin_coef: &o.lin_coef,
+                lin_const: &o.lin_const,
+                sat_min: o.sat_min,
+                sat_max: o.sat_max,
                 default: o.default,
                 hold: o.hold,
             })
@@ -451,7 +465,9 @@ impl Tables {
                 o.terms.len()
                     + 2 * (o.starts.len() + o.offsets.len())
                     + 4 * o.mu.len()
-                    + 5 * o.cogs_term.len()
+                    + o.cogs_term.len()
+                    + 4 * o.cogs_pos.len()
+                    + 8 * (o.lin_coef.len() + o.lin_const.len())
             })
             .sum();
         inputs + blocks + outputs + 4 * self.cons_term.len()
@@ -529,7 +545,7 @@ pub fn build(
     let output_vars: Vec<Handle<Variable>> = block.outputs().map(|(h, _)| h).collect();
     let inputs: Vec<InputTables> = input_vars
         .iter()
-        .filter_map(|&v| build_input(&mut cx, block, v, fx))
+        .filter_map(|&v| build_input(&mut cx, block, v, fx, resolved.semantics))
         .collect();
     let mut rules = Rules::default();
     let mut blocks = Vec::new();
@@ -558,6 +574,7 @@ pub fn build(
                 resolution,
                 act,
                 accu,
+                &rules.rules_per_term,
             )
         })
         .collect();
@@ -593,16 +610,6 @@ fn buildable(cx: &mut Ctx<'_>, block: &FunctionBlock, resolved: &Resolved) -> Op
         cx.unsupported(
             "the jfuzzylogic semantics profile (its samples start at the range's minimum and \
              its defaults differ); read the file as IEC (`--dialect iec`)"
-                .to_owned(),
-            cx.spans.map(|s| s.block).unwrap_or_default(),
-        );
-        return None;
-    }
-    if resolved.semantics.is_toolbox() {
-        cx.unsupported(
-            "the matlab and octave semantics profiles (their integrals sample both ends of the \
-             range, 101 points by default, and the middle of the range stands for nothing \
-             fired; the fixed-point code integrates at midpoints of its own resolution)"
                 .to_owned(),
             cx.spans.map(|s| s.block).unwrap_or_default(),
         );
@@ -789,12 +796,17 @@ impl Rules {
                 cx.unsupported(format!("the rule weight WITH {weight}"), span);
             }
             let weighted = matches!(resolved.outputs[o].method, Method::Weighted { .. });
+            let toolbox = resolved.semantics.is_toolbox();
             let accu = match resolved.accu(bi, o) {
                 SNorm::Max => snorm::MAX,
                 SNorm::BoundedSum => snorm::BSUM,
                 SNorm::NormalizedSum => snorm::NSUM,
                 // A weighted output adds its terms' degrees as they are.
                 SNorm::Sum if weighted && !reads_outputs => snorm::SUM,
+                // The toolbox's `sum` and `probor` aggregations of an integral output, sample
+                // by sample (`check_sum_of_min` refuses what that cannot compute).
+                SNorm::Sum if toolbox && !reads_outputs => snorm::SUM,
+                SNorm::ProbSum if toolbox && !weighted && !reads_outputs => snorm::ASUM,
                 other => {
                     cx.unsupported(format!("ACCU : {other:?}"), cx.block_span(bi));
                     snorm::MAX
@@ -842,6 +854,24 @@ impl Rules {
         let integral = resolved
             .output(v)
             .is_some_and(|o| matches!(o.method, Method::Integral(_)));
+        // `probor` combines each rule's clipped or scaled term sample by sample: one rule per
+        // term is what the tables can do, whatever the ACT.
+        if integral
+            && accu == snorm::ASUM
+            && block.variables[v]
+                .terms
+                .iter()
+                .any(|t| self.rules_per_term.get(t).copied().unwrap_or(0) > 1)
+        {
+            cx.unsupported(
+                format!(
+                    "AggMethod probor (ACCU : ASUM) when a term of `{}` is concluded by several rules",
+                    block.variables[v].name
+                ),
+                cx.block_span(bi),
+            );
+            return;
+        }
         if integral
             && accu != snorm::MAX
             && act == tnorm::MIN
@@ -852,7 +882,12 @@ impl Rules {
         {
             cx.unsupported(
                 format!(
-                    "ACCU : BSUM/NSUM with ACT : MIN when a term of `{}` is concluded by several rules",
+                    "ACCU : {} with ACT : MIN when a term of `{}` is concluded by several rules",
+                    if accu == snorm::SUM {
+                        "SUM"
+                    } else {
+                        "BSUM/NSUM"
+                    },
                     block.variables[v].name
                 ),
                 cx.block_span(bi),
@@ -1040,6 +1075,7 @@ fn term_pwl(
     block: &FunctionBlock,
     t: Handle<Term>,
     domain: Option<(f64, f64)>,
+    outer: Option<(f64, f64)>,
 ) -> Option<Vec<(f64, f64)>> {
     let term = &block.terms[t];
     let span = cx.term_span(t);
@@ -1084,7 +1120,26 @@ fn term_pwl(
         return None;
     };
     let f = |x: f64| shapes::membership(&term.shape, x).unwrap_or(0.0) * term.height;
-    // Uniform refinement until the chords are within tolerance, then greedy simplification.
+    let inner = smooth_pwl(&f, lo, hi);
+    // Beyond the range (toolbox profiles: inputs are not clamped), each side on its own.
+    let Some((olo, ohi)) = outer else {
+        return Some(inner);
+    };
+    let mut pts = Vec::new();
+    if olo < lo {
+        let left = smooth_pwl(&f, olo, lo);
+        pts.extend_from_slice(&left[..left.len() - 1]);
+    }
+    pts.extend_from_slice(&inner);
+    if ohi > hi {
+        pts.extend_from_slice(&smooth_pwl(&f, hi, ohi)[1..]);
+    }
+    Some(pts)
+}
+
+/// Breakpoints of `f` on `[lo, hi]`, chords within [`SMOOTH_TOLERANCE`]: uniform refinement
+/// until the chords are within tolerance, then greedy simplification.
+fn smooth_pwl(f: &dyn Fn(f64) -> f64, lo: f64, hi: f64) -> Vec<(f64, f64)> {
     let mut n = 32usize;
     let pts = loop {
         let pts: Vec<(f64, f64)> = (0..=n)
@@ -1123,7 +1178,7 @@ fn term_pwl(
         kept.push(pts[j]);
         i = j;
     }
-    Some(kept)
+    kept
 }
 
 /// Value of a raw-domain polyline just right of (`right`) or just left of `x`.
@@ -1162,12 +1217,25 @@ fn build_input(
     block: &FunctionBlock,
     v: Handle<Variable>,
     fx: FixedType,
+    semantics: Semantics,
 ) -> Option<InputTables> {
     let var = &block.variables[v];
     let domain = var.range.map(|r| (r.min, r.max));
+    // The toolbox profiles do not clamp inputs into the range: smooth shapes are tabulated
+    // over four ranges' widths on either side (where a bump has decayed to nothing and a
+    // sigmoid reached its asymptote), within what the fixed type holds, and held constant
+    // beyond.
+    let outer = match domain {
+        Some((lo, hi)) if semantics.is_toolbox() => {
+            let w = hi - lo;
+            let (min, max) = (fx.from_raw(fx.min_raw()), fx.from_raw(fx.max_raw()));
+            Some(((lo - 4.0 * w).max(min), (hi + 4.0 * w).min(max)))
+        }
+        _ => None,
+    };
     let mut terms = Vec::new();
     for &t in &var.terms {
-        let pts = term_pwl(cx, block, t, domain)?;
+        let pts = term_pwl(cx, block, t, domain, outer)?;
         for &(x, _) in &pts {
             if !fx.fits(x) {
                 cx.diags.push(
@@ -1335,6 +1403,7 @@ fn build_output(
     resolution: u32,
     act: u8,
     accu: u8,
+    rules_per_term: &HashMap<Handle<Term>, usize>,
 ) -> Option<OutputTables> {
     let v = out.var;
     let var = &block.variables[v];
@@ -1343,7 +1412,19 @@ fn build_output(
         cx.unsupported(format!("output `{}` without DEFUZZIFY", var.name), span);
         return None;
     }
+    let toolbox = semantics.is_toolbox();
+    let matlab = semantics == Semantics::Matlab;
     let method = match out.method {
+        Method::Integral(DefuzzMethod::Cog) if matlab => method::TB_COG,
+        Method::Integral(DefuzzMethod::Cog) if toolbox => method::TB_TRAPZ,
+        Method::Integral(DefuzzMethod::Coa) if toolbox => method::TB_BISECTOR,
+        Method::Integral(DefuzzMethod::Mm) if matlab => method::TB_MOM,
+        Method::Integral(DefuzzMethod::Lm) if matlab => method::TB_SOM,
+        Method::Integral(DefuzzMethod::Rm) if matlab => method::TB_LOM,
+        Method::Integral(DefuzzMethod::Mm) if toolbox => method::TB_MOM | method::TB_ZERO_MAX,
+        Method::Integral(DefuzzMethod::Lm) if toolbox => method::TB_LEFT | method::TB_ZERO_MAX,
+        Method::Integral(DefuzzMethod::Rm) if toolbox => method::TB_RIGHT | method::TB_ZERO_MAX,
+        Method::Weighted { sum: true } if toolbox => method::WTSUM,
         Method::Integral(DefuzzMethod::Cog) => method::COG,
         Method::Integral(DefuzzMethod::Coa) => method::COA,
         Method::Integral(DefuzzMethod::Lm) => method::LM,
@@ -1359,13 +1440,30 @@ fn build_output(
             return None;
         }
     };
-    let (lo, hi) = if method == method::COGS {
+    let linear = var
+        .terms
+        .iter()
+        .any(|&t| matches!(block.terms[t].shape, Shape::Linear { .. }));
+    let method = match method {
+        method::COGS if linear && toolbox => method::LIN_WTAVER,
+        method::WTSUM if linear => method::LIN_WTSUM,
+        m => m,
+    };
+    let weighted = matches!(
+        method,
+        method::COGS | method::WTSUM | method::LIN_WTAVER | method::LIN_WTSUM
+    );
+    let (lo, hi) = if weighted {
         let mut xs = Vec::new();
         for &t in &var.terms {
             match &block.terms[t].shape {
                 Shape::Singleton { x } if x.as_const().is_some() => {
                     xs.push(x.as_const().unwrap_or_default())
                 }
+                // A Sugeno `constant` term is a singleton at its value.
+                Shape::Constant { value } if toolbox => xs.push(*value),
+                // Evaluated from the inputs at run time (`method::LIN_*`).
+                Shape::Linear { .. } if toolbox => {}
                 other => {
                     cx.unsupported(
                         format!(
@@ -1439,13 +1537,74 @@ fn build_output(
             );
             return None;
         }
+        // fis.c: the middle of the output's range when nothing fired (or the total is 0).
+        DefaultValue::Nc | DefaultValue::Missing if matlab => match out.universe {
+            Some((a, b)) if a.is_finite() && b.is_finite() && fx.fits(0.5 * (a + b)) => {
+                Some(fx.to_raw(0.5 * (a + b)))
+            }
+            _ => {
+                cx.unsupported(
+                    format!(
+                        "output `{}` without a finite range under the matlab profile (nothing \
+                         fired gives the middle of the range)",
+                        var.name
+                    ),
+                    span,
+                );
+                return None;
+            }
+        },
+        // The toolkit's 0/0 when nothing fired (the maxima always find a sample).
+        DefaultValue::Nc | DefaultValue::Missing
+            if semantics == Semantics::Octave && method & method::TB_ZERO_MAX == 0 =>
+        {
+            cx.unsupported(
+                format!(
+                    "output `{}` without DEFAULT under the octave profile (the toolkit gives NaN \
+                     when nothing fired; generate under the matlab profile, or give a DEFAULT)",
+                    var.name
+                ),
+                span,
+            );
+            return None;
+        }
         DefaultValue::Nc | DefaultValue::Missing => None,
     };
+    if method == method::WTSUM {
+        // |Σ w·z| ≤ Σ over the conclusions of |z| (every degree and weight is ≤ 1).
+        let (mut bound_lo, mut bound_hi) = (0.0f64, 0.0f64);
+        for &t in &var.terms {
+            let z = match &block.terms[t].shape {
+                Shape::Singleton { x } => x.as_const().unwrap_or_default(),
+                Shape::Constant { value } => *value,
+                _ => 0.0,
+            };
+            let k = rules_per_term.get(&t).copied().unwrap_or(0) as f64;
+            bound_lo += k * z.min(0.0);
+            bound_hi += k * z.max(0.0);
+        }
+        if !fx.fits(bound_lo) || !fx.fits(bound_hi) {
+            cx.diags.push(
+                Diagnostic::error(
+                    codes::RANGE,
+                    format!(
+                        "the weighted sum (wtsum) of output `{}` can reach {bound_lo} .. \
+                         {bound_hi}, which does not fit {}",
+                        var.name,
+                        fx.name()
+                    ),
+                    span,
+                )
+                .with_help("choose a wider `fixed` type or rescale the variable"),
+            );
+            return None;
+        }
+    }
     let mut out = OutputTables {
         method,
         act,
         accu: match accu {
-            snorm::MAX | snorm::SUM => accu,
+            snorm::MAX | snorm::SUM | snorm::ASUM => accu,
             _ => snorm::BSUM,
         },
         min,
@@ -1457,14 +1616,65 @@ fn build_output(
         mu: Vec::new(),
         cogs_term: Vec::new(),
         cogs_pos: Vec::new(),
+        lin_coef: Vec::new(),
+        lin_const: Vec::new(),
+        sat_min: 0,
+        sat_max: 0,
         default: default.unwrap_or(0),
         hold: default.is_none(),
         initial: default.unwrap_or_else(|| 0.clamp(min, max)),
     };
-    if method == method::COGS {
+    if matches!(method, method::LIN_WTAVER | method::LIN_WTSUM) {
+        let n_in = block.inputs().count();
+        let q32 = 2f64.powi(32);
+        let k_scale = 2f64.powi(fx.frac_bits as i32 + 16);
+        let fits = |v: f64| v.is_finite() && v.abs() < 2f64.powi(62);
+        (out.sat_min, out.sat_max) = (fx.min_raw(), fx.max_raw());
         for &t in &var.terms {
-            if let Shape::Singleton { x } = &block.terms[t].shape {
-                let raw = fx.to_raw(x.as_const().unwrap_or_default());
+            let term = &block.terms[t];
+            let h = term.height;
+            let (coefs, k): (Vec<f64>, f64) = match &term.shape {
+                Shape::Linear {
+                    coefficients,
+                    constant,
+                } => (coefficients.clone(), *constant),
+                Shape::Constant { value } => (Vec::new(), *value),
+                Shape::Singleton { x } => (Vec::new(), x.as_const().unwrap_or_default()),
+                _ => continue,
+            };
+            let row: Vec<f64> = (0..n_in)
+                .map(|j| h * coefs.get(j).copied().unwrap_or(0.0) * q32)
+                .collect();
+            let k = h * k * k_scale;
+            if !row.iter().all(|&c| fits(c)) || !fits(k) {
+                cx.diags.push(Diagnostic::error(
+                    codes::RANGE,
+                    format!(
+                        "the coefficients of the linear term `{}` (output `{}`) do not fit the \
+                         generated code's Q32 coefficients and {} constants",
+                        term.name,
+                        var.name,
+                        fx.name()
+                    ),
+                    cx.term_span(t),
+                ));
+                return None;
+            }
+            out.cogs_term.push(t.index() as u8);
+            out.lin_coef.extend(row.iter().map(|&c| c.round() as i64));
+            out.lin_const.push(k.round() as i64);
+        }
+        return Some(out);
+    }
+    if weighted {
+        for &t in &var.terms {
+            let z = match &block.terms[t].shape {
+                Shape::Singleton { x } => x.as_const(),
+                Shape::Constant { value } => Some(*value),
+                _ => None,
+            };
+            if let Some(z) = z {
+                let raw = fx.to_raw(z);
                 let pos = if span_raw == 0 {
                     0
                 } else {
@@ -1480,11 +1690,29 @@ fn build_output(
     let n = resolution as usize;
     out.samples = n as u16;
     out.offsets.push(0);
+    if matches!(method, method::TB_SOM | method::TB_LOM) {
+        // fis.c compares |x| of the samples as computed in f64: their ranks.
+        let mags: Vec<f64> = (0..n)
+            .map(|i| (lo + (hi - lo) / (n - 1) as f64 * i as f64).abs())
+            .collect();
+        let mut sorted = mags.clone();
+        sorted.sort_by(f64::total_cmp);
+        sorted.dedup();
+        out.cogs_pos = mags
+            .iter()
+            .map(|m| sorted.partition_point(|s| s < m) as u32)
+            .collect();
+    }
     for &t in &var.terms {
         let term = &block.terms[t];
         let mut column = Vec::with_capacity(n);
         for i in 0..n {
-            let x = lo + (i as f64 + 0.5) * (hi - lo) / n as f64;
+            let x = if toolbox {
+                // fis.c `fisEvaluate`: `min + step·i`, step = (max − min)/(n − 1).
+                lo + (hi - lo) / (n - 1) as f64 * i as f64
+            } else {
+                lo + (i as f64 + 0.5) * (hi - lo) / n as f64
+            };
             let Some(mu) = shapes::membership(&term.shape, x) else {
                 cx.unsupported(
                     format!("the {} term `{}`", shapes::name(&term.shape), term.name),
