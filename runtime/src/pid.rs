@@ -79,6 +79,15 @@ impl Pid {
         self.clamp(pd.saturating_add(self.integral))
     }
 
+    /// Removes the fraction `decay` of the integral: on a loop without integral action
+    /// (`ki = 0`) the integral holds only a bumpless transfer's offset, which must fade.
+    #[inline]
+    pub fn bleed(&mut self, decay: I16F16) {
+        self.integral = self
+            .integral
+            .saturating_sub(self.integral.saturating_mul(decay));
+    }
+
     /// Follows a command `u` applied by another controller, so that a later `step` continues
     /// from `u` without a jump (bumpless transfer by integrator tracking).
     #[inline]
@@ -153,7 +162,14 @@ impl HybridSwitch {
             pid.track(error, u);
             u
         } else {
-            pid.step(error)
+            let u = pid.step(error);
+            // Without integral action the tracked integral is only the transfer offset from
+            // the fuzzy command: it decays as the offset the other way does (else a switch
+            // away from a saturated fuzzy command biases the PID for good).
+            if pid.gains.ki_ts == I16F16::ZERO {
+                pid.bleed(self.decay);
+            }
+            u
         };
         self.fuzzy_active = near;
         self.last = u;
@@ -226,5 +242,26 @@ mod tests {
         // Back to PID: continues from the last command (same error as the tracking step).
         let back = sw.step(I16F16::from_num(0.04) + I16F16::from_num(0.02), &mut pid, u);
         assert!((back - u).abs() < I16F16::from_num(0.1), "{back} vs {u}");
+    }
+
+    #[test]
+    fn a_p_only_loop_forgets_the_transfer_offset() {
+        let g = PidGains {
+            ki_ts: I16F16::ZERO,
+            ..gains()
+        };
+        let mut pid = Pid::new(g);
+        let mut sw = HybridSwitch::new(I16F16::from_num(0.05), I16F16::from_num(0.1));
+        // The fuzzy command was saturated the other way when the PID takes over.
+        sw.step(I16F16::from_num(0.04), &mut pid, -I16F16::ONE);
+        let first = sw.step(I16F16::from_num(0.2), &mut pid, I16F16::ZERO);
+        assert!(first < I16F16::ZERO, "bumpless: {first}");
+        let mut u = first;
+        for _ in 0..100 {
+            u = sw.step(I16F16::from_num(0.2), &mut pid, I16F16::ZERO);
+        }
+        // Back to the proportional command kp·e alone.
+        let p = g.kp.saturating_mul(I16F16::from_num(0.2));
+        assert!((u - p).abs() < I16F16::from_num(0.01), "{u} vs {p}");
     }
 }

@@ -70,7 +70,11 @@ impl Switch {
             pid.track(pid_input, u);
             u
         } else {
-            pid.step(pid_input)
+            let u = pid.step(pid_input);
+            if pid.ki_ts == 0.0 {
+                pid.integral -= pid.integral * self.decay;
+            }
+            u
         };
         self.fuzzy_active = near;
         self.last = u;
