@@ -152,6 +152,9 @@ pub trait Parts {
     ) -> NearCommand<Self::S>;
     /// Leaves the force near field.
     fn force_leave(&mut self);
+    /// The supervisor's recovery: the far field's loop and the switch start over from rest
+    /// (no integral, no transfer offset).
+    fn far_restart(&mut self);
 }
 
 /// The field whose scales normalise the regulator's inputs of a period.
@@ -222,6 +225,14 @@ pub struct LawConstants<S> {
     pub dz_comp: S,
     /// 1/`dz_eps`.
     pub inv_dz_eps: S,
+    /// A change of the reference (`e + x`) beyond this is a new target, m.
+    pub new_target: S,
+    /// Supervisor: a move has been near its target once inside ±`near_band`, m.
+    pub near_band: S,
+    /// Supervisor: the stroke, m (its end stops are at 0 and `stroke`).
+    pub stroke: S,
+    /// Supervisor: a filtered position within this of a stop is at the stop, m.
+    pub stop_band: S,
 }
 
 /// The last `len ≤ W` values, for a difference over a window.
@@ -286,6 +297,32 @@ pub struct DriveLaw<P: Parts, const W: usize> {
     last_applied: P::S,
     inputs: [P::S; 2],
     field: RegulatorField,
+    /// The reference `e + x` of the last period (`None` before the first).
+    reference: Option<P::S>,
+    /// The supervisor's view of this move.
+    watch: Watch,
+}
+
+/// The supervisor's state for the current move.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+struct Watch {
+    /// The carriage has been inside ±`near_band` of this target.
+    was_near: bool,
+    /// The carriage has been away from both end stops during this move.
+    left_stops: bool,
+    /// The supervisor recovered this move: the valve near field acts until the next target.
+    safe: bool,
+    /// Recoveries since the start (saturating).
+    recoveries: u16,
+}
+
+/// Why the supervisor stepped in.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Divergence {
+    /// The error grew past `threshold` after the carriage had been near the target.
+    Diverged,
+    /// The carriage reached an end stop the target is not at.
+    EndStop,
 }
 
 impl<P: Parts, const W: usize> DriveLaw<P, W> {
@@ -301,6 +338,13 @@ impl<P: Parts, const W: usize> DriveLaw<P, W> {
             last_applied: <P::S as Scalar>::ZERO,
             inputs: [<P::S as Scalar>::ZERO; 2],
             field: RegulatorField::Valve,
+            reference: None,
+            watch: Watch {
+                was_near: false,
+                left_stops: false,
+                safe: false,
+                recoveries: 0,
+            },
         }
     }
 
@@ -310,6 +354,62 @@ impl<P: Parts, const W: usize> DriveLaw<P, W> {
     /// also while the far field acts and the regulator is not evaluated.
     pub fn regulator_inputs(&self) -> [P::S; 2] {
         self.inputs
+    }
+
+    /// How often the supervisor has recovered a move since the start.
+    pub fn recoveries(&self) -> u16 {
+        self.watch.recoveries
+    }
+
+    /// Whether the current move is in the supervisor's safe mode (the valve near field until
+    /// the next target).
+    pub fn safe_mode(&self) -> bool {
+        self.watch.safe
+    }
+
+    /// The supervisor, once per period on the error `e` and the filtered position `x`: what
+    /// went wrong this period, if anything. A new target (the reference `e + x` moved by more
+    /// than `new_target`; the first period is one) starts a new watch.
+    fn supervise(&mut self, e: P::S, x: P::S) -> Option<Divergence> {
+        let k = self.k;
+        let target = e.add(x);
+        let new_target = match self.reference {
+            Some(r) => target.sub(r).abs() > k.new_target,
+            None => true,
+        };
+        self.reference = Some(target);
+        let w = &mut self.watch;
+        if new_target {
+            w.was_near = false;
+            w.left_stops = false;
+            w.safe = false;
+        }
+        let ae = e.abs();
+        let band2 = k.stop_band.add(k.stop_band);
+        let at_low = x <= k.stop_band;
+        let at_high = x >= k.stroke.sub(k.stop_band);
+        if !at_low && !at_high {
+            w.left_stops = true;
+        }
+        let found = if w.was_near && ae > k.threshold {
+            Some(Divergence::Diverged)
+        } else if w.left_stops
+            && ((at_low && target > band2) || (at_high && target < k.stroke.sub(band2)))
+        {
+            Some(Divergence::EndStop)
+        } else {
+            None
+        };
+        if ae <= k.near_band {
+            w.was_near = true;
+        }
+        if found.is_some() {
+            w.was_near = false;
+            w.left_stops = false;
+            w.safe = true;
+            w.recoveries = w.recoveries.saturating_add(1);
+        }
+        found
     }
 
     /// The field whose scales [`Self::regulator_inputs`] are on: the law's own decision,
@@ -330,6 +430,14 @@ impl<P: Parts, const W: usize> DriveLaw<P, W> {
         let k = self.k;
         let one = <P::S as Scalar>::ONE;
         let de = e.sub(self.errors.push(e));
+        // The supervisor: on a divergence the far field's loop starts over from rest and the
+        // rest of the move is the valve near field's (the force law's models failed it).
+        let recovered = k.hybrid && self.supervise(e, x).is_some();
+        if recovered {
+            self.parts.far_restart();
+            self.parts.force_leave();
+            self.parts.near_reset();
+        }
         let obs = if k.hybrid {
             self.parts.observe(x, self.last_u)
         } else {
@@ -339,7 +447,8 @@ impl<P: Parts, const W: usize> DriveLaw<P, W> {
             Some(m) if k.obs_near => m.v.mul(k.inv_de_scale).neg(),
             _ => de.mul(k.rate_gain),
         };
-        let valve_near = !self.parts.has_force() || self.parts.force_valve_turn();
+        let valve_near =
+            !self.parts.has_force() || self.parts.force_valve_turn() || self.watch.safe;
         let uf = if valve_near {
             self.inputs = [e.mul(k.inv_e_scale), rate];
             self.field = RegulatorField::Valve;
@@ -350,7 +459,7 @@ impl<P: Parts, const W: usize> DriveLaw<P, W> {
         };
         let avg = self.parts.average(e);
         let u = if k.hybrid {
-            self.hybrid(e, x, de, obs, uf, avg, gains.far, regulator)
+            self.hybrid(e, x, de, obs, uf, avg, gains.far, recovered, regulator)
         } else {
             let c = self.parts.near_step(avg, uf, <P::S as Scalar>::ZERO);
             c.u.within(one.neg(), one)
@@ -372,17 +481,19 @@ impl<P: Parts, const W: usize> DriveLaw<P, W> {
         uf: P::S,
         avg: P::S,
         far_gain: P::S,
+        recovered: bool,
         regulator: &mut impl Regulator<P::S>,
     ) -> P::S {
         let k = self.k;
         let zero = <P::S as Scalar>::ZERO;
         let near = e.abs() <= k.threshold;
         // Speed and acceleration over the rate window; a move starts on leaving the near
-        // field, and again while the carriage is (nearly) at rest outside it.
+        // field or on a new target, and again while the carriage is (nearly) at rest outside
+        // the near field.
         let v = de.mul(k.inv_window_ts).neg();
         let a = v.sub(self.speeds.push(v)).mul(k.inv_window_ts);
         let move_start = !near && self.was_near;
-        let restart = move_start || (!near && v.abs() < k.restart_speed);
+        let restart = move_start || recovered || (!near && v.abs() < k.restart_speed);
         let v_ref = self.parts.v_ref(e, a, restart);
         self.was_near = near;
         let m = obs.unwrap_or(Motion { v, a: zero });
@@ -395,7 +506,7 @@ impl<P: Parts, const W: usize> DriveLaw<P, W> {
             let rate = self
                 .parts
                 .force_observe(self.last_applied, x, m.v, move_start);
-            let valve_turn = self.parts.force_valve_turn();
+            let valve_turn = self.parts.force_valve_turn() || self.watch.safe;
             if !valve_turn {
                 self.inputs = [e.mul(k.force_inv_e_scale), rate];
                 self.field = RegulatorField::Force;
@@ -634,6 +745,12 @@ impl Parts for FixedParts {
             f.leave();
         }
     }
+
+    #[inline]
+    fn far_restart(&mut self) {
+        self.pid.reset();
+        self.switch.set_last(I16F16::ZERO);
+    }
 }
 
 #[cfg(test)]
@@ -668,6 +785,10 @@ mod tests {
                 ka_over_kv: f(0.0114),
                 dz_comp: f(0.039),
                 inv_dz_eps: f(500.0),
+                new_target: f(0.0001),
+                near_band: f(0.002),
+                stroke: f(0.5),
+                stop_band: f(0.002),
             },
             observer: None,
             force: None,
@@ -718,6 +839,47 @@ mod tests {
         );
         let [e, de] = law.regulator_inputs();
         assert_eq!((e, de), (I16F16::ZERO, I16F16::ZERO));
+    }
+
+    #[test]
+    fn the_supervisor_recovers_a_move_that_diverged_after_being_near() {
+        let mut law = FixedLaw::<8>::fixed(&constants());
+        let f = I16F16::from_num;
+        // Target 0.2: near it for a while (no recovery), then 30 mm off (the same target).
+        for _ in 0..20 {
+            law.step(f(0.001), f(0.199), Gains::UNITY, &mut Echo);
+        }
+        assert_eq!((law.recoveries(), law.safe_mode()), (0, false));
+        law.step(f(0.03), f(0.17), Gains::UNITY, &mut Echo);
+        assert_eq!((law.recoveries(), law.safe_mode()), (1, true));
+        // Staying off does not count again; a new target leaves the safe mode.
+        law.step(f(0.03), f(0.17), Gains::UNITY, &mut Echo);
+        assert_eq!(law.recoveries(), 1);
+        law.step(f(0.13), f(0.17), Gains::UNITY, &mut Echo);
+        assert_eq!((law.recoveries(), law.safe_mode()), (1, false));
+    }
+
+    #[test]
+    fn the_supervisor_recovers_a_carriage_run_into_a_stop_it_was_not_sent_to() {
+        let f = I16F16::from_num;
+        // A move from a stop away from it is not a divergence.
+        let mut law = FixedLaw::<8>::fixed(&constants());
+        for _ in 0..20 {
+            law.step(f(0.3), f(0.0005), Gains::UNITY, &mut Echo);
+        }
+        assert_eq!(law.recoveries(), 0);
+        // Target 0.3 from mid stroke; the carriage ends up at the stop at 0.
+        let mut law = FixedLaw::<8>::fixed(&constants());
+        law.step(f(0.1), f(0.2), Gains::UNITY, &mut Echo);
+        law.step(f(0.2), f(0.1), Gains::UNITY, &mut Echo);
+        assert_eq!(law.recoveries(), 0);
+        law.step(f(0.2995), f(0.0005), Gains::UNITY, &mut Echo);
+        assert_eq!((law.recoveries(), law.safe_mode()), (1, true));
+        // Sent to that stop: no recovery.
+        let mut law = FixedLaw::<8>::fixed(&constants());
+        law.step(f(-0.2), f(0.2), Gains::UNITY, &mut Echo);
+        law.step(f(-0.0005), f(0.0005), Gains::UNITY, &mut Echo);
+        assert_eq!(law.recoveries(), 0);
     }
 
     #[test]

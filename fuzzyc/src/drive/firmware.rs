@@ -102,7 +102,7 @@ impl Emit for LawConstants<I16F16> {
     fn emit(&self) -> TokenStream {
         emit_struct!(LawConstants, self; hybrid, obs_near, rate_window, inv_e_scale, rate_gain,
             inv_window_ts, inv_de_scale, force_inv_e_scale, u_scale, schedule_floor, threshold,
-            restart_speed, ka_over_kv, dz_comp, inv_dz_eps)
+            restart_speed, ka_over_kv, dz_comp, inv_dz_eps, new_target, near_band, stroke, stop_band)
     }
 }
 

@@ -227,6 +227,10 @@ pub(crate) fn drive_constants(
         ka_over_kv: constant("Ka", if p.kv > 0.0 { p.ka / p.kv } else { 0.0 })?,
         dz_comp: constant("dz_comp", p.dz_comp)?,
         inv_dz_eps: constant("dz_eps", 1.0 / p.dz_eps)?,
+        new_target: constant("new_target", super::NEW_TARGET)?,
+        near_band: constant("near_band", super::NEAR_BAND)?,
+        stroke: constant("L", plant.l)?,
+        stop_band: constant("stop_band", super::STOP_BAND)?,
     };
     let one = I16F16::ONE;
     Ok(DriveConstants {

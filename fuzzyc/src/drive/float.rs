@@ -389,6 +389,12 @@ impl Parts for FloatParts {
             f.leave();
         }
     }
+
+    fn far_restart(&mut self) {
+        self.pid.integral = 0.0;
+        self.pid.primed = false;
+        self.switch.set_last(0.0);
+    }
 }
 
 /// The f64 interpreter as the law's regulator.
@@ -441,6 +447,10 @@ impl Law {
             ka_over_kv: if p.kv > 0.0 { p.ka / p.kv } else { 0.0 },
             dz_comp: p.dz_comp,
             inv_dz_eps: 1.0 / p.dz_eps,
+            new_target: super::NEW_TARGET,
+            near_band: super::NEAR_BAND,
+            stroke: plant.l,
+            stop_band: super::STOP_BAND,
         };
         Ok(Self {
             engine: F64Engine {

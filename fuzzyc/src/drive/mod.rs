@@ -179,6 +179,10 @@ pub struct DriveParams {
     pub obs_q: f64,
     /// Speed observer: the nominal payload of its model, kg.
     pub obs_mass: f64,
+    /// Force near field: the payload its motion model assumes until a move's fit has one
+    /// (kg). Light on purpose: a motion model heavier than the carriage lags it and the force
+    /// loop limit-cycles, one lighter leads it, which only damps more.
+    pub force_mass: f64,
     /// Speed observer: use its speed for the near field's rate and the hold decision too.
     pub obs_near: bool,
     /// Far field: feedback of the observer's acceleration, command per m/s².
@@ -279,6 +283,7 @@ impl Default for DriveParams {
             far_schedule: 0.4,
             obs_q: 1500.0,
             obs_mass: 2.5,
+            force_mass: 1.0,
             obs_near: true,
             ka: 0.004,
             resolution: None,
@@ -303,7 +308,8 @@ impl Default for DriveParams {
 }
 
 /// Keys only the hybrid reads.
-const HYBRID_KEYS: [&str; 31] = [
+const HYBRID_KEYS: [&str; 32] = [
+    "force_mass",
     "hold_force",
     "load_band",
     "force_patience",
@@ -466,6 +472,17 @@ impl DriveParams {
                 "mass_max",
                 self.mass_max,
                 format!("must be finite and >= mass_min ({})", self.mass_min),
+            ));
+        }
+        if !(self.force_mass >= self.mass_min && self.force_mass <= self.mass_max) {
+            return Err(ScenarioError::invalid(
+                s,
+                "force_mass",
+                self.force_mass,
+                format!(
+                    "must lie in [mass_min, mass_max] = [{}, {}]",
+                    self.mass_min, self.mass_max
+                ),
             ));
         }
         if !(self.obs_mass >= self.mass_min && self.obs_mass <= self.mass_max) {
@@ -794,6 +811,16 @@ pub(crate) fn patience_periods(p: &DriveParams, plant: &crate::sim::PlantParams)
 /// heavy carriages overshoot by centimetres. Slower cards get the valve near field.
 pub const FORCE_MAX_TS: f64 = 2e-3;
 
+/// A change of the reference (`e + x̄`) beyond this is a new target: the supervisor starts a
+/// new watch, m. Above the rounding of `e + x̄` in `I16F16`.
+pub(crate) const NEW_TARGET: f64 = 1e-4;
+
+/// The supervisor: a move has been near its target once inside ±this (the bar's ±2 mm), m.
+pub(crate) const NEAR_BAND: f64 = 2e-3;
+
+/// The supervisor: a filtered position within this of an end stop is at the stop, m.
+pub(crate) const STOP_BAND: f64 = 2e-3;
+
 /// The force near field's constants, when the hybrid uses it (`near = "force"` and
 /// `Ts ≤ FORCE_MAX_TS`).
 pub(crate) fn force_params(
@@ -817,7 +844,7 @@ pub(crate) fn force_params(
             b_viscous: plant.b_v,
             l_x: p.motion_lx,
             l_v: p.motion_lv,
-            mass: p.obs_mass,
+            mass: p.force_mass,
             mass_min: p.mass_min,
             mass_max: p.mass_max,
             mass_window: p.mass_window,
