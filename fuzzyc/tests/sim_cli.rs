@@ -83,6 +83,9 @@ fn writes_csv_json_and_svg() {
         "peak_speed_mps",
         "air_mass_kg",
         "valve_reversals",
+        "hold_open_fraction",
+        "hold_peak_u",
+        "stray_stop_periods",
     ] {
         assert!(json.get(key).is_some(), "{key} missing in {json}");
     }

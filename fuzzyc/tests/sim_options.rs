@@ -234,6 +234,7 @@ fn metrics_of_a_known_trace() {
         label: "x".into(),
         ts: 0.01,
         dz: 0.04,
+        stroke: 0.5,
         samples,
         stats: Default::default(),
     };
@@ -245,6 +246,53 @@ fn metrics_of_a_known_trace() {
     assert!((m.steady_state_error_m - 0.4e-3).abs() < 1e-12);
     assert!((m.max_tail_error_m - 0.094).abs() < 1e-9, "{m:?}"); // at t = 1.03 − 0.5 s
     assert_eq!(m.valve_reversals, 2);
+    // Settled into ±0.5 mm at 1.02 s: the hold starts 0.2 s later, past the end.
+    assert_eq!((m.hold_open_fraction, m.hold_peak_u), (None, None));
+    assert_eq!(m.stray_stop_periods, 0);
     assert!((m.air_mass_kg - 1.03e-3).abs() < 1e-15);
     assert_eq!(m.peak_speed_mps, 0.0);
+}
+
+#[test]
+fn quiet_hold_and_stray_stop_metrics_of_a_known_trace() {
+    let mk = |t: f64, x: f64, u: f64| Sample {
+        t,
+        x_ref: 0.3,
+        x,
+        x_meas: x,
+        v: 0.0,
+        p1: 1e5,
+        p2: 1e5,
+        spool: 0.0,
+        u,
+        air_mass_kg: 0.0,
+        regulator: None,
+        regulator_scales: None,
+    };
+    // At the stop at 0 for two periods (the target is at 0.3), then on the target from
+    // t = 0.03 s; the hold is judged from 0.23 s: 78 periods, 3 of them open (one at 0.25).
+    let mut samples = vec![mk(0.0, 0.0, 1.0), mk(0.01, 0.0, 1.0), mk(0.02, 0.2, 1.0)];
+    for k in 3..=100 {
+        let u = match k {
+            30 | 40 => 0.05,
+            50 => -0.25,
+            60 => 0.03, // inside the dead zone
+            _ => 0.0,
+        };
+        samples.push(mk(k as f64 * 0.01, 0.3, u));
+    }
+    let tr = Trace {
+        label: "hold".into(),
+        ts: 0.01,
+        dz: 0.04,
+        stroke: 0.5,
+        samples,
+        stats: Default::default(),
+    };
+    let m = sim::metrics(&tr);
+    assert_eq!(m.settling_time_s.band_0_5mm, Some(0.03));
+    let open = m.hold_open_fraction.unwrap();
+    assert!((open - 3.0 / 78.0).abs() < 1e-12, "{m:?}");
+    assert_eq!(m.hold_peak_u, Some(0.25));
+    assert_eq!(m.stray_stop_periods, 2);
 }

@@ -41,6 +41,39 @@ pub struct Args {
     /// are the full table.
     #[arg(long, value_name = "I/N")]
     pub shard: Option<String>,
+    /// Instead of the product, N runs each drawing every varied key's value uniformly from
+    /// its values (a list, or a range's n points), from the seed of `--seed`; a draw whose
+    /// scenario is refused (e.g. `reference.step` past the stroke) is drawn again.
+    #[arg(long, value_name = "N", requires = "seed")]
+    pub sample: Option<usize>,
+    /// The seed of `--sample`'s draws (run k's draw depends only on the seed and k).
+    #[arg(long, value_name = "S", requires = "sample")]
+    pub seed: Option<u64>,
+}
+
+/// Most draws `--sample` makes for one run before it reports the last draw's error.
+pub const MAX_DRAWS: u64 = 1000;
+
+/// SplitMix64: the draws of `--sample`, the same on every platform and in every shard.
+fn mix(mut z: u64) -> u64 {
+    z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
+/// Draw `draw` of run `k` of a sample with `seed`: one value of each variation.
+fn drawn(vars: &[Variation], seed: u64, k: usize, draw: u64) -> Vec<&toml::Value> {
+    let base = mix(mix(mix(seed) ^ k as u64) ^ draw);
+    vars.iter()
+        .enumerate()
+        .map(|(j, v)| {
+            let r = mix(base ^ (j as u64).wrapping_mul(0xA24B_AED4_963E_E407));
+            // Multiply-shift: uniform over the values without a modulo's bias to speak of.
+            let i = ((u128::from(r) * v.values.len() as u128) >> 64) as usize;
+            &v.values[i]
+        })
+        .collect()
 }
 
 /// One `--vary`: a key path and its values.
@@ -349,7 +382,7 @@ fn elsewhere(base: &Base<'_>, var: &Variation, value: &toml::Value) -> Option<St
         .map(|s| format!("{s}.{key}"))
 }
 
-const METRICS: [&str; 10] = [
+const METRICS: [&str; 13] = [
     "step_m",
     "rise_time_s",
     "settle_2mm_s",
@@ -360,6 +393,9 @@ const METRICS: [&str; 10] = [
     "iae",
     "peak_speed_mps",
     "valve_reversals",
+    "hold_open_fraction",
+    "hold_peak_u",
+    "stray_stop_periods",
 ];
 
 fn opt(x: Option<f64>) -> String {
@@ -410,6 +446,15 @@ fn variations(args: &Args) -> Result<(Vec<Variation>, usize), String> {
         }
         vars.push(var);
     }
+    if let Some(n) = args.sample {
+        if n == 0 || n > MAX_RUNS {
+            return Err(format!("--sample {n}: must be 1..={MAX_RUNS}"));
+        }
+        if vars.is_empty() {
+            return Err("--sample needs at least one --vary to draw from".into());
+        }
+        return Ok((vars, n));
+    }
     let total = vars
         .iter()
         .try_fold(1usize, |n, v| n.checked_mul(v.values.len()))
@@ -453,13 +498,32 @@ fn sweep(args: &Args, registry: &ControllerRegistry) -> Result<ExitCode, Stop> {
     let range = shard.map_or(0..total, |s| shard_range(total, s));
     let mut jobs = Vec::with_capacity(range.len());
     for k in range {
-        let values = if vars.is_empty() {
-            Vec::new()
-        } else {
-            combination(&vars, k)
+        let build = |values: &[&toml::Value]| {
+            scenario_for(&base, &vars, values, &dir).and_then(|s| registry.build(&s).map(|_| s))
         };
-        let scenario = scenario_for(&base, &vars, &values, &dir)
-            .and_then(|s| registry.build(&s).map(|_| s))
+        let (values, scenario) = match (args.sample, args.seed) {
+            (Some(_), Some(seed)) => {
+                let mut draw = 0;
+                loop {
+                    let values = drawn(&vars, seed, k, draw);
+                    let scenario = build(&values);
+                    draw += 1;
+                    if scenario.is_ok() || draw >= MAX_DRAWS {
+                        break (values, scenario);
+                    }
+                }
+            }
+            _ => {
+                let values = if vars.is_empty() {
+                    Vec::new()
+                } else {
+                    combination(&vars, k)
+                };
+                let scenario = build(&values);
+                (values, scenario)
+            }
+        };
+        let scenario = scenario
             .map_err(|e| {
                 let from = Base {
                     table: &base,
@@ -534,6 +598,10 @@ fn run_one(registry: &ControllerRegistry, scenario: &Scenario) -> Result<Vec<Str
         format!("{:.6e}", m.iae),
         format!("{:.4}", m.peak_speed_mps),
         m.valve_reversals.to_string(),
+        m.hold_open_fraction
+            .map_or_else(String::new, |f| format!("{f:.4}")),
+        m.hold_peak_u.map_or_else(String::new, |u| format!("{u:.4}")),
+        m.stray_stop_periods.to_string(),
     ])
 }
 

@@ -40,7 +40,22 @@ pub struct Metrics {
     /// Direction changes of the valve: sign changes of the command between samples where it
     /// opens the valve (|u| > dz), so noise inside the dead zone is not counted.
     pub valve_reversals: u64,
+    /// The quiet hold: from [`HOLD_DELAY`] after settling into ±0.5 mm to the end, the
+    /// fraction of periods whose command opens the valve (|u| > dz) (None: not settled, or
+    /// settled later than that before the end).
+    pub hold_open_fraction: Option<f64>,
+    /// The largest |u| over the same periods.
+    pub hold_peak_u: Option<f64>,
+    /// Periods in which the carriage is at an end stop (within [`STOP_BAND`]) that the
+    /// reference is not at (more than 1 mm from it).
+    pub stray_stop_periods: u64,
 }
+
+/// The quiet hold is judged from this long after settling into ±0.5 mm, s.
+pub const HOLD_DELAY: f64 = 0.2;
+
+/// A true position within this of 0 or the stroke is at an end stop, m.
+pub const STOP_BAND: f64 = 1e-4;
 
 /// Computes the metrics of a trace (an empty trace gives zeros and Nones).
 pub fn metrics(trace: &Trace) -> Metrics {
@@ -59,6 +74,9 @@ pub fn metrics(trace: &Trace) -> Metrics {
             peak_speed_mps: 0.0,
             air_mass_kg: 0.0,
             valve_reversals: 0,
+            hold_open_fraction: None,
+            hold_peak_u: None,
+            stray_stop_periods: 0,
         };
     };
     let k0 = (1..s.len())
@@ -139,11 +157,45 @@ pub fn metrics(trace: &Trace) -> Metrics {
         }
     }
 
+    let band_0_5mm = settle(0.5e-3);
+    let hold: Vec<f64> = band_0_5mm
+        .map(|t| {
+            let from = after[0].t + t + HOLD_DELAY - 1e-9 * trace.ts;
+            after
+                .iter()
+                .filter(|r| r.t >= from)
+                .map(|r| r.u.abs())
+                .collect()
+        })
+        .unwrap_or_default();
+    let (hold_open_fraction, hold_peak_u) = if hold.is_empty() {
+        (None, None)
+    } else {
+        let open = hold.iter().filter(|u| **u > trace.dz).count();
+        (
+            Some(open as f64 / hold.len() as f64),
+            Some(hold.iter().copied().fold(0.0, f64::max)),
+        )
+    };
+    let stray_stop_periods = s
+        .iter()
+        .filter(|r| {
+            let at = if r.x <= STOP_BAND {
+                Some(0.0)
+            } else if r.x >= trace.stroke - STOP_BAND {
+                Some(trace.stroke)
+            } else {
+                None
+            };
+            at.is_some_and(|stop| (r.x_ref - stop).abs() > 1e-3)
+        })
+        .count() as u64;
+
     Metrics {
         rise_time_s,
         settling_time_s: Settling {
             band_2mm: settle(2e-3),
-            band_0_5mm: settle(0.5e-3),
+            band_0_5mm,
         },
         overshoot_m,
         steady_state_error_m: last.x_ref - last.x,
@@ -152,5 +204,8 @@ pub fn metrics(trace: &Trace) -> Metrics {
         peak_speed_mps,
         air_mass_kg: last.air_mass_kg,
         valve_reversals,
+        hold_open_fraction,
+        hold_peak_u,
+        stray_stop_periods,
     }
 }

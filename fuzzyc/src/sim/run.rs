@@ -50,6 +50,8 @@ pub struct Trace {
     pub ts: f64,
     /// Valve dead-zone half-width (the metrics count reversals outside it).
     pub dz: f64,
+    /// Stroke, m (the end stops are at 0 and `stroke`).
+    pub stroke: f64,
     /// One row per control period, `t = 0, Ts, …, duration`.
     pub samples: Vec<Sample>,
     /// Integrator work.
@@ -227,6 +229,7 @@ pub fn run(
         label: scenario.label.clone(),
         ts,
         dz: p.dz,
+        stroke: p.l,
         samples,
         stats: integ.stats,
     })

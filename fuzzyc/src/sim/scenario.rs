@@ -7,7 +7,7 @@
 //! | `[plant]` | every parameter of `docs/drive-model.md` §8 except the PID gains, by name, SI units, omitted = default; this includes the sensor and timing keys `Ts`, `noise_sd`, `n_avg`, `seed`, and the optional `pot_resolution` (m) and `delay` (s, default 0) |
 //! | `[initial]` | `x` (m, default 0), `v` (default 0), `p1`, `p2` (Pa, default `p_atm`), `spool` (default 0), `z` (LuGre, default 0); chamber temperatures start at `T_s` |
 //! | `[controller]` | `kind` (default `"pid"`) and that kind's keys: `pid` takes the gains of `docs/drive-model.md` §8 (`Kp Ki Kd tau_d dz_comp dz_eps i_lim i_zone`), `open_loop` takes `u` or `steps = [[t, u], …]`; other kinds are registered (see [`super::controller`]) |
-//! | `[reference]` | `x_ref` (m) or `steps = [[t, x], …]` (each held from its time on; before the first step the reference is the initial `x`); omitted = the initial `x` |
+//! | `[reference]` | `x_ref` (m), `step` (m: the target is the initial `x` plus it) or `steps = [[t, x], …]` (each held from its time on; before the first step the reference is the initial `x`); omitted = the initial `x` |
 //! | `[run]` | `duration` (s, required), `label` (legend/CSV name, default the file stem), `integrator` (`"ros34pw2"` default, or `"rk4"`), `rtol` (default 1e-7), `rk4_dt` (s, default 1e-6) |
 
 use super::integrate::Method;
@@ -281,6 +281,7 @@ struct FileForm {
 struct RefForm {
     x_ref: Option<f64>,
     steps: Option<Vec<Vec<f64>>>,
+    step: Option<f64>,
 }
 
 /// Most `[t, value]` steps a table of steps may hold.
@@ -713,17 +714,33 @@ fn parse_reference(r: RefForm, p: &PlantParams, x0: f64) -> Result<Reference, Sc
         }
     };
     match (r.x_ref, r.steps) {
-        (Some(x), None) => {
+        (None, None) if r.step.is_some() => {
+            let d = r.step.unwrap_or_default();
+            let x = x0 + d;
+            if !(d.is_finite() && x.is_finite() && (0.0..=p.l).contains(&x)) {
+                return Err(ScenarioError::invalid(
+                    "reference",
+                    "step",
+                    d,
+                    format!(
+                        "the target initial.x + step = {x0} + {d} must lie in [0, L] = [0, {}] m",
+                        p.l
+                    ),
+                ));
+            }
+            Ok(Reference::Constant(x))
+        }
+        (Some(x), None) if r.step.is_none() => {
             in_stroke("x_ref", x)?;
             Ok(Reference::Constant(x))
         }
-        (None, Some(rows)) => Ok(Reference::Steps {
+        (None, Some(rows)) if r.step.is_none() => Ok(Reference::Steps {
             before: x0,
             steps: parse_steps("reference", "steps", rows, |x| in_stroke("steps", x))?,
         }),
         _ => Err(ScenarioError::section(
             "reference",
-            "give exactly one of `x_ref` or `steps = [[t, x], …]`",
+            "give exactly one of `x_ref`, `step` (m, from the initial x) or `steps = [[t, x], …]`",
         )),
     }
 }
