@@ -341,6 +341,11 @@ pub struct ForceConstants {
     pub hold: I16F16,
     /// In the hold the force is brought within ±this before the valve closes, N.
     pub hold_force: I32F32,
+    /// A hold lasts while the averaged error stays inside ±this; a carriage that has stuck
+    /// for `stall` periods inside it is held too, m.
+    pub release: I16F16,
+    /// Periods of sticking after which a carriage inside ±`release` is held.
+    pub stall: u32,
     /// Below this model speed the carriage counts as sticking, m/s.
     pub stick_speed: I32F32,
     /// Near-field periods without a hold after which the valve near field takes over until
@@ -630,6 +635,8 @@ pub struct ForceCommand {
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct ForceNear {
     sticking: bool,
+    holding: bool,
+    stalled: u32,
     demand: I32F32,
 }
 
@@ -638,6 +645,8 @@ impl ForceNear {
     #[inline]
     pub fn reset(&mut self) {
         self.sticking = false;
+        self.holding = false;
+        self.stalled = 0;
         self.demand = I32F32::ZERO;
     }
 
@@ -657,19 +666,29 @@ impl ForceNear {
             if !self.sticking {
                 self.demand = f;
                 self.sticking = true;
+                self.stalled = 0;
             }
-            if avg.saturating_abs() < k.hold {
+            self.stalled = self.stalled.saturating_add(1);
+            let a = avg.saturating_abs();
+            if self.holding && a >= k.release {
+                self.holding = false;
+            }
+            let enter = a < k.hold || (a < k.release && self.stalled >= k.stall);
+            if self.holding || enter {
                 // After the hold the demand starts from the force then; and the force is first
                 // brought within ±hold_force (well inside static friction) before the valve
-                // closes, or the air's thermal drift breaks the carriage away.
+                // closes, or the air's thermal drift breaks the carriage away. Once held, the
+                // valve stays closed until the averaged error leaves ±release (the force
+                // estimate's noise would otherwise chatter the valve).
                 self.demand = f;
-                if f.saturating_abs() > k.hold_force {
+                if !self.holding && f.saturating_abs() > k.hold_force {
                     let target = sign(f).saturating_mul(k.hold_force);
                     return ForceCommand {
                         u: narrow(k.force_gain.saturating_mul(target.saturating_sub(f))),
                         hold: false,
                     };
                 }
+                self.holding = true;
                 return ForceCommand {
                     u: I16F16::ZERO,
                     hold: true,
@@ -684,6 +703,7 @@ impl ForceNear {
             self.demand
         } else {
             self.sticking = false;
+            self.holding = false;
             sign(v)
                 .saturating_mul(k.f_coulomb)
                 .saturating_add(k.f_scale.saturating_mul(wide(regulator)))
@@ -721,6 +741,8 @@ impl ForceField {
             mass: MassEstimate::new(&k),
             near: ForceNear {
                 sticking: false,
+                holding: false,
+                stalled: 0,
                 demand: I32F32::ZERO,
             },
             force: I32F32::ZERO,

@@ -166,6 +166,8 @@ pub(crate) fn force_constants(
         force_step: w(k.force_rate * k.ts)?,
         hold: constant("force_hold", k.hold)?,
         hold_force: w(k.hold_force)?,
+        release: constant("force_release", k.release)?,
+        stall: k.stall,
         stick_speed: w(k.stick_speed)?,
         patience: k.patience,
         sure_speed: w(super::force::SURE_SPEED)?,

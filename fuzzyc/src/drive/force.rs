@@ -60,6 +60,11 @@ pub(crate) struct ForceParams {
     /// ±`hold_force` (N), then the valve closed.
     pub hold: f64,
     pub hold_force: f64,
+    /// A hold lasts while the averaged error stays inside ±this; a carriage stuck for `stall`
+    /// periods inside it is held too, m.
+    pub release: f64,
+    /// Periods of sticking after which a carriage inside ±`release` is held.
+    pub stall: u32,
     /// Below this model speed the carriage counts as sticking, m/s.
     pub stick_speed: f64,
     /// Near-field periods without a hold after which the valve near field takes over until
@@ -338,12 +343,16 @@ impl MassEstimate {
 #[derive(Debug, Clone, Default)]
 pub(crate) struct ForceNear {
     sticking: bool,
+    holding: bool,
+    stalled: u32,
     demand: f64,
 }
 
 impl ForceNear {
     pub fn reset(&mut self) {
         self.sticking = false;
+        self.holding = false;
+        self.stalled = 0;
         self.demand = 0.0;
     }
 
@@ -362,22 +371,31 @@ impl ForceNear {
             if !self.sticking {
                 self.demand = f;
                 self.sticking = true;
+                self.stalled = 0;
             }
-            if avg.abs() < k.hold {
+            self.stalled = self.stalled.saturating_add(1);
+            let a = avg.abs();
+            if self.holding && a >= k.release {
+                self.holding = false;
+            }
+            if self.holding || a < k.hold || (a < k.release && self.stalled >= k.stall) {
                 // After the hold the demand starts from the force then, not from before it.
                 self.demand = f;
                 // The carriage stopped near breakaway: bring the force well inside static
                 // friction first, or the air's drift (it relaxes to the wall temperature)
-                // breaks it away with the valve closed.
-                if f.abs() > k.hold_force {
+                // breaks it away with the valve closed. Held, the valve stays closed until
+                // the average leaves ±release.
+                if !self.holding && f.abs() > k.hold_force {
                     return (k.force_gain * (f.signum() * k.hold_force - f), false);
                 }
+                self.holding = true;
                 return (0.0, true);
             }
             self.demand += e.signum() * k.force_rate * k.ts;
             (k.force_gain * (self.demand - f), false)
         } else {
             self.sticking = false;
+            self.holding = false;
             let demand = k.f_coulomb * v.signum() + k.f_scale * regulator;
             (k.force_gain * (demand - f), false)
         }

@@ -213,6 +213,12 @@ pub struct DriveParams {
     /// friction) before the valve closes; a carriage left at breakaway force hopped 2 mm when
     /// the trapped air's drift broke it away.
     pub hold_force: f64,
+    /// Force near field: a hold lasts while the averaged error stays inside ±this, and a
+    /// carriage stuck for `force_stall` inside it is held too, m.
+    pub force_release: f64,
+    /// Force near field: how long a carriage sticks inside ±`force_release` before it is
+    /// held, s.
+    pub force_stall: f64,
     /// The controller's model of the drive ([`model::DriveModel`]): a file name relative to the
     /// scenario, or an inline table; read by [`model::DriveModel::of_controller`].
     pub model: Option<toml::Value>,
@@ -295,6 +301,8 @@ impl Default for DriveParams {
             force_rate: 500.0,
             force_hold: 0.0002,
             hold_force: 12.0,
+            force_release: 0.0004,
+            force_stall: 0.15,
             model: None,
             motion_lx: 0.1,
             motion_lv: 10.0,
@@ -308,7 +316,9 @@ impl Default for DriveParams {
 }
 
 /// Keys only the hybrid reads.
-const HYBRID_KEYS: [&str; 32] = [
+const HYBRID_KEYS: [&str; 34] = [
+    "force_release",
+    "force_stall",
     "force_mass",
     "hold_force",
     "load_band",
@@ -454,6 +464,8 @@ impl DriveParams {
         nonneg("force_rate", self.force_rate)?;
         nonneg("force_hold", self.force_hold)?;
         nonneg("hold_force", self.hold_force)?;
+        nonneg("force_release", self.force_release)?;
+        pos("force_stall", self.force_stall)?;
         if !(0.0..=1.0).contains(&self.motion_lx) {
             return Err(ScenarioError::invalid(
                 s,
@@ -852,6 +864,8 @@ pub(crate) fn force_params(
             load_max: 100.0,
             hold: p.force_hold,
             hold_force: p.hold_force,
+            release: p.force_release.max(p.force_hold),
+            stall: (p.force_stall / plant.ts).round().clamp(1.0, f64::from(u32::MAX)) as u32,
             stick_speed: 1e-3,
             patience: patience_periods(p, plant),
             n_avg: plant.n_avg.max(1),
