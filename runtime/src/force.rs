@@ -341,9 +341,10 @@ pub struct ForceConstants {
     pub hold: I16F16,
     /// In the hold the force is brought within ±this before the valve closes, N.
     pub hold_force: I32F32,
-    /// A hold lasts while the averaged error stays inside ±this; a carriage that has stuck
-    /// for `stall` periods inside it is held too, m.
+    /// A hold lasts while the averaged error stays inside ±this, m.
     pub release: I16F16,
+    /// A carriage that has stuck for `stall` periods inside ±this is held too, m.
+    pub stall_band: I16F16,
     /// Periods of sticking after which a carriage inside ±`release` is held.
     pub stall: u32,
     /// Below this model speed the carriage counts as sticking, m/s.
@@ -673,7 +674,7 @@ impl ForceNear {
             if self.holding && a >= k.release {
                 self.holding = false;
             }
-            let enter = a < k.hold || (a < k.release && self.stalled >= k.stall);
+            let enter = a < k.hold || (a < k.stall_band && self.stalled >= k.stall);
             if self.holding || enter {
                 // After the hold the demand starts from the force then; and the force is first
                 // brought within ±hold_force (well inside static friction) before the valve

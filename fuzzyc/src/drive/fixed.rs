@@ -167,6 +167,7 @@ pub(crate) fn force_constants(
         hold: constant("force_hold", k.hold)?,
         hold_force: w(k.hold_force)?,
         release: constant("force_release", k.release)?,
+        stall_band: constant("force_release", k.stall_band)?,
         stall: k.stall,
         stick_speed: w(k.stick_speed)?,
         patience: k.patience,

@@ -60,9 +60,10 @@ pub(crate) struct ForceParams {
     /// ±`hold_force` (N), then the valve closed.
     pub hold: f64,
     pub hold_force: f64,
-    /// A hold lasts while the averaged error stays inside ±this; a carriage stuck for `stall`
-    /// periods inside it is held too, m.
+    /// A hold lasts while the averaged error stays inside ±this, m.
     pub release: f64,
+    /// A carriage stuck for `stall` periods inside ±this is held too, m.
+    pub stall_band: f64,
     /// Periods of sticking after which a carriage inside ±`release` is held.
     pub stall: u32,
     /// Below this model speed the carriage counts as sticking, m/s.
@@ -378,7 +379,7 @@ impl ForceNear {
             if self.holding && a >= k.release {
                 self.holding = false;
             }
-            if self.holding || a < k.hold || (a < k.release && self.stalled >= k.stall) {
+            if self.holding || a < k.hold || (a < k.stall_band && self.stalled >= k.stall) {
                 // After the hold the demand starts from the force then, not from before it.
                 self.demand = f;
                 // The carriage stopped near breakaway: bring the force well inside static

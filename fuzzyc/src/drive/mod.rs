@@ -214,7 +214,7 @@ pub struct DriveParams {
     /// the trapped air's drift broke it away.
     pub hold_force: f64,
     /// Force near field: a hold lasts while the averaged error stays inside ±this, and a
-    /// carriage stuck for `force_stall` inside it is held too, m.
+    /// carriage stuck for `force_stall` within half way from `force_hold` to it is held too, m.
     pub force_release: f64,
     /// Force near field: how long a carriage sticks inside ±`force_release` before it is
     /// held, s.
@@ -301,7 +301,7 @@ impl Default for DriveParams {
             force_rate: 500.0,
             force_hold: 0.0002,
             hold_force: 12.0,
-            force_release: 0.0004,
+            force_release: 0.0006,
             force_stall: 0.15,
             model: None,
             motion_lx: 0.1,
@@ -865,6 +865,9 @@ pub(crate) fn force_params(
             hold: p.force_hold,
             hold_force: p.hold_force,
             release: p.force_release.max(p.force_hold),
+            // Halfway between the hold band and the release: a stalled carriage is held with
+            // the noise of its average still inside the release band.
+            stall_band: 0.5 * (p.force_hold + p.force_release.max(p.force_hold)),
             stall: (p.force_stall / plant.ts).round().clamp(1.0, f64::from(u32::MAX)) as u32,
             stick_speed: 1e-3,
             patience: patience_periods(p, plant),
