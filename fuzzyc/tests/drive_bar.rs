@@ -79,3 +79,45 @@ fn known_misses_stay_bounded() {
         );
     }
 }
+
+/// Issue 15's short moves from rest, which ended 200–310 mm off against an end stop (a
+/// switch to the far field from a saturated near-field command biased its velocity loop for
+/// good) or overshot 13–66 mm: every one ends within 1 mm in both backends and never touches
+/// a stop. The 20 mm step with 4.5 kg still overshoots (the payload fit is unsure on so short
+/// a far field; docs/drive.md, *Every move*): pinned below its measured 7.2 / 21.9 mm.
+#[test]
+fn short_moves_end_at_their_target_and_never_in_a_stop() {
+    for (x0, x_ref, m, seed, overshoot) in [
+        (0.30, 0.295, 1.0, 4, 0.5e-3),
+        (0.30, 0.29, 1.0, 2, 0.6e-3),
+        (0.30, 0.29, 1.0, 4, 0.5e-3),
+        (0.20, 0.19, 0.7, 11, 0.5e-3),
+        (0.03, 0.05, 4.5, 3, 25e-3),
+    ] {
+        for backend in ["f64", "fixed"] {
+            let r = run_seed(x0, x_ref, m, backend, seed);
+            let at = format!("{x0} -> {x_ref}, {m} kg, seed {seed}, {backend}: {r:?}");
+            assert!(r.steady_state_error_m.abs() < 1e-3, "{at}");
+            assert!(r.max_tail_error_m < 1e-3, "{at}");
+            assert_eq!(r.stray_stop_periods, 0, "{at}");
+            assert!(r.overshoot_m <= overshoot, "{at}");
+        }
+    }
+}
+
+/// The quiet hold on the bar's table (docs/drive.md, *The quiet hold*): most runs keep the
+/// valve in its dead zone from 0.2 s after settling into ±0.5 mm; pinned on runs that do.
+#[test]
+fn a_settled_carriage_holds_quietly() {
+    for (x0, x_ref, m, backend) in [
+        (0.025, 0.075, 2.5, "f64"),
+        (0.475, 0.025, 4.0, "fixed"),
+        (0.025, 0.175, 1.0, "fixed"),
+        (0.475, 0.325, 4.0, "f64"),
+    ] {
+        let r = run(x0, x_ref, m, backend);
+        let at = format!("{x0} -> {x_ref}, {m} kg, {backend}: {r:?}");
+        assert!(r.hold_open_fraction.is_some_and(|f| f <= 0.02), "{at}");
+        assert!(r.hold_peak_u.is_some_and(|u| u <= 0.3), "{at}");
+    }
+}
