@@ -342,3 +342,79 @@ fn demo_shows_the_main_job_as_a_table() {
     let svg = std::fs::read_to_string(dir.path().join("demo.svg")).unwrap();
     assert!(svg.starts_with("<svg"));
 }
+
+/// `--sample N --seed S`: N runs, each drawing every varied key from its values; the same
+/// seed gives the same table (shards included), another seed another one, and a step past the
+/// stroke is drawn again.
+#[test]
+fn sweep_samples_are_seeded_and_redraw_refused_steps() {
+    let dir = tempfile::tempdir().unwrap();
+    let scenario = SCENARIO.replace("x_ref = 0.2", "step = 0.01");
+    std::fs::write(dir.path().join("s.toml"), scenario).unwrap();
+    let args = |seed: &str, shard: Option<&str>| {
+        let mut a: Vec<String> = [
+            "sweep",
+            "s.toml",
+            "--sample",
+            "12",
+            "--seed",
+            seed,
+            "--vary",
+            "initial.x=0.01:0.49:49",
+            "--vary",
+            "reference.step=-0.3,-0.001,0.001,0.3",
+            "--vary",
+            "controller.backend=f64,fixed",
+        ]
+        .iter()
+        .map(|s| (*s).to_owned())
+        .collect();
+        if let Some(s) = shard {
+            a.extend(["--shard".to_owned(), s.to_owned()]);
+        }
+        a
+    };
+    let run = |a: Vec<String>| {
+        let a: Vec<&str> = a.iter().map(String::as_str).collect();
+        let out = fuzzyc(&a, dir.path());
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        String::from_utf8(out.stdout).unwrap()
+    };
+    let one = run(args("7", None));
+    assert_eq!(one.lines().count(), 1 + 12, "{one}");
+    assert!(one.starts_with("run,initial.x,reference.step,controller.backend,step_m,"));
+    assert_eq!(run(args("7", None)), one);
+    assert_ne!(run(args("8", None)), one);
+    let joined: String = (1..=3)
+        .map(|i| run(args("7", Some(&format!("{i}/3")))))
+        .collect();
+    assert_eq!(joined, one);
+    // Every target lies in the stroke (a refused draw was drawn again), both signs occur.
+    let mut signs = [false; 2];
+    for line in one.lines().skip(1) {
+        let f: Vec<&str> = line.split(',').collect();
+        let (x, step): (f64, f64) = (f[1].parse().unwrap(), f[2].parse().unwrap());
+        assert!((0.0..=0.5).contains(&(x + step)), "{line}");
+        signs[usize::from(step > 0.0)] = true;
+    }
+    assert_eq!(signs, [true, true], "{one}");
+    // --sample needs --seed and a variation; a step past the stroke in a plain sweep is an
+    // error naming the key.
+    let out = fuzzyc(&["sweep", "s.toml", "--sample", "3"], dir.path());
+    assert_eq!(out.status.code(), Some(2));
+    let out = fuzzyc(
+        &["sweep", "s.toml", "--sample", "3", "--seed", "1"],
+        dir.path(),
+    );
+    assert_eq!(out.status.code(), Some(2));
+    let out = fuzzyc(
+        &["sweep", "s.toml", "--vary", "reference.step=0.6"],
+        dir.path(),
+    );
+    assert_eq!(out.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("step"));
+}

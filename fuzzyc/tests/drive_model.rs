@@ -52,7 +52,10 @@ fn the_plants_physics_never_reach_the_controller() {
                    k_conn = 0.45\ndz = 0.06\np_s = 6.013e5\nthermo = \"isothermal\"\nleak = 0.02\n\
                    F_load = 15.0\nm = 4.0\nfriction = \"lugre\"\nA_valve = 1.0e-5\n";
     let other = constants(dir.path(), &SCENARIO.replace("[plant]\n", physics));
-    assert_eq!(nominal, other, "a [plant] physics key changed the controller's constants");
+    assert_eq!(
+        nominal, other,
+        "a [plant] physics key changed the controller's constants"
+    );
 }
 
 #[test]
@@ -61,22 +64,34 @@ fn the_model_changes_the_constants_from_a_file_or_inline() {
     let nominal = constants(dir.path(), SCENARIO);
     let inline = constants(
         dir.path(),
-        &SCENARIO.replace("kind = \"hybrid\"\n", "kind = \"hybrid\"\n[controller.model]\nF_s = 26.0\nV01 = 2e-5\n"),
+        &SCENARIO.replace(
+            "kind = \"hybrid\"\n",
+            "kind = \"hybrid\"\n[controller.model]\nF_s = 26.0\nV01 = 2e-5\n",
+        ),
     );
     assert_ne!(nominal, inline);
     std::fs::write(dir.path().join("drive.toml"), "F_s = 26.0\nV01 = 2e-5\n").unwrap();
     let file = constants(
         dir.path(),
-        &SCENARIO.replace("kind = \"hybrid\"\n", "kind = \"hybrid\"\nmodel = \"drive.toml\"\n"),
+        &SCENARIO.replace(
+            "kind = \"hybrid\"\n",
+            "kind = \"hybrid\"\nmodel = \"drive.toml\"\n",
+        ),
     );
-    assert_eq!(inline, file, "a model file and the same inline table are one model");
+    assert_eq!(
+        inline, file,
+        "a model file and the same inline table are one model"
+    );
     // The nominal model named explicitly is the default.
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples/drive/nominal_model.toml");
     let named = constants(
         dir.path(),
         &SCENARIO.replace(
             "kind = \"hybrid\"\n",
-            &format!("kind = \"hybrid\"\nmodel = {:?}\n", root.display().to_string()),
+            &format!(
+                "kind = \"hybrid\"\nmodel = {:?}\n",
+                root.display().to_string()
+            ),
         ),
     );
     assert_eq!(nominal, named);
@@ -86,11 +101,31 @@ fn the_model_changes_the_constants_from_a_file_or_inline() {
 fn bad_models_name_their_file_and_key_and_write_nothing() {
     let dir = tempfile::tempdir().unwrap();
     let cases: &[(&str, &str, &[&str])] = &[
-        ("[controller.model]\nV01 = 0.0\n", "", &["controller.model.V01"]),
-        ("[controller.model]\nk_conn = 2.0\n", "", &["controller.model.k_conn"]),
-        ("[controller.model]\nF_s = 10.0\nF_c = 12.0\n", "", &["F_c", "F_s"]),
-        ("[controller.model]\nfriction_typo = 1.0\n", "", &["friction_typo"]),
-        ("[controller.model]\nTs = 2e-3\n", "", &["Ts", "control card"]),
+        (
+            "[controller.model]\nV01 = 0.0\n",
+            "",
+            &["controller.model.V01"],
+        ),
+        (
+            "[controller.model]\nk_conn = 2.0\n",
+            "",
+            &["controller.model.k_conn"],
+        ),
+        (
+            "[controller.model]\nF_s = 10.0\nF_c = 12.0\n",
+            "",
+            &["F_c", "F_s"],
+        ),
+        (
+            "[controller.model]\nfriction_typo = 1.0\n",
+            "",
+            &["friction_typo"],
+        ),
+        (
+            "[controller.model]\nTs = 2e-3\n",
+            "",
+            &["Ts", "control card"],
+        ),
         ("model = \"missing.toml\"\n", "", &["missing.toml", "model"]),
         ("model = \"m.toml\"\n", "V02 = -1.0\n", &["m.toml", "V02"]),
         ("model = \"m.toml\"\n", "F_s = \n", &["m.toml"]),

@@ -8,6 +8,9 @@
 //! in the order of the product (the last `--vary` varies fastest); `--shard I/N` (1-based) runs
 //! the I-th of N contiguous slices and writes the header only for shard 1, so the shards' CSVs
 //! concatenate into the full table in order. Every scenario is built before any runs.
+//! `--sample N --seed S` runs N draws instead of the product: run k takes each varied key's
+//! value uniformly from its values by SplitMix64 of (S, k), so shards agree; a draw whose
+//! scenario is refused is drawn again (at most [`MAX_DRAWS`] times).
 
 use super::outputs::{OutputError, Outputs};
 use super::{FAILURE, SUCCESS, USAGE, error_line, exit};
@@ -523,15 +526,14 @@ fn sweep(args: &Args, registry: &ControllerRegistry) -> Result<ExitCode, Stop> {
                 (values, scenario)
             }
         };
-        let scenario = scenario
-            .map_err(|e| {
-                let from = Base {
-                    table: &base,
-                    dir: &dir,
-                    registry,
-                };
-                blame(args, &from, &vars, &values, k, &e)
-            })?;
+        let scenario = scenario.map_err(|e| {
+            let from = Base {
+                table: &base,
+                dir: &dir,
+                registry,
+            };
+            blame(args, &from, &vars, &values, k, &e)
+        })?;
         jobs.push((k, values, scenario));
     }
     let target = if std::io::stderr().is_terminal() {
@@ -600,7 +602,8 @@ fn run_one(registry: &ControllerRegistry, scenario: &Scenario) -> Result<Vec<Str
         m.valve_reversals.to_string(),
         m.hold_open_fraction
             .map_or_else(String::new, |f| format!("{f:.4}")),
-        m.hold_peak_u.map_or_else(String::new, |u| format!("{u:.4}")),
+        m.hold_peak_u
+            .map_or_else(String::new, |u| format!("{u:.4}")),
         m.stray_stop_periods.to_string(),
     ])
 }

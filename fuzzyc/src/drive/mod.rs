@@ -868,7 +868,9 @@ pub(crate) fn force_params(
             // Halfway between the hold band and the release: a stalled carriage is held with
             // the noise of its average still inside the release band.
             stall_band: 0.5 * (p.force_hold + p.force_release.max(p.force_hold)),
-            stall: (p.force_stall / plant.ts).round().clamp(1.0, f64::from(u32::MAX)) as u32,
+            stall: (p.force_stall / plant.ts)
+                .round()
+                .clamp(1.0, f64::from(u32::MAX)) as u32,
             stick_speed: 1e-3,
             patience: patience_periods(p, plant),
             n_avg: plant.n_avg.max(1),
