@@ -399,6 +399,9 @@ fn sweep_samples_are_seeded_and_redraw_refused_steps() {
         let f: Vec<&str> = line.split(',').collect();
         let (x, step): (f64, f64) = (f[1].parse().unwrap(), f[2].parse().unwrap());
         assert!((0.0..=0.5).contains(&(x + step)), "{line}");
+        // The target is the initial x plus the step.
+        let step_m: f64 = f[4].parse().unwrap();
+        assert!((step_m - step).abs() < 1e-6, "{line}");
         signs[usize::from(step > 0.0)] = true;
     }
     assert_eq!(signs, [true, true], "{one}");

@@ -139,7 +139,12 @@ fn initial_state_and_reference_outside_the_stroke_or_pressure_range_are_errors()
     let e = err(&BASE.replace("x_ref = 0.3", "x_ref = 0.7"));
     assert!(e.starts_with("reference.x_ref = 0.7"), "{e}");
     let e = err(&BASE.replace("x_ref = 0.3", "x_ref = 0.3\nsteps = [[0.0, 0.2]]"));
-    assert!(e.contains("exactly one of `x_ref` or `steps"), "{e}");
+    assert!(e.contains("exactly one of `x_ref`, `step`"), "{e}");
+    let e = err(&BASE.replace("x_ref = 0.3", "x_ref = 0.3\nstep = 0.01"));
+    assert!(e.contains("exactly one of `x_ref`, `step`"), "{e}");
+    // A step is from the initial x and must stay in the stroke.
+    let e = err(&BASE.replace("x_ref = 0.3", "step = 0.6"));
+    assert!(e.starts_with("reference.step = 0.6"), "{e}");
     let e = err(&BASE.replace("x_ref = 0.3", "steps = [[0.5, 0.2], [0.1, 0.3]]"));
     assert!(
         e.starts_with("reference.steps: step 2: t = 0.1: step times must be finite"),

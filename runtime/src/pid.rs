@@ -253,7 +253,9 @@ mod tests {
         let mut pid = Pid::new(g);
         let mut sw = HybridSwitch::new(I16F16::from_num(0.05), I16F16::from_num(0.1));
         // The fuzzy command was saturated the other way when the PID takes over.
-        sw.step(I16F16::from_num(0.04), &mut pid, -I16F16::ONE);
+        for _ in 0..200 {
+            sw.step(I16F16::from_num(0.04), &mut pid, -I16F16::ONE);
+        }
         let first = sw.step(I16F16::from_num(0.2), &mut pid, I16F16::ZERO);
         assert!(first < I16F16::ZERO, "bumpless: {first}");
         let mut u = first;

@@ -608,8 +608,14 @@ mod tests {
     #[test]
     fn motion_model_and_force_law_match_the_runtime() {
         let plant = bar_plant();
-        let k = params(&plant);
+        let mut k = params(&plant);
         let (kf, _) = fixed(&k, &plant);
+        // The bands as the firmware rounds them (to 15 µm): an error this sequence puts within
+        // a rounding of a band's edge would otherwise be decided both ways.
+        k.hold = kf.hold.to_num();
+        k.release = kf.release.to_num();
+        k.stall_band = kf.stall_band.to_num();
+        let k = k;
         let mut motion = MotionModel::new(k.n_avg);
         let mut motion_rt = rt::MotionModel::new();
         let mut near = ForceNear::default();
@@ -646,7 +652,8 @@ mod tests {
             sticking += usize::from(v == 0.0);
             // A breakaway a period apart puts the speeds apart for a few periods.
             agree += usize::from((v - v_rt).abs() < 2e-3 + 0.02 * v.abs());
-            let e = 0.003 * q;
+            // The error as the firmware sees it (I16F16), so a band's edge is decided alike.
+            let e = I16F16::from_num(0.003 * q).to_num::<f64>();
             let (u, hold) = near.step(&k, e, e, v, f, 0.5 * q);
             let c = near_rt.step(
                 &kf,
