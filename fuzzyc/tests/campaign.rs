@@ -352,7 +352,7 @@ const PLANT_KEYS: [&str; 43] = [
     "delay",
 ];
 const INITIAL_KEYS: [&str; 6] = ["x", "v", "p1", "p2", "spool", "z"];
-const REFERENCE_KEYS: [&str; 2] = ["x_ref", "steps"];
+const REFERENCE_KEYS: [&str; 3] = ["x_ref", "steps", "step"];
 const RUN_KEYS: [&str; 5] = ["duration", "integrator", "rtol", "rk4_dt", "label"];
 /// `[controller]` keys of the examples, for every kind.
 const CONTROLLER_KEYS: [&str; 9] = [
@@ -389,7 +389,7 @@ const FUZZY_KEYS: [&str; 17] = [
     "gain_schedule",
     "resolution",
 ];
-const HYBRID_KEYS: [&str; 36] = [
+const HYBRID_KEYS: [&str; 39] = [
     "threshold",
     "v_max",
     "a_brake",
@@ -413,6 +413,9 @@ const HYBRID_KEYS: [&str; 36] = [
     "force_rate",
     "force_hold",
     "hold_force",
+    "force_release",
+    "force_stall",
+    "force_mass",
     "motion_lx",
     "motion_lv",
     "mass_window",

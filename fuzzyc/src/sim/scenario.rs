@@ -723,7 +723,8 @@ fn parse_reference(r: RefForm, p: &PlantParams, x0: f64) -> Result<Reference, Sc
                     "step",
                     d,
                     format!(
-                        "the target initial.x + step = {x0} + {d} must lie in [0, L] = [0, {}] m",
+                        "the target, the initial x plus the step ({x0} + {d}), must lie in \
+                         [0, L] = [0, {}] m",
                         p.l
                     ),
                 ));
