@@ -94,7 +94,7 @@ impl Emit for ForceConstants {
         emit_struct!(ForceConstants, self; ts, steps, h, f_static, f_coulomb, f_stribeck,
             stribeck_scale, stribeck, b_viscous, l_x, l_v, n_avg, inv_n_avg, lag, mass, mass_min,
             mass_max, mass_window, load_band, load_max, f_scale, force_gain, force_step, hold,
-            hold_force, stick_speed, patience, sure_speed)
+            hold_force, release, stall_band, stall, stick_speed, patience, sure_speed)
     }
 }
 
@@ -102,7 +102,7 @@ impl Emit for LawConstants<I16F16> {
     fn emit(&self) -> TokenStream {
         emit_struct!(LawConstants, self; hybrid, obs_near, rate_window, inv_e_scale, rate_gain,
             inv_window_ts, inv_de_scale, force_inv_e_scale, u_scale, schedule_floor, threshold,
-            restart_speed, ka_over_kv, dz_comp, inv_dz_eps)
+            restart_speed, ka_over_kv, dz_comp, inv_dz_eps, new_target, near_band, stroke, stop_band)
     }
 }
 

@@ -166,6 +166,9 @@ pub(crate) fn force_constants(
         force_step: w(k.force_rate * k.ts)?,
         hold: constant("force_hold", k.hold)?,
         hold_force: w(k.hold_force)?,
+        release: constant("force_release", k.release)?,
+        stall_band: constant("force_release", k.stall_band)?,
+        stall: k.stall,
         stick_speed: w(k.stick_speed)?,
         patience: k.patience,
         sure_speed: w(super::force::SURE_SPEED)?,
@@ -227,6 +230,10 @@ pub(crate) fn drive_constants(
         ka_over_kv: constant("Ka", if p.kv > 0.0 { p.ka / p.kv } else { 0.0 })?,
         dz_comp: constant("dz_comp", p.dz_comp)?,
         inv_dz_eps: constant("dz_eps", 1.0 / p.dz_eps)?,
+        new_target: constant("new_target", super::NEW_TARGET)?,
+        near_band: constant("near_band", super::NEAR_BAND)?,
+        stroke: constant("L", plant.l)?,
+        stop_band: constant("stop_band", super::STOP_BAND)?,
     };
     let one = I16F16::ONE;
     Ok(DriveConstants {

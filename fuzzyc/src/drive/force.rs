@@ -60,6 +60,12 @@ pub(crate) struct ForceParams {
     /// ±`hold_force` (N), then the valve closed.
     pub hold: f64,
     pub hold_force: f64,
+    /// A hold lasts while the averaged error stays inside ±this, m.
+    pub release: f64,
+    /// A carriage stuck for `stall` periods inside ±this is held too, m.
+    pub stall_band: f64,
+    /// Periods of sticking after which a carriage inside ±`release` is held.
+    pub stall: u32,
     /// Below this model speed the carriage counts as sticking, m/s.
     pub stick_speed: f64,
     /// Near-field periods without a hold after which the valve near field takes over until
@@ -338,12 +344,16 @@ impl MassEstimate {
 #[derive(Debug, Clone, Default)]
 pub(crate) struct ForceNear {
     sticking: bool,
+    holding: bool,
+    stalled: u32,
     demand: f64,
 }
 
 impl ForceNear {
     pub fn reset(&mut self) {
         self.sticking = false;
+        self.holding = false;
+        self.stalled = 0;
         self.demand = 0.0;
     }
 
@@ -362,22 +372,31 @@ impl ForceNear {
             if !self.sticking {
                 self.demand = f;
                 self.sticking = true;
+                self.stalled = 0;
             }
-            if avg.abs() < k.hold {
+            self.stalled = self.stalled.saturating_add(1);
+            let a = avg.abs();
+            if self.holding && a >= k.release {
+                self.holding = false;
+            }
+            if self.holding || a < k.hold || (a < k.stall_band && self.stalled >= k.stall) {
                 // After the hold the demand starts from the force then, not from before it.
                 self.demand = f;
                 // The carriage stopped near breakaway: bring the force well inside static
                 // friction first, or the air's drift (it relaxes to the wall temperature)
-                // breaks it away with the valve closed.
-                if f.abs() > k.hold_force {
+                // breaks it away with the valve closed. Held, the valve stays closed until
+                // the average leaves ±release.
+                if !self.holding && f.abs() > k.hold_force {
                     return (k.force_gain * (f.signum() * k.hold_force - f), false);
                 }
+                self.holding = true;
                 return (0.0, true);
             }
             self.demand += e.signum() * k.force_rate * k.ts;
             (k.force_gain * (self.demand - f), false)
         } else {
             self.sticking = false;
+            self.holding = false;
             let demand = k.f_coulomb * v.signum() + k.f_scale * regulator;
             (k.force_gain * (demand - f), false)
         }
@@ -589,8 +608,14 @@ mod tests {
     #[test]
     fn motion_model_and_force_law_match_the_runtime() {
         let plant = bar_plant();
-        let k = params(&plant);
+        let mut k = params(&plant);
         let (kf, _) = fixed(&k, &plant);
+        // The bands as the firmware rounds them (to 15 µm): an error this sequence puts within
+        // a rounding of a band's edge would otherwise be decided both ways.
+        k.hold = kf.hold.to_num();
+        k.release = kf.release.to_num();
+        k.stall_band = kf.stall_band.to_num();
+        let k = k;
         let mut motion = MotionModel::new(k.n_avg);
         let mut motion_rt = rt::MotionModel::new();
         let mut near = ForceNear::default();
@@ -627,7 +652,8 @@ mod tests {
             sticking += usize::from(v == 0.0);
             // A breakaway a period apart puts the speeds apart for a few periods.
             agree += usize::from((v - v_rt).abs() < 2e-3 + 0.02 * v.abs());
-            let e = 0.003 * q;
+            // The error as the firmware sees it (I16F16), so a band's edge is decided alike.
+            let e = I16F16::from_num(0.003 * q).to_num::<f64>();
             let (u, hold) = near.step(&k, e, e, v, f, 0.5 * q);
             let c = near_rt.step(
                 &kf,

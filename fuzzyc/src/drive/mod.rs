@@ -179,6 +179,10 @@ pub struct DriveParams {
     pub obs_q: f64,
     /// Speed observer: the nominal payload of its model, kg.
     pub obs_mass: f64,
+    /// Force near field: the payload its motion model assumes until a move's fit has one
+    /// (kg). Light on purpose: a motion model heavier than the carriage lags it and the force
+    /// loop limit-cycles, one lighter leads it, which only damps more.
+    pub force_mass: f64,
     /// Speed observer: use its speed for the near field's rate and the hold decision too.
     pub obs_near: bool,
     /// Far field: feedback of the observer's acceleration, command per m/s².
@@ -209,6 +213,12 @@ pub struct DriveParams {
     /// friction) before the valve closes; a carriage left at breakaway force hopped 2 mm when
     /// the trapped air's drift broke it away.
     pub hold_force: f64,
+    /// Force near field: a hold lasts while the averaged error stays inside ±this, and a
+    /// carriage stuck for `force_stall` within half way from `force_hold` to it is held too, m.
+    pub force_release: f64,
+    /// Force near field: how long a carriage sticks inside ±`force_release` before it is
+    /// held, s.
+    pub force_stall: f64,
     /// The controller's model of the drive ([`model::DriveModel`]): a file name relative to the
     /// scenario, or an inline table; read by [`model::DriveModel::of_controller`].
     pub model: Option<toml::Value>,
@@ -279,6 +289,7 @@ impl Default for DriveParams {
             far_schedule: 0.4,
             obs_q: 1500.0,
             obs_mass: 2.5,
+            force_mass: 1.0,
             obs_near: true,
             ka: 0.004,
             resolution: None,
@@ -290,6 +301,8 @@ impl Default for DriveParams {
             force_rate: 500.0,
             force_hold: 0.0002,
             hold_force: 12.0,
+            force_release: 0.0006,
+            force_stall: 0.15,
             model: None,
             motion_lx: 0.1,
             motion_lv: 10.0,
@@ -303,7 +316,10 @@ impl Default for DriveParams {
 }
 
 /// Keys only the hybrid reads.
-const HYBRID_KEYS: [&str; 31] = [
+const HYBRID_KEYS: [&str; 34] = [
+    "force_release",
+    "force_stall",
+    "force_mass",
     "hold_force",
     "load_band",
     "force_patience",
@@ -448,6 +464,8 @@ impl DriveParams {
         nonneg("force_rate", self.force_rate)?;
         nonneg("force_hold", self.force_hold)?;
         nonneg("hold_force", self.hold_force)?;
+        nonneg("force_release", self.force_release)?;
+        pos("force_stall", self.force_stall)?;
         if !(0.0..=1.0).contains(&self.motion_lx) {
             return Err(ScenarioError::invalid(
                 s,
@@ -466,6 +484,17 @@ impl DriveParams {
                 "mass_max",
                 self.mass_max,
                 format!("must be finite and >= mass_min ({})", self.mass_min),
+            ));
+        }
+        if !(self.force_mass >= self.mass_min && self.force_mass <= self.mass_max) {
+            return Err(ScenarioError::invalid(
+                s,
+                "force_mass",
+                self.force_mass,
+                format!(
+                    "must lie in [mass_min, mass_max] = [{}, {}]",
+                    self.mass_min, self.mass_max
+                ),
             ));
         }
         if !(self.obs_mass >= self.mass_min && self.obs_mass <= self.mass_max) {
@@ -794,6 +823,16 @@ pub(crate) fn patience_periods(p: &DriveParams, plant: &crate::sim::PlantParams)
 /// heavy carriages overshoot by centimetres. Slower cards get the valve near field.
 pub const FORCE_MAX_TS: f64 = 2e-3;
 
+/// A change of the reference (`e + x̄`) beyond this is a new target: the supervisor starts a
+/// new watch, m. Above the rounding of `e + x̄` in `I16F16`.
+pub(crate) const NEW_TARGET: f64 = 1e-4;
+
+/// The supervisor: a move has been near its target once inside ±this (the bar's ±2 mm), m.
+pub(crate) const NEAR_BAND: f64 = 2e-3;
+
+/// The supervisor: a filtered position within this of an end stop is at the stop, m.
+pub(crate) const STOP_BAND: f64 = 2e-3;
+
 /// The force near field's constants, when the hybrid uses it (`near = "force"` and
 /// `Ts ≤ FORCE_MAX_TS`).
 pub(crate) fn force_params(
@@ -817,7 +856,7 @@ pub(crate) fn force_params(
             b_viscous: plant.b_v,
             l_x: p.motion_lx,
             l_v: p.motion_lv,
-            mass: p.obs_mass,
+            mass: p.force_mass,
             mass_min: p.mass_min,
             mass_max: p.mass_max,
             mass_window: p.mass_window,
@@ -825,6 +864,13 @@ pub(crate) fn force_params(
             load_max: 100.0,
             hold: p.force_hold,
             hold_force: p.hold_force,
+            release: p.force_release.max(p.force_hold),
+            // Halfway between the hold band and the release: a stalled carriage is held with
+            // the noise of its average still inside the release band.
+            stall_band: 0.5 * (p.force_hold + p.force_release.max(p.force_hold)),
+            stall: (p.force_stall / plant.ts)
+                .round()
+                .clamp(1.0, f64::from(u32::MAX)) as u32,
             stick_speed: 1e-3,
             patience: patience_periods(p, plant),
             n_avg: plant.n_avg.max(1),
