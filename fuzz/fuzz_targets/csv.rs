@@ -26,7 +26,10 @@ fuzz_target!(|data: &[u8]| {
     let rows = match fuzzyc::rows::parse_rows("case.csv", data, &inputs) {
         Ok((_, rows)) => rows,
         Err(message) => {
-            assert!(message.contains("line "), "an error without a line: {message}");
+            assert!(
+                message.contains("line "),
+                "an error without a line: {message}"
+            );
             return;
         }
     };
@@ -36,6 +39,9 @@ fuzz_target!(|data: &[u8]| {
     let mut out = vec![0.0; engine.output_names().len()];
     for row in rows.inputs.chunks(ni) {
         engine.evaluate(row, &mut out);
-        assert!(out.iter().all(|y| y.is_finite()), "inputs {row:?} gave {out:?}");
+        assert!(
+            out.iter().all(|y| y.is_finite()),
+            "inputs {row:?} gave {out:?}"
+        );
     }
 });

@@ -312,15 +312,18 @@ fn proptest_config(cases: u32) -> Config {
     }
 }
 
-#[test]
-fn token_mutations_of_every_corpus_file() {
-    let files = corpus();
-    let expected = files.len() as u32 * MUTATIONS_PER_FILE;
+/// Runs `per_file` seeded token mutations of each of `files` on two threads, each read as a file
+/// called `file_name(name)`; the number of cases run.
+fn mutate_files(
+    files: Vec<(String, Vec<u8>)>,
+    per_file: u32,
+    file_name: fn(&str) -> &'static str,
+) -> u32 {
     let work: Vec<(String, String)> = files
         .into_iter()
         .map(|(name, bytes)| (name, String::from_utf8_lossy(&bytes).into_owned()))
         .collect();
-    let total = std::thread::scope(|scope| {
+    std::thread::scope(|scope| {
         let handles: Vec<_> = work
             .chunks(work.len().div_ceil(2))
             .map(|chunk| {
@@ -330,7 +333,7 @@ fn token_mutations_of_every_corpus_file() {
                         let toks = tokens(text);
                         assert_eq!(toks.concat(), *text, "the lexer must split losslessly");
                         let mut runner = TestRunner::new_with_rng(
-                            proptest_config(MUTATIONS_PER_FILE),
+                            proptest_config(per_file),
                             proptest::test_runner::TestRng::deterministic_rng(
                                 proptest::test_runner::RngAlgorithm::ChaCha,
                             ),
@@ -338,16 +341,16 @@ fn token_mutations_of_every_corpus_file() {
                         let result = runner.run(&mutation(), |ms| {
                             let mut text: String = text.clone();
                             for m in &ms {
-                                let toks = tokens(&text);
-                                text = mutate(&toks, m);
+                                text = mutate(&tokens(&text), m);
                             }
-                            check_case(&|| format!("{name} mutated by {ms:?}"), text.as_bytes())
+                            let label = || format!("{name} mutated by {ms:?}");
+                            check_named(&label, file_name(name), text.as_bytes())
                                 .map_err(TestCaseError::fail)
                         });
                         if let Err(e) = result {
                             panic!("{name}: {e}");
                         }
-                        done += MUTATIONS_PER_FILE;
+                        done += per_file;
                     }
                     done
                 })
@@ -357,7 +360,14 @@ fn token_mutations_of_every_corpus_file() {
             .into_iter()
             .map(|h| h.join().expect("worker thread"))
             .sum::<u32>()
-    });
+    })
+}
+
+#[test]
+fn token_mutations_of_every_corpus_file() {
+    let files = corpus();
+    let expected = files.len() as u32 * MUTATIONS_PER_FILE;
+    let total = mutate_files(files, MUTATIONS_PER_FILE, |_| "case.fcl");
     eprintln!("token mutations: {total} cases passed");
     assert_eq!(total, expected);
     assert!(total >= 30_000, "only {total} mutations");
@@ -368,57 +378,16 @@ fn token_mutations_of_every_corpus_file() {
 /// no panic, no hang, every diagnostic inside the file.
 #[test]
 fn token_mutations_of_every_fll_and_fis_file() {
-    const PER_FILE: u32 = 500;
     let files = common::corpus_of(&["fll", "fis"]);
     assert!(files.len() >= 150, "only {} .fll/.fis files", files.len());
-    let work: Vec<(String, String)> = files
-        .into_iter()
-        .map(|(name, bytes)| (name, String::from_utf8_lossy(&bytes).into_owned()))
-        .collect();
-    let total = std::thread::scope(|scope| {
-        let handles: Vec<_> = work
-            .chunks(work.len().div_ceil(2))
-            .map(|chunk| {
-                scope.spawn(move || {
-                    let mut done = 0u32;
-                    for (name, text) in chunk {
-                        let file_name = if name.ends_with(".fis") {
-                            "case.fis"
-                        } else {
-                            "case.fll"
-                        };
-                        let mut runner = TestRunner::new_with_rng(
-                            proptest_config(PER_FILE),
-                            proptest::test_runner::TestRng::deterministic_rng(
-                                proptest::test_runner::RngAlgorithm::ChaCha,
-                            ),
-                        );
-                        let result = runner.run(&mutation(), |ms| {
-                            let mut text: String = text.clone();
-                            for m in &ms {
-                                text = mutate(&tokens(&text), m);
-                            }
-                            check_named(
-                                &|| format!("{name} mutated by {ms:?}"),
-                                file_name,
-                                text.as_bytes(),
-                            )
-                            .map_err(TestCaseError::fail)
-                        });
-                        if let Err(e) = result {
-                            panic!("{name}: {e}");
-                        }
-                        done += PER_FILE;
-                    }
-                    done
-                })
-            })
-            .collect();
-        handles
-            .into_iter()
-            .map(|h| h.join().expect("worker thread"))
-            .sum::<u32>()
-    });
+    let name = |path: &str| {
+        if path.ends_with(".fis") {
+            "case.fis"
+        } else {
+            "case.fll"
+        }
+    };
+    let total = mutate_files(files, 500, name);
     eprintln!("fll/fis token mutations: {total} cases passed");
     assert!(total >= 100_000, "only {total} mutations");
 }
