@@ -327,3 +327,51 @@ fn a_fis_design_generates_under_the_matlab_profile() {
     assert!(err.contains("multi_out.fis:45:1"), "{err}");
     assert!(out.stdout.is_empty());
 }
+
+/// `--semantics` chooses the profile the code computes (its report measures against the same
+/// one); a profile the tables cannot compute is refused, naming why, and nothing is written.
+#[test]
+fn semantics_chooses_the_profile_of_the_code() {
+    let dir = std::env::temp_dir().join(format!("fuzzyc-gen-sem-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let target = dir.join("out.rs");
+    let gen_ = |extra: &[&str]| {
+        let mut args = vec!["gen", "--report", "-o", target.to_str().unwrap()];
+        args.extend_from_slice(extra);
+        fuzzyc(&args)
+    };
+    let out = gen_(&["rules/tipper_basic.fcl", "--semantics", "fuzzylite"]);
+    let report = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(report.contains("under the fuzzylite profile"), "{report}");
+    std::fs::remove_file(&target).unwrap();
+    for (file, semantics, needle) in [
+        (
+            "tests/fixtures/gen_tipper.fis",
+            "octave",
+            "without DEFAULT under the octave profile",
+        ),
+        (
+            "rules/tipper_basic.fcl",
+            "jfuzzylogic",
+            "the jfuzzylogic semantics profile",
+        ),
+    ] {
+        let out = gen_(&[file, "--semantics", semantics]);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{err}");
+        assert!(
+            err.contains("error[E0701]") && err.contains(needle),
+            "{err}"
+        );
+        assert!(
+            !target.exists(),
+            "{file} under {semantics}: something was written"
+        );
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}

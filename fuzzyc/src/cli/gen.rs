@@ -28,10 +28,13 @@ pub struct Args {
     /// Only this FUNCTION_BLOCK.
     #[arg(long)]
     pub block: Option<String>,
-    /// Read the file as this dialect instead of detecting it (the generated code computes that
-    /// dialect's semantics profile).
+    /// Read the file as this dialect instead of detecting it.
     #[arg(long, value_enum)]
     pub dialect: Option<super::DialectArg>,
+    /// The semantics profile the generated code computes (default: the dialect's, as `eval`);
+    /// one the tables cannot compute is refused, naming why.
+    #[arg(long, value_enum)]
+    pub semantics: Option<super::eval::SemanticsArg>,
     /// The path the code names the runtime by: `::fuzzy_runtime` for a crate that depends on
     /// fuzzy-runtime, `::fuzzy::runtime` for one that depends on the fuzzy facade.
     #[arg(long, value_name = "PATH", default_value = "::fuzzy_runtime", value_parser = runtime_arg)]
@@ -86,7 +89,10 @@ pub fn run(args: &Args) -> ExitCode {
         FormatArg::Text,
         JsonTo::Stderr,
     );
-    options.semantics = Some(checked.module.dialect.into());
+    options.semantics = Some(
+        args.semantics
+            .map_or_else(|| checked.module.dialect.into(), Into::into),
+    );
     let generated = match rust::generate(&checked.module, &options) {
         Ok(g) => g,
         Err(diags) => {
