@@ -1135,6 +1135,34 @@ fn flat_rules(rules: &[RuleC], fl: bool) -> Vec<RuleF> {
         .collect()
 }
 
+/// Records an activation of output term `term` with `degree` (under `act`, accumulated by
+/// `accu`): in the output's activation list and into the term's accumulated degree.
+#[inline(always)]
+fn record_act(
+    acts: &mut [Act],
+    o: &mut Out,
+    st: &mut TermState,
+    term: usize,
+    degree: f64,
+    act: TNorm,
+    accu: SNorm,
+) {
+    acts[o.acts_start + o.acts_len] = Act {
+        term,
+        degree,
+        act,
+        accu,
+    };
+    o.acts_len += 1;
+    o.fired |= degree != 0.0;
+    st.deg = if st.seen {
+        snorm(accu, st.deg, degree)
+    } else {
+        degree
+    };
+    st.seen = true;
+}
+
 impl Engine {
     /// Compiles `block` for evaluation under `options`. Fails, with every problem found, when the
     /// block needs something the profile does not supply (a missing `ACCU` in `iec`, an integral
@@ -1696,20 +1724,15 @@ impl Engine {
             } else {
                 hedges(&c.hedges, a)
             };
-            self.acts[o.acts_start + o.acts_len] = Act {
-                term: c.term,
+            record_act(
+                &mut self.acts,
+                o,
+                &mut self.ts[c.term],
+                c.term,
                 degree,
-                act: rule.act,
-                accu: *accu,
-            };
-            o.acts_len += 1;
-            o.fired |= degree != 0.0;
-            if self.ts[c.term].seen {
-                self.ts[c.term].deg = snorm(*accu, self.ts[c.term].deg, degree);
-            } else {
-                self.ts[c.term].seen = true;
-                self.ts[c.term].deg = degree;
-            }
+                rule.act,
+                *accu,
+            );
         }
     }
 
@@ -1772,20 +1795,15 @@ impl Engine {
             } else {
                 hedges(&c.hedges, c.weight * d)
             };
-            self.acts[o.acts_start + o.acts_len] = Act {
-                term: c.term,
+            record_act(
+                &mut self.acts,
+                o,
+                &mut self.ts[c.term],
+                c.term,
                 degree,
-                act: rule.act,
-                accu: *accu,
-            };
-            o.acts_len += 1;
-            o.fired |= degree != 0.0;
-            if self.ts[c.term].seen {
-                self.ts[c.term].deg = snorm(*accu, self.ts[c.term].deg, degree);
-            } else {
-                self.ts[c.term].seen = true;
-                self.ts[c.term].deg = degree;
-            }
+                rule.act,
+                *accu,
+            );
         }
     }
 
