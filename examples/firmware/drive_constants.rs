@@ -148,6 +148,7 @@ pub const FORCE: ForceConstants = ForceConstants {
     force_step: I32F32::from_bits(2147483648),
     hold: I16F16::from_bits(13),
     hold_force: I32F32::from_bits(51539607552),
+    hold_u: I16F16::from_bits(16384),
     release: I16F16::from_bits(39),
     stall_band: I16F16::from_bits(26),
     stall: 150,

@@ -389,7 +389,7 @@ const FUZZY_KEYS: [&str; 17] = [
     "gain_schedule",
     "resolution",
 ];
-const HYBRID_KEYS: [&str; 39] = [
+const HYBRID_KEYS: [&str; 40] = [
     "threshold",
     "v_max",
     "a_brake",
@@ -413,6 +413,7 @@ const HYBRID_KEYS: [&str; 39] = [
     "force_rate",
     "force_hold",
     "hold_force",
+    "hold_u",
     "force_release",
     "force_stall",
     "force_mass",

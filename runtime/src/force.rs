@@ -341,6 +341,8 @@ pub struct ForceConstants {
     pub hold: I16F16,
     /// In the hold the force is brought within ±this before the valve closes, N.
     pub hold_force: I32F32,
+    /// The largest valve command of that adjustment (the hold is entered gently).
+    pub hold_u: I16F16,
     /// A hold lasts while the averaged error stays inside ±this, m.
     pub release: I16F16,
     /// A carriage that has stuck for `stall` periods inside ±this is held too, m.
@@ -684,8 +686,10 @@ impl ForceNear {
                 self.demand = f;
                 if !self.holding && f.saturating_abs() > k.hold_force {
                     let target = sign(f).saturating_mul(k.hold_force);
+                    let u = narrow(k.force_gain.saturating_mul(target.saturating_sub(f)));
                     return ForceCommand {
-                        u: narrow(k.force_gain.saturating_mul(target.saturating_sub(f))),
+                        // `min`/`max`, not `clamp`: no panic branch for bounds out of order.
+                        u: u.max(k.hold_u.saturating_neg()).min(k.hold_u),
                         hold: false,
                     };
                 }

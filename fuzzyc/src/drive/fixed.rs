@@ -166,6 +166,7 @@ pub(crate) fn force_constants(
         force_step: w(k.force_rate * k.ts)?,
         hold: constant("force_hold", k.hold)?,
         hold_force: w(k.hold_force)?,
+        hold_u: constant("hold_u", k.hold_u)?,
         release: constant("force_release", k.release)?,
         stall_band: constant("force_release", k.stall_band)?,
         stall: k.stall,

@@ -60,6 +60,9 @@ pub(crate) struct ForceParams {
     /// ±`hold_force` (N), then the valve closed.
     pub hold: f64,
     pub hold_force: f64,
+    /// The largest valve command of that adjustment: the hold is entered gently, not with a
+    /// full-scale jolt.
+    pub hold_u: f64,
     /// A hold lasts while the averaged error stays inside ±this, m.
     pub release: f64,
     /// A carriage stuck for `stall` periods inside ±this is held too, m.
@@ -387,7 +390,8 @@ impl ForceNear {
                 // breaks it away with the valve closed. Held, the valve stays closed until
                 // the average leaves ±release.
                 if !self.holding && f.abs() > k.hold_force {
-                    return (k.force_gain * (f.signum() * k.hold_force - f), false);
+                    let u = k.force_gain * (f.signum() * k.hold_force - f);
+                    return (u.clamp(-k.hold_u, k.hold_u), false);
                 }
                 self.holding = true;
                 return (0.0, true);
@@ -601,6 +605,48 @@ mod tests {
             let expected = load.signum() * (load.abs() - k.load_band).max(0.0);
             assert!((est.1 - expected).abs() < 2.0, "load = {load}: {est:?}");
         }
+    }
+
+    /// A carriage that stops near the target with a large force is held after the force is
+    /// brought down, and that adjustment never opens the valve beyond `hold_u`, in both twins.
+    #[test]
+    fn the_hold_is_entered_gently() {
+        let plant = bar_plant();
+        let k = params(&plant);
+        let (kf, _) = fixed(&k, &plant);
+        assert!(
+            k.force_gain * (60.0 - k.hold_force) > 2.0 * k.hold_u,
+            "the cap must act"
+        );
+        let mut near = ForceNear::default();
+        let mut near_rt = rt::ForceNear::default();
+        let e = 0.5 * k.hold;
+        for f in [60.0, -45.0] {
+            let (u, hold) = near.step(&k, e, e, 0.0, f, 0.0);
+            let c = near_rt.step(
+                &kf,
+                I16F16::from_num(e),
+                I16F16::from_num(e),
+                w(0.0),
+                w(f),
+                I16F16::ZERO,
+            );
+            assert!(!hold && !c.hold);
+            assert!(
+                (u.abs() - k.hold_u).abs() < 1e-12 && u * f < 0.0,
+                "{f}: {u}"
+            );
+            assert!(
+                (c.u.to_num::<f64>() - u).abs() < 1e-4,
+                "{f}: {u} vs {}",
+                c.u
+            );
+        }
+        // Within ±hold_force the valve closes.
+        assert_eq!(
+            near.step(&k, e, e, 0.0, 0.5 * k.hold_force, 0.0),
+            (0.0, true)
+        );
     }
 
     /// The motion model and the force law in f64 and in fixed point on the same sequence of

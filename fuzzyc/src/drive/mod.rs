@@ -213,6 +213,9 @@ pub struct DriveParams {
     /// friction) before the valve closes; a carriage left at breakaway force hopped 2 mm when
     /// the trapped air's drift broke it away.
     pub hold_force: f64,
+    /// Force near field: the largest valve command (magnitude) of that adjustment, so the hold
+    /// is entered without a full-scale jolt.
+    pub hold_u: f64,
     /// Force near field: a hold lasts while the averaged error stays inside ±this, and a
     /// carriage stuck for `force_stall` within half way from `force_hold` to it is held too, m.
     pub force_release: f64,
@@ -301,6 +304,7 @@ impl Default for DriveParams {
             force_rate: 500.0,
             force_hold: 0.0002,
             hold_force: 12.0,
+            hold_u: 0.25,
             force_release: 0.0006,
             force_stall: 0.15,
             model: None,
@@ -316,11 +320,12 @@ impl Default for DriveParams {
 }
 
 /// Keys only the hybrid reads.
-const HYBRID_KEYS: [&str; 34] = [
+const HYBRID_KEYS: [&str; 35] = [
     "force_release",
     "force_stall",
     "force_mass",
     "hold_force",
+    "hold_u",
     "load_band",
     "force_patience",
     "near",
@@ -464,6 +469,14 @@ impl DriveParams {
         nonneg("force_rate", self.force_rate)?;
         nonneg("force_hold", self.force_hold)?;
         nonneg("hold_force", self.hold_force)?;
+        if !(self.hold_u > 0.0 && self.hold_u <= 1.0) {
+            return Err(ScenarioError::invalid(
+                s,
+                "hold_u",
+                self.hold_u,
+                "must lie in (0, 1]".into(),
+            ));
+        }
         nonneg("force_release", self.force_release)?;
         pos("force_stall", self.force_stall)?;
         if !(0.0..=1.0).contains(&self.motion_lx) {
@@ -864,6 +877,7 @@ pub(crate) fn force_params(
             load_max: 100.0,
             hold: p.force_hold,
             hold_force: p.hold_force,
+            hold_u: p.hold_u,
             release: p.force_release.max(p.force_hold),
             // Halfway between the hold band and the release: a stalled carriage is held with
             // the noise of its average still inside the release band.
