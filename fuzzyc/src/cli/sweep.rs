@@ -11,10 +11,18 @@
 //! `--sample N --seed S` runs N draws instead of the product: run k takes each varied key's
 //! value uniformly from its values by SplitMix64 of (S, k), so shards agree; a draw whose
 //! scenario is refused is drawn again (at most [`MAX_DRAWS`] times).
+//! `--envelope` runs the scenario's `[envelope]` (its corners and random sample, see
+//! [`fuzzyc::sim::envelope`]) times the product of the `--vary`s, with `--summary` (Markdown)
+//! and `--svg` (the share meeting the bar per row) beside the CSV.
+//!
+//! Every row ends with `meets_bar` (1 or 0: the bar of docs/drive.md, [`fuzzyc::sim::bar`]).
+//! Progress goes to stderr: a bar on a terminal, otherwise a line at every tenth of a sweep of
+//! at least [`PROGRESS_LINES`] runs.
 
 use super::outputs::{OutputError, Outputs};
 use super::{FAILURE, SUCCESS, USAGE, error_line, exit};
-use fuzzyc::sim::{self, ControllerRegistry, RunOptions, Scenario, ScenarioError};
+use fuzzyc::sim::envelope::{self, Envelope, Outcome, mix};
+use fuzzyc::sim::{self, ControllerRegistry, Metrics, RunOptions, Scenario, ScenarioError};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use rayon::prelude::*;
 use std::io::IsTerminal;
@@ -52,18 +60,26 @@ pub struct Args {
     /// The seed of `--sample`'s draws (run k's draw depends only on the seed and k).
     #[arg(long, value_name = "S", requires = "sample")]
     pub seed: Option<u64>,
+    /// Run the scenario's `[envelope]`: its corners (nominal, each axis at an end, combined
+    /// corners, each over its moves) and its seeded random sample, each run once for every
+    /// combination of the `--vary`s (e.g. `--vary controller.backend=f64,fixed`).
+    #[arg(long, conflicts_with_all = ["sample", "seed", "shard"])]
+    pub envelope: bool,
+    /// With `--envelope`: write the Markdown summary here (per row of the corners and of the
+    /// sample's axis thirds, per group: runs meeting the bar, worst final error, overshoot,
+    /// settling; misses by criterion; the worst runs by name).
+    #[arg(long, value_name = "FILE", requires = "envelope")]
+    pub summary: Option<PathBuf>,
+    /// With `--envelope`: write the SVG summary here (the share meeting the bar per row).
+    #[arg(long, value_name = "FILE", requires = "envelope")]
+    pub svg: Option<PathBuf>,
 }
+
+/// Sweeps of at least this many runs report progress on a stderr that is not a terminal.
+pub const PROGRESS_LINES: usize = 200;
 
 /// Most draws `--sample` makes for one run before it reports the last draw's error.
 pub const MAX_DRAWS: u64 = 1000;
-
-/// SplitMix64: the draws of `--sample`, the same on every platform and in every shard.
-fn mix(mut z: u64) -> u64 {
-    z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    z ^ (z >> 31)
-}
 
 /// Draw `draw` of run `k` of a sample with `seed`: one value of each variation.
 fn drawn(vars: &[Variation], seed: u64, k: usize, draw: u64) -> Vec<&toml::Value> {
@@ -281,13 +297,7 @@ fn combination(vars: &[Variation], mut k: usize) -> Vec<&toml::Value> {
     out
 }
 
-fn show(v: &toml::Value) -> String {
-    match v {
-        toml::Value::String(s) => s.clone(),
-        toml::Value::Float(x) => fuzzyc::sim::number(*x),
-        other => other.to_string(),
-    }
-}
+use envelope::show;
 
 fn scenario_for(
     base: &toml::Table,
@@ -385,7 +395,7 @@ fn elsewhere(base: &Base<'_>, var: &Variation, value: &toml::Value) -> Option<St
         .map(|s| format!("{s}.{key}"))
 }
 
-const METRICS: [&str; 13] = [
+const METRICS: [&str; 14] = [
     "step_m",
     "rise_time_s",
     "settle_2mm_s",
@@ -399,6 +409,7 @@ const METRICS: [&str; 13] = [
     "hold_open_fraction",
     "hold_peak_u",
     "stray_stop_periods",
+    "meets_bar",
 ];
 
 fn opt(x: Option<f64>) -> String {
@@ -472,18 +483,32 @@ fn variations(args: &Args) -> Result<(Vec<Variation>, usize), String> {
     Ok((vars, total))
 }
 
+/// One run to make: its number, the values of its `--vary`s, its scenario, and for an
+/// envelope sweep its case and group.
+struct Job<'a> {
+    k: usize,
+    values: Vec<&'a toml::Value>,
+    scenario: Scenario,
+    case: Option<(usize, usize)>,
+}
+
 fn sweep(args: &Args, registry: &ControllerRegistry) -> Result<ExitCode, Stop> {
-    let (vars, total) = variations(args).map_err(Stop::Usage)?;
+    let (vars, mut total) = variations(args).map_err(Stop::Usage)?;
     let shard = args
         .shard
         .as_deref()
         .map(parse_shard)
         .transpose()
         .map_err(Stop::Usage)?;
-    Outputs::distinct([("--csv", args.csv.as_deref())]).map_err(|e| match e {
-        OutputError::Usage(m) => Stop::Usage(m),
-        OutputError::Io(m) => Stop::Failure(m),
-    })?;
+    let files = [("--summary", &args.summary), ("--svg", &args.svg)]
+        .into_iter()
+        .filter_map(|(flag, path)| path.as_deref().map(|p| (flag, Some(p))));
+    Outputs::distinct(std::iter::once(("--csv", args.csv.as_deref())).chain(files)).map_err(
+        |e| match e {
+            OutputError::Usage(m) => Stop::Usage(m),
+            OutputError::Io(m) => Stop::Failure(m),
+        },
+    )?;
     let file = &args.scenario;
     let name = file.display();
     // The scenario as written is checked first, so its errors point into the file.
@@ -498,18 +523,80 @@ fn sweep(args: &Args, registry: &ControllerRegistry) -> Result<ExitCode, Stop> {
     let base: toml::Table = toml::from_str(text).map_err(|e| format!("{name}: {e}"))?;
     let dir = base_scenario.base_dir.clone();
 
+    let env = if args.envelope {
+        let env = Envelope::of_table(&base)
+            .map_err(|e| e.located(text).in_file(file))?
+            .ok_or_else(|| {
+                Stop::Usage(format!(
+                    "--envelope: {name} has no [envelope] section (see examples/drive/robust.toml)"
+                ))
+            })?;
+        for v in &vars {
+            if env.axes.iter().any(|a| {
+                (a.section.as_str(), a.key.as_str()) == (v.path.0.as_str(), v.path.1.as_str())
+            }) || matches!(
+                (v.path.0.as_str(), v.path.1.as_str()),
+                ("initial", "x") | ("plant", "seed")
+            ) || v.path.0 == "reference"
+            {
+                return Err(Stop::Usage(format!(
+                    "--vary {}.{}: the envelope of {name} sets it",
+                    v.path.0, v.path.1
+                )));
+            }
+        }
+        let combos = total;
+        let cases = env.cases();
+        total = cases
+            .len()
+            .checked_mul(combos)
+            .filter(|&n| n <= MAX_RUNS)
+            .ok_or_else(|| {
+                Stop::Usage(format!(
+                    "{} envelope runs x {combos}; a sweep has at most {MAX_RUNS}",
+                    cases.len()
+                ))
+            })?;
+        Some((env, cases, combos))
+    } else {
+        None
+    };
+
     let range = shard.map_or(0..total, |s| shard_range(total, s));
-    let mut jobs = Vec::with_capacity(range.len());
+    let mut jobs: Vec<Job<'_>> = Vec::with_capacity(range.len());
     for k in range {
-        let build = |values: &[&toml::Value]| {
-            scenario_for(&base, &vars, values, &dir).and_then(|s| registry.build(&s).map(|_| s))
+        let build = |table: &toml::Table, values: &[&toml::Value]| {
+            scenario_for(table, &vars, values, &dir).and_then(|s| registry.build(&s).map(|_| s))
         };
+        let from = Base {
+            table: &base,
+            dir: &dir,
+            registry,
+        };
+        if let Some((env, cases, combos)) = &env {
+            let (ci, gi) = (k / combos, k % combos);
+            let values = if vars.is_empty() {
+                Vec::new()
+            } else {
+                combination(&vars, gi)
+            };
+            let table = env.apply(&base, &cases[ci]);
+            let scenario = build(&table, &values)
+                .map_err(|e| format!("{name}: envelope run {k} ({}): {e}", env.name(&cases[ci])))?;
+            jobs.push(Job {
+                k,
+                values,
+                scenario,
+                case: Some((ci, gi)),
+            });
+            continue;
+        }
         let (values, scenario) = match (args.sample, args.seed) {
             (Some(_), Some(seed)) => {
                 let mut draw = 0;
                 loop {
                     let values = drawn(&vars, seed, k, draw);
-                    let scenario = build(&values);
+                    let scenario = build(&base, &values);
                     draw += 1;
                     if scenario.is_ok() || draw >= MAX_DRAWS {
                         break (values, scenario);
@@ -522,65 +609,216 @@ fn sweep(args: &Args, registry: &ControllerRegistry) -> Result<ExitCode, Stop> {
                 } else {
                     combination(&vars, k)
                 };
-                let scenario = build(&values);
+                let scenario = build(&base, &values);
                 (values, scenario)
             }
         };
-        let scenario = scenario.map_err(|e| {
-            let from = Base {
-                table: &base,
-                dir: &dir,
-                registry,
-            };
-            blame(args, &from, &vars, &values, k, &e)
-        })?;
-        jobs.push((k, values, scenario));
+        let scenario = scenario.map_err(|e| blame(args, &from, &vars, &values, k, &e))?;
+        jobs.push(Job {
+            k,
+            values,
+            scenario,
+            case: None,
+        });
     }
-    let target = if std::io::stderr().is_terminal() {
-        ProgressDrawTarget::stderr()
-    } else {
-        ProgressDrawTarget::hidden()
-    };
-    let bar = ProgressBar::with_draw_target(Some(jobs.len() as u64), target);
-    if let Ok(style) = ProgressStyle::with_template("[{bar:40}] {pos}/{len} runs, {eta} left") {
-        bar.set_style(style.progress_chars("=> "));
-    }
-    let rows: Vec<Result<Vec<String>, String>> = jobs
+    let progress = Progress::new(jobs.len());
+    let rows: Vec<Result<(Vec<String>, Ran), String>> = jobs
         .par_iter()
-        .map(|(k, values, scenario)| {
-            let row = run_one(registry, scenario).map(|metrics| {
-                let mut row = vec![k.to_string()];
-                row.extend(values.iter().map(|v| show(v)));
-                row.extend(metrics);
-                row
+        .map(|job| {
+            let row = run_one(registry, &job.scenario).map(|(cells, ran)| {
+                let mut row = vec![job.k.to_string()];
+                if let (Some((env, cases, _)), Some((ci, _))) = (&env, job.case) {
+                    row.push(env.name(&cases[ci]));
+                }
+                row.extend(job.values.iter().map(|v| show(v)));
+                if let Some((env, cases, _)) = &env {
+                    row.extend(envelope_cells(
+                        env,
+                        &cases[job.case.map_or(0, |c| c.0)],
+                        &job.scenario,
+                    ));
+                }
+                row.extend(cells);
+                (row, ran)
             });
-            bar.inc(1);
-            row.map_err(|e| format!("{name}: run {k} ({}): {e}", scenario.label))
+            progress.inc();
+            row.map_err(|e| format!("{name}: run {} ({}): {e}", job.k, job.scenario.label))
         })
         .collect();
-    bar.finish_and_clear();
+    progress.finish();
 
     let mut w = csv::Writer::from_writer(Vec::new());
     let io = |e: csv::Error| format!("cannot format the CSV: {e}");
     if shard.is_none_or(|(i, _)| i == 1) {
         let mut header = vec!["run".to_owned()];
+        if env.is_some() {
+            header.push("case".to_owned());
+        }
         header.extend(vars.iter().map(|v| format!("{}.{}", v.path.0, v.path.1)));
+        if let Some((env, _, _)) = &env {
+            header.extend(env.axes.iter().map(|a| a.path()));
+            header.extend(["plant.seed", "initial.x", "reference.step"].map(str::to_owned));
+        }
         header.extend(METRICS.iter().map(|m| (*m).to_owned()));
         w.write_record(&header).map_err(io)?;
     }
-    for row in rows {
-        w.write_record(row?).map_err(io)?;
+    let mut outcomes = Vec::new();
+    for (job, row) in jobs.iter().zip(rows) {
+        let (cells, ran) = row?;
+        w.write_record(cells).map_err(io)?;
+        if let Some((case, group)) = job.case {
+            outcomes.push(Outcome {
+                case,
+                group,
+                verdict: sim::bar(&ran.metrics, ran.step, ran.mass),
+                metrics: ran.metrics,
+                step: ran.step,
+                mass: ran.mass,
+            });
+        }
     }
     let bytes = w.into_inner().map_err(|e| e.to_string())?;
     let mut outputs = Outputs::default();
     outputs.add("--csv", args.csv.as_deref(), bytes);
+    if let Some((env, cases, combos)) = &env {
+        let groups: Vec<String> = (0..*combos)
+            .map(|g| {
+                if vars.is_empty() {
+                    "all".to_owned()
+                } else {
+                    combination(&vars, g)
+                        .iter()
+                        .map(|v| show(v))
+                        .collect::<Vec<_>>()
+                        .join(" ")
+                }
+            })
+            .collect();
+        if let Some(path) = &args.summary {
+            let command = std::iter::once("fuzzyc".to_owned())
+                .chain(std::env::args().skip(1))
+                .map(|a| {
+                    if a.contains([' ', '"', '\'']) {
+                        format!("'{a}'")
+                    } else {
+                        a
+                    }
+                })
+                .collect::<Vec<_>>()
+                .join(" ");
+            let md = envelope::summary(env, cases, &outcomes, &groups, &command);
+            outputs.add("--summary", Some(path), md.into_bytes());
+        }
+        if let Some(path) = &args.svg {
+            let [(corner_rows, corner_shares), (sample_rows, sample_shares)] =
+                envelope::shares(env, cases, &outcomes, groups.len());
+            let mut panels = Vec::new();
+            if !env.moves.is_empty() {
+                panels.push((format!("{name}: corners"), corner_rows, corner_shares));
+            }
+            if env.sample > 0 {
+                panels.push((
+                    format!("random sample of {} drives and moves", env.sample),
+                    sample_rows,
+                    sample_shares,
+                ));
+            }
+            let svg =
+                sim::plot::envelope::envelope_svg(&panels, &groups).map_err(|e| e.to_string())?;
+            outputs.add("--svg", Some(path), svg.into_bytes());
+        }
+    }
     Ok(match outputs.commit() {
         Ok(()) => exit(SUCCESS),
         Err(e) => e.report(),
     })
 }
 
-fn run_one(registry: &ControllerRegistry, scenario: &Scenario) -> Result<Vec<String>, String> {
+/// An envelope run's axis values (its own or the nominal scenario's), noise seed and move.
+fn envelope_cells(env: &Envelope, case: &envelope::Case, scenario: &Scenario) -> Vec<String> {
+    let plant = toml::Table::try_from(&scenario.plant).unwrap_or_default();
+    let mut cells: Vec<String> = env
+        .axes
+        .iter()
+        .zip(&case.values)
+        .map(|(a, v)| match v {
+            Some(v) => show(v),
+            None if a.section == "plant" => plant.get(&a.key).map(show).unwrap_or_default(),
+            None => scenario
+                .controller
+                .params
+                .get(&a.key)
+                .filter(|_| a.section == "controller")
+                .map(show)
+                .unwrap_or_default(),
+        })
+        .collect();
+    cells.push(scenario.plant.seed.to_string());
+    cells.push(sim::number(case.mv.start));
+    cells.push(sim::number(case.mv.step));
+    cells
+}
+
+/// What a run gives the summary beside its CSV cells.
+struct Ran {
+    metrics: Metrics,
+    step: f64,
+    mass: f64,
+}
+
+/// Progress on stderr: indicatif's bar on a terminal, otherwise (a log) a line at every
+/// tenth of a sweep of at least [`PROGRESS_LINES`] runs.
+struct Progress {
+    bar: Option<ProgressBar>,
+    lines: Option<(usize, std::sync::atomic::AtomicUsize)>,
+}
+
+impl Progress {
+    fn new(total: usize) -> Self {
+        if std::io::stderr().is_terminal() {
+            let bar =
+                ProgressBar::with_draw_target(Some(total as u64), ProgressDrawTarget::stderr());
+            if let Ok(style) =
+                ProgressStyle::with_template("[{bar:40}] {pos}/{len} runs, {eta} left")
+            {
+                bar.set_style(style.progress_chars("=> "));
+            }
+            Self {
+                bar: Some(bar),
+                lines: None,
+            }
+        } else {
+            Self {
+                bar: None,
+                lines: (total >= PROGRESS_LINES)
+                    .then(|| (total, std::sync::atomic::AtomicUsize::new(0))),
+            }
+        }
+    }
+
+    fn inc(&self) {
+        if let Some(bar) = &self.bar {
+            bar.inc(1);
+        }
+        if let Some((total, done)) = &self.lines {
+            let n = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
+            if n * 10 / total != (n - 1) * 10 / total {
+                eprintln!("fuzzyc sweep: {n}/{total} runs");
+            }
+        }
+    }
+
+    fn finish(&self) {
+        if let Some(bar) = &self.bar {
+            bar.finish_and_clear();
+        }
+    }
+}
+
+fn run_one(
+    registry: &ControllerRegistry,
+    scenario: &Scenario,
+) -> Result<(Vec<String>, Ran), String> {
     let mut controller = registry.build(scenario).map_err(|e| e.to_string())?;
     let trace =
         sim::run(scenario, &mut controller, RunOptions::default()).map_err(|e| e.to_string())?;
@@ -589,7 +827,8 @@ fn run_one(registry: &ControllerRegistry, scenario: &Scenario) -> Result<Vec<Str
         .samples
         .last()
         .map_or(0.0, |l| l.x_ref - scenario.initial.x);
-    Ok(vec![
+    let verdict = sim::bar(&m, step, scenario.plant.m);
+    let cells = vec![
         format!("{step:.6}"),
         opt(m.rise_time_s),
         opt(m.settling_time_s.band_2mm),
@@ -605,7 +844,16 @@ fn run_one(registry: &ControllerRegistry, scenario: &Scenario) -> Result<Vec<Str
         m.hold_peak_u
             .map_or_else(String::new, |u| format!("{u:.4}")),
         m.stray_stop_periods.to_string(),
-    ])
+        u8::from(verdict.meets()).to_string(),
+    ];
+    Ok((
+        cells,
+        Ran {
+            metrics: m,
+            step,
+            mass: scenario.plant.m,
+        },
+    ))
 }
 
 #[cfg(test)]

@@ -88,7 +88,8 @@ impl DriveModel {
         for (k, v) in table {
             merged.insert(k.clone(), v.clone());
         }
-        let params: PlantParams = crate::sim::controller::parse_table(&merged, section)?;
+        let mut params: PlantParams = crate::sim::controller::parse_table(&merged, section)?;
+        params.apply_f_c_ratio(section, table.contains_key("F_c"))?;
         params.validate_in(section)?;
         if params.f_c > params.f_s {
             return Err(ScenarioError::invalid(

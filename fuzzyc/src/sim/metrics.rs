@@ -209,3 +209,68 @@ pub fn metrics(trace: &Trace) -> Metrics {
         stray_stop_periods,
     }
 }
+
+/// The bar of the drive issue (docs/drive.md, *The bar*): largest final error, tail error
+/// (over the last 0.5 s) and overshoot, m.
+pub const BAR_ERROR: f64 = 0.5e-3;
+
+/// The bar's settling limit into ±2 mm, s: 0.5 s for steps up to 300 mm with a moving mass up
+/// to 2.5 kg, 0.8 s otherwise.
+pub fn bar_settle_limit(step_m: f64, mass_kg: f64) -> f64 {
+    if step_m.abs() <= 0.3 + 1e-9 && mass_kg <= 2.5 {
+        0.5
+    } else {
+        0.8
+    }
+}
+
+/// The bar's verdict on one run, criterion by criterion (`true`: met). The one
+/// implementation of the bar: `fuzzyc sweep`'s `meets_bar` column, the envelope summary and
+/// the tests use it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub struct BarVerdict {
+    /// |final error| ≤ 0.5 mm.
+    pub final_error: bool,
+    /// Largest error over the last 0.5 s ≤ 0.5 mm.
+    pub tail_error: bool,
+    /// Overshoot ≤ 0.5 mm.
+    pub overshoot: bool,
+    /// Into ±2 mm (and staying there) within [`bar_settle_limit`].
+    pub settling: bool,
+}
+
+impl BarVerdict {
+    /// Every criterion met.
+    pub fn meets(&self) -> bool {
+        self.final_error && self.tail_error && self.overshoot && self.settling
+    }
+
+    /// The names of the criteria missed (`final`, `tail`, `overshoot`, `settling`), in that
+    /// order.
+    pub fn misses(&self) -> Vec<&'static str> {
+        [
+            (self.final_error, "final"),
+            (self.tail_error, "tail"),
+            (self.overshoot, "overshoot"),
+            (self.settling, "settling"),
+        ]
+        .into_iter()
+        .filter(|(ok, _)| !ok)
+        .map(|(_, name)| name)
+        .collect()
+    }
+}
+
+/// The bar's verdict on a run with metrics `m`, a step of `step_m` (signed or not) and a
+/// moving mass of `mass_kg`.
+pub fn bar(m: &Metrics, step_m: f64, mass_kg: f64) -> BarVerdict {
+    BarVerdict {
+        final_error: m.steady_state_error_m.abs() <= BAR_ERROR,
+        tail_error: m.max_tail_error_m <= BAR_ERROR,
+        overshoot: m.overshoot_m <= BAR_ERROR,
+        settling: m
+            .settling_time_s
+            .band_2mm
+            .is_some_and(|t| t <= bar_settle_limit(step_m, mass_kg)),
+    }
+}

@@ -37,6 +37,7 @@
 //! flows back into the supply), as in a real drive; nothing clips it.
 
 pub mod controller;
+pub mod envelope;
 pub mod flow;
 pub mod friction;
 pub mod integrate;
@@ -54,7 +55,7 @@ pub use controller::{
     Card, ControlInput, Controller, ControllerConfig, ControllerRegistry, OpenLoop, parse_table,
 };
 pub use integrate::{Method, Stats};
-pub use metrics::{Metrics, Settling, metrics};
+pub use metrics::{BAR_ERROR, BarVerdict, Metrics, Settling, bar, bar_settle_limit, metrics};
 pub use params::{FlowModel, Friction, PlantParams, Thermo};
 pub use pid::{Pid, PidParams};
 pub use run::{RunOptions, Sample, SimError, Trace, run};

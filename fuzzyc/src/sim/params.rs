@@ -91,6 +91,11 @@ pub struct PlantParams {
     /// Coulomb friction force, N.
     #[serde(rename = "F_c")]
     pub f_c: f64,
+    /// Coulomb friction as a share of `F_s` (0–1), instead of `F_c`: when given, `F_c` is
+    /// `F_c_ratio · F_s`, set when the scenario (or drive model) is read
+    /// ([`PlantParams::apply_f_c_ratio`]), so a sweep over `F_s` keeps the ratio.
+    #[serde(rename = "F_c_ratio", default, skip_serializing_if = "Option::is_none")]
+    pub f_c_ratio: Option<f64>,
     /// Stribeck velocity, m/s.
     pub v_s: f64,
     /// Viscous friction coefficient, N s/m.
@@ -167,6 +172,7 @@ impl Default for PlantParams {
             friction: Friction::Tanh,
             f_s: 20.0,
             f_c: 14.0,
+            f_c_ratio: None,
             v_s: 0.02,
             b_v: 40.0,
             v_eps: 1e-5,
@@ -318,6 +324,25 @@ impl PlantParams {
             check(s, "pot_resolution", q, Within(1e-9, self.l))?;
         }
         check(s, "delay", self.delay, Within(0.0, 1.0))?;
+        Ok(())
+    }
+
+    /// Sets `F_c = F_c_ratio · F_s` when `F_c_ratio` is given (`section` names the table in
+    /// errors). `f_c_given`: the table also gives `F_c`, which is an error (one of the two).
+    pub fn apply_f_c_ratio(&mut self, section: &str, f_c_given: bool) -> Result<(), ScenarioError> {
+        let Some(ratio) = self.f_c_ratio else {
+            return Ok(());
+        };
+        if f_c_given {
+            return Err(ScenarioError::Key {
+                section: section.into(),
+                key: "F_c_ratio".into(),
+                message: "give either `F_c` (N) or `F_c_ratio` (its share of `F_s`), not both"
+                    .into(),
+            });
+        }
+        check(section, "F_c_ratio", ratio, Bound::Within(0.0, 1.0))?;
+        self.f_c = ratio * self.f_s;
         Ok(())
     }
 

@@ -7,6 +7,7 @@
 //! shade of its partner's colour, so both stay legible where they lie on top of each other.
 //! Scenarios that follow the same reference share one reference line and one legend entry.
 
+pub mod envelope;
 pub mod figure;
 
 use super::run::{Sample, Trace};

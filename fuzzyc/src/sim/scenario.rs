@@ -4,10 +4,11 @@
 //!
 //! | section | keys |
 //! |---|---|
-//! | `[plant]` | every parameter of `docs/drive-model.md` §8 except the PID gains, by name, SI units, omitted = default; this includes the sensor and timing keys `Ts`, `noise_sd`, `n_avg`, `seed`, and the optional `pot_resolution` (m) and `delay` (s, default 0) |
+//! | `[plant]` | every parameter of `docs/drive-model.md` §8 except the PID gains, by name, SI units, omitted = default; this includes the sensor and timing keys `Ts`, `noise_sd`, `n_avg`, `seed`, and the optional `pot_resolution` (m) and `delay` (s, default 0); `F_c_ratio` (0–1) gives `F_c` as a share of `F_s` instead of `F_c` |
 //! | `[initial]` | `x` (m, default 0), `v` (default 0), `p1`, `p2` (Pa, default `p_atm`), `spool` (default 0), `z` (LuGre, default 0); chamber temperatures start at `T_s` |
 //! | `[controller]` | `kind` (default `"pid"`) and that kind's keys: `pid` takes the gains of `docs/drive-model.md` §8 (`Kp Ki Kd tau_d dz_comp dz_eps i_lim i_zone`), `open_loop` takes `u` or `steps = [[t, u], …]`; other kinds are registered (see [`super::controller`]) |
 //! | `[reference]` | `x_ref` (m), `step` (m: the target is the initial `x` plus it) or `steps = [[t, x], …]` (each held from its time on; before the first step the reference is the initial `x`); omitted = the initial `x` |
+//! | `[envelope]` | the robustness envelope `fuzzyc sweep --envelope` runs ([`super::envelope`]); ignored by a run |
 //! | `[run]` | `duration` (s, required), `label` (legend/CSV name, default the file stem), `integrator` (`"ros34pw2"` default, or `"rk4"`), `rtol` (default 1e-7), `rk4_dt` (s, default 1e-6) |
 
 use super::integrate::Method;
@@ -274,6 +275,10 @@ struct FileForm {
     /// Required; an `Option` so that its absence is reported as a missing section rather
     /// than as TOML's "missing field" at line 1.
     run: Option<RunForm>,
+    /// The robustness envelope, run by `fuzzyc sweep --envelope` ([`super::envelope`]); its
+    /// types are checked here, the run itself does not use it.
+    #[allow(dead_code)]
+    envelope: Option<super::envelope::EnvelopeForm>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -414,7 +419,12 @@ impl Scenario {
                 None => *error,
             }
         })?;
-        let mut scenario = Self::from_form(form, label, base_dir).map_err(|e| e.located(text))?;
+        // Valid TOML by now; whether `[plant]` gives `F_c` beside `F_c_ratio`.
+        let f_c_given = text
+            .parse::<toml::Table>()
+            .is_ok_and(|t| plant_gives(&t, "F_c"));
+        let mut scenario =
+            Self::from_form(form, label, base_dir, f_c_given).map_err(|e| e.located(text))?;
         scenario.source = Some(text.into());
         Ok(scenario)
     }
@@ -426,13 +436,20 @@ impl Scenario {
         label: &str,
         base_dir: &Path,
     ) -> Result<Self, ScenarioError> {
+        let f_c_given = plant_gives(&table, "F_c");
         let form =
             FileForm::deserialize(toml::Value::Table(table)).map_err(|e| table_error(&e, None))?;
-        Self::from_form(form, label, base_dir)
+        Self::from_form(form, label, base_dir, f_c_given)
     }
 
-    fn from_form(form: FileForm, label: &str, base_dir: &Path) -> Result<Self, ScenarioError> {
-        let plant = form.plant;
+    fn from_form(
+        form: FileForm,
+        label: &str,
+        base_dir: &Path,
+        f_c_given: bool,
+    ) -> Result<Self, ScenarioError> {
+        let mut plant = form.plant;
+        plant.apply_f_c_ratio("plant", f_c_given)?;
         plant.validate()?;
 
         let initial = form.initial;
@@ -557,6 +574,14 @@ impl Scenario {
     pub fn periods(&self) -> usize {
         ((self.run.duration / self.plant.ts).round() as usize).max(1)
     }
+}
+
+/// Whether the scenario table's `[plant]` gives `key`.
+fn plant_gives(table: &toml::Table, key: &str) -> bool {
+    table
+        .get("plant")
+        .and_then(toml::Value::as_table)
+        .is_some_and(|p| p.contains_key(key))
 }
 
 /// An error of a table without text, with the section and key it names: serde's rendering
