@@ -633,14 +633,15 @@ pub struct Outcome {
 
 impl Outcome {
     /// How far the run is from the bar: the largest of final error, tail error and overshoot
-    /// over 0.5 mm and settling time over its limit (a run that never settles into ±2 mm
-    /// counts as 10); ≤ 1 meets the bar.
+    /// over 0.5 mm and settling time over its limit; ≤ 1 meets the bar. A run that never
+    /// settles into ±2 mm ranks above every run that does (1000 plus its final error over
+    /// 0.5 mm).
     pub fn badness(&self) -> f64 {
         let m = &self.metrics;
-        let settle = m
-            .settling_time_s
-            .band_2mm
-            .map_or(10.0, |t| t / bar_settle_limit(self.step, self.mass));
+        let Some(t) = m.settling_time_s.band_2mm else {
+            return 1000.0 + m.steady_state_error_m.abs() / super::BAR_ERROR;
+        };
+        let settle = t / bar_settle_limit(self.step, self.mass);
         [
             m.steady_state_error_m.abs() / super::BAR_ERROR,
             m.max_tail_error_m / super::BAR_ERROR,
@@ -679,10 +680,11 @@ impl Tally {
         if self.runs == 0 {
             return ["—".into(), "—".into(), "—".into(), "—".into()];
         }
+        let worst = self.settle_s.map_or("—".into(), |t| format!("{t:.2}"));
         let settle = if self.unsettled > 0 {
-            format!("{} not in ±2 mm", self.unsettled)
+            format!("{worst}, {} never", self.unsettled)
         } else {
-            self.settle_s.map_or("—".into(), |t| format!("{t:.2}"))
+            worst
         };
         [
             format!("{} / {}", self.meet, self.runs),
@@ -775,7 +777,8 @@ pub fn summary(
     let _ = writeln!(
         s,
         "{} corner runs ({} moves each) and {} sample runs per {}; \"meet\": runs meeting the \
-         whole bar / runs; worst final error and overshoot in mm, worst settling into ±2 mm in s.\n",
+         whole bar / runs; worst final error and overshoot in mm, worst settling into ±2 mm in s \
+         (\"n never\": runs not inside ±2 mm at the end).\n",
         corner_runs / g.max(1),
         env.moves.len(),
         env.sample,
@@ -790,6 +793,38 @@ pub fn summary(
         }
         let _ = writeln!(s, "{h}\n{rule}");
     };
+    let _ = writeln!(
+        s,
+        "| group | part | runs | meet the bar | end > 1 mm off | never into ±2 mm | worst final (mm) | worst overshoot (mm) |\n|---|---|---:|---:|---:|---:|---:|---:|"
+    );
+    for (gi, name) in groups.iter().enumerate() {
+        for (part, sample) in [("corners", false), ("sample", true)] {
+            let mine: Vec<&Outcome> = outcomes
+                .iter()
+                .filter(|o| o.group == gi && matches!(cases[o.case].part, Part::Sample(_)) == sample)
+                .collect();
+            if mine.is_empty() {
+                continue;
+            }
+            let mut t = Tally::default();
+            mine.iter().for_each(|o| t.add(o));
+            let far = mine
+                .iter()
+                .filter(|o| o.metrics.steady_state_error_m.abs() > 1e-3)
+                .count();
+            let _ = writeln!(
+                s,
+                "| {name} | {part} | {} | {} ({:.1} %) | {far} | {} | {:.2} | {:.2} |",
+                t.runs,
+                t.meet,
+                100.0 * t.meet as f64 / t.runs as f64,
+                t.unsettled,
+                t.final_m * 1e3,
+                t.overshoot_m * 1e3
+            );
+        }
+    }
+    let _ = writeln!(s);
     for (title, corners, rows) in [
         (
             "Corners: each axis at an end, the others nominal",

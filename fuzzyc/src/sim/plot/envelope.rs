@@ -48,6 +48,8 @@ pub fn envelope_svg(panels: &[Panel], groups: &[String]) -> Result<String, PlotE
                 .disable_y_axis()
                 .x_desc("runs meeting the whole bar, %")
                 .x_labels(11)
+                .x_label_formatter(&|x| format!("{x:.0}"))
+                .light_line_style(WHITE)
                 .draw()
                 .map_err(err)?;
             let g = groups.len().max(1) as f64;
