@@ -43,19 +43,9 @@ fn meets_the_bar() {
     ] {
         let r = run(x0, x_ref, m, backend);
         let what = format!("{x0} -> {x_ref} m, m = {m} kg, {backend}: {r:?}");
-        let step = (x_ref - x0).abs();
-        let settle = if step <= 0.3 + 1e-9 && m <= 2.5 {
-            0.5
-        } else {
-            0.8
-        };
-        assert!(r.steady_state_error_m.abs() <= 0.5e-3, "{what}");
-        assert!(r.max_tail_error_m <= 0.5e-3, "{what}");
-        assert!(r.overshoot_m <= 0.5e-3, "{what}");
-        assert!(
-            r.settling_time_s.band_2mm.is_some_and(|t| t <= settle),
-            "{what}"
-        );
+        // The bar's one verdict (`sim::bar`, also the sweeps' `meets_bar`).
+        let verdict = sim::bar(&r, x_ref - x0, m);
+        assert!(verdict.meets(), "misses {:?}: {what}", verdict.misses());
     }
 }
 

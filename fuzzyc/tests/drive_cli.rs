@@ -449,7 +449,11 @@ fn sweep_envelope_writes_the_table_the_summary_and_the_figure() {
         ],
         dir.path(),
     );
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     assert!(out.stdout.is_empty());
     let csv = std::fs::read_to_string(dir.path().join("e.csv")).unwrap();
     let mut lines = csv.lines();
@@ -461,12 +465,18 @@ fn sweep_envelope_writes_the_table_the_summary_and_the_figure() {
         ),
         "{header}"
     );
-    assert!(header.ends_with(",stray_stop_periods,meets_bar"), "{header}");
+    assert!(
+        header.ends_with(",stray_stop_periods,meets_bar"),
+        "{header}"
+    );
     // (nominal + 2 + 1 + 2 ends + 1 combined) × 2 moves + 3 draws, × 2 backends.
     let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
     assert_eq!(rows.len(), (7 * 2 + 3) * 2, "{csv}");
     assert_eq!(rows[0][1], "nominal x=0.1 step=0.05");
-    assert_eq!(&rows[0][2..9], ["f64", "20", "energy", "", "1", "0.1", "0.05"]);
+    assert_eq!(
+        &rows[0][2..9],
+        ["f64", "20", "energy", "", "1", "0.1", "0.05"]
+    );
     assert_eq!(rows[1][2], "fixed");
     assert_eq!(rows[4][1], "F_s=12 x=0.1 step=0.05");
     assert_eq!(rows[4][3], "12");
@@ -474,24 +484,48 @@ fn sweep_envelope_writes_the_table_the_summary_and_the_figure() {
         assert!(["0", "1"].contains(r.last().unwrap()), "{r:?}");
         let (x, step): (f64, f64) = (r[7].parse().unwrap(), r[8].parse().unwrap());
         let step_m: f64 = r[9].parse().unwrap();
-        assert!((step_m - step).abs() < 1e-6 && (0.0..=0.5).contains(&(x + step)), "{r:?}");
+        assert!(
+            (step_m - step).abs() < 1e-6 && (0.0..=0.5).contains(&(x + step)),
+            "{r:?}"
+        );
     }
     assert!(rows.last().unwrap()[1].starts_with("sample 3 "));
     let md = std::fs::read_to_string(dir.path().join("e.md")).unwrap();
-    for part in ["| F_s = 12 |", "| thermo = isothermal |", "| 1 combined corners |", "| all |", "Worst runs", "f64: meet"] {
+    for part in [
+        "| F_s = 12 |",
+        "| thermo = isothermal |",
+        "| 1 combined corners |",
+        "| all |",
+        "Worst runs",
+        "f64: meet",
+    ] {
         assert!(md.contains(part), "{part} missing:\n{md}");
     }
     let svg = std::fs::read_to_string(dir.path().join("e.svg")).unwrap();
-    assert!(svg.starts_with("<svg") && svg.contains("F_s = 28") && svg.trim_end().ends_with("</svg>"));
+    assert!(
+        svg.starts_with("<svg") && svg.contains("F_s = 28") && svg.trim_end().ends_with("</svg>")
+    );
 
     // Misuse: no [envelope], a varied key the envelope sets, --summary without --envelope.
     std::fs::write(dir.path().join("s.toml"), SCENARIO).unwrap();
     for (args, code, says) in [
         (&["s.toml", "--envelope"][..], 2, "no [envelope]"),
-        (&["e.toml", "--envelope", "--vary", "F_s=3"][..], 2, "the envelope of"),
-        (&["e.toml", "--envelope", "--vary", "initial.x=0.2"][..], 2, "the envelope of"),
+        (
+            &["e.toml", "--envelope", "--vary", "F_s=3"][..],
+            2,
+            "the envelope of",
+        ),
+        (
+            &["e.toml", "--envelope", "--vary", "initial.x=0.2"][..],
+            2,
+            "the envelope of",
+        ),
         (&["e.toml", "--summary", "x.md"][..], 2, "--envelope"),
-        (&["e.toml", "--envelope", "--sample", "3", "--seed", "1"][..], 2, "--sample"),
+        (
+            &["e.toml", "--envelope", "--sample", "3", "--seed", "1"][..],
+            2,
+            "--sample",
+        ),
     ] {
         let out = fuzzyc(&[&["sweep"][..], args].concat(), dir.path());
         let err = String::from_utf8_lossy(&out.stderr);
@@ -508,8 +542,15 @@ fn sweep_envelope_writes_the_table_the_summary_and_the_figure() {
     let out = fuzzyc(&["sweep", "b.toml", "--envelope"], dir.path());
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(1), "{err}");
-    assert!(err.contains("b.toml:") && err.contains("envelope.axes"), "{err}");
-    std::fs::write(dir.path().join("c.toml"), scenario.replace("combined = 1", "combined = \"x\"")).unwrap();
+    assert!(
+        err.contains("b.toml:") && err.contains("envelope.axes"),
+        "{err}"
+    );
+    std::fs::write(
+        dir.path().join("c.toml"),
+        scenario.replace("combined = 1", "combined = \"x\""),
+    )
+    .unwrap();
     let out = fuzzyc(&["sim", "c.toml", "--json", "/dev/null"], dir.path());
     assert_eq!(out.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&out.stderr).contains("combined"));
@@ -521,13 +562,19 @@ fn a_long_sweep_reports_progress_on_stderr() {
     let dir = tempfile::tempdir().unwrap();
     let quick = "[initial]\nx = 0.1\n[reference]\nx_ref = 0.2\n[run]\nduration = 0.002\n";
     std::fs::write(dir.path().join("q.toml"), quick).unwrap();
-    let out = fuzzyc(&["sweep", "q.toml", "--vary", "m=1:2:200", "--csv", "q.csv"], dir.path());
+    let out = fuzzyc(
+        &["sweep", "q.toml", "--vary", "m=1:2:200", "--csv", "q.csv"],
+        dir.path(),
+    );
     assert!(out.status.success());
     let err = String::from_utf8_lossy(&out.stderr);
     let lines: Vec<&str> = err.lines().collect();
     assert_eq!(lines.len(), 10, "{err}");
     assert_eq!(lines[9], "fuzzyc sweep: 200/200 runs");
     // A short one stays quiet.
-    let out = fuzzyc(&["sweep", "q.toml", "--vary", "m=1:2:20", "--csv", "q.csv"], dir.path());
+    let out = fuzzyc(
+        &["sweep", "q.toml", "--vary", "m=1:2:20", "--csv", "q.csv"],
+        dir.path(),
+    );
     assert!(out.status.success() && out.stderr.is_empty());
 }

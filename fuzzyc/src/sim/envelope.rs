@@ -801,7 +801,9 @@ pub fn summary(
         for (part, sample) in [("corners", false), ("sample", true)] {
             let mine: Vec<&Outcome> = outcomes
                 .iter()
-                .filter(|o| o.group == gi && matches!(cases[o.case].part, Part::Sample(_)) == sample)
+                .filter(|o| {
+                    o.group == gi && matches!(cases[o.case].part, Part::Sample(_)) == sample
+                })
                 .collect();
             if mine.is_empty() {
                 continue;
