@@ -443,7 +443,7 @@ fn sweep_envelope_writes_the_table_the_summary_and_the_figure() {
             "--csv",
             "e.csv",
             "--summary",
-            "e.md",
+            "e.summary",
             "--svg",
             "e.svg",
         ],
@@ -490,7 +490,7 @@ fn sweep_envelope_writes_the_table_the_summary_and_the_figure() {
         );
     }
     assert!(rows.last().unwrap()[1].starts_with("sample 3 "));
-    let md = std::fs::read_to_string(dir.path().join("e.md")).unwrap();
+    let md = std::fs::read_to_string(dir.path().join("e.summary")).unwrap();
     for part in [
         "| F_s = 12 |",
         "| thermo = isothermal |",
@@ -520,7 +520,7 @@ fn sweep_envelope_writes_the_table_the_summary_and_the_figure() {
             2,
             "the envelope of",
         ),
-        (&["e.toml", "--summary", "x.md"][..], 2, "--envelope"),
+        (&["e.toml", "--summary", "x.summary"][..], 2, "--envelope"),
         (
             &["e.toml", "--envelope", "--sample", "3", "--seed", "1"][..],
             2,
@@ -532,7 +532,7 @@ fn sweep_envelope_writes_the_table_the_summary_and_the_figure() {
         assert_eq!(out.status.code(), Some(code), "{args:?}: {err}");
         assert!(err.contains(says), "{args:?}: {err}");
     }
-    assert!(!dir.path().join("x.md").exists());
+    assert!(!dir.path().join("x.summary").exists());
     // A bad [envelope] is an error at its key, also for a plain run of the scenario.
     std::fs::write(
         dir.path().join("b.toml"),
@@ -553,7 +553,17 @@ fn sweep_envelope_writes_the_table_the_summary_and_the_figure() {
     .unwrap();
     let out = fuzzyc(&["sim", "c.toml", "--json", "/dev/null"], dir.path());
     assert_eq!(out.status.code(), Some(1));
-    assert!(String::from_utf8_lossy(&out.stderr).contains("combined"));
+    // Located at the value: the line of `combined` in the file.
+    let line = scenario
+        .lines()
+        .position(|l| l.starts_with("combined"))
+        .unwrap()
+        + 1;
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains(&format!("c.toml:{line}:")) && err.contains("expected usize"),
+        "{err}"
+    );
 }
 
 /// A long sweep whose stderr is not a terminal reports its progress in lines, every tenth.
