@@ -27,7 +27,9 @@ const SLACK_S: f64 = 2e-3;
 
 /// The corner runs that miss the bar with the current law: name (backend and case), final
 /// error (|·|), tail error, overshoot (mm) and settling into ±2 mm (s; `None`: never).
+/// (Measured figures: a 3.14 mm overshoot is not π.)
 #[rustfmt::skip]
+#[allow(clippy::approx_constant)]
 const KNOWN_MISSES: &[(&str, f64, f64, f64, Option<f64>)] = &[
     ("f64 nominal x=0.3 step=-0.02", 0.17, 0.17, 2.23, Some(0.123)),
     ("fixed nominal x=0.3 step=-0.02", 0.11, 0.12, 2.27, Some(0.124)),

@@ -215,8 +215,7 @@ impl Envelope {
         let mut axes: Vec<Axis> = Vec::new();
         for (i, row) in f.axes.iter().enumerate() {
             let what = format!("axis {} of `axes`", i + 1);
-            let Some((toml::Value::String(key), values)) = row.split_first().map(|(k, v)| (k, v))
-            else {
+            let Some((toml::Value::String(key), values)) = row.split_first() else {
                 return Err(bad(
                     "axes",
                     format!("{what}: [KEY, values…] with KEY a string"),
@@ -511,10 +510,11 @@ impl Envelope {
                 let mut at = 1;
                 for (a, v) in self.axes.iter().zip(&case.values) {
                     let bins = sample_bins(a);
-                    if let Some(v) = v {
-                        if let Some(b) = bins.iter().position(|bin| bin.holds(v)) {
-                            rows.push(at + b);
-                        }
+                    if let Some(b) = v
+                        .as_ref()
+                        .and_then(|v| bins.iter().position(|bin| bin.holds(v)))
+                    {
+                        rows.push(at + b);
                     }
                     at += bins.len();
                 }
@@ -724,14 +724,13 @@ fn tallies(
     t
 }
 
+/// A table's row names and, per row and group, the share of runs meeting the bar (`None`:
+/// no runs).
+pub type Shares = (Vec<String>, Vec<Vec<Option<f64>>>);
+
 /// The shares of runs meeting the bar per row and group, for the figure: the corners' rows,
 /// then the sample's.
-pub fn shares(
-    env: &Envelope,
-    cases: &[Case],
-    outcomes: &[Outcome],
-    groups: usize,
-) -> [(Vec<String>, Vec<Vec<Option<f64>>>); 2] {
+pub fn shares(env: &Envelope, cases: &[Case], outcomes: &[Outcome], groups: usize) -> [Shares; 2] {
     let share = |t: &Vec<Vec<Tally>>| -> Vec<Vec<Option<f64>>> {
         t.iter()
             .map(|row| {
