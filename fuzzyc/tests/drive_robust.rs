@@ -420,7 +420,7 @@ fn f_c_ratio_sets_the_coulomb_force() {
         .unwrap_err()
         .to_string();
     assert!(
-        both.contains("line 3") && both.contains("F_c_ratio"),
+        both.contains("line 2") && both.contains("plant.F_c:") && both.contains("F_c_ratio"),
         "{both}"
     );
     let e = scenario("F_c_ratio = 1.5").unwrap_err().to_string();

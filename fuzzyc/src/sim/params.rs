@@ -328,7 +328,7 @@ impl PlantParams {
     }
 
     /// Sets `F_c = F_c_ratio · F_s` when `F_c_ratio` is given (`section` names the table in
-    /// errors). `f_c_given`: the table also gives `F_c`, which is an error (one of the two).
+    /// errors). `f_c_given`: the table also gives `F_c`, which is an error at `F_c` (one of the two).
     pub fn apply_f_c_ratio(&mut self, section: &str, f_c_given: bool) -> Result<(), ScenarioError> {
         let Some(ratio) = self.f_c_ratio else {
             return Ok(());
@@ -336,8 +336,9 @@ impl PlantParams {
         if f_c_given {
             return Err(ScenarioError::Key {
                 section: section.into(),
-                key: "F_c_ratio".into(),
-                message: "give either `F_c` (N) or `F_c_ratio` (its share of `F_s`), not both"
+                key: "F_c".into(),
+                message: "the table gives `F_c_ratio` too: give either `F_c` (N) or `F_c_ratio` \
+                          (its share of `F_s`), not both"
                     .into(),
             });
         }
