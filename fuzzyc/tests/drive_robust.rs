@@ -1,0 +1,440 @@
+//! The bar on the corners of the robustness envelope (issue 15 point 4; docs/drive.md,
+//! *Robustness*): every corner run of `examples/drive/robust.toml` (the nominal drive, each
+//! axis at an end with the others nominal, the combined corners; each over the envelope's
+//! moves) in both backends, judged by the bar's one verdict (`sim::bar`).
+//!
+//! A run that misses the bar must be in [`KNOWN_MISSES`] with its measured final error, tail
+//! error, overshoot and settling time, and may not get worse than those (a run that now
+//! settles later, overshoots more, or no longer settles fails); a run not in the list that
+//! misses fails. A listed run that now meets the bar is reported, not failed. After a change of
+//! the law, the list is regenerated with
+//!
+//!     FUZZYC_KNOWN_MISSES=1 cargo test -p fuzzyc --test drive_robust -- --nocapture
+//!
+//! which prints it as Rust to paste over the one below.
+
+use fuzzyc::drive;
+use fuzzyc::sim::envelope::{self, Envelope};
+use fuzzyc::sim::{self, BarVerdict, Metrics, RunOptions, Scenario, Settling};
+use rayon::prelude::*;
+use std::path::Path;
+
+/// How much worse than its recorded figure a known miss may get before the test fails: 0.01
+/// mm of error or overshoot, 2 control periods of settling (the runs are deterministic; the
+/// slack absorbs the last digit of the printed figures).
+const SLACK_M: f64 = 1e-5;
+const SLACK_S: f64 = 2e-3;
+
+/// The corner runs that miss the bar with the current law: name (backend and case), final
+/// error (|·|), tail error, overshoot (mm) and settling into ±2 mm (s; `None`: never).
+/// (Measured figures: a 3.14 mm overshoot is not π.)
+#[rustfmt::skip]
+#[allow(clippy::approx_constant)]
+const KNOWN_MISSES: &[(&str, f64, f64, f64, Option<f64>)] = &[
+    ("f64 nominal x=0.3 step=-0.02", 0.17, 0.17, 2.23, Some(0.123)),
+    ("fixed nominal x=0.3 step=-0.02", 0.11, 0.12, 2.27, Some(0.124)),
+    ("f64 F_s=12 x=0.25 step=-0.05", 0.06, 0.07, 1.79, Some(0.683)),
+    ("f64 F_s=12 x=0.3 step=-0.02", 0.13, 0.13, 3.16, Some(0.123)),
+    ("fixed F_s=12 x=0.3 step=-0.02", 0.38, 0.39, 3.36, Some(0.126)),
+    ("f64 F_s=12 x=0.25 step=0.005", 0.06, 0.06, 1.20, Some(0.068)),
+    ("fixed F_s=12 x=0.25 step=0.005", 0.36, 0.36, 2.45, Some(1.082)),
+    ("fixed F_s=28 x=0.025 step=0.45", 0.31, 0.31, 1.25, Some(0.444)),
+    ("fixed F_s=28 x=0.475 step=-0.3", 0.29, 0.64, 0.64, Some(0.349)),
+    ("f64 F_s=28 x=0.25 step=-0.05", 0.34, 0.67, 1.11, Some(0.158)),
+    ("fixed F_s=28 x=0.25 step=-0.05", 0.87, 0.87, 0.87, Some(0.159)),
+    ("fixed F_s=28 x=0.25 step=0.005", 0.45, 0.59, 0.59, Some(0.097)),
+    ("fixed F_c_ratio=0.5 x=0.025 step=0.45", 0.55, 0.55, 0.64, Some(0.425)),
+    ("f64 F_c_ratio=0.5 x=0.3 step=-0.02", 0.33, 0.33, 3.26, Some(0.148)),
+    ("fixed F_c_ratio=0.5 x=0.3 step=-0.02", 0.24, 0.24, 1.97, Some(0.096)),
+    ("f64 F_c_ratio=0.5 x=0.25 step=0.005", 0.28, 0.28, 0.87, Some(0.076)),
+    ("fixed F_c_ratio=0.5 x=0.25 step=0.005", 0.35, 0.35, 0.90, Some(0.076)),
+    ("f64 F_c_ratio=0.8 x=0.3 step=-0.02", 0.08, 0.08, 2.03, Some(0.125)),
+    ("fixed F_c_ratio=0.8 x=0.3 step=-0.02", 0.38, 0.38, 3.14, Some(0.133)),
+    ("f64 v_s=0.01 x=0.25 step=-0.05", 0.09, 0.09, 0.98, Some(0.149)),
+    ("f64 v_s=0.01 x=0.3 step=-0.02", 0.09, 0.09, 2.40, Some(0.125)),
+    ("fixed v_s=0.01 x=0.3 step=-0.02", 0.04, 0.04, 2.74, Some(0.128)),
+    ("fixed v_s=0.01 x=0.25 step=0.005", 0.21, 0.21, 0.51, Some(0.080)),
+    ("f64 v_s=0.04 x=0.3 step=-0.02", 0.15, 0.15, 2.30, Some(0.124)),
+    ("fixed v_s=0.04 x=0.3 step=-0.02", 0.39, 0.40, 1.77, Some(0.101)),
+    ("f64 b_v=20 x=0.025 step=0.45", 0.03, 0.48, 0.00, Some(0.948)),
+    ("fixed b_v=20 x=0.025 step=0.45", 0.45, 0.48, 0.00, Some(0.946)),
+    ("f64 b_v=20 x=0.475 step=-0.3", 0.30, 0.30, 0.30, Some(0.719)),
+    ("fixed b_v=20 x=0.475 step=-0.3", 0.74, 0.79, 0.79, Some(0.712)),
+    ("f64 b_v=20 x=0.3 step=-0.02", 0.13, 0.13, 5.66, Some(0.202)),
+    ("fixed b_v=20 x=0.3 step=-0.02", 0.12, 0.12, 4.27, Some(0.191)),
+    ("f64 b_v=20 x=0.25 step=0.005", 0.17, 0.18, 0.93, Some(0.078)),
+    ("fixed b_v=20 x=0.25 step=0.005", 0.23, 0.24, 0.57, Some(0.078)),
+    ("f64 b_v=80 x=0.025 step=0.45", 0.08, 0.66, 7.89, Some(1.171)),
+    ("fixed b_v=80 x=0.025 step=0.45", 0.08, 0.71, 7.89, Some(1.174)),
+    ("f64 b_v=80 x=0.475 step=-0.3", 0.35, 0.35, 4.39, Some(1.003)),
+    ("fixed b_v=80 x=0.475 step=-0.3", 0.17, 0.18, 4.28, Some(0.980)),
+    ("f64 b_v=80 x=0.25 step=-0.05", 0.27, 0.28, 1.98, Some(0.169)),
+    ("fixed b_v=80 x=0.25 step=-0.05", 0.09, 0.09, 2.10, Some(0.243)),
+    ("f64 b_v=80 x=0.3 step=-0.02", 0.26, 0.26, 3.42, Some(0.182)),
+    ("fixed b_v=80 x=0.3 step=-0.02", 0.02, 0.02, 3.46, Some(0.166)),
+    ("f64 V01=5e-6 x=0.3 step=-0.02", 0.16, 0.16, 2.40, Some(0.124)),
+    ("fixed V01=5e-6 x=0.3 step=-0.02", 0.17, 0.17, 2.01, Some(0.119)),
+    ("f64 V01=5e-6 x=0.25 step=0.005", 0.51, 0.51, 0.87, Some(0.079)),
+    ("fixed V01=5e-6 x=0.25 step=0.005", 0.40, 0.40, 0.82, Some(0.079)),
+    ("f64 V01=2e-5 x=0.025 step=0.45", 0.12, 0.12, 2.93, Some(0.859)),
+    ("f64 V01=2e-5 x=0.475 step=-0.3", 0.62, 0.62, 0.62, Some(0.333)),
+    ("f64 V01=2e-5 x=0.3 step=-0.02", 0.10, 0.10, 2.39, Some(0.127)),
+    ("fixed V01=2e-5 x=0.3 step=-0.02", 0.37, 0.37, 2.30, Some(0.126)),
+    ("fixed V02=5e-6 x=0.025 step=0.45", 0.11, 0.11, 1.22, Some(0.740)),
+    ("f64 V02=5e-6 x=0.3 step=-0.02", 0.36, 0.36, 2.63, Some(0.124)),
+    ("fixed V02=5e-6 x=0.3 step=-0.02", 0.21, 0.21, 1.39, Some(0.100)),
+    ("f64 V02=2e-5 x=0.3 step=-0.02", 0.29, 0.29, 1.87, Some(0.103)),
+    ("fixed V02=2e-5 x=0.3 step=-0.02", 0.17, 0.17, 1.77, Some(0.103)),
+    ("f64 V02=2e-5 x=0.25 step=0.005", 0.03, 0.03, 0.61, Some(0.081)),
+    ("fixed V02=2e-5 x=0.25 step=0.005", 0.35, 0.36, 0.75, Some(0.081)),
+    ("f64 k_conn=0.45 x=0.475 step=-0.3", 0.21, 0.21, 1.05, Some(0.508)),
+    ("fixed k_conn=0.45 x=0.475 step=-0.3", 0.32, 0.32, 0.32, Some(0.509)),
+    ("f64 k_conn=0.45 x=0.25 step=0.005", 0.46, 0.77, 0.79, Some(0.099)),
+    ("fixed k_conn=0.45 x=0.25 step=0.005", 0.59, 0.59, 0.59, Some(0.099)),
+    ("f64 k_conn=0.75 x=0.025 step=0.45", 0.17, 0.17, 2.92, Some(0.452)),
+    ("fixed k_conn=0.75 x=0.025 step=0.45", 0.37, 0.37, 2.67, Some(0.452)),
+    ("f64 k_conn=0.75 x=0.475 step=-0.3", 0.08, 0.08, 1.40, Some(0.279)),
+    ("fixed k_conn=0.75 x=0.475 step=-0.3", 0.38, 0.38, 1.30, Some(0.279)),
+    ("f64 k_conn=0.75 x=0.25 step=-0.05", 0.16, 0.16, 0.63, Some(0.141)),
+    ("fixed k_conn=0.75 x=0.25 step=-0.05", 0.04, 0.04, 0.67, Some(0.144)),
+    ("f64 k_conn=0.75 x=0.3 step=-0.02", 0.29, 0.29, 2.48, Some(0.111)),
+    ("fixed k_conn=0.75 x=0.3 step=-0.02", 0.37, 0.37, 1.33, Some(0.090)),
+    ("f64 k_conn=0.75 x=0.25 step=0.005", 0.40, 0.41, 1.57, Some(0.070)),
+    ("fixed k_conn=0.75 x=0.25 step=0.005", 0.33, 0.34, 2.00, Some(0.070)),
+    ("f64 dz=0.02 x=0.025 step=0.45", 0.25, 0.25, 0.89, Some(0.402)),
+    ("fixed dz=0.02 x=0.025 step=0.45", 0.14, 0.14, 0.83, Some(0.402)),
+    ("f64 dz=0.02 x=0.475 step=-0.3", 0.30, 0.30, 0.56, Some(0.318)),
+    ("fixed dz=0.02 x=0.475 step=-0.3", 0.37, 0.37, 0.54, Some(0.318)),
+    ("f64 dz=0.02 x=0.3 step=-0.02", 0.19, 0.19, 3.96, Some(0.123)),
+    ("fixed dz=0.02 x=0.3 step=-0.02", 0.34, 0.34, 2.08, Some(0.113)),
+    ("f64 dz=0.02 x=0.25 step=0.005", 0.23, 0.23, 1.24, Some(0.071)),
+    ("fixed dz=0.02 x=0.25 step=0.005", 0.15, 0.15, 2.50, Some(0.169)),
+    ("f64 dz=0.06 x=0.3 step=-0.02", 0.20, 0.20, 1.63, Some(0.113)),
+    ("fixed dz=0.06 x=0.3 step=-0.02", 0.36, 0.37, 2.18, Some(0.144)),
+    ("f64 dz=0.06 x=0.25 step=0.005", 0.85, 0.86, 0.86, Some(0.095)),
+    ("f64 p_s=601300 x=0.025 step=0.45", 0.23, 0.23, 2.38, Some(0.981)),
+    ("f64 p_s=601300 x=0.475 step=-0.3", 0.06, 0.06, 1.15, Some(0.414)),
+    ("fixed p_s=601300 x=0.475 step=-0.3", 0.35, 0.35, 1.08, Some(0.414)),
+    ("f64 p_s=601300 x=0.3 step=-0.02", 0.27, 0.28, 1.08, Some(0.111)),
+    ("fixed p_s=601300 x=0.3 step=-0.02", 0.24, 0.24, 1.12, Some(0.111)),
+    ("f64 p_s=801300 x=0.025 step=0.45", 0.06, 0.06, 0.00, Some(0.879)),
+    ("fixed p_s=801300 x=0.025 step=0.45", 0.32, 0.32, 0.00, Some(0.921)),
+    ("fixed p_s=801300 x=0.475 step=-0.3", 0.09, 2.13, 2.14, Some(1.527)),
+    ("f64 p_s=801300 x=0.3 step=-0.02", 0.12, 0.12, 4.05, Some(0.176)),
+    ("fixed p_s=801300 x=0.3 step=-0.02", 0.03, 0.03, 1.85, Some(0.094)),
+    ("f64 p_s=801300 x=0.25 step=0.005", 0.02, 0.02, 0.86, Some(0.075)),
+    ("fixed p_s=801300 x=0.25 step=0.005", 0.06, 0.06, 0.66, Some(0.075)),
+    ("f64 thermo=polytropic x=0.025 step=0.45", 0.06, 1.03, 0.06, Some(1.295)),
+    ("fixed thermo=polytropic x=0.025 step=0.45", 0.48, 0.50, 0.00, Some(1.196)),
+    ("f64 thermo=polytropic x=0.475 step=-0.3", 0.18, 0.19, 0.00, Some(0.863)),
+    ("fixed thermo=polytropic x=0.475 step=-0.3", 0.72, 0.72, 0.72, Some(0.886)),
+    ("f64 thermo=polytropic x=0.3 step=-0.02", 0.15, 0.16, 2.77, Some(0.133)),
+    ("fixed thermo=polytropic x=0.3 step=-0.02", 0.28, 0.28, 2.42, Some(0.134)),
+    ("f64 thermo=polytropic x=0.25 step=0.005", 0.04, 0.04, 0.51, Some(0.084)),
+    ("fixed thermo=isothermal x=0.025 step=0.45", 0.29, 0.30, 1.27, Some(0.441)),
+    ("fixed thermo=isothermal x=0.3 step=-0.02", 0.95, 0.95, 0.95, Some(0.118)),
+    ("fixed friction=lugre x=0.025 step=0.45", 0.44, 0.46, 0.52, Some(0.432)),
+    ("f64 friction=lugre x=0.3 step=-0.02", 0.08, 0.08, 4.36, Some(0.152)),
+    ("fixed friction=lugre x=0.3 step=-0.02", 0.37, 0.37, 4.02, Some(0.140)),
+    ("f64 friction=lugre x=0.25 step=0.005", 0.15, 0.15, 0.85, Some(0.073)),
+    ("f64 leak=0 x=0.3 step=-0.02", 0.17, 0.17, 2.23, Some(0.123)),
+    ("fixed leak=0 x=0.3 step=-0.02", 0.11, 0.12, 2.27, Some(0.124)),
+    ("f64 leak=0.02 x=0.3 step=-0.02", 0.20, 0.20, 2.27, Some(0.124)),
+    ("fixed leak=0.02 x=0.3 step=-0.02", 0.11, 0.11, 1.77, Some(0.100)),
+    ("f64 F_load=-20 x=0.3 step=-0.02", 0.35, 0.35, 6.56, Some(0.142)),
+    ("fixed F_load=-20 x=0.3 step=-0.02", 0.37, 0.37, 6.53, Some(0.141)),
+    ("f64 F_load=20 x=0.475 step=-0.3", 0.57, 0.57, 0.57, Some(0.372)),
+    ("f64 F_load=20 x=0.25 step=0.005", 0.07, 0.07, 3.23, Some(0.664)),
+    ("fixed F_load=20 x=0.25 step=0.005", 0.12, 0.12, 3.27, Some(0.554)),
+    ("f64 m=1 x=0.25 step=-0.05", 0.11, 0.11, 1.03, Some(0.159)),
+    ("f64 m=4 x=0.3 step=-0.02", 0.16, 0.16, 2.78, Some(0.145)),
+    ("fixed m=4 x=0.3 step=-0.02", 0.23, 0.23, 3.00, Some(0.146)),
+    ("f64 m=4 x=0.25 step=0.005", 0.08, 0.08, 0.93, Some(0.089)),
+    ("fixed m=4 x=0.25 step=0.005", 0.24, 0.24, 0.76, Some(0.089)),
+    ("f64 corner 1 x=0.025 step=0.45", 0.14, 1.09, 0.00, Some(1.389)),
+    ("fixed corner 1 x=0.025 step=0.45", 0.14, 1.01, 0.00, Some(1.361)),
+    ("f64 corner 1 x=0.475 step=-0.3", 0.21, 0.21, 0.00, Some(0.996)),
+    ("fixed corner 1 x=0.475 step=-0.3", 0.21, 0.21, 0.00, Some(0.993)),
+    ("f64 corner 1 x=0.25 step=-0.05", 0.55, 0.55, 0.00, Some(0.192)),
+    ("fixed corner 1 x=0.25 step=-0.05", 0.59, 0.59, 0.00, Some(0.193)),
+    ("f64 corner 1 x=0.3 step=-0.02", 0.07, 0.09, 3.09, Some(0.250)),
+    ("fixed corner 1 x=0.3 step=-0.02", 0.06, 0.08, 2.78, Some(0.251)),
+    ("f64 corner 1 x=0.25 step=0.005", 0.20, 0.20, 2.87, Some(0.574)),
+    ("fixed corner 1 x=0.25 step=0.005", 0.30, 0.30, 8.01, Some(0.595)),
+    ("f64 corner 2 x=0.025 step=0.45", 0.26, 0.26, 4.90, Some(0.325)),
+    ("fixed corner 2 x=0.025 step=0.45", 0.16, 0.16, 8.06, Some(0.668)),
+    ("f64 corner 2 x=0.475 step=-0.3", 0.04, 0.04, 7.82, Some(0.388)),
+    ("fixed corner 2 x=0.475 step=-0.3", 0.14, 0.14, 7.63, Some(0.384)),
+    ("f64 corner 2 x=0.25 step=-0.05", 0.27, 0.27, 6.07, Some(0.633)),
+    ("fixed corner 2 x=0.25 step=-0.05", 0.02, 0.02, 6.30, Some(0.684)),
+    ("f64 corner 2 x=0.3 step=-0.02", 0.19, 0.19, 5.50, Some(0.618)),
+    ("fixed corner 2 x=0.3 step=-0.02", 0.20, 0.20, 5.26, Some(1.183)),
+    ("f64 corner 2 x=0.25 step=0.005", 0.38, 0.38, 16.69, Some(0.361)),
+    ("fixed corner 2 x=0.25 step=0.005", 0.39, 0.39, 16.69, Some(0.361)),
+    ("f64 corner 3 x=0.025 step=0.45", 0.34, 0.34, 0.00, Some(0.929)),
+    ("fixed corner 3 x=0.025 step=0.45", 0.24, 0.24, 0.00, Some(0.925)),
+    ("f64 corner 3 x=0.475 step=-0.3", 0.25, 0.25, 0.00, Some(0.939)),
+    ("fixed corner 3 x=0.475 step=-0.3", 0.30, 0.30, 0.00, Some(0.921)),
+    ("f64 corner 3 x=0.25 step=-0.05", 0.28, 0.28, 14.53, Some(0.331)),
+    ("fixed corner 3 x=0.25 step=-0.05", 0.29, 0.29, 7.15, Some(0.542)),
+    ("f64 corner 3 x=0.3 step=-0.02", 0.06, 0.06, 2.64, Some(0.116)),
+    ("fixed corner 3 x=0.3 step=-0.02", 0.29, 0.29, 3.39, Some(0.183)),
+    ("f64 corner 3 x=0.25 step=0.005", 0.29, 0.29, 28.71, Some(0.137)),
+    ("fixed corner 3 x=0.25 step=0.005", 0.20, 0.20, 29.62, Some(0.292)),
+    ("f64 corner 4 x=0.025 step=0.45", 0.24, 0.24, 5.84, Some(0.379)),
+    ("fixed corner 4 x=0.025 step=0.45", 0.25, 0.25, 5.67, Some(0.357)),
+    ("f64 corner 4 x=0.475 step=-0.3", 0.34, 0.34, 6.90, Some(0.793)),
+    ("fixed corner 4 x=0.475 step=-0.3", 0.47, 0.47, 6.82, Some(0.771)),
+    ("f64 corner 4 x=0.25 step=-0.05", 0.31, 0.34, 6.11, Some(0.565)),
+    ("fixed corner 4 x=0.25 step=-0.05", 0.03, 0.06, 4.41, Some(0.270)),
+    ("f64 corner 4 x=0.3 step=-0.02", 0.21, 0.21, 4.00, Some(0.169)),
+    ("fixed corner 4 x=0.3 step=-0.02", 0.15, 0.21, 4.38, Some(0.161)),
+    ("f64 corner 4 x=0.25 step=0.005", 0.38, 0.38, 0.00, Some(0.546)),
+    ("f64 corner 5 x=0.025 step=0.45", 1.26, 2.22, 0.00, Some(1.534)),
+    ("fixed corner 5 x=0.025 step=0.45", 1.25, 2.23, 0.00, Some(1.534)),
+    ("f64 corner 5 x=0.475 step=-0.3", 0.05, 0.08, 0.00, Some(0.970)),
+    ("fixed corner 5 x=0.475 step=-0.3", 0.40, 1.29, 1.41, Some(0.969)),
+    ("f64 corner 5 x=0.25 step=-0.05", 0.40, 0.42, 4.91, Some(0.243)),
+    ("fixed corner 5 x=0.25 step=-0.05", 0.42, 0.45, 4.91, Some(0.240)),
+    ("f64 corner 5 x=0.3 step=-0.02", 0.67, 0.67, 15.06, Some(0.248)),
+    ("fixed corner 5 x=0.3 step=-0.02", 0.42, 0.55, 14.39, Some(0.245)),
+    ("f64 corner 6 x=0.025 step=0.45", 1.74, 1.74, 3.63, Some(1.062)),
+    ("fixed corner 6 x=0.025 step=0.45", 3.37, 3.55, 3.66, None),
+    ("f64 corner 6 x=0.475 step=-0.3", 0.59, 0.88, 21.27, Some(0.656)),
+    ("fixed corner 6 x=0.475 step=-0.3", 1.07, 1.07, 19.36, Some(0.617)),
+    ("f64 corner 6 x=0.25 step=-0.05", 0.38, 0.59, 0.00, Some(0.838)),
+    ("fixed corner 6 x=0.25 step=-0.05", 0.44, 0.71, 0.00, Some(0.739)),
+    ("f64 corner 6 x=0.3 step=-0.02", 0.22, 0.22, 2.35, Some(0.148)),
+    ("fixed corner 6 x=0.3 step=-0.02", 0.15, 0.15, 2.47, Some(0.151)),
+    ("f64 corner 6 x=0.25 step=0.005", 0.38, 0.38, 20.87, Some(0.337)),
+    ("fixed corner 6 x=0.25 step=0.005", 0.39, 0.39, 20.87, Some(0.331)),
+    ("f64 corner 7 x=0.025 step=0.45", 0.84, 2.91, 0.00, Some(1.612)),
+    ("fixed corner 7 x=0.025 step=0.45", 0.78, 2.91, 0.00, Some(1.612)),
+    ("f64 corner 7 x=0.25 step=-0.05", 0.24, 0.24, 12.16, Some(0.826)),
+    ("fixed corner 7 x=0.25 step=-0.05", 0.12, 0.12, 9.48, Some(0.855)),
+    ("f64 corner 7 x=0.3 step=-0.02", 0.18, 0.18, 7.00, Some(0.635)),
+    ("fixed corner 7 x=0.3 step=-0.02", 0.09, 0.09, 7.63, Some(0.618)),
+    ("f64 corner 8 x=0.025 step=0.45", 6.29, 9.88, 19.04, None),
+    ("fixed corner 8 x=0.025 step=0.45", 7.03, 10.82, 16.86, None),
+    ("f64 corner 8 x=0.475 step=-0.3", 1.14, 5.16, 6.16, Some(1.606)),
+    ("fixed corner 8 x=0.475 step=-0.3", 1.28, 8.20, 10.86, Some(1.710)),
+    ("f64 corner 8 x=0.25 step=0.005", 0.14, 0.14, 4.15, Some(0.834)),
+    ("fixed corner 8 x=0.25 step=0.005", 0.13, 0.31, 2.96, Some(0.888)),
+];
+
+fn robust() -> (toml::Table, Envelope, std::path::PathBuf) {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples/drive/robust.toml");
+    let text = std::fs::read_to_string(&path).unwrap();
+    let table: toml::Table = text.parse().unwrap();
+    let env = Envelope::of_table(&table).unwrap().unwrap();
+    (table, env, path.parent().unwrap().to_owned())
+}
+
+struct Run {
+    name: String,
+    metrics: Metrics,
+    verdict: BarVerdict,
+}
+
+fn corner_runs() -> Vec<Run> {
+    let (table, env, dir) = robust();
+    let cases = env.corners();
+    let jobs: Vec<(&str, &envelope::Case)> = cases
+        .iter()
+        .flat_map(|c| ["f64", "fixed"].map(|b| (b, c)))
+        .collect();
+    jobs.par_iter()
+        .map(|(backend, case)| {
+            let mut t = env.apply(&table, case);
+            envelope::set(
+                &mut t,
+                "controller",
+                "backend",
+                toml::Value::String((*backend).into()),
+            );
+            let name = format!("{backend} {}", env.name(case));
+            let s = Scenario::from_table(t, &name, &dir).unwrap();
+            let mut c = drive::registry().build(&s).unwrap();
+            let metrics = sim::metrics(&sim::run(&s, &mut c, RunOptions::default()).unwrap());
+            let verdict = sim::bar(&metrics, case.mv.step, s.plant.m);
+            Run {
+                name,
+                metrics,
+                verdict,
+            }
+        })
+        .collect()
+}
+
+fn mm(x: f64) -> f64 {
+    (x * 1e5).round() / 1e2
+}
+
+#[test]
+fn the_corners_meet_the_bar_or_are_known_misses() {
+    let runs = corner_runs();
+    let (_, env, _) = robust();
+    // Nominal, every axis end, the combined corners; each over every move; both backends.
+    assert_eq!(runs.len(), 2 * env.corners().len());
+    assert!(runs.len() >= 2 * 30 * env.moves.len(), "{}", runs.len());
+    if std::env::var_os("FUZZYC_KNOWN_MISSES").is_some() {
+        println!("const KNOWN_MISSES: &[(&str, f64, f64, f64, Option<f64>)] = &[");
+        for r in runs.iter().filter(|r| !r.verdict.meets()) {
+            let m = &r.metrics;
+            // Rounded up to the 0.01 mm / 1 ms printed.
+            let up = |x: f64| (x * 1e5).ceil() / 1e2;
+            println!(
+                "    ({:?}, {:.2}, {:.2}, {:.2}, {}),",
+                r.name,
+                up(m.steady_state_error_m.abs()),
+                up(m.max_tail_error_m),
+                up(m.overshoot_m),
+                m.settling_time_s
+                    .band_2mm
+                    .map_or("None".into(), |t| format!("Some({t:.3})"))
+            );
+        }
+        println!("];");
+    }
+    let mut failures = Vec::new();
+    let mut now_met = Vec::new();
+    for (name, ..) in KNOWN_MISSES {
+        if !runs.iter().any(|r| r.name == *name) {
+            failures.push(format!("{name}: in KNOWN_MISSES but not a corner run"));
+        }
+    }
+    for r in &runs {
+        let m = &r.metrics;
+        let known = KNOWN_MISSES.iter().find(|k| k.0 == r.name);
+        match (r.verdict.meets(), known) {
+            (true, None) => {}
+            (true, Some(_)) => now_met.push(r.name.clone()),
+            (false, None) => failures.push(format!(
+                "{}: misses the bar ({}): final {} mm, tail {} mm, overshoot {} mm, settling {:?} s",
+                r.name,
+                r.verdict.misses().join(", "),
+                mm(m.steady_state_error_m.abs()),
+                mm(m.max_tail_error_m),
+                mm(m.overshoot_m),
+                m.settling_time_s.band_2mm
+            )),
+            (false, Some(&(_, fin, tail, over, settle))) => {
+                let worse = |now: f64, was_mm: f64| now > was_mm * 1e-3 + SLACK_M;
+                let mut what = Vec::new();
+                if worse(m.steady_state_error_m.abs(), fin) {
+                    what.push(format!("final {} mm (was {fin})", mm(m.steady_state_error_m)));
+                }
+                if worse(m.max_tail_error_m, tail) {
+                    what.push(format!("tail {} mm (was {tail})", mm(m.max_tail_error_m)));
+                }
+                if worse(m.overshoot_m, over) {
+                    what.push(format!("overshoot {} mm (was {over})", mm(m.overshoot_m)));
+                }
+                match (m.settling_time_s.band_2mm, settle) {
+                    (None, Some(was)) => what.push(format!("never settles (was {was} s)")),
+                    (Some(t), Some(was)) if t > was + SLACK_S => {
+                        what.push(format!("settling {t:.3} s (was {was})"));
+                    }
+                    _ => {}
+                }
+                if !what.is_empty() {
+                    failures.push(format!("{}: worse: {}", r.name, what.join(", ")));
+                }
+            }
+        }
+    }
+    if !now_met.is_empty() {
+        eprintln!(
+            "known misses that now meet the bar (regenerate KNOWN_MISSES): {}",
+            now_met.join("; ")
+        );
+    }
+    assert!(
+        failures.is_empty(),
+        "{} of {} corner runs fail:\n{}",
+        failures.len(),
+        runs.len(),
+        failures.join("\n")
+    );
+}
+
+fn metrics(final_m: f64, tail: f64, over: f64, settle: Option<f64>) -> Metrics {
+    Metrics {
+        rise_time_s: None,
+        settling_time_s: Settling {
+            band_2mm: settle,
+            band_0_5mm: None,
+        },
+        overshoot_m: over,
+        steady_state_error_m: final_m,
+        max_tail_error_m: tail,
+        iae: 0.0,
+        peak_speed_mps: 0.0,
+        air_mass_kg: 0.0,
+        valve_reversals: 0,
+        hold_open_fraction: None,
+        hold_peak_u: None,
+        stray_stop_periods: 0,
+    }
+}
+
+/// The bar's verdict at its limits: 0.5 mm of final error (either sign), tail error and
+/// overshoot; into ±2 mm within 0.5 s for steps up to 300 mm with up to 2.5 kg, else 0.8 s.
+#[test]
+fn the_bar_at_its_limits() {
+    let ok = metrics(-0.5e-3, 0.5e-3, 0.5e-3, Some(0.5));
+    assert!(sim::bar(&ok, -0.3, 2.5).meets());
+    let v = sim::bar(&metrics(-0.51e-3, 0.2e-3, 0.0, Some(0.1)), 0.1, 1.0);
+    assert_eq!(v.misses(), ["final"]);
+    let v = sim::bar(&metrics(0.0, 0.51e-3, 0.51e-3, Some(0.1)), 0.1, 1.0);
+    assert_eq!(v.misses(), ["tail", "overshoot"]);
+    // 0.6 s: late for 300 mm with 2.5 kg, in time for 301 mm or 2.6 kg.
+    let late = metrics(0.0, 0.0, 0.0, Some(0.6));
+    assert_eq!(sim::bar(&late, 0.3, 2.5).misses(), ["settling"]);
+    assert!(sim::bar(&late, 0.301, 2.5).meets());
+    assert!(sim::bar(&late, -0.2, 2.6).meets());
+    assert!(!sim::bar(&metrics(0.0, 0.0, 0.0, Some(0.81)), 0.45, 4.0).meets());
+    assert!(!sim::bar(&metrics(0.0, 0.0, 0.0, None), 0.45, 4.0).meets());
+}
+
+/// `[plant] F_c_ratio` gives `F_c` as a share of `F_s`, in a scenario and in a drive model;
+/// with `F_c` beside it, or outside 0–1, it is an error naming the key.
+#[test]
+fn f_c_ratio_sets_the_coulomb_force() {
+    let scenario = |plant: &str| {
+        Scenario::from_toml(
+            &format!("[plant]\n{plant}\n[run]\nduration = 0.01\n"),
+            "t",
+            Path::new("."),
+        )
+    };
+    let s = scenario("F_s = 12\nF_c_ratio = 0.5").unwrap();
+    assert_eq!(s.plant.f_c, 6.0);
+    let mut table: toml::Table = "[plant]\nF_c_ratio = 0.8\n[run]\nduration = 0.01\n"
+        .parse()
+        .unwrap();
+    envelope::set(&mut table, "plant", "F_s", toml::Value::Float(28.0));
+    let s = Scenario::from_table(table, "t", Path::new(".")).unwrap();
+    assert!((s.plant.f_c - 22.4).abs() < 1e-12);
+    let both = scenario("F_c = 10\nF_c_ratio = 0.5")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        both.contains("line 2") && both.contains("plant.F_c:") && both.contains("F_c_ratio"),
+        "{both}"
+    );
+    let e = scenario("F_c_ratio = 1.5").unwrap_err().to_string();
+    assert!(e.contains("plant.F_c_ratio") && e.contains("[0, 1]"), "{e}");
+    // In the controller's model.
+    let model = Scenario::from_toml(
+        "[controller]\nkind = \"hybrid\"\n[controller.model]\nF_s = 10\nF_c_ratio = 0.6\n\
+         [run]\nduration = 0.01\n",
+        "t",
+        Path::new("."),
+    )
+    .unwrap();
+    let m =
+        fuzzyc::drive::model::DriveModel::of_controller(&model.controller.params, Path::new("."))
+            .unwrap();
+    assert!((m.params().f_c - 6.0).abs() < 1e-12);
+}
