@@ -9,12 +9,12 @@ use crate::fmt::{class_name_form, expr_text, hedge_name, number};
 use crate::ir::*;
 use std::fmt::Write as _;
 
-/// `module` with every rule of an `.fll` numbered in order (FLL rules have no numbers; FCL
-/// would write a run of unnumbered rules that forms a table as a `RULETABLE`, which reads back
-/// after the numbered rules, so in another order).
+/// `module` with every rule of an `.fll` or `.fis` numbered in order (their rules have no
+/// numbers; FCL would write a run of unnumbered rules that forms a table as a `RULETABLE`,
+/// which reads back after the numbered rules, so in another order).
 pub fn numbered_for_fcl(module: &Module) -> Module {
     let mut m = module.clone();
-    if m.dialect == Dialect::Fll {
+    if matches!(m.dialect, Dialect::Fll | Dialect::Fis) {
         for b in &mut m.blocks {
             for (_, rb) in b.rule_blocks.iter_mut() {
                 for (i, r) in rb.rules.iter_mut().enumerate() {
@@ -26,10 +26,95 @@ pub fn numbered_for_fcl(module: &Module) -> Module {
     m
 }
 
-/// What canonical FCL cannot express: what only an `.fll` says.
+/// FCL's reserved words (`front/fcl.pest`, `reserved`): no name may be one, in any case.
+const FCL_RESERVED: &[&str] = &[
+    "END_FUNCTION_BLOCK",
+    "END_VAR",
+    "END_FUZZIFY",
+    "END_DEFUZZIFY",
+    "END_RULEBLOCK",
+    "END_OPTION",
+    "END_RULETABLE",
+    "VAR_INPUT",
+    "VAR_OUTPUT",
+    "FUNCTION_BLOCK",
+    "FUZZIFY",
+    "DEFUZZIFY",
+    "DEFAULT",
+    "RULEBLOCK",
+    "RULETABLE",
+    "RULE",
+    "RANGE",
+    "OPTION",
+    "OR",
+    "TERM",
+    "THEN",
+    "ACCU",
+    "ACT",
+    "AND",
+    "IF",
+    "IS",
+    "METHOD",
+    "WITH",
+    "NOT",
+    "LOCK",
+    "ENABLED",
+];
+
+/// Whether FCL reads `name` as one identifier: an ASCII letter or `_`, then letters, digits
+/// and `_`, not a reserved word.
+fn fcl_name(name: &str) -> bool {
+    name.chars()
+        .next()
+        .is_some_and(|c| c.is_ascii_alphabetic() || c == '_')
+        && name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_')
+        && !FCL_RESERVED.iter().any(|r| r.eq_ignore_ascii_case(name))
+}
+
+/// Whether FLL reads `name` as one name (`front/fll.rs`: a letter or `_`, then letters,
+/// digits, `_` and `.`, not a rule keyword).
+fn fll_name(name: &str) -> bool {
+    name.chars()
+        .next()
+        .is_some_and(|c| c.is_alphabetic() || c == '_')
+        && name
+            .chars()
+            .all(|c| c.is_alphanumeric() || c == '_' || c == '.')
+        && !["if", "then", "is", "and", "or", "with"].contains(&name)
+}
+
+/// The names of `b` (block, variables, terms, named rule blocks) that `ok` rejects, each as a
+/// refusal naming it (MATLAB's `.fis` quotes its names, so they may hold spaces or `-`).
+fn name_refusals(b: &FunctionBlock, target: &str, ok: fn(&str) -> bool) -> Vec<String> {
+    let mut out = Vec::new();
+    let mut check = |what: &str, name: &str| {
+        if !ok(name) {
+            out.push(format!(
+                "{what} `{name}` is not a name {target} can read (rename it)"
+            ));
+        }
+    };
+    check("function block", &b.name);
+    for (_, v) in b.variables.iter() {
+        check("variable", &v.name);
+        for &t in &v.terms {
+            check("term", &b.terms[t].name);
+        }
+    }
+    for (_, rb) in b.rule_blocks.iter() {
+        if let Some(n) = &rb.name {
+            check("rule block", n);
+        }
+    }
+    out
+}
+
+/// What canonical FCL cannot express: what only an `.fll` says, and names only a `.fis` can
+/// hold.
 pub fn fcl_refusals(module: &Module) -> Vec<String> {
     let mut out = Vec::new();
     for b in &module.blocks {
+        out.extend(name_refusals(b, "FCL", fcl_name));
         for (_, rb) in b.rule_blocks.iter() {
             if !rb.activation.is_general() {
                 out.push(format!(
@@ -245,6 +330,7 @@ pub fn to_fll(module: &Module) -> Result<String, Vec<String>> {
     let Some(b) = one_block(module, "an .fll", &mut refuse) else {
         return Err(refuse);
     };
+    refuse.extend(name_refusals(b, "FLL", fll_name));
     let mut out = String::new();
     let _ = writeln!(out, "Engine: {}", b.name);
     for (h, v) in b.variables.iter() {
@@ -554,9 +640,39 @@ pub fn to_fis(module: &Module) -> Result<String, Vec<String>> {
     }
     let mut agg: Option<Option<SNorm>> = None;
     let mut defuzz: Option<DefuzzMethod> = None;
-    for &(h, v) in &outputs {
+    // An output whose file names no ACCU is aggregated as its own profile decides (resolve):
+    // a `.fis` must name one, and writing `max` for fuzzylite's summed Sugeno output would
+    // mean less (fuzzylite's own FIS exporter does that).
+    let own = Semantics::from(module.dialect);
+    let (resolved, findings) = crate::resolve::resolve_all(
+        b,
+        &crate::resolve::Options {
+            semantics: own,
+            resolution: None,
+        },
+    );
+    for (oi, &(h, v)) in outputs.iter().enumerate() {
         let d = v.defuzz.as_ref();
-        match output_accu(b, h, v) {
+        let accu = output_accu(b, h, v).map(|a| {
+            a.or_else(|| {
+                let no_default = findings.iter().any(|f| {
+                    f.code == crate::codes::NO_ACCU && f.message.contains(&format!("`{}`", v.name))
+                });
+                if no_default {
+                    refuse.push(format!(
+                        "output `{}` has no ACCU and its profile gives none: a `.fis` names its \
+                         AggMethod",
+                        v.name
+                    ));
+                }
+                resolved
+                    .rule_blocks
+                    .iter()
+                    .find_map(|rb| rb.accu[oi])
+                    .filter(|_| !no_default)
+            })
+        });
+        match accu {
             Ok(a) => {
                 if agg.is_some_and(|x| x != a) {
                     refuse
