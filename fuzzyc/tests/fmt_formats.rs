@@ -883,7 +883,7 @@ fn fll_to_fcl_to_fll_keeps_the_meaning() {
     );
 }
 
-/// Each with its reason in docs/conformance.md.
+/// Each with its reason in docs/conformance.md ("`.fis` files that do not read").
 const FIS_NOT_READING: &[(&str, &str)] = &[
     (
         "tests/conformance/fuzzylite/cpp/examples/mamdani/Laundry.fis",
@@ -906,52 +906,24 @@ const FIS_NOT_READING: &[(&str, &str)] = &[
         "E0020",
     ),
     (
-        "tests/conformance/fuzzylite/cpp/examples/original/mamdani/SimpleDimmer.fis",
-        "E0302",
-    ),
-    (
-        "tests/conformance/fuzzylite/cpp/examples/original/mamdani/matlab/shower.fis",
-        "E0020",
-    ),
-    (
         "tests/conformance/fuzzylite/cpp/examples/original/mamdani/octave/investment_portfolio.fis",
         "E0121",
     ),
     (
-        "tests/conformance/fuzzylite/cpp/examples/original/takagi-sugeno/SimpleDimmer.fis",
-        "E0020",
-    ),
-    (
         "tests/conformance/fuzzylite/cpp/examples/original/takagi-sugeno/approximation.fis",
-        "E0302",
+        "E0020",
     ),
     (
         "tests/conformance/fuzzylite/cpp/examples/original/takagi-sugeno/matlab/juggler.fis",
-        "E0020",
-    ),
-    (
-        "tests/conformance/fuzzylite/cpp/examples/original/takagi-sugeno/matlab/slbb.fis",
-        "E0020",
-    ),
-    (
-        "tests/conformance/fuzzylite/cpp/examples/original/takagi-sugeno/matlab/slcp.fis",
-        "E0020",
+        "E0205",
     ),
     (
         "tests/conformance/fuzzylite/cpp/examples/original/takagi-sugeno/matlab/slcp1.fis",
         "E0020",
     ),
     (
-        "tests/conformance/fuzzylite/cpp/examples/original/takagi-sugeno/matlab/slcpp1.fis",
-        "E0020",
-    ),
-    (
         "tests/conformance/fuzzylite/cpp/examples/original/takagi-sugeno/matlab/sltbu.fis",
-        "E0020",
-    ),
-    (
-        "tests/conformance/fuzzylite/cpp/examples/original/takagi-sugeno/matlab/sltbu_fl.fis",
-        "E0020",
+        "E0006",
     ),
     (
         "tests/conformance/fuzzylite/cpp/examples/original/takagi-sugeno/octave/sugeno_tip_calculator.fis",
@@ -959,7 +931,7 @@ const FIS_NOT_READING: &[(&str, &str)] = &[
     ),
     (
         "tests/conformance/fuzzylite/cpp/examples/original/tsukamoto/tsukamoto.fis",
-        "E0302",
+        "E0020",
     ),
     (
         "tests/conformance/fuzzylite/cpp/examples/takagi-sugeno/approximation.fis",
@@ -989,10 +961,10 @@ fn fis_to_fll_to_fis_keeps_the_meaning() {
     expect(
         &t,
         &Expected {
-            carried: 48,
-            exact: 48,
-            refused_files: 9,
-            refused: &[("a name", 9)],
+            carried: 53,
+            exact: 53,
+            refused_files: 11,
+            refused: &[("a name", 11)],
             refused_back_files: 7,
             refused_back: &[("a term shape", 7), ("one method per system", 2)],
             not_reading: FIS_NOT_READING,

@@ -286,6 +286,12 @@ struct VarSec {
     name: String,
     name_span: Span,
     range: Option<Range>,
+    /// fuzzylite 5's `Enabled=0|1` (1 when absent).
+    enabled: bool,
+    /// fuzzylite 5's output keys `Default=` (`nan`: none), `LockPrevious=0|1`, `LockRange=0|1`.
+    default: DefaultValue,
+    lock_previous: bool,
+    lock_range: bool,
     /// label, type, params, line span, index k of `MFk`.
     mfs: Vec<(String, Shape, Span)>,
 }
@@ -407,7 +413,11 @@ pub fn compile(source: &SourceFile) -> Result<Checked, Vec<Diagnostic>> {
             "a custom {what} `{n}` (a user M-file) cannot be read: fuzzyc has no MATLAB to run it"
         )
     };
+    // fuzzylite 5's exporter writes `''` for a norm its engine does not have: not given.
     let and = method("AndMethod", &mut sink).and_then(|(n, s)| {
+        if n.is_empty() {
+            return None;
+        }
         let t = tnorm(&n);
         if t.is_none() {
             sink.err_help(
@@ -420,6 +430,9 @@ pub fn compile(source: &SourceFile) -> Result<Checked, Vec<Diagnostic>> {
         t
     });
     let or = method("OrMethod", &mut sink).and_then(|(n, s)| {
+        if n.is_empty() {
+            return None;
+        }
         let t = snorm(&n);
         if t.is_none() {
             sink.err_help(
@@ -432,6 +445,9 @@ pub fn compile(source: &SourceFile) -> Result<Checked, Vec<Diagnostic>> {
         t
     });
     let imp = method("ImpMethod", &mut sink).and_then(|(n, s)| {
+        if n.is_empty() {
+            return None;
+        }
         let t = tnorm(&n);
         if t.is_none() {
             sink.err_help(
@@ -446,6 +462,9 @@ pub fn compile(source: &SourceFile) -> Result<Checked, Vec<Diagnostic>> {
     let agg_entry = method("AggMethod", &mut sink);
     let agg_span = agg_entry.as_ref().map(|(_, s)| *s);
     let agg = agg_entry.and_then(|(n, s)| {
+        if n.is_empty() {
+            return None;
+        }
         let t = snorm(&n);
         if t.is_none() {
             sink.err_help(
@@ -633,7 +652,7 @@ pub fn compile(source: &SourceFile) -> Result<Checked, Vec<Diagnostic>> {
             kind: *kind,
             range: v.range,
             terms: Vec::new(),
-            enabled: true,
+            enabled: v.enabled,
             defuzz: None,
             lock_range: false,
         });
@@ -667,10 +686,10 @@ pub fn compile(source: &SourceFile) -> Result<Checked, Vec<Diagnostic>> {
             };
             variables.get_mut(h).defuzz = Some(Defuzz {
                 method,
-                default: DefaultValue::Missing,
+                default: v.default,
                 accu: None,
-                lock_previous: false,
-                lock_range: false,
+                lock_previous: v.lock_previous,
+                lock_range: v.lock_range,
                 resolution: None,
             });
         }
@@ -813,9 +832,52 @@ fn read_var(s: &Section, kind: VarKind, fis_type: FisType, sink: &mut Sink) -> (
     }
     let mut mfs: Vec<(usize, String, Shape, Span)> = Vec::new();
     let mut n_declared = None;
+    let mut enabled = true;
+    let (mut default, mut lock_previous, mut lock_range) = (DefaultValue::Missing, false, false);
     for e in &s.entries {
         let k = e.key.to_ascii_lowercase();
         if k == "name" || k == "range" {
+            continue;
+        }
+        let vspan = Span::new(e.at, e.at + e.value.len());
+        let flag = |sink: &mut Sink| match e.value.trim() {
+            "1" => Some(true),
+            "0" => Some(false),
+            other => {
+                sink.err(
+                    codes::BAD_NUMBER,
+                    format!("`{}` is 0 or 1, found `{other}`", e.key),
+                    vspan,
+                );
+                None
+            }
+        };
+        // fuzzylite 5's exporter writes these; MATLAB has none of them.
+        if k == "enabled" {
+            enabled = flag(sink).unwrap_or(true);
+            continue;
+        }
+        if kind == VarKind::Output && (k == "lockprevious" || k == "lockrange") {
+            let on = flag(sink).unwrap_or(false);
+            if k == "lockprevious" {
+                lock_previous = on;
+            } else {
+                lock_range = on;
+            }
+            continue;
+        }
+        if kind == VarKind::Output && k == "default" {
+            match e.value.trim().to_ascii_lowercase().as_str() {
+                "nan" | "-nan" => default = DefaultValue::Missing,
+                v => match v.parse::<f64>() {
+                    Ok(x) if x.is_finite() => default = DefaultValue::Value(x),
+                    _ => sink.err(
+                        codes::BAD_NUMBER,
+                        format!("`Default` is a number or nan, found `{}`", e.value),
+                        vspan,
+                    ),
+                },
+            }
             continue;
         }
         if k == "nummfs" {
@@ -879,6 +941,10 @@ fn read_var(s: &Section, kind: VarKind, fis_type: FisType, sink: &mut Sink) -> (
             name,
             name_span,
             range,
+            enabled,
+            default,
+            lock_previous,
+            lock_range,
             mfs: ordered,
         },
         kind,
@@ -941,10 +1007,20 @@ fn read_mf(
     let inner = &inner[..inner.len() - 1];
     let params_at = e.at + (v.len() - rest.len()) + 1;
     let params_span = Span::new(params_at - 1, e.at + v.len());
-    let p: Vec<f64> = numbers(inner, params_at, sink)?
+    let mut p: Vec<f64> = numbers(inner, params_at, sink)?
         .into_iter()
         .map(|(x, _)| x)
         .collect();
+    // Older toolbox versions keep a variable's MF parameters in one matrix, padded with zeros
+    // to its longest row, and write the padding (`'trimf',[-10 0 10 0]`); the MF functions
+    // read their first parameters only, as fis.c does. Extra zeros are dropped; anything else
+    // extra is an arity error.
+    if let Some(n) = fixed_arity(&ty)
+        && p.len() > n
+        && p[n..].iter().all(|x| *x == 0.0)
+    {
+        p.truncate(n);
+    }
     let arity = |n: usize, sink: &mut Sink| {
         if p.len() == n {
             true
@@ -1149,6 +1225,18 @@ fn read_mf(
         }
     };
     Some((label, shape))
+}
+
+/// The number of parameters of an MF type with a fixed number of them.
+fn fixed_arity(ty: &str) -> Option<usize> {
+    Some(match ty {
+        "constant" => 1,
+        "gaussmf" | "sigmf" | "smf" | "zmf" | "rampmf" | "rectmf" | "concavemf" | "spikemf"
+        | "binarymf" | "cosinemf" => 2,
+        "trimf" | "gbellmf" => 3,
+        "trapmf" | "gauss2mf" | "dsigmf" | "psigmf" | "pimf" => 4,
+        _ => return None,
+    })
 }
 
 /// One rule line, read.
