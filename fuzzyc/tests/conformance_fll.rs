@@ -12,12 +12,38 @@ use fuzzyc::interp::{Engine, EngineOptions};
 use fuzzyc::ir::{Dialect, Semantics};
 use std::path::{Path, PathBuf};
 
+/// How one file compares with its `.fld`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Measure {
+    rows: usize,
+    /// The largest |Δ| over all rows and outputs (∞ for a NaN against a number).
+    max_abs: f64,
+    /// Values beyond the tolerance.
+    bad: usize,
+}
+
 fn compare(fll: &Path, fld: &Path) -> Result<String, String> {
-    let module = compile(fll)?;
+    let m = measure(fll, fld, |_| {})?;
+    let detail = format!(
+        "{} rows, max |Δ| {:.2e}, {} values off",
+        m.rows, m.max_abs, m.bad
+    );
+    if m.bad == 0 { Ok(detail) } else { Err(detail) }
+}
+
+/// Compares `fll` (changed by `edit` first) with `fld` on the regenerated grid.
+fn measure(
+    fll: &Path,
+    fld: &Path,
+    edit: impl Fn(&mut fuzzyc::ir::FunctionBlock),
+) -> Result<Measure, String> {
+    let mut module = compile(fll)?;
     if module.dialect != Dialect::Fll {
         return Err(format!("read as {:?}, not FLL", module.dialect));
     }
-    let block = module.blocks.first().ok_or("no engine")?;
+    let block = module.blocks.first_mut().ok_or("no engine")?;
+    edit(block);
+    let block = &*block;
     let mut engine = Engine::new(
         block,
         &EngineOptions {
@@ -67,7 +93,7 @@ fn compare(fll: &Path, fld: &Path) -> Result<String, String> {
     let mut idx = vec![0usize; ni];
     let mut inputs = vec![0.0; ni];
     let mut out = vec![0.0; no];
-    let (mut max_rel, mut bad) = (0.0f64, 0usize);
+    let (mut max_abs, mut bad) = (0.0f64, 0usize);
     for row in &table.rows {
         for k in 0..ni {
             let (lo, hi) = ranges[k];
@@ -94,18 +120,14 @@ fn compare(fll: &Path, fld: &Path) -> Result<String, String> {
             if d.is_nan() || d > tolerance[k] {
                 bad += 1;
             }
-            max_rel = max_rel.max(if d.is_nan() {
-                f64::INFINITY
-            } else {
-                d / tolerance[k] * 1e-9
-            });
+            max_abs = max_abs.max(if d.is_nan() { f64::INFINITY } else { d });
         }
     }
-    let detail = format!(
-        "{} rows, max |Δ|/tolerance·1e-9 {max_rel:.2e}, {bad} values off",
-        table.rows.len()
-    );
-    if bad == 0 { Ok(detail) } else { Err(detail) }
+    Ok(Measure {
+        rows: table.rows.len(),
+        max_abs,
+        bad,
+    })
 }
 
 fn files(dir: &Path, out: &mut Vec<PathBuf>) {
@@ -205,4 +227,92 @@ fn juggler_fll_duplicate_term_names_are_rejected() {
     let path = corpus().join("fuzzylite/pyfuzzylite/examples/takagi_sugeno/matlab/juggler.fll");
     let err = compile(&path).unwrap_err();
     assert!(err.contains("E0104") && err.contains("out1mf"), "{err}");
+}
+
+/// fuzzylite 6 fires a rule only when `Op::isGt(degree, 0)`, i.e. when its degree is at least
+/// fuzzylite's 1e-6 tolerance: the `.fll` activation `Threshold >= 1e-6` computes that.
+fn fuzzylite6_threshold(block: &mut fuzzyc::ir::FunctionBlock) {
+    for (_, rb) in block.rule_blocks.iter_mut() {
+        assert!(rb.activation.is_general());
+        rb.activation = fuzzyc::ir::Activation::Threshold {
+            comparison: fuzzyc::ir::Comparison::Ge,
+            value: 1e-6,
+        };
+    }
+}
+
+/// The C++ files that do not match their C++ `.fld` (`CPP_EXPECTED_FAIL` but juggler), with
+/// what each measures as read (max |Δ|, values beyond the tolerance) and once fuzzylite 6's
+/// rule threshold is emulated (values off then): every one but `Laundry` then matches.
+/// `Laundry` (two `MeanOfMaximum 500` outputs, rules on an output) is not explained by the
+/// threshold alone: fuzzylite 6 also takes a maximum's middle on the first maximal plateau,
+/// which the interpreter does not compute (INDEX.tsv's emulation of both matches it to
+/// 1.4e-14; docs/conformance.md).
+const CPP_MEASURED: &[(&str, f64, usize, usize)] = &[
+    ("mamdani/Laundry", 16.06938053097347, 44, 1036),
+    ("mamdani/matlab/tank", 2.638321079939665e-6, 540, 0),
+    ("mamdani/matlab/tipper", 2.0281525357823682e-5, 264, 0),
+    ("mamdani/matlab/tipper1", 3.7179472208492825e-5, 376, 0),
+    (
+        "mamdani/octave/investment_portfolio",
+        7.078199146803854e-6,
+        26,
+        0,
+    ),
+    (
+        "takagi-sugeno/matlab/invkine1",
+        1.5826923722386255e-3,
+        1024,
+        0,
+    ),
+    (
+        "takagi-sugeno/matlab/invkine2",
+        2.0088188437057397e-3,
+        1011,
+        0,
+    ),
+    ("takagi-sugeno/matlab/tanksg", 2.6448155481251234e-6, 542, 0),
+    (
+        "takagi-sugeno/matlab/tippersg",
+        1.6820716347787368e-5,
+        220,
+        0,
+    ),
+    (
+        "takagi-sugeno/octave/sugeno_tip_calculator",
+        4.60017156811432e-6,
+        30,
+        0,
+    ),
+];
+
+#[test]
+fn cpp_misses_are_fuzzylite6s_quirks_as_measured() {
+    let root = corpus().join("fuzzylite/cpp/examples");
+    let mut got = Vec::new();
+    for (name, ..) in CPP_MEASURED {
+        let fll = root.join(format!("{name}.fll"));
+        let fld = fll.with_extension("fld");
+        let as_read = measure(&fll, &fld, |_| {}).unwrap();
+        let emulated = measure(&fll, &fld, fuzzylite6_threshold).unwrap();
+        eprintln!(
+            "(\"{name}\", {:e}, {}, {}),",
+            as_read.max_abs, as_read.bad, emulated.bad
+        );
+        got.push((*name, as_read.max_abs, as_read.bad, emulated.bad));
+    }
+    for ((name, max, bad, after), (_, gmax, gbad, gafter)) in CPP_MEASURED.iter().zip(&got) {
+        assert!(
+            (gmax - max).abs() <= 1e-3 * max && gbad == bad && gafter == after,
+            "{name}: measured max |Δ| {gmax:e}, {gbad} off, {gafter} off emulated; expected \
+             {max:e}, {bad}, {after}"
+        );
+    }
+    let listed: Vec<&str> = CPP_MEASURED.iter().map(|m| m.0).collect();
+    let expected: Vec<&str> = CPP_EXPECTED_FAIL
+        .iter()
+        .copied()
+        .filter(|f| !f.contains("juggler"))
+        .collect();
+    assert_eq!(listed, expected);
 }

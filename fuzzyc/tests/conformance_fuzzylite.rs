@@ -14,8 +14,20 @@ const TOLERANCE: f64 = 5e-10;
 
 /// Compares one FCL with one FLD; `Err` says why it does not conform.
 fn compare(fcl: &Path, fld: &Path) -> Result<String, String> {
-    let module = compile(fcl)?;
-    let block = module.blocks.first().ok_or("no FUNCTION_BLOCK")?;
+    compare_module(&compile(fcl)?, fld).map_err(|(e, _)| e)
+}
+
+/// Compares a read file with one FLD; `Err` says why it does not conform, with its max |Δ|
+/// and values off when it evaluates.
+fn compare_module(
+    module: &fuzzyc::ir::Module,
+    fld: &Path,
+) -> Result<String, (String, Option<(f64, usize)>)> {
+    let plain = |e: String| (e, None);
+    let block = module
+        .blocks
+        .first()
+        .ok_or_else(|| plain("no FUNCTION_BLOCK".into()))?;
     let mut engine = Engine::new(
         block,
         &EngineOptions {
@@ -23,8 +35,8 @@ fn compare(fcl: &Path, fld: &Path) -> Result<String, String> {
             resolution: None,
         },
     )
-    .map_err(|e| e[0].to_string())?;
-    let table = read_table(fld, true)?;
+    .map_err(|e| plain(e[0].to_string()))?;
+    let table = read_table(fld, true).map_err(plain)?;
     let ni = engine.input_names().len();
     let no = engine.output_names().len();
     // FLD columns: inputs then outputs, by name.
@@ -33,26 +45,29 @@ fn compare(fcl: &Path, fld: &Path) -> Result<String, String> {
         .input_names()
         .iter()
         .map(|n| col(n).ok_or(format!("input `{n}` not in the FLD header")))
-        .collect::<Result<_, _>>()?;
+        .collect::<Result<_, _>>()
+        .map_err(plain)?;
     let out_cols: Vec<usize> = engine
         .output_names()
         .iter()
         .map(|n| col(n).ok_or(format!("output `{n}` not in the FLD header")))
-        .collect::<Result<_, _>>()?;
+        .collect::<Result<_, _>>()
+        .map_err(plain)?;
     // The exact grid: r = floor(1024^(1/n)) − 1 steps per input, the last input fastest.
     let ranges: Vec<(f64, f64)> = block
         .inputs()
         .map(|(_, v)| v.range.map(|r| (r.min, r.max)).ok_or("input without RANGE"))
-        .collect::<Result<_, _>>()?;
+        .collect::<Result<_, _>>()
+        .map_err(|e: &str| plain(e.into()))?;
     // Points per input; the small epsilon guards 1024^(1/n) computed just below an integer.
     let r = ((1024f64).powf(1.0 / ni as f64) + 1e-9).floor() as usize;
     let steps = r - 1;
     let total = r.pow(ni as u32);
     if total != table.rows.len() {
-        return Err(format!(
+        return Err(plain(format!(
             "grid of {total} rows, FLD has {}",
             table.rows.len()
-        ));
+        )));
     }
     let mut idx = vec![0usize; ni];
     let mut inputs = vec![0.0; ni];
@@ -64,7 +79,10 @@ fn compare(fcl: &Path, fld: &Path) -> Result<String, String> {
             inputs[k] = lo + idx[k] as f64 * (hi - lo) / steps as f64;
             let printed = row[in_cols[k]];
             if (inputs[k] - printed).abs() > 1e-6 * (1.0 + printed.abs()) {
-                return Err(format!("grid mismatch: {} vs printed {printed}", inputs[k]));
+                return Err(plain(format!(
+                    "grid mismatch: {} vs printed {printed}",
+                    inputs[k]
+                )));
             }
         }
         for k in (0..ni).rev() {
@@ -94,7 +112,11 @@ fn compare(fcl: &Path, fld: &Path) -> Result<String, String> {
         "{} rows, max |Δ| {max_diff:.2e}, {bad} values off",
         table.rows.len()
     );
-    if bad == 0 { Ok(detail) } else { Err(detail) }
+    if bad == 0 {
+        Ok(detail)
+    } else {
+        Err((detail, Some((max_diff, bad))))
+    }
 }
 
 fn outcome(name: String, r: Result<String, String>) -> Outcome {
@@ -342,3 +364,120 @@ const FIS_EXPECTED_FAIL: &[&str] = &[
     // `Range=[0 0]` written for the output (E0205).
     "takagi-sugeno/matlab/juggler",
 ];
+
+/// How a `.fis` export that does not pass misses.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Miss {
+    /// It does not read: the code and words of its first error.
+    Refused(&'static str, &'static str),
+    /// It evaluates: max |Δ| and values beyond 5e-10.
+    Off(f64, usize),
+}
+
+/// Every `.fis` export of `FIS_EXPECTED_FAIL`, with what it gives (a change either way fails).
+const FIS_MEASURED: &[(&str, Miss)] = &[
+    ("hybrid/tipper", Miss::Off(3.2157258059999982, 320)),
+    (
+        "takagi-sugeno/octave/heart_disease_risk",
+        Miss::Off(0.63508064516129, 48),
+    ),
+    (
+        "takagi-sugeno/octave/linear_tip_calculator",
+        Miss::Off(0.3582652415675689, 196),
+    ),
+    (
+        "mamdani/Laundry",
+        Miss::Refused("E0121", "rule with no condition"),
+    ),
+    (
+        "mamdani/SimpleDimmerChained",
+        Miss::Refused("E0121", "rule with no condition"),
+    ),
+    (
+        "mamdani/SimpleDimmerInverse",
+        Miss::Refused("E0121", "rule with no condition"),
+    ),
+    (
+        "mamdani/octave/investment_portfolio",
+        Miss::Refused("E0121", "hedge 3 is not read"),
+    ),
+    (
+        "takagi-sugeno/octave/sugeno_tip_calculator",
+        Miss::Refused("E0121", "hedge 3 is not read"),
+    ),
+    (
+        "takagi-sugeno/approximation",
+        Miss::Refused("E0020", "NumMFs=1 but [Output2] defines 0 MFs"),
+    ),
+    (
+        "takagi-sugeno/matlab/juggler",
+        Miss::Refused("E0205", "`Range=[0 0]`: min must be below max"),
+    ),
+];
+
+/// Each miss as measured; the three whose exporter wrote `AggMethod='max'` for a summed Sugeno
+/// output match once that output is summed.
+#[test]
+fn fis_export_misses_as_measured() {
+    let root = corpus().join("fuzzylite");
+    let index = std::fs::read_to_string(root.join("INDEX.tsv")).unwrap();
+    let row = |example: &str| -> (std::path::PathBuf, std::path::PathBuf) {
+        let line = index
+            .lines()
+            .find(|l| l.split('\t').next() == Some(example))
+            .unwrap();
+        let cols: Vec<&str> = line.split('\t').collect();
+        (root.join(cols[1]).with_extension("fis"), root.join(cols[3]))
+    };
+    let mut wrong = Vec::new();
+    for (example, want) in FIS_MEASURED {
+        let (fis, fld) = row(example);
+        let text = std::fs::read_to_string(&fis).unwrap();
+        let read = fuzzyc::front::compile(
+            &fuzzyc::diag::SourceFile::new(fis.display().to_string(), &text),
+            &Default::default(),
+        );
+        let got = match &read {
+            Err(d) => {
+                let e = d.iter().find(|d| d.is_error()).unwrap();
+                match want {
+                    Miss::Refused(code, words) if e.code == *code && e.message.contains(words) => {
+                        *want
+                    }
+                    _ => Miss::Refused(e.code, "(other words)"),
+                }
+            }
+            Ok(c) => match compare_module(&c.module, &fld) {
+                Ok(_) => Miss::Off(0.0, 0),
+                Err((e, None)) => panic!("{example}: {e}"),
+                Err((_, Some((max, bad)))) => Miss::Off(max, bad),
+            },
+        };
+        eprintln!("    (\"{example}\", {got:?}),");
+        let same = match (got, want) {
+            (Miss::Off(gm, gb), Miss::Off(m, b)) => gb == *b && (gm - m).abs() <= 1e-3 * m,
+            _ => got == *want,
+        };
+        if !same {
+            wrong.push(format!("{example}: {got:?}, expected {want:?}"));
+        }
+        if matches!(want, Miss::Off(..)) {
+            assert!(text.contains("AggMethod='max'"), "{example}");
+            // The Sugeno outputs summed, as their engine has them (a hybrid export's Mamdani
+            // output keeps `max`): the output's own ACCU wins over the system's.
+            let mut module = read.as_ref().unwrap().module.clone();
+            for (_, v) in module.blocks[0].variables.iter_mut() {
+                if let Some(d) = v.defuzz.as_mut()
+                    && d.method.is_some_and(|m| !m.is_integral())
+                {
+                    d.accu = Some(fuzzyc::ir::SNorm::Sum);
+                }
+            }
+            let r = compare_module(&module, &fld);
+            assert!(r.is_ok(), "{example} with its Sugeno output summed: {r:?}");
+        }
+    }
+    assert!(wrong.is_empty(), "{wrong:#?}");
+    let listed: Vec<&str> = FIS_MEASURED.iter().map(|m| m.0).collect();
+    assert_eq!(listed, FIS_EXPECTED_FAIL);
+}

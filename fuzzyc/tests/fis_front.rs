@@ -173,3 +173,98 @@ fn custom_methods_are_named() {
     assert_eq!(d[0].code, "E0301");
     assert!(d[0].message.contains("mydefuzz") && d[0].message.contains("M-file"));
 }
+
+/// `(code, line, column, text under the span)` of each diagnostic, 1-based.
+fn places(text: &str) -> Vec<(&'static str, usize, usize, String)> {
+    let diags = read("x.fis", text).err().unwrap();
+    diags
+        .iter()
+        .map(|d| {
+            let (s, e) = (d.span().start as usize, d.span().end as usize);
+            assert!(e <= text.len(), "{d:?} outside the file");
+            let line = text[..s].matches('\n').count() + 1;
+            let col = s - text[..s].rfind('\n').map_or(0, |i| i + 1) + 1;
+            (d.code, line, col, text[s..e].to_owned())
+        })
+        .collect()
+}
+
+/// Each kind of bad input of issue 17's "Done when", with every diagnostic at its place.
+#[test]
+fn bad_input_is_diagnosed_at_its_place() {
+    let at = |code, line, col, text: &str| (code, line, col, text.to_owned());
+    // Truncated in an MF line: the broken value, the count it leaves wrong, the missing
+    // [Rules] at the end of the text.
+    let cut = &TIPPER[..TIPPER.find("[0 5 10]").unwrap() + 3];
+    assert_eq!(
+        places(cut),
+        [
+            at("E0020", 31, 1, "NumMFs=2"),
+            at("E0001", 32, 5, "'cheap':'trimf',[0"),
+            at("E0020", 32, 24, ""),
+        ]
+    );
+    let d = read("x.fis", cut).err().unwrap();
+    assert!(
+        d[2].message
+            .contains("no [Rules] section (the file may be truncated)")
+    );
+    // Truncated before [Rules].
+    let cut = &TIPPER[..TIPPER.find("[Rules]").unwrap()];
+    assert_eq!(places(cut), [at("E0020", 35, 1, "")]);
+    // Wrong section: a key in [System] that belongs to a variable; a misspelt section (its
+    // input is then missing, so each rule has one number too many).
+    let wrong = TIPPER
+        .replace("[Input2]", "[Inputs2]")
+        .replace("AggMethod='max'", "AggMethod='max'\nRange=[0 1]");
+    assert_eq!(
+        places(&wrong),
+        [
+            at("E0020", 5, 11, "2"),
+            at("E0020", 12, 1, "Range=[0 1]"),
+            at("E0020", 22, 1, "[Inputs2]"),
+            at("E0001", 37, 1, "1 1, 1 (1) : 2"),
+            at("E0001", 38, 1, "2 0, 2 (0.5) : 1"),
+            at("E0001", 39, 1, "-1 2, 2 (1) : 1"),
+        ]
+    );
+    let d = read("x.fis", &wrong).err().unwrap();
+    assert_eq!(d[1].message, "unknown key `Range` in [System]");
+    assert_eq!(d[2].message, "unknown section [Inputs2]");
+    // FCL given as `.fis`: each line before a section, then the missing [System].
+    assert_eq!(
+        places("FUNCTION_BLOCK x\nEND_FUNCTION_BLOCK\n"),
+        [
+            at("E0001", 1, 1, "FUNCTION_BLOCK x"),
+            at("E0001", 2, 1, "END_FUNCTION_BLOCK"),
+            at("E0020", 3, 1, ""),
+        ]
+    );
+    // Out-of-range indices: an input MF, an output MF, the weight, the connection.
+    let bad = TIPPER
+        .replace("1 1, 1 (1) : 2", "3 1, 1 (1) : 2")
+        .replace("2 0, 2 (0.5) : 1", "2 0, 4 (1.5) : 3");
+    assert_eq!(
+        places(&bad),
+        [
+            at("E0102", 36, 1, "3"),
+            at("E0102", 37, 6, "4"),
+            at("E0207", 37, 9, "1.5"),
+            at("E0121", 37, 16, "3"),
+        ]
+    );
+    let d = read("x.fis", &bad).err().unwrap();
+    assert_eq!(
+        d[0].message,
+        "MF index 3 out of range: input `service` has 2 MFs"
+    );
+    assert_eq!(
+        d[1].message,
+        "MF index 4 out of range: output `tip` has 2 MFs"
+    );
+    // Binary: the decoder names the byte and its place (line 2), before any parsing.
+    let text = b"[System]\nName='a\xff\xfeb'\n";
+    let d = decode("x.fis", text).error.unwrap();
+    assert_eq!((d.code, d.span().start, d.span().end), ("E0003", 16, 19));
+    assert!(d.labels[0].message.contains("0xFF"), "{d:?}");
+}

@@ -229,12 +229,12 @@ fn every_corpus_file_means_the_same_in_both_backends() {
     assert!(!failed, "{report}");
     amplified.sort();
     amplified.dedup();
-    // Each one in both copies, except `slcpp1` (its `original/` copy does not read).
+    // Each one in both copies (the `original/` ones are the toolbox's zero-padded files).
     let matched = |k: &&str| amplified.iter().filter(|n| n.ends_with(k)).count();
     let counts: Vec<usize> = AMPLIFIED.iter().map(matched).collect();
     assert_eq!(
         counts,
-        [2, 2, 2, 1, 2],
+        [2, 2, 2, 2, 2],
         "the known amplified files changed: {amplified:?}\n{report}"
     );
     // The back end must build most of what the project ships, not refuse its way to green.

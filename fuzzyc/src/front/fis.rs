@@ -348,6 +348,29 @@ pub fn compile(source: &SourceFile) -> Result<Checked, Vec<Diagnostic>> {
             );
         }
     }
+    const SYSTEM_KEYS: &[&str] = &[
+        "Name",
+        "Type",
+        "Version",
+        "NumInputs",
+        "NumOutputs",
+        "NumRules",
+        "AndMethod",
+        "OrMethod",
+        "ImpMethod",
+        "AggMethod",
+        "DefuzzMethod",
+    ];
+    for e in &system.entries {
+        if !SYSTEM_KEYS.iter().any(|k| k.eq_ignore_ascii_case(&e.key)) {
+            sink.err_help(
+                reg::FIS_STRUCTURE,
+                format!("unknown key `{}` in [System]", e.key),
+                e.line,
+                format!("[System] has the keys {}", SYSTEM_KEYS.join(" ")),
+            );
+        }
+    }
     let name =
         key(system, "Name").map_or_else(|| "fis".to_owned(), |e| unquote(&e.value).to_owned());
     let fis_type = match key(system, "Type") {
