@@ -104,8 +104,16 @@ fn truncated_binary_empty_and_out_of_range() {
     let cut = &GOOD[..GOOD.find("0.000 1.000 1.000\nOutputVariable").unwrap()];
     let d = errors("cut.fll", &format!("{cut}\nRuleBlock: r\n  rule: if a is"));
     let p = places(&format!("{cut}\nRuleBlock: r\n  rule: if a is"), &d);
-    assert!(p.iter().any(|x| x.0 == "E0110"), "{d:#?}");
-    assert!(p.iter().any(|x| x.0 == "E0001"), "{d:#?}");
+    // The term cut after its class (line 7, at `Triangle`), the rule cut after `is`.
+    assert_eq!(p, [("E0110", 7, 12), ("E0001", 9, 16)], "{d:#?}");
+    assert_eq!(
+        d[0].message,
+        "`Triangle` takes 3 parameters (a b c, optional height), found 0"
+    );
+    assert_eq!(
+        d[1].message,
+        "expected a term name, found the end of the line"
+    );
     // Binary.
     let decoded = diag::decode("b.fll".to_string(), b"Engine: e\n\0\x01\x02");
     assert_eq!(decoded.error.unwrap().code, "E0901");
@@ -120,6 +128,17 @@ fn truncated_binary_empty_and_out_of_range() {
         .replace("if a is lo then y is s", "if a is s then z is s")
         .replace("with 0.5", "with 1.5");
     let d = errors("r.fll", &bad);
+    assert_eq!(
+        places(&bad, &d),
+        [
+            ("E0205", 4, 10),
+            ("E0102", 24, 17),
+            ("E0101", 24, 24),
+            ("E0207", 25, 37)
+        ]
+    );
+    assert_eq!(d[1].message, "undefined term `s` of variable `a`");
+    assert_eq!(d[2].message, "undefined variable `z`");
     let codes: Vec<&str> = d.iter().map(|d| d.code).collect();
     for c in ["E0205", "E0102", "E0101", "E0207"] {
         assert!(codes.contains(&c), "{c} missing: {codes:?}");
