@@ -109,12 +109,45 @@ fn name_refusals(b: &FunctionBlock, target: &str, ok: fn(&str) -> bool) -> Vec<S
     out
 }
 
-/// What canonical FCL cannot express: what only an `.fll` says, and names only a `.fis` can
-/// hold.
+/// Whether a condition uses one of the toolbox's numeric hedges.
+fn cond_toolbox_hedge(a: &Antecedent) -> bool {
+    match a {
+        Antecedent::Is { hedges, .. } => hedges.iter().any(|h| h.is_toolbox()),
+        Antecedent::Not { arg } => cond_toolbox_hedge(arg),
+        Antecedent::And { lhs, rhs } | Antecedent::Or { lhs, rhs } => {
+            cond_toolbox_hedge(lhs) || cond_toolbox_hedge(rhs)
+        }
+    }
+}
+
+/// A refusal for the toolbox's numeric hedges (MF index `k.3`), which only a `.fis` says.
+fn toolbox_hedge_refusals(b: &FunctionBlock, target: &str) -> Vec<String> {
+    let mut out = Vec::new();
+    for (_, rb) in b.rule_blocks.iter() {
+        for r in &rb.rules {
+            if cond_toolbox_hedge(&r.antecedent)
+                || r.consequents
+                    .iter()
+                    .any(|c| c.hedges.iter().any(|h| h.is_toolbox()))
+            {
+                out.push(format!(
+                    "a rule with the toolbox's numeric hedge (MF index `k.3`: μ³), which {target} \
+                     has no hedge for"
+                ));
+            }
+        }
+    }
+    out.dedup();
+    out
+}
+
+/// What canonical FCL cannot express: what only an `.fll` says, and names and hedges only a
+/// `.fis` can hold.
 pub fn fcl_refusals(module: &Module) -> Vec<String> {
     let mut out = Vec::new();
     for b in &module.blocks {
         out.extend(name_refusals(b, "FCL", fcl_name));
+        out.extend(toolbox_hedge_refusals(b, "FCL"));
         for (_, rb) in b.rule_blocks.iter() {
             if !rb.activation.is_general() {
                 out.push(format!(
@@ -331,6 +364,7 @@ pub fn to_fll(module: &Module) -> Result<String, Vec<String>> {
         return Err(refuse);
     };
     refuse.extend(name_refusals(b, "FLL", fll_name));
+    refuse.extend(toolbox_hedge_refusals(b, "FLL"));
     let mut out = String::new();
     let _ = writeln!(out, "Engine: {}", b.name);
     for (h, v) in b.variables.iter() {
@@ -847,7 +881,7 @@ pub fn to_fis(module: &Module) -> Result<String, Vec<String>> {
             );
             continue;
         }
-        let mut cells = vec![0i64; inputs.len()];
+        let mut cells = vec![0f64; inputs.len()];
         let mut ok = true;
         for p in props {
             let Antecedent::Is { var, term, hedges } = p else {
@@ -864,29 +898,42 @@ pub fn to_fis(module: &Module) -> Result<String, Vec<String>> {
                 .terms
                 .iter()
                 .position(|t| t == term)
-                .map_or(0, |i| i as i64 + 1);
-            let neg = match hedges.as_slice() {
-                [] => false,
-                [Hedge::Not] => true,
-                [h, ..] => {
-                    refuse.push(format!(
-                        "the hedge `{}`: a `.fis` rule has only NOT (a negative index)",
-                        hedge_name(*h)
-                    ));
-                    ok = false;
-                    false
-                }
+                .map_or(0, |i| i + 1);
+            // The reader's hedges, written back: `k.2` μ², `k.05` √μ, `k.3` μ³ …
+            let (neg, rest) = match hedges.as_slice() {
+                [Hedge::Not, rest @ ..] => (true, rest),
+                rest => (false, rest),
             };
-            if cells[k] != 0 {
+            let tenths = match rest {
+                [] => Some(0),
+                [Hedge::Very] => Some(20),
+                [Hedge::Somewhat] => Some(5),
+                [Hedge::Power(n)] => Some(*n),
+                _ => None,
+            };
+            let Some(tenths) = tenths else {
+                refuse.push(format!(
+                    "the hedge `{}` in a condition: a `.fis` rule has NOT (a negative index) and \
+                     the toolkit's powers (`k.2`, `k.05`, `k.3`, …)",
+                    rest.iter()
+                        .map(|h| hedge_name(*h))
+                        .collect::<Vec<_>>()
+                        .join(" ")
+                ));
+                ok = false;
+                continue;
+            };
+            if cells[k] != 0.0 {
                 refuse.push(format!(
                     "a rule that names input `{}` twice: a `.fis` rule has one cell per input",
                     b.variables[*var].name
                 ));
                 ok = false;
             }
-            cells[k] = if neg { -idx } else { idx };
+            let v = idx as f64 + f64::from(tenths) / 100.0;
+            cells[k] = if neg { -v } else { v };
         }
-        let mut outs = vec![0i64; outputs.len()];
+        let mut outs = vec![0f64; outputs.len()];
         for c in &r.consequents {
             let Some(k) = outputs.iter().position(|(h, _)| *h == c.var) else {
                 continue;
@@ -895,24 +942,35 @@ pub fn to_fis(module: &Module) -> Result<String, Vec<String>> {
                 .terms
                 .iter()
                 .position(|t| *t == c.term)
-                .map_or(0, |i| i as i64 + 1);
-            let neg = match c.hedges.as_slice() {
-                [] => false,
-                [Hedge::Not] => true,
-                [h, ..] => {
-                    refuse.push(format!(
-                        "the hedge `{}` in a conclusion: a `.fis` rule has only NOT",
-                        hedge_name(*h)
-                    ));
-                    ok = false;
-                    false
-                }
+                .map_or(0, |i| i + 1);
+            // A Sugeno conclusion's hedge acts on the rule's degree, as the IR's does: the
+            // toolkit's `degree ^ (1 / h)`. MATLAB's negative output index complements a
+            // Mamdani output MF (and is an error on a Sugeno one): not the IR's NOT.
+            let tenths = match c.hedges.as_slice() {
+                [] => Some(0),
+                [Hedge::Very] if sugeno => Some(5),
+                [Hedge::Somewhat] if sugeno => Some(20),
+                [Hedge::Root(n)] if sugeno => Some(*n),
+                _ => None,
             };
-            if outs[k] != 0 {
+            let Some(tenths) = tenths else {
+                refuse.push(format!(
+                    "the hedge `{}` in a conclusion: a `.fis` conclusion has only the toolkit's \
+                     powers of a Sugeno rule's degree",
+                    c.hedges
+                        .iter()
+                        .map(|h| hedge_name(*h))
+                        .collect::<Vec<_>>()
+                        .join(" ")
+                ));
+                ok = false;
+                continue;
+            };
+            if outs[k] != 0.0 {
                 refuse.push("a rule that concludes one output twice".into());
                 ok = false;
             }
-            outs[k] = if neg { -idx } else { idx };
+            outs[k] = idx as f64 + f64::from(tenths) / 100.0;
         }
         let w = r.consequents.first().map_or(1.0, |c| c.weight);
         if r.consequents.iter().any(|c| c.weight != w) {
@@ -924,12 +982,7 @@ pub fn to_fis(module: &Module) -> Result<String, Vec<String>> {
         if !ok {
             continue;
         }
-        let join = |v: &[i64]| {
-            v.iter()
-                .map(|x| x.to_string())
-                .collect::<Vec<_>>()
-                .join(" ")
-        };
+        let join = |v: &[f64]| v.iter().map(|x| number(*x)).collect::<Vec<_>>().join(" ");
         let _ = writeln!(
             out,
             "{}, {} ({}) : {}",

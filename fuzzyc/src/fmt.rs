@@ -461,6 +461,9 @@ pub(crate) fn hedge_name(hedge: Hedge) -> &'static str {
         Hedge::Extremely => "extremely",
         Hedge::Seldom => "seldom",
         Hedge::Any => "any",
+        // Only a `.fis` says these; the writers of FCL and FLL refuse them first.
+        Hedge::Power(_) => "power",
+        Hedge::Root(_) => "root",
     }
 }
 

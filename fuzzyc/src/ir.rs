@@ -936,6 +936,20 @@ pub enum Hedge {
     Seldom,
     /// 1 whatever μ.
     Any,
+    /// μ^(n/10): the toolbox's hedge digits in a condition (MF index `k.3` is μ³; Octave's
+    /// fuzzy-logic-toolkit, `get_mf_index_and_hedge`). `.2` and `.05` are read as `Very` and
+    /// `Somewhat`.
+    Power(u8),
+    /// μ^(10/n): the toolbox's hedge digits in a Sugeno conclusion, applied to the rule's
+    /// degree (`height ^ (1 / hedge)`).
+    Root(u8),
+}
+
+impl Hedge {
+    /// One of the toolbox's numeric hedges, which only a `.fis` can say.
+    pub fn is_toolbox(self) -> bool {
+        matches!(self, Hedge::Power(_) | Hedge::Root(_))
+    }
 }
 
 /// A rule block (`RULEBLOCK name … END_RULEBLOCK`).

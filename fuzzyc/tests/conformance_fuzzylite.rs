@@ -355,8 +355,8 @@ const FIS_EXPECTED_FAIL: &[&str] = &[
     "mamdani/Laundry",
     "mamdani/SimpleDimmerChained",
     "mamdani/SimpleDimmerInverse",
-    // The toolkit's hedge `.3` (μ³), which no IR hedge computes (E0121), as for the toolkit's
-    // own files.
+    // The toolkit's hedge digits (`.3`: μ³), read as the toolkit computes them; fuzzylite
+    // reads them as its own hedges (`.3` extremely), as its `.fld` was made.
     "mamdani/octave/investment_portfolio",
     "takagi-sugeno/octave/sugeno_tip_calculator",
     // A `Function` term the exporter cannot write: `NumMFs=1` and no MF line (E0020).
@@ -399,11 +399,11 @@ const FIS_MEASURED: &[(&str, Miss)] = &[
     ),
     (
         "mamdani/octave/investment_portfolio",
-        Miss::Refused("E0121", "hedge 3 is not read"),
+        Miss::Off(1.185929289932858, 912),
     ),
     (
         "takagi-sugeno/octave/sugeno_tip_calculator",
-        Miss::Refused("E0121", "hedge 3 is not read"),
+        Miss::Off(3.801616668187501, 1904),
     ),
     (
         "takagi-sugeno/approximation",
@@ -415,8 +415,53 @@ const FIS_MEASURED: &[(&str, Miss)] = &[
     ),
 ];
 
+/// fuzzylite's reading of the toolkit's hedge digits (its `FisImporter`): `.2` very, `.05`
+/// somewhat, `.3` extremely, `.4` very very, in conclusions too, all on the degree. fuzzyc reads
+/// them as the toolkit computes them (μ^h in a condition, degree^(1/h) in a Sugeno conclusion).
+fn fuzzylite_digits(block: &mut fuzzyc::ir::FunctionBlock) {
+    use fuzzyc::ir::{Antecedent, Hedge};
+    fn cond(a: &mut Antecedent) {
+        match a {
+            Antecedent::Is { hedges, .. } => {
+                *hedges = hedges
+                    .iter()
+                    .flat_map(|h| match h {
+                        Hedge::Power(30) => vec![Hedge::Extremely],
+                        Hedge::Power(40) => vec![Hedge::Very, Hedge::Very],
+                        h => vec![*h],
+                    })
+                    .collect();
+            }
+            Antecedent::Not { arg } => cond(arg),
+            Antecedent::And { lhs, rhs } | Antecedent::Or { lhs, rhs } => {
+                cond(lhs);
+                cond(rhs);
+            }
+        }
+    }
+    for (_, rb) in block.rule_blocks.iter_mut() {
+        for r in &mut rb.rules {
+            cond(&mut r.antecedent);
+            for c in &mut r.consequents {
+                c.hedges = c
+                    .hedges
+                    .iter()
+                    .flat_map(|h| match h {
+                        Hedge::Somewhat => vec![Hedge::Very],
+                        Hedge::Very => vec![Hedge::Somewhat],
+                        Hedge::Root(30) => vec![Hedge::Extremely],
+                        Hedge::Root(40) => vec![Hedge::Very, Hedge::Very],
+                        h => vec![*h],
+                    })
+                    .collect();
+            }
+        }
+    }
+}
+
 /// Each miss as measured; the three whose exporter wrote `AggMethod='max'` for a summed Sugeno
-/// output match once that output is summed.
+/// output match once that output is summed, and the two with the toolkit's hedge digits match
+/// once the digits are read as fuzzylite reads them.
 #[test]
 fn fis_export_misses_as_measured() {
     let root = corpus().join("fuzzylite");
@@ -462,10 +507,15 @@ fn fis_export_misses_as_measured() {
             wrong.push(format!("{example}: {got:?}, expected {want:?}"));
         }
         if matches!(want, Miss::Off(..)) {
-            assert!(text.contains("AggMethod='max'"), "{example}");
+            let mut module = read.as_ref().unwrap().module.clone();
+            let digits = example.contains("investment_portfolio")
+                || example.contains("sugeno_tip_calculator");
+            assert!(digits || text.contains("AggMethod='max'"), "{example}");
+            if digits {
+                fuzzylite_digits(&mut module.blocks[0]);
+            }
             // The Sugeno outputs summed, as their engine has them (a hybrid export's Mamdani
             // output keeps `max`): the output's own ACCU wins over the system's.
-            let mut module = read.as_ref().unwrap().module.clone();
             for (_, v) in module.blocks[0].variables.iter_mut() {
                 if let Some(d) = v.defuzz.as_mut()
                     && d.method.is_some_and(|m| !m.is_integral())
@@ -474,7 +524,10 @@ fn fis_export_misses_as_measured() {
                 }
             }
             let r = compare_module(&module, &fld);
-            assert!(r.is_ok(), "{example} with its Sugeno output summed: {r:?}");
+            assert!(
+                r.is_ok(),
+                "{example} with its Sugeno outputs summed (and fuzzylite's hedges: {digits}): {r:?}"
+            );
         }
     }
     assert!(wrong.is_empty(), "{wrong:#?}");

@@ -20,20 +20,11 @@ const KNOWN: &[(&str, &str, Known)] = &[
     // The toolkit's own bisector returns the sample index of its search, not an x value
     // (`defuzz.m`, `bisector`: `crisp_x = midpoint`): the table holds indices 1 … 101.
     ("octave", "ops_prod", Known::BisectorIndex),
-    // The hedge `1.3` (cube root of the degree in a Sugeno conclusion) and `2.4` have no IR
-    // hedge: fuzzyc refuses the file (E0121).
-    ("octave", "sugeno_tip_calculator", Known::Refused),
-    // The hedge `.3` in `-2.3` is μ³ in the toolkit; the IR's `extremely` is fuzzylite's
-    // S-curve, not μ³: fuzzyc refuses the file (E0121).
-    ("octave", "investment_portfolio", Known::Refused),
-    ("matlab", "investment_portfolio", Known::Refused),
-    ("matlab", "sugeno_tip_calculator", Known::Refused),
 ];
 
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum Known {
     BisectorIndex,
-    Refused,
 }
 
 struct Table {
@@ -152,7 +143,6 @@ fn check_profile(profile: &str) {
         eprintln!("{profile}\t{name}\t{result:?}");
         match (result, known) {
             (Ok((_, 0, _)), None) => {}
-            (Err(_), Some(Known::Refused)) => {}
             (Ok((_, bad, _)), Some(Known::BisectorIndex)) if bad > 0 => {
                 // Understood only if the reference really is an index.
                 let t = read_table(&root().join(profile).join(format!("{name}.tsv")));
@@ -173,9 +163,12 @@ fn check_profile(profile: &str) {
 #[test]
 fn octave_profile_reproduces_the_toolkit() {
     check_profile("octave");
+    // Every table is compared: the toolkit's six files and the project's eight.
+    assert_eq!(tables("octave").len(), 14);
 }
 
 #[test]
 fn matlab_profile_reproduces_fis_c() {
     check_profile("matlab");
+    assert_eq!(tables("matlab").len(), 14);
 }

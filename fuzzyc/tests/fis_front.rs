@@ -268,3 +268,46 @@ fn bad_input_is_diagnosed_at_its_place() {
     assert_eq!((d.code, d.span().start, d.span().end), ("E0003", 16, 19));
     assert!(d.labels[0].message.contains("0xFF"), "{d:?}");
 }
+
+/// The toolkit's hedge digits: in a condition μ^h (`k.3` μ³, `k.4` μ⁴), in a Sugeno conclusion
+/// the degree^(1/h); on a Mamdani conclusion (where the toolkit raises the output MF itself)
+/// not read, naming the index.
+#[test]
+fn toolkit_hedge_digits() {
+    let sugeno = TIPPER
+        .replace("Type='mamdani'", "Type='sugeno'")
+        .replace("DefuzzMethod='centroid'", "DefuzzMethod='wtaver'")
+        .replace("'trimf',[0 5 10]", "'constant',[5]")
+        .replace("'trimf',[20 25 30]", "'constant',[25]")
+        .replace("1 1, 1 (1) : 2", "1.3 -1.4, 1.3 (1) : 2");
+    let m = read("x.fis", &sugeno).unwrap().module;
+    let rule = &m.blocks[0].rule_blocks.iter().next().unwrap().1.rules[0];
+    let Antecedent::Or { lhs, rhs } = &rule.antecedent else {
+        panic!("{:?}", rule.antecedent)
+    };
+    assert!(matches!(&**lhs, Antecedent::Is { hedges, .. } if hedges == &[Hedge::Power(30)]));
+    assert!(
+        matches!(&**rhs, Antecedent::Is { hedges, .. } if hedges == &[Hedge::Not, Hedge::Power(40)])
+    );
+    assert_eq!(rule.consequents[0].hedges, [Hedge::Root(30)]);
+    // The writer gives the digits back.
+    let fis = fuzzyc::export::to_fis(&m).unwrap();
+    assert!(fis.contains("1.3 -1.4, 1.3 (1) : 2"), "{fis}");
+    // FCL and FLL have no such hedge.
+    let fll = fuzzyc::export::to_fll(&m).unwrap_err().join("\n");
+    assert!(fll.contains("the toolbox's numeric hedge"), "{fll}");
+    // A Mamdani conclusion's hedge.
+    let d = read(
+        "x.fis",
+        &TIPPER.replace("1 1, 1 (1) : 2", "1 1, 1.2 (1) : 2"),
+    )
+    .err()
+    .unwrap();
+    assert_eq!(d[0].code, "E0121");
+    assert!(
+        d[0].message
+            .contains("MF index `1.2` of output `tip`: a hedge on a Mamdani conclusion"),
+        "{}",
+        d[0].message
+    );
+}

@@ -223,15 +223,12 @@ OutputVariable: y
 RuleBlock: r
   implication: Minimum
   activation: Highest 2
-  rule: if a is very lo then y is k
+  rule: if a is seldom lo then y is k
 ";
     let m = read("h.fll", fll).unwrap();
     let fis = fuzzyc::export::to_fis(&m).unwrap_err().join("\n");
     assert!(fis.contains("`Spike`"), "{fis}");
-    assert!(
-        fis.contains("hedge `VERY`") || fis.contains("hedge `very`"),
-        "{fis}"
-    );
+    assert!(fis.contains("the hedge `seldom` in a condition"), "{fis}");
     assert!(fis.contains("Highest 2"), "{fis}");
     let fcl = fuzzyc::export::fcl_refusals(&m).join("\n");
     assert!(fcl.contains("`Highest 2` activation"), "{fcl}");
@@ -607,6 +604,7 @@ fn category(reason: &str) -> String {
         ("has no membership function", "a term shape"),
         ("has a parameter that is a variable", "a term shape"),
         ("the hedge", "a hedge"),
+        ("numeric hedge", "a hedge"),
         ("the AND", "an operator"),
         ("the OR", "an operator"),
         ("the aggregation", "an operator"),
@@ -898,16 +896,8 @@ const FIS_NOT_READING: &[(&str, &str)] = &[
         "E0121",
     ),
     (
-        "tests/conformance/fuzzylite/cpp/examples/mamdani/octave/investment_portfolio.fis",
-        "E0121",
-    ),
-    (
         "tests/conformance/fuzzylite/cpp/examples/original/mamdani/AllTerms.fis",
         "E0020",
-    ),
-    (
-        "tests/conformance/fuzzylite/cpp/examples/original/mamdani/octave/investment_portfolio.fis",
-        "E0121",
     ),
     (
         "tests/conformance/fuzzylite/cpp/examples/original/takagi-sugeno/approximation.fis",
@@ -926,10 +916,6 @@ const FIS_NOT_READING: &[(&str, &str)] = &[
         "E0006",
     ),
     (
-        "tests/conformance/fuzzylite/cpp/examples/original/takagi-sugeno/octave/sugeno_tip_calculator.fis",
-        "E0121",
-    ),
-    (
         "tests/conformance/fuzzylite/cpp/examples/original/tsukamoto/tsukamoto.fis",
         "E0020",
     ),
@@ -941,18 +927,6 @@ const FIS_NOT_READING: &[(&str, &str)] = &[
         "tests/conformance/fuzzylite/cpp/examples/takagi-sugeno/matlab/juggler.fis",
         "E0205",
     ),
-    (
-        "tests/conformance/fuzzylite/cpp/examples/takagi-sugeno/octave/sugeno_tip_calculator.fis",
-        "E0121",
-    ),
-    (
-        "tests/conformance/octave/fis/toolkit/investment_portfolio.fis",
-        "E0121",
-    ),
-    (
-        "tests/conformance/octave/fis/toolkit/sugeno_tip_calculator.fis",
-        "E0121",
-    ),
 ];
 
 #[test]
@@ -963,8 +937,8 @@ fn fis_to_fll_to_fis_keeps_the_meaning() {
         &Expected {
             carried: 53,
             exact: 53,
-            refused_files: 11,
-            refused: &[("a name", 11)],
+            refused_files: 17,
+            refused: &[("a hedge", 6), ("a name", 15)],
             refused_back_files: 7,
             refused_back: &[("a term shape", 7), ("one method per system", 2)],
             not_reading: FIS_NOT_READING,

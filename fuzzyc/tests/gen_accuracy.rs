@@ -424,9 +424,9 @@ fn every_fis_design_matches_the_matlab_profile_at_the_default_resolution() {
     assert_eq!(
         refused,
         [
-            "investment_portfolio: E0121",
+            "investment_portfolio: E0701",
             "multi_out: E0701",
-            "sugeno_tip_calculator: E0121",
+            "sugeno_tip_calculator: E0701",
         ],
         "{report}"
     );

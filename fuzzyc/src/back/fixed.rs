@@ -717,6 +717,13 @@ impl Rules {
         let mut program = Vec::new();
         for (ri, rule) in rb.rules.iter().enumerate() {
             let span = cx.rule_span(bi, ri);
+            if toolbox_hedge(&rule.antecedent) {
+                cx.unsupported(
+                    "the toolbox's numeric hedges (MF index `k.3`, μ³) in a condition".to_owned(),
+                    span,
+                );
+                continue;
+            }
             let ids = self.conclusions(cx, block, resolved, bi, rule, act, reads_outputs, span);
             if self.cons.len() > usize::from(NONE) {
                 cx.diags.push(Diagnostic::error(
@@ -1034,6 +1041,17 @@ fn depth(a: &Antecedent) -> usize {
     }
 }
 
+/// Whether a condition uses a hedge of [`Hedge::is_toolbox`].
+fn toolbox_hedge(a: &Antecedent) -> bool {
+    match a {
+        Antecedent::Is { hedges, .. } => hedges.iter().any(|h| h.is_toolbox()),
+        Antecedent::Not { arg } => toolbox_hedge(arg),
+        Antecedent::And { lhs, rhs } | Antecedent::Or { lhs, rhs } => {
+            toolbox_hedge(lhs) || toolbox_hedge(rhs)
+        }
+    }
+}
+
 fn compile_antecedent(a: &Antecedent, program: &mut Vec<u8>) {
     match a {
         Antecedent::Is { term, hedges, .. } => {
@@ -1046,6 +1064,8 @@ fn compile_antecedent(a: &Antecedent, program: &mut Vec<u8>) {
                     Hedge::Extremely => hedge::EXTREMELY,
                     Hedge::Seldom => hedge::SELDOM,
                     Hedge::Any => hedge::ANY,
+                    // Refused before any rule is compiled (`toolbox_hedge`).
+                    Hedge::Power(_) | Hedge::Root(_) => continue,
                 };
                 program.extend([op::HEDGE, code]);
             }

@@ -34,6 +34,7 @@
 //! | `AggMethod` `max sum probor` | the rule block's `ACCU` |
 //! | `DefuzzMethod` `centroid bisector mom som lom wtaver wtsum` | `COG COA MM LM RM COGS` and the weighted sum |
 //! | rule index `k > 0` / `−k` / `0` | `var IS term_k` / `var IS NOT term_k` / nothing (MATLAB's "don't care") |
+//! | the toolkit's hedge digits `k.dd` (h = dd/10) | in a condition `Very` (h = 2), `Somewhat` (h = 0.5), else `Power(dd)`: μ^h; in a Sugeno conclusion `Very` (h = 0.5), `Somewhat` (h = 2), else `Root(dd)`: degree^(1/h) |
 //! | rule weight `(w)` | `WITH w` on each conclusion |
 //!
 //! `som` and `lom` are `LM` and `RM`: under the `matlab` profile they pick the maximising sample
@@ -1331,30 +1332,35 @@ fn read_rule(
             return (0, None);
         }
         let k = v.trunc() as i64;
-        let h = (100.0 * (v.abs() - v.abs().trunc())).round() / 10.0;
-        let hedge =
-            match (h, output && fis_type != FisType::Mamdani) {
-                (0.0 | 1.0, _) => None,
-                // In a condition μ^h; in a Sugeno conclusion the toolkit takes degree^(1/h).
-                (2.0, false) | (0.5, true) => Some(Hedge::Very),
-                (0.5, false) | (2.0, true) => Some(Hedge::Somewhat),
-                _ => {
-                    sink.err_help(
+        // The toolkit's `round (100 * (index - fix (index))) / 10`, in tenths.
+        let tenths = (100.0 * (v.abs() - v.abs().trunc())).round() as u8;
+        let h = f64::from(tenths) / 10.0;
+        let sugeno_conclusion = output && fis_type != FisType::Mamdani;
+        let hedge = match (tenths, output, sugeno_conclusion) {
+            (0 | 10, _, _) => None,
+            // In a condition μ^h; in a Sugeno conclusion the toolkit takes degree^(1/h).
+            (20, false, _) | (5, true, true) => Some(Hedge::Very),
+            (5, false, _) | (20, true, true) => Some(Hedge::Somewhat),
+            (n, false, _) => Some(Hedge::Power(n)),
+            (n, true, true) => Some(Hedge::Root(n)),
+            (_, true, false) => {
+                sink.err_help(
                     reg::FIS_RULE,
-                    format!("MF index `{v}` of {what} `{}`: hedge {h} is not read", var.name),
+                    format!(
+                        "MF index `{v}` of output `{}`: a hedge on a Mamdani conclusion is not \
+                         read",
+                        var.name
+                    ),
                     s,
-                    if output {
-                        "fuzzyc reads the toolkit's hedges `.05` and `.2` in conditions and in \
-                         Sugeno conclusions (μ³ and the cube root have no IR hedge)"
-                    } else {
-                        "fuzzyc reads the toolkit's hedges `.05` (somewhat, √μ) and `.2` (very, \
-                         μ²) in conditions; `.3` is μ³, which no IR hedge computes"
-                    },
+                    format!(
+                        "the toolkit raises the output MF itself to the power {h} before the \
+                         implication; the IR's conclusion hedges act on the rule's degree"
+                    ),
                 );
-                    ok = false;
-                    None
-                }
-            };
+                ok = false;
+                None
+            }
+        };
         if k == 0 && hedge.is_some() {
             sink.err(reg::FIS_RULE, format!("a hedge on index 0 (`{v}`)"), s);
             ok = false;

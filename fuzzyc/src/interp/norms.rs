@@ -120,6 +120,9 @@ pub fn hedge(h: Hedge, x: f64) -> f64 {
             }
         }
         Hedge::Any => 1.0,
+        // As Octave computes `y .^ hedge` and `height ^ (1 / hedge)` (libm `pow`).
+        Hedge::Power(n) => x.powf(f64::from(n) / 10.0),
+        Hedge::Root(n) => x.powf(1.0 / (f64::from(n) / 10.0)),
     }
 }
 
@@ -182,5 +185,9 @@ mod tests {
         assert_eq!(hedges(&[Hedge::Seldom], 0.5), 0.5);
         assert_eq!(hedges(&[Hedge::Somewhat], 0.25), 0.5);
         assert_eq!(hedges(&[Hedge::Any], f64::NAN), 1.0);
+        assert_eq!(hedges(&[Hedge::Power(30)], 0.5), 0.125);
+        assert_eq!(hedges(&[Hedge::Not, Hedge::Power(30)], 0.5), 0.875);
+        assert_eq!(hedges(&[Hedge::Root(30)], 0.125), 0.125f64.powf(1.0 / 3.0));
+        assert!((hedges(&[Hedge::Root(40)], 0.0625) - 0.5).abs() < 1e-15);
     }
 }
