@@ -101,3 +101,43 @@ fn a_defect_in_the_fis_is_reported_at_its_place() {
     );
     assert!(e.contains("MF index 6 out of range"), "{e}");
 }
+
+/// `fuzzyc sim` on a scenario file whose `[controller] file` is a `.fis` next to it: exit 0,
+/// metrics written; the same scenario with a broken `.fis` exits 1 naming the file's line.
+#[test]
+fn fuzzyc_sim_runs_a_scenario_with_a_fis_regulator() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("reg.fis"), regulator()).unwrap();
+    let scenario = "[initial]\nx = 0.1\np1 = 4e5\np2 = 4e5\n[controller]\nkind = \"fuzzy\"\n\
+                    file = \"reg.fis\"\n[reference]\nx_ref = 0.3\n[run]\nduration = 0.5\n";
+    std::fs::write(dir.path().join("s.toml"), scenario).unwrap();
+    let run = |args: &[&str]| {
+        std::process::Command::new(env!("CARGO_BIN_EXE_fuzzyc"))
+            .args(args)
+            .current_dir(dir.path())
+            .output()
+            .unwrap()
+    };
+    let out = run(&["sim", "s.toml", "--json", "m.json"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let metrics = std::fs::read_to_string(dir.path().join("m.json")).unwrap();
+    assert!(metrics.contains("steady_state_error_m"), "{metrics}");
+    let bad = regulator().replace(
+        "MF3='ZE':'trimf',[-0.5 0 0.5]",
+        "MF3='ZE':'trimf',[0.5 0 -0.5]",
+    );
+    std::fs::write(dir.path().join("reg.fis"), &bad).unwrap();
+    let line = bad.lines().position(|l| l.starts_with("MF3='ZE'")).unwrap() + 1;
+    let out = run(&["sim", "s.toml", "--json", "m2.json"]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains(&format!("reg.fis:{line}:")) && err.contains("E0201"),
+        "{err}"
+    );
+    assert!(!dir.path().join("m2.json").exists());
+}
