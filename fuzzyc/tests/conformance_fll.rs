@@ -316,3 +316,15 @@ fn cpp_misses_are_fuzzylite6s_quirks_as_measured() {
         .collect();
     assert_eq!(listed, expected);
 }
+
+/// pyfuzzylite's `terms/discrete.fld` was made before the `.fll`'s parameters were rounded to
+/// three decimals (PROVENANCE.md): the difference it measures is that rounding's.
+#[test]
+fn discrete_differs_from_its_fld_by_the_rounding_of_its_parameters() {
+    let fll = corpus().join("fuzzylite/pyfuzzylite/examples/terms/discrete.fll");
+    let m = measure(&fll, &fll.with_extension("fld"), |_| {}).unwrap();
+    assert!(
+        m.bad == 681 && (m.max_abs - 7.575161392125995e-5).abs() <= 1e-3 * 7.6e-5,
+        "{m:?}"
+    );
+}
