@@ -34,6 +34,7 @@
 //! | `AggMethod` `max sum probor` | the rule block's `ACCU` |
 //! | `DefuzzMethod` `centroid bisector mom som lom wtaver wtsum` | `COG COA MM LM RM COGS` and the weighted sum |
 //! | rule index `k > 0` / `−k` / `0` | `var IS term_k` / `var IS NOT term_k` / nothing (MATLAB's "don't care") |
+//! | the toolkit's hedge digits `k.dd` (h = dd/10) | in a condition `Very` (h = 2), `Somewhat` (h = 0.5), else `Power(dd)`: μ^h; in a Sugeno conclusion `Very` (h = 0.5), `Somewhat` (h = 2), else `Root(dd)`: degree^(1/h) |
 //! | rule weight `(w)` | `WITH w` on each conclusion |
 //!
 //! `som` and `lom` are `LM` and `RM`: under the `matlab` profile they pick the maximising sample
@@ -286,6 +287,12 @@ struct VarSec {
     name: String,
     name_span: Span,
     range: Option<Range>,
+    /// fuzzylite 5's `Enabled=0|1` (1 when absent).
+    enabled: bool,
+    /// fuzzylite 5's output keys `Default=` (`nan`: none), `LockPrevious=0|1`, `LockRange=0|1`.
+    default: DefaultValue,
+    lock_previous: bool,
+    lock_range: bool,
     /// label, type, params, line span, index k of `MFk`.
     mfs: Vec<(String, Shape, Span)>,
 }
@@ -339,6 +346,29 @@ pub fn compile(source: &SourceFile) -> Result<Checked, Vec<Diagnostic>> {
                 codes::DUPLICATE_SETTING,
                 format!("`{}` given twice in [System]", e.key),
                 e.line,
+            );
+        }
+    }
+    const SYSTEM_KEYS: &[&str] = &[
+        "Name",
+        "Type",
+        "Version",
+        "NumInputs",
+        "NumOutputs",
+        "NumRules",
+        "AndMethod",
+        "OrMethod",
+        "ImpMethod",
+        "AggMethod",
+        "DefuzzMethod",
+    ];
+    for e in &system.entries {
+        if !SYSTEM_KEYS.iter().any(|k| k.eq_ignore_ascii_case(&e.key)) {
+            sink.err_help(
+                reg::FIS_STRUCTURE,
+                format!("unknown key `{}` in [System]", e.key),
+                e.line,
+                format!("[System] has the keys {}", SYSTEM_KEYS.join(" ")),
             );
         }
     }
@@ -407,7 +437,11 @@ pub fn compile(source: &SourceFile) -> Result<Checked, Vec<Diagnostic>> {
             "a custom {what} `{n}` (a user M-file) cannot be read: fuzzyc has no MATLAB to run it"
         )
     };
+    // fuzzylite 5's exporter writes `''` for a norm its engine does not have: not given.
     let and = method("AndMethod", &mut sink).and_then(|(n, s)| {
+        if n.is_empty() {
+            return None;
+        }
         let t = tnorm(&n);
         if t.is_none() {
             sink.err_help(
@@ -420,6 +454,9 @@ pub fn compile(source: &SourceFile) -> Result<Checked, Vec<Diagnostic>> {
         t
     });
     let or = method("OrMethod", &mut sink).and_then(|(n, s)| {
+        if n.is_empty() {
+            return None;
+        }
         let t = snorm(&n);
         if t.is_none() {
             sink.err_help(
@@ -432,6 +469,9 @@ pub fn compile(source: &SourceFile) -> Result<Checked, Vec<Diagnostic>> {
         t
     });
     let imp = method("ImpMethod", &mut sink).and_then(|(n, s)| {
+        if n.is_empty() {
+            return None;
+        }
         let t = tnorm(&n);
         if t.is_none() {
             sink.err_help(
@@ -446,6 +486,9 @@ pub fn compile(source: &SourceFile) -> Result<Checked, Vec<Diagnostic>> {
     let agg_entry = method("AggMethod", &mut sink);
     let agg_span = agg_entry.as_ref().map(|(_, s)| *s);
     let agg = agg_entry.and_then(|(n, s)| {
+        if n.is_empty() {
+            return None;
+        }
         let t = snorm(&n);
         if t.is_none() {
             sink.err_help(
@@ -633,7 +676,7 @@ pub fn compile(source: &SourceFile) -> Result<Checked, Vec<Diagnostic>> {
             kind: *kind,
             range: v.range,
             terms: Vec::new(),
-            enabled: true,
+            enabled: v.enabled,
             defuzz: None,
             lock_range: false,
         });
@@ -667,10 +710,10 @@ pub fn compile(source: &SourceFile) -> Result<Checked, Vec<Diagnostic>> {
             };
             variables.get_mut(h).defuzz = Some(Defuzz {
                 method,
-                default: DefaultValue::Missing,
+                default: v.default,
                 accu: None,
-                lock_previous: false,
-                lock_range: false,
+                lock_previous: v.lock_previous,
+                lock_range: v.lock_range,
                 resolution: None,
             });
         }
@@ -813,9 +856,52 @@ fn read_var(s: &Section, kind: VarKind, fis_type: FisType, sink: &mut Sink) -> (
     }
     let mut mfs: Vec<(usize, String, Shape, Span)> = Vec::new();
     let mut n_declared = None;
+    let mut enabled = true;
+    let (mut default, mut lock_previous, mut lock_range) = (DefaultValue::Missing, false, false);
     for e in &s.entries {
         let k = e.key.to_ascii_lowercase();
         if k == "name" || k == "range" {
+            continue;
+        }
+        let vspan = Span::new(e.at, e.at + e.value.len());
+        let flag = |sink: &mut Sink| match e.value.trim() {
+            "1" => Some(true),
+            "0" => Some(false),
+            other => {
+                sink.err(
+                    codes::BAD_NUMBER,
+                    format!("`{}` is 0 or 1, found `{other}`", e.key),
+                    vspan,
+                );
+                None
+            }
+        };
+        // fuzzylite 5's exporter writes these; MATLAB has none of them.
+        if k == "enabled" {
+            enabled = flag(sink).unwrap_or(true);
+            continue;
+        }
+        if kind == VarKind::Output && (k == "lockprevious" || k == "lockrange") {
+            let on = flag(sink).unwrap_or(false);
+            if k == "lockprevious" {
+                lock_previous = on;
+            } else {
+                lock_range = on;
+            }
+            continue;
+        }
+        if kind == VarKind::Output && k == "default" {
+            match e.value.trim().to_ascii_lowercase().as_str() {
+                "nan" | "-nan" => default = DefaultValue::Missing,
+                v => match v.parse::<f64>() {
+                    Ok(x) if x.is_finite() => default = DefaultValue::Value(x),
+                    _ => sink.err(
+                        codes::BAD_NUMBER,
+                        format!("`Default` is a number or nan, found `{}`", e.value),
+                        vspan,
+                    ),
+                },
+            }
             continue;
         }
         if k == "nummfs" {
@@ -879,6 +965,10 @@ fn read_var(s: &Section, kind: VarKind, fis_type: FisType, sink: &mut Sink) -> (
             name,
             name_span,
             range,
+            enabled,
+            default,
+            lock_previous,
+            lock_range,
             mfs: ordered,
         },
         kind,
@@ -941,10 +1031,20 @@ fn read_mf(
     let inner = &inner[..inner.len() - 1];
     let params_at = e.at + (v.len() - rest.len()) + 1;
     let params_span = Span::new(params_at - 1, e.at + v.len());
-    let p: Vec<f64> = numbers(inner, params_at, sink)?
+    let mut p: Vec<f64> = numbers(inner, params_at, sink)?
         .into_iter()
         .map(|(x, _)| x)
         .collect();
+    // Older toolbox versions keep a variable's MF parameters in one matrix, padded with zeros
+    // to its longest row, and write the padding (`'trimf',[-10 0 10 0]`); the MF functions
+    // read their first parameters only, as fis.c does. Extra zeros are dropped; anything else
+    // extra is an arity error.
+    if let Some(n) = fixed_arity(&ty)
+        && p.len() > n
+        && p[n..].iter().all(|x| *x == 0.0)
+    {
+        p.truncate(n);
+    }
     let arity = |n: usize, sink: &mut Sink| {
         if p.len() == n {
             true
@@ -1151,6 +1251,18 @@ fn read_mf(
     Some((label, shape))
 }
 
+/// The number of parameters of an MF type with a fixed number of them.
+fn fixed_arity(ty: &str) -> Option<usize> {
+    Some(match ty {
+        "constant" => 1,
+        "gaussmf" | "sigmf" | "smf" | "zmf" | "rampmf" | "rectmf" | "concavemf" | "spikemf"
+        | "binarymf" | "cosinemf" => 2,
+        "trimf" | "gbellmf" => 3,
+        "trapmf" | "gauss2mf" | "dsigmf" | "psigmf" | "pimf" => 4,
+        _ => return None,
+    })
+}
+
 /// One rule line, read.
 struct FisRule {
     inputs: Vec<(i64, Option<Hedge>)>,
@@ -1220,30 +1332,35 @@ fn read_rule(
             return (0, None);
         }
         let k = v.trunc() as i64;
-        let h = (100.0 * (v.abs() - v.abs().trunc())).round() / 10.0;
-        let hedge =
-            match (h, output && fis_type != FisType::Mamdani) {
-                (0.0 | 1.0, _) => None,
-                // In a condition μ^h; in a Sugeno conclusion the toolkit takes degree^(1/h).
-                (2.0, false) | (0.5, true) => Some(Hedge::Very),
-                (0.5, false) | (2.0, true) => Some(Hedge::Somewhat),
-                _ => {
-                    sink.err_help(
+        // The toolkit's `round (100 * (index - fix (index))) / 10`, in tenths.
+        let tenths = (100.0 * (v.abs() - v.abs().trunc())).round() as u8;
+        let h = f64::from(tenths) / 10.0;
+        let sugeno_conclusion = output && fis_type != FisType::Mamdani;
+        let hedge = match (tenths, output, sugeno_conclusion) {
+            (0 | 10, _, _) => None,
+            // In a condition μ^h; in a Sugeno conclusion the toolkit takes degree^(1/h).
+            (20, false, _) | (5, true, true) => Some(Hedge::Very),
+            (5, false, _) | (20, true, true) => Some(Hedge::Somewhat),
+            (n, false, _) => Some(Hedge::Power(n)),
+            (n, true, true) => Some(Hedge::Root(n)),
+            (_, true, false) => {
+                sink.err_help(
                     reg::FIS_RULE,
-                    format!("MF index `{v}` of {what} `{}`: hedge {h} is not read", var.name),
+                    format!(
+                        "MF index `{v}` of output `{}`: a hedge on a Mamdani conclusion is not \
+                         read",
+                        var.name
+                    ),
                     s,
-                    if output {
-                        "fuzzyc reads the toolkit's hedges `.05` and `.2` in conditions and in \
-                         Sugeno conclusions (μ³ and the cube root have no IR hedge)"
-                    } else {
-                        "fuzzyc reads the toolkit's hedges `.05` (somewhat, √μ) and `.2` (very, \
-                         μ²) in conditions; `.3` is μ³, which no IR hedge computes"
-                    },
+                    format!(
+                        "the toolkit raises the output MF itself to the power {h} before the \
+                         implication; the IR's conclusion hedges act on the rule's degree"
+                    ),
                 );
-                    ok = false;
-                    None
-                }
-            };
+                ok = false;
+                None
+            }
+        };
         if k == 0 && hedge.is_some() {
             sink.err(reg::FIS_RULE, format!("a hedge on index 0 (`{v}`)"), s);
             ok = false;
