@@ -22,6 +22,8 @@ pub mod drive;
 pub mod export;
 pub mod fmt;
 pub mod front;
+#[cfg(feature = "toolchain")]
+pub mod identify;
 pub mod interp;
 pub mod ir;
 pub mod resolve;

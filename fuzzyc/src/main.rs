@@ -34,6 +34,9 @@ enum Command {
     Sim(cli::sim::Args),
     /// Run a scenario over the Cartesian product of parameter variations; CSV of metrics.
     Sweep(cli::sweep::Args),
+    /// Identify the drive model from measuring-stand recordings (`identify plan`: the
+    /// excitation to record).
+    Identify(cli::identify::Args),
     /// Design figures (SVG): membership functions, control surface, phase plane of a run.
     Plot(cli::plot::Args),
     /// Write the hybrid drive law's constants for a scenario as Rust, for firmware.
@@ -53,6 +56,7 @@ fn main() -> ExitCode {
         // The one place where controller kinds are registered (fuzzy/hybrid go here).
         Command::Sim(args) => cli::sim::run(args, &fuzzyc::drive::registry()),
         Command::Sweep(args) => cli::sweep::run(args, &fuzzyc::drive::registry()),
+        Command::Identify(args) => cli::identify::run(args),
         Command::Plot(args) => cli::plot::run(args),
         Command::Firmware(args) => cli::firmware::run(args),
     }

@@ -13,6 +13,7 @@ pub mod eval;
 pub mod firmware;
 pub mod fmt;
 pub mod r#gen;
+pub mod identify;
 pub mod outputs;
 pub mod plot;
 pub mod sim;
