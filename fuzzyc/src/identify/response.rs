@@ -23,9 +23,10 @@ use serde::Serialize;
 /// Fewest samples a response recording must have.
 pub const MIN_ROWS: usize = 50;
 
-/// Relative tolerance of the replays (the forward differences of the fit need the replay to
-/// be smooth in the parameters to well under their steps' effect).
-const RTOL: f64 = 1e-7;
+/// Relative tolerance of the replays: on the example it gives the values of 1e-7 to four
+/// digits in a third of the time (the forward differences need the replay smooth in the
+/// parameters well under their steps' effect, which it still is).
+const RTOL: f64 = 1e-5;
 
 /// Smallest pressure noise the weights assume, Pa (a recording from a simulator has none).
 const MIN_P_SD: f64 = 200.0;
