@@ -420,9 +420,8 @@ fn a_missing_recording_leaves_its_keys_nominal_with_a_warning() {
     );
     assert!(model.contains("identified from s.csv"), "{model}");
     // The controller reads it.
-    let scenario = format!(
-        "[controller]\nkind = \"hybrid\"\nmodel = \"model.toml\"\n[run]\nduration = 0.01\n"
-    );
+    let scenario =
+        "[controller]\nkind = \"hybrid\"\nmodel = \"model.toml\"\n[run]\nduration = 0.01\n";
     std::fs::write(dir.path().join("s.toml"), scenario).expect("write");
     let out = fuzzyc(&["sim", "s.toml"], dir.path());
     assert!(

@@ -312,15 +312,13 @@ pub fn read_recording(
 fn fields(line: &str) -> Vec<(usize, &str)> {
     let mut out = Vec::new();
     let mut start = 0usize;
-    let mut col = 1usize;
     let mut field_col = 1usize;
-    for (i, ch) in line.char_indices() {
+    for (col, (i, ch)) in (1usize..).zip(line.char_indices()) {
         if ch == ',' {
             out.push((field_col, &line[start..i]));
             start = i + 1;
             field_col = col + 1;
         }
-        col += 1;
     }
     out.push((field_col, &line[start..]));
     out.into_iter()
