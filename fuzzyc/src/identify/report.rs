@@ -222,8 +222,10 @@ pub fn json(id: &Identification, elapsed_s: Option<f64>) -> Value {
             "resolution_m": n.resolution, "samples": n.n,
         })
     });
+    let d = &id.stand.drive;
     let mut out = json!({
         "stand": id.stand.file.display().to_string(),
+        "card": {"Ts": d.ts, "n_avg": d.n_avg},
         "recordings": id.used,
         "values": values,
         "nominal": nominal,

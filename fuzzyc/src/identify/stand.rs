@@ -36,7 +36,8 @@ pub struct Drive {
     /// The control card's period: the response recordings' sample time, s.
     #[serde(rename = "Ts")]
     pub ts: f64,
-    /// The controller's averaging filter, samples (reported; the card's setting, not the model's).
+    /// The controller's averaging filter, samples (in the report's `card`; the card's setting,
+    /// not a model key).
     pub n_avg: Option<usize>,
     /// The flow law the valve is identified for (`"sanville"`: `k_conn`; `"iso6358"`:
     /// `C_iso`, `b_iso`).
