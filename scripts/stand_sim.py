@@ -16,6 +16,7 @@ Sensor noise as on real stands: flow meter 1 % of reading (sd), pressure 0.5 kPa
 potentiometer 0.5 mm (sd), all Gaussian from one seeded generator.
 
     scripts/stand_sim.py OUTDIR [--plan PLAN.csv] [--only charge,friction,standstill,response]
+                                [--set KEY=VALUE ...] [--seed N]
 
 writes standstill.csv, charge1.csv, charge2.csv, friction.csv and (with --plan) response.csv
 with the truth in truth.toml. Pure Python: the response takes about a minute.
@@ -263,9 +264,16 @@ def main():
     ap.add_argument("--plan", help="the plan CSV (t,u) for the response recording")
     ap.add_argument("--only", default="standstill,charge,friction,response")
     ap.add_argument("--seed", type=int, default=16)
+    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                    help="another drive: override a key of the truth (D, L, V01, m, F_s, ...)")
     args = ap.parse_args()
     rng = random.Random(args.seed)
-    t = TRUTH
+    t = dict(TRUTH)
+    for kv in args.set:
+        k, v = kv.split("=", 1)
+        if k not in t:
+            ap.error(f"--set {kv}: unknown key (keys: {', '.join(t)})")
+        t[k] = float(v)
     only = set(args.only.split(","))
     os.makedirs(args.outdir, exist_ok=True)
     out = lambda name: os.path.join(args.outdir, name)

@@ -228,11 +228,22 @@ fn valve_from_an_open_loop_run_made_by_fuzzyc_sim() {
         noise_sd: 0.5e-3,
         ..PlantParams::default()
     };
-    let fit = response::identify(&base, &[run], 0.5e-3, &|_| {}).expect("fit");
+    let fit = response::identify(&base, std::slice::from_ref(&run), 0.5e-3, &|_| {}).expect("fit");
     let get = |k: &str| fit.values[fit.keys.iter().position(|x| *x == k).expect("key")];
     assert!((get("k_conn") / 0.48 - 1.0).abs() < 0.10, "{fit:?}");
     assert!((get("dz") - 0.03).abs() < 0.005, "{fit:?}");
     assert!(fit.rms_x_m[0] < 1e-3, "{fit:?}");
+    // The same run read with the ISO 6358 law: its critical ratio comes out near the
+    // nozzle's 0.528, and the dead zone is the same.
+    let iso = PlantParams {
+        flow_model: sim::FlowModel::Iso6358,
+        ..base
+    };
+    let fit = response::identify(&iso, std::slice::from_ref(&run), 0.5e-3, &|_| {}).expect("fit");
+    let get = |k: &str| fit.values[fit.keys.iter().position(|x| *x == k).expect("key")];
+    assert!((get("dz") - 0.03).abs() < 0.005, "{fit:?}");
+    assert!((get("b_iso") - 0.528).abs() < 0.08, "{fit:?}");
+    assert!(fit.rms_x_m[0] < 1.5e-3, "{fit:?}");
 }
 
 #[test]

@@ -177,6 +177,9 @@ pub fn identify(
         noise_sd: 0.0,
         ..nominal.clone()
     };
+    // The nominal sonic conductance is the nominal valve's; a valve of another rating starts
+    // the fit (and stays, if not identified) in proportion to its area.
+    model.c_iso = nominal.c_iso * model.a_valve / nominal.a_valve;
     let mut sources: BTreeMap<&'static str, Source> = BTreeMap::new();
     for key in ["D", "L", "p_s", "p_atm", "T_s"] {
         sources.insert(key, Source::Stand);
