@@ -169,8 +169,10 @@ def friction(t, rng, x_start=0.1):
     return ["t", "x", "v", "f"], rows
 
 
-def response(t, rng, plan, x0=0.3):
-    """The positioning stand replaying plan [(t, u)] open loop; x_meas, p1, p2 recorded."""
+def response(t, rng, plan):
+    """The positioning stand replaying plan [(t, u)] open loop from rest at 30 % of the stroke
+    (both chambers vented); x_meas, p1, p2 recorded."""
+    x0 = 0.3 * t["L"]
     dt_int = 2e-5
     area = math.pi * t["D"] ** 2 / 4.0
     a_e = t["k_conn"] * t["A_valve"]
