@@ -417,9 +417,35 @@ fn a_missing_recording_leaves_its_keys_nominal_with_a_warning() {
     )
     .expect("write");
     std::fs::write(dir.path().join("s.csv"), standstill_text(200)).expect("write");
-    let out = fuzzyc(&["identify", "stand.toml", "-o", "model.toml"], dir.path());
+    let out = fuzzyc(
+        &[
+            "identify",
+            "stand.toml",
+            "-o",
+            "model.toml",
+            "--json",
+            "r.json",
+            "--svg",
+            "f.svg",
+        ],
+        dir.path(),
+    );
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "{err}");
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("r.json")).expect("json"))
+            .expect("JSON");
+    assert_eq!(report["values"]["F_s"]["source"], "nominal", "{report}");
+    assert_eq!(
+        report["values"]["noise_sd"]["source"], "identified",
+        "{report}"
+    );
+    let svg = std::fs::read_to_string(dir.path().join("f.svg")).expect("svg");
+    // No recording with a prediction to draw: an empty, valid figure.
+    assert!(
+        svg.contains("<svg") && svg.trim_end().ends_with("</svg>"),
+        "{svg}"
+    );
     assert!(
         err.contains("no `friction` recording") && err.contains("stay nominal"),
         "{err}"
@@ -486,6 +512,16 @@ fn the_example_report() {
     let mut json = identify::report::json(&id, None);
     json["stand"] = serde_json::json!("examples/identify/stand.toml");
     insta::assert_json_snapshot!("identify_example_report", rounded(json));
+    // The figure has a panel for each recording with a prediction.
+    let svg = identify::plot::svg(&id).expect("svg");
+    for title in [
+        "charge test, chamber 1",
+        "charge test, chamber 2",
+        "force stand",
+        "response (",
+    ] {
+        assert!(svg.contains(title), "no panel `{title}`");
+    }
     // The shipped model is what identification writes.
     let shipped = std::fs::read_to_string(dir.join("model.toml")).expect("model.toml");
     let written = identify::report::model_toml(&id).expect("model");
