@@ -205,7 +205,15 @@ pub fn json(id: &Identification, elapsed_s: Option<f64>) -> Value {
             .zip(&r.rms_x_m)
             .zip(&r.rms_p_pa)
             .map(|((run, x), p)| {
-                json!({"file": run.name, "samples": run.t.len(), "rms_x_m": x, "rms_p_pa": p})
+                // Named as the stand file names it (relative to its folder), like `recordings`.
+                let base = id.stand.file.parent().unwrap_or(std::path::Path::new(""));
+                let path = std::path::Path::new(&run.name);
+                let file = path
+                    .strip_prefix(base)
+                    .unwrap_or(path)
+                    .display()
+                    .to_string();
+                json!({"file": file, "samples": run.t.len(), "rms_x_m": x, "rms_p_pa": p})
             })
             .collect();
         json!({
