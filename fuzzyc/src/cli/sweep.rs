@@ -770,7 +770,9 @@ struct Ran {
 /// tenth of a sweep of at least [`PROGRESS_LINES`] runs.
 struct Progress {
     bar: Option<ProgressBar>,
-    lines: Option<(usize, std::sync::atomic::AtomicUsize)>,
+    /// The total and the runs done; one lock for the count and its line, so the lines come
+    /// out in order from the worker threads.
+    lines: Option<(usize, std::sync::Mutex<usize>)>,
 }
 
 impl Progress {
@@ -790,8 +792,7 @@ impl Progress {
         } else {
             Self {
                 bar: None,
-                lines: (total >= PROGRESS_LINES)
-                    .then(|| (total, std::sync::atomic::AtomicUsize::new(0))),
+                lines: (total >= PROGRESS_LINES).then(|| (total, std::sync::Mutex::new(0))),
             }
         }
     }
@@ -801,7 +802,11 @@ impl Progress {
             bar.inc(1);
         }
         if let Some((total, done)) = &self.lines {
-            let n = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
+            let mut done = done
+                .lock()
+                .unwrap_or_else(std::sync::PoisonError::into_inner);
+            *done += 1;
+            let n = *done;
             if n * 10 / total != (n - 1) * 10 / total {
                 eprintln!("fuzzyc sweep: {n}/{total} runs");
             }
