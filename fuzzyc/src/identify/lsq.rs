@@ -4,7 +4,7 @@
 //! from the Jacobian at the solution.
 
 use levenberg_marquardt::{LeastSquaresProblem, LevenbergMarquardt};
-use nalgebra_lm::{DMatrix, DVector, Dyn, Owned};
+use nalgebra::{DMatrix, DVector, Dyn, Owned};
 use rayon::prelude::*;
 
 /// What a fit found.
