@@ -230,6 +230,29 @@ fn array(e: &Entry, sink: &mut Sink) -> Option<Vec<(f64, Span)>> {
     numbers(inner, e.at + 1, sink)
 }
 
+/// The message for a method name the toolbox does not have (a user's M-file).
+fn custom(what: &str, n: &str) -> String {
+    format!("a custom {what} `{n}` (a user M-file) cannot be read: fuzzyc has no MATLAB to run it")
+}
+
+/// A `[System]` operator entry parsed by `parse`: `None` when it is missing or empty (fuzzylite
+/// 5's exporter writes `''` for a norm its engine does not have: not given), an error naming
+/// the built-in ones when `parse` does not know it.
+fn operator<T>(
+    entry: Option<(String, Span)>,
+    parse: fn(&str) -> Option<T>,
+    what: &str,
+    builtins: &str,
+    sink: &mut Sink,
+) -> Option<T> {
+    let (n, s) = entry.filter(|(n, _)| !n.is_empty())?;
+    let op = parse(&n);
+    if op.is_none() {
+        sink.err_help(codes::UNKNOWN_OPERATOR, custom(what, &n), s, builtins);
+    }
+    op
+}
+
 fn tnorm(name: &str) -> Option<TNorm> {
     Some(match name {
         "min" | "minimum" => TNorm::Min,
@@ -432,74 +455,36 @@ pub fn compile(source: &SourceFile) -> Result<Checked, Vec<Diagnostic>> {
             }
         }
     };
-    let custom = |what: &str, n: &str| {
-        format!(
-            "a custom {what} `{n}` (a user M-file) cannot be read: fuzzyc has no MATLAB to run it"
-        )
-    };
-    // fuzzylite 5's exporter writes `''` for a norm its engine does not have: not given.
-    let and = method("AndMethod", &mut sink).and_then(|(n, s)| {
-        if n.is_empty() {
-            return None;
-        }
-        let t = tnorm(&n);
-        if t.is_none() {
-            sink.err_help(
-                codes::UNKNOWN_OPERATOR,
-                custom("AND method", &n),
-                s,
-                "the built-in ones are `min` and `prod`",
-            );
-        }
-        t
-    });
-    let or = method("OrMethod", &mut sink).and_then(|(n, s)| {
-        if n.is_empty() {
-            return None;
-        }
-        let t = snorm(&n);
-        if t.is_none() {
-            sink.err_help(
-                codes::UNKNOWN_OPERATOR,
-                custom("OR method", &n),
-                s,
-                "the built-in ones are `max` and `probor`",
-            );
-        }
-        t
-    });
-    let imp = method("ImpMethod", &mut sink).and_then(|(n, s)| {
-        if n.is_empty() {
-            return None;
-        }
-        let t = tnorm(&n);
-        if t.is_none() {
-            sink.err_help(
-                codes::UNKNOWN_OPERATOR,
-                custom("implication method", &n),
-                s,
-                "the built-in ones are `min` and `prod`",
-            );
-        }
-        t
-    });
+    let and = operator(
+        method("AndMethod", &mut sink),
+        tnorm,
+        "AND method",
+        "the built-in ones are `min` and `prod`",
+        &mut sink,
+    );
+    let or = operator(
+        method("OrMethod", &mut sink),
+        snorm,
+        "OR method",
+        "the built-in ones are `max` and `probor`",
+        &mut sink,
+    );
+    let imp = operator(
+        method("ImpMethod", &mut sink),
+        tnorm,
+        "implication method",
+        "the built-in ones are `min` and `prod`",
+        &mut sink,
+    );
     let agg_entry = method("AggMethod", &mut sink);
     let agg_span = agg_entry.as_ref().map(|(_, s)| *s);
-    let agg = agg_entry.and_then(|(n, s)| {
-        if n.is_empty() {
-            return None;
-        }
-        let t = snorm(&n);
-        if t.is_none() {
-            sink.err_help(
-                codes::UNKNOWN_OPERATOR,
-                custom("aggregation method", &n),
-                s,
-                "the built-in ones are `max`, `sum` and `probor`",
-            );
-        }
-        t
-    });
+    let agg = operator(
+        agg_entry,
+        snorm,
+        "aggregation method",
+        "the built-in ones are `max`, `sum` and `probor`",
+        &mut sink,
+    );
     let defuzz = method("DefuzzMethod", &mut sink).and_then(|(n, s)| {
         let m = defuzz_method(&n);
         match m {
