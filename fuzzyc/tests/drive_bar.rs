@@ -72,17 +72,17 @@ fn known_misses_stay_bounded() {
 
 /// Issue 15's short moves from rest, which ended 200–310 mm off against an end stop (a
 /// switch to the far field from a saturated near-field command biased its velocity loop for
-/// good) or overshot 13–66 mm: every one ends within 1 mm in both backends and never touches
-/// a stop. The 20 mm step with 4.5 kg still overshoots (the payload fit is unsure on so short
-/// a far field; docs/drive.md, *Every move*): pinned below its measured 7.2 / 21.9 mm.
+/// good) or overshot 13–66 mm: every one ends within 1 mm in both backends, never touches a
+/// stop and overshoots by at most 0.5 mm (measured at most 0.25 mm; the 20 mm step with 4.5 kg
+/// overshot 7.2 / 21.9 mm before the shaped reference and the fast breakaway ramp).
 #[test]
 fn short_moves_end_at_their_target_and_never_in_a_stop() {
-    for (x0, x_ref, m, seed, overshoot) in [
-        (0.30, 0.295, 1.0, 4, 0.5e-3),
-        (0.30, 0.29, 1.0, 2, 0.6e-3),
-        (0.30, 0.29, 1.0, 4, 0.5e-3),
-        (0.20, 0.19, 0.7, 11, 0.5e-3),
-        (0.03, 0.05, 4.5, 3, 25e-3),
+    for (x0, x_ref, m, seed) in [
+        (0.30, 0.295, 1.0, 4),
+        (0.30, 0.29, 1.0, 2),
+        (0.30, 0.29, 1.0, 4),
+        (0.20, 0.19, 0.7, 11),
+        (0.03, 0.05, 4.5, 3),
     ] {
         for backend in ["f64", "fixed"] {
             let r = run_seed(x0, x_ref, m, backend, seed);
@@ -90,7 +90,7 @@ fn short_moves_end_at_their_target_and_never_in_a_stop() {
             assert!(r.steady_state_error_m.abs() < 1e-3, "{at}");
             assert!(r.max_tail_error_m < 1e-3, "{at}");
             assert_eq!(r.stray_stop_periods, 0, "{at}");
-            assert!(r.overshoot_m <= overshoot, "{at}");
+            assert!(r.overshoot_m <= 0.5e-3, "{at}");
         }
     }
 }

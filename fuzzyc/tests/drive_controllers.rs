@@ -93,16 +93,20 @@ fn approach(controller: &str) -> Vec<f64> {
 fn the_switch_is_bumpless() {
     for backend in ["f64", "fixed"] {
         // The regulator's rate from the window difference in both kinds (`obs_near = false`),
-        // so that long after the changeover the hybrid's command is the fuzzy kind's.
+        // so that long after the changeover the hybrid's command is the fuzzy kind's. The
+        // approach starts 30 mm off, inside `shape_max`: without the shaped reference
+        // (`shape_max = 0`) so that the far field acts until the changeover.
         let hybrid = approach(&format!(
-            "kind = \"hybrid\"\nbackend = \"{backend}\"\nobs_near = false\nnear = \"valve\""
+            "kind = \"hybrid\"\nbackend = \"{backend}\"\nobs_near = false\nnear = \"valve\"\nshape_max = 0.0"
         ));
         // The force near field's command differs from the fuzzy kind's, but changes over
         // without a jump as well.
-        let force = approach(&format!("kind = \"hybrid\"\nbackend = \"{backend}\""));
+        let force = approach(&format!(
+            "kind = \"hybrid\"\nbackend = \"{backend}\"\nshape_max = 0.0"
+        ));
         // threshold = 0: the far field (braking curve) alone; and the regulator alone.
         let pid = approach(&format!(
-            "kind = \"hybrid\"\nbackend = \"{backend}\"\nthreshold = 0.0\nobs_near = false"
+            "kind = \"hybrid\"\nbackend = \"{backend}\"\nthreshold = 0.0\nobs_near = false\nshape_max = 0.0"
         ));
         let fuzzy = approach(&format!("kind = \"fuzzy\"\nbackend = \"{backend}\""));
         // The changeover is at |e| = threshold = 15 mm, k = 1500.

@@ -640,6 +640,7 @@ pub struct ForceNear {
     sticking: bool,
     holding: bool,
     stalled: u32,
+    settled_at: I16F16,
     demand: I32F32,
 }
 
@@ -665,40 +666,54 @@ impl ForceNear {
         f: I32F32,
         regulator: I16F16,
     ) -> ForceCommand {
-        let demand = if v.saturating_abs() < k.stick_speed {
-            if !self.sticking {
-                self.demand = f;
-                self.sticking = true;
-                self.stalled = 0;
+        let a = avg.saturating_abs();
+        if self.holding && a >= k.release {
+            self.holding = false;
+        }
+        // Settled: the average has stayed inside ±stall_band for `stall` periods without
+        // drifting by ±hold since the count began, whatever the motion model says (the chamber
+        // model's force can break it away while the carriage rests; a carriage the trapped air
+        // breaks away drifts, and is not settled). A hold lasts until the average leaves
+        // ±release: the valve stays closed while the motion model sticks or the carriage is
+        // settled, and the force law acts in between.
+        if a < k.stall_band
+            && (self.stalled == 0 || avg.saturating_sub(self.settled_at).saturating_abs() < k.hold)
+        {
+            if self.stalled == 0 {
+                self.settled_at = avg;
             }
             self.stalled = self.stalled.saturating_add(1);
-            let a = avg.saturating_abs();
-            if self.holding && a >= k.release {
-                self.holding = false;
-            }
-            let enter = a < k.hold || (a < k.stall_band && self.stalled >= k.stall);
-            if self.holding || enter {
-                // After the hold the demand starts from the force then; and the force is first
-                // brought within ±hold_force (well inside static friction) before the valve
-                // closes, or the air's thermal drift breaks the carriage away. Once held, the
-                // valve stays closed until the averaged error leaves ±release (the force
-                // estimate's noise would otherwise chatter the valve).
-                self.demand = f;
-                if !self.holding && f.saturating_abs() > k.hold_force {
-                    let target = sign(f).saturating_mul(k.hold_force);
-                    let u = narrow(k.force_gain.saturating_mul(target.saturating_sub(f)));
-                    return ForceCommand {
-                        // `min`/`max`, not `clamp`: no panic branch for bounds out of order.
-                        u: u.max(k.hold_u.saturating_neg()).min(k.hold_u),
-                        hold: false,
-                    };
-                }
-                self.holding = true;
+        } else {
+            self.stalled = 0;
+        }
+        let sticks = v.saturating_abs() < k.stick_speed;
+        if sticks && !self.sticking {
+            self.demand = f;
+        }
+        self.sticking = sticks;
+        if (sticks && (self.holding || a < k.hold)) || self.stalled >= k.stall {
+            // After the hold the demand starts from the force then; and the force is first
+            // brought within ±hold_force (well inside static friction) before the valve
+            // closes, or the air's thermal drift breaks the carriage away. Once held, the
+            // valve stays closed until the averaged error leaves ±release (the force
+            // estimate's noise would otherwise chatter the valve).
+            self.demand = f;
+            if !self.holding && f.saturating_abs() > k.hold_force {
+                let target = sign(f).saturating_mul(k.hold_force);
+                let u = narrow(k.force_gain.saturating_mul(target.saturating_sub(f)));
                 return ForceCommand {
-                    u: I16F16::ZERO,
-                    hold: true,
+                    // `min`/`max`, not `clamp`: no panic branch for bounds out of order.
+                    u: u.max(k.hold_u.saturating_neg()).min(k.hold_u),
+                    hold: false,
                 };
             }
+            self.holding = true;
+            return ForceCommand {
+                u: I16F16::ZERO,
+                hold: true,
+            };
+        }
+        let demand = if sticks {
             let step = if e.is_negative() {
                 k.force_step.saturating_neg()
             } else {
@@ -707,8 +722,6 @@ impl ForceNear {
             self.demand = self.demand.saturating_add(step);
             self.demand
         } else {
-            self.sticking = false;
-            self.holding = false;
             sign(v)
                 .saturating_mul(k.f_coulomb)
                 .saturating_add(k.f_scale.saturating_mul(wide(regulator)))
@@ -748,6 +761,7 @@ impl ForceField {
                 sticking: false,
                 holding: false,
                 stalled: 0,
+                settled_at: I16F16::ZERO,
                 demand: I32F32::ZERO,
             },
             force: I32F32::ZERO,

@@ -14,7 +14,8 @@
 //!          observer(x, u) ─► v̂, â      │
 //! far  (|e| > threshold): PI on (v_ref(e) − v̂ − Ka/Kv·â)·far_gain, through the switch
 //! near (|e| ≤ threshold): force near field (regulator on e/force_e_scale, −v_model) or the
-//!       valve near field (u_f + integral, hold band), through the switch
+//!       valve near field (u_f + integral, hold band), through the switch; a move of at most
+//!       shape_max tracks a shaped reference r (e → r − x, rate → w − v)
 //! u ─► dead-zone inverse ─► valve
 //! ```
 
@@ -27,7 +28,7 @@ use crate::pid::{HybridSwitch, Pid, PidGains};
 use fixed::types::{I16F16, I32F32};
 
 /// The scalar operations of the law's own arithmetic: saturating in fixed point, plain in f64.
-pub trait Scalar: Copy + PartialOrd {
+pub trait Scalar: Copy + PartialOrd + core::fmt::Debug {
     /// 0.
     const ZERO: Self;
     /// 1.
@@ -42,8 +43,15 @@ pub trait Scalar: Copy + PartialOrd {
     fn neg(self) -> Self;
     /// `|self|`.
     fn abs(self) -> Self;
-    /// `self` limited to `[lo, hi]`.
+    /// `self` limited to `[lo, hi]` (`hi` wins if they cross).
     fn within(self, lo: Self, hi: Self) -> Self;
+    /// The wider arithmetic of the slow integrators (a reference that moves by less than
+    /// this one's resolution in a period).
+    type Wide: Scalar;
+    /// `self` in the wider arithmetic.
+    fn widen(self) -> Self::Wide;
+    /// `w` back in this arithmetic (saturating).
+    fn narrow(w: Self::Wide) -> Self;
 }
 
 impl Scalar for I16F16 {
@@ -71,7 +79,54 @@ impl Scalar for I16F16 {
     }
     #[inline]
     fn within(self, lo: Self, hi: Self) -> Self {
-        self.clamp(lo, hi)
+        self.max(lo).min(hi)
+    }
+    type Wide = I32F32;
+    #[inline]
+    fn widen(self) -> I32F32 {
+        I32F32::from(self)
+    }
+    #[inline]
+    fn narrow(w: I32F32) -> Self {
+        I16F16::saturating_from_num(w)
+    }
+}
+
+impl Scalar for I32F32 {
+    const ZERO: Self = I32F32::ZERO;
+    const ONE: Self = I32F32::ONE;
+    #[inline]
+    fn add(self, o: Self) -> Self {
+        self.saturating_add(o)
+    }
+    #[inline]
+    fn sub(self, o: Self) -> Self {
+        self.saturating_sub(o)
+    }
+    #[inline]
+    fn mul(self, o: Self) -> Self {
+        self.saturating_mul(o)
+    }
+    #[inline]
+    fn neg(self) -> Self {
+        self.saturating_neg()
+    }
+    #[inline]
+    fn abs(self) -> Self {
+        self.saturating_abs()
+    }
+    #[inline]
+    fn within(self, lo: Self, hi: Self) -> Self {
+        self.max(lo).min(hi)
+    }
+    type Wide = I32F32;
+    #[inline]
+    fn widen(self) -> I32F32 {
+        self
+    }
+    #[inline]
+    fn narrow(w: I32F32) -> Self {
+        w
     }
 }
 
@@ -101,7 +156,16 @@ impl Scalar for f64 {
     }
     #[inline]
     fn within(self, lo: Self, hi: Self) -> Self {
-        self.clamp(lo, hi)
+        self.max(lo).min(hi)
+    }
+    type Wide = f64;
+    #[inline]
+    fn widen(self) -> f64 {
+        self
+    }
+    #[inline]
+    fn narrow(w: f64) -> Self {
+        w
     }
 }
 
@@ -194,7 +258,7 @@ impl<S: Scalar> Gains<S> {
 /// The law's own constants, derived from the controller's keys and the control period by
 /// `fuzzyc` (in one place, for the simulator and for `fuzzyc firmware`).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct LawConstants<S> {
+pub struct LawConstants<S: Scalar> {
     /// `kind = "hybrid"` (far field, observer, force near field); false: the fuzzy kind.
     pub hybrid: bool,
     /// The observer's speed is the valve near field's rate and hold speed.
@@ -233,6 +297,42 @@ pub struct LawConstants<S> {
     pub stroke: S,
     /// Supervisor: a filtered position within this of a stop is at the stop, m.
     pub stop_band: S,
+    /// Reference shaping: a move whose target is at most this far from the carriage when it
+    /// is set is led by a shaped reference (0: off), m.
+    pub shape_max: S,
+    /// Shaped reference: speed per m of distance to the target, 1/s.
+    pub shape_gain: S,
+    /// Shaped reference: top speed, m/s.
+    pub shape_speed: S,
+    /// Shaped reference: speed change per period (acceleration × Ts), m/s.
+    pub shape_accel_ts: S,
+    /// The control period, s (wide: the reference's step per period is `w·ts`).
+    pub ts: S::Wide,
+    /// Shaped reference: its largest lead on the carriage, m.
+    pub shape_gap: S,
+    /// Shaped reference: the lead toward the target before breakaway, m.
+    pub shape_lead: S,
+    /// Shaped reference: the carriage has broken away once this far from its start, m.
+    pub shape_breakaway: S,
+    /// The shaped reference snaps to the target within this, m.
+    pub shape_snap: S,
+    /// 1/`force_de_scale` (the force near field's rate per m/s).
+    pub force_inv_de_scale: S,
+}
+
+/// The shaped reference of a short move: position and speed.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Shaper<S: Scalar> {
+    /// This move is shaped.
+    active: bool,
+    /// The carriage has broken away and the reference moves.
+    started: bool,
+    /// Where the move started, m.
+    x0: S,
+    /// The reference, m.
+    r: S::Wide,
+    /// Its speed, m/s.
+    w: S::Wide,
 }
 
 /// The last `len ≤ W` values, for a difference over a window.
@@ -301,6 +401,10 @@ pub struct DriveLaw<P: Parts, const W: usize> {
     reference: Option<P::S>,
     /// The supervisor's view of this move.
     watch: Watch,
+    /// The shaped reference of the current move.
+    shaper: Shaper<P::S>,
+    /// The force near field's motion model moved last period.
+    model_moving: bool,
 }
 
 /// The supervisor's state for the current move.
@@ -339,6 +443,14 @@ impl<P: Parts, const W: usize> DriveLaw<P, W> {
             inputs: [<P::S as Scalar>::ZERO; 2],
             field: RegulatorField::Valve,
             reference: None,
+            model_moving: false,
+            shaper: Shaper {
+                active: false,
+                started: false,
+                x0: <P::S as Scalar>::ZERO,
+                r: <<P::S as Scalar>::Wide as Scalar>::ZERO,
+                w: <<P::S as Scalar>::Wide as Scalar>::ZERO,
+            },
             watch: Watch {
                 was_near: false,
                 left_stops: false,
@@ -370,14 +482,9 @@ impl<P: Parts, const W: usize> DriveLaw<P, W> {
     /// The supervisor, once per period on the error `e` and the filtered position `x`: what
     /// went wrong this period, if anything. A new target (the reference `e + x` moved by more
     /// than `new_target`; the first period is one) starts a new watch.
-    fn supervise(&mut self, e: P::S, x: P::S) -> Option<Divergence> {
+    fn supervise(&mut self, e: P::S, x: P::S, new_target: bool) -> Option<Divergence> {
         let k = self.k;
         let target = e.add(x);
-        let new_target = match self.reference {
-            Some(r) => target.sub(r).abs() > k.new_target,
-            None => true,
-        };
-        self.reference = Some(target);
         let w = &mut self.watch;
         if new_target {
             w.was_near = false;
@@ -412,6 +519,64 @@ impl<P: Parts, const W: usize> DriveLaw<P, W> {
         found
     }
 
+    /// The shaped reference: on a new target at most `shape_max` from the carriage, a
+    /// reference starts at the carriage and approaches the target at a bounded speed and
+    /// acceleration (what the heaviest payload can follow), and the near field tracks it.
+    /// Returns the near field's error and the reference's speed (`e` and 0 when unshaped).
+    fn shape(&mut self, e: P::S, x: P::S, start: bool, moving: bool) -> (P::S, P::S) {
+        let k = self.k;
+        let zero = <P::S as Scalar>::ZERO;
+        let s = &mut self.shaper;
+        if start {
+            s.active = k.hybrid && k.shape_max > zero && e.abs() <= k.shape_max;
+            s.started = false;
+            s.x0 = x;
+            s.r = x.widen();
+            s.w = zero.widen();
+        }
+        if !s.active {
+            return (e, zero);
+        }
+        let target = e.add(x);
+        // The reference starts once the carriage has broken away (its motion model moves, or
+        // it has left its start by `shape_breakaway`); until then the near field sees a lead
+        // of `shape_lead` toward the target, which ramps the force to breakaway.
+        if !s.started {
+            if moving || x.sub(s.x0).abs() >= k.shape_breakaway {
+                s.started = true;
+                s.r = x.widen();
+            } else {
+                let lead = if e < zero {
+                    k.shape_lead.neg()
+                } else {
+                    k.shape_lead
+                };
+                return (lead, zero);
+            }
+        }
+        let (speed, accel) = (k.shape_speed.widen(), k.shape_accel_ts.widen());
+        let d = target.widen().sub(s.r);
+        let want = d.mul(k.shape_gain.widen()).within(speed.neg(), speed);
+        s.w = s.w.add(want.sub(s.w).within(accel.neg(), accel));
+        // The reference leads the carriage by at most `shape_gap` (it waits for a carriage
+        // that lags) and moves only toward the target, never past it.
+        let (xw, gap, goal) = (x.widen(), k.shape_gap.widen(), target.widen());
+        let r = s.r.add(s.w.mul(k.ts)).within(xw.sub(gap), xw.add(gap));
+        s.r = if d > zero.widen() {
+            r.within(s.r, goal)
+        } else {
+            r.within(goal, s.r)
+        };
+        if goal.sub(s.r).abs() <= k.shape_snap.widen() {
+            s.r = goal;
+            s.w = zero.widen();
+        }
+        (
+            <P::S as Scalar>::narrow(s.r.sub(x.widen())),
+            <P::S as Scalar>::narrow(s.w),
+        )
+    }
+
     /// The field whose scales [`Self::regulator_inputs`] are on: the law's own decision,
     /// recorded with the inputs.
     pub fn regulator_field(&self) -> RegulatorField {
@@ -432,7 +597,14 @@ impl<P: Parts, const W: usize> DriveLaw<P, W> {
         let de = e.sub(self.errors.push(e));
         // The supervisor: on a divergence the far field's loop starts over from rest and the
         // rest of the move is the valve near field's (the force law's models failed it).
-        let recovered = k.hybrid && self.supervise(e, x).is_some();
+        let target = e.add(x);
+        let new_target = match self.reference {
+            Some(r) => target.sub(r).abs() > k.new_target,
+            None => true,
+        };
+        self.reference = Some(target);
+        let recovered = k.hybrid && self.supervise(e, x, new_target).is_some();
+        let (e_near, w_ref) = self.shape(e, x, new_target || recovered, self.model_moving);
         if recovered {
             self.parts.far_restart();
             self.parts.force_leave();
@@ -444,13 +616,13 @@ impl<P: Parts, const W: usize> DriveLaw<P, W> {
             None
         };
         let rate = match obs {
-            Some(m) if k.obs_near => m.v.mul(k.inv_de_scale).neg(),
+            Some(m) if k.obs_near => m.v.sub(w_ref).mul(k.inv_de_scale).neg(),
             _ => de.mul(k.rate_gain),
         };
         let valve_near =
             !self.parts.has_force() || self.parts.force_valve_turn() || self.watch.safe;
         let uf = if valve_near {
-            self.inputs = [e.mul(k.inv_e_scale), rate];
+            self.inputs = [e_near.mul(k.inv_e_scale), rate];
             self.field = RegulatorField::Valve;
             let valve = regulator.regulate(self.inputs[0], rate);
             P::scheduled(k.u_scale.mul(valve), gains.near, k.schedule_floor)
@@ -459,7 +631,9 @@ impl<P: Parts, const W: usize> DriveLaw<P, W> {
         };
         let avg = self.parts.average(e);
         let u = if k.hybrid {
-            self.hybrid(e, x, de, obs, uf, avg, gains.far, recovered, regulator)
+            self.hybrid(
+                e, e_near, w_ref, x, de, obs, uf, avg, gains.far, recovered, regulator,
+            )
         } else {
             let c = self.parts.near_step(avg, uf, <P::S as Scalar>::ZERO);
             c.u.within(one.neg(), one)
@@ -475,6 +649,8 @@ impl<P: Parts, const W: usize> DriveLaw<P, W> {
     fn hybrid(
         &mut self,
         e: P::S,
+        e_near: P::S,
+        w_ref: P::S,
         x: P::S,
         de: P::S,
         obs: Option<Motion<P::S>>,
@@ -486,7 +662,11 @@ impl<P: Parts, const W: usize> DriveLaw<P, W> {
     ) -> P::S {
         let k = self.k;
         let zero = <P::S as Scalar>::ZERO;
-        let near = e.abs() <= k.threshold;
+        let near = if self.shaper.active {
+            e_near.abs() <= k.threshold
+        } else {
+            e.abs() <= k.threshold
+        };
         // Speed and acceleration over the rate window; a move starts on leaving the near
         // field or on a new target, and again while the carriage is (nearly) at rest outside
         // the near field.
@@ -506,9 +686,11 @@ impl<P: Parts, const W: usize> DriveLaw<P, W> {
             let rate = self
                 .parts
                 .force_observe(self.last_applied, x, m.v, move_start);
+            self.model_moving = rate != zero;
+            let rate = rate.add(w_ref.mul(k.force_inv_de_scale));
             let valve_turn = self.parts.force_valve_turn() || self.watch.safe;
             if !valve_turn {
-                self.inputs = [e.mul(k.force_inv_e_scale), rate];
+                self.inputs = [e_near.mul(k.force_inv_e_scale), rate];
                 self.field = RegulatorField::Force;
             }
             if near && valve_turn {
@@ -516,7 +698,7 @@ impl<P: Parts, const W: usize> DriveLaw<P, W> {
                 self.parts.near_step(avg, uf, v_hold)
             } else if near {
                 let out = regulator.regulate(self.inputs[0], rate);
-                self.parts.force_command(e, avg, out)
+                self.parts.force_command(e_near, avg, out)
             } else {
                 self.parts.force_leave();
                 self.parts.near_reset();
@@ -789,6 +971,16 @@ mod tests {
                 near_band: f(0.002),
                 stroke: f(0.5),
                 stop_band: f(0.002),
+                shape_max: f(0.0),
+                shape_gain: f(20.0),
+                shape_speed: f(0.2),
+                shape_accel_ts: f(0.004),
+                ts: I32F32::from_num(0.001),
+                shape_lead: f(0.001),
+                shape_gap: f(0.003),
+                shape_breakaway: f(0.0005),
+                shape_snap: f(5e-5),
+                force_inv_de_scale: f(1.0),
             },
             observer: None,
             force: None,
@@ -817,6 +1009,52 @@ mod tests {
             },
             decay: f(0.1),
         }
+    }
+
+    /// A short move is led by the shaped reference: a lead toward the target until the
+    /// carriage breaks away, then a reference that moves only toward the target, at most
+    /// `shape_speed`, at most `shape_gap` ahead of the carriage, and ends on the target.
+    #[test]
+    fn a_short_move_follows_the_shaped_reference() {
+        let mut k = constants();
+        k.law.shape_max = I16F16::from_num(0.04);
+        let inv_e_scale = k.law.inv_e_scale.to_num::<f64>();
+        let mut law = FixedLaw::<8>::fixed(&k);
+        let gains = Gains::UNITY;
+        let target = 0.27;
+        let near_error =
+            |law: &FixedLaw<8>| law.regulator_inputs()[0].to_num::<f64>() / inv_e_scale;
+        // At rest: the lead of 1 mm toward the target, whatever the distance.
+        let x0 = I16F16::from_num(0.25);
+        for _ in 0..10 {
+            law.step(I16F16::from_num(target) - x0, x0, gains, &mut Echo);
+            assert!(
+                (near_error(&law) - 0.001).abs() < 1e-4,
+                "{}",
+                near_error(&law)
+            );
+        }
+        // Broken away (0.6 mm): the reference starts at the carriage, which then follows it.
+        let mut x = 0.2506;
+        let mut last_r = x;
+        for period in 0..600 {
+            let xs = I16F16::from_num(x);
+            law.step(I16F16::from_num(target) - xs, xs, gains, &mut Echo);
+            let r = x + near_error(&law);
+            assert!(
+                r >= last_r - 1e-4 && r <= target + 1e-4,
+                "{period}: r = {r}"
+            );
+            assert!(r - x <= 0.003 + 1e-4, "{period}: lead {}", r - x);
+            assert!(
+                r - last_r <= 0.2e-3 + 1e-4,
+                "{period}: speed {}",
+                (r - last_r) / 1e-3
+            );
+            last_r = r;
+            x += 0.5 * (r - x);
+        }
+        assert!((last_r - target).abs() < 1e-4, "ends at {last_r}");
     }
 
     #[test]

@@ -235,6 +235,20 @@ pub(crate) fn drive_constants(
         near_band: constant("near_band", super::NEAR_BAND)?,
         stroke: constant("L", plant.l)?,
         stop_band: constant("stop_band", super::STOP_BAND)?,
+        shape_max: constant("shape_max", p.shape_max)?,
+        shape_gain: constant("shape_gain", p.shape_gain)?,
+        shape_speed: constant("shape_speed", p.shape_speed)?,
+        shape_accel_ts: constant("shape_accel", p.shape_accel * ts)?,
+        ts: wide_constant("Ts", ts)?,
+        shape_lead: constant("shape_lead", p.shape_lead)?,
+        shape_gap: constant("shape_gap", p.shape_gap)?,
+        shape_breakaway: constant("shape_breakaway", p.shape_breakaway)?,
+        shape_snap: constant("shape_snap", p.shape_snap)?,
+        force_inv_de_scale: if force.is_some() {
+            constant("force_de_scale", 1.0 / p.force_de_scale)?
+        } else {
+            I16F16::ZERO
+        },
     };
     let one = I16F16::ONE;
     Ok(DriveConstants {

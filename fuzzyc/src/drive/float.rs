@@ -451,6 +451,16 @@ impl Law {
             near_band: super::NEAR_BAND,
             stroke: plant.l,
             stop_band: super::STOP_BAND,
+            shape_max: p.shape_max,
+            shape_gain: p.shape_gain,
+            shape_speed: p.shape_speed,
+            shape_accel_ts: p.shape_accel * ts,
+            ts,
+            shape_lead: p.shape_lead,
+            shape_gap: p.shape_gap,
+            shape_breakaway: p.shape_breakaway,
+            shape_snap: p.shape_snap,
+            force_inv_de_scale: 1.0 / p.force_de_scale,
         };
         Ok(Self {
             engine: F64Engine {

@@ -349,6 +349,7 @@ pub(crate) struct ForceNear {
     sticking: bool,
     holding: bool,
     stalled: u32,
+    settled_at: f64,
     demand: f64,
 }
 
@@ -371,36 +372,47 @@ impl ForceNear {
         f: f64,
         regulator: f64,
     ) -> (f64, bool) {
-        if v.abs() < k.stick_speed {
-            if !self.sticking {
-                self.demand = f;
-                self.sticking = true;
-                self.stalled = 0;
+        let a = avg.abs();
+        if self.holding && a >= k.release {
+            self.holding = false;
+        }
+        // Settled: the average has stayed inside ±stall_band for `stall` periods without
+        // drifting by ±hold since the count began, whatever the motion model says (the chamber
+        // model's force can break it away while the carriage rests; a carriage the trapped air
+        // breaks away drifts, and is not settled). A hold lasts until the average leaves
+        // ±release: the valve stays closed while the motion model sticks or the carriage is
+        // settled, and the force law acts in between.
+        if a < k.stall_band && (self.stalled == 0 || (avg - self.settled_at).abs() < k.hold) {
+            if self.stalled == 0 {
+                self.settled_at = avg;
             }
             self.stalled = self.stalled.saturating_add(1);
-            let a = avg.abs();
-            if self.holding && a >= k.release {
-                self.holding = false;
+        } else {
+            self.stalled = 0;
+        }
+        let sticks = v.abs() < k.stick_speed;
+        if sticks && !self.sticking {
+            self.demand = f;
+        }
+        self.sticking = sticks;
+        if (sticks && (self.holding || a < k.hold)) || self.stalled >= k.stall {
+            // After the hold the demand starts from the force then, not from before it.
+            self.demand = f;
+            // The carriage stopped near breakaway: bring the force well inside static
+            // friction first, or the air's drift (it relaxes to the wall temperature)
+            // breaks it away with the valve closed. Held, the valve stays closed until
+            // the average leaves ±release.
+            if !self.holding && f.abs() > k.hold_force {
+                let u = k.force_gain * (f.signum() * k.hold_force - f);
+                return (u.clamp(-k.hold_u, k.hold_u), false);
             }
-            if self.holding || a < k.hold || (a < k.stall_band && self.stalled >= k.stall) {
-                // After the hold the demand starts from the force then, not from before it.
-                self.demand = f;
-                // The carriage stopped near breakaway: bring the force well inside static
-                // friction first, or the air's drift (it relaxes to the wall temperature)
-                // breaks it away with the valve closed. Held, the valve stays closed until
-                // the average leaves ±release.
-                if !self.holding && f.abs() > k.hold_force {
-                    let u = k.force_gain * (f.signum() * k.hold_force - f);
-                    return (u.clamp(-k.hold_u, k.hold_u), false);
-                }
-                self.holding = true;
-                return (0.0, true);
-            }
+            self.holding = true;
+            return (0.0, true);
+        }
+        if sticks {
             self.demand += e.signum() * k.force_rate * k.ts;
             (k.force_gain * (self.demand - f), false)
         } else {
-            self.sticking = false;
-            self.holding = false;
             let demand = k.f_coulomb * v.signum() + k.f_scale * regulator;
             (k.force_gain * (demand - f), false)
         }
@@ -647,6 +659,43 @@ mod tests {
             near.step(&k, e, e, 0.0, 0.5 * k.hold_force, 0.0),
             (0.0, true)
         );
+    }
+
+    /// A carriage resting inside the stall band is held after `stall` periods even while the
+    /// motion model says it moves (its force estimate broke it away), and a carriage that
+    /// drifts by more than `hold` is not settled, in both twins.
+    #[test]
+    fn a_settled_carriage_is_held_whatever_the_motion_model_says() {
+        let plant = bar_plant();
+        let k = params(&plant);
+        let (kf, _) = fixed(&k, &plant);
+        let e = 0.5 * (k.stall_band + k.hold);
+        assert!(e > k.hold, "the test needs an error outside the hold band");
+        let moving = 0.01;
+        let run = |drift: f64| {
+            let mut near = ForceNear::default();
+            let mut near_rt = rt::ForceNear::default();
+            let mut held = None;
+            for i in 0..k.stall + 10 {
+                let avg = e - drift * i as f64 / k.stall as f64;
+                let (_, hold) = near.step(&k, avg, avg, moving, 5.0, 0.1);
+                let c = near_rt.step(
+                    &kf,
+                    I16F16::from_num(avg),
+                    I16F16::from_num(avg),
+                    w(moving),
+                    w(5.0),
+                    I16F16::from_num(0.1),
+                );
+                assert_eq!(hold, c.hold, "period {i}");
+                if hold && held.is_none() {
+                    held = Some(i);
+                }
+            }
+            held
+        };
+        assert_eq!(run(0.0), Some(k.stall - 1));
+        assert_eq!(run(2.0 * k.hold), None);
     }
 
     /// The motion model and the force law in f64 and in fixed point on the same sequence of

@@ -244,6 +244,25 @@ pub struct DriveParams {
     /// that differs from the controller's model (other chamber thermodynamics, friction with
     /// presliding, an unknown load) can leave the force law chattering millimetres off.
     pub force_patience: f64,
+    /// Reference shaping: a move whose target is at most this far (m) from where it starts
+    /// is led by a shaped reference the near field tracks (0: off). The reference's speed and
+    /// acceleration are what the heaviest payload follows, so the regulator never sees a step
+    /// it would answer with more force than the remaining millimetres can brake.
+    pub shape_max: f64,
+    /// Shaped reference: speed per m of distance to the target, 1/s.
+    pub shape_gain: f64,
+    /// Shaped reference: top speed, m/s.
+    pub shape_speed: f64,
+    /// Shaped reference: largest acceleration, m/s².
+    pub shape_accel: f64,
+    /// Shaped reference: it snaps to the target within this, m.
+    pub shape_snap: f64,
+    /// Shaped reference: its largest lead on the carriage, m.
+    pub shape_lead: f64,
+    /// Shaped reference: its largest lead on the carriage, m.
+    pub shape_gap: f64,
+    /// Shaped reference: the carriage has broken away once this far from its start, m.
+    pub shape_breakaway: f64,
 }
 
 /// The hybrid's near field.
@@ -301,7 +320,7 @@ impl Default for DriveParams {
             force_de_scale: 0.875,
             f_scale: 350.0,
             force_gain: 0.06,
-            force_rate: 500.0,
+            force_rate: 15000.0,
             force_hold: 0.0002,
             hold_force: 12.0,
             hold_u: 0.25,
@@ -315,12 +334,28 @@ impl Default for DriveParams {
             mass_max: 10.0,
             load_band: 4.0,
             force_patience: 0.4,
+            shape_max: 0.04,
+            shape_gain: 20.0,
+            shape_speed: 0.2,
+            shape_accel: 4.0,
+            shape_snap: 5e-5,
+            shape_lead: 0.001,
+            shape_gap: 0.003,
+            shape_breakaway: 0.0005,
         }
     }
 }
 
 /// Keys only the hybrid reads.
-const HYBRID_KEYS: [&str; 35] = [
+const HYBRID_KEYS: [&str; 43] = [
+    "shape_gap",
+    "shape_breakaway",
+    "shape_lead",
+    "shape_max",
+    "shape_gain",
+    "shape_speed",
+    "shape_accel",
+    "shape_snap",
     "force_release",
     "force_stall",
     "force_mass",
@@ -490,6 +525,14 @@ impl DriveParams {
         nonneg("motion_lv", self.motion_lv)?;
         nonneg("load_band", self.load_band)?;
         nonneg("force_patience", self.force_patience)?;
+        nonneg("shape_max", self.shape_max)?;
+        pos("shape_gain", self.shape_gain)?;
+        pos("shape_speed", self.shape_speed)?;
+        pos("shape_accel", self.shape_accel)?;
+        pos("shape_gap", self.shape_gap)?;
+        nonneg("shape_snap", self.shape_snap)?;
+        nonneg("shape_lead", self.shape_lead)?;
+        nonneg("shape_breakaway", self.shape_breakaway)?;
         pos("mass_min", self.mass_min)?;
         if !(self.mass_max.is_finite() && self.mass_max >= self.mass_min) {
             return Err(ScenarioError::invalid(
