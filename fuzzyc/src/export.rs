@@ -141,6 +141,27 @@ fn toolbox_hedge_refusals(b: &FunctionBlock, target: &str) -> Vec<String> {
     out
 }
 
+/// A refusal for each negated conclusion (`Consequent::complement`, a `.fis` negative output
+/// index): FCL's and FLL's `out is not x` is `1 − degree` (a hedge on the rule's degree), not the
+/// complement of the term, and neither has syntax for that.
+fn complement_refusals(b: &FunctionBlock, target: &str) -> Vec<String> {
+    let mut out = Vec::new();
+    for (_, rb) in b.rule_blocks.iter() {
+        for c in rb.rules.iter().flat_map(|r| &r.consequents) {
+            if c.complement {
+                out.push(format!(
+                    "a negated conclusion on `{}` (the complement 1 − μ of its term `{}`, a \
+                     `.fis` negative output index), which {target} has no syntax for (its `not` \
+                     in a conclusion is 1 − the rule's degree)",
+                    b.variables[c.var].name, b.terms[c.term].name
+                ));
+            }
+        }
+    }
+    out.dedup();
+    out
+}
+
 /// What canonical FCL cannot express: what only an `.fll` says, and names and hedges only a
 /// `.fis` can hold.
 pub fn fcl_refusals(module: &Module) -> Vec<String> {
@@ -148,6 +169,7 @@ pub fn fcl_refusals(module: &Module) -> Vec<String> {
     for b in &module.blocks {
         out.extend(name_refusals(b, "FCL", fcl_name));
         out.extend(toolbox_hedge_refusals(b, "FCL"));
+        out.extend(complement_refusals(b, "FCL"));
         for (_, rb) in b.rule_blocks.iter() {
             if !rb.activation.is_general() {
                 out.push(format!(
@@ -365,6 +387,7 @@ pub fn to_fll(module: &Module) -> Result<String, Vec<String>> {
     };
     refuse.extend(name_refusals(b, "FLL", fll_name));
     refuse.extend(toolbox_hedge_refusals(b, "FLL"));
+    refuse.extend(complement_refusals(b, "FLL"));
     let mut out = String::new();
     let _ = writeln!(out, "Engine: {}", b.name);
     for (h, v) in b.variables.iter() {
@@ -945,7 +968,8 @@ pub fn to_fis(module: &Module) -> Result<String, Vec<String>> {
                 .map_or(0, |i| i + 1);
             // A Sugeno conclusion's hedge acts on the rule's degree, as the IR's does: the
             // toolkit's `degree ^ (1 / h)`. MATLAB's negative output index complements a
-            // Mamdani output MF (and is an error on a Sugeno one): not the IR's NOT.
+            // Mamdani output MF (`Consequent::complement`; an error on a Sugeno one): not the
+            // IR's NOT, which is refused here like any other hedge on the degree.
             let tenths = match c.hedges.as_slice() {
                 [] => Some(0),
                 [Hedge::Very] if sugeno => Some(5),
@@ -966,11 +990,20 @@ pub fn to_fis(module: &Module) -> Result<String, Vec<String>> {
                 ok = false;
                 continue;
             };
+            if c.complement && sugeno {
+                refuse.push(format!(
+                    "a negated conclusion on the weighted output `{}`: fis.c rejects a Sugeno \
+                     NOT consequent",
+                    b.variables[c.var].name
+                ));
+                ok = false;
+            }
             if outs[k] != 0.0 {
                 refuse.push("a rule that concludes one output twice".into());
                 ok = false;
             }
-            outs[k] = idx as f64 + f64::from(tenths) / 100.0;
+            let v = idx as f64 + f64::from(tenths) / 100.0;
+            outs[k] = if c.complement { -v } else { v };
         }
         let w = r.consequents.first().map_or(1.0, |c| c.weight);
         if r.consequents.iter().any(|c| c.weight != w) {

@@ -903,6 +903,7 @@ mod tests {
             var: Handle::new(var),
             term: Handle::new(term),
             hedges: vec![],
+            complement: false,
             weight,
         }
     }

@@ -1133,8 +1133,16 @@ pub struct Consequent {
     pub var: Handle<Variable>,
     /// A term of `var`.
     pub term: Handle<Term>,
-    /// Hedges (fuzzylite allows them in conclusions).
+    /// Hedges (fuzzylite allows them in conclusions). They act on the rule's degree, not on
+    /// the term: a `Hedge::Not` here is `1 − degree` (pyfuzzylite's `Consequent.modify`).
     pub hedges: Vec<Hedge>,
+    /// The conclusion is about the complement of `term`: `1 − μ(x)` at each sample of the
+    /// output's universe, before the implication (MATLAB's negative output index in a Mamdani
+    /// `.fis` rule, fis.c `fisFinalOutputMf2`). Only an output with an integral defuzzifier can
+    /// have it (resolve refuses it on a weighted output, E0603); only the `.fis` reader sets
+    /// it and only the `.fis` writer can write it (FCL and FLL have no such conclusion).
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    pub complement: bool,
     /// `WITH w`: degree = w × antecedent degree, before activation; 1 when absent. A fuzzylite
     /// rule-level `with` is copied onto each of the rule's conclusions.
     #[serde(serialize_with = "serialize_f64")]

@@ -19,6 +19,8 @@
 //!   takes its `DEFAULT`);
 //! * **resolution**: the caller's, else the file's `OPTION RESOLUTION`; each back end has its own
 //!   default sample count (the interpreter's measures, the generator's costs cycles);
+//! * **negated conclusions** (`Consequent::complement`, a `.fis` negative output index): only
+//!   on an integral output, where the complement `1 − μ` is sampled; on a weighted one E0603;
 //! * **rule weights**: per conclusion, or per rule under jfuzzylogic (its `WITH` weighs the whole
 //!   rule, the last one written wins).
 
@@ -486,6 +488,18 @@ impl Operators<'_> {
                     ));
                     continue;
                 };
+                if c.complement && !matches!(self.outputs[o].method, Method::Integral(_)) {
+                    errors.push(Finding::error(
+                        codes::NOT_WEIGHTED,
+                        format!(
+                            "the complement of term `{}` of `{}` cannot be used with a \
+                             weighted defuzzifier (a negated conclusion needs an output MF \
+                             sampled over the range)",
+                            self.block.terms[c.term].name, self.block.variables[c.var].name
+                        ),
+                        Item::Rule(bi, ri),
+                    ));
+                }
                 if accu[o].is_none() {
                     accu[o] = Some(self.accu(bi, &bname, rb, o, errors));
                 }

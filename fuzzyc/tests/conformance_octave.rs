@@ -163,12 +163,12 @@ fn check_profile(profile: &str) {
 #[test]
 fn octave_profile_reproduces_the_toolkit() {
     check_profile("octave");
-    // Every table is compared: the toolkit's six files and the project's eight.
-    assert_eq!(tables("octave").len(), 14);
+    // Every table is compared: the toolkit's six files and the project's nine.
+    assert_eq!(tables("octave").len(), 15);
 }
 
 #[test]
 fn matlab_profile_reproduces_fis_c() {
     check_profile("matlab");
-    assert_eq!(tables("matlab").len(), 14);
+    assert_eq!(tables("matlab").len(), 15);
 }

@@ -311,3 +311,113 @@ fn toolkit_hedge_digits() {
         d[0].message
     );
 }
+
+/// A negated Mamdani conclusion (`-k` as an output index, MATLAB's NOT consequent) concludes
+/// the complement of output MF k: the IR's `complement`, not a hedge on the rule's degree. The
+/// `.fis` writer gives the negative index back; FCL and FLL have no such conclusion and refuse
+/// it, naming it; a Sugeno NOT consequent stays an error (fis.c rejects it).
+#[test]
+fn negated_mamdani_conclusions_complement_the_output_mf() {
+    let text = TIPPER.replace("2 0, 2 (0.5) : 1", "2 0, -2 (0.5) : 1");
+    let m = read("x.fis", &text).unwrap().module;
+    let b = &m.blocks[0];
+    let rules = &b.rule_blocks.as_slice()[0].rules;
+    let c = &rules[1].consequents[0];
+    assert!(c.complement);
+    assert!(c.hedges.is_empty());
+    assert_eq!(b.terms[c.term].name, "generous");
+    assert_eq!(c.weight, 0.5);
+    assert!(rules.iter().all(|r| r.consequents.len() == 1));
+    assert!(!rules[0].consequents[0].complement && !rules[2].consequents[0].complement);
+
+    // fis → fis keeps it, and reads back to the same IR.
+    let fis = fuzzyc::export::to_fis(&m).unwrap();
+    assert!(fis.contains("2 0, -2 (0.5) : 1"), "{fis}");
+    let again = read("y.fis", &fis).unwrap().module;
+    assert_eq!(again.blocks[0].rule_blocks, b.rule_blocks);
+    // fis → fcl and fis → fll are refused, naming the construct.
+    let fcl = fuzzyc::export::fcl_refusals(&m);
+    assert_eq!(fcl.len(), 1, "{fcl:?}");
+    assert!(
+        fcl[0].starts_with(
+            "a negated conclusion on `tip` (the complement 1 − μ of its term `generous`"
+        ),
+        "{fcl:?}"
+    );
+    let fll = fuzzyc::export::to_fll(&m).unwrap_err();
+    assert!(
+        fll.iter()
+            .any(|r| r.contains("a negated conclusion on `tip`") && r.contains("FLL")),
+        "{fll:?}"
+    );
+
+    // The value: centroid (matlab: plain sums over 101 samples of [0, 30]) of
+    // max(min(r1, cheap), min(0.5, 1 − generous)) at service = 10, food = 5 (rule 3 is 0).
+    let mut e = fuzzyc::interp::Engine::new(
+        b,
+        &fuzzyc::interp::EngineOptions {
+            semantics: fuzzyc::ir::Semantics::Matlab,
+            resolution: None,
+        },
+    )
+    .unwrap();
+    let mut out = [0.0];
+    e.evaluate(&[10.0, 5.0], &mut out);
+    let tri = |x: f64, a: f64, b: f64, c: f64| ((x - a) / (b - a)).min((c - x) / (c - b)).max(0.0);
+    let r1 = (-(10.0f64 * 10.0) / (2.0 * 1.5 * 1.5)).exp();
+    let (mut s, mut sx) = (0.0, 0.0);
+    for i in 0..101 {
+        let x = 0.3 * i as f64;
+        let mu = r1
+            .min(tri(x, 0.0, 5.0, 10.0))
+            .max(0.5f64.min(1.0 - tri(x, 20.0, 25.0, 30.0)));
+        s += mu;
+        sx += x * mu;
+    }
+    assert!((out[0] - sx / s).abs() < 1e-12, "{} vs {}", out[0], sx / s);
+    // Not the plain conclusion, nor the IR's degree NOT (1 − 0.5 on `generous`).
+    let plain = read("p.fis", TIPPER).unwrap().module;
+    let mut p = fuzzyc::interp::Engine::new(
+        &plain.blocks[0],
+        &fuzzyc::interp::EngineOptions {
+            semantics: fuzzyc::ir::Semantics::Matlab,
+            resolution: None,
+        },
+    )
+    .unwrap();
+    let mut plain_out = [0.0];
+    p.evaluate(&[10.0, 5.0], &mut plain_out);
+    assert!((plain_out[0] - out[0]).abs() > 1.0, "{plain_out:?} {out:?}");
+
+    // The resolve stage refuses a complement where nothing is sampled (a weighted output).
+    let mut weighted = m.clone();
+    let tip = weighted.blocks[0].outputs().next().unwrap().0;
+    weighted.blocks[0]
+        .variables
+        .get_mut(tip)
+        .defuzz
+        .as_mut()
+        .unwrap()
+        .method = Some(fuzzyc::ir::DefuzzMethod::Cogs);
+    let findings = fuzzyc::resolve::resolve(&weighted.blocks[0], &Default::default()).unwrap_err();
+    assert!(
+        findings.iter().any(|f| f.code == "E0603"
+            && f.message
+                .starts_with("the complement of term `generous` of `tip` cannot be used")),
+        "{findings:?}"
+    );
+
+    // Sugeno: fis.c rejects a NOT consequent ("Rule %d has a 'NOT' consequent").
+    let sugeno = text
+        .replace("Type='mamdani'", "Type='sugeno'")
+        .replace("DefuzzMethod='centroid'", "DefuzzMethod='wtaver'")
+        .replace("'trimf',[0 5 10]", "'constant',[5]")
+        .replace("'trimf',[20 25 30]", "'constant',[25]");
+    let d = read("s.fis", &sugeno).err().unwrap();
+    assert_eq!(d.len(), 1, "{d:?}");
+    assert_eq!(d[0].code, "E0121");
+    assert_eq!(
+        d[0].message,
+        "a Sugeno conclusion cannot be negated (MATLAB rejects it)"
+    );
+}

@@ -403,6 +403,7 @@ fn block_meaning(b: &FunctionBlock, sem: Semantics) -> J {
                             json!({
                                 "is": [b.variables[c.var].name, b.terms[c.term].name],
                                 "hedges": serde_json::to_value(&c.hedges).unwrap(),
+                                "complement": c.complement,
                                 "weight": fuzzyc::fmt::number(c.weight),
                             })
                         })
@@ -624,6 +625,7 @@ fn category(reason: &str) -> String {
         ("lock-range", "lock-range"),
         ("not a name", "a name"),
         ("has no ACCU", "no ACCU"),
+        ("negated conclusion", "a negated conclusion"),
     ];
     CATEGORIES
         .iter()
@@ -937,8 +939,8 @@ fn fis_to_fll_to_fis_keeps_the_meaning() {
         &Expected {
             carried: 53,
             exact: 53,
-            refused_files: 17,
-            refused: &[("a hedge", 6), ("a name", 15)],
+            refused_files: 18,
+            refused: &[("a hedge", 6), ("a name", 15), ("a negated conclusion", 1)],
             refused_back_files: 7,
             refused_back: &[("a term shape", 7), ("one method per system", 2)],
             not_reading: FIS_NOT_READING,

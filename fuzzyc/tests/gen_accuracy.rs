@@ -426,10 +426,51 @@ fn every_fis_design_matches_the_matlab_profile_at_the_default_resolution() {
         [
             "investment_portfolio: E0701",
             "multi_out: E0701",
+            "negated: E0701",
             "sugeno_tip_calculator: E0701",
         ],
         "{report}"
     );
+}
+
+/// A negated Mamdani conclusion (`.fis` output index `−k`, the complement 1 − μ of output MF k)
+/// is refused by the fixed-point generator, naming the construct and the term at each rule
+/// that has one, and nothing else is refused.
+#[test]
+fn a_negated_conclusion_is_refused_naming_it() {
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..");
+    let path = root.join("tests/conformance/octave/fis/own/negated.fis");
+    let text = std::fs::read_to_string(&path).unwrap();
+    let checked = front::compile(
+        &SourceFile::new("negated.fis", text),
+        &FrontOptions::default(),
+    )
+    .unwrap();
+    let options = GenOptions {
+        semantics: Some(Semantics::Matlab),
+        ..GenOptions::default()
+    };
+    let d = FixedEngine::new(&checked.module.blocks[0], &options)
+        .err()
+        .unwrap();
+    let messages: Vec<&str> = d.iter().map(|d| d.message.as_str()).collect();
+    assert!(d.iter().all(|d| d.code == "E0701"), "{messages:#?}");
+    let want = [
+        "`on` of `brake`",
+        "`mid` of `power`",
+        "`low` of `power`",
+        "`off` of `brake`",
+        "`high` of `power`",
+    ];
+    for w in want {
+        assert!(
+            messages.iter().any(|m| m
+                .contains("a negated conclusion (the complement 1 − μ of term")
+                && m.contains(w)),
+            "{w} in {messages:#?}"
+        );
+    }
+    assert_eq!(d.len(), 6, "{messages:#?}");
 }
 
 /// The `octave` profile's own defuzzifiers in the tables: the trapezoid-rule centroid (with a

@@ -125,6 +125,7 @@ fn nine_by_nine(singletons: bool) -> FunctionBlock {
                     var: v,
                     term: handles[2][out],
                     hedges: vec![],
+                    complement: false,
                     weight: 1.0,
                 }],
             });

@@ -798,6 +798,18 @@ impl Rules {
             if !c.hedges.is_empty() {
                 cx.unsupported("hedges in a conclusion".to_owned(), span);
             }
+            if c.complement {
+                // The runtime aggregates per output term (its tables are indexed by the IR's
+                // terms); the complement would be a table of its own.
+                cx.unsupported(
+                    format!(
+                        "a negated conclusion (the complement 1 − μ of term `{}` of `{}`, a \
+                         `.fis` negative output index)",
+                        block.terms[c.term].name, var.name
+                    ),
+                    span,
+                );
+            }
             let weight = resolved.weight(rule, ci);
             if !(0.0..=1.0).contains(&weight) {
                 cx.unsupported(format!("the rule weight WITH {weight}"), span);

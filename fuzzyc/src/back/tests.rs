@@ -125,6 +125,7 @@ pub(crate) fn then(var: Handle<Variable>, term: Handle<Term>, weight: f64) -> Co
         var,
         term,
         hedges: Vec::new(),
+        complement: false,
         weight,
     }
 }

@@ -34,6 +34,7 @@
 //! | `AggMethod` `max sum probor` | the rule block's `ACCU` |
 //! | `DefuzzMethod` `centroid bisector mom som lom wtaver wtsum` | `COG COA MM LM RM COGS` and the weighted sum |
 //! | rule index `k > 0` / `−k` / `0` | `var IS term_k` / `var IS NOT term_k` / nothing (MATLAB's "don't care") |
+//! | output index `k > 0` / `−k` / `0` (Mamdani) | `out IS term_k` / the same with `complement` (1 − μ at the output's samples, before the implication) / no conclusion |
 //! | the toolkit's hedge digits `k.dd` (h = dd/10) | in a condition `Very` (h = 2), `Somewhat` (h = 0.5), else `Power(dd)`: μ^h; in a Sugeno conclusion `Very` (h = 0.5), `Somewhat` (h = 2), else `Root(dd)`: degree^(1/h) |
 //! | rule weight `(w)` | `WITH w` on each conclusion |
 //!
@@ -742,8 +743,11 @@ pub fn compile(source: &SourceFile) -> Result<Checked, Vec<Diagnostic>> {
             .filter(|(_, (k, _))| *k != 0)
             .map(|(o, &(k, hedge))| Consequent {
                 var: var_of(n_in + o),
-                term: term_of(&variables, n_in + o, k as usize),
+                term: term_of(&variables, n_in + o, k.unsigned_abs() as usize),
                 hedges: hedge.into_iter().collect(),
+                // `−k` in a Mamdani system: the complement of MF k (`read_rule` refuses it
+                // elsewhere).
+                complement: k < 0,
                 weight: r.weight,
             })
             .collect();
@@ -1390,16 +1394,19 @@ fn read_rule(
         );
         ok = false;
     }
-    for (o, &(k, _)) in outs.iter().enumerate() {
-        if k < 0 {
-            let s = nums[n_in + o].1;
-            let why = if matches!(fis_type, FisType::Mamdani) {
-                "a negated Mamdani conclusion (the complement of an output MF) is not read yet"
-            } else {
-                "a Sugeno conclusion cannot be negated (MATLAB rejects it)"
-            };
-            sink.err(reg::FIS_RULE, why, s);
-            ok = false;
+    // A negative output index in a Mamdani system concludes the complement of the output MF
+    // (`Consequent::complement`); fis.c rejects it in a Sugeno system ("Rule %d has a 'NOT'
+    // consequent"), and a hybrid export's weighted outputs have no MF to complement.
+    if fis_type != FisType::Mamdani {
+        for (o, &(k, _)) in outs.iter().enumerate() {
+            if k < 0 {
+                sink.err(
+                    reg::FIS_RULE,
+                    "a Sugeno conclusion cannot be negated (MATLAB rejects it)",
+                    nums[n_in + o].1,
+                );
+                ok = false;
+            }
         }
     }
     ok.then_some(FisRule {

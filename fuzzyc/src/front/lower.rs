@@ -1693,6 +1693,7 @@ impl Lower<'_> {
                         var,
                         term,
                         hedges: cc.hedges.iter().map(|h| h.0).collect(),
+                        complement: false,
                         weight,
                     });
                 }
@@ -1815,6 +1816,7 @@ impl Lower<'_> {
                         var: ov,
                         term: out,
                         hedges: Vec::new(),
+                        complement: false,
                         weight,
                     }],
                 });

@@ -117,6 +117,9 @@ struct TermC {
     table_nan_free: bool,
     /// Every tabulated value is in [0, 1] (see [`unit_preserving`]).
     table_unit: bool,
+    /// The complement `1 − μ` of the block's term with this shape: an engine term of its own
+    /// (after the block's terms), concluded by negated conclusions (`Consequent::complement`).
+    complement: bool,
 }
 
 #[derive(Debug, Clone)]
@@ -808,6 +811,30 @@ fn activation_degree(d: f64) -> f64 {
 /// resolution.
 pub const DEFAULT_RESOLUTION: u32 = 1000;
 
+/// Per block term: the index of the engine term that is its complement, if a negated
+/// conclusion (`Consequent::complement`) names it; they follow the block's terms, in term order.
+fn complements(block: &ir::FunctionBlock) -> Vec<Option<usize>> {
+    let mut negated = vec![false; block.terms.len()];
+    for c in block
+        .rule_blocks
+        .iter()
+        .flat_map(|(_, rb)| &rb.rules)
+        .flat_map(|r| &r.consequents)
+    {
+        negated[c.term.index()] |= c.complement;
+    }
+    let mut next = block.terms.len();
+    negated
+        .iter()
+        .map(|&n| {
+            n.then(|| {
+                next += 1;
+                next - 1
+            })
+        })
+        .collect()
+}
+
 /// The outputs as the evaluation loop keeps them, with their sample points; and the sizes of
 /// the activation and term-order buffers they index.
 fn compile_outputs(
@@ -816,6 +843,7 @@ fn compile_outputs(
     n_samples: usize,
 ) -> (Vec<Out>, usize, usize) {
     let jfl = resolved.semantics == Semantics::Jfuzzylogic;
+    let complement_of = complements(block);
     // Conclusions per output, to size the activation buffers.
     let mut n_acts = vec![0usize; resolved.outputs.len()];
     for c in block
@@ -874,7 +902,12 @@ fn compile_outputs(
             java_order: Vec::new(),
         });
         acts_start += n_acts[o];
-        order_start += v.terms.len();
+        // Room for the complements of its terms too (negated conclusions are terms of their own).
+        let complemented = v
+            .terms
+            .iter()
+            .filter(|t| complement_of[t.index()].is_some());
+        order_start += v.terms.len() + complemented.count();
     }
     (outs, acts_start, order_start)
 }
@@ -884,6 +917,7 @@ fn compile_outputs(
 fn compile_rules(
     block: &ir::FunctionBlock,
     resolved: &Resolved,
+    complement_of: &[Option<usize>],
 ) -> (Vec<RuleC>, Vec<String>, Vec<(usize, usize)>) {
     let mut rules = Vec::new();
     let mut rule_names = Vec::new();
@@ -903,9 +937,13 @@ fn compile_rules(
                 .enumerate()
                 .filter_map(|(ci, c)| {
                     let o = resolved.output_of_var[c.var.index()]?;
+                    let term = match complement_of[c.term.index()] {
+                        Some(t) if c.complement => t,
+                        _ => c.term.index(),
+                    };
                     let cons = ConsC {
                         out: o,
-                        term: c.term.index(),
+                        term,
                         hedges: c.hedges.clone(),
                         weight: resolved.weight(r, ci),
                     };
@@ -1194,8 +1232,20 @@ impl Engine {
                 table: None,
                 table_nan_free: false,
                 table_unit: false,
+                complement: false,
             })
             .collect();
+        // Negated conclusions: one engine term per complemented output term, after the
+        // block's terms (its table is 1 − μ at the output's samples, `tabulate`).
+        let mut terms = terms;
+        let complement_of = complements(block);
+        for (t, c) in complement_of.iter().enumerate() {
+            if c.is_some() {
+                let mut tc = terms[t].clone();
+                tc.complement = true;
+                terms.push(tc);
+            }
+        }
 
         let out_of_var = resolved.output_of_var.clone();
         let mut out_term_list = Vec::new();
@@ -1205,10 +1255,16 @@ impl Engine {
                 out_term_list.push(t.index());
                 out_term_names.push(format!("{}.{}", v.name, block.terms[*t].name));
             }
+            for t in &v.terms {
+                if let Some(c) = complement_of[t.index()] {
+                    out_term_list.push(c);
+                    out_term_names.push(format!("{}.NOT {}", v.name, block.terms[*t].name));
+                }
+            }
         }
         let (mut compiled_outs, acts_start, order_start) =
             compile_outputs(block, resolved, n_samples);
-        let (mut rules, rule_names, block_ranges) = compile_rules(block, resolved);
+        let (mut rules, rule_names, block_ranges) = compile_rules(block, resolved, &complement_of);
         if jfl {
             for (o, out) in compiled_outs.iter_mut().enumerate() {
                 if matches!(out.method, Method::Weighted { .. }) {
@@ -1244,6 +1300,7 @@ impl Engine {
         let (wz, lin) = weighted_values(&terms, &order, &inputs);
         let rf = flat_rules(&rules, fl);
         let n_inputs_for_redo = inputs.len();
+        let n_terms = terms.len();
         let mut engine = Engine {
             sem,
             input_names,
@@ -1266,7 +1323,7 @@ impl Engine {
             lin,
             inputs_bounded: false,
             values: vec![f64::NAN; nvars],
-            ts: vec![TermState::default(); block.terms.len()],
+            ts: vec![TermState::default(); n_terms],
             acts: vec![
                 Act {
                     term: 0,
@@ -1336,6 +1393,7 @@ impl Engine {
             let mut nan_free = true;
             for (i, &x) in out.xs.iter().enumerate() {
                 let m = t.height * membership(&t.shape, x, &zeros, t.var, self.sem);
+                let m = if t.complement { 1.0 - m } else { m };
                 if m != 0.0 {
                     lo = lo.min(i);
                     hi = i + 1;
@@ -1899,6 +1957,7 @@ impl Engine {
                     buf_nan_free = false;
                     for i in lo..hi {
                         let m = t.height * membership(&t.shape, o.xs[i], &self.values, t.var, sem);
+                        let m = if t.complement { 1.0 - m } else { m };
                         let v = tnorm(a.act, a.degree, m);
                         o.buf[i] = snorm(a.accu, o.buf[i], v);
                     }

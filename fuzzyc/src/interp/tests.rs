@@ -91,6 +91,7 @@ fn rule(ante: Antecedent, var: Handle<Variable>, term: Handle<Term>) -> Rule {
             var,
             term,
             hedges: vec![],
+            complement: false,
             weight: 1.0,
         }],
     }
