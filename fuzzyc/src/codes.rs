@@ -200,7 +200,7 @@ pub const ALL: &[(&str, &str)] = &[
     (SHAPE_ARITY, "wrong number or kind of shape parameters"),
     (
         FIS_RULE,
-        "`.fis` rule with no condition, a connection other than 1 or 2, a hedge on a Mamdani conclusion, or a negated conclusion",
+        "`.fis` rule with no condition, a connection other than 1 or 2, a hedge on a Mamdani conclusion, or a negated Sugeno conclusion",
     ),
     (SHAPE_ORDER, "shape parameters out of order"),
     (DEGREE_RANGE, "point degree outside [0, 1]"),

@@ -427,6 +427,7 @@ fn every_fis_design_matches_the_matlab_profile_at_the_default_resolution() {
             "investment_portfolio: E0701",
             "multi_out: E0701",
             "negated: E0701",
+            "sugeno_multi: E0701",
             "sugeno_tip_calculator: E0701",
         ],
         "{report}"
@@ -471,6 +472,46 @@ fn a_negated_conclusion_is_refused_naming_it() {
         );
     }
     assert_eq!(d.len(), 6, "{messages:#?}");
+}
+
+/// Under `matlab`, a Sugeno output some rule leaves out (output index 0) is divided by every
+/// rule's firing strength (fis.c): the runtime sums per output, so the generator refuses it,
+/// naming the output; under `octave` (the toolkit: per output) that is not a reason (it needs a
+/// `DEFAULT` there for the nothing-fired NaN, another refusal).
+#[test]
+fn a_sugeno_output_left_out_by_a_rule_is_refused_under_matlab() {
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..");
+    let path = root.join("tests/conformance/octave/fis/own/sugeno_multi.fis");
+    let text = std::fs::read_to_string(&path).unwrap();
+    let checked = front::compile(
+        &SourceFile::new("sugeno_multi.fis", text),
+        &FrontOptions::default(),
+    )
+    .unwrap();
+    let block = &checked.module.blocks[0];
+    let matlab = GenOptions {
+        semantics: Some(Semantics::Matlab),
+        ..GenOptions::default()
+    };
+    let d = FixedEngine::new(block, &matlab).err().unwrap();
+    let messages: Vec<&str> = d.iter().map(|d| d.message.as_str()).collect();
+    assert_eq!(d.len(), 2, "{messages:#?}");
+    for (d, out) in d.iter().zip(["steer", "gas"]) {
+        assert_eq!(d.code, "E0701");
+        assert!(
+            d.message.contains(&format!(
+                "under the matlab profile, a rule that leaves the Sugeno output `{out}` out"
+            )) && d.message.contains("wtaver"),
+            "{}",
+            d.message
+        );
+    }
+    let octave = GenOptions {
+        semantics: Some(Semantics::Octave),
+        ..GenOptions::default()
+    };
+    let d = FixedEngine::new(block, &octave).err().unwrap_or_default();
+    assert!(d.iter().all(|d| !d.message.contains("leaves")), "{d:?}");
 }
 
 /// The `octave` profile's own defuzzifiers in the tables: the trapezoid-rule centroid (with a

@@ -6,11 +6,14 @@
 ## Grid: n inputs, N = max(2, floor(400^(1/n))) points per input, x = min + i*(max-min)/(N-1),
 ## the last input fastest. Every value printed with %.17g.
 ##
-## octave/: the toolkit's evalfis as shipped (101 points).
+## octave/: the toolkit's evalfis as shipped (101 points); where it stops with an error on a
+##          row (a Sugeno output none of whose rules fired), that row's outputs are NaN.
 ## matlab/: the same with defuzz shadowed by scripts/conformance/fis_matlab/defuzz.m (fis.c's
 ##          centroid, bisector, mom, som, lom), a Sugeno system's AggMethod set to 'sum' (fis.c
 ##          ignores it), and NaN (nothing fired in a Sugeno system) replaced by the middle of the
-##          output range (fis.c's fisEvaluate).
+##          output range (fis.c's fisEvaluate); except a Sugeno system with an output index 0
+##          in some rule, evaluated by scripts/conformance/fis_matlab/fisc_sugeno.m instead
+##          (fis.c's wtaver divides by every rule's firing strength).
 ## In both, the method name 'probor' is passed to the toolkit as 'algebraic_sum'.
 pkg load fuzzy-logic-toolkit
 root = pwd ();
@@ -59,11 +62,35 @@ for profile = {"octave", "matlab"}
         rest = floor (rest / N);
       endfor
     endfor
+    ## A Sugeno system whose rules leave an output out (index 0): fis.c's wtaver divides by the
+    ## strengths of all rules, which no shadowed defuzz can see; its matlab/ table is made by
+    ## fis_matlab/fisc_sugeno.m, written to mirror fis.c.
+    zero_conclusion = strcmp (fis.type, "sugeno") ...
+                      && any (arrayfun (@(r) any (fix (r.consequent) == 0), fis.rule));
     try
-      Y = evalfis (X, fis, 101);
+      if (strcmp (profile, "matlab") && zero_conclusion)
+        Y = fisc_sugeno (fis, X);
+      else
+        Y = evalfis (X, fis, 101);
+      endif
     catch err
-      printf ("%s (%s): evalfis failed: %s\n", name, profile, err.message);
-      continue;
+      ## The toolkit stops on a row where no rule concluding a Sugeno output fired (its
+      ## aggregated output is empty: "next_agg_output(1,_): out of bound"): row by row, NaN
+      ## for the rows it cannot evaluate (the toolkit's wtaver would be 0/0 there).
+      Y = nan (rows, n_out);
+      failed = 0;
+      for i = 1:rows
+        try
+          Y(i, :) = evalfis (X(i, :), fis, 101);
+        catch
+          failed += 1;
+        end_try_catch
+      endfor
+      printf ("%s (%s): evalfis failed on %d of %d rows, written NaN: %s\n", name, profile, ...
+              failed, rows, err.message);
+      if (failed == rows)
+        continue;
+      endif
     end_try_catch
     if (strcmp (profile, "matlab"))
       for o = 1:n_out

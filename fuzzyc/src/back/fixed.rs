@@ -1485,6 +1485,32 @@ fn build_output(
         method,
         method::COGS | method::WTSUM | method::LIN_WTAVER | method::LIN_WTSUM
     );
+    // fis.c divides a Sugeno output by the firing strengths of every rule, those that leave it
+    // out too, and gives 0, not the middle, when only they fired (the interpreter's
+    // `weighted_matlab`); the runtime sums per output.
+    let left_out = block
+        .rule_blocks
+        .iter()
+        .filter(|(_, rb)| rb.enabled)
+        .flat_map(|(_, rb)| &rb.rules)
+        .any(|r| !r.consequents.is_empty() && r.consequents.iter().all(|c| c.var != v));
+    if weighted && matlab && left_out {
+        cx.unsupported(
+            format!(
+                "under the matlab profile, a rule that leaves the Sugeno output `{}` out (output \
+                 index 0): fis.c divides its {} by the firing strengths of every rule and takes \
+                 0 when only such rules fire",
+                var.name,
+                if method == method::COGS || method == method::LIN_WTAVER {
+                    "wtaver"
+                } else {
+                    "wtsum"
+                }
+            ),
+            span,
+        );
+        return None;
+    }
     let (lo, hi) = if weighted {
         let mut xs = Vec::new();
         for &t in &var.terms {

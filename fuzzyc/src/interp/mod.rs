@@ -104,6 +104,10 @@ struct Out {
     /// jFuzzyLogic COGS with literal singletons: the distinct x in the iteration order of its
     /// `HashMap<Double, Double>`, so the sums add up in the same order (bit-exact).
     java_order: Vec<f64>,
+    /// `matlab`, a weighted output: the rules (index, weight) that do not conclude it. fis.c's
+    /// `fisEvaluate` divides `wtaver` by the firing strengths of all rules (`total_w`), these
+    /// adding theirs with z = 0, and decides "nothing fired" on that total.
+    others: Vec<(usize, f64)>,
 }
 
 #[derive(Debug, Clone)]
@@ -900,6 +904,7 @@ fn compile_outputs(
             fired: false,
             need_acts: true,
             java_order: Vec::new(),
+            others: Vec::new(),
         });
         acts_start += n_acts[o];
         // Room for the complements of its terms too (negated conclusions are terms of their own).
@@ -969,6 +974,24 @@ fn compile_rules(
         block_ranges.push((block_start, rules.len()));
     }
     (rules, rule_names, block_ranges)
+}
+
+/// `matlab`: each weighted output's [`Out::others`], the enabled rules that do not conclude it,
+/// with the weight fis.c gives the rule's firing strength (a `.fis` rule has one weight, on
+/// each of its conclusions; the first one's is taken). A rule without any conclusion is not in
+/// the IR's rules with a weight: it adds nothing.
+fn matlab_others(outs: &mut [Out], rules: &[RuleC]) {
+    for (o, out) in outs.iter_mut().enumerate() {
+        if !matches!(out.method, Method::Weighted { .. }) {
+            continue;
+        }
+        out.others = rules
+            .iter()
+            .enumerate()
+            .filter(|(_, r)| r.consequents.iter().all(|(c, _)| c.out != o))
+            .filter_map(|(ri, r)| r.consequents.first().map(|(c, _)| (ri, c.weight)))
+            .collect();
+    }
 }
 
 /// The order in which each weighted output sums its terms: the order the rules first name
@@ -1271,6 +1294,9 @@ impl Engine {
                     out.java_order = java_key_order(o, &rules, &terms);
                 }
             }
+        }
+        if sem == Semantics::Matlab {
+            matlab_others(&mut compiled_outs, &rules);
         }
         let order = weighted_order(&mut compiled_outs, &rules, order_start);
         mark_skips(&mut rules, &compiled_outs, sem);
@@ -1880,10 +1906,15 @@ impl Engine {
 
     fn defuzzify(&mut self, oi: usize) -> f64 {
         let sem = self.sem;
-        let fired = self.outs[oi].fired;
+        let mut fired = self.outs[oi].fired;
         let raw = match self.outs[oi].method {
             Method::Integral(m) => self.integral(oi, m),
             Method::Weighted { .. } if sem == Semantics::Jfuzzylogic => self.weighted_jfl(oi),
+            Method::Weighted { sum } if sem == Semantics::Matlab => {
+                let (raw, total) = self.weighted_matlab(oi, sum);
+                fired = total != 0.0;
+                raw
+            }
             Method::Weighted { sum } => self.weighted(oi, sum),
         };
         settle(sem, &mut self.outs[oi], raw, fired)
@@ -2175,7 +2206,45 @@ impl Engine {
         result
     }
 
+    /// fis.c's Sugeno output (`fisEvaluate`): Σ w·z over the rules concluding it, divided for
+    /// `wtaver` by the firing strengths of every rule, those that leave the output out (index 0,
+    /// z = 0) included; and that total, on which fis.c decides that nothing fired (the middle
+    /// of the range, in `settle`). A rule concluding the output adds the degree it gave its term
+    /// (its firing strength; with the toolkit's hedge digits, which fis.c does not have, the
+    /// hedged one).
+    fn weighted_matlab(&self, oi: usize, sum: bool) -> (f64, f64) {
+        let (ws, w_total) = self.weighted_sums(oi);
+        let o = &self.outs[oi];
+        let mut total = w_total;
+        for &(ri, w) in &o.others {
+            total += w * self.rule_deg[ri];
+        }
+        // No rule concludes the output: fis.c's Σ w·z is 0.
+        let ws = if o.order_len == 0 { 0.0 } else { ws };
+        let raw = if sum { ws } else { ws / total };
+        (raw, total)
+    }
+
     fn weighted(&self, oi: usize, sum: bool) -> f64 {
+        let sem = self.sem;
+        let (ws, w_total) = self.weighted_sums(oi);
+        match (sem, sum) {
+            (Semantics::Fuzzylite, true) => (ws / w_total) * w_total,
+            (_, true) => ws,
+            (Semantics::Jfuzzylogic, false) => {
+                if w_total != 0.0 {
+                    ws / w_total
+                } else {
+                    f64::NAN
+                }
+            }
+            (_, false) => ws / w_total,
+        }
+    }
+
+    /// Σ w·z and Σ w over a weighted output's terms, in their order (NaN for Σ w·z when no rule
+    /// concludes the output).
+    fn weighted_sums(&self, oi: usize) -> (f64, f64) {
         let o = &self.outs[oi];
         let order = &self.order[o.order_start..o.order_start + o.order_len];
         let sem = self.sem;
@@ -2235,18 +2304,7 @@ impl Engine {
                 }
             }
         }
-        match (sem, sum) {
-            (Semantics::Fuzzylite, true) => (ws / w_total) * w_total,
-            (_, true) => ws,
-            (Semantics::Jfuzzylogic, false) => {
-                if w_total != 0.0 {
-                    ws / w_total
-                } else {
-                    f64::NAN
-                }
-            }
-            (_, false) => ws / w_total,
-        }
+        (ws, w_total)
     }
 
     /// jFuzzyLogic's COGS/COGF: every activation (even of degree 0) puts its points into a map
