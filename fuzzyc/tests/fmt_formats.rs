@@ -937,8 +937,8 @@ fn fis_to_fll_to_fis_keeps_the_meaning() {
     expect(
         &t,
         &Expected {
-            carried: 53,
-            exact: 53,
+            carried: 54,
+            exact: 54,
             refused_files: 18,
             refused: &[("a hedge", 6), ("a name", 15), ("a negated conclusion", 1)],
             refused_back_files: 7,

@@ -415,6 +415,7 @@ fn every_fis_design_matches_the_matlab_profile_at_the_default_resolution() {
             "linear_tip_calculator",
             "mamdani_tip_calculator",
             "mf_all",
+            "negated",
             "ops_prod",
             "sugeno_const",
             "sugeno_linear",
@@ -426,7 +427,6 @@ fn every_fis_design_matches_the_matlab_profile_at_the_default_resolution() {
         [
             "investment_portfolio: E0701",
             "multi_out: E0701",
-            "negated: E0701",
             "sugeno_multi: E0701",
             "sugeno_tip_calculator: E0701",
         ],
@@ -435,10 +435,11 @@ fn every_fis_design_matches_the_matlab_profile_at_the_default_resolution() {
 }
 
 /// A negated Mamdani conclusion (`.fis` output index `−k`, the complement 1 − μ of output MF k)
-/// is refused by the fixed-point generator, naming the construct and the term at each rule
-/// that has one, and nothing else is refused.
+/// concludes a term of the tables' own, tabulated as `1 − μ` at the output's samples, after the
+/// block's terms: `negated.fis` negates five MFs. Its accuracy is measured with the other
+/// designs above.
 #[test]
-fn a_negated_conclusion_is_refused_naming_it() {
+fn a_negated_conclusion_is_a_table_of_its_own() {
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..");
     let path = root.join("tests/conformance/octave/fis/own/negated.fis");
     let text = std::fs::read_to_string(&path).unwrap();
@@ -447,31 +448,34 @@ fn a_negated_conclusion_is_refused_naming_it() {
         &FrontOptions::default(),
     )
     .unwrap();
+    let block = &checked.module.blocks[0];
     let options = GenOptions {
         semantics: Some(Semantics::Matlab),
         ..GenOptions::default()
     };
-    let d = FixedEngine::new(&checked.module.blocks[0], &options)
-        .err()
-        .unwrap();
-    let messages: Vec<&str> = d.iter().map(|d| d.message.as_str()).collect();
-    assert!(d.iter().all(|d| d.code == "E0701"), "{messages:#?}");
-    let want = [
-        "`on` of `brake`",
-        "`mid` of `power`",
-        "`low` of `power`",
-        "`off` of `brake`",
-        "`high` of `power`",
-    ];
-    for w in want {
-        assert!(
-            messages.iter().any(|m| m
-                .contains("a negated conclusion (the complement 1 − μ of term")
-                && m.contains(w)),
-            "{w} in {messages:#?}"
-        );
-    }
-    assert_eq!(d.len(), 6, "{messages:#?}");
+    let fixed = FixedEngine::new(block, &options).unwrap();
+    let tables = fixed.tables();
+    let n = block.terms.len();
+    assert_eq!(tables.n_terms, n + 5);
+    // power: low mid high, then NOT low, NOT mid, NOT high; brake: off on, NOT off, NOT on.
+    let power: Vec<usize> = tables.outputs[0]
+        .terms
+        .iter()
+        .map(|&t| t as usize)
+        .collect();
+    let brake: Vec<usize> = tables.outputs[1]
+        .terms
+        .iter()
+        .map(|&t| t as usize)
+        .collect();
+    assert_eq!(power.len(), 6, "{power:?}");
+    assert_eq!(brake.len(), 4, "{brake:?}");
+    assert!(power[3..].iter().chain(&brake[2..]).all(|&t| t >= n));
+    // The complement of `high` (trapmf [60 80 100 101]) is 1 at the range's minimum.
+    let o = &tables.outputs[0];
+    let (start, off) = (o.starts[5] as usize, o.offsets[5] as usize);
+    assert_eq!(start, 0);
+    assert_eq!(o.mu[off], fuzzy_runtime::ONE);
 }
 
 /// Under `matlab`, a Sugeno output some rule leaves out (output index 0) is divided by every

@@ -547,7 +547,24 @@ pub fn build(
         .iter()
         .filter_map(|&v| build_input(&mut cx, block, v, fx, resolved.semantics))
         .collect();
-    let mut rules = Rules::default();
+    let mut rules = Rules {
+        complement_of: complement_terms(block),
+        ..Rules::default()
+    };
+    let n_terms = block.terms.len() + rules.complement_of.iter().flatten().count();
+    if n_terms >= usize::from(NONE) {
+        cx.diags.push(Diagnostic::error(
+            codes::LIMIT,
+            format!(
+                "function block `{}` has {n_terms} terms with the complements its negated \
+                 conclusions need; generated code supports at most {}",
+                block.name,
+                NONE - 1
+            ),
+            cx.spans.map(|s| s.block).unwrap_or_default(),
+        ));
+        return Err(cx.diags);
+    }
     let mut blocks = Vec::new();
     for (bi, (_, rb)) in block.rule_blocks.iter().enumerate() {
         if rb.enabled {
@@ -575,6 +592,7 @@ pub fn build(
                 act,
                 accu,
                 &rules.rules_per_term,
+                &rules.complement_of,
             )
         })
         .collect();
@@ -595,7 +613,7 @@ pub fn build(
         cons_weight: cons.iter().map(|c| c.1).collect(),
         cons_sum,
         reads_outputs: rules.any_reads_outputs,
-        n_terms: block.terms.len(),
+        n_terms,
         input_vars,
         output_vars,
         resolution,
@@ -696,6 +714,50 @@ struct Rules {
     /// How many conclusions name each term.
     rules_per_term: HashMap<Handle<Term>, usize>,
     any_reads_outputs: bool,
+    /// Per IR term: the term a negated conclusion on it concludes ([`complement_terms`]).
+    complement_of: Vec<Option<Handle<Term>>>,
+}
+
+/// Per IR term, the term that is its complement `1 − μ` when a negated conclusion names it
+/// (`Consequent::complement`): terms of the tables only, numbered after the block's terms in
+/// term order, each tabulated as `1 − μ` of its term at the output's samples.
+fn complement_terms(block: &FunctionBlock) -> Vec<Option<Handle<Term>>> {
+    let mut negated = vec![false; block.terms.len()];
+    for c in block
+        .rule_blocks
+        .iter()
+        .flat_map(|(_, rb)| &rb.rules)
+        .flat_map(|r| &r.consequents)
+    {
+        negated[c.term.index()] |= c.complement;
+    }
+    let mut next = block.terms.len() as u32;
+    negated
+        .iter()
+        .map(|&n| {
+            n.then(|| {
+                next += 1;
+                Handle::new(next - 1)
+            })
+        })
+        .collect()
+}
+
+/// The terms of output `v` in the tables: its own, then the complements negated conclusions
+/// name, with the IR term each samples and whether it is the complement.
+fn table_terms(
+    block: &FunctionBlock,
+    v: Handle<Variable>,
+    complement_of: &[Option<Handle<Term>>],
+) -> Vec<(Handle<Term>, Handle<Term>, bool)> {
+    let own = &block.variables[v].terms;
+    own.iter()
+        .map(|&t| (t, t, false))
+        .chain(
+            own.iter()
+                .filter_map(|&t| complement_of[t.index()].map(|c| (c, t, true))),
+        )
+        .collect()
 }
 
 impl Rules {
@@ -788,6 +850,7 @@ impl Rules {
     ) -> Vec<usize> {
         let (cons, out_ops, rules_per_term) =
             (&mut self.cons, &mut self.out_ops, &mut self.rules_per_term);
+        let self_complement_of = &self.complement_of;
         let mut ids = Vec::new();
         for (ci, c) in rule.consequents.iter().enumerate() {
             let var = &block.variables[c.var];
@@ -798,18 +861,11 @@ impl Rules {
             if !c.hedges.is_empty() {
                 cx.unsupported("hedges in a conclusion".to_owned(), span);
             }
-            if c.complement {
-                // The runtime aggregates per output term (its tables are indexed by the IR's
-                // terms); the complement would be a table of its own.
-                cx.unsupported(
-                    format!(
-                        "a negated conclusion (the complement 1 − μ of term `{}` of `{}`, a \
-                         `.fis` negative output index)",
-                        block.terms[c.term].name, var.name
-                    ),
-                    span,
-                );
-            }
+            // A negated conclusion concludes the complement's own term (`complement_terms`).
+            let term = match self_complement_of.get(c.term.index()).copied().flatten() {
+                Some(t) if c.complement => t,
+                _ => c.term,
+            };
             let weight = resolved.weight(rule, ci);
             if !(0.0..=1.0).contains(&weight) {
                 cx.unsupported(format!("the rule weight WITH {weight}"), span);
@@ -841,10 +897,10 @@ impl Rules {
                     cx.block_span(bi),
                 );
             }
-            *rules_per_term.entry(c.term).or_default() += 1;
+            *rules_per_term.entry(term).or_default() += 1;
             let w = (weight.clamp(0.0, 1.0) * f64::from(ONE)).round() as Mu;
             ids.push(cons.len());
-            cons.push((c.term, w, c.var));
+            cons.push((term, w, c.var));
         }
         ids
     }
@@ -861,7 +917,11 @@ impl Rules {
         (act, accu, bi): (u8, u8, usize),
     ) {
         let concluding = |t: &Handle<Term>| self.rules_per_term.get(t).copied().unwrap_or(0);
-        if accu == snorm::SUM && block.variables[v].terms.iter().any(|t| concluding(t) > 255) {
+        let terms: Vec<Handle<Term>> = table_terms(block, v, &self.complement_of)
+            .into_iter()
+            .map(|(t, _, _)| t)
+            .collect();
+        if accu == snorm::SUM && terms.iter().any(|t| concluding(t) > 255) {
             cx.unsupported(
                 format!(
                     "ACCU : SUM over more than 255 conclusions on one term of `{}`",
@@ -875,13 +935,7 @@ impl Rules {
             .is_some_and(|o| matches!(o.method, Method::Integral(_)));
         // `probor` combines each rule's clipped or scaled term sample by sample: one rule per
         // term is what the tables can do, whatever the ACT.
-        if integral
-            && accu == snorm::ASUM
-            && block.variables[v]
-                .terms
-                .iter()
-                .any(|t| self.rules_per_term.get(t).copied().unwrap_or(0) > 1)
-        {
+        if integral && accu == snorm::ASUM && terms.iter().any(|t| concluding(t) > 1) {
             cx.unsupported(
                 format!(
                     "AggMethod probor (ACCU : ASUM) when a term of `{}` is concluded by several rules",
@@ -894,10 +948,7 @@ impl Rules {
         if integral
             && accu != snorm::MAX
             && act == tnorm::MIN
-            && block.variables[v]
-                .terms
-                .iter()
-                .any(|t| self.rules_per_term.get(t).copied().unwrap_or(0) > 1)
+            && terms.iter().any(|t| concluding(t) > 1)
         {
             cx.unsupported(
                 format!(
@@ -1436,6 +1487,7 @@ fn build_output(
     act: u8,
     accu: u8,
     rules_per_term: &HashMap<Handle<Term>, usize>,
+    complement_of: &[Option<Handle<Term>>],
 ) -> Option<OutputTables> {
     let v = out.var;
     let var = &block.variables[v];
@@ -1668,7 +1720,10 @@ fn build_output(
         min,
         span: span_raw,
         samples: 0,
-        terms: var.terms.iter().map(|t| t.index() as u8).collect(),
+        terms: table_terms(block, v, complement_of)
+            .iter()
+            .map(|(t, _, _)| t.index() as u8)
+            .collect(),
         starts: Vec::new(),
         offsets: Vec::new(),
         mu: Vec::new(),
@@ -1761,7 +1816,7 @@ fn build_output(
             .map(|m| sorted.partition_point(|s| s < m) as u32)
             .collect();
     }
-    for &t in &var.terms {
+    for (_, t, complement) in table_terms(block, v, complement_of) {
         let term = &block.terms[t];
         let mut column = Vec::with_capacity(n);
         for i in 0..n {
@@ -1778,7 +1833,8 @@ fn build_output(
                 );
                 return None;
             };
-            column.push(quantize(mu * term.height));
+            let mu = mu * term.height;
+            column.push(quantize(if complement { 1.0 - mu } else { mu }));
         }
         let first = column.iter().position(|&m| m > 0).unwrap_or(0);
         let last = column.iter().rposition(|&m| m > 0).map_or(0, |l| l + 1);

@@ -1454,7 +1454,9 @@ impl Engine {
         &self.rule_names
     }
 
-    /// `output.term` for every output term: the order of [`Trace::term_activations`].
+    /// `output.term` for every output term, each output's terms followed by `output.NOT term`
+    /// for those a negated conclusion names (`Consequent::complement`): the order of
+    /// [`Trace::term_activations`].
     pub fn output_term_names(&self) -> &[String] {
         &self.out_term_names
     }
