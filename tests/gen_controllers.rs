@@ -69,6 +69,11 @@ mod gen_tipper {
 mod gen_sugeno {
     fuzzy::fuzzy!(file = "tests/fixtures/gen_sugeno.fis");
 }
+/// Negated Mamdani conclusions (`.fis` output index `-k`): their complements are terms of the
+/// tables' own.
+mod gen_negated {
+    fuzzy::fuzzy!(file = "tests/conformance/octave/fis/own/negated.fis");
+}
 
 /// Every `rules/*.fcl` must be listed here (and above), so a new file cannot go untested.
 const COVERED: &[&str] = &[
@@ -355,6 +360,14 @@ mod checks {
         TipperInputs,
         [service, food],
         [tip]
+    );
+    controller_tests!(
+        gen_negated,
+        "tests/conformance/octave/fis/own/negated.fis",
+        Negated,
+        NegatedInputs,
+        [load, speed],
+        [power, brake]
     );
 }
 

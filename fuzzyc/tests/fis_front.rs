@@ -375,6 +375,14 @@ fn negated_mamdani_conclusions_complement_the_output_mf() {
         sx += x * mu;
     }
     assert!((out[0] - sx / s).abs() < 1e-12, "{} vs {}", out[0], sx / s);
+    // The complement is a term of the engine's own, and the trace shows its activation.
+    assert_eq!(
+        e.output_term_names(),
+        ["tip.cheap", "tip.generous", "tip.NOT generous"]
+    );
+    let mut trace = fuzzyc::interp::Trace::new(&e);
+    e.evaluate_traced(&[10.0, 5.0], &mut out, &mut trace);
+    assert_eq!(trace.term_activations[1..], [0.0, 0.5]);
     // Not the plain conclusion, nor the IR's degree NOT (1 − 0.5 on `generous`).
     let plain = read("p.fis", TIPPER).unwrap().module;
     let mut p = fuzzyc::interp::Engine::new(
