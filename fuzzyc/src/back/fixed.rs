@@ -850,7 +850,7 @@ impl Rules {
     ) -> Vec<usize> {
         let (cons, out_ops, rules_per_term) =
             (&mut self.cons, &mut self.out_ops, &mut self.rules_per_term);
-        let self_complement_of = &self.complement_of;
+        let complement_of = &self.complement_of;
         let mut ids = Vec::new();
         for (ci, c) in rule.consequents.iter().enumerate() {
             let var = &block.variables[c.var];
@@ -862,7 +862,7 @@ impl Rules {
                 cx.unsupported("hedges in a conclusion".to_owned(), span);
             }
             // A negated conclusion concludes the complement's own term (`complement_terms`).
-            let term = match self_complement_of.get(c.term.index()).copied().flatten() {
+            let term = match complement_of.get(c.term.index()).copied().flatten() {
                 Some(t) if c.complement => t,
                 _ => c.term,
             };

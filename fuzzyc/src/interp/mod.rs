@@ -1245,7 +1245,7 @@ impl Engine {
         let input_ranges = block.inputs().map(|(_, v)| v.range).collect();
         let output_names = block.outputs().map(|(_, v)| v.name.clone()).collect();
 
-        let terms: Vec<TermC> = block
+        let mut terms: Vec<TermC> = block
             .terms
             .iter()
             .map(|(_, t)| TermC {
@@ -1260,7 +1260,6 @@ impl Engine {
             .collect();
         // Negated conclusions: one engine term per complemented output term, after the
         // block's terms (its table is 1 − μ at the output's samples, `tabulate`).
-        let mut terms = terms;
         let complement_of = complements(block);
         for (t, c) in complement_of.iter().enumerate() {
             if c.is_some() {
