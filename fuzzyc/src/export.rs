@@ -149,16 +149,19 @@ fn complement_refusals(b: &FunctionBlock, target: &str) -> Vec<String> {
     for (_, rb) in b.rule_blocks.iter() {
         for c in rb.rules.iter().flat_map(|r| &r.consequents) {
             if c.complement {
-                out.push(format!(
+                let refusal = format!(
                     "a negated conclusion on `{}` (the complement 1 − μ of its term `{}`, a \
                      `.fis` negative output index), which {target} has no syntax for (its `not` \
                      in a conclusion is 1 − the rule's degree)",
                     b.variables[c.var].name, b.terms[c.term].name
-                ));
+                );
+                // Once per complemented term.
+                if !out.contains(&refusal) {
+                    out.push(refusal);
+                }
             }
         }
     }
-    out.dedup();
     out
 }
 
