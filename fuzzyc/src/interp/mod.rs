@@ -104,6 +104,10 @@ struct Out {
     /// jFuzzyLogic COGS with literal singletons: the distinct x in the iteration order of its
     /// `HashMap<Double, Double>`, so the sums add up in the same order (bit-exact).
     java_order: Vec<f64>,
+    /// `matlab`, a weighted output: the rules (index, weight) that do not conclude it. fis.c's
+    /// `fisEvaluate` divides `wtaver` by the firing strengths of all rules (`total_w`), these
+    /// adding theirs with z = 0, and decides "nothing fired" on that total.
+    others: Vec<(usize, f64)>,
 }
 
 #[derive(Debug, Clone)]
@@ -117,6 +121,9 @@ struct TermC {
     table_nan_free: bool,
     /// Every tabulated value is in [0, 1] (see [`unit_preserving`]).
     table_unit: bool,
+    /// The complement `1 − μ` of the block's term with this shape: an engine term of its own
+    /// (after the block's terms), concluded by negated conclusions (`Consequent::complement`).
+    complement: bool,
 }
 
 #[derive(Debug, Clone)]
@@ -808,6 +815,30 @@ fn activation_degree(d: f64) -> f64 {
 /// resolution.
 pub const DEFAULT_RESOLUTION: u32 = 1000;
 
+/// Per block term: the index of the engine term that is its complement, if a negated
+/// conclusion (`Consequent::complement`) names it; they follow the block's terms, in term order.
+fn complements(block: &ir::FunctionBlock) -> Vec<Option<usize>> {
+    let mut negated = vec![false; block.terms.len()];
+    for c in block
+        .rule_blocks
+        .iter()
+        .flat_map(|(_, rb)| &rb.rules)
+        .flat_map(|r| &r.consequents)
+    {
+        negated[c.term.index()] |= c.complement;
+    }
+    let mut next = block.terms.len();
+    negated
+        .iter()
+        .map(|&n| {
+            n.then(|| {
+                next += 1;
+                next - 1
+            })
+        })
+        .collect()
+}
+
 /// The outputs as the evaluation loop keeps them, with their sample points; and the sizes of
 /// the activation and term-order buffers they index.
 fn compile_outputs(
@@ -816,6 +847,7 @@ fn compile_outputs(
     n_samples: usize,
 ) -> (Vec<Out>, usize, usize) {
     let jfl = resolved.semantics == Semantics::Jfuzzylogic;
+    let complement_of = complements(block);
     // Conclusions per output, to size the activation buffers.
     let mut n_acts = vec![0usize; resolved.outputs.len()];
     for c in block
@@ -872,9 +904,15 @@ fn compile_outputs(
             fired: false,
             need_acts: true,
             java_order: Vec::new(),
+            others: Vec::new(),
         });
         acts_start += n_acts[o];
-        order_start += v.terms.len();
+        // Room for the complements of its terms too (negated conclusions are terms of their own).
+        let complemented = v
+            .terms
+            .iter()
+            .filter(|t| complement_of[t.index()].is_some());
+        order_start += v.terms.len() + complemented.count();
     }
     (outs, acts_start, order_start)
 }
@@ -884,6 +922,7 @@ fn compile_outputs(
 fn compile_rules(
     block: &ir::FunctionBlock,
     resolved: &Resolved,
+    complement_of: &[Option<usize>],
 ) -> (Vec<RuleC>, Vec<String>, Vec<(usize, usize)>) {
     let mut rules = Vec::new();
     let mut rule_names = Vec::new();
@@ -903,9 +942,13 @@ fn compile_rules(
                 .enumerate()
                 .filter_map(|(ci, c)| {
                     let o = resolved.output_of_var[c.var.index()]?;
+                    let term = match complement_of[c.term.index()] {
+                        Some(t) if c.complement => t,
+                        _ => c.term.index(),
+                    };
                     let cons = ConsC {
                         out: o,
-                        term: c.term.index(),
+                        term,
                         hedges: c.hedges.clone(),
                         weight: resolved.weight(r, ci),
                     };
@@ -931,6 +974,24 @@ fn compile_rules(
         block_ranges.push((block_start, rules.len()));
     }
     (rules, rule_names, block_ranges)
+}
+
+/// `matlab`: each weighted output's [`Out::others`], the enabled rules that do not conclude it,
+/// with the weight fis.c gives the rule's firing strength (a `.fis` rule has one weight, on
+/// each of its conclusions; the first one's is taken). A rule without any conclusion is not in
+/// the IR's rules with a weight: it adds nothing.
+fn matlab_others(outs: &mut [Out], rules: &[RuleC]) {
+    for (o, out) in outs.iter_mut().enumerate() {
+        if !matches!(out.method, Method::Weighted { .. }) {
+            continue;
+        }
+        out.others = rules
+            .iter()
+            .enumerate()
+            .filter(|(_, r)| r.consequents.iter().all(|(c, _)| c.out != o))
+            .filter_map(|(ri, r)| r.consequents.first().map(|(c, _)| (ri, c.weight)))
+            .collect();
+    }
 }
 
 /// The order in which each weighted output sums its terms: the order the rules first name
@@ -1184,7 +1245,7 @@ impl Engine {
         let input_ranges = block.inputs().map(|(_, v)| v.range).collect();
         let output_names = block.outputs().map(|(_, v)| v.name.clone()).collect();
 
-        let terms: Vec<TermC> = block
+        let mut terms: Vec<TermC> = block
             .terms
             .iter()
             .map(|(_, t)| TermC {
@@ -1194,8 +1255,19 @@ impl Engine {
                 table: None,
                 table_nan_free: false,
                 table_unit: false,
+                complement: false,
             })
             .collect();
+        // Negated conclusions: one engine term per complemented output term, after the
+        // block's terms (its table is 1 − μ at the output's samples, `tabulate`).
+        let complement_of = complements(block);
+        for (t, c) in complement_of.iter().enumerate() {
+            if c.is_some() {
+                let mut tc = terms[t].clone();
+                tc.complement = true;
+                terms.push(tc);
+            }
+        }
 
         let out_of_var = resolved.output_of_var.clone();
         let mut out_term_list = Vec::new();
@@ -1205,16 +1277,25 @@ impl Engine {
                 out_term_list.push(t.index());
                 out_term_names.push(format!("{}.{}", v.name, block.terms[*t].name));
             }
+            for t in &v.terms {
+                if let Some(c) = complement_of[t.index()] {
+                    out_term_list.push(c);
+                    out_term_names.push(format!("{}.NOT {}", v.name, block.terms[*t].name));
+                }
+            }
         }
         let (mut compiled_outs, acts_start, order_start) =
             compile_outputs(block, resolved, n_samples);
-        let (mut rules, rule_names, block_ranges) = compile_rules(block, resolved);
+        let (mut rules, rule_names, block_ranges) = compile_rules(block, resolved, &complement_of);
         if jfl {
             for (o, out) in compiled_outs.iter_mut().enumerate() {
                 if matches!(out.method, Method::Weighted { .. }) {
                     out.java_order = java_key_order(o, &rules, &terms);
                 }
             }
+        }
+        if sem == Semantics::Matlab {
+            matlab_others(&mut compiled_outs, &rules);
         }
         let order = weighted_order(&mut compiled_outs, &rules, order_start);
         mark_skips(&mut rules, &compiled_outs, sem);
@@ -1244,6 +1325,7 @@ impl Engine {
         let (wz, lin) = weighted_values(&terms, &order, &inputs);
         let rf = flat_rules(&rules, fl);
         let n_inputs_for_redo = inputs.len();
+        let n_terms = terms.len();
         let mut engine = Engine {
             sem,
             input_names,
@@ -1266,7 +1348,7 @@ impl Engine {
             lin,
             inputs_bounded: false,
             values: vec![f64::NAN; nvars],
-            ts: vec![TermState::default(); block.terms.len()],
+            ts: vec![TermState::default(); n_terms],
             acts: vec![
                 Act {
                     term: 0,
@@ -1336,6 +1418,7 @@ impl Engine {
             let mut nan_free = true;
             for (i, &x) in out.xs.iter().enumerate() {
                 let m = t.height * membership(&t.shape, x, &zeros, t.var, self.sem);
+                let m = if t.complement { 1.0 - m } else { m };
                 if m != 0.0 {
                     lo = lo.min(i);
                     hi = i + 1;
@@ -1370,7 +1453,9 @@ impl Engine {
         &self.rule_names
     }
 
-    /// `output.term` for every output term: the order of [`Trace::term_activations`].
+    /// `output.term` for every output term, each output's terms followed by `output.NOT term`
+    /// for those a negated conclusion names (`Consequent::complement`): the order of
+    /// [`Trace::term_activations`].
     pub fn output_term_names(&self) -> &[String] {
         &self.out_term_names
     }
@@ -1822,10 +1907,15 @@ impl Engine {
 
     fn defuzzify(&mut self, oi: usize) -> f64 {
         let sem = self.sem;
-        let fired = self.outs[oi].fired;
+        let mut fired = self.outs[oi].fired;
         let raw = match self.outs[oi].method {
             Method::Integral(m) => self.integral(oi, m),
             Method::Weighted { .. } if sem == Semantics::Jfuzzylogic => self.weighted_jfl(oi),
+            Method::Weighted { sum } if sem == Semantics::Matlab => {
+                let (raw, total) = self.weighted_matlab(oi, sum);
+                fired = total != 0.0;
+                raw
+            }
             Method::Weighted { sum } => self.weighted(oi, sum),
         };
         settle(sem, &mut self.outs[oi], raw, fired)
@@ -1899,6 +1989,7 @@ impl Engine {
                     buf_nan_free = false;
                     for i in lo..hi {
                         let m = t.height * membership(&t.shape, o.xs[i], &self.values, t.var, sem);
+                        let m = if t.complement { 1.0 - m } else { m };
                         let v = tnorm(a.act, a.degree, m);
                         o.buf[i] = snorm(a.accu, o.buf[i], v);
                     }
@@ -2116,7 +2207,45 @@ impl Engine {
         result
     }
 
+    /// fis.c's Sugeno output (`fisEvaluate`): Σ w·z over the rules concluding it, divided for
+    /// `wtaver` by the firing strengths of every rule, those that leave the output out (index 0,
+    /// z = 0) included; and that total, on which fis.c decides that nothing fired (the middle
+    /// of the range, in `settle`). A rule concluding the output adds the degree it gave its term
+    /// (its firing strength; with the toolkit's hedge digits, which fis.c does not have, the
+    /// hedged one).
+    fn weighted_matlab(&self, oi: usize, sum: bool) -> (f64, f64) {
+        let (ws, w_total) = self.weighted_sums(oi);
+        let o = &self.outs[oi];
+        let mut total = w_total;
+        for &(ri, w) in &o.others {
+            total += w * self.rule_deg[ri];
+        }
+        // No rule concludes the output: fis.c's Σ w·z is 0.
+        let ws = if o.order_len == 0 { 0.0 } else { ws };
+        let raw = if sum { ws } else { ws / total };
+        (raw, total)
+    }
+
     fn weighted(&self, oi: usize, sum: bool) -> f64 {
+        let sem = self.sem;
+        let (ws, w_total) = self.weighted_sums(oi);
+        match (sem, sum) {
+            (Semantics::Fuzzylite, true) => (ws / w_total) * w_total,
+            (_, true) => ws,
+            (Semantics::Jfuzzylogic, false) => {
+                if w_total != 0.0 {
+                    ws / w_total
+                } else {
+                    f64::NAN
+                }
+            }
+            (_, false) => ws / w_total,
+        }
+    }
+
+    /// Σ w·z and Σ w over a weighted output's terms, in their order (NaN for Σ w·z when no rule
+    /// concludes the output).
+    fn weighted_sums(&self, oi: usize) -> (f64, f64) {
         let o = &self.outs[oi];
         let order = &self.order[o.order_start..o.order_start + o.order_len];
         let sem = self.sem;
@@ -2176,18 +2305,7 @@ impl Engine {
                 }
             }
         }
-        match (sem, sum) {
-            (Semantics::Fuzzylite, true) => (ws / w_total) * w_total,
-            (_, true) => ws,
-            (Semantics::Jfuzzylogic, false) => {
-                if w_total != 0.0 {
-                    ws / w_total
-                } else {
-                    f64::NAN
-                }
-            }
-            (_, false) => ws / w_total,
-        }
+        (ws, w_total)
     }
 
     /// jFuzzyLogic's COGS/COGF: every activation (even of degree 0) puts its points into a map
