@@ -136,9 +136,9 @@ fn scenario_constants(scenario: &Scenario) -> Result<(DriveParams, DriveConstant
             ),
         ));
     }
-    let p = DriveParams::of_table(&spec.params)?;
-    p.validate(Mode::Hybrid, &spec.params)?;
     let model = super::model::DriveModel::of_controller(&spec.params, &scenario.base_dir)?;
+    let p = DriveParams::of_model(&spec.params, model.params())?;
+    p.validate(Mode::Hybrid, &spec.params)?;
     let plant = super::controller_plant(&p, &model, Card::of(&scenario.plant));
     if p.obs_q > 0.0 {
         ObserverDesign::new(&p, &plant).check(&plant)?;

@@ -34,6 +34,7 @@ mod fixed;
 mod float;
 mod force;
 pub mod model;
+pub mod size;
 
 use crate::back::{FixedEngine, GenOptions};
 use crate::diag::{RenderOptions, SourceFile, render_text};
@@ -579,12 +580,35 @@ impl DriveParams {
         }
         parse_table(table, "controller")
     }
+
+    /// The defaults for the controller's drive model: today's defaults with every key that is
+    /// a property of the drive scaled by the model's ratio to the nominal model (the
+    /// similarity rule, [`size`]; on the nominal model these are [`DriveParams::default`]
+    /// exactly).
+    pub fn for_model(model: &crate::sim::PlantParams) -> Self {
+        let mut p = Self::default();
+        size::scale(&mut p, &size::Ratios::of(model), |_| true);
+        p
+    }
+
+    /// The keys of a `[controller]` table over the defaults for `model`
+    /// ([`DriveParams::for_model`]): a key the table gives is used as given.
+    pub fn of_model(
+        table: &toml::Table,
+        model: &crate::sim::PlantParams,
+    ) -> Result<Self, ScenarioError> {
+        let mut p = Self::of_table(table)?;
+        size::scale(&mut p, &size::Ratios::of(model), |key| {
+            !table.contains_key(key)
+        });
+        Ok(p)
+    }
 }
 
 fn build(cfg: &ControllerConfig<'_>, mode: Mode) -> Result<Box<dyn Controller>, ScenarioError> {
-    let params = DriveParams::of_table(cfg.table)?;
-    params.validate(mode, cfg.table)?;
     let model = model::DriveModel::of_controller(cfg.table, cfg.base_dir)?;
+    let params = DriveParams::of_model(cfg.table, model.params())?;
+    params.validate(mode, cfg.table)?;
     let (source, block) = load_block(params.file.as_deref(), cfg.base_dir)?;
     let window = sensor_window(&params, &model, cfg.card);
     let plant = controller_plant(&params, &model, cfg.card);
@@ -874,7 +898,7 @@ pub(crate) fn force_params(
             mass_max: p.mass_max,
             mass_window: p.mass_window,
             load_band: p.load_band,
-            load_max: 100.0,
+            load_max: size::load_max(&size::Ratios::of(plant)),
             hold: p.force_hold,
             hold_force: p.hold_force,
             hold_u: p.hold_u,
@@ -892,6 +916,36 @@ pub(crate) fn force_params(
             ts: plant.ts,
         }
     })
+}
+
+/// The drive linearised at mid stroke, as the speed observer's model and the similarity rule
+/// ([`size`]) see it: `ȧ = (b·u − k_air·v − b_v·a)/m`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct LinearDrive {
+    /// Flow gain: the rate of the pneumatic force per unit valve opening, N/s (choked flow
+    /// from the supply into one chamber and from the other to exhaust, at the mean pressure).
+    pub b: f64,
+    /// The air spring at mid stroke, `k·p0·A²·(1/V1 + 1/V2)` with both chambers at the larger
+    /// dead volume, N/m.
+    pub k_air: f64,
+}
+
+impl LinearDrive {
+    /// From the model's geometry, supply, gas and valve (not its payload or friction).
+    pub(crate) fn of(plant: &crate::sim::PlantParams) -> Self {
+        let area = std::f64::consts::PI * plant.d * plant.d / 4.0;
+        let vol = plant.v01.max(plant.v02) + area * plant.l / 2.0;
+        let p0 = 0.5 * (plant.p_s + plant.p_atm);
+        let kk = plant.k;
+        // Choked flow per unit opening, supply into one chamber and the other to exhaust.
+        let c1 = (kk / plant.r_gas * (2.0 / (kk + 1.0)).powf((kk + 1.0) / (kk - 1.0))).sqrt();
+        let a_e = plant.k_conn * plant.a_valve;
+        let mdot = |pu: f64| a_e * pu / plant.t_s.sqrt() * c1;
+        let dp = |pu: f64| kk * plant.r_gas * plant.t_s * mdot(pu) / vol;
+        let b = area * (dp(plant.p_s) + dp(p0));
+        let k_air = kk * p0 * area * area * 2.0 / vol;
+        Self { b, k_air }
+    }
 }
 
 /// The speed observer's constants: a steady-state Kalman filter on a linear model of the drive
@@ -943,17 +997,7 @@ impl ObserverDesign {
     /// filter length and the process noise `obs_q` (m²/s⁵, on the acceleration's rate).
     pub(crate) fn new(p: &DriveParams, plant: &crate::sim::PlantParams) -> Self {
         let t = plant.ts;
-        let area = std::f64::consts::PI * plant.d * plant.d / 4.0;
-        let vol = plant.v01.max(plant.v02) + area * plant.l / 2.0;
-        let p0 = 0.5 * (plant.p_s + plant.p_atm);
-        let kk = plant.k;
-        // Choked flow per unit opening, supply into one chamber and the other to exhaust.
-        let c1 = (kk / plant.r_gas * (2.0 / (kk + 1.0)).powf((kk + 1.0) / (kk - 1.0))).sqrt();
-        let a_e = plant.k_conn * plant.a_valve;
-        let mdot = |pu: f64| a_e * pu / plant.t_s.sqrt() * c1;
-        let dp = |pu: f64| kk * plant.r_gas * plant.t_s * mdot(pu) / vol;
-        let b = area * (dp(plant.p_s) + dp(p0));
-        let k_air = kk * p0 * area * area * 2.0 / vol;
+        let LinearDrive { b, k_air } = LinearDrive::of(plant);
         let m = p.obs_mass;
         let f_av = -t * k_air / m;
         let f_aa = -t * plant.b_v / m;
