@@ -162,3 +162,88 @@ fn the_nominal_model_is_the_default_drive() {
     };
     assert_eq!(nominal.params(), &expected);
 }
+
+/// Drives of other sizes with the true drive as the controller's model (docs/drive.md, *Other
+/// sizes*; `scripts/sizes.py`): the 18 mm / 250 mm and 32 mm / 750 mm drives of
+/// docs/identify.md, 28 moves each (starts at 5, 50 and 95 % of the stroke, targets at 10–90
+/// %, both backends) against the bar. Measured with the defaults derived from the model
+/// (`fuzzyc::drive::size`): 18 mm 14 + 12 of 28, 32 mm 14 + 14 (with the DGPL-25-500's
+/// numbers: 14 + 14 and 13 + 12). A change that loses a move fails here.
+#[test]
+fn other_sizes_meet_the_bar_with_their_own_model() {
+    use fuzzyc::sim::{self, RunOptions, Scenario};
+    use rayon::prelude::*;
+    let drives: [(&str, &str, [usize; 2]); 2] = [
+        (
+            "18mm",
+            "D = 0.018\nL = 0.25\nA_valve = 0.58e-5\np_s = 7.013e5\nm = 1.0\nF_s = 14.0\n\
+             F_c = 9.0\nv_s = 0.02\nb_v = 25.0\nV01 = 0.5e-5\nV02 = 0.6e-5\nk_conn = 0.5\n\
+             dz = 0.045\ntau_v = 1.6e-3\n",
+            [14, 12],
+        ),
+        (
+            "32mm",
+            "D = 0.032\nL = 0.75\nA_valve = 1.66e-5\np_s = 7.013e5\nm = 2.0\nF_s = 24.0\n\
+             F_c = 16.0\nv_s = 0.02\nb_v = 45.0\nV01 = 2e-5\nV02 = 2.4e-5\nk_conn = 0.62\n\
+             dz = 0.035\ntau_v = 1.6e-3\n",
+            [14, 14],
+        ),
+    ];
+    let mut jobs = Vec::new();
+    for (name, keys, _) in &drives {
+        let l: f64 = keys
+            .lines()
+            .find_map(|k| k.strip_prefix("L = "))
+            .unwrap()
+            .parse()
+            .unwrap();
+        for backend in ["f64", "fixed"] {
+            for s in [0.05, 0.5, 0.95] {
+                // The 0 mm move (mid stroke to mid stroke) is a hold, not a move.
+                for t in [0.1, 0.3, 0.5, 0.7, 0.9].into_iter().filter(|t| *t != s) {
+                    jobs.push((*name, *keys, backend, s * l, t * l));
+                }
+            }
+        }
+    }
+    let runs: Vec<(&str, &str, String, bool)> = jobs
+        .par_iter()
+        .map(|&(name, keys, backend, x0, x_ref)| {
+            let text = format!(
+                "[plant]\n{keys}noise_sd = 0.5e-3\nn_avg = 8\n[initial]\nx = {x0}\np1 = 4.013e5\n\
+                 p2 = 4.013e5\n[controller]\nkind = \"hybrid\"\nbackend = \"{backend}\"\n\
+                 [controller.model]\n{keys}noise_sd = 0.5e-3\n[reference]\nx_ref = {x_ref}\n\
+                 [run]\nduration = 2.0\n"
+            );
+            let label = format!("{name} {backend} {x0:.4} -> {x_ref:.4}");
+            let s = Scenario::from_toml(&text, &label, Path::new(".")).unwrap();
+            let mut c = fuzzyc::drive::registry().build(&s).unwrap();
+            let m = sim::metrics(&sim::run(&s, &mut c, RunOptions::default()).unwrap());
+            (
+                name,
+                backend,
+                label,
+                sim::bar(&m, x_ref - x0, s.plant.m).meets(),
+            )
+        })
+        .collect();
+    for (name, _, want) in &drives {
+        for (backend, want) in ["f64", "fixed"].into_iter().zip(want) {
+            let moves: Vec<_> = runs
+                .iter()
+                .filter(|r| r.0 == *name && r.1 == backend)
+                .collect();
+            assert_eq!(moves.len(), 14, "{name} {backend}");
+            let met = moves.iter().filter(|r| r.3).count();
+            let missed: Vec<&str> = moves
+                .iter()
+                .filter(|r| !r.3)
+                .map(|r| r.2.as_str())
+                .collect();
+            assert!(
+                met >= *want,
+                "{name} {backend}: {met} of 14 meet the bar (measured {want}); missed {missed:?}"
+            );
+        }
+    }
+}

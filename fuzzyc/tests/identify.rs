@@ -540,3 +540,59 @@ fn problems_render_as_file_line_column() {
     assert_eq!(p.to_string(), "a.csv:3:7: bad");
     assert_eq!(Problem::file("a.csv", "bad").to_string(), "a.csv: bad");
 }
+
+/// The closed loop of docs/identify.md (*The example*): the hybrid designed from the shipped
+/// identified model (`examples/identify/closed_loop.toml`, its `[controller] model`), on the
+/// example's drive, 28 moves (from 50, 500 and 950 mm to 100–900 mm, both backends) against
+/// the bar. Measured with the drive-dependent defaults derived from the model
+/// (`fuzzyc::drive::size`): 11 of 14 in f64 and 12 of 14 in fixed point (23 of 28, as with the
+/// DGPL-25-500's numbers before, 12 + 11; 19 of 28 with them scaled but `dz_comp` nominal). A change
+/// that loses a move fails here.
+#[test]
+fn the_identified_model_meets_the_bar_on_the_examples_moves() {
+    use rayon::prelude::*;
+    let dir = root().join("examples/identify");
+    let text = std::fs::read_to_string(dir.join("closed_loop.toml")).unwrap();
+    let base: toml::Table = text.parse().unwrap();
+    let mut jobs = Vec::new();
+    for backend in ["f64", "fixed"] {
+        for x0 in [0.05, 0.5, 0.95] {
+            for x_ref in [0.1, 0.3, 0.5, 0.7, 0.9] {
+                if x0 != x_ref {
+                    jobs.push((backend, x0, x_ref));
+                }
+            }
+        }
+    }
+    let runs: Vec<(&str, String, bool)> = jobs
+        .par_iter()
+        .map(|&(backend, x0, x_ref)| {
+            let mut t = base.clone();
+            let set = |t: &mut toml::Table, section: &str, key: &str, v: toml::Value| {
+                t.get_mut(section)
+                    .and_then(toml::Value::as_table_mut)
+                    .unwrap()
+                    .insert(key.into(), v);
+            };
+            set(&mut t, "controller", "backend", backend.into());
+            set(&mut t, "initial", "x", x0.into());
+            set(&mut t, "reference", "x_ref", x_ref.into());
+            let name = format!("{backend} {x0} -> {x_ref}");
+            let s = Scenario::from_table(t, &name, &dir).unwrap();
+            let mut c = fuzzyc::drive::registry().build(&s).unwrap();
+            let m = sim::metrics(&sim::run(&s, &mut c, RunOptions::default()).unwrap());
+            let verdict = sim::bar(&m, x_ref - x0, s.plant.m);
+            (backend, name, verdict.meets())
+        })
+        .collect();
+    for (backend, want) in [("f64", 11), ("fixed", 12)] {
+        let of: Vec<_> = runs.iter().filter(|r| r.0 == backend).collect();
+        let met = of.iter().filter(|r| r.2).count();
+        let missed: Vec<&str> = of.iter().filter(|r| !r.2).map(|r| r.1.as_str()).collect();
+        assert!(
+            met >= want,
+            "{backend}: {met} of {} meet the bar (measured {want}); missed {missed:?}",
+            of.len()
+        );
+    }
+}

@@ -169,14 +169,188 @@ pub(crate) fn scale(p: &mut DriveParams, r: &Ratios, derive: impl Fn(&str) -> bo
     // the carriage's (2.5 kg for the nominal model's 1.5 kg and the bar's 1–4 kg): it is not
     // scaled (scaled with the mass it cost 30 of the 1 680 runs, with `obs_q` ∝ (b/m)² as
     // well 26), only kept inside the payload fit's bounds.
+    // (`max`/`min`, not `clamp`: a NaN bound given in `[controller]` is for `validate` to
+    // name, not a panic here.)
     rule!(
         "obs_mass",
         obs_mass,
-        p.obs_mass.clamp(p.mass_min, p.mass_max.max(p.mass_min))
+        p.obs_mass.max(p.mass_min).min(p.mass_max)
     );
 }
 
 /// The force near field's load bound for the model of `r`, N.
 pub(crate) fn load_max(r: &Ratios) -> f64 {
     LOAD_MAX * r.force
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::drive::model::DriveModel;
+
+    /// The identify example's drive (examples/identify/plan_run.toml): 40 mm bore, 1000 mm
+    /// stroke, 1400 l/min valve, 5.5 bar gauge, 3.2 kg, F_s = 32 N.
+    fn forty_mm() -> PlantParams {
+        PlantParams {
+            d: 0.04,
+            l: 1.0,
+            v01: 3.0e-5,
+            v02: 3.6e-5,
+            m: 3.2,
+            f_s: 32.0,
+            f_c: 22.0,
+            v_s: 0.015,
+            b_v: 60.0,
+            a_valve: 2.3e-5,
+            k_conn: 0.55,
+            dz: 0.05,
+            tau_v: 2.0e-3,
+            p_s: 6.513e5,
+            ..DriveModel::nominal().params().clone()
+        }
+    }
+
+    /// On the nominal model every derived default is the documented nominal number, bit for
+    /// bit (docs/drive.md; `docs/bar.csv` and `docs/robust.csv` depend on it).
+    #[test]
+    fn the_nominal_models_defaults_are_the_documented_numbers() {
+        let nominal = DriveModel::nominal();
+        let r = Ratios::of(nominal.params());
+        for v in [
+            r.force,
+            r.friction,
+            r.mass,
+            r.accel,
+            r.speed,
+            r.flow_gain,
+            r.dead_zone,
+        ] {
+            assert_eq!(v, 1.0);
+        }
+        let p = DriveParams::for_model(nominal.params());
+        assert_eq!(p, DriveParams::default());
+        // Spelled out, so a changed default is a deliberate edit of this list and the docs.
+        let documented = [
+            ("f_scale", p.f_scale, 350.0f64),
+            ("hold_force", p.hold_force, 12.0),
+            ("load_band", p.load_band, 4.0),
+            ("force_rate", p.force_rate, 500.0),
+            ("force_mass", p.force_mass, 1.0),
+            ("mass_min", p.mass_min, 0.5),
+            ("mass_max", p.mass_max, 10.0),
+            ("a_brake", p.a_brake, 30.0),
+            ("v_max", p.v_max, 4.0),
+            ("Kv", p.kv, 0.35),
+            ("Ka", p.ka, 0.004),
+            ("force_gain", p.force_gain, 0.06),
+            ("dz_comp", p.dz_comp, 0.039),
+            ("obs_mass", p.obs_mass, 2.5),
+        ];
+        assert_eq!(documented.len(), DERIVED_KEYS.len());
+        for ((key, got, want), (derived, _)) in documented.iter().zip(DERIVED_KEYS) {
+            assert_eq!(key, &derived);
+            assert_eq!(got.to_bits(), want.to_bits(), "{key}");
+        }
+        assert_eq!(load_max(&r).to_bits(), 100.0f64.to_bits());
+        // The card does not enter the rule: another period and filter, the same defaults.
+        let card = nominal.for_card(2e-3, 8);
+        assert_eq!(DriveParams::for_model(&card), DriveParams::default());
+    }
+
+    /// A 40 mm model: the force near field's forces scale with its breakaway friction, the
+    /// masses with its mass, the braking with force over mass, the velocity loop with the
+    /// valve's flow over the piston's area; each ratio recomputed here from its formula.
+    #[test]
+    fn a_40_mm_model_scales_each_key_by_its_ratio() {
+        let m = forty_mm();
+        let n = DriveModel::nominal().params().clone();
+        let p = DriveParams::for_model(&m);
+        let d = DriveParams::default();
+        let close = |key: &str, got: f64, want: f64| {
+            assert!(
+                ((got - want) / want).abs() < 1e-12,
+                "{key}: {got} vs {want}"
+            );
+        };
+        let friction = 32.0 / 20.0;
+        close("f_scale", p.f_scale, 350.0 * friction);
+        close("hold_force", p.hold_force, 12.0 * friction);
+        close("load_band", p.load_band, 4.0 * friction);
+        close("force_rate", p.force_rate, 500.0 * friction);
+        let mass = 3.2 / 1.5;
+        close("force_mass", p.force_mass, 1.0 * mass);
+        close("mass_min", p.mass_min, 0.5 * mass);
+        close("mass_max", p.mass_max, 10.0 * mass);
+        // Piston force at full supply: bore² × gauge supply.
+        let force = (0.04f64 / 0.025).powi(2) * (6.513e5 - 1.013e5) / (7.013e5 - 1.013e5);
+        close("load_max", load_max(&Ratios::of(&m)), 100.0 * force);
+        close("a_brake", p.a_brake, 30.0 * force / mass);
+        // Speed per unit opening: effective valve area × (p_s + p0)/p0 over the piston's area.
+        let speed_of = |q: &PlantParams| {
+            let p0 = 0.5 * (q.p_s + q.p_atm);
+            q.k_conn * q.a_valve * (q.p_s + p0) / p0 / (q.d * q.d)
+        };
+        let speed = speed_of(&m) / speed_of(&n);
+        close("v_max", p.v_max, 4.0 * speed);
+        close("Kv", p.kv, 0.35 / speed);
+        close("Ka", p.ka, 0.004 / speed);
+        // Flow gain: piston area × effective valve area × (p_s + p0) over the mid-stroke volume.
+        let gain_of = |q: &PlantParams| {
+            let p0 = 0.5 * (q.p_s + q.p_atm);
+            let a = q.d * q.d;
+            let vol = q.v01.max(q.v02) + std::f64::consts::PI * a / 4.0 * q.l / 2.0;
+            a * q.k_conn * q.a_valve * (q.p_s + p0) / vol
+        };
+        close("force_gain", p.force_gain, 0.06 * gain_of(&n) / gain_of(&m));
+        close("dz_comp", p.dz_comp, 0.039 * 0.05 / 0.04);
+        // The observer's payload and everything not derived stay nominal.
+        assert_eq!(p.obs_mass, 2.5);
+        let derived: Vec<&str> = DERIVED_KEYS.iter().map(|(k, _)| *k).collect();
+        let untouched = DriveParams {
+            f_scale: d.f_scale,
+            hold_force: d.hold_force,
+            load_band: d.load_band,
+            force_rate: d.force_rate,
+            force_mass: d.force_mass,
+            mass_min: d.mass_min,
+            mass_max: d.mass_max,
+            a_brake: d.a_brake,
+            v_max: d.v_max,
+            kv: d.kv,
+            ka: d.ka,
+            force_gain: d.force_gain,
+            dz_comp: d.dz_comp,
+            ..p.clone()
+        };
+        assert_eq!(untouched, d, "only {derived:?} may change");
+    }
+
+    /// A key the scenario gives is used as given; the others are derived.
+    #[test]
+    fn an_explicit_key_overrides_the_derived_value() {
+        let m = forty_mm();
+        let table: toml::Table = "f_scale = 300.0\nKv = 0.5\n".parse().unwrap();
+        let p = DriveParams::of_model(&table, &m).unwrap();
+        let derived = DriveParams::for_model(&m);
+        assert_eq!(p.f_scale, 300.0);
+        assert_eq!(p.kv, 0.5);
+        assert_eq!(p.ka, derived.ka);
+        assert_eq!(p.hold_force, derived.hold_force);
+        assert_ne!(p.hold_force, DriveParams::default().hold_force);
+    }
+
+    /// A light carriage's model: the payload bounds follow it, and the observer's 2.5 kg is
+    /// brought inside them rather than refused.
+    #[test]
+    fn a_light_model_keeps_the_observers_mass_inside_the_bounds() {
+        let m = PlantParams {
+            m: 0.3,
+            ..DriveModel::nominal().params().clone()
+        };
+        let p = DriveParams::for_model(&m);
+        assert!((p.mass_max - 2.0).abs() < 1e-12, "{}", p.mass_max);
+        assert_eq!(p.obs_mass, p.mass_max);
+        p.validate(super::super::Mode::Hybrid, &toml::Table::new())
+            .unwrap();
+    }
 }
