@@ -545,9 +545,9 @@ fn problems_render_as_file_line_column() {
 /// identified model (`examples/identify/closed_loop.toml`, its `[controller] model`), on the
 /// example's drive, 28 moves (from 50, 500 and 950 mm to 100–900 mm, both backends) against
 /// the bar. Measured with the drive-dependent defaults derived from the model
-/// (`fuzzyc::drive::size`): 11 of 14 in f64 and 12 of 14 in fixed point (23 of 28, as with the
-/// DGPL-25-500's numbers before, 12 + 11; 19 of 28 with them scaled but `dz_comp` nominal). A change
-/// that loses a move fails here.
+/// (`fuzzyc::drive::size`): 11 of 14 in f64 and 12 of 14 in fixed point (23 of 28, as with
+/// the DGPL-25-500's numbers before, 12 + 11; 19 of 28 with them scaled but `dz_comp`
+/// nominal). A change that loses a move fails here.
 #[test]
 fn the_identified_model_meets_the_bar_on_the_examples_moves() {
     use rayon::prelude::*;

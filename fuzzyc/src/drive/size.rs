@@ -3,8 +3,8 @@
 //!
 //! The hybrid's defaults were tuned on the DGPL-25-500 with its MPYE valve (the nominal model,
 //! `examples/drive/nominal_model.toml`). Some of them are numbers of that drive — forces in N,
-//! masses in kg, speeds and accelerations — and fit a 40 mm bore or a 1400 l/min valve no
-//! better than they fit a truck. Each such default is
+//! masses in kg, speeds and accelerations — that do not fit an 18 or 40 mm bore, a
+//! 1000 mm stroke or a 1400 l/min valve. Each such default is
 //!
 //! ```text
 //! value = nominal value × (the model's quantity / the nominal model's quantity)
@@ -27,11 +27,12 @@
 //!   `dz_eps`, `schedule_floor`, `far_schedule`, `hold_u`, `motion_lx`, `motion_lv`,
 //!   `obs_near`, `gain_schedule`);
 //! * `k_pos` (1/s): the braking curve's linear part meets its parabola at `2·a_brake/k_pos²`
-//!   = 6 mm, inside `threshold`, so it is only reached in the near field, where the curve is
-//!   not used; it would matter only above `a_brake` = 75 m/s²;
+//!   = 6 mm on the nominal model, inside `threshold`, where the curve is not used. On a model
+//!   whose derived `a_brake` exceeds 75 m/s² (a light carriage on a large bore) it reaches into
+//!   the far field and softens the last approach; kept nominal (`k_pos ∝ √a_brake` would keep
+//!   the 6 mm, not measured);
 //! * `a_min`, `obs_mass` and `obs_q`: measured worse scaled, see [`scale`]'s comments;
-//! * `threshold`'s far field hand-over and the law's built-in lengths (the supervisor's bands)
-//!   are the task's.
+//! * the law's built-in lengths (the supervisor's bands) are the task's too.
 //!
 //! The counts quoted below are from `scripts/sizes.py` (each drive with the true drive as its
 //! model, 28 moves in both backends) over three seeded samples of 20 random drives (bore
