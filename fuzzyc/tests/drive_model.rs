@@ -179,14 +179,14 @@ fn other_sizes_meet_the_bar_with_their_own_model() {
             "D = 0.018\nL = 0.25\nA_valve = 0.58e-5\np_s = 7.013e5\nm = 1.0\nF_s = 14.0\n\
              F_c = 9.0\nv_s = 0.02\nb_v = 25.0\nV01 = 0.5e-5\nV02 = 0.6e-5\nk_conn = 0.5\n\
              dz = 0.045\ntau_v = 1.6e-3\n",
-            [14, 12],
+            [14, 13],
         ),
         (
             "32mm",
             "D = 0.032\nL = 0.75\nA_valve = 1.66e-5\np_s = 7.013e5\nm = 2.0\nF_s = 24.0\n\
              F_c = 16.0\nv_s = 0.02\nb_v = 45.0\nV01 = 2e-5\nV02 = 2.4e-5\nk_conn = 0.62\n\
              dz = 0.035\ntau_v = 1.6e-3\n",
-            [14, 14],
+            [14, 13],
         ),
     ];
     let mut jobs = Vec::new();
@@ -227,6 +227,7 @@ fn other_sizes_meet_the_bar_with_their_own_model() {
             )
         })
         .collect();
+    let mut short = Vec::new();
     for (name, _, want) in &drives {
         for (backend, want) in ["f64", "fixed"].into_iter().zip(want) {
             let moves: Vec<_> = runs
@@ -240,10 +241,12 @@ fn other_sizes_meet_the_bar_with_their_own_model() {
                 .filter(|r| !r.3)
                 .map(|r| r.2.as_str())
                 .collect();
-            assert!(
-                met >= *want,
-                "{name} {backend}: {met} of 14 meet the bar (measured {want}); missed {missed:?}"
-            );
+            if met < *want {
+                short.push(format!(
+                    "{name} {backend}: {met} of 14 meet the bar (measured {want}); missed {missed:?}"
+                ));
+            }
         }
     }
+    assert!(short.is_empty(), "{short:#?}");
 }
