@@ -303,6 +303,31 @@ pub struct FunctionBlock {
 }
 
 impl FunctionBlock {
+    /// Per term, the term that is its complement `1 − μ` when a negated conclusion names it
+    /// (`Consequent::complement`): terms the evaluators add after the block's terms, in term
+    /// order, each `1 − μ` of its term at the output's samples.
+    pub fn complement_terms(&self) -> Vec<Option<Handle<Term>>> {
+        let mut negated = vec![false; self.terms.len()];
+        for c in self
+            .rule_blocks
+            .iter()
+            .flat_map(|(_, rb)| &rb.rules)
+            .flat_map(|r| &r.consequents)
+        {
+            negated[c.term.index()] |= c.complement;
+        }
+        let mut next = self.terms.len() as u32;
+        negated
+            .iter()
+            .map(|&n| {
+                n.then(|| {
+                    next += 1;
+                    Handle::new(next - 1)
+                })
+            })
+            .collect()
+    }
+
     /// Input variables in declaration order.
     pub fn inputs(&self) -> impl Iterator<Item = (Handle<Variable>, &Variable)> + '_ {
         self.variables

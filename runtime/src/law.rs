@@ -54,81 +54,56 @@ pub trait Scalar: Copy + PartialOrd + core::fmt::Debug {
     fn narrow(w: Self::Wide) -> Self;
 }
 
-impl Scalar for I16F16 {
-    const ZERO: Self = I16F16::ZERO;
-    const ONE: Self = I16F16::ONE;
-    #[inline]
-    fn add(self, o: Self) -> Self {
-        self.saturating_add(o)
-    }
-    #[inline]
-    fn sub(self, o: Self) -> Self {
-        self.saturating_sub(o)
-    }
-    #[inline]
-    fn mul(self, o: Self) -> Self {
-        self.saturating_mul(o)
-    }
-    #[inline]
-    fn neg(self) -> Self {
-        self.saturating_neg()
-    }
-    #[inline]
-    fn abs(self) -> Self {
-        self.saturating_abs()
-    }
-    #[inline]
-    fn within(self, lo: Self, hi: Self) -> Self {
-        self.max(lo).min(hi)
-    }
-    type Wide = I32F32;
-    #[inline]
-    fn widen(self) -> I32F32 {
-        I32F32::from(self)
-    }
-    #[inline]
-    fn narrow(w: I32F32) -> Self {
-        I16F16::saturating_from_num(w)
-    }
+/// The saturating operations of a fixed-point type, and its wide arithmetic.
+macro_rules! fixed_scalar {
+    ($t:ty, $wide:ty, $widen:expr, $narrow:expr) => {
+        impl Scalar for $t {
+            const ZERO: Self = <$t>::ZERO;
+            const ONE: Self = <$t>::ONE;
+            #[inline]
+            fn add(self, o: Self) -> Self {
+                self.saturating_add(o)
+            }
+            #[inline]
+            fn sub(self, o: Self) -> Self {
+                self.saturating_sub(o)
+            }
+            #[inline]
+            fn mul(self, o: Self) -> Self {
+                self.saturating_mul(o)
+            }
+            #[inline]
+            fn neg(self) -> Self {
+                self.saturating_neg()
+            }
+            #[inline]
+            fn abs(self) -> Self {
+                self.saturating_abs()
+            }
+            #[inline]
+            fn within(self, lo: Self, hi: Self) -> Self {
+                self.max(lo).min(hi)
+            }
+            type Wide = $wide;
+            #[inline]
+            fn widen(self) -> $wide {
+                $widen(self)
+            }
+            #[inline]
+            fn narrow(w: $wide) -> Self {
+                $narrow(w)
+            }
+        }
+    };
 }
 
-impl Scalar for I32F32 {
-    const ZERO: Self = I32F32::ZERO;
-    const ONE: Self = I32F32::ONE;
-    #[inline]
-    fn add(self, o: Self) -> Self {
-        self.saturating_add(o)
-    }
-    #[inline]
-    fn sub(self, o: Self) -> Self {
-        self.saturating_sub(o)
-    }
-    #[inline]
-    fn mul(self, o: Self) -> Self {
-        self.saturating_mul(o)
-    }
-    #[inline]
-    fn neg(self) -> Self {
-        self.saturating_neg()
-    }
-    #[inline]
-    fn abs(self) -> Self {
-        self.saturating_abs()
-    }
-    #[inline]
-    fn within(self, lo: Self, hi: Self) -> Self {
-        self.max(lo).min(hi)
-    }
-    type Wide = I32F32;
-    #[inline]
-    fn widen(self) -> I32F32 {
-        self
-    }
-    #[inline]
-    fn narrow(w: I32F32) -> Self {
-        w
-    }
-}
+fixed_scalar!(I16F16, I32F32, I32F32::from, I16F16::saturating_from_num);
+fixed_scalar!(
+    I32F32,
+    I32F32,
+    core::convert::identity,
+    core::convert::identity
+);
 
 /// The simulator's f64 backend (host only; no firmware path instantiates it).
 impl Scalar for f64 {

@@ -548,7 +548,7 @@ pub fn build(
         .filter_map(|&v| build_input(&mut cx, block, v, fx, resolved.semantics))
         .collect();
     let mut rules = Rules {
-        complement_of: complement_terms(block),
+        complement_of: block.complement_terms(),
         ..Rules::default()
     };
     let n_terms = block.terms.len() + rules.complement_of.iter().flatten().count();
@@ -714,33 +714,8 @@ struct Rules {
     /// How many conclusions name each term.
     rules_per_term: HashMap<Handle<Term>, usize>,
     any_reads_outputs: bool,
-    /// Per IR term: the term a negated conclusion on it concludes ([`complement_terms`]).
+    /// Per IR term: the term a negated conclusion on it concludes ([`FunctionBlock::complement_terms`]).
     complement_of: Vec<Option<Handle<Term>>>,
-}
-
-/// Per IR term, the term that is its complement `1 − μ` when a negated conclusion names it
-/// (`Consequent::complement`): terms of the tables only, numbered after the block's terms in
-/// term order, each tabulated as `1 − μ` of its term at the output's samples.
-fn complement_terms(block: &FunctionBlock) -> Vec<Option<Handle<Term>>> {
-    let mut negated = vec![false; block.terms.len()];
-    for c in block
-        .rule_blocks
-        .iter()
-        .flat_map(|(_, rb)| &rb.rules)
-        .flat_map(|r| &r.consequents)
-    {
-        negated[c.term.index()] |= c.complement;
-    }
-    let mut next = block.terms.len() as u32;
-    negated
-        .iter()
-        .map(|&n| {
-            n.then(|| {
-                next += 1;
-                Handle::new(next - 1)
-            })
-        })
-        .collect()
 }
 
 /// The terms of output `v` in the tables: its own, then the complements negated conclusions

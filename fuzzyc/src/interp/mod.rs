@@ -816,26 +816,12 @@ fn activation_degree(d: f64) -> f64 {
 pub const DEFAULT_RESOLUTION: u32 = 1000;
 
 /// Per block term: the index of the engine term that is its complement, if a negated
-/// conclusion (`Consequent::complement`) names it; they follow the block's terms, in term order.
+/// conclusion names it ([`ir::FunctionBlock::complement_terms`]).
 fn complements(block: &ir::FunctionBlock) -> Vec<Option<usize>> {
-    let mut negated = vec![false; block.terms.len()];
-    for c in block
-        .rule_blocks
-        .iter()
-        .flat_map(|(_, rb)| &rb.rules)
-        .flat_map(|r| &r.consequents)
-    {
-        negated[c.term.index()] |= c.complement;
-    }
-    let mut next = block.terms.len();
-    negated
-        .iter()
-        .map(|&n| {
-            n.then(|| {
-                next += 1;
-                next - 1
-            })
-        })
+    block
+        .complement_terms()
+        .into_iter()
+        .map(|t| t.map(|t| t.index()))
         .collect()
 }
 
