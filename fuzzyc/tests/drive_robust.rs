@@ -328,6 +328,11 @@ fn the_bar_at_its_limits() {
     assert!(sim::bar(&late, -0.2, 2.6).meets());
     assert!(!sim::bar(&metrics(0.0, 0.0, 0.0, Some(0.81)), 0.45, 4.0).meets());
     assert!(!sim::bar(&metrics(0.0, 0.0, 0.0, None), 0.45, 4.0).meets());
+    // Over 500 mm (a longer drive): 1.2 s, whatever the mass.
+    let long = metrics(0.0, 0.0, 0.0, Some(1.1));
+    assert!(sim::bar(&long, 0.501, 1.0).meets());
+    assert!(!sim::bar(&long, 0.5, 1.0).meets());
+    assert!(!sim::bar(&metrics(0.0, 0.0, 0.0, Some(1.21)), -0.8, 4.0).meets());
 }
 
 /// `[plant] F_c_ratio` gives `F_c` as a share of `F_s`, in a scenario and in a drive model;

@@ -215,10 +215,13 @@ pub fn metrics(trace: &Trace) -> Metrics {
 pub const BAR_ERROR: f64 = 0.5e-3;
 
 /// The bar's settling limit into ±2 mm, s: 0.5 s for steps up to 300 mm with a moving mass up
-/// to 2.5 kg, 0.8 s otherwise.
+/// to 2.5 kg, 1.2 s for steps over 500 mm (longer drives than the DGPL-25-500's), 0.8 s
+/// otherwise.
 pub fn bar_settle_limit(step_m: f64, mass_kg: f64) -> f64 {
     if step_m.abs() <= 0.3 + 1e-9 && mass_kg <= 2.5 {
         0.5
+    } else if step_m.abs() > 0.5 + 1e-9 {
+        1.2
     } else {
         0.8
     }
