@@ -335,6 +335,67 @@ fn a_dash_is_stdout() {
 }
 
 #[test]
+fn the_own_stdout_and_stderr_by_name_are_written_to_their_open_streams() {
+    let code = generated();
+    for user in users() {
+        // A shell's `>> log`: the file stdout has open for appending keeps what it held.
+        let d = folder(user);
+        let log = d.path().join("log");
+        std::fs::write(&log, "kept\n").expect("write");
+        let file = std::fs::OpenOptions::new()
+            .append(true)
+            .open(&log)
+            .expect("open");
+        let inode = file.metadata().expect("meta").ino();
+        let args = gen_args("/dev/stdout");
+        let args: Vec<&str> = args.iter().map(String::as_str).collect();
+        let status = command(user, d.path(), &args)
+            .stdin(Stdio::null())
+            .stdout(Stdio::from(file))
+            .status()
+            .expect("runs");
+        assert!(status.success(), "{user:?}");
+        let mut want = b"kept\n".to_vec();
+        want.extend_from_slice(&code);
+        let log_now = std::fs::read(&log).expect("read");
+        assert!(
+            log_now == want,
+            "{user:?}: the log should hold its line and the output after it: {:?}…",
+            String::from_utf8_lossy(&log_now[..log_now.len().min(40)])
+        );
+        assert_eq!(
+            std::fs::metadata(&log).expect("meta").ino(),
+            inode,
+            "{user:?}"
+        );
+        // A pipe, which `/dev/stdout` reaches through `/proc/self/fd/1 -> pipe:[…]`.
+        let out = run_gen(user, d.path(), "/dev/stdout");
+        assert!(out.status.success(), "{user:?}: {}", stderr(&out));
+        assert!(out.stdout == code, "{user:?}: stdout is not the output");
+        let out = run_gen(user, d.path(), "/dev/stderr");
+        assert!(out.status.success(), "{user:?}");
+        assert!(out.stderr == code, "{user:?}: stderr is not the output");
+        assert_eq!(names(d.path()), ["log"], "{user:?}");
+    }
+    // Two outputs reaching stdout, one by name, are the usage error of one file named twice.
+    let out = fuzzyc(
+        User::Me,
+        Path::new("."),
+        &[
+            "sim",
+            &repo("examples/drive/bar.toml"),
+            "--json",
+            "/dev/stdout",
+            "--csv",
+            "-",
+        ],
+    );
+    assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
+    assert!(stderr(&out).contains("both write"), "{}", stderr(&out));
+    assert!(out.stdout.is_empty());
+}
+
+#[test]
 fn a_failed_output_leaves_no_output_behind() {
     for user in users() {
         let d = folder(user);

@@ -8,7 +8,8 @@
 //! |---|---|
 //! | absent, or a regular file | atomically: a temporary file in the same folder, fsync, rename over it (an existing file's permissions and owner are kept; a new file gets 0666 less the umask) |
 //! | a symbolic link | resolved (up to 40 links); its final target is written as above, the link stays |
-//! | a character device (`/dev/null`, a tty), a FIFO, or `-` (stdout) | written through, never replaced |
+//! | `-`, or a path that is the process's own stdout or stderr (`/dev/stdout`, `/dev/fd/2`) | written to that open stream, so a shell's `>>` appends and a pipe gets it |
+//! | a character device (`/dev/null`, a tty), a FIFO | written through, never replaced |
 //! | a folder, a block device, a socket | refused before anything is written |
 //!
 //! [`Outputs::commit`] first classifies every target and stages every atomic file (any failure
@@ -66,6 +67,8 @@ pub struct Outputs {
 enum Target {
     /// Standard output.
     Stdout,
+    /// Standard error.
+    Stderr,
     /// A character device or FIFO, opened for writing without creating or truncating.
     Stream(PathBuf),
     /// A regular file (absent or present) at this resolved path, replaced atomically.
@@ -132,6 +135,7 @@ impl Outputs {
                     let mut out = io::stdout().lock();
                     out.write_all(&item.bytes).and_then(|()| out.flush())
                 }
+                Target::Stderr => io::stderr().lock().write_all(&item.bytes),
                 Target::Stream(path) => fs::OpenOptions::new()
                     .write(true)
                     .open(path)
@@ -185,6 +189,7 @@ fn reason(e: &io::Error) -> String {
 #[derive(Debug, PartialEq)]
 enum Identity {
     Stdout,
+    Stderr,
     Node(u64, u64),
     Absent(PathBuf),
 }
@@ -193,6 +198,11 @@ fn identity(path: Option<&Path>) -> Result<Identity, OutputError> {
     let Some(path) = path.filter(|p| p.as_os_str() != "-") else {
         return Ok(Identity::Stdout);
     };
+    match own_stream(path) {
+        Some(Target::Stdout) => return Ok(Identity::Stdout),
+        Some(_) => return Ok(Identity::Stderr),
+        None => {}
+    }
     let resolved = resolve_links(path).map_err(|e| {
         OutputError::Io(format!("cannot write `{}`: {}", path.display(), reason(&e)))
     })?;
@@ -245,13 +255,51 @@ fn resolve_links(path: &Path) -> io::Result<PathBuf> {
     )))
 }
 
+/// `Target::Stdout` or `Target::Stderr` when `path`, followed as the kernel follows it, is the
+/// file this process's stdout or stderr already has open (`/dev/stdout` is a link to
+/// `/proc/self/fd/1`, whose target is a pipe, a socket or a file the shell opened, perhaps
+/// for appending): writing to the open stream is what the user meant, where replacing the
+/// file it names would drop what the shell appended to.
+#[cfg(unix)]
+fn own_stream(path: &Path) -> Option<Target> {
+    use std::os::fd::AsFd;
+    use std::os::unix::fs::MetadataExt;
+    let meta = fs::metadata(path).ok()?;
+    let same = |fd: std::os::fd::BorrowedFd<'_>| {
+        fd.try_clone_to_owned()
+            .ok()
+            .and_then(|fd| fs::File::from(fd).metadata().ok())
+            .is_some_and(|m| (m.dev(), m.ino()) == (meta.dev(), meta.ino()))
+    };
+    if same(io::stdout().as_fd()) {
+        Some(Target::Stdout)
+    } else if same(io::stderr().as_fd()) {
+        Some(Target::Stderr)
+    } else {
+        None
+    }
+}
+
+#[cfg(not(unix))]
+fn own_stream(_: &Path) -> Option<Target> {
+    None
+}
+
 fn classify(path: Option<&Path>) -> io::Result<Target> {
     let Some(path) = path.filter(|p| p.as_os_str() != "-") else {
         return Ok(Target::Stdout);
     };
+    if let Some(stream) = own_stream(path) {
+        return Ok(stream);
+    }
     let resolved = resolve_links(path)?;
     let meta = match fs::metadata(&resolved) {
         Ok(m) => m,
+        // A link the kernel resolves but a path cannot name (`/proc/self/fd/3` of a pipe
+        // reads `pipe:[…]`): write through a stream, refuse anything else.
+        Err(e) if e.kind() == io::ErrorKind::NotFound && fs::metadata(path).is_ok() => {
+            return stream_of(path, &fs::metadata(path)?);
+        }
         Err(e) if e.kind() == io::ErrorKind::NotFound => {
             let dir = folder(&resolved);
             return match fs::metadata(dir) {
@@ -268,10 +316,16 @@ fn classify(path: Option<&Path>) -> io::Result<Target> {
         }
         Err(e) => return Err(e),
     };
-    let kind = meta.file_type();
-    if kind.is_file() {
+    if meta.file_type().is_file() {
         return Ok(Target::File(resolved));
     }
+    stream_of(&resolved, &meta)
+}
+
+/// A target that is not a regular file: a character device or FIFO is written through,
+/// anything else refused.
+fn stream_of(path: &Path, meta: &fs::Metadata) -> io::Result<Target> {
+    let kind = meta.file_type();
     if kind.is_dir() {
         return Err(io::Error::other("it is a folder"));
     }
@@ -279,7 +333,7 @@ fn classify(path: Option<&Path>) -> io::Result<Target> {
     {
         use std::os::unix::fs::FileTypeExt;
         if kind.is_char_device() || kind.is_fifo() {
-            return Ok(Target::Stream(resolved));
+            return Ok(Target::Stream(path.to_owned()));
         }
     }
     Err(io::Error::other(
