@@ -632,6 +632,12 @@ pub struct ForceCommand {
     pub hold: bool,
 }
 
+/// A hold that lasts a quarter of `stall` means the carriage has settled at its target.
+#[inline]
+pub const fn settle_periods(stall: u32) -> u32 {
+    stall / 4
+}
+
 /// The force law: while the carriage sticks, the force demand rises from the present force
 /// toward the target until it breaks away; while it moves, the demand is Coulomb friction plus
 /// the regulator's output; an inner loop tracks the demand with the valve.
@@ -639,6 +645,11 @@ pub struct ForceCommand {
 pub struct ForceNear {
     sticking: bool,
     holding: bool,
+    /// Settled at this move's target once (held for [`settle_periods`]): later corrections
+    /// stay within ±`hold_u`.
+    held: bool,
+    /// Periods of the present hold.
+    hold_periods: u32,
     stalled: u32,
     settled_at: I16F16,
     demand: I32F32,
@@ -650,6 +661,8 @@ impl ForceNear {
     pub fn reset(&mut self) {
         self.sticking = false;
         self.holding = false;
+        self.held = false;
+        self.hold_periods = 0;
         self.stalled = 0;
         self.demand = I32F32::ZERO;
     }
@@ -708,11 +721,14 @@ impl ForceNear {
                 };
             }
             self.holding = true;
+            self.hold_periods = self.hold_periods.saturating_add(1);
+            self.held |= self.hold_periods >= settle_periods(k.stall);
             return ForceCommand {
                 u: I16F16::ZERO,
                 hold: true,
             };
         }
+        self.hold_periods = 0;
         let demand = if sticks {
             let step = if e.is_negative() {
                 k.force_step.saturating_neg()
@@ -726,8 +742,15 @@ impl ForceNear {
                 .saturating_mul(k.f_coulomb)
                 .saturating_add(k.f_scale.saturating_mul(wide(regulator)))
         };
+        let u = narrow(k.force_gain.saturating_mul(demand.saturating_sub(f)));
+        // A carriage that has settled at its target and drifts out of the hold band is
+        // corrected gently (the breakaway ramp's full-scale first period starts moves).
         ForceCommand {
-            u: narrow(k.force_gain.saturating_mul(demand.saturating_sub(f))),
+            u: if self.held {
+                u.max(k.hold_u.saturating_neg()).min(k.hold_u)
+            } else {
+                u
+            },
             hold: false,
         }
     }
@@ -760,6 +783,8 @@ impl ForceField {
             near: ForceNear {
                 sticking: false,
                 holding: false,
+                held: false,
+                hold_periods: 0,
                 stalled: 0,
                 settled_at: I16F16::ZERO,
                 demand: I32F32::ZERO,
@@ -784,6 +809,7 @@ impl ForceField {
             .update(u, z.saturating_add(k.lag.saturating_mul(v_obs)));
         if move_start {
             self.mass.restart(z);
+            self.near.held = false;
         }
         let fit = self.mass.update(&k, self.force, v_obs, z);
         self.load = fit.load;

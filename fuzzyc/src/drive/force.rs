@@ -348,6 +348,11 @@ impl MassEstimate {
 pub(crate) struct ForceNear {
     sticking: bool,
     holding: bool,
+    /// Settled at this move's target once (held for `fuzzy_runtime::force::settle_periods`): later corrections
+    /// stay within ±`hold_u`.
+    held: bool,
+    /// Periods of the present hold.
+    hold_periods: u32,
     stalled: u32,
     settled_at: f64,
     demand: f64,
@@ -357,6 +362,8 @@ impl ForceNear {
     pub fn reset(&mut self) {
         self.sticking = false;
         self.holding = false;
+        self.held = false;
+        self.hold_periods = 0;
         self.stalled = 0;
         self.demand = 0.0;
     }
@@ -407,14 +414,25 @@ impl ForceNear {
                 return (u.clamp(-k.hold_u, k.hold_u), false);
             }
             self.holding = true;
+            self.hold_periods = self.hold_periods.saturating_add(1);
+            self.held |= self.hold_periods >= fuzzy_runtime::force::settle_periods(k.stall);
             return (0.0, true);
         }
-        if sticks {
+        self.hold_periods = 0;
+        let u = if sticks {
             self.demand += e.signum() * k.force_rate * k.ts;
-            (k.force_gain * (self.demand - f), false)
+            k.force_gain * (self.demand - f)
         } else {
             let demand = k.f_coulomb * v.signum() + k.f_scale * regulator;
-            (k.force_gain * (demand - f), false)
+            k.force_gain * (demand - f)
+        };
+        // A carriage that has settled at its target and drifts out of the hold band (noise in
+        // the averaged error, the air relaxing) is corrected gently: the breakaway ramp's
+        // full-scale first period is for starting a move, not for a 0.6 mm correction.
+        if self.held {
+            (u.clamp(-k.hold_u, k.hold_u), false)
+        } else {
+            (u, false)
         }
     }
 }
@@ -457,6 +475,7 @@ impl ForceField {
         self.force = self.chambers.update(u, z + k.lag * v_obs);
         if move_start {
             self.mass.restart(z);
+            self.near.held = false;
         }
         let (m, load) = self.mass.update(k, self.force, v_obs, z);
         self.load = load;
@@ -696,6 +715,58 @@ mod tests {
         };
         assert_eq!(run(0.0), Some(k.stall - 1));
         assert_eq!(run(2.0 * k.hold), None);
+    }
+
+    /// A carriage settled at its target whose averaged error then leaves ±release is corrected
+    /// within ±hold_u (the breakaway ramp's first period alone would open the valve to
+    /// `force_gain · force_rate · Ts`), until a new move, in both twins.
+    #[test]
+    fn a_held_carriage_is_corrected_gently() {
+        let plant = bar_plant();
+        let k = params(&plant);
+        let (kf, _) = fixed(&k, &plant);
+        assert!(
+            k.force_gain * k.force_rate * k.ts > 2.0 * k.hold_u,
+            "the cap must act"
+        );
+        let mut near = ForceNear::default();
+        let mut near_rt = rt::ForceNear::default();
+        let mut step = |near: &mut ForceNear, near_rt: &mut rt::ForceNear, e: f64| {
+            let (u, hold) = near.step(&k, e, e, 0.0, 0.0, 0.0);
+            let c = near_rt.step(
+                &kf,
+                I16F16::from_num(e),
+                I16F16::from_num(e),
+                w(0.0),
+                w(0.0),
+                I16F16::ZERO,
+            );
+            assert_eq!(hold, c.hold, "{e}");
+            assert!(
+                (c.u.to_num::<f64>() - u).abs() < 1e-4,
+                "{e}: {u} vs {}",
+                c.u
+            );
+            (u, hold)
+        };
+        let (drifted, start) = (1.5 * k.release, 2.0 * k.release);
+        // A move starts at full ramp.
+        let (u, _) = step(&mut near, &mut near_rt, start);
+        assert!(u > 2.0 * k.hold_u, "{u}");
+        // Settled at the target (held for `stall` periods), then the average drifts out of
+        // the release band.
+        for _ in 0..k.stall {
+            assert_eq!(step(&mut near, &mut near_rt, 0.0), (0.0, true));
+        }
+        for _ in 0..20 {
+            let (u, hold) = step(&mut near, &mut near_rt, drifted);
+            assert!(!hold && u > 0.0 && u <= k.hold_u + 1e-12, "{u}");
+        }
+        // Leaving the near field (or a new move) ends it.
+        near.reset();
+        near_rt.reset();
+        let (u, _) = step(&mut near, &mut near_rt, start);
+        assert!(u > 2.0 * k.hold_u, "{u}");
     }
 
     /// The motion model and the force law in f64 and in fixed point on the same sequence of
