@@ -31,12 +31,12 @@ const SLACK_S: f64 = 2e-3;
 #[rustfmt::skip]
 #[allow(clippy::approx_constant)]
 const KNOWN_MISSES: &[(&str, f64, f64, f64, Option<f64>)] = &[
-    ("f64 F_s=12 x=0.475 step=-0.3", 0.44, 0.44, 1.76, Some(0.594)),
-    ("fixed F_s=12 x=0.475 step=-0.3", 0.42, 0.43, 0.56, Some(0.329)),
+    ("f64 F_s=12 x=0.475 step=-0.3", 0.39, 0.39, 0.69, Some(0.594)),
+    ("fixed F_s=12 x=0.475 step=-0.3", 0.29, 0.29, 0.96, Some(0.329)),
     ("f64 F_s=12 x=0.25 step=-0.05", 0.19, 0.19, 0.63, Some(0.144)),
     ("fixed F_s=12 x=0.25 step=-0.05", 0.46, 0.46, 0.80, Some(0.145)),
     ("fixed F_s=12 x=0.3 step=-0.02", 0.19, 0.19, 1.41, Some(0.182)),
-    ("fixed F_s=12 x=0.25 step=0.005", 0.09, 0.10, 1.67, Some(0.043)),
+    ("fixed F_s=12 x=0.25 step=0.005", 0.15, 0.15, 0.78, Some(0.043)),
     ("f64 F_s=28 x=0.025 step=0.45", 0.52, 0.52, 2.96, Some(0.960)),
     ("fixed F_s=28 x=0.475 step=-0.3", 0.29, 0.64, 0.64, Some(0.349)),
     ("f64 F_s=28 x=0.25 step=-0.05", 0.34, 0.67, 1.11, Some(0.158)),
@@ -100,7 +100,7 @@ const KNOWN_MISSES: &[(&str, f64, f64, f64, Option<f64>)] = &[
     ("fixed corner 1 x=0.025 step=0.45", 0.14, 1.01, 0.00, Some(1.361)),
     ("f64 corner 1 x=0.475 step=-0.3", 0.21, 0.21, 0.00, Some(0.996)),
     ("fixed corner 1 x=0.475 step=-0.3", 0.21, 0.21, 0.00, Some(0.993)),
-    ("fixed corner 1 x=0.25 step=0.005", 0.32, 0.45, 0.88, Some(0.044)),
+    ("fixed corner 1 x=0.25 step=0.005", 0.31, 0.31, 0.67, Some(0.044)),
     ("f64 corner 2 x=0.025 step=0.45", 0.33, 0.33, 4.90, Some(0.325)),
     ("fixed corner 2 x=0.025 step=0.45", 0.28, 0.28, 4.48, Some(0.383)),
     ("f64 corner 2 x=0.475 step=-0.3", 0.02, 0.02, 7.82, Some(0.777)),
@@ -125,7 +125,7 @@ const KNOWN_MISSES: &[(&str, f64, f64, f64, Option<f64>)] = &[
     ("fixed corner 4 x=0.475 step=-0.3", 0.47, 0.47, 6.82, Some(0.771)),
     ("f64 corner 4 x=0.25 step=-0.05", 0.17, 0.17, 2.82, Some(0.200)),
     ("fixed corner 4 x=0.25 step=-0.05", 0.19, 0.19, 2.56, Some(0.215)),
-    ("fixed corner 4 x=0.3 step=-0.02", 0.39, 0.64, 1.36, Some(0.116)),
+    ("fixed corner 4 x=0.3 step=-0.02", 0.39, 0.89, 1.49, Some(0.116)),
     ("f64 corner 5 x=0.025 step=0.45", 1.26, 2.22, 0.00, Some(1.534)),
     ("fixed corner 5 x=0.025 step=0.45", 1.25, 2.23, 0.00, Some(1.534)),
     ("f64 corner 5 x=0.475 step=-0.3", 0.05, 0.08, 0.00, Some(0.970)),

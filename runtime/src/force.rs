@@ -638,6 +638,13 @@ pub const fn settle_periods(stall: u32) -> u32 {
     stall / 4
 }
 
+/// Periods after a settled carriage's hold ends whose command, while the motion model moves,
+/// stays within ±`hold_u`: long enough for the force law's first answer to a drift out of the
+/// hold band (the Coulomb step), short enough that a carriage that really moves is corrected
+/// with full authority after it (a cap on every later correction, tried, left a low-friction
+/// drive oscillating ±1 mm at the cap).
+pub const GENTLE_PERIODS: u32 = 5;
+
 /// The force law: while the carriage sticks, the force demand rises from the present force
 /// toward the target until it breaks away; while it moves, the demand is Coulomb friction plus
 /// the regulator's output; an inner loop tracks the demand with the valve.
@@ -645,11 +652,13 @@ pub const fn settle_periods(stall: u32) -> u32 {
 pub struct ForceNear {
     sticking: bool,
     holding: bool,
-    /// Settled at this move's target once (held for [`settle_periods`]): later corrections
-    /// stay within ±`hold_u`.
+    /// Settled at this move's target once (held for [`settle_periods`]): the first
+    /// [`GENTLE_PERIODS`] of a later correction stay within ±`hold_u` while the model moves.
     held: bool,
     /// Periods of the present hold.
     hold_periods: u32,
+    /// Periods since the last hold.
+    since_hold: u32,
     stalled: u32,
     settled_at: I16F16,
     demand: I32F32,
@@ -663,6 +672,7 @@ impl ForceNear {
         self.holding = false;
         self.held = false;
         self.hold_periods = 0;
+        self.since_hold = 0;
         self.stalled = 0;
         self.demand = I32F32::ZERO;
     }
@@ -722,6 +732,7 @@ impl ForceNear {
             }
             self.holding = true;
             self.hold_periods = self.hold_periods.saturating_add(1);
+            self.since_hold = 0;
             self.held |= self.hold_periods >= settle_periods(k.stall);
             return ForceCommand {
                 u: I16F16::ZERO,
@@ -743,10 +754,12 @@ impl ForceNear {
                 .saturating_add(k.f_scale.saturating_mul(wide(regulator)))
         };
         let u = narrow(k.force_gain.saturating_mul(demand.saturating_sub(f)));
-        // A carriage that has settled at its target and drifts out of the hold band is
-        // corrected gently (the breakaway ramp's full-scale first period starts moves).
+        // The first periods after a settled carriage's hold ends stay within ±hold_u while the
+        // motion model moves (its Coulomb step is 0.84 of full scale for a 0.6 mm drift); the
+        // breakaway ramp is not capped (a carriage the trapped air pushes away needs it).
+        self.since_hold = self.since_hold.saturating_add(1);
         ForceCommand {
-            u: if self.held {
+            u: if self.held && !sticks && self.since_hold <= GENTLE_PERIODS {
                 u.max(k.hold_u.saturating_neg()).min(k.hold_u)
             } else {
                 u
@@ -785,6 +798,7 @@ impl ForceField {
                 holding: false,
                 held: false,
                 hold_periods: 0,
+                since_hold: 0,
                 stalled: 0,
                 settled_at: I16F16::ZERO,
                 demand: I32F32::ZERO,

@@ -348,11 +348,13 @@ impl MassEstimate {
 pub(crate) struct ForceNear {
     sticking: bool,
     holding: bool,
-    /// Settled at this move's target once (held for `fuzzy_runtime::force::settle_periods`): later corrections
-    /// stay within ±`hold_u`.
+    /// Settled at this move's target once (held for `fuzzy_runtime::force::settle_periods`):
+    /// the first periods of a later correction stay within ±`hold_u` while the model moves.
     held: bool,
     /// Periods of the present hold.
     hold_periods: u32,
+    /// Periods since the last hold.
+    since_hold: u32,
     stalled: u32,
     settled_at: f64,
     demand: f64,
@@ -364,6 +366,7 @@ impl ForceNear {
         self.holding = false;
         self.held = false;
         self.hold_periods = 0;
+        self.since_hold = 0;
         self.stalled = 0;
         self.demand = 0.0;
     }
@@ -415,6 +418,7 @@ impl ForceNear {
             }
             self.holding = true;
             self.hold_periods = self.hold_periods.saturating_add(1);
+            self.since_hold = 0;
             self.held |= self.hold_periods >= fuzzy_runtime::force::settle_periods(k.stall);
             return (0.0, true);
         }
@@ -426,10 +430,14 @@ impl ForceNear {
             let demand = k.f_coulomb * v.signum() + k.f_scale * regulator;
             k.force_gain * (demand - f)
         };
-        // A carriage that has settled at its target and drifts out of the hold band (noise in
-        // the averaged error, the air relaxing) is corrected gently: the breakaway ramp's
-        // full-scale first period is for starting a move, not for a 0.6 mm correction.
-        if self.held {
+        // The first periods after a settled carriage's hold ends stay within ±hold_u while the
+        // motion model says it moves: the force law's first answer to a drift out of the hold
+        // band (noise in the averaged error, the chamber model's thermal drift breaking the
+        // model away) is the Coulomb step, 0.84 of full scale for a 0.6 mm correction. The
+        // breakaway ramp is not capped: a carriage the trapped air pushes away while the model
+        // sticks (a drive with less friction than the model) needs it at once.
+        self.since_hold = self.since_hold.saturating_add(1);
+        if self.held && !sticks && self.since_hold <= fuzzy_runtime::force::GENTLE_PERIODS {
             (u.clamp(-k.hold_u, k.hold_u), false)
         } else {
             (u, false)
@@ -717,27 +725,28 @@ mod tests {
         assert_eq!(run(2.0 * k.hold), None);
     }
 
-    /// A carriage settled at its target whose averaged error then leaves ±release is corrected
-    /// within ±hold_u (the breakaway ramp's first period alone would open the valve to
-    /// `force_gain · force_rate · Ts`), until a new move, in both twins.
+    /// A carriage settled at its target whose averaged error then leaves ±release while the
+    /// motion model says it moves is corrected within ±hold_u for `GENTLE_PERIODS` (the
+    /// Coulomb step alone would open the valve to `force_gain · F_c`), then with full
+    /// authority; after leaving the near field the step is whole again; in both twins.
     #[test]
     fn a_held_carriage_is_corrected_gently() {
         let plant = bar_plant();
         let k = params(&plant);
         let (kf, _) = fixed(&k, &plant);
         assert!(
-            k.force_gain * k.force_rate * k.ts > 2.0 * k.hold_u,
+            k.force_gain * k.f_coulomb > 2.0 * k.hold_u,
             "the cap must act"
         );
         let mut near = ForceNear::default();
         let mut near_rt = rt::ForceNear::default();
-        let mut step = |near: &mut ForceNear, near_rt: &mut rt::ForceNear, e: f64| {
-            let (u, hold) = near.step(&k, e, e, 0.0, 0.0, 0.0);
+        let step = |near: &mut ForceNear, near_rt: &mut rt::ForceNear, e: f64, v: f64| {
+            let (u, hold) = near.step(&k, e, e, v, 0.0, 0.0);
             let c = near_rt.step(
                 &kf,
                 I16F16::from_num(e),
                 I16F16::from_num(e),
-                w(0.0),
+                w(v),
                 w(0.0),
                 I16F16::ZERO,
             );
@@ -749,23 +758,30 @@ mod tests {
             );
             (u, hold)
         };
-        let (drifted, start) = (1.5 * k.release, 2.0 * k.release);
-        // A move starts at full ramp.
-        let (u, _) = step(&mut near, &mut near_rt, start);
+        // The motion model says the carriage moves (its force estimate broke it away): the
+        // force law's answer is the Coulomb step.
+        let (drifted, moving) = (1.5 * k.release, 0.01);
+        let (u, _) = step(&mut near, &mut near_rt, drifted, moving);
         assert!(u > 2.0 * k.hold_u, "{u}");
         // Settled at the target (held for `stall` periods), then the average drifts out of
         // the release band.
         for _ in 0..k.stall {
-            assert_eq!(step(&mut near, &mut near_rt, 0.0), (0.0, true));
+            assert_eq!(step(&mut near, &mut near_rt, 0.0, 0.0), (0.0, true));
         }
-        for _ in 0..20 {
-            let (u, hold) = step(&mut near, &mut near_rt, drifted);
+        for _ in 0..rt::GENTLE_PERIODS {
+            let (u, hold) = step(&mut near, &mut near_rt, drifted, moving);
             assert!(!hold && u > 0.0 && u <= k.hold_u + 1e-12, "{u}");
         }
+        // Then with full authority (a carriage the air pushes away is brought back).
+        let (u, _) = step(&mut near, &mut near_rt, drifted, moving);
+        assert!(u > 2.0 * k.hold_u, "{u}");
         // Leaving the near field (or a new move) ends it.
+        for _ in 0..k.stall {
+            step(&mut near, &mut near_rt, 0.0, 0.0);
+        }
         near.reset();
         near_rt.reset();
-        let (u, _) = step(&mut near, &mut near_rt, start);
+        let (u, _) = step(&mut near, &mut near_rt, drifted, moving);
         assert!(u > 2.0 * k.hold_u, "{u}");
     }
 
