@@ -95,6 +95,36 @@ fn short_moves_end_at_their_target_and_never_in_a_stop() {
     }
 }
 
+/// A new target while the carriage moves (scripts/retarget.py's seed-7 draws): the law shifts
+/// the errors of its rate window by the target's step, so the retarget is not a 4 m/s speed
+/// (whose 500 m/s² set the braking curve's payload adaptation to its top, 30 m/s², for a
+/// 4.7 kg carriage). Overshoots were 37.6 / 28.8 mm and 12.9 / 13.1 mm (f64 / fixed); measured
+/// now 0.04 / 3.94 and 1.22 / 1.18 mm.
+#[test]
+fn a_retarget_while_moving_brakes_for_the_payload() {
+    // (start, first target, retarget time, second target, m, seed, overshoot cap)
+    for (x0, a, t1, b, m, seed, cap) in [
+        (0.2467, 0.2862, 0.113, 0.3217, 4.7, 45813, 4.5e-3),
+        (0.2555, 0.1179, 0.093, 0.1496, 4.8, 10174, 1.5e-3),
+    ] {
+        for backend in ["f64", "fixed"] {
+            let text = format!(
+                "[plant]\nnoise_sd = 0.5e-3\nn_avg = 8\nseed = {seed}\nm = {m}\n[initial]\nx = {x0}\n\
+                 p1 = 4e5\np2 = 4e5\n[controller]\nkind = \"hybrid\"\nbackend = \"{backend}\"\n\
+                 [reference]\nsteps = [[0.0, {a}], [{t1}, {b}]]\n[run]\nduration = {}\n",
+                t1 + 2.0
+            );
+            let s = Scenario::from_toml(&text, "retarget", Path::new(".")).unwrap();
+            let mut c = drive::registry().build(&s).unwrap();
+            let r = sim::metrics(&sim::run(&s, &mut c, RunOptions::default()).unwrap());
+            let at = format!("{x0} -> {a}, at {t1} s -> {b}, {m} kg, {backend}: {r:?}");
+            assert!(r.overshoot_m <= cap, "{at}");
+            assert!(r.steady_state_error_m.abs() <= 0.5e-3, "{at}");
+            assert_eq!(r.stray_stop_periods, 0, "{at}");
+        }
+    }
+}
+
 /// The quiet hold on the bar's table (docs/drive.md, *The quiet hold*): most runs keep the
 /// valve in its dead zone from 0.2 s after settling into ±0.5 mm; pinned on runs that do.
 #[test]

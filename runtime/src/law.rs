@@ -336,6 +336,16 @@ impl<S: Scalar, const W: usize> Ring<S, W> {
         }
     }
 
+    /// Adds `d` to every value held (once primed).
+    #[inline]
+    fn shift(&mut self, d: S) {
+        if self.primed {
+            for slot in self.buf.iter_mut().take(self.len) {
+                *slot = slot.add(d);
+            }
+        }
+    }
+
     /// Pushes `x` and returns the value `len` periods ago (`x` itself on the first call).
     #[inline]
     fn push(&mut self, x: S) -> S {
@@ -569,7 +579,6 @@ impl<P: Parts, const W: usize> DriveLaw<P, W> {
     ) -> P::S {
         let k = self.k;
         let one = <P::S as Scalar>::ONE;
-        let de = e.sub(self.errors.push(e));
         // The supervisor: on a divergence the far field's loop starts over from rest and the
         // rest of the move is the valve near field's (the force law's models failed it).
         let target = e.add(x);
@@ -577,6 +586,13 @@ impl<P: Parts, const W: usize> DriveLaw<P, W> {
             Some(r) => target.sub(r).abs() > k.new_target,
             None => true,
         };
+        // The error's change over the rate window is the carriage's: a new target shifts the
+        // errors in the window by its step (unshifted, a 35 mm retarget read as 4 m/s and
+        // 500 m/s², which set the braking curve's payload adaptation to its top).
+        if let (true, Some(r)) = (new_target, self.reference) {
+            self.errors.shift(target.sub(r));
+        }
+        let de = e.sub(self.errors.push(e));
         self.reference = Some(target);
         let recovered = k.hybrid && self.supervise(e, x, new_target).is_some();
         let (e_near, w_ref) = self.shape(e, x, new_target || recovered, self.model_moving);
