@@ -377,6 +377,29 @@ fn the_own_stdout_and_stderr_by_name_are_written_to_their_open_streams() {
         assert!(out.stderr == code, "{user:?}: stderr is not the output");
         assert_eq!(names(d.path()), ["log"], "{user:?}");
     }
+    // A `/proc` link another descriptor leads through: to a pipe it is written through, to a
+    // file no path names (deleted) it is refused.
+    let bin = stage().dir.join("fuzzyc").display().to_string();
+    let gen_fd3 = format!("{bin} gen {} -o /proc/self/fd/3", repo("rules/drive.fcl"));
+    let piped = Command::new("sh")
+        .args(["-c", &format!("{gen_fd3} 3>&1 1>/dev/null")])
+        .output()
+        .expect("sh");
+    assert!(piped.status.success(), "{}", stderr(&piped));
+    assert!(piped.stdout == code, "fd 3's pipe is not the output");
+    let d = folder(User::Me);
+    let deleted = Command::new("sh")
+        .args(["-c", &format!("exec 3>gone; rm gone; {gen_fd3}")])
+        .current_dir(d.path())
+        .output()
+        .expect("sh");
+    assert_eq!(deleted.status.code(), Some(1), "{}", stderr(&deleted));
+    assert!(
+        stderr(&deleted).contains("no path names"),
+        "{}",
+        stderr(&deleted)
+    );
+    assert!(names(d.path()).is_empty());
     // Two outputs reaching stdout, one by name, are the usage error of one file named twice.
     let out = fuzzyc(
         User::Me,

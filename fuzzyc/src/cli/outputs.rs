@@ -295,12 +295,17 @@ fn classify(path: Option<&Path>) -> io::Result<Target> {
     let resolved = resolve_links(path)?;
     let meta = match fs::metadata(&resolved) {
         Ok(m) => m,
-        // A link the kernel resolves but a path cannot name (`/proc/self/fd/3` of a pipe
-        // reads `pipe:[…]`): write through a stream, refuse anything else.
-        Err(e) if e.kind() == io::ErrorKind::NotFound && fs::metadata(path).is_ok() => {
-            return stream_of(path, &fs::metadata(path)?);
-        }
         Err(e) if e.kind() == io::ErrorKind::NotFound => {
+            // A link the kernel resolves but a path cannot name (`/proc/self/fd/3` of a pipe
+            // reads `pipe:[…]`): write through a stream; a file has no name to replace.
+            if let Ok(kernel) = fs::metadata(path) {
+                if kernel.is_file() {
+                    return Err(io::Error::other(
+                        "it leads to a file no path names (a deleted file?); name the file itself",
+                    ));
+                }
+                return stream_of(path, &kernel);
+            }
             let dir = folder(&resolved);
             return match fs::metadata(dir) {
                 Ok(d) if d.is_dir() => Ok(Target::File(resolved)),
