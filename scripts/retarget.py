@@ -80,6 +80,8 @@ def main():
     ap.add_argument("--seed", type=int, default=7)
     ap.add_argument("-v", action="store_true", help="list the misses")
     args = ap.parse_args()
+    if args.n < 1:
+        ap.error(f"--n {args.n}: at least one draw")
     if not os.path.exists(FUZZYC):
         sys.exit(f"{FUZZYC} not found: run `cargo build --release -p fuzzyc` first")
     with tempfile.TemporaryDirectory() as tmp:
