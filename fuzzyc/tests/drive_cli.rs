@@ -506,7 +506,47 @@ fn sweep_envelope_writes_the_table_the_summary_and_the_figure() {
         svg.starts_with("<svg") && svg.contains("F_s = 28") && svg.trim_end().ends_with("</svg>")
     );
 
-    // Misuse: no [envelope], a varied key the envelope sets, --summary without --envelope.
+    // `--seed` draws another sample of the same envelope: the file's own seed (2) gives the
+    // same table, another seed the same corners and other draws.
+    let reseeded = |seed: &str, out: &str| {
+        let run = fuzzyc(
+            &[
+                "sweep",
+                "e.toml",
+                "--envelope",
+                "--seed",
+                seed,
+                "--vary",
+                "controller.backend=f64,fixed",
+                "--csv",
+                out,
+            ],
+            dir.path(),
+        );
+        assert!(
+            run.status.success(),
+            "{}",
+            String::from_utf8_lossy(&run.stderr)
+        );
+        std::fs::read_to_string(dir.path().join(out)).unwrap()
+    };
+    assert_eq!(reseeded("2", "e2.csv"), csv);
+    let other = reseeded("7", "e7.csv");
+    let (ours, theirs): (Vec<&str>, Vec<&str>) = (csv.lines().collect(), other.lines().collect());
+    assert_eq!(ours.len(), theirs.len());
+    let corners = 1 + 7 * 2 * 2;
+    assert_eq!(ours[..corners], theirs[..corners]);
+    let draw = |l: &str| l.split(',').skip(6).take(3).collect::<Vec<_>>().join(",");
+    assert!(
+        ours[corners..]
+            .iter()
+            .zip(&theirs[corners..])
+            .all(|(a, b)| draw(a) != draw(b)),
+        "{other}"
+    );
+
+    // Misuse: no [envelope], a varied key the envelope sets, --summary without --envelope,
+    // --seed with neither --sample nor --envelope.
     std::fs::write(dir.path().join("s.toml"), SCENARIO).unwrap();
     for (args, code, says) in [
         (&["s.toml", "--envelope"][..], 2, "no [envelope]"),
@@ -526,6 +566,7 @@ fn sweep_envelope_writes_the_table_the_summary_and_the_figure() {
             2,
             "--sample",
         ),
+        (&["e.toml", "--seed", "1"][..], 2, "--envelope"),
     ] {
         let out = fuzzyc(&[&["sweep"][..], args].concat(), dir.path());
         let err = String::from_utf8_lossy(&out.stderr);

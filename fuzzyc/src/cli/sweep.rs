@@ -13,7 +13,8 @@
 //! scenario is refused is drawn again (at most [`MAX_DRAWS`] times).
 //! `--envelope` runs the scenario's `[envelope]` (its corners and random sample, see
 //! [`fuzzyc::sim::envelope`]) times the product of the `--vary`s, with `--summary` (Markdown)
-//! and `--svg` (the share meeting the bar per row) beside the CSV.
+//! and `--svg` (the share meeting the bar per row) beside the CSV; `--seed S` draws its
+//! sample from S instead of the file's seed.
 //!
 //! Every row ends with `meets_bar` (1 or 0: the bar of docs/drive.md, [`fuzzyc::sim::bar`]).
 //! Progress goes to stderr: a bar on a terminal, otherwise a line at every tenth of a sweep of
@@ -31,6 +32,7 @@ use std::process::ExitCode;
 
 /// Arguments of `fuzzyc sweep`.
 #[derive(Debug, clap::Args)]
+#[command(group(clap::ArgGroup::new("drawn").args(["sample", "envelope"])))]
 pub struct Args {
     /// The base scenario (TOML).
     #[arg(value_name = "SCENARIO.toml")]
@@ -57,13 +59,15 @@ pub struct Args {
     /// scenario is refused (e.g. `reference.step` past the stroke) is drawn again.
     #[arg(long, value_name = "N", requires = "seed")]
     pub sample: Option<usize>,
-    /// The seed of `--sample`'s draws (run k's draw depends only on the seed and k).
-    #[arg(long, value_name = "S", requires = "sample")]
+    /// The seed of `--sample`'s draws (run k's draw depends only on the seed and k); with
+    /// `--envelope`, the seed of its random sample instead of the `[envelope]`'s own `seed`
+    /// (another sample of the same envelope; the corners stay as they are).
+    #[arg(long, value_name = "S", requires = "drawn")]
     pub seed: Option<u64>,
     /// Run the scenario's `[envelope]`: its corners (nominal, each axis at an end, combined
     /// corners, each over its moves) and its seeded random sample, each run once for every
     /// combination of the `--vary`s (e.g. `--vary controller.backend=f64,fixed`).
-    #[arg(long, conflicts_with_all = ["sample", "seed", "shard"])]
+    #[arg(long, conflicts_with_all = ["sample", "shard"])]
     pub envelope: bool,
     /// With `--envelope`: write the Markdown summary here (per row of the corners and of the
     /// sample's axis thirds, per group: runs meeting the bar, worst final error, overshoot,
@@ -524,13 +528,16 @@ fn sweep(args: &Args, registry: &ControllerRegistry) -> Result<ExitCode, Stop> {
     let dir = base_scenario.base_dir.clone();
 
     let env = if args.envelope {
-        let env = Envelope::of_table(&base)
+        let mut env = Envelope::of_table(&base)
             .map_err(|e| e.located(text).in_file(file))?
             .ok_or_else(|| {
                 Stop::Usage(format!(
                     "--envelope: {name} has no [envelope] section (see examples/drive/robust.toml)"
                 ))
             })?;
+        if let Some(seed) = args.seed {
+            env.seed = seed;
+        }
         for v in &vars {
             if env.axes.iter().any(|a| {
                 (a.section.as_str(), a.key.as_str()) == (v.path.0.as_str(), v.path.1.as_str())
