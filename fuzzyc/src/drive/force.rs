@@ -549,6 +549,26 @@ mod tests {
         I32F32::from_num(x)
     }
 
+    /// The firmware's force law on the f64 twin's inputs (as the firmware rounds them).
+    fn runtime_step(
+        near: &mut rt::ForceNear,
+        k: &rt::ForceConstants,
+        e: f64,
+        avg: f64,
+        v: f64,
+        f: f64,
+        regulator: f64,
+    ) -> rt::ForceCommand {
+        near.step(
+            k,
+            I16F16::from_num(e),
+            I16F16::from_num(avg),
+            w(v),
+            w(f),
+            I16F16::from_num(regulator),
+        )
+    }
+
     use super::super::tests::sequence;
 
     /// A hybrid run on the bar's plant: the model, fed the commands the valve got and the true
@@ -662,14 +682,7 @@ mod tests {
         let e = 0.5 * k.hold;
         for f in [60.0, -45.0] {
             let (u, hold) = near.step(&k, e, e, 0.0, f, 0.0);
-            let c = near_rt.step(
-                &kf,
-                I16F16::from_num(e),
-                I16F16::from_num(e),
-                w(0.0),
-                w(f),
-                I16F16::ZERO,
-            );
+            let c = runtime_step(&mut near_rt, &kf, e, e, 0.0, f, 0.0);
             assert!(!hold && !c.hold);
             assert!(
                 (u.abs() - k.hold_u).abs() < 1e-12 && u * f < 0.0,
@@ -706,14 +719,7 @@ mod tests {
             for i in 0..k.stall + 10 {
                 let avg = e - drift * i as f64 / k.stall as f64;
                 let (_, hold) = near.step(&k, avg, avg, moving, 5.0, 0.1);
-                let c = near_rt.step(
-                    &kf,
-                    I16F16::from_num(avg),
-                    I16F16::from_num(avg),
-                    w(moving),
-                    w(5.0),
-                    I16F16::from_num(0.1),
-                );
+                let c = runtime_step(&mut near_rt, &kf, avg, avg, moving, 5.0, 0.1);
                 assert_eq!(hold, c.hold, "period {i}");
                 if hold && held.is_none() {
                     held = Some(i);
@@ -742,14 +748,7 @@ mod tests {
         let mut near_rt = rt::ForceNear::default();
         let step = |near: &mut ForceNear, near_rt: &mut rt::ForceNear, e: f64, v: f64| {
             let (u, hold) = near.step(&k, e, e, v, 0.0, 0.0);
-            let c = near_rt.step(
-                &kf,
-                I16F16::from_num(e),
-                I16F16::from_num(e),
-                w(v),
-                w(0.0),
-                I16F16::ZERO,
-            );
+            let c = runtime_step(near_rt, &kf, e, e, v, 0.0, 0.0);
             assert_eq!(hold, c.hold, "{e}");
             assert!(
                 (c.u.to_num::<f64>() - u).abs() < 1e-4,
@@ -837,14 +836,7 @@ mod tests {
             // The error as the firmware sees it (I16F16), so a band's edge is decided alike.
             let e = I16F16::from_num(0.003 * q).to_num::<f64>();
             let (u, hold) = near.step(&k, e, e, v, f, 0.5 * q);
-            let c = near_rt.step(
-                &kf,
-                I16F16::from_num(e),
-                I16F16::from_num(e),
-                w(v),
-                w(f),
-                I16F16::from_num(0.5 * q),
-            );
+            let c = runtime_step(&mut near_rt, &kf, e, e, v, f, 0.5 * q);
             assert_eq!(hold, c.hold, "{i}");
             assert!(
                 (u - c.u.to_num::<f64>()).abs() < 1e-3,
