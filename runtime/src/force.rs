@@ -351,8 +351,11 @@ pub struct ForceConstants {
     pub stall: u32,
     /// Below this model speed the carriage counts as sticking, m/s.
     pub stick_speed: I32F32,
-    /// Near-field periods without a hold after which the valve near field takes over until
-    /// the carriage leaves the near field (`force_patience`).
+    /// Near-field periods without a hold, counted while the averaged error is outside the
+    /// stall band, after which the valve near field takes over until the carriage leaves the
+    /// near field (`force_patience`). A carriage creeping in inside the band is left to the
+    /// stall's hold: the valve near field's own hold would close the valve on the trapped
+    /// force, which then breaks the carriage away past its target.
     pub patience: u32,
     /// The speed estimate beyond which its sign is the direction of motion in the fit, m/s.
     pub sure_speed: I32F32,
@@ -470,8 +473,8 @@ impl MotionModel {
 }
 
 /// The payload and a constant load force, fitted over the first `mass_window` periods of a
-/// move by least squares on `∬(F − F_f) dt² = m·Δx − F_load·t²/2` (time from breakaway; the
-/// double integral and `t²/2` averaged like the measurement).
+/// move by least squares on `∬(F − F_f) dt² = m·Δx − F_load·t²/2` (displacement and time from
+/// breakaway; the double integral and `t²/2` averaged like the measurement).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct MassEstimate {
     i1: I32F32,
@@ -549,7 +552,15 @@ impl MassEstimate {
     fn fit(&mut self, k: &ForceConstants, f: I32F32, v: I32F32, z: I32F32) {
         let n = usize::from(k.n_avg).clamp(1, MAX_AVG);
         self.periods = self.periods.saturating_add(1);
+        let was_moving = self.moving;
         self.moving |= f.saturating_add(self.load).saturating_abs() > k.f_static;
+        if self.moving && !was_moving {
+            // The integrals start at breakaway, and so does the displacement: the rest before
+            // it says nothing of the payload, and the position at the move's start is the
+            // sensor filter's first (unaveraged) sample when the move starts with the run.
+            self.x0 = z;
+            self.sums = [I32F32::ZERO; 5];
+        }
         if self.moving {
             let dir = if v.saturating_abs() > k.sure_speed {
                 sign(v)
@@ -781,7 +792,7 @@ pub struct ForceField {
     force: I32F32,
     speed: I32F32,
     load: I32F32,
-    /// Near-field periods since the last hold.
+    /// Near-field periods outside the stall band since the last hold.
     waited: u32,
 }
 
@@ -841,6 +852,8 @@ impl ForceField {
         let c = self.near.step(&self.k, e, avg, self.speed, f, regulator);
         self.waited = if c.hold {
             0
+        } else if avg.saturating_abs() < self.k.stall_band {
+            self.waited
         } else {
             self.waited.saturating_add(1)
         };

@@ -71,8 +71,11 @@ pub(crate) struct ForceParams {
     pub stall: u32,
     /// Below this model speed the carriage counts as sticking, m/s.
     pub stick_speed: f64,
-    /// Near-field periods without a hold after which the valve near field takes over until
-    /// the carriage leaves the near field (`force_patience`).
+    /// Near-field periods without a hold, counted while the averaged error is outside the
+    /// stall band, after which the valve near field takes over until the carriage leaves the
+    /// near field (`force_patience`). A carriage creeping in inside the band is left to the
+    /// stall's hold: the valve near field's own hold would close the valve on the trapped
+    /// force, which then breaks the carriage away past its target.
     pub patience: u32,
     /// Length of the measurement's moving average (periods).
     pub n_avg: usize,
@@ -294,7 +297,15 @@ impl MassEstimate {
             return (self.mass, self.load);
         }
         self.periods += 1;
+        let was_moving = self.moving;
         self.moving |= (f + self.load).abs() > k.f_static;
+        if self.moving && !was_moving {
+            // The integrals start at breakaway, and so does the displacement: the rest before
+            // it says nothing of the payload, and the position at the move's start is the
+            // sensor filter's first (unaveraged) sample when the move starts with the run.
+            self.x0 = z;
+            self.sums = [0.0; 5];
+        }
         if self.moving {
             // Until the speed estimate is clear of its noise, the carriage moves the way the
             // force pushes.
@@ -456,7 +467,7 @@ pub(crate) struct ForceField {
     force: f64,
     speed: f64,
     load: f64,
-    /// Near-field periods since the last hold.
+    /// Near-field periods outside the stall band since the last hold.
     waited: u32,
 }
 
@@ -503,6 +514,8 @@ impl ForceField {
         );
         self.waited = if hold {
             0
+        } else if avg.abs() < self.k.stall_band {
+            self.waited
         } else {
             self.waited.saturating_add(1)
         };
@@ -617,52 +630,86 @@ mod tests {
 
     /// A carriage of known payload under a known load, seen through the bar's filter with
     /// noise: the fit finds both.
-    #[test]
-    fn the_payload_fit_finds_mass_and_load() {
+    /// A carriage of mass `m` under load `load` and the force `force(t)`, from rest at 0.1 m,
+    /// seen through the bar's sensor (noise, 8-sample average): both twins' fits, which start
+    /// at `start` (the filtered position when the move began). Returns the f64 fit's (mass,
+    /// load) of every period after checking the firmware's against it.
+    fn fit_run(m: f64, load: f64, start: f64, force: impl Fn(f64) -> f64) -> Vec<(f64, f64)> {
         let plant = bar_plant();
         let k = params(&plant);
         let (kf, _) = fixed(&k, &plant);
-        for (m, load) in [(1.0, 0.0f64), (2.5, 15.0), (4.0, -12.0)] {
-            let mut fit = MassEstimate::new(&k);
-            let mut fit_rt = rt::MassEstimate::new(&kf);
-            fit.restart(0.1);
-            fit_rt.restart(w(0.1));
-            let (mut x, mut v): (f64, f64) = (0.1, 0.0);
-            let mut window = [x; 8];
-            let noise = sequence(400, 7);
-            let mut est = (0.0, 0.0);
-            for (i, n) in noise.iter().enumerate() {
-                // A force that rises, holds and reverses (a move and its braking).
-                let t = i as f64 * 1e-3;
-                let f: f64 = if t < 0.08 { 80.0 } else { -40.0 };
-                for _ in 0..10 {
-                    let fr = 14.0 * v.signum() + 40.0 * v;
-                    let a = if v == 0.0 && (f + load).abs() <= 20.0 {
-                        0.0
-                    } else if v == 0.0 {
-                        (f + load - 14.0 * (f + load).signum()) / m
-                    } else {
-                        (f + load - fr) / m
-                    };
-                    x += v * 1e-4 + 0.5 * a * 1e-8;
-                    v += a * 1e-4;
-                }
-                window[i % 8] = x + 8.66e-4 * n;
-                let z = window.iter().sum::<f64>() / 8.0;
-                // The fit sees the true speed (the observer's would be noisier).
-                est = fit.update(&k, f, v, z);
-                let p = fit_rt.update(&kf, w(f), w(v), w(z));
-                // Early in the move the two regressors are nearly collinear and the fits jump
-                // about with the rounding; what the near field uses is the final one.
-                if i >= 150 {
-                    let (pm, pl) = (p.mass.to_num::<f64>(), p.load.to_num::<f64>());
-                    assert!((pm - est.0).abs() < 0.02 * m, "{i}: {p:?} {est:?}");
-                    assert!((pl - est.1).abs() < 0.5, "{i}: {p:?} {est:?}");
-                }
+        let mut fit = MassEstimate::new(&k);
+        let mut fit_rt = rt::MassEstimate::new(&kf);
+        fit.restart(start);
+        fit_rt.restart(w(start));
+        let (mut x, mut v): (f64, f64) = (0.1, 0.0);
+        let mut window = [x; 8];
+        let noise = sequence(400, 7);
+        let mut fits = Vec::with_capacity(noise.len());
+        for (i, n) in noise.iter().enumerate() {
+            let f = force(i as f64 * 1e-3);
+            for _ in 0..10 {
+                let fr = 14.0 * v.signum() + 40.0 * v;
+                let a = if v == 0.0 && (f + load).abs() <= 20.0 {
+                    0.0
+                } else if v == 0.0 {
+                    (f + load - 14.0 * (f + load).signum()) / m
+                } else {
+                    (f + load - fr) / m
+                };
+                x += v * 1e-4 + 0.5 * a * 1e-8;
+                v += a * 1e-4;
             }
+            window[i % 8] = x + 8.66e-4 * n;
+            let z = window.iter().sum::<f64>() / 8.0;
+            // The fit sees the true speed (the observer's would be noisier).
+            let est = fit.update(&k, f, v, z);
+            fits.push(est);
+            let p = fit_rt.update(&kf, w(f), w(v), w(z));
+            // Early in the move the two regressors are nearly collinear and the fits jump
+            // about with the rounding; what the near field uses is the final one.
+            if i >= 150 {
+                let (pm, pl) = (p.mass.to_num::<f64>(), p.load.to_num::<f64>());
+                assert!((pm - est.0).abs() < 0.02 * m, "{i}: {p:?} {est:?}");
+                assert!((pl - est.1).abs() < 0.5, "{i}: {p:?} {est:?}");
+            }
+        }
+        fits
+    }
+
+    /// The payload fit on a force that rises, holds and reverses (a move and its braking), in
+    /// both twins.
+    #[test]
+    fn the_payload_fit_finds_mass_and_load() {
+        let k = params(&bar_plant());
+        for (m, load) in [(1.0, 0.0f64), (2.5, 15.0), (4.0, -12.0)] {
+            let fits = fit_run(m, load, 0.1, |t| if t < 0.08 { 80.0 } else { -40.0 });
+            let est = fits[fits.len() - 1];
             assert!((est.0 - m).abs() < 0.1 * m, "m = {m}: {est:?}");
             let expected = load.signum() * (load.abs() - k.load_band).max(0.0);
             assert!((est.1 - expected).abs() < 2.0, "load = {load}: {est:?}");
+        }
+    }
+
+    /// The displacement counts from breakaway: a move that starts with the run starts from the
+    /// sensor filter's first sample, 1.2 mm off here (2.4 sd of the bar's sensor), and the
+    /// force takes 10 ms to break the carriage away; from 80 ms into the move (where a move of
+    /// a few centimetres enters the near field) the fit is within 15 % of the payload and finds
+    /// no load. Counted from the move's start, the 4 kg fit was 1.6 kg and a −18 N load then.
+    #[test]
+    fn the_payload_fit_counts_from_breakaway() {
+        for m in [1.0, 4.0] {
+            let fits = fit_run(m, 0.0, 0.1012, |t| {
+                if t < 0.08 {
+                    (2000.0 * t).min(80.0)
+                } else {
+                    -40.0
+                }
+            });
+            for (i, est) in fits.iter().enumerate().skip(80) {
+                assert!((est.0 - m).abs() < 0.15 * m, "m = {m}, {i} ms: {est:?}");
+                assert!(est.1.abs() < 2.0, "m = {m}, {i} ms: {est:?}");
+            }
         }
     }
 
@@ -729,6 +776,38 @@ mod tests {
         };
         assert_eq!(run(0.0), Some(k.stall - 1));
         assert_eq!(run(2.0 * k.hold), None);
+    }
+
+    /// The patience runs only while the averaged error is outside the stall band: a carriage
+    /// creeping in on its target (a payload heavier than the model's, before any fit) is
+    /// left to the stall's hold instead of being handed to the valve near field, whose hold
+    /// would close the valve on the trapped force; outside the band the turn comes after
+    /// `patience` periods; in both twins.
+    #[test]
+    fn the_patience_waits_while_the_carriage_creeps_in() {
+        let plant = bar_plant();
+        let mut k = params(&plant);
+        k.patience = 5;
+        let (mut kf, chambers, p_start) = super::super::fixed::force_constants(&k, &plant).unwrap();
+        kf.patience = 5;
+        let mut field = ForceField::new(k.clone(), &plant);
+        let mut field_rt = rt::ForceField::new(kf, chambers, p_start);
+        let creeping = 0.5 * (k.hold + k.stall_band);
+        let away = 2.0 * k.release;
+        assert!(creeping > k.hold && creeping < k.stall_band && away > k.stall_band);
+        let mut period = |avg: f64| {
+            let (_, hold) = field.command(avg, avg, 0.0);
+            let c = field_rt.command(I16F16::from_num(avg), I16F16::from_num(avg), I16F16::ZERO);
+            assert!(!hold && !c.hold, "{avg}");
+            (field.valve_turn(), field_rt.valve_turn())
+        };
+        for _ in 0..3 * k.patience {
+            assert_eq!(period(creeping), (false, false));
+        }
+        for i in 0..=k.patience {
+            let turn = i == k.patience;
+            assert_eq!(period(away), (turn, turn), "period {i} away");
+        }
     }
 
     /// A carriage settled at its target whose averaged error then leaves ±release while the
