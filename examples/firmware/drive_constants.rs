@@ -144,6 +144,7 @@ pub const FORCE: ForceConstants = ForceConstants {
     load_band: I32F32::from_bits(17179869184),
     load_max: I32F32::from_bits(429496729600),
     f_scale: I32F32::from_bits(1503238553600),
+    inv_model_mass: I32F32::from_bits(2863311531),
     force_gain: I32F32::from_bits(257698038),
     force_step: I32F32::from_bits(64424509440),
     hold: I16F16::from_bits(13),

@@ -95,6 +95,30 @@ fn short_moves_end_at_their_target_and_never_in_a_stop() {
     }
 }
 
+/// Heavy payloads (4.4–5 kg, three times the model's 1.5 kg) on 70–300 mm moves of the
+/// random-moves sample (seed 1, runs 139, 394 and 666): while the force law brakes, its demand
+/// per unit of the regulator's output grows with `√(m̂/m)` of the fitted payload over the
+/// model's mass, so the arrival brakes in time, and each meets the whole bar in both backends.
+/// With the force per unit fixed they overshot by 0.91–1.39 mm in both.
+#[test]
+fn a_heavy_payload_brakes_in_time() {
+    for (x0, step, m, seed) in [
+        (0.258, 0.2, 5.0, 90643),
+        (0.199, 0.07, 4.4, 40569),
+        (0.118, 0.3, 5.0, 76632),
+    ] {
+        for backend in ["f64", "fixed"] {
+            let r = run_seed(x0, x0 + step, m, backend, seed);
+            let verdict = sim::bar(&r, step, m);
+            assert!(
+                verdict.meets(),
+                "{x0} -> {}, {m} kg, seed {seed}, {backend}: {verdict:?} {r:?}",
+                x0 + step
+            );
+        }
+    }
+}
+
 /// A new target while the carriage moves (scripts/retarget.py's seed-7 draws): the law shifts
 /// the errors of its rate window by the target's step, so the retarget is not a 4 m/s speed
 /// (whose 500 m/s² set the braking curve's payload adaptation to its top, 30 m/s², for a

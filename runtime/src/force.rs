@@ -331,8 +331,11 @@ pub struct ForceConstants {
     pub load_band: I32F32,
     /// Bound of the load, N.
     pub load_max: I32F32,
-    /// Force demand per unit regulator output, N.
+    /// Force demand per unit regulator output, N (for a payload up to the model's).
     pub f_scale: I32F32,
+    /// 1 / the model's moving mass, 1/kg: a fitted payload `m̂` above it raises the force per
+    /// unit of the regulator's output by `√(m̂/m)` while the regulator brakes.
+    pub inv_model_mass: I32F32,
     /// Valve command per newton of force error.
     pub force_gain: I32F32,
     /// Rise of the force demand per period while sticking, N.
@@ -794,6 +797,8 @@ pub struct ForceField {
     load: I32F32,
     /// Near-field periods outside the stall band since the last hold.
     waited: u32,
+    /// `√(m̂/m)` of the fitted payload over the model's mass, at least 1.
+    heavier: I32F32,
 }
 
 impl ForceField {
@@ -818,6 +823,7 @@ impl ForceField {
             speed: I32F32::ZERO,
             load: I32F32::ZERO,
             waited: 0,
+            heavier: I32F32::ONE,
             k,
         }
     }
@@ -838,6 +844,7 @@ impl ForceField {
         }
         let fit = self.mass.update(&k, self.force, v_obs, z);
         self.load = fit.load;
+        self.heavier = sqrt(fit.mass.saturating_mul(k.inv_model_mass).max(I32F32::ONE));
         self.speed = self
             .motion
             .update(&k, z, self.force.saturating_add(fit.load), fit.inv_mass);
@@ -849,6 +856,16 @@ impl ForceField {
     #[inline]
     pub fn command(&mut self, e: I16F16, avg: I16F16, regulator: I16F16) -> ForceCommand {
         let f = self.force.saturating_add(self.load);
+        // Braking a payload heavier than the model's takes more force (its momentum); speeding
+        // it up toward the target does not need more, and raising that too fed limit cycles.
+        let braking = regulator != I16F16::ZERO
+            && self.speed != I32F32::ZERO
+            && regulator.is_negative() != self.speed.is_negative();
+        let regulator = if braking {
+            narrow(self.heavier.saturating_mul(wide(regulator)))
+        } else {
+            regulator
+        };
         let c = self.near.step(&self.k, e, avg, self.speed, f, regulator);
         self.waited = if c.hold {
             0

@@ -162,6 +162,7 @@ pub(crate) fn force_constants(
         load_band: w(k.load_band)?,
         load_max: w(k.load_max)?,
         f_scale: w(k.f_scale)?,
+        inv_model_mass: w(k.inv_model_mass)?,
         force_gain: w(k.force_gain)?,
         force_step: w(k.force_rate * k.ts)?,
         hold: constant("force_hold", k.hold)?,

@@ -31,8 +31,11 @@ pub(crate) fn substeps(ts: f64, longest: f64) -> usize {
 pub(crate) struct ForceParams {
     /// Chamber pressures when the controller starts, Pa.
     pub p_start: [f64; 2],
-    /// Force per unit of the regulator's output, N.
+    /// Force per unit of the regulator's output, N (for a payload up to the model's).
     pub f_scale: f64,
+    /// 1 / the model's moving mass, 1/kg: a fitted payload `m̂` above it raises the force per
+    /// unit of the regulator's output by `√(m̂/m)` while the regulator brakes.
+    pub inv_model_mass: f64,
     /// Inner loop: valve command per newton of force error.
     pub force_gain: f64,
     /// While the carriage sticks the force demand rises at this rate toward the target, N/s.
@@ -469,6 +472,8 @@ pub(crate) struct ForceField {
     load: f64,
     /// Near-field periods outside the stall band since the last hold.
     waited: u32,
+    /// `√(m̂/m)` of the fitted payload over the model's mass, at least 1.
+    heavier: f64,
 }
 
 impl ForceField {
@@ -482,6 +487,7 @@ impl ForceField {
             speed: 0.0,
             load: 0.0,
             waited: 0,
+            heavier: 1.0,
             k,
         }
     }
@@ -498,19 +504,27 @@ impl ForceField {
         }
         let (m, load) = self.mass.update(k, self.force, v_obs, z);
         self.load = load;
+        self.heavier = (m * k.inv_model_mass).max(1.0).sqrt();
         self.speed = self.motion.update(k, z, self.force + load, m);
         self.speed
     }
 
     /// The near field's command for error `e` (slow average `avg`) and the regulator's output.
     pub fn command(&mut self, e: f64, avg: f64, regulator: f64) -> (f64, bool) {
+        // Braking a payload heavier than the model's takes more force (its momentum); speeding
+        // it up toward the target does not need more, and raising that too fed limit cycles.
+        let braking = regulator * self.speed < 0.0;
         let (u, hold) = self.near.step(
             &self.k,
             e,
             avg,
             self.speed,
             self.force + self.load,
-            regulator,
+            if braking {
+                regulator * self.heavier
+            } else {
+                regulator
+            },
         );
         self.waited = if hold {
             0

@@ -18,7 +18,8 @@
 //!
 //! The hybrid's default near field is `near = "force"` instead (`force.rs`'s module doc): the
 //! block's inputs are `e/force_e_scale` and `−v/force_de_scale` (v the motion model's speed),
-//! its output a force demand `F_c·sign(v) + f_scale·valve`, and an inner loop
+//! its output a force demand `F_c·sign(v) + f_scale·valve` (`f_scale·√max(1, m̂/m)` while it
+//! brakes: m̂ the fitted payload, m the model's mass), and an inner loop
 //! `u = force_gain·(demand − F̂)` tracks it on a chamber model's force estimate; while the
 //! model says the carriage sticks, the demand ramps to breakaway. The valve near field above
 //! takes over after `force_patience` without a hold, and at control periods above
@@ -201,7 +202,9 @@ pub struct DriveParams {
     pub force_e_scale: f64,
     /// Force near field: speed at full scale of the regulator's `derror` input, m/s.
     pub force_de_scale: f64,
-    /// Force near field: force demand per unit of the regulator's output, N.
+    /// Force near field: force demand per unit of the regulator's output, N, for a payload up
+    /// to the model's mass `m` (a heavier fitted payload `m̂` raises it by `√(m̂/m)` while the
+    /// regulator brakes).
     pub f_scale: f64,
     /// Force near field: valve command per newton of force error (the inner force loop), at a
     /// 1 ms control period (scaled by 1 ms / `Ts`).
@@ -929,6 +932,7 @@ pub(crate) fn force_params(
         force::ForceParams {
             p_start: chambers,
             f_scale: p.f_scale,
+            inv_model_mass: 1.0 / plant.m,
             // The gain is per newton at a 1 ms period: the force moves b·u·Ts per period.
             force_gain: p.force_gain * 1e-3 / plant.ts,
             force_rate: p.force_rate,
