@@ -123,7 +123,7 @@ fn a_heavy_payload_brakes_in_time() {
 /// the errors of its rate window by the target's step, so the retarget is not a 4 m/s speed
 /// (whose 500 m/s² set the braking curve's payload adaptation to its top, 30 m/s², for a
 /// 4.7 kg carriage). Overshoots were 37.6 / 28.8 mm and 12.9 / 13.1 mm (f64 / fixed); measured
-/// now 0.04 / 3.94 and 1.22 / 1.18 mm.
+/// now 0.00 / 3.94 and 0.00 / 0.00 mm.
 #[test]
 fn a_retarget_while_moving_brakes_for_the_payload() {
     // (start, first target, retarget time, second target, m, seed, overshoot cap)
