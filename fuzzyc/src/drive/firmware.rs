@@ -93,8 +93,9 @@ impl Emit for ForceConstants {
     fn emit(&self) -> TokenStream {
         emit_struct!(ForceConstants, self; ts, steps, h, f_static, f_coulomb, f_stribeck,
             stribeck_scale, stribeck, b_viscous, l_x, l_v, n_avg, inv_n_avg, lag, mass, mass_min,
-            mass_max, mass_window, load_band, load_max, f_scale, inv_model_mass, force_gain, force_step, hold,
-            hold_force, hold_u, release, stall_band, stall, stick_speed, patience, sure_speed)
+            mass_max, mass_window, load_band, load_max, f_scale, inv_model_mass, force_gain,
+            force_step, hold, hold_force, hold_u, release, stall_band, stall, stick_speed,
+            patience, sure_speed)
     }
 }
 

@@ -642,8 +642,6 @@ mod tests {
         }
     }
 
-    /// A carriage of known payload under a known load, seen through the bar's filter with
-    /// noise: the fit finds both.
     /// A carriage of mass `m` under load `load` and the force `force(t)`, from rest at 0.1 m,
     /// seen through the bar's sensor (noise, 8-sample average): both twins' fits, which start
     /// at `start` (the filtered position when the move began). Returns the f64 fit's (mass,
