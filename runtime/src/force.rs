@@ -797,8 +797,8 @@ pub struct ForceField {
     load: I32F32,
     /// Near-field periods outside the stall band since the last hold.
     waited: u32,
-    /// `√(m̂/m)` of the fitted payload over the model's mass, at least 1.
-    heavier: I32F32,
+    /// The fit's payload, kg.
+    payload: I32F32,
 }
 
 impl ForceField {
@@ -823,7 +823,7 @@ impl ForceField {
             speed: I32F32::ZERO,
             load: I32F32::ZERO,
             waited: 0,
-            heavier: I32F32::ONE,
+            payload: k.mass,
             k,
         }
     }
@@ -844,7 +844,7 @@ impl ForceField {
         }
         let fit = self.mass.update(&k, self.force, v_obs, z);
         self.load = fit.load;
-        self.heavier = sqrt(fit.mass.saturating_mul(k.inv_model_mass).max(I32F32::ONE));
+        self.payload = fit.mass;
         self.speed = self
             .motion
             .update(&k, z, self.force.saturating_add(fit.load), fit.inv_mass);
@@ -862,7 +862,13 @@ impl ForceField {
             && self.speed != I32F32::ZERO
             && regulator.is_negative() != self.speed.is_negative();
         let regulator = if braking {
-            narrow(self.heavier.saturating_mul(wide(regulator)))
+            // √(m̂/m), at least 1, only while braking.
+            let heavier = sqrt(
+                self.payload
+                    .saturating_mul(self.k.inv_model_mass)
+                    .max(I32F32::ONE),
+            );
+            narrow(heavier.saturating_mul(wide(regulator)))
         } else {
             regulator
         };

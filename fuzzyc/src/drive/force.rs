@@ -472,8 +472,8 @@ pub(crate) struct ForceField {
     load: f64,
     /// Near-field periods outside the stall band since the last hold.
     waited: u32,
-    /// `√(m̂/m)` of the fitted payload over the model's mass, at least 1.
-    heavier: f64,
+    /// The fit's payload, kg.
+    payload: f64,
 }
 
 impl ForceField {
@@ -487,7 +487,7 @@ impl ForceField {
             speed: 0.0,
             load: 0.0,
             waited: 0,
-            heavier: 1.0,
+            payload: k.mass,
             k,
         }
     }
@@ -504,7 +504,7 @@ impl ForceField {
         }
         let (m, load) = self.mass.update(k, self.force, v_obs, z);
         self.load = load;
-        self.heavier = (m * k.inv_model_mass).max(1.0).sqrt();
+        self.payload = m;
         self.speed = self.motion.update(k, z, self.force + load, m);
         self.speed
     }
@@ -521,7 +521,7 @@ impl ForceField {
             self.speed,
             self.force + self.load,
             if braking {
-                regulator * self.heavier
+                regulator * (self.payload * self.k.inv_model_mass).max(1.0).sqrt()
             } else {
                 regulator
             },
