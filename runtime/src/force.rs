@@ -652,6 +652,15 @@ pub const fn settle_periods(stall: u32) -> u32 {
     stall / 4
 }
 
+/// Periods at the start of a hold whose mean error says where the carriage was held (0.5 mm /
+/// √64 ≈ 0.06 mm of sensor noise): a carriage the trapped air pushes creeps away from it, and
+/// a longer mean would follow it.
+pub const HOLD_REF_PERIODS: u32 = 64;
+
+/// Periods at the start of a hold whose mean error says where the carriage rests (≈ 0.02 mm
+/// of sensor noise); its sums stay far inside `i64`.
+pub const HOLD_MEAN_PERIODS: u32 = 1024;
+
 /// Periods after a settled carriage's hold ends whose command, while the motion model moves,
 /// stays within ±`hold_u`: long enough for the force law's first answer to a drift out of the
 /// hold band (the Coulomb step), short enough that a carriage that really moves is corrected
@@ -671,6 +680,12 @@ pub struct ForceNear {
     held: bool,
     /// Periods of the present hold.
     hold_periods: u32,
+    /// Sums of the error's raw bits over the present hold's first [`HOLD_MEAN_PERIODS`] and
+    /// first [`HOLD_REF_PERIODS`] periods, and the periods summed: where the carriage rests,
+    /// and where it was held.
+    hold_sum: i64,
+    hold_ref: i64,
+    hold_n: u32,
     /// Periods since the last hold.
     since_hold: u32,
     stalled: u32,
@@ -704,15 +719,33 @@ impl ForceNear {
         regulator: I16F16,
     ) -> ForceCommand {
         let a = avg.saturating_abs();
+        // A hold ends when the averaged error leaves ±release and the carriage has either
+        // moved (the average is more than the stall band from where it was held, the mean
+        // error of the hold's first HOLD_REF_PERIODS) or rests outside the bar (the mean
+        // error of its first HOLD_MEAN_PERIODS beyond halfway from the stall band to release);
+        // a carriage held inside the bar is not released by the average's noise alone.
+        // |avg·r − Σe| and |Σe| against bounds × periods: no division.
         if self.holding && a >= k.release {
-            self.holding = false;
+            let n = i64::from(self.hold_n);
+            let r = i64::from(self.hold_n.min(HOLD_REF_PERIODS));
+            let band = i64::from(k.stall_band.to_bits());
+            let moved = i64::from(avg.to_bits())
+                .saturating_mul(r)
+                .saturating_sub(self.hold_ref)
+                .saturating_abs()
+                >= band.saturating_mul(r);
+            let outside = self.hold_sum.saturating_abs().saturating_mul(2)
+                >= band
+                    .saturating_add(i64::from(k.release.to_bits()))
+                    .saturating_mul(n);
+            self.holding = !(moved || outside);
         }
         // Settled: the average has stayed inside ±stall_band for `stall` periods without
         // drifting by ±hold since the count began, whatever the motion model says (the chamber
         // model's force can break it away while the carriage rests; a carriage the trapped air
-        // breaks away drifts, and is not settled). A hold lasts until the average leaves
-        // ±release: the valve stays closed while the motion model sticks or the carriage is
-        // settled, and the force law acts in between.
+        // breaks away drifts, and is not settled). A hold lasts until it ends as above: the
+        // valve stays closed while the motion model sticks or the carriage is settled, and
+        // the force law acts in between.
         if a < k.stall_band
             && (self.stalled == 0 || avg.saturating_sub(self.settled_at).saturating_abs() < k.hold)
         {
@@ -732,8 +765,8 @@ impl ForceNear {
             // After the hold the demand starts from the force then; and the force is first
             // brought within ±hold_force (well inside static friction) before the valve
             // closes, or the air's thermal drift breaks the carriage away. Once held, the
-            // valve stays closed until the averaged error leaves ±release (the force
-            // estimate's noise would otherwise chatter the valve).
+            // valve stays closed until the hold ends (the force estimate's noise would
+            // otherwise chatter the valve).
             self.demand = f;
             if !self.holding && f.saturating_abs() > k.hold_force {
                 let target = sign(f).saturating_mul(k.hold_force);
@@ -743,6 +776,17 @@ impl ForceNear {
                     u: u.max(k.hold_u.saturating_neg()).min(k.hold_u),
                     hold: false,
                 };
+            }
+            if !self.holding {
+                (self.hold_sum, self.hold_ref, self.hold_n) = (0, 0, 0);
+            }
+            if self.hold_n < HOLD_MEAN_PERIODS {
+                let bits = i64::from(e.to_bits());
+                self.hold_sum = self.hold_sum.saturating_add(bits);
+                if self.hold_n < HOLD_REF_PERIODS {
+                    self.hold_ref = self.hold_ref.saturating_add(bits);
+                }
+                self.hold_n = self.hold_n.saturating_add(1);
             }
             self.holding = true;
             self.hold_periods = self.hold_periods.saturating_add(1);
@@ -814,6 +858,9 @@ impl ForceField {
                 holding: false,
                 held: false,
                 hold_periods: 0,
+                hold_sum: 0,
+                hold_ref: 0,
+                hold_n: 0,
                 since_hold: 0,
                 stalled: 0,
                 settled_at: I16F16::ZERO,

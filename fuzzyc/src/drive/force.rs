@@ -15,6 +15,7 @@
 use crate::sim::PlantParams;
 use crate::sim::params::{FlowModel, Friction, Thermo};
 use crate::sim::plant::{self, Plant, State};
+use fuzzy_runtime::force::{HOLD_MEAN_PERIODS, HOLD_REF_PERIODS};
 
 /// Longest Euler substep of the chamber model, s.
 pub(crate) const CHAMBER_STEP: f64 = 125e-6;
@@ -367,6 +368,12 @@ pub(crate) struct ForceNear {
     held: bool,
     /// Periods of the present hold.
     hold_periods: u32,
+    /// Sums of the error over the present hold's first `HOLD_MEAN_PERIODS` and first
+    /// `HOLD_REF_PERIODS` periods (m), and the periods summed: where the carriage rests, and
+    /// where it was held.
+    hold_sum: f64,
+    hold_ref: f64,
+    hold_n: u32,
     /// Periods since the last hold.
     since_hold: u32,
     stalled: u32,
@@ -397,15 +404,28 @@ impl ForceNear {
         regulator: f64,
     ) -> (f64, bool) {
         let a = avg.abs();
+        // A hold ends when the averaged error leaves ±release and the carriage has either
+        // moved (the average is more than the stall band from where it was held, the mean
+        // error of the hold's first `HOLD_REF_PERIODS`) or rests outside the bar (the mean
+        // error of its first `HOLD_MEAN_PERIODS` is beyond halfway from the stall band to
+        // release: a hold the average's lag let begin past the target). A carriage held inside
+        // the bar near the edge of the band is not released by the average's noise alone: it
+        // was corrected at full scale though it never moved.
         if self.holding && a >= k.release {
-            self.holding = false;
+            let (n, r) = (
+                f64::from(self.hold_n),
+                f64::from(self.hold_n.min(HOLD_REF_PERIODS)),
+            );
+            let moved = (avg * r - self.hold_ref).abs() >= k.stall_band * r;
+            let outside = self.hold_sum.abs() >= 0.5 * (k.stall_band + k.release) * n;
+            self.holding = !(moved || outside);
         }
         // Settled: the average has stayed inside ±stall_band for `stall` periods without
         // drifting by ±hold since the count began, whatever the motion model says (the chamber
         // model's force can break it away while the carriage rests; a carriage the trapped air
-        // breaks away drifts, and is not settled). A hold lasts until the average leaves
-        // ±release: the valve stays closed while the motion model sticks or the carriage is
-        // settled, and the force law acts in between.
+        // breaks away drifts, and is not settled). A hold lasts until it ends as above: the
+        // valve stays closed while the motion model sticks or the carriage is settled, and
+        // the force law acts in between.
         if a < k.stall_band && (self.stalled == 0 || (avg - self.settled_at).abs() < k.hold) {
             if self.stalled == 0 {
                 self.settled_at = avg;
@@ -425,10 +445,20 @@ impl ForceNear {
             // The carriage stopped near breakaway: bring the force well inside static
             // friction first, or the air's drift (it relaxes to the wall temperature)
             // breaks it away with the valve closed. Held, the valve stays closed until
-            // the average leaves ±release.
+            // the hold ends.
             if !self.holding && f.abs() > k.hold_force {
                 let u = k.force_gain * (f.signum() * k.hold_force - f);
                 return (u.clamp(-k.hold_u, k.hold_u), false);
+            }
+            if !self.holding {
+                (self.hold_sum, self.hold_ref, self.hold_n) = (0.0, 0.0, 0);
+            }
+            if self.hold_n < HOLD_MEAN_PERIODS {
+                self.hold_sum += e;
+                if self.hold_n < HOLD_REF_PERIODS {
+                    self.hold_ref += e;
+                }
+                self.hold_n += 1;
             }
             self.holding = true;
             self.hold_periods = self.hold_periods.saturating_add(1);
@@ -873,6 +903,51 @@ mod tests {
         near_rt.reset();
         let (u, _) = step(&mut near, &mut near_rt, drifted, moving);
         assert!(u > 2.0 * k.hold_u, "{u}");
+    }
+
+    /// A hold ends when the carriage moves or rests outside the bar, not when the averaged
+    /// error's noise crosses ±release: a carriage held near the edge of the stall band (the
+    /// average lagged while it came to rest) was released by the noise and corrected at full
+    /// scale though it never moved. Both twins, the same decisions.
+    #[test]
+    fn a_held_carriage_is_released_by_motion_not_by_noise() {
+        let plant = bar_plant();
+        let mut k = params(&plant);
+        let (kf, _) = fixed(&k, &plant);
+        k.hold = kf.hold.to_num();
+        k.release = kf.release.to_num();
+        k.stall_band = kf.stall_band.to_num();
+        let k = k;
+        let run = |rests: f64, moves_to: f64| {
+            let mut near = ForceNear::default();
+            let mut near_rt = rt::ForceNear::default();
+            let mut step = |e: f64, avg: f64| {
+                let (u, hold) = near.step(&k, e, avg, 0.0, 0.0, 0.0);
+                let c = runtime_step(&mut near_rt, &kf, e, avg, 0.0, 0.0, 0.0);
+                assert_eq!(hold, c.hold, "e {e} avg {avg}");
+                assert!((c.u.to_num::<f64>() - u).abs() < 1e-4, "{u} vs {}", c.u);
+                hold
+            };
+            // The hold begins while the slow average still lags (inside ±hold); the error
+            // itself says where the carriage rests.
+            assert!(step(rests, 0.0));
+            // The noise: the error's ±0.05 mm from period to period, the average's slow
+            // swings of ±0.2 mm about the rest, beyond ±release.
+            let noisy = (0..2000).all(|i| {
+                let jitter = if i % 2 == 0 { 5e-5 } else { -5e-5 };
+                let swing = if i % 50 < 25 { 2e-4 } else { -2e-4 };
+                step(rests + jitter, rests + swing)
+            });
+            // Then the carriage moves.
+            let after = step(moves_to, moves_to);
+            (noisy, after)
+        };
+        let inside = k.stall_band + 0.2 * (k.release - k.stall_band);
+        assert!(inside + 0.0002 > k.release, "the noise must cross ±release");
+        assert_eq!(run(inside, 2.0 * k.release), (true, false));
+        // Held beyond half way from the stall band to release: outside the bar, corrected.
+        let outside = k.stall_band + 0.7 * (k.release - k.stall_band);
+        assert!(!run(outside, outside).0);
     }
 
     /// The motion model and the force law in f64 and in fixed point on the same sequence of

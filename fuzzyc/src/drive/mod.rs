@@ -220,8 +220,10 @@ pub struct DriveParams {
     /// Force near field: the largest valve command (magnitude) of that adjustment, so the hold
     /// is entered without a full-scale jolt.
     pub hold_u: f64,
-    /// Force near field: a hold lasts while the averaged error stays inside ±this, and a
-    /// carriage stuck for `force_stall` within half way from `force_hold` to it is held too, m.
+    /// Force near field: a carriage stuck for `force_stall` within half way from `force_hold`
+    /// to this (the stall band) is held too, and a hold ends once the averaged error leaves
+    /// ±this and the carriage has moved by the stall band from where it was held, or was held
+    /// beyond half way from the stall band to this, m.
     pub force_release: f64,
     /// Force near field: how long a carriage sticks inside ±`force_release` before it is
     /// held, s.
@@ -327,7 +329,7 @@ impl Default for DriveParams {
             f_scale: 350.0,
             force_gain: 0.06,
             force_rate: 15000.0,
-            force_hold: 0.0002,
+            force_hold: 0.00025,
             hold_force: 12.0,
             hold_u: 0.25,
             force_release: 0.0006,
