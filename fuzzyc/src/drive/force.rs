@@ -602,6 +602,17 @@ mod tests {
         (f, c)
     }
 
+    /// The constants with the bands as the firmware rounds them (to 15 µm): an error within a
+    /// rounding of a band's edge would otherwise be decided both ways by the twins.
+    fn params_as_rounded(plant: &PlantParams) -> (ForceParams, rt::ForceConstants) {
+        let mut k = params(plant);
+        let (kf, _) = fixed(&k, plant);
+        k.hold = kf.hold.to_num();
+        k.release = kf.release.to_num();
+        k.stall_band = kf.stall_band.to_num();
+        (k, kf)
+    }
+
     fn w(x: f64) -> I32F32 {
         I32F32::from_num(x)
     }
@@ -911,13 +922,7 @@ mod tests {
     /// scale though it never moved. Both twins, the same decisions.
     #[test]
     fn a_held_carriage_is_released_by_motion_not_by_noise() {
-        let plant = bar_plant();
-        let mut k = params(&plant);
-        let (kf, _) = fixed(&k, &plant);
-        k.hold = kf.hold.to_num();
-        k.release = kf.release.to_num();
-        k.stall_band = kf.stall_band.to_num();
-        let k = k;
+        let (k, kf) = params_as_rounded(&bar_plant());
         let run = |rests: f64, moves_to: f64| {
             let mut near = ForceNear::default();
             let mut near_rt = rt::ForceNear::default();
@@ -955,14 +960,7 @@ mod tests {
     #[test]
     fn motion_model_and_force_law_match_the_runtime() {
         let plant = bar_plant();
-        let mut k = params(&plant);
-        let (kf, _) = fixed(&k, &plant);
-        // The bands as the firmware rounds them (to 15 µm): an error this sequence puts within
-        // a rounding of a band's edge would otherwise be decided both ways.
-        k.hold = kf.hold.to_num();
-        k.release = kf.release.to_num();
-        k.stall_band = kf.stall_band.to_num();
-        let k = k;
+        let (k, kf) = params_as_rounded(&plant);
         let mut motion = MotionModel::new(k.n_avg);
         let mut motion_rt = rt::MotionModel::new();
         let mut near = ForceNear::default();
