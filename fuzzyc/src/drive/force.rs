@@ -409,8 +409,8 @@ impl ForceNear {
         // error of the hold's first `HOLD_REF_PERIODS`) or rests outside the bar (the mean
         // error of its first `HOLD_MEAN_PERIODS` is beyond halfway from the stall band to
         // release: a hold the average's lag let begin past the target). A carriage held inside
-        // the bar near the edge of the band is not released by the average's noise alone: it
-        // was corrected at full scale though it never moved.
+        // the bar near the edge of the band is not released by the average's noise alone,
+        // which would correct it at full scale though it never moved.
         if self.holding && a >= k.release {
             let (n, r) = (
                 f64::from(self.hold_n),
