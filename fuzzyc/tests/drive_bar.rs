@@ -165,3 +165,30 @@ fn a_settled_carriage_holds_quietly() {
         assert!(r.hold_peak_u.is_some_and(|u| u <= 0.3), "{at}");
     }
 }
+
+/// Random moves (`examples/drive/moves.toml`, `--seed 2`) whose carriage the force law held
+/// 0.4–0.5 mm off, at the edge of the stall band: the noise of the averaged error crossed
+/// ±`force_release` and released it, and the correction opened the valve at full scale
+/// though the carriage never moved (docs/drive.md, *Every move*, cause 6). Each was loud in at
+/// least one backend (run 471 in both); a hold now ends only when the carriage moves or rests
+/// outside the bar, and each holds quietly and meets the bar in both.
+#[test]
+fn a_held_carriage_is_not_released_by_noise() {
+    for (x0, step, m, seed) in [
+        (0.096, 0.2, 0.9, 61926),
+        (0.309, 0.1, 2.2, 29765),
+        (0.417, -0.15, 2.2, 9567),
+        (0.359, 0.001, 1.1, 35168),
+    ] {
+        for backend in ["f64", "fixed"] {
+            let r = run_seed(x0, x0 + step, m, backend, seed);
+            let at = format!(
+                "{x0} -> {}, {m} kg, seed {seed}, {backend}: {r:?}",
+                x0 + step
+            );
+            assert!(r.hold_open_fraction.is_some_and(|f| f <= 0.02), "{at}");
+            assert!(r.hold_peak_u.is_some_and(|u| u <= 0.3), "{at}");
+            assert!(sim::bar(&r, step, m).meets(), "{at}");
+        }
+    }
+}
