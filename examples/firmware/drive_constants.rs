@@ -156,6 +156,8 @@ pub const FORCE: ForceConstants = ForceConstants {
     stick_speed: I32F32::from_bits(4294967),
     patience: 400,
     sure_speed: I32F32::from_bits(214748365),
+    trust_speed: I32F32::from_bits(1717986918),
+    trust_ratio: I32F32::from_bits(644245094),
 };
 /// The whole law's constants (`fuzzy_runtime::law::FixedLaw::fixed`).
 /// The force near field is the regulator's.

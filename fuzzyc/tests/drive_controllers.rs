@@ -241,7 +241,9 @@ fn a_raw_noisy_sensor_is_averaged_like_the_tuned_filter() {
 
 /// A drive whose chambers are not the controller's model (polytropic, not the energy
 /// equation): the force near field alone stopped 4.6–5.4 mm off and never settled (bias in its
-/// force estimate); after `force_patience` the valve near field takes over and brings it in.
+/// force estimate); after `force_patience` the valve near field takes over and brings it in
+/// (the motion model's speed check, which can hand such a move over before the near field, is
+/// off here: `trust_ratio = 0`).
 #[test]
 fn a_drive_unlike_the_model_is_handed_to_the_valve_near_field() {
     for (backend, x0, x_ref, m) in [("f64", 0.025, 0.45, 2.5), ("fixed", 0.475, 0.2, 1.0)] {
@@ -249,8 +251,8 @@ fn a_drive_unlike_the_model_is_handed_to_the_valve_near_field() {
             let text = format!(
                 "[plant]\nnoise_sd = 0.5e-3\nn_avg = 8\nm = {m}\nthermo = \"polytropic\"\n\
                  [initial]\nx = {x0}\np1 = 4e5\np2 = 4e5\n[controller]\nkind = \"hybrid\"\n\
-                 backend = \"{backend}\"\nforce_patience = {patience}\n[reference]\n\
-                 x_ref = {x_ref}\n[run]\nduration = 2.0\n"
+                 backend = \"{backend}\"\nforce_patience = {patience}\ntrust_ratio = 0\n\
+                 [reference]\nx_ref = {x_ref}\n[run]\nduration = 2.0\n"
             );
             let s = Scenario::from_toml(&text, "t", Path::new(".")).unwrap();
             let mut c = drive::registry().build(&s).unwrap();

@@ -45,29 +45,21 @@ const KNOWN_MISSES: &[(&str, f64, f64, f64, Option<f64>)] = &[
     ("fixed b_v=20 x=0.475 step=-0.3", 0.25, 0.25, 0.25, Some(0.704)),
     ("f64 b_v=20 x=0.25 step=-0.05", 0.03, 0.03, 1.46, Some(0.170)),
     ("fixed b_v=20 x=0.25 step=-0.05", 0.28, 0.28, 1.40, Some(0.214)),
-    ("f64 b_v=80 x=0.025 step=0.45", 0.16, 0.95, 9.70, Some(1.282)),
-    ("fixed b_v=80 x=0.025 step=0.45", 0.41, 0.41, 10.05, Some(1.282)),
-    ("f64 b_v=80 x=0.475 step=-0.3", 0.29, 0.30, 4.26, Some(0.976)),
-    ("fixed b_v=80 x=0.475 step=-0.3", 0.14, 0.14, 4.25, Some(0.902)),
     ("f64 b_v=80 x=0.25 step=-0.05", 0.21, 0.21, 1.61, Some(0.172)),
     ("fixed b_v=80 x=0.25 step=-0.05", 0.20, 0.20, 1.57, Some(0.172)),
     ("f64 V01=2e-5 x=0.025 step=0.45", 0.15, 0.16, 3.42, Some(0.958)),
-    ("f64 k_conn=0.45 x=0.025 step=0.45", 0.28, 0.29, 0.84, Some(0.586)),
-    ("fixed k_conn=0.45 x=0.025 step=0.45", 0.02, 0.78, 0.88, Some(0.586)),
-    ("f64 k_conn=0.45 x=0.475 step=-0.3", 0.01, 0.01, 0.89, Some(0.508)),
-    ("fixed k_conn=0.45 x=0.475 step=-0.3", 0.17, 0.17, 0.17, Some(0.522)),
+    ("f64 k_conn=0.45 x=0.025 step=0.45", 0.32, 0.32, 0.00, Some(0.978)),
+    ("fixed k_conn=0.45 x=0.025 step=0.45", 0.35, 0.35, 0.00, Some(0.977)),
+    ("f64 k_conn=0.45 x=0.475 step=-0.3", 0.05, 1.58, 1.58, Some(0.604)),
+    ("fixed k_conn=0.45 x=0.475 step=-0.3", 0.04, 0.13, 0.04, Some(0.604)),
     ("f64 k_conn=0.45 x=0.25 step=-0.05", 0.21, 1.62, 1.62, Some(0.198)),
     ("fixed k_conn=0.45 x=0.3 step=-0.02", 0.65, 0.65, 0.65, Some(0.199)),
     ("f64 k_conn=0.45 x=0.25 step=0.005", 0.22, 0.22, 1.14, Some(0.092)),
-    ("f64 k_conn=0.75 x=0.025 step=0.45", 0.22, 0.22, 1.71, Some(0.906)),
-    ("fixed k_conn=0.75 x=0.025 step=0.45", 0.16, 0.16, 1.51, Some(0.442)),
     ("fixed dz=0.02 x=0.475 step=-0.3", 0.60, 0.60, 0.60, Some(0.318)),
     ("fixed dz=0.06 x=0.25 step=-0.05", 0.67, 0.67, 0.67, Some(0.181)),
     ("f64 p_s=601300 x=0.025 step=0.45", 0.32, 0.57, 1.46, Some(0.519)),
     ("f64 p_s=601300 x=0.475 step=-0.3", 0.10, 0.10, 0.98, Some(0.414)),
     ("fixed p_s=601300 x=0.475 step=-0.3", 0.33, 0.33, 1.05, Some(0.415)),
-    ("f64 thermo=polytropic x=0.025 step=0.45", 0.50, 0.66, 0.00, Some(1.202)),
-    ("fixed thermo=polytropic x=0.025 step=0.45", 0.13, 0.74, 0.13, Some(1.060)),
     ("f64 thermo=polytropic x=0.475 step=-0.3", 0.17, 0.18, 0.00, Some(0.866)),
     ("fixed thermo=polytropic x=0.475 step=-0.3", 0.52, 0.52, 0.52, Some(0.887)),
     ("f64 thermo=polytropic x=0.3 step=-0.02", 0.79, 0.80, 0.80, Some(0.118)),
@@ -82,62 +74,60 @@ const KNOWN_MISSES: &[(&str, f64, f64, f64, Option<f64>)] = &[
     ("fixed F_load=20 x=0.3 step=-0.02", 0.12, 0.12, 0.12, Some(0.545)),
     ("f64 F_load=20 x=0.25 step=0.005", 0.02, 0.02, 0.64, Some(0.030)),
     ("fixed F_load=20 x=0.25 step=0.005", 0.22, 0.56, 0.57, Some(0.030)),
-    ("f64 corner 1 x=0.025 step=0.45", 0.13, 1.08, 0.00, Some(1.388)),
-    ("fixed corner 1 x=0.025 step=0.45", 0.13, 0.99, 0.00, Some(1.359)),
-    ("f64 corner 1 x=0.475 step=-0.3", 0.21, 0.21, 0.00, Some(0.994)),
-    ("fixed corner 1 x=0.475 step=-0.3", 0.22, 0.22, 0.00, Some(0.993)),
+    ("f64 corner 1 x=0.025 step=0.45", 0.29, 0.29, 0.00, Some(0.858)),
+    ("fixed corner 1 x=0.025 step=0.45", 0.32, 0.32, 0.00, Some(0.857)),
+    ("f64 corner 1 x=0.475 step=-0.3", 0.18, 0.24, 0.00, Some(0.890)),
+    ("fixed corner 1 x=0.475 step=-0.3", 0.18, 0.25, 0.00, Some(0.890)),
     ("fixed corner 1 x=0.25 step=0.005", 0.31, 0.31, 0.67, Some(0.044)),
-    ("f64 corner 2 x=0.025 step=0.45", 0.06, 0.06, 5.07, Some(0.325)),
-    ("fixed corner 2 x=0.025 step=0.45", 0.33, 0.33, 4.54, Some(0.323)),
-    ("f64 corner 2 x=0.475 step=-0.3", 0.28, 0.28, 7.87, Some(0.388)),
-    ("fixed corner 2 x=0.475 step=-0.3", 0.08, 0.08, 7.55, Some(0.483)),
+    ("f64 corner 2 x=0.475 step=-0.3", 0.42, 0.42, 5.60, Some(0.451)),
+    ("fixed corner 2 x=0.475 step=-0.3", 0.42, 0.42, 5.60, Some(0.451)),
     ("f64 corner 2 x=0.25 step=-0.05", 0.21, 2.08, 2.77, Some(1.565)),
     ("fixed corner 2 x=0.25 step=-0.05", 0.44, 0.44, 3.22, Some(0.445)),
     ("f64 corner 2 x=0.3 step=-0.02", 0.08, 0.08, 0.00, Some(0.677)),
     ("f64 corner 2 x=0.25 step=0.005", 0.06, 0.06, 1.82, Some(0.056)),
     ("fixed corner 2 x=0.25 step=0.005", 0.58, 0.58, 1.90, Some(0.057)),
-    ("f64 corner 3 x=0.025 step=0.45", 0.29, 0.29, 0.00, Some(0.928)),
-    ("fixed corner 3 x=0.025 step=0.45", 0.33, 0.33, 0.00, Some(0.960)),
+    ("f64 corner 3 x=0.025 step=0.45", 0.12, 0.12, 2.39, Some(0.303)),
+    ("fixed corner 3 x=0.025 step=0.45", 0.09, 0.09, 2.37, Some(0.303)),
     ("f64 corner 3 x=0.475 step=-0.3", 0.02, 0.02, 21.83, Some(0.614)),
     ("fixed corner 3 x=0.475 step=-0.3", 0.34, 0.34, 3.28, Some(0.328)),
     ("f64 corner 3 x=0.3 step=-0.02", 0.28, 0.28, 0.00, Some(0.543)),
     ("fixed corner 3 x=0.3 step=-0.02", 0.29, 0.29, 0.00, Some(0.596)),
     ("f64 corner 3 x=0.25 step=0.005", 0.29, 0.29, 3.14, Some(0.534)),
     ("fixed corner 3 x=0.25 step=0.005", 0.28, 0.28, 3.15, Some(0.569)),
-    ("f64 corner 4 x=0.025 step=0.45", 0.11, 0.11, 5.95, Some(0.379)),
-    ("fixed corner 4 x=0.025 step=0.45", 0.26, 0.26, 5.54, Some(0.375)),
-    ("f64 corner 4 x=0.475 step=-0.3", 0.41, 0.41, 6.65, Some(0.802)),
-    ("fixed corner 4 x=0.475 step=-0.3", 0.53, 0.53, 6.60, Some(0.801)),
+    ("f64 corner 4 x=0.025 step=0.45", 0.98, 1.11, 0.00, Some(0.336)),
+    ("fixed corner 4 x=0.025 step=0.45", 0.97, 1.11, 0.00, Some(0.336)),
+    ("f64 corner 4 x=0.475 step=-0.3", 0.29, 0.29, 9.39, Some(0.564)),
+    ("fixed corner 4 x=0.475 step=-0.3", 0.30, 0.30, 9.41, Some(0.564)),
     ("f64 corner 4 x=0.25 step=-0.05", 0.31, 0.31, 1.53, Some(0.136)),
     ("fixed corner 4 x=0.25 step=-0.05", 0.38, 0.38, 1.45, Some(0.136)),
     ("fixed corner 4 x=0.3 step=-0.02", 0.45, 0.45, 1.43, Some(0.116)),
-    ("f64 corner 5 x=0.025 step=0.45", 1.27, 2.27, 0.00, Some(1.566)),
-    ("fixed corner 5 x=0.025 step=0.45", 1.26, 2.24, 0.00, Some(1.535)),
-    ("f64 corner 5 x=0.475 step=-0.3", 0.19, 0.19, 0.19, Some(0.972)),
-    ("fixed corner 5 x=0.475 step=-0.3", 0.03, 0.06, 0.00, Some(0.969)),
+    ("f64 corner 5 x=0.025 step=0.45", 1.29, 1.61, 0.00, Some(1.187)),
+    ("fixed corner 5 x=0.025 step=0.45", 1.28, 1.61, 0.00, Some(1.187)),
+    ("f64 corner 5 x=0.475 step=-0.3", 0.16, 0.17, 5.74, Some(0.495)),
+    ("fixed corner 5 x=0.475 step=-0.3", 0.21, 0.22, 5.74, Some(0.495)),
     ("f64 corner 5 x=0.25 step=-0.05", 0.29, 0.30, 3.72, Some(0.228)),
     ("fixed corner 5 x=0.25 step=-0.05", 0.17, 0.19, 3.52, Some(0.224)),
     ("f64 corner 5 x=0.3 step=-0.02", 0.34, 0.34, 9.15, Some(0.332)),
     ("fixed corner 5 x=0.3 step=-0.02", 0.48, 0.48, 8.94, Some(0.339)),
-    ("f64 corner 6 x=0.025 step=0.45", 2.93, 3.07, 3.22, None),
-    ("fixed corner 6 x=0.025 step=0.45", 3.41, 3.62, 3.95, None),
-    ("f64 corner 6 x=0.475 step=-0.3", 0.55, 0.55, 7.58, Some(1.005)),
-    ("fixed corner 6 x=0.475 step=-0.3", 0.50, 0.66, 19.69, Some(0.622)),
+    ("f64 corner 6 x=0.025 step=0.45", 0.18, 0.64, 0.00, Some(0.998)),
+    ("fixed corner 6 x=0.025 step=0.45", 0.17, 0.59, 0.00, Some(0.996)),
+    ("f64 corner 6 x=0.475 step=-0.3", 0.50, 0.82, 0.00, Some(0.662)),
+    ("fixed corner 6 x=0.475 step=-0.3", 0.48, 0.81, 0.00, Some(0.663)),
     ("f64 corner 6 x=0.25 step=-0.05", 0.45, 0.64, 0.00, Some(0.422)),
     ("fixed corner 6 x=0.25 step=-0.05", 0.58, 0.58, 0.00, Some(0.420)),
     ("f64 corner 6 x=0.3 step=-0.02", 0.35, 0.46, 0.00, Some(0.575)),
     ("f64 corner 6 x=0.25 step=0.005", 0.36, 0.43, 2.71, Some(0.427)),
     ("fixed corner 6 x=0.25 step=0.005", 0.37, 0.43, 5.98, Some(0.557)),
-    ("f64 corner 7 x=0.025 step=0.45", 0.84, 2.92, 0.00, Some(1.612)),
-    ("fixed corner 7 x=0.025 step=0.45", 0.81, 2.95, 0.00, Some(1.612)),
+    ("f64 corner 7 x=0.025 step=0.45", 0.33, 1.09, 0.00, Some(1.300)),
+    ("fixed corner 7 x=0.025 step=0.45", 0.31, 1.06, 0.00, Some(1.293)),
     ("f64 corner 7 x=0.25 step=-0.05", 0.04, 0.04, 7.63, Some(0.897)),
     ("fixed corner 7 x=0.25 step=-0.05", 0.24, 0.24, 7.68, Some(0.831)),
     ("f64 corner 7 x=0.3 step=-0.02", 0.02, 0.02, 6.14, Some(0.508)),
     ("fixed corner 7 x=0.3 step=-0.02", 0.04, 0.04, 6.06, Some(0.515)),
-    ("f64 corner 8 x=0.025 step=0.45", 2.41, 5.48, 21.12, None),
-    ("fixed corner 8 x=0.025 step=0.45", 1.87, 3.71, 17.14, Some(1.934)),
-    ("f64 corner 8 x=0.475 step=-0.3", 0.64, 2.52, 11.32, Some(1.707)),
-    ("fixed corner 8 x=0.475 step=-0.3", 0.98, 2.02, 10.45, Some(1.508)),
+    ("f64 corner 8 x=0.025 step=0.45", 0.53, 2.19, 0.00, Some(1.568)),
+    ("fixed corner 8 x=0.025 step=0.45", 0.50, 2.21, 0.00, Some(1.577)),
+    ("f64 corner 8 x=0.475 step=-0.3", 0.57, 1.17, 1.38, Some(1.014)),
+    ("fixed corner 8 x=0.475 step=-0.3", 0.55, 1.14, 1.35, Some(1.014)),
 ];
 
 fn robust() -> (toml::Table, Envelope, std::path::PathBuf) {
@@ -360,4 +350,42 @@ fn f_c_ratio_sets_the_coulomb_force() {
         fuzzyc::drive::model::DriveModel::of_controller(&model.controller.params, Path::new("."))
             .unwrap();
     assert!((m.params().f_c - 6.0).abs() < 1e-12);
+}
+
+/// The motion model's speed check (`fuzzy_runtime::force::ModelTrust`; docs/drive.md,
+/// *Robustness*, cause 1 and cause 4): on a drive whose viscous friction is twice the
+/// model's, or whose valve is 25 % wider, the whole-stroke move's motion model entered the
+/// near field far below the carriage's speed and the force law pushed on: 9.7 and 1.7 mm past
+/// the target. The check gives those moves the valve near field, and they meet the bar in
+/// both backends; with the check off (`trust_ratio = 0`) they still overshoot by over 1 mm.
+#[test]
+fn a_model_whose_speed_is_wrong_hands_the_near_field_to_the_valve() {
+    let (table, _, dir) = robust();
+    for (key, value) in [("b_v", 80.0), ("k_conn", 0.75)] {
+        for backend in ["f64", "fixed"] {
+            let run = |trust_ratio: f64| {
+                let mut t = table.clone();
+                envelope::set(&mut t, "plant", key, toml::Value::Float(value));
+                envelope::set(&mut t, "initial", "x", toml::Value::Float(0.025));
+                envelope::set(&mut t, "reference", "step", toml::Value::Float(0.45));
+                for (k, v) in [
+                    ("backend", toml::Value::String(backend.into())),
+                    ("trust_ratio", toml::Value::Float(trust_ratio)),
+                ] {
+                    envelope::set(&mut t, "controller", k, v);
+                }
+                let s = Scenario::from_table(t, "trust", &dir).unwrap();
+                let mut c = drive::registry().build(&s).unwrap();
+                sim::metrics(&sim::run(&s, &mut c, RunOptions::default()).unwrap())
+            };
+            let checked = run(drive::DriveParams::default().trust_ratio);
+            let at = format!("{key} = {value}, {backend}: {checked:?}");
+            assert!(sim::bar(&checked, 0.45, 2.5).meets(), "{at}");
+            let trusted = run(0.0);
+            assert!(
+                trusted.overshoot_m > 1e-3,
+                "{key} = {value}, {backend}: {trusted:?}"
+            );
+        }
+    }
 }

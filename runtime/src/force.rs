@@ -362,6 +362,13 @@ pub struct ForceConstants {
     pub patience: u32,
     /// The speed estimate beyond which its sign is the direction of motion in the fit, m/s.
     pub sure_speed: I32F32,
+    /// The model's speed is checked against the speed observer's above this observed speed
+    /// (m/s), where the observer's noise is a few per cent of it ([`ModelTrust`]).
+    pub trust_speed: I32F32,
+    /// The motion model is not trusted for a move's near field once its speed has been off
+    /// the observer's by more than this share of it, on average over [`TRUST_PERIODS`]
+    /// periods (0: always trusted).
+    pub trust_ratio: I32F32,
 }
 
 impl ForceConstants {
@@ -523,6 +530,12 @@ impl MassEstimate {
         }
     }
 
+    /// Whether this move's fit is done (and so the payload the motion model runs on).
+    #[inline]
+    pub const fn fitted(&self, k: &ForceConstants) -> bool {
+        self.periods >= k.mass_window
+    }
+
     /// A move starts at filtered position `z` (m).
     #[inline]
     pub fn restart(&mut self, z: I32F32) {
@@ -633,6 +646,85 @@ impl MassEstimate {
                 self.mass = within(div_or(s[3], s[0], self.mass), k.mass_min, k.mass_max);
             }
         }
+    }
+}
+
+/// Periods of the motion model's speed check ([`ModelTrust`]).
+pub const TRUST_PERIODS: usize = 32;
+
+/// Whether the force law may brake on the motion model in this move's near field. The model's
+/// speed comes from the chamber model's force; on a drive unlike the model (other chamber
+/// thermodynamics, a wider or narrower valve, leakage) that force is wrong by tens of newtons,
+/// and the model enters the near field at a third of the carriage's speed: the force law then
+/// pushes on where it should brake. The speed observer reads the true speed to a few per cent
+/// above `trust_speed`. Over the last [`TRUST_PERIODS`] such periods after the move's payload
+/// fit, a model whose speed was off by more than `trust_ratio` of the observer's on average
+/// is not trusted: the valve near field, which needs no model, takes the near field until
+/// the next move. Judged in the far field only, so the near field keeps one field.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ModelTrust {
+    /// |observer − model| and |observer| of the last periods checked, m/s, and their sums.
+    off: [I32F32; TRUST_PERIODS],
+    speed: [I32F32; TRUST_PERIODS],
+    off_sum: I32F32,
+    speed_sum: I32F32,
+    next: u8,
+    filled: u8,
+    distrusted: bool,
+}
+
+impl Default for ModelTrust {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl ModelTrust {
+    /// Nothing checked yet: trusted.
+    #[inline]
+    pub const fn new() -> Self {
+        Self {
+            off: [I32F32::ZERO; TRUST_PERIODS],
+            speed: [I32F32::ZERO; TRUST_PERIODS],
+            off_sum: I32F32::ZERO,
+            speed_sum: I32F32::ZERO,
+            next: 0,
+            filled: 0,
+            distrusted: false,
+        }
+    }
+
+    /// One period: the observer's and the motion model's speed (m/s), and whether the move's
+    /// payload fit is done (before it the model runs on a guessed payload).
+    #[inline]
+    pub fn update(&mut self, k: &ForceConstants, v_obs: I32F32, v_model: I32F32, fitted: bool) {
+        let speed = v_obs.saturating_abs();
+        if !fitted || speed <= k.trust_speed {
+            return;
+        }
+        let off = v_obs.saturating_sub(v_model).saturating_abs();
+        let slot = usize::from(self.next) % TRUST_PERIODS;
+        if let (Some(o), Some(v)) = (self.off.get_mut(slot), self.speed.get_mut(slot)) {
+            self.off_sum = self.off_sum.saturating_sub(*o).saturating_add(off);
+            self.speed_sum = self.speed_sum.saturating_sub(*v).saturating_add(speed);
+            (*o, *v) = (off, speed);
+        }
+        self.next = ((slot + 1) % TRUST_PERIODS) as u8;
+        self.filled = self.filled.saturating_add(1).min(TRUST_PERIODS as u8);
+    }
+
+    /// In the far field, each period: the verdict the next near field keeps.
+    #[inline]
+    pub fn judge(&mut self, k: &ForceConstants) {
+        self.distrusted = k.trust_ratio > I32F32::ZERO
+            && usize::from(self.filled) == TRUST_PERIODS
+            && self.off_sum > k.trust_ratio.saturating_mul(self.speed_sum);
+    }
+
+    /// Whether the motion model is not to be trusted.
+    #[inline]
+    pub const fn distrusted(&self) -> bool {
+        self.distrusted
     }
 }
 
@@ -843,6 +935,7 @@ pub struct ForceField {
     waited: u32,
     /// The fit's payload, kg.
     payload: I32F32,
+    trust: ModelTrust,
 }
 
 impl ForceField {
@@ -871,6 +964,7 @@ impl ForceField {
             load: I32F32::ZERO,
             waited: 0,
             payload: k.mass,
+            trust: ModelTrust::new(),
             k,
         }
     }
@@ -888,6 +982,7 @@ impl ForceField {
         if move_start {
             self.mass.restart(z);
             self.near.held = false;
+            self.trust = ModelTrust::new();
         }
         let fit = self.mass.update(&k, self.force, v_obs, z);
         self.load = fit.load;
@@ -895,6 +990,8 @@ impl ForceField {
         self.speed = self
             .motion
             .update(&k, z, self.force.saturating_add(fit.load), fit.inv_mass);
+        self.trust
+            .update(&k, v_obs, self.speed, self.mass.fitted(&k));
         self.speed
     }
 
@@ -930,19 +1027,21 @@ impl ForceField {
         c
     }
 
-    /// Whether the force law has had its `patience` without bringing the carriage to a hold:
-    /// the drive differs from the model, and the valve near field takes over until
-    /// [`ForceField::leave`].
+    /// Whether the valve near field has the turn: the force law has had its `patience`
+    /// without bringing the carriage to a hold (until [`ForceField::leave`]), or the motion
+    /// model's speed did not match the observer's before this near field ([`ModelTrust`]):
+    /// in both the drive differs from the model.
     #[inline]
     pub fn valve_turn(&self) -> bool {
-        self.waited > self.k.patience
+        self.waited > self.k.patience || self.trust.distrusted()
     }
 
-    /// Leaves the near field.
+    /// Outside the near field, each period.
     #[inline]
     pub fn leave(&mut self) {
         self.near.reset();
         self.waited = 0;
+        self.trust.judge(&self.k);
     }
 
     /// The estimated pneumatic force (N) and load (N).

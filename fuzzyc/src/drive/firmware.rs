@@ -95,7 +95,7 @@ impl Emit for ForceConstants {
             stribeck_scale, stribeck, b_viscous, l_x, l_v, n_avg, inv_n_avg, lag, mass, mass_min,
             mass_max, mass_window, load_band, load_max, f_scale, inv_model_mass, force_gain,
             force_step, hold, hold_force, hold_u, release, stall_band, stall, stick_speed,
-            patience, sure_speed)
+            patience, sure_speed, trust_speed, trust_ratio)
     }
 }
 

@@ -174,6 +174,8 @@ pub(crate) fn force_constants(
         stick_speed: w(k.stick_speed)?,
         patience: k.patience,
         sure_speed: w(super::force::SURE_SPEED)?,
+        trust_speed: w(k.trust_speed)?,
+        trust_ratio: w(k.trust_ratio)?,
     };
     let p_start = [w(k.p_start[0] * 1e-5)?, w(k.p_start[1] * 1e-5)?];
     Ok((force, chambers, p_start))

@@ -15,7 +15,7 @@
 use crate::sim::PlantParams;
 use crate::sim::params::{FlowModel, Friction, Thermo};
 use crate::sim::plant::{self, Plant, State};
-use fuzzy_runtime::force::{HOLD_MEAN_PERIODS, HOLD_REF_PERIODS};
+use fuzzy_runtime::force::{HOLD_MEAN_PERIODS, HOLD_REF_PERIODS, TRUST_PERIODS};
 
 /// Longest Euler substep of the chamber model, s.
 pub(crate) const CHAMBER_STEP: f64 = 125e-6;
@@ -81,6 +81,10 @@ pub(crate) struct ForceParams {
     /// stall's hold: the valve near field's own hold would close the valve on the trapped
     /// force, which then breaks the carriage away past its target.
     pub patience: u32,
+    /// The motion model's speed check ([`ModelTrust`]): above this observed speed, m/s, and
+    /// the share of it the model's speed may be off on average (0: always trusted).
+    pub trust_speed: f64,
+    pub trust_ratio: f64,
     /// Length of the measurement's moving average (periods).
     pub n_avg: usize,
     /// Lag of that average, s.
@@ -282,6 +286,11 @@ impl MassEstimate {
         }
     }
 
+    /// Whether this move's fit is done.
+    pub fn fitted(&self, k: &ForceParams) -> bool {
+        self.periods >= k.mass_window
+    }
+
     /// A move starts at filtered position `z`.
     pub fn restart(&mut self, z: f64) {
         self.i1 = 0.0;
@@ -354,6 +363,40 @@ impl MassEstimate {
             }
         }
         (self.mass, self.load)
+    }
+}
+
+/// `fuzzy_runtime::force::ModelTrust`: whether the force law may brake on the motion model
+/// in this move's near field, from the model's speed against the observer's over the last
+/// `TRUST_PERIODS` periods above `trust_speed` after the payload fit.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct ModelTrust {
+    /// |observer − model| and |observer| of the periods checked, m/s.
+    ring: [(f64, f64); TRUST_PERIODS],
+    next: usize,
+    filled: usize,
+    distrusted: bool,
+}
+
+impl ModelTrust {
+    /// One period: the observer's and the model's speed, and whether the move's fit is done.
+    pub fn update(&mut self, k: &ForceParams, v_obs: f64, v_model: f64, fitted: bool) {
+        if !fitted || v_obs.abs() <= k.trust_speed {
+            return;
+        }
+        self.ring[self.next] = ((v_obs - v_model).abs(), v_obs.abs());
+        self.next = (self.next + 1) % TRUST_PERIODS;
+        self.filled = (self.filled + 1).min(TRUST_PERIODS);
+    }
+
+    /// In the far field, each period: the verdict the next near field keeps.
+    pub fn judge(&mut self, k: &ForceParams) {
+        let (off, speed) = self
+            .ring
+            .iter()
+            .fold((0.0, 0.0), |(a, b), (o, v)| (a + o, b + v));
+        self.distrusted =
+            k.trust_ratio > 0.0 && self.filled == TRUST_PERIODS && off > k.trust_ratio * speed;
     }
 }
 
@@ -504,6 +547,7 @@ pub(crate) struct ForceField {
     waited: u32,
     /// The fit's payload, kg.
     payload: f64,
+    trust: ModelTrust,
 }
 
 impl ForceField {
@@ -518,6 +562,7 @@ impl ForceField {
             load: 0.0,
             waited: 0,
             payload: k.mass,
+            trust: ModelTrust::default(),
             k,
         }
     }
@@ -531,11 +576,13 @@ impl ForceField {
         if move_start {
             self.mass.restart(z);
             self.near.held = false;
+            self.trust = ModelTrust::default();
         }
         let (m, load) = self.mass.update(k, self.force, v_obs, z);
         self.load = load;
         self.payload = m;
         self.speed = self.motion.update(k, z, self.force + load, m);
+        self.trust.update(k, v_obs, self.speed, self.mass.fitted(k));
         self.speed
     }
 
@@ -566,14 +613,17 @@ impl ForceField {
         (u, hold)
     }
 
-    /// `fuzzy_runtime::force::ForceField::valve_turn`: the force law has had its patience.
+    /// `fuzzy_runtime::force::ForceField::valve_turn`: the force law has had its patience, or
+    /// the motion model is not trusted.
     pub fn valve_turn(&self) -> bool {
-        self.waited > self.k.patience
+        self.waited > self.k.patience || self.trust.distrusted
     }
 
+    /// Outside the near field, each period.
     pub fn leave(&mut self) {
         self.near.reset();
         self.waited = 0;
+        self.trust.judge(&self.k);
     }
 }
 
@@ -861,6 +911,44 @@ mod tests {
             let turn = i == k.patience;
             assert_eq!(period(away), (turn, turn), "period {i} away");
         }
+    }
+
+    /// The speed check in both twins: a model within `trust_ratio` of the observer's speed is
+    /// trusted, one beyond it is not, but only once `TRUST_PERIODS` periods above
+    /// `trust_speed` after the payload fit have been checked; slower periods, periods before
+    /// the fit and `trust_ratio = 0` never count against it; a new check starts trusted.
+    #[test]
+    fn the_motion_model_is_trusted_while_its_speed_matches_the_observers() {
+        let plant = bar_plant();
+        let k = params(&plant);
+        let (kf, _) = fixed(&k, &plant);
+        let run = |k: &ForceParams, kf: &rt::ForceConstants, periods: &[(f64, f64, bool)]| {
+            let (mut t, mut t_rt) = (ModelTrust::default(), rt::ModelTrust::new());
+            for &(v_obs, v_model, fitted) in periods {
+                t.update(k, v_obs, v_model, fitted);
+                t_rt.update(kf, w(v_obs), w(v_model), fitted);
+            }
+            t.judge(k);
+            t_rt.judge(kf);
+            assert_eq!(t.distrusted, t_rt.distrusted(), "{periods:?}");
+            t.distrusted
+        };
+        let fast = 2.0 * k.trust_speed;
+        let off = |share: f64, n: usize| vec![(-fast, -fast * (1.0 - share), true); n];
+        assert!(!run(&k, &kf, &off(0.5 * k.trust_ratio, 3 * TRUST_PERIODS)));
+        assert!(run(&k, &kf, &off(2.0 * k.trust_ratio, TRUST_PERIODS)));
+        assert!(!run(&k, &kf, &off(2.0 * k.trust_ratio, TRUST_PERIODS - 1)));
+        // Only the last periods count: a model that was off and has caught up is trusted.
+        let mut caught_up = off(2.0 * k.trust_ratio, 2 * TRUST_PERIODS);
+        caught_up.extend(off(0.0, TRUST_PERIODS));
+        assert!(!run(&k, &kf, &caught_up));
+        let slow = vec![(0.9 * k.trust_speed, 0.0, true); 2 * TRUST_PERIODS];
+        assert!(!run(&k, &kf, &slow));
+        let unfitted = vec![(fast, 0.0, false); 2 * TRUST_PERIODS];
+        assert!(!run(&k, &kf, &unfitted));
+        let (mut k0, mut kf0) = (k.clone(), kf);
+        (k0.trust_ratio, kf0.trust_ratio) = (0.0, I32F32::ZERO);
+        assert!(!run(&k0, &kf0, &off(1.0, 2 * TRUST_PERIODS)));
     }
 
     /// A carriage settled at its target whose averaged error then leaves ±release while the

@@ -252,6 +252,15 @@ pub struct DriveParams {
     /// thermodynamics, friction with presliding, an unknown load) can leave the force law
     /// chattering millimetres off.
     pub force_patience: f64,
+    /// Force near field: the motion model's speed is checked against the speed observer's
+    /// in the far field, above this observed speed (m/s: the observer's noise is a few per
+    /// cent of it there).
+    pub trust_speed: f64,
+    /// Force near field: a move whose motion model's speed was off the observer's by more
+    /// than this share of it (on average over the last 32 checked periods after the payload
+    /// fit) has the valve near field instead: the chamber model is wrong on this drive, and
+    /// the force law would brake on the wrong speed (0: the model is always trusted).
+    pub trust_ratio: f64,
     /// Reference shaping: a move whose target is at most this far (m) from where it starts
     /// is led by a shaped reference the near field tracks (0: off). The reference's speed and
     /// acceleration are what the heaviest payload follows, so the regulator never sees a step
@@ -342,6 +351,8 @@ impl Default for DriveParams {
             mass_max: 10.0,
             load_band: 4.0,
             force_patience: 0.4,
+            trust_speed: 0.4,
+            trust_ratio: 0.15,
             shape_max: 0.04,
             shape_gain: 20.0,
             shape_speed: 0.2,
@@ -355,7 +366,7 @@ impl Default for DriveParams {
 }
 
 /// Keys only the hybrid reads.
-const HYBRID_KEYS: [&str; 43] = [
+const HYBRID_KEYS: [&str; 45] = [
     "shape_gap",
     "shape_breakaway",
     "shape_lead",
@@ -371,6 +382,8 @@ const HYBRID_KEYS: [&str; 43] = [
     "hold_u",
     "load_band",
     "force_patience",
+    "trust_speed",
+    "trust_ratio",
     "near",
     "force_e_scale",
     "force_de_scale",
@@ -533,6 +546,8 @@ impl DriveParams {
         nonneg("motion_lv", self.motion_lv)?;
         nonneg("load_band", self.load_band)?;
         nonneg("force_patience", self.force_patience)?;
+        pos("trust_speed", self.trust_speed)?;
+        nonneg("trust_ratio", self.trust_ratio)?;
         nonneg("shape_max", self.shape_max)?;
         pos("shape_gain", self.shape_gain)?;
         pos("shape_speed", self.shape_speed)?;
@@ -962,6 +977,8 @@ pub(crate) fn force_params(
                 .clamp(1.0, f64::from(u32::MAX)) as u32,
             stick_speed: 1e-3,
             patience: patience_periods(p, plant),
+            trust_speed: p.trust_speed,
+            trust_ratio: p.trust_ratio,
             n_avg: plant.n_avg.max(1),
             lag: design.d,
             ts: plant.ts,
