@@ -663,11 +663,8 @@ pub const TRUST_PERIODS: usize = 32;
 /// the next move. Judged in the far field only, so the near field keeps one field.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ModelTrust {
-    /// |observer − model| and |observer| of the last periods checked, m/s, and their sums.
-    off: [I32F32; TRUST_PERIODS],
-    speed: [I32F32; TRUST_PERIODS],
-    off_sum: I32F32,
-    speed_sum: I32F32,
+    /// |observer − model| and |observer| of the last periods checked, m/s.
+    ring: [(I32F32, I32F32); TRUST_PERIODS],
     next: u8,
     filled: u8,
     distrusted: bool,
@@ -684,10 +681,7 @@ impl ModelTrust {
     #[inline]
     pub const fn new() -> Self {
         Self {
-            off: [I32F32::ZERO; TRUST_PERIODS],
-            speed: [I32F32::ZERO; TRUST_PERIODS],
-            off_sum: I32F32::ZERO,
-            speed_sum: I32F32::ZERO,
+            ring: [(I32F32::ZERO, I32F32::ZERO); TRUST_PERIODS],
             next: 0,
             filled: 0,
             distrusted: false,
@@ -702,12 +696,9 @@ impl ModelTrust {
         if !fitted || speed <= k.trust_speed {
             return;
         }
-        let off = v_obs.saturating_sub(v_model).saturating_abs();
         let slot = usize::from(self.next) % TRUST_PERIODS;
-        if let (Some(o), Some(v)) = (self.off.get_mut(slot), self.speed.get_mut(slot)) {
-            self.off_sum = self.off_sum.saturating_sub(*o).saturating_add(off);
-            self.speed_sum = self.speed_sum.saturating_sub(*v).saturating_add(speed);
-            (*o, *v) = (off, speed);
+        if let Some(e) = self.ring.get_mut(slot) {
+            *e = (v_obs.saturating_sub(v_model).saturating_abs(), speed);
         }
         self.next = ((slot + 1) % TRUST_PERIODS) as u8;
         self.filled = self.filled.saturating_add(1).min(TRUST_PERIODS as u8);
@@ -716,9 +707,15 @@ impl ModelTrust {
     /// In the far field, each period: the verdict the next near field keeps.
     #[inline]
     pub fn judge(&mut self, k: &ForceConstants) {
+        let (off, speed) = self
+            .ring
+            .iter()
+            .fold((I32F32::ZERO, I32F32::ZERO), |(a, b), (o, v)| {
+                (a.saturating_add(*o), b.saturating_add(*v))
+            });
         self.distrusted = k.trust_ratio > I32F32::ZERO
             && usize::from(self.filled) == TRUST_PERIODS
-            && self.off_sum > k.trust_ratio.saturating_mul(self.speed_sum);
+            && off > k.trust_ratio.saturating_mul(speed);
     }
 
     /// Whether the motion model is not to be trusted.
