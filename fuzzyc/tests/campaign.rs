@@ -389,7 +389,7 @@ const FUZZY_KEYS: [&str; 17] = [
     "gain_schedule",
     "resolution",
 ];
-const HYBRID_KEYS: [&str; 40] = [
+const HYBRID_KEYS: [&str; 42] = [
     "threshold",
     "v_max",
     "a_brake",
@@ -424,6 +424,8 @@ const HYBRID_KEYS: [&str; 40] = [
     "mass_max",
     "load_band",
     "force_patience",
+    "trust_speed",
+    "trust_ratio",
     "release_guard",
     "far_schedule",
     "schedule_floor",
