@@ -257,8 +257,8 @@ pub struct DriveParams {
     /// cent of it there).
     pub trust_speed: f64,
     /// Force near field: a move whose motion model's speed was off the observer's by more
-    /// than this share of it (on average over the last 32 checked periods after the payload
-    /// fit) has the valve near field instead: the chamber model is wrong on this drive, and
+    /// than this share of it (on average over the last `fuzzy_runtime::force::TRUST_PERIODS`
+    /// checked periods after the payload fit) has the valve near field instead: the chamber model is wrong on this drive, and
     /// the force law would brake on the wrong speed (0: the model is always trusted).
     pub trust_ratio: f64,
     /// Reference shaping: a move whose target is at most this far (m) from where it starts
