@@ -202,6 +202,7 @@ pub const DRIVE: DriveConstants = DriveConstants {
     }),
     near: NearConstants {
         ki_ts: I32F32::from_bits(0),
+        fallback_ki_ts: I32F32::from_bits(8589935),
         i_lim: I32F32::from_bits(214748365),
         hold: I16F16::from_bits(20),
         release: I16F16::from_bits(52),

@@ -389,7 +389,7 @@ const FUZZY_KEYS: [&str; 17] = [
     "gain_schedule",
     "resolution",
 ];
-const HYBRID_KEYS: [&str; 42] = [
+const HYBRID_KEYS: [&str; 43] = [
     "threshold",
     "v_max",
     "a_brake",
@@ -426,6 +426,7 @@ const HYBRID_KEYS: [&str; 42] = [
     "force_patience",
     "trust_speed",
     "trust_ratio",
+    "fallback_ki",
     "release_guard",
     "far_schedule",
     "schedule_floor",

@@ -37,97 +37,99 @@ const KNOWN_MISSES: &[(&str, f64, f64, f64, Option<f64>)] = &[
     ("f64 F_s=12 x=0.25 step=0.005", 0.28, 0.28, 0.90, Some(0.365)),
     ("fixed F_s=12 x=0.25 step=0.005", 0.06, 0.06, 1.20, Some(0.043)),
     ("fixed F_s=28 x=0.475 step=-0.3", 0.57, 0.57, 0.57, Some(0.352)),
-    ("f64 F_s=28 x=0.25 step=0.005", 0.88, 0.88, 0.67, Some(0.099)),
-    ("fixed F_s=28 x=0.25 step=0.005", 0.82, 0.82, 0.65, Some(0.098)),
-    ("f64 b_v=20 x=0.025 step=0.45", 0.48, 0.52, 0.48, Some(0.948)),
-    ("fixed b_v=20 x=0.025 step=0.45", 0.26, 0.26, 0.00, Some(1.008)),
-    ("f64 b_v=20 x=0.475 step=-0.3", 0.09, 0.09, 0.09, Some(0.727)),
-    ("fixed b_v=20 x=0.475 step=-0.3", 0.25, 0.25, 0.25, Some(0.704)),
+    ("f64 F_s=28 x=0.25 step=0.005", 0.97, 1.00, 0.68, Some(0.099)),
+    ("fixed F_s=28 x=0.25 step=0.005", 0.11, 1.10, 0.65, Some(0.098)),
+    ("f64 b_v=20 x=0.025 step=0.45", 0.06, 0.06, 0.00, Some(0.944)),
+    ("fixed b_v=20 x=0.025 step=0.45", 0.29, 0.29, 0.29, Some(1.002)),
+    ("f64 b_v=20 x=0.475 step=-0.3", 0.03, 0.03, 0.03, Some(0.727)),
+    ("fixed b_v=20 x=0.475 step=-0.3", 0.41, 0.41, 0.41, Some(0.704)),
     ("f64 b_v=20 x=0.25 step=-0.05", 0.03, 0.03, 1.46, Some(0.170)),
     ("fixed b_v=20 x=0.25 step=-0.05", 0.28, 0.28, 1.40, Some(0.214)),
-    ("f64 b_v=80 x=0.25 step=-0.05", 0.21, 0.21, 1.61, Some(0.172)),
-    ("fixed b_v=80 x=0.25 step=-0.05", 0.20, 0.20, 1.57, Some(0.172)),
-    ("f64 V01=2e-5 x=0.025 step=0.45", 0.15, 0.16, 3.42, Some(0.958)),
-    ("f64 k_conn=0.45 x=0.025 step=0.45", 0.32, 0.32, 0.00, Some(0.978)),
-    ("fixed k_conn=0.45 x=0.025 step=0.45", 0.35, 0.35, 0.00, Some(0.977)),
-    ("f64 k_conn=0.45 x=0.475 step=-0.3", 0.05, 1.58, 1.58, Some(0.604)),
-    ("fixed k_conn=0.45 x=0.475 step=-0.3", 0.04, 0.13, 0.04, Some(0.604)),
-    ("f64 k_conn=0.45 x=0.25 step=-0.05", 0.21, 1.62, 1.62, Some(0.198)),
+    ("f64 b_v=80 x=0.25 step=-0.05", 0.19, 0.19, 1.61, Some(0.172)),
+    ("fixed b_v=80 x=0.25 step=-0.05", 0.16, 0.16, 1.57, Some(0.172)),
+    ("f64 V01=2e-5 x=0.025 step=0.45", 0.18, 0.18, 3.42, Some(0.956)),
+    ("f64 k_conn=0.45 x=0.025 step=0.45", 0.37, 0.37, 0.37, Some(0.818)),
+    ("fixed k_conn=0.45 x=0.025 step=0.45", 0.42, 0.42, 0.42, Some(0.817)),
+    ("f64 k_conn=0.45 x=0.475 step=-0.3", 0.33, 0.34, 0.00, Some(0.595)),
+    ("fixed k_conn=0.45 x=0.475 step=-0.3", 0.24, 0.24, 0.00, Some(0.595)),
     ("fixed k_conn=0.45 x=0.3 step=-0.02", 0.65, 0.65, 0.65, Some(0.199)),
-    ("f64 k_conn=0.45 x=0.25 step=0.005", 0.22, 0.22, 1.14, Some(0.092)),
+    ("f64 k_conn=0.45 x=0.25 step=0.005", 0.27, 0.28, 1.15, Some(0.092)),
+    ("f64 k_conn=0.75 x=0.025 step=0.45", 0.07, 0.07, 0.51, Some(0.612)),
+    ("f64 dz=0.02 x=0.025 step=0.45", 0.56, 0.56, 0.56, Some(0.633)),
+    ("fixed dz=0.02 x=0.025 step=0.45", 0.56, 0.57, 0.57, Some(0.633)),
     ("fixed dz=0.02 x=0.475 step=-0.3", 0.60, 0.60, 0.60, Some(0.318)),
     ("fixed dz=0.06 x=0.25 step=-0.05", 0.67, 0.67, 0.67, Some(0.181)),
-    ("f64 p_s=601300 x=0.025 step=0.45", 0.32, 0.57, 1.46, Some(0.519)),
-    ("f64 p_s=601300 x=0.475 step=-0.3", 0.10, 0.10, 0.98, Some(0.414)),
-    ("fixed p_s=601300 x=0.475 step=-0.3", 0.33, 0.33, 1.05, Some(0.415)),
-    ("f64 thermo=polytropic x=0.475 step=-0.3", 0.17, 0.18, 0.00, Some(0.866)),
-    ("fixed thermo=polytropic x=0.475 step=-0.3", 0.52, 0.52, 0.52, Some(0.887)),
-    ("f64 thermo=polytropic x=0.3 step=-0.02", 0.79, 0.80, 0.80, Some(0.118)),
-    ("fixed thermo=polytropic x=0.3 step=-0.02", 0.21, 0.21, 0.58, Some(0.122)),
-    ("f64 thermo=isothermal x=0.025 step=0.45", 0.43, 0.43, 2.55, Some(0.962)),
-    ("fixed thermo=isothermal x=0.025 step=0.45", 0.15, 0.15, 3.13, Some(0.962)),
-    ("f64 F_load=-20 x=0.3 step=-0.02", 0.40, 0.41, 0.58, Some(0.112)),
-    ("fixed F_load=-20 x=0.3 step=-0.02", 0.35, 0.35, 1.62, Some(0.104)),
-    ("f64 F_load=-20 x=0.25 step=0.005", 0.40, 0.41, 0.00, Some(0.633)),
-    ("fixed F_load=-20 x=0.25 step=0.005", 0.32, 0.32, 0.00, Some(0.628)),
-    ("f64 F_load=20 x=0.3 step=-0.02", 0.48, 0.48, 0.48, Some(0.650)),
-    ("fixed F_load=20 x=0.3 step=-0.02", 0.12, 0.12, 0.12, Some(0.545)),
-    ("f64 F_load=20 x=0.25 step=0.005", 0.02, 0.02, 0.64, Some(0.030)),
-    ("fixed F_load=20 x=0.25 step=0.005", 0.22, 0.56, 0.57, Some(0.030)),
-    ("f64 corner 1 x=0.025 step=0.45", 0.29, 0.29, 0.00, Some(0.858)),
-    ("fixed corner 1 x=0.025 step=0.45", 0.32, 0.32, 0.00, Some(0.857)),
-    ("f64 corner 1 x=0.475 step=-0.3", 0.18, 0.24, 0.00, Some(0.890)),
-    ("fixed corner 1 x=0.475 step=-0.3", 0.18, 0.25, 0.00, Some(0.890)),
-    ("fixed corner 1 x=0.25 step=0.005", 0.31, 0.31, 0.67, Some(0.044)),
-    ("f64 corner 2 x=0.475 step=-0.3", 0.42, 0.42, 5.60, Some(0.451)),
-    ("fixed corner 2 x=0.475 step=-0.3", 0.42, 0.42, 5.60, Some(0.451)),
+    ("f64 p_s=601300 x=0.025 step=0.45", 0.30, 0.34, 1.46, Some(0.519)),
+    ("f64 p_s=601300 x=0.475 step=-0.3", 0.34, 0.34, 0.98, Some(0.414)),
+    ("fixed p_s=601300 x=0.475 step=-0.3", 0.38, 0.38, 1.05, Some(0.415)),
+    ("f64 thermo=polytropic x=0.475 step=-0.3", 0.02, 0.02, 0.02, Some(0.864)),
+    ("fixed thermo=polytropic x=0.475 step=-0.3", 0.48, 0.48, 0.48, Some(0.886)),
+    ("f64 thermo=polytropic x=0.3 step=-0.02", 0.20, 1.52, 1.52, Some(0.118)),
+    ("fixed thermo=polytropic x=0.3 step=-0.02", 0.30, 0.30, 0.61, Some(0.122)),
+    ("f64 thermo=isothermal x=0.025 step=0.45", 0.17, 0.17, 2.55, Some(0.961)),
+    ("fixed thermo=isothermal x=0.025 step=0.45", 0.11, 0.11, 3.13, Some(0.964)),
+    ("f64 F_load=-20 x=0.3 step=-0.02", 0.08, 0.09, 0.58, Some(0.112)),
+    ("fixed F_load=-20 x=0.3 step=-0.02", 0.31, 0.31, 1.62, Some(0.104)),
+    ("f64 F_load=-20 x=0.25 step=0.005", 0.31, 0.31, 0.31, Some(0.631)),
+    ("fixed F_load=-20 x=0.25 step=0.005", 0.27, 0.27, 0.00, Some(0.627)),
+    ("f64 F_load=20 x=0.3 step=-0.02", 0.55, 0.99, 0.99, Some(0.576)),
+    ("fixed F_load=20 x=0.3 step=-0.02", 0.28, 0.29, 0.00, Some(0.545)),
+    ("f64 F_load=20 x=0.25 step=0.005", 0.32, 0.32, 0.64, Some(0.030)),
+    ("fixed F_load=20 x=0.25 step=0.005", 0.55, 0.55, 0.57, Some(0.030)),
+    ("f64 corner 1 x=0.025 step=0.45", 0.24, 0.24, 0.00, Some(0.813)),
+    ("fixed corner 1 x=0.025 step=0.45", 0.23, 0.23, 0.00, Some(0.811)),
+    ("f64 corner 1 x=0.475 step=-0.3", 0.21, 0.21, 0.00, Some(0.841)),
+    ("fixed corner 1 x=0.475 step=-0.3", 0.22, 0.22, 0.00, Some(0.850)),
+    ("fixed corner 1 x=0.25 step=0.005", 0.37, 0.37, 0.67, Some(0.044)),
+    ("f64 corner 2 x=0.475 step=-0.3", 0.19, 0.19, 5.61, Some(0.450)),
+    ("fixed corner 2 x=0.475 step=-0.3", 0.18, 0.18, 5.60, Some(0.450)),
     ("f64 corner 2 x=0.25 step=-0.05", 0.21, 2.08, 2.77, Some(1.565)),
     ("fixed corner 2 x=0.25 step=-0.05", 0.44, 0.44, 3.22, Some(0.445)),
     ("f64 corner 2 x=0.3 step=-0.02", 0.08, 0.08, 0.00, Some(0.677)),
-    ("f64 corner 2 x=0.25 step=0.005", 0.06, 0.06, 1.82, Some(0.056)),
+    ("f64 corner 2 x=0.25 step=0.005", 0.05, 0.05, 1.82, Some(0.056)),
     ("fixed corner 2 x=0.25 step=0.005", 0.58, 0.58, 1.90, Some(0.057)),
-    ("f64 corner 3 x=0.025 step=0.45", 0.12, 0.12, 2.39, Some(0.303)),
-    ("fixed corner 3 x=0.025 step=0.45", 0.09, 0.09, 2.37, Some(0.303)),
-    ("f64 corner 3 x=0.475 step=-0.3", 0.02, 0.02, 21.83, Some(0.614)),
-    ("fixed corner 3 x=0.475 step=-0.3", 0.34, 0.34, 3.28, Some(0.328)),
-    ("f64 corner 3 x=0.3 step=-0.02", 0.28, 0.28, 0.00, Some(0.543)),
-    ("fixed corner 3 x=0.3 step=-0.02", 0.29, 0.29, 0.00, Some(0.596)),
-    ("f64 corner 3 x=0.25 step=0.005", 0.29, 0.29, 3.14, Some(0.534)),
-    ("fixed corner 3 x=0.25 step=0.005", 0.28, 0.28, 3.15, Some(0.569)),
-    ("f64 corner 4 x=0.025 step=0.45", 0.98, 1.11, 0.00, Some(0.336)),
-    ("fixed corner 4 x=0.025 step=0.45", 0.97, 1.11, 0.00, Some(0.336)),
-    ("f64 corner 4 x=0.475 step=-0.3", 0.29, 0.29, 9.39, Some(0.564)),
-    ("fixed corner 4 x=0.475 step=-0.3", 0.30, 0.30, 9.41, Some(0.564)),
-    ("f64 corner 4 x=0.25 step=-0.05", 0.31, 0.31, 1.53, Some(0.136)),
-    ("fixed corner 4 x=0.25 step=-0.05", 0.38, 0.38, 1.45, Some(0.136)),
-    ("fixed corner 4 x=0.3 step=-0.02", 0.45, 0.45, 1.43, Some(0.116)),
-    ("f64 corner 5 x=0.025 step=0.45", 1.29, 1.61, 0.00, Some(1.187)),
-    ("fixed corner 5 x=0.025 step=0.45", 1.28, 1.61, 0.00, Some(1.187)),
-    ("f64 corner 5 x=0.475 step=-0.3", 0.16, 0.17, 5.74, Some(0.495)),
-    ("fixed corner 5 x=0.475 step=-0.3", 0.21, 0.22, 5.74, Some(0.495)),
-    ("f64 corner 5 x=0.25 step=-0.05", 0.29, 0.30, 3.72, Some(0.228)),
-    ("fixed corner 5 x=0.25 step=-0.05", 0.17, 0.19, 3.52, Some(0.224)),
-    ("f64 corner 5 x=0.3 step=-0.02", 0.34, 0.34, 9.15, Some(0.332)),
-    ("fixed corner 5 x=0.3 step=-0.02", 0.48, 0.48, 8.94, Some(0.339)),
-    ("f64 corner 6 x=0.025 step=0.45", 0.18, 0.64, 0.00, Some(0.998)),
-    ("fixed corner 6 x=0.025 step=0.45", 0.17, 0.59, 0.00, Some(0.996)),
-    ("f64 corner 6 x=0.475 step=-0.3", 0.50, 0.82, 0.00, Some(0.662)),
-    ("fixed corner 6 x=0.475 step=-0.3", 0.48, 0.81, 0.00, Some(0.663)),
-    ("f64 corner 6 x=0.25 step=-0.05", 0.45, 0.64, 0.00, Some(0.422)),
+    ("f64 corner 3 x=0.025 step=0.45", 0.12, 0.12, 2.40, Some(0.304)),
+    ("fixed corner 3 x=0.025 step=0.45", 0.01, 0.01, 2.38, Some(0.303)),
+    ("f64 corner 3 x=0.475 step=-0.3", 0.07, 0.07, 21.83, Some(0.592)),
+    ("fixed corner 3 x=0.475 step=-0.3", 0.22, 0.22, 3.33, Some(0.329)),
+    ("f64 corner 3 x=0.3 step=-0.02", 0.27, 0.27, 0.00, Some(0.542)),
+    ("fixed corner 3 x=0.3 step=-0.02", 0.24, 0.24, 0.00, Some(0.593)),
+    ("f64 corner 3 x=0.25 step=0.005", 0.23, 0.23, 3.14, Some(0.534)),
+    ("fixed corner 3 x=0.25 step=0.005", 0.27, 0.27, 3.15, Some(0.568)),
+    ("f64 corner 4 x=0.025 step=0.45", 0.51, 0.73, 0.00, Some(0.336)),
+    ("fixed corner 4 x=0.025 step=0.45", 0.63, 0.96, 0.00, Some(0.336)),
+    ("f64 corner 4 x=0.475 step=-0.3", 0.22, 0.22, 9.39, Some(0.561)),
+    ("fixed corner 4 x=0.475 step=-0.3", 0.18, 0.18, 9.42, Some(0.558)),
+    ("f64 corner 4 x=0.25 step=-0.05", 0.28, 0.28, 1.53, Some(0.136)),
+    ("fixed corner 4 x=0.25 step=-0.05", 0.39, 0.39, 1.45, Some(0.136)),
+    ("fixed corner 4 x=0.3 step=-0.02", 0.39, 0.39, 1.43, Some(0.116)),
+    ("f64 corner 5 x=0.025 step=0.45", 0.35, 0.89, 0.00, Some(1.034)),
+    ("fixed corner 5 x=0.025 step=0.45", 0.36, 0.87, 0.00, Some(1.033)),
+    ("f64 corner 5 x=0.475 step=-0.3", 0.10, 0.11, 5.76, Some(0.495)),
+    ("fixed corner 5 x=0.475 step=-0.3", 0.07, 0.07, 5.76, Some(0.495)),
+    ("f64 corner 5 x=0.25 step=-0.05", 0.27, 0.28, 3.72, Some(0.228)),
+    ("fixed corner 5 x=0.25 step=-0.05", 0.15, 0.18, 3.52, Some(0.224)),
+    ("f64 corner 5 x=0.3 step=-0.02", 0.32, 0.32, 9.15, Some(0.332)),
+    ("fixed corner 5 x=0.3 step=-0.02", 0.47, 0.47, 8.94, Some(0.339)),
+    ("f64 corner 6 x=0.025 step=0.45", 0.10, 0.21, 0.00, Some(0.979)),
+    ("fixed corner 6 x=0.025 step=0.45", 0.13, 0.23, 0.00, Some(0.975)),
+    ("f64 corner 6 x=0.475 step=-0.3", 0.41, 0.41, 0.00, Some(0.660)),
+    ("fixed corner 6 x=0.475 step=-0.3", 0.39, 0.39, 0.00, Some(0.660)),
+    ("f64 corner 6 x=0.25 step=-0.05", 0.43, 0.58, 0.00, Some(0.422)),
     ("fixed corner 6 x=0.25 step=-0.05", 0.58, 0.58, 0.00, Some(0.420)),
-    ("f64 corner 6 x=0.3 step=-0.02", 0.35, 0.46, 0.00, Some(0.575)),
-    ("f64 corner 6 x=0.25 step=0.005", 0.36, 0.43, 2.71, Some(0.427)),
-    ("fixed corner 6 x=0.25 step=0.005", 0.37, 0.43, 5.98, Some(0.557)),
-    ("f64 corner 7 x=0.025 step=0.45", 0.33, 1.09, 0.00, Some(1.300)),
-    ("fixed corner 7 x=0.025 step=0.45", 0.31, 1.06, 0.00, Some(1.293)),
-    ("f64 corner 7 x=0.25 step=-0.05", 0.04, 0.04, 7.63, Some(0.897)),
-    ("fixed corner 7 x=0.25 step=-0.05", 0.24, 0.24, 7.68, Some(0.831)),
-    ("f64 corner 7 x=0.3 step=-0.02", 0.02, 0.02, 6.14, Some(0.508)),
-    ("fixed corner 7 x=0.3 step=-0.02", 0.04, 0.04, 6.06, Some(0.515)),
-    ("f64 corner 8 x=0.025 step=0.45", 0.53, 2.19, 0.00, Some(1.568)),
-    ("fixed corner 8 x=0.025 step=0.45", 0.50, 2.21, 0.00, Some(1.577)),
-    ("f64 corner 8 x=0.475 step=-0.3", 0.57, 1.17, 1.38, Some(1.014)),
-    ("fixed corner 8 x=0.475 step=-0.3", 0.55, 1.14, 1.35, Some(1.014)),
+    ("f64 corner 6 x=0.3 step=-0.02", 0.37, 0.37, 0.00, Some(0.574)),
+    ("f64 corner 6 x=0.25 step=0.005", 0.39, 0.39, 2.71, Some(0.427)),
+    ("fixed corner 6 x=0.25 step=0.005", 0.31, 0.31, 5.98, Some(0.557)),
+    ("f64 corner 7 x=0.025 step=0.45", 0.12, 0.12, 0.00, Some(1.116)),
+    ("fixed corner 7 x=0.025 step=0.45", 0.12, 0.12, 0.00, Some(1.110)),
+    ("f64 corner 7 x=0.25 step=-0.05", 0.43, 0.43, 7.63, Some(0.847)),
+    ("fixed corner 7 x=0.25 step=-0.05", 0.16, 0.16, 7.68, Some(0.824)),
+    ("f64 corner 7 x=0.3 step=-0.02", 0.11, 0.11, 6.14, Some(0.507)),
+    ("fixed corner 7 x=0.3 step=-0.02", 0.08, 0.08, 6.06, Some(0.514)),
+    ("f64 corner 8 x=0.025 step=0.45", 0.01, 0.81, 0.00, Some(1.330)),
+    ("fixed corner 8 x=0.025 step=0.45", 0.02, 0.78, 0.00, Some(1.328)),
+    ("f64 corner 8 x=0.475 step=-0.3", 0.25, 1.45, 1.80, Some(1.005)),
+    ("fixed corner 8 x=0.475 step=-0.3", 0.24, 1.45, 1.81, Some(1.004)),
 ];
 
 fn robust() -> (toml::Table, Envelope, std::path::PathBuf) {
@@ -358,6 +360,8 @@ fn f_c_ratio_sets_the_coulomb_force() {
 /// near field far below the carriage's speed and the force law pushed on: 9.7 and 1.7 mm past
 /// the target. The check gives those moves the valve near field, and they meet the bar in
 /// both backends; with the check off (`trust_ratio = 0`) they still overshoot by over 1 mm.
+/// The valve near field runs without its fallback integral here (`fallback_ki = 0`, the next
+/// test's), so the check alone is what is measured.
 #[test]
 fn a_model_whose_speed_is_wrong_hands_the_near_field_to_the_valve() {
     let (table, _, dir) = robust();
@@ -371,6 +375,7 @@ fn a_model_whose_speed_is_wrong_hands_the_near_field_to_the_valve() {
                 for (k, v) in [
                     ("backend", toml::Value::String(backend.into())),
                     ("trust_ratio", toml::Value::Float(trust_ratio)),
+                    ("fallback_ki", toml::Value::Float(0.0)),
                 ] {
                     envelope::set(&mut t, "controller", k, v);
                 }
@@ -388,4 +393,88 @@ fn a_model_whose_speed_is_wrong_hands_the_near_field_to_the_valve() {
             );
         }
     }
+}
+
+/// The valve near field's integral where it is the force near field's fallback
+/// (`fallback_ki`; docs/drive.md, *Robustness*): two moves of the envelope's sample that the
+/// speed check hands to the valve near field, against a load of 14 and 17 N on a narrow valve
+/// with isothermal or polytropic chambers. Without the integral (`fallback_ki = 0`) the
+/// carriage stopped 0.8–2.1 mm short; with it both meet the bar in both backends.
+#[test]
+fn the_fallback_brings_a_loaded_carriage_in() {
+    let (table, _, dir) = robust();
+    let sample_17 = "F_s=25.09 F_c_ratio=0.6091 v_s=0.01002 b_v=74.44 V01=1.008e-5 V02=1.619e-5 \
+                     k_conn=0.494 dz=0.05578 p_s=622900 thermo=isothermal leak=0.009878 \
+                     F_load=-13.51 m=2.882 seed=18409";
+    let sample_426 = "F_s=22.59 F_c_ratio=0.5572 v_s=0.02995 b_v=41.82 V01=8.132e-6 V02=6.201e-6 \
+                      k_conn=0.499 dz=0.04152 p_s=642300 thermo=polytropic leak=0.01331 \
+                      F_load=-16.97 m=1.128 seed=14935";
+    for (plant, x0, step) in [(sample_17, 0.2056, -0.1269), (sample_426, 0.4702, -0.4235)] {
+        for backend in ["f64", "fixed"] {
+            let run = |fallback_ki: f64| {
+                let mut t = table.clone();
+                for kv in plant.split_whitespace() {
+                    let (k, v) = kv.split_once('=').unwrap();
+                    let v = v.parse::<f64>().map_or_else(
+                        |_| toml::Value::String(v.into()),
+                        |f| {
+                            if k == "seed" {
+                                toml::Value::Integer(f as i64)
+                            } else {
+                                toml::Value::Float(f)
+                            }
+                        },
+                    );
+                    envelope::set(&mut t, "plant", k, v);
+                }
+                envelope::set(&mut t, "initial", "x", toml::Value::Float(x0));
+                envelope::set(&mut t, "reference", "step", toml::Value::Float(step));
+                for (k, v) in [
+                    ("backend", toml::Value::String(backend.into())),
+                    ("fallback_ki", toml::Value::Float(fallback_ki)),
+                ] {
+                    envelope::set(&mut t, "controller", k, v);
+                }
+                let s = Scenario::from_table(t, "fallback", &dir).unwrap();
+                let mut c = drive::registry().build(&s).unwrap();
+                let m = sim::metrics(&sim::run(&s, &mut c, RunOptions::default()).unwrap());
+                (sim::bar(&m, step, s.plant.m).meets(), m)
+            };
+            let (meets, with) = run(drive::DriveParams::default().fallback_ki);
+            assert!(meets, "{x0} {step} {backend}: {with:?}");
+            let (_, without) = run(0.0);
+            assert!(
+                without.steady_state_error_m.abs() > 0.7e-3,
+                "{x0} {step} {backend}: {without:?}"
+            );
+        }
+    }
+}
+
+/// The fallback integral is dropped once the averaged error changes sign: what it wound up
+/// short of the target must not push the carriage on past it. A retarget on the nominal drive
+/// (examples/drive/moves.toml's drive, `scripts/retarget.py --seed 8`: 427 → 460 mm, at
+/// 0.396 s → 423 mm, 3.3 kg) that `force_patience` hands to the valve near field ended 1.14 mm
+/// past its target while the integral was kept across the target; without the integral it
+/// ends 0.19 mm short.
+#[test]
+fn the_fallback_integral_stops_at_the_target() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples/drive");
+    let run = |fallback_ki: f64| {
+        let text = format!(
+            "[plant]\nnoise_sd = 0.5e-3\nn_avg = 8\nm = 3.3\nseed = 52476\n\
+             [initial]\nx = 0.4271\np1 = 4.0e5\np2 = 4.0e5\n\
+             [controller]\nkind = \"hybrid\"\nbackend = \"f64\"\nmodel = \"nominal_model.toml\"\n\
+             fallback_ki = {fallback_ki:?}\n\
+             [reference]\nsteps = [[0.0, 0.4602], [0.396, 0.4234]]\n[run]\nduration = 2.396\n"
+        );
+        let s = Scenario::from_table(text.parse().unwrap(), "retarget", &dir).unwrap();
+        let mut c = drive::registry().build(&s).unwrap();
+        sim::metrics(&sim::run(&s, &mut c, RunOptions::default()).unwrap())
+    };
+    let with = run(drive::DriveParams::default().fallback_ki);
+    assert!(with.steady_state_error_m.abs() < 0.5e-3, "{with:?}");
+    assert!(with.max_tail_error_m < 0.5e-3, "{with:?}");
+    let without = run(0.0);
+    assert!(without.steady_state_error_m.abs() < 0.5e-3, "{without:?}");
 }

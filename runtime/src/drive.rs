@@ -170,15 +170,17 @@ impl SlowAverage {
 }
 
 /// Near the set point: the fuzzy command plus an integral of the slowly averaged error (to
-/// break stiction and push the last fraction of a millimetre), and a hold band: once the
-/// averaged error is inside ±`hold` the valve stays closed, so that stiction keeps the
-/// carriage where it is, until the averaged error leaves ±`release` (hysteresis, so the
-/// noise cannot open the valve). With [`NearField::with_hold_speed`] the hold is only entered
+/// break stiction and push the last fraction of a millimetre; dropped when the averaged error
+/// changes sign, so that what it wound up short of the target cannot push the carriage on
+/// past it), and a hold band: once the averaged error is inside ±`hold` the valve stays
+/// closed, so that stiction keeps the carriage where it is, until the averaged error leaves
+/// ±`release` (hysteresis, so the noise cannot open the valve). With [`NearField::with_hold_speed`] the hold is only entered
 /// while the carriage is (nearly) at rest; with [`NearField::with_release_guard`] the command
 /// may not push away from the target for a while after a release.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct NearField {
     ki_ts: I32F32,
+    fallback_ki_ts: I32F32,
     i_lim: I32F32,
     hold: I16F16,
     release: I16F16,
@@ -205,6 +207,7 @@ impl NearField {
     pub const fn new(ki_ts: I32F32, i_lim: I32F32, hold: I16F16, release: I16F16) -> Self {
         Self {
             ki_ts,
+            fallback_ki_ts: ki_ts,
             i_lim,
             hold,
             release,
@@ -234,6 +237,13 @@ impl NearField {
         self
     }
 
+    /// The integral gain times the period (1/m) of [`NearField::step_fallback`]. Default: the
+    /// gain of [`NearField::new`].
+    pub const fn with_fallback_ki(mut self, fallback_ki_ts: I32F32) -> Self {
+        self.fallback_ki_ts = fallback_ki_ts;
+        self
+    }
+
     /// Drops the integral and the hold (on leaving the near field).
     #[inline]
     pub fn reset(&mut self) {
@@ -251,6 +261,30 @@ impl NearField {
     /// [`NearField::step`] for a carriage moving at `speed` (m/s, the speed estimate).
     #[inline]
     pub fn step_at(&mut self, avg_error: I16F16, fuzzy_u: I16F16, speed: I16F16) -> NearCommand {
+        self.step_with(avg_error, fuzzy_u, speed, self.ki_ts)
+    }
+
+    /// [`NearField::step_at`] where this near field is the fallback of a force near field
+    /// (its model of the drive found wrong, or out of patience): its integral runs with the
+    /// fallback gain ([`NearField::with_fallback_ki`]).
+    #[inline]
+    pub fn step_fallback(
+        &mut self,
+        avg_error: I16F16,
+        fuzzy_u: I16F16,
+        speed: I16F16,
+    ) -> NearCommand {
+        self.step_with(avg_error, fuzzy_u, speed, self.fallback_ki_ts)
+    }
+
+    #[inline]
+    fn step_with(
+        &mut self,
+        avg_error: I16F16,
+        fuzzy_u: I16F16,
+        speed: I16F16,
+        ki_ts: I32F32,
+    ) -> NearCommand {
         let a = avg_error.saturating_abs();
         self.holding = if self.holding {
             a <= self.release.max(self.hold)
@@ -273,10 +307,15 @@ impl NearField {
         } else {
             fuzzy_u
         };
+        if (self.integral < I32F32::ZERO && avg_error > I16F16::ZERO)
+            || (self.integral > I32F32::ZERO && avg_error < I16F16::ZERO)
+        {
+            self.integral = I32F32::ZERO;
+        }
         let lim = self.i_lim.saturating_abs();
         self.integral = self
             .integral
-            .saturating_add(self.ki_ts.saturating_mul(wide(avg_error)))
+            .saturating_add(ki_ts.saturating_mul(wide(avg_error)))
             .clamp(-lim, lim);
         NearCommand {
             u: fuzzy_u.saturating_add(narrow(self.integral)),

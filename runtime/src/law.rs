@@ -717,6 +717,8 @@ impl<P: Parts, const W: usize> DriveLaw<P, W> {
 pub struct NearConstants {
     /// Integral gain times the period, 1/m.
     pub ki_ts: I32F32,
+    /// The same where the valve near field is the force near field's fallback, 1/m.
+    pub fallback_ki_ts: I32F32,
     /// Bound of the integral term.
     pub i_lim: I32F32,
     /// Hold band: entered inside ±hold, m.
@@ -798,6 +800,7 @@ impl FixedParts {
                 None => None,
             },
             near: NearField::new(n.ki_ts, n.i_lim, n.hold, n.release)
+                .with_fallback_ki(n.fallback_ki_ts)
                 .with_hold_speed(n.hold_speed)
                 .with_release_guard(n.release_guard),
             average: SlowAverage::new(k.avg_window, k.snap),
@@ -844,7 +847,12 @@ impl Parts for FixedParts {
 
     #[inline]
     fn near_step(&mut self, avg: I16F16, u: I16F16, speed: I16F16) -> NearCommand {
-        self.near.step_at(avg, u, speed)
+        // With the force near field built, the valve near field runs only as its fallback.
+        if self.force.is_some() {
+            self.near.step_fallback(avg, u, speed)
+        } else {
+            self.near.step_at(avg, u, speed)
+        }
     }
 
     #[inline]
@@ -977,6 +985,7 @@ mod tests {
             force: None,
             near: NearConstants {
                 ki_ts: I32F32::ZERO,
+                fallback_ki_ts: I32F32::ZERO,
                 i_lim: I32F32::from_num(0.05),
                 hold: f(0.0003),
                 release: f(0.0008),

@@ -110,7 +110,8 @@ impl Emit for LawConstants<I16F16> {
 
 impl Emit for NearConstants {
     fn emit(&self) -> TokenStream {
-        emit_struct!(NearConstants, self; ki_ts, i_lim, hold, release, hold_speed, release_guard)
+        emit_struct!(NearConstants, self; ki_ts, fallback_ki_ts, i_lim, hold, release, hold_speed,
+            release_guard)
     }
 }
 

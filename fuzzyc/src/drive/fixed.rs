@@ -260,6 +260,7 @@ pub(crate) fn drive_constants(
         force,
         near: NearConstants {
             ki_ts: wide_constant("Ki", p.ki * ts)?,
+            fallback_ki_ts: wide_constant("fallback_ki", p.fallback_ki * ts)?,
             i_lim: wide_constant("i_lim", p.i_lim)?,
             hold: constant("hold", p.hold)?,
             release: constant("release", p.release)?,

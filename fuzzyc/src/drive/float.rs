@@ -164,6 +164,7 @@ impl SlowAverage {
 #[derive(Debug, Clone)]
 pub(crate) struct NearField {
     pub ki_ts: f64,
+    pub fallback_ki_ts: f64,
     pub i_lim: f64,
     pub hold: f64,
     pub release: f64,
@@ -181,6 +182,15 @@ impl NearField {
     }
 
     pub fn step_at(&mut self, avg_error: f64, fuzzy_u: f64, speed: f64) -> (f64, bool) {
+        self.step_with(avg_error, fuzzy_u, speed, self.ki_ts)
+    }
+
+    /// `fuzzy_runtime::drive::NearField::step_fallback`.
+    pub fn step_fallback(&mut self, avg_error: f64, fuzzy_u: f64, speed: f64) -> (f64, bool) {
+        self.step_with(avg_error, fuzzy_u, speed, self.fallback_ki_ts)
+    }
+
+    fn step_with(&mut self, avg_error: f64, fuzzy_u: f64, speed: f64, ki_ts: f64) -> (f64, bool) {
         let a = avg_error.abs();
         self.holding = if self.holding {
             a <= self.release.max(self.hold)
@@ -198,7 +208,10 @@ impl NearField {
         } else {
             fuzzy_u
         };
-        self.integral = (self.integral + self.ki_ts * avg_error).clamp(-self.i_lim, self.i_lim);
+        if self.integral * avg_error < 0.0 {
+            self.integral = 0.0;
+        }
+        self.integral = (self.integral + ki_ts * avg_error).clamp(-self.i_lim, self.i_lim);
         (fuzzy_u + self.integral, false)
     }
 }
@@ -274,16 +287,17 @@ impl FloatParts {
         let ts = plant.ts;
         let hybrid = mode == Mode::Hybrid;
         let design = super::ObserverDesign::new(p, plant);
+        let force = super::force_params(p, mode, plant, chambers, &design).map(|k| {
+            (
+                super::force::ForceField::new(k, plant),
+                1.0 / p.force_de_scale,
+            )
+        });
         Self {
             observer: (hybrid && p.obs_q > 0.0).then(|| Observer::new(design)),
-            force: super::force_params(p, mode, plant, chambers, &design).map(|k| {
-                (
-                    super::force::ForceField::new(k, plant),
-                    1.0 / p.force_de_scale,
-                )
-            }),
             near: NearField {
                 ki_ts: p.ki * ts,
+                fallback_ki_ts: p.fallback_ki * ts,
                 i_lim: p.i_lim,
                 hold: p.hold,
                 release: p.release,
@@ -295,6 +309,7 @@ impl FloatParts {
                 holding: false,
                 integral: 0.0,
             },
+            force,
             average: SlowAverage::new(p.avg_window, p.snap),
             curve: BrakingCurve {
                 v_max: p.v_max,
@@ -337,7 +352,12 @@ impl Parts for FloatParts {
     }
 
     fn near_step(&mut self, avg: f64, u: f64, speed: f64) -> NearCommand<f64> {
-        let (u, hold) = self.near.step_at(avg, u, speed);
+        // With the force near field built, the valve near field runs only as its fallback.
+        let (u, hold) = if self.force.is_some() {
+            self.near.step_fallback(avg, u, speed)
+        } else {
+            self.near.step_at(avg, u, speed)
+        };
         NearCommand { u, hold }
     }
 
@@ -553,6 +573,7 @@ mod tests {
         let mut avg_rt = rt::SlowAverage::new(32, fx(0.001));
         let mut near = NearField {
             ki_ts: 0.05,
+            fallback_ki_ts: 0.05,
             i_lim: 0.05,
             hold: 0.0003,
             release: 0.0006,
@@ -589,6 +610,57 @@ mod tests {
             assert_eq!(hold, cmd.hold, "{k}");
             assert!((u - cmd.u.to_num::<f64>()).abs() < 1e-3, "{k}");
         }
+    }
+
+    #[test]
+    fn the_fallback_integral_stops_at_the_target_in_both_twins() {
+        // `Ki` = 0 as the near field, 0.5 per period and m as the force near field's fallback.
+        let mut near = NearField {
+            ki_ts: 0.0,
+            fallback_ki_ts: 0.5,
+            i_lim: 0.05,
+            hold: 0.0003,
+            release: 0.0006,
+            hold_speed: f64::MAX,
+            release_guard: 0,
+            since_release: u16::MAX,
+            holding: false,
+            integral: 0.0,
+        };
+        let mut near_rt =
+            rt::NearField::new(I32F32::ZERO, I32F32::from_num(0.05), fx(0.0003), fx(0.0006))
+                .with_fallback_ki(I32F32::from_num(0.5));
+        let mut both = |avg: f64, fallback: bool| {
+            let (u, hold) = if fallback {
+                near.step_fallback(avg, 0.0, 0.0)
+            } else {
+                near.step_at(avg, 0.0, 0.0)
+            };
+            let cmd = if fallback {
+                near_rt.step_fallback(fx(avg), I16F16::ZERO, I16F16::ZERO)
+            } else {
+                near_rt.step_at(fx(avg), I16F16::ZERO, I16F16::ZERO)
+            };
+            assert_eq!(hold, cmd.hold, "{avg}");
+            assert!(
+                (u - cmd.u.to_num::<f64>()).abs() < 1e-4,
+                "{avg}: {u} vs {}",
+                cmd.u
+            );
+            u
+        };
+        // 2 mm short: the fallback winds up 0.001 per period to its bound; `Ki` does not.
+        assert_eq!(both(0.002, false), 0.0);
+        let wound: Vec<f64> = (0..60).map(|_| both(0.002, true)).collect();
+        assert!((wound[9] - 0.010).abs() < 1e-4, "{}", wound[9]);
+        assert!((wound[59] - 0.05).abs() < 1e-4, "{}", wound[59]);
+        // Inside the hold band the valve is closed and the integral kept.
+        assert_eq!(both(0.0001, true), 0.0);
+        assert!((both(0.002, true) - 0.05).abs() < 1e-4);
+        // Past the target it is dropped: what it wound up short cannot push on.
+        let past = both(-0.002, true);
+        assert!((past + 0.001).abs() < 1e-4, "{past}");
+        assert!((both(-0.002, true) + 0.002).abs() < 1e-4);
     }
 
     #[test]

@@ -261,6 +261,12 @@ pub struct DriveParams {
     /// checked periods after the payload fit) has the valve near field instead: the chamber model is wrong on this drive, and
     /// the force law would brake on the wrong speed (0: the model is always trusted).
     pub trust_ratio: f64,
+    /// The valve near field's integral gain, 1/(m s), where it is the force near field's
+    /// fallback (the speed check's moves, `force_patience`'s, the supervisor's recovery): on a
+    /// drive unlike the model a load or a wider dead zone would leave the carriage creeping
+    /// millimetres short for a second. `Ki` stays the gain where the valve near field is the
+    /// near field (`near = "valve"`, `kind = "fuzzy"`).
+    pub fallback_ki: f64,
     /// Reference shaping: a move whose target is at most this far (m) from where it starts
     /// is led by a shaped reference the near field tracks (0: off). The reference's speed and
     /// acceleration are what the heaviest payload follows, so the regulator never sees a step
@@ -353,6 +359,7 @@ impl Default for DriveParams {
             force_patience: 0.4,
             trust_speed: 0.4,
             trust_ratio: 0.15,
+            fallback_ki: 2.0,
             shape_max: 0.04,
             shape_gain: 20.0,
             shape_speed: 0.2,
@@ -366,7 +373,7 @@ impl Default for DriveParams {
 }
 
 /// Keys only the hybrid reads.
-const HYBRID_KEYS: [&str; 45] = [
+const HYBRID_KEYS: [&str; 46] = [
     "shape_gap",
     "shape_breakaway",
     "shape_lead",
@@ -384,6 +391,7 @@ const HYBRID_KEYS: [&str; 45] = [
     "force_patience",
     "trust_speed",
     "trust_ratio",
+    "fallback_ki",
     "near",
     "force_e_scale",
     "force_de_scale",
@@ -548,6 +556,7 @@ impl DriveParams {
         nonneg("force_patience", self.force_patience)?;
         pos("trust_speed", self.trust_speed)?;
         nonneg("trust_ratio", self.trust_ratio)?;
+        nonneg("fallback_ki", self.fallback_ki)?;
         nonneg("shape_max", self.shape_max)?;
         pos("shape_gain", self.shape_gain)?;
         pos("shape_speed", self.shape_speed)?;

@@ -23,9 +23,9 @@
 //!   filter), not by the drive; the regulator's universes are placed on them;
 //! * the card's and the filter's counts and times (`rate_window`, `avg_window`,
 //!   `sensor_window`, `mass_window`, `release_guard`, `force_stall`, `force_patience`) and the
-//!   dimensionless shape of the law (`u_scale`, `brake_ratio`, `decay`, `Ki`, `i_lim`, `Kiv`,
-//!   `dz_eps`, `schedule_floor`, `far_schedule`, `hold_u`, `motion_lx`, `motion_lv`,
-//!   `obs_near`, `gain_schedule`, `trust_ratio`);
+//!   dimensionless shape of the law (`u_scale`, `brake_ratio`, `decay`, `Ki`, `fallback_ki`,
+//!   `i_lim`, `Kiv`, `dz_eps`, `schedule_floor`, `far_schedule`, `hold_u`, `motion_lx`,
+//!   `motion_lv`, `obs_near`, `gain_schedule`, `trust_ratio`);
 //! * `k_pos` (1/s): the braking curve's linear part meets its parabola at `2·a_brake/k_pos²`
 //!   = 6 mm on the nominal model, inside `threshold`, where the curve is not used. On a model
 //!   whose derived `a_brake` exceeds 75 m/s² (a light carriage on a large bore) it reaches into
