@@ -174,9 +174,10 @@ impl SlowAverage {
 /// changes sign, so that what it wound up short of the target cannot push the carriage on
 /// past it), and a hold band: once the averaged error is inside ±`hold` the valve stays
 /// closed, so that stiction keeps the carriage where it is, until the averaged error leaves
-/// ±`release` (hysteresis, so the noise cannot open the valve). With [`NearField::with_hold_speed`] the hold is only entered
-/// while the carriage is (nearly) at rest; with [`NearField::with_release_guard`] the command
-/// may not push away from the target for a while after a release.
+/// ±`release` (hysteresis, so the noise cannot open the valve). With
+/// [`NearField::with_hold_speed`] the hold is only entered while the carriage is (nearly) at
+/// rest; with [`NearField::with_release_guard`] the command may not push away from the target
+/// for a while after a release.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct NearField {
     ki_ts: I32F32,

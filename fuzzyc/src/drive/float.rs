@@ -287,14 +287,14 @@ impl FloatParts {
         let ts = plant.ts;
         let hybrid = mode == Mode::Hybrid;
         let design = super::ObserverDesign::new(p, plant);
-        let force = super::force_params(p, mode, plant, chambers, &design).map(|k| {
-            (
-                super::force::ForceField::new(k, plant),
-                1.0 / p.force_de_scale,
-            )
-        });
         Self {
             observer: (hybrid && p.obs_q > 0.0).then(|| Observer::new(design)),
+            force: super::force_params(p, mode, plant, chambers, &design).map(|k| {
+                (
+                    super::force::ForceField::new(k, plant),
+                    1.0 / p.force_de_scale,
+                )
+            }),
             near: NearField {
                 ki_ts: p.ki * ts,
                 fallback_ki_ts: p.fallback_ki * ts,
@@ -309,7 +309,6 @@ impl FloatParts {
                 holding: false,
                 integral: 0.0,
             },
-            force,
             average: SlowAverage::new(p.avg_window, p.snap),
             curve: BrakingCurve {
                 v_max: p.v_max,
