@@ -149,6 +149,36 @@ fn a_retarget_while_moving_brakes_for_the_payload() {
     }
 }
 
+/// A new target set while the force law still works on the last move is a new move with its
+/// own `force_patience` (scripts/retarget.py's seed-7 draws): the first move's 0.2 s of
+/// chatter near the end stop used to count toward the second's, which the valve near field
+/// then took over 3 mm out at 0.23 m/s (3.63 / 0.86 mm overshoot, f64 / fixed; the second
+/// draw 2.56 mm in f64, and it met the bar in fixed point). Both now meet it in both backends.
+#[test]
+fn a_new_target_is_given_the_force_laws_patience_again() {
+    for (x0, a, t1, b, m, seed) in [
+        (0.4706, 0.4561, 0.207, 0.4255, 2.3, 93294),
+        (0.4153, 0.3922, 0.236, 0.3977, 1.5, 51904),
+    ] {
+        for backend in ["f64", "fixed"] {
+            let text = format!(
+                "[plant]\nnoise_sd = 0.5e-3\nn_avg = 8\nseed = {seed}\nm = {m}\n[initial]\nx = {x0}\n\
+                 p1 = 4e5\np2 = 4e5\n[controller]\nkind = \"hybrid\"\nbackend = \"{backend}\"\n\
+                 [reference]\nsteps = [[0.0, {a}], [{t1}, {b}]]\n[run]\nduration = {}\n",
+                t1 + 2.0
+            );
+            let s = Scenario::from_toml(&text, "retarget", Path::new(".")).unwrap();
+            let mut c = drive::registry().build(&s).unwrap();
+            let r = sim::metrics(&sim::run(&s, &mut c, RunOptions::default()).unwrap());
+            let verdict = sim::bar(&r, b - x0, m);
+            assert!(
+                verdict.meets(),
+                "{x0} -> {a}, at {t1} s -> {b}, {m} kg, {backend}: {verdict:?} {r:?}"
+            );
+        }
+    }
+}
+
 /// The quiet hold on the bar's table (docs/drive.md, *The quiet hold*): most runs keep the
 /// valve in its dead zone from 0.2 s after settling into ±0.5 mm; pinned on runs that do.
 #[test]

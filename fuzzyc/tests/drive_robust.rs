@@ -453,28 +453,21 @@ fn the_fallback_brings_a_loaded_carriage_in() {
 
 /// The fallback integral is dropped once the averaged error changes sign: what it wound up
 /// short of the target must not push the carriage on past it. A retarget on the nominal drive
-/// (examples/drive/moves.toml's drive, `scripts/retarget.py --seed 8`: 427 → 460 mm, at
-/// 0.396 s → 423 mm, 3.3 kg) that `force_patience` hands to the valve near field ended 1.14 mm
-/// past its target while the integral was kept across the target; without the integral it
-/// ends 0.19 mm short.
+/// (examples/drive/moves.toml's drive, draw 223 of `scripts/retarget.py --seed 8`: 264 →
+/// 299 mm, at 0.135 s → 336 mm, 2.7 kg) with `force_patience = 0.1` s, so that the valve near
+/// field, the fallback, brings the second move in: with the integral kept across the target
+/// (the rule removed) it ends 0.67 mm past; with the rule 0.20 mm short.
 #[test]
 fn the_fallback_integral_stops_at_the_target() {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples/drive");
-    let run = |fallback_ki: f64| {
-        let text = format!(
-            "[plant]\nnoise_sd = 0.5e-3\nn_avg = 8\nm = 3.3\nseed = 52476\n\
-             [initial]\nx = 0.4271\np1 = 4.0e5\np2 = 4.0e5\n\
-             [controller]\nkind = \"hybrid\"\nbackend = \"f64\"\nmodel = \"nominal_model.toml\"\n\
-             fallback_ki = {fallback_ki:?}\n\
-             [reference]\nsteps = [[0.0, 0.4602], [0.396, 0.4234]]\n[run]\nduration = 2.396\n"
-        );
-        let s = Scenario::from_table(text.parse().unwrap(), "retarget", &dir).unwrap();
-        let mut c = drive::registry().build(&s).unwrap();
-        sim::metrics(&sim::run(&s, &mut c, RunOptions::default()).unwrap())
-    };
-    let with = run(drive::DriveParams::default().fallback_ki);
-    assert!(with.steady_state_error_m.abs() < 0.5e-3, "{with:?}");
-    assert!(with.max_tail_error_m < 0.5e-3, "{with:?}");
-    let without = run(0.0);
-    assert!(without.steady_state_error_m.abs() < 0.5e-3, "{without:?}");
+    let text = "[plant]\nnoise_sd = 0.5e-3\nn_avg = 8\nm = 2.7\nseed = 59530\n\
+                [initial]\nx = 0.2637\np1 = 4.0e5\np2 = 4.0e5\n\
+                [controller]\nkind = \"hybrid\"\nbackend = \"f64\"\nmodel = \"nominal_model.toml\"\n\
+                force_patience = 0.1\n\
+                [reference]\nsteps = [[0.0, 0.2992], [0.135, 0.3357]]\n[run]\nduration = 2.135\n";
+    let s = Scenario::from_table(text.parse().unwrap(), "retarget", &dir).unwrap();
+    let mut c = drive::registry().build(&s).unwrap();
+    let r = sim::metrics(&sim::run(&s, &mut c, RunOptions::default()).unwrap());
+    assert!(r.steady_state_error_m.abs() < 0.5e-3, "{r:?}");
+    assert!(r.max_tail_error_m < 0.5e-3, "{r:?}");
 }

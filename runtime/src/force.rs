@@ -1033,6 +1033,15 @@ impl ForceField {
         self.waited > self.k.patience || self.trust.distrusted()
     }
 
+    /// A new target: the patience starts over. It is the force law's time for one move; a
+    /// new target set while the force law still worked on the last one (a retarget inside the
+    /// near field, where the law does not [`ForceField::leave`]) would otherwise hand the new
+    /// move to the valve near field part way in.
+    #[inline]
+    pub fn new_target(&mut self) {
+        self.waited = 0;
+    }
+
     /// Outside the near field, each period.
     #[inline]
     pub fn leave(&mut self) {

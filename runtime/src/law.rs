@@ -191,6 +191,8 @@ pub trait Parts {
     ) -> NearCommand<Self::S>;
     /// Leaves the force near field.
     fn force_leave(&mut self);
+    /// A new target after the first: the force law's patience starts over.
+    fn force_new_target(&mut self);
     /// The supervisor's recovery: the far field's loop and the switch start over from rest
     /// (no integral, no transfer offset).
     fn far_restart(&mut self);
@@ -593,6 +595,9 @@ impl<P: Parts, const W: usize> DriveLaw<P, W> {
             self.errors.shift(target.sub(r));
         }
         let de = e.sub(self.errors.push(e));
+        if new_target && self.reference.is_some() {
+            self.parts.force_new_target();
+        }
         self.reference = Some(target);
         let recovered = k.hybrid && self.supervise(e, x, new_target).is_some();
         let (e_near, w_ref) = self.shape(e, x, new_target || recovered, self.model_moving);
@@ -924,6 +929,13 @@ impl Parts for FixedParts {
     fn force_leave(&mut self) {
         if let Some((f, _)) = &mut self.force {
             f.leave();
+        }
+    }
+
+    #[inline]
+    fn force_new_target(&mut self) {
+        if let Some((f, _)) = &mut self.force {
+            f.new_target();
         }
     }
 

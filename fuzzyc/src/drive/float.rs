@@ -409,6 +409,12 @@ impl Parts for FloatParts {
         }
     }
 
+    fn force_new_target(&mut self) {
+        if let Some((f, _)) = &mut self.force {
+            f.new_target();
+        }
+    }
+
     fn far_restart(&mut self) {
         self.pid.integral = 0.0;
         self.pid.primed = false;

@@ -620,6 +620,11 @@ impl ForceField {
     }
 
     /// Outside the near field, each period.
+    /// A new target: the patience starts over (`fuzzy_runtime::force::ForceField::new_target`).
+    pub fn new_target(&mut self) {
+        self.waited = 0;
+    }
+
     pub fn leave(&mut self) {
         self.near.reset();
         self.waited = 0;
