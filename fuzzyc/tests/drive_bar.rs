@@ -29,6 +29,19 @@ fn run_seed(x0: f64, x_ref: f64, m: f64, backend: &str, seed: u64) -> sim::Metri
     sim::metrics(&sim::run(&s, &mut c, RunOptions::default()).unwrap())
 }
 
+/// From `x0` toward `a`, and at `t1` (s) a new target `b`: the metrics of the last move.
+fn retarget(x0: f64, a: f64, t1: f64, b: f64, m: f64, seed: u64, backend: &str) -> sim::Metrics {
+    let text = format!(
+        "[plant]\nnoise_sd = 0.5e-3\nn_avg = 8\nseed = {seed}\nm = {m}\n[initial]\nx = {x0}\n\
+         p1 = 4e5\np2 = 4e5\n[controller]\nkind = \"hybrid\"\nbackend = \"{backend}\"\n\
+         [reference]\nsteps = [[0.0, {a}], [{t1}, {b}]]\n[run]\nduration = {}\n",
+        t1 + 2.0
+    );
+    let s = Scenario::from_toml(&text, "retarget", Path::new(".")).unwrap();
+    let mut c = drive::registry().build(&s).unwrap();
+    sim::metrics(&sim::run(&s, &mut c, RunOptions::default()).unwrap())
+}
+
 #[test]
 fn meets_the_bar() {
     for (x0, x_ref, m, backend) in [
@@ -123,24 +136,17 @@ fn a_heavy_payload_brakes_in_time() {
 /// the errors of its rate window by the target's step, so the retarget is not a 4 m/s speed
 /// (whose 500 m/s² set the braking curve's payload adaptation to its top, 30 m/s², for a
 /// 4.7 kg carriage). Overshoots were 37.6 / 28.8 mm and 12.9 / 13.1 mm (f64 / fixed); measured
-/// now 0.00 / 3.94 and 0.00 / 0.00 mm.
+/// now 0.28 / 0.23 and 0.00 / 0.00 mm (0.00 / 3.94 on the first before the payload fit
+/// counted a running start's coast).
 #[test]
 fn a_retarget_while_moving_brakes_for_the_payload() {
     // (start, first target, retarget time, second target, m, seed, overshoot cap)
     for (x0, a, t1, b, m, seed, cap) in [
-        (0.2467, 0.2862, 0.113, 0.3217, 4.7, 45813, 4.5e-3),
-        (0.2555, 0.1179, 0.093, 0.1496, 4.8, 10174, 1.5e-3),
+        (0.2467, 0.2862, 0.113, 0.3217, 4.7, 45813, 0.5e-3),
+        (0.2555, 0.1179, 0.093, 0.1496, 4.8, 10174, 0.5e-3),
     ] {
         for backend in ["f64", "fixed"] {
-            let text = format!(
-                "[plant]\nnoise_sd = 0.5e-3\nn_avg = 8\nseed = {seed}\nm = {m}\n[initial]\nx = {x0}\n\
-                 p1 = 4e5\np2 = 4e5\n[controller]\nkind = \"hybrid\"\nbackend = \"{backend}\"\n\
-                 [reference]\nsteps = [[0.0, {a}], [{t1}, {b}]]\n[run]\nduration = {}\n",
-                t1 + 2.0
-            );
-            let s = Scenario::from_toml(&text, "retarget", Path::new(".")).unwrap();
-            let mut c = drive::registry().build(&s).unwrap();
-            let r = sim::metrics(&sim::run(&s, &mut c, RunOptions::default()).unwrap());
+            let r = retarget(x0, a, t1, b, m, seed, backend);
             let at = format!("{x0} -> {a}, at {t1} s -> {b}, {m} kg, {backend}: {r:?}");
             assert!(r.overshoot_m <= cap, "{at}");
             assert!(r.steady_state_error_m.abs() <= 0.5e-3, "{at}");
@@ -161,15 +167,28 @@ fn a_new_target_is_given_the_force_laws_patience_again() {
         (0.4153, 0.3922, 0.236, 0.3977, 1.5, 51904),
     ] {
         for backend in ["f64", "fixed"] {
-            let text = format!(
-                "[plant]\nnoise_sd = 0.5e-3\nn_avg = 8\nseed = {seed}\nm = {m}\n[initial]\nx = {x0}\n\
-                 p1 = 4e5\np2 = 4e5\n[controller]\nkind = \"hybrid\"\nbackend = \"{backend}\"\n\
-                 [reference]\nsteps = [[0.0, {a}], [{t1}, {b}]]\n[run]\nduration = {}\n",
-                t1 + 2.0
+            let r = retarget(x0, a, t1, b, m, seed, backend);
+            let verdict = sim::bar(&r, b - x0, m);
+            assert!(
+                verdict.meets(),
+                "{x0} -> {a}, at {t1} s -> {b}, {m} kg, {backend}: {verdict:?} {r:?}"
             );
-            let s = Scenario::from_toml(&text, "retarget", Path::new(".")).unwrap();
-            let mut c = drive::registry().build(&s).unwrap();
-            let r = sim::metrics(&sim::run(&s, &mut c, RunOptions::default()).unwrap());
+        }
+    }
+}
+
+/// A new target the far field takes over while the carriage runs starts a move whose payload
+/// fit counts the carriage's coast (scripts/retarget.py's seed-7 draws): fitted as from rest,
+/// the coast read as a light payload and the force law braked softly (overshoot 2.56 / 3.22
+/// and 1.28 / 0.91 mm, f64 / fixed). Both now meet the bar in both backends.
+#[test]
+fn a_move_started_at_speed_fits_its_payload() {
+    for (x0, a, t1, b, m, seed) in [
+        (0.1034, 0.0717, 0.068, 0.0465, 4.2, 40547),
+        (0.1992, 0.3165, 0.257, 0.4356, 3.4, 5740),
+    ] {
+        for backend in ["f64", "fixed"] {
+            let r = retarget(x0, a, t1, b, m, seed, backend);
             let verdict = sim::bar(&r, b - x0, m);
             assert!(
                 verdict.meets(),

@@ -90,7 +90,7 @@ const KNOWN_MISSES: &[(&str, f64, f64, f64, Option<f64>)] = &[
     ("fixed corner 2 x=0.25 step=0.005", 0.58, 0.58, 1.90, Some(0.057)),
     ("f64 corner 3 x=0.025 step=0.45", 0.12, 0.12, 2.40, Some(0.304)),
     ("fixed corner 3 x=0.025 step=0.45", 0.01, 0.01, 2.38, Some(0.303)),
-    ("f64 corner 3 x=0.475 step=-0.3", 0.07, 0.07, 21.83, Some(0.592)),
+    ("f64 corner 3 x=0.475 step=-0.3", 0.29, 0.29, 15.14, Some(0.945)),
     ("fixed corner 3 x=0.475 step=-0.3", 0.22, 0.22, 3.33, Some(0.329)),
     ("f64 corner 3 x=0.3 step=-0.02", 0.27, 0.27, 0.00, Some(0.542)),
     ("fixed corner 3 x=0.3 step=-0.02", 0.24, 0.24, 0.00, Some(0.593)),

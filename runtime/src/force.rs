@@ -495,6 +495,8 @@ pub struct MassEstimate {
     x0: I32F32,
     sums: [I32F32; 5],
     moving: bool,
+    /// The speed the move started at (0: from rest).
+    v0: I32F32,
     periods: u16,
     mass: I32F32,
     load: I32F32,
@@ -524,6 +526,7 @@ impl MassEstimate {
             x0: I32F32::ZERO,
             sums: [I32F32::ZERO; 5],
             moving: false,
+            v0: I32F32::ZERO,
             periods: u16::MAX,
             mass: k.mass,
             load: I32F32::ZERO,
@@ -536,9 +539,10 @@ impl MassEstimate {
         self.periods >= k.mass_window
     }
 
-    /// A move starts at filtered position `z` (m).
+    /// A move starts at filtered position `z` (m) with the carriage at speed `v0` (m/s; 0: at
+    /// rest, and the fit starts at breakaway).
     #[inline]
-    pub fn restart(&mut self, z: I32F32) {
+    pub fn restart(&mut self, z: I32F32, v0: I32F32) {
         self.i1 = I32F32::ZERO;
         self.i2 = I32F32::ZERO;
         self.t = I32F32::ZERO;
@@ -546,7 +550,8 @@ impl MassEstimate {
         self.next = 0;
         self.x0 = z;
         self.sums = [I32F32::ZERO; 5];
-        self.moving = false;
+        self.moving = v0 != I32F32::ZERO;
+        self.v0 = v0;
         self.periods = 0;
     }
 
@@ -611,7 +616,10 @@ impl MassEstimate {
             y.saturating_mul(k.inv_n_avg),
             tau.saturating_mul(k.inv_n_avg),
         );
-        let dx = z.saturating_sub(self.x0);
+        // A move that starts at speed v0 coasts v0·t of its displacement.
+        let dx = z
+            .saturating_sub(self.x0)
+            .saturating_sub(self.v0.saturating_mul(self.t));
         let s = &mut self.sums;
         s[0] = s[0].saturating_add(dx.saturating_mul(dx));
         s[1] = s[1].saturating_add(dx.saturating_mul(tau));
@@ -977,7 +985,14 @@ impl ForceField {
             .chambers
             .update(u, z.saturating_add(k.lag.saturating_mul(v_obs)));
         if move_start {
-            self.mass.restart(z);
+            // A move that starts while the carriage runs (a new target the far field takes
+            // from the near field) fits from that speed, not from rest.
+            let v0 = if v_obs.saturating_abs() > k.sure_speed {
+                v_obs
+            } else {
+                I32F32::ZERO
+            };
+            self.mass.restart(z, v0);
             self.near.held = false;
             self.trust = ModelTrust::new();
         }

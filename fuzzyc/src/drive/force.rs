@@ -102,7 +102,8 @@ impl ForceParams {
 }
 
 /// The speed estimate beyond which its sign is the direction of motion in the payload fit
-/// (below it, the force's sign is), m/s.
+/// (below it, the force's sign is), and beyond which a move starts running (its fit counts
+/// the coast), m/s.
 pub(crate) const SURE_SPEED: f64 = 0.05;
 
 /// The model of the drive the controller holds: the plant's hardware (geometry, valve, supply,
@@ -264,6 +265,8 @@ pub(crate) struct MassEstimate {
     /// Normal equations: Σ[Δx², Δx·τ, τ²] and Σ[Δx·y, τ·y] with τ = −t²/2.
     sums: [f64; 5],
     moving: bool,
+    /// The speed the move started at (0: from rest, the fit starts at breakaway).
+    v0: f64,
     periods: u32,
     mass: f64,
     load: f64,
@@ -280,6 +283,7 @@ impl MassEstimate {
             x0: 0.0,
             sums: [0.0; 5],
             moving: false,
+            v0: 0.0,
             periods: u32::MAX,
             mass: k.mass,
             load: 0.0,
@@ -291,15 +295,16 @@ impl MassEstimate {
         self.periods >= k.mass_window
     }
 
-    /// A move starts at filtered position `z`.
-    pub fn restart(&mut self, z: f64) {
+    /// A move starts at filtered position `z` with the carriage at speed `v0` (0: at rest).
+    pub fn restart(&mut self, z: f64, v0: f64) {
         self.i1 = 0.0;
         self.i2 = 0.0;
         self.t = 0.0;
         self.ring.fill((0.0, 0.0));
         self.x0 = z;
         self.sums = [0.0; 5];
-        self.moving = false;
+        self.moving = v0 != 0.0;
+        self.v0 = v0;
         self.periods = 0;
     }
 
@@ -340,7 +345,8 @@ impl MassEstimate {
             .ring
             .iter()
             .fold((0.0, 0.0), |(a, b), (y, t)| (a + y / n, b + t / n));
-        let dx = z - self.x0;
+        // A move that starts at speed v0 coasts v0·t of its displacement.
+        let dx = z - self.x0 - self.v0 * self.t;
         let s = &mut self.sums;
         s[0] += dx * dx;
         s[1] += dx * tau;
@@ -574,7 +580,10 @@ impl ForceField {
         let k = &self.k;
         self.force = self.chambers.update(u, z + k.lag * v_obs);
         if move_start {
-            self.mass.restart(z);
+            // A move that starts while the carriage runs (a new target the far field takes
+            // from the near field) fits from that speed, not from rest.
+            let v0 = if v_obs.abs() > SURE_SPEED { v_obs } else { 0.0 };
+            self.mass.restart(z, v0);
             self.near.held = false;
             self.trust = ModelTrust::default();
         }
@@ -738,20 +747,27 @@ mod tests {
         }
     }
 
-    /// A carriage of mass `m` under load `load` and the force `force(t)`, from rest at 0.1 m,
-    /// seen through the bar's sensor (noise, 8-sample average): both twins' fits, which start
-    /// at `start` (the filtered position when the move began). Returns the f64 fit's (mass,
-    /// load) of every period after checking the firmware's against it.
-    fn fit_run(m: f64, load: f64, start: f64, force: impl Fn(f64) -> f64) -> Vec<(f64, f64)> {
+    /// A carriage of mass `m` under load `load` and the force `force(t)`, at 0.1 m with speed
+    /// `v0` (which it has had for the 8 ms before), seen through the bar's sensor (noise,
+    /// 8-sample average): both twins' fits, which start at `start` (the filtered position
+    /// when the move began) with the speed `told` (the observer's, 0 from rest). Returns the
+    /// f64 fit's (mass, load) of every period after checking the firmware's against it.
+    fn fit_run(
+        m: f64,
+        load: f64,
+        start: f64,
+        (v0, told): (f64, f64),
+        force: impl Fn(f64) -> f64,
+    ) -> Vec<(f64, f64)> {
         let plant = bar_plant();
         let k = params(&plant);
         let (kf, _) = fixed(&k, &plant);
         let mut fit = MassEstimate::new(&k);
         let mut fit_rt = rt::MassEstimate::new(&kf);
-        fit.restart(start);
-        fit_rt.restart(w(start));
-        let (mut x, mut v): (f64, f64) = (0.1, 0.0);
-        let mut window = [x; 8];
+        fit.restart(start, told);
+        fit_rt.restart(w(start), w(told));
+        let (mut x, mut v): (f64, f64) = (0.1, v0);
+        let mut window: [f64; 8] = core::array::from_fn(|j| x + v0 * (j as f64 - 7.0) * 1e-3);
         let noise = sequence(400, 7);
         let mut fits = Vec::with_capacity(noise.len());
         for (i, n) in noise.iter().enumerate() {
@@ -791,7 +807,9 @@ mod tests {
     fn the_payload_fit_finds_mass_and_load() {
         let k = params(&bar_plant());
         for (m, load) in [(1.0, 0.0f64), (2.5, 15.0), (4.0, -12.0)] {
-            let fits = fit_run(m, load, 0.1, |t| if t < 0.08 { 80.0 } else { -40.0 });
+            let fits = fit_run(m, load, 0.1, (0.0, 0.0), |t| {
+                if t < 0.08 { 80.0 } else { -40.0 }
+            });
             let est = fits[fits.len() - 1];
             assert!((est.0 - m).abs() < 0.1 * m, "m = {m}: {est:?}");
             let expected = load.signum() * (load.abs() - k.load_band).max(0.0);
@@ -807,7 +825,7 @@ mod tests {
     #[test]
     fn the_payload_fit_counts_from_breakaway() {
         for m in [1.0, 4.0] {
-            let fits = fit_run(m, 0.0, 0.1012, |t| {
+            let fits = fit_run(m, 0.0, 0.1012, (0.0, 0.0), |t| {
                 if t < 0.08 {
                     (2000.0 * t).min(80.0)
                 } else {
@@ -818,6 +836,28 @@ mod tests {
                 assert!((est.0 - m).abs() < 0.15 * m, "m = {m}, {i} ms: {est:?}");
                 assert!(est.1.abs() < 2.0, "m = {m}, {i} ms: {est:?}");
             }
+        }
+    }
+
+    /// A move that starts while the carriage runs (a new target the far field takes from the
+    /// near field) fits from that speed: the carriage coasts `v0·t` of its displacement, which
+    /// a fit from rest takes for a light payload pushed by the force.
+    #[test]
+    fn the_payload_fit_of_a_running_start_counts_its_coast() {
+        let v0 = -0.3;
+        // The filtered position when the move begins: the mean of the last 8 samples.
+        let start = 0.1 + v0 * -3.5e-3;
+        for m in [1.0, 4.0] {
+            let force = |t: f64| if t < 0.08 { -60.0 } else { 40.0 };
+            let fits = fit_run(m, 0.0, start, (v0, v0), force);
+            // The fit the near field uses, once its window is done (3.91 kg for 4 kg).
+            let est = fits[fits.len() - 1];
+            assert!((est.0 - m).abs() < 0.1 * m, "m = {m}: {est:?}");
+            assert!(est.1.abs() < 2.0, "m = {m}: {est:?}");
+            // Fitted as if from rest, the coast reads as a light payload (2.08 kg for 4 kg).
+            let from_rest = fit_run(m, 0.0, start, (v0, 0.0), force);
+            let last = from_rest[from_rest.len() - 1];
+            assert!(m - last.0 > 0.2 * m, "m = {m}: {last:?}");
         }
     }
 
