@@ -42,6 +42,21 @@ fn retarget(x0: f64, a: f64, t1: f64, b: f64, m: f64, seed: u64, backend: &str) 
     sim::metrics(&sim::run(&s, &mut c, RunOptions::default()).unwrap())
 }
 
+/// Each `(start, first target, retarget time, second target, m, seed)` meets the whole bar in
+/// both backends.
+fn retargets_meet_the_bar(draws: &[(f64, f64, f64, f64, f64, u64)]) {
+    for &(x0, a, t1, b, m, seed) in draws {
+        for backend in ["f64", "fixed"] {
+            let r = retarget(x0, a, t1, b, m, seed, backend);
+            let verdict = sim::bar(&r, b - x0, m);
+            assert!(
+                verdict.meets(),
+                "{x0} -> {a}, at {t1} s -> {b}, {m} kg, {backend}: {verdict:?} {r:?}"
+            );
+        }
+    }
+}
+
 #[test]
 fn meets_the_bar() {
     for (x0, x_ref, m, backend) in [
@@ -162,19 +177,10 @@ fn a_retarget_while_moving_brakes_for_the_payload() {
 /// draw 2.56 mm in f64, and it met the bar in fixed point). Both now meet it in both backends.
 #[test]
 fn a_new_target_is_given_the_force_laws_patience_again() {
-    for (x0, a, t1, b, m, seed) in [
+    retargets_meet_the_bar(&[
         (0.4706, 0.4561, 0.207, 0.4255, 2.3, 93294),
         (0.4153, 0.3922, 0.236, 0.3977, 1.5, 51904),
-    ] {
-        for backend in ["f64", "fixed"] {
-            let r = retarget(x0, a, t1, b, m, seed, backend);
-            let verdict = sim::bar(&r, b - x0, m);
-            assert!(
-                verdict.meets(),
-                "{x0} -> {a}, at {t1} s -> {b}, {m} kg, {backend}: {verdict:?} {r:?}"
-            );
-        }
-    }
+    ]);
 }
 
 /// A new target the far field takes over while the carriage runs starts a move whose payload
@@ -183,19 +189,10 @@ fn a_new_target_is_given_the_force_laws_patience_again() {
 /// and 1.28 / 0.91 mm, f64 / fixed). Both now meet the bar in both backends.
 #[test]
 fn a_move_started_at_speed_fits_its_payload() {
-    for (x0, a, t1, b, m, seed) in [
+    retargets_meet_the_bar(&[
         (0.1034, 0.0717, 0.068, 0.0465, 4.2, 40547),
         (0.1992, 0.3165, 0.257, 0.4356, 3.4, 5740),
-    ] {
-        for backend in ["f64", "fixed"] {
-            let r = retarget(x0, a, t1, b, m, seed, backend);
-            let verdict = sim::bar(&r, b - x0, m);
-            assert!(
-                verdict.meets(),
-                "{x0} -> {a}, at {t1} s -> {b}, {m} kg, {backend}: {verdict:?} {r:?}"
-            );
-        }
-    }
+    ]);
 }
 
 /// The quiet hold on the bar's table (docs/drive.md, *The quiet hold*): most runs keep the

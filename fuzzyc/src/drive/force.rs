@@ -628,12 +628,12 @@ impl ForceField {
         self.waited > self.k.patience || self.trust.distrusted
     }
 
-    /// Outside the near field, each period.
     /// A new target: the patience starts over (`fuzzy_runtime::force::ForceField::new_target`).
     pub fn new_target(&mut self) {
         self.waited = 0;
     }
 
+    /// Outside the near field, each period.
     pub fn leave(&mut self) {
         self.near.reset();
         self.waited = 0;

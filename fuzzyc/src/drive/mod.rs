@@ -248,9 +248,9 @@ pub struct DriveParams {
     /// Force near field: if it has not brought the carriage to rest (a hold) within this many
     /// seconds in the near field (not counting the time the carriage spends creeping in
     /// within the stall band, where the stall's hold comes), the valve near field takes over
-    /// until the next move (the next target, or leaving the near field). A drive that differs from the controller's model (other chamber
-    /// thermodynamics, friction with presliding, an unknown load) can leave the force law
-    /// chattering millimetres off.
+    /// until the next move (the next target, or leaving the near field). A drive that differs
+    /// from the controller's model (other chamber thermodynamics, friction with presliding, an
+    /// unknown load) can leave the force law chattering millimetres off.
     pub force_patience: f64,
     /// Force near field: the motion model's speed is checked against the speed observer's
     /// in the far field, above this observed speed (m/s: the observer's noise is a few per
