@@ -192,6 +192,8 @@ pub const DRIVE: DriveConstants = DriveConstants {
         shape_breakaway: I16F16::from_bits(33),
         shape_snap: I16F16::from_bits(3),
         force_inv_de_scale: I16F16::from_bits(74898),
+        reversal_pause: 80,
+        reversal_speed: I16F16::from_bits(6554),
     },
     observer: Some(OBSERVER),
     force: Some(ForceSetup {

@@ -389,7 +389,7 @@ const FUZZY_KEYS: [&str; 17] = [
     "gain_schedule",
     "resolution",
 ];
-const HYBRID_KEYS: [&str; 43] = [
+const HYBRID_KEYS: [&str; 45] = [
     "threshold",
     "v_max",
     "a_brake",
@@ -427,6 +427,8 @@ const HYBRID_KEYS: [&str; 43] = [
     "trust_speed",
     "trust_ratio",
     "fallback_ki",
+    "reversal_pause",
+    "reversal_speed",
     "release_guard",
     "far_schedule",
     "schedule_floor",

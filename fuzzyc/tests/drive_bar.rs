@@ -31,9 +31,24 @@ fn run_seed(x0: f64, x_ref: f64, m: f64, backend: &str, seed: u64) -> sim::Metri
 
 /// From `x0` toward `a`, and at `t1` (s) a new target `b`: the metrics of the last move.
 fn retarget(x0: f64, a: f64, t1: f64, b: f64, m: f64, seed: u64, backend: &str) -> sim::Metrics {
+    retarget_with(x0, a, t1, b, m, seed, backend, "")
+}
+
+/// [`retarget`] with `keys` (TOML lines) added to `[controller]`.
+#[allow(clippy::too_many_arguments)]
+fn retarget_with(
+    x0: f64,
+    a: f64,
+    t1: f64,
+    b: f64,
+    m: f64,
+    seed: u64,
+    backend: &str,
+    keys: &str,
+) -> sim::Metrics {
     let text = format!(
         "[plant]\nnoise_sd = 0.5e-3\nn_avg = 8\nseed = {seed}\nm = {m}\n[initial]\nx = {x0}\n\
-         p1 = 4e5\np2 = 4e5\n[controller]\nkind = \"hybrid\"\nbackend = \"{backend}\"\n\
+         p1 = 4e5\np2 = 4e5\n[controller]\nkind = \"hybrid\"\nbackend = \"{backend}\"\n{keys}\n\
          [reference]\nsteps = [[0.0, {a}], [{t1}, {b}]]\n[run]\nduration = {}\n",
         t1 + 2.0
     );
@@ -193,6 +208,29 @@ fn a_move_started_at_speed_fits_its_payload() {
         (0.1034, 0.0717, 0.068, 0.0465, 4.2, 40547),
         (0.1992, 0.3165, 0.257, 0.4356, 3.4, 5740),
     ]);
+}
+
+/// A new target behind a running heavy carriage (scripts/retarget.py's seed-7 draws) is taken
+/// in two moves, to rest and then to the target: turned round at once, the pressure
+/// difference the braking built threw it back past the new target (`reversal_pause = 0`:
+/// 27.7 / 29.2 and 14.3 / 14.5 mm, f64 / fixed). With the pause the first meets the bar in both
+/// backends, the second overshoots 1.4 / 1.0 mm.
+#[test]
+fn a_reversal_stops_before_it_goes_back() {
+    for backend in ["f64", "fixed"] {
+        let (x0, a, t1, b, m, seed) = (0.4657, 0.1333, 0.118, 0.3807, 4.8, 3353);
+        let r = retarget(x0, a, t1, b, m, seed, backend);
+        let verdict = sim::bar(&r, b - x0, m);
+        assert!(verdict.meets(), "{backend}: {verdict:?} {r:?}");
+        let off = retarget_with(x0, a, t1, b, m, seed, backend, "reversal_pause = 0.0");
+        assert!(off.overshoot_m > 0.02, "{backend}: {off:?}");
+        let (x0, a, t1, b, m, seed) = (0.0549, 0.3072, 0.117, 0.0768, 4.2, 19648);
+        let r = retarget(x0, a, t1, b, m, seed, backend);
+        assert!(r.overshoot_m < 2e-3, "{backend}: {r:?}");
+        assert!(r.steady_state_error_m.abs() < 0.5e-3, "{backend}: {r:?}");
+        let off = retarget_with(x0, a, t1, b, m, seed, backend, "reversal_pause = 0.0");
+        assert!(off.overshoot_m > 0.01, "{backend}: {off:?}");
+    }
 }
 
 /// The quiet hold on the bar's table (docs/drive.md, *The quiet hold*): most runs keep the

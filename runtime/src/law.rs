@@ -16,6 +16,8 @@
 //! near (|e| ≤ threshold): force near field (regulator on e/force_e_scale, −v_model) or the
 //!       valve near field (u_f + integral, hold band), through the switch; a move of at most
 //!       shape_max tracks a shaped reference r (e → r − x, rate → w − v)
+//! a new target behind a carriage faster than reversal_speed: e → (where it stops) − x for
+//!       reversal_pause periods, then the target's e (a move from rest)
 //! u ─► dead-zone inverse ─► valve
 //! ```
 
@@ -295,6 +297,26 @@ pub struct LawConstants<S: Scalar> {
     pub shape_snap: S,
     /// 1/`force_de_scale` (the force near field's rate per m/s).
     pub force_inv_de_scale: S,
+    /// A reversal (a new target behind a carriage running faster than `reversal_speed`)
+    /// holds where the carriage stops for this many periods before it goes (0: off).
+    pub reversal_pause: u32,
+    /// A carriage running faster than this (m/s) away from a new target reverses.
+    pub reversal_speed: S,
+}
+
+/// A reversal's stop: a new target behind a running carriage is taken in two moves, to rest
+/// where the braking stops it, then from rest to the target. Braking a carriage round leaves
+/// the chambers' pressure difference at its top, which then threw it back at the new target
+/// faster than the braking curve expects (docs/drive.md, *Retargets*); held at the stop for
+/// `reversal_pause`, the force law brings that force down before the move starts.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Reversal<S> {
+    /// No reversal under way.
+    Off,
+    /// Braking toward the new target until the carriage is (nearly) at rest.
+    Braking,
+    /// Held at this position for the periods counted.
+    Holding(S, u32),
 }
 
 /// The shaped reference of a short move: position and speed.
@@ -392,6 +414,11 @@ pub struct DriveLaw<P: Parts, const W: usize> {
     shaper: Shaper<P::S>,
     /// The force near field's motion model moved last period.
     model_moving: bool,
+    /// The target as given (`e + x`; the law's own reference differs while a reversal
+    /// holds), the reversal's stage and last period's speed estimate.
+    given: Option<P::S>,
+    reversal: Reversal<P::S>,
+    speed: P::S,
 }
 
 /// The supervisor's state for the current move.
@@ -431,6 +458,9 @@ impl<P: Parts, const W: usize> DriveLaw<P, W> {
             field: RegulatorField::Valve,
             reference: None,
             model_moving: false,
+            given: None,
+            reversal: Reversal::Off,
+            speed: <P::S as Scalar>::ZERO,
             shaper: Shaper {
                 active: false,
                 started: false,
@@ -504,6 +534,45 @@ impl<P: Parts, const W: usize> DriveLaw<P, W> {
             w.recoveries = w.recoveries.saturating_add(1);
         }
         found
+    }
+
+    /// The error the law works on: the given one, or while a reversal holds the error to
+    /// where the carriage stopped ([`Reversal`]). Both changes of target are new targets to
+    /// the rest of the law.
+    fn reverse(&mut self, e: P::S, x: P::S) -> P::S {
+        let k = self.k;
+        let zero = <P::S as Scalar>::ZERO;
+        if !k.hybrid || k.reversal_pause == 0 {
+            return e;
+        }
+        let target = e.add(x);
+        if let Some(given) = self.given
+            && target.sub(given).abs() > k.new_target
+        {
+            let away = self.speed.abs() > k.reversal_speed && (self.speed < zero) != (e < zero);
+            self.reversal = if away {
+                Reversal::Braking
+            } else {
+                Reversal::Off
+            };
+        }
+        self.given = Some(target);
+        match self.reversal {
+            Reversal::Off => e,
+            Reversal::Braking if self.speed.abs() < k.restart_speed => {
+                self.reversal = Reversal::Holding(x, 1);
+                zero
+            }
+            Reversal::Braking => e,
+            Reversal::Holding(_, n) if n > k.reversal_pause => {
+                self.reversal = Reversal::Off;
+                e
+            }
+            Reversal::Holding(at, n) => {
+                self.reversal = Reversal::Holding(at, n.saturating_add(1));
+                at.sub(x)
+            }
+        }
     }
 
     /// The shaped reference: on a new target at most `shape_max` from the carriage, a
@@ -581,6 +650,7 @@ impl<P: Parts, const W: usize> DriveLaw<P, W> {
     ) -> P::S {
         let k = self.k;
         let one = <P::S as Scalar>::ONE;
+        let e = self.reverse(e, x);
         // The supervisor: on a divergence the far field's loop starts over from rest and the
         // rest of the move is the valve near field's (the force law's models failed it).
         let target = e.add(x);
@@ -673,6 +743,7 @@ impl<P: Parts, const W: usize> DriveLaw<P, W> {
         let v_ref = self.parts.v_ref(e, a, restart);
         self.was_near = near;
         let m = obs.unwrap_or(Motion { v, a: zero });
+        self.speed = m.v;
         let v_hold = if k.obs_near { m.v } else { v };
         let idle = NearCommand {
             u: zero,
@@ -991,6 +1062,8 @@ mod tests {
                 shape_gap: f(0.003),
                 shape_breakaway: f(0.0005),
                 shape_snap: f(5e-5),
+                reversal_pause: 0,
+                reversal_speed: f(0.1),
                 force_inv_de_scale: f(1.0),
             },
             observer: None,

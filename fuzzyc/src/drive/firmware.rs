@@ -104,7 +104,8 @@ impl Emit for LawConstants<I16F16> {
         emit_struct!(LawConstants, self; hybrid, obs_near, rate_window, inv_e_scale, rate_gain,
             inv_window_ts, inv_de_scale, force_inv_e_scale, u_scale, schedule_floor, threshold,
             restart_speed, ka_over_kv, dz_comp, inv_dz_eps, new_target, near_band, stroke, stop_band,
-            shape_max, shape_gain, shape_speed, shape_accel_ts, ts, shape_lead, shape_gap, shape_breakaway, shape_snap, force_inv_de_scale)
+            shape_max, shape_gain, shape_speed, shape_accel_ts, ts, shape_lead, shape_gap, shape_breakaway, shape_snap, force_inv_de_scale,
+            reversal_pause, reversal_speed)
     }
 }
 

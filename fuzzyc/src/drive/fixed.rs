@@ -252,6 +252,8 @@ pub(crate) fn drive_constants(
         } else {
             I16F16::ZERO
         },
+        reversal_pause: super::pause_periods(p, ts),
+        reversal_speed: constant("reversal_speed", p.reversal_speed)?,
     };
     let one = I16F16::ONE;
     Ok(DriveConstants {

@@ -486,6 +486,8 @@ impl Law {
             shape_breakaway: p.shape_breakaway,
             shape_snap: p.shape_snap,
             force_inv_de_scale: 1.0 / p.force_de_scale,
+            reversal_pause: super::pause_periods(p, ts),
+            reversal_speed: p.reversal_speed,
         };
         Ok(Self {
             engine: F64Engine {

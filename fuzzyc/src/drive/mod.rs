@@ -13,6 +13,8 @@
 //!         a_brake adapted to brake_ratio × the move's peak
 //!         acceleration (of −Δe/(rate_window·Ts), within [a_min, a_brake]; a move restarts on leaving the near field
 //!         and while that speed is below restart_speed); else the near field (a decaying transfer offset; the PI tracks)
+//! hybrid: a new target behind a carriage faster than reversal_speed: held where it stops for
+//!         reversal_pause, then the move to the target from rest
 //! u = dz(u) = u + dz_comp·clamp(u/dz_eps, ±1), clamped to [−1, 1]
 //! ```
 //!
@@ -286,6 +288,25 @@ pub struct DriveParams {
     pub shape_gap: f64,
     /// Shaped reference: the carriage has broken away once this far from its start, m.
     pub shape_breakaway: f64,
+    /// A new target behind a carriage running faster than `reversal_speed` is taken in two
+    /// moves: the carriage is held where the braking stops it for this long (s; 0: off), so
+    /// the force law brings down the chambers' pressure difference the braking built, then
+    /// it goes to the target from rest.
+    pub reversal_pause: f64,
+    /// Above this speed (m/s) away from a new target the carriage reverses
+    /// (`reversal_pause`).
+    pub reversal_speed: f64,
+}
+
+/// `reversal_pause` in whole control periods (0 keeps it off).
+pub(crate) fn pause_periods(p: &DriveParams, ts: f64) -> u32 {
+    // Non-negative and finite by `validate`; at least one period when on.
+    let n = (p.reversal_pause / ts).round();
+    if p.reversal_pause > 0.0 {
+        (n.max(1.0).min(f64::from(u32::MAX))) as u32
+    } else {
+        0
+    }
 }
 
 /// The hybrid's near field.
@@ -368,12 +389,16 @@ impl Default for DriveParams {
             shape_lead: 0.001,
             shape_gap: 0.003,
             shape_breakaway: 0.0005,
+            reversal_pause: 0.08,
+            reversal_speed: 0.1,
         }
     }
 }
 
 /// Keys only the hybrid reads.
-const HYBRID_KEYS: [&str; 46] = [
+const HYBRID_KEYS: [&str; 48] = [
+    "reversal_pause",
+    "reversal_speed",
     "shape_gap",
     "shape_breakaway",
     "shape_lead",
@@ -565,6 +590,8 @@ impl DriveParams {
         nonneg("shape_snap", self.shape_snap)?;
         nonneg("shape_lead", self.shape_lead)?;
         nonneg("shape_breakaway", self.shape_breakaway)?;
+        nonneg("reversal_pause", self.reversal_pause)?;
+        pos("reversal_speed", self.reversal_speed)?;
         pos("mass_min", self.mass_min)?;
         if !(self.mass_max.is_finite() && self.mass_max >= self.mass_min) {
             return Err(ScenarioError::invalid(

@@ -18,12 +18,13 @@
 //! What is not scaled, and why:
 //! * the task's lengths (`threshold`, `e_scale`, `force_e_scale`, `hold`, `release`, `snap`,
 //!   `force_hold`, `force_release`) and the near field's speeds (`de_scale`,
-//!   `force_de_scale`, `hold_speed`, `restart_speed`, `trust_speed`): they are set by the
-//!   tolerances of the bar (0.5 mm, ±2 mm) and the sensor's noise (0.5 mm behind the 8-sample
-//!   filter), not by the drive; the regulator's universes are placed on them;
+//!   `force_de_scale`, `hold_speed`, `restart_speed`, `trust_speed`, `reversal_speed`): they
+//!   are set by the tolerances of the bar (0.5 mm, ±2 mm) and the sensor's noise (0.5 mm
+//!   behind the 8-sample filter), not by the drive; the regulator's universes are placed on
+//!   them;
 //! * the card's and the filter's counts and times (`rate_window`, `avg_window`,
-//!   `sensor_window`, `mass_window`, `release_guard`, `force_stall`, `force_patience`) and the
-//!   dimensionless shape of the law (`u_scale`, `brake_ratio`, `decay`, `Ki`, `fallback_ki`,
+//!   `sensor_window`, `mass_window`, `release_guard`, `force_stall`, `force_patience`,
+//!   `reversal_pause`) and the dimensionless shape of the law (`u_scale`, `brake_ratio`, `decay`, `Ki`, `fallback_ki`,
 //!   `i_lim`, `Kiv`, `dz_eps`, `schedule_floor`, `far_schedule`, `hold_u`, `motion_lx`,
 //!   `motion_lv`, `obs_near`, `gain_schedule`, `trust_ratio`);
 //! * `k_pos` (1/s): the braking curve's linear part meets its parabola at `2·a_brake/k_pos²`
