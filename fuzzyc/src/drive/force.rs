@@ -327,7 +327,7 @@ impl MassEstimate {
         if self.moving {
             // Until the speed estimate is clear of its noise, the carriage moves the way the
             // force pushes.
-            let dir = if v.abs() > 0.05 {
+            let dir = if v.abs() > SURE_SPEED {
                 v.signum()
             } else {
                 f.signum()
