@@ -97,6 +97,42 @@ fn the_model_changes_the_constants_from_a_file_or_inline() {
     assert_eq!(nominal, named);
 }
 
+/// Every physics key of a model that the chamber model or the load fit uses changes the
+/// constants (none is silently replaced by a nominal one); the friction map does not, since the
+/// controller's friction model is the steady-state characteristic both maps share.
+#[test]
+fn the_models_gas_law_flow_law_leak_and_load_reach_the_controller() {
+    let dir = tempfile::tempdir().unwrap();
+    let with = |keys: &str| {
+        constants(
+            dir.path(),
+            &SCENARIO.replace(
+                "kind = \"hybrid\"\n",
+                &format!("kind = \"hybrid\"\n[controller.model]\n{keys}"),
+            ),
+        )
+    };
+    let nominal = constants(dir.path(), SCENARIO);
+    for keys in [
+        "thermo = \"polytropic\"\n",
+        "thermo = \"isothermal\"\n",
+        "leak = 0.01\n",
+        "flow_model = \"iso6358\"\nC_iso = 1.8e-8\nb_iso = 0.3\n",
+        "F_load = -15.0\n",
+    ] {
+        assert_ne!(
+            nominal,
+            with(keys),
+            "the model's {keys} did not reach the controller"
+        );
+    }
+    assert_eq!(
+        nominal,
+        with("thermo = \"energy\"\nflow_model = \"sanville\"\n")
+    );
+    assert_eq!(nominal, with("friction = \"lugre\"\n"));
+}
+
 #[test]
 fn bad_models_name_their_file_and_key_and_write_nothing() {
     let dir = tempfile::tempdir().unwrap();

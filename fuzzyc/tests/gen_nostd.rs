@@ -179,8 +179,8 @@ const DRIVE_MAIN: &str = "    {
         let mut h = bb(HybridSwitch::new(x, x));
         bb(drive_law::fuzzy_drive_switch(&mut h, bb(false), x, &mut p, x));
         use fuzzy_runtime::force::{ChamberConstants, ForceConstants, ForceField};
-        let c = bb(ChamberConstants { steps: 8, inv_steps: w, h: w, h_over_tau: w, dz: w, inv_open: w, area: w, v0: [w; 2], stroke: w, p_supply: w, p_exhaust: w, t_supply: w, inv_sqrt_t_supply: w, flow_gain: w, flow: [w; 33], flow_scale: w, one_minus_r_lam: w, lam_slope: w, c_flow: w, k: w, c_heat: w, heat: [w; 2], c_temp: w, force_per_bar: w });
-        let k = bb(ForceConstants { ts: w, steps: 4, h: w, f_static: w, f_coulomb: w, f_stribeck: w, stribeck_scale: w, stribeck: [w; 33], b_viscous: w, l_x: w, l_v: w, n_avg: 8, inv_n_avg: w, lag: w, mass: w, mass_min: w, mass_max: w, mass_window: 150, load_band: w, load_max: w, f_scale: w, inv_model_mass: w, force_gain: w, force_step: w, hold: x, hold_force: w, hold_u: x, release: x, stall_band: x, stall: 150, stick_speed: w, patience: 400, sure_speed: w, trust_speed: w, trust_ratio: w });
+        let c = bb(ChamberConstants { steps: 8, inv_steps: w, h: w, h_over_tau: w, dz: w, inv_open: w, area: w, v0: [w; 2], stroke: w, p_supply: w, p_exhaust: w, t_supply: w, inv_sqrt_t_supply: w, flow_gain: w, flow: [w; 33], flow_scale: w, one_minus_r_lam: w, lam_slope: w, leak: w, energy: bb(true), c_flow: w, c_out: w, k: w, c_heat: w, heat: [w; 2], c_temp: w, force_per_bar: w });
+        let k = bb(ForceConstants { ts: w, steps: 4, h: w, f_static: w, f_coulomb: w, f_stribeck: w, stribeck_scale: w, stribeck: [w; 33], b_viscous: w, l_x: w, l_v: w, n_avg: 8, inv_n_avg: w, lag: w, mass: w, mass_min: w, mass_max: w, mass_window: 150, load_band: w, load_max: w, load: w, f_scale: w, inv_model_mass: w, force_gain: w, force_step: w, hold: x, hold_force: w, hold_u: x, release: x, stall_band: x, stall: 150, stick_speed: w, patience: 400, sure_speed: w, trust_speed: w, trust_ratio: w });
         let mut f = bb(ForceField::new(k, c, [w; 2]));
         bb(drive_law::fuzzy_force_observe(&mut f, x, x, x, bb(true)));
         bb(drive_law::fuzzy_force_command(&mut f, x, x, x));

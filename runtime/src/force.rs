@@ -108,9 +108,19 @@ pub struct ChamberConstants {
     pub one_minus_r_lam: I32F32,
     /// Slope of the laminar patch.
     pub lam_slope: I32F32,
-    /// `k·R·1e-5`: bar per (mg·K/cm³).
+    /// Null leakage: the opening (as a share of the full one) every metering edge has
+    /// whatever the spool does.
+    pub leak: I32F32,
+    /// The chambers' gas law: the energy equation (temperatures from the state, heat exchange
+    /// with the wall); `false`, a polytropic law at the supply temperature (Richer &
+    /// Hurmuzlu; isothermal is its exponents all 1).
+    pub energy: bool,
+    /// Bar per (mg·K/cm³) of inflow: `k·R·1e-5` (energy: of inflow and outflow), polytropic
+    /// `α_in·R·1e-5`.
     pub c_flow: I32F32,
-    /// Heat-capacity ratio `k`.
+    /// Polytropic only: bar per (mg·K/cm³) of outflow, `α_out·R·1e-5`.
+    pub c_out: I32F32,
+    /// The compression's exponent: the heat-capacity ratio `k` (energy), `α_v` (polytropic).
     pub k: I32F32,
     /// `(k − 1)·10`: bar per (J/cm³).
     pub c_heat: I32F32,
@@ -217,11 +227,15 @@ impl ChamberModel {
             let vol = self.volumes(xj);
             let (p, m) = (self.p, self.m);
             let temp: [I32F32; 2] = core::array::from_fn(|i| {
-                div_or(
-                    k.c_temp.saturating_mul(p[i]).saturating_mul(vol[i]),
-                    m[i],
-                    k.t_supply,
-                )
+                if k.energy {
+                    div_or(
+                        k.c_temp.saturating_mul(p[i]).saturating_mul(vol[i]),
+                        m[i],
+                        k.t_supply,
+                    )
+                } else {
+                    k.t_supply
+                }
             });
             let inv_sqrt_t: [I32F32; 2] =
                 core::array::from_fn(|i| div_or(I32F32::ONE, sqrt(temp[i]), k.inv_sqrt_t_supply));
@@ -232,24 +246,40 @@ impl ChamberModel {
                 .saturating_sub(k.dz)
                 .max(I32F32::ZERO);
             let open = past.saturating_mul(k.inv_open);
-            let (fill, drain) = if self.s.is_negative() { (1, 0) } else { (0, 1) };
-            let mut inflow = [I32F32::ZERO; 2];
-            let mut outflow = [I32F32::ZERO; 2];
-            inflow[fill] = self.flow(open, k.p_supply, k.inv_sqrt_t_supply, self.p[fill]);
-            outflow[drain] = self.flow(open, self.p[drain], inv_sqrt_t[drain], k.p_exhaust);
+            // Edges P→1 and 2→R open with a positive spool, P→2 and 1→R with a negative
+            // one; the leak keeps every edge open by `leak`.
+            let (pos, neg) = if self.s.is_negative() {
+                (k.leak, open.saturating_add(k.leak))
+            } else {
+                (open.saturating_add(k.leak), k.leak)
+            };
+            let supply = [pos, neg];
+            let exhaust = [neg, pos];
+            let inflow: [I32F32; 2] = core::array::from_fn(|i| {
+                self.flow(supply[i], k.p_supply, k.inv_sqrt_t_supply, self.p[i])
+            });
+            let outflow: [I32F32; 2] = core::array::from_fn(|i| {
+                self.flow(exhaust[i], self.p[i], inv_sqrt_t[i], k.p_exhaust)
+            });
             let dvols = [dvol, dvol.saturating_neg()];
             let next: [(I32F32, I32F32); 2] = core::array::from_fn(|i| {
-                let heat = k.heat[0]
-                    .saturating_add(k.heat[1].saturating_mul(vol[i]))
-                    .saturating_mul(k.t_supply.saturating_sub(temp[i]));
-                let rate = k
-                    .c_flow
-                    .saturating_mul(
-                        inflow[i]
-                            .saturating_mul(k.t_supply)
-                            .saturating_sub(outflow[i].saturating_mul(temp[i])),
-                    )
-                    .saturating_add(k.c_heat.saturating_mul(heat));
+                let rate = if k.energy {
+                    let heat = k.heat[0]
+                        .saturating_add(k.heat[1].saturating_mul(vol[i]))
+                        .saturating_mul(k.t_supply.saturating_sub(temp[i]));
+                    k.c_flow
+                        .saturating_mul(
+                            inflow[i]
+                                .saturating_mul(k.t_supply)
+                                .saturating_sub(outflow[i].saturating_mul(temp[i])),
+                        )
+                        .saturating_add(k.c_heat.saturating_mul(heat))
+                } else {
+                    k.c_flow
+                        .saturating_mul(inflow[i])
+                        .saturating_sub(k.c_out.saturating_mul(outflow[i]))
+                        .saturating_mul(k.t_supply)
+                };
                 let compression = div_or(
                     k.k.saturating_mul(p[i]).saturating_mul(dvols[i]),
                     vol[i],
@@ -331,6 +361,8 @@ pub struct ForceConstants {
     pub load_band: I32F32,
     /// Bound of the load, N.
     pub load_max: I32F32,
+    /// The drive model's load, N: the load until the first move's fit measures one.
+    pub load: I32F32,
     /// Force demand per unit regulator output, N (for a payload up to the model's).
     pub f_scale: I32F32,
     /// 1 / the model's moving mass, 1/kg: a fitted payload `m̂` above it raises the force per
@@ -514,7 +546,7 @@ pub struct Payload {
 }
 
 impl MassEstimate {
-    /// No move yet: the initial guess and no load.
+    /// No move yet: the initial guess and the model's load.
     #[inline]
     pub const fn new(k: &ForceConstants) -> Self {
         Self {
@@ -529,7 +561,7 @@ impl MassEstimate {
             v0: I32F32::ZERO,
             periods: u16::MAX,
             mass: k.mass,
-            load: I32F32::ZERO,
+            load: k.load,
         }
     }
 

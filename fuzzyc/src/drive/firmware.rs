@@ -84,7 +84,7 @@ impl Emit for ChamberConstants {
     fn emit(&self) -> TokenStream {
         emit_struct!(ChamberConstants, self; steps, inv_steps, h, h_over_tau, dz, inv_open, area,
             v0, stroke, p_supply, p_exhaust, t_supply, inv_sqrt_t_supply, flow_gain, flow,
-            flow_scale, one_minus_r_lam, lam_slope, c_flow, k, c_heat, heat, c_temp,
+            flow_scale, one_minus_r_lam, lam_slope, leak, energy, c_flow, c_out, k, c_heat, heat, c_temp,
             force_per_bar)
     }
 }
@@ -93,7 +93,7 @@ impl Emit for ForceConstants {
     fn emit(&self) -> TokenStream {
         emit_struct!(ForceConstants, self; ts, steps, h, f_static, f_coulomb, f_stribeck,
             stribeck_scale, stribeck, b_viscous, l_x, l_v, n_avg, inv_n_avg, lag, mass, mass_min,
-            mass_max, mass_window, load_band, load_max, f_scale, inv_model_mass, force_gain,
+            mass_max, mass_window, load_band, load_max, load, f_scale, inv_model_mass, force_gain,
             force_step, hold, hold_force, hold_u, release, stall_band, stall, stick_speed,
             patience, sure_speed, trust_speed, trust_ratio)
     }

@@ -7,7 +7,7 @@ use super::{DriveParams, Mode};
 use crate::back::FixedEngine;
 use crate::diag::SourceFile;
 use crate::ir::FunctionBlock;
-use crate::sim::{ControlInput, Controller, ScenarioError};
+use crate::sim::{ControlInput, Controller, ScenarioError, Thermo};
 use fuzzy_runtime::PidGains;
 use fuzzy_runtime::drive::{BrakingCurve, ObserverGains};
 use fuzzy_runtime::fixed::types::{I16F16, I32F32};
@@ -58,65 +58,72 @@ pub(crate) fn observer_gains(k: &super::ObserverDesign) -> Result<ObserverGains,
     })
 }
 
-/// The force near field's constants for the firmware, from the f64 design and the plant's
-/// hardware (the flow function and the Stribeck curve as tables), and the chambers' starting
-/// pressures in bar.
+/// The force near field's constants for the firmware, from the f64 design and the drive model
+/// (its flow law and the Stribeck curve as tables, its gas law and leak), and the chambers'
+/// starting pressures in bar.
 pub(crate) fn force_constants(
     k: &ForceParams,
-    hardware: &crate::sim::PlantParams,
+    model: &crate::sim::PlantParams,
 ) -> Result<(ForceConstants, ChamberConstants, [I32F32; 2]), ScenarioError> {
     let key = "near";
     let w = |v: f64| wide_constant(key, v);
-    let nominal = super::force::nominal_plant(hardware);
-    let law = crate::sim::flow::FlowLaw::new(&nominal);
-    let kk = nominal.k;
+    let law = crate::sim::flow::FlowLaw::new(model);
+    let kk = model.k;
     let c1 = law.psi(0.0);
-    let b_crit = (2.0 / (kk + 1.0)).powf(kk / (kk - 1.0));
-    let s_crit = (1.0 - b_crit).sqrt();
+    let s_crit = (1.0 - law.critical_ratio()).sqrt();
     let last = (FLOW_POINTS - 1) as f64;
     let mut flow = [I32F32::ZERO; FLOW_POINTS];
     for (j, g) in flow.iter_mut().enumerate() {
         let s = j as f64 * s_crit / last;
         *g = w(law.psi(1.0 - s * s) / c1)?;
     }
-    let r_lam = nominal.r_lam;
-    let area = nominal.area();
-    let steps = super::force::substeps(nominal.ts, super::force::CHAMBER_STEP);
-    let h = nominal.ts / steps as f64;
+    // The gas law's exponents of inflow, outflow and compression (sim::plant's `rhs`).
+    let (energy, [alpha_in, alpha_out, alpha_v]) = match model.thermo {
+        Thermo::Energy => (true, [kk; 3]),
+        Thermo::Polytropic => (false, [model.alpha_in, model.alpha_out, model.alpha_v]),
+        Thermo::Isothermal => (false, [1.0; 3]),
+    };
+    let r_lam = model.r_lam;
+    let area = model.area();
+    let steps = super::force::substeps(model.ts, super::force::CHAMBER_STEP);
+    let h = model.ts / steps as f64;
     let chambers = ChamberConstants {
         steps: u8::try_from(steps).map_err(|_| {
             ScenarioError::invalid(
                 "plant",
                 "Ts",
-                nominal.ts,
+                model.ts,
                 "too long for the fixed-point chamber model (at most 255 substeps)".into(),
             )
         })?,
         inv_steps: w(1.0 / steps as f64)?,
         h: w(h)?,
-        h_over_tau: w(h / nominal.tau_v)?,
-        dz: w(nominal.dz)?,
-        inv_open: w(1.0 / (1.0 - nominal.dz))?,
+        h_over_tau: w(h / model.tau_v)?,
+        dz: w(model.dz)?,
+        inv_open: w(1.0 / (1.0 - model.dz))?,
         area: w(area * 1e6)?,
-        v0: [w(nominal.v01 * 1e6)?, w(nominal.v02 * 1e6)?],
-        stroke: w(nominal.l)?,
-        p_supply: w(nominal.p_s * 1e-5)?,
-        p_exhaust: w(nominal.p_atm * 1e-5)?,
-        t_supply: w(nominal.t_s)?,
-        inv_sqrt_t_supply: w(1.0 / nominal.t_s.sqrt())?,
-        flow_gain: w(nominal.k_conn * nominal.a_valve * 1e11 * c1)?,
+        v0: [w(model.v01 * 1e6)?, w(model.v02 * 1e6)?],
+        stroke: w(model.l)?,
+        p_supply: w(model.p_s * 1e-5)?,
+        p_exhaust: w(model.p_atm * 1e-5)?,
+        t_supply: w(model.t_s)?,
+        inv_sqrt_t_supply: w(1.0 / model.t_s.sqrt())?,
+        flow_gain: w(model.k_conn * model.a_valve * 1e11 * law.choked())?,
         flow,
         flow_scale: w(last / s_crit)?,
         one_minus_r_lam: w(1.0 - r_lam)?,
         lam_slope: w(law.psi(r_lam) / (1.0 - r_lam) / c1)?,
-        c_flow: w(kk * nominal.r_gas * 1e-5)?,
-        k: w(kk)?,
+        leak: w(model.leak)?,
+        energy,
+        c_flow: w(alpha_in * model.r_gas * 1e-5)?,
+        c_out: w(alpha_out * model.r_gas * 1e-5)?,
+        k: w(alpha_v)?,
         c_heat: w((kk - 1.0) * 10.0)?,
         heat: [
-            w(nominal.h_w * 2.0 * area)?,
-            w(nominal.h_w * std::f64::consts::PI * nominal.d * 1e-6 / area)?,
+            w(model.h_w * 2.0 * area)?,
+            w(model.h_w * std::f64::consts::PI * model.d * 1e-6 / area)?,
         ],
-        c_temp: w(1e5 / nominal.r_gas)?,
+        c_temp: w(1e5 / model.r_gas)?,
         force_per_bar: w(area * 1e5)?,
     };
     let span = f64::from(STRIBECK_SPAN);
@@ -161,6 +168,7 @@ pub(crate) fn force_constants(
         mass_window: u16::try_from(k.mass_window).unwrap_or(u16::MAX),
         load_band: w(k.load_band)?,
         load_max: w(k.load_max)?,
+        load: w(k.load)?,
         f_scale: w(k.f_scale)?,
         inv_model_mass: w(k.inv_model_mass)?,
         force_gain: w(k.force_gain)?,

@@ -7,13 +7,12 @@
 //! estimate can, so the law raises the force slowly while the carriage sticks and drops it to
 //! the regulator's demand the moment the model says it moves.
 //!
-//! The chamber model is the plant's own (`sim::plant`, energy form, nominal physics: no leak,
-//! Sanville flow), driven by the controller's applied commands and the lag-compensated
-//! measurement; it starts from the chamber pressures the controller is built with
-//! ([`ForceParams::p_start`]). Nothing here reads the simulated state.
+//! The chamber model is the simulator's equations (`sim::plant`) on the controller's drive
+//! model (its flow law, gas law and leak), driven by the controller's applied commands and the
+//! lag-compensated measurement; it starts from the chamber pressures the controller is built
+//! with ([`ForceParams::p_start`]). Nothing here reads the simulated state.
 
 use crate::sim::PlantParams;
-use crate::sim::params::{FlowModel, Friction, Thermo};
 use crate::sim::plant::{self, Plant, State};
 use fuzzy_runtime::force::{HOLD_MEAN_PERIODS, HOLD_REF_PERIODS, TRUST_PERIODS};
 
@@ -60,6 +59,8 @@ pub(crate) struct ForceParams {
     /// Load estimate: the part of the fitted load within ±this is dropped, N; and its bound, N.
     pub load_band: f64,
     pub load_max: f64,
+    /// The model's load (`F_load`), N: the load until the first move's fit measures one.
+    pub load: f64,
     /// Inside ±hold (averaged error, m) a sticking carriage is held: its force brought within
     /// ±`hold_force` (N), then the valve closed.
     pub hold: f64,
@@ -106,19 +107,6 @@ impl ForceParams {
 /// the coast), m/s.
 pub(crate) const SURE_SPEED: f64 = 0.05;
 
-/// The model of the drive the controller holds: the plant's hardware (geometry, valve, supply,
-/// gas) with the energy equation, Sanville flow and no leak (what the controller can know).
-pub(crate) fn nominal_plant(hardware: &PlantParams) -> PlantParams {
-    PlantParams {
-        thermo: Thermo::Energy,
-        flow_model: FlowModel::Sanville,
-        friction: Friction::Tanh,
-        leak: 0.0,
-        f_load: 0.0,
-        ..hardware.clone()
-    }
-}
-
 /// The chambers of the plant model, integrated from the applied command and the position.
 #[derive(Debug, Clone)]
 pub(crate) struct ChamberModel {
@@ -129,9 +117,10 @@ pub(crate) struct ChamberModel {
 }
 
 impl ChamberModel {
-    /// The nominal model of the plant's hardware (see [`nominal_plant`]).
-    pub fn new(hardware: &PlantParams, p_start: [f64; 2]) -> Self {
-        let plant = Plant::new(&nominal_plant(hardware));
+    /// The chambers of the controller's drive model: its geometry, valve and flow law, gas
+    /// law and leak, the simulator's equations (`sim::plant`).
+    pub fn new(model: &PlantParams, p_start: [f64; 2]) -> Self {
+        let plant = Plant::new(model);
         Self {
             y: State::zeros(),
             plant,
@@ -286,7 +275,7 @@ impl MassEstimate {
             v0: 0.0,
             periods: u32::MAX,
             mass: k.mass,
-            load: 0.0,
+            load: k.load,
         }
     }
 
@@ -703,16 +692,31 @@ mod tests {
 
     use super::super::tests::sequence;
 
-    /// A hybrid run on the bar's plant: the model, fed the commands the valve got and the true
-    /// position, follows the simulated chambers' force.
+    /// Hybrid runs on the bar's plant and on plants of every gas law, both flow laws and a
+    /// leak: the model of that plant, fed the commands the valve got and the true position,
+    /// follows the simulated chambers' force in both twins.
     #[test]
     fn the_chamber_model_follows_the_simulated_plant() {
         use crate::sim::{self, RunOptions, Scenario};
-        for (x0, x_ref, m) in [(0.025, 0.425, 2.5), (0.475, 0.175, 1.0), (0.3, 0.05, 4.0)] {
+        let runs = [
+            ("", 0.025, 0.425, 2.5),
+            ("", 0.475, 0.175, 1.0),
+            ("", 0.3, 0.05, 4.0),
+            ("thermo = \"polytropic\"\n", 0.025, 0.425, 2.5),
+            ("thermo = \"isothermal\"\n", 0.475, 0.175, 1.0),
+            ("leak = 0.02\n", 0.3, 0.05, 4.0),
+            (
+                "flow_model = \"iso6358\"\nC_iso = 1.8e-8\nb_iso = 0.3\n",
+                0.025,
+                0.425,
+                2.5,
+            ),
+        ];
+        for (physics, x0, x_ref, m) in runs {
             let text = format!(
-                "[plant]\nnoise_sd = 0.5e-3\nn_avg = 8\nm = {m}\n[initial]\nx = {x0}\np1 = 4e5\n\
-                 p2 = 4e5\n[controller]\nkind = \"hybrid\"\n[reference]\nx_ref = {x_ref}\n\
-                 [run]\nduration = 1.0\n"
+                "[plant]\nnoise_sd = 0.5e-3\nn_avg = 8\nm = {m}\n{physics}[initial]\nx = {x0}\n\
+                 p1 = 4e5\np2 = 4e5\n[controller]\nkind = \"hybrid\"\n[reference]\n\
+                 x_ref = {x_ref}\n[run]\nduration = 1.0\n"
             );
             let s = Scenario::from_toml(&text, "t", std::path::Path::new(".")).unwrap();
             let mut c = crate::drive::registry().build(&s).unwrap();
@@ -737,12 +741,12 @@ mod tests {
             let mean = sum / (trace.samples.len() - 1) as f64;
             assert!(
                 mean < 1.0 && worst < 5.0,
-                "{x0} -> {x_ref}: mean {mean} N, worst {worst} N"
+                "{physics}{x0} -> {x_ref}: mean {mean} N, worst {worst} N"
             );
             // The firmware's tables and rounding against the f64 model.
             assert!(
                 worst_fixed < 0.5,
-                "{x0} -> {x_ref}: fixed vs f64 {worst_fixed} N"
+                "{physics}{x0} -> {x_ref}: fixed vs f64 {worst_fixed} N"
             );
         }
     }
@@ -859,6 +863,30 @@ mod tests {
             let last = from_rest[from_rest.len() - 1];
             assert!(m - last.0 > 0.2 * m, "m = {m}: {last:?}");
         }
+    }
+
+    /// The model's load is the load fit's until the first move measures one, in both twins:
+    /// a carriage on a vertical axis is not taken for an unloaded one before it has moved.
+    #[test]
+    fn the_load_fit_starts_from_the_models_load() {
+        let plant = PlantParams {
+            f_load: -15.0,
+            ..bar_plant()
+        };
+        let k = params(&plant);
+        let (kf, _) = fixed(&k, &plant);
+        let mut fit = MassEstimate::new(&k);
+        let mut fit_rt = rt::MassEstimate::new(&kf);
+        fit.restart(0.1, 0.0);
+        fit_rt.restart(w(0.1), w(0.0));
+        // The carriage rests: the fit sees no breakaway and keeps its start.
+        let (_, load) = fit.update(&k, 3.0, 0.0, 0.1);
+        let p = fit_rt.update(&kf, w(3.0), w(0.0), w(0.1));
+        assert_eq!(load, -15.0);
+        assert_eq!(p.load.to_num::<f64>(), -15.0);
+        // Without a load in the model the fit starts from none.
+        let k0 = params(&bar_plant());
+        assert_eq!(MassEstimate::new(&k0).update(&k0, 3.0, 0.0, 0.1).1, 0.0);
     }
 
     /// A carriage that stops near the target with a large force is held after the force is

@@ -982,6 +982,7 @@ pub(crate) fn force_params(
 ) -> Option<force::ForceParams> {
     let fast_enough = plant.ts <= FORCE_MAX_TS * (1.0 + 1e-9);
     (mode == Mode::Hybrid && p.near == NearMode::Force && p.obs_q > 0.0 && fast_enough).then(|| {
+        let load_max = size::load_max(&size::Ratios::of(plant));
         force::ForceParams {
             p_start: chambers,
             f_scale: p.f_scale,
@@ -1000,7 +1001,8 @@ pub(crate) fn force_params(
             mass_max: p.mass_max,
             mass_window: p.mass_window,
             load_band: p.load_band,
-            load_max: size::load_max(&size::Ratios::of(plant)),
+            load_max,
+            load: plant.f_load.clamp(-load_max, load_max),
             hold: p.force_hold,
             hold_force: p.hold_force,
             hold_u: p.hold_u,
@@ -1035,19 +1037,25 @@ pub(crate) struct LinearDrive {
 }
 
 impl LinearDrive {
-    /// From the model's geometry, supply, gas and valve (not its payload or friction).
+    /// From the model's geometry, supply, gas law and valve (not its payload or friction).
     pub(crate) fn of(plant: &crate::sim::PlantParams) -> Self {
+        use crate::sim::Thermo;
         let area = std::f64::consts::PI * plant.d * plant.d / 4.0;
         let vol = plant.v01.max(plant.v02) + area * plant.l / 2.0;
         let p0 = 0.5 * (plant.p_s + plant.p_atm);
-        let kk = plant.k;
+        // The gas law's exponents of inflow and compression (`sim::plant`'s `rhs`).
+        let (alpha_in, alpha_v) = match plant.thermo {
+            Thermo::Energy => (plant.k, plant.k),
+            Thermo::Polytropic => (plant.alpha_in, plant.alpha_v),
+            Thermo::Isothermal => (1.0, 1.0),
+        };
         // Choked flow per unit opening, supply into one chamber and the other to exhaust.
-        let c1 = (kk / plant.r_gas * (2.0 / (kk + 1.0)).powf((kk + 1.0) / (kk - 1.0))).sqrt();
+        let law = crate::sim::flow::FlowLaw::new(plant);
         let a_e = plant.k_conn * plant.a_valve;
-        let mdot = |pu: f64| a_e * pu / plant.t_s.sqrt() * c1;
-        let dp = |pu: f64| kk * plant.r_gas * plant.t_s * mdot(pu) / vol;
+        let mdot = |pu: f64| law.mass_flow(a_e, pu, plant.t_s, 0.0, plant.t_s);
+        let dp = |pu: f64| alpha_in * plant.r_gas * plant.t_s * mdot(pu) / vol;
         let b = area * (dp(plant.p_s) + dp(p0));
-        let k_air = kk * p0 * area * area * 2.0 / vol;
+        let k_air = alpha_v * p0 * area * area * 2.0 / vol;
         Self { b, k_air }
     }
 }

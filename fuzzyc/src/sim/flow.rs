@@ -101,4 +101,15 @@ impl FlowLaw {
     pub fn k(&self) -> f64 {
         self.k
     }
+
+    /// The critical pressure ratio: below it the flow is choked.
+    pub fn critical_ratio(&self) -> f64 {
+        self.b_crit
+    }
+
+    /// Choked mass flow per unit area, upstream pressure and 1/√(upstream temperature):
+    /// [`FlowLaw::mass_flow`] is this times `a·p_u/√T_u·ψ(r)/ψ(0)`.
+    pub fn choked(&self) -> f64 {
+        self.mass_flow(1.0, 1.0, 1.0, 0.0, 1.0)
+    }
 }
