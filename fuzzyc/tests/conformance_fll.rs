@@ -196,6 +196,13 @@ fn pyfuzzylite_fll_match_pyfuzzylite_fld() {
     );
 }
 
+/// This project's own engines against pyfuzzylite 8.0.6's values for them (`own/`, see
+/// PROVENANCE.md): which activation methods conclude a rule of degree 0.
+#[test]
+fn own_fll_match_pyfuzzylite_fld() {
+    run("own .fll", "own", &[], 1);
+}
+
 /// fuzzylite 6's C++ examples against their own (C++) `.fld`; `original/` has no `.fld`.
 #[test]
 fn cpp_fll_match_cpp_fld() {

@@ -1713,9 +1713,15 @@ impl Engine {
         match b.activation {
             A::General => (b.start..b.end).for_each(|ri| pick(self, ri)),
             A::Proportional => {
-                let sum: f64 = self.act_deg[b.start..b.end].iter().sum();
-                if sum > 0.0 {
-                    for ri in b.start..b.end {
+                // Only the rules of a positive degree are normalised and fire (pyfuzzylite's
+                // `Proportional`): a rule of degree 0 concludes nothing, even through a NOT
+                // hedge on its conclusion, which `General` would make 1.
+                let sum: f64 = self.act_deg[b.start..b.end]
+                    .iter()
+                    .filter(|&&a| a > 0.0)
+                    .sum();
+                for ri in b.start..b.end {
+                    if self.act_deg[ri] > 0.0 {
                         self.act_deg[ri] /= sum;
                         pick(self, ri);
                     }
