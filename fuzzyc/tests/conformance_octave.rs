@@ -186,14 +186,14 @@ fn check_profile(profile: &str) {
 #[test]
 fn octave_profile_reproduces_the_toolkit() {
     check_profile("octave");
-    // Every table is compared: the toolkit's six files and the project's ten.
-    assert_eq!(tables("octave").len(), 16);
+    // Every table is compared: the toolkit's six files and the project's eleven.
+    assert_eq!(tables("octave").len(), 17);
 }
 
 #[test]
 fn matlab_profile_reproduces_fis_c() {
     check_profile("matlab");
-    assert_eq!(tables("matlab").len(), 16);
+    assert_eq!(tables("matlab").len(), 17);
 }
 
 /// `sugeno_multi`'s rules leave outputs out (index 0). The toolkit divides each output's

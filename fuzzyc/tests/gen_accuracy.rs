@@ -410,6 +410,7 @@ fn every_fis_design_matches_the_matlab_profile_at_the_default_resolution() {
             "defuzz_lom",
             "defuzz_mom",
             "defuzz_som",
+            "dsigmf",
             "gen_tipper",
             "heart_disease_risk",
             "linear_tip_calculator",

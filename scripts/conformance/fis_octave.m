@@ -8,7 +8,8 @@
 ##
 ## octave/: the toolkit's evalfis as shipped (101 points); where it stops with an error on a
 ##          row (a Sugeno output none of whose rules fired), that row's outputs are NaN.
-## matlab/: the same with defuzz shadowed by scripts/conformance/fis_matlab/defuzz.m (fis.c's
+## matlab/: the same with dsigmf and defuzz shadowed by scripts/conformance/fis_matlab/
+##          (dsigmf.m: |s1 - s2| as fis.c; defuzz.m: fis.c's
 ##          centroid, bisector, mom, som, lom), a Sugeno system's AggMethod set to 'sum' (fis.c
 ##          ignores it), and NaN (nothing fired in a Sugeno system) replaced by the middle of the
 ##          output range (fis.c's fisEvaluate); except a Sugeno system with an output index 0

@@ -1134,6 +1134,7 @@ fn term_pwl(
     t: Handle<Term>,
     domain: Option<(f64, f64)>,
     outer: Option<(f64, f64)>,
+    semantics: Semantics,
 ) -> Option<Vec<(f64, f64)>> {
     let term = &block.terms[t];
     let span = cx.term_span(t);
@@ -1159,7 +1160,7 @@ fn term_pwl(
         );
         return None;
     }
-    if shapes::membership(&term.shape, 0.0).is_none() {
+    if shapes::membership(&term.shape, 0.0, semantics).is_none() {
         cx.unsupported(
             format!("the {} term `{}`", shapes::name(&term.shape), term.name),
             span,
@@ -1177,7 +1178,7 @@ fn term_pwl(
         );
         return None;
     };
-    let f = |x: f64| shapes::membership(&term.shape, x).unwrap_or(0.0) * term.height;
+    let f = |x: f64| shapes::membership(&term.shape, x, semantics).unwrap_or(0.0) * term.height;
     let inner = smooth_pwl(&f, lo, hi);
     // Beyond the range (toolbox profiles: inputs are not clamped), each side on its own.
     let Some((olo, ohi)) = outer else {
@@ -1293,7 +1294,7 @@ fn build_input(
     };
     let mut terms = Vec::new();
     for &t in &var.terms {
-        let pts = term_pwl(cx, block, t, domain, outer)?;
+        let pts = term_pwl(cx, block, t, domain, outer, semantics)?;
         for &(x, _) in &pts {
             if !fx.fits(x) {
                 cx.diags.push(
@@ -1319,7 +1320,7 @@ fn build_input(
         for i in 1..raw.len() {
             if raw[i].0 == raw[i - 1].0 && raw[i].1 != raw[i - 1].1 {
                 let x = fx.from_raw(raw[i].0);
-                if let Some(at) = shapes::membership(&term.shape, x) {
+                if let Some(at) = shapes::membership(&term.shape, x, semantics) {
                     let at = at * term.height;
                     if (at - raw[i - 1].1).abs() < (at - raw[i].1).abs() {
                         raw[i].0 = raw[i].0.saturating_add(1);
@@ -1801,7 +1802,7 @@ fn build_output(
             } else {
                 lo + (i as f64 + 0.5) * (hi - lo) / n as f64
             };
-            let Some(mu) = shapes::membership(&term.shape, x) else {
+            let Some(mu) = shapes::membership(&term.shape, x, semantics) else {
                 cx.unsupported(
                     format!("the {} term `{}`", shapes::name(&term.shape), term.name),
                     cx.term_span(t),

@@ -10,10 +10,10 @@ pub(crate) fn consts(values: &[Value]) -> Option<Vec<f64>> {
     values.iter().map(|v| v.as_const()).collect()
 }
 
-/// μ(x) before height scaling — the interpreter's own formula under the `iec` profile, so the
-/// tables sample exactly what the oracle evaluates; `None` for shapes the code generator
-/// cannot tabulate (Takagi-Sugeno outputs, formulas, variable parameters).
-pub(crate) fn membership(shape: &Shape, x: f64) -> Option<f64> {
+/// μ(x) before height scaling — the interpreter's own formula under the block's profile
+/// `sem`, so the tables sample exactly what the oracle evaluates; `None` for shapes the code
+/// generator cannot tabulate (Takagi-Sugeno outputs, formulas, variable parameters).
+pub(crate) fn membership(shape: &Shape, x: f64, sem: Semantics) -> Option<f64> {
     let params: Vec<Value> = match shape {
         Shape::Points { points } => points.iter().flat_map(|&(a, b)| [a, b]).collect(),
         Shape::Singleton { x } => vec![*x],
@@ -46,7 +46,7 @@ pub(crate) fn membership(shape: &Shape, x: f64) -> Option<f64> {
         Shape::Constant { .. } | Shape::Linear { .. } | Shape::Function { .. } => return None,
     };
     consts(&params)?;
-    Some(interp::membership(shape, x, &[], 0, Semantics::Iec))
+    Some(interp::membership(shape, x, &[], 0, sem))
 }
 
 /// The exact breakpoints of a piecewise-linear shape, `None` for smooth ones.

@@ -21,7 +21,7 @@
 //! | `gauss2mf [σ1 c1 σ2 c2]` | `GaussianProduct { mean1: c1, sigma1: \|σ1\|, mean2: c2, sigma2: \|σ2\| }` |
 //! | `gbellmf [a b c]` | `Bell { center: c, width: \|a\|, slope: b }` |
 //! | `sigmf [a c]` | `Sigmoid { inflection: c, slope: a }` |
-//! | `dsigmf [a1 c1 a2 c2]` | `SigmoidDifference { left: c1, rising: a1, falling: a2, right: c2 }` (\|s1 − s2\|, as `fis.c`) |
+//! | `dsigmf [a1 c1 a2 c2]` | `SigmoidDifference { left: c1, rising: a1, falling: a2, right: c2 }` (\|s1 − s2\|, as `fis.c`; under `octave` clamped to [0, 1], as the toolkit's) |
 //! | `psigmf [a1 c1 a2 c2]` | `SigmoidProduct { left: c1, rising: a1, falling: a2, right: c2 }` |
 //! | `pimf [a b c d]` | `PiShape` |
 //! | `smf [a b]`, `zmf [a b]` | `SShape`, `ZShape` `{ start: a, end: b }` |

@@ -273,7 +273,13 @@ pub fn membership(shape: &Shape, x: f64, values: &[f64], own: usize, sem: Semant
         } => {
             let a = sigmoid(*left, *rising, x);
             let b = sigmoid(*right, *falling, x);
-            nan_guard((a - b).abs())
+            if sem == Semantics::Octave {
+                // The toolkit's `dsigmf`: max(0, min(1, s1 − s2)); fis.c and fuzzylite take
+                // |s1 − s2|.
+                nan_guard((a - b).clamp(0.0, 1.0))
+            } else {
+                nan_guard((a - b).abs())
+            }
         }
         Shape::SigmoidProduct {
             left,
