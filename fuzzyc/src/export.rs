@@ -613,11 +613,14 @@ fn fis_mf(t: &Term, sugeno: bool) -> Result<(&'static str, Vec<f64>), String> {
             all.push(*constant);
             ("linear", all)
         }
-        Shape::SigmoidDifference { .. } => {
-            return Err(none(
-                "a fuzzylite `SigmoidDifference` (|difference|, not `dsigmf`)",
-            ));
-        }
+        // MATLAB's `dsigmf` is the absolute difference too (fis.c, `dsigmf.m`); the toolkit
+        // reads it clamped to [0, 1], its `octave` profile.
+        Shape::SigmoidDifference {
+            left,
+            rising,
+            falling,
+            right,
+        } => ("dsigmf", vec![*rising, *left, *falling, *right]),
         Shape::Cosine { .. } => return Err(none("a `Cosine`")),
         Shape::Rectangle { .. } => return Err(none("a `Rectangle`")),
         Shape::Discrete { .. } | Shape::Points { .. } => {

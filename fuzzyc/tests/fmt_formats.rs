@@ -85,13 +85,14 @@ const FCL_REFUSED: &[(&str, &str)] = &[
     ),
     ("cpp/examples/hybrid/tipper.fll", "lock-range"),
     ("pyfuzzylite/examples/hybrid/tipper.fll", "lock-range"),
+    ("own/zero_degree_rules.fll", "activation"),
 ];
 
 #[test]
 fn fll_to_fcl_to_fll_keeps_the_ir() {
     let mut files = Vec::new();
     fll_files(&corpus().join("fuzzylite"), &mut files);
-    assert_eq!(files.len(), 134);
+    assert_eq!(files.len(), 135);
     let (mut checked, mut refused, mut not_reading) = (0, 0, 0);
     for path in &files {
         let rel = path
@@ -141,7 +142,7 @@ fn fll_to_fcl_to_fll_keeps_the_ir() {
         checked += 1;
     }
     eprintln!("{checked} round trips, {refused} refused, {not_reading} do not read");
-    assert_eq!((checked, refused, not_reading), (126, 5, 3));
+    assert_eq!((checked, refused, not_reading), (126, 6, 3));
 }
 
 #[test]
@@ -626,6 +627,7 @@ fn category(reason: &str) -> String {
         ("not a name", "a name"),
         ("has no ACCU", "no ACCU"),
         ("negated conclusion", "a negated conclusion"),
+        ("activation", "an activation method"),
     ];
     CATEGORIES
         .iter()
@@ -828,9 +830,9 @@ fn fcl_to_fis_to_fcl_keeps_the_meaning() {
     expect(
         &t,
         &Expected {
-            carried: 37,
+            carried: 38,
             exact: 0,
-            refused_files: 113,
+            refused_files: 112,
             refused: &[
                 ("NC / lock-previous", 2),
                 ("a DEFAULT value", 69),
@@ -839,7 +841,7 @@ fn fcl_to_fis_to_fcl_keeps_the_meaning() {
                 ("a hedge", 8),
                 ("a resolution", 3),
                 ("a rule form", 16),
-                ("a term shape", 85),
+                ("a term shape", 84),
                 ("a variable without RANGE", 61),
                 ("an operator", 11),
                 ("one method per system", 5),
@@ -861,8 +863,12 @@ fn fll_to_fcl_to_fll_keeps_the_meaning() {
         &Expected {
             carried: 126,
             exact: 126,
-            refused_files: 5,
-            refused: &[("a resolution", 3), ("lock-range", 2)],
+            refused_files: 6,
+            refused: &[
+                ("a resolution", 3),
+                ("lock-range", 2),
+                ("an activation method", 1),
+            ],
             refused_back_files: 0,
             refused_back: &[],
             not_reading: &[
@@ -937,12 +943,12 @@ fn fis_to_fll_to_fis_keeps_the_meaning() {
     expect(
         &t,
         &Expected {
-            carried: 54,
-            exact: 54,
+            carried: 56,
+            exact: 56,
             refused_files: 18,
             refused: &[("a hedge", 6), ("a name", 15), ("a negated conclusion", 1)],
-            refused_back_files: 7,
-            refused_back: &[("a term shape", 7), ("one method per system", 2)],
+            refused_back_files: 6,
+            refused_back: &[("a term shape", 6), ("one method per system", 2)],
             not_reading: FIS_NOT_READING,
         },
     );
