@@ -200,7 +200,7 @@ fn pyfuzzylite_fll_match_pyfuzzylite_fld() {
 /// PROVENANCE.md): which activation methods conclude a rule of degree 0.
 #[test]
 fn own_fll_match_pyfuzzylite_fld() {
-    run("own .fll", "own", &[], 1);
+    run("own .fll", "own", &[], 2);
 }
 
 /// fuzzylite 6's C++ examples against their own (C++) `.fld`; `original/` has no `.fld`.

@@ -85,6 +85,7 @@ const FCL_REFUSED: &[(&str, &str)] = &[
     ),
     ("cpp/examples/hybrid/tipper.fll", "lock-range"),
     ("pyfuzzylite/examples/hybrid/tipper.fll", "lock-range"),
+    ("own/locks_and_tsukamoto.fll", "activation"),
     ("own/zero_degree_rules.fll", "activation"),
 ];
 
@@ -92,7 +93,7 @@ const FCL_REFUSED: &[(&str, &str)] = &[
 fn fll_to_fcl_to_fll_keeps_the_ir() {
     let mut files = Vec::new();
     fll_files(&corpus().join("fuzzylite"), &mut files);
-    assert_eq!(files.len(), 135);
+    assert_eq!(files.len(), 136);
     let (mut checked, mut refused, mut not_reading) = (0, 0, 0);
     for path in &files {
         let rel = path
@@ -142,7 +143,7 @@ fn fll_to_fcl_to_fll_keeps_the_ir() {
         checked += 1;
     }
     eprintln!("{checked} round trips, {refused} refused, {not_reading} do not read");
-    assert_eq!((checked, refused, not_reading), (126, 6, 3));
+    assert_eq!((checked, refused, not_reading), (126, 7, 3));
 }
 
 #[test]
@@ -863,11 +864,11 @@ fn fll_to_fcl_to_fll_keeps_the_meaning() {
         &Expected {
             carried: 126,
             exact: 126,
-            refused_files: 6,
+            refused_files: 7,
             refused: &[
                 ("a resolution", 3),
                 ("lock-range", 2),
-                ("an activation method", 1),
+                ("an activation method", 2),
             ],
             refused_back_files: 0,
             refused_back: &[],

@@ -397,13 +397,22 @@ impl Reader<'_> {
                 } else {
                     "PREVIOUS"
                 };
-                self.stmt(
-                    StmtKind::Lock(vec![Ident {
-                        name: word.into(),
-                        span: Span::new(value_at, value_at + value.len()),
-                    }]),
-                    stmt_span,
-                );
+                let id = Ident {
+                    name: word.into(),
+                    span: Span::new(value_at, value_at + value.len()),
+                };
+                // `lock-range` and `lock-previous` are one FCL `LOCK : PREVIOUS, RANGE` (a
+                // second `LOCK` statement is E0107).
+                let earlier = self.block.sections.last_mut().and_then(|s| {
+                    s.stmts.iter_mut().find_map(|st| match &mut st.kind {
+                        StmtKind::Lock(ids) => Some(ids),
+                        _ => None,
+                    })
+                });
+                match earlier {
+                    Some(ids) => ids.push(id),
+                    None => self.stmt(StmtKind::Lock(vec![id]), stmt_span),
+                }
             }
             "aggregation" | "accumulation" => {
                 if let Some(id) = self.operator(value, value_at, key, SNORMS, line_span) {

@@ -325,6 +325,10 @@ pub struct Engine {
     rules: Vec<RuleC>,
     outs: Vec<Out>,
     out_term_list: Vec<usize>,
+    /// Output terms some rule of a `General` block concludes: every such rule fires, at
+    /// degree 0 too, so pyfuzzylite's weighted defuzzifiers always see the term; a term only
+    /// other activation methods conclude is seen only when one of them picks its rule.
+    general_terms: Vec<bool>,
     /// Terms of input variables (fuzzified each evaluation).
     input_terms: Vec<usize>,
     /// The same terms with their compiled kernels.
@@ -1295,6 +1299,14 @@ impl Engine {
                 b.sparse = false;
             }
         }
+        let mut general_terms = vec![false; terms.len()];
+        for b in blocks.iter().filter(|b| b.activation.is_general()) {
+            for r in &rules[b.start..b.end] {
+                for (c, _) in &r.consequents {
+                    general_terms[c.term] = true;
+                }
+            }
+        }
 
         let input_terms: Vec<usize> = (0..block.terms.len())
             .filter(|&t| out_of_var[block.terms.as_slice()[t].variable.index()].is_none())
@@ -1326,6 +1338,7 @@ impl Engine {
             rules,
             outs: compiled_outs,
             out_term_list,
+            general_terms,
             input_terms,
             rf,
             cons,
@@ -2290,6 +2303,9 @@ impl Engine {
                     }
                     continue;
                 }
+                // A term no rule concluded this time (pyfuzzylite's activation methods other
+                // than `General` leave untriggered rules out) adds nothing, not 0 · z(0).
+                _ if !st.seen && !self.general_terms[t] => {}
                 _ => {
                     let z = z_other(tc, w, &self.values, sem);
                     ws += w * z;
