@@ -70,6 +70,8 @@ def main():
     ap.add_argument("--bin", default=ROOT / "target/release/fuzzyc", type=pathlib.Path)
     ap.add_argument("--jobs", default=os.cpu_count() or 1, type=int)
     args = ap.parse_args()
+    if not os.access(args.bin, os.X_OK):
+        sys.exit(f"{args.bin}: no fuzzyc there (cargo build --release -p fuzzyc, or --bin)")
     keys = [k for k in args.keys.split(",") if k]
     unknown = [k for k in keys if k not in AXES]
     if unknown:

@@ -15,9 +15,10 @@ points where the toolkit stops with an error (a Sugeno output none of whose rule
 maximum method can differ where the maximum is a plateau the two compute differently in the
 last bit.
 """
-import argparse, csv, io, math, os, random, subprocess, tempfile
+import csv, io, math, os, random, shutil, subprocess, sys
 
-ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+import campaign
+
 
 OCTAVE = r"""
 pkg load fuzzy-logic-toolkit
@@ -110,23 +111,10 @@ def fis(rng, idx):
     return '\n'.join(L)+'\n', pts
 
 
-def main():
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--seed", type=int, default=1, help="first seed")
-    ap.add_argument("--n", type=int, default=300, help="number of files")
-    ap.add_argument("--bin", default=os.path.join(ROOT, "target/release/fuzzyc"))
-    ap.add_argument("--keep", help="write the files into this folder")
-    args = ap.parse_args()
-    if args.keep:
-        os.makedirs(args.keep, exist_ok=True)
-        run(args, args.keep)
-    else:
-        with tempfile.TemporaryDirectory() as folder:
-            run(args, folder)
-
-
 def run(args, folder):
     """Writes every seed's file and points, has Octave evaluate them all, then fuzzyc."""
+    if shutil.which("octave-cli") is None:
+        sys.exit("random_fis.py needs GNU Octave: apt install octave octave-fuzzy-logic-toolkit")
     for s in range(args.seed, args.seed + args.n):
         text, pts = fis(random.Random(s), s)
         with open(os.path.join(folder, f"r{s}.fis"), "w") as f:
@@ -175,4 +163,4 @@ def run(args, folder):
 
 
 if __name__ == "__main__":
-    main()
+    campaign.main(__doc__, run, 300, "files")

@@ -14,10 +14,15 @@ by more than 1e-6 of its range, or when fuzzyc refuses the file. Outputs of a ma
 bisector defuzzifier can differ where the maximum (or the half area) is tied to the last bit
 and the two compute a membership differently in that bit (numpy's exp is not glibc's).
 """
-import argparse, csv, io, math, os, random, subprocess, sys, tempfile, warnings
-import fuzzylite as fl
+import csv, io, math, os, random, subprocess, sys, warnings
 
-ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+import campaign
+
+try:
+    import fuzzylite as fl
+except ImportError:
+    sys.exit("random_fll.py needs pyfuzzylite 8.0.6: pip install pyfuzzylite==8.0.6")
+
 def rterm(rng, name, lo, hi):
     """A random term of any fuzzylite class on [lo, hi]."""
     w=hi-lo; a=sorted(rng.uniform(lo,hi) for _ in range(4))
@@ -116,24 +121,9 @@ def engine(rng, sugeno):
     return e
 
 
-def main():
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--seed", type=int, default=1, help="first seed")
-    ap.add_argument("--n", type=int, default=200, help="number of engines")
-    ap.add_argument("--bin", default=os.path.join(ROOT, "target/release/fuzzyc"))
-    ap.add_argument("--keep", help="write each engine's .fll into this folder")
-    args = ap.parse_args()
-    warnings.simplefilter("ignore")
-    if args.keep:
-        os.makedirs(args.keep, exist_ok=True)
-        run(args, args.keep)
-    else:
-        with tempfile.TemporaryDirectory() as folder:
-            run(args, folder)
-
-
 def run(args, folder):
     """Draws, writes, evaluates and compares every seed of `args`; engines go to `folder`."""
+    warnings.simplefilter("ignore")
     bad = 0
     for seed in range(args.seed, args.seed + args.n):
         rng = random.Random(seed)
@@ -178,4 +168,4 @@ def run(args, folder):
 
 
 if __name__ == "__main__":
-    main()
+    campaign.main(__doc__, run, 200, "engines")
