@@ -79,23 +79,27 @@ def random_drive(rng):
     )
 
 
-def scenario(drive):
+def scenario(drive, model=None):
+    """The closed loop on `drive`: its own physics as the controller's model, or the drive
+    model file `model` (an absolute path) instead."""
     keys = "\n".join(f"{k} = {v!r}" for k, v in drive.items())
     p0 = sig(0.5 * (drive["p_s"] + 1.013e5))
+    controller = (f"model = {str(model)!r}\n" if model
+                  else f"\n[controller.model]\n{keys}\nnoise_sd = 0.5e-3\n")
     return (
         f"[plant]\n{keys}\nnoise_sd = 0.5e-3\nn_avg = 8\n\n"
         f"[initial]\nx = {sig(0.05 * drive['L'])}\np1 = {p0}\np2 = {p0}\n\n"
-        f"[controller]\nkind = \"hybrid\"\n\n[controller.model]\n{keys}\nnoise_sd = 0.5e-3\n\n"
+        f"[controller]\nkind = \"hybrid\"\n{controller}\n"
         f"[reference]\nx_ref = {sig(0.5 * drive['L'])}\n\n[run]\nduration = 2.0\n"
     )
 
 
-def run(name, drive, verbose):
+def run(name, drive, verbose, model=None):
     l = drive["L"]
     starts = ",".join(repr(sig(f * l)) for f in (0.05, 0.5, 0.95))
     targets = ",".join(repr(sig(f * l)) for f in (0.1, 0.3, 0.5, 0.7, 0.9))
     with tempfile.NamedTemporaryFile("w", suffix=".toml", delete=False) as f:
-        f.write(scenario(drive))
+        f.write(scenario(drive, model))
         path = f.name
     try:
         out = subprocess.run(

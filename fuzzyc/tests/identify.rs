@@ -544,13 +544,9 @@ fn problems_render_as_file_line_column() {
 /// The closed loop of docs/identify.md (*The example*): the hybrid designed from the shipped
 /// identified model (`examples/identify/closed_loop.toml`, its `[controller] model`), on the
 /// example's drive, 28 moves (from 50, 500 and 950 mm to 100–900 mm, both backends) against
-/// the bar. Measured with the drive-dependent defaults derived from the model
-/// (`fuzzyc::drive::size`), the drive law's shaped reference and fast breakaway ramp, its
-/// patience that waits while the carriage creeps in, its payload fit counted from breakaway
-/// and its braking force raised for a heavier payload: 11 of 14 in f64 and 12 of 14 in fixed
-/// point (23 of 28; 9 + 12 before those last three, 11 + 12 before the shaped reference, 12 +
-/// 11 with the DGPL-25-500's numbers before the scaling). A change that loses a move fails
-/// here.
+/// the bar. Measured with the model fitted on growing horizons: 13 of 14 in f64 and 14 of 14
+/// in fixed point (27 of 28; the miss is f64 50 → 500 mm, 0.505 mm overshoot). A change that
+/// loses a move fails here.
 #[test]
 fn the_identified_model_meets_the_bar_on_the_examples_moves() {
     use rayon::prelude::*;
@@ -588,7 +584,7 @@ fn the_identified_model_meets_the_bar_on_the_examples_moves() {
             (backend, name, verdict.meets())
         })
         .collect();
-    for (backend, want) in [("f64", 11), ("fixed", 12)] {
+    for (backend, want) in [("f64", 13), ("fixed", 14)] {
         let of: Vec<_> = runs.iter().filter(|r| r.0 == backend).collect();
         let met = of.iter().filter(|r| r.2).count();
         let missed: Vec<&str> = of.iter().filter(|r| !r.2).map(|r| r.1.as_str()).collect();

@@ -8,7 +8,8 @@
 //! recorded pressures (atmospheric where the recording has none). An open-loop replay drifts:
 //! a small error in speed moves the carriage far, so the cost has minima far from the truth
 //! and a narrow valley along which area and dead zone trade; the fit starts from the best
-//! point of a grid over both.
+//! point of a grid over both and is made on a growing share of the recordings ([`HORIZONS`]),
+//! each from the last one's solution.
 //!
 //! Also here: [`plan`], the open-loop excitation the fit wants.
 
@@ -22,6 +23,13 @@ use serde::Serialize;
 
 /// Fewest samples a response recording must have.
 pub const MIN_ROWS: usize = 50;
+
+/// The shares of each recording the fit is made on in turn, the grid on the first. A replay
+/// drifts the more the longer it runs, so the whole recording's cost is rough (on the
+/// example's 19.5 s plan the fit from the grid's best point stopped at 2.4 mm RMS, five times
+/// the noise); its first quarter's is smooth enough to reach the minimum near the truth, and
+/// each longer horizon starts inside that minimum's basin.
+const HORIZONS: [f64; 3] = [0.25, 0.5, 1.0];
 
 /// Relative tolerance of the replays: on the example it gives the values of 1e-7 to four
 /// digits in a third of the time (the forward differences need the replay smooth in the
@@ -67,6 +75,24 @@ impl Run {
             x: x.to_vec(),
             p,
         })
+    }
+}
+
+impl Run {
+    /// The run's first `share` of samples (at least [`MIN_ROWS`], at most all).
+    fn prefix(&self, share: f64) -> Self {
+        let n = self.t.len();
+        let k = ((n as f64 * share).ceil() as usize).clamp(MIN_ROWS.min(n), n);
+        Self {
+            name: self.name.clone(),
+            t: self.t[..k].to_vec(),
+            u: self.u[..k].to_vec(),
+            x: self.x[..k].to_vec(),
+            p: self
+                .p
+                .as_ref()
+                .map(|(a, b)| (a[..k].to_vec(), b[..k].to_vec())),
+        }
     }
 }
 
@@ -255,7 +281,7 @@ pub fn identify(
             })
         })
         .collect();
-    let residuals = |x: &[f64]| -> Vec<f64> {
+    let residuals_on = |runs: &[Run], x: &[f64]| -> Vec<f64> {
         let p = with(base, &cs, x);
         let mut r = Vec::new();
         for (run, sp) in runs.iter().zip(&sd_p) {
@@ -282,8 +308,10 @@ pub fn identify(
     };
     // An open-loop replay's cost has local minima far from the truth (a wrong speed moves the
     // carriage into the wrong end stop), so the fit starts from the best of a coarse grid of
-    // the effective area and the dead zone around the nominal values, the lag at its nominal.
-    let cost = |x: &[f64]| residuals(x).iter().map(|v| v * v).sum::<f64>();
+    // the effective area and the dead zone around the nominal values, the lag at its nominal,
+    // each scored on the first horizon.
+    let first: Vec<Run> = runs.iter().map(|r| r.prefix(HORIZONS[0])).collect();
+    let cost = |x: &[f64]| residuals_on(&first, x).iter().map(|v| v * v).sum::<f64>();
     let area = 0usize;
     let dz_i = cs.iter().position(|c| c.key == "dz").unwrap_or(1);
     let area0 = get(base, cs[area].key);
@@ -313,7 +341,15 @@ pub fn identify(
     {
         x0 = grid[best].clone();
     }
-    let fit = lsq::fit(&residuals, &x0, &steps, &report);
+    // Each horizon's fit starts from the shorter one's solution; the last is the whole
+    // recording, so the values and their standard errors are those of the full replay.
+    let mut fit = lsq::fit(&|x: &[f64]| residuals_on(&first, x), &x0, &steps, &report);
+    let mut evaluations = grid.len() + fit.evaluations;
+    for share in &HORIZONS[1..] {
+        let part: Vec<Run> = runs.iter().map(|r| r.prefix(*share)).collect();
+        fit = lsq::fit(&|x: &[f64]| residuals_on(&part, x), &fit.params, &steps, &report);
+        evaluations += fit.evaluations;
+    }
     let p = with(base, &cs, &fit.params);
     let mut replays = Vec::new();
     let mut rms_x = Vec::new();
@@ -365,7 +401,7 @@ pub fn identify(
         se,
         rms_x_m: rms_x,
         rms_p_pa: rms_p,
-        evaluations: fit.evaluations + grid.len(),
+        evaluations,
         converged: fit.converged,
         replays,
     })
