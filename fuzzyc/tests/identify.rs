@@ -297,6 +297,19 @@ fn independent_recordings_meet_the_tolerances() {
         );
     }
     assert!((p.dz - want("dz")).abs() <= 0.005, "dz {}", p.dz);
+    // The response fit reaches the noise floor (the replay within 1.2 × the sensor's noise;
+    // a fit that stops in the area–dead-zone valley's local minimum leaves several times
+    // that), and with it the lag the issue sets no tolerance for (within 8 %).
+    let fit = id.response.as_ref().expect("a response fit");
+    let noise = want("noise_sd");
+    for rms in &fit.rms_x_m {
+        assert!(
+            *rms < 1.2 * noise,
+            "response residual {rms} m, noise {noise} m"
+        );
+    }
+    let tau_err = p.tau_v / want("tau_v") - 1.0;
+    assert!(tau_err.abs() <= 0.08, "tau_v {} ({tau_err:+.3})", p.tau_v);
     // The model file is what the controller reads.
     let text = identify::report::model_toml(&id).expect("model");
     assert!(text.contains("V01 = ") && text.contains("identified from charge1.csv"));

@@ -76,9 +76,7 @@ impl Run {
             p,
         })
     }
-}
 
-impl Run {
     /// The run's first `share` of samples (at least [`MIN_ROWS`], at most all).
     fn prefix(&self, share: f64) -> Self {
         let n = self.t.len();
@@ -347,7 +345,12 @@ pub fn identify(
     let mut evaluations = grid.len() + fit.evaluations;
     for share in &HORIZONS[1..] {
         let part: Vec<Run> = runs.iter().map(|r| r.prefix(*share)).collect();
-        fit = lsq::fit(&|x: &[f64]| residuals_on(&part, x), &fit.params, &steps, &report);
+        fit = lsq::fit(
+            &|x: &[f64]| residuals_on(&part, x),
+            &fit.params,
+            &steps,
+            &report,
+        );
         evaluations += fit.evaluations;
     }
     let p = with(base, &cs, &fit.params);
