@@ -1,6 +1,10 @@
-"""The command line both random differential tests share (`random_fll.py`, `random_fis.py`)."""
+"""What both random differential tests share (`random_fll.py`, `random_fis.py`): the command
+line and the call of `fuzzyc eval` on their points."""
 import argparse
+import csv
+import io
 import os
+import subprocess
 import sys
 import tempfile
 
@@ -26,3 +30,13 @@ def main(doc, run, n, what):
     else:
         with tempfile.TemporaryDirectory() as folder:
             run(args, folder)
+
+
+def evaluate(cmd, header, points):
+    """Runs `cmd` (a `fuzzyc eval … --input -`) on `points` as CSV under `header`; returns its
+    output rows as dicts, or, where fuzzyc refuses, the first `error` line of its stderr."""
+    stdin = header + "\n" + "\n".join(",".join(repr(x) for x in p) for p in points) + "\n"
+    r = subprocess.run(cmd, input=stdin, capture_output=True, text=True)
+    if r.returncode != 0:
+        return next((l for l in r.stderr.splitlines() if l.startswith("error")), "")
+    return list(csv.DictReader(io.StringIO(r.stdout)))

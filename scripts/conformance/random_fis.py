@@ -15,7 +15,7 @@ points where the toolkit stops with an error (a Sugeno output none of whose rule
 maximum method can differ where the maximum is a plateau the two compute differently in the
 last bit.
 """
-import csv, io, math, os, random, shutil, subprocess, sys
+import math, os, random, shutil, subprocess, sys
 
 import campaign
 
@@ -138,16 +138,15 @@ def run(args, folder):
         defuzz = text.split("DefuzzMethod='")[1].split("'")[0]
         if defuzz == "bisector":
             continue
-        stdin = ",".join(f"in{i + 1}" for i in range(len(pts[0]))) + "\n"
-        stdin += "\n".join(",".join(repr(x) for x in p) for p in pts) + "\n"
-        r = subprocess.run([args.bin, "eval", base + ".fis", "--semantics", "octave", "--input", "-"],
-                           input=stdin, capture_output=True, text=True)
-        if r.returncode != 0:
+        got = campaign.evaluate(
+            [args.bin, "eval", base + ".fis", "--semantics", "octave", "--input", "-"],
+            ",".join(f"in{i + 1}" for i in range(len(pts[0]))), pts)
+        if isinstance(got, str):
             bad += 1
-            print(s, "refused:", *[l for l in r.stderr.splitlines() if l.startswith("error")][:1])
+            print(s, "refused:", got)
             continue
         worst, where = 0.0, None
-        for i, (row, w) in enumerate(zip(csv.DictReader(io.StringIO(r.stdout)), want)):
+        for i, (row, w) in enumerate(zip(got, want)):
             for k, x in enumerate(w):
                 if math.isnan(x):
                     continue

@@ -14,7 +14,7 @@ by more than 1e-6 of its range, or when fuzzyc refuses the file. Outputs of a ma
 bisector defuzzifier can differ where the maximum (or the half area) is tied to the last bit
 and the two compute a membership differently in that bit (numpy's exp is not glibc's).
 """
-import csv, io, math, os, random, subprocess, sys, warnings
+import math, os, random, sys, warnings
 
 import campaign
 
@@ -142,17 +142,14 @@ def run(args, folder):
                 v.value = x
             e.process()
             expected.append([float(o.value) for o in e.output_variables])
-        rows = "\n".join(",".join(repr(x) for x in p) for p in pts)
-        stdin = ",".join(v.name for v in e.input_variables) + "\n" + rows + "\n"
-        r = subprocess.run([args.bin, "eval", path, "--input", "-"], input=stdin,
-                           capture_output=True, text=True)
-        if r.returncode != 0:
+        got = campaign.evaluate([args.bin, "eval", path, "--input", "-"],
+                                ",".join(v.name for v in e.input_variables), pts)
+        if isinstance(got, str):
             bad += 1
-            first = [l for l in r.stderr.splitlines() if l.startswith("error")][:1]
-            print(seed, "refused:", *first)
+            print(seed, "refused:", got)
             continue
         worst, where = 0.0, None
-        for i, (row, want) in enumerate(zip(csv.DictReader(io.StringIO(r.stdout)), expected)):
+        for i, (row, want) in enumerate(zip(got, expected)):
             for o, x in zip(e.output_variables, want):
                 g = float(row[o.name])
                 if math.isnan(x) and math.isnan(g):
