@@ -405,6 +405,20 @@ fn bad_input_is_an_error_naming_file_line_and_column() {
         "`x_meas` = `NaN`: not a finite number",
         "s.csv:",
     );
+    // Positions in millimetres: refused at the first reading off the stroke, not fitted.
+    let text = standstill_text(40)
+        .lines()
+        .map(|l| match l.split_once(',') {
+            Some((t, x)) if t != "t" => format!("{t},{}\n", x.parse::<f64>().unwrap() * 1e3),
+            _ => format!("{l}\n"),
+        })
+        .collect::<String>();
+    refused(
+        &format!("{DRIVE}[recordings]\nstandstill = \"s.csv\"\n"),
+        &[("s.csv", &text)],
+        "off the stroke of the stand file (0 to 0.5 m); positions are in metres",
+        "s.csv:2:3",
+    );
     // A missing column.
     refused(
         &format!("{DRIVE}[recordings]\nfriction = \"f.csv\"\n"),

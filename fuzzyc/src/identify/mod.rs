@@ -295,12 +295,14 @@ pub fn identify(
             file: named.written.clone(),
             rows: rec.len(),
         });
+        rec.check_on_stroke("x_meas", d.l)?;
         runs.push(response::Run::from_recording(&rec)?);
     }
 
     // Stage 1.
     let noise = match &standstill {
         Some(rec) => {
+            rec.check_on_stroke("x_meas", d.l)?;
             let n = noise::identify(rec)?;
             model.noise_sd = n.noise_sd;
             sources.insert(

@@ -258,6 +258,29 @@ impl Recording {
         self.columns.get(name).map_or(&[], Vec::as_slice)
     }
 
+    /// The potentiometer's column `col` lies on the stroke `[0, l]` (± 5 % for its offset and
+    /// noise): a reading in millimetres, or of another drive, is refused at its first sample
+    /// off the stroke instead of fitting a model to it.
+    pub fn check_on_stroke(&self, col: &str, l: f64) -> Result<(), Problem> {
+        let margin = 0.05 * l;
+        match self
+            .col(col)
+            .iter()
+            .position(|x| !(-margin..=l + margin).contains(x))
+        {
+            Some(k) => Err(self.problem_at(
+                k,
+                col,
+                format!(
+                    "{col} = {}: off the stroke of the stand file (0 to {l} m); positions are \
+                     in metres",
+                    self.col(col)[k]
+                ),
+            )),
+            None => Ok(()),
+        }
+    }
+
     /// Whether the optional column `name` is present.
     pub fn has(&self, name: &str) -> bool {
         self.columns.contains_key(name)
