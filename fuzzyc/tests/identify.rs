@@ -507,6 +507,38 @@ fn a_missing_recording_leaves_its_keys_nominal_with_a_warning() {
     assert!(plan.starts_with("t,u\n0.0,-0.5\n"), "{}", &plan[..40]);
 }
 
+#[test]
+fn a_recording_that_determines_nothing_leaves_its_keys_nominal_with_a_warning() {
+    // A response run with the valve closed throughout: the carriage rests, so no valve key
+    // changes the replay and the fit's standard errors are infinite.
+    let dir = tempfile::tempdir().expect("dir");
+    std::fs::write(
+        dir.path().join("stand.toml"),
+        format!("{DRIVE}[recordings]\nresponse = [\"r.csv\"]\n"),
+    )
+    .expect("write");
+    let rows = (0..2000).map(|k| {
+        format!(
+            "{},0.0,{}\n",
+            k as f64 * 1e-3,
+            0.25 + 1e-4 * ((k * 7919) % 13) as f64
+        )
+    });
+    let text = rows.fold("t,u,x_meas\n".to_owned(), |a, b| a + &b);
+    std::fs::write(dir.path().join("r.csv"), text).expect("write");
+    let out = fuzzyc(&["identify", "stand.toml", "-o", "model.toml"], dir.path());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{err}");
+    assert!(
+        err.contains("r.csv: the recording does not determine `k_conn`, `dz`, `tau_v`"),
+        "{err}"
+    );
+    let model = std::fs::read_to_string(dir.path().join("model.toml")).expect("model");
+    assert!(model.contains("k_conn = 0.6  # –, nominal"), "{model}");
+    assert!(model.contains("dz = 0.04  # –, nominal"), "{model}");
+    assert!(!model.contains("∞"), "{model}");
+}
+
 /// The report with its numbers to 3 significant digits (the snapshot's tolerance for
 /// floating-point differences between machines) and the run time left out.
 fn rounded(v: serde_json::Value) -> serde_json::Value {

@@ -357,13 +357,26 @@ pub fn identify(
     let friction_fit = match &friction_rec {
         Some(rec) => {
             let f = friction::identify(rec)?;
+            let open = undetermined(&friction::KEYS, &f.se, &rec.name, &mut warnings);
             let [m, f_s, f_c, v_s, b_v] = f.values;
-            model.m = m;
-            model.f_s = f_s.max(0.0);
-            model.f_c = f_c.clamp(0.0, model.f_s);
-            model.v_s = v_s.clamp(1e-6, 10.0);
-            model.b_v = b_v.max(0.0);
-            if f_c > f_s {
+            let fitted = |i: usize| !open.contains(&friction::KEYS[i]);
+            if fitted(0) {
+                model.m = m;
+            }
+            if fitted(1) {
+                model.f_s = f_s.max(0.0);
+            }
+            if fitted(2) {
+                model.f_c = f_c.clamp(0.0, model.f_s);
+            }
+            if fitted(3) {
+                model.v_s = v_s.clamp(1e-6, 10.0);
+            }
+            if fitted(4) {
+                model.b_v = b_v.max(0.0);
+            }
+            model.f_c = model.f_c.min(model.f_s);
+            if fitted(1) && fitted(2) && f_c > f_s {
                 warnings.push(Problem::file(
                     &rec.name,
                     format!(
@@ -374,6 +387,9 @@ pub fn identify(
             }
             let from = file_of(&stand, "friction");
             for (key, se) in friction::KEYS.iter().zip(f.se) {
+                if open.contains(key) {
+                    continue;
+                }
                 sources.insert(
                     key,
                     Source::Identified {
@@ -404,7 +420,11 @@ pub fn identify(
             .map(|n| n.written.clone())
             .collect::<Vec<_>>()
             .join(", ");
+        let open = undetermined(&fit.keys, &fit.se, &from, &mut warnings);
         for ((key, v), se) in fit.keys.iter().zip(&fit.values).zip(&fit.se) {
+            if open.contains(key) {
+                continue;
+            }
             match *key {
                 "k_conn" => model.k_conn = *v,
                 "C_iso" => model.c_iso = *v,
@@ -436,6 +456,34 @@ pub fn identify(
         runs,
         warnings,
     })
+}
+
+/// The keys of a fit whose standard error is not finite: the recordings do not determine them
+/// (a singular Jacobian: a valve that never opened, a carriage that never moved). Their fitted
+/// values are wherever the minimiser stopped, so they stay the nominal model's, with a warning.
+fn undetermined(
+    keys: &[&'static str],
+    se: &[f64],
+    from: &str,
+    warnings: &mut Vec<Problem>,
+) -> Vec<&'static str> {
+    let open: Vec<&'static str> = keys
+        .iter()
+        .zip(se)
+        .filter(|(_, se)| !se.is_finite())
+        .map(|(k, _)| *k)
+        .collect();
+    if !open.is_empty() {
+        warnings.push(Problem::file(
+            from,
+            format!(
+                "the recording does not determine `{}` (the fit's Jacobian is singular: did \
+                 the valve open and the carriage move?): they stay nominal",
+                open.join("`, `")
+            ),
+        ));
+    }
+    open
 }
 
 fn file_of(stand: &Stand, key: &str) -> String {
