@@ -526,9 +526,28 @@ fn a_recording_that_determines_nothing_leaves_its_keys_nominal_with_a_warning() 
     });
     let text = rows.fold("t,u,x_meas\n".to_owned(), |a, b| a + &b);
     std::fs::write(dir.path().join("r.csv"), text).expect("write");
-    let out = fuzzyc(&["identify", "stand.toml", "-o", "model.toml"], dir.path());
+    let out = fuzzyc(
+        &[
+            "identify",
+            "stand.toml",
+            "-o",
+            "model.toml",
+            "--json",
+            "r.json",
+        ],
+        dir.path(),
+    );
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "{err}");
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("r.json")).expect("json"))
+            .expect("JSON");
+    assert_eq!(report["values"]["k_conn"]["source"], "nominal", "{report}");
+    assert_eq!(
+        report["response"]["undetermined"],
+        serde_json::json!(["k_conn", "dz", "tau_v"]),
+        "{report}"
+    );
     assert!(
         err.contains("r.csv: the recording does not determine `k_conn`, `dz`, `tau_v`"),
         "{err}"

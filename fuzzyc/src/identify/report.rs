@@ -216,13 +216,27 @@ pub fn json(id: &Identification, elapsed_s: Option<f64>) -> Value {
                 json!({"file": file, "samples": run.t.len(), "rms_x_m": x, "rms_p_pa": p})
             })
             .collect();
-        json!({
-            "fitted": r.keys,
+        // A key the runs do not determine was fitted but stays nominal (`undetermined`).
+        let determined = |want: bool| -> Vec<&str> {
+            r.keys
+                .iter()
+                .zip(&r.se)
+                .filter(|(_, se)| se.is_finite() == want)
+                .map(|(k, _)| *k)
+                .collect()
+        };
+        let (fitted, open) = (determined(true), determined(false));
+        let mut out = json!({
+            "fitted": fitted,
             "held": ["noise_sd", "V01", "V02", "m", "F_s", "F_c", "v_s", "b_v"],
             "simulator_runs": r.evaluations,
             "converged": r.converged,
             "runs": runs,
-        })
+        });
+        if !open.is_empty() {
+            out["undetermined"] = json!(open);
+        }
+        out
     });
     let noise = id.noise.as_ref().map(|n| {
         json!({
