@@ -217,15 +217,10 @@ pub fn json(id: &Identification, elapsed_s: Option<f64>) -> Value {
             })
             .collect();
         // A key the runs do not determine was fitted but stays nominal (`undetermined`).
-        let determined = |want: bool| -> Vec<&str> {
-            r.keys
-                .iter()
-                .zip(&r.se)
-                .filter(|(_, se)| se.is_finite() == want)
-                .map(|(k, _)| *k)
-                .collect()
-        };
-        let (fitted, open) = (determined(true), determined(false));
+        let (fitted, open): (Vec<&str>, Vec<&str>) = r
+            .keys
+            .iter()
+            .partition(|k| matches!(id.sources.get(*k), Some(Source::Identified { .. })));
         let mut out = json!({
             "fitted": fitted,
             "held": ["noise_sd", "V01", "V02", "m", "F_s", "F_c", "v_s", "b_v"],
