@@ -5,7 +5,8 @@ Re-runs every run of docs/robust.csv that overshoots by more than the bar's 0.5 
 sweep's own scenario, the nominal model, the row's drive, start and step: see
 scripts/model_ceiling.py) with `fuzzyc sim --csv`, and reads from the trace the carriage's
 speed when it first passes the target, and for moves over 40 mm its speed 15 mm (the far
-field's hand-over) and 5 mm before it. A carriage crossing fast was not braked in time; one
+field's hand-over) and 5 mm before it. A carriage crossing fast was not braked in time, or
+swings about the target after it stopped (the reversals within 3 mm count those); one
 crossing slowly crept or hopped over.
 
     cargo build --release -p fuzzyc
@@ -34,6 +35,19 @@ def speed_at(trace, direction, remaining):
         if direction * (float(row["x_ref"]) - float(row["x"])) <= remaining:
             return abs(float(row["v"]))
     return None
+
+
+def reversals(trace, near=3e-3, speed=0.05):
+    """How often the carriage reverses at more than `speed` (m/s) within `near` (m) of the
+    target: a carriage that stopped and then swings about it."""
+    count, last = 0, 0
+    for row in trace:
+        v = float(row["v"])
+        if abs(float(row["x_ref"]) - float(row["x"])) < near and abs(v) > speed:
+            sign = 1 if v > 0 else -1
+            count += last != 0 and sign != last
+            last = sign
+    return count
 
 
 def median(values):
@@ -71,7 +85,8 @@ def main():
                 sys.exit(f"crossings.py: {row['case']}: {done.stderr.strip()}")
             trace = list(csv.DictReader(open(out)))
             direction = 1.0 if float(row["reference.step"]) > 0 else -1.0
-            return row, [speed_at(trace, direction, d) for d in (0.015, 0.005, 0.0)]
+            speeds = [speed_at(trace, direction, d) for d in (0.015, 0.005, 0.0)]
+            return row, speeds, reversals(trace)
         with concurrent.futures.ThreadPoolExecutor(args.jobs) as pool:
             results = list(pool.map(run, enumerate(over)))
     print(f"{args.backend} {args.part}: {len(over)} of {len(rows)} runs overshoot by more "
@@ -82,7 +97,7 @@ def main():
           f"polytropic chambers, {sum(float(r['plant.k_conn']) >= 0.65 for r in long_runs)} "
           "with k_conn ≥ 0.65)")
     groups = collections.defaultdict(list)
-    for row, speeds in results:
+    for row, speeds, _ in results:
         v0 = speeds[2] or 0.0
         name = next(n for n, lo in CLASSES if v0 > lo or lo == 0.0)
         groups[name].append((row, speeds))
@@ -104,8 +119,11 @@ def main():
                   f"(median {median(v15):.2f}) m/s, 5 mm before {min(v5):.2f}–{max(v5):.2f} "
                   f"(median {median(v5):.2f}); {soft} with isothermal or polytropic chambers, "
                   f"{wide} with k_conn ≥ 0.65")
+    swings = [n for _, _, n in results]
+    print(f"  {sum(n >= 2 for n in swings)} reverse at more than 0.05 m/s within 3 mm of the "
+          f"target twice or more, {sum(n >= 4 for n in swings)} four times or more")
     if args.list:
-        for row, speeds in results:
+        for row, speeds, _ in results:
             shown = " ".join("–" if s is None else f"{s:.2f}" for s in speeds)
             print(f"{row['case'].split(' x=')[0]}: step {float(row['reference.step']) * 1e3:.1f} mm, "
                   f"overshoot {float(row['overshoot_m']) * 1e3:.2f} mm, speed at 15 / 5 / 0 mm "
