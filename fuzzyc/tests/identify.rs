@@ -435,6 +435,25 @@ fn bad_input_is_an_error_naming_file_line_and_column() {
     );
 }
 
+/// `fuzzyc identify stand.toml -o model.toml --json r.json` and `extra` in `dir`, which must
+/// succeed: its stderr (the warnings) and the JSON report.
+fn identify_with_report(dir: &Path, extra: &[&str]) -> (String, serde_json::Value) {
+    let mut args = vec![
+        "identify",
+        "stand.toml",
+        "-o",
+        "model.toml",
+        "--json",
+        "r.json",
+    ];
+    args.extend_from_slice(extra);
+    let out = fuzzyc(&args, dir);
+    let err = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert!(out.status.success(), "{err}");
+    let text = std::fs::read_to_string(dir.join("r.json")).expect("json");
+    (err, serde_json::from_str(&text).expect("JSON"))
+}
+
 #[test]
 fn a_missing_recording_leaves_its_keys_nominal_with_a_warning() {
     let dir = tempfile::tempdir().expect("dir");
@@ -444,24 +463,7 @@ fn a_missing_recording_leaves_its_keys_nominal_with_a_warning() {
     )
     .expect("write");
     std::fs::write(dir.path().join("s.csv"), standstill_text(200)).expect("write");
-    let out = fuzzyc(
-        &[
-            "identify",
-            "stand.toml",
-            "-o",
-            "model.toml",
-            "--json",
-            "r.json",
-            "--svg",
-            "f.svg",
-        ],
-        dir.path(),
-    );
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert!(out.status.success(), "{err}");
-    let report: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(dir.path().join("r.json")).expect("json"))
-            .expect("JSON");
+    let (err, report) = identify_with_report(dir.path(), &["--svg", "f.svg"]);
     assert_eq!(report["values"]["F_s"]["source"], "nominal", "{report}");
     assert_eq!(
         report["values"]["noise_sd"]["source"], "identified",
@@ -526,22 +528,7 @@ fn a_recording_that_determines_nothing_leaves_its_keys_nominal_with_a_warning() 
     });
     let text = rows.fold("t,u,x_meas\n".to_owned(), |a, b| a + &b);
     std::fs::write(dir.path().join("r.csv"), text).expect("write");
-    let out = fuzzyc(
-        &[
-            "identify",
-            "stand.toml",
-            "-o",
-            "model.toml",
-            "--json",
-            "r.json",
-        ],
-        dir.path(),
-    );
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert!(out.status.success(), "{err}");
-    let report: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(dir.path().join("r.json")).expect("json"))
-            .expect("JSON");
+    let (err, report) = identify_with_report(dir.path(), &[]);
     assert_eq!(report["values"]["k_conn"]["source"], "nominal", "{report}");
     assert_eq!(
         report["response"]["undetermined"],
