@@ -323,25 +323,31 @@ fn fuzzyc(args: &[&str], dir: &Path) -> std::process::Output {
         .expect("fuzzyc runs")
 }
 
-/// A stand file in a temporary folder with the given recordings; the identification is run
-/// and must fail with `expect` in its message, at `place`, writing nothing.
-fn refused(stand: &str, files: &[(&str, &str)], expect: &str, place: &str) {
+/// `fuzzyc identify` on the stand file of [`stand_dir`], writing the model and the report.
+const IDENTIFY: [&str; 6] = [
+    "identify",
+    "stand.toml",
+    "-o",
+    "model.toml",
+    "--json",
+    "r.json",
+];
+
+/// A temporary folder with `stand` as `stand.toml` and the named recordings beside it.
+fn stand_dir(stand: &str, files: &[(&str, &str)]) -> tempfile::TempDir {
     let dir = tempfile::tempdir().expect("dir");
     std::fs::write(dir.path().join("stand.toml"), stand).expect("write");
     for (name, text) in files {
         std::fs::write(dir.path().join(name), text).expect("write");
     }
-    let out = fuzzyc(
-        &[
-            "identify",
-            "stand.toml",
-            "-o",
-            "model.toml",
-            "--json",
-            "r.json",
-        ],
-        dir.path(),
-    );
+    dir
+}
+
+/// A stand file in a temporary folder with the given recordings; the identification is run
+/// and must fail with `expect` in its message, at `place`, writing nothing.
+fn refused(stand: &str, files: &[(&str, &str)], expect: &str, place: &str) {
+    let dir = stand_dir(stand, files);
+    let out = fuzzyc(&IDENTIFY, dir.path());
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(1), "{err}");
     assert!(err.contains(expect), "{err}");
@@ -438,14 +444,7 @@ fn bad_input_is_an_error_naming_file_line_and_column() {
 /// `fuzzyc identify stand.toml -o model.toml --json r.json` and `extra` in `dir`, which must
 /// succeed: its stderr (the warnings) and the JSON report.
 fn identify_with_report(dir: &Path, extra: &[&str]) -> (String, serde_json::Value) {
-    let mut args = vec![
-        "identify",
-        "stand.toml",
-        "-o",
-        "model.toml",
-        "--json",
-        "r.json",
-    ];
+    let mut args = IDENTIFY.to_vec();
     args.extend_from_slice(extra);
     let out = fuzzyc(&args, dir);
     let err = String::from_utf8_lossy(&out.stderr).into_owned();
@@ -456,13 +455,10 @@ fn identify_with_report(dir: &Path, extra: &[&str]) -> (String, serde_json::Valu
 
 #[test]
 fn a_missing_recording_leaves_its_keys_nominal_with_a_warning() {
-    let dir = tempfile::tempdir().expect("dir");
-    std::fs::write(
-        dir.path().join("stand.toml"),
-        format!("{DRIVE}[recordings]\nstandstill = \"s.csv\"\n"),
-    )
-    .expect("write");
-    std::fs::write(dir.path().join("s.csv"), standstill_text(200)).expect("write");
+    let dir = stand_dir(
+        &format!("{DRIVE}[recordings]\nstandstill = \"s.csv\"\n"),
+        &[("s.csv", &standstill_text(200))],
+    );
     let (err, report) = identify_with_report(dir.path(), &["--svg", "f.svg"]);
     assert_eq!(report["values"]["F_s"]["source"], "nominal", "{report}");
     assert_eq!(
@@ -513,12 +509,6 @@ fn a_missing_recording_leaves_its_keys_nominal_with_a_warning() {
 fn a_recording_that_determines_nothing_leaves_its_keys_nominal_with_a_warning() {
     // A response run with the valve closed throughout: the carriage rests, so no valve key
     // changes the replay and the fit's standard errors are infinite.
-    let dir = tempfile::tempdir().expect("dir");
-    std::fs::write(
-        dir.path().join("stand.toml"),
-        format!("{DRIVE}[recordings]\nresponse = [\"r.csv\"]\n"),
-    )
-    .expect("write");
     let rows = (0..2000).map(|k| {
         format!(
             "{},0.0,{}\n",
@@ -527,7 +517,10 @@ fn a_recording_that_determines_nothing_leaves_its_keys_nominal_with_a_warning() 
         )
     });
     let text = rows.fold("t,u,x_meas\n".to_owned(), |a, b| a + &b);
-    std::fs::write(dir.path().join("r.csv"), text).expect("write");
+    let dir = stand_dir(
+        &format!("{DRIVE}[recordings]\nresponse = [\"r.csv\"]\n"),
+        &[("r.csv", &text)],
+    );
     let (err, report) = identify_with_report(dir.path(), &[]);
     assert_eq!(report["values"]["k_conn"]["source"], "nominal", "{report}");
     assert_eq!(
