@@ -66,8 +66,16 @@ def main():
     args = ap.parse_args()
     if not os.access(args.bin, os.X_OK):
         sys.exit(f"{args.bin}: no fuzzyc there (cargo build --release -p fuzzyc, or --bin)")
+    if not args.csv.is_file():
+        sys.exit(f"crossings.py: {args.csv}: no such file (the robustness sweep's CSV)")
     base = (ROOT / "examples/drive/robust.toml").read_text().split("\n[envelope]")[0]
-    rows = [r for r in csv.DictReader(open(args.csv))
+    table = csv.DictReader(open(args.csv))
+    needed = {"case", "controller.backend", "overshoot_m", "reference.step", "initial.x"}
+    missing = needed - set(table.fieldnames or [])
+    if missing:
+        sys.exit(f"crossings.py: {args.csv}: not a robustness sweep's CSV (no column "
+                 f"{', '.join(sorted(missing))})")
+    rows = [r for r in table
             if r["controller.backend"] == args.backend
             and r["case"].startswith("sample") == (args.part == "sample")]
     if not rows:
